@@ -1,0 +1,365 @@
+// ridesweep: one chunk of central-difference steps for every scenario of a batch, one
+// scenario per invocation. The twin of src/solve/cpu.rs: the same stages with the same names,
+// over the same structs (src/solve/layout.rs; tests/shader_layout.rs holds the layouts equal).
+
+const N_DOF: u32 = 18u;
+const N_WHEEL: u32 = 4u;
+const N_AXIS: u32 = 11u;
+const N_SICK: u32 = 5u;
+const N_SLOW: u32 = 14u;
+const N_SEG: u32 = 11u;
+const SECTIONS: u32 = 4u;
+const ROW_NNZ: u32 = 8u;
+
+const SPRUNG_Z_DOF: u32 = 0u;
+const PITCH_DOF: u32 = 1u;
+const ROLL_DOF: u32 = 2u;
+const FIRST_WHEEL_DOF: u32 = 3u;
+const FIRST_SEGMENT_DOF: u32 = 7u;
+const THORACIC_SPINE_SEG: u32 = 5u;
+const PELVIS_SEG: u32 = 10u;
+const SLOW_SPRUNG_Z: u32 = 11u;
+const SLOW_PITCH: u32 = 12u;
+const SLOW_ROLL: u32 = 13u;
+const GAIN_X: u32 = 0u;
+const GAIN_Y: u32 = 1u;
+const GAIN_RX: u32 = 2u;
+const GAIN_RY: u32 = 3u;
+
+struct Biquad {
+    b0: f32,
+    b1: f32,
+    b2: f32,
+    a1: f32,
+    a2: f32,
+}
+
+struct DoseSums {
+    sum_sq: f32,
+    sum_q4: f32,
+    peak: f32,
+    max_running_ms: f32,
+}
+
+struct KcEntry {
+    col: u32,
+    k: f32,
+    c: f32,
+}
+
+struct ModelCoeffs {
+    gain: array<f32, 324>,
+    kc: array<KcEntry, 144>,
+    tyre_k: array<f32, 4>,
+    tyre_c: array<f32, 4>,
+    axis_gain: array<f32, 4>,
+}
+
+struct ScenarioParams {
+    model: u32,
+    road_offset: u32,
+    road_len: u32,
+    n_settle: u32,
+    n_measure: u32,
+    ckpt_steps: u32,
+    front_offset_index: u32,
+    _pad: u32,
+    road_scale: f32,
+    step_samples: f32,
+    slope_scale: f32,
+    front_offset_frac: f32,
+}
+
+struct Cursor {
+    rear_index: u32,
+    rear_frac: f32,
+}
+
+struct FilterBank {
+    axis: array<Biquad, 44>,
+    anti_alias: array<Biquad, 2>,
+    sickness: array<Biquad, 4>,
+    running_alpha: f32,
+    dt: f32,
+    decimation: u32,
+}
+
+struct ScenarioState {
+    z: array<f32, 18>,
+    v: array<f32, 18>,
+    axis_filter: array<array<f32, 2>, 44>,
+    slow_filter: array<array<f32, 2>, 28>,
+    sickness_filter: array<array<f32, 2>, 20>,
+    running_ms: array<f32, 11>,
+    step: u32,
+}
+
+struct ChunkAccum {
+    axis: array<DoseSums, 11>,
+    segment_sum_sq: array<f32, 11>,
+    sickness_sum_sq: array<f32, 5>,
+    sickness_ckpt_sum_sq: array<f32, 5>,
+    steps: u32,
+    slow_samples: u32,
+    ckpt_hit: u32,
+    steps_taken: u32,
+}
+
+struct ChunkInfo {
+    steps: u32,
+    slow_capacity: u32,
+    n_scenarios: u32,
+    row_width: u32,
+    first_step: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+@group(0) @binding(0) var<uniform> chunk: ChunkInfo;
+@group(0) @binding(1) var<storage, read> filters: FilterBank;
+@group(0) @binding(2) var<storage, read> models: array<ModelCoeffs>;
+@group(0) @binding(3) var<storage, read> scenarios: array<ScenarioParams>;
+@group(0) @binding(4) var<storage, read> cursors: array<Cursor>;
+@group(0) @binding(5) var<storage, read> road: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read_write> states: array<ScenarioState>;
+@group(0) @binding(7) var<storage, read_write> accums: array<ChunkAccum>;
+@group(0) @binding(8) var<storage, read_write> slow_out: array<f32>;
+
+// A biquad step returns its output and its next state (transposed direct form II); the
+// caller stores the state back (WGSL pointers into module-scope arrays are avoided).
+struct BiquadStep {
+    y: f32,
+    state: array<f32, 2>,
+}
+
+fn biquad_step(q: Biquad, s: array<f32, 2>, x: f32) -> BiquadStep {
+    let y = q.b0 * x + s[0];
+    return BiquadStep(y, array<f32, 2>(q.b1 * x - q.a1 * y + s[1], q.b2 * x - q.a2 * y));
+}
+
+fn running_ms_step(running_ms: f32, alpha: f32, a: f32) -> f32 {
+    return running_ms + alpha * (a * a - running_ms);
+}
+
+fn dose_step(sums: DoseSums, running_ms: f32, a: f32) -> DoseSums {
+    let a2 = a * a;
+    return DoseSums(sums.sum_sq + a2, sums.sum_q4 + a2 * a2, max(sums.peak, abs(a)), max(sums.max_running_ms, running_ms));
+}
+
+struct RoadInput {
+    q: array<f32, 4>,
+    qdot: array<f32, 4>,
+}
+
+fn road_sample(scn: ScenarioParams, index: u32, step: u32) -> vec4<f32> {
+    return road[scn.road_offset + (index + step) % scn.road_len];
+}
+
+// Road elevation q and rate q̇ under each wheel at step k of the chunk: linear interpolation
+// from an integer index plus a fraction.
+fn road_input(scn: ScenarioParams, cursor: Cursor, k: u32) -> RoadInput {
+    let rear_pos = cursor.rear_frac + f32(k) * scn.step_samples;
+    let rear_whole = floor(rear_pos);
+    let rear_frac = rear_pos - rear_whole;
+    let rear_index = cursor.rear_index + u32(rear_whole);
+    let front_pos = rear_frac + scn.front_offset_frac;
+    let front_whole = floor(front_pos);
+    let front_frac = front_pos - front_whole;
+    let front_index = rear_index + scn.front_offset_index + u32(front_whole);
+    let f0 = road_sample(scn, front_index, 0u);
+    let f1 = road_sample(scn, front_index, 1u);
+    let r0 = road_sample(scn, rear_index, 0u);
+    let r1 = road_sample(scn, rear_index, 1u);
+    var out: RoadInput;
+    for (var w = 0u; w < N_WHEEL; w++) {
+        var lo: f32;
+        var hi: f32;
+        var frac: f32;
+        if (w < 2u) {
+            lo = f0[w];
+            hi = f1[w];
+            frac = front_frac;
+        } else {
+            lo = r0[w];
+            hi = r1[w];
+            frac = rear_frac;
+        }
+        out.q[w] = scn.road_scale * (lo + frac * (hi - lo));
+        out.qdot[w] = scn.slope_scale * (hi - lo);
+    }
+    return out;
+}
+
+struct Motion {
+    a: array<f32, 18>,
+    vel: array<f32, 18>,
+}
+
+// One central-difference step with the damping on the left-hand side, in summed form:
+// a_n = (M + CΔt/2)⁻¹ (F_n − K z_n − C v_n), v_{n+1} = v_n + a_n Δt, z_{n+1} = z_n + v_{n+1} Δt.
+fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, dt: f32) -> Motion {
+    var residual: array<f32, 18>;
+    for (var w = 0u; w < N_WHEEL; w++) {
+        residual[FIRST_WHEEL_DOF + w] = models[m].tyre_k[w] * input.q[w] + models[m].tyre_c[w] * input.qdot[w];
+    }
+    for (var row = 0u; row < N_DOF; row++) {
+        for (var e = 0u; e < ROW_NNZ; e++) {
+            let ent = models[m].kc[row * ROW_NNZ + e];
+            residual[row] -= ent.k * (*st).z[ent.col] + ent.c * (*st).v[ent.col];
+        }
+    }
+    var out: Motion;
+    for (var i = 0u; i < N_DOF; i++) {
+        var sum = 0.0;
+        for (var j = 0u; j < N_DOF; j++) {
+            sum += models[m].gain[i * N_DOF + j] * residual[j];
+        }
+        out.a[i] = sum;
+    }
+    for (var i = 0u; i < N_DOF; i++) {
+        let v_next = (*st).v[i] + out.a[i] * dt;
+        out.vel[i] = 0.5 * ((*st).v[i] + v_next);
+        (*st).v[i] = v_next;
+        (*st).z[i] += v_next * dt;
+    }
+    return out;
+}
+
+// The paper's Eqs (22)–(28), in SIMULATED_AXES order:
+// seat x, y, z, rx, ry; back x, y, z; feet x, y, z.
+fn iso_axes(m: u32, motion: Motion) -> array<f32, 11> {
+    let x = motion.vel[PITCH_DOF] * motion.vel[PITCH_DOF] * models[m].axis_gain[GAIN_X];
+    let y = motion.vel[ROLL_DOF] * motion.vel[ROLL_DOF] * models[m].axis_gain[GAIN_Y];
+    let rx = motion.a[ROLL_DOF] * models[m].axis_gain[GAIN_RX];
+    let ry = motion.a[PITCH_DOF] * models[m].axis_gain[GAIN_RY];
+    let seat_z = motion.a[FIRST_SEGMENT_DOF + PELVIS_SEG];
+    let back_z = motion.a[FIRST_SEGMENT_DOF + THORACIC_SPINE_SEG];
+    let feet_z = motion.a[SPRUNG_Z_DOF];
+    return array<f32, 11>(x, y, seat_z, rx, ry, x, y, back_z, x, y, feet_z);
+}
+
+fn weight_axes(st: ptr<function, ScenarioState>, axes: array<f32, 11>) -> array<f32, 11> {
+    var out: array<f32, 11>;
+    for (var i = 0u; i < N_AXIS; i++) {
+        var y = axes[i];
+        for (var s = 0u; s < SECTIONS; s++) {
+            let idx = i * SECTIONS + s;
+            let step = biquad_step(filters.axis[idx], (*st).axis_filter[idx], y);
+            (*st).axis_filter[idx] = step.state;
+            y = step.y;
+        }
+        out[i] = y;
+    }
+    return out;
+}
+
+fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion) -> array<f32, 14> {
+    var inputs: array<f32, 14>;
+    for (var j = 0u; j < N_SEG; j++) {
+        inputs[j] = motion.a[FIRST_SEGMENT_DOF + j];
+    }
+    inputs[SLOW_SPRUNG_Z] = motion.a[SPRUNG_Z_DOF];
+    inputs[SLOW_PITCH] = motion.a[PITCH_DOF];
+    inputs[SLOW_ROLL] = motion.a[ROLL_DOF];
+    var out: array<f32, 14>;
+    for (var c = 0u; c < N_SLOW; c++) {
+        var y = inputs[c];
+        for (var s = 0u; s < 2u; s++) {
+            let idx = c * 2u + s;
+            let step = biquad_step(filters.anti_alias[s], (*st).slow_filter[idx], y);
+            (*st).slow_filter[idx] = step.state;
+            y = step.y;
+        }
+        out[c] = y;
+    }
+    return out;
+}
+
+fn weight_sickness(st: ptr<function, ScenarioState>, m: u32, slow: array<f32, 14>) -> array<f32, 5> {
+    let inputs = array<f32, 5>(
+        slow[PELVIS_SEG],
+        slow[THORACIC_SPINE_SEG],
+        slow[SLOW_SPRUNG_Z],
+        slow[SLOW_ROLL] * models[m].axis_gain[GAIN_RX],
+        slow[SLOW_PITCH] * models[m].axis_gain[GAIN_RY],
+    );
+    var out: array<f32, 5>;
+    for (var c = 0u; c < N_SICK; c++) {
+        var y = inputs[c];
+        for (var s = 0u; s < SECTIONS; s++) {
+            let idx = c * SECTIONS + s;
+            let step = biquad_step(filters.sickness[s], (*st).sickness_filter[idx], y);
+            (*st).sickness_filter[idx] = step.state;
+            y = step.y;
+        }
+        out[c] = y;
+    }
+    return out;
+}
+
+fn integrate_scenario(id: u32) {
+    let scn = scenarios[id];
+    let cursor = cursors[id];
+    let m = scn.model;
+    var st = states[id];
+    var acc = ChunkAccum();
+    if (chunk.first_step != 0u) {
+        acc = accums[id];
+    }
+    let end = scn.n_settle + scn.n_measure;
+    let slow_base = id * chunk.slow_capacity * N_SEG;
+    var k = chunk.first_step;
+    while (k < chunk.first_step + chunk.steps && st.step < end) {
+        let input = road_input(scn, cursor, k);
+        let motion = dynamics_step(m, &st, input, filters.dt);
+        let measuring = st.step >= scn.n_settle;
+        let axes = iso_axes(m, motion);
+        let weighted = weight_axes(&st, axes);
+        for (var i = 0u; i < N_AXIS; i++) {
+            st.running_ms[i] = running_ms_step(st.running_ms[i], filters.running_alpha, weighted[i]);
+            if (measuring) {
+                acc.axis[i] = dose_step(acc.axis[i], st.running_ms[i], weighted[i]);
+            }
+        }
+        if (measuring) {
+            for (var j = 0u; j < N_SEG; j++) {
+                let a = motion.a[FIRST_SEGMENT_DOF + j];
+                acc.segment_sum_sq[j] += a * a;
+            }
+            acc.steps += 1u;
+        }
+        let slow = slow_channels(&st, motion);
+        if ((st.step + 1u) % filters.decimation == 0u) {
+            let sick = weight_sickness(&st, m, slow);
+            if (measuring) {
+                for (var i = 0u; i < N_SICK; i++) {
+                    acc.sickness_sum_sq[i] += sick[i] * sick[i];
+                }
+                let base = slow_base + acc.slow_samples * N_SEG;
+                for (var j = 0u; j < N_SEG; j++) {
+                    slow_out[base + j] = slow[j];
+                }
+                acc.slow_samples += 1u;
+            }
+        }
+        st.step += 1u;
+        acc.steps_taken += 1u;
+        if (measuring && (st.step - scn.n_settle) % scn.ckpt_steps == 0u) {
+            acc.sickness_ckpt_sum_sq = acc.sickness_sum_sq;
+            acc.ckpt_hit = 1u;
+        }
+        k += 1u;
+    }
+    states[id] = st;
+    accums[id] = acc;
+}
+
+@compute @workgroup_size(64)
+fn integrate_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let id = gid.y * chunk.row_width + gid.x;
+    if (id >= chunk.n_scenarios) {
+        return;
+    }
+    integrate_scenario(id);
+}

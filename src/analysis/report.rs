@@ -1,0 +1,290 @@
+//! `analyze`: read a complete dataset and derive the paper's results from it.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use arrow_array::RecordBatch;
+use serde::Serialize;
+
+use super::stats::{first_crossing, linear_fit, partial_correlations, PartialCorrelation};
+use crate::error::{Error, Result};
+use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
+use crate::output::dataset::Dataset;
+use crate::output::schema::TABLES;
+use crate::output::table::{column_f64, column_str, read_parquet, write_table, Table, Values};
+use crate::scenario::Shard;
+
+/// MSI levels (%) whose riding time is reported: onset (1 %) to the ISO limit (30 %).
+pub const MSI_LEVELS_PCT: [f64; 4] = [1.0, 10.0, 20.0, 30.0];
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CriticalSpeed {
+    pub roughness_class: String,
+    /// The comfort level that starts at this threshold.
+    pub level: String,
+    pub threshold_m_s2: f64,
+    /// Speed (km/h) where the mean OVTV over the class's rides reaches the threshold; None
+    /// when it is not reached within the swept speeds (or already exceeded at the lowest).
+    pub speed_kmh: Option<f64>,
+    pub note: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MsiTimeFit {
+    pub roughness_class: String,
+    pub speed_kmh: f64,
+    pub slope_pct_per_s: f64,
+    pub intercept_pct: f64,
+    pub r2: f64,
+    pub n: usize,
+    /// Riding time (s) at which the fit reaches MSI = 1, 10, 20, 30 %.
+    pub time_to_msi_s: Vec<(f64, Option<f64>)>,
+    /// Longest riding time in the data (s): times beyond it are extrapolations.
+    pub max_time_s: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Analysis {
+    pub rows: usize,
+    pub method: String,
+    pub partial_correlations: Vec<PartialCorrelation>,
+    pub critical_speeds: Vec<CriticalSpeed>,
+    pub msi_time: Vec<MsiTimeFit>,
+}
+
+/// Read one table of a dataset: all its parts, in shard order.
+pub fn read_table(dataset: &Dataset, table: &str, shards: u32) -> Result<Vec<RecordBatch>> {
+    let mut out = Vec::new();
+    for index in 0..shards {
+        let (_, batches) = read_parquet(&dataset.part_path(table, Shard { index, count: shards }))?;
+        out.extend(batches);
+    }
+    Ok(out)
+}
+
+/// Check completeness (naming missing shards) and merge the shard records into the manifest.
+pub fn open_complete(dir: &Path) -> Result<(Dataset, crate::output::dataset::Manifest)> {
+    let dataset = Dataset::new(dir);
+    let mut manifest = dataset.read_manifest()?;
+    let missing = dataset.incomplete_shards(manifest.shard_count);
+    if !missing.is_empty() {
+        let list: Vec<String> = missing.iter().map(|(s, why)| format!("{s} ({why})")).collect();
+        return Err(Error::input(format!(
+            "{}: incomplete dataset, {} of {} shard(s) missing: {}; run them (`ridesweep run … --shard I/N`) and analyze again",
+            dir.display(),
+            missing.len(),
+            manifest.shard_count,
+            list.join(", ")
+        )));
+    }
+    for index in 0..manifest.shard_count {
+        let shard = Shard { index, count: manifest.shard_count };
+        manifest.shards.insert(shard.to_string(), dataset.read_record(shard)?);
+    }
+    dataset.write_manifest(&manifest)?;
+    Ok((dataset, manifest))
+}
+
+/// Analyse the dataset in `dir` and write `dir/analysis/`.
+pub fn analyze(dir: &Path) -> Result<Analysis> {
+    let (dataset, manifest) = open_complete(dir)?;
+    let n = manifest.shard_count;
+    let tables: BTreeMap<&str, Vec<RecordBatch>> =
+        TABLES.iter().map(|t| Ok((*t, read_table(&dataset, t, n)?))).collect::<Result<_>>()?;
+    let sc = &tables["scenarios"];
+    let ids = column_f64(sc, "scenario_id")?;
+    let classes = column_str(sc, "roughness_class")?;
+    let speeds = column_f64(sc, "speed_kmh")?;
+    let ovtv = column_f64(sc, "ovtv_m_s2")?;
+    let ride_kind = column_str(sc, "ride_kind")?;
+
+    // Factors: roughness as class index, speed, riding time, and every design factor.
+    let mut factors = vec![
+        ("roughness_class_index".to_string(), column_f64(sc, "class_index")?),
+        ("speed_kmh".to_string(), speeds.clone()),
+        ("riding_time_s".to_string(), column_f64(sc, "duration_s")?),
+    ];
+    for path in &manifest.factor_paths {
+        let col = crate::output::schema::factor_column(path);
+        factors.push((col.clone(), column_f64(sc, &col)?));
+    }
+    let mut responses: Vec<(String, Vec<f64>)> = ["ovtv_m_s2", "msi_pct", "msdv_m_s15", "aw_seat_z_m_s2"]
+        .iter()
+        .map(|r| Ok((r.to_string(), column_f64(sc, r)?)))
+        .collect::<Result<_>>()?;
+    // Organ band peaks, pivoted to one response per organ.
+    let org = &tables["organs"];
+    let (org_ids, org_names, org_peaks) =
+        (column_f64(org, "scenario_id")?, column_str(org, "organ")?, column_f64(org, "peak_psd_m2_s4_hz")?);
+    let row_of: BTreeMap<i64, usize> = ids.iter().enumerate().map(|(i, id)| (*id as i64, i)).collect();
+    let mut organ_names: Vec<String> = org_names.clone();
+    organ_names.dedup();
+    let mut seen = std::collections::BTreeSet::new();
+    organ_names.retain(|o| seen.insert(o.clone()));
+    for organ in &organ_names {
+        let mut col = vec![f64::NAN; ids.len()];
+        for i in 0..org_ids.len() {
+            if &org_names[i] == organ {
+                if let Some(&r) = row_of.get(&(org_ids[i] as i64)) {
+                    col[r] = org_peaks[i];
+                }
+            }
+        }
+        responses.push((format!("organ_peak_psd_{organ}"), col));
+    }
+    let mut partial = Vec::new();
+    for (name, values) in &responses {
+        partial.extend(partial_correlations((name, values), &factors));
+    }
+
+    // Critical speeds: the mean OVTV per speed of each class.
+    let mut class_names: Vec<String> = classes.clone();
+    class_names.sort();
+    class_names.dedup();
+    let mut critical = Vec::new();
+    for class in &class_names {
+        let mut by_speed: BTreeMap<i64, (f64, usize)> = BTreeMap::new();
+        for i in 0..ids.len() {
+            if &classes[i] == class && ovtv[i].is_finite() {
+                let e = by_speed.entry((speeds[i] * 1000.0).round() as i64).or_insert((0.0, 0));
+                e.0 += ovtv[i];
+                e.1 += 1;
+            }
+        }
+        let xs: Vec<f64> = by_speed.keys().map(|k| *k as f64 / 1000.0).collect();
+        let ys: Vec<f64> = by_speed.values().map(|(s, c)| s / *c as f64).collect();
+        for (t, threshold) in COMFORT_THRESHOLDS_M_S2.iter().enumerate() {
+            let level = ComfortLevel::ALL[t + 1].name().to_string();
+            let speed = first_crossing(&xs, &ys, *threshold);
+            let note = match (speed, ys.first()) {
+                (Some(_), _) => "interpolated".to_string(),
+                (None, Some(&y0)) if y0 >= *threshold => format!("already reached at {} km/h", xs[0]),
+                _ => format!("not reached up to {} km/h", xs.last().copied().unwrap_or(f64::NAN)),
+            };
+            critical.push(CriticalSpeed {
+                roughness_class: class.clone(),
+                level,
+                threshold_m_s2: *threshold,
+                speed_kmh: speed,
+                note,
+            });
+        }
+    }
+
+    // MSI against riding time: the checkpoints of duration rides, per class and speed.
+    let dose = &tables["dose"];
+    let (dose_ids, dose_t, dose_msi) = (column_f64(dose, "scenario_id")?, column_f64(dose, "t_s")?, column_f64(dose, "msi_pct")?);
+    let mut groups: BTreeMap<(String, i64), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    for i in 0..dose_ids.len() {
+        let Some(&r) = row_of.get(&(dose_ids[i] as i64)) else { continue };
+        if ride_kind[r] != "duration" || !dose_msi[i].is_finite() {
+            continue;
+        }
+        let g = groups.entry((classes[r].clone(), (speeds[r] * 1000.0).round() as i64)).or_default();
+        g.0.push(dose_t[i]);
+        g.1.push(dose_msi[i]);
+    }
+    let mut msi_time = Vec::new();
+    for ((class, speed), (t, msi)) in groups {
+        let distinct = {
+            let mut u = t.clone();
+            u.sort_by(f64::total_cmp);
+            u.dedup();
+            u.len()
+        };
+        let Some(fit) = linear_fit(&t, &msi).filter(|_| distinct >= 2) else { continue };
+        let time_to_msi_s = MSI_LEVELS_PCT
+            .iter()
+            .map(|&level| {
+                let time = (level - fit.intercept) / fit.slope;
+                (level, Some(time).filter(|t| fit.slope > 0.0 && *t >= 0.0))
+            })
+            .collect();
+        msi_time.push(MsiTimeFit {
+            roughness_class: class,
+            speed_kmh: speed as f64 / 1000.0,
+            slope_pct_per_s: fit.slope,
+            intercept_pct: fit.intercept,
+            r2: fit.r2,
+            n: fit.n,
+            time_to_msi_s,
+            max_time_s: t.iter().copied().fold(0.0, f64::max),
+        });
+    }
+    let analysis = Analysis { rows: ids.len(), method: manifest.method.clone(), partial_correlations: partial, critical_speeds: critical, msi_time };
+    write_analysis(&dataset, &analysis)?;
+    Ok(analysis)
+}
+
+fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
+    let dir = dataset.root.join("analysis");
+    let meta = vec![("ridesweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string())];
+    let opt = |v: Option<f64>| v.filter(|x| x.is_finite());
+    let mut t = Table::default();
+    let pc = &a.partial_correlations;
+    t.push("response", Values::Category(pc.iter().map(|p| p.response.clone()).collect()));
+    t.push("factor", Values::Category(pc.iter().map(|p| p.factor.clone()).collect()));
+    t.push("partial_r", Values::Float(pc.iter().map(|p| opt(Some(p.r))).collect()));
+    t.push("n", Values::Int(pc.iter().map(|p| p.n as i64).collect()));
+    t.push("p_value", Values::Float(pc.iter().map(|p| opt(Some(p.p_value))).collect()));
+    write_table(&dir.join("partial_correlations.parquet"), &t, &meta)?;
+    let cs = &a.critical_speeds;
+    let mut t = Table::default();
+    t.push("roughness_class", Values::Category(cs.iter().map(|c| c.roughness_class.clone()).collect()));
+    t.push("comfort_level", Values::Category(cs.iter().map(|c| c.level.clone()).collect()));
+    t.push("threshold_m_s2", Values::Float(cs.iter().map(|c| Some(c.threshold_m_s2)).collect()));
+    t.push("critical_speed_kmh", Values::Float(cs.iter().map(|c| c.speed_kmh).collect()));
+    t.push("note", Values::Text(cs.iter().map(|c| c.note.clone()).collect()));
+    write_table(&dir.join("critical_speeds.parquet"), &t, &meta)?;
+    let ms = &a.msi_time;
+    let mut t = Table::default();
+    t.push("roughness_class", Values::Category(ms.iter().map(|m| m.roughness_class.clone()).collect()));
+    t.push("speed_kmh", Values::Float(ms.iter().map(|m| Some(m.speed_kmh)).collect()));
+    t.push("slope_pct_per_s", Values::Float(ms.iter().map(|m| Some(m.slope_pct_per_s)).collect()));
+    t.push("intercept_pct", Values::Float(ms.iter().map(|m| Some(m.intercept_pct)).collect()));
+    t.push("r2", Values::Float(ms.iter().map(|m| Some(m.r2)).collect()));
+    t.push("n", Values::Int(ms.iter().map(|m| m.n as i64).collect()));
+    for (i, level) in MSI_LEVELS_PCT.iter().enumerate() {
+        t.push(format!("time_to_msi_{}pct_s", *level as u32), Values::Float(ms.iter().map(|m| m.time_to_msi_s[i].1).collect()));
+    }
+    t.push("max_time_s", Values::Float(ms.iter().map(|m| Some(m.max_time_s)).collect()));
+    write_table(&dir.join("msi_time.parquet"), &t, &meta)
+}
+
+impl Analysis {
+    /// The printed summary.
+    pub fn summary(&self) -> String {
+        let mut s = String::new();
+        writeln!(s, "{} scenarios ({} method)\n", self.rows, self.method).ok();
+        writeln!(s, "Partial correlations (response × factor, controlling for the other factors):").ok();
+        writeln!(s, "  {:<34} {:<28} {:>8} {:>6} {:>10}", "response", "factor", "r", "n", "p").ok();
+        for p in &self.partial_correlations {
+            writeln!(s, "  {:<34} {:<28} {:>8.3} {:>6} {:>10.2e}", p.response, p.factor, p.r, p.n, p.p_value).ok();
+        }
+        writeln!(s, "\nComfort critical speeds (mean OVTV over the class's rides reaches the threshold):").ok();
+        for c in &self.critical_speeds {
+            let speed = c.speed_kmh.map_or("-".to_string(), |v| format!("{v:.1} km/h"));
+            writeln!(s, "  class {}  {:<26} {:>5.3} m/s²  {:>12}  ({})", c.roughness_class, c.level, c.threshold_m_s2, speed, c.note).ok();
+        }
+        writeln!(s, "\nMSI against riding time (linear fit of the dose checkpoints of duration rides):").ok();
+        for m in &self.msi_time {
+            write!(
+                s,
+                "  class {} at {} km/h: MSI = {:.4} + {:.3e}·t %  (R² {:.3}, n {});",
+                m.roughness_class, m.speed_kmh, m.intercept_pct, m.slope_pct_per_s, m.r2, m.n
+            )
+            .ok();
+            for (level, t) in &m.time_to_msi_s {
+                let text = match t {
+                    Some(t) if *t > m.max_time_s => format!(" {level}% at {:.0} min (extrapolated)", t / 60.0),
+                    Some(t) => format!(" {level}% at {:.0} min", t / 60.0),
+                    None => format!(" {level}% never"),
+                };
+                s.push_str(&text);
+            }
+            s.push('\n');
+        }
+        s
+    }
+}

@@ -1,0 +1,150 @@
+//! Statistics of the analysis: partial correlation (from the inverse correlation matrix, with
+//! a Student-t p-value), linear fits, and threshold crossings.
+
+use nalgebra::DMatrix;
+use serde::Serialize;
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+/// Partial correlation of one response with one factor, controlling for the other factors.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PartialCorrelation {
+    pub response: String,
+    pub factor: String,
+    pub r: f64,
+    /// Rows used (all values finite).
+    pub n: usize,
+    /// Two-sided p-value of r = 0 (t-test with n − 2 − (k − 1) degrees of freedom).
+    pub p_value: f64,
+}
+
+fn pearson_matrix(columns: &[&[f64]]) -> DMatrix<f64> {
+    let k = columns.len();
+    let n = columns[0].len() as f64;
+    let means: Vec<f64> = columns.iter().map(|c| c.iter().sum::<f64>() / n).collect();
+    let mut cov = DMatrix::zeros(k, k);
+    for i in 0..k {
+        for j in 0..=i {
+            let c: f64 = columns[i].iter().zip(columns[j]).map(|(a, b)| (a - means[i]) * (b - means[j])).sum();
+            cov[(i, j)] = c;
+            cov[(j, i)] = c;
+        }
+    }
+    DMatrix::from_fn(k, k, |i, j| cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt())
+}
+
+/// Partial correlations of `response` with each of `factors` (constant factors are left
+/// out: they cannot explain anything). Rows with a non-finite value are dropped.
+pub fn partial_correlations(response: (&str, &[f64]), factors: &[(String, Vec<f64>)]) -> Vec<PartialCorrelation> {
+    let rows: Vec<usize> = (0..response.1.len())
+        .filter(|&i| response.1[i].is_finite() && factors.iter().all(|(_, f)| f[i].is_finite()))
+        .collect();
+    let pick = |v: &[f64]| rows.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    let y = pick(response.1);
+    let varying: Vec<(&String, Vec<f64>)> = factors
+        .iter()
+        .map(|(name, v)| (name, pick(v)))
+        .filter(|(_, v)| v.iter().any(|x| (x - v[0]).abs() > 1e-12 * v[0].abs().max(1.0)))
+        .collect();
+    let n = rows.len();
+    let k = varying.len();
+    let nan = |name: &String| PartialCorrelation {
+        response: response.0.to_string(),
+        factor: name.clone(),
+        r: f64::NAN,
+        n,
+        p_value: f64::NAN,
+    };
+    let y_constant = y.iter().all(|v| (v - y.first().copied().unwrap_or(0.0)).abs() == 0.0);
+    if k == 0 || n < k + 3 || y_constant {
+        return varying.iter().map(|(name, _)| nan(name)).collect();
+    }
+    let mut columns: Vec<&[f64]> = vec![&y];
+    columns.extend(varying.iter().map(|(_, v)| v.as_slice()));
+    let corr = pearson_matrix(&columns);
+    let Some(precision) = corr.try_inverse() else {
+        return varying.iter().map(|(name, _)| nan(name)).collect();
+    };
+    let df = (n - 2 - (k - 1)) as f64;
+    let t_dist = StudentsT::new(0.0, 1.0, df).expect("df > 0");
+    varying
+        .iter()
+        .enumerate()
+        .map(|(j, (name, _))| {
+            let r = (-precision[(0, j + 1)] / (precision[(0, 0)] * precision[(j + 1, j + 1)]).sqrt()).clamp(-1.0, 1.0);
+            let t = r * (df / (1.0 - r * r).max(1e-300)).sqrt();
+            let p_value = 2.0 * (1.0 - t_dist.cdf(t.abs()));
+            PartialCorrelation { response: response.0.to_string(), factor: (*name).clone(), r, n, p_value }
+        })
+        .collect()
+}
+
+/// Least-squares line y = intercept + slope·x.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LinearFit {
+    pub slope: f64,
+    pub intercept: f64,
+    pub r2: f64,
+    pub n: usize,
+}
+
+pub fn linear_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
+    let n = x.len();
+    if n < 2 {
+        return None;
+    }
+    let (mx, my) = (x.iter().sum::<f64>() / n as f64, y.iter().sum::<f64>() / n as f64);
+    let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let syy: f64 = y.iter().map(|v| (v - my).powi(2)).sum();
+    if sxx == 0.0 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    let r2 = if syy == 0.0 { 1.0 } else { sxy * sxy / (sxx * syy) };
+    Some(LinearFit { slope, intercept: my - slope * mx, r2, n })
+}
+
+/// The x where the piecewise-linear curve through (x, y) (x ascending) first reaches
+/// `threshold` from below; `None` if it never does or already starts above.
+pub fn first_crossing(x: &[f64], y: &[f64], threshold: f64) -> Option<f64> {
+    if y.first().is_none_or(|&y0| y0 >= threshold) {
+        return None;
+    }
+    (1..x.len()).find(|&i| y[i] >= threshold).map(|i| {
+        let (x0, x1, y0, y1) = (x[i - 1], x[i], y[i - 1], y[i]);
+        x0 + (threshold - y0) / (y1 - y0) * (x1 - x0)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+
+    /// y = 2a − b + noise with a, b independent: partial correlations of y with a and b
+    /// have the signs and sizes of their standardised coefficients; an unrelated c is ~0.
+    #[test]
+    fn partial_correlation_recovers_the_generating_model() {
+        let mut rng = rand_chacha::ChaCha20Rng::seed_from_u64(11);
+        let n = 4000;
+        let mut draw = || -> Vec<f64> { (0..n).map(|_| StandardNormal.sample(&mut rng)).collect() };
+        let (a, b, c, e) = (draw(), draw(), draw(), draw());
+        let y: Vec<f64> = (0..n).map(|i| 2.0 * a[i] - b[i] + 0.5 * e[i]).collect();
+        let factors = vec![("a".to_string(), a), ("b".to_string(), b), ("c".to_string(), c)];
+        let pc = partial_correlations(("y", &y), &factors);
+        // Controlling for the others, r(y, a) = 2/√(4 + 0.25), r(y, b) = −1/√(1 + 0.25).
+        assert!((pc[0].r - 2.0 / 4.25f64.sqrt()).abs() < 0.01, "{:?}", pc[0]);
+        assert!((pc[1].r + 1.0 / 1.25f64.sqrt()).abs() < 0.01, "{:?}", pc[1]);
+        assert!(pc[2].r.abs() < 0.05 && pc[2].p_value > 0.01, "{:?}", pc[2]);
+        assert!(pc[0].p_value < 1e-12);
+    }
+
+    #[test]
+    fn linear_fit_and_crossing() {
+        let fit = linear_fit(&[0.0, 1.0, 2.0], &[1.0, 3.0, 5.0]).unwrap();
+        assert!((fit.slope - 2.0).abs() < 1e-12 && (fit.intercept - 1.0).abs() < 1e-12 && (fit.r2 - 1.0).abs() < 1e-12);
+        assert_eq!(first_crossing(&[40.0, 80.0], &[0.2, 0.4], 0.3), Some(60.0));
+        assert_eq!(first_crossing(&[40.0, 80.0], &[0.5, 0.6], 0.3), None);
+    }
+}

@@ -1,0 +1,253 @@
+//! `params`, `modal` and `road`: look at the model and the roads before sweeping.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use clap::Args;
+use serde::Serialize;
+
+use super::{print, print_json, ParamsFlag};
+use crate::error::{Error, Result};
+use crate::model::modal::{analyze as modal_analysis, max_circular_frequency};
+use crate::model::{LinearModel, Params, WHEELS};
+use crate::output::table::{write_table, Table, Values};
+use crate::road::iri::iri_m_per_km;
+use crate::road::surface::{generate, RoadGrid, RoadOutput, SurfaceLayout};
+use crate::road::{fit_gd_n0, Contact, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
+
+#[derive(Args, Debug)]
+#[command(after_help = "Examples:\n  ridesweep params --dump > my-car.toml   # edit, keep only what you change\n  \
+                         ridesweep params --params my-car.toml    # check it")]
+pub struct ParamsArgs {
+    /// Print the full parameter set as TOML (defaults merged with --params).
+    #[arg(long)]
+    pub dump: bool,
+    #[command(flatten)]
+    pub params: ParamsFlag,
+}
+
+/// Entry point of `ridesweep params`.
+pub fn params(args: ParamsArgs) -> Result<i32> {
+    let (params, table) = Params::load_table(args.params.params.as_deref())?;
+    if args.dump {
+        let text = toml::to_string(&table).map_err(|e| Error::failed(format!("TOML: {e}")))?;
+        print(&text)?;
+        return Ok(0);
+    }
+    let model = LinearModel::full(&params);
+    let w_max = max_circular_frequency(&model);
+    let mut s = String::new();
+    let origin = args.params.params.as_ref().map_or("built-in defaults".to_string(), |p| p.display().to_string());
+    writeln!(s, "parameters: {origin} (valid)").ok();
+    writeln!(s, "  wheelbase a + b            {:.3} m", params.vehicle.wheelbase()).ok();
+    writeln!(s, "  driver mass on the seat    {:.1} kg", params.human.total_mass()).ok();
+    writeln!(s, "  highest natural frequency  {:.2} Hz", w_max / (2.0 * std::f64::consts::PI)).ok();
+    writeln!(s, "  largest stable dt_s        {:.6} s (central differences: ω_max·Δt < 2)", 2.0 / w_max).ok();
+    writeln!(s, "Print the full set with --dump.").ok();
+    print(&s)?;
+    Ok(0)
+}
+
+#[derive(Args, Debug)]
+pub struct ModalArgs {
+    /// Print JSON: {"undamped_hz": [...], "modes": [{"undamped_hz", "damped_hz", "damping_ratio", "dominant_dof"}]}.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub params: ParamsFlag,
+}
+
+/// Entry point of `ridesweep modal`.
+pub fn modal(args: ModalArgs) -> Result<i32> {
+    let params = Params::load(args.params.params.as_deref())?;
+    let modal = modal_analysis(&LinearModel::full(&params));
+    if args.json {
+        print_json(&modal)?;
+        return Ok(0);
+    }
+    let mut s = String::from("mode  undamped_hz  damped_hz  damping_ratio  dominant_dof\n");
+    for (i, m) in modal.modes.iter().enumerate() {
+        writeln!(
+            s,
+            "{:>4}  {:>11.3}  {:>9.3}  {:>13.3}  {}{}",
+            i + 1,
+            m.undamped_hz,
+            m.damped_hz,
+            m.damping_ratio,
+            m.dominant_dof,
+            if m.damping_ratio >= 1.0 { " (overdamped)" } else { "" }
+        )
+        .ok();
+    }
+    print(&s)?;
+    Ok(0)
+}
+
+#[derive(Args, Debug)]
+#[command(after_help = "Example:\n  ridesweep road --class C --length-m 2000 --seed 1 --out road.parquet --json")]
+pub struct RoadArgs {
+    /// ISO 8608 roughness class, A to H (G_d(n0) = 16·4^k ·10⁻⁶ m³).
+    #[arg(long)]
+    pub class: String,
+    /// Road length (m).
+    #[arg(long = "length-m")]
+    pub length_m: f64,
+    /// Realisation seed: the same seed gives the same road.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output Parquet file: x_m, one column per generated line, wheel_fr_m … wheel_rl_m.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Sample spacing (m).
+    #[arg(long = "dx-m", default_value_t = 0.01)]
+    pub dx_m: f64,
+    /// Lowest spatial frequency (cycles/m).
+    #[arg(long = "band-lo-cpm", default_value_t = SpatialBand::default().lo_cpm)]
+    pub band_lo_cpm: f64,
+    /// Highest spatial frequency (cycles/m).
+    #[arg(long = "band-hi-cpm", default_value_t = SpatialBand::default().hi_cpm)]
+    pub band_hi_cpm: f64,
+    /// Lines across each tyre footprint (odd).
+    #[arg(long = "lines-per-footprint", default_value_t = 5)]
+    pub lines_per_footprint: usize,
+    /// Wheel inputs from the footprint average (default) or the centre line.
+    #[arg(long, value_enum, default_value = "footprint")]
+    pub contact: ContactArg,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub params: ParamsFlag,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum ContactArg {
+    Footprint,
+    Point,
+}
+
+impl From<ContactArg> for Contact {
+    fn from(c: ContactArg) -> Contact {
+        match c {
+            ContactArg::Footprint => Contact::Footprint,
+            ContactArg::Point => Contact::Point,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct LineSummary {
+    column: String,
+    y_m: f64,
+}
+
+#[derive(Serialize)]
+struct WheelSummary {
+    wheel: String,
+    column: String,
+    track_y_m: f64,
+    /// Fitted G_d(n0) of the track's centre line (10⁻⁶ m³).
+    gd_n0_1e6_m3: f64,
+    /// IRI of the track's centre line (m/km).
+    iri_m_km: f64,
+}
+
+#[derive(Serialize)]
+struct RoadSummary {
+    class: String,
+    class_gd_n0_1e6_m3: f64,
+    seed: u64,
+    length_m: f64,
+    dx_m: f64,
+    band_cpm: [f64; 2],
+    contact: String,
+    out: String,
+    lines: Vec<LineSummary>,
+    wheels: Vec<WheelSummary>,
+}
+
+/// Entry point of `ridesweep road`.
+pub fn road(args: RoadArgs) -> Result<i32> {
+    let class: RoughnessClass = args.class.parse().map_err(|e: Error| e.context("--class"))?;
+    if !(args.length_m.is_finite() && args.length_m > 0.0) {
+        return Err(Error::input(format!("--length-m {}: expected a positive length", args.length_m)));
+    }
+    let band = SpatialBand { lo_cpm: args.band_lo_cpm, hi_cpm: args.band_hi_cpm };
+    band.validate("--band-lo-cpm/--band-hi-cpm")?;
+    if !(args.dx_m.is_finite() && args.dx_m > 0.0 && args.dx_m <= 0.5 / band.hi_cpm) {
+        return Err(Error::input(format!("--dx-m {}: expected 0 < dx <= 1/(2·band-hi) = {} m", args.dx_m, 0.5 / band.hi_cpm)));
+    }
+    if args.length_m / args.dx_m > 2e8 {
+        return Err(Error::input(format!("--length-m {}: more than 2·10⁸ samples at dx {}", args.length_m, args.dx_m)));
+    }
+    if args.lines_per_footprint % 2 == 0 {
+        return Err(Error::input("--lines-per-footprint: expected an odd number"));
+    }
+    let params = Params::load(args.params.params.as_deref())?;
+    let layout = SurfaceLayout::new(&params, args.lines_per_footprint);
+    let grid = RoadGrid::covering(args.length_m, args.dx_m, band);
+    let contact: Contact = args.contact.into();
+    let mut outputs: Vec<RoadOutput> = (0..layout.lines_y_m.len()).map(RoadOutput::Line).collect();
+    outputs.extend((0..layout.tracks.len()).map(|track| RoadOutput::Track { track, contact }));
+    let generated = generate(&layout, &grid, args.seed, &outputs);
+    let scale = (class.gd_n0_m3() / REFERENCE_GD_N0_M3).sqrt();
+    let n = ((args.length_m / args.dx_m).floor() as usize + 1).min(grid.n_samples);
+    let column = |v: &Vec<f64>| Values::Float(v[..n].iter().map(|x| Some(x * scale)).collect());
+    let mut table = Table::default();
+    table.push("x_m", Values::Float((0..n).map(|i| Some(i as f64 * args.dx_m)).collect()));
+    let mut lines = Vec::new();
+    for (i, y) in layout.lines_y_m.iter().enumerate() {
+        let name = format!("line_{i:02}_m");
+        table.push(name.clone(), column(&generated[i]));
+        lines.push(LineSummary { column: name, y_m: *y });
+    }
+    let mut wheels = Vec::new();
+    for (w, wheel) in WHEELS.iter().enumerate() {
+        let track = layout.wheel_track[w];
+        let name = format!("wheel_{wheel}_m");
+        table.push(name.clone(), column(&generated[layout.lines_y_m.len() + track]));
+        let centre: Vec<f64> = generated[layout.tracks[track].centre_line][..n].iter().map(|x| x * scale).collect();
+        wheels.push(WheelSummary {
+            wheel: wheel.to_string(),
+            column: name,
+            track_y_m: layout.tracks[track].y_m,
+            gd_n0_1e6_m3: fit_gd_n0(&centre, args.dx_m, band) * 1e6,
+            iri_m_km: iri_m_per_km(&centre, args.dx_m),
+        });
+    }
+    let meta = vec![
+        ("ridesweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ("ridesweep.road.class".into(), class.to_string()),
+        ("ridesweep.road.seed".into(), args.seed.to_string()),
+        ("ridesweep.road.lines_y_m".into(), serde_json::to_string(&layout.lines_y_m).unwrap_or_default()),
+        ("ridesweep.road.band_cpm".into(), format!("[{}, {}]", band.lo_cpm, band.hi_cpm)),
+        ("ridesweep.road.contact".into(), contact.name().into()),
+    ];
+    write_table(&args.out, &table, &meta)?;
+    let summary = RoadSummary {
+        class: class.to_string(),
+        class_gd_n0_1e6_m3: class.gd_n0_m3() * 1e6,
+        seed: args.seed,
+        length_m: args.length_m,
+        dx_m: args.dx_m,
+        band_cpm: [band.lo_cpm, band.hi_cpm],
+        contact: contact.name().into(),
+        out: args.out.display().to_string(),
+        lines,
+        wheels,
+    };
+    if args.json {
+        print_json(&summary)?;
+    } else {
+        let mut s = format!(
+            "road class {} (G_d(n0) = {} ·10⁻⁶ m³), seed {}, {} m at dx {} m → {}\n",
+            summary.class, summary.class_gd_n0_1e6_m3, summary.seed, summary.length_m, summary.dx_m, summary.out
+        );
+        s.push_str("wheel  track_y_m  fitted G_d(n0) 1e-6 m3  IRI m/km\n");
+        for w in &summary.wheels {
+            writeln!(s, "{:<5}  {:>9.3}  {:>22.1}  {:>8.3}", w.wheel, w.track_y_m, w.gd_n0_1e6_m3, w.iri_m_km).ok();
+        }
+        print(&s)?;
+    }
+    Ok(0)
+}

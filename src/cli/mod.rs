@@ -1,0 +1,111 @@
+//! Command-line interface: one clap subcommand per job, each with its entry point in a
+//! module of its own. Exit codes: 0 success, 1 a check failed, 2 bad input or a failed run,
+//! 130 interrupted.
+
+mod analyze;
+mod evaluate;
+mod inspect;
+pub mod run;
+mod validate;
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+pub use run::SlurmArgs;
+
+use crate::error::{Error, ErrorKind, Result};
+
+/// ridesweep: how road roughness, speed and riding time shake a seated driver.
+///
+/// An 18-DOF driver–vehicle model (7-DOF full car, 11-DOF seated driver) on ISO 8608 random
+/// roads with a 3D tyre-footprint contact, solved by central differences on the CPU or on a
+/// GPU; evaluated by ISO 2631-1 (comfort OVTV, motion sickness MSDV/MSI) and by organ
+/// resonance bands; results as a Parquet dataset.
+///
+/// Start with `ridesweep run scenarios/quick.toml --out out/quick` and
+/// `ridesweep analyze out/quick`.
+#[derive(Parser, Debug)]
+#[command(name = "ridesweep", version, about, long_about, max_term_width = 100)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Show or check the physical parameters (defaults merged with --params FILE).
+    Params(inspect::ParamsArgs),
+    /// Natural frequencies, damping ratios and dominant DOFs of the 18-DOF model.
+    Modal(inspect::ModalArgs),
+    /// Generate an ISO 8608 road and write its lines and wheel inputs as Parquet.
+    Road(inspect::RoadArgs),
+    /// Run a sweep of scenarios and write the Parquet dataset.
+    Run(run::RunArgs),
+    /// Analyse a finished dataset: partial correlations, critical speeds, MSI vs time.
+    Analyze(analyze::AnalyzeArgs),
+    /// Evaluate measured accelerations (CSV or Parquet) by ISO 2631-1.
+    Evaluate(evaluate::EvaluateArgs),
+    /// Run scenarios on two paths (CPU vs GPU, or time vs spectral) and compare the metrics.
+    Validate(validate::ValidateArgs),
+    /// Write (and optionally submit) a Slurm job array that runs a sweep in shards.
+    Slurm(run::SlurmArgs),
+    /// Measure the solver's speed: scenario-steps per second on the CPU and GPU paths.
+    Bench(run::BenchArgs),
+}
+
+/// Common option: a parameter file merged over the defaults.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ParamsFlag {
+    /// Parameter file (TOML) overriding any subset of the defaults (`ridesweep params --dump`).
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+}
+
+/// Parse, run, map errors to exit codes.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    match try_main(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            let prefix = match e.kind {
+                ErrorKind::Check => "ridesweep: check failed",
+                ErrorKind::Interrupted => "ridesweep",
+                _ => "ridesweep: error",
+            };
+            eprintln!("{prefix}: {e}");
+            e.exit_code()
+        }
+    }
+}
+
+fn try_main(cli: Cli) -> Result<i32> {
+    match cli.command {
+        Command::Params(a) => inspect::params(a),
+        Command::Modal(a) => inspect::modal(a),
+        Command::Road(a) => inspect::road(a),
+        Command::Run(a) => run::run(a),
+        Command::Analyze(a) => analyze::analyze(a),
+        Command::Evaluate(a) => evaluate::evaluate(a),
+        Command::Validate(a) => validate::validate(a),
+        Command::Slurm(a) => run::slurm(a),
+        Command::Bench(a) => run::bench(a),
+    }
+}
+
+/// Print to stdout; a closed pipe (`ridesweep … | head`) is a normal end.
+pub fn print(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(Error::failed(format!("stdout: {e}"))),
+    }
+}
+
+/// Print a value as pretty JSON.
+pub fn print_json(value: &impl serde::Serialize) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| Error::failed(format!("JSON: {e}")))?;
+    print(&(text + "\n"))
+}

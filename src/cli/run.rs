@@ -1,0 +1,203 @@
+//! `run`, `slurm` and `bench`: the sweep itself, its scale-out, and its speed.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use super::{print, ParamsFlag};
+use crate::error::{Error, Result};
+use crate::scenario::{Scenarios, Shard};
+use crate::sweep::progress::install_signal_handler;
+use crate::sweep::run::{run as run_shard, CpuEvaluator, Evaluator, RunOptions};
+use crate::sweep::Sweep;
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendArg {
+    /// The f64 CPU reference path on all cores (rayon).
+    Cpu,
+    /// The WGSL compute shader (f32) on a GPU adapter; a software adapter (lavapipe) is
+    /// accepted and reported; no adapter is an error.
+    Gpu,
+    /// A hardware GPU when there is one, the CPU path otherwise.
+    Auto,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MethodArg {
+    /// Central-difference time integration over generated roads.
+    Time,
+    /// Expected values from the frequency response of the linear model (stationary ride).
+    Spectral,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct SweepArgs {
+    /// Scenario file (TOML): see scenarios/quick.toml.
+    pub scenario: PathBuf,
+    #[command(flatten)]
+    pub params: ParamsFlag,
+    /// Organ table (TOML) replacing data/organs.toml.
+    #[arg(long, value_name = "FILE")]
+    pub organs: Option<PathBuf>,
+    /// Worker threads of the CPU path (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+impl SweepArgs {
+    pub fn load(&self) -> Result<Sweep> {
+        if let Some(n) = self.threads {
+            if n == 0 {
+                return Err(Error::input("--threads 0: expected at least one thread"));
+            }
+            // A second build in one process (tests) keeps the first pool.
+            let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
+        }
+        let file = Scenarios::load(&self.scenario)?;
+        Sweep::new(file, self.params.params.as_deref(), self.organs.as_deref())
+    }
+}
+
+#[derive(Args, Debug)]
+#[command(after_help = "Examples:\n  ridesweep run scenarios/quick.toml --out out/quick\n  \
+    ridesweep run scenarios/paper.toml --out out/paper --shard 3/16 --backend gpu\n  \
+    ridesweep run scenarios/paper.toml --out out/paper --shard 3/16 --resume   # after a kill\n\n\
+    The dataset: OUT/scenarios, OUT/organs, OUT/dose (Parquet parts), OUT/manifest.json.\n\
+    Ctrl-C finishes the current part and stops (a second Ctrl-C abandons it); --resume goes on.")]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+    /// Output dataset directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Which path integrates the rides.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendArg,
+    /// Time integration or the spectral (frequency-domain) expectation.
+    #[arg(long, value_enum, default_value = "time")]
+    pub method: MethodArg,
+    /// Run only shard I of N (scenarios with id ≡ I mod N); N is always explicit.
+    #[arg(long, default_value = "0/1")]
+    pub shard: String,
+    /// Keep the parts an interrupted run of this shard finished and compute only the rest.
+    #[arg(long)]
+    pub resume: bool,
+    /// Scenarios per resumable part (default: 64 on the CPU, 4096 on a GPU).
+    #[arg(long)]
+    pub part_size: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Entry point of `ridesweep run`.
+pub fn run(args: RunArgs) -> Result<i32> {
+    let shard: Shard = args.shard.parse()?;
+    let sweep = args.sweep.load()?;
+    let mut evaluator = evaluator(args.backend, args.method)?;
+    install_signal_handler();
+    let part_size = args.part_size.unwrap_or(if evaluator.backend() == "gpu" { 4096 } else { 64 });
+    if part_size == 0 {
+        return Err(Error::input("--part-size 0: expected at least one scenario per part"));
+    }
+    let opts = RunOptions { out: args.out.clone(), shard, resume: args.resume, part_size, quiet: args.quiet };
+    let summary = run_shard(&sweep, evaluator.as_mut(), &opts)?;
+    let r = &summary.record;
+    let how = match &r.adapter {
+        Some(a) => format!("{} ({a})", r.backend),
+        None => format!("{} ({} threads)", r.backend, r.threads),
+    };
+    let text = if summary.already_complete {
+        format!("shard {shard} was already complete in {} (nothing to do)\n", args.out.display())
+    } else {
+        format!(
+            "shard {shard}: {} scenarios in {:.1} s on {how}{} → {}\n",
+            r.scenarios,
+            r.wall_s,
+            if r.resumed_parts > 0 { format!(", {} parts resumed", r.resumed_parts) } else { String::new() },
+            args.out.display()
+        )
+    };
+    eprint!("{text}");
+    Ok(0)
+}
+
+/// The evaluator for a backend and method choice.
+pub fn evaluator(backend: BackendArg, method: MethodArg) -> Result<Box<dyn Evaluator>> {
+    match (method, backend) {
+        (MethodArg::Spectral, _) => Ok(Box::new(crate::analysis::spectral::SpectralEvaluator)),
+        (MethodArg::Time, BackendArg::Cpu) => Ok(Box::new(CpuEvaluator)),
+        (MethodArg::Time, BackendArg::Gpu) => Ok(Box::new(crate::solve::gpu::GpuEvaluator::new(true)?)),
+        (MethodArg::Time, BackendArg::Auto) => match crate::solve::gpu::GpuEvaluator::new(false) {
+            Ok(gpu) => Ok(Box::new(gpu)),
+            Err(_) => Ok(Box::new(CpuEvaluator)),
+        },
+    }
+}
+
+#[derive(Args, Debug)]
+#[command(after_help = "Example:\n  ridesweep slurm scenarios/paper.toml --out /scratch/paper --shards 32 \
+    --sbatch-arg=--time=02:00:00 --submit\n\n\
+    Writes OUT/slurm/sweep.sbatch (a job array of N tasks, each `ridesweep run --shard $SLURM_ARRAY_TASK_ID/N`)\n\
+    and OUT/slurm/analyze.sbatch. With --submit: submits the array, waits, then runs analyze.\n\
+    Re-run one failed task with: sbatch --array=K OUT/slurm/sweep.sbatch")]
+pub struct SlurmArgs {
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+    /// Output dataset directory (shared by all tasks).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Number of shards (array tasks).
+    #[arg(long)]
+    pub shards: u32,
+    /// Backend of every task.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendArg,
+    /// Method of every task.
+    #[arg(long, value_enum, default_value = "time")]
+    pub method: MethodArg,
+    /// Extra `#SBATCH` option, repeatable (e.g. --sbatch-arg=--partition=gpu).
+    #[arg(long = "sbatch-arg", value_name = "ARG", allow_hyphen_values = true)]
+    pub sbatch_args: Vec<String>,
+    /// Submit with sbatch, wait for the array, then run analyze.
+    #[arg(long)]
+    pub submit: bool,
+}
+
+/// Entry point of `ridesweep slurm`.
+pub fn slurm(args: SlurmArgs) -> Result<i32> {
+    crate::sweep::slurm::slurm(args)
+}
+
+#[derive(Args, Debug)]
+#[command(after_help = "Example:\n  ridesweep bench --scenarios 1,64,1024,8192 --sim-s 2\n\n\
+    Reports scenario-steps per second of the CPU path (one thread and all threads) and of the GPU path,\n\
+    with the GPU time split into kernel, transfers and host post-processing.")]
+pub struct BenchArgs {
+    /// Batch sizes to measure (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "1,64,1024,8192")]
+    pub scenarios: Vec<usize>,
+    /// Simulated seconds per scenario (after a 1 s settle).
+    #[arg(long = "sim-s", default_value_t = 2.0)]
+    pub sim_s: f64,
+    /// Skip the GPU path.
+    #[arg(long)]
+    pub cpu_only: bool,
+    /// Largest batch the CPU path is timed on (it is linear beyond a few per core).
+    #[arg(long, default_value_t = 1024)]
+    pub cpu_max: usize,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Entry point of `ridesweep bench`.
+pub fn bench(args: BenchArgs) -> Result<i32> {
+    let report = crate::sweep::bench::bench(&args.scenarios, args.sim_s, args.cpu_only, args.cpu_max)?;
+    if args.json {
+        super::print_json(&report)?;
+    } else {
+        print(&report.table())?;
+    }
+    Ok(0)
+}

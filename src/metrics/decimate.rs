@@ -1,0 +1,79 @@
+//! Decimation before the slow channels: the motion-sickness weighting Wf (0.08–0.63 Hz) and
+//! the organ PSDs (up to 30 Hz) run at about 200 Hz instead of the solver rate.
+//!
+//! Why: at 1 kHz the Wf poles sit within 5·10⁻⁴ of z = 1, where f32 coefficients lose the
+//! response; at 200 Hz they sit 2.5·10⁻³ away. 200 Hz rather than 10–20 Hz keeps the bilinear
+//! frequency warping of Wf below 0.01 dB up to 2 Hz and leaves the organ bands (≤ 30 Hz)
+//! below the anti-alias corner.
+
+use super::filter::{butterworth_low_pass_4, digital_response, Biquad, C64};
+
+/// Target rate of the decimated channels (Hz).
+pub const DECIMATED_RATE_HZ: f64 = 200.0;
+/// Anti-alias corner as a fraction of the decimated rate: 60 Hz at 200 Hz keeps 30 Hz within
+/// 0.02 dB and puts everything that folds onto 0–30 Hz (≥ 170 Hz) 42 dB down.
+pub const ANTI_ALIAS_FRACTION: f64 = 0.3;
+
+/// Integer decimation with a 4th-order Butterworth anti-alias filter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decimation {
+    /// Keep every `factor`-th sample.
+    pub factor: u32,
+    pub input_rate_hz: f64,
+    pub output_rate_hz: f64,
+    /// Anti-alias sections run at the input rate (identity when factor = 1).
+    pub anti_alias: [Biquad<f64>; 2],
+}
+
+impl Decimation {
+    pub fn for_rate(input_rate_hz: f64) -> Self {
+        let factor = (input_rate_hz / DECIMATED_RATE_HZ).round().max(1.0) as u32;
+        let output_rate_hz = input_rate_hz / factor as f64;
+        let anti_alias = if factor == 1 {
+            [Biquad::identity(), Biquad::identity()]
+        } else {
+            butterworth_low_pass_4(ANTI_ALIAS_FRACTION * output_rate_hz).map(|s| s.digital(input_rate_hz))
+        };
+        Decimation { factor, input_rate_hz, output_rate_hz, anti_alias }
+    }
+
+    /// Response of the anti-alias filter at `freq_hz`.
+    pub fn anti_alias_response(&self, freq_hz: f64) -> C64 {
+        digital_response(&self.anti_alias, freq_hz, self.input_rate_hz)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::weighting::Weighting;
+    use super::*;
+
+    /// Wf as `run` and `evaluate` apply it to a 1 kHz signal: anti-alias at 1 kHz, then the
+    /// bilinear Wf at the decimated rate; within 0.1 dB of analog Wf from 0.05 to 2 Hz.
+    #[test]
+    fn wf_on_the_decimated_signal_is_within_0_1_db_from_0_05_to_2_hz() {
+        let fs = 1000.0;
+        let dec = Decimation::for_rate(fs);
+        assert_eq!(dec.factor, 5);
+        let wf = Weighting::Wf.digital_sections(dec.output_rate_hz);
+        let mut worst: f64 = 0.0;
+        let mut f: f64 = 0.05;
+        while f <= 2.0 {
+            let digital = dec.anti_alias_response(f) * digital_response(&wf, f, dec.output_rate_hz);
+            let err = 20.0 * (digital.norm() / Weighting::Wf.response(f).norm()).log10();
+            worst = worst.max(err.abs());
+            f *= 1.01;
+        }
+        eprintln!("Wf: largest digital-vs-analog deviation 0.05–2 Hz (1 kHz input): {worst:.5} dB");
+        assert!(worst < 0.1, "{worst} dB");
+    }
+
+    #[test]
+    fn organ_bands_pass_the_anti_alias_filter() {
+        let dec = Decimation::for_rate(1000.0);
+        let at_30 = dec.anti_alias_response(30.0).norm();
+        assert!((20.0 * at_30.log10()).abs() < 0.05, "{at_30}");
+        let folded = dec.anti_alias_response(170.0).norm();
+        assert!(20.0 * folded.log10() < -35.0, "{folded}");
+    }
+}

@@ -1,0 +1,191 @@
+//! ISO 2631-1 evaluation of measured signals (`ridesweep evaluate`): the same weightings,
+//! dose values, OVTV, MSDV and MSI as the sweeps, applied to a user's columns.
+
+use serde::{Deserialize, Serialize};
+
+use super::comfort::{ovtv, ComfortLevel, IsoAxis};
+use super::decimate::Decimation;
+use super::dose::{dose_of, DoseValues};
+use super::filter::SosFilter;
+use super::sickness::{msdv_from_sum_sq, msi_pct, total_msdv};
+use super::signals::Signals;
+use super::weighting::Weighting;
+use crate::error::{Error, Result};
+
+/// Per-column results; keys that do not apply are null.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ColumnReport {
+    /// Unweighted RMS (m/s², rad/s² for rotational axes).
+    pub rms: f64,
+    pub weighting: Option<String>,
+    pub axis: Option<String>,
+    pub weighted_rms: Option<f64>,
+    pub vdv: Option<f64>,
+    pub mtvv: Option<f64>,
+    pub crest_factor: Option<f64>,
+    /// MSDV (m/s^1.5) through Wf.
+    pub msdv: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct EvaluateReport {
+    pub fs_hz: f64,
+    pub samples: usize,
+    pub duration_s: f64,
+    pub columns: serde_json::Map<String, serde_json::Value>,
+    pub ovtv: Option<f64>,
+    pub comfort_level: Option<String>,
+    pub msdv: Option<f64>,
+    pub msi_pct: Option<f64>,
+}
+
+/// Time a weighting needs to settle from rest (s): 1/f1 of its band-limiting high-pass.
+pub fn settling_time_s(w: Weighting) -> f64 {
+    1.0 / w.params().f1
+}
+
+/// Wf through the decimated path the sweeps use: anti-alias, keep every R-th sample, Wf at
+/// the decimated rate. Returns the weighted samples and their spacing (s).
+pub fn sickness_weighted(signal: &[f64], fs_hz: f64) -> (Vec<f64>, f64) {
+    let dec = Decimation::for_rate(fs_hz);
+    let mut anti_alias = SosFilter::new(dec.anti_alias.to_vec());
+    let mut wf = SosFilter::new(Weighting::Wf.digital_sections(dec.output_rate_hz));
+    let mut out = Vec::with_capacity(signal.len() / dec.factor as usize + 1);
+    for (i, &x) in signal.iter().enumerate() {
+        let y = anti_alias.step(x);
+        if (i + 1) % dec.factor as usize == 0 {
+            out.push(wf.step(y));
+        }
+    }
+    (out, 1.0 / dec.output_rate_hz)
+}
+
+fn weighted(signal: &[f64], fs_hz: f64, w: Weighting) -> (DoseValues, Option<f64>) {
+    if w == Weighting::Wf {
+        let (y, dt) = sickness_weighted(signal, fs_hz);
+        let sum_sq: f64 = y.iter().map(|v| v * v).sum();
+        (dose_of(&y, dt), Some(msdv_from_sum_sq(sum_sq, dt)))
+    } else {
+        let mut f = SosFilter::new(w.digital_sections(fs_hz));
+        let y: Vec<f64> = signal.iter().map(|&x| f.step(x)).collect();
+        (dose_of(&y, 1.0 / fs_hz), None)
+    }
+}
+
+fn check_weighting(w: Weighting, fs_hz: f64, duration_s: f64, column: &str) -> Result<()> {
+    let f2 = w.params().f2;
+    if w != Weighting::Wf && fs_hz <= 2.2 * f2 {
+        return Err(Error::input(format!(
+            "column `{column}`: {w} needs a sampling rate above {:.0} Hz (its band limit is {f2} Hz); got {fs_hz} Hz",
+            2.2 * f2
+        )));
+    }
+    let settle = settling_time_s(w);
+    if duration_s < settle {
+        return Err(Error::input(format!(
+            "column `{column}`: {duration_s:.2} s of signal is shorter than the {w} settling time ({settle} s = 1/f1)"
+        )));
+    }
+    Ok(())
+}
+
+/// Evaluate `signals` at `fs_hz`: every column by `weighting` if given, mapped columns by
+/// their axis's ISO weighting, with OVTV, comfort level, MSDV and MSI over the mapped axes.
+pub fn evaluate(signals: &Signals, fs_hz: f64, weighting: Option<Weighting>, axes: &[(IsoAxis, String)]) -> Result<EvaluateReport> {
+    let samples = signals.samples();
+    let duration_s = samples as f64 / fs_hz;
+    for (i, (axis, column)) in axes.iter().enumerate() {
+        if !signals.columns.iter().any(|(n, _)| n == column) {
+            let names: Vec<&str> = signals.columns.iter().map(|(n, _)| n.as_str()).collect();
+            return Err(Error::input(format!(
+                "--axis {axis}={column}: {} has no numeric column `{column}` (columns: {})",
+                signals.origin,
+                names.join(", ")
+            )));
+        }
+        if axes[..i].iter().any(|(a, _)| a == axis) {
+            return Err(Error::input(format!("--axis {axis}: mapped twice")));
+        }
+    }
+    let mut columns = serde_json::Map::new();
+    let mut comfort = Vec::new();
+    let mut sickness = Vec::new();
+    for (name, values) in &signals.columns {
+        let rms = (values.iter().map(|v| v * v).sum::<f64>() / samples.max(1) as f64).sqrt();
+        let mapped: Vec<IsoAxis> = axes.iter().filter(|(_, c)| c == name).map(|(a, _)| *a).collect();
+        let mut report = ColumnReport { rms, weighting: None, axis: None, weighted_rms: None, vdv: None, mtvv: None, crest_factor: None, msdv: None };
+        let w = mapped.first().map(|a| a.weighting()).or(weighting);
+        if let Some(w) = w {
+            check_weighting(w, fs_hz, duration_s, name)?;
+            let (dose, msdv) = weighted(values, fs_hz, w);
+            report.weighting = Some(w.to_string());
+            report.weighted_rms = Some(dose.rms);
+            report.vdv = Some(dose.vdv);
+            report.mtvv = Some(dose.mtvv);
+            report.crest_factor = Some(dose.crest_factor).filter(|c| c.is_finite());
+            report.msdv = msdv;
+            for axis in &mapped {
+                comfort.push((*axis, weighted(values, fs_hz, axis.weighting()).0.rms));
+            }
+        }
+        if let Some(axis) = mapped.iter().find(|a| a.in_motion_sickness()) {
+            check_weighting(Weighting::Wf, fs_hz, duration_s, name)?;
+            let (_, msdv) = weighted(values, fs_hz, Weighting::Wf);
+            report.msdv = msdv;
+            sickness.push((*axis, msdv.unwrap_or(f64::NAN)));
+        }
+        report.axis = (!mapped.is_empty()).then(|| mapped.iter().map(|a| a.name()).collect::<Vec<_>>().join(","));
+        columns.insert(name.clone(), serde_json::to_value(&report).expect("a report serialises"));
+    }
+    let ovtv_value = (!comfort.is_empty()).then(|| ovtv(&comfort));
+    let msdv = (!sickness.is_empty()).then(|| total_msdv(&sickness.iter().map(|(_, m)| *m).collect::<Vec<_>>()));
+    Ok(EvaluateReport {
+        fs_hz,
+        samples,
+        duration_s,
+        columns,
+        ovtv: ovtv_value,
+        comfort_level: ovtv_value.map(|v| ComfortLevel::of(v).name().to_string()),
+        msdv,
+        msi_pct: msdv.map(msi_pct),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sine(amp: f64, f: f64, fs: f64, seconds: f64) -> Vec<f64> {
+        (0..(fs * seconds) as usize).map(|i| amp * (2.0 * std::f64::consts::PI * f * i as f64 / fs).sin()).collect()
+    }
+
+    #[test]
+    fn seat_z_sine_gives_the_weighted_rms_and_ovtv_of_its_weighting() {
+        let fs = 1000.0;
+        let signals = Signals {
+            origin: "test".into(),
+            columns: vec![("a".into(), sine(1.0, 5.0, fs, 60.0)), ("b".into(), sine(0.5, 0.2, fs, 60.0))],
+            time_s: None,
+        };
+        let axes = vec![(IsoAxis::SeatZ, "a".to_string()), (IsoAxis::BackZ, "b".to_string())];
+        let r = evaluate(&signals, fs, None, &axes).unwrap();
+        let a: ColumnReport = serde_json::from_value(r.columns["a"].clone()).unwrap();
+        // A 5 Hz sine through Wk: rms = |Wk(5)|/√2 (the start transient is a small share of 60 s).
+        let want = Weighting::Wk.response(5.0).norm() / 2f64.sqrt();
+        assert!((a.weighted_rms.unwrap() / want - 1.0).abs() < 0.01, "{a:?}");
+        let b_rms = Weighting::Wd.response(0.2).norm() * 0.5 / 2f64.sqrt();
+        let want_ovtv = (want.powi(2) + (0.4 * b_rms).powi(2)).sqrt();
+        assert!((r.ovtv.unwrap() / want_ovtv - 1.0).abs() < 0.02, "{:?} vs {want_ovtv}", r.ovtv);
+        assert!(r.msdv.unwrap() > 0.0 && r.msi_pct.unwrap() > 0.0);
+    }
+
+    #[test]
+    fn too_short_or_too_slow_signals_are_refused() {
+        let short = Signals { origin: "t".into(), columns: vec![("a".into(), sine(1.0, 5.0, 1000.0, 1.0))], time_s: None };
+        let err = evaluate(&short, 1000.0, Some(Weighting::Wk), &[]).unwrap_err();
+        assert!(err.message.contains("settling time"), "{}", err.message);
+        let slow = Signals { origin: "t".into(), columns: vec![("a".into(), sine(1.0, 5.0, 100.0, 60.0))], time_s: None };
+        let err = evaluate(&slow, 100.0, Some(Weighting::Wk), &[]).unwrap_err();
+        assert!(err.message.contains("sampling rate"), "{}", err.message);
+    }
+}

@@ -1,0 +1,156 @@
+//! Vibration risk to organs (paper Section 2.4): the PSD of each segment's vertical
+//! acceleration, and per organ the PSD peak inside its natural-frequency band and the band
+//! power. The organ table (name, band, segment) is data: `data/organs.toml` by default.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::psd::Welch;
+use crate::error::{Error, Result};
+use crate::model::params::{parse_toml, SEGMENTS};
+
+pub const DEFAULT_ORGANS_TOML: &str = include_str!("../../data/organs.toml");
+
+/// One organ of the paper's Table 2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Organ {
+    pub name: String,
+    /// Natural-frequency band [lo, hi] (Hz).
+    pub band_hz: [f64; 2],
+    /// The model segment whose vertical acceleration stands for the organ.
+    pub segment: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrganTable {
+    pub organ: Vec<Organ>,
+}
+
+impl Default for OrganTable {
+    fn default() -> Self {
+        Self::parse(DEFAULT_ORGANS_TOML, "built-in organ table").expect("the shipped data/organs.toml is valid")
+    }
+}
+
+impl OrganTable {
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
+        Self::parse(&text, &path.display().to_string())
+    }
+
+    pub fn parse(text: &str, origin: &str) -> Result<Self> {
+        let table: OrganTable = toml::Value::Table(parse_toml(text, origin)?)
+            .try_into()
+            .map_err(|e: toml::de::Error| Error::input(format!("{origin}: {}", e.message())))?;
+        if table.organ.is_empty() {
+            return Err(Error::input(format!("{origin}: `organ`: expected at least one [[organ]] entry")));
+        }
+        for (i, o) in table.organ.iter().enumerate() {
+            let key = format!("{origin}: organ[{i}] ({})", o.name);
+            if !SEGMENTS.contains(&o.segment.as_str()) {
+                return Err(Error::input(format!(
+                    "{key}: segment `{}` unknown (expected one of {})",
+                    o.segment,
+                    SEGMENTS.join(", ")
+                )));
+            }
+            let [lo, hi] = o.band_hz;
+            if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
+                return Err(Error::input(format!("{key}: band_hz = [{lo}, {hi}]: expected 0 < lo < hi")));
+            }
+        }
+        Ok(table)
+    }
+
+    /// Highest band edge (Hz): the PSD is kept up to here.
+    pub fn max_frequency_hz(&self) -> f64 {
+        self.organ.iter().map(|o| o.band_hz[1]).fold(0.0, f64::max)
+    }
+}
+
+/// One organ's exposure.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OrganExposure {
+    pub organ: String,
+    pub segment: String,
+    pub band_lo_hz: f64,
+    pub band_hi_hz: f64,
+    /// Frequency of the PSD peak inside the band (Hz).
+    pub peak_freq_hz: f64,
+    /// The PSD peak inside the band (m²/s⁴/Hz).
+    pub peak_psd_m2_s4_hz: f64,
+    /// ∫ PSD over the band (m²/s⁴).
+    pub band_power_m2_s4: f64,
+    /// RMS of the segment's vertical acceleration, all frequencies (m/s²).
+    pub rms_m_s2: f64,
+}
+
+/// Organ exposures from per-segment PSDs (indexed like [`SEGMENTS`], bins of `welch`) and
+/// per-segment RMS values.
+pub fn organ_exposures(table: &OrganTable, welch: &Welch, psd: &[Vec<f64>], rms_m_s2: &[f64]) -> Vec<OrganExposure> {
+    table
+        .organ
+        .iter()
+        .map(|o| {
+            let seg = SEGMENTS.iter().position(|s| *s == o.segment).expect("validated segment");
+            let [lo, hi] = o.band_hz;
+            let spectrum = &psd[seg];
+            let bins: Vec<usize> =
+                (0..spectrum.len()).filter(|&k| (lo..=hi).contains(&welch.frequency(k))).collect();
+            let peak = bins.iter().copied().max_by(|&a, &b| spectrum[a].total_cmp(&spectrum[b]));
+            let band_power = bins.iter().map(|&k| spectrum[k]).sum::<f64>() * welch.resolution_hz();
+            OrganExposure {
+                organ: o.name.clone(),
+                segment: o.segment.clone(),
+                band_lo_hz: lo,
+                band_hi_hz: hi,
+                peak_freq_hz: peak.map_or(f64::NAN, |k| welch.frequency(k)),
+                peak_psd_m2_s4_hz: peak.map_or(f64::NAN, |k| spectrum[k]),
+                band_power_m2_s4: band_power,
+                rms_m_s2: rms_m_s2[seg],
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn known_sines_land_in_their_organ_bands_with_their_power() {
+        let table = OrganTable::default();
+        let fs = 200.0;
+        let welch = Welch::new(Welch::nperseg_for(fs, 0.05), fs);
+        let t: Vec<f64> = (0..(fs as usize * 600)).map(|i| i as f64 / fs).collect();
+        // Pelvis: 7 Hz (pelvis band 5–9) and 14 Hz (urinary bladder 10–18);
+        // abdomen: 2.5 Hz (stomach 2–3).
+        let sine = |a: f64, f: f64, t: f64| a * (2.0 * std::f64::consts::PI * f * t).sin();
+        let mut psd = vec![vec![0.0; welch.n_bins()]; SEGMENTS.len()];
+        let pelvis = SEGMENTS.iter().position(|s| *s == "pelvis").unwrap();
+        let abdomen = SEGMENTS.iter().position(|s| *s == "abdomen").unwrap();
+        psd[pelvis] = welch.auto(&t.iter().map(|&t| sine(0.6, 7.0, t) + sine(0.3, 14.0, t)).collect::<Vec<_>>());
+        psd[abdomen] = welch.auto(&t.iter().map(|&t| sine(0.2, 2.5, t)).collect::<Vec<_>>());
+        let rms = vec![0.0; SEGMENTS.len()];
+        let out = organ_exposures(&table, &welch, &psd, &rms);
+        let find = |name: &str| out.iter().find(|o| o.organ == name).unwrap();
+        for (organ, f, amp) in [("pelvis", 7.0, 0.6), ("urinary_bladder", 14.0, 0.3), ("stomach", 2.5, 0.2)] {
+            let o = find(organ);
+            assert!((o.peak_freq_hz - f).abs() <= welch.resolution_hz(), "{organ}: peak at {}", o.peak_freq_hz);
+            let power = amp * amp / 2.0;
+            assert!((o.band_power_m2_s4 / power - 1.0).abs() < 0.01, "{organ}: {} vs {power}", o.band_power_m2_s4);
+        }
+        assert!(find("kidneys").band_power_m2_s4 < 1e-6);
+    }
+
+    #[test]
+    fn bad_organ_tables_are_refused() {
+        let bad_segment = "[[organ]]\nname = \"x\"\nband_hz = [1.0, 2.0]\nsegment = \"hand\"\n";
+        assert!(OrganTable::parse(bad_segment, "t").unwrap_err().message.contains("hand"));
+        let bad_band = "[[organ]]\nname = \"x\"\nband_hz = [3.0, 2.0]\nsegment = \"head\"\n";
+        assert!(OrganTable::parse(bad_band, "t").unwrap_err().message.contains("band_hz"));
+    }
+}

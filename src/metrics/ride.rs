@@ -1,0 +1,76 @@
+//! The metrics of one ride, whichever path computed them (time domain or spectral).
+
+use serde::Serialize;
+
+use super::comfort::{ovtv, ComfortLevel, IsoAxis};
+use super::dose::DoseValues;
+use super::organs::OrganExposure;
+use super::sickness::{msi_pct, total_msdv};
+
+/// MSDV and MSI after `t_s` seconds of riding.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DosePoint {
+    pub t_s: f64,
+    pub msdv_m_s15: f64,
+    pub msi_pct: f64,
+}
+
+impl DosePoint {
+    pub fn new(t_s: f64, msdv_m_s15: f64) -> Self {
+        DosePoint { t_s, msdv_m_s15, msi_pct: msi_pct(msdv_m_s15) }
+    }
+}
+
+/// Everything one ride is evaluated to.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RideMetrics {
+    /// Measured riding time (s).
+    pub measured_s: f64,
+    /// Dose values of each weighted axis (m/s²; VDV m/s^1.75); MTVV and crest factor are
+    /// NaN where a path cannot give them (spectral).
+    pub axis: Vec<(IsoAxis, DoseValues)>,
+    pub ovtv_m_s2: f64,
+    pub comfort_level: ComfortLevel,
+    /// MSDV of each Wf channel (m/s^1.5).
+    pub msdv_axis: Vec<(IsoAxis, f64)>,
+    pub msdv_m_s15: f64,
+    pub msi_pct: f64,
+    /// RMS of each segment's vertical acceleration (m/s²).
+    pub segment_rms_m_s2: Vec<f64>,
+    pub organs: Vec<OrganExposure>,
+    /// MSDV and MSI at the checkpoints and at the end of the ride.
+    pub dose: Vec<DosePoint>,
+}
+
+impl RideMetrics {
+    /// Assemble the totals (OVTV, comfort level, MSDV, MSI) from the per-axis values.
+    pub fn from_parts(
+        measured_s: f64,
+        axis: Vec<(IsoAxis, DoseValues)>,
+        msdv_axis: Vec<(IsoAxis, f64)>,
+        segment_rms_m_s2: Vec<f64>,
+        organs: Vec<OrganExposure>,
+        dose: Vec<DosePoint>,
+    ) -> Self {
+        let weighted: Vec<(IsoAxis, f64)> = axis.iter().map(|(a, d)| (*a, d.rms)).collect();
+        let ovtv_m_s2 = ovtv(&weighted);
+        let msdv: Vec<f64> = msdv_axis.iter().map(|(_, m)| *m).collect();
+        let msdv_m_s15 = total_msdv(&msdv);
+        RideMetrics {
+            measured_s,
+            axis,
+            ovtv_m_s2,
+            comfort_level: ComfortLevel::of(ovtv_m_s2),
+            msdv_axis,
+            msdv_m_s15,
+            msi_pct: msi_pct(msdv_m_s15),
+            segment_rms_m_s2,
+            organs,
+            dose,
+        }
+    }
+
+    pub fn axis_dose(&self, axis: IsoAxis) -> Option<&DoseValues> {
+        self.axis.iter().find(|(a, _)| *a == axis).map(|(_, d)| d)
+    }
+}

@@ -1,0 +1,65 @@
+//! Motion sickness (ISO 2631-1 Annex D as used by the paper, Section 2.3):
+//! MSDV = (∫ a_wf² dt)^½ per channel, the total by root-sum-of-squares (factors 1) over the
+//! paper's five channels, MSI (%) = K_m·MSDV with K_m = 1/3.
+
+/// K_m of the paper's Eq. (33) (% per m/s^1.5).
+pub const MSI_PCT_PER_MSDV: f64 = 1.0 / 3.0;
+
+/// MSDV (m/s^1.5) from Σ a_wf² of samples `dt_s` apart.
+pub fn msdv_from_sum_sq(sum_sq: f64, dt_s: f64) -> f64 {
+    (sum_sq * dt_s).sqrt()
+}
+
+/// Total MSDV from per-channel values (root-sum-of-squares, factors 1).
+pub fn total_msdv(channels: &[f64]) -> f64 {
+    channels.iter().map(|m| m * m).sum::<f64>().sqrt()
+}
+
+/// Motion sickness incidence (%).
+pub fn msi_pct(msdv_m_s15: f64) -> f64 {
+    MSI_PCT_PER_MSDV * msdv_m_s15
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::decimate::Decimation;
+    use super::super::filter::{biquad_step, digital_response};
+    use super::super::weighting::Weighting;
+    use super::*;
+
+    /// A 0.16 Hz sine through Wf (decimated path, as `evaluate` runs it): after the transient,
+    /// MSDV² grows at the rate (A·|Wf(0.16 Hz)|)²/2 per second.
+    #[test]
+    fn msdv_of_a_0_16_hz_sine_through_wf() {
+        let (amp, f, fs, t) = (0.8, 0.16, 1000.0, 600.0);
+        let dec = Decimation::for_rate(fs);
+        let wf = Weighting::Wf.digital_sections(dec.output_rate_hz);
+        let mut aa_state = [[0.0; 2]; 2];
+        let mut wf_state = vec![[0.0; 2]; wf.len()];
+        let settle_s = 100.0;
+        let mut sum_sq = 0.0;
+        let n = (t * fs) as usize;
+        for i in 0..n {
+            let mut x = amp * (2.0 * std::f64::consts::PI * f * i as f64 / fs).sin();
+            for (q, s) in dec.anti_alias.iter().zip(aa_state.iter_mut()) {
+                x = biquad_step(q, s, x);
+            }
+            if (i + 1) % dec.factor as usize == 0 {
+                let mut y = x;
+                for (q, s) in wf.iter().zip(wf_state.iter_mut()) {
+                    y = biquad_step(q, s, y);
+                }
+                if i as f64 / fs >= settle_s {
+                    sum_sq += y * y;
+                }
+            }
+        }
+        let msdv = msdv_from_sum_sq(sum_sq, 1.0 / dec.output_rate_hz);
+        let gain = dec.anti_alias_response(f).norm() * digital_response(&wf, f, dec.output_rate_hz).norm();
+        let want = (amp * gain / 2f64.sqrt()) * (t - settle_s).sqrt();
+        let analog = (amp * Weighting::Wf.response(f).norm() / 2f64.sqrt()) * (t - settle_s).sqrt();
+        eprintln!("MSDV of a 0.16 Hz sine: {msdv:.5} (closed form {want:.5}, analog Wf {analog:.5})");
+        assert!((msdv / want - 1.0).abs() < 2e-3, "{msdv} vs {want}");
+        assert!((msdv / analog - 1.0).abs() < 0.01, "{msdv} vs {analog}");
+    }
+}

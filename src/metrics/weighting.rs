@@ -1,0 +1,176 @@
+//! ISO 2631-1 frequency weightings, each built from the standard's named stages:
+//! band-limiting high-pass H_h and low-pass H_l, a–v transition H_t, upward step H_s.
+//! One table row per weighting; one function turns a row into analog sections, whose
+//! digital form is the bilinear transform with pre-warping.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use super::filter::{analog_response, butterworth_high_pass, low_pass, AnalogSection, Biquad, C64};
+use crate::error::Error;
+
+/// The weightings of ISO 2631-1 (Wj of ISO 2631-1 Annex for the head, as specified).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Weighting {
+    Wk,
+    Wd,
+    Wc,
+    We,
+    Wf,
+    Wj,
+}
+
+/// The parameters of one weighting (Hz; `None` where the stage is absent or f = ∞).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WeightingParams {
+    pub f1: f64,
+    pub f2: f64,
+    /// a–v transition: numerator corner f3 (None = ∞) …
+    pub f3: Option<f64>,
+    /// … and denominator corner f4 with quality Q4 (None = no a–v transition).
+    pub f4_q4: Option<(f64, f64)>,
+    /// Upward step: f5, Q5, f6, Q6 (None = no upward step).
+    pub step: Option<(f64, f64, f64, f64)>,
+}
+
+/// Butterworth quality of the band-limiting filters.
+const Q_BAND_LIMIT: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+impl Weighting {
+    pub const ALL: [Weighting; 6] = [Self::Wk, Self::Wd, Self::Wc, Self::We, Self::Wf, Self::Wj];
+
+    /// ISO 2631-1 Table A.2 (Wj as specified for this project).
+    pub fn params(self) -> WeightingParams {
+        let (f1, f2, f3, f4_q4, step) = match self {
+            Self::Wk => (0.4, 100.0, Some(12.5), Some((12.5, 0.63)), Some((2.37, 0.91, 3.35, 0.91))),
+            Self::Wd => (0.4, 100.0, Some(2.0), Some((2.0, 0.63)), None),
+            Self::Wc => (0.4, 100.0, Some(8.0), Some((8.0, 0.63)), None),
+            Self::We => (0.4, 100.0, Some(1.0), Some((1.0, 0.63)), None),
+            Self::Wf => (0.08, 0.63, None, Some((0.25, 0.86)), Some((0.0625, 0.80, 0.10, 0.80))),
+            Self::Wj => (0.4, 100.0, None, None, Some((3.75, 0.91, 5.32, 0.91))),
+        };
+        WeightingParams { f1, f2, f3, f4_q4, step }
+    }
+
+    /// The analog stages H_h·H_l·H_t·H_s as second-order sections.
+    pub fn analog_sections(self) -> Vec<AnalogSection> {
+        let p = self.params();
+        let two_pi = 2.0 * std::f64::consts::PI;
+        let mut sections = vec![butterworth_high_pass(p.f1), low_pass(p.f2, Q_BAND_LIMIT)];
+        if let Some((f4, q4)) = p.f4_q4 {
+            // H_t = (1 + s/ω3)/(1 + s/(Q4 ω4) + s²/ω4²)
+            let mut t = low_pass(f4, q4);
+            if let Some(f3) = p.f3 {
+                t.num = [1.0, 1.0 / (two_pi * f3), 0.0];
+            }
+            sections.push(t);
+        }
+        if let Some((f5, q5, f6, q6)) = p.step {
+            // H_s = (1 + s/(Q5 ω5) + s²/ω5²)/(1 + s/(Q6 ω6) + s²/ω6²)·(ω5/ω6)²
+            let (w5, w6) = (two_pi * f5, two_pi * f6);
+            let gain = (w5 / w6).powi(2);
+            sections.push(AnalogSection {
+                num: [gain, gain / (q5 * w5), gain / (w5 * w5)],
+                den: [1.0, 1.0 / (q6 * w6), 1.0 / (w6 * w6)],
+                warp_hz: f6,
+            });
+        }
+        sections
+    }
+
+    /// Analog H(f) (magnitude and phase).
+    pub fn response(self, freq_hz: f64) -> C64 {
+        analog_response(&self.analog_sections(), freq_hz)
+    }
+
+    /// Digital sections for sampling rate `fs_hz`, designed in f64.
+    pub fn digital_sections(self, fs_hz: f64) -> Vec<Biquad<f64>> {
+        self.analog_sections().iter().map(|s| s.digital(fs_hz)).collect()
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Wk => "Wk",
+            Self::Wd => "Wd",
+            Self::Wc => "Wc",
+            Self::We => "We",
+            Self::Wf => "Wf",
+            Self::Wj => "Wj",
+        }
+    }
+}
+
+impl fmt::Display for Weighting {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Weighting {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
+        Self::ALL.into_iter().find(|w| w.name().eq_ignore_ascii_case(s.trim())).ok_or_else(|| {
+            Error::input(format!("unknown weighting `{s}` (expected one of Wk, Wd, Wc, We, Wf, Wj)"))
+        })
+    }
+}
+
+/// Most sections any weighting needs; the GPU pads every weighting to this many.
+pub const MAX_SECTIONS: usize = 4;
+
+#[cfg(test)]
+mod tests {
+    use super::super::filter::digital_response;
+    use super::*;
+
+    fn db(x: f64) -> f64 {
+        20.0 * x.log10()
+    }
+
+    /// ISO 2631-1 Tables 3 and 4 list the weighting factors ×1000 at preferred frequencies
+    /// (computed by the standard from the same formulae, rounded to three digits).
+    #[test]
+    fn analog_weightings_match_the_tabulated_values_of_iso_2631_1() {
+        let table = [
+            (Weighting::Wk, 1.0, 0.482),
+            (Weighting::Wk, 5.0, 1.039),
+            (Weighting::Wk, 6.3, 1.054),
+            (Weighting::Wk, 8.0, 1.036),
+            (Weighting::Wk, 16.0, 0.768),
+            (Weighting::Wf, 0.1, 0.695),
+            (Weighting::Wf, 0.16, 1.006),
+            (Weighting::Wf, 0.25, 0.854),
+        ];
+        for (w, f, want) in table {
+            let got = w.response(f).norm();
+            assert!((got / want - 1.0).abs() < 0.01, "{w} at {f} Hz: {got} vs tabulated {want}");
+        }
+    }
+
+    /// The bilinear design at 1 kHz stays within 0.1 dB of the analog weighting:
+    /// 0.5–31.5 Hz for Wk, Wd, Wc, We, Wj. Wf is designed at its decimated rate.
+    #[test]
+    fn digital_magnitude_within_0_1_db_of_analog_at_1_khz() {
+        let fs = 1000.0;
+        for w in [Weighting::Wk, Weighting::Wd, Weighting::Wc, Weighting::We, Weighting::Wj] {
+            let digital = w.digital_sections(fs);
+            let mut worst: f64 = 0.0;
+            let mut f: f64 = 0.5;
+            while f <= 31.5 {
+                let err = db(digital_response(&digital, f, fs).norm()) - db(w.response(f).norm());
+                worst = worst.max(err.abs());
+                f *= 1.01;
+            }
+            eprintln!("{w}: largest digital-vs-analog deviation 0.5–31.5 Hz at 1 kHz: {worst:.5} dB");
+            assert!(worst < 0.1, "{w}: {worst} dB");
+        }
+    }
+
+    #[test]
+    fn weighting_names_parse() {
+        assert_eq!("wk".parse::<Weighting>().unwrap(), Weighting::Wk);
+        assert!("Wz".parse::<Weighting>().is_err());
+    }
+}

@@ -1,0 +1,9 @@
+//! The 18-DOF driver–vehicle model: parameters, assembly, harmonic response, modes.
+
+pub mod assembly;
+pub mod modal;
+pub mod params;
+pub mod response;
+
+pub use assembly::{LinearModel, DOF_NAMES, N_DOF, N_WHEEL, WHEELS};
+pub use params::Params;

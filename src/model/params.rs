@@ -1,0 +1,416 @@
+//! Physical parameters of the driver–vehicle model, loaded from TOML.
+//!
+//! The defaults ship as `data/params.toml` (provenance in the README). A user file may
+//! override any subset of keys: it is merged key by key over the defaults, so unknown keys
+//! and wrongly typed values are caught with their full path before anything runs.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// The shipped default parameter file.
+pub const DEFAULT_PARAMS_TOML: &str = include_str!("../../data/params.toml");
+
+/// The 11 driver segments, in DOF order (DOFs 7..18 of the full model).
+pub const SEGMENTS: [&str; 11] = [
+    "head",
+    "neck",
+    "lower_arm",
+    "upper_arm",
+    "torso",
+    "thoracic_spine",
+    "thorax",
+    "diaphragm",
+    "lumbar_spine",
+    "abdomen",
+    "pelvis",
+];
+
+/// The name the pelvis–seat link uses for the seat end; the seat is rigid on the sprung mass.
+pub const SEAT: &str = "seat";
+
+/// The 12 driver links (spring and damper in parallel): name, upper body, lower body.
+/// Paper Eqs (1)–(11).
+pub const HUMAN_LINKS: [(&str, &str, &str); 12] = [
+    ("head_neck", "head", "neck"),
+    ("neck_thoracic_spine", "neck", "thoracic_spine"),
+    ("lower_arm_upper_arm", "lower_arm", "upper_arm"),
+    ("upper_arm_torso", "upper_arm", "torso"),
+    ("torso_thorax", "torso", "thorax"),
+    ("torso_thoracic_spine", "torso", "thoracic_spine"),
+    ("thoracic_spine_lumbar_spine", "thoracic_spine", "lumbar_spine"),
+    ("thorax_diaphragm", "thorax", "diaphragm"),
+    ("diaphragm_abdomen", "diaphragm", "abdomen"),
+    ("lumbar_spine_pelvis", "lumbar_spine", "pelvis"),
+    ("abdomen_pelvis", "abdomen", "pelvis"),
+    ("pelvis_seat", "pelvis", SEAT),
+];
+
+/// The complete parameter set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Params {
+    pub vehicle: VehicleParams,
+    pub seat: SeatParams,
+    pub tyre: TyreParams,
+    pub human: HumanParams,
+}
+
+/// The 7-DOF full car.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleParams {
+    /// Sprung mass including the seat, m_r (kg).
+    pub sprung_mass: f64,
+    /// Pitch moment of inertia about the centre of mass, J (kg·m²).
+    pub pitch_inertia: f64,
+    /// Roll moment of inertia about the centre of mass, I (kg·m²).
+    pub roll_inertia: f64,
+    /// Mass of each front wheel (kg).
+    pub unsprung_mass_front: f64,
+    /// Mass of each rear wheel (kg).
+    pub unsprung_mass_rear: f64,
+    /// Suspension spring rate per front wheel (N/m).
+    pub suspension_stiffness_front: f64,
+    /// Suspension spring rate per rear wheel (N/m).
+    pub suspension_stiffness_rear: f64,
+    /// Suspension damping per front wheel (N·s/m).
+    pub suspension_damping_front: f64,
+    /// Suspension damping per rear wheel (N·s/m).
+    pub suspension_damping_rear: f64,
+    /// Tyre radial stiffness, every wheel (N/m).
+    pub tyre_stiffness: f64,
+    /// Tyre radial damping, every wheel (N·s/m); may be zero.
+    pub tyre_damping: f64,
+    /// Centre of mass to front axle (m).
+    pub a: f64,
+    /// Centre of mass to rear axle (m).
+    pub b: f64,
+    /// Half front track (m); the right wheel is at +c.
+    pub c: f64,
+    /// Half rear track (m); the right wheel is at +d.
+    pub d: f64,
+}
+
+/// Where the (rigid) seat sits on the sprung mass.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeatParams {
+    /// Longitudinal offset of the seat from the centre of mass, positive forward (m).
+    pub g: f64,
+    /// Lateral offset of the seat from the centre of mass, positive to the left (m).
+    pub h: f64,
+    /// Vertical distance from the centre of mass to the seat (m); enters the roll channel.
+    pub h_s: f64,
+}
+
+/// The tyre's contact with the road (the 3D footprint of paper Eqs (19)–(20)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TyreParams {
+    /// Unloaded radius r0 (m); drops out of the dynamics (static offset only).
+    pub radius: f64,
+    /// Contact patch length 2m along the track (m).
+    pub patch_length: f64,
+    /// Contact patch width 2n across the track (m).
+    pub patch_width: f64,
+}
+
+/// The seated driver: masses per segment, stiffness and damping per link.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HumanParams {
+    /// Segment masses (kg), keyed by [`SEGMENTS`].
+    pub mass: BTreeMap<String, f64>,
+    /// Link stiffness (N/m), keyed by the names of [`HUMAN_LINKS`].
+    pub stiffness: BTreeMap<String, f64>,
+    /// Link damping (N·s/m), keyed by the names of [`HUMAN_LINKS`].
+    pub damping: BTreeMap<String, f64>,
+}
+
+impl VehicleParams {
+    /// Axle-to-axle distance a + b (m): the rear wheels see the front's road this much later.
+    pub fn wheelbase(&self) -> f64 {
+        self.a + self.b
+    }
+}
+
+impl HumanParams {
+    pub fn segment_mass(&self, segment: &str) -> f64 {
+        self.mass[segment]
+    }
+
+    pub fn link_stiffness(&self, link: &str) -> f64 {
+        self.stiffness[link]
+    }
+
+    pub fn link_damping(&self, link: &str) -> f64 {
+        self.damping[link]
+    }
+
+    /// The driver's mass on the seat (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.mass.values().sum()
+    }
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params::from_table(default_table(), "built-in parameters")
+            .expect("the shipped data/params.toml is valid")
+    }
+}
+
+/// The default parameters as a TOML table (file order preserved).
+pub fn default_table() -> toml::Table {
+    DEFAULT_PARAMS_TOML.parse().expect("the shipped data/params.toml parses")
+}
+
+/// Parse a TOML document, naming the file and the line on error.
+pub fn parse_toml(text: &str, origin: &str) -> Result<toml::Table> {
+    text.parse::<toml::Table>().map_err(|e| Error::input(format!("{origin}: invalid TOML: {e}")))
+}
+
+/// Read and parse a TOML file.
+pub fn read_toml(path: &Path) -> Result<toml::Table> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
+    parse_toml(&text, &path.display().to_string())
+}
+
+impl Params {
+    /// The defaults with `file`'s keys merged over them (or the defaults alone).
+    pub fn load(file: Option<&Path>) -> Result<Params> {
+        Ok(Self::load_table(file)?.0)
+    }
+
+    /// Like [`Params::load`], also returning the merged table (what `params --dump` prints).
+    pub fn load_table(file: Option<&Path>) -> Result<(Params, toml::Table)> {
+        let mut table = default_table();
+        let origin = match file {
+            Some(path) => {
+                let overrides = read_toml(path)?;
+                let origin = path.display().to_string();
+                merge_overrides(&mut table, &overrides, "", &origin)?;
+                origin
+            }
+            None => "built-in parameters".to_string(),
+        };
+        let params = Params::from_table(table.clone(), &origin)?;
+        Ok((params, table))
+    }
+
+    /// Deserialize and validate a complete table.
+    pub fn from_table(table: toml::Table, origin: &str) -> Result<Params> {
+        let params: Params = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| Error::input(format!("{origin}: {}", e.message())))?;
+        params.validate().map_err(|e| e.context(origin))?;
+        Ok(params)
+    }
+
+    /// Refuse values that make the model meaningless, naming the key.
+    pub fn validate(&self) -> Result<()> {
+        let v = &self.vehicle;
+        let positive = [
+            ("vehicle.sprung_mass", v.sprung_mass),
+            ("vehicle.pitch_inertia", v.pitch_inertia),
+            ("vehicle.roll_inertia", v.roll_inertia),
+            ("vehicle.unsprung_mass_front", v.unsprung_mass_front),
+            ("vehicle.unsprung_mass_rear", v.unsprung_mass_rear),
+            ("vehicle.suspension_stiffness_front", v.suspension_stiffness_front),
+            ("vehicle.suspension_stiffness_rear", v.suspension_stiffness_rear),
+            ("vehicle.tyre_stiffness", v.tyre_stiffness),
+            ("vehicle.a", v.a),
+            ("vehicle.b", v.b),
+            ("vehicle.c", v.c),
+            ("vehicle.d", v.d),
+            ("tyre.radius", self.tyre.radius),
+            ("tyre.patch_length", self.tyre.patch_length),
+            ("tyre.patch_width", self.tyre.patch_width),
+        ];
+        for (key, value) in positive {
+            require_positive(key, value)?;
+        }
+        let non_negative = [
+            ("vehicle.suspension_damping_front", v.suspension_damping_front),
+            ("vehicle.suspension_damping_rear", v.suspension_damping_rear),
+            ("vehicle.tyre_damping", v.tyre_damping),
+        ];
+        for (key, value) in non_negative {
+            require_non_negative(key, value)?;
+        }
+        for (key, value) in [("seat.g", self.seat.g), ("seat.h", self.seat.h), ("seat.h_s", self.seat.h_s)] {
+            if !value.is_finite() {
+                return Err(Error::input(format!("{key} = {value}: expected a finite number (m)")));
+            }
+        }
+        if self.tyre.patch_width >= 2.0 * v.c.min(v.d) {
+            return Err(Error::input(format!(
+                "tyre.patch_width = {}: the two footprints of an axle overlap (half tracks c = {}, d = {})",
+                self.tyre.patch_width, v.c, v.d
+            )));
+        }
+        let h = &self.human;
+        let link_names: Vec<&str> = HUMAN_LINKS.iter().map(|l| l.0).collect();
+        check_names("human.mass", &h.mass, &SEGMENTS)?;
+        check_names("human.stiffness", &h.stiffness, &link_names)?;
+        check_names("human.damping", &h.damping, &link_names)?;
+        for (name, &m) in &h.mass {
+            require_positive(&format!("human.mass.{name}"), m)?;
+        }
+        for (name, &k) in &h.stiffness {
+            require_positive(&format!("human.stiffness.{name}"), k)?;
+        }
+        for (name, &c) in &h.damping {
+            require_non_negative(&format!("human.damping.{name}"), c)?;
+        }
+        Ok(())
+    }
+}
+
+fn require_positive(key: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::input(format!("{key} = {value}: expected a positive finite number")))
+    }
+}
+
+fn require_non_negative(key: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::input(format!("{key} = {value}: expected a finite number >= 0")))
+    }
+}
+
+fn check_names(section: &str, map: &BTreeMap<String, f64>, expected: &[&str]) -> Result<()> {
+    if let Some(unknown) = map.keys().find(|k| !expected.contains(&k.as_str())) {
+        return Err(Error::input(format!(
+            "{section}.{unknown}: unknown key (expected one of {})",
+            expected.join(", ")
+        )));
+    }
+    if let Some(missing) = expected.iter().find(|k| !map.contains_key(**k)) {
+        return Err(Error::input(format!("{section}.{missing}: missing required key")));
+    }
+    Ok(())
+}
+
+/// Merge `overrides` into `base` key by key. Every key must exist in `base` with the same
+/// shape (table or value); integers are accepted where `base` holds a float.
+pub fn merge_overrides(base: &mut toml::Table, overrides: &toml::Table, prefix: &str, origin: &str) -> Result<()> {
+    for (key, value) in overrides {
+        let path = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
+        let Some(slot) = base.get_mut(key) else {
+            let known: Vec<&str> = base.keys().map(String::as_str).collect();
+            return Err(Error::input(format!(
+                "{origin}: unknown key `{path}` (expected one of: {})",
+                known.join(", ")
+            )));
+        };
+        match (slot, value) {
+            (toml::Value::Table(inner), toml::Value::Table(over)) => merge_overrides(inner, over, &path, origin)?,
+            (toml::Value::Table(_), other) => {
+                return Err(Error::input(format!(
+                    "{origin}: `{path}` must be a table, found {}",
+                    other.type_str()
+                )))
+            }
+            (slot, new) => *slot = coerce_like(slot, new, &path, origin)?,
+        }
+    }
+    Ok(())
+}
+
+/// Set one key by its dotted path (as a design factor does), with the same checks as a file.
+pub fn set_path(base: &mut toml::Table, path: &str, value: f64, origin: &str) -> Result<()> {
+    let mut overrides = toml::Table::new();
+    let mut parts: Vec<&str> = path.split('.').collect();
+    let leaf = parts.pop().unwrap_or_default();
+    let mut cursor = &mut overrides;
+    for part in parts {
+        cursor = cursor
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .expect("just inserted a table");
+    }
+    cursor.insert(leaf.to_string(), toml::Value::Float(value));
+    merge_overrides(base, &overrides, "", origin)
+}
+
+fn coerce_like(old: &toml::Value, new: &toml::Value, path: &str, origin: &str) -> Result<toml::Value> {
+    match (old, new) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => Ok(toml::Value::Float(*i as f64)),
+        (toml::Value::Float(_), toml::Value::Float(_)) => Ok(new.clone()),
+        (old, new) if old.type_str() == new.type_str() => Ok(new.clone()),
+        (old, new) => Err(Error::input(format!(
+            "{origin}: `{path}` must be a {}, found {} ({new})",
+            old.type_str(),
+            new.type_str()
+        ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_override(text: &str) -> Result<Params> {
+        let mut table = default_table();
+        merge_overrides(&mut table, &parse_toml(text, "test.toml")?, "", "test.toml")?;
+        Params::from_table(table, "test.toml")
+    }
+
+    #[test]
+    fn defaults_load_and_validate() {
+        let p = Params::default();
+        assert_eq!(p.vehicle.sprung_mass, 1150.0);
+        assert!((p.human.total_mass() - 56.4).abs() < 1e-9);
+    }
+
+    #[test]
+    fn partial_override_changes_only_that_key() {
+        let p = with_override("[vehicle]\nsprung_mass = 1200\n").unwrap();
+        assert_eq!(p.vehicle.sprung_mass, 1200.0);
+        assert_eq!(p.vehicle.pitch_inertia, Params::default().vehicle.pitch_inertia);
+    }
+
+    #[test]
+    fn unknown_key_is_refused_with_its_path() {
+        let err = with_override("[vehicle]\nsprung_mas = 1200\n").unwrap_err();
+        assert!(err.message.contains("vehicle.sprung_mas"), "{}", err.message);
+        let err = with_override("[human.mass]\nhand = 1\n").unwrap_err();
+        assert!(err.message.contains("human.mass.hand"), "{}", err.message);
+    }
+
+    #[test]
+    fn bad_values_are_refused_with_their_path() {
+        for (text, key) in [
+            ("[human.mass]\npelvis = -1\n", "human.mass.pelvis"),
+            ("[human.stiffness]\npelvis_seat = 0\n", "human.stiffness.pelvis_seat"),
+            ("[vehicle]\ntyre_stiffness = nan\n", "vehicle.tyre_stiffness"),
+            ("[vehicle]\nsprung_mass = inf\n", "vehicle.sprung_mass"),
+            ("[seat]\ng = \"forward\"\n", "seat.g"),
+            ("vehicle = 3\n", "vehicle"),
+        ] {
+            let err = with_override(text).unwrap_err();
+            assert_eq!(err.kind, crate::error::ErrorKind::Input);
+            assert!(err.message.contains(key), "{text}: {}", err.message);
+        }
+    }
+
+    #[test]
+    fn set_path_reaches_nested_keys_and_refuses_unknown_ones() {
+        let mut table = default_table();
+        set_path(&mut table, "human.stiffness.pelvis_seat", 80000.0, "factor").unwrap();
+        let p = Params::from_table(table.clone(), "t").unwrap();
+        assert_eq!(p.human.link_stiffness("pelvis_seat"), 80000.0);
+        let err = set_path(&mut table, "human.stiffness.pelvis_chair", 1.0, "factor").unwrap_err();
+        assert!(err.message.contains("human.stiffness.pelvis_chair"));
+    }
+}

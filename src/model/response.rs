@@ -1,0 +1,76 @@
+//! Steady-state harmonic response of a [`LinearModel`]: (K − ω²M + iωC) X = (Kq + iωCq) Q.
+
+use nalgebra::{Complex, DMatrix};
+
+use super::assembly::LinearModel;
+
+pub type C64 = Complex<f64>;
+
+impl LinearModel {
+    /// Dynamic stiffness K − ω²M + iωC at `freq_hz`.
+    pub fn dynamic_stiffness(&self, freq_hz: f64) -> DMatrix<C64> {
+        let w = 2.0 * std::f64::consts::PI * freq_hz;
+        let n = self.n_dof();
+        DMatrix::from_fn(n, n, |i, j| {
+            let mass = if i == j { self.mass[i] } else { 0.0 };
+            C64::new(self.stiffness[(i, j)] - w * w * mass, w * self.damping[(i, j)])
+        })
+    }
+
+    /// Input force per unit harmonic input, Kq + iωCq (n × inputs).
+    pub fn input_force(&self, freq_hz: f64) -> DMatrix<C64> {
+        let w = 2.0 * std::f64::consts::PI * freq_hz;
+        DMatrix::from_fn(self.n_dof(), self.input_names.len(), |i, j| {
+            C64::new(self.input_stiffness[(i, j)], w * self.input_damping[(i, j)])
+        })
+    }
+
+    /// Displacement response per unit input displacement, H_z(f) (n × inputs).
+    /// Multiply by −ω² for accelerations.
+    pub fn displacement_response(&self, freq_hz: f64) -> DMatrix<C64> {
+        self.dynamic_stiffness(freq_hz)
+            .lu()
+            .solve(&self.input_force(freq_hz))
+            .expect("the damped dynamic stiffness is regular at real frequencies")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::params::Params;
+    use super::*;
+
+    /// Seat-to-head transmissibility and apparent mass of the driver on a rigid seat,
+    /// against the values quoted in `parameters.md` (1.54 at 4.39 Hz; 90.0 kg at 4.68 Hz).
+    #[test]
+    fn driver_on_rigid_seat_matches_quoted_transmissibility_and_apparent_mass() {
+        let params = Params::default();
+        let model = LinearModel::driver_on_rigid_seat(&params);
+        let head = model.dof("head").unwrap();
+        let pelvis = model.dof("pelvis").unwrap();
+        let k = params.human.link_stiffness("pelvis_seat");
+        let c = params.human.link_damping("pelvis_seat");
+        let (mut stht_peak, mut stht_f, mut am_peak, mut am_f) = (0.0, 0.0, 0.0, 0.0);
+        for step in 1..=4000 {
+            let f = step as f64 * 0.005;
+            let x = model.displacement_response(f);
+            // Accelerations scale by −ω² on both sides: transmissibility is |X_head|.
+            let stht = x[(head, 0)].norm();
+            let w = 2.0 * std::f64::consts::PI * f;
+            let seat_force = C64::new(k, w * c) * (C64::new(1.0, 0.0) - x[(pelvis, 0)]);
+            let apparent_mass = seat_force.norm() / (w * w);
+            if stht > stht_peak {
+                (stht_peak, stht_f) = (stht, f);
+            }
+            if apparent_mass > am_peak {
+                (am_peak, am_f) = (apparent_mass, f);
+            }
+        }
+        assert!((stht_peak - 1.54).abs() < 0.01, "STHT peak {stht_peak}");
+        assert!((stht_f - 4.39).abs() < 0.02, "STHT peak frequency {stht_f}");
+        assert!((am_peak - 90.0).abs() < 0.1, "apparent mass peak {am_peak}");
+        assert!((am_f - 4.68).abs() < 0.02, "apparent mass peak frequency {am_f}");
+        let static_mass = params.human.total_mass();
+        assert!((am_peak / static_mass - 1.60).abs() < 0.01);
+    }
+}

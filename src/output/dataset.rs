@@ -1,0 +1,207 @@
+//! The dataset directory (DESIGN.md §7): one folder per table with one Parquet part per
+//! shard, `manifest.json`, shard completion records, and the work folder of resumable parts.
+//!
+//! ```text
+//! OUT/manifest.json
+//! OUT/scenarios/part-00000-of-00004.parquet    (also organs/, dose/)
+//! OUT/_shards/part-00000-of-00004.json         written last: the shard is complete
+//! OUT/_work/part-00000-of-00004/…              parts of a shard in progress (resume)
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::schema::TABLES;
+use crate::error::{Error, Result};
+use crate::scenario::Shard;
+
+/// What a dataset is: identical for every shard of one sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub tool: String,
+    pub version: String,
+    /// SHA-256 of everything that determines the results (scenario text, parameters,
+    /// organ table, method, shard count).
+    pub sweep_sha256: String,
+    pub scenario_file: String,
+    pub scenario_toml: String,
+    /// The parameter table the sweep started from (before design factors).
+    pub params_toml: String,
+    pub organs_toml: String,
+    pub method: String,
+    pub shard_count: u32,
+    pub scenario_count: usize,
+    pub dt_s: f64,
+    pub settle_s: f64,
+    pub contact: String,
+    pub road_band_cpm: [f64; 2],
+    pub road_dx_m: f64,
+    pub lines_per_footprint: usize,
+    pub checkpoint_s: f64,
+    pub psd_resolution_hz: f64,
+    pub factor_paths: Vec<String>,
+    /// Completion records of the shards, filled in by single-shard runs and by `analyze`.
+    #[serde(default)]
+    pub shards: BTreeMap<String, ShardRecord>,
+}
+
+/// How one shard was computed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShardRecord {
+    pub shard: String,
+    pub scenarios: usize,
+    /// "cpu" or "gpu".
+    pub backend: String,
+    /// The GPU adapter (name, driver, device type) when the backend is "gpu".
+    pub adapter: Option<String>,
+    pub threads: usize,
+    pub wall_s: f64,
+    /// Parts reused from an earlier, interrupted run.
+    pub resumed_parts: usize,
+}
+
+/// Paths of a dataset directory.
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    pub root: PathBuf,
+}
+
+impl Dataset {
+    pub fn new(root: &Path) -> Self {
+        Dataset { root: root.to_path_buf() }
+    }
+
+    pub fn part_name(shard: Shard) -> String {
+        format!("part-{:05}-of-{:05}", shard.index, shard.count)
+    }
+
+    pub fn manifest_path(&self) -> PathBuf {
+        self.root.join("manifest.json")
+    }
+
+    pub fn part_path(&self, table: &str, shard: Shard) -> PathBuf {
+        self.root.join(table).join(format!("{}.parquet", Self::part_name(shard)))
+    }
+
+    pub fn record_path(&self, shard: Shard) -> PathBuf {
+        self.root.join("_shards").join(format!("{}.json", Self::part_name(shard)))
+    }
+
+    pub fn work_dir(&self, shard: Shard) -> PathBuf {
+        self.root.join("_work").join(Self::part_name(shard))
+    }
+
+    pub fn work_part(&self, table: &str, shard: Shard, part: usize) -> PathBuf {
+        self.work_dir(shard).join(format!("{table}-{part:06}.parquet"))
+    }
+
+    pub fn read_manifest(&self) -> Result<Manifest> {
+        let path = self.manifest_path();
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, "read", e))?;
+        serde_json::from_str(&text).map_err(|e| Error::input(format!("{}: not a ridesweep manifest: {e}", path.display())))
+    }
+
+    /// Write the manifest, or check that the one present describes the same sweep.
+    pub fn claim(&self, manifest: &Manifest) -> Result<()> {
+        std::fs::create_dir_all(&self.root).map_err(|e| Error::io(&self.root, "create directory", e))?;
+        if self.manifest_path().exists() {
+            let present = self.read_manifest()?;
+            if present.sweep_sha256 != manifest.sweep_sha256 {
+                return Err(Error::input(format!(
+                    "{}: holds a dataset of another sweep (from {}, {} shard(s)); use another --out or remove it",
+                    self.root.display(),
+                    present.scenario_file,
+                    present.shard_count
+                )));
+            }
+            return Ok(());
+        }
+        self.write_manifest(manifest)
+    }
+
+    pub fn write_manifest(&self, manifest: &Manifest) -> Result<()> {
+        let text = serde_json::to_string_pretty(manifest).expect("a manifest serialises");
+        write_atomic(&self.manifest_path(), text.as_bytes())
+    }
+
+    pub fn write_record(&self, shard: Shard, record: &ShardRecord) -> Result<()> {
+        let text = serde_json::to_string_pretty(record).expect("a record serialises");
+        write_atomic(&self.record_path(shard), text.as_bytes())
+    }
+
+    pub fn read_record(&self, shard: Shard) -> Result<ShardRecord> {
+        let path = self.record_path(shard);
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, "read", e))?;
+        serde_json::from_str(&text).map_err(|e| Error::input(format!("{}: not a shard record: {e}", path.display())))
+    }
+
+    /// Shards that are not complete, with the reason.
+    pub fn incomplete_shards(&self, count: u32) -> Vec<(Shard, String)> {
+        (0..count)
+            .map(|index| Shard { index, count })
+            .filter_map(|shard| {
+                if !self.record_path(shard).exists() {
+                    let reason = if self.work_dir(shard).exists() { "unfinished (parts in _work)" } else { "not run" };
+                    return Some((shard, reason.to_string()));
+                }
+                TABLES
+                    .iter()
+                    .find(|t| !self.part_path(t, shard).exists())
+                    .map(|t| (shard, format!("{t} part missing")))
+            })
+            .collect()
+    }
+
+    /// Remove what an earlier run of `shard` left: its parts, record, work folder and any
+    /// temporary files of its name.
+    pub fn clear_shard(&self, shard: Shard) -> Result<()> {
+        for table in TABLES {
+            remove_if_exists(&self.part_path(table, shard))?;
+        }
+        remove_if_exists(&self.record_path(shard))?;
+        let work = self.work_dir(shard);
+        if work.exists() {
+            std::fs::remove_dir_all(&work).map_err(|e| Error::io(&work, "remove", e))?;
+        }
+        self.remove_temporaries(shard)
+    }
+
+    /// Remove temporary files of `shard` (left by a killed run) outside its work folder.
+    pub fn remove_temporaries(&self, shard: Shard) -> Result<()> {
+        let name = Self::part_name(shard);
+        for dir in TABLES.iter().map(|t| self.root.join(t)).chain([self.root.join("_shards"), self.work_dir(shard)]) {
+            let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+            for entry in entries.flatten() {
+                let file = entry.file_name().to_string_lossy().into_owned();
+                let ours = dir == self.work_dir(shard) || file.contains(&name);
+                if ours && file.starts_with('.') && file.ends_with(".tmp") {
+                    remove_if_exists(&entry.path())?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn remove_if_exists(path: &Path) -> Result<()> {
+    match std::fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Error::io(path, "remove", e)),
+    }
+}
+
+/// Write a small file atomically (temporary name, then rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "create directory", e))?;
+    }
+    let tmp = super::table::temporary_path(path);
+    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, "write", e))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, "rename into place", e)
+    })
+}

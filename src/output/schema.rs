@@ -1,0 +1,115 @@
+//! The dataset's three tables, one row builder each. Units are in the column names.
+
+use super::table::{Table, Values};
+use crate::metrics::comfort::IsoAxis;
+use crate::metrics::ride::RideMetrics;
+use crate::scenario::{DesignPoint, Scenario};
+use crate::solve::layout::{SICKNESS_AXES, SIMULATED_AXES};
+
+/// One evaluated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioResult {
+    pub scenario: Scenario,
+    pub metrics: RideMetrics,
+}
+
+/// What every row of a run shares.
+pub struct RunColumns<'a> {
+    pub dt_s: f64,
+    pub contact: &'a str,
+    pub backend: &'a str,
+    /// "time" or "spectral".
+    pub method: &'a str,
+    pub factor_paths: &'a [String],
+    pub design_points: &'a [DesignPoint],
+}
+
+/// The column name of a design factor: `factor_` + the parameter path with dots as underscores.
+pub fn factor_column(path: &str) -> String {
+    format!("factor_{}", path.replace('.', "_"))
+}
+
+fn float(results: &[ScenarioResult], f: impl Fn(&ScenarioResult) -> f64) -> Values {
+    Values::Float(results.iter().map(|r| Some(f(r)).filter(|v| v.is_finite())).collect())
+}
+
+fn category(results: &[ScenarioResult], f: impl Fn(&ScenarioResult) -> String) -> Values {
+    Values::Category(results.iter().map(f).collect())
+}
+
+/// `scenarios`: one row per scenario, inputs then metrics.
+pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
+    let mut t = Table::default();
+    t.push("scenario_id", Values::Int(results.iter().map(|r| r.scenario.id as i64).collect()));
+    t.push("scenario_key", Values::Text(results.iter().map(|r| r.scenario.key()).collect()));
+    t.push("roughness_class", category(results, |r| r.scenario.class.to_string()));
+    t.push("class_index", Values::Int(results.iter().map(|r| r.scenario.class.index() as i64).collect()));
+    t.push("gd_n0_m3", float(results, |r| r.scenario.class.gd_n0_m3()));
+    t.push("speed_kmh", float(results, |r| r.scenario.speed_kmh));
+    t.push("ride_kind", category(results, |r| r.scenario.ride.kind().to_string()));
+    t.push("duration_s", float(results, |r| r.scenario.duration_s()));
+    t.push("distance_m", float(results, |r| r.scenario.distance_m()));
+    t.push("seed", Values::Int(results.iter().map(|r| r.scenario.seed as i64).collect()));
+    t.push("design_point", Values::Int(results.iter().map(|r| r.scenario.design_point as i64).collect()));
+    for (i, path) in run.factor_paths.iter().enumerate() {
+        t.push(factor_column(path), float(results, |r| run.design_points[r.scenario.design_point].values[i]));
+    }
+    t.push("dt_s", float(results, |_| run.dt_s));
+    t.push("contact", category(results, |_| run.contact.to_string()));
+    t.push("backend", category(results, |_| run.backend.to_string()));
+    t.push("method", category(results, |_| run.method.to_string()));
+    t.push("ovtv_m_s2", float(results, |r| r.metrics.ovtv_m_s2));
+    t.push("comfort_level", category(results, |r| r.metrics.comfort_level.name().to_string()));
+    t.push("msdv_m_s15", float(results, |r| r.metrics.msdv_m_s15));
+    t.push("msi_pct", float(results, |r| r.metrics.msi_pct));
+    for axis in SIMULATED_AXES {
+        t.push(format!("aw_{}_m_s2", axis.name()), float(results, |r| axis_value(&r.metrics, axis, |d| d.rms)));
+    }
+    let seat_z = IsoAxis::SeatZ;
+    t.push("vdv_seat_z_m_s175", float(results, |r| axis_value(&r.metrics, seat_z, |d| d.vdv)));
+    t.push("mtvv_seat_z_m_s2", float(results, |r| axis_value(&r.metrics, seat_z, |d| d.mtvv)));
+    t.push("crest_factor_seat_z", float(results, |r| axis_value(&r.metrics, seat_z, |d| d.crest_factor)));
+    for (i, axis) in SICKNESS_AXES.iter().enumerate() {
+        t.push(format!("msdv_{}_m_s15", axis.name()), float(results, |r| r.metrics.msdv_axis[i].1));
+    }
+    t
+}
+
+fn axis_value(m: &RideMetrics, axis: IsoAxis, f: impl Fn(&crate::metrics::dose::DoseValues) -> f64) -> f64 {
+    m.axis_dose(axis).map_or(f64::NAN, f)
+}
+
+/// `organs`: one row per scenario × organ.
+pub fn organs_table(results: &[ScenarioResult]) -> Table {
+    let rows: Vec<(i64, &crate::metrics::organs::OrganExposure)> =
+        results.iter().flat_map(|r| r.metrics.organs.iter().map(move |o| (r.scenario.id as i64, o))).collect();
+    let f = |g: &dyn Fn(&crate::metrics::organs::OrganExposure) -> f64| {
+        Values::Float(rows.iter().map(|(_, o)| Some(g(o)).filter(|v| v.is_finite())).collect())
+    };
+    let mut t = Table::default();
+    t.push("scenario_id", Values::Int(rows.iter().map(|(id, _)| *id).collect()));
+    t.push("organ", Values::Category(rows.iter().map(|(_, o)| o.organ.clone()).collect()));
+    t.push("segment", Values::Category(rows.iter().map(|(_, o)| o.segment.clone()).collect()));
+    t.push("band_lo_hz", f(&|o| o.band_lo_hz));
+    t.push("band_hi_hz", f(&|o| o.band_hi_hz));
+    t.push("peak_freq_hz", f(&|o| o.peak_freq_hz));
+    t.push("peak_psd_m2_s4_hz", f(&|o| o.peak_psd_m2_s4_hz));
+    t.push("band_power_m2_s4", f(&|o| o.band_power_m2_s4));
+    t.push("rms_m_s2", f(&|o| o.rms_m_s2));
+    t
+}
+
+/// `dose`: one row per scenario × checkpoint.
+pub fn dose_table(results: &[ScenarioResult]) -> Table {
+    let rows: Vec<(i64, &crate::metrics::ride::DosePoint)> =
+        results.iter().flat_map(|r| r.metrics.dose.iter().map(move |d| (r.scenario.id as i64, d))).collect();
+    let mut t = Table::default();
+    t.push("scenario_id", Values::Int(rows.iter().map(|(id, _)| *id).collect()));
+    t.push("t_s", Values::Float(rows.iter().map(|(_, d)| Some(d.t_s)).collect()));
+    t.push("msdv_m_s15", Values::Float(rows.iter().map(|(_, d)| Some(d.msdv_m_s15)).collect()));
+    t.push("msi_pct", Values::Float(rows.iter().map(|(_, d)| Some(d.msi_pct)).collect()));
+    t
+}
+
+/// The dataset's table names, in writing order.
+pub const TABLES: [&str; 3] = ["scenarios", "organs", "dose"];

@@ -1,0 +1,198 @@
+//! A small columnar table builder over arrow, and atomic Parquet files.
+//!
+//! Strings that repeat (classes, comfort levels, organ names) are dictionary-encoded;
+//! integers are signed (Spark reads unsigned 64-bit integers as decimals).
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow_array::builder::StringDictionaryBuilder;
+use arrow_array::types::Int32Type;
+use arrow_array::{Array, ArrayRef, DictionaryArray, Float64Array, Int64Array, RecordBatch, StringArray};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+
+use crate::error::{Error, Result};
+
+/// Values of one column.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Values {
+    Int(Vec<i64>),
+    /// Nullable floats (null where a path cannot give the value).
+    Float(Vec<Option<f64>>),
+    /// Dictionary-encoded strings.
+    Category(Vec<String>),
+    Text(Vec<String>),
+}
+
+impl Values {
+    fn len(&self) -> usize {
+        match self {
+            Values::Int(v) => v.len(),
+            Values::Float(v) => v.len(),
+            Values::Category(v) | Values::Text(v) => v.len(),
+        }
+    }
+
+    fn data_type(&self) -> DataType {
+        match self {
+            Values::Int(_) => DataType::Int64,
+            Values::Float(_) => DataType::Float64,
+            Values::Category(_) => DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
+            Values::Text(_) => DataType::Utf8,
+        }
+    }
+
+    fn to_array(&self) -> ArrayRef {
+        match self {
+            Values::Int(v) => Arc::new(Int64Array::from(v.clone())),
+            Values::Float(v) => Arc::new(Float64Array::from(v.clone())),
+            Values::Text(v) => Arc::new(StringArray::from(v.clone())),
+            Values::Category(v) => {
+                let mut b = StringDictionaryBuilder::<Int32Type>::new();
+                for s in v {
+                    b.append_value(s);
+                }
+                Arc::new(b.finish())
+            }
+        }
+    }
+}
+
+/// Named columns of equal length, in order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Table {
+    pub columns: Vec<(String, Values)>,
+}
+
+impl Table {
+    pub fn push(&mut self, name: impl Into<String>, values: Values) {
+        self.columns.push((name.into(), values));
+    }
+
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, |(_, v)| v.len())
+    }
+
+    pub fn schema(&self) -> Arc<Schema> {
+        let fields: Vec<Field> = self
+            .columns
+            .iter()
+            .map(|(name, v)| Field::new(name, v.data_type(), matches!(v, Values::Float(_))))
+            .collect();
+        Arc::new(Schema::new(fields))
+    }
+
+    pub fn to_batch(&self) -> Result<RecordBatch> {
+        let rows = self.rows();
+        if let Some((name, _)) = self.columns.iter().find(|(_, v)| v.len() != rows) {
+            return Err(Error::failed(format!("column {name} has a different length")));
+        }
+        let arrays: Vec<ArrayRef> = self.columns.iter().map(|(_, v)| v.to_array()).collect();
+        Ok(RecordBatch::try_new(self.schema(), arrays)?)
+    }
+}
+
+/// Provenance written into every Parquet file's key-value metadata.
+pub type Metadata = Vec<(String, String)>;
+
+/// The temporary name a file is written under before its rename: it does not end in
+/// `.parquet`, so globs such as `scenarios/*.parquet` never see a half-written file.
+pub fn temporary_path(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Write `batches` (one schema) to `path` atomically: temporary file, fsync, rename.
+pub fn write_parquet(path: &Path, schema: Arc<Schema>, batches: &[RecordBatch], metadata: &Metadata) -> Result<()> {
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "create directory", e))?;
+    }
+    let tmp = temporary_path(path);
+    let result = (|| -> Result<()> {
+        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, "create", e))?;
+        let kv = metadata.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect();
+        let props = WriterProperties::builder()
+            .set_compression(Compression::ZSTD(ZstdLevel::default()))
+            .set_key_value_metadata(Some(kv))
+            .build();
+        let mut writer = ArrowWriter::try_new(file, schema, Some(props))?;
+        for b in batches {
+            writer.write(b)?;
+        }
+        let file = writer.into_inner()?;
+        file.sync_all().map_err(|e| Error::io(&tmp, "sync", e))?;
+        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "rename into place", e))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Write one table atomically.
+pub fn write_table(path: &Path, table: &Table, metadata: &Metadata) -> Result<()> {
+    write_parquet(path, table.schema(), &[table.to_batch()?], metadata)
+}
+
+/// Read a whole Parquet file; a missing, truncated or corrupt file is named in the error.
+pub fn read_parquet(path: &Path) -> Result<(Arc<Schema>, Vec<RecordBatch>)> {
+    let file = File::open(path).map_err(|e| Error::io(path, "open", e))?;
+    let bad = |e: &dyn std::fmt::Display| Error::input(format!("{}: not a readable Parquet file: {e}", path.display()));
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| bad(&e))?;
+    let schema = builder.schema().clone();
+    let reader = builder.build().map_err(|e| bad(&e))?;
+    let batches = reader.collect::<std::result::Result<Vec<_>, _>>().map_err(|e| bad(&e))?;
+    Ok((schema, batches))
+}
+
+/// The key-value metadata of a Parquet file.
+pub fn read_metadata(path: &Path) -> Result<Metadata> {
+    let file = File::open(path).map_err(|e| Error::io(path, "open", e))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file)
+        .map_err(|e| Error::input(format!("{}: not a readable Parquet file: {e}", path.display())))?;
+    let kv = builder.metadata().file_metadata().key_value_metadata().cloned().unwrap_or_default();
+    Ok(kv.into_iter().map(|k| (k.key, k.value.unwrap_or_default())).collect())
+}
+
+/// A column of a read-back table by name, as f64 (nulls as NaN; integers converted).
+pub fn column_f64(batches: &[RecordBatch], name: &str) -> Result<Vec<f64>> {
+    let mut out = Vec::new();
+    for b in batches {
+        let col = b.column_by_name(name).ok_or_else(|| Error::input(format!("missing column `{name}`")))?;
+        if let Some(a) = col.as_any().downcast_ref::<Float64Array>() {
+            out.extend((0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) }));
+        } else if let Some(a) = col.as_any().downcast_ref::<Int64Array>() {
+            out.extend(a.values().iter().map(|&v| v as f64));
+        } else {
+            return Err(Error::input(format!("column `{name}`: expected a number column")));
+        }
+    }
+    Ok(out)
+}
+
+/// A string column (dictionary-encoded or plain) by name.
+pub fn column_str(batches: &[RecordBatch], name: &str) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    for b in batches {
+        let col = b.column_by_name(name).ok_or_else(|| Error::input(format!("missing column `{name}`")))?;
+        if let Some(d) = col.as_any().downcast_ref::<DictionaryArray<Int32Type>>() {
+            let values = d
+                .values()
+                .as_any()
+                .downcast_ref::<StringArray>()
+                .ok_or_else(|| Error::input(format!("column `{name}`: expected string dictionary values")))?;
+            out.extend(d.keys().values().iter().map(|&k| values.value(k as usize).to_string()));
+        } else if let Some(s) = col.as_any().downcast_ref::<StringArray>() {
+            out.extend((0..s.len()).map(|i| s.value(i).to_string()));
+        } else {
+            return Err(Error::input(format!("column `{name}`: expected a string column")));
+        }
+    }
+    Ok(out)
+}

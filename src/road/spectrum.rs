@@ -1,0 +1,136 @@
+//! ISO 8608 road roughness: classes, the displacement PSD and the lateral coherence of an
+//! isotropic surface.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Error;
+
+/// Reference spatial frequency n0 of ISO 8608 (cycles/m).
+pub const N0_CPM: f64 = 0.1;
+/// ISO 8608 waviness w of the displacement PSD G_d(n) = G_d(n0)·(n/n0)^(−w). The coherence
+/// z·K1(z) below holds for this value.
+pub const WAVINESS: f64 = 2.0;
+/// Roughness at which roads are generated and stored (m³); scenarios scale from it.
+pub const REFERENCE_GD_N0_M3: f64 = 1e-6;
+
+/// An ISO 8608 roughness class.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum RoughnessClass {
+    A,
+    B,
+    C,
+    D,
+    E,
+    F,
+    G,
+    H,
+}
+
+impl RoughnessClass {
+    pub const ALL: [RoughnessClass; 8] = [Self::A, Self::B, Self::C, Self::D, Self::E, Self::F, Self::G, Self::H];
+
+    /// 1 for A, 2 for B, … (the roughness factor of the partial correlations).
+    pub fn index(self) -> u32 {
+        self as u32 + 1
+    }
+
+    /// The class's geometric-mean G_d(n0) (m³): 16·10⁻⁶ for A, ×4 per class.
+    pub fn gd_n0_m3(self) -> f64 {
+        16e-6 * 4f64.powi(self as i32)
+    }
+}
+
+impl fmt::Display for RoughnessClass {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{self:?}")
+    }
+}
+
+impl FromStr for RoughnessClass {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
+        Self::ALL
+            .into_iter()
+            .find(|c| c.to_string().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| Error::input(format!("unknown roughness class `{s}` (expected one of A, B, C, D, E, F, G, H)")))
+    }
+}
+
+/// One-sided displacement PSD G_d(n) (m³) at spatial frequency `n_cpm` (cycles/m).
+pub fn displacement_psd(gd_n0_m3: f64, n_cpm: f64) -> f64 {
+    gd_n0_m3 * (n_cpm / N0_CPM).powf(-WAVINESS)
+}
+
+/// Coherence of two parallel profiles `rho_m` apart on an isotropic surface with w = 2:
+/// γ(n, ρ) = z·K1(z), z = 2πnρ (1 at ρ = 0).
+pub fn lateral_coherence(n_cpm: f64, rho_m: f64) -> f64 {
+    let z = 2.0 * std::f64::consts::PI * n_cpm * rho_m.abs();
+    if z < 1e-12 {
+        1.0
+    } else if z > 700.0 {
+        0.0
+    } else {
+        z * puruspe::Kn(1, z)
+    }
+}
+
+/// The spatial band a road is generated over (cycles/m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpatialBand {
+    /// Lowest spatial frequency (cycles/m). Wf peaks at 0.1–0.5 Hz: at 40 km/h those are
+    /// wavelengths of 22–110 m, so a higher limit removes motion-sickness input.
+    pub lo_cpm: f64,
+    /// Highest spatial frequency (cycles/m).
+    pub hi_cpm: f64,
+}
+
+impl Default for SpatialBand {
+    fn default() -> Self {
+        SpatialBand { lo_cpm: 0.011, hi_cpm: 10.0 }
+    }
+}
+
+impl SpatialBand {
+    pub fn contains(&self, n_cpm: f64) -> bool {
+        n_cpm >= self.lo_cpm && n_cpm <= self.hi_cpm
+    }
+
+    pub fn validate(&self, origin: &str) -> crate::error::Result<()> {
+        if !(self.lo_cpm.is_finite() && self.hi_cpm.is_finite() && self.lo_cpm > 0.0 && self.hi_cpm > self.lo_cpm) {
+            return Err(Error::input(format!(
+                "{origin}: road band [{}, {}] cycles/m: expected 0 < lo_cpm < hi_cpm",
+                self.lo_cpm, self.hi_cpm
+            )));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn class_values_follow_iso_8608() {
+        assert_eq!(RoughnessClass::A.gd_n0_m3(), 16e-6);
+        assert!((RoughnessClass::C.gd_n0_m3() - 256e-6).abs() < 1e-18);
+        assert!((RoughnessClass::H.gd_n0_m3() - 262144e-6).abs() < 1e-12);
+        assert_eq!("c".parse::<RoughnessClass>().unwrap(), RoughnessClass::C);
+        assert!("X".parse::<RoughnessClass>().is_err());
+    }
+
+    #[test]
+    fn coherence_limits() {
+        assert_eq!(lateral_coherence(1.0, 0.0), 1.0);
+        // z K1(z) → 1 as z → 0 and decays like sqrt(πz/2)·e^(−z).
+        assert!((lateral_coherence(1e-6, 1.0) - 1.0).abs() < 1e-9);
+        let z: f64 = 5.0;
+        let asymptotic = (std::f64::consts::PI * z / 2.0).sqrt() * (-z).exp() * (1.0 + 3.0 / (8.0 * z));
+        let got = lateral_coherence(z / (2.0 * std::f64::consts::PI), 1.0);
+        assert!((got - asymptotic).abs() / got < 0.01, "{got} vs {asymptotic}");
+    }
+}

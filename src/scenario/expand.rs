@@ -1,0 +1,336 @@
+//! Expansion of a scenario file into scenarios: the product of its lists, design points of
+//! the factors (full factorial or Latin hypercube), each with a stable id; and shards.
+
+use std::fmt;
+use std::str::FromStr;
+
+use rand::seq::SliceRandom;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+use serde::Serialize;
+
+use super::file::{Design, Scenarios, MAX_SCENARIOS};
+use crate::error::{Error, Result};
+use crate::model::params::{default_table, merge_overrides, read_toml, set_path};
+use crate::model::Params;
+use crate::road::RoughnessClass;
+use crate::solve::prepare::check_time_step;
+
+/// How long a ride lasts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Ride {
+    /// A riding time (s).
+    Duration(f64),
+    /// A distance (m), ridden at the scenario's speed.
+    Distance(f64),
+}
+
+impl Ride {
+    pub fn kind(self) -> &'static str {
+        match self {
+            Ride::Duration(_) => "duration",
+            Ride::Distance(_) => "distance",
+        }
+    }
+}
+
+/// One scenario: a ride of one class, speed, length, road seed and design point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scenario {
+    /// Position in the expansion: stable for a given file.
+    pub id: u32,
+    pub class: RoughnessClass,
+    pub speed_kmh: f64,
+    pub ride: Ride,
+    pub seed: u64,
+    /// Index into [`Expansion::design_points`].
+    pub design_point: usize,
+}
+
+impl Scenario {
+    pub fn speed_m_s(&self) -> f64 {
+        self.speed_kmh / 3.6
+    }
+
+    /// Riding time (s).
+    pub fn duration_s(&self) -> f64 {
+        match self.ride {
+            Ride::Duration(s) => s,
+            Ride::Distance(m) => m / self.speed_m_s(),
+        }
+    }
+
+    /// Distance ridden (m).
+    pub fn distance_m(&self) -> f64 {
+        match self.ride {
+            Ride::Duration(s) => s * self.speed_m_s(),
+            Ride::Distance(m) => m,
+        }
+    }
+
+    /// A readable key that names the scenario's inputs.
+    pub fn key(&self) -> String {
+        let ride = match self.ride {
+            Ride::Duration(s) => format!("duration_s={s}"),
+            Ride::Distance(m) => format!("distance_m={m}"),
+        };
+        format!("class={} speed_kmh={} {ride} seed={} point={}", self.class, self.speed_kmh, self.seed, self.design_point)
+    }
+}
+
+/// One combination of design-factor values and the parameters it gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignPoint {
+    /// Factor values in [`Expansion::factor_paths`] order.
+    pub values: Vec<f64>,
+    pub params: Params,
+}
+
+/// All scenarios of a file.
+#[derive(Debug, Clone)]
+pub struct Expansion {
+    pub scenarios: Vec<Scenario>,
+    pub design_points: Vec<DesignPoint>,
+    pub factor_paths: Vec<String>,
+    /// The merged base parameter table (before factors).
+    pub base_params: toml::Table,
+}
+
+impl Expansion {
+    /// Expand `file`. `params_override` (the `--params` flag) replaces the file's `params`.
+    pub fn new(file: &Scenarios, params_override: Option<&std::path::Path>) -> Result<Self> {
+        let mut base = default_table();
+        let params_path = params_override.map(|p| p.to_path_buf()).or_else(|| file.params_path.clone());
+        if let Some(path) = &params_path {
+            merge_overrides(&mut base, &read_toml(path)?, "", &path.display().to_string())?;
+            Params::from_table(base.clone(), &path.display().to_string())?;
+        }
+        let factor_paths: Vec<String> = file.factors.iter().map(|(p, _)| p.clone()).collect();
+        let mut design_points: Vec<DesignPoint> = Vec::new();
+        let mut scenarios = Vec::new();
+        for sweep in &file.sweeps {
+            let points = match sweep.design {
+                Design::Full => full_factorial(&file.factors),
+                Design::Lhs => latin_hypercube(&file.factors, sweep.samples.unwrap_or(1), sweep.design_seed.unwrap_or(0)),
+            };
+            let first_point = design_points.len();
+            for values in points {
+                let params = design_params(&base, &factor_paths, &values, &file.origin)?;
+                check_time_step(&crate::model::LinearModel::full(&params), file.file.solver.dt_s).map_err(|e| {
+                    e.context(format!("{}: design point {}", file.origin, describe(&factor_paths, &values)))
+                })?;
+                design_points.push(DesignPoint { values, params });
+            }
+            let classes: Vec<RoughnessClass> =
+                sweep.classes.iter().map(|c| c.parse()).collect::<Result<_>>()?;
+            let speeds = sweep.speeds_kmh.values("speeds_kmh")?;
+            let mut rides = Vec::new();
+            if let Some(d) = &sweep.durations_s {
+                rides.extend(d.values("durations_s")?.into_iter().map(Ride::Duration));
+            }
+            if let Some(d) = &sweep.distances_m {
+                rides.extend(d.values("distances_m")?.into_iter().map(Ride::Distance));
+            }
+            let count = classes.len() * speeds.len() * rides.len() * (design_points.len() - first_point) * sweep.seeds.len();
+            if scenarios.len() + count > MAX_SCENARIOS {
+                return Err(Error::input(format!(
+                    "{}: the sweep expands to {} scenarios, more than {MAX_SCENARIOS}",
+                    file.origin,
+                    scenarios.len() + count
+                )));
+            }
+            for &class in &classes {
+                for &speed_kmh in &speeds {
+                    for &ride in &rides {
+                        for design_point in first_point..design_points.len() {
+                            for &seed in &sweep.seeds {
+                                let id = scenarios.len() as u32;
+                                scenarios.push(Scenario { id, class, speed_kmh, ride, seed, design_point });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Ok(Expansion { scenarios, design_points, factor_paths, base_params: base })
+    }
+
+    /// The scenarios of shard `shard`.
+    pub fn shard(&self, shard: Shard) -> Vec<&Scenario> {
+        self.scenarios.iter().filter(|s| shard.contains(s.id)).collect()
+    }
+}
+
+fn describe(paths: &[String], values: &[f64]) -> String {
+    if paths.is_empty() {
+        return "(base parameters)".into();
+    }
+    paths.iter().zip(values).map(|(p, v)| format!("{p} = {v}")).collect::<Vec<_>>().join(", ")
+}
+
+/// Parameters of one design point, checked like a parameter file.
+fn design_params(base: &toml::Table, paths: &[String], values: &[f64], origin: &str) -> Result<Params> {
+    let mut table = base.clone();
+    let at = format!("{origin}: factors");
+    for (path, value) in paths.iter().zip(values) {
+        set_path(&mut table, path, *value, &at)?;
+    }
+    Params::from_table(table, &format!("{origin}: design point {}", describe(paths, values)))
+}
+
+fn full_factorial(factors: &[(String, Vec<f64>)]) -> Vec<Vec<f64>> {
+    let mut points = vec![Vec::new()];
+    for (_, levels) in factors {
+        points = points
+            .into_iter()
+            .flat_map(|p| {
+                levels.iter().map(move |&l| {
+                    let mut q = p.clone();
+                    q.push(l);
+                    q
+                })
+            })
+            .collect();
+    }
+    points
+}
+
+/// `n` Latin-hypercube points: each factor's [min, max] split into n strata, one point per
+/// stratum, strata paired by independent random permutations.
+fn latin_hypercube(factors: &[(String, Vec<f64>)], n: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    let mut columns = Vec::new();
+    for (_, levels) in factors {
+        let lo = levels.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = levels.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mut strata: Vec<usize> = (0..n).collect();
+        strata.shuffle(&mut rng);
+        let column: Vec<f64> = strata
+            .into_iter()
+            .map(|k| {
+                let u: f64 = rng.random();
+                lo + (k as f64 + u) / n as f64 * (hi - lo)
+            })
+            .collect();
+        columns.push(column);
+    }
+    (0..n).map(|i| columns.iter().map(|c| c[i]).collect()).collect()
+}
+
+/// Shard I of N: the scenarios whose id ≡ I (mod N), so every shard mixes short and long rides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Shard {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    pub fn contains(&self, id: u32) -> bool {
+        id % self.count == self.index
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl FromStr for Shard {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        let bad = || Error::input(format!("--shard {s}: expected I/N with 0 <= I < N, e.g. 0/4"));
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count): (u32, u32) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn parse(text: &str) -> Result<Scenarios> {
+        Scenarios::parse(text, "test.toml", Path::new("."))
+    }
+
+    const BASE: &str = "[sweep]\nclasses = [\"A\", \"C\"]\nspeeds_kmh = { from = 40, to = 120, step = 40 }\n\
+                        durations_s = [60]\ndistances_m = [1000]\nseeds = [1, 2]\n";
+
+    #[test]
+    fn the_product_of_the_lists_gets_stable_ids() {
+        let e = Expansion::new(&parse(BASE).unwrap(), None).unwrap();
+        assert_eq!(e.scenarios.len(), 2 * 3 * 2 * 2);
+        assert!(e.scenarios.iter().enumerate().all(|(i, s)| s.id as usize == i));
+        let again = Expansion::new(&parse(BASE).unwrap(), None).unwrap();
+        assert_eq!(e.scenarios, again.scenarios);
+        assert_eq!(e.scenarios[0].speed_kmh, 40.0);
+        assert_eq!(e.scenarios.last().unwrap().speed_kmh, 120.0);
+    }
+
+    #[test]
+    fn shards_partition_the_scenarios() {
+        let e = Expansion::new(&parse(BASE).unwrap(), None).unwrap();
+        let mut seen: Vec<u32> = (0..3).flat_map(|i| e.shard(Shard { index: i, count: 3 })).map(|s| s.id).collect();
+        seen.sort();
+        assert_eq!(seen, (0..e.scenarios.len() as u32).collect::<Vec<_>>());
+        assert!("3/3".parse::<Shard>().is_err());
+        assert!("1/0".parse::<Shard>().is_err());
+        assert_eq!("1/4".parse::<Shard>().unwrap(), Shard { index: 1, count: 4 });
+    }
+
+    #[test]
+    fn bad_files_name_the_key() {
+        for (text, key) in [
+            ("[sweep]\nclasses = [\"Q\"]\nspeeds_kmh = [40]\ndurations_s = [60]\nseeds = [1]\n", "classes[0]"),
+            ("[sweep]\nclasses = [\"A\"]\nspeeds_kmh = [-4]\ndurations_s = [60]\nseeds = [1]\n", "speeds_kmh[0]"),
+            ("[sweep]\nclasses = [\"A\"]\nspeeds_kmh = []\ndurations_s = [60]\nseeds = [1]\n", "speeds_kmh"),
+            ("[sweep]\nclasses = [\"A\"]\nspeeds_kmh = [40]\nseeds = [1]\n", "durations_s"),
+            ("[sweep]\nclasses = [\"A\"]\nspeeds_kmh = [40]\ndurations_s = [60]\nseeds = [1]\nspeed = 3\n", "speed"),
+            (&format!("{BASE}[solver]\ndt_s = 0.01\n"), "solver.dt_s"),
+            (&format!("{BASE}[solver]\ncontact = \"wheel\"\n"), "contact"),
+            (&format!("{BASE}[output]\ncheckpoint_s = nan\n"), "checkpoint_s"),
+        ] {
+            let err = parse(text).unwrap_err();
+            assert_eq!(err.kind, crate::error::ErrorKind::Input);
+            assert!(err.message.contains(key), "{key}: {}", err.message);
+            assert!(err.message.contains("test.toml"), "{}", err.message);
+        }
+    }
+
+    #[test]
+    fn factors_expand_full_and_lhs_and_refuse_bad_points() {
+        let full = format!("{BASE}[factors]\n\"vehicle.suspension_stiffness_front\" = [25000, 35000]\n\"seat.g\" = [-0.2, 0.0, 0.2]\n");
+        let e = Expansion::new(&parse(&full).unwrap(), None).unwrap();
+        assert_eq!(e.design_points.len(), 6);
+        assert_eq!(e.scenarios.len(), 24 * 6);
+        assert_eq!(e.design_points[5].params.seat.g, 0.2);
+
+        let lhs = "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [60]\nseeds = [1]\ndesign = \"lhs\"\n\
+                   samples = 50\ndesign_seed = 3\n[factors]\n\"vehicle.tyre_stiffness\" = [150000, 210000]\n\
+                   \"human.stiffness.pelvis_seat\" = { from = 60000, to = 120000, step = 60000 }\n";
+        let e = Expansion::new(&parse(lhs).unwrap(), None).unwrap();
+        assert_eq!(e.scenarios.len(), 50);
+        // One point per stratum in every factor.
+        let mut strata: Vec<usize> =
+            e.design_points.iter().map(|p| ((p.values[0] - 150000.0) / 60000.0 * 50.0) as usize).collect();
+        strata.sort();
+        assert_eq!(strata, (0..50).collect::<Vec<_>>());
+
+        let unknown = format!("{BASE}[factors]\n\"vehicle.wings\" = [1, 2]\n");
+        let err = Expansion::new(&parse(&unknown).unwrap(), None).unwrap_err();
+        assert!(err.message.contains("vehicle.wings"), "{}", err.message);
+        let negative = format!("{BASE}[factors]\n\"vehicle.tyre_stiffness\" = [-1, 2]\n");
+        let err = Expansion::new(&parse(&negative).unwrap(), None).unwrap_err();
+        assert!(err.message.contains("vehicle.tyre_stiffness"), "{}", err.message);
+        let unstable = format!("{BASE}[factors]\n\"human.mass.neck\" = [0.01]\n");
+        let err = Expansion::new(&parse(&unstable).unwrap(), None).unwrap_err();
+        assert!(err.message.contains("highest natural frequency"), "{}", err.message);
+    }
+}

@@ -1,0 +1,430 @@
+//! The scenario file (TOML): what to sweep, how to solve, what to write.
+//!
+//! ```toml
+//! [sweep]
+//! classes = ["A", "B", "C"]
+//! speeds_kmh = [40, 80, 120]        # or { from = 40, to = 180, step = 10 }
+//! durations_s = [1200]              # riding times; and/or distances_m = [40000]
+//! seeds = [1, 2]
+//! [solver]
+//! dt_s = 0.001
+//! contact = "footprint"             # or "point"
+//! [output]
+//! checkpoint_s = 60
+//! ```
+//! A file may hold several sweeps as `[[sweep]]` tables; their scenarios are concatenated.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::de::{self, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize};
+
+use crate::error::{Error, Result};
+use crate::road::{Contact, RoughnessClass, SpatialBand};
+
+/// Largest number of scenarios one file may expand to (a typo guard, not a capacity limit).
+pub const MAX_SCENARIOS: usize = 10_000_000;
+
+/// A list of levels, or an inclusive range { from, to, step }.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Levels {
+    List(Vec<f64>),
+    Range { from: f64, to: f64, step: f64 },
+}
+
+impl<'de> Deserialize<'de> for Levels {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        struct LevelsVisitor;
+        impl<'de> Visitor<'de> for LevelsVisitor {
+            type Value = Levels;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a list of numbers or a table { from = …, to = …, step = … }")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<Levels, A::Error> {
+                let mut out = Vec::new();
+                while let Some(v) = seq.next_element::<f64>()? {
+                    out.push(v);
+                }
+                Ok(Levels::List(out))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> std::result::Result<Levels, A::Error> {
+                let (mut from, mut to, mut step) = (None, None, None);
+                while let Some(key) = map.next_key::<String>()? {
+                    let slot = match key.as_str() {
+                        "from" => &mut from,
+                        "to" => &mut to,
+                        "step" => &mut step,
+                        other => return Err(de::Error::unknown_field(other, &["from", "to", "step"])),
+                    };
+                    *slot = Some(map.next_value::<f64>()?);
+                }
+                match (from, to, step) {
+                    (Some(from), Some(to), Some(step)) => Ok(Levels::Range { from, to, step }),
+                    _ => Err(de::Error::custom("a range needs all of `from`, `to` and `step`")),
+                }
+            }
+        }
+        deserializer.deserialize_any(LevelsVisitor)
+    }
+}
+
+impl Levels {
+    /// The levels, checked: non-empty, finite, a range with a positive step.
+    pub fn values(&self, key: &str) -> Result<Vec<f64>> {
+        let values = match *self {
+            Levels::List(ref v) => v.clone(),
+            Levels::Range { from, to, step } => {
+                if !(from.is_finite() && to.is_finite() && step.is_finite() && step > 0.0 && to >= from) {
+                    return Err(Error::input(format!(
+                        "{key} = {{ from = {from}, to = {to}, step = {step} }}: expected finite from <= to and step > 0"
+                    )));
+                }
+                let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+                if n > MAX_SCENARIOS {
+                    return Err(Error::input(format!("{key}: the range has {n} levels, more than {MAX_SCENARIOS}")));
+                }
+                (0..n).map(|i| from + i as f64 * step).collect()
+            }
+        };
+        if values.is_empty() {
+            return Err(Error::input(format!("{key}: expected at least one value")));
+        }
+        if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::input(format!("{key}[{i}] = {v}: expected a finite number")));
+        }
+        Ok(values)
+    }
+}
+
+/// How design factors are combined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Design {
+    /// Full factorial: every combination of the factor levels.
+    #[default]
+    Full,
+    /// Latin hypercube: `samples` points, each factor stratified over [min, max] of its levels.
+    Lhs,
+}
+
+/// One product of lists.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSection {
+    pub classes: Vec<String>,
+    pub speeds_kmh: Levels,
+    #[serde(default)]
+    pub durations_s: Option<Levels>,
+    #[serde(default)]
+    pub distances_m: Option<Levels>,
+    pub seeds: Vec<u64>,
+    #[serde(default)]
+    pub design: Design,
+    /// LHS sample count.
+    #[serde(default)]
+    pub samples: Option<usize>,
+    /// LHS seed.
+    #[serde(default)]
+    pub design_seed: Option<u64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSection {
+    /// Time step (s).
+    #[serde(default = "default_dt")]
+    pub dt_s: f64,
+    #[serde(default = "default_contact")]
+    pub contact: Contact,
+    /// Simulated time before measurement starts (s): settles the start transient and filters.
+    #[serde(default = "default_settle")]
+    pub settle_s: f64,
+    /// The mapping of model outputs to ISO axes; only the paper's Eqs (22)–(28) exist.
+    #[serde(default = "default_axes")]
+    pub axes: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoadSection {
+    /// Spatial band [lo, hi] of the generated roads (cycles/m).
+    #[serde(default = "default_band")]
+    pub band_cpm: [f64; 2],
+    /// Road sample spacing (m).
+    #[serde(default = "default_dx")]
+    pub dx_m: f64,
+    /// Lines across each tyre footprint (odd).
+    #[serde(default = "default_lines")]
+    pub lines_per_footprint: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSection {
+    /// MSDV/MSI checkpoint interval along each ride (s).
+    #[serde(default = "default_checkpoint")]
+    pub checkpoint_s: f64,
+    /// Organ PSD resolution, at most this (Hz).
+    #[serde(default = "default_resolution")]
+    pub psd_resolution_hz: f64,
+    /// Parameter file, relative to the scenario file (also accepted at the top level).
+    #[serde(default)]
+    pub params: Option<String>,
+    /// Organ table, relative to the scenario file.
+    #[serde(default)]
+    pub organs: Option<String>,
+}
+
+fn default_dt() -> f64 {
+    0.001
+}
+fn default_contact() -> Contact {
+    Contact::Footprint
+}
+fn default_settle() -> f64 {
+    20.0
+}
+fn default_axes() -> String {
+    "paper".into()
+}
+fn default_band() -> [f64; 2] {
+    let b = SpatialBand::default();
+    [b.lo_cpm, b.hi_cpm]
+}
+fn default_dx() -> f64 {
+    0.01
+}
+fn default_lines() -> usize {
+    5
+}
+fn default_checkpoint() -> f64 {
+    60.0
+}
+fn default_resolution() -> f64 {
+    0.05
+}
+
+impl Default for SolverSection {
+    fn default() -> Self {
+        SolverSection { dt_s: default_dt(), contact: default_contact(), settle_s: default_settle(), axes: default_axes() }
+    }
+}
+impl Default for RoadSection {
+    fn default() -> Self {
+        RoadSection { band_cpm: default_band(), dx_m: default_dx(), lines_per_footprint: default_lines() }
+    }
+}
+impl Default for OutputSection {
+    fn default() -> Self {
+        OutputSection {
+            checkpoint_s: default_checkpoint(),
+            psd_resolution_hz: default_resolution(),
+            params: None,
+            organs: None,
+        }
+    }
+}
+
+/// `[sweep]` or `[[sweep]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Sweeps {
+    One(SweepSection),
+    Many(Vec<SweepSection>),
+}
+
+/// The whole file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    pub sweep: toml::Value,
+    /// Design factors: parameter path → levels.
+    #[serde(default)]
+    pub factors: toml::Table,
+    #[serde(default)]
+    pub solver: SolverSection,
+    #[serde(default)]
+    pub road: RoadSection,
+    #[serde(default)]
+    pub output: OutputSection,
+    #[serde(default)]
+    pub params: Option<String>,
+}
+
+/// A parsed, checked scenario file.
+#[derive(Debug, Clone)]
+pub struct Scenarios {
+    pub origin: String,
+    /// The file's text (kept in the manifest for provenance).
+    pub text: String,
+    pub file: ScenarioFile,
+    pub sweeps: Vec<SweepSection>,
+    /// Design factors in file order: (parameter path, levels).
+    pub factors: Vec<(String, Vec<f64>)>,
+    /// The parameter file to use, resolved against the scenario file's folder.
+    pub params_path: Option<PathBuf>,
+    pub organs_path: Option<PathBuf>,
+}
+
+impl Scenarios {
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Self::parse(&text, &path.display().to_string(), base)
+    }
+
+    /// Parse and check; relative paths resolve against `base`.
+    pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Self> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| Error::input(format!("{origin}: {e}")))?;
+        let sweeps = match file.sweep.clone().try_into::<Sweeps>() {
+            Ok(Sweeps::One(s)) => vec![s],
+            Ok(Sweeps::Many(v)) => v,
+            Err(_) => {
+                // Re-parse one table at a time for a message that names the key.
+                let tables: Vec<toml::Value> = match &file.sweep {
+                    toml::Value::Array(a) => a.clone(),
+                    other => vec![other.clone()],
+                };
+                for (i, t) in tables.into_iter().enumerate() {
+                    if let Err(e) = t.try_into::<SweepSection>() {
+                        return Err(Error::input(format!("{origin}: [sweep] #{}: {}", i + 1, e.message())));
+                    }
+                }
+                return Err(Error::input(format!("{origin}: `sweep` must be a table or an array of tables")));
+            }
+        };
+        if sweeps.is_empty() {
+            return Err(Error::input(format!("{origin}: expected at least one [sweep]")));
+        }
+        let mut factors = Vec::new();
+        for (path, value) in &file.factors {
+            let levels: Levels = value.clone().try_into().map_err(|e: toml::de::Error| {
+                Error::input(format!("{origin}: factors.\"{path}\": {}", e.message()))
+            })?;
+            factors.push((path.clone(), levels.values(&format!("{origin}: factors.\"{path}\""))?));
+        }
+        let params = match (&file.params, &file.output.params) {
+            (Some(_), Some(_)) => {
+                return Err(Error::input(format!("{origin}: `params` is given twice (top level and [output])")))
+            }
+            (Some(p), None) | (None, Some(p)) => Some(base.join(p)),
+            (None, None) => None,
+        };
+        let organs_path = file.output.organs.as_ref().map(|p| base.join(p));
+        let scenarios = Scenarios {
+            origin: origin.to_string(),
+            text: text.to_string(),
+            file,
+            sweeps,
+            factors,
+            params_path: params,
+            organs_path,
+        };
+        scenarios.validate()?;
+        Ok(scenarios)
+    }
+
+    fn validate(&self) -> Result<()> {
+        let o = &self.origin;
+        let s = &self.file.solver;
+        if !(s.dt_s.is_finite() && s.dt_s > 0.0 && s.dt_s <= 0.0025) {
+            return Err(Error::input(format!(
+                "{o}: solver.dt_s = {}: expected 0 < dt_s <= 0.0025 s (the comfort weightings need at least 400 Hz)",
+                s.dt_s
+            )));
+        }
+        if !(s.settle_s.is_finite() && s.settle_s >= 0.0) {
+            return Err(Error::input(format!("{o}: solver.settle_s = {}: expected a finite number >= 0", s.settle_s)));
+        }
+        if s.axes != "paper" {
+            return Err(Error::input(format!("{o}: solver.axes = \"{}\": expected \"paper\"", s.axes)));
+        }
+        let r = &self.file.road;
+        let band = SpatialBand { lo_cpm: r.band_cpm[0], hi_cpm: r.band_cpm[1] };
+        band.validate(&format!("{o}: road.band_cpm"))?;
+        if !(r.dx_m.is_finite() && r.dx_m > 0.0 && r.dx_m <= 0.5 / band.hi_cpm) {
+            return Err(Error::input(format!(
+                "{o}: road.dx_m = {}: expected 0 < dx_m <= 1/(2·hi_cpm) = {} m",
+                r.dx_m,
+                0.5 / band.hi_cpm
+            )));
+        }
+        if r.lines_per_footprint % 2 == 0 || r.lines_per_footprint > 15 {
+            return Err(Error::input(format!(
+                "{o}: road.lines_per_footprint = {}: expected an odd number from 1 to 15",
+                r.lines_per_footprint
+            )));
+        }
+        let out = &self.file.output;
+        if !(out.checkpoint_s.is_finite() && out.checkpoint_s >= s.dt_s) {
+            return Err(Error::input(format!(
+                "{o}: output.checkpoint_s = {}: expected a finite interval of at least dt_s",
+                out.checkpoint_s
+            )));
+        }
+        if !(out.psd_resolution_hz.is_finite() && out.psd_resolution_hz > 0.0 && out.psd_resolution_hz <= 1.0) {
+            return Err(Error::input(format!(
+                "{o}: output.psd_resolution_hz = {}: expected 0 < resolution <= 1 Hz",
+                out.psd_resolution_hz
+            )));
+        }
+        for (i, sw) in self.sweeps.iter().enumerate() {
+            let at = if self.sweeps.len() == 1 { format!("{o}: sweep") } else { format!("{o}: sweep[{i}]") };
+            if sw.classes.is_empty() {
+                return Err(Error::input(format!("{at}.classes: expected at least one roughness class")));
+            }
+            for (j, c) in sw.classes.iter().enumerate() {
+                c.parse::<RoughnessClass>().map_err(|e| e.context(format!("{at}.classes[{j}]")))?;
+            }
+            for (j, v) in sw.speeds_kmh.values(&format!("{at}.speeds_kmh"))?.iter().enumerate() {
+                if *v <= 0.0 || *v > 400.0 {
+                    return Err(Error::input(format!("{at}.speeds_kmh[{j}] = {v}: expected 0 < speed <= 400 km/h")));
+                }
+            }
+            if sw.durations_s.is_none() && sw.distances_m.is_none() {
+                return Err(Error::input(format!("{at}: give durations_s and/or distances_m")));
+            }
+            for (key, levels) in [("durations_s", &sw.durations_s), ("distances_m", &sw.distances_m)] {
+                if let Some(l) = levels {
+                    for (j, v) in l.values(&format!("{at}.{key}"))?.iter().enumerate() {
+                        if *v <= 0.0 {
+                            return Err(Error::input(format!("{at}.{key}[{j}] = {v}: expected a positive value")));
+                        }
+                    }
+                }
+            }
+            if sw.seeds.is_empty() {
+                return Err(Error::input(format!("{at}.seeds: expected at least one seed")));
+            }
+            match sw.design {
+                Design::Full => {
+                    if sw.samples.is_some() || sw.design_seed.is_some() {
+                        return Err(Error::input(format!(
+                            "{at}: `samples` and `design_seed` apply to design = \"lhs\" only"
+                        )));
+                    }
+                }
+                Design::Lhs => {
+                    if self.factors.is_empty() {
+                        return Err(Error::input(format!("{at}.design = \"lhs\": needs a [factors] table")));
+                    }
+                    match sw.samples {
+                        Some(n) if n >= 1 && n <= MAX_SCENARIOS => {}
+                        other => {
+                            return Err(Error::input(format!(
+                                "{at}.samples = {other:?}: design = \"lhs\" needs 1 <= samples <= {MAX_SCENARIOS}"
+                            )))
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn band(&self) -> SpatialBand {
+        SpatialBand { lo_cpm: self.file.road.band_cpm[0], hi_cpm: self.file.road.band_cpm[1] }
+    }
+}

@@ -1,0 +1,246 @@
+//! The CPU twin of `shaders/integrate.wgsl` (the vello pattern): the same stages, with the
+//! same names, over the same structs, in the same order. `integrate_main` takes the
+//! shader's bindings in binding order; one call advances every scenario by one chunk.
+//! Run with R = f64 it is the reference path; with R = f32 it mirrors the GPU's arithmetic.
+
+use rayon::prelude::*;
+
+use super::layout::*;
+use super::real::Real;
+use crate::metrics::dose::{dose_step, running_ms_step};
+use crate::metrics::filter::biquad_step;
+
+/// Entry point, one invocation per scenario (`@compute fn integrate_main` in WGSL).
+/// Bindings: 0 chunk, 1 filters, 2 models, 3 scenarios, 4 cursors, 5 road,
+/// 6 states (rw), 7 accums (rw), 8 slow_out (rw).
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_main<R: Real>(
+    chunk: &ChunkInfo,
+    filters: &FilterBank<R>,
+    models: &[ModelCoeffs<R>],
+    scenarios: &[ScenarioParams<R>],
+    cursors: &[Cursor<R>],
+    road: &[[R; 4]],
+    states: &mut [ScenarioState<R>],
+    accums: &mut [ChunkAccum<R>],
+    slow_out: &mut [R],
+) {
+    let per_scenario = chunk.slow_capacity as usize * N_SEG;
+    states
+        .par_iter_mut()
+        .zip(accums.par_iter_mut())
+        .zip(slow_out.par_chunks_mut(per_scenario.max(1)))
+        .enumerate()
+        .for_each(|(id, ((state, accum), slow))| {
+            integrate_scenario(chunk, filters, models, &scenarios[id], &cursors[id], road, state, accum, slow);
+        });
+}
+
+/// Advance one scenario by `chunk.steps` steps (or until its ride ends).
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_scenario<R: Real>(
+    chunk: &ChunkInfo,
+    filters: &FilterBank<R>,
+    models: &[ModelCoeffs<R>],
+    scn: &ScenarioParams<R>,
+    cursor: &Cursor<R>,
+    road: &[[R; 4]],
+    st: &mut ScenarioState<R>,
+    acc: &mut ChunkAccum<R>,
+    slow_out: &mut [R],
+) {
+    let model = &models[scn.model as usize];
+    if chunk.first_step == 0 {
+        *acc = ChunkAccum::zeroed();
+    }
+    let end = scn.n_settle + scn.n_measure;
+    let mut k = chunk.first_step;
+    while k < chunk.first_step + chunk.steps && st.step < end {
+        let (q, qdot) = road_input(scn, cursor, road, k);
+        let (a, vel) = dynamics_step(model, st, &q, &qdot, filters.dt);
+        let measuring = st.step >= scn.n_settle;
+        let axes = iso_axes(model, &a, &vel);
+        let weighted = weight_axes(filters, st, &axes);
+        for i in 0..N_AXIS {
+            running_ms_step(&mut st.running_ms[i], filters.running_alpha, weighted[i]);
+            if measuring {
+                dose_step(&mut acc.axis[i], st.running_ms[i], weighted[i]);
+            }
+        }
+        if measuring {
+            for j in 0..N_SEG {
+                acc.segment_sum_sq[j] += a[FIRST_SEGMENT_DOF + j] * a[FIRST_SEGMENT_DOF + j];
+            }
+            acc.steps += 1;
+        }
+        let slow = slow_channels(filters, st, &a);
+        if (st.step + 1) % filters.decimation == 0 {
+            let sick = weight_sickness(filters, st, model, &slow);
+            if measuring {
+                for i in 0..N_SICK {
+                    acc.sickness_sum_sq[i] += sick[i] * sick[i];
+                }
+                let base = acc.slow_samples as usize * N_SEG;
+                slow_out[base..base + N_SEG].copy_from_slice(&slow[..N_SEG]);
+                acc.slow_samples += 1;
+            }
+        }
+        st.step += 1;
+        acc.steps_taken += 1;
+        if measuring && (st.step - scn.n_settle) % scn.ckpt_steps == 0 {
+            acc.sickness_ckpt_sum_sq = acc.sickness_sum_sq;
+            acc.ckpt_hit = 1;
+        }
+        k += 1;
+    }
+}
+
+const FIRST_SEGMENT_DOF: usize = crate::model::assembly::FIRST_SEGMENT;
+const FIRST_WHEEL_DOF: usize = crate::model::assembly::FIRST_WHEEL;
+const PITCH_DOF: usize = crate::model::assembly::PITCH;
+const ROLL_DOF: usize = crate::model::assembly::ROLL;
+const SPRUNG_Z_DOF: usize = crate::model::assembly::SPRUNG_Z;
+const THORACIC_SPINE_SEG: usize = 5;
+const PELVIS_SEG: usize = 10;
+
+/// Road elevation q (m) and rate q̇ (m/s) under each wheel at step `k` of the chunk:
+/// linear interpolation between stored samples, from an integer index plus a fraction.
+pub fn road_input<R: Real>(
+    scn: &ScenarioParams<R>,
+    cursor: &Cursor<R>,
+    road: &[[R; 4]],
+    k: u32,
+) -> ([R; N_WHEEL], [R; N_WHEEL]) {
+    let rear_pos = cursor.rear_frac + R::from_f64(k as f64) * scn.step_samples;
+    let rear_whole = rear_pos.floor();
+    let rear_frac = rear_pos - rear_whole;
+    let rear_index = cursor.rear_index + rear_whole.to_index();
+    let front_pos = rear_frac + scn.front_offset_frac;
+    let front_whole = front_pos.floor();
+    let front_frac = front_pos - front_whole;
+    let front_index = rear_index + scn.front_offset_index + front_whole.to_index();
+    let sample = |index: u32, step: u32| road[(scn.road_offset + (index + step) % scn.road_len) as usize];
+    let (f0, f1) = (sample(front_index, 0), sample(front_index, 1));
+    let (r0, r1) = (sample(rear_index, 0), sample(rear_index, 1));
+    let mut q = [R::ZERO; N_WHEEL];
+    let mut qdot = [R::ZERO; N_WHEEL];
+    for w in 0..N_WHEEL {
+        let (lo, hi, frac) = if w < 2 { (f0[w], f1[w], front_frac) } else { (r0[w], r1[w], rear_frac) };
+        q[w] = scn.road_scale * (lo + frac * (hi - lo));
+        qdot[w] = scn.slope_scale * (hi - lo);
+    }
+    (q, qdot)
+}
+
+/// One central-difference step with the damping on the left-hand side, in summed form:
+/// a_n = (M + CΔt/2)⁻¹ (F_n − K z_n − C v_n), v_{n+1} = v_n + a_n Δt, z_{n+1} = z_n + v_{n+1} Δt,
+/// with v_n = (z_n − z_{n−1})/Δt. Identical to the paper's three-level recurrence, but the
+/// increments are carried instead of re-differenced (f32 keeps its digits).
+/// Returns the acceleration a_n and the central velocity (z_{n+1} − z_{n−1})/(2Δt).
+pub fn dynamics_step<R: Real>(
+    model: &ModelCoeffs<R>,
+    st: &mut ScenarioState<R>,
+    q: &[R; N_WHEEL],
+    qdot: &[R; N_WHEEL],
+    dt: R,
+) -> ([R; N_DOF], [R; N_DOF]) {
+    let mut residual = [R::ZERO; N_DOF];
+    for w in 0..N_WHEEL {
+        residual[FIRST_WHEEL_DOF + w] = model.tyre_k[w] * q[w] + model.tyre_c[w] * qdot[w];
+    }
+    for (row, r) in residual.iter_mut().enumerate() {
+        for e in &model.kc[row * ROW_NNZ..(row + 1) * ROW_NNZ] {
+            let col = e.col as usize;
+            *r -= e.k * st.z[col] + e.c * st.v[col];
+        }
+    }
+    let mut a = [R::ZERO; N_DOF];
+    for (i, ai) in a.iter_mut().enumerate() {
+        let mut sum = R::ZERO;
+        for (j, r) in residual.iter().enumerate() {
+            sum += model.gain[i * N_DOF + j] * *r;
+        }
+        *ai = sum;
+    }
+    let half = R::from_f64(0.5);
+    let mut vel = [R::ZERO; N_DOF];
+    for i in 0..N_DOF {
+        let v_next = st.v[i] + a[i] * dt;
+        vel[i] = half * (st.v[i] + v_next);
+        st.v[i] = v_next;
+        st.z[i] += v_next * dt;
+    }
+    (a, vel)
+}
+
+/// The paper's Eqs (22)–(28): x = α̇²g (seat, back, feet), y = β̇²h, back z = thoracic spine,
+/// seat z = pelvis, feet z = sprung mass, rx = β̈(h + h_s/2), ry = α̈g. Order: [`SIMULATED_AXES`].
+pub fn iso_axes<R: Real>(model: &ModelCoeffs<R>, a: &[R; N_DOF], vel: &[R; N_DOF]) -> [R; N_AXIS] {
+    let x = vel[PITCH_DOF] * vel[PITCH_DOF] * model.axis_gain[GAIN_X];
+    let y = vel[ROLL_DOF] * vel[ROLL_DOF] * model.axis_gain[GAIN_Y];
+    let rx = a[ROLL_DOF] * model.axis_gain[GAIN_RX];
+    let ry = a[PITCH_DOF] * model.axis_gain[GAIN_RY];
+    let seat_z = a[FIRST_SEGMENT_DOF + PELVIS_SEG];
+    let back_z = a[FIRST_SEGMENT_DOF + THORACIC_SPINE_SEG];
+    let feet_z = a[SPRUNG_Z_DOF];
+    [x, y, seat_z, rx, ry, x, y, back_z, x, y, feet_z]
+}
+
+/// Comfort weighting of every simulated axis (its `SECTIONS` biquads in cascade).
+pub fn weight_axes<R: Real>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, axes: &[R; N_AXIS]) -> [R; N_AXIS] {
+    let mut out = [R::ZERO; N_AXIS];
+    for i in 0..N_AXIS {
+        let mut y = axes[i];
+        for s in 0..SECTIONS {
+            let idx = i * SECTIONS + s;
+            y = biquad_step(&filters.axis[idx], &mut st.axis_filter[idx], y);
+        }
+        out[i] = y;
+    }
+    out
+}
+
+/// Anti-alias low-pass of the slow channels, every step: segments, bounce, pitch, roll.
+pub fn slow_channels<R: Real>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, a: &[R; N_DOF]) -> [R; N_SLOW] {
+    let mut inputs = [R::ZERO; N_SLOW];
+    inputs[..N_SEG].copy_from_slice(&a[FIRST_SEGMENT_DOF..FIRST_SEGMENT_DOF + N_SEG]);
+    inputs[SLOW_SPRUNG_Z] = a[SPRUNG_Z_DOF];
+    inputs[SLOW_PITCH] = a[PITCH_DOF];
+    inputs[SLOW_ROLL] = a[ROLL_DOF];
+    let mut out = [R::ZERO; N_SLOW];
+    for c in 0..N_SLOW {
+        let mut y = inputs[c];
+        for s in 0..2 {
+            y = biquad_step(&filters.anti_alias[s], &mut st.slow_filter[c * 2 + s], y);
+        }
+        out[c] = y;
+    }
+    out
+}
+
+/// Wf weighting at the slow rate of the paper's five sickness channels, in
+/// [`SICKNESS_AXES`] order: seat z, back z, feet z, rx, ry.
+pub fn weight_sickness<R: Real>(
+    filters: &FilterBank<R>,
+    st: &mut ScenarioState<R>,
+    model: &ModelCoeffs<R>,
+    slow: &[R; N_SLOW],
+) -> [R; N_SICK] {
+    let inputs = [
+        slow[PELVIS_SEG],
+        slow[THORACIC_SPINE_SEG],
+        slow[SLOW_SPRUNG_Z],
+        slow[SLOW_ROLL] * model.axis_gain[GAIN_RX],
+        slow[SLOW_PITCH] * model.axis_gain[GAIN_RY],
+    ];
+    let mut out = [R::ZERO; N_SICK];
+    for c in 0..N_SICK {
+        let mut y = inputs[c];
+        for s in 0..SECTIONS {
+            let idx = c * SECTIONS + s;
+            y = biquad_step(&filters.sickness[s], &mut st.sickness_filter[idx], y);
+        }
+        out[c] = y;
+    }
+    out
+}

@@ -1,0 +1,294 @@
+//! The `#[repr(C)]` structs the WGSL shader and its CPU twin share, written once over the
+//! scalar `R`: f32 instances are the GPU buffers (bytemuck `Pod`), f64 instances the CPU
+//! reference path. `tests/shader_layout.rs` holds them to the shader's declarations.
+
+use bytemuck::{Pod, Zeroable};
+
+use super::real::Real;
+use crate::metrics::comfort::IsoAxis;
+use crate::metrics::dose::DoseSums;
+use crate::metrics::filter::Biquad;
+use crate::metrics::weighting::MAX_SECTIONS;
+pub use crate::model::{N_DOF, N_WHEEL};
+
+/// Segments (DOFs 7..18) whose accelerations feed the organ PSDs.
+pub const N_SEG: usize = 11;
+/// The ISO axes the paper's mapping simulates (all but seat rz), in this order.
+pub const SIMULATED_AXES: [IsoAxis; N_AXIS] = [
+    IsoAxis::SeatX,
+    IsoAxis::SeatY,
+    IsoAxis::SeatZ,
+    IsoAxis::SeatRx,
+    IsoAxis::SeatRy,
+    IsoAxis::BackX,
+    IsoAxis::BackY,
+    IsoAxis::BackZ,
+    IsoAxis::FeetX,
+    IsoAxis::FeetY,
+    IsoAxis::FeetZ,
+];
+pub const N_AXIS: usize = 11;
+/// The Wf channels of the paper (seat z, back z, feet z, rx, ry).
+pub const SICKNESS_AXES: [IsoAxis; N_SICK] =
+    [IsoAxis::SeatZ, IsoAxis::BackZ, IsoAxis::FeetZ, IsoAxis::SeatRx, IsoAxis::SeatRy];
+pub const N_SICK: usize = 5;
+/// Decimated ("slow") channels: the 11 segment accelerations, then sprung-mass bounce,
+/// pitch and roll accelerations.
+pub const N_SLOW: usize = 14;
+pub const SLOW_SPRUNG_Z: usize = 11;
+pub const SLOW_PITCH: usize = 12;
+pub const SLOW_ROLL: usize = 13;
+/// Nonzeros of K and C kept per row (ELL layout). The densest rows (bounce, pitch, roll)
+/// couple to themselves, each other, four wheels and the pelvis: 8. A fixed count makes every
+/// loop of a step constant-trip, which shader compilers unroll (lavapipe also caps the
+/// iterations of loops it cannot unroll at 65 535 per dispatch).
+pub const ROW_NNZ: usize = 8;
+/// Sections per comfort weighting (padded with identity sections).
+pub const SECTIONS: usize = MAX_SECTIONS;
+
+/// One nonzero of a row of K and C (same pattern: every link has both); padding entries
+/// have k = c = 0.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct KcEntry<R> {
+    pub col: u32,
+    pub k: R,
+    pub c: R,
+}
+
+/// The coefficients of one parameter set for one time step.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelCoeffs<R> {
+    /// (M + C·Δt/2)⁻¹, row-major (1/kg).
+    pub gain: [R; N_DOF * N_DOF],
+    /// Nonzeros of K (N/m) and C (N·s/m), `ROW_NNZ` per row, row-major.
+    pub kc: [KcEntry<R>; N_DOF * ROW_NNZ],
+    /// Tyre stiffness per wheel (N/m): the road force is k_t·q + c_t·q̇ on the wheel DOF.
+    pub tyre_k: [R; N_WHEEL],
+    /// Tyre damping per wheel (N·s/m).
+    pub tyre_c: [R; N_WHEEL],
+    /// Lever arms of the paper's axis channels (m): x = α̇²·g, y = β̇²·h,
+    /// rx = β̈·(h + h_s/2), ry = α̈·g.
+    pub axis_gain: [R; 4],
+}
+
+pub const GAIN_X: usize = 0;
+pub const GAIN_Y: usize = 1;
+pub const GAIN_RX: usize = 2;
+pub const GAIN_RY: usize = 3;
+
+/// What one scenario is: which model, which road, how long, how fast.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ScenarioParams<R> {
+    pub model: u32,
+    /// First sample of this scenario's road in the shared road buffer.
+    pub road_offset: u32,
+    /// Samples in the (periodic) road.
+    pub road_len: u32,
+    /// Steps simulated before measurement starts (filters and transients settle).
+    pub n_settle: u32,
+    /// Measured steps.
+    pub n_measure: u32,
+    /// Measured steps between MSDV checkpoints.
+    pub ckpt_steps: u32,
+    /// Whole samples from the rear axle to the front axle.
+    pub front_offset_index: u32,
+    pub _pad: u32,
+    /// sqrt(G_d(n0) / G_ref): the stored unit road times this is the class road.
+    pub road_scale: R,
+    /// Road samples travelled per step: v·Δt/Δx.
+    pub step_samples: R,
+    /// Converts a sample difference to a rate: road_scale·v/Δx (1/s).
+    pub slope_scale: R,
+    /// Fraction of a sample from the rear axle to the front axle.
+    pub front_offset_frac: R,
+}
+
+/// Where the rear axle is at the start of a chunk (written by the host each chunk, in f64
+/// there, so no position is ever an absolute f32 coordinate).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Cursor<R> {
+    pub rear_index: u32,
+    pub rear_frac: R,
+}
+
+/// The filters, designed in f64 on the host for the solver's time step.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterBank<R> {
+    /// Comfort weighting of each simulated axis, `SECTIONS` sections each.
+    pub axis: [Biquad<R>; N_AXIS * SECTIONS],
+    /// Anti-alias low-pass before decimation (4th-order Butterworth).
+    pub anti_alias: [Biquad<R>; 2],
+    /// Wf at the decimated rate.
+    pub sickness: [Biquad<R>; SECTIONS],
+    /// Running-RMS smoothing per step, 1 − e^(−Δt/τ).
+    pub running_alpha: R,
+    /// Time step Δt (s).
+    pub dt: R,
+    /// Decimation factor to the slow rate.
+    pub decimation: u32,
+}
+
+/// Everything that evolves along one ride.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScenarioState<R> {
+    /// Displacements from static equilibrium (m, rad).
+    pub z: [R; N_DOF],
+    /// Backward-difference velocities (z_n − z_{n−1})/Δt (m/s, rad/s).
+    pub v: [R; N_DOF],
+    pub axis_filter: [[R; 2]; N_AXIS * SECTIONS],
+    pub slow_filter: [[R; 2]; N_SLOW * 2],
+    pub sickness_filter: [[R; 2]; N_SICK * SECTIONS],
+    /// Running mean square of each weighted axis (m²/s⁴).
+    pub running_ms: [R; N_AXIS],
+    /// Steps taken, settling included.
+    pub step: u32,
+}
+
+/// What one chunk measured, per scenario (reset at the start of every chunk, so f32 partial
+/// sums stay short; the host folds them into f64).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChunkAccum<R> {
+    pub axis: [DoseSums<R>; N_AXIS],
+    /// Σ a² of each segment's unweighted acceleration (m²/s⁴).
+    pub segment_sum_sq: [R; N_SEG],
+    /// Σ a_wf² of each sickness channel, at the slow rate.
+    pub sickness_sum_sq: [R; N_SICK],
+    /// `sickness_sum_sq` as it was at the checkpoint inside this chunk, if any.
+    pub sickness_ckpt_sum_sq: [R; N_SICK],
+    /// Measured steps in this chunk.
+    pub steps: u32,
+    /// Slow samples written to the organ output in this chunk.
+    pub slow_samples: u32,
+    /// 1 when a checkpoint fell inside this chunk.
+    pub ckpt_hit: u32,
+    /// Steps taken in this chunk, settling included (the host checks it: a driver that cut a
+    /// dispatch short is an error, not a shorter ride).
+    pub steps_taken: u32,
+}
+
+/// Per-dispatch constants (a uniform buffer on the GPU: 32 bytes). A chunk may be advanced
+/// in several dispatches ("slices"), each continuing the chunk's partial sums.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable)]
+pub struct ChunkInfo {
+    /// Steps to advance in this dispatch.
+    pub steps: u32,
+    /// Slow samples per scenario the organ output holds.
+    pub slow_capacity: u32,
+    pub n_scenarios: u32,
+    /// Invocations per row of the 2-D dispatch grid (the GPU integrator sets it).
+    pub row_width: u32,
+    /// Step of the chunk this dispatch starts at (0: reset the chunk's partial sums).
+    pub first_step: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+macro_rules! zeroable_and_pod_f32 {
+    ($($t:ident),*) => {$(
+        // SAFETY: zero is a valid value of every field (integers and floats).
+        unsafe impl<R: Real> Zeroable for $t<R> {}
+        // SAFETY: with R = f32 every field is a 4-byte scalar or an array of them, so repr(C)
+        // inserts no padding; every bit pattern is a valid u32/f32. Sizes are checked against
+        // the WGSL layout in tests/shader_layout.rs.
+        unsafe impl Pod for $t<f32> {}
+    )*};
+}
+
+zeroable_and_pod_f32!(KcEntry, ModelCoeffs, ScenarioParams, Cursor, FilterBank, ScenarioState, ChunkAccum);
+
+impl<R: Real> ScenarioState<R> {
+    pub fn zeroed() -> Self {
+        Zeroable::zeroed()
+    }
+}
+
+impl<R: Real> ChunkAccum<R> {
+    pub fn zeroed() -> Self {
+        Zeroable::zeroed()
+    }
+}
+
+impl ScenarioParams<f64> {
+    /// The same parameters at the solver's precision.
+    pub fn cast<R: Real>(&self) -> ScenarioParams<R> {
+        ScenarioParams {
+            model: self.model,
+            road_offset: self.road_offset,
+            road_len: self.road_len,
+            n_settle: self.n_settle,
+            n_measure: self.n_measure,
+            ckpt_steps: self.ckpt_steps,
+            front_offset_index: self.front_offset_index,
+            _pad: 0,
+            road_scale: R::from_f64(self.road_scale),
+            step_samples: R::from_f64(self.step_samples),
+            slope_scale: R::from_f64(self.slope_scale),
+            front_offset_frac: R::from_f64(self.front_offset_frac),
+        }
+    }
+}
+
+impl ModelCoeffs<f64> {
+    /// The same coefficients at the solver's precision (rounded once).
+    pub fn cast<R: Real>(&self) -> ModelCoeffs<R> {
+        let mut out: ModelCoeffs<R> = Zeroable::zeroed();
+        for (o, g) in out.gain.iter_mut().zip(&self.gain) {
+            *o = R::from_f64(*g);
+        }
+        for (o, e) in out.kc.iter_mut().zip(&self.kc) {
+            *o = KcEntry { col: e.col, k: R::from_f64(e.k), c: R::from_f64(e.c) };
+        }
+        out.tyre_k = self.tyre_k.map(R::from_f64);
+        out.tyre_c = self.tyre_c.map(R::from_f64);
+        out.axis_gain = self.axis_gain.map(R::from_f64);
+        out
+    }
+}
+
+impl FilterBank<f64> {
+    /// The same filters at the solver's precision (designed in f64, rounded once).
+    pub fn cast<R: Real>(&self) -> FilterBank<R> {
+        FilterBank {
+            axis: self.axis.map(|b| b.cast()),
+            anti_alias: self.anti_alias.map(|b| b.cast()),
+            sickness: self.sickness.map(|b| b.cast()),
+            running_alpha: R::from_f64(self.running_alpha),
+            dt: R::from_f64(self.dt),
+            decimation: self.decimation,
+        }
+    }
+}
+
+impl ScenarioState<f64> {
+    /// The state at the solver's precision.
+    pub fn cast<R: Real>(&self) -> ScenarioState<R> {
+        let mut out = ScenarioState::<R>::zeroed();
+        for i in 0..N_DOF {
+            out.z[i] = R::from_f64(self.z[i]);
+            out.v[i] = R::from_f64(self.v[i]);
+        }
+        let copy2 = |dst: &mut [[R; 2]], src: &[[f64; 2]]| {
+            for (d, s) in dst.iter_mut().zip(src) {
+                *d = [R::from_f64(s[0]), R::from_f64(s[1])];
+            }
+        };
+        copy2(&mut out.axis_filter, &self.axis_filter);
+        copy2(&mut out.slow_filter, &self.slow_filter);
+        copy2(&mut out.sickness_filter, &self.sickness_filter);
+        for i in 0..N_AXIS {
+            out.running_ms[i] = R::from_f64(self.running_ms[i]);
+        }
+        out.step = self.step;
+        out
+    }
+}
+

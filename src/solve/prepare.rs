@@ -1,0 +1,116 @@
+//! Host-side preparation of the shared structs, in f64, rounded once to the solver's scalar.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::layout::*;
+use super::real::Real;
+use crate::error::{Error, Result};
+use crate::metrics::decimate::Decimation;
+use crate::metrics::dose::running_ms_alpha;
+use crate::metrics::filter::Biquad;
+use crate::metrics::weighting::Weighting;
+use crate::model::assembly::FIRST_WHEEL;
+use crate::model::modal::max_circular_frequency;
+use crate::model::{LinearModel, Params};
+
+/// Refuse a time step the central-difference method cannot integrate: ω_max·Δt ≥ 2.
+pub fn check_time_step(model: &LinearModel, dt_s: f64) -> Result<()> {
+    let w_max = max_circular_frequency(model);
+    if !(dt_s.is_finite() && dt_s > 0.0) || w_max * dt_s >= 2.0 {
+        return Err(Error::input(format!(
+            "dt_s = {dt_s}: unstable for central differences; the highest natural frequency is {:.2} Hz \
+             (ω_max = {w_max:.1} rad/s), so dt_s must be below {:.6} s",
+            w_max / (2.0 * std::f64::consts::PI),
+            2.0 / w_max
+        )));
+    }
+    Ok(())
+}
+
+/// The solver coefficients of `params` for time step `dt_s`.
+pub fn model_coeffs<R: Real>(params: &Params, dt_s: f64) -> Result<ModelCoeffs<R>> {
+    let model = LinearModel::full(params);
+    check_time_step(&model, dt_s)?;
+    let lhs = DMatrix::from_fn(N_DOF, N_DOF, |i, j| {
+        (if i == j { model.mass[i] } else { 0.0 }) + 0.5 * dt_s * model.damping[(i, j)]
+    });
+    let gain = lhs.try_inverse().ok_or_else(|| Error::failed("M + C·Δt/2 is singular"))?;
+    let mut coeffs = ModelCoeffs::<R>::zeroed_coeffs();
+    for i in 0..N_DOF {
+        let mut used = 0;
+        for j in 0..N_DOF {
+            coeffs.gain[i * N_DOF + j] = R::from_f64(gain[(i, j)]);
+            let (k, c) = (model.stiffness[(i, j)], model.damping[(i, j)]);
+            if k != 0.0 || c != 0.0 {
+                if used == ROW_NNZ {
+                    return Err(Error::failed(format!("row {i} of K/C has more than {ROW_NNZ} nonzeros")));
+                }
+                coeffs.kc[i * ROW_NNZ + used] = KcEntry { col: j as u32, k: R::from_f64(k), c: R::from_f64(c) };
+                used += 1;
+            }
+        }
+    }
+    for w in 0..N_WHEEL {
+        for i in 0..N_DOF {
+            let expected = i == FIRST_WHEEL + w;
+            let (k, c) = (model.input_stiffness[(i, w)], model.input_damping[(i, w)]);
+            if !expected && (k != 0.0 || c != 0.0) {
+                return Err(Error::failed("the road acts on a DOF other than its wheel: unsupported model"));
+            }
+        }
+        coeffs.tyre_k[w] = R::from_f64(model.input_stiffness[(FIRST_WHEEL + w, w)]);
+        coeffs.tyre_c[w] = R::from_f64(model.input_damping[(FIRST_WHEEL + w, w)]);
+    }
+    let seat = &params.seat;
+    coeffs.axis_gain[GAIN_X] = R::from_f64(seat.g);
+    coeffs.axis_gain[GAIN_Y] = R::from_f64(seat.h);
+    coeffs.axis_gain[GAIN_RX] = R::from_f64(seat.h + 0.5 * seat.h_s);
+    coeffs.axis_gain[GAIN_RY] = R::from_f64(seat.g);
+    Ok(coeffs)
+}
+
+impl<R: Real> ModelCoeffs<R> {
+    fn zeroed_coeffs() -> Self {
+        bytemuck::Zeroable::zeroed()
+    }
+}
+
+/// The filter bank for time step `dt_s`: each simulated axis's comfort weighting at 1/Δt,
+/// the anti-alias filter and Wf at the decimated rate.
+pub fn filter_bank<R: Real>(dt_s: f64) -> FilterBank<R> {
+    let fs = 1.0 / dt_s;
+    let mut bank: FilterBank<R> = bytemuck::Zeroable::zeroed();
+    for (i, axis) in SIMULATED_AXES.iter().enumerate() {
+        let sections = padded_sections(axis.weighting(), fs);
+        bank.axis[i * SECTIONS..(i + 1) * SECTIONS].copy_from_slice(&sections);
+    }
+    let decimation = Decimation::for_rate(fs);
+    bank.anti_alias = decimation.anti_alias.map(|s| s.cast());
+    bank.sickness = padded_sections(Weighting::Wf, decimation.output_rate_hz);
+    bank.running_alpha = R::from_f64(running_ms_alpha(dt_s));
+    bank.dt = R::from_f64(dt_s);
+    bank.decimation = decimation.factor;
+    bank
+}
+
+fn padded_sections<R: Real>(weighting: Weighting, fs: f64) -> [Biquad<R>; SECTIONS] {
+    let mut out = [Biquad::identity(); SECTIONS];
+    for (slot, s) in out.iter_mut().zip(weighting.digital_sections(fs)) {
+        *slot = s.cast();
+    }
+    out
+}
+
+/// Static equilibrium on the road under the wheels at the start: K z = Kq q, and its rate
+/// K ż = Kq q̇, so the ride starts without a step transient.
+pub fn initial_state<R: Real>(params: &Params, q: &[f64; N_WHEEL], qdot: &[f64; N_WHEEL]) -> ScenarioState<R> {
+    let model = LinearModel::full(params);
+    let z = model.static_response(&DVector::from_row_slice(q));
+    let v = model.static_response(&DVector::from_row_slice(qdot));
+    let mut st = ScenarioState::<R>::zeroed();
+    for i in 0..N_DOF {
+        st.z[i] = R::from_f64(z[i]);
+        st.v[i] = R::from_f64(v[i]);
+    }
+    st
+}

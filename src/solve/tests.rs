@@ -1,0 +1,125 @@
+//! The solver against independent truth: closed-form free vibration and the steady-state
+//! harmonic response of the linear model.
+
+use nalgebra::Complex;
+
+use super::cpu::{dynamics_step, road_input};
+use super::layout::*;
+use super::prepare::{initial_state, model_coeffs};
+use crate::model::{LinearModel, Params};
+
+#[test]
+fn one_dof_oscillator_follows_its_closed_form() {
+    let (m, k, c, dt) = (2.0, 800.0, 6.0, 1e-3);
+    let mut model: ModelCoeffs<f64> = bytemuck::Zeroable::zeroed();
+    model.gain[0] = 1.0 / (m + 0.5 * c * dt);
+    model.kc[0] = KcEntry { col: 0, k, c };
+    let mut st = ScenarioState::<f64>::zeroed();
+    let x0 = 0.01;
+    st.z[0] = x0;
+    // The method's starting value z_{-1} = z_0 − Δt·ż_0 + Δt²/2·z̈_0, as a backward velocity.
+    let a0 = -k * x0 / m;
+    st.v[0] = -0.5 * dt * a0;
+    let (wn, zeta) = ((k / m).sqrt(), c / (2.0 * (k * m).sqrt()));
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    let mut worst: f64 = 0.0;
+    for n in 0..10_000 {
+        let t = n as f64 * dt;
+        let exact = (-zeta * wn * t).exp() * (x0 * (wd * t).cos() + zeta * wn * x0 / wd * (wd * t).sin());
+        worst = worst.max((st.z[0] - exact).abs());
+        dynamics_step(&model, &mut st, &[0.0; 4], &[0.0; 4], dt);
+    }
+    eprintln!("1-DOF oscillator: largest displacement error {:.3e} of amplitude {x0}", worst);
+    assert!(worst < 1e-3 * x0, "largest error {worst}");
+}
+
+/// A road made of sinusoids (right track sin, left track 0.7·cos) read through the same
+/// lookup the sweeps use; the steady-state acceleration amplitudes of the time integration
+/// match ω²|H(ω)Q| from (K − ω²M + iωC)X = (Kq + iωCq)Q within 0.5 % at Δt = 1 ms.
+#[test]
+fn harmonic_road_response_matches_the_frequency_response() {
+    let params = Params::default();
+    let model = LinearModel::full(&params);
+    let dt = 1e-3;
+    let coeffs = [model_coeffs::<f64>(&params, dt).unwrap()];
+    let wheelbase = params.vehicle.wheelbase();
+    let checked = ["sprung_z", "pitch", "roll", "wheel_fr", "wheel_rl", "head", "thoracic_spine", "pelvis", "abdomen"];
+    let mut worst: (f64, f64, &str) = (0.0, 0.0, "");
+    for f in [0.8, 1.5, 3.0, 4.7, 8.0, 11.0, 13.3, 20.0] {
+        let speed = 15.0;
+        let wavelength = speed / f;
+        let samples = 2000u32;
+        let dx = wavelength / samples as f64;
+        let phase = |i: u32| 2.0 * std::f64::consts::PI * i as f64 / samples as f64;
+        let road: Vec<[f64; 4]> = (0..samples)
+            .map(|i| {
+                let (r, l) = (phase(i).sin(), 0.7 * phase(i).cos());
+                [r, l, r, l]
+            })
+            .collect();
+        let front_offset = wheelbase / dx;
+        let scn = ScenarioParams::<f64> {
+            road_len: samples,
+            n_measure: u32::MAX,
+            ckpt_steps: 1,
+            front_offset_index: front_offset.floor() as u32,
+            road_scale: 0.002,
+            step_samples: speed * dt / dx,
+            slope_scale: 0.002 * speed / dx,
+            front_offset_frac: front_offset.fract(),
+            ..Default::default()
+        };
+        let amplitude = 0.002;
+        let w = 2.0 * std::f64::consts::PI * f;
+        let delay = 2.0 * std::f64::consts::PI * wheelbase / wavelength;
+        // Complex amplitudes for q = Im(Q e^{iωt}).
+        let q = [
+            Complex::from_polar(amplitude, delay),
+            Complex::from_polar(0.7 * amplitude, delay + std::f64::consts::FRAC_PI_2),
+            Complex::from_polar(amplitude, 0.0),
+            Complex::from_polar(0.7 * amplitude, std::f64::consts::FRAC_PI_2),
+        ];
+        let h = model.displacement_response(f);
+        let start = super::driver::cursor_at::<f64>(&scn, 0);
+        let (q0, qd0) = road_input(&scn, &start, &road, 0);
+        let mut st = initial_state::<f64>(&params, &q0, &qd0);
+        let settle = (20.0 / dt) as u32;
+        let periods = (10.0 * f).ceil();
+        let measure = (periods / f / dt).round() as u32;
+        let mut sin_sum = [0.0; N_DOF];
+        let mut cos_sum = [0.0; N_DOF];
+        for n in 0..settle + measure {
+            // The cursor moves on every step so the lookup is exercised across chunks.
+            let cursor = super::driver::cursor_at::<f64>(&scn, n - n % 1000);
+            let (qq, qd) = road_input(&scn, &cursor, &road, n % 1000);
+            let (a, _) = dynamics_step(&coeffs[0], &mut st, &qq, &qd, dt);
+            if n >= settle {
+                let t = n as f64 * dt;
+                for d in 0..N_DOF {
+                    sin_sum[d] += a[d] * (w * t).sin();
+                    cos_sum[d] += a[d] * (w * t).cos();
+                }
+            }
+        }
+        for name in checked {
+            let d = model.dof(name).unwrap();
+            let x: Complex<f64> = (0..4).map(|i| h[(d, i)] * q[i]).sum();
+            let expected = w * w * x.norm();
+            let measured = 2.0 / measure as f64 * (sin_sum[d].powi(2) + cos_sum[d].powi(2)).sqrt();
+            let err = (measured / expected - 1.0).abs();
+            if err > worst.0 {
+                worst = (err, f, name);
+            }
+            assert!(err <= 0.005, "{name} at {f} Hz: {measured} vs {expected} ({:.3} %)", 100.0 * err);
+        }
+    }
+    eprintln!("harmonic road: worst amplitude error {:.4} % ({} Hz, {})", 100.0 * worst.0, worst.1, worst.2);
+}
+
+#[test]
+fn unstable_time_step_is_refused_naming_the_highest_frequency() {
+    let err = model_coeffs::<f64>(&Params::default(), 0.003).unwrap_err();
+    assert_eq!(err.kind, crate::error::ErrorKind::Input);
+    assert!(err.message.contains("highest natural frequency"), "{}", err.message);
+    assert!(err.message.contains("Hz"), "{}", err.message);
+}

@@ -1,0 +1,82 @@
+//! Progress on stderr (indicatif; hidden when stderr is not a terminal or with `--quiet`) and
+//! the Ctrl-C / SIGTERM protocol: the first signal finishes the current part and stops, the
+//! second aborts the part in progress. Finished parts are kept either way.
+
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::Once;
+use std::time::Duration;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::error::{Error, Result};
+
+static SIGNALS: AtomicU8 = AtomicU8::new(0);
+static HANDLER: Once = Once::new();
+
+/// Route Ctrl-C and SIGTERM to the stop protocol (idempotent).
+pub fn install_signal_handler() {
+    HANDLER.call_once(|| {
+        let _ = ctrlc::set_handler(|| {
+            let n = SIGNALS.fetch_add(1, Ordering::SeqCst) + 1;
+            if n == 1 {
+                eprintln!("\nridesweep: stopping after the current part (press Ctrl-C again to abort it)");
+            }
+        });
+    });
+}
+
+/// True once a stop was requested: start no new part.
+pub fn stop_requested() -> bool {
+    SIGNALS.load(Ordering::SeqCst) >= 1
+}
+
+fn abort_requested() -> bool {
+    SIGNALS.load(Ordering::SeqCst) >= 2
+}
+
+/// A progress bar over scenario-steps.
+pub struct Progress {
+    bar: ProgressBar,
+}
+
+impl Progress {
+    pub fn new(total_steps: u64, quiet: bool, message: &str) -> Self {
+        let bar = if quiet || !std::io::stderr().is_terminal() {
+            ProgressBar::hidden()
+        } else {
+            let bar = ProgressBar::new(total_steps);
+            let style = ProgressStyle::with_template(
+                "{msg} [{elapsed_precise}] [{wide_bar}] {percent:>3}% ({human_pos}/{human_len} steps, eta {eta})",
+            )
+            .expect("a valid template");
+            bar.set_style(style);
+            bar.enable_steady_tick(Duration::from_millis(250));
+            bar
+        };
+        bar.set_message(message.to_string());
+        Progress { bar }
+    }
+
+    /// A progress that shows nothing (library use and tests).
+    pub fn hidden() -> Self {
+        Progress { bar: ProgressBar::hidden() }
+    }
+
+    /// Count `steps` scenario-steps; fails when a second signal asked to abort.
+    pub fn advance(&self, steps: u64) -> Result<()> {
+        self.bar.inc(steps);
+        if abort_requested() {
+            return Err(Error::interrupted("interrupted: the part in progress was abandoned"));
+        }
+        Ok(())
+    }
+
+    pub fn set_message(&self, message: String) {
+        self.bar.set_message(message);
+    }
+
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}

@@ -1,0 +1,232 @@
+//! `run`: evaluate one shard of a sweep in parts, writing each finished part at once (so a
+//! killed run resumes where it stopped), then merge the parts into the shard's dataset parts.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use sha2::{Digest, Sha256};
+
+use super::progress::{stop_requested, Progress};
+use super::Sweep;
+use crate::error::{Error, Result};
+use crate::output::dataset::{Dataset, Manifest, ShardRecord};
+use crate::output::schema::{dose_table, organs_table, scenarios_table, RunColumns, ScenarioResult, TABLES};
+use crate::output::table::{read_parquet, write_parquet, write_table, Metadata};
+use crate::scenario::{Scenario, Shard};
+
+/// Something that turns scenarios into results: the CPU or GPU time integration, or the
+/// spectral path.
+pub trait Evaluator {
+    /// "cpu" or "gpu".
+    fn backend(&self) -> &str;
+    /// "time" or "spectral".
+    fn method(&self) -> &str;
+    /// The GPU adapter, if any.
+    fn adapter(&self) -> Option<String> {
+        None
+    }
+    fn threads(&self) -> usize {
+        rayon::current_num_threads()
+    }
+    /// Results in the order of `scenarios`.
+    fn evaluate(&mut self, sweep: &Sweep, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>>;
+}
+
+/// The CPU reference path.
+pub struct CpuEvaluator;
+
+impl Evaluator for CpuEvaluator {
+    fn backend(&self) -> &str {
+        "cpu"
+    }
+    fn method(&self) -> &str {
+        "time"
+    }
+    fn evaluate(&mut self, sweep: &Sweep, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+        sweep.run_cpu::<f64>(scenarios, progress)
+    }
+}
+
+pub struct RunOptions {
+    pub out: PathBuf,
+    pub shard: Shard,
+    pub resume: bool,
+    /// Scenarios per resumable part.
+    pub part_size: usize,
+    pub quiet: bool,
+}
+
+/// What a run did.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    pub record: ShardRecord,
+    pub already_complete: bool,
+}
+
+/// The manifest of `sweep` evaluated by `method` in `shard_count` shards.
+pub fn manifest(sweep: &Sweep, method: &str, shard_count: u32) -> Manifest {
+    let f = &sweep.file;
+    let params_toml = toml::to_string(&sweep.expansion.base_params).expect("parameters serialise");
+    let organs_toml = toml::to_string(&sweep.organs).expect("organs serialise");
+    let mut hash = Sha256::new();
+    for part in [f.text.as_str(), &params_toml, &organs_toml, method, &shard_count.to_string()] {
+        hash.update(part.as_bytes());
+        hash.update([0u8]);
+    }
+    let solver = &f.file.solver;
+    Manifest {
+        tool: "ridesweep".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        sweep_sha256: format!("{:x}", hash.finalize()),
+        scenario_file: f.origin.clone(),
+        scenario_toml: f.text.clone(),
+        params_toml,
+        organs_toml,
+        method: method.into(),
+        shard_count,
+        scenario_count: sweep.expansion.scenarios.len(),
+        dt_s: solver.dt_s,
+        settle_s: solver.settle_s,
+        contact: solver.contact.name().into(),
+        road_band_cpm: f.file.road.band_cpm,
+        road_dx_m: f.file.road.dx_m,
+        lines_per_footprint: f.file.road.lines_per_footprint,
+        checkpoint_s: f.file.output.checkpoint_s,
+        psd_resolution_hz: f.file.output.psd_resolution_hz,
+        factor_paths: sweep.expansion.factor_paths.clone(),
+        shards: Default::default(),
+    }
+}
+
+/// The work plan of a shard in progress, kept beside its parts so a resume cuts the same parts.
+#[derive(serde::Serialize, serde::Deserialize, PartialEq)]
+struct WorkPlan {
+    part_size: usize,
+    scenario_ids: Vec<u32>,
+}
+
+/// Run one shard of `sweep` with `evaluator` into `opts.out`.
+pub fn run(sweep: &Sweep, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Result<RunSummary> {
+    let started = Instant::now();
+    let dataset = Dataset::new(&opts.out);
+    let mut manifest = manifest(sweep, evaluator.method(), opts.shard.count);
+    dataset.claim(&manifest)?;
+    let shard = opts.shard;
+    if opts.resume && dataset.incomplete_shards(shard.count).iter().all(|(s, _)| *s != shard) {
+        return Ok(RunSummary { record: dataset.read_record(shard)?, already_complete: true });
+    }
+    let scenarios = sweep.expansion.shard(shard);
+    let ids: Vec<u32> = scenarios.iter().map(|s| s.id).collect();
+    let plan_path = dataset.work_dir(shard).join("plan.json");
+    let mut part_size = opts.part_size.max(1);
+    if opts.resume {
+        dataset.remove_temporaries(shard)?;
+        if let Ok(text) = std::fs::read_to_string(&plan_path) {
+            let plan: WorkPlan = serde_json::from_str(&text)
+                .map_err(|e| Error::input(format!("{}: unreadable work plan: {e}", plan_path.display())))?;
+            if plan.scenario_ids != ids {
+                return Err(Error::input(format!(
+                    "{}: the unfinished parts belong to other scenarios; run without --resume",
+                    plan_path.display()
+                )));
+            }
+            part_size = plan.part_size;
+        }
+    } else {
+        dataset.clear_shard(shard)?;
+    }
+    let plan = WorkPlan { part_size, scenario_ids: ids };
+    crate::output::dataset::write_atomic(&plan_path, serde_json::to_string(&plan).expect("plan").as_bytes())?;
+
+    let metadata = part_metadata(&manifest, shard, evaluator);
+    let parts: Vec<&[&Scenario]> = scenarios.chunks(part_size).collect();
+    let done = |p: usize| TABLES.iter().all(|t| dataset.work_part(t, shard, p).exists());
+    let resumed_parts = (0..parts.len()).filter(|&p| done(p)).count();
+    let pending_steps: u64 =
+        (0..parts.len()).filter(|&p| !done(p)).flat_map(|p| parts[p].iter()).map(|s| sweep.total_steps(s)).sum();
+    let progress = Progress::new(pending_steps, opts.quiet, &format!("shard {shard}"));
+    let backend = evaluator.backend().to_string();
+    let method = evaluator.method().to_string();
+    let columns = RunColumns {
+        dt_s: sweep.dt_s,
+        contact: sweep.contact().name(),
+        backend: &backend,
+        method: &method,
+        factor_paths: &sweep.expansion.factor_paths,
+        design_points: &sweep.expansion.design_points,
+    };
+    for (p, part) in parts.iter().enumerate() {
+        if done(p) {
+            continue;
+        }
+        if stop_requested() {
+            progress.finish();
+            return Err(Error::interrupted(format!(
+                "interrupted: {p} of {} parts of shard {shard} are done; run again with --resume to finish",
+                parts.len()
+            )));
+        }
+        progress.set_message(format!("shard {shard} part {}/{}", p + 1, parts.len()));
+        let results = evaluator.evaluate(sweep, part, &progress).inspect_err(|_| progress.finish())?;
+        // The scenarios table goes last: a part counts as done only when all three exist.
+        write_table(&dataset.work_part("organs", shard, p), &organs_table(&results), &metadata)?;
+        write_table(&dataset.work_part("dose", shard, p), &dose_table(&results), &metadata)?;
+        write_table(&dataset.work_part("scenarios", shard, p), &scenarios_table(&results, &columns), &metadata)?;
+    }
+    progress.finish();
+    // Merge: every table of the shard is the concatenation of its parts in order; an empty
+    // shard still writes a zero-row part with the full schema.
+    for table in TABLES {
+        let mut schema = None;
+        let mut batches = Vec::new();
+        for p in 0..parts.len() {
+            let (s, b) = read_parquet(&dataset.work_part(table, shard, p))?;
+            schema.get_or_insert(s);
+            batches.extend(b);
+        }
+        let schema = match schema {
+            Some(s) => s,
+            None => empty_schema(table, &columns),
+        };
+        write_parquet(&dataset.part_path(table, shard), schema, &batches, &metadata)?;
+    }
+    let record = ShardRecord {
+        shard: shard.to_string(),
+        scenarios: scenarios.len(),
+        backend: backend.clone(),
+        adapter: evaluator.adapter(),
+        threads: evaluator.threads(),
+        wall_s: started.elapsed().as_secs_f64(),
+        resumed_parts,
+    };
+    dataset.write_record(shard, &record)?;
+    let work = dataset.work_dir(shard);
+    std::fs::remove_dir_all(&work).map_err(|e| Error::io(&work, "remove", e))?;
+    if shard.count == 1 {
+        manifest.shards.insert(shard.to_string(), record.clone());
+        dataset.write_manifest(&manifest)?;
+    }
+    Ok(RunSummary { record, already_complete: false })
+}
+
+fn empty_schema(table: &str, columns: &RunColumns) -> std::sync::Arc<arrow_schema::Schema> {
+    let empty: [ScenarioResult; 0] = [];
+    match table {
+        "scenarios" => scenarios_table(&empty, columns).schema(),
+        "organs" => organs_table(&empty).schema(),
+        _ => dose_table(&empty).schema(),
+    }
+}
+
+fn part_metadata(manifest: &Manifest, shard: Shard, evaluator: &dyn Evaluator) -> Metadata {
+    vec![
+        ("ridesweep.version".into(), manifest.version.clone()),
+        ("ridesweep.sweep_sha256".into(), manifest.sweep_sha256.clone()),
+        ("ridesweep.scenario_file".into(), manifest.scenario_file.clone()),
+        ("ridesweep.shard".into(), shard.to_string()),
+        ("ridesweep.backend".into(), evaluator.backend().to_string()),
+        ("ridesweep.method".into(), evaluator.method().to_string()),
+        ("ridesweep.adapter".into(), evaluator.adapter().unwrap_or_default()),
+        ("ridesweep.params_toml".into(), manifest.params_toml.clone()),
+    ]
+}
