@@ -4,3 +4,4 @@
 pub mod report;
 pub mod spectral;
 pub mod stats;
+pub mod validate;

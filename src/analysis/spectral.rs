@@ -1,13 +1,416 @@
-//! TEMPORARY
-use crate::error::{Error, Result};
+//! The frequency-domain path: exact expected metrics of the linear model on a stationary
+//! Gaussian road, from the frequency response H(f) and the wheel-input cross-spectra.
+//!
+//! For speed v the wheel inputs have the one-sided cross-spectral matrix
+//! S_q,ij(f) = G_d(n)/v · A(n)² · Γ_ij(n) · e^{i2πf(d_i − d_j)}, n = f/v, with A the
+//! along-track footprint average, Γ the across-track average of the coherence z·K1(z) over
+//! the lines of the two footprints (the centre lines for point contact), and d the lead of
+//! the front axle, (a + b)/v. Every linear output has S_y = h S_q hᴴ; the paper's squared
+//! angular-rate channels (x = α̇²g, y = β̇²h) are exact from Gaussian statistics: their
+//! autocovariance is 2g²R(τ)², so their PSD is 4g²(P⊛P)(f) with P the two-sided PSD of α̇.
+
+use std::collections::HashMap;
+
+use rustfft::num_complex::Complex;
+use rustfft::FftPlanner;
+
+use crate::error::Result;
+use crate::metrics::comfort::IsoAxis;
+use crate::metrics::dose::DoseValues;
+use crate::metrics::organs::organ_exposures;
+use crate::metrics::ride::{DosePoint, RideMetrics};
+use crate::metrics::weighting::Weighting;
+use crate::model::{LinearModel, Params, N_DOF, N_WHEEL};
 use crate::output::schema::ScenarioResult;
+use crate::road::spectrum::{displacement_psd, lateral_coherence};
+use crate::road::surface::{along_track_average, SurfaceLayout};
+use crate::road::{Contact, SpatialBand, REFERENCE_GD_N0_M3};
 use crate::scenario::Scenario;
+use crate::solve::layout::*;
 use crate::sweep::progress::Progress;
 use crate::sweep::run::Evaluator;
 use crate::sweep::Sweep;
+
+type C64 = Complex<f64>;
+
+/// Points of the log-spaced frequency grid for the linear channels.
+pub const LOG_GRID_POINTS: usize = 4000;
+/// Uniform grid of the squared angular-rate channels: spacing and extent (Hz). Pitch and
+/// roll rates carry nothing above the wheel-hop modes (~13 Hz) that matters here.
+pub const SQUARED_GRID_STEP_HZ: f64 = 0.005;
+pub const SQUARED_GRID_MAX_HZ: f64 = 60.0;
+
+/// The wheel inputs of a road under a vehicle at one speed.
+#[derive(Debug, Clone)]
+pub struct WheelInputSpectrum {
+    pub layout: SurfaceLayout,
+    pub contact: Contact,
+    pub wheelbase_m: f64,
+    pub band: SpatialBand,
+}
+
+impl WheelInputSpectrum {
+    pub fn new(params: &Params, lines_per_footprint: usize, contact: Contact, band: SpatialBand) -> Self {
+        WheelInputSpectrum {
+            layout: SurfaceLayout::new(params, lines_per_footprint),
+            contact,
+            wheelbase_m: params.vehicle.wheelbase(),
+            band,
+        }
+    }
+
+    /// Spatial cross-spectrum of two wheel tracks at unit G_d(n0) = G_ref (m³): A(n)²·Γ(n)·G_d(n).
+    pub fn spatial(&self, wheel_i: usize, wheel_j: usize, n_cpm: f64) -> f64 {
+        if !self.band.contains(n_cpm) {
+            return 0.0;
+        }
+        let (ti, tj) = (&self.layout.tracks[self.layout.wheel_track[wheel_i]], &self.layout.tracks[self.layout.wheel_track[wheel_j]]);
+        let y = &self.layout.lines_y_m;
+        let (gamma, along) = match self.contact {
+            Contact::Point => (lateral_coherence(n_cpm, y[ti.centre_line] - y[tj.centre_line]), 1.0),
+            Contact::Footprint => {
+                let mut sum = 0.0;
+                for &a in &ti.lines {
+                    for &b in &tj.lines {
+                        sum += lateral_coherence(n_cpm, y[a] - y[b]);
+                    }
+                }
+                let a = along_track_average(n_cpm, self.layout.patch_length_m);
+                (sum / (ti.lines.len() * tj.lines.len()) as f64, a * a)
+            }
+        };
+        displacement_psd(REFERENCE_GD_N0_M3, n_cpm) * along * gamma
+    }
+
+    /// One-sided temporal cross-spectral matrix S_q(f) (m²/Hz) at unit roughness for speed v.
+    pub fn temporal(&self, speed_m_s: f64, f_hz: f64) -> [[C64; N_WHEEL]; N_WHEEL] {
+        let n = f_hz / speed_m_s;
+        let lead = |w: usize| if w < 2 { self.wheelbase_m / speed_m_s } else { 0.0 };
+        let mut s = [[C64::new(0.0, 0.0); N_WHEEL]; N_WHEEL];
+        for (i, row) in s.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                let phase = 2.0 * std::f64::consts::PI * f_hz * (lead(i) - lead(j));
+                *v = C64::from_polar(self.spatial(i, j, n) / speed_m_s, phase);
+            }
+        }
+        s
+    }
+}
+
+/// Linear output channels: coefficient rows over the DOF accelerations.
+struct Channels {
+    rows: Vec<[f64; N_DOF]>,
+}
+
+const CH_SEAT_Z: usize = 0;
+const CH_BACK_Z: usize = 1;
+const CH_FEET_Z: usize = 2;
+const CH_RX: usize = 3;
+const CH_RY: usize = 4;
+const CH_FIRST_SEGMENT: usize = 5;
+
+impl Channels {
+    fn new(params: &Params) -> Self {
+        let unit = |dof: usize, gain: f64| {
+            let mut r = [0.0; N_DOF];
+            r[dof] = gain;
+            r
+        };
+        let mut rows = vec![
+            unit(FIRST_SEGMENT_DOF + PELVIS_SEG, 1.0),
+            unit(FIRST_SEGMENT_DOF + THORACIC_SPINE_SEG, 1.0),
+            unit(SPRUNG_Z_DOF, 1.0),
+            unit(ROLL_DOF, params.seat.h + 0.5 * params.seat.h_s),
+            unit(PITCH_DOF, params.seat.g),
+        ];
+        rows.extend((0..N_SEG).map(|j| unit(FIRST_SEGMENT_DOF + j, 1.0)));
+        Channels { rows }
+    }
+}
+
+/// h S hᴴ for a response row h (1 × wheels).
+fn quadratic_form(h: &[C64; N_WHEEL], s: &[[C64; N_WHEEL]; N_WHEEL]) -> f64 {
+    let mut acc = C64::new(0.0, 0.0);
+    for i in 0..N_WHEEL {
+        for j in 0..N_WHEEL {
+            acc += h[i] * s[i][j] * h[j].conj();
+        }
+    }
+    acc.re.max(0.0)
+}
+
+/// Expected spectra of one parameter set at one speed, at unit roughness (scale by
+/// G_d(n0)/G_ref for a class).
+pub struct SpeedResponse {
+    /// (f, PSD per linear channel) on the log grid.
+    log_grid: Vec<(f64, Vec<f64>)>,
+    /// PSD of x = α̇²·g and y = β̇²·h (per (G_d/G_ref)², they are quadratic) on the uniform grid.
+    squared: Vec<(f64, [f64; 2])>,
+    /// Segment PSDs at the organ Welch bins.
+    organ_bins: Vec<Vec<f64>>,
+}
+
+impl SpeedResponse {
+    pub fn new(params: &Params, inputs: &WheelInputSpectrum, speed_m_s: f64, organ_bin_hz: &[f64]) -> Self {
+        let model = LinearModel::full(params);
+        let channels = Channels::new(params);
+        let two_pi = 2.0 * std::f64::consts::PI;
+        let row_response = |h: &nalgebra::DMatrix<C64>, coef: &[f64; N_DOF], scale: C64| -> [C64; N_WHEEL] {
+            std::array::from_fn(|w| (0..N_DOF).map(|d| h[(d, w)] * coef[d]).sum::<C64>() * scale)
+        };
+        let accelerations = |f: f64| -> (nalgebra::DMatrix<C64>, [[C64; N_WHEEL]; N_WHEEL]) {
+            (model.displacement_response(f), inputs.temporal(speed_m_s, f))
+        };
+        let (f_lo, f_hi) = (inputs.band.lo_cpm * speed_m_s, inputs.band.hi_cpm * speed_m_s);
+        let ratio = (f_hi / f_lo).powf(1.0 / (LOG_GRID_POINTS - 1) as f64);
+        let log_grid = (0..LOG_GRID_POINTS)
+            .map(|k| {
+                let f = f_lo * ratio.powi(k as i32);
+                let (h, s) = accelerations(f);
+                let w = two_pi * f;
+                let psd = channels.rows.iter().map(|c| quadratic_form(&row_response(&h, c, C64::new(-w * w, 0.0)), &s)).collect();
+                (f, psd)
+            })
+            .collect();
+        let organ_bins = organ_bin_hz
+            .iter()
+            .map(|&f| {
+                if f <= 0.0 {
+                    return vec![0.0; N_SEG];
+                }
+                let (h, s) = accelerations(f);
+                let w = two_pi * f;
+                channels.rows[CH_FIRST_SEGMENT..]
+                    .iter()
+                    .map(|c| quadratic_form(&row_response(&h, c, C64::new(-w * w, 0.0)), &s))
+                    .collect()
+            })
+            .collect();
+        // Angular-rate PSDs on a uniform grid, then the squared channels by convolution.
+        let n_uniform = (SQUARED_GRID_MAX_HZ.min(f_hi) / SQUARED_GRID_STEP_HZ).ceil() as usize;
+        let mut rate_psd = [vec![0.0; n_uniform + 1], vec![0.0; n_uniform + 1]];
+        let gains = [params.seat.g, params.seat.h];
+        for k in 1..=n_uniform {
+            let f = k as f64 * SQUARED_GRID_STEP_HZ;
+            if f < f_lo {
+                continue;
+            }
+            let (h, s) = accelerations(f);
+            let iw = C64::new(0.0, two_pi * f);
+            for (c, dof) in [PITCH_DOF, ROLL_DOF].into_iter().enumerate() {
+                let mut coef = [0.0; N_DOF];
+                coef[dof] = 1.0;
+                rate_psd[c][k] = quadratic_form(&row_response(&h, &coef, iw), &s);
+            }
+        }
+        let squared_c: Vec<Vec<f64>> =
+            (0..2).map(|c| squared_channel_psd(&rate_psd[c], SQUARED_GRID_STEP_HZ, gains[c])).collect();
+        let squared = (0..=n_uniform).map(|k| (k as f64 * SQUARED_GRID_STEP_HZ, [squared_c[0][k], squared_c[1][k]])).collect();
+        SpeedResponse { log_grid, squared, organ_bins }
+    }
+
+    /// ∫ |W(f)|^2 S_c(f) df over the log grid (trapezoid); `weighting` None = unweighted.
+    fn variance(&self, channel: usize, weighting: Option<Weighting>) -> f64 {
+        let value = |(f, psd): &(f64, Vec<f64>)| psd[channel] * weighting.map_or(1.0, |w| w.response(*f).norm_sqr());
+        trapezoid(self.log_grid.iter().map(|p| (p.0, value(p))))
+    }
+
+    fn squared_variance(&self, which: usize, weighting: Weighting) -> f64 {
+        trapezoid(self.squared.iter().map(|(f, s)| (*f, s[which] * weighting.response(*f).norm_sqr())))
+    }
+}
+
+fn trapezoid(points: impl Iterator<Item = (f64, f64)>) -> f64 {
+    let mut total = 0.0;
+    let mut prev: Option<(f64, f64)> = None;
+    for (x, y) in points {
+        if let Some((x0, y0)) = prev {
+            total += 0.5 * (y + y0) * (x - x0);
+        }
+        prev = Some((x, y));
+    }
+    total
+}
+
+/// One-sided PSD of g·u² for a zero-mean Gaussian u with one-sided PSD `s_u` on the uniform
+/// grid k·Δf: 4g²(P⊛P)(f), P = s_u/2 the two-sided PSD (the mean drops out).
+pub fn squared_channel_psd(s_u: &[f64], df: f64, gain: f64) -> Vec<f64> {
+    let n = s_u.len();
+    // Two-sided P on −(n−1)..(n−1), placed so the convolution index shifts are plain.
+    let len = (4 * n).next_power_of_two();
+    let mut p = vec![C64::new(0.0, 0.0); len];
+    for k in 0..n {
+        p[n - 1 + k].re = 0.5 * s_u[k];
+        p[n - 1 - k].re = 0.5 * s_u[k];
+    }
+    let mut planner = FftPlanner::new();
+    let fft = planner.plan_fft_forward(len);
+    let ifft = planner.plan_fft_inverse(len);
+    fft.process(&mut p);
+    for v in p.iter_mut() {
+        *v = *v * *v;
+    }
+    ifft.process(&mut p);
+    // Full convolution index of frequency k·Δf is 2(n−1) + k.
+    (0..n).map(|k| 4.0 * gain * gain * p[2 * (n - 1) + k].re / len as f64 * df).collect()
+}
+
+/// The spectral path as a sweep evaluator: every scenario's expected metrics.
 pub struct SpectralEvaluator;
+
 impl Evaluator for SpectralEvaluator {
-    fn backend(&self) -> &str { "cpu" }
-    fn method(&self) -> &str { "spectral" }
-    fn evaluate(&mut self, _: &Sweep, _: &[&Scenario], _: &Progress) -> Result<Vec<ScenarioResult>> { Err(Error::failed("todo")) }
+    fn backend(&self) -> &str {
+        "cpu"
+    }
+    fn method(&self) -> &str {
+        "spectral"
+    }
+
+    fn evaluate(&mut self, sweep: &Sweep, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+        use rayon::prelude::*;
+        let file = &sweep.file.file;
+        let welch = &sweep.welch;
+        let max_bin = (sweep.organs.max_frequency_hz() / welch.resolution_hz()).ceil() as usize + 1;
+        let bins: Vec<f64> = (0..=max_bin.min(welch.n_bins() - 1)).map(|k| welch.frequency(k)).collect();
+        // One response per (design point, speed); classes, seeds and ride lengths only scale it.
+        let mut keys: Vec<(usize, u64)> = scenarios.iter().map(|s| (s.design_point, s.speed_kmh.to_bits())).collect();
+        keys.sort_unstable();
+        keys.dedup();
+        let responses: HashMap<(usize, u64), SpeedResponse> = keys
+            .par_iter()
+            .map(|&(point, speed_bits)| {
+                let params = &sweep.expansion.design_points[point].params;
+                let inputs = WheelInputSpectrum::new(params, file.road.lines_per_footprint, file.solver.contact, sweep.file.band());
+                ((point, speed_bits), SpeedResponse::new(params, &inputs, f64::from_bits(speed_bits) / 3.6, &bins))
+            })
+            .collect();
+        let mut out = Vec::with_capacity(scenarios.len());
+        for s in scenarios {
+            let r = &responses[&(s.design_point, s.speed_kmh.to_bits())];
+            out.push(ScenarioResult { scenario: (*s).clone(), metrics: expected_metrics(sweep, s, r, welch) });
+            progress.advance(sweep.total_steps(s))?;
+        }
+        Ok(out)
+    }
+}
+
+/// Expected ride metrics of scenario `s` from its speed response.
+fn expected_metrics(sweep: &Sweep, s: &Scenario, r: &SpeedResponse, welch: &crate::metrics::psd::Welch) -> RideMetrics {
+    let scale = s.class.gd_n0_m3() / REFERENCE_GD_N0_M3;
+    let t = s.duration_s();
+    let gaussian = |variance: f64| DoseValues {
+        rms: variance.sqrt(),
+        vdv: (3.0 * variance * variance * t).powf(0.25),
+        mtvv: f64::NAN,
+        crest_factor: f64::NAN,
+    };
+    let linear = |axis: IsoAxis| match axis {
+        IsoAxis::SeatZ => Some(CH_SEAT_Z),
+        IsoAxis::BackZ => Some(CH_BACK_Z),
+        IsoAxis::FeetZ => Some(CH_FEET_Z),
+        IsoAxis::SeatRx => Some(CH_RX),
+        IsoAxis::SeatRy => Some(CH_RY),
+        _ => None,
+    };
+    let axis = SIMULATED_AXES
+        .iter()
+        .map(|&a| {
+            let w = a.weighting();
+            let variance = match (linear(a), a) {
+                (Some(ch), _) => scale * r.variance(ch, Some(w)),
+                (None, IsoAxis::SeatX | IsoAxis::BackX | IsoAxis::FeetX) => scale * scale * r.squared_variance(0, w),
+                (None, _) => scale * scale * r.squared_variance(1, w),
+            };
+            (a, gaussian(variance))
+        })
+        .collect();
+    let sick_variance: Vec<f64> =
+        SICKNESS_AXES.iter().map(|a| scale * r.variance(linear(*a).expect("sickness axes are linear"), Some(Weighting::Wf))).collect();
+    let msdv_axis = SICKNESS_AXES.iter().zip(&sick_variance).map(|(a, v)| (*a, (v * t).sqrt())).collect();
+    let sick_total: f64 = sick_variance.iter().sum();
+    let ckpt = sweep.file.file.output.checkpoint_s;
+    let mut dose: Vec<DosePoint> = (1..).map(|k| k as f64 * ckpt).take_while(|&tk| tk <= t + 1e-9).map(|tk| DosePoint::new(tk, (sick_total * tk).sqrt())).collect();
+    if dose.last().is_none_or(|d| (d.t_s - t).abs() > 1e-9) {
+        dose.push(DosePoint::new(t, (sick_total * t).sqrt()));
+    }
+    let segment_rms: Vec<f64> = (0..N_SEG).map(|j| (scale * r.variance(CH_FIRST_SEGMENT + j, None)).sqrt()).collect();
+    let psd: Vec<Vec<f64>> = (0..N_SEG).map(|j| r.organ_bins.iter().map(|b| scale * b[j]).collect()).collect();
+    let organs = organ_exposures(&sweep.organs, welch, &psd, &segment_rms);
+    RideMetrics::from_parts(t, axis, msdv_axis, segment_rms, organs, dose)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::psd::Welch;
+    use crate::road::surface::{generate, RoadGrid, RoadOutput};
+
+    /// The footprint inputs' spatial cross-spectra against Welch estimates of generated roads:
+    /// the auto spectrum of a footprint-averaged track, and the FR–FL coherence.
+    #[test]
+    fn wheel_input_spectra_match_generated_footprint_inputs() {
+        let params = Params::default();
+        let inputs = WheelInputSpectrum::new(&params, 5, Contact::Footprint, SpatialBand::default());
+        // Long segments (0.003 cycles/m bins): the Welch smoothing bias of the steep n⁻² slope
+        // grows as (Δn/n)², about 4 % at 0.05 cycles/m with 0.012 cycles/m bins.
+        let grid = RoadGrid::covering(32_000.0, 0.02, SpatialBand::default());
+        let welch = Welch::new(16384, 1.0 / grid.dx_m);
+        let nb = welch.n_bins();
+        let (mut auto, mut cross) = (vec![0.0; nb], vec![0.0; nb]);
+        let mut auto_left = vec![0.0; nb];
+        let realisations = 8;
+        for seed in 0..realisations {
+            let tracks = generate(&inputs.layout, &grid, seed, &[0, 1].map(|track| RoadOutput::Track { track, contact: Contact::Footprint }));
+            auto.iter_mut().zip(welch.auto(&tracks[0])).for_each(|(a, p)| *a += p);
+            auto_left.iter_mut().zip(welch.auto(&tracks[1])).for_each(|(a, p)| *a += p);
+            cross.iter_mut().zip(welch.cross(&tracks[0], &tracks[1])).for_each(|(a, p)| *a += p.re);
+        }
+        let (mut worst_psd, mut worst_coh): (f64, f64) = (0.0, 0.0);
+        let mut centre: f64 = 0.05;
+        while centre < 6.0 {
+            let (lo, hi) = (centre * 2f64.powf(-1.0 / 6.0), centre * 2f64.powf(1.0 / 6.0));
+            let bins: Vec<usize> = (1..nb).filter(|&k| (lo..hi).contains(&welch.frequency(k))).collect();
+            let sum = |v: &Vec<f64>| bins.iter().map(|&k| v[k]).sum::<f64>();
+            let expected: f64 = bins.iter().map(|&k| inputs.spatial(0, 0, welch.frequency(k))).sum();
+            let expected_cross: f64 = bins.iter().map(|&k| inputs.spatial(0, 1, welch.frequency(k))).sum();
+            worst_psd = worst_psd.max((sum(&auto) / realisations as f64 / expected - 1.0).abs());
+            let coherence = sum(&cross) / (sum(&auto) * sum(&auto_left)).sqrt();
+            worst_coh = worst_coh.max((coherence - expected_cross / expected).abs());
+            centre *= 2f64.powf(1.0 / 3.0);
+        }
+        eprintln!("footprint input: worst PSD band error {worst_psd:.4}, worst FR–FL coherence error {worst_coh:.4}");
+        assert!(worst_psd < 0.08, "{worst_psd}");
+        assert!(worst_coh < 0.05, "{worst_coh}");
+    }
+
+    #[test]
+    fn front_leads_rear_by_the_wheelbase() {
+        let params = Params::default();
+        let inputs = WheelInputSpectrum::new(&params, 5, Contact::Footprint, SpatialBand::default());
+        let (v, f) = (20.0, 1.3);
+        let s = inputs.temporal(v, f);
+        // FR and RR run on one track: equal magnitude, phase 2πf·wheelbase/v.
+        let phase = 2.0 * std::f64::consts::PI * f * params.vehicle.wheelbase() / v;
+        assert!((s[0][2].norm() - s[0][0].norm()).abs() < 1e-18);
+        let got = s[0][2].arg();
+        let want = (phase + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+    }
+
+    /// A narrow-band u with PSD at f0 gives g·u² a line at 2f0 of power g²σ⁴/2 and the same
+    /// spread as u; total power of g·u² minus its mean is 2g²σ⁴.
+    #[test]
+    fn squared_gaussian_channel_has_variance_2_g2_sigma4() {
+        let df = 0.01;
+        let n = 4000;
+        let s_u: Vec<f64> = (0..n).map(|k| {
+            let f = k as f64 * df;
+            (-((f - 5.0) / 0.5).powi(2)).exp()
+        }).collect();
+        let sigma2: f64 = s_u.iter().sum::<f64>() * df;
+        let sx = squared_channel_psd(&s_u, df, 0.3);
+        let var: f64 = sx.iter().sum::<f64>() * df;
+        let want = 2.0 * 0.09 * sigma2 * sigma2;
+        assert!((var / want - 1.0).abs() < 0.01, "{var} vs {want}");
+    }
 }

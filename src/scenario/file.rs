@@ -227,19 +227,11 @@ impl Default for OutputSection {
     }
 }
 
-/// `[sweep]` or `[[sweep]]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum Sweeps {
-    One(SweepSection),
-    Many(Vec<SweepSection>),
-}
-
-/// The whole file.
+/// The whole file; `S` is one `[sweep]` table or a list of `[[sweep]]` tables.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ScenarioFile {
-    pub sweep: toml::Value,
+pub struct ScenarioFileOf<S> {
+    pub sweep: S,
     /// Design factors: parameter path → levels.
     #[serde(default)]
     pub factors: toml::Table,
@@ -252,6 +244,8 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub params: Option<String>,
 }
+
+pub type ScenarioFile = ScenarioFileOf<Vec<SweepSection>>;
 
 /// A parsed, checked scenario file.
 #[derive(Debug, Clone)]
@@ -277,24 +271,17 @@ impl Scenarios {
 
     /// Parse and check; relative paths resolve against `base`.
     pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Self> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| Error::input(format!("{origin}: {e}")))?;
-        let sweeps = match file.sweep.clone().try_into::<Sweeps>() {
-            Ok(Sweeps::One(s)) => vec![s],
-            Ok(Sweeps::Many(v)) => v,
-            Err(_) => {
-                // Re-parse one table at a time for a message that names the key.
-                let tables: Vec<toml::Value> = match &file.sweep {
-                    toml::Value::Array(a) => a.clone(),
-                    other => vec![other.clone()],
-                };
-                for (i, t) in tables.into_iter().enumerate() {
-                    if let Err(e) = t.try_into::<SweepSection>() {
-                        return Err(Error::input(format!("{origin}: [sweep] #{}: {}", i + 1, e.message())));
-                    }
-                }
-                return Err(Error::input(format!("{origin}: `sweep` must be a table or an array of tables")));
+        // Parse the typed file straight from the text, so errors carry line and column.
+        let bad = |e: toml::de::Error| Error::input(format!("{origin}: {e}"));
+        let raw: toml::Table = text.parse().map_err(bad)?;
+        let file: ScenarioFile = match raw.get("sweep") {
+            Some(toml::Value::Table(_)) => {
+                let one: ScenarioFileOf<SweepSection> = toml::from_str(text).map_err(bad)?;
+                ScenarioFileOf { sweep: vec![one.sweep], factors: one.factors, solver: one.solver, road: one.road, output: one.output, params: one.params }
             }
+            _ => toml::from_str(text).map_err(bad)?,
         };
+        let sweeps = file.sweep.clone();
         if sweeps.is_empty() {
             return Err(Error::input(format!("{origin}: expected at least one [sweep]")));
         }

@@ -95,14 +95,6 @@ pub fn integrate_scenario<R: Real>(
     }
 }
 
-const FIRST_SEGMENT_DOF: usize = crate::model::assembly::FIRST_SEGMENT;
-const FIRST_WHEEL_DOF: usize = crate::model::assembly::FIRST_WHEEL;
-const PITCH_DOF: usize = crate::model::assembly::PITCH;
-const ROLL_DOF: usize = crate::model::assembly::ROLL;
-const SPRUNG_Z_DOF: usize = crate::model::assembly::SPRUNG_Z;
-const THORACIC_SPINE_SEG: usize = 5;
-const PELVIS_SEG: usize = 10;
-
 /// Road elevation q (m) and rate q̇ (m/s) under each wheel at step `k` of the chunk:
 /// linear interpolation between stored samples, from an integer index plus a fraction.
 pub fn road_input<R: Real>(

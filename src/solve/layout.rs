@@ -13,6 +13,14 @@ pub use crate::model::{N_DOF, N_WHEEL};
 
 /// Segments (DOFs 7..18) whose accelerations feed the organ PSDs.
 pub const N_SEG: usize = 11;
+pub const SPRUNG_Z_DOF: usize = crate::model::assembly::SPRUNG_Z;
+pub const PITCH_DOF: usize = crate::model::assembly::PITCH;
+pub const ROLL_DOF: usize = crate::model::assembly::ROLL;
+pub const FIRST_WHEEL_DOF: usize = crate::model::assembly::FIRST_WHEEL;
+pub const FIRST_SEGMENT_DOF: usize = crate::model::assembly::FIRST_SEGMENT;
+/// Segment indices of the back (thoracic spine) and seat (pelvis) channels.
+pub const THORACIC_SPINE_SEG: usize = 5;
+pub const PELVIS_SEG: usize = 10;
 /// The ISO axes the paper's mapping simulates (all but seat rz), in this order.
 pub const SIMULATED_AXES: [IsoAxis; N_AXIS] = [
     IsoAxis::SeatX,
@@ -292,3 +300,16 @@ impl ScenarioState<f64> {
     }
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::params::SEGMENTS;
+
+    #[test]
+    fn channel_indices_name_the_segments_they_claim() {
+        assert_eq!(SEGMENTS[THORACIC_SPINE_SEG], "thoracic_spine");
+        assert_eq!(SEGMENTS[PELVIS_SEG], "pelvis");
+        assert_eq!(crate::model::DOF_NAMES[FIRST_SEGMENT_DOF], SEGMENTS[0]);
+    }
+}

@@ -1,6 +1,155 @@
-//! TEMPORARY
+//! `ridesweep bench`: scenario-steps per second of the CPU path (one thread, all threads) and
+//! of the GPU path as the batch grows, through the same code the sweeps run.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::progress::Progress;
+use super::Sweep;
 use crate::error::{Error, Result};
-#[derive(serde::Serialize)]
-pub struct BenchReport;
-impl BenchReport { pub fn table(&self) -> String { String::new() } }
-pub fn bench(_: &[usize], _: f64, _: bool, _: usize) -> Result<BenchReport> { Err(Error::failed("todo")) }
+use crate::scenario::Scenarios;
+use crate::solve::gpu::GpuEvaluator;
+use crate::sweep::run::Evaluator;
+
+/// One measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchRow {
+    /// "cpu-1-thread", "cpu-N-threads" or "gpu".
+    pub path: String,
+    pub scenarios: usize,
+    /// Steps integrated (all scenarios, settling included).
+    pub scenario_steps: u64,
+    pub wall_s: f64,
+    pub steps_per_s: f64,
+    /// Simulated seconds per wall-clock second, summed over scenarios.
+    pub sim_s_per_s: f64,
+    /// GPU only: where the time went (s).
+    pub gpu_setup_s: Option<f64>,
+    pub gpu_kernel_s: Option<f64>,
+    pub gpu_transfer_s: Option<f64>,
+    pub host_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    pub sim_s: f64,
+    pub dt_s: f64,
+    pub threads: usize,
+    pub adapter: Option<String>,
+    pub gpu_error: Option<String>,
+    pub rows: Vec<BenchRow>,
+}
+
+/// A sweep of `n` rides of `sim_s` seconds on one class C road, at n distinct speeds.
+fn bench_sweep(n: usize, sim_s: f64) -> Result<Sweep> {
+    let speeds: Vec<String> = (0..n).map(|i| format!("{:.6}", 60.0 + 60.0 * i as f64 / n.max(1) as f64)).collect();
+    let text = format!(
+        "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [{}]\ndurations_s = [{sim_s}]\nseeds = [1]\n\
+         [solver]\ndt_s = 0.001\nsettle_s = 1.0\n[output]\ncheckpoint_s = {sim_s}\npsd_resolution_hz = 1.0\n",
+        speeds.join(", ")
+    );
+    Sweep::new(Scenarios::parse(&text, "bench", Path::new("."))?, None, None)
+}
+
+fn row(path: String, sweep: &Sweep, wall_s: f64) -> BenchRow {
+    let steps: u64 = sweep.expansion.scenarios.iter().map(|s| sweep.total_steps(s)).sum();
+    BenchRow {
+        path,
+        scenarios: sweep.expansion.scenarios.len(),
+        scenario_steps: steps,
+        wall_s,
+        steps_per_s: steps as f64 / wall_s,
+        sim_s_per_s: steps as f64 * sweep.dt_s / wall_s,
+        gpu_setup_s: None,
+        gpu_kernel_s: None,
+        gpu_transfer_s: None,
+        host_s: None,
+    }
+}
+
+/// Measure every batch size in `sizes` (the CPU path only up to `cpu_max`).
+pub fn bench(sizes: &[usize], sim_s: f64, cpu_only: bool, cpu_max: usize) -> Result<BenchReport> {
+    if !(sim_s.is_finite() && sim_s >= 2.0) || sizes.is_empty() || sizes.contains(&0) {
+        return Err(Error::input("bench: expected --sim-s >= 2 and batch sizes >= 1"));
+    }
+    let threads = rayon::current_num_threads();
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| Error::failed(e.to_string()))?;
+    let mut gpu = if cpu_only { Err(Error::input("--cpu-only")) } else { GpuEvaluator::new(true) };
+    let mut report = BenchReport {
+        sim_s,
+        dt_s: 0.001,
+        threads,
+        adapter: gpu.as_ref().ok().map(|g| g.ctx.describe()),
+        gpu_error: gpu.as_ref().err().filter(|_| !cpu_only).map(|e| e.message.clone()),
+        rows: Vec::new(),
+    };
+    for &n in sizes {
+        let sweep = bench_sweep(n, sim_s)?;
+        let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+        // Generate the road outside the timings.
+        sweep.roads.get(&[0]);
+        if n <= cpu_max {
+            let t = Instant::now();
+            one.install(|| sweep.run_cpu::<f64>(&scenarios, &Progress::hidden()))?;
+            report.rows.push(row("cpu-1-thread".into(), &sweep, t.elapsed().as_secs_f64()));
+            if threads > 1 {
+                let t = Instant::now();
+                sweep.run_cpu::<f64>(&scenarios, &Progress::hidden())?;
+                report.rows.push(row(format!("cpu-{threads}-threads"), &sweep, t.elapsed().as_secs_f64()));
+            }
+        }
+        if let Ok(g) = gpu.as_mut() {
+            g.timings = Default::default();
+            g.host_s = 0.0;
+            let t = Instant::now();
+            g.evaluate(&sweep, &scenarios, &Progress::hidden())?;
+            let mut r = row("gpu".into(), &sweep, t.elapsed().as_secs_f64());
+            r.gpu_setup_s = Some(g.timings.setup_s);
+            r.gpu_kernel_s = Some(g.timings.kernel_s);
+            r.gpu_transfer_s = Some(g.timings.transfer_s);
+            r.host_s = Some(g.host_s);
+            report.rows.push(r);
+        }
+    }
+    Ok(report)
+}
+
+impl BenchReport {
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "ridesweep bench: {} s rides after 1 s settle, dt {} s, class C; {} CPU threads; GPU: {}\n",
+            self.sim_s,
+            self.dt_s,
+            self.threads,
+            self.adapter.clone().or_else(|| self.gpu_error.clone()).unwrap_or_else(|| "not measured".into())
+        );
+        writeln!(
+            s,
+            "{:<16} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9}",
+            "path", "scenarios", "scenario-steps", "wall_s", "steps/s", "sim-s/s", "setup_s", "kernel_s", "xfer_s", "host_s"
+        )
+        .ok();
+        let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
+        for r in &self.rows {
+            writeln!(
+                s,
+                "{:<16} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9}",
+                r.path,
+                r.scenarios,
+                r.scenario_steps,
+                r.wall_s,
+                r.steps_per_s,
+                r.sim_s_per_s,
+                opt(r.gpu_setup_s),
+                opt(r.gpu_kernel_s),
+                opt(r.gpu_transfer_s),
+                opt(r.host_s)
+            )
+            .ok();
+        }
+        s
+    }
+}

@@ -1,0 +1,243 @@
+//! `validate`: hold one path to another. GPU (f32) against the CPU reference (f64), metric by
+//! metric, with documented tolerances; or the time-domain CPU path against the spectral
+//! expectation, within the scatter the seeds themselves show.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::Serialize;
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+use crate::output::schema::ScenarioResult;
+
+/// Largest relative difference of one metric over all scenarios.
+#[derive(Debug, Clone, Serialize)]
+pub struct MetricDiff {
+    pub metric: String,
+    pub max_rel_diff: f64,
+    /// Where it occurs.
+    pub scenario_id: u32,
+    pub reference: f64,
+    pub candidate: f64,
+    pub tolerance: f64,
+    pub reason: &'static str,
+    pub pass: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BackendReport {
+    pub reference: String,
+    pub candidate: String,
+    pub adapter: Option<String>,
+    pub scenarios: usize,
+    pub metrics: Vec<MetricDiff>,
+    pub pass: bool,
+}
+
+/// Tolerance of a metric family, GPU (f32) against CPU (f64), and why.
+pub fn gpu_tolerance(metric: &str) -> (f64, &'static str) {
+    if metric.ends_with("_peak_freq_hz") {
+        (0.0, "the peak must fall in the same PSD bin (reported as Hz difference / bin width)")
+    } else if metric.starts_with("msdv_seat_r") {
+        (
+            2e-2,
+            "Wf of the pitch/roll channels keeps ~1e-3 of their broadband level, so f32 round-off in the \
+             anti-alias and Wf sections shows; measured 9e-3 on quick.toml",
+        )
+    } else if metric.contains("_x_") || metric.contains("_y_") {
+        (2e-3, "squares of small angular rates (paper Eqs 22-23) in f32; measured 4e-4")
+    } else if metric.starts_with("organ_") {
+        (2e-3, "Welch PSD of f32 segment accelerations; measured 5e-4")
+    } else if metric.starts_with("segment_rms") {
+        (1e-4, "unweighted f32 accelerations, partial sums folded in f64; measured 1e-6")
+    } else {
+        (
+            1e-3,
+            "f32 state, filters and per-chunk partial sums (folded in f64 on the host); measured <= 4e-4 \
+             on quick.toml and on a 20-minute class C ride at 120 km/h",
+        )
+    }
+}
+
+/// Every compared metric of a result, by name.
+pub fn metric_values(r: &ScenarioResult) -> Vec<(String, f64)> {
+    let m = &r.metrics;
+    let mut out = vec![
+        ("ovtv_m_s2".to_string(), m.ovtv_m_s2),
+        ("msdv_m_s15".to_string(), m.msdv_m_s15),
+        ("msi_pct".to_string(), m.msi_pct),
+    ];
+    for (axis, d) in &m.axis {
+        out.push((format!("aw_{}_m_s2", axis.name()), d.rms));
+    }
+    if let Some(d) = m.axis_dose(crate::metrics::comfort::IsoAxis::SeatZ) {
+        out.push(("vdv_seat_z_m_s175".into(), d.vdv));
+        out.push(("mtvv_seat_z_m_s2".into(), d.mtvv));
+        out.push(("crest_factor_seat_z".into(), d.crest_factor));
+    }
+    for (axis, v) in &m.msdv_axis {
+        out.push((format!("msdv_{}_m_s15", axis.name()), *v));
+    }
+    for (j, v) in m.segment_rms_m_s2.iter().enumerate() {
+        out.push((format!("segment_rms_{}_m_s2", crate::model::params::SEGMENTS[j]), *v));
+    }
+    for o in &m.organs {
+        out.push((format!("organ_{}_peak_psd_m2_s4_hz", o.organ), o.peak_psd_m2_s4_hz));
+        out.push((format!("organ_{}_band_power_m2_s4", o.organ), o.band_power_m2_s4));
+        out.push((format!("organ_{}_peak_freq_hz", o.organ), o.peak_freq_hz));
+    }
+    out
+}
+
+/// Compare `candidate` with `reference` (same scenarios, same order). `bin_hz` is the organ
+/// PSD resolution (a peak-frequency difference is counted in bins).
+pub fn compare_backends(reference: &[ScenarioResult], candidate: &[ScenarioResult], bin_hz: f64) -> Vec<MetricDiff> {
+    let mut worst: BTreeMap<String, MetricDiff> = BTreeMap::new();
+    let mut order: Vec<String> = Vec::new();
+    for (a, b) in reference.iter().zip(candidate) {
+        debug_assert_eq!(a.scenario.id, b.scenario.id);
+        for ((name, x), (_, y)) in metric_values(a).into_iter().zip(metric_values(b)) {
+            let diff = if name.ends_with("_peak_freq_hz") {
+                ((x - y).abs() / bin_hz).round()
+            } else if x == y || (x.is_nan() && y.is_nan()) {
+                0.0
+            } else {
+                (y - x).abs() / x.abs().max(f64::MIN_POSITIVE)
+            };
+            let (tolerance, reason) = gpu_tolerance(&name);
+            let entry = worst.entry(name.clone()).or_insert_with(|| {
+                order.push(name.clone());
+                MetricDiff { metric: name.clone(), max_rel_diff: -1.0, scenario_id: a.scenario.id, reference: x, candidate: y, tolerance, reason, pass: true }
+            });
+            if diff > entry.max_rel_diff || diff.is_nan() {
+                *entry = MetricDiff { max_rel_diff: diff, scenario_id: a.scenario.id, reference: x, candidate: y, pass: diff <= tolerance, ..entry.clone() };
+            }
+        }
+    }
+    order.into_iter().map(|n| worst.remove(&n).expect("inserted")).collect()
+}
+
+impl BackendReport {
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "validate: {} against {} on {} scenarios{}\n",
+            self.candidate,
+            self.reference,
+            self.scenarios,
+            self.adapter.as_ref().map_or(String::new(), |a| format!(" (adapter {a})"))
+        );
+        writeln!(s, "{:<44} {:>12} {:>9} {:>11}  {}", "metric", "max rel diff", "scenario", "tolerance", "").ok();
+        for m in &self.metrics {
+            writeln!(
+                s,
+                "{:<44} {:>12.3e} {:>9} {:>11.1e}  {}",
+                m.metric,
+                m.max_rel_diff,
+                m.scenario_id,
+                m.tolerance,
+                if m.pass { "ok" } else { "FAIL" }
+            )
+            .ok();
+        }
+        writeln!(s, "{}", if self.pass { "all metrics within tolerance" } else { "some metrics exceed their tolerance" }).ok();
+        s
+    }
+}
+
+/// One metric of one group of rides (every input equal but the seed): time-domain mean and
+/// scatter over the seeds against the spectral expectation.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpectralDiff {
+    pub group: String,
+    pub metric: String,
+    pub seeds: usize,
+    pub time_mean: f64,
+    /// Standard error of the mean over the seeds.
+    pub time_se: f64,
+    pub spectral: f64,
+    /// (time mean − spectral) / spectral.
+    pub rel_diff: f64,
+    /// The bound on |rel_diff|: t(0.995, seeds − 1)·SE/spectral + `DISCRETISATION_ALLOWANCE`.
+    pub bound: f64,
+    pub pass: bool,
+}
+
+/// Systematic allowance of the time path against the analog, continuous oracle: digital
+/// weighting (< 0.05 dB in band), central-difference dispersion and the AA filter (< 0.2 %).
+pub const DISCRETISATION_ALLOWANCE: f64 = 0.01;
+
+/// Metrics compared with the spectral path (MTVV and crest factors have no expectation).
+pub fn spectral_metrics(r: &ScenarioResult) -> Vec<(String, f64)> {
+    let mut out: Vec<(String, f64)> = metric_values(r)
+        .into_iter()
+        .filter(|(n, _)| {
+            n == "ovtv_m_s2"
+                || n == "msdv_m_s15"
+                || n == "msi_pct"
+                || n.starts_with("aw_")
+                || n.starts_with("msdv_")
+                || n.starts_with("segment_rms")
+                || n.ends_with("_band_power_m2_s4")
+        })
+        .collect();
+    out.dedup_by(|a, b| a.0 == b.0);
+    out
+}
+
+/// Group `time` by everything but the seed and compare each group with `spectral`.
+pub fn compare_spectral(time: &[ScenarioResult], spectral: &[ScenarioResult]) -> Vec<SpectralDiff> {
+    let key = |r: &ScenarioResult| {
+        let s = &r.scenario;
+        let ride = match s.ride {
+            crate::scenario::Ride::Duration(d) => format!("{d} s"),
+            crate::scenario::Ride::Distance(m) => format!("{m} m"),
+        };
+        format!("class {} {} km/h {ride} point {}", s.class, s.speed_kmh, s.design_point)
+    };
+    let mut groups: BTreeMap<String, (Vec<&ScenarioResult>, &ScenarioResult)> = BTreeMap::new();
+    for (t, s) in time.iter().zip(spectral) {
+        groups.entry(key(t)).or_insert_with(|| (Vec::new(), s)).0.push(t);
+    }
+    let mut out = Vec::new();
+    for (group, (rides, expected)) in groups {
+        let n = rides.len();
+        let values: Vec<Vec<(String, f64)>> = rides.iter().map(|r| spectral_metrics(r)).collect();
+        for (i, (metric, spectral)) in spectral_metrics(expected).into_iter().enumerate() {
+            let xs: Vec<f64> = values.iter().map(|v| v[i].1).collect();
+            let mean = xs.iter().sum::<f64>() / n as f64;
+            let se = if n > 1 {
+                (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64 / n as f64).sqrt()
+            } else {
+                f64::NAN
+            };
+            let t = if n > 1 { StudentsT::new(0.0, 1.0, (n - 1) as f64).map_or(f64::NAN, |d| d.inverse_cdf(0.995)) } else { f64::NAN };
+            let rel_diff = (mean - spectral) / spectral;
+            let bound = t * se / spectral.abs() + DISCRETISATION_ALLOWANCE;
+            out.push(SpectralDiff { group: group.clone(), metric, seeds: n, time_mean: mean, time_se: se, spectral, rel_diff, bound, pass: rel_diff.abs() <= bound });
+        }
+    }
+    out
+}
+
+/// The printed table of a spectral comparison (a chosen subset of metrics, or all).
+pub fn spectral_table(diffs: &[SpectralDiff], metrics: Option<&[&str]>) -> String {
+    let mut s = String::new();
+    writeln!(s, "{:<34} {:<30} {:>5} {:>12} {:>10} {:>12} {:>9} {:>8}  ", "group", "metric", "seeds", "time mean", "time SE", "spectral", "rel diff", "bound").ok();
+    for d in diffs.iter().filter(|d| metrics.is_none_or(|m| m.contains(&d.metric.as_str()))) {
+        writeln!(
+            s,
+            "{:<34} {:<30} {:>5} {:>12.5e} {:>10.3e} {:>12.5e} {:>+9.4} {:>8.4}  {}",
+            d.group,
+            d.metric,
+            d.seeds,
+            d.time_mean,
+            d.time_se,
+            d.spectral,
+            d.rel_diff,
+            d.bound,
+            if d.pass { "ok" } else { "FAIL" }
+        )
+        .ok();
+    }
+    s
+}

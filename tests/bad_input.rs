@@ -1,0 +1,121 @@
+//! The bad-input corpus (tests/bad_input/): malformed scenario files, parameter files and
+//! `evaluate` inputs, a directory where a file belongs, and a truncated Parquet part. Each
+//! gets exit code 2, a message naming the file and the key or line, and nothing is written.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn ridesweep(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ridesweep"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .expect("ridesweep runs")
+}
+
+fn corpus(name: &str) -> String {
+    format!("tests/bad_input/{name}")
+}
+
+fn check(o: &Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{needles:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr lacks `{n}`: {err}");
+    }
+}
+
+#[test]
+fn malformed_scenario_files_are_refused_before_anything_is_written() {
+    let cases: &[(&str, &[&str])] = &[
+        ("scenario_unknown_key.toml", &["line 6", "speed"]),
+        ("scenario_wrong_type.toml", &["line 3", "speeds_kmh", "expected a list of numbers"]),
+        ("scenario_empty_seeds.toml", &["sweep.seeds", "at least one"]),
+        ("scenario_nan_dt.toml", &["solver.dt_s", "NaN"]),
+        ("scenario_huge_range.toml", &["sweep.speeds_kmh", "more than"]),
+        ("scenario_bad_class.toml", &["sweep.classes[1]", "`Q`"]),
+        ("scenario_unknown_factor.toml", &["vehicle.wings", "unknown key"]),
+        ("scenario_unstable_factor.toml", &["human.mass.neck = 0.005", "highest natural frequency"]),
+        ("scenario_negative_factor.toml", &["vehicle.tyre_stiffness = -1000", "positive"]),
+        ("scenario_negative_duration.toml", &["sweep.durations_s[0]", "positive"]),
+        ("scenario_bad_contact.toml", &["line 7", "footprint"]),
+        ("scenario_broken_toml.toml", &["line 1"]),
+        ("scenario_missing_params.toml", &["missing-params.toml", "No such file"]),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (file, needles) in cases {
+        let out = dir.path().join(file);
+        let o = ridesweep(&["run", &corpus(file), "--out", out.to_str().unwrap(), "--backend", "cpu"]);
+        let mut all = needles.to_vec();
+        if *file != "scenario_missing_params.toml" {
+            all.push(file);
+        }
+        check(&o, &all);
+        assert!(!out.exists(), "{file}: {} was created", out.display());
+        // `slurm` refuses the same files before writing a script.
+        let o = ridesweep(&["slurm", &corpus(file), "--out", out.to_str().unwrap(), "--shards", "2"]);
+        check(&o, needles);
+        assert!(!out.exists(), "{file}: slurm created {}", out.display());
+    }
+}
+
+#[test]
+fn malformed_parameter_files_are_refused() {
+    let cases: &[(&str, &[&str])] = &[
+        ("params_negative_mass.toml", &["human.mass.pelvis = -18"]),
+        ("params_wrong_type.toml", &["vehicle.sprung_mass", "must be a float"]),
+        ("params_unknown_key.toml", &["vehicle.wing_area", "unknown key"]),
+        ("params_infinite.toml", &["seat.h = inf"]),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (file, needles) in cases {
+        let mut all = needles.to_vec();
+        all.push(file);
+        check(&ridesweep(&["params", "--params", &corpus(file)]), &all);
+        let out = dir.path().join(file);
+        let o = ridesweep(&["run", "scenarios/quick.toml", "--params", &corpus(file), "--out", out.to_str().unwrap()]);
+        check(&o, &all);
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn malformed_evaluate_inputs_are_refused() {
+    let cases: &[(&str, &[&str], &[&str])] = &[
+        ("evaluate_nan.csv", &["--weighting", "Wk"], &["column `a`", "sample 1"]),
+        ("evaluate_text.csv", &["--fs", "1000"], &["no numeric column"]),
+        ("evaluate_empty.csv", &["--fs", "1000"], &["evaluate_empty.csv"]),
+        ("evaluate_uneven_time.csv", &["--weighting", "Wk"], &["t_s", "uniformly"]),
+        ("evaluate_ragged.csv", &["--fs", "1000"], &["line 3"]),
+    ];
+    for (file, flags, needles) in cases {
+        let mut args = vec!["evaluate".to_string(), corpus(file)];
+        args.extend(flags.iter().map(|s| s.to_string()));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let mut all = needles.to_vec();
+        all.push(file);
+        check(&ridesweep(&args), &all);
+    }
+    // A directory where a file belongs.
+    check(&ridesweep(&["evaluate", "tests/bad_input", "--fs", "100"]), &["tests/bad_input"]);
+    check(&ridesweep(&["run", "tests/bad_input", "--out", "/tmp/never-written"]), &["tests/bad_input"]);
+    // A huge claimed size: more samples than --length-m allows.
+    check(&ridesweep(&["road", "--class", "A", "--length-m", "1e12", "--out", "/tmp/never.parquet"]), &["--length-m"]);
+    assert!(!Path::new("/tmp/never.parquet").exists());
+}
+
+#[test]
+fn a_truncated_parquet_part_is_named_by_analyze() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("small.toml");
+    std::fs::write(&scenario, "[sweep]\nclasses = [\"A\"]\nspeeds_kmh = [60]\ndurations_s = [30]\nseeds = [1]\n[solver]\nsettle_s = 2\n").unwrap();
+    let out: PathBuf = dir.path().join("data");
+    let o = ridesweep(&["run", scenario.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let part = out.join("organs/part-00000-of-00001.parquet");
+    let bytes = std::fs::read(&part).unwrap();
+    std::fs::write(&part, &bytes[..bytes.len() / 2]).unwrap();
+    check(&ridesweep(&["analyze", out.to_str().unwrap()]), &["organs/part-00000-of-00001.parquet", "not a readable Parquet file"]);
+    assert!(!out.join("analysis").exists());
+}

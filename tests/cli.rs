@@ -1,0 +1,292 @@
+//! The command line as a user meets it: `params`, `modal`, `road`, `evaluate`, `run` on
+//! scenarios/quick.toml (with the physics it must show), `analyze`, and the dataset read by
+//! pyarrow, DuckDB, polars and pandas (RIDESWEEP_PYTHON; required when RIDESWEEP_CI=1).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+use ridesweep::output::table::{column_f64, column_str, read_parquet};
+
+fn ridesweep(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ridesweep"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .expect("ridesweep runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// Assert exit code 2 with a message on stderr that contains every `needles`.
+fn refused(o: &Output, needles: &[&str]) {
+    assert_eq!(o.status.code(), Some(2), "stdout: {}\nstderr: {}", stdout(o), stderr(o));
+    for n in needles {
+        assert!(stderr(o).contains(n), "stderr lacks `{n}`: {}", stderr(o));
+    }
+}
+
+#[test]
+fn params_dump_prints_the_full_set_and_reads_back() {
+    let o = ridesweep(&["params", "--dump"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table: toml::Table = stdout(&o).parse().expect("the dump is TOML");
+    for section in ["vehicle", "seat", "tyre", "human"] {
+        assert!(table.contains_key(section), "{section}");
+    }
+    assert_eq!(table["human"]["stiffness"].as_table().unwrap().len(), 12);
+    let dir = tempfile::tempdir().unwrap();
+    let dump = dir.path().join("dump.toml");
+    std::fs::write(&dump, stdout(&o)).unwrap();
+    let again = ridesweep(&["params", "--dump", "--params", dump.to_str().unwrap()]);
+    assert_eq!(stdout(&again), stdout(&o));
+    let partial = dir.path().join("partial.toml");
+    std::fs::write(&partial, "[seat]\ng = 0.1\n").unwrap();
+    let o = ridesweep(&["params", "--dump", "--params", partial.to_str().unwrap()]);
+    let table: toml::Table = stdout(&o).parse().unwrap();
+    assert_eq!(table["seat"]["g"].as_float(), Some(0.1));
+    assert_eq!(table["seat"]["h"].as_float(), Some(0.37));
+}
+
+#[test]
+fn bad_parameter_files_exit_2_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    for (text, key) in [
+        ("[vehicle]\nsprung_mas = 1\n", "vehicle.sprung_mas"),
+        ("[human.mass]\npelvis = -3\n", "human.mass.pelvis"),
+        ("[vehicle]\ntyre_stiffness = nan\n", "vehicle.tyre_stiffness"),
+        ("[human.stiffness]\npelvis_seat = 0\n", "human.stiffness.pelvis_seat"),
+        ("[vehicle\n", "invalid TOML"),
+    ] {
+        let path = dir.path().join("p.toml");
+        std::fs::write(&path, text).unwrap();
+        let o = ridesweep(&["modal", "--params", path.to_str().unwrap()]);
+        refused(&o, &[key, "p.toml"]);
+        assert!(stdout(&o).is_empty());
+    }
+    refused(&ridesweep(&["params", "--params", "/nonexistent/p.toml"]), &["/nonexistent/p.toml"]);
+}
+
+#[test]
+fn modal_json_lists_eighteen_modes_ascending() {
+    let o = ridesweep(&["modal", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let hz: Vec<f64> = v["undamped_hz"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert_eq!(hz.len(), 18);
+    assert!(hz.windows(2).all(|w| w[0] <= w[1]));
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 18);
+    for m in modes {
+        for key in ["undamped_hz", "damped_hz", "damping_ratio", "dominant_dof"] {
+            assert!(m.get(key).is_some(), "{key} in {m}");
+        }
+    }
+    assert!(modes.iter().any(|m| m["dominant_dof"] == "sprung_z"));
+    assert!(modes.iter().any(|m| m["dominant_dof"] == "head"));
+}
+
+#[test]
+fn road_writes_lines_and_wheel_inputs_and_reports_fit_and_iri() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("road.parquet");
+    let o = ridesweep(&["road", "--class", "C", "--length-m", "2000", "--seed", "1", "--out", out.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let wheels = v["wheels"].as_array().unwrap();
+    assert_eq!(wheels.len(), 4);
+    for w in wheels {
+        // One 2 km realisation: the fitted roughness scatters around the class mean (256).
+        let gd = w["gd_n0_1e6_m3"].as_f64().unwrap();
+        assert!((128.0..512.0).contains(&gd), "{w}");
+        assert!(w["iri_m_km"].as_f64().unwrap() > 0.5, "{w}");
+    }
+    let (schema, batches) = read_parquet(&out).unwrap();
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    for col in ["x_m", "line_00_m", "line_09_m", "wheel_fr_m", "wheel_fl_m", "wheel_rr_m", "wheel_rl_m"] {
+        assert!(names.contains(&col), "{col} in {names:?}");
+    }
+    let x = column_f64(&batches, "x_m").unwrap();
+    assert_eq!(x.len(), 200_001);
+    assert!((x.last().unwrap() - 2000.0).abs() < 1e-6);
+    // Same seed, same road.
+    let again = dir.path().join("again.parquet");
+    ridesweep(&["road", "--class", "C", "--length-m", "2000", "--seed", "1", "--out", again.to_str().unwrap()]);
+    assert_eq!(column_f64(&read_parquet(&again).unwrap().1, "wheel_fr_m").unwrap(), column_f64(&batches, "wheel_fr_m").unwrap());
+}
+
+#[test]
+fn road_refuses_an_unknown_class_and_a_non_positive_length() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("road.parquet");
+    let o = ridesweep(&["road", "--class", "Z", "--length-m", "100", "--out", out.to_str().unwrap()]);
+    refused(&o, &["--class", "Z"]);
+    let o = ridesweep(&["road", "--class", "C", "--length-m", "-5", "--out", out.to_str().unwrap()]);
+    refused(&o, &["--length-m"]);
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing is written");
+}
+
+const EXAMPLE: &str = "data/examples/seat_vibration.csv";
+
+#[test]
+fn evaluate_the_shipped_example_by_iso_axes() {
+    let o = ridesweep(&[
+        "evaluate",
+        EXAMPLE,
+        "--axis",
+        "seat_z=seat_z_m_s2",
+        "--axis",
+        "back_z=back_z_m_s2",
+        "--axis",
+        "feet_z=floor_z_m_s2",
+        "--axis",
+        "seat_x=seat_x_m_s2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    for key in ["columns", "ovtv", "comfort_level", "msdv", "msi_pct"] {
+        assert!(v.get(key).is_some(), "{key}");
+    }
+    let seat = &v["columns"]["seat_z_m_s2"];
+    for key in ["rms", "weighted_rms", "vdv", "mtvv", "crest_factor", "msdv"] {
+        assert!(seat[key].as_f64().is_some_and(|x| x > 0.0), "{key}: {seat}");
+    }
+    assert!(v["ovtv"].as_f64().unwrap() > 0.0);
+    let text = ridesweep(&["evaluate", EXAMPLE, "--weighting", "Wk"]);
+    assert!(text.status.success() && stdout(&text).contains("seat_z_m_s2"), "{}", stderr(&text));
+}
+
+#[test]
+fn evaluate_refuses_bad_input_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    refused(&ridesweep(&["evaluate", "/nonexistent.csv", "--fs", "1000"]), &["/nonexistent.csv"]);
+    let words = write("words.csv", "a,b\nx,y\nz,w\n");
+    refused(&ridesweep(&["evaluate", &words, "--fs", "1000"]), &["no numeric column"]);
+    refused(&ridesweep(&["evaluate", EXAMPLE, "--axis", "seat_q=seat_z_m_s2"]), &["seat_q"]);
+    refused(&ridesweep(&["evaluate", EXAMPLE, "--weighting", "Wz"]), &["Wz"]);
+    let nan = write("nan.csv", &format!("a\n{}", (0..5000).map(|i| if i == 10 { "nan".to_string() } else { "0.1".into() }).collect::<Vec<_>>().join("\n")));
+    refused(&ridesweep(&["evaluate", &nan, "--fs", "1000", "--weighting", "Wk"]), &["column `a`", "sample 10"]);
+    let short = write("short.csv", &format!("a\n{}", vec!["0.1"; 500].join("\n")));
+    refused(&ridesweep(&["evaluate", &short, "--fs", "1000", "--weighting", "Wk"]), &["settling time"]);
+    refused(&ridesweep(&["evaluate", &short, "--weighting", "Wk"]), &["--fs"]);
+}
+
+/// quick.toml run once for the tests that read it.
+fn quick_dataset() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("quick");
+        let o = ridesweep(&["run", "scenarios/quick.toml", "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        dir
+    })
+    .path()
+}
+
+#[test]
+fn quick_sweep_shows_the_expected_physics() {
+    let out = quick_dataset().join("quick");
+    let (_, sc) = read_parquet(&out.join("scenarios/part-00000-of-00001.parquet")).unwrap();
+    let class = column_str(&sc, "roughness_class").unwrap();
+    let kind = column_str(&sc, "ride_kind").unwrap();
+    let speed = column_f64(&sc, "speed_kmh").unwrap();
+    let seed = column_f64(&sc, "seed").unwrap();
+    let ovtv = column_f64(&sc, "ovtv_m_s2").unwrap();
+    let msi = column_f64(&sc, "msi_pct").unwrap();
+    assert_eq!(ovtv.len(), 36);
+    let pick = |c: &str, k: &str, s: f64, sd: f64| {
+        (0..ovtv.len()).find(|&i| class[i] == c && kind[i] == k && speed[i] == s && seed[i] == sd).unwrap()
+    };
+    for sd in [1.0, 2.0] {
+        for c in ["A", "B", "C"] {
+            // OVTV rises with speed; at a fixed distance MSI falls with speed.
+            let o: Vec<f64> = [40.0, 80.0, 120.0].iter().map(|&s| ovtv[pick(c, "duration", s, sd)]).collect();
+            assert!(o[0] < o[1] && o[1] < o[2], "class {c} seed {sd}: OVTV {o:?}");
+            let m: Vec<f64> = [40.0, 80.0, 120.0].iter().map(|&s| msi[pick(c, "distance", s, sd)]).collect();
+            assert!(m[0] > m[1] && m[1] > m[2], "class {c} seed {sd}: MSI over 2 km {m:?}");
+        }
+        for s in [40.0, 80.0, 120.0] {
+            // OVTV rises with the roughness class.
+            let o: Vec<f64> = ["A", "B", "C"].iter().map(|c| ovtv[pick(c, "duration", s, sd)]).collect();
+            assert!(o[0] < o[1] && o[1] < o[2], "{s} km/h seed {sd}: OVTV {o:?}");
+        }
+    }
+    // MSI grows with riding time along every ride.
+    let (_, dose) = read_parquet(&out.join("dose/part-00000-of-00001.parquet")).unwrap();
+    let (ids, t, m) = (column_f64(&dose, "scenario_id").unwrap(), column_f64(&dose, "t_s").unwrap(), column_f64(&dose, "msi_pct").unwrap());
+    for i in 1..ids.len() {
+        if ids[i] == ids[i - 1] {
+            assert!(t[i] > t[i - 1] && m[i] > m[i - 1], "scenario {}: MSI at {} s", ids[i], t[i]);
+        }
+    }
+    let (_, organs) = read_parquet(&out.join("organs/part-00000-of-00001.parquet")).unwrap();
+    assert_eq!(column_f64(&organs, "scenario_id").unwrap().len(), 36 * 14);
+}
+
+#[test]
+fn analyze_summarises_quick_and_writes_its_tables() {
+    let out = quick_dataset().join("quick");
+    let o = ridesweep(&["analyze", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    for needle in ["Partial correlations", "Comfort critical speeds", "MSI against riding time"] {
+        assert!(text.contains(needle), "{needle}");
+    }
+    for t in ["partial_correlations", "critical_speeds", "msi_time"] {
+        assert!(out.join("analysis").join(format!("{t}.parquet")).exists(), "{t}");
+    }
+    let o = ridesweep(&["analyze", out.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = v["partial_correlations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["response"] == "ovtv_m_s2" && p["factor"] == "speed_kmh")
+        .unwrap();
+    assert!(r["r"].as_f64().unwrap() > 0.5 && r["p_value"].as_f64().unwrap() < 0.01, "{r}");
+}
+
+#[test]
+fn analyze_refuses_an_incomplete_dataset_and_names_the_missing_shard() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("half");
+    let o = ridesweep(&["run", "scenarios/quick.toml", "--out", out.to_str().unwrap(), "--backend", "cpu", "--shard", "0/2", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    refused(&ridesweep(&["analyze", out.to_str().unwrap()]), &["1/2", "missing"]);
+}
+
+/// pyarrow, DuckDB, polars and pandas read the dataset as written.
+#[test]
+fn python_readers_load_the_dataset() {
+    let python = match std::env::var("RIDESWEEP_PYTHON") {
+        Ok(p) => p,
+        Err(_) if std::env::var("RIDESWEEP_CI").as_deref() == Ok("1") => panic!("RIDESWEEP_CI=1 needs RIDESWEEP_PYTHON"),
+        Err(_) => {
+            eprintln!("SKIPPED: set RIDESWEEP_PYTHON to a Python with pyarrow, duckdb, polars and pandas");
+            return;
+        }
+    };
+    let out = quick_dataset().join("quick");
+    let o = Command::new(python).arg(repo("tests/readers.py")).arg(&out).arg("36").output().expect("python runs");
+    assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
+    eprintln!("{}", stdout(&o));
+}

@@ -1,0 +1,176 @@
+//! The dataset is the same row for row and value for value whether it was produced in one
+//! go, with one thread, in three shards, or after SIGKILL and `--resume`; Ctrl-C stops at a
+//! part boundary with exit code 130, keeps the finished parts and leaves no temporary file.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use ridesweep::output::schema::TABLES;
+use ridesweep::output::table::read_parquet;
+
+const SWEEP: &str = "[sweep]\nclasses = [\"A\", \"C\"]\nspeeds_kmh = [40, 80, 120]\ndurations_s = [200]\nseeds = [1, 2]\n\
+                     [solver]\nsettle_s = 5\n[output]\ncheckpoint_s = 50\n[factors]\n\"seat.g\" = [-0.2]\n";
+
+fn exe() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ridesweep"));
+    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    c
+}
+
+fn run(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
+    let o = exe().arg("run").arg(scenario).arg("--out").arg(out).args(["--backend", "cpu", "--quiet"]).args(extra).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+/// Every row of every table, as exact bit patterns, ordered by scenario then written order.
+fn canonical(dir: &Path) -> Vec<Vec<String>> {
+    let mut tables = Vec::new();
+    for table in TABLES {
+        let mut parts: Vec<PathBuf> = std::fs::read_dir(dir.join(table))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
+            .collect();
+        parts.sort();
+        let mut rows: Vec<(i64, usize, String)> = Vec::new();
+        for part in parts {
+            let (_, batches) = read_parquet(&part).unwrap();
+            for b in batches {
+                let ids = b.column_by_name("scenario_id").unwrap().as_any().downcast_ref::<arrow_array::Int64Array>().unwrap().clone();
+                for i in 0..b.num_rows() {
+                    let row: Vec<String> = b.columns().iter().map(|c| arrow_cell(c.as_ref(), i)).collect();
+                    rows.push((ids.value(i), rows.len(), row.join("|")));
+                }
+            }
+        }
+        rows.sort();
+        tables.push(rows.into_iter().map(|(_, _, r)| r).collect());
+    }
+    tables
+}
+
+fn arrow_cell(c: &dyn arrow_array::Array, i: usize) -> String {
+    use arrow_array::cast::AsArray;
+    use arrow_array::types::{Float64Type, Int32Type, Int64Type};
+    use arrow_array::Array;
+    match c.data_type() {
+        arrow_schema::DataType::Float64 => {
+            let a = c.as_primitive::<Float64Type>();
+            if a.is_null(i) { "null".into() } else { format!("{:016x}", a.value(i).to_bits()) }
+        }
+        arrow_schema::DataType::Int64 => c.as_primitive::<Int64Type>().value(i).to_string(),
+        arrow_schema::DataType::Utf8 => c.as_string::<i32>().value(i).to_string(),
+        arrow_schema::DataType::Dictionary(_, _) => {
+            let d = c.as_dictionary::<Int32Type>();
+            let values = d.values().as_string::<i32>();
+            values.value(d.keys().value(i) as usize).to_string()
+        }
+        other => panic!("unexpected column type {other}"),
+    }
+}
+
+fn wait_for(child: &mut Child, path: &Path, limit: Duration) -> bool {
+    let start = Instant::now();
+    while start.elapsed() < limit {
+        if path.exists() {
+            return true;
+        }
+        if child.try_wait().unwrap().is_some() {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    false
+}
+
+fn temporaries(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.to_string_lossy().ends_with(".tmp") {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn one_go_one_thread_three_shards_and_a_resumed_kill_give_the_same_dataset() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("sweep.toml");
+    std::fs::write(&scenario, SWEEP).unwrap();
+    let whole = dir.path().join("whole");
+    run(&scenario, &whole, &[]);
+    let reference = canonical(&whole);
+    assert_eq!(reference[0].len(), 12);
+
+    let one_thread = dir.path().join("one_thread");
+    run(&scenario, &one_thread, &["--threads", "1", "--part-size", "5"]);
+    assert_eq!(canonical(&one_thread), reference, "one thread, parts of 5");
+
+    let sharded = dir.path().join("sharded");
+    for i in 0..3 {
+        run(&scenario, &sharded, &["--shard", &format!("{i}/3")]);
+    }
+    assert_eq!(canonical(&sharded), reference, "three shards");
+
+    // SIGKILL after the first part, then --resume.
+    let killed = dir.path().join("killed");
+    let mut child = exe()
+        .arg("run")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&killed)
+        .args(["--backend", "cpu", "--quiet", "--threads", "1", "--part-size", "1"])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let first = killed.join("_work/part-00000-of-00001/scenarios-000000.parquet");
+    assert!(wait_for(&mut child, &first, Duration::from_secs(60)), "the first part never appeared");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!killed.join("scenarios/part-00000-of-00001.parquet").exists(), "a killed run leaves no complete-looking part");
+    let o = run(&scenario, &killed, &["--resume", "--threads", "1", "--part-size", "1"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("resumed"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(canonical(&killed), reference, "after SIGKILL and --resume");
+    assert!(temporaries(&killed).is_empty(), "{:?}", temporaries(&killed));
+}
+
+#[test]
+fn ctrl_c_stops_at_a_part_boundary_and_resume_finishes() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("sweep.toml");
+    std::fs::write(&scenario, SWEEP).unwrap();
+    let out = dir.path().join("interrupted");
+    let mut child = exe()
+        .arg("run")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .args(["--backend", "cpu", "--quiet", "--threads", "1", "--part-size", "1"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let first = out.join("_work/part-00000-of-00001/scenarios-000000.parquet");
+    assert!(wait_for(&mut child, &first, Duration::from_secs(60)), "the first part never appeared");
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("--resume"), "{err}");
+    assert!(!out.join("scenarios/part-00000-of-00001.parquet").exists());
+    assert!(temporaries(&out).is_empty(), "{:?}", temporaries(&out));
+    let done = std::fs::read_dir(out.join("_work/part-00000-of-00001")).unwrap().count();
+    assert!(done >= 3, "finished parts are kept");
+    run(&scenario, &out, &["--resume"]);
+    let whole = dir.path().join("whole");
+    run(&scenario, &whole, &[]);
+    assert_eq!(canonical(&out), canonical(&whole));
+}
