@@ -4,7 +4,7 @@
 fn main() {
     // Cargo passes `--bench`; any other argument is ignored here.
     let sizes = [1, 64, 1024];
-    match ridesweep::sweep::bench::bench(&sizes, 2.0, false, 1024) {
+    match ridesweep::sweep::bench::bench(&sizes, 2.0, false, 1024, None) {
         Ok(report) => print!("{}", report.table()),
         Err(e) => {
             eprintln!("bench: {e}");

@@ -6,10 +6,10 @@
 pub mod analysis;
 pub mod cli;
 pub mod error;
-pub mod model;
 pub mod metrics;
-pub mod road;
-pub mod solve;
-pub mod scenario;
+pub mod model;
 pub mod output;
+pub mod road;
+pub mod scenario;
+pub mod solve;
 pub mod sweep;

@@ -2,28 +2,14 @@
 //! `evaluate` inputs, a directory where a file belongs, and a truncated Parquet part. Each
 //! gets exit code 2, a message naming the file and the key or line, and nothing is written.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn ridesweep(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ridesweep"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .expect("ridesweep runs")
-}
+use std::path::{Path, PathBuf};
+
+use common::{refused as check, ridesweep};
 
 fn corpus(name: &str) -> String {
     format!("tests/bad_input/{name}")
-}
-
-fn check(o: &Output, needles: &[&str]) {
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{needles:?}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "stderr lacks `{n}`: {err}");
-    }
 }
 
 #[test]
@@ -109,13 +95,21 @@ fn malformed_evaluate_inputs_are_refused() {
 fn a_truncated_parquet_part_is_named_by_analyze() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = dir.path().join("small.toml");
-    std::fs::write(&scenario, "[sweep]\nclasses = [\"A\"]\nspeeds_kmh = [60]\ndurations_s = [30]\nseeds = [1]\n[solver]\nsettle_s = 2\n").unwrap();
+    std::fs::write(
+        &scenario,
+        "[sweep]\nclasses = [\"A\"]\nspeeds_kmh = [60]\ndurations_s = [30]\nseeds = [1]\n[solver]\nsettle_s = 2\n",
+    )
+    .unwrap();
     let out: PathBuf = dir.path().join("data");
-    let o = ridesweep(&["run", scenario.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
+    let o =
+        ridesweep(&["run", scenario.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let part = out.join("organs/part-00000-of-00001.parquet");
     let bytes = std::fs::read(&part).unwrap();
     std::fs::write(&part, &bytes[..bytes.len() / 2]).unwrap();
-    check(&ridesweep(&["analyze", out.to_str().unwrap()]), &["organs/part-00000-of-00001.parquet", "not a readable Parquet file"]);
+    check(
+        &ridesweep(&["analyze", out.to_str().unwrap()]),
+        &["organs/part-00000-of-00001.parquet", "not a readable Parquet file"],
+    );
     assert!(!out.join("analysis").exists());
 }

@@ -2,39 +2,17 @@
 //! scenarios/quick.toml (with the physics it must show), `analyze`, and the dataset read by
 //! pyarrow, DuckDB, polars and pandas (RIDESWEEP_PYTHON; required when RIDESWEEP_CI=1).
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::OnceLock;
 
+use common::{refused, ridesweep, stderr, stdout};
 use ridesweep::output::table::{column_f64, column_str, read_parquet};
-
-fn ridesweep(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ridesweep"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .expect("ridesweep runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
-}
-
-/// Assert exit code 2 with a message on stderr that contains every `needles`.
-fn refused(o: &Output, needles: &[&str]) {
-    assert_eq!(o.status.code(), Some(2), "stdout: {}\nstderr: {}", stdout(o), stderr(o));
-    for n in needles {
-        assert!(stderr(o).contains(n), "stderr lacks `{n}`: {}", stderr(o));
-    }
 }
 
 #[test]
@@ -101,7 +79,18 @@ fn modal_json_lists_eighteen_modes_ascending() {
 fn road_writes_lines_and_wheel_inputs_and_reports_fit_and_iri() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("road.parquet");
-    let o = ridesweep(&["road", "--class", "C", "--length-m", "2000", "--seed", "1", "--out", out.to_str().unwrap(), "--json"]);
+    let o = ridesweep(&[
+        "road",
+        "--class",
+        "C",
+        "--length-m",
+        "2000",
+        "--seed",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     let wheels = v["wheels"].as_array().unwrap();
@@ -123,7 +112,10 @@ fn road_writes_lines_and_wheel_inputs_and_reports_fit_and_iri() {
     // Same seed, same road.
     let again = dir.path().join("again.parquet");
     ridesweep(&["road", "--class", "C", "--length-m", "2000", "--seed", "1", "--out", again.to_str().unwrap()]);
-    assert_eq!(column_f64(&read_parquet(&again).unwrap().1, "wheel_fr_m").unwrap(), column_f64(&batches, "wheel_fr_m").unwrap());
+    assert_eq!(
+        column_f64(&read_parquet(&again).unwrap().1, "wheel_fr_m").unwrap(),
+        column_f64(&batches, "wheel_fr_m").unwrap()
+    );
 }
 
 #[test]
@@ -182,7 +174,13 @@ fn evaluate_refuses_bad_input_with_exit_2() {
     refused(&ridesweep(&["evaluate", &words, "--fs", "1000"]), &["no numeric column"]);
     refused(&ridesweep(&["evaluate", EXAMPLE, "--axis", "seat_q=seat_z_m_s2"]), &["seat_q"]);
     refused(&ridesweep(&["evaluate", EXAMPLE, "--weighting", "Wz"]), &["Wz"]);
-    let nan = write("nan.csv", &format!("a\n{}", (0..5000).map(|i| if i == 10 { "nan".to_string() } else { "0.1".into() }).collect::<Vec<_>>().join("\n")));
+    let nan = write(
+        "nan.csv",
+        &format!(
+            "a\n{}",
+            (0..5000).map(|i| if i == 10 { "nan".to_string() } else { "0.1".into() }).collect::<Vec<_>>().join("\n")
+        ),
+    );
     refused(&ridesweep(&["evaluate", &nan, "--fs", "1000", "--weighting", "Wk"]), &["column `a`", "sample 10"]);
     let short = write("short.csv", &format!("a\n{}", vec!["0.1"; 500].join("\n")));
     refused(&ridesweep(&["evaluate", &short, "--fs", "1000", "--weighting", "Wk"]), &["settling time"]);
@@ -195,7 +193,8 @@ fn quick_dataset() -> &'static Path {
     DIR.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("quick");
-        let o = ridesweep(&["run", "scenarios/quick.toml", "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
+        let o =
+            ridesweep(&["run", "scenarios/quick.toml", "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
         assert!(o.status.success(), "{}", stderr(&o));
         dir
     })
@@ -232,7 +231,11 @@ fn quick_sweep_shows_the_expected_physics() {
     }
     // MSI grows with riding time along every ride.
     let (_, dose) = read_parquet(&out.join("dose/part-00000-of-00001.parquet")).unwrap();
-    let (ids, t, m) = (column_f64(&dose, "scenario_id").unwrap(), column_f64(&dose, "t_s").unwrap(), column_f64(&dose, "msi_pct").unwrap());
+    let (ids, t, m) = (
+        column_f64(&dose, "scenario_id").unwrap(),
+        column_f64(&dose, "t_s").unwrap(),
+        column_f64(&dose, "msi_pct").unwrap(),
+    );
     for i in 1..ids.len() {
         if ids[i] == ids[i - 1] {
             assert!(t[i] > t[i - 1] && m[i] > m[i - 1], "scenario {}: MSI at {} s", ids[i], t[i]);
@@ -269,7 +272,17 @@ fn analyze_summarises_quick_and_writes_its_tables() {
 fn analyze_refuses_an_incomplete_dataset_and_names_the_missing_shard() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("half");
-    let o = ridesweep(&["run", "scenarios/quick.toml", "--out", out.to_str().unwrap(), "--backend", "cpu", "--shard", "0/2", "--quiet"]);
+    let o = ridesweep(&[
+        "run",
+        "scenarios/quick.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--shard",
+        "0/2",
+        "--quiet",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     refused(&ridesweep(&["analyze", out.to_str().unwrap()]), &["1/2", "missing"]);
 }
@@ -279,7 +292,9 @@ fn analyze_refuses_an_incomplete_dataset_and_names_the_missing_shard() {
 fn python_readers_load_the_dataset() {
     let python = match std::env::var("RIDESWEEP_PYTHON") {
         Ok(p) => p,
-        Err(_) if std::env::var("RIDESWEEP_CI").as_deref() == Ok("1") => panic!("RIDESWEEP_CI=1 needs RIDESWEEP_PYTHON"),
+        Err(_) if std::env::var("RIDESWEEP_CI").as_deref() == Ok("1") => {
+            panic!("RIDESWEEP_CI=1 needs RIDESWEEP_PYTHON")
+        }
         Err(_) => {
             eprintln!("SKIPPED: set RIDESWEEP_PYTHON to a Python with pyarrow, duckdb, polars and pandas");
             return;

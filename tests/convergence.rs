@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use ridesweep::analysis::spectral::SpectralEvaluator;
-use ridesweep::analysis::validate::{compare_spectral, spectral_table};
+use ridesweep::analysis::validate::{compare_spectral, spectral_table, SPECTRAL_HEADLINE_METRICS};
 use ridesweep::scenario::Scenarios;
 use ridesweep::sweep::progress::Progress;
 use ridesweep::sweep::run::Evaluator;
@@ -20,15 +20,7 @@ fn time_domain_metrics_converge_to_the_spectral_expectation() {
     let time = sweep.run_cpu::<f64>(&scenarios, &Progress::hidden()).unwrap();
     let spectral = SpectralEvaluator.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
     let diffs = compare_spectral(&time, &spectral);
-    let checked = [
-        "ovtv_m_s2",
-        "aw_seat_z_m_s2",
-        "msdv_m_s15",
-        "organ_pelvis_band_power_m2_s4",
-        "organ_urinary_bladder_band_power_m2_s4",
-        "organ_stomach_band_power_m2_s4",
-        "organ_kidneys_band_power_m2_s4",
-    ];
+    let checked = SPECTRAL_HEADLINE_METRICS;
     eprintln!("{}", spectral_table(&diffs, Some(&checked)));
     let groups = diffs.iter().filter(|d| d.metric == "ovtv_m_s2").count();
     assert_eq!(groups, 6, "two classes × three speeds");

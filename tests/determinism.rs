@@ -2,26 +2,47 @@
 //! go, with one thread, in three shards, or after SIGKILL and `--resume`; Ctrl-C stops at a
 //! part boundary with exit code 130, keeps the finished parts and leaves no temporary file.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use ridesweep::output::schema::TABLES;
 use ridesweep::output::table::read_parquet;
 
-const SWEEP: &str = "[sweep]\nclasses = [\"A\", \"C\"]\nspeeds_kmh = [40, 80, 120]\ndurations_s = [200]\nseeds = [1, 2]\n\
+const SWEEP: &str =
+    "[sweep]\nclasses = [\"A\", \"C\"]\nspeeds_kmh = [40, 80, 120]\ndurations_s = [200]\nseeds = [1, 2]\n\
                      [solver]\nsettle_s = 5\n[output]\ncheckpoint_s = 50\n[factors]\n\"seat.g\" = [-0.2]\n";
 
-fn exe() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ridesweep"));
-    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
-    c
-}
-
 fn run(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
-    let o = exe().arg("run").arg(scenario).arg("--out").arg(out).args(["--backend", "cpu", "--quiet"]).args(extra).output().unwrap();
+    let o = common::command()
+        .arg("run")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .args(["--backend", "cpu", "--quiet"])
+        .args(extra)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     o
+}
+
+/// Start a one-thread run in parts of one scenario and wait until its first part is written.
+fn start_and_wait_for_first_part(scenario: &Path, out: &Path, stderr: Stdio) -> Child {
+    let mut child = common::command()
+        .arg("run")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .args(["--backend", "cpu", "--quiet", "--threads", "1", "--part-size", "1"])
+        .stderr(stderr)
+        .spawn()
+        .unwrap();
+    let first = out.join("_work/part-00000-of-00001/scenarios-000000.parquet");
+    assert!(wait_for(&mut child, &first, Duration::from_secs(60)), "the first part never appeared");
+    child
 }
 
 /// Every row of every table, as exact bit patterns, ordered by scenario then written order.
@@ -38,7 +59,13 @@ fn canonical(dir: &Path) -> Vec<Vec<String>> {
         for part in parts {
             let (_, batches) = read_parquet(&part).unwrap();
             for b in batches {
-                let ids = b.column_by_name("scenario_id").unwrap().as_any().downcast_ref::<arrow_array::Int64Array>().unwrap().clone();
+                let ids = b
+                    .column_by_name("scenario_id")
+                    .unwrap()
+                    .as_any()
+                    .downcast_ref::<arrow_array::Int64Array>()
+                    .unwrap()
+                    .clone();
                 for i in 0..b.num_rows() {
                     let row: Vec<String> = b.columns().iter().map(|c| arrow_cell(c.as_ref(), i)).collect();
                     rows.push((ids.value(i), rows.len(), row.join("|")));
@@ -58,7 +85,11 @@ fn arrow_cell(c: &dyn arrow_array::Array, i: usize) -> String {
     match c.data_type() {
         arrow_schema::DataType::Float64 => {
             let a = c.as_primitive::<Float64Type>();
-            if a.is_null(i) { "null".into() } else { format!("{:016x}", a.value(i).to_bits()) }
+            if a.is_null(i) {
+                "null".into()
+            } else {
+                format!("{:016x}", a.value(i).to_bits())
+            }
         }
         arrow_schema::DataType::Int64 => c.as_primitive::<Int64Type>().value(i).to_string(),
         arrow_schema::DataType::Utf8 => c.as_string::<i32>().value(i).to_string(),
@@ -123,20 +154,13 @@ fn one_go_one_thread_three_shards_and_a_resumed_kill_give_the_same_dataset() {
 
     // SIGKILL after the first part, then --resume.
     let killed = dir.path().join("killed");
-    let mut child = exe()
-        .arg("run")
-        .arg(&scenario)
-        .arg("--out")
-        .arg(&killed)
-        .args(["--backend", "cpu", "--quiet", "--threads", "1", "--part-size", "1"])
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let first = killed.join("_work/part-00000-of-00001/scenarios-000000.parquet");
-    assert!(wait_for(&mut child, &first, Duration::from_secs(60)), "the first part never appeared");
+    let mut child = start_and_wait_for_first_part(&scenario, &killed, Stdio::null());
     child.kill().unwrap();
     child.wait().unwrap();
-    assert!(!killed.join("scenarios/part-00000-of-00001.parquet").exists(), "a killed run leaves no complete-looking part");
+    assert!(
+        !killed.join("scenarios/part-00000-of-00001.parquet").exists(),
+        "a killed run leaves no complete-looking part"
+    );
     let o = run(&scenario, &killed, &["--resume", "--threads", "1", "--part-size", "1"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("resumed"), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(canonical(&killed), reference, "after SIGKILL and --resume");
@@ -149,18 +173,8 @@ fn ctrl_c_stops_at_a_part_boundary_and_resume_finishes() {
     let scenario = dir.path().join("sweep.toml");
     std::fs::write(&scenario, SWEEP).unwrap();
     let out = dir.path().join("interrupted");
-    let mut child = exe()
-        .arg("run")
-        .arg(&scenario)
-        .arg("--out")
-        .arg(&out)
-        .args(["--backend", "cpu", "--quiet", "--threads", "1", "--part-size", "1"])
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let first = out.join("_work/part-00000-of-00001/scenarios-000000.parquet");
-    assert!(wait_for(&mut child, &first, Duration::from_secs(60)), "the first part never appeared");
-    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let child = start_and_wait_for_first_part(&scenario, &out, Stdio::piped());
+    std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");

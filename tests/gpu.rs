@@ -92,3 +92,40 @@ fn gpu_metrics_match_the_cpu_reference_within_tolerance() {
         assert!(m.pass, "{}: {:.3e} > {:.1e} at scenario {}", m.metric, m.max_rel_diff, m.tolerance, m.scenario_id);
     }
 }
+
+/// `--backend gpu` with no adapter at all is an error (exit 2), never a silent fallback;
+/// `--backend auto` then runs on the CPU.
+#[test]
+fn gpu_backend_without_an_adapter_is_refused_and_auto_falls_back_to_the_cpu() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("one.toml");
+    std::fs::write(
+        &scenario,
+        "[sweep]\nclasses = [\"A\"]\nspeeds_kmh = [60]\ndurations_s = [25]\nseeds = [1]\n[solver]\nsettle_s = 1\n",
+    )
+    .unwrap();
+    let no_adapter = |backend: &str, out: &Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_ridesweep"))
+            .arg("run")
+            .arg(&scenario)
+            .arg("--out")
+            .arg(out)
+            .args(["--backend", backend, "--quiet"])
+            .env("WGPU_BACKEND", "vulkan")
+            .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+            .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+            .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+            .output()
+            .unwrap()
+    };
+    let out = dir.path().join("gpu");
+    let o = no_adapter("gpu", &out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("no GPU adapter"), "{err}");
+    assert!(!out.exists());
+    let out = dir.path().join("auto");
+    let o = no_adapter("auto", &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("on cpu"));
+}

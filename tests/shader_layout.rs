@@ -69,7 +69,16 @@ fn wgsl_structs_match_the_rust_layouts() {
             "ChunkAccum",
             rust_struct!(
                 ChunkAccum<f32>,
-                [axis, segment_sum_sq, sickness_sum_sq, sickness_ckpt_sum_sq, steps, slow_samples, ckpt_hit, steps_taken]
+                [
+                    axis,
+                    segment_sum_sq,
+                    sickness_sum_sq,
+                    sickness_ckpt_sum_sq,
+                    steps,
+                    slow_samples,
+                    ckpt_hit,
+                    steps_taken
+                ]
             ),
         ),
         (

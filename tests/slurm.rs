@@ -14,7 +14,8 @@ fn available(cmd: &str) -> bool {
 fn job_array_with_a_failed_shard_recovers_to_the_single_machine_dataset() {
     let required = std::env::var("RIDESWEEP_SLURM").as_deref() == Ok("1");
     let python = std::env::var("RIDESWEEP_PYTHON").ok();
-    let missing: Vec<&str> = ["slurmctld", "slurmd", "sbatch", "munged", "unshare", "ip"].into_iter().filter(|c| !available(c)).collect();
+    let missing: Vec<&str> =
+        ["slurmctld", "slurmd", "sbatch", "munged", "unshare", "ip"].into_iter().filter(|c| !available(c)).collect();
     if !missing.is_empty() || python.is_none() {
         let why = format!("missing {missing:?}, RIDESWEEP_PYTHON {}", if python.is_some() { "set" } else { "unset" });
         assert!(!required, "RIDESWEEP_SLURM=1 but {why}");

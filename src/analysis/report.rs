@@ -174,7 +174,8 @@ pub fn analyze(dir: &Path) -> Result<Analysis> {
 
     // MSI against riding time: the checkpoints of duration rides, per class and speed.
     let dose = &tables["dose"];
-    let (dose_ids, dose_t, dose_msi) = (column_f64(dose, "scenario_id")?, column_f64(dose, "t_s")?, column_f64(dose, "msi_pct")?);
+    let (dose_ids, dose_t, dose_msi) =
+        (column_f64(dose, "scenario_id")?, column_f64(dose, "t_s")?, column_f64(dose, "msi_pct")?);
     let mut groups: BTreeMap<(String, i64), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     for i in 0..dose_ids.len() {
         let Some(&r) = row_of.get(&(dose_ids[i] as i64)) else { continue };
@@ -212,7 +213,13 @@ pub fn analyze(dir: &Path) -> Result<Analysis> {
             max_time_s: t.iter().copied().fold(0.0, f64::max),
         });
     }
-    let analysis = Analysis { rows: ids.len(), method: manifest.method.clone(), partial_correlations: partial, critical_speeds: critical, msi_time };
+    let analysis = Analysis {
+        rows: ids.len(),
+        method: manifest.method.clone(),
+        partial_correlations: partial,
+        critical_speeds: critical,
+        msi_time,
+    };
     write_analysis(&dataset, &analysis)?;
     Ok(analysis)
 }
@@ -246,7 +253,10 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     t.push("r2", Values::Float(ms.iter().map(|m| Some(m.r2)).collect()));
     t.push("n", Values::Int(ms.iter().map(|m| m.n as i64).collect()));
     for (i, level) in MSI_LEVELS_PCT.iter().enumerate() {
-        t.push(format!("time_to_msi_{}pct_s", *level as u32), Values::Float(ms.iter().map(|m| m.time_to_msi_s[i].1).collect()));
+        t.push(
+            format!("time_to_msi_{}pct_s", *level as u32),
+            Values::Float(ms.iter().map(|m| m.time_to_msi_s[i].1).collect()),
+        );
     }
     t.push("max_time_s", Values::Float(ms.iter().map(|m| Some(m.max_time_s)).collect()));
     write_table(&dir.join("msi_time.parquet"), &t, &meta)
@@ -258,14 +268,28 @@ impl Analysis {
         let mut s = String::new();
         writeln!(s, "{} scenarios ({} method)\n", self.rows, self.method).ok();
         writeln!(s, "Partial correlations (response × factor, controlling for the other factors):").ok();
-        writeln!(s, "  {:<34} {:<28} {:>8} {:>6} {:>10}", "response", "factor", "r", "n", "p").ok();
+        let width = self.partial_correlations.iter().map(|p| p.factor.len()).max().unwrap_or(6).max(6);
+        writeln!(s, "  {:<34} {:<width$} {:>8} {:>6} {:>10}", "response", "factor", "r", "n", "p").ok();
         for p in &self.partial_correlations {
-            writeln!(s, "  {:<34} {:<28} {:>8.3} {:>6} {:>10.2e}", p.response, p.factor, p.r, p.n, p.p_value).ok();
+            writeln!(s, "  {:<34} {:<width$} {:>8.3} {:>6} {:>10.2e}", p.response, p.factor, p.r, p.n, p.p_value).ok();
+        }
+        writeln!(s, "\nFactor ranking by |partial r| (strongest first):").ok();
+        for response in ["ovtv_m_s2", "msi_pct", "aw_seat_z_m_s2"] {
+            let mut ranked: Vec<&PartialCorrelation> =
+                self.partial_correlations.iter().filter(|p| p.response == response && p.r.is_finite()).collect();
+            ranked.sort_by(|a, b| b.r.abs().total_cmp(&a.r.abs()));
+            let list: Vec<String> = ranked.iter().map(|p| format!("{} ({:+.3})", p.factor, p.r)).collect();
+            writeln!(s, "  {response}: {}", list.join(" > ")).ok();
         }
         writeln!(s, "\nComfort critical speeds (mean OVTV over the class's rides reaches the threshold):").ok();
         for c in &self.critical_speeds {
             let speed = c.speed_kmh.map_or("-".to_string(), |v| format!("{v:.1} km/h"));
-            writeln!(s, "  class {}  {:<26} {:>5.3} m/s²  {:>12}  ({})", c.roughness_class, c.level, c.threshold_m_s2, speed, c.note).ok();
+            writeln!(
+                s,
+                "  class {}  {:<26} {:>5.3} m/s²  {:>12}  ({})",
+                c.roughness_class, c.level, c.threshold_m_s2, speed, c.note
+            )
+            .ok();
         }
         writeln!(s, "\nMSI against riding time (linear fit of the dose checkpoints of duration rides):").ok();
         for m in &self.msi_time {

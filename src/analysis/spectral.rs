@@ -64,7 +64,10 @@ impl WheelInputSpectrum {
         if !self.band.contains(n_cpm) {
             return 0.0;
         }
-        let (ti, tj) = (&self.layout.tracks[self.layout.wheel_track[wheel_i]], &self.layout.tracks[self.layout.wheel_track[wheel_j]]);
+        let (ti, tj) = (
+            &self.layout.tracks[self.layout.wheel_track[wheel_i]],
+            &self.layout.tracks[self.layout.wheel_track[wheel_j]],
+        );
         let y = &self.layout.lines_y_m;
         let (gamma, along) = match self.contact {
             Contact::Point => (lateral_coherence(n_cpm, y[ti.centre_line] - y[tj.centre_line]), 1.0),
@@ -168,7 +171,11 @@ impl SpeedResponse {
                 let f = f_lo * ratio.powi(k as i32);
                 let (h, s) = accelerations(f);
                 let w = two_pi * f;
-                let psd = channels.rows.iter().map(|c| quadratic_form(&row_response(&h, c, C64::new(-w * w, 0.0)), &s)).collect();
+                let psd = channels
+                    .rows
+                    .iter()
+                    .map(|c| quadratic_form(&row_response(&h, c, C64::new(-w * w, 0.0)), &s))
+                    .collect();
                 (f, psd)
             })
             .collect();
@@ -188,24 +195,31 @@ impl SpeedResponse {
             .collect();
         // Angular-rate PSDs on a uniform grid, then the squared channels by convolution.
         let n_uniform = (SQUARED_GRID_MAX_HZ.min(f_hi) / SQUARED_GRID_STEP_HZ).ceil() as usize;
-        let mut rate_psd = [vec![0.0; n_uniform + 1], vec![0.0; n_uniform + 1]];
+        // Pitch and roll rate PSDs, [k][channel], at k·Δf.
+        let rate_psd: Vec<[f64; 2]> = (0..=n_uniform)
+            .map(|k| {
+                let f = k as f64 * SQUARED_GRID_STEP_HZ;
+                if k == 0 || f < f_lo {
+                    return [0.0; 2];
+                }
+                let (h, s) = accelerations(f);
+                let iw = C64::new(0.0, two_pi * f);
+                [PITCH_DOF, ROLL_DOF].map(|dof| {
+                    let mut coef = [0.0; N_DOF];
+                    coef[dof] = 1.0;
+                    quadratic_form(&row_response(&h, &coef, iw), &s)
+                })
+            })
+            .collect();
         let gains = [params.seat.g, params.seat.h];
-        for k in 1..=n_uniform {
-            let f = k as f64 * SQUARED_GRID_STEP_HZ;
-            if f < f_lo {
-                continue;
-            }
-            let (h, s) = accelerations(f);
-            let iw = C64::new(0.0, two_pi * f);
-            for (c, dof) in [PITCH_DOF, ROLL_DOF].into_iter().enumerate() {
-                let mut coef = [0.0; N_DOF];
-                coef[dof] = 1.0;
-                rate_psd[c][k] = quadratic_form(&row_response(&h, &coef, iw), &s);
-            }
-        }
-        let squared_c: Vec<Vec<f64>> =
-            (0..2).map(|c| squared_channel_psd(&rate_psd[c], SQUARED_GRID_STEP_HZ, gains[c])).collect();
-        let squared = (0..=n_uniform).map(|k| (k as f64 * SQUARED_GRID_STEP_HZ, [squared_c[0][k], squared_c[1][k]])).collect();
+        let squared_c: Vec<Vec<f64>> = (0..2)
+            .map(|c| {
+                let channel: Vec<f64> = rate_psd.iter().map(|p| p[c]).collect();
+                squared_channel_psd(&channel, SQUARED_GRID_STEP_HZ, gains[c])
+            })
+            .collect();
+        let squared =
+            (0..=n_uniform).map(|k| (k as f64 * SQUARED_GRID_STEP_HZ, [squared_c[0][k], squared_c[1][k]])).collect();
         SpeedResponse { log_grid, squared, organ_bins }
     }
 
@@ -280,7 +294,12 @@ impl Evaluator for SpectralEvaluator {
             .par_iter()
             .map(|&(point, speed_bits)| {
                 let params = &sweep.expansion.design_points[point].params;
-                let inputs = WheelInputSpectrum::new(params, file.road.lines_per_footprint, file.solver.contact, sweep.file.band());
+                let inputs = WheelInputSpectrum::new(
+                    params,
+                    file.road.lines_per_footprint,
+                    file.solver.contact,
+                    sweep.file.band(),
+                );
                 ((point, speed_bits), SpeedResponse::new(params, &inputs, f64::from_bits(speed_bits) / 3.6, &bins))
             })
             .collect();
@@ -324,12 +343,18 @@ fn expected_metrics(sweep: &Sweep, s: &Scenario, r: &SpeedResponse, welch: &crat
             (a, gaussian(variance))
         })
         .collect();
-    let sick_variance: Vec<f64> =
-        SICKNESS_AXES.iter().map(|a| scale * r.variance(linear(*a).expect("sickness axes are linear"), Some(Weighting::Wf))).collect();
+    let sick_variance: Vec<f64> = SICKNESS_AXES
+        .iter()
+        .map(|a| scale * r.variance(linear(*a).expect("sickness axes are linear"), Some(Weighting::Wf)))
+        .collect();
     let msdv_axis = SICKNESS_AXES.iter().zip(&sick_variance).map(|(a, v)| (*a, (v * t).sqrt())).collect();
     let sick_total: f64 = sick_variance.iter().sum();
     let ckpt = sweep.file.file.output.checkpoint_s;
-    let mut dose: Vec<DosePoint> = (1..).map(|k| k as f64 * ckpt).take_while(|&tk| tk <= t + 1e-9).map(|tk| DosePoint::new(tk, (sick_total * tk).sqrt())).collect();
+    let mut dose: Vec<DosePoint> = (1..)
+        .map(|k| k as f64 * ckpt)
+        .take_while(|&tk| tk <= t + 1e-9)
+        .map(|tk| DosePoint::new(tk, (sick_total * tk).sqrt()))
+        .collect();
     if dose.last().is_none_or(|d| (d.t_s - t).abs() > 1e-9) {
         dose.push(DosePoint::new(t, (sick_total * t).sqrt()));
     }
@@ -360,7 +385,12 @@ mod tests {
         let mut auto_left = vec![0.0; nb];
         let realisations = 8;
         for seed in 0..realisations {
-            let tracks = generate(&inputs.layout, &grid, seed, &[0, 1].map(|track| RoadOutput::Track { track, contact: Contact::Footprint }));
+            let tracks = generate(
+                &inputs.layout,
+                &grid,
+                seed,
+                &[0, 1].map(|track| RoadOutput::Track { track, contact: Contact::Footprint }),
+            );
             auto.iter_mut().zip(welch.auto(&tracks[0])).for_each(|(a, p)| *a += p);
             auto_left.iter_mut().zip(welch.auto(&tracks[1])).for_each(|(a, p)| *a += p);
             cross.iter_mut().zip(welch.cross(&tracks[0], &tracks[1])).for_each(|(a, p)| *a += p.re);
@@ -403,10 +433,12 @@ mod tests {
     fn squared_gaussian_channel_has_variance_2_g2_sigma4() {
         let df = 0.01;
         let n = 4000;
-        let s_u: Vec<f64> = (0..n).map(|k| {
-            let f = k as f64 * df;
-            (-((f - 5.0) / 0.5).powi(2)).exp()
-        }).collect();
+        let s_u: Vec<f64> = (0..n)
+            .map(|k| {
+                let f = k as f64 * df;
+                (-((f - 5.0) / 0.5).powi(2)).exp()
+            })
+            .collect();
         let sigma2: f64 = s_u.iter().sum::<f64>() * df;
         let sx = squared_channel_psd(&s_u, df, 0.3);
         let var: f64 = sx.iter().sum::<f64>() * df;

@@ -107,10 +107,26 @@ pub fn compare_backends(reference: &[ScenarioResult], candidate: &[ScenarioResul
             let (tolerance, reason) = gpu_tolerance(&name);
             let entry = worst.entry(name.clone()).or_insert_with(|| {
                 order.push(name.clone());
-                MetricDiff { metric: name.clone(), max_rel_diff: -1.0, scenario_id: a.scenario.id, reference: x, candidate: y, tolerance, reason, pass: true }
+                MetricDiff {
+                    metric: name.clone(),
+                    max_rel_diff: -1.0,
+                    scenario_id: a.scenario.id,
+                    reference: x,
+                    candidate: y,
+                    tolerance,
+                    reason,
+                    pass: true,
+                }
             });
             if diff > entry.max_rel_diff || diff.is_nan() {
-                *entry = MetricDiff { max_rel_diff: diff, scenario_id: a.scenario.id, reference: x, candidate: y, pass: diff <= tolerance, ..entry.clone() };
+                *entry = MetricDiff {
+                    max_rel_diff: diff,
+                    scenario_id: a.scenario.id,
+                    reference: x,
+                    candidate: y,
+                    pass: diff <= tolerance,
+                    ..entry.clone()
+                };
             }
         }
     }
@@ -126,7 +142,7 @@ impl BackendReport {
             self.scenarios,
             self.adapter.as_ref().map_or(String::new(), |a| format!(" (adapter {a})"))
         );
-        writeln!(s, "{:<44} {:>12} {:>9} {:>11}  {}", "metric", "max rel diff", "scenario", "tolerance", "").ok();
+        writeln!(s, "{:<44} {:>12} {:>9} {:>11}", "metric", "max rel diff", "scenario", "tolerance").ok();
         for m in &self.metrics {
             writeln!(
                 s,
@@ -139,7 +155,12 @@ impl BackendReport {
             )
             .ok();
         }
-        writeln!(s, "{}", if self.pass { "all metrics within tolerance" } else { "some metrics exceed their tolerance" }).ok();
+        writeln!(
+            s,
+            "{}",
+            if self.pass { "all metrics within tolerance" } else { "some metrics exceed their tolerance" }
+        )
+        .ok();
         s
     }
 }
@@ -165,6 +186,19 @@ pub struct SpectralDiff {
 /// Systematic allowance of the time path against the analog, continuous oracle: digital
 /// weighting (< 0.05 dB in band), central-difference dispersion and the AA filter (< 0.2 %).
 pub const DISCRETISATION_ALLOWANCE: f64 = 0.01;
+
+/// The metrics `validate --against spectral` prints by default and the convergence test holds:
+/// comfort, seat vertical RMS, motion sickness, and the band powers of the pelvis (pelvis,
+/// urinary bladder) and abdomen (stomach, kidneys) PSDs.
+pub const SPECTRAL_HEADLINE_METRICS: [&str; 7] = [
+    "ovtv_m_s2",
+    "aw_seat_z_m_s2",
+    "msdv_m_s15",
+    "organ_pelvis_band_power_m2_s4",
+    "organ_urinary_bladder_band_power_m2_s4",
+    "organ_stomach_band_power_m2_s4",
+    "organ_kidneys_band_power_m2_s4",
+];
 
 /// Metrics compared with the spectral path (MTVV and crest factors have no expectation).
 pub fn spectral_metrics(r: &ScenarioResult) -> Vec<(String, f64)> {
@@ -210,10 +244,24 @@ pub fn compare_spectral(time: &[ScenarioResult], spectral: &[ScenarioResult]) ->
             } else {
                 f64::NAN
             };
-            let t = if n > 1 { StudentsT::new(0.0, 1.0, (n - 1) as f64).map_or(f64::NAN, |d| d.inverse_cdf(0.995)) } else { f64::NAN };
+            let t = if n > 1 {
+                StudentsT::new(0.0, 1.0, (n - 1) as f64).map_or(f64::NAN, |d| d.inverse_cdf(0.995))
+            } else {
+                f64::NAN
+            };
             let rel_diff = (mean - spectral) / spectral;
             let bound = t * se / spectral.abs() + DISCRETISATION_ALLOWANCE;
-            out.push(SpectralDiff { group: group.clone(), metric, seeds: n, time_mean: mean, time_se: se, spectral, rel_diff, bound, pass: rel_diff.abs() <= bound });
+            out.push(SpectralDiff {
+                group: group.clone(),
+                metric,
+                seeds: n,
+                time_mean: mean,
+                time_se: se,
+                spectral,
+                rel_diff,
+                bound,
+                pass: rel_diff.abs() <= bound,
+            });
         }
     }
     out
@@ -222,7 +270,12 @@ pub fn compare_spectral(time: &[ScenarioResult], spectral: &[ScenarioResult]) ->
 /// The printed table of a spectral comparison (a chosen subset of metrics, or all).
 pub fn spectral_table(diffs: &[SpectralDiff], metrics: Option<&[&str]>) -> String {
     let mut s = String::new();
-    writeln!(s, "{:<34} {:<30} {:>5} {:>12} {:>10} {:>12} {:>9} {:>8}  ", "group", "metric", "seeds", "time mean", "time SE", "spectral", "rel diff", "bound").ok();
+    writeln!(
+        s,
+        "{:<34} {:<30} {:>5} {:>12} {:>10} {:>12} {:>9} {:>8}  ",
+        "group", "metric", "seeds", "time mean", "time SE", "spectral", "rel diff", "bound"
+    )
+    .ok();
     for d in diffs.iter().filter(|d| metrics.is_none_or(|m| m.contains(&d.metric.as_str()))) {
         writeln!(
             s,

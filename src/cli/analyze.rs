@@ -8,8 +8,10 @@ use super::{print, print_json};
 use crate::error::Result;
 
 #[derive(Args, Debug)]
-#[command(after_help = "Writes DIR/analysis/{partial_correlations,critical_speeds,msi_time}.parquet and prints a summary.\n\
-    Refuses a dataset with missing shards and names them.")]
+#[command(
+    after_help = "Writes DIR/analysis/{partial_correlations,critical_speeds,msi_time}.parquet and prints a summary.\n\
+    Refuses a dataset with missing shards and names them."
+)]
 pub struct AnalyzeArgs {
     /// Dataset directory written by `ridesweep run`.
     pub dir: PathBuf,

@@ -59,8 +59,14 @@ pub fn evaluate(args: EvaluateArgs) -> Result<i32> {
         return Ok(0);
     }
     let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.4}"));
-    let mut s = format!("{}: {} samples at {} Hz ({:.1} s)\n", signals.origin, report.samples, report.fs_hz, report.duration_s);
-    writeln!(s, "{:<20} {:<8} {:<8} {:>9} {:>12} {:>9} {:>9} {:>7} {:>9}", "column", "axis", "weight", "rms", "weighted_rms", "vdv", "mtvv", "crest", "msdv").ok();
+    let mut s =
+        format!("{}: {} samples at {} Hz ({:.1} s)\n", signals.origin, report.samples, report.fs_hz, report.duration_s);
+    writeln!(
+        s,
+        "{:<20} {:<8} {:<8} {:>9} {:>12} {:>9} {:>9} {:>7} {:>9}",
+        "column", "axis", "weight", "rms", "weighted_rms", "vdv", "mtvv", "crest", "msdv"
+    )
+    .ok();
     for (name, value) in &report.columns {
         let c: ColumnReport = serde_json::from_value(value.clone()).expect("a column report");
         writeln!(
@@ -77,6 +83,9 @@ pub fn evaluate(args: EvaluateArgs) -> Result<i32> {
             f(c.msdv)
         )
         .ok();
+    }
+    for (point, value) in &report.point_vtv {
+        writeln!(s, "point vibration total value, {point}: {:.4} m/s²", value.as_f64().unwrap_or(f64::NAN)).ok();
     }
     if let (Some(o), Some(level)) = (report.ovtv, &report.comfort_level) {
         writeln!(s, "OVTV {o:.4} m/s² ({level})").ok();

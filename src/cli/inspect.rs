@@ -175,7 +175,11 @@ pub fn road(args: RoadArgs) -> Result<i32> {
     let band = SpatialBand { lo_cpm: args.band_lo_cpm, hi_cpm: args.band_hi_cpm };
     band.validate("--band-lo-cpm/--band-hi-cpm")?;
     if !(args.dx_m.is_finite() && args.dx_m > 0.0 && args.dx_m <= 0.5 / band.hi_cpm) {
-        return Err(Error::input(format!("--dx-m {}: expected 0 < dx <= 1/(2·band-hi) = {} m", args.dx_m, 0.5 / band.hi_cpm)));
+        return Err(Error::input(format!(
+            "--dx-m {}: expected 0 < dx <= 1/(2·band-hi) = {} m",
+            args.dx_m,
+            0.5 / band.hi_cpm
+        )));
     }
     if args.length_m / args.dx_m > 2e8 {
         return Err(Error::input(format!("--length-m {}: more than 2·10⁸ samples at dx {}", args.length_m, args.dx_m)));

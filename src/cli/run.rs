@@ -125,6 +125,9 @@ pub fn run(args: RunArgs) -> Result<i32> {
 /// The evaluator for a backend and method choice.
 pub fn evaluator(backend: BackendArg, method: MethodArg) -> Result<Box<dyn Evaluator>> {
     match (method, backend) {
+        (MethodArg::Spectral, BackendArg::Gpu) => {
+            Err(Error::input("--method spectral runs on the CPU: use --backend cpu or auto"))
+        }
         (MethodArg::Spectral, _) => Ok(Box::new(crate::analysis::spectral::SpectralEvaluator)),
         (MethodArg::Time, BackendArg::Cpu) => Ok(Box::new(CpuEvaluator)),
         (MethodArg::Time, BackendArg::Gpu) => Ok(Box::new(crate::solve::gpu::GpuEvaluator::new(true)?)),
@@ -189,11 +192,19 @@ pub struct BenchArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub params: ParamsFlag,
 }
 
 /// Entry point of `ridesweep bench`.
 pub fn bench(args: BenchArgs) -> Result<i32> {
-    let report = crate::sweep::bench::bench(&args.scenarios, args.sim_s, args.cpu_only, args.cpu_max)?;
+    let report = crate::sweep::bench::bench(
+        &args.scenarios,
+        args.sim_s,
+        args.cpu_only,
+        args.cpu_max,
+        args.params.params.as_deref(),
+    )?;
     if args.json {
         super::print_json(&report)?;
     } else {

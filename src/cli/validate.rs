@@ -7,7 +7,9 @@ use serde::Serialize;
 use super::run::SweepArgs;
 use super::{print, print_json};
 use crate::analysis::spectral::SpectralEvaluator;
-use crate::analysis::validate::{compare_backends, compare_spectral, spectral_table, BackendReport};
+use crate::analysis::validate::{
+    compare_backends, compare_spectral, spectral_table, BackendReport, SPECTRAL_HEADLINE_METRICS,
+};
 use crate::error::{Error, Result};
 use crate::solve::gpu::GpuEvaluator;
 use crate::sweep::progress::Progress;
@@ -94,16 +96,8 @@ pub fn validate(args: ValidateArgs) -> Result<i32> {
             if args.json {
                 print_json(&SpectralReport { against: "spectral", scenarios: scenarios.len(), pass, metrics })?;
             } else {
-                let subset: &[&str] = &[
-                    "ovtv_m_s2",
-                    "aw_seat_z_m_s2",
-                    "msdv_m_s15",
-                    "organ_pelvis_band_power_m2_s4",
-                    "organ_urinary_bladder_band_power_m2_s4",
-                    "organ_stomach_band_power_m2_s4",
-                    "organ_kidneys_band_power_m2_s4",
-                ];
-                let mut text = spectral_table(&metrics, if args.all { None } else { Some(subset) });
+                let subset = if args.all { None } else { Some(&SPECTRAL_HEADLINE_METRICS[..]) };
+                let mut text = spectral_table(&metrics, subset);
                 let failed = metrics.iter().filter(|m| !m.pass).count();
                 text.push_str(&format!("{failed} of {} comparisons outside their bound\n", metrics.len()));
                 print(&text)?;

@@ -107,6 +107,52 @@ impl FromStr for IsoAxis {
     }
 }
 
+/// The measurement points of ISO 2631-1 §8.2 (the seat's rotational axes count as a point).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MeasurementPoint {
+    Seat,
+    SeatRotational,
+    Back,
+    Feet,
+}
+
+impl MeasurementPoint {
+    pub const ALL: [MeasurementPoint; 4] = [Self::Seat, Self::SeatRotational, Self::Back, Self::Feet];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Seat => "seat",
+            Self::SeatRotational => "seat_rot",
+            Self::Back => "back",
+            Self::Feet => "feet",
+        }
+    }
+}
+
+impl IsoAxis {
+    pub fn point(self) -> MeasurementPoint {
+        match self {
+            Self::SeatX | Self::SeatY | Self::SeatZ => MeasurementPoint::Seat,
+            Self::SeatRx | Self::SeatRy | Self::SeatRz => MeasurementPoint::SeatRotational,
+            Self::BackX | Self::BackY | Self::BackZ => MeasurementPoint::Back,
+            Self::FeetX | Self::FeetY | Self::FeetZ => MeasurementPoint::Feet,
+        }
+    }
+}
+
+/// Point vibration total values (ISO 2631-1 §8.2): root-sum-of-squares of k·a_w,rms over the
+/// axes of each point present.
+pub fn point_vibration_total_values(weighted_rms: &[(IsoAxis, f64)]) -> Vec<(MeasurementPoint, f64)> {
+    MeasurementPoint::ALL
+        .into_iter()
+        .filter_map(|p| {
+            let axes: Vec<(IsoAxis, f64)> = weighted_rms.iter().copied().filter(|(a, _)| a.point() == p).collect();
+            (!axes.is_empty()).then(|| (p, ovtv(&axes)))
+        })
+        .collect()
+}
+
 /// Overall vibration total value: root-sum-of-squares of k·a_w,rms over the given axes.
 pub fn ovtv(weighted_rms: &[(IsoAxis, f64)]) -> f64 {
     weighted_rms.iter().map(|(axis, rms)| (axis.comfort_factor() * rms).powi(2)).sum::<f64>().sqrt()
@@ -174,5 +220,12 @@ mod tests {
         let v = ovtv(&[(IsoAxis::SeatZ, 0.3), (IsoAxis::BackX, 0.5), (IsoAxis::FeetZ, 1.0)]);
         let want = (0.09f64 + 0.16 + 0.16).sqrt();
         assert!((v - want).abs() < 1e-12);
+        let points =
+            point_vibration_total_values(&[(IsoAxis::SeatZ, 0.3), (IsoAxis::SeatX, 0.4), (IsoAxis::FeetZ, 1.0)]);
+        assert_eq!(points, vec![(MeasurementPoint::Seat, 0.5), (MeasurementPoint::Feet, 0.4)]);
+        // OVTV is the root-sum-of-squares of the point values.
+        let all = [(IsoAxis::SeatZ, 0.3), (IsoAxis::SeatRx, 0.2), (IsoAxis::BackX, 0.5), (IsoAxis::FeetY, 0.7)];
+        let from_points = point_vibration_total_values(&all).iter().map(|(_, v)| v * v).sum::<f64>().sqrt();
+        assert!((from_points - ovtv(&all)).abs() < 1e-12);
     }
 }

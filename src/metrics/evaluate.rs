@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::comfort::{ovtv, ComfortLevel, IsoAxis};
+use super::comfort::{ovtv, point_vibration_total_values, ComfortLevel, IsoAxis};
 use super::decimate::Decimation;
 use super::dose::{dose_of, DoseValues};
 use super::filter::SosFilter;
@@ -33,6 +33,8 @@ pub struct EvaluateReport {
     pub samples: usize,
     pub duration_s: f64,
     pub columns: serde_json::Map<String, serde_json::Value>,
+    /// Point vibration total values of the mapped points (m/s²).
+    pub point_vtv: serde_json::Map<String, serde_json::Value>,
     pub ovtv: Option<f64>,
     pub comfort_level: Option<String>,
     pub msdv: Option<f64>,
@@ -91,7 +93,12 @@ fn check_weighting(w: Weighting, fs_hz: f64, duration_s: f64, column: &str) -> R
 
 /// Evaluate `signals` at `fs_hz`: every column by `weighting` if given, mapped columns by
 /// their axis's ISO weighting, with OVTV, comfort level, MSDV and MSI over the mapped axes.
-pub fn evaluate(signals: &Signals, fs_hz: f64, weighting: Option<Weighting>, axes: &[(IsoAxis, String)]) -> Result<EvaluateReport> {
+pub fn evaluate(
+    signals: &Signals,
+    fs_hz: f64,
+    weighting: Option<Weighting>,
+    axes: &[(IsoAxis, String)],
+) -> Result<EvaluateReport> {
     let samples = signals.samples();
     let duration_s = samples as f64 / fs_hz;
     for (i, (axis, column)) in axes.iter().enumerate() {
@@ -113,7 +120,16 @@ pub fn evaluate(signals: &Signals, fs_hz: f64, weighting: Option<Weighting>, axe
     for (name, values) in &signals.columns {
         let rms = (values.iter().map(|v| v * v).sum::<f64>() / samples.max(1) as f64).sqrt();
         let mapped: Vec<IsoAxis> = axes.iter().filter(|(_, c)| c == name).map(|(a, _)| *a).collect();
-        let mut report = ColumnReport { rms, weighting: None, axis: None, weighted_rms: None, vdv: None, mtvv: None, crest_factor: None, msdv: None };
+        let mut report = ColumnReport {
+            rms,
+            weighting: None,
+            axis: None,
+            weighted_rms: None,
+            vdv: None,
+            mtvv: None,
+            crest_factor: None,
+            msdv: None,
+        };
         let w = mapped.first().map(|a| a.weighting()).or(weighting);
         if let Some(w) = w {
             check_weighting(w, fs_hz, duration_s, name)?;
@@ -144,6 +160,10 @@ pub fn evaluate(signals: &Signals, fs_hz: f64, weighting: Option<Weighting>, axe
         samples,
         duration_s,
         columns,
+        point_vtv: point_vibration_total_values(&comfort)
+            .into_iter()
+            .map(|(p, v)| (p.name().to_string(), v.into()))
+            .collect(),
         ovtv: ovtv_value,
         comfort_level: ovtv_value.map(|v| ComfortLevel::of(v).name().to_string()),
         msdv,
@@ -181,10 +201,12 @@ mod tests {
 
     #[test]
     fn too_short_or_too_slow_signals_are_refused() {
-        let short = Signals { origin: "t".into(), columns: vec![("a".into(), sine(1.0, 5.0, 1000.0, 1.0))], time_s: None };
+        let short =
+            Signals { origin: "t".into(), columns: vec![("a".into(), sine(1.0, 5.0, 1000.0, 1.0))], time_s: None };
         let err = evaluate(&short, 1000.0, Some(Weighting::Wk), &[]).unwrap_err();
         assert!(err.message.contains("settling time"), "{}", err.message);
-        let slow = Signals { origin: "t".into(), columns: vec![("a".into(), sine(1.0, 5.0, 100.0, 60.0))], time_s: None };
+        let slow =
+            Signals { origin: "t".into(), columns: vec![("a".into(), sine(1.0, 5.0, 100.0, 60.0))], time_s: None };
         let err = evaluate(&slow, 100.0, Some(Weighting::Wk), &[]).unwrap_err();
         assert!(err.message.contains("sampling rate"), "{}", err.message);
     }

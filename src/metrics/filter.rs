@@ -62,6 +62,12 @@ pub fn biquad_step<R: Real>(q: &Biquad<R>, s: &mut [R; 2], x: R) -> R {
     y
 }
 
+/// One step of a cascade of biquads, each with its own state.
+#[inline(always)]
+pub fn cascade_step<R: Real>(sections: &[Biquad<R>], states: &mut [[R; 2]], x: R) -> R {
+    sections.iter().zip(states.iter_mut()).fold(x, |y, (q, s)| biquad_step(q, s, y))
+}
+
 /// A cascade of f64 biquads whose state survives between calls: feed a long signal in
 /// chunks of any size.
 #[derive(Debug, Clone)]
@@ -78,7 +84,7 @@ impl SosFilter {
 
     #[inline]
     pub fn step(&mut self, x: f64) -> f64 {
-        self.sections.iter().zip(self.state.iter_mut()).fold(x, |y, (q, s)| biquad_step(q, s, y))
+        cascade_step(&self.sections, &mut self.state, x)
     }
 }
 
@@ -103,11 +109,7 @@ impl AnalogSection {
         let w = 2.0 * std::f64::consts::PI * self.warp_hz;
         let k = w / (w / (2.0 * fs_hz)).tan();
         let map = |c: &[f64; 3]| {
-            [
-                c[0] + c[1] * k + c[2] * k * k,
-                2.0 * c[0] - 2.0 * c[2] * k * k,
-                c[0] - c[1] * k + c[2] * k * k,
-            ]
+            [c[0] + c[1] * k + c[2] * k * k, 2.0 * c[0] - 2.0 * c[2] * k * k, c[0] - c[1] * k + c[2] * k * k]
         };
         let (b, a) = (map(&self.num), map(&self.den));
         Biquad { b0: b[0] / a[0], b1: b[1] / a[0], b2: b[2] / a[0], a1: a[1] / a[0], a2: a[2] / a[0] }

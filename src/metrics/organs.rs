@@ -98,8 +98,7 @@ pub fn organ_exposures(table: &OrganTable, welch: &Welch, psd: &[Vec<f64>], rms_
             let seg = SEGMENTS.iter().position(|s| *s == o.segment).expect("validated segment");
             let [lo, hi] = o.band_hz;
             let spectrum = &psd[seg];
-            let bins: Vec<usize> =
-                (0..spectrum.len()).filter(|&k| (lo..=hi).contains(&welch.frequency(k))).collect();
+            let bins: Vec<usize> = (0..spectrum.len()).filter(|&k| (lo..=hi).contains(&welch.frequency(k))).collect();
             let peak = bins.iter().copied().max_by(|&a, &b| spectrum[a].total_cmp(&spectrum[b]));
             let band_power = bins.iter().map(|&k| spectrum[k]).sum::<f64>() * welch.resolution_hz();
             OrganExposure {

@@ -24,9 +24,8 @@ impl Welch {
     pub fn new(nperseg: usize, fs: f64) -> Self {
         assert!(nperseg >= 2, "a Welch segment needs at least two samples");
         // Periodic Hann: the standard choice for overlapped spectral averaging.
-        let window: Vec<f64> = (0..nperseg)
-            .map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / nperseg as f64).cos())
-            .collect();
+        let window: Vec<f64> =
+            (0..nperseg).map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / nperseg as f64).cos()).collect();
         let power: f64 = window.iter().map(|w| w * w).sum();
         let fft = FftPlanner::new().plan_fft_forward(nperseg);
         Welch { nperseg, fs, window, density_scale: 1.0 / (fs * power), fft }

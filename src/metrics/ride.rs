@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::comfort::{ovtv, ComfortLevel, IsoAxis};
+use super::comfort::{ovtv, point_vibration_total_values, ComfortLevel, IsoAxis, MeasurementPoint};
 use super::dose::DoseValues;
 use super::organs::OrganExposure;
 use super::sickness::{msi_pct, total_msdv};
@@ -29,6 +29,8 @@ pub struct RideMetrics {
     /// Dose values of each weighted axis (m/s²; VDV m/s^1.75); MTVV and crest factor are
     /// NaN where a path cannot give them (spectral).
     pub axis: Vec<(IsoAxis, DoseValues)>,
+    /// Point vibration total values (m/s²) of the points the axes cover.
+    pub point_vtv_m_s2: Vec<(MeasurementPoint, f64)>,
     pub ovtv_m_s2: f64,
     pub comfort_level: ComfortLevel,
     /// MSDV of each Wf channel (m/s^1.5).
@@ -54,11 +56,13 @@ impl RideMetrics {
     ) -> Self {
         let weighted: Vec<(IsoAxis, f64)> = axis.iter().map(|(a, d)| (*a, d.rms)).collect();
         let ovtv_m_s2 = ovtv(&weighted);
+        let point_vtv_m_s2 = point_vibration_total_values(&weighted);
         let msdv: Vec<f64> = msdv_axis.iter().map(|(_, m)| *m).collect();
         let msdv_m_s15 = total_msdv(&msdv);
         RideMetrics {
             measured_s,
             axis,
+            point_vtv_m_s2,
             ovtv_m_s2,
             comfort_level: ComfortLevel::of(ovtv_m_s2),
             msdv_axis,

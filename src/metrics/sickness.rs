@@ -23,7 +23,8 @@ pub fn msi_pct(msdv_m_s15: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::super::decimate::Decimation;
-    use super::super::filter::{biquad_step, digital_response};
+    use super::super::evaluate::sickness_weighted;
+    use super::super::filter::digital_response;
     use super::super::weighting::Weighting;
     use super::*;
 
@@ -32,29 +33,14 @@ mod tests {
     #[test]
     fn msdv_of_a_0_16_hz_sine_through_wf() {
         let (amp, f, fs, t) = (0.8, 0.16, 1000.0, 600.0);
+        let settle_s = 100.0;
+        let x: Vec<f64> =
+            (0..(t * fs) as usize).map(|i| amp * (2.0 * std::f64::consts::PI * f * i as f64 / fs).sin()).collect();
+        let (y, dt) = sickness_weighted(&x, fs);
+        let sum_sq: f64 = y[(settle_s / dt) as usize..].iter().map(|v| v * v).sum();
+        let msdv = msdv_from_sum_sq(sum_sq, dt);
         let dec = Decimation::for_rate(fs);
         let wf = Weighting::Wf.digital_sections(dec.output_rate_hz);
-        let mut aa_state = [[0.0; 2]; 2];
-        let mut wf_state = vec![[0.0; 2]; wf.len()];
-        let settle_s = 100.0;
-        let mut sum_sq = 0.0;
-        let n = (t * fs) as usize;
-        for i in 0..n {
-            let mut x = amp * (2.0 * std::f64::consts::PI * f * i as f64 / fs).sin();
-            for (q, s) in dec.anti_alias.iter().zip(aa_state.iter_mut()) {
-                x = biquad_step(q, s, x);
-            }
-            if (i + 1) % dec.factor as usize == 0 {
-                let mut y = x;
-                for (q, s) in wf.iter().zip(wf_state.iter_mut()) {
-                    y = biquad_step(q, s, y);
-                }
-                if i as f64 / fs >= settle_s {
-                    sum_sq += y * y;
-                }
-            }
-        }
-        let msdv = msdv_from_sum_sq(sum_sq, 1.0 / dec.output_rate_hz);
         let gain = dec.anti_alias_response(f).norm() * digital_response(&wf, f, dec.output_rate_hz).norm();
         let want = (amp * gain / 2f64.sqrt()) * (t - settle_s).sqrt();
         let analog = (amp * Weighting::Wf.response(f).norm() / 2f64.sqrt()) * (t - settle_s).sqrt();

@@ -26,7 +26,10 @@ impl Signals {
         let mut columns = if ext == "parquet" || ext == "pq" { read_parquet_columns(path)? } else { read_csv(path)? };
         for (name, values) in &columns {
             if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-                return Err(Error::input(format!("{origin}: column `{name}`, sample {i}: {} is not a finite number", values[i])));
+                return Err(Error::input(format!(
+                    "{origin}: column `{name}`, sample {i}: {} is not a finite number",
+                    values[i]
+                )));
             }
         }
         let time_s = columns.iter().position(|(n, _)| n == TIME_COLUMN).map(|i| columns.remove(i).1);
@@ -56,7 +59,7 @@ impl Signals {
         }
         let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
         let uneven = t.windows(2).map(|w| w[1] - w[0]).find(|d| (d - dt).abs() > 0.01 * dt.abs());
-        if !(dt > 0.0) || uneven.is_some() {
+        if dt.is_nan() || dt <= 0.0 || uneven.is_some() {
             return Err(Error::input(format!(
                 "{}: `{TIME_COLUMN}` is not uniformly increasing (mean step {dt} s); resample or give --fs",
                 self.origin
@@ -109,7 +112,12 @@ fn read_parquet_columns(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
             for b in &batches {
                 let col = b.column_by_name(field.name()).expect("schema column");
                 let cast = arrow_cast_f64(col.as_ref()).ok_or_else(|| {
-                    Error::input(format!("{}: column `{}`: unsupported numeric type {}", path.display(), field.name(), field.data_type()))
+                    Error::input(format!(
+                        "{}: column `{}`: unsupported numeric type {}",
+                        path.display(),
+                        field.name(),
+                        field.data_type()
+                    ))
                 })?;
                 values.extend(cast);
             }
@@ -122,8 +130,8 @@ fn read_parquet_columns(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
 /// Numeric arrow arrays as f64 (nulls become NaN, which `read` then refuses).
 fn arrow_cast_f64(array: &dyn arrow_array::Array) -> Option<Vec<f64>> {
     use arrow_array::cast::AsArray;
-    use arrow_array::Array;
     use arrow_array::types::*;
+    use arrow_array::Array;
     use arrow_schema::DataType as D;
     macro_rules! prim {
         ($t:ty) => {{

@@ -111,9 +111,10 @@ impl fmt::Display for Weighting {
 impl FromStr for Weighting {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self, Error> {
-        Self::ALL.into_iter().find(|w| w.name().eq_ignore_ascii_case(s.trim())).ok_or_else(|| {
-            Error::input(format!("unknown weighting `{s}` (expected one of Wk, Wd, Wc, We, Wf, Wj)"))
-        })
+        Self::ALL
+            .into_iter()
+            .find(|w| w.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| Error::input(format!("unknown weighting `{s}` (expected one of Wk, Wd, Wc, We, Wf, Wj)")))
     }
 }
 

@@ -114,11 +114,9 @@ pub fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
         });
     }
     let seat: Point = match mount {
-        SeatMount::SprungMass => vec![
-            dof(SPRUNG_Z),
-            (Coord::Dof(PITCH), params.seat.g),
-            (Coord::Dof(ROLL), -params.seat.h),
-        ],
+        SeatMount::SprungMass => {
+            vec![dof(SPRUNG_Z), (Coord::Dof(PITCH), params.seat.g), (Coord::Dof(ROLL), -params.seat.h)]
+        }
         SeatMount::Prescribed => vec![(Coord::Seat, 1.0)],
     };
     for (name, upper, lower) in HUMAN_LINKS {

@@ -35,10 +35,7 @@ pub fn undamped_modes(model: &LinearModel) -> (Vec<f64>, DMatrix<f64>) {
     let eig = SymmetricEigen::new(scaled);
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-    let freqs = order
-        .iter()
-        .map(|&i| eig.eigenvalues[i].max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
-        .collect();
+    let freqs = order.iter().map(|&i| eig.eigenvalues[i].max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect();
     let shapes = DMatrix::from_fn(n, n, |row, col| inv_sqrt_m[row] * eig.eigenvectors[(row, order[col])]);
     (freqs, shapes)
 }
@@ -120,9 +117,7 @@ fn quadratic_null_vector(model: &LinearModel, lambda: C64) -> DVector<C64> {
     });
     let svd = q.svd(false, true);
     let v_t = svd.v_t.expect("requested V");
-    let smallest = (0..n)
-        .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
-        .unwrap_or(0);
+    let smallest = (0..n).min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b])).unwrap_or(0);
     v_t.row(smallest).adjoint()
 }
 

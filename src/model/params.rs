@@ -159,8 +159,7 @@ impl HumanParams {
 
 impl Default for Params {
     fn default() -> Self {
-        Params::from_table(default_table(), "built-in parameters")
-            .expect("the shipped data/params.toml is valid")
+        Params::from_table(default_table(), "built-in parameters").expect("the shipped data/params.toml is valid")
     }
 }
 
@@ -315,10 +314,7 @@ pub fn merge_overrides(base: &mut toml::Table, overrides: &toml::Table, prefix: 
         match (slot, value) {
             (toml::Value::Table(inner), toml::Value::Table(over)) => merge_overrides(inner, over, &path, origin)?,
             (toml::Value::Table(_), other) => {
-                return Err(Error::input(format!(
-                    "{origin}: `{path}` must be a table, found {}",
-                    other.type_str()
-                )))
+                return Err(Error::input(format!("{origin}: `{path}` must be a table, found {}", other.type_str())))
             }
             (slot, new) => *slot = coerce_like(slot, new, &path, origin)?,
         }

@@ -100,7 +100,8 @@ impl Dataset {
     pub fn read_manifest(&self) -> Result<Manifest> {
         let path = self.manifest_path();
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, "read", e))?;
-        serde_json::from_str(&text).map_err(|e| Error::input(format!("{}: not a ridesweep manifest: {e}", path.display())))
+        serde_json::from_str(&text)
+            .map_err(|e| Error::input(format!("{}: not a ridesweep manifest: {e}", path.display())))
     }
 
     /// Write the manifest, or check that the one present describes the same sweep.
@@ -146,10 +147,7 @@ impl Dataset {
                     let reason = if self.work_dir(shard).exists() { "unfinished (parts in _work)" } else { "not run" };
                     return Some((shard, reason.to_string()));
                 }
-                TABLES
-                    .iter()
-                    .find(|t| !self.part_path(t, shard).exists())
-                    .map(|t| (shard, format!("{t} part missing")))
+                TABLES.iter().find(|t| !self.part_path(t, shard).exists()).map(|t| (shard, format!("{t} part missing")))
             })
             .collect()
     }

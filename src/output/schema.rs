@@ -1,7 +1,7 @@
 //! The dataset's three tables, one row builder each. Units are in the column names.
 
 use super::table::{Table, Values};
-use crate::metrics::comfort::IsoAxis;
+use crate::metrics::comfort::{IsoAxis, MeasurementPoint};
 use crate::metrics::ride::RideMetrics;
 use crate::scenario::{DesignPoint, Scenario};
 use crate::solve::layout::{SICKNESS_AXES, SIMULATED_AXES};
@@ -58,6 +58,14 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     t.push("contact", category(results, |_| run.contact.to_string()));
     t.push("backend", category(results, |_| run.backend.to_string()));
     t.push("method", category(results, |_| run.method.to_string()));
+    for point in MeasurementPoint::ALL {
+        t.push(
+            format!("pvtv_{}_m_s2", point.name()),
+            float(results, |r| {
+                r.metrics.point_vtv_m_s2.iter().find(|(p, _)| *p == point).map_or(f64::NAN, |(_, v)| *v)
+            }),
+        );
+    }
     t.push("ovtv_m_s2", float(results, |r| r.metrics.ovtv_m_s2));
     t.push("comfort_level", category(results, |r| r.metrics.comfort_level.name().to_string()));
     t.push("msdv_m_s15", float(results, |r| r.metrics.msdv_m_s15));

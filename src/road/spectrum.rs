@@ -52,10 +52,9 @@ impl fmt::Display for RoughnessClass {
 impl FromStr for RoughnessClass {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self, Error> {
-        Self::ALL
-            .into_iter()
-            .find(|c| c.to_string().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| Error::input(format!("unknown roughness class `{s}` (expected one of A, B, C, D, E, F, G, H)")))
+        Self::ALL.into_iter().find(|c| c.to_string().eq_ignore_ascii_case(s.trim())).ok_or_else(|| {
+            Error::input(format!("unknown roughness class `{s}` (expected one of A, B, C, D, E, F, G, H)"))
+        })
     }
 }
 

@@ -337,8 +337,7 @@ mod tests {
             let (lo, hi) = (centre * 2f64.powf(-1.0 / 6.0), centre * 2f64.powf(1.0 / 6.0));
             let bins: Vec<usize> = (1..nb).filter(|&k| (lo..hi).contains(&welch.frequency(k))).collect();
             let band_sum = |v: &Vec<f64>| bins.iter().map(|&k| v[k]).sum::<f64>();
-            let expected: f64 =
-                bins.iter().map(|&k| displacement_psd(REFERENCE_GD_N0_M3, welch.frequency(k))).sum();
+            let expected: f64 = bins.iter().map(|&k| displacement_psd(REFERENCE_GD_N0_M3, welch.frequency(k))).sum();
             let measured = (band_sum(&auto[0]) + band_sum(&auto[1])) / (2.0 * realisations as f64);
             let error = (measured / expected - 1.0).abs();
             if error > worst_psd.0 {

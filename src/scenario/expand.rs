@@ -74,7 +74,10 @@ impl Scenario {
             Ride::Duration(s) => format!("duration_s={s}"),
             Ride::Distance(m) => format!("distance_m={m}"),
         };
-        format!("class={} speed_kmh={} {ride} seed={} point={}", self.class, self.speed_kmh, self.seed, self.design_point)
+        format!(
+            "class={} speed_kmh={} {ride} seed={} point={}",
+            self.class, self.speed_kmh, self.seed, self.design_point
+        )
     }
 }
 
@@ -111,7 +114,9 @@ impl Expansion {
         for sweep in &file.sweeps {
             let points = match sweep.design {
                 Design::Full => full_factorial(&file.factors),
-                Design::Lhs => latin_hypercube(&file.factors, sweep.samples.unwrap_or(1), sweep.design_seed.unwrap_or(0)),
+                Design::Lhs => {
+                    latin_hypercube(&file.factors, sweep.samples.unwrap_or(1), sweep.design_seed.unwrap_or(0))
+                }
             };
             let first_point = design_points.len();
             for values in points {
@@ -121,8 +126,7 @@ impl Expansion {
                 })?;
                 design_points.push(DesignPoint { values, params });
             }
-            let classes: Vec<RoughnessClass> =
-                sweep.classes.iter().map(|c| c.parse()).collect::<Result<_>>()?;
+            let classes: Vec<RoughnessClass> = sweep.classes.iter().map(|c| c.parse()).collect::<Result<_>>()?;
             let speeds = sweep.speeds_kmh.values("speeds_kmh")?;
             let mut rides = Vec::new();
             if let Some(d) = &sweep.durations_s {
@@ -131,7 +135,8 @@ impl Expansion {
             if let Some(d) = &sweep.distances_m {
                 rides.extend(d.values("distances_m")?.into_iter().map(Ride::Distance));
             }
-            let count = classes.len() * speeds.len() * rides.len() * (design_points.len() - first_point) * sweep.seeds.len();
+            let count =
+                classes.len() * speeds.len() * rides.len() * (design_points.len() - first_point) * sweep.seeds.len();
             if scenarios.len() + count > MAX_SCENARIOS {
                 return Err(Error::input(format!(
                     "{}: the sweep expands to {} scenarios, more than {MAX_SCENARIOS}",
@@ -306,7 +311,9 @@ mod tests {
 
     #[test]
     fn factors_expand_full_and_lhs_and_refuse_bad_points() {
-        let full = format!("{BASE}[factors]\n\"vehicle.suspension_stiffness_front\" = [25000, 35000]\n\"seat.g\" = [-0.2, 0.0, 0.2]\n");
+        let full = format!(
+            "{BASE}[factors]\n\"vehicle.suspension_stiffness_front\" = [25000, 35000]\n\"seat.g\" = [-0.2, 0.0, 0.2]\n"
+        );
         let e = Expansion::new(&parse(&full).unwrap(), None).unwrap();
         assert_eq!(e.design_points.len(), 6);
         assert_eq!(e.scenarios.len(), 24 * 6);

@@ -208,7 +208,12 @@ fn default_resolution() -> f64 {
 
 impl Default for SolverSection {
     fn default() -> Self {
-        SolverSection { dt_s: default_dt(), contact: default_contact(), settle_s: default_settle(), axes: default_axes() }
+        SolverSection {
+            dt_s: default_dt(),
+            contact: default_contact(),
+            settle_s: default_settle(),
+            axes: default_axes(),
+        }
     }
 }
 impl Default for RoadSection {
@@ -277,7 +282,14 @@ impl Scenarios {
         let file: ScenarioFile = match raw.get("sweep") {
             Some(toml::Value::Table(_)) => {
                 let one: ScenarioFileOf<SweepSection> = toml::from_str(text).map_err(bad)?;
-                ScenarioFileOf { sweep: vec![one.sweep], factors: one.factors, solver: one.solver, road: one.road, output: one.output, params: one.params }
+                ScenarioFileOf {
+                    sweep: vec![one.sweep],
+                    factors: one.factors,
+                    solver: one.solver,
+                    road: one.road,
+                    output: one.output,
+                    params: one.params,
+                }
             }
             _ => toml::from_str(text).map_err(bad)?,
         };
@@ -287,9 +299,10 @@ impl Scenarios {
         }
         let mut factors = Vec::new();
         for (path, value) in &file.factors {
-            let levels: Levels = value.clone().try_into().map_err(|e: toml::de::Error| {
-                Error::input(format!("{origin}: factors.\"{path}\": {}", e.message()))
-            })?;
+            let levels: Levels = value
+                .clone()
+                .try_into()
+                .map_err(|e: toml::de::Error| Error::input(format!("{origin}: factors.\"{path}\": {}", e.message())))?;
             factors.push((path.clone(), levels.values(&format!("{origin}: factors.\"{path}\""))?));
         }
         let params = match (&file.params, &file.output.params) {
@@ -398,7 +411,7 @@ impl Scenarios {
                         return Err(Error::input(format!("{at}.design = \"lhs\": needs a [factors] table")));
                     }
                     match sw.samples {
-                        Some(n) if n >= 1 && n <= MAX_SCENARIOS => {}
+                        Some(n) if (1..=MAX_SCENARIOS).contains(&n) => {}
                         other => {
                             return Err(Error::input(format!(
                                 "{at}.samples = {other:?}: design = \"lhs\" needs 1 <= samples <= {MAX_SCENARIOS}"

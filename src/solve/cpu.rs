@@ -2,13 +2,15 @@
 //! same names, over the same structs, in the same order. `integrate_main` takes the
 //! shader's bindings in binding order; one call advances every scenario by one chunk.
 //! Run with R = f64 it is the reference path; with R = f32 it mirrors the GPU's arithmetic.
+// Indexed loops on purpose: they read line by line like the shader's.
+#![allow(clippy::needless_range_loop)]
 
 use rayon::prelude::*;
 
 use super::layout::*;
 use super::real::Real;
 use crate::metrics::dose::{dose_step, running_ms_step};
-use crate::metrics::filter::biquad_step;
+use crate::metrics::filter::cascade_step;
 
 /// Entry point, one invocation per scenario (`@compute fn integrate_main` in WGSL).
 /// Bindings: 0 chunk, 1 filters, 2 models, 3 scenarios, 4 cursors, 5 road,
@@ -182,12 +184,8 @@ pub fn iso_axes<R: Real>(model: &ModelCoeffs<R>, a: &[R; N_DOF], vel: &[R; N_DOF
 pub fn weight_axes<R: Real>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, axes: &[R; N_AXIS]) -> [R; N_AXIS] {
     let mut out = [R::ZERO; N_AXIS];
     for i in 0..N_AXIS {
-        let mut y = axes[i];
-        for s in 0..SECTIONS {
-            let idx = i * SECTIONS + s;
-            y = biquad_step(&filters.axis[idx], &mut st.axis_filter[idx], y);
-        }
-        out[i] = y;
+        let range = i * SECTIONS..(i + 1) * SECTIONS;
+        out[i] = cascade_step(&filters.axis[range.clone()], &mut st.axis_filter[range], axes[i]);
     }
     out
 }
@@ -201,11 +199,7 @@ pub fn slow_channels<R: Real>(filters: &FilterBank<R>, st: &mut ScenarioState<R>
     inputs[SLOW_ROLL] = a[ROLL_DOF];
     let mut out = [R::ZERO; N_SLOW];
     for c in 0..N_SLOW {
-        let mut y = inputs[c];
-        for s in 0..2 {
-            y = biquad_step(&filters.anti_alias[s], &mut st.slow_filter[c * 2 + s], y);
-        }
-        out[c] = y;
+        out[c] = cascade_step(&filters.anti_alias, &mut st.slow_filter[c * 2..c * 2 + 2], inputs[c]);
     }
     out
 }
@@ -227,12 +221,8 @@ pub fn weight_sickness<R: Real>(
     ];
     let mut out = [R::ZERO; N_SICK];
     for c in 0..N_SICK {
-        let mut y = inputs[c];
-        for s in 0..SECTIONS {
-            let idx = c * SECTIONS + s;
-            y = biquad_step(&filters.sickness[s], &mut st.sickness_filter[idx], y);
-        }
-        out[c] = y;
+        let range = c * SECTIONS..(c + 1) * SECTIONS;
+        out[c] = cascade_step(&filters.sickness, &mut st.sickness_filter[range], inputs[c]);
     }
     out
 }

@@ -205,8 +205,7 @@ impl RideAccumulator {
             .zip(&self.sickness_sum_sq)
             .map(|(a, s)| (*a, msdv_from_sum_sq(*s, self.slow_dt_s)))
             .collect();
-        let segment_rms: Vec<f64> =
-            self.segment_sum_sq.iter().map(|s| (s / self.steps.max(1) as f64).sqrt()).collect();
+        let segment_rms: Vec<f64> = self.segment_sum_sq.iter().map(|s| (s / self.steps.max(1) as f64).sqrt()).collect();
         let psd: Vec<Vec<f64>> = self.psd.iter().map(|p| p.psd()).collect();
         let exposures = organ_exposures(organs, self.psd[0].welch(), &psd, &segment_rms);
         RideMetrics::from_parts(measured_s, axis, msdv_axis, segment_rms, exposures, self.dose)

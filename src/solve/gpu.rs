@@ -95,7 +95,8 @@ impl GpuContext {
                 count: None,
             })
             .collect();
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("integrate"), entries: &entries });
+        let layout = device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("integrate"), entries: &entries });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("integrate"),
             bind_group_layouts: &[Some(&layout)],
@@ -112,7 +113,8 @@ impl GpuContext {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::failed(format!("integrate.wgsl does not compile on {}: {e}", info.name)));
         }
-        let max_dispatch_steps = if info.device_type == wgpu::DeviceType::Cpu { SOFTWARE_DISPATCH_STEPS } else { u32::MAX };
+        let max_dispatch_steps =
+            if info.device_type == wgpu::DeviceType::Cpu { SOFTWARE_DISPATCH_STEPS } else { u32::MAX };
         Ok(GpuContext { device, queue, pipeline, layout, info, limits, max_dispatch_steps })
     }
 
@@ -129,7 +131,7 @@ impl GpuContext {
 
     /// Largest buffer one storage binding may hold (bytes).
     pub fn max_binding_bytes(&self) -> u64 {
-        (self.limits.max_storage_buffer_binding_size as u64).min(self.limits.max_buffer_size)
+        self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size)
     }
 }
 
@@ -222,13 +224,27 @@ impl<'a> GpuIntegrator<'a> {
         let accum_bytes = n * std::mem::size_of::<ChunkAccum<f32>>();
         let accum_buf = storage(ctx, "accums", &vec![0u8; accum_bytes], true)?;
         let slow_buf = storage(ctx, "slow_out", &vec![0u8; slow_len * 4], true)?;
-        let buffers = [&chunk_buf, &filters_buf, &models_buf, &scenarios_buf, &cursor_buf, &road_buf, &state_buf, &accum_buf, &slow_buf];
+        let buffers = [
+            &chunk_buf,
+            &filters_buf,
+            &models_buf,
+            &scenarios_buf,
+            &cursor_buf,
+            &road_buf,
+            &state_buf,
+            &accum_buf,
+            &slow_buf,
+        ];
         let entries: Vec<wgpu::BindGroupEntry> = buffers
             .iter()
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
             .collect();
-        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("integrate"), layout: &ctx.layout, entries: &entries });
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("integrate"),
+            layout: &ctx.layout,
+            entries: &entries,
+        });
         let accum_staging = staging(ctx, "accums staging", accum_bytes as u64);
         let slow_staging = staging(ctx, "slow staging", slow_len as u64 * 4);
         if let Some(e) = pollster::block_on(scope.pop()) {
@@ -255,7 +271,8 @@ impl<'a> GpuIntegrator<'a> {
     pub fn read_states(&self) -> Result<Vec<ScenarioState<f32>>> {
         let bytes = (self.n * std::mem::size_of::<ScenarioState<f32>>()) as u64;
         let staging = staging(self.ctx, "states staging", bytes);
-        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("states") });
+        let mut encoder =
+            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("states") });
         encoder.copy_buffer_to_buffer(&self.state_buf, 0, &staging, 0, bytes);
         self.ctx.queue.submit([encoder.finish()]);
         let mut out = vec![ScenarioState::zeroed(); self.n];
@@ -310,8 +327,10 @@ impl Integrator<f32> for GpuIntegrator<'_> {
             let mut encoder =
                 self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("chunk") });
             {
-                let mut pass = encoder
-                    .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("integrate"), timestamp_writes: None });
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("integrate"),
+                    timestamp_writes: None,
+                });
                 pass.set_pipeline(&self.ctx.pipeline);
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 pass.dispatch_workgroups(groups_x, groups_y, 1);
@@ -321,7 +340,8 @@ impl Integrator<f32> for GpuIntegrator<'_> {
         }
         self.wait()?;
         let t1 = Instant::now();
-        let mut encoder = self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read back") });
+        let mut encoder =
+            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read back") });
         let accum_bytes = std::mem::size_of_val(self.accums.as_slice()) as u64;
         let slow_bytes = std::mem::size_of_val(self.slow.as_slice()) as u64;
         encoder.copy_buffer_to_buffer(&self.accum_buf, 0, &self.accum_staging, 0, accum_bytes);
@@ -412,14 +432,20 @@ impl Evaluator for GpuEvaluator {
             }
             let models: Vec<ModelCoeffs<f32>> = points.iter().map(|&p| sweep.models[p].cast()).collect();
             let device_params: Vec<ScenarioParams<f32>> = host.iter().map(|p| p.cast()).collect();
-            let mut integrator = GpuIntegrator::new(&self.ctx, &filters, &models, &device_params, &road, &states, capacity)?;
+            let mut integrator =
+                GpuIntegrator::new(&self.ctx, &filters, &models, &device_params, &road, &states, capacity)?;
             let mut rides: Vec<RideAccumulator> = batch.iter().map(|_| sweep.accumulator()).collect();
             let started = Instant::now();
             drive(&mut integrator, &host, sweep.chunk_steps, capacity, &mut rides, &mut |n| progress.advance(n))?;
             let t = integrator.timings;
             let total = started.elapsed().as_secs_f64();
             let finish = Instant::now();
-            results.extend(batch.iter().zip(rides).map(|(s, ride)| ScenarioResult { scenario: (*s).clone(), metrics: ride.finish(&sweep.organs) }));
+            results.extend(
+                batch
+                    .iter()
+                    .zip(rides)
+                    .map(|(s, ride)| ScenarioResult { scenario: (*s).clone(), metrics: ride.finish(&sweep.organs) }),
+            );
             self.host_s += total - t.kernel_s - t.transfer_s + finish.elapsed().as_secs_f64();
             self.timings.kernel_s += t.kernel_s;
             self.timings.transfer_s += t.transfer_s;

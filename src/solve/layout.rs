@@ -300,7 +300,6 @@ impl ScenarioState<f64> {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,8 +2,8 @@
 //! chunk loop that drives either.
 
 pub mod cpu;
-pub mod gpu;
 pub mod driver;
+pub mod gpu;
 pub mod layout;
 pub mod prepare;
 pub mod real;

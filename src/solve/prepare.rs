@@ -27,10 +27,10 @@ pub fn check_time_step(model: &LinearModel, dt_s: f64) -> Result<()> {
     Ok(())
 }
 
-/// The solver coefficients of `params` for time step `dt_s`.
+/// The solver coefficients of `params` for time step `dt_s` (checked by [`check_time_step`]
+/// when the scenarios are expanded).
 pub fn model_coeffs<R: Real>(params: &Params, dt_s: f64) -> Result<ModelCoeffs<R>> {
     let model = LinearModel::full(params);
-    check_time_step(&model, dt_s)?;
     let lhs = DMatrix::from_fn(N_DOF, N_DOF, |i, j| {
         (if i == j { model.mass[i] } else { 0.0 }) + 0.5 * dt_s * model.damping[(i, j)]
     });

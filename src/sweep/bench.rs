@@ -44,14 +44,14 @@ pub struct BenchReport {
 }
 
 /// A sweep of `n` rides of `sim_s` seconds on one class C road, at n distinct speeds.
-fn bench_sweep(n: usize, sim_s: f64) -> Result<Sweep> {
+fn bench_sweep(n: usize, sim_s: f64, params: Option<&Path>) -> Result<Sweep> {
     let speeds: Vec<String> = (0..n).map(|i| format!("{:.6}", 60.0 + 60.0 * i as f64 / n.max(1) as f64)).collect();
     let text = format!(
         "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [{}]\ndurations_s = [{sim_s}]\nseeds = [1]\n\
          [solver]\ndt_s = 0.001\nsettle_s = 1.0\n[output]\ncheckpoint_s = {sim_s}\npsd_resolution_hz = 1.0\n",
         speeds.join(", ")
     );
-    Sweep::new(Scenarios::parse(&text, "bench", Path::new("."))?, None, None)
+    Sweep::new(Scenarios::parse(&text, "bench", Path::new("."))?, params, None)
 }
 
 fn row(path: String, sweep: &Sweep, wall_s: f64) -> BenchRow {
@@ -71,7 +71,13 @@ fn row(path: String, sweep: &Sweep, wall_s: f64) -> BenchRow {
 }
 
 /// Measure every batch size in `sizes` (the CPU path only up to `cpu_max`).
-pub fn bench(sizes: &[usize], sim_s: f64, cpu_only: bool, cpu_max: usize) -> Result<BenchReport> {
+pub fn bench(
+    sizes: &[usize],
+    sim_s: f64,
+    cpu_only: bool,
+    cpu_max: usize,
+    params: Option<&Path>,
+) -> Result<BenchReport> {
     if !(sim_s.is_finite() && sim_s >= 2.0) || sizes.is_empty() || sizes.contains(&0) {
         return Err(Error::input("bench: expected --sim-s >= 2 and batch sizes >= 1"));
     }
@@ -87,7 +93,7 @@ pub fn bench(sizes: &[usize], sim_s: f64, cpu_only: bool, cpu_max: usize) -> Res
         rows: Vec::new(),
     };
     for &n in sizes {
-        let sweep = bench_sweep(n, sim_s)?;
+        let sweep = bench_sweep(n, sim_s, params)?;
         let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
         // Generate the road outside the timings.
         sweep.roads.get(&[0]);
@@ -129,7 +135,16 @@ impl BenchReport {
         writeln!(
             s,
             "{:<16} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9}",
-            "path", "scenarios", "scenario-steps", "wall_s", "steps/s", "sim-s/s", "setup_s", "kernel_s", "xfer_s", "host_s"
+            "path",
+            "scenarios",
+            "scenario-steps",
+            "wall_s",
+            "steps/s",
+            "sim-s/s",
+            "setup_s",
+            "kernel_s",
+            "xfer_s",
+            "host_s"
         )
         .ok();
         let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));

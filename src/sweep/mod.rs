@@ -60,7 +60,10 @@ impl Sweep {
         let n_settle = (solver.settle_s / dt_s).round() as u32;
         let ckpt_steps = ((file.file.output.checkpoint_s / dt_s).round() as u32).max(1);
         let decimation = Decimation::for_rate(1.0 / dt_s);
-        let welch = Welch::new(Welch::nperseg_for(decimation.output_rate_hz, file.file.output.psd_resolution_hz), decimation.output_rate_hz);
+        let welch = Welch::new(
+            Welch::nperseg_for(decimation.output_rate_hz, file.file.output.psd_resolution_hz),
+            decimation.output_rate_hz,
+        );
         let min_ride_s = welch.nperseg() as f64 / decimation.output_rate_hz;
         for s in &expansion.scenarios {
             if s.duration_s() < min_ride_s {
@@ -78,15 +81,13 @@ impl Sweep {
                 return Err(Error::input(format!("{}: scenario {} is too long for dt_s = {dt_s}", file.origin, s.id)));
             }
         }
-        let models = expansion
-            .design_points
-            .iter()
-            .map(|p| model_coeffs::<f64>(&p.params, dt_s))
-            .collect::<Result<Vec<_>>>()?;
+        let models =
+            expansion.design_points.iter().map(|p| model_coeffs::<f64>(&p.params, dt_s)).collect::<Result<Vec<_>>>()?;
         let road = &file.file.road;
         let needs = expansion.scenarios.iter().map(|s| {
             let params = expansion.design_points[s.design_point].params.clone();
-            let length = (solver.settle_s + s.duration_s()) * s.speed_m_s() + params.vehicle.wheelbase() + ROAD_MARGIN_M;
+            let length =
+                (solver.settle_s + s.duration_s()) * s.speed_m_s() + params.vehicle.wheelbase() + ROAD_MARGIN_M;
             (s.seed, params, length)
         });
         let (roads, road_of) = RoadSet::plan(needs, solver.contact, road.lines_per_footprint, road.dx_m, file.band());

@@ -32,9 +32,8 @@ impl WheelRoad {
         let outputs: Vec<RoadOutput> =
             (0..key.layout.tracks.len()).map(|track| RoadOutput::Track { track, contact: key.contact }).collect();
         let tracks = generate(&key.layout, grid, key.seed, &outputs);
-        let samples = (0..grid.n_samples)
-            .map(|i| std::array::from_fn(|w| tracks[key.layout.wheel_track[w]][i]))
-            .collect();
+        let samples =
+            (0..grid.n_samples).map(|i| std::array::from_fn(|w| tracks[key.layout.wheel_track[w]][i])).collect();
         WheelRoad { grid: *grid, samples }
     }
 
@@ -82,7 +81,13 @@ impl RoadSet {
             index.push(k);
         }
         let grids = lengths.iter().map(|&l| RoadGrid::covering(l, dx_m, band)).collect();
-        let set = RoadSet { keys, grids, cache: Mutex::new(Vec::new()), clock: Mutex::new(0), budget_bytes: ROAD_CACHE_BYTES };
+        let set = RoadSet {
+            keys,
+            grids,
+            cache: Mutex::new(Vec::new()),
+            clock: Mutex::new(0),
+            budget_bytes: ROAD_CACHE_BYTES,
+        };
         (set, index)
     }
 
@@ -95,10 +100,8 @@ impl RoadSet {
             let cache = self.cache.lock().expect("road cache lock");
             unique.iter().copied().filter(|k| !cache.iter().any(|(c, _, _)| c == k)).collect()
         };
-        let fresh: Vec<(usize, Arc<WheelRoad>)> = missing
-            .par_iter()
-            .map(|&k| (k, Arc::new(WheelRoad::generate(&self.keys[k], &self.grids[k]))))
-            .collect();
+        let fresh: Vec<(usize, Arc<WheelRoad>)> =
+            missing.par_iter().map(|&k| (k, Arc::new(WheelRoad::generate(&self.keys[k], &self.grids[k])))).collect();
         let mut cache = self.cache.lock().expect("road cache lock");
         let mut clock = self.clock.lock().expect("road clock lock");
         for (k, road) in fresh {

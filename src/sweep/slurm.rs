@@ -25,12 +25,7 @@ fn value_name<T: clap::ValueEnum>(v: T) -> String {
 }
 
 /// The job-array script.
-pub fn sweep_script(
-    exe: &Path,
-    args: &SlurmArgs,
-    scenario: &Path,
-    out: &Path,
-) -> Result<String> {
+pub fn sweep_script(exe: &Path, args: &SlurmArgs, scenario: &Path, out: &Path) -> Result<String> {
     let n = args.shards;
     let mut s = String::from("#!/bin/bash\n");
     writeln!(s, "#SBATCH --job-name=ridesweep").ok();
@@ -80,7 +75,7 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
     }
     // Everything a task would refuse is refused here, before anything is submitted.
     let sweep = args.sweep.load()?;
-    if matches!(args.method, MethodArg::Spectral) && !matches!(args.backend, BackendArg::Cpu | BackendArg::Auto) {
+    if args.method == MethodArg::Spectral && args.backend == BackendArg::Gpu {
         return Err(Error::input("--method spectral runs on the CPU: use --backend cpu or auto"));
     }
     let exe = std::env::current_exe().map_err(|e| Error::failed(format!("cannot locate ridesweep itself: {e}")))?;
@@ -100,7 +95,11 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
         analyze_path.display()
     );
     if !args.submit {
-        eprintln!("submit with: sbatch {}  (then: sbatch --dependency=afterok:<job id> {})", sweep_path.display(), analyze_path.display());
+        eprintln!(
+            "submit with: sbatch {}  (then: sbatch --dependency=afterok:<job id> {})",
+            sweep_path.display(),
+            analyze_path.display()
+        );
         return Ok(0);
     }
     // `sbatch --wait` returns when every task has ended, with the highest task exit code.
@@ -113,7 +112,10 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
         eprintln!("ridesweep: some array tasks failed (sbatch exit {:?}); checking the dataset", status.code());
     }
     let analysis = crate::analysis::report::analyze(&out).map_err(|e| {
-        e.context(format!("after the job array (re-run a failed task K with: sbatch --array=K {})", sweep_path.display()))
+        e.context(format!(
+            "after the job array (re-run a failed task K with: sbatch --array=K {})",
+            sweep_path.display()
+        ))
     })?;
     crate::cli::print(&analysis.summary())?;
     Ok(0)
