@@ -88,14 +88,3 @@ impl From<arrow_schema::ArrowError> for Error {
         Error::failed(format!("arrow: {err}"))
     }
 }
-
-/// Attach context to results from any error type that converts into [`Error`].
-pub trait Context<T> {
-    fn context(self, what: impl fmt::Display) -> Result<T>;
-}
-
-impl<T, E: Into<Error>> Context<T> for std::result::Result<T, E> {
-    fn context(self, what: impl fmt::Display) -> Result<T> {
-        self.map_err(|e| e.into().context(what))
-    }
-}

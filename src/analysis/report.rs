@@ -119,7 +119,6 @@ pub fn analyze(dir: &Path) -> Result<Analysis> {
         (column_f64(org, "scenario_id")?, column_str(org, "organ")?, column_f64(org, "peak_psd_m2_s4_hz")?);
     let row_of: BTreeMap<i64, usize> = ids.iter().enumerate().map(|(i, id)| (*id as i64, i)).collect();
     let mut organ_names: Vec<String> = org_names.clone();
-    organ_names.dedup();
     let mut seen = std::collections::BTreeSet::new();
     organ_names.retain(|o| seen.insert(o.clone()));
     for organ in &organ_names {

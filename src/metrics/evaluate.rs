@@ -141,14 +141,16 @@ pub fn evaluate(
             report.crest_factor = Some(dose.crest_factor).filter(|c| c.is_finite());
             report.msdv = msdv;
             for axis in &mapped {
-                comfort.push((*axis, weighted(values, fs_hz, axis.weighting()).0.rms));
+                let rms =
+                    if axis.weighting() == w { dose.rms } else { weighted(values, fs_hz, axis.weighting()).0.rms };
+                comfort.push((*axis, rms));
             }
         }
         if let Some(axis) = mapped.iter().find(|a| a.in_motion_sickness()) {
             check_weighting(Weighting::Wf, fs_hz, duration_s, name)?;
             let (_, msdv) = weighted(values, fs_hz, Weighting::Wf);
             report.msdv = msdv;
-            sickness.push((*axis, msdv.unwrap_or(f64::NAN)));
+            sickness.push((*axis, msdv.expect("Wf gives an MSDV")));
         }
         report.axis = (!mapped.is_empty()).then(|| mapped.iter().map(|a| a.name()).collect::<Vec<_>>().join(","));
         columns.insert(name.clone(), serde_json::to_value(&report).expect("a report serialises"));

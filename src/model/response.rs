@@ -66,6 +66,7 @@ mod tests {
                 (am_peak, am_f) = (apparent_mass, f);
             }
         }
+        eprintln!("rigid seat: STHT peak {stht_peak:.4} at {stht_f:.3} Hz; apparent mass peak {am_peak:.2} kg at {am_f:.3} Hz");
         assert!((stht_peak - 1.54).abs() < 0.01, "STHT peak {stht_peak}");
         assert!((stht_f - 4.39).abs() < 0.02, "STHT peak frequency {stht_f}");
         assert!((am_peak - 90.0).abs() < 0.1, "apparent mass peak {am_peak}");

@@ -35,7 +35,7 @@ pub fn model_coeffs<R: Real>(params: &Params, dt_s: f64) -> Result<ModelCoeffs<R
         (if i == j { model.mass[i] } else { 0.0 }) + 0.5 * dt_s * model.damping[(i, j)]
     });
     let gain = lhs.try_inverse().ok_or_else(|| Error::failed("M + C·Δt/2 is singular"))?;
-    let mut coeffs = ModelCoeffs::<R>::zeroed_coeffs();
+    let mut coeffs: ModelCoeffs<R> = bytemuck::Zeroable::zeroed();
     for i in 0..N_DOF {
         let mut used = 0;
         for j in 0..N_DOF {
@@ -67,12 +67,6 @@ pub fn model_coeffs<R: Real>(params: &Params, dt_s: f64) -> Result<ModelCoeffs<R
     coeffs.axis_gain[GAIN_RX] = R::from_f64(seat.h + 0.5 * seat.h_s);
     coeffs.axis_gain[GAIN_RY] = R::from_f64(seat.g);
     Ok(coeffs)
-}
-
-impl<R: Real> ModelCoeffs<R> {
-    fn zeroed_coeffs() -> Self {
-        bytemuck::Zeroable::zeroed()
-    }
 }
 
 /// The filter bank for time step `dt_s`: each simulated axis's comfort weighting at 1/Δt,

@@ -161,8 +161,9 @@ pub fn run(sweep: &Sweep, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> R
         }
         if stop_requested() {
             progress.finish();
+            let finished = (0..parts.len()).filter(|&q| done(q)).count();
             return Err(Error::interrupted(format!(
-                "interrupted: {p} of {} parts of shard {shard} are done; run again with --resume to finish",
+                "interrupted: {finished} of {} parts of shard {shard} are done; run again with --resume to finish",
                 parts.len()
             )));
         }
