@@ -2,6 +2,8 @@
 # On a machine with a hardware GPU: build, run the benchmark, and hold the GPU path to the CPU
 # path (quick.toml and one 20-minute class C ride at 120 km/h), in one command.
 #   scripts/gpu-check.sh [OUT_DIR]      (results also saved as JSON under OUT_DIR, default out/gpu-check)
+# Needs the Vulkan loader (libvulkan1) and the GPU's Vulkan driver; `ridesweep bench` names the
+# adapter it found, so a run that fell back to lavapipe is visible in its first line.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/gpu-check}
