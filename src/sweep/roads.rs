@@ -46,9 +46,15 @@ impl WheelRoad {
 pub struct RoadSet {
     pub keys: Vec<RoadKey>,
     pub grids: Vec<RoadGrid>,
-    cache: Mutex<Vec<(usize, Arc<WheelRoad>, u64)>>,
-    clock: Mutex<u64>,
+    cache: Mutex<RoadCache>,
     budget_bytes: usize,
+}
+
+/// Generated roads by key index, each with the request count at which it was last used.
+#[derive(Default)]
+struct RoadCache {
+    entries: Vec<(usize, Arc<WheelRoad>, u64)>,
+    requests: u64,
 }
 
 /// Road memory kept between uses (bytes).
@@ -81,13 +87,7 @@ impl RoadSet {
             index.push(k);
         }
         let grids = lengths.iter().map(|&l| RoadGrid::covering(l, dx_m, band)).collect();
-        let set = RoadSet {
-            keys,
-            grids,
-            cache: Mutex::new(Vec::new()),
-            clock: Mutex::new(0),
-            budget_bytes: ROAD_CACHE_BYTES,
-        };
+        let set = RoadSet { keys, grids, cache: Mutex::default(), budget_bytes: ROAD_CACHE_BYTES };
         (set, index)
     }
 
@@ -98,33 +98,32 @@ impl RoadSet {
         unique.dedup();
         let missing: Vec<usize> = {
             let cache = self.cache.lock().expect("road cache lock");
-            unique.iter().copied().filter(|k| !cache.iter().any(|(c, _, _)| c == k)).collect()
+            unique.iter().copied().filter(|k| !cache.entries.iter().any(|(c, _, _)| c == k)).collect()
         };
         let fresh: Vec<(usize, Arc<WheelRoad>)> =
             missing.par_iter().map(|&k| (k, Arc::new(WheelRoad::generate(&self.keys[k], &self.grids[k])))).collect();
-        let mut cache = self.cache.lock().expect("road cache lock");
-        let mut clock = self.clock.lock().expect("road clock lock");
-        for (k, road) in fresh {
-            cache.push((k, road, 0));
-        }
-        *clock += 1;
-        let now = *clock;
+        let mut guard = self.cache.lock().expect("road cache lock");
+        let cache = &mut *guard;
+        cache.entries.extend(fresh.into_iter().map(|(k, road)| (k, road, 0)));
+        cache.requests += 1;
+        let now = cache.requests;
+        let entries = &mut cache.entries;
         let out: Vec<Arc<WheelRoad>> = wanted
             .iter()
             .map(|k| {
-                let entry = cache.iter_mut().find(|(c, _, _)| c == k).expect("just generated");
+                let entry = entries.iter_mut().find(|(c, _, _)| c == k).expect("just generated");
                 entry.2 = now;
                 entry.1.clone()
             })
             .collect();
         // Evict the least recently used roads beyond the budget (those in use stay alive
         // through their Arc until the caller drops them).
-        while cache.iter().map(|(_, r, _)| r.bytes()).sum::<usize>() > self.budget_bytes && cache.len() > 1 {
-            let oldest = (0..cache.len()).min_by_key(|&i| cache[i].2).expect("non-empty");
-            if cache[oldest].2 == now {
+        while entries.iter().map(|(_, r, _)| r.bytes()).sum::<usize>() > self.budget_bytes && entries.len() > 1 {
+            let oldest = (0..entries.len()).min_by_key(|&i| entries[i].2).expect("non-empty");
+            if entries[oldest].2 == now {
                 break;
             }
-            cache.swap_remove(oldest);
+            entries.swap_remove(oldest);
         }
         out
     }
