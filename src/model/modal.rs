@@ -143,6 +143,7 @@ mod tests {
     #[test]
     fn vehicle_alone_gives_its_five_quoted_frequencies() {
         let (freqs, _) = undamped_modes(&LinearModel::vehicle_only(&Params::default()));
+        eprintln!("vehicle alone: {freqs:.3?} Hz");
         // Bounce 1.52, roll 1.77, pitch 2.09; the two wheel-hop frequencies appear twice
         // (left and right), 10.45 (rear) and 13.31 Hz (front).
         let quoted = [1.52, 1.77, 2.09, 10.45, 10.45, 13.31, 13.31];
