@@ -223,10 +223,9 @@ impl LinearModel {
         self.dof_names.iter().position(|d| *d == name)
     }
 
-    /// The static displacement under constant inputs q: K z = Kq q.
-    pub fn static_response(&self, inputs: &DVector<f64>) -> DVector<f64> {
-        let rhs = &self.input_stiffness * inputs;
-        self.stiffness.clone().lu().solve(&rhs).expect("K is regular: every body is restrained")
+    /// The static gain K⁻¹Kq (n × inputs): the displacement under constant unit inputs.
+    pub fn static_gain(&self) -> DMatrix<f64> {
+        self.stiffness.clone().lu().solve(&self.input_stiffness).expect("K is regular: every body is restrained")
     }
 }
 

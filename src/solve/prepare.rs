@@ -95,12 +95,16 @@ fn padded_sections<R: Real>(weighting: Weighting, fs: f64) -> [Biquad<R>; SECTIO
     out
 }
 
-/// Static equilibrium on the road under the wheels at the start: K z = Kq q, and its rate
-/// K ż = Kq q̇, so the ride starts without a step transient.
-pub fn initial_state<R: Real>(params: &Params, q: &[f64; N_WHEEL], qdot: &[f64; N_WHEEL]) -> ScenarioState<R> {
-    let model = LinearModel::full(params);
-    let z = model.static_response(&DVector::from_row_slice(q));
-    let v = model.static_response(&DVector::from_row_slice(qdot));
+/// Static equilibrium on the road under the wheels at the start: z = K⁻¹Kq q, and its rate
+/// ż = K⁻¹Kq q̇, so the ride starts without a step transient. `static_gain` is
+/// [`LinearModel::static_gain`] of the scenario's parameters.
+pub fn initial_state<R: Real>(
+    static_gain: &DMatrix<f64>,
+    q: &[f64; N_WHEEL],
+    qdot: &[f64; N_WHEEL],
+) -> ScenarioState<R> {
+    let z = static_gain * DVector::from_row_slice(q);
+    let v = static_gain * DVector::from_row_slice(qdot);
     let mut st = ScenarioState::<R>::zeroed();
     for i in 0..N_DOF {
         st.z[i] = R::from_f64(z[i]);

@@ -82,7 +82,7 @@ fn harmonic_road_response_matches_the_frequency_response() {
         let h = model.displacement_response(f);
         let start = super::driver::cursor_at::<f64>(&scn, 0);
         let (q0, qd0) = road_input(&scn, &start, &road, 0);
-        let mut st = initial_state::<f64>(&params, &q0, &qd0);
+        let mut st = initial_state::<f64>(&model.static_gain(), &q0, &qd0);
         let settle = (20.0 / dt) as u32;
         let periods = (10.0 * f).ceil();
         let measure = (periods / f / dt).round() as u32;

@@ -9,6 +9,7 @@ pub mod slurm;
 
 use std::path::Path;
 
+use nalgebra::DMatrix;
 use rayon::prelude::*;
 
 use self::progress::Progress;
@@ -17,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::metrics::decimate::Decimation;
 use crate::metrics::organs::OrganTable;
 use crate::metrics::psd::Welch;
+use crate::model::LinearModel;
 use crate::output::schema::ScenarioResult;
 use crate::road::{Contact, REFERENCE_GD_N0_M3};
 use crate::scenario::{Expansion, Scenario, Scenarios};
@@ -42,6 +44,8 @@ pub struct Sweep {
     pub filters: FilterBank<f64>,
     /// Solver coefficients per design point.
     pub models: Vec<ModelCoeffs<f64>>,
+    /// K⁻¹Kq per design point: a ride's initial static equilibrium on its road.
+    pub static_gains: Vec<DMatrix<f64>>,
     pub roads: RoadSet,
     /// Road index of each scenario (by id).
     pub road_of: Vec<usize>,
@@ -83,6 +87,7 @@ impl Sweep {
         }
         let models =
             expansion.design_points.iter().map(|p| model_coeffs::<f64>(&p.params, dt_s)).collect::<Result<Vec<_>>>()?;
+        let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
         let road = &file.file.road;
         let needs = expansion.scenarios.iter().map(|s| {
             let params = expansion.design_points[s.design_point].params.clone();
@@ -103,6 +108,7 @@ impl Sweep {
             decimation,
             welch,
             models,
+            static_gains,
             roads,
             road_of,
         })
@@ -143,7 +149,7 @@ impl Sweep {
             front_offset_frac: front_offset - front_offset.floor(),
         };
         let (q, qdot) = road_input(&scn, &cursor_at::<f64>(&scn, 0), &road.samples, 0);
-        (scn, initial_state::<f64>(params, &q, &qdot))
+        (scn, initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot))
     }
 
     pub fn accumulator(&self) -> RideAccumulator {
