@@ -1,14 +1,22 @@
 //! ridesweep: how road roughness, speed and riding time shake a seated driver.
 //!
-//! The pipeline, one module each: [`model`] → [`road`] → [`solve`] → [`metrics`] →
-//! [`analysis`] → [`output`], driven by [`scenario`] files and the [`sweep`] runner.
+//! Layers, each importing only from those before it: [`error`] and [`progress`] →
+//! [`dsp`] (scalar trait, biquads, decimation, Welch) → [`model`] → [`road`] → [`metrics`]
+//! → [`scenario`] → [`output`] (Parquet tables, dataset, measured signals) → [`solve`]
+//! (the shader's CPU twin, the GPU host, the spectral solver, the prepared plan) →
+//! [`evaluate`] (the CPU, GPU and spectral evaluators behind one interface) → [`sweep`]
+//! (shards, resume, Slurm, bench) → [`analysis`] (statistics, analyze, validation) →
+//! [`cli`].
 
 pub mod analysis;
 pub mod cli;
+pub mod dsp;
 pub mod error;
+pub mod evaluate;
 pub mod metrics;
 pub mod model;
 pub mod output;
+pub mod progress;
 pub mod road;
 pub mod scenario;
 pub mod solve;

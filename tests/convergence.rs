@@ -5,19 +5,20 @@
 
 use std::path::Path;
 
-use ridesweep::analysis::spectral::SpectralEvaluator;
 use ridesweep::analysis::validate::{compare_spectral, spectral_table, SPECTRAL_HEADLINE_METRICS};
+use ridesweep::evaluate::cpu::run_cpu;
+use ridesweep::evaluate::spectral::SpectralEvaluator;
+use ridesweep::evaluate::Evaluator;
+use ridesweep::progress::Progress;
 use ridesweep::scenario::Scenarios;
-use ridesweep::sweep::progress::Progress;
-use ridesweep::sweep::run::Evaluator;
-use ridesweep::sweep::Sweep;
+use ridesweep::solve::plan::Plan;
 
 #[test]
 fn time_domain_metrics_converge_to_the_spectral_expectation() {
     let file = Scenarios::load(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/convergence.toml"))).unwrap();
-    let sweep = Sweep::new(file, None, None).unwrap();
+    let sweep = Plan::new(file, None, None).unwrap();
     let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
-    let time = sweep.run_cpu::<f64>(&scenarios, &Progress::hidden()).unwrap();
+    let time = run_cpu::<f64>(&sweep, &scenarios, &Progress::hidden()).unwrap();
     let spectral = SpectralEvaluator.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
     let diffs = compare_spectral(&time, &spectral);
     let checked = SPECTRAL_HEADLINE_METRICS;

@@ -5,13 +5,15 @@
 use std::path::Path;
 
 use ridesweep::analysis::validate::compare_backends;
+use ridesweep::evaluate::cpu::run_cpu;
+use ridesweep::evaluate::gpu::GpuEvaluator;
+use ridesweep::evaluate::Evaluator;
+use ridesweep::progress::Progress;
 use ridesweep::scenario::Scenarios;
 use ridesweep::solve::driver::{cursor_at, CpuIntegrator, Integrator};
-use ridesweep::solve::gpu::{GpuContext, GpuEvaluator, GpuIntegrator};
+use ridesweep::solve::gpu::{GpuContext, GpuIntegrator};
 use ridesweep::solve::layout::*;
-use ridesweep::sweep::progress::Progress;
-use ridesweep::sweep::run::Evaluator;
-use ridesweep::sweep::Sweep;
+use ridesweep::solve::plan::Plan;
 
 fn gpu() -> Option<GpuContext> {
     match GpuContext::new(true) {
@@ -26,9 +28,9 @@ fn gpu() -> Option<GpuContext> {
     }
 }
 
-fn quick() -> Sweep {
+fn quick() -> Plan {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/quick.toml");
-    Sweep::new(Scenarios::load(Path::new(path)).unwrap(), None, None).unwrap()
+    Plan::new(Scenarios::load(Path::new(path)).unwrap(), None, None).unwrap()
 }
 
 /// Same inputs, same f32 arithmetic: after chunks of 1000 steps (several dispatches on a
@@ -84,7 +86,7 @@ fn gpu_metrics_match_the_cpu_reference_within_tolerance() {
     }
     let sweep = quick();
     let picked: Vec<_> = sweep.expansion.scenarios.iter().filter(|s| s.id % 6 == 0).collect();
-    let cpu = sweep.run_cpu::<f64>(&picked, &Progress::hidden()).unwrap();
+    let cpu = run_cpu::<f64>(&sweep, &picked, &Progress::hidden()).unwrap();
     let mut gpu = GpuEvaluator::new(true).unwrap();
     let gpu_results = gpu.evaluate(&sweep, &picked, &Progress::hidden()).unwrap();
     for m in compare_backends(&cpu, &gpu_results, sweep.welch.resolution_hz()) {

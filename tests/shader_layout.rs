@@ -4,8 +4,8 @@
 
 use std::mem::{offset_of, size_of};
 
+use ridesweep::dsp::filter::Biquad;
 use ridesweep::metrics::dose::DoseSums;
-use ridesweep::metrics::filter::Biquad;
 use ridesweep::solve::gpu::SHADER_WGSL;
 use ridesweep::solve::layout::*;
 

@@ -1,7 +1,7 @@
-//! Analysis of a dataset: partial correlations, comfort critical speeds, MSI against riding
-//! time; and the spectral (frequency-domain) path.
+//! What a finished dataset or a pair of paths says: statistics, the `analyze` report
+//! (partial correlations, comfort critical speeds, MSI against riding time), and validation
+//! of one evaluator against another.
 
-pub mod report;
-pub mod spectral;
+pub mod analyze;
 pub mod stats;
 pub mod validate;

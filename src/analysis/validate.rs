@@ -1,6 +1,7 @@
-//! `validate`: hold one path to another. GPU (f32) against the CPU reference (f64), metric by
-//! metric, with documented tolerances; or the time-domain CPU path against the spectral
-//! expectation, within the scatter the seeds themselves show.
+//! `validate`: hold one path to another, all of them read through the one evaluator
+//! interface. GPU (f32) against the CPU reference (f64), metric by metric, with documented
+//! tolerances; or the time-domain CPU path against the spectral expectation, within the
+//! scatter the seeds themselves show. [`CANDIDATES`] lists the paths; [`validate`] runs one.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -8,7 +9,136 @@ use std::fmt::Write as _;
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
-use crate::output::schema::ScenarioResult;
+use crate::error::Result;
+use crate::evaluate::{select, Backend, Evaluator, Method};
+use crate::progress::Progress;
+use crate::scenario::ScenarioResult;
+use crate::solve::plan::Plan;
+
+/// How a candidate's results are held to the reference's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Comparison {
+    /// Scenario by scenario and metric by metric, within [`gpu_tolerance`].
+    PerScenario,
+    /// The reference's mean over the seeds of each group against the candidate's expectation.
+    SeedMean,
+}
+
+/// A path `validate` holds against the CPU reference.
+#[derive(Debug, Clone, Copy)]
+pub struct Candidate {
+    /// The `--against` value.
+    pub name: &'static str,
+    /// One line for `--help`.
+    pub help: &'static str,
+    pub backend: Backend,
+    pub method: Method,
+    /// How the report names it.
+    pub label: &'static str,
+    pub comparison: Comparison,
+}
+
+/// Every path `validate` can hold against the CPU reference: a new evaluator is validated by
+/// adding its line here.
+pub const CANDIDATES: [Candidate; 2] = [
+    Candidate {
+        name: "gpu",
+        help: "GPU (f32 WGSL shader) against the CPU reference (f64), per metric",
+        backend: Backend::Gpu,
+        method: Method::Time,
+        label: "gpu (f32)",
+        comparison: Comparison::PerScenario,
+    },
+    Candidate {
+        name: "spectral",
+        help: "CPU time integration against the spectral expectation, per group of seeds",
+        backend: Backend::Cpu,
+        method: Method::Spectral,
+        label: "spectral",
+        comparison: Comparison::SeedMean,
+    },
+];
+
+/// The reference every candidate is held against: the f64 CPU time integration.
+pub const REFERENCE: (Backend, Method, &str) = (Backend::Cpu, Method::Time, "cpu (f64)");
+
+/// The outcome of one `validate`, printed as a table or serialised as JSON.
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum Validation {
+    Backends(BackendReport),
+    Spectral(SpectralReport),
+}
+
+/// Time against spectral: every metric of every group of seeds.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpectralReport {
+    pub against: &'static str,
+    pub scenarios: usize,
+    pub pass: bool,
+    pub metrics: Vec<SpectralDiff>,
+}
+
+/// Run every scenario of `plan` on the reference and on `candidate` and compare them.
+/// `quiet` hides the progress bars.
+pub fn validate(plan: &Plan, candidate: &Candidate, quiet: bool) -> Result<Validation> {
+    // The candidate first: a missing GPU is reported before the reference's work.
+    let mut candidate_path = select(candidate.backend, candidate.method)?;
+    let (backend, method, reference_label) = REFERENCE;
+    let mut reference_path = select(backend, method)?;
+    let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
+    let steps: u64 = scenarios.iter().map(|s| plan.total_steps(s)).sum();
+    let run = |path: &mut dyn Evaluator, label: &str| -> Result<Vec<ScenarioResult>> {
+        let progress = Progress::new(steps, quiet, label);
+        let results = path.evaluate(plan, &scenarios, &progress);
+        progress.finish();
+        results
+    };
+    let reference = run(reference_path.as_mut(), backend.name())?;
+    let results = run(candidate_path.as_mut(), candidate.name)?;
+    Ok(match candidate.comparison {
+        Comparison::PerScenario => {
+            let metrics = compare_backends(&reference, &results, plan.welch.resolution_hz());
+            let pass = metrics.iter().all(|m| m.pass);
+            Validation::Backends(BackendReport {
+                reference: reference_label.into(),
+                candidate: candidate.label.into(),
+                adapter: candidate_path.adapter(),
+                scenarios: scenarios.len(),
+                metrics,
+                pass,
+            })
+        }
+        Comparison::SeedMean => {
+            let metrics = compare_spectral(&reference, &results);
+            let pass = metrics.iter().all(|m| m.pass);
+            Validation::Spectral(SpectralReport { against: candidate.name, scenarios: scenarios.len(), pass, metrics })
+        }
+    })
+}
+
+impl Validation {
+    pub fn pass(&self) -> bool {
+        match self {
+            Validation::Backends(r) => r.pass,
+            Validation::Spectral(r) => r.pass,
+        }
+    }
+
+    /// The printed report; `all` lists every spectral metric, not only the headline ones.
+    pub fn text(&self, all: bool) -> String {
+        match self {
+            Validation::Backends(r) => r.table(),
+            Validation::Spectral(r) => {
+                let subset = if all { None } else { Some(&SPECTRAL_HEADLINE_METRICS[..]) };
+                let mut text = spectral_table(&r.metrics, subset);
+                let failed = r.metrics.iter().filter(|m| !m.pass).count();
+                text.push_str(&format!("{failed} of {} comparisons outside their bound\n", r.metrics.len()));
+                text
+            }
+        }
+    }
+}
 
 /// Largest relative difference of one metric over all scenarios.
 #[derive(Debug, Clone, Serialize)]

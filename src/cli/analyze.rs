@@ -22,7 +22,7 @@ pub struct AnalyzeArgs {
 
 /// Entry point of `ridesweep analyze`.
 pub fn analyze(args: AnalyzeArgs) -> Result<i32> {
-    let analysis = crate::analysis::report::analyze(&args.dir)?;
+    let analysis = crate::analysis::analyze::analyze(&args.dir)?;
     if args.json {
         print_json(&analysis)?;
     } else {

@@ -8,9 +8,9 @@ use clap::Args;
 use super::{print, print_json};
 use crate::error::{Error, Result};
 use crate::metrics::comfort::IsoAxis;
-use crate::metrics::evaluate::{evaluate as evaluate_signals, ColumnReport};
-use crate::metrics::signals::Signals;
+use crate::metrics::measured::{evaluate as evaluate_signals, ColumnReport};
 use crate::metrics::weighting::Weighting;
+use crate::output::signals::read_signals;
 
 #[derive(Args, Debug)]
 #[command(after_help = "Examples:\n  \
@@ -51,7 +51,7 @@ pub fn evaluate(args: EvaluateArgs) -> Result<i32> {
             Ok((axis.parse::<IsoAxis>().map_err(|e| e.context(format!("--axis {spec}")))?, column.trim().to_string()))
         })
         .collect::<Result<Vec<_>>>()?;
-    let signals = Signals::read(&args.input)?;
+    let signals = read_signals(&args.input)?;
     let fs = signals.sampling_rate(args.fs)?;
     let report = evaluate_signals(&signals, fs, weighting, &axes)?;
     if args.json {

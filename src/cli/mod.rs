@@ -13,8 +13,6 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-pub use run::SlurmArgs;
-
 use crate::error::{Error, ErrorKind, Result};
 
 /// ridesweep: how road roughness, speed and riding time shake a seated driver.

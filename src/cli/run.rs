@@ -2,33 +2,16 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, ValueEnum};
+use clap::Args;
 
 use super::{print, ParamsFlag};
 use crate::error::{Error, Result};
+use crate::evaluate::{select, Backend, Method};
+use crate::progress::install_signal_handler;
 use crate::scenario::{Scenarios, Shard};
-use crate::sweep::progress::install_signal_handler;
-use crate::sweep::run::{run as run_shard, CpuEvaluator, Evaluator, RunOptions};
-use crate::sweep::Sweep;
-
-#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BackendArg {
-    /// The f64 CPU reference path on all cores (rayon).
-    Cpu,
-    /// The WGSL compute shader (f32) on a GPU adapter; a software adapter (lavapipe) is
-    /// accepted and reported; no adapter is an error.
-    Gpu,
-    /// A hardware GPU when there is one, the CPU path otherwise.
-    Auto,
-}
-
-#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MethodArg {
-    /// Central-difference time integration over generated roads.
-    Time,
-    /// Expected values from the frequency response of the linear model (stationary ride).
-    Spectral,
-}
+use crate::solve::plan::Plan;
+use crate::sweep::run::{run as run_shard, RunOptions};
+use crate::sweep::slurm::{submit_and_wait, write_scripts, SlurmOptions};
 
 #[derive(Args, Debug, Clone)]
 pub struct SweepArgs {
@@ -45,7 +28,7 @@ pub struct SweepArgs {
 }
 
 impl SweepArgs {
-    pub fn load(&self) -> Result<Sweep> {
+    pub fn load(&self) -> Result<Plan> {
         if let Some(n) = self.threads {
             if n == 0 {
                 return Err(Error::input("--threads 0: expected at least one thread"));
@@ -54,7 +37,7 @@ impl SweepArgs {
             let _ = rayon::ThreadPoolBuilder::new().num_threads(n).build_global();
         }
         let file = Scenarios::load(&self.scenario)?;
-        Sweep::new(file, self.params.params.as_deref(), self.organs.as_deref())
+        Plan::new(file, self.params.params.as_deref(), self.organs.as_deref())
     }
 }
 
@@ -72,10 +55,10 @@ pub struct RunArgs {
     pub out: PathBuf,
     /// Which path integrates the rides.
     #[arg(long, value_enum, default_value = "auto")]
-    pub backend: BackendArg,
+    pub backend: Backend,
     /// Time integration or the spectral (frequency-domain) expectation.
     #[arg(long, value_enum, default_value = "time")]
-    pub method: MethodArg,
+    pub method: Method,
     /// Run only shard I of N (scenarios with id ≡ I mod N); N is always explicit.
     #[arg(long, default_value = "0/1")]
     pub shard: String,
@@ -93,15 +76,15 @@ pub struct RunArgs {
 /// Entry point of `ridesweep run`.
 pub fn run(args: RunArgs) -> Result<i32> {
     let shard: Shard = args.shard.parse()?;
-    let sweep = args.sweep.load()?;
-    let mut evaluator = evaluator(args.backend, args.method)?;
+    let plan = args.sweep.load()?;
+    let mut evaluator = select(args.backend, args.method)?;
     install_signal_handler();
     let part_size = args.part_size.unwrap_or(if evaluator.backend() == "gpu" { 4096 } else { 64 });
     if part_size == 0 {
         return Err(Error::input("--part-size 0: expected at least one scenario per part"));
     }
     let opts = RunOptions { out: args.out.clone(), shard, resume: args.resume, part_size, quiet: args.quiet };
-    let summary = run_shard(&sweep, evaluator.as_mut(), &opts)?;
+    let summary = run_shard(&plan, evaluator.as_mut(), &opts)?;
     let r = &summary.record;
     let how = match &r.adapter {
         Some(a) => format!("{} ({a})", r.backend),
@@ -122,22 +105,6 @@ pub fn run(args: RunArgs) -> Result<i32> {
     Ok(0)
 }
 
-/// The evaluator for a backend and method choice.
-pub fn evaluator(backend: BackendArg, method: MethodArg) -> Result<Box<dyn Evaluator>> {
-    match (method, backend) {
-        (MethodArg::Spectral, BackendArg::Gpu) => {
-            Err(Error::input("--method spectral runs on the CPU: use --backend cpu or auto"))
-        }
-        (MethodArg::Spectral, _) => Ok(Box::new(crate::analysis::spectral::SpectralEvaluator)),
-        (MethodArg::Time, BackendArg::Cpu) => Ok(Box::new(CpuEvaluator)),
-        (MethodArg::Time, BackendArg::Gpu) => Ok(Box::new(crate::solve::gpu::GpuEvaluator::new(true)?)),
-        (MethodArg::Time, BackendArg::Auto) => match crate::solve::gpu::GpuEvaluator::new(false) {
-            Ok(gpu) => Ok(Box::new(gpu)),
-            Err(_) => Ok(Box::new(CpuEvaluator)),
-        },
-    }
-}
-
 #[derive(Args, Debug)]
 #[command(after_help = "Example:\n  ridesweep slurm scenarios/paper.toml --out /scratch/paper --shards 32 \
     --sbatch-arg=--time=02:00:00 --submit\n\n\
@@ -155,10 +122,10 @@ pub struct SlurmArgs {
     pub shards: u32,
     /// Backend of every task.
     #[arg(long, value_enum, default_value = "auto")]
-    pub backend: BackendArg,
+    pub backend: Backend,
     /// Method of every task.
     #[arg(long, value_enum, default_value = "time")]
-    pub method: MethodArg,
+    pub method: Method,
     /// Extra `#SBATCH` option, repeatable (e.g. --sbatch-arg=--partition=gpu).
     #[arg(long = "sbatch-arg", value_name = "ARG", allow_hyphen_values = true)]
     pub sbatch_args: Vec<String>,
@@ -167,9 +134,48 @@ pub struct SlurmArgs {
     pub submit: bool,
 }
 
-/// Entry point of `ridesweep slurm`.
+/// Entry point of `ridesweep slurm`: check the sweep, write the scripts, optionally submit,
+/// wait and analyse.
 pub fn slurm(args: SlurmArgs) -> Result<i32> {
-    crate::sweep::slurm::slurm(args)
+    // Everything a task would refuse is refused here, before anything is written or submitted.
+    let plan = args.sweep.load()?;
+    let opts = SlurmOptions {
+        scenario: args.sweep.scenario.clone(),
+        out: args.out.clone(),
+        shards: args.shards,
+        backend: args.backend,
+        method: args.method,
+        params: args.sweep.params.params.clone(),
+        organs: args.sweep.organs.clone(),
+        threads: args.sweep.threads,
+        sbatch_args: args.sbatch_args.clone(),
+    };
+    let exe = std::env::current_exe().map_err(|e| Error::failed(format!("cannot locate ridesweep itself: {e}")))?;
+    let scripts = write_scripts(&exe, &opts)?;
+    eprintln!(
+        "ridesweep: {} scenarios in {} shards: wrote {} and {}",
+        plan.expansion.scenarios.len(),
+        args.shards,
+        scripts.sweep.display(),
+        scripts.analyze.display()
+    );
+    if !args.submit {
+        eprintln!(
+            "submit with: sbatch {}  (then: sbatch --dependency=afterok:<job id> {})",
+            scripts.sweep.display(),
+            scripts.analyze.display()
+        );
+        return Ok(0);
+    }
+    submit_and_wait(&scripts)?;
+    let analysis = crate::analysis::analyze::analyze(&scripts.out).map_err(|e| {
+        e.context(format!(
+            "after the job array (re-run a failed task K with: sbatch --array=K {})",
+            scripts.sweep.display()
+        ))
+    })?;
+    print(&analysis.summary())?;
+    Ok(0)
 }
 
 #[derive(Args, Debug)]

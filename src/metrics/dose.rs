@@ -5,7 +5,7 @@
 use bytemuck::{Pod, Zeroable};
 use serde::Serialize;
 
-use crate::solve::real::Real;
+use crate::dsp::real::Real;
 
 /// Integration time of the running RMS behind MTVV (s), ISO 2631-1 §6.3.1.
 pub const RUNNING_RMS_TAU_S: f64 = 1.0;

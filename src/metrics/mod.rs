@@ -1,13 +1,10 @@
 //! ISO 2631-1 evaluation: frequency weightings, dose values, comfort, motion sickness and
-//! organ vibration risk.
+//! organ vibration risk; the metrics of one ride, and of measured signals.
 
 pub mod comfort;
-pub mod decimate;
 pub mod dose;
-pub mod evaluate;
-pub mod filter;
+pub mod measured;
 pub mod organs;
-pub mod psd;
 pub mod ride;
 pub mod sickness;
 pub mod signals;

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::psd::Welch;
+use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
 use crate::model::params::{parse_toml, SEGMENTS};
 

@@ -7,6 +7,25 @@ use super::dose::DoseValues;
 use super::organs::OrganExposure;
 use super::sickness::{msi_pct, total_msdv};
 
+/// The ISO axes the paper's mapping simulates (all but seat rz), in this order.
+pub const SIMULATED_AXES: [IsoAxis; N_AXIS] = [
+    IsoAxis::SeatX,
+    IsoAxis::SeatY,
+    IsoAxis::SeatZ,
+    IsoAxis::SeatRx,
+    IsoAxis::SeatRy,
+    IsoAxis::BackX,
+    IsoAxis::BackY,
+    IsoAxis::BackZ,
+    IsoAxis::FeetX,
+    IsoAxis::FeetY,
+    IsoAxis::FeetZ,
+];
+pub const N_AXIS: usize = 11;
+/// The Wf channels of the paper (seat z, back z, feet z, rx, ry).
+pub const SICKNESS_AXES: [IsoAxis; N_SICK] =
+    [IsoAxis::SeatZ, IsoAxis::BackZ, IsoAxis::FeetZ, IsoAxis::SeatRx, IsoAxis::SeatRy];
+pub const N_SICK: usize = 5;
 /// MSDV and MSI after `t_s` seconds of riding.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DosePoint {

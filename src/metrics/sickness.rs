@@ -22,11 +22,11 @@ pub fn msi_pct(msdv_m_s15: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::super::decimate::Decimation;
-    use super::super::evaluate::sickness_weighted;
-    use super::super::filter::digital_response;
+    use super::super::measured::sickness_weighted;
     use super::super::weighting::Weighting;
     use super::*;
+    use crate::dsp::decimate::Decimation;
+    use crate::dsp::filter::digital_response;
 
     /// A 0.16 Hz sine through Wf (decimated path, as `evaluate` runs it): after the transient,
     /// MSDV² grows at the rate (A·|Wf(0.16 Hz)|)²/2 per second.

@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::assembly::LinearModel;
 use super::response::C64;
+use crate::error::{Error, Result};
 
 /// One mode of the model.
 #[derive(Debug, Clone, Serialize)]
@@ -45,6 +46,20 @@ pub fn undamped_modes(model: &LinearModel) -> (Vec<f64>, DMatrix<f64>) {
 pub fn max_circular_frequency(model: &LinearModel) -> f64 {
     let (freqs, _) = undamped_modes(model);
     2.0 * std::f64::consts::PI * freqs.last().copied().unwrap_or(0.0)
+}
+
+/// Refuse a time step the central-difference method cannot integrate: ω_max·Δt ≥ 2.
+pub fn check_time_step(model: &LinearModel, dt_s: f64) -> Result<()> {
+    let w_max = max_circular_frequency(model);
+    if !(dt_s.is_finite() && dt_s > 0.0) || w_max * dt_s >= 2.0 {
+        return Err(Error::input(format!(
+            "dt_s = {dt_s}: unstable for central differences; the highest natural frequency is {:.2} Hz \
+             (ω_max = {w_max:.1} rad/s), so dt_s must be below {:.6} s",
+            w_max / (2.0 * std::f64::consts::PI),
+            2.0 / w_max
+        )));
+    }
+    Ok(())
 }
 
 /// Full modal analysis of `model`.

@@ -3,15 +3,8 @@
 use super::table::{Table, Values};
 use crate::metrics::comfort::{IsoAxis, MeasurementPoint};
 use crate::metrics::ride::RideMetrics;
-use crate::scenario::{DesignPoint, Scenario};
-use crate::solve::layout::{SICKNESS_AXES, SIMULATED_AXES};
-
-/// One evaluated scenario.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ScenarioResult {
-    pub scenario: Scenario,
-    pub metrics: RideMetrics,
-}
+use crate::metrics::ride::{SICKNESS_AXES, SIMULATED_AXES};
+use crate::scenario::{DesignPoint, ScenarioResult};
 
 /// What every row of a run shares.
 pub struct RunColumns<'a> {

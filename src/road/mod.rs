@@ -1,5 +1,7 @@
-//! ISO 8608 random roads: spectra, the multi-line surface, wheel inputs, IRI.
+//! ISO 8608 random roads: spectra, the multi-line surface, wheel inputs, IRI, and the cache
+//! that shares one generated road among the scenarios of a seed.
 
+pub mod cache;
 pub mod iri;
 pub mod spectrum;
 pub mod surface;
@@ -7,7 +9,7 @@ pub mod surface;
 pub use spectrum::{RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
 pub use surface::{Contact, RoadGrid, RoadOutput, SurfaceLayout};
 
-use crate::metrics::psd::Welch;
+use crate::dsp::psd::Welch;
 
 /// Least-squares fit of G_d(n0) (m³) to a profile with the ISO 8608 slope w = 2 held fixed:
 /// the geometric mean over 1/3-octave bands inside `band` of the band-mean PSD·(n/n0)^w.

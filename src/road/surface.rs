@@ -262,7 +262,7 @@ fn inverse_transform_pairs(spectra: &[Vec<C64>], n: usize) -> Vec<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::psd::Welch;
+    use crate::dsp::psd::Welch;
 
     fn layout() -> SurfaceLayout {
         SurfaceLayout::new(&Params::default(), 5)

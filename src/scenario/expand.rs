@@ -11,10 +11,10 @@ use serde::Serialize;
 
 use super::file::{Design, Scenarios, MAX_SCENARIOS};
 use crate::error::{Error, Result};
+use crate::model::modal::check_time_step;
 use crate::model::params::{default_table, merge_overrides, read_toml, set_path};
 use crate::model::Params;
 use crate::road::RoughnessClass;
-use crate::solve::prepare::check_time_step;
 
 /// How long a ride lasts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

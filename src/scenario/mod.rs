@@ -1,7 +1,10 @@
-//! Scenario files: parsing, expansion into scenarios (grid or design of experiments), shards.
+//! Scenario files: parsing, expansion into scenarios (grid or design of experiments), shards,
+//! and the result an evaluator returns for each scenario.
 
 pub mod expand;
 pub mod file;
+pub mod result;
 
 pub use expand::{DesignPoint, Expansion, Ride, Scenario, Shard};
 pub use file::Scenarios;
+pub use result::ScenarioResult;

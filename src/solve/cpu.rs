@@ -8,9 +8,9 @@
 use rayon::prelude::*;
 
 use super::layout::*;
-use super::real::Real;
+use crate::dsp::filter::cascade_step;
+use crate::dsp::real::Real;
 use crate::metrics::dose::{dose_step, running_ms_step};
-use crate::metrics::filter::cascade_step;
 
 /// Entry point, one invocation per scenario (`@compute fn integrate_main` in WGSL).
 /// Bindings: 0 chunk, 1 filters, 2 models, 3 scenarios, 4 cursors, 5 road,

@@ -4,12 +4,12 @@
 
 use super::cpu::integrate_main;
 use super::layout::*;
-use super::real::Real;
+use crate::dsp::psd::{Welch, WelchStream};
+use crate::dsp::real::Real;
 use crate::error::{Error, Result};
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::dose::DoseSums;
 use crate::metrics::organs::{organ_exposures, OrganTable};
-use crate::metrics::psd::{Welch, WelchStream};
 use crate::metrics::ride::{DosePoint, RideMetrics};
 use crate::metrics::sickness::{msdv_from_sum_sq, total_msdv};
 

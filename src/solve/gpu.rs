@@ -1,19 +1,15 @@
-//! The GPU path (wgpu): `shaders/integrate.wgsl` advances every scenario of a batch by one
+//! The GPU host (wgpu): `shaders/integrate.wgsl` advances every scenario of a batch by one
 //! chunk per dispatch; state stays on the device between chunks; each chunk's partial sums
 //! and slow samples are copied back and folded into f64 on the host by the shared driver.
+//! The evaluator that packs a plan's scenarios into batches is `evaluate::gpu`.
 
 use std::time::{Duration, Instant};
 
 use wgpu::util::DeviceExt;
 
-use super::driver::{drive, ChunkOutput, Integrator, RideAccumulator};
+use super::driver::{ChunkOutput, Integrator};
 use super::layout::*;
 use crate::error::{Error, Result};
-use crate::output::schema::ScenarioResult;
-use crate::scenario::Scenario;
-use crate::sweep::progress::Progress;
-use crate::sweep::run::Evaluator;
-use crate::sweep::Sweep;
 
 /// The compute shader source.
 pub const SHADER_WGSL: &str = include_str!("../../shaders/integrate.wgsl");
@@ -360,136 +356,4 @@ impl Integrator<f32> for GpuIntegrator<'_> {
         self.timings.transfer_s += (t2 - t1).as_secs_f64();
         Ok(ChunkOutput { accums: &self.accums, slow: &self.slow })
     }
-}
-
-/// The GPU time integration as a sweep evaluator.
-pub struct GpuEvaluator {
-    pub ctx: GpuContext,
-    pub timings: GpuTimings,
-    /// Host time spent folding chunk results into the rides (s).
-    pub host_s: f64,
-}
-
-impl GpuEvaluator {
-    /// Open the best adapter; a software one only with `allow_software` (`--backend gpu`
-    /// accepts lavapipe and says so; `auto` wants hardware).
-    pub fn new(allow_software: bool) -> Result<Self> {
-        let ctx = GpuContext::new(allow_software)?;
-        if ctx.is_software() {
-            eprintln!("ridesweep: GPU backend on a software adapter: {}", ctx.describe());
-        }
-        Ok(GpuEvaluator { ctx, timings: GpuTimings::default(), host_s: 0.0 })
-    }
-}
-
-impl Evaluator for GpuEvaluator {
-    fn backend(&self) -> &str {
-        "gpu"
-    }
-    fn method(&self) -> &str {
-        "time"
-    }
-    fn adapter(&self) -> Option<String> {
-        Some(self.ctx.describe())
-    }
-
-    fn evaluate(&mut self, sweep: &Sweep, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
-        let filters = sweep.filters.cast::<f32>();
-        let capacity = sweep.slow_capacity();
-        let limit = self.ctx.max_binding_bytes();
-        let mut results = Vec::with_capacity(scenarios.len());
-        for batch in batches(sweep, scenarios, limit, capacity)? {
-            let keys: Vec<usize> = batch.iter().map(|s| sweep.road_of[s.id as usize]).collect();
-            let roads = sweep.roads.get(&keys);
-            // Pack each distinct road once; scenarios point at it by offset.
-            let mut road: Vec<[f32; 4]> = Vec::new();
-            let mut offsets: Vec<(usize, u32)> = Vec::new();
-            let mut points: Vec<usize> = Vec::new();
-            let mut host = Vec::with_capacity(batch.len());
-            let mut states = Vec::with_capacity(batch.len());
-            for (s, (key, r)) in batch.iter().zip(keys.iter().zip(&roads)) {
-                let offset = match offsets.iter().find(|(k, _)| k == key) {
-                    Some(&(_, o)) => o,
-                    None => {
-                        let o = road.len() as u32;
-                        road.extend(r.samples.iter().map(|w| w.map(|x| x as f32)));
-                        offsets.push((*key, o));
-                        o
-                    }
-                };
-                let model = match points.iter().position(|&p| p == s.design_point) {
-                    Some(i) => i,
-                    None => {
-                        points.push(s.design_point);
-                        points.len() - 1
-                    }
-                };
-                let (mut scn, state) = sweep.ride_setup(s, r);
-                scn.road_offset = offset;
-                scn.model = model as u32;
-                host.push(scn);
-                states.push(state.cast::<f32>());
-            }
-            let models: Vec<ModelCoeffs<f32>> = points.iter().map(|&p| sweep.models[p].cast()).collect();
-            let device_params: Vec<ScenarioParams<f32>> = host.iter().map(|p| p.cast()).collect();
-            let mut integrator =
-                GpuIntegrator::new(&self.ctx, &filters, &models, &device_params, &road, &states, capacity)?;
-            let mut rides: Vec<RideAccumulator> = batch.iter().map(|_| sweep.accumulator()).collect();
-            let started = Instant::now();
-            drive(&mut integrator, &host, sweep.chunk_steps, capacity, &mut rides, &mut |n| progress.advance(n))?;
-            let t = integrator.timings;
-            let total = started.elapsed().as_secs_f64();
-            let finish = Instant::now();
-            results.extend(
-                batch
-                    .iter()
-                    .zip(rides)
-                    .map(|(s, ride)| ScenarioResult { scenario: (*s).clone(), metrics: ride.finish(&sweep.organs) }),
-            );
-            self.host_s += total - t.kernel_s - t.transfer_s + finish.elapsed().as_secs_f64();
-            self.timings.kernel_s += t.kernel_s;
-            self.timings.transfer_s += t.transfer_s;
-            self.timings.setup_s += t.setup_s;
-        }
-        Ok(results)
-    }
-}
-
-/// Split scenarios into batches whose roads and slow-sample buffer fit one binding each.
-fn batches<'s>(sweep: &Sweep, scenarios: &[&'s Scenario], limit: u64, capacity: u32) -> Result<Vec<Vec<&'s Scenario>>> {
-    let road_bytes = |key: usize| sweep.roads.grids[key].n_samples as u64 * 16;
-    let slow_bytes = capacity as u64 * N_SEG as u64 * 4;
-    let state_bytes = std::mem::size_of::<ScenarioState<f32>>() as u64;
-    let per_scenario = slow_bytes.max(state_bytes);
-    let max_per_batch = (limit / per_scenario).max(1) as usize;
-    let mut out: Vec<Vec<&Scenario>> = Vec::new();
-    let mut keys_in_batch: Vec<usize> = Vec::new();
-    let mut bytes = 0u64;
-    for &s in scenarios {
-        let key = sweep.road_of[s.id as usize];
-        if road_bytes(key) > limit {
-            return Err(Error::input(format!(
-                "scenario {}: its road has {} samples ({} MiB as f32), more than the GPU's {} MiB per binding; \
-                 shorten the rides or raise road.dx_m",
-                s.id,
-                sweep.roads.grids[key].n_samples,
-                road_bytes(key) >> 20,
-                limit >> 20
-            )));
-        }
-        let new_key = !keys_in_batch.contains(&key);
-        let extra = if new_key { road_bytes(key) } else { 0 };
-        let full = out.last().is_none_or(|b| b.len() >= max_per_batch) || bytes + extra > limit;
-        if full {
-            out.push(Vec::new());
-            keys_in_batch.clear();
-            bytes = 0;
-        }
-        if !keys_in_batch.contains(&key) {
-            keys_in_batch.push(key);
-            bytes += road_bytes(key);
-        }
-        out.last_mut().expect("a batch").push(s);
-    }
-    Ok(out)
 }

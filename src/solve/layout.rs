@@ -4,10 +4,10 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use super::real::Real;
-use crate::metrics::comfort::IsoAxis;
+use crate::dsp::filter::Biquad;
+use crate::dsp::real::Real;
 use crate::metrics::dose::DoseSums;
-use crate::metrics::filter::Biquad;
+pub use crate::metrics::ride::{N_AXIS, N_SICK, SICKNESS_AXES, SIMULATED_AXES};
 use crate::metrics::weighting::MAX_SECTIONS;
 pub use crate::model::{N_DOF, N_WHEEL};
 
@@ -21,25 +21,6 @@ pub const FIRST_SEGMENT_DOF: usize = crate::model::assembly::FIRST_SEGMENT;
 /// Segment indices of the back (thoracic spine) and seat (pelvis) channels.
 pub const THORACIC_SPINE_SEG: usize = 5;
 pub const PELVIS_SEG: usize = 10;
-/// The ISO axes the paper's mapping simulates (all but seat rz), in this order.
-pub const SIMULATED_AXES: [IsoAxis; N_AXIS] = [
-    IsoAxis::SeatX,
-    IsoAxis::SeatY,
-    IsoAxis::SeatZ,
-    IsoAxis::SeatRx,
-    IsoAxis::SeatRy,
-    IsoAxis::BackX,
-    IsoAxis::BackY,
-    IsoAxis::BackZ,
-    IsoAxis::FeetX,
-    IsoAxis::FeetY,
-    IsoAxis::FeetZ,
-];
-pub const N_AXIS: usize = 11;
-/// The Wf channels of the paper (seat z, back z, feet z, rx, ry).
-pub const SICKNESS_AXES: [IsoAxis; N_SICK] =
-    [IsoAxis::SeatZ, IsoAxis::BackZ, IsoAxis::FeetZ, IsoAxis::SeatRx, IsoAxis::SeatRy];
-pub const N_SICK: usize = 5;
 /// Decimated ("slow") channels: the 11 segment accelerations, then sprung-mass bounce,
 /// pitch and roll accelerations.
 pub const N_SLOW: usize = 14;

@@ -1,12 +1,14 @@
-//! The central-difference solver: shared layouts, the CPU twin and the GPU host, and the
-//! chunk loop that drives either.
+//! The solvers and what they share: the `#[repr(C)]` layouts of the shader and its CPU twin,
+//! the twin's stages, the GPU host, the chunk driver both time paths run, the frequency-domain
+//! response of the spectral path, and the prepared [`plan::Plan`] every evaluator reads.
 
 pub mod cpu;
 pub mod driver;
 pub mod gpu;
 pub mod layout;
+pub mod plan;
 pub mod prepare;
-pub mod real;
+pub mod spectral;
 
 #[cfg(test)]
 mod tests;

@@ -3,31 +3,16 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::layout::*;
-use super::real::Real;
+use crate::dsp::decimate::Decimation;
+use crate::dsp::filter::Biquad;
+use crate::dsp::real::Real;
 use crate::error::{Error, Result};
-use crate::metrics::decimate::Decimation;
 use crate::metrics::dose::running_ms_alpha;
-use crate::metrics::filter::Biquad;
 use crate::metrics::weighting::Weighting;
 use crate::model::assembly::FIRST_WHEEL;
-use crate::model::modal::max_circular_frequency;
 use crate::model::{LinearModel, Params};
 
-/// Refuse a time step the central-difference method cannot integrate: ω_max·Δt ≥ 2.
-pub fn check_time_step(model: &LinearModel, dt_s: f64) -> Result<()> {
-    let w_max = max_circular_frequency(model);
-    if !(dt_s.is_finite() && dt_s > 0.0) || w_max * dt_s >= 2.0 {
-        return Err(Error::input(format!(
-            "dt_s = {dt_s}: unstable for central differences; the highest natural frequency is {:.2} Hz \
-             (ω_max = {w_max:.1} rad/s), so dt_s must be below {:.6} s",
-            w_max / (2.0 * std::f64::consts::PI),
-            2.0 / w_max
-        )));
-    }
-    Ok(())
-}
-
-/// The solver coefficients of `params` for time step `dt_s` (checked by [`check_time_step`]
+/// The solver coefficients of `params` for time step `dt_s` (checked by [`check_time_step`](crate::model::modal::check_time_step)
 /// when the scenarios are expanded).
 pub fn model_coeffs<R: Real>(params: &Params, dt_s: f64) -> Result<ModelCoeffs<R>> {
     let model = LinearModel::full(params);

@@ -118,7 +118,7 @@ fn harmonic_road_response_matches_the_frequency_response() {
 
 #[test]
 fn unstable_time_step_is_refused_naming_the_highest_frequency() {
-    let err = super::prepare::check_time_step(&LinearModel::full(&Params::default()), 0.003).unwrap_err();
+    let err = crate::model::modal::check_time_step(&LinearModel::full(&Params::default()), 0.003).unwrap_err();
     assert_eq!(err.kind, crate::error::ErrorKind::Input);
     assert!(err.message.contains("highest natural frequency"), "{}", err.message);
     assert!(err.message.contains("Hz"), "{}", err.message);

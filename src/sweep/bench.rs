@@ -7,12 +7,13 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::progress::Progress;
-use super::Sweep;
 use crate::error::{Error, Result};
+use crate::evaluate::cpu::run_cpu;
+use crate::evaluate::gpu::GpuEvaluator;
+use crate::evaluate::Evaluator;
+use crate::progress::Progress;
 use crate::scenario::Scenarios;
-use crate::solve::gpu::GpuEvaluator;
-use crate::sweep::run::Evaluator;
+use crate::solve::plan::Plan;
 
 /// One measurement.
 #[derive(Debug, Clone, Serialize)]
@@ -44,25 +45,25 @@ pub struct BenchReport {
 }
 
 /// A sweep of `n` rides of `sim_s` seconds on one class C road, at n distinct speeds.
-fn bench_sweep(n: usize, sim_s: f64, params: Option<&Path>) -> Result<Sweep> {
+fn bench_sweep(n: usize, sim_s: f64, params: Option<&Path>) -> Result<Plan> {
     let speeds: Vec<String> = (0..n).map(|i| format!("{:.6}", 60.0 + 60.0 * i as f64 / n.max(1) as f64)).collect();
     let text = format!(
         "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [{}]\ndurations_s = [{sim_s}]\nseeds = [1]\n\
          [solver]\ndt_s = 0.001\nsettle_s = 1.0\n[output]\ncheckpoint_s = {sim_s}\npsd_resolution_hz = 1.0\n",
         speeds.join(", ")
     );
-    Sweep::new(Scenarios::parse(&text, "bench", Path::new("."))?, params, None)
+    Plan::new(Scenarios::parse(&text, "bench", Path::new("."))?, params, None)
 }
 
-fn row(path: String, sweep: &Sweep, wall_s: f64) -> BenchRow {
-    let steps: u64 = sweep.expansion.scenarios.iter().map(|s| sweep.total_steps(s)).sum();
+fn row(path: String, plan: &Plan, wall_s: f64) -> BenchRow {
+    let steps: u64 = plan.expansion.scenarios.iter().map(|s| plan.total_steps(s)).sum();
     BenchRow {
         path,
-        scenarios: sweep.expansion.scenarios.len(),
+        scenarios: plan.expansion.scenarios.len(),
         scenario_steps: steps,
         wall_s,
         steps_per_s: steps as f64 / wall_s,
-        sim_s_per_s: steps as f64 * sweep.dt_s / wall_s,
+        sim_s_per_s: steps as f64 * plan.dt_s / wall_s,
         gpu_setup_s: None,
         gpu_kernel_s: None,
         gpu_transfer_s: None,
@@ -93,26 +94,26 @@ pub fn bench(
         rows: Vec::new(),
     };
     for &n in sizes {
-        let sweep = bench_sweep(n, sim_s, params)?;
-        let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+        let plan = bench_sweep(n, sim_s, params)?;
+        let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
         // Generate the road outside the timings.
-        sweep.roads.get(&[0]);
+        plan.roads.get(&[0]);
         if n <= cpu_max {
             let t = Instant::now();
-            one.install(|| sweep.run_cpu::<f64>(&scenarios, &Progress::hidden()))?;
-            report.rows.push(row("cpu-1-thread".into(), &sweep, t.elapsed().as_secs_f64()));
+            one.install(|| run_cpu::<f64>(&plan, &scenarios, &Progress::hidden()))?;
+            report.rows.push(row("cpu-1-thread".into(), &plan, t.elapsed().as_secs_f64()));
             if threads > 1 {
                 let t = Instant::now();
-                sweep.run_cpu::<f64>(&scenarios, &Progress::hidden())?;
-                report.rows.push(row(format!("cpu-{threads}-threads"), &sweep, t.elapsed().as_secs_f64()));
+                run_cpu::<f64>(&plan, &scenarios, &Progress::hidden())?;
+                report.rows.push(row(format!("cpu-{threads}-threads"), &plan, t.elapsed().as_secs_f64()));
             }
         }
         if let Ok(g) = gpu.as_mut() {
             g.timings = Default::default();
             g.host_s = 0.0;
             let t = Instant::now();
-            g.evaluate(&sweep, &scenarios, &Progress::hidden())?;
-            let mut r = row("gpu".into(), &sweep, t.elapsed().as_secs_f64());
+            g.evaluate(&plan, &scenarios, &Progress::hidden())?;
+            let mut r = row("gpu".into(), &plan, t.elapsed().as_secs_f64());
             r.gpu_setup_s = Some(g.timings.setup_s);
             r.gpu_kernel_s = Some(g.timings.kernel_s);
             r.gpu_transfer_s = Some(g.timings.transfer_s);

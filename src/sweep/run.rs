@@ -6,46 +6,14 @@ use std::time::Instant;
 
 use sha2::{Digest, Sha256};
 
-use super::progress::{stop_requested, Progress};
-use super::Sweep;
 use crate::error::{Error, Result};
+use crate::evaluate::Evaluator;
 use crate::output::dataset::{Dataset, Manifest, ShardRecord};
-use crate::output::schema::{dose_table, organs_table, scenarios_table, RunColumns, ScenarioResult, TABLES};
+use crate::output::schema::{dose_table, organs_table, scenarios_table, RunColumns, TABLES};
 use crate::output::table::{read_parquet, write_parquet, write_table, Metadata};
-use crate::scenario::{Scenario, Shard};
-
-/// Something that turns scenarios into results: the CPU or GPU time integration, or the
-/// spectral path.
-pub trait Evaluator {
-    /// "cpu" or "gpu".
-    fn backend(&self) -> &str;
-    /// "time" or "spectral".
-    fn method(&self) -> &str;
-    /// The GPU adapter, if any.
-    fn adapter(&self) -> Option<String> {
-        None
-    }
-    fn threads(&self) -> usize {
-        rayon::current_num_threads()
-    }
-    /// Results in the order of `scenarios`.
-    fn evaluate(&mut self, sweep: &Sweep, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>>;
-}
-
-/// The CPU reference path.
-pub struct CpuEvaluator;
-
-impl Evaluator for CpuEvaluator {
-    fn backend(&self) -> &str {
-        "cpu"
-    }
-    fn method(&self) -> &str {
-        "time"
-    }
-    fn evaluate(&mut self, sweep: &Sweep, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
-        sweep.run_cpu::<f64>(scenarios, progress)
-    }
-}
+use crate::progress::{stop_requested, Progress};
+use crate::scenario::{Scenario, ScenarioResult, Shard};
+use crate::solve::plan::Plan;
 
 pub struct RunOptions {
     pub out: PathBuf,
@@ -63,11 +31,11 @@ pub struct RunSummary {
     pub already_complete: bool,
 }
 
-/// The manifest of `sweep` evaluated by `method` in `shard_count` shards.
-pub fn manifest(sweep: &Sweep, method: &str, shard_count: u32) -> Manifest {
-    let f = &sweep.file;
-    let params_toml = toml::to_string(&sweep.expansion.base_params).expect("parameters serialise");
-    let organs_toml = toml::to_string(&sweep.organs).expect("organs serialise");
+/// The manifest of `plan` evaluated by `method` in `shard_count` shards.
+pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
+    let f = &plan.file;
+    let params_toml = toml::to_string(&plan.expansion.base_params).expect("parameters serialise");
+    let organs_toml = toml::to_string(&plan.organs).expect("organs serialise");
     let mut hash = Sha256::new();
     for part in [f.text.as_str(), &params_toml, &organs_toml, method, &shard_count.to_string()] {
         hash.update(part.as_bytes());
@@ -84,7 +52,7 @@ pub fn manifest(sweep: &Sweep, method: &str, shard_count: u32) -> Manifest {
         organs_toml,
         method: method.into(),
         shard_count,
-        scenario_count: sweep.expansion.scenarios.len(),
+        scenario_count: plan.expansion.scenarios.len(),
         dt_s: solver.dt_s,
         settle_s: solver.settle_s,
         contact: solver.contact.name().into(),
@@ -93,7 +61,7 @@ pub fn manifest(sweep: &Sweep, method: &str, shard_count: u32) -> Manifest {
         lines_per_footprint: f.file.road.lines_per_footprint,
         checkpoint_s: f.file.output.checkpoint_s,
         psd_resolution_hz: f.file.output.psd_resolution_hz,
-        factor_paths: sweep.expansion.factor_paths.clone(),
+        factor_paths: plan.expansion.factor_paths.clone(),
         shards: Default::default(),
     }
 }
@@ -105,55 +73,55 @@ struct WorkPlan {
     scenario_ids: Vec<u32>,
 }
 
-/// Run one shard of `sweep` with `evaluator` into `opts.out`.
-pub fn run(sweep: &Sweep, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Result<RunSummary> {
+/// Run one shard of `plan` with `evaluator` into `opts.out`.
+pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Result<RunSummary> {
     let started = Instant::now();
     let dataset = Dataset::new(&opts.out);
-    let mut manifest = manifest(sweep, evaluator.method(), opts.shard.count);
+    let mut manifest = manifest(plan, evaluator.method(), opts.shard.count);
     dataset.claim(&manifest)?;
     let shard = opts.shard;
     if opts.resume && dataset.incomplete_shards(shard.count).iter().all(|(s, _)| *s != shard) {
         return Ok(RunSummary { record: dataset.read_record(shard)?, already_complete: true });
     }
-    let scenarios = sweep.expansion.shard(shard);
+    let scenarios = plan.expansion.shard(shard);
     let ids: Vec<u32> = scenarios.iter().map(|s| s.id).collect();
     let plan_path = dataset.work_dir(shard).join("plan.json");
     let mut part_size = opts.part_size.max(1);
     if opts.resume {
         dataset.remove_temporaries(shard)?;
         if let Ok(text) = std::fs::read_to_string(&plan_path) {
-            let plan: WorkPlan = serde_json::from_str(&text)
+            let work: WorkPlan = serde_json::from_str(&text)
                 .map_err(|e| Error::input(format!("{}: unreadable work plan: {e}", plan_path.display())))?;
-            if plan.scenario_ids != ids {
+            if work.scenario_ids != ids {
                 return Err(Error::input(format!(
                     "{}: the unfinished parts belong to other scenarios; run without --resume",
                     plan_path.display()
                 )));
             }
-            part_size = plan.part_size;
+            part_size = work.part_size;
         }
     } else {
         dataset.clear_shard(shard)?;
     }
-    let plan = WorkPlan { part_size, scenario_ids: ids };
-    crate::output::dataset::write_atomic(&plan_path, serde_json::to_string(&plan).expect("plan").as_bytes())?;
+    let work = WorkPlan { part_size, scenario_ids: ids };
+    crate::output::dataset::write_atomic(&plan_path, serde_json::to_string(&work).expect("plan").as_bytes())?;
 
     let metadata = part_metadata(&manifest, shard, evaluator);
     let parts: Vec<&[&Scenario]> = scenarios.chunks(part_size).collect();
     let done = |p: usize| TABLES.iter().all(|t| dataset.work_part(t, shard, p).exists());
     let resumed_parts = (0..parts.len()).filter(|&p| done(p)).count();
     let pending_steps: u64 =
-        (0..parts.len()).filter(|&p| !done(p)).flat_map(|p| parts[p].iter()).map(|s| sweep.total_steps(s)).sum();
+        (0..parts.len()).filter(|&p| !done(p)).flat_map(|p| parts[p].iter()).map(|s| plan.total_steps(s)).sum();
     let progress = Progress::new(pending_steps, opts.quiet, &format!("shard {shard}"));
     let backend = evaluator.backend().to_string();
     let method = evaluator.method().to_string();
     let columns = RunColumns {
-        dt_s: sweep.dt_s,
-        contact: sweep.contact().name(),
+        dt_s: plan.dt_s,
+        contact: plan.contact().name(),
         backend: &backend,
         method: &method,
-        factor_paths: &sweep.expansion.factor_paths,
-        design_points: &sweep.expansion.design_points,
+        factor_paths: &plan.expansion.factor_paths,
+        design_points: &plan.expansion.design_points,
     };
     for (p, part) in parts.iter().enumerate() {
         if done(p) {
@@ -168,7 +136,7 @@ pub fn run(sweep: &Sweep, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> R
             )));
         }
         progress.set_message(format!("shard {shard} part {}/{}", p + 1, parts.len()));
-        let results = evaluator.evaluate(sweep, part, &progress).inspect_err(|_| progress.finish())?;
+        let results = evaluator.evaluate(plan, part, &progress).inspect_err(|_| progress.finish())?;
         // The scenarios table goes last: a part counts as done only when all three exist.
         write_table(&dataset.work_part("organs", shard, p), &organs_table(&results), &metadata)?;
         write_table(&dataset.work_part("dose", shard, p), &dose_table(&results), &metadata)?;

@@ -45,28 +45,7 @@ impl Decimation {
 
 #[cfg(test)]
 mod tests {
-    use super::super::weighting::Weighting;
     use super::*;
-
-    /// Wf as `run` and `evaluate` apply it to a 1 kHz signal: anti-alias at 1 kHz, then the
-    /// bilinear Wf at the decimated rate; within 0.1 dB of analog Wf from 0.05 to 2 Hz.
-    #[test]
-    fn wf_on_the_decimated_signal_is_within_0_1_db_from_0_05_to_2_hz() {
-        let fs = 1000.0;
-        let dec = Decimation::for_rate(fs);
-        assert_eq!(dec.factor, 5);
-        let wf = Weighting::Wf.digital_sections(dec.output_rate_hz);
-        let mut worst: f64 = 0.0;
-        let mut f: f64 = 0.05;
-        while f <= 2.0 {
-            let digital = dec.anti_alias_response(f) * digital_response(&wf, f, dec.output_rate_hz);
-            let err = 20.0 * (digital.norm() / Weighting::Wf.response(f).norm()).log10();
-            worst = worst.max(err.abs());
-            f *= 1.01;
-        }
-        eprintln!("Wf: largest digital-vs-analog deviation 0.05–2 Hz (1 kHz input): {worst:.5} dB");
-        assert!(worst < 0.1, "{worst} dB");
-    }
 
     #[test]
     fn organ_bands_pass_the_anti_alias_filter() {

@@ -1,5 +1,6 @@
-//! The frequency-domain path: exact expected metrics of the linear model on a stationary
-//! Gaussian road, from the frequency response H(f) and the wheel-input cross-spectra.
+//! The frequency-domain solver: exact expected spectra of the linear model on a stationary
+//! Gaussian road, from the frequency response H(f) and the wheel-input cross-spectra. The
+//! evaluator that turns them into ride metrics is `evaluate::spectral`.
 //!
 //! For speed v the wheel inputs have the one-sided cross-spectral matrix
 //! S_q,ij(f) = G_d(n)/v · A(n)² · Γ_ij(n) · e^{i2πf(d_i − d_j)}, n = f/v, with A the
@@ -9,27 +10,16 @@
 //! angular-rate channels (x = α̇²g, y = β̇²h) are exact from Gaussian statistics: their
 //! autocovariance is 2g²R(τ)², so their PSD is 4g²(P⊛P)(f) with P the two-sided PSD of α̇.
 
-use std::collections::HashMap;
-
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 
-use crate::error::Result;
+use super::layout::*;
 use crate::metrics::comfort::IsoAxis;
-use crate::metrics::dose::DoseValues;
-use crate::metrics::organs::organ_exposures;
-use crate::metrics::ride::{DosePoint, RideMetrics};
 use crate::metrics::weighting::Weighting;
 use crate::model::{LinearModel, Params, N_DOF, N_WHEEL};
-use crate::output::schema::ScenarioResult;
 use crate::road::spectrum::{displacement_psd, lateral_coherence};
 use crate::road::surface::{along_track_average, SurfaceLayout};
 use crate::road::{Contact, SpatialBand, REFERENCE_GD_N0_M3};
-use crate::scenario::Scenario;
-use crate::solve::layout::*;
-use crate::sweep::progress::Progress;
-use crate::sweep::run::Evaluator;
-use crate::sweep::Sweep;
 
 type C64 = Complex<f64>;
 
@@ -110,7 +100,20 @@ const CH_BACK_Z: usize = 1;
 const CH_FEET_Z: usize = 2;
 const CH_RX: usize = 3;
 const CH_RY: usize = 4;
-const CH_FIRST_SEGMENT: usize = 5;
+/// The linear channel of segment j is `CH_FIRST_SEGMENT + j`.
+pub const CH_FIRST_SEGMENT: usize = 5;
+
+/// The linear channel of a weighted axis; None for the squared angular-rate axes (x, y).
+pub fn linear_channel(axis: IsoAxis) -> Option<usize> {
+    match axis {
+        IsoAxis::SeatZ => Some(CH_SEAT_Z),
+        IsoAxis::BackZ => Some(CH_BACK_Z),
+        IsoAxis::FeetZ => Some(CH_FEET_Z),
+        IsoAxis::SeatRx => Some(CH_RX),
+        IsoAxis::SeatRy => Some(CH_RY),
+        _ => None,
+    }
+}
 
 impl Channels {
     fn new(params: &Params) -> Self {
@@ -149,8 +152,8 @@ pub struct SpeedResponse {
     log_grid: Vec<(f64, Vec<f64>)>,
     /// PSD of x = α̇²·g and y = β̇²·h (per (G_d/G_ref)², they are quadratic) on the uniform grid.
     squared: Vec<(f64, [f64; 2])>,
-    /// Segment PSDs at the organ Welch bins.
-    organ_bins: Vec<Vec<f64>>,
+    /// Segment PSDs at the organ Welch bins, [bin][segment].
+    pub organ_bins: Vec<Vec<f64>>,
 }
 
 impl SpeedResponse {
@@ -224,12 +227,13 @@ impl SpeedResponse {
     }
 
     /// ∫ |W(f)|^2 S_c(f) df over the log grid (trapezoid); `weighting` None = unweighted.
-    fn variance(&self, channel: usize, weighting: Option<Weighting>) -> f64 {
+    pub fn variance(&self, channel: usize, weighting: Option<Weighting>) -> f64 {
         let value = |(f, psd): &(f64, Vec<f64>)| psd[channel] * weighting.map_or(1.0, |w| w.response(*f).norm_sqr());
         trapezoid(self.log_grid.iter().map(|p| (p.0, value(p))))
     }
 
-    fn squared_variance(&self, which: usize, weighting: Weighting) -> f64 {
+    /// ∫ |W(f)|^2 S(f) df of the squared channel `which` (0: x = α̇²g, 1: y = β̇²h).
+    pub fn squared_variance(&self, which: usize, weighting: Weighting) -> f64 {
         trapezoid(self.squared.iter().map(|(f, s)| (*f, s[which] * weighting.response(*f).norm_sqr())))
     }
 }
@@ -269,105 +273,10 @@ pub fn squared_channel_psd(s_u: &[f64], df: f64, gain: f64) -> Vec<f64> {
     (0..n).map(|k| 4.0 * gain * gain * p[2 * (n - 1) + k].re / len as f64 * df).collect()
 }
 
-/// The spectral path as a sweep evaluator: every scenario's expected metrics.
-pub struct SpectralEvaluator;
-
-impl Evaluator for SpectralEvaluator {
-    fn backend(&self) -> &str {
-        "cpu"
-    }
-    fn method(&self) -> &str {
-        "spectral"
-    }
-
-    fn evaluate(&mut self, sweep: &Sweep, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
-        use rayon::prelude::*;
-        let file = &sweep.file.file;
-        let welch = &sweep.welch;
-        let max_bin = (sweep.organs.max_frequency_hz() / welch.resolution_hz()).ceil() as usize + 1;
-        let bins: Vec<f64> = (0..=max_bin.min(welch.n_bins() - 1)).map(|k| welch.frequency(k)).collect();
-        // One response per (design point, speed); classes, seeds and ride lengths only scale it.
-        let mut keys: Vec<(usize, u64)> = scenarios.iter().map(|s| (s.design_point, s.speed_kmh.to_bits())).collect();
-        keys.sort_unstable();
-        keys.dedup();
-        let responses: HashMap<(usize, u64), SpeedResponse> = keys
-            .par_iter()
-            .map(|&(point, speed_bits)| {
-                let params = &sweep.expansion.design_points[point].params;
-                let inputs = WheelInputSpectrum::new(
-                    params,
-                    file.road.lines_per_footprint,
-                    file.solver.contact,
-                    sweep.file.band(),
-                );
-                ((point, speed_bits), SpeedResponse::new(params, &inputs, f64::from_bits(speed_bits) / 3.6, &bins))
-            })
-            .collect();
-        let mut out = Vec::with_capacity(scenarios.len());
-        for s in scenarios {
-            let r = &responses[&(s.design_point, s.speed_kmh.to_bits())];
-            out.push(ScenarioResult { scenario: (*s).clone(), metrics: expected_metrics(sweep, s, r, welch) });
-            progress.advance(sweep.total_steps(s))?;
-        }
-        Ok(out)
-    }
-}
-
-/// Expected ride metrics of scenario `s` from its speed response.
-fn expected_metrics(sweep: &Sweep, s: &Scenario, r: &SpeedResponse, welch: &crate::metrics::psd::Welch) -> RideMetrics {
-    let scale = s.class.gd_n0_m3() / REFERENCE_GD_N0_M3;
-    let t = s.duration_s();
-    let gaussian = |variance: f64| DoseValues {
-        rms: variance.sqrt(),
-        vdv: (3.0 * variance * variance * t).powf(0.25),
-        mtvv: f64::NAN,
-        crest_factor: f64::NAN,
-    };
-    let linear = |axis: IsoAxis| match axis {
-        IsoAxis::SeatZ => Some(CH_SEAT_Z),
-        IsoAxis::BackZ => Some(CH_BACK_Z),
-        IsoAxis::FeetZ => Some(CH_FEET_Z),
-        IsoAxis::SeatRx => Some(CH_RX),
-        IsoAxis::SeatRy => Some(CH_RY),
-        _ => None,
-    };
-    let axis = SIMULATED_AXES
-        .iter()
-        .map(|&a| {
-            let w = a.weighting();
-            let variance = match (linear(a), a) {
-                (Some(ch), _) => scale * r.variance(ch, Some(w)),
-                (None, IsoAxis::SeatX | IsoAxis::BackX | IsoAxis::FeetX) => scale * scale * r.squared_variance(0, w),
-                (None, _) => scale * scale * r.squared_variance(1, w),
-            };
-            (a, gaussian(variance))
-        })
-        .collect();
-    let sick_variance: Vec<f64> = SICKNESS_AXES
-        .iter()
-        .map(|a| scale * r.variance(linear(*a).expect("sickness axes are linear"), Some(Weighting::Wf)))
-        .collect();
-    let msdv_axis = SICKNESS_AXES.iter().zip(&sick_variance).map(|(a, v)| (*a, (v * t).sqrt())).collect();
-    let sick_total: f64 = sick_variance.iter().sum();
-    let ckpt = sweep.file.file.output.checkpoint_s;
-    let mut dose: Vec<DosePoint> = (1..)
-        .map(|k| k as f64 * ckpt)
-        .take_while(|&tk| tk <= t + 1e-9)
-        .map(|tk| DosePoint::new(tk, (sick_total * tk).sqrt()))
-        .collect();
-    if dose.last().is_none_or(|d| (d.t_s - t).abs() > 1e-9) {
-        dose.push(DosePoint::new(t, (sick_total * t).sqrt()));
-    }
-    let segment_rms: Vec<f64> = (0..N_SEG).map(|j| (scale * r.variance(CH_FIRST_SEGMENT + j, None)).sqrt()).collect();
-    let psd: Vec<Vec<f64>> = (0..N_SEG).map(|j| r.organ_bins.iter().map(|b| scale * b[j]).collect()).collect();
-    let organs = organ_exposures(&sweep.organs, welch, &psd, &segment_rms);
-    RideMetrics::from_parts(t, axis, msdv_axis, segment_rms, organs, dose)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::psd::Welch;
+    use crate::dsp::psd::Welch;
     use crate::road::surface::{generate, RoadGrid, RoadOutput};
 
     /// The footprint inputs' spatial cross-spectra against Welch estimates of generated roads:

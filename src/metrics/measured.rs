@@ -4,12 +4,12 @@
 use serde::{Deserialize, Serialize};
 
 use super::comfort::{ovtv, point_vibration_total_values, ComfortLevel, IsoAxis};
-use super::decimate::Decimation;
 use super::dose::{dose_of, DoseValues};
-use super::filter::SosFilter;
 use super::sickness::{msdv_from_sum_sq, msi_pct, total_msdv};
 use super::signals::Signals;
 use super::weighting::Weighting;
+use crate::dsp::decimate::Decimation;
+use crate::dsp::filter::SosFilter;
 use crate::error::{Error, Result};
 
 /// Per-column results; keys that do not apply are null.

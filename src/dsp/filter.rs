@@ -4,7 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 use rustfft::num_complex::Complex;
 
-use crate::solve::real::Real;
+use super::real::Real;
 
 pub type C64 = Complex<f64>;
 

@@ -7,9 +7,9 @@ use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
+use super::surface::{generate, RoadGrid, RoadOutput, SurfaceLayout};
+use super::{Contact, SpatialBand};
 use crate::model::{Params, N_WHEEL};
-use crate::road::surface::{generate, RoadGrid, RoadOutput, SurfaceLayout};
-use crate::road::{Contact, SpatialBand};
 
 /// What makes two scenarios share a road.
 #[derive(Debug, Clone, PartialEq)]

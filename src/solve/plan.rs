@@ -1,0 +1,156 @@
+//! The prepared plan of a sweep, as plain data for the evaluators: the expanded scenarios
+//! and, per design point, the solver coefficients and static gains; the filter bank, the
+//! organ table and PSD options; the roads and which one each scenario rides.
+
+use std::path::Path;
+
+use nalgebra::DMatrix;
+
+use super::cpu::road_input;
+use super::driver::{chunk_steps, cursor_at, slow_capacity, RideAccumulator};
+use super::layout::{FilterBank, ModelCoeffs, ScenarioParams, ScenarioState};
+use super::prepare::{filter_bank, initial_state, model_coeffs};
+use crate::dsp::decimate::Decimation;
+use crate::dsp::psd::Welch;
+use crate::error::{Error, Result};
+use crate::metrics::organs::OrganTable;
+use crate::model::LinearModel;
+use crate::road::cache::{RoadSet, WheelRoad};
+use crate::road::{Contact, REFERENCE_GD_N0_M3};
+use crate::scenario::{Expansion, Scenario, Scenarios};
+
+/// Extra road beyond the travelled distance (m): the look-ahead sample of the interpolation.
+const ROAD_MARGIN_M: f64 = 1.0;
+
+/// Everything the evaluators need to turn scenarios into ride metrics, prepared once per sweep.
+pub struct Plan {
+    pub file: Scenarios,
+    pub expansion: Expansion,
+    pub organs: OrganTable,
+    pub dt_s: f64,
+    pub n_settle: u32,
+    pub ckpt_steps: u32,
+    pub chunk_steps: u32,
+    pub decimation: Decimation,
+    pub welch: Welch,
+    pub filters: FilterBank<f64>,
+    /// Solver coefficients per design point.
+    pub models: Vec<ModelCoeffs<f64>>,
+    /// K⁻¹Kq per design point: a ride's initial static equilibrium on its road.
+    pub static_gains: Vec<DMatrix<f64>>,
+    pub roads: RoadSet,
+    /// Road index of each scenario (by id).
+    pub road_of: Vec<usize>,
+}
+
+impl Plan {
+    /// Prepare `file`; `params_override` and `organs_override` are the `--params`/`--organs` flags.
+    pub fn new(file: Scenarios, params_override: Option<&Path>, organs_override: Option<&Path>) -> Result<Self> {
+        let expansion = Expansion::new(&file, params_override)?;
+        let organs = match organs_override.map(Path::to_path_buf).or_else(|| file.organs_path.clone()) {
+            Some(path) => OrganTable::load(&path)?,
+            None => OrganTable::default(),
+        };
+        let solver = &file.file.solver;
+        let dt_s = solver.dt_s;
+        let n_settle = (solver.settle_s / dt_s).round() as u32;
+        let ckpt_steps = ((file.file.output.checkpoint_s / dt_s).round() as u32).max(1);
+        let decimation = Decimation::for_rate(1.0 / dt_s);
+        let welch = Welch::new(
+            Welch::nperseg_for(decimation.output_rate_hz, file.file.output.psd_resolution_hz),
+            decimation.output_rate_hz,
+        );
+        let min_ride_s = welch.nperseg() as f64 / decimation.output_rate_hz;
+        for s in &expansion.scenarios {
+            if s.duration_s() < min_ride_s {
+                return Err(Error::input(format!(
+                    "{}: scenario {} ({}) rides {:.1} s; the organ PSD at {} Hz resolution needs at least {:.1} s",
+                    file.origin,
+                    s.id,
+                    s.key(),
+                    s.duration_s(),
+                    file.file.output.psd_resolution_hz,
+                    min_ride_s
+                )));
+            }
+            if s.duration_s() / dt_s > (u32::MAX / 2) as f64 {
+                return Err(Error::input(format!("{}: scenario {} is too long for dt_s = {dt_s}", file.origin, s.id)));
+            }
+        }
+        let models =
+            expansion.design_points.iter().map(|p| model_coeffs::<f64>(&p.params, dt_s)).collect::<Result<Vec<_>>>()?;
+        let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
+        let road = &file.file.road;
+        let needs = expansion.scenarios.iter().map(|s| {
+            let params = expansion.design_points[s.design_point].params.clone();
+            let length =
+                (solver.settle_s + s.duration_s()) * s.speed_m_s() + params.vehicle.wheelbase() + ROAD_MARGIN_M;
+            (s.seed, params, length)
+        });
+        let (roads, road_of) = RoadSet::plan(needs, solver.contact, road.lines_per_footprint, road.dx_m, file.band());
+        Ok(Plan {
+            filters: filter_bank::<f64>(dt_s),
+            chunk_steps: chunk_steps(dt_s, ckpt_steps),
+            file,
+            expansion,
+            organs,
+            dt_s,
+            n_settle,
+            ckpt_steps,
+            decimation,
+            welch,
+            models,
+            static_gains,
+            roads,
+            road_of,
+        })
+    }
+
+    pub fn contact(&self) -> Contact {
+        self.file.file.solver.contact
+    }
+
+    pub fn slow_capacity(&self) -> u32 {
+        slow_capacity(self.chunk_steps, self.decimation.factor)
+    }
+
+    /// Steps a scenario takes, settling included.
+    pub fn total_steps(&self, s: &Scenario) -> u64 {
+        self.n_settle as u64 + (s.duration_s() / self.dt_s).round() as u64
+    }
+
+    /// The scenario's solver parameters on `road` (placed at offset 0) and its initial state.
+    pub fn ride_setup(&self, s: &Scenario, road: &WheelRoad) -> (ScenarioParams<f64>, ScenarioState<f64>) {
+        let params = &self.expansion.design_points[s.design_point].params;
+        let dx = road.grid.dx_m;
+        let v = s.speed_m_s();
+        let road_scale = (s.class.gd_n0_m3() / REFERENCE_GD_N0_M3).sqrt();
+        let front_offset = params.vehicle.wheelbase() / dx;
+        let scn = ScenarioParams {
+            model: s.design_point as u32,
+            road_offset: 0,
+            road_len: road.grid.n_samples as u32,
+            n_settle: self.n_settle,
+            n_measure: (s.duration_s() / self.dt_s).round() as u32,
+            ckpt_steps: self.ckpt_steps,
+            front_offset_index: front_offset.floor() as u32,
+            _pad: 0,
+            road_scale,
+            step_samples: v * self.dt_s / dx,
+            slope_scale: road_scale * v / dx,
+            front_offset_frac: front_offset - front_offset.floor(),
+        };
+        let (q, qdot) = road_input(&scn, &cursor_at::<f64>(&scn, 0), &road.samples, 0);
+        (scn, initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot))
+    }
+
+    pub fn accumulator(&self) -> RideAccumulator {
+        RideAccumulator::new(
+            self.dt_s,
+            self.decimation.factor,
+            self.ckpt_steps,
+            &self.welch,
+            self.organs.max_frequency_hz(),
+        )
+    }
+}
