@@ -28,6 +28,14 @@ fn malformed_scenario_files_are_refused_before_anything_is_written() {
         ("scenario_bad_contact.toml", &["line 7", "footprint"]),
         ("scenario_broken_toml.toml", &["line 1"]),
         ("scenario_missing_params.toml", &["missing-params.toml", "No such file"]),
+        ("scenario_zero_speed.toml", &["sweep.speeds_kmh[0] = 0", "0 < speed"]),
+        ("scenario_negative_speed.toml", &["sweep.speeds_kmh[1] = -20", "0 < speed"]),
+        ("scenario_negative_settle.toml", &["solver.settle_s = -5", ">= 0"]),
+        ("scenario_checkpoint_beyond_ride.toml", &["output.checkpoint_s = 120", "rides 30.0 s"]),
+        (
+            "scenario_unstable_params.toml",
+            &["solver.dt_s = 0.001", "params_unstable_at_1ms.toml", "highest natural frequency"],
+        ),
     ];
     let dir = tempfile::tempdir().unwrap();
     for (file, needles) in cases {
@@ -63,6 +71,43 @@ fn malformed_parameter_files_are_refused() {
         let o = ridesweep(&["run", "scenarios/quick.toml", "--params", &corpus(file), "--out", out.to_str().unwrap()]);
         check(&o, &all);
         assert!(!out.exists());
+    }
+}
+
+/// A parameter file that is valid on its own but makes the model unstable at the scenario
+/// file's time step: refused naming the time step, the parameter file and the scenario file.
+#[test]
+fn parameters_unstable_at_the_files_time_step_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let params = corpus("params_unstable_at_1ms.toml");
+    let o = ridesweep(&["run", "scenarios/quick.toml", "--params", &params, "--out", out.to_str().unwrap()]);
+    check(&o, &["scenarios/quick.toml", "solver.dt_s = 0.001", "params_unstable_at_1ms.toml", "mostly wheel_"]);
+    assert!(!out.exists());
+}
+
+/// NaN, ±inf and empty cells of a Parquet input to `evaluate` are refused, naming the column
+/// and the sample.
+#[test]
+fn non_finite_parquet_cells_are_refused_by_evaluate() {
+    use ridesweep::output::table::{write_table, Table, Values};
+    let dir = tempfile::tempdir().unwrap();
+    for (name, bad, shown) in [
+        ("nan", Some(f64::NAN), "NaN is not a finite number"),
+        ("inf", Some(f64::INFINITY), "inf is not a finite number"),
+        ("ninf", Some(f64::NEG_INFINITY), "-inf is not a finite number"),
+        ("null", None, "the cell is empty"),
+    ] {
+        let mut signal: Vec<Option<f64>> = (0..4000).map(|i| Some((i as f64 * 0.0314).sin())).collect();
+        signal[1234] = bad;
+        let mut table = Table::default();
+        table.push("t_s", Values::Float((0..4000).map(|i| Some(i as f64 / 1000.0)).collect()));
+        table.push("seat_z", Values::Float(signal));
+        let path = dir.path().join(format!("{name}.parquet"));
+        write_table(&path, &table, &Vec::new()).unwrap();
+        let o = ridesweep(&["evaluate", path.to_str().unwrap(), "--weighting", "Wk"]);
+        check(&o, &[&format!("{name}.parquet"), "column `seat_z`", "sample 1234", shown]);
+        assert!(common::stdout(&o).is_empty(), "{name}: printed a report");
     }
 }
 

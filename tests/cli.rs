@@ -1,6 +1,6 @@
 //! The command line as a user meets it: `params`, `modal`, `road`, `evaluate`, `run` on
 //! scenarios/quick.toml (with the physics it must show), `analyze`, and the dataset read by
-//! pyarrow, DuckDB, polars and pandas (RIDESWEEP_PYTHON; required when RIDESWEEP_CI=1).
+//! pyarrow, DuckDB, polars and pandas (RIDESWEEP_PYTHON; ignored unless asked for).
 
 mod common;
 
@@ -289,17 +289,10 @@ fn analyze_refuses_an_incomplete_dataset_and_names_the_missing_shard() {
 
 /// pyarrow, DuckDB, polars and pandas read the dataset as written.
 #[test]
+#[ignore = "needs RIDESWEEP_PYTHON: a Python with pyarrow, duckdb, polars and pandas"]
 fn python_readers_load_the_dataset() {
-    let python = match std::env::var("RIDESWEEP_PYTHON") {
-        Ok(p) => p,
-        Err(_) if std::env::var("RIDESWEEP_CI").as_deref() == Ok("1") => {
-            panic!("RIDESWEEP_CI=1 needs RIDESWEEP_PYTHON")
-        }
-        Err(_) => {
-            eprintln!("SKIPPED: set RIDESWEEP_PYTHON to a Python with pyarrow, duckdb, polars and pandas");
-            return;
-        }
-    };
+    let python = std::env::var("RIDESWEEP_PYTHON")
+        .expect("RIDESWEEP_PYTHON: a Python with pyarrow, duckdb, polars and pandas (.ci/run makes one in .venv)");
     let out = quick_dataset().join("quick");
     let o = Command::new(python).arg(repo("tests/readers.py")).arg(&out).arg("36").output().expect("python runs");
     assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use ridesweep::analysis::validate::{compare_spectral, spectral_table, SPECTRAL_HEADLINE_METRICS};
+use ridesweep::analysis::validate::{compare_spectral, pair_by_id, spectral_table, SPECTRAL_HEADLINE_METRICS};
 use ridesweep::evaluate::cpu::run_cpu;
 use ridesweep::evaluate::spectral::SpectralEvaluator;
 use ridesweep::evaluate::Evaluator;
@@ -20,7 +20,9 @@ fn time_domain_metrics_converge_to_the_spectral_expectation() {
     let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
     let time = run_cpu::<f64>(&sweep, &scenarios, &Progress::hidden()).unwrap();
     let spectral = SpectralEvaluator.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
-    let diffs = compare_spectral(&time, &spectral);
+    let pairs = pair_by_id(&time, &spectral).unwrap();
+    assert_eq!(pairs.len(), scenarios.len());
+    let diffs = compare_spectral(&pairs).unwrap();
     let checked = SPECTRAL_HEADLINE_METRICS;
     eprintln!("{}", spectral_table(&diffs, Some(&checked)));
     let groups = diffs.iter().filter(|d| d.metric == "ovtv_m_s2").count();

@@ -1,31 +1,33 @@
-//! The WGSL shader against its CPU twin, on whatever adapter wgpu finds (lavapipe in CI).
-//! Without an adapter these tests say so and pass, unless RIDESWEEP_REQUIRE_GPU=1 (set by
-//! `.ci/run`), where they fail.
+//! The WGSL shader against its CPU twin and the GPU path against the CPU reference, on
+//! whatever adapter wgpu finds (lavapipe in CI). They need a Vulkan adapter, so they are
+//! ignored by default; `cargo test -- --ignored` (as `.ci/run` does) runs them and fails
+//! when there is none.
 
 use std::path::Path;
 
-use ridesweep::analysis::validate::compare_backends;
+use ridesweep::analysis::validate::{compare_backends, pair_by_id};
 use ridesweep::evaluate::cpu::run_cpu;
 use ridesweep::evaluate::gpu::GpuEvaluator;
 use ridesweep::evaluate::Evaluator;
 use ridesweep::progress::Progress;
-use ridesweep::scenario::Scenarios;
+use ridesweep::scenario::{ScenarioResult, Scenarios};
 use ridesweep::solve::driver::{cursor_at, CpuIntegrator, Integrator};
 use ridesweep::solve::gpu::{GpuContext, GpuIntegrator};
 use ridesweep::solve::layout::*;
 use ridesweep::solve::plan::Plan;
 
-fn gpu() -> Option<GpuContext> {
-    match GpuContext::new(true) {
-        Ok(ctx) => Some(ctx),
-        Err(e) if std::env::var("RIDESWEEP_REQUIRE_GPU").as_deref() == Ok("1") => {
-            panic!("RIDESWEEP_REQUIRE_GPU=1 but no GPU adapter: {e}")
-        }
-        Err(e) => {
-            eprintln!("SKIPPED: no GPU adapter ({e}); install mesa-vulkan-drivers for lavapipe");
-            None
-        }
-    }
+const NEEDS_GPU: &str = "needs a Vulkan adapter (apt-get install mesa-vulkan-drivers gives lavapipe)";
+
+fn gpu() -> GpuContext {
+    GpuContext::new(true).unwrap_or_else(|e| panic!("{NEEDS_GPU}: {e}"))
+}
+
+fn gpu_evaluator() -> GpuEvaluator {
+    GpuEvaluator::new(true).unwrap_or_else(|e| panic!("{NEEDS_GPU}: {e}"))
+}
+
+fn plan(text: &str) -> Plan {
+    Plan::new(Scenarios::parse(text, "gpu test", Path::new(".")).unwrap(), None, None).unwrap()
 }
 
 fn quick() -> Plan {
@@ -33,14 +35,74 @@ fn quick() -> Plan {
     Plan::new(Scenarios::load(Path::new(path)).unwrap(), None, None).unwrap()
 }
 
-/// Same inputs, same f32 arithmetic: after chunks of 1000 steps (several dispatches on a
-/// software adapter) the GPU's state equals the CPU twin's run in f32.
+/// Three design points (front spring stiffness) on point contact, over distance rides at two
+/// speeds and two seeds: 12 rides, one batch unless the batch is forced smaller.
+const FACTORS_POINT_DISTANCE: &str = "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [60, 110]\ndistances_m = [700]\n\
+    seeds = [3, 4]\n[factors]\n\"vehicle.suspension_stiffness_front\" = [24000, 30000, 42000]\n\
+    [solver]\ncontact = \"point\"\nsettle_s = 2\n[output]\ncheckpoint_s = 10\n";
+
+/// A struct's f32 fields by name, and its integer fields by name.
+type Fields = (Vec<(&'static str, Vec<f32>)>, Vec<(&'static str, u32)>);
+
+/// Every f32 field of the state, by name, and its integer step.
+fn state_fields(s: &ScenarioState<f32>) -> Fields {
+    let flat = |v: &[[f32; 2]]| v.iter().flatten().copied().collect::<Vec<f32>>();
+    (
+        vec![
+            ("z", s.z.to_vec()),
+            ("v", s.v.to_vec()),
+            ("axis_filter", flat(&s.axis_filter)),
+            ("slow_filter", flat(&s.slow_filter)),
+            ("sickness_filter", flat(&s.sickness_filter)),
+            ("running_ms", s.running_ms.to_vec()),
+        ],
+        vec![("step", s.step)],
+    )
+}
+
+/// Every f32 field of a chunk's accumulator, by name, and its integer counters.
+fn accum_fields(a: &ChunkAccum<f32>) -> Fields {
+    (
+        vec![
+            ("axis.sum_sq", a.axis.iter().map(|d| d.sum_sq).collect()),
+            ("axis.sum_q4", a.axis.iter().map(|d| d.sum_q4).collect()),
+            ("axis.peak", a.axis.iter().map(|d| d.peak).collect()),
+            ("axis.max_running_ms", a.axis.iter().map(|d| d.max_running_ms).collect()),
+            ("segment_sum_sq", a.segment_sum_sq.to_vec()),
+            ("sickness_sum_sq", a.sickness_sum_sq.to_vec()),
+            ("sickness_ckpt_sum_sq", a.sickness_ckpt_sum_sq.to_vec()),
+        ],
+        vec![
+            ("steps", a.steps),
+            ("slow_samples", a.slow_samples),
+            ("ckpt_hit", a.ckpt_hit),
+            ("steps_taken", a.steps_taken),
+        ],
+    )
+}
+
+/// Largest difference of two groups of f32 values, relative to the larger magnitude in the
+/// CPU's group (a group is one field: its entries share a scale).
+fn relative_gap(cpu: &[f32], gpu: &[f32]) -> f32 {
+    let scale = cpu.iter().fold(0f32, |m, v| m.max(v.abs())).max(f32::MIN_POSITIVE);
+    cpu.iter().zip(gpu).map(|(c, g)| (c - g).abs() / scale).fold(0f32, f32::max)
+}
+
+/// Same inputs, same f32 arithmetic: chunk after chunk (several dispatches each on a
+/// software adapter) the GPU's state, its accumulators and its slow samples equal the CPU
+/// twin's within f32 reordering (fused multiply-adds, summation order): every field, every
+/// scenario, after every chunk.
 #[test]
-fn shader_state_follows_the_cpu_twin_in_f32() {
-    let Some(ctx) = gpu() else { return };
-    let sweep = quick();
-    // Three classes, three speeds, one road (seed 1): the road buffer is shared at offset 0.
-    let picked: Vec<_> = [0usize, 16, 34].iter().map(|&i| &sweep.expansion.scenarios[i]).collect();
+#[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
+fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
+    let ctx = gpu();
+    // Three classes at three speeds on one road (seed 1, shared at offset 0): a 2 s settle,
+    // then 10 s measured with checkpoints at 5 and 10 s.
+    let sweep = plan(
+        "[sweep]\nclasses = [\"A\", \"B\", \"C\"]\nspeeds_kmh = [40, 80, 120]\ndurations_s = [10]\nseeds = [1]\n\
+         [solver]\nsettle_s = 2\n[output]\ncheckpoint_s = 5\npsd_resolution_hz = 0.5\n",
+    );
+    let picked: Vec<_> = [0usize, 4, 8].iter().map(|&i| &sweep.expansion.scenarios[i]).collect();
     let keys: Vec<usize> = picked.iter().map(|s| sweep.road_of[s.id as usize]).collect();
     assert!(keys.iter().all(|k| *k == keys[0]));
     let roads = sweep.roads.get(&keys);
@@ -59,40 +121,114 @@ fn shader_state_follows_the_cpu_twin_in_f32() {
     let mut cpu = CpuIntegrator::new(&filters, &models, params.clone(), &road, states.clone(), cap);
     let mut gpu = GpuIntegrator::new(&ctx, &filters, &models, &params, &road, &states, cap).unwrap();
     let chunk = ChunkInfo { steps: 1000, slow_capacity: cap, n_scenarios: params.len() as u32, ..Default::default() };
-    for c in 0..3 {
+    let mut worst: Vec<(String, f32)> = Vec::new();
+    let mut note = |name: String, gap: f32| match worst.iter_mut().find(|(n, _)| *n == name) {
+        Some(w) => w.1 = w.1.max(gap),
+        None => worst.push((name, gap)),
+    };
+    for c in 0..12 {
         let cursors: Vec<Cursor<f32>> = host.iter().map(|s| cursor_at(s, c * 1000)).collect();
-        let a = cpu.advance(&chunk, &cursors).unwrap().accums.to_vec();
-        let b = gpu.advance(&chunk, &cursors).unwrap().accums.to_vec();
-        for (x, y) in a.iter().zip(&b) {
-            assert_eq!(x.steps_taken, y.steps_taken);
+        let a = cpu.advance(&chunk, &cursors).unwrap();
+        let (a_accums, a_slow) = (a.accums.to_vec(), a.slow.to_vec());
+        let b = gpu.advance(&chunk, &cursors).unwrap();
+        for (x, y) in a_accums.iter().zip(b.accums) {
+            let ((xf, xi), (yf, yi)) = (accum_fields(x), accum_fields(y));
+            assert_eq!(xi, yi, "chunk {c}: accumulator counters");
+            for ((name, xs), (_, ys)) in xf.iter().zip(&yf) {
+                note(format!("accum.{name}"), relative_gap(xs, ys));
+            }
+        }
+        let per = cap as usize * N_SEG;
+        for (i, x) in a_accums.iter().enumerate() {
+            let used = i * per..i * per + x.slow_samples as usize * N_SEG;
+            note("slow samples".into(), relative_gap(&a_slow[used.clone()], &b.slow[used]));
+        }
+        let gpu_states = gpu.read_states().unwrap();
+        for (x, y) in cpu.states.iter().zip(&gpu_states) {
+            let ((xf, xi), (yf, yi)) = (state_fields(x), state_fields(y));
+            assert_eq!(xi, yi, "chunk {c}: step");
+            for ((name, xs), (_, ys)) in xf.iter().zip(&yf) {
+                note(format!("state.{name}"), relative_gap(xs, ys));
+            }
         }
     }
-    let gpu_states = gpu.read_states().unwrap();
-    for (c, g) in cpu.states.iter().zip(&gpu_states) {
-        assert_eq!(c.step, g.step);
-        for i in 0..N_DOF {
-            let scale = c.z.iter().fold(0f32, |m, v| m.max(v.abs()));
-            assert!((c.z[i] - g.z[i]).abs() <= 1e-4 * scale, "z[{i}]: cpu {} gpu {}", c.z[i], g.z[i]);
-        }
+    for (name, gap) in &worst {
+        eprintln!("{name:<28} largest CPU-f32 vs GPU gap {gap:.2e} of the field's scale");
+    }
+    assert_eq!(worst.len(), BOUNDS.len(), "every field compared");
+    for (name, gap) in worst {
+        let bound = BOUNDS.iter().find(|(n, _)| *n == name).unwrap_or_else(|| panic!("no bound for {name}")).1;
+        assert!(gap <= bound, "{name}: CPU-f32 and GPU differ by {gap:.2e} of the field's scale (bound {bound:.0e})");
     }
 }
 
-/// Every metric of the CPU reference (f64) and the GPU path (f32) on part of quick.toml,
-/// within the tolerances `validate` documents.
-#[test]
-fn gpu_metrics_match_the_cpu_reference_within_tolerance() {
-    if gpu().is_none() {
-        return;
-    }
-    let sweep = quick();
-    let picked: Vec<_> = sweep.expansion.scenarios.iter().filter(|s| s.id % 6 == 0).collect();
-    let cpu = run_cpu::<f64>(&sweep, &picked, &Progress::hidden()).unwrap();
-    let mut gpu = GpuEvaluator::new(true).unwrap();
-    let gpu_results = gpu.evaluate(&sweep, &picked, &Progress::hidden()).unwrap();
-    for m in compare_backends(&cpu, &gpu_results, sweep.welch.resolution_hz()) {
+/// Largest CPU-f32 vs GPU gap per field, relative to the field's scale: 3× what lavapipe
+/// shows (in brackets). The dynamics are bit-identical there; fields measured at 0 keep a
+/// 1e-6 floor for adapters that fuse multiply-adds in the dynamics too. The filter states and
+/// their sums differ because one-ulp differences (fused multiply-adds) are amplified by the
+/// transposed direct-form sections: their round-off gain grows as 1/(1 − r)² for poles at
+/// radius r, about 10⁵ for Wf's poles near 0.08 Hz at 200 Hz, so the f32 Wf output carries
+/// per-cent noise on both twins (its effect on the MSDV is the GPU tolerance of `validate`).
+const BOUNDS: [(&str, f32); 14] = [
+    ("state.z", 1e-6),                     // [0]
+    ("state.v", 1e-6),                     // [0]
+    ("accum.segment_sum_sq", 1e-6),        // [0]
+    ("slow samples", 4e-6),                // [1.1e-6]
+    ("state.slow_filter", 4e-6),           // [1.2e-6]
+    ("accum.axis.sum_sq", 1.3e-3),         // [4.3e-4]
+    ("accum.axis.sum_q4", 4.2e-3),         // [1.4e-3]
+    ("accum.axis.peak", 1.9e-3),           // [6.1e-4]
+    ("accum.axis.max_running_ms", 1.2e-3), // [3.8e-4]
+    ("state.running_ms", 1.2e-3),          // [3.8e-4]
+    ("state.axis_filter", 1e-2),           // [3.2e-3]
+    ("state.sickness_filter", 6.3e-2),     // [2.1e-2]
+    ("accum.sickness_sum_sq", 0.22),       // [7.2e-2]
+    ("accum.sickness_ckpt_sum_sq", 0.22),  // [7.2e-2]
+];
+
+/// Every metric (ride values, per-axis and per-channel doses, every checkpoint, organ peaks,
+/// band powers and peak bins) of the GPU path (f32) against the CPU reference (f64), each
+/// scenario paired by id, within the tolerances `validate` documents.
+fn assert_gpu_matches_cpu(sweep: &Plan, gpu: &[ScenarioResult]) {
+    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+    let cpu = run_cpu::<f64>(sweep, &scenarios, &Progress::hidden()).unwrap();
+    let pairs = pair_by_id(&cpu, gpu).unwrap();
+    assert_eq!(pairs.len(), scenarios.len());
+    for m in compare_backends(&pairs, sweep.welch.resolution_hz()).unwrap() {
         eprintln!("{:<44} {:.3e} (tolerance {:.1e})", m.metric, m.max_rel_diff, m.tolerance);
         assert!(m.pass, "{}: {:.3e} > {:.1e} at scenario {}", m.metric, m.max_rel_diff, m.tolerance, m.scenario_id);
     }
+}
+
+/// All 36 scenarios of quick.toml (both seeds, 40–120 km/h, duration and distance rides).
+#[test]
+#[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
+fn gpu_metrics_match_the_cpu_reference_on_every_scenario_of_quick() {
+    let sweep = quick();
+    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+    assert_eq!(scenarios.len(), 36);
+    let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    assert_gpu_matches_cpu(&sweep, &results);
+}
+
+/// Three design points in one batch, point contact, distance rides; and the same sweep cut
+/// into batches of two gives the same results to the last bit.
+#[test]
+#[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
+fn gpu_matches_the_cpu_on_a_factor_design_with_point_contact_and_distance_rides_in_any_batching() {
+    let sweep = plan(FACTORS_POINT_DISTANCE);
+    assert_eq!(sweep.expansion.design_points.len(), 3);
+    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+    assert_eq!(scenarios.len(), 12);
+    let mut whole = gpu_evaluator();
+    let one_batch = whole.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    assert_eq!(whole.batches, 1, "all 12 rides, three design points, in one batch");
+    assert_gpu_matches_cpu(&sweep, &one_batch);
+    let mut cut = gpu_evaluator();
+    cut.max_batch = 2;
+    let batched = cut.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    assert_eq!(cut.batches, 6);
+    assert_eq!(batched, one_batch, "results depend on how the sweep is batched");
 }
 
 /// `--backend gpu` with no adapter at all is an error (exit 2), never a silent fallback;

@@ -261,6 +261,15 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     write_table(&dir.join("msi_time.parquet"), &t, &meta)
 }
 
+/// A p-value as printed: below the smallest positive double it is shown as a bound, never as 0.
+fn p_text(p: f64) -> String {
+    if p < f64::MIN_POSITIVE {
+        format!("< {:.1e}", f64::MIN_POSITIVE)
+    } else {
+        format!("{p:.2e}")
+    }
+}
+
 impl Analysis {
     /// The printed summary.
     pub fn summary(&self) -> String {
@@ -270,7 +279,8 @@ impl Analysis {
         let width = self.partial_correlations.iter().map(|p| p.factor.len()).max().unwrap_or(6).max(6);
         writeln!(s, "  {:<34} {:<width$} {:>8} {:>6} {:>10}", "response", "factor", "r", "n", "p").ok();
         for p in &self.partial_correlations {
-            writeln!(s, "  {:<34} {:<width$} {:>8.3} {:>6} {:>10.2e}", p.response, p.factor, p.r, p.n, p.p_value).ok();
+            writeln!(s, "  {:<34} {:<width$} {:>8.3} {:>6} {:>10}", p.response, p.factor, p.r, p.n, p_text(p.p_value))
+                .ok();
         }
         writeln!(s, "\nFactor ranking by |partial r| (strongest first):").ok();
         for response in ["ovtv_m_s2", "msi_pct", "aw_seat_z_m_s2"] {

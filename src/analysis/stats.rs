@@ -72,7 +72,8 @@ pub fn partial_correlations(response: (&str, &[f64]), factors: &[(String, Vec<f6
         .map(|(j, (name, _))| {
             let r = (-precision[(0, j + 1)] / (precision[(0, 0)] * precision[(j + 1, j + 1)]).sqrt()).clamp(-1.0, 1.0);
             let t = r * (df / (1.0 - r * r).max(1e-300)).sqrt();
-            let p_value = 2.0 * (1.0 - t_dist.cdf(t.abs()));
+            // The survival function keeps the digits of a tiny p that 1 − cdf would round to 0.
+            let p_value = 2.0 * t_dist.sf(t.abs());
             PartialCorrelation { response: response.0.to_string(), factor: (*name).clone(), r, n, p_value }
         })
         .collect()

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::evaluate::{select, Backend, Evaluator, Method};
 use crate::progress::Progress;
 use crate::scenario::ScenarioResult;
@@ -75,6 +75,8 @@ pub enum Validation {
 pub struct SpectralReport {
     pub against: &'static str,
     pub scenarios: usize,
+    /// Scenarios compared pairwise by id; equals `scenarios` in a finished validation.
+    pub compared: usize,
     pub pass: bool,
     pub metrics: Vec<SpectralDiff>,
 }
@@ -83,9 +85,9 @@ pub struct SpectralReport {
 /// `quiet` hides the progress bars.
 pub fn validate(plan: &Plan, candidate: &Candidate, quiet: bool) -> Result<Validation> {
     // The candidate first: a missing GPU is reported before the reference's work.
-    let mut candidate_path = select(candidate.backend, candidate.method)?;
+    let mut candidate_path = select(candidate.backend, candidate.method, false)?;
     let (backend, method, reference_label) = REFERENCE;
-    let mut reference_path = select(backend, method)?;
+    let mut reference_path = select(backend, method, false)?;
     let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
     let steps: u64 = scenarios.iter().map(|s| plan.total_steps(s)).sum();
     let run = |path: &mut dyn Evaluator, label: &str| -> Result<Vec<ScenarioResult>> {
@@ -96,23 +98,32 @@ pub fn validate(plan: &Plan, candidate: &Candidate, quiet: bool) -> Result<Valid
     };
     let reference = run(reference_path.as_mut(), backend.name())?;
     let results = run(candidate_path.as_mut(), candidate.name)?;
+    let pairs = pair_by_id(&reference, &results)?;
+    let compared = pairs.len();
     Ok(match candidate.comparison {
         Comparison::PerScenario => {
-            let metrics = compare_backends(&reference, &results, plan.welch.resolution_hz());
+            let metrics = compare_backends(&pairs, plan.welch.resolution_hz())?;
             let pass = metrics.iter().all(|m| m.pass);
             Validation::Backends(BackendReport {
                 reference: reference_label.into(),
                 candidate: candidate.label.into(),
                 adapter: candidate_path.adapter(),
                 scenarios: scenarios.len(),
+                compared,
                 metrics,
                 pass,
             })
         }
         Comparison::SeedMean => {
-            let metrics = compare_spectral(&reference, &results);
+            let metrics = compare_spectral(&pairs)?;
             let pass = metrics.iter().all(|m| m.pass);
-            Validation::Spectral(SpectralReport { against: candidate.name, scenarios: scenarios.len(), pass, metrics })
+            Validation::Spectral(SpectralReport {
+                against: candidate.name,
+                scenarios: scenarios.len(),
+                compared,
+                pass,
+                metrics,
+            })
         }
     })
 }
@@ -133,7 +144,11 @@ impl Validation {
                 let subset = if all { None } else { Some(&SPECTRAL_HEADLINE_METRICS[..]) };
                 let mut text = spectral_table(&r.metrics, subset);
                 let failed = r.metrics.iter().filter(|m| !m.pass).count();
-                text.push_str(&format!("{failed} of {} comparisons outside their bound\n", r.metrics.len()));
+                text.push_str(&format!(
+                    "{} scenarios compared pairwise by id; {failed} of {} comparisons outside their bound\n",
+                    r.compared,
+                    r.metrics.len()
+                ));
                 text
             }
         }
@@ -160,6 +175,8 @@ pub struct BackendReport {
     pub candidate: String,
     pub adapter: Option<String>,
     pub scenarios: usize,
+    /// Scenarios compared pairwise by id; equals `scenarios` in a finished validation.
+    pub compared: usize,
     pub metrics: Vec<MetricDiff>,
     pub pass: bool,
 }
@@ -173,6 +190,13 @@ pub fn gpu_tolerance(metric: &str) -> (f64, &'static str) {
             2e-2,
             "Wf of the pitch/roll channels keeps ~1e-3 of their broadband level, so f32 round-off in the \
              anti-alias and Wf sections shows; measured 9e-3 on quick.toml",
+        )
+    } else if metric.contains("msdv") || metric == "msi_pct" {
+        (
+            5e-3,
+            "Wf at 200 Hz has poles near z = 1, whose f32 coefficients and round-off shift the weighted \
+             output; the CPU twin run in f32 shows the same (1.5e-3 to 2e-3 against f64); measured 2.5e-3 on \
+             20-40 s point-contact rides with a 2 s settle, 4e-4 on quick.toml",
         )
     } else if metric.contains("_x_") || metric.contains("_y_") {
         (2e-3, "squares of small angular rates (paper Eqs 22-23) in f32; measured 4e-4")
@@ -211,6 +235,11 @@ pub fn metric_values(r: &ScenarioResult) -> Vec<(String, f64)> {
     for (j, v) in m.segment_rms_m_s2.iter().enumerate() {
         out.push((format!("segment_rms_{}_m_s2", crate::model::params::SEGMENTS[j]), *v));
     }
+    // Every checkpoint along the ride, under one name each (the worst over all counts).
+    for d in &m.dose {
+        out.push(("dose_t_s".into(), d.t_s));
+        out.push(("dose_msdv_m_s15".into(), d.msdv_m_s15));
+    }
     for o in &m.organs {
         out.push((format!("organ_{}_peak_psd_m2_s4_hz", o.organ), o.peak_psd_m2_s4_hz));
         out.push((format!("organ_{}_band_power_m2_s4", o.organ), o.band_power_m2_s4));
@@ -219,14 +248,79 @@ pub fn metric_values(r: &ScenarioResult) -> Vec<(String, f64)> {
     out
 }
 
-/// Compare `candidate` with `reference` (same scenarios, same order). `bin_hz` is the organ
-/// PSD resolution (a peak-frequency difference is counted in bins).
-pub fn compare_backends(reference: &[ScenarioResult], candidate: &[ScenarioResult], bin_hz: f64) -> Vec<MetricDiff> {
+/// Pair every `candidate` result with the `reference` result of the same scenario id, in the
+/// reference's order. A scenario missing from either side, present in only one, or present
+/// twice is an error, and so is an empty comparison: nothing compared must never pass.
+pub fn pair_by_id<'a>(
+    reference: &'a [ScenarioResult],
+    candidate: &'a [ScenarioResult],
+) -> Result<Vec<(&'a ScenarioResult, &'a ScenarioResult)>> {
+    fn index<'r>(side: &str, results: &'r [ScenarioResult]) -> Result<BTreeMap<u32, &'r ScenarioResult>> {
+        let mut by_id = BTreeMap::new();
+        for r in results {
+            if by_id.insert(r.scenario.id, r).is_some() {
+                return Err(Error::failed(format!("the {side} returned scenario {} twice", r.scenario.id)));
+            }
+        }
+        Ok(by_id)
+    }
+    let listed = |ids: Vec<u32>| {
+        let shown: Vec<String> = ids.iter().take(8).map(u32::to_string).collect();
+        format!(
+            "{}{}",
+            shown.join(", "),
+            if ids.len() > 8 { format!(" … ({} in all)", ids.len()) } else { String::new() }
+        )
+    };
+    if reference.is_empty() {
+        return Err(Error::failed("nothing to compare: the reference returned no scenario"));
+    }
+    let refs = index("reference", reference)?;
+    let cands = index("candidate", candidate)?;
+    let missing: Vec<u32> = refs.keys().filter(|id| !cands.contains_key(id)).copied().collect();
+    if !missing.is_empty() {
+        return Err(Error::failed(format!(
+            "the candidate lacks {} of {} scenarios: {}",
+            missing.len(),
+            refs.len(),
+            listed(missing)
+        )));
+    }
+    let extra: Vec<u32> = cands.keys().filter(|id| !refs.contains_key(id)).copied().collect();
+    if !extra.is_empty() {
+        return Err(Error::failed(format!("the candidate returned scenarios the reference lacks: {}", listed(extra))));
+    }
+    Ok(reference.iter().map(|r| (r, cands[&r.scenario.id])).collect())
+}
+
+/// The metrics of a pair, side by side; the two sides must name the same metrics in the same order.
+fn paired_metrics(
+    a: &ScenarioResult,
+    b: &ScenarioResult,
+    metrics: fn(&ScenarioResult) -> Vec<(String, f64)>,
+) -> Result<Vec<(String, f64, f64)>> {
+    let (x, y) = (metrics(a), metrics(b));
+    if x.len() != y.len() || x.iter().zip(&y).any(|(p, q)| p.0 != q.0) {
+        return Err(Error::failed(format!(
+            "scenario {}: the candidate reports other metrics than the reference ({} against {})",
+            a.scenario.id,
+            y.len(),
+            x.len()
+        )));
+    }
+    Ok(x.into_iter().zip(y).map(|((name, v), (_, w))| (name, v, w)).collect())
+}
+
+/// Scenario pairs (reference, candidate) of one id, from [`pair_by_id`].
+pub type Pairs<'a> = [(&'a ScenarioResult, &'a ScenarioResult)];
+
+/// Compare the candidate with the reference, pair by pair. `bin_hz` is the organ PSD
+/// resolution (a peak-frequency difference is counted in bins).
+pub fn compare_backends(pairs: &Pairs, bin_hz: f64) -> Result<Vec<MetricDiff>> {
     let mut worst: BTreeMap<String, MetricDiff> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();
-    for (a, b) in reference.iter().zip(candidate) {
-        debug_assert_eq!(a.scenario.id, b.scenario.id);
-        for ((name, x), (_, y)) in metric_values(a).into_iter().zip(metric_values(b)) {
+    for &(a, b) in pairs {
+        for (name, x, y) in paired_metrics(a, b, metric_values)? {
             let diff = if name.ends_with("_peak_freq_hz") {
                 ((x - y).abs() / bin_hz).round()
             } else if x == y || (x.is_nan() && y.is_nan()) {
@@ -260,16 +354,17 @@ pub fn compare_backends(reference: &[ScenarioResult], candidate: &[ScenarioResul
             }
         }
     }
-    order.into_iter().map(|n| worst.remove(&n).expect("inserted")).collect()
+    Ok(order.into_iter().map(|n| worst.remove(&n).expect("inserted")).collect())
 }
 
 impl BackendReport {
     pub fn table(&self) -> String {
         let mut s = format!(
-            "validate: {} against {} on {} scenarios{}\n",
+            "validate: {} against {} on {} scenarios, {} compared pairwise by id{}\n",
             self.candidate,
             self.reference,
             self.scenarios,
+            self.compared,
             self.adapter.as_ref().map_or(String::new(), |a| format!(" (adapter {a})"))
         );
         writeln!(s, "{:<44} {:>12} {:>9} {:>11}", "metric", "max rel diff", "scenario", "tolerance").ok();
@@ -348,8 +443,9 @@ pub fn spectral_metrics(r: &ScenarioResult) -> Vec<(String, f64)> {
     out
 }
 
-/// Group `time` by everything but the seed and compare each group with `spectral`.
-pub fn compare_spectral(time: &[ScenarioResult], spectral: &[ScenarioResult]) -> Vec<SpectralDiff> {
+/// Group the time results of `pairs` (time, spectral) by everything but the seed and compare
+/// each group with its spectral expectation.
+pub fn compare_spectral(pairs: &Pairs) -> Result<Vec<SpectralDiff>> {
     let key = |r: &ScenarioResult| {
         let s = &r.scenario;
         let ride = match s.ride {
@@ -359,7 +455,8 @@ pub fn compare_spectral(time: &[ScenarioResult], spectral: &[ScenarioResult]) ->
         format!("class {} {} km/h {ride} point {}", s.class, s.speed_kmh, s.design_point)
     };
     let mut groups: BTreeMap<String, (Vec<&ScenarioResult>, &ScenarioResult)> = BTreeMap::new();
-    for (t, s) in time.iter().zip(spectral) {
+    for &(t, s) in pairs {
+        paired_metrics(t, s, spectral_metrics)?;
         groups.entry(key(t)).or_insert_with(|| (Vec::new(), s)).0.push(t);
     }
     let mut out = Vec::new();
@@ -394,7 +491,7 @@ pub fn compare_spectral(time: &[ScenarioResult], spectral: &[ScenarioResult]) ->
             });
         }
     }
-    out
+    Ok(out)
 }
 
 /// The printed table of a spectral comparison (a chosen subset of metrics, or all).
@@ -423,4 +520,70 @@ pub fn spectral_table(diffs: &[SpectralDiff], metrics: Option<&[&str]>) -> Strin
         .ok();
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluate::cpu::run_cpu;
+    use crate::scenario::Scenarios;
+
+    /// Four short rides (two classes, two speeds) on the CPU reference.
+    fn results() -> Vec<ScenarioResult> {
+        let text = "[sweep]\nclasses = [\"A\", \"C\"]\nspeeds_kmh = [50, 90]\ndurations_s = [3]\nseeds = [1]\n\
+                    [solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 1\npsd_resolution_hz = 1.0\n";
+        let plan = Plan::new(Scenarios::parse(text, "pairs", std::path::Path::new(".")).unwrap(), None, None).unwrap();
+        let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
+        run_cpu::<f64>(&plan, &scenarios, &Progress::hidden()).unwrap()
+    }
+
+    #[test]
+    fn a_truncated_candidate_is_an_error_naming_the_missing_scenario() {
+        let reference = results();
+        let err = pair_by_id(&reference, &reference[..3]).unwrap_err();
+        assert_eq!(err.exit_code(), 2);
+        assert!(err.message.contains("lacks 1 of 4 scenarios: 3"), "{err}");
+    }
+
+    /// Results attributed to the wrong scenarios (ids permuted, values in place) must fail
+    /// the comparison: pairing by position would compare each row with itself and pass.
+    #[test]
+    fn a_candidate_with_permuted_ids_fails_the_comparison() {
+        let reference = results();
+        let mut candidate = reference.clone();
+        let ids: Vec<u32> = candidate.iter().rev().map(|r| r.scenario.id).collect();
+        for (r, id) in candidate.iter_mut().zip(ids) {
+            r.scenario.id = id;
+        }
+        let pairs = pair_by_id(&reference, &candidate).unwrap();
+        assert_eq!(pairs.len(), 4);
+        let diffs = compare_backends(&pairs, 1.0).unwrap();
+        assert!(diffs.iter().any(|d| d.metric == "ovtv_m_s2" && !d.pass), "{diffs:?}");
+    }
+
+    /// The same results in another order are paired by id: everything compares equal.
+    #[test]
+    fn a_reordered_candidate_is_paired_by_id_and_compares_equal() {
+        let reference = results();
+        let candidate: Vec<ScenarioResult> = reference.iter().rev().cloned().collect();
+        let pairs = pair_by_id(&reference, &candidate).unwrap();
+        assert!(pairs.iter().all(|(a, b)| a.scenario.id == b.scenario.id));
+        let diffs = compare_backends(&pairs, 1.0).unwrap();
+        assert!(!diffs.is_empty());
+        assert!(diffs.iter().all(|d| d.max_rel_diff == 0.0 && d.pass), "{diffs:?}");
+    }
+
+    #[test]
+    fn duplicated_extra_and_empty_comparisons_are_errors() {
+        let reference = results();
+        let mut duplicated = reference.clone();
+        duplicated[3] = reference[0].clone();
+        assert!(pair_by_id(&reference, &duplicated).unwrap_err().message.contains("scenario 0 twice"));
+        let mut extra = reference.clone();
+        let mut stray = reference[0].clone();
+        stray.scenario.id = 99;
+        extra.push(stray);
+        assert!(pair_by_id(&reference, &extra).unwrap_err().message.contains("reference lacks: 99"));
+        assert!(pair_by_id(&[], &[]).unwrap_err().message.contains("nothing to compare"));
+    }
 }

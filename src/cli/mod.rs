@@ -27,6 +27,9 @@ use crate::error::{Error, ErrorKind, Result};
 #[derive(Parser, Debug)]
 #[command(name = "ridesweep", version, about, long_about, max_term_width = 100)]
 pub struct Cli {
+    /// Say what the automatic choices found (e.g. why `--backend auto` runs on the CPU).
+    #[arg(short, long, global = true)]
+    pub verbose: bool,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -63,6 +66,7 @@ pub struct ParamsFlag {
 
 /// Parse, run, map errors to exit codes.
 pub fn main() -> i32 {
+    quiet_vulkan_device_select();
     let cli = Cli::parse();
     match try_main(cli) {
         Ok(code) => code,
@@ -78,12 +82,24 @@ pub fn main() -> i32 {
     }
 }
 
+/// Mesa's implicit Vulkan layer `VK_LAYER_MESA_device_select` looks for a Wayland display
+/// while adapters are enumerated and prints "XDG_RUNTIME_DIR is invalid or not set" when
+/// there is none. ridesweep ranks the adapters itself, so without a usable XDG_RUNTIME_DIR
+/// the layer is switched off (its documented `NODEVICE_SELECT=1`), unless the user set it.
+/// Called first in `main`, before any thread exists.
+fn quiet_vulkan_device_select() {
+    let runtime_dir_usable = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_dir());
+    if !runtime_dir_usable && std::env::var_os("NODEVICE_SELECT").is_none() {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
 fn try_main(cli: Cli) -> Result<i32> {
     match cli.command {
         Command::Params(a) => inspect::params(a),
         Command::Modal(a) => inspect::modal(a),
         Command::Road(a) => inspect::road(a),
-        Command::Run(a) => run::run(a),
+        Command::Run(a) => run::run(a, cli.verbose),
         Command::Analyze(a) => analyze::analyze(a),
         Command::Evaluate(a) => evaluate::evaluate(a),
         Command::Validate(a) => validate::validate(a),

@@ -74,10 +74,10 @@ pub struct RunArgs {
 }
 
 /// Entry point of `ridesweep run`.
-pub fn run(args: RunArgs) -> Result<i32> {
+pub fn run(args: RunArgs, verbose: bool) -> Result<i32> {
     let shard: Shard = args.shard.parse()?;
     let plan = args.sweep.load()?;
-    let mut evaluator = select(args.backend, args.method)?;
+    let mut evaluator = select(args.backend, args.method, verbose)?;
     install_signal_handler();
     let part_size = args.part_size.unwrap_or(if evaluator.backend() == "gpu" { 4096 } else { 64 });
     if part_size == 0 {

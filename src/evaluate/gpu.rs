@@ -19,6 +19,11 @@ pub struct GpuEvaluator {
     pub timings: GpuTimings,
     /// Host time spent folding chunk results into the rides (s).
     pub host_s: f64,
+    /// Most scenarios one batch holds (the bindings' limit applies too); tests lower it to
+    /// show that results do not depend on how a sweep is cut into batches.
+    pub max_batch: usize,
+    /// Batches integrated so far.
+    pub batches: usize,
 }
 
 impl GpuEvaluator {
@@ -29,7 +34,7 @@ impl GpuEvaluator {
         if ctx.is_software() {
             eprintln!("ridesweep: GPU backend on a software adapter: {}", ctx.describe());
         }
-        Ok(GpuEvaluator { ctx, timings: GpuTimings::default(), host_s: 0.0 })
+        Ok(GpuEvaluator { ctx, timings: GpuTimings::default(), host_s: 0.0, max_batch: usize::MAX, batches: 0 })
     }
 }
 
@@ -49,7 +54,8 @@ impl Evaluator for GpuEvaluator {
         let capacity = plan.slow_capacity();
         let limit = self.ctx.max_binding_bytes();
         let mut results = Vec::with_capacity(scenarios.len());
-        for batch in batches(plan, scenarios, limit, capacity)? {
+        for batch in batches(plan, scenarios, limit, capacity, self.max_batch)? {
+            self.batches += 1;
             let keys: Vec<usize> = batch.iter().map(|s| plan.road_of[s.id as usize]).collect();
             let roads = plan.roads.get(&keys);
             // Pack each distinct road once; scenarios point at it by offset.
@@ -106,13 +112,20 @@ impl Evaluator for GpuEvaluator {
     }
 }
 
-/// Split scenarios into batches whose roads and slow-sample buffer fit one binding each.
-fn batches<'s>(plan: &Plan, scenarios: &[&'s Scenario], limit: u64, capacity: u32) -> Result<Vec<Vec<&'s Scenario>>> {
+/// Split scenarios into batches of at most `max_batch` whose roads and slow-sample buffer fit
+/// one binding each.
+fn batches<'s>(
+    plan: &Plan,
+    scenarios: &[&'s Scenario],
+    limit: u64,
+    capacity: u32,
+    max_batch: usize,
+) -> Result<Vec<Vec<&'s Scenario>>> {
     let road_bytes = |key: usize| plan.roads.grids[key].n_samples as u64 * 16;
     let slow_bytes = capacity as u64 * N_SEG as u64 * 4;
     let state_bytes = std::mem::size_of::<ScenarioState<f32>>() as u64;
     let per_scenario = slow_bytes.max(state_bytes);
-    let max_per_batch = (limit / per_scenario).max(1) as usize;
+    let max_per_batch = ((limit / per_scenario).max(1) as usize).min(max_batch.max(1));
     let mut out: Vec<Vec<&Scenario>> = Vec::new();
     let mut keys_in_batch: Vec<usize> = Vec::new();
     let mut bytes = 0u64;

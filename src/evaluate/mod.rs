@@ -73,7 +73,8 @@ impl Method {
 }
 
 /// The evaluator of a backend and method choice; refuses the spectral method on a GPU.
-pub fn select(backend: Backend, method: Method) -> Result<Box<dyn Evaluator>> {
+/// `verbose` says why `auto` fell back to the CPU (the probe is silent otherwise).
+pub fn select(backend: Backend, method: Method, verbose: bool) -> Result<Box<dyn Evaluator>> {
     match (method, backend) {
         (Method::Spectral, Backend::Gpu) => {
             Err(Error::input("--method spectral runs on the CPU: use --backend cpu or auto"))
@@ -83,7 +84,12 @@ pub fn select(backend: Backend, method: Method) -> Result<Box<dyn Evaluator>> {
         (Method::Time, Backend::Gpu) => Ok(Box::new(gpu::GpuEvaluator::new(true)?)),
         (Method::Time, Backend::Auto) => match gpu::GpuEvaluator::new(false) {
             Ok(gpu) => Ok(Box::new(gpu)),
-            Err(_) => Ok(Box::new(cpu::CpuEvaluator)),
+            Err(e) => {
+                if verbose {
+                    eprintln!("ridesweep: --backend auto: {e}; running on the CPU");
+                }
+                Ok(Box::new(cpu::CpuEvaluator))
+            }
         },
     }
 }

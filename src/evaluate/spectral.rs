@@ -91,7 +91,7 @@ fn expected_metrics(plan: &Plan, s: &Scenario, r: &SpeedResponse, welch: &Welch)
         .collect();
     let msdv_axis = SICKNESS_AXES.iter().zip(&sick_variance).map(|(a, v)| (*a, (v * t).sqrt())).collect();
     let sick_total: f64 = sick_variance.iter().sum();
-    let ckpt = plan.file.file.output.checkpoint_s;
+    let ckpt = plan.file.file.output.checkpoint_s();
     let mut dose: Vec<DosePoint> = (1..)
         .map(|k| k as f64 * ckpt)
         .take_while(|&tk| tk <= t + 1e-9)

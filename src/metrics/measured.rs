@@ -194,10 +194,18 @@ mod tests {
         let a: ColumnReport = serde_json::from_value(r.columns["a"].clone()).unwrap();
         // A 5 Hz sine through Wk: rms = |Wk(5)|/√2 (the start transient is a small share of 60 s).
         let want = Weighting::Wk.response(5.0).norm() / 2f64.sqrt();
-        assert!((a.weighted_rms.unwrap() / want - 1.0).abs() < 0.01, "{a:?}");
+        eprintln!(
+            "evaluate: seat z weighted RMS {:.2e}, OVTV {:.2e} relative to the closed forms",
+            a.weighted_rms.unwrap() / want - 1.0,
+            r.ovtv.unwrap()
+                / ((want.powi(2) + (0.4 * Weighting::Wd.response(0.2).norm() * 0.5 / 2f64.sqrt()).powi(2)).sqrt())
+                - 1.0
+        );
+        // 3× the measured 4.7e-4 (the start transient of the weighting).
+        assert!((a.weighted_rms.unwrap() / want - 1.0).abs() < 1.5e-3, "{a:?}");
         let b_rms = Weighting::Wd.response(0.2).norm() * 0.5 / 2f64.sqrt();
         let want_ovtv = (want.powi(2) + (0.4 * b_rms).powi(2)).sqrt();
-        assert!((r.ovtv.unwrap() / want_ovtv - 1.0).abs() < 0.02, "{:?} vs {want_ovtv}", r.ovtv);
+        assert!((r.ovtv.unwrap() / want_ovtv - 1.0).abs() < 1.5e-3, "{:?} vs {want_ovtv}", r.ovtv);
         assert!(r.msdv.unwrap() > 0.0 && r.msi_pct.unwrap() > 0.0);
     }
 

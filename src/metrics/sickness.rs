@@ -44,8 +44,13 @@ mod tests {
         let gain = dec.anti_alias_response(f).norm() * digital_response(&wf, f, dec.output_rate_hz).norm();
         let want = (amp * gain / 2f64.sqrt()) * (t - settle_s).sqrt();
         let analog = (amp * Weighting::Wf.response(f).norm() / 2f64.sqrt()) * (t - settle_s).sqrt();
-        eprintln!("MSDV of a 0.16 Hz sine: {msdv:.5} (closed form {want:.5}, analog Wf {analog:.5})");
-        assert!((msdv / want - 1.0).abs() < 2e-3, "{msdv} vs {want}");
-        assert!((msdv / analog - 1.0).abs() < 0.01, "{msdv} vs {analog}");
+        eprintln!(
+            "MSDV of a 0.16 Hz sine: {msdv:.5} (closed form {want:.5}, relative {:.2e}; analog Wf {analog:.5}, {:.2e})",
+            msdv / want - 1.0,
+            msdv / analog - 1.0
+        );
+        // 3× the measured 6.4e-12 and 8.8e-7.
+        assert!((msdv / want - 1.0).abs() < 2e-11, "{msdv} vs {want}");
+        assert!((msdv / analog - 1.0).abs() < 3e-6, "{msdv} vs {analog}");
     }
 }

@@ -131,30 +131,113 @@ mod tests {
         20.0 * x.log10()
     }
 
-    /// ISO 2631-1 Tables 3 and 4 list the weighting factors ×1000 at preferred frequencies
-    /// (computed by the standard from the same formulae, rounded to three digits).
+    /// The one-third-octave centre frequencies of ISO 2631-1 Tables 3 and 4 (Hz).
+    const BANDS_HZ: [f64; 44] = [
+        0.02, 0.025, 0.0315, 0.04, 0.05, 0.063, 0.08, 0.1, 0.125, 0.16, 0.2, 0.25, 0.315, 0.4, 0.5, 0.63, 0.8, 1.0,
+        1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0, 10.0, 12.5, 16.0, 20.0, 25.0, 31.5, 40.0, 50.0, 63.0, 80.0,
+        100.0, 125.0, 160.0, 200.0, 250.0, 315.0, 400.0,
+    ];
+
+    /// ISO 2631-1:1997 Table 3 (Wk, Wd, Wf) and Table 4 (Wc, We, Wj): weighting factors × 1000
+    /// at the nominal band frequencies, from the first tabulated band (index into `BANDS_HZ`).
+    /// Written as printed, so each value carries its rounding. Wk and Wd run to 400 Hz; Wc, We
+    /// and Wj to 80 Hz (the transcription at hand stops there); Wf from 0.02 to 4 Hz.
+    const TABLES: [(Weighting, usize, &[&str]); 6] = [
+        (
+            Weighting::Wk,
+            7,
+            &[
+                "31.2", "48.6", "79.0", "121", "182", "263", "352", "418", "459", "477", "482", "484", "494", "531",
+                "631", "804", "967", "1039", "1054", "1036", "988", "902", "768", "636", "513", "405", "314", "246",
+                "186", "132", "88.7", "54.0", "28.5", "15.2", "7.90", "3.98", "1.95",
+            ],
+        ),
+        (
+            Weighting::Wd,
+            7,
+            &[
+                "62.4", "97.3", "158", "243", "365", "530", "713", "853", "944", "992", "1011", "1008", "968", "890",
+                "776", "642", "512", "409", "323", "253", "212", "161", "125", "100", "80.0", "63.2", "49.4", "38.8",
+                "29.5", "21.1", "14.1", "8.63", "4.55", "2.43", "1.26", "0.64", "0.31",
+            ],
+        ),
+        (
+            Weighting::Wf,
+            0,
+            &[
+                "24.2", "37.7", "59.7", "97.1", "157", "267", "461", "695", "895", "1006", "992", "854", "619", "384",
+                "224", "116", "53.0", "23.5", "9.98", "3.77", "1.55", "0.64", "0.25", "0.097",
+            ],
+        ),
+        (
+            Weighting::Wc,
+            7,
+            &[
+                "62.4", "97.2", "158", "243", "364", "527", "708", "843", "929", "972", "991", "1000", "1007", "1012",
+                "1017", "1022", "1024", "1013", "974", "891", "776", "647", "512", "409", "325", "256", "199", "156",
+                "118", "84.4",
+            ],
+        ),
+        (
+            Weighting::We,
+            7,
+            &[
+                "62.5", "97.5", "159", "245", "368", "536", "723", "862", "939", "941", "880", "772", "632", "512",
+                "409", "323", "253", "202", "160", "125", "100", "80.1", "62.5", "50.0", "39.9", "31.6", "24.7",
+                "19.4", "14.8", "10.5",
+            ],
+        ),
+        (
+            Weighting::Wj,
+            7,
+            &[
+                "31.0", "48.3", "78.5", "120", "181", "262", "351", "417", "458", "478", "484", "485", "483", "482",
+                "489", "524", "628", "793", "946", "1017", "1030", "1026", "1018", "1012", "1007", "1001", "991",
+                "972", "931", "843",
+            ],
+        ),
+    ];
+
+    /// Entries whose printed value is in doubt, with why: each is checked only to lie between
+    /// its tabulated neighbours.
+    const DISPUTED: [(Weighting, f64, &str); 2] = [
+        // Printed 212, off the 1/f slope its own neighbours give (253·8/10 = 202, 161·12.5/10 = 201).
+        (Weighting::Wd, 10.0, "212"),
+        // 628 in the standard as recalled here; the one public transcription found prints 528.
+        (Weighting::Wj, 4.0, "628"),
+    ];
+
+    /// Every tabulated factor of all six weightings within one unit of its last printed digit
+    /// of the analog H(f): the standard's own values differ from its formula by up to 0.7 of a
+    /// unit (Wk at 1.25 Hz: 484.55 for a printed 484; at 16 Hz 768.70 for 768).
     #[test]
-    fn analog_weightings_match_the_tabulated_values_of_iso_2631_1() {
-        let table = [
-            (Weighting::Wk, 1.0, 0.482),
-            (Weighting::Wk, 5.0, 1.039),
-            (Weighting::Wk, 6.3, 1.054),
-            (Weighting::Wk, 8.0, 1.036),
-            (Weighting::Wk, 16.0, 0.768),
-            (Weighting::Wf, 0.1, 0.695),
-            (Weighting::Wf, 0.16, 1.006),
-            (Weighting::Wf, 0.25, 0.854),
-        ];
-        for (w, f, want) in table {
-            let got = w.response(f).norm();
-            assert!((got / want - 1.0).abs() < 0.01, "{w} at {f} Hz: {got} vs tabulated {want}");
+    fn analog_weightings_match_every_tabulated_factor_of_iso_2631_1() {
+        let mut checked = 0;
+        for (w, first, values) in TABLES {
+            let mut worst: f64 = 0.0;
+            for (i, (text, f)) in values.iter().zip(&BANDS_HZ[first..]).enumerate() {
+                let got = 1000.0 * w.response(*f).norm();
+                if DISPUTED.iter().any(|(dw, df, _)| *dw == w && df == f) {
+                    let (below, above): (f64, f64) = (values[i - 1].parse().unwrap(), values[i + 1].parse().unwrap());
+                    assert!(got > below.min(above) && got < below.max(above), "{w} at {f} Hz: {got:.2}");
+                    continue;
+                }
+                let want: f64 = text.parse().unwrap();
+                let decimals = text.split('.').nth(1).map_or(0, str::len) as i32;
+                let unit = 10f64.powi(-decimals);
+                worst = worst.max((got - want).abs() / unit);
+                assert!((got - want).abs() <= unit, "{w} at {f} Hz: {got:.4} vs tabulated {text}");
+                checked += 1;
+            }
+            eprintln!("{w}: {} bands, largest deviation {worst:.2} of the last printed digit", values.len());
         }
+        assert_eq!(checked, 37 + 37 + 24 + 30 + 30 + 30 - DISPUTED.len());
     }
 
-    /// The bilinear design at 1 kHz stays within 0.1 dB of the analog weighting:
+    /// The bilinear design at 1 kHz stays within 0.07 dB of the analog weighting:
     /// 0.5–31.5 Hz for Wk, Wd, Wc, We, Wj. Wf is designed at its decimated rate.
     #[test]
-    fn digital_magnitude_within_0_1_db_of_analog_at_1_khz() {
+    fn digital_magnitude_within_0_07_db_of_analog_at_1_khz() {
         let fs = 1000.0;
         for w in [Weighting::Wk, Weighting::Wd, Weighting::Wc, Weighting::We, Weighting::Wj] {
             let digital = w.digital_sections(fs);
@@ -166,14 +249,16 @@ mod tests {
                 f *= 1.01;
             }
             eprintln!("{w}: largest digital-vs-analog deviation 0.5–31.5 Hz at 1 kHz: {worst:.5} dB");
-            assert!(worst < 0.1, "{w}: {worst} dB");
+            // 3× the largest measured deviation (We, 0.023 dB).
+            assert!(worst < 0.07, "{w}: {worst} dB");
         }
     }
 
     /// Wf as `run` and `evaluate` apply it to a 1 kHz signal: anti-alias at 1 kHz, then the
-    /// bilinear Wf at the decimated rate; within 0.1 dB of analog Wf from 0.05 to 2 Hz.
+    /// bilinear Wf at the decimated rate; within 0.035 dB (3× the measured 0.011 dB) of analog
+    /// Wf from 0.05 to 2 Hz.
     #[test]
-    fn wf_on_the_decimated_signal_is_within_0_1_db_from_0_05_to_2_hz() {
+    fn wf_on_the_decimated_signal_is_within_0_035_db_from_0_05_to_2_hz() {
         let fs = 1000.0;
         let dec = Decimation::for_rate(fs);
         assert_eq!(dec.factor, 5);
@@ -187,7 +272,7 @@ mod tests {
             f *= 1.01;
         }
         eprintln!("Wf: largest digital-vs-analog deviation 0.05–2 Hz (1 kHz input): {worst:.5} dB");
-        assert!(worst < 0.1, "{worst} dB");
+        assert!(worst < 0.035, "{worst} dB");
     }
 
     #[test]

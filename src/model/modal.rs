@@ -50,16 +50,24 @@ pub fn max_circular_frequency(model: &LinearModel) -> f64 {
 
 /// Refuse a time step the central-difference method cannot integrate: ω_max·Δt ≥ 2.
 pub fn check_time_step(model: &LinearModel, dt_s: f64) -> Result<()> {
-    let w_max = max_circular_frequency(model);
+    let (freqs, shapes) = undamped_modes(model);
+    let w_max = 2.0 * std::f64::consts::PI * freqs.last().copied().unwrap_or(0.0);
     if !(dt_s.is_finite() && dt_s > 0.0) || w_max * dt_s >= 2.0 {
         return Err(Error::input(format!(
             "dt_s = {dt_s}: unstable for central differences; the highest natural frequency is {:.2} Hz \
-             (ω_max = {w_max:.1} rad/s), so dt_s must be below {:.6} s",
+             (ω_max = {w_max:.1} rad/s, mostly {}), so dt_s must be below {:.6} s",
             w_max / (2.0 * std::f64::consts::PI),
+            model.dof_names[dominant_dof(model, &shapes, model.n_dof() - 1)],
             2.0 / w_max
         )));
     }
     Ok(())
+}
+
+/// The DOF that carries most of the kinetic energy of mode `m` (a column of `shapes`).
+fn dominant_dof(model: &LinearModel, shapes: &DMatrix<f64>, m: usize) -> usize {
+    let energy = |i: usize| model.mass[i] * shapes[(i, m)].powi(2);
+    (0..model.n_dof()).max_by(|&a, &b| energy(a).total_cmp(&energy(b))).unwrap_or(0)
 }
 
 /// Full modal analysis of `model`.
@@ -97,8 +105,7 @@ pub fn analyze(model: &LinearModel) -> ModalAnalysis {
     let modes = (0..n)
         .map(|m| {
             let (damped_hz, damping_ratio) = pair_damping(&assigned[m]);
-            let energy = |i: usize| model.mass[i] * shapes[(i, m)].powi(2);
-            let dominant = (0..n).max_by(|&a, &b| energy(a).total_cmp(&energy(b))).unwrap_or(0);
+            let dominant = dominant_dof(model, &shapes, m);
             Mode {
                 undamped_hz: undamped_hz[m],
                 damped_hz,
@@ -167,8 +174,10 @@ mod tests {
         }
     }
 
+    /// Regression values (produced by this code when the set was fitted; they catch drift,
+    /// they are not independent truth).
     #[test]
-    fn driver_on_rigid_seat_spans_the_quoted_mode_range() {
+    fn driver_on_rigid_seat_keeps_its_regression_mode_range() {
         let (freqs, _) = undamped_modes(&LinearModel::driver_on_rigid_seat(&Params::default()));
         assert!((freqs[0] - 4.87).abs() < 0.01, "lowest {}", freqs[0]);
         assert!((freqs[10] - 127.0).abs() < 1.0, "highest {}", freqs[10]);

@@ -40,10 +40,15 @@ mod tests {
     use super::super::params::Params;
     use super::*;
 
-    /// Seat-to-head transmissibility and apparent mass of the driver on a rigid seat,
-    /// against the values quoted in `parameters.md` (1.54 at 4.39 Hz; 90.0 kg at 4.68 Hz).
+    /// Seat-to-head transmissibility and apparent mass of the driver on a rigid seat. Two
+    /// kinds of check: the literature bands the parameter set was fitted to, which are
+    /// independent of this code (peak seat-to-head transmissibility 1.3–1.7 between 4 and 5 Hz,
+    /// Paddan & Griffin 1998, J. Sound Vib. 215(4); normalised apparent-mass peak 1.4–1.8 ×
+    /// the static mass between 4 and 6 Hz, Fairley & Griffin 1989, J. Biomech. 22(2)); and
+    /// regression values this code produced when the set was fitted (1.54 at 4.39 Hz; 90.0 kg
+    /// at 4.68 Hz), which only catch drift.
     #[test]
-    fn driver_on_rigid_seat_matches_quoted_transmissibility_and_apparent_mass() {
+    fn driver_on_rigid_seat_lies_in_the_literature_bands_and_keeps_its_regression_values() {
         let params = Params::default();
         let model = LinearModel::driver_on_rigid_seat(&params);
         let head = model.dof("head").unwrap();
@@ -66,12 +71,25 @@ mod tests {
                 (am_peak, am_f) = (apparent_mass, f);
             }
         }
-        eprintln!("rigid seat: STHT peak {stht_peak:.4} at {stht_f:.3} Hz; apparent mass peak {am_peak:.2} kg at {am_f:.3} Hz");
+        let static_mass = params.human.total_mass();
+        eprintln!(
+            "rigid seat: STHT peak {stht_peak:.4} at {stht_f:.3} Hz; apparent mass peak {am_peak:.2} kg \
+             ({:.3} × static) at {am_f:.3} Hz",
+            am_peak / static_mass
+        );
+        // Literature bands.
+        assert!((1.3..=1.7).contains(&stht_peak), "STHT peak {stht_peak} outside 1.3–1.7");
+        assert!((4.0..=5.0).contains(&stht_f), "STHT peak at {stht_f} Hz, outside 4–5 Hz");
+        assert!(
+            (1.4..=1.8).contains(&(am_peak / static_mass)),
+            "apparent-mass peak {} × static",
+            am_peak / static_mass
+        );
+        assert!((4.0..=6.0).contains(&am_f), "apparent-mass peak at {am_f} Hz, outside 4–6 Hz");
+        // Regression values (produced by this code, not independent truth).
         assert!((stht_peak - 1.54).abs() < 0.01, "STHT peak {stht_peak}");
         assert!((stht_f - 4.39).abs() < 0.02, "STHT peak frequency {stht_f}");
         assert!((am_peak - 90.0).abs() < 0.1, "apparent mass peak {am_peak}");
         assert!((am_f - 4.68).abs() < 0.02, "apparent mass peak frequency {am_f}");
-        let static_mass = params.human.total_mass();
-        assert!((am_peak / static_mass - 1.60).abs() < 0.01);
     }
 }

@@ -181,6 +181,19 @@ impl Dataset {
         }
         Ok(())
     }
+
+    /// Remove `OUT/_work` once no shard has parts in progress (every shard's own folder is
+    /// removed when it finishes; the last one leaves the empty parent).
+    pub fn remove_empty_work_root(&self) -> Result<()> {
+        let root = self.root.join("_work");
+        match std::fs::remove_dir(&root) {
+            Ok(()) => Ok(()),
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::NotFound | std::io::ErrorKind::DirectoryNotEmpty) => {
+                Ok(())
+            }
+            Err(e) => Err(Error::io(&root, "remove", e)),
+        }
+    }
 }
 
 fn remove_if_exists(path: &Path) -> Result<()> {

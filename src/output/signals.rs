@@ -3,6 +3,8 @@
 
 use std::path::Path;
 
+use arrow_array::Array;
+
 use super::table::read_parquet;
 use crate::error::{Error, Result};
 use crate::metrics::signals::{Signals, TIME_COLUMN};
@@ -69,6 +71,14 @@ fn read_parquet_columns(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
             let mut values = Vec::new();
             for b in &batches {
                 let col = b.column_by_name(field.name()).expect("schema column");
+                if let Some(i) = (0..col.len()).find(|&i| col.is_null(i)) {
+                    return Err(Error::input(format!(
+                        "{}: column `{}`, sample {}: the cell is empty (null)",
+                        path.display(),
+                        field.name(),
+                        values.len() + i
+                    )));
+                }
                 let cast = arrow_cast_f64(col.as_ref()).ok_or_else(|| {
                     Error::input(format!(
                         "{}: column `{}`: unsupported numeric type {}",
@@ -85,16 +95,15 @@ fn read_parquet_columns(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
     Ok(out)
 }
 
-/// Numeric arrow arrays as f64 (nulls become NaN, which `read` then refuses).
+/// Numeric arrow arrays as f64 (nulls are refused before).
 fn arrow_cast_f64(array: &dyn arrow_array::Array) -> Option<Vec<f64>> {
     use arrow_array::cast::AsArray;
     use arrow_array::types::*;
-    use arrow_array::Array;
     use arrow_schema::DataType as D;
     macro_rules! prim {
         ($t:ty) => {{
             let a = array.as_primitive::<$t>();
-            Some((0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) as f64 }).collect())
+            Some((0..a.len()).map(|i| a.value(i) as f64).collect())
         }};
     }
     match array.data_type() {

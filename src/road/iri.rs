@@ -73,7 +73,8 @@ mod tests {
             (0..20_000).map(|i| 0.00107 * (2.0 * std::f64::consts::PI * i as f64 * dx / 5.0).sin()).collect();
         let iri = iri_m_per_km(&profile, dx);
         eprintln!("IRI of the 1.07 mm, 5 m sinusoid: {iri:.4} m/km");
-        assert!((iri - 1.0).abs() <= 0.02, "IRI {iri}");
+        // 3× the measured 0.0033 m/km.
+        assert!((iri - 1.0).abs() <= 0.01, "IRI {iri}");
     }
 
     #[test]

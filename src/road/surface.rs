@@ -354,7 +354,8 @@ mod tests {
             centre *= 2f64.powf(1.0 / 3.0);
         }
         eprintln!("road PSD: worst 1/3-octave band error {worst_psd:?}; coherence: worst error {worst_coh:?}");
-        assert!(worst_psd.0 < 0.10, "worst PSD band error {worst_psd:?} (error, band centre cycles/m)");
-        assert!(worst_coh.0 < 0.05, "worst coherence error {worst_coh:?} (error, band centre cycles/m)");
+        // 3× the measured 0.031 and 0.0092 (fixed seeds: the estimates are deterministic).
+        assert!(worst_psd.0 < 0.095, "worst PSD band error {worst_psd:?} (error, band centre cycles/m)");
+        assert!(worst_coh.0 < 0.028, "worst coherence error {worst_coh:?} (error, band centre cycles/m)");
     }
 }

@@ -122,7 +122,15 @@ impl Expansion {
             for values in points {
                 let params = design_params(&base, &factor_paths, &values, &file.origin)?;
                 check_time_step(&crate::model::LinearModel::full(&params), file.file.solver.dt_s).map_err(|e| {
-                    e.context(format!("{}: design point {}", file.origin, describe(&factor_paths, &values)))
+                    let source = params_path
+                        .as_ref()
+                        .map_or(String::new(), |p| format!(" with the parameters of {}", p.display()));
+                    Error::input(format!(
+                        "{}: solver.{} (design point {}{source})",
+                        file.origin,
+                        e.message,
+                        describe(&factor_paths, &values)
+                    ))
                 })?;
                 design_points.push(DesignPoint { values, params });
             }
@@ -168,7 +176,7 @@ impl Expansion {
 
 fn describe(paths: &[String], values: &[f64]) -> String {
     if paths.is_empty() {
-        return "(base parameters)".into();
+        return "base parameters".into();
     }
     paths.iter().zip(values).map(|(p, v)| format!("{p} = {v}")).collect::<Vec<_>>().join(", ")
 }

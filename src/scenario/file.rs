@@ -163,9 +163,11 @@ pub struct RoadSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSection {
-    /// MSDV/MSI checkpoint interval along each ride (s).
-    #[serde(default = "default_checkpoint")]
-    pub checkpoint_s: f64,
+    /// MSDV/MSI checkpoint interval along each ride (s); [`OutputSection::checkpoint_s`]
+    /// gives the default. An explicit interval longer than a ride is refused; the default is not
+    /// (such a ride records its end only).
+    #[serde(default, rename = "checkpoint_s", skip_serializing_if = "Option::is_none")]
+    pub explicit_checkpoint_s: Option<f64>,
     /// Organ PSD resolution, at most this (Hz).
     #[serde(default = "default_resolution")]
     pub psd_resolution_hz: f64,
@@ -199,9 +201,6 @@ fn default_dx() -> f64 {
 fn default_lines() -> usize {
     5
 }
-fn default_checkpoint() -> f64 {
-    60.0
-}
 fn default_resolution() -> f64 {
     0.05
 }
@@ -221,10 +220,20 @@ impl Default for RoadSection {
         RoadSection { band_cpm: default_band(), dx_m: default_dx(), lines_per_footprint: default_lines() }
     }
 }
+/// The checkpoint interval of a file that gives none (s).
+pub const DEFAULT_CHECKPOINT_S: f64 = 60.0;
+
+impl OutputSection {
+    /// The checkpoint interval (s): the file's, or [`DEFAULT_CHECKPOINT_S`].
+    pub fn checkpoint_s(&self) -> f64 {
+        self.explicit_checkpoint_s.unwrap_or(DEFAULT_CHECKPOINT_S)
+    }
+}
+
 impl Default for OutputSection {
     fn default() -> Self {
         OutputSection {
-            checkpoint_s: default_checkpoint(),
+            explicit_checkpoint_s: None,
             psd_resolution_hz: default_resolution(),
             params: None,
             organs: None,
@@ -358,10 +367,10 @@ impl Scenarios {
             )));
         }
         let out = &self.file.output;
-        if !(out.checkpoint_s.is_finite() && out.checkpoint_s >= s.dt_s) {
+        if !(out.checkpoint_s().is_finite() && out.checkpoint_s() >= s.dt_s) {
             return Err(Error::input(format!(
                 "{o}: output.checkpoint_s = {}: expected a finite interval of at least dt_s",
-                out.checkpoint_s
+                out.checkpoint_s()
             )));
         }
         if !(out.psd_resolution_hz.is_finite() && out.psd_resolution_hz > 0.0 && out.psd_resolution_hz <= 1.0) {

@@ -54,7 +54,7 @@ impl Plan {
         let solver = &file.file.solver;
         let dt_s = solver.dt_s;
         let n_settle = (solver.settle_s / dt_s).round() as u32;
-        let ckpt_steps = ((file.file.output.checkpoint_s / dt_s).round() as u32).max(1);
+        let ckpt_steps = ((file.file.output.checkpoint_s() / dt_s).round() as u32).max(1);
         let decimation = Decimation::for_rate(1.0 / dt_s);
         let welch = Welch::new(
             Welch::nperseg_for(decimation.output_rate_hz, file.file.output.psd_resolution_hz),
@@ -71,6 +71,17 @@ impl Plan {
                     s.duration_s(),
                     file.file.output.psd_resolution_hz,
                     min_ride_s
+                )));
+            }
+            let longer = file.file.output.explicit_checkpoint_s.filter(|&c| c > s.duration_s() + 0.5 * dt_s);
+            if let Some(checkpoint_s) = longer {
+                return Err(Error::input(format!(
+                    "{}: output.checkpoint_s = {checkpoint_s} is longer than scenario {} ({}), which rides {:.1} s: \
+                     expected at most the shortest ride",
+                    file.origin,
+                    s.id,
+                    s.key(),
+                    s.duration_s()
                 )));
             }
             if s.duration_s() / dt_s > (u32::MAX / 2) as f64 {

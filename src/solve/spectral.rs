@@ -318,8 +318,9 @@ mod tests {
             centre *= 2f64.powf(1.0 / 3.0);
         }
         eprintln!("footprint input: worst PSD band error {worst_psd:.4}, worst FR–FL coherence error {worst_coh:.4}");
-        assert!(worst_psd < 0.08, "{worst_psd}");
-        assert!(worst_coh < 0.05, "{worst_coh}");
+        // 3× the measured 0.021 and 0.0099 (fixed seeds).
+        assert!(worst_psd < 0.062, "{worst_psd}");
+        assert!(worst_coh < 0.03, "{worst_coh}");
     }
 
     #[test]

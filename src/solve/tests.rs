@@ -30,12 +30,14 @@ fn one_dof_oscillator_follows_its_closed_form() {
         dynamics_step(&model, &mut st, &[0.0; 4], &[0.0; 4], dt);
     }
     eprintln!("1-DOF oscillator: largest displacement error {:.3e} of amplitude {x0}", worst);
-    assert!(worst < 1e-3 * x0, "largest error {worst}");
+    // 3× the measured 8.8e-7 m.
+    assert!(worst < 2.6e-4 * x0, "largest error {worst}");
 }
 
 /// A road made of sinusoids (right track sin, left track 0.7·cos) read through the same
 /// lookup the sweeps use; the steady-state acceleration amplitudes of the time integration
-/// match ω²|H(ω)Q| from (K − ω²M + iωC)X = (Kq + iωCq)Q within 0.5 % at Δt = 1 ms.
+/// match ω²|H(ω)Q| from (K − ω²M + iωC)X = (Kq + iωCq)Q within 0.35 % (3× the measured
+/// 0.114 %) at Δt = 1 ms.
 #[test]
 fn harmonic_road_response_matches_the_frequency_response() {
     let params = Params::default();
@@ -110,7 +112,7 @@ fn harmonic_road_response_matches_the_frequency_response() {
             if err > worst.0 {
                 worst = (err, f, name);
             }
-            assert!(err <= 0.005, "{name} at {f} Hz: {measured} vs {expected} ({:.3} %)", 100.0 * err);
+            assert!(err <= 0.0035, "{name} at {f} Hz: {measured} vs {expected} ({:.3} %)", 100.0 * err);
         }
     }
     eprintln!("harmonic road: worst amplitude error {:.4} % ({} Hz, {})", 100.0 * worst.0, worst.1, worst.2);

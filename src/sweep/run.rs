@@ -59,7 +59,7 @@ pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
         road_band_cpm: f.file.road.band_cpm,
         road_dx_m: f.file.road.dx_m,
         lines_per_footprint: f.file.road.lines_per_footprint,
-        checkpoint_s: f.file.output.checkpoint_s,
+        checkpoint_s: f.file.output.checkpoint_s(),
         psd_resolution_hz: f.file.output.psd_resolution_hz,
         factor_paths: plan.expansion.factor_paths.clone(),
         shards: Default::default(),
@@ -171,6 +171,9 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
     dataset.write_record(shard, &record)?;
     let work = dataset.work_dir(shard);
     std::fs::remove_dir_all(&work).map_err(|e| Error::io(&work, "remove", e))?;
+    if dataset.incomplete_shards(shard.count).is_empty() {
+        dataset.remove_empty_work_root()?;
+    }
     if shard.count == 1 {
         manifest.shards.insert(shard.to_string(), record.clone());
         dataset.write_manifest(&manifest)?;
