@@ -7,9 +7,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use serde::Serialize;
-use statrs::distribution::{ContinuousCDF, StudentsT};
 
 use crate::error::{Error, Result};
+use crate::evaluate::spectral::predicted_spread;
 use crate::evaluate::{select, Backend, Evaluator, Method};
 use crate::progress::Progress;
 use crate::scenario::ScenarioResult;
@@ -115,7 +115,9 @@ pub fn validate(plan: &Plan, candidate: &Candidate, quiet: bool) -> Result<Valid
             })
         }
         Comparison::SeedMean => {
-            let metrics = compare_spectral(&pairs)?;
+            let spread: BTreeMap<u32, Vec<(String, f64)>> =
+                scenarios.iter().map(|s| s.id).zip(predicted_spread(plan, &scenarios)).collect();
+            let metrics = compare_spectral(&pairs, &spread)?;
             let pass = metrics.iter().all(|m| m.pass);
             Validation::Spectral(SpectralReport {
                 against: candidate.name,
@@ -215,37 +217,7 @@ pub fn gpu_tolerance(metric: &str) -> (f64, &'static str) {
 
 /// Every compared metric of a result, by name.
 pub fn metric_values(r: &ScenarioResult) -> Vec<(String, f64)> {
-    let m = &r.metrics;
-    let mut out = vec![
-        ("ovtv_m_s2".to_string(), m.ovtv_m_s2),
-        ("msdv_m_s15".to_string(), m.msdv_m_s15),
-        ("msi_pct".to_string(), m.msi_pct),
-    ];
-    for (axis, d) in &m.axis {
-        out.push((format!("aw_{}_m_s2", axis.name()), d.rms));
-    }
-    if let Some(d) = m.axis_dose(crate::metrics::comfort::IsoAxis::SeatZ) {
-        out.push(("vdv_seat_z_m_s175".into(), d.vdv));
-        out.push(("mtvv_seat_z_m_s2".into(), d.mtvv));
-        out.push(("crest_factor_seat_z".into(), d.crest_factor));
-    }
-    for (axis, v) in &m.msdv_axis {
-        out.push((format!("msdv_{}_m_s15", axis.name()), *v));
-    }
-    for (j, v) in m.segment_rms_m_s2.iter().enumerate() {
-        out.push((format!("segment_rms_{}_m_s2", crate::model::params::SEGMENTS[j]), *v));
-    }
-    // Every checkpoint along the ride, under one name each (the worst over all counts).
-    for d in &m.dose {
-        out.push(("dose_t_s".into(), d.t_s));
-        out.push(("dose_msdv_m_s15".into(), d.msdv_m_s15));
-    }
-    for o in &m.organs {
-        out.push((format!("organ_{}_peak_psd_m2_s4_hz", o.organ), o.peak_psd_m2_s4_hz));
-        out.push((format!("organ_{}_band_power_m2_s4", o.organ), o.band_power_m2_s4));
-        out.push((format!("organ_{}_peak_freq_hz", o.organ), o.peak_freq_hz));
-    }
-    out
+    r.metrics.named_values()
 }
 
 /// Pair every `candidate` result with the `reference` result of the same scenario id, in the
@@ -390,27 +362,41 @@ impl BackendReport {
     }
 }
 
-/// One metric of one group of rides (every input equal but the seed): time-domain mean and
-/// scatter over the seeds against the spectral expectation.
+/// One metric of one group of rides (every input equal but the seed): the time-domain mean
+/// over the seeds against the spectral expectation, within the scatter the spectral path
+/// predicts for one ride (not the scatter the seeds show, which a wild seed would widen).
 #[derive(Debug, Clone, Serialize)]
 pub struct SpectralDiff {
     pub group: String,
     pub metric: String,
     pub seeds: usize,
     pub time_mean: f64,
-    /// Standard error of the mean over the seeds.
+    /// Standard error of the mean as the seeds show it (for information).
     pub time_se: f64,
     pub spectral: f64,
+    /// Predicted standard deviation of one ride's value over road realisations.
+    pub predicted_sd: f64,
     /// (time mean − spectral) / spectral.
     pub rel_diff: f64,
-    /// The bound on |rel_diff|: t(0.995, seeds − 1)·SE/spectral + `DISCRETISATION_ALLOWANCE`.
+    /// The bound on |rel_diff|: `Z_MEAN`·predicted_sd/√seeds/spectral + `DISCRETISATION_ALLOWANCE`.
     pub bound: f64,
+    /// The farthest seed from the expectation, in predicted standard deviations (after the
+    /// discretisation allowance); each must stay within `Z_SEED`.
+    pub worst_seed_sd: f64,
     pub pass: bool,
 }
 
 /// Systematic allowance of the time path against the analog, continuous oracle: digital
 /// weighting (< 0.05 dB in band), central-difference dispersion and the AA filter (< 0.2 %).
 pub const DISCRETISATION_ALLOWANCE: f64 = 0.01;
+
+/// Standard deviations a group mean may stray from the expectation: about 6·10⁻⁵ two-sided
+/// for a Gaussian, so the ~300 comparisons of the convergence check have a 2 % chance of one
+/// false alarm.
+pub const Z_MEAN: f64 = 4.0;
+
+/// Standard deviations one seed may stray (7·10⁻⁶ two-sided: the ~1 500 per-seed checks).
+pub const Z_SEED: f64 = 4.5;
 
 /// The metrics `validate --against spectral` prints by default and the convergence test holds:
 /// comfort, seat vertical RMS, motion sickness, and the band powers of the pelvis (pelvis,
@@ -444,8 +430,9 @@ pub fn spectral_metrics(r: &ScenarioResult) -> Vec<(String, f64)> {
 }
 
 /// Group the time results of `pairs` (time, spectral) by everything but the seed and compare
-/// each group with its spectral expectation.
-pub fn compare_spectral(pairs: &Pairs) -> Result<Vec<SpectralDiff>> {
+/// each group with its spectral expectation; `spread` gives the predicted standard deviation
+/// of one ride's metrics by scenario id (`evaluate::spectral::predicted_spread`).
+pub fn compare_spectral(pairs: &Pairs, spread: &BTreeMap<u32, Vec<(String, f64)>>) -> Result<Vec<SpectralDiff>> {
     let key = |r: &ScenarioResult| {
         let s = &r.scenario;
         let ride = match s.ride {
@@ -463,31 +450,39 @@ pub fn compare_spectral(pairs: &Pairs) -> Result<Vec<SpectralDiff>> {
     for (group, (rides, expected)) in groups {
         let n = rides.len();
         let values: Vec<Vec<(String, f64)>> = rides.iter().map(|r| spectral_metrics(r)).collect();
+        let sd_of = spread
+            .get(&expected.scenario.id)
+            .ok_or_else(|| Error::failed(format!("no predicted spread for scenario {}", expected.scenario.id)))?;
         for (i, (metric, spectral)) in spectral_metrics(expected).into_iter().enumerate() {
+            let sd = sd_of.iter().find(|(m, _)| *m == metric).map(|(_, v)| *v).ok_or_else(|| {
+                Error::failed(format!("no predicted spread of {metric} for scenario {}", expected.scenario.id))
+            })?;
             let xs: Vec<f64> = values.iter().map(|v| v[i].1).collect();
             let mean = xs.iter().sum::<f64>() / n as f64;
-            let se = if n > 1 {
+            let time_se = if n > 1 {
                 (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64 / n as f64).sqrt()
             } else {
                 f64::NAN
             };
-            let t = if n > 1 {
-                StudentsT::new(0.0, 1.0, (n - 1) as f64).map_or(f64::NAN, |d| d.inverse_cdf(0.995))
-            } else {
-                f64::NAN
-            };
             let rel_diff = (mean - spectral) / spectral;
-            let bound = t * se / spectral.abs() + DISCRETISATION_ALLOWANCE;
+            let bound = Z_MEAN * sd / (n as f64).sqrt() / spectral.abs() + DISCRETISATION_ALLOWANCE;
+            let allowance = DISCRETISATION_ALLOWANCE * spectral.abs();
+            let worst_seed_sd = xs
+                .iter()
+                .map(|x| ((x - spectral).abs() - allowance).max(0.0) / sd.max(f64::MIN_POSITIVE))
+                .fold(0.0, f64::max);
             out.push(SpectralDiff {
                 group: group.clone(),
                 metric,
                 seeds: n,
                 time_mean: mean,
-                time_se: se,
+                time_se,
                 spectral,
+                predicted_sd: sd,
                 rel_diff,
                 bound,
-                pass: rel_diff.abs() <= bound,
+                worst_seed_sd,
+                pass: rel_diff.abs() <= bound && worst_seed_sd <= Z_SEED,
             });
         }
     }
@@ -499,22 +494,24 @@ pub fn spectral_table(diffs: &[SpectralDiff], metrics: Option<&[&str]>) -> Strin
     let mut s = String::new();
     writeln!(
         s,
-        "{:<34} {:<30} {:>5} {:>12} {:>10} {:>12} {:>9} {:>8}  ",
-        "group", "metric", "seeds", "time mean", "time SE", "spectral", "rel diff", "bound"
+        "{:<34} {:<30} {:>5} {:>12} {:>10} {:>12} {:>10} {:>9} {:>8} {:>6}  ",
+        "group", "metric", "seeds", "time mean", "time SE", "spectral", "pred. SD", "rel diff", "bound", "seed z"
     )
     .ok();
     for d in diffs.iter().filter(|d| metrics.is_none_or(|m| m.contains(&d.metric.as_str()))) {
         writeln!(
             s,
-            "{:<34} {:<30} {:>5} {:>12.5e} {:>10.3e} {:>12.5e} {:>+9.4} {:>8.4}  {}",
+            "{:<34} {:<30} {:>5} {:>12.5e} {:>10.3e} {:>12.5e} {:>10.3e} {:>+9.4} {:>8.4} {:>6.2}  {}",
             d.group,
             d.metric,
             d.seeds,
             d.time_mean,
             d.time_se,
             d.spectral,
+            d.predicted_sd,
             d.rel_diff,
             d.bound,
+            d.worst_seed_sd,
             if d.pass { "ok" } else { "FAIL" }
         )
         .ok();

@@ -17,9 +17,11 @@ fn against_values() -> PossibleValuesParser {
 #[derive(Args, Debug)]
 #[command(after_help = "Examples:\n  ridesweep validate scenarios/quick.toml                  # GPU vs CPU\n  \
     ridesweep validate scenarios/convergence.toml --against spectral\n\n\
+    Results are paired by scenario id: a missing, extra or duplicated scenario is an error (exit 2).\n\
     GPU vs CPU prints, per metric, the largest relative difference, the scenario where it occurs and the\n\
     tolerance (with its reason in --json). Time vs spectral compares the mean over seeds with the\n\
-    expectation, within t(0.995)·SE + 1 %. Exit code 1 when any metric fails.")]
+    expectation within 4 σ/√seeds + 1 %, and each seed within 4.5 σ + 1 %, σ the scatter of one ride\n\
+    that the spectral path predicts. Exit code 1 when any metric fails.")]
 pub struct ValidateArgs {
     #[command(flatten)]
     pub sweep: SweepArgs,

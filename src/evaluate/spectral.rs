@@ -4,14 +4,18 @@
 
 use std::collections::HashMap;
 
+use rayon::prelude::*;
+
 use super::Evaluator;
 use crate::dsp::psd::Welch;
 use crate::error::Result;
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::dose::DoseValues;
 use crate::metrics::organs::organ_exposures;
-use crate::metrics::ride::{DosePoint, RideMetrics};
+use crate::metrics::ride::{metric_name, DosePoint, RideMetrics};
+use crate::metrics::sickness::msi_pct;
 use crate::metrics::weighting::Weighting;
+use crate::model::params::SEGMENTS;
 use crate::progress::Progress;
 use crate::road::REFERENCE_GD_N0_M3;
 use crate::scenario::{Scenario, ScenarioResult};
@@ -31,35 +35,138 @@ impl Evaluator for SpectralEvaluator {
     }
 
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
-        use rayon::prelude::*;
-        let file = &plan.file.file;
         let welch = &plan.welch;
-        let max_bin = (plan.organs.max_frequency_hz() / welch.resolution_hz()).ceil() as usize + 1;
-        let bins: Vec<f64> = (0..=max_bin.min(welch.n_bins() - 1)).map(|k| welch.frequency(k)).collect();
-        // One response per (design point, speed); classes, seeds and ride lengths only scale it.
-        let mut keys: Vec<(usize, u64)> = scenarios.iter().map(|s| (s.design_point, s.speed_kmh.to_bits())).collect();
-        keys.sort_unstable();
-        keys.dedup();
-        let responses: HashMap<(usize, u64), SpeedResponse> = keys
-            .par_iter()
-            .map(|&(point, speed_bits)| {
-                let params = &plan.expansion.design_points[point].params;
-                let inputs = WheelInputSpectrum::new(
-                    params,
-                    file.road.lines_per_footprint,
-                    file.solver.contact,
-                    plan.file.band(),
-                );
-                ((point, speed_bits), SpeedResponse::new(params, &inputs, f64::from_bits(speed_bits) / 3.6, &bins))
-            })
-            .collect();
+        let responses = speed_responses(plan, scenarios);
         let mut out = Vec::with_capacity(scenarios.len());
         for s in scenarios {
-            let r = &responses[&(s.design_point, s.speed_kmh.to_bits())];
+            let r = &responses[&response_key(s)];
             out.push(ScenarioResult { scenario: (*s).clone(), metrics: expected_metrics(plan, s, r, welch) });
             progress.advance(plan.total_steps(s))?;
         }
         Ok(out)
+    }
+}
+
+/// One response per (design point, speed); classes, seeds and ride lengths only scale it.
+type ResponseKey = (usize, u64);
+
+fn response_key(s: &Scenario) -> ResponseKey {
+    (s.design_point, s.speed_kmh.to_bits())
+}
+
+/// The speed response of every (design point, speed) of `scenarios`, in parallel.
+fn speed_responses(plan: &Plan, scenarios: &[&Scenario]) -> HashMap<ResponseKey, SpeedResponse> {
+    let file = &plan.file.file;
+    let welch = &plan.welch;
+    let max_bin = (plan.organs.max_frequency_hz() / welch.resolution_hz()).ceil() as usize + 1;
+    let bins: Vec<f64> = (0..=max_bin.min(welch.n_bins() - 1)).map(|k| welch.frequency(k)).collect();
+    let mut keys: Vec<ResponseKey> = scenarios.iter().map(|s| response_key(s)).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    keys.par_iter()
+        .map(|&(point, speed_bits)| {
+            let params = &plan.expansion.design_points[point].params;
+            let inputs =
+                WheelInputSpectrum::new(params, file.road.lines_per_footprint, file.solver.contact, plan.file.band());
+            ((point, speed_bits), SpeedResponse::new(params, &inputs, f64::from_bits(speed_bits) / 3.6, &bins))
+        })
+        .collect()
+}
+
+/// Variance factor of the squared angular-rate axes (x = α̇²g, y = β̇²h) over the Gaussian
+/// formula: the time average of the square of a filtered χ² process varies more than that of
+/// a Gaussian with its spectrum. The factor is the ratio for the unfiltered square of a
+/// Gaussian, (κ − 1)/2 with κ = 15 its kurtosis: an upper estimate, since filtering moves the
+/// process towards Gaussian.
+pub const SQUARED_AXIS_VARIANCE_FACTOR: f64 = 7.0;
+
+/// Variance factor of a Welch band power (Hann window, 50 % overlap) over the mean square of
+/// the band-passed signal: the summed squared windows weight time by 1 − ½·sin²(2πt/N), whose
+/// mean square over its squared mean is 0.59375/0.5625.
+pub const WELCH_HANN_VARIANCE_FACTOR: f64 = 0.59375 / 0.5625;
+
+/// The predicted standard deviation over road realisations (seeds) of each metric of each
+/// scenario's ride, by metric name, from the output spectra of the linear model: what one
+/// time-domain ride scatters about the expectation of [`SpectralEvaluator`]. Mean squares of
+/// the linear channels are exact for a Gaussian road (see
+/// [`SpeedResponse::mean_square_variance`]); the squared axes carry
+/// [`SQUARED_AXIS_VARIANCE_FACTOR`], band powers [`WELCH_HANN_VARIANCE_FACTOR`]. A root of a
+/// mean square m with variance V has standard deviation √V/(2√m).
+pub fn predicted_spread(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<(String, f64)>> {
+    let responses = speed_responses(plan, scenarios);
+    scenarios.iter().map(|s| ride_spread(plan, s, &responses[&response_key(s)])).collect()
+}
+
+fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64)> {
+    let scale = s.class.gd_n0_m3() / REFERENCE_GD_N0_M3;
+    let t = s.duration_s();
+    let root_sd = |ms: f64, var: f64| var.sqrt() / (2.0 * ms.sqrt());
+    let mut out = Vec::new();
+    // Comfort: every axis, and OVTV² = Σ k²·ms over the axes.
+    let (mut ovtv_ms, mut ovtv_var) = (0.0, 0.0);
+    let mut linear_terms = Vec::new();
+    for &a in &SIMULATED_AXES {
+        let w = a.weighting();
+        let k2 = a.comfort_factor().powi(2);
+        let (ms, var) = match linear_channel(a) {
+            Some(ch) => {
+                linear_terms.push((ch, Some(w), k2));
+                (
+                    scale * r.variance(ch, Some(w)),
+                    scale * scale * r.mean_square_variance(&[(ch, Some(w), 1.0)], t, None),
+                )
+            }
+            None => {
+                let which = squared_channel(a);
+                let var = SQUARED_AXIS_VARIANCE_FACTOR * r.squared_mean_square_variance(which, w, t);
+                // The squared axes are ~10⁻³ of the vertical ones: taken as independent in OVTV.
+                ovtv_var += k2 * k2 * scale.powi(4) * var;
+                (scale * scale * r.squared_variance(which, w), scale.powi(4) * var)
+            }
+        };
+        ovtv_ms += k2 * ms;
+        out.push((metric_name::aw(a), root_sd(ms, var)));
+    }
+    ovtv_var += scale * scale * r.mean_square_variance(&linear_terms, t, None);
+    out.push((metric_name::OVTV.to_string(), root_sd(ovtv_ms, ovtv_var)));
+    // Motion sickness: MSDV² = T·ms per channel and T·Σ ms in total.
+    let sick: Vec<(usize, Option<Weighting>, f64)> = SICKNESS_AXES
+        .iter()
+        .map(|a| (linear_channel(*a).expect("sickness axes are linear"), Some(Weighting::Wf), 1.0))
+        .collect();
+    let mut total_ms = 0.0;
+    for (a, term) in SICKNESS_AXES.iter().zip(&sick) {
+        let ms = scale * r.variance(term.0, term.1);
+        total_ms += ms;
+        out.push((
+            metric_name::msdv(*a),
+            t * root_sd(t * ms, scale * scale * r.mean_square_variance(&[*term], t, None)),
+        ));
+    }
+    let total_sd = t * root_sd(t * total_ms, scale * scale * r.mean_square_variance(&sick, t, None));
+    out.push((metric_name::MSDV.to_string(), total_sd));
+    out.push((metric_name::MSI.to_string(), msi_pct(total_sd)));
+    // Segments and organ bands (the Welch bins of a band reach half a bin beyond its edges).
+    for j in 0..N_SEG {
+        let ch = (CH_FIRST_SEGMENT + j, None, 1.0);
+        let ms = scale * r.variance(ch.0, None);
+        out.push((metric_name::segment_rms(j), root_sd(ms, scale * scale * r.mean_square_variance(&[ch], t, None))));
+    }
+    let half_bin = 0.5 * plan.welch.resolution_hz();
+    for o in &plan.organs.organ {
+        let j = SEGMENTS.iter().position(|seg| *seg == o.segment).expect("validated segment");
+        let band = (o.band_hz[0] - half_bin, o.band_hz[1] + half_bin);
+        let var = r.mean_square_variance(&[(CH_FIRST_SEGMENT + j, None, 1.0)], t, Some(band));
+        out.push((metric_name::organ_band_power(&o.name), (WELCH_HANN_VARIANCE_FACTOR * scale * scale * var).sqrt()));
+    }
+    out
+}
+
+/// The squared channel of an x or y axis (0: x = α̇²g, 1: y = β̇²h).
+fn squared_channel(axis: IsoAxis) -> usize {
+    match axis {
+        IsoAxis::SeatX | IsoAxis::BackX | IsoAxis::FeetX => 0,
+        _ => 1,
     }
 }
 
@@ -77,10 +184,9 @@ fn expected_metrics(plan: &Plan, s: &Scenario, r: &SpeedResponse, welch: &Welch)
         .iter()
         .map(|&a| {
             let w = a.weighting();
-            let variance = match (linear_channel(a), a) {
-                (Some(ch), _) => scale * r.variance(ch, Some(w)),
-                (None, IsoAxis::SeatX | IsoAxis::BackX | IsoAxis::FeetX) => scale * scale * r.squared_variance(0, w),
-                (None, _) => scale * scale * r.squared_variance(1, w),
+            let variance = match linear_channel(a) {
+                Some(ch) => scale * r.variance(ch, Some(w)),
+                None => scale * scale * r.squared_variance(squared_channel(a), w),
             };
             (a, gaussian(variance))
         })

@@ -96,4 +96,69 @@ impl RideMetrics {
     pub fn axis_dose(&self, axis: IsoAxis) -> Option<&DoseValues> {
         self.axis.iter().find(|(a, _)| *a == axis).map(|(_, d)| d)
     }
+
+    /// Every metric by name (the names of [`metric_name`]), in a fixed order: the ride values,
+    /// the per-axis and per-channel doses, segment RMS, every checkpoint, the organ bands.
+    pub fn named_values(&self) -> Vec<(String, f64)> {
+        let mut out = vec![
+            (metric_name::OVTV.to_string(), self.ovtv_m_s2),
+            (metric_name::MSDV.to_string(), self.msdv_m_s15),
+            (metric_name::MSI.to_string(), self.msi_pct),
+        ];
+        for (axis, d) in &self.axis {
+            out.push((metric_name::aw(*axis), d.rms));
+        }
+        if let Some(d) = self.axis_dose(IsoAxis::SeatZ) {
+            out.push(("vdv_seat_z_m_s175".into(), d.vdv));
+            out.push(("mtvv_seat_z_m_s2".into(), d.mtvv));
+            out.push(("crest_factor_seat_z".into(), d.crest_factor));
+        }
+        for (axis, v) in &self.msdv_axis {
+            out.push((metric_name::msdv(*axis), *v));
+        }
+        for (j, v) in self.segment_rms_m_s2.iter().enumerate() {
+            out.push((metric_name::segment_rms(j), *v));
+        }
+        // Every checkpoint along the ride, under one name each (the worst over all counts).
+        for d in &self.dose {
+            out.push(("dose_t_s".into(), d.t_s));
+            out.push(("dose_msdv_m_s15".into(), d.msdv_m_s15));
+        }
+        for o in &self.organs {
+            out.push((format!("organ_{}_peak_psd_m2_s4_hz", o.organ), o.peak_psd_m2_s4_hz));
+            out.push((metric_name::organ_band_power(&o.organ), o.band_power_m2_s4));
+            out.push((format!("organ_{}_peak_freq_hz", o.organ), o.peak_freq_hz));
+        }
+        out
+    }
+}
+
+/// The names metrics go by in `validate` and the spectral spread (units in the name).
+pub mod metric_name {
+    use super::IsoAxis;
+    use crate::model::params::SEGMENTS;
+
+    pub const OVTV: &str = "ovtv_m_s2";
+    pub const MSDV: &str = "msdv_m_s15";
+    pub const MSI: &str = "msi_pct";
+
+    /// Weighted RMS of an axis.
+    pub fn aw(axis: IsoAxis) -> String {
+        format!("aw_{}_m_s2", axis.name())
+    }
+
+    /// MSDV of one Wf channel.
+    pub fn msdv(axis: IsoAxis) -> String {
+        format!("msdv_{}_m_s15", axis.name())
+    }
+
+    /// Unweighted RMS of segment `j` (of [`SEGMENTS`]).
+    pub fn segment_rms(j: usize) -> String {
+        format!("segment_rms_{}_m_s2", SEGMENTS[j])
+    }
+
+    /// ∫ PSD over an organ's band.
+    pub fn organ_band_power(organ: &str) -> String {
+        format!("organ_{organ}_band_power_m2_s4")
+    }
 }

@@ -136,20 +136,55 @@ impl Channels {
 
 /// h S hᴴ for a response row h (1 × wheels).
 fn quadratic_form(h: &[C64; N_WHEEL], s: &[[C64; N_WHEEL]; N_WHEEL]) -> f64 {
+    cross_form(h, s, h).re.max(0.0)
+}
+
+/// The cross-spectrum h_a S h_bᴴ of two response rows.
+fn cross_form(a: &[C64; N_WHEEL], s: &[[C64; N_WHEEL]; N_WHEEL], b: &[C64; N_WHEEL]) -> C64 {
     let mut acc = C64::new(0.0, 0.0);
     for i in 0..N_WHEEL {
         for j in 0..N_WHEEL {
-            acc += h[i] * s[i][j] * h[j].conj();
+            acc += a[i] * s[i][j] * b[j].conj();
         }
     }
-    acc.re.max(0.0)
+    acc
+}
+
+/// The weighted linear channels (seat z, back z, feet z, rx, ry) whose cross-spectra are kept.
+const N_WEIGHTED: usize = CH_FIRST_SEGMENT;
+/// Pairs a < b of the weighted channels.
+const N_PAIRS: usize = N_WEIGHTED * (N_WEIGHTED - 1) / 2;
+
+fn pair_index(a: usize, b: usize) -> usize {
+    let (a, b) = (a.min(b), a.max(b));
+    a * (2 * N_WEIGHTED - a - 1) / 2 + (b - a - 1)
+}
+
+/// One point of the log grid: PSD of every linear channel and |cross-spectrum|² of every pair
+/// of weighted channels.
+struct GridPoint {
+    f: f64,
+    psd: Vec<f64>,
+    cross_sq: [f64; N_PAIRS],
+}
+
+impl GridPoint {
+    /// |S_ab(f)|² of two linear channels (a = b, or both weighted channels).
+    fn cross_sq(&self, a: usize, b: usize) -> f64 {
+        if a == b {
+            self.psd[a] * self.psd[a]
+        } else {
+            assert!(a.max(b) < N_WEIGHTED, "cross-spectra are kept for the weighted channels only");
+            self.cross_sq[pair_index(a, b)]
+        }
+    }
 }
 
 /// Expected spectra of one parameter set at one speed, at unit roughness (scale by
 /// G_d(n0)/G_ref for a class).
 pub struct SpeedResponse {
-    /// (f, PSD per linear channel) on the log grid.
-    log_grid: Vec<(f64, Vec<f64>)>,
+    /// PSD per linear channel and the weighted channels' cross-spectra on the log grid.
+    log_grid: Vec<GridPoint>,
     /// PSD of x = α̇²·g and y = β̇²·h (per (G_d/G_ref)², they are quadratic) on the uniform grid.
     squared: Vec<(f64, [f64; 2])>,
     /// Segment PSDs at the organ Welch bins, [bin][segment].
@@ -174,12 +209,16 @@ impl SpeedResponse {
                 let f = f_lo * ratio.powi(k as i32);
                 let (h, s) = accelerations(f);
                 let w = two_pi * f;
-                let psd = channels
-                    .rows
-                    .iter()
-                    .map(|c| quadratic_form(&row_response(&h, c, C64::new(-w * w, 0.0)), &s))
-                    .collect();
-                (f, psd)
+                let rows: Vec<[C64; N_WHEEL]> =
+                    channels.rows.iter().map(|c| row_response(&h, c, C64::new(-w * w, 0.0))).collect();
+                let psd = rows.iter().map(|r| quadratic_form(r, &s)).collect();
+                let mut cross_sq = [0.0; N_PAIRS];
+                for a in 0..N_WEIGHTED {
+                    for b in a + 1..N_WEIGHTED {
+                        cross_sq[pair_index(a, b)] = cross_form(&rows[a], &s, &rows[b]).norm_sqr();
+                    }
+                }
+                GridPoint { f, psd, cross_sq }
             })
             .collect();
         let organ_bins = organ_bin_hz
@@ -228,8 +267,39 @@ impl SpeedResponse {
 
     /// ∫ |W(f)|^2 S_c(f) df over the log grid (trapezoid); `weighting` None = unweighted.
     pub fn variance(&self, channel: usize, weighting: Option<Weighting>) -> f64 {
-        let value = |(f, psd): &(f64, Vec<f64>)| psd[channel] * weighting.map_or(1.0, |w| w.response(*f).norm_sqr());
-        trapezoid(self.log_grid.iter().map(|p| (p.0, value(p))))
+        let value = |p: &GridPoint| p.psd[channel] * weighting.map_or(1.0, |w| w.response(p.f).norm_sqr());
+        trapezoid(self.log_grid.iter().map(|p| (p.f, value(p))))
+    }
+
+    /// Variance of the mean square over a ride of `duration_s` of Σ c·y² for linear channels
+    /// y given as (channel, weighting, c), optionally band-limited to [lo, hi] Hz: for jointly
+    /// Gaussian stationary y_a, Cov(ms_a, ms_b) = (1/T) ∫₀^∞ |S_ab(f)|² df (S one-sided), once T
+    /// is long against their correlation times. Scale by (G_d(n0)/G_ref)² for a class.
+    pub fn mean_square_variance(
+        &self,
+        terms: &[(usize, Option<Weighting>, f64)],
+        duration_s: f64,
+        band_hz: Option<(f64, f64)>,
+    ) -> f64 {
+        let (lo, hi) = band_hz.unwrap_or((0.0, f64::INFINITY));
+        let weight = |w: Option<Weighting>, f: f64| w.map_or(1.0, |w| w.response(f).norm_sqr());
+        let value = |p: &GridPoint| {
+            let mut sum = 0.0;
+            for &(a, wa, ca) in terms {
+                for &(b, wb, cb) in terms {
+                    sum += ca * cb * weight(wa, p.f) * weight(wb, p.f) * p.cross_sq(a, b);
+                }
+            }
+            sum
+        };
+        trapezoid(self.log_grid.iter().filter(|p| (lo..=hi).contains(&p.f)).map(|p| (p.f, value(p)))) / duration_s
+    }
+
+    /// [`Self::mean_square_variance`] of one squared channel as if it were Gaussian with its
+    /// PSD (it is not: see the caller's factor). Scale by (G_d(n0)/G_ref)⁴.
+    pub fn squared_mean_square_variance(&self, which: usize, weighting: Weighting, duration_s: f64) -> f64 {
+        let value = |(f, s): &(f64, [f64; 2])| (s[which] * weighting.response(*f).norm_sqr()).powi(2);
+        trapezoid(self.squared.iter().map(|p| (p.0, value(p)))) / duration_s
     }
 
     /// ∫ |W(f)|^2 S(f) df of the squared channel `which` (0: x = α̇²g, 1: y = β̇²h).
