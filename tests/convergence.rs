@@ -41,7 +41,11 @@ fn load(name: &str) -> Plan {
 }
 
 fn assert_converges(name: &str, groups: usize) {
-    let diffs = time_against_spectral(&load(name));
+    assert_plan_converges(name, &load(name), groups);
+}
+
+fn assert_plan_converges(name: &str, plan: &Plan, groups: usize) {
+    let diffs = time_against_spectral(plan);
     eprintln!("{name}:\n{}", spectral_table(&diffs, Some(&SPECTRAL_HEADLINE_METRICS)));
     assert_eq!(diffs.iter().filter(|d| d.metric == "ovtv_m_s2").count(), groups);
     assert!(diffs.iter().all(|d| d.seeds == 6));
@@ -67,6 +71,17 @@ fn time_domain_metrics_converge_to_the_spectral_expectation() {
 #[test]
 fn point_contact_distance_rides_and_half_the_time_step_converge_too() {
     assert_converges("convergence_point.toml", 2);
+}
+
+/// Roads of waviness 3 (generated with γ_w, the spectral inputs from it) at two speeds, as a
+/// design factor beside w = 2: every metric converges as for w = 2.
+#[test]
+fn roads_of_another_waviness_converge_too() {
+    let text = "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [50, 110]\ndurations_s = [600]\nseeds = [1, 2, 3, 4, 5, 6]\n\
+                [factors]\n\"road.waviness\" = [3.0]\n[output]\ncheckpoint_s = 60\n";
+    let plan = Plan::new(Scenarios::parse(text, "waviness 3", Path::new(".")).unwrap(), None, None).unwrap();
+    assert!(plan.expansion.design_points.iter().all(|p| p.waviness == 3.0));
+    assert_plan_converges("waviness 3", &plan, 2);
 }
 
 /// The predicted σ of one ride against the scatter of 40 seeds (5-minute rides of class C at

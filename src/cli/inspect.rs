@@ -11,7 +11,8 @@ use crate::error::{Error, Result};
 use crate::model::modal::{analyze as modal_analysis, max_circular_frequency};
 use crate::model::{LinearModel, Params, WHEELS};
 use crate::output::table::{write_table, Table, Values};
-use crate::road::iri::iri_m_per_km;
+use crate::road::iri::{expected_iri_m_km, iri_m_per_km};
+use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
 use crate::road::surface::{generate, RoadGrid, RoadOutput, SurfaceLayout};
 use crate::road::{fit_gd_n0, Contact, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
 
@@ -107,6 +108,9 @@ pub struct RoadArgs {
     /// Highest spatial frequency (cycles/m).
     #[arg(long = "band-hi-cpm", default_value_t = SpatialBand::default().hi_cpm)]
     pub band_hi_cpm: f64,
+    /// ISO 8608 waviness w of the PSD G_d(n0)·(n/n0)^(−w).
+    #[arg(long, default_value_t = DEFAULT_WAVINESS)]
+    pub waviness: f64,
     /// Lines across each tyre footprint (odd).
     #[arg(long = "lines-per-footprint", default_value_t = 5)]
     pub lines_per_footprint: usize,
@@ -160,6 +164,9 @@ struct RoadSummary {
     length_m: f64,
     dx_m: f64,
     band_cpm: [f64; 2],
+    waviness: f64,
+    /// IRI a Gaussian road of this class, waviness and band has on average (m/km).
+    expected_iri_m_km: f64,
     contact: String,
     out: String,
     lines: Vec<LineSummary>,
@@ -174,6 +181,7 @@ pub fn road(args: RoadArgs) -> Result<i32> {
     }
     let band = SpatialBand { lo_cpm: args.band_lo_cpm, hi_cpm: args.band_hi_cpm };
     band.validate("--band-lo-cpm/--band-hi-cpm")?;
+    validate_waviness(args.waviness, "--waviness")?;
     if !(args.dx_m.is_finite() && args.dx_m > 0.0 && args.dx_m <= 0.5 / band.hi_cpm) {
         return Err(Error::input(format!(
             "--dx-m {}: expected 0 < dx <= 1/(2·band-hi) = {} m",
@@ -189,7 +197,7 @@ pub fn road(args: RoadArgs) -> Result<i32> {
     }
     let params = Params::load(args.params.params.as_deref())?;
     let layout = SurfaceLayout::new(&params, args.lines_per_footprint);
-    let grid = RoadGrid::covering(args.length_m, args.dx_m, band);
+    let grid = RoadGrid::covering(args.length_m, args.dx_m, band, args.waviness);
     let contact: Contact = args.contact.into();
     let mut outputs: Vec<RoadOutput> = (0..layout.lines_y_m.len()).map(RoadOutput::Line).collect();
     outputs.extend((0..layout.tracks.len()).map(|track| RoadOutput::Track { track, contact }));
@@ -215,7 +223,7 @@ pub fn road(args: RoadArgs) -> Result<i32> {
             wheel: wheel.to_string(),
             column: name,
             track_y_m: layout.tracks[track].y_m,
-            gd_n0_1e6_m3: fit_gd_n0(&centre, args.dx_m, band) * 1e6,
+            gd_n0_1e6_m3: fit_gd_n0(&centre, args.dx_m, band, args.waviness) * 1e6,
             iri_m_km: iri_m_per_km(&centre, args.dx_m),
         });
     }
@@ -225,6 +233,7 @@ pub fn road(args: RoadArgs) -> Result<i32> {
         ("ridesweep.road.seed".into(), args.seed.to_string()),
         ("ridesweep.road.lines_y_m".into(), serde_json::to_string(&layout.lines_y_m).unwrap_or_default()),
         ("ridesweep.road.band_cpm".into(), format!("[{}, {}]", band.lo_cpm, band.hi_cpm)),
+        ("ridesweep.road.waviness".into(), args.waviness.to_string()),
         ("ridesweep.road.contact".into(), contact.name().into()),
     ];
     write_table(&args.out, &table, &meta)?;
@@ -235,6 +244,8 @@ pub fn road(args: RoadArgs) -> Result<i32> {
         length_m: args.length_m,
         dx_m: args.dx_m,
         band_cpm: [band.lo_cpm, band.hi_cpm],
+        waviness: args.waviness,
+        expected_iri_m_km: expected_iri_m_km(class.gd_n0_m3(), args.waviness, band),
         contact: contact.name().into(),
         out: args.out.display().to_string(),
         lines,
@@ -244,8 +255,15 @@ pub fn road(args: RoadArgs) -> Result<i32> {
         print_json(&summary)?;
     } else {
         let mut s = format!(
-            "road class {} (G_d(n0) = {} ·10⁻⁶ m³), seed {}, {} m at dx {} m → {}\n",
-            summary.class, summary.class_gd_n0_1e6_m3, summary.seed, summary.length_m, summary.dx_m, summary.out
+            "road class {} (G_d(n0) = {} ·10⁻⁶ m³, w = {}; expected IRI {:.3} m/km), seed {}, {} m at dx {} m → {}\n",
+            summary.class,
+            summary.class_gd_n0_1e6_m3,
+            summary.waviness,
+            summary.expected_iri_m_km,
+            summary.seed,
+            summary.length_m,
+            summary.dx_m,
+            summary.out
         );
         s.push_str("wheel  track_y_m  fitted G_d(n0) 1e-6 m3  IRI m/km\n");
         for w in &summary.wheels {

@@ -181,7 +181,8 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
 #[derive(Args, Debug)]
 #[command(after_help = "Example:\n  ridesweep bench --scenarios 1,64,1024,8192 --sim-s 2\n\n\
     Reports scenario-steps per second of the CPU path (one thread and all threads) and of the GPU path,\n\
-    with the GPU time split into kernel, transfers and host post-processing.")]
+    with the GPU time split into kernel, transfers and host post-processing, and one core's time per\n\
+    (design point, speed) of the spectral path (ms/resp).")]
 pub struct BenchArgs {
     /// Batch sizes to measure (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "1,64,1024,8192")]

@@ -2,7 +2,8 @@
 //! solver (`solve::spectral`), one speed response per (design point, speed); classes, seeds
 //! and ride lengths only scale it.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
 
 use rayon::prelude::*;
 
@@ -17,11 +18,14 @@ use crate::metrics::sickness::msi_pct;
 use crate::metrics::weighting::Weighting;
 use crate::model::params::SEGMENTS;
 use crate::progress::Progress;
+use crate::road::SurfaceLayout;
 use crate::road::REFERENCE_GD_N0_M3;
 use crate::scenario::{Scenario, ScenarioResult};
 use crate::solve::layout::*;
 use crate::solve::plan::Plan;
-use crate::solve::spectral::{linear_channel, SpeedResponse, WheelInputSpectrum, CH_FIRST_SEGMENT};
+use crate::solve::spectral::{
+    linear_channel, SpeedGrid, SpeedResponse, TrackModel, WheelInputSpectrum, CH_FIRST_SEGMENT,
+};
 
 /// The spectral path as a sweep evaluator: every scenario's expected metrics.
 pub struct SpectralEvaluator;
@@ -36,14 +40,13 @@ impl Evaluator for SpectralEvaluator {
 
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
         let welch = &plan.welch;
-        let responses = speed_responses(plan, scenarios);
-        let mut out = Vec::with_capacity(scenarios.len());
-        for s in scenarios {
-            let r = &responses[&response_key(s)];
-            out.push(ScenarioResult { scenario: (*s).clone(), metrics: expected_metrics(plan, s, r, welch) });
+        per_response(plan, scenarios, |s, r| {
+            let metrics = expected_metrics(plan, s, r, welch);
             progress.advance(plan.total_steps(s))?;
-        }
-        Ok(out)
+            Ok(ScenarioResult { scenario: s.clone(), metrics })
+        })
+        .into_iter()
+        .collect()
     }
 }
 
@@ -54,23 +57,62 @@ fn response_key(s: &Scenario) -> ResponseKey {
     (s.design_point, s.speed_kmh.to_bits())
 }
 
-/// The speed response of every (design point, speed) of `scenarios`, in parallel.
-fn speed_responses(plan: &Plan, scenarios: &[&Scenario]) -> HashMap<ResponseKey, SpeedResponse> {
+/// `eval` of every scenario with its speed response, in scenario order. Responses are built
+/// in parallel, one per (design point, speed), and dropped once their scenarios are done;
+/// the road-input tables are shared by design points of one layout, the frequency grids and
+/// weightings by all design points at one speed.
+pub fn per_response<T: Send>(
+    plan: &Plan,
+    scenarios: &[&Scenario],
+    eval: impl Fn(&Scenario, &SpeedResponse) -> T + Sync,
+) -> Vec<T> {
     let file = &plan.file.file;
+    let band = plan.file.band();
+    let points = &plan.expansion.design_points;
     let welch = &plan.welch;
     let max_bin = (plan.organs.max_frequency_hz() / welch.resolution_hz()).ceil() as usize + 1;
     let bins: Vec<f64> = (0..=max_bin.min(welch.n_bins() - 1)).map(|k| welch.frequency(k)).collect();
-    let mut keys: Vec<ResponseKey> = scenarios.iter().map(|s| response_key(s)).collect();
-    keys.sort_unstable();
-    keys.dedup();
-    keys.par_iter()
-        .map(|&(point, speed_bits)| {
-            let params = &plan.expansion.design_points[point].params;
-            let inputs =
-                WheelInputSpectrum::new(params, file.road.lines_per_footprint, file.solver.contact, plan.file.band());
-            ((point, speed_bits), SpeedResponse::new(params, &inputs, f64::from_bits(speed_bits) / 3.6, &bins))
+    let mut groups: BTreeMap<ResponseKey, Vec<usize>> = BTreeMap::new();
+    for (i, s) in scenarios.iter().enumerate() {
+        groups.entry(response_key(s)).or_default().push(i);
+    }
+    let mut used: Vec<usize> = groups.keys().map(|k| k.0).collect();
+    used.dedup();
+    // One input table per distinct (layout, waviness), built from its first design point.
+    let mut tables: Vec<(SurfaceLayout, f64, usize)> = Vec::new();
+    let mut table_of: HashMap<usize, usize> = HashMap::new();
+    for &p in &used {
+        let layout = SurfaceLayout::new(&points[p].params, file.road.lines_per_footprint);
+        let i = tables.iter().position(|(l, w, _)| *l == layout && *w == points[p].waviness).unwrap_or_else(|| {
+            tables.push((layout, points[p].waviness, p));
+            tables.len() - 1
+        });
+        table_of.insert(p, i);
+    }
+    let inputs: Vec<WheelInputSpectrum> = tables
+        .par_iter()
+        .map(|&(_, w, p)| {
+            WheelInputSpectrum::new(&points[p].params, file.road.lines_per_footprint, file.solver.contact, band, w)
         })
-        .collect()
+        .collect();
+    let mut speeds: Vec<u64> = groups.keys().map(|k| k.1).collect();
+    speeds.sort_unstable();
+    speeds.dedup();
+    let grids: HashMap<u64, Arc<SpeedGrid>> =
+        speeds.par_iter().map(|&v| (v, Arc::new(SpeedGrid::new(band, f64::from_bits(v) / 3.6)))).collect();
+    let models: HashMap<usize, TrackModel> =
+        used.par_iter().map(|&p| (p, TrackModel::new(&points[p].params, &inputs[table_of[&p]].layout))).collect();
+    let groups: Vec<(ResponseKey, Vec<usize>)> = groups.into_iter().collect();
+    let mut out: Vec<(usize, T)> = groups
+        .par_iter()
+        .flat_map_iter(|&((p, speed), ref members)| {
+            let response =
+                SpeedResponse::new(&models[&p], &inputs[table_of[&p]], grids[&speed].clone(), &points[p].params, &bins);
+            members.iter().map(|&i| (i, eval(scenarios[i], &response))).collect::<Vec<_>>()
+        })
+        .collect();
+    out.sort_unstable_by_key(|(i, _)| *i);
+    out.into_iter().map(|(_, t)| t).collect()
 }
 
 /// Variance factor of the squared angular-rate axes (x = α̇²g, y = β̇²h) over the Gaussian
@@ -93,8 +135,7 @@ pub const WELCH_HANN_VARIANCE_FACTOR: f64 = 0.59375 / 0.5625;
 /// [`SQUARED_AXIS_VARIANCE_FACTOR`], band powers [`WELCH_HANN_VARIANCE_FACTOR`]. A root of a
 /// mean square m with variance V has standard deviation √V/(2√m).
 pub fn predicted_spread(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<(String, f64)>> {
-    let responses = speed_responses(plan, scenarios);
-    scenarios.iter().map(|s| ride_spread(plan, s, &responses[&response_key(s)])).collect()
+    per_response(plan, scenarios, |s, r| ride_spread(plan, s, r))
 }
 
 fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64)> {

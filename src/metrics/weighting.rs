@@ -85,6 +85,17 @@ impl Weighting {
         analog_response(&self.analog_sections(), freq_hz)
     }
 
+    /// |H(f)|² at every frequency of `freqs_hz`, the sections built once.
+    pub fn power_response(self, freqs_hz: &[f64]) -> Vec<f64> {
+        let sections = self.analog_sections();
+        freqs_hz.iter().map(|&f| analog_response(&sections, f).norm_sqr()).collect()
+    }
+
+    /// Position in [`Weighting::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
     /// Digital sections for sampling rate `fs_hz`, designed in f64.
     pub fn digital_sections(self, fs_hz: f64) -> Vec<Biquad<f64>> {
         self.analog_sections().iter().map(|s| s.digital(fs_hz)).collect()

@@ -3,6 +3,7 @@
 pub mod assembly;
 pub mod modal;
 pub mod params;
+pub mod poles;
 pub mod response;
 
 pub use assembly::{LinearModel, DOF_NAMES, N_DOF, N_WHEEL, WHEELS};

@@ -118,7 +118,7 @@ pub fn analyze(model: &LinearModel) -> ModalAnalysis {
 }
 
 /// Eigenvalues of [[0, I], [−M⁻¹K, −M⁻¹C]].
-fn state_space_poles(model: &LinearModel) -> Vec<C64> {
+pub(super) fn state_space_poles(model: &LinearModel) -> Vec<C64> {
     let n = model.n_dof();
     let mut a = DMatrix::zeros(2 * n, 2 * n);
     for i in 0..n {
@@ -131,7 +131,7 @@ fn state_space_poles(model: &LinearModel) -> Vec<C64> {
     a.complex_eigenvalues().iter().copied().collect()
 }
 
-fn quadratic_null_vector(model: &LinearModel, lambda: C64) -> DVector<C64> {
+pub(super) fn quadratic_null_vector(model: &LinearModel, lambda: C64) -> DVector<C64> {
     let n = model.n_dof();
     let q = DMatrix::from_fn(n, n, |i, j| {
         let mass = if i == j { model.mass[i] } else { 0.0 };

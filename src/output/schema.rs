@@ -4,6 +4,8 @@ use super::table::{Table, Values};
 use crate::metrics::comfort::{IsoAxis, MeasurementPoint};
 use crate::metrics::ride::RideMetrics;
 use crate::metrics::ride::{SICKNESS_AXES, SIMULATED_AXES};
+use crate::road::iri::expected_iri_m_km;
+use crate::road::SpatialBand;
 use crate::scenario::{DesignPoint, ScenarioResult};
 
 /// What every row of a run shares.
@@ -15,6 +17,8 @@ pub struct RunColumns<'a> {
     pub method: &'a str,
     pub factor_paths: &'a [String],
     pub design_points: &'a [DesignPoint],
+    /// The generated roads' band.
+    pub band: SpatialBand,
 }
 
 /// The column name of a design factor: `factor_` + the parameter path with dots as underscores.
@@ -38,6 +42,12 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     t.push("roughness_class", category(results, |r| r.scenario.class.to_string()));
     t.push("class_index", Values::Int(results.iter().map(|r| r.scenario.class.index() as i64).collect()));
     t.push("gd_n0_m3", float(results, |r| r.scenario.class.gd_n0_m3()));
+    let waviness = |r: &ScenarioResult| run.design_points[r.scenario.design_point].waviness;
+    t.push("waviness", float(results, waviness));
+    t.push(
+        "expected_iri_m_km",
+        float(results, |r| expected_iri_m_km(r.scenario.class.gd_n0_m3(), waviness(r), run.band)),
+    );
     t.push("speed_kmh", float(results, |r| r.scenario.speed_kmh));
     t.push("ride_kind", category(results, |r| r.scenario.ride.kind().to_string()));
     t.push("duration_s", float(results, |r| r.scenario.duration_s()));

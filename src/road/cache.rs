@@ -1,4 +1,4 @@
-//! The roads of a sweep: one realisation per (seed, track layout, contact), long enough for
+//! The roads of a sweep: one realisation per (seed, track layout, contact, waviness), long enough for
 //! the longest ride that uses it, generated once at unit roughness and shared by every class
 //! and speed. Lengths come from the whole expansion, so a seed's road is the same in every
 //! shard; generated roads are cached within a byte budget and regenerated if evicted.
@@ -17,6 +17,8 @@ pub struct RoadKey {
     pub seed: u64,
     pub layout: SurfaceLayout,
     pub contact: Contact,
+    /// ISO 8608 waviness w of the road's PSD.
+    pub waviness: f64,
 }
 
 /// Wheel inputs of one road at unit roughness: per sample, the input of each wheel's track
@@ -61,10 +63,10 @@ struct RoadCache {
 pub const ROAD_CACHE_BYTES: usize = 2 << 30;
 
 impl RoadSet {
-    /// `needs`: for each scenario, (seed, its parameters, the road length it travels in m).
-    /// Returns the set and each scenario's road index.
+    /// `needs`: for each scenario, (seed, its parameters, its road's waviness, the road length
+    /// it travels in m). Returns the set and each scenario's road index.
     pub fn plan(
-        needs: impl Iterator<Item = (u64, Params, f64)>,
+        needs: impl Iterator<Item = (u64, Params, f64, f64)>,
         contact: Contact,
         lines_per_footprint: usize,
         dx_m: f64,
@@ -73,8 +75,8 @@ impl RoadSet {
         let mut keys: Vec<RoadKey> = Vec::new();
         let mut lengths: Vec<f64> = Vec::new();
         let mut index = Vec::new();
-        for (seed, params, length) in needs {
-            let key = RoadKey { seed, layout: SurfaceLayout::new(&params, lines_per_footprint), contact };
+        for (seed, params, waviness, length) in needs {
+            let key = RoadKey { seed, layout: SurfaceLayout::new(&params, lines_per_footprint), contact, waviness };
             let k = match keys.iter().position(|k| *k == key) {
                 Some(k) => k,
                 None => {
@@ -86,7 +88,7 @@ impl RoadSet {
             lengths[k] = lengths[k].max(length);
             index.push(k);
         }
-        let grids = lengths.iter().map(|&l| RoadGrid::covering(l, dx_m, band)).collect();
+        let grids = keys.iter().zip(&lengths).map(|(k, &l)| RoadGrid::covering(l, dx_m, band, k.waviness)).collect();
         let set = RoadSet { keys, grids, cache: Mutex::default(), budget_bytes: ROAD_CACHE_BYTES };
         (set, index)
     }

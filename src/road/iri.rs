@@ -1,8 +1,12 @@
 //! International Roughness Index by the ASTM E1926 golden car: a quarter car at 80 km/h
 //! over the profile smoothed by a 250 mm moving average; IRI is the mean absolute
-//! suspension stroke rate divided by speed.
+//! suspension stroke rate divided by speed. Also its expectation on a Gaussian road of given
+//! PSD: the golden car is a linear filter, so the stroke rate is Gaussian with standard
+//! deviation σ from the PSD, and its mean absolute value is σ·√(2/π).
 
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::{Complex, Matrix4, Vector4};
+
+use super::spectrum::{displacement_psd, SpatialBand};
 
 /// Golden-car constants of ASTM E1926 (per unit sprung mass).
 struct GoldenCar;
@@ -60,6 +64,41 @@ pub fn iri_m_per_km(profile_m: &[f64], dx_m: f64) -> f64 {
     stroke_sum / steps as f64 / v * 1000.0
 }
 
+/// Points of the log grid over the band for [`expected_iri_m_km`].
+const EXPECTED_IRI_GRID_POINTS: usize = 4000;
+
+/// Stroke rate (ż_s − ż_u) per unit profile elevation at spatial frequency `n_cpm`, the
+/// 250 mm moving average included.
+fn stroke_rate_response(n_cpm: f64) -> Complex<f64> {
+    let (k1, k2, c, mu) =
+        (GoldenCar::TYRE_K1, GoldenCar::SUSPENSION_K2, GoldenCar::DAMPING_C, GoldenCar::MASS_RATIO_MU);
+    let s = Complex::new(0.0, 2.0 * std::f64::consts::PI * n_cpm * GoldenCar::SPEED_M_S);
+    // [s² + cs + k2, −(cs + k2); −(cs + k2), μs² + cs + k2 + k1]·[Z_s; Z_u] = [0; k1·Y].
+    let coupling = s * c + k2;
+    let (a, d) = (s * s + coupling, s * s * mu + coupling + k1);
+    let det = a * d - coupling * coupling;
+    let (z_s, z_u) = (coupling * k1 / det, a * k1 / det);
+    let x = std::f64::consts::PI * n_cpm * GoldenCar::SMOOTHING_BASE_M;
+    let average = if x.abs() < 1e-12 { 1.0 } else { x.sin() / x };
+    s * (z_s - z_u) * average
+}
+
+/// Expected IRI (m/km) of a Gaussian road with PSD G_d(n0)·(n/n0)^(−w) inside `band`:
+/// E|stroke rate|/v with E|·| = σ·√(2/π), σ² = ∫ |H(n)|² G_d(n) dn.
+pub fn expected_iri_m_km(gd_n0_m3: f64, waviness: f64, band: SpatialBand) -> f64 {
+    let ratio = (band.hi_cpm / band.lo_cpm).powf(1.0 / (EXPECTED_IRI_GRID_POINTS - 1) as f64);
+    let value = |n: f64| stroke_rate_response(n).norm_sqr() * displacement_psd(gd_n0_m3, n, waviness);
+    let mut variance = 0.0;
+    let mut prev = (band.lo_cpm, value(band.lo_cpm));
+    for k in 1..EXPECTED_IRI_GRID_POINTS {
+        let n = band.lo_cpm * ratio.powi(k as i32);
+        let y = value(n);
+        variance += 0.5 * (y + prev.1) * (n - prev.0);
+        prev = (n, y);
+    }
+    (variance * 2.0 / std::f64::consts::PI).sqrt() / GoldenCar::SPEED_M_S * 1000.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -83,5 +122,37 @@ mod tests {
         assert!(iri_m_per_km(&flat, 0.1).abs() < 1e-12);
         let tilted: Vec<f64> = (0..1000).map(|i| 0.01 * i as f64 * 0.1).collect();
         assert!(iri_m_per_km(&tilted, 0.1).abs() < 1e-9);
+    }
+
+    /// The expectation against the golden car on generated roads: the centre line of eight
+    /// 20 km class C roads (w = 2), and of four of w = 3.
+    #[test]
+    fn expected_iri_matches_the_golden_car_on_generated_roads() {
+        use crate::model::Params;
+        use crate::road::surface::{generate, RoadGrid, RoadOutput, SurfaceLayout};
+        use crate::road::{RoughnessClass, REFERENCE_GD_N0_M3};
+        let layout = SurfaceLayout::new(&Params::default(), 1);
+        let band = SpatialBand::default();
+        let gd = RoughnessClass::C.gd_n0_m3();
+        for (waviness, seeds) in [(2.0, 8), (3.0, 4)] {
+            let grid = RoadGrid::covering(20_000.0, 0.02, band, waviness);
+            let scale = (gd / REFERENCE_GD_N0_M3).sqrt();
+            let measured: Vec<f64> = (0..seeds)
+                .map(|seed| {
+                    let line = &generate(&layout, &grid, seed, &[RoadOutput::Line(0)])[0];
+                    let profile: Vec<f64> = line.iter().map(|x| x * scale).collect();
+                    iri_m_per_km(&profile, grid.dx_m)
+                })
+                .collect();
+            let mean = measured.iter().sum::<f64>() / seeds as f64;
+            let expected = expected_iri_m_km(gd, waviness, band);
+            let error = mean / expected - 1.0;
+            eprintln!(
+                "w = {waviness}: golden car {measured:.3?} m/km, mean {mean:.4}; expected {expected:.4}: {error:+.4}"
+            );
+            // 3× the larger measured error (−0.0026 for w = 2, +0.0013 for w = 3); one 20 km
+            // road scatters about 0.5 %.
+            assert!(error.abs() < 0.008, "w = {waviness}: mean {mean} vs expected {expected}");
+        }
     }
 }

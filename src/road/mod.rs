@@ -11,9 +11,9 @@ pub use surface::{Contact, RoadGrid, RoadOutput, SurfaceLayout};
 
 use crate::dsp::psd::Welch;
 
-/// Least-squares fit of G_d(n0) (m³) to a profile with the ISO 8608 slope w = 2 held fixed:
-/// the geometric mean over 1/3-octave bands inside `band` of the band-mean PSD·(n/n0)^w.
-pub fn fit_gd_n0(profile_m: &[f64], dx_m: f64, band: SpatialBand) -> f64 {
+/// Least-squares fit of G_d(n0) (m³) to a profile with the ISO 8608 slope `waviness` held
+/// fixed: the geometric mean over 1/3-octave bands inside `band` of the band-mean PSD·(n/n0)^w.
+pub fn fit_gd_n0(profile_m: &[f64], dx_m: f64, band: SpatialBand, waviness: f64) -> f64 {
     let fs = 1.0 / dx_m;
     // Segments long enough to resolve the lowest band, capped at the record length.
     let wanted = Welch::nperseg_for(fs, band.lo_cpm / 4.0);
@@ -30,7 +30,7 @@ pub fn fit_gd_n0(profile_m: &[f64], dx_m: f64, band: SpatialBand) -> f64 {
         let (lo, hi) = (centre * 2f64.powf(-1.0 / 6.0), centre * 2f64.powf(1.0 / 6.0));
         let normalised: Vec<f64> = (1..welch.n_bins())
             .filter(|&k| (lo..hi).contains(&welch.frequency(k)))
-            .map(|k| psd[k] * (welch.frequency(k) / spectrum::N0_CPM).powf(spectrum::WAVINESS))
+            .map(|k| psd[k] * (welch.frequency(k) / spectrum::N0_CPM).powf(waviness))
             .collect();
         if !normalised.is_empty() {
             log_sum += (normalised.iter().sum::<f64>() / normalised.len() as f64).ln();

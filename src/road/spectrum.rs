@@ -1,5 +1,5 @@
 //! ISO 8608 road roughness: classes, the displacement PSD and the lateral coherence of an
-//! isotropic surface.
+//! isotropic surface of any waviness.
 
 use std::fmt;
 use std::str::FromStr;
@@ -10,9 +10,12 @@ use crate::error::Error;
 
 /// Reference spatial frequency n0 of ISO 8608 (cycles/m).
 pub const N0_CPM: f64 = 0.1;
-/// ISO 8608 waviness w of the displacement PSD G_d(n) = G_d(n0)·(n/n0)^(−w). The coherence
-/// z·K1(z) below holds for this value.
-pub const WAVINESS: f64 = 2.0;
+/// ISO 8608 §5 waviness w of the displacement PSD G_d(n) = G_d(n0)·(n/n0)^(−w): the default
+/// of `[road] waviness`.
+pub const DEFAULT_WAVINESS: f64 = 2.0;
+/// Waviness values a scenario may ask for (ISO 8608 reports measured roads within 1.5–3.5;
+/// the coherence below needs w > 0, the road's variance a finite low band edge).
+pub const WAVINESS_RANGE: [f64; 2] = [1.0, 4.0];
 /// Roughness at which roads are generated and stored (m³); scenarios scale from it.
 pub const REFERENCE_GD_N0_M3: f64 = 1e-6;
 
@@ -58,21 +61,41 @@ impl FromStr for RoughnessClass {
     }
 }
 
-/// One-sided displacement PSD G_d(n) (m³) at spatial frequency `n_cpm` (cycles/m).
-pub fn displacement_psd(gd_n0_m3: f64, n_cpm: f64) -> f64 {
-    gd_n0_m3 * (n_cpm / N0_CPM).powf(-WAVINESS)
+/// Refuses a waviness outside [`WAVINESS_RANGE`]; `origin` names the key.
+pub fn validate_waviness(waviness: f64, origin: &str) -> crate::error::Result<()> {
+    let [lo, hi] = WAVINESS_RANGE;
+    if !(lo..=hi).contains(&waviness) {
+        return Err(Error::input(format!(
+            "{origin} = {waviness}: expected a waviness w from {lo} to {hi} (ISO 8608: 2)"
+        )));
+    }
+    Ok(())
 }
 
-/// Coherence of two parallel profiles `rho_m` apart on an isotropic surface with w = 2:
-/// γ(n, ρ) = z·K1(z), z = 2πnρ (1 at ρ = 0).
-pub fn lateral_coherence(n_cpm: f64, rho_m: f64) -> f64 {
+/// One-sided displacement PSD G_d(n) (m³) at spatial frequency `n_cpm` (cycles/m).
+pub fn displacement_psd(gd_n0_m3: f64, n_cpm: f64, waviness: f64) -> f64 {
+    gd_n0_m3 * (n_cpm / N0_CPM).powf(-waviness)
+}
+
+/// Coherence of two parallel profiles `rho_m` apart on an isotropic surface whose profiles
+/// have the PSD n^(−w): γ(z) = 2^(1−ν)/Γ(ν) · z^ν K_ν(z), ν = w/2, z = 2πnρ (1 at ρ = 0).
+///
+/// Why: a profile's PSD G(n) ∝ n^(−w) is the line integral ∫ S₂(√(n² + m²)) dm of the
+/// isotropic 2-D spectrum, so S₂(κ) ∝ κ^(−w−1); the cross-spectrum of two profiles ρ apart is
+/// the same integral weighted by cos(2πmρ), and ∫₀^∞ cos(bm)(m² + n²)^(−ν−½) dm
+/// = √π/Γ(ν+½)·(b/2n)^ν K_ν(nb) over its value at b = 0, √π Γ(ν)/(2Γ(ν+½)) n^(−2ν), gives γ.
+/// For w = 2 this is z·K1(z).
+pub fn lateral_coherence(n_cpm: f64, rho_m: f64, waviness: f64) -> f64 {
     let z = 2.0 * std::f64::consts::PI * n_cpm * rho_m.abs();
+    let nu = 0.5 * waviness;
     if z < 1e-12 {
         1.0
     } else if z > 700.0 {
         0.0
-    } else {
+    } else if nu == 1.0 {
         z * puruspe::Kn(1, z)
+    } else {
+        2f64.powf(1.0 - nu) / puruspe::gamma(nu) * z.powf(nu) * puruspe::Inu_Knu(nu, z).1
     }
 }
 
@@ -124,12 +147,28 @@ mod tests {
 
     #[test]
     fn coherence_limits() {
-        assert_eq!(lateral_coherence(1.0, 0.0), 1.0);
+        assert_eq!(lateral_coherence(1.0, 0.0, 2.0), 1.0);
         // z K1(z) → 1 as z → 0 and decays like sqrt(πz/2)·e^(−z).
-        assert!((lateral_coherence(1e-6, 1.0) - 1.0).abs() < 1e-9);
+        assert!((lateral_coherence(1e-6, 1.0, 2.0) - 1.0).abs() < 1e-9);
         let z: f64 = 5.0;
         let asymptotic = (std::f64::consts::PI * z / 2.0).sqrt() * (-z).exp() * (1.0 + 3.0 / (8.0 * z));
-        let got = lateral_coherence(z / (2.0 * std::f64::consts::PI), 1.0);
+        let got = lateral_coherence(z / (2.0 * std::f64::consts::PI), 1.0, 2.0);
         assert!((got - asymptotic).abs() / got < 0.01, "{got} vs {asymptotic}");
+    }
+
+    /// Closed forms of the half-integer orders: K_½(z) = √(π/2z)·e^(−z) gives γ = e^(−z) for
+    /// w = 1, and K_{3/2}(z) = √(π/2z)·e^(−z)(1 + 1/z) gives γ = (1 + z)·e^(−z) for w = 3.
+    /// The general branch at w = 2 ± 10⁻⁹ against z·K1(z).
+    #[test]
+    fn coherence_has_the_closed_forms_of_half_integer_orders() {
+        for z in [0.01f64, 0.3, 1.0, 2.5, 7.0] {
+            let n = z / (2.0 * std::f64::consts::PI);
+            let w1 = lateral_coherence(n, 1.0, 1.0);
+            let w3 = lateral_coherence(n, 1.0, 3.0);
+            assert!((w1 - (-z).exp()).abs() < 1e-12, "w = 1, z = {z}: {w1}");
+            assert!((w3 - (1.0 + z) * (-z).exp()).abs() < 1e-12, "w = 3, z = {z}: {w3}");
+            let near = lateral_coherence(n, 1.0, 2.0 + 1e-9);
+            assert!((near - lateral_coherence(n, 1.0, 2.0)).abs() < 1e-8, "z = {z}: {near}");
+        }
     }
 }

@@ -102,7 +102,7 @@ impl SurfaceLayout {
     }
 }
 
-/// The sampling of a generated road.
+/// The sampling and spectrum of a generated road.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RoadGrid {
     /// Sample spacing (m).
@@ -110,11 +110,13 @@ pub struct RoadGrid {
     /// Number of samples; the road is periodic with length n_samples·dx_m.
     pub n_samples: usize,
     pub band: SpatialBand,
+    /// ISO 8608 waviness w of the displacement PSD.
+    pub waviness: f64,
 }
 
 impl RoadGrid {
     /// The shortest fast FFT length (a product of 2, 3 and 5) covering `length_m`.
-    pub fn covering(length_m: f64, dx_m: f64, band: SpatialBand) -> Self {
+    pub fn covering(length_m: f64, dx_m: f64, band: SpatialBand, waviness: f64) -> Self {
         let is_smooth = |mut k: usize| {
             for p in [2, 3, 5] {
                 while k % p == 0 {
@@ -125,7 +127,7 @@ impl RoadGrid {
         };
         let min = (length_m / dx_m).ceil() as usize + 2;
         let n = (min..).find(|&k| is_smooth(k)).expect("5-smooth numbers are unbounded");
-        RoadGrid { dx_m, n_samples: n.max(4), band }
+        RoadGrid { dx_m, n_samples: n.max(4), band, waviness }
     }
 
     pub fn length_m(&self) -> f64 {
@@ -166,7 +168,7 @@ pub fn generate(layout: &SurfaceLayout, grid: &RoadGrid, seed: u64, outputs: &[R
         }
         for i in 0..n_lines {
             for j in 0..=i {
-                let g = lateral_coherence(n, layout.lines_y_m[i] - layout.lines_y_m[j]);
+                let g = lateral_coherence(n, layout.lines_y_m[i] - layout.lines_y_m[j], grid.waviness);
                 coherence[i * n_lines + j] = g;
                 coherence[j * n_lines + i] = g;
             }
@@ -176,7 +178,7 @@ pub fn generate(layout: &SurfaceLayout, grid: &RoadGrid, seed: u64, outputs: &[R
             *w = C64::new(StandardNormal.sample(&mut rng), StandardNormal.sample(&mut rng));
         }
         // E|X|² = G·Δn/2 per bin gives variance G·Δn after the Hermitian inverse transform.
-        let amplitude = (displacement_psd(REFERENCE_GD_N0_M3, n) * dn / 4.0).sqrt();
+        let amplitude = (displacement_psd(REFERENCE_GD_N0_M3, n, grid.waviness) * dn / 4.0).sqrt();
         for i in 0..n_lines {
             let mut acc = C64::new(0.0, 0.0);
             for j in 0..=i {
@@ -263,6 +265,7 @@ fn inverse_transform_pairs(spectra: &[Vec<C64>], n: usize) -> Vec<Vec<f64>> {
 mod tests {
     use super::*;
     use crate::dsp::psd::Welch;
+    use crate::road::spectrum::DEFAULT_WAVINESS;
 
     fn layout() -> SurfaceLayout {
         SurfaceLayout::new(&Params::default(), 5)
@@ -270,7 +273,7 @@ mod tests {
 
     #[test]
     fn fft_length_is_smooth_and_covers_the_road() {
-        let grid = RoadGrid::covering(2000.0, 0.01, SpatialBand::default());
+        let grid = RoadGrid::covering(2000.0, 0.01, SpatialBand::default(), DEFAULT_WAVINESS);
         assert!(grid.length_m() >= 2000.0);
         let mut n = grid.n_samples;
         for p in [2, 3, 5] {
@@ -294,7 +297,7 @@ mod tests {
     #[test]
     fn same_seed_same_road_and_outputs_do_not_change_the_draw() {
         let l = layout();
-        let grid = RoadGrid::covering(200.0, 0.02, SpatialBand::default());
+        let grid = RoadGrid::covering(200.0, 0.02, SpatialBand::default(), DEFAULT_WAVINESS);
         let a = generate(&l, &grid, 7, &[RoadOutput::Line(3)]);
         assert_eq!(a, generate(&l, &grid, 7, &[RoadOutput::Line(3)]));
         // Transformed in a pair instead of alone: equal up to FFT round-off.
@@ -305,15 +308,15 @@ mod tests {
         assert_ne!(a[0], c[0]);
     }
 
-    /// Band averages (1/3 octave) of the Welch PSD over several realisations, against the
-    /// class line, and of the measured coherence against z·K1(z), for the two wheel tracks
-    /// (ρ = 2c) and two neighbouring lines of one footprint.
-    #[test]
-    fn welch_psd_follows_the_class_line_and_coherence_follows_z_k1() {
+    /// Band averages (1/3 octave) of the Welch PSD over several realisations of waviness w,
+    /// against the class line, and of the measured coherence against γ_w(z), for the two wheel
+    /// tracks (ρ = 2c) and two neighbouring lines of one footprint. Returns the worst errors
+    /// (error, band centre cycles/m) of the PSD and of the coherence.
+    fn worst_psd_and_coherence_errors(waviness: f64) -> ((f64, f64), (f64, f64)) {
         let l = layout();
         // 32 km records, 327 m segments: about 1500 segments over the realisations, so the
         // scatter of the lowest band (two bins) is about 2.5 %, well inside the 10 % bound.
-        let grid = RoadGrid::covering(32_000.0, 0.04, SpatialBand::default());
+        let grid = RoadGrid::covering(32_000.0, 0.04, SpatialBand::default(), waviness);
         let welch = Welch::new(8192, 1.0 / grid.dx_m);
         let picked = [l.tracks[0].centre_line, l.tracks[1].centre_line, l.tracks[0].centre_line + 1];
         let nb = welch.n_bins();
@@ -337,7 +340,8 @@ mod tests {
             let (lo, hi) = (centre * 2f64.powf(-1.0 / 6.0), centre * 2f64.powf(1.0 / 6.0));
             let bins: Vec<usize> = (1..nb).filter(|&k| (lo..hi).contains(&welch.frequency(k))).collect();
             let band_sum = |v: &Vec<f64>| bins.iter().map(|&k| v[k]).sum::<f64>();
-            let expected: f64 = bins.iter().map(|&k| displacement_psd(REFERENCE_GD_N0_M3, welch.frequency(k))).sum();
+            let expected: f64 =
+                bins.iter().map(|&k| displacement_psd(REFERENCE_GD_N0_M3, welch.frequency(k), waviness)).sum();
             let measured = (band_sum(&auto[0]) + band_sum(&auto[1])) / (2.0 * realisations as f64);
             let error = (measured / expected - 1.0).abs();
             if error > worst_psd.0 {
@@ -345,17 +349,35 @@ mod tests {
             }
             for (pair, other) in [(0, 1), (1, 2)] {
                 let measured = band_sum(&cross[pair]) / (band_sum(&auto[0]) * band_sum(&auto[other])).sqrt();
-                let want = bins.iter().map(|&k| lateral_coherence(welch.frequency(k), rho[pair])).sum::<f64>()
-                    / bins.len() as f64;
+                let want =
+                    bins.iter().map(|&k| lateral_coherence(welch.frequency(k), rho[pair], waviness)).sum::<f64>()
+                        / bins.len() as f64;
                 if (measured - want).abs() > worst_coh.0 {
                     worst_coh = ((measured - want).abs(), centre);
                 }
             }
             centre *= 2f64.powf(1.0 / 3.0);
         }
-        eprintln!("road PSD: worst 1/3-octave band error {worst_psd:?}; coherence: worst error {worst_coh:?}");
+        eprintln!(
+            "w = {waviness}: road PSD: worst 1/3-octave band error {worst_psd:?}; coherence: worst error {worst_coh:?}"
+        );
+        (worst_psd, worst_coh)
+    }
+
+    #[test]
+    fn welch_psd_follows_the_class_line_and_coherence_follows_z_k1() {
+        let (psd, coh) = worst_psd_and_coherence_errors(DEFAULT_WAVINESS);
         // 3× the measured 0.031 and 0.0092 (fixed seeds: the estimates are deterministic).
-        assert!(worst_psd.0 < 0.095, "worst PSD band error {worst_psd:?} (error, band centre cycles/m)");
-        assert!(worst_coh.0 < 0.028, "worst coherence error {worst_coh:?} (error, band centre cycles/m)");
+        assert!(psd.0 < 0.095, "worst PSD band error {psd:?} (error, band centre cycles/m)");
+        assert!(coh.0 < 0.028, "worst coherence error {coh:?} (error, band centre cycles/m)");
+    }
+
+    #[test]
+    fn roads_of_waviness_3_follow_their_line_and_coherence() {
+        let (psd, coh) = worst_psd_and_coherence_errors(3.0);
+        // 3× the measured 0.041 (the lowest band: the steeper slope bends the Welch
+        // estimate more) and 0.012.
+        assert!(psd.0 < 0.125, "worst PSD band error {psd:?} (error, band centre cycles/m)");
+        assert!(coh.0 < 0.037, "worst coherence error {coh:?} (error, band centre cycles/m)");
     }
 }

@@ -14,6 +14,7 @@ use crate::error::{Error, Result};
 use crate::model::modal::check_time_step;
 use crate::model::params::{default_table, merge_overrides, read_toml, set_path};
 use crate::model::Params;
+use crate::road::spectrum::validate_waviness;
 use crate::road::RoughnessClass;
 
 /// How long a ride lasts.
@@ -87,7 +88,12 @@ pub struct DesignPoint {
     /// Factor values in [`Expansion::factor_paths`] order.
     pub values: Vec<f64>,
     pub params: Params,
+    /// ISO 8608 waviness of the point's roads: the factor [`WAVINESS_FACTOR`], or `[road]`'s.
+    pub waviness: f64,
 }
+
+/// The design factor that varies the roads' waviness instead of a parameter.
+pub const WAVINESS_FACTOR: &str = "road.waviness";
 
 /// All scenarios of a file.
 #[derive(Debug, Clone)]
@@ -132,7 +138,14 @@ impl Expansion {
                         describe(&factor_paths, &values)
                     ))
                 })?;
-                design_points.push(DesignPoint { values, params });
+                let waviness = match factor_paths.iter().position(|p| p == WAVINESS_FACTOR) {
+                    Some(i) => {
+                        validate_waviness(values[i], &format!("{}: factors.\"{WAVINESS_FACTOR}\"", file.origin))?;
+                        values[i]
+                    }
+                    None => file.file.road.waviness,
+                };
+                design_points.push(DesignPoint { values, params, waviness });
             }
             let classes: Vec<RoughnessClass> = sweep.classes.iter().map(|c| c.parse()).collect::<Result<_>>()?;
             let speeds = sweep.speeds_kmh.values("speeds_kmh")?;
@@ -185,7 +198,7 @@ fn describe(paths: &[String], values: &[f64]) -> String {
 fn design_params(base: &toml::Table, paths: &[String], values: &[f64], origin: &str) -> Result<Params> {
     let mut table = base.clone();
     let at = format!("{origin}: factors");
-    for (path, value) in paths.iter().zip(values) {
+    for (path, value) in paths.iter().zip(values).filter(|(p, _)| *p != WAVINESS_FACTOR) {
         set_path(&mut table, path, *value, &at)?;
     }
     Params::from_table(table, &format!("{origin}: design point {}", describe(paths, values)))

@@ -21,6 +21,7 @@ use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::error::{Error, Result};
+use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
 use crate::road::{Contact, RoughnessClass, SpatialBand};
 
 /// Largest number of scenarios one file may expand to (a typo guard, not a capacity limit).
@@ -158,6 +159,10 @@ pub struct RoadSection {
     /// Lines across each tyre footprint (odd).
     #[serde(default = "default_lines")]
     pub lines_per_footprint: usize,
+    /// ISO 8608 waviness w of the PSD G_d(n0)·(n/n0)^(−w); also a design factor,
+    /// `"road.waviness"`.
+    #[serde(default = "default_waviness")]
+    pub waviness: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -201,6 +206,9 @@ fn default_dx() -> f64 {
 fn default_lines() -> usize {
     5
 }
+fn default_waviness() -> f64 {
+    DEFAULT_WAVINESS
+}
 fn default_resolution() -> f64 {
     0.05
 }
@@ -217,7 +225,12 @@ impl Default for SolverSection {
 }
 impl Default for RoadSection {
     fn default() -> Self {
-        RoadSection { band_cpm: default_band(), dx_m: default_dx(), lines_per_footprint: default_lines() }
+        RoadSection {
+            band_cpm: default_band(),
+            dx_m: default_dx(),
+            lines_per_footprint: default_lines(),
+            waviness: default_waviness(),
+        }
     }
 }
 /// The checkpoint interval of a file that gives none (s).
@@ -360,6 +373,7 @@ impl Scenarios {
                 0.5 / band.hi_cpm
             )));
         }
+        validate_waviness(r.waviness, &format!("{o}: road.waviness"))?;
         if r.lines_per_footprint % 2 == 0 || r.lines_per_footprint > 15 {
             return Err(Error::input(format!(
                 "{o}: road.lines_per_footprint = {}: expected an odd number from 1 to 15",

@@ -93,10 +93,10 @@ impl Plan {
         let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
         let road = &file.file.road;
         let needs = expansion.scenarios.iter().map(|s| {
-            let params = expansion.design_points[s.design_point].params.clone();
+            let point = &expansion.design_points[s.design_point];
             let length =
-                (solver.settle_s + s.duration_s()) * s.speed_m_s() + params.vehicle.wheelbase() + ROAD_MARGIN_M;
-            (s.seed, params, length)
+                (solver.settle_s + s.duration_s()) * s.speed_m_s() + point.params.vehicle.wheelbase() + ROAD_MARGIN_M;
+            (s.seed, point.params.clone(), point.waviness, length)
         });
         let (roads, road_of) = RoadSet::plan(needs, solver.contact, road.lines_per_footprint, road.dx_m, file.band());
         Ok(Plan {

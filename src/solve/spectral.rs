@@ -3,12 +3,23 @@
 //! evaluator that turns them into ride metrics is `evaluate::spectral`.
 //!
 //! For speed v the wheel inputs have the one-sided cross-spectral matrix
-//! S_q,ij(f) = G_d(n)/v · A(n)² · Γ_ij(n) · e^{i2πf(d_i − d_j)}, n = f/v, with A the
-//! along-track footprint average, Γ the across-track average of the coherence z·K1(z) over
-//! the lines of the two footprints (the centre lines for point contact), and d the lead of
-//! the front axle, (a + b)/v. Every linear output has S_y = h S_q hᴴ; the paper's squared
-//! angular-rate channels (x = α̇²g, y = β̇²h) are exact from Gaussian statistics: their
-//! autocovariance is 2g²R(τ)², so their PSD is 4g²(P⊛P)(f) with P the two-sided PSD of α̇.
+//! S_q,ij(f) = X_tt'(n)/v · e^{i2πf(d_i − d_j)}, n = f/v, with X_tt' = G_d(n)·A(n)²·Γ_tt'(n)
+//! the spatial cross-spectrum of the tracks t, t' the wheels run on (A the along-track
+//! footprint average, Γ the across-track average of the line coherence over the lines of the
+//! two footprints, the centre lines for point contact) and d the lead of the front axle,
+//! (a + b)/v. Every linear output y has S_y = Σ_tt' G_t X_tt' G_t'* / v with
+//! G_t = Σ_{wheels w on t} H_yw e^{i2πf d_w}.
+//!
+//! Cost: per parameter set one pole–residue decomposition ([`PoleResidue`]), after which H at
+//! a frequency is a sum over 36 poles; per layout the coherence tabulated once on a log grid of
+//! spatial frequency that every speed shares (f_k = n_k·v), so a new speed only re-maps f;
+//! per speed the weightings tabulated once on its grids.
+//!
+//! The paper's squared angular-rate channels (x = α̇²g, y = β̇²h) are exact from Gaussian
+//! statistics: their autocovariance is 2g²R(τ)², so their PSD is 4g²(P⊛P)(f) with P the
+//! two-sided PSD of α̇.
+
+use std::sync::{Arc, OnceLock};
 
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
@@ -16,7 +27,8 @@ use rustfft::FftPlanner;
 use super::layout::*;
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::weighting::Weighting;
-use crate::model::{LinearModel, Params, N_DOF, N_WHEEL};
+use crate::model::poles::PoleResidue;
+use crate::model::{LinearModel, Params, N_WHEEL};
 use crate::road::spectrum::{displacement_psd, lateral_coherence};
 use crate::road::surface::{along_track_average, SurfaceLayout};
 use crate::road::{Contact, SpatialBand, REFERENCE_GD_N0_M3};
@@ -30,69 +42,208 @@ pub const LOG_GRID_POINTS: usize = 4000;
 pub const SQUARED_GRID_STEP_HZ: f64 = 0.005;
 pub const SQUARED_GRID_MAX_HZ: f64 = 60.0;
 
-/// The wheel inputs of a road under a vehicle at one speed.
+/// Per track pair, the lateral offsets of the line pairs that average into Γ, with weights.
+type LineOffsets = Vec<(f64, f64)>;
+
+/// The wheel-track inputs of a road under one vehicle layout at unit roughness G_ref, with
+/// their coherence tabulated on the log grid of spatial frequency.
 #[derive(Debug, Clone)]
 pub struct WheelInputSpectrum {
     pub layout: SurfaceLayout,
     pub contact: Contact,
-    pub wheelbase_m: f64,
     pub band: SpatialBand,
+    /// ISO 8608 waviness w.
+    pub waviness: f64,
+    /// The log grid n_k (cycles/m), from the band's lower to its upper edge.
+    pub n_cpm: Vec<f64>,
+    /// [t][t′]: offsets and weights of the line pairs of tracks t and t′.
+    offsets: Vec<Vec<LineOffsets>>,
+    /// [t][t′][k]: Γ_tt′(n_k).
+    coherence: Vec<Vec<Vec<f64>>>,
+    /// [t][t′][k]: X_tt′(n_k) (m³).
+    spatial: Vec<Vec<Vec<f64>>>,
 }
 
 impl WheelInputSpectrum {
-    pub fn new(params: &Params, lines_per_footprint: usize, contact: Contact, band: SpatialBand) -> Self {
-        WheelInputSpectrum {
-            layout: SurfaceLayout::new(params, lines_per_footprint),
+    pub fn new(
+        params: &Params,
+        lines_per_footprint: usize,
+        contact: Contact,
+        band: SpatialBand,
+        waviness: f64,
+    ) -> Self {
+        let layout = SurfaceLayout::new(params, lines_per_footprint);
+        let nt = layout.tracks.len();
+        let y = &layout.lines_y_m;
+        let offsets: Vec<Vec<LineOffsets>> = (0..nt)
+            .map(|t| {
+                (0..nt)
+                    .map(|u| {
+                        let (a, b) = (&layout.tracks[t], &layout.tracks[u]);
+                        match contact {
+                            Contact::Point => vec![((y[a.centre_line] - y[b.centre_line]).abs(), 1.0)],
+                            Contact::Footprint => {
+                                let weight = 1.0 / (a.lines.len() * b.lines.len()) as f64;
+                                let mut d: Vec<f64> = a
+                                    .lines
+                                    .iter()
+                                    .flat_map(|&i| b.lines.iter().map(move |&j| (y[i] - y[j]).abs()))
+                                    .collect();
+                                d.sort_by(f64::total_cmp);
+                                // Equal offsets share one coherence evaluation.
+                                let mut merged: LineOffsets = Vec::new();
+                                for x in d {
+                                    match merged.last_mut() {
+                                        Some((last, w)) if (x - *last).abs() < 1e-12 => *w += weight,
+                                        _ => merged.push((x, weight)),
+                                    }
+                                }
+                                merged
+                            }
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let ratio = (band.hi_cpm / band.lo_cpm).powf(1.0 / (LOG_GRID_POINTS - 1) as f64);
+        let n_cpm: Vec<f64> = (0..LOG_GRID_POINTS).map(|k| band.lo_cpm * ratio.powi(k as i32)).collect();
+        let mut input = WheelInputSpectrum {
+            layout,
             contact,
-            wheelbase_m: params.vehicle.wheelbase(),
             band,
-        }
+            waviness,
+            n_cpm,
+            offsets,
+            coherence: Vec::new(),
+            spatial: Vec::new(),
+        };
+        input.coherence = (0..nt)
+            .map(|t| (0..nt).map(|u| input.n_cpm.iter().map(|&n| input.track_coherence(t, u, n)).collect()).collect())
+            .collect();
+        input.spatial = (0..nt)
+            .map(|t| {
+                (0..nt)
+                    .map(|u| {
+                        input.n_cpm.iter().zip(&input.coherence[t][u]).map(|(&n, &g)| input.scaled(n, g)).collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        input
     }
 
-    /// Spatial cross-spectrum of two wheel tracks at unit G_d(n0) = G_ref (m³): A(n)²·Γ(n)·G_d(n).
-    pub fn spatial(&self, wheel_i: usize, wheel_j: usize, n_cpm: f64) -> f64 {
-        if !self.band.contains(n_cpm) {
-            return 0.0;
-        }
-        let (ti, tj) = (
-            &self.layout.tracks[self.layout.wheel_track[wheel_i]],
-            &self.layout.tracks[self.layout.wheel_track[wheel_j]],
-        );
-        let y = &self.layout.lines_y_m;
-        let (gamma, along) = match self.contact {
-            Contact::Point => (lateral_coherence(n_cpm, y[ti.centre_line] - y[tj.centre_line]), 1.0),
-            Contact::Footprint => {
-                let mut sum = 0.0;
-                for &a in &ti.lines {
-                    for &b in &tj.lines {
-                        sum += lateral_coherence(n_cpm, y[a] - y[b]);
+    pub fn n_tracks(&self) -> usize {
+        self.layout.tracks.len()
+    }
+
+    /// Γ_tt′(n): the line coherence averaged over the footprints (computed, not tabulated).
+    fn track_coherence(&self, t: usize, u: usize, n_cpm: f64) -> f64 {
+        self.offsets[t][u].iter().map(|&(rho, w)| w * lateral_coherence(n_cpm, rho, self.waviness)).sum()
+    }
+
+    /// X = G_d(n)·A(n)²·Γ for a coherence Γ at n.
+    fn scaled(&self, n_cpm: f64, coherence: f64) -> f64 {
+        self.scale(n_cpm) * coherence
+    }
+
+    /// G_d(n)·A(n)², the factor of every track pair.
+    fn scale(&self, n_cpm: f64) -> f64 {
+        let along = match self.contact {
+            Contact::Point => 1.0,
+            Contact::Footprint => along_track_average(n_cpm, self.layout.patch_length_m).powi(2),
+        };
+        displacement_psd(REFERENCE_GD_N0_M3, n_cpm, self.waviness) * along
+    }
+
+    /// The spatial cross-spectral matrix of the tracks at grid point k or, off the grid, at n:
+    /// computed, or with the coherence interpolated on the log grid (4-point Lagrange in ln n:
+    /// the grid step of 0.17 % leaves an error near 10⁻¹¹ of a smooth Γ).
+    fn matrix(&self, at: SpatialPoint) -> [[f64; N_WHEEL]; N_WHEEL] {
+        let nt = self.n_tracks();
+        let mut x = [[0.0; N_WHEEL]; N_WHEEL];
+        let n_cpm = match at {
+            SpatialPoint::Grid(k) => {
+                for (t, row) in x.iter_mut().enumerate().take(nt) {
+                    for (u, v) in row.iter_mut().enumerate().take(nt) {
+                        *v = self.spatial[t][u][k];
                     }
                 }
-                let a = along_track_average(n_cpm, self.layout.patch_length_m);
-                (sum / (ti.lines.len() * tj.lines.len()) as f64, a * a)
+                return x;
             }
+            SpatialPoint::Interpolated(n) | SpatialPoint::Exact(n) => n,
         };
-        displacement_psd(REFERENCE_GD_N0_M3, n_cpm) * along * gamma
-    }
-
-    /// One-sided temporal cross-spectral matrix S_q(f) (m²/Hz) at unit roughness for speed v.
-    pub fn temporal(&self, speed_m_s: f64, f_hz: f64) -> [[C64; N_WHEEL]; N_WHEEL] {
-        let n = f_hz / speed_m_s;
-        let lead = |w: usize| if w < 2 { self.wheelbase_m / speed_m_s } else { 0.0 };
-        let mut s = [[C64::new(0.0, 0.0); N_WHEEL]; N_WHEEL];
-        for (i, row) in s.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
-                let phase = 2.0 * std::f64::consts::PI * f_hz * (lead(i) - lead(j));
-                *v = C64::from_polar(self.spatial(i, j, n) / speed_m_s, phase);
-            }
+        if !self.band.contains(n_cpm) {
+            return x;
         }
-        s
+        let scale = self.scale(n_cpm);
+        let lagrange = match at {
+            SpatialPoint::Interpolated(n) => {
+                let step = (self.band.hi_cpm / self.band.lo_cpm).ln() / (LOG_GRID_POINTS - 1) as f64;
+                let at = (n / self.band.lo_cpm).ln() / step;
+                let i = (at.floor() as usize).clamp(1, LOG_GRID_POINTS - 3);
+                let s = at - i as f64;
+                let w = [
+                    -s * (s - 1.0) * (s - 2.0) / 6.0,
+                    (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0,
+                    -(s + 1.0) * s * (s - 2.0) / 2.0,
+                    (s + 1.0) * s * (s - 1.0) / 6.0,
+                ];
+                Some((i - 1, w))
+            }
+            _ => None,
+        };
+        // Γ is symmetric in the two tracks: each pair once.
+        let pairs = (0..nt).flat_map(|t| (t..nt).map(move |u| (t, u)));
+        for (t, u) in pairs {
+            let coherence = match lagrange {
+                Some((first, w)) => (0..4).map(|j| w[j] * self.coherence[t][u][first + j]).sum(),
+                None => self.track_coherence(t, u, n_cpm),
+            };
+            x[t][u] = scale * coherence;
+            x[u][t] = x[t][u];
+        }
+        x
     }
 }
 
-/// Linear output channels: coefficient rows over the DOF accelerations.
-struct Channels {
-    rows: Vec<[f64; N_DOF]>,
+/// Where a spatial cross-spectrum is wanted.
+#[derive(Debug, Clone, Copy)]
+enum SpatialPoint {
+    Grid(usize),
+    Interpolated(f64),
+    Exact(f64),
+}
+
+/// The model DOFs the channels read: the segments, then sprung-mass bounce, pitch and roll.
+const OUT_SEGMENTS: usize = 0;
+const OUT_SPRUNG_Z: usize = N_SEG;
+const OUT_PITCH: usize = N_SEG + 1;
+const OUT_ROLL: usize = N_SEG + 2;
+const OUT_DOFS: [usize; N_SEG + 3] = {
+    let mut d = [0; N_SEG + 3];
+    let mut j = 0;
+    while j < N_SEG {
+        d[j] = FIRST_SEGMENT_DOF + j;
+        j += 1;
+    }
+    d[OUT_SPRUNG_Z] = SPRUNG_Z_DOF;
+    d[OUT_PITCH] = PITCH_DOF;
+    d[OUT_ROLL] = ROLL_DOF;
+    d
+};
+
+/// Linear output channels: (index into [`OUT_DOFS`], gain) of the DOF accelerations.
+fn channels(params: &Params) -> [(usize, f64); N_CHANNELS] {
+    let mut rows = [(0, 1.0); N_CHANNELS];
+    rows[CH_SEAT_Z] = (OUT_SEGMENTS + PELVIS_SEG, 1.0);
+    rows[CH_BACK_Z] = (OUT_SEGMENTS + THORACIC_SPINE_SEG, 1.0);
+    rows[CH_FEET_Z] = (OUT_SPRUNG_Z, 1.0);
+    rows[CH_RX] = (OUT_ROLL, params.seat.h + 0.5 * params.seat.h_s);
+    rows[CH_RY] = (OUT_PITCH, params.seat.g);
+    for j in 0..N_SEG {
+        rows[CH_FIRST_SEGMENT + j] = (OUT_SEGMENTS + j, 1.0);
+    }
+    rows
 }
 
 const CH_SEAT_Z: usize = 0;
@@ -102,6 +253,8 @@ const CH_RX: usize = 3;
 const CH_RY: usize = 4;
 /// The linear channel of segment j is `CH_FIRST_SEGMENT + j`.
 pub const CH_FIRST_SEGMENT: usize = 5;
+/// Number of linear channels.
+pub const N_CHANNELS: usize = CH_FIRST_SEGMENT + N_SEG;
 
 /// The linear channel of a weighted axis; None for the squared angular-rate axes (x, y).
 pub fn linear_channel(axis: IsoAxis) -> Option<usize> {
@@ -115,41 +268,6 @@ pub fn linear_channel(axis: IsoAxis) -> Option<usize> {
     }
 }
 
-impl Channels {
-    fn new(params: &Params) -> Self {
-        let unit = |dof: usize, gain: f64| {
-            let mut r = [0.0; N_DOF];
-            r[dof] = gain;
-            r
-        };
-        let mut rows = vec![
-            unit(FIRST_SEGMENT_DOF + PELVIS_SEG, 1.0),
-            unit(FIRST_SEGMENT_DOF + THORACIC_SPINE_SEG, 1.0),
-            unit(SPRUNG_Z_DOF, 1.0),
-            unit(ROLL_DOF, params.seat.h + 0.5 * params.seat.h_s),
-            unit(PITCH_DOF, params.seat.g),
-        ];
-        rows.extend((0..N_SEG).map(|j| unit(FIRST_SEGMENT_DOF + j, 1.0)));
-        Channels { rows }
-    }
-}
-
-/// h S hᴴ for a response row h (1 × wheels).
-fn quadratic_form(h: &[C64; N_WHEEL], s: &[[C64; N_WHEEL]; N_WHEEL]) -> f64 {
-    cross_form(h, s, h).re.max(0.0)
-}
-
-/// The cross-spectrum h_a S h_bᴴ of two response rows.
-fn cross_form(a: &[C64; N_WHEEL], s: &[[C64; N_WHEEL]; N_WHEEL], b: &[C64; N_WHEEL]) -> C64 {
-    let mut acc = C64::new(0.0, 0.0);
-    for i in 0..N_WHEEL {
-        for j in 0..N_WHEEL {
-            acc += a[i] * s[i][j] * b[j].conj();
-        }
-    }
-    acc
-}
-
 /// The weighted linear channels (seat z, back z, feet z, rx, ry) whose cross-spectra are kept.
 const N_WEIGHTED: usize = CH_FIRST_SEGMENT;
 /// Pairs a < b of the weighted channels.
@@ -160,11 +278,215 @@ fn pair_index(a: usize, b: usize) -> usize {
     a * (2 * N_WEIGHTED - a - 1) / 2 + (b - a - 1)
 }
 
+/// Track responses of one channel: G_t, t < the layout's track count.
+type TrackRow = [C64; N_WHEEL];
+
+/// One parameter set's responses to the road tracks: the poles, and per pole the residue
+/// factors of the output channels and of the wheel inputs.
+pub struct TrackModel {
+    poles: Vec<C64>,
+    /// φ_p[dof]/a_p of the [`OUT_DOFS`], [out dof][pole].
+    shapes: Vec<Vec<C64>>,
+    /// The linear channels: (out dof, gain).
+    channels: [(usize, f64); N_CHANNELS],
+    /// φ_pᵀKq and φ_pᵀCq, [pole][wheel].
+    input_stiffness: Vec<[C64; N_WHEEL]>,
+    input_damping: Vec<[C64; N_WHEEL]>,
+    wheel_track: [usize; N_WHEEL],
+    wheelbase_m: f64,
+}
+
+impl TrackModel {
+    pub fn new(params: &Params, layout: &SurfaceLayout) -> Self {
+        let poles = PoleResidue::new(&LinearModel::full(params));
+        let wheels = |m: &Vec<Vec<C64>>| -> Vec<[C64; N_WHEEL]> {
+            m.iter().map(|row| std::array::from_fn(|w| row[w])).collect()
+        };
+        TrackModel {
+            shapes: OUT_DOFS.iter().map(|&dof| poles.shapes.iter().map(|s| s[dof]).collect()).collect(),
+            channels: channels(params),
+            input_stiffness: wheels(&poles.input_stiffness),
+            input_damping: wheels(&poles.input_damping),
+            wheel_track: layout.wheel_track,
+            wheelbase_m: params.vehicle.wheelbase(),
+            poles: poles.poles,
+        }
+    }
+
+    /// Displacement responses G_t(f) of the channels `shapes` to the tracks at speed v, at
+    /// every frequency of `freqs_hz`: `visit(i, rows)` gets rows[channel][track] at freqs_hz[i].
+    ///
+    /// Why blocks: the frequencies of a block are independent lanes of one pole loop, laid
+    /// out so that the compiler vectorises the complex multiply–adds across them.
+    fn track_responses(
+        &self,
+        shapes: &[Vec<C64>],
+        freqs_hz: &[f64],
+        speed_m_s: f64,
+        mut visit: impl FnMut(usize, &[TrackRow]),
+    ) {
+        let nt = self.wheel_track.iter().max().map_or(0, |t| t + 1);
+        let rows_out = shapes.len() * nt;
+        let mut acc_re = vec![[0.0; BLOCK]; rows_out];
+        let mut acc_im = vec![[0.0; BLOCK]; rows_out];
+        let mut rows = vec![[C64::new(0.0, 0.0); N_WHEEL]; shapes.len()];
+        let delay_s = self.wheelbase_m / speed_m_s;
+        for (block, chunk) in freqs_hz.chunks(BLOCK).enumerate() {
+            // Lanes past the end repeat the last frequency and are not visited.
+            let w: [f64; BLOCK] = std::array::from_fn(|k| 2.0 * std::f64::consts::PI * chunk[k.min(chunk.len() - 1)]);
+            let (lead_im, lead_re): ([f64; BLOCK], [f64; BLOCK]) = {
+                let sc: [(f64, f64); BLOCK] = std::array::from_fn(|k| (w[k] * delay_s).sin_cos());
+                (sc.map(|x| x.0), sc.map(|x| x.1))
+            };
+            let lanes = Lanes { w, lead_re, lead_im };
+            pole_sum(self, shapes, nt, &lanes, &mut acc_re, &mut acc_im);
+            for k in 0..chunk.len() {
+                for (c, row) in rows.iter_mut().enumerate() {
+                    for (t, x) in row.iter_mut().enumerate().take(nt) {
+                        *x = C64::new(acc_re[c * nt + t][k], acc_im[c * nt + t][k]);
+                    }
+                }
+                visit(block * BLOCK + k, &rows);
+            }
+        }
+    }
+}
+
+/// Frequencies per vectorised block of [`TrackModel::track_responses`].
+const BLOCK: usize = 8;
+
+/// The lanes of one block: ω and the front axle's lead e^{iωd/v}.
+struct Lanes {
+    w: [f64; BLOCK],
+    lead_re: [f64; BLOCK],
+    lead_im: [f64; BLOCK],
+}
+
+/// acc[channel·nt + track] = Σ_p shape_p · (Σ_{wheels on track} (φᵀKq + iω φᵀCq)·lead)/(iω − λ_p),
+/// compiled for AVX2/FMA as well as the base x86-64 and chosen at run time. No operation
+/// is reordered between the versions, so they give the same bits.
+#[multiversion::multiversion(targets("x86_64+avx+avx2+fma"))]
+fn pole_sum(
+    model: &TrackModel,
+    shapes: &[Vec<C64>],
+    nt: usize,
+    lanes: &Lanes,
+    acc_re: &mut [[f64; BLOCK]],
+    acc_im: &mut [[f64; BLOCK]],
+) {
+    let w = &lanes.w;
+    for row in acc_re.iter_mut().chain(acc_im.iter_mut()) {
+        *row = [0.0; BLOCK];
+    }
+    for (p, pole) in model.poles.iter().enumerate() {
+        // g = 1/(iω − λ).
+        let mut g_re = [0.0; BLOCK];
+        let mut g_im = [0.0; BLOCK];
+        for k in 0..BLOCK {
+            let (x, y) = (-pole.re, w[k] - pole.im);
+            let d = 1.0 / (x * x + y * y);
+            g_re[k] = x * d;
+            g_im[k] = -y * d;
+        }
+        // r_t = g·Σ_{w on t} (φᵀKq + iω φᵀCq)·lead_w.
+        let mut r_re = [[0.0; BLOCK]; N_WHEEL];
+        let mut r_im = [[0.0; BLOCK]; N_WHEEL];
+        for wheel in 0..N_WHEEL {
+            let (b0, b1) = (model.input_stiffness[p][wheel], model.input_damping[p][wheel]);
+            let t = model.wheel_track[wheel];
+            for k in 0..BLOCK {
+                let (mut x, mut y) = (b0.re - w[k] * b1.im, b0.im + w[k] * b1.re);
+                if wheel < 2 {
+                    (x, y) = (x * lanes.lead_re[k] - y * lanes.lead_im[k], x * lanes.lead_im[k] + y * lanes.lead_re[k]);
+                }
+                r_re[t][k] += x;
+                r_im[t][k] += y;
+            }
+        }
+        for t in 0..nt {
+            for k in 0..BLOCK {
+                let (x, y) = (r_re[t][k], r_im[t][k]);
+                r_re[t][k] = x * g_re[k] - y * g_im[k];
+                r_im[t][k] = x * g_im[k] + y * g_re[k];
+            }
+        }
+        for (c, shape) in shapes.iter().enumerate() {
+            let a = shape[p];
+            for t in 0..nt {
+                let (out_re, out_im) = (&mut acc_re[c * nt + t], &mut acc_im[c * nt + t]);
+                for k in 0..BLOCK {
+                    out_re[k] += a.re * r_re[t][k] - a.im * r_im[t][k];
+                    out_im[k] += a.re * r_im[t][k] + a.im * r_re[t][k];
+                }
+            }
+        }
+    }
+}
+
+/// G_a X G_bᴴ of two channels' track responses.
+fn cross_form(a: &TrackRow, x: &[[f64; N_WHEEL]; N_WHEEL], b: &TrackRow, n_tracks: usize) -> C64 {
+    let mut acc = C64::new(0.0, 0.0);
+    for t in 0..n_tracks {
+        for u in 0..n_tracks {
+            acc += a[t] * b[u].conj() * x[t][u];
+        }
+    }
+    acc
+}
+
+fn quadratic_form(a: &TrackRow, x: &[[f64; N_WHEEL]; N_WHEEL], n_tracks: usize) -> f64 {
+    cross_form(a, x, a, n_tracks).re.max(0.0)
+}
+
+/// The frequency grids of one speed over a band, with the weightings tabulated on them.
+pub struct SpeedGrid {
+    pub speed_m_s: f64,
+    /// f_k = n_k·v: the log grid of [`WheelInputSpectrum::n_cpm`] at this speed.
+    pub log_hz: Vec<f64>,
+    /// k·Δf up to the lesser of [`SQUARED_GRID_MAX_HZ`] and the band's upper edge.
+    pub uniform_hz: Vec<f64>,
+    /// The band's lower edge at this speed (Hz).
+    pub lo_hz: f64,
+    log_weights: [OnceLock<Vec<f64>>; 6],
+    uniform_weights: [OnceLock<Vec<f64>>; 6],
+}
+
+impl SpeedGrid {
+    pub fn new(band: SpatialBand, speed_m_s: f64) -> Self {
+        let ratio = (band.hi_cpm / band.lo_cpm).powf(1.0 / (LOG_GRID_POINTS - 1) as f64);
+        let log_hz = (0..LOG_GRID_POINTS).map(|k| band.lo_cpm * ratio.powi(k as i32) * speed_m_s).collect();
+        let f_hi = band.hi_cpm * speed_m_s;
+        let n_uniform = (SQUARED_GRID_MAX_HZ.min(f_hi) / SQUARED_GRID_STEP_HZ).ceil() as usize;
+        let uniform_hz = (0..=n_uniform).map(|k| k as f64 * SQUARED_GRID_STEP_HZ).collect();
+        SpeedGrid {
+            speed_m_s,
+            log_hz,
+            uniform_hz,
+            lo_hz: band.lo_cpm * speed_m_s,
+            log_weights: Default::default(),
+            uniform_weights: Default::default(),
+        }
+    }
+
+    fn table<'a>(cell: &'a OnceLock<Vec<f64>>, weighting: Weighting, f: &[f64]) -> &'a [f64] {
+        cell.get_or_init(|| weighting.power_response(f))
+    }
+
+    /// |W(f_k)|² on the log grid.
+    pub fn log_weight(&self, weighting: Weighting) -> &[f64] {
+        Self::table(&self.log_weights[weighting.index()], weighting, &self.log_hz)
+    }
+
+    /// |W(f)|² on the uniform grid.
+    pub fn uniform_weight(&self, weighting: Weighting) -> &[f64] {
+        Self::table(&self.uniform_weights[weighting.index()], weighting, &self.uniform_hz)
+    }
+}
+
 /// One point of the log grid: PSD of every linear channel and |cross-spectrum|² of every pair
 /// of weighted channels.
 struct GridPoint {
-    f: f64,
-    psd: Vec<f64>,
+    psd: [f64; N_CHANNELS],
     cross_sq: [f64; N_PAIRS],
 }
 
@@ -183,92 +505,79 @@ impl GridPoint {
 /// Expected spectra of one parameter set at one speed, at unit roughness (scale by
 /// G_d(n0)/G_ref for a class).
 pub struct SpeedResponse {
+    grid: Arc<SpeedGrid>,
     /// PSD per linear channel and the weighted channels' cross-spectra on the log grid.
     log_grid: Vec<GridPoint>,
     /// PSD of x = α̇²·g and y = β̇²·h (per (G_d/G_ref)², they are quadratic) on the uniform grid.
-    squared: Vec<(f64, [f64; 2])>,
+    squared: Vec<[f64; 2]>,
     /// Segment PSDs at the organ Welch bins, [bin][segment].
     pub organ_bins: Vec<Vec<f64>>,
 }
 
 impl SpeedResponse {
-    pub fn new(params: &Params, inputs: &WheelInputSpectrum, speed_m_s: f64, organ_bin_hz: &[f64]) -> Self {
-        let model = LinearModel::full(params);
-        let channels = Channels::new(params);
+    pub fn new(
+        model: &TrackModel,
+        inputs: &WheelInputSpectrum,
+        grid: Arc<SpeedGrid>,
+        params: &Params,
+        organ_bin_hz: &[f64],
+    ) -> Self {
+        let v = grid.speed_m_s;
+        let nt = inputs.n_tracks();
         let two_pi = 2.0 * std::f64::consts::PI;
-        let row_response = |h: &nalgebra::DMatrix<C64>, coef: &[f64; N_DOF], scale: C64| -> [C64; N_WHEEL] {
-            std::array::from_fn(|w| (0..N_DOF).map(|d| h[(d, w)] * coef[d]).sum::<C64>() * scale)
-        };
-        let accelerations = |f: f64| -> (nalgebra::DMatrix<C64>, [[C64; N_WHEEL]; N_WHEEL]) {
-            (model.displacement_response(f), inputs.temporal(speed_m_s, f))
-        };
-        let (f_lo, f_hi) = (inputs.band.lo_cpm * speed_m_s, inputs.band.hi_cpm * speed_m_s);
-        let ratio = (f_hi / f_lo).powf(1.0 / (LOG_GRID_POINTS - 1) as f64);
-        let log_grid = (0..LOG_GRID_POINTS)
-            .map(|k| {
-                let f = f_lo * ratio.powi(k as i32);
-                let (h, s) = accelerations(f);
-                let w = two_pi * f;
-                let rows: Vec<[C64; N_WHEEL]> =
-                    channels.rows.iter().map(|c| row_response(&h, c, C64::new(-w * w, 0.0))).collect();
-                let psd = rows.iter().map(|r| quadratic_form(r, &s)).collect();
-                let mut cross_sq = [0.0; N_PAIRS];
-                for a in 0..N_WEIGHTED {
-                    for b in a + 1..N_WEIGHTED {
-                        cross_sq[pair_index(a, b)] = cross_form(&rows[a], &s, &rows[b]).norm_sqr();
-                    }
+        let mut log_grid = Vec::with_capacity(grid.log_hz.len());
+        let mut rows = [[C64::new(0.0, 0.0); N_WHEEL]; N_CHANNELS];
+        model.track_responses(&model.shapes, &grid.log_hz, v, |k, dofs| {
+            for (row, &(dof, gain)) in rows.iter_mut().zip(&model.channels) {
+                *row = dofs[dof].map(|g| g * gain);
+            }
+            let x = inputs.matrix(SpatialPoint::Grid(k));
+            // Accelerations: (ω²)² on the PSD, and 1/v from spatial to temporal.
+            let w4 = (two_pi * grid.log_hz[k]).powi(4) / v;
+            let psd = std::array::from_fn(|c| w4 * quadratic_form(&rows[c], &x, nt));
+            let mut cross_sq = [0.0; N_PAIRS];
+            for a in 0..N_WEIGHTED {
+                for b in a + 1..N_WEIGHTED {
+                    cross_sq[pair_index(a, b)] = (cross_form(&rows[a], &x, &rows[b], nt) * w4).norm_sqr();
                 }
-                GridPoint { f, psd, cross_sq }
-            })
-            .collect();
-        let organ_bins = organ_bin_hz
-            .iter()
-            .map(|&f| {
-                if f <= 0.0 {
-                    return vec![0.0; N_SEG];
-                }
-                let (h, s) = accelerations(f);
-                let w = two_pi * f;
-                channels.rows[CH_FIRST_SEGMENT..]
-                    .iter()
-                    .map(|c| quadratic_form(&row_response(&h, c, C64::new(-w * w, 0.0)), &s))
-                    .collect()
-            })
-            .collect();
-        // Angular-rate PSDs on a uniform grid, then the squared channels by convolution.
-        let n_uniform = (SQUARED_GRID_MAX_HZ.min(f_hi) / SQUARED_GRID_STEP_HZ).ceil() as usize;
-        // Pitch and roll rate PSDs, [k][channel], at k·Δf.
-        let rate_psd: Vec<[f64; 2]> = (0..=n_uniform)
-            .map(|k| {
-                let f = k as f64 * SQUARED_GRID_STEP_HZ;
-                if k == 0 || f < f_lo {
-                    return [0.0; 2];
-                }
-                let (h, s) = accelerations(f);
-                let iw = C64::new(0.0, two_pi * f);
-                [PITCH_DOF, ROLL_DOF].map(|dof| {
-                    let mut coef = [0.0; N_DOF];
-                    coef[dof] = 1.0;
-                    quadratic_form(&row_response(&h, &coef, iw), &s)
-                })
-            })
-            .collect();
+            }
+            log_grid.push(GridPoint { psd, cross_sq });
+        });
+        let organ_hz: Vec<f64> = organ_bin_hz.iter().copied().filter(|&f| f > 0.0).collect();
+        let mut organ_bins = vec![vec![0.0; N_SEG]; organ_bin_hz.len() - organ_hz.len()];
+        let segments = &model.shapes[OUT_SEGMENTS..OUT_SEGMENTS + N_SEG];
+        model.track_responses(segments, &organ_hz, v, |k, rows| {
+            let f = organ_hz[k];
+            let x = inputs.matrix(SpatialPoint::Exact(f / v));
+            let w4 = (two_pi * f).powi(4) / v;
+            organ_bins.push(rows.iter().map(|r| w4 * quadratic_form(r, &x, nt)).collect());
+        });
+        // Angular-rate PSDs on the uniform grid, [k][rate], then the squared channels by
+        // convolution; nothing below the band (and f = 0, the mean, drops out).
+        let first = grid.uniform_hz.iter().position(|&f| f > 0.0 && f >= grid.lo_hz).unwrap_or(grid.uniform_hz.len());
+        let mut rate_psd = vec![[0.0; 2]; first];
+        model.track_responses(&model.shapes[OUT_PITCH..=OUT_ROLL], &grid.uniform_hz[first..], v, |k, rows| {
+            let f = grid.uniform_hz[first + k];
+            let x = inputs.matrix(SpatialPoint::Interpolated(f / v));
+            let w2 = (two_pi * f).powi(2) / v;
+            rate_psd.push([0, 1].map(|r| w2 * quadratic_form(&rows[r], &x, nt)));
+        });
         let gains = [params.seat.g, params.seat.h];
-        let squared_c: Vec<Vec<f64>> = (0..2)
-            .map(|c| {
-                let channel: Vec<f64> = rate_psd.iter().map(|p| p[c]).collect();
-                squared_channel_psd(&channel, SQUARED_GRID_STEP_HZ, gains[c])
-            })
-            .collect();
-        let squared =
-            (0..=n_uniform).map(|k| (k as f64 * SQUARED_GRID_STEP_HZ, [squared_c[0][k], squared_c[1][k]])).collect();
-        SpeedResponse { log_grid, squared, organ_bins }
+        let rates: [Vec<f64>; 2] = [0, 1].map(|c| rate_psd.iter().map(|p| p[c]).collect());
+        let squared_c = squared_channel_psds([&rates[0], &rates[1]], SQUARED_GRID_STEP_HZ, gains);
+        let squared = (0..grid.uniform_hz.len()).map(|k| [squared_c[0][k], squared_c[1][k]]).collect();
+        SpeedResponse { grid, log_grid, squared, organ_bins }
+    }
+
+    fn log_weight(&self, weighting: Option<Weighting>) -> Option<&[f64]> {
+        weighting.map(|w| self.grid.log_weight(w))
     }
 
     /// ∫ |W(f)|^2 S_c(f) df over the log grid (trapezoid); `weighting` None = unweighted.
     pub fn variance(&self, channel: usize, weighting: Option<Weighting>) -> f64 {
-        let value = |p: &GridPoint| p.psd[channel] * weighting.map_or(1.0, |w| w.response(p.f).norm_sqr());
-        trapezoid(self.log_grid.iter().map(|p| (p.f, value(p))))
+        let w = self.log_weight(weighting);
+        let value = |k: usize| self.log_grid[k].psd[channel] * w.map_or(1.0, |w| w[k]);
+        trapezoid(self.grid.log_hz.iter().enumerate().map(|(k, &f)| (f, value(k))))
     }
 
     /// Variance of the mean square over a ride of `duration_s` of Σ c·y² for linear channels
@@ -282,29 +591,35 @@ impl SpeedResponse {
         band_hz: Option<(f64, f64)>,
     ) -> f64 {
         let (lo, hi) = band_hz.unwrap_or((0.0, f64::INFINITY));
-        let weight = |w: Option<Weighting>, f: f64| w.map_or(1.0, |w| w.response(f).norm_sqr());
-        let value = |p: &GridPoint| {
+        let weights: Vec<Option<&[f64]>> = terms.iter().map(|t| self.log_weight(t.1)).collect();
+        let weight = |i: usize, k: usize| weights[i].map_or(1.0, |w| w[k]);
+        let value = |k: usize| {
+            let p = &self.log_grid[k];
             let mut sum = 0.0;
-            for &(a, wa, ca) in terms {
-                for &(b, wb, cb) in terms {
-                    sum += ca * cb * weight(wa, p.f) * weight(wb, p.f) * p.cross_sq(a, b);
+            for (i, &(a, _, ca)) in terms.iter().enumerate() {
+                for (j, &(b, _, cb)) in terms.iter().enumerate() {
+                    sum += ca * cb * weight(i, k) * weight(j, k) * p.cross_sq(a, b);
                 }
             }
             sum
         };
-        trapezoid(self.log_grid.iter().filter(|p| (lo..=hi).contains(&p.f)).map(|p| (p.f, value(p)))) / duration_s
+        let points = self.grid.log_hz.iter().enumerate().filter(|(_, f)| (lo..=hi).contains(*f));
+        trapezoid(points.map(|(k, &f)| (f, value(k)))) / duration_s
     }
 
     /// [`Self::mean_square_variance`] of one squared channel as if it were Gaussian with its
     /// PSD (it is not: see the caller's factor). Scale by (G_d(n0)/G_ref)⁴.
     pub fn squared_mean_square_variance(&self, which: usize, weighting: Weighting, duration_s: f64) -> f64 {
-        let value = |(f, s): &(f64, [f64; 2])| (s[which] * weighting.response(*f).norm_sqr()).powi(2);
-        trapezoid(self.squared.iter().map(|p| (p.0, value(p)))) / duration_s
+        let w = self.grid.uniform_weight(weighting);
+        let points = self.grid.uniform_hz.iter().zip(&self.squared).zip(w);
+        trapezoid(points.map(|((&f, s), w)| (f, (s[which] * w).powi(2)))) / duration_s
     }
 
     /// ∫ |W(f)|^2 S(f) df of the squared channel `which` (0: x = α̇²g, 1: y = β̇²h).
     pub fn squared_variance(&self, which: usize, weighting: Weighting) -> f64 {
-        trapezoid(self.squared.iter().map(|(f, s)| (*f, s[which] * weighting.response(*f).norm_sqr())))
+        let w = self.grid.uniform_weight(weighting);
+        let points = self.grid.uniform_hz.iter().zip(&self.squared).zip(w);
+        trapezoid(points.map(|((&f, s), w)| (f, s[which] * w)))
     }
 }
 
@@ -320,33 +635,46 @@ fn trapezoid(points: impl Iterator<Item = (f64, f64)>) -> f64 {
     total
 }
 
-/// One-sided PSD of g·u² for a zero-mean Gaussian u with one-sided PSD `s_u` on the uniform
-/// grid k·Δf: 4g²(P⊛P)(f), P = s_u/2 the two-sided PSD (the mean drops out).
-pub fn squared_channel_psd(s_u: &[f64], df: f64, gain: f64) -> Vec<f64> {
-    let n = s_u.len();
+/// One-sided PSDs of g·u² for two zero-mean Gaussian u with one-sided PSDs `s_u` on the
+/// uniform grid k·Δf: 4g²(P⊛P)(f), P = s_u/2 the two-sided PSD (the mean drops out).
+///
+/// Why one transform for two: both P are real and even, so one complex FFT of P₀ + iP₁
+/// carries both spectra (split by conjugate symmetry), and one inverse of F₀² + iF₁² gives
+/// both real convolutions.
+pub fn squared_channel_psds(s_u: [&[f64]; 2], df: f64, gain: [f64; 2]) -> [Vec<f64>; 2] {
+    let n = s_u[0].len();
+    assert_eq!(n, s_u[1].len(), "two channels on one grid");
     // Two-sided P on −(n−1)..(n−1), placed so the convolution index shifts are plain.
     let len = (4 * n).next_power_of_two();
     let mut p = vec![C64::new(0.0, 0.0); len];
     for k in 0..n {
-        p[n - 1 + k].re = 0.5 * s_u[k];
-        p[n - 1 - k].re = 0.5 * s_u[k];
+        let v = C64::new(0.5 * s_u[0][k], 0.5 * s_u[1][k]);
+        p[n - 1 + k] = v;
+        p[n - 1 - k] = v;
     }
-    let mut planner = FftPlanner::new();
-    let fft = planner.plan_fft_forward(len);
-    let ifft = planner.plan_fft_inverse(len);
+    // One planner per thread: it keeps the plans of the few lengths a sweep uses.
+    thread_local!(static PLANNER: std::cell::RefCell<FftPlanner<f64>> = std::cell::RefCell::new(FftPlanner::new()));
+    let (fft, ifft) = PLANNER.with_borrow_mut(|p| (p.plan_fft_forward(len), p.plan_fft_inverse(len)));
     fft.process(&mut p);
-    for v in p.iter_mut() {
-        *v = *v * *v;
+    let spectrum = p.clone();
+    for (k, v) in p.iter_mut().enumerate() {
+        let (z, mirror) = (spectrum[k], spectrum[(len - k) % len].conj());
+        let (a, b) = ((z + mirror) * 0.5, (z - mirror) * C64::new(0.0, -0.5));
+        *v = a * a + b * b * C64::new(0.0, 1.0);
     }
     ifft.process(&mut p);
     // Full convolution index of frequency k·Δf is 2(n−1) + k.
-    (0..n).map(|k| 4.0 * gain * gain * p[2 * (n - 1) + k].re / len as f64 * df).collect()
+    let scale = |g: f64| 4.0 * g * g / len as f64 * df;
+    let [s0, s1] = [scale(gain[0]), scale(gain[1])];
+    let (c0, c1) = (0..n).map(|k| (s0 * p[2 * (n - 1) + k].re, s1 * p[2 * (n - 1) + k].im)).unzip();
+    [c0, c1]
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::dsp::psd::Welch;
+    use crate::road::spectrum::DEFAULT_WAVINESS;
     use crate::road::surface::{generate, RoadGrid, RoadOutput};
 
     /// The footprint inputs' spatial cross-spectra against Welch estimates of generated roads:
@@ -354,10 +682,10 @@ mod tests {
     #[test]
     fn wheel_input_spectra_match_generated_footprint_inputs() {
         let params = Params::default();
-        let inputs = WheelInputSpectrum::new(&params, 5, Contact::Footprint, SpatialBand::default());
+        let inputs = WheelInputSpectrum::new(&params, 5, Contact::Footprint, SpatialBand::default(), DEFAULT_WAVINESS);
         // Long segments (0.003 cycles/m bins): the Welch smoothing bias of the steep n⁻² slope
         // grows as (Δn/n)², about 4 % at 0.05 cycles/m with 0.012 cycles/m bins.
-        let grid = RoadGrid::covering(32_000.0, 0.02, SpatialBand::default());
+        let grid = RoadGrid::covering(32_000.0, 0.02, SpatialBand::default(), DEFAULT_WAVINESS);
         let welch = Welch::new(16384, 1.0 / grid.dx_m);
         let nb = welch.n_bins();
         let (mut auto, mut cross) = (vec![0.0; nb], vec![0.0; nb]);
@@ -380,8 +708,9 @@ mod tests {
             let (lo, hi) = (centre * 2f64.powf(-1.0 / 6.0), centre * 2f64.powf(1.0 / 6.0));
             let bins: Vec<usize> = (1..nb).filter(|&k| (lo..hi).contains(&welch.frequency(k))).collect();
             let sum = |v: &Vec<f64>| bins.iter().map(|&k| v[k]).sum::<f64>();
-            let expected: f64 = bins.iter().map(|&k| inputs.spatial(0, 0, welch.frequency(k))).sum();
-            let expected_cross: f64 = bins.iter().map(|&k| inputs.spatial(0, 1, welch.frequency(k))).sum();
+            let spatial = |k: usize| inputs.matrix(SpatialPoint::Exact(welch.frequency(k)));
+            let expected: f64 = bins.iter().map(|&k| spatial(k)[0][0]).sum();
+            let expected_cross: f64 = bins.iter().map(|&k| spatial(k)[0][1]).sum();
             worst_psd = worst_psd.max((sum(&auto) / realisations as f64 / expected - 1.0).abs());
             let coherence = sum(&cross) / (sum(&auto) * sum(&auto_left)).sqrt();
             worst_coh = worst_coh.max((coherence - expected_cross / expected).abs());
@@ -391,20 +720,6 @@ mod tests {
         // 3× the measured 0.021 and 0.0099 (fixed seeds).
         assert!(worst_psd < 0.062, "{worst_psd}");
         assert!(worst_coh < 0.03, "{worst_coh}");
-    }
-
-    #[test]
-    fn front_leads_rear_by_the_wheelbase() {
-        let params = Params::default();
-        let inputs = WheelInputSpectrum::new(&params, 5, Contact::Footprint, SpatialBand::default());
-        let (v, f) = (20.0, 1.3);
-        let s = inputs.temporal(v, f);
-        // FR and RR run on one track: equal magnitude, phase 2πf·wheelbase/v.
-        let phase = 2.0 * std::f64::consts::PI * f * params.vehicle.wheelbase() / v;
-        assert!((s[0][2].norm() - s[0][0].norm()).abs() < 1e-18);
-        let got = s[0][2].arg();
-        let want = (phase + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
-        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
     }
 
     /// A narrow-band u with PSD at f0 gives g·u² a line at 2f0 of power g²σ⁴/2 and the same
@@ -420,9 +735,14 @@ mod tests {
             })
             .collect();
         let sigma2: f64 = s_u.iter().sum::<f64>() * df;
-        let sx = squared_channel_psd(&s_u, df, 0.3);
+        // The second channel, a quarter of the first, checks that the packed pair separates.
+        let quarter: Vec<f64> = s_u.iter().map(|x| 0.25 * x).collect();
+        let [sx, sy] = squared_channel_psds([&s_u, &quarter], df, [0.3, 0.6]);
         let var: f64 = sx.iter().sum::<f64>() * df;
         let want = 2.0 * 0.09 * sigma2 * sigma2;
         assert!((var / want - 1.0).abs() < 0.01, "{var} vs {want}");
+        let var_y: f64 = sy.iter().sum::<f64>() * df;
+        let want_y = 2.0 * 0.36 * (0.25 * sigma2).powi(2);
+        assert!((var_y / want_y - 1.0).abs() < 0.01, "{var_y} vs {want_y}");
     }
 }

@@ -1,5 +1,6 @@
 //! `ridesweep bench`: scenario-steps per second of the CPU path (one thread, all threads) and
-//! of the GPU path as the batch grows, through the same code the sweeps run.
+//! of the GPU path as the batch grows, and the spectral path's cost per (design point, speed),
+//! through the same code the sweeps run.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -10,6 +11,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::evaluate::cpu::run_cpu;
 use crate::evaluate::gpu::GpuEvaluator;
+use crate::evaluate::spectral::SpectralEvaluator;
 use crate::evaluate::Evaluator;
 use crate::progress::Progress;
 use crate::scenario::Scenarios;
@@ -18,7 +20,7 @@ use crate::solve::plan::Plan;
 /// One measurement.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchRow {
-    /// "cpu-1-thread", "cpu-N-threads" or "gpu".
+    /// "cpu-1-thread", "cpu-N-threads", "gpu" or "spectral-1-thread".
     pub path: String,
     pub scenarios: usize,
     /// Steps integrated (all scenarios, settling included).
@@ -32,6 +34,8 @@ pub struct BenchRow {
     pub gpu_kernel_s: Option<f64>,
     pub gpu_transfer_s: Option<f64>,
     pub host_s: Option<f64>,
+    /// Spectral only: one core's time per (design point, speed) response, metrics included (ms).
+    pub ms_per_response: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -42,6 +46,17 @@ pub struct BenchReport {
     pub adapter: Option<String>,
     pub gpu_error: Option<String>,
     pub rows: Vec<BenchRow>,
+}
+
+/// `n` Latin-hypercube design points of the seat and front suspension at 80 km/h on class C:
+/// n spectral responses.
+fn spectral_sweep(n: usize, sim_s: f64, params: Option<&Path>) -> Result<Plan> {
+    let text = format!(
+        "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [{sim_s}]\nseeds = [1]\ndesign = \"lhs\"\n\
+         samples = {n}\ndesign_seed = 1\n[factors]\n\"vehicle.suspension_damping_front\" = [1000, 1800]\n\
+         \"human.stiffness.pelvis_seat\" = [60000, 120000]\n[output]\ncheckpoint_s = {sim_s}\npsd_resolution_hz = 1.0\n"
+    );
+    Plan::new(Scenarios::parse(&text, "bench", Path::new("."))?, params, None)
 }
 
 /// A sweep of `n` rides of `sim_s` seconds on one class C road, at n distinct speeds.
@@ -68,6 +83,7 @@ fn row(path: String, plan: &Plan, wall_s: f64) -> BenchRow {
         gpu_kernel_s: None,
         gpu_transfer_s: None,
         host_s: None,
+        ms_per_response: None,
     }
 }
 
@@ -120,6 +136,15 @@ pub fn bench(
             r.host_s = Some(g.host_s);
             report.rows.push(r);
         }
+        if n <= cpu_max {
+            let plan = spectral_sweep(n, sim_s, params)?;
+            let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
+            let t = Instant::now();
+            one.install(|| SpectralEvaluator.evaluate(&plan, &scenarios, &Progress::hidden()))?;
+            let mut r = row("spectral-1-thread".into(), &plan, t.elapsed().as_secs_f64());
+            r.ms_per_response = Some(1e3 * r.wall_s / n as f64);
+            report.rows.push(r);
+        }
     }
     Ok(report)
 }
@@ -135,7 +160,7 @@ impl BenchReport {
         );
         writeln!(
             s,
-            "{:<16} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9}",
+            "{:<17} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9} {:>9}",
             "path",
             "scenarios",
             "scenario-steps",
@@ -145,14 +170,15 @@ impl BenchReport {
             "setup_s",
             "kernel_s",
             "xfer_s",
-            "host_s"
+            "host_s",
+            "ms/resp"
         )
         .ok();
         let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
         for r in &self.rows {
             writeln!(
                 s,
-                "{:<16} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9}",
+                "{:<17} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9} {:>9}",
                 r.path,
                 r.scenarios,
                 r.scenario_steps,
@@ -162,7 +188,8 @@ impl BenchReport {
                 opt(r.gpu_setup_s),
                 opt(r.gpu_kernel_s),
                 opt(r.gpu_transfer_s),
-                opt(r.host_s)
+                opt(r.host_s),
+                opt(r.ms_per_response)
             )
             .ok();
         }

@@ -122,6 +122,7 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         method: &method,
         factor_paths: &plan.expansion.factor_paths,
         design_points: &plan.expansion.design_points,
+        band: plan.file.band(),
     };
     for (p, part) in parts.iter().enumerate() {
         if done(p) {

@@ -1,0 +1,62 @@
+//! The fast spectral path (pole–residue responses, tabulated road inputs and weightings)
+//! against the values of the direct path it replaced: every metric and every predicted
+//! spread of tests/data/spectral_regression.toml, as written by commit 67756bd (one dense
+//! linear solve of the 18-DOF model and the coherence sums per frequency), within 10⁻⁶
+//! relative.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use ridesweep::evaluate::spectral::{predicted_spread, SpectralEvaluator};
+use ridesweep::evaluate::Evaluator;
+use ridesweep::progress::Progress;
+use ridesweep::scenario::Scenarios;
+use ridesweep::solve::plan::Plan;
+
+const TOLERANCE: f64 = 1e-6;
+
+#[test]
+fn spectral_values_match_the_direct_solve_of_the_previous_path() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let plan = Plan::new(Scenarios::load(&dir.join("spectral_regression.toml")).unwrap(), None, None).unwrap();
+    let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
+    let results = SpectralEvaluator.evaluate(&plan, &scenarios, &Progress::hidden()).unwrap();
+    let spread = predicted_spread(&plan, &scenarios);
+    // (scenario, kind, metric) → values in order (dose points repeat a name).
+    let mut got: BTreeMap<(u32, String, String), Vec<f64>> = BTreeMap::new();
+    for (r, sp) in results.iter().zip(spread) {
+        for (name, v) in r.metrics.named_values() {
+            got.entry((r.scenario.id, "value".into(), name)).or_default().push(v);
+        }
+        for (name, v) in sp {
+            got.entry((r.scenario.id, "spread".into(), name)).or_default().push(v);
+        }
+    }
+    let text = std::fs::read_to_string(dir.join("spectral_regression.csv")).unwrap();
+    let mut want: BTreeMap<(u32, String, String), Vec<f64>> = BTreeMap::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        want.entry((f[0].parse().unwrap(), f[1].into(), f[2].into())).or_default().push(f[3].parse().unwrap());
+    }
+    assert_eq!(got.keys().collect::<Vec<_>>(), want.keys().collect::<Vec<_>>(), "the same metrics");
+    let mut worst = (0.0f64, String::new());
+    let mut compared = 0;
+    for (key, w) in &want {
+        let g = &got[key];
+        assert_eq!(g.len(), w.len(), "{key:?}");
+        for (a, b) in g.iter().zip(w) {
+            if b.is_nan() {
+                assert!(a.is_nan(), "{key:?}: {a} where the direct path gave NaN");
+                continue;
+            }
+            let rel = if *b == 0.0 { a.abs() } else { (a - b).abs() / b.abs() };
+            compared += 1;
+            if rel > worst.0 {
+                worst = (rel, format!("scenario {} {} {}: {a} vs {b}", key.0, key.1, key.2));
+            }
+        }
+    }
+    eprintln!("{compared} values; worst relative difference {:.2e} ({})", worst.0, worst.1);
+    assert!(compared > 7000);
+    assert!(worst.0 <= TOLERANCE, "worst {:.3e}: {}", worst.0, worst.1);
+}
