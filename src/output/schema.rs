@@ -1,11 +1,13 @@
 //! The dataset's three tables, one row builder each. Units are in the column names.
 
+use std::collections::BTreeMap;
+
 use super::table::{Table, Values};
 use crate::metrics::comfort::{IsoAxis, MeasurementPoint};
 use crate::metrics::ride::RideMetrics;
 use crate::metrics::ride::{SICKNESS_AXES, SIMULATED_AXES};
 use crate::road::iri::expected_iri_m_km;
-use crate::road::SpatialBand;
+use crate::road::{RoughnessClass, SpatialBand};
 use crate::scenario::{DesignPoint, ScenarioResult};
 
 /// What every row of a run shares.
@@ -44,10 +46,13 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     t.push("gd_n0_m3", float(results, |r| r.scenario.class.gd_n0_m3()));
     let waviness = |r: &ScenarioResult| run.design_points[r.scenario.design_point].waviness;
     t.push("waviness", float(results, waviness));
-    t.push(
-        "expected_iri_m_km",
-        float(results, |r| expected_iri_m_km(r.scenario.class.gd_n0_m3(), waviness(r), run.band)),
-    );
+    // One integral per (class, waviness), not per row.
+    let mut iri: BTreeMap<(RoughnessClass, u64), f64> = BTreeMap::new();
+    for r in results {
+        let (class, w) = (r.scenario.class, waviness(r));
+        iri.entry((class, w.to_bits())).or_insert_with(|| expected_iri_m_km(class.gd_n0_m3(), w, run.band));
+    }
+    t.push("expected_iri_m_km", float(results, |r| iri[&(r.scenario.class, waviness(r).to_bits())]));
     t.push("speed_kmh", float(results, |r| r.scenario.speed_kmh));
     t.push("ride_kind", category(results, |r| r.scenario.ride.kind().to_string()));
     t.push("duration_s", float(results, |r| r.scenario.duration_s()));

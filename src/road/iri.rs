@@ -7,6 +7,7 @@
 use nalgebra::{Complex, Matrix4, Vector4};
 
 use super::spectrum::{displacement_psd, SpatialBand};
+use crate::dsp::quadrature::{log_spaced, trapezoid};
 
 /// Golden-car constants of ASTM E1926 (per unit sprung mass).
 struct GoldenCar;
@@ -86,16 +87,9 @@ fn stroke_rate_response(n_cpm: f64) -> Complex<f64> {
 /// Expected IRI (m/km) of a Gaussian road with PSD G_d(n0)·(n/n0)^(−w) inside `band`:
 /// E|stroke rate|/v with E|·| = σ·√(2/π), σ² = ∫ |H(n)|² G_d(n) dn.
 pub fn expected_iri_m_km(gd_n0_m3: f64, waviness: f64, band: SpatialBand) -> f64 {
-    let ratio = (band.hi_cpm / band.lo_cpm).powf(1.0 / (EXPECTED_IRI_GRID_POINTS - 1) as f64);
     let value = |n: f64| stroke_rate_response(n).norm_sqr() * displacement_psd(gd_n0_m3, n, waviness);
-    let mut variance = 0.0;
-    let mut prev = (band.lo_cpm, value(band.lo_cpm));
-    for k in 1..EXPECTED_IRI_GRID_POINTS {
-        let n = band.lo_cpm * ratio.powi(k as i32);
-        let y = value(n);
-        variance += 0.5 * (y + prev.1) * (n - prev.0);
-        prev = (n, y);
-    }
+    let grid = log_spaced(band.lo_cpm, band.hi_cpm, EXPECTED_IRI_GRID_POINTS);
+    let variance = trapezoid(grid.iter().map(|&n| (n, value(n))));
     (variance * 2.0 / std::f64::consts::PI).sqrt() / GoldenCar::SPEED_M_S * 1000.0
 }
 

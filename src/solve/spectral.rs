@@ -25,6 +25,7 @@ use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 
 use super::layout::*;
+use crate::dsp::quadrature::{log_spaced, trapezoid};
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::weighting::Weighting;
 use crate::model::poles::PoleResidue;
@@ -105,8 +106,7 @@ impl WheelInputSpectrum {
                     .collect()
             })
             .collect();
-        let ratio = (band.hi_cpm / band.lo_cpm).powf(1.0 / (LOG_GRID_POINTS - 1) as f64);
-        let n_cpm: Vec<f64> = (0..LOG_GRID_POINTS).map(|k| band.lo_cpm * ratio.powi(k as i32)).collect();
+        let n_cpm = log_spaced(band.lo_cpm, band.hi_cpm, LOG_GRID_POINTS);
         let mut input = WheelInputSpectrum {
             layout,
             contact,
@@ -124,7 +124,7 @@ impl WheelInputSpectrum {
             .map(|t| {
                 (0..nt)
                     .map(|u| {
-                        input.n_cpm.iter().zip(&input.coherence[t][u]).map(|(&n, &g)| input.scaled(n, g)).collect()
+                        input.n_cpm.iter().zip(&input.coherence[t][u]).map(|(&n, &g)| input.scale(n) * g).collect()
                     })
                     .collect()
             })
@@ -139,11 +139,6 @@ impl WheelInputSpectrum {
     /// Γ_tt′(n): the line coherence averaged over the footprints (computed, not tabulated).
     fn track_coherence(&self, t: usize, u: usize, n_cpm: f64) -> f64 {
         self.offsets[t][u].iter().map(|&(rho, w)| w * lateral_coherence(n_cpm, rho, self.waviness)).sum()
-    }
-
-    /// X = G_d(n)·A(n)²·Γ for a coherence Γ at n.
-    fn scaled(&self, n_cpm: f64, coherence: f64) -> f64 {
-        self.scale(n_cpm) * coherence
     }
 
     /// G_d(n)·A(n)², the factor of every track pair.
@@ -445,16 +440,13 @@ pub struct SpeedGrid {
     pub log_hz: Vec<f64>,
     /// k·Δf up to the lesser of [`SQUARED_GRID_MAX_HZ`] and the band's upper edge.
     pub uniform_hz: Vec<f64>,
-    /// The band's lower edge at this speed (Hz).
-    pub lo_hz: f64,
     log_weights: [OnceLock<Vec<f64>>; 6],
     uniform_weights: [OnceLock<Vec<f64>>; 6],
 }
 
 impl SpeedGrid {
     pub fn new(band: SpatialBand, speed_m_s: f64) -> Self {
-        let ratio = (band.hi_cpm / band.lo_cpm).powf(1.0 / (LOG_GRID_POINTS - 1) as f64);
-        let log_hz = (0..LOG_GRID_POINTS).map(|k| band.lo_cpm * ratio.powi(k as i32) * speed_m_s).collect();
+        let log_hz = log_spaced(band.lo_cpm, band.hi_cpm, LOG_GRID_POINTS).iter().map(|n| n * speed_m_s).collect();
         let f_hi = band.hi_cpm * speed_m_s;
         let n_uniform = (SQUARED_GRID_MAX_HZ.min(f_hi) / SQUARED_GRID_STEP_HZ).ceil() as usize;
         let uniform_hz = (0..=n_uniform).map(|k| k as f64 * SQUARED_GRID_STEP_HZ).collect();
@@ -462,7 +454,6 @@ impl SpeedGrid {
             speed_m_s,
             log_hz,
             uniform_hz,
-            lo_hz: band.lo_cpm * speed_m_s,
             log_weights: Default::default(),
             uniform_weights: Default::default(),
         }
@@ -554,7 +545,8 @@ impl SpeedResponse {
         });
         // Angular-rate PSDs on the uniform grid, [k][rate], then the squared channels by
         // convolution; nothing below the band (and f = 0, the mean, drops out).
-        let first = grid.uniform_hz.iter().position(|&f| f > 0.0 && f >= grid.lo_hz).unwrap_or(grid.uniform_hz.len());
+        let first =
+            grid.uniform_hz.iter().position(|&f| f > 0.0 && f >= grid.log_hz[0]).unwrap_or(grid.uniform_hz.len());
         let mut rate_psd = vec![[0.0; 2]; first];
         model.track_responses(&model.shapes[OUT_PITCH..=OUT_ROLL], &grid.uniform_hz[first..], v, |k, rows| {
             let f = grid.uniform_hz[first + k];
@@ -621,18 +613,6 @@ impl SpeedResponse {
         let points = self.grid.uniform_hz.iter().zip(&self.squared).zip(w);
         trapezoid(points.map(|((&f, s), w)| (f, s[which] * w)))
     }
-}
-
-fn trapezoid(points: impl Iterator<Item = (f64, f64)>) -> f64 {
-    let mut total = 0.0;
-    let mut prev: Option<(f64, f64)> = None;
-    for (x, y) in points {
-        if let Some((x0, y0)) = prev {
-            total += 0.5 * (y + y0) * (x - x0);
-        }
-        prev = Some((x, y));
-    }
-    total
 }
 
 /// One-sided PSDs of g·u² for two zero-mean Gaussian u with one-sided PSDs `s_u` on the
