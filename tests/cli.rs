@@ -268,6 +268,63 @@ fn analyze_summarises_quick_and_writes_its_tables() {
     assert!(r["r"].as_f64().unwrap() > 0.5 && r["p_value"].as_f64().unwrap() < 0.01, "{r}");
 }
 
+/// The spectral path writes the band shares and `analyze` reports the wavelengths; the time
+/// path writes the table empty and reports none.
+#[test]
+fn spectral_datasets_carry_band_shares_and_analyze_reports_the_wavelengths() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("spectral");
+    let quick = repo("scenarios/quick.toml");
+    let o =
+        ridesweep(&["run", quick.to_str().unwrap(), "--method", "spectral", "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, sens) = read_parquet(&out.join("sensitivity/part-00000-of-00001.parquet")).unwrap();
+    let (ids, metrics, his, shares) = (
+        column_f64(&sens, "scenario_id").unwrap(),
+        column_str(&sens, "metric").unwrap(),
+        column_f64(&sens, "band_hi_cpm").unwrap(),
+        column_f64(&sens, "share").unwrap(),
+    );
+    let mut sums: std::collections::BTreeMap<(i64, String), f64> = Default::default();
+    for i in 0..ids.len() {
+        assert!(shares[i] >= 0.0, "a negative share");
+        *sums.entry((ids[i] as i64, metrics[i].clone())).or_default() += shares[i];
+    }
+    // 36 scenarios × (11 axes + OVTV + MSDV).
+    assert_eq!(sums.len(), 36 * 13);
+    assert!(sums.values().all(|s| (s - 1.0).abs() < 1e-12), "shares of a metric sum to 1");
+    // The bands end at the generated band's upper edge.
+    assert!(his.iter().all(|h| *h <= 10.0 + 1e-9));
+    let o = ridesweep(&["analyze", out.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let w = v["wavelengths"].as_array().unwrap();
+    assert_eq!(w.len(), 3 * 3 * 2, "classes × speeds × (OVTV, MSDV)");
+    assert!(out.join("analysis/wavelengths.parquet").exists());
+    // Wf peaks at 0.1–0.25 Hz: the faster the ride, the longer the waves that make one sick,
+    // so the part below the generated band grows with speed.
+    let below = |speed: f64| {
+        w.iter()
+            .find(|x| x["roughness_class"] == "C" && x["metric"] == "msdv_m_s15" && x["speed_kmh"] == speed)
+            .unwrap()["below_band_share"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        below(40.0) < below(80.0) && below(80.0) < below(120.0),
+        "{} {} {}",
+        below(40.0),
+        below(80.0),
+        below(120.0)
+    );
+    let time = quick_dataset().join("quick");
+    let (_, empty) = read_parquet(&time.join("sensitivity/part-00000-of-00001.parquet")).unwrap();
+    assert!(column_f64(&empty, "scenario_id").unwrap().is_empty());
+    let o = ridesweep(&["analyze", time.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert!(v["wavelengths"].as_array().unwrap().is_empty());
+}
+
 #[test]
 fn analyze_refuses_an_incomplete_dataset_and_names_the_missing_shard() {
     let dir = tempfile::tempdir().unwrap();

@@ -20,10 +20,15 @@ use ridesweep::evaluate::cpu::run_cpu;
 use ridesweep::evaluate::spectral::{predicted_spread, SpectralEvaluator};
 use ridesweep::evaluate::Evaluator;
 use ridesweep::progress::Progress;
-use ridesweep::scenario::Scenarios;
+use ridesweep::scenario::{ScenarioResult, Scenarios};
 use ridesweep::solve::plan::Plan;
 
 /// Every metric of every group of `plan`, time path against the spectral expectation.
+/// |share × whole − band alone| / band alone of the band test.
+const BAND_ALONE_TOLERANCE: f64 = 1e-4;
+/// The default road band's lower edge (cycles/m).
+const GENERATED_LO_CPM: f64 = 0.011;
+
 fn time_against_spectral(plan: &Plan) -> Vec<SpectralDiff> {
     let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
     let time = run_cpu::<f64>(plan, &scenarios, &Progress::hidden()).unwrap();
@@ -82,6 +87,64 @@ fn roads_of_another_waviness_converge_too() {
     let plan = Plan::new(Scenarios::parse(text, "waviness 3", Path::new(".")).unwrap(), None, None).unwrap();
     assert!(plan.expansion.design_points.iter().all(|p| p.waviness == 3.0));
     assert_plan_converges("waviness 3", &plan, 2);
+}
+
+/// A band's share of a metric is what a road of that band alone gives: the shares of the
+/// 80 km/h class C ride (full band) against (a) the spectral expectation of roads generated in
+/// one third-octave band only, and (b) the time path on such roads (six 10-minute seeds, held
+/// to the predicted scatter like the other convergence checks).
+#[test]
+fn a_bands_share_is_what_a_road_of_that_band_alone_gives() {
+    let ride = "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [600]\nseeds = [1, 2, 3, 4, 5, 6]\n\
+                [output]\ncheckpoint_s = 60\n";
+    let parse =
+        |text: &str| Plan::new(Scenarios::parse(text, "one band", Path::new(".")).unwrap(), None, None).unwrap();
+    let full = parse(ride);
+    let spectral = |plan: &Plan| {
+        let scenarios: Vec<_> = plan.expansion.scenarios.iter().take(1).collect();
+        SpectralEvaluator.evaluate(plan, &scenarios, &Progress::hidden()).unwrap().remove(0)
+    };
+    let whole = spectral(&full);
+    // The band 0.0708–0.0891 cycles/m: the largest share of OVTV at this speed.
+    let (lo, hi) = (10f64.powf(-1.15), 10f64.powf(-1.05));
+    let narrow = parse(&format!("{ride}[road]\nband_cpm = [{lo}, {hi}]\n"));
+    let alone = spectral(&narrow);
+    let mut worst: f64 = 0.0;
+    for metric in ["aw_seat_z_m_s2", "aw_back_z_m_s2", "aw_feet_z_m_s2", "aw_seat_ry_m_s2", "msdv_m_s15"] {
+        let bands: Vec<_> = whole.sensitivity.iter().filter(|b| b.metric == metric).collect();
+        let share = bands
+            .iter()
+            .find(|b| (b.band_lo_cpm / lo - 1.0).abs() < 1e-9)
+            .unwrap_or_else(|| panic!("{metric}: no band at {lo}"))
+            .share;
+        // The metric's value holds the generated band's part; the shares the road below it too.
+        let generated: f64 = bands.iter().filter(|b| b.band_lo_cpm >= GENERATED_LO_CPM).map(|b| b.share).sum();
+        let value = |r: &ScenarioResult| r.metrics.named_values().into_iter().find(|(n, _)| n == metric).unwrap().1;
+        let from_share = share / generated * value(&whole).powi(2);
+        let rel = from_share / value(&alone).powi(2) - 1.0;
+        eprintln!(
+            "{metric}: share {share:.4} of the whole; band alone {:.4e}, share × whole {from_share:.4e}: {rel:+.2e}",
+            value(&alone).powi(2)
+        );
+        worst = worst.max(rel.abs());
+    }
+    // The two integrate one integrand on different grids (135 points of the full band's grid
+    // against 4000 of the narrow one): 3× the measured 2.9·10⁻⁵ (MSDV; the axes 2.5·10⁻⁶).
+    assert!(worst < BAND_ALONE_TOLERANCE, "{worst}");
+    // The weighted axes (the squared ones included) and MSDV; not the organ band powers, which
+    // a one-band road leaves empty in the expectation but not in a finite Welch estimate.
+    let diffs: Vec<_> = time_against_spectral(&narrow)
+        .into_iter()
+        .filter(|d| d.metric.starts_with("aw_") || d.metric.starts_with("msdv"))
+        .collect();
+    let names: Vec<&str> = diffs.iter().map(|d| d.metric.as_str()).collect();
+    eprintln!("one band:\n{}", spectral_table(&diffs, Some(&names)));
+    let failed: Vec<_> = diffs
+        .iter()
+        .filter(|d| !d.pass)
+        .map(|d| format!("{} {:+.4} (bound {:.4})", d.metric, d.rel_diff, d.bound))
+        .collect();
+    assert!(diffs.len() == 17 && failed.is_empty(), "{} compared; outside their bound: {failed:#?}", diffs.len());
 }
 
 /// The predicted σ of one ride against the scatter of 40 seeds (5-minute rides of class C at

@@ -6,7 +6,7 @@ import pyarrow as pa
 import pyarrow.dataset as ds
 
 a, b = sys.argv[1], sys.argv[2]
-for table in ["scenarios", "organs", "dose"]:
+for table in ["scenarios", "organs", "dose", "sensitivity"]:
     ta = ds.dataset(f"{a}/{table}", format="parquet").to_table()
     tb = ds.dataset(f"{b}/{table}", format="parquet").to_table()
     # Within a scenario rows keep their written order (organ table order, checkpoint order).

@@ -44,6 +44,22 @@ pub struct MsiTimeFit {
     pub max_time_s: f64,
 }
 
+/// Which road wavelengths carry a metric, per class and speed (spectral datasets).
+#[derive(Debug, Clone, Serialize)]
+pub struct WavelengthShare {
+    pub roughness_class: String,
+    pub speed_kmh: f64,
+    pub metric: String,
+    /// The band of road spatial frequency with the largest mean share (cycles/m).
+    pub top_band_cpm: [f64; 2],
+    pub top_share: f64,
+    /// Mean share below the generated band's lower edge: what a time-domain sweep misses.
+    pub below_band_share: f64,
+}
+
+/// The metrics whose wavelengths `analyze` reports.
+pub const WAVELENGTH_METRICS: [&str; 2] = ["ovtv_m_s2", "msdv_m_s15"];
+
 #[derive(Debug, Clone, Serialize)]
 pub struct Analysis {
     pub rows: usize,
@@ -51,6 +67,7 @@ pub struct Analysis {
     pub partial_correlations: Vec<PartialCorrelation>,
     pub critical_speeds: Vec<CriticalSpeed>,
     pub msi_time: Vec<MsiTimeFit>,
+    pub wavelengths: Vec<WavelengthShare>,
 }
 
 /// Read one table of a dataset: all its parts, in shard order.
@@ -212,15 +229,71 @@ pub fn analyze(dir: &Path) -> Result<Analysis> {
             max_time_s: t.iter().copied().fold(0.0, f64::max),
         });
     }
+    let wavelengths = wavelength_shares(&tables["sensitivity"], &row_of, &classes, &speeds, manifest.road_band_cpm[0])?;
     let analysis = Analysis {
         rows: ids.len(),
         method: manifest.method.clone(),
         partial_correlations: partial,
         critical_speeds: critical,
         msi_time,
+        wavelengths,
     };
     write_analysis(&dataset, &analysis)?;
     Ok(analysis)
+}
+
+/// The band shares of one metric over the scenarios of one class and speed.
+#[derive(Default)]
+struct GroupShares {
+    /// Band (by its edges in 10⁻⁹ cycles/m) → (lower edge, upper edge, summed share).
+    bands: BTreeMap<(i64, i64), (f64, f64, f64)>,
+    scenarios: std::collections::BTreeSet<usize>,
+}
+
+/// Per class, speed and metric of [`WAVELENGTH_METRICS`]: the band with the largest mean
+/// share and the mean share below `generated_lo_cpm`, from the `sensitivity` table.
+fn wavelength_shares(
+    sens: &[RecordBatch],
+    row_of: &BTreeMap<i64, usize>,
+    classes: &[String],
+    speeds: &[f64],
+    generated_lo_cpm: f64,
+) -> Result<Vec<WavelengthShare>> {
+    let (ids, metric, lo, hi, share) = (
+        column_f64(sens, "scenario_id")?,
+        column_str(sens, "metric")?,
+        column_f64(sens, "band_lo_cpm")?,
+        column_f64(sens, "band_hi_cpm")?,
+        column_f64(sens, "share")?,
+    );
+    let mut groups: BTreeMap<(String, i64, String), GroupShares> = BTreeMap::new();
+    for i in 0..ids.len() {
+        let Some(&r) = row_of.get(&(ids[i] as i64)) else { continue };
+        if !WAVELENGTH_METRICS.contains(&metric[i].as_str()) {
+            continue;
+        }
+        let group =
+            groups.entry((classes[r].clone(), (speeds[r] * 1000.0).round() as i64, metric[i].clone())).or_default();
+        group.scenarios.insert(r);
+        let key = ((lo[i] * 1e9).round() as i64, (hi[i] * 1e9).round() as i64);
+        group.bands.entry(key).or_insert((lo[i], hi[i], 0.0)).2 += share[i];
+    }
+    Ok(groups
+        .into_iter()
+        .filter_map(|((class, speed, metric), group)| {
+            let mean = |total: f64| total / group.scenarios.len() as f64;
+            let top = group.bands.values().max_by(|a, b| a.2.total_cmp(&b.2))?;
+            let below = group.bands.values().filter(|b| b.1 <= generated_lo_cpm * (1.0 + 1e-9)).map(|b| mean(b.2));
+            Some(WavelengthShare {
+                roughness_class: class,
+                speed_kmh: speed as f64 / 1000.0,
+                metric,
+                top_band_cpm: [top.0, top.1],
+                top_share: mean(top.2),
+                below_band_share: below.sum(),
+            })
+        })
+        .collect())
 }
 
 fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
@@ -258,7 +331,17 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
         );
     }
     t.push("max_time_s", Values::Float(ms.iter().map(|m| Some(m.max_time_s)).collect()));
-    write_table(&dir.join("msi_time.parquet"), &t, &meta)
+    write_table(&dir.join("msi_time.parquet"), &t, &meta)?;
+    let w = &a.wavelengths;
+    let mut t = Table::default();
+    t.push("roughness_class", Values::Category(w.iter().map(|x| x.roughness_class.clone()).collect()));
+    t.push("speed_kmh", Values::Float(w.iter().map(|x| Some(x.speed_kmh)).collect()));
+    t.push("metric", Values::Category(w.iter().map(|x| x.metric.clone()).collect()));
+    t.push("top_band_lo_cpm", Values::Float(w.iter().map(|x| Some(x.top_band_cpm[0])).collect()));
+    t.push("top_band_hi_cpm", Values::Float(w.iter().map(|x| Some(x.top_band_cpm[1])).collect()));
+    t.push("top_share", Values::Float(w.iter().map(|x| Some(x.top_share)).collect()));
+    t.push("below_band_share", Values::Float(w.iter().map(|x| Some(x.below_band_share)).collect()));
+    write_table(&dir.join("wavelengths.parquet"), &t, &meta)
 }
 
 /// A p-value as printed: below the smallest positive double it is shown as a bound, never as 0.
@@ -317,6 +400,30 @@ impl Analysis {
                 s.push_str(&text);
             }
             s.push('\n');
+        }
+        if !self.wavelengths.is_empty() {
+            writeln!(
+                s,
+                "\nRoad wavelengths (spectral): the band of spatial frequency carrying most of each metric's mean \
+                 square, and the share below the generated band:"
+            )
+            .ok();
+            for w in &self.wavelengths {
+                writeln!(
+                    s,
+                    "  class {} at {} km/h, {:<10}: {:.4}–{:.4} cycles/m ({:.0}–{:.0} m) {:>5.1} %; below the band {:.2} %",
+                    w.roughness_class,
+                    w.speed_kmh,
+                    w.metric,
+                    w.top_band_cpm[0],
+                    w.top_band_cpm[1],
+                    1.0 / w.top_band_cpm[1],
+                    1.0 / w.top_band_cpm[0],
+                    100.0 * w.top_share,
+                    100.0 * w.below_band_share
+                )
+                .ok();
+            }
         }
         s
     }

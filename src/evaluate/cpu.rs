@@ -54,7 +54,7 @@ pub fn run_cpu<R: Real>(plan: &Plan, scenarios: &[&Scenario], progress: &Progres
             let mut ride = [plan.accumulator()];
             drive(&mut integrator, &[scn], plan.chunk_steps, capacity, &mut ride, &mut |n| progress.advance(n))?;
             let [ride] = ride;
-            Ok(ScenarioResult { scenario: (*s).clone(), metrics: ride.finish(&plan.organs) })
+            Ok(ScenarioResult { scenario: (*s).clone(), metrics: ride.finish(&plan.organs), sensitivity: Vec::new() })
         })
         .collect()
 }

@@ -97,12 +97,11 @@ impl Evaluator for GpuEvaluator {
             let t = integrator.timings;
             let total = started.elapsed().as_secs_f64();
             let finish = Instant::now();
-            results.extend(
-                batch
-                    .iter()
-                    .zip(rides)
-                    .map(|(s, ride)| ScenarioResult { scenario: (*s).clone(), metrics: ride.finish(&plan.organs) }),
-            );
+            results.extend(batch.iter().zip(rides).map(|(s, ride)| ScenarioResult {
+                scenario: (*s).clone(),
+                metrics: ride.finish(&plan.organs),
+                sensitivity: Vec::new(),
+            }));
             self.host_s += total - t.kernel_s - t.transfer_s + finish.elapsed().as_secs_f64();
             self.timings.kernel_s += t.kernel_s;
             self.timings.transfer_s += t.transfer_s;

@@ -20,11 +20,11 @@ use crate::model::params::SEGMENTS;
 use crate::progress::Progress;
 use crate::road::SurfaceLayout;
 use crate::road::REFERENCE_GD_N0_M3;
-use crate::scenario::{Scenario, ScenarioResult};
+use crate::scenario::{BandShare, Scenario, ScenarioResult};
 use crate::solve::layout::*;
 use crate::solve::plan::Plan;
 use crate::solve::spectral::{
-    linear_channel, SpeedGrid, SpeedResponse, TrackModel, WheelInputSpectrum, CH_FIRST_SEGMENT,
+    linear_channel, sensitivity_bands, SpeedGrid, SpeedResponse, TrackModel, WheelInputSpectrum, CH_FIRST_SEGMENT,
 };
 
 /// The spectral path as a sweep evaluator: every scenario's expected metrics.
@@ -40,11 +40,18 @@ impl Evaluator for SpectralEvaluator {
 
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
         let welch = &plan.welch;
-        per_response(plan, scenarios, |s, r| {
-            let metrics = expected_metrics(plan, s, r, welch);
-            progress.advance(plan.total_steps(s))?;
-            Ok(ScenarioResult { scenario: s.clone(), metrics })
-        })
+        let bands = sensitivity_bands(plan.file.band());
+        per_response(
+            plan,
+            scenarios,
+            |r| BandPowers::new(r, &bands),
+            |s, r, powers| {
+                let metrics = expected_metrics(plan, s, r, welch);
+                let sensitivity = powers.shares(s, &bands);
+                progress.advance(plan.total_steps(s))?;
+                Ok(ScenarioResult { scenario: s.clone(), metrics, sensitivity })
+            },
+        )
         .into_iter()
         .collect()
     }
@@ -57,14 +64,16 @@ fn response_key(s: &Scenario) -> ResponseKey {
     (s.design_point, s.speed_kmh.to_bits())
 }
 
-/// `eval` of every scenario with its speed response, in scenario order. Responses are built
-/// in parallel, one per (design point, speed), and dropped once their scenarios are done;
+/// `eval` of every scenario with its speed response and what `prepare` derived from that
+/// response once, in scenario order. Responses are built in parallel, one per (design point,
+/// speed), and dropped once their scenarios are done;
 /// the road-input tables are shared by design points of one layout, the frequency grids and
 /// weightings by all design points at one speed.
-pub fn per_response<T: Send>(
+pub fn per_response<P, T: Send>(
     plan: &Plan,
     scenarios: &[&Scenario],
-    eval: impl Fn(&Scenario, &SpeedResponse) -> T + Sync,
+    prepare: impl Fn(&SpeedResponse) -> P + Sync,
+    eval: impl Fn(&Scenario, &SpeedResponse, &P) -> T + Sync,
 ) -> Vec<T> {
     let file = &plan.file.file;
     let band = plan.file.band();
@@ -108,7 +117,8 @@ pub fn per_response<T: Send>(
         .flat_map_iter(|&((p, speed), ref members)| {
             let response =
                 SpeedResponse::new(&models[&p], &inputs[table_of[&p]], grids[&speed].clone(), &points[p].params, &bins);
-            members.iter().map(|&i| (i, eval(scenarios[i], &response))).collect::<Vec<_>>()
+            let prepared = prepare(&response);
+            members.iter().map(|&i| (i, eval(scenarios[i], &response, &prepared))).collect::<Vec<_>>()
         })
         .collect();
     out.sort_unstable_by_key(|(i, _)| *i);
@@ -135,7 +145,7 @@ pub const WELCH_HANN_VARIANCE_FACTOR: f64 = 0.59375 / 0.5625;
 /// [`SQUARED_AXIS_VARIANCE_FACTOR`], band powers [`WELCH_HANN_VARIANCE_FACTOR`]. A root of a
 /// mean square m with variance V has standard deviation √V/(2√m).
 pub fn predicted_spread(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<(String, f64)>> {
-    per_response(plan, scenarios, |s, r| ride_spread(plan, s, r))
+    per_response(plan, scenarios, |_| (), |s, r, _| ride_spread(plan, s, r))
 }
 
 fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64)> {
@@ -201,6 +211,64 @@ fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64
         out.push((metric_name::organ_band_power(&o.name), (WELCH_HANN_VARIANCE_FACTOR * scale * scale * var).sqrt()));
     }
     out
+}
+
+/// Which road wavelengths carry each metric at one (design point, speed), at unit roughness:
+/// per band of [`sensitivity_bands`], each weighted axis's part of its mean square and MSDV²'s
+/// (the Wf channels), on the ISO road continued below the generated band
+/// ([`SpeedResponse::band_powers`]; the squared axes inside it only).
+struct BandPowers {
+    /// Per axis of [`SIMULATED_AXES`]: band parts, and whether it is a squared axis (∝ G_d²).
+    axes: Vec<(Vec<f64>, bool)>,
+    msdv: Vec<f64>,
+}
+
+impl BandPowers {
+    fn new(r: &SpeedResponse, bands: &[(f64, f64)]) -> Self {
+        let squared: Vec<(usize, Weighting)> = SIMULATED_AXES
+            .iter()
+            .filter(|a| linear_channel(**a).is_none())
+            .map(|a| (squared_channel(*a), a.weighting()))
+            .collect();
+        let mut squared_powers = r.squared_band_powers(&squared, bands).into_iter();
+        let axes = SIMULATED_AXES
+            .iter()
+            .map(|&a| match linear_channel(a) {
+                Some(ch) => (r.band_powers(&[(ch, Some(a.weighting()), 1.0)], bands), false),
+                None => (squared_powers.next().expect("one per squared axis"), true),
+            })
+            .collect();
+        let sick: Vec<(usize, Option<Weighting>, f64)> = SICKNESS_AXES
+            .iter()
+            .map(|a| (linear_channel(*a).expect("sickness axes are linear"), Some(Weighting::Wf), 1.0))
+            .collect();
+        BandPowers { axes, msdv: r.band_powers(&sick, bands) }
+    }
+
+    /// The shares of scenario `s`: every axis, OVTV² (Σ k²·aw², the linear axes ∝ G_d, the
+    /// squared ones ∝ G_d²), MSDV².
+    fn shares(&self, s: &Scenario, bands: &[(f64, f64)]) -> Vec<BandShare> {
+        let scale = s.class.gd_n0_m3() / REFERENCE_GD_N0_M3;
+        let mut out = Vec::new();
+        let mut push = |metric: String, powers: &[f64]| {
+            let total: f64 = powers.iter().sum();
+            out.extend(bands.iter().zip(powers).map(|(&(lo, hi), p)| BandShare {
+                metric: metric.clone(),
+                band_lo_cpm: lo,
+                band_hi_cpm: hi,
+                share: p / total,
+            }));
+        };
+        let mut ovtv = vec![0.0; bands.len()];
+        for (&a, (powers, squared)) in SIMULATED_AXES.iter().zip(&self.axes) {
+            let weight = a.comfort_factor().powi(2) * if *squared { scale * scale } else { scale };
+            ovtv.iter_mut().zip(powers).for_each(|(o, p)| *o += weight * p);
+            push(metric_name::aw(a), powers);
+        }
+        push(metric_name::OVTV.to_string(), &ovtv);
+        push(metric_name::MSDV.to_string(), &self.msdv);
+        out
+    }
 }
 
 /// The squared channel of an x or y axis (0: x = α̇²g, 1: y = β̇²h).

@@ -1,4 +1,4 @@
-//! The dataset's three tables, one row builder each. Units are in the column names.
+//! The dataset's four tables, one row builder each. Units are in the column names.
 
 use std::collections::BTreeMap;
 
@@ -8,7 +8,7 @@ use crate::metrics::ride::RideMetrics;
 use crate::metrics::ride::{SICKNESS_AXES, SIMULATED_AXES};
 use crate::road::iri::expected_iri_m_km;
 use crate::road::{RoughnessClass, SpatialBand};
-use crate::scenario::{DesignPoint, ScenarioResult};
+use crate::scenario::{BandShare, DesignPoint, ScenarioResult};
 
 /// What every row of a run shares.
 pub struct RunColumns<'a> {
@@ -127,5 +127,20 @@ pub fn dose_table(results: &[ScenarioResult]) -> Table {
     t
 }
 
+/// `sensitivity`: one row per scenario × metric × band of road spatial frequency (the
+/// spectral path; no rows from the time path).
+pub fn sensitivity_table(results: &[ScenarioResult]) -> Table {
+    let rows: Vec<(i64, &BandShare)> =
+        results.iter().flat_map(|r| r.sensitivity.iter().map(move |b| (r.scenario.id as i64, b))).collect();
+    let f = |g: &dyn Fn(&BandShare) -> f64| Values::Float(rows.iter().map(|(_, b)| Some(g(b))).collect());
+    let mut t = Table::default();
+    t.push("scenario_id", Values::Int(rows.iter().map(|(id, _)| *id).collect()));
+    t.push("metric", Values::Category(rows.iter().map(|(_, b)| b.metric.clone()).collect()));
+    t.push("band_lo_cpm", f(&|b| b.band_lo_cpm));
+    t.push("band_hi_cpm", f(&|b| b.band_hi_cpm));
+    t.push("share", f(&|b| b.share));
+    t
+}
+
 /// The dataset's table names, in writing order.
-pub const TABLES: [&str; 3] = ["scenarios", "organs", "dose"];
+pub const TABLES: [&str; 4] = ["scenarios", "organs", "dose", "sensitivity"];

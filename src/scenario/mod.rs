@@ -7,4 +7,4 @@ pub mod result;
 
 pub use expand::{DesignPoint, Expansion, Ride, Scenario, Shard};
 pub use file::Scenarios;
-pub use result::ScenarioResult;
+pub use result::{BandShare, ScenarioResult};

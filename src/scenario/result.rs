@@ -8,4 +8,16 @@ use crate::metrics::ride::RideMetrics;
 pub struct ScenarioResult {
     pub scenario: Scenario,
     pub metrics: RideMetrics,
+    /// Which road wavelengths carry each metric (the spectral path only; empty otherwise).
+    pub sensitivity: Vec<BandShare>,
+}
+
+/// The share of a metric's mean square that one band of road spatial frequency contributes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BandShare {
+    /// The `scenarios` column of the metric (`aw_*_m_s2`, `ovtv_m_s2`, `msdv_m_s15`).
+    pub metric: String,
+    pub band_lo_cpm: f64,
+    pub band_hi_cpm: f64,
+    pub share: f64,
 }

@@ -43,6 +43,13 @@ pub const LOG_GRID_POINTS: usize = 4000;
 pub const SQUARED_GRID_STEP_HZ: f64 = 0.005;
 pub const SQUARED_GRID_MAX_HZ: f64 = 60.0;
 
+/// How far below the band's lower edge the sensitivity looks for the energy a sweep leaves
+/// out: 5 octaves. Below the sprung-mass modes the weighted accelerations fall as f² (the car
+/// follows the road: ω⁴ against the n⁻² of the road) and Wf cuts off below 0.08 Hz.
+pub const BELOW_BAND_FACTOR: f64 = 32.0;
+/// Points of the log grid below the band (200 per decade: the integrand is smooth there).
+pub const BELOW_GRID_POINTS: usize = 302;
+
 /// Per track pair, the lateral offsets of the line pairs that average into Γ, with weights.
 type LineOffsets = Vec<(f64, f64)>;
 
@@ -63,6 +70,11 @@ pub struct WheelInputSpectrum {
     coherence: Vec<Vec<Vec<f64>>>,
     /// [t][t′][k]: X_tt′(n_k) (m³).
     spatial: Vec<Vec<Vec<f64>>>,
+    /// The log grid below the band, from lo/[`BELOW_BAND_FACTOR`] to lo (cycles/m): where
+    /// the ISO 8608 line goes on but no road is generated.
+    pub below_n_cpm: Vec<f64>,
+    /// [t][t′][k]: X_tt′ on the grid below the band.
+    below_spatial: Vec<Vec<Vec<f64>>>,
 }
 
 impl WheelInputSpectrum {
@@ -116,6 +128,8 @@ impl WheelInputSpectrum {
             offsets,
             coherence: Vec::new(),
             spatial: Vec::new(),
+            below_n_cpm: log_spaced(band.lo_cpm / BELOW_BAND_FACTOR, band.lo_cpm, BELOW_GRID_POINTS),
+            below_spatial: Vec::new(),
         };
         input.coherence = (0..nt)
             .map(|t| (0..nt).map(|u| input.n_cpm.iter().map(|&n| input.track_coherence(t, u, n)).collect()).collect())
@@ -125,6 +139,15 @@ impl WheelInputSpectrum {
                 (0..nt)
                     .map(|u| {
                         input.n_cpm.iter().zip(&input.coherence[t][u]).map(|(&n, &g)| input.scale(n) * g).collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        input.below_spatial = (0..nt)
+            .map(|t| {
+                (0..nt)
+                    .map(|u| {
+                        input.below_n_cpm.iter().map(|&n| input.scale(n) * input.track_coherence(t, u, n)).collect()
                     })
                     .collect()
             })
@@ -157,10 +180,11 @@ impl WheelInputSpectrum {
         let nt = self.n_tracks();
         let mut x = [[0.0; N_WHEEL]; N_WHEEL];
         let n_cpm = match at {
-            SpatialPoint::Grid(k) => {
+            SpatialPoint::Grid(k) | SpatialPoint::Below(k) => {
+                let table = if matches!(at, SpatialPoint::Grid(_)) { &self.spatial } else { &self.below_spatial };
                 for (t, row) in x.iter_mut().enumerate().take(nt) {
                     for (u, v) in row.iter_mut().enumerate().take(nt) {
-                        *v = self.spatial[t][u][k];
+                        *v = table[t][u][k];
                     }
                 }
                 return x;
@@ -205,6 +229,8 @@ impl WheelInputSpectrum {
 #[derive(Debug, Clone, Copy)]
 enum SpatialPoint {
     Grid(usize),
+    /// Point k of the grid below the band.
+    Below(usize),
     Interpolated(f64),
     Exact(f64),
 }
@@ -438,24 +464,34 @@ pub struct SpeedGrid {
     pub speed_m_s: f64,
     /// f_k = n_k·v: the log grid of [`WheelInputSpectrum::n_cpm`] at this speed.
     pub log_hz: Vec<f64>,
-    /// k·Δf up to the lesser of [`SQUARED_GRID_MAX_HZ`] and the band's upper edge.
+    /// k·Δf up to the lesser of [`SQUARED_GRID_MAX_HZ`] and twice the band's upper edge: the
+    /// square of a rate carries the sums of its frequencies.
     pub uniform_hz: Vec<f64>,
+    /// The grid below the band, [`WheelInputSpectrum::below_n_cpm`]·v.
+    pub below_hz: Vec<f64>,
     log_weights: [OnceLock<Vec<f64>>; 6],
     uniform_weights: [OnceLock<Vec<f64>>; 6],
+    below_weights: [OnceLock<Vec<f64>>; 6],
+    /// FFT of |W|² on the uniform grid, zero-padded to [`convolution_len`].
+    weight_spectra: [OnceLock<Vec<C64>>; 6],
 }
 
 impl SpeedGrid {
     pub fn new(band: SpatialBand, speed_m_s: f64) -> Self {
         let log_hz = log_spaced(band.lo_cpm, band.hi_cpm, LOG_GRID_POINTS).iter().map(|n| n * speed_m_s).collect();
         let f_hi = band.hi_cpm * speed_m_s;
-        let n_uniform = (SQUARED_GRID_MAX_HZ.min(f_hi) / SQUARED_GRID_STEP_HZ).ceil() as usize;
+        let n_uniform = (SQUARED_GRID_MAX_HZ.min(2.0 * f_hi) / SQUARED_GRID_STEP_HZ).ceil() as usize;
         let uniform_hz = (0..=n_uniform).map(|k| k as f64 * SQUARED_GRID_STEP_HZ).collect();
+        let below = log_spaced(band.lo_cpm / BELOW_BAND_FACTOR, band.lo_cpm, BELOW_GRID_POINTS);
         SpeedGrid {
             speed_m_s,
             log_hz,
             uniform_hz,
+            below_hz: below.iter().map(|n| n * speed_m_s).collect(),
             log_weights: Default::default(),
             uniform_weights: Default::default(),
+            below_weights: Default::default(),
+            weight_spectra: Default::default(),
         }
     }
 
@@ -471,6 +507,23 @@ impl SpeedGrid {
     /// |W(f)|² on the uniform grid.
     pub fn uniform_weight(&self, weighting: Weighting) -> &[f64] {
         Self::table(&self.uniform_weights[weighting.index()], weighting, &self.uniform_hz)
+    }
+
+    /// |W(f)|² on the grid below the band.
+    pub fn below_weight(&self, weighting: Weighting) -> &[f64] {
+        Self::table(&self.below_weights[weighting.index()], weighting, &self.below_hz)
+    }
+
+    /// The FFT of |W|² on the uniform grid (index k = k·Δf), for convolutions with it.
+    fn weight_spectrum(&self, weighting: Weighting) -> &[C64] {
+        self.weight_spectra[weighting.index()].get_or_init(|| {
+            let mut w = vec![C64::new(0.0, 0.0); convolution_len(self.uniform_hz.len())];
+            for (x, &p) in w.iter_mut().zip(self.uniform_weight(weighting)) {
+                x.re = p;
+            }
+            fft_pair(w.len()).0.process(&mut w);
+            w
+        })
     }
 }
 
@@ -503,6 +556,12 @@ pub struct SpeedResponse {
     squared: Vec<[f64; 2]>,
     /// Segment PSDs at the organ Welch bins, [bin][segment].
     pub organ_bins: Vec<Vec<f64>>,
+    /// PSD per linear channel on the grid below the band (the ISO line continued).
+    below: Vec<[f64; N_CHANNELS]>,
+    /// One-sided PSDs of pitch and roll rate on the uniform grid, and the gains g, h that
+    /// make the squared channels of them.
+    rates: [Vec<f64>; 2],
+    rate_gains: [f64; 2],
 }
 
 impl SpeedResponse {
@@ -558,7 +617,126 @@ impl SpeedResponse {
         let rates: [Vec<f64>; 2] = [0, 1].map(|c| rate_psd.iter().map(|p| p[c]).collect());
         let squared_c = squared_channel_psds([&rates[0], &rates[1]], SQUARED_GRID_STEP_HZ, gains);
         let squared = (0..grid.uniform_hz.len()).map(|k| [squared_c[0][k], squared_c[1][k]]).collect();
-        SpeedResponse { grid, log_grid, squared, organ_bins }
+        let mut below = Vec::with_capacity(grid.below_hz.len());
+        model.track_responses(&model.shapes, &grid.below_hz, v, |k, dofs| {
+            let x = inputs.matrix(SpatialPoint::Below(k));
+            let w4 = (two_pi * grid.below_hz[k]).powi(4) / v;
+            below.push(std::array::from_fn(|c| {
+                let (dof, gain) = model.channels[c];
+                w4 * quadratic_form(&dofs[dof].map(|g| g * gain), &x, nt)
+            }));
+        });
+        SpeedResponse { grid, log_grid, squared, organ_bins, below, rates, rate_gains: gains }
+    }
+
+    /// The part of ∫ |W|²·Σ c·S over the road below the band and in it that falls in each
+    /// band of `bands` (spatial frequency, cycles/m, ascending and adjoining): each trapezoid
+    /// of the grids is cut at the band edges, so the parts add up to the whole and, inside the
+    /// generated band, to [`Self::variance`]. Terms are (channel, weighting, c).
+    pub fn band_powers(&self, terms: &[(usize, Option<Weighting>, f64)], bands: &[(f64, f64)]) -> Vec<f64> {
+        let v = self.grid.speed_m_s;
+        let weight = |w: Option<Weighting>, below: bool, k: usize| {
+            w.map_or(1.0, |w| if below { self.grid.below_weight(w)[k] } else { self.grid.log_weight(w)[k] })
+        };
+        let value = |below: bool, k: usize| -> f64 {
+            let psd = if below { &self.below[k] } else { &self.log_grid[k].psd };
+            terms.iter().map(|&(ch, w, c)| c * weight(w, below, k) * psd[ch]).sum()
+        };
+        let below = self.grid.below_hz.iter().enumerate().map(|(k, &f)| (f, value(true, k)));
+        let inside = self.grid.log_hz.iter().enumerate().map(|(k, &f)| (f, value(false, k)));
+        let mut powers = vec![0.0; bands.len()];
+        let mut prev: Option<(f64, f64)> = None;
+        for (f1, y1) in below.chain(inside) {
+            if let Some((f0, y0)) = prev.filter(|p| f1 > p.0) {
+                // The trapezoid's integrand is linear in f: cut it at the band edges.
+                let at = |f: f64| y0 + (y1 - y0) * (f - f0) / (f1 - f0);
+                let first = bands.partition_point(|&(_, hi)| hi * v <= f0).min(bands.len() - 1);
+                for (b, &(lo, hi)) in bands.iter().enumerate().skip(first) {
+                    let (a, c) = ((lo * v).max(f0), (hi * v).min(f1));
+                    if a >= f1 {
+                        break;
+                    }
+                    if c > a {
+                        powers[b] += 0.5 * (at(a) + at(c)) * (c - a);
+                    }
+                }
+            }
+            prev = Some((f1, y1));
+        }
+        powers
+    }
+
+    /// The part of [`Self::squared_variance`] of each (channel, weighting) of `requests` that
+    /// each band of `bands` carries: of the pairs of rate components whose products make the
+    /// squared channel, each road band takes half of those it is part of, which gives band b
+    /// the share 4g²∫_{f′ in b} P(f′)·Q(f′)df′ with Q(f′) = ∫₀^∞ |W(f)|² P(f − f′) df (P the
+    /// two-sided rate PSD, even, so Q = |W|² ⊛ P: one FFT convolution). Inside the generated
+    /// band only: the rates are not computed below it.
+    pub fn squared_band_powers(&self, requests: &[(usize, Weighting)], bands: &[(f64, f64)]) -> Vec<Vec<f64>> {
+        let n = self.grid.uniform_hz.len();
+        let len = convolution_len(n);
+        let (fft, ifft) = fft_pair(len);
+        // Two-sided P at index m + (n − 1), |W|² at index k: the convolution's index j + n − 1
+        // is Q at f′ = j·Δf. Both rates in one transform (P₀ + iP₁, split by symmetry).
+        let mut packed = vec![C64::new(0.0, 0.0); len];
+        for k in 0..n {
+            let p = C64::new(0.5 * self.rates[0][k], 0.5 * self.rates[1][k]);
+            packed[n - 1 + k] = p;
+            packed[n - 1 - k] = p;
+        }
+        fft.process(&mut packed);
+        let split = |which: usize| -> Vec<C64> {
+            (0..len)
+                .map(|k| {
+                    let (z, mirror) = (packed[k], packed[(len - k) % len].conj());
+                    if which == 0 {
+                        (z + mirror) * 0.5
+                    } else {
+                        (z - mirror) * C64::new(0.0, -0.5)
+                    }
+                })
+                .collect()
+        };
+        let rate_spectra = [split(0), split(1)];
+        let df = SQUARED_GRID_STEP_HZ;
+        let v = self.grid.speed_m_s;
+        // The band of each rate frequency m·Δf (None at 0 and below the first band).
+        let band_of: Vec<Option<usize>> = (0..n)
+            .map(|m| {
+                let n_cpm = m as f64 * df / v;
+                (m > 0 && n_cpm >= bands[0].0)
+                    .then(|| bands.partition_point(|&(_, hi)| hi < n_cpm).min(bands.len() - 1))
+            })
+            .collect();
+        let powers_of = |which: usize, q: &dyn Fn(usize) -> f64| {
+            let g = self.rate_gains[which];
+            let mut powers = vec![0.0; bands.len()];
+            for j in -(n as i64 - 1)..=(n as i64 - 1) {
+                let m = j.unsigned_abs() as usize;
+                let Some(b) = band_of[m] else { continue };
+                let q_j = q((j + n as i64 - 1) as usize) / len as f64 * df;
+                powers[b] += 4.0 * g * g * 0.5 * self.rates[which][m] * q_j * df;
+            }
+            powers
+        };
+        // Two requests per inverse transform: each Q is real, so Q_a + iQ_b comes back whole.
+        let mut out = Vec::with_capacity(requests.len());
+        for pair in requests.chunks(2) {
+            let mut q = vec![C64::new(0.0, 0.0); len];
+            for (i, &(which, weighting)) in pair.iter().enumerate() {
+                let unit = if i == 0 { C64::new(1.0, 0.0) } else { C64::new(0.0, 1.0) };
+                let w = self.grid.weight_spectrum(weighting);
+                for ((x, w), p) in q.iter_mut().zip(w).zip(&rate_spectra[which]) {
+                    *x += unit * w * p;
+                }
+            }
+            ifft.process(&mut q);
+            out.push(powers_of(pair[0].0, &|i| q[i].re));
+            if let Some(&(which, _)) = pair.get(1) {
+                out.push(powers_of(which, &|i| q[i].im));
+            }
+        }
+        out
     }
 
     fn log_weight(&self, weighting: Option<Weighting>) -> Option<&[f64]> {
@@ -615,6 +793,33 @@ impl SpeedResponse {
     }
 }
 
+/// Length of the circular convolutions over a uniform grid of n points: long enough that the
+/// two-sided spectra (2n − 1 points) do not wrap onto the part that is read.
+fn convolution_len(n: usize) -> usize {
+    (4 * n).next_power_of_two()
+}
+
+/// Forward and inverse FFT plans of length `len`, from one planner per thread (it keeps the
+/// plans of the few lengths a sweep uses).
+fn fft_pair(len: usize) -> (Arc<dyn rustfft::Fft<f64>>, Arc<dyn rustfft::Fft<f64>>) {
+    thread_local!(static PLANNER: std::cell::RefCell<FftPlanner<f64>> = std::cell::RefCell::new(FftPlanner::new()));
+    PLANNER.with_borrow_mut(|p| (p.plan_fft_forward(len), p.plan_fft_inverse(len)))
+}
+
+/// Base-ten third-octave bands of road spatial frequency (edges 10^((m ± ½)/10) cycles/m)
+/// from [`BELOW_BAND_FACTOR`] below `band` to its upper edge, cut at its lower edge so that
+/// each lies wholly inside the generated band or below it.
+pub fn sensitivity_bands(band: SpatialBand) -> Vec<(f64, f64)> {
+    let lo = band.lo_cpm / BELOW_BAND_FACTOR;
+    let mut edges = vec![lo, band.lo_cpm, band.hi_cpm];
+    let first = (10.0 * lo.log10() - 0.5).ceil() as i32;
+    let last = (10.0 * band.hi_cpm.log10() - 0.5).floor() as i32;
+    edges.extend((first..=last).map(|m| 10f64.powf((m as f64 + 0.5) / 10.0)).filter(|&e| e > lo && e < band.hi_cpm));
+    edges.sort_by(f64::total_cmp);
+    edges.dedup_by(|a, b| (*a / *b - 1.0).abs() < 1e-9);
+    edges.windows(2).map(|w| (w[0], w[1])).collect()
+}
+
 /// One-sided PSDs of g·u² for two zero-mean Gaussian u with one-sided PSDs `s_u` on the
 /// uniform grid k·Δf: 4g²(P⊛P)(f), P = s_u/2 the two-sided PSD (the mean drops out).
 ///
@@ -632,9 +837,7 @@ pub fn squared_channel_psds(s_u: [&[f64]; 2], df: f64, gain: [f64; 2]) -> [Vec<f
         p[n - 1 + k] = v;
         p[n - 1 - k] = v;
     }
-    // One planner per thread: it keeps the plans of the few lengths a sweep uses.
-    thread_local!(static PLANNER: std::cell::RefCell<FftPlanner<f64>> = std::cell::RefCell::new(FftPlanner::new()));
-    let (fft, ifft) = PLANNER.with_borrow_mut(|p| (p.plan_fft_forward(len), p.plan_fft_inverse(len)));
+    let (fft, ifft) = fft_pair(len);
     fft.process(&mut p);
     let spectrum = p.clone();
     for (k, v) in p.iter_mut().enumerate() {
@@ -700,6 +903,35 @@ mod tests {
         // 3× the measured 0.021 and 0.0099 (fixed seeds).
         assert!(worst_psd < 0.062, "{worst_psd}");
         assert!(worst_coh < 0.03, "{worst_coh}");
+    }
+
+    /// The band parts of every linear channel add up, inside the generated band, to its
+    /// variance, and those of the squared channels to theirs; the bands tile the range.
+    #[test]
+    fn band_powers_add_up_to_the_variances() {
+        let params = Params::default();
+        let band = SpatialBand::default();
+        let inputs = WheelInputSpectrum::new(&params, 5, Contact::Footprint, band, DEFAULT_WAVINESS);
+        let model = TrackModel::new(&params, &inputs.layout);
+        let r = SpeedResponse::new(&model, &inputs, Arc::new(SpeedGrid::new(band, 25.0)), &params, &[]);
+        let bands = sensitivity_bands(band);
+        assert!(bands.windows(2).all(|w| w[0].1 == w[1].0 && w[0].0 < w[0].1));
+        assert_eq!(bands.iter().filter(|b| b.1 == band.lo_cpm).count(), 1, "cut at the band's lower edge");
+        let inside = |powers: &[f64]| -> f64 {
+            bands.iter().zip(powers).filter(|(b, _)| b.0 >= band.lo_cpm).map(|(_, p)| p).sum()
+        };
+        let mut worst: f64 = 0.0;
+        for (channel, weighting) in [(CH_SEAT_Z, Some(Weighting::Wk)), (CH_RY, Some(Weighting::We)), (7, None)] {
+            let powers = r.band_powers(&[(channel, weighting, 1.0)], &bands);
+            worst = worst.max((inside(&powers) / r.variance(channel, weighting) - 1.0).abs());
+            assert!(powers.iter().sum::<f64>() > inside(&powers), "energy below the band");
+        }
+        let requests = [(0, Weighting::Wd), (1, Weighting::Wk)];
+        for (powers, (which, w)) in r.squared_band_powers(&requests, &bands).iter().zip(requests) {
+            worst = worst.max((powers.iter().sum::<f64>() / r.squared_variance(which, w) - 1.0).abs());
+        }
+        eprintln!("band parts against the variances: worst relative difference {worst:.2e}");
+        assert!(worst < 1e-9, "{worst}");
     }
 
     /// A narrow-band u with PSD at f0 gives g·u² a line at 2f0 of power g²σ⁴/2 and the same
