@@ -50,6 +50,11 @@ pub const BELOW_BAND_FACTOR: f64 = 32.0;
 /// Points of the log grid below the band (200 per decade: the integrand is smooth there).
 pub const BELOW_GRID_POINTS: usize = 302;
 
+/// The log grid below `band` (cycles/m), from lo/[`BELOW_BAND_FACTOR`] to lo.
+fn below_band_grid_cpm(band: SpatialBand) -> Vec<f64> {
+    log_spaced(band.lo_cpm / BELOW_BAND_FACTOR, band.lo_cpm, BELOW_GRID_POINTS)
+}
+
 /// Per track pair, the lateral offsets of the line pairs that average into Γ, with weights.
 type LineOffsets = Vec<(f64, f64)>;
 
@@ -128,7 +133,7 @@ impl WheelInputSpectrum {
             offsets,
             coherence: Vec::new(),
             spatial: Vec::new(),
-            below_n_cpm: log_spaced(band.lo_cpm / BELOW_BAND_FACTOR, band.lo_cpm, BELOW_GRID_POINTS),
+            below_n_cpm: below_band_grid_cpm(band),
             below_spatial: Vec::new(),
         };
         input.coherence = (0..nt)
@@ -482,12 +487,11 @@ impl SpeedGrid {
         let f_hi = band.hi_cpm * speed_m_s;
         let n_uniform = (SQUARED_GRID_MAX_HZ.min(2.0 * f_hi) / SQUARED_GRID_STEP_HZ).ceil() as usize;
         let uniform_hz = (0..=n_uniform).map(|k| k as f64 * SQUARED_GRID_STEP_HZ).collect();
-        let below = log_spaced(band.lo_cpm / BELOW_BAND_FACTOR, band.lo_cpm, BELOW_GRID_POINTS);
         SpeedGrid {
             speed_m_s,
             log_hz,
             uniform_hz,
-            below_hz: below.iter().map(|n| n * speed_m_s).collect(),
+            below_hz: below_band_grid_cpm(band).iter().map(|n| n * speed_m_s).collect(),
             log_weights: Default::default(),
             uniform_weights: Default::default(),
             below_weights: Default::default(),
@@ -675,29 +679,10 @@ impl SpeedResponse {
     pub fn squared_band_powers(&self, requests: &[(usize, Weighting)], bands: &[(f64, f64)]) -> Vec<Vec<f64>> {
         let n = self.grid.uniform_hz.len();
         let len = convolution_len(n);
-        let (fft, ifft) = fft_pair(len);
+        let ifft = fft_pair(len).1;
         // Two-sided P at index m + (n − 1), |W|² at index k: the convolution's index j + n − 1
-        // is Q at f′ = j·Δf. Both rates in one transform (P₀ + iP₁, split by symmetry).
-        let mut packed = vec![C64::new(0.0, 0.0); len];
-        for k in 0..n {
-            let p = C64::new(0.5 * self.rates[0][k], 0.5 * self.rates[1][k]);
-            packed[n - 1 + k] = p;
-            packed[n - 1 - k] = p;
-        }
-        fft.process(&mut packed);
-        let split = |which: usize| -> Vec<C64> {
-            (0..len)
-                .map(|k| {
-                    let (z, mirror) = (packed[k], packed[(len - k) % len].conj());
-                    if which == 0 {
-                        (z + mirror) * 0.5
-                    } else {
-                        (z - mirror) * C64::new(0.0, -0.5)
-                    }
-                })
-                .collect()
-        };
-        let rate_spectra = [split(0), split(1)];
+        // is Q at f′ = j·Δf.
+        let rate_spectra = two_sided_spectra([&self.rates[0], &self.rates[1]]);
         let df = SQUARED_GRID_STEP_HZ;
         let v = self.grid.speed_m_s;
         // The band of each rate frequency m·Δf (None at 0 and below the first band).
@@ -828,29 +813,37 @@ pub fn sensitivity_bands(band: SpatialBand) -> Vec<(f64, f64)> {
 /// both real convolutions.
 pub fn squared_channel_psds(s_u: [&[f64]; 2], df: f64, gain: [f64; 2]) -> [Vec<f64>; 2] {
     let n = s_u[0].len();
+    let [a, b] = two_sided_spectra(s_u);
+    let len = a.len();
+    let mut p: Vec<C64> = a.iter().zip(&b).map(|(a, b)| a * a + b * b * C64::new(0.0, 1.0)).collect();
+    fft_pair(len).1.process(&mut p);
+    // Full convolution index of frequency k·Δf is 2(n−1) + k.
+    let scale = |g: f64| 4.0 * g * g / len as f64 * df;
+    let [s0, s1] = [scale(gain[0]), scale(gain[1])];
+    let (c0, c1) = (0..n).map(|k| (s0 * p[2 * (n - 1) + k].re, s1 * p[2 * (n - 1) + k].im)).unzip();
+    [c0, c1]
+}
+
+/// FFTs of the two-sided P = s/2 of two one-sided PSDs on a uniform grid of n points, P on
+/// −(n−1)..(n−1) placed at index m + (n − 1) of a [`convolution_len`] array (so convolution
+/// index shifts are plain): one transform of P₀ + iP₁, split by the conjugate symmetry of the
+/// transforms of real sequences.
+fn two_sided_spectra(s_u: [&[f64]; 2]) -> [Vec<C64>; 2] {
+    let n = s_u[0].len();
     assert_eq!(n, s_u[1].len(), "two channels on one grid");
-    // Two-sided P on −(n−1)..(n−1), placed so the convolution index shifts are plain.
-    let len = (4 * n).next_power_of_two();
+    let len = convolution_len(n);
     let mut p = vec![C64::new(0.0, 0.0); len];
     for k in 0..n {
         let v = C64::new(0.5 * s_u[0][k], 0.5 * s_u[1][k]);
         p[n - 1 + k] = v;
         p[n - 1 - k] = v;
     }
-    let (fft, ifft) = fft_pair(len);
-    fft.process(&mut p);
-    let spectrum = p.clone();
-    for (k, v) in p.iter_mut().enumerate() {
-        let (z, mirror) = (spectrum[k], spectrum[(len - k) % len].conj());
-        let (a, b) = ((z + mirror) * 0.5, (z - mirror) * C64::new(0.0, -0.5));
-        *v = a * a + b * b * C64::new(0.0, 1.0);
-    }
-    ifft.process(&mut p);
-    // Full convolution index of frequency k·Δf is 2(n−1) + k.
-    let scale = |g: f64| 4.0 * g * g / len as f64 * df;
-    let [s0, s1] = [scale(gain[0]), scale(gain[1])];
-    let (c0, c1) = (0..n).map(|k| (s0 * p[2 * (n - 1) + k].re, s1 * p[2 * (n - 1) + k].im)).unzip();
-    [c0, c1]
+    fft_pair(len).0.process(&mut p);
+    let mirror = |k: usize| p[(len - k) % len].conj();
+    [
+        (0..len).map(|k| (p[k] + mirror(k)) * 0.5).collect(),
+        (0..len).map(|k| (p[k] - mirror(k)) * C64::new(0.0, -0.5)).collect(),
+    ]
 }
 
 #[cfg(test)]
