@@ -5,7 +5,8 @@
 //! → [`scenario`] → [`output`] (Parquet tables, dataset, measured signals) → [`solve`]
 //! (the shader's CPU twin, the GPU host, the spectral solver, the prepared plan) →
 //! [`evaluate`] (the CPU, GPU and spectral evaluators behind one interface) → [`sweep`]
-//! (shards, resume, Slurm, bench) → [`analysis`] (statistics, analyze, validation) →
+//! (shards, resume, Slurm, bench) → [`analysis`] (statistics, analyze, validation, the
+//! targets file and the fit) →
 //! [`cli`].
 
 pub mod analysis;

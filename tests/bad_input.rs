@@ -160,3 +160,26 @@ fn a_truncated_parquet_part_is_named_by_analyze() {
     );
     assert!(!out.join("analysis").exists());
 }
+
+#[test]
+fn malformed_fit_targets_are_refused_before_anything_is_written() {
+    let cases: &[(&str, &[&str])] = &[
+        ("fit_unknown_path.toml", &["fit.free.\"vehicle.wings\"", "no parameter has this path"]),
+        (
+            "fit_bound_out_of_range.toml",
+            &["fit.free.\"vehicle.tyre_stiffness\"", "lower bound -1000", "expected a positive"],
+        ),
+        ("fit_missing_metric.toml", &["target ovtv_ms2", "no metric `ovtv_ms2`", "ovtv_m_s2"]),
+        ("fit_mode_without_number.toml", &["target[0]", "damped_hz", "expected `mode`"]),
+        ("fit_pattern_without_scale.toml", &["fit.free.\"human.damping.*\"", "scale = [lower, upper]"]),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (file, needles) in cases {
+        let out = dir.path().join(file);
+        let o = ridesweep(&["fit", &corpus(file), "--out", out.to_str().unwrap(), "--quiet"]);
+        let mut all = needles.to_vec();
+        all.push(file);
+        check(&o, &all);
+        assert!(!out.exists(), "{file}: {} was created", out.display());
+    }
+}

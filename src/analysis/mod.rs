@@ -1,7 +1,9 @@
 //! What a finished dataset or a pair of paths says: statistics, the `analyze` report
-//! (partial correlations, comfort critical speeds, MSI against riding time), and validation
-//! of one evaluator against another.
+//! (partial correlations, comfort critical speeds, MSI against riding time), validation
+//! of one evaluator against another, and the calibration of parameters to targets (`fit`).
 
 pub mod analyze;
+pub mod fit;
 pub mod stats;
+pub mod targets;
 pub mod validate;

@@ -4,6 +4,7 @@
 
 mod analyze;
 mod evaluate;
+mod fit;
 mod inspect;
 pub mod run;
 mod validate;
@@ -50,6 +51,8 @@ pub enum Command {
     Evaluate(evaluate::EvaluateArgs),
     /// Run scenarios on two paths (CPU vs GPU, or time vs spectral) and compare the metrics.
     Validate(validate::ValidateArgs),
+    /// Calibrate parameters to measured or published targets; write them as a --params file.
+    Fit(fit::FitArgs),
     /// Write (and optionally submit) a Slurm job array that runs a sweep in shards.
     Slurm(run::SlurmArgs),
     /// Measure the solver's speed: scenario-steps per second on the CPU and GPU paths.
@@ -103,6 +106,7 @@ fn try_main(cli: Cli) -> Result<i32> {
         Command::Analyze(a) => analyze::analyze(a),
         Command::Evaluate(a) => evaluate::evaluate(a),
         Command::Validate(a) => validate::validate(a),
+        Command::Fit(a) => fit::fit(a),
         Command::Slurm(a) => run::slurm(a),
         Command::Bench(a) => run::bench(a),
     }

@@ -57,6 +57,11 @@ impl Evaluator for SpectralEvaluator {
     }
 }
 
+/// Every scenario's expected metrics without the band shares: what a fit evaluates.
+pub fn expected_rides(plan: &Plan, scenarios: &[&Scenario]) -> Vec<RideMetrics> {
+    per_response(plan, scenarios, |_| (), |s, r, _| expected_metrics(plan, s, r, &plan.welch))
+}
+
 /// One response per (design point, speed); classes, seeds and ride lengths only scale it.
 type ResponseKey = (usize, u64);
 

@@ -324,10 +324,15 @@ pub fn merge_overrides(base: &mut toml::Table, overrides: &toml::Table, prefix: 
 
 /// Set one key by its dotted path (as a design factor does), with the same checks as a file.
 pub fn set_path(base: &mut toml::Table, path: &str, value: f64, origin: &str) -> Result<()> {
-    let mut overrides = toml::Table::new();
+    merge_overrides(base, &single_key_table(path, value), "", origin)
+}
+
+/// A table that holds `value` at the dotted `path` and nothing else.
+pub fn single_key_table(path: &str, value: f64) -> toml::Table {
+    let mut table = toml::Table::new();
     let mut parts: Vec<&str> = path.split('.').collect();
     let leaf = parts.pop().unwrap_or_default();
-    let mut cursor = &mut overrides;
+    let mut cursor = &mut table;
     for part in parts {
         cursor = cursor
             .entry(part.to_string())
@@ -336,7 +341,7 @@ pub fn set_path(base: &mut toml::Table, path: &str, value: f64, origin: &str) ->
             .expect("just inserted a table");
     }
     cursor.insert(leaf.to_string(), toml::Value::Float(value));
-    merge_overrides(base, &overrides, "", origin)
+    table
 }
 
 fn coerce_like(old: &toml::Value, new: &toml::Value, path: &str, origin: &str) -> Result<toml::Value> {

@@ -3,6 +3,7 @@
 use nalgebra::{Complex, DMatrix};
 
 use super::assembly::LinearModel;
+use super::params::Params;
 
 pub type C64 = Complex<f64>;
 
@@ -35,9 +36,47 @@ impl LinearModel {
     }
 }
 
+/// The seated driver on a rigid seat driven vertically: the whole-body responses that
+/// laboratory tests measure (seat-to-head transmissibility, apparent mass).
+pub struct RigidSeat {
+    model: LinearModel,
+    head: usize,
+    pelvis: usize,
+    /// The pelvis–seat link, through which the seat pushes the body.
+    seat_stiffness: f64,
+    seat_damping: f64,
+}
+
+impl RigidSeat {
+    pub fn new(params: &Params) -> Self {
+        let model = LinearModel::driver_on_rigid_seat(params);
+        RigidSeat {
+            head: model.dof("head").expect("the driver model has a head"),
+            pelvis: model.dof("pelvis").expect("the driver model has a pelvis"),
+            seat_stiffness: params.human.link_stiffness("pelvis_seat"),
+            seat_damping: params.human.link_damping("pelvis_seat"),
+            model,
+        }
+    }
+
+    /// |head acceleration / seat acceleration| at `freq_hz`: both scale by −ω², so it is the
+    /// head's displacement per unit seat displacement.
+    pub fn seat_to_head_transmissibility(&self, freq_hz: f64) -> f64 {
+        self.model.displacement_response(freq_hz)[(self.head, 0)].norm()
+    }
+
+    /// |seat force / seat acceleration| (kg) at `freq_hz`: the pelvis–seat link's force per
+    /// unit seat displacement over ω².
+    pub fn apparent_mass_kg(&self, freq_hz: f64) -> f64 {
+        let w = 2.0 * std::f64::consts::PI * freq_hz;
+        let x = self.model.displacement_response(freq_hz);
+        let force = C64::new(self.seat_stiffness, w * self.seat_damping) * (C64::new(1.0, 0.0) - x[(self.pelvis, 0)]);
+        force.norm() / (w * w)
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::super::params::Params;
     use super::*;
 
     /// Seat-to-head transmissibility and apparent mass of the driver on a rigid seat. Two
@@ -50,20 +89,12 @@ mod tests {
     #[test]
     fn driver_on_rigid_seat_lies_in_the_literature_bands_and_keeps_its_regression_values() {
         let params = Params::default();
-        let model = LinearModel::driver_on_rigid_seat(&params);
-        let head = model.dof("head").unwrap();
-        let pelvis = model.dof("pelvis").unwrap();
-        let k = params.human.link_stiffness("pelvis_seat");
-        let c = params.human.link_damping("pelvis_seat");
+        let seat = RigidSeat::new(&params);
         let (mut stht_peak, mut stht_f, mut am_peak, mut am_f) = (0.0, 0.0, 0.0, 0.0);
         for step in 1..=4000 {
             let f = step as f64 * 0.005;
-            let x = model.displacement_response(f);
-            // Accelerations scale by −ω² on both sides: transmissibility is |X_head|.
-            let stht = x[(head, 0)].norm();
-            let w = 2.0 * std::f64::consts::PI * f;
-            let seat_force = C64::new(k, w * c) * (C64::new(1.0, 0.0) - x[(pelvis, 0)]);
-            let apparent_mass = seat_force.norm() / (w * w);
+            let stht = seat.seat_to_head_transmissibility(f);
+            let apparent_mass = seat.apparent_mass_kg(f);
             if stht > stht_peak {
                 (stht_peak, stht_f) = (stht, f);
             }

@@ -93,6 +93,14 @@ impl RoadSet {
         (set, index)
     }
 
+    /// Take over `previous`'s generated roads when both sets plan the same roads (a fit that
+    /// changes no parameter of the road layout or the wheelbase regenerates nothing).
+    pub fn reuse(&mut self, previous: RoadSet) {
+        if self.keys == previous.keys && self.grids == previous.grids {
+            self.cache = previous.cache;
+        }
+    }
+
     /// The generated roads for `wanted` (indices into `keys`), generating missing ones in parallel.
     pub fn get(&self, wanted: &[usize]) -> Vec<Arc<WheelRoad>> {
         let mut unique: Vec<usize> = wanted.to_vec();

@@ -114,6 +114,13 @@ impl Expansion {
             merge_overrides(&mut base, &read_toml(path)?, "", &path.display().to_string())?;
             Params::from_table(base.clone(), &path.display().to_string())?;
         }
+        let source = params_path.map(|p| format!("the parameters of {}", p.display()));
+        Self::from_base(file, base, source.as_deref())
+    }
+
+    /// Expand `file` over the merged parameter table `base` (checked by the caller);
+    /// `source` names where `base` came from in errors ("the parameters of FILE").
+    pub fn from_base(file: &Scenarios, base: toml::Table, source: Option<&str>) -> Result<Self> {
         let factor_paths: Vec<String> = file.factors.iter().map(|(p, _)| p.clone()).collect();
         let mut design_points: Vec<DesignPoint> = Vec::new();
         let mut scenarios = Vec::new();
@@ -128,9 +135,7 @@ impl Expansion {
             for values in points {
                 let params = design_params(&base, &factor_paths, &values, &file.origin)?;
                 check_time_step(&crate::model::LinearModel::full(&params), file.file.solver.dt_s).map_err(|e| {
-                    let source = params_path
-                        .as_ref()
-                        .map_or(String::new(), |p| format!(" with the parameters of {}", p.display()));
+                    let source = source.map_or(String::new(), |s| format!(" with {s}"));
                     Error::input(format!(
                         "{}: solver.{} (design point {}{source})",
                         file.origin,
@@ -224,18 +229,32 @@ fn full_factorial(factors: &[(String, Vec<f64>)]) -> Vec<Vec<f64>> {
 /// `n` Latin-hypercube points: each factor's [min, max] split into n strata, one point per
 /// stratum, strata paired by independent random permutations.
 fn latin_hypercube(factors: &[(String, Vec<f64>)], n: usize, seed: u64) -> Vec<Vec<f64>> {
+    let ranges: Vec<(f64, f64)> = factors
+        .iter()
+        .map(|(_, levels)| {
+            let lo = levels.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = levels.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            (lo, hi)
+        })
+        .collect();
+    unit_latin_hypercube(ranges.len(), n, seed)
+        .into_iter()
+        .map(|u| u.iter().zip(&ranges).map(|(u, (lo, hi))| lo + u * (hi - lo)).collect())
+        .collect()
+}
+
+/// `n` Latin-hypercube points in the unit cube of `dim` dimensions, reproducible from `seed`.
+pub fn unit_latin_hypercube(dim: usize, n: usize, seed: u64) -> Vec<Vec<f64>> {
     let mut rng = ChaCha20Rng::seed_from_u64(seed);
     let mut columns = Vec::new();
-    for (_, levels) in factors {
-        let lo = levels.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = levels.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    for _ in 0..dim {
         let mut strata: Vec<usize> = (0..n).collect();
         strata.shuffle(&mut rng);
         let column: Vec<f64> = strata
             .into_iter()
             .map(|k| {
                 let u: f64 = rng.random();
-                lo + (k as f64 + u) / n as f64 * (hi - lo)
+                (k as f64 + u) / n as f64
             })
             .collect();
         columns.push(column);

@@ -5,6 +5,6 @@ pub mod expand;
 pub mod file;
 pub mod result;
 
-pub use expand::{DesignPoint, Expansion, Ride, Scenario, Shard};
+pub use expand::{unit_latin_hypercube, DesignPoint, Expansion, Ride, Scenario, Shard};
 pub use file::Scenarios;
 pub use result::{BandShare, ScenarioResult};

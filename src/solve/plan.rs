@@ -51,6 +51,11 @@ impl Plan {
             Some(path) => OrganTable::load(&path)?,
             None => OrganTable::default(),
         };
+        Self::from_expansion(file, expansion, organs)
+    }
+
+    /// Prepare the scenarios of `expansion` (expanded from `file`) with the organ table `organs`.
+    pub fn from_expansion(file: Scenarios, expansion: Expansion, organs: OrganTable) -> Result<Self> {
         let solver = &file.file.solver;
         let dt_s = solver.dt_s;
         let n_settle = (solver.settle_s / dt_s).round() as u32;
