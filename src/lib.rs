@@ -18,6 +18,7 @@ pub mod metrics;
 pub mod model;
 pub mod output;
 pub mod progress;
+pub mod report;
 pub mod road;
 pub mod scenario;
 pub mod solve;

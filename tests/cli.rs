@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use common::{refused, ridesweep, stderr, stdout};
+use common::{refused, ridesweep, run_quick, stderr, stdout};
 use ridesweep::output::table::{column_f64, column_str, read_parquet};
 
 fn repo(path: &str) -> PathBuf {
@@ -192,10 +192,7 @@ fn quick_dataset() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let out = dir.path().join("quick");
-        let o =
-            ridesweep(&["run", "scenarios/quick.toml", "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        run_quick(dir.path());
         dir
     })
     .path()

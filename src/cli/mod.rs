@@ -6,6 +6,8 @@ mod analyze;
 mod evaluate;
 mod fit;
 mod inspect;
+mod report;
+mod ride;
 pub mod run;
 mod validate;
 
@@ -47,6 +49,10 @@ pub enum Command {
     Run(run::RunArgs),
     /// Analyse a finished dataset: partial correlations, critical speeds, MSI vs time.
     Analyze(analyze::AnalyzeArgs),
+    /// Record the time history of one scenario (wheel inputs, every DOF, the weighted axes).
+    Ride(ride::RideArgs),
+    /// Draw a dataset's figures and tables as a self-contained HTML page (plus SVG and PNG).
+    Report(report::ReportArgs),
     /// Evaluate measured accelerations (CSV or Parquet) by ISO 2631-1.
     Evaluate(evaluate::EvaluateArgs),
     /// Run scenarios on two paths (CPU vs GPU, or time vs spectral) and compare the metrics.
@@ -104,6 +110,8 @@ fn try_main(cli: Cli) -> Result<i32> {
         Command::Road(a) => inspect::road(a),
         Command::Run(a) => run::run(a, cli.verbose),
         Command::Analyze(a) => analyze::analyze(a),
+        Command::Ride(a) => ride::ride(a),
+        Command::Report(a) => report::report(a),
         Command::Evaluate(a) => evaluate::evaluate(a),
         Command::Validate(a) => validate::validate(a),
         Command::Fit(a) => fit::fit(a),

@@ -13,7 +13,7 @@ use crate::error::Result;
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::dose::DoseValues;
 use crate::metrics::organs::organ_exposures;
-use crate::metrics::ride::{metric_name, DosePoint, RideMetrics};
+use crate::metrics::ride::{metric_name, DosePoint, RideMetrics, SegmentSpectra};
 use crate::metrics::sickness::msi_pct;
 use crate::metrics::weighting::Weighting;
 use crate::model::params::SEGMENTS;
@@ -323,5 +323,11 @@ fn expected_metrics(plan: &Plan, s: &Scenario, r: &SpeedResponse, welch: &Welch)
     let segment_rms: Vec<f64> = (0..N_SEG).map(|j| (scale * r.variance(CH_FIRST_SEGMENT + j, None)).sqrt()).collect();
     let psd: Vec<Vec<f64>> = (0..N_SEG).map(|j| r.organ_bins.iter().map(|b| scale * b[j]).collect()).collect();
     let organs = organ_exposures(&plan.organs, welch, &psd, &segment_rms);
-    RideMetrics::from_parts(t, axis, msdv_axis, segment_rms, organs, dose)
+    let spectra = plan
+        .file
+        .file
+        .output
+        .spectra
+        .then(|| SegmentSpectra { resolution_hz: welch.resolution_hz(), psd_m2_s4_hz: psd });
+    RideMetrics { spectra, ..RideMetrics::from_parts(t, axis, msdv_axis, segment_rms, organs, dose) }
 }

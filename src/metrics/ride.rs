@@ -61,6 +61,18 @@ pub struct RideMetrics {
     pub organs: Vec<OrganExposure>,
     /// MSDV and MSI at the checkpoints and at the end of the ride.
     pub dose: Vec<DosePoint>,
+    /// The segments' acceleration PSDs, kept when `[output] spectra = true`.
+    #[serde(skip)]
+    pub spectra: Option<SegmentSpectra>,
+}
+
+/// The acceleration PSD of every driver segment from 0 Hz to the top organ band.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentSpectra {
+    /// Bin spacing (Hz): bin k is at k · resolution.
+    pub resolution_hz: f64,
+    /// [segment][bin] (m²/s⁴/Hz), segments in [`crate::model::params::SEGMENTS`] order.
+    pub psd_m2_s4_hz: Vec<Vec<f64>>,
 }
 
 impl RideMetrics {
@@ -90,6 +102,7 @@ impl RideMetrics {
             segment_rms_m_s2,
             organs,
             dose,
+            spectra: None,
         }
     }
 

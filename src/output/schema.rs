@@ -6,6 +6,7 @@ use super::table::{Table, Values};
 use crate::metrics::comfort::{IsoAxis, MeasurementPoint};
 use crate::metrics::ride::RideMetrics;
 use crate::metrics::ride::{SICKNESS_AXES, SIMULATED_AXES};
+use crate::model::params::SEGMENTS;
 use crate::road::iri::expected_iri_m_km;
 use crate::road::{RoughnessClass, SpatialBand};
 use crate::scenario::{BandShare, DesignPoint, ScenarioResult};
@@ -142,5 +143,31 @@ pub fn sensitivity_table(results: &[ScenarioResult]) -> Table {
     t
 }
 
+/// `spectra`: one row per scenario × segment × PSD bin, when `[output] spectra = true`
+/// (no rows otherwise).
+pub fn spectra_table(results: &[ScenarioResult]) -> Table {
+    let mut ids = Vec::new();
+    let mut segments = Vec::new();
+    let mut freq = Vec::new();
+    let mut psd = Vec::new();
+    for r in results {
+        let Some(s) = &r.metrics.spectra else { continue };
+        for (segment, bins) in SEGMENTS.iter().zip(&s.psd_m2_s4_hz) {
+            for (k, &p) in bins.iter().enumerate() {
+                ids.push(r.scenario.id as i64);
+                segments.push(segment.to_string());
+                freq.push(Some(k as f64 * s.resolution_hz));
+                psd.push(Some(p));
+            }
+        }
+    }
+    let mut t = Table::default();
+    t.push("scenario_id", Values::Int(ids));
+    t.push("segment", Values::Category(segments));
+    t.push("freq_hz", Values::Float(freq));
+    t.push("psd_m2_s4_hz", Values::Float(psd));
+    t
+}
+
 /// The dataset's table names, in writing order.
-pub const TABLES: [&str; 4] = ["scenarios", "organs", "dose", "sensitivity"];
+pub const TABLES: [&str; 5] = ["scenarios", "organs", "dose", "sensitivity", "spectra"];

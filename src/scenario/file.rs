@@ -182,6 +182,9 @@ pub struct OutputSection {
     /// Organ table, relative to the scenario file.
     #[serde(default)]
     pub organs: Option<String>,
+    /// Keep every segment's acceleration PSD (0 to the top organ band) in the `spectra` table.
+    #[serde(default)]
+    pub spectra: bool,
 }
 
 fn default_dt() -> f64 {
@@ -250,6 +253,7 @@ impl Default for OutputSection {
             psd_resolution_hz: default_resolution(),
             params: None,
             organs: None,
+            spectra: false,
         }
     }
 }

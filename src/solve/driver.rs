@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::dose::DoseSums;
 use crate::metrics::organs::{organ_exposures, OrganTable};
-use crate::metrics::ride::{DosePoint, RideMetrics};
+use crate::metrics::ride::{DosePoint, RideMetrics, SegmentSpectra};
 use crate::metrics::sickness::{msdv_from_sum_sq, total_msdv};
 
 /// Steps per chunk: about one simulated second, and never more than a checkpoint interval
@@ -142,11 +142,20 @@ pub struct RideAccumulator {
     dt_s: f64,
     slow_dt_s: f64,
     ckpt_steps: u64,
+    keep_spectra: bool,
 }
 
 impl RideAccumulator {
-    /// `welch` sets the organ PSD segments; bins above `max_frequency_hz` are not kept.
-    pub fn new(dt_s: f64, decimation: u32, ckpt_steps: u32, welch: &Welch, max_frequency_hz: f64) -> Self {
+    /// `welch` sets the organ PSD segments; bins above `max_frequency_hz` are not kept; the
+    /// segment PSDs are returned with the metrics when `keep_spectra`.
+    pub fn new(
+        dt_s: f64,
+        decimation: u32,
+        ckpt_steps: u32,
+        welch: &Welch,
+        max_frequency_hz: f64,
+        keep_spectra: bool,
+    ) -> Self {
         let max_bin = (max_frequency_hz / welch.resolution_hz()).ceil() as usize + 1;
         RideAccumulator {
             axis: [DoseSums::default(); N_AXIS],
@@ -158,6 +167,7 @@ impl RideAccumulator {
             dt_s,
             slow_dt_s: dt_s * decimation as f64,
             ckpt_steps: ckpt_steps as u64,
+            keep_spectra,
         }
     }
 
@@ -207,7 +217,13 @@ impl RideAccumulator {
             .collect();
         let segment_rms: Vec<f64> = self.segment_sum_sq.iter().map(|s| (s / self.steps.max(1) as f64).sqrt()).collect();
         let psd: Vec<Vec<f64>> = self.psd.iter().map(|p| p.psd()).collect();
-        let exposures = organ_exposures(organs, self.psd[0].welch(), &psd, &segment_rms);
-        RideMetrics::from_parts(measured_s, axis, msdv_axis, segment_rms, exposures, self.dose)
+        let welch = self.psd[0].welch();
+        let exposures = organ_exposures(organs, welch, &psd, &segment_rms);
+        let spectra =
+            self.keep_spectra.then(|| SegmentSpectra { resolution_hz: welch.resolution_hz(), psd_m2_s4_hz: psd });
+        RideMetrics {
+            spectra,
+            ..RideMetrics::from_parts(measured_s, axis, msdv_axis, segment_rms, exposures, self.dose)
+        }
     }
 }

@@ -8,6 +8,7 @@ pub mod gpu;
 pub mod layout;
 pub mod plan;
 pub mod prepare;
+pub mod record;
 pub mod spectral;
 
 #[cfg(test)]

@@ -167,6 +167,7 @@ impl Plan {
             self.ckpt_steps,
             &self.welch,
             self.organs.max_frequency_hz(),
+            self.file.file.output.spectra,
         )
     }
 }

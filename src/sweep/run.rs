@@ -9,7 +9,9 @@ use sha2::{Digest, Sha256};
 use crate::error::{Error, Result};
 use crate::evaluate::Evaluator;
 use crate::output::dataset::{Dataset, Manifest, ShardRecord};
-use crate::output::schema::{dose_table, organs_table, scenarios_table, sensitivity_table, RunColumns, TABLES};
+use crate::output::schema::{
+    dose_table, organs_table, scenarios_table, sensitivity_table, spectra_table, RunColumns, TABLES,
+};
 use crate::output::table::{read_parquet, write_parquet, write_table, Metadata};
 use crate::progress::{stop_requested, Progress};
 use crate::scenario::{Scenario, ScenarioResult, Shard};
@@ -138,10 +140,11 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         }
         progress.set_message(format!("shard {shard} part {}/{}", p + 1, parts.len()));
         let results = evaluator.evaluate(plan, part, &progress).inspect_err(|_| progress.finish())?;
-        // The scenarios table goes last: a part counts as done only when all four exist.
+        // The scenarios table goes last: a part counts as done only when all of them exist.
         write_table(&dataset.work_part("organs", shard, p), &organs_table(&results), &metadata)?;
         write_table(&dataset.work_part("sensitivity", shard, p), &sensitivity_table(&results), &metadata)?;
         write_table(&dataset.work_part("dose", shard, p), &dose_table(&results), &metadata)?;
+        write_table(&dataset.work_part("spectra", shard, p), &spectra_table(&results), &metadata)?;
         write_table(&dataset.work_part("scenarios", shard, p), &scenarios_table(&results, &columns), &metadata)?;
     }
     progress.finish();
@@ -189,6 +192,7 @@ fn empty_schema(table: &str, columns: &RunColumns) -> std::sync::Arc<arrow_schem
         "scenarios" => scenarios_table(&empty, columns).schema(),
         "organs" => organs_table(&empty).schema(),
         "sensitivity" => sensitivity_table(&empty).schema(),
+        "spectra" => spectra_table(&empty).schema(),
         _ => dose_table(&empty).schema(),
     }
 }

@@ -30,3 +30,11 @@ pub fn refused(o: &Output, needles: &[&str]) {
         assert!(stderr(o).contains(n), "stderr lacks `{n}`: {}", stderr(o));
     }
 }
+
+/// Run scenarios/quick.toml on the CPU into `dir`/quick and return that path.
+pub fn run_quick(dir: &std::path::Path) -> std::path::PathBuf {
+    let out = dir.join("quick");
+    let o = ridesweep(&["run", "scenarios/quick.toml", "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    out
+}

@@ -1,0 +1,80 @@
+//! `ride`: the time history of one scenario as a Parquet table.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::print;
+use super::run::SweepArgs;
+use crate::error::{Error, Result};
+use crate::metrics::ride::SIMULATED_AXES;
+use crate::model::{DOF_NAMES, WHEELS};
+use crate::output::table::{write_table, Table, Values};
+use crate::solve::record::{record_ride, RideSeries};
+
+#[derive(Args, Debug)]
+#[command(after_help = "Example (the source paper's Figure 8: the stomach at 120 km/h on class C):\n  \
+                         ridesweep ride scenarios/quick.toml --id 32 --seconds 60 --out out/quick/ride-32.parquet\n  \
+                         ridesweep report out/quick --ride out/quick/ride-32.parquet\n\n\
+                         Columns: t_s, road_{fr,fl,rr,rl}_m, a_<dof> (m/s², rad/s² for pitch and roll) for every \
+                         DOF, aw_<axis>_m_s2 (the comfort-weighted ISO axes). The ride is the CPU reference \
+                         path's, step for step (the same road, cursors and arithmetic as `run`).")]
+pub struct RideArgs {
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+    /// The scenario_id to record (as in the dataset's scenarios table).
+    #[arg(long)]
+    pub id: u32,
+    /// Seconds of the measured ride to record, from its start (default: the whole ride).
+    #[arg(long, value_name = "S")]
+    pub seconds: Option<f64>,
+    /// The Parquet file to write.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// Entry point of `ridesweep ride`.
+pub fn ride(args: RideArgs) -> Result<i32> {
+    if let Some(s) = args.seconds {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(Error::input(format!("--seconds {s}: expected a positive duration")));
+        }
+    }
+    let plan = args.sweep.load()?;
+    let count = plan.expansion.scenarios.len();
+    let scenario = plan.expansion.scenarios.get(args.id as usize).ok_or_else(|| {
+        Error::input(format!("--id {}: {} has scenarios 0 to {}", args.id, args.sweep.scenario.display(), count - 1))
+    })?;
+    let series = record_ride(&plan, scenario, args.seconds.unwrap_or(f64::INFINITY));
+    let metadata = vec![
+        ("ridesweep.scenario_file".into(), args.sweep.scenario.display().to_string()),
+        ("ridesweep.scenario_key".into(), scenario.key()),
+    ];
+    write_table(&args.out, &series_table(&series), &metadata)?;
+    print(&format!(
+        "ride {} ({}): {} samples ({:.1} s) -> {}\n",
+        args.id,
+        scenario.key(),
+        series.acceleration.len(),
+        series.acceleration.len() as f64 * series.dt_s,
+        args.out.display()
+    ))?;
+    Ok(0)
+}
+
+fn series_table(series: &RideSeries) -> Table {
+    let column = |f: &dyn Fn(usize) -> f64| Values::Float((0..series.acceleration.len()).map(|i| Some(f(i))).collect());
+    let mut t = Table::default();
+    t.push("t_s", column(&|i| i as f64 * series.dt_s));
+    for (w, wheel) in WHEELS.iter().enumerate() {
+        t.push(format!("road_{wheel}_m"), column(&|i| series.road_m[i][w]));
+    }
+    for (d, dof) in DOF_NAMES.iter().enumerate() {
+        let unit = if *dof == "pitch" || *dof == "roll" { "rad_s2" } else { "m_s2" };
+        t.push(format!("a_{dof}_{unit}"), column(&|i| series.acceleration[i][d]));
+    }
+    for (a, axis) in SIMULATED_AXES.iter().enumerate() {
+        t.push(format!("aw_{}_m_s2", axis.name()), column(&|i| series.weighted[i][a]));
+    }
+    t
+}

@@ -1,0 +1,139 @@
+//! The report page: sections of text, inline SVG figures with their captions, and tables;
+//! self-contained (no script, no external style or font).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::figure::Figure;
+use crate::output::dataset::Manifest;
+
+/// One section of the page.
+#[derive(Debug, Clone)]
+pub struct Section {
+    pub id: String,
+    pub title: String,
+    pub paragraphs: Vec<String>,
+    pub figures: Vec<Figure>,
+    /// (caption, header, rows)
+    pub tables: Vec<(String, Vec<String>, Vec<Vec<String>>)>,
+    /// The line shown for what this dataset cannot draw.
+    pub absent: Option<String>,
+}
+
+impl Section {
+    pub fn new(id: &str, title: &str) -> Self {
+        Section {
+            id: id.into(),
+            title: title.into(),
+            paragraphs: vec![],
+            figures: vec![],
+            tables: vec![],
+            absent: None,
+        }
+    }
+
+    pub fn text(mut self, text: &str) -> Self {
+        self.paragraphs.push(text.into());
+        self
+    }
+
+    pub fn figure(mut self, figure: Figure) -> Self {
+        self.figures.push(figure);
+        self
+    }
+
+    pub fn table(mut self, caption: &str, header: &[&str], rows: Vec<Vec<String>>) -> Self {
+        self.tables.push((caption.into(), header.iter().map(|h| h.to_string()).collect(), rows));
+        self
+    }
+
+    pub fn absent_line(mut self, line: &str) -> Self {
+        self.absent = Some(match self.absent.take() {
+            Some(previous) => format!("{previous}; {line}"),
+            None => line.into(),
+        });
+        self
+    }
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+const STYLE: &str = "body{font-family:sans-serif;max-width:960px;margin:2em auto;color:#222;line-height:1.45}\
+figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #ddd}\
+figcaption{font-size:0.9em;color:#555}table{border-collapse:collapse;margin:1em 0;font-size:0.9em}\
+td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f3f3f3}\
+caption{text-align:left;font-weight:bold;padding:4px 0}.absent{color:#955;font-style:italic}\
+nav a{margin-right:1em}";
+
+/// The whole page; `svgs` holds each figure's SVG by name.
+pub fn page(manifest: &Manifest, dir: &Path, sections: &[Section], svgs: &BTreeMap<String, String>) -> String {
+    let mut h = String::new();
+    writeln!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">").ok();
+    writeln!(
+        h,
+        "<title>ridesweep report: {}</title><style>{STYLE}</style></head><body>",
+        escape(&dir.display().to_string())
+    )
+    .ok();
+    writeln!(h, "<h1>ridesweep report</h1>").ok();
+    writeln!(
+        h,
+        "<p>Dataset <code>{}</code>: {} scenarios of <code>{}</code>, {} method, {} contact, Δt = {} s.</p>",
+        escape(&dir.display().to_string()),
+        manifest.scenario_count,
+        escape(&manifest.scenario_file),
+        escape(&manifest.method),
+        escape(&manifest.contact),
+        manifest.dt_s
+    )
+    .ok();
+    write!(h, "<nav>").ok();
+    for s in sections {
+        write!(h, "<a href=\"#{}\">{}</a>", s.id, escape(&s.title)).ok();
+    }
+    writeln!(h, "</nav>").ok();
+    for s in sections {
+        writeln!(h, "<section id=\"{}\"><h2>{}</h2>", s.id, escape(&s.title)).ok();
+        for p in &s.paragraphs {
+            writeln!(h, "<p>{}</p>", escape(p)).ok();
+        }
+        if let Some(line) = &s.absent {
+            writeln!(h, "<p class=\"absent\">{}.</p>", escape(line)).ok();
+        }
+        for f in &s.figures {
+            let svg = svgs.get(&f.name).map_or("", String::as_str);
+            // The SVG's own XML declaration does not belong inside HTML.
+            let svg = svg.trim_start().strip_prefix("<?xml version=\"1.0\" encoding=\"UTF-8\"?>").unwrap_or(svg);
+            writeln!(
+                h,
+                "<figure id=\"fig-{name}\">{svg}<figcaption><b>{}</b>. {} (<a href=\"{name}.svg\">SVG</a>, \
+                 <a href=\"{name}.png\">PNG</a>)</figcaption></figure>",
+                escape(&f.title),
+                escape(&f.caption),
+                name = f.name
+            )
+            .ok();
+        }
+        for (caption, header, rows) in &s.tables {
+            write!(h, "<table><caption>{}</caption><tr>", escape(caption)).ok();
+            for c in header {
+                write!(h, "<th>{}</th>", escape(c)).ok();
+            }
+            writeln!(h, "</tr>").ok();
+            for row in rows {
+                write!(h, "<tr>").ok();
+                for c in row {
+                    write!(h, "<td>{}</td>", escape(c)).ok();
+                }
+                writeln!(h, "</tr>").ok();
+            }
+            writeln!(h, "</table>").ok();
+        }
+        writeln!(h, "</section>").ok();
+    }
+    writeln!(h, "</body></html>").ok();
+    h
+}

@@ -1,0 +1,835 @@
+//! `report`: the source study's figures and tables drawn from any complete dataset, plus the
+//! model's own responses, as one self-contained HTML page (figures inline as SVG) and each
+//! figure as SVG and PNG. A section whose data the dataset lacks says so in one line.
+
+pub mod figure;
+mod html;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use arrow_array::RecordBatch;
+
+use crate::analysis::analyze::{analyze, read_table, Analysis, MSI_LEVELS_PCT};
+use crate::dsp::psd::Welch;
+use crate::error::{Error, Result};
+use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
+use crate::model::modal::analyze as modal_analysis;
+use crate::model::response::{RigidSeat, C64};
+use crate::model::{LinearModel, Params};
+use crate::output::dataset::{write_atomic, Dataset, Manifest};
+use crate::output::table::{column_f64, column_str, read_parquet};
+use figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
+pub use html::Section;
+
+/// Resolution of the PSD of a recorded ride (Hz).
+const RIDE_PSD_RESOLUTION_HZ: f64 = 0.1;
+/// Seconds of a recorded ride drawn as a time history.
+const RIDE_WINDOW_S: f64 = 10.0;
+/// Sample spacing the time history is drawn at (s): 200 points per second.
+const RIDE_DRAW_DT_S: f64 = 0.005;
+
+/// What to draw where the dataset offers a choice.
+#[derive(Debug, Clone)]
+pub struct ReportOptions {
+    /// The roughness class of the organ figures (default: the roughest in the dataset).
+    pub class: Option<String>,
+    /// The speed of the segment spectra (default: the class's highest) and of the model's
+    /// frequency responses (default: the dataset's median speed), km/h.
+    pub speed_kmh: Option<f64>,
+    /// A time history written by `ridesweep ride`, drawn for `segment`.
+    pub ride: Option<PathBuf>,
+    pub segment: String,
+}
+
+/// What was written.
+#[derive(Debug, Clone)]
+pub struct ReportSummary {
+    pub index: PathBuf,
+    pub figures: usize,
+    /// Sections left out, each with the one line the page shows.
+    pub absent: Vec<String>,
+}
+
+/// The dataset's tables, read once.
+struct Data {
+    manifest: Manifest,
+    analysis: Analysis,
+    scenarios: Vec<RecordBatch>,
+    organs: Vec<RecordBatch>,
+    dose: Vec<RecordBatch>,
+    sensitivity: Vec<RecordBatch>,
+    spectra: Vec<RecordBatch>,
+}
+
+/// The scenario columns every section uses.
+struct Rides {
+    id: Vec<i64>,
+    class: Vec<String>,
+    speed_kmh: Vec<f64>,
+    kind: Vec<String>,
+    duration_s: Vec<f64>,
+    distance_m: Vec<f64>,
+}
+
+impl Rides {
+    fn read(batches: &[RecordBatch]) -> Result<Self> {
+        Ok(Rides {
+            id: column_f64(batches, "scenario_id")?.iter().map(|&v| v as i64).collect(),
+            class: column_str(batches, "roughness_class")?,
+            speed_kmh: column_f64(batches, "speed_kmh")?,
+            kind: column_str(batches, "ride_kind")?,
+            duration_s: column_f64(batches, "duration_s")?,
+            distance_m: column_f64(batches, "distance_m")?,
+        })
+    }
+
+    fn classes(&self) -> Vec<String> {
+        distinct(self.class.iter().cloned())
+    }
+
+    fn row_of(&self) -> BTreeMap<i64, usize> {
+        self.id.iter().enumerate().map(|(i, &id)| (id, i)).collect()
+    }
+}
+
+fn distinct<T: PartialOrd + Clone>(values: impl Iterator<Item = T>) -> Vec<T> {
+    let mut out: Vec<T> = Vec::new();
+    for v in values {
+        if !out.contains(&v) {
+            out.push(v);
+        }
+    }
+    out.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    out
+}
+
+/// Mean of `y` per distinct `x` among the rows `keep` selects, ascending in x.
+fn mean_by(x: &[f64], y: &[f64], keep: impl Fn(usize) -> bool) -> Vec<(f64, f64)> {
+    let mut groups: BTreeMap<u64, (f64, f64, usize)> = BTreeMap::new();
+    for i in (0..x.len()).filter(|&i| keep(i) && y[i].is_finite()) {
+        let g = groups.entry(x[i].to_bits()).or_insert((x[i], 0.0, 0));
+        g.1 += y[i];
+        g.2 += 1;
+    }
+    let mut out: Vec<(f64, f64)> = groups.values().map(|&(x, s, n)| (x, s / n as f64)).collect();
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
+}
+
+/// Write `dir/report/`: `index.html`, and every figure as SVG and PNG.
+pub fn write_report(dir: &Path, options: &ReportOptions) -> Result<ReportSummary> {
+    let (manifest, sections) = build_sections(dir, options)?;
+    let out = dir.join("report");
+    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", e))?;
+    let mut figures = 0;
+    let mut svgs: BTreeMap<String, String> = BTreeMap::new();
+    for f in sections.iter().flat_map(|s| &s.figures) {
+        let svg = f.svg()?;
+        write_atomic(&out.join(format!("{}.svg", f.name)), svg.as_bytes())?;
+        f.png(&out.join(format!("{}.png", f.name)))?;
+        svgs.insert(f.name.clone(), svg);
+        figures += 1;
+    }
+    let page = html::page(&manifest, dir, &sections, &svgs);
+    let index = out.join("index.html");
+    write_atomic(&index, page.as_bytes())?;
+    let absent = sections.iter().filter_map(|s| s.absent.clone()).collect();
+    Ok(ReportSummary { index, figures, absent })
+}
+
+/// Every section of the report of the dataset in `dir` (runs `analyze`, which writes
+/// `dir/analysis/`), with its figures as data.
+pub fn build_sections(dir: &Path, options: &ReportOptions) -> Result<(Manifest, Vec<Section>)> {
+    let analysis = analyze(dir)?;
+    let dataset = Dataset::new(dir);
+    let manifest = dataset.read_manifest()?;
+    let n = manifest.shard_count;
+    let data = Data {
+        analysis,
+        scenarios: read_table(&dataset, "scenarios", n)?,
+        organs: read_table(&dataset, "organs", n)?,
+        dose: read_table(&dataset, "dose", n)?,
+        sensitivity: read_table(&dataset, "sensitivity", n)?,
+        spectra: read_table(&dataset, "spectra", n)?,
+        manifest,
+    };
+    let rides = Rides::read(&data.scenarios)?;
+    let sections = vec![
+        comfort(&data, &rides)?,
+        sickness(&data, &rides)?,
+        organs(&data, &rides, options)?,
+        design_factors(&data)?,
+        wavelengths(&data, &rides)?,
+        model(&data, &rides, options)?,
+    ];
+    Ok((data.manifest, sections))
+}
+
+fn comfort(data: &Data, rides: &Rides) -> Result<Section> {
+    let ovtv = column_f64(&data.scenarios, "ovtv_m_s2")?;
+    let mut series = Vec::new();
+    for (c, class) in rides.classes().iter().enumerate() {
+        let scatter: Vec<(f64, f64)> =
+            (0..ovtv.len()).filter(|&i| rides.class[i] == *class).map(|i| (rides.speed_kmh[i], ovtv[i])).collect();
+        let mean = mean_by(&rides.speed_kmh, &ovtv, |i| rides.class[i] == *class);
+        series.push(Series { name: format!("class {class}: mean"), colour: c, mark: Mark::Line, points: mean });
+        series.push(Series { name: String::new(), colour: c, mark: Mark::Points, points: scatter });
+    }
+    let mut edges = vec![0.0];
+    edges.extend(COMFORT_THRESHOLDS_M_S2);
+    edges.push(f64::INFINITY);
+    let bands = ComfortLevel::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, level)| Band {
+            label: level.name().replace('_', " "),
+            lo: edges[i],
+            hi: edges[i + 1],
+            vertical: false,
+        })
+        .collect();
+    let classes = rides.classes();
+    let markers = data
+        .analysis
+        .critical_speeds
+        .iter()
+        .filter_map(|c| {
+            let speed = c.speed_kmh?;
+            let colour = classes.iter().position(|k| *k == c.roughness_class).unwrap_or(0);
+            Some(Marker {
+                label: format!("{} {speed:.0} km/h", c.roughness_class),
+                x: speed,
+                y: c.threshold_m_s2,
+                colour,
+            })
+        })
+        .collect();
+    let figure = Figure {
+        name: "comfort_ovtv".into(),
+        title: "Comfort: overall vibration total value against speed".into(),
+        caption: "scenarios: ovtv_m_s2 of every ride (points) and its mean per roughness_class and speed_kmh \
+                  (lines), over the comfort levels of the paper's Table 1; crosses: the critical speeds of \
+                  analyze (mean OVTV reaching a threshold)."
+            .into(),
+        plot: Plot::Xy { x: Axis::linear("speed (km/h)"), y: Axis::linear("OVTV (m/s²)"), series, bands, markers },
+    };
+    let rows = data
+        .analysis
+        .critical_speeds
+        .iter()
+        .map(|c| {
+            vec![
+                c.roughness_class.clone(),
+                c.level.replace('_', " "),
+                format!("{:.3}", c.threshold_m_s2),
+                c.speed_kmh.map_or("–".into(), |v| format!("{v:.1}")),
+                c.note.clone(),
+            ]
+        })
+        .collect();
+    Ok(Section::new("comfort", "Comfort")
+        .text(
+            "ISO 2631-1 overall vibration total value (seat, seat rotation, back, feet) against speed, \
+             one line per road class, over the comfort levels the source paper's Table 1 names.",
+        )
+        .figure(figure)
+        .table(
+            "Comfort critical speeds (analyze)",
+            &["class", "level from", "threshold (m/s²)", "speed (km/h)", "note"],
+            rows,
+        ))
+}
+
+fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
+    let msi = column_f64(&data.scenarios, "msi_pct")?;
+    let mut section = Section::new("sickness", "Motion sickness").text(
+        "ISO 2631-1 motion sickness: MSI (per cent of people who may vomit) from the Wf-weighted vertical \
+         seat acceleration, against speed at a fixed distance and at a fixed riding time, and against \
+         riding time from the checkpoints along each ride.",
+    );
+    for (kind, lengths, unit) in [("distance", &rides.distance_m, "m"), ("duration", &rides.duration_s, "s")] {
+        let values = distinct((0..msi.len()).filter(|&i| rides.kind[i] == kind).map(|i| lengths[i]));
+        let Some(&length) = values.iter().max_by(|a, b| a.total_cmp(b)) else {
+            section =
+                section.absent_line(&format!("no {kind} rides: MSI against speed at a fixed {kind} is not drawn"));
+            continue;
+        };
+        let series = rides
+            .classes()
+            .iter()
+            .enumerate()
+            .map(|(c, class)| Series {
+                name: format!("class {class}"),
+                colour: c,
+                mark: Mark::Line,
+                points: mean_by(&rides.speed_kmh, &msi, |i| {
+                    rides.kind[i] == kind && lengths[i] == length && rides.class[i] == *class
+                }),
+            })
+            .collect();
+        let what =
+            if kind == "distance" { format!("{} km", length / 1000.0) } else { format!("{} min", length / 60.0) };
+        section = section.figure(Figure {
+            name: format!("msi_speed_{kind}"),
+            title: format!("MSI against speed, rides of {what}"),
+            caption: format!(
+                "scenarios: msi_pct of the {kind} rides with {kind} = {length} {unit}, mean over seeds per \
+                 roughness_class and speed_kmh."
+            ),
+            plot: Plot::Xy {
+                x: Axis::linear("speed (km/h)"),
+                y: Axis::linear("MSI (%)"),
+                series,
+                bands: vec![],
+                markers: vec![],
+            },
+        });
+    }
+    // MSI against riding time at the speed with the most checkpoints.
+    let ids = column_f64(&data.dose, "scenario_id")?;
+    let t = column_f64(&data.dose, "t_s")?;
+    let dose_msi = column_f64(&data.dose, "msi_pct")?;
+    let row_of = rides.row_of();
+    let mut per_speed: BTreeMap<u64, usize> = BTreeMap::new();
+    for &id in &ids {
+        if let Some(&r) = row_of.get(&(id as i64)) {
+            if rides.kind[r] == "duration" {
+                *per_speed.entry(rides.speed_kmh[r].to_bits()).or_default() += 1;
+            }
+        }
+    }
+    if let Some((&bits, _)) = per_speed.iter().max_by_key(|(_, &n)| n) {
+        let speed = f64::from_bits(bits);
+        let mut series = Vec::new();
+        for (c, class) in rides.classes().iter().enumerate() {
+            let points: Vec<(f64, f64)> = (0..ids.len())
+                .filter_map(|i| {
+                    let r = *row_of.get(&(ids[i] as i64))?;
+                    (rides.kind[r] == "duration" && rides.speed_kmh[r] == speed && rides.class[r] == *class)
+                        .then_some((t[i] / 60.0, dose_msi[i]))
+                })
+                .collect();
+            let max_t = points.iter().map(|p| p.0).fold(0.0, f64::max);
+            series.push(Series { name: format!("class {class}"), colour: c, mark: Mark::Points, points });
+            if let Some(fit) =
+                data.analysis.msi_time.iter().find(|f| f.roughness_class == *class && f.speed_kmh == speed)
+            {
+                let line = (0..=20)
+                    .map(|k| {
+                        let minutes = max_t * k as f64 / 20.0;
+                        (minutes, fit.intercept_pct + fit.slope_pct_per_s * minutes * 60.0)
+                    })
+                    .collect();
+                series.push(Series {
+                    name: format!("class {class}: linear fit"),
+                    colour: c,
+                    mark: Mark::Thin,
+                    points: line,
+                });
+            }
+        }
+        section = section.figure(Figure {
+            name: "msi_time".into(),
+            title: format!("MSI against riding time at {speed} km/h"),
+            caption: format!(
+                "dose: msi_pct at every checkpoint t_s of the duration rides at {speed} km/h (points), with the \
+                 linear fits of analyze (lines)."
+            ),
+            plot: Plot::Xy {
+                x: Axis::linear("riding time (min)"),
+                y: Axis::linear("MSI (%)"),
+                series,
+                bands: vec![],
+                markers: vec![],
+            },
+        });
+    } else {
+        section = section.absent_line("no dose checkpoints of duration rides: MSI against riding time is not drawn");
+    }
+    let rows = data
+        .analysis
+        .msi_time
+        .iter()
+        .map(|f| {
+            let mut row = vec![f.roughness_class.clone(), format!("{}", f.speed_kmh), format!("{:.3}", f.r2)];
+            for level in MSI_LEVELS_PCT {
+                let time = f.time_to_msi_s.iter().find(|(l, _)| *l == level).and_then(|(_, t)| *t);
+                row.push(match time {
+                    Some(s) if s > f.max_time_s => format!("{:.0} (extrapolated)", s / 60.0),
+                    Some(s) => format!("{:.0}", s / 60.0),
+                    None => "–".into(),
+                });
+            }
+            row
+        })
+        .collect();
+    let mut header = vec!["class".to_string(), "speed (km/h)".into(), "R²".into()];
+    header.extend(MSI_LEVELS_PCT.iter().map(|l| format!("MSI {l} % (min)")));
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    Ok(section.table("Riding time to MSI levels (linear fits of the checkpoints)", &header, rows))
+}
+
+fn organs(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section> {
+    let mut section = Section::new("organs", "Organs").text(
+        "Vibration risk to organs: the peak of each organ segment's acceleration PSD inside the organ's \
+         natural-frequency band (the paper's Table 2), against speed, and how roughness, speed and riding \
+         time correlate with it.",
+    );
+    let ids = column_f64(&data.organs, "scenario_id")?;
+    let names = column_str(&data.organs, "organ")?;
+    let peaks = column_f64(&data.organs, "peak_psd_m2_s4_hz")?;
+    let classes = rides.classes();
+    let class = options.class.clone().or_else(|| classes.last().cloned());
+    let Some(class) = class else { return Ok(section.absent_line("no rides")) };
+    if !classes.contains(&class) {
+        return Err(Error::input(format!("--class {class}: the dataset has classes {}", classes.join(", "))));
+    }
+    let row_of = rides.row_of();
+    let speeds: Vec<f64> =
+        ids.iter().map(|id| row_of.get(&(*id as i64)).map_or(f64::NAN, |&r| rides.speed_kmh[r])).collect();
+    let series = distinct(names.iter().cloned())
+        .iter()
+        .enumerate()
+        .map(|(o, organ)| Series {
+            name: organ.replace('_', " "),
+            colour: o,
+            mark: Mark::Line,
+            points: mean_by(&speeds, &peaks, |i| {
+                names[i] == *organ && row_of.get(&(ids[i] as i64)).is_some_and(|&r| rides.class[r] == class)
+            }),
+        })
+        .collect();
+    section = section.figure(Figure {
+        name: "organ_peaks".into(),
+        title: format!("Organ in-band PSD peaks against speed, class {class}"),
+        caption: format!(
+            "organs: peak_psd_m2_s4_hz per organ of the class {class} rides, mean over rides per speed_kmh."
+        ),
+        plot: Plot::Xy {
+            x: Axis::linear("speed (km/h)"),
+            y: Axis::log("peak PSD (m²/s⁴/Hz)"),
+            series,
+            bands: vec![],
+            markers: vec![],
+        },
+    });
+    section = segment_spectra(data, rides, &class, options, section)?;
+    section = match &options.ride {
+        Some(path) => ride_figures(path, &options.segment, &data.organs, section)?,
+        None => section.absent_line(
+            "no ride time history: record one with `ridesweep ride SCENARIO --id N --out FILE` and pass `--ride FILE`",
+        ),
+    };
+    let factors = distinct(data.analysis.partial_correlations.iter().map(|p| p.factor.clone()));
+    let responses = distinct(data.analysis.partial_correlations.iter().map(|p| p.response.clone()));
+    let values = responses
+        .iter()
+        .map(|r| {
+            factors
+                .iter()
+                .map(|f| {
+                    data.analysis
+                        .partial_correlations
+                        .iter()
+                        .find(|p| p.response == *r && p.factor == *f)
+                        .map_or(f64::NAN, |p| p.r)
+                })
+                .collect()
+        })
+        .collect();
+    Ok(section.figure(Figure {
+        name: "partial_correlations".into(),
+        title: "Partial correlations of each response with each factor".into(),
+        caption: "analyze: partial r of every response (rows) with every factor (bars), controlling for the \
+                  other factors, over all rides."
+            .into(),
+        plot: Plot::Bars {
+            value: Axis::linear("partial correlation r"),
+            categories: responses.iter().map(|r| r.replace("organ_peak_psd_", "organ ").replace('_', " ")).collect(),
+            groups: factors,
+            values,
+        },
+    }))
+}
+
+/// The segment PSDs of one ride of `class` at the chosen speed (default: the highest), each
+/// with its organs' bands shaded and their in-band peaks (the `organs` rows) marked.
+fn segment_spectra(
+    data: &Data,
+    rides: &Rides,
+    class: &str,
+    options: &ReportOptions,
+    section: Section,
+) -> Result<Section> {
+    if data.spectra.iter().map(RecordBatch::num_rows).sum::<usize>() == 0 {
+        return Ok(section.absent_line(
+            "no spectra table rows: set `spectra = true` in the scenario file's [output] for the segment PSD figures",
+        ));
+    }
+    let speeds = distinct((0..rides.id.len()).filter(|&i| rides.class[i] == class).map(|i| rides.speed_kmh[i]));
+    let speed = options.speed_kmh.or_else(|| speeds.last().copied()).unwrap_or(f64::NAN);
+    if !speeds.contains(&speed) {
+        let list: Vec<String> = speeds.iter().map(|s| s.to_string()).collect();
+        return Err(Error::input(format!("--speed-kmh {speed}: class {class} has rides at {} km/h", list.join(", "))));
+    }
+    // The longest ride of that class and speed, lowest scenario id first.
+    let Some(row) = (0..rides.id.len())
+        .filter(|&i| rides.class[i] == class && rides.speed_kmh[i] == speed)
+        .max_by(|&a, &b| rides.duration_s[a].total_cmp(&rides.duration_s[b]).then(rides.id[b].cmp(&rides.id[a])))
+    else {
+        return Ok(section);
+    };
+    let id = rides.id[row];
+    let spectra_ids = column_f64(&data.spectra, "scenario_id")?;
+    let spectra_segment = column_str(&data.spectra, "segment")?;
+    let freq = column_f64(&data.spectra, "freq_hz")?;
+    let psd = column_f64(&data.spectra, "psd_m2_s4_hz")?;
+    let organ_ids = column_f64(&data.organs, "scenario_id")?;
+    let organ = column_str(&data.organs, "organ")?;
+    let organ_segment = column_str(&data.organs, "segment")?;
+    let lo = column_f64(&data.organs, "band_lo_hz")?;
+    let hi = column_f64(&data.organs, "band_hi_hz")?;
+    let peak_f = column_f64(&data.organs, "peak_freq_hz")?;
+    let peak = column_f64(&data.organs, "peak_psd_m2_s4_hz")?;
+    let mut section = section;
+    for segment in distinct(organ_segment.iter().cloned()) {
+        let points: Vec<(f64, f64)> = (0..psd.len())
+            .filter(|&i| spectra_ids[i] as i64 == id && spectra_segment[i] == segment && freq[i] > 0.0)
+            .map(|i| (freq[i], psd[i]))
+            .collect();
+        let members: Vec<usize> =
+            (0..organ.len()).filter(|&i| organ_ids[i] as i64 == id && organ_segment[i] == segment).collect();
+        let bands = members
+            .iter()
+            .map(|&i| Band { label: organ[i].replace('_', " "), lo: lo[i], hi: hi[i], vertical: true })
+            .collect();
+        let markers = members
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| Marker {
+                label: format!("{} peak {:.2} Hz", organ[i].replace('_', " "), peak_f[i]),
+                x: peak_f[i],
+                y: peak[i],
+                colour: k + 1,
+            })
+            .collect();
+        let organs: Vec<String> = members.iter().map(|&i| organ[i].replace('_', " ")).collect();
+        section = section.figure(Figure {
+            name: format!("psd_{segment}"),
+            title: format!("{} acceleration PSD: class {class}, {speed} km/h", segment.replace('_', " ")),
+            caption: format!(
+                "spectra: psd_m2_s4_hz of segment {segment} for scenario {id} ({:.0} s ride); shaded: the bands of                  {} (organs table), crosses: their in-band peaks.",
+                rides.duration_s[row],
+                organs.join(", ")
+            ),
+            plot: Plot::Xy {
+                x: Axis::linear("frequency (Hz)"),
+                y: Axis::log("PSD (m²/s⁴/Hz)"),
+                series: vec![Series { name: String::new(), colour: 0, mark: Mark::Line, points }],
+                bands,
+                markers,
+            },
+        });
+    }
+    Ok(section)
+}
+
+/// Time history and PSD of one segment from a `ridesweep ride` file, the segment's organ bands
+/// shaded (the source paper's Figure 8).
+fn ride_figures(path: &Path, segment: &str, organs: &[RecordBatch], section: Section) -> Result<Section> {
+    let (_, batches) = read_parquet(path)?;
+    let column = format!("a_{segment}_m_s2");
+    let t = column_f64(&batches, "t_s").map_err(|e| e.context(path.display()))?;
+    let a = column_f64(&batches, &column).map_err(|e| {
+        Error::input(format!(
+            "{}: no column {column}: --segment names a driver segment ({})",
+            path.display(),
+            e.message
+        ))
+    })?;
+    if t.len() < 2 || t[1] <= t[0] {
+        return Err(Error::input(format!(
+            "{}: expected a time history (t_s rising), found {} rows",
+            path.display(),
+            t.len()
+        )));
+    }
+    let dt = t[1] - t[0];
+    let fs = 1.0 / dt;
+    let welch = Welch::new(Welch::nperseg_for(fs, RIDE_PSD_RESOLUTION_HZ), fs);
+    if a.len() < welch.nperseg() {
+        return Err(Error::input(format!(
+            "{}: {} samples; the PSD at {RIDE_PSD_RESOLUTION_HZ} Hz resolution needs at least {} ({:.0} s)",
+            path.display(),
+            a.len(),
+            welch.nperseg(),
+            welch.nperseg() as f64 * dt
+        )));
+    }
+    let shown = (RIDE_WINDOW_S / dt).round() as usize;
+    let stride = ((RIDE_DRAW_DT_S / dt).round() as usize).max(1);
+    let history: Vec<(f64, f64)> = (0..a.len().min(shown)).step_by(stride).map(|i| (t[i], a[i])).collect();
+    let psd = welch.auto(&a);
+    let top = column_f64(organs, "band_hi_hz")?.into_iter().fold(0.0, f64::max);
+    let spectrum: Vec<(f64, f64)> =
+        (1..psd.len()).map(|k| (welch.frequency(k), psd[k])).take_while(|(f, _)| *f <= top).collect();
+    let names = column_str(organs, "organ")?;
+    let segments = column_str(organs, "segment")?;
+    let (lo, hi) = (column_f64(organs, "band_lo_hz")?, column_f64(organs, "band_hi_hz")?);
+    let mut bands: Vec<Band> = Vec::new();
+    for i in (0..names.len()).filter(|&i| segments[i] == segment) {
+        if !bands.iter().any(|b| b.label == names[i].replace('_', " ")) {
+            bands.push(Band { label: names[i].replace('_', " "), lo: lo[i], hi: hi[i], vertical: true });
+        }
+    }
+    let file = path.display().to_string();
+    let name = segment.replace('_', " ");
+    Ok(section
+        .figure(Figure {
+            name: "ride_history".into(),
+            title: format!("{name} acceleration: the first {RIDE_WINDOW_S} s of the recorded ride"),
+            caption: format!("{file}: {column} against t_s (drawn every {RIDE_DRAW_DT_S} s)."),
+            plot: Plot::Xy {
+                x: Axis::linear("time (s)"),
+                y: Axis::linear("acceleration (m/s²)"),
+                series: vec![Series { name: String::new(), colour: 0, mark: Mark::Line, points: history }],
+                bands: vec![],
+                markers: vec![],
+            },
+        })
+        .figure(Figure {
+            name: "ride_psd".into(),
+            title: format!("{name} acceleration PSD of the recorded ride"),
+            caption: format!(
+                "{file}: Welch PSD of {column} over the whole record (Hann, 50 % overlap, {:.3} Hz bins); shaded:                  the organ bands of this segment.",
+                welch.resolution_hz()
+            ),
+            plot: Plot::Xy {
+                x: Axis::linear("frequency (Hz)"),
+                y: Axis::log("PSD (m²/s⁴/Hz)"),
+                series: vec![Series { name: String::new(), colour: 1, mark: Mark::Line, points: spectrum }],
+                bands,
+                markers: vec![],
+            },
+        }))
+}
+
+fn design_factors(data: &Data) -> Result<Section> {
+    let section = Section::new("factors", "Design factors");
+    let paths = &data.manifest.factor_paths;
+    if paths.is_empty() {
+        return Ok(section.absent_line("the sweep has no [factors]: no design-factor figures"));
+    }
+    let columns: Vec<String> = paths.iter().map(|p| crate::output::schema::factor_column(p)).collect();
+    let responses = ["ovtv_m_s2", "msi_pct", "aw_seat_z_m_s2"];
+    let values = columns
+        .iter()
+        .map(|c| {
+            responses
+                .iter()
+                .map(|r| {
+                    data.analysis
+                        .partial_correlations
+                        .iter()
+                        .find(|p| p.response == *r && p.factor == *c)
+                        .map_or(f64::NAN, |p| p.r)
+                })
+                .collect()
+        })
+        .collect();
+    let mut section = section
+        .text("How each design factor moves comfort and sickness, controlling for roughness, speed and time.")
+        .figure(Figure {
+            name: "factors_tornado".into(),
+            title: "Design factors: partial correlations".into(),
+            caption: "analyze: partial r of ovtv_m_s2, msi_pct and aw_seat_z_m_s2 with each design factor.".into(),
+            plot: Plot::Bars {
+                value: Axis::linear("partial correlation r"),
+                categories: paths.clone(),
+                groups: responses.iter().map(|r| r.to_string()).collect(),
+                values,
+            },
+        });
+    let ovtv = column_f64(&data.scenarios, "ovtv_m_s2")?;
+    for (k, (path, column)) in paths.iter().zip(&columns).enumerate() {
+        let x = column_f64(&data.scenarios, column)?;
+        section = section.figure(Figure {
+            name: format!("factor_{k}"),
+            title: format!("OVTV against {path}"),
+            caption: format!("scenarios: ovtv_m_s2 of every ride against {column}."),
+            plot: Plot::Xy {
+                x: Axis::linear(path.clone()),
+                y: Axis::linear("OVTV (m/s²)"),
+                series: vec![Series {
+                    name: String::new(),
+                    colour: k,
+                    mark: Mark::Points,
+                    points: x.iter().copied().zip(ovtv.iter().copied()).collect(),
+                }],
+                bands: vec![],
+                markers: vec![],
+            },
+        });
+    }
+    Ok(section)
+}
+
+fn wavelengths(data: &Data, rides: &Rides) -> Result<Section> {
+    let section = Section::new("wavelengths", "Road wavelengths");
+    if data.sensitivity.iter().map(RecordBatch::num_rows).sum::<usize>() == 0 {
+        return Ok(section.absent_line(
+            "no sensitivity table rows (a time-path dataset): run with --method spectral for the road-wavelength shares",
+        ));
+    }
+    let ids = column_f64(&data.sensitivity, "scenario_id")?;
+    let metric = column_str(&data.sensitivity, "metric")?;
+    let lo = column_f64(&data.sensitivity, "band_lo_cpm")?;
+    let hi = column_f64(&data.sensitivity, "band_hi_cpm")?;
+    let share = column_f64(&data.sensitivity, "share")?;
+    let row_of = rides.row_of();
+    let centre: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| (a * b).sqrt()).collect();
+    let speeds = distinct(rides.speed_kmh.iter().copied());
+    let mut section = section.text(
+        "Which road wavelengths carry comfort and sickness: the share of each metric's mean square per band of \
+         road spatial frequency (the lowest band continues the ISO road below the generated band).",
+    );
+    for m in ["ovtv_m_s2", "msdv_m_s15"] {
+        let series = speeds
+            .iter()
+            .enumerate()
+            .map(|(s, &speed)| Series {
+                name: format!("{speed} km/h"),
+                colour: s,
+                mark: Mark::Line,
+                points: mean_by(&centre, &share, |i| {
+                    metric[i] == m && row_of.get(&(ids[i] as i64)).is_some_and(|&r| rides.speed_kmh[r] == speed)
+                }),
+            })
+            .collect();
+        section = section.figure(Figure {
+            name: format!("wavelengths_{m}"),
+            title: format!("Share of {m} per road wavelength band"),
+            caption: format!(
+                "sensitivity: share of {m} per band (band_lo_cpm–band_hi_cpm, drawn at the geometric centre), mean \
+                 over the rides of each speed_kmh."
+            ),
+            plot: Plot::Xy {
+                x: Axis::log("road spatial frequency (cycles/m)"),
+                y: Axis::linear("share of the mean square"),
+                series,
+                bands: vec![],
+                markers: vec![],
+            },
+        });
+    }
+    Ok(section)
+}
+
+/// Log-spaced frequencies from `lo` to `hi` Hz.
+fn frequencies(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    (0..n).map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64)).collect()
+}
+
+fn model(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section> {
+    let table: toml::Table =
+        data.manifest.params_toml.parse().map_err(|e| Error::input(format!("manifest.json: params_toml: {e}")))?;
+    let params = Params::from_table(table, "the dataset's parameters")?;
+    let modal = modal_analysis(&LinearModel::full(&params));
+    let rows = modal
+        .modes
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            vec![
+                format!("{}", i + 1),
+                format!("{:.3}", m.undamped_hz),
+                format!("{:.3}", m.damped_hz),
+                format!("{:.3}", m.damping_ratio),
+                m.dominant_dof.clone(),
+            ]
+        })
+        .collect();
+    let seat = RigidSeat::new(&params);
+    let f = frequencies(0.5, 20.0, 300);
+    let whole_body = Figure {
+        name: "rigid_seat".into(),
+        title: "The driver on a rigid seat".into(),
+        caption: "The linear model of the dataset's parameters: seat-to-head transmissibility and normalised \
+                  apparent mass (apparent mass / static mass on the seat) against frequency."
+            .into(),
+        plot: Plot::Xy {
+            x: Axis::log("frequency (Hz)"),
+            y: Axis::linear("ratio (–)"),
+            series: vec![
+                Series {
+                    name: "seat-to-head transmissibility".into(),
+                    colour: 0,
+                    mark: Mark::Line,
+                    points: f.iter().map(|&f| (f, seat.seat_to_head_transmissibility(f))).collect(),
+                },
+                Series {
+                    name: "apparent mass / static mass".into(),
+                    colour: 1,
+                    mark: Mark::Line,
+                    points: f.iter().map(|&f| (f, seat.apparent_mass_kg(f) / params.human.total_mass())).collect(),
+                },
+            ],
+            bands: vec![],
+            markers: vec![],
+        },
+    };
+    let speeds = distinct(rides.speed_kmh.iter().copied());
+    let speed_kmh = options.speed_kmh.unwrap_or_else(|| speeds.get(speeds.len() / 2).copied().unwrap_or(80.0));
+    let full = LinearModel::full(&params);
+    let delay_s = params.vehicle.wheelbase() / (speed_kmh / 3.6);
+    // The same road under all four wheels, the rear ones a wheelbase later.
+    let outputs = ["sprung_z", "pelvis", "abdomen", "thorax", "head"];
+    let dofs: Vec<usize> = outputs.iter().map(|d| full.dof(d).expect("a DOF of the full model")).collect();
+    let f = frequencies(0.3, 40.0, 400);
+    let responses: Vec<Vec<f64>> = f
+        .iter()
+        .map(|&hz| {
+            let x = full.displacement_response(hz);
+            let w = 2.0 * std::f64::consts::PI * hz;
+            let rear = C64::from_polar(1.0, -w * delay_s);
+            dofs.iter()
+                .map(|&d| {
+                    let h = x[(d, 0)] + x[(d, 1)] + (x[(d, 2)] + x[(d, 3)]) * rear;
+                    w * w * h.norm()
+                })
+                .collect()
+        })
+        .collect();
+    let names = ["sprung mass (centre)", "pelvis = seat z", "abdomen (stomach)", "thorax (heart, lung)", "head"];
+    let series = names
+        .iter()
+        .enumerate()
+        .map(|(k, name)| Series {
+            name: name.to_string(),
+            colour: k,
+            mark: Mark::Line,
+            points: f.iter().zip(&responses).map(|(&hz, r)| (hz, r[k])).collect(),
+        })
+        .collect();
+    let road = Figure {
+        name: "road_response".into(),
+        title: format!("Acceleration per unit road displacement at {speed_kmh} km/h"),
+        caption: format!(
+            "The linear model of the dataset's parameters: |acceleration| per metre of one road profile under all \
+             four wheels (rear wheels {delay_s:.3} s later), for the body and the driver's segments."
+        ),
+        plot: Plot::Xy {
+            x: Axis::log("frequency (Hz)"),
+            y: Axis::log("|a / road| (m/s² per m)"),
+            series,
+            bands: vec![],
+            markers: vec![],
+        },
+    };
+    Ok(Section::new("model", "The model")
+        .text("The 18-DOF driver–vehicle model with the dataset's parameters: its modes and its frequency responses.")
+        .table("Modes", &["mode", "undamped (Hz)", "damped (Hz)", "damping ratio", "dominant DOF"], rows)
+        .figure(whole_body)
+        .figure(road))
+}

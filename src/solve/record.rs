@@ -1,0 +1,54 @@
+//! The time history of one ride: the CPU path's stages step by step, chunked as the
+//! integrator chunks (the same cursors, so the same arithmetic as `run`), recording the wheel
+//! inputs, every DOF's acceleration and the weighted ISO axes of the measured part.
+
+use super::cpu::{dynamics_step, iso_axes, road_input, weight_axes};
+use super::driver::cursor_at;
+use super::layout::{N_AXIS, N_DOF, N_WHEEL};
+use super::plan::Plan;
+use crate::scenario::Scenario;
+
+/// One ride's samples at the solver's time step, from the start of measurement.
+#[derive(Debug, Clone)]
+pub struct RideSeries {
+    pub dt_s: f64,
+    /// Road elevation under each wheel [FR, FL, RR, RL] (m), per step.
+    pub road_m: Vec<[f64; N_WHEEL]>,
+    /// Acceleration of every DOF (m/s², rad/s² for pitch and roll), per step.
+    pub acceleration: Vec<[f64; N_DOF]>,
+    /// The ISO axes after their comfort weightings, per step (SIMULATED_AXES order).
+    pub weighted: Vec<[f64; N_AXIS]>,
+}
+
+/// Record scenario `s` of `plan` for `seconds` of its measured ride (at most all of it).
+pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
+    let road = plan.roads.get(&[plan.road_of[s.id as usize]]).remove(0);
+    let (scn, mut state) = plan.ride_setup(s, &road);
+    let model = &plan.models[s.design_point];
+    let filters = &plan.filters;
+    let recorded = ((seconds / plan.dt_s).round() as u32).min(scn.n_measure);
+    let end = scn.n_settle + recorded;
+    let mut series = RideSeries {
+        dt_s: plan.dt_s,
+        road_m: Vec::with_capacity(recorded as usize),
+        acceleration: Vec::with_capacity(recorded as usize),
+        weighted: Vec::with_capacity(recorded as usize),
+    };
+    let mut start = 0;
+    while start < end {
+        let cursor = cursor_at::<f64>(&scn, start);
+        for k in 0..plan.chunk_steps.min(end - start) {
+            let (q, qdot) = road_input(&scn, &cursor, &road.samples, k);
+            let (a, vel) = dynamics_step(model, &mut state, &q, &qdot, filters.dt);
+            let weighted = weight_axes(filters, &mut state, &iso_axes(model, &a, &vel));
+            if state.step >= scn.n_settle {
+                series.road_m.push(q);
+                series.acceleration.push(a);
+                series.weighted.push(weighted);
+            }
+            state.step += 1;
+        }
+        start += plan.chunk_steps;
+    }
+    series
+}

@@ -1,0 +1,187 @@
+//! `ridesweep report` on quick.toml's dataset (with a recorded ride): every figure as SVG and
+//! PNG in a self-contained page, the figures' data equal to the dataset's, the recorded ride
+//! equal to `run`'s, and the page as headless Chromium renders it (ignored unless asked for).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use common::{refused, ridesweep, run_quick, stderr, stdout};
+use ridesweep::analysis::analyze::analyze;
+use ridesweep::output::table::{column_f64, column_str, read_parquet};
+use ridesweep::report::figure::Plot;
+use ridesweep::report::{build_sections, ReportOptions};
+
+/// Scenario 32 of quick.toml: class C, 120 km/h, 120 s, seed 1 (the paper's Figure 8 case).
+const RIDE_ID: &str = "32";
+
+/// quick.toml's dataset, a 60 s recording of scenario 32, and the report of both.
+fn reported() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let out = run_quick(dir.path());
+        let ride = out.join("ride.parquet");
+        let args =
+            ["ride", "scenarios/quick.toml", "--id", RIDE_ID, "--seconds", "60", "--out", ride.to_str().unwrap()];
+        let o = ridesweep(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let o = ridesweep(&["report", out.to_str().unwrap(), "--ride", ride.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stdout(&o).contains("figures ->"), "{}", stdout(&o));
+        dir
+    })
+    .path()
+}
+
+fn options(ride: Option<PathBuf>) -> ReportOptions {
+    ReportOptions { class: None, speed_kmh: None, ride, segment: "abdomen".into() }
+}
+
+#[test]
+fn report_writes_every_figure_as_svg_and_png_in_a_self_contained_page() {
+    let out = reported().join("quick");
+    let report = out.join("report");
+    let page = std::fs::read_to_string(report.join("index.html")).unwrap();
+    let (_, sections) = build_sections(&out, &options(Some(out.join("ride.parquet")))).unwrap();
+    let figures: Vec<_> = sections.iter().flat_map(|s| &s.figures).collect();
+    // Comfort 1, sickness 3, organs: peaks, 11 segment spectra, correlations, ride 2; model 2.
+    assert_eq!(figures.len(), 21, "{:?}", figures.iter().map(|f| &f.name).collect::<Vec<_>>());
+    for f in &figures {
+        let svg = std::fs::read_to_string(report.join(format!("{}.svg", f.name))).unwrap();
+        assert!(svg.contains("<svg") && svg.contains(&f.title.replace('&', "&amp;")[..10]), "{}", f.name);
+        let png = std::fs::read(report.join(format!("{}.png", f.name))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{}", f.name);
+        assert!(png.len() > 10_000, "{}: {} bytes", f.name, png.len());
+        assert!(page.contains(&format!("id=\"fig-{}\"", f.name)), "{} is on the page", f.name);
+        assert!(!f.caption.is_empty() && page.contains(&f.caption[..20]), "{}: caption", f.name);
+    }
+    assert_eq!(page.matches("<svg").count(), figures.len(), "every figure inline");
+    // Self-contained: nothing fetched from anywhere.
+    for banned in ["<script", "<link", "<img", "src=", "url(", "@import"] {
+        assert!(!page.contains(banned), "the page contains {banned}");
+    }
+    let outside: Vec<&str> = page
+        .match_indices("http")
+        .map(|(i, _)| &page[i..(i + 40).min(page.len())])
+        .filter(|s| !s.starts_with("http://www.w3.org/"))
+        .collect();
+    assert!(outside.is_empty(), "external references: {outside:?}");
+    // What this dataset lacks is said in one line each.
+    assert!(page.contains("the sweep has no [factors]"), "design factors");
+    assert!(page.contains("no sensitivity table rows"), "road wavelengths");
+}
+
+#[test]
+fn figure_data_are_the_datasets() {
+    let out = reported().join("quick");
+    let analysis = analyze(&out).unwrap();
+    let (_, sections) = build_sections(&out, &options(None)).unwrap();
+    let figure = |name: &str| sections.iter().flat_map(|s| &s.figures).find(|f| f.name == name).unwrap().clone();
+    // The critical speeds marked are analyze's.
+    let Plot::Xy { markers, .. } = figure("comfort_ovtv").plot else { panic!("comfort is an x-y plot") };
+    let expected: Vec<(f64, f64)> =
+        analysis.critical_speeds.iter().filter_map(|c| Some((c.speed_kmh?, c.threshold_m_s2))).collect();
+    let drawn: Vec<(f64, f64)> = markers.iter().map(|m| (m.x, m.y)).collect();
+    assert_eq!(drawn, expected);
+    assert!(!drawn.is_empty());
+    // The comfort lines are the mean OVTV of each class and speed in the scenarios table.
+    let (_, sc) =
+        read_parquet(&std::fs::read_dir(out.join("scenarios")).unwrap().next().unwrap().unwrap().path()).unwrap();
+    let (class, speed, ovtv) = (
+        column_str(&sc, "roughness_class").unwrap(),
+        column_f64(&sc, "speed_kmh").unwrap(),
+        column_f64(&sc, "ovtv_m_s2").unwrap(),
+    );
+    let Plot::Xy { series, .. } = figure("comfort_ovtv").plot else { unreachable!() };
+    let c_line = series.iter().find(|s| s.name == "class C: mean").unwrap();
+    let rows: Vec<f64> = (0..ovtv.len()).filter(|&i| class[i] == "C" && speed[i] == 120.0).map(|i| ovtv[i]).collect();
+    let mean = rows.iter().sum::<f64>() / rows.len() as f64;
+    let drawn = c_line.points.iter().find(|p| p.0 == 120.0).unwrap().1;
+    assert!((drawn - mean).abs() <= 1e-12 * mean, "{drawn} vs {mean}");
+    // The stomach's peak marked on the abdomen spectrum is the organs table's row of scenario 32.
+    let Plot::Xy { markers, series, .. } = figure("psd_abdomen").plot else { unreachable!() };
+    let (_, org) =
+        read_parquet(&std::fs::read_dir(out.join("organs")).unwrap().next().unwrap().unwrap().path()).unwrap();
+    let (ids, organ, peak_f, peak) = (
+        column_f64(&org, "scenario_id").unwrap(),
+        column_str(&org, "organ").unwrap(),
+        column_f64(&org, "peak_freq_hz").unwrap(),
+        column_f64(&org, "peak_psd_m2_s4_hz").unwrap(),
+    );
+    let row = (0..ids.len()).find(|&i| ids[i] == 32.0 && organ[i] == "stomach").unwrap();
+    let stomach = markers.iter().find(|m| m.label.starts_with("stomach")).unwrap();
+    assert_eq!((stomach.x, stomach.y), (peak_f[row], peak[row]));
+    // ... and it lies on the drawn spectrum, at its largest value inside the band.
+    let in_band: Vec<&(f64, f64)> = series[0].points.iter().filter(|p| (2.0..=3.0).contains(&p.0)).collect();
+    let top = in_band.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    assert_eq!(**top, (peak_f[row], peak[row]));
+}
+
+#[test]
+fn a_recorded_ride_is_runs_ride_step_for_step() {
+    let out = reported().join("quick");
+    let (_, ride) = read_parquet(&out.join("ride.parquet")).unwrap();
+    let t = column_f64(&ride, "t_s").unwrap();
+    assert_eq!(t.len(), 60_000, "60 s at 1 ms");
+    // The whole 120 s ride: its weighted RMS equals the dataset's, to rounding.
+    let whole = out.join("ride-whole.parquet");
+    let o = ridesweep(&["ride", "scenarios/quick.toml", "--id", RIDE_ID, "--out", whole.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, ride) = read_parquet(&whole).unwrap();
+    let (_, sc) =
+        read_parquet(&std::fs::read_dir(out.join("scenarios")).unwrap().next().unwrap().unwrap().path()).unwrap();
+    let ids = column_f64(&sc, "scenario_id").unwrap();
+    let row = ids.iter().position(|&i| i == 32.0).unwrap();
+    for axis in ["seat_z", "back_z", "feet_z", "seat_rx", "seat_ry", "seat_x"] {
+        let name = format!("aw_{axis}_m_s2");
+        let samples = column_f64(&ride, &name).unwrap();
+        let rms = (samples.iter().map(|a| a * a).sum::<f64>() / samples.len() as f64).sqrt();
+        let dataset = column_f64(&sc, &name).unwrap()[row];
+        assert!((rms - dataset).abs() <= 1e-12 * dataset, "{name}: recorded {rms}, run {dataset}");
+    }
+    // Bad ids and durations are refused.
+    let o = ridesweep(&["ride", "scenarios/quick.toml", "--id", "36", "--out", whole.to_str().unwrap()]);
+    refused(&o, &["--id 36", "scenarios 0 to 35"]);
+    let o =
+        ridesweep(&["ride", "scenarios/quick.toml", "--id", "1", "--seconds", "0", "--out", whole.to_str().unwrap()]);
+    refused(&o, &["--seconds 0", "positive"]);
+}
+
+#[test]
+#[ignore = "needs headless Chromium (`apt-get install chromium`; RIDESWEEP_CHROMIUM names another binary)"]
+fn the_report_renders_in_headless_chromium() {
+    let out = reported().join("quick");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // Kept as a CI artifact.
+    let shots = repo.join("out");
+    std::fs::create_dir_all(&shots).unwrap();
+    let shot = shots.join("report-screenshot.png");
+    let python = std::env::var("RIDESWEEP_PYTHON").unwrap_or_else(|_| "python3".into());
+    let o = Command::new(python)
+        .arg(repo.join("tests/browser_check.py"))
+        .arg(out.join("report/index.html"))
+        .arg(&shot)
+        .output()
+        .expect("python runs");
+    eprintln!("{}", stdout(&o));
+    assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
+    let summary: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(summary["figures"], 21);
+}
+
+#[test]
+fn report_refuses_what_it_cannot_draw_naming_it() {
+    let out = reported().join("quick");
+    let dir = out.to_str().unwrap();
+    refused(&ridesweep(&["report", dir, "--class", "E"]), &["--class E", "A, B, C"]);
+    refused(&ridesweep(&["report", dir, "--speed-kmh", "55"]), &["--speed-kmh 55", "40, 80, 120"]);
+    refused(&ridesweep(&["report", dir, "--ride", "no-such-ride.parquet"]), &["no-such-ride.parquet"]);
+    let ride = out.join("ride.parquet");
+    let o = ridesweep(&["report", dir, "--ride", ride.to_str().unwrap(), "--segment", "tail"]);
+    refused(&o, &["a_tail_m_s2", "--segment"]);
+    let empty = tempfile::tempdir().unwrap();
+    refused(&ridesweep(&["report", empty.path().to_str().unwrap()]), &["manifest.json"]);
+}
