@@ -47,8 +47,9 @@ fn report_writes_every_figure_as_svg_and_png_in_a_self_contained_page() {
     let page = std::fs::read_to_string(report.join("index.html")).unwrap();
     let (_, sections) = build_sections(&out, &options(Some(out.join("ride.parquet")))).unwrap();
     let figures: Vec<_> = sections.iter().flat_map(|s| &s.figures).collect();
-    // Comfort 1, sickness 3, organs: peaks, 11 segment spectra, correlations, ride 2; model 2.
-    assert_eq!(figures.len(), 21, "{:?}", figures.iter().map(|f| &f.name).collect::<Vec<_>>());
+    // Comfort 1, sickness 3, organs: peaks of 3 classes, 11 segment spectra, correlations, ride 2;
+    // model 2.
+    assert_eq!(figures.len(), 23, "{:?}", figures.iter().map(|f| &f.name).collect::<Vec<_>>());
     for f in &figures {
         let svg = std::fs::read_to_string(report.join(format!("{}.svg", f.name))).unwrap();
         assert!(svg.contains("<svg") && svg.contains(&f.title.replace('&', "&amp;")[..10]), "{}", f.name);
@@ -169,7 +170,7 @@ fn the_report_renders_in_headless_chromium() {
     eprintln!("{}", stdout(&o));
     assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
     let summary: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
-    assert_eq!(summary["figures"], 21);
+    assert_eq!(summary["figures"], 23);
 }
 
 #[test]

@@ -20,10 +20,11 @@ use crate::report::{write_report, ReportOptions};
 pub struct ReportArgs {
     /// A complete dataset folder (what `ridesweep run --out` wrote).
     pub dir: PathBuf,
-    /// Roughness class of the organ figures (default: the roughest in the dataset).
+    /// Roughness class of the segment spectra (default: the roughest in the dataset).
     #[arg(long, value_name = "CLASS")]
     pub class: Option<String>,
-    /// Speed of the model's frequency responses (default: the dataset's median speed).
+    /// Speed of the segment spectra (default: the class's highest) and of the model's frequency
+    /// responses (default: the dataset's median speed).
     #[arg(long, value_name = "KMH")]
     pub speed_kmh: Option<f64>,
     /// A time history written by `ridesweep ride`: its segment acceleration and PSD are drawn.

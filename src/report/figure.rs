@@ -322,6 +322,12 @@ fn draw_legend<'a, DB: DrawingBackend + 'a>(
         .map_err(draw_error)
 }
 
+/// Room for the longest category name at the 13 px label font (px).
+fn category_label_width(categories: &[String]) -> u32 {
+    let longest = categories.iter().map(|c| c.chars().count()).max().unwrap_or(0) as u32;
+    (16 + 8 * longest).clamp(80, 360)
+}
+
 fn draw_bars<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -337,7 +343,7 @@ fn draw_bars<DB: DrawingBackend>(
         .caption(title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(48)
-        .y_label_area_size(190)
+        .y_label_area_size(category_label_width(categories))
         .build_cartesian_2d(v0..v1, -0.5..rows - 0.5)
         .map_err(draw_error)?;
     let names = categories.to_vec();

@@ -32,7 +32,7 @@ const RIDE_DRAW_DT_S: f64 = 0.005;
 /// What to draw where the dataset offers a choice.
 #[derive(Debug, Clone)]
 pub struct ReportOptions {
-    /// The roughness class of the organ figures (default: the roughest in the dataset).
+    /// The roughness class of the segment spectra (default: the roughest in the dataset).
     pub class: Option<String>,
     /// The speed of the segment spectra (default: the class's highest) and of the model's
     /// frequency responses (default: the dataset's median speed), km/h.
@@ -388,32 +388,35 @@ fn organs(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section
     let row_of = rides.row_of();
     let speeds: Vec<f64> =
         ids.iter().map(|id| row_of.get(&(*id as i64)).map_or(f64::NAN, |&r| rides.speed_kmh[r])).collect();
-    let series = distinct(names.iter().cloned())
-        .iter()
-        .enumerate()
-        .map(|(o, organ)| Series {
-            name: organ.replace('_', " "),
-            colour: o,
-            mark: Mark::Line,
-            points: mean_by(&speeds, &peaks, |i| {
-                names[i] == *organ && row_of.get(&(ids[i] as i64)).is_some_and(|&r| rides.class[r] == class)
-            }),
-        })
-        .collect();
-    section = section.figure(Figure {
-        name: "organ_peaks".into(),
-        title: format!("Organ in-band PSD peaks against speed, class {class}"),
-        caption: format!(
-            "organs: peak_psd_m2_s4_hz per organ of the class {class} rides, mean over rides per speed_kmh."
-        ),
-        plot: Plot::Xy {
-            x: Axis::linear("speed (km/h)"),
-            y: Axis::log("peak PSD (m²/s⁴/Hz)"),
-            series,
-            bands: vec![],
-            markers: vec![],
-        },
-    });
+    let organ_names = distinct(names.iter().cloned());
+    for drawn in &classes {
+        let series = organ_names
+            .iter()
+            .enumerate()
+            .map(|(o, organ)| Series {
+                name: organ.replace('_', " "),
+                colour: o,
+                mark: Mark::Line,
+                points: mean_by(&speeds, &peaks, |i| {
+                    names[i] == *organ && row_of.get(&(ids[i] as i64)).is_some_and(|&r| rides.class[r] == *drawn)
+                }),
+            })
+            .collect();
+        section = section.figure(Figure {
+            name: format!("organ_peaks_{drawn}"),
+            title: format!("Organ in-band PSD peaks against speed, class {drawn}"),
+            caption: format!(
+                "organs: peak_psd_m2_s4_hz per organ of the class {drawn} rides, mean over rides per speed_kmh."
+            ),
+            plot: Plot::Xy {
+                x: Axis::linear("speed (km/h)"),
+                y: Axis::log("peak PSD (m²/s⁴/Hz)"),
+                series,
+                bands: vec![],
+                markers: vec![],
+            },
+        });
+    }
     section = segment_spectra(data, rides, &class, options, section)?;
     section = match &options.ride {
         Some(path) => ride_figures(path, &options.segment, &data.organs, section)?,
@@ -526,7 +529,7 @@ fn segment_spectra(
             plot: Plot::Xy {
                 x: Axis::linear("frequency (Hz)"),
                 y: Axis::log("PSD (m²/s⁴/Hz)"),
-                series: vec![Series { name: String::new(), colour: 0, mark: Mark::Line, points }],
+                series: vec![Series { name: format!("scenario {id}"), colour: 0, mark: Mark::Line, points }],
                 bands,
                 markers,
             },
@@ -593,7 +596,7 @@ fn ride_figures(path: &Path, segment: &str, organs: &[RecordBatch], section: Sec
             plot: Plot::Xy {
                 x: Axis::linear("time (s)"),
                 y: Axis::linear("acceleration (m/s²)"),
-                series: vec![Series { name: String::new(), colour: 0, mark: Mark::Line, points: history }],
+                series: vec![Series { name: name.clone(), colour: 0, mark: Mark::Line, points: history }],
                 bands: vec![],
                 markers: vec![],
             },
@@ -608,7 +611,7 @@ fn ride_figures(path: &Path, segment: &str, organs: &[RecordBatch], section: Sec
             plot: Plot::Xy {
                 x: Axis::linear("frequency (Hz)"),
                 y: Axis::log("PSD (m²/s⁴/Hz)"),
-                series: vec![Series { name: String::new(), colour: 1, mark: Mark::Line, points: spectrum }],
+                series: vec![Series { name: name.clone(), colour: 1, mark: Mark::Line, points: spectrum }],
                 bands,
                 markers: vec![],
             },
@@ -623,7 +626,7 @@ fn design_factors(data: &Data) -> Result<Section> {
     }
     let columns: Vec<String> = paths.iter().map(|p| crate::output::schema::factor_column(p)).collect();
     let responses = ["ovtv_m_s2", "msi_pct", "aw_seat_z_m_s2"];
-    let values = columns
+    let values: Vec<Vec<f64>> = columns
         .iter()
         .map(|c| {
             responses
@@ -638,17 +641,22 @@ fn design_factors(data: &Data) -> Result<Section> {
                 .collect()
         })
         .collect();
+    // A tornado: the factor that moves OVTV most on top (rows are drawn bottom up).
+    let mut order: Vec<usize> = (0..paths.len()).collect();
+    order.sort_by(|&a, &b| values[a][0].abs().total_cmp(&values[b][0].abs()));
     let mut section = section
         .text("How each design factor moves comfort and sickness, controlling for roughness, speed and time.")
         .figure(Figure {
             name: "factors_tornado".into(),
             title: "Design factors: partial correlations".into(),
-            caption: "analyze: partial r of ovtv_m_s2, msi_pct and aw_seat_z_m_s2 with each design factor.".into(),
+            caption: "analyze: partial r of ovtv_m_s2, msi_pct and aw_seat_z_m_s2 with each design factor, the \
+                      factor with the largest |r| on OVTV on top."
+                .into(),
             plot: Plot::Bars {
                 value: Axis::linear("partial correlation r"),
-                categories: paths.clone(),
+                categories: order.iter().map(|&i| paths[i].clone()).collect(),
                 groups: responses.iter().map(|r| r.to_string()).collect(),
-                values,
+                values: order.iter().map(|&i| values[i].clone()).collect(),
             },
         });
     let ovtv = column_f64(&data.scenarios, "ovtv_m_s2")?;
@@ -662,7 +670,7 @@ fn design_factors(data: &Data) -> Result<Section> {
                 x: Axis::linear(path.clone()),
                 y: Axis::linear("OVTV (m/s²)"),
                 series: vec![Series {
-                    name: String::new(),
+                    name: "one ride".into(),
                     colour: k,
                     mark: Mark::Points,
                     points: x.iter().copied().zip(ovtv.iter().copied()).collect(),
