@@ -12,6 +12,10 @@ use crate::error::{Error, Result};
 
 /// The page's figure size (px).
 pub const SIZE: (u32, u32) = (900, 520);
+/// Font sizes (px): at 16 px the rasterised PNG text keeps its thin strokes (at 14 px an `l`
+/// all but vanishes).
+const TITLE_PX: u32 = 21;
+const TEXT_PX: u32 = 16;
 
 /// DejaVu Sans (Bitstream Vera licence, data/fonts/): PNG text without any system font lookup.
 static FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
@@ -236,13 +240,15 @@ fn draw_xy<DB: DrawingBackend>(
     }
     let (y0, y1) = range(drawn.iter().flatten().chain(&marks).map(|p| p.1));
     let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 20))
+        .caption(title, ("sans-serif", TITLE_PX))
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(72)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(draw_error)?;
-    // Bands first, clipped to the drawn range, so lines lie over them.
+    // Bands first, clipped to the drawn range, so the mesh and lines lie over them; their names
+    // after the mesh, so no grid line crosses them.
+    let mut band_names = Vec::new();
     for (i, band) in bands.iter().enumerate() {
         let axis = if band.vertical { x } else { y };
         let (Some(lo), Some(hi)) = (to_axis(axis, band.lo), to_axis(axis, band.hi)) else { continue };
@@ -264,8 +270,7 @@ fn draw_xy<DB: DrawingBackend>(
         if room < if band.vertical { 0.02 } else { 0.05 } {
             continue;
         }
-        let style = ("sans-serif", 14).into_font().color(&RGBColor(90, 90, 90)).pos(Pos::new(HPos::Left, VPos::Top));
-        chart.draw_series(std::iter::once(Text::new(band.label.clone(), label_at, style))).map_err(draw_error)?;
+        band_names.push((band.label.clone(), label_at));
     }
     chart
         .configure_mesh()
@@ -273,9 +278,13 @@ fn draw_xy<DB: DrawingBackend>(
         .y_desc(y.label.as_str())
         .x_label_formatter(&|v| tick(x, *v))
         .y_label_formatter(&|v| tick(y, *v))
-        .label_style(("sans-serif", 14))
+        .label_style(("sans-serif", TEXT_PX))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
+        .map_err(draw_error)?;
+    let style = ("sans-serif", TEXT_PX).into_font().color(&RGBColor(90, 90, 90)).pos(Pos::new(HPos::Left, VPos::Top));
+    chart
+        .draw_series(band_names.into_iter().map(|(name, at)| Text::new(name, at, style.clone())))
         .map_err(draw_error)?;
     for (s, points) in series.iter().zip(&drawn) {
         let c = colour(s.colour);
@@ -297,7 +306,7 @@ fn draw_xy<DB: DrawingBackend>(
         chart
             .draw_series(std::iter::once(EmptyElement::at(p) + Cross::new((0, 0), 7, c.stroke_width(2))))
             .map_err(draw_error)?;
-        let style = ("sans-serif", 14).into_font().color(&c).pos(Pos::new(HPos::Left, VPos::Bottom));
+        let style = ("sans-serif", TEXT_PX).into_font().color(&c).pos(Pos::new(HPos::Left, VPos::Bottom));
         chart
             .draw_series(std::iter::once(Text::new(m.label.clone(), (p.0 + 0.01 * (x1 - x0), p.1), style)))
             .map_err(draw_error)?;
@@ -316,16 +325,16 @@ fn draw_legend<'a, DB: DrawingBackend + 'a>(
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(180, 180, 180))
-        .label_font(("sans-serif", 14))
+        .label_font(("sans-serif", TEXT_PX))
         .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(draw_error)
 }
 
-/// Room for the longest category name at the 13 px label font (px).
+/// Room for the longest category name at the label font (px).
 fn category_label_width(categories: &[String]) -> u32 {
     let longest = categories.iter().map(|c| c.chars().count()).max().unwrap_or(0) as u32;
-    (16 + 8 * longest).clamp(80, 360)
+    (16 + 9 * longest).clamp(80, 400)
 }
 
 fn draw_bars<DB: DrawingBackend>(
@@ -340,7 +349,7 @@ fn draw_bars<DB: DrawingBackend>(
     v1 += LEGEND_ROOM * (v1 - v0);
     let rows = categories.len() as f64;
     let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 20))
+        .caption(title, ("sans-serif", TITLE_PX))
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(category_label_width(categories))
@@ -360,7 +369,7 @@ fn draw_bars<DB: DrawingBackend>(
             }
         })
         .x_label_formatter(&|v| tick(value, *v))
-        .label_style(("sans-serif", 14))
+        .label_style(("sans-serif", TEXT_PX))
         .disable_y_mesh()
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
