@@ -120,7 +120,12 @@ fn mean_by(x: &[f64], y: &[f64], keep: impl Fn(usize) -> bool) -> Vec<(f64, f64)
 /// Write `dir/report/`: `index.html`, and every figure as SVG and PNG.
 pub fn write_report(dir: &Path, options: &ReportOptions) -> Result<ReportSummary> {
     let (manifest, sections) = build_sections(dir, options)?;
-    let out = dir.join("report");
+    // Written beside and swapped in whole: no half-written report, no stale figure of an
+    // earlier one.
+    let out = dir.join(".report-partial");
+    if out.exists() {
+        std::fs::remove_dir_all(&out).map_err(|e| Error::io(&out, "remove", e))?;
+    }
     std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", e))?;
     let mut figures = 0;
     let mut svgs: BTreeMap<String, String> = BTreeMap::new();
@@ -132,8 +137,13 @@ pub fn write_report(dir: &Path, options: &ReportOptions) -> Result<ReportSummary
         figures += 1;
     }
     let page = html::page(&manifest, dir, &sections, &svgs);
-    let index = out.join("index.html");
-    write_atomic(&index, page.as_bytes())?;
+    write_atomic(&out.join("index.html"), page.as_bytes())?;
+    let report = dir.join("report");
+    if report.exists() {
+        std::fs::remove_dir_all(&report).map_err(|e| Error::io(&report, "remove", e))?;
+    }
+    std::fs::rename(&out, &report).map_err(|e| Error::io(&report, "create", e))?;
+    let index = report.join("index.html");
     let absent = sections.iter().filter_map(|s| s.absent.clone()).collect();
     Ok(ReportSummary { index, figures, absent })
 }
