@@ -136,8 +136,8 @@ fn a_recorded_ride_is_runs_ride_step_for_step() {
         read_parquet(&std::fs::read_dir(out.join("scenarios")).unwrap().next().unwrap().unwrap().path()).unwrap();
     let ids = column_f64(&sc, "scenario_id").unwrap();
     let row = ids.iter().position(|&i| i == 32.0).unwrap();
-    for axis in ["seat_z", "back_z", "feet_z", "seat_rx", "seat_ry", "seat_x"] {
-        let name = format!("aw_{axis}_m_s2");
+    for axis in ridesweep::metrics::ride::SIMULATED_AXES {
+        let name = format!("aw_{}_m_s2", axis.name());
         let samples = column_f64(&ride, &name).unwrap();
         let rms = (samples.iter().map(|a| a * a).sum::<f64>() / samples.len() as f64).sqrt();
         let dataset = column_f64(&sc, &name).unwrap()[row];
