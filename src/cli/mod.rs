@@ -25,8 +25,8 @@ use crate::error::{Error, ErrorKind, Result};
 /// GPU; evaluated by ISO 2631-1 (comfort OVTV, motion sickness MSDV/MSI) and by organ
 /// resonance bands; results as a Parquet dataset.
 ///
-/// Start with `ridesweep run scenarios/quick.toml --out out/quick` and
-/// `ridesweep analyze out/quick`.
+/// Start with `ridesweep run scenarios/quick.toml --out out/quick`, `ridesweep analyze
+/// out/quick` and `ridesweep report out/quick` (open out/quick/report/index.html).
 #[derive(Parser, Debug)]
 #[command(name = "ridesweep", version, about, long_about, max_term_width = 100)]
 pub struct Cli {
