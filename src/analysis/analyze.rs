@@ -10,8 +10,7 @@ use serde::Serialize;
 use super::stats::{first_crossing, linear_fit, partial_correlations, PartialCorrelation};
 use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
-use crate::output::dataset::Dataset;
-use crate::output::schema::TABLES;
+use crate::output::dataset::{Dataset, Manifest};
 use crate::output::table::{column_f64, column_str, read_parquet, write_table, Table, Values};
 use crate::scenario::Shard;
 
@@ -81,7 +80,7 @@ pub fn read_table(dataset: &Dataset, table: &str, shards: u32) -> Result<Vec<Rec
 }
 
 /// Check completeness (naming missing shards) and merge the shard records into the manifest.
-pub fn open_complete(dir: &Path) -> Result<(Dataset, crate::output::dataset::Manifest)> {
+pub fn open_complete(dir: &Path) -> Result<(Dataset, Manifest)> {
     let dataset = Dataset::new(dir);
     let mut manifest = dataset.read_manifest()?;
     let missing = dataset.incomplete_shards(manifest.shard_count);
@@ -103,12 +102,31 @@ pub fn open_complete(dir: &Path) -> Result<(Dataset, crate::output::dataset::Man
     Ok((dataset, manifest))
 }
 
+/// The tables `analyze` reads (not the segment spectra).
+pub const ANALYZED_TABLES: [&str; 4] = ["scenarios", "organs", "dose", "sensitivity"];
+
+/// Every table of `names`, each with all its parts.
+pub fn read_tables<'a>(
+    dataset: &Dataset,
+    manifest: &Manifest,
+    names: &[&'a str],
+) -> Result<BTreeMap<&'a str, Vec<RecordBatch>>> {
+    names.iter().map(|t| Ok((*t, read_table(dataset, t, manifest.shard_count)?))).collect()
+}
+
 /// Analyse the dataset in `dir` and write `dir/analysis/`.
 pub fn analyze(dir: &Path) -> Result<Analysis> {
     let (dataset, manifest) = open_complete(dir)?;
-    let n = manifest.shard_count;
-    let tables: BTreeMap<&str, Vec<RecordBatch>> =
-        TABLES.iter().map(|t| Ok((*t, read_table(&dataset, t, n)?))).collect::<Result<_>>()?;
+    let tables = read_tables(&dataset, &manifest, &ANALYZED_TABLES)?;
+    analyze_tables(&dataset, &manifest, &tables)
+}
+
+/// [`analyze`] of tables already read (at least [`ANALYZED_TABLES`]); writes `analysis/`.
+pub fn analyze_tables(
+    dataset: &Dataset,
+    manifest: &Manifest,
+    tables: &BTreeMap<&str, Vec<RecordBatch>>,
+) -> Result<Analysis> {
     let sc = &tables["scenarios"];
     let ids = column_f64(sc, "scenario_id")?;
     let classes = column_str(sc, "roughness_class")?;
@@ -238,7 +256,7 @@ pub fn analyze(dir: &Path) -> Result<Analysis> {
         msi_time,
         wavelengths,
     };
-    write_analysis(&dataset, &analysis)?;
+    write_analysis(dataset, &analysis)?;
     Ok(analysis)
 }
 

@@ -10,14 +10,14 @@ use std::path::{Path, PathBuf};
 
 use arrow_array::RecordBatch;
 
-use crate::analysis::analyze::{analyze, read_table, Analysis, MSI_LEVELS_PCT};
+use crate::analysis::analyze::{analyze_tables, open_complete, read_tables, Analysis, ANALYZED_TABLES, MSI_LEVELS_PCT};
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
 use crate::model::modal::analyze as modal_analysis;
 use crate::model::response::{RigidSeat, C64};
 use crate::model::{LinearModel, Params};
-use crate::output::dataset::{write_atomic, Dataset, Manifest};
+use crate::output::dataset::{write_atomic, Manifest};
 use crate::output::table::{column_f64, column_str, read_parquet};
 use figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
 pub use html::Section;
@@ -148,20 +148,22 @@ pub fn write_report(dir: &Path, options: &ReportOptions) -> Result<ReportSummary
     Ok(ReportSummary { index, figures, absent })
 }
 
-/// Every section of the report of the dataset in `dir` (runs `analyze`, which writes
-/// `dir/analysis/`), with its figures as data.
+/// Every section of the report of the dataset in `dir` (runs `analyze` on the same tables,
+/// which writes `dir/analysis/`), with its figures as data.
 pub fn build_sections(dir: &Path, options: &ReportOptions) -> Result<(Manifest, Vec<Section>)> {
-    let analysis = analyze(dir)?;
-    let dataset = Dataset::new(dir);
-    let manifest = dataset.read_manifest()?;
-    let n = manifest.shard_count;
+    let (dataset, manifest) = open_complete(dir)?;
+    let mut names = ANALYZED_TABLES.to_vec();
+    names.push("spectra");
+    let mut tables = read_tables(&dataset, &manifest, &names)?;
+    let analysis = analyze_tables(&dataset, &manifest, &tables)?;
+    let mut take = |name: &str| tables.remove(name).unwrap_or_default();
     let data = Data {
         analysis,
-        scenarios: read_table(&dataset, "scenarios", n)?,
-        organs: read_table(&dataset, "organs", n)?,
-        dose: read_table(&dataset, "dose", n)?,
-        sensitivity: read_table(&dataset, "sensitivity", n)?,
-        spectra: read_table(&dataset, "spectra", n)?,
+        scenarios: take("scenarios"),
+        organs: take("organs"),
+        dose: take("dose"),
+        sensitivity: take("sensitivity"),
+        spectra: take("spectra"),
         manifest,
     };
     let rides = Rides::read(&data.scenarios)?;
