@@ -1,10 +1,13 @@
-//! `cargo bench`: the solver's throughput, CPU (one thread, all threads) and GPU, as the
-//! batch grows. The same measurement as `ridesweep bench` (which takes options).
+//! `cargo bench`: the solver's throughput, CPU (one thread, all threads, lanes and scalar) and
+//! GPU, as the batch grows, and time and peak memory against ride length. The same
+//! measurement as `ridesweep bench` (which takes options).
 
 fn main() {
     // Cargo passes `--bench`; any other argument is ignored here.
     let sizes = [1, 64, 1024];
-    match ridesweep::sweep::bench::bench(&sizes, 2.0, false, 1024, None) {
+    // Ride length from 1 minute to 1 hour at 180 km/h: time linear, peak memory flat.
+    let lengths_s = [60.0, 600.0, 3600.0];
+    match ridesweep::sweep::bench::bench(&sizes, 2.0, &lengths_s, false, 1024, None) {
         Ok(report) => print!("{}", report.table()),
         Err(e) => {
             eprintln!("bench: {e}");

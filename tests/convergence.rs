@@ -31,7 +31,7 @@ const GENERATED_LO_CPM: f64 = 0.011;
 
 fn time_against_spectral(plan: &Plan) -> Vec<SpectralDiff> {
     let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
-    let time = run_cpu::<f64>(plan, &scenarios, &Progress::hidden()).unwrap();
+    let time = run_cpu(plan, &scenarios, &Progress::hidden()).unwrap();
     let spectral = SpectralEvaluator.evaluate(plan, &scenarios, &Progress::hidden()).unwrap();
     let pairs = pair_by_id(&time, &spectral).unwrap();
     assert_eq!(pairs.len(), scenarios.len());

@@ -109,8 +109,8 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
     let road: Vec<[f32; 4]> = roads[0].samples.iter().map(|w| w.map(|x| x as f32)).collect();
     let mut host = Vec::new();
     let mut states = Vec::new();
-    for (s, r) in picked.iter().zip(&roads) {
-        let (scn, st) = sweep.ride_setup(s, r);
+    for s in &picked {
+        let (scn, st) = sweep.ride_setup(s);
         host.push(scn);
         states.push(st.cast::<f32>());
     }
@@ -191,7 +191,7 @@ const BOUNDS: [(&str, f32); 14] = [
 /// scenario paired by id, within the tolerances `validate` documents.
 fn assert_gpu_matches_cpu(sweep: &Plan, gpu: &[ScenarioResult]) {
     let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
-    let cpu = run_cpu::<f64>(sweep, &scenarios, &Progress::hidden()).unwrap();
+    let cpu = run_cpu(sweep, &scenarios, &Progress::hidden()).unwrap();
     let pairs = pair_by_id(&cpu, gpu).unwrap();
     assert_eq!(pairs.len(), scenarios.len());
     for m in compare_backends(&pairs, sweep.welch.resolution_hz()).unwrap() {

@@ -531,7 +531,7 @@ mod tests {
                     [solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 1\npsd_resolution_hz = 1.0\n";
         let plan = Plan::new(Scenarios::parse(text, "pairs", std::path::Path::new(".")).unwrap(), None, None).unwrap();
         let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
-        run_cpu::<f64>(&plan, &scenarios, &Progress::hidden()).unwrap()
+        run_cpu(&plan, &scenarios, &Progress::hidden()).unwrap()
     }
 
     #[test]

@@ -13,7 +13,8 @@ use crate::model::{LinearModel, Params, WHEELS};
 use crate::output::table::{write_table, Table, Values};
 use crate::road::iri::{expected_iri_m_km, iri_m_per_km};
 use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
-use crate::road::surface::{generate, RoadGrid, RoadOutput, SurfaceLayout};
+use crate::road::stream::generate;
+use crate::road::surface::{RoadGrid, RoadOutput, SurfaceLayout};
 use crate::road::{fit_gd_n0, Contact, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
 
 #[derive(Args, Debug)]

@@ -179,10 +179,12 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
 }
 
 #[derive(Args, Debug)]
-#[command(after_help = "Example:\n  ridesweep bench --scenarios 1,64,1024,8192 --sim-s 2\n\n\
-    Reports scenario-steps per second of the CPU path (one thread and all threads) and of the GPU path,\n\
-    with the GPU time split into kernel, transfers and host post-processing, and one core's time per\n\
-    (design point, speed) of the spectral path (ms/resp).")]
+#[command(after_help = "Examples:\n  ridesweep bench --scenarios 1,64,1024,8192 --sim-s 2\n  \
+    ridesweep bench --cpu-only --scenarios 16 --lengths-s 60,600,3600,10800\n\n\
+    Reports scenario-steps per second of the CPU path (one thread and all threads, four rides per task\n\
+    in SIMD lanes; cpu-scalar: one ride per task) and of the GPU path, with the GPU time split into\n\
+    kernel, transfers and host post-processing, one core's time per (design point, speed) of the\n\
+    spectral path (ms/resp), and each measurement's peak memory (peak_MB).")]
 pub struct BenchArgs {
     /// Batch sizes to measure (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "1,64,1024,8192")]
@@ -190,6 +192,10 @@ pub struct BenchArgs {
     /// Simulated seconds per scenario (after a 1 s settle).
     #[arg(long = "sim-s", default_value_t = 2.0)]
     pub sim_s: f64,
+    /// Then one 180 km/h ride of each of these lengths (s, comma-separated), its road generated
+    /// in the timing: time against ride length, and peak memory (flat). E.g. 60,600,3600,10800.
+    #[arg(long = "lengths-s", value_delimiter = ',')]
+    pub lengths_s: Vec<f64>,
     /// Skip the GPU path.
     #[arg(long)]
     pub cpu_only: bool,
@@ -208,6 +214,7 @@ pub fn bench(args: BenchArgs) -> Result<i32> {
     let report = crate::sweep::bench::bench(
         &args.scenarios,
         args.sim_s,
+        &args.lengths_s,
         args.cpu_only,
         args.cpu_max,
         args.params.params.as_deref(),

@@ -4,7 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 use rustfft::num_complex::Complex;
 
-use super::real::Real;
+use super::real::Arith;
 
 pub type C64 = Complex<f64>;
 
@@ -26,7 +26,7 @@ unsafe impl Pod for Biquad<f32> {}
 unsafe impl Zeroable for Biquad<f64> {}
 unsafe impl Pod for Biquad<f64> {}
 
-impl<R: Real> Biquad<R> {
+impl<R: Arith> Biquad<R> {
     /// The section that passes its input unchanged (pads a weighting to a fixed count).
     pub fn identity() -> Self {
         Biquad { b0: R::ONE, b1: R::ZERO, b2: R::ZERO, a1: R::ZERO, a2: R::ZERO }
@@ -35,7 +35,7 @@ impl<R: Real> Biquad<R> {
 
 impl Biquad<f64> {
     /// The same coefficients at another precision (rounded once, after the f64 design).
-    pub fn cast<R: Real>(&self) -> Biquad<R> {
+    pub fn cast<R: Arith>(&self) -> Biquad<R> {
         Biquad {
             b0: R::from_f64(self.b0),
             b1: R::from_f64(self.b1),
@@ -55,7 +55,7 @@ impl Biquad<f64> {
 
 /// One step of a biquad with state `s` (transposed direct form II).
 #[inline(always)]
-pub fn biquad_step<R: Real>(q: &Biquad<R>, s: &mut [R; 2], x: R) -> R {
+pub fn biquad_step<R: Arith>(q: &Biquad<R>, s: &mut [R; 2], x: R) -> R {
     let y = q.b0 * x + s[0];
     s[0] = q.b1 * x - q.a1 * y + s[1];
     s[1] = q.b2 * x - q.a2 * y;
@@ -64,7 +64,7 @@ pub fn biquad_step<R: Real>(q: &Biquad<R>, s: &mut [R; 2], x: R) -> R {
 
 /// One step of a cascade of biquads, each with its own state.
 #[inline(always)]
-pub fn cascade_step<R: Real>(sections: &[Biquad<R>], states: &mut [[R; 2]], x: R) -> R {
+pub fn cascade_step<R: Arith>(sections: &[Biquad<R>], states: &mut [[R; 2]], x: R) -> R {
     sections.iter().zip(states.iter_mut()).fold(x, |y, (q, s)| biquad_step(q, s, y))
 }
 

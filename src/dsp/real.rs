@@ -1,15 +1,16 @@
 //! The scalar the solver is written over: f64 on the CPU reference path, f32 on the GPU
-//! (and in the CPU emulation of the GPU's arithmetic).
+//! (and in the CPU emulation of the GPU's arithmetic). The stages of a step need only
+//! [`Arith`], so they also run over [`super::lanes::F64x4`], four scenarios at once.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
-pub trait Real:
+/// The arithmetic of one integration step: what a scalar and a bundle of SIMD lanes share.
+pub trait Arith:
     Copy
     + Send
     + Sync
     + Default
-    + PartialOrd
     + Debug
     + 'static
     + Add<Output = Self>
@@ -24,32 +25,29 @@ pub trait Real:
 {
     const ZERO: Self;
     const ONE: Self;
+    /// The value (in every lane).
     fn from_f64(x: f64) -> Self;
-    fn to_f64(self) -> f64;
-    fn floor(self) -> Self;
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
     fn max(self, other: Self) -> Self;
+}
+
+/// A scalar: one value, ordered, convertible back to f64 and to a sample index.
+pub trait Real: Arith + PartialOrd {
+    fn to_f64(self) -> f64;
+    fn floor(self) -> Self;
     /// Truncation to an unsigned sample index (the value is known to be ≥ 0).
     fn to_index(self) -> u32;
 }
 
 macro_rules! impl_real {
     ($t:ty) => {
-        impl Real for $t {
+        impl Arith for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
             #[inline(always)]
             fn from_f64(x: f64) -> Self {
                 x as $t
-            }
-            #[inline(always)]
-            fn to_f64(self) -> f64 {
-                self as f64
-            }
-            #[inline(always)]
-            fn floor(self) -> Self {
-                <$t>::floor(self)
             }
             #[inline(always)]
             fn sqrt(self) -> Self {
@@ -62,6 +60,16 @@ macro_rules! impl_real {
             #[inline(always)]
             fn max(self, other: Self) -> Self {
                 <$t>::max(self, other)
+            }
+        }
+        impl Real for $t {
+            #[inline(always)]
+            fn to_f64(self) -> f64 {
+                self as f64
+            }
+            #[inline(always)]
+            fn floor(self) -> Self {
+                <$t>::floor(self)
             }
             #[inline(always)]
             fn to_index(self) -> u32 {

@@ -1,19 +1,22 @@
-//! The CPU time integration: one ride per task on all cores, through the shader's CPU twin
-//! (`solve::cpu`) and the chunk driver the GPU path shares. In f64 it is the reference; in
-//! f32 it repeats the GPU's arithmetic.
+//! The CPU time integration through the shader's CPU twin (`solve::cpu`) and the chunk driver
+//! the GPU path shares. The reference path bundles four rides per task into SIMD lanes
+//! (`solve::lanes`, the same bits as one ride alone) on all cores; the scalar path, one ride
+//! per task, runs at any precision (f32 repeats the GPU's arithmetic).
 
 use rayon::prelude::*;
 
 use super::Evaluator;
+use crate::dsp::lanes::LANES;
 use crate::dsp::real::Real;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::progress::Progress;
 use crate::scenario::{Scenario, ScenarioResult};
-use crate::solve::driver::{drive, CpuIntegrator};
+use crate::solve::driver::{drive, CpuIntegrator, RideAccumulator};
+use crate::solve::lanes::LaneIntegrator;
 use crate::solve::layout::ModelCoeffs;
 use crate::solve::plan::Plan;
 
-/// The CPU reference path (f64).
+/// The CPU reference path (f64, in lanes).
 pub struct CpuEvaluator;
 
 impl Evaluator for CpuEvaluator {
@@ -24,13 +27,91 @@ impl Evaluator for CpuEvaluator {
         "time"
     }
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
-        run_cpu::<f64>(plan, scenarios, progress)
+        run_cpu(plan, scenarios, progress)
     }
 }
 
-/// Evaluate `scenarios` on the CPU path at precision `R`, one ride per task, in parallel.
-/// Results come back in the order given.
-pub fn run_cpu<R: Real>(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+fn result(s: &Scenario, ride: RideAccumulator, plan: &Plan) -> ScenarioResult {
+    ScenarioResult { scenario: s.clone(), metrics: ride.finish(&plan.organs), sensitivity: Vec::new() }
+}
+
+/// Bundles of up to [`LANES`] scenarios (indices into `scenarios`) that can share lanes: the
+/// same number of steps and the same K/C pattern, neighbours on one road and speed first.
+fn bundles(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<usize>> {
+    let mut patterns: Vec<Vec<u32>> = Vec::new();
+    let pattern_of: Vec<usize> = plan
+        .models
+        .iter()
+        .map(|m| {
+            let cols: Vec<u32> = m.kc.iter().map(|e| e.col).collect();
+            patterns.iter().position(|p| *p == cols).unwrap_or_else(|| {
+                patterns.push(cols);
+                patterns.len() - 1
+            })
+        })
+        .collect();
+    let key = |i: usize| {
+        let s = scenarios[i];
+        (plan.total_steps(s), pattern_of[s.design_point], plan.road_of[s.id as usize])
+    };
+    let mut order: Vec<usize> = (0..scenarios.len()).collect();
+    order.sort_by(|&a, &b| {
+        key(a).cmp(&key(b)).then(scenarios[a].speed_kmh.total_cmp(&scenarios[b].speed_kmh)).then(a.cmp(&b))
+    });
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for i in order {
+        match out.last_mut() {
+            Some(last) if last.len() < LANES && key(last[0]).0 == key(i).0 && key(last[0]).1 == key(i).1 => {
+                last.push(i)
+            }
+            _ => out.push(vec![i]),
+        }
+    }
+    out
+}
+
+/// Evaluate `scenarios` on the CPU reference path: f64, four rides per task in SIMD lanes,
+/// tasks in parallel. Results come back in the order given.
+pub fn run_cpu(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+    let capacity = plan.slow_capacity();
+    let keys: Vec<usize> = scenarios.iter().map(|s| plan.road_of[s.id as usize]).collect();
+    plan.roads.prepare(&keys);
+    let bundles = bundles(plan, scenarios);
+    let done: Vec<Vec<(usize, ScenarioResult)>> = rayon::in_place_scope(|scope| {
+        bundles
+            .par_iter()
+            .map(|bundle| {
+                let rides: Vec<_> = bundle
+                    .iter()
+                    .map(|&i| {
+                        let s = scenarios[i];
+                        let (scn, state) = plan.ride_setup(s);
+                        (&plan.models[s.design_point], scn, plan.road_of[s.id as usize], state)
+                    })
+                    .collect();
+                let host: Vec<_> = rides.iter().map(|r| r.1).collect();
+                let mut integrator = LaneIntegrator::new(&plan.filters, &rides, &plan.roads, Some(scope), capacity)
+                    .ok_or_else(|| Error::failed("a lane bundle mixed timings or K/C patterns"))?;
+                let mut accs: Vec<RideAccumulator> = bundle.iter().map(|_| plan.accumulator()).collect();
+                drive(&mut integrator, &host, plan.chunk_steps, capacity, &mut accs, &mut |n| progress.advance(n))?;
+                Ok(bundle.iter().zip(accs).map(|(&i, ride)| (i, result(scenarios[i], ride, plan))).collect())
+            })
+            .collect::<Result<_>>()
+    })?;
+    let mut out: Vec<Option<ScenarioResult>> = (0..scenarios.len()).map(|_| None).collect();
+    for (i, r) in done.into_iter().flatten() {
+        out[i] = Some(r);
+    }
+    Ok(out.into_iter().map(|r| r.expect("every scenario is in one bundle")).collect())
+}
+
+/// Evaluate `scenarios` one ride per task at precision `R`, in parallel. Results come back
+/// in the order given.
+pub fn run_cpu_scalar<R: Real>(
+    plan: &Plan,
+    scenarios: &[&Scenario],
+    progress: &Progress,
+) -> Result<Vec<ScenarioResult>> {
     let keys: Vec<usize> = scenarios.iter().map(|s| plan.road_of[s.id as usize]).collect();
     let roads = plan.roads.get(&keys);
     let filters = plan.filters.cast::<R>();
@@ -44,9 +125,9 @@ pub fn run_cpu<R: Real>(plan: &Plan, scenarios: &[&Scenario], progress: &Progres
     }
     scenarios
         .par_iter()
-        .zip(keys.par_iter().zip(roads.par_iter()))
-        .map(|(s, (key, road))| {
-            let (scn, state) = plan.ride_setup(s, road);
+        .zip(keys.par_iter())
+        .map(|(s, key)| {
+            let (scn, state) = plan.ride_setup(s);
             let capacity = plan.slow_capacity();
             let samples = &distinct.iter().find(|(k, _)| k == key).expect("converted above").1;
             let mut integrator =
@@ -54,7 +135,41 @@ pub fn run_cpu<R: Real>(plan: &Plan, scenarios: &[&Scenario], progress: &Progres
             let mut ride = [plan.accumulator()];
             drive(&mut integrator, &[scn], plan.chunk_steps, capacity, &mut ride, &mut |n| progress.advance(n))?;
             let [ride] = ride;
-            Ok(ScenarioResult { scenario: (*s).clone(), metrics: ride.finish(&plan.organs), sensitivity: Vec::new() })
+            Ok(result(s, ride, plan))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::scenario::Scenarios;
+
+    /// Rides of two lengths, three speeds, two classes and three design points: bundles
+    /// of one to four lanes with different coefficients, roads and speeds. Every metric of
+    /// every ride must be the scalar reference's, bit for bit.
+    #[test]
+    fn lanes_give_the_scalar_bits() {
+        let text = "[sweep]\nclasses = [\"B\", \"D\"]\nspeeds_kmh = [40, 90, 130]\ndurations_s = [6, 9]\nseeds = [1]\n\
+                    design = \"lhs\"\nsamples = 3\ndesign_seed = 3\n\
+                    [factors]\n\"vehicle.suspension_damping_front\" = [1000, 1800]\n\
+                    [solver]\nsettle_s = 0.5\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n";
+        let plan = Plan::new(Scenarios::parse(text, "lanes", Path::new(".")).unwrap(), None, None).unwrap();
+        let scenarios: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
+        let sizes: Vec<usize> = bundles(&plan, &scenarios).iter().map(Vec::len).collect();
+        assert!(sizes.contains(&LANES) && sizes.iter().any(|&n| n < LANES), "bundle sizes {sizes:?}");
+        let lanes = run_cpu(&plan, &scenarios, &Progress::hidden()).unwrap();
+        let scalar = run_cpu_scalar::<f64>(&plan, &scenarios, &Progress::hidden()).unwrap();
+        for (a, b) in lanes.iter().zip(&scalar) {
+            assert_eq!(a.scenario, b.scenario);
+            let (x, y) = (a.metrics.named_values(), b.metrics.named_values());
+            assert_eq!(x.len(), y.len());
+            for ((name, u), (_, v)) in x.iter().zip(&y) {
+                assert!(u.to_bits() == v.to_bits() || (u.is_nan() && v.is_nan()), "{name}: lanes {u}, scalar {v}");
+            }
+            assert_eq!(format!("{:?}", a.metrics), format!("{:?}", b.metrics));
+        }
+    }
 }

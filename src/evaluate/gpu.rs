@@ -81,7 +81,7 @@ impl Evaluator for GpuEvaluator {
                         points.len() - 1
                     }
                 };
-                let (mut scn, state) = plan.ride_setup(s, r);
+                let (mut scn, state) = plan.ride_setup(s);
                 scn.road_offset = offset;
                 scn.model = model as u32;
                 host.push(scn);

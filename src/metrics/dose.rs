@@ -5,7 +5,7 @@
 use bytemuck::{Pod, Zeroable};
 use serde::Serialize;
 
-use crate::dsp::real::Real;
+use crate::dsp::real::{Arith, Real};
 
 /// Integration time of the running RMS behind MTVV (s), ISO 2631-1 §6.3.1.
 pub const RUNNING_RMS_TAU_S: f64 = 1.0;
@@ -39,13 +39,13 @@ pub fn running_ms_alpha(dt_s: f64) -> f64 {
 /// Advance the running mean square by one sample (always, so it is settled when
 /// measurement starts).
 #[inline(always)]
-pub fn running_ms_step<R: Real>(running_ms: &mut R, alpha: R, a: R) {
+pub fn running_ms_step<R: Arith>(running_ms: &mut R, alpha: R, a: R) {
     *running_ms += alpha * (a * a - *running_ms);
 }
 
 /// Add one measured sample to the partial sums.
 #[inline(always)]
-pub fn dose_step<R: Real>(sums: &mut DoseSums<R>, running_ms: R, a: R) {
+pub fn dose_step<R: Arith>(sums: &mut DoseSums<R>, running_ms: R, a: R) {
     let a2 = a * a;
     sums.sum_sq += a2;
     sums.sum_q4 += a2 * a2;

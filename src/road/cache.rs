@@ -1,13 +1,15 @@
-//! The roads of a sweep: one realisation per (seed, track layout, contact, waviness), long enough for
-//! the longest ride that uses it, generated once at unit roughness and shared by every class
-//! and speed. Lengths come from the whole expansion, so a seed's road is the same in every
-//! shard; generated roads are cached within a byte budget and regenerated if evicted.
+//! The roads of a sweep: one realisation per (seed, track layout, contact, waviness), streamed
+//! at unit roughness and shared by every class and speed. A road is made block by block
+//! (`road::stream`) on first use and kept in a cache bounded in bytes, so memory does not grow
+//! with ride length; a seed's road is the same in every shard, block size and thread count.
 
-use std::sync::{Arc, Mutex};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use rayon::prelude::*;
 
-use super::surface::{generate, RoadGrid, RoadOutput, SurfaceLayout};
+use super::stream::StreamDesign;
+use super::surface::{RoadGrid, RoadOutput, SurfaceLayout};
 use super::{Contact, SpatialBand};
 use crate::model::{Params, N_WHEEL};
 
@@ -21,46 +23,41 @@ pub struct RoadKey {
     pub waviness: f64,
 }
 
-/// Wheel inputs of one road at unit roughness: per sample, the input of each wheel's track
-/// ([FR, FL, RR, RL]) at x = i·dx. The rear wheels read it one wheelbase behind the front.
+/// Wheel inputs of one road at unit roughness, whole: per sample, the input of each wheel's
+/// track ([FR, FL, RR, RL]) at x = i·dx. The rear wheels read it one wheelbase behind the front.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WheelRoad {
     pub grid: RoadGrid,
     pub samples: Vec<[f64; N_WHEEL]>,
 }
 
-impl WheelRoad {
-    pub fn generate(key: &RoadKey, grid: &RoadGrid) -> Self {
-        let outputs: Vec<RoadOutput> =
-            (0..key.layout.tracks.len()).map(|track| RoadOutput::Track { track, contact: key.contact }).collect();
-        let tracks = generate(&key.layout, grid, key.seed, &outputs);
-        let samples =
-            (0..grid.n_samples).map(|i| std::array::from_fn(|w| tracks[key.layout.wheel_track[w]][i])).collect();
-        WheelRoad { grid: *grid, samples }
-    }
+/// Road memory kept between uses at most (bytes). Blocks stay while the sweep has other
+/// rides on the same road; a road ridden once keeps only its working blocks.
+pub const ROAD_CACHE_BYTES: usize = 192 << 20;
+/// Blocks kept in any case: the working window of every thread.
+const MIN_BLOCKS_PER_THREAD: usize = 2;
 
-    pub fn bytes(&self) -> usize {
-        self.samples.len() * std::mem::size_of::<[f64; N_WHEEL]>()
-    }
-}
+type Block = Vec<Vec<f64>>;
+/// A block (generated once, by whoever asks first) and the request count of its last use.
+type CacheEntry = (Arc<OnceLock<Block>>, u64);
 
-/// The roads a sweep needs and a bounded cache of generated ones.
-pub struct RoadSet {
-    pub keys: Vec<RoadKey>,
-    pub grids: Vec<RoadGrid>,
-    cache: Mutex<RoadCache>,
-    budget_bytes: usize,
-}
-
-/// Generated roads by key index, each with the request count at which it was last used.
+/// Generated blocks by (key index, block index), each with the request count of its last use.
 #[derive(Default)]
-struct RoadCache {
-    entries: Vec<(usize, Arc<WheelRoad>, u64)>,
+struct BlockCache {
+    entries: HashMap<(usize, u64), CacheEntry>,
     requests: u64,
 }
 
-/// Road memory kept between uses (bytes).
-pub const ROAD_CACHE_BYTES: usize = 2 << 30;
+/// The roads a sweep needs and a bounded cache of their generated blocks.
+pub struct RoadSet {
+    pub keys: Vec<RoadKey>,
+    /// The samples each road's longest ride reads.
+    pub grids: Vec<RoadGrid>,
+    /// The filter of each key's family, designed on first use (keys of one family share it).
+    designs: Vec<Arc<OnceLock<StreamDesign>>>,
+    cache: Mutex<BlockCache>,
+    budget_bytes: usize,
+}
 
 impl RoadSet {
     /// `needs`: for each scenario, (seed, its parameters, its road's waviness, the road length
@@ -74,6 +71,7 @@ impl RoadSet {
     ) -> (RoadSet, Vec<usize>) {
         let mut keys: Vec<RoadKey> = Vec::new();
         let mut lengths: Vec<f64> = Vec::new();
+        let mut riders: Vec<usize> = Vec::new();
         let mut index = Vec::new();
         for (seed, params, waviness, length) in needs {
             let key = RoadKey { seed, layout: SurfaceLayout::new(&params, lines_per_footprint), contact, waviness };
@@ -82,59 +80,167 @@ impl RoadSet {
                 None => {
                     keys.push(key);
                     lengths.push(0.0);
+                    riders.push(0);
                     keys.len() - 1
                 }
             };
             lengths[k] = lengths[k].max(length);
+            riders[k] += 1;
             index.push(k);
         }
-        let grids = keys.iter().zip(&lengths).map(|(k, &l)| RoadGrid::covering(l, dx_m, band, k.waviness)).collect();
-        let set = RoadSet { keys, grids, cache: Mutex::default(), budget_bytes: ROAD_CACHE_BYTES };
+        let grids: Vec<RoadGrid> =
+            keys.iter().zip(&lengths).map(|(k, &l)| RoadGrid::covering(l, dx_m, band, k.waviness)).collect();
+        let mut designs: Vec<Arc<OnceLock<StreamDesign>>> = Vec::new();
+        for (i, k) in keys.iter().enumerate() {
+            let family = keys[..i].iter().position(|o| o.layout == k.layout && o.waviness == k.waviness);
+            designs.push(family.map_or_else(|| Arc::new(OnceLock::new()), |j| designs[j].clone()));
+        }
+        // What rides share is worth keeping whole; what one ride reads is not read again.
+        let shared_bytes: usize = keys
+            .iter()
+            .zip(&grids)
+            .zip(&riders)
+            .filter(|(_, &n)| n > 1)
+            .map(|((k, g), _)| g.n_samples * k.layout.tracks.len() * std::mem::size_of::<f64>())
+            .sum();
+        let set =
+            RoadSet { keys, grids, designs, cache: Mutex::default(), budget_bytes: shared_bytes.min(ROAD_CACHE_BYTES) };
         (set, index)
     }
 
-    /// Take over `previous`'s generated roads when both sets plan the same roads (a fit that
-    /// changes no parameter of the road layout or the wheelbase regenerates nothing).
+    /// Take over `previous`'s designs and generated blocks when both sets plan the same roads
+    /// (a fit that changes no parameter of the road layout or the wheelbase regenerates nothing).
     pub fn reuse(&mut self, previous: RoadSet) {
         if self.keys == previous.keys && self.grids == previous.grids {
+            self.designs = previous.designs;
             self.cache = previous.cache;
         }
     }
 
-    /// The generated roads for `wanted` (indices into `keys`), generating missing ones in parallel.
-    pub fn get(&self, wanted: &[usize]) -> Vec<Arc<WheelRoad>> {
-        let mut unique: Vec<usize> = wanted.to_vec();
-        unique.sort_unstable();
-        unique.dedup();
-        let missing: Vec<usize> = {
-            let cache = self.cache.lock().expect("road cache lock");
-            unique.iter().copied().filter(|k| !cache.entries.iter().any(|(c, _, _)| c == k)).collect()
-        };
-        let fresh: Vec<(usize, Arc<WheelRoad>)> =
-            missing.par_iter().map(|&k| (k, Arc::new(WheelRoad::generate(&self.keys[k], &self.grids[k])))).collect();
-        let mut guard = self.cache.lock().expect("road cache lock");
-        let cache = &mut *guard;
-        cache.entries.extend(fresh.into_iter().map(|(k, road)| (k, road, 0)));
-        cache.requests += 1;
-        let now = cache.requests;
-        let entries = &mut cache.entries;
-        let out: Vec<Arc<WheelRoad>> = wanted
+    fn new_design(&self, key: usize) -> StreamDesign {
+        let k = &self.keys[key];
+        let g = &self.grids[key];
+        let outputs: Vec<RoadOutput> =
+            (0..k.layout.tracks.len()).map(|track| RoadOutput::Track { track, contact: k.contact }).collect();
+        StreamDesign::new(&k.layout, g.dx_m, g.band, k.waviness, &outputs)
+    }
+
+    fn design(&self, key: usize) -> &StreamDesign {
+        self.designs[key].get().expect("designed by prepare()")
+    }
+
+    /// Design the filters of `wanted` roads and generate their first two blocks, in parallel.
+    /// Call before reading them, from outside the pool's tasks.
+    pub fn prepare(&self, wanted: &[usize]) {
+        let mut keys = wanted.to_vec();
+        keys.sort_unstable();
+        keys.dedup();
+        for &k in &keys {
+            if self.designs[k].get().is_none() {
+                // Designed outside the OnceLock: its parallel bins must not run inside a lock.
+                let _ = self.designs[k].set(self.new_design(k));
+            }
+        }
+        // The first two blocks of each (those its rides read): work for both cores even with one road.
+        let first: Vec<(usize, u64)> = keys
             .iter()
-            .map(|k| {
-                let entry = entries.iter_mut().find(|(c, _, _)| c == k).expect("just generated");
-                entry.2 = now;
-                entry.1.clone()
+            .flat_map(|&k| {
+                let blocks = (self.grids[k].n_samples as u64).div_ceil(self.block_len(k));
+                (0..blocks.min(2)).map(move |b| (k, b))
             })
             .collect();
-        // Evict the least recently used roads beyond the budget (those in use stay alive
-        // through their Arc until the caller drops them).
-        while entries.iter().map(|(_, r, _)| r.bytes()).sum::<usize>() > self.budget_bytes && entries.len() > 1 {
-            let oldest = (0..entries.len()).min_by_key(|&i| entries[i].2).expect("non-empty");
-            if entries[oldest].2 == now {
-                break;
-            }
-            entries.swap_remove(oldest);
+        first.par_iter().for_each(|&(k, b)| {
+            self.block(k, b);
+        });
+    }
+
+    /// The cache entry of block `b` of road `key`, and whether it was just made. Evicts the
+    /// least recently used blocks beyond the budget (those being read stay alive through
+    /// their Arc until their readers drop them).
+    fn entry(&self, key: usize, b: u64) -> (Arc<OnceLock<Block>>, bool) {
+        let block_bytes = self.design(key).block_bytes();
+        let mut guard = self.cache.lock().expect("road cache lock");
+        let cache = &mut *guard;
+        cache.requests += 1;
+        let now = cache.requests;
+        let fresh = !cache.entries.contains_key(&(key, b));
+        let entry = cache.entries.entry((key, b)).or_insert_with(|| (Arc::new(OnceLock::new()), now));
+        entry.1 = now;
+        let wanted = entry.0.clone();
+        let keep = MIN_BLOCKS_PER_THREAD * rayon::current_num_threads();
+        while cache.entries.len() > keep && cache.entries.len() * block_bytes > self.budget_bytes {
+            let oldest = *cache.entries.iter().min_by_key(|(_, (_, used))| *used).expect("non-empty").0;
+            cache.entries.remove(&oldest);
         }
-        out
+        (wanted, fresh)
+    }
+
+    /// Block `b` of road `key`, generated by the first thread that asks (the others wait for it).
+    fn block(&self, key: usize, b: u64) -> Arc<OnceLock<Block>> {
+        let (entry, _) = self.entry(key, b);
+        entry.get_or_init(|| self.design(key).block(self.keys[key].seed, b));
+        entry
+    }
+
+    /// Have block `b` of road `key` generated on a free pool thread, ahead of its readers. A
+    /// no-op where the block is cached already, past the road's planned length, or evicted
+    /// before its turn.
+    pub fn prefetch<'s>(&'s self, scope: &rayon::Scope<'s>, key: usize, b: u64) {
+        // Nothing past the longest ride's road.
+        if b * self.block_len(key) >= self.grids[key].n_samples as u64 {
+            return;
+        }
+        let (entry, fresh) = self.entry(key, b);
+        if fresh {
+            let entry = Arc::downgrade(&entry);
+            scope.spawn(move |_| {
+                if let Some(entry) = entry.upgrade() {
+                    entry.get_or_init(|| self.design(key).block(self.keys[key].seed, b));
+                }
+            });
+        }
+    }
+
+    /// Samples per block of road `key`.
+    pub fn block_len(&self, key: usize) -> u64 {
+        self.design(key).block_len() as u64
+    }
+
+    /// Wheel inputs of road `key` at samples start..start + len, into `out` (cleared first).
+    pub fn wheel_samples(&self, key: usize, start: u64, len: usize, out: &mut Vec<[f64; N_WHEEL]>) {
+        out.clear();
+        if len == 0 {
+            return;
+        }
+        let s = self.design(key).block_len() as u64;
+        let wheel_track = self.keys[key].layout.wheel_track;
+        let end = start + len as u64;
+        for b in start / s..end.div_ceil(s) {
+            let entry = self.block(key, b);
+            let block = entry.get().expect("generated by block()");
+            let (lo, hi) = ((start.max(b * s) - b * s) as usize, (end.min((b + 1) * s) - b * s) as usize);
+            out.extend((lo..hi).map(|i| std::array::from_fn(|w| block[wheel_track[w]][i])));
+        }
+    }
+
+    /// The whole roads for `wanted` (indices into `keys`), one per entry, each distinct road
+    /// assembled once.
+    pub fn get(&self, wanted: &[usize]) -> Vec<Arc<WheelRoad>> {
+        self.prepare(wanted);
+        let mut made: Vec<(usize, Arc<WheelRoad>)> = Vec::new();
+        wanted
+            .iter()
+            .map(|&k| {
+                if let Some((_, road)) = made.iter().find(|(m, _)| *m == k) {
+                    return road.clone();
+                }
+                let grid = self.grids[k];
+                let mut samples = Vec::with_capacity(grid.n_samples);
+                self.wheel_samples(k, 0, grid.n_samples, &mut samples);
+                let road = Arc::new(WheelRoad { grid, samples });
+                made.push((k, road.clone()));
+                road
+            })
+            .collect()
     }
 }

@@ -123,7 +123,8 @@ mod tests {
     #[test]
     fn expected_iri_matches_the_golden_car_on_generated_roads() {
         use crate::model::Params;
-        use crate::road::surface::{generate, RoadGrid, RoadOutput, SurfaceLayout};
+        use crate::road::stream::generate;
+        use crate::road::surface::{RoadGrid, RoadOutput, SurfaceLayout};
         use crate::road::{RoughnessClass, REFERENCE_GD_N0_M3};
         let layout = SurfaceLayout::new(&Params::default(), 1);
         let band = SpatialBand::default();

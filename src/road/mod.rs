@@ -1,9 +1,10 @@
-//! ISO 8608 random roads: spectra, the multi-line surface, wheel inputs, IRI, and the cache
-//! that shares one generated road among the scenarios of a seed.
+//! ISO 8608 random roads: spectra, the multi-line surface, the streamed generator, wheel
+//! inputs, IRI, and the block cache that shares a road among the scenarios of a seed.
 
 pub mod cache;
 pub mod iri;
 pub mod spectrum;
+pub mod stream;
 pub mod surface;
 
 pub use spectrum::{RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};

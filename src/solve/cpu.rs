@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::layout::*;
 use crate::dsp::filter::cascade_step;
-use crate::dsp::real::Real;
+use crate::dsp::real::{Arith, Real};
 use crate::metrics::dose::{dose_step, running_ms_step};
 
 /// Entry point, one invocation per scenario (`@compute fn integrate_main` in WGSL).
@@ -34,33 +34,56 @@ pub fn integrate_main<R: Real>(
         .zip(slow_out.par_chunks_mut(per_scenario.max(1)))
         .enumerate()
         .for_each(|(id, ((state, accum), slow))| {
-            integrate_scenario(chunk, filters, models, &scenarios[id], &cursors[id], road, state, accum, slow);
+            let scn = &scenarios[id];
+            let inputs = RoadReader { scn, cursor: &cursors[id], road };
+            integrate_scenario(chunk, filters, &models[scn.model as usize], scn, &inputs, state, accum, slow);
         });
 }
 
-/// Advance one scenario by `chunk.steps` steps (or until its ride ends).
+/// Where a scenario's wheel inputs come from at step k of a chunk: one scenario's road
+/// ([`RoadReader`]), or the roads of the scenarios in a bundle of SIMD lanes.
+pub trait WheelInputs<R> {
+    fn at(&self, k: u32) -> ([R; N_WHEEL], [R; N_WHEEL]);
+}
+
+/// One scenario's wheel inputs, read from its road as the shader reads them.
+pub struct RoadReader<'a, R> {
+    pub scn: &'a ScenarioParams<R>,
+    pub cursor: &'a Cursor<R>,
+    pub road: &'a [[R; 4]],
+}
+
+impl<R: Real> WheelInputs<R> for RoadReader<'_, R> {
+    #[inline(always)]
+    fn at(&self, k: u32) -> ([R; N_WHEEL], [R; N_WHEEL]) {
+        road_input(self.scn, self.cursor, self.road, k)
+    }
+}
+
+/// Advance one scenario (or one bundle of lanes with a common timing) by `chunk.steps`
+/// steps, or until its ride ends. `timing` gives the settling, measured and checkpoint
+/// step counts; its scalar fields are not read.
 #[allow(clippy::too_many_arguments)]
-pub fn integrate_scenario<R: Real>(
+#[inline(always)]
+pub fn integrate_scenario<R: Arith, T>(
     chunk: &ChunkInfo,
     filters: &FilterBank<R>,
-    models: &[ModelCoeffs<R>],
-    scn: &ScenarioParams<R>,
-    cursor: &Cursor<R>,
-    road: &[[R; 4]],
+    model: &ModelCoeffs<R>,
+    timing: &ScenarioParams<T>,
+    inputs: &impl WheelInputs<R>,
     st: &mut ScenarioState<R>,
     acc: &mut ChunkAccum<R>,
     slow_out: &mut [R],
 ) {
-    let model = &models[scn.model as usize];
     if chunk.first_step == 0 {
         *acc = ChunkAccum::zeroed();
     }
-    let end = scn.n_settle + scn.n_measure;
+    let end = timing.n_settle + timing.n_measure;
     let mut k = chunk.first_step;
     while k < chunk.first_step + chunk.steps && st.step < end {
-        let (q, qdot) = road_input(scn, cursor, road, k);
+        let (q, qdot) = inputs.at(k);
         let (a, vel) = dynamics_step(model, st, &q, &qdot, filters.dt);
-        let measuring = st.step >= scn.n_settle;
+        let measuring = st.step >= timing.n_settle;
         let axes = iso_axes(model, &a, &vel);
         let weighted = weight_axes(filters, st, &axes);
         for i in 0..N_AXIS {
@@ -89,7 +112,7 @@ pub fn integrate_scenario<R: Real>(
         }
         st.step += 1;
         acc.steps_taken += 1;
-        if measuring && (st.step - scn.n_settle) % scn.ckpt_steps == 0 {
+        if measuring && (st.step - timing.n_settle) % timing.ckpt_steps == 0 {
             acc.sickness_ckpt_sum_sq = acc.sickness_sum_sq;
             acc.ckpt_hit = 1;
         }
@@ -99,6 +122,7 @@ pub fn integrate_scenario<R: Real>(
 
 /// Road elevation q (m) and rate q̇ (m/s) under each wheel at step `k` of the chunk:
 /// linear interpolation between stored samples, from an integer index plus a fraction.
+#[inline(always)]
 pub fn road_input<R: Real>(
     scn: &ScenarioParams<R>,
     cursor: &Cursor<R>,
@@ -131,7 +155,8 @@ pub fn road_input<R: Real>(
 /// with v_n = (z_n − z_{n−1})/Δt. Identical to the paper's three-level recurrence, but the
 /// increments are carried instead of re-differenced (f32 keeps its digits).
 /// Returns the acceleration a_n and the central velocity (z_{n+1} − z_{n−1})/(2Δt).
-pub fn dynamics_step<R: Real>(
+#[inline(always)]
+pub fn dynamics_step<R: Arith>(
     model: &ModelCoeffs<R>,
     st: &mut ScenarioState<R>,
     q: &[R; N_WHEEL],
@@ -143,10 +168,13 @@ pub fn dynamics_step<R: Real>(
         residual[FIRST_WHEEL_DOF + w] = model.tyre_k[w] * q[w] + model.tyre_c[w] * qdot[w];
     }
     for (row, r) in residual.iter_mut().enumerate() {
+        // Summed in a local, so the row stays in a register.
+        let mut sum = *r;
         for e in &model.kc[row * ROW_NNZ..(row + 1) * ROW_NNZ] {
             let col = e.col as usize;
-            *r -= e.k * st.z[col] + e.c * st.v[col];
+            sum -= e.k * st.z[col] + e.c * st.v[col];
         }
+        *r = sum;
     }
     let mut a = [R::ZERO; N_DOF];
     for (i, ai) in a.iter_mut().enumerate() {
@@ -169,7 +197,8 @@ pub fn dynamics_step<R: Real>(
 
 /// The paper's Eqs (22)–(28): x = α̇²g (seat, back, feet), y = β̇²h, back z = thoracic spine,
 /// seat z = pelvis, feet z = sprung mass, rx = β̈(h + h_s/2), ry = α̈g. Order: [`SIMULATED_AXES`].
-pub fn iso_axes<R: Real>(model: &ModelCoeffs<R>, a: &[R; N_DOF], vel: &[R; N_DOF]) -> [R; N_AXIS] {
+#[inline(always)]
+pub fn iso_axes<R: Arith>(model: &ModelCoeffs<R>, a: &[R; N_DOF], vel: &[R; N_DOF]) -> [R; N_AXIS] {
     let x = vel[PITCH_DOF] * vel[PITCH_DOF] * model.axis_gain[GAIN_X];
     let y = vel[ROLL_DOF] * vel[ROLL_DOF] * model.axis_gain[GAIN_Y];
     let rx = a[ROLL_DOF] * model.axis_gain[GAIN_RX];
@@ -181,7 +210,8 @@ pub fn iso_axes<R: Real>(model: &ModelCoeffs<R>, a: &[R; N_DOF], vel: &[R; N_DOF
 }
 
 /// Comfort weighting of every simulated axis (its `SECTIONS` biquads in cascade).
-pub fn weight_axes<R: Real>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, axes: &[R; N_AXIS]) -> [R; N_AXIS] {
+#[inline(always)]
+pub fn weight_axes<R: Arith>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, axes: &[R; N_AXIS]) -> [R; N_AXIS] {
     let mut out = [R::ZERO; N_AXIS];
     for i in 0..N_AXIS {
         let range = i * SECTIONS..(i + 1) * SECTIONS;
@@ -191,7 +221,8 @@ pub fn weight_axes<R: Real>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, 
 }
 
 /// Anti-alias low-pass of the slow channels, every step: segments, bounce, pitch, roll.
-pub fn slow_channels<R: Real>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, a: &[R; N_DOF]) -> [R; N_SLOW] {
+#[inline(always)]
+pub fn slow_channels<R: Arith>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, a: &[R; N_DOF]) -> [R; N_SLOW] {
     let mut inputs = [R::ZERO; N_SLOW];
     inputs[..N_SEG].copy_from_slice(&a[FIRST_SEGMENT_DOF..FIRST_SEGMENT_DOF + N_SEG]);
     inputs[SLOW_SPRUNG_Z] = a[SPRUNG_Z_DOF];
@@ -206,7 +237,8 @@ pub fn slow_channels<R: Real>(filters: &FilterBank<R>, st: &mut ScenarioState<R>
 
 /// Wf weighting at the slow rate of the paper's five sickness channels, in
 /// [`SICKNESS_AXES`] order: seat z, back z, feet z, rx, ry.
-pub fn weight_sickness<R: Real>(
+#[inline(always)]
+pub fn weight_sickness<R: Arith>(
     filters: &FilterBank<R>,
     st: &mut ScenarioState<R>,
     model: &ModelCoeffs<R>,

@@ -5,7 +5,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::dsp::filter::Biquad;
-use crate::dsp::real::Real;
+use crate::dsp::real::Arith;
 use crate::metrics::dose::DoseSums;
 pub use crate::metrics::ride::{N_AXIS, N_SICK, SICKNESS_AXES, SIMULATED_AXES};
 use crate::metrics::weighting::MAX_SECTIONS;
@@ -74,7 +74,7 @@ pub struct ScenarioParams<R> {
     pub model: u32,
     /// First sample of this scenario's road in the shared road buffer.
     pub road_offset: u32,
-    /// Samples in the (periodic) road.
+    /// Samples in the road buffer (read modulo this length; a ride stays inside it).
     pub road_len: u32,
     /// Steps simulated before measurement starts (filters and transients settle).
     pub n_settle: u32,
@@ -184,7 +184,7 @@ pub struct ChunkInfo {
 macro_rules! zeroable_and_pod_f32 {
     ($($t:ident),*) => {$(
         // SAFETY: zero is a valid value of every field (integers and floats).
-        unsafe impl<R: Real> Zeroable for $t<R> {}
+        unsafe impl<R: Arith> Zeroable for $t<R> {}
         // SAFETY: with R = f32 every field is a 4-byte scalar or an array of them, so repr(C)
         // inserts no padding; every bit pattern is a valid u32/f32. Sizes are checked against
         // the WGSL layout in tests/shader_layout.rs.
@@ -194,13 +194,13 @@ macro_rules! zeroable_and_pod_f32 {
 
 zeroable_and_pod_f32!(KcEntry, ModelCoeffs, ScenarioParams, Cursor, FilterBank, ScenarioState, ChunkAccum);
 
-impl<R: Real> ScenarioState<R> {
+impl<R: Arith> ScenarioState<R> {
     pub fn zeroed() -> Self {
         Zeroable::zeroed()
     }
 }
 
-impl<R: Real> ChunkAccum<R> {
+impl<R: Arith> ChunkAccum<R> {
     pub fn zeroed() -> Self {
         Zeroable::zeroed()
     }
@@ -208,7 +208,7 @@ impl<R: Real> ChunkAccum<R> {
 
 impl ScenarioParams<f64> {
     /// The same parameters at the solver's precision.
-    pub fn cast<R: Real>(&self) -> ScenarioParams<R> {
+    pub fn cast<R: Arith>(&self) -> ScenarioParams<R> {
         ScenarioParams {
             model: self.model,
             road_offset: self.road_offset,
@@ -228,7 +228,7 @@ impl ScenarioParams<f64> {
 
 impl ModelCoeffs<f64> {
     /// The same coefficients at the solver's precision (rounded once).
-    pub fn cast<R: Real>(&self) -> ModelCoeffs<R> {
+    pub fn cast<R: Arith>(&self) -> ModelCoeffs<R> {
         let mut out: ModelCoeffs<R> = Zeroable::zeroed();
         for (o, g) in out.gain.iter_mut().zip(&self.gain) {
             *o = R::from_f64(*g);
@@ -245,7 +245,7 @@ impl ModelCoeffs<f64> {
 
 impl FilterBank<f64> {
     /// The same filters at the solver's precision (designed in f64, rounded once).
-    pub fn cast<R: Real>(&self) -> FilterBank<R> {
+    pub fn cast<R: Arith>(&self) -> FilterBank<R> {
         FilterBank {
             axis: self.axis.map(|b| b.cast()),
             anti_alias: self.anti_alias.map(|b| b.cast()),
@@ -259,7 +259,7 @@ impl FilterBank<f64> {
 
 impl ScenarioState<f64> {
     /// The state at the solver's precision.
-    pub fn cast<R: Real>(&self) -> ScenarioState<R> {
+    pub fn cast<R: Arith>(&self) -> ScenarioState<R> {
         let mut out = ScenarioState::<R>::zeroed();
         for i in 0..N_DOF {
             out.z[i] = R::from_f64(self.z[i]);

@@ -5,6 +5,7 @@
 pub mod cpu;
 pub mod driver;
 pub mod gpu;
+pub mod lanes;
 pub mod layout;
 pub mod plan;
 pub mod prepare;

@@ -15,7 +15,7 @@ use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
 use crate::metrics::organs::OrganTable;
 use crate::model::LinearModel;
-use crate::road::cache::{RoadSet, WheelRoad};
+use crate::road::cache::RoadSet;
 use crate::road::{Contact, REFERENCE_GD_N0_M3};
 use crate::scenario::{Expansion, Scenario, Scenarios};
 
@@ -135,17 +135,20 @@ impl Plan {
         self.n_settle as u64 + (s.duration_s() / self.dt_s).round() as u64
     }
 
-    /// The scenario's solver parameters on `road` (placed at offset 0) and its initial state.
-    pub fn ride_setup(&self, s: &Scenario, road: &WheelRoad) -> (ScenarioParams<f64>, ScenarioState<f64>) {
+    /// The scenario's solver parameters on its whole road (placed at offset 0) and its
+    /// initial state.
+    pub fn ride_setup(&self, s: &Scenario) -> (ScenarioParams<f64>, ScenarioState<f64>) {
         let params = &self.expansion.design_points[s.design_point].params;
-        let dx = road.grid.dx_m;
+        let key = self.road_of[s.id as usize];
+        let grid = self.roads.grids[key];
+        let dx = grid.dx_m;
         let v = s.speed_m_s();
         let road_scale = (s.class.gd_n0_m3() / REFERENCE_GD_N0_M3).sqrt();
         let front_offset = params.vehicle.wheelbase() / dx;
         let scn = ScenarioParams {
             model: s.design_point as u32,
             road_offset: 0,
-            road_len: road.grid.n_samples as u32,
+            road_len: grid.n_samples as u32,
             n_settle: self.n_settle,
             n_measure: (s.duration_s() / self.dt_s).round() as u32,
             ckpt_steps: self.ckpt_steps,
@@ -156,7 +159,10 @@ impl Plan {
             slope_scale: road_scale * v / dx,
             front_offset_frac: front_offset - front_offset.floor(),
         };
-        let (q, qdot) = road_input(&scn, &cursor_at::<f64>(&scn, 0), &road.samples, 0);
+        let mut start = Vec::new();
+        self.roads.wheel_samples(key, 0, scn.front_offset_index as usize + 2, &mut start);
+        let window = ScenarioParams { road_len: start.len() as u32, ..scn };
+        let (q, qdot) = road_input(&window, &cursor_at::<f64>(&scn, 0), &start, 0);
         (scn, initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot))
     }
 

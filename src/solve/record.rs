@@ -23,7 +23,7 @@ pub struct RideSeries {
 /// Record scenario `s` of `plan` for `seconds` of its measured ride (at most all of it).
 pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
     let road = plan.roads.get(&[plan.road_of[s.id as usize]]).remove(0);
-    let (scn, mut state) = plan.ride_setup(s, &road);
+    let (scn, mut state) = plan.ride_setup(s);
     let model = &plan.models[s.design_point];
     let filters = &plan.filters;
     let recorded = ((seconds / plan.dt_s).round() as u32).min(scn.n_measure);

@@ -851,7 +851,8 @@ mod tests {
     use super::*;
     use crate::dsp::psd::Welch;
     use crate::road::spectrum::DEFAULT_WAVINESS;
-    use crate::road::surface::{generate, RoadGrid, RoadOutput};
+    use crate::road::stream::generate;
+    use crate::road::surface::{RoadGrid, RoadOutput};
 
     /// The footprint inputs' spatial cross-spectra against Welch estimates of generated roads:
     /// the auto spectrum of a footprint-averaged track, and the FR–FL coherence.
@@ -893,7 +894,8 @@ mod tests {
             centre *= 2f64.powf(1.0 / 3.0);
         }
         eprintln!("footprint input: worst PSD band error {worst_psd:.4}, worst FR–FL coherence error {worst_coh:.4}");
-        // 3× the measured 0.021 and 0.0099 (fixed seeds).
+        // 3× what the whole-record generator measured, 0.021 and 0.0099 (fixed seeds); the
+        // streamed road measures 0.032 and 0.0064.
         assert!(worst_psd < 0.062, "{worst_psd}");
         assert!(worst_coh < 0.03, "{worst_coh}");
     }

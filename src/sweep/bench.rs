@@ -9,7 +9,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::evaluate::cpu::run_cpu;
+use crate::evaluate::cpu::{run_cpu, run_cpu_scalar};
 use crate::evaluate::gpu::GpuEvaluator;
 use crate::evaluate::spectral::SpectralEvaluator;
 use crate::evaluate::Evaluator;
@@ -20,7 +20,9 @@ use crate::solve::plan::Plan;
 /// One measurement.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchRow {
-    /// "cpu-1-thread", "cpu-N-threads", "gpu" or "spectral-1-thread".
+    /// "cpu-1-thread", "cpu-N-threads" (four rides per task in SIMD lanes), "cpu-scalar-N-thr"
+    /// (one ride per task), "gpu", "spectral-1-thread", or "cpu-ride-180kmh" (one ride of
+    /// the row's length, its road generated inside the timing).
     pub path: String,
     pub scenarios: usize,
     /// Steps integrated (all scenarios, settling included).
@@ -36,6 +38,8 @@ pub struct BenchRow {
     pub host_s: Option<f64>,
     /// Spectral only: one core's time per (design point, speed) response, metrics included (ms).
     pub ms_per_response: Option<f64>,
+    /// Peak resident memory of the process during this measurement (MB), where Linux reports it.
+    pub peak_rss_mb: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -84,19 +88,54 @@ fn row(path: String, plan: &Plan, wall_s: f64) -> BenchRow {
         gpu_transfer_s: None,
         host_s: None,
         ms_per_response: None,
+        peak_rss_mb: peak_rss_mb(),
     }
 }
 
-/// Measure every batch size in `sizes` (the CPU path only up to `cpu_max`).
+/// Forget the process's peak resident memory so far: hand freed heap back to the system
+/// (glibc keeps it resident otherwise), then reset the kernel's high-water mark (Linux
+/// `clear_refs`; elsewhere the peak of the whole process is what is reported).
+fn reset_peak_rss() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only releases free memory of the allocator; no pointer is touched.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// Peak resident memory since the last reset (MB), from `VmHWM` of /proc/self/status.
+fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// One ride of `sim_s` seconds at 180 km/h on class C: the road grows with the ride.
+fn length_sweep(sim_s: f64, params: Option<&Path>) -> Result<Plan> {
+    let text = format!(
+        "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [180]\ndurations_s = [{sim_s}]\nseeds = [1]\n\
+         [solver]\ndt_s = 0.001\nsettle_s = 1.0\n[output]\ncheckpoint_s = {sim_s}\npsd_resolution_hz = 1.0\n"
+    );
+    Plan::new(Scenarios::parse(&text, "bench", Path::new("."))?, params, None)
+}
+
+/// Measure every batch size in `sizes` (the CPU path only up to `cpu_max`), then one ride of
+/// each length in `lengths_s` on the CPU path, road generation included.
 pub fn bench(
     sizes: &[usize],
     sim_s: f64,
+    lengths_s: &[f64],
     cpu_only: bool,
     cpu_max: usize,
     params: Option<&Path>,
 ) -> Result<BenchReport> {
     if !(sim_s.is_finite() && sim_s >= 2.0) || sizes.is_empty() || sizes.contains(&0) {
         return Err(Error::input("bench: expected --sim-s >= 2 and batch sizes >= 1"));
+    }
+    if lengths_s.iter().any(|&l| !(l.is_finite() && l >= 2.0)) {
+        return Err(Error::input("bench: expected every --lengths-s value >= 2"));
     }
     let threads = rayon::current_num_threads();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| Error::failed(e.to_string()))?;
@@ -112,19 +151,27 @@ pub fn bench(
     for &n in sizes {
         let plan = bench_sweep(n, sim_s, params)?;
         let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
-        // Generate the road outside the timings.
+        // Generate the road outside the timings (it stays cached: every ride shares it).
         plan.roads.get(&[0]);
         if n <= cpu_max {
+            reset_peak_rss();
             let t = Instant::now();
-            one.install(|| run_cpu::<f64>(&plan, &scenarios, &Progress::hidden()))?;
+            one.install(|| run_cpu(&plan, &scenarios, &Progress::hidden()))?;
             report.rows.push(row("cpu-1-thread".into(), &plan, t.elapsed().as_secs_f64()));
             if threads > 1 {
+                reset_peak_rss();
                 let t = Instant::now();
-                run_cpu::<f64>(&plan, &scenarios, &Progress::hidden())?;
+                run_cpu(&plan, &scenarios, &Progress::hidden())?;
                 report.rows.push(row(format!("cpu-{threads}-threads"), &plan, t.elapsed().as_secs_f64()));
             }
+            // The same rides one per task, without lanes: the ratio to the row above.
+            reset_peak_rss();
+            let t = Instant::now();
+            run_cpu_scalar::<f64>(&plan, &scenarios, &Progress::hidden())?;
+            report.rows.push(row(format!("cpu-scalar-{threads}-thr"), &plan, t.elapsed().as_secs_f64()));
         }
         if let Ok(g) = gpu.as_mut() {
+            reset_peak_rss();
             g.timings = Default::default();
             g.host_s = 0.0;
             let t = Instant::now();
@@ -146,6 +193,14 @@ pub fn bench(
             report.rows.push(r);
         }
     }
+    for &length_s in lengths_s {
+        let plan = length_sweep(length_s, params)?;
+        let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
+        reset_peak_rss();
+        let t = Instant::now();
+        run_cpu(&plan, &scenarios, &Progress::hidden())?;
+        report.rows.push(row("cpu-ride-180kmh".into(), &plan, t.elapsed().as_secs_f64()));
+    }
     Ok(report)
 }
 
@@ -160,7 +215,7 @@ impl BenchReport {
         );
         writeln!(
             s,
-            "{:<17} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9} {:>9}",
+            "{:<17} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}",
             "path",
             "scenarios",
             "scenario-steps",
@@ -171,14 +226,15 @@ impl BenchReport {
             "kernel_s",
             "xfer_s",
             "host_s",
-            "ms/resp"
+            "ms/resp",
+            "peak_MB"
         )
         .ok();
         let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
         for r in &self.rows {
             writeln!(
                 s,
-                "{:<17} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9} {:>9}",
+                "{:<17} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}",
                 r.path,
                 r.scenarios,
                 r.scenario_steps,
@@ -189,7 +245,8 @@ impl BenchReport {
                 opt(r.gpu_kernel_s),
                 opt(r.gpu_transfer_s),
                 opt(r.host_s),
-                opt(r.ms_per_response)
+                opt(r.ms_per_response),
+                r.peak_rss_mb.map_or("-".to_string(), |m| format!("{m:.0}"))
             )
             .ok();
         }

@@ -1,0 +1,562 @@
+//! Roads streamed block by block: a stationary multi-line filter over seeded white noise,
+//! applied by overlap-save in the frequency domain (realfft), so a road of any length is made
+//! in fixed memory and depends only on its seed.
+//!
+//! - **Noise**: per generated line, unit Gaussian white noise drawn by sample index: tiles of
+//!   [`NOISE_TILE`] samples, each from its own position of a seekable ChaCha8 stream (stream =
+//!   line, word position = tile). Sample i of line m is the same whatever block, ride length
+//!   or thread asks for it.
+//! - **Filter**: per spatial-frequency bin of the design grid, the lines are the lower Cholesky
+//!   factor of their coherence z·K1(z) times sqrt(G_d(n)/(2Δx)) times the noise (one-sided
+//!   PSD of unit white noise at spacing Δx is 2Δx). The track centre lines come first in the
+//!   factor, so a point-contact road needs two noise lines and is the centre lines of the
+//!   footprint road. Each output's response to each noise line is transformed to a centred
+//!   impulse response of `2·half + 1` taps, Hann-windowed, and transformed back on the block
+//!   grid. The window's main lobe, ±2/(2·half·Δx), rounds the band edges: `half` is chosen
+//!   so that it spans [`EDGE_FRACTION`] of the band's narrowest feature (its lower edge, or
+//!   its width), up to 2^17 taps each side. At Δx = 0.01 m the default band (0.011–10
+//!   cycles/m) reaches that cap: ±1310 m, 14 wavelengths of its lowest frequency, edges
+//!   rounded over ±7 % of 0.011 cycles/m. (With ±28 %, 3.6 wavelengths, the time path's MSDV
+//!   at 110–120 km/h fell 7–10 % below the spectral expectation of the sharp band.)
+//! - **Contact**: the footprint output is the mean of the track's lines (formed per bin), then
+//!   averaged along the track over the patch length L in the sample domain, by a short
+//!   symmetric FIR fitted to the continuous average's response sin(πnL)/(πnL) over the band.
+//!   Doing it after the lines (not inside the filter) keeps it the same operation a measured
+//!   profile's lines will go through.
+
+use std::sync::Arc;
+
+use nalgebra::{DMatrix, DVector};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use realfft::num_complex::Complex;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+
+use super::spectrum::{displacement_psd, lateral_coherence, SpatialBand, REFERENCE_GD_N0_M3};
+use super::surface::{along_track_average, Contact, RoadGrid, RoadOutput, SurfaceLayout};
+
+/// Noise samples per independently seeded tile.
+pub const NOISE_TILE: usize = 4096;
+/// ChaCha words reserved per tile: 4096 normals take about 8 200 (the ziggurat rarely
+/// draws twice), so tiles never overlap.
+const TILE_WORDS: u128 = 1 << 20;
+/// Half-width of the rounded band edges, as a fraction of the band's narrowest feature (its
+/// lower edge or its width): the Hann window's main lobe, ±2/(design length·Δx).
+pub const EDGE_FRACTION: f64 = 0.05;
+/// Longest design grid (samples): bounds the filter's memory where the band is very narrow.
+const MAX_DESIGN_LEN: usize = 1 << 18;
+/// Frequencies per decade where the coherence factor is computed exactly.
+const KNOTS_PER_DECADE: f64 = 256.0;
+/// Block FFT length in design-grid lengths: half of each transform is output. (Four: three
+/// quarters, 25 % less work per sample, but every filter's response twice as long: the 3-hour
+/// ride then peaks at 265 MB instead of 128 MB.)
+const BLOCK_DESIGN_RATIO: usize = 2;
+
+/// The designed filter of one road family (layout, spectrum, spacing, outputs): seed-free.
+pub struct StreamDesign {
+    pub dx_m: f64,
+    pub outputs: Vec<RoadOutput>,
+    /// Noise lines the outputs depend on.
+    noise_lines: usize,
+    /// Taps each side of the impulse response.
+    half: usize,
+    fft_len: usize,
+    /// Samples each side of a footprint output read by the along-track average.
+    margin: usize,
+    /// Final samples per block.
+    block_len: usize,
+    /// Per output, per noise line: the block-grid response (real, zero-phase), 1/fft_len
+    /// included; `None` where the output does not depend on that line.
+    response: Vec<Vec<Option<Vec<f64>>>>,
+    /// Along-track weights at offsets −margin..=margin (footprint outputs).
+    along_track: Vec<f64>,
+    forward: Arc<dyn RealToComplex<f64>>,
+    inverse: Arc<dyn ComplexToReal<f64>>,
+}
+
+impl std::fmt::Debug for StreamDesign {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StreamDesign")
+            .field("dx_m", &self.dx_m)
+            .field("outputs", &self.outputs)
+            .field("half", &self.half)
+            .field("block_len", &self.block_len)
+            .finish()
+    }
+}
+
+/// Line order of the Cholesky factor: the track centre lines first, then the others.
+fn factor_order(layout: &SurfaceLayout) -> Vec<usize> {
+    let centres: Vec<usize> = layout.tracks.iter().map(|t| t.centre_line).collect();
+    let others = (0..layout.lines_y_m.len()).filter(|l| !centres.contains(l));
+    centres.iter().copied().chain(others).collect()
+}
+
+impl StreamDesign {
+    /// Design the filter (its bins in parallel on the rayon pool: call it outside any lock a
+    /// pool thread may wait on).
+    pub fn new(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand, waviness: f64, outputs: &[RoadOutput]) -> Self {
+        Self::with_block_ratio(layout, dx_m, band, waviness, outputs, BLOCK_DESIGN_RATIO)
+    }
+
+    /// [`StreamDesign::new`] with blocks of `ratio` design lengths (the road is the same for
+    /// any ratio ≥ 2, up to round-off).
+    fn with_block_ratio(
+        layout: &SurfaceLayout,
+        dx_m: f64,
+        band: SpatialBand,
+        waviness: f64,
+        outputs: &[RoadOutput],
+        ratio: usize,
+    ) -> Self {
+        let order = factor_order(layout);
+        let position = |line: usize| order.iter().position(|&l| l == line).expect("every line is ordered");
+        // Which lines (by factor position) each output averages, before the along-track step.
+        let lines_of = |o: &RoadOutput| -> Vec<usize> {
+            match *o {
+                RoadOutput::Line(i) => vec![position(i)],
+                RoadOutput::Track { track, contact: Contact::Point } => {
+                    vec![position(layout.tracks[track].centre_line)]
+                }
+                RoadOutput::Track { track, contact: Contact::Footprint } => {
+                    layout.tracks[track].lines.iter().map(|&l| position(l)).collect()
+                }
+            }
+        };
+        let combos: Vec<Vec<usize>> = outputs.iter().map(lines_of).collect();
+        let noise_lines = combos.iter().flatten().max().map_or(0, |&p| p + 1);
+        let feature_cpm = band.lo_cpm.min(band.hi_cpm - band.lo_cpm);
+        let design_len = ((2.0 / (EDGE_FRACTION * feature_cpm * dx_m)).ceil() as usize)
+            .next_power_of_two()
+            .clamp(64, MAX_DESIGN_LEN);
+        let half = design_len / 2;
+        let fft_len = ratio * design_len;
+        let half_patch = layout.patch_length_m / (2.0 * dx_m);
+        let footprint = outputs.iter().any(|o| matches!(o, RoadOutput::Track { contact: Contact::Footprint, .. }));
+        let margin = if footprint { half_patch.ceil() as usize + 2 } else { 0 };
+        let block_len = fft_len - 2 * half - 2 * margin;
+
+        // Design-grid response of each output to each noise line, bin by bin in parallel.
+        // The lines lie on a regular grid, so few separations recur: z·K1(z) once per distinct ρ.
+        let n_lines = order.len();
+        let n_bins = design_len / 2 + 1;
+        let mut separations: Vec<f64> = Vec::new();
+        let mut pair_separation = vec![0; n_lines * n_lines];
+        for i in 0..n_lines {
+            for j in 0..=i {
+                let rho = (layout.lines_y_m[order[i]] - layout.lines_y_m[order[j]]).abs();
+                let k = separations.iter().position(|&r| (r - rho).abs() < 1e-12).unwrap_or_else(|| {
+                    separations.push(rho);
+                    separations.len() - 1
+                });
+                pair_separation[i * n_lines + j] = k;
+                pair_separation[j * n_lines + i] = k;
+            }
+        }
+        // The factor's combinations vary slowly with log n: exact at KNOTS_PER_DECADE
+        // frequencies across the band, linear in log n between them (error ~1e-6).
+        let combination = |n: f64| -> Vec<f64> {
+            let gamma: Vec<f64> = separations.iter().map(|&rho| lateral_coherence(n, rho, waviness)).collect();
+            let mut coherence: Vec<f64> = pair_separation.iter().map(|&k| gamma[k]).collect();
+            semidefinite_cholesky(&mut coherence, n_lines);
+            let mut row = vec![0.0; outputs.len() * noise_lines];
+            for (o, lines) in combos.iter().enumerate() {
+                for m in 0..noise_lines {
+                    let sum: f64 = lines.iter().filter(|&&p| m <= p).map(|&p| coherence[p * n_lines + m]).sum();
+                    row[o * noise_lines + m] = sum / lines.len() as f64;
+                }
+            }
+            row
+        };
+        let (log_lo, log_hi) = (band.lo_cpm.log10(), band.hi_cpm.log10());
+        let n_knots = ((log_hi - log_lo) * KNOTS_PER_DECADE).ceil() as usize + 1;
+        let knot_log = |i: usize| log_lo + (log_hi - log_lo) * i as f64 / (n_knots - 1) as f64;
+        let knots: Vec<Vec<f64>> = (0..n_knots).into_par_iter().map(|i| combination(10f64.powf(knot_log(i)))).collect();
+        let dn = 1.0 / (design_len as f64 * dx_m);
+        let per_bin: Vec<Vec<f64>> = (0..n_bins)
+            .map(|bin| {
+                let n = bin as f64 * dn;
+                if bin == 0 || !band.contains(n) {
+                    return vec![0.0; outputs.len() * noise_lines];
+                }
+                let at = (n.log10() - log_lo) / (log_hi - log_lo) * (n_knots - 1) as f64;
+                let i = (at.floor() as usize).min(n_knots - 2);
+                let t = at - i as f64;
+                let amplitude = (displacement_psd(REFERENCE_GD_N0_M3, n, waviness) / (2.0 * dx_m)).sqrt();
+                knots[i].iter().zip(&knots[i + 1]).map(|(a, b)| amplitude * (a + t * (b - a))).collect()
+            })
+            .collect();
+        let design: Vec<Vec<Vec<f64>>> = (0..outputs.len())
+            .map(|o| (0..noise_lines).map(|m| per_bin.iter().map(|row| row[o * noise_lines + m]).collect()).collect())
+            .collect();
+
+        let mut planner = RealFftPlanner::<f64>::new();
+        let design_inverse = planner.plan_fft_inverse(design_len);
+        let forward = planner.plan_fft_forward(fft_len);
+        let inverse = planner.plan_fft_inverse(fft_len);
+        let response = design
+            .par_iter()
+            .map(|per_noise| {
+                per_noise.par_iter().map(|d| block_response(d, half, fft_len, &*design_inverse, &*forward)).collect()
+            })
+            .collect();
+        StreamDesign {
+            dx_m,
+            outputs: outputs.to_vec(),
+            noise_lines,
+            half,
+            fft_len,
+            margin,
+            block_len,
+            response,
+            along_track: along_track_weights(half_patch, margin, band.hi_cpm * dx_m),
+            forward,
+            inverse,
+        }
+    }
+
+    /// Final samples per block.
+    pub fn block_len(&self) -> usize {
+        self.block_len
+    }
+
+    /// Bytes one generated block holds.
+    pub fn block_bytes(&self) -> usize {
+        self.outputs.len() * self.block_len * std::mem::size_of::<f64>()
+    }
+
+    /// Samples [b·block_len, (b+1)·block_len) of every output of road `seed`.
+    pub fn block(&self, seed: u64, b: u64) -> Vec<Vec<f64>> {
+        let n = self.fft_len;
+        let first = (b * self.block_len as u64) as i64 - (self.margin + self.half) as i64;
+        let mut spectra = vec![vec![Complex::new(0.0, 0.0); n / 2 + 1]; self.outputs.len()];
+        let mut noise_spectrum = self.forward.make_output_vec();
+        let mut noise = vec![0.0; n];
+        for m in 0..self.noise_lines {
+            white_noise(seed, m as u64, first, &mut noise);
+            self.forward.process(&mut noise, &mut noise_spectrum).expect("sizes from the plan");
+            for (spectrum, response) in spectra.iter_mut().zip(&self.response) {
+                if let Some(h) = &response[m] {
+                    for ((s, x), h) in spectrum.iter_mut().zip(&noise_spectrum).zip(h) {
+                        *s += x * *h;
+                    }
+                }
+            }
+        }
+        let mut line = self.inverse.make_output_vec();
+        spectra
+            .iter_mut()
+            .zip(&self.outputs)
+            .map(|(spectrum, output)| {
+                // The inverse of a real signal's spectrum: the DC and Nyquist bins are real.
+                spectrum[0].im = 0.0;
+                spectrum[n / 2].im = 0.0;
+                self.inverse.process(spectrum, &mut line).expect("sizes from the plan");
+                let valid = &line[self.half..n - self.half];
+                match output {
+                    RoadOutput::Track { contact: Contact::Footprint, .. } => {
+                        // Tap by tap over the whole block: loops that vectorise.
+                        let mut out = vec![0.0; self.block_len];
+                        for (d, w) in self.along_track.iter().enumerate() {
+                            for (o, x) in out.iter_mut().zip(&valid[d..d + self.block_len]) {
+                                *o += w * x;
+                            }
+                        }
+                        out
+                    }
+                    _ => valid[self.margin..self.margin + self.block_len].to_vec(),
+                }
+            })
+            .collect()
+    }
+
+    /// Samples [start, start + len) of every output of road `seed`, assembled from blocks.
+    pub fn samples(&self, seed: u64, start: u64, len: usize) -> Vec<Vec<f64>> {
+        let mut out = vec![Vec::with_capacity(len); self.outputs.len()];
+        let s = self.block_len as u64;
+        let end = start + len as u64;
+        for b in start / s..end.div_ceil(s) {
+            let block = self.block(seed, b);
+            let (lo, hi) = (start.max(b * s) - b * s, end.min((b + 1) * s) - b * s);
+            for (o, samples) in out.iter_mut().zip(&block) {
+                o.extend_from_slice(&samples[lo as usize..hi as usize]);
+            }
+        }
+        out
+    }
+}
+
+/// The requested outputs of road realisation `seed` at the reference roughness
+/// [`super::REFERENCE_GD_N0_M3`] (scale by sqrt(G_d(n0)/G_ref) for a class), streamed
+/// ([`StreamDesign`]): `grid.n_samples` samples each, x = i·dx.
+pub fn generate(layout: &SurfaceLayout, grid: &RoadGrid, seed: u64, outputs: &[RoadOutput]) -> Vec<Vec<f64>> {
+    StreamDesign::new(layout, grid.dx_m, grid.band, grid.waviness, outputs).samples(seed, 0, grid.n_samples)
+}
+
+/// The block-grid response of a zero-phase filter given on the design grid: its centred
+/// impulse response, Hann-windowed to ±half taps, placed circularly and transformed.
+fn block_response(
+    design: &[f64],
+    half: usize,
+    fft_len: usize,
+    design_inverse: &dyn ComplexToReal<f64>,
+    forward: &dyn RealToComplex<f64>,
+) -> Option<Vec<f64>> {
+    let design_len = 2 * half;
+    if design.iter().all(|&d| d == 0.0) {
+        return None;
+    }
+    let mut spectrum: Vec<Complex<f64>> = design.iter().map(|&d| Complex::new(d, 0.0)).collect();
+    let mut taps = design_inverse.make_output_vec();
+    design_inverse.process(&mut spectrum, &mut taps).expect("sizes from the plan");
+    let mut kernel = vec![0.0; fft_len];
+    for k in -(half as i64)..=(half as i64) {
+        let window = 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos());
+        // The design inverse is unnormalised (×design_len); the block inverse will be (×fft_len).
+        let tap = taps[k.rem_euclid(design_len as i64) as usize] / design_len as f64 * window;
+        kernel[k.rem_euclid(fft_len as i64) as usize] = tap / fft_len as f64;
+    }
+    let mut out = forward.make_output_vec();
+    forward.process(&mut kernel, &mut out).expect("sizes from the plan");
+    Some(out.iter().map(|c| c.re).collect())
+}
+
+/// Taps at offsets −margin..=margin of the along-track average over a patch of `2h` samples:
+/// the symmetric FIR closest, by weighted least squares, to the continuous average's response
+/// sinc(π·f·2h) at every frequency f up to the Nyquist limit, the generated band [0, `top`
+/// cycles/sample] weighted [`IN_BAND_WEIGHT`] times the rest; scaled to unit DC gain.
+/// (Quadrature rules on the samples miss it by (πfΔx)²/3 at the band's top; an in-band-only
+/// fit is exact there but rings above it.)
+fn along_track_weights(h: f64, margin: usize, top: f64) -> Vec<f64> {
+    const FIT_FREQUENCIES: usize = 1024;
+    const IN_BAND_WEIGHT: f64 = 100.0;
+    if margin == 0 {
+        return vec![1.0];
+    }
+    let f = |j: usize| 0.5 * j as f64 / FIT_FREQUENCIES as f64;
+    let weight = |j: usize| if f(j) <= top { IN_BAND_WEIGHT } else { 1.0 };
+    let basis = DMatrix::from_fn(FIT_FREQUENCIES + 1, margin + 1, |j, k| {
+        let c = if k == 0 { 1.0 } else { 2.0 * (2.0 * std::f64::consts::PI * f(j) * k as f64).cos() };
+        weight(j) * c
+    });
+    let target = DVector::from_fn(FIT_FREQUENCIES + 1, |j, _| weight(j) * along_track_average(f(j), 2.0 * h));
+    let taps = basis.svd(true, true).solve(&target, 1e-12).expect("U and V were computed");
+    let dc = taps[0] + 2.0 * taps.iter().skip(1).sum::<f64>();
+    (0..=2 * margin).map(|i| taps[i.abs_diff(margin)] / dc).collect()
+}
+
+/// Unit white noise of line `line` of road `seed` at samples first..first + out.len().
+fn white_noise(seed: u64, line: u64, first: i64, out: &mut [f64]) {
+    let tile_of = |i: i64| i.div_euclid(NOISE_TILE as i64);
+    let mut i = first;
+    let end = first + out.len() as i64;
+    while i < end {
+        let tile = tile_of(i);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(line);
+        // Tiles left of x = 0 exist too (the filter reads before the road's start).
+        rng.set_word_pos((tile as i128 + (1i128 << 62)) as u128 * TILE_WORDS);
+        let tile_start = tile * NOISE_TILE as i64;
+        let tile_end = (tile_start + NOISE_TILE as i64).min(end);
+        for j in tile_start..tile_end {
+            let x: f64 = StandardNormal.sample(&mut rng);
+            if j >= i {
+                out[(j - first) as usize] = x;
+            }
+        }
+        i = tile_end;
+    }
+}
+
+/// Lower Cholesky factor of a positive semidefinite matrix, in place (row-major, lower part).
+/// Pivots that vanish (lines fully coherent with earlier ones at long wavelengths) give a
+/// zero column instead of a failure.
+pub(super) fn semidefinite_cholesky(a: &mut [f64], n: usize) {
+    const RELATIVE_PIVOT_FLOOR: f64 = 1e-12;
+    for j in 0..n {
+        let diag = a[j * n + j];
+        let mut d = diag;
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if d <= RELATIVE_PIVOT_FLOOR * diag {
+            for i in j..n {
+                a[i * n + j] = 0.0;
+            }
+            continue;
+        }
+        let l = d.sqrt();
+        a[j * n + j] = l;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / l;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dsp::psd::Welch;
+    use crate::model::Params;
+    use crate::road::spectrum::DEFAULT_WAVINESS;
+
+    fn layout() -> SurfaceLayout {
+        SurfaceLayout::new(&Params::default(), 5)
+    }
+
+    fn design(outputs: &[RoadOutput], ratio: usize) -> StreamDesign {
+        let layout = SurfaceLayout::new(&Params::default(), 5);
+        StreamDesign::with_block_ratio(&layout, 0.02, SpatialBand::default(), DEFAULT_WAVINESS, outputs, ratio)
+    }
+
+    const FOOTPRINT: [RoadOutput; 2] = [
+        RoadOutput::Track { track: 0, contact: Contact::Footprint },
+        RoadOutput::Track { track: 1, contact: Contact::Footprint },
+    ];
+
+    #[test]
+    fn a_road_depends_on_its_seed_not_on_how_it_is_read() {
+        let d = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
+        let s = d.block_len() as u64;
+        // One read across a block boundary against the same samples read inside a longer one.
+        let long = d.samples(3, 0, 2 * s as usize + 10);
+        let part = d.samples(3, s - 100, 300);
+        for (a, b) in long.iter().zip(&part) {
+            assert_eq!(&a[(s - 100) as usize..(s + 200) as usize], &b[..]);
+        }
+        // Blocks twice as long: the same filter on the same noise, equal up to round-off.
+        let other = design(&FOOTPRINT, 2 * BLOCK_DESIGN_RATIO);
+        let wide = other.samples(3, 0, 2 * s as usize + 10);
+        let scale = long[0].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let worst =
+            long.iter().zip(&wide).flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs())).fold(0.0, f64::max);
+        assert!(worst < 1e-12 * scale, "block-size difference {worst:e} of {scale:e}");
+        assert_ne!(d.samples(4, 0, 100), d.samples(3, 0, 100));
+    }
+
+    #[test]
+    fn point_contact_reads_the_centre_lines_of_the_footprint_road() {
+        let layout = SurfaceLayout::new(&Params::default(), 5);
+        let centre = layout.tracks[1].centre_line;
+        let point = design(&[RoadOutput::Track { track: 1, contact: Contact::Point }], BLOCK_DESIGN_RATIO);
+        let line = design(&[RoadOutput::Line(centre), RoadOutput::Line(0)], BLOCK_DESIGN_RATIO);
+        assert_eq!(point.noise_lines, 2, "the centre lines lead the factor");
+        assert_eq!(point.samples(9, 500, 1000)[0], line.samples(9, 500, 1000)[0]);
+    }
+
+    #[test]
+    fn along_track_taps_follow_the_continuous_patch_average() {
+        // 0.2 m patch on 0.01 m samples, band to 10 cycles/m: 0.1 cycles/sample.
+        let (h, top) = (10.0, 0.1);
+        let w = along_track_weights(h, 12, top);
+        assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+        let mut worst: f64 = 0.0;
+        for j in 0..=1000 {
+            let f = top * j as f64 / 1000.0;
+            let response: f64 =
+                w.iter().enumerate().map(|(i, x)| x * (2.0 * std::f64::consts::PI * f * (i as f64 - 12.0)).cos()).sum();
+            worst = worst.max((response - along_track_average(f, 2.0 * h)).abs());
+        }
+        let largest = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        eprintln!("along-track FIR: worst response error {worst:.2e} over the band, largest tap {largest:.3e}");
+        assert!(worst < 1e-4, "{worst}");
+    }
+
+    #[test]
+    fn same_seed_same_road_and_outputs_do_not_change_the_draw() {
+        let l = layout();
+        let grid = RoadGrid::covering(200.0, 0.02, SpatialBand::default(), DEFAULT_WAVINESS);
+        let a = generate(&l, &grid, 7, &[RoadOutput::Line(3)]);
+        assert_eq!(a, generate(&l, &grid, 7, &[RoadOutput::Line(3)]));
+        // Transformed in a pair instead of alone: equal up to FFT round-off.
+        let b = generate(&l, &grid, 7, &[RoadOutput::Line(0), RoadOutput::Line(3)]);
+        let scale = a[0].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(a[0].iter().zip(&b[1]).all(|(x, y)| (x - y).abs() <= 1e-12 * scale));
+        let c = generate(&l, &grid, 8, &[RoadOutput::Line(3)]);
+        assert_ne!(a[0], c[0]);
+    }
+
+    /// Band averages (1/3 octave) of the Welch PSD over several realisations of waviness w,
+    /// against the class line, and of the measured coherence against γ_w(z), for the two wheel
+    /// tracks (ρ = 2c) and two neighbouring lines of one footprint. Returns the worst errors
+    /// (error, band centre cycles/m) of the PSD and of the coherence.
+    fn worst_psd_and_coherence_errors(waviness: f64) -> ((f64, f64), (f64, f64)) {
+        let l = layout();
+        // 32 km records, 327 m segments: about 1500 segments over the realisations, so the
+        // scatter of the lowest band (two bins) is about 2.5 %, well inside the 10 % bound.
+        let grid = RoadGrid::covering(32_000.0, 0.04, SpatialBand::default(), waviness);
+        let welch = Welch::new(8192, 1.0 / grid.dx_m);
+        let picked = [l.tracks[0].centre_line, l.tracks[1].centre_line, l.tracks[0].centre_line + 1];
+        let nb = welch.n_bins();
+        let mut auto = [vec![0.0; nb], vec![0.0; nb], vec![0.0; nb]];
+        let mut cross = [vec![0.0; nb], vec![0.0; nb]];
+        let realisations = 8;
+        for seed in 0..realisations {
+            let outputs: Vec<RoadOutput> = picked.iter().map(|&i| RoadOutput::Line(i)).collect();
+            let r = generate(&l, &grid, seed, &outputs);
+            for (acc, x) in auto.iter_mut().zip(&r) {
+                acc.iter_mut().zip(welch.auto(x)).for_each(|(a, p)| *a += p);
+            }
+            for (acc, other) in cross.iter_mut().zip([&r[1], &r[2]]) {
+                acc.iter_mut().zip(welch.cross(&r[0], other)).for_each(|(a, p)| *a += p.re);
+            }
+        }
+        let rho = [picked[1], picked[2]].map(|i| l.lines_y_m[i] - l.lines_y_m[picked[0]]);
+        let (mut worst_psd, mut worst_coh) = ((0.0f64, 0.0), (0.0f64, 0.0));
+        let mut centre: f64 = 0.025;
+        while centre < 8.5 {
+            let (lo, hi) = (centre * 2f64.powf(-1.0 / 6.0), centre * 2f64.powf(1.0 / 6.0));
+            let bins: Vec<usize> = (1..nb).filter(|&k| (lo..hi).contains(&welch.frequency(k))).collect();
+            let band_sum = |v: &Vec<f64>| bins.iter().map(|&k| v[k]).sum::<f64>();
+            let expected: f64 =
+                bins.iter().map(|&k| displacement_psd(REFERENCE_GD_N0_M3, welch.frequency(k), waviness)).sum();
+            let measured = (band_sum(&auto[0]) + band_sum(&auto[1])) / (2.0 * realisations as f64);
+            let error = (measured / expected - 1.0).abs();
+            if error > worst_psd.0 {
+                worst_psd = (error, centre);
+            }
+            for (pair, other) in [(0, 1), (1, 2)] {
+                let measured = band_sum(&cross[pair]) / (band_sum(&auto[0]) * band_sum(&auto[other])).sqrt();
+                let want =
+                    bins.iter().map(|&k| lateral_coherence(welch.frequency(k), rho[pair], waviness)).sum::<f64>()
+                        / bins.len() as f64;
+                if (measured - want).abs() > worst_coh.0 {
+                    worst_coh = ((measured - want).abs(), centre);
+                }
+            }
+            centre *= 2f64.powf(1.0 / 3.0);
+        }
+        eprintln!(
+            "w = {waviness}: road PSD: worst 1/3-octave band error {worst_psd:?}; coherence: worst error {worst_coh:?}"
+        );
+        (worst_psd, worst_coh)
+    }
+
+    #[test]
+    fn welch_psd_follows_the_class_line_and_coherence_follows_z_k1() {
+        let (psd, coh) = worst_psd_and_coherence_errors(DEFAULT_WAVINESS);
+        // Bounds set at 3× what the whole-record generator measured (0.031, 0.0092), kept for
+        // the streamed road: it measures 0.081 (the lowest band, 0.025 cycles/m, two Welch
+        // bins) and 0.014 with these seeds, 0.024 and 0.0062 over 40 realisations, so the
+        // lowest band's excess here is scatter plus the Welch window's +2 % bias on the
+        // steep spectrum, not the filter (fixed seeds: the estimates are deterministic).
+        assert!(psd.0 < 0.095, "worst PSD band error {psd:?} (error, band centre cycles/m)");
+        assert!(coh.0 < 0.028, "worst coherence error {coh:?} (error, band centre cycles/m)");
+    }
+
+    #[test]
+    fn roads_of_waviness_3_follow_their_line_and_coherence() {
+        let (psd, coh) = worst_psd_and_coherence_errors(3.0);
+        // 3× what the whole-record generator measured, 0.041 (the lowest band: the steeper
+        // slope bends the Welch estimate more) and 0.012; the streamed road measures 0.095
+        // (same band and seeds as above) and 0.018.
+        assert!(psd.0 < 0.125, "worst PSD band error {psd:?} (error, band centre cycles/m)");
+        assert!(coh.0 < 0.037, "worst coherence error {coh:?} (error, band centre cycles/m)");
+    }
+}

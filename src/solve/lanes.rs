@@ -1,0 +1,233 @@
+//! The CPU reference made lane-wide: four scenarios integrated together in the SIMD lanes of
+//! [`F64x4`], through the very stages of `solve::cpu` (the shader's twin), instantiated over
+//! the lane type. Each lane is the scalar f64 operation sequence of its scenario, so a
+//! scenario gives the same bits in a lane as alone (`tests::lanes_give_the_scalar_bits`).
+//!
+//! The lanes of a bundle share their timing (settling, measured and checkpoint steps: the
+//! loop and its branches are common) and the sparsity pattern of K and C; each has its own
+//! coefficients, road, speed and class. A bundle with fewer than four scenarios repeats its
+//! first one in the spare lanes and discards them. Roads are read through per-chunk windows of
+//! their streamed blocks, so a ride's memory does not grow with its length.
+
+use super::cpu::{integrate_scenario, RoadReader, WheelInputs};
+use super::driver::{ChunkOutput, Integrator};
+use super::layout::*;
+use crate::dsp::lanes::{F64x4, LANES};
+use crate::error::Result;
+use crate::road::cache::RoadSet;
+
+/// Four scenarios' wheel inputs: each lane reads its own road at its own speed.
+struct LaneRoads<'a> {
+    lanes: [RoadReader<'a, f64>; LANES],
+}
+
+impl WheelInputs<F64x4> for LaneRoads<'_> {
+    #[inline(always)]
+    fn at(&self, k: u32) -> ([F64x4; N_WHEEL], [F64x4; N_WHEEL]) {
+        // Plain loops: `array::from_fn` here would not be inlined into the AVX version.
+        let mut q = [[0.0; LANES]; N_WHEEL];
+        let mut qdot = [[0.0; LANES]; N_WHEEL];
+        for (l, lane) in self.lanes.iter().enumerate() {
+            let (ql, qdotl) = lane.at(k);
+            for w in 0..N_WHEEL {
+                q[w][l] = ql[w];
+                qdot[w][l] = qdotl[w];
+            }
+        }
+        (q.map(F64x4), qdot.map(F64x4))
+    }
+}
+
+/// [`integrate_scenario`] over lanes, compiled for AVX2 as well as base x86-64 and chosen at
+/// run time. No FMA is formed in either version (Rust does not contract), so both give the
+/// scalar bits.
+#[allow(clippy::too_many_arguments)]
+#[multiversion::multiversion(targets("x86_64+avx+avx2+fma"))]
+fn integrate_lanes(
+    chunk: &ChunkInfo,
+    filters: &FilterBank<F64x4>,
+    model: &ModelCoeffs<F64x4>,
+    timing: &ScenarioParams<f64>,
+    inputs: &LaneRoads,
+    st: &mut ScenarioState<F64x4>,
+    acc: &mut ChunkAccum<F64x4>,
+    slow_out: &mut [F64x4],
+) {
+    integrate_scenario(chunk, filters, model, timing, inputs, st, acc, slow_out);
+}
+
+fn lanes_of(f: impl Fn(usize) -> f64) -> F64x4 {
+    F64x4(std::array::from_fn(f))
+}
+
+/// One bundle's coefficients, or `None` where the lanes' K and C patterns differ.
+pub fn pack_models(models: &[&ModelCoeffs<f64>; LANES]) -> Option<ModelCoeffs<F64x4>> {
+    let first = models[0];
+    if models.iter().any(|m| m.kc.iter().zip(&first.kc).any(|(a, b)| a.col != b.col)) {
+        return None;
+    }
+    let mut out: ModelCoeffs<F64x4> = bytemuck::Zeroable::zeroed();
+    for (i, g) in out.gain.iter_mut().enumerate() {
+        *g = lanes_of(|l| models[l].gain[i]);
+    }
+    for (i, e) in out.kc.iter_mut().enumerate() {
+        *e = KcEntry { col: first.kc[i].col, k: lanes_of(|l| models[l].kc[i].k), c: lanes_of(|l| models[l].kc[i].c) };
+    }
+    out.tyre_k = std::array::from_fn(|w| lanes_of(|l| models[l].tyre_k[w]));
+    out.tyre_c = std::array::from_fn(|w| lanes_of(|l| models[l].tyre_c[w]));
+    out.axis_gain = std::array::from_fn(|i| lanes_of(|l| models[l].axis_gain[i]));
+    Some(out)
+}
+
+fn pack_pairs(
+    lanes: &[&ScenarioState<f64>; LANES],
+    pick: impl Fn(&ScenarioState<f64>) -> &[[f64; 2]],
+) -> Vec<[F64x4; 2]> {
+    let len = pick(lanes[0]).len();
+    (0..len).map(|i| [0, 1].map(|j| lanes_of(|l| pick(lanes[l])[i][j]))).collect()
+}
+
+/// Four scenarios' states in lanes (their step counters must agree).
+fn pack_states(lanes: &[&ScenarioState<f64>; LANES]) -> ScenarioState<F64x4> {
+    let mut out = ScenarioState::<F64x4>::zeroed();
+    out.z = std::array::from_fn(|i| lanes_of(|l| lanes[l].z[i]));
+    out.v = std::array::from_fn(|i| lanes_of(|l| lanes[l].v[i]));
+    out.axis_filter.copy_from_slice(&pack_pairs(lanes, |s| &s.axis_filter));
+    out.slow_filter.copy_from_slice(&pack_pairs(lanes, |s| &s.slow_filter));
+    out.sickness_filter.copy_from_slice(&pack_pairs(lanes, |s| &s.sickness_filter));
+    out.running_ms = std::array::from_fn(|i| lanes_of(|l| lanes[l].running_ms[i]));
+    out.step = lanes[0].step;
+    out
+}
+
+/// Lane `l` of a bundle's chunk sums.
+fn lane_accum(acc: &ChunkAccum<F64x4>, l: usize) -> ChunkAccum<f64> {
+    let mut out = ChunkAccum::<f64>::zeroed();
+    for (o, a) in out.axis.iter_mut().zip(&acc.axis) {
+        o.sum_sq = a.sum_sq.lane(l);
+        o.sum_q4 = a.sum_q4.lane(l);
+        o.peak = a.peak.lane(l);
+        o.max_running_ms = a.max_running_ms.lane(l);
+    }
+    out.segment_sum_sq = acc.segment_sum_sq.map(|x| x.lane(l));
+    out.sickness_sum_sq = acc.sickness_sum_sq.map(|x| x.lane(l));
+    out.sickness_ckpt_sum_sq = acc.sickness_ckpt_sum_sq.map(|x| x.lane(l));
+    out.steps = acc.steps;
+    out.slow_samples = acc.slow_samples;
+    out.ckpt_hit = acc.ckpt_hit;
+    out.steps_taken = acc.steps_taken;
+    out
+}
+
+/// Up to four scenarios with a common timing, advanced in lanes, each reading its road
+/// through a window that the host refills every chunk from the road's streamed blocks.
+pub struct LaneIntegrator<'a, 's> {
+    filters: FilterBank<F64x4>,
+    model: Box<ModelCoeffs<F64x4>>,
+    scenarios: [ScenarioParams<f64>; LANES],
+    roads: &'s RoadSet,
+    keys: [usize; LANES],
+    windows: [Vec<[f64; N_WHEEL]>; LANES],
+    /// Where blocks ahead of the lanes are queued for generation, and the last one queued per lane.
+    prefetch: Option<&'a rayon::Scope<'s>>,
+    prefetched: [u64; LANES],
+    state: Box<ScenarioState<F64x4>>,
+    acc: Box<ChunkAccum<F64x4>>,
+    slow_lanes: Vec<F64x4>,
+    n: usize,
+    accums: Vec<ChunkAccum<f64>>,
+    slow: Vec<f64>,
+}
+
+/// One ride of a bundle: its coefficients, parameters, road (index into the set) and initial state.
+pub type LaneRide<'m> = (&'m ModelCoeffs<f64>, ScenarioParams<f64>, usize, ScenarioState<f64>);
+
+impl<'a, 's> LaneIntegrator<'a, 's> {
+    /// `rides`: 1 to 4 scenarios on `roads`. `None` where their timings or K/C patterns
+    /// differ (they cannot share lanes).
+    /// With `prefetch`, the block after each lane's window is generated ahead on a free thread.
+    pub fn new(
+        filters: &FilterBank<f64>,
+        rides: &[LaneRide],
+        roads: &'s RoadSet,
+        prefetch: Option<&'a rayon::Scope<'s>>,
+        slow_capacity: u32,
+    ) -> Option<Self> {
+        let n = rides.len();
+        assert!((1..=LANES).contains(&n), "a bundle holds 1 to {LANES} scenarios");
+        let lane = |l: usize| &rides[if l < n { l } else { 0 }];
+        let timing = |s: &ScenarioParams<f64>| (s.n_settle, s.n_measure, s.ckpt_steps);
+        if rides.iter().any(|r| timing(&r.1) != timing(&rides[0].1) || r.3.step != rides[0].3.step) {
+            return None;
+        }
+        let model = pack_models(&std::array::from_fn(|l| lane(l).0))?;
+        let per = slow_capacity as usize * N_SEG;
+        Some(LaneIntegrator {
+            filters: filters.cast(),
+            model: Box::new(model),
+            scenarios: std::array::from_fn(|l| lane(l).1),
+            roads,
+            keys: std::array::from_fn(|l| lane(l).2),
+            windows: std::array::from_fn(|_| Vec::new()),
+            prefetch,
+            prefetched: [u64::MAX; LANES],
+            state: Box::new(pack_states(&std::array::from_fn(|l| &lane(l).3))),
+            acc: Box::new(ChunkAccum::zeroed()),
+            slow_lanes: vec![F64x4::default(); per],
+            n,
+            accums: vec![ChunkAccum::zeroed(); n],
+            slow: vec![0.0; n * per],
+        })
+    }
+}
+
+impl Integrator<f64> for LaneIntegrator<'_, '_> {
+    fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<f64>]) -> Result<ChunkOutput<'_, f64>> {
+        // Each lane's window: from its rear axle at the chunk's start to its front axle's
+        // look-ahead sample at the chunk's end; the cursor becomes relative to it.
+        let mut windowed = self.scenarios;
+        let mut relative = [Cursor::<f64>::default(); LANES];
+        for l in 0..LANES {
+            let cursor = cursors[if l < self.n { l } else { 0 }];
+            let scn = &self.scenarios[l];
+            let travelled = (cursor.rear_frac + chunk.steps as f64 * scn.step_samples).ceil() as usize;
+            let len = travelled + scn.front_offset_index as usize + 3;
+            self.roads.wheel_samples(self.keys[l], cursor.rear_index as u64, len, &mut self.windows[l]);
+            if let Some(scope) = self.prefetch {
+                let next = (cursor.rear_index as u64 + len as u64) / self.roads.block_len(self.keys[l]) + 1;
+                if next != self.prefetched[l] {
+                    self.roads.prefetch(scope, self.keys[l], next);
+                    self.prefetched[l] = next;
+                }
+            }
+            windowed[l].road_offset = 0;
+            windowed[l].road_len = len as u32;
+            relative[l] = Cursor { rear_index: 0, rear_frac: cursor.rear_frac };
+        }
+        let inputs = LaneRoads {
+            lanes: std::array::from_fn(|l| RoadReader {
+                scn: &windowed[l],
+                cursor: &relative[l],
+                road: &self.windows[l],
+            }),
+        };
+        integrate_lanes(
+            chunk,
+            &self.filters,
+            &self.model,
+            &self.scenarios[0],
+            &inputs,
+            &mut self.state,
+            &mut self.acc,
+            &mut self.slow_lanes,
+        );
+        let per = self.slow_lanes.len();
+        for l in 0..self.n {
+            self.accums[l] = lane_accum(&self.acc, l);
+            for (out, x) in self.slow[l * per..(l + 1) * per].iter_mut().zip(&self.slow_lanes) {
+                *out = x.lane(l);
+            }
+        }
+        Ok(ChunkOutput { accums: &self.accums, slow: &self.slow })
+    }
+}
