@@ -50,20 +50,20 @@ fn bundles(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<usize>> {
             })
         })
         .collect();
-    let key = |i: usize| {
-        let s = scenarios[i];
-        (plan.total_steps(s), pattern_of[s.design_point], plan.road_of[s.id as usize])
-    };
+    // What lanes must share (steps, K/C pattern), then what keeps neighbours on one road.
+    let lanes_key = |i: usize| (plan.total_steps(scenarios[i]), pattern_of[scenarios[i].design_point]);
     let mut order: Vec<usize> = (0..scenarios.len()).collect();
     order.sort_by(|&a, &b| {
-        key(a).cmp(&key(b)).then(scenarios[a].speed_kmh.total_cmp(&scenarios[b].speed_kmh)).then(a.cmp(&b))
+        let road = |i: usize| plan.road_of[scenarios[i].id as usize];
+        (lanes_key(a), road(a))
+            .cmp(&(lanes_key(b), road(b)))
+            .then(scenarios[a].speed_kmh.total_cmp(&scenarios[b].speed_kmh))
+            .then(a.cmp(&b))
     });
     let mut out: Vec<Vec<usize>> = Vec::new();
     for i in order {
         match out.last_mut() {
-            Some(last) if last.len() < LANES && key(last[0]).0 == key(i).0 && key(last[0]).1 == key(i).1 => {
-                last.push(i)
-            }
+            Some(last) if last.len() < LANES && lanes_key(last[0]) == lanes_key(i) => last.push(i),
             _ => out.push(vec![i]),
         }
     }

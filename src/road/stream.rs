@@ -56,7 +56,6 @@ const BLOCK_DESIGN_RATIO: usize = 2;
 
 /// The designed filter of one road family (layout, spectrum, spacing, outputs): seed-free.
 pub struct StreamDesign {
-    pub dx_m: f64,
     pub outputs: Vec<RoadOutput>,
     /// Noise lines the outputs depend on.
     noise_lines: usize,
@@ -74,17 +73,6 @@ pub struct StreamDesign {
     along_track: Vec<f64>,
     forward: Arc<dyn RealToComplex<f64>>,
     inverse: Arc<dyn ComplexToReal<f64>>,
-}
-
-impl std::fmt::Debug for StreamDesign {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("StreamDesign")
-            .field("dx_m", &self.dx_m)
-            .field("outputs", &self.outputs)
-            .field("half", &self.half)
-            .field("block_len", &self.block_len)
-            .finish()
-    }
 }
 
 /// Line order of the Cholesky factor: the track centre lines first, then the others.
@@ -203,7 +191,6 @@ impl StreamDesign {
             })
             .collect();
         StreamDesign {
-            dx_m,
             outputs: outputs.to_vec(),
             noise_lines,
             half,
@@ -275,17 +262,23 @@ impl StreamDesign {
     /// Samples [start, start + len) of every output of road `seed`, assembled from blocks.
     pub fn samples(&self, seed: u64, start: u64, len: usize) -> Vec<Vec<f64>> {
         let mut out = vec![Vec::with_capacity(len); self.outputs.len()];
-        let s = self.block_len as u64;
-        let end = start + len as u64;
-        for b in start / s..end.div_ceil(s) {
+        for (b, within) in block_spans(start, len, self.block_len) {
             let block = self.block(seed, b);
-            let (lo, hi) = (start.max(b * s) - b * s, end.min((b + 1) * s) - b * s);
             for (o, samples) in out.iter_mut().zip(&block) {
-                o.extend_from_slice(&samples[lo as usize..hi as usize]);
+                o.extend_from_slice(&samples[within.clone()]);
             }
         }
         out
     }
+}
+
+/// The blocks of `block_len` samples that samples [start, start + len) lie in, each with the
+/// range of its own samples they take.
+pub fn block_spans(start: u64, len: usize, block_len: usize) -> impl Iterator<Item = (u64, std::ops::Range<usize>)> {
+    let s = block_len as u64;
+    let end = start + len as u64;
+    (start / s..end.div_ceil(s))
+        .map(move |b| (b, (start.max(b * s) - b * s) as usize..(end.min((b + 1) * s) - b * s) as usize))
 }
 
 /// The requested outputs of road realisation `seed` at the reference roughness

@@ -108,10 +108,6 @@ impl RoadGrid {
     pub fn covering(length_m: f64, dx_m: f64, band: SpatialBand, waviness: f64) -> Self {
         RoadGrid { dx_m, n_samples: ((length_m / dx_m).ceil() as usize + 2).max(4), band, waviness }
     }
-
-    pub fn length_m(&self) -> f64 {
-        self.n_samples as f64 * self.dx_m
-    }
 }
 
 /// What to compute from the surface.
