@@ -82,6 +82,7 @@ struct FilterBank {
     running_alpha: f32,
     dt: f32,
     decimation: u32,
+    axis_sections: array<u32, 11>,
 }
 
 struct ScenarioState {
@@ -206,6 +207,9 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, dt:
     for (var row = 0u; row < N_DOF; row++) {
         for (var e = 0u; e < ROW_NNZ; e++) {
             let ent = models[m].kc[row * ROW_NNZ + e];
+            if (ent.col >= N_DOF) {
+                break;
+            }
             residual[row] -= ent.k * (*st).z[ent.col] + ent.c * (*st).v[ent.col];
         }
     }
@@ -244,6 +248,9 @@ fn weight_axes(st: ptr<function, ScenarioState>, axes: array<f32, 11>) -> array<
     for (var i = 0u; i < N_AXIS; i++) {
         var y = axes[i];
         for (var s = 0u; s < SECTIONS; s++) {
+            if (s >= filters.axis_sections[i]) {
+                break;
+            }
             let idx = i * SECTIONS + s;
             let step = biquad_step(filters.axis[idx], (*st).axis_filter[idx], y);
             (*st).axis_filter[idx] = step.state;

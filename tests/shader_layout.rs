@@ -60,7 +60,10 @@ fn wgsl_structs_match_the_rust_layouts() {
             ),
         ),
         ("Cursor", rust_struct!(Cursor<f32>, [rear_index, rear_frac])),
-        ("FilterBank", rust_struct!(FilterBank<f32>, [axis, anti_alias, sickness, running_alpha, dt, decimation])),
+        (
+            "FilterBank",
+            rust_struct!(FilterBank<f32>, [axis, anti_alias, sickness, running_alpha, dt, decimation, axis_sections]),
+        ),
         (
             "ScenarioState",
             rust_struct!(ScenarioState<f32>, [z, v, axis_filter, slow_filter, sickness_filter, running_ms, step]),

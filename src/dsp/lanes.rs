@@ -31,6 +31,12 @@ impl F64x4 {
         F64x4([f(self.0[0]), f(self.0[1]), f(self.0[2]), f(self.0[3])])
     }
 
+    /// Each lane rounded down (as `f64::floor`).
+    #[inline(always)]
+    pub fn floor(self) -> Self {
+        self.map(f64::floor)
+    }
+
     /// Lane `l`'s value.
     #[inline(always)]
     pub fn lane(self, l: usize) -> f64 {

@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use rayon::prelude::*;
 
-use super::stream::{block_spans, StreamDesign};
+use super::stream::{block_spans, BlockGeometry, StreamDesign};
 use super::surface::{RoadGrid, RoadOutput, SurfaceLayout};
 use super::{Contact, SpatialBand};
 use crate::model::{Params, N_WHEEL};
@@ -38,14 +38,16 @@ pub const ROAD_CACHE_BYTES: usize = 192 << 20;
 const MIN_BLOCKS_PER_THREAD: usize = 2;
 
 type Block = Vec<Vec<f64>>;
-/// A block (generated once, by whoever asks first) and the request count of its last use.
-type CacheEntry = (Arc<OnceLock<Block>>, u64);
+/// A block (generated once, by whoever asks first), the request count of its last use and
+/// its size in bytes.
+type CacheEntry = (Arc<OnceLock<Block>>, u64, usize);
 
-/// Generated blocks by (key index, block index), each with the request count of its last use.
+/// Generated blocks by (key index, block index), and the bytes they hold together.
 #[derive(Default)]
 struct BlockCache {
     entries: HashMap<(usize, u64), CacheEntry>,
     requests: u64,
+    bytes: usize,
 }
 
 /// The roads a sweep needs and a bounded cache of their generated blocks.
@@ -57,6 +59,11 @@ pub struct RoadSet {
     designs: Vec<Arc<OnceLock<StreamDesign>>>,
     cache: Mutex<BlockCache>,
     budget_bytes: usize,
+}
+
+/// The outputs a road's design makes: one per wheel track, in the key's contact.
+fn track_outputs(key: &RoadKey) -> Vec<RoadOutput> {
+    (0..key.layout.tracks.len()).map(|track| RoadOutput::Track { track, contact: key.contact }).collect()
 }
 
 impl RoadSet {
@@ -95,13 +102,18 @@ impl RoadSet {
             let family = keys[..i].iter().position(|o| o.layout == k.layout && o.waviness == k.waviness);
             designs.push(family.map_or_else(|| Arc::new(OnceLock::new()), |j| designs[j].clone()));
         }
-        // What rides share is worth keeping whole; what one ride reads is not read again.
+        // What rides share is worth keeping whole (in whole blocks); what one ride reads is
+        // not read again.
         let shared_bytes: usize = keys
             .iter()
             .zip(&grids)
             .zip(&riders)
             .filter(|(_, &n)| n > 1)
-            .map(|((k, g), _)| g.n_samples * k.layout.tracks.len() * std::mem::size_of::<f64>())
+            .map(|((k, g), _)| {
+                let outputs = track_outputs(k);
+                let geometry = BlockGeometry::new(&k.layout, g.dx_m, g.band, &outputs);
+                g.n_samples.div_ceil(geometry.block_len) * geometry.block_bytes(outputs.len())
+            })
             .sum();
         let set =
             RoadSet { keys, grids, designs, cache: Mutex::default(), budget_bytes: shared_bytes.min(ROAD_CACHE_BYTES) };
@@ -120,9 +132,7 @@ impl RoadSet {
     fn new_design(&self, key: usize) -> StreamDesign {
         let k = &self.keys[key];
         let g = &self.grids[key];
-        let outputs: Vec<RoadOutput> =
-            (0..k.layout.tracks.len()).map(|track| RoadOutput::Track { track, contact: k.contact }).collect();
-        StreamDesign::new(&k.layout, g.dx_m, g.band, k.waviness, &outputs)
+        StreamDesign::new(&k.layout, g.dx_m, g.band, k.waviness, &track_outputs(k))
     }
 
     fn design(&self, key: usize) -> &StreamDesign {
@@ -166,14 +176,17 @@ impl RoadSet {
         let mut fresh = false;
         let entry = cache.entries.entry((key, b)).or_insert_with(|| {
             fresh = true;
-            (Arc::new(OnceLock::new()), now)
+            (Arc::new(OnceLock::new()), now, block_bytes)
         });
         entry.1 = now;
         let wanted = entry.0.clone();
         let keep = MIN_BLOCKS_PER_THREAD * rayon::current_num_threads();
-        while cache.entries.len() > keep && cache.entries.len() * block_bytes > self.budget_bytes {
-            let oldest = *cache.entries.iter().min_by_key(|(_, (_, used))| *used).expect("non-empty").0;
-            cache.entries.remove(&oldest);
+        if fresh {
+            cache.bytes += block_bytes;
+        }
+        while cache.entries.len() > keep && cache.bytes > self.budget_bytes {
+            let oldest = *cache.entries.iter().min_by_key(|(_, (_, used, _))| *used).expect("non-empty").0;
+            cache.bytes -= cache.entries.remove(&oldest).expect("just found").2;
         }
         (wanted, fresh)
     }
@@ -209,9 +222,8 @@ impl RoadSet {
         self.design(key).block_len() as u64
     }
 
-    /// Wheel inputs of road `key` at samples start..start + len, into `out` (cleared first).
+    /// Wheel inputs of road `key` at samples start..start + len, appended to `out`.
     pub fn wheel_samples(&self, key: usize, start: u64, len: usize, out: &mut Vec<[f64; N_WHEEL]>) {
-        out.clear();
         if len == 0 {
             return;
         }
@@ -242,5 +254,33 @@ impl RoadSet {
                 road
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rides that share a road keep all of its blocks between them, whatever their distance
+    /// along it: a second ride over the whole road regenerates nothing.
+    #[test]
+    fn a_shared_road_is_made_once_per_block() {
+        let params = Params::default();
+        let band = SpatialBand { lo_cpm: 0.011, hi_cpm: 10.0 };
+        // 20 km on one seed, point contact: 8 blocks of 2.6 km, more than the working blocks.
+        let needs = (0..2).map(|_| (1, params.clone(), 2.0, 20_000.0));
+        let (roads, index) = RoadSet::plan(needs, Contact::Point, 5, 0.01, band);
+        assert_eq!(index, [0, 0]);
+        roads.prepare(&[0]);
+        let n = roads.grids[0].n_samples;
+        let blocks = (n as u64).div_ceil(roads.block_len(0));
+        assert!(blocks as usize > MIN_BLOCKS_PER_THREAD * rayon::current_num_threads());
+        let mut samples = Vec::new();
+        roads.wheel_samples(0, 0, n, &mut samples);
+        let first: Vec<_> = (0..blocks).map(|b| roads.block(0, b)).collect();
+        samples.clear();
+        roads.wheel_samples(0, 0, n, &mut samples);
+        let second: Vec<_> = (0..blocks).map(|b| roads.block(0, b)).collect();
+        assert!(first.iter().zip(&second).all(|(a, b)| Arc::ptr_eq(a, b)), "a block was made again");
     }
 }

@@ -59,13 +59,7 @@ pub struct StreamDesign {
     pub outputs: Vec<RoadOutput>,
     /// Noise lines the outputs depend on.
     noise_lines: usize,
-    /// Taps each side of the impulse response.
-    half: usize,
-    fft_len: usize,
-    /// Samples each side of a footprint output read by the along-track average.
-    margin: usize,
-    /// Final samples per block.
-    block_len: usize,
+    geometry: BlockGeometry,
     /// Per output, per noise line: the block-grid response (real, zero-phase), 1/fft_len
     /// included; `None` where the output does not depend on that line.
     response: Vec<Vec<Option<Vec<f64>>>>,
@@ -73,6 +67,42 @@ pub struct StreamDesign {
     along_track: Vec<f64>,
     forward: Arc<dyn RealToComplex<f64>>,
     inverse: Arc<dyn ComplexToReal<f64>>,
+}
+
+/// The sizes of a design's blocks, known before it is designed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockGeometry {
+    /// Taps each side of the impulse response.
+    pub half: usize,
+    pub fft_len: usize,
+    /// Samples each side of a footprint output read by the along-track average.
+    pub margin: usize,
+    /// Final samples per block.
+    pub block_len: usize,
+}
+
+impl BlockGeometry {
+    /// The blocks [`StreamDesign::new`] makes for these arguments.
+    pub fn new(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand, outputs: &[RoadOutput]) -> Self {
+        Self::with_ratio(layout, dx_m, band, outputs, BLOCK_DESIGN_RATIO)
+    }
+
+    fn with_ratio(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand, outputs: &[RoadOutput], ratio: usize) -> Self {
+        let feature_cpm = band.lo_cpm.min(band.hi_cpm - band.lo_cpm);
+        let design_len = ((2.0 / (EDGE_FRACTION * feature_cpm * dx_m)).ceil() as usize)
+            .next_power_of_two()
+            .clamp(64, MAX_DESIGN_LEN);
+        let half = design_len / 2;
+        let fft_len = ratio * design_len;
+        let footprint = outputs.iter().any(|o| matches!(o, RoadOutput::Track { contact: Contact::Footprint, .. }));
+        let margin = if footprint { (layout.patch_length_m / (2.0 * dx_m)).ceil() as usize + 2 } else { 0 };
+        BlockGeometry { half, fft_len, margin, block_len: fft_len - 2 * half - 2 * margin }
+    }
+
+    /// Bytes one generated block of `outputs` outputs holds.
+    pub fn block_bytes(&self, outputs: usize) -> usize {
+        outputs * self.block_len * std::mem::size_of::<f64>()
+    }
 }
 
 /// Line order of the Cholesky factor: the track centre lines first, then the others.
@@ -115,16 +145,10 @@ impl StreamDesign {
         };
         let combos: Vec<Vec<usize>> = outputs.iter().map(lines_of).collect();
         let noise_lines = combos.iter().flatten().max().map_or(0, |&p| p + 1);
-        let feature_cpm = band.lo_cpm.min(band.hi_cpm - band.lo_cpm);
-        let design_len = ((2.0 / (EDGE_FRACTION * feature_cpm * dx_m)).ceil() as usize)
-            .next_power_of_two()
-            .clamp(64, MAX_DESIGN_LEN);
-        let half = design_len / 2;
-        let fft_len = ratio * design_len;
+        let BlockGeometry { half, fft_len, margin, block_len } =
+            BlockGeometry::with_ratio(layout, dx_m, band, outputs, ratio);
+        let design_len = 2 * half;
         let half_patch = layout.patch_length_m / (2.0 * dx_m);
-        let footprint = outputs.iter().any(|o| matches!(o, RoadOutput::Track { contact: Contact::Footprint, .. }));
-        let margin = if footprint { half_patch.ceil() as usize + 2 } else { 0 };
-        let block_len = fft_len - 2 * half - 2 * margin;
 
         // Design-grid response of each output to each noise line, bin by bin in parallel.
         // The lines lie on a regular grid, so few separations recur: z·K1(z) once per distinct ρ.
@@ -193,10 +217,7 @@ impl StreamDesign {
         StreamDesign {
             outputs: outputs.to_vec(),
             noise_lines,
-            half,
-            fft_len,
-            margin,
-            block_len,
+            geometry: BlockGeometry { half, fft_len, margin, block_len },
             response,
             along_track: along_track_weights(half_patch, margin, band.hi_cpm * dx_m),
             forward,
@@ -206,18 +227,18 @@ impl StreamDesign {
 
     /// Final samples per block.
     pub fn block_len(&self) -> usize {
-        self.block_len
+        self.geometry.block_len
     }
 
     /// Bytes one generated block holds.
     pub fn block_bytes(&self) -> usize {
-        self.outputs.len() * self.block_len * std::mem::size_of::<f64>()
+        self.geometry.block_bytes(self.outputs.len())
     }
 
     /// Samples [b·block_len, (b+1)·block_len) of every output of road `seed`.
     pub fn block(&self, seed: u64, b: u64) -> Vec<Vec<f64>> {
-        let n = self.fft_len;
-        let first = (b * self.block_len as u64) as i64 - (self.margin + self.half) as i64;
+        let n = self.geometry.fft_len;
+        let first = (b * self.geometry.block_len as u64) as i64 - (self.geometry.margin + self.geometry.half) as i64;
         let mut spectra = vec![vec![Complex::new(0.0, 0.0); n / 2 + 1]; self.outputs.len()];
         let mut noise_spectrum = self.forward.make_output_vec();
         let mut noise = vec![0.0; n];
@@ -241,19 +262,19 @@ impl StreamDesign {
                 spectrum[0].im = 0.0;
                 spectrum[n / 2].im = 0.0;
                 self.inverse.process(spectrum, &mut line).expect("sizes from the plan");
-                let valid = &line[self.half..n - self.half];
+                let valid = &line[self.geometry.half..n - self.geometry.half];
                 match output {
                     RoadOutput::Track { contact: Contact::Footprint, .. } => {
                         // Tap by tap over the whole block: loops that vectorise.
-                        let mut out = vec![0.0; self.block_len];
+                        let mut out = vec![0.0; self.geometry.block_len];
                         for (d, w) in self.along_track.iter().enumerate() {
-                            for (o, x) in out.iter_mut().zip(&valid[d..d + self.block_len]) {
+                            for (o, x) in out.iter_mut().zip(&valid[d..d + self.geometry.block_len]) {
                                 *o += w * x;
                             }
                         }
                         out
                     }
-                    _ => valid[self.margin..self.margin + self.block_len].to_vec(),
+                    _ => valid[self.geometry.margin..self.geometry.margin + self.geometry.block_len].to_vec(),
                 }
             })
             .collect()
@@ -262,7 +283,7 @@ impl StreamDesign {
     /// Samples [start, start + len) of every output of road `seed`, assembled from blocks.
     pub fn samples(&self, seed: u64, start: u64, len: usize) -> Vec<Vec<f64>> {
         let mut out = vec![Vec::with_capacity(len); self.outputs.len()];
-        for (b, within) in block_spans(start, len, self.block_len) {
+        for (b, within) in block_spans(start, len, self.geometry.block_len) {
             let block = self.block(seed, b);
             for (o, samples) in out.iter_mut().zip(&block) {
                 o.extend_from_slice(&samples[within.clone()]);

@@ -150,6 +150,9 @@ pub fn road_input<R: Real>(
     (q, qdot)
 }
 
+/// Rows of the gain matrix summed together (divides [`N_DOF`]).
+const GAIN_ROW_BLOCK: usize = 9;
+
 /// One central-difference step with the damping on the left-hand side, in summed form:
 /// a_n = (M + CΔt/2)⁻¹ (F_n − K z_n − C v_n), v_{n+1} = v_n + a_n Δt, z_{n+1} = z_n + v_{n+1} Δt,
 /// with v_n = (z_n − z_{n−1})/Δt. Identical to the paper's three-level recurrence, but the
@@ -172,17 +175,24 @@ pub fn dynamics_step<R: Arith>(
         let mut sum = *r;
         for e in &model.kc[row * ROW_NNZ..(row + 1) * ROW_NNZ] {
             let col = e.col as usize;
+            if col >= N_DOF {
+                break;
+            }
             sum -= e.k * st.z[col] + e.c * st.v[col];
         }
         *r = sum;
     }
+    // Rows in blocks, column by column: each row's sum in the same order as alone, but a
+    // block's sums are in flight together instead of one add chain at a time.
     let mut a = [R::ZERO; N_DOF];
-    for (i, ai) in a.iter_mut().enumerate() {
-        let mut sum = R::ZERO;
+    for block in (0..N_DOF).step_by(GAIN_ROW_BLOCK) {
+        let mut sums = [R::ZERO; GAIN_ROW_BLOCK];
         for (j, r) in residual.iter().enumerate() {
-            sum += model.gain[i * N_DOF + j] * *r;
+            for (b, sum) in sums.iter_mut().enumerate() {
+                *sum += model.gain[(block + b) * N_DOF + j] * *r;
+            }
         }
-        *ai = sum;
+        a[block..block + GAIN_ROW_BLOCK].copy_from_slice(&sums);
     }
     let half = R::from_f64(0.5);
     let mut vel = [R::ZERO; N_DOF];
@@ -209,12 +219,13 @@ pub fn iso_axes<R: Arith>(model: &ModelCoeffs<R>, a: &[R; N_DOF], vel: &[R; N_DO
     [x, y, seat_z, rx, ry, x, y, back_z, x, y, feet_z]
 }
 
-/// Comfort weighting of every simulated axis (its `SECTIONS` biquads in cascade).
+/// Comfort weighting of every simulated axis (its biquads in cascade; the identity padding
+/// after them is skipped).
 #[inline(always)]
 pub fn weight_axes<R: Arith>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, axes: &[R; N_AXIS]) -> [R; N_AXIS] {
     let mut out = [R::ZERO; N_AXIS];
     for i in 0..N_AXIS {
-        let range = i * SECTIONS..(i + 1) * SECTIONS;
+        let range = i * SECTIONS..i * SECTIONS + filters.axis_sections[i] as usize;
         out[i] = cascade_step(&filters.axis[range.clone()], &mut st.axis_filter[range], axes[i]);
     }
     out

@@ -9,32 +9,58 @@
 //! first one in the spare lanes and discards them. Roads are read through per-chunk windows of
 //! their streamed blocks, so a ride's memory does not grow with its length.
 
-use super::cpu::{integrate_scenario, RoadReader, WheelInputs};
+use super::cpu::{integrate_scenario, WheelInputs};
 use super::driver::{ChunkOutput, Integrator};
 use super::layout::*;
 use crate::dsp::lanes::{F64x4, LANES};
+use crate::dsp::real::Arith;
 use crate::error::Result;
 use crate::road::cache::RoadSet;
 
-/// Four scenarios' wheel inputs: each lane reads its own road at its own speed.
+/// Four scenarios' wheel inputs, each lane reading its own stretch of one window at its own
+/// speed: [`road_input`](super::cpu::road_input)'s arithmetic lane by lane, in vector
+/// registers, without its modulo (a window holds every sample a chunk reads).
 struct LaneRoads<'a> {
-    lanes: [RoadReader<'a, f64>; LANES],
+    window: &'a [[f64; N_WHEEL]],
+    /// Where each lane's stretch of `window` starts: the rear axle at the chunk's start.
+    start: [usize; LANES],
+    front_offset_index: [usize; LANES],
+    rear_frac: F64x4,
+    step_samples: F64x4,
+    front_offset_frac: F64x4,
+    road_scale: F64x4,
+    slope_scale: F64x4,
 }
 
 impl WheelInputs<F64x4> for LaneRoads<'_> {
     #[inline(always)]
     fn at(&self, k: u32) -> ([F64x4; N_WHEEL], [F64x4; N_WHEEL]) {
-        // Plain loops: `array::from_fn` here would not be inlined into the AVX version.
-        let mut q = [[0.0; LANES]; N_WHEEL];
-        let mut qdot = [[0.0; LANES]; N_WHEEL];
-        for (l, lane) in self.lanes.iter().enumerate() {
-            let (ql, qdotl) = lane.at(k);
-            for w in 0..N_WHEEL {
-                q[w][l] = ql[w];
-                qdot[w][l] = qdotl[w];
-            }
+        let rear_pos = self.rear_frac + F64x4::from_f64(k as f64) * self.step_samples;
+        let rear_whole = rear_pos.floor();
+        let rear_frac = rear_pos - rear_whole;
+        let front_pos = rear_frac + self.front_offset_frac;
+        let front_whole = front_pos.floor();
+        let front_frac = front_pos - front_whole;
+        // Per lane, the two samples about each axle; then wheel by wheel across the lanes.
+        // Written out: closures and `array::from_fn` would not be inlined into the AVX version.
+        let mut front = [[[0.0; N_WHEEL]; 2]; LANES];
+        let mut rear = [[[0.0; N_WHEEL]; 2]; LANES];
+        for l in 0..LANES {
+            let r = self.start[l] + rear_whole.0[l] as u32 as usize;
+            let f = r + self.front_offset_index[l] + front_whole.0[l] as u32 as usize;
+            front[l] = [self.window[f], self.window[f + 1]];
+            rear[l] = [self.window[r], self.window[r + 1]];
         }
-        (q.map(F64x4), qdot.map(F64x4))
+        let mut q = [F64x4::ZERO; N_WHEEL];
+        let mut qdot = [F64x4::ZERO; N_WHEEL];
+        for w in 0..N_WHEEL {
+            let (pairs, frac) = if w < 2 { (&front, front_frac) } else { (&rear, rear_frac) };
+            let lo = F64x4([pairs[0][0][w], pairs[1][0][w], pairs[2][0][w], pairs[3][0][w]]);
+            let hi = F64x4([pairs[0][1][w], pairs[1][1][w], pairs[2][1][w], pairs[3][1][w]]);
+            q[w] = self.road_scale * (lo + frac * (hi - lo));
+            qdot[w] = self.slope_scale * (hi - lo);
+        }
+        (q, qdot)
     }
 }
 
@@ -127,7 +153,8 @@ pub struct LaneIntegrator<'a, 's> {
     scenarios: [ScenarioParams<f64>; LANES],
     roads: &'s RoadSet,
     keys: [usize; LANES],
-    windows: [Vec<[f64; N_WHEEL]>; LANES],
+    /// The lanes' stretches of road for the current chunk, one after another.
+    window: Vec<[f64; N_WHEEL]>,
     /// Where blocks ahead of the lanes are queued for generation, and the last one queued per lane.
     prefetch: Option<&'a rayon::Scope<'s>>,
     prefetched: [u64; LANES],
@@ -168,7 +195,7 @@ impl<'a, 's> LaneIntegrator<'a, 's> {
             scenarios: std::array::from_fn(|l| lane(l).1),
             roads,
             keys: std::array::from_fn(|l| lane(l).2),
-            windows: std::array::from_fn(|_| Vec::new()),
+            window: Vec::new(),
             prefetch,
             prefetched: [u64::MAX; LANES],
             state: Box::new(pack_states(&std::array::from_fn(|l| &lane(l).3))),
@@ -183,16 +210,19 @@ impl<'a, 's> LaneIntegrator<'a, 's> {
 
 impl Integrator<f64> for LaneIntegrator<'_, '_> {
     fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<f64>]) -> Result<ChunkOutput<'_, f64>> {
-        // Each lane's window: from its rear axle at the chunk's start to its front axle's
-        // look-ahead sample at the chunk's end; the cursor becomes relative to it.
-        let mut windowed = self.scenarios;
-        let mut relative = [Cursor::<f64>::default(); LANES];
-        for l in 0..LANES {
-            let cursor = cursors[if l < self.n { l } else { 0 }];
+        // Each lane's stretch: from its rear axle at the chunk's start to its front axle's
+        // look-ahead sample at the chunk's end.
+        self.window.clear();
+        let n = self.n;
+        let cursor_of = |l: usize| cursors[if l < n { l } else { 0 }];
+        let mut start = [0; LANES];
+        for (l, lane_start) in start.iter_mut().enumerate() {
+            let cursor = cursor_of(l);
             let scn = &self.scenarios[l];
             let travelled = (cursor.rear_frac + chunk.steps as f64 * scn.step_samples).ceil() as usize;
             let len = travelled + scn.front_offset_index as usize + 3;
-            self.roads.wheel_samples(self.keys[l], cursor.rear_index as u64, len, &mut self.windows[l]);
+            *lane_start = self.window.len();
+            self.roads.wheel_samples(self.keys[l], cursor.rear_index as u64, len, &mut self.window);
             if let Some(scope) = self.prefetch {
                 let next = (cursor.rear_index as u64 + len as u64) / self.roads.block_len(self.keys[l]) + 1;
                 if next != self.prefetched[l] {
@@ -200,16 +230,17 @@ impl Integrator<f64> for LaneIntegrator<'_, '_> {
                     self.prefetched[l] = next;
                 }
             }
-            windowed[l].road_offset = 0;
-            windowed[l].road_len = len as u32;
-            relative[l] = Cursor { rear_index: 0, rear_frac: cursor.rear_frac };
         }
+        let scns = &self.scenarios;
         let inputs = LaneRoads {
-            lanes: std::array::from_fn(|l| RoadReader {
-                scn: &windowed[l],
-                cursor: &relative[l],
-                road: &self.windows[l],
-            }),
+            window: &self.window,
+            start,
+            front_offset_index: scns.map(|s| s.front_offset_index as usize),
+            rear_frac: lanes_of(|l| cursor_of(l).rear_frac),
+            step_samples: lanes_of(|l| scns[l].step_samples),
+            front_offset_frac: lanes_of(|l| scns[l].front_offset_frac),
+            road_scale: lanes_of(|l| scns[l].road_scale),
+            slope_scale: lanes_of(|l| scns[l].slope_scale),
         };
         integrate_lanes(
             chunk,

@@ -35,8 +35,8 @@ pub const ROW_NNZ: usize = 8;
 /// Sections per comfort weighting (padded with identity sections).
 pub const SECTIONS: usize = MAX_SECTIONS;
 
-/// One nonzero of a row of K and C (same pattern: every link has both); padding entries
-/// have k = c = 0.
+/// One nonzero of a row of K and C (same pattern: every link has both). A row's padding
+/// comes after its nonzeros, with k = c = 0 and col = [`N_DOF`]: the step stops at the first.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct KcEntry<R> {
@@ -120,6 +120,8 @@ pub struct FilterBank<R> {
     pub dt: R,
     /// Decimation factor to the slow rate.
     pub decimation: u32,
+    /// Sections of each axis's weighting before its identity padding (the step skips those).
+    pub axis_sections: [u32; N_AXIS],
 }
 
 /// Everything that evolves along one ride.
@@ -253,6 +255,7 @@ impl FilterBank<f64> {
             running_alpha: R::from_f64(self.running_alpha),
             dt: R::from_f64(self.dt),
             decimation: self.decimation,
+            axis_sections: self.axis_sections,
         }
     }
 }

@@ -34,6 +34,9 @@ pub fn model_coeffs<R: Real>(params: &Params, dt_s: f64) -> Result<ModelCoeffs<R
                 used += 1;
             }
         }
+        for e in &mut coeffs.kc[i * ROW_NNZ + used..(i + 1) * ROW_NNZ] {
+            e.col = N_DOF as u32;
+        }
     }
     for w in 0..N_WHEEL {
         for i in 0..N_DOF {
@@ -62,6 +65,7 @@ pub fn filter_bank<R: Real>(dt_s: f64) -> FilterBank<R> {
     for (i, axis) in SIMULATED_AXES.iter().enumerate() {
         let sections = padded_sections(axis.weighting(), fs);
         bank.axis[i * SECTIONS..(i + 1) * SECTIONS].copy_from_slice(&sections);
+        bank.axis_sections[i] = axis.weighting().analog_sections().len() as u32;
     }
     let decimation = Decimation::for_rate(fs);
     bank.anti_alias = decimation.anti_alias.map(|s| s.cast());
