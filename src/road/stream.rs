@@ -237,8 +237,8 @@ impl StreamDesign {
 
     /// Samples [b·block_len, (b+1)·block_len) of every output of road `seed`.
     pub fn block(&self, seed: u64, b: u64) -> Vec<Vec<f64>> {
-        let n = self.geometry.fft_len;
-        let first = (b * self.geometry.block_len as u64) as i64 - (self.geometry.margin + self.geometry.half) as i64;
+        let BlockGeometry { half, fft_len: n, margin, block_len } = self.geometry;
+        let first = (b * block_len as u64) as i64 - (margin + half) as i64;
         let mut spectra = vec![vec![Complex::new(0.0, 0.0); n / 2 + 1]; self.outputs.len()];
         let mut noise_spectrum = self.forward.make_output_vec();
         let mut noise = vec![0.0; n];
@@ -262,19 +262,19 @@ impl StreamDesign {
                 spectrum[0].im = 0.0;
                 spectrum[n / 2].im = 0.0;
                 self.inverse.process(spectrum, &mut line).expect("sizes from the plan");
-                let valid = &line[self.geometry.half..n - self.geometry.half];
+                let valid = &line[half..n - half];
                 match output {
                     RoadOutput::Track { contact: Contact::Footprint, .. } => {
                         // Tap by tap over the whole block: loops that vectorise.
-                        let mut out = vec![0.0; self.geometry.block_len];
+                        let mut out = vec![0.0; block_len];
                         for (d, w) in self.along_track.iter().enumerate() {
-                            for (o, x) in out.iter_mut().zip(&valid[d..d + self.geometry.block_len]) {
+                            for (o, x) in out.iter_mut().zip(&valid[d..d + block_len]) {
                                 *o += w * x;
                             }
                         }
                         out
                     }
-                    _ => valid[self.geometry.margin..self.geometry.margin + self.geometry.block_len].to_vec(),
+                    _ => valid[margin..margin + block_len].to_vec(),
                 }
             })
             .collect()
