@@ -231,6 +231,25 @@ fn gpu_matches_the_cpu_on_a_factor_design_with_point_contact_and_distance_rides_
     assert_eq!(batched, one_batch, "results depend on how the sweep is batched");
 }
 
+/// The GPU path counts what it reads back (`bench` reports it per simulated second): every
+/// chunk, each scenario's sums and its slot of decimated segment channels.
+#[test]
+#[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
+fn gpu_read_back_is_counted_chunk_by_chunk() {
+    let sweep = plan(
+        "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [50, 70, 90]\ndurations_s = [3]\nseeds = [1]\n\
+         [solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 1.0\n",
+    );
+    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+    let mut g = gpu_evaluator();
+    g.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    let chunks = sweep.total_steps(scenarios[0]).div_ceil(sweep.chunk_steps as u64);
+    let slow_bytes = sweep.slow_capacity() as usize * N_SEG * std::mem::size_of::<f32>();
+    let per_chunk = (std::mem::size_of::<ChunkAccum<f32>>() + slow_bytes) as u64;
+    assert!(chunks > 1, "{chunks} chunks");
+    assert_eq!(g.timings.readback_bytes, chunks * scenarios.len() as u64 * per_chunk);
+}
+
 /// `--backend gpu` with no adapter at all is an error (exit 2), never a silent fallback;
 /// `--backend auto` then runs on the CPU.
 #[test]

@@ -106,6 +106,7 @@ impl Evaluator for GpuEvaluator {
             self.timings.kernel_s += t.kernel_s;
             self.timings.transfer_s += t.transfer_s;
             self.timings.setup_s += t.setup_s;
+            self.timings.readback_bytes += t.readback_bytes;
         }
         Ok(results)
     }

@@ -24,6 +24,7 @@
 //!   Doing it after the lines (not inside the filter) keeps it the same operation a measured
 //!   profile's lines will go through.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
@@ -68,6 +69,9 @@ pub struct StreamDesign {
     forward: Arc<dyn RealToComplex<f64>>,
     inverse: Arc<dyn ComplexToReal<f64>>,
 }
+
+/// Blocks being generated now, of any road: they share the machine's cores.
+static BLOCKS_IN_FLIGHT: AtomicUsize = AtomicUsize::new(0);
 
 /// The sizes of a design's blocks, known before it is designed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -187,22 +191,41 @@ impl StreamDesign {
         let knot_log = |i: usize| log_lo + (log_hi - log_lo) * i as f64 / (n_knots - 1) as f64;
         let knots: Vec<Vec<f64>> = (0..n_knots).into_par_iter().map(|i| combination(10f64.powf(knot_log(i)))).collect();
         let dn = 1.0 / (design_len as f64 * dx_m);
-        let per_bin: Vec<Vec<f64>> = (0..n_bins)
+        // Per bin: the knot below it, the fraction to the next, and the class-line amplitude.
+        let at_bin: Vec<Option<(usize, f64, f64)>> = (0..n_bins)
             .map(|bin| {
                 let n = bin as f64 * dn;
                 if bin == 0 || !band.contains(n) {
-                    return vec![0.0; outputs.len() * noise_lines];
+                    return None;
                 }
                 let at = (n.log10() - log_lo) / (log_hi - log_lo) * (n_knots - 1) as f64;
                 let i = (at.floor() as usize).min(n_knots - 2);
-                let t = at - i as f64;
                 let amplitude = (displacement_psd(REFERENCE_GD_N0_M3, n, waviness) / (2.0 * dx_m)).sqrt();
-                knots[i].iter().zip(&knots[i + 1]).map(|(a, b)| amplitude * (a + t * (b - a))).collect()
+                Some((i, at - i as f64, amplitude))
             })
             .collect();
+        // Per output, per noise line, per bin.
         let design: Vec<Vec<Vec<f64>>> = (0..outputs.len())
-            .map(|o| (0..noise_lines).map(|m| per_bin.iter().map(|row| row[o * noise_lines + m]).collect()).collect())
+            .map(|o| {
+                (0..noise_lines)
+                    .map(|m| {
+                        let j = o * noise_lines + m;
+                        at_bin
+                            .iter()
+                            .map(|at| {
+                                at.map_or(0.0, |(i, t, amplitude)| {
+                                    let (a, b) = (knots[i][j], knots[i + 1][j]);
+                                    amplitude * (a + t * (b - a))
+                                })
+                            })
+                            .collect()
+                    })
+                    .collect()
+            })
             .collect();
+        // The Hann window of the impulse responses, at taps 0..=half (it is even).
+        let window: Vec<f64> =
+            (0..=half).map(|k| 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos())).collect();
 
         let mut planner = RealFftPlanner::<f64>::new();
         let design_inverse = planner.plan_fft_inverse(design_len);
@@ -211,7 +234,7 @@ impl StreamDesign {
         let response = design
             .par_iter()
             .map(|per_noise| {
-                per_noise.par_iter().map(|d| block_response(d, half, fft_len, &*design_inverse, &*forward)).collect()
+                per_noise.par_iter().map(|d| block_response(d, &window, fft_len, &*design_inverse, &*forward)).collect()
             })
             .collect();
         StreamDesign {
@@ -236,48 +259,79 @@ impl StreamDesign {
     }
 
     /// Samples [b·block_len, (b+1)·block_len) of every output of road `seed`.
+    ///
+    /// The noise lines are drawn and transformed on scoped threads, as many at a time as the
+    /// cores not taken by other blocks being generated, then each output sums them in line
+    /// order and is transformed back on a thread of its own: the bits do not depend on the
+    /// thread count. (Not rayon: a pool thread waiting inside a block's generation could pick
+    /// up a ride that waits for that very block.)
     pub fn block(&self, seed: u64, b: u64) -> Vec<Vec<f64>> {
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        let workers = (cores / (BLOCKS_IN_FLIGHT.fetch_add(1, Ordering::Relaxed) + 1)).max(1);
+        let out = self.block_on(seed, b, workers);
+        BLOCKS_IN_FLIGHT.fetch_sub(1, Ordering::Relaxed);
+        out
+    }
+
+    /// [`StreamDesign::block`] on `workers` threads.
+    fn block_on(&self, seed: u64, b: u64, workers: usize) -> Vec<Vec<f64>> {
         let BlockGeometry { half, fft_len: n, margin, block_len } = self.geometry;
         let first = (b * block_len as u64) as i64 - (margin + half) as i64;
-        let mut spectra = vec![vec![Complex::new(0.0, 0.0); n / 2 + 1]; self.outputs.len()];
-        let mut noise_spectrum = self.forward.make_output_vec();
-        let mut noise = vec![0.0; n];
-        for m in 0..self.noise_lines {
-            white_noise(seed, m as u64, first, &mut noise);
-            self.forward.process(&mut noise, &mut noise_spectrum).expect("sizes from the plan");
-            for (spectrum, response) in spectra.iter_mut().zip(&self.response) {
-                if let Some(h) = &response[m] {
-                    for ((s, x), h) in spectrum.iter_mut().zip(&noise_spectrum).zip(h) {
-                        *s += x * *h;
-                    }
-                }
-            }
-        }
-        let mut line = self.inverse.make_output_vec();
-        spectra
-            .iter_mut()
-            .zip(&self.outputs)
-            .map(|(spectrum, output)| {
-                // The inverse of a real signal's spectrum: the DC and Nyquist bins are real.
-                spectrum[0].im = 0.0;
-                spectrum[n / 2].im = 0.0;
-                self.inverse.process(spectrum, &mut line).expect("sizes from the plan");
-                let valid = &line[half..n - half];
-                match output {
-                    RoadOutput::Track { contact: Contact::Footprint, .. } => {
-                        // Tap by tap over the whole block: loops that vectorise.
-                        let mut out = vec![0.0; block_len];
-                        for (d, w) in self.along_track.iter().enumerate() {
-                            for (o, x) in out.iter_mut().zip(&valid[d..d + block_len]) {
-                                *o += w * x;
+        // Each output's spectrum starts as its first line's term, not as zeros read and then
+        // written (a calloc'd page read before its first write faults twice).
+        let mut spectra: Vec<Vec<Complex<f64>>> = vec![Vec::new(); self.outputs.len()];
+        let lines: Vec<usize> = (0..self.noise_lines).collect();
+        for group in lines.chunks(workers) {
+            let noise = on_threads(group.to_vec(), workers, |m| self.noise_spectrum(seed, m, first));
+            on_threads(spectra.iter_mut().zip(&self.response).collect(), workers, |(spectrum, response)| {
+                for (&m, noise_spectrum) in group.iter().zip(&noise) {
+                    match &response[m] {
+                        Some(h) if spectrum.is_empty() => {
+                            spectrum.extend(noise_spectrum.iter().zip(h).map(|(x, h)| x * *h));
+                        }
+                        Some(h) => {
+                            for ((s, x), h) in spectrum.iter_mut().zip(noise_spectrum).zip(h) {
+                                *s += x * *h;
                             }
                         }
-                        out
+                        None => {}
                     }
-                    _ => valid[margin..margin + block_len].to_vec(),
                 }
-            })
-            .collect()
+            });
+        }
+        on_threads(spectra.into_iter().zip(&self.outputs).collect(), workers, |(mut spectrum, output)| {
+            spectrum.resize(n / 2 + 1, Complex::new(0.0, 0.0));
+            // The inverse of a real signal's spectrum: the DC and Nyquist bins are real.
+            spectrum[0].im = 0.0;
+            spectrum[n / 2].im = 0.0;
+            let mut line = self.inverse.make_output_vec();
+            self.inverse.process(&mut spectrum, &mut line).expect("sizes from the plan");
+            let valid = &line[half..n - half];
+            match output {
+                RoadOutput::Track { contact: Contact::Footprint, .. } => {
+                    // Tap by tap over the whole block: loops that vectorise (the first tap
+                    // writes, so no zeroed page is read before it is written).
+                    let (w0, rest) = self.along_track.split_first().expect("at least one tap");
+                    let mut out: Vec<f64> = valid[..block_len].iter().map(|x| w0 * x).collect();
+                    for (d, w) in rest.iter().enumerate() {
+                        for (o, x) in out.iter_mut().zip(&valid[d + 1..d + 1 + block_len]) {
+                            *o += w * x;
+                        }
+                    }
+                    out
+                }
+                _ => valid[margin..margin + block_len].to_vec(),
+            }
+        })
+    }
+
+    /// The spectrum of noise line `m` of road `seed` over the block's transform from sample `first`.
+    fn noise_spectrum(&self, seed: u64, m: usize, first: i64) -> Vec<Complex<f64>> {
+        let mut noise = vec![0.0; self.geometry.fft_len];
+        white_noise(seed, m as u64, first, &mut noise);
+        let mut spectrum = self.forward.make_output_vec();
+        self.forward.process(&mut noise, &mut spectrum).expect("sizes from the plan");
+        spectrum
     }
 
     /// Samples [start, start + len) of every output of road `seed`, assembled from blocks.
@@ -310,14 +364,15 @@ pub fn generate(layout: &SurfaceLayout, grid: &RoadGrid, seed: u64, outputs: &[R
 }
 
 /// The block-grid response of a zero-phase filter given on the design grid: its centred
-/// impulse response, Hann-windowed to ±half taps, placed circularly and transformed.
+/// impulse response, tapered by `window` (taps 0..=half) and placed circularly, transformed.
 fn block_response(
     design: &[f64],
-    half: usize,
+    window: &[f64],
     fft_len: usize,
     design_inverse: &dyn ComplexToReal<f64>,
     forward: &dyn RealToComplex<f64>,
 ) -> Option<Vec<f64>> {
+    let half = window.len() - 1;
     let design_len = 2 * half;
     if design.iter().all(|&d| d == 0.0) {
         return None;
@@ -325,11 +380,14 @@ fn block_response(
     let mut spectrum: Vec<Complex<f64>> = design.iter().map(|&d| Complex::new(d, 0.0)).collect();
     let mut taps = design_inverse.make_output_vec();
     design_inverse.process(&mut spectrum, &mut taps).expect("sizes from the plan");
-    let mut kernel = vec![0.0; fft_len];
+    // Zeros written, not calloc'd: the transform reads and then overwrites its input, and a
+    // read of a never-written page maps the zero page, so the write after it would fault twice.
+    let mut kernel = Vec::with_capacity(fft_len);
+    kernel.resize(fft_len, 0.0);
     for k in -(half as i64)..=(half as i64) {
-        let window = 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos());
         // The design inverse is unnormalised (×design_len); the block inverse will be (×fft_len).
-        let tap = taps[k.rem_euclid(design_len as i64) as usize] / design_len as f64 * window;
+        let tap =
+            taps[k.rem_euclid(design_len as i64) as usize] / design_len as f64 * window[k.unsigned_abs() as usize];
         kernel[k.rem_euclid(fft_len as i64) as usize] = tap / fft_len as f64;
     }
     let mut out = forward.make_output_vec();
@@ -382,6 +440,25 @@ fn white_noise(seed: u64, line: u64, first: i64, out: &mut [f64]) {
         }
         i = tile_end;
     }
+}
+
+/// `f` of every item, `threads` at a time: the first of each batch on this thread, the others
+/// on scoped threads of their own; in item order.
+fn on_threads<T: Send, U: Send>(items: Vec<T>, threads: usize, f: impl Fn(T) -> U + Sync) -> Vec<U> {
+    let f = &f;
+    let mut out = Vec::with_capacity(items.len());
+    let mut items = items.into_iter().peekable();
+    while items.peek().is_some() {
+        let batch: Vec<T> = items.by_ref().take(threads.max(1)).collect();
+        std::thread::scope(|scope| {
+            let mut batch = batch.into_iter();
+            let own = batch.next().expect("a batch is never empty");
+            let others: Vec<_> = batch.map(|item| scope.spawn(move || f(item))).collect();
+            out.push(f(own));
+            out.extend(others.into_iter().map(|h| h.join().expect("a road thread panicked")));
+        });
+    }
+    out
 }
 
 /// Lower Cholesky factor of a positive semidefinite matrix, in place (row-major, lower part).
@@ -452,6 +529,16 @@ mod tests {
             long.iter().zip(&wide).flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs())).fold(0.0, f64::max);
         assert!(worst < 1e-12 * scale, "block-size difference {worst:e} of {scale:e}");
         assert_ne!(d.samples(4, 0, 100), d.samples(3, 0, 100));
+    }
+
+    #[test]
+    fn a_block_is_the_same_on_any_number_of_threads() {
+        let d = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
+        assert_eq!(d.noise_lines, 10);
+        let alone = d.block_on(5, 1, 1);
+        for workers in [2, 3, 16] {
+            assert!(d.block_on(5, 1, workers) == alone, "{workers} threads change the road's bits");
+        }
     }
 
     #[test]

@@ -140,6 +140,8 @@ pub struct GpuTimings {
     pub transfer_s: f64,
     /// Buffer creation and initial uploads (s).
     pub setup_s: f64,
+    /// Bytes read back from the device (chunk sums and decimated channels).
+    pub readback_bytes: u64,
 }
 
 /// One batch resident on the device.
@@ -354,6 +356,7 @@ impl Integrator<f32> for GpuIntegrator<'_> {
         let t2 = Instant::now();
         self.timings.kernel_s += (t1 - t0).as_secs_f64();
         self.timings.transfer_s += (t2 - t1).as_secs_f64();
+        self.timings.readback_bytes += accum_bytes + slow_bytes;
         Ok(ChunkOutput { accums: &self.accums, slow: &self.slow })
     }
 }
