@@ -282,7 +282,7 @@ impl StreamDesign {
         let mut spectra: Vec<Vec<Complex<f64>>> = vec![Vec::new(); self.outputs.len()];
         let lines: Vec<usize> = (0..self.noise_lines).collect();
         for group in lines.chunks(workers) {
-            let noise = on_threads(group.to_vec(), workers, |m| self.noise_spectrum(seed, m, first));
+            let noise = on_threads(group.to_vec(), group.len(), |m| self.noise_spectrum(seed, m, first));
             on_threads(spectra.iter_mut().zip(&self.response).collect(), workers, |(spectrum, response)| {
                 for (&m, noise_spectrum) in group.iter().zip(&noise) {
                     match &response[m] {

@@ -201,7 +201,7 @@ pub fn bench(
             let t = Instant::now();
             g.evaluate(&plan, &scenarios, &Progress::hidden())?;
             let mut r = row("gpu".into(), &plan, t.elapsed().as_secs_f64());
-            let sim_s = r.sim_s_per_s * r.wall_s;
+            let sim_s = r.scenario_steps as f64 * plan.dt_s;
             r.host_cpu_s_per_sim_s = own_threads_cpu_s().zip(cpu).map(|(after, before)| (after - before) / sim_s);
             r.readback_bytes_per_sim_s = Some(g.timings.readback_bytes as f64 / sim_s);
             r.gpu_setup_s = Some(g.timings.setup_s);
