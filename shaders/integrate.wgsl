@@ -1,13 +1,11 @@
 // ridesweep: one chunk of central-difference steps for every scenario of a batch, one
 // scenario per invocation. The twin of src/solve/cpu.rs: the same stages with the same names,
 // over the same structs (src/solve/layout.rs; tests/shader_layout.rs holds the layouts equal).
+// The host compiles it after shaders/common.wgsl, which declares what both passes share.
 
 const N_DOF: u32 = 18u;
 const N_WHEEL: u32 = 4u;
-const N_AXIS: u32 = 11u;
-const N_SICK: u32 = 5u;
 const N_SLOW: u32 = 14u;
-const N_SEG: u32 = 11u;
 const SECTIONS: u32 = 4u;
 const ROW_NNZ: u32 = 8u;
 
@@ -32,13 +30,6 @@ struct Biquad {
     b2: f32,
     a1: f32,
     a2: f32,
-}
-
-struct DoseSums {
-    sum_sq: f32,
-    sum_q4: f32,
-    peak: f32,
-    max_running_ms: f32,
 }
 
 struct KcEntry {
@@ -93,17 +84,6 @@ struct ScenarioState {
     sickness_filter: array<array<f32, 2>, 20>,
     running_ms: array<f32, 11>,
     step: u32,
-}
-
-struct ChunkAccum {
-    axis: array<DoseSums, 11>,
-    segment_sum_sq: array<f32, 11>,
-    sickness_sum_sq: array<f32, 5>,
-    sickness_ckpt_sum_sq: array<f32, 5>,
-    steps: u32,
-    slow_samples: u32,
-    ckpt_hit: u32,
-    steps_taken: u32,
 }
 
 struct ChunkInfo {

@@ -1,6 +1,7 @@
 //! Progress on stderr (indicatif; hidden when stderr is not a terminal or with `--quiet`) and
 //! the Ctrl-C / SIGTERM protocol: the first signal finishes the current part and stops, the
-//! second aborts the part in progress. Finished parts are kept either way.
+//! second aborts the part in progress. Finished parts are kept either way. And the calling
+//! thread's CPU clock, for the benchmark's accounting of where host time goes.
 
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -10,6 +11,19 @@ use std::time::Duration;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::{Error, Result};
+
+/// CPU time the calling thread has used (s); `None` where the platform has no thread clock.
+pub fn thread_cpu_s() -> Option<f64> {
+    #[cfg(unix)]
+    {
+        let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+        // SAFETY: clock_gettime writes the timespec it is given and nothing else.
+        unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+        Some(t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64)
+    }
+    #[cfg(not(unix))]
+    None
+}
 
 static SIGNALS: AtomicU8 = AtomicU8::new(0);
 static HANDLER: Once = Once::new();

@@ -9,10 +9,13 @@ use ridesweep::analysis::validate::{compare_backends, pair_by_id};
 use ridesweep::evaluate::cpu::run_cpu;
 use ridesweep::evaluate::gpu::GpuEvaluator;
 use ridesweep::evaluate::Evaluator;
+use ridesweep::metrics::organs::OrganTable;
+use ridesweep::model::params::SEGMENTS;
 use ridesweep::progress::Progress;
 use ridesweep::scenario::{ScenarioResult, Scenarios};
+use ridesweep::solve::accumulate::{RideStore, RideTotals};
 use ridesweep::solve::driver::{cursor_at, CpuIntegrator, Integrator};
-use ridesweep::solve::gpu::{GpuContext, GpuIntegrator};
+use ridesweep::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator};
 use ridesweep::solve::layout::*;
 use ridesweep::solve::plan::Plan;
 
@@ -81,6 +84,29 @@ fn accum_fields(a: &ChunkAccum<f32>) -> Fields {
     )
 }
 
+/// Every total of a ride by name (as f32, the GPU's precision), and its counters.
+fn totals_fields(t: &RideTotals) -> Fields {
+    let f = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x as f32).collect::<Vec<f32>>();
+    (
+        vec![
+            ("axis.sum_sq", f(&mut t.axis.iter().map(|d| d.sum_sq))),
+            ("axis.sum_q4", f(&mut t.axis.iter().map(|d| d.sum_q4))),
+            ("axis.peak", f(&mut t.axis.iter().map(|d| d.peak))),
+            ("axis.max_running_ms", f(&mut t.axis.iter().map(|d| d.max_running_ms))),
+            ("segment_sum_sq", f(&mut t.segment_sum_sq.iter().copied())),
+            ("sickness_sum_sq", f(&mut t.sickness_sum_sq.iter().copied())),
+            ("checkpoints", f(&mut t.checkpoints.iter().flatten().copied())),
+            ("psd_sums", f(&mut t.psd_sums.iter().flatten().copied())),
+        ],
+        vec![
+            ("steps", t.steps as u32),
+            ("steps_taken", t.steps_taken as u32),
+            ("checkpoints", t.checkpoints.len() as u32),
+            ("segments", t.segments as u32),
+        ],
+    )
+}
+
 /// Largest difference of two groups of f32 values, relative to the larger magnitude in the
 /// CPU's group (a group is one field: its entries share a scale).
 fn relative_gap(cpu: &[f32], gpu: &[f32]) -> f32 {
@@ -118,8 +144,12 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
     let filters = sweep.filters.cast::<f32>();
     let models: Vec<ModelCoeffs<f32>> = sweep.models.iter().map(|m| m.cast()).collect();
     let cap = sweep.slow_capacity();
-    let mut cpu = CpuIntegrator::new(&filters, &models, params.clone(), &road, states.clone(), cap);
-    let mut gpu = GpuIntegrator::new(&ctx, &filters, &models, &params, &road, &states, cap).unwrap();
+    let info = sweep.accumulate_info(params.len());
+    let store = RideStore::new(info, sweep.psd_bins, &sweep.welch);
+    let mut cpu = CpuIntegrator::new(&filters, &models, params.clone(), &road, states.clone(), store);
+    let tables = spectrum_tables(&sweep.welch);
+    let mut gpu =
+        GpuIntegrator::new(&ctx, &filters, &models, &params, &road, &states, info, &sweep.psd_bins, &tables).unwrap();
     let chunk = ChunkInfo { steps: 1000, slow_capacity: cap, n_scenarios: params.len() as u32, ..Default::default() };
     let mut worst: Vec<(String, f32)> = Vec::new();
     let mut note = |name: String, gap: f32| match worst.iter_mut().find(|(n, _)| *n == name) {
@@ -128,10 +158,11 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
     };
     for c in 0..12 {
         let cursors: Vec<Cursor<f32>> = host.iter().map(|s| cursor_at(s, c * 1000)).collect();
-        let a = cpu.advance(&chunk, &cursors).unwrap();
-        let (a_accums, a_slow) = (a.accums.to_vec(), a.slow.to_vec());
-        let b = gpu.advance(&chunk, &cursors).unwrap();
-        for (x, y) in a_accums.iter().zip(b.accums) {
+        cpu.advance(&chunk, &cursors).unwrap();
+        let (a_accums, a_slow) = (&cpu.accums, &cpu.slow);
+        gpu.advance(&chunk, &cursors).unwrap();
+        let (b_accums, b_slow) = gpu.read_chunk().unwrap();
+        for (x, y) in a_accums.iter().zip(&b_accums) {
             let ((xf, xi), (yf, yi)) = (accum_fields(x), accum_fields(y));
             assert_eq!(xi, yi, "chunk {c}: accumulator counters");
             for ((name, xs), (_, ys)) in xf.iter().zip(&yf) {
@@ -141,7 +172,7 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
         let per = cap as usize * N_SEG;
         for (i, x) in a_accums.iter().enumerate() {
             let used = i * per..i * per + x.slow_samples as usize * N_SEG;
-            note("slow samples".into(), relative_gap(&a_slow[used.clone()], &b.slow[used]));
+            note("slow samples".into(), relative_gap(&a_slow[used.clone()], &b_slow[used]));
         }
         let gpu_states = gpu.read_states().unwrap();
         for (x, y) in cpu.states.iter().zip(&gpu_states) {
@@ -150,6 +181,15 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
             for ((name, xs), (_, ys)) in xf.iter().zip(&yf) {
                 note(format!("state.{name}"), relative_gap(xs, ys));
             }
+        }
+    }
+    let (a_totals, b_totals) = (cpu.totals().unwrap(), gpu.totals().unwrap());
+    for (x, y) in a_totals.iter().zip(&b_totals) {
+        let ((xf, xi), (yf, yi)) = (totals_fields(x), totals_fields(y));
+        assert_eq!(xi, yi, "ride counters");
+        assert!(xi.iter().any(|&(n, v)| n == "segments" && v >= 5), "{xi:?}: several Welch segments");
+        for ((name, xs), (_, ys)) in xf.iter().zip(&yf) {
+            note(format!("totals.{name}"), relative_gap(xs, ys));
         }
     }
     for (name, gap) in &worst {
@@ -169,7 +209,7 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
 /// transposed direct-form sections: their round-off gain grows as 1/(1 − r)² for poles at
 /// radius r, about 10⁵ for Wf's poles near 0.08 Hz at 200 Hz, so the f32 Wf output carries
 /// per-cent noise on both twins (its effect on the MSDV is the GPU tolerance of `validate`).
-const BOUNDS: [(&str, f32); 14] = [
+const BOUNDS: [(&str, f32); 22] = [
     ("state.z", 1e-6),                     // [0]
     ("state.v", 1e-6),                     // [0]
     ("accum.segment_sum_sq", 1e-6),        // [0]
@@ -183,7 +223,17 @@ const BOUNDS: [(&str, f32); 14] = [
     ("state.axis_filter", 1e-2),           // [3.2e-3]
     ("state.sickness_filter", 6.3e-2),     // [2.1e-2]
     ("accum.sickness_sum_sq", 0.22),       // [7.2e-2]
-    ("accum.sickness_ckpt_sum_sq", 0.22),  // [7.2e-2]
+    ("accum.sickness_ckpt_sum_sq", 0.22),  // [7.2e-2, 1.2e-1]
+    // The rides' totals after 12 chunks: the chunk sums folded on the device, the Welch
+    // segments transformed there (f32 Stockham) against the twin's f64 rustfft.
+    ("totals.axis.sum_sq", 2.3e-4),         // [7.4e-5]
+    ("totals.axis.sum_q4", 1.4e-3),         // [4.6e-4]
+    ("totals.axis.peak", 6.7e-4),           // [2.2e-4]
+    ("totals.axis.max_running_ms", 5.5e-4), // [1.8e-4]
+    ("totals.segment_sum_sq", 1e-6),        // [1.2e-7]
+    ("totals.sickness_sum_sq", 3.4e-2),     // [1.1e-2]
+    ("totals.checkpoints", 3.4e-2),         // [1.1e-2]
+    ("totals.psd_sums", 1e-6),              // [2.2e-7]
 ];
 
 /// Every metric (ride values, per-axis and per-channel doses, every checkpoint, organ peaks,
@@ -231,23 +281,39 @@ fn gpu_matches_the_cpu_on_a_factor_design_with_point_contact_and_distance_rides_
     assert_eq!(batched, one_batch, "results depend on how the sweep is batched");
 }
 
-/// The GPU path counts what it reads back (`bench` reports it per simulated second): every
-/// chunk, each scenario's sums and its slot of decimated segment channels.
+/// The GPU path reads each ride back once, whatever its length (`bench` reports the bytes
+/// per simulated second): its totals, its checkpoint slots and the `hi` of the PSD bins its
+/// organ bands cover, per segment channel from the lowest band's first bin to the highest's
+/// last (256-sample segments at 200 Hz: bins 0.78 Hz apart).
 #[test]
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
-fn gpu_read_back_is_counted_chunk_by_chunk() {
-    let sweep = plan(
-        "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [50, 70, 90]\ndurations_s = [3]\nseeds = [1]\n\
-         [solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 1.0\n",
-    );
-    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
-    let mut g = gpu_evaluator();
-    g.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
-    let chunks = sweep.total_steps(scenarios[0]).div_ceil(sweep.chunk_steps as u64);
-    let slow_bytes = sweep.slow_capacity() as usize * N_SEG * std::mem::size_of::<f32>();
-    let per_chunk = (std::mem::size_of::<ChunkAccum<f32>>() + slow_bytes) as u64;
-    assert!(chunks > 1, "{chunks} chunks");
-    assert_eq!(g.timings.readback_bytes, chunks * scenarios.len() as u64 * per_chunk);
+fn gpu_reads_each_ride_back_once() {
+    let read_back = |durations_s: u32| {
+        let sweep = plan(&format!(
+            "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [50, 70, 90]\ndurations_s = [{durations_s}]\nseeds = [1]\n\
+             [solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 1.0\n"
+        ));
+        let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+        let mut g = gpu_evaluator();
+        g.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+        let checkpoints = durations_s as usize / 3;
+        let resolution_hz = 200.0 / 256.0;
+        let organs = OrganTable::default();
+        let bins: usize = SEGMENTS
+            .iter()
+            .filter_map(|seg| {
+                let bands: Vec<[f64; 2]> =
+                    organs.organ.iter().filter(|o| o.segment == *seg).map(|o| o.band_hz).collect();
+                let lo = bands.iter().map(|b| (b[0] / resolution_hz).ceil()).reduce(f64::min)?;
+                let hi = bands.iter().map(|b| (b[1] / resolution_hz).floor()).reduce(f64::max)?;
+                Some((hi - lo) as usize + 1)
+            })
+            .sum();
+        let per_ride = std::mem::size_of::<RideSums<f32>>() + checkpoints * N_SICK * 8 + bins * 4;
+        assert_eq!(g.timings.readback_bytes, (scenarios.len() * per_ride) as u64, "{durations_s} s rides");
+    };
+    read_back(3);
+    read_back(9);
 }
 
 /// `--backend gpu` with no adapter at all is an error (exit 2), never a silent fallback;

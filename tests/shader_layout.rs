@@ -1,21 +1,24 @@
-//! The WGSL structs of `shaders/integrate.wgsl` and the `#[repr(C)]` structs of
-//! `src/solve/layout.rs` must agree member by member: same names, same order, same offsets,
-//! same size. naga reflects the shader; `offset_of!` the Rust side.
+//! The WGSL structs of `shaders/integrate.wgsl` and `shaders/accumulate.wgsl` and the
+//! `#[repr(C)]` structs of `src/solve/layout.rs` must agree member by member: same names,
+//! same order, same offsets, same size. naga reflects the shaders; `offset_of!` the Rust side.
 
 use std::mem::{offset_of, size_of};
 
 use ridesweep::dsp::filter::Biquad;
 use ridesweep::metrics::dose::DoseSums;
-use ridesweep::solve::gpu::SHADER_WGSL;
+use ridesweep::solve::gpu::{ACCUMULATE_WGSL, INTEGRATE_WGSL, MAX_SEGMENT_SAMPLES};
 use ridesweep::solve::layout::*;
 
-/// (member name, offset) of a WGSL struct, and its size.
-fn wgsl_struct(module: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
+/// (member name, offset) of each member of a struct, and its size.
+type Layout = (Vec<(String, u32)>, u32);
+
+/// The layout of a WGSL struct.
+fn wgsl_struct(module: &naga::Module, name: &str) -> Layout {
     let ty = module
         .types
         .iter()
         .find(|(_, t)| t.name.as_deref() == Some(name))
-        .unwrap_or_else(|| panic!("struct {name} not in integrate.wgsl"))
+        .unwrap_or_else(|| panic!("struct {name} not in the shader"))
         .1;
     match &ty.inner {
         naga::TypeInner::Struct { members, span } => {
@@ -31,12 +34,70 @@ macro_rules! rust_struct {
     };
 }
 
+fn assert_layouts(source: &str, file: &str, cases: &[(&str, Layout)]) {
+    let module = naga::front::wgsl::parse_str(source).unwrap_or_else(|e| panic!("{file} does not parse: {e}"));
+    for (name, (rust_members, rust_size)) in cases {
+        let (wgsl_members, wgsl_size) = wgsl_struct(&module, name);
+        assert_eq!(&wgsl_members, rust_members, "{file}: {name}: members (name, offset) differ between WGSL and Rust");
+        assert_eq!(wgsl_size, *rust_size, "{file}: {name}: size differs between WGSL and Rust");
+    }
+}
+
+fn chunk_accum() -> Layout {
+    rust_struct!(
+        ChunkAccum<f32>,
+        [axis, segment_sum_sq, sickness_sum_sq, sickness_ckpt_sum_sq, steps, slow_samples, ckpt_hit, steps_taken]
+    )
+}
+
+fn dose_sums() -> Layout {
+    rust_struct!(DoseSums<f32>, [sum_sq, sum_q4, peak, max_running_ms])
+}
+
+#[test]
+fn accumulate_wgsl_structs_match_the_rust_layouts() {
+    let cases = [
+        ("DoseSums", dose_sums()),
+        ("ChunkAccum", chunk_accum()),
+        ("Pair", rust_struct!(Pair<f32>, [hi, lo])),
+        ("BinRange", rust_struct!(BinRange, [first, count, offset, _pad])),
+        ("DoseTotals", rust_struct!(DoseTotals<f32>, [sum_sq, sum_q4, peak, max_running_ms])),
+        (
+            "RideSums",
+            rust_struct!(
+                RideSums<f32>,
+                [axis, segment_sum_sq, sickness_sum_sq, steps, steps_taken, slow_written, segments, checkpoints]
+            ),
+        ),
+        (
+            "AccumulateInfo",
+            rust_struct!(
+                AccumulateInfo,
+                [
+                    n_scenarios,
+                    row_width,
+                    slow_capacity,
+                    nperseg,
+                    half,
+                    log2_half,
+                    ring_len,
+                    bins,
+                    ckpt_capacity,
+                    _pad0,
+                    _pad1,
+                    _pad2
+                ]
+            ),
+        ),
+    ];
+    assert_layouts(ACCUMULATE_WGSL, "accumulate.wgsl", &cases);
+}
+
 #[test]
 fn wgsl_structs_match_the_rust_layouts() {
-    let module = naga::front::wgsl::parse_str(SHADER_WGSL).expect("integrate.wgsl parses");
     let cases = [
         ("Biquad", rust_struct!(Biquad<f32>, [b0, b1, b2, a1, a2])),
-        ("DoseSums", rust_struct!(DoseSums<f32>, [sum_sq, sum_q4, peak, max_running_ms])),
+        ("DoseSums", dose_sums()),
         ("KcEntry", rust_struct!(KcEntry<f32>, [col, k, c])),
         ("ModelCoeffs", rust_struct!(ModelCoeffs<f32>, [gain, kc, tyre_k, tyre_c, axis_gain])),
         (
@@ -68,44 +129,39 @@ fn wgsl_structs_match_the_rust_layouts() {
             "ScenarioState",
             rust_struct!(ScenarioState<f32>, [z, v, axis_filter, slow_filter, sickness_filter, running_ms, step]),
         ),
-        (
-            "ChunkAccum",
-            rust_struct!(
-                ChunkAccum<f32>,
-                [
-                    axis,
-                    segment_sum_sq,
-                    sickness_sum_sq,
-                    sickness_ckpt_sum_sq,
-                    steps,
-                    slow_samples,
-                    ckpt_hit,
-                    steps_taken
-                ]
-            ),
-        ),
+        ("ChunkAccum", chunk_accum()),
         (
             "ChunkInfo",
             rust_struct!(ChunkInfo, [steps, slow_capacity, n_scenarios, row_width, first_step, _pad0, _pad1, _pad2]),
         ),
     ];
-    for (name, (rust_members, rust_size)) in cases {
-        let (wgsl_members, wgsl_size) = wgsl_struct(&module, name);
-        assert_eq!(wgsl_members, rust_members, "{name}: members (name, offset) differ between WGSL and Rust");
-        assert_eq!(wgsl_size, rust_size, "{name}: size differs between WGSL and Rust");
+    assert_layouts(INTEGRATE_WGSL, "integrate.wgsl", &cases);
+}
+
+/// A `const NAME: u32` of a shader.
+fn constant(module: &naga::Module, name: &str) -> u32 {
+    let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).expect(name);
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(v)) => v,
+        ref other => panic!("{name}: {other:?}"),
     }
 }
 
 #[test]
+fn accumulate_constants_match_the_rust_ones() {
+    let module = naga::front::wgsl::parse_str(ACCUMULATE_WGSL).expect("accumulate.wgsl parses");
+    for (name, value) in [("N_AXIS", N_AXIS), ("N_SICK", N_SICK), ("N_SEG", N_SEG)] {
+        assert_eq!(constant(&module, name) as usize, value, "constant {name}");
+    }
+    let (half, workgroup) = (constant(&module, "MAX_HALF"), constant(&module, "WORKGROUP"));
+    assert_eq!(2 * half as usize, MAX_SEGMENT_SAMPLES, "MAX_HALF is half the longest segment");
+    assert_eq!(constant(&module, "BUTTERFLIES"), half / 2 / workgroup, "butterflies per invocation per stage");
+    assert!(half as usize * 8 <= 16384, "the FFT fits the 16 KiB of workgroup memory every adapter offers");
+}
+
+#[test]
 fn shader_constants_match_the_rust_ones() {
-    let module = naga::front::wgsl::parse_str(SHADER_WGSL).expect("integrate.wgsl parses");
-    let constant = |name: &str| -> u32 {
-        let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).expect(name);
-        match module.global_expressions[c.init] {
-            naga::Expression::Literal(naga::Literal::U32(v)) => v,
-            ref other => panic!("{name}: {other:?}"),
-        }
-    };
+    let module = naga::front::wgsl::parse_str(INTEGRATE_WGSL).expect("integrate.wgsl parses");
     for (name, value) in [
         ("N_DOF", N_DOF),
         ("N_WHEEL", N_WHEEL),
@@ -130,6 +186,47 @@ fn shader_constants_match_the_rust_ones() {
         ("THORACIC_SPINE_SEG", THORACIC_SPINE_SEG),
         ("PELVIS_SEG", PELVIS_SEG),
     ] {
-        assert_eq!(constant(name) as usize, value, "constant {name}");
+        assert_eq!(constant(&module, name) as usize, value, "constant {name}");
     }
+}
+
+/// Bytes of function-local variables (`var`) per function of a shader, counted with naga's
+/// layouter: a lower bound of what an invocation keeps in registers or, beyond the register
+/// file, spills (`let` values live across a loop come on top).
+fn private_bytes(source: &str) -> Vec<(String, u32)> {
+    let module = naga::front::wgsl::parse_str(source).expect("parses");
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).expect("layout");
+    let bytes = |f: &naga::Function| f.local_variables.iter().map(|(_, v)| layouter[v.ty].size).sum::<u32>();
+    let mut out: Vec<(String, u32)> =
+        module.functions.iter().map(|(_, f)| (f.name.clone().unwrap_or_default(), bytes(f))).collect();
+    out.extend(module.entry_points.iter().map(|e| (e.name.clone(), bytes(&e.function))));
+    out
+}
+
+/// The per-invocation private footprint `docs/gpu-roofline.md` quotes: the integrate pass keeps
+/// a scenario's whole state and chunk sums in private memory (loaded once, stored once per
+/// dispatch), more than a GPU's register file holds per thread (NVIDIA: 255 × 4 B).
+#[test]
+fn private_footprint_per_invocation_is_what_the_roofline_says() {
+    let integrate = private_bytes(INTEGRATE_WGSL);
+    let accumulate = private_bytes(ACCUMULATE_WGSL);
+    for (name, b) in integrate.iter().chain(&accumulate) {
+        eprintln!("{name:<22} {b:>5} B of local variables");
+    }
+    let of = |list: &[(String, u32)], name: &str| list.iter().find(|(n, _)| n == name).expect(name).1;
+    let counters = 32; // a few u32 loop counters
+    let state = (size_of::<ScenarioState<f32>>() + size_of::<ChunkAccum<f32>>()) as u32;
+    let scenario = of(&integrate, "integrate_scenario");
+    assert!(
+        (state..=state + counters).contains(&scenario),
+        "integrate_scenario: {scenario} B, state and sums {state} B"
+    );
+    let step = of(&integrate, "dynamics_step");
+    assert!((216..=216 + counters).contains(&step), "dynamics_step: residual and Motion, 3 × 18 f32: {step} B");
+    let ride = size_of::<RideSums<f32>>() as u32;
+    let fold = of(&accumulate, "fold_chunk");
+    assert!((ride..=ride + counters).contains(&fold), "fold_chunk: {fold} B, one ride's sums {ride} B");
+    let butterflies = of(&accumulate, "accumulate_spectra");
+    assert!((256..=256 + counters).contains(&butterflies), "two halves of 16 butterflies: {butterflies} B");
 }

@@ -1,6 +1,6 @@
 //! Welch power spectral density: Hann window, 50 % overlap, one-sided, no detrending.
 //! One estimator serves the road checks (auto and cross spectra of whole records) and the
-//! organ metrics (auto spectra streamed chunk by chunk, memory bounded by one segment).
+//! organ metrics (segments accumulated chunk by chunk in `solve::accumulate`).
 
 use std::sync::Arc;
 
@@ -55,7 +55,8 @@ impl Welch {
         bin as f64 * self.resolution_hz()
     }
 
-    fn windowed_spectrum(&self, segment: &[f64]) -> Vec<C64> {
+    /// The FFT of one Hann-windowed segment, bins DC to Nyquist.
+    pub fn windowed_spectrum(&self, segment: &[f64]) -> Vec<C64> {
         let mut buf: Vec<C64> = segment.iter().zip(&self.window).map(|(x, w)| C64::new(x * w, 0.0)).collect();
         self.fft.process(&mut buf);
         buf.truncate(self.n_bins());
@@ -92,59 +93,24 @@ impl Welch {
         acc.iter().enumerate().map(|(k, a)| a * norm * self.one_sided(k)).collect()
     }
 
+    /// The window (periodic Hann, `nperseg` samples).
+    pub fn window(&self) -> &[f64] {
+        &self.window
+    }
+
+    /// The averaged one-sided PSD (units² / Hz) from Σ |X_k|² over `segments` segments
+    /// (bins from DC up); empty before the first segment.
+    pub fn density(&self, sums: &[f64], segments: usize) -> Vec<f64> {
+        if segments == 0 {
+            return Vec::new();
+        }
+        let norm = self.density_scale / segments as f64;
+        sums.iter().enumerate().map(|(k, s)| s * norm * self.one_sided(k)).collect()
+    }
+
     /// Averaged one-sided PSD (units² / Hz).
     pub fn auto(&self, x: &[f64]) -> Vec<f64> {
         self.cross(x, x).into_iter().map(|c| c.re).collect()
-    }
-}
-
-/// A Welch PSD fed chunk by chunk; keeps one segment of samples and the bins below `max_bin`.
-#[derive(Clone)]
-pub struct WelchStream {
-    welch: Welch,
-    buffer: Vec<f64>,
-    sum: Vec<f64>,
-    segments: usize,
-}
-
-impl WelchStream {
-    /// Keep bins 0..=max_bin (clamped to Nyquist).
-    pub fn new(welch: Welch, max_bin: usize) -> Self {
-        let kept = (max_bin + 1).min(welch.n_bins());
-        let capacity = welch.nperseg;
-        WelchStream { welch, buffer: Vec::with_capacity(capacity), sum: vec![0.0; kept], segments: 0 }
-    }
-
-    pub fn push(&mut self, samples: &[f64]) {
-        let n = self.welch.nperseg;
-        for &s in samples {
-            self.buffer.push(s);
-            if self.buffer.len() == n {
-                let spectrum = self.welch.windowed_spectrum(&self.buffer);
-                for (k, acc) in self.sum.iter_mut().enumerate() {
-                    *acc += spectrum[k].norm_sqr();
-                }
-                self.segments += 1;
-                self.buffer.drain(..n / 2);
-            }
-        }
-    }
-
-    pub fn segments(&self) -> usize {
-        self.segments
-    }
-
-    pub fn welch(&self) -> &Welch {
-        &self.welch
-    }
-
-    /// The averaged PSD over the kept bins (units² / Hz); empty before the first segment.
-    pub fn psd(&self) -> Vec<f64> {
-        if self.segments == 0 {
-            return Vec::new();
-        }
-        let norm = self.welch.density_scale / self.segments as f64;
-        self.sum.iter().enumerate().map(|(k, s)| s * norm * self.welch.one_sided(k)).collect()
     }
 }
 
@@ -163,20 +129,5 @@ mod tests {
         let mean: f64 = psd[5..120].iter().sum::<f64>() / 115.0;
         // Unit variance spread over 0..fs/2: density 2/fs.
         assert!((mean - 2.0 / fs).abs() / (2.0 / fs) < 0.02, "{mean}");
-    }
-
-    #[test]
-    fn streaming_equals_whole_record() {
-        let x: Vec<f64> = (0..5000).map(|i| (i as f64 * 0.37).sin() + 0.1 * (i as f64 * 1.9).cos()).collect();
-        let welch = Welch::new(512, 200.0);
-        let whole = welch.auto(&x);
-        let mut stream = WelchStream::new(welch.clone(), 100);
-        for chunk in x.chunks(333) {
-            stream.push(chunk);
-        }
-        let streamed = stream.psd();
-        for k in 0..=100 {
-            assert!((whole[k] - streamed[k]).abs() <= 1e-12 * whole[k].abs().max(1e-300), "bin {k}");
-        }
     }
 }

@@ -11,7 +11,8 @@ use crate::dsp::real::Real;
 use crate::error::{Error, Result};
 use crate::progress::Progress;
 use crate::scenario::{Scenario, ScenarioResult};
-use crate::solve::driver::{drive, CpuIntegrator, RideAccumulator};
+use crate::solve::accumulate::{RideStore, RideTotals};
+use crate::solve::driver::{drive, CpuIntegrator};
 use crate::solve::lanes::LaneIntegrator;
 use crate::solve::layout::ModelCoeffs;
 use crate::solve::plan::Plan;
@@ -31,8 +32,8 @@ impl Evaluator for CpuEvaluator {
     }
 }
 
-fn result(s: &Scenario, ride: RideAccumulator, plan: &Plan) -> ScenarioResult {
-    ScenarioResult { scenario: s.clone(), metrics: ride.finish(&plan.organs), sensitivity: Vec::new() }
+fn result(s: &Scenario, ride: RideTotals, plan: &Plan) -> ScenarioResult {
+    ScenarioResult { scenario: s.clone(), metrics: plan.finish().metrics(ride, &plan.organs), sensitivity: Vec::new() }
 }
 
 /// Bundles of up to [`LANES`] scenarios (indices into `scenarios`) that can share lanes: the
@@ -90,11 +91,11 @@ pub fn run_cpu(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Res
                     })
                     .collect();
                 let host: Vec<_> = rides.iter().map(|r| r.1).collect();
-                let mut integrator = LaneIntegrator::new(&plan.filters, &rides, &plan.roads, Some(scope), capacity)
+                let store = RideStore::new(plan.accumulate_info(bundle.len()), plan.psd_bins, &plan.welch);
+                let mut integrator = LaneIntegrator::new(&plan.filters, &rides, &plan.roads, Some(scope), store)
                     .ok_or_else(|| Error::failed("a lane bundle mixed timings or K/C patterns"))?;
-                let mut accs: Vec<RideAccumulator> = bundle.iter().map(|_| plan.accumulator()).collect();
-                drive(&mut integrator, &host, plan.chunk_steps, capacity, &mut accs, &mut |n| progress.advance(n))?;
-                Ok(bundle.iter().zip(accs).map(|(&i, ride)| (i, result(scenarios[i], ride, plan))).collect())
+                let totals = drive(&mut integrator, &host, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
+                Ok(bundle.iter().zip(totals).map(|(&i, ride)| (i, result(scenarios[i], ride, plan))).collect())
             })
             .collect::<Result<_>>()
     })?;
@@ -130,12 +131,11 @@ pub fn run_cpu_scalar<R: Real>(
             let (scn, state) = plan.ride_setup(s);
             let capacity = plan.slow_capacity();
             let samples = &distinct.iter().find(|(k, _)| k == key).expect("converted above").1;
+            let store = RideStore::new(plan.accumulate_info(1), plan.psd_bins, &plan.welch);
             let mut integrator =
-                CpuIntegrator::new(&filters, &models, vec![scn.cast()], samples, vec![state.cast()], capacity);
-            let mut ride = [plan.accumulator()];
-            drive(&mut integrator, &[scn], plan.chunk_steps, capacity, &mut ride, &mut |n| progress.advance(n))?;
-            let [ride] = ride;
-            Ok(result(s, ride, plan))
+                CpuIntegrator::new(&filters, &models, vec![scn.cast()], samples, vec![state.cast()], store);
+            let ride = drive(&mut integrator, &[scn], plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
+            Ok(result(s, ride.into_iter().next().expect("one ride"), plan))
         })
         .collect()
 }

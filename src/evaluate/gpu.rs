@@ -1,6 +1,7 @@
 //! The GPU time integration: a plan's scenarios packed into batches that fit the adapter's
-//! bindings (each distinct road and design point once per batch), each batch integrated on
-//! the device by `solve::gpu` and its chunk results folded into rides by the shared driver.
+//! bindings (each distinct road and design point once per batch), each batch integrated and
+//! accumulated on the device by `solve::gpu` under the shared driver, its rides' totals read
+//! back once.
 
 use std::time::Instant;
 
@@ -8,8 +9,8 @@ use super::Evaluator;
 use crate::error::{Error, Result};
 use crate::progress::Progress;
 use crate::scenario::{Scenario, ScenarioResult};
-use crate::solve::driver::{drive, RideAccumulator};
-use crate::solve::gpu::{GpuContext, GpuIntegrator, GpuTimings};
+use crate::solve::driver::drive;
+use crate::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator, GpuTimings};
 use crate::solve::layout::*;
 use crate::solve::plan::Plan;
 
@@ -53,8 +54,10 @@ impl Evaluator for GpuEvaluator {
         let filters = plan.filters.cast::<f32>();
         let capacity = plan.slow_capacity();
         let limit = self.ctx.max_binding_bytes();
+        let tables = spectrum_tables(&plan.welch);
+        let finish = plan.finish();
         let mut results = Vec::with_capacity(scenarios.len());
-        for batch in batches(plan, scenarios, limit, capacity, self.max_batch)? {
+        for batch in batches(plan, scenarios, limit, self.max_batch)? {
             self.batches += 1;
             let keys: Vec<usize> = batch.iter().map(|s| plan.road_of[s.id as usize]).collect();
             let roads = plan.roads.get(&keys);
@@ -89,42 +92,59 @@ impl Evaluator for GpuEvaluator {
             }
             let models: Vec<ModelCoeffs<f32>> = points.iter().map(|&p| plan.models[p].cast()).collect();
             let device_params: Vec<ScenarioParams<f32>> = host.iter().map(|p| p.cast()).collect();
-            let mut integrator =
-                GpuIntegrator::new(&self.ctx, &filters, &models, &device_params, &road, &states, capacity)?;
-            let mut rides: Vec<RideAccumulator> = batch.iter().map(|_| plan.accumulator()).collect();
+            let info = plan.accumulate_info(batch.len());
+            let mut integrator = GpuIntegrator::new(
+                &self.ctx,
+                &filters,
+                &models,
+                &device_params,
+                &road,
+                &states,
+                info,
+                &plan.psd_bins,
+                &tables,
+            )?;
             let started = Instant::now();
-            drive(&mut integrator, &host, plan.chunk_steps, capacity, &mut rides, &mut |n| progress.advance(n))?;
+            let totals = drive(&mut integrator, &host, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
             let t = integrator.timings;
             let total = started.elapsed().as_secs_f64();
-            let finish = Instant::now();
-            results.extend(batch.iter().zip(rides).map(|(s, ride)| ScenarioResult {
+            let finished = Instant::now();
+            results.extend(batch.iter().zip(totals).map(|(s, ride)| ScenarioResult {
                 scenario: (*s).clone(),
-                metrics: ride.finish(&plan.organs),
+                metrics: finish.metrics(ride, &plan.organs),
                 sensitivity: Vec::new(),
             }));
-            self.host_s += total - t.kernel_s - t.transfer_s + finish.elapsed().as_secs_f64();
+            self.host_s += total - t.kernel_s - t.transfer_s + finished.elapsed().as_secs_f64();
             self.timings.kernel_s += t.kernel_s;
             self.timings.transfer_s += t.transfer_s;
             self.timings.setup_s += t.setup_s;
             self.timings.readback_bytes += t.readback_bytes;
+            self.timings.wait_cpu_s += t.wait_cpu_s;
         }
         Ok(results)
     }
 }
 
-/// Split scenarios into batches of at most `max_batch` whose roads and slow-sample buffer fit
-/// one binding each.
+/// Split scenarios into batches of at most `max_batch` whose roads and per-scenario buffers
+/// (slow samples, states, rings, PSD sums, checkpoints) fit one binding each.
 fn batches<'s>(
     plan: &Plan,
     scenarios: &[&'s Scenario],
     limit: u64,
-    capacity: u32,
     max_batch: usize,
 ) -> Result<Vec<Vec<&'s Scenario>>> {
     let road_bytes = |key: usize| plan.roads.grids[key].n_samples as u64 * 16;
-    let slow_bytes = capacity as u64 * N_SEG as u64 * 4;
-    let state_bytes = std::mem::size_of::<ScenarioState<f32>>() as u64;
-    let per_scenario = slow_bytes.max(state_bytes);
+    let info = plan.accumulate_info(1);
+    let per_scenario = [
+        info.slow_capacity as usize * N_SEG * 4,
+        std::mem::size_of::<ScenarioState<f32>>(),
+        info.ring_per_scenario() * 4,
+        2 * info.bins_per_scenario() * 4,
+        info.ckpts_per_scenario() * 8,
+    ]
+    .into_iter()
+    .max()
+    .expect("five buffers") as u64;
     let max_per_batch = ((limit / per_scenario).max(1) as usize).min(max_batch.max(1));
     let mut out: Vec<Vec<&Scenario>> = Vec::new();
     let mut keys_in_batch: Vec<usize> = Vec::new();

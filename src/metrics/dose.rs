@@ -10,7 +10,7 @@ use crate::dsp::real::{Arith, Real};
 /// Integration time of the running RMS behind MTVV (s), ISO 2631-1 §6.3.1.
 pub const RUNNING_RMS_TAU_S: f64 = 1.0;
 
-/// Partial sums of one weighted channel. Shared layout with `shaders/integrate.wgsl`.
+/// Partial sums of one weighted channel. Shared layout with `shaders/common.wgsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DoseSums<R> {

@@ -1,18 +1,30 @@
 //! The GPU host (wgpu): `shaders/integrate.wgsl` advances every scenario of a batch by one
-//! chunk per dispatch; state stays on the device between chunks; each chunk's partial sums
-//! and slow samples are copied back and folded into f64 on the host by the shared driver.
-//! The evaluator that packs a plan's scenarios into batches is `evaluate::gpu`.
+//! chunk per dispatch and `shaders/accumulate.wgsl` folds the chunk into the rides' totals and
+//! organ spectra on the device; state and totals stay there, and the host reads the totals
+//! back once, at the end of the batch. The host records and submits the next chunk while the
+//! device runs the current one (two chunks in flight). The evaluator that packs a plan's
+//! scenarios into batches is `evaluate::gpu`.
 
 use std::time::{Duration, Instant};
 
 use wgpu::util::DeviceExt;
 
-use super::driver::{ChunkOutput, Integrator};
+use super::accumulate::RideTotals;
+use super::driver::Integrator;
 use super::layout::*;
+use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
+use crate::progress::thread_cpu_s;
 
-/// The compute shader source.
-pub const SHADER_WGSL: &str = include_str!("../../shaders/integrate.wgsl");
+/// The compute shader sources, each after the declarations both share: the chunk's steps,
+/// then the accumulate pass.
+pub const INTEGRATE_WGSL: &str =
+    concat!(include_str!("../../shaders/common.wgsl"), include_str!("../../shaders/integrate.wgsl"));
+pub const ACCUMULATE_WGSL: &str =
+    concat!(include_str!("../../shaders/common.wgsl"), include_str!("../../shaders/accumulate.wgsl"));
+/// Longest Welch segment the accumulate pass transforms in workgroup memory (`2 × MAX_HALF`
+/// in the shader): 16 KiB of complex f32, the least every adapter offers.
+pub const MAX_SEGMENT_SAMPLES: usize = 4096;
 /// Invocations per workgroup (`@workgroup_size` in the shader).
 pub const WORKGROUP_SIZE: u32 = 64;
 /// Steps per dispatch on a software adapter (a quarter of what lavapipe's loop cap allows).
@@ -22,8 +34,8 @@ pub const SOFTWARE_DISPATCH_STEPS: u32 = 250;
 pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
-    pipeline: wgpu::ComputePipeline,
-    layout: wgpu::BindGroupLayout,
+    integrate: Pass,
+    accumulate: Pass,
     pub info: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
     /// Most steps one dispatch advances: software rasterisers cap the iterations of loops
@@ -69,49 +81,15 @@ impl GpuContext {
         }))
         .map_err(|e| Error::failed(format!("GPU adapter {}: cannot open a device: {e}", info.name)))?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let desc = wgpu::ShaderModuleDescriptor {
-            label: Some("integrate.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SHADER_WGSL.into()),
-        };
-        let module = device.create_shader_module(desc);
-        // Bindings in shader order: 0 chunk (uniform), 1–5 read-only storage, 6–8 read-write.
-        let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..9)
-            .map(|binding| wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: match binding {
-                        0 => wgpu::BufferBindingType::Uniform,
-                        1..=5 => wgpu::BufferBindingType::Storage { read_only: true },
-                        _ => wgpu::BufferBindingType::Storage { read_only: false },
-                    },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            })
-            .collect();
-        let layout = device
-            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("integrate"), entries: &entries });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("integrate"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("integrate_main"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("integrate_main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        // Bindings in shader order: the uniform, the read-only storage, the read-write storage.
+        let integrate = Pass::new(&device, "integrate", INTEGRATE_WGSL, 5, 3);
+        let accumulate = Pass::new(&device, "accumulate", ACCUMULATE_WGSL, 4, 4);
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::failed(format!("integrate.wgsl does not compile on {}: {e}", info.name)));
+            return Err(Error::failed(format!("the shaders do not compile on {}: {e}", info.name)));
         }
         let max_dispatch_steps =
             if info.device_type == wgpu::DeviceType::Cpu { SOFTWARE_DISPATCH_STEPS } else { u32::MAX };
-        Ok(GpuContext { device, queue, pipeline, layout, info, limits, max_dispatch_steps })
+        Ok(GpuContext { device, queue, integrate, accumulate, info, limits, max_dispatch_steps })
     }
 
     pub fn is_software(&self) -> bool {
@@ -131,33 +109,119 @@ impl GpuContext {
     }
 }
 
+/// One compute pipeline: a uniform at binding 0, then read-only, then read-write storage.
+struct Pass {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl Pass {
+    fn new(device: &wgpu::Device, name: &str, source: &str, read_only: u32, read_write: u32) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(name),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..1 + read_only + read_write)
+            .map(|binding| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: match binding {
+                        0 => wgpu::BufferBindingType::Uniform,
+                        b if b <= read_only => wgpu::BufferBindingType::Storage { read_only: true },
+                        _ => wgpu::BufferBindingType::Storage { read_only: false },
+                    },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            })
+            .collect();
+        let layout =
+            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some(name), entries: &entries });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(name),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let entry = format!("{name}_main");
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(&entry),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(&entry),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        Pass { pipeline, layout }
+    }
+
+    fn bind(&self, device: &wgpu::Device, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
+        let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+            .collect();
+        device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &self.layout, entries: &entries })
+    }
+
+    fn dispatch(&self, encoder: &mut wgpu::CommandEncoder, bind_group: &wgpu::BindGroup, groups: (u32, u32)) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, bind_group, &[]);
+        pass.dispatch_workgroups(groups.0, groups.1, 1);
+    }
+}
+
+/// The Welch window, then e^(−2πik/nperseg) for k = 0..=nperseg/2 as (re, im): computed in
+/// f64, rounded once (the accumulate pass's `tables`).
+pub fn spectrum_tables(welch: &Welch) -> Vec<f32> {
+    let n = welch.nperseg();
+    let mut out: Vec<f32> = welch.window().iter().map(|&w| w as f32).collect();
+    for k in 0..=n / 2 {
+        let angle = -2.0 * std::f64::consts::PI * k as f64 / n as f64;
+        out.extend([angle.cos() as f32, angle.sin() as f32]);
+    }
+    out
+}
+
 /// Where the GPU path's time goes.
 #[derive(Debug, Clone, Copy, Default, serde::Serialize)]
 pub struct GpuTimings {
-    /// Dispatch until the device is idle (s).
+    /// Waiting for the device: for the chunk before the one just submitted, and for the last (s).
     pub kernel_s: f64,
-    /// Uploads per chunk, copies to staging, mapping and reading back (s).
+    /// Reading the rides' totals back (s).
     pub transfer_s: f64,
     /// Buffer creation and initial uploads (s).
     pub setup_s: f64,
-    /// Bytes read back from the device (chunk sums and decimated channels).
+    /// Bytes read back from the device (the rides' totals, checkpoints and PSD sums).
     pub readback_bytes: u64,
+    /// CPU time the calling thread spent inside device waits (s): a software adapter spins
+    /// there; a hardware driver sleeps.
+    pub wait_cpu_s: f64,
 }
 
 /// One batch resident on the device.
 pub struct GpuIntegrator<'a> {
     ctx: &'a GpuContext,
-    bind_group: wgpu::BindGroup,
+    integrate_group: wgpu::BindGroup,
+    accumulate_group: wgpu::BindGroup,
     chunk_buf: wgpu::Buffer,
     cursor_buf: wgpu::Buffer,
     state_buf: wgpu::Buffer,
     accum_buf: wgpu::Buffer,
     slow_buf: wgpu::Buffer,
-    accum_staging: wgpu::Buffer,
-    slow_staging: wgpu::Buffer,
+    ride_buf: wgpu::Buffer,
+    ckpt_buf: wgpu::Buffer,
+    psd_buf: wgpu::Buffer,
+    info: AccumulateInfo,
+    bins: [BinRange; N_SEG],
     n: usize,
-    accums: Vec<ChunkAccum<f32>>,
-    slow: Vec<f32>,
+    groups: (u32, u32),
+    /// The last chunk submitted; the host waits for it before submitting the one after next.
+    in_flight: Option<wgpu::SubmissionIndex>,
+    /// Thread CPU inside waits so far (waits borrow `self` shared; folded into `timings`).
+    wait_cpu_s: std::cell::Cell<f64>,
     pub timings: GpuTimings,
 }
 
@@ -192,7 +256,15 @@ fn staging(ctx: &GpuContext, label: &str, size: u64) -> wgpu::Buffer {
     })
 }
 
+/// A 2-D dispatch grid of at least `n` workgroups (one dimension is capped by the adapter).
+fn grid(ctx: &GpuContext, n: u32) -> (u32, u32) {
+    let x = n.max(1).min(ctx.limits.max_compute_workgroups_per_dimension);
+    (x, n.max(1).div_ceil(x))
+}
+
 impl<'a> GpuIntegrator<'a> {
+    /// `info` sizes the rides' buffers (its row width is set here), `bins` are the PSD bins
+    /// each channel keeps; `tables` are [`spectrum_tables`] of the plan's Welch estimator.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         ctx: &'a GpuContext,
@@ -201,162 +273,202 @@ impl<'a> GpuIntegrator<'a> {
         scenarios: &[ScenarioParams<f32>],
         road: &[[f32; 4]],
         states: &[ScenarioState<f32>],
-        slow_capacity: u32,
+        info: AccumulateInfo,
+        bins: &[BinRange; N_SEG],
+        tables: &[f32],
     ) -> Result<Self> {
         let started = Instant::now();
         let n = scenarios.len();
-        let slow_len = n * slow_capacity as usize * N_SEG;
+        if info.nperseg as usize > MAX_SEGMENT_SAMPLES {
+            return Err(Error::input(format!(
+                "the GPU path transforms Welch segments of at most {MAX_SEGMENT_SAMPLES} samples; \
+                 output.psd_resolution_hz asks for {} (use a coarser resolution or --backend cpu)",
+                info.nperseg
+            )));
+        }
+        let groups = grid(ctx, n as u32);
+        let info = AccumulateInfo { row_width: groups.0, ..info };
+        let slow_len = n * info.slow_capacity as usize * N_SEG;
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let chunk_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("chunk"),
-            size: std::mem::size_of::<ChunkInfo>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let uniform = |label: &str, size: usize| {
+            ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let chunk_buf = uniform("chunk", std::mem::size_of::<ChunkInfo>());
+        let info_buf = uniform("accumulate info", std::mem::size_of::<AccumulateInfo>());
+        ctx.queue.write_buffer(&info_buf, 0, bytemuck::bytes_of(&info));
+        let zeros = |bytes: usize| vec![0u8; bytes];
         let filters_buf = storage(ctx, "filters", bytemuck::bytes_of(filters), false)?;
         let models_buf = storage(ctx, "models", bytemuck::cast_slice(models), false)?;
         let scenarios_buf = storage(ctx, "scenarios", bytemuck::cast_slice(scenarios), false)?;
-        let cursor_buf = storage(ctx, "cursors", &vec![0u8; n * std::mem::size_of::<Cursor<f32>>()], false)?;
+        let cursor_buf = storage(ctx, "cursors", &zeros(n * std::mem::size_of::<Cursor<f32>>()), false)?;
         let road_buf = storage(ctx, "road", bytemuck::cast_slice(road), false)?;
         let state_buf = storage(ctx, "states", bytemuck::cast_slice(states), true)?;
-        let accum_bytes = n * std::mem::size_of::<ChunkAccum<f32>>();
-        let accum_buf = storage(ctx, "accums", &vec![0u8; accum_bytes], true)?;
-        let slow_buf = storage(ctx, "slow_out", &vec![0u8; slow_len * 4], true)?;
-        let buffers = [
-            &chunk_buf,
-            &filters_buf,
-            &models_buf,
-            &scenarios_buf,
-            &cursor_buf,
-            &road_buf,
-            &state_buf,
-            &accum_buf,
-            &slow_buf,
-        ];
-        let entries: Vec<wgpu::BindGroupEntry> = buffers
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
-            .collect();
-        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("integrate"),
-            layout: &ctx.layout,
-            entries: &entries,
-        });
-        let accum_staging = staging(ctx, "accums staging", accum_bytes as u64);
-        let slow_staging = staging(ctx, "slow staging", slow_len as u64 * 4);
+        let accum_buf = storage(ctx, "accums", &zeros(n * std::mem::size_of::<ChunkAccum<f32>>()), true)?;
+        let slow_buf = storage(ctx, "slow_out", &zeros(slow_len * 4), true)?;
+        let tables_buf = storage(ctx, "tables", bytemuck::cast_slice(tables), false)?;
+        let bins_buf = storage(ctx, "bins", bytemuck::cast_slice(bins), false)?;
+        let ring_buf = storage(ctx, "ring", &zeros(n * info.ring_per_scenario() * 4), true)?;
+        let ride_buf = storage(ctx, "rides", &zeros(n * std::mem::size_of::<RideSums<f32>>()), true)?;
+        let ckpt_buf = storage(ctx, "ckpt_sums", &zeros(n * info.ckpts_per_scenario() * 8), true)?;
+        let psd_buf = storage(ctx, "psd", &zeros(2 * n * info.bins_per_scenario() * 4), true)?;
+        let integrate_group = ctx.integrate.bind(
+            &ctx.device,
+            &[
+                &chunk_buf,
+                &filters_buf,
+                &models_buf,
+                &scenarios_buf,
+                &cursor_buf,
+                &road_buf,
+                &state_buf,
+                &accum_buf,
+                &slow_buf,
+            ],
+        );
+        let accumulate_group = ctx.accumulate.bind(
+            &ctx.device,
+            &[&info_buf, &tables_buf, &bins_buf, &accum_buf, &slow_buf, &ring_buf, &ride_buf, &ckpt_buf, &psd_buf],
+        );
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::failed(format!("GPU buffers: {e}")));
         }
         Ok(GpuIntegrator {
             ctx,
-            bind_group,
+            integrate_group,
+            accumulate_group,
             chunk_buf,
             cursor_buf,
             state_buf,
             accum_buf,
             slow_buf,
-            accum_staging,
-            slow_staging,
+            ride_buf,
+            ckpt_buf,
+            psd_buf,
+            info,
+            bins: *bins,
             n,
-            accums: vec![ChunkAccum::zeroed(); n],
-            slow: vec![0.0; slow_len],
+            groups,
+            in_flight: None,
+            wait_cpu_s: std::cell::Cell::new(0.0),
             timings: GpuTimings { setup_s: started.elapsed().as_secs_f64(), ..Default::default() },
         })
     }
 
     /// Copy the scenarios' states back (tests compare them with the CPU twin's).
     pub fn read_states(&self) -> Result<Vec<ScenarioState<f32>>> {
-        let bytes = (self.n * std::mem::size_of::<ScenarioState<f32>>()) as u64;
-        let staging = staging(self.ctx, "states staging", bytes);
-        let mut encoder =
-            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("states") });
-        encoder.copy_buffer_to_buffer(&self.state_buf, 0, &staging, 0, bytes);
-        self.ctx.queue.submit([encoder.finish()]);
         let mut out = vec![ScenarioState::zeroed(); self.n];
-        self.read_back(&staging, &mut out)?;
+        self.read(&self.state_buf, &mut out)?;
         Ok(out)
     }
 
-    fn wait(&self) -> Result<()> {
-        self.ctx
-            .device
-            .poll(wgpu::PollType::Wait { submission_index: None, timeout: Some(Duration::from_secs(600)) })
-            .map(|_| ())
-            .map_err(|e| Error::failed(format!("GPU: {e}")))
+    /// Copy the last chunk's sums and slow samples back (tests compare them with the twin's).
+    pub fn read_chunk(&self) -> Result<(Vec<ChunkAccum<f32>>, Vec<f32>)> {
+        let mut accums = vec![ChunkAccum::zeroed(); self.n];
+        let mut slow = vec![0.0f32; self.n * self.info.slow_capacity as usize * N_SEG];
+        self.read(&self.accum_buf, &mut accums)?;
+        self.read(&self.slow_buf, &mut slow)?;
+        Ok((accums, slow))
     }
 
-    fn read_back<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer, out: &mut [T]) -> Result<()> {
+    fn wait_for(&self, submission: Option<wgpu::SubmissionIndex>) -> Result<()> {
+        let cpu = thread_cpu_s();
+        let done = self
+            .ctx
+            .device
+            .poll(wgpu::PollType::Wait { submission_index: submission, timeout: Some(Duration::from_secs(600)) })
+            .map(|_| ())
+            .map_err(|e| Error::failed(format!("GPU: {e}")));
+        if let (Some(after), Some(before)) = (thread_cpu_s(), cpu) {
+            self.wait_cpu_s.set(self.wait_cpu_s.get() + after - before);
+        }
+        done
+    }
+
+    /// Copy the first `size_of_val(out)` bytes of `buffer` into `out`, through a staging buffer.
+    fn read<T: bytemuck::Pod>(&self, buffer: &wgpu::Buffer, out: &mut [T]) -> Result<()> {
         let bytes = std::mem::size_of_val(out) as u64;
         if bytes == 0 {
             return Ok(());
         }
-        let slice = buffer.slice(..bytes);
+        let staging = staging(self.ctx, "staging", bytes);
+        let mut encoder =
+            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
+        encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, bytes);
+        self.ctx.queue.submit([encoder.finish()]);
+        let slice = staging.slice(..bytes);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        self.wait()?;
+        self.wait_for(None)?;
         rx.recv()
             .map_err(|_| Error::failed("GPU: mapping was dropped"))?
             .map_err(|e| Error::failed(format!("GPU: cannot map the results: {e}")))?;
-        {
-            let view = slice.get_mapped_range().map_err(|e| Error::failed(format!("GPU: {e}")))?;
-            out.copy_from_slice(bytemuck::cast_slice(&view));
-        }
-        buffer.unmap();
+        let view = slice.get_mapped_range().map_err(|e| Error::failed(format!("GPU: {e}")))?;
+        out.copy_from_slice(bytemuck::cast_slice(&view));
         Ok(())
     }
 }
 
 impl Integrator<f32> for GpuIntegrator<'_> {
-    fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<f32>]) -> Result<ChunkOutput<'_, f32>> {
-        let t0 = Instant::now();
-        let groups = (self.n as u32).div_ceil(WORKGROUP_SIZE).max(1);
-        let groups_x = groups.min(self.ctx.limits.max_compute_workgroups_per_dimension);
-        let groups_y = groups.div_ceil(groups_x);
-        self.ctx.queue.write_buffer(&self.cursor_buf, 0, bytemuck::cast_slice(cursors));
-        let slice = self.ctx.max_dispatch_steps.max(1);
+    fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<f32>]) -> Result<()> {
+        let ctx = self.ctx;
+        let integrate_groups = grid(ctx, (self.n as u32).div_ceil(WORKGROUP_SIZE));
+        ctx.queue.write_buffer(&self.cursor_buf, 0, bytemuck::cast_slice(cursors));
+        let slice = ctx.max_dispatch_steps.max(1);
         let mut first_step = 0;
         while first_step < chunk.steps {
             let steps = slice.min(chunk.steps - first_step);
-            let info = ChunkInfo { row_width: groups_x * WORKGROUP_SIZE, first_step, steps, ..*chunk };
-            self.ctx.queue.write_buffer(&self.chunk_buf, 0, bytemuck::bytes_of(&info));
+            let info = ChunkInfo { row_width: integrate_groups.0 * WORKGROUP_SIZE, first_step, steps, ..*chunk };
+            ctx.queue.write_buffer(&self.chunk_buf, 0, bytemuck::bytes_of(&info));
             let mut encoder =
-                self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("chunk") });
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("integrate"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&self.ctx.pipeline);
-                pass.set_bind_group(0, &self.bind_group, &[]);
-                pass.dispatch_workgroups(groups_x, groups_y, 1);
-            }
-            self.ctx.queue.submit([encoder.finish()]);
+                ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("chunk") });
+            ctx.integrate.dispatch(&mut encoder, &self.integrate_group, integrate_groups);
             first_step += steps;
+            if first_step >= chunk.steps {
+                ctx.accumulate.dispatch(&mut encoder, &self.accumulate_group, self.groups);
+            }
+            let submitted = ctx.queue.submit([encoder.finish()]);
+            if first_step >= chunk.steps {
+                // Keep at most two chunks queued: the host records the next while this one runs.
+                let t0 = Instant::now();
+                if let Some(previous) = self.in_flight.replace(submitted) {
+                    self.wait_for(Some(previous))?;
+                }
+                self.timings.kernel_s += t0.elapsed().as_secs_f64();
+            }
         }
-        self.wait()?;
+        Ok(())
+    }
+
+    fn totals(&mut self) -> Result<Vec<RideTotals>> {
+        let t0 = Instant::now();
+        let last = self.in_flight.take();
+        self.wait_for(last)?;
         let t1 = Instant::now();
-        let mut encoder =
-            self.ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read back") });
-        let accum_bytes = std::mem::size_of_val(self.accums.as_slice()) as u64;
-        let slow_bytes = std::mem::size_of_val(self.slow.as_slice()) as u64;
-        encoder.copy_buffer_to_buffer(&self.accum_buf, 0, &self.accum_staging, 0, accum_bytes);
-        if slow_bytes > 0 {
-            encoder.copy_buffer_to_buffer(&self.slow_buf, 0, &self.slow_staging, 0, slow_bytes);
-        }
-        self.ctx.queue.submit([encoder.finish()]);
-        let mut accums = std::mem::take(&mut self.accums);
-        let mut slow = std::mem::take(&mut self.slow);
-        self.read_back(&self.accum_staging, &mut accums)?;
-        self.read_back(&self.slow_staging, &mut slow)?;
-        self.accums = accums;
-        self.slow = slow;
-        let t2 = Instant::now();
+        let info = self.info;
+        let mut rides = vec![RideSums::<f32>::zeroed(); self.n];
+        let mut ckpts = vec![Pair::<f32>::default(); self.n * info.ckpts_per_scenario()];
+        let mut psd_hi = vec![0.0f32; self.n * info.bins_per_scenario()];
+        self.read(&self.ride_buf, &mut rides)?;
+        self.read(&self.ckpt_buf, &mut ckpts)?;
+        self.read(&self.psd_buf, &mut psd_hi)?;
         self.timings.kernel_s += (t1 - t0).as_secs_f64();
-        self.timings.transfer_s += (t2 - t1).as_secs_f64();
-        self.timings.readback_bytes += accum_bytes + slow_bytes;
-        Ok(ChunkOutput { accums: &self.accums, slow: &self.slow })
+        self.timings.transfer_s += t1.elapsed().as_secs_f64();
+        self.timings.wait_cpu_s = self.wait_cpu_s.get();
+        self.timings.readback_bytes += (std::mem::size_of_val(rides.as_slice())
+            + std::mem::size_of_val(ckpts.as_slice())
+            + psd_hi.len() * 4) as u64;
+        let (c, b) = (info.ckpts_per_scenario(), info.bins_per_scenario());
+        Ok(rides
+            .iter()
+            .enumerate()
+            .map(|(id, ride)| RideTotals::read(&self.bins, ride, &ckpts[id * c..][..c], &psd_hi[id * b..][..b]))
+            .collect())
     }
 }

@@ -9,8 +9,9 @@
 //! first one in the spare lanes and discards them. Roads are read through per-chunk windows of
 //! their streamed blocks, so a ride's memory does not grow with its length.
 
+use super::accumulate::{RideStore, RideTotals};
 use super::cpu::{integrate_scenario, WheelInputs};
-use super::driver::{ChunkOutput, Integrator};
+use super::driver::Integrator;
 use super::layout::*;
 use crate::dsp::lanes::{F64x4, LANES};
 use crate::dsp::real::Arith;
@@ -164,6 +165,7 @@ pub struct LaneIntegrator<'a, 's> {
     n: usize,
     accums: Vec<ChunkAccum<f64>>,
     slow: Vec<f64>,
+    store: RideStore<f64>,
 }
 
 /// One ride of a bundle: its coefficients, parameters, road (index into the set) and initial state.
@@ -178,7 +180,7 @@ impl<'a, 's> LaneIntegrator<'a, 's> {
         rides: &[LaneRide],
         roads: &'s RoadSet,
         prefetch: Option<&'a rayon::Scope<'s>>,
-        slow_capacity: u32,
+        store: RideStore<f64>,
     ) -> Option<Self> {
         let n = rides.len();
         assert!((1..=LANES).contains(&n), "a bundle holds 1 to {LANES} scenarios");
@@ -188,7 +190,7 @@ impl<'a, 's> LaneIntegrator<'a, 's> {
             return None;
         }
         let model = pack_models(&std::array::from_fn(|l| lane(l).0))?;
-        let per = slow_capacity as usize * N_SEG;
+        let per = store.info.slow_capacity as usize * N_SEG;
         Some(LaneIntegrator {
             filters: filters.cast(),
             model: Box::new(model),
@@ -204,12 +206,13 @@ impl<'a, 's> LaneIntegrator<'a, 's> {
             n,
             accums: vec![ChunkAccum::zeroed(); n],
             slow: vec![0.0; n * per],
+            store,
         })
     }
 }
 
 impl Integrator<f64> for LaneIntegrator<'_, '_> {
-    fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<f64>]) -> Result<ChunkOutput<'_, f64>> {
+    fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<f64>]) -> Result<()> {
         // Each lane's stretch: from its rear axle at the chunk's start to its front axle's
         // look-ahead sample at the chunk's end.
         self.window.clear();
@@ -259,6 +262,11 @@ impl Integrator<f64> for LaneIntegrator<'_, '_> {
                 *out = x.lane(l);
             }
         }
-        Ok(ChunkOutput { accums: &self.accums, slow: &self.slow })
+        self.store.accumulate(&self.accums, &self.slow);
+        Ok(())
+    }
+
+    fn totals(&mut self) -> Result<Vec<RideTotals>> {
+        Ok(self.store.totals())
     }
 }

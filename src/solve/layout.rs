@@ -5,7 +5,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::dsp::filter::Biquad;
-use crate::dsp::real::Arith;
+use crate::dsp::real::{Arith, Real};
 use crate::metrics::dose::DoseSums;
 pub use crate::metrics::ride::{N_AXIS, N_SICK, SICKNESS_AXES, SIMULATED_AXES};
 use crate::metrics::weighting::MAX_SECTIONS;
@@ -183,6 +183,156 @@ pub struct ChunkInfo {
     pub _pad2: u32,
 }
 
+/// A compensated sum: every addition is an error-free TwoSum followed by renormalisation,
+/// so |lo| ≤ ½ ulp(hi) and `hi` alone is the exact sum rounded once. The device keeps f32
+/// totals over hours of steps this way (no f64 needed); the host reads `hi` where one
+/// rounding is enough.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Pair<R> {
+    pub hi: R,
+    pub lo: R,
+}
+
+/// `p + x`, compensated (Knuth's TwoSum, then Fast2Sum to renormalise; `pair_add` in WGSL).
+#[inline(always)]
+pub fn pair_add<R: Arith>(p: Pair<R>, x: R) -> Pair<R> {
+    let s = p.hi + x;
+    let b = s - p.hi;
+    let err = (p.hi - (s - b)) + (x - b);
+    let lo = p.lo + err;
+    let hi = s + lo;
+    Pair { hi, lo: lo - (hi - s) }
+}
+
+impl<R: Real> Pair<R> {
+    pub fn value(&self) -> f64 {
+        self.hi.to_f64() + self.lo.to_f64()
+    }
+}
+
+/// One weighted channel's ride totals (the ride-long form of [`DoseSums`]).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DoseTotals<R> {
+    pub sum_sq: Pair<R>,
+    pub sum_q4: Pair<R>,
+    pub peak: R,
+    pub max_running_ms: R,
+}
+
+/// One ride's totals, kept where the ride is integrated (device memory on the GPU) and read
+/// back once at its end: chunk sums folded in by `fold_chunk`, the ring of slow samples and
+/// the Welch segments accumulated so far by `accumulate_spectra`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RideSums<R> {
+    pub axis: [DoseTotals<R>; N_AXIS],
+    pub segment_sum_sq: [Pair<R>; N_SEG],
+    pub sickness_sum_sq: [Pair<R>; N_SICK],
+    /// Measured steps.
+    pub steps: u32,
+    /// Steps taken, settling included (the host checks it against the ride's length).
+    pub steps_taken: u32,
+    /// Slow samples appended to the ride's ring.
+    pub slow_written: u32,
+    /// Welch segments accumulated into the PSD sums.
+    pub segments: u32,
+    /// MSDV checkpoints recorded.
+    pub checkpoints: u32,
+}
+
+/// The PSD bins one segment channel keeps: `count` bins from `first` (the bins of the organ
+/// bands on that channel, or DC up to the bands' top when the spectra are kept), stored at
+/// `offset` among a scenario's bins.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable)]
+pub struct BinRange {
+    pub first: u32,
+    pub count: u32,
+    pub offset: u32,
+    pub _pad: u32,
+}
+
+impl BinRange {
+    /// Ranges of `first..=last` bins per channel (`None`: none kept), laid out one after another.
+    pub fn layout(spans: [Option<(u32, u32)>; N_SEG]) -> [BinRange; N_SEG] {
+        let mut offset = 0;
+        spans.map(|span| {
+            let (first, count) = span.map_or((0, 0), |(first, last)| (first, last + 1 - first));
+            let range = BinRange { first, count, offset, _pad: 0 };
+            offset += count;
+            range
+        })
+    }
+}
+
+/// Constants of the accumulate pass (a uniform buffer on the GPU: 48 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable)]
+pub struct AccumulateInfo {
+    pub n_scenarios: u32,
+    /// Workgroups per row of the 2-D dispatch grid (one workgroup per scenario).
+    pub row_width: u32,
+    /// Slow samples per scenario the chunk's organ output holds.
+    pub slow_capacity: u32,
+    /// Welch segment length (a power of two); segments overlap by half.
+    pub nperseg: u32,
+    /// nperseg / 2: the complex FFT's length (two real samples per complex point) and the hop.
+    pub half: u32,
+    pub log2_half: u32,
+    /// Slow samples each channel's ring holds: one segment plus one chunk.
+    pub ring_len: u32,
+    /// PSD bins one scenario keeps, all channels ([`BinRange`]).
+    pub bins: u32,
+    /// Checkpoints each ride may record.
+    pub ckpt_capacity: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+impl AccumulateInfo {
+    pub fn new(
+        n_scenarios: usize,
+        slow_capacity: u32,
+        nperseg: usize,
+        ranges: &[BinRange; N_SEG],
+        ckpt_capacity: u32,
+    ) -> Self {
+        assert!(nperseg.is_power_of_two() && nperseg >= 4, "Welch segments of 2^k ≥ 4 samples");
+        assert!(ranges.iter().all(|r| r.first + r.count <= nperseg as u32 / 2 + 1), "bins beyond Nyquist");
+        let half = nperseg as u32 / 2;
+        AccumulateInfo {
+            n_scenarios: n_scenarios as u32,
+            row_width: n_scenarios as u32,
+            slow_capacity,
+            nperseg: nperseg as u32,
+            half,
+            log2_half: half.trailing_zeros(),
+            ring_len: nperseg as u32 + slow_capacity,
+            bins: ranges.iter().map(|r| r.count).sum(),
+            ckpt_capacity,
+            ..Default::default()
+        }
+    }
+
+    /// Ring samples of one scenario (all channels).
+    pub fn ring_per_scenario(&self) -> usize {
+        N_SEG * self.ring_len as usize
+    }
+
+    /// PSD bins of one scenario (all channels); the device holds a `hi` and a `lo` of each.
+    pub fn bins_per_scenario(&self) -> usize {
+        self.bins as usize
+    }
+
+    /// Checkpoint sums of one scenario.
+    pub fn ckpts_per_scenario(&self) -> usize {
+        N_SICK * self.ckpt_capacity as usize
+    }
+}
+
 macro_rules! zeroable_and_pod_f32 {
     ($($t:ident),*) => {$(
         // SAFETY: zero is a valid value of every field (integers and floats).
@@ -194,7 +344,18 @@ macro_rules! zeroable_and_pod_f32 {
     )*};
 }
 
-zeroable_and_pod_f32!(KcEntry, ModelCoeffs, ScenarioParams, Cursor, FilterBank, ScenarioState, ChunkAccum);
+zeroable_and_pod_f32!(
+    KcEntry,
+    ModelCoeffs,
+    ScenarioParams,
+    Cursor,
+    FilterBank,
+    ScenarioState,
+    ChunkAccum,
+    Pair,
+    DoseTotals,
+    RideSums
+);
 
 impl<R: Arith> ScenarioState<R> {
     pub fn zeroed() -> Self {
@@ -203,6 +364,12 @@ impl<R: Arith> ScenarioState<R> {
 }
 
 impl<R: Arith> ChunkAccum<R> {
+    pub fn zeroed() -> Self {
+        Zeroable::zeroed()
+    }
+}
+
+impl<R: Arith> RideSums<R> {
     pub fn zeroed() -> Self {
         Zeroable::zeroed()
     }

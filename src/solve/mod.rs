@@ -2,6 +2,7 @@
 //! the twin's stages, the GPU host, the chunk driver both time paths run, the frequency-domain
 //! response of the spectral path, and the prepared [`plan::Plan`] every evaluator reads.
 
+pub mod accumulate;
 pub mod cpu;
 pub mod driver;
 pub mod gpu;

@@ -7,13 +7,14 @@ use std::path::Path;
 use nalgebra::DMatrix;
 
 use super::cpu::road_input;
-use super::driver::{chunk_steps, cursor_at, slow_capacity, RideAccumulator};
-use super::layout::{FilterBank, ModelCoeffs, ScenarioParams, ScenarioState};
+use super::driver::{chunk_steps, cursor_at, slow_capacity, RideFinish};
+use super::layout::{AccumulateInfo, BinRange, FilterBank, ModelCoeffs, ScenarioParams, ScenarioState, N_SEG};
 use super::prepare::{filter_bank, initial_state, model_coeffs};
 use crate::dsp::decimate::Decimation;
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
 use crate::metrics::organs::OrganTable;
+use crate::model::params::SEGMENTS;
 use crate::model::LinearModel;
 use crate::road::cache::RoadSet;
 use crate::road::{Contact, REFERENCE_GD_N0_M3};
@@ -33,6 +34,10 @@ pub struct Plan {
     pub chunk_steps: u32,
     pub decimation: Decimation,
     pub welch: Welch,
+    /// MSDV checkpoints of the longest ride.
+    pub max_checkpoints: u32,
+    /// The PSD bins each segment channel keeps ([`Plan::psd_bins`]).
+    pub psd_bins: [BinRange; N_SEG],
     pub filters: FilterBank<f64>,
     /// Solver coefficients per design point.
     pub models: Vec<ModelCoeffs<f64>>,
@@ -104,7 +109,12 @@ impl Plan {
             (s.seed, point.params.clone(), point.waviness, length)
         });
         let (roads, road_of) = RoadSet::plan(needs, solver.contact, road.lines_per_footprint, road.dx_m, file.band());
+        let max_measure_steps =
+            expansion.scenarios.iter().map(|s| (s.duration_s() / dt_s).round() as u32).max().unwrap_or(0);
+        let psd_bins = psd_bins(&organs, &welch, file.file.output.spectra);
         Ok(Plan {
+            max_checkpoints: max_measure_steps / ckpt_steps,
+            psd_bins,
             filters: filter_bank::<f64>(dt_s),
             chunk_steps: chunk_steps(dt_s, ckpt_steps),
             file,
@@ -166,14 +176,45 @@ impl Plan {
         (scn, initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot))
     }
 
-    pub fn accumulator(&self) -> RideAccumulator {
-        RideAccumulator::new(
-            self.dt_s,
-            self.decimation.factor,
-            self.ckpt_steps,
-            &self.welch,
-            self.organs.max_frequency_hz(),
-            self.file.file.output.spectra,
+    /// The accumulate pass's constants for a batch of `n_scenarios`: one checkpoint slot per
+    /// checkpoint of the longest ride.
+    pub fn accumulate_info(&self, n_scenarios: usize) -> AccumulateInfo {
+        AccumulateInfo::new(
+            n_scenarios,
+            self.slow_capacity(),
+            self.welch.nperseg(),
+            &self.psd_bins,
+            self.max_checkpoints,
         )
     }
+
+    pub fn finish(&self) -> RideFinish<'_> {
+        RideFinish {
+            dt_s: self.dt_s,
+            slow_dt_s: self.dt_s * self.decimation.factor as f64,
+            ckpt_steps: self.ckpt_steps,
+            welch: &self.welch,
+            keep_spectra: self.file.file.output.spectra,
+        }
+    }
+}
+
+/// The PSD bins each segment channel keeps: those inside its organs' bands, from the lowest
+/// band's first bin to the highest band's last (the same bins `organ_exposures` reads); with
+/// `spectra`, every channel from DC to one bin past the bands' top, for the spectra output.
+fn psd_bins(organs: &OrganTable, welch: &Welch, spectra: bool) -> [BinRange; N_SEG] {
+    if spectra {
+        let top_bin = (organs.max_frequency_hz() / welch.resolution_hz()).ceil() as u32 + 1;
+        let last = top_bin.min(welch.n_bins() as u32 - 1);
+        return BinRange::layout([Some((0, last)); N_SEG]);
+    }
+    BinRange::layout(std::array::from_fn(|seg| {
+        let in_band = |k: &u32| {
+            let f = welch.frequency(*k as usize);
+            organs.organ.iter().any(|o| o.segment == SEGMENTS[seg] && (o.band_hz[0]..=o.band_hz[1]).contains(&f))
+        };
+        let mut bins = (0..welch.n_bins() as u32).filter(in_band);
+        let first = bins.next()?;
+        Some((first, bins.next_back().unwrap_or(first)))
+    }))
 }

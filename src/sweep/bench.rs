@@ -13,7 +13,7 @@ use crate::evaluate::cpu::{run_cpu, run_cpu_scalar};
 use crate::evaluate::gpu::GpuEvaluator;
 use crate::evaluate::spectral::SpectralEvaluator;
 use crate::evaluate::Evaluator;
-use crate::progress::Progress;
+use crate::progress::{thread_cpu_s, Progress};
 use crate::scenario::Scenarios;
 use crate::solve::plan::Plan;
 
@@ -39,6 +39,9 @@ pub struct BenchRow {
     /// GPU only: CPU time of ridesweep's own threads (this one and the rayon pool, summed;
     /// not the driver's) per simulated scenario-second (s/s).
     pub host_cpu_s_per_sim_s: Option<f64>,
+    /// GPU only: the part of `host_cpu_s_per_sim_s` the calling thread spent inside device
+    /// waits (a software adapter spins there; a hardware driver sleeps).
+    pub wait_cpu_s_per_sim_s: Option<f64>,
     /// GPU only: bytes read back from the device per simulated scenario-second.
     pub readback_bytes_per_sim_s: Option<f64>,
     /// Spectral only: one core's time per (design point, speed) response, metrics included (ms).
@@ -93,6 +96,7 @@ fn row(path: String, plan: &Plan, wall_s: f64) -> BenchRow {
         gpu_transfer_s: None,
         host_s: None,
         host_cpu_s_per_sim_s: None,
+        wait_cpu_s_per_sim_s: None,
         readback_bytes_per_sim_s: None,
         ms_per_response: None,
         peak_rss_mb: peak_rss_mb(),
@@ -122,17 +126,8 @@ fn peak_rss_mb() -> Option<f64> {
 /// CPU time (s) of this thread and of every rayon pool thread so far: the host's own work,
 /// without the threads of the GPU driver (lavapipe's are the software device itself).
 fn own_threads_cpu_s() -> Option<f64> {
-    #[cfg(unix)]
-    fn thread_cpu_s() -> f64 {
-        let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-        // SAFETY: clock_gettime writes the timespec it is given and nothing else.
-        unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
-        t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
-    }
-    #[cfg(unix)]
-    return Some(thread_cpu_s() + rayon::broadcast(|_| thread_cpu_s()).iter().sum::<f64>());
-    #[cfg(not(unix))]
-    None
+    let pool: Option<Vec<f64>> = rayon::broadcast(|_| thread_cpu_s()).into_iter().collect();
+    Some(thread_cpu_s()? + pool?.iter().sum::<f64>())
 }
 
 /// One ride of `sim_s` seconds at 180 km/h on class C: the road grows with the ride.
@@ -203,6 +198,7 @@ pub fn bench(
             let mut r = row("gpu".into(), &plan, t.elapsed().as_secs_f64());
             let sim_s = r.scenario_steps as f64 * plan.dt_s;
             r.host_cpu_s_per_sim_s = own_threads_cpu_s().zip(cpu).map(|(after, before)| (after - before) / sim_s);
+            r.wait_cpu_s_per_sim_s = Some(g.timings.wait_cpu_s / sim_s);
             r.readback_bytes_per_sim_s = Some(g.timings.readback_bytes as f64 / sim_s);
             r.gpu_setup_s = Some(g.timings.setup_s);
             r.gpu_kernel_s = Some(g.timings.kernel_s);
@@ -242,7 +238,7 @@ impl BenchReport {
         );
         writeln!(
             s,
-            "{:<17} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9} {:>13} {:>10} {:>9} {:>8}",
+            "{:<17} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>9} {:>8}",
             "path",
             "scenarios",
             "scenario-steps",
@@ -254,6 +250,7 @@ impl BenchReport {
             "xfer_s",
             "host_s",
             "host_us/sim-s",
+            "wait_us/sim-s",
             "rb_B/sim-s",
             "ms/resp",
             "peak_MB"
@@ -263,7 +260,7 @@ impl BenchReport {
         for r in &self.rows {
             writeln!(
                 s,
-                "{:<17} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9} {:>13} {:>10} {:>9} {:>8}",
+                "{:<17} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>9} {:>8}",
                 r.path,
                 r.scenarios,
                 r.scenario_steps,
@@ -275,6 +272,7 @@ impl BenchReport {
                 opt(r.gpu_transfer_s),
                 opt(r.host_s),
                 r.host_cpu_s_per_sim_s.map_or("-".to_string(), |x| format!("{:.2}", 1e6 * x)),
+                r.wait_cpu_s_per_sim_s.map_or("-".to_string(), |x| format!("{:.2}", 1e6 * x)),
                 r.readback_bytes_per_sim_s.map_or("-".to_string(), |x| format!("{x:.0}")),
                 opt(r.ms_per_response),
                 r.peak_rss_mb.map_or("-".to_string(), |m| format!("{m:.0}"))

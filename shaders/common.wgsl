@@ -1,0 +1,25 @@
+// ridesweep: what both passes share, compiled before shaders/integrate.wgsl and
+// shaders/accumulate.wgsl (WGSL has no includes): the channel counts and one chunk's sums.
+
+const N_AXIS: u32 = 11u;
+const N_SICK: u32 = 5u;
+const N_SEG: u32 = 11u;
+
+struct DoseSums {
+    sum_sq: f32,
+    sum_q4: f32,
+    peak: f32,
+    max_running_ms: f32,
+}
+
+struct ChunkAccum {
+    axis: array<DoseSums, 11>,
+    segment_sum_sq: array<f32, 11>,
+    sickness_sum_sq: array<f32, 5>,
+    sickness_ckpt_sum_sq: array<f32, 5>,
+    steps: u32,
+    slow_samples: u32,
+    ckpt_hit: u32,
+    steps_taken: u32,
+}
+
