@@ -225,26 +225,41 @@ pub struct GpuIntegrator<'a> {
     pub timings: GpuTimings,
 }
 
-fn storage(ctx: &GpuContext, label: &str, bytes: &[u8], writable: bool) -> Result<wgpu::Buffer> {
-    if bytes.len() as u64 > ctx.max_binding_bytes() {
+/// What a storage buffer starts as.
+enum Init<'b> {
+    Bytes(&'b [u8]),
+    /// `n` zero bytes: wgpu zero-fills a new buffer itself (WebGPU requires it), so nothing
+    /// is allocated or copied on the host.
+    Zeros(usize),
+}
+
+fn storage(ctx: &GpuContext, label: &str, init: Init, writable: bool) -> Result<wgpu::Buffer> {
+    let len = match init {
+        Init::Bytes(b) => b.len(),
+        Init::Zeros(n) => n,
+    };
+    if len as u64 > ctx.max_binding_bytes() {
         return Err(Error::failed(format!(
             "GPU buffer `{label}` needs {} MiB, more than the adapter's {} MiB per binding",
-            bytes.len() >> 20,
+            len >> 20,
             ctx.max_binding_bytes() >> 20
         )));
     }
     let usage = wgpu::BufferUsages::STORAGE
         | wgpu::BufferUsages::COPY_DST
         | if writable { wgpu::BufferUsages::COPY_SRC } else { wgpu::BufferUsages::empty() };
-    // A zero-sized binding is invalid: keep at least one word.
-    let padded: Vec<u8>;
-    let contents = if bytes.is_empty() {
-        padded = vec![0u8; 16];
-        &padded[..]
-    } else {
-        bytes
-    };
-    Ok(ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage }))
+    Ok(match init {
+        Init::Bytes(contents) if !contents.is_empty() => {
+            ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+        }
+        // A zero-sized binding is invalid: keep at least one word.
+        _ => ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: (len as u64).max(16),
+            usage,
+            mapped_at_creation: false,
+        }),
+    })
 }
 
 fn staging(ctx: &GpuContext, label: &str, size: u64) -> wgpu::Buffer {
@@ -301,21 +316,20 @@ impl<'a> GpuIntegrator<'a> {
         let chunk_buf = uniform("chunk", std::mem::size_of::<ChunkInfo>());
         let info_buf = uniform("accumulate info", std::mem::size_of::<AccumulateInfo>());
         ctx.queue.write_buffer(&info_buf, 0, bytemuck::bytes_of(&info));
-        let zeros = |bytes: usize| vec![0u8; bytes];
-        let filters_buf = storage(ctx, "filters", bytemuck::bytes_of(filters), false)?;
-        let models_buf = storage(ctx, "models", bytemuck::cast_slice(models), false)?;
-        let scenarios_buf = storage(ctx, "scenarios", bytemuck::cast_slice(scenarios), false)?;
-        let cursor_buf = storage(ctx, "cursors", &zeros(n * std::mem::size_of::<Cursor<f32>>()), false)?;
-        let road_buf = storage(ctx, "road", bytemuck::cast_slice(road), false)?;
-        let state_buf = storage(ctx, "states", bytemuck::cast_slice(states), true)?;
-        let accum_buf = storage(ctx, "accums", &zeros(n * std::mem::size_of::<ChunkAccum<f32>>()), true)?;
-        let slow_buf = storage(ctx, "slow_out", &zeros(slow_len * 4), true)?;
-        let tables_buf = storage(ctx, "tables", bytemuck::cast_slice(tables), false)?;
-        let bins_buf = storage(ctx, "bins", bytemuck::cast_slice(bins), false)?;
-        let ring_buf = storage(ctx, "ring", &zeros(n * info.ring_per_scenario() * 4), true)?;
-        let ride_buf = storage(ctx, "rides", &zeros(n * std::mem::size_of::<RideSums<f32>>()), true)?;
-        let ckpt_buf = storage(ctx, "ckpt_sums", &zeros(n * info.ckpts_per_scenario() * 8), true)?;
-        let psd_buf = storage(ctx, "psd", &zeros(2 * n * info.bins_per_scenario() * 4), true)?;
+        let filters_buf = storage(ctx, "filters", Init::Bytes(bytemuck::bytes_of(filters)), false)?;
+        let models_buf = storage(ctx, "models", Init::Bytes(bytemuck::cast_slice(models)), false)?;
+        let scenarios_buf = storage(ctx, "scenarios", Init::Bytes(bytemuck::cast_slice(scenarios)), false)?;
+        let cursor_buf = storage(ctx, "cursors", Init::Zeros(n * std::mem::size_of::<Cursor<f32>>()), false)?;
+        let road_buf = storage(ctx, "road", Init::Bytes(bytemuck::cast_slice(road)), false)?;
+        let state_buf = storage(ctx, "states", Init::Bytes(bytemuck::cast_slice(states)), true)?;
+        let accum_buf = storage(ctx, "accums", Init::Zeros(n * std::mem::size_of::<ChunkAccum<f32>>()), true)?;
+        let slow_buf = storage(ctx, "slow_out", Init::Zeros(slow_len * 4), true)?;
+        let tables_buf = storage(ctx, "tables", Init::Bytes(bytemuck::cast_slice(tables)), false)?;
+        let bins_buf = storage(ctx, "bins", Init::Bytes(bytemuck::cast_slice(bins)), false)?;
+        let ring_buf = storage(ctx, "ring", Init::Zeros(n * info.ring_per_scenario() * 4), true)?;
+        let ride_buf = storage(ctx, "rides", Init::Zeros(n * std::mem::size_of::<RideSums<f32>>()), true)?;
+        let ckpt_buf = storage(ctx, "ckpt_sums", Init::Zeros(n * info.ckpts_per_scenario() * 8), true)?;
+        let psd_buf = storage(ctx, "psd", Init::Zeros(2 * n * info.bins_per_scenario() * 4), true)?;
         let integrate_group = ctx.integrate.bind(
             &ctx.device,
             &[
