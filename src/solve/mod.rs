@@ -1,6 +1,7 @@
-//! The solvers and what they share: the `#[repr(C)]` layouts of the shader and its CPU twin,
-//! the twin's stages, the GPU host, the chunk driver both time paths run, the frequency-domain
-//! response of the spectral path, and the prepared [`plan::Plan`] every evaluator reads.
+//! The solvers and what they share: the `#[repr(C)]` layouts of the shaders and their CPU
+//! twins, the twins' stages (the chunk's steps in `cpu`, the accumulate pass in `accumulate`),
+//! the GPU host, the chunk driver both time paths run, the frequency-domain response of the
+//! spectral path, and the prepared [`plan::Plan`] every evaluator reads.
 
 pub mod accumulate;
 pub mod cpu;
