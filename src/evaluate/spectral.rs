@@ -84,8 +84,7 @@ pub fn per_response<P, T: Send>(
     let band = plan.file.band();
     let points = &plan.expansion.design_points;
     let welch = &plan.welch;
-    let max_bin = (plan.organs.max_frequency_hz() / welch.resolution_hz()).ceil() as usize + 1;
-    let bins: Vec<f64> = (0..=max_bin.min(welch.n_bins() - 1)).map(|k| welch.frequency(k)).collect();
+    let bins: Vec<f64> = (0..=plan.organs.top_bin(welch)).map(|k| welch.frequency(k)).collect();
     let mut groups: BTreeMap<ResponseKey, Vec<usize>> = BTreeMap::new();
     for (i, s) in scenarios.iter().enumerate() {
         groups.entry(response_key(s)).or_default().push(i);

@@ -1,11 +1,11 @@
 //! Dose values of a weighted acceleration, accumulated sample by sample: RMS, VDV, MTVV
 //! (exponential running RMS, τ = 1 s) and the crest factor. The per-sample step is the one
-//! the shader's twin runs; totals are formed in f64 on the host.
+//! the shader's twin runs; the accumulate pass folds the chunks' sums into ride totals.
 
 use bytemuck::{Pod, Zeroable};
 use serde::Serialize;
 
-use crate::dsp::real::{Arith, Real};
+use crate::dsp::real::Arith;
 
 /// Integration time of the running RMS behind MTVV (s), ISO 2631-1 §6.3.1.
 pub const RUNNING_RMS_TAU_S: f64 = 1.0;
@@ -54,14 +54,6 @@ pub fn dose_step<R: Arith>(sums: &mut DoseSums<R>, running_ms: R, a: R) {
 }
 
 impl DoseSums<f64> {
-    /// Fold a chunk's partial sums (any precision) into f64 totals.
-    pub fn absorb<R: Real>(&mut self, chunk: &DoseSums<R>) {
-        self.sum_sq += chunk.sum_sq.to_f64();
-        self.sum_q4 += chunk.sum_q4.to_f64();
-        self.peak = self.peak.max(chunk.peak.to_f64());
-        self.max_running_ms = self.max_running_ms.max(chunk.max_running_ms.to_f64());
-    }
-
     /// Dose values of `samples` samples at step `dt_s`.
     pub fn values(&self, samples: u64, dt_s: f64) -> DoseValues {
         let rms = (self.sum_sq / samples.max(1) as f64).sqrt();

@@ -69,6 +69,13 @@ impl OrganTable {
     pub fn max_frequency_hz(&self) -> f64 {
         self.organ.iter().map(|o| o.band_hz[1]).fold(0.0, f64::max)
     }
+
+    /// The last bin of `welch` a kept spectrum needs: one past the highest band edge, at most
+    /// Nyquist.
+    pub fn top_bin(&self, welch: &Welch) -> usize {
+        let past_top = (self.max_frequency_hz() / welch.resolution_hz()).ceil() as usize + 1;
+        past_top.min(welch.n_bins() - 1)
+    }
 }
 
 /// One organ's exposure.

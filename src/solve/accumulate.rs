@@ -144,7 +144,7 @@ pub struct RideTotals {
 
 impl RideTotals {
     /// From one ride's buffers: its sums, its checkpoint slots and the `hi` of its PSD bins.
-    pub fn read<R: Real>(bins: &[BinRange; N_SEG], ride: &RideSums<R>, ckpts: &[Pair<R>], psd_hi: &[R]) -> Self {
+    fn read<R: Real>(bins: &[BinRange; N_SEG], ride: &RideSums<R>, ckpts: &[Pair<R>], psd_hi: &[R]) -> Self {
         let channel = |r: &BinRange| {
             let kept = &psd_hi[r.offset as usize..][..r.count as usize];
             let mut sums = vec![0.0; r.first as usize];
@@ -170,6 +170,23 @@ impl RideTotals {
             segments: ride.segments as usize,
         }
     }
+}
+
+/// Every ride's totals from a batch's buffers: its sums, checkpoint slots and PSD `hi`s, in
+/// scenario order.
+pub fn ride_totals<R: Real>(
+    info: &AccumulateInfo,
+    bins: &[BinRange; N_SEG],
+    rides: &[RideSums<R>],
+    ckpt_sums: &[Pair<R>],
+    psd_hi: &[R],
+) -> Vec<RideTotals> {
+    let (c, b) = (info.ckpts_per_scenario(), info.bins_per_scenario());
+    rides
+        .iter()
+        .enumerate()
+        .map(|(id, ride)| RideTotals::read(bins, ride, &ckpt_sums[id * c..][..c], &psd_hi[id * b..][..b]))
+        .collect()
 }
 
 /// The rides' buffers in host memory, the CPU paths' counterpart of the GPU's device buffers.
@@ -213,14 +230,7 @@ impl<R: Real> RideStore<R> {
     }
 
     pub fn totals(&self) -> Vec<RideTotals> {
-        let (c, b) = (self.info.ckpts_per_scenario(), self.info.bins_per_scenario());
-        self.rides
-            .iter()
-            .enumerate()
-            .map(|(id, ride)| {
-                RideTotals::read(&self.bins, ride, &self.ckpt_sums[id * c..][..c], &self.psd[id * b..][..b])
-            })
-            .collect()
+        ride_totals(&self.info, &self.bins, &self.rides, &self.ckpt_sums, &self.psd)
     }
 }
 

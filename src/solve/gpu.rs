@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use wgpu::util::DeviceExt;
 
-use super::accumulate::RideTotals;
+use super::accumulate::{ride_totals, RideTotals};
 use super::driver::Integrator;
 use super::layout::*;
 use crate::dsp::psd::Welch;
@@ -444,11 +444,12 @@ impl Integrator<f32> for GpuIntegrator<'_> {
                 ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("chunk") });
             ctx.integrate.dispatch(&mut encoder, &self.integrate_group, integrate_groups);
             first_step += steps;
-            if first_step >= chunk.steps {
+            let chunk_done = first_step >= chunk.steps;
+            if chunk_done {
                 ctx.accumulate.dispatch(&mut encoder, &self.accumulate_group, self.groups);
             }
             let submitted = ctx.queue.submit([encoder.finish()]);
-            if first_step >= chunk.steps {
+            if chunk_done {
                 // Keep at most two chunks queued: the host records the next while this one runs.
                 let t0 = Instant::now();
                 if let Some(previous) = self.in_flight.replace(submitted) {
@@ -478,11 +479,6 @@ impl Integrator<f32> for GpuIntegrator<'_> {
         self.timings.readback_bytes += (std::mem::size_of_val(rides.as_slice())
             + std::mem::size_of_val(ckpts.as_slice())
             + psd_hi.len() * 4) as u64;
-        let (c, b) = (info.ckpts_per_scenario(), info.bins_per_scenario());
-        Ok(rides
-            .iter()
-            .enumerate()
-            .map(|(id, ride)| RideTotals::read(&self.bins, ride, &ckpts[id * c..][..c], &psd_hi[id * b..][..b]))
-            .collect())
+        Ok(ride_totals(&info, &self.bins, &rides, &ckpts, &psd_hi))
     }
 }

@@ -36,7 +36,7 @@ pub struct Plan {
     pub welch: Welch,
     /// MSDV checkpoints of the longest ride.
     pub max_checkpoints: u32,
-    /// The PSD bins each segment channel keeps ([`Plan::psd_bins`]).
+    /// The PSD bins each segment channel keeps: its organs' bands, or DC up with `spectra`.
     pub psd_bins: [BinRange; N_SEG],
     pub filters: FilterBank<f64>,
     /// Solver coefficients per design point.
@@ -204,9 +204,7 @@ impl Plan {
 /// `spectra`, every channel from DC to one bin past the bands' top, for the spectra output.
 fn psd_bins(organs: &OrganTable, welch: &Welch, spectra: bool) -> [BinRange; N_SEG] {
     if spectra {
-        let top_bin = (organs.max_frequency_hz() / welch.resolution_hz()).ceil() as u32 + 1;
-        let last = top_bin.min(welch.n_bins() as u32 - 1);
-        return BinRange::layout([Some((0, last)); N_SEG]);
+        return BinRange::layout([Some((0, organs.top_bin(welch) as u32)); N_SEG]);
     }
     BinRange::layout(std::array::from_fn(|seg| {
         let in_band = |k: &u32| {
