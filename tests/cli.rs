@@ -106,9 +106,10 @@ fn road_writes_lines_and_wheel_inputs_and_reports_fit_and_iri() {
     for col in ["x_m", "line_00_m", "line_09_m", "wheel_fr_m", "wheel_fl_m", "wheel_rr_m", "wheel_rl_m"] {
         assert!(names.contains(&col), "{col} in {names:?}");
     }
+    // From 1 m before the rides' start (where a ride on it as a measured profile starts).
     let x = column_f64(&batches, "x_m").unwrap();
-    assert_eq!(x.len(), 200_001);
-    assert!((x.last().unwrap() - 2000.0).abs() < 1e-6);
+    assert_eq!(x.len(), 200_101);
+    assert!((x[0] + 1.0).abs() < 1e-12 && (x.last().unwrap() - 2000.0).abs() < 1e-6);
     // Same seed, same road.
     let again = dir.path().join("again.parquet");
     ridesweep(&["road", "--class", "C", "--length-m", "2000", "--seed", "1", "--out", again.to_str().unwrap()]);

@@ -281,6 +281,26 @@ fn gpu_matches_the_cpu_on_a_factor_design_with_point_contact_and_distance_rides_
     assert_eq!(batched, one_batch, "results depend on how the sweep is batched");
 }
 
+/// A measured road (a class-B road written by `ridesweep road` and read back as a profile)
+/// on the GPU, footprint contact, against the CPU reference on the same profile.
+#[test]
+#[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
+fn gpu_matches_the_cpu_on_a_measured_road() {
+    let dir = tempfile::tempdir().unwrap();
+    let road = dir.path().join("road.parquet");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ridesweep"))
+        .args(["road", "--class", "B", "--seed", "2", "--length-m", "900", "--out", road.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = "[sweep]\nspeeds_kmh = [60, 110]\ndistances_m = [700]\n[road]\nprofile = \"road.parquet\"\n\
+        [solver]\ncontact = \"footprint\"\nsettle_s = 2\n[output]\ncheckpoint_s = 10\n";
+    let sweep = Plan::new(Scenarios::parse(text, "measured gpu test", dir.path()).unwrap(), None, None).unwrap();
+    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+    let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    assert_gpu_matches_cpu(&sweep, &results);
+}
+
 /// The GPU path reads each ride back once, whatever its length (`bench` reports the bytes
 /// per simulated second): its totals, its checkpoint slots and the `hi` of the PSD bins its
 /// organ bands cover, per segment channel from the lowest band's first bin to the highest's

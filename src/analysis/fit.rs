@@ -73,7 +73,7 @@ impl<'a> Predictor<'a> {
             for (t, target) in fit.targets.iter().enumerate() {
                 let TargetKind::Ride { class, speed_kmh, ride } = &target.kind else { continue };
                 for (i, s) in expansion.scenarios.iter().enumerate() {
-                    if s.class == *class && s.speed_kmh == *speed_kmh && s.ride == *ride {
+                    if s.roughness.class() == Some(*class) && s.speed_kmh == *speed_kmh && s.ride == *ride {
                         let at = needed.iter().position(|&n| n == i).unwrap_or_else(|| {
                             needed.push(i);
                             needed.len() - 1

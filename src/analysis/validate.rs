@@ -439,7 +439,7 @@ pub fn compare_spectral(pairs: &Pairs, spread: &BTreeMap<u32, Vec<(String, f64)>
             crate::scenario::Ride::Duration(d) => format!("{d} s"),
             crate::scenario::Ride::Distance(m) => format!("{m} m"),
         };
-        format!("class {} {} km/h {ride} point {}", s.class, s.speed_kmh, s.design_point)
+        format!("class {} {} km/h {ride} point {}", s.roughness, s.speed_kmh, s.design_point)
     };
     let mut groups: BTreeMap<String, (Vec<&ScenarioResult>, &ScenarioResult)> = BTreeMap::new();
     for &(t, s) in pairs {

@@ -12,6 +12,7 @@ use crate::model::modal::{analyze as modal_analysis, max_circular_frequency};
 use crate::model::{LinearModel, Params, WHEELS};
 use crate::output::table::{write_table, Table, Values};
 use crate::road::iri::{expected_iri_m_km, iri_m_per_km};
+use crate::road::measured::lead_samples;
 use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
 use crate::road::stream::generate;
 use crate::road::surface::{RoadGrid, RoadOutput, SurfaceLayout};
@@ -97,7 +98,9 @@ pub struct RoadArgs {
     /// Realisation seed: the same seed gives the same road.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Output Parquet file: x_m, one column per generated line, wheel_fr_m … wheel_rl_m.
+    /// Output Parquet file: x_m, one column per generated line, wheel_fr_m … wheel_rl_m. It
+    /// starts at x = −1 m, so that as a measured `[road] profile` a ride on it starts at x = 0
+    /// on the very road a ride of this class and seed drives.
     #[arg(long)]
     pub out: PathBuf,
     /// Sample spacing (m).
@@ -198,16 +201,19 @@ pub fn road(args: RoadArgs) -> Result<i32> {
     }
     let params = Params::load(args.params.params.as_deref())?;
     let layout = SurfaceLayout::new(&params, args.lines_per_footprint);
-    let grid = RoadGrid::covering(args.length_m, args.dx_m, band, args.waviness);
+    // From x = −LEAD_M: the record a ride on it as a measured profile starts at x = 0, where a
+    // ride on this class and seed starts.
+    let lead = lead_samples(args.dx_m);
+    let grid = RoadGrid::covering(args.length_m + lead as f64 * args.dx_m, args.dx_m, band, args.waviness);
     let contact: Contact = args.contact.into();
     let mut outputs: Vec<RoadOutput> = (0..layout.lines_y_m.len()).map(RoadOutput::Line).collect();
     outputs.extend((0..layout.tracks.len()).map(|track| RoadOutput::Track { track, contact }));
-    let generated = generate(&layout, &grid, args.seed, &outputs);
+    let generated = generate(&layout, &grid, args.seed, &outputs, -(lead as i64));
     let scale = (class.gd_n0_m3() / REFERENCE_GD_N0_M3).sqrt();
-    let n = ((args.length_m / args.dx_m).floor() as usize + 1).min(grid.n_samples);
+    let n = (lead + (args.length_m / args.dx_m).floor() as usize + 1).min(grid.n_samples);
     let column = |v: &Vec<f64>| Values::Float(v[..n].iter().map(|x| Some(x * scale)).collect());
     let mut table = Table::default();
-    table.push("x_m", Values::Float((0..n).map(|i| Some(i as f64 * args.dx_m)).collect()));
+    table.push("x_m", Values::Float((0..n).map(|i| Some((i as f64 - lead as f64) * args.dx_m)).collect()));
     let mut lines = Vec::new();
     for (i, y) in layout.lines_y_m.iter().enumerate() {
         let name = format!("line_{i:02}_m");

@@ -26,6 +26,10 @@ pub trait Evaluator {
     fn threads(&self) -> usize {
         rayon::current_num_threads()
     }
+    /// Refuses a plan this evaluator cannot run, before anything is written.
+    fn accepts(&self, _plan: &Plan) -> Result<()> {
+        Ok(())
+    }
     /// Results in the order of `scenarios`.
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>>;
 }

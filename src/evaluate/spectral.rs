@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::Evaluator;
 use crate::dsp::psd::Welch;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::dose::DoseValues;
 use crate::metrics::organs::organ_exposures;
@@ -38,7 +38,18 @@ impl Evaluator for SpectralEvaluator {
         "spectral"
     }
 
+    fn accepts(&self, plan: &Plan) -> Result<()> {
+        match plan.roads.measured() {
+            Some(m) => Err(Error::input(format!(
+                "{}: --method spectral needs ISO 8608 random roads; the measured road {} runs on the time path",
+                plan.file.origin, m.origin
+            ))),
+            None => Ok(()),
+        }
+    }
+
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+        self.accepts(plan)?;
         let welch = &plan.welch;
         let bands = sensitivity_bands(plan.file.band());
         per_response(
@@ -152,8 +163,14 @@ pub fn predicted_spread(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<(String
     per_response(plan, scenarios, |_| (), |s, r, _| ride_spread(plan, s, r))
 }
 
+/// A scenario's road PSD over the stored unit-roughness road's (NaN for a measured road,
+/// which [`SpectralEvaluator`] refuses).
+fn class_scale(s: &Scenario) -> f64 {
+    s.roughness.class().map_or(f64::NAN, |c| c.gd_n0_m3() / REFERENCE_GD_N0_M3)
+}
+
 fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64)> {
-    let scale = s.class.gd_n0_m3() / REFERENCE_GD_N0_M3;
+    let scale = class_scale(s);
     let t = s.duration_s();
     let root_sd = |ms: f64, var: f64| var.sqrt() / (2.0 * ms.sqrt());
     let mut out = Vec::new();
@@ -252,7 +269,7 @@ impl BandPowers {
     /// The shares of scenario `s`: every axis, OVTV² (Σ k²·aw², the linear axes ∝ G_d, the
     /// squared ones ∝ G_d²), MSDV².
     fn shares(&self, s: &Scenario, bands: &[(f64, f64)]) -> Vec<BandShare> {
-        let scale = s.class.gd_n0_m3() / REFERENCE_GD_N0_M3;
+        let scale = class_scale(s);
         let mut out = Vec::new();
         let mut push = |metric: String, powers: &[f64]| {
             let total: f64 = powers.iter().sum();
@@ -285,7 +302,7 @@ fn squared_channel(axis: IsoAxis) -> usize {
 
 /// Expected ride metrics of scenario `s` from its speed response.
 fn expected_metrics(plan: &Plan, s: &Scenario, r: &SpeedResponse, welch: &Welch) -> RideMetrics {
-    let scale = s.class.gd_n0_m3() / REFERENCE_GD_N0_M3;
+    let scale = class_scale(s);
     let t = s.duration_s();
     let gaussian = |variance: f64| DoseValues {
         rms: variance.sqrt(),

@@ -1,7 +1,8 @@
 //! Files in and out: the Parquet dataset (tables, schema, directory layout, manifest) and the
-//! measured signals `evaluate` reads.
+//! measured records read in (the signals `evaluate` reads, road profiles).
 
 pub mod dataset;
+pub mod profile;
 pub mod schema;
 pub mod signals;
 pub mod table;

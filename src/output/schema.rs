@@ -8,6 +8,7 @@ use crate::metrics::ride::RideMetrics;
 use crate::metrics::ride::{SICKNESS_AXES, SIMULATED_AXES};
 use crate::model::params::SEGMENTS;
 use crate::road::iri::expected_iri_m_km;
+use crate::road::measured::MeasuredProfile;
 use crate::road::{RoughnessClass, SpatialBand};
 use crate::scenario::{BandShare, DesignPoint, ScenarioResult};
 
@@ -22,6 +23,8 @@ pub struct RunColumns<'a> {
     pub design_points: &'a [DesignPoint],
     /// The generated roads' band.
     pub band: SpatialBand,
+    /// The measured road of a `[road] profile` sweep.
+    pub measured: Option<&'a MeasuredProfile>,
 }
 
 /// The column name of a design factor: `factor_` + the parameter path with dots as underscores.
@@ -42,18 +45,27 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     let mut t = Table::default();
     t.push("scenario_id", Values::Int(results.iter().map(|r| r.scenario.id as i64).collect()));
     t.push("scenario_key", Values::Text(results.iter().map(|r| r.scenario.key()).collect()));
-    t.push("roughness_class", category(results, |r| r.scenario.class.to_string()));
-    t.push("class_index", Values::Int(results.iter().map(|r| r.scenario.class.index() as i64).collect()));
-    t.push("gd_n0_m3", float(results, |r| r.scenario.class.gd_n0_m3()));
+    t.push("roughness_class", category(results, |r| r.scenario.roughness.to_string()));
+    let class = |r: &ScenarioResult| r.scenario.roughness.class();
+    t.push("class_index", Values::NullableInt(results.iter().map(|r| class(r).map(|c| c.index() as i64)).collect()));
+    // A measured road's own: its fitted G_d(n0) and its IRI.
+    let measured = |r: &ScenarioResult| if class(r).is_some() { None } else { run.measured };
+    t.push(
+        "gd_n0_m3",
+        float(results, |r| class(r).map_or_else(|| measured(r).map_or(f64::NAN, |m| m.gd_n0_m3), |c| c.gd_n0_m3())),
+    );
     let waviness = |r: &ScenarioResult| run.design_points[r.scenario.design_point].waviness;
     t.push("waviness", float(results, waviness));
     // One integral per (class, waviness), not per row.
     let mut iri: BTreeMap<(RoughnessClass, u64), f64> = BTreeMap::new();
     for r in results {
-        let (class, w) = (r.scenario.class, waviness(r));
-        iri.entry((class, w.to_bits())).or_insert_with(|| expected_iri_m_km(class.gd_n0_m3(), w, run.band));
+        if let Some(c) = class(r) {
+            let w = waviness(r);
+            iri.entry((c, w.to_bits())).or_insert_with(|| expected_iri_m_km(c.gd_n0_m3(), w, run.band));
+        }
     }
-    t.push("expected_iri_m_km", float(results, |r| iri[&(r.scenario.class, waviness(r).to_bits())]));
+    t.push("expected_iri_m_km", float(results, |r| class(r).map_or(f64::NAN, |c| iri[&(c, waviness(r).to_bits())])));
+    t.push("measured_iri_m_km", float(results, |r| measured(r).map_or(f64::NAN, |m| m.iri_m_km)));
     t.push("speed_kmh", float(results, |r| r.scenario.speed_kmh));
     t.push("ride_kind", category(results, |r| r.scenario.ride.kind().to_string()));
     t.push("duration_s", float(results, |r| r.scenario.duration_s()));

@@ -1,5 +1,6 @@
-//! Measured signals from files, for `evaluate`: the numeric columns of a CSV (with a header
-//! row) or a Parquet file, refused when a sample is not finite.
+//! Measured signals from files, for `evaluate`, and the numeric columns of any measured record
+//! (signals, road profiles): those of a CSV (with a header row) or a Parquet file, refused
+//! when a sample is not finite.
 
 use std::path::Path;
 
@@ -12,21 +13,29 @@ use crate::metrics::signals::{Signals, TIME_COLUMN};
 /// Read `path`: Parquet when it ends in `.parquet`/`.pq`, CSV otherwise.
 pub fn read_signals(path: &Path) -> Result<Signals> {
     let origin = path.display().to_string();
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-    let mut columns = if ext == "parquet" || ext == "pq" { read_parquet_columns(path)? } else { read_csv(path)? };
-    for (name, values) in &columns {
-        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-            return Err(Error::input(format!(
-                "{origin}: column `{name}`, sample {i}: {} is not a finite number",
-                values[i]
-            )));
-        }
-    }
+    let mut columns = read_columns(path)?;
     let time_s = columns.iter().position(|(n, _)| n == TIME_COLUMN).map(|i| columns.remove(i).1);
     if columns.is_empty() {
         return Err(Error::input(format!("{origin}: no numeric column to evaluate")));
     }
     Ok(Signals { origin, columns, time_s })
+}
+
+/// The numeric columns of `path` (Parquet when it ends in `.parquet`/`.pq`, CSV otherwise),
+/// every sample finite.
+pub fn read_columns(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let columns = if ext == "parquet" || ext == "pq" { read_parquet_columns(path)? } else { read_csv(path)? };
+    for (name, values) in &columns {
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(Error::input(format!(
+                "{}: column `{name}`, sample {i}: {} is not a finite number",
+                path.display(),
+                values[i]
+            )));
+        }
+    }
+    Ok(columns)
 }
 
 fn read_csv(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {

@@ -23,6 +23,8 @@ use crate::error::{Error, Result};
 #[derive(Debug, Clone, PartialEq)]
 pub enum Values {
     Int(Vec<i64>),
+    /// Integers with nulls where a row has none.
+    NullableInt(Vec<Option<i64>>),
     /// Nullable floats (null where a path cannot give the value).
     Float(Vec<Option<f64>>),
     /// Dictionary-encoded strings.
@@ -34,6 +36,7 @@ impl Values {
     fn len(&self) -> usize {
         match self {
             Values::Int(v) => v.len(),
+            Values::NullableInt(v) => v.len(),
             Values::Float(v) => v.len(),
             Values::Category(v) | Values::Text(v) => v.len(),
         }
@@ -41,7 +44,7 @@ impl Values {
 
     fn data_type(&self) -> DataType {
         match self {
-            Values::Int(_) => DataType::Int64,
+            Values::Int(_) | Values::NullableInt(_) => DataType::Int64,
             Values::Float(_) => DataType::Float64,
             Values::Category(_) => DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
             Values::Text(_) => DataType::Utf8,
@@ -51,6 +54,7 @@ impl Values {
     fn to_array(&self) -> ArrayRef {
         match self {
             Values::Int(v) => Arc::new(Int64Array::from(v.clone())),
+            Values::NullableInt(v) => Arc::new(Int64Array::from(v.clone())),
             Values::Float(v) => Arc::new(Float64Array::from(v.clone())),
             Values::Text(v) => Arc::new(StringArray::from(v.clone())),
             Values::Category(v) => {
@@ -83,7 +87,7 @@ impl Table {
         let fields: Vec<Field> = self
             .columns
             .iter()
-            .map(|(name, v)| Field::new(name, v.data_type(), matches!(v, Values::Float(_))))
+            .map(|(name, v)| Field::new(name, v.data_type(), matches!(v, Values::Float(_) | Values::NullableInt(_))))
             .collect();
         Arc::new(Schema::new(fields))
     }
@@ -168,7 +172,7 @@ pub fn column_f64(batches: &[RecordBatch], name: &str) -> Result<Vec<f64>> {
         if let Some(a) = col.as_any().downcast_ref::<Float64Array>() {
             out.extend((0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) }));
         } else if let Some(a) = col.as_any().downcast_ref::<Int64Array>() {
-            out.extend(a.values().iter().map(|&v| v as f64));
+            out.extend((0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) as f64 }));
         } else {
             return Err(Error::input(format!("column `{name}`: expected a number column")));
         }

@@ -2,15 +2,19 @@
 //! at unit roughness and shared by every class and speed. A road is made block by block
 //! (`road::stream`) on first use and kept in a cache bounded in bytes, so memory does not grow
 //! with ride length; a seed's road is the same in every shard, block size and thread count.
+//! A measured profile is held whole (as read); its wheel inputs are formed from its lines
+//! the way the stream forms a random road's from its lines.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use rayon::prelude::*;
 
-use super::stream::{block_spans, BlockGeometry, StreamDesign};
+use super::measured::MeasuredProfile;
+use super::stream::{along_track, block_spans, footprint_margin, footprint_weights, BlockGeometry, StreamDesign};
 use super::surface::{RoadGrid, RoadOutput, SurfaceLayout};
 use super::{Contact, SpatialBand};
+use crate::error::{Error, Result};
 use crate::model::{Params, N_WHEEL};
 
 /// What makes two scenarios share a road.
@@ -59,6 +63,10 @@ pub struct RoadSet {
     designs: Vec<Arc<OnceLock<StreamDesign>>>,
     cache: Mutex<BlockCache>,
     budget_bytes: usize,
+    /// The sweep's measured road, if it drives one instead of random roads ...
+    measured: Option<Arc<MeasuredProfile>>,
+    /// ... and each key's wheel-track inputs on it, formed on first use.
+    measured_tracks: Vec<OnceLock<Vec<Vec<f64>>>>,
 }
 
 /// The outputs a road's design makes: one per wheel track, in the key's contact.
@@ -68,14 +76,18 @@ fn track_outputs(key: &RoadKey) -> Vec<RoadOutput> {
 
 impl RoadSet {
     /// `needs`: for each scenario, (seed, its parameters, its road's waviness, the road length
-    /// it travels in m). Returns the set and each scenario's road index.
+    /// it travels in m). Returns the set and each scenario's road index. With `measured`,
+    /// every scenario drives that profile; one whose vehicle needs more than two tracks or
+    /// more road than it holds is refused.
     pub fn plan(
         needs: impl Iterator<Item = (u64, Params, f64, f64)>,
         contact: Contact,
         lines_per_footprint: usize,
         dx_m: f64,
         band: SpatialBand,
-    ) -> (RoadSet, Vec<usize>) {
+        measured: Option<Arc<MeasuredProfile>>,
+    ) -> Result<(RoadSet, Vec<usize>)> {
+        let lines_per_footprint = measured.as_ref().map_or(lines_per_footprint, |m| m.lines_per_track);
         let mut keys: Vec<RoadKey> = Vec::new();
         let mut lengths: Vec<f64> = Vec::new();
         let mut riders: Vec<usize> = Vec::new();
@@ -97,6 +109,29 @@ impl RoadSet {
         }
         let grids: Vec<RoadGrid> =
             keys.iter().zip(&lengths).map(|(k, &l)| RoadGrid::covering(l, dx_m, band, k.waviness)).collect();
+        if let Some(m) = &measured {
+            for (k, g) in keys.iter().zip(&grids) {
+                if k.layout.tracks.len() != 2 {
+                    return Err(Error::input(format!(
+                        "{}: a measured profile has two wheel tracks: the vehicle's rear track half-width d must equal \
+                         the front's c",
+                        m.origin
+                    )));
+                }
+                let needed = g.n_samples + footprint_margin(&k.layout, dx_m);
+                if needed > m.ride_samples() {
+                    return Err(Error::input(format!(
+                        "{}: too short: the longest ride needs {:.1} m of road from its start ({} m after the \
+                         record's first x_m; settling, the ride, the wheelbase and the footprint included), the \
+                         record holds {:.1} m",
+                        m.origin,
+                        needed as f64 * dx_m,
+                        super::measured::LEAD_M,
+                        m.ride_samples() as f64 * dx_m
+                    )));
+                }
+            }
+        }
         let mut designs: Vec<Arc<OnceLock<StreamDesign>>> = Vec::new();
         for (i, k) in keys.iter().enumerate() {
             let family = keys[..i].iter().position(|o| o.layout == k.layout && o.waviness == k.waviness);
@@ -115,17 +150,56 @@ impl RoadSet {
                 g.n_samples.div_ceil(geometry.block_len) * geometry.block_bytes(outputs.len())
             })
             .sum();
-        let set =
-            RoadSet { keys, grids, designs, cache: Mutex::default(), budget_bytes: shared_bytes.min(ROAD_CACHE_BYTES) };
-        (set, index)
+        let set = RoadSet {
+            measured_tracks: keys.iter().map(|_| OnceLock::new()).collect(),
+            keys,
+            grids,
+            designs,
+            cache: Mutex::default(),
+            budget_bytes: shared_bytes.min(ROAD_CACHE_BYTES),
+            measured,
+        };
+        Ok((set, index))
+    }
+
+    /// The measured road the sweep drives, if any.
+    pub fn measured(&self) -> Option<&MeasuredProfile> {
+        self.measured.as_deref()
+    }
+
+    /// The measured road's wheel-track inputs for `key`'s layout and contact: the centre line
+    /// (point), or the mean of the footprint's lines averaged along the track by the stream's
+    /// own filter (footprint), from the rides' start.
+    fn measured_tracks(&self, profile: &MeasuredProfile, key: usize) -> Vec<Vec<f64>> {
+        let k = &self.keys[key];
+        let g = &self.grids[key];
+        let start = profile.lead_samples();
+        k.layout
+            .tracks
+            .iter()
+            .map(|track| match k.contact {
+                Contact::Point => profile.lines[track.centre_line][start..start + g.n_samples].to_vec(),
+                Contact::Footprint => {
+                    let margin = footprint_margin(&k.layout, g.dx_m);
+                    let span = start - margin..start + g.n_samples + margin;
+                    let mean: Vec<f64> = span
+                        .map(|i| {
+                            track.lines.iter().map(|&l| profile.lines[l][i]).sum::<f64>() / track.lines.len() as f64
+                        })
+                        .collect();
+                    along_track(&footprint_weights(&k.layout, g.dx_m, g.band), &mean, g.n_samples)
+                }
+            })
+            .collect()
     }
 
     /// Take over `previous`'s designs and generated blocks when both sets plan the same roads
     /// (a fit that changes no parameter of the road layout or the wheelbase regenerates nothing).
     pub fn reuse(&mut self, previous: RoadSet) {
-        if self.keys == previous.keys && self.grids == previous.grids {
+        if self.keys == previous.keys && self.grids == previous.grids && self.measured == previous.measured {
             self.designs = previous.designs;
             self.cache = previous.cache;
+            self.measured_tracks = previous.measured_tracks;
         }
     }
 
@@ -145,6 +219,12 @@ impl RoadSet {
         let mut keys = wanted.to_vec();
         keys.sort_unstable();
         keys.dedup();
+        if let Some(profile) = &self.measured {
+            keys.par_iter().for_each(|&k| {
+                self.measured_tracks[k].get_or_init(|| self.measured_tracks(profile, k));
+            });
+            return;
+        }
         for &k in &keys {
             if self.designs[k].get().is_none() {
                 // Designed outside the OnceLock: its parallel bins must not run inside a lock.
@@ -200,15 +280,15 @@ impl RoadSet {
 
     /// Block `b` of road `key`, made from its seed (uncached).
     fn generate(&self, key: usize, b: u64) -> Block {
-        self.design(key).block(self.keys[key].seed, b)
+        self.design(key).block(self.keys[key].seed, b as i64)
     }
 
     /// Have block `b` of road `key` generated on a free pool thread, ahead of its readers. A
     /// no-op where the block is cached already, past the road's planned length, or evicted
     /// before its turn.
     pub fn prefetch<'s>(&'s self, scope: &rayon::Scope<'s>, key: usize, b: u64) {
-        // Nothing past the longest ride's road.
-        if b * self.block_len(key) >= self.grids[key].n_samples as u64 {
+        // Nothing past the longest ride's road (a measured road is one block).
+        if self.measured.is_some() || b * self.block_len(key) >= self.grids[key].n_samples as u64 {
             return;
         }
         let (entry, fresh) = self.entry(key, b);
@@ -224,7 +304,10 @@ impl RoadSet {
 
     /// Samples per block of road `key`.
     pub fn block_len(&self, key: usize) -> u64 {
-        self.design(key).block_len() as u64
+        match self.measured {
+            Some(_) => self.grids[key].n_samples as u64,
+            None => self.design(key).block_len() as u64,
+        }
     }
 
     /// Wheel inputs of road `key` at samples start..start + len, appended to `out`.
@@ -233,6 +316,16 @@ impl RoadSet {
             return;
         }
         let wheel_track = self.keys[key].layout.wheel_track;
+        if self.measured.is_some() {
+            // Past the planned road (ROAD_MARGIN_M beyond the longest ride) read only the
+            // steps a chunk would take after its ride has ended, which no ride uses: they see
+            // the last sample.
+            let tracks = self.measured_tracks[key].get().expect("formed by prepare()");
+            let last = self.grids[key].n_samples - 1;
+            let within = start as usize..start as usize + len;
+            out.extend(within.map(|i| std::array::from_fn(|w| tracks[wheel_track[w]][i.min(last)])));
+            return;
+        }
         for (b, within) in block_spans(start, len, self.design(key).block_len()) {
             let entry = self.block(key, b);
             let block = entry.get().expect("generated by block()");
@@ -274,7 +367,7 @@ mod tests {
         let band = SpatialBand { lo_cpm: 0.011, hi_cpm: 10.0 };
         // 20 km on one seed, point contact: 8 blocks of 2.6 km, more than the working blocks.
         let needs = (0..2).map(|_| (1, params.clone(), 2.0, 20_000.0));
-        let (roads, index) = RoadSet::plan(needs, Contact::Point, 5, 0.01, band);
+        let (roads, index) = RoadSet::plan(needs, Contact::Point, 5, 0.01, band, None).unwrap();
         assert_eq!(index, [0, 0]);
         roads.prepare(&[0]);
         let n = roads.grids[0].n_samples;

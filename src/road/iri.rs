@@ -134,7 +134,7 @@ mod tests {
             let scale = (gd / REFERENCE_GD_N0_M3).sqrt();
             let measured: Vec<f64> = (0..seeds)
                 .map(|seed| {
-                    let line = &generate(&layout, &grid, seed, &[RoadOutput::Line(0)])[0];
+                    let line = &generate(&layout, &grid, seed, &[RoadOutput::Line(0)], 0)[0];
                     let profile: Vec<f64> = line.iter().map(|x| x * scale).collect();
                     iri_m_per_km(&profile, grid.dx_m)
                 })

@@ -1,13 +1,15 @@
 //! ISO 8608 random roads: spectra, the multi-line surface, the streamed generator, wheel
-//! inputs, IRI, and the block cache that shares a road among the scenarios of a seed.
+//! inputs, IRI, measured profiles, and the block cache that shares a road among the
+//! scenarios of a seed.
 
 pub mod cache;
 pub mod iri;
+pub mod measured;
 pub mod spectrum;
 pub mod stream;
 pub mod surface;
 
-pub use spectrum::{RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
+pub use spectrum::{Roughness, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
 pub use surface::{Contact, RoadGrid, RoadOutput, SurfaceLayout};
 
 use crate::dsp::psd::Welch;

@@ -61,6 +61,44 @@ impl FromStr for RoughnessClass {
     }
 }
 
+/// The road a scenario drives on: a random road of an ISO 8608 class, or a measured profile
+/// (named by its file stem).
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Roughness {
+    Class(RoughnessClass),
+    Measured(String),
+}
+
+impl Roughness {
+    pub fn class(&self) -> Option<RoughnessClass> {
+        match self {
+            Roughness::Class(c) => Some(*c),
+            Roughness::Measured(_) => None,
+        }
+    }
+
+    /// What the stored road is multiplied by: random roads are stored at
+    /// [`REFERENCE_GD_N0_M3`], measured ones in metres.
+    pub fn road_scale(&self) -> f64 {
+        self.class().map_or(1.0, |c| (c.gd_n0_m3() / REFERENCE_GD_N0_M3).sqrt())
+    }
+}
+
+impl fmt::Display for Roughness {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Roughness::Class(c) => write!(f, "{c}"),
+            Roughness::Measured(name) => write!(f, "measured:{name}"),
+        }
+    }
+}
+
+impl Serialize for Roughness {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
 /// Refuses a waviness outside [`WAVINESS_RANGE`]; `origin` names the key.
 pub fn validate_waviness(waviness: f64, origin: &str) -> crate::error::Result<()> {
     let [lo, hi] = WAVINESS_RANGE;

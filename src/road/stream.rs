@@ -99,7 +99,7 @@ impl BlockGeometry {
         let half = design_len / 2;
         let fft_len = ratio * design_len;
         let footprint = outputs.iter().any(|o| matches!(o, RoadOutput::Track { contact: Contact::Footprint, .. }));
-        let margin = if footprint { (layout.patch_length_m / (2.0 * dx_m)).ceil() as usize + 2 } else { 0 };
+        let margin = if footprint { footprint_margin(layout, dx_m) } else { 0 };
         BlockGeometry { half, fft_len, margin, block_len: fft_len - 2 * half - 2 * margin }
     }
 
@@ -107,6 +107,31 @@ impl BlockGeometry {
     pub fn block_bytes(&self, outputs: usize) -> usize {
         outputs * self.block_len * std::mem::size_of::<f64>()
     }
+}
+
+/// Samples each side of a footprint output that its along-track average reads.
+pub fn footprint_margin(layout: &SurfaceLayout, dx_m: f64) -> usize {
+    (layout.patch_length_m / (2.0 * dx_m)).ceil() as usize + 2
+}
+
+/// The along-track average of the footprint (weights at offsets −margin..=margin, see
+/// [`along_track_weights`]) for spacing `dx_m` and band `band`.
+pub fn footprint_weights(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand) -> Vec<f64> {
+    along_track_weights(layout.patch_length_m / (2.0 * dx_m), footprint_margin(layout, dx_m), band.hi_cpm * dx_m)
+}
+
+/// `len` samples of `input` averaged along the track by `weights`: out[i] = Σ_d w_d·input[i + d].
+/// Tap by tap over the whole span: loops that vectorise (the first tap writes, so no zeroed
+/// page is read before it is written).
+pub fn along_track(weights: &[f64], input: &[f64], len: usize) -> Vec<f64> {
+    let (w0, rest) = weights.split_first().expect("at least one tap");
+    let mut out: Vec<f64> = input[..len].iter().map(|x| w0 * x).collect();
+    for (d, w) in rest.iter().enumerate() {
+        for (o, x) in out.iter_mut().zip(&input[d + 1..d + 1 + len]) {
+            *o += w * x;
+        }
+    }
+    out
 }
 
 /// Line order of the Cholesky factor: the track centre lines first, then the others.
@@ -152,7 +177,6 @@ impl StreamDesign {
         let BlockGeometry { half, fft_len, margin, block_len } =
             BlockGeometry::with_ratio(layout, dx_m, band, outputs, ratio);
         let design_len = 2 * half;
-        let half_patch = layout.patch_length_m / (2.0 * dx_m);
 
         // Design-grid response of each output to each noise line, bin by bin in parallel.
         // The lines lie on a regular grid, so few separations recur: z·K1(z) once per distinct ρ.
@@ -242,7 +266,7 @@ impl StreamDesign {
             noise_lines,
             geometry: BlockGeometry { half, fft_len, margin, block_len },
             response,
-            along_track: along_track_weights(half_patch, margin, band.hi_cpm * dx_m),
+            along_track: if margin == 0 { vec![1.0] } else { footprint_weights(layout, dx_m, band) },
             forward,
             inverse,
         }
@@ -265,7 +289,7 @@ impl StreamDesign {
     /// order and is transformed back on a thread of its own: the bits do not depend on the
     /// thread count. (Not rayon: a pool thread waiting inside a block's generation could pick
     /// up a ride that waits for that very block.)
-    pub fn block(&self, seed: u64, b: u64) -> Vec<Vec<f64>> {
+    pub fn block(&self, seed: u64, b: i64) -> Vec<Vec<f64>> {
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         let workers = (cores / (BLOCKS_IN_FLIGHT.fetch_add(1, Ordering::Relaxed) + 1)).max(1);
         let out = self.block_on(seed, b, workers);
@@ -274,9 +298,9 @@ impl StreamDesign {
     }
 
     /// [`StreamDesign::block`] on `workers` threads.
-    fn block_on(&self, seed: u64, b: u64, workers: usize) -> Vec<Vec<f64>> {
+    fn block_on(&self, seed: u64, b: i64, workers: usize) -> Vec<Vec<f64>> {
         let BlockGeometry { half, fft_len: n, margin, block_len } = self.geometry;
-        let first = (b * block_len as u64) as i64 - (margin + half) as i64;
+        let first = b * block_len as i64 - (margin + half) as i64;
         // Each output's spectrum starts as its first line's term, not as zeros read and then
         // written (a calloc'd page read before its first write faults twice).
         let mut spectra: Vec<Vec<Complex<f64>>> = vec![Vec::new(); self.outputs.len()];
@@ -309,16 +333,7 @@ impl StreamDesign {
             let valid = &line[half..n - half];
             match output {
                 RoadOutput::Track { contact: Contact::Footprint, .. } => {
-                    // Tap by tap over the whole block: loops that vectorise (the first tap
-                    // writes, so no zeroed page is read before it is written).
-                    let (w0, rest) = self.along_track.split_first().expect("at least one tap");
-                    let mut out: Vec<f64> = valid[..block_len].iter().map(|x| w0 * x).collect();
-                    for (d, w) in rest.iter().enumerate() {
-                        for (o, x) in out.iter_mut().zip(&valid[d + 1..d + 1 + block_len]) {
-                            *o += w * x;
-                        }
-                    }
-                    out
+                    along_track(&self.along_track, valid, block_len)
                 }
                 _ => valid[margin..margin + block_len].to_vec(),
             }
@@ -335,10 +350,13 @@ impl StreamDesign {
     }
 
     /// Samples [start, start + len) of every output of road `seed`, assembled from blocks.
-    pub fn samples(&self, seed: u64, start: u64, len: usize) -> Vec<Vec<f64>> {
+    pub fn samples(&self, seed: u64, start: i64, len: usize) -> Vec<Vec<f64>> {
         let mut out = vec![Vec::with_capacity(len); self.outputs.len()];
-        for (b, within) in block_spans(start, len, self.geometry.block_len) {
+        let s = self.geometry.block_len as i64;
+        let end = start + len as i64;
+        for b in start.div_euclid(s)..(end + s - 1).div_euclid(s) {
             let block = self.block(seed, b);
+            let within = (start.max(b * s) - b * s) as usize..(end.min((b + 1) * s) - b * s) as usize;
             for (o, samples) in out.iter_mut().zip(&block) {
                 o.extend_from_slice(&samples[within.clone()]);
             }
@@ -358,9 +376,15 @@ pub fn block_spans(start: u64, len: usize, block_len: usize) -> impl Iterator<It
 
 /// The requested outputs of road realisation `seed` at the reference roughness
 /// [`super::REFERENCE_GD_N0_M3`] (scale by sqrt(G_d(n0)/G_ref) for a class), streamed
-/// ([`StreamDesign`]): `grid.n_samples` samples each, x = i·dx.
-pub fn generate(layout: &SurfaceLayout, grid: &RoadGrid, seed: u64, outputs: &[RoadOutput]) -> Vec<Vec<f64>> {
-    StreamDesign::new(layout, grid.dx_m, grid.band, grid.waviness, outputs).samples(seed, 0, grid.n_samples)
+/// ([`StreamDesign`]): `grid.n_samples` samples each from sample `first`, x = i·dx.
+pub fn generate(
+    layout: &SurfaceLayout,
+    grid: &RoadGrid,
+    seed: u64,
+    outputs: &[RoadOutput],
+    first: i64,
+) -> Vec<Vec<f64>> {
+    StreamDesign::new(layout, grid.dx_m, grid.band, grid.waviness, outputs).samples(seed, first, grid.n_samples)
 }
 
 /// The block-grid response of a zero-phase filter given on the design grid: its centred
@@ -517,7 +541,7 @@ mod tests {
         let s = d.block_len() as u64;
         // One read across a block boundary against the same samples read inside a longer one.
         let long = d.samples(3, 0, 2 * s as usize + 10);
-        let part = d.samples(3, s - 100, 300);
+        let part = d.samples(3, s as i64 - 100, 300);
         for (a, b) in long.iter().zip(&part) {
             assert_eq!(&a[(s - 100) as usize..(s + 200) as usize], &b[..]);
         }
@@ -573,13 +597,13 @@ mod tests {
     fn same_seed_same_road_and_outputs_do_not_change_the_draw() {
         let l = layout();
         let grid = RoadGrid::covering(200.0, 0.02, SpatialBand::default(), DEFAULT_WAVINESS);
-        let a = generate(&l, &grid, 7, &[RoadOutput::Line(3)]);
-        assert_eq!(a, generate(&l, &grid, 7, &[RoadOutput::Line(3)]));
+        let a = generate(&l, &grid, 7, &[RoadOutput::Line(3)], 0);
+        assert_eq!(a, generate(&l, &grid, 7, &[RoadOutput::Line(3)], 0));
         // Transformed in a pair instead of alone: equal up to FFT round-off.
-        let b = generate(&l, &grid, 7, &[RoadOutput::Line(0), RoadOutput::Line(3)]);
+        let b = generate(&l, &grid, 7, &[RoadOutput::Line(0), RoadOutput::Line(3)], 0);
         let scale = a[0].iter().fold(0.0f64, |m, x| m.max(x.abs()));
         assert!(a[0].iter().zip(&b[1]).all(|(x, y)| (x - y).abs() <= 1e-12 * scale));
-        let c = generate(&l, &grid, 8, &[RoadOutput::Line(3)]);
+        let c = generate(&l, &grid, 8, &[RoadOutput::Line(3)], 0);
         assert_ne!(a[0], c[0]);
     }
 
@@ -600,7 +624,7 @@ mod tests {
         let realisations = 8;
         for seed in 0..realisations {
             let outputs: Vec<RoadOutput> = picked.iter().map(|&i| RoadOutput::Line(i)).collect();
-            let r = generate(&l, &grid, seed, &outputs);
+            let r = generate(&l, &grid, seed, &outputs, 0);
             for (acc, x) in auto.iter_mut().zip(&r) {
                 acc.iter_mut().zip(welch.auto(x)).for_each(|(a, p)| *a += p);
             }

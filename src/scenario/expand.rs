@@ -15,7 +15,7 @@ use crate::model::modal::check_time_step;
 use crate::model::params::{default_table, merge_overrides, read_toml, set_path};
 use crate::model::Params;
 use crate::road::spectrum::validate_waviness;
-use crate::road::RoughnessClass;
+use crate::road::Roughness;
 
 /// How long a ride lasts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -35,12 +35,13 @@ impl Ride {
     }
 }
 
-/// One scenario: a ride of one class, speed, length, road seed and design point.
+/// One scenario: a ride of one road (class and seed, or a measured profile), speed, length
+/// and design point.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Scenario {
     /// Position in the expansion: stable for a given file.
     pub id: u32,
-    pub class: RoughnessClass,
+    pub roughness: Roughness,
     pub speed_kmh: f64,
     pub ride: Ride,
     pub seed: u64,
@@ -77,7 +78,7 @@ impl Scenario {
         };
         format!(
             "class={} speed_kmh={} {ride} seed={} point={}",
-            self.class, self.speed_kmh, self.seed, self.design_point
+            self.roughness, self.speed_kmh, self.seed, self.design_point
         )
     }
 }
@@ -152,7 +153,18 @@ impl Expansion {
                 };
                 design_points.push(DesignPoint { values, params, waviness });
             }
-            let classes: Vec<RoughnessClass> = sweep.classes.iter().map(|c| c.parse()).collect::<Result<_>>()?;
+            // A measured profile is the sweep's one road; its rides have seed 0.
+            let (roads, seeds): (Vec<Roughness>, Vec<u64>) = match &file.profile_path {
+                Some(path) => {
+                    let stem =
+                        path.file_stem().map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into());
+                    (vec![Roughness::Measured(stem)], vec![0])
+                }
+                None => (
+                    sweep.classes.iter().map(|c| c.parse().map(Roughness::Class)).collect::<Result<_>>()?,
+                    sweep.seeds.clone(),
+                ),
+            };
             let speeds = sweep.speeds_kmh.values("speeds_kmh")?;
             let mut rides = Vec::new();
             if let Some(d) = &sweep.durations_s {
@@ -161,8 +173,7 @@ impl Expansion {
             if let Some(d) = &sweep.distances_m {
                 rides.extend(d.values("distances_m")?.into_iter().map(Ride::Distance));
             }
-            let count =
-                classes.len() * speeds.len() * rides.len() * (design_points.len() - first_point) * sweep.seeds.len();
+            let count = roads.len() * speeds.len() * rides.len() * (design_points.len() - first_point) * seeds.len();
             if scenarios.len() + count > MAX_SCENARIOS {
                 return Err(Error::input(format!(
                     "{}: the sweep expands to {} scenarios, more than {MAX_SCENARIOS}",
@@ -170,13 +181,14 @@ impl Expansion {
                     scenarios.len() + count
                 )));
             }
-            for &class in &classes {
+            for roughness in &roads {
                 for &speed_kmh in &speeds {
                     for &ride in &rides {
                         for design_point in first_point..design_points.len() {
-                            for &seed in &sweep.seeds {
+                            for &seed in &seeds {
                                 let id = scenarios.len() as u32;
-                                scenarios.push(Scenario { id, class, speed_kmh, ride, seed, design_point });
+                                let roughness = roughness.clone();
+                                scenarios.push(Scenario { id, roughness, speed_kmh, ride, seed, design_point });
                             }
                         }
                     }

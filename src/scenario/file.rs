@@ -6,6 +6,8 @@
 //! speeds_kmh = [40, 80, 120]        # or { from = 40, to = 180, step = 10 }
 //! durations_s = [1200]              # riding times; and/or distances_m = [40000]
 //! seeds = [1, 2]
+//! [road]
+//! # profile = "road.parquet"      # a measured road instead of classes and seeds
 //! [solver]
 //! dt_s = 0.001
 //! contact = "footprint"             # or "point"
@@ -114,12 +116,16 @@ pub enum Design {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSection {
+    /// ISO 8608 classes (absent with a measured `[road] profile`).
+    #[serde(default)]
     pub classes: Vec<String>,
     pub speeds_kmh: Levels,
     #[serde(default)]
     pub durations_s: Option<Levels>,
     #[serde(default)]
     pub distances_m: Option<Levels>,
+    /// Road realisations (absent with a measured `[road] profile`).
+    #[serde(default)]
     pub seeds: Vec<u64>,
     #[serde(default)]
     pub design: Design,
@@ -163,6 +169,10 @@ pub struct RoadSection {
     /// `"road.waviness"`.
     #[serde(default = "default_waviness")]
     pub waviness: f64,
+    /// A measured road profile (Parquet or CSV, relative to the scenario file) driven instead
+    /// of random roads: the sweeps then give no `classes` and no `seeds`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -233,6 +243,7 @@ impl Default for RoadSection {
             dx_m: default_dx(),
             lines_per_footprint: default_lines(),
             waviness: default_waviness(),
+            profile: None,
         }
     }
 }
@@ -291,6 +302,8 @@ pub struct Scenarios {
     /// The parameter file to use, resolved against the scenario file's folder.
     pub params_path: Option<PathBuf>,
     pub organs_path: Option<PathBuf>,
+    /// The measured road profile, resolved against the scenario file's folder.
+    pub profile_path: Option<PathBuf>,
 }
 
 impl Scenarios {
@@ -339,6 +352,7 @@ impl Scenarios {
             (None, None) => None,
         };
         let organs_path = file.output.organs.as_ref().map(|p| base.join(p));
+        let profile_path = file.road.profile.as_ref().map(|p| base.join(p));
         let scenarios = Scenarios {
             origin: origin.to_string(),
             text: text.to_string(),
@@ -347,6 +361,7 @@ impl Scenarios {
             factors,
             params_path: params,
             organs_path,
+            profile_path,
         };
         scenarios.validate()?;
         Ok(scenarios)
@@ -399,8 +414,26 @@ impl Scenarios {
         }
         for (i, sw) in self.sweeps.iter().enumerate() {
             let at = if self.sweeps.len() == 1 { format!("{o}: sweep") } else { format!("{o}: sweep[{i}]") };
-            if sw.classes.is_empty() {
-                return Err(Error::input(format!("{at}.classes: expected at least one roughness class")));
+            match (&r.profile, sw.classes.is_empty(), sw.seeds.is_empty()) {
+                (Some(p), false, _) => {
+                    return Err(Error::input(format!(
+                        "{at}.classes: road.profile = \"{p}\" is the road; give no roughness classes with it"
+                    )))
+                }
+                (Some(p), _, false) => {
+                    return Err(Error::input(format!(
+                        "{at}.seeds: road.profile = \"{p}\" is one measured road; give no seeds with it"
+                    )))
+                }
+                (None, true, _) => {
+                    return Err(Error::input(format!(
+                        "{at}.classes: expected at least one roughness class (or a measured road.profile)"
+                    )))
+                }
+                (None, _, true) => {
+                    return Err(Error::input(format!("{at}.seeds: expected at least one seed")));
+                }
+                _ => {}
             }
             for (j, c) in sw.classes.iter().enumerate() {
                 c.parse::<RoughnessClass>().map_err(|e| e.context(format!("{at}.classes[{j}]")))?;
@@ -421,9 +454,6 @@ impl Scenarios {
                         }
                     }
                 }
-            }
-            if sw.seeds.is_empty() {
-                return Err(Error::input(format!("{at}.seeds: expected at least one seed")));
             }
             match sw.design {
                 Design::Full => {

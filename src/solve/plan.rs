@@ -3,6 +3,7 @@
 //! organ table and PSD options; the roads and which one each scenario rides.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use nalgebra::DMatrix;
 
@@ -16,8 +17,9 @@ use crate::error::{Error, Result};
 use crate::metrics::organs::OrganTable;
 use crate::model::params::SEGMENTS;
 use crate::model::LinearModel;
+use crate::output::profile::load_profile;
 use crate::road::cache::RoadSet;
-use crate::road::{Contact, REFERENCE_GD_N0_M3};
+use crate::road::Contact;
 use crate::scenario::{Expansion, Scenario, Scenarios};
 
 /// Extra road beyond the travelled distance (m): the look-ahead sample of the interpolation.
@@ -108,7 +110,12 @@ impl Plan {
                 (solver.settle_s + s.duration_s()) * s.speed_m_s() + point.params.vehicle.wheelbase() + ROAD_MARGIN_M;
             (s.seed, point.params.clone(), point.waviness, length)
         });
-        let (roads, road_of) = RoadSet::plan(needs, solver.contact, road.lines_per_footprint, road.dx_m, file.band());
+        let measured = match &file.profile_path {
+            Some(path) => Some(Arc::new(load_profile(path, road.dx_m, file.band(), road.waviness)?)),
+            None => None,
+        };
+        let (roads, road_of) =
+            RoadSet::plan(needs, solver.contact, road.lines_per_footprint, road.dx_m, file.band(), measured)?;
         let max_measure_steps =
             expansion.scenarios.iter().map(|s| (s.duration_s() / dt_s).round() as u32).max().unwrap_or(0);
         let psd_bins = psd_bins(&organs, &welch, file.file.output.spectra);
@@ -153,7 +160,7 @@ impl Plan {
         let grid = self.roads.grids[key];
         let dx = grid.dx_m;
         let v = s.speed_m_s();
-        let road_scale = (s.class.gd_n0_m3() / REFERENCE_GD_N0_M3).sqrt();
+        let road_scale = s.roughness.road_scale();
         let front_offset = params.vehicle.wheelbase() / dx;
         let scn = ScenarioParams {
             model: s.design_point as u32,

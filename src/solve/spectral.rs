@@ -874,6 +874,7 @@ mod tests {
                 &grid,
                 seed,
                 &[0, 1].map(|track| RoadOutput::Track { track, contact: Contact::Footprint }),
+                0,
             );
             auto.iter_mut().zip(welch.auto(&tracks[0])).for_each(|(a, p)| *a += p);
             auto_left.iter_mut().zip(welch.auto(&tracks[1])).for_each(|(a, p)| *a += p);

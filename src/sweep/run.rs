@@ -78,6 +78,7 @@ struct WorkPlan {
 /// Run one shard of `plan` with `evaluator` into `opts.out`.
 pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Result<RunSummary> {
     let started = Instant::now();
+    evaluator.accepts(plan)?;
     let dataset = Dataset::new(&opts.out);
     let mut manifest = manifest(plan, evaluator.method(), opts.shard.count);
     dataset.claim(&manifest)?;
@@ -125,6 +126,7 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         factor_paths: &plan.expansion.factor_paths,
         design_points: &plan.expansion.design_points,
         band: plan.file.band(),
+        measured: plan.roads.measured(),
     };
     for (p, part) in parts.iter().enumerate() {
         if done(p) {
