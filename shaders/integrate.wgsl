@@ -56,14 +56,28 @@ struct ScenarioParams {
     front_offset_index: u32,
     _pad: u32,
     road_scale: f32,
-    step_samples: f32,
-    slope_scale: f32,
     front_offset_frac: f32,
 }
 
-struct Cursor {
+// A stretch of constant acceleration within a chunk, from its first step j = 0: the rear axle
+// is at rear_index + rear_frac + j·step_samples + j²·step_growth samples, and a sample
+// difference becomes a rate by slope_scale + j·slope_growth.
+struct Leg {
     rear_index: u32,
     rear_frac: f32,
+    step_samples: f32,
+    step_growth: f32,
+    slope_scale: f32,
+    slope_growth: f32,
+}
+
+// The chunk's motion: `start` from its first step, `knot` from step knot_step on (a speed
+// profile's change of acceleration; 0xffffffff: none in this chunk).
+struct Cursor {
+    start: Leg,
+    knot: Leg,
+    knot_step: u32,
+    _pad: u32,
 }
 
 struct FilterBank {
@@ -138,12 +152,20 @@ fn road_sample(scn: ScenarioParams, index: u32, step: u32) -> vec4<f32> {
 }
 
 // Road elevation q and rate q̇ under each wheel at step k of the chunk: linear interpolation
-// from an integer index plus a fraction.
+// from an integer index plus a fraction, on the cursor's leg that step lies on.
 fn road_input(scn: ScenarioParams, cursor: Cursor, k: u32) -> RoadInput {
-    let rear_pos = cursor.rear_frac + f32(k) * scn.step_samples;
+    var leg = cursor.start;
+    var steps = k;
+    if (k >= cursor.knot_step) {
+        leg = cursor.knot;
+        steps = k - cursor.knot_step;
+    }
+    let j = f32(steps);
+    let rear_pos = leg.rear_frac + j * leg.step_samples + j * j * leg.step_growth;
     let rear_whole = floor(rear_pos);
     let rear_frac = rear_pos - rear_whole;
-    let rear_index = cursor.rear_index + u32(rear_whole);
+    let rear_index = leg.rear_index + u32(rear_whole);
+    let slope_scale = leg.slope_scale + j * leg.slope_growth;
     let front_pos = rear_frac + scn.front_offset_frac;
     let front_whole = floor(front_pos);
     let front_frac = front_pos - front_whole;
@@ -167,7 +189,7 @@ fn road_input(scn: ScenarioParams, cursor: Cursor, k: u32) -> RoadInput {
             frac = rear_frac;
         }
         out.q[w] = scn.road_scale * (lo + frac * (hi - lo));
-        out.qdot[w] = scn.slope_scale * (hi - lo);
+        out.qdot[w] = slope_scale * (hi - lo);
     }
     return out;
 }

@@ -14,7 +14,7 @@ use ridesweep::model::params::SEGMENTS;
 use ridesweep::progress::Progress;
 use ridesweep::scenario::{ScenarioResult, Scenarios};
 use ridesweep::solve::accumulate::{RideStore, RideTotals};
-use ridesweep::solve::driver::{cursor_at, CpuIntegrator, Integrator};
+use ridesweep::solve::driver::{CpuIntegrator, Integrator};
 use ridesweep::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator};
 use ridesweep::solve::layout::*;
 use ridesweep::solve::plan::Plan;
@@ -134,10 +134,12 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
     let roads = sweep.roads.get(&keys);
     let road: Vec<[f32; 4]> = roads[0].samples.iter().map(|w| w.map(|x| x as f32)).collect();
     let mut host = Vec::new();
+    let mut motions = Vec::new();
     let mut states = Vec::new();
     for s in &picked {
-        let (scn, st) = sweep.ride_setup(s);
+        let (scn, motion, st) = sweep.ride_setup(s);
         host.push(scn);
+        motions.push(motion);
         states.push(st.cast::<f32>());
     }
     let params: Vec<ScenarioParams<f32>> = host.iter().map(|p| p.cast()).collect();
@@ -157,7 +159,7 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
         None => worst.push((name, gap)),
     };
     for c in 0..12 {
-        let cursors: Vec<Cursor<f32>> = host.iter().map(|s| cursor_at(s, c * 1000)).collect();
+        let cursors: Vec<Cursor<f32>> = motions.iter().map(|m| m.cursor(c * 1000, 1000)).collect();
         cpu.advance(&chunk, &cursors).unwrap();
         let (a_accums, a_slow) = (&cpu.accums, &cpu.slow);
         gpu.advance(&chunk, &cursors).unwrap();
@@ -296,6 +298,21 @@ fn gpu_matches_the_cpu_on_a_measured_road() {
     let text = "[sweep]\nspeeds_kmh = [60, 110]\ndistances_m = [700]\n[road]\nprofile = \"road.parquet\"\n\
         [solver]\ncontact = \"footprint\"\nsettle_s = 2\n[output]\ncheckpoint_s = 10\n";
     let sweep = Plan::new(Scenarios::parse(text, "measured gpu test", dir.path()).unwrap(), None, None).unwrap();
+    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+    let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    assert_gpu_matches_cpu(&sweep, &results);
+}
+
+/// Speed profiles on the GPU (the chunk cursors' knot legs) against the CPU reference: the
+/// urban stop-and-go cycle and the motorway slow-down beside a constant speed.
+#[test]
+#[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
+fn gpu_matches_the_cpu_on_speed_profiles() {
+    let text = "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [60]\n\
+        profiles = [\"profiles/urban.toml\", \"profiles/motorway_braking.toml\"]\ndurations_s = [70]\nseeds = [1]\n\
+        [solver]\nsettle_s = 2\n[output]\ncheckpoint_s = 10\n";
+    let scenarios_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let sweep = Plan::new(Scenarios::parse(text, "profiles gpu test", &scenarios_dir).unwrap(), None, None).unwrap();
     let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
     let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
     assert_gpu_matches_cpu(&sweep, &results);

@@ -114,13 +114,12 @@ fn wgsl_structs_match_the_rust_layouts() {
                     front_offset_index,
                     _pad,
                     road_scale,
-                    step_samples,
-                    slope_scale,
                     front_offset_frac
                 ]
             ),
         ),
-        ("Cursor", rust_struct!(Cursor<f32>, [rear_index, rear_frac])),
+        ("Leg", rust_struct!(Leg<f32>, [rear_index, rear_frac, step_samples, step_growth, slope_scale, slope_growth])),
+        ("Cursor", rust_struct!(Cursor<f32>, [start, knot, knot_step, _pad])),
         (
             "FilterBank",
             rust_struct!(FilterBank<f32>, [axis, anti_alias, sickness, running_alpha, dt, decimation, axis_sections]),

@@ -11,7 +11,7 @@ use super::stats::{first_crossing, linear_fit, partial_correlations, PartialCorr
 use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
 use crate::output::dataset::{Dataset, Manifest};
-use crate::output::table::{column_f64, column_str, read_parquet, write_table, Table, Values};
+use crate::output::table::{column_f64, column_opt_str, column_str, read_parquet, write_table, Table, Values};
 use crate::scenario::Shard;
 
 /// MSI levels (%) whose riding time is reported: onset (1 %) to the ISO limit (30 %).
@@ -144,6 +144,20 @@ pub fn analyze_tables(
         let col = crate::output::schema::factor_column(path);
         factors.push((col.clone(), column_f64(sc, &col)?));
     }
+    // A speed profile is a factor of its own beside the speed (its mean): one indicator per
+    // profile. (Datasets written before profiles have no `profile` column.)
+    if sc.first().is_some_and(|b| b.column_by_name("profile").is_some()) {
+        let profiles = column_opt_str(sc, "profile")?;
+        let mut names: Vec<&String> = profiles.iter().flatten().collect();
+        names.sort();
+        names.dedup();
+        for name in names {
+            let indicator = profiles.iter().map(|p| (p.as_ref() == Some(name)) as u8 as f64).collect();
+            factors.push((format!("profile_{name}"), indicator));
+        }
+    }
+    // A measured road has no class index: roughness is then not a factor.
+    factors.retain(|(_, v)| v.iter().any(|x| x.is_finite()));
     let mut responses: Vec<(String, Vec<f64>)> = ["ovtv_m_s2", "msi_pct", "msdv_m_s15", "aw_seat_z_m_s2"]
         .iter()
         .map(|r| Ok((r.to_string(), column_f64(sc, r)?)))

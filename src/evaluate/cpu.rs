@@ -86,15 +86,17 @@ pub fn run_cpu(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Res
                     .iter()
                     .map(|&i| {
                         let s = scenarios[i];
-                        let (scn, state) = plan.ride_setup(s);
-                        (&plan.models[s.design_point], scn, plan.road_of[s.id as usize], state)
+                        let (scn, motion, state) = plan.ride_setup(s);
+                        ((&plan.models[s.design_point], scn, plan.road_of[s.id as usize], state), motion)
                     })
                     .collect();
+                let (rides, motions): (Vec<_>, Vec<_>) = rides.into_iter().unzip();
                 let host: Vec<_> = rides.iter().map(|r| r.1).collect();
                 let store = RideStore::new(plan.accumulate_info(bundle.len()), plan.psd_bins, &plan.welch);
                 let mut integrator = LaneIntegrator::new(&plan.filters, &rides, &plan.roads, Some(scope), store)
                     .ok_or_else(|| Error::failed("a lane bundle mixed timings or K/C patterns"))?;
-                let totals = drive(&mut integrator, &host, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
+                let totals =
+                    drive(&mut integrator, &host, &motions, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
                 Ok(bundle.iter().zip(totals).map(|(&i, ride)| (i, result(scenarios[i], ride, plan))).collect())
             })
             .collect::<Result<_>>()
@@ -128,13 +130,14 @@ pub fn run_cpu_scalar<R: Real>(
         .par_iter()
         .zip(keys.par_iter())
         .map(|(s, key)| {
-            let (scn, state) = plan.ride_setup(s);
+            let (scn, motion, state) = plan.ride_setup(s);
             let capacity = plan.slow_capacity();
             let samples = &distinct.iter().find(|(k, _)| k == key).expect("converted above").1;
             let store = RideStore::new(plan.accumulate_info(1), plan.psd_bins, &plan.welch);
             let mut integrator =
                 CpuIntegrator::new(&filters, &models, vec![scn.cast()], samples, vec![state.cast()], store);
-            let ride = drive(&mut integrator, &[scn], plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
+            let ride =
+                drive(&mut integrator, &[scn], &[motion], plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
             Ok(result(s, ride.into_iter().next().expect("one ride"), plan))
         })
         .collect()
@@ -147,16 +150,10 @@ mod tests {
     use super::*;
     use crate::scenario::Scenarios;
 
-    /// Rides of two lengths, three speeds, two classes and three design points: bundles
-    /// of one to four lanes with different coefficients, roads and speeds. Every metric of
-    /// every ride must be the scalar reference's, bit for bit.
-    #[test]
-    fn lanes_give_the_scalar_bits() {
-        let text = "[sweep]\nclasses = [\"B\", \"D\"]\nspeeds_kmh = [40, 90, 130]\ndurations_s = [6, 9]\nseeds = [1]\n\
-                    design = \"lhs\"\nsamples = 3\ndesign_seed = 3\n\
-                    [factors]\n\"vehicle.suspension_damping_front\" = [1000, 1800]\n\
-                    [solver]\nsettle_s = 0.5\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n";
-        let plan = Plan::new(Scenarios::parse(text, "lanes", Path::new(".")).unwrap(), None, None).unwrap();
+    /// Every metric of every ride of `text` (paths relative to `base`) on lanes must be the
+    /// scalar reference's, bit for bit, with bundles of one to four lanes.
+    fn assert_lanes_give_the_scalar_bits(text: &str, base: &Path) {
+        let plan = Plan::new(Scenarios::parse(text, "lanes", base).unwrap(), None, None).unwrap();
         let scenarios: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
         let sizes: Vec<usize> = bundles(&plan, &scenarios).iter().map(Vec::len).collect();
         assert!(sizes.contains(&LANES) && sizes.iter().any(|&n| n < LANES), "bundle sizes {sizes:?}");
@@ -171,5 +168,27 @@ mod tests {
             }
             assert_eq!(format!("{:?}", a.metrics), format!("{:?}", b.metrics));
         }
+    }
+
+    /// Rides of two lengths, three speeds, two classes and three design points: bundles
+    /// of one to four lanes with different coefficients, roads and speeds.
+    #[test]
+    fn lanes_give_the_scalar_bits() {
+        let text = "[sweep]\nclasses = [\"B\", \"D\"]\nspeeds_kmh = [40, 90, 130]\ndurations_s = [6, 9]\nseeds = [1]\n\
+                    design = \"lhs\"\nsamples = 3\ndesign_seed = 3\n\
+                    [factors]\n\"vehicle.suspension_damping_front\" = [1000, 1800]\n\
+                    [solver]\nsettle_s = 0.5\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n";
+        assert_lanes_give_the_scalar_bits(text, Path::new("."));
+    }
+
+    /// Speed profiles beside a constant speed in the same bundles: lanes on their knot legs
+    /// while others are not (the urban cycle changes acceleration at 5 and 15 s).
+    #[test]
+    fn lanes_give_the_scalar_bits_on_speed_profiles() {
+        let text = "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [40]\n\
+                    profiles = [\"profiles/urban.toml\", \"profiles/motorway_braking.toml\"]\n\
+                    durations_s = [6, 17]\nseeds = [1, 2]\n[solver]\nsettle_s = 0.5\n\
+                    [output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n";
+        assert_lanes_give_the_scalar_bits(text, &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"));
     }
 }

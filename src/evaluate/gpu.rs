@@ -66,6 +66,7 @@ impl Evaluator for GpuEvaluator {
             let mut offsets: Vec<(usize, u32)> = Vec::new();
             let mut points: Vec<usize> = Vec::new();
             let mut host = Vec::with_capacity(batch.len());
+            let mut motions = Vec::with_capacity(batch.len());
             let mut states = Vec::with_capacity(batch.len());
             for (s, (key, r)) in batch.iter().zip(keys.iter().zip(&roads)) {
                 let offset = match offsets.iter().find(|(k, _)| k == key) {
@@ -84,10 +85,11 @@ impl Evaluator for GpuEvaluator {
                         points.len() - 1
                     }
                 };
-                let (mut scn, state) = plan.ride_setup(s);
+                let (mut scn, motion, state) = plan.ride_setup(s);
                 scn.road_offset = offset;
                 scn.model = model as u32;
                 host.push(scn);
+                motions.push(motion);
                 states.push(state.cast::<f32>());
             }
             let models: Vec<ModelCoeffs<f32>> = points.iter().map(|&p| plan.models[p].cast()).collect();
@@ -105,7 +107,8 @@ impl Evaluator for GpuEvaluator {
                 &tables,
             )?;
             let started = Instant::now();
-            let totals = drive(&mut integrator, &host, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
+            let totals =
+                drive(&mut integrator, &host, &motions, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
             let t = integrator.timings;
             let total = started.elapsed().as_secs_f64();
             let finished = Instant::now();

@@ -39,10 +39,17 @@ impl Evaluator for SpectralEvaluator {
     }
 
     fn accepts(&self, plan: &Plan) -> Result<()> {
-        match plan.roads.measured() {
-            Some(m) => Err(Error::input(format!(
+        if let Some(m) = plan.roads.measured() {
+            return Err(Error::input(format!(
                 "{}: --method spectral needs ISO 8608 random roads; the measured road {} runs on the time path",
                 plan.file.origin, m.origin
+            )));
+        }
+        match plan.expansion.scenarios.iter().find_map(|s| s.varying_profile()) {
+            Some(p) => Err(Error::input(format!(
+                "{}: --method spectral needs a constant speed (a stationary input); the speed profile `{}` runs on \
+                 the time path",
+                plan.file.origin, p.name
             ))),
             None => Ok(()),
         }

@@ -67,6 +67,11 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     t.push("expected_iri_m_km", float(results, |r| class(r).map_or(f64::NAN, |c| iri[&(c, waviness(r).to_bits())])));
     t.push("measured_iri_m_km", float(results, |r| measured(r).map_or(f64::NAN, |m| m.iri_m_km)));
     t.push("speed_kmh", float(results, |r| r.scenario.speed_kmh));
+    t.push(
+        "profile",
+        Values::NullableCategory(results.iter().map(|r| r.scenario.profile.as_ref().map(|p| p.name.clone())).collect()),
+    );
+    t.push("mean_speed_kmh", float(results, |r| r.scenario.mean_speed_kmh()));
     t.push("ride_kind", category(results, |r| r.scenario.ride.kind().to_string()));
     t.push("duration_s", float(results, |r| r.scenario.duration_s()));
     t.push("distance_m", float(results, |r| r.scenario.distance_m()));

@@ -29,6 +29,8 @@ pub enum Values {
     Float(Vec<Option<f64>>),
     /// Dictionary-encoded strings.
     Category(Vec<String>),
+    /// Dictionary-encoded strings with nulls where a row has none.
+    NullableCategory(Vec<Option<String>>),
     Text(Vec<String>),
 }
 
@@ -39,6 +41,7 @@ impl Values {
             Values::NullableInt(v) => v.len(),
             Values::Float(v) => v.len(),
             Values::Category(v) | Values::Text(v) => v.len(),
+            Values::NullableCategory(v) => v.len(),
         }
     }
 
@@ -46,7 +49,9 @@ impl Values {
         match self {
             Values::Int(_) | Values::NullableInt(_) => DataType::Int64,
             Values::Float(_) => DataType::Float64,
-            Values::Category(_) => DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
+            Values::Category(_) | Values::NullableCategory(_) => {
+                DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8))
+            }
             Values::Text(_) => DataType::Utf8,
         }
     }
@@ -61,6 +66,13 @@ impl Values {
                 let mut b = StringDictionaryBuilder::<Int32Type>::new();
                 for s in v {
                     b.append_value(s);
+                }
+                Arc::new(b.finish())
+            }
+            Values::NullableCategory(v) => {
+                let mut b = StringDictionaryBuilder::<Int32Type>::new();
+                for s in v {
+                    b.append_option(s.as_deref());
                 }
                 Arc::new(b.finish())
             }
@@ -87,7 +99,13 @@ impl Table {
         let fields: Vec<Field> = self
             .columns
             .iter()
-            .map(|(name, v)| Field::new(name, v.data_type(), matches!(v, Values::Float(_) | Values::NullableInt(_))))
+            .map(|(name, v)| {
+                Field::new(
+                    name,
+                    v.data_type(),
+                    matches!(v, Values::Float(_) | Values::NullableInt(_) | Values::NullableCategory(_)),
+                )
+            })
             .collect();
         Arc::new(Schema::new(fields))
     }
@@ -180,8 +198,13 @@ pub fn column_f64(batches: &[RecordBatch], name: &str) -> Result<Vec<f64>> {
     Ok(out)
 }
 
-/// A string column (dictionary-encoded or plain) by name.
+/// A string column (dictionary-encoded or plain) by name; a null reads as an empty string.
 pub fn column_str(batches: &[RecordBatch], name: &str) -> Result<Vec<String>> {
+    Ok(column_opt_str(batches, name)?.into_iter().map(Option::unwrap_or_default).collect())
+}
+
+/// A nullable string column (dictionary-encoded or plain) by name.
+pub fn column_opt_str(batches: &[RecordBatch], name: &str) -> Result<Vec<Option<String>>> {
     let mut out = Vec::new();
     for b in batches {
         let col = b.column_by_name(name).ok_or_else(|| Error::input(format!("missing column `{name}`")))?;
@@ -191,9 +214,12 @@ pub fn column_str(batches: &[RecordBatch], name: &str) -> Result<Vec<String>> {
                 .as_any()
                 .downcast_ref::<StringArray>()
                 .ok_or_else(|| Error::input(format!("column `{name}`: expected string dictionary values")))?;
-            out.extend(d.keys().values().iter().map(|&k| values.value(k as usize).to_string()));
+            let keys = d.keys();
+            out.extend(
+                (0..keys.len()).map(|i| keys.is_valid(i).then(|| values.value(keys.value(i) as usize).to_string())),
+            );
         } else if let Some(s) = col.as_any().downcast_ref::<StringArray>() {
-            out.extend((0..s.len()).map(|i| s.value(i).to_string()));
+            out.extend((0..s.len()).map(|i| s.is_valid(i).then(|| s.value(i).to_string())));
         } else {
             return Err(Error::input(format!("column `{name}`: expected a string column")));
         }

@@ -3,6 +3,7 @@
 
 use std::fmt;
 use std::str::FromStr;
+use std::sync::Arc;
 
 use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
@@ -10,6 +11,7 @@ use rand_chacha::ChaCha20Rng;
 use serde::Serialize;
 
 use super::file::{Design, Scenarios, MAX_SCENARIOS};
+use super::profile::SpeedProfile;
 use crate::error::{Error, Result};
 use crate::model::modal::check_time_step;
 use crate::model::params::{default_table, merge_overrides, read_toml, set_path};
@@ -42,31 +44,59 @@ pub struct Scenario {
     /// Position in the expansion: stable for a given file.
     pub id: u32,
     pub roughness: Roughness,
+    /// The constant speed, or a speed profile's mean (km/h).
     pub speed_kmh: f64,
+    /// The speed profile driven, if any (a flat one drives as its constant speed).
+    #[serde(serialize_with = "profile_name")]
+    pub profile: Option<Arc<SpeedProfile>>,
     pub ride: Ride,
     pub seed: u64,
     /// Index into [`Expansion::design_points`].
     pub design_point: usize,
 }
 
+/// A profile is written by its name.
+fn profile_name<S: serde::Serializer>(p: &Option<Arc<SpeedProfile>>, s: S) -> std::result::Result<S::Ok, S::Error> {
+    match p {
+        Some(p) => s.serialize_some(&p.name),
+        None => s.serialize_none(),
+    }
+}
+
 impl Scenario {
+    /// The constant speed, or a speed profile's mean (m/s).
     pub fn speed_m_s(&self) -> f64 {
         self.speed_kmh / 3.6
     }
 
+    /// The profile whose speed changes, if the scenario drives one.
+    pub fn varying_profile(&self) -> Option<&SpeedProfile> {
+        self.profile.as_deref().filter(|p| !p.is_flat())
+    }
+
     /// Riding time (s).
     pub fn duration_s(&self) -> f64 {
-        match self.ride {
-            Ride::Duration(s) => s,
-            Ride::Distance(m) => m / self.speed_m_s(),
+        match (self.ride, self.varying_profile()) {
+            (Ride::Duration(s), _) => s,
+            (Ride::Distance(m), None) => m / self.speed_m_s(),
+            (Ride::Distance(m), Some(p)) => p.time_to_cover_s(m),
         }
     }
 
     /// Distance ridden (m).
     pub fn distance_m(&self) -> f64 {
-        match self.ride {
-            Ride::Duration(s) => s * self.speed_m_s(),
-            Ride::Distance(m) => m,
+        match (self.ride, self.varying_profile()) {
+            (Ride::Duration(s), None) => s * self.speed_m_s(),
+            (Ride::Duration(s), Some(p)) => p.distance_m(s),
+            (Ride::Distance(m), _) => m,
+        }
+    }
+
+    /// The ride's mean speed (km/h).
+    pub fn mean_speed_kmh(&self) -> f64 {
+        match self.varying_profile() {
+            None => self.speed_kmh,
+            Some(_) => self.distance_m() / self.duration_s() * 3.6,
         }
     }
 
@@ -76,10 +106,11 @@ impl Scenario {
             Ride::Duration(s) => format!("duration_s={s}"),
             Ride::Distance(m) => format!("distance_m={m}"),
         };
-        format!(
-            "class={} speed_kmh={} {ride} seed={} point={}",
-            self.roughness, self.speed_kmh, self.seed, self.design_point
-        )
+        let speed = match &self.profile {
+            Some(p) => format!("profile={}", p.name),
+            None => format!("speed_kmh={}", self.speed_kmh),
+        };
+        format!("class={} {speed} {ride} seed={} point={}", self.roughness, self.seed, self.design_point)
     }
 }
 
@@ -125,7 +156,7 @@ impl Expansion {
         let factor_paths: Vec<String> = file.factors.iter().map(|(p, _)| p.clone()).collect();
         let mut design_points: Vec<DesignPoint> = Vec::new();
         let mut scenarios = Vec::new();
-        for sweep in &file.sweeps {
+        for (sweep_index, sweep) in file.sweeps.iter().enumerate() {
             let points = match sweep.design {
                 Design::Full => full_factorial(&file.factors),
                 Design::Lhs => {
@@ -165,7 +196,15 @@ impl Expansion {
                     sweep.seeds.clone(),
                 ),
             };
-            let speeds = sweep.speeds_kmh.values("speeds_kmh")?;
+            // One speed dimension: the constant speeds, then the profiles.
+            let mut speeds: Vec<(f64, Option<Arc<SpeedProfile>>)> = match &sweep.speeds_kmh {
+                Some(levels) => levels.values("speeds_kmh")?.into_iter().map(|v| (v, None)).collect(),
+                None => Vec::new(),
+            };
+            for p in &file.speed_profiles[sweep_index] {
+                let speed = if p.is_flat() { p.speed_kmh[0] } else { p.mean_speed_kmh() };
+                speeds.push((speed, Some(p.clone())));
+            }
             let mut rides = Vec::new();
             if let Some(d) = &sweep.durations_s {
                 rides.extend(d.values("durations_s")?.into_iter().map(Ride::Duration));
@@ -182,13 +221,19 @@ impl Expansion {
                 )));
             }
             for roughness in &roads {
-                for &speed_kmh in &speeds {
+                for (speed_kmh, profile) in &speeds {
                     for &ride in &rides {
                         for design_point in first_point..design_points.len() {
                             for &seed in &seeds {
-                                let id = scenarios.len() as u32;
-                                let roughness = roughness.clone();
-                                scenarios.push(Scenario { id, roughness, speed_kmh, ride, seed, design_point });
+                                scenarios.push(Scenario {
+                                    id: scenarios.len() as u32,
+                                    roughness: roughness.clone(),
+                                    speed_kmh: *speed_kmh,
+                                    profile: profile.clone(),
+                                    ride,
+                                    seed,
+                                    design_point,
+                                });
                             }
                         }
                     }

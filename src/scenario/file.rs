@@ -4,6 +4,7 @@
 //! [sweep]
 //! classes = ["A", "B", "C"]
 //! speeds_kmh = [40, 80, 120]        # or { from = 40, to = 180, step = 10 }
+//! profiles = ["profiles/urban.toml"] # speed profiles beside (or instead of) constant speeds
 //! durations_s = [1200]              # riding times; and/or distances_m = [40000]
 //! seeds = [1, 2]
 //! [road]
@@ -18,10 +19,12 @@
 
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 
+use super::profile::{SpeedProfile, MAX_SPEED_KMH};
 use crate::error::{Error, Result};
 use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
 use crate::road::{Contact, RoughnessClass, SpatialBand};
@@ -119,7 +122,12 @@ pub struct SweepSection {
     /// ISO 8608 classes (absent with a measured `[road] profile`).
     #[serde(default)]
     pub classes: Vec<String>,
-    pub speeds_kmh: Levels,
+    /// Constant speeds (km/h); with `profiles`, one dimension of speeds.
+    #[serde(default)]
+    pub speeds_kmh: Option<Levels>,
+    /// Speed profiles (TOML or CSV files, relative to the scenario file).
+    #[serde(default)]
+    pub profiles: Vec<String>,
     #[serde(default)]
     pub durations_s: Option<Levels>,
     #[serde(default)]
@@ -304,6 +312,8 @@ pub struct Scenarios {
     pub organs_path: Option<PathBuf>,
     /// The measured road profile, resolved against the scenario file's folder.
     pub profile_path: Option<PathBuf>,
+    /// Each sweep's speed profiles, read and checked.
+    pub speed_profiles: Vec<Vec<Arc<SpeedProfile>>>,
 }
 
 impl Scenarios {
@@ -353,6 +363,23 @@ impl Scenarios {
         };
         let organs_path = file.output.organs.as_ref().map(|p| base.join(p));
         let profile_path = file.road.profile.as_ref().map(|p| base.join(p));
+        let mut speed_profiles = Vec::new();
+        for (i, sw) in sweeps.iter().enumerate() {
+            let at = if sweeps.len() == 1 { "sweep".to_string() } else { format!("sweep[{i}]") };
+            let mut loaded: Vec<Arc<SpeedProfile>> = Vec::new();
+            for (j, p) in sw.profiles.iter().enumerate() {
+                let profile = SpeedProfile::load(&base.join(p))
+                    .map_err(|e| e.context(format!("{origin}: {at}.profiles[{j}]")))?;
+                if let Some(same) = loaded.iter().find(|q| q.name == profile.name) {
+                    return Err(Error::input(format!(
+                        "{origin}: {at}.profiles[{j}]: a second profile named `{}` (profiles are told apart by name)",
+                        same.name
+                    )));
+                }
+                loaded.push(Arc::new(profile));
+            }
+            speed_profiles.push(loaded);
+        }
         let scenarios = Scenarios {
             origin: origin.to_string(),
             text: text.to_string(),
@@ -362,6 +389,7 @@ impl Scenarios {
             params_path: params,
             organs_path,
             profile_path,
+            speed_profiles,
         };
         scenarios.validate()?;
         Ok(scenarios)
@@ -438,10 +466,20 @@ impl Scenarios {
             for (j, c) in sw.classes.iter().enumerate() {
                 c.parse::<RoughnessClass>().map_err(|e| e.context(format!("{at}.classes[{j}]")))?;
             }
-            for (j, v) in sw.speeds_kmh.values(&format!("{at}.speeds_kmh"))?.iter().enumerate() {
-                if *v <= 0.0 || *v > 400.0 {
-                    return Err(Error::input(format!("{at}.speeds_kmh[{j}] = {v}: expected 0 < speed <= 400 km/h")));
+            match &sw.speeds_kmh {
+                Some(levels) => {
+                    for (j, v) in levels.values(&format!("{at}.speeds_kmh"))?.iter().enumerate() {
+                        if *v <= 0.0 || *v > MAX_SPEED_KMH {
+                            return Err(Error::input(format!(
+                                "{at}.speeds_kmh[{j}] = {v}: expected 0 < speed <= {MAX_SPEED_KMH} km/h"
+                            )));
+                        }
+                    }
                 }
+                None if sw.profiles.is_empty() => {
+                    return Err(Error::input(format!("{at}: give speeds_kmh and/or profiles")));
+                }
+                None => {}
             }
             if sw.durations_s.is_none() && sw.distances_m.is_none() {
                 return Err(Error::input(format!("{at}: give durations_s and/or distances_m")));

@@ -1,8 +1,9 @@
-//! Scenario files: parsing, expansion into scenarios (grid or design of experiments), shards,
+//! Scenario files: parsing, speed profiles, expansion into scenarios (grid or design of experiments), shards,
 //! and the result an evaluator returns for each scenario.
 
 pub mod expand;
 pub mod file;
+pub mod profile;
 pub mod result;
 
 pub use expand::{unit_latin_hypercube, DesignPoint, Expansion, Ride, Scenario, Shard};

@@ -121,7 +121,8 @@ pub fn integrate_scenario<R: Arith, T>(
 }
 
 /// Road elevation q (m) and rate q̇ (m/s) under each wheel at step `k` of the chunk:
-/// linear interpolation between stored samples, from an integer index plus a fraction.
+/// linear interpolation between stored samples, from an integer index plus a fraction, on
+/// the cursor's leg that step lies on.
 #[inline(always)]
 pub fn road_input<R: Real>(
     scn: &ScenarioParams<R>,
@@ -129,10 +130,13 @@ pub fn road_input<R: Real>(
     road: &[[R; 4]],
     k: u32,
 ) -> ([R; N_WHEEL], [R; N_WHEEL]) {
-    let rear_pos = cursor.rear_frac + R::from_f64(k as f64) * scn.step_samples;
+    let (leg, j) = if k >= cursor.knot_step { (&cursor.knot, k - cursor.knot_step) } else { (&cursor.start, k) };
+    let j = R::from_f64(j as f64);
+    let rear_pos = leg.rear_frac + j * leg.step_samples + j * j * leg.step_growth;
     let rear_whole = rear_pos.floor();
     let rear_frac = rear_pos - rear_whole;
-    let rear_index = cursor.rear_index + rear_whole.to_index();
+    let rear_index = leg.rear_index + rear_whole.to_index();
+    let slope_scale = leg.slope_scale + j * leg.slope_growth;
     let front_pos = rear_frac + scn.front_offset_frac;
     let front_whole = front_pos.floor();
     let front_frac = front_pos - front_whole;
@@ -145,7 +149,7 @@ pub fn road_input<R: Real>(
     for w in 0..N_WHEEL {
         let (lo, hi, frac) = if w < 2 { (f0[w], f1[w], front_frac) } else { (r0[w], r1[w], rear_frac) };
         q[w] = scn.road_scale * (lo + frac * (hi - lo));
-        qdot[w] = scn.slope_scale * (hi - lo);
+        qdot[w] = slope_scale * (hi - lo);
     }
     (q, qdot)
 }

@@ -5,6 +5,7 @@
 use super::accumulate::{RideStore, RideTotals};
 use super::cpu::integrate_main;
 use super::layout::*;
+use super::motion::Motion;
 use crate::dsp::psd::Welch;
 use crate::dsp::real::Real;
 use crate::error::{Error, Result};
@@ -33,18 +34,13 @@ pub trait Integrator<R: Real> {
     fn totals(&mut self) -> Result<Vec<RideTotals>>;
 }
 
-/// The rear axle's road position at `step`, computed in f64 and split into index + fraction.
-pub fn cursor_at<R: Real>(scn: &ScenarioParams<f64>, step: u32) -> Cursor<R> {
-    let pos = step as f64 * scn.step_samples;
-    let whole = pos.floor();
-    Cursor { rear_index: whole as u32, rear_frac: R::from_f64(pos - whole) }
-}
-
 /// Run a batch to the end of its longest ride and return its rides' totals. `host` holds
-/// the f64 scenario parameters; `progress` receives the scenario-steps of each chunk.
+/// the f64 scenario parameters and `motions` their motions along their roads; `progress`
+/// receives the scenario-steps of each chunk.
 pub fn drive<R: Real, I: Integrator<R>>(
     integrator: &mut I,
     host: &[ScenarioParams<f64>],
+    motions: &[Motion],
     chunk_steps: u32,
     slow_capacity: u32,
     progress: &mut dyn FnMut(u64) -> Result<()>,
@@ -56,7 +52,8 @@ pub fn drive<R: Real, I: Integrator<R>>(
     let info = ChunkInfo { steps: chunk_steps, slow_capacity, n_scenarios: host.len() as u32, ..Default::default() };
     for c in 0..n_chunks {
         let start = c * chunk_steps;
-        let cursors: Vec<Cursor<R>> = host.iter().map(|s| cursor_at(s, start.min(total(s)))).collect();
+        let cursors: Vec<Cursor<R>> =
+            host.iter().zip(motions).map(|(s, m)| m.cursor(start.min(total(s)), chunk_steps)).collect();
         integrator.advance(&info, &cursors)?;
         progress(host.iter().map(|s| total(s).saturating_sub(start).min(chunk_steps) as u64).sum())?;
     }

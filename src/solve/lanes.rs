@@ -23,22 +23,70 @@ use crate::road::cache::RoadSet;
 /// registers, without its modulo (a window holds every sample a chunk reads).
 struct LaneRoads<'a> {
     window: &'a [[f64; N_WHEEL]],
-    /// Where each lane's stretch of `window` starts: the rear axle at the chunk's start.
-    start: [usize; LANES],
+    /// Where each lane's legs start in `window`: its rear axle at the leg's first step.
+    start: [[usize; LANES]; 2],
     front_offset_index: [usize; LANES],
-    rear_frac: F64x4,
-    step_samples: F64x4,
+    /// Each lane's cursor legs ([`Leg`]): the chunk's start, and from its knot on.
+    legs: [LaneLeg; 2],
+    knot_step: [u32; LANES],
+    /// The first step any lane is on its knot leg.
+    first_knot: u32,
     front_offset_frac: F64x4,
     road_scale: F64x4,
+}
+
+/// One [`Leg`] of each lane.
+#[derive(Clone, Copy)]
+struct LaneLeg {
+    rear_frac: F64x4,
+    step_samples: F64x4,
+    step_growth: F64x4,
     slope_scale: F64x4,
+    slope_growth: F64x4,
+}
+
+impl LaneLeg {
+    fn new(legs: [&Leg<f64>; LANES]) -> Self {
+        LaneLeg {
+            rear_frac: F64x4(legs.map(|g| g.rear_frac)),
+            step_samples: F64x4(legs.map(|g| g.step_samples)),
+            step_growth: F64x4(legs.map(|g| g.step_growth)),
+            slope_scale: F64x4(legs.map(|g| g.slope_scale)),
+            slope_growth: F64x4(legs.map(|g| g.slope_growth)),
+        }
+    }
+}
+
+impl LaneRoads<'_> {
+    /// The leg each lane is on at step `k`, its step on that leg, and where it starts in the
+    /// window.
+    #[inline(always)]
+    fn leg_at(&self, k: u32) -> (LaneLeg, F64x4, [usize; LANES]) {
+        if k < self.first_knot {
+            return (self.legs[0], F64x4::from_f64(k as f64), self.start[0]);
+        }
+        let on_knot: [bool; LANES] = std::array::from_fn(|l| k >= self.knot_step[l]);
+        let pick = |f: fn(&LaneLeg) -> F64x4| F64x4(std::array::from_fn(|l| f(&self.legs[on_knot[l] as usize]).0[l]));
+        let leg = LaneLeg {
+            rear_frac: pick(|g| g.rear_frac),
+            step_samples: pick(|g| g.step_samples),
+            step_growth: pick(|g| g.step_growth),
+            slope_scale: pick(|g| g.slope_scale),
+            slope_growth: pick(|g| g.slope_growth),
+        };
+        let j = F64x4(std::array::from_fn(|l| if on_knot[l] { k - self.knot_step[l] } else { k } as f64));
+        (leg, j, std::array::from_fn(|l| self.start[on_knot[l] as usize][l]))
+    }
 }
 
 impl WheelInputs<F64x4> for LaneRoads<'_> {
     #[inline(always)]
     fn at(&self, k: u32) -> ([F64x4; N_WHEEL], [F64x4; N_WHEEL]) {
-        let rear_pos = self.rear_frac + F64x4::from_f64(k as f64) * self.step_samples;
+        let (leg, j, start) = self.leg_at(k);
+        let rear_pos = leg.rear_frac + j * leg.step_samples + j * j * leg.step_growth;
         let rear_whole = rear_pos.floor();
         let rear_frac = rear_pos - rear_whole;
+        let slope_scale = leg.slope_scale + j * leg.slope_growth;
         let front_pos = rear_frac + self.front_offset_frac;
         let front_whole = front_pos.floor();
         let front_frac = front_pos - front_whole;
@@ -47,7 +95,7 @@ impl WheelInputs<F64x4> for LaneRoads<'_> {
         let mut front = [[[0.0; N_WHEEL]; 2]; LANES];
         let mut rear = [[[0.0; N_WHEEL]; 2]; LANES];
         for l in 0..LANES {
-            let r = self.start[l] + rear_whole.0[l] as u32 as usize;
+            let r = start[l] + rear_whole.0[l] as u32 as usize;
             let f = r + self.front_offset_index[l] + front_whole.0[l] as u32 as usize;
             front[l] = [self.window[f], self.window[f + 1]];
             rear[l] = [self.window[r], self.window[r + 1]];
@@ -59,7 +107,7 @@ impl WheelInputs<F64x4> for LaneRoads<'_> {
             let lo = F64x4([pairs[0][0][w], pairs[1][0][w], pairs[2][0][w], pairs[3][0][w]]);
             let hi = F64x4([pairs[0][1][w], pairs[1][1][w], pairs[2][1][w], pairs[3][1][w]]);
             q[w] = self.road_scale * (lo + frac * (hi - lo));
-            qdot[w] = self.slope_scale * (hi - lo);
+            qdot[w] = slope_scale * (hi - lo);
         }
         (q, qdot)
     }
@@ -218,16 +266,15 @@ impl Integrator<f64> for LaneIntegrator<'_, '_> {
         self.window.clear();
         let n = self.n;
         let cursor_of = |l: usize| cursors[if l < n { l } else { 0 }];
-        let mut start = [0; LANES];
-        for (l, lane_start) in start.iter_mut().enumerate() {
+        let (mut first_leg, mut knot_leg) = ([0; LANES], [0; LANES]);
+        for (l, scn) in self.scenarios.iter().enumerate() {
             let cursor = cursor_of(l);
-            let scn = &self.scenarios[l];
-            let travelled = (cursor.rear_frac + chunk.steps as f64 * scn.step_samples).ceil() as usize;
-            let len = travelled + scn.front_offset_index as usize + 3;
-            *lane_start = self.window.len();
-            self.roads.wheel_samples(self.keys[l], cursor.rear_index as u64, len, &mut self.window);
+            let len = cursor.reach(chunk.steps).ceil() as usize + scn.front_offset_index as usize + 3;
+            first_leg[l] = self.window.len();
+            knot_leg[l] = first_leg[l] + (cursor.knot.rear_index - cursor.start.rear_index) as usize;
+            self.roads.wheel_samples(self.keys[l], cursor.start.rear_index as u64, len, &mut self.window);
             if let Some(scope) = self.prefetch {
-                let next = (cursor.rear_index as u64 + len as u64) / self.roads.block_len(self.keys[l]) + 1;
+                let next = (cursor.start.rear_index as u64 + len as u64) / self.roads.block_len(self.keys[l]) + 1;
                 if next != self.prefetched[l] {
                     self.roads.prefetch(scope, self.keys[l], next);
                     self.prefetched[l] = next;
@@ -235,15 +282,20 @@ impl Integrator<f64> for LaneIntegrator<'_, '_> {
             }
         }
         let scns = &self.scenarios;
+        let cursors: [Cursor<f64>; LANES] = std::array::from_fn(cursor_of);
+        let knot_step = cursors.map(|c| c.knot_step);
         let inputs = LaneRoads {
             window: &self.window,
-            start,
+            start: [first_leg, knot_leg],
             front_offset_index: scns.map(|s| s.front_offset_index as usize),
-            rear_frac: lanes_of(|l| cursor_of(l).rear_frac),
-            step_samples: lanes_of(|l| scns[l].step_samples),
+            legs: [
+                LaneLeg::new(cursors.each_ref().map(|c| &c.start)),
+                LaneLeg::new(cursors.each_ref().map(|c| &c.knot)),
+            ],
+            knot_step,
+            first_knot: knot_step.into_iter().min().unwrap_or(u32::MAX),
             front_offset_frac: lanes_of(|l| scns[l].front_offset_frac),
             road_scale: lanes_of(|l| scns[l].road_scale),
-            slope_scale: lanes_of(|l| scns[l].slope_scale),
         };
         integrate_lanes(
             chunk,

@@ -87,21 +87,37 @@ pub struct ScenarioParams<R> {
     pub _pad: u32,
     /// sqrt(G_d(n0) / G_ref): the stored unit road times this is the class road.
     pub road_scale: R,
-    /// Road samples travelled per step: v·Δt/Δx.
-    pub step_samples: R,
-    /// Converts a sample difference to a rate: road_scale·v/Δx (1/s).
-    pub slope_scale: R,
     /// Fraction of a sample from the rear axle to the front axle.
     pub front_offset_frac: R,
 }
 
-/// Where the rear axle is at the start of a chunk (written by the host each chunk, in f64
-/// there, so no position is ever an absolute f32 coordinate).
+/// A stretch of constant acceleration within a chunk, from its first step j = 0: the rear
+/// axle is at `rear_index + rear_frac + j·step_samples + j²·step_growth` samples and a sample
+/// difference becomes a rate by `slope_scale + j·slope_growth` (road_scale·v/Δx, 1/s).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Leg<R> {
+    pub rear_index: u32,
+    pub rear_frac: R,
+    /// v·Δt/Δx at j = 0, and ½a·Δt²/Δx.
+    pub step_samples: R,
+    pub step_growth: R,
+    pub slope_scale: R,
+    /// road_scale·a·Δt/Δx.
+    pub slope_growth: R,
+}
+
+/// How the rear axle moves during a chunk (written by the host each chunk, in f64 there, so
+/// no position is ever an absolute f32 coordinate): `start` from the chunk's first step, and
+/// `knot` from step `knot_step` on, where a speed profile changes its acceleration
+/// (`u32::MAX`: it does not in this chunk).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Cursor<R> {
-    pub rear_index: u32,
-    pub rear_frac: R,
+    pub start: Leg<R>,
+    pub knot: Leg<R>,
+    pub knot_step: u32,
+    pub _pad: u32,
 }
 
 /// The filters, designed in f64 on the host for the solver's time step.
@@ -348,6 +364,7 @@ zeroable_and_pod_f32!(
     KcEntry,
     ModelCoeffs,
     ScenarioParams,
+    Leg,
     Cursor,
     FilterBank,
     ScenarioState,
@@ -388,8 +405,6 @@ impl ScenarioParams<f64> {
             front_offset_index: self.front_offset_index,
             _pad: 0,
             road_scale: R::from_f64(self.road_scale),
-            step_samples: R::from_f64(self.step_samples),
-            slope_scale: R::from_f64(self.slope_scale),
             front_offset_frac: R::from_f64(self.front_offset_frac),
         }
     }

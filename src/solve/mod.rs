@@ -1,5 +1,5 @@
 //! The solvers and what they share: the `#[repr(C)]` layouts of the shaders and their CPU
-//! twins, the twins' stages (the chunk's steps in `cpu`, the accumulate pass in `accumulate`),
+//! twins, the host's motion of each ride along its road, the twins' stages (the chunk's steps in `cpu`, the accumulate pass in `accumulate`),
 //! the GPU host, the chunk driver both time paths run, the frequency-domain response of the
 //! spectral path, and the prepared [`plan::Plan`] every evaluator reads.
 
@@ -9,6 +9,7 @@ pub mod driver;
 pub mod gpu;
 pub mod lanes;
 pub mod layout;
+pub mod motion;
 pub mod plan;
 pub mod prepare;
 pub mod record;

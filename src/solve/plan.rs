@@ -8,8 +8,9 @@ use std::sync::Arc;
 use nalgebra::DMatrix;
 
 use super::cpu::road_input;
-use super::driver::{chunk_steps, cursor_at, slow_capacity, RideFinish};
+use super::driver::{chunk_steps, slow_capacity, RideFinish};
 use super::layout::{AccumulateInfo, BinRange, FilterBank, ModelCoeffs, ScenarioParams, ScenarioState, N_SEG};
+use super::motion::Motion;
 use super::prepare::{filter_bank, initial_state, model_coeffs};
 use crate::dsp::decimate::Decimation;
 use crate::dsp::psd::Welch;
@@ -106,8 +107,11 @@ impl Plan {
         let road = &file.file.road;
         let needs = expansion.scenarios.iter().map(|s| {
             let point = &expansion.design_points[s.design_point];
-            let length =
-                (solver.settle_s + s.duration_s()) * s.speed_m_s() + point.params.vehicle.wheelbase() + ROAD_MARGIN_M;
+            let travelled = match s.varying_profile() {
+                Some(p) => p.distance_m(s.duration_s()) - p.distance_m(-solver.settle_s),
+                None => (solver.settle_s + s.duration_s()) * s.speed_m_s(),
+            };
+            let length = travelled + point.params.vehicle.wheelbase() + ROAD_MARGIN_M;
             (s.seed, point.params.clone(), point.waviness, length)
         });
         let measured = match &file.profile_path {
@@ -123,7 +127,7 @@ impl Plan {
             max_checkpoints: max_measure_steps / ckpt_steps,
             psd_bins,
             filters: filter_bank::<f64>(dt_s),
-            chunk_steps: chunk_steps(dt_s, ckpt_steps),
+            chunk_steps: chunk_steps(dt_s, ckpt_steps).min(shortest_piece_steps(&expansion, dt_s)),
             file,
             expansion,
             organs,
@@ -154,7 +158,7 @@ impl Plan {
 
     /// The scenario's solver parameters on its whole road (placed at offset 0) and its
     /// initial state.
-    pub fn ride_setup(&self, s: &Scenario) -> (ScenarioParams<f64>, ScenarioState<f64>) {
+    pub fn ride_setup(&self, s: &Scenario) -> (ScenarioParams<f64>, Motion, ScenarioState<f64>) {
         let params = &self.expansion.design_points[s.design_point].params;
         let key = self.road_of[s.id as usize];
         let grid = self.roads.grids[key];
@@ -172,15 +176,17 @@ impl Plan {
             front_offset_index: front_offset.floor() as u32,
             _pad: 0,
             road_scale,
-            step_samples: v * self.dt_s / dx,
-            slope_scale: road_scale * v / dx,
             front_offset_frac: front_offset - front_offset.floor(),
+        };
+        let motion = match s.varying_profile() {
+            Some(p) => Motion::profile(p, self.dt_s, dx, road_scale, self.n_settle),
+            None => Motion::constant(v, self.dt_s, dx, road_scale),
         };
         let mut start = Vec::new();
         self.roads.wheel_samples(key, 0, scn.front_offset_index as usize + 2, &mut start);
         let window = ScenarioParams { road_len: start.len() as u32, ..scn };
-        let (q, qdot) = road_input(&window, &cursor_at::<f64>(&scn, 0), &start, 0);
-        (scn, initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot))
+        let (q, qdot) = road_input(&window, &motion.cursor::<f64>(0, 1), &start, 0);
+        (scn, motion, initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot))
     }
 
     /// The accumulate pass's constants for a batch of `n_scenarios`: one checkpoint slot per
@@ -222,4 +228,17 @@ fn psd_bins(organs: &OrganTable, welch: &Welch, spectra: bool) -> [BinRange; N_S
         let first = bins.next()?;
         Some((first, bins.next_back().unwrap_or(first)))
     }))
+}
+
+/// Steps of the shortest piece of any speed profile the scenarios drive (`u32::MAX` where
+/// none does): a chunk no longer than that holds at most one change of acceleration, which
+/// its [`Cursor`](super::layout::Cursor) carries.
+fn shortest_piece_steps(expansion: &Expansion, dt_s: f64) -> u32 {
+    expansion
+        .scenarios
+        .iter()
+        .filter_map(|s| s.varying_profile())
+        .flat_map(|p| p.pieces().map(|piece| ((piece.duration_s / dt_s).floor() as u32).max(1)))
+        .min()
+        .unwrap_or(u32::MAX)
 }

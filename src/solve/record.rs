@@ -3,7 +3,6 @@
 //! inputs, every DOF's acceleration and the weighted ISO axes of the measured part.
 
 use super::cpu::{dynamics_step, iso_axes, road_input, weight_axes};
-use super::driver::cursor_at;
 use super::layout::{N_AXIS, N_DOF, N_WHEEL};
 use super::plan::Plan;
 use crate::scenario::Scenario;
@@ -23,7 +22,7 @@ pub struct RideSeries {
 /// Record scenario `s` of `plan` for `seconds` of its measured ride (at most all of it).
 pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
     let road = plan.roads.get(&[plan.road_of[s.id as usize]]).remove(0);
-    let (scn, mut state) = plan.ride_setup(s);
+    let (scn, motion, mut state) = plan.ride_setup(s);
     let model = &plan.models[s.design_point];
     let filters = &plan.filters;
     let recorded = ((seconds / plan.dt_s).round() as u32).min(scn.n_measure);
@@ -36,7 +35,7 @@ pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
     };
     let mut start = 0;
     while start < end {
-        let cursor = cursor_at::<f64>(&scn, start);
+        let cursor = motion.cursor::<f64>(start, plan.chunk_steps);
         for k in 0..plan.chunk_steps.min(end - start) {
             let (q, qdot) = road_input(&scn, &cursor, &road.samples, k);
             let (a, vel) = dynamics_step(model, &mut state, &q, &qdot, filters.dt);

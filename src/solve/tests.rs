@@ -66,8 +66,6 @@ fn harmonic_road_response_matches_the_frequency_response() {
             ckpt_steps: 1,
             front_offset_index: front_offset.floor() as u32,
             road_scale: 0.002,
-            step_samples: speed * dt / dx,
-            slope_scale: 0.002 * speed / dx,
             front_offset_frac: front_offset.fract(),
             ..Default::default()
         };
@@ -82,7 +80,8 @@ fn harmonic_road_response_matches_the_frequency_response() {
             Complex::from_polar(0.7 * amplitude, std::f64::consts::FRAC_PI_2),
         ];
         let h = model.displacement_response(f);
-        let start = super::driver::cursor_at::<f64>(&scn, 0);
+        let motion = super::motion::Motion::constant(speed, dt, dx, 0.002);
+        let start = motion.cursor::<f64>(0, 1000);
         let (q0, qd0) = road_input(&scn, &start, &road, 0);
         let mut st = initial_state::<f64>(&model.static_gain(), &q0, &qd0);
         let settle = (20.0 / dt) as u32;
@@ -92,7 +91,7 @@ fn harmonic_road_response_matches_the_frequency_response() {
         let mut cos_sum = [0.0; N_DOF];
         for n in 0..settle + measure {
             // The cursor moves on every step so the lookup is exercised across chunks.
-            let cursor = super::driver::cursor_at::<f64>(&scn, n - n % 1000);
+            let cursor = motion.cursor::<f64>(n - n % 1000, 1000);
             let (qq, qd) = road_input(&scn, &cursor, &road, n % 1000);
             let (a, _) = dynamics_step(&coeffs[0], &mut st, &qq, &qd, dt);
             if n >= settle {
