@@ -44,6 +44,7 @@ struct ModelCoeffs {
     tyre_k: array<f32, 4>,
     tyre_c: array<f32, 4>,
     axis_gain: array<f32, 4>,
+    pitch_load: f32,
 }
 
 struct ScenarioParams {
@@ -59,9 +60,9 @@ struct ScenarioParams {
     front_offset_frac: f32,
 }
 
-// A stretch of constant acceleration within a chunk, from its first step j = 0: the rear axle
-// is at rear_index + rear_frac + j·step_samples + j²·step_growth samples, and a sample
-// difference becomes a rate by slope_scale + j·slope_growth.
+// A stretch of constant acceleration accel_m_s2 within a chunk, from its first step j = 0:
+// the rear axle is at rear_index + rear_frac + j·step_samples + j²·step_growth samples, and a
+// sample difference becomes a rate by slope_scale + j·slope_growth.
 struct Leg {
     rear_index: u32,
     rear_frac: f32,
@@ -69,6 +70,7 @@ struct Leg {
     step_growth: f32,
     slope_scale: f32,
     slope_growth: f32,
+    accel_m_s2: f32,
 }
 
 // The chunk's motion: `start` from its first step, `knot` from step knot_step on (a speed
@@ -142,9 +144,11 @@ fn dose_step(sums: DoseSums, running_ms: f32, a: f32) -> DoseSums {
     return DoseSums(sums.sum_sq + a2, sums.sum_q4 + a2 * a2, max(sums.peak, abs(a)), max(sums.max_running_ms, running_ms));
 }
 
+// The wheels' road inputs and the vehicle's longitudinal acceleration.
 struct RoadInput {
     q: array<f32, 4>,
     qdot: array<f32, 4>,
+    accel: f32,
 }
 
 fn road_sample(scn: ScenarioParams, index: u32, step: u32) -> vec4<f32> {
@@ -191,6 +195,7 @@ fn road_input(scn: ScenarioParams, cursor: Cursor, k: u32) -> RoadInput {
         out.q[w] = scn.road_scale * (lo + frac * (hi - lo));
         out.qdot[w] = slope_scale * (hi - lo);
     }
+    out.accel = leg.accel_m_s2;
     return out;
 }
 
@@ -206,6 +211,7 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, dt:
     for (var w = 0u; w < N_WHEEL; w++) {
         residual[FIRST_WHEEL_DOF + w] = models[m].tyre_k[w] * input.q[w] + models[m].tyre_c[w] * input.qdot[w];
     }
+    residual[PITCH_DOF] = models[m].pitch_load * input.accel;
     for (var row = 0u; row < N_DOF; row++) {
         for (var e = 0u; e < ROW_NNZ; e++) {
             let ent = models[m].kc[row * ROW_NNZ + e];
@@ -232,10 +238,10 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, dt:
     return out;
 }
 
-// The paper's Eqs (22)–(28), in SIMULATED_AXES order:
-// seat x, y, z, rx, ry; back x, y, z; feet x, y, z.
-fn iso_axes(m: u32, motion: Motion) -> array<f32, 11> {
-    let x = motion.vel[PITCH_DOF] * motion.vel[PITCH_DOF] * models[m].axis_gain[GAIN_X];
+// The paper's Eqs (22)–(28), in SIMULATED_AXES order: seat x, y, z, rx, ry; back x, y, z;
+// feet x, y, z. The x axes add the vehicle's longitudinal acceleration.
+fn iso_axes(m: u32, motion: Motion, accel: f32) -> array<f32, 11> {
+    let x = motion.vel[PITCH_DOF] * motion.vel[PITCH_DOF] * models[m].axis_gain[GAIN_X] + accel;
     let y = motion.vel[ROLL_DOF] * motion.vel[ROLL_DOF] * models[m].axis_gain[GAIN_Y];
     let rx = motion.a[ROLL_DOF] * models[m].axis_gain[GAIN_RX];
     let ry = motion.a[PITCH_DOF] * models[m].axis_gain[GAIN_RY];
@@ -323,7 +329,7 @@ fn integrate_scenario(id: u32) {
         let input = road_input(scn, cursor, k);
         let motion = dynamics_step(m, &st, input, filters.dt);
         let measuring = st.step >= scn.n_settle;
-        let axes = iso_axes(m, motion);
+        let axes = iso_axes(m, motion, input.accel);
         let weighted = weight_axes(&st, axes);
         for (var i = 0u; i < N_AXIS; i++) {
             st.running_ms[i] = running_ms_step(st.running_ms[i], filters.running_alpha, weighted[i]);

@@ -99,7 +99,7 @@ fn wgsl_structs_match_the_rust_layouts() {
         ("Biquad", rust_struct!(Biquad<f32>, [b0, b1, b2, a1, a2])),
         ("DoseSums", dose_sums()),
         ("KcEntry", rust_struct!(KcEntry<f32>, [col, k, c])),
-        ("ModelCoeffs", rust_struct!(ModelCoeffs<f32>, [gain, kc, tyre_k, tyre_c, axis_gain])),
+        ("ModelCoeffs", rust_struct!(ModelCoeffs<f32>, [gain, kc, tyre_k, tyre_c, axis_gain, pitch_load])),
         (
             "ScenarioParams",
             rust_struct!(
@@ -118,7 +118,13 @@ fn wgsl_structs_match_the_rust_layouts() {
                 ]
             ),
         ),
-        ("Leg", rust_struct!(Leg<f32>, [rear_index, rear_frac, step_samples, step_growth, slope_scale, slope_growth])),
+        (
+            "Leg",
+            rust_struct!(
+                Leg<f32>,
+                [rear_index, rear_frac, step_samples, step_growth, slope_scale, slope_growth, accel_m_s2]
+            ),
+        ),
         ("Cursor", rust_struct!(Cursor<f32>, [start, knot, knot_step, _pad])),
         (
             "FilterBank",

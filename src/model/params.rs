@@ -93,6 +93,9 @@ pub struct VehicleParams {
     pub c: f64,
     /// Half rear track (m); the right wheel is at +d.
     pub d: f64,
+    /// Height of the sprung mass's centre above the road (m): the lever of the inertial load
+    /// m·dv/dt about the axles' contact line (speed profiles).
+    pub cg_height: f64,
 }
 
 /// Where the (rigid) seat sits on the sprung mass.
@@ -237,6 +240,7 @@ impl Params {
             ("vehicle.suspension_damping_front", v.suspension_damping_front),
             ("vehicle.suspension_damping_rear", v.suspension_damping_rear),
             ("vehicle.tyre_damping", v.tyre_damping),
+            ("vehicle.cg_height", v.cg_height),
         ];
         for (key, value) in non_negative {
             require_non_negative(key, value)?;

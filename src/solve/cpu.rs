@@ -43,7 +43,8 @@ pub fn integrate_main<R: Real>(
 /// Where a scenario's wheel inputs come from at step k of a chunk: one scenario's road
 /// ([`RoadReader`]), or the roads of the scenarios in a bundle of SIMD lanes.
 pub trait WheelInputs<R> {
-    fn at(&self, k: u32) -> ([R; N_WHEEL], [R; N_WHEEL]);
+    /// The wheels' road elevations and rates, and the vehicle's longitudinal acceleration.
+    fn at(&self, k: u32) -> ([R; N_WHEEL], [R; N_WHEEL], R);
 }
 
 /// One scenario's wheel inputs, read from its road as the shader reads them.
@@ -55,7 +56,7 @@ pub struct RoadReader<'a, R> {
 
 impl<R: Real> WheelInputs<R> for RoadReader<'_, R> {
     #[inline(always)]
-    fn at(&self, k: u32) -> ([R; N_WHEEL], [R; N_WHEEL]) {
+    fn at(&self, k: u32) -> ([R; N_WHEEL], [R; N_WHEEL], R) {
         road_input(self.scn, self.cursor, self.road, k)
     }
 }
@@ -81,10 +82,10 @@ pub fn integrate_scenario<R: Arith, T>(
     let end = timing.n_settle + timing.n_measure;
     let mut k = chunk.first_step;
     while k < chunk.first_step + chunk.steps && st.step < end {
-        let (q, qdot) = inputs.at(k);
-        let (a, vel) = dynamics_step(model, st, &q, &qdot, filters.dt);
+        let (q, qdot, accel) = inputs.at(k);
+        let (a, vel) = dynamics_step(model, st, &q, &qdot, accel, filters.dt);
         let measuring = st.step >= timing.n_settle;
-        let axes = iso_axes(model, &a, &vel);
+        let axes = iso_axes(model, &a, &vel, accel);
         let weighted = weight_axes(filters, st, &axes);
         for i in 0..N_AXIS {
             running_ms_step(&mut st.running_ms[i], filters.running_alpha, weighted[i]);
@@ -122,14 +123,14 @@ pub fn integrate_scenario<R: Arith, T>(
 
 /// Road elevation q (m) and rate q̇ (m/s) under each wheel at step `k` of the chunk:
 /// linear interpolation between stored samples, from an integer index plus a fraction, on
-/// the cursor's leg that step lies on.
+/// the cursor's leg that step lies on; and that leg's longitudinal acceleration (m/s²).
 #[inline(always)]
 pub fn road_input<R: Real>(
     scn: &ScenarioParams<R>,
     cursor: &Cursor<R>,
     road: &[[R; 4]],
     k: u32,
-) -> ([R; N_WHEEL], [R; N_WHEEL]) {
+) -> ([R; N_WHEEL], [R; N_WHEEL], R) {
     let (leg, j) = if k >= cursor.knot_step { (&cursor.knot, k - cursor.knot_step) } else { (&cursor.start, k) };
     let j = R::from_f64(j as f64);
     let rear_pos = leg.rear_frac + j * leg.step_samples + j * j * leg.step_growth;
@@ -151,7 +152,7 @@ pub fn road_input<R: Real>(
         q[w] = scn.road_scale * (lo + frac * (hi - lo));
         qdot[w] = slope_scale * (hi - lo);
     }
-    (q, qdot)
+    (q, qdot, leg.accel_m_s2)
 }
 
 /// Rows of the gain matrix summed together (divides [`N_DOF`]).
@@ -168,12 +169,14 @@ pub fn dynamics_step<R: Arith>(
     st: &mut ScenarioState<R>,
     q: &[R; N_WHEEL],
     qdot: &[R; N_WHEEL],
+    accel: R,
     dt: R,
 ) -> ([R; N_DOF], [R; N_DOF]) {
     let mut residual = [R::ZERO; N_DOF];
     for w in 0..N_WHEEL {
         residual[FIRST_WHEEL_DOF + w] = model.tyre_k[w] * q[w] + model.tyre_c[w] * qdot[w];
     }
+    residual[PITCH_DOF] = model.pitch_load * accel;
     for (row, r) in residual.iter_mut().enumerate() {
         // Summed in a local, so the row stays in a register.
         let mut sum = *r;
@@ -210,10 +213,11 @@ pub fn dynamics_step<R: Arith>(
 }
 
 /// The paper's Eqs (22)–(28): x = α̇²g (seat, back, feet), y = β̇²h, back z = thoracic spine,
-/// seat z = pelvis, feet z = sprung mass, rx = β̈(h + h_s/2), ry = α̈g. Order: [`SIMULATED_AXES`].
+/// seat z = pelvis, feet z = sprung mass, rx = β̈(h + h_s/2), ry = α̈g; the x axes add the
+/// vehicle's longitudinal acceleration `accel`. Order: [`SIMULATED_AXES`].
 #[inline(always)]
-pub fn iso_axes<R: Arith>(model: &ModelCoeffs<R>, a: &[R; N_DOF], vel: &[R; N_DOF]) -> [R; N_AXIS] {
-    let x = vel[PITCH_DOF] * vel[PITCH_DOF] * model.axis_gain[GAIN_X];
+pub fn iso_axes<R: Arith>(model: &ModelCoeffs<R>, a: &[R; N_DOF], vel: &[R; N_DOF], accel: R) -> [R; N_AXIS] {
+    let x = vel[PITCH_DOF] * vel[PITCH_DOF] * model.axis_gain[GAIN_X] + accel;
     let y = vel[ROLL_DOF] * vel[ROLL_DOF] * model.axis_gain[GAIN_Y];
     let rx = a[ROLL_DOF] * model.axis_gain[GAIN_RX];
     let ry = a[PITCH_DOF] * model.axis_gain[GAIN_RY];

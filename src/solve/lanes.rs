@@ -43,6 +43,7 @@ struct LaneLeg {
     step_growth: F64x4,
     slope_scale: F64x4,
     slope_growth: F64x4,
+    accel_m_s2: F64x4,
 }
 
 impl LaneLeg {
@@ -53,6 +54,7 @@ impl LaneLeg {
             step_growth: F64x4(legs.map(|g| g.step_growth)),
             slope_scale: F64x4(legs.map(|g| g.slope_scale)),
             slope_growth: F64x4(legs.map(|g| g.slope_growth)),
+            accel_m_s2: F64x4(legs.map(|g| g.accel_m_s2)),
         }
     }
 }
@@ -73,6 +75,7 @@ impl LaneRoads<'_> {
             step_growth: pick(|g| g.step_growth),
             slope_scale: pick(|g| g.slope_scale),
             slope_growth: pick(|g| g.slope_growth),
+            accel_m_s2: pick(|g| g.accel_m_s2),
         };
         let j = F64x4(std::array::from_fn(|l| if on_knot[l] { k - self.knot_step[l] } else { k } as f64));
         (leg, j, std::array::from_fn(|l| self.start[on_knot[l] as usize][l]))
@@ -81,7 +84,7 @@ impl LaneRoads<'_> {
 
 impl WheelInputs<F64x4> for LaneRoads<'_> {
     #[inline(always)]
-    fn at(&self, k: u32) -> ([F64x4; N_WHEEL], [F64x4; N_WHEEL]) {
+    fn at(&self, k: u32) -> ([F64x4; N_WHEEL], [F64x4; N_WHEEL], F64x4) {
         let (leg, j, start) = self.leg_at(k);
         let rear_pos = leg.rear_frac + j * leg.step_samples + j * j * leg.step_growth;
         let rear_whole = rear_pos.floor();
@@ -109,7 +112,7 @@ impl WheelInputs<F64x4> for LaneRoads<'_> {
             q[w] = self.road_scale * (lo + frac * (hi - lo));
             qdot[w] = slope_scale * (hi - lo);
         }
-        (q, qdot)
+        (q, qdot, leg.accel_m_s2)
     }
 }
 
@@ -151,6 +154,7 @@ pub fn pack_models(models: &[&ModelCoeffs<f64>; LANES]) -> Option<ModelCoeffs<F6
     out.tyre_k = std::array::from_fn(|w| lanes_of(|l| models[l].tyre_k[w]));
     out.tyre_c = std::array::from_fn(|w| lanes_of(|l| models[l].tyre_c[w]));
     out.axis_gain = std::array::from_fn(|i| lanes_of(|l| models[l].axis_gain[i]));
+    out.pitch_load = lanes_of(|l| models[l].pitch_load);
     Some(out)
 }
 

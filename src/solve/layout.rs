@@ -60,6 +60,9 @@ pub struct ModelCoeffs<R> {
     /// Lever arms of the paper's axis channels (m): x = α̇²·g, y = β̇²·h,
     /// rx = β̈·(h + h_s/2), ry = α̈·g.
     pub axis_gain: [R; 4],
+    /// Pitch moment per unit longitudinal acceleration (kg·m): Σ m·height above the road of
+    /// the sprung mass and the driver on it, so dv/dt < 0 (braking) pitches the nose down.
+    pub pitch_load: R,
 }
 
 pub const GAIN_X: usize = 0;
@@ -91,8 +94,8 @@ pub struct ScenarioParams<R> {
     pub front_offset_frac: R,
 }
 
-/// A stretch of constant acceleration within a chunk, from its first step j = 0: the rear
-/// axle is at `rear_index + rear_frac + j·step_samples + j²·step_growth` samples and a sample
+/// A stretch of constant acceleration `accel_m_s2` within a chunk, from its first step j = 0:
+/// the rear axle is at `rear_index + rear_frac + j·step_samples + j²·step_growth` samples and a sample
 /// difference becomes a rate by `slope_scale + j·slope_growth` (road_scale·v/Δx, 1/s).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -105,6 +108,8 @@ pub struct Leg<R> {
     pub slope_scale: R,
     /// road_scale·a·Δt/Δx.
     pub slope_growth: R,
+    /// The vehicle's longitudinal acceleration a (m/s²).
+    pub accel_m_s2: R,
 }
 
 /// How the rear axle moves during a chunk (written by the host each chunk, in f64 there, so
@@ -423,6 +428,7 @@ impl ModelCoeffs<f64> {
         out.tyre_k = self.tyre_k.map(R::from_f64);
         out.tyre_c = self.tyre_c.map(R::from_f64);
         out.axis_gain = self.axis_gain.map(R::from_f64);
+        out.pitch_load = R::from_f64(self.pitch_load);
         out
     }
 }

@@ -26,6 +26,8 @@ struct Piece {
     /// road_scale·v/Δx at the start (1/s) and its growth per step, road_scale·a·Δt/Δx.
     slope_scale: f64,
     slope_growth: f64,
+    /// The acceleration a (m/s²).
+    accel_m_s2: f64,
 }
 
 /// A ride's motion: its pieces over one period (a constant speed has one piece and no period).
@@ -52,6 +54,7 @@ impl Motion {
             step_growth: 0.0,
             slope_scale: road_scale * v_m_s / dx_m,
             slope_growth: 0.0,
+            accel_m_s2: 0.0,
         };
         Motion { pieces: vec![piece], period_steps: 0.0, period_samples: 0.0, clock_start: 0.0, origin: 0.0 }
     }
@@ -68,6 +71,7 @@ impl Motion {
                 step_growth: 0.5 * piece.accel_m_s2 * dt_s * dt_s / dx_m,
                 slope_scale: road_scale * piece.speed_m_s / dx_m,
                 slope_growth: road_scale * piece.accel_m_s2 * dt_s / dx_m,
+                accel_m_s2: piece.accel_m_s2,
             })
             .collect();
         let mut m = Motion {
@@ -117,6 +121,7 @@ impl Motion {
             step_growth: R::from_f64(piece.step_growth),
             slope_scale: R::from_f64(piece.slope_scale + j * piece.slope_growth),
             slope_growth: R::from_f64(piece.slope_growth),
+            accel_m_s2: R::from_f64(piece.accel_m_s2),
         };
         (leg, end)
     }

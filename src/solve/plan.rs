@@ -185,7 +185,7 @@ impl Plan {
         let mut start = Vec::new();
         self.roads.wheel_samples(key, 0, scn.front_offset_index as usize + 2, &mut start);
         let window = ScenarioParams { road_len: start.len() as u32, ..scn };
-        let (q, qdot) = road_input(&window, &motion.cursor::<f64>(0, 1), &start, 0);
+        let (q, qdot, _) = road_input(&window, &motion.cursor::<f64>(0, 1), &start, 0);
         (scn, motion, initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot))
     }
 

@@ -54,6 +54,7 @@ pub fn model_coeffs<R: Real>(params: &Params, dt_s: f64) -> Result<ModelCoeffs<R
     coeffs.axis_gain[GAIN_Y] = R::from_f64(seat.h);
     coeffs.axis_gain[GAIN_RX] = R::from_f64(seat.h + 0.5 * seat.h_s);
     coeffs.axis_gain[GAIN_RY] = R::from_f64(seat.g);
+    coeffs.pitch_load = R::from_f64(pitch_load(params));
     Ok(coeffs)
 }
 
@@ -82,6 +83,16 @@ fn padded_sections<R: Real>(weighting: Weighting, fs: f64) -> [Biquad<R>; SECTIO
         *slot = s.cast();
     }
     out
+}
+
+/// The pitch moment of a longitudinal acceleration a_x per unit a_x (kg·m): the sprung mass
+/// at its centre's height and the seated driver's segments at the seat's (h_s above it),
+/// their inertia reacted by the tyres at the road, so the moment about the centre of mass is
+/// Σ m·height·a_x (α > 0 lifts the front: braking, a_x < 0, dips it).
+pub fn pitch_load(params: &Params) -> f64 {
+    let height = params.vehicle.cg_height;
+    let driver: f64 = params.human.mass.values().sum();
+    params.vehicle.sprung_mass * height + driver * (height + params.seat.h_s)
 }
 
 /// Static equilibrium on the road under the wheels at the start: z = K⁻¹Kq q, and its rate

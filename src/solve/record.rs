@@ -37,9 +37,9 @@ pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
     while start < end {
         let cursor = motion.cursor::<f64>(start, plan.chunk_steps);
         for k in 0..plan.chunk_steps.min(end - start) {
-            let (q, qdot) = road_input(&scn, &cursor, &road.samples, k);
-            let (a, vel) = dynamics_step(model, &mut state, &q, &qdot, filters.dt);
-            let weighted = weight_axes(filters, &mut state, &iso_axes(model, &a, &vel));
+            let (q, qdot, accel) = road_input(&scn, &cursor, &road.samples, k);
+            let (a, vel) = dynamics_step(model, &mut state, &q, &qdot, accel, filters.dt);
+            let weighted = weight_axes(filters, &mut state, &iso_axes(model, &a, &vel, accel));
             if state.step >= scn.n_settle {
                 series.road_m.push(q);
                 series.acceleration.push(a);

@@ -27,7 +27,7 @@ fn one_dof_oscillator_follows_its_closed_form() {
         let t = n as f64 * dt;
         let exact = (-zeta * wn * t).exp() * (x0 * (wd * t).cos() + zeta * wn * x0 / wd * (wd * t).sin());
         worst = worst.max((st.z[0] - exact).abs());
-        dynamics_step(&model, &mut st, &[0.0; 4], &[0.0; 4], dt);
+        dynamics_step(&model, &mut st, &[0.0; 4], &[0.0; 4], 0.0, dt);
     }
     eprintln!("1-DOF oscillator: largest displacement error {:.3e} of amplitude {x0}", worst);
     // 3× the measured 8.8e-7 m.
@@ -82,7 +82,7 @@ fn harmonic_road_response_matches_the_frequency_response() {
         let h = model.displacement_response(f);
         let motion = super::motion::Motion::constant(speed, dt, dx, 0.002);
         let start = motion.cursor::<f64>(0, 1000);
-        let (q0, qd0) = road_input(&scn, &start, &road, 0);
+        let (q0, qd0, _) = road_input(&scn, &start, &road, 0);
         let mut st = initial_state::<f64>(&model.static_gain(), &q0, &qd0);
         let settle = (20.0 / dt) as u32;
         let periods = (10.0 * f).ceil();
@@ -92,8 +92,8 @@ fn harmonic_road_response_matches_the_frequency_response() {
         for n in 0..settle + measure {
             // The cursor moves on every step so the lookup is exercised across chunks.
             let cursor = motion.cursor::<f64>(n - n % 1000, 1000);
-            let (qq, qd) = road_input(&scn, &cursor, &road, n % 1000);
-            let (a, _) = dynamics_step(&coeffs[0], &mut st, &qq, &qd, dt);
+            let (qq, qd, accel) = road_input(&scn, &cursor, &road, n % 1000);
+            let (a, _) = dynamics_step(&coeffs[0], &mut st, &qq, &qd, accel, dt);
             if n >= settle {
                 let t = n as f64 * dt;
                 for d in 0..N_DOF {
@@ -123,4 +123,45 @@ fn unstable_time_step_is_refused_naming_the_highest_frequency() {
     assert_eq!(err.kind, crate::error::ErrorKind::Input);
     assert!(err.message.contains("highest natural frequency"), "{}", err.message);
     assert!(err.message.contains("Hz"), "{}", err.message);
+}
+
+/// Under a constant longitudinal acceleration the car settles at the static pitch and axle
+/// loads of the closed form: the moment M = Σ m·height·a_x on a heave–pitch pair of axle
+/// springs (suspension and tyre in series, two wheels each) gives α = M(k_F + k_R)/(k_F k_R L²)
+/// and moves M/L from the rear axle to the front (the driver's chain carries no static load).
+/// The solver, integrated from rest at −4 m/s², ends there, and its seat x axis reads a_x.
+#[test]
+fn constant_braking_settles_at_the_closed_form_pitch_and_axle_loads() {
+    let params = Params::default();
+    let v = &params.vehicle;
+    let accel = -4.0;
+    let moment = super::prepare::pitch_load(&params) * accel;
+    let series = |k_s: f64| 2.0 * k_s * v.tyre_stiffness / (k_s + v.tyre_stiffness);
+    let (k_f, k_r, l) = (series(v.suspension_stiffness_front), series(v.suspension_stiffness_rear), v.wheelbase());
+    let pitch = moment * (k_f + k_r) / (k_f * k_r * l * l);
+    let transfer = -moment / l;
+    assert!(pitch < 0.0 && transfer > 0.0, "braking dips the nose and loads the front axle");
+    // The static solution of the full model: K z = F.
+    let model = LinearModel::full(&params);
+    let mut force = nalgebra::DVector::zeros(N_DOF);
+    force[PITCH_DOF] = moment;
+    let z = model.stiffness.clone().lu().solve(&force).unwrap();
+    let tyre_load = |w: usize| -v.tyre_stiffness * z[FIRST_WHEEL_DOF + w];
+    assert!((z[PITCH_DOF] / pitch - 1.0).abs() < 1e-9, "K⁻¹F pitch {} against {pitch}", z[PITCH_DOF]);
+    assert!(((tyre_load(0) + tyre_load(1)) / transfer - 1.0).abs() < 1e-9);
+    assert!(((tyre_load(2) + tyre_load(3)) / -transfer - 1.0).abs() < 1e-9);
+    // The solver from rest, 20 s at the constant deceleration on a flat road.
+    let dt = 1e-3;
+    let coeffs = model_coeffs::<f64>(&params, dt).unwrap();
+    let mut st = ScenarioState::<f64>::zeroed();
+    let mut last = (vec![0.0; N_DOF], vec![0.0; N_DOF]);
+    for _ in 0..20_000 {
+        let (a, vel) = dynamics_step(&coeffs, &mut st, &[0.0; 4], &[0.0; 4], accel, dt);
+        last = (a.to_vec(), vel.to_vec());
+    }
+    assert!((st.z[PITCH_DOF] / pitch - 1.0).abs() < 1e-6, "solver pitch {} against {pitch}", st.z[PITCH_DOF]);
+    let a: [f64; N_DOF] = last.0.try_into().unwrap();
+    let vel: [f64; N_DOF] = last.1.try_into().unwrap();
+    let axes = super::cpu::iso_axes(&coeffs, &a, &vel, accel);
+    assert!((axes[0] - accel).abs() < 1e-9, "seat x {} once settled, a_x {accel}", axes[0]);
 }
