@@ -129,7 +129,19 @@ pub fn analyze_tables(
 ) -> Result<Analysis> {
     let sc = &tables["scenarios"];
     let ids = column_f64(sc, "scenario_id")?;
-    let classes = column_str(sc, "roughness_class")?;
+    // A speed profile is a factor of its own beside the speed (its mean), and each profile
+    // its own series beside its class's constant speeds ("B · urban"). (Datasets written
+    // before profiles have no `profile` column.)
+    let profiles = match sc.first().is_some_and(|b| b.column_by_name("profile").is_some()) {
+        true => column_opt_str(sc, "profile")?,
+        false => Vec::new(),
+    };
+    let mut classes = column_str(sc, "roughness_class")?;
+    for (c, p) in classes.iter_mut().zip(&profiles) {
+        if let Some(p) = p {
+            *c = format!("{c} · {p}");
+        }
+    }
     let speeds = column_f64(sc, "speed_kmh")?;
     let ovtv = column_f64(sc, "ovtv_m_s2")?;
     let ride_kind = column_str(sc, "ride_kind")?;
@@ -144,17 +156,13 @@ pub fn analyze_tables(
         let col = crate::output::schema::factor_column(path);
         factors.push((col.clone(), column_f64(sc, &col)?));
     }
-    // A speed profile is a factor of its own beside the speed (its mean): one indicator per
-    // profile. (Datasets written before profiles have no `profile` column.)
-    if sc.first().is_some_and(|b| b.column_by_name("profile").is_some()) {
-        let profiles = column_opt_str(sc, "profile")?;
-        let mut names: Vec<&String> = profiles.iter().flatten().collect();
-        names.sort();
-        names.dedup();
-        for name in names {
-            let indicator = profiles.iter().map(|p| (p.as_ref() == Some(name)) as u8 as f64).collect();
-            factors.push((format!("profile_{name}"), indicator));
-        }
+    // One indicator per profile.
+    let mut names: Vec<&String> = profiles.iter().flatten().collect();
+    names.sort();
+    names.dedup();
+    for name in names {
+        let indicator = profiles.iter().map(|p| (p.as_ref() == Some(name)) as u8 as f64).collect();
+        factors.push((format!("profile_{name}"), indicator));
     }
     // A measured road has no class index: roughness is then not a factor.
     factors.retain(|(_, v)| v.iter().any(|x| x.is_finite()));

@@ -18,7 +18,7 @@ use crate::model::modal::analyze as modal_analysis;
 use crate::model::response::{RigidSeat, C64};
 use crate::model::{LinearModel, Params};
 use crate::output::dataset::{write_atomic, Manifest};
-use crate::output::table::{column_f64, column_str, read_parquet};
+use crate::output::table::{column_f64, column_opt_str, column_str, read_parquet};
 use figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
 pub use html::Section;
 
@@ -74,9 +74,19 @@ struct Rides {
 
 impl Rides {
     fn read(batches: &[RecordBatch]) -> Result<Self> {
+        // A speed-profile ride is its own series ("B · urban"), drawn at its mean speed, not a
+        // point of its class's constant-speed curve. (Older datasets have no `profile`.)
+        let mut class = column_str(batches, "roughness_class")?;
+        if batches.first().is_some_and(|b| b.column_by_name("profile").is_some()) {
+            for (c, p) in class.iter_mut().zip(column_opt_str(batches, "profile")?) {
+                if let Some(p) = p {
+                    *c = format!("{c} · {p}");
+                }
+            }
+        }
         Ok(Rides {
             id: column_f64(batches, "scenario_id")?.iter().map(|&v| v as i64).collect(),
-            class: column_str(batches, "roughness_class")?,
+            class,
             speed_kmh: column_f64(batches, "speed_kmh")?,
             kind: column_str(batches, "ride_kind")?,
             duration_s: column_f64(batches, "duration_s")?,
