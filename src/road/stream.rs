@@ -352,11 +352,8 @@ impl StreamDesign {
     /// Samples [start, start + len) of every output of road `seed`, assembled from blocks.
     pub fn samples(&self, seed: u64, start: i64, len: usize) -> Vec<Vec<f64>> {
         let mut out = vec![Vec::with_capacity(len); self.outputs.len()];
-        let s = self.geometry.block_len as i64;
-        let end = start + len as i64;
-        for b in start.div_euclid(s)..(end + s - 1).div_euclid(s) {
+        for (b, within) in block_spans(start, len, self.geometry.block_len) {
             let block = self.block(seed, b);
-            let within = (start.max(b * s) - b * s) as usize..(end.min((b + 1) * s) - b * s) as usize;
             for (o, samples) in out.iter_mut().zip(&block) {
                 o.extend_from_slice(&samples[within.clone()]);
             }
@@ -366,11 +363,11 @@ impl StreamDesign {
 }
 
 /// The blocks of `block_len` samples that samples [start, start + len) lie in, each with the
-/// range of its own samples they take.
-pub fn block_spans(start: u64, len: usize, block_len: usize) -> impl Iterator<Item = (u64, std::ops::Range<usize>)> {
-    let s = block_len as u64;
-    let end = start + len as u64;
-    (start / s..end.div_ceil(s))
+/// range of its own samples they take (blocks left of x = 0 have negative indices).
+pub fn block_spans(start: i64, len: usize, block_len: usize) -> impl Iterator<Item = (i64, std::ops::Range<usize>)> {
+    let s = block_len as i64;
+    let end = start + len as i64;
+    (start.div_euclid(s)..(end + s - 1).div_euclid(s))
         .map(move |b| (b, (start.max(b * s) - b * s) as usize..(end.min((b + 1) * s) - b * s) as usize))
 }
 

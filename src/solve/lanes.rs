@@ -26,9 +26,9 @@ struct LaneRoads<'a> {
     /// Where each lane's legs start in `window`: its rear axle at the leg's first step.
     start: [[usize; LANES]; 2],
     front_offset_index: [usize; LANES],
-    /// Each lane's cursor legs ([`Leg`]): the chunk's start, and from its knot on.
-    legs: [LaneLeg; 2],
-    knot_step: [u32; LANES],
+    /// Each lane's cursor, and their start legs across the lanes.
+    cursors: [Cursor<f64>; LANES],
+    start_legs: LaneLeg,
     /// The first step any lane is on its knot leg.
     first_knot: u32,
     front_offset_frac: F64x4,
@@ -65,19 +65,12 @@ impl LaneRoads<'_> {
     #[inline(always)]
     fn leg_at(&self, k: u32) -> (LaneLeg, F64x4, [usize; LANES]) {
         if k < self.first_knot {
-            return (self.legs[0], F64x4::from_f64(k as f64), self.start[0]);
+            return (self.start_legs, F64x4::from_f64(k as f64), self.start[0]);
         }
-        let on_knot: [bool; LANES] = std::array::from_fn(|l| k >= self.knot_step[l]);
-        let pick = |f: fn(&LaneLeg) -> F64x4| F64x4(std::array::from_fn(|l| f(&self.legs[on_knot[l] as usize]).0[l]));
-        let leg = LaneLeg {
-            rear_frac: pick(|g| g.rear_frac),
-            step_samples: pick(|g| g.step_samples),
-            step_growth: pick(|g| g.step_growth),
-            slope_scale: pick(|g| g.slope_scale),
-            slope_growth: pick(|g| g.slope_growth),
-            accel_m_s2: pick(|g| g.accel_m_s2),
-        };
-        let j = F64x4(std::array::from_fn(|l| if on_knot[l] { k - self.knot_step[l] } else { k } as f64));
+        let on_knot: [bool; LANES] = std::array::from_fn(|l| k >= self.cursors[l].knot_step);
+        let c = &self.cursors;
+        let leg = LaneLeg::new(std::array::from_fn(|l| if on_knot[l] { &c[l].knot } else { &c[l].start }));
+        let j = F64x4(std::array::from_fn(|l| if on_knot[l] { k - c[l].knot_step } else { k } as f64));
         (leg, j, std::array::from_fn(|l| self.start[on_knot[l] as usize][l]))
     }
 }
@@ -287,17 +280,13 @@ impl Integrator<f64> for LaneIntegrator<'_, '_> {
         }
         let scns = &self.scenarios;
         let cursors: [Cursor<f64>; LANES] = std::array::from_fn(cursor_of);
-        let knot_step = cursors.map(|c| c.knot_step);
         let inputs = LaneRoads {
             window: &self.window,
             start: [first_leg, knot_leg],
             front_offset_index: scns.map(|s| s.front_offset_index as usize),
-            legs: [
-                LaneLeg::new(cursors.each_ref().map(|c| &c.start)),
-                LaneLeg::new(cursors.each_ref().map(|c| &c.knot)),
-            ],
-            knot_step,
-            first_knot: knot_step.into_iter().min().unwrap_or(u32::MAX),
+            start_legs: LaneLeg::new(cursors.each_ref().map(|c| &c.start)),
+            first_knot: cursors.iter().map(|c| c.knot_step).min().unwrap_or(u32::MAX),
+            cursors,
             front_offset_frac: lanes_of(|l| scns[l].front_offset_frac),
             road_scale: lanes_of(|l| scns[l].road_scale),
         };

@@ -30,6 +30,34 @@ struct Piece {
     accel_m_s2: f64,
 }
 
+impl Piece {
+    /// From `start_step` at `start_samples`, speed `v_m_s` and acceleration `a_m_s2`.
+    fn new(
+        start_step: f64,
+        start_samples: f64,
+        v_m_s: f64,
+        a_m_s2: f64,
+        dt_s: f64,
+        dx_m: f64,
+        road_scale: f64,
+    ) -> Self {
+        Piece {
+            start_step,
+            start_samples,
+            step_samples: v_m_s * dt_s / dx_m,
+            step_growth: 0.5 * a_m_s2 * dt_s * dt_s / dx_m,
+            slope_scale: road_scale * v_m_s / dx_m,
+            slope_growth: road_scale * a_m_s2 * dt_s / dx_m,
+            accel_m_s2: a_m_s2,
+        }
+    }
+
+    /// Position `j` steps into the piece, `before` the samples of the periods before it.
+    fn position(&self, j: f64, before: f64) -> f64 {
+        before + self.start_samples + j * self.step_samples + j * j * self.step_growth
+    }
+}
+
 /// A ride's motion: its pieces over one period (a constant speed has one piece and no period).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Motion {
@@ -47,15 +75,7 @@ pub struct Motion {
 impl Motion {
     /// A constant speed `v_m_s`.
     pub fn constant(v_m_s: f64, dt_s: f64, dx_m: f64, road_scale: f64) -> Self {
-        let piece = Piece {
-            start_step: 0.0,
-            start_samples: 0.0,
-            step_samples: v_m_s * dt_s / dx_m,
-            step_growth: 0.0,
-            slope_scale: road_scale * v_m_s / dx_m,
-            slope_growth: 0.0,
-            accel_m_s2: 0.0,
-        };
+        let piece = Piece::new(0.0, 0.0, v_m_s, 0.0, dt_s, dx_m, road_scale);
         Motion { pieces: vec![piece], period_steps: 0.0, period_samples: 0.0, clock_start: 0.0, origin: 0.0 }
     }
 
@@ -64,14 +84,9 @@ impl Motion {
     pub fn profile(p: &SpeedProfile, dt_s: f64, dx_m: f64, road_scale: f64, n_settle: u32) -> Self {
         let pieces = p
             .pieces()
-            .map(|piece| Piece {
-                start_step: piece.start_s / dt_s,
-                start_samples: p.distance_m(piece.start_s) / dx_m,
-                step_samples: piece.speed_m_s * dt_s / dx_m,
-                step_growth: 0.5 * piece.accel_m_s2 * dt_s * dt_s / dx_m,
-                slope_scale: road_scale * piece.speed_m_s / dx_m,
-                slope_growth: road_scale * piece.accel_m_s2 * dt_s / dx_m,
-                accel_m_s2: piece.accel_m_s2,
+            .map(|piece| {
+                let (start_step, start_samples) = (piece.start_s / dt_s, p.distance_m(piece.start_s) / dx_m);
+                Piece::new(start_step, start_samples, piece.speed_m_s, piece.accel_m_s2, dt_s, dx_m, road_scale)
             })
             .collect();
         let mut m = Motion {
@@ -104,15 +119,15 @@ impl Motion {
     /// The rear axle's position at ride step `n` on the profile's own scale (samples).
     fn raw_position(&self, n: u32) -> f64 {
         let (piece, j, before, _) = self.locate(n);
-        before + piece.start_samples + j * piece.step_samples + j * j * piece.step_growth
+        piece.position(j, before)
     }
 
     /// The leg from integer ride step `n` on (its step 0 at `n`), and the ride step
     /// (fractional) where its piece ends.
     fn leg<R: Real>(&self, n: u32) -> (Leg<R>, f64) {
-        let (piece, j, _, end) = self.locate(n);
+        let (piece, j, before, end) = self.locate(n);
         // Where the ride stands at its start, round-off may put it a hair behind it.
-        let pos = (self.raw_position(n) - self.origin).max(0.0);
+        let pos = (piece.position(j, before) - self.origin).max(0.0);
         let whole = pos.floor();
         let leg = Leg {
             rear_index: whole as u32,
