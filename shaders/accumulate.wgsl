@@ -30,7 +30,7 @@ struct DoseTotals {
 struct RideSums {
     axis: array<DoseTotals, 11>,
     segment_sum_sq: array<Pair, 11>,
-    sickness_sum_sq: array<Pair, 5>,
+    sickness_sum_sq: array<Pair, 6>,
     steps: u32,
     steps_taken: u32,
     slow_written: u32,

@@ -2,7 +2,7 @@
 // shaders/accumulate.wgsl (WGSL has no includes): the channel counts and one chunk's sums.
 
 const N_AXIS: u32 = 11u;
-const N_SICK: u32 = 5u;
+const N_SICK: u32 = 6u;
 const N_SEG: u32 = 11u;
 
 struct DoseSums {
@@ -15,8 +15,8 @@ struct DoseSums {
 struct ChunkAccum {
     axis: array<DoseSums, 11>,
     segment_sum_sq: array<f32, 11>,
-    sickness_sum_sq: array<f32, 5>,
-    sickness_ckpt_sum_sq: array<f32, 5>,
+    sickness_sum_sq: array<f32, 6>,
+    sickness_ckpt_sum_sq: array<f32, 6>,
     steps: u32,
     slow_samples: u32,
     ckpt_hit: u32,

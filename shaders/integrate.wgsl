@@ -5,7 +5,7 @@
 
 const N_DOF: u32 = 18u;
 const N_WHEEL: u32 = 4u;
-const N_SLOW: u32 = 14u;
+const N_SLOW: u32 = 15u;
 const SECTIONS: u32 = 4u;
 const ROW_NNZ: u32 = 8u;
 
@@ -19,6 +19,8 @@ const PELVIS_SEG: u32 = 10u;
 const SLOW_SPRUNG_Z: u32 = 11u;
 const SLOW_PITCH: u32 = 12u;
 const SLOW_ROLL: u32 = 13u;
+const SLOW_SEAT_X: u32 = 14u;
+const AXIS_SEAT_X: u32 = 0u;
 const GAIN_X: u32 = 0u;
 const GAIN_Y: u32 = 1u;
 const GAIN_RX: u32 = 2u;
@@ -96,8 +98,8 @@ struct ScenarioState {
     z: array<f32, 18>,
     v: array<f32, 18>,
     axis_filter: array<array<f32, 2>, 44>,
-    slow_filter: array<array<f32, 2>, 28>,
-    sickness_filter: array<array<f32, 2>, 20>,
+    slow_filter: array<array<f32, 2>, 30>,
+    sickness_filter: array<array<f32, 2>, 24>,
     running_ms: array<f32, 11>,
     step: u32,
 }
@@ -269,15 +271,16 @@ fn weight_axes(st: ptr<function, ScenarioState>, axes: array<f32, 11>) -> array<
     return out;
 }
 
-fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion) -> array<f32, 14> {
-    var inputs: array<f32, 14>;
+fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion, seat_x: f32) -> array<f32, 15> {
+    var inputs: array<f32, 15>;
     for (var j = 0u; j < N_SEG; j++) {
         inputs[j] = motion.a[FIRST_SEGMENT_DOF + j];
     }
     inputs[SLOW_SPRUNG_Z] = motion.a[SPRUNG_Z_DOF];
     inputs[SLOW_PITCH] = motion.a[PITCH_DOF];
     inputs[SLOW_ROLL] = motion.a[ROLL_DOF];
-    var out: array<f32, 14>;
+    inputs[SLOW_SEAT_X] = seat_x;
+    var out: array<f32, 15>;
     for (var c = 0u; c < N_SLOW; c++) {
         var y = inputs[c];
         for (var s = 0u; s < 2u; s++) {
@@ -291,15 +294,16 @@ fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion) -> array<f32,
     return out;
 }
 
-fn weight_sickness(st: ptr<function, ScenarioState>, m: u32, slow: array<f32, 14>) -> array<f32, 5> {
-    let inputs = array<f32, 5>(
+fn weight_sickness(st: ptr<function, ScenarioState>, m: u32, slow: array<f32, 15>) -> array<f32, 6> {
+    let inputs = array<f32, 6>(
         slow[PELVIS_SEG],
         slow[THORACIC_SPINE_SEG],
         slow[SLOW_SPRUNG_Z],
         slow[SLOW_ROLL] * models[m].axis_gain[GAIN_RX],
         slow[SLOW_PITCH] * models[m].axis_gain[GAIN_RY],
+        slow[SLOW_SEAT_X],
     );
-    var out: array<f32, 5>;
+    var out: array<f32, 6>;
     for (var c = 0u; c < N_SICK; c++) {
         var y = inputs[c];
         for (var s = 0u; s < SECTIONS; s++) {
@@ -344,7 +348,7 @@ fn integrate_scenario(id: u32) {
             }
             acc.steps += 1u;
         }
-        let slow = slow_channels(&st, motion);
+        let slow = slow_channels(&st, motion, axes[AXIS_SEAT_X]);
         if ((st.step + 1u) % filters.decimation == 0u) {
             let sick = weight_sickness(&st, m, slow);
             if (measuring) {

@@ -144,7 +144,7 @@ fn a_bands_share_is_what_a_road_of_that_band_alone_gives() {
         .filter(|d| !d.pass)
         .map(|d| format!("{} {:+.4} (bound {:.4})", d.metric, d.rel_diff, d.bound))
         .collect();
-    assert!(diffs.len() == 17 && failed.is_empty(), "{} compared; outside their bound: {failed:#?}", diffs.len());
+    assert!(diffs.len() == 18 && failed.is_empty(), "{} compared; outside their bound: {failed:#?}", diffs.len());
 }
 
 /// The predicted σ of one ride against the scatter of 40 seeds (5-minute rides of class C at
@@ -185,5 +185,38 @@ fn the_predicted_spread_matches_the_scatter_of_forty_seeds() {
         let rms = (r.iter().map(|x| x * x).sum::<f64>() / r.len() as f64).sqrt();
         eprintln!("{family:<22} {} metrics: seeds' SD / predicted SD, rms {rms:.3}", r.len());
         assert!((0.7..=1.4).contains(&rms), "{family}: the seeds scatter {rms:.3} × the prediction");
+    }
+}
+
+/// `[output] msdv_fore_aft = true` on the spectral path: the total MSDV adds the fore-aft
+/// channel by root-sum-of-squares (its expectation from the squared channel, as the time path
+/// counts it), the channel itself is the same either way, and the MSDV's road-band shares
+/// still sum to one with the fore-aft channel's part (∝ G_d²) in them.
+#[test]
+fn the_spectral_total_counts_the_fore_aft_channel_when_asked() {
+    let ride = "[sweep]\nclasses = [\"A\", \"D\"]\nspeeds_kmh = [60]\ndurations_s = [300]\nseeds = [1]\n[output]\n";
+    let evaluate = |extra: &str| {
+        let plan =
+            Plan::new(Scenarios::parse(&format!("{ride}{extra}"), "fore-aft", Path::new(".")).unwrap(), None, None)
+                .unwrap();
+        let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
+        SpectralEvaluator.evaluate(&plan, &scenarios, &Progress::hidden()).unwrap()
+    };
+    let (paper, counted) = (evaluate(""), evaluate("msdv_fore_aft = true\n"));
+    for (p, c) in paper.iter().zip(&counted) {
+        let value = |r: &ScenarioResult, name: &str| {
+            r.metrics.named_values().into_iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("{name}")).1
+        };
+        let x = value(p, "msdv_x_m_s15");
+        assert!(x > 0.0 && x == value(c, "msdv_x_m_s15"), "the fore-aft channel {x}");
+        let want = (value(p, "msdv_m_s15").powi(2) + x * x).sqrt();
+        assert!((value(c, "msdv_m_s15") / want - 1.0).abs() < 1e-12, "{} vs {want}", value(c, "msdv_m_s15"));
+        let shares = |r: &ScenarioResult| -> Vec<f64> {
+            r.sensitivity.iter().filter(|b| b.metric == "msdv_m_s15").map(|b| b.share).collect()
+        };
+        let (a, b) = (shares(p), shares(c));
+        assert!((b.iter().sum::<f64>() - 1.0).abs() < 1e-12, "shares sum to {}", b.iter().sum::<f64>());
+        assert!(a.iter().zip(&b).any(|(u, v)| u != v), "the fore-aft channel is in the shares");
+        eprintln!("{}: fore-aft {x:.3e}, total {:.5e} → {:.5e}", p.scenario.key(), value(p, "msdv_m_s15"), want);
     }
 }

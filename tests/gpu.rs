@@ -304,15 +304,27 @@ fn gpu_matches_the_cpu_on_a_measured_road() {
 }
 
 /// Speed profiles on the GPU (the chunk cursors' knot legs) against the CPU reference: the
-/// urban stop-and-go cycle and the motorway slow-down beside a constant speed.
+/// urban stop-and-go cycle, the motorway slow-down and a 36 ± 20 km/h sine of period 10 s
+/// (its fore-aft acceleration where Wd and Wf are least precise in f32) beside a constant
+/// speed.
 #[test]
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
 fn gpu_matches_the_cpu_on_speed_profiles() {
-    let text = "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [60]\n\
-        profiles = [\"profiles/urban.toml\", \"profiles/motorway_braking.toml\"]\ndurations_s = [70]\nseeds = [1]\n\
-        [solver]\nsettle_s = 2\n[output]\ncheckpoint_s = 10\n";
-    let scenarios_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let sweep = Plan::new(Scenarios::parse(text, "profiles gpu test", &scenarios_dir).unwrap(), None, None).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let omega = 2.0 * std::f64::consts::PI / 10.0;
+    let knots: Vec<(f64, f64)> =
+        (0..=40).map(|i| (i as f64 * 0.25, 36.0 - 20.0 * (omega * i as f64 * 0.25).cos())).collect();
+    let list = |f: fn(&(f64, f64)) -> f64| knots.iter().map(|k| f(k).to_string()).collect::<Vec<_>>().join(", ");
+    let sine = format!("name = \"sine\"\nt_s = [{}]\nspeed_kmh = [{}]\n", list(|k| k.0), list(|k| k.1));
+    std::fs::write(dir.path().join("sine.toml"), sine).unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/profiles");
+    let text = format!(
+        "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [60]\nprofiles = [\"{}\", \"{}\", \"sine.toml\"]\n\
+         durations_s = [70]\nseeds = [1]\n[solver]\nsettle_s = 2\n[output]\ncheckpoint_s = 10\n",
+        shipped.join("urban.toml").display(),
+        shipped.join("motorway_braking.toml").display()
+    );
+    let sweep = Plan::new(Scenarios::parse(&text, "profiles gpu test", dir.path()).unwrap(), None, None).unwrap();
     let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
     let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
     assert_gpu_matches_cpu(&sweep, &results);

@@ -179,6 +179,8 @@ fn shader_constants_match_the_rust_ones() {
         ("SLOW_SPRUNG_Z", SLOW_SPRUNG_Z),
         ("SLOW_PITCH", SLOW_PITCH),
         ("SLOW_ROLL", SLOW_ROLL),
+        ("SLOW_SEAT_X", SLOW_SEAT_X),
+        ("AXIS_SEAT_X", AXIS_SEAT_X),
         ("GAIN_X", GAIN_X),
         ("GAIN_Y", GAIN_Y),
         ("GAIN_RX", GAIN_RX),

@@ -115,3 +115,166 @@ fn bad_profiles_and_the_spectral_path_are_refused_before_anything_is_written() {
         assert!(!out.exists(), "{name}: {} was created", out.display());
     }
 }
+
+/// Rides of `profiles` (file name, TOML text) on class B, seed 1, `duration_s` each, with
+/// `output` added to the `[output]` table; returns (profile, msdv_x_m_s15, msdv_m_s15) per row.
+fn fore_aft_rides(profiles: &[(String, String)], output: &str, duration_s: f64) -> Vec<(String, f64, f64)> {
+    let dir = tempfile::tempdir().unwrap();
+    for (file, text) in profiles {
+        std::fs::write(dir.path().join(file), text).unwrap();
+    }
+    let list: Vec<String> = profiles.iter().map(|(f, _)| format!("\"{f}\"")).collect();
+    let file = dir.path().join("sweep.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "[sweep]\nclasses = [\"B\"]\nprofiles = [{}]\ndurations_s = [{duration_s}]\nseeds = [1]\n\
+             [output]\npsd_resolution_hz = 0.5\n{output}",
+            list.join(", ")
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = ridesweep(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let sc = table(&out, "scenarios");
+    let names = column_opt_str(&sc, "profile").unwrap();
+    let (x, total) = (column_f64(&sc, "msdv_x_m_s15").unwrap(), column_f64(&sc, "msdv_m_s15").unwrap());
+    names.into_iter().zip(x).zip(total).map(|((n, x), t)| (n.unwrap_or_default(), x, t)).collect()
+}
+
+/// A profile file from knots (s, km/h).
+fn profile_toml(name: &str, knots: &[(f64, f64)]) -> (String, String) {
+    let t: Vec<String> = knots.iter().map(|k| k.0.to_string()).collect();
+    let v: Vec<String> = knots.iter().map(|k| k.1.to_string()).collect();
+    (format!("{name}.toml"), format!("name = \"{name}\"\nt_s = [{}]\nspeed_kmh = [{}]\n", t.join(", "), v.join(", ")))
+}
+
+/// 36 km/h − A·cos(2πt/10 s), A = 0, 10, 20 km/h, knots every 0.25 s: the fore-aft MSDV grows
+/// with A and is, after the road's tiny α̇²g part, that of the acceleration sine through Wf:
+/// MSDV² = T·(a·|Wf(0.1 Hz)|)²/2, |Wf(0.1 Hz)| = 0.695 from ISO 2631-1 Table 3, and the
+/// amplitude a = A·ω·sinc²(ωh/2) of the piecewise-linear profile's staircase of slopes at its
+/// fundamental (each slope is the mean of the sine's derivative over its knot interval h, held
+/// over h: two factors sinc(ωh/2)).
+#[test]
+fn fore_aft_msdv_is_the_sine_profiles_acceleration_through_wf() {
+    let (period_s, h_s, duration_s) = (10.0, 0.25, 120.0);
+    let omega = 2.0 * std::f64::consts::PI / period_s;
+    let amplitudes_kmh = [0.0, 10.0, 20.0];
+    let profiles: Vec<(String, String)> = amplitudes_kmh
+        .iter()
+        .map(|&a| {
+            let knots: Vec<(f64, f64)> = (0..=(period_s / h_s) as usize)
+                .map(|i| (i as f64 * h_s, 36.0 - a * (omega * i as f64 * h_s).cos()))
+                .collect();
+            profile_toml(&format!("sine{a}"), &knots)
+        })
+        .collect();
+    let rides = fore_aft_rides(&profiles, "", duration_s);
+    let x: Vec<f64> =
+        amplitudes_kmh.iter().map(|a| rides.iter().find(|r| r.0 == format!("sine{a}")).unwrap().1).collect();
+    eprintln!("fore-aft MSDV at ±0, ±10, ±20 km/h: {x:?} m/s^1.5");
+    assert!(x[0] < x[1] && x[1] < x[2], "msdv_x_m_s15 does not grow with the amplitude: {x:?}");
+    let half = omega * h_s / 2.0;
+    let sinc2 = (half.sin() / half).powi(2);
+    for (&a_kmh, &msdv) in amplitudes_kmh.iter().zip(&x).skip(1) {
+        let accel = a_kmh / 3.6 * omega * sinc2;
+        let want = accel * 0.695 / 2f64.sqrt() * duration_s.sqrt();
+        eprintln!("±{a_kmh} km/h: {msdv:.6} against the closed form {want:.6} ({:.1e})", msdv / want - 1.0);
+        // The table's three digits (±7·10⁻⁴); measured 1.4·10⁻⁴.
+        assert!((msdv / want - 1.0).abs() < 1e-3, "±{a_kmh} km/h: {msdv} vs {want}");
+    }
+    // The flat profile keeps only α̇²g: measured 9·10⁻⁵ of the ±10 km/h ride's.
+    assert!(x[0] < 1e-3 * x[1], "flat profile: {} against {}", x[0], x[1]);
+}
+
+/// A class-B ride on the urban stop-and-go cycle sickens more, fore and aft, than the same
+/// ride at the cycle's mean speed, and the difference is the profile's acceleration: the
+/// cycle about its mean with its accelerations scaled by 0 (the constant mean speed), 1/2
+/// and 1 (the cycle itself) gives a fore-aft MSDV in proportion, the distance driven and the
+/// mean speed held. The paper's total is unchanged by the option's default, and counts the
+/// fore-aft channel when asked.
+#[test]
+fn the_urban_cycles_fore_aft_msdv_comes_from_its_acceleration() {
+    let urban =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/profiles/urban.toml")).unwrap();
+    let value: toml::Value = toml::from_str(&urban).unwrap();
+    let list = |key: &str| -> Vec<f64> {
+        value[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap())
+            .collect()
+    };
+    let (t, v) = (list("t_s"), list("speed_kmh"));
+    // The mean of the piecewise-linear cycle, by trapezoids.
+    let area: f64 = t.windows(2).zip(v.windows(2)).map(|(t, v)| 0.5 * (v[0] + v[1]) * (t[1] - t[0])).sum();
+    let mean_kmh = area / (t[t.len() - 1] - t[0]);
+    let scaled =
+        |k: f64| -> Vec<(f64, f64)> { t.iter().zip(&v).map(|(&t, &v)| (t, mean_kmh + k * (v - mean_kmh))).collect() };
+    let profiles = vec![
+        profile_toml("still", &scaled(0.0)),
+        profile_toml("half", &scaled(0.5)),
+        profile_toml("urban", &scaled(1.0)),
+    ];
+    let rides = fore_aft_rides(&profiles, "", 130.0);
+    let x = |name: &str| rides.iter().find(|r| r.0 == name).unwrap().1;
+    let (still, half, full) = (x("still"), x("half"), x("urban"));
+    eprintln!("urban cycle about {mean_kmh:.3} km/h, accelerations ×0, ×½, ×1: fore-aft MSDV {still:.5}, {half:.5}, {full:.5} m/s^1.5");
+    assert!(full > 100.0 * still, "urban {full} against its mean speed {still}");
+    // MSDV_x² = k²·E_a + E_road, the road's α̇²g part ~10⁻⁴ of the acceleration's, and the
+    // pitch the acceleration drives adds its own α̇²g; measured ratio 2·(1 + 4·10⁻⁵).
+    assert!((full / half - 2.0).abs() < 1e-3, "×1 / ×½ = {}", full / half);
+    // The total: the paper's five channels by default, the fore-aft one added when asked.
+    let paper_total = rides.iter().find(|r| r.0 == "urban").unwrap().2;
+    let counted = fore_aft_rides(&profiles[2..], "msdv_fore_aft = true\n", 130.0);
+    let (x_again, with_x) = (counted[0].1, counted[0].2);
+    assert_eq!(x_again.to_bits(), full.to_bits(), "the option changes the channel itself");
+    let want = (paper_total * paper_total + full * full).sqrt();
+    assert!((with_x / want - 1.0).abs() < 1e-12, "total with fore-aft {with_x}, root-sum-square {want}");
+}
+
+/// `analyze` takes the profiles as factors of the fore-aft MSDV, and `report` draws it against
+/// speed with each profile a series of its own at its mean speed: the figure's points are the
+/// dataset's means over seeds.
+#[test]
+fn analyze_and_report_show_the_fore_aft_msdv_of_each_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/profiles");
+    let file = dir.path().join("sweep.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [22.5, 60]\nprofiles = [\"{}\"]\ndurations_s = [65]\n\
+             seeds = [1, 2]\n[solver]\nsettle_s = 5\n[output]\ncheckpoint_s = 20\npsd_resolution_hz = 0.5\n",
+            shipped.join("urban.toml").display()
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = ridesweep(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let analysis = ridesweep::analysis::analyze::analyze(&out).unwrap();
+    let r = analysis
+        .partial_correlations
+        .iter()
+        .find(|c| c.response == "msdv_x_m_s15" && c.factor == "profile_urban")
+        .expect("msdv_x_m_s15 against profile_urban");
+    assert!(r.r > 0.99, "fore-aft MSDV against the urban indicator: r = {}", r.r);
+    let options =
+        ridesweep::report::ReportOptions { class: None, speed_kmh: None, ride: None, segment: "abdomen".into() };
+    let (_, sections) = ridesweep::report::build_sections(&out, &options).unwrap();
+    let figure = sections.iter().flat_map(|s| &s.figures).find(|f| f.name == "msdv_x_speed_duration").expect("drawn");
+    let ridesweep::report::figure::Plot::Xy { series, .. } = &figure.plot else { panic!("an x-y figure") };
+    let sc = table(&out, "scenarios");
+    let (names, x) = (column_opt_str(&sc, "profile").unwrap(), column_f64(&sc, "msdv_x_m_s15").unwrap());
+    let speed = column_f64(&sc, "speed_kmh").unwrap();
+    let urban: Vec<usize> = (0..names.len()).filter(|&i| names[i].as_deref() == Some("urban")).collect();
+    let mean = urban.iter().map(|&i| x[i]).sum::<f64>() / urban.len() as f64;
+    let drawn = series.iter().find(|s| s.name == "class B · urban").expect("the urban series");
+    assert_eq!(drawn.points, vec![(speed[urban[0]], mean)], "the urban point");
+    let constant = series.iter().find(|s| s.name == "class B").expect("the constant speeds");
+    assert_eq!(constant.points.len(), 2);
+    assert!(constant.points.iter().all(|p| p.1 < 1e-2 * mean), "{:?} against {mean}", constant.points);
+}

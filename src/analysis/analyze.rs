@@ -132,7 +132,8 @@ pub fn analyze_tables(
     // A speed profile is a factor of its own beside the speed (its mean), and each profile
     // its own series beside its class's constant speeds ("B · urban"). (Datasets written
     // before profiles have no `profile` column.)
-    let profiles = match sc.first().is_some_and(|b| b.column_by_name("profile").is_some()) {
+    let has_column = |name: &str| sc.first().is_some_and(|b| b.column_by_name(name).is_some());
+    let profiles = match has_column("profile") {
         true => column_opt_str(sc, "profile")?,
         false => Vec::new(),
     };
@@ -166,8 +167,11 @@ pub fn analyze_tables(
     }
     // A measured road has no class index: roughness is then not a factor.
     factors.retain(|(_, v)| v.iter().any(|x| x.is_finite()));
+    // The fore-aft MSDV is what a speed profile moves (datasets written before it lack it).
+    let fore_aft = has_column("msdv_x_m_s15").then_some("msdv_x_m_s15");
     let mut responses: Vec<(String, Vec<f64>)> = ["ovtv_m_s2", "msi_pct", "msdv_m_s15", "aw_seat_z_m_s2"]
-        .iter()
+        .into_iter()
+        .chain(fore_aft)
         .map(|r| Ok((r.to_string(), column_f64(sc, r)?)))
         .collect::<Result<_>>()?;
     // Organ band peaks, pivoted to one response per organ.

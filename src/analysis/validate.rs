@@ -200,8 +200,15 @@ pub fn gpu_tolerance(metric: &str) -> (f64, &'static str) {
              output; the CPU twin run in f32 shows the same (1.5e-3 to 2e-3 against f64); measured 2.5e-3 on \
              20-40 s point-contact rides with a 2 s settle, 4e-4 on quick.toml",
         )
-    } else if metric.contains("_x_") || metric.contains("_y_") {
-        (2e-3, "squares of small angular rates (paper Eqs 22-23) in f32; measured 4e-4")
+    } else if metric.contains("_x_") {
+        (
+            5e-3,
+            "squares of small angular rates (paper Eqs 22-23) in f32, measured 4e-4; on a speed profile the \
+             fore-aft a_x (0.1-0.5 Hz) meets Wd's 0.4 Hz high-pass, whose f32 round-off grows as 1/(1 - r)^2 for \
+             poles near z = 1: the CPU twin in f32 shows 1.4e-3 and the GPU 2.0e-3 on 36 +/- 20 km/h sines",
+        )
+    } else if metric.contains("_y_") {
+        (2e-3, "squares of small angular rates (paper Eq 23) in f32; measured 4e-4")
     } else if metric.starts_with("organ_") {
         (2e-3, "Welch PSD of f32 segment accelerations; measured 5e-4")
     } else if metric.starts_with("segment_rms") {

@@ -93,6 +93,9 @@ pub fn evaluate(args: EvaluateArgs) -> Result<i32> {
     if let (Some(m), Some(msi)) = (report.msdv, report.msi_pct) {
         writeln!(s, "MSDV {m:.4} m/s^1.5, MSI {msi:.3} %").ok();
     }
+    if let Some(m) = report.msdv_x {
+        writeln!(s, "fore-aft MSDV (seat x through Wf, not in the total) {m:.4} m/s^1.5").ok();
+    }
     if axes.is_empty() && weighting.is_none() {
         s.push_str("(unweighted: give --weighting W or --axis AXIS=COLUMN for ISO 2631-1 values)\n");
     }

@@ -14,7 +14,7 @@ use crate::metrics::comfort::IsoAxis;
 use crate::metrics::dose::DoseValues;
 use crate::metrics::organs::organ_exposures;
 use crate::metrics::ride::{metric_name, DosePoint, RideMetrics, SegmentSpectra};
-use crate::metrics::sickness::msi_pct;
+use crate::metrics::sickness::{msi_pct, MsdvTotal};
 use crate::metrics::weighting::Weighting;
 use crate::model::params::SEGMENTS;
 use crate::progress::Progress;
@@ -62,7 +62,7 @@ impl Evaluator for SpectralEvaluator {
         per_response(
             plan,
             scenarios,
-            |r| BandPowers::new(r, &bands),
+            |r| BandPowers::new(r, &bands, plan.file.file.output.msdv_total()),
             |s, r, powers| {
                 let metrics = expected_metrics(plan, s, r, welch);
                 let sensitivity = powers.shares(s, &bands);
@@ -176,53 +176,67 @@ fn class_scale(s: &Scenario) -> f64 {
     s.roughness.class().map_or(f64::NAN, |c| c.gd_n0_m3() / REFERENCE_GD_N0_M3)
 }
 
+/// The expected mean square of axis `a` weighted by `w` on a road `scale` times the unit one.
+fn axis_mean_square(r: &SpeedResponse, a: IsoAxis, w: Weighting, scale: f64) -> f64 {
+    match linear_channel(a) {
+        Some(ch) => scale * r.variance(ch, Some(w)),
+        None => scale * scale * r.squared_variance(squared_channel(a), w),
+    }
+}
+
+/// [`axis_mean_square`], that mean square's variance over a ride of `t_s`, and for a linear
+/// axis its channel (whose cross-spectra give the joint variance of sums).
+fn axis_moments(r: &SpeedResponse, a: IsoAxis, w: Weighting, scale: f64, t_s: f64) -> (f64, f64, Option<usize>) {
+    let ms = axis_mean_square(r, a, w, scale);
+    match linear_channel(a) {
+        Some(ch) => (ms, scale * scale * r.mean_square_variance(&[(ch, Some(w), 1.0)], t_s, None), Some(ch)),
+        None => {
+            let var = SQUARED_AXIS_VARIANCE_FACTOR * r.squared_mean_square_variance(squared_channel(a), w, t_s);
+            (ms, scale.powi(4) * var, None)
+        }
+    }
+}
+
 fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64)> {
     let scale = class_scale(s);
     let t = s.duration_s();
     let root_sd = |ms: f64, var: f64| var.sqrt() / (2.0 * ms.sqrt());
     let mut out = Vec::new();
-    // Comfort: every axis, and OVTV² = Σ k²·ms over the axes.
+    // Comfort: every axis, and OVTV² = Σ k²·ms over the axes. The squared axes are ~10⁻³ of
+    // the vertical ones: taken as independent in OVTV.
     let (mut ovtv_ms, mut ovtv_var) = (0.0, 0.0);
     let mut linear_terms = Vec::new();
     for &a in &SIMULATED_AXES {
         let w = a.weighting();
         let k2 = a.comfort_factor().powi(2);
-        let (ms, var) = match linear_channel(a) {
-            Some(ch) => {
-                linear_terms.push((ch, Some(w), k2));
-                (
-                    scale * r.variance(ch, Some(w)),
-                    scale * scale * r.mean_square_variance(&[(ch, Some(w), 1.0)], t, None),
-                )
-            }
-            None => {
-                let which = squared_channel(a);
-                let var = SQUARED_AXIS_VARIANCE_FACTOR * r.squared_mean_square_variance(which, w, t);
-                // The squared axes are ~10⁻³ of the vertical ones: taken as independent in OVTV.
-                ovtv_var += k2 * k2 * scale.powi(4) * var;
-                (scale * scale * r.squared_variance(which, w), scale.powi(4) * var)
-            }
-        };
+        let (ms, var, channel) = axis_moments(r, a, w, scale, t);
+        match channel {
+            Some(ch) => linear_terms.push((ch, Some(w), k2)),
+            None => ovtv_var += k2 * k2 * var,
+        }
         ovtv_ms += k2 * ms;
         out.push((metric_name::aw(a), root_sd(ms, var)));
     }
     ovtv_var += scale * scale * r.mean_square_variance(&linear_terms, t, None);
     out.push((metric_name::OVTV.to_string(), root_sd(ovtv_ms, ovtv_var)));
-    // Motion sickness: MSDV² = T·ms per channel and T·Σ ms in total.
-    let sick: Vec<(usize, Option<Weighting>, f64)> = SICKNESS_AXES
-        .iter()
-        .map(|a| (linear_channel(*a).expect("sickness axes are linear"), Some(Weighting::Wf), 1.0))
-        .collect();
-    let mut total_ms = 0.0;
-    for (a, term) in SICKNESS_AXES.iter().zip(&sick) {
-        let ms = scale * r.variance(term.0, term.1);
-        total_ms += ms;
-        out.push((
-            metric_name::msdv(*a),
-            t * root_sd(t * ms, scale * scale * r.mean_square_variance(&[*term], t, None)),
-        ));
+    // Motion sickness: MSDV² = T·ms per channel and T·Σ ms over the channels of the total
+    // (the fore-aft one, a squared axis, independent of the rest as in OVTV).
+    let total = plan.file.file.output.msdv_total();
+    let (mut total_ms, mut total_var) = (0.0, 0.0);
+    let mut linear_sick = Vec::new();
+    for &a in &SICKNESS_AXES {
+        let (ms, var, channel) = axis_moments(r, a, Weighting::Wf, scale, t);
+        if total.includes(a) {
+            total_ms += ms;
+            match channel {
+                Some(ch) => linear_sick.push((ch, Some(Weighting::Wf), 1.0)),
+                None => total_var += var,
+            }
+        }
+        out.push((metric_name::msdv(a), t * root_sd(t * ms, var)));
     }
-    let total_sd = t * root_sd(t * total_ms, scale * scale * r.mean_square_variance(&sick, t, None));
+    total_var += scale * scale * r.mean_square_variance(&linear_sick, t, None);
+    let total_sd = t * root_sd(t * total_ms, total_var);
     out.push((metric_name::MSDV.to_string(), total_sd));
     out.push((metric_name::MSI.to_string(), msi_pct(total_sd)));
     // Segments and organ bands (the Welch bins of a band reach half a bin beyond its edges).
@@ -248,15 +262,23 @@ fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64
 struct BandPowers {
     /// Per axis of [`SIMULATED_AXES`]: band parts, and whether it is a squared axis (∝ G_d²).
     axes: Vec<(Vec<f64>, bool)>,
-    msdv: Vec<f64>,
+    /// MSDV²'s parts: of its linear channels (∝ G_d), and of its squared one (∝ G_d²) where
+    /// the total includes the fore-aft channel.
+    msdv: (Vec<f64>, Option<Vec<f64>>),
 }
 
 impl BandPowers {
-    fn new(r: &SpeedResponse, bands: &[(f64, f64)]) -> Self {
+    fn new(r: &SpeedResponse, bands: &[(f64, f64)], total: MsdvTotal) -> Self {
+        let squared_sick: Vec<(usize, Weighting)> = SICKNESS_AXES
+            .iter()
+            .filter(|a| total.includes(**a) && linear_channel(**a).is_none())
+            .map(|a| (squared_channel(*a), Weighting::Wf))
+            .collect();
         let squared: Vec<(usize, Weighting)> = SIMULATED_AXES
             .iter()
             .filter(|a| linear_channel(**a).is_none())
             .map(|a| (squared_channel(*a), a.weighting()))
+            .chain(squared_sick.iter().copied())
             .collect();
         let mut squared_powers = r.squared_band_powers(&squared, bands).into_iter();
         let axes = SIMULATED_AXES
@@ -266,11 +288,13 @@ impl BandPowers {
                 None => (squared_powers.next().expect("one per squared axis"), true),
             })
             .collect();
-        let sick: Vec<(usize, Option<Weighting>, f64)> = SICKNESS_AXES
+        let squared_msdv = squared_powers.reduce(|a, b| a.iter().zip(&b).map(|(x, y)| x + y).collect());
+        let linear_sick: Vec<(usize, Option<Weighting>, f64)> = SICKNESS_AXES
             .iter()
-            .map(|a| (linear_channel(*a).expect("sickness axes are linear"), Some(Weighting::Wf), 1.0))
+            .filter(|a| total.includes(**a))
+            .filter_map(|a| linear_channel(*a).map(|ch| (ch, Some(Weighting::Wf), 1.0)))
             .collect();
-        BandPowers { axes, msdv: r.band_powers(&sick, bands) }
+        BandPowers { axes, msdv: (r.band_powers(&linear_sick, bands), squared_msdv) }
     }
 
     /// The shares of scenario `s`: every axis, OVTV² (Σ k²·aw², the linear axes ∝ G_d, the
@@ -294,7 +318,12 @@ impl BandPowers {
             push(metric_name::aw(a), powers);
         }
         push(metric_name::OVTV.to_string(), &ovtv);
-        push(metric_name::MSDV.to_string(), &self.msdv);
+        let (linear, squared) = &self.msdv;
+        let msdv: Vec<f64> = match squared {
+            Some(sq) => linear.iter().zip(sq).map(|(l, q)| scale * l + scale * scale * q).collect(),
+            None => linear.clone(),
+        };
+        push(metric_name::MSDV.to_string(), &msdv);
         out
     }
 }
@@ -317,23 +346,12 @@ fn expected_metrics(plan: &Plan, s: &Scenario, r: &SpeedResponse, welch: &Welch)
         mtvv: f64::NAN,
         crest_factor: f64::NAN,
     };
-    let axis = SIMULATED_AXES
-        .iter()
-        .map(|&a| {
-            let w = a.weighting();
-            let variance = match linear_channel(a) {
-                Some(ch) => scale * r.variance(ch, Some(w)),
-                None => scale * scale * r.squared_variance(squared_channel(a), w),
-            };
-            (a, gaussian(variance))
-        })
-        .collect();
-    let sick_variance: Vec<f64> = SICKNESS_AXES
-        .iter()
-        .map(|a| scale * r.variance(linear_channel(*a).expect("sickness axes are linear"), Some(Weighting::Wf)))
-        .collect();
-    let msdv_axis = SICKNESS_AXES.iter().zip(&sick_variance).map(|(a, v)| (*a, (v * t).sqrt())).collect();
-    let sick_total: f64 = sick_variance.iter().sum();
+    let axis = SIMULATED_AXES.iter().map(|&a| (a, gaussian(axis_mean_square(r, a, a.weighting(), scale)))).collect();
+    let total = plan.file.file.output.msdv_total();
+    let sick_variance: Vec<(IsoAxis, f64)> =
+        SICKNESS_AXES.iter().map(|&a| (a, axis_mean_square(r, a, Weighting::Wf, scale))).collect();
+    let msdv_axis = sick_variance.iter().map(|&(a, v)| (a, (v * t).sqrt())).collect();
+    let sick_total: f64 = sick_variance.iter().filter(|(a, _)| total.includes(*a)).map(|(_, v)| v).sum();
     let ckpt = plan.file.file.output.checkpoint_s();
     let mut dose: Vec<DosePoint> = (1..)
         .map(|k| k as f64 * ckpt)
@@ -352,5 +370,5 @@ fn expected_metrics(plan: &Plan, s: &Scenario, r: &SpeedResponse, welch: &Welch)
         .output
         .spectra
         .then(|| SegmentSpectra { resolution_hz: welch.resolution_hz(), psd_m2_s4_hz: psd });
-    RideMetrics { spectra, ..RideMetrics::from_parts(t, axis, msdv_axis, segment_rms, organs, dose) }
+    RideMetrics { spectra, ..RideMetrics::from_parts(t, axis, msdv_axis, total, segment_rms, organs, dose) }
 }

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::comfort::{ovtv, point_vibration_total_values, ComfortLevel, IsoAxis};
 use super::dose::{dose_of, DoseValues};
-use super::sickness::{msdv_from_sum_sq, msi_pct, total_msdv};
+use super::sickness::{msdv_from_sum_sq, msi_pct, MsdvTotal, FORE_AFT_AXIS};
 use super::signals::Signals;
 use super::weighting::Weighting;
 use crate::dsp::decimate::Decimation;
@@ -37,8 +37,11 @@ pub struct EvaluateReport {
     pub point_vtv: serde_json::Map<String, serde_json::Value>,
     pub ovtv: Option<f64>,
     pub comfort_level: Option<String>,
+    /// The paper's total over the mapped vertical and rotational Wf channels.
     pub msdv: Option<f64>,
     pub msi_pct: Option<f64>,
+    /// MSDV of the column mapped to seat_x through Wf (fore-aft sickness; not in the total).
+    pub msdv_x: Option<f64>,
 }
 
 /// Time a weighting needs to settle from rest (s): 1/f1 of its band-limiting high-pass.
@@ -146,7 +149,7 @@ pub fn evaluate(
                 comfort.push((*axis, rms));
             }
         }
-        if let Some(axis) = mapped.iter().find(|a| a.in_motion_sickness()) {
+        if let Some(axis) = mapped.iter().find(|a| a.in_motion_sickness() || **a == FORE_AFT_AXIS) {
             check_weighting(Weighting::Wf, fs_hz, duration_s, name)?;
             let (_, msdv) = weighted(values, fs_hz, Weighting::Wf);
             report.msdv = msdv;
@@ -156,7 +159,9 @@ pub fn evaluate(
         columns.insert(name.clone(), serde_json::to_value(&report).expect("a report serialises"));
     }
     let ovtv_value = (!comfort.is_empty()).then(|| ovtv(&comfort));
-    let msdv = (!sickness.is_empty()).then(|| total_msdv(&sickness.iter().map(|(_, m)| *m).collect::<Vec<_>>()));
+    let paper = MsdvTotal::default();
+    let msdv = sickness.iter().any(|(a, _)| paper.includes(*a)).then(|| paper.of(sickness.iter().copied()));
+    let msdv_x = sickness.iter().find(|(a, _)| *a == FORE_AFT_AXIS).map(|(_, m)| *m);
     Ok(EvaluateReport {
         fs_hz,
         samples,
@@ -170,6 +175,7 @@ pub fn evaluate(
         comfort_level: ovtv_value.map(|v| ComfortLevel::of(v).name().to_string()),
         msdv,
         msi_pct: msdv.map(msi_pct),
+        msdv_x,
     })
 }
 

@@ -5,7 +5,7 @@ use serde::Serialize;
 use super::comfort::{ovtv, point_vibration_total_values, ComfortLevel, IsoAxis, MeasurementPoint};
 use super::dose::DoseValues;
 use super::organs::OrganExposure;
-use super::sickness::{msi_pct, total_msdv};
+use super::sickness::{msi_pct, MsdvTotal, FORE_AFT_AXIS};
 
 /// The ISO axes the paper's mapping simulates (all but seat rz), in this order.
 pub const SIMULATED_AXES: [IsoAxis; N_AXIS] = [
@@ -22,10 +22,10 @@ pub const SIMULATED_AXES: [IsoAxis; N_AXIS] = [
     IsoAxis::FeetZ,
 ];
 pub const N_AXIS: usize = 11;
-/// The Wf channels of the paper (seat z, back z, feet z, rx, ry).
+/// The Wf channels: the paper's five (seat z, back z, feet z, rx, ry), then seat fore-aft.
 pub const SICKNESS_AXES: [IsoAxis; N_SICK] =
-    [IsoAxis::SeatZ, IsoAxis::BackZ, IsoAxis::FeetZ, IsoAxis::SeatRx, IsoAxis::SeatRy];
-pub const N_SICK: usize = 5;
+    [IsoAxis::SeatZ, IsoAxis::BackZ, IsoAxis::FeetZ, IsoAxis::SeatRx, IsoAxis::SeatRy, FORE_AFT_AXIS];
+pub const N_SICK: usize = 6;
 /// MSDV and MSI after `t_s` seconds of riding.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DosePoint {
@@ -52,8 +52,9 @@ pub struct RideMetrics {
     pub point_vtv_m_s2: Vec<(MeasurementPoint, f64)>,
     pub ovtv_m_s2: f64,
     pub comfort_level: ComfortLevel,
-    /// MSDV of each Wf channel (m/s^1.5).
+    /// MSDV of each Wf channel (m/s^1.5), in [`SICKNESS_AXES`] order.
     pub msdv_axis: Vec<(IsoAxis, f64)>,
+    /// The total over the channels [`MsdvTotal`] includes.
     pub msdv_m_s15: f64,
     pub msi_pct: f64,
     /// RMS of each segment's vertical acceleration (m/s²).
@@ -81,6 +82,7 @@ impl RideMetrics {
         measured_s: f64,
         axis: Vec<(IsoAxis, DoseValues)>,
         msdv_axis: Vec<(IsoAxis, f64)>,
+        msdv_total: MsdvTotal,
         segment_rms_m_s2: Vec<f64>,
         organs: Vec<OrganExposure>,
         dose: Vec<DosePoint>,
@@ -88,8 +90,7 @@ impl RideMetrics {
         let weighted: Vec<(IsoAxis, f64)> = axis.iter().map(|(a, d)| (*a, d.rms)).collect();
         let ovtv_m_s2 = ovtv(&weighted);
         let point_vtv_m_s2 = point_vibration_total_values(&weighted);
-        let msdv: Vec<f64> = msdv_axis.iter().map(|(_, m)| *m).collect();
-        let msdv_m_s15 = total_msdv(&msdv);
+        let msdv_m_s15 = msdv_total.of(msdv_axis.iter().copied());
         RideMetrics {
             measured_s,
             axis,
@@ -160,8 +161,12 @@ pub mod metric_name {
         format!("aw_{}_m_s2", axis.name())
     }
 
-    /// MSDV of one Wf channel.
+    /// MSDV of one Wf channel; the fore-aft one is `msdv_x_m_s15`, the name its users know
+    /// it by (there is one fore-aft channel, not one per point).
     pub fn msdv(axis: IsoAxis) -> String {
+        if axis == super::FORE_AFT_AXIS {
+            return "msdv_x_m_s15".into();
+        }
         format!("msdv_{}_m_s15", axis.name())
     }
 

@@ -1,6 +1,18 @@
 //! Motion sickness (ISO 2631-1 Annex D as used by the paper, Section 2.3):
 //! MSDV = (∫ a_wf² dt)^½ per channel, the total by root-sum-of-squares (factors 1) over the
 //! paper's five channels, MSI (%) = K_m·MSDV with K_m = 1/3.
+//!
+//! Beyond the paper, the seat's fore-aft acceleration has a Wf channel of its own. ISO 2631-1
+//! defines Wf for vertical motion only; horizontal motion sickness peaks in the same band
+//! (near 0.2 Hz for fore-aft and lateral oscillation: Golding, Mueller & Gresty 2001, Aviat.
+//! Space Environ. Med. 72(3); Donohew & Griffin 2004, ibid. 75(8)), and Wf-weighted fore-aft
+//! and lateral MSDVs are how Turner & Griffin (1999, Ergonomics 42(3)) related road-vehicle
+//! motion to sickness. The total leaves it out unless asked ([`MsdvTotal`]).
+
+use super::comfort::IsoAxis;
+
+/// The fore-aft Wf channel: the seat's x axis (α̇²g + a_x), the motion of stop-and-go traffic.
+pub const FORE_AFT_AXIS: IsoAxis = IsoAxis::SeatX;
 
 /// K_m of the paper's Eq. (33) (% per m/s^1.5).
 pub const MSI_PCT_PER_MSDV: f64 = 1.0 / 3.0;
@@ -10,9 +22,23 @@ pub fn msdv_from_sum_sq(sum_sq: f64, dt_s: f64) -> f64 {
     (sum_sq * dt_s).sqrt()
 }
 
-/// Total MSDV from per-channel values (root-sum-of-squares, factors 1).
-pub fn total_msdv(channels: &[f64]) -> f64 {
-    channels.iter().map(|m| m * m).sum::<f64>().sqrt()
+/// Which Wf channels the total MSDV sums (root-sum-of-squares, factors 1): the paper's five
+/// (seat, back and feet z, seat rx and ry) and, with `fore_aft`, the seat's x
+/// (`[output] msdv_fore_aft`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct MsdvTotal {
+    pub fore_aft: bool,
+}
+
+impl MsdvTotal {
+    pub fn includes(self, axis: IsoAxis) -> bool {
+        axis.in_motion_sickness() || (self.fore_aft && axis == FORE_AFT_AXIS)
+    }
+
+    /// The total of per-channel MSDVs (m/s^1.5); channels it does not include are skipped.
+    pub fn of(self, channels: impl IntoIterator<Item = (IsoAxis, f64)>) -> f64 {
+        channels.into_iter().filter(|(a, _)| self.includes(*a)).map(|(_, m)| m * m).sum::<f64>().sqrt()
+    }
 }
 
 /// Motion sickness incidence (%).

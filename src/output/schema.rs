@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use super::table::{Table, Values};
 use crate::metrics::comfort::{IsoAxis, MeasurementPoint};
 use crate::metrics::ride::RideMetrics;
-use crate::metrics::ride::{SICKNESS_AXES, SIMULATED_AXES};
+use crate::metrics::ride::{metric_name, SICKNESS_AXES, SIMULATED_AXES};
 use crate::model::params::SEGMENTS;
 use crate::road::iri::expected_iri_m_km;
 use crate::road::measured::MeasuredProfile;
@@ -104,7 +104,7 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     t.push("mtvv_seat_z_m_s2", float(results, |r| axis_value(&r.metrics, seat_z, |d| d.mtvv)));
     t.push("crest_factor_seat_z", float(results, |r| axis_value(&r.metrics, seat_z, |d| d.crest_factor)));
     for (i, axis) in SICKNESS_AXES.iter().enumerate() {
-        t.push(format!("msdv_{}_m_s15", axis.name()), float(results, |r| r.metrics.msdv_axis[i].1));
+        t.push(metric_name::msdv(*axis), float(results, |r| r.metrics.msdv_axis[i].1));
     }
     t
 }

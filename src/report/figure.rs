@@ -207,8 +207,14 @@ fn tick(axis: &Axis, v: f64) -> String {
     }
 }
 
-/// Room on the right of the data for the legend (fraction of the data's x range).
-const LEGEND_ROOM: f64 = 0.32;
+/// How far to extend a data range of `plot_px` pixels so that the legend of `names` fits on
+/// its right, beside the data: the longest name at the label font (about half an em a
+/// character), its swatch and padding; at least 0.32 of the range.
+fn legend_room<'a>(plot_px: u32, names: impl Iterator<Item = &'a str>) -> f64 {
+    let longest = names.map(|n| n.chars().count()).max().unwrap_or(0) as f64;
+    let share = ((44.0 + 0.5 * TEXT_PX as f64 * longest) / plot_px.max(1) as f64).min(0.6);
+    (share / (1.0 - share)).max(0.32)
+}
 
 /// The drawn range covering `values`, padded by 4 %.
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -236,7 +242,8 @@ fn draw_xy<DB: DrawingBackend>(
     let marks: Vec<(f64, f64)> = markers.iter().filter_map(|m| Some((to_axis(x, m.x)?, to_axis(y, m.y)?))).collect();
     let (x0, mut x1) = range(drawn.iter().flatten().chain(&marks).map(|p| p.0));
     if series.iter().any(|s| !s.name.is_empty()) {
-        x1 += LEGEND_ROOM * (x1 - x0);
+        let plot_px = root.dim_in_pixel().0.saturating_sub(72 + 24);
+        x1 += legend_room(plot_px, series.iter().map(|s| s.name.as_str())) * (x1 - x0);
     }
     let (y0, y1) = range(drawn.iter().flatten().chain(&marks).map(|p| p.1));
     let mut chart = ChartBuilder::on(root)
@@ -346,7 +353,8 @@ fn draw_bars<DB: DrawingBackend>(
     values: &[Vec<f64>],
 ) -> Result<()> {
     let (v0, mut v1) = range(values.iter().flatten().copied().filter(|v| v.is_finite()).chain([0.0]));
-    v1 += LEGEND_ROOM * (v1 - v0);
+    let plot_px = root.dim_in_pixel().0.saturating_sub(category_label_width(categories) + 24);
+    v1 += legend_room(plot_px, groups.iter().map(|g| g.as_str())) * (v1 - v0);
     let rows = categories.len() as f64;
     let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", TITLE_PX))

@@ -66,6 +66,8 @@ struct Data {
 struct Rides {
     id: Vec<i64>,
     class: Vec<String>,
+    /// Any ride drives a speed profile.
+    has_profiles: bool,
     speed_kmh: Vec<f64>,
     kind: Vec<String>,
     duration_s: Vec<f64>,
@@ -77,16 +79,19 @@ impl Rides {
         // A speed-profile ride is its own series ("B · urban"), drawn at its mean speed, not a
         // point of its class's constant-speed curve. (Older datasets have no `profile`.)
         let mut class = column_str(batches, "roughness_class")?;
+        let mut has_profiles = false;
         if batches.first().is_some_and(|b| b.column_by_name("profile").is_some()) {
             for (c, p) in class.iter_mut().zip(column_opt_str(batches, "profile")?) {
                 if let Some(p) = p {
                     *c = format!("{c} · {p}");
+                    has_profiles = true;
                 }
             }
         }
         Ok(Rides {
             id: column_f64(batches, "scenario_id")?.iter().map(|&v| v as i64).collect(),
             class,
+            has_profiles,
             speed_kmh: column_f64(batches, "speed_kmh")?,
             kind: column_str(batches, "ride_kind")?,
             duration_s: column_f64(batches, "duration_s")?,
@@ -263,6 +268,58 @@ fn comfort(data: &Data, rides: &Rides) -> Result<Section> {
         ))
 }
 
+/// A `scenarios` column drawn against speed.
+struct SpeedMetric {
+    column: &'static str,
+    /// Its figures' names start with this.
+    short: &'static str,
+    label: &'static str,
+    unit: &'static str,
+}
+
+/// `values` (of `metric`) against speed for the `kind` rides ("distance" or "duration") of the
+/// longest such ride, the mean over seeds per class (a profile its own series); None where
+/// there are no `kind` rides.
+fn against_speed(rides: &Rides, values: &[f64], kind: &str, metric: &SpeedMetric) -> Option<Figure> {
+    let (lengths, unit) = if kind == "distance" { (&rides.distance_m, "m") } else { (&rides.duration_s, "s") };
+    let candidates = distinct((0..values.len()).filter(|&i| rides.kind[i] == kind).map(|i| lengths[i]));
+    let &length = candidates.iter().max_by(|a, b| a.total_cmp(b))?;
+    let series = rides
+        .classes()
+        .iter()
+        .enumerate()
+        .map(|(c, class)| {
+            let points = mean_by(&rides.speed_kmh, values, |i| {
+                rides.kind[i] == kind && lengths[i] == length && rides.class[i] == *class
+            });
+            // A profile sits at one mean speed: a line through one point would not show.
+            let mark = if points.len() > 1 { Mark::Line } else { Mark::Points };
+            Series { name: format!("class {class}"), colour: c, mark, points }
+        })
+        .collect();
+    let what = match kind {
+        "distance" => format!("{} km", length / 1000.0),
+        _ if length % 60.0 == 0.0 => format!("{} min", length / 60.0),
+        _ => format!("{length} s"),
+    };
+    Some(Figure {
+        name: format!("{}_speed_{kind}", metric.short),
+        title: format!("{} against speed, rides of {what}", metric.label),
+        caption: format!(
+            "scenarios: {} of the {kind} rides with {kind} = {length} {unit}, mean over seeds per roughness_class \
+             and speed_kmh.",
+            metric.column
+        ),
+        plot: Plot::Xy {
+            x: Axis::linear("speed (km/h)"),
+            y: Axis::linear(format!("{} ({})", metric.label, metric.unit)),
+            series,
+            bands: vec![],
+            markers: vec![],
+        },
+    })
+}
+
 fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
     let msi = column_f64(&data.scenarios, "msi_pct")?;
     let mut section = Section::new("sickness", "Motion sickness").text(
@@ -270,43 +327,27 @@ fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
          seat acceleration, against speed at a fixed distance and at a fixed riding time, and against \
          riding time from the checkpoints along each ride.",
     );
-    for (kind, lengths, unit) in [("distance", &rides.distance_m, "m"), ("duration", &rides.duration_s, "s")] {
-        let values = distinct((0..msi.len()).filter(|&i| rides.kind[i] == kind).map(|i| lengths[i]));
-        let Some(&length) = values.iter().max_by(|a, b| a.total_cmp(b)) else {
-            section =
-                section.absent_line(&format!("no {kind} rides: MSI against speed at a fixed {kind} is not drawn"));
-            continue;
+    let msi_metric = SpeedMetric { column: "msi_pct", short: "msi", label: "MSI", unit: "%" };
+    for kind in ["distance", "duration"] {
+        section = match against_speed(rides, &msi, kind, &msi_metric) {
+            Some(figure) => section.figure(figure),
+            None => section.absent_line(&format!("no {kind} rides: MSI against speed at a fixed {kind} is not drawn")),
         };
-        let series = rides
-            .classes()
-            .iter()
-            .enumerate()
-            .map(|(c, class)| Series {
-                name: format!("class {class}"),
-                colour: c,
-                mark: Mark::Line,
-                points: mean_by(&rides.speed_kmh, &msi, |i| {
-                    rides.kind[i] == kind && lengths[i] == length && rides.class[i] == *class
-                }),
-            })
-            .collect();
-        let what =
-            if kind == "distance" { format!("{} km", length / 1000.0) } else { format!("{} min", length / 60.0) };
-        section = section.figure(Figure {
-            name: format!("msi_speed_{kind}"),
-            title: format!("MSI against speed, rides of {what}"),
-            caption: format!(
-                "scenarios: msi_pct of the {kind} rides with {kind} = {length} {unit}, mean over seeds per \
-                 roughness_class and speed_kmh."
-            ),
-            plot: Plot::Xy {
-                x: Axis::linear("speed (km/h)"),
-                y: Axis::linear("MSI (%)"),
-                series,
-                bands: vec![],
-                markers: vec![],
-            },
-        });
+    }
+    // Speed profiles sicken fore and aft (at a constant speed the channel holds only α̇²g).
+    if rides.has_profiles {
+        section = section.text(
+            "Speed profiles: the fore-aft MSDV (the seat's x axis, α̇²g plus the vehicle's dv/dt, through Wf) \
+             against each profile's mean speed, beside the constant speeds of its class. It is outside the \
+             MSI above unless [output] msdv_fore_aft = true.",
+        );
+        let fore_aft = column_f64(&data.scenarios, "msdv_x_m_s15")?;
+        let metric = SpeedMetric { column: "msdv_x_m_s15", short: "msdv_x", label: "fore-aft MSDV", unit: "m/s^1.5" };
+        for kind in ["distance", "duration"] {
+            if let Some(figure) = against_speed(rides, &fore_aft, kind, &metric) {
+                section = section.figure(figure);
+            }
+        }
     }
     // MSI against riding time at the speed with the most checkpoints.
     let ids = column_f64(&data.dose, "scenario_id")?;

@@ -26,6 +26,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 
 use super::profile::{SpeedProfile, MAX_SPEED_KMH};
 use crate::error::{Error, Result};
+use crate::metrics::sickness::MsdvTotal;
 use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
 use crate::road::{Contact, RoughnessClass, SpatialBand};
 
@@ -203,6 +204,10 @@ pub struct OutputSection {
     /// Keep every segment's acceleration PSD (0 to the top organ band) in the `spectra` table.
     #[serde(default)]
     pub spectra: bool,
+    /// Count the seat's fore-aft Wf channel (`msdv_x_m_s15`) in `msdv_m_s15` and `msi_pct`;
+    /// off, the total is the paper's five channels.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub msdv_fore_aft: bool,
 }
 
 fn default_dt() -> f64 {
@@ -263,6 +268,11 @@ impl OutputSection {
     pub fn checkpoint_s(&self) -> f64 {
         self.explicit_checkpoint_s.unwrap_or(DEFAULT_CHECKPOINT_S)
     }
+
+    /// The channels `msdv_m_s15` sums.
+    pub fn msdv_total(&self) -> MsdvTotal {
+        MsdvTotal { fore_aft: self.msdv_fore_aft }
+    }
 }
 
 impl Default for OutputSection {
@@ -273,6 +283,7 @@ impl Default for OutputSection {
             params: None,
             organs: None,
             spectra: false,
+            msdv_fore_aft: false,
         }
     }
 }

@@ -99,7 +99,7 @@ pub fn integrate_scenario<R: Arith, T>(
             }
             acc.steps += 1;
         }
-        let slow = slow_channels(filters, st, &a);
+        let slow = slow_channels(filters, st, &a, axes[AXIS_SEAT_X]);
         if (st.step + 1) % filters.decimation == 0 {
             let sick = weight_sickness(filters, st, model, &slow);
             if measuring {
@@ -239,14 +239,21 @@ pub fn weight_axes<R: Arith>(filters: &FilterBank<R>, st: &mut ScenarioState<R>,
     out
 }
 
-/// Anti-alias low-pass of the slow channels, every step: segments, bounce, pitch, roll.
+/// Anti-alias low-pass of the slow channels, every step: segments, bounce, pitch, roll and
+/// the seat's fore-aft axis `seat_x`.
 #[inline(always)]
-pub fn slow_channels<R: Arith>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, a: &[R; N_DOF]) -> [R; N_SLOW] {
+pub fn slow_channels<R: Arith>(
+    filters: &FilterBank<R>,
+    st: &mut ScenarioState<R>,
+    a: &[R; N_DOF],
+    seat_x: R,
+) -> [R; N_SLOW] {
     let mut inputs = [R::ZERO; N_SLOW];
     inputs[..N_SEG].copy_from_slice(&a[FIRST_SEGMENT_DOF..FIRST_SEGMENT_DOF + N_SEG]);
     inputs[SLOW_SPRUNG_Z] = a[SPRUNG_Z_DOF];
     inputs[SLOW_PITCH] = a[PITCH_DOF];
     inputs[SLOW_ROLL] = a[ROLL_DOF];
+    inputs[SLOW_SEAT_X] = seat_x;
     let mut out = [R::ZERO; N_SLOW];
     for c in 0..N_SLOW {
         out[c] = cascade_step(&filters.anti_alias, &mut st.slow_filter[c * 2..c * 2 + 2], inputs[c]);
@@ -254,8 +261,8 @@ pub fn slow_channels<R: Arith>(filters: &FilterBank<R>, st: &mut ScenarioState<R
     out
 }
 
-/// Wf weighting at the slow rate of the paper's five sickness channels, in
-/// [`SICKNESS_AXES`] order: seat z, back z, feet z, rx, ry.
+/// Wf weighting at the slow rate of the sickness channels, in [`SICKNESS_AXES`] order: the
+/// paper's seat z, back z, feet z, rx, ry, then seat fore-aft.
 #[inline(always)]
 pub fn weight_sickness<R: Arith>(
     filters: &FilterBank<R>,
@@ -269,6 +276,7 @@ pub fn weight_sickness<R: Arith>(
         slow[SLOW_SPRUNG_Z],
         slow[SLOW_ROLL] * model.axis_gain[GAIN_RX],
         slow[SLOW_PITCH] * model.axis_gain[GAIN_RY],
+        slow[SLOW_SEAT_X],
     ];
     let mut out = [R::ZERO; N_SICK];
     for c in 0..N_SICK {

@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::organs::{organ_exposures, OrganTable};
 use crate::metrics::ride::{DosePoint, RideMetrics, SegmentSpectra};
-use crate::metrics::sickness::{msdv_from_sum_sq, total_msdv};
+use crate::metrics::sickness::{msdv_from_sum_sq, MsdvTotal};
 
 /// Steps per chunk: about one simulated second, and never more than a checkpoint interval
 /// (the shader records at most one checkpoint per chunk).
@@ -138,12 +138,16 @@ pub struct RideFinish<'a> {
     pub welch: &'a Welch,
     /// Return the segment PSDs with the metrics.
     pub keep_spectra: bool,
+    pub msdv_total: MsdvTotal,
 }
 
 impl RideFinish<'_> {
-    fn msdv_total(&self, sums: &[f64]) -> f64 {
-        let per_axis: Vec<f64> = sums.iter().map(|&s| msdv_from_sum_sq(s, self.slow_dt_s)).collect();
-        total_msdv(&per_axis)
+    fn msdv_axis(&self, sums: &[f64; N_SICK]) -> Vec<(IsoAxis, f64)> {
+        SICKNESS_AXES.iter().zip(sums).map(|(a, s)| (*a, msdv_from_sum_sq(*s, self.slow_dt_s))).collect()
+    }
+
+    fn msdv_total(&self, sums: &[f64; N_SICK]) -> f64 {
+        self.msdv_total.of(self.msdv_axis(sums))
     }
 
     /// The ride's metrics.
@@ -161,17 +165,16 @@ impl RideFinish<'_> {
         }
         let axis =
             SIMULATED_AXES.iter().zip(&totals.axis).map(|(a, s)| (*a, s.values(totals.steps, self.dt_s))).collect();
-        let msdv_axis: Vec<(IsoAxis, f64)> = SICKNESS_AXES
-            .iter()
-            .zip(&totals.sickness_sum_sq)
-            .map(|(a, s)| (*a, msdv_from_sum_sq(*s, self.slow_dt_s)))
-            .collect();
+        let msdv_axis = self.msdv_axis(&totals.sickness_sum_sq);
         let segment_rms: Vec<f64> =
             totals.segment_sum_sq.iter().map(|s| (s / totals.steps.max(1) as f64).sqrt()).collect();
         let psd: Vec<Vec<f64>> = totals.psd_sums.iter().map(|p| self.welch.density(p, totals.segments)).collect();
         let exposures = organ_exposures(organs, self.welch, &psd, &segment_rms);
         let spectra =
             self.keep_spectra.then(|| SegmentSpectra { resolution_hz: self.welch.resolution_hz(), psd_m2_s4_hz: psd });
-        RideMetrics { spectra, ..RideMetrics::from_parts(measured_s, axis, msdv_axis, segment_rms, exposures, dose) }
+        RideMetrics {
+            spectra,
+            ..RideMetrics::from_parts(measured_s, axis, msdv_axis, self.msdv_total, segment_rms, exposures, dose)
+        }
     }
 }

@@ -22,11 +22,14 @@ pub const FIRST_SEGMENT_DOF: usize = crate::model::assembly::FIRST_SEGMENT;
 pub const THORACIC_SPINE_SEG: usize = 5;
 pub const PELVIS_SEG: usize = 10;
 /// Decimated ("slow") channels: the 11 segment accelerations, then sprung-mass bounce,
-/// pitch and roll accelerations.
-pub const N_SLOW: usize = 14;
+/// pitch and roll accelerations, then the seat's fore-aft axis (α̇²g + a_x).
+pub const N_SLOW: usize = 15;
 pub const SLOW_SPRUNG_Z: usize = 11;
 pub const SLOW_PITCH: usize = 12;
 pub const SLOW_ROLL: usize = 13;
+pub const SLOW_SEAT_X: usize = 14;
+/// The seat x axis's place in [`SIMULATED_AXES`] (and in the shader's axis array).
+pub const AXIS_SEAT_X: usize = 0;
 /// Nonzeros of K and C kept per row (ELL layout). The densest rows (bounce, pitch, roll)
 /// couple to themselves, each other, four wheels and the pelvis: 8. A fixed count makes every
 /// loop of a step constant-trip, which shader compilers unroll (lavapipe also caps the

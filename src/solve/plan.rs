@@ -208,6 +208,7 @@ impl Plan {
             ckpt_steps: self.ckpt_steps,
             welch: &self.welch,
             keep_spectra: self.file.file.output.spectra,
+            msdv_total: self.file.file.output.msdv_total(),
         }
     }
 }
