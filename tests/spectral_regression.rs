@@ -2,7 +2,8 @@
 //! against the values of the direct path it replaced: every metric and every predicted
 //! spread of tests/data/spectral_regression.toml, as written by commit 67756bd (one dense
 //! linear solve of the 18-DOF model and the coherence sums per frequency), within 10⁻⁶
-//! relative. (The fore-aft MSDV came later; `tests/convergence.rs` holds it to the time path.)
+//! relative. (The fore-aft MSDV came later, `tests/convergence.rs` holds it to the time path; so did the
+//! VDV of seat x and y, which the spectral path leaves null.)
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -39,7 +40,7 @@ fn spectral_values_match_the_direct_solve_of_the_previous_path() {
         want.entry((f[0].parse().unwrap(), f[1].into(), f[2].into())).or_default().push(f[3].parse().unwrap());
     }
     // Metrics added after that commit have no direct-path values; every other one must be there.
-    let since = ["msdv_x_m_s15"];
+    let since = ["msdv_x_m_s15", "vdv_seat_x_m_s175", "vdv_seat_y_m_s175"];
     let kept: Vec<_> = got.keys().filter(|k| !since.contains(&k.2.as_str())).collect();
     assert_eq!(kept, want.keys().collect::<Vec<_>>(), "the same metrics");
     let mut worst = (0.0f64, String::new());

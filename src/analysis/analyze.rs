@@ -10,6 +10,7 @@ use serde::Serialize;
 use super::stats::{first_crossing, linear_fit, partial_correlations, PartialCorrelation};
 use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
+use crate::metrics::exposure::DailyExposure;
 use crate::output::dataset::{Dataset, Manifest};
 use crate::output::table::{column_f64, column_opt_str, column_str, read_parquet, write_table, Table, Values};
 use crate::scenario::Shard;
@@ -56,6 +57,16 @@ pub struct WavelengthShare {
     pub below_band_share: f64,
 }
 
+/// A working day on the rides of one class and speed (Directive 2002/44/EC, seated worker),
+/// spread evenly over them: A(8)² and VDV⁴ are the means of the rides'.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExposureDay {
+    pub roughness_class: String,
+    pub speed_kmh: f64,
+    pub rides: usize,
+    pub exposure: DailyExposure,
+}
+
 /// The metrics whose wavelengths `analyze` reports.
 pub const WAVELENGTH_METRICS: [&str; 2] = ["ovtv_m_s2", "msdv_m_s15"];
 
@@ -67,6 +78,8 @@ pub struct Analysis {
     pub critical_speeds: Vec<CriticalSpeed>,
     pub msi_time: Vec<MsiTimeFit>,
     pub wavelengths: Vec<WavelengthShare>,
+    /// Empty for datasets written before the exposure columns.
+    pub daily_exposure: Vec<ExposureDay>,
 }
 
 /// Read one table of a dataset: all its parts, in shard order.
@@ -274,6 +287,10 @@ pub fn analyze_tables(
         });
     }
     let wavelengths = wavelength_shares(&tables["sensitivity"], &row_of, &classes, &speeds, manifest.road_band_cpm[0])?;
+    let daily_exposure = match has_column("a8_m_s2") {
+        true => exposure_days(&classes, &speeds, &column_f64(sc, "a8_m_s2")?, &column_f64(sc, "vdv_8h_m_s175")?),
+        false => Vec::new(),
+    };
     let analysis = Analysis {
         rows: ids.len(),
         method: manifest.method.clone(),
@@ -281,9 +298,31 @@ pub fn analyze_tables(
         critical_speeds: critical,
         msi_time,
         wavelengths,
+        daily_exposure,
     };
     write_analysis(dataset, &analysis)?;
     Ok(analysis)
+}
+
+/// Per class and speed, the day spread over its rides: A(8) the root of the mean A(8)², the
+/// VDV the fourth root of the mean VDV⁴ (both per eight-hour day), and the hours from them.
+fn exposure_days(classes: &[String], speeds: &[f64], a8: &[f64], vdv_8h: &[f64]) -> Vec<ExposureDay> {
+    let mut groups: BTreeMap<(String, i64), (f64, f64, usize)> = BTreeMap::new();
+    for i in (0..classes.len()).filter(|&i| a8[i].is_finite() && vdv_8h[i].is_finite()) {
+        let g = groups.entry((classes[i].clone(), (speeds[i] * 1000.0).round() as i64)).or_insert((0.0, 0.0, 0));
+        g.0 += a8[i] * a8[i];
+        g.1 += vdv_8h[i].powi(4);
+        g.2 += 1;
+    }
+    groups
+        .into_iter()
+        .map(|((class, speed), (a2, v4, n))| ExposureDay {
+            roughness_class: class,
+            speed_kmh: speed as f64 / 1000.0,
+            rides: n,
+            exposure: DailyExposure::of_day((a2 / n as f64).sqrt(), (v4 / n as f64).powf(0.25)),
+        })
+        .collect()
 }
 
 /// The band shares of one metric over the scenarios of one class and speed.
@@ -385,7 +424,29 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     t.push("top_band_hi_cpm", Values::Float(w.iter().map(|x| Some(x.top_band_cpm[1])).collect()));
     t.push("top_share", Values::Float(w.iter().map(|x| Some(x.top_share)).collect()));
     t.push("below_band_share", Values::Float(w.iter().map(|x| Some(x.below_band_share)).collect()));
-    write_table(&dir.join("wavelengths.parquet"), &t, &meta)
+    write_table(&dir.join("wavelengths.parquet"), &t, &meta)?;
+    let d = &a.daily_exposure;
+    let mut t = Table::default();
+    t.push("roughness_class", Values::Category(d.iter().map(|x| x.roughness_class.clone()).collect()));
+    t.push("speed_kmh", Values::Float(d.iter().map(|x| Some(x.speed_kmh)).collect()));
+    t.push("rides", Values::Int(d.iter().map(|x| x.rides as i64).collect()));
+    let e = |f: fn(&DailyExposure) -> f64| Values::Float(d.iter().map(|x| opt(Some(f(&x.exposure)))).collect());
+    t.push("a8_m_s2", e(|x| x.a8_m_s2));
+    t.push("hours_to_eav_h", e(|x| x.hours_to_eav_h));
+    t.push("hours_to_elv_h", e(|x| x.hours_to_elv_h));
+    t.push("vdv_8h_m_s175", e(|x| x.vdv_8h_m_s175));
+    t.push("hours_to_vdv_eav_h", e(|x| x.hours_to_vdv_eav_h));
+    write_table(&dir.join("daily_exposure.parquet"), &t, &meta)
+}
+
+/// Hours as printed: minutes below one hour.
+fn hours_text(h: f64) -> String {
+    match h {
+        h if !h.is_finite() => "-".to_string(),
+        h if h < 1.0 => format!("{:.0} min", h * 60.0),
+        h if h < 100.0 => format!("{h:.1} h"),
+        h => format!("{h:.0} h"),
+    }
 }
 
 /// A p-value as printed: below the smallest positive double it is shown as a bound, never as 0.
@@ -444,6 +505,29 @@ impl Analysis {
                 s.push_str(&text);
             }
             s.push('\n');
+        }
+        if !self.daily_exposure.is_empty() {
+            writeln!(
+                s,
+                "\nDaily exposure (Directive 2002/44/EC, seated: the highest of 1.4·a_wx, 1.4·a_wy, a_wz; a legal \
+                 criterion, not a safe limit). Hours of these rides a day that reach the action value EAV \
+                 (A(8) = 0.5 m/s²), the limit value ELV (1.15 m/s²) and the VDV action value (9.1 m/s^1.75):"
+            )
+            .ok();
+            for d in &self.daily_exposure {
+                let e = &d.exposure;
+                writeln!(
+                    s,
+                    "  class {} at {} km/h: A(8) {:.3} m/s²; EAV after {}, ELV after {}; VDV action value after {}",
+                    d.roughness_class,
+                    d.speed_kmh,
+                    e.a8_m_s2,
+                    hours_text(e.hours_to_eav_h),
+                    hours_text(e.hours_to_elv_h),
+                    hours_text(e.hours_to_vdv_eav_h)
+                )
+                .ok();
+            }
         }
         if !self.wavelengths.is_empty() {
             writeln!(

@@ -340,13 +340,14 @@ fn squared_channel(axis: IsoAxis) -> usize {
 fn expected_metrics(plan: &Plan, s: &Scenario, r: &SpeedResponse, welch: &Welch) -> RideMetrics {
     let scale = class_scale(s);
     let t = s.duration_s();
-    let gaussian = |variance: f64| DoseValues {
+    // VDV⁴ = 3σ⁴T holds for a Gaussian axis; the squared axes are not Gaussian: no VDV.
+    let dose = |a: IsoAxis, variance: f64| DoseValues {
         rms: variance.sqrt(),
-        vdv: (3.0 * variance * variance * t).powf(0.25),
+        vdv: if linear_channel(a).is_some() { (3.0 * variance * variance * t).powf(0.25) } else { f64::NAN },
         mtvv: f64::NAN,
         crest_factor: f64::NAN,
     };
-    let axis = SIMULATED_AXES.iter().map(|&a| (a, gaussian(axis_mean_square(r, a, a.weighting(), scale)))).collect();
+    let axis = SIMULATED_AXES.iter().map(|&a| (a, dose(a, axis_mean_square(r, a, a.weighting(), scale)))).collect();
     let total = plan.file.file.output.msdv_total();
     let sick_variance: Vec<(IsoAxis, f64)> =
         SICKNESS_AXES.iter().map(|&a| (a, axis_mean_square(r, a, Weighting::Wf, scale))).collect();

@@ -1,8 +1,10 @@
-//! ISO 2631-1 evaluation: frequency weightings, dose values, comfort, motion sickness and
-//! organ vibration risk; the metrics of one ride, and of measured signals.
+//! ISO 2631-1 evaluation: frequency weightings, dose values, comfort, motion sickness,
+//! organ vibration risk and the daily exposure of Directive 2002/44/EC; the metrics of one
+//! ride, and of measured signals.
 
 pub mod comfort;
 pub mod dose;
+pub mod exposure;
 pub mod measured;
 pub mod organs;
 pub mod ride;

@@ -4,6 +4,7 @@ use serde::Serialize;
 
 use super::comfort::{ovtv, point_vibration_total_values, ComfortLevel, IsoAxis, MeasurementPoint};
 use super::dose::DoseValues;
+use super::exposure::DailyExposure;
 use super::organs::OrganExposure;
 use super::sickness::{msi_pct, MsdvTotal, FORE_AFT_AXIS};
 
@@ -111,6 +112,13 @@ impl RideMetrics {
         self.axis.iter().find(|(a, _)| *a == axis).map(|(_, d)| d)
     }
 
+    /// The daily exposure of a working day spent on this ride (seat x, y, z).
+    pub fn daily_exposure(&self) -> DailyExposure {
+        let seat = [IsoAxis::SeatX, IsoAxis::SeatY, IsoAxis::SeatZ];
+        let of = |f: fn(&DoseValues) -> f64| seat.map(|a| self.axis_dose(a).map_or(f64::NAN, f));
+        DailyExposure::of(of(|d| d.rms), of(|d| d.vdv), self.measured_s)
+    }
+
     /// Every metric by name (the names of [`metric_name`]), in a fixed order: the ride values,
     /// the per-axis and per-channel doses, segment RMS, every checkpoint, the organ bands.
     pub fn named_values(&self) -> Vec<(String, f64)> {
@@ -126,6 +134,11 @@ impl RideMetrics {
             out.push(("vdv_seat_z_m_s175".into(), d.vdv));
             out.push(("mtvv_seat_z_m_s2".into(), d.mtvv));
             out.push(("crest_factor_seat_z".into(), d.crest_factor));
+        }
+        for axis in [IsoAxis::SeatX, IsoAxis::SeatY] {
+            if let Some(d) = self.axis_dose(axis) {
+                out.push((format!("vdv_{}_m_s175", axis.name()), d.vdv));
+            }
         }
         for (axis, v) in &self.msdv_axis {
             out.push((metric_name::msdv(*axis), *v));

@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 
 use super::table::{Table, Values};
 use crate::metrics::comfort::{IsoAxis, MeasurementPoint};
+use crate::metrics::exposure::DailyExposure;
 use crate::metrics::ride::RideMetrics;
 use crate::metrics::ride::{metric_name, SICKNESS_AXES, SIMULATED_AXES};
 use crate::model::params::SEGMENTS;
@@ -103,6 +104,15 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     t.push("vdv_seat_z_m_s175", float(results, |r| axis_value(&r.metrics, seat_z, |d| d.vdv)));
     t.push("mtvv_seat_z_m_s2", float(results, |r| axis_value(&r.metrics, seat_z, |d| d.mtvv)));
     t.push("crest_factor_seat_z", float(results, |r| axis_value(&r.metrics, seat_z, |d| d.crest_factor)));
+    for axis in [IsoAxis::SeatX, IsoAxis::SeatY] {
+        t.push(format!("vdv_{}_m_s175", axis.name()), float(results, |r| axis_value(&r.metrics, axis, |d| d.vdv)));
+    }
+    let exposure = |f: fn(&DailyExposure) -> f64| float(results, move |r| f(&r.metrics.daily_exposure()));
+    t.push("a8_m_s2", exposure(|e| e.a8_m_s2));
+    t.push("hours_to_eav_h", exposure(|e| e.hours_to_eav_h));
+    t.push("hours_to_elv_h", exposure(|e| e.hours_to_elv_h));
+    t.push("vdv_8h_m_s175", exposure(|e| e.vdv_8h_m_s175));
+    t.push("hours_to_vdv_eav_h", exposure(|e| e.hours_to_vdv_eav_h));
     for (i, axis) in SICKNESS_AXES.iter().enumerate() {
         t.push(metric_name::msdv(*axis), float(results, |r| r.metrics.msdv_axis[i].1));
     }
