@@ -185,6 +185,7 @@ pub fn build_sections(dir: &Path, options: &ReportOptions) -> Result<(Manifest, 
     let sections = vec![
         comfort(&data, &rides)?,
         sickness(&data, &rides)?,
+        exposure(&data)?,
         organs(&data, &rides, options)?,
         design_factors(&data)?,
         wavelengths(&data, &rides)?,
@@ -318,6 +319,52 @@ fn against_speed(rides: &Rides, values: &[f64], kind: &str, metric: &SpeedMetric
             markers: vec![],
         },
     })
+}
+
+/// Hours a day to the Directive 2002/44/EC exposure action value against speed, per class: the
+/// day `analyze` spreads over each class and speed's rides (nothing for datasets written
+/// before the exposure columns).
+fn exposure(data: &Data) -> Result<Section> {
+    let section = Section::new("exposure", "Daily exposure").text(
+        "Directive 2002/44/EC for a seated worker: the hours a day of these rides that bring the daily exposure \
+         A(8) to the action value 0.5 m/s² (from the highest of 1.4·a_wx, 1.4·a_wy and a_wz at the seat). The \
+         Directive's values are a legal criterion for employers, not a limit below which vibration is safe; analyze \
+         prints the limit value and the VDV action value too.",
+    );
+    let days = &data.analysis.daily_exposure;
+    if days.is_empty() {
+        return Ok(
+            section.absent_line("no exposure columns (a dataset written before them): hours to the EAV not drawn")
+        );
+    }
+    let classes = distinct(days.iter().map(|d| d.roughness_class.clone()));
+    let series = classes
+        .iter()
+        .enumerate()
+        .map(|(c, class)| {
+            let points: Vec<(f64, f64)> = days
+                .iter()
+                .filter(|d| d.roughness_class == *class)
+                .map(|d| (d.speed_kmh, d.exposure.hours_to_eav_h))
+                .collect();
+            let mark = if points.len() > 1 { Mark::Line } else { Mark::Points };
+            Series { name: format!("class {class}"), colour: c, mark, points }
+        })
+        .collect();
+    Ok(section.figure(Figure {
+        name: "hours_to_eav".into(),
+        title: "Hours a day to the exposure action value".into(),
+        caption: "analysis/daily_exposure: hours_to_eav_h per roughness_class and speed_kmh, a working day spread \
+                  over the rides of each (the mean of their A(8)²)."
+            .into(),
+        plot: Plot::Xy {
+            x: Axis::linear("speed (km/h)"),
+            y: Axis::log("hours to A(8) = 0.5 m/s² (h)"),
+            series,
+            bands: vec![Band { label: "within an 8-hour day".into(), lo: 1e-3, hi: 8.0, vertical: false }],
+            markers: vec![],
+        },
+    }))
 }
 
 fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
