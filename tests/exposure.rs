@@ -4,16 +4,8 @@
 
 mod common;
 
-use std::path::Path;
-
-use common::{ridesweep, stderr, stdout};
+use common::{ridesweep, run_text, stderr, stdout, table};
 use ridesweep::output::table::{column_f64, column_str, read_parquet};
-
-/// The one part of a table's folder.
-fn table(dir: &Path) -> Vec<arrow_array::RecordBatch> {
-    let part = std::fs::read_dir(dir).unwrap().next().unwrap().unwrap().path();
-    read_parquet(&part).unwrap().1
-}
 
 fn close(a: f64, b: f64) -> bool {
     (a / b - 1.0).abs() < 1e-12
@@ -22,17 +14,13 @@ fn close(a: f64, b: f64) -> bool {
 #[test]
 fn daily_exposure_follows_the_directives_relations_on_a_run() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("day.toml");
-    std::fs::write(
-        &file,
+    let out = run_text(
+        dir.path(),
+        "day",
         "[sweep]\nclasses = [\"B\", \"C\"]\nspeeds_kmh = [50, 90]\ndurations_s = [40]\nseeds = [1, 2]\n\
          [solver]\nsettle_s = 5\n[output]\npsd_resolution_hz = 0.5\n",
-    )
-    .unwrap();
-    let out = dir.path().join("out");
-    let o = ridesweep(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let sc = table(&out.join("scenarios"));
+    );
+    let sc = table(&out, "scenarios");
     let col = |name: &str| column_f64(&sc, name).unwrap();
     let (ax, ay, az) = (col("aw_seat_x_m_s2"), col("aw_seat_y_m_s2"), col("aw_seat_z_m_s2"));
     let (vx, vy, vz) = (col("vdv_seat_x_m_s175"), col("vdv_seat_y_m_s175"), col("vdv_seat_z_m_s175"));

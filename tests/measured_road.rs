@@ -8,8 +8,8 @@ mod common;
 
 use std::path::Path;
 
-use arrow_array::{Array, Float64Array, RecordBatch};
-use common::{refused, ridesweep, stderr};
+use arrow_array::{Array, Float64Array};
+use common::{refused, ridesweep, run_text, stderr, table};
 use ridesweep::output::table::{column_f64, column_str, read_parquet};
 
 /// Columns that describe the road, not the ride: they differ by design.
@@ -34,27 +34,12 @@ fn measured(file: &str, contact: &str) -> String {
     sweep("", contact).replace("[solver]", &format!("[road]\nprofile = \"{file}\"\n[solver]"))
 }
 
-fn run(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
-    let file = dir.join(format!("{name}.toml"));
-    std::fs::write(&file, text).unwrap();
-    let out = dir.join(name);
-    let o = ridesweep(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
-    assert!(o.status.success(), "{name}: {}", stderr(&o));
-    out
-}
-
 /// `ridesweep road --class B --seed 1` over 300 m into `dir`/road.parquet.
 fn export(dir: &Path) -> std::path::PathBuf {
     let road = dir.join("road.parquet");
     let o = ridesweep(&["road", "--class", "B", "--seed", "1", "--length-m", "300", "--out", road.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     road
-}
-
-fn table(dataset: &Path, name: &str) -> Vec<RecordBatch> {
-    let dir = dataset.join(name);
-    let part = std::fs::read_dir(&dir).unwrap().next().unwrap().unwrap().path();
-    read_parquet(&part).unwrap().1
 }
 
 /// Every float column of every table of two datasets of the same scenarios, row by row, within
@@ -94,8 +79,8 @@ fn a_written_random_road_driven_as_a_measured_profile_gives_its_rides() {
     let dir = tempfile::tempdir().unwrap();
     let road = export(dir.path());
     for contact in ["footprint", "point"] {
-        let class = run(dir.path(), &format!("class_{contact}"), &class_b(contact));
-        let profile = run(dir.path(), &format!("profile_{contact}"), &measured("road.parquet", contact));
+        let class = run_text(dir.path(), &format!("class_{contact}"), &class_b(contact));
+        let profile = run_text(dir.path(), &format!("profile_{contact}"), &measured("road.parquet", contact));
         assert_same_rides(&class, &profile, ROUND_TRIP);
         let sc = table(&profile, "scenarios");
         assert!(column_str(&sc, "roughness_class").unwrap().iter().all(|c| c == "measured:road"));
@@ -119,7 +104,7 @@ fn a_written_random_road_driven_as_a_measured_profile_gives_its_rides() {
         csv.push_str(&format!("{},{},{}\n", x[i], left[i], right[i]));
     }
     std::fs::write(dir.path().join("tracks.csv"), csv).unwrap();
-    let profile = run(dir.path(), "csv_point", &measured("tracks.csv", "point"));
+    let profile = run_text(dir.path(), "csv_point", &measured("tracks.csv", "point"));
     assert_same_rides(&dir.path().join("class_point"), &profile, ROUND_TRIP);
 }
 

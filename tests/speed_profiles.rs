@@ -6,31 +6,22 @@ mod common;
 
 use std::path::Path;
 
-use common::{refused, ridesweep, stderr};
-use ridesweep::output::table::{column_f64, column_opt_str, read_parquet};
+use common::{refused, ridesweep, run_text, table};
+use ridesweep::output::table::{column_f64, column_opt_str};
 use ridesweep::scenario::Scenarios;
 use ridesweep::solve::plan::Plan;
 use ridesweep::solve::record::record_ride;
-
-fn table(dataset: &Path, name: &str) -> Vec<arrow_array::RecordBatch> {
-    let part = std::fs::read_dir(dataset.join(name)).unwrap().next().unwrap().unwrap().path();
-    read_parquet(&part).unwrap().1
-}
 
 #[test]
 fn a_flat_profile_gives_the_bits_of_its_constant_speed() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("flat.toml"), "name = \"flat\"\nt_s = [0, 7]\nspeed_kmh = [63, 63]\n").unwrap();
-    let file = dir.path().join("sweep.toml");
-    std::fs::write(
-        &file,
+    let out = run_text(
+        dir.path(),
+        "sweep",
         "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [63]\nprofiles = [\"flat.toml\"]\ndurations_s = [9]\n\
          distances_m = [120]\nseeds = [4]\n[solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n",
-    )
-    .unwrap();
-    let out = dir.path().join("out");
-    let o = ridesweep(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    );
     let sc = table(&out, "scenarios");
     assert_eq!(column_opt_str(&sc, "profile").unwrap(), [None, None, Some("flat".into()), Some("flat".into())]);
     let ids = column_f64(&sc, "scenario_id").unwrap();
@@ -124,19 +115,12 @@ fn fore_aft_rides(profiles: &[(String, String)], output: &str, duration_s: f64) 
         std::fs::write(dir.path().join(file), text).unwrap();
     }
     let list: Vec<String> = profiles.iter().map(|(f, _)| format!("\"{f}\"")).collect();
-    let file = dir.path().join("sweep.toml");
-    std::fs::write(
-        &file,
-        format!(
-            "[sweep]\nclasses = [\"B\"]\nprofiles = [{}]\ndurations_s = [{duration_s}]\nseeds = [1]\n\
-             [output]\npsd_resolution_hz = 0.5\n{output}",
-            list.join(", ")
-        ),
-    )
-    .unwrap();
-    let out = dir.path().join("out");
-    let o = ridesweep(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let text = format!(
+        "[sweep]\nclasses = [\"B\"]\nprofiles = [{}]\ndurations_s = [{duration_s}]\nseeds = [1]\n\
+         [output]\npsd_resolution_hz = 0.5\n{output}",
+        list.join(", ")
+    );
+    let out = run_text(dir.path(), "sweep", &text);
     let sc = table(&out, "scenarios");
     let names = column_opt_str(&sc, "profile").unwrap();
     let (x, total) = (column_f64(&sc, "msdv_x_m_s15").unwrap(), column_f64(&sc, "msdv_m_s15").unwrap());
@@ -242,19 +226,12 @@ fn the_urban_cycles_fore_aft_msdv_comes_from_its_acceleration() {
 fn analyze_and_report_show_the_fore_aft_msdv_of_each_profile() {
     let dir = tempfile::tempdir().unwrap();
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/profiles");
-    let file = dir.path().join("sweep.toml");
-    std::fs::write(
-        &file,
-        format!(
-            "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [22.5, 60]\nprofiles = [\"{}\"]\ndurations_s = [65]\n\
-             seeds = [1, 2]\n[solver]\nsettle_s = 5\n[output]\ncheckpoint_s = 20\npsd_resolution_hz = 0.5\n",
-            shipped.join("urban.toml").display()
-        ),
-    )
-    .unwrap();
-    let out = dir.path().join("out");
-    let o = ridesweep(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let text = format!(
+        "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [22.5, 60]\nprofiles = [\"{}\"]\ndurations_s = [65]\n\
+         seeds = [1, 2]\n[solver]\nsettle_s = 5\n[output]\ncheckpoint_s = 20\npsd_resolution_hz = 0.5\n",
+        shipped.join("urban.toml").display()
+    );
+    let out = run_text(dir.path(), "sweep", &text);
     let analysis = ridesweep::analysis::analyze::analyze(&out).unwrap();
     let r = analysis
         .partial_correlations

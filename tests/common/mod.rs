@@ -1,7 +1,11 @@
 //! Helpers the integration tests share: run the built binary from the repository root.
 #![allow(dead_code)]
 
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use arrow_array::RecordBatch;
+use ridesweep::output::table::read_parquet;
 
 /// `ridesweep` as a command, from the repository root, with a private XDG_RUNTIME_DIR.
 pub fn command() -> Command {
@@ -31,10 +35,30 @@ pub fn refused(o: &Output, needles: &[&str]) {
     }
 }
 
+/// Run the scenario file `file` on the CPU into `out`.
+pub fn run_cpu(file: &Path, out: &Path) {
+    let o = ridesweep(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
+    assert!(o.status.success(), "{}: {}", file.display(), stderr(&o));
+}
+
 /// Run scenarios/quick.toml on the CPU into `dir`/quick and return that path.
-pub fn run_quick(dir: &std::path::Path) -> std::path::PathBuf {
+pub fn run_quick(dir: &Path) -> PathBuf {
     let out = dir.join("quick");
-    let o = ridesweep(&["run", "scenarios/quick.toml", "--out", out.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_cpu(Path::new("scenarios/quick.toml"), &out);
     out
+}
+
+/// Write `text` to `dir`/`name`.toml, run it on the CPU into `dir`/`name` and return that path.
+pub fn run_text(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join(name);
+    run_cpu(&file, &out);
+    out
+}
+
+/// Table `name` of a single-shard dataset: its one part.
+pub fn table(dataset: &Path, name: &str) -> Vec<RecordBatch> {
+    let part = std::fs::read_dir(dataset.join(name)).unwrap().next().unwrap().unwrap().path();
+    read_parquet(&part).unwrap().1
 }
