@@ -137,9 +137,11 @@ struct BiquadStep {
     state: array<f32, 2>,
 }
 
+// Each a·b + c in the order of the twin's f32 `mul_add` (unfused, so the bits are the twin's
+// where the adapter does not fuse).
 fn biquad_step(q: Biquad, s: array<f32, 2>, x: f32) -> BiquadStep {
     let y = q.b0 * x + s[0];
-    return BiquadStep(y, array<f32, 2>(q.b1 * x - q.a1 * y + s[1], q.b2 * x - q.a2 * y));
+    return BiquadStep(y, array<f32, 2>((q.b1 * x + s[1]) - q.a1 * y, q.b2 * x - q.a2 * y));
 }
 
 fn running_ms_step(running_ms: f32, alpha: f32, a: f32) -> f32 {
@@ -225,7 +227,7 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, dt:
             if (ent.col >= N_DOF) {
                 break;
             }
-            residual[row] -= ent.k * (*st).z[ent.col] + ent.c * (*st).v[ent.col];
+            residual[row] = residual[row] - ent.k * (*st).z[ent.col] - ent.c * (*st).v[ent.col];
         }
     }
     var out: Motion;

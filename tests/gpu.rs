@@ -204,10 +204,12 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
     }
 }
 
-/// Largest CPU-f32 vs GPU gap per field, relative to the field's scale: 3× what lavapipe
-/// shows (in brackets). The dynamics are bit-identical there; fields measured at 0 keep a
-/// 1e-6 floor for adapters that fuse multiply-adds in the dynamics too. The filter states and
-/// their sums differ because one-ulp differences (fused multiply-adds) are amplified by the
+/// Largest CPU-f32 vs GPU gap per field, relative to the field's scale. On lavapipe the
+/// integration pass is bit-identical to the twin (the shader writes each a·b + c in the
+/// order of the twin's f32 `mul_add`, and lavapipe does not fuse): every `state` and `accum`
+/// field measures 0, the totals the device FFT's and folds' 1–2·10⁻⁷. The bounds are what an
+/// adapter that fuses multiply-adds needs: 3× the gaps lavapipe showed where it fused
+/// (in brackets; fields at 0 keep a 1e-6 floor). One-ulp differences are amplified by the
 /// transposed direct-form sections: their round-off gain grows as 1/(1 − r)² for poles at
 /// radius r, about 10⁵ for Wf's poles near 0.08 Hz at 200 Hz, so the f32 Wf output carries
 /// per-cent noise on both twins (its effect on the MSDV is the GPU tolerance of `validate`).

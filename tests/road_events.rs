@@ -181,6 +181,7 @@ fn crest_factor_and_vdv_grow_with_bump_height_faster_than_a_w() {
     let (aw, vdv, crest) = (by_id("aw_seat_z_m_s2"), by_id("vdv_seat_z_m_s175"), by_id("crest_factor_seat_z"));
     let events = column_opt_str(&sc, "road_events").unwrap();
     assert_eq!(events.iter().filter(|e| e.is_none()).count(), 1);
+    eprintln!("bump heights none, {heights:?} m: a_w {aw:.3?} m/s², VDV {vdv:.2?} m/s^1.75, crest factor {crest:.2?}");
     for i in 1..aw.len() {
         assert!(
             aw[i] > aw[i - 1] && vdv[i] > vdv[i - 1] && crest[i] > crest[i - 1],

@@ -56,9 +56,9 @@ impl Biquad<f64> {
 /// One step of a biquad with state `s` (transposed direct form II).
 #[inline(always)]
 pub fn biquad_step<R: Arith>(q: &Biquad<R>, s: &mut [R; 2], x: R) -> R {
-    let y = q.b0 * x + s[0];
-    s[0] = q.b1 * x - q.a1 * y + s[1];
-    s[1] = q.b2 * x - q.a2 * y;
+    let y = q.b0.mul_add(x, s[0]);
+    s[0] = (-q.a1).mul_add(y, q.b1.mul_add(x, s[1]));
+    s[1] = (-q.a2).mul_add(y, q.b2 * x);
     y
 }
 

@@ -1,10 +1,11 @@
 //! Four f64 values that move together: the state of four scenarios in one AVX register.
 //!
 //! Every operation is the IEEE operation of each lane on its own, in the same order as the
-//! scalar code (Rust never contracts a·b + c into a fused multiply-add), so a scenario
-//! integrated in a lane gives the same bits as the scalar f64 reference. The operations are
-//! written over `[f64; 4]` and vectorised by LLVM: 256-bit `vaddpd`/`vmulpd` where the
-//! caller is compiled for AVX (`multiversion`, chosen at run time), SSE2 pairs otherwise.
+//! scalar code (Rust fuses a·b + c only where `mul_add` says so), so a scenario integrated in
+//! a lane gives the same bits as the scalar f64 reference. The operations are written over
+//! `[f64; 4]` and vectorised by LLVM: 256-bit `vaddpd`/`vmulpd`/`vfmadd` where the caller is
+//! compiled for AVX2 and FMA (`multiversion`, chosen at run time), SSE2 pairs and library
+//! `fma` calls otherwise.
 
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
@@ -102,6 +103,10 @@ impl Arith for F64x4 {
         self.map2(other, f64::max)
     }
     #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        F64x4(std::array::from_fn(|l| self.0[l].mul_add(a.0[l], b.0[l])))
+    }
+    #[inline(always)]
     fn positive_or(self, if_positive: Self, otherwise: Self) -> Self {
         F64x4(std::array::from_fn(|l| if self.0[l] > 0.0 { if_positive.0[l] } else { otherwise.0[l] }))
     }
@@ -126,6 +131,7 @@ mod tests {
             assert!(same(a.abs().lane(l), x.abs()));
             assert!(same(a.max(b).lane(l), x.max(y)));
             assert!(same(b.sqrt().lane(l), y.sqrt()));
+            assert!(same(a.mul_add(b, a).lane(l), x.mul_add(y, x)));
         }
     }
 }

@@ -4,8 +4,8 @@
 
 use std::sync::Arc;
 
+use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex;
-use rustfft::{Fft, FftPlanner};
 
 pub type C64 = Complex<f64>;
 
@@ -17,7 +17,7 @@ pub struct Welch {
     window: Vec<f64>,
     /// 1 / (fs Σ w²): the density scaling of one segment's periodogram.
     density_scale: f64,
-    fft: Arc<dyn Fft<f64>>,
+    fft: Arc<dyn RealToComplex<f64>>,
 }
 
 impl Welch {
@@ -27,7 +27,7 @@ impl Welch {
         let window: Vec<f64> =
             (0..nperseg).map(|i| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / nperseg as f64).cos()).collect();
         let power: f64 = window.iter().map(|w| w * w).sum();
-        let fft = FftPlanner::new().plan_fft_forward(nperseg);
+        let fft = RealFftPlanner::new().plan_fft_forward(nperseg);
         Welch { nperseg, fs, window, density_scale: 1.0 / (fs * power), fft }
     }
 
@@ -57,10 +57,10 @@ impl Welch {
 
     /// The FFT of one Hann-windowed segment, bins DC to Nyquist.
     pub fn windowed_spectrum(&self, segment: &[f64]) -> Vec<C64> {
-        let mut buf: Vec<C64> = segment.iter().zip(&self.window).map(|(x, w)| C64::new(x * w, 0.0)).collect();
-        self.fft.process(&mut buf);
-        buf.truncate(self.n_bins());
-        buf
+        let mut buf: Vec<f64> = segment.iter().zip(&self.window).map(|(x, w)| x * w).collect();
+        let mut spectrum = self.fft.make_output_vec();
+        self.fft.process(&mut buf, &mut spectrum).expect("sizes from the plan");
+        spectrum
     }
 
     /// One-sided factor of bin k: 2 except at DC and Nyquist.

@@ -32,6 +32,11 @@ pub trait Arith:
     fn max(self, other: Self) -> Self;
     /// `if_positive` where self > 0, else `otherwise` (lane by lane; `select` in WGSL).
     fn positive_or(self, if_positive: Self, otherwise: Self) -> Self;
+    /// self·a + b: in f64 (the reference) rounded once, one instruction where the CPU has
+    /// FMA and a correctly rounded library call where it has not, so the bits are the same on
+    /// both; in f32 (the GPU's arithmetic) rounded twice, as the shader writes it (WGSL leaves
+    /// a·b + c's fusion to the adapter; lavapipe does not fuse, and the twin keeps its bits).
+    fn mul_add(self, a: Self, b: Self) -> Self;
 }
 
 /// A scalar: one value, ordered, convertible back to f64 and to a sample index.
@@ -43,7 +48,7 @@ pub trait Real: Arith + PartialOrd {
 }
 
 macro_rules! impl_real {
-    ($t:ty) => {
+    ($t:ty, $mul_add:expr) => {
         impl Arith for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -62,6 +67,10 @@ macro_rules! impl_real {
             #[inline(always)]
             fn max(self, other: Self) -> Self {
                 <$t>::max(self, other)
+            }
+            #[inline(always)]
+            fn mul_add(self, a: Self, b: Self) -> Self {
+                $mul_add(self, a, b)
             }
             #[inline(always)]
             fn positive_or(self, if_positive: Self, otherwise: Self) -> Self {
@@ -89,5 +98,5 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(f32);
-impl_real!(f64);
+impl_real!(f32, |x: f32, a: f32, b: f32| x * a + b);
+impl_real!(f64, f64::mul_add);

@@ -77,10 +77,18 @@ pub fn run_cpu(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Res
     let capacity = plan.slow_capacity();
     let keys: Vec<usize> = scenarios.iter().map(|s| plan.road_of[s.id as usize]).collect();
     plan.roads.prepare(&keys);
-    let bundles = bundles(plan, scenarios);
+    // The longest bundles first, and among equal ones the fastest (they read the most road, so
+    // they make most of its blocks): each worker takes the next bundle when it is free.
+    let mut bundles = bundles(plan, scenarios);
+    let cost = |b: &Vec<usize>| {
+        let s = scenarios[b[0]];
+        (plan.total_steps(s), b.iter().map(|&i| scenarios[i].speed_kmh).fold(0.0, f64::max))
+    };
+    bundles.sort_by(|a, b| cost(b).partial_cmp(&cost(a)).unwrap_or(std::cmp::Ordering::Equal));
     let done: Vec<Vec<(usize, ScenarioResult)>> = rayon::in_place_scope(|scope| {
         bundles
-            .par_iter()
+            .iter()
+            .par_bridge()
             .map(|bundle| {
                 let rides: Vec<_> = bundle
                     .iter()

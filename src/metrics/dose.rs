@@ -40,7 +40,7 @@ pub fn running_ms_alpha(dt_s: f64) -> f64 {
 /// measurement starts).
 #[inline(always)]
 pub fn running_ms_step<R: Arith>(running_ms: &mut R, alpha: R, a: R) {
-    *running_ms += alpha * (a * a - *running_ms);
+    *running_ms = alpha.mul_add(a * a - *running_ms, *running_ms);
 }
 
 /// Add one measured sample to the partial sums.
@@ -48,7 +48,7 @@ pub fn running_ms_step<R: Arith>(running_ms: &mut R, alpha: R, a: R) {
 pub fn dose_step<R: Arith>(sums: &mut DoseSums<R>, running_ms: R, a: R) {
     let a2 = a * a;
     sums.sum_sq += a2;
-    sums.sum_q4 += a2 * a2;
+    sums.sum_q4 = a2.mul_add(a2, sums.sum_q4);
     sums.peak = sums.peak.max(a.abs());
     sums.max_running_ms = sums.max_running_ms.max(running_ms);
 }

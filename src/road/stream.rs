@@ -5,7 +5,10 @@
 //! - **Noise**: per generated line, unit Gaussian white noise drawn by sample index: tiles of
 //!   [`NOISE_TILE`] samples, each from its own position of a seekable ChaCha8 stream (stream =
 //!   line, word position = tile). Sample i of line m is the same whatever block, ride length
-//!   or thread asks for it.
+//!   or thread asks for it. The noise is drawn on a grid d times coarser than the road (d = 4
+//!   at Δx = 0.01 m: [`noise_decimation`]), at every d-th road sample, scaled by sqrt(d):
+//!   below the coarse Nyquist bin its block spectrum is that of noise on every sample, and
+//!   the responses are cut above it.
 //! - **Filter**: per spatial-frequency bin of the design grid, the lines are the lower Cholesky
 //!   factor of their coherence z·K1(z) times sqrt(G_d(n)/(2Δx)) times the noise (one-sided
 //!   PSD of unit white noise at spacing Δx is 2Δx). The track centre lines come first in the
@@ -19,10 +22,10 @@
 //!   rounded over ±7 % of 0.011 cycles/m. (With ±28 %, 3.6 wavelengths, the time path's MSDV
 //!   at 110–120 km/h fell 7–10 % below the spectral expectation of the sharp band.)
 //! - **Contact**: the footprint output is the mean of the track's lines (formed per bin), then
-//!   averaged along the track over the patch length L in the sample domain, by a short
-//!   symmetric FIR fitted to the continuous average's response sin(πnL)/(πnL) over the band.
-//!   Doing it after the lines (not inside the filter) keeps it the same operation a measured
-//!   profile's lines will go through.
+//!   averaged along the track over the patch length L by a short symmetric FIR fitted to the
+//!   continuous average's response sin(πnL)/(πnL) over the band: the FIR a measured
+//!   profile's lines go through in the sample domain, applied here as its gain on each block
+//!   bin (the block keeps `margin` more samples each side for it).
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -50,6 +53,11 @@ pub const EDGE_FRACTION: f64 = 0.05;
 const MAX_DESIGN_LEN: usize = 1 << 18;
 /// Frequencies per decade where the coherence factor is computed exactly.
 const KNOTS_PER_DECADE: f64 = 256.0;
+/// Largest part of a response's peak magnitude that may lie above the coarse noise grid's
+/// Nyquist bin, where the block spectrum is cut (see [`StreamDesign::noise_decimation`]).
+const DROPPED_RESPONSE_FRACTION: f64 = 1e-14;
+/// Coarsest noise grid, in road samples per noise sample.
+const MAX_NOISE_DECIMATION: usize = 8;
 /// Block FFT length in design-grid lengths: half of each transform is output. (Four: three
 /// quarters, 25 % less work per sample, but every filter's response twice as long: the 3-hour
 /// ride then peaks at 265 MB instead of 128 MB.)
@@ -61,11 +69,13 @@ pub struct StreamDesign {
     /// Noise lines the outputs depend on.
     noise_lines: usize,
     geometry: BlockGeometry,
-    /// Per output, per noise line: the block-grid response (real, zero-phase), 1/fft_len
-    /// included; `None` where the output does not depend on that line.
+    /// Per output, per noise line: the block-grid response (real, zero-phase) on bins
+    /// 0..=fft_len/(2·noise_decimation), 1/fft_len and sqrt(noise_decimation) included;
+    /// `None` where the output does not depend on that line.
     response: Vec<Vec<Option<Vec<f64>>>>,
-    /// Along-track weights at offsets −margin..=margin (footprint outputs).
-    along_track: Vec<f64>,
+    /// Road samples per noise sample: the noise is drawn on a grid this much coarser, whose
+    /// Nyquist frequency lies above every response (see [`noise_decimation`]).
+    noise_decimation: usize,
     forward: Arc<dyn RealToComplex<f64>>,
     inverse: Arc<dyn ComplexToReal<f64>>,
 }
@@ -253,21 +263,48 @@ impl StreamDesign {
 
         let mut planner = RealFftPlanner::<f64>::new();
         let design_inverse = planner.plan_fft_inverse(design_len);
-        let forward = planner.plan_fft_forward(fft_len);
+        let block_forward = planner.plan_fft_forward(fft_len);
         let inverse = planner.plan_fft_inverse(fft_len);
-        let response = design
+        let mut response: Vec<Vec<Option<Vec<f64>>>> = design
             .par_iter()
             .map(|per_noise| {
-                per_noise.par_iter().map(|d| block_response(d, &window, fft_len, &*design_inverse, &*forward)).collect()
+                per_noise
+                    .par_iter()
+                    .map(|d| block_response(d, &window, fft_len, &*design_inverse, &*block_forward))
+                    .collect()
             })
             .collect();
+        let decimation = noise_decimation(response.iter().flatten().flatten().map(Vec::as_slice), fft_len);
+        let scale = (decimation as f64).sqrt();
+        let kept_bins = fft_len / (2 * decimation) + 1;
+        // A footprint output's along-track average, as the gain of its FIR on each block bin.
+        let along_track = if margin == 0 { vec![1.0] } else { footprint_weights(layout, dx_m, band) };
+        let along_track_gain: Vec<f64> = (0..kept_bins)
+            .map(|k| {
+                // cos(d·θ) for d = 1..=margin by the Chebyshev recurrence (one cosine per bin).
+                let cos_phase = (2.0 * std::f64::consts::PI * k as f64 / fft_len as f64).cos();
+                let (mut previous, mut current, mut sum) = (1.0, cos_phase, 0.0);
+                for d in 1..=margin {
+                    sum += along_track[margin + d] * current;
+                    (previous, current) = (current, 2.0 * cos_phase * current - previous);
+                }
+                along_track[margin] + 2.0 * sum
+            })
+            .collect();
+        for (per_noise, output) in response.iter_mut().zip(outputs) {
+            let footprint = matches!(output, RoadOutput::Track { contact: Contact::Footprint, .. });
+            for h in per_noise.iter_mut().flatten() {
+                h.truncate(kept_bins);
+                h.iter_mut().zip(&along_track_gain).for_each(|(x, g)| *x *= scale * if footprint { *g } else { 1.0 });
+            }
+        }
         StreamDesign {
             outputs: outputs.to_vec(),
             noise_lines,
             geometry: BlockGeometry { half, fft_len, margin, block_len },
             response,
-            along_track: if margin == 0 { vec![1.0] } else { footprint_weights(layout, dx_m, band) },
-            forward,
+            noise_decimation: decimation,
+            forward: planner.plan_fft_forward(fft_len / decimation),
             inverse,
         }
     }
@@ -301,12 +338,16 @@ impl StreamDesign {
     fn block_on(&self, seed: u64, b: i64, workers: usize) -> Vec<Vec<f64>> {
         let BlockGeometry { half, fft_len: n, margin, block_len } = self.geometry;
         let first = b * block_len as i64 - (margin + half) as i64;
+        // The block's first noise sample, and how far it lies past the block's first sample.
+        let d = self.noise_decimation as i64;
+        let first_noise = first.div_euclid(d) + (first.rem_euclid(d) != 0) as i64;
+        let shift = first_noise * d - first;
         // Each output's spectrum starts as its first line's term, not as zeros read and then
         // written (a calloc'd page read before its first write faults twice).
         let mut spectra: Vec<Vec<Complex<f64>>> = vec![Vec::new(); self.outputs.len()];
         let lines: Vec<usize> = (0..self.noise_lines).collect();
         for group in lines.chunks(workers) {
-            let noise = on_threads(group.to_vec(), group.len(), |m| self.noise_spectrum(seed, m, first));
+            let noise = on_threads(group.to_vec(), group.len(), |m| self.noise_spectrum(seed, m, first_noise));
             on_threads(spectra.iter_mut().zip(&self.response).collect(), workers, |(spectrum, response)| {
                 for (&m, noise_spectrum) in group.iter().zip(&noise) {
                     match &response[m] {
@@ -323,27 +364,32 @@ impl StreamDesign {
                 }
             });
         }
-        on_threads(spectra.into_iter().zip(&self.outputs).collect(), workers, |(mut spectrum, output)| {
+        on_threads(spectra, workers, |mut spectrum| {
+            // The noise sits at every d-th sample from `shift`: its block spectrum is the coarse
+            // one delayed by `shift` samples (repeated above the coarse Nyquist bin, where every
+            // response is cut).
+            if shift != 0 {
+                for (k, s) in spectrum.iter_mut().enumerate() {
+                    let (sin, cos) = (-2.0 * std::f64::consts::PI * (k as i64 * shift) as f64 / n as f64).sin_cos();
+                    *s *= Complex::new(cos, sin);
+                }
+            }
             spectrum.resize(n / 2 + 1, Complex::new(0.0, 0.0));
             // The inverse of a real signal's spectrum: the DC and Nyquist bins are real.
             spectrum[0].im = 0.0;
             spectrum[n / 2].im = 0.0;
             let mut line = self.inverse.make_output_vec();
             self.inverse.process(&mut spectrum, &mut line).expect("sizes from the plan");
-            let valid = &line[half..n - half];
-            match output {
-                RoadOutput::Track { contact: Contact::Footprint, .. } => {
-                    along_track(&self.along_track, valid, block_len)
-                }
-                _ => valid[margin..margin + block_len].to_vec(),
-            }
+            // The response spans ±half taps, and a footprint's along-track average ±margin more.
+            line[half + margin..half + margin + block_len].to_vec()
         })
     }
 
-    /// The spectrum of noise line `m` of road `seed` over the block's transform from sample `first`.
-    fn noise_spectrum(&self, seed: u64, m: usize, first: i64) -> Vec<Complex<f64>> {
-        let mut noise = vec![0.0; self.geometry.fft_len];
-        white_noise(seed, m as u64, first, &mut noise);
+    /// The spectrum of noise line `m` of road `seed` over the block's transform, on the coarse
+    /// noise grid from its sample `first_noise`.
+    fn noise_spectrum(&self, seed: u64, m: usize, first_noise: i64) -> Vec<Complex<f64>> {
+        let mut noise = vec![0.0; self.geometry.fft_len / self.noise_decimation];
+        white_noise(seed, m as u64, first_noise, &mut noise);
         let mut spectrum = self.forward.make_output_vec();
         self.forward.process(&mut noise, &mut spectrum).expect("sizes from the plan");
         spectrum
@@ -414,6 +460,27 @@ fn block_response(
     let mut out = forward.make_output_vec();
     forward.process(&mut kernel, &mut out).expect("sizes from the plan");
     Some(out.iter().map(|c| c.re).collect())
+}
+
+/// Road samples per noise sample: the largest power of two d (up to
+/// [`MAX_NOISE_DECIMATION`]) for which every block response of `fft_len` points is below
+/// [`DROPPED_RESPONSE_FRACTION`] of the largest response magnitude above bin fft_len/(2d).
+///
+/// Unit white noise drawn every d-th sample and scaled by sqrt(d) has the same spectrum as
+/// unit white noise on every sample up to that bin, repeated above it; a filter that is zero
+/// there makes of both the same stationary Gaussian road. The coarse draw needs d times
+/// fewer noise samples and forward transforms d times shorter.
+fn noise_decimation<'a>(responses: impl Iterator<Item = &'a [f64]> + Clone, fft_len: usize) -> usize {
+    let peak = responses.clone().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let quiet_above = |d: usize| {
+        let cut = fft_len / (2 * d);
+        responses.clone().all(|h| h[cut + 1..].iter().all(|x| x.abs() <= DROPPED_RESPONSE_FRACTION * peak))
+    };
+    let mut d = 1;
+    while 2 * d <= MAX_NOISE_DECIMATION && fft_len / (2 * d) >= 64 && quiet_above(2 * d) {
+        d *= 2;
+    }
+    d
 }
 
 /// Taps at offsets −margin..=margin of the along-track average over a patch of `2h` samples:
@@ -523,8 +590,11 @@ mod tests {
     }
 
     fn design(outputs: &[RoadOutput], ratio: usize) -> StreamDesign {
-        let layout = SurfaceLayout::new(&Params::default(), 5);
-        StreamDesign::with_block_ratio(&layout, 0.02, SpatialBand::default(), DEFAULT_WAVINESS, outputs, ratio)
+        design_on(&layout(), 0.02, outputs, ratio)
+    }
+
+    fn design_on(layout: &SurfaceLayout, dx_m: f64, outputs: &[RoadOutput], ratio: usize) -> StreamDesign {
+        StreamDesign::with_block_ratio(layout, dx_m, SpatialBand::default(), DEFAULT_WAVINESS, outputs, ratio)
     }
 
     const FOOTPRINT: [RoadOutput; 2] = [
@@ -534,7 +604,25 @@ mod tests {
 
     #[test]
     fn a_road_depends_on_its_seed_not_on_how_it_is_read() {
-        let d = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
+        assert_read_alike(&layout(), 0.02);
+    }
+
+    #[test]
+    fn a_road_on_the_coarse_noise_grid_does_not_depend_on_where_its_blocks_start() {
+        // A 0.13 m patch on 1 cm samples: margins of 9 samples, so blocks start off the 4 cm
+        // noise grid, by amounts that differ between block lengths.
+        let mut layout = layout();
+        layout.patch_length_m = 0.13;
+        let d = design_on(&layout, 0.01, &FOOTPRINT, BLOCK_DESIGN_RATIO);
+        assert_eq!((d.noise_decimation, d.geometry.margin % 4), (4, 1));
+        assert_read_alike(&layout, 0.01);
+    }
+
+    /// Road 3 on `layout` at `dx_m` read across a block boundary and inside one block, and
+    /// made of blocks twice as long.
+    fn assert_read_alike(layout: &SurfaceLayout, dx_m: f64) {
+        let design = |ratio: usize| design_on(layout, dx_m, &FOOTPRINT, ratio);
+        let d = design(BLOCK_DESIGN_RATIO);
         let s = d.block_len() as u64;
         // One read across a block boundary against the same samples read inside a longer one.
         let long = d.samples(3, 0, 2 * s as usize + 10);
@@ -543,7 +631,7 @@ mod tests {
             assert_eq!(&a[(s - 100) as usize..(s + 200) as usize], &b[..]);
         }
         // Blocks twice as long: the same filter on the same noise, equal up to round-off.
-        let other = design(&FOOTPRINT, 2 * BLOCK_DESIGN_RATIO);
+        let other = design(2 * BLOCK_DESIGN_RATIO);
         let wide = other.samples(3, 0, 2 * s as usize + 10);
         let scale = long[0].iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let worst =
@@ -608,12 +696,12 @@ mod tests {
     /// against the class line, and of the measured coherence against γ_w(z), for the two wheel
     /// tracks (ρ = 2c) and two neighbouring lines of one footprint. Returns the worst errors
     /// (error, band centre cycles/m) of the PSD and of the coherence.
-    fn worst_psd_and_coherence_errors(waviness: f64) -> ((f64, f64), (f64, f64)) {
+    fn worst_psd_and_coherence_errors(waviness: f64, dx_m: f64) -> ((f64, f64), (f64, f64)) {
         let l = layout();
         // 32 km records, 327 m segments: about 1500 segments over the realisations, so the
         // scatter of the lowest band (two bins) is about 2.5 %, well inside the 10 % bound.
-        let grid = RoadGrid::covering(32_000.0, 0.04, SpatialBand::default(), waviness);
-        let welch = Welch::new(8192, 1.0 / grid.dx_m);
+        let grid = RoadGrid::covering(32_000.0, dx_m, SpatialBand::default(), waviness);
+        let welch = Welch::new((327.68 / dx_m).round() as usize, 1.0 / grid.dx_m);
         let picked = [l.tracks[0].centre_line, l.tracks[1].centre_line, l.tracks[0].centre_line + 1];
         let nb = welch.n_bins();
         let mut auto = [vec![0.0; nb], vec![0.0; nb], vec![0.0; nb]];
@@ -662,7 +750,7 @@ mod tests {
 
     #[test]
     fn welch_psd_follows_the_class_line_and_coherence_follows_z_k1() {
-        let (psd, coh) = worst_psd_and_coherence_errors(DEFAULT_WAVINESS);
+        let (psd, coh) = worst_psd_and_coherence_errors(DEFAULT_WAVINESS, 0.04);
         // Bounds set at 3× what the whole-record generator measured (0.031, 0.0092), kept for
         // the streamed road: it measures 0.081 (the lowest band, 0.025 cycles/m, two Welch
         // bins) and 0.014 with these seeds, 0.024 and 0.0062 over 40 realisations, so the
@@ -674,11 +762,31 @@ mod tests {
 
     #[test]
     fn roads_of_waviness_3_follow_their_line_and_coherence() {
-        let (psd, coh) = worst_psd_and_coherence_errors(3.0);
+        let (psd, coh) = worst_psd_and_coherence_errors(3.0, 0.04);
         // 3× what the whole-record generator measured, 0.041 (the lowest band: the steeper
         // slope bends the Welch estimate more) and 0.012; the streamed road measures 0.095
         // (same band and seeds as above) and 0.018.
         assert!(psd.0 < 0.125, "worst PSD band error {psd:?} (error, band centre cycles/m)");
         assert!(coh.0 < 0.037, "worst coherence error {coh:?} (error, band centre cycles/m)");
+    }
+
+    #[test]
+    fn noise_is_drawn_as_coarse_as_the_band_allows() {
+        let band = SpatialBand::default();
+        let decimation = |dx_m: f64| {
+            let layout = layout();
+            StreamDesign::new(&layout, dx_m, band, DEFAULT_WAVINESS, &FOOTPRINT).noise_decimation
+        };
+        // Coarse Nyquist 1/(2·d·Δx) above the band's 10 cycles/m: 12.5 at d = 4 on 1 cm.
+        assert_eq!([0.01, 0.02, 0.04].map(decimation), [4, 2, 1]);
+    }
+
+    #[test]
+    fn roads_on_the_coarse_noise_grid_follow_their_line_and_coherence() {
+        // The solver's 1 cm spacing draws the noise every 4 cm (see the test above): the same
+        // statistics as the 4 cm road, whose noise is drawn on every sample.
+        let (psd, coh) = worst_psd_and_coherence_errors(DEFAULT_WAVINESS, 0.01);
+        assert!(psd.0 < 0.095, "worst PSD band error {psd:?} (error, band centre cycles/m)");
+        assert!(coh.0 < 0.028, "worst coherence error {coh:?} (error, band centre cycles/m)");
     }
 }

@@ -117,7 +117,12 @@ pub fn accumulate_spectra<R: Real>(
     if bins.count == 0 {
         return;
     }
-    let segment: Vec<f64> = (0..info.nperseg as usize).map(|i| ring[(start as usize + i) % len].to_f64()).collect();
+    // ring[(start + i) % len] for i < nperseg, read as the two runs it is (no division per sample).
+    let (tail, head) = ring.split_at(start as usize % len);
+    let n = info.nperseg as usize;
+    let from_head = head.len().min(n);
+    let mut segment: Vec<f64> = head[..from_head].iter().map(|x| x.to_f64()).collect();
+    segment.extend(tail[..n - from_head].iter().map(|x| x.to_f64()));
     let spectrum = welch.windowed_spectrum(&segment);
     for k in 0..bins.count as usize {
         let power = spectrum[bins.first as usize + k].norm_sqr();

@@ -36,8 +36,25 @@ pub fn integrate_main<R: Real>(
         .for_each(|(id, ((state, accum), slow))| {
             let scn = &scenarios[id];
             let inputs = RoadReader { scn, cursor: &cursors[id], road };
-            integrate_scenario(chunk, filters, &models[scn.model as usize], scn, &inputs, state, accum, slow);
+            integrate_one(chunk, filters, &models[scn.model as usize], scn, &inputs, state, accum, slow);
         });
+}
+
+/// [`integrate_scenario`] on one scenario's road, compiled for AVX2 and FMA as well as base
+/// x86-64 and chosen at run time (without FMA, each `mul_add` is a library call).
+#[allow(clippy::too_many_arguments)]
+#[multiversion::multiversion(targets("x86_64+avx+avx2+fma"))]
+fn integrate_one<R: Real>(
+    chunk: &ChunkInfo,
+    filters: &FilterBank<R>,
+    model: &ModelCoeffs<R>,
+    scn: &ScenarioParams<R>,
+    inputs: &RoadReader<R>,
+    st: &mut ScenarioState<R>,
+    acc: &mut ChunkAccum<R>,
+    slow_out: &mut [R],
+) {
+    integrate_scenario(chunk, filters, model, scn, inputs, st, acc, slow_out);
 }
 
 /// Where a scenario's wheel inputs come from at step k of a chunk: one scenario's road
@@ -178,7 +195,7 @@ pub fn dynamics_step<R: Arith>(
 ) -> ([R; N_DOF], [R; N_DOF]) {
     let mut residual = [R::ZERO; N_DOF];
     for w in 0..N_WHEEL {
-        residual[FIRST_WHEEL_DOF + w] = model.tyre_k[w] * q[w] + model.tyre_c[w] * qdot[w];
+        residual[FIRST_WHEEL_DOF + w] = model.tyre_k[w].mul_add(q[w], model.tyre_c[w] * qdot[w]);
     }
     residual[PITCH_DOF] = model.pitch_load * accel;
     for (row, r) in residual.iter_mut().enumerate() {
@@ -189,7 +206,7 @@ pub fn dynamics_step<R: Arith>(
             if col >= N_DOF {
                 break;
             }
-            sum -= e.k * st.z[col] + e.c * st.v[col];
+            sum = (-e.c).mul_add(st.v[col], (-e.k).mul_add(st.z[col], sum));
         }
         *r = sum;
     }
@@ -200,7 +217,7 @@ pub fn dynamics_step<R: Arith>(
         let mut sums = [R::ZERO; GAIN_ROW_BLOCK];
         for (j, r) in residual.iter().enumerate() {
             for (b, sum) in sums.iter_mut().enumerate() {
-                *sum += model.gain[(block + b) * N_DOF + j] * *r;
+                *sum = model.gain[(block + b) * N_DOF + j].mul_add(*r, *sum);
             }
         }
         a[block..block + GAIN_ROW_BLOCK].copy_from_slice(&sums);
@@ -208,10 +225,10 @@ pub fn dynamics_step<R: Arith>(
     let half = R::from_f64(0.5);
     let mut vel = [R::ZERO; N_DOF];
     for i in 0..N_DOF {
-        let v_next = st.v[i] + a[i] * dt;
+        let v_next = a[i].mul_add(dt, st.v[i]);
         vel[i] = half * (st.v[i] + v_next);
         st.v[i] = v_next;
-        st.z[i] += v_next * dt;
+        st.z[i] = v_next.mul_add(dt, st.z[i]);
     }
     (a, vel)
 }

@@ -109,9 +109,9 @@ impl WheelInputs<F64x4> for LaneRoads<'_> {
     }
 }
 
-/// [`integrate_scenario`] over lanes, compiled for AVX2 as well as base x86-64 and chosen at
-/// run time. No FMA is formed in either version (Rust does not contract), so both give the
-/// scalar bits.
+/// [`integrate_scenario`] over lanes, compiled for AVX2 and FMA as well as base x86-64 and
+/// chosen at run time. Both fuse exactly the `mul_add`s the scalar path fuses (Rust forms no
+/// other FMA), so both give the scalar bits.
 #[allow(clippy::too_many_arguments)]
 #[multiversion::multiversion(targets("x86_64+avx+avx2+fma"))]
 fn integrate_lanes(
