@@ -54,13 +54,14 @@ const MAX_DESIGN_LEN: usize = 1 << 18;
 /// Frequencies per decade where the coherence factor is computed exactly.
 const KNOTS_PER_DECADE: f64 = 256.0;
 /// Largest part of a response's peak magnitude that may lie above the coarse noise grid's
-/// Nyquist bin, where the block spectrum is cut (see [`StreamDesign::noise_decimation`]).
+/// Nyquist bin, where the block spectrum is cut (see [`noise_decimation`]).
 const DROPPED_RESPONSE_FRACTION: f64 = 1e-14;
 /// Coarsest noise grid, in road samples per noise sample.
 const MAX_NOISE_DECIMATION: usize = 8;
 /// Block FFT length in design-grid lengths: half of each transform is output. (Four: three
 /// quarters, 25 % less work per sample, but every filter's response twice as long: the 3-hour
-/// ride then peaks at 265 MB instead of 128 MB.)
+/// ride then peaked at 265 MB instead of 128 MB, measured before the coarse noise grid cut
+/// the responses to a quarter of their bins.)
 const BLOCK_DESIGN_RATIO: usize = 2;
 
 /// The designed filter of one road family (layout, spectrum, spacing, outputs): seed-free.
