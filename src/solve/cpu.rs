@@ -36,25 +36,8 @@ pub fn integrate_main<R: Real>(
         .for_each(|(id, ((state, accum), slow))| {
             let scn = &scenarios[id];
             let inputs = RoadReader { scn, cursor: &cursors[id], road };
-            integrate_one(chunk, filters, &models[scn.model as usize], scn, &inputs, state, accum, slow);
+            integrate_scenario(chunk, filters, &models[scn.model as usize], scn, &inputs, state, accum, slow);
         });
-}
-
-/// [`integrate_scenario`] on one scenario's road, compiled for AVX2 and FMA as well as base
-/// x86-64 and chosen at run time (without FMA, each `mul_add` is a library call).
-#[allow(clippy::too_many_arguments)]
-#[multiversion::multiversion(targets("x86_64+avx+avx2+fma"))]
-fn integrate_one<R: Real>(
-    chunk: &ChunkInfo,
-    filters: &FilterBank<R>,
-    model: &ModelCoeffs<R>,
-    scn: &ScenarioParams<R>,
-    inputs: &RoadReader<R>,
-    st: &mut ScenarioState<R>,
-    acc: &mut ChunkAccum<R>,
-    slow_out: &mut [R],
-) {
-    integrate_scenario(chunk, filters, model, scn, inputs, st, acc, slow_out);
 }
 
 /// Where a scenario's wheel inputs come from at step k of a chunk: one scenario's road
@@ -81,8 +64,12 @@ impl<R: Real> WheelInputs<R> for RoadReader<'_, R> {
 /// Advance one scenario (or one bundle of lanes with a common timing) by `chunk.steps`
 /// steps, or until its ride ends. `timing` gives the settling, measured and checkpoint
 /// step counts; its scalar fields are not read.
+///
+/// Compiled for AVX2 and FMA as well as base x86-64 and chosen at run time (without FMA, each
+/// `mul_add` is a library call). A bundle of lanes fuses exactly the `mul_add`s one scenario
+/// fuses (Rust forms no other FMA), so a lane gives the scalar bits.
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
+#[multiversion::multiversion(targets("x86_64+avx+avx2+fma"))]
 pub fn integrate_scenario<R: Arith, T>(
     chunk: &ChunkInfo,
     filters: &FilterBank<R>,

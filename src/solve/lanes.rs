@@ -109,24 +109,6 @@ impl WheelInputs<F64x4> for LaneRoads<'_> {
     }
 }
 
-/// [`integrate_scenario`] over lanes, compiled for AVX2 and FMA as well as base x86-64 and
-/// chosen at run time. Both fuse exactly the `mul_add`s the scalar path fuses (Rust forms no
-/// other FMA), so both give the scalar bits.
-#[allow(clippy::too_many_arguments)]
-#[multiversion::multiversion(targets("x86_64+avx+avx2+fma"))]
-fn integrate_lanes(
-    chunk: &ChunkInfo,
-    filters: &FilterBank<F64x4>,
-    model: &ModelCoeffs<F64x4>,
-    timing: &ScenarioParams<f64>,
-    inputs: &LaneRoads,
-    st: &mut ScenarioState<F64x4>,
-    acc: &mut ChunkAccum<F64x4>,
-    slow_out: &mut [F64x4],
-) {
-    integrate_scenario(chunk, filters, model, timing, inputs, st, acc, slow_out);
-}
-
 fn lanes_of(f: impl Fn(usize) -> f64) -> F64x4 {
     F64x4(std::array::from_fn(f))
 }
@@ -293,7 +275,7 @@ impl Integrator<f64> for LaneIntegrator<'_, '_> {
             front_offset_frac: lanes_of(|l| scns[l].front_offset_frac),
             road_scale: lanes_of(|l| scns[l].road_scale),
         };
-        integrate_lanes(
+        integrate_scenario(
             chunk,
             &self.filters,
             &self.model,
