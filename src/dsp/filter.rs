@@ -4,7 +4,7 @@
 use bytemuck::{Pod, Zeroable};
 use rustfft::num_complex::Complex;
 
-use super::real::Arith;
+use super::real::{Arith, Coef};
 
 pub type C64 = Complex<f64>;
 
@@ -53,18 +53,21 @@ impl Biquad<f64> {
     }
 }
 
-/// One step of a biquad with state `s` (transposed direct form II).
+/// One step of a biquad with state `s` (transposed direct form II). The coefficients may be
+/// scalars that every lane of `R` shares (`C` = f64 for lanes of f64): one broadcast each
+/// instead of a lane-wide copy, the same bits.
 #[inline(always)]
-pub fn biquad_step<R: Arith>(q: &Biquad<R>, s: &mut [R; 2], x: R) -> R {
-    let y = q.b0.mul_add(x, s[0]);
-    s[0] = (-q.a1).mul_add(y, q.b1.mul_add(x, s[1]));
-    s[1] = (-q.a2).mul_add(y, q.b2 * x);
+pub fn biquad_step<R: Arith, C: Coef<R>>(q: &Biquad<C>, s: &mut [R; 2], x: R) -> R {
+    let (b0, b1, b2, a1, a2): (R, R, R, R, R) = (q.b0.into(), q.b1.into(), q.b2.into(), q.a1.into(), q.a2.into());
+    let y = b0.mul_add(x, s[0]);
+    s[0] = (-a1).mul_add(y, b1.mul_add(x, s[1]));
+    s[1] = (-a2).mul_add(y, b2 * x);
     y
 }
 
 /// One step of a cascade of biquads, each with its own state.
 #[inline(always)]
-pub fn cascade_step<R: Arith>(sections: &[Biquad<R>], states: &mut [[R; 2]], x: R) -> R {
+pub fn cascade_step<R: Arith, C: Coef<R>>(sections: &[Biquad<C>], states: &mut [[R; 2]], x: R) -> R {
     sections.iter().zip(states.iter_mut()).fold(x, |y, (q, s)| biquad_step(q, s, y))
 }
 

@@ -83,6 +83,14 @@ impl Neg for F64x4 {
     }
 }
 
+/// A scalar every lane shares (a broadcast).
+impl From<f64> for F64x4 {
+    #[inline(always)]
+    fn from(x: f64) -> Self {
+        F64x4([x; LANES])
+    }
+}
+
 impl Arith for F64x4 {
     const ZERO: Self = F64x4([0.0; LANES]);
     const ONE: Self = F64x4([1.0; LANES]);

@@ -5,6 +5,12 @@
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
+/// A coefficient of a step over `R`: `R` itself, or a scalar that every lane of `R` shares
+/// (converted by a broadcast, so a shared coefficient costs one scalar, not a lane-wide copy).
+pub trait Coef<R>: Copy + Into<R> {}
+
+impl<R, C: Copy + Into<R>> Coef<R> for C {}
+
 /// The arithmetic of one integration step: what a scalar and a bundle of SIMD lanes share.
 pub trait Arith:
     Copy

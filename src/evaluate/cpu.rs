@@ -37,7 +37,8 @@ fn result(s: &Scenario, ride: RideTotals, plan: &Plan) -> ScenarioResult {
 }
 
 /// Bundles of up to [`LANES`] scenarios (indices into `scenarios`) that can share lanes: the
-/// same number of steps and the same K/C pattern, neighbours on one road and speed first.
+/// same number of steps and the same K/C pattern; one design point together (its lanes then
+/// share one copy of the coefficients), then neighbours on one road and speed.
 fn bundles(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<usize>> {
     let mut patterns: Vec<Vec<u32>> = Vec::new();
     let pattern_of: Vec<usize> = plan
@@ -51,13 +52,14 @@ fn bundles(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<usize>> {
             })
         })
         .collect();
-    // What lanes must share (steps, K/C pattern), then what keeps neighbours on one road.
+    // What lanes must share (steps, K/C pattern), then what lets them share coefficients,
+    // then what keeps neighbours on one road.
     let lanes_key = |i: usize| (plan.total_steps(scenarios[i]), pattern_of[scenarios[i].design_point]);
     let mut order: Vec<usize> = (0..scenarios.len()).collect();
     order.sort_by(|&a, &b| {
         let road = |i: usize| plan.road_of[scenarios[i].id as usize];
-        (lanes_key(a), road(a))
-            .cmp(&(lanes_key(b), road(b)))
+        (lanes_key(a), scenarios[a].design_point, road(a))
+            .cmp(&(lanes_key(b), scenarios[b].design_point, road(b)))
             .then(scenarios[a].speed_kmh.total_cmp(&scenarios[b].speed_kmh))
             .then(a.cmp(&b))
     });
@@ -159,12 +161,19 @@ mod tests {
     use crate::scenario::Scenarios;
 
     /// Every metric of every ride of `text` (paths relative to `base`) on lanes must be the
-    /// scalar reference's, bit for bit, with bundles of one to four lanes.
-    fn assert_lanes_give_the_scalar_bits(text: &str, base: &Path) {
+    /// scalar reference's, bit for bit, with bundles of one to four lanes; with `mixed`, some
+    /// bundles hold one design point (shared coefficients) and some several (each lane its own).
+    fn assert_lanes_give_the_scalar_bits(text: &str, base: &Path, mixed: bool) {
         let plan = Plan::new(Scenarios::parse(text, "lanes", base).unwrap(), None, None).unwrap();
         let scenarios: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
-        let sizes: Vec<usize> = bundles(&plan, &scenarios).iter().map(Vec::len).collect();
+        let bundled = bundles(&plan, &scenarios);
+        let sizes: Vec<usize> = bundled.iter().map(Vec::len).collect();
         assert!(sizes.contains(&LANES) && sizes.iter().any(|&n| n < LANES), "bundle sizes {sizes:?}");
+        let one_design_point =
+            |b: &Vec<usize>| b.iter().all(|&i| scenarios[i].design_point == scenarios[b[0]].design_point);
+        let full_shared = bundled.iter().filter(|b| b.len() == LANES && one_design_point(b)).count();
+        let per_lane = bundled.iter().filter(|b| !one_design_point(b)).count();
+        assert!(full_shared > 0 && (per_lane > 0) == mixed, "{full_shared} full one-point bundles, {per_lane} mixed");
         let lanes = run_cpu(&plan, &scenarios, &Progress::hidden()).unwrap();
         let scalar = run_cpu_scalar::<f64>(&plan, &scenarios, &Progress::hidden()).unwrap();
         for (a, b) in lanes.iter().zip(&scalar) {
@@ -186,7 +195,7 @@ mod tests {
                     design = \"lhs\"\nsamples = 3\ndesign_seed = 3\n\
                     [factors]\n\"vehicle.suspension_damping_front\" = [1000, 1800]\n\
                     [solver]\nsettle_s = 0.5\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n";
-        assert_lanes_give_the_scalar_bits(text, Path::new("."));
+        assert_lanes_give_the_scalar_bits(text, Path::new("."), true);
     }
 
     /// Speed profiles beside a constant speed in the same bundles: lanes on their knot legs
@@ -197,6 +206,6 @@ mod tests {
                     profiles = [\"profiles/urban.toml\", \"profiles/motorway_braking.toml\"]\n\
                     durations_s = [6, 17]\nseeds = [1, 2]\n[solver]\nsettle_s = 0.5\n\
                     [output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n";
-        assert_lanes_give_the_scalar_bits(text, &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"));
+        assert_lanes_give_the_scalar_bits(text, &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"), false);
     }
 }

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::layout::*;
 use crate::dsp::filter::cascade_step;
-use crate::dsp::real::{Arith, Real};
+use crate::dsp::real::{Arith, Coef, Real};
 use crate::metrics::dose::{dose_step, running_ms_step};
 
 /// Entry point, one invocation per scenario (`@compute fn integrate_main` in WGSL).
@@ -67,13 +67,15 @@ impl<R: Real> WheelInputs<R> for RoadReader<'_, R> {
 ///
 /// Compiled for AVX2 and FMA as well as base x86-64 and chosen at run time (without FMA, each
 /// `mul_add` is a library call). A bundle of lanes fuses exactly the `mul_add`s one scenario
-/// fuses (Rust forms no other FMA), so a lane gives the scalar bits.
+/// fuses (Rust forms no other FMA), so a lane gives the scalar bits. The filters (`F`) and the
+/// model (`M`) may be scalars the lanes share, broadcast where they are read: a bundle's
+/// coefficients are then 8 KiB instead of 34.
 #[allow(clippy::too_many_arguments)]
 #[multiversion::multiversion(targets("x86_64+avx+avx2+fma"))]
-pub fn integrate_scenario<R: Arith, T>(
+pub fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T>(
     chunk: &ChunkInfo,
-    filters: &FilterBank<R>,
-    model: &ModelCoeffs<R>,
+    filters: &FilterBank<F>,
+    model: &ModelCoeffs<M>,
     timing: &ScenarioParams<T>,
     inputs: &impl WheelInputs<R>,
     st: &mut ScenarioState<R>,
@@ -87,7 +89,7 @@ pub fn integrate_scenario<R: Arith, T>(
     let mut k = chunk.first_step;
     while k < chunk.first_step + chunk.steps && st.step < end {
         let (q, qdot, accel) = inputs.at(k);
-        let (a, vel) = dynamics_step(model, st, &q, &qdot, accel, filters.dt);
+        let (a, vel) = dynamics_step(model, st, &q, &qdot, accel, filters.dt.into());
         let measuring = st.step >= timing.n_settle;
         let axes = iso_axes(model, &a, &vel, accel);
         let weighted = weight_axes(filters, st, &axes);
@@ -96,7 +98,7 @@ pub fn integrate_scenario<R: Arith, T>(
             acc.spine_peaks_6 += spine_peak_6;
         }
         for i in 0..N_AXIS {
-            running_ms_step(&mut st.running_ms[i], filters.running_alpha, weighted[i]);
+            running_ms_step(&mut st.running_ms[i], filters.running_alpha.into(), weighted[i]);
             if measuring {
                 dose_step(&mut acc.axis[i], st.running_ms[i], weighted[i]);
             }
@@ -163,6 +165,9 @@ pub fn road_input<R: Real>(
     (q, qdot, leg.accel_m_s2)
 }
 
+/// Rows of K/C summed together (divides [`N_DOF`]).
+const KC_ROW_BLOCK: usize = 6;
+
 /// Rows of the gain matrix summed together (divides [`N_DOF`]).
 const GAIN_ROW_BLOCK: usize = 9;
 
@@ -172,8 +177,8 @@ const GAIN_ROW_BLOCK: usize = 9;
 /// increments are carried instead of re-differenced (f32 keeps its digits).
 /// Returns the acceleration a_n and the central velocity (z_{n+1} − z_{n−1})/(2Δt).
 #[inline(always)]
-pub fn dynamics_step<R: Arith>(
-    model: &ModelCoeffs<R>,
+pub fn dynamics_step<R: Arith, M: Coef<R>>(
+    model: &ModelCoeffs<M>,
     st: &mut ScenarioState<R>,
     q: &[R; N_WHEEL],
     qdot: &[R; N_WHEEL],
@@ -182,20 +187,26 @@ pub fn dynamics_step<R: Arith>(
 ) -> ([R; N_DOF], [R; N_DOF]) {
     let mut residual = [R::ZERO; N_DOF];
     for w in 0..N_WHEEL {
-        residual[FIRST_WHEEL_DOF + w] = model.tyre_k[w].mul_add(q[w], model.tyre_c[w] * qdot[w]);
+        let (tyre_k, tyre_c): (R, R) = (model.tyre_k[w].into(), model.tyre_c[w].into());
+        residual[FIRST_WHEEL_DOF + w] = tyre_k.mul_add(q[w], tyre_c * qdot[w]);
     }
-    residual[PITCH_DOF] = model.pitch_load * accel;
-    for (row, r) in residual.iter_mut().enumerate() {
-        // Summed in a local, so the row stays in a register.
-        let mut sum = *r;
-        for e in &model.kc[row * ROW_NNZ..(row + 1) * ROW_NNZ] {
-            let col = e.col as usize;
-            if col >= N_DOF {
-                break;
+    residual[PITCH_DOF] = model.pitch_load.into() * accel;
+    // Rows in blocks, slot by slot: each row's sum in the same order as alone (a chain of
+    // 2·ROW_NNZ multiply-adds), but a block's chains in flight together.
+    for block in (0..N_DOF).step_by(KC_ROW_BLOCK) {
+        let mut sums = [R::ZERO; KC_ROW_BLOCK];
+        sums.copy_from_slice(&residual[block..block + KC_ROW_BLOCK]);
+        for slot in 0..ROW_NNZ {
+            for (b, sum) in sums.iter_mut().enumerate() {
+                let e = &model.kc[(block + b) * ROW_NNZ + slot];
+                let col = e.col as usize;
+                if col < N_DOF {
+                    let (k, c): (R, R) = (e.k.into(), e.c.into());
+                    *sum = (-c).mul_add(st.v[col], (-k).mul_add(st.z[col], *sum));
+                }
             }
-            sum = (-e.c).mul_add(st.v[col], (-e.k).mul_add(st.z[col], sum));
         }
-        *r = sum;
+        residual[block..block + KC_ROW_BLOCK].copy_from_slice(&sums);
     }
     // Rows in blocks, column by column: each row's sum in the same order as alone, but a
     // block's sums are in flight together instead of one add chain at a time.
@@ -204,7 +215,8 @@ pub fn dynamics_step<R: Arith>(
         let mut sums = [R::ZERO; GAIN_ROW_BLOCK];
         for (j, r) in residual.iter().enumerate() {
             for (b, sum) in sums.iter_mut().enumerate() {
-                *sum = model.gain[(block + b) * N_DOF + j].mul_add(*r, *sum);
+                let gain: R = model.gain[(block + b) * N_DOF + j].into();
+                *sum = gain.mul_add(*r, *sum);
             }
         }
         a[block..block + GAIN_ROW_BLOCK].copy_from_slice(&sums);
@@ -224,11 +236,17 @@ pub fn dynamics_step<R: Arith>(
 /// seat z = pelvis, feet z = sprung mass, rx = β̈(h + h_s/2), ry = α̈g; the x axes add the
 /// vehicle's longitudinal acceleration `accel`. Order: [`SIMULATED_AXES`].
 #[inline(always)]
-pub fn iso_axes<R: Arith>(model: &ModelCoeffs<R>, a: &[R; N_DOF], vel: &[R; N_DOF], accel: R) -> [R; N_AXIS] {
-    let x = vel[PITCH_DOF] * vel[PITCH_DOF] * model.axis_gain[GAIN_X] + accel;
-    let y = vel[ROLL_DOF] * vel[ROLL_DOF] * model.axis_gain[GAIN_Y];
-    let rx = a[ROLL_DOF] * model.axis_gain[GAIN_RX];
-    let ry = a[PITCH_DOF] * model.axis_gain[GAIN_RY];
+pub fn iso_axes<R: Arith, M: Coef<R>>(
+    model: &ModelCoeffs<M>,
+    a: &[R; N_DOF],
+    vel: &[R; N_DOF],
+    accel: R,
+) -> [R; N_AXIS] {
+    let gain = |g: usize| -> R { model.axis_gain[g].into() };
+    let x = vel[PITCH_DOF] * vel[PITCH_DOF] * gain(GAIN_X) + accel;
+    let y = vel[ROLL_DOF] * vel[ROLL_DOF] * gain(GAIN_Y);
+    let rx = a[ROLL_DOF] * gain(GAIN_RX);
+    let ry = a[PITCH_DOF] * gain(GAIN_RY);
     let seat_z = a[FIRST_SEGMENT_DOF + PELVIS_SEG];
     let back_z = a[FIRST_SEGMENT_DOF + THORACIC_SPINE_SEG];
     let feet_z = a[SPRUNG_Z_DOF];
@@ -238,7 +256,11 @@ pub fn iso_axes<R: Arith>(model: &ModelCoeffs<R>, a: &[R; N_DOF], vel: &[R; N_DO
 /// Comfort weighting of every simulated axis (its biquads in cascade; the identity padding
 /// after them is skipped).
 #[inline(always)]
-pub fn weight_axes<R: Arith>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, axes: &[R; N_AXIS]) -> [R; N_AXIS] {
+pub fn weight_axes<R: Arith, F: Coef<R>>(
+    filters: &FilterBank<F>,
+    st: &mut ScenarioState<R>,
+    axes: &[R; N_AXIS],
+) -> [R; N_AXIS] {
     let mut out = [R::ZERO; N_AXIS];
     for i in 0..N_AXIS {
         let range = i * SECTIONS..i * SECTIONS + filters.axis_sections[i] as usize;
@@ -251,7 +273,7 @@ pub fn weight_axes<R: Arith>(filters: &FilterBank<R>, st: &mut ScenarioState<R>,
 /// the largest value of each positive half-cycle, returned as A⁶ at the step the response
 /// falls back to ≤ 0 (0 at every other step).
 #[inline(always)]
-pub fn spinal_response<R: Arith>(filters: &FilterBank<R>, st: &mut ScenarioState<R>, seat_z: R) -> R {
+pub fn spinal_response<R: Arith, F: Coef<R>>(filters: &FilterBank<F>, st: &mut ScenarioState<R>, seat_z: R) -> R {
     let response = cascade_step(&filters.spine, &mut st.spine_filter, seat_z);
     let peak = st.spine_peak;
     let cube = peak * peak * peak;
@@ -262,8 +284,8 @@ pub fn spinal_response<R: Arith>(filters: &FilterBank<R>, st: &mut ScenarioState
 /// Anti-alias low-pass of the slow channels, every step: segments, bounce, pitch, roll and
 /// the seat's fore-aft axis `seat_x`.
 #[inline(always)]
-pub fn slow_channels<R: Arith>(
-    filters: &FilterBank<R>,
+pub fn slow_channels<R: Arith, F: Coef<R>>(
+    filters: &FilterBank<F>,
     st: &mut ScenarioState<R>,
     a: &[R; N_DOF],
     seat_x: R,
@@ -284,18 +306,18 @@ pub fn slow_channels<R: Arith>(
 /// Wf weighting at the slow rate of the sickness channels, in [`SICKNESS_AXES`] order: the
 /// paper's seat z, back z, feet z, rx, ry, then seat fore-aft.
 #[inline(always)]
-pub fn weight_sickness<R: Arith>(
-    filters: &FilterBank<R>,
+pub fn weight_sickness<R: Arith, F: Coef<R>, M: Coef<R>>(
+    filters: &FilterBank<F>,
     st: &mut ScenarioState<R>,
-    model: &ModelCoeffs<R>,
+    model: &ModelCoeffs<M>,
     slow: &[R; N_SLOW],
 ) -> [R; N_SICK] {
     let inputs = [
         slow[PELVIS_SEG],
         slow[THORACIC_SPINE_SEG],
         slow[SLOW_SPRUNG_Z],
-        slow[SLOW_ROLL] * model.axis_gain[GAIN_RX],
-        slow[SLOW_PITCH] * model.axis_gain[GAIN_RY],
+        slow[SLOW_ROLL] * model.axis_gain[GAIN_RX].into(),
+        slow[SLOW_PITCH] * model.axis_gain[GAIN_RY].into(),
         slow[SLOW_SEAT_X],
     ];
     let mut out = [R::ZERO; N_SICK];

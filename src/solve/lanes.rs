@@ -5,7 +5,8 @@
 //!
 //! The lanes of a bundle share their timing (settling, measured and checkpoint steps: the
 //! loop and its branches are common) and the sparsity pattern of K and C; each has its own
-//! coefficients, road, speed and class. A bundle with fewer than four scenarios repeats its
+//! road, speed and class, and its own coefficients unless every lane is the same design
+//! point (then one scalar copy is broadcast, as the filters always are). A bundle with fewer than four scenarios repeats its
 //! first one in the spare lanes and discards them. Roads are read through per-chunk windows of
 //! their streamed blocks, so a ride's memory does not grow with its length.
 
@@ -113,9 +114,19 @@ fn lanes_of(f: impl Fn(usize) -> f64) -> F64x4 {
     F64x4(std::array::from_fn(f))
 }
 
+/// A bundle's model: one set of scalars where every lane is the same design point (a
+/// quarter of the bytes, broadcast), else each lane's own.
+enum LaneModel {
+    Shared(Box<ModelCoeffs<f64>>),
+    PerLane(Box<ModelCoeffs<F64x4>>),
+}
+
 /// One bundle's coefficients, or `None` where the lanes' K and C patterns differ.
-pub fn pack_models(models: &[&ModelCoeffs<f64>; LANES]) -> Option<ModelCoeffs<F64x4>> {
+fn pack_models(models: &[&ModelCoeffs<f64>; LANES]) -> Option<LaneModel> {
     let first = models[0];
+    if models.iter().all(|m| *m == first) {
+        return Some(LaneModel::Shared(Box::new(*first)));
+    }
     if models.iter().any(|m| m.kc.iter().zip(&first.kc).any(|(a, b)| a.col != b.col)) {
         return None;
     }
@@ -130,7 +141,7 @@ pub fn pack_models(models: &[&ModelCoeffs<f64>; LANES]) -> Option<ModelCoeffs<F6
     out.tyre_c = std::array::from_fn(|w| lanes_of(|l| models[l].tyre_c[w]));
     out.axis_gain = std::array::from_fn(|i| lanes_of(|l| models[l].axis_gain[i]));
     out.pitch_load = lanes_of(|l| models[l].pitch_load);
-    Some(out)
+    Some(LaneModel::PerLane(Box::new(out)))
 }
 
 fn pack_pairs(
@@ -179,8 +190,9 @@ fn lane_accum(acc: &ChunkAccum<F64x4>, l: usize) -> ChunkAccum<f64> {
 /// Up to four scenarios with a common timing, advanced in lanes, each reading its road
 /// through a window that the host refills every chunk from the road's streamed blocks.
 pub struct LaneIntegrator<'a, 's> {
-    filters: FilterBank<F64x4>,
-    model: Box<ModelCoeffs<F64x4>>,
+    /// The same for every lane (one time step): read as scalars and broadcast.
+    filters: FilterBank<f64>,
+    model: LaneModel,
     scenarios: [ScenarioParams<f64>; LANES],
     roads: &'s RoadSet,
     keys: [usize; LANES],
@@ -222,8 +234,8 @@ impl<'a, 's> LaneIntegrator<'a, 's> {
         let model = pack_models(&std::array::from_fn(|l| lane(l).0))?;
         let per = store.info.slow_capacity as usize * N_SEG;
         Some(LaneIntegrator {
-            filters: filters.cast(),
-            model: Box::new(model),
+            filters: *filters,
+            model,
             scenarios: std::array::from_fn(|l| lane(l).1),
             roads,
             keys: std::array::from_fn(|l| lane(l).2),
@@ -275,16 +287,11 @@ impl Integrator<f64> for LaneIntegrator<'_, '_> {
             front_offset_frac: lanes_of(|l| scns[l].front_offset_frac),
             road_scale: lanes_of(|l| scns[l].road_scale),
         };
-        integrate_scenario(
-            chunk,
-            &self.filters,
-            &self.model,
-            &self.scenarios[0],
-            &inputs,
-            &mut self.state,
-            &mut self.acc,
-            &mut self.slow_lanes,
-        );
+        let (timing, state, acc, slow) = (&self.scenarios[0], &mut *self.state, &mut *self.acc, &mut self.slow_lanes);
+        match &self.model {
+            LaneModel::Shared(m) => integrate_scenario(chunk, &self.filters, &**m, timing, &inputs, state, acc, slow),
+            LaneModel::PerLane(m) => integrate_scenario(chunk, &self.filters, &**m, timing, &inputs, state, acc, slow),
+        }
         let per = self.slow_lanes.len();
         for l in 0..self.n {
             self.accums[l] = lane_accum(&self.acc, l);

@@ -55,6 +55,10 @@ pub struct BenchReport {
     pub sim_s: f64,
     pub dt_s: f64,
     pub threads: usize,
+    /// The host CPU and the step's instruction set, for knowing which rows compare: the same
+    /// binary measures ×2.7 apart on two 2-core machines of this project (an AVX2 core that
+    /// issues 256-bit FMAs whole, and a Zen 1 EPYC that splits them in two).
+    pub cpu: String,
     pub adapter: Option<String>,
     pub gpu_error: Option<String>,
     pub rows: Vec<BenchRow>,
@@ -130,6 +134,30 @@ fn own_threads_cpu_s() -> Option<f64> {
     Some(thread_cpu_s()? + pool?.iter().sum::<f64>())
 }
 
+/// "model name (family F, model M), step AVX2+FMA" from /proc/cpuinfo and the features the
+/// multiversioned step dispatches on ("base x86-64" without them, "unknown" where Linux does
+/// not say).
+fn cpu_description() -> String {
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let field = |key: &str| {
+        info.lines()
+            .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
+            .and_then(|l| l.split_once(':'))
+            .map(|(_, v)| v.trim().to_string())
+    };
+    let name = field("model name").unwrap_or_else(|| "unknown CPU".into());
+    let family = match (field("cpu family"), field("model")) {
+        (Some(f), Some(m)) => format!(" (family {f}, model {m})"),
+        _ => String::new(),
+    };
+    #[cfg(target_arch = "x86_64")]
+    let step =
+        if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") { "AVX2+FMA" } else { "base x86-64" };
+    #[cfg(not(target_arch = "x86_64"))]
+    let step = "portable";
+    format!("{name}{family}, step {step}")
+}
+
 /// One ride of `sim_s` seconds at 180 km/h on class C: the road grows with the ride.
 fn length_sweep(sim_s: f64, params: Option<&Path>) -> Result<Plan> {
     let text = format!(
@@ -162,6 +190,7 @@ pub fn bench(
         sim_s,
         dt_s: 0.001,
         threads,
+        cpu: cpu_description(),
         adapter: gpu.as_ref().ok().map(|g| g.ctx.describe()),
         gpu_error: gpu.as_ref().err().filter(|_| !cpu_only).map(|e| e.message.clone()),
         rows: Vec::new(),
@@ -230,10 +259,11 @@ pub fn bench(
 impl BenchReport {
     pub fn table(&self) -> String {
         let mut s = format!(
-            "ridesweep bench: {} s rides after 1 s settle, dt {} s, class C; {} CPU threads; GPU: {}\n",
+            "ridesweep bench: {} s rides after 1 s settle, dt {} s, class C; {} CPU threads on {}; GPU: {}\n",
             self.sim_s,
             self.dt_s,
             self.threads,
+            self.cpu,
             self.adapter.clone().or_else(|| self.gpu_error.clone()).unwrap_or_else(|| "not measured".into())
         );
         writeln!(
