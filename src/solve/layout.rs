@@ -41,7 +41,8 @@ pub const ROW_NNZ: usize = 8;
 pub const SECTIONS: usize = MAX_SECTIONS;
 
 /// One nonzero of a row of K and C (same pattern: every link has both). A row's padding
-/// comes after its nonzeros, with k = c = 0 and col = [`N_DOF`]: the step stops at the first.
+/// comes after its nonzeros, with k = c = 0 and col = [`N_DOF`]: the shader stops at the first,
+/// the CPU twin (summing rows in blocks) skips each.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct KcEntry<R> {
