@@ -6,9 +6,10 @@
 //! The lanes of a bundle share their timing (settling, measured and checkpoint steps: the
 //! loop and its branches are common) and the sparsity pattern of K and C; each has its own
 //! road, speed and class, and its own coefficients unless every lane is the same design
-//! point (then one scalar copy is broadcast, as the filters always are). A bundle with fewer than four scenarios repeats its
-//! first one in the spare lanes and discards them. Roads are read through per-chunk windows of
-//! their streamed blocks, so a ride's memory does not grow with its length.
+//! point (then one scalar copy is broadcast, as the filters always are). A bundle with fewer
+//! than four scenarios repeats its first one in the spare lanes and discards them. Roads are
+//! read through per-chunk windows of their streamed blocks, so a ride's memory does not grow
+//! with its length.
 
 use super::accumulate::{RideStore, RideTotals};
 use super::cpu::{integrate_scenario, WheelInputs};

@@ -135,15 +135,12 @@ fn own_threads_cpu_s() -> Option<f64> {
 }
 
 /// "model name (family F, model M), step AVX2+FMA" from /proc/cpuinfo and the features the
-/// multiversioned step dispatches on ("base x86-64" without them, "unknown" where Linux does
-/// not say).
+/// multiversioned step dispatches on ("base x86-64" without them; "unknown CPU" where Linux
+/// does not say).
 fn cpu_description() -> String {
     let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
     let field = |key: &str| {
-        info.lines()
-            .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
-            .and_then(|l| l.split_once(':'))
-            .map(|(_, v)| v.trim().to_string())
+        info.lines().filter_map(|l| l.split_once(':')).find(|(k, _)| k.trim() == key).map(|(_, v)| v.trim().to_string())
     };
     let name = field("model name").unwrap_or_else(|| "unknown CPU".into());
     let family = match (field("cpu family"), field("model")) {
