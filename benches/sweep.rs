@@ -7,7 +7,7 @@ fn main() {
     let sizes = [1, 64, 1024];
     // Ride length from 1 minute to 1 hour at 180 km/h: time linear, peak memory flat.
     let lengths_s = [60.0, 600.0, 3600.0];
-    match ridesweep::sweep::bench::bench(&sizes, 2.0, &lengths_s, false, 1024, None) {
+    match ridesweep::sweep::bench::bench(&sizes, 2.0, &lengths_s, false, 1024, &[], None) {
         Ok(report) => print!("{}", report.table()),
         Err(e) => {
             eprintln!("bench: {e}");

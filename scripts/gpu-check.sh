@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# On a machine with a hardware GPU: build, run the benchmark for 1 … 65 536 scenarios, and hold
-# the GPU path to the CPU path (quick.toml, and validate_long.toml's 20-minute class C rides),
-# all in one command that writes one JSON.
+# On a machine with a hardware GPU: build, run the benchmark for 1 … 65 536 scenarios and
+# workgroup sizes 32 … 256, and hold the GPU path to the CPU path (quick.toml, and
+# validate_long.toml's 20-minute class C rides), all in one command that writes one JSON.
 #   scripts/gpu-check.sh [OUT_DIR]      (default out/gpu-check; writes OUT_DIR/gpu-check.json
 #                                        and each part's JSON beside it)
 # Needs: a Rust toolchain, the Vulkan loader (libvulkan1) and the GPU's Vulkan driver (on NVIDIA,
@@ -18,9 +18,12 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libvulkan\.so\.1'; then
 fi
 cargo build --release --locked
 bin=./target/release/ridesweep
-# GPU_CHECK_SIZES overrides the batch sizes (a smoke run on lavapipe: GPU_CHECK_SIZES=1,64).
+# GPU_CHECK_SIZES overrides the batch sizes (a smoke run on lavapipe: GPU_CHECK_SIZES=1,64);
+# GPU_CHECK_WORKGROUPS the integrate pass's workgroup sizes, each timed at every batch size
+# (bench.json's rows carry workgroup_size): the measurement that chooses the default, 64.
 sizes=${GPU_CHECK_SIZES:-1,64,1024,8192,65536}
-$bin bench --scenarios $sizes --sim-s 2 --cpu-max 1024 --json > "$OUT/bench.json"
+workgroups=${GPU_CHECK_WORKGROUPS:-32,64,128,256}
+$bin bench --scenarios $sizes --workgroups $workgroups --sim-s 2 --cpu-max 1024 --json > "$OUT/bench.json"
 adapter=$(grep -o '"adapter": *"[^"]*"' "$OUT/bench.json" | head -1 | sed 's/^"adapter": *"//; s/"$//' || true)
 if [ -z "$adapter" ]; then
     echo "gpu-check: wgpu found no adapter; bench.json says why (gpu_error)" >&2

@@ -121,14 +121,71 @@ struct ChunkInfo {
 }
 
 @group(0) @binding(0) var<uniform> chunk: ChunkInfo;
-@group(0) @binding(1) var<storage, read> filters: FilterBank;
-@group(0) @binding(2) var<storage, read> models: array<ModelCoeffs>;
+// The filters and the models are read from uniform buffers: every invocation reads the same
+// filter words, and scenarios are packed design point by design point, so the invocations of a
+// workgroup mostly read the same model words. A uniform read at one address is one load for all
+// (lavapipe loads storage lane by lane: ×2.5 throughput there). The uniform address space
+// wants 16-byte array strides, which FilterBank and ModelCoeffs (the twin's layouts, declared
+// above) do not have, so both are read as 32-bit words at their members' word offsets
+// (tests/shader_layout.rs holds these equal to the structs' offsets).
+const BIQUAD_WORDS: u32 = 5u;
+const KC_WORDS: u32 = 3u;
+const FILTERS_AXIS: u32 = 0u;
+const FILTERS_ANTI_ALIAS: u32 = 220u;
+const FILTERS_SICKNESS: u32 = 230u;
+const FILTERS_SPINE: u32 = 250u;
+const FILTERS_RUNNING_ALPHA: u32 = 280u;
+const FILTERS_DT: u32 = 281u;
+const FILTERS_DECIMATION: u32 = 282u;
+const FILTERS_AXIS_SECTIONS: u32 = 283u;
+const FILTERS_VEC4S: u32 = 74u;
+const MODEL_GAIN: u32 = 0u;
+const MODEL_KC: u32 = 324u;
+const MODEL_TYRE_K: u32 = 756u;
+const MODEL_TYRE_C: u32 = 760u;
+const MODEL_AXIS_GAIN: u32 = 764u;
+const MODEL_PITCH_LOAD: u32 = 768u;
+const MODEL_WORDS: u32 = 769u;
+// 64 KiB, the least uniform binding every adapter offers: 21 models. A batch of more design
+// points is compiled with `models` in read-only storage (src/solve/gpu.rs: integrate_source).
+const MODELS_VEC4S: u32 = 4096u;
+
+@group(0) @binding(1) var<uniform> filters: array<vec4<u32>, FILTERS_VEC4S>;
+@group(0) @binding(2) var<uniform> models: array<vec4<u32>, MODELS_VEC4S>;
 @group(0) @binding(3) var<storage, read> scenarios: array<ScenarioParams>;
 @group(0) @binding(4) var<storage, read> cursors: array<Cursor>;
 @group(0) @binding(5) var<storage, read> road: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read_write> states: array<ScenarioState>;
 @group(0) @binding(7) var<storage, read_write> accums: array<ChunkAccum>;
 @group(0) @binding(8) var<storage, read_write> slow_out: array<f32>;
+
+fn filter_word(w: u32) -> u32 {
+    return filters[w / 4u][w % 4u];
+}
+
+fn filter_biquad(w: u32) -> Biquad {
+    return Biquad(
+        bitcast<f32>(filter_word(w)),
+        bitcast<f32>(filter_word(w + 1u)),
+        bitcast<f32>(filter_word(w + 2u)),
+        bitcast<f32>(filter_word(w + 3u)),
+        bitcast<f32>(filter_word(w + 4u)),
+    );
+}
+
+fn model_word(m: u32, w: u32) -> u32 {
+    let at = m * MODEL_WORDS + w;
+    return models[at / 4u][at % 4u];
+}
+
+fn model_f32(m: u32, w: u32) -> f32 {
+    return bitcast<f32>(model_word(m, w));
+}
+
+fn model_kc(m: u32, entry: u32) -> KcEntry {
+    let w = MODEL_KC + entry * KC_WORDS;
+    return KcEntry(model_word(m, w), model_f32(m, w + 1u), model_f32(m, w + 2u));
+}
 
 // A biquad step returns its output and its next state (transposed direct form II); the
 // caller stores the state back (WGSL pointers into module-scope arrays are avoided).
@@ -218,12 +275,12 @@ struct Motion {
 fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, dt: f32) -> Motion {
     var residual: array<f32, 18>;
     for (var w = 0u; w < N_WHEEL; w++) {
-        residual[FIRST_WHEEL_DOF + w] = models[m].tyre_k[w] * input.q[w] + models[m].tyre_c[w] * input.qdot[w];
+        residual[FIRST_WHEEL_DOF + w] = model_f32(m, MODEL_TYRE_K + w) * input.q[w] + model_f32(m, MODEL_TYRE_C + w) * input.qdot[w];
     }
-    residual[PITCH_DOF] = models[m].pitch_load * input.accel;
+    residual[PITCH_DOF] = model_f32(m, MODEL_PITCH_LOAD) * input.accel;
     for (var row = 0u; row < N_DOF; row++) {
         for (var e = 0u; e < ROW_NNZ; e++) {
-            let ent = models[m].kc[row * ROW_NNZ + e];
+            let ent = model_kc(m, row * ROW_NNZ + e);
             if (ent.col >= N_DOF) {
                 break;
             }
@@ -234,7 +291,7 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, dt:
     for (var i = 0u; i < N_DOF; i++) {
         var sum = 0.0;
         for (var j = 0u; j < N_DOF; j++) {
-            sum += models[m].gain[i * N_DOF + j] * residual[j];
+            sum += model_f32(m, MODEL_GAIN + i * N_DOF + j) * residual[j];
         }
         out.a[i] = sum;
     }
@@ -250,10 +307,10 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, dt:
 // The paper's Eqs (22)–(28), in SIMULATED_AXES order: seat x, y, z, rx, ry; back x, y, z;
 // feet x, y, z. The x axes add the vehicle's longitudinal acceleration.
 fn iso_axes(m: u32, motion: Motion, accel: f32) -> array<f32, 11> {
-    let x = motion.vel[PITCH_DOF] * motion.vel[PITCH_DOF] * models[m].axis_gain[GAIN_X] + accel;
-    let y = motion.vel[ROLL_DOF] * motion.vel[ROLL_DOF] * models[m].axis_gain[GAIN_Y];
-    let rx = motion.a[ROLL_DOF] * models[m].axis_gain[GAIN_RX];
-    let ry = motion.a[PITCH_DOF] * models[m].axis_gain[GAIN_RY];
+    let x = motion.vel[PITCH_DOF] * motion.vel[PITCH_DOF] * model_f32(m, MODEL_AXIS_GAIN + GAIN_X) + accel;
+    let y = motion.vel[ROLL_DOF] * motion.vel[ROLL_DOF] * model_f32(m, MODEL_AXIS_GAIN + GAIN_Y);
+    let rx = motion.a[ROLL_DOF] * model_f32(m, MODEL_AXIS_GAIN + GAIN_RX);
+    let ry = motion.a[PITCH_DOF] * model_f32(m, MODEL_AXIS_GAIN + GAIN_RY);
     let seat_z = motion.a[FIRST_SEGMENT_DOF + PELVIS_SEG];
     let back_z = motion.a[FIRST_SEGMENT_DOF + THORACIC_SPINE_SEG];
     let feet_z = motion.a[SPRUNG_Z_DOF];
@@ -265,11 +322,11 @@ fn weight_axes(st: ptr<function, ScenarioState>, axes: array<f32, 11>) -> array<
     for (var i = 0u; i < N_AXIS; i++) {
         var y = axes[i];
         for (var s = 0u; s < SECTIONS; s++) {
-            if (s >= filters.axis_sections[i]) {
+            if (s >= filter_word(FILTERS_AXIS_SECTIONS + i)) {
                 break;
             }
             let idx = i * SECTIONS + s;
-            let step = biquad_step(filters.axis[idx], (*st).axis_filter[idx], y);
+            let step = biquad_step(filter_biquad(FILTERS_AXIS + idx * BIQUAD_WORDS), (*st).axis_filter[idx], y);
             (*st).axis_filter[idx] = step.state;
             y = step.y;
         }
@@ -284,7 +341,7 @@ fn weight_axes(st: ptr<function, ScenarioState>, axes: array<f32, 11>) -> array<
 fn spinal_response(st: ptr<function, ScenarioState>, seat_z: f32) -> f32 {
     var y = seat_z;
     for (var s = 0u; s < SPINE_SECTIONS; s++) {
-        let step = biquad_step(filters.spine[s], (*st).spine_filter[s], y);
+        let step = biquad_step(filter_biquad(FILTERS_SPINE + s * BIQUAD_WORDS), (*st).spine_filter[s], y);
         (*st).spine_filter[s] = step.state;
         y = step.y;
     }
@@ -308,7 +365,7 @@ fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion, seat_x: f32) 
         var y = inputs[c];
         for (var s = 0u; s < 2u; s++) {
             let idx = c * 2u + s;
-            let step = biquad_step(filters.anti_alias[s], (*st).slow_filter[idx], y);
+            let step = biquad_step(filter_biquad(FILTERS_ANTI_ALIAS + s * BIQUAD_WORDS), (*st).slow_filter[idx], y);
             (*st).slow_filter[idx] = step.state;
             y = step.y;
         }
@@ -322,8 +379,8 @@ fn weight_sickness(st: ptr<function, ScenarioState>, m: u32, slow: array<f32, 15
         slow[PELVIS_SEG],
         slow[THORACIC_SPINE_SEG],
         slow[SLOW_SPRUNG_Z],
-        slow[SLOW_ROLL] * models[m].axis_gain[GAIN_RX],
-        slow[SLOW_PITCH] * models[m].axis_gain[GAIN_RY],
+        slow[SLOW_ROLL] * model_f32(m, MODEL_AXIS_GAIN + GAIN_RX),
+        slow[SLOW_PITCH] * model_f32(m, MODEL_AXIS_GAIN + GAIN_RY),
         slow[SLOW_SEAT_X],
     );
     var out: array<f32, 6>;
@@ -331,7 +388,7 @@ fn weight_sickness(st: ptr<function, ScenarioState>, m: u32, slow: array<f32, 15
         var y = inputs[c];
         for (var s = 0u; s < SECTIONS; s++) {
             let idx = c * SECTIONS + s;
-            let step = biquad_step(filters.sickness[s], (*st).sickness_filter[idx], y);
+            let step = biquad_step(filter_biquad(FILTERS_SICKNESS + s * BIQUAD_WORDS), (*st).sickness_filter[idx], y);
             (*st).sickness_filter[idx] = step.state;
             y = step.y;
         }
@@ -354,7 +411,7 @@ fn integrate_scenario(id: u32) {
     var k = chunk.first_step;
     while (k < chunk.first_step + chunk.steps && st.step < end) {
         let input = road_input(scn, cursor, k);
-        let motion = dynamics_step(m, &st, input, filters.dt);
+        let motion = dynamics_step(m, &st, input, bitcast<f32>(filter_word(FILTERS_DT)));
         let measuring = st.step >= scn.n_settle;
         let axes = iso_axes(m, motion, input.accel);
         let weighted = weight_axes(&st, axes);
@@ -363,7 +420,7 @@ fn integrate_scenario(id: u32) {
             acc.spine_peaks_6 += spine_peak_6;
         }
         for (var i = 0u; i < N_AXIS; i++) {
-            st.running_ms[i] = running_ms_step(st.running_ms[i], filters.running_alpha, weighted[i]);
+            st.running_ms[i] = running_ms_step(st.running_ms[i], bitcast<f32>(filter_word(FILTERS_RUNNING_ALPHA)), weighted[i]);
             if (measuring) {
                 acc.axis[i] = dose_step(acc.axis[i], st.running_ms[i], weighted[i]);
             }
@@ -376,7 +433,7 @@ fn integrate_scenario(id: u32) {
             acc.steps += 1u;
         }
         let slow = slow_channels(&st, motion, axes[AXIS_SEAT_X]);
-        if ((st.step + 1u) % filters.decimation == 0u) {
+        if ((st.step + 1u) % filter_word(FILTERS_DECIMATION) == 0u) {
             let sick = weight_sickness(&st, m, slow);
             if (measuring) {
                 for (var i = 0u; i < N_SICK; i++) {
@@ -401,7 +458,10 @@ fn integrate_scenario(id: u32) {
     accums[id] = acc;
 }
 
-@compute @workgroup_size(64)
+// Invocations per workgroup, set by the host (src/solve/gpu.rs: DEFAULT_WORKGROUP_SIZE).
+override WORKGROUP_SIZE: u32 = 64u;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn integrate_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let id = gid.y * chunk.row_width + gid.x;
     if (id >= chunk.n_scenarios) {

@@ -15,7 +15,7 @@ use ridesweep::progress::Progress;
 use ridesweep::scenario::{ScenarioResult, Scenarios};
 use ridesweep::solve::accumulate::{RideStore, RideTotals};
 use ridesweep::solve::driver::{CpuIntegrator, Integrator};
-use ridesweep::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator};
+use ridesweep::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator, MAX_UNIFORM_MODELS};
 use ridesweep::solve::layout::*;
 use ridesweep::solve::plan::Plan;
 
@@ -283,6 +283,38 @@ fn gpu_matches_the_cpu_on_a_factor_design_with_point_contact_and_distance_rides_
     let batched = cut.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
     assert_eq!(cut.batches, 6);
     assert_eq!(batched, one_batch, "results depend on how the sweep is batched");
+}
+
+/// A Latin-hypercube design of 24 points, one ride each, listed point by point after a second
+/// seed's rides of the same points: more design points than the model uniform holds, so one
+/// batch reads its models from storage; cut into batches of 12 points each, the uniform serves.
+/// Both agree with the CPU reference, with each other to the last bit, and keep the input order.
+const LHS_24: &str = "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [20]\nseeds = [1, 2]\n\
+    design = \"lhs\"\nsamples = 24\ndesign_seed = 7\n[factors]\n\
+    \"vehicle.suspension_stiffness_front\" = [24000, 36000]\n\"seat.g\" = [-0.5, 0.3]\n\
+    [solver]\nsettle_s = 2\n[output]\ncheckpoint_s = 10\npsd_resolution_hz = 1\n";
+
+#[test]
+#[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
+fn gpu_reads_models_from_a_uniform_or_from_storage_with_the_same_bits() {
+    let sweep = plan(LHS_24);
+    let points = sweep.expansion.design_points.len();
+    assert!(points > MAX_UNIFORM_MODELS, "{points} design points, more than the uniform's {MAX_UNIFORM_MODELS}");
+    // Seeds interleaved with points, so the GPU path reorders them design point by design point.
+    let mut scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+    scenarios.sort_by_key(|s| (s.seed, s.design_point));
+    scenarios.reverse();
+    let mut whole = gpu_evaluator();
+    let from_storage = whole.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    assert_eq!(whole.batches, 1);
+    let ids = |r: &[ScenarioResult]| r.iter().map(|r| r.scenario.id).collect::<Vec<_>>();
+    assert_eq!(ids(&from_storage), scenarios.iter().map(|s| s.id).collect::<Vec<_>>(), "results in input order");
+    assert_gpu_matches_cpu(&sweep, &from_storage);
+    let mut cut = gpu_evaluator();
+    cut.max_batch = scenarios.len() / 4;
+    let from_uniform = cut.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    assert_eq!(cut.batches, 4, "batches of 12 rides, design point by design point: 6 points each");
+    assert_eq!(from_uniform, from_storage, "the model uniform and the model storage give other bits");
 }
 
 /// A measured road (a class-B road written by `ridesweep road` and read back as a profile)

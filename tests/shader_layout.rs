@@ -6,7 +6,10 @@ use std::mem::{offset_of, size_of};
 
 use ridesweep::dsp::filter::Biquad;
 use ridesweep::metrics::dose::DoseSums;
-use ridesweep::solve::gpu::{ACCUMULATE_WGSL, INTEGRATE_WGSL, MAX_SEGMENT_SAMPLES};
+use ridesweep::solve::gpu::{
+    integrate_source, ACCUMULATE_WGSL, FILTERS_UNIFORM_BYTES, INTEGRATE_WGSL, MAX_SEGMENT_SAMPLES, MAX_UNIFORM_MODELS,
+    MODELS_UNIFORM_BYTES,
+};
 use ridesweep::solve::layout::*;
 
 /// (member name, offset) of each member of a struct, and its size.
@@ -223,6 +226,51 @@ fn shader_constants_match_the_rust_ones() {
     ] {
         assert_eq!(constant(&module, name) as usize, value, "constant {name}");
     }
+}
+
+/// The integrate pass reads the filter bank and the models from uniforms as 32-bit words (the
+/// uniform address space wants 16-byte array strides): its word offsets must be the structs'.
+#[test]
+fn uniform_word_offsets_are_the_struct_offsets() {
+    let module = naga::front::wgsl::parse_str(INTEGRATE_WGSL).expect("integrate.wgsl parses");
+    let word = |name: &str| 4 * constant(&module, name);
+    let (filters, filters_size) = rust_struct!(
+        FilterBank<f32>,
+        [axis, anti_alias, sickness, spine, running_alpha, dt, decimation, axis_sections]
+    );
+    let (model, model_size) = rust_struct!(ModelCoeffs<f32>, [gain, kc, tyre_k, tyre_c, axis_gain, pitch_load]);
+    for (members, prefix) in [(&filters, "FILTERS_"), (&model, "MODEL_")] {
+        for (member, offset) in members {
+            let name = format!("{prefix}{}", member.to_uppercase());
+            assert_eq!(word(&name), *offset, "{name}: the word offset of {member}");
+        }
+    }
+    assert_eq!(word("BIQUAD_WORDS") as usize, size_of::<Biquad<f32>>(), "words per biquad");
+    assert_eq!(word("KC_WORDS") as usize, size_of::<KcEntry<f32>>(), "words per K/C entry");
+    assert_eq!(word("MODEL_WORDS"), model_size, "words per model");
+    assert_eq!(4 * word("FILTERS_VEC4S") as usize, FILTERS_UNIFORM_BYTES, "the filter uniform's size");
+    assert!(FILTERS_UNIFORM_BYTES >= filters_size as usize, "the filter bank fits its uniform");
+    assert_eq!(4 * word("MODELS_VEC4S") as usize, MODELS_UNIFORM_BYTES, "the model uniform's size");
+    let webgpu_least = wgpu::Limits::default().max_uniform_buffer_binding_size;
+    assert!(MODELS_UNIFORM_BYTES as u64 <= webgpu_least, "within WebGPU's least uniform binding");
+    assert_eq!(MAX_UNIFORM_MODELS, MODELS_UNIFORM_BYTES / model_size as usize, "models per uniform");
+}
+
+/// A batch of more design points than the model uniform holds compiles the integrate pass with
+/// the same model words in read-only storage; the shader is otherwise the same and validates.
+#[test]
+fn many_models_are_read_from_storage() {
+    let space = |models: usize| {
+        let source = integrate_source(models);
+        let module = naga::front::wgsl::parse_str(&source).expect("parses");
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
+            .validate(&module)
+            .expect("validates");
+        let (_, models) = module.global_variables.iter().find(|(_, v)| v.name.as_deref() == Some("models")).unwrap();
+        models.space
+    };
+    assert_eq!(space(MAX_UNIFORM_MODELS), naga::AddressSpace::Uniform);
+    assert_eq!(space(MAX_UNIFORM_MODELS + 1), naga::AddressSpace::Storage { access: naga::StorageAccess::LOAD });
 }
 
 /// Bytes of function-local variables (`var`) per function of a shader, counted with naga's

@@ -202,6 +202,10 @@ pub struct BenchArgs {
     /// Skip the GPU path.
     #[arg(long)]
     pub cpu_only: bool,
+    /// Workgroup sizes of the GPU path's integrate pass to time it with (comma-separated, e.g.
+    /// 32,64,128,256; default: the one runs use, 64). The table shows each as gpu/wgN.
+    #[arg(long, value_delimiter = ',')]
+    pub workgroups: Vec<u32>,
     /// Largest batch the CPU path is timed on (it is linear beyond a few per core).
     #[arg(long, default_value_t = 1024)]
     pub cpu_max: usize,
@@ -220,6 +224,7 @@ pub fn bench(args: BenchArgs) -> Result<i32> {
         &args.lengths_s,
         args.cpu_only,
         args.cpu_max,
+        &args.workgroups,
         args.params.params.as_deref(),
     )?;
     if args.json {

@@ -56,8 +56,12 @@ impl Evaluator for GpuEvaluator {
         let limit = self.ctx.max_binding_bytes();
         let tables = spectrum_tables(&plan.welch);
         let finish = plan.finish();
+        // Design point by design point (stable): a workgroup's invocations then read one model.
+        let mut order: Vec<usize> = (0..scenarios.len()).collect();
+        order.sort_by_key(|&i| scenarios[i].design_point);
+        let ordered: Vec<&Scenario> = order.iter().map(|&i| scenarios[i]).collect();
         let mut results = Vec::with_capacity(scenarios.len());
-        for batch in batches(plan, scenarios, limit, self.max_batch)? {
+        for batch in batches(plan, &ordered, limit, self.max_batch)? {
             self.batches += 1;
             let keys: Vec<usize> = batch.iter().map(|s| plan.road_of[s.id as usize]).collect();
             let roads = plan.roads.get(&keys);
@@ -124,7 +128,12 @@ impl Evaluator for GpuEvaluator {
             self.timings.readback_bytes += t.readback_bytes;
             self.timings.wait_cpu_s += t.wait_cpu_s;
         }
-        Ok(results)
+        // Back in the order of `scenarios`.
+        let mut slots: Vec<Option<ScenarioResult>> = (0..scenarios.len()).map(|_| None).collect();
+        for (&i, r) in order.iter().zip(results) {
+            slots[i] = Some(r);
+        }
+        Ok(slots.into_iter().map(|r| r.expect("every scenario has a result")).collect())
     }
 }
 

@@ -14,7 +14,8 @@ use crate::metrics::dose::{dose_step, running_ms_step};
 
 /// Entry point, one invocation per scenario (`@compute fn integrate_main` in WGSL).
 /// Bindings: 0 chunk, 1 filters, 2 models, 3 scenarios, 4 cursors, 5 road,
-/// 6 states (rw), 7 accums (rw), 8 slow_out (rw).
+/// 6 states (rw), 7 accums (rw), 8 slow_out (rw). (The shader reads 1 and 2, uniforms there,
+/// as words at these structs' offsets.)
 #[allow(clippy::too_many_arguments)]
 pub fn integrate_main<R: Real>(
     chunk: &ChunkInfo,

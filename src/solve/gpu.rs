@@ -25,8 +25,33 @@ pub const ACCUMULATE_WGSL: &str =
 /// Longest Welch segment the accumulate pass transforms in workgroup memory (`2 × MAX_HALF`
 /// in the shader): 16 KiB of complex f32, the least every adapter offers.
 pub const MAX_SEGMENT_SAMPLES: usize = 4096;
-/// Invocations per workgroup (`@workgroup_size` in the shader).
-pub const WORKGROUP_SIZE: u32 = 64;
+/// Invocations per workgroup of the integrate pass unless set otherwise (its `WORKGROUP_SIZE`
+/// override; `ridesweep bench --workgroups` measures others). The accumulate pass's
+/// cooperative FFT is written for its own fixed 64.
+pub const DEFAULT_WORKGROUP_SIZE: u32 = 64;
+/// Bytes of the integrate pass's model uniform (`MODELS_VEC4S` × 16 in the shader): 64 KiB,
+/// the least uniform binding every adapter offers.
+pub const MODELS_UNIFORM_BYTES: usize = 1 << 16;
+/// Most design points a batch may hold for its models to be read from the uniform; a batch of
+/// more reads them from storage ([`integrate_source`]).
+pub const MAX_UNIFORM_MODELS: usize = MODELS_UNIFORM_BYTES / std::mem::size_of::<ModelCoeffs<f32>>();
+/// The integrate pass's model binding as written, a uniform, and as compiled for a batch of more
+/// design points than it holds: read-only storage of the same words, read the same way.
+const MODELS_AS_UNIFORM: &str = "var<uniform> models: array<vec4<u32>, MODELS_VEC4S>;";
+const MODELS_AS_STORAGE: &str = "var<storage, read> models: array<vec4<u32>>;";
+
+/// The integrate pass for a batch of `models` design points.
+pub fn integrate_source(models: usize) -> std::borrow::Cow<'static, str> {
+    if models <= MAX_UNIFORM_MODELS {
+        INTEGRATE_WGSL.into()
+    } else {
+        INTEGRATE_WGSL.replace(MODELS_AS_UNIFORM, MODELS_AS_STORAGE).into()
+    }
+}
+
+/// Bytes of the integrate pass's filter uniform (`FILTERS_VEC4S` × 16): the filter bank
+/// rounded up to whole 16-byte rows.
+pub const FILTERS_UNIFORM_BYTES: usize = std::mem::size_of::<FilterBank<f32>>().div_ceil(16) * 16;
 /// Steps per dispatch on a software adapter (a quarter of what lavapipe's loop cap allows).
 pub const SOFTWARE_DISPATCH_STEPS: u32 = 250;
 
@@ -34,7 +59,12 @@ pub const SOFTWARE_DISPATCH_STEPS: u32 = 250;
 pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
+    /// The integrate pass with its models in a uniform; with them in storage, compiled the first
+    /// time a batch has more than [`MAX_UNIFORM_MODELS`] design points.
     integrate: Pass,
+    integrate_storage_models: std::sync::OnceLock<Pass>,
+    /// Invocations per workgroup the integrate pass was compiled with.
+    workgroup_size: u32,
     accumulate: Pass,
     pub info: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
@@ -81,15 +111,66 @@ impl GpuContext {
         }))
         .map_err(|e| Error::failed(format!("GPU adapter {}: cannot open a device: {e}", info.name)))?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        // Bindings in shader order: the uniform, the read-only storage, the read-write storage.
-        let integrate = Pass::new(&device, "integrate", INTEGRATE_WGSL, 5, 3);
-        let accumulate = Pass::new(&device, "accumulate", ACCUMULATE_WGSL, 4, 4);
+        // Bindings in shader order: uniforms, then read-only storage, then read-write storage.
+        let integrate = integrate_pass(&device, 1, DEFAULT_WORKGROUP_SIZE);
+        let accumulate = Pass::new(&device, "accumulate", ACCUMULATE_WGSL, [1, 4, 4], &[]);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::failed(format!("the shaders do not compile on {}: {e}", info.name)));
         }
         let max_dispatch_steps =
             if info.device_type == wgpu::DeviceType::Cpu { SOFTWARE_DISPATCH_STEPS } else { u32::MAX };
-        Ok(GpuContext { device, queue, integrate, accumulate, info, limits, max_dispatch_steps })
+        Ok(GpuContext {
+            device,
+            queue,
+            integrate,
+            integrate_storage_models: std::sync::OnceLock::new(),
+            workgroup_size: DEFAULT_WORKGROUP_SIZE,
+            accumulate,
+            info,
+            limits,
+            max_dispatch_steps,
+        })
+    }
+
+    /// The integrate pass for a batch of `models` design points.
+    fn integrate_pass(&self, models: usize) -> Result<&Pass> {
+        if models <= MAX_UNIFORM_MODELS {
+            return Ok(&self.integrate);
+        }
+        if let Some(pass) = self.integrate_storage_models.get() {
+            return Ok(pass);
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let pass = integrate_pass(&self.device, models, self.workgroup_size);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::failed(format!("the shaders do not compile on {}: {e}", self.info.name)));
+        }
+        Ok(self.integrate_storage_models.get_or_init(|| pass))
+    }
+
+    /// Invocations per workgroup of the integrate pass.
+    pub fn workgroup_size(&self) -> u32 {
+        self.workgroup_size
+    }
+
+    /// Recompile the integrate pass with `size` invocations per workgroup.
+    pub fn set_workgroup_size(&mut self, size: u32) -> Result<()> {
+        let l = &self.limits;
+        let most = l.max_compute_invocations_per_workgroup.min(l.max_compute_workgroup_size_x);
+        if size == 0 || size > most {
+            return Err(Error::input(format!(
+                "workgroup size {size}: expected 1 to {most} invocations (the limit of {})",
+                self.info.name
+            )));
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        self.integrate = integrate_pass(&self.device, 1, size);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::failed(format!("the shaders do not compile on {}: {e}", self.info.name)));
+        }
+        self.integrate_storage_models = std::sync::OnceLock::new();
+        self.workgroup_size = size;
+        Ok(())
     }
 
     pub fn is_software(&self) -> bool {
@@ -109,26 +190,36 @@ impl GpuContext {
     }
 }
 
-/// One compute pipeline: a uniform at binding 0, then read-only, then read-write storage.
+/// The integrate pass for a batch of `models` design points, `size` invocations per workgroup.
+fn integrate_pass(device: &wgpu::Device, models: usize, size: u32) -> Pass {
+    let uniforms = if models <= MAX_UNIFORM_MODELS { 3 } else { 2 };
+    let counts = [uniforms, 6 - uniforms, 3];
+    Pass::new(device, "integrate", &integrate_source(models), counts, &[("WORKGROUP_SIZE", size as f64)])
+}
+
+/// One compute pipeline: its uniforms first, then its read-only, then its read-write storage.
 struct Pass {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
 }
 
 impl Pass {
-    fn new(device: &wgpu::Device, name: &str, source: &str, read_only: u32, read_write: u32) -> Self {
+    /// `counts`: how many uniform, read-only and read-write bindings, in that order;
+    /// `constants`: values of the shader's overrides.
+    fn new(device: &wgpu::Device, name: &str, source: &str, counts: [u32; 3], constants: &[(&str, f64)]) -> Self {
+        let [uniforms, read_only, read_write] = counts;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(name),
             source: wgpu::ShaderSource::Wgsl(source.into()),
         });
-        let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..1 + read_only + read_write)
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..uniforms + read_only + read_write)
             .map(|binding| wgpu::BindGroupLayoutEntry {
                 binding,
                 visibility: wgpu::ShaderStages::COMPUTE,
                 ty: wgpu::BindingType::Buffer {
                     ty: match binding {
-                        0 => wgpu::BufferBindingType::Uniform,
-                        b if b <= read_only => wgpu::BufferBindingType::Storage { read_only: true },
+                        b if b < uniforms => wgpu::BufferBindingType::Uniform,
+                        b if b < uniforms + read_only => wgpu::BufferBindingType::Storage { read_only: true },
                         _ => wgpu::BufferBindingType::Storage { read_only: false },
                     },
                     has_dynamic_offset: false,
@@ -150,7 +241,7 @@ impl Pass {
             layout: Some(&pipeline_layout),
             module: &module,
             entry_point: Some(&entry),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
             cache: None,
         });
         Pass { pipeline, layout }
@@ -204,6 +295,7 @@ pub struct GpuTimings {
 /// One batch resident on the device.
 pub struct GpuIntegrator<'a> {
     ctx: &'a GpuContext,
+    integrate: &'a Pass,
     integrate_group: wgpu::BindGroup,
     accumulate_group: wgpu::BindGroup,
     chunk_buf: wgpu::Buffer,
@@ -262,6 +354,20 @@ fn storage(ctx: &GpuContext, label: &str, init: Init, writable: bool) -> Result<
     })
 }
 
+/// A uniform buffer of `size` bytes that starts with `contents` (zeros after them).
+fn uniform_init(ctx: &GpuContext, label: &str, contents: &[u8], size: usize) -> Result<wgpu::Buffer> {
+    if contents.len() > size {
+        return Err(Error::failed(format!("GPU uniform `{label}`: {} bytes do not fit its {size}", contents.len())));
+    }
+    let mut bytes = contents.to_vec();
+    bytes.resize(size, 0);
+    Ok(ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: &bytes,
+        usage: wgpu::BufferUsages::UNIFORM,
+    }))
+}
+
 fn staging(ctx: &GpuContext, label: &str, size: u64) -> wgpu::Buffer {
     ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
@@ -316,8 +422,13 @@ impl<'a> GpuIntegrator<'a> {
         let chunk_buf = uniform("chunk", std::mem::size_of::<ChunkInfo>());
         let info_buf = uniform("accumulate info", std::mem::size_of::<AccumulateInfo>());
         ctx.queue.write_buffer(&info_buf, 0, bytemuck::bytes_of(&info));
-        let filters_buf = storage(ctx, "filters", Init::Bytes(bytemuck::bytes_of(filters)), false)?;
-        let models_buf = storage(ctx, "models", Init::Bytes(bytemuck::cast_slice(models)), false)?;
+        let filters_buf = uniform_init(ctx, "filters", bytemuck::bytes_of(filters), FILTERS_UNIFORM_BYTES)?;
+        let integrate = ctx.integrate_pass(models.len())?;
+        let models_buf = if models.len() <= MAX_UNIFORM_MODELS {
+            uniform_init(ctx, "models", bytemuck::cast_slice(models), MODELS_UNIFORM_BYTES)?
+        } else {
+            storage(ctx, "models", Init::Bytes(bytemuck::cast_slice(models)), false)?
+        };
         let scenarios_buf = storage(ctx, "scenarios", Init::Bytes(bytemuck::cast_slice(scenarios)), false)?;
         let cursor_buf = storage(ctx, "cursors", Init::Zeros(n * std::mem::size_of::<Cursor<f32>>()), false)?;
         let road_buf = storage(ctx, "road", Init::Bytes(bytemuck::cast_slice(road)), false)?;
@@ -330,7 +441,7 @@ impl<'a> GpuIntegrator<'a> {
         let ride_buf = storage(ctx, "rides", Init::Zeros(n * std::mem::size_of::<RideSums<f32>>()), true)?;
         let ckpt_buf = storage(ctx, "ckpt_sums", Init::Zeros(n * info.ckpts_per_scenario() * 8), true)?;
         let psd_buf = storage(ctx, "psd", Init::Zeros(2 * n * info.bins_per_scenario() * 4), true)?;
-        let integrate_group = ctx.integrate.bind(
+        let integrate_group = integrate.bind(
             &ctx.device,
             &[
                 &chunk_buf,
@@ -353,6 +464,7 @@ impl<'a> GpuIntegrator<'a> {
         }
         Ok(GpuIntegrator {
             ctx,
+            integrate,
             integrate_group,
             accumulate_group,
             chunk_buf,
@@ -432,17 +544,18 @@ impl<'a> GpuIntegrator<'a> {
 impl Integrator<f32> for GpuIntegrator<'_> {
     fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<f32>]) -> Result<()> {
         let ctx = self.ctx;
-        let integrate_groups = grid(ctx, (self.n as u32).div_ceil(WORKGROUP_SIZE));
+        let size = ctx.workgroup_size;
+        let integrate_groups = grid(ctx, (self.n as u32).div_ceil(size));
         ctx.queue.write_buffer(&self.cursor_buf, 0, bytemuck::cast_slice(cursors));
         let slice = ctx.max_dispatch_steps.max(1);
         let mut first_step = 0;
         while first_step < chunk.steps {
             let steps = slice.min(chunk.steps - first_step);
-            let info = ChunkInfo { row_width: integrate_groups.0 * WORKGROUP_SIZE, first_step, steps, ..*chunk };
+            let info = ChunkInfo { row_width: integrate_groups.0 * size, first_step, steps, ..*chunk };
             ctx.queue.write_buffer(&self.chunk_buf, 0, bytemuck::bytes_of(&info));
             let mut encoder =
                 ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("chunk") });
-            ctx.integrate.dispatch(&mut encoder, &self.integrate_group, integrate_groups);
+            self.integrate.dispatch(&mut encoder, &self.integrate_group, integrate_groups);
             first_step += steps;
             let chunk_done = first_step >= chunk.steps;
             if chunk_done {

@@ -15,6 +15,7 @@ use crate::evaluate::spectral::SpectralEvaluator;
 use crate::evaluate::Evaluator;
 use crate::progress::{thread_cpu_s, Progress};
 use crate::scenario::Scenarios;
+use crate::solve::gpu::DEFAULT_WORKGROUP_SIZE;
 use crate::solve::plan::Plan;
 
 /// One measurement.
@@ -31,6 +32,8 @@ pub struct BenchRow {
     pub steps_per_s: f64,
     /// Simulated seconds per wall-clock second, summed over scenarios.
     pub sim_s_per_s: f64,
+    /// GPU only: invocations per workgroup of the integrate pass.
+    pub workgroup_size: Option<u32>,
     /// GPU only: where the time went (s).
     pub gpu_setup_s: Option<f64>,
     pub gpu_kernel_s: Option<f64>,
@@ -95,6 +98,7 @@ fn row(path: String, plan: &Plan, wall_s: f64) -> BenchRow {
         wall_s,
         steps_per_s: steps as f64 / wall_s,
         sim_s_per_s: steps as f64 * plan.dt_s / wall_s,
+        workgroup_size: None,
         gpu_setup_s: None,
         gpu_kernel_s: None,
         gpu_transfer_s: None,
@@ -164,14 +168,16 @@ fn length_sweep(sim_s: f64, params: Option<&Path>) -> Result<Plan> {
     Plan::new(Scenarios::parse(&text, "bench", Path::new("."))?, params, None)
 }
 
-/// Measure every batch size in `sizes` (the CPU path only up to `cpu_max`), then one ride of
-/// each length in `lengths_s` on the CPU path, road generation included.
+/// Measure every batch size in `sizes` (the CPU path only up to `cpu_max`; the GPU path with
+/// each integrate workgroup size in `workgroups`, or the default), then one ride of each
+/// length in `lengths_s` on the CPU path, road generation included.
 pub fn bench(
     sizes: &[usize],
     sim_s: f64,
     lengths_s: &[f64],
     cpu_only: bool,
     cpu_max: usize,
+    workgroups: &[u32],
     params: Option<&Path>,
 ) -> Result<BenchReport> {
     if !(sim_s.is_finite() && sim_s >= 2.0) || sizes.is_empty() || sizes.contains(&0) {
@@ -192,6 +198,7 @@ pub fn bench(
         gpu_error: gpu.as_ref().err().filter(|_| !cpu_only).map(|e| e.message.clone()),
         rows: Vec::new(),
     };
+    let mut warmed: Vec<u32> = Vec::new();
     for &n in sizes {
         let plan = bench_sweep(n, sim_s, params)?;
         let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
@@ -214,7 +221,18 @@ pub fn bench(
             run_cpu_scalar::<f64>(&plan, &scenarios, &Progress::hidden())?;
             report.rows.push(row(format!("cpu-scalar-{threads}-thr"), &plan, t.elapsed().as_secs_f64()));
         }
-        if let Ok(g) = gpu.as_mut() {
+        let sizes_wg = if workgroups.is_empty() { &[DEFAULT_WORKGROUP_SIZE][..] } else { workgroups };
+        for &workgroup in sizes_wg {
+            let Ok(g) = gpu.as_mut() else { break };
+            if g.ctx.workgroup_size() != workgroup {
+                g.ctx.set_workgroup_size(workgroup)?;
+            }
+            if !warmed.contains(&workgroup) {
+                // Outside the timings: a software adapter compiles the pipeline on first use.
+                let one_ride = bench_sweep(1, sim_s, params)?;
+                g.evaluate(&one_ride, &one_ride.expansion.scenarios.iter().collect::<Vec<_>>(), &Progress::hidden())?;
+                warmed.push(workgroup);
+            }
             reset_peak_rss();
             g.timings = Default::default();
             g.host_s = 0.0;
@@ -222,6 +240,7 @@ pub fn bench(
             let t = Instant::now();
             g.evaluate(&plan, &scenarios, &Progress::hidden())?;
             let mut r = row("gpu".into(), &plan, t.elapsed().as_secs_f64());
+            r.workgroup_size = Some(workgroup);
             let sim_s = r.scenario_steps as f64 * plan.dt_s;
             r.host_cpu_s_per_sim_s = own_threads_cpu_s().zip(cpu).map(|(after, before)| (after - before) / sim_s);
             r.wait_cpu_s_per_sim_s = Some(g.timings.wait_cpu_s / sim_s);
@@ -288,7 +307,7 @@ impl BenchReport {
             writeln!(
                 s,
                 "{:<17} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>9} {:>8}",
-                r.path,
+                r.workgroup_size.map_or(r.path.clone(), |w| format!("{}/wg{w}", r.path)),
                 r.scenarios,
                 r.scenario_steps,
                 r.wall_s,
