@@ -163,14 +163,12 @@ fn filter_word(w: u32) -> u32 {
     return filters[w / 4u][w % 4u];
 }
 
+fn filter_f32(w: u32) -> f32 {
+    return bitcast<f32>(filter_word(w));
+}
+
 fn filter_biquad(w: u32) -> Biquad {
-    return Biquad(
-        bitcast<f32>(filter_word(w)),
-        bitcast<f32>(filter_word(w + 1u)),
-        bitcast<f32>(filter_word(w + 2u)),
-        bitcast<f32>(filter_word(w + 3u)),
-        bitcast<f32>(filter_word(w + 4u)),
-    );
+    return Biquad(filter_f32(w), filter_f32(w + 1u), filter_f32(w + 2u), filter_f32(w + 3u), filter_f32(w + 4u));
 }
 
 fn model_word(m: u32, w: u32) -> u32 {
@@ -411,7 +409,7 @@ fn integrate_scenario(id: u32) {
     var k = chunk.first_step;
     while (k < chunk.first_step + chunk.steps && st.step < end) {
         let input = road_input(scn, cursor, k);
-        let motion = dynamics_step(m, &st, input, bitcast<f32>(filter_word(FILTERS_DT)));
+        let motion = dynamics_step(m, &st, input, filter_f32(FILTERS_DT));
         let measuring = st.step >= scn.n_settle;
         let axes = iso_axes(m, motion, input.accel);
         let weighted = weight_axes(&st, axes);
@@ -420,7 +418,7 @@ fn integrate_scenario(id: u32) {
             acc.spine_peaks_6 += spine_peak_6;
         }
         for (var i = 0u; i < N_AXIS; i++) {
-            st.running_ms[i] = running_ms_step(st.running_ms[i], bitcast<f32>(filter_word(FILTERS_RUNNING_ALPHA)), weighted[i]);
+            st.running_ms[i] = running_ms_step(st.running_ms[i], filter_f32(FILTERS_RUNNING_ALPHA), weighted[i]);
             if (measuring) {
                 acc.axis[i] = dose_step(acc.axis[i], st.running_ms[i], weighted[i]);
             }

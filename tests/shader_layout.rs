@@ -46,6 +46,14 @@ fn assert_layouts(source: &str, file: &str, cases: &[(&str, Layout)]) {
     }
 }
 
+fn filter_bank() -> Layout {
+    rust_struct!(FilterBank<f32>, [axis, anti_alias, sickness, spine, running_alpha, dt, decimation, axis_sections])
+}
+
+fn model_coeffs() -> Layout {
+    rust_struct!(ModelCoeffs<f32>, [gain, kc, tyre_k, tyre_c, axis_gain, pitch_load])
+}
+
 fn chunk_accum() -> Layout {
     rust_struct!(
         ChunkAccum<f32>,
@@ -122,7 +130,7 @@ fn wgsl_structs_match_the_rust_layouts() {
         ("Biquad", rust_struct!(Biquad<f32>, [b0, b1, b2, a1, a2])),
         ("DoseSums", dose_sums()),
         ("KcEntry", rust_struct!(KcEntry<f32>, [col, k, c])),
-        ("ModelCoeffs", rust_struct!(ModelCoeffs<f32>, [gain, kc, tyre_k, tyre_c, axis_gain, pitch_load])),
+        ("ModelCoeffs", model_coeffs()),
         (
             "ScenarioParams",
             rust_struct!(
@@ -149,13 +157,7 @@ fn wgsl_structs_match_the_rust_layouts() {
             ),
         ),
         ("Cursor", rust_struct!(Cursor<f32>, [start, knot, knot_step, _pad])),
-        (
-            "FilterBank",
-            rust_struct!(
-                FilterBank<f32>,
-                [axis, anti_alias, sickness, spine, running_alpha, dt, decimation, axis_sections]
-            ),
-        ),
+        ("FilterBank", filter_bank()),
         (
             "ScenarioState",
             rust_struct!(
@@ -234,11 +236,8 @@ fn shader_constants_match_the_rust_ones() {
 fn uniform_word_offsets_are_the_struct_offsets() {
     let module = naga::front::wgsl::parse_str(INTEGRATE_WGSL).expect("integrate.wgsl parses");
     let word = |name: &str| 4 * constant(&module, name);
-    let (filters, filters_size) = rust_struct!(
-        FilterBank<f32>,
-        [axis, anti_alias, sickness, spine, running_alpha, dt, decimation, axis_sections]
-    );
-    let (model, model_size) = rust_struct!(ModelCoeffs<f32>, [gain, kc, tyre_k, tyre_c, axis_gain, pitch_load]);
+    let (filters, filters_size) = filter_bank();
+    let (model, model_size) = model_coeffs();
     for (members, prefix) in [(&filters, "FILTERS_"), (&model, "MODEL_")] {
         for (member, offset) in members {
             let name = format!("{prefix}{}", member.to_uppercase());

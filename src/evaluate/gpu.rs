@@ -129,11 +129,9 @@ impl Evaluator for GpuEvaluator {
             self.timings.wait_cpu_s += t.wait_cpu_s;
         }
         // Back in the order of `scenarios`.
-        let mut slots: Vec<Option<ScenarioResult>> = (0..scenarios.len()).map(|_| None).collect();
-        for (&i, r) in order.iter().zip(results) {
-            slots[i] = Some(r);
-        }
-        Ok(slots.into_iter().map(|r| r.expect("every scenario has a result")).collect())
+        let mut placed: Vec<(usize, ScenarioResult)> = order.into_iter().zip(results).collect();
+        placed.sort_by_key(|&(i, _)| i);
+        Ok(placed.into_iter().map(|(_, r)| r).collect())
     }
 }
 

@@ -40,9 +40,14 @@ pub const MAX_UNIFORM_MODELS: usize = MODELS_UNIFORM_BYTES / std::mem::size_of::
 const MODELS_AS_UNIFORM: &str = "var<uniform> models: array<vec4<u32>, MODELS_VEC4S>;";
 const MODELS_AS_STORAGE: &str = "var<storage, read> models: array<vec4<u32>>;";
 
+/// Whether a batch of `models` design points reads them from the model uniform.
+fn models_in_uniform(models: usize) -> bool {
+    models <= MAX_UNIFORM_MODELS
+}
+
 /// The integrate pass for a batch of `models` design points.
 pub fn integrate_source(models: usize) -> std::borrow::Cow<'static, str> {
-    if models <= MAX_UNIFORM_MODELS {
+    if models_in_uniform(models) {
         INTEGRATE_WGSL.into()
     } else {
         INTEGRATE_WGSL.replace(MODELS_AS_UNIFORM, MODELS_AS_STORAGE).into()
@@ -110,13 +115,11 @@ impl GpuContext {
             ..Default::default()
         }))
         .map_err(|e| Error::failed(format!("GPU adapter {}: cannot open a device: {e}", info.name)))?;
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        // Bindings in shader order: uniforms, then read-only storage, then read-write storage.
-        let integrate = integrate_pass(&device, 1, DEFAULT_WORKGROUP_SIZE);
-        let accumulate = Pass::new(&device, "accumulate", ACCUMULATE_WGSL, [1, 4, 4], &[]);
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::failed(format!("the shaders do not compile on {}: {e}", info.name)));
-        }
+        let (integrate, accumulate) = compiled(&device, &info, || {
+            // Bindings in shader order: uniforms, then read-only storage, then read-write storage.
+            let integrate = compile_integrate(&device, 1, DEFAULT_WORKGROUP_SIZE);
+            (integrate, Pass::new(&device, "accumulate", ACCUMULATE_WGSL, [1, 4, 4], &[]))
+        })?;
         let max_dispatch_steps =
             if info.device_type == wgpu::DeviceType::Cpu { SOFTWARE_DISPATCH_STEPS } else { u32::MAX };
         Ok(GpuContext {
@@ -134,17 +137,13 @@ impl GpuContext {
 
     /// The integrate pass for a batch of `models` design points.
     fn integrate_pass(&self, models: usize) -> Result<&Pass> {
-        if models <= MAX_UNIFORM_MODELS {
+        if models_in_uniform(models) {
             return Ok(&self.integrate);
         }
         if let Some(pass) = self.integrate_storage_models.get() {
             return Ok(pass);
         }
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let pass = integrate_pass(&self.device, models, self.workgroup_size);
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::failed(format!("the shaders do not compile on {}: {e}", self.info.name)));
-        }
+        let pass = compiled(&self.device, &self.info, || compile_integrate(&self.device, models, self.workgroup_size))?;
         Ok(self.integrate_storage_models.get_or_init(|| pass))
     }
 
@@ -163,11 +162,7 @@ impl GpuContext {
                 self.info.name
             )));
         }
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        self.integrate = integrate_pass(&self.device, 1, size);
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::failed(format!("the shaders do not compile on {}: {e}", self.info.name)));
-        }
+        self.integrate = compiled(&self.device, &self.info, || compile_integrate(&self.device, 1, size))?;
         self.integrate_storage_models = std::sync::OnceLock::new();
         self.workgroup_size = size;
         Ok(())
@@ -190,9 +185,19 @@ impl GpuContext {
     }
 }
 
+/// What `build` compiles, or the validation error it raised on `adapter`.
+fn compiled<T>(device: &wgpu::Device, adapter: &wgpu::AdapterInfo, build: impl FnOnce() -> T) -> Result<T> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let built = build();
+    match pollster::block_on(scope.pop()) {
+        Some(e) => Err(Error::failed(format!("the shaders do not compile on {}: {e}", adapter.name))),
+        None => Ok(built),
+    }
+}
+
 /// The integrate pass for a batch of `models` design points, `size` invocations per workgroup.
-fn integrate_pass(device: &wgpu::Device, models: usize, size: u32) -> Pass {
-    let uniforms = if models <= MAX_UNIFORM_MODELS { 3 } else { 2 };
+fn compile_integrate(device: &wgpu::Device, models: usize, size: u32) -> Pass {
+    let uniforms = if models_in_uniform(models) { 3 } else { 2 };
     let counts = [uniforms, 6 - uniforms, 3];
     Pass::new(device, "integrate", &integrate_source(models), counts, &[("WORKGROUP_SIZE", size as f64)])
 }
@@ -424,7 +429,7 @@ impl<'a> GpuIntegrator<'a> {
         ctx.queue.write_buffer(&info_buf, 0, bytemuck::bytes_of(&info));
         let filters_buf = uniform_init(ctx, "filters", bytemuck::bytes_of(filters), FILTERS_UNIFORM_BYTES)?;
         let integrate = ctx.integrate_pass(models.len())?;
-        let models_buf = if models.len() <= MAX_UNIFORM_MODELS {
+        let models_buf = if models_in_uniform(models.len()) {
             uniform_init(ctx, "models", bytemuck::cast_slice(models), MODELS_UNIFORM_BYTES)?
         } else {
             storage(ctx, "models", Init::Bytes(bytemuck::cast_slice(models)), false)?

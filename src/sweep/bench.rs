@@ -198,7 +198,8 @@ pub fn bench(
         gpu_error: gpu.as_ref().err().filter(|_| !cpu_only).map(|e| e.message.clone()),
         rows: Vec::new(),
     };
-    let mut warmed: Vec<u32> = Vec::new();
+    // The workgroup size whose pipeline has run once (each new pipeline is compiled then).
+    let mut warm: Option<u32> = None;
     for &n in sizes {
         let plan = bench_sweep(n, sim_s, params)?;
         let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
@@ -226,12 +227,13 @@ pub fn bench(
             let Ok(g) = gpu.as_mut() else { break };
             if g.ctx.workgroup_size() != workgroup {
                 g.ctx.set_workgroup_size(workgroup)?;
+                warm = None;
             }
-            if !warmed.contains(&workgroup) {
-                // Outside the timings: a software adapter compiles the pipeline on first use.
+            if warm != Some(workgroup) {
+                // Outside the timings: a software adapter compiles a pipeline on its first use.
                 let one_ride = bench_sweep(1, sim_s, params)?;
                 g.evaluate(&one_ride, &one_ride.expansion.scenarios.iter().collect::<Vec<_>>(), &Progress::hidden())?;
-                warmed.push(workgroup);
+                warm = Some(workgroup);
             }
             reset_peak_rss();
             g.timings = Default::default();
