@@ -239,13 +239,32 @@ impl StreamDesign {
                 Some((i, at - i as f64, amplitude))
             })
             .collect();
-        // Per output, per noise line, per bin.
+        // The Hann window of the impulse responses, at taps 0..=half (it is even).
+        let window: Vec<f64> =
+            (0..=half).map(|k| 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos())).collect();
+        let mut planner = RealFftPlanner::<f64>::new();
+        // The noise grid is chosen on the class line alone: every response is the line times a
+        // factor of magnitude at most 1 (a row average of a coherence's Cholesky factor) that
+        // varies smoothly in log n, so what spreads above the coarse Nyquist bin comes from the
+        // band's edges, where no response steps further than the line.
+        let class_line: Vec<f64> = at_bin.iter().map(|at| at.map_or(0.0, |(_, _, amplitude)| amplitude)).collect();
+        let full = block_response(
+            &class_line,
+            &window,
+            1,
+            fft_len,
+            &*planner.plan_fft_inverse(design_len),
+            &*planner.plan_fft_forward(fft_len),
+        );
+        let decimation = noise_decimation(full.as_deref().expect("the band holds bins"), fft_len);
+        // Per output, per noise line, per bin up to the coarse Nyquist bin (the band ends below it).
+        let coarse_bins = design_len / (2 * decimation) + 1;
         let design: Vec<Vec<Vec<f64>>> = (0..outputs.len())
             .map(|o| {
                 (0..noise_lines)
                     .map(|m| {
                         let j = o * noise_lines + m;
-                        at_bin
+                        at_bin[..coarse_bins]
                             .iter()
                             .map(|at| {
                                 at.map_or(0.0, |(i, t, amplitude)| {
@@ -258,24 +277,18 @@ impl StreamDesign {
                     .collect()
             })
             .collect();
-        // The Hann window of the impulse responses, at taps 0..=half (it is even).
-        let window: Vec<f64> =
-            (0..=half).map(|k| 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos())).collect();
-
-        let mut planner = RealFftPlanner::<f64>::new();
-        let design_inverse = planner.plan_fft_inverse(design_len);
-        let block_forward = planner.plan_fft_forward(fft_len);
-        let inverse = planner.plan_fft_inverse(fft_len);
+        let design_inverse = planner.plan_fft_inverse(design_len / decimation);
+        // The noise's forward transform is the responses' one.
+        let forward = planner.plan_fft_forward(fft_len / decimation);
         let mut response: Vec<Vec<Option<Vec<f64>>>> = design
             .par_iter()
             .map(|per_noise| {
                 per_noise
                     .par_iter()
-                    .map(|d| block_response(d, &window, fft_len, &*design_inverse, &*block_forward))
+                    .map(|d| block_response(d, &window, decimation, fft_len, &*design_inverse, &*forward))
                     .collect()
             })
             .collect();
-        let decimation = noise_decimation(response.iter().flatten().flatten().map(Vec::as_slice), fft_len);
         let scale = (decimation as f64).sqrt();
         let kept_bins = fft_len / (2 * decimation) + 1;
         // A footprint output's along-track average, as the gain of its FIR on each block bin.
@@ -295,7 +308,6 @@ impl StreamDesign {
         for (per_noise, output) in response.iter_mut().zip(outputs) {
             let footprint = matches!(output, RoadOutput::Track { contact: Contact::Footprint, .. });
             for h in per_noise.iter_mut().flatten() {
-                h.truncate(kept_bins);
                 h.iter_mut().zip(&along_track_gain).for_each(|(x, g)| *x *= scale * if footprint { *g } else { 1.0 });
             }
         }
@@ -305,8 +317,8 @@ impl StreamDesign {
             geometry: BlockGeometry { half, fft_len, margin, block_len },
             response,
             noise_decimation: decimation,
-            forward: planner.plan_fft_forward(fft_len / decimation),
-            inverse,
+            forward,
+            inverse: planner.plan_fft_inverse(fft_len),
         }
     }
 
@@ -432,10 +444,18 @@ pub fn generate(
 }
 
 /// The block-grid response of a zero-phase filter given on the design grid: its centred
-/// impulse response, tapered by `window` (taps 0..=half) and placed circularly, transformed.
+/// impulse response, tapered by `window` (taps 0..=half) and placed circularly, transformed;
+/// on bins 0..=fft_len/(2d) for noise decimation d, from bins 0..=design_len/(2d) of `design`
+/// (zero above them) through plans of lengths design_len/d and fft_len/d.
+///
+/// A design that is zero above bin design_len/(2d) has every d-th tap of its impulse response
+/// in the coarse inverse; those taps, transformed, give the full response's bins divided by d
+/// plus its bins above fft_len/(2d) folded onto them, which [`noise_decimation`] keeps below
+/// [`DROPPED_RESPONSE_FRACTION`] of the peak. So d times fewer samples in both transforms.
 fn block_response(
     design: &[f64],
     window: &[f64],
+    decimation: usize,
     fft_len: usize,
     design_inverse: &dyn ComplexToReal<f64>,
     forward: &dyn RealToComplex<f64>,
@@ -450,13 +470,14 @@ fn block_response(
     design_inverse.process(&mut spectrum, &mut taps).expect("sizes from the plan");
     // Zeros written, not calloc'd: the transform reads and then overwrites its input, and a
     // read of a never-written page maps the zero page, so the write after it would fault twice.
-    let mut kernel = Vec::with_capacity(fft_len);
-    kernel.resize(fft_len, 0.0);
-    for k in -(half as i64)..=(half as i64) {
+    let (coarse_len, coarse_half) = (fft_len / decimation, (half / decimation) as i64);
+    let mut kernel = Vec::with_capacity(coarse_len);
+    kernel.resize(coarse_len, 0.0);
+    for k in -coarse_half..=coarse_half {
         // The design inverse is unnormalised (×design_len); the block inverse will be (×fft_len).
-        let tap =
-            taps[k.rem_euclid(design_len as i64) as usize] / design_len as f64 * window[k.unsigned_abs() as usize];
-        kernel[k.rem_euclid(fft_len as i64) as usize] = tap / fft_len as f64;
+        let tap = taps[k.rem_euclid(taps.len() as i64) as usize] / design_len as f64
+            * window[k.unsigned_abs() as usize * decimation];
+        kernel[k.rem_euclid(coarse_len as i64) as usize] = tap / fft_len as f64 * decimation as f64;
     }
     let mut out = forward.make_output_vec();
     forward.process(&mut kernel, &mut out).expect("sizes from the plan");
@@ -464,19 +485,17 @@ fn block_response(
 }
 
 /// Road samples per noise sample: the largest power of two d (up to
-/// [`MAX_NOISE_DECIMATION`]) for which every block response of `fft_len` points is below
-/// [`DROPPED_RESPONSE_FRACTION`] of the largest response magnitude above bin fft_len/(2d).
+/// [`MAX_NOISE_DECIMATION`]) for which the block response of `fft_len` points is below
+/// [`DROPPED_RESPONSE_FRACTION`] of its peak magnitude above bin fft_len/(2d).
 ///
 /// Unit white noise drawn every d-th sample and scaled by sqrt(d) has the same spectrum as
 /// unit white noise on every sample up to that bin, repeated above it; a filter that is zero
 /// there makes of both the same stationary Gaussian road. The coarse draw needs d times
 /// fewer noise samples and forward transforms d times shorter.
-fn noise_decimation<'a>(responses: impl Iterator<Item = &'a [f64]> + Clone, fft_len: usize) -> usize {
-    let peak = responses.clone().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    let quiet_above = |d: usize| {
-        let cut = fft_len / (2 * d);
-        responses.clone().all(|h| h[cut + 1..].iter().all(|x| x.abs() <= DROPPED_RESPONSE_FRACTION * peak))
-    };
+fn noise_decimation(response: &[f64], fft_len: usize) -> usize {
+    let peak = response.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let quiet_above =
+        |d: usize| response[fft_len / (2 * d) + 1..].iter().all(|x| x.abs() <= DROPPED_RESPONSE_FRACTION * peak);
     let mut d = 1;
     while 2 * d <= MAX_NOISE_DECIMATION && fft_len / (2 * d) >= 64 && quiet_above(2 * d) {
         d *= 2;
@@ -780,6 +799,43 @@ mod tests {
         };
         // Coarse Nyquist 1/(2·d·Δx) above the band's 10 cycles/m: 12.5 at d = 4 on 1 cm.
         assert_eq!([0.01, 0.02, 0.04].map(decimation), [4, 2, 1]);
+    }
+
+    #[test]
+    fn responses_from_the_coarse_grid_are_the_full_grid_ones() {
+        // The class line of the default band on 1 cm samples, through the solver's design
+        // length, with a smooth coherence-like factor on it: the full-grid transforms define
+        // the response.
+        let (dx_m, band, design_len) = (0.01, SpatialBand::default(), MAX_DESIGN_LEN);
+        let (half, fft_len) = (design_len / 2, BLOCK_DESIGN_RATIO * design_len);
+        let design: Vec<f64> = (0..=half)
+            .map(|bin| {
+                let n = bin as f64 / (design_len as f64 * dx_m);
+                let factor = 1.0 / (1.0 + (n / 0.3).powi(2)).sqrt();
+                if bin > 0 && band.contains(n) {
+                    displacement_psd(1.0, n, DEFAULT_WAVINESS).sqrt() * factor
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let window: Vec<f64> =
+            (0..=half).map(|k| 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos())).collect();
+        let mut planner = RealFftPlanner::<f64>::new();
+        let response = |d: usize, planner: &mut RealFftPlanner<f64>| {
+            let (inverse, forward) = (planner.plan_fft_inverse(design_len / d), planner.plan_fft_forward(fft_len / d));
+            block_response(&design[..=design_len / (2 * d)], &window, d, fft_len, &*inverse, &*forward).unwrap()
+        };
+        let full = response(1, &mut planner);
+        let d = noise_decimation(&full, fft_len);
+        assert_eq!(d, 4, "12.5 cycles/m, the coarse Nyquist frequency, lies above the band");
+        let coarse = response(d, &mut planner);
+        let peak = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let worst = coarse.iter().zip(&full).map(|(c, f)| (c - f).abs()).fold(0.0, f64::max);
+        eprintln!("coarse-grid responses: worst difference {:.2e} of the peak", worst / peak);
+        // The full response above the cut, folded d − 1 times, plus round-off.
+        assert!(worst <= (d - 1) as f64 * DROPPED_RESPONSE_FRACTION * peak, "{worst:e} of {peak:e}");
+        assert_eq!(coarse.len(), fft_len / (2 * d) + 1);
     }
 
     #[test]
