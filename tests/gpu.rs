@@ -15,7 +15,7 @@ use ridesweep::progress::Progress;
 use ridesweep::scenario::{ScenarioResult, Scenarios};
 use ridesweep::solve::accumulate::{RideStore, RideTotals};
 use ridesweep::solve::driver::{CpuIntegrator, Integrator};
-use ridesweep::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator, MAX_UNIFORM_MODELS};
+use ridesweep::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator, RoadBuffer, MAX_UNIFORM_MODELS};
 use ridesweep::solve::layout::*;
 use ridesweep::solve::plan::Plan;
 
@@ -150,8 +150,18 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
     let store = RideStore::new(info, sweep.psd_bins, &sweep.welch);
     let mut cpu = CpuIntegrator::new(&filters, &models, params.clone(), &road, states.clone(), store);
     let tables = spectrum_tables(&sweep.welch);
-    let mut gpu =
-        GpuIntegrator::new(&ctx, &filters, &models, &params, &road, &states, info, &sweep.psd_bins, &tables).unwrap();
+    let mut gpu = GpuIntegrator::new(
+        &ctx,
+        &filters,
+        &models,
+        &params,
+        RoadBuffer::Whole(&road),
+        &states,
+        info,
+        &sweep.psd_bins,
+        &tables,
+    )
+    .unwrap();
     let chunk = ChunkInfo { steps: 1000, slow_capacity: cap, n_scenarios: params.len() as u32, ..Default::default() };
     let mut worst: Vec<(String, f32)> = Vec::new();
     let mut note = |name: String, gap: f32| match worst.iter_mut().find(|(n, _)| *n == name) {

@@ -186,8 +186,9 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
     waiting for the device (kernel_s), reading the rides back (xfer_s) and the host's own time\n\
     (host_s) and, per simulated scenario-second, the host's CPU time (host_us/sim-s: this thread\n\
     and the rayon pool, not the driver's; wait_us/sim-s: its part inside device waits) and the\n\
-    bytes read back (rb_B/sim-s); one core's time per (design point, speed) of the spectral path\n\
-    (ms/resp), and each measurement's peak memory (peak_MB).")]
+    bytes read back (rb_B/sim-s) and road bytes written to the device (up_B/sim-s); one core's time\n\
+    per (design point, speed) of the spectral path (ms/resp), and each measurement's peak memory\n\
+    (peak_MB).")]
 pub struct BenchArgs {
     /// Batch sizes to measure (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "1,64,1024,8192")]

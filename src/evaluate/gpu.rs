@@ -1,16 +1,18 @@
 //! The GPU time integration: a plan's scenarios packed into batches that fit the adapter's
-//! bindings (each distinct road and design point once per batch), each batch integrated and
-//! accumulated on the device by `solve::gpu` under the shared driver, its rides' totals read
-//! back once.
+//! bindings (each distinct design point once per batch, each distinct road as a ring that
+//! `ring` fills chunk by chunk), each batch integrated and accumulated on the device by
+//! `solve::gpu` under the shared driver, its rides' totals read back once.
 
 use std::time::Instant;
 
+use super::ring::RoadRings;
 use super::Evaluator;
 use crate::error::{Error, Result};
 use crate::progress::Progress;
 use crate::scenario::{Scenario, ScenarioResult};
-use crate::solve::driver::drive;
-use crate::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator, GpuTimings};
+use crate::solve::accumulate::RideTotals;
+use crate::solve::driver::{drive, Integrator};
+use crate::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator, GpuTimings, RoadBuffer};
 use crate::solve::layout::*;
 use crate::solve::plan::Plan;
 
@@ -61,27 +63,21 @@ impl Evaluator for GpuEvaluator {
         order.sort_by_key(|&i| scenarios[i].design_point);
         let ordered: Vec<&Scenario> = order.iter().map(|&i| scenarios[i]).collect();
         let mut results = Vec::with_capacity(scenarios.len());
-        for batch in batches(plan, &ordered, limit, self.max_batch)? {
+        // Every road's ring as long as the widest span of all its rides needs: a bound for
+        // any batch of them.
+        let keys: Vec<usize> = ordered.iter().map(|s| plan.road_of[s.id as usize]).collect();
+        let (params, motions): (Vec<_>, Vec<_>) = ordered.iter().map(|s| plan.ride_motion(s)).unzip();
+        let bound = RoadRings::new(plan, &keys, &params, &motions, plan.chunk_steps);
+        let ring_bytes = |key: usize| bound.len_of(key) * std::mem::size_of::<[f32; 4]>() as u64;
+        for batch in batches(plan, &ordered, ring_bytes, limit, self.max_batch)? {
             self.batches += 1;
             let keys: Vec<usize> = batch.iter().map(|s| plan.road_of[s.id as usize]).collect();
-            let roads = plan.roads.get(&keys);
-            // Pack each distinct road once; scenarios point at it by offset.
-            let mut road: Vec<[f32; 4]> = Vec::new();
-            let mut offsets: Vec<(usize, u32)> = Vec::new();
+            plan.roads.prepare(&keys);
             let mut points: Vec<usize> = Vec::new();
             let mut host = Vec::with_capacity(batch.len());
             let mut motions = Vec::with_capacity(batch.len());
             let mut states = Vec::with_capacity(batch.len());
-            for (s, (key, r)) in batch.iter().zip(keys.iter().zip(&roads)) {
-                let offset = match offsets.iter().find(|(k, _)| k == key) {
-                    Some(&(_, o)) => o,
-                    None => {
-                        let o = road.len() as u32;
-                        road.extend(r.samples.iter().map(|w| w.map(|x| x as f32)));
-                        offsets.push((*key, o));
-                        o
-                    }
-                };
+            for s in &batch {
                 let model = match points.iter().position(|&p| p == s.design_point) {
                     Some(i) => i,
                     None => {
@@ -90,30 +86,32 @@ impl Evaluator for GpuEvaluator {
                     }
                 };
                 let (mut scn, motion, state) = plan.ride_setup(s);
-                scn.road_offset = offset;
                 scn.model = model as u32;
                 host.push(scn);
                 motions.push(motion);
                 states.push(state.cast::<f32>());
             }
+            let rings = RoadRings::new(plan, &keys, &host, &motions, plan.chunk_steps);
+            rings.place(&mut host);
             let models: Vec<ModelCoeffs<f32>> = points.iter().map(|&p| plan.models[p].cast()).collect();
             let device_params: Vec<ScenarioParams<f32>> = host.iter().map(|p| p.cast()).collect();
             let info = plan.accumulate_info(batch.len());
-            let mut integrator = GpuIntegrator::new(
+            let gpu = GpuIntegrator::new(
                 &self.ctx,
                 &filters,
                 &models,
                 &device_params,
-                &road,
+                RoadBuffer::Rings(rings.samples()),
                 &states,
                 info,
                 &plan.psd_bins,
                 &tables,
             )?;
+            let mut integrator = RingFed { gpu, rings, plan };
             let started = Instant::now();
             let totals =
                 drive(&mut integrator, &host, &motions, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
-            let t = integrator.timings;
+            let t = integrator.gpu.timings;
             let total = started.elapsed().as_secs_f64();
             let finished = Instant::now();
             results.extend(batch.iter().zip(totals).map(|(s, ride)| ScenarioResult {
@@ -126,6 +124,7 @@ impl Evaluator for GpuEvaluator {
             self.timings.transfer_s += t.transfer_s;
             self.timings.setup_s += t.setup_s;
             self.timings.readback_bytes += t.readback_bytes;
+            self.timings.road_upload_bytes += t.road_upload_bytes;
             self.timings.wait_cpu_s += t.wait_cpu_s;
         }
         // Back in the order of `scenarios`.
@@ -135,15 +134,36 @@ impl Evaluator for GpuEvaluator {
     }
 }
 
-/// Split scenarios into batches of at most `max_batch` whose roads and per-scenario buffers
-/// (slow samples, states, rings, PSD sums, checkpoints) fit one binding each.
+/// The GPU integrator with its road rings filled before each chunk.
+struct RingFed<'p, 'g> {
+    gpu: GpuIntegrator<'g>,
+    rings: RoadRings,
+    plan: &'p Plan,
+}
+
+impl Integrator<f32> for RingFed<'_, '_> {
+    fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<f32>]) -> Result<()> {
+        for write in self.rings.advance(self.plan, chunk.steps, cursors)? {
+            self.gpu.write_road(write.at, &write.samples);
+        }
+        self.gpu.advance(chunk, cursors)
+    }
+
+    fn totals(&mut self) -> Result<Vec<RideTotals>> {
+        self.gpu.totals()
+    }
+}
+
+/// Split scenarios into batches of at most `max_batch` whose road rings (`road_bytes` of
+/// each distinct road) and per-scenario buffers (slow samples, states, rings, PSD sums,
+/// checkpoints) fit one binding each.
 fn batches<'s>(
     plan: &Plan,
     scenarios: &[&'s Scenario],
+    road_bytes: impl Fn(usize) -> u64,
     limit: u64,
     max_batch: usize,
 ) -> Result<Vec<Vec<&'s Scenario>>> {
-    let road_bytes = |key: usize| plan.roads.grids[key].n_samples as u64 * 16;
     let info = plan.accumulate_info(1);
     let per_scenario = [
         info.slow_capacity as usize * N_SEG * 4,
@@ -163,10 +183,10 @@ fn batches<'s>(
         let key = plan.road_of[s.id as usize];
         if road_bytes(key) > limit {
             return Err(Error::input(format!(
-                "scenario {}: its road has {} samples ({} MiB as f32), more than the GPU's {} MiB per binding; \
-                 shorten the rides or raise road.dx_m",
+                "scenario {}: its road ring needs {} MiB (what its road's rides at different speeds can drift \
+                 apart), more than the GPU's {} MiB per binding; shorten the rides or split the speeds into sweeps \
+                 of their own",
                 s.id,
-                plan.roads.grids[key].n_samples,
                 road_bytes(key) >> 20,
                 limit >> 20
             )));

@@ -5,6 +5,7 @@
 
 pub mod cpu;
 pub mod gpu;
+pub mod ring;
 pub mod spectral;
 
 use crate::error::{Error, Result};

@@ -388,10 +388,17 @@ impl RoadSet {
 
     /// Samples per block of road `key` (a measured road, or a flat one, is one block).
     pub fn block_len(&self, key: usize) -> u64 {
-        match self.measured.is_none() && self.keys[key].reads_blocks() {
-            true => self.design(key).block_len() as u64,
-            false => self.grids[key].n_samples as u64,
+        if self.measured.is_some() || !self.keys[key].reads_blocks() {
+            return self.grids[key].n_samples as u64;
         }
+        // Known before the design is made.
+        self.designs[key].get().map_or_else(
+            || {
+                let (k, g) = (&self.keys[key], &self.grids[key]);
+                BlockGeometry::new(&k.layout, g.dx_m, g.band, &track_outputs(k)).block_len
+            },
+            StreamDesign::block_len,
+        ) as u64
     }
 
     /// Wheel inputs of road `key` at samples start..start + len, appended to `out`.

@@ -292,6 +292,8 @@ pub struct GpuTimings {
     pub setup_s: f64,
     /// Bytes read back from the device (the rides' totals, checkpoints and PSD sums).
     pub readback_bytes: u64,
+    /// Road bytes written to the device ring by ring, chunk by chunk.
+    pub road_upload_bytes: u64,
     /// CPU time the calling thread spent inside device waits (s): a software adapter spins
     /// there; a hardware driver sleeps.
     pub wait_cpu_s: f64,
@@ -308,6 +310,7 @@ pub struct GpuIntegrator<'a> {
     state_buf: wgpu::Buffer,
     accum_buf: wgpu::Buffer,
     slow_buf: wgpu::Buffer,
+    road_buf: wgpu::Buffer,
     ride_buf: wgpu::Buffer,
     ckpt_buf: wgpu::Buffer,
     psd_buf: wgpu::Buffer,
@@ -320,6 +323,13 @@ pub struct GpuIntegrator<'a> {
     /// Thread CPU inside waits so far (waits borrow `self` shared; folded into `timings`).
     wait_cpu_s: std::cell::Cell<f64>,
     pub timings: GpuTimings,
+}
+
+/// The road the integrate pass reads: given whole, or rings of this many samples in all that
+/// [`GpuIntegrator::write_road`] fills chunk by chunk.
+pub enum RoadBuffer<'r> {
+    Whole(&'r [[f32; 4]]),
+    Rings(usize),
 }
 
 /// What a storage buffer starts as.
@@ -397,7 +407,7 @@ impl<'a> GpuIntegrator<'a> {
         filters: &FilterBank<f32>,
         models: &[ModelCoeffs<f32>],
         scenarios: &[ScenarioParams<f32>],
-        road: &[[f32; 4]],
+        road: RoadBuffer<'_>,
         states: &[ScenarioState<f32>],
         info: AccumulateInfo,
         bins: &[BinRange; N_SEG],
@@ -436,7 +446,11 @@ impl<'a> GpuIntegrator<'a> {
         };
         let scenarios_buf = storage(ctx, "scenarios", Init::Bytes(bytemuck::cast_slice(scenarios)), false)?;
         let cursor_buf = storage(ctx, "cursors", Init::Zeros(n * std::mem::size_of::<Cursor<f32>>()), false)?;
-        let road_buf = storage(ctx, "road", Init::Bytes(bytemuck::cast_slice(road)), false)?;
+        let road_init = match road {
+            RoadBuffer::Whole(samples) => Init::Bytes(bytemuck::cast_slice(samples)),
+            RoadBuffer::Rings(samples) => Init::Zeros(samples * std::mem::size_of::<[f32; 4]>()),
+        };
+        let road_buf = storage(ctx, "road", road_init, false)?;
         let state_buf = storage(ctx, "states", Init::Bytes(bytemuck::cast_slice(states)), true)?;
         let accum_buf = storage(ctx, "accums", Init::Zeros(n * std::mem::size_of::<ChunkAccum<f32>>()), true)?;
         let slow_buf = storage(ctx, "slow_out", Init::Zeros(slow_len * 4), true)?;
@@ -477,6 +491,7 @@ impl<'a> GpuIntegrator<'a> {
             state_buf,
             accum_buf,
             slow_buf,
+            road_buf,
             ride_buf,
             ckpt_buf,
             psd_buf,
@@ -488,6 +503,14 @@ impl<'a> GpuIntegrator<'a> {
             wait_cpu_s: std::cell::Cell::new(0.0),
             timings: GpuTimings { setup_s: started.elapsed().as_secs_f64(), ..Default::default() },
         })
+    }
+
+    /// Write road samples from sample `at` of the road buffer (before the chunk that reads
+    /// them is advanced; the queue orders the write after the chunks already submitted).
+    pub fn write_road(&mut self, at: usize, samples: &[[f32; 4]]) {
+        let bytes: &[u8] = bytemuck::cast_slice(samples);
+        self.ctx.queue.write_buffer(&self.road_buf, (at * std::mem::size_of::<[f32; 4]>()) as u64, bytes);
+        self.timings.road_upload_bytes += bytes.len() as u64;
     }
 
     /// Copy the scenarios' states back (tests compare them with the CPU twin's).

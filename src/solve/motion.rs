@@ -141,6 +141,17 @@ impl Motion {
         (leg, end)
     }
 
+    /// The fewest and the most samples the axle advances in one step: the speeds at the
+    /// pieces' ends (it is linear in between).
+    pub fn step_samples_range(&self) -> (f64, f64) {
+        let ends = self.pieces.iter().enumerate().flat_map(|(i, p)| {
+            let next = self.pieces.get(i + 1).map_or(self.period_steps, |q| q.start_step);
+            let length = if self.period_steps == 0.0 { 0.0 } else { next - p.start_step };
+            [p.step_samples, p.step_samples + 2.0 * p.step_growth * length]
+        });
+        ends.fold((f64::INFINITY, 0.0), |(lo, hi), v| (lo.min(v), hi.max(v)))
+    }
+
     /// The chunk of `steps` steps from ride step `start`: the leg at its start and, where its
     /// piece ends inside the chunk, the next one from the first step after that.
     pub fn cursor<R: Real>(&self, start: u32, steps: u32) -> Cursor<R> {
@@ -155,14 +166,17 @@ impl Motion {
     }
 }
 
-impl Cursor<f64> {
+impl<R: Real> Cursor<R> {
     /// Samples from the start leg's `rear_index` to the rear axle's position after `steps`
     /// steps of the chunk.
     pub fn reach(&self, steps: u32) -> f64 {
         let (leg, j) =
             if steps >= self.knot_step { (&self.knot, steps - self.knot_step) } else { (&self.start, steps) };
         let j = j as f64;
-        (leg.rear_index - self.start.rear_index) as f64 + leg.rear_frac + j * leg.step_samples + j * j * leg.step_growth
+        (leg.rear_index - self.start.rear_index) as f64
+            + leg.rear_frac.to_f64()
+            + j * leg.step_samples.to_f64()
+            + j * j * leg.step_growth.to_f64()
     }
 }
 

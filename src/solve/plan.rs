@@ -176,6 +176,18 @@ impl Plan {
     /// The scenario's solver parameters on its whole road (placed at offset 0) and its
     /// initial state.
     pub fn ride_setup(&self, s: &Scenario) -> (ScenarioParams<f64>, Motion, ScenarioState<f64>) {
+        let (scn, motion) = self.ride_motion(s);
+        let key = self.road_of[s.id as usize];
+        let mut start = Vec::new();
+        self.roads.wheel_samples(key, 0, scn.front_offset_index as usize + 2, &mut start);
+        let window = ScenarioParams { road_len: start.len() as u32, ..scn };
+        let (q, qdot, _) = road_input(&window, &motion.cursor::<f64>(0, 1), &start, 0);
+        (scn, motion, initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot))
+    }
+
+    /// The scenario's solver parameters on its whole road (placed at offset 0) and its motion
+    /// along it (no road is read).
+    pub fn ride_motion(&self, s: &Scenario) -> (ScenarioParams<f64>, Motion) {
         let params = &self.expansion.design_points[s.design_point].params;
         let key = self.road_of[s.id as usize];
         let grid = self.roads.grids[key];
@@ -199,11 +211,7 @@ impl Plan {
             Some(p) => Motion::profile(p, self.dt_s, dx, road_scale, self.n_settle),
             None => Motion::constant(v, self.dt_s, dx, road_scale),
         };
-        let mut start = Vec::new();
-        self.roads.wheel_samples(key, 0, scn.front_offset_index as usize + 2, &mut start);
-        let window = ScenarioParams { road_len: start.len() as u32, ..scn };
-        let (q, qdot, _) = road_input(&window, &motion.cursor::<f64>(0, 1), &start, 0);
-        (scn, motion, initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot))
+        (scn, motion)
     }
 
     /// The accumulate pass's constants for a batch of `n_scenarios`: one checkpoint slot per

@@ -47,6 +47,8 @@ pub struct BenchRow {
     pub wait_cpu_s_per_sim_s: Option<f64>,
     /// GPU only: bytes read back from the device per simulated scenario-second.
     pub readback_bytes_per_sim_s: Option<f64>,
+    /// GPU only: road bytes written to the device per simulated scenario-second.
+    pub road_upload_bytes_per_sim_s: Option<f64>,
     /// Spectral only: one core's time per (design point, speed) response, metrics included (ms).
     pub ms_per_response: Option<f64>,
     /// Peak resident memory of the process during this measurement (MB), where Linux reports it.
@@ -106,6 +108,7 @@ fn row(path: String, plan: &Plan, wall_s: f64) -> BenchRow {
         host_cpu_s_per_sim_s: None,
         wait_cpu_s_per_sim_s: None,
         readback_bytes_per_sim_s: None,
+        road_upload_bytes_per_sim_s: None,
         ms_per_response: None,
         peak_rss_mb: peak_rss_mb(),
     }
@@ -247,6 +250,7 @@ pub fn bench(
             r.host_cpu_s_per_sim_s = own_threads_cpu_s().zip(cpu).map(|(after, before)| (after - before) / sim_s);
             r.wait_cpu_s_per_sim_s = Some(g.timings.wait_cpu_s / sim_s);
             r.readback_bytes_per_sim_s = Some(g.timings.readback_bytes as f64 / sim_s);
+            r.road_upload_bytes_per_sim_s = Some(g.timings.road_upload_bytes as f64 / sim_s);
             r.gpu_setup_s = Some(g.timings.setup_s);
             r.gpu_kernel_s = Some(g.timings.kernel_s);
             r.gpu_transfer_s = Some(g.timings.transfer_s);
@@ -286,7 +290,7 @@ impl BenchReport {
         );
         writeln!(
             s,
-            "{:<17} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>9} {:>8}",
+            "{:<17} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10} {:>9} {:>8}",
             "path",
             "scenarios",
             "scenario-steps",
@@ -300,6 +304,7 @@ impl BenchReport {
             "host_us/sim-s",
             "wait_us/sim-s",
             "rb_B/sim-s",
+            "up_B/sim-s",
             "ms/resp",
             "peak_MB"
         )
@@ -308,7 +313,7 @@ impl BenchReport {
         for r in &self.rows {
             writeln!(
                 s,
-                "{:<17} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>9} {:>8}",
+                "{:<17} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10} {:>9} {:>8}",
                 r.workgroup_size.map_or(r.path.clone(), |w| format!("{}/wg{w}", r.path)),
                 r.scenarios,
                 r.scenario_steps,
@@ -322,6 +327,7 @@ impl BenchReport {
                 r.host_cpu_s_per_sim_s.map_or("-".to_string(), |x| format!("{:.2}", 1e6 * x)),
                 r.wait_cpu_s_per_sim_s.map_or("-".to_string(), |x| format!("{:.2}", 1e6 * x)),
                 r.readback_bytes_per_sim_s.map_or("-".to_string(), |x| format!("{x:.0}")),
+                r.road_upload_bytes_per_sim_s.map_or("-".to_string(), |x| format!("{x:.0}")),
                 opt(r.ms_per_response),
                 r.peak_rss_mb.map_or("-".to_string(), |m| format!("{m:.0}"))
             )
