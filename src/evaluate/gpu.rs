@@ -3,6 +3,7 @@
 //! `ring` fills chunk by chunk), each batch integrated and accumulated on the device by
 //! `solve::gpu` under the shared driver, its rides' totals read back once.
 
+use std::collections::HashSet;
 use std::time::Instant;
 
 use super::ring::RoadRings;
@@ -177,7 +178,7 @@ fn batches<'s>(
     .expect("five buffers") as u64;
     let max_per_batch = ((limit / per_scenario).max(1) as usize).min(max_batch.max(1));
     let mut out: Vec<Vec<&Scenario>> = Vec::new();
-    let mut keys_in_batch: Vec<usize> = Vec::new();
+    let mut keys_in_batch: HashSet<usize> = HashSet::new();
     let mut bytes = 0u64;
     for &s in scenarios {
         let key = plan.road_of[s.id as usize];
@@ -199,8 +200,7 @@ fn batches<'s>(
             keys_in_batch.clear();
             bytes = 0;
         }
-        if !keys_in_batch.contains(&key) {
-            keys_in_batch.push(key);
+        if keys_in_batch.insert(key) {
             bytes += road_bytes(key);
         }
         out.last_mut().expect("a batch").push(s);

@@ -32,11 +32,14 @@ struct Ring {
 /// The rings of one batch and which ring each of its scenarios reads.
 pub struct RoadRings {
     rings: Vec<Ring>,
+    /// Each road's ring, and each scenario's.
+    index: HashMap<usize, usize>,
     ring_of: Vec<usize>,
     /// Per scenario: steps it takes, and its front axle's whole-sample offset.
     total_steps: Vec<u32>,
     front_offset: Vec<u32>,
-    /// Chunks advanced so far, and their steps.
+    /// Chunks advanced so far (the driver's chunks are all one length, so the next one
+    /// starts at `chunks` times it).
     chunks: u32,
     staged: Vec<[f64; 4]>,
 }
@@ -96,6 +99,7 @@ impl RoadRings {
             .collect();
         RoadRings {
             rings,
+            index,
             ring_of,
             total_steps,
             front_offset: params.iter().map(|p| p.front_offset_index).collect(),
@@ -106,7 +110,7 @@ impl RoadRings {
 
     /// The length of road `key`'s ring (samples; 0 if no scenario reads it).
     pub fn len_of(&self, key: usize) -> u64 {
-        self.rings.iter().find(|r| r.key == key).map_or(0, |r| r.len)
+        self.index.get(&key).map_or(0, |&r| self.rings[r].len)
     }
 
     /// Samples of the device buffer the rings take together.
