@@ -4,6 +4,7 @@
 //! `solve::gpu` under the shared driver, its rides' totals read back once.
 
 use std::collections::HashSet;
+use std::ops::Range;
 use std::time::Instant;
 
 use super::ring::RoadRings;
@@ -70,15 +71,14 @@ impl Evaluator for GpuEvaluator {
         let (params, motions): (Vec<_>, Vec<_>) = ordered.iter().map(|s| plan.ride_motion(s)).unzip();
         let bound = RoadRings::new(plan, &keys, &params, &motions, plan.chunk_steps);
         let ring_bytes = |key: usize| bound.len_of(key) * std::mem::size_of::<[f32; 4]>() as u64;
-        for batch in batches(plan, &ordered, ring_bytes, limit, self.max_batch)? {
+        for range in batches(plan, &ordered, ring_bytes, limit, self.max_batch)? {
             self.batches += 1;
-            let keys: Vec<usize> = batch.iter().map(|s| plan.road_of[s.id as usize]).collect();
-            plan.roads.prepare(&keys);
+            let (batch, keys, motions) = (&ordered[range.clone()], &keys[range.clone()], &motions[range.clone()]);
+            plan.roads.prepare(keys);
             let mut points: Vec<usize> = Vec::new();
             let mut host = Vec::with_capacity(batch.len());
-            let mut motions = Vec::with_capacity(batch.len());
             let mut states = Vec::with_capacity(batch.len());
-            for s in &batch {
+            for ((s, scn), motion) in batch.iter().zip(&params[range]).zip(motions) {
                 let model = match points.iter().position(|&p| p == s.design_point) {
                     Some(i) => i,
                     None => {
@@ -86,13 +86,10 @@ impl Evaluator for GpuEvaluator {
                         points.len() - 1
                     }
                 };
-                let (mut scn, motion, state) = plan.ride_setup(s);
-                scn.model = model as u32;
-                host.push(scn);
-                motions.push(motion);
-                states.push(state.cast::<f32>());
+                states.push(plan.ride_start(s, scn, motion).cast::<f32>());
+                host.push(ScenarioParams { model: model as u32, ..*scn });
             }
-            let rings = RoadRings::new(plan, &keys, &host, &motions, plan.chunk_steps);
+            let rings = RoadRings::new(plan, keys, &host, motions, plan.chunk_steps);
             rings.place(&mut host);
             let models: Vec<ModelCoeffs<f32>> = points.iter().map(|&p| plan.models[p].cast()).collect();
             let device_params: Vec<ScenarioParams<f32>> = host.iter().map(|p| p.cast()).collect();
@@ -111,7 +108,7 @@ impl Evaluator for GpuEvaluator {
             let mut integrator = RingFed { gpu, rings, plan };
             let started = Instant::now();
             let totals =
-                drive(&mut integrator, &host, &motions, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
+                drive(&mut integrator, &host, motions, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
             let t = integrator.gpu.timings;
             let total = started.elapsed().as_secs_f64();
             let finished = Instant::now();
@@ -155,16 +152,16 @@ impl Integrator<f32> for RingFed<'_, '_> {
     }
 }
 
-/// Split scenarios into batches of at most `max_batch` whose road rings (`road_bytes` of
+/// Split scenarios into runs (batches) of at most `max_batch` whose road rings (`road_bytes` of
 /// each distinct road) and per-scenario buffers (slow samples, states, rings, PSD sums,
 /// checkpoints) fit one binding each.
-fn batches<'s>(
+fn batches(
     plan: &Plan,
-    scenarios: &[&'s Scenario],
+    scenarios: &[&Scenario],
     road_bytes: impl Fn(usize) -> u64,
     limit: u64,
     max_batch: usize,
-) -> Result<Vec<Vec<&'s Scenario>>> {
+) -> Result<Vec<Range<usize>>> {
     let info = plan.accumulate_info(1);
     let per_scenario = [
         info.slow_capacity as usize * N_SEG * 4,
@@ -177,10 +174,10 @@ fn batches<'s>(
     .max()
     .expect("five buffers") as u64;
     let max_per_batch = ((limit / per_scenario).max(1) as usize).min(max_batch.max(1));
-    let mut out: Vec<Vec<&Scenario>> = Vec::new();
+    let mut out: Vec<Range<usize>> = Vec::new();
     let mut keys_in_batch: HashSet<usize> = HashSet::new();
     let mut bytes = 0u64;
-    for &s in scenarios {
+    for (i, &s) in scenarios.iter().enumerate() {
         let key = plan.road_of[s.id as usize];
         if road_bytes(key) > limit {
             return Err(Error::input(format!(
@@ -196,14 +193,14 @@ fn batches<'s>(
         let extra = if new_key { road_bytes(key) } else { 0 };
         let full = out.last().is_none_or(|b| b.len() >= max_per_batch) || bytes + extra > limit;
         if full {
-            out.push(Vec::new());
+            out.push(i..i);
             keys_in_batch.clear();
             bytes = 0;
         }
         if keys_in_batch.insert(key) {
             bytes += road_bytes(key);
         }
-        out.last_mut().expect("a batch").push(s);
+        out.last_mut().expect("a batch").end = i + 1;
     }
     Ok(out)
 }

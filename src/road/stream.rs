@@ -239,9 +239,7 @@ impl StreamDesign {
                 Some((i, at - i as f64, amplitude))
             })
             .collect();
-        // The Hann window of the impulse responses, at taps 0..=half (it is even).
-        let window: Vec<f64> =
-            (0..=half).map(|k| 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos())).collect();
+        let window = hann_half(half);
         let mut planner = RealFftPlanner::<f64>::new();
         // The noise grid is chosen on the class line alone: every response is the line times a
         // factor of magnitude at most 1 (a row average of a coherence's Cholesky factor) that
@@ -441,6 +439,11 @@ pub fn generate(
     first: i64,
 ) -> Vec<Vec<f64>> {
     StreamDesign::new(layout, grid.dx_m, grid.band, grid.waviness, outputs).samples(seed, first, grid.n_samples)
+}
+
+/// The Hann window of the impulse responses, at taps 0..=half (it is even, and zero at ±half).
+fn hann_half(half: usize) -> Vec<f64> {
+    (0..=half).map(|k| 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos())).collect()
 }
 
 /// The block-grid response of a zero-phase filter given on the design grid: its centred
@@ -819,8 +822,7 @@ mod tests {
                 }
             })
             .collect();
-        let window: Vec<f64> =
-            (0..=half).map(|k| 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos())).collect();
+        let window = hann_half(half);
         let mut planner = RealFftPlanner::<f64>::new();
         let response = |d: usize, planner: &mut RealFftPlanner<f64>| {
             let (inverse, forward) = (planner.plan_fft_inverse(design_len / d), planner.plan_fft_forward(fft_len / d));

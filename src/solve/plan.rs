@@ -177,12 +177,19 @@ impl Plan {
     /// initial state.
     pub fn ride_setup(&self, s: &Scenario) -> (ScenarioParams<f64>, Motion, ScenarioState<f64>) {
         let (scn, motion) = self.ride_motion(s);
+        let state = self.ride_start(s, &scn, &motion);
+        (scn, motion, state)
+    }
+
+    /// The scenario's initial state: static equilibrium on its road under its parameters
+    /// `scn` (from [`Plan::ride_motion`]) at the start of `motion`.
+    pub fn ride_start(&self, s: &Scenario, scn: &ScenarioParams<f64>, motion: &Motion) -> ScenarioState<f64> {
         let key = self.road_of[s.id as usize];
         let mut start = Vec::new();
         self.roads.wheel_samples(key, 0, scn.front_offset_index as usize + 2, &mut start);
-        let window = ScenarioParams { road_len: start.len() as u32, ..scn };
+        let window = ScenarioParams { road_len: start.len() as u32, ..*scn };
         let (q, qdot, _) = road_input(&window, &motion.cursor::<f64>(0, 1), &start, 0);
-        (scn, motion, initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot))
+        initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot)
     }
 
     /// The scenario's solver parameters on its whole road (placed at offset 0) and its motion
