@@ -1,4 +1,4 @@
-//! `cargo bench`: the solver's throughput, CPU (one thread, all threads, lanes and scalar) and
+//! `cargo bench`: the solver's throughput, CPU (one thread, all threads, f64 and f32 lanes, scalar) and
 //! GPU, as the batch grows, and time and peak memory against ride length. The same
 //! measurement as `ridesweep bench` (which takes options).
 

@@ -159,9 +159,11 @@ impl<'a> Predictor<'a> {
         let scenarios: Vec<&Scenario> = self.needed.iter().map(|&i| &plan.expansion.scenarios[i]).collect();
         let rides = match self.fit.method {
             Method::Spectral => expected_rides(&plan, &scenarios),
-            Method::Time => {
-                CpuEvaluator.evaluate(&plan, &scenarios, &Progress::hidden())?.into_iter().map(|r| r.metrics).collect()
-            }
+            Method::Time => CpuEvaluator::Reference
+                .evaluate(&plan, &scenarios, &Progress::hidden())?
+                .into_iter()
+                .map(|r| r.metrics)
+                .collect(),
         };
         drop(scenarios);
         self.previous.replace(Some(plan));

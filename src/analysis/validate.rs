@@ -40,13 +40,21 @@ pub struct Candidate {
 
 /// Every path `validate` can hold against the CPU reference: a new evaluator is validated by
 /// adding its line here.
-pub const CANDIDATES: [Candidate; 2] = [
+pub const CANDIDATES: [Candidate; 3] = [
     Candidate {
         name: "gpu",
         help: "GPU (f32 WGSL shader) against the CPU reference (f64), per metric",
         backend: Backend::Gpu,
         method: Method::Time,
         label: "gpu (f32)",
+        comparison: Comparison::PerScenario,
+    },
+    Candidate {
+        name: "cpu-f32",
+        help: "the GPU's f32 arithmetic in CPU lanes against the CPU reference (f64), per metric",
+        backend: Backend::CpuF32,
+        method: Method::Time,
+        label: "cpu-f32",
         comparison: Comparison::PerScenario,
     },
     Candidate {

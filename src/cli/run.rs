@@ -181,14 +181,14 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
 #[derive(Args, Debug)]
 #[command(after_help = "Examples:\n  ridesweep bench --scenarios 1,64,1024,8192 --sim-s 2\n  \
     ridesweep bench --cpu-only --scenarios 16 --lengths-s 60,600,3600,10800\n\n\
-    Reports scenario-steps per second of the CPU path (one thread and all threads, four rides per task\n\
-    in SIMD lanes; cpu-scalar: one ride per task) and of the GPU path, with the GPU time split into\n\
-    waiting for the device (kernel_s), reading the rides back (xfer_s) and the host's own time\n\
-    (host_s) and, per simulated scenario-second, the host's CPU time (host_us/sim-s: this thread\n\
-    and the rayon pool, not the driver's; wait_us/sim-s: its part inside device waits) and the\n\
-    bytes read back (rb_B/sim-s) and road bytes written to the device (up_B/sim-s); one core's time\n\
-    per (design point, speed) of the spectral path (ms/resp), and each measurement's peak memory\n\
-    (peak_MB).")]
+    Reports scenario-steps per second of the CPU path (one thread and all threads, four f64 rides per\n\
+    task in SIMD lanes; cpu-f32: eight, in the GPU's arithmetic; cpu-scalar: one ride per task) and of\n\
+    the GPU path, with the GPU time split into waiting for the device (kernel_s), reading the rides\n\
+    back (xfer_s) and the host's own time (host_s) and, per simulated scenario-second, the host's CPU\n\
+    time (host_us/sim-s: this thread and the rayon pool, not the driver's; wait_us/sim-s: its part\n\
+    inside device waits) and the bytes read back (rb_B/sim-s) and road bytes written to the device\n\
+    (up_B/sim-s); one core's time per (design point, speed) of the spectral path (ms/resp), and each\n\
+    measurement's peak memory (peak_MB).")]
 pub struct BenchArgs {
     /// Batch sizes to measure (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "1,64,1024,8192")]

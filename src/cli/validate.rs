@@ -1,5 +1,5 @@
-//! `validate`: the GPU path against the CPU reference, or the time-domain path against the
-//! spectral expectation. Exit code 1 when a metric is out of tolerance.
+//! `validate`: the GPU path or the f32 CPU lanes against the CPU reference, or the
+//! time-domain path against the spectral expectation. Exit code 1 when a metric is out of tolerance.
 
 use clap::builder::{PossibleValue, PossibleValuesParser};
 use clap::Args;
@@ -16,10 +16,11 @@ fn against_values() -> PossibleValuesParser {
 
 #[derive(Args, Debug)]
 #[command(after_help = "Examples:\n  ridesweep validate scenarios/quick.toml                  # GPU vs CPU\n  \
+    ridesweep validate scenarios/quick.toml --against cpu-f32  # f32 CPU lanes vs CPU\n  \
     ridesweep validate scenarios/convergence.toml --against spectral\n\n\
     Results are paired by scenario id: a missing, extra or duplicated scenario is an error (exit 2).\n\
-    GPU vs CPU prints, per metric, the largest relative difference, the scenario where it occurs and the\n\
-    tolerance (with its reason in --json). Time vs spectral compares the mean over seeds with the\n\
+    GPU (or cpu-f32) vs CPU prints, per metric, the largest relative difference, the scenario where it\n\
+    occurs and the tolerance (with its reason in --json). Time vs spectral compares the mean over seeds with the\n\
     expectation within 4 σ/√seeds + 1 %, and each seed within 4.5 σ + 1 %, σ the scatter of one ride\n\
     that the spectral path predicts. Exit code 1 when any metric fails.")]
 pub struct ValidateArgs {

@@ -68,7 +68,13 @@ pub fn biquad_step<R: Arith, C: Coef<R>>(q: &Biquad<C>, s: &mut [R; 2], x: R) ->
 /// One step of a cascade of biquads, each with its own state.
 #[inline(always)]
 pub fn cascade_step<R: Arith, C: Coef<R>>(sections: &[Biquad<C>], states: &mut [[R; 2]], x: R) -> R {
-    sections.iter().zip(states.iter_mut()).fold(x, |y, (q, s)| biquad_step(q, s, y))
+    // An indexed loop: an iterator's `fold` is left out of line for eight f32 lanes, and so
+    // compiled without the AVX of its caller.
+    let mut y = x;
+    for i in 0..sections.len().min(states.len()) {
+        y = biquad_step(&sections[i], &mut states[i], y);
+    }
+    y
 }
 
 /// A cascade of f64 biquads whose state survives between calls: feed a long signal in

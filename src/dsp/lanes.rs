@@ -1,62 +1,86 @@
-//! Four f64 values that move together: the state of four scenarios in one AVX register.
+//! Values that move together: the state of several scenarios in one AVX register, four in
+//! f64 ([`F64x4`], the reference) or eight in f32 ([`F32x8`], the GPU's arithmetic).
 //!
 //! Every operation is the IEEE operation of each lane on its own, in the same order as the
 //! scalar code (Rust fuses a·b + c only where `mul_add` says so), so a scenario integrated in
-//! a lane gives the same bits as the scalar f64 reference. The operations are written over
-//! `[f64; 4]` and vectorised by LLVM: 256-bit `vaddpd`/`vmulpd`/`vfmadd` where the caller is
+//! a lane gives the same bits as the scalar code at its precision. The operations are loops
+//! over `[T; N]` that LLVM vectorises: 256-bit `vaddpd`/`vmulps`/`vfmadd` where the caller is
 //! compiled for AVX2 and FMA (`multiversion`, chosen at run time), SSE2 pairs and library
 //! `fma` calls otherwise.
 
-use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+// Indexed loops on purpose: iterator adaptors may be left out of line, and then compiled
+// without the AVX of the step that calls them.
+#![allow(clippy::needless_range_loop)]
 
-use super::real::Arith;
+use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
-/// Scenarios per lane bundle.
-pub const LANES: usize = 4;
+use super::real::{Arith, Real};
 
+/// `N` scenarios' values of one quantity, aligned as one 256-bit register.
 #[repr(C, align(32))]
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct F64x4(pub [f64; LANES]);
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lanes<T, const N: usize>(pub [T; N]);
 
-// SAFETY: four f64, all-zero bits are 0.0 in every lane.
-unsafe impl bytemuck::Zeroable for F64x4 {}
+/// Four f64 lanes: the reference's bundle.
+pub type F64x4 = Lanes<f64, 4>;
 
-impl F64x4 {
+/// Eight f32 lanes: the GPU's arithmetic, twice the scenarios per register.
+pub type F32x8 = Lanes<f32, 8>;
+
+// SAFETY: an array of f32 or f64; all-zero bits are 0.0 in every lane.
+unsafe impl<T: Real, const N: usize> bytemuck::Zeroable for Lanes<T, N> {}
+
+impl<T: Real, const N: usize> Default for Lanes<T, N> {
+    fn default() -> Self {
+        Lanes([T::ZERO; N])
+    }
+}
+
+impl<T: Real, const N: usize> Lanes<T, N> {
+    // Plain loops, not `array::from_fn`: its closures are not inlined into the AVX version.
     #[inline(always)]
-    fn map2(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        F64x4([f(self.0[0], other.0[0]), f(self.0[1], other.0[1]), f(self.0[2], other.0[2]), f(self.0[3], other.0[3])])
+    fn map2(self, other: Self, f: impl Fn(T, T) -> T) -> Self {
+        let mut out = self.0;
+        for l in 0..N {
+            out[l] = f(self.0[l], other.0[l]);
+        }
+        Lanes(out)
     }
 
     #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        F64x4([f(self.0[0]), f(self.0[1]), f(self.0[2]), f(self.0[3])])
+    fn map(self, f: impl Fn(T) -> T) -> Self {
+        let mut out = self.0;
+        for l in 0..N {
+            out[l] = f(self.0[l]);
+        }
+        Lanes(out)
     }
 
-    /// Each lane rounded down (as `f64::floor`).
+    /// Each lane rounded down (as the scalar `floor`).
     #[inline(always)]
     pub fn floor(self) -> Self {
-        self.map(f64::floor)
+        self.map(T::floor)
     }
 
     /// Lane `l`'s value.
     #[inline(always)]
-    pub fn lane(self, l: usize) -> f64 {
+    pub fn lane(self, l: usize) -> T {
         self.0[l]
     }
 }
 
 macro_rules! lane_op {
     ($trait:ident, $fn:ident, $assign:ident, $afn:ident, $op:tt) => {
-        impl $trait for F64x4 {
-            type Output = F64x4;
+        impl<T: Real, const N: usize> $trait for Lanes<T, N> {
+            type Output = Self;
             #[inline(always)]
-            fn $fn(self, other: F64x4) -> F64x4 {
+            fn $fn(self, other: Self) -> Self {
                 self.map2(other, |a, b| a $op b)
             }
         }
-        impl $assign for F64x4 {
+        impl<T: Real, const N: usize> $assign for Lanes<T, N> {
             #[inline(always)]
-            fn $afn(&mut self, other: F64x4) {
+            fn $afn(&mut self, other: Self) {
                 *self = self.map2(other, |a, b| a $op b);
             }
         }
@@ -66,57 +90,73 @@ macro_rules! lane_op {
 lane_op!(Add, add, AddAssign, add_assign, +);
 lane_op!(Sub, sub, SubAssign, sub_assign, -);
 lane_op!(Mul, mul, MulAssign, mul_assign, *);
+lane_op!(Div, div, DivAssign, div_assign, /);
 
-impl Div for F64x4 {
-    type Output = F64x4;
+impl<T: Real, const N: usize> Neg for Lanes<T, N> {
+    type Output = Self;
     #[inline(always)]
-    fn div(self, other: F64x4) -> F64x4 {
-        self.map2(other, |a, b| a / b)
-    }
-}
-
-impl Neg for F64x4 {
-    type Output = F64x4;
-    #[inline(always)]
-    fn neg(self) -> F64x4 {
+    fn neg(self) -> Self {
         self.map(|a| -a)
     }
 }
 
 /// A scalar every lane shares (a broadcast).
-impl From<f64> for F64x4 {
+impl<T: Real, const N: usize> From<T> for Lanes<T, N> {
     #[inline(always)]
-    fn from(x: f64) -> Self {
-        F64x4([x; LANES])
+    fn from(x: T) -> Self {
+        Lanes([x; N])
     }
 }
 
-impl Arith for F64x4 {
-    const ZERO: Self = F64x4([0.0; LANES]);
-    const ONE: Self = F64x4([1.0; LANES]);
+impl<T: Real, const N: usize> Arith for Lanes<T, N> {
+    type Scalar = T;
+    const ZERO: Self = Lanes([T::ZERO; N]);
+    const ONE: Self = Lanes([T::ONE; N]);
+    #[inline(always)]
+    fn flat(values: &[Self]) -> &[T] {
+        const { assert!(std::mem::size_of::<Self>() == N * std::mem::size_of::<T>(), "lanes without padding") };
+        // SAFETY: `Lanes` is `repr(C)` over `[T; N]` with no padding (asserted above).
+        unsafe { std::slice::from_raw_parts(values.as_ptr().cast(), values.len() * N) }
+    }
+    #[inline(always)]
+    fn flat_mut(values: &mut [Self]) -> &mut [T] {
+        const { assert!(std::mem::size_of::<Self>() == N * std::mem::size_of::<T>(), "lanes without padding") };
+        // SAFETY: as in `flat`; the borrow is the values' own.
+        unsafe { std::slice::from_raw_parts_mut(values.as_mut_ptr().cast(), values.len() * N) }
+    }
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
-        F64x4([x; LANES])
+        Lanes([T::from_f64(x); N])
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        self.map(f64::sqrt)
+        self.map(T::sqrt)
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        self.map(f64::abs)
+        self.map(T::abs)
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
-        self.map2(other, f64::max)
+        self.map2(other, T::max)
     }
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
-        F64x4(std::array::from_fn(|l| self.0[l].mul_add(a.0[l], b.0[l])))
+        let mut out = self.0;
+        for l in 0..N {
+            out[l] = self.0[l].mul_add(a.0[l], b.0[l]);
+        }
+        Lanes(out)
     }
     #[inline(always)]
     fn positive_or(self, if_positive: Self, otherwise: Self) -> Self {
-        F64x4(std::array::from_fn(|l| if self.0[l] > 0.0 { if_positive.0[l] } else { otherwise.0[l] }))
+        let mut out = otherwise.0;
+        for l in 0..N {
+            if self.0[l] > T::ZERO {
+                out[l] = if_positive.0[l];
+            }
+        }
+        Lanes(out)
     }
 }
 
@@ -124,13 +164,14 @@ impl Arith for F64x4 {
 mod tests {
     use super::*;
 
-    #[test]
-    fn every_lane_is_its_scalar_operation() {
-        let a = F64x4([1.5, -2.0, 1e-300, f64::NAN]);
-        let b = F64x4([0.1, 3.0, 1e300, 2.0]);
-        for l in 0..LANES {
+    /// Each lane of every operation on `a` and `b` against the scalar operation.
+    fn assert_lane_by_lane<T: Real, const N: usize>(a: Lanes<T, N>, b: Lanes<T, N>) {
+        let same = |got: T, want: T| {
+            let (g, w) = (got.to_f64(), want.to_f64());
+            g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan())
+        };
+        for l in 0..N {
             let (x, y) = (a.0[l], b.0[l]);
-            let same = |got: f64, want: f64| got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan());
             assert!(same((a + b).lane(l), x + y));
             assert!(same((a - b).lane(l), x - y));
             assert!(same((a * b).lane(l), x * y));
@@ -139,7 +180,18 @@ mod tests {
             assert!(same(a.abs().lane(l), x.abs()));
             assert!(same(a.max(b).lane(l), x.max(y)));
             assert!(same(b.sqrt().lane(l), y.sqrt()));
+            assert!(same(a.floor().lane(l), x.floor()));
             assert!(same(a.mul_add(b, a).lane(l), x.mul_add(y, x)));
+            assert!(same(a.positive_or(a, b).lane(l), x.positive_or(x, y)));
         }
+    }
+
+    #[test]
+    fn every_lane_is_its_scalar_operation() {
+        assert_lane_by_lane::<f64, 4>(Lanes([1.5, -2.0, 1e-300, f64::NAN]), Lanes([0.1, 3.0, 1e300, 2.0]));
+        assert_lane_by_lane(
+            Lanes::<f32, 8>([1.5, -2.0, 1e-30, f32::NAN, 0.1, -0.0, 3.3e38, 7.0]),
+            Lanes([0.1, 3.0, 1e30, 2.0, 1e-7, 1.0, 3.3e38, -7.0]),
+        );
     }
 }

@@ -1,6 +1,7 @@
 //! The scalar the solver is written over: f64 on the CPU reference path, f32 on the GPU
 //! (and in the CPU emulation of the GPU's arithmetic). The stages of a step need only
-//! [`Arith`], so they also run over [`super::lanes::F64x4`], four scenarios at once.
+//! [`Arith`], so they also run over [`super::lanes::Lanes`]: four f64 or eight f32 scenarios
+//! at once.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -29,8 +30,15 @@ pub trait Arith:
     + MulAssign
     + bytemuck::Zeroable
 {
+    /// The scalar of each lane (the type itself for a scalar).
+    type Scalar: Real;
     const ZERO: Self;
     const ONE: Self;
+    /// The lanes of `values`, one value after another: an element-wise loop over them is
+    /// vectorised along the array, where a loop over the values themselves may be vectorised
+    /// across values, with every register transposed in and out.
+    fn flat(values: &[Self]) -> &[Self::Scalar];
+    fn flat_mut(values: &mut [Self]) -> &mut [Self::Scalar];
     /// The value (in every lane).
     fn from_f64(x: f64) -> Self;
     fn sqrt(self) -> Self;
@@ -56,8 +64,17 @@ pub trait Real: Arith + PartialOrd {
 macro_rules! impl_real {
     ($t:ty, $mul_add:expr) => {
         impl Arith for $t {
+            type Scalar = $t;
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
+            #[inline(always)]
+            fn flat(values: &[Self]) -> &[Self] {
+                values
+            }
+            #[inline(always)]
+            fn flat_mut(values: &mut [Self]) -> &mut [Self] {
+                values
+            }
             #[inline(always)]
             fn from_f64(x: f64) -> Self {
                 x as $t

@@ -1,12 +1,12 @@
 //! The CPU time integration through the shader's CPU twin (`solve::cpu`) and the chunk driver
-//! the GPU path shares. The reference path bundles four rides per task into SIMD lanes
-//! (`solve::lanes`, the same bits as one ride alone) on all cores; the scalar path, one ride
-//! per task, runs at any precision (f32 repeats the GPU's arithmetic).
+//! the GPU path shares. The reference path bundles four rides per task into f64 SIMD lanes
+//! (`solve::lanes`, the same bits as one ride alone) on all cores; the f32 path bundles eight,
+//! in the GPU's arithmetic (the same bits as the f32 twin of one ride); the scalar path, one
+//! ride per task, runs at either precision.
 
 use rayon::prelude::*;
 
 use super::Evaluator;
-use crate::dsp::lanes::LANES;
 use crate::dsp::real::Real;
 use crate::error::{Error, Result};
 use crate::progress::Progress;
@@ -17,18 +17,27 @@ use crate::solve::lanes::LaneIntegrator;
 use crate::solve::layout::ModelCoeffs;
 use crate::solve::plan::Plan;
 
-/// The CPU reference path (f64, in lanes).
-pub struct CpuEvaluator;
+/// The CPU paths: the f64 reference, or the GPU's f32 arithmetic in twice the lanes.
+pub enum CpuEvaluator {
+    Reference,
+    F32,
+}
 
 impl Evaluator for CpuEvaluator {
     fn backend(&self) -> &str {
-        "cpu"
+        match self {
+            CpuEvaluator::Reference => "cpu",
+            CpuEvaluator::F32 => "cpu-f32",
+        }
     }
     fn method(&self) -> &str {
         "time"
     }
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
-        run_cpu(plan, scenarios, progress)
+        match self {
+            CpuEvaluator::Reference => run_cpu(plan, scenarios, progress),
+            CpuEvaluator::F32 => run_cpu_f32(plan, scenarios, progress),
+        }
     }
 }
 
@@ -36,10 +45,10 @@ fn result(s: &Scenario, ride: RideTotals, plan: &Plan) -> ScenarioResult {
     ScenarioResult { scenario: s.clone(), metrics: plan.finish().metrics(ride, &plan.organs), sensitivity: Vec::new() }
 }
 
-/// Bundles of up to [`LANES`] scenarios (indices into `scenarios`) that can share lanes: the
+/// Bundles of up to `lanes` scenarios (indices into `scenarios`) that can share lanes: the
 /// same number of steps and the same K/C pattern; one design point together (its lanes then
 /// share one copy of the coefficients), then neighbours on one road and speed.
-fn bundles(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<usize>> {
+fn bundles(plan: &Plan, scenarios: &[&Scenario], lanes: usize) -> Vec<Vec<usize>> {
     let mut patterns: Vec<Vec<u32>> = Vec::new();
     let pattern_of: Vec<usize> = plan
         .models
@@ -66,7 +75,7 @@ fn bundles(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<usize>> {
     let mut out: Vec<Vec<usize>> = Vec::new();
     for i in order {
         match out.last_mut() {
-            Some(last) if last.len() < LANES && lanes_key(last[0]) == lanes_key(i) => last.push(i),
+            Some(last) if last.len() < lanes && lanes_key(last[0]) == lanes_key(i) => last.push(i),
             _ => out.push(vec![i]),
         }
     }
@@ -76,12 +85,29 @@ fn bundles(plan: &Plan, scenarios: &[&Scenario]) -> Vec<Vec<usize>> {
 /// Evaluate `scenarios` on the CPU reference path: f64, four rides per task in SIMD lanes,
 /// tasks in parallel. Results come back in the order given.
 pub fn run_cpu(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+    run_lanes::<f64, 4>(plan, scenarios, progress)
+}
+
+/// Evaluate `scenarios` in the GPU's f32 arithmetic, eight rides per task in SIMD lanes (one
+/// register, as four f64), tasks in parallel: about twice the reference's rides per second,
+/// within the GPU's tolerances of it. Results come back in the order given.
+pub fn run_cpu_f32(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+    run_lanes::<f32, 8>(plan, scenarios, progress)
+}
+
+/// Evaluate `scenarios` at precision `T`, `N` rides per task in SIMD lanes, tasks in
+/// parallel. Results come back in the order given.
+fn run_lanes<T: Real, const N: usize>(
+    plan: &Plan,
+    scenarios: &[&Scenario],
+    progress: &Progress,
+) -> Result<Vec<ScenarioResult>> {
     let capacity = plan.slow_capacity();
     let keys: Vec<usize> = scenarios.iter().map(|s| plan.road_of[s.id as usize]).collect();
     plan.roads.prepare(&keys);
     // The longest bundles first, and among equal ones the fastest (they read the most road, so
     // they make most of its blocks): each worker takes the next bundle when it is free.
-    let mut bundles = bundles(plan, scenarios);
+    let mut bundles = bundles(plan, scenarios, N);
     let cost = |b: &Vec<usize>| {
         let s = scenarios[b[0]];
         (plan.total_steps(s), b.iter().map(|&i| scenarios[i].speed_kmh).fold(0.0, f64::max))
@@ -103,8 +129,9 @@ pub fn run_cpu(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Res
                 let (rides, motions): (Vec<_>, Vec<_>) = rides.into_iter().unzip();
                 let host: Vec<_> = rides.iter().map(|r| r.1).collect();
                 let store = RideStore::new(plan.accumulate_info(bundle.len()), plan.psd_bins, &plan.welch);
-                let mut integrator = LaneIntegrator::new(&plan.filters, &rides, &plan.roads, Some(scope), store)
-                    .ok_or_else(|| Error::failed("a lane bundle mixed timings or K/C patterns"))?;
+                let mut integrator =
+                    LaneIntegrator::<T, N>::new(&plan.filters, &rides, &plan.roads, Some(scope), store)
+                        .ok_or_else(|| Error::failed("a lane bundle mixed timings or K/C patterns"))?;
                 let totals =
                     drive(&mut integrator, &host, &motions, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
                 Ok(bundle.iter().zip(totals).map(|(&i, ride)| (i, result(scenarios[i], ride, plan))).collect())
@@ -160,22 +187,23 @@ mod tests {
     use super::*;
     use crate::scenario::Scenarios;
 
-    /// Every metric of every ride of `text` (paths relative to `base`) on lanes must be the
-    /// scalar reference's, bit for bit, with bundles of one to four lanes; with `mixed`, some
-    /// bundles hold one design point (shared coefficients) and some several (each lane its own).
-    fn assert_lanes_give_the_scalar_bits(text: &str, base: &Path, mixed: bool) {
+    /// Every metric of every ride of `text` (paths relative to `base`) on `N` lanes at
+    /// precision `T` must be the scalar twin's at `T`, bit for bit, with bundles of one to `N`
+    /// lanes; with `mixed`, some bundles hold one design point (shared coefficients) and some
+    /// several (each lane its own).
+    fn assert_lanes_give_the_scalar_bits<T: Real, const N: usize>(text: &str, base: &Path, mixed: bool) {
         let plan = Plan::new(Scenarios::parse(text, "lanes", base).unwrap(), None, None).unwrap();
         let scenarios: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
-        let bundled = bundles(&plan, &scenarios);
+        let bundled = bundles(&plan, &scenarios, N);
         let sizes: Vec<usize> = bundled.iter().map(Vec::len).collect();
-        assert!(sizes.contains(&LANES) && sizes.iter().any(|&n| n < LANES), "bundle sizes {sizes:?}");
+        assert!(sizes.contains(&N) && sizes.iter().any(|&n| n < N), "bundle sizes {sizes:?}");
         let one_design_point =
             |b: &Vec<usize>| b.iter().all(|&i| scenarios[i].design_point == scenarios[b[0]].design_point);
-        let full_shared = bundled.iter().filter(|b| b.len() == LANES && one_design_point(b)).count();
+        let full_shared = bundled.iter().filter(|b| b.len() == N && one_design_point(b)).count();
         let per_lane = bundled.iter().filter(|b| !one_design_point(b)).count();
         assert!(full_shared > 0 && (per_lane > 0) == mixed, "{full_shared} full one-point bundles, {per_lane} mixed");
-        let lanes = run_cpu(&plan, &scenarios, &Progress::hidden()).unwrap();
-        let scalar = run_cpu_scalar::<f64>(&plan, &scenarios, &Progress::hidden()).unwrap();
+        let lanes = run_lanes::<T, N>(&plan, &scenarios, &Progress::hidden()).unwrap();
+        let scalar = run_cpu_scalar::<T>(&plan, &scenarios, &Progress::hidden()).unwrap();
         for (a, b) in lanes.iter().zip(&scalar) {
             assert_eq!(a.scenario, b.scenario);
             let (x, y) = (a.metrics.named_values(), b.metrics.named_values());
@@ -187,25 +215,50 @@ mod tests {
         }
     }
 
-    /// Rides of two lengths, three speeds, two classes and three design points: bundles
-    /// of one to four lanes with different coefficients, roads and speeds.
-    #[test]
-    fn lanes_give_the_scalar_bits() {
-        let text = "[sweep]\nclasses = [\"B\", \"D\"]\nspeeds_kmh = [40, 90, 130]\ndurations_s = [6, 9]\nseeds = [1]\n\
-                    design = \"lhs\"\nsamples = 3\ndesign_seed = 3\n\
-                    [factors]\n\"vehicle.suspension_damping_front\" = [1000, 1800]\n\
-                    [solver]\nsettle_s = 0.5\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n";
-        assert_lanes_give_the_scalar_bits(text, Path::new("."), true);
+    /// Rides of two lengths, `speeds`, two classes and three design points.
+    fn design_sweep(speeds: &str) -> String {
+        format!(
+            "[sweep]\nclasses = [\"B\", \"D\"]\nspeeds_kmh = [{speeds}]\ndurations_s = [6, 9]\nseeds = [1]\n\
+             design = \"lhs\"\nsamples = 3\ndesign_seed = 3\n\
+             [factors]\n\"vehicle.suspension_damping_front\" = [1000, 1800]\n\
+             [solver]\nsettle_s = 0.5\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n"
+        )
     }
 
-    /// Speed profiles beside a constant speed in the same bundles: lanes on their knot legs
-    /// while others are not (the urban cycle changes acceleration at 5 and 15 s).
+    /// Speed profiles beside a constant speed, on `seeds`: lanes on their knot legs while
+    /// others are not (the urban cycle changes acceleration at 5 and 15 s).
+    fn profile_sweep(seeds: &str) -> String {
+        format!(
+            "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [40]\n\
+             profiles = [\"profiles/urban.toml\", \"profiles/motorway_braking.toml\"]\n\
+             durations_s = [6, 17]\nseeds = [{seeds}]\n[solver]\nsettle_s = 0.5\n\
+             [output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n"
+        )
+    }
+
+    fn scenario_dir() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
+    }
+
+    /// Bundles of one to four lanes with different coefficients, roads and speeds.
+    #[test]
+    fn lanes_give_the_scalar_bits() {
+        assert_lanes_give_the_scalar_bits::<f64, 4>(&design_sweep("40, 90, 130"), Path::new("."), true);
+    }
+
     #[test]
     fn lanes_give_the_scalar_bits_on_speed_profiles() {
-        let text = "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [40]\n\
-                    profiles = [\"profiles/urban.toml\", \"profiles/motorway_braking.toml\"]\n\
-                    durations_s = [6, 17]\nseeds = [1, 2]\n[solver]\nsettle_s = 0.5\n\
-                    [output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n";
-        assert_lanes_give_the_scalar_bits(text, &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"), false);
+        assert_lanes_give_the_scalar_bits::<f64, 4>(&profile_sweep("1, 2"), &scenario_dir(), false);
+    }
+
+    /// Eight f32 lanes give the f32 twin's bits (the GPU's arithmetic) on the same sweeps.
+    #[test]
+    fn f32_lanes_give_the_scalar_f32_bits() {
+        assert_lanes_give_the_scalar_bits::<f32, 8>(&design_sweep("40, 60, 90, 110, 130"), Path::new("."), true);
+    }
+
+    #[test]
+    fn f32_lanes_give_the_scalar_f32_bits_on_speed_profiles() {
+        assert_lanes_give_the_scalar_bits::<f32, 8>(&profile_sweep("1, 2, 3, 4"), &scenario_dir(), false);
     }
 }

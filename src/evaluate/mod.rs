@@ -1,5 +1,6 @@
 //! One interface, three evaluators side by side: the CPU time integration (the f64
-//! reference), the GPU time integration (the WGSL shader, f32) and the spectral expectation.
+//! reference, or the GPU's f32 arithmetic in twice the lanes), the GPU time integration (the
+//! WGSL shader, f32) and the spectral expectation.
 //! Each reads a prepared [`Plan`] and returns one [`ScenarioResult`] per scenario; [`select`]
 //! is the one place a backend and method choice becomes an evaluator.
 
@@ -16,7 +17,7 @@ use crate::solve::plan::Plan;
 /// Something that turns scenarios into results: the CPU or GPU time integration, or the
 /// spectral path.
 pub trait Evaluator {
-    /// "cpu" or "gpu".
+    /// "cpu", "cpu-f32" or "gpu".
     fn backend(&self) -> &str;
     /// "time" or "spectral".
     fn method(&self) -> &str;
@@ -40,6 +41,9 @@ pub trait Evaluator {
 pub enum Backend {
     /// The f64 CPU reference path on all cores (rayon).
     Cpu,
+    /// The GPU's f32 arithmetic on all CPU cores, eight rides per SIMD register instead of
+    /// four: faster, within the GPU's tolerances of the reference (`validate --against cpu-f32`).
+    CpuF32,
     /// The WGSL compute shader (f32) on a GPU adapter; a software adapter (lavapipe) is
     /// accepted and reported; no adapter is an error.
     Gpu,
@@ -61,6 +65,7 @@ impl Backend {
     pub fn name(self) -> &'static str {
         match self {
             Backend::Cpu => "cpu",
+            Backend::CpuF32 => "cpu-f32",
             Backend::Gpu => "gpu",
             Backend::Auto => "auto",
         }
@@ -77,15 +82,22 @@ impl Method {
     }
 }
 
+/// Refuses a backend that cannot run `method`: the spectral path is the CPU's, in f64.
+pub fn check_pair(backend: Backend, method: Method) -> Result<()> {
+    if method == Method::Spectral && matches!(backend, Backend::Gpu | Backend::CpuF32) {
+        return Err(Error::input("--method spectral runs on the CPU in f64: use --backend cpu or auto"));
+    }
+    Ok(())
+}
+
 /// The evaluator of a backend and method choice; refuses the spectral method on a GPU.
 /// `verbose` says why `auto` fell back to the CPU (the probe is silent otherwise).
 pub fn select(backend: Backend, method: Method, verbose: bool) -> Result<Box<dyn Evaluator>> {
+    check_pair(backend, method)?;
     match (method, backend) {
-        (Method::Spectral, Backend::Gpu) => {
-            Err(Error::input("--method spectral runs on the CPU: use --backend cpu or auto"))
-        }
         (Method::Spectral, _) => Ok(Box::new(spectral::SpectralEvaluator)),
-        (Method::Time, Backend::Cpu) => Ok(Box::new(cpu::CpuEvaluator)),
+        (Method::Time, Backend::Cpu) => Ok(Box::new(cpu::CpuEvaluator::Reference)),
+        (Method::Time, Backend::CpuF32) => Ok(Box::new(cpu::CpuEvaluator::F32)),
         (Method::Time, Backend::Gpu) => Ok(Box::new(gpu::GpuEvaluator::new(true)?)),
         (Method::Time, Backend::Auto) => match gpu::GpuEvaluator::new(false) {
             Ok(gpu) => Ok(Box::new(gpu)),
@@ -93,7 +105,7 @@ pub fn select(backend: Backend, method: Method, verbose: bool) -> Result<Box<dyn
                 if verbose {
                     eprintln!("ridesweep: --backend auto: {e}; running on the CPU");
                 }
-                Ok(Box::new(cpu::CpuEvaluator))
+                Ok(Box::new(cpu::CpuEvaluator::Reference))
             }
         },
     }

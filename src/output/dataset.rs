@@ -52,7 +52,7 @@ pub struct Manifest {
 pub struct ShardRecord {
     pub shard: String,
     pub scenarios: usize,
-    /// "cpu" or "gpu".
+    /// "cpu", "cpu-f32" or "gpu".
     pub backend: String,
     /// The GPU adapter (name, driver, device type) when the backend is "gpu".
     pub adapter: Option<String>,

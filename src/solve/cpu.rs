@@ -222,13 +222,17 @@ pub fn dynamics_step<R: Arith, M: Coef<R>>(
         }
         a[block..block + GAIN_ROW_BLOCK].copy_from_slice(&sums);
     }
-    let half = R::from_f64(0.5);
+    // Lane by lane along the arrays (Δt is every lane's).
+    let half = R::Scalar::from_f64(0.5);
+    let dt = R::flat(std::slice::from_ref(&dt))[0];
     let mut vel = [R::ZERO; N_DOF];
-    for i in 0..N_DOF {
-        let v_next = a[i].mul_add(dt, st.v[i]);
-        vel[i] = half * (st.v[i] + v_next);
-        st.v[i] = v_next;
-        st.z[i] = v_next.mul_add(dt, st.z[i]);
+    let (accel, vel_out) = (R::flat(&a), R::flat_mut(&mut vel));
+    let (v, z) = (R::flat_mut(&mut st.v), R::flat_mut(&mut st.z));
+    for i in 0..accel.len() {
+        let v_next = accel[i].mul_add(dt, v[i]);
+        vel_out[i] = half * (v[i] + v_next);
+        v[i] = v_next;
+        z[i] = v_next.mul_add(dt, z[i]);
     }
     (a, vel)
 }

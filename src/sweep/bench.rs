@@ -9,19 +9,20 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::evaluate::cpu::{run_cpu, run_cpu_scalar};
+use crate::evaluate::cpu::{run_cpu, run_cpu_f32, run_cpu_scalar};
 use crate::evaluate::gpu::GpuEvaluator;
 use crate::evaluate::spectral::SpectralEvaluator;
 use crate::evaluate::Evaluator;
 use crate::progress::{thread_cpu_s, Progress};
-use crate::scenario::Scenarios;
+use crate::scenario::{Scenario, ScenarioResult, Scenarios};
 use crate::solve::gpu::DEFAULT_WORKGROUP_SIZE;
 use crate::solve::plan::Plan;
 
 /// One measurement.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchRow {
-    /// "cpu-1-thread", "cpu-N-threads" (four rides per task in SIMD lanes), "cpu-scalar-N-thr"
+    /// "cpu-1-thread", "cpu-N-threads" (four rides per task in SIMD lanes), "cpu-f32-1-thread",
+    /// "cpu-f32-N-threads" (eight, in f32), "cpu-scalar-N-thr"
     /// (one ride per task), "gpu", "spectral-1-thread", or "cpu-ride-180kmh" (one ride of
     /// the row's length, its road generated inside the timing).
     pub path: String,
@@ -171,6 +172,9 @@ fn length_sweep(sim_s: f64, params: Option<&Path>) -> Result<Plan> {
     Plan::new(Scenarios::parse(&text, "bench", Path::new("."))?, params, None)
 }
 
+/// A CPU lane path (`run_cpu`, `run_cpu_f32`).
+type LanePath = fn(&Plan, &[&Scenario], &Progress) -> Result<Vec<ScenarioResult>>;
+
 /// Measure every batch size in `sizes` (the CPU path only up to `cpu_max`; the GPU path with
 /// each integrate workgroup size in `workgroups`, or the default), then one ride of each
 /// length in `lengths_s` on the CPU path, road generation included.
@@ -209,15 +213,19 @@ pub fn bench(
         // Generate the road outside the timings (it stays cached: every ride shares it).
         plan.roads.get(&[0]);
         if n <= cpu_max {
-            reset_peak_rss();
-            let t = Instant::now();
-            one.install(|| run_cpu(&plan, &scenarios, &Progress::hidden()))?;
-            report.rows.push(row("cpu-1-thread".into(), &plan, t.elapsed().as_secs_f64()));
-            if threads > 1 {
+            // The f64 reference in four lanes, then the GPU's f32 arithmetic in eight.
+            let lane_paths: [(&str, LanePath); 2] = [("cpu", run_cpu), ("cpu-f32", run_cpu_f32)];
+            for (name, run) in lane_paths {
                 reset_peak_rss();
                 let t = Instant::now();
-                run_cpu(&plan, &scenarios, &Progress::hidden())?;
-                report.rows.push(row(format!("cpu-{threads}-threads"), &plan, t.elapsed().as_secs_f64()));
+                one.install(|| run(&plan, &scenarios, &Progress::hidden()))?;
+                report.rows.push(row(format!("{name}-1-thread"), &plan, t.elapsed().as_secs_f64()));
+                if threads > 1 {
+                    reset_peak_rss();
+                    let t = Instant::now();
+                    run(&plan, &scenarios, &Progress::hidden())?;
+                    report.rows.push(row(format!("{name}-{threads}-threads"), &plan, t.elapsed().as_secs_f64()));
+                }
             }
             // The same rides one per task, without lanes: the ratio to the row above.
             reset_peak_rss();

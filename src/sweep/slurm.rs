@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crate::error::{Error, Result};
-use crate::evaluate::{Backend, Method};
+use crate::evaluate::{check_pair, Backend, Method};
 use crate::output::dataset::write_atomic;
 
 /// What every array task runs: the sweep, where it writes, and the options of `run`.
@@ -97,9 +97,7 @@ pub fn write_scripts(exe: &Path, opts: &SlurmOptions) -> Result<SlurmScripts> {
     if opts.shards == 0 {
         return Err(Error::input("--shards 0: expected at least one shard"));
     }
-    if opts.method == Method::Spectral && opts.backend == Backend::Gpu {
-        return Err(Error::input("--method spectral runs on the CPU: use --backend cpu or auto"));
-    }
+    check_pair(opts.backend, opts.method)?;
     let scenario = absolute(&opts.scenario)?;
     let out = absolute(&opts.out)?;
     let dir = out.join("slurm");

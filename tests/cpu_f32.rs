@@ -1,0 +1,44 @@
+//! The f32 CPU lanes (`--backend cpu-f32`) as a user meets them: held to the f64 reference by
+//! `validate` within the GPU's documented tolerances on every quick.toml scenario, named as
+//! such in the dataset, and refused where they do not apply.
+
+mod common;
+
+use common::{refused, ridesweep, stderr, stdout};
+
+#[test]
+fn f32_lanes_match_the_reference_within_the_gpu_tolerances_on_quick() {
+    let o = ridesweep(&["validate", "scenarios/quick.toml", "--against", "cpu-f32", "--json", "--quiet"]);
+    assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["candidate"], "cpu-f32");
+    assert_eq!(v["reference"], "cpu (f64)");
+    assert_eq!((v["scenarios"].as_u64(), v["compared"].as_u64()), (Some(36), Some(36)));
+    let metrics = v["metrics"].as_array().unwrap();
+    assert!(metrics.len() > 80, "{} metrics", metrics.len());
+    for m in metrics {
+        assert_eq!(m["pass"], true, "{m}");
+    }
+    // f32, not a second f64 run: the comfort value moves, within its tolerance.
+    let ovtv = metrics.iter().find(|m| m["metric"] == "ovtv_m_s2").unwrap();
+    let diff = ovtv["max_rel_diff"].as_f64().unwrap();
+    assert!(diff > 1e-7 && diff < 1e-3, "OVTV differs by {diff}");
+}
+
+#[test]
+fn the_dataset_names_the_f32_lanes_and_spectral_refuses_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f32");
+    let o =
+        ridesweep(&["run", "scenarios/quick.toml", "--out", out.to_str().unwrap(), "--backend", "cpu-f32", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let shards = std::fs::read_dir(out.join("_shards")).unwrap();
+    let records: Vec<serde_json::Value> =
+        shards.map(|e| serde_json::from_str(&std::fs::read_to_string(e.unwrap().path()).unwrap()).unwrap()).collect();
+    assert_eq!(records.len(), 1);
+    assert_eq!(records[0]["backend"], "cpu-f32", "{}", records[0]);
+    let spectral = dir.path().join("spectral");
+    let args = ["run", "scenarios/quick.toml", "--out", spectral.to_str().unwrap(), "--method", "spectral"];
+    refused(&ridesweep(&[&args[..], &["--backend", "cpu-f32"]].concat()), &["spectral", "--backend cpu"]);
+    assert!(!spectral.exists(), "nothing written");
+}
