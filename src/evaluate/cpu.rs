@@ -89,8 +89,9 @@ pub fn run_cpu(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Res
 }
 
 /// Evaluate `scenarios` in the GPU's f32 arithmetic, eight rides per task in SIMD lanes (one
-/// register, as four f64), tasks in parallel: about twice the reference's rides per second,
-/// within the GPU's tolerances of it. Results come back in the order given.
+/// register, as four f64), tasks in parallel: the step at about 1.8× the reference's rate
+/// (whole jobs 1.2–1.6×, their roads and spectra unchanged), within the GPU's tolerances of
+/// it. Results come back in the order given.
 pub fn run_cpu_f32(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
     run_lanes::<f32, 8>(plan, scenarios, progress)
 }
