@@ -37,6 +37,10 @@ impl<T: Real, const N: usize> Default for Lanes<T, N> {
 }
 
 impl<T: Real, const N: usize> Lanes<T, N> {
+    /// `Lanes` is `repr(C)` over `[T; N]`: checked to hold no padding, so that
+    /// [`Arith::flat`] may view an array of it as its scalars.
+    const NO_PADDING: () = assert!(std::mem::size_of::<Self>() == N * std::mem::size_of::<T>(), "lanes with padding");
+
     // Plain loops, not `array::from_fn`: its closures are not inlined into the AVX version.
     #[inline(always)]
     fn map2(self, other: Self, f: impl Fn(T, T) -> T) -> Self {
@@ -114,13 +118,13 @@ impl<T: Real, const N: usize> Arith for Lanes<T, N> {
     const ONE: Self = Lanes([T::ONE; N]);
     #[inline(always)]
     fn flat(values: &[Self]) -> &[T] {
-        const { assert!(std::mem::size_of::<Self>() == N * std::mem::size_of::<T>(), "lanes without padding") };
-        // SAFETY: `Lanes` is `repr(C)` over `[T; N]` with no padding (asserted above).
+        let () = Self::NO_PADDING;
+        // SAFETY: `Lanes` is `repr(C)` over `[T; N]` with no padding (`NO_PADDING`).
         unsafe { std::slice::from_raw_parts(values.as_ptr().cast(), values.len() * N) }
     }
     #[inline(always)]
     fn flat_mut(values: &mut [Self]) -> &mut [T] {
-        const { assert!(std::mem::size_of::<Self>() == N * std::mem::size_of::<T>(), "lanes without padding") };
+        let () = Self::NO_PADDING;
         // SAFETY: as in `flat`; the borrow is the values' own.
         unsafe { std::slice::from_raw_parts_mut(values.as_mut_ptr().cast(), values.len() * N) }
     }

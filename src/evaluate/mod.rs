@@ -90,7 +90,7 @@ pub fn check_pair(backend: Backend, method: Method) -> Result<()> {
     Ok(())
 }
 
-/// The evaluator of a backend and method choice; refuses the spectral method on a GPU.
+/// The evaluator of a backend and method choice; refuses the pairs [`check_pair`] refuses.
 /// `verbose` says why `auto` fell back to the CPU (the probe is silent otherwise).
 pub fn select(backend: Backend, method: Method, verbose: bool) -> Result<Box<dyn Evaluator>> {
     check_pair(backend, method)?;

@@ -227,7 +227,7 @@ pub fn bench(
                     report.rows.push(row(format!("{name}-{threads}-threads"), &plan, t.elapsed().as_secs_f64()));
                 }
             }
-            // The same rides one per task, without lanes: the ratio to the row above.
+            // The same rides one per task in f64, without lanes: the ratio to the cpu rows.
             reset_peak_rss();
             let t = Instant::now();
             run_cpu_scalar::<f64>(&plan, &scenarios, &Progress::hidden())?;
