@@ -65,7 +65,8 @@ pub struct RunArgs {
     /// Keep the parts an interrupted run of this shard finished and compute only the rest.
     #[arg(long)]
     pub resume: bool,
-    /// Scenarios per resumable part (default: 64 on the CPU, 4096 on a GPU).
+    /// Scenarios per resumable part (default: 4096 on a GPU; on the CPU about 5·10⁷
+    /// scenario-steps of work, from 64 long rides to 4096 short ones; 64 spectral responses).
     #[arg(long)]
     pub part_size: Option<usize>,
     /// No progress bar.
@@ -79,8 +80,8 @@ pub fn run(args: RunArgs, verbose: bool) -> Result<i32> {
     let plan = args.sweep.load()?;
     let mut evaluator = select(args.backend, args.method, verbose)?;
     install_signal_handler();
-    let part_size = args.part_size.unwrap_or(if evaluator.backend() == "gpu" { 4096 } else { 64 });
-    if part_size == 0 {
+    let part_size = args.part_size;
+    if part_size == Some(0) {
         return Err(Error::input("--part-size 0: expected at least one scenario per part"));
     }
     let opts = RunOptions { out: args.out.clone(), shard, resume: args.resume, part_size, quiet: args.quiet };

@@ -21,8 +21,8 @@ pub struct RunOptions {
     pub out: PathBuf,
     pub shard: Shard,
     pub resume: bool,
-    /// Scenarios per resumable part.
-    pub part_size: usize,
+    /// Scenarios per resumable part; `None`: [`default_part_size`].
+    pub part_size: Option<usize>,
     pub quiet: bool,
 }
 
@@ -68,6 +68,28 @@ pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
     }
 }
 
+/// Scenario-steps in a default part of a CPU time integration: seconds of work on two
+/// cores, so that each part's five files (each written and synced) cost little beside it, and
+/// Ctrl-C or a crash loses at most that.
+const PART_STEPS: u64 = 50_000_000;
+
+/// Scenarios per part where the user does not say: a GPU batch (4096) on the GPU; 64 spectral
+/// responses; in a CPU time integration about [`PART_STEPS`] of work, 64 (long rides) to 4096
+/// (short ones). Parts of 64 two-second rides spent half of a run writing and syncing files.
+pub fn default_part_size(plan: &Plan, scenarios: &[&Scenario], evaluator: &dyn Evaluator) -> usize {
+    const MOST: usize = 4096;
+    const LEAST: usize = 64;
+    if evaluator.backend() == "gpu" {
+        return MOST;
+    }
+    if evaluator.method() != "time" {
+        return LEAST;
+    }
+    let steps: u64 = scenarios.iter().map(|s| plan.total_steps(s)).sum();
+    let mean = (steps / scenarios.len().max(1) as u64).max(1);
+    ((PART_STEPS / mean) as usize).clamp(LEAST, MOST)
+}
+
 /// The work plan of a shard in progress, kept beside its parts so a resume cuts the same parts.
 #[derive(serde::Serialize, serde::Deserialize, PartialEq)]
 struct WorkPlan {
@@ -89,7 +111,7 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
     let scenarios = plan.expansion.shard(shard);
     let ids: Vec<u32> = scenarios.iter().map(|s| s.id).collect();
     let plan_path = dataset.work_dir(shard).join("plan.json");
-    let mut part_size = opts.part_size.max(1);
+    let mut part_size = opts.part_size.unwrap_or_else(|| default_part_size(plan, &scenarios, evaluator)).max(1);
     if opts.resume {
         dataset.remove_temporaries(shard)?;
         if let Ok(text) = std::fs::read_to_string(&plan_path) {
@@ -210,4 +232,38 @@ fn part_metadata(manifest: &Manifest, shard: Shard, evaluator: &dyn Evaluator) -
         ("ridesweep.adapter".into(), evaluator.adapter().unwrap_or_default()),
         ("ridesweep.params_toml".into(), manifest.params_toml.clone()),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+    use crate::evaluate::cpu::CpuEvaluator;
+    use crate::evaluate::spectral::SpectralEvaluator;
+    use crate::scenario::Scenarios;
+
+    fn plan(durations_s: &str) -> Plan {
+        let text = format!(
+            "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [60, 80]\ndurations_s = [{durations_s}]\nseeds = [1]\n\
+             [solver]\ndt_s = 0.001\nsettle_s = 1.0\n[output]\npsd_resolution_hz = 1.0\n"
+        );
+        Plan::new(Scenarios::parse(&text, "parts", Path::new(".")).expect("sweep"), None, None).expect("plan")
+    }
+
+    /// Parts hold about `PART_STEPS` of CPU work, within 64…4096 scenarios.
+    #[test]
+    fn default_parts_hold_seconds_of_work() {
+        let part = |p: &Plan, evaluator: &dyn Evaluator| {
+            let scenarios: Vec<&Scenario> = p.expansion.scenarios.iter().collect();
+            default_part_size(p, &scenarios, evaluator)
+        };
+        // 2 s rides after a 1 s settle: 3000 steps, so 16 666 would fit; the most is 4096.
+        assert_eq!(part(&plan("2"), &CpuEvaluator::F32), 4096);
+        // 120 s: 121 000 steps, 413 of them.
+        assert_eq!(part(&plan("120"), &CpuEvaluator::Reference), 413);
+        // 20 min: 1 201 000 steps, 41 of them; the least is 64.
+        assert_eq!(part(&plan("1200"), &CpuEvaluator::Reference), 64);
+        assert_eq!(part(&plan("2"), &SpectralEvaluator), 64);
+    }
 }
