@@ -399,10 +399,10 @@ fn gpu_matches_the_cpu_on_road_events() {
 /// The GPU path reads each ride back once, whatever its length (`bench` reports the bytes
 /// per simulated second): its totals, its checkpoint slots and the `hi` of the PSD bins its
 /// organ bands cover, per segment channel from the lowest band's first bin to the highest's
-/// last (256-sample segments at 200 Hz: bins 0.78 Hz apart).
+/// last (256-sample segments at 200 Hz: bins 0.78 Hz apart). Each chunk is one submission.
 #[test]
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
-fn gpu_reads_each_ride_back_once() {
+fn gpu_reads_each_ride_back_once_and_submits_each_chunk_once() {
     let read_back = |durations_s: u32| {
         let sweep = plan(&format!(
             "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [50, 70, 90]\ndurations_s = [{durations_s}]\nseeds = [1]\n\
@@ -418,7 +418,7 @@ fn gpu_reads_each_ride_back_once() {
             .iter()
             .filter_map(|seg| {
                 let bands: Vec<[f64; 2]> =
-                    organs.organ.iter().filter(|o| o.segment == *seg).map(|o| o.band_hz).collect();
+                    organs.organ.iter().filter(|o| *o.segment == **seg).map(|o| o.band_hz).collect();
                 let lo = bands.iter().map(|b| (b[0] / resolution_hz).ceil()).reduce(f64::min)?;
                 let hi = bands.iter().map(|b| (b[1] / resolution_hz).floor()).reduce(f64::max)?;
                 Some((hi - lo) as usize + 1)
@@ -426,6 +426,9 @@ fn gpu_reads_each_ride_back_once() {
             .sum();
         let per_ride = std::mem::size_of::<RideSums<f32>>() + checkpoints * N_SICK * 8 + bins * 4;
         assert_eq!(g.timings.readback_bytes, (scenarios.len() * per_ride) as u64, "{durations_s} s rides");
+        // One submission per chunk of 1 s (settling included), though a software adapter
+        // cuts each chunk into dispatch slices (lavapipe: four).
+        assert_eq!(g.timings.chunk_submissions, 1 + durations_s as u64, "{durations_s} s rides");
     };
     read_back(3);
     read_back(9);

@@ -99,13 +99,17 @@ impl Welch {
     }
 
     /// The averaged one-sided PSD (units² / Hz) from Σ |X_k|² over `segments` segments
-    /// (bins from DC up); empty before the first segment.
-    pub fn density(&self, sums: &[f64], segments: usize) -> Vec<f64> {
+    /// (bins from DC up), made in the sums' own storage; empty before the first segment.
+    pub fn density(&self, mut sums: Vec<f64>, segments: usize) -> Vec<f64> {
         if segments == 0 {
-            return Vec::new();
+            sums.clear();
+            return sums;
         }
         let norm = self.density_scale / segments as f64;
-        sums.iter().enumerate().map(|(k, s)| s * norm * self.one_sided(k)).collect()
+        for (k, s) in sums.iter_mut().enumerate() {
+            *s = *s * norm * self.one_sided(k);
+        }
+        sums
     }
 
     /// Averaged one-sided PSD (units² / Hz).

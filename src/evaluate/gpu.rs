@@ -123,6 +123,7 @@ impl Evaluator for GpuEvaluator {
             self.timings.setup_s += t.setup_s;
             self.timings.readback_bytes += t.readback_bytes;
             self.timings.road_upload_bytes += t.road_upload_bytes;
+            self.timings.chunk_submissions += t.chunk_submissions;
             self.timings.wait_cpu_s += t.wait_cpu_s;
         }
         // Back in the order of `scenarios`.
@@ -141,9 +142,8 @@ struct RingFed<'p, 'g> {
 
 impl Integrator<f32> for RingFed<'_, '_> {
     fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<f32>]) -> Result<()> {
-        for write in self.rings.advance(self.plan, chunk.steps, cursors)? {
-            self.gpu.write_road(write.at, &write.samples);
-        }
+        let gpu = &mut self.gpu;
+        self.rings.advance(self.plan, chunk.steps, cursors, |at, samples| gpu.write_road(at, samples))?;
         self.gpu.advance(chunk, cursors)
     }
 

@@ -41,14 +41,10 @@ pub struct RoadRings {
     /// Chunks advanced so far (the driver's chunks are all one length, so the next one
     /// starts at `chunks` times it).
     chunks: u32,
+    /// The road samples of the writes being made, in f64 and as written (reused chunk to
+    /// chunk).
     staged: Vec<[f64; 4]>,
-}
-
-/// Where a write goes and what it holds.
-pub struct RoadWrite {
-    /// Sample position in the device's road buffer.
-    pub at: usize,
-    pub samples: Vec<[f32; 4]>,
+    outgoing: Vec<[f32; 4]>,
 }
 
 impl RoadRings {
@@ -105,6 +101,7 @@ impl RoadRings {
             front_offset: params.iter().map(|p| p.front_offset_index).collect(),
             chunks: 0,
             staged: Vec::new(),
+            outgoing: Vec::new(),
         }
     }
 
@@ -126,14 +123,20 @@ impl RoadRings {
         }
     }
 
-    /// The writes that put on the device, before the next chunk of `steps` steps runs from
-    /// `cursors`, every sample it reads: each ring filled as far ahead as it holds once a
-    /// ride needs a sample it has not written yet. Errors where a ring cannot hold what its
-    /// rides span.
-    pub fn advance(&mut self, plan: &Plan, steps: u32, cursors: &[Cursor<f32>]) -> Result<Vec<RoadWrite>> {
+    /// Make the writes that put on the device, before the next chunk of `steps` steps runs
+    /// from `cursors`, every sample it reads: `write(at, samples)` for samples from position
+    /// `at` of the device's road buffer, each ring filled as far ahead as it holds once a ride
+    /// needs a sample it has not written yet. Errors where a ring cannot hold what its rides
+    /// span.
+    pub fn advance(
+        &mut self,
+        plan: &Plan,
+        steps: u32,
+        cursors: &[Cursor<f32>],
+        mut write: impl FnMut(usize, &[[f32; 4]]),
+    ) -> Result<()> {
         let start = self.chunks * steps;
         self.chunks += 1;
-        let mut writes = Vec::new();
         // Per ring, what its rides still running read (a finished one reads nothing).
         let mut spans = vec![(u64::MAX, 0u64); self.rings.len()];
         for (i, c) in cursors.iter().enumerate().filter(|&(i, _)| start < self.total_steps[i]) {
@@ -158,15 +161,17 @@ impl RoadRings {
             plan.roads.wheel_samples(ring.key, from, (to - from) as usize, &mut self.staged);
             // [from, to) is at most a ring long: it wraps at most once.
             let head = ((ring.len - from % ring.len) as usize).min(self.staged.len());
-            for (at, piece) in [(from % ring.len, &self.staged[..head]), (0, &self.staged[head..])] {
+            self.outgoing.clear();
+            self.outgoing.extend(self.staged.iter().map(|w| w.map(|x| x as f32)));
+            let (head, tail) = self.outgoing.split_at(head);
+            for (at, piece) in [(from % ring.len, head), (0, tail)] {
                 if !piece.is_empty() {
-                    let samples = piece.iter().map(|w| w.map(|x| x as f32)).collect();
-                    writes.push(RoadWrite { at: ring.offset + at as usize, samples });
+                    write(ring.offset + at as usize, piece);
                 }
             }
             ring.written = to;
         }
-        Ok(writes)
+        Ok(())
     }
 }
 
@@ -200,9 +205,9 @@ mod tests {
         for start in (0..longest).step_by(steps as usize) {
             let cursors: Vec<Cursor<f32>> =
                 params.iter().zip(&motions).map(|(p, m)| m.cursor(start.min(total(p)), steps)).collect();
-            for w in rings.advance(plan, steps, &cursors).unwrap() {
-                buffer[w.at..w.at + w.samples.len()].copy_from_slice(&w.samples);
-            }
+            rings
+                .advance(plan, steps, &cursors, |at, samples| buffer[at..at + samples.len()].copy_from_slice(samples))
+                .unwrap();
             for ((p, c), road) in params.iter().zip(&cursors).zip(&whole).filter(|((p, _), _)| start < total(p)) {
                 // From the rear axle at the chunk's start to the front axle's look-ahead at its end.
                 let first = c.start.rear_index as usize;

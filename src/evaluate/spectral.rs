@@ -255,7 +255,7 @@ fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64
     }
     let half_bin = 0.5 * plan.welch.resolution_hz();
     for o in &plan.organs.organ {
-        let j = SEGMENTS.iter().position(|seg| *seg == o.segment).expect("validated segment");
+        let j = SEGMENTS.iter().position(|seg| **seg == *o.segment).expect("validated segment");
         let band = (o.band_hz[0] - half_bin, o.band_hz[1] + half_bin);
         let var = r.mean_square_variance(&[(CH_FIRST_SEGMENT + j, None, 1.0)], t, Some(band));
         out.push((metric_name::organ_band_power(&o.name), (WELCH_HANN_VARIANCE_FACTOR * scale * scale * var).sqrt()));

@@ -3,6 +3,7 @@
 //! power. The organ table (name, band, segment) is data: `data/organs.toml` by default.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -16,11 +17,12 @@ pub const DEFAULT_ORGANS_TOML: &str = include_str!("../../data/organs.toml");
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Organ {
-    pub name: String,
+    /// Shared with every ride's exposure (one per organ per ride: no copy of the name each).
+    pub name: Arc<str>,
     /// Natural-frequency band [lo, hi] (Hz).
     pub band_hz: [f64; 2],
     /// The model segment whose vertical acceleration stands for the organ.
-    pub segment: String,
+    pub segment: Arc<str>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -50,7 +52,7 @@ impl OrganTable {
         }
         for (i, o) in table.organ.iter().enumerate() {
             let key = format!("{origin}: organ[{i}] ({})", o.name);
-            if !SEGMENTS.contains(&o.segment.as_str()) {
+            if !SEGMENTS.contains(&&*o.segment) {
                 return Err(Error::input(format!(
                     "{key}: segment `{}` unknown (expected one of {})",
                     o.segment,
@@ -81,8 +83,8 @@ impl OrganTable {
 /// One organ's exposure.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct OrganExposure {
-    pub organ: String,
-    pub segment: String,
+    pub organ: Arc<str>,
+    pub segment: Arc<str>,
     pub band_lo_hz: f64,
     pub band_hi_hz: f64,
     /// Frequency of the PSD peak inside the band (Hz).
@@ -102,12 +104,16 @@ pub fn organ_exposures(table: &OrganTable, welch: &Welch, psd: &[Vec<f64>], rms_
         .organ
         .iter()
         .map(|o| {
-            let seg = SEGMENTS.iter().position(|s| *s == o.segment).expect("validated segment");
+            let seg = SEGMENTS.iter().position(|s| **s == *o.segment).expect("validated segment");
             let [lo, hi] = o.band_hz;
             let spectrum = &psd[seg];
-            let bins: Vec<usize> = (0..spectrum.len()).filter(|&k| (lo..=hi).contains(&welch.frequency(k))).collect();
-            let peak = bins.iter().copied().max_by(|&a, &b| spectrum[a].total_cmp(&spectrum[b]));
-            let band_power = bins.iter().map(|&k| spectrum[k]).sum::<f64>() * welch.resolution_hz();
+            // One pass over the band: its highest bin (the last of equals), and its power.
+            let in_band = (0..spectrum.len()).filter(|&k| (lo..=hi).contains(&welch.frequency(k)));
+            let (peak, sum) = in_band.fold((None::<usize>, 0.0), |(peak, sum), k| {
+                let higher = peak.is_none_or(|p| spectrum[k].total_cmp(&spectrum[p]).is_ge());
+                (if higher { Some(k) } else { peak }, sum + spectrum[k])
+            });
+            let band_power = sum * welch.resolution_hz();
             OrganExposure {
                 organ: o.name.clone(),
                 segment: o.segment.clone(),
@@ -142,7 +148,7 @@ mod tests {
         psd[abdomen] = welch.auto(&t.iter().map(|&t| sine(0.2, 2.5, t)).collect::<Vec<_>>());
         let rms = vec![0.0; SEGMENTS.len()];
         let out = organ_exposures(&table, &welch, &psd, &rms);
-        let find = |name: &str| out.iter().find(|o| o.organ == name).unwrap();
+        let find = |name: &str| out.iter().find(|o| &*o.organ == name).unwrap();
         for (organ, f, amp) in [("pelvis", 7.0, 0.6), ("urinary_bladder", 14.0, 0.3), ("stomach", 2.5, 0.2)] {
             let o = find(organ);
             assert!((o.peak_freq_hz - f).abs() <= welch.resolution_hz(), "{organ}: peak at {}", o.peak_freq_hz);

@@ -139,8 +139,8 @@ pub fn organs_table(results: &[ScenarioResult]) -> Table {
     };
     let mut t = Table::default();
     t.push("scenario_id", Values::Int(rows.iter().map(|(id, _)| *id).collect()));
-    t.push("organ", Values::Category(rows.iter().map(|(_, o)| o.organ.clone()).collect()));
-    t.push("segment", Values::Category(rows.iter().map(|(_, o)| o.segment.clone()).collect()));
+    t.push("organ", Values::Category(rows.iter().map(|(_, o)| o.organ.to_string()).collect()));
+    t.push("segment", Values::Category(rows.iter().map(|(_, o)| o.segment.to_string()).collect()));
     t.push("band_lo_hz", f(&|o| o.band_lo_hz));
     t.push("band_hi_hz", f(&|o| o.band_hi_hz));
     t.push("peak_freq_hz", f(&|o| o.peak_freq_hz));

@@ -155,7 +155,8 @@ impl RideTotals {
     fn read<R: Real>(bins: &[BinRange; N_SEG], ride: &RideSums<R>, ckpts: &[Pair<R>], psd_hi: &[R]) -> Self {
         let channel = |r: &BinRange| {
             let kept = &psd_hi[r.offset as usize..][..r.count as usize];
-            let mut sums = vec![0.0; r.first as usize];
+            let mut sums = Vec::with_capacity(r.first as usize + kept.len());
+            sums.resize(r.first as usize, 0.0);
             sums.extend(kept.iter().map(|x| x.to_f64()));
             sums
         };
@@ -275,7 +276,7 @@ mod tests {
         for (c, first, last) in [(0, 0, 99), (7, 40, 90)] {
             let record: Vec<f64> = (0..record_len).map(|i| signal(c, i)).collect();
             let whole = welch.auto(&record);
-            let streamed = welch.density(&totals.psd_sums[c], totals.segments);
+            let streamed = welch.density(totals.psd_sums[c].clone(), totals.segments);
             assert_eq!(streamed.len(), last + 1, "channel {c}: bins from DC to its last kept one");
             for k in first..=last {
                 assert!((whole[k] - streamed[k]).abs() <= 1e-12 * whole[k].abs().max(1e-300), "channel {c}, bin {k}");

@@ -51,10 +51,12 @@ pub fn drive<R: Real, I: Integrator<R>>(
     let n_chunks = longest.div_ceil(chunk_steps);
     // The dispatch geometry (row_width) is the GPU integrator's to set.
     let info = ChunkInfo { steps: chunk_steps, slow_capacity, n_scenarios: host.len() as u32, ..Default::default() };
+    // One buffer for every chunk's cursors: no allocation per chunk.
+    let mut cursors: Vec<Cursor<R>> = Vec::with_capacity(host.len());
     for c in 0..n_chunks {
         let start = c * chunk_steps;
-        let cursors: Vec<Cursor<R>> =
-            host.iter().zip(motions).map(|(s, m)| m.cursor(start.min(total(s)), chunk_steps)).collect();
+        cursors.clear();
+        cursors.extend(host.iter().zip(motions).map(|(s, m)| m.cursor(start.min(total(s)), chunk_steps)));
         integrator.advance(&info, &cursors)?;
         progress(host.iter().map(|s| total(s).saturating_sub(start).min(chunk_steps) as u64).sum())?;
     }
@@ -169,7 +171,7 @@ impl RideFinish<'_> {
         let msdv_axis = self.msdv_axis(&totals.sickness_sum_sq);
         let segment_rms: Vec<f64> =
             totals.segment_sum_sq.iter().map(|s| (s / totals.steps.max(1) as f64).sqrt()).collect();
-        let psd: Vec<Vec<f64>> = totals.psd_sums.iter().map(|p| self.welch.density(p, totals.segments)).collect();
+        let psd: Vec<Vec<f64>> = totals.psd_sums.into_iter().map(|p| self.welch.density(p, totals.segments)).collect();
         let exposures = organ_exposures(organs, self.welch, &psd, &segment_rms);
         let spectra =
             self.keep_spectra.then(|| SegmentSpectra { resolution_hz: self.welch.resolution_hz(), psd_m2_s4_hz: psd });

@@ -118,7 +118,7 @@ impl GpuContext {
         let (integrate, accumulate) = compiled(&device, &info, || {
             // Bindings in shader order: uniforms, then read-only storage, then read-write storage.
             let integrate = compile_integrate(&device, 1, DEFAULT_WORKGROUP_SIZE);
-            (integrate, Pass::new(&device, "accumulate", ACCUMULATE_WGSL, [1, 4, 4], &[]))
+            (integrate, Pass::new(&device, "accumulate", ACCUMULATE_WGSL, [1, 4, 4], &[], None))
         })?;
         let max_dispatch_steps =
             if info.device_type == wgpu::DeviceType::Cpu { SOFTWARE_DISPATCH_STEPS } else { u32::MAX };
@@ -199,19 +199,30 @@ fn compiled<T>(device: &wgpu::Device, adapter: &wgpu::AdapterInfo, build: impl F
 fn compile_integrate(device: &wgpu::Device, models: usize, size: u32) -> Pass {
     let uniforms = if models_in_uniform(models) { 3 } else { 2 };
     let counts = [uniforms, 6 - uniforms, 3];
-    Pass::new(device, "integrate", &integrate_source(models), counts, &[("WORKGROUP_SIZE", size as f64)])
+    let window = Some(std::mem::size_of::<ChunkInfo>() as u64);
+    Pass::new(device, "integrate", &integrate_source(models), counts, &[("WORKGROUP_SIZE", size as f64)], window)
 }
 
 /// One compute pipeline: its uniforms first, then its read-only, then its read-write storage.
 struct Pass {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    /// Bytes of binding 0 where it is a window at a dynamic offset (the integrate pass's
+    /// chunk slices, all recorded into one submission).
+    dynamic_window: Option<u64>,
 }
 
 impl Pass {
     /// `counts`: how many uniform, read-only and read-write bindings, in that order;
-    /// `constants`: values of the shader's overrides.
-    fn new(device: &wgpu::Device, name: &str, source: &str, counts: [u32; 3], constants: &[(&str, f64)]) -> Self {
+    /// `constants`: values of the shader's overrides; `dynamic_window`: see [`Pass`].
+    fn new(
+        device: &wgpu::Device,
+        name: &str,
+        source: &str,
+        counts: [u32; 3],
+        constants: &[(&str, f64)],
+        dynamic_window: Option<u64>,
+    ) -> Self {
         let [uniforms, read_only, read_write] = counts;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(name),
@@ -227,7 +238,7 @@ impl Pass {
                         b if b < uniforms + read_only => wgpu::BufferBindingType::Storage { read_only: true },
                         _ => wgpu::BufferBindingType::Storage { read_only: false },
                     },
-                    has_dynamic_offset: false,
+                    has_dynamic_offset: binding == 0 && dynamic_window.is_some(),
                     min_binding_size: None,
                 },
                 count: None,
@@ -249,23 +260,47 @@ impl Pass {
             compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
             cache: None,
         });
-        Pass { pipeline, layout }
+        Pass { pipeline, layout, dynamic_window }
     }
 
     fn bind(&self, device: &wgpu::Device, buffers: &[&wgpu::Buffer]) -> wgpu::BindGroup {
         let entries: Vec<wgpu::BindGroupEntry> = buffers
             .iter()
             .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() })
+            .map(|(i, b)| {
+                let resource = match self.dynamic_window {
+                    Some(bytes) if i == 0 => wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: b,
+                        offset: 0,
+                        size: std::num::NonZeroU64::new(bytes),
+                    }),
+                    _ => b.as_entire_binding(),
+                };
+                wgpu::BindGroupEntry { binding: i as u32, resource }
+            })
             .collect();
         device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &self.layout, entries: &entries })
     }
 
-    fn dispatch(&self, encoder: &mut wgpu::CommandEncoder, bind_group: &wgpu::BindGroup, groups: (u32, u32)) {
+    /// One dispatch of `groups` per dynamic offset of binding 0 (or one without, where it has
+    /// none), in one compute pass.
+    fn dispatch(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        bind_group: &wgpu::BindGroup,
+        groups: (u32, u32),
+        offsets: &[u32],
+    ) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes: None });
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, bind_group, &[]);
-        pass.dispatch_workgroups(groups.0, groups.1, 1);
+        if offsets.is_empty() {
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        }
+        for &offset in offsets {
+            pass.set_bind_group(0, bind_group, &[offset]);
+            pass.dispatch_workgroups(groups.0, groups.1, 1);
+        }
     }
 }
 
@@ -294,6 +329,8 @@ pub struct GpuTimings {
     pub readback_bytes: u64,
     /// Road bytes written to the device ring by ring, chunk by chunk.
     pub road_upload_bytes: u64,
+    /// Command buffers the chunks were submitted in: one each, whatever the dispatch slices.
+    pub chunk_submissions: u64,
     /// CPU time the calling thread spent inside device waits (s): a software adapter spins
     /// there; a hardware driver sleeps.
     pub wait_cpu_s: f64,
@@ -304,8 +341,15 @@ pub struct GpuIntegrator<'a> {
     ctx: &'a GpuContext,
     integrate: &'a Pass,
     integrate_group: wgpu::BindGroup,
+    /// The integrate pass's bindings after the chunk's (its bind group is rebuilt with them
+    /// when the chunk buffer grows).
+    integrate_buffers: [wgpu::Buffer; 8],
     accumulate_group: wgpu::BindGroup,
+    /// One [`ChunkInfo`] per dispatch slice of a chunk, `chunk_stride` bytes apart (the
+    /// adapter's uniform offset alignment), `chunk_slots` of them.
     chunk_buf: wgpu::Buffer,
+    chunk_stride: u64,
+    chunk_slots: u32,
     cursor_buf: wgpu::Buffer,
     state_buf: wgpu::Buffer,
     accum_buf: wgpu::Buffer,
@@ -392,6 +436,18 @@ fn staging(ctx: &GpuContext, label: &str, size: u64) -> wgpu::Buffer {
     })
 }
 
+/// Bytes between the chunk buffer's slices: a [`ChunkInfo`] rounded up to the adapter's
+/// uniform offset alignment.
+fn chunk_stride(ctx: &GpuContext) -> u64 {
+    let align = ctx.limits.min_uniform_buffer_offset_alignment.max(1) as u64;
+    (std::mem::size_of::<ChunkInfo>() as u64).div_ceil(align) * align
+}
+
+fn bind_integrate(ctx: &GpuContext, pass: &Pass, chunk: &wgpu::Buffer, rest: &[wgpu::Buffer; 8]) -> wgpu::BindGroup {
+    let buffers: Vec<&wgpu::Buffer> = std::iter::once(chunk).chain(rest).collect();
+    pass.bind(&ctx.device, &buffers)
+}
+
 /// A 2-D dispatch grid of at least `n` workgroups (one dimension is capped by the adapter).
 fn grid(ctx: &GpuContext, n: u32) -> (u32, u32) {
     let x = n.max(1).min(ctx.limits.max_compute_workgroups_per_dimension);
@@ -434,7 +490,8 @@ impl<'a> GpuIntegrator<'a> {
                 mapped_at_creation: false,
             })
         };
-        let chunk_buf = uniform("chunk", std::mem::size_of::<ChunkInfo>());
+        let chunk_stride = chunk_stride(ctx);
+        let chunk_buf = uniform("chunk", chunk_stride as usize);
         let info_buf = uniform("accumulate info", std::mem::size_of::<AccumulateInfo>());
         ctx.queue.write_buffer(&info_buf, 0, bytemuck::bytes_of(&info));
         let filters_buf = uniform_init(ctx, "filters", bytemuck::bytes_of(filters), FILTERS_UNIFORM_BYTES)?;
@@ -460,20 +517,17 @@ impl<'a> GpuIntegrator<'a> {
         let ride_buf = storage(ctx, "rides", Init::Zeros(n * std::mem::size_of::<RideSums<f32>>()), true)?;
         let ckpt_buf = storage(ctx, "ckpt_sums", Init::Zeros(n * info.ckpts_per_scenario() * 8), true)?;
         let psd_buf = storage(ctx, "psd", Init::Zeros(2 * n * info.bins_per_scenario() * 4), true)?;
-        let integrate_group = integrate.bind(
-            &ctx.device,
-            &[
-                &chunk_buf,
-                &filters_buf,
-                &models_buf,
-                &scenarios_buf,
-                &cursor_buf,
-                &road_buf,
-                &state_buf,
-                &accum_buf,
-                &slow_buf,
-            ],
-        );
+        let integrate_buffers = [
+            filters_buf,
+            models_buf,
+            scenarios_buf,
+            cursor_buf.clone(),
+            road_buf.clone(),
+            state_buf.clone(),
+            accum_buf.clone(),
+            slow_buf.clone(),
+        ];
+        let integrate_group = bind_integrate(ctx, integrate, &chunk_buf, &integrate_buffers);
         let accumulate_group = ctx.accumulate.bind(
             &ctx.device,
             &[&info_buf, &tables_buf, &bins_buf, &accum_buf, &slow_buf, &ring_buf, &ride_buf, &ckpt_buf, &psd_buf],
@@ -485,8 +539,11 @@ impl<'a> GpuIntegrator<'a> {
             ctx,
             integrate,
             integrate_group,
+            integrate_buffers,
             accumulate_group,
             chunk_buf,
+            chunk_stride,
+            chunk_slots: 1,
             cursor_buf,
             state_buf,
             accum_buf,
@@ -572,33 +629,47 @@ impl<'a> GpuIntegrator<'a> {
 impl Integrator<f32> for GpuIntegrator<'_> {
     fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<f32>]) -> Result<()> {
         let ctx = self.ctx;
+        if chunk.steps == 0 {
+            return Ok(());
+        }
         let size = ctx.workgroup_size;
         let integrate_groups = grid(ctx, (self.n as u32).div_ceil(size));
         ctx.queue.write_buffer(&self.cursor_buf, 0, bytemuck::cast_slice(cursors));
+        // The chunk's slices (several only where a software adapter caps a dispatch's loop)
+        // as one submission: one ChunkInfo per slice at its own dynamic offset.
         let slice = ctx.max_dispatch_steps.max(1);
-        let mut first_step = 0;
-        while first_step < chunk.steps {
+        let slots = chunk.steps.div_ceil(slice);
+        if slots > self.chunk_slots {
+            self.chunk_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("chunk"),
+                size: slots as u64 * self.chunk_stride,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.integrate_group = bind_integrate(ctx, self.integrate, &self.chunk_buf, &self.integrate_buffers);
+            self.chunk_slots = slots;
+        }
+        let stride = self.chunk_stride as usize;
+        let mut infos = vec![0u8; slots as usize * stride];
+        for (k, window) in infos.chunks_exact_mut(stride).enumerate() {
+            let first_step = k as u32 * slice;
             let steps = slice.min(chunk.steps - first_step);
             let info = ChunkInfo { row_width: integrate_groups.0 * size, first_step, steps, ..*chunk };
-            ctx.queue.write_buffer(&self.chunk_buf, 0, bytemuck::bytes_of(&info));
-            let mut encoder =
-                ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("chunk") });
-            self.integrate.dispatch(&mut encoder, &self.integrate_group, integrate_groups);
-            first_step += steps;
-            let chunk_done = first_step >= chunk.steps;
-            if chunk_done {
-                ctx.accumulate.dispatch(&mut encoder, &self.accumulate_group, self.groups);
-            }
-            let submitted = ctx.queue.submit([encoder.finish()]);
-            if chunk_done {
-                // Keep at most two chunks queued: the host records the next while this one runs.
-                let t0 = Instant::now();
-                if let Some(previous) = self.in_flight.replace(submitted) {
-                    self.wait_for(Some(previous))?;
-                }
-                self.timings.kernel_s += t0.elapsed().as_secs_f64();
-            }
+            window[..std::mem::size_of::<ChunkInfo>()].copy_from_slice(bytemuck::bytes_of(&info));
         }
+        ctx.queue.write_buffer(&self.chunk_buf, 0, &infos);
+        let offsets: Vec<u32> = (0..slots).map(|k| k * self.chunk_stride as u32).collect();
+        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("chunk") });
+        self.integrate.dispatch(&mut encoder, &self.integrate_group, integrate_groups, &offsets);
+        ctx.accumulate.dispatch(&mut encoder, &self.accumulate_group, self.groups, &[]);
+        let submitted = ctx.queue.submit([encoder.finish()]);
+        self.timings.chunk_submissions += 1;
+        // Keep at most two chunks queued: the host records the next while this one runs.
+        let t0 = Instant::now();
+        if let Some(previous) = self.in_flight.replace(submitted) {
+            self.wait_for(Some(previous))?;
+        }
+        self.timings.kernel_s += t0.elapsed().as_secs_f64();
         Ok(())
     }
 

@@ -255,7 +255,7 @@ fn psd_bins(organs: &OrganTable, welch: &Welch, spectra: bool) -> [BinRange; N_S
     BinRange::layout(std::array::from_fn(|seg| {
         let in_band = |k: &u32| {
             let f = welch.frequency(*k as usize);
-            organs.organ.iter().any(|o| o.segment == SEGMENTS[seg] && (o.band_hz[0]..=o.band_hz[1]).contains(&f))
+            organs.organ.iter().any(|o| *o.segment == *SEGMENTS[seg] && (o.band_hz[0]..=o.band_hz[1]).contains(&f))
         };
         let mut bins = (0..welch.n_bins() as u32).filter(in_band);
         let first = bins.next()?;
