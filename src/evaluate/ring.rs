@@ -41,8 +41,8 @@ pub struct RoadRings {
     /// Chunks advanced so far (the driver's chunks are all one length, so the next one
     /// starts at `chunks` times it).
     chunks: u32,
-    /// The road samples of the writes being made, in f64 and as written (reused chunk to
-    /// chunk).
+    /// The samples of the write being made, as the road gives them (f64) and as the device
+    /// takes them (f32): reused chunk to chunk.
     staged: Vec<[f64; 4]>,
     outgoing: Vec<[f32; 4]>,
 }

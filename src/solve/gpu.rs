@@ -346,10 +346,9 @@ pub struct GpuIntegrator<'a> {
     integrate_buffers: [wgpu::Buffer; 8],
     accumulate_group: wgpu::BindGroup,
     /// One [`ChunkInfo`] per dispatch slice of a chunk, `chunk_stride` bytes apart (the
-    /// adapter's uniform offset alignment), `chunk_slots` of them.
+    /// adapter's uniform offset alignment).
     chunk_buf: wgpu::Buffer,
     chunk_stride: u64,
-    chunk_slots: u32,
     cursor_buf: wgpu::Buffer,
     state_buf: wgpu::Buffer,
     accum_buf: wgpu::Buffer,
@@ -410,6 +409,16 @@ fn storage(ctx: &GpuContext, label: &str, init: Init, writable: bool) -> Result<
             usage,
             mapped_at_creation: false,
         }),
+    })
+}
+
+/// A uniform buffer of `size` bytes the queue writes.
+fn uniform(ctx: &GpuContext, label: &str, size: u64) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
     })
 }
 
@@ -482,17 +491,9 @@ impl<'a> GpuIntegrator<'a> {
         let info = AccumulateInfo { row_width: groups.0, ..info };
         let slow_len = n * info.slow_capacity as usize * N_SEG;
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let uniform = |label: &str, size: usize| {
-            ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: size as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        };
         let chunk_stride = chunk_stride(ctx);
-        let chunk_buf = uniform("chunk", chunk_stride as usize);
-        let info_buf = uniform("accumulate info", std::mem::size_of::<AccumulateInfo>());
+        let chunk_buf = uniform(ctx, "chunk", chunk_stride);
+        let info_buf = uniform(ctx, "accumulate info", std::mem::size_of::<AccumulateInfo>() as u64);
         ctx.queue.write_buffer(&info_buf, 0, bytemuck::bytes_of(&info));
         let filters_buf = uniform_init(ctx, "filters", bytemuck::bytes_of(filters), FILTERS_UNIFORM_BYTES)?;
         let integrate = ctx.integrate_pass(models.len())?;
@@ -543,7 +544,6 @@ impl<'a> GpuIntegrator<'a> {
             accumulate_group,
             chunk_buf,
             chunk_stride,
-            chunk_slots: 1,
             cursor_buf,
             state_buf,
             accum_buf,
@@ -639,15 +639,9 @@ impl Integrator<f32> for GpuIntegrator<'_> {
         // as one submission: one ChunkInfo per slice at its own dynamic offset.
         let slice = ctx.max_dispatch_steps.max(1);
         let slots = chunk.steps.div_ceil(slice);
-        if slots > self.chunk_slots {
-            self.chunk_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("chunk"),
-                size: slots as u64 * self.chunk_stride,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
+        if slots as u64 * self.chunk_stride > self.chunk_buf.size() {
+            self.chunk_buf = uniform(ctx, "chunk", slots as u64 * self.chunk_stride);
             self.integrate_group = bind_integrate(ctx, self.integrate, &self.chunk_buf, &self.integrate_buffers);
-            self.chunk_slots = slots;
         }
         let stride = self.chunk_stride as usize;
         let mut infos = vec![0u8; slots as usize * stride];
