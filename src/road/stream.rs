@@ -228,6 +228,7 @@ impl StreamDesign {
         let dn = 1.0 / (design_len as f64 * dx_m);
         // Per bin: the knot below it, the fraction to the next, and the class-line amplitude.
         let at_bin: Vec<Option<(usize, f64, f64)>> = (0..n_bins)
+            .into_par_iter()
             .map(|bin| {
                 let n = bin as f64 * dn;
                 if bin == 0 || !band.contains(n) {
@@ -240,21 +241,25 @@ impl StreamDesign {
             })
             .collect();
         let window = hann_half(half);
-        let mut planner = RealFftPlanner::<f64>::new();
         // The noise grid is chosen on the class line alone: every response is the line times a
         // factor of magnitude at most 1 (a row average of a coherence's Cholesky factor) that
         // varies smoothly in log n, so what spreads above the coarse Nyquist bin comes from the
         // band's edges, where no response steps further than the line.
         let class_line: Vec<f64> = at_bin.iter().map(|at| at.map_or(0.0, |(_, _, amplitude)| amplitude)).collect();
-        let full = block_response(
-            &class_line,
-            &window,
-            1,
-            fft_len,
-            &*planner.plan_fft_inverse(design_len),
-            &*planner.plan_fft_forward(fft_len),
+        // That choice (two transforms at full length, planned for it alone) beside the plan of
+        // the blocks' inverse: planning is mostly twiddle factors, a sin_cos each, and was a
+        // tenth of a short job's time on one core while the other waited.
+        let (decimation, inverse) = rayon::join(
+            || {
+                let (design_inverse, forward) = rayon::join(
+                    || RealFftPlanner::<f64>::new().plan_fft_inverse(design_len),
+                    || RealFftPlanner::<f64>::new().plan_fft_forward(fft_len),
+                );
+                let full = block_response(&class_line, &window, 1, fft_len, &*design_inverse, &*forward);
+                noise_decimation(full.as_deref().expect("the band holds bins"), fft_len)
+            },
+            || RealFftPlanner::<f64>::new().plan_fft_inverse(fft_len),
         );
-        let decimation = noise_decimation(full.as_deref().expect("the band holds bins"), fft_len);
         // Per output, per noise line, per bin up to the coarse Nyquist bin (the band ends below it).
         let coarse_bins = design_len / (2 * decimation) + 1;
         let design: Vec<Vec<Vec<f64>>> = (0..outputs.len())
@@ -275,9 +280,11 @@ impl StreamDesign {
                     .collect()
             })
             .collect();
-        let design_inverse = planner.plan_fft_inverse(design_len / decimation);
         // The noise's forward transform is the responses' one.
-        let forward = planner.plan_fft_forward(fft_len / decimation);
+        let (design_inverse, forward) = rayon::join(
+            || RealFftPlanner::<f64>::new().plan_fft_inverse(design_len / decimation),
+            || RealFftPlanner::<f64>::new().plan_fft_forward(fft_len / decimation),
+        );
         let mut response: Vec<Vec<Option<Vec<f64>>>> = design
             .par_iter()
             .map(|per_noise| {
@@ -292,6 +299,7 @@ impl StreamDesign {
         // A footprint output's along-track average, as the gain of its FIR on each block bin.
         let along_track = if margin == 0 { vec![1.0] } else { footprint_weights(layout, dx_m, band) };
         let along_track_gain: Vec<f64> = (0..kept_bins)
+            .into_par_iter()
             .map(|k| {
                 // cos(d·θ) for d = 1..=margin by the Chebyshev recurrence (one cosine per bin).
                 let cos_phase = (2.0 * std::f64::consts::PI * k as f64 / fft_len as f64).cos();
@@ -303,12 +311,12 @@ impl StreamDesign {
                 along_track[margin] + 2.0 * sum
             })
             .collect();
-        for (per_noise, output) in response.iter_mut().zip(outputs) {
+        response.par_iter_mut().zip(outputs).for_each(|(per_noise, output)| {
             let footprint = matches!(output, RoadOutput::Track { contact: Contact::Footprint, .. });
-            for h in per_noise.iter_mut().flatten() {
+            per_noise.par_iter_mut().flatten().for_each(|h| {
                 h.iter_mut().zip(&along_track_gain).for_each(|(x, g)| *x *= scale * if footprint { *g } else { 1.0 });
-            }
-        }
+            });
+        });
         StreamDesign {
             outputs: outputs.to_vec(),
             noise_lines,
@@ -316,7 +324,7 @@ impl StreamDesign {
             response,
             noise_decimation: decimation,
             forward,
-            inverse: planner.plan_fft_inverse(fft_len),
+            inverse,
         }
     }
 
@@ -443,7 +451,7 @@ pub fn generate(
 
 /// The Hann window of the impulse responses, at taps 0..=half (it is even, and zero at ±half).
 fn hann_half(half: usize) -> Vec<f64> {
-    (0..=half).map(|k| 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos())).collect()
+    (0..=half).into_par_iter().map(|k| 0.5 * (1.0 + (std::f64::consts::PI * k as f64 / half as f64).cos())).collect()
 }
 
 /// The block-grid response of a zero-phase filter given on the design grid: its centred
@@ -476,11 +484,12 @@ fn block_response(
     let (coarse_len, coarse_half) = (fft_len / decimation, (half / decimation) as i64);
     let mut kernel = Vec::with_capacity(coarse_len);
     kernel.resize(coarse_len, 0.0);
+    // Index k of a circular buffer of `len` for |k| < len (no division per tap).
+    let wrap = |k: i64, len: usize| if k < 0 { (k + len as i64) as usize } else { k as usize };
     for k in -coarse_half..=coarse_half {
         // The design inverse is unnormalised (×design_len); the block inverse will be (×fft_len).
-        let tap = taps[k.rem_euclid(taps.len() as i64) as usize] / design_len as f64
-            * window[k.unsigned_abs() as usize * decimation];
-        kernel[k.rem_euclid(coarse_len as i64) as usize] = tap / fft_len as f64 * decimation as f64;
+        let tap = taps[wrap(k, taps.len())] / design_len as f64 * window[k.unsigned_abs() as usize * decimation];
+        kernel[wrap(k, coarse_len)] = tap / fft_len as f64 * decimation as f64;
     }
     let mut out = forward.make_output_vec();
     forward.process(&mut kernel, &mut out).expect("sizes from the plan");
