@@ -251,10 +251,7 @@ impl StreamDesign {
         // tenth of a short job's time on one core while the other waited.
         let (decimation, inverse) = rayon::join(
             || {
-                let (design_inverse, forward) = rayon::join(
-                    || RealFftPlanner::<f64>::new().plan_fft_inverse(design_len),
-                    || RealFftPlanner::<f64>::new().plan_fft_forward(fft_len),
-                );
+                let (design_inverse, forward) = plan_pair(design_len, fft_len);
                 let full = block_response(&class_line, &window, 1, fft_len, &*design_inverse, &*forward);
                 noise_decimation(full.as_deref().expect("the band holds bins"), fft_len)
             },
@@ -281,10 +278,7 @@ impl StreamDesign {
             })
             .collect();
         // The noise's forward transform is the responses' one.
-        let (design_inverse, forward) = rayon::join(
-            || RealFftPlanner::<f64>::new().plan_fft_inverse(design_len / decimation),
-            || RealFftPlanner::<f64>::new().plan_fft_forward(fft_len / decimation),
-        );
+        let (design_inverse, forward) = plan_pair(design_len / decimation, fft_len / decimation);
         let mut response: Vec<Vec<Option<Vec<f64>>>> = design
             .par_iter()
             .map(|per_noise| {
@@ -447,6 +441,15 @@ pub fn generate(
     first: i64,
 ) -> Vec<Vec<f64>> {
     StreamDesign::new(layout, grid.dx_m, grid.band, grid.waviness, outputs).samples(seed, first, grid.n_samples)
+}
+
+/// A response's two transforms, planned side by side: the design grid's inverse of
+/// `inverse_len` points and the block grid's forward of `forward_len`.
+fn plan_pair(inverse_len: usize, forward_len: usize) -> (Arc<dyn ComplexToReal<f64>>, Arc<dyn RealToComplex<f64>>) {
+    rayon::join(
+        || RealFftPlanner::<f64>::new().plan_fft_inverse(inverse_len),
+        || RealFftPlanner::<f64>::new().plan_fft_forward(forward_len),
+    )
 }
 
 /// The Hann window of the impulse responses, at taps 0..=half (it is even, and zero at ±half).
