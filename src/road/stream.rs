@@ -27,8 +27,9 @@
 //!   profile's lines go through in the sample domain, applied here as its gain on each block
 //!   bin (the block keeps `margin` more samples each side for it).
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
@@ -49,6 +50,9 @@ const TILE_WORDS: u128 = 1 << 20;
 /// Half-width of the rounded band edges, as a fraction of the band's narrowest feature (its
 /// lower edge or its width): the Hann window's main lobe, ±2/(design length·Δx).
 pub const EDGE_FRACTION: f64 = 0.05;
+/// Noise kept for the next blocks of the roads being read, at most (bytes): a footprint
+/// road's 10 lines carry about 5 MB from block to block, so six roads read side by side.
+const CARRIED_NOISE_BYTES: usize = 32 << 20;
 /// Longest design grid (samples): bounds the filter's memory where the band is very narrow.
 const MAX_DESIGN_LEN: usize = 1 << 18;
 /// Frequencies per decade where the coherence factor is computed exactly.
@@ -78,7 +82,41 @@ pub struct StreamDesign {
     /// Nyquist frequency lies above every response (see [`noise_decimation`]).
     noise_decimation: usize,
     forward: Arc<dyn RealToComplex<f64>>,
+    /// The blocks' inverse, on the coarse noise grid (fft_len/noise_decimation points).
     inverse: Arc<dyn ComplexToReal<f64>>,
+    /// e^(2πi·k·q/fft_len) for q = 1..noise_decimation, on bins k = 0..=fft_len/(2·noise_decimation):
+    /// the delays between the noise grid and each phase of the road grid.
+    phase_ramps: Vec<Vec<Complex<f64>>>,
+    carried_noise: Mutex<CarriedNoise>,
+}
+
+/// Noise lines one block drew that the next block of the same road reads too (consecutive
+/// transforms overlap by about half, and drawing was the largest part of a block), by seed,
+/// line and first noise sample. A block takes what its predecessor kept; the oldest are
+/// dropped beyond [`CARRIED_NOISE_BYTES`]. The samples are those [`white_noise`] draws for
+/// the same indices, so the road does not depend on whether they were kept.
+#[derive(Default)]
+struct CarriedNoise {
+    lines: VecDeque<(u64, usize, i64, Vec<f64>)>,
+    bytes: usize,
+}
+
+impl CarriedNoise {
+    fn take(&mut self, seed: u64, line: usize, first: i64) -> Option<Vec<f64>> {
+        let at = self.lines.iter().position(|&(s, l, f, _)| (s, l, f) == (seed, line, first))?;
+        let (.., noise) = self.lines.remove(at).expect("just found");
+        self.bytes -= std::mem::size_of_val(&noise[..]);
+        Some(noise)
+    }
+
+    fn keep(&mut self, seed: u64, line: usize, first: i64, noise: Vec<f64>) {
+        self.bytes += std::mem::size_of_val(&noise[..]);
+        self.lines.push_back((seed, line, first, noise));
+        while self.bytes > CARRIED_NOISE_BYTES {
+            let (.., oldest) = self.lines.pop_front().expect("bytes are held by lines");
+            self.bytes -= std::mem::size_of_val(&oldest[..]);
+        }
+    }
 }
 
 /// Blocks being generated now, of any road: they share the machine's cores.
@@ -246,17 +284,13 @@ impl StreamDesign {
         // varies smoothly in log n, so what spreads above the coarse Nyquist bin comes from the
         // band's edges, where no response steps further than the line.
         let class_line: Vec<f64> = at_bin.iter().map(|at| at.map_or(0.0, |(_, _, amplitude)| amplitude)).collect();
-        // That choice (two transforms at full length, planned for it alone) beside the plan of
-        // the blocks' inverse: planning is mostly twiddle factors, a sin_cos each, and was a
-        // tenth of a short job's time on one core while the other waited.
-        let (decimation, inverse) = rayon::join(
-            || {
-                let (design_inverse, forward) = plan_pair(design_len, fft_len);
-                let full = block_response(&class_line, &window, 1, fft_len, &*design_inverse, &*forward);
-                noise_decimation(full.as_deref().expect("the band holds bins"), fft_len)
-            },
-            || RealFftPlanner::<f64>::new().plan_fft_inverse(fft_len),
-        );
+        // That choice needs two transforms at full length, planned for it alone (side by side:
+        // planning is mostly twiddle factors, a sin_cos each).
+        let decimation = {
+            let (design_inverse, forward) = plan_pair(design_len, fft_len);
+            let full = block_response(&class_line, &window, 1, fft_len, &*design_inverse, &*forward);
+            noise_decimation(full.as_deref().expect("the band holds bins"), fft_len)
+        };
         // Per output, per noise line, per bin up to the coarse Nyquist bin (the band ends below it).
         let coarse_bins = design_len / (2 * decimation) + 1;
         let design: Vec<Vec<Vec<f64>>> = (0..outputs.len())
@@ -277,8 +311,17 @@ impl StreamDesign {
                     .collect()
             })
             .collect();
-        // The noise's forward transform is the responses' one.
-        let (design_inverse, forward) = plan_pair(design_len / decimation, fft_len / decimation);
+        // The noise's forward transform is the responses' one; the blocks' inverse and its
+        // phase ramps are planned beside it.
+        let ((design_inverse, forward), (inverse, phase_ramps)) = rayon::join(
+            || plan_pair(design_len / decimation, fft_len / decimation),
+            || {
+                rayon::join(
+                    || RealFftPlanner::<f64>::new().plan_fft_inverse(fft_len / decimation),
+                    || phase_ramps(fft_len, decimation),
+                )
+            },
+        );
         let mut response: Vec<Vec<Option<Vec<f64>>>> = design
             .par_iter()
             .map(|per_noise| {
@@ -319,6 +362,8 @@ impl StreamDesign {
             noise_decimation: decimation,
             forward,
             inverse,
+            phase_ramps,
+            carried_noise: Mutex::new(CarriedNoise::default()),
         }
     }
 
@@ -349,18 +394,16 @@ impl StreamDesign {
 
     /// [`StreamDesign::block`] on `workers` threads.
     fn block_on(&self, seed: u64, b: i64, workers: usize) -> Vec<Vec<f64>> {
-        let BlockGeometry { half, fft_len: n, margin, block_len } = self.geometry;
-        let first = b * block_len as i64 - (margin + half) as i64;
-        // The block's first noise sample, and how far it lies past the block's first sample.
-        let d = self.noise_decimation as i64;
-        let first_noise = first.div_euclid(d) + (first.rem_euclid(d) != 0) as i64;
-        let shift = first_noise * d - first;
+        let (first_noise, shift) = self.noise_start(b);
+        let next_first_noise = self.noise_start(b + 1).0;
         // Each output's spectrum starts as its first line's term, not as zeros read and then
         // written (a calloc'd page read before its first write faults twice).
         let mut spectra: Vec<Vec<Complex<f64>>> = vec![Vec::new(); self.outputs.len()];
         let lines: Vec<usize> = (0..self.noise_lines).collect();
         for group in lines.chunks(workers) {
-            let noise = on_threads(group.to_vec(), group.len(), |m| self.noise_spectrum(seed, m, first_noise));
+            let noise = on_threads(group.to_vec(), group.len(), |m| {
+                self.noise_spectrum(seed, m, first_noise, next_first_noise)
+            });
             on_threads(spectra.iter_mut().zip(&self.response).collect(), workers, |(spectrum, response)| {
                 for (&m, noise_spectrum) in group.iter().zip(&noise) {
                     match &response[m] {
@@ -377,32 +420,77 @@ impl StreamDesign {
                 }
             });
         }
-        on_threads(spectra, workers, |mut spectrum| {
-            // The noise sits at every d-th sample from `shift`: its block spectrum is the coarse
-            // one delayed by `shift` samples (repeated above the coarse Nyquist bin, where every
-            // response is cut).
-            if shift != 0 {
-                for (k, s) in spectrum.iter_mut().enumerate() {
-                    let (sin, cos) = (-2.0 * std::f64::consts::PI * (k as i64 * shift) as f64 / n as f64).sin_cos();
-                    *s *= Complex::new(cos, sin);
+        on_threads(spectra, workers, |spectrum| self.road_samples(&spectrum, shift))
+    }
+
+    /// The first noise sample of block `b`'s transform, and how many road samples it lies
+    /// past the transform's first.
+    fn noise_start(&self, b: i64) -> (i64, usize) {
+        let BlockGeometry { half, margin, block_len, .. } = self.geometry;
+        let first = b * block_len as i64 - (margin + half) as i64;
+        let d = self.noise_decimation as i64;
+        let first_noise = first.div_euclid(d) + (first.rem_euclid(d) != 0) as i64;
+        (first_noise, (first_noise * d - first) as usize)
+    }
+
+    /// The block's samples from each output's block spectrum (bins 0..=fft_len/(2d), zero
+    /// above, for noise decimation d), the noise drawn from `shift` samples past the block's
+    /// first: the road grid's inverse taken as d inverses on the noise grid, one per phase r.
+    /// Road sample d·j + r is sample j of the coarse inverse of the spectrum delayed by
+    /// shift − r road samples: its bins are the same, turned by e^(2πi·k·(r − shift)/fft_len).
+    /// (One inverse at fft_len points, three quarters of its bins zero, cost three times more.)
+    fn road_samples(&self, spectrum: &[Complex<f64>], shift: usize) -> Vec<f64> {
+        let BlockGeometry { half, margin, block_len, .. } = self.geometry;
+        let d = self.noise_decimation;
+        // The response spans ±half taps, and a footprint's along-track average ±margin more.
+        let first = half + margin;
+        let mut samples = vec![0.0; block_len];
+        let mut turned = self.inverse.make_input_vec();
+        let mut coarse = self.inverse.make_output_vec();
+        let nyquist = turned.len() - 1;
+        for r in 0..d {
+            match r.cmp(&shift) {
+                std::cmp::Ordering::Equal => turned.copy_from_slice(spectrum),
+                std::cmp::Ordering::Greater => {
+                    for ((t, s), w) in turned.iter_mut().zip(spectrum).zip(&self.phase_ramps[r - shift - 1]) {
+                        *t = s * w;
+                    }
+                }
+                std::cmp::Ordering::Less => {
+                    for ((t, s), w) in turned.iter_mut().zip(spectrum).zip(&self.phase_ramps[shift - r - 1]) {
+                        *t = s * w.conj();
+                    }
                 }
             }
-            spectrum.resize(n / 2 + 1, Complex::new(0.0, 0.0));
-            // The inverse of a real signal's spectrum: the DC and Nyquist bins are real.
-            spectrum[0].im = 0.0;
-            spectrum[n / 2].im = 0.0;
-            let mut line = self.inverse.make_output_vec();
-            self.inverse.process(&mut spectrum, &mut line).expect("sizes from the plan");
-            // The response spans ±half taps, and a footprint's along-track average ±margin more.
-            line[half + margin..half + margin + block_len].to_vec()
-        })
+            // A real signal's DC bin is real. The coarse Nyquist bin stands for the road grid's
+            // bins ±fft_len/(2d), whose terms sum to twice its real part (d = 1: it is the road
+            // grid's own Nyquist bin, counted once).
+            turned[0].im = 0.0;
+            turned[nyquist] = Complex::new(if d > 1 { 2.0 } else { 1.0 } * turned[nyquist].re, 0.0);
+            self.inverse.process(&mut turned, &mut coarse).expect("sizes from the plan");
+            // Road samples first + i with first + i ≡ r (mod d), from coarse sample j0.
+            let j0 = (first + d - 1 - r) / d;
+            for (out, x) in samples[d * j0 + r - first..].iter_mut().step_by(d).zip(&coarse[j0..]) {
+                *out = *x;
+            }
+        }
+        samples
     }
 
     /// The spectrum of noise line `m` of road `seed` over the block's transform, on the coarse
     /// noise grid from its sample `first_noise`.
-    fn noise_spectrum(&self, seed: u64, m: usize, first_noise: i64) -> Vec<Complex<f64>> {
+    /// The noise the next block's transform shares with this one (from `next_first_noise`)
+    /// is kept for it, and what the previous block kept is taken instead of drawn again.
+    fn noise_spectrum(&self, seed: u64, m: usize, first_noise: i64, next_first_noise: i64) -> Vec<Complex<f64>> {
         let mut noise = vec![0.0; self.geometry.fft_len / self.noise_decimation];
-        white_noise(seed, m as u64, first_noise, &mut noise);
+        let carried = self.carried_noise.lock().expect("carried noise lock").take(seed, m, first_noise);
+        let drawn_from = carried.map_or(0, |c| {
+            noise[..c.len()].copy_from_slice(&c);
+            c.len()
+        });
+        white_noise(seed, m as u64, first_noise + drawn_from as i64, &mut noise[drawn_from..]);
+        let shared = noise[(next_first_noise - first_noise) as usize..].to_vec();
+        self.carried_noise.lock().expect("carried noise lock").keep(seed, m, next_first_noise, shared);
         let mut spectrum = self.forward.make_output_vec();
         self.forward.process(&mut noise, &mut spectrum).expect("sizes from the plan");
         spectrum
@@ -450,6 +538,22 @@ fn plan_pair(inverse_len: usize, forward_len: usize) -> (Arc<dyn ComplexToReal<f
         || RealFftPlanner::<f64>::new().plan_fft_inverse(inverse_len),
         || RealFftPlanner::<f64>::new().plan_fft_forward(forward_len),
     )
+}
+
+/// e^(2πi·k·q/fft_len) for q = 1..decimation (outer) and k = 0..=fft_len/(2·decimation).
+fn phase_ramps(fft_len: usize, decimation: usize) -> Vec<Vec<Complex<f64>>> {
+    (1..decimation)
+        .map(|q| {
+            (0..=fft_len / (2 * decimation))
+                .into_par_iter()
+                .map(|k| {
+                    // k·q < fft_len/2: exact in f64, one rounding in the angle.
+                    let (sin, cos) = (2.0 * std::f64::consts::PI * (k * q) as f64 / fft_len as f64).sin_cos();
+                    Complex::new(cos, sin)
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// The Hann window of the impulse responses, at taps 0..=half (it is even, and zero at ±half).
@@ -683,6 +787,52 @@ mod tests {
         for workers in [2, 3, 16] {
             assert!(d.block_on(5, 1, workers) == alone, "{workers} threads change the road's bits");
         }
+    }
+
+    #[test]
+    fn road_samples_are_the_road_grid_inverse_of_the_delayed_noise_spectrum() {
+        // Against one inverse at the block's full length of the spectrum zero-padded and
+        // delayed by `shift` road samples (sin_cos per bin), for every shift on the noise grid.
+        let d = design_on(&layout(), 0.01, &FOOTPRINT, BLOCK_DESIGN_RATIO);
+        let (n, dec) = (d.geometry.fft_len, d.noise_decimation);
+        assert_eq!(dec, 4);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        // Every bin up to the coarse Nyquist one, which is complex here (the road's is ~0).
+        let spectrum: Vec<Complex<f64>> = (0..=n / (2 * dec))
+            .map(|_| Complex::new(StandardNormal.sample(&mut rng), StandardNormal.sample(&mut rng)))
+            .collect();
+        let inverse = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
+        let first = d.geometry.half + d.geometry.margin;
+        for shift in 0..dec {
+            let mut full = vec![Complex::new(0.0, 0.0); n / 2 + 1];
+            for (k, (f, s)) in full.iter_mut().zip(&spectrum).enumerate() {
+                let (sin, cos) = (-2.0 * std::f64::consts::PI * (k * shift) as f64 / n as f64).sin_cos();
+                *f = s * Complex::new(cos, sin);
+            }
+            full[0].im = 0.0;
+            let mut line = inverse.make_output_vec();
+            inverse.process(&mut full, &mut line).expect("sizes from the plan");
+            let expected = &line[first..first + d.geometry.block_len];
+            let scale = expected.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let got = d.road_samples(&spectrum, shift);
+            let worst = got.iter().zip(expected).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-12 * scale, "shift {shift}: {worst:e} of {scale:e}");
+        }
+    }
+
+    #[test]
+    fn a_block_is_the_same_whether_its_noise_was_carried_or_drawn() {
+        let d = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
+        let drawn = d.block_on(5, 2, 1);
+        let carried_lines = |d: &StreamDesign| d.carried_noise.lock().unwrap().lines.len();
+        // Block 2 kept block 3's shared noise; a fresh design has none to give.
+        assert_eq!(carried_lines(&d), d.noise_lines);
+        let fresh = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
+        fresh.block_on(5, 1, 1);
+        let carried = fresh.block_on(5, 2, 1);
+        // Block 1's noise taken by block 2, block 2's kept for block 3.
+        assert_eq!(carried_lines(&fresh), d.noise_lines);
+        assert!(carried == drawn, "carried noise changes the road's bits");
     }
 
     #[test]
