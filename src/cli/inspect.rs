@@ -206,8 +206,20 @@ pub fn road(args: RoadArgs) -> Result<i32> {
     let lead = lead_samples(args.dx_m);
     let grid = RoadGrid::covering(args.length_m + lead as f64 * args.dx_m, args.dx_m, band, args.waviness);
     let contact: Contact = args.contact.into();
-    let mut outputs: Vec<RoadOutput> = (0..layout.lines_y_m.len()).map(RoadOutput::Line).collect();
-    outputs.extend((0..layout.tracks.len()).map(|track| RoadOutput::Track { track, contact }));
+    // The footprint tracks lead, as in a ride's road (each output's realisation depends on the
+    // outputs before it only), so the lines are those whose footprint averages a ride of this
+    // seed reads, whichever contact is written; a point contact's tracks are centre lines.
+    let tracks = |contact: Contact| (0..layout.tracks.len()).map(move |track| RoadOutput::Track { track, contact });
+    let mut outputs: Vec<RoadOutput> = tracks(Contact::Footprint).collect();
+    outputs.extend((0..layout.lines_y_m.len()).map(RoadOutput::Line));
+    let wheel_outputs = match contact {
+        Contact::Footprint => 0,
+        Contact::Point => {
+            outputs.extend(tracks(Contact::Point));
+            layout.tracks.len() + layout.lines_y_m.len()
+        }
+    };
+    let line_outputs = layout.tracks.len();
     let generated = generate(&layout, &grid, args.seed, &outputs, -(lead as i64));
     let scale = (class.gd_n0_m3() / REFERENCE_GD_N0_M3).sqrt();
     let n = (lead + (args.length_m / args.dx_m).floor() as usize + 1).min(grid.n_samples);
@@ -217,15 +229,16 @@ pub fn road(args: RoadArgs) -> Result<i32> {
     let mut lines = Vec::new();
     for (i, y) in layout.lines_y_m.iter().enumerate() {
         let name = format!("line_{i:02}_m");
-        table.push(name.clone(), column(&generated[i]));
+        table.push(name.clone(), column(&generated[line_outputs + i]));
         lines.push(LineSummary { column: name, y_m: *y });
     }
     let mut wheels = Vec::new();
     for (w, wheel) in WHEELS.iter().enumerate() {
         let track = layout.wheel_track[w];
         let name = format!("wheel_{wheel}_m");
-        table.push(name.clone(), column(&generated[layout.lines_y_m.len() + track]));
-        let centre: Vec<f64> = generated[layout.tracks[track].centre_line][..n].iter().map(|x| x * scale).collect();
+        table.push(name.clone(), column(&generated[wheel_outputs + track]));
+        let centre: Vec<f64> =
+            generated[line_outputs + layout.tracks[track].centre_line][..n].iter().map(|x| x * scale).collect();
         wheels.push(WheelSummary {
             wheel: wheel.to_string(),
             column: name,

@@ -9,23 +9,33 @@
 //!   at Δx = 0.01 m: [`noise_decimation`]), at every d-th road sample, scaled by sqrt(d):
 //!   below the coarse Nyquist bin its block spectrum is that of noise on every sample, and
 //!   the responses are cut above it.
-//! - **Filter**: per spatial-frequency bin of the design grid, the lines are the lower Cholesky
-//!   factor of their coherence z·K1(z) times sqrt(G_d(n)/(2Δx)) times the noise (one-sided
-//!   PSD of unit white noise at spacing Δx is 2Δx). The track centre lines come first in the
-//!   factor, so a point-contact road needs two noise lines and is the centre lines of the
-//!   footprint road. Each output's response to each noise line is transformed to a centred
-//!   impulse response of `2·half + 1` taps, Hann-windowed, and transformed back on the block
+//! - **Filter**: per spatial-frequency bin of the design grid, the outputs are the lower
+//!   Cholesky factor of a coherence times sqrt(G_d(n)/(2Δx)) times the noise (one-sided PSD of
+//!   unit white noise at spacing Δx is 2Δx). The factor's rows are the track centre lines, then
+//!   the outputs, each as the lines it averages; the coherence of two rows is the mean of
+//!   z·K1(z) over their pairs of lines. Column m is noise line m, and each row depends on the
+//!   rows before it only: a point-contact road needs two noise lines and is the centre lines
+//!   of every road of its seed, a footprint road four (its centre lines and what the two
+//!   footprint averages add to them) instead of one per line of the footprints, ten. A record
+//!   of the lines themselves (`ridesweep road`) puts them after the footprint tracks, so
+//!   their averages are the footprint inputs of a ride on that seed. Each output's response
+//!   to each noise line is transformed to a centred impulse response of `2·half + 1` taps,
+//!   Hann-windowed, and transformed back on the block
 //!   grid. The window's main lobe, ±2/(2·half·Δx), rounds the band edges: `half` is chosen
 //!   so that it spans [`EDGE_FRACTION`] of the band's narrowest feature (its lower edge, or
 //!   its width), up to 2^17 taps each side. At Δx = 0.01 m the default band (0.011–10
 //!   cycles/m) reaches that cap: ±1310 m, 14 wavelengths of its lowest frequency, edges
 //!   rounded over ±7 % of 0.011 cycles/m. (With ±28 %, 3.6 wavelengths, the time path's MSDV
 //!   at 110–120 km/h fell 7–10 % below the spectral expectation of the sharp band.)
-//! - **Contact**: the footprint output is the mean of the track's lines (formed per bin), then
-//!   averaged along the track over the patch length L by a short symmetric FIR fitted to the
-//!   continuous average's response sin(πnL)/(πnL) over the band: the FIR a measured
-//!   profile's lines go through in the sample domain, applied here as its gain on each block
-//!   bin (the block keeps `margin` more samples each side for it).
+//! - **Contact**: the footprint output is the mean of the track's lines (its row of the
+//!   factor), then averaged along the track over the patch length L by a short symmetric FIR
+//!   fitted to the continuous average's response sin(πnL)/(πnL) over the band: the FIR a
+//!   measured profile's lines go through in the sample domain, applied here as its gain on
+//!   each block bin (the block keeps `margin` more samples each side for it).
+//! - **Blocks**: the noise lines' block spectra, summed per output with its responses on the
+//!   bins below the coarse Nyquist bin, are transformed back as d inverses on the noise grid
+//!   (one per phase of the road grid); what a block's noise shares with the next block's is
+//!   kept for it ([`CarriedNoise`]).
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -51,7 +61,8 @@ const TILE_WORDS: u128 = 1 << 20;
 /// lower edge or its width): the Hann window's main lobe, ±2/(design length·Δx).
 pub const EDGE_FRACTION: f64 = 0.05;
 /// Noise kept for the next blocks of the roads being read, at most (bytes): a footprint
-/// road's 10 lines carry about 5 MB from block to block, so six roads read side by side.
+/// road's four lines carry about 2 MB from block to block on 1 cm samples, so sixteen roads
+/// read side by side.
 const CARRIED_NOISE_BYTES: usize = 32 << 20;
 /// Longest design grid (samples): bounds the filter's memory where the band is very narrow.
 const MAX_DESIGN_LEN: usize = 1 << 18;
@@ -71,8 +82,8 @@ const BLOCK_DESIGN_RATIO: usize = 2;
 /// The designed filter of one road family (layout, spectrum, spacing, outputs): seed-free.
 pub struct StreamDesign {
     pub outputs: Vec<RoadOutput>,
-    /// Noise lines the outputs depend on.
-    noise_lines: usize,
+    /// The noise lines the outputs depend on (columns of the factor that are not zero).
+    noise_lines: Vec<usize>,
     geometry: BlockGeometry,
     /// Per output, per noise line: the block-grid response (real, zero-phase) on bins
     /// 0..=fft_len/(2·noise_decimation), 1/fft_len and sqrt(noise_decimation) included;
@@ -183,13 +194,6 @@ pub fn along_track(weights: &[f64], input: &[f64], len: usize) -> Vec<f64> {
     out
 }
 
-/// Line order of the Cholesky factor: the track centre lines first, then the others.
-fn factor_order(layout: &SurfaceLayout) -> Vec<usize> {
-    let centres: Vec<usize> = layout.tracks.iter().map(|t| t.centre_line).collect();
-    let others = (0..layout.lines_y_m.len()).filter(|l| !centres.contains(l));
-    centres.iter().copied().chain(others).collect()
-}
-
 impl StreamDesign {
     /// Design the filter (its bins in parallel on the rayon pool: call it outside any lock a
     /// pool thread may wait on).
@@ -207,55 +211,59 @@ impl StreamDesign {
         outputs: &[RoadOutput],
         ratio: usize,
     ) -> Self {
-        let order = factor_order(layout);
-        let position = |line: usize| order.iter().position(|&l| l == line).expect("every line is ordered");
-        // Which lines (by factor position) each output averages, before the along-track step.
+        // The rows of the factor: the track centre lines first, so that the point-contact road
+        // of a seed is the centre lines of its every road, then each output as the lines it
+        // averages before the along-track step. Column m of the factor is noise line m.
         let lines_of = |o: &RoadOutput| -> Vec<usize> {
             match *o {
-                RoadOutput::Line(i) => vec![position(i)],
-                RoadOutput::Track { track, contact: Contact::Point } => {
-                    vec![position(layout.tracks[track].centre_line)]
-                }
-                RoadOutput::Track { track, contact: Contact::Footprint } => {
-                    layout.tracks[track].lines.iter().map(|&l| position(l)).collect()
-                }
+                RoadOutput::Line(i) => vec![i],
+                RoadOutput::Track { track, contact: Contact::Point } => vec![layout.tracks[track].centre_line],
+                RoadOutput::Track { track, contact: Contact::Footprint } => layout.tracks[track].lines.clone(),
             }
         };
-        let combos: Vec<Vec<usize>> = outputs.iter().map(lines_of).collect();
-        let noise_lines = combos.iter().flatten().max().map_or(0, |&p| p + 1);
+        let rows: Vec<Vec<usize>> =
+            layout.tracks.iter().map(|t| vec![t.centre_line]).chain(outputs.iter().map(lines_of)).collect();
+        let (n_rows, first_output_row) = (rows.len(), layout.tracks.len());
         let BlockGeometry { half, fft_len, margin, block_len } =
             BlockGeometry::with_ratio(layout, dx_m, band, outputs, ratio);
         let design_len = 2 * half;
 
         // Design-grid response of each output to each noise line, bin by bin in parallel.
-        // The lines lie on a regular grid, so few separations recur: z·K1(z) once per distinct ρ.
-        let n_lines = order.len();
+        // The lines lie on a regular grid, so few separations recur: z·K1(z) once per distinct ρ,
+        // and each pair of rows is the list of its line pairs' separations.
         let n_bins = design_len / 2 + 1;
         let mut separations: Vec<f64> = Vec::new();
-        let mut pair_separation = vec![0; n_lines * n_lines];
-        for i in 0..n_lines {
-            for j in 0..=i {
-                let rho = (layout.lines_y_m[order[i]] - layout.lines_y_m[order[j]]).abs();
-                let k = separations.iter().position(|&r| (r - rho).abs() < 1e-12).unwrap_or_else(|| {
-                    separations.push(rho);
-                    separations.len() - 1
-                });
-                pair_separation[i * n_lines + j] = k;
-                pair_separation[j * n_lines + i] = k;
-            }
-        }
-        // The factor's combinations vary slowly with log n: exact at KNOTS_PER_DECADE
-        // frequencies across the band, linear in log n between them (error ~1e-6).
+        let mut separation_of = |i: usize, j: usize| {
+            let rho = (layout.lines_y_m[i] - layout.lines_y_m[j]).abs();
+            separations.iter().position(|&r| (r - rho).abs() < 1e-12).unwrap_or_else(|| {
+                separations.push(rho);
+                separations.len() - 1
+            })
+        };
+        let row_pairs: Vec<Vec<usize>> = (0..n_rows * n_rows)
+            .map(|rs| {
+                let (r, s) = (rs / n_rows, rs % n_rows);
+                rows[r]
+                    .iter()
+                    .flat_map(|&i| rows[s].iter().map(move |&j| (i, j)))
+                    .map(|(i, j)| separation_of(i, j))
+                    .collect()
+            })
+            .collect();
+        // The factor's entries vary slowly with log n: exact at KNOTS_PER_DECADE frequencies
+        // across the band, linear in log n between them (error ~1e-6).
         let combination = |n: f64| -> Vec<f64> {
             let gamma: Vec<f64> = separations.iter().map(|&rho| lateral_coherence(n, rho, waviness)).collect();
-            let mut coherence: Vec<f64> = pair_separation.iter().map(|&k| gamma[k]).collect();
-            semidefinite_cholesky(&mut coherence, n_lines);
-            let mut row = vec![0.0; outputs.len() * noise_lines];
-            for (o, lines) in combos.iter().enumerate() {
-                for m in 0..noise_lines {
-                    let sum: f64 = lines.iter().filter(|&&p| m <= p).map(|&p| coherence[p * n_lines + m]).sum();
-                    row[o * noise_lines + m] = sum / lines.len() as f64;
-                }
+            // The coherence of two rows: the mean of their lines' pairwise coherences.
+            let mut coherence: Vec<f64> = row_pairs
+                .iter()
+                .map(|pairs| pairs.iter().map(|&k| gamma[k]).sum::<f64>() / pairs.len() as f64)
+                .collect();
+            semidefinite_cholesky(&mut coherence, n_rows);
+            let mut row = vec![0.0; outputs.len() * n_rows];
+            for o in 0..outputs.len() {
+                let r = first_output_row + o;
+                row[o * n_rows..o * n_rows + r + 1].copy_from_slice(&coherence[r * n_rows..=r * n_rows + r]);
             }
             row
         };
@@ -295,9 +303,9 @@ impl StreamDesign {
         let coarse_bins = design_len / (2 * decimation) + 1;
         let design: Vec<Vec<Vec<f64>>> = (0..outputs.len())
             .map(|o| {
-                (0..noise_lines)
+                (0..n_rows)
                     .map(|m| {
-                        let j = o * noise_lines + m;
+                        let j = o * n_rows + m;
                         at_bin[..coarse_bins]
                             .iter()
                             .map(|at| {
@@ -356,7 +364,7 @@ impl StreamDesign {
         });
         StreamDesign {
             outputs: outputs.to_vec(),
-            noise_lines,
+            noise_lines: (0..n_rows).filter(|&m| response.iter().any(|r| r[m].is_some())).collect(),
             geometry: BlockGeometry { half, fft_len, margin, block_len },
             response,
             noise_decimation: decimation,
@@ -399,8 +407,7 @@ impl StreamDesign {
         // Each output's spectrum starts as its first line's term, not as zeros read and then
         // written (a calloc'd page read before its first write faults twice).
         let mut spectra: Vec<Vec<Complex<f64>>> = vec![Vec::new(); self.outputs.len()];
-        let lines: Vec<usize> = (0..self.noise_lines).collect();
-        for group in lines.chunks(workers) {
+        for group in self.noise_lines.chunks(workers) {
             let noise = on_threads(group.to_vec(), group.len(), |m| {
                 self.noise_spectrum(seed, m, first_noise, next_first_noise)
             });
@@ -782,7 +789,7 @@ mod tests {
     #[test]
     fn a_block_is_the_same_on_any_number_of_threads() {
         let d = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
-        assert_eq!(d.noise_lines, 10);
+        assert_eq!(d.noise_lines, [0, 1, 2, 3]);
         let alone = d.block_on(5, 1, 1);
         for workers in [2, 3, 16] {
             assert!(d.block_on(5, 1, workers) == alone, "{workers} threads change the road's bits");
@@ -826,12 +833,12 @@ mod tests {
         let drawn = d.block_on(5, 2, 1);
         let carried_lines = |d: &StreamDesign| d.carried_noise.lock().unwrap().lines.len();
         // Block 2 kept block 3's shared noise; a fresh design has none to give.
-        assert_eq!(carried_lines(&d), d.noise_lines);
+        assert_eq!(carried_lines(&d), d.noise_lines.len());
         let fresh = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
         fresh.block_on(5, 1, 1);
         let carried = fresh.block_on(5, 2, 1);
         // Block 1's noise taken by block 2, block 2's kept for block 3.
-        assert_eq!(carried_lines(&fresh), d.noise_lines);
+        assert_eq!(carried_lines(&fresh), d.noise_lines.len());
         assert!(carried == drawn, "carried noise changes the road's bits");
     }
 
@@ -841,7 +848,7 @@ mod tests {
         let centre = layout.tracks[1].centre_line;
         let point = design(&[RoadOutput::Track { track: 1, contact: Contact::Point }], BLOCK_DESIGN_RATIO);
         let line = design(&[RoadOutput::Line(centre), RoadOutput::Line(0)], BLOCK_DESIGN_RATIO);
-        assert_eq!(point.noise_lines, 2, "the centre lines lead the factor");
+        assert_eq!(point.noise_lines, [0, 1], "the centre lines lead the factor");
         assert_eq!(point.samples(9, 500, 1000)[0], line.samples(9, 500, 1000)[0]);
     }
 
@@ -864,15 +871,15 @@ mod tests {
     }
 
     #[test]
-    fn same_seed_same_road_and_outputs_do_not_change_the_draw() {
+    fn same_seed_same_road_and_later_outputs_do_not_change_the_draw() {
         let l = layout();
         let grid = RoadGrid::covering(200.0, 0.02, SpatialBand::default(), DEFAULT_WAVINESS);
         let a = generate(&l, &grid, 7, &[RoadOutput::Line(3)], 0);
         assert_eq!(a, generate(&l, &grid, 7, &[RoadOutput::Line(3)], 0));
-        // Transformed in a pair instead of alone: equal up to FFT round-off.
-        let b = generate(&l, &grid, 7, &[RoadOutput::Line(0), RoadOutput::Line(3)], 0);
+        // An output's row of the factor depends on the rows before it only.
+        let b = generate(&l, &grid, 7, &[RoadOutput::Line(3), RoadOutput::Line(0)], 0);
         let scale = a[0].iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        assert!(a[0].iter().zip(&b[1]).all(|(x, y)| (x - y).abs() <= 1e-12 * scale));
+        assert!(a[0].iter().zip(&b[0]).all(|(x, y)| (x - y).abs() <= 1e-12 * scale));
         let c = generate(&l, &grid, 8, &[RoadOutput::Line(3)], 0);
         assert_ne!(a[0], c[0]);
     }
