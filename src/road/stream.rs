@@ -101,6 +101,15 @@ pub struct StreamDesign {
     carried_noise: Mutex<CarriedNoise>,
 }
 
+/// A design's filter on its noise grid (see [`StreamDesign`]'s fields of the same names).
+struct CoarseFilter {
+    decimation: usize,
+    response: Vec<Vec<Option<Vec<f64>>>>,
+    forward: Arc<dyn RealToComplex<f64>>,
+    inverse: Arc<dyn ComplexToReal<f64>>,
+    phase_ramps: Vec<Vec<Complex<f64>>>,
+}
+
 /// Noise lines one block drew that the next block of the same road reads too (consecutive
 /// transforms overlap by about half, and drawing was the largest part of a block), by seed,
 /// line and first noise sample. A block takes what its predecessor kept; the oldest are
@@ -292,76 +301,89 @@ impl StreamDesign {
         // varies smoothly in log n, so what spreads above the coarse Nyquist bin comes from the
         // band's edges, where no response steps further than the line.
         let class_line: Vec<f64> = at_bin.iter().map(|at| at.map_or(0.0, |(_, _, amplitude)| amplitude)).collect();
-        // That choice needs two transforms at full length, planned for it alone (side by side:
-        // planning is mostly twiddle factors, a sin_cos each).
-        let decimation = {
-            let (design_inverse, forward) = plan_pair(design_len, fft_len);
-            let full = block_response(&class_line, &window, 1, fft_len, &*design_inverse, &*forward);
-            noise_decimation(full.as_deref().expect("the band holds bins"), fft_len)
-        };
-        // Per output, per noise line, per bin up to the coarse Nyquist bin (the band ends below it).
-        let coarse_bins = design_len / (2 * decimation) + 1;
-        let design: Vec<Vec<Vec<f64>>> = (0..outputs.len())
-            .map(|o| {
-                (0..n_rows)
-                    .map(|m| {
-                        let j = o * n_rows + m;
-                        at_bin[..coarse_bins]
-                            .iter()
-                            .map(|at| {
-                                at.map_or(0.0, |(i, t, amplitude)| {
-                                    let (a, b) = (knots[i][j], knots[i + 1][j]);
-                                    amplitude * (a + t * (b - a))
+        // Per output, per noise line, per bin up to the coarse Nyquist bin (the band ends below
+        // it): the filter on the noise grid of `decimation` road samples per noise sample.
+        let coarse_filter = |decimation: usize| -> CoarseFilter {
+            let coarse_bins = design_len / (2 * decimation) + 1;
+            let design: Vec<Vec<Vec<f64>>> = (0..outputs.len())
+                .map(|o| {
+                    (0..n_rows)
+                        .map(|m| {
+                            let j = o * n_rows + m;
+                            at_bin[..coarse_bins]
+                                .iter()
+                                .map(|at| {
+                                    at.map_or(0.0, |(i, t, amplitude)| {
+                                        let (a, b) = (knots[i][j], knots[i + 1][j]);
+                                        amplitude * (a + t * (b - a))
+                                    })
                                 })
-                            })
-                            .collect()
-                    })
-                    .collect()
-            })
-            .collect();
-        // The noise's forward transform is the responses' one; the blocks' inverse and its
-        // phase ramps are planned beside it.
-        let ((design_inverse, forward), (inverse, phase_ramps)) = rayon::join(
-            || plan_pair(design_len / decimation, fft_len / decimation),
-            || {
-                rayon::join(
-                    || RealFftPlanner::<f64>::new().plan_fft_inverse(fft_len / decimation),
-                    || phase_ramps(fft_len, decimation),
-                )
-            },
-        );
-        let mut response: Vec<Vec<Option<Vec<f64>>>> = design
-            .par_iter()
-            .map(|per_noise| {
-                per_noise
-                    .par_iter()
-                    .map(|d| block_response(d, &window, decimation, fft_len, &*design_inverse, &*forward))
-                    .collect()
-            })
-            .collect();
-        let scale = (decimation as f64).sqrt();
-        let kept_bins = fft_len / (2 * decimation) + 1;
-        // A footprint output's along-track average, as the gain of its FIR on each block bin.
-        let along_track = if margin == 0 { vec![1.0] } else { footprint_weights(layout, dx_m, band) };
-        let along_track_gain: Vec<f64> = (0..kept_bins)
-            .into_par_iter()
-            .map(|k| {
-                // cos(d·θ) for d = 1..=margin by the Chebyshev recurrence (one cosine per bin).
-                let cos_phase = (2.0 * std::f64::consts::PI * k as f64 / fft_len as f64).cos();
-                let (mut previous, mut current, mut sum) = (1.0, cos_phase, 0.0);
-                for d in 1..=margin {
-                    sum += along_track[margin + d] * current;
-                    (previous, current) = (current, 2.0 * cos_phase * current - previous);
-                }
-                along_track[margin] + 2.0 * sum
-            })
-            .collect();
-        response.par_iter_mut().zip(outputs).for_each(|(per_noise, output)| {
-            let footprint = matches!(output, RoadOutput::Track { contact: Contact::Footprint, .. });
-            per_noise.par_iter_mut().flatten().for_each(|h| {
-                h.iter_mut().zip(&along_track_gain).for_each(|(x, g)| *x *= scale * if footprint { *g } else { 1.0 });
+                                .collect()
+                        })
+                        .collect()
+                })
+                .collect();
+            // The noise's forward transform is the responses' one; the blocks' inverse and its
+            // phase ramps are planned beside it.
+            let ((design_inverse, forward), (inverse, phase_ramps)) = rayon::join(
+                || plan_pair(design_len / decimation, fft_len / decimation),
+                || {
+                    rayon::join(
+                        || RealFftPlanner::<f64>::new().plan_fft_inverse(fft_len / decimation),
+                        || phase_ramps(fft_len, decimation),
+                    )
+                },
+            );
+            let mut response: Vec<Vec<Option<Vec<f64>>>> = design
+                .par_iter()
+                .map(|per_noise| {
+                    per_noise
+                        .par_iter()
+                        .map(|d| block_response(d, &window, decimation, fft_len, &*design_inverse, &*forward))
+                        .collect()
+                })
+                .collect();
+            let scale = (decimation as f64).sqrt();
+            let kept_bins = fft_len / (2 * decimation) + 1;
+            // A footprint output's along-track average, as the gain of its FIR on each block bin.
+            let along_track = if margin == 0 { vec![1.0] } else { footprint_weights(layout, dx_m, band) };
+            let along_track_gain: Vec<f64> = (0..kept_bins)
+                .into_par_iter()
+                .map(|k| {
+                    // cos(d·θ) for d = 1..=margin by the Chebyshev recurrence (one cosine per bin).
+                    let cos_phase = (2.0 * std::f64::consts::PI * k as f64 / fft_len as f64).cos();
+                    let (mut previous, mut current, mut sum) = (1.0, cos_phase, 0.0);
+                    for d in 1..=margin {
+                        sum += along_track[margin + d] * current;
+                        (previous, current) = (current, 2.0 * cos_phase * current - previous);
+                    }
+                    along_track[margin] + 2.0 * sum
+                })
+                .collect();
+            response.par_iter_mut().zip(outputs).for_each(|(per_noise, output)| {
+                let footprint = matches!(output, RoadOutput::Track { contact: Contact::Footprint, .. });
+                per_noise.par_iter_mut().flatten().for_each(|h| {
+                    h.iter_mut()
+                        .zip(&along_track_gain)
+                        .for_each(|(x, g)| *x *= scale * if footprint { *g } else { 1.0 });
+                });
             });
-        });
+            CoarseFilter { decimation, response, forward, inverse, phase_ramps }
+        };
+        // The choice needs two transforms at full length, planned for it alone; meanwhile the
+        // filter is made on the grid it picks unless the band's top nears that grid's Nyquist
+        // frequency (half the design's time, which was mostly this wait).
+        let likely = likely_decimation(dx_m, band, fft_len);
+        let (decimation, on_speculation) = rayon::join(
+            || {
+                let (design_inverse, forward) = plan_pair(design_len, fft_len);
+                let full = block_response(&class_line, &window, 1, fft_len, &*design_inverse, &*forward);
+                noise_decimation(full.as_deref().expect("the band holds bins"), fft_len)
+            },
+            || coarse_filter(likely),
+        );
+        let CoarseFilter { decimation, response, forward, inverse, phase_ramps } =
+            if decimation == likely { on_speculation } else { coarse_filter(decimation) };
         StreamDesign {
             outputs: outputs.to_vec(),
             noise_lines: (0..n_rows).filter(|&m| response.iter().any(|r| r[m].is_some())).collect(),
@@ -608,6 +630,17 @@ fn block_response(
     let mut out = forward.make_output_vec();
     forward.process(&mut kernel, &mut out).expect("sizes from the plan");
     Some(out.iter().map(|c| c.re).collect())
+}
+
+/// The noise grid [`noise_decimation`] picks unless the band's top lies within a response's
+/// leakage of a coarse Nyquist frequency: the coarsest grid whose Nyquist, 1/(2dΔx), lies above
+/// the band (the filter is made for it while that check runs).
+fn likely_decimation(dx_m: f64, band: SpatialBand, fft_len: usize) -> usize {
+    let mut d = 1;
+    while 2 * d <= MAX_NOISE_DECIMATION && fft_len / (4 * d) >= 64 && 1.0 / (4.0 * d as f64 * dx_m) > band.hi_cpm {
+        d *= 2;
+    }
+    d
 }
 
 /// Road samples per noise sample: the largest power of two d (up to
@@ -971,6 +1004,24 @@ mod tests {
         };
         // Coarse Nyquist 1/(2·d·Δx) above the band's 10 cycles/m: 12.5 at d = 4 on 1 cm.
         assert_eq!([0.01, 0.02, 0.04].map(decimation), [4, 2, 1]);
+    }
+
+    #[test]
+    fn a_band_that_nears_the_likely_grids_nyquist_gets_the_grid_its_check_picks() {
+        // 12.49 cycles/m on 1 cm samples: below the 4 cm grid's Nyquist (12.5), so that grid is
+        // the likely one, but the window's leakage reaches past it.
+        let band = SpatialBand { lo_cpm: 0.011, hi_cpm: 12.49 };
+        let d = StreamDesign::new(&layout(), 0.01, band, DEFAULT_WAVINESS, &FOOTPRINT);
+        let fft_len = d.geometry.fft_len;
+        assert_eq!(likely_decimation(0.01, band, fft_len), 4);
+        assert_eq!(likely_decimation(0.01, SpatialBand::default(), fft_len), 4);
+        assert_eq!(d.noise_decimation, 2);
+        // The whole filter is on that grid.
+        assert_eq!(d.forward.len(), fft_len / 2);
+        assert_eq!(d.inverse.len(), fft_len / 2);
+        assert_eq!(d.phase_ramps.len(), 1);
+        let bins = fft_len / 4 + 1;
+        assert!(d.response.iter().flatten().flatten().all(|h| h.len() == bins));
     }
 
     #[test]
