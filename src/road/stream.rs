@@ -297,9 +297,9 @@ impl StreamDesign {
             .collect();
         let window = hann_half(half);
         // The noise grid is chosen on the class line alone: every response is the line times a
-        // factor of magnitude at most 1 (a row average of a coherence's Cholesky factor) that
-        // varies smoothly in log n, so what spreads above the coarse Nyquist bin comes from the
-        // band's edges, where no response steps further than the line.
+        // factor of magnitude at most 1 (an entry of a coherence's Cholesky factor, whose rows
+        // have norm ≤ 1) that varies smoothly in log n, so what spreads above the coarse Nyquist
+        // bin comes from the band's edges, where no response steps further than the line.
         let class_line: Vec<f64> = at_bin.iter().map(|at| at.map_or(0.0, |(_, _, amplitude)| amplitude)).collect();
         // Per output, per noise line, per bin up to the coarse Nyquist bin (the band ends below
         // it): the filter on the noise grid of `decimation` road samples per noise sample.
