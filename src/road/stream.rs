@@ -85,28 +85,24 @@ pub struct StreamDesign {
     /// The noise lines the outputs depend on (columns of the factor that are not zero).
     noise_lines: Vec<usize>,
     geometry: BlockGeometry,
-    /// Per output, per noise line: the block-grid response (real, zero-phase) on bins
-    /// 0..=fft_len/(2·noise_decimation), 1/fft_len and sqrt(noise_decimation) included;
-    /// `None` where the output does not depend on that line.
-    response: Vec<Vec<Option<Vec<f64>>>>,
-    /// Road samples per noise sample: the noise is drawn on a grid this much coarser, whose
-    /// Nyquist frequency lies above every response (see [`noise_decimation`]).
-    noise_decimation: usize,
-    forward: Arc<dyn RealToComplex<f64>>,
-    /// The blocks' inverse, on the coarse noise grid (fft_len/noise_decimation points).
-    inverse: Arc<dyn ComplexToReal<f64>>,
-    /// e^(2πi·k·q/fft_len) for q = 1..noise_decimation, on bins k = 0..=fft_len/(2·noise_decimation):
-    /// the delays between the noise grid and each phase of the road grid.
-    phase_ramps: Vec<Vec<Complex<f64>>>,
+    filter: CoarseFilter,
     carried_noise: Mutex<CarriedNoise>,
 }
 
-/// A design's filter on its noise grid (see [`StreamDesign`]'s fields of the same names).
+/// A design's filter on its noise grid.
 struct CoarseFilter {
+    /// Road samples per noise sample: the noise is drawn on a grid this much coarser, whose
+    /// Nyquist frequency lies above every response (see [`noise_decimation`]).
     decimation: usize,
+    /// Per output, per noise line: the block-grid response (real, zero-phase) on bins
+    /// 0..=fft_len/(2·decimation), 1/fft_len and sqrt(decimation) included; `None` where the
+    /// output does not depend on that line.
     response: Vec<Vec<Option<Vec<f64>>>>,
     forward: Arc<dyn RealToComplex<f64>>,
+    /// The blocks' inverse, on the coarse noise grid (fft_len/decimation points).
     inverse: Arc<dyn ComplexToReal<f64>>,
+    /// e^(2πi·k·q/fft_len) for q = 1..decimation, on bins k = 0..=fft_len/(2·decimation): the
+    /// delays between the noise grid and each phase of the road grid.
     phase_ramps: Vec<Vec<Complex<f64>>>,
 }
 
@@ -130,6 +126,10 @@ impl CarriedNoise {
     }
 
     fn keep(&mut self, seed: u64, line: usize, first: i64, noise: Vec<f64>) {
+        // A block made again (after the road cache dropped it) keeps what is kept already.
+        if self.lines.iter().any(|&(s, l, f, _)| (s, l, f) == (seed, line, first)) {
+            return;
+        }
         self.bytes += std::mem::size_of_val(&noise[..]);
         self.lines.push_back((seed, line, first, noise));
         while self.bytes > CARRIED_NOISE_BYTES {
@@ -382,17 +382,12 @@ impl StreamDesign {
             },
             || coarse_filter(likely),
         );
-        let CoarseFilter { decimation, response, forward, inverse, phase_ramps } =
-            if decimation == likely { on_speculation } else { coarse_filter(decimation) };
+        let filter = if decimation == likely { on_speculation } else { coarse_filter(decimation) };
         StreamDesign {
             outputs: outputs.to_vec(),
-            noise_lines: (0..n_rows).filter(|&m| response.iter().any(|r| r[m].is_some())).collect(),
+            noise_lines: (0..n_rows).filter(|&m| filter.response.iter().any(|r| r[m].is_some())).collect(),
             geometry: BlockGeometry { half, fft_len, margin, block_len },
-            response,
-            noise_decimation: decimation,
-            forward,
-            inverse,
-            phase_ramps,
+            filter,
             carried_noise: Mutex::new(CarriedNoise::default()),
         }
     }
@@ -433,7 +428,7 @@ impl StreamDesign {
             let noise = on_threads(group.to_vec(), group.len(), |m| {
                 self.noise_spectrum(seed, m, first_noise, next_first_noise)
             });
-            on_threads(spectra.iter_mut().zip(&self.response).collect(), workers, |(spectrum, response)| {
+            on_threads(spectra.iter_mut().zip(&self.filter.response).collect(), workers, |(spectrum, response)| {
                 for (&m, noise_spectrum) in group.iter().zip(&noise) {
                     match &response[m] {
                         Some(h) if spectrum.is_empty() => {
@@ -457,7 +452,7 @@ impl StreamDesign {
     fn noise_start(&self, b: i64) -> (i64, usize) {
         let BlockGeometry { half, margin, block_len, .. } = self.geometry;
         let first = b * block_len as i64 - (margin + half) as i64;
-        let d = self.noise_decimation as i64;
+        let d = self.filter.decimation as i64;
         let first_noise = first.div_euclid(d) + (first.rem_euclid(d) != 0) as i64;
         (first_noise, (first_noise * d - first) as usize)
     }
@@ -470,24 +465,21 @@ impl StreamDesign {
     /// (One inverse at fft_len points, three quarters of its bins zero, cost three times more.)
     fn road_samples(&self, spectrum: &[Complex<f64>], shift: usize) -> Vec<f64> {
         let BlockGeometry { half, margin, block_len, .. } = self.geometry;
-        let d = self.noise_decimation;
+        let d = self.filter.decimation;
         // The response spans ±half taps, and a footprint's along-track average ±margin more.
         let first = half + margin;
         let mut samples = vec![0.0; block_len];
-        let mut turned = self.inverse.make_input_vec();
-        let mut coarse = self.inverse.make_output_vec();
+        let mut turned = self.filter.inverse.make_input_vec();
+        let mut coarse = self.filter.inverse.make_output_vec();
         let nyquist = turned.len() - 1;
         for r in 0..d {
-            match r.cmp(&shift) {
-                std::cmp::Ordering::Equal => turned.copy_from_slice(spectrum),
-                std::cmp::Ordering::Greater => {
-                    for ((t, s), w) in turned.iter_mut().zip(spectrum).zip(&self.phase_ramps[r - shift - 1]) {
-                        *t = s * w;
-                    }
-                }
-                std::cmp::Ordering::Less => {
-                    for ((t, s), w) in turned.iter_mut().zip(spectrum).zip(&self.phase_ramps[shift - r - 1]) {
-                        *t = s * w.conj();
+            // Delays of either sign: the ramp of |r − shift|, conjugated where it is negative.
+            match r.abs_diff(shift) {
+                0 => turned.copy_from_slice(spectrum),
+                q => {
+                    let ramp = &self.filter.phase_ramps[q - 1];
+                    for ((t, s), w) in turned.iter_mut().zip(spectrum).zip(ramp) {
+                        *t = s * if r > shift { *w } else { w.conj() };
                     }
                 }
             }
@@ -496,7 +488,7 @@ impl StreamDesign {
             // grid's own Nyquist bin, counted once).
             turned[0].im = 0.0;
             turned[nyquist] = Complex::new(if d > 1 { 2.0 } else { 1.0 } * turned[nyquist].re, 0.0);
-            self.inverse.process(&mut turned, &mut coarse).expect("sizes from the plan");
+            self.filter.inverse.process(&mut turned, &mut coarse).expect("sizes from the plan");
             // Road samples first + i with first + i ≡ r (mod d), from coarse sample j0.
             let j0 = (first + d - 1 - r) / d;
             for (out, x) in samples[d * j0 + r - first..].iter_mut().step_by(d).zip(&coarse[j0..]) {
@@ -511,7 +503,7 @@ impl StreamDesign {
     /// The noise the next block's transform shares with this one (from `next_first_noise`)
     /// is kept for it, and what the previous block kept is taken instead of drawn again.
     fn noise_spectrum(&self, seed: u64, m: usize, first_noise: i64, next_first_noise: i64) -> Vec<Complex<f64>> {
-        let mut noise = vec![0.0; self.geometry.fft_len / self.noise_decimation];
+        let mut noise = vec![0.0; self.geometry.fft_len / self.filter.decimation];
         let carried = self.carried_noise.lock().expect("carried noise lock").take(seed, m, first_noise);
         let drawn_from = carried.map_or(0, |c| {
             noise[..c.len()].copy_from_slice(&c);
@@ -520,8 +512,8 @@ impl StreamDesign {
         white_noise(seed, m as u64, first_noise + drawn_from as i64, &mut noise[drawn_from..]);
         let shared = noise[(next_first_noise - first_noise) as usize..].to_vec();
         self.carried_noise.lock().expect("carried noise lock").keep(seed, m, next_first_noise, shared);
-        let mut spectrum = self.forward.make_output_vec();
-        self.forward.process(&mut noise, &mut spectrum).expect("sizes from the plan");
+        let mut spectrum = self.filter.forward.make_output_vec();
+        self.filter.forward.process(&mut noise, &mut spectrum).expect("sizes from the plan");
         spectrum
     }
 
@@ -793,7 +785,7 @@ mod tests {
         let mut layout = layout();
         layout.patch_length_m = 0.13;
         let d = design_on(&layout, 0.01, &FOOTPRINT, BLOCK_DESIGN_RATIO);
-        assert_eq!((d.noise_decimation, d.geometry.margin % 4), (4, 1));
+        assert_eq!((d.filter.decimation, d.geometry.margin % 4), (4, 1));
         assert_read_alike(&layout, 0.01);
     }
 
@@ -834,7 +826,7 @@ mod tests {
         // Against one inverse at the block's full length of the spectrum zero-padded and
         // delayed by `shift` road samples (sin_cos per bin), for every shift on the noise grid.
         let d = design_on(&layout(), 0.01, &FOOTPRINT, BLOCK_DESIGN_RATIO);
-        let (n, dec) = (d.geometry.fft_len, d.noise_decimation);
+        let (n, dec) = (d.geometry.fft_len, d.filter.decimation);
         assert_eq!(dec, 4);
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         // Every bin up to the coarse Nyquist one, which is complex here (the road's is ~0).
@@ -865,7 +857,10 @@ mod tests {
         let d = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
         let drawn = d.block_on(5, 2, 1);
         let carried_lines = |d: &StreamDesign| d.carried_noise.lock().unwrap().lines.len();
-        // Block 2 kept block 3's shared noise; a fresh design has none to give.
+        // Block 2 kept block 3's shared noise, once even where it is made again; a fresh design
+        // has none to give.
+        assert_eq!(carried_lines(&d), d.noise_lines.len());
+        assert!(d.block_on(5, 2, 1) == drawn);
         assert_eq!(carried_lines(&d), d.noise_lines.len());
         let fresh = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
         fresh.block_on(5, 1, 1);
@@ -1000,7 +995,7 @@ mod tests {
         let band = SpatialBand::default();
         let decimation = |dx_m: f64| {
             let layout = layout();
-            StreamDesign::new(&layout, dx_m, band, DEFAULT_WAVINESS, &FOOTPRINT).noise_decimation
+            StreamDesign::new(&layout, dx_m, band, DEFAULT_WAVINESS, &FOOTPRINT).filter.decimation
         };
         // Coarse Nyquist 1/(2·d·Δx) above the band's 10 cycles/m: 12.5 at d = 4 on 1 cm.
         assert_eq!([0.01, 0.02, 0.04].map(decimation), [4, 2, 1]);
@@ -1015,13 +1010,13 @@ mod tests {
         let fft_len = d.geometry.fft_len;
         assert_eq!(likely_decimation(0.01, band, fft_len), 4);
         assert_eq!(likely_decimation(0.01, SpatialBand::default(), fft_len), 4);
-        assert_eq!(d.noise_decimation, 2);
+        assert_eq!(d.filter.decimation, 2);
         // The whole filter is on that grid.
-        assert_eq!(d.forward.len(), fft_len / 2);
-        assert_eq!(d.inverse.len(), fft_len / 2);
-        assert_eq!(d.phase_ramps.len(), 1);
+        assert_eq!(d.filter.forward.len(), fft_len / 2);
+        assert_eq!(d.filter.inverse.len(), fft_len / 2);
+        assert_eq!(d.filter.phase_ramps.len(), 1);
         let bins = fft_len / 4 + 1;
-        assert!(d.response.iter().flatten().flatten().all(|h| h.len() == bins));
+        assert!(d.filter.response.iter().flatten().flatten().all(|h| h.len() == bins));
     }
 
     #[test]
