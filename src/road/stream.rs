@@ -106,6 +106,46 @@ struct CoarseFilter {
     phase_ramps: Vec<Vec<Complex<f64>>>,
 }
 
+impl CoarseFilter {
+    fn new(plans: CoarsePlans, response: Vec<Vec<Option<Vec<f64>>>>) -> Self {
+        let CoarsePlans { decimation, forward, inverse, phase_ramps, .. } = plans;
+        CoarseFilter { decimation, response, forward, inverse, phase_ramps }
+    }
+}
+
+/// The transforms of a filter on the noise grid of `decimation` road samples per noise
+/// sample: the design inverse of its responses (design_len/decimation points), the forward of
+/// the noise and of the responses, the blocks' inverse (both fft_len/decimation) and its phase
+/// ramps.
+struct CoarsePlans {
+    decimation: usize,
+    design_inverse: Arc<dyn ComplexToReal<f64>>,
+    forward: Arc<dyn RealToComplex<f64>>,
+    inverse: Arc<dyn ComplexToReal<f64>>,
+    phase_ramps: Vec<Vec<Complex<f64>>>,
+}
+
+impl CoarsePlans {
+    /// Planned side by side (mostly twiddle factors, a `sin_cos` each).
+    fn new(design_len: usize, fft_len: usize, decimation: usize) -> Self {
+        let ((design_inverse, forward), (inverse, phase_ramps)) = rayon::join(
+            || {
+                rayon::join(
+                    || RealFftPlanner::<f64>::new().plan_fft_inverse(design_len / decimation),
+                    || RealFftPlanner::<f64>::new().plan_fft_forward(fft_len / decimation),
+                )
+            },
+            || {
+                rayon::join(
+                    || RealFftPlanner::<f64>::new().plan_fft_inverse(fft_len / decimation),
+                    || phase_ramps(fft_len, decimation),
+                )
+            },
+        );
+        CoarsePlans { decimation, design_inverse, forward, inverse, phase_ramps }
+    }
+}
+
 /// Noise lines one block drew that the next block of the same road reads too (consecutive
 /// transforms overlap by about half, and drawing was the largest part of a block), by seed,
 /// line and first noise sample. A block takes what its predecessor kept; the oldest are
@@ -302,8 +342,9 @@ impl StreamDesign {
         // bin comes from the band's edges, where no response steps further than the line.
         let class_line: Vec<f64> = at_bin.iter().map(|at| at.map_or(0.0, |(_, _, amplitude)| amplitude)).collect();
         // Per output, per noise line, per bin up to the coarse Nyquist bin (the band ends below
-        // it): the filter on the noise grid of `decimation` road samples per noise sample.
-        let coarse_filter = |decimation: usize| -> CoarseFilter {
+        // it): the responses on the noise grid of `plans.decimation` road samples per noise sample.
+        let coarse_responses = |plans: &CoarsePlans| -> Vec<Vec<Option<Vec<f64>>>> {
+            let decimation = plans.decimation;
             let coarse_bins = design_len / (2 * decimation) + 1;
             let design: Vec<Vec<Vec<f64>>> = (0..outputs.len())
                 .map(|o| {
@@ -323,23 +364,14 @@ impl StreamDesign {
                         .collect()
                 })
                 .collect();
-            // The noise's forward transform is the responses' one; the blocks' inverse and its
-            // phase ramps are planned beside it.
-            let ((design_inverse, forward), (inverse, phase_ramps)) = rayon::join(
-                || plan_pair(design_len / decimation, fft_len / decimation),
-                || {
-                    rayon::join(
-                        || RealFftPlanner::<f64>::new().plan_fft_inverse(fft_len / decimation),
-                        || phase_ramps(fft_len, decimation),
-                    )
-                },
-            );
             let mut response: Vec<Vec<Option<Vec<f64>>>> = design
                 .par_iter()
                 .map(|per_noise| {
                     per_noise
                         .par_iter()
-                        .map(|d| block_response(d, &window, decimation, fft_len, &*design_inverse, &*forward))
+                        .map(|d| {
+                            block_response(d, &window, decimation, fft_len, &*plans.design_inverse, &*plans.forward)
+                        })
                         .collect()
                 })
                 .collect();
@@ -368,21 +400,23 @@ impl StreamDesign {
                         .for_each(|(x, g)| *x *= scale * if footprint { *g } else { 1.0 });
                 });
             });
-            CoarseFilter { decimation, response, forward, inverse, phase_ramps }
+            response
         };
-        // The choice needs two transforms at full length, planned for it alone; meanwhile the
-        // filter is made on the grid it picks unless the band's top nears that grid's Nyquist
-        // frequency (half the design's time, which was mostly this wait).
-        let likely = likely_decimation(dx_m, band, fft_len);
-        let (decimation, on_speculation) = rayon::join(
-            || {
-                let (design_inverse, forward) = plan_pair(design_len, fft_len);
-                let full = block_response(&class_line, &window, 1, fft_len, &*design_inverse, &*forward);
-                noise_decimation(full.as_deref().expect("the band holds bins"), fft_len)
-            },
-            || coarse_filter(likely),
+        // The filter is made on the likely grid (the coarsest whose Nyquist frequency lies above
+        // the band) while the check that picks the grid runs on the same plans, and made again
+        // only where the check picks another grid.
+        let likely = CoarsePlans::new(design_len, fft_len, likely_decimation(dx_m, band, fft_len));
+        let (decimation, on_likely) = rayon::join(
+            || noise_decimation(&full_block_response(&class_line, &window, fft_len, &likely), fft_len),
+            || coarse_responses(&likely),
         );
-        let filter = if decimation == likely { on_speculation } else { coarse_filter(decimation) };
+        let filter = if decimation == likely.decimation {
+            CoarseFilter::new(likely, on_likely)
+        } else {
+            let plans = CoarsePlans::new(design_len, fft_len, decimation);
+            let response = coarse_responses(&plans);
+            CoarseFilter::new(plans, response)
+        };
         StreamDesign {
             outputs: outputs.to_vec(),
             noise_lines: (0..n_rows).filter(|&m| filter.response.iter().any(|r| r[m].is_some())).collect(),
@@ -552,24 +586,15 @@ pub fn generate(
     StreamDesign::new(layout, grid.dx_m, grid.band, grid.waviness, outputs).samples(seed, first, grid.n_samples)
 }
 
-/// A response's two transforms, planned side by side: the design grid's inverse of
-/// `inverse_len` points and the block grid's forward of `forward_len`.
-fn plan_pair(inverse_len: usize, forward_len: usize) -> (Arc<dyn ComplexToReal<f64>>, Arc<dyn RealToComplex<f64>>) {
-    rayon::join(
-        || RealFftPlanner::<f64>::new().plan_fft_inverse(inverse_len),
-        || RealFftPlanner::<f64>::new().plan_fft_forward(forward_len),
-    )
-}
-
-/// e^(2πi·k·q/fft_len) for q = 1..decimation (outer) and k = 0..=fft_len/(2·decimation).
-fn phase_ramps(fft_len: usize, decimation: usize) -> Vec<Vec<Complex<f64>>> {
+/// e^(2πi·k·q/len) for q = 1..decimation (outer) and k = 0..=len/(2·decimation).
+fn phase_ramps(len: usize, decimation: usize) -> Vec<Vec<Complex<f64>>> {
     (1..decimation)
         .map(|q| {
-            (0..=fft_len / (2 * decimation))
+            (0..=len / (2 * decimation))
                 .into_par_iter()
                 .map(|k| {
-                    // k·q < fft_len/2: exact in f64, one rounding in the angle.
-                    let (sin, cos) = (2.0 * std::f64::consts::PI * (k * q) as f64 / fft_len as f64).sin_cos();
+                    // k·q < len/2: exact in f64, one rounding in the angle.
+                    let (sin, cos) = (2.0 * std::f64::consts::PI * (k * q) as f64 / len as f64).sin_cos();
                     Complex::new(cos, sin)
                 })
                 .collect()
@@ -612,8 +637,6 @@ fn block_response(
     let (coarse_len, coarse_half) = (fft_len / decimation, (half / decimation) as i64);
     let mut kernel = Vec::with_capacity(coarse_len);
     kernel.resize(coarse_len, 0.0);
-    // Index k of a circular buffer of `len` for |k| < len (no division per tap).
-    let wrap = |k: i64, len: usize| if k < 0 { (k + len as i64) as usize } else { k as usize };
     for k in -coarse_half..=coarse_half {
         // The design inverse is unnormalised (×design_len); the block inverse will be (×fft_len).
         let tap = taps[wrap(k, taps.len())] / design_len as f64 * window[k.unsigned_abs() as usize * decimation];
@@ -622,6 +645,81 @@ fn block_response(
     let mut out = forward.make_output_vec();
     forward.process(&mut kernel, &mut out).expect("sizes from the plan");
     Some(out.iter().map(|c| c.re).collect())
+}
+
+/// Index k of a circular buffer of `len` for |k| < len (no division per tap).
+fn wrap(k: i64, len: usize) -> usize {
+    if k < 0 {
+        (k + len as i64) as usize
+    } else {
+        k as usize
+    }
+}
+
+/// [`block_response`] of `design` without decimation, on every bin 0..=fft_len/2, from the
+/// transforms of `plans` on its noise grid of d road samples per noise sample (none planned at
+/// full length): the taps t ≡ r (mod d) of each phase r are the coarse inverse of the design
+/// turned by e^(2πi·k·r/design_len), windowed and transformed on the coarse block grid, and
+/// full bin k sums the phases' bins k mod (fft_len/d) turned by e^(−2πi·k·r/fft_len). The
+/// design must be zero above the coarse Nyquist bin design_len/(2d), as the class line is on
+/// the likely grid.
+fn full_block_response(design: &[f64], window: &[f64], fft_len: usize, plans: &CoarsePlans) -> Vec<f64> {
+    let d = plans.decimation;
+    let half = window.len() - 1;
+    let design_len = 2 * half;
+    let (coarse_design, coarse_fft) = (design_len / d, fft_len / d);
+    let nyquist = coarse_design / 2;
+    assert!(design[nyquist + 1..].iter().all(|&x| x == 0.0), "the design reaches above the coarse Nyquist bin");
+    let design_ramps = phase_ramps(design_len, d);
+    let phases: Vec<Vec<Complex<f64>>> = (0..d)
+        .into_par_iter()
+        .map(|r| {
+            let mut turned: Vec<Complex<f64>> = match r {
+                0 => design[..=nyquist].iter().map(|&x| Complex::new(x, 0.0)).collect(),
+                _ => design[..=nyquist].iter().zip(&design_ramps[r - 1]).map(|(&x, w)| w * x).collect(),
+            };
+            // As in `road_samples`: the coarse Nyquist bin stands for the design grid's ±nyquist.
+            turned[0].im = 0.0;
+            turned[nyquist] = Complex::new(if d > 1 { 2.0 } else { 1.0 } * turned[nyquist].re, 0.0);
+            let mut taps = plans.design_inverse.make_output_vec();
+            plans.design_inverse.process(&mut turned, &mut taps).expect("sizes from the plan");
+            // Tap t = d·j + r at j of the phase's block grid, normalised as `block_response`'s.
+            let mut kernel = vec![0.0; coarse_fft];
+            // j from ⌈(−half − r)/d⌉ to ⌊(half − r)/d⌋.
+            let first = -(((half + r) / d) as i64);
+            for j in first..=(half as i64 - r as i64).div_euclid(d as i64) {
+                let t = d as i64 * j + r as i64;
+                let tap = taps[wrap(j, coarse_design)] / design_len as f64 * window[t.unsigned_abs() as usize];
+                kernel[wrap(j, coarse_fft)] = tap / fft_len as f64;
+            }
+            let mut out = plans.forward.make_output_vec();
+            plans.forward.process(&mut kernel, &mut out).expect("sizes from the plan");
+            if r > 0 {
+                out.iter_mut().zip(&plans.phase_ramps[r - 1]).for_each(|(x, w)| *x *= w.conj());
+            }
+            out
+        })
+        .collect();
+    // Bin k = m·coarse_fft + k′: a phase's bin k′ above its Nyquist is the conjugate of bin
+    // coarse_fft − k′, its turn e^(−2πi·k′·r/fft_len) that bin's conjugated times e^(−2πi·r/d).
+    // The response is real: only the real parts are summed. (d is a power of two.)
+    let roots: Vec<Complex<f64>> =
+        (0..d).map(|x| Complex::from_polar(1.0, -2.0 * std::f64::consts::PI * x as f64 / d as f64)).collect();
+    (0..=fft_len / 2)
+        .into_par_iter()
+        .map(|k| {
+            let (m, k1) = (k / coarse_fft, k % coarse_fft);
+            let (upper, bin, sign) = if k1 <= coarse_fft / 2 { (0, k1, 1.0) } else { (1, coarse_fft - k1, -1.0) };
+            phases
+                .iter()
+                .enumerate()
+                .map(|(r, phase)| {
+                    let (root, x) = (roots[(r * (m + upper)) & (d - 1)], phase[bin]);
+                    root.re * x.re - sign * root.im * x.im
+                })
+                .sum::<f64>()
+        })
+        .collect()
 }
 
 /// The noise grid [`noise_decimation`] picks unless the band's top lies within a response's
@@ -1019,11 +1117,9 @@ mod tests {
         assert!(d.filter.response.iter().flatten().flatten().all(|h| h.len() == bins));
     }
 
-    #[test]
-    fn responses_from_the_coarse_grid_are_the_full_grid_ones() {
-        // The class line of the default band on 1 cm samples, through the solver's design
-        // length, with a smooth coherence-like factor on it: the full-grid transforms define
-        // the response.
+    /// The class line of the default band on 1 cm samples, through the solver's design length,
+    /// with a smooth coherence-like factor on it; its window; design_len; fft_len.
+    fn smooth_default_design() -> (Vec<f64>, Vec<f64>, usize, usize) {
         let (dx_m, band, design_len) = (0.01, SpatialBand::default(), MAX_DESIGN_LEN);
         let (half, fft_len) = (design_len / 2, BLOCK_DESIGN_RATIO * design_len);
         let design: Vec<f64> = (0..=half)
@@ -1037,22 +1133,50 @@ mod tests {
                 }
             })
             .collect();
-        let window = hann_half(half);
+        (design, hann_half(half), design_len, fft_len)
+    }
+
+    /// `design`'s block response on the noise grid of `d`, through plans of its own.
+    fn response_on(design: &[f64], window: &[f64], d: usize, fft_len: usize) -> Vec<f64> {
+        let design_len = 2 * (window.len() - 1);
         let mut planner = RealFftPlanner::<f64>::new();
-        let response = |d: usize, planner: &mut RealFftPlanner<f64>| {
-            let (inverse, forward) = (planner.plan_fft_inverse(design_len / d), planner.plan_fft_forward(fft_len / d));
-            block_response(&design[..=design_len / (2 * d)], &window, d, fft_len, &*inverse, &*forward).unwrap()
-        };
-        let full = response(1, &mut planner);
+        let (inverse, forward) = (planner.plan_fft_inverse(design_len / d), planner.plan_fft_forward(fft_len / d));
+        block_response(&design[..=design_len / (2 * d)], window, d, fft_len, &*inverse, &*forward).unwrap()
+    }
+
+    #[test]
+    fn responses_from_the_coarse_grid_are_the_full_grid_ones() {
+        // The full-grid transforms define the response.
+        let (design, window, _, fft_len) = smooth_default_design();
+        let full = response_on(&design, &window, 1, fft_len);
         let d = noise_decimation(&full, fft_len);
         assert_eq!(d, 4, "12.5 cycles/m, the coarse Nyquist frequency, lies above the band");
-        let coarse = response(d, &mut planner);
+        let coarse = response_on(&design, &window, d, fft_len);
         let peak = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let worst = coarse.iter().zip(&full).map(|(c, f)| (c - f).abs()).fold(0.0, f64::max);
         eprintln!("coarse-grid responses: worst difference {:.2e} of the peak", worst / peak);
         // The full response above the cut, folded d − 1 times, plus round-off.
         assert!(worst <= (d - 1) as f64 * DROPPED_RESPONSE_FRACTION * peak, "{worst:e} of {peak:e}");
         assert_eq!(coarse.len(), fft_len / (2 * d) + 1);
+    }
+
+    #[test]
+    fn the_grid_check_assembled_from_the_likely_grids_phases_is_the_full_grid_response() {
+        // What the check compares with DROPPED_RESPONSE_FRACTION of the peak on each bin above a
+        // cut: the phases must give the full-grid transforms' bins within those transforms' own
+        // round-off, ε·log2(fft_len) of the peak (4.2e-15, below a half of the fraction).
+        let (design, window, design_len, fft_len) = smooth_default_design();
+        let full = response_on(&design, &window, 1, fft_len);
+        let peak = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let round_off = f64::EPSILON * (fft_len as f64).log2() * peak;
+        for d in [1, 2, 4] {
+            let assembled = full_block_response(&design, &window, fft_len, &CoarsePlans::new(design_len, fft_len, d));
+            assert_eq!(assembled.len(), full.len());
+            let worst = assembled.iter().zip(&full).map(|(a, f)| (a - f).abs()).fold(0.0, f64::max);
+            eprintln!("d = {d}: assembled full response, worst difference {:.2e} of the peak", worst / peak);
+            assert!(worst <= round_off, "d = {d}: {worst:e} of {peak:e}");
+            assert_eq!(noise_decimation(&assembled, fft_len), noise_decimation(&full, fft_len), "d = {d}");
+        }
     }
 
     #[test]
