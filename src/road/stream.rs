@@ -505,7 +505,6 @@ impl StreamDesign {
         let mut samples = vec![0.0; block_len];
         let mut turned = self.filter.inverse.make_input_vec();
         let mut coarse = self.filter.inverse.make_output_vec();
-        let nyquist = turned.len() - 1;
         for r in 0..d {
             // Delays of either sign: the ramp of |r − shift|, conjugated where it is negative.
             match r.abs_diff(shift) {
@@ -517,12 +516,7 @@ impl StreamDesign {
                     }
                 }
             }
-            // A real signal's DC bin is real. The coarse Nyquist bin stands for the road grid's
-            // bins ±fft_len/(2d), whose terms sum to twice its real part (d = 1: it is the road
-            // grid's own Nyquist bin, counted once).
-            turned[0].im = 0.0;
-            turned[nyquist] = Complex::new(if d > 1 { 2.0 } else { 1.0 } * turned[nyquist].re, 0.0);
-            self.filter.inverse.process(&mut turned, &mut coarse).expect("sizes from the plan");
+            coarse_inverse(&mut turned, d, &*self.filter.inverse, &mut coarse);
             // Road samples first + i with first + i ≡ r (mod d), from coarse sample j0.
             let j0 = (first + d - 1 - r) / d;
             for (out, x) in samples[d * j0 + r - first..].iter_mut().step_by(d).zip(&coarse[j0..]) {
@@ -647,6 +641,18 @@ fn block_response(
     Some(out.iter().map(|c| c.re).collect())
 }
 
+/// The inverse on the noise grid of `decimation` (as `inverse` plans it) of the bins
+/// 0..=len/(2·decimation) of a real signal's spectrum on a grid `decimation` times finer,
+/// zero above them, turned to one phase of that grid: its DC bin is real, and its coarse
+/// Nyquist bin stands for the fine grid's bins ±len/(2·decimation), whose terms sum to twice
+/// its real part (decimation 1: the fine grid's own Nyquist bin, counted once).
+fn coarse_inverse(turned: &mut [Complex<f64>], decimation: usize, inverse: &dyn ComplexToReal<f64>, out: &mut [f64]) {
+    let nyquist = turned.len() - 1;
+    turned[0].im = 0.0;
+    turned[nyquist] = Complex::new(if decimation > 1 { 2.0 } else { 1.0 } * turned[nyquist].re, 0.0);
+    inverse.process(turned, out).expect("sizes from the plan");
+}
+
 /// Index k of a circular buffer of `len` for |k| < len (no division per tap).
 fn wrap(k: i64, len: usize) -> usize {
     if k < 0 {
@@ -678,11 +684,8 @@ fn full_block_response(design: &[f64], window: &[f64], fft_len: usize, plans: &C
                 0 => design[..=nyquist].iter().map(|&x| Complex::new(x, 0.0)).collect(),
                 _ => design[..=nyquist].iter().zip(&design_ramps[r - 1]).map(|(&x, w)| w * x).collect(),
             };
-            // As in `road_samples`: the coarse Nyquist bin stands for the design grid's ±nyquist.
-            turned[0].im = 0.0;
-            turned[nyquist] = Complex::new(if d > 1 { 2.0 } else { 1.0 } * turned[nyquist].re, 0.0);
             let mut taps = plans.design_inverse.make_output_vec();
-            plans.design_inverse.process(&mut turned, &mut taps).expect("sizes from the plan");
+            coarse_inverse(&mut turned, d, &*plans.design_inverse, &mut taps);
             // Tap t = d·j + r at j of the phase's block grid, normalised as `block_response`'s.
             let mut kernel = vec![0.0; coarse_fft];
             // j from ⌈(−half − r)/d⌉ to ⌊(half − r)/d⌋.
