@@ -85,43 +85,29 @@ pub struct StreamDesign {
     /// The noise lines the outputs depend on (columns of the factor that are not zero).
     noise_lines: Vec<usize>,
     geometry: BlockGeometry,
-    filter: CoarseFilter,
-    carried_noise: Mutex<CarriedNoise>,
-}
-
-/// A design's filter on its noise grid.
-struct CoarseFilter {
-    /// Road samples per noise sample: the noise is drawn on a grid this much coarser, whose
-    /// Nyquist frequency lies above every response (see [`noise_decimation`]).
-    decimation: usize,
+    /// The transforms on the design's noise grid.
+    plans: CoarsePlans,
     /// Per output, per noise line: the block-grid response (real, zero-phase) on bins
     /// 0..=fft_len/(2·decimation), 1/fft_len and sqrt(decimation) included; `None` where the
     /// output does not depend on that line.
     response: Vec<Vec<Option<Vec<f64>>>>,
+    carried_noise: Mutex<CarriedNoise>,
+}
+
+/// The transforms of a filter on the noise grid of `decimation` road samples per noise
+/// sample.
+struct CoarsePlans {
+    /// Road samples per noise sample: the noise is drawn on a grid this much coarser, whose
+    /// Nyquist frequency lies above every response (see [`noise_decimation`]).
+    decimation: usize,
+    /// The design inverse of the responses (design_len/decimation points).
+    design_inverse: Arc<dyn ComplexToReal<f64>>,
+    /// The forward of the noise and of the responses (fft_len/decimation points).
     forward: Arc<dyn RealToComplex<f64>>,
     /// The blocks' inverse, on the coarse noise grid (fft_len/decimation points).
     inverse: Arc<dyn ComplexToReal<f64>>,
     /// e^(2πi·k·q/fft_len) for q = 1..decimation, on bins k = 0..=fft_len/(2·decimation): the
     /// delays between the noise grid and each phase of the road grid.
-    phase_ramps: Vec<Vec<Complex<f64>>>,
-}
-
-impl CoarseFilter {
-    fn new(plans: CoarsePlans, response: Vec<Vec<Option<Vec<f64>>>>) -> Self {
-        let CoarsePlans { decimation, forward, inverse, phase_ramps, .. } = plans;
-        CoarseFilter { decimation, response, forward, inverse, phase_ramps }
-    }
-}
-
-/// The transforms of a filter on the noise grid of `decimation` road samples per noise
-/// sample: the design inverse of its responses (design_len/decimation points), the forward of
-/// the noise and of the responses, the blocks' inverse (both fft_len/decimation) and its phase
-/// ramps.
-struct CoarsePlans {
-    decimation: usize,
-    design_inverse: Arc<dyn ComplexToReal<f64>>,
-    forward: Arc<dyn RealToComplex<f64>>,
-    inverse: Arc<dyn ComplexToReal<f64>>,
     phase_ramps: Vec<Vec<Complex<f64>>>,
 }
 
@@ -410,18 +396,19 @@ impl StreamDesign {
             || noise_decimation(&full_block_response(&class_line, &window, fft_len, &likely), fft_len),
             || coarse_responses(&likely),
         );
-        let filter = if decimation == likely.decimation {
-            CoarseFilter::new(likely, on_likely)
+        let (plans, response) = if decimation == likely.decimation {
+            (likely, on_likely)
         } else {
             let plans = CoarsePlans::new(design_len, fft_len, decimation);
             let response = coarse_responses(&plans);
-            CoarseFilter::new(plans, response)
+            (plans, response)
         };
         StreamDesign {
             outputs: outputs.to_vec(),
-            noise_lines: (0..n_rows).filter(|&m| filter.response.iter().any(|r| r[m].is_some())).collect(),
+            noise_lines: (0..n_rows).filter(|&m| response.iter().any(|r| r[m].is_some())).collect(),
             geometry: BlockGeometry { half, fft_len, margin, block_len },
-            filter,
+            plans,
+            response,
             carried_noise: Mutex::new(CarriedNoise::default()),
         }
     }
@@ -462,7 +449,7 @@ impl StreamDesign {
             let noise = on_threads(group.to_vec(), group.len(), |m| {
                 self.noise_spectrum(seed, m, first_noise, next_first_noise)
             });
-            on_threads(spectra.iter_mut().zip(&self.filter.response).collect(), workers, |(spectrum, response)| {
+            on_threads(spectra.iter_mut().zip(&self.response).collect(), workers, |(spectrum, response)| {
                 for (&m, noise_spectrum) in group.iter().zip(&noise) {
                     match &response[m] {
                         Some(h) if spectrum.is_empty() => {
@@ -486,7 +473,7 @@ impl StreamDesign {
     fn noise_start(&self, b: i64) -> (i64, usize) {
         let BlockGeometry { half, margin, block_len, .. } = self.geometry;
         let first = b * block_len as i64 - (margin + half) as i64;
-        let d = self.filter.decimation as i64;
+        let d = self.plans.decimation as i64;
         let first_noise = first.div_euclid(d) + (first.rem_euclid(d) != 0) as i64;
         (first_noise, (first_noise * d - first) as usize)
     }
@@ -499,24 +486,24 @@ impl StreamDesign {
     /// (One inverse at fft_len points, three quarters of its bins zero, cost three times more.)
     fn road_samples(&self, spectrum: &[Complex<f64>], shift: usize) -> Vec<f64> {
         let BlockGeometry { half, margin, block_len, .. } = self.geometry;
-        let d = self.filter.decimation;
+        let d = self.plans.decimation;
         // The response spans ±half taps, and a footprint's along-track average ±margin more.
         let first = half + margin;
         let mut samples = vec![0.0; block_len];
-        let mut turned = self.filter.inverse.make_input_vec();
-        let mut coarse = self.filter.inverse.make_output_vec();
+        let mut turned = self.plans.inverse.make_input_vec();
+        let mut coarse = self.plans.inverse.make_output_vec();
         for r in 0..d {
             // Delays of either sign: the ramp of |r − shift|, conjugated where it is negative.
             match r.abs_diff(shift) {
                 0 => turned.copy_from_slice(spectrum),
                 q => {
-                    let ramp = &self.filter.phase_ramps[q - 1];
+                    let ramp = &self.plans.phase_ramps[q - 1];
                     for ((t, s), w) in turned.iter_mut().zip(spectrum).zip(ramp) {
                         *t = s * if r > shift { *w } else { w.conj() };
                     }
                 }
             }
-            coarse_inverse(&mut turned, d, &*self.filter.inverse, &mut coarse);
+            coarse_inverse(&mut turned, d, &*self.plans.inverse, &mut coarse);
             // Road samples first + i with first + i ≡ r (mod d), from coarse sample j0.
             let j0 = (first + d - 1 - r) / d;
             for (out, x) in samples[d * j0 + r - first..].iter_mut().step_by(d).zip(&coarse[j0..]) {
@@ -531,7 +518,7 @@ impl StreamDesign {
     /// The noise the next block's transform shares with this one (from `next_first_noise`)
     /// is kept for it, and what the previous block kept is taken instead of drawn again.
     fn noise_spectrum(&self, seed: u64, m: usize, first_noise: i64, next_first_noise: i64) -> Vec<Complex<f64>> {
-        let mut noise = vec![0.0; self.geometry.fft_len / self.filter.decimation];
+        let mut noise = vec![0.0; self.geometry.fft_len / self.plans.decimation];
         let carried = self.carried_noise.lock().expect("carried noise lock").take(seed, m, first_noise);
         let drawn_from = carried.map_or(0, |c| {
             noise[..c.len()].copy_from_slice(&c);
@@ -540,8 +527,8 @@ impl StreamDesign {
         white_noise(seed, m as u64, first_noise + drawn_from as i64, &mut noise[drawn_from..]);
         let shared = noise[(next_first_noise - first_noise) as usize..].to_vec();
         self.carried_noise.lock().expect("carried noise lock").keep(seed, m, next_first_noise, shared);
-        let mut spectrum = self.filter.forward.make_output_vec();
-        self.filter.forward.process(&mut noise, &mut spectrum).expect("sizes from the plan");
+        let mut spectrum = self.plans.forward.make_output_vec();
+        self.plans.forward.process(&mut noise, &mut spectrum).expect("sizes from the plan");
         spectrum
     }
 
@@ -886,7 +873,7 @@ mod tests {
         let mut layout = layout();
         layout.patch_length_m = 0.13;
         let d = design_on(&layout, 0.01, &FOOTPRINT, BLOCK_DESIGN_RATIO);
-        assert_eq!((d.filter.decimation, d.geometry.margin % 4), (4, 1));
+        assert_eq!((d.plans.decimation, d.geometry.margin % 4), (4, 1));
         assert_read_alike(&layout, 0.01);
     }
 
@@ -927,7 +914,7 @@ mod tests {
         // Against one inverse at the block's full length of the spectrum zero-padded and
         // delayed by `shift` road samples (sin_cos per bin), for every shift on the noise grid.
         let d = design_on(&layout(), 0.01, &FOOTPRINT, BLOCK_DESIGN_RATIO);
-        let (n, dec) = (d.geometry.fft_len, d.filter.decimation);
+        let (n, dec) = (d.geometry.fft_len, d.plans.decimation);
         assert_eq!(dec, 4);
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         // Every bin up to the coarse Nyquist one, which is complex here (the road's is ~0).
@@ -1096,7 +1083,7 @@ mod tests {
         let band = SpatialBand::default();
         let decimation = |dx_m: f64| {
             let layout = layout();
-            StreamDesign::new(&layout, dx_m, band, DEFAULT_WAVINESS, &FOOTPRINT).filter.decimation
+            StreamDesign::new(&layout, dx_m, band, DEFAULT_WAVINESS, &FOOTPRINT).plans.decimation
         };
         // Coarse Nyquist 1/(2·d·Δx) above the band's 10 cycles/m: 12.5 at d = 4 on 1 cm.
         assert_eq!([0.01, 0.02, 0.04].map(decimation), [4, 2, 1]);
@@ -1111,13 +1098,13 @@ mod tests {
         let fft_len = d.geometry.fft_len;
         assert_eq!(likely_decimation(0.01, band, fft_len), 4);
         assert_eq!(likely_decimation(0.01, SpatialBand::default(), fft_len), 4);
-        assert_eq!(d.filter.decimation, 2);
+        assert_eq!(d.plans.decimation, 2);
         // The whole filter is on that grid.
-        assert_eq!(d.filter.forward.len(), fft_len / 2);
-        assert_eq!(d.filter.inverse.len(), fft_len / 2);
-        assert_eq!(d.filter.phase_ramps.len(), 1);
+        assert_eq!(d.plans.forward.len(), fft_len / 2);
+        assert_eq!(d.plans.inverse.len(), fft_len / 2);
+        assert_eq!(d.plans.phase_ramps.len(), 1);
         let bins = fft_len / 4 + 1;
-        assert!(d.filter.response.iter().flatten().flatten().all(|h| h.len() == bins));
+        assert!(d.response.iter().flatten().flatten().all(|h| h.len() == bins));
     }
 
     /// The class line of the default band on 1 cm samples, through the solver's design length,
