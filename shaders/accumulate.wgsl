@@ -36,6 +36,7 @@ struct RideSums {
     travel_sum_sq: array<Pair, 4>,
     travel_peak: array<f32, 4>,
     lift_off_steps: array<Pair, 4>,
+    stop_steps: array<Pair, 4>,
     steps: u32,
     steps_taken: u32,
     slow_written: u32,
@@ -131,6 +132,7 @@ fn fold_chunk(id: u32) {
         ride.travel_sum_sq[w] = pair_add(ride.travel_sum_sq[w], acc.travel_sum_sq[w]);
         ride.travel_peak[w] = max(ride.travel_peak[w], acc.travel_peak[w]);
         ride.lift_off_steps[w] = pair_add(ride.lift_off_steps[w], acc.lift_off_steps[w]);
+        ride.stop_steps[w] = pair_add(ride.stop_steps[w], acc.stop_steps[w]);
     }
     ride.steps += acc.steps;
     ride.steps_taken += acc.steps_taken;

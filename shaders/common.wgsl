@@ -23,6 +23,7 @@ struct ChunkAccum {
     travel_sum_sq: array<f32, 4>,
     travel_peak: array<f32, 4>,
     lift_off_steps: array<f32, 4>,
+    stop_steps: array<f32, 4>,
     steps: u32,
     slow_samples: u32,
     ckpt_hit: u32,

@@ -51,6 +51,14 @@ struct ModelCoeffs {
     static_load: array<f32, 4>,
     corner_lever: array<f32, 4>,
     corner_track: array<f32, 4>,
+    jounce_travel: array<f32, 4>,
+    rebound_travel: array<f32, 4>,
+    jounce_stop_rate: array<f32, 4>,
+    jounce_stop_progression: array<f32, 4>,
+    rebound_stop_rate: array<f32, 4>,
+    rebound_stop_progression: array<f32, 4>,
+    damper_asymmetry: array<f32, 4>,
+    unilateral_tyre: f32,
 }
 
 struct ScenarioParams {
@@ -150,7 +158,15 @@ const MODEL_PITCH_LOAD: u32 = 768u;
 const MODEL_STATIC_LOAD: u32 = 769u;
 const MODEL_CORNER_LEVER: u32 = 773u;
 const MODEL_CORNER_TRACK: u32 = 777u;
-const MODEL_WORDS: u32 = 781u;
+const MODEL_JOUNCE_TRAVEL: u32 = 781u;
+const MODEL_REBOUND_TRAVEL: u32 = 785u;
+const MODEL_JOUNCE_STOP_RATE: u32 = 789u;
+const MODEL_JOUNCE_STOP_PROGRESSION: u32 = 793u;
+const MODEL_REBOUND_STOP_RATE: u32 = 797u;
+const MODEL_REBOUND_STOP_PROGRESSION: u32 = 801u;
+const MODEL_DAMPER_ASYMMETRY: u32 = 805u;
+const MODEL_UNILATERAL_TYRE: u32 = 809u;
+const MODEL_WORDS: u32 = 810u;
 // 64 KiB, the least uniform binding every adapter offers: 20 models. A batch of more design
 // points is compiled with `models` in read-only storage (src/solve/gpu.rs: integrate_source).
 const MODELS_VEC4S: u32 = 4096u;
@@ -268,25 +284,48 @@ fn road_input(scn: ScenarioParams, cursor: Cursor, k: u32) -> RoadInput {
     return out;
 }
 
-// What holds the car on the road, per wheel, from the state the step starts from: the tyre's
-// dynamic force, the linear tyre's contact force (static load included) and the suspension
-// travel (body corner minus wheel).
+// What holds the car on the road, per wheel, from the state the step starts from, and the
+// forces beyond the linear model's it puts on the car: the tyre's dynamic force and contact
+// force (static load included, never below 0 where the tyre is unilateral), the pull of a
+// linear tyre a unilateral one does not exert, the suspension travel (body corner minus
+// wheel), how far past its stops it is, and the stops' and the damper asymmetry's force.
 struct Holding {
     tyre_force: array<f32, 4>,
     contact_force: array<f32, 4>,
+    tyre_release: array<f32, 4>,
     travel: array<f32, 4>,
+    stop_depth: array<f32, 4>,
+    suspension_force: array<f32, 4>,
 }
 
 fn road_holding(m: u32, st: ptr<function, ScenarioState>, input: RoadInput) -> Holding {
     var out: Holding;
+    let unilateral = model_f32(m, MODEL_UNILATERAL_TYRE);
     for (var w = 0u; w < N_WHEEL; w++) {
         let wheel = FIRST_WHEEL_DOF + w;
-        out.tyre_force[w] = model_f32(m, MODEL_TYRE_K + w) * (input.q[w] - (*st).z[wheel])
+        let linear_force = model_f32(m, MODEL_TYRE_K + w) * (input.q[w] - (*st).z[wheel])
             + model_f32(m, MODEL_TYRE_C + w) * (input.qdot[w] - (*st).v[wheel]);
-        out.contact_force[w] = model_f32(m, MODEL_STATIC_LOAD + w) + out.tyre_force[w];
-        let corner = model_f32(m, MODEL_CORNER_TRACK + w) * (*st).z[ROLL_DOF]
-            + (model_f32(m, MODEL_CORNER_LEVER + w) * (*st).z[PITCH_DOF] + (*st).z[SPRUNG_Z_DOF]);
-        out.travel[w] = corner - (*st).z[wheel];
+        let linear_contact = model_f32(m, MODEL_STATIC_LOAD + w) + linear_force;
+        let release = unilateral * max(-linear_contact, 0.0);
+        out.tyre_release[w] = release;
+        out.tyre_force[w] = linear_force + release;
+        out.contact_force[w] = linear_contact + release;
+        let lever = model_f32(m, MODEL_CORNER_LEVER + w);
+        let track = model_f32(m, MODEL_CORNER_TRACK + w);
+        let corner = track * (*st).z[ROLL_DOF] + (lever * (*st).z[PITCH_DOF] + (*st).z[SPRUNG_Z_DOF]);
+        let travel = corner - (*st).z[wheel];
+        out.travel[w] = travel;
+        let corner_rate = track * (*st).v[ROLL_DOF] + (lever * (*st).v[PITCH_DOF] + (*st).v[SPRUNG_Z_DOF]);
+        let travel_rate = corner_rate - (*st).v[wheel];
+        let jounce = max(-(travel + model_f32(m, MODEL_JOUNCE_TRAVEL + w)), 0.0);
+        let rebound = max(travel - model_f32(m, MODEL_REBOUND_TRAVEL + w), 0.0);
+        out.stop_depth[w] = jounce + rebound;
+        let jounce_force = model_f32(m, MODEL_JOUNCE_STOP_RATE + w) * jounce * jounce
+            / (jounce + model_f32(m, MODEL_JOUNCE_STOP_PROGRESSION + w));
+        let rebound_force = model_f32(m, MODEL_REBOUND_STOP_RATE + w) * rebound * rebound
+            / (rebound + model_f32(m, MODEL_REBOUND_STOP_PROGRESSION + w));
+        out.suspension_force[w] = -model_f32(m, MODEL_DAMPER_ASYMMETRY + w) * abs(travel_rate)
+            + (jounce_force - rebound_force);
     }
     return out;
 }
@@ -300,6 +339,7 @@ fn accumulate_holding(acc: ptr<function, ChunkAccum>, holding: Holding) {
         (*acc).travel_sum_sq[w] = travel * travel + (*acc).travel_sum_sq[w];
         (*acc).travel_peak[w] = max((*acc).travel_peak[w], abs(travel));
         (*acc).lift_off_steps[w] = (*acc).lift_off_steps[w] + select(1.0, 0.0, holding.contact_force[w] > 0.0);
+        (*acc).stop_steps[w] = (*acc).stop_steps[w] + select(0.0, 1.0, holding.stop_depth[w] > 0.0);
     }
 }
 
@@ -309,13 +349,24 @@ struct Motion {
 }
 
 // One central-difference step with the damping on the left-hand side, in summed form:
-// a_n = (M + CΔt/2)⁻¹ (F_n − K z_n − C v_n), v_{n+1} = v_n + a_n Δt, z_{n+1} = z_n + v_{n+1} Δt.
-fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, dt: f32) -> Motion {
+// a_n = (M + CΔt/2)⁻¹ (F_n − K z_n − C v_n), v_{n+1} = v_n + a_n Δt, z_{n+1} = z_n + v_{n+1} Δt;
+// the forces beyond the linear model's (`holding`) join F_n.
+fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, holding: Holding, dt: f32) -> Motion {
     var residual: array<f32, 18>;
+    var bounce = 0.0;
+    var pitch = 0.0;
+    var roll = 0.0;
     for (var w = 0u; w < N_WHEEL; w++) {
-        residual[FIRST_WHEEL_DOF + w] = model_f32(m, MODEL_TYRE_K + w) * input.q[w] + model_f32(m, MODEL_TYRE_C + w) * input.qdot[w];
+        let suspension = holding.suspension_force[w];
+        residual[FIRST_WHEEL_DOF + w] = (model_f32(m, MODEL_TYRE_K + w) * input.q[w] + model_f32(m, MODEL_TYRE_C + w) * input.qdot[w])
+            + (holding.tyre_release[w] - suspension);
+        bounce += suspension;
+        pitch = model_f32(m, MODEL_CORNER_LEVER + w) * suspension + pitch;
+        roll = model_f32(m, MODEL_CORNER_TRACK + w) * suspension + roll;
     }
-    residual[PITCH_DOF] = model_f32(m, MODEL_PITCH_LOAD) * input.accel;
+    residual[SPRUNG_Z_DOF] = bounce;
+    residual[PITCH_DOF] = model_f32(m, MODEL_PITCH_LOAD) * input.accel + pitch;
+    residual[ROLL_DOF] = roll;
     for (var row = 0u; row < N_DOF; row++) {
         for (var e = 0u; e < ROW_NNZ; e++) {
             let ent = model_kc(m, row * ROW_NNZ + e);
@@ -450,10 +501,11 @@ fn integrate_scenario(id: u32) {
     while (k < chunk.first_step + chunk.steps && st.step < end) {
         let input = road_input(scn, cursor, k);
         let measuring = st.step >= scn.n_settle;
+        let holding = road_holding(m, &st, input);
         if (measuring) {
-            accumulate_holding(&acc, road_holding(m, &st, input));
+            accumulate_holding(&acc, holding);
         }
-        let motion = dynamics_step(m, &st, input, filter_f32(FILTERS_DT));
+        let motion = dynamics_step(m, &st, input, holding, filter_f32(FILTERS_DT));
         let axes = iso_axes(m, motion, input.accel);
         let weighted = weight_axes(&st, axes);
         let spine_peak_6 = spinal_response(&st, axes[AXIS_SEAT_Z]);

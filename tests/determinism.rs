@@ -93,6 +93,7 @@ fn arrow_cell(c: &dyn arrow_array::Array, i: usize) -> String {
         }
         arrow_schema::DataType::Int64 => c.as_primitive::<Int64Type>().value(i).to_string(),
         arrow_schema::DataType::Utf8 => c.as_string::<i32>().value(i).to_string(),
+        arrow_schema::DataType::Boolean => c.as_boolean().value(i).to_string(),
         arrow_schema::DataType::Dictionary(_, _) => {
             let d = c.as_dictionary::<Int32Type>();
             let values = d.values().as_string::<i32>();

@@ -396,6 +396,29 @@ fn gpu_matches_the_cpu_on_road_events() {
     }
 }
 
+/// GPU against CPU where the linear model stops: 150 mm humps every 40 m on a flat road with
+/// point contact at 20–50 km/h, where the wheels fly and the suspensions reach their stops,
+/// with asymmetric dampers, beside the same rides on the linear model.
+#[test]
+#[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
+fn gpu_matches_the_cpu_where_wheels_fly_and_stops_engage() {
+    let sweep = "speeds_kmh = [20, 30, 40, 50]\ndurations_s = [25]\n";
+    let text = format!(
+        "[[sweep]]\n{sweep}[[sweep]]\n{sweep}tyre_contact = \"linear\"\nbump_stops = false\n[road]\nflat = true\n\
+         events = [{{ kind = \"bump\", height_m = 0.15, length_m = 3.7, every_m = 40 }}]\n\
+         [factors]\n\"vehicle.damper_asymmetry_rear\" = [0.5]\n\
+         [solver]\nsettle_s = 2\ncontact = \"point\"\n[output]\ncheckpoint_s = 10\n"
+    );
+    let sweep = plan(&text);
+    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+    let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    let worst = |f: fn(&ridesweep::metrics::holding::RoadHolding) -> Option<[f64; 2]>| {
+        results.iter().filter_map(|r| r.metrics.holding.as_ref().and_then(f)).flatten().fold(0.0, f64::max)
+    };
+    assert!(worst(|h| h.lift_off_fraction) > 0.01 && worst(|h| h.bump_stop_fraction) > 0.01, "flight and stops");
+    assert_gpu_matches_cpu(&sweep, &results);
+}
+
 /// The GPU path reads each ride back once, whatever its length (`bench` reports the bytes
 /// per simulated second): its totals, its checkpoint slots and the `hi` of the PSD bins its
 /// organ bands cover, per segment channel from the lowest band's first bin to the highest's

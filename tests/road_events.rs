@@ -40,12 +40,18 @@ fn elevation_m(x_m: f64, right: bool) -> f64 {
 }
 
 /// A flat-road plan with the bump and the right-hand pothole, one constant-speed ride.
+/// The linear model's ride over the events (its tyres pull where the road falls away).
 fn event_plan(contact: &str, speed_kmh: f64, seconds: f64) -> Plan {
+    forces_plan(contact, speed_kmh, seconds, "tyre_contact = \"linear\"\nbump_stops = false\n")
+}
+
+/// The ride over the events with the `[solver]` lines `forces`.
+fn forces_plan(contact: &str, speed_kmh: f64, seconds: f64, forces: &str) -> Plan {
     let text = format!(
         "[sweep]\nspeeds_kmh = [{speed_kmh}]\ndurations_s = [{seconds}]\n[road]\nflat = true\nevents = [\
          {{ kind = \"bump\", height_m = {BUMP_H_M}, length_m = {BUMP_L_M}, at_m = [{BUMP_AT_M}] }}, \
          {{ kind = \"pothole\", depth_m = {HOLE_D_M}, length_m = {HOLE_L_M}, at_m = [{HOLE_AT_M}], side = \"right\" }}]\n\
-         [solver]\nsettle_s = 1\ncontact = \"{contact}\"\n[output]\ncheckpoint_s = 1\npsd_resolution_hz = 0.5\n"
+         [solver]\nsettle_s = 1\ncontact = \"{contact}\"\n{forces}[output]\ncheckpoint_s = 1\npsd_resolution_hz = 0.5\n"
     );
     Plan::new(Scenarios::parse(&text, "events", Path::new(".")).unwrap(), None, None).unwrap()
 }
@@ -287,4 +293,43 @@ fn bad_events_and_the_spectral_path_are_refused() {
         &["--method spectral needs a stationary random road", "bump 0.075x3.7 m every 250 m"],
     );
     assert!(!out.exists());
+}
+
+/// The same bump at 50 km/h with the default unilateral tyres: `ride`'s contact forces never
+/// fall below zero, the wheels fly where the linear model's tyres pull, and the two rides
+/// are the same until the first wheel leaves the road.
+#[test]
+fn unilateral_tyres_leave_the_road_where_linear_ones_pull() {
+    let (unilateral, _) = ride(&forces_plan("footprint", 50.0, 6.0, ""));
+    let (linear, _) = ride(&event_plan("footprint", 50.0, 6.0));
+    let lowest = |s: &RideSeries| s.tyre_force_n.iter().flatten().fold(f64::INFINITY, |m, f| m.min(*f));
+    assert!(lowest(&linear) < -100.0, "the linear tyre pulls ({} N)", lowest(&linear));
+    assert_eq!(lowest(&unilateral), 0.0, "a unilateral tyre never pulls");
+    let flight = unilateral.tyre_force_n.iter().filter(|f| f.iter().any(|&x| x <= 0.0)).count();
+    let first = unilateral.tyre_force_n.iter().position(|f| f.iter().any(|&x| x <= 0.0)).unwrap();
+    assert!(flight > 20, "{flight} steps with a wheel in the air");
+    assert_eq!(unilateral.acceleration[..first], linear.acceleration[..first], "the same ride until lift-off");
+}
+
+/// `validate --against spectral` compares only where the linear model holds: a class E road
+/// at 120 km/h, whose tyres the spectral path expects off the road a fifth of the time, is
+/// named and left out; class B at the same speed is compared.
+#[test]
+fn validate_against_spectral_leaves_out_rides_outside_the_linear_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_file(
+        dir.path(),
+        "outside.toml",
+        "[sweep]\nclasses = [\"B\", \"E\"]\nspeeds_kmh = [120]\ndurations_s = [60]\nseeds = [1, 2]\n\
+         [output]\ncheckpoint_s = 5\npsd_resolution_hz = 0.5\n",
+    );
+    let o = ridesweep(&["validate", &file, "--against", "spectral", "--json", "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let outside: Vec<&str> =
+        report["outside_linear_model"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert_eq!(outside, ["class E 120 km/h 60 s point 0"]);
+    let groups: Vec<&str> =
+        report["metrics"].as_array().unwrap().iter().map(|m| m["group"].as_str().unwrap()).collect();
+    assert!(groups.iter().all(|g| g.starts_with("class B")) && !groups.is_empty(), "{groups:?}");
 }

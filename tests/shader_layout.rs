@@ -53,7 +53,25 @@ fn filter_bank() -> Layout {
 fn model_coeffs() -> Layout {
     rust_struct!(
         ModelCoeffs<f32>,
-        [gain, kc, tyre_k, tyre_c, axis_gain, pitch_load, static_load, corner_lever, corner_track]
+        [
+            gain,
+            kc,
+            tyre_k,
+            tyre_c,
+            axis_gain,
+            pitch_load,
+            static_load,
+            corner_lever,
+            corner_track,
+            jounce_travel,
+            rebound_travel,
+            jounce_stop_rate,
+            jounce_stop_progression,
+            rebound_stop_rate,
+            rebound_stop_progression,
+            damper_asymmetry,
+            unilateral_tyre
+        ]
     )
 }
 
@@ -70,6 +88,7 @@ fn chunk_accum() -> Layout {
             travel_sum_sq,
             travel_peak,
             lift_off_steps,
+            stop_steps,
             steps,
             slow_samples,
             ckpt_hit,
@@ -103,6 +122,7 @@ fn accumulate_wgsl_structs_match_the_rust_layouts() {
                     travel_sum_sq,
                     travel_peak,
                     lift_off_steps,
+                    stop_steps,
                     steps,
                     steps_taken,
                     slow_written,
@@ -316,7 +336,10 @@ fn private_footprint_per_invocation_is_what_the_roofline_says() {
         "integrate_scenario: {scenario} B, state and sums {state} B"
     );
     let step = of(&integrate, "dynamics_step");
-    assert!((216..=216 + counters).contains(&step), "dynamics_step: residual and Motion, 3 × 18 f32: {step} B");
+    assert!(
+        (228..=228 + counters).contains(&step),
+        "dynamics_step: residual and Motion, 3 × 18 f32, and the body's 3 sums of suspension forces: {step} B"
+    );
     let ride = size_of::<RideSums<f32>>() as u32;
     let fold = of(&accumulate, "fold_chunk");
     assert!((ride..=ride + counters).contains(&fold), "fold_chunk: {fold} B, one ride's sums {ride} B");

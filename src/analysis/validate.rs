@@ -11,6 +11,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::evaluate::spectral::predicted_spread;
 use crate::evaluate::{select, Backend, Evaluator, Method};
+use crate::metrics::holding::{RoadHolding, LINEAR_MODEL_LIMIT};
 use crate::progress::Progress;
 use crate::scenario::ScenarioResult;
 use crate::solve::plan::Plan;
@@ -87,6 +88,10 @@ pub struct SpectralReport {
     pub compared: usize,
     pub pass: bool,
     pub metrics: Vec<SpectralDiff>,
+    /// Groups of seeds not compared: the spectral path's lift-off or bump-stop probability
+    /// passes [`LINEAR_MODEL_LIMIT`], where the time path's tyres leave the road and its
+    /// stops engage, as the linear expectation's do not.
+    pub outside_linear_model: Vec<String>,
 }
 
 /// Run every scenario of `plan` on the reference and on `candidate` and compare them.
@@ -127,12 +132,17 @@ pub fn validate(plan: &Plan, candidate: &Candidate, quiet: bool) -> Result<Valid
                 scenarios.iter().map(|s| s.id).zip(predicted_spread(plan, &scenarios)).collect();
             let metrics = compare_spectral(&pairs, &spread)?;
             let pass = metrics.iter().all(|m| m.pass);
+            let mut outside_linear_model: Vec<String> =
+                pairs.iter().filter(|(_, s)| outside_the_linear_model(s)).map(|(t, _)| seed_group(t)).collect();
+            outside_linear_model.sort();
+            outside_linear_model.dedup();
             Validation::Spectral(SpectralReport {
                 against: candidate.name,
                 scenarios: scenarios.len(),
                 compared,
                 pass,
                 metrics,
+                outside_linear_model,
             })
         }
     })
@@ -154,6 +164,12 @@ impl Validation {
                 let subset = if all { None } else { Some(&SPECTRAL_HEADLINE_METRICS[..]) };
                 let mut text = spectral_table(&r.metrics, subset);
                 let failed = r.metrics.iter().filter(|m| !m.pass).count();
+                if !r.outside_linear_model.is_empty() {
+                    text.push_str(&format!(
+                        "not compared, outside the linear model (lift-off or bump-stop probability above {LINEAR_MODEL_LIMIT:e}): {}\n",
+                        r.outside_linear_model.join("; ")
+                    ));
+                }
                 text.push_str(&format!(
                     "{} scenarios compared pairwise by id; {failed} of {} comparisons outside their bound\n",
                     r.compared,
@@ -459,22 +475,35 @@ pub fn spectral_metrics(r: &ScenarioResult) -> Vec<(String, f64)> {
     out
 }
 
+/// A ride's group of seeds: everything but the seed.
+fn seed_group(r: &ScenarioResult) -> String {
+    let s = &r.scenario;
+    let ride = match s.ride {
+        crate::scenario::Ride::Duration(d) => format!("{d} s"),
+        crate::scenario::Ride::Distance(m) => format!("{m} m"),
+    };
+    format!("class {} {} km/h {ride} point {}", s.roughness, s.speed_kmh, s.design_point)
+}
+
+/// Whether a spectral result expects the tyres to leave the road or the stops to engage more
+/// often than [`LINEAR_MODEL_LIMIT`]: there the time path is not the linear model.
+pub fn outside_the_linear_model(spectral: &ScenarioResult) -> bool {
+    let h = spectral.metrics.holding.as_ref();
+    let worst = |f: fn(&RoadHolding) -> Option<[f64; 2]>| h.and_then(f).map_or(0.0, |[a, b]| a.max(b));
+    worst(|h| h.lift_off_probability).max(worst(|h| h.bump_stop_probability)) > LINEAR_MODEL_LIMIT
+}
+
 /// Group the time results of `pairs` (time, spectral) by everything but the seed and compare
 /// each group with its spectral expectation; `spread` gives the predicted standard deviation
 /// of one ride's metrics by scenario id (`evaluate::spectral::predicted_spread`).
+/// Groups of seeds only where the linear model holds (the others: [`outside_the_linear_model`]).
 pub fn compare_spectral(pairs: &Pairs, spread: &BTreeMap<u32, Vec<(String, f64)>>) -> Result<Vec<SpectralDiff>> {
-    let key = |r: &ScenarioResult| {
-        let s = &r.scenario;
-        let ride = match s.ride {
-            crate::scenario::Ride::Duration(d) => format!("{d} s"),
-            crate::scenario::Ride::Distance(m) => format!("{m} m"),
-        };
-        format!("class {} {} km/h {ride} point {}", s.roughness, s.speed_kmh, s.design_point)
-    };
     let mut groups: BTreeMap<String, (Vec<&ScenarioResult>, &ScenarioResult)> = BTreeMap::new();
     for &(t, s) in pairs {
         paired_metrics(t, s, spectral_metrics)?;
-        groups.entry(key(t)).or_insert_with(|| (Vec::new(), s)).0.push(t);
+        if !outside_the_linear_model(s) {
+            groups.entry(seed_group(t)).or_insert_with(|| (Vec::new(), s)).0.push(t);
+        }
     }
     let mut out = Vec::new();
     for (group, (rides, expected)) in groups {

@@ -241,6 +241,36 @@ mod tests {
         )
     }
 
+    /// Shocks on a flat road with point contact: 150 mm humps every 40 m (the wheels fly and
+    /// the suspensions reach their stops) at nine speeds, on three design points with
+    /// asymmetric dampers, beside the linear model.
+    fn shock_sweep() -> String {
+        let sweep =
+            "speeds_kmh = [20, 25, 30, 35, 40, 45, 50, 55, 60]\ndurations_s = [6, 9]\ndesign = \"lhs\"\nsamples = 3\ndesign_seed = 5\n";
+        format!(
+            "[[sweep]]\n{sweep}[[sweep]]\n{sweep}tyre_contact = \"linear\"\nbump_stops = false\n\
+             [road]\nflat = true\nevents = [{{ kind = \"bump\", height_m = 0.15, length_m = 3.7, every_m = 40 }}]\n\
+             [factors]\n\"vehicle.damper_asymmetry_front\" = [0, 0.6]\n\"vehicle.damper_asymmetry_rear\" = [0, 0.6]\n\
+             [solver]\nsettle_s = 0.5\ncontact = \"point\"\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n"
+        )
+    }
+
+    /// The shock sweep's rides fly and reach their stops (what the lanes are checked on).
+    #[test]
+    fn lanes_give_the_scalar_bits_where_wheels_fly_and_stops_engage() {
+        let text = shock_sweep();
+        let plan = Plan::new(Scenarios::parse(&text, "shocks", Path::new(".")).unwrap(), None, None).unwrap();
+        let scenarios: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
+        let results = run_cpu_scalar::<f64>(&plan, &scenarios, &Progress::hidden()).unwrap();
+        let worst = |f: fn(&crate::metrics::holding::RoadHolding) -> Option<[f64; 2]>| {
+            results.iter().filter_map(|r| r.metrics.holding.as_ref().and_then(f)).flatten().fold(0.0, f64::max)
+        };
+        assert!(worst(|h| h.lift_off_fraction) > 0.01, "the wheels fly");
+        assert!(worst(|h| h.bump_stop_fraction) > 0.01, "the stops engage");
+        assert_lanes_give_the_scalar_bits::<f64, 4>(&text, Path::new("."), true);
+        assert_lanes_give_the_scalar_bits::<f32, 8>(&text, Path::new("."), true);
+    }
+
     fn scenario_dir() -> std::path::PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")
     }

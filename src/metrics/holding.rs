@@ -32,9 +32,12 @@ pub struct RoadHolding {
     pub suspension_travel_rms_m: [f64; 2],
     /// Largest |travel| from static (m): the time path.
     pub suspension_travel_peak_m: Option<[f64; 2]>,
-    /// Fraction of the measured time without contact force (the linear tyre: its force
-    /// tensile): the time path.
+    /// Fraction of the measured time without contact force (the wheel in flight; a linear
+    /// tyre: its force tensile): the time path.
     pub lift_off_fraction: Option<[f64; 2]>,
+    /// Fraction of the measured time the travel is past a stop (without stops: where it
+    /// would be): the time path.
+    pub bump_stop_fraction: Option<[f64; 2]>,
     /// Gaussian probability that the tyre force is tensile, Φ(−1/ratio): the spectral path.
     pub lift_off_probability: Option<[f64; 2]>,
     /// Gaussian probability that the travel passes the jounce or the rebound limit: the
@@ -63,15 +66,16 @@ impl RoadHolding {
     pub fn named(holding: Option<&RoadHolding>) -> Vec<(String, f64)> {
         let none = [f64::NAN; 2];
         let get = |f: fn(&RoadHolding) -> Option<[f64; 2]>| holding.and_then(f).unwrap_or(none);
-        let metrics: [(&str, &str, [f64; 2]); 6] = [
+        let metrics: [(&str, &str, [f64; 2]); 7] = [
             ("tyre_load_rms_ratio", "", get(|h| Some(h.tyre_load_rms_ratio))),
             ("suspension_travel_rms", "_m", get(|h| Some(h.suspension_travel_rms_m))),
             ("suspension_travel_peak", "_m", get(|h| h.suspension_travel_peak_m)),
             ("lift_off_fraction", "", get(|h| h.lift_off_fraction)),
+            ("bump_stop_fraction", "", get(|h| h.bump_stop_fraction)),
             ("lift_off_probability", "", get(|h| h.lift_off_probability)),
             ("bump_stop_probability", "", get(|h| h.bump_stop_probability)),
         ];
-        let mut out = Vec::with_capacity(12);
+        let mut out = Vec::with_capacity(14);
         for (name, unit, values) in metrics {
             for (axle, v) in AXLES.iter().zip(values) {
                 out.push((format!("{name}_{axle}{unit}"), v));
@@ -81,13 +85,15 @@ impl RoadHolding {
     }
 
     /// From a time history's per-wheel sums over `steps` measured steps: Σ F² of the dynamic
-    /// tyre force (N²), Σ s² of the travel (m²), the largest |s| (m) and the steps without
-    /// contact force; `static_load_n` the wheels' static loads.
+    /// tyre force (N²), Σ s² of the travel (m²), the largest |s| (m), the steps without
+    /// contact force and those past a stop; `static_load_n` the wheels' static loads.
+    #[allow(clippy::too_many_arguments)]
     pub fn from_time(
         tyre_load_sum_sq: &[f64; N_WHEEL],
         travel_sum_sq: &[f64; N_WHEEL],
         travel_peak_m: &[f64; N_WHEEL],
         lift_off_steps: &[f64; N_WHEEL],
+        stop_steps: &[f64; N_WHEEL],
         steps: u64,
         static_load_n: &[f64; N_WHEEL],
     ) -> Self {
@@ -97,6 +103,7 @@ impl RoadHolding {
             suspension_travel_rms_m: per_axle(std::array::from_fn(|w| (travel_sum_sq[w] / n).sqrt())),
             suspension_travel_peak_m: Some(per_axle(*travel_peak_m)),
             lift_off_fraction: Some(per_axle(std::array::from_fn(|w| lift_off_steps[w] / n))),
+            bump_stop_fraction: Some(per_axle(std::array::from_fn(|w| stop_steps[w] / n))),
             lift_off_probability: None,
             bump_stop_probability: None,
         }
@@ -117,6 +124,7 @@ impl RoadHolding {
             suspension_travel_rms_m: per_axle(travel_sd),
             suspension_travel_peak_m: None,
             lift_off_fraction: None,
+            bump_stop_fraction: None,
             lift_off_probability: Some(per_axle(ratio.map(|r| normal_tail(1.0 / r)))),
             bump_stop_probability: Some(per_axle(std::array::from_fn(|w| {
                 let (jounce, rebound) = travel_limits_m[w];
@@ -144,12 +152,14 @@ mod tests {
             &[0.0, 0.0, 0.0, 0.0],
             &[0.01, 0.03, 0.02, 0.005],
             &[0.0, 1.0, 0.0, 0.0],
+            &[0.0, 0.0, 0.0, 1.0],
             1,
             &[1.0, 1.0, 2.0, 2.0],
         );
         assert_eq!(h.tyre_load_rms_ratio, [3.0, 2.0]);
         assert_eq!(h.suspension_travel_peak_m, Some([0.03, 0.02]));
         assert_eq!(h.lift_off_fraction, Some([1.0, 0.0]));
+        assert_eq!(h.bump_stop_fraction, Some([0.0, 1.0]));
         let names = RoadHolding::names();
         assert!(names.contains(&"suspension_travel_rms_rear_m".to_string()));
         assert!(names.contains(&"lift_off_probability_front".to_string()));

@@ -3,10 +3,12 @@
 
 pub mod assembly;
 pub mod modal;
+pub mod nonlinear;
 pub mod params;
 pub mod poles;
 pub mod response;
 pub mod statics;
 
 pub use assembly::{LinearModel, DOF_NAMES, N_DOF, N_WHEEL, WHEELS};
+pub use nonlinear::{Nonlinearity, TyreContact};
 pub use params::Params;

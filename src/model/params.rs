@@ -104,6 +104,48 @@ pub struct VehicleParams {
     pub jounce_travel_rear: f64,
     /// As `rebound_travel_front`, each rear wheel (m).
     pub rebound_travel_rear: f64,
+    /// Bump stops: deep-stop rate k (N/m) and progression δ0 (m) of F = k·δ²/(δ + δ0),
+    /// δ the depth past the stop ([`StopLaw`]).
+    pub jounce_stop_rate_front: f64,
+    pub jounce_stop_progression_front: f64,
+    pub jounce_stop_rate_rear: f64,
+    pub jounce_stop_progression_rear: f64,
+    pub rebound_stop_rate_front: f64,
+    pub rebound_stop_progression_front: f64,
+    pub rebound_stop_rate_rear: f64,
+    pub rebound_stop_progression_rear: f64,
+    /// (c_rebound − c_compression)/(c_rebound + c_compression) of each front damper: it
+    /// gives c·(1 ± asymmetry), c = `suspension_damping_front`.
+    pub damper_asymmetry_front: f64,
+    /// As `damper_asymmetry_front`, each rear damper.
+    pub damper_asymmetry_rear: f64,
+}
+
+/// A bump stop's progressive law: F = rate·δ²/(δ + progression) at depth δ ≥ 0 past the
+/// stop. Its stiffness rises from 0 at first touch to `rate` deep in the stop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StopLaw {
+    /// The stiffness deep in the stop (N/m).
+    pub rate: f64,
+    /// The depth over which it stiffens (m).
+    pub progression: f64,
+}
+
+impl StopLaw {
+    /// The force at depth `depth_m` past the stop (N; 0 before it).
+    pub fn force_n(&self, depth_m: f64) -> f64 {
+        let d = depth_m.max(0.0);
+        self.rate * d * d / (d + self.progression)
+    }
+}
+
+/// The stops of one wheel: where they sit (travel from static, m) and their laws.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelStops {
+    pub jounce_travel_m: f64,
+    pub rebound_travel_m: f64,
+    pub jounce: StopLaw,
+    pub rebound: StopLaw,
 }
 
 /// Where the (rigid) seat sits on the sprung mass.
@@ -150,10 +192,36 @@ impl VehicleParams {
 
     /// (jounce, rebound) travel to the stops of wheel `w` (m), front wheels first.
     pub fn travel_limits_m(&self, w: usize) -> (f64, f64) {
+        let s = self.stops(w);
+        (s.jounce_travel_m, s.rebound_travel_m)
+    }
+
+    /// The bump stops of wheel `w`, front wheels first.
+    pub fn stops(&self, w: usize) -> WheelStops {
+        let law = |rate, progression| StopLaw { rate, progression };
         if w < 2 {
-            (self.jounce_travel_front, self.rebound_travel_front)
+            WheelStops {
+                jounce_travel_m: self.jounce_travel_front,
+                rebound_travel_m: self.rebound_travel_front,
+                jounce: law(self.jounce_stop_rate_front, self.jounce_stop_progression_front),
+                rebound: law(self.rebound_stop_rate_front, self.rebound_stop_progression_front),
+            }
         } else {
-            (self.jounce_travel_rear, self.rebound_travel_rear)
+            WheelStops {
+                jounce_travel_m: self.jounce_travel_rear,
+                rebound_travel_m: self.rebound_travel_rear,
+                jounce: law(self.jounce_stop_rate_rear, self.jounce_stop_progression_rear),
+                rebound: law(self.rebound_stop_rate_rear, self.rebound_stop_progression_rear),
+            }
+        }
+    }
+
+    /// (damping c, asymmetry) of wheel `w`'s damper, front wheels first.
+    pub fn damper(&self, w: usize) -> (f64, f64) {
+        if w < 2 {
+            (self.suspension_damping_front, self.damper_asymmetry_front)
+        } else {
+            (self.suspension_damping_rear, self.damper_asymmetry_rear)
         }
     }
 }
@@ -250,6 +318,10 @@ impl Params {
             ("vehicle.rebound_travel_front", v.rebound_travel_front),
             ("vehicle.jounce_travel_rear", v.jounce_travel_rear),
             ("vehicle.rebound_travel_rear", v.rebound_travel_rear),
+            ("vehicle.jounce_stop_progression_front", v.jounce_stop_progression_front),
+            ("vehicle.jounce_stop_progression_rear", v.jounce_stop_progression_rear),
+            ("vehicle.rebound_stop_progression_front", v.rebound_stop_progression_front),
+            ("vehicle.rebound_stop_progression_rear", v.rebound_stop_progression_rear),
             ("tyre.radius", self.tyre.radius),
             ("tyre.patch_length", self.tyre.patch_length),
             ("tyre.patch_width", self.tyre.patch_width),
@@ -262,9 +334,23 @@ impl Params {
             ("vehicle.suspension_damping_rear", v.suspension_damping_rear),
             ("vehicle.tyre_damping", v.tyre_damping),
             ("vehicle.cg_height", v.cg_height),
+            ("vehicle.jounce_stop_rate_front", v.jounce_stop_rate_front),
+            ("vehicle.jounce_stop_rate_rear", v.jounce_stop_rate_rear),
+            ("vehicle.rebound_stop_rate_front", v.rebound_stop_rate_front),
+            ("vehicle.rebound_stop_rate_rear", v.rebound_stop_rate_rear),
         ];
         for (key, value) in non_negative {
             require_non_negative(key, value)?;
+        }
+        for (key, value) in [
+            ("vehicle.damper_asymmetry_front", v.damper_asymmetry_front),
+            ("vehicle.damper_asymmetry_rear", v.damper_asymmetry_rear),
+        ] {
+            if !(value.is_finite() && value.abs() < 1.0) {
+                return Err(Error::input(format!(
+                    "{key} = {value}: expected -1 < asymmetry < 1 ((c_rebound - c_compression) / (c_rebound + c_compression))"
+                )));
+            }
         }
         for (key, value) in [("seat.g", self.seat.g), ("seat.h", self.seat.h), ("seat.h_s", self.seat.h_s)] {
             if !value.is_finite() {

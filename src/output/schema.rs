@@ -9,6 +9,7 @@ use crate::metrics::holding::RoadHolding;
 use crate::metrics::ride::RideMetrics;
 use crate::metrics::ride::{metric_name, SICKNESS_AXES, SIMULATED_AXES};
 use crate::model::params::SEGMENTS;
+use crate::model::Nonlinearity;
 use crate::road::iri::expected_iri_m_km;
 use crate::road::measured::MeasuredProfile;
 use crate::road::{RoughnessClass, SpatialBand};
@@ -88,6 +89,17 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     }
     t.push("dt_s", float(results, |_| run.dt_s));
     t.push("contact", category(results, |_| run.contact.to_string()));
+    // The spectral path is the linear model whatever its sweep asks of the time paths.
+    let forces = |r: &ScenarioResult| {
+        let point = &run.design_points[r.scenario.design_point];
+        if run.method == "spectral" {
+            Nonlinearity::LINEAR
+        } else {
+            point.nonlinearity
+        }
+    };
+    t.push("tyre_contact", category(results, |r| forces(r).tyre_contact.name().to_string()));
+    t.push("bump_stops", Values::Bool(results.iter().map(|r| forces(r).bump_stops).collect()));
     t.push("backend", category(results, |_| run.backend.to_string()));
     t.push("method", category(results, |_| run.method.to_string()));
     for point in MeasurementPoint::ALL {

@@ -14,8 +14,9 @@ use super::file::{Design, Scenarios, MAX_SCENARIOS};
 use super::profile::SpeedProfile;
 use crate::error::{Error, Result};
 use crate::model::modal::check_time_step;
+use crate::model::nonlinear::with_stops_engaged;
 use crate::model::params::{default_table, merge_overrides, read_toml, set_path};
-use crate::model::Params;
+use crate::model::{Nonlinearity, Params};
 use crate::road::events::RoadEvents;
 use crate::road::spectrum::validate_waviness;
 use crate::road::Roughness;
@@ -135,6 +136,8 @@ pub struct DesignPoint {
     pub params: Params,
     /// ISO 8608 waviness of the point's roads: the factor [`WAVINESS_FACTOR`], or `[road]`'s.
     pub waviness: f64,
+    /// The forces beyond the linear model its time paths include (its sweep's).
+    pub nonlinearity: Nonlinearity,
 }
 
 /// The design factor that varies the roads' waviness instead of a parameter.
@@ -177,17 +180,22 @@ impl Expansion {
                 }
             };
             let first_point = design_points.len();
+            let nonlinearity = sweep.nonlinearity(&file.file.solver);
             for values in points {
                 let params = design_params(&base, &factor_paths, &values, &file.origin)?;
-                check_time_step(&crate::model::LinearModel::full(&params), file.file.solver.dt_s).map_err(|e| {
-                    let source = source.map_or(String::new(), |s| format!(" with {s}"));
-                    Error::input(format!(
-                        "{}: solver.{} (design point {}{source})",
-                        file.origin,
-                        e.message,
-                        describe(&factor_paths, &values)
-                    ))
-                })?;
+                let engaged = nonlinearity.bump_stops.then(|| with_stops_engaged(&params));
+                let checks = [(&params, ""), (engaged.as_ref().unwrap_or(&params), " with the bump stops engaged")];
+                for (checked, what) in checks {
+                    check_time_step(&crate::model::LinearModel::full(checked), file.file.solver.dt_s).map_err(|e| {
+                        let source = source.map_or(String::new(), |s| format!(" with {s}"));
+                        Error::input(format!(
+                            "{}: solver.{}{what} (design point {}{source})",
+                            file.origin,
+                            e.message,
+                            describe(&factor_paths, &values)
+                        ))
+                    })?;
+                }
                 let waviness = match factor_paths.iter().position(|p| p == WAVINESS_FACTOR) {
                     Some(i) => {
                         validate_waviness(values[i], &format!("{}: factors.\"{WAVINESS_FACTOR}\"", file.origin))?;
@@ -195,7 +203,7 @@ impl Expansion {
                     }
                     None => file.file.road.waviness,
                 };
-                design_points.push(DesignPoint { values, params, waviness });
+                design_points.push(DesignPoint { values, params, waviness, nonlinearity });
             }
             // A measured profile or a flat road is the sweep's one road; its rides have seed 0.
             let (roads, seeds): (Vec<Roughness>, Vec<u64>) = match &file.profile_path {
@@ -412,6 +420,7 @@ mod tests {
             ("[sweep]\nclasses = [\"A\"]\nspeeds_kmh = [40]\ndurations_s = [60]\nseeds = [1]\nspeed = 3\n", "speed"),
             (&format!("{BASE}[solver]\ndt_s = 0.01\n"), "solver.dt_s"),
             (&format!("{BASE}[solver]\ncontact = \"wheel\"\n"), "contact"),
+            (&format!("{BASE}[solver]\ntyre_contact = \"sticky\"\n"), "tyre_contact"),
             (&format!("{BASE}[output]\ncheckpoint_s = nan\n"), "checkpoint_s"),
         ] {
             let err = parse(text).unwrap_err();
@@ -419,6 +428,19 @@ mod tests {
             assert!(err.message.contains(key), "{key}: {}", err.message);
             assert!(err.message.contains("test.toml"), "{}", err.message);
         }
+    }
+
+    /// A stop so stiff that Δt = 1 ms is unstable once the wheel is in it: refused with the
+    /// stops on, accepted with them off (the linear model alone is stable).
+    #[test]
+    fn a_time_step_too_coarse_for_the_stops_is_refused() {
+        let stiff = format!("{BASE}[factors]\n\"vehicle.jounce_stop_rate_rear\" = [2e8]\n");
+        let err = Expansion::new(&parse(&stiff).unwrap(), None).unwrap_err();
+        assert!(err.message.contains("with the bump stops engaged"), "{}", err.message);
+        assert!(err.message.contains("dt_s must be below"), "{}", err.message);
+        let off = format!("{stiff}[solver]\nbump_stops = false\n");
+        let e = Expansion::new(&parse(&off).unwrap(), None).unwrap();
+        assert!(!e.design_points[0].nonlinearity.bump_stops);
     }
 
     #[test]

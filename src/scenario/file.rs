@@ -14,6 +14,8 @@
 //! [solver]
 //! dt_s = 0.001
 //! contact = "footprint"             # or "point"
+//! tyre_contact = "unilateral"       # or "linear" (the time paths; spectral is linear)
+//! bump_stops = true                 # stops at the travel limits (the time paths)
 //! [output]
 //! checkpoint_s = 60
 //! ```
@@ -30,6 +32,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 use super::profile::{SpeedProfile, MAX_SPEED_KMH};
 use crate::error::{Error, Result};
 use crate::metrics::sickness::MsdvTotal;
+use crate::model::{Nonlinearity, TyreContact};
 use crate::road::events::{RoadEventSpec, RoadEvents};
 use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
 use crate::road::{Contact, RoughnessClass, SpatialBand};
@@ -151,6 +154,22 @@ pub struct SweepSection {
     /// The discrete road events of this sweep's roads, instead of `[road] events`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub events: Option<Vec<RoadEventSpec>>,
+    /// This sweep's tyre contact and bump stops, instead of `[solver]`'s (a study beside the
+    /// linear model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tyre_contact: Option<TyreContact>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bump_stops: Option<bool>,
+}
+
+impl SweepSection {
+    /// The forces of this sweep's time paths: its own, else `solver`'s.
+    pub fn nonlinearity(&self, solver: &SolverSection) -> Nonlinearity {
+        Nonlinearity {
+            tyre_contact: self.tyre_contact.unwrap_or(solver.tyre_contact),
+            bump_stops: self.bump_stops.unwrap_or(solver.bump_stops),
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -167,6 +186,12 @@ pub struct SolverSection {
     /// The mapping of model outputs to ISO axes; only the paper's Eqs (22)–(28) exist.
     #[serde(default = "default_axes")]
     pub axes: String,
+    /// The time paths' tyres: "unilateral" (they leave the road) or "linear".
+    #[serde(default)]
+    pub tyre_contact: TyreContact,
+    /// Bump stops at the travel limits in the time paths.
+    #[serde(default = "default_bump_stops")]
+    pub bump_stops: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -235,6 +260,9 @@ fn default_settle() -> f64 {
 fn default_axes() -> String {
     "paper".into()
 }
+fn default_bump_stops() -> bool {
+    true
+}
 fn default_band() -> [f64; 2] {
     let b = SpatialBand::default();
     [b.lo_cpm, b.hi_cpm]
@@ -259,6 +287,8 @@ impl Default for SolverSection {
             contact: default_contact(),
             settle_s: default_settle(),
             axes: default_axes(),
+            tyre_contact: TyreContact::default(),
+            bump_stops: default_bump_stops(),
         }
     }
 }

@@ -91,6 +91,7 @@ pub fn fold_chunk<R: Real>(info: &AccumulateInfo, acc: &ChunkAccum<R>, ride: &mu
         ride.travel_sum_sq[w] = pair_add(ride.travel_sum_sq[w], acc.travel_sum_sq[w]);
         ride.travel_peak[w] = ride.travel_peak[w].max(acc.travel_peak[w]);
         ride.lift_off_steps[w] = pair_add(ride.lift_off_steps[w], acc.lift_off_steps[w]);
+        ride.stop_steps[w] = pair_add(ride.stop_steps[w], acc.stop_steps[w]);
     }
     ride.steps += acc.steps;
     ride.steps_taken += acc.steps_taken;
@@ -147,11 +148,12 @@ pub struct RideTotals {
     /// Σ A⁶ of the spinal response's positive peaks.
     pub spine_peaks_6: f64,
     /// Per wheel: Σ F² of the tyre's dynamic force (N²), Σ s² of the suspension travel (m²),
-    /// the largest |s| (m), and the measured steps without contact force.
+    /// the largest |s| (m), the measured steps without contact force and those past a stop.
     pub tyre_load_sum_sq: [f64; N_WHEEL],
     pub travel_sum_sq: [f64; N_WHEEL],
     pub travel_peak: [f64; N_WHEEL],
     pub lift_off_steps: [f64; N_WHEEL],
+    pub stop_steps: [f64; N_WHEEL],
     pub steps: u64,
     pub steps_taken: u64,
     /// The sickness channels' Σ a_wf² at each checkpoint, in order.
@@ -186,6 +188,7 @@ impl RideTotals {
             travel_sum_sq: ride.travel_sum_sq.map(|p| p.value()),
             travel_peak: ride.travel_peak.map(|x| x.to_f64()),
             lift_off_steps: ride.lift_off_steps.map(|p| p.value()),
+            stop_steps: ride.stop_steps.map(|p| p.value()),
             steps: ride.steps as u64,
             steps_taken: ride.steps_taken as u64,
             checkpoints: ckpts[..ride.checkpoints as usize * N_SICK]

@@ -91,10 +91,11 @@ pub fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T>(
     while k < chunk.first_step + chunk.steps && st.step < end {
         let (q, qdot, accel) = inputs.at(k);
         let measuring = st.step >= timing.n_settle;
+        let holding = road_holding(model, st, &q, &qdot);
         if measuring {
-            accumulate_holding(acc, &road_holding(model, st, &q, &qdot));
+            accumulate_holding(acc, &holding);
         }
-        let (a, vel) = dynamics_step(model, st, &q, &qdot, accel, filters.dt.into());
+        let (a, vel) = dynamics_step(model, st, &q, &qdot, &holding, accel, filters.dt.into());
         let axes = iso_axes(model, &a, &vel, accel);
         let weighted = weight_axes(filters, st, &axes);
         let spine_peak_6 = spinal_response(filters, st, axes[AXIS_SEAT_Z]);
@@ -170,17 +171,30 @@ pub fn road_input<R: Real>(
 }
 
 /// What holds the car on the road at one step, per wheel, from the state z_n, v_n the step
-/// starts from (the state the tyre force of that step acts on).
+/// starts from (the state the forces of that step act on), and the forces beyond the linear
+/// model's that it puts on the car.
 pub struct Holding<R> {
-    /// The tyre's dynamic force k_t·(q − z_w) + c_t·(q̇ − ż_w) (N, pushing positive).
+    /// The tyre's dynamic force: k_t·(q − z_w) + c_t·(q̇ − ż_w), or minus the static load
+    /// where a unilateral tyre has left the road (N, pushing positive).
     pub tyre_force: [R; N_WHEEL],
-    /// The static load plus the dynamic force: the linear tyre's contact force (N).
+    /// The static load plus the dynamic force: the contact force (N; never below 0 where the
+    /// tyre is unilateral).
     pub contact_force: [R; N_WHEEL],
+    /// The pull of a linear tyre that a unilateral one does not exert (N, ≥ 0): it comes off
+    /// the linear model's force on the wheel.
+    pub tyre_release: [R; N_WHEEL],
     /// Suspension travel from static, body corner minus wheel (m, extension positive).
     pub travel: [R; N_WHEEL],
+    /// How far past its stops each travel is (m; 0 between them).
+    pub stop_depth: [R; N_WHEEL],
+    /// The suspension's force beyond its linear spring and damper, the stops' and the damper
+    /// asymmetry's (N, pushing body corner and wheel apart positive).
+    pub suspension_force: [R; N_WHEEL],
 }
 
-/// The tyre forces and suspension travels of the state the step starts from.
+/// The tyre and suspension forces of the state the step starts from. Branch-free: a tyre
+/// that keeps contact, a travel between the stops and a symmetric damper add exact zeros,
+/// so such a ride keeps the linear model's bits.
 #[inline(always)]
 pub fn road_holding<R: Arith, M: Coef<R>>(
     model: &ModelCoeffs<M>,
@@ -188,27 +202,64 @@ pub fn road_holding<R: Arith, M: Coef<R>>(
     q: &[R; N_WHEEL],
     qdot: &[R; N_WHEEL],
 ) -> Holding<R> {
-    let mut out =
-        Holding { tyre_force: [R::ZERO; N_WHEEL], contact_force: [R::ZERO; N_WHEEL], travel: [R::ZERO; N_WHEEL] };
-    // The tyre deflections and their rates lane by lane along the flat wheel arrays (per wheel,
-    // LLVM vectorised them across the wheels and transposed every lane bundle).
+    let mut out = Holding {
+        tyre_force: [R::ZERO; N_WHEEL],
+        contact_force: [R::ZERO; N_WHEEL],
+        tyre_release: [R::ZERO; N_WHEEL],
+        travel: [R::ZERO; N_WHEEL],
+        stop_depth: [R::ZERO; N_WHEEL],
+        suspension_force: [R::ZERO; N_WHEEL],
+    };
+    // Lane by lane along the flat wheel arrays (per wheel, LLVM vectorised the wheels and
+    // transposed every lane bundle): the coefficients and the body's motion are first
+    // broadcast to one value per wheel.
     let wheels = FIRST_WHEEL_DOF..FIRST_WHEEL_DOF + N_WHEEL;
-    let mut deflection = [R::ZERO; N_WHEEL];
-    let mut rate = [R::ZERO; N_WHEEL];
-    let (z, v) = (R::flat(&st.z[wheels.clone()]), R::flat(&st.v[wheels]));
-    let (q, qdot) = (R::flat(q), R::flat(qdot));
-    let (d, r) = (R::flat_mut(&mut deflection), R::flat_mut(&mut rate));
-    for i in 0..d.len() {
-        d[i] = q[i] - z[i];
-        r[i] = qdot[i] - v[i];
-    }
-    for w in 0..N_WHEEL {
-        let (tyre_k, tyre_c): (R, R) = (model.tyre_k[w].into(), model.tyre_c[w].into());
-        out.tyre_force[w] = tyre_k.mul_add(deflection[w], tyre_c * rate[w]);
-        out.contact_force[w] = model.static_load[w].into() + out.tyre_force[w];
-        let (lever, track): (R, R) = (model.corner_lever[w].into(), model.corner_track[w].into());
-        let corner = track.mul_add(st.z[ROLL_DOF], lever.mul_add(st.z[PITCH_DOF], st.z[SPRUNG_Z_DOF]));
-        out.travel[w] = corner - st.z[FIRST_WHEEL_DOF + w];
+    let per_wheel = |c: &[M; N_WHEEL]| -> [R; N_WHEEL] { std::array::from_fn(|w| c[w].into()) };
+    let (tyre_k, tyre_c, static_load) =
+        (per_wheel(&model.tyre_k), per_wheel(&model.tyre_c), per_wheel(&model.static_load));
+    let (lever, track) = (per_wheel(&model.corner_lever), per_wheel(&model.corner_track));
+    let (jounce_travel, rebound_travel) = (per_wheel(&model.jounce_travel), per_wheel(&model.rebound_travel));
+    let (jounce_rate, jounce_progression) =
+        (per_wheel(&model.jounce_stop_rate), per_wheel(&model.jounce_stop_progression));
+    let (rebound_rate, rebound_progression) =
+        (per_wheel(&model.rebound_stop_rate), per_wheel(&model.rebound_stop_progression));
+    let asymmetry = per_wheel(&model.damper_asymmetry);
+    let unilateral = [model.unilateral_tyre.into(); N_WHEEL];
+    let body = |x: &[R; N_DOF]| [[x[SPRUNG_Z_DOF]; N_WHEEL], [x[PITCH_DOF]; N_WHEEL], [x[ROLL_DOF]; N_WHEEL]];
+    let ([z_bounce, z_pitch, z_roll], [v_bounce, v_pitch, v_roll]) = (body(&st.z), body(&st.v));
+    let flat = R::flat;
+    let (z, v, q, qdot) = (flat(&st.z[wheels.clone()]), flat(&st.v[wheels]), flat(q), flat(qdot));
+    let (tyre_k, tyre_c, static_load, unilateral) =
+        (flat(&tyre_k), flat(&tyre_c), flat(&static_load), flat(&unilateral));
+    let (lever, track, jounce_travel, rebound_travel) =
+        (flat(&lever), flat(&track), flat(&jounce_travel), flat(&rebound_travel));
+    let (jounce_rate, jounce_progression, rebound_rate, rebound_progression) =
+        (flat(&jounce_rate), flat(&jounce_progression), flat(&rebound_rate), flat(&rebound_progression));
+    let (asymmetry, z_bounce, z_pitch, z_roll) = (flat(&asymmetry), flat(&z_bounce), flat(&z_pitch), flat(&z_roll));
+    let (v_bounce, v_pitch, v_roll) = (flat(&v_bounce), flat(&v_pitch), flat(&v_roll));
+    let zero = <R::Scalar as Arith>::ZERO;
+    let Holding { tyre_force, contact_force, tyre_release, travel, stop_depth, suspension_force } = &mut out;
+    let (tyre_force, contact_force, tyre_release) =
+        (R::flat_mut(tyre_force), R::flat_mut(contact_force), R::flat_mut(tyre_release));
+    let (travel, stop_depth, suspension_force) =
+        (R::flat_mut(travel), R::flat_mut(stop_depth), R::flat_mut(suspension_force));
+    for i in 0..z.len() {
+        let linear_force = tyre_k[i].mul_add(q[i] - z[i], tyre_c[i] * (qdot[i] - v[i]));
+        let linear_contact = static_load[i] + linear_force;
+        let release = unilateral[i] * (-linear_contact).max(zero);
+        tyre_release[i] = release;
+        tyre_force[i] = linear_force + release;
+        contact_force[i] = linear_contact + release;
+        let corner = track[i].mul_add(z_roll[i], lever[i].mul_add(z_pitch[i], z_bounce[i]));
+        travel[i] = corner - z[i];
+        let corner_rate = track[i].mul_add(v_roll[i], lever[i].mul_add(v_pitch[i], v_bounce[i]));
+        let travel_rate = corner_rate - v[i];
+        let jounce = (-(travel[i] + jounce_travel[i])).max(zero);
+        let rebound = (travel[i] - rebound_travel[i]).max(zero);
+        stop_depth[i] = jounce + rebound;
+        let jounce_force = jounce_rate[i] * jounce * jounce / (jounce + jounce_progression[i]);
+        let rebound_force = rebound_rate[i] * rebound * rebound / (rebound + rebound_progression[i]);
+        suspension_force[i] = (-asymmetry[i]).mul_add(travel_rate.abs(), jounce_force - rebound_force);
     }
     out
 }
@@ -236,6 +287,11 @@ pub fn accumulate_holding<R: Arith>(acc: &mut ChunkAccum<R>, holding: &Holding<R
     for i in 0..contact.len() {
         lift_off[i] += contact[i].positive_or(zero, one);
     }
+    let depth = R::flat(&holding.stop_depth);
+    let stopped = R::flat_mut(&mut acc.stop_steps);
+    for i in 0..depth.len() {
+        stopped[i] += depth[i].positive_or(one, zero);
+    }
 }
 
 /// Rows of K/C summed together (divides [`N_DOF`]).
@@ -247,7 +303,9 @@ const GAIN_ROW_BLOCK: usize = 9;
 /// One central-difference step with the damping on the left-hand side, in summed form:
 /// a_n = (M + CΔt/2)⁻¹ (F_n − K z_n − C v_n), v_{n+1} = v_n + a_n Δt, z_{n+1} = z_n + v_{n+1} Δt,
 /// with v_n = (z_n − z_{n−1})/Δt. Identical to the paper's three-level recurrence, but the
-/// increments are carried instead of re-differenced (f32 keeps its digits).
+/// increments are carried instead of re-differenced (f32 keeps its digits). The forces
+/// beyond the linear model's (`holding`: a tyre off the road, the stops, the dampers'
+/// asymmetry) join F_n explicitly, from z_n and v_n.
 /// Returns the acceleration a_n and the central velocity (z_{n+1} − z_{n−1})/(2Δt).
 #[inline(always)]
 pub fn dynamics_step<R: Arith, M: Coef<R>>(
@@ -255,15 +313,23 @@ pub fn dynamics_step<R: Arith, M: Coef<R>>(
     st: &mut ScenarioState<R>,
     q: &[R; N_WHEEL],
     qdot: &[R; N_WHEEL],
+    holding: &Holding<R>,
     accel: R,
     dt: R,
 ) -> ([R; N_DOF], [R; N_DOF]) {
     let mut residual = [R::ZERO; N_DOF];
+    let (mut bounce, mut pitch, mut roll) = (R::ZERO, R::ZERO, R::ZERO);
     for w in 0..N_WHEEL {
         let (tyre_k, tyre_c): (R, R) = (model.tyre_k[w].into(), model.tyre_c[w].into());
-        residual[FIRST_WHEEL_DOF + w] = tyre_k.mul_add(q[w], tyre_c * qdot[w]);
+        let suspension = holding.suspension_force[w];
+        residual[FIRST_WHEEL_DOF + w] = tyre_k.mul_add(q[w], tyre_c * qdot[w]) + (holding.tyre_release[w] - suspension);
+        bounce += suspension;
+        pitch = model.corner_lever[w].into().mul_add(suspension, pitch);
+        roll = model.corner_track[w].into().mul_add(suspension, roll);
     }
-    residual[PITCH_DOF] = model.pitch_load.into() * accel;
+    residual[SPRUNG_Z_DOF] = bounce;
+    residual[PITCH_DOF] = model.pitch_load.into() * accel + pitch;
+    residual[ROLL_DOF] = roll;
     // Rows in blocks, slot by slot: each row's sum in the same order as alone (a chain of
     // 2·ROW_NNZ multiply-adds), but a block's chains in flight together.
     for block in (0..N_DOF).step_by(KC_ROW_BLOCK) {

@@ -184,6 +184,7 @@ impl RideFinish<'_> {
                 &totals.travel_sum_sq,
                 &totals.travel_peak,
                 &totals.lift_off_steps,
+                &totals.stop_steps,
                 totals.steps,
                 &model.static_load,
             )),

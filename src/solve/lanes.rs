@@ -150,6 +150,14 @@ fn pack_models<T: Real, const N: usize>(models: &[&ModelCoeffs<f64>; N]) -> Opti
     out.static_load = std::array::from_fn(|w| lanes_of(|l| models[l].static_load[w]));
     out.corner_lever = std::array::from_fn(|w| lanes_of(|l| models[l].corner_lever[w]));
     out.corner_track = std::array::from_fn(|w| lanes_of(|l| models[l].corner_track[w]));
+    out.jounce_travel = std::array::from_fn(|w| lanes_of(|l| models[l].jounce_travel[w]));
+    out.rebound_travel = std::array::from_fn(|w| lanes_of(|l| models[l].rebound_travel[w]));
+    out.jounce_stop_rate = std::array::from_fn(|w| lanes_of(|l| models[l].jounce_stop_rate[w]));
+    out.jounce_stop_progression = std::array::from_fn(|w| lanes_of(|l| models[l].jounce_stop_progression[w]));
+    out.rebound_stop_rate = std::array::from_fn(|w| lanes_of(|l| models[l].rebound_stop_rate[w]));
+    out.rebound_stop_progression = std::array::from_fn(|w| lanes_of(|l| models[l].rebound_stop_progression[w]));
+    out.damper_asymmetry = std::array::from_fn(|w| lanes_of(|l| models[l].damper_asymmetry[w]));
+    out.unilateral_tyre = lanes_of(|l| models[l].unilateral_tyre);
     Some(LaneModel::PerLane(Box::new(out)))
 }
 
@@ -193,6 +201,7 @@ fn lane_accum<T: Real, const N: usize>(acc: &ChunkAccum<Lanes<T, N>>, l: usize) 
     out.travel_sum_sq = acc.travel_sum_sq.map(|x| x.lane(l));
     out.travel_peak = acc.travel_peak.map(|x| x.lane(l));
     out.lift_off_steps = acc.lift_off_steps.map(|x| x.lane(l));
+    out.stop_steps = acc.stop_steps.map(|x| x.lane(l));
     out.steps = acc.steps;
     out.slow_samples = acc.slow_samples;
     out.ckpt_hit = acc.ckpt_hit;

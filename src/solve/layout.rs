@@ -75,6 +75,19 @@ pub struct ModelCoeffs<R> {
     /// z_r + lever·α + track·β − z_wheel.
     pub corner_lever: [R; N_WHEEL],
     pub corner_track: [R; N_WHEEL],
+    /// Travel from static to each wheel's jounce and rebound stop (m, both positive).
+    pub jounce_travel: [R; N_WHEEL],
+    pub rebound_travel: [R; N_WHEEL],
+    /// Each stop's law k·δ²/(δ + δ0): k (N/m; 0 where the stops are off) and δ0 (m).
+    pub jounce_stop_rate: [R; N_WHEEL],
+    pub jounce_stop_progression: [R; N_WHEEL],
+    pub rebound_stop_rate: [R; N_WHEEL],
+    pub rebound_stop_progression: [R; N_WHEEL],
+    /// c·asymmetry of each damper (N·s/m): it adds −c·asymmetry·|ṡ| to the linear damper's
+    /// force, giving c·(1 + asymmetry) in rebound and c·(1 − asymmetry) in compression.
+    pub damper_asymmetry: [R; N_WHEEL],
+    /// 1 where a tyre can only push (it leaves the road), 0 for the linear tyre.
+    pub unilateral_tyre: R,
 }
 
 pub const GAIN_X: usize = 0;
@@ -202,6 +215,8 @@ pub struct ChunkAccum<R> {
     /// Measured steps in which each tyre's contact force is not positive (as a float, one per
     /// lane; exact far beyond a chunk's steps).
     pub lift_off_steps: [R; N_WHEEL],
+    /// Measured steps in which each suspension's travel is past a stop (as `lift_off_steps`).
+    pub stop_steps: [R; N_WHEEL],
     /// Measured steps in this chunk.
     pub steps: u32,
     /// Slow samples written to the organ output in this chunk.
@@ -284,6 +299,7 @@ pub struct RideSums<R> {
     pub travel_sum_sq: [Pair<R>; N_WHEEL],
     pub travel_peak: [R; N_WHEEL],
     pub lift_off_steps: [Pair<R>; N_WHEEL],
+    pub stop_steps: [Pair<R>; N_WHEEL],
     /// Measured steps.
     pub steps: u32,
     /// Steps taken, settling included (the host checks it against the ride's length).
@@ -465,6 +481,14 @@ impl ModelCoeffs<f64> {
         out.static_load = self.static_load.map(R::from_f64);
         out.corner_lever = self.corner_lever.map(R::from_f64);
         out.corner_track = self.corner_track.map(R::from_f64);
+        out.jounce_travel = self.jounce_travel.map(R::from_f64);
+        out.rebound_travel = self.rebound_travel.map(R::from_f64);
+        out.jounce_stop_rate = self.jounce_stop_rate.map(R::from_f64);
+        out.jounce_stop_progression = self.jounce_stop_progression.map(R::from_f64);
+        out.rebound_stop_rate = self.rebound_stop_rate.map(R::from_f64);
+        out.rebound_stop_progression = self.rebound_stop_progression.map(R::from_f64);
+        out.damper_asymmetry = self.damper_asymmetry.map(R::from_f64);
+        out.unilateral_tyre = R::from_f64(self.unilateral_tyre);
         out
     }
 }

@@ -16,4 +16,6 @@ pub mod record;
 pub mod spectral;
 
 #[cfg(test)]
+mod nonlinear_tests;
+#[cfg(test)]
 mod tests;

@@ -101,8 +101,11 @@ impl Plan {
                 return Err(Error::input(format!("{}: scenario {} is too long for dt_s = {dt_s}", file.origin, s.id)));
             }
         }
-        let models =
-            expansion.design_points.iter().map(|p| model_coeffs::<f64>(&p.params, dt_s)).collect::<Result<Vec<_>>>()?;
+        let models = expansion
+            .design_points
+            .iter()
+            .map(|p| model_coeffs::<f64>(&p.params, p.nonlinearity, dt_s))
+            .collect::<Result<Vec<_>>>()?;
         let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
         let road = &file.file.road;
         let needs = expansion.scenarios.iter().map(|s| {

@@ -12,11 +12,12 @@ use crate::metrics::spine::transfer_sections;
 use crate::metrics::weighting::Weighting;
 use crate::model::assembly::{body_corners, FIRST_WHEEL};
 use crate::model::statics::StaticEquilibrium;
-use crate::model::{LinearModel, Params};
+use crate::model::{LinearModel, Nonlinearity, Params, TyreContact};
 
-/// The solver coefficients of `params` for time step `dt_s` (checked by [`check_time_step`](crate::model::modal::check_time_step)
-/// when the scenarios are expanded).
-pub fn model_coeffs<R: Real>(params: &Params, dt_s: f64) -> Result<ModelCoeffs<R>> {
+/// The solver coefficients of `params` with the forces `nonlinear` for time step `dt_s`
+/// (checked by [`check_time_step`](crate::model::modal::check_time_step) when the scenarios
+/// are expanded).
+pub fn model_coeffs<R: Real>(params: &Params, nonlinear: Nonlinearity, dt_s: f64) -> Result<ModelCoeffs<R>> {
     let model = LinearModel::full(params);
     let lhs = DMatrix::from_fn(N_DOF, N_DOF, |i, j| {
         (if i == j { model.mass[i] } else { 0.0 }) + 0.5 * dt_s * model.damping[(i, j)]
@@ -61,6 +62,20 @@ pub fn model_coeffs<R: Real>(params: &Params, dt_s: f64) -> Result<ModelCoeffs<R
     let corners = body_corners(&params.vehicle);
     coeffs.corner_lever = corners.map(|c| R::from_f64(c.0));
     coeffs.corner_track = corners.map(|c| R::from_f64(c.1));
+    let v = &params.vehicle;
+    let stops_on = if nonlinear.bump_stops { 1.0 } else { 0.0 };
+    for w in 0..N_WHEEL {
+        let stops = v.stops(w);
+        coeffs.jounce_travel[w] = R::from_f64(stops.jounce_travel_m);
+        coeffs.rebound_travel[w] = R::from_f64(stops.rebound_travel_m);
+        coeffs.jounce_stop_rate[w] = R::from_f64(stops_on * stops.jounce.rate);
+        coeffs.jounce_stop_progression[w] = R::from_f64(stops.jounce.progression);
+        coeffs.rebound_stop_rate[w] = R::from_f64(stops_on * stops.rebound.rate);
+        coeffs.rebound_stop_progression[w] = R::from_f64(stops.rebound.progression);
+        let (damping, asymmetry) = v.damper(w);
+        coeffs.damper_asymmetry[w] = R::from_f64(damping * asymmetry);
+    }
+    coeffs.unilateral_tyre = R::from_f64(if nonlinear.tyre_contact == TyreContact::Unilateral { 1.0 } else { 0.0 });
     Ok(coeffs)
 }
 

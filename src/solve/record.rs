@@ -18,8 +18,8 @@ pub struct RideSeries {
     pub acceleration: Vec<[f64; N_DOF]>,
     /// The ISO axes after their comfort weightings, per step (SIMULATED_AXES order).
     pub weighted: Vec<[f64; N_AXIS]>,
-    /// Each tyre's contact force, static load included (N; the linear tyre's, so negative
-    /// where it would pull on the road), per step.
+    /// Each tyre's contact force, static load included (N; 0 where a unilateral tyre has
+    /// left the road, negative where a linear one would pull on it), per step.
     pub tyre_force_n: Vec<[f64; N_WHEEL]>,
     /// Each suspension's travel from static, body corner minus wheel (m), per step.
     pub suspension_travel_m: Vec<[f64; N_WHEEL]>,
@@ -47,7 +47,7 @@ pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
         for k in 0..plan.chunk_steps.min(end - start) {
             let (q, qdot, accel) = road_input(&scn, &cursor, &road.samples, k);
             let holding = road_holding(model, &state, &q, &qdot);
-            let (a, vel) = dynamics_step(model, &mut state, &q, &qdot, accel, filters.dt);
+            let (a, vel) = dynamics_step(model, &mut state, &q, &qdot, &holding, accel, filters.dt);
             let weighted = weight_axes(filters, &mut state, &iso_axes(model, &a, &vel, accel));
             if state.step >= scn.n_settle {
                 series.road_m.push(q);

@@ -3,10 +3,23 @@
 
 use nalgebra::Complex;
 
-use super::cpu::{dynamics_step, road_input};
+use super::cpu::{dynamics_step, road_holding, road_input};
 use super::layout::*;
 use super::prepare::{initial_state, model_coeffs};
-use crate::model::{LinearModel, Params};
+use crate::model::{LinearModel, Nonlinearity, Params};
+
+/// One step of the twin's stages: the forces of the state, then the dynamics.
+fn step(
+    model: &ModelCoeffs<f64>,
+    st: &mut ScenarioState<f64>,
+    q: &[f64; N_WHEEL],
+    qdot: &[f64; N_WHEEL],
+    accel: f64,
+    dt: f64,
+) -> ([f64; N_DOF], [f64; N_DOF]) {
+    let holding = road_holding(model, st, q, qdot);
+    dynamics_step(model, st, q, qdot, &holding, accel, dt)
+}
 
 #[test]
 fn one_dof_oscillator_follows_its_closed_form() {
@@ -14,6 +27,11 @@ fn one_dof_oscillator_follows_its_closed_form() {
     let mut model: ModelCoeffs<f64> = bytemuck::Zeroable::zeroed();
     model.gain[0] = 1.0 / (m + 0.5 * c * dt);
     model.kc[0] = KcEntry { col: 0, k, c };
+    // Stops that never engage (their law divides by δ + δ0).
+    model.jounce_travel = [1.0; N_WHEEL];
+    model.rebound_travel = [1.0; N_WHEEL];
+    model.jounce_stop_progression = [1.0; N_WHEEL];
+    model.rebound_stop_progression = [1.0; N_WHEEL];
     let mut st = ScenarioState::<f64>::zeroed();
     let x0 = 0.01;
     st.z[0] = x0;
@@ -27,7 +45,7 @@ fn one_dof_oscillator_follows_its_closed_form() {
         let t = n as f64 * dt;
         let exact = (-zeta * wn * t).exp() * (x0 * (wd * t).cos() + zeta * wn * x0 / wd * (wd * t).sin());
         worst = worst.max((st.z[0] - exact).abs());
-        dynamics_step(&model, &mut st, &[0.0; 4], &[0.0; 4], 0.0, dt);
+        step(&model, &mut st, &[0.0; 4], &[0.0; 4], 0.0, dt);
     }
     eprintln!("1-DOF oscillator: largest displacement error {:.3e} of amplitude {x0}", worst);
     // 3× the measured 8.8e-7 m.
@@ -43,7 +61,7 @@ fn harmonic_road_response_matches_the_frequency_response() {
     let params = Params::default();
     let model = LinearModel::full(&params);
     let dt = 1e-3;
-    let coeffs = [model_coeffs::<f64>(&params, dt).unwrap()];
+    let coeffs = [model_coeffs::<f64>(&params, Nonlinearity::LINEAR, dt).unwrap()];
     let wheelbase = params.vehicle.wheelbase();
     let checked = ["sprung_z", "pitch", "roll", "wheel_fr", "wheel_rl", "head", "thoracic_spine", "pelvis", "abdomen"];
     let mut worst: (f64, f64, &str) = (0.0, 0.0, "");
@@ -93,7 +111,7 @@ fn harmonic_road_response_matches_the_frequency_response() {
             // The cursor moves on every step so the lookup is exercised across chunks.
             let cursor = motion.cursor::<f64>(n - n % 1000, 1000);
             let (qq, qd, accel) = road_input(&scn, &cursor, &road, n % 1000);
-            let (a, _) = dynamics_step(&coeffs[0], &mut st, &qq, &qd, accel, dt);
+            let (a, _) = step(&coeffs[0], &mut st, &qq, &qd, accel, dt);
             if n >= settle {
                 let t = n as f64 * dt;
                 for d in 0..N_DOF {
@@ -152,11 +170,11 @@ fn constant_braking_settles_at_the_closed_form_pitch_and_axle_loads() {
     assert!(((tyre_load(2) + tyre_load(3)) / -transfer - 1.0).abs() < 1e-9);
     // The solver from rest, 20 s at the constant deceleration on a flat road.
     let dt = 1e-3;
-    let coeffs = model_coeffs::<f64>(&params, dt).unwrap();
+    let coeffs = model_coeffs::<f64>(&params, Nonlinearity::LINEAR, dt).unwrap();
     let mut st = ScenarioState::<f64>::zeroed();
     let mut last = (vec![0.0; N_DOF], vec![0.0; N_DOF]);
     for _ in 0..20_000 {
-        let (a, vel) = dynamics_step(&coeffs, &mut st, &[0.0; 4], &[0.0; 4], accel, dt);
+        let (a, vel) = step(&coeffs, &mut st, &[0.0; 4], &[0.0; 4], accel, dt);
         last = (a.to_vec(), vel.to_vec());
     }
     assert!((st.z[PITCH_DOF] / pitch - 1.0).abs() < 1e-6, "solver pitch {} against {pitch}", st.z[PITCH_DOF]);
