@@ -333,3 +333,34 @@ fn validate_against_spectral_leaves_out_rides_outside_the_linear_model() {
         report["metrics"].as_array().unwrap().iter().map(|m| m["group"].as_str().unwrap()).collect();
     assert!(groups.iter().all(|g| g.starts_with("class B")) && !groups.is_empty(), "{groups:?}");
 }
+
+/// A study beside the linear model: the same bump rides on both (a `[[sweep]]` of linear tyres
+/// without stops), paired by `analyze` into `analysis/linear_model_effect.parquet` and its
+/// summary, and each model its own series elsewhere.
+#[test]
+fn analyze_sets_the_default_forces_beside_the_linear_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = "speeds_kmh = [30, 50]\ndurations_s = [25]\n";
+    let out = run_text(
+        dir.path(),
+        "beside",
+        &format!(
+            "[[sweep]]\n{sweep}[[sweep]]\n{sweep}tyre_contact = \"linear\"\nbump_stops = false\n[road]\nflat = true\n\
+             events = [{{ kind = \"bump\", height_m = 0.1, length_m = 3.7, every_m = 50 }}]\n\
+             [solver]\ncontact = \"point\"\n[output]\ncheckpoint_s = 5\npsd_resolution_hz = 0.5\n"
+        ),
+    );
+    let o = ridesweep(&["analyze", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("Against the linear model"), "{text}");
+    assert!(text.contains("flat · bump 0.1x3.7 m every 50 m · linear tyres, no stops at 50 km/h"), "{text}");
+    let (_, t) = ridesweep::output::table::read_parquet(&out.join("analysis/linear_model_effect.parquet")).unwrap();
+    assert_eq!(column_f64(&t, "speed_kmh").unwrap(), vec![30.0, 50.0]);
+    assert_eq!(column_f64(&t, "rides").unwrap(), vec![1.0, 1.0]);
+    let flight = column_f64(&t, "lift_off_fraction_rear").unwrap();
+    let tensile = column_f64(&t, "tensile_fraction_linear_rear").unwrap();
+    let vdv = column_f64(&t, "vdv_seat_z_m_s175_ratio").unwrap();
+    assert!(flight[1] > 0.01 && tensile[1] > 0.0, "at 50 km/h the wheels fly: {flight:?}, {tensile:?}");
+    assert!((vdv[1] - 1.0).abs() > 1e-3, "flight changes the VDV: ×{}", vdv[1]);
+}

@@ -8,12 +8,15 @@ use arrow_array::RecordBatch;
 use serde::Serialize;
 
 use super::holding::{write_holding, RoadHoldingAnalysis};
+use super::nonlinear::LinearModelEffect;
 use super::stats::{linear_fit, partial_correlations, speed_crossing, PartialCorrelation};
 use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
 use crate::metrics::exposure::DailyExposure;
 use crate::output::dataset::{Dataset, Manifest};
-use crate::output::table::{column_f64, column_opt_str, column_str, read_parquet, write_table, Table, Values};
+use crate::output::table::{
+    column_bool, column_f64, column_opt_str, column_str, read_parquet, write_table, Table, Values,
+};
 use crate::scenario::Shard;
 
 /// MSI levels (%) whose riding time is reported: onset (1 %) to the ISO limit (30 %).
@@ -84,6 +87,9 @@ pub struct Analysis {
     /// Tyre loads, suspension travel and where the linear model holds (None for datasets
     /// written before the road-holding metrics).
     pub road_holding: Option<RoadHoldingAnalysis>,
+    /// The default forces against the linear model on the same rides, where the dataset holds
+    /// both.
+    pub linear_model_effect: Option<LinearModelEffect>,
 }
 
 /// The road-holding responses of the partial correlations.
@@ -139,14 +145,18 @@ pub fn read_tables<'a>(
     names.iter().map(|t| Ok((*t, read_table(dataset, t, manifest.shard_count)?))).collect()
 }
 
-/// What sets a ride's series apart beside its speed: its class, its speed profile and its
-/// road events. A profile ride or an event ride is a series of its own ("B · urban",
-/// "C · bump 0.075x3.7 m every 250 m"), not a point of its class's constant-speed curve.
+/// What sets a ride's series apart beside its speed: its class, its speed profile, its
+/// road events and, in a dataset that holds both, the linear model beside the default forces.
+/// A profile ride or an event ride is a series of its own ("B · urban", "C · bump 0.075x3.7 m
+/// every 250 m", "C · linear tyres, no stops"), not a point of its class's constant-speed curve.
 pub struct RideSeries {
     pub label: Vec<String>,
     /// Each ride's profile and events (empty for datasets written before them).
     pub profiles: Vec<Option<String>>,
     pub events: Vec<Option<String>>,
+    /// Each ride's departure from the default forces ("linear tyres", "no stops"), where the
+    /// dataset holds more than one kind (empty otherwise).
+    pub forces: Vec<Option<String>>,
 }
 
 impl RideSeries {
@@ -156,20 +166,44 @@ impl RideSeries {
             false => Ok(Vec::new()),
         };
         let (profiles, events) = (optional("profile")?, optional("road_events")?);
+        let forces = match sc.first().is_some_and(|b| b.column_by_name("bump_stops").is_some()) {
+            true => forces_labels(&column_str(sc, "tyre_contact")?, &column_bool(sc, "bump_stops")?),
+            false => Vec::new(),
+        };
         let mut label = column_str(sc, "roughness_class")?;
-        for extra in [&profiles, &events] {
+        for extra in [&profiles, &events, &forces] {
             for (l, e) in label.iter_mut().zip(extra.iter()) {
                 if let Some(e) = e {
                     *l = format!("{l} · {e}");
                 }
             }
         }
-        Ok(RideSeries { label, profiles, events })
+        Ok(RideSeries { label, profiles, events, forces })
     }
 
     pub fn has_profiles(&self) -> bool {
         self.profiles.iter().any(Option::is_some)
     }
+}
+
+/// Each ride's departure from the default forces (unilateral tyres and stops), where the rides
+/// do not all share one kind; none otherwise.
+fn forces_labels(tyre_contact: &[String], bump_stops: &[bool]) -> Vec<Option<String>> {
+    let kinds: std::collections::BTreeSet<(&String, &bool)> = tyre_contact.iter().zip(bump_stops).collect();
+    if kinds.len() < 2 {
+        return Vec::new();
+    }
+    tyre_contact
+        .iter()
+        .zip(bump_stops)
+        .map(|(contact, &stops)| {
+            let parts: Vec<&str> = [(contact == "linear", "linear tyres"), (!stops, "no stops")]
+                .into_iter()
+                .filter_map(|(departs, name)| departs.then_some(name))
+                .collect();
+            (!parts.is_empty()).then(|| parts.join(", "))
+        })
+        .collect()
 }
 
 /// Analyse the dataset in `dir` and write `dir/analysis/`.
@@ -190,7 +224,7 @@ pub fn analyze_tables(
     // A speed profile and a set of road events are factors of their own beside the speed (a
     // profile's mean), and each its own series.
     let has_column = |name: &str| sc.first().is_some_and(|b| b.column_by_name(name).is_some());
-    let RideSeries { label: classes, profiles, events } = RideSeries::read(sc)?;
+    let RideSeries { label: classes, profiles, events, forces } = RideSeries::read(sc)?;
     let speeds = column_f64(sc, "speed_kmh")?;
     let ovtv = column_f64(sc, "ovtv_m_s2")?;
     let ride_kind = column_str(sc, "ride_kind")?;
@@ -323,6 +357,13 @@ pub fn analyze_tables(
         });
     }
     let wavelengths = wavelength_shares(&tables["sensitivity"], &row_of, &classes, &speeds, manifest.road_band_cpm[0])?;
+    // What makes two rides the same apart from their series: speed, length, seed, factors.
+    let mut key_columns = vec![speeds.clone(), column_f64(sc, "duration_s")?, column_f64(sc, "distance_m")?];
+    key_columns.push(column_f64(sc, "seed")?);
+    for path in &manifest.factor_paths {
+        key_columns.push(column_f64(sc, &crate::output::schema::factor_column(path))?);
+    }
+    let same_ride: Vec<Vec<f64>> = (0..ids.len()).map(|i| key_columns.iter().map(|c| c[i]).collect()).collect();
     let daily_exposure = match has_column("a8_m_s2") {
         true => exposure_days(&classes, &speeds, &column_f64(sc, "a8_m_s2")?, &column_f64(sc, "vdv_8h_m_s175")?),
         false => Vec::new(),
@@ -336,6 +377,7 @@ pub fn analyze_tables(
         wavelengths,
         daily_exposure,
         road_holding: holding.then(|| RoadHoldingAnalysis::of(sc, &classes, &speeds, &manifest.method)).transpose()?,
+        linear_model_effect: LinearModelEffect::of(sc, &classes, &forces, &same_ride)?,
     };
     write_analysis(dataset, &analysis)?;
     Ok(analysis)
@@ -474,6 +516,9 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     t.push("vdv_8h_m_s175", e(|x| x.vdv_8h_m_s175));
     t.push("hours_to_vdv_eav_h", e(|x| x.hours_to_vdv_eav_h));
     write_table(&dir.join("daily_exposure.parquet"), &t, &meta)?;
+    if let Some(e) = &a.linear_model_effect {
+        write_table(&dir.join("linear_model_effect.parquet"), &e.table(), &meta)?;
+    }
     match &a.road_holding {
         Some(h) => write_holding(&dir, h, &meta),
         None => Ok(()),
@@ -550,6 +595,9 @@ impl Analysis {
         }
         if let Some(h) = &self.road_holding {
             h.summary(&mut s);
+        }
+        if let Some(e) = &self.linear_model_effect {
+            e.summary(&mut s);
         }
         if !self.daily_exposure.is_empty() {
             writeln!(

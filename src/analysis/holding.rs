@@ -25,8 +25,8 @@ pub struct HoldingGroup {
     /// The time path's fraction of time without contact force, or the spectral path's
     /// Gaussian probability of a tensile tyre force.
     pub lift_off: [f64; 2],
-    /// The spectral path's Gaussian probability of a travel past the stops (NaN on the time
-    /// path, whose linear suspension has no stops to count).
+    /// The time path's fraction of time past a stop, or the spectral path's Gaussian
+    /// probability of a travel past the stops (NaN in datasets written before the stops).
     pub bump_stop: [f64; 2],
 }
 
@@ -69,7 +69,13 @@ impl RoadHoldingAnalysis {
         let travel = axle_columns(sc, "suspension_travel_rms", "_m")?;
         let spectral = method == "spectral";
         let lift_off = axle_columns(sc, if spectral { "lift_off_probability" } else { "lift_off_fraction" }, "")?;
-        let bump_stop = axle_columns(sc, "bump_stop_probability", "")?;
+        // The time path's count (datasets written before it: NaN from the spectral column).
+        let has_fraction = sc.first().is_some_and(|b| b.column_by_name("bump_stop_fraction_front").is_some());
+        let bump_stop = axle_columns(
+            sc,
+            if spectral || !has_fraction { "bump_stop_probability" } else { "bump_stop_fraction" },
+            "",
+        )?;
         let mut by_group: BTreeMap<(String, i64), Vec<usize>> = BTreeMap::new();
         for i in (0..classes.len()).filter(|&i| ratio[0][i].is_finite()) {
             by_group.entry((classes[i].clone(), (speeds[i] * 1000.0).round() as i64)).or_default().push(i);
@@ -117,7 +123,7 @@ impl RoadHoldingAnalysis {
             ("tyre_load_rms_ratio", "", |x| x.tyre_load_rms_ratio),
             ("suspension_travel_rms", "_m", |x| x.suspension_travel_rms_m),
             ("lift_off", "", |x| x.lift_off),
-            ("bump_stop_probability", "", |x| x.bump_stop),
+            ("bump_stop", "", |x| x.bump_stop),
         ];
         for (name, unit, f) in per_axle {
             for (a, axle) in AXLES.iter().enumerate() {

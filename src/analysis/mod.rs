@@ -1,11 +1,13 @@
 //! What a finished dataset or a pair of paths says: statistics, the `analyze` report
-//! (partial correlations, comfort critical speeds, MSI against riding time, road holding),
+//! (partial correlations, comfort critical speeds, MSI against riding time, road holding,
+//! the linear model's limits),
 //! validation
 //! of one evaluator against another, and the calibration of parameters to targets (`fit`).
 
 pub mod analyze;
 pub mod fit;
 pub mod holding;
+pub mod nonlinear;
 pub mod stats;
 pub mod targets;
 pub mod validate;

@@ -202,6 +202,20 @@ pub fn column_f64(batches: &[RecordBatch], name: &str) -> Result<Vec<f64>> {
     Ok(out)
 }
 
+/// A boolean column by name (a null reads as false).
+pub fn column_bool(batches: &[RecordBatch], name: &str) -> Result<Vec<bool>> {
+    let mut out = Vec::new();
+    for b in batches {
+        let col = b.column_by_name(name).ok_or_else(|| Error::input(format!("missing column `{name}`")))?;
+        let a = col
+            .as_any()
+            .downcast_ref::<BooleanArray>()
+            .ok_or_else(|| Error::input(format!("column `{name}`: expected a boolean column")))?;
+        out.extend((0..a.len()).map(|i| a.is_valid(i) && a.value(i)));
+    }
+    Ok(out)
+}
+
 /// A string column (dictionary-encoded or plain) by name; a null reads as an empty string.
 pub fn column_str(batches: &[RecordBatch], name: &str) -> Result<Vec<String>> {
     Ok(column_opt_str(batches, name)?.into_iter().map(Option::unwrap_or_default).collect())

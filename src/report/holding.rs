@@ -5,6 +5,7 @@
 use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
 use super::{column_f64, mean_by, Data, Rides, Section};
 use crate::analysis::holding::axle_columns;
+use crate::analysis::nonlinear::LinearModelEffect;
 use crate::error::Result;
 use crate::metrics::holding::{LINEAR_MODEL_LIMIT, TYRE_LOAD_RATIO_GUIDELINE};
 use crate::model::Params;
@@ -55,10 +56,11 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
     let mut section = section.text(
         "What a suspension engineer weighs against comfort: how much the tyre loads vary about their static values \
          (a ratio of 1/3 is the common guideline: a Gaussian load then leaves the road 0.13 % of the time), how \
-         often a tyre would leave the road, and how far the suspensions travel towards their stops. The model is \
-         linear: its tyre pulls on the road where a real one would leave it, and its suspension has no stops, so \
-         where lift-off or a travel past the stops is more frequent than 10⁻³ (shaded) its metrics describe a car \
-         that cannot exist.",
+         often a tyre leaves the road, and how far the suspensions travel towards their stops. The time path's \
+         tyres leave the road and its stops engage (by default; `[solver] tyre_contact`, `bump_stops`); the \
+         spectral path is the linear model, whose tyre pulls on the road where a real one leaves it and whose \
+         suspension has no stops: where lift-off or a travel past the stops is more frequent than 10⁻³ (shaded), \
+         the linear model's metrics describe a car that cannot exist.",
     );
     let ratio = worse_axle(data, "tyre_load_rms_ratio", "")?;
     section = section.figure(Figure {
@@ -116,7 +118,48 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
     if !data.manifest.factor_paths.is_empty() {
         section = trade_off(data, section, &ratio)?;
     }
+    if let Some(effect) = &data.analysis.linear_model_effect {
+        section = linear_model_table(section, effect);
+    }
     Ok(section)
+}
+
+/// The same rides with the default forces and on the linear model (`analyze`'s
+/// `linear_model_effect`): flight, stops, and the ratios of the shock metrics.
+fn linear_model_table(section: Section, effect: &LinearModelEffect) -> Section {
+    let header = [
+        "series",
+        "speed (km/h)",
+        "rear flight (%)",
+        "linear tyre tensile (%)",
+        "in the stops (%)",
+        "VDV seat z ×",
+        "crest factor ×",
+        "S_d ×",
+    ];
+    let rows = effect
+        .groups
+        .iter()
+        .map(|g| {
+            let ratio = |k: usize| format!("{:.3}", g.metrics[k].1 / g.metrics[k].2);
+            vec![
+                g.series.clone(),
+                format!("{}", g.speed_kmh),
+                format!("{:.2}", 100.0 * g.lift_off_fraction[1]),
+                format!("{:.2}", 100.0 * g.tensile_fraction_linear[1]),
+                format!("{:.2}", 100.0 * g.bump_stop_fraction[0].max(g.bump_stop_fraction[1])),
+                ratio(0),
+                ratio(1),
+                ratio(2),
+            ]
+        })
+        .collect();
+    section.table(
+        "Against the linear model: the same rides with linear tyres and no stops (ratios: default forces over linear; \
+         analysis/linear_model_effect.parquet)",
+        &header,
+        rows,
+    )
 }
 
 /// Suspension travel against the nearest stop of the base parameters: the time path's peak
