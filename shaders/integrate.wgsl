@@ -317,15 +317,20 @@ fn road_holding(m: u32, st: ptr<function, ScenarioState>, input: RoadInput) -> H
         out.travel[w] = travel;
         let corner_rate = track * (*st).v[ROLL_DOF] + (lever * (*st).v[PITCH_DOF] + (*st).v[SPRUNG_Z_DOF]);
         let travel_rate = corner_rate - (*st).v[wheel];
+        // At most one stop is engaged: one law, the jounce stop's pushing, the rebound's pulling.
         let jounce = max(-(travel + model_f32(m, MODEL_JOUNCE_TRAVEL + w)), 0.0);
         let rebound = max(travel - model_f32(m, MODEL_REBOUND_TRAVEL + w), 0.0);
-        out.stop_depth[w] = jounce + rebound;
-        let jounce_force = model_f32(m, MODEL_JOUNCE_STOP_RATE + w) * jounce * jounce
-            / (jounce + model_f32(m, MODEL_JOUNCE_STOP_PROGRESSION + w));
-        let rebound_force = model_f32(m, MODEL_REBOUND_STOP_RATE + w) * rebound * rebound
-            / (rebound + model_f32(m, MODEL_REBOUND_STOP_PROGRESSION + w));
-        out.suspension_force[w] = -model_f32(m, MODEL_DAMPER_ASYMMETRY + w) * abs(travel_rate)
-            + (jounce_force - rebound_force);
+        let depth = jounce + rebound;
+        out.stop_depth[w] = depth;
+        let engaged_jounce = jounce > 0.0;
+        let rate = select(-model_f32(m, MODEL_REBOUND_STOP_RATE + w), model_f32(m, MODEL_JOUNCE_STOP_RATE + w), engaged_jounce);
+        let progression = select(
+            model_f32(m, MODEL_REBOUND_STOP_PROGRESSION + w),
+            model_f32(m, MODEL_JOUNCE_STOP_PROGRESSION + w),
+            engaged_jounce,
+        );
+        let stop_force = rate * depth * depth / (depth + progression);
+        out.suspension_force[w] = -model_f32(m, MODEL_DAMPER_ASYMMETRY + w) * abs(travel_rate) + stop_force;
     }
     return out;
 }

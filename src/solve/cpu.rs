@@ -210,58 +210,65 @@ pub fn road_holding<R: Arith, M: Coef<R>>(
         stop_depth: [R::ZERO; N_WHEEL],
         suspension_force: [R::ZERO; N_WHEEL],
     };
-    // Lane by lane along the flat wheel arrays (per wheel, LLVM vectorised the wheels and
-    // transposed every lane bundle): the coefficients and the body's motion are first
-    // broadcast to one value per wheel.
+    // Wheel by wheel, lane by lane within each (per wheel on whole lane values, LLVM
+    // vectorised the wheels and transposed every lane bundle): a wheel's coefficients and the
+    // body's motion are one value per lane.
     let wheels = FIRST_WHEEL_DOF..FIRST_WHEEL_DOF + N_WHEEL;
-    let per_wheel = |c: &[M; N_WHEEL]| -> [R; N_WHEEL] { std::array::from_fn(|w| c[w].into()) };
-    let (tyre_k, tyre_c, static_load) =
-        (per_wheel(&model.tyre_k), per_wheel(&model.tyre_c), per_wheel(&model.static_load));
-    let (lever, track) = (per_wheel(&model.corner_lever), per_wheel(&model.corner_track));
-    let (jounce_travel, rebound_travel) = (per_wheel(&model.jounce_travel), per_wheel(&model.rebound_travel));
-    let (jounce_rate, jounce_progression) =
-        (per_wheel(&model.jounce_stop_rate), per_wheel(&model.jounce_stop_progression));
-    let (rebound_rate, rebound_progression) =
-        (per_wheel(&model.rebound_stop_rate), per_wheel(&model.rebound_stop_progression));
-    let asymmetry = per_wheel(&model.damper_asymmetry);
-    let unilateral = [model.unilateral_tyre.into(); N_WHEEL];
-    let body = |x: &[R; N_DOF]| [[x[SPRUNG_Z_DOF]; N_WHEEL], [x[PITCH_DOF]; N_WHEEL], [x[ROLL_DOF]; N_WHEEL]];
-    let ([z_bounce, z_pitch, z_roll], [v_bounce, v_pitch, v_roll]) = (body(&st.z), body(&st.v));
-    let flat = R::flat;
-    let (z, v, q, qdot) = (flat(&st.z[wheels.clone()]), flat(&st.v[wheels]), flat(q), flat(qdot));
-    let (tyre_k, tyre_c, static_load, unilateral) =
-        (flat(&tyre_k), flat(&tyre_c), flat(&static_load), flat(&unilateral));
-    let (lever, track, jounce_travel, rebound_travel) =
-        (flat(&lever), flat(&track), flat(&jounce_travel), flat(&rebound_travel));
-    let (jounce_rate, jounce_progression, rebound_rate, rebound_progression) =
-        (flat(&jounce_rate), flat(&jounce_progression), flat(&rebound_rate), flat(&rebound_progression));
-    let (asymmetry, z_bounce, z_pitch, z_roll) = (flat(&asymmetry), flat(&z_bounce), flat(&z_pitch), flat(&z_roll));
-    let (v_bounce, v_pitch, v_roll) = (flat(&v_bounce), flat(&v_pitch), flat(&v_roll));
+    let (z, v, q, qdot) = (R::flat(&st.z[wheels.clone()]), R::flat(&st.v[wheels]), R::flat(q), R::flat(qdot));
+    let lanes = z.len() / N_WHEEL;
+    let (z_bounce, z_pitch, z_roll) = (one(&st.z[SPRUNG_Z_DOF]), one(&st.z[PITCH_DOF]), one(&st.z[ROLL_DOF]));
+    let (v_bounce, v_pitch, v_roll) = (one(&st.v[SPRUNG_Z_DOF]), one(&st.v[PITCH_DOF]), one(&st.v[ROLL_DOF]));
+    let unilateral: R = model.unilateral_tyre.into();
+    let unilateral = one(&unilateral);
     let zero = <R::Scalar as Arith>::ZERO;
     let Holding { tyre_force, contact_force, tyre_release, travel, stop_depth, suspension_force } = &mut out;
     let (tyre_force, contact_force, tyre_release) =
         (R::flat_mut(tyre_force), R::flat_mut(contact_force), R::flat_mut(tyre_release));
     let (travel, stop_depth, suspension_force) =
         (R::flat_mut(travel), R::flat_mut(stop_depth), R::flat_mut(suspension_force));
-    for i in 0..z.len() {
-        let linear_force = tyre_k[i].mul_add(q[i] - z[i], tyre_c[i] * (qdot[i] - v[i]));
-        let linear_contact = static_load[i] + linear_force;
-        let release = unilateral[i] * (-linear_contact).max(zero);
-        tyre_release[i] = release;
-        tyre_force[i] = linear_force + release;
-        contact_force[i] = linear_contact + release;
-        let corner = track[i].mul_add(z_roll[i], lever[i].mul_add(z_pitch[i], z_bounce[i]));
-        travel[i] = corner - z[i];
-        let corner_rate = track[i].mul_add(v_roll[i], lever[i].mul_add(v_pitch[i], v_bounce[i]));
-        let travel_rate = corner_rate - v[i];
-        let jounce = (-(travel[i] + jounce_travel[i])).max(zero);
-        let rebound = (travel[i] - rebound_travel[i]).max(zero);
-        stop_depth[i] = jounce + rebound;
-        let jounce_force = jounce_rate[i] * jounce * jounce / (jounce + jounce_progression[i]);
-        let rebound_force = rebound_rate[i] * rebound * rebound / (rebound + rebound_progression[i]);
-        suspension_force[i] = (-asymmetry[i]).mul_add(travel_rate.abs(), jounce_force - rebound_force);
+    for w in 0..N_WHEEL {
+        let c = |x: &[M; N_WHEEL]| -> R { x[w].into() };
+        let (tyre_k, tyre_c, static_load) = (c(&model.tyre_k), c(&model.tyre_c), c(&model.static_load));
+        let (lever, track) = (c(&model.corner_lever), c(&model.corner_track));
+        let (jounce_travel, rebound_travel) = (c(&model.jounce_travel), c(&model.rebound_travel));
+        let (jounce_rate, jounce_progression) = (c(&model.jounce_stop_rate), c(&model.jounce_stop_progression));
+        let (rebound_rate, rebound_progression) = (c(&model.rebound_stop_rate), c(&model.rebound_stop_progression));
+        let asymmetry = c(&model.damper_asymmetry);
+        let (tyre_k, tyre_c, static_load, lever, track) =
+            (one(&tyre_k), one(&tyre_c), one(&static_load), one(&lever), one(&track));
+        let (jounce_travel, rebound_travel, asymmetry) = (one(&jounce_travel), one(&rebound_travel), one(&asymmetry));
+        let (jounce_rate, jounce_progression) = (one(&jounce_rate), one(&jounce_progression));
+        let (rebound_rate, rebound_progression) = (one(&rebound_rate), one(&rebound_progression));
+        for l in 0..lanes {
+            let i = w * lanes + l;
+            let linear_force = tyre_k[l].mul_add(q[i] - z[i], tyre_c[l] * (qdot[i] - v[i]));
+            let linear_contact = static_load[l] + linear_force;
+            let release = unilateral[l] * (-linear_contact).max(zero);
+            tyre_release[i] = release;
+            tyre_force[i] = linear_force + release;
+            contact_force[i] = linear_contact + release;
+            let corner = track[l].mul_add(z_roll[l], lever[l].mul_add(z_pitch[l], z_bounce[l]));
+            travel[i] = corner - z[i];
+            let corner_rate = track[l].mul_add(v_roll[l], lever[l].mul_add(v_pitch[l], v_bounce[l]));
+            let travel_rate = corner_rate - v[i];
+            // At most one stop is engaged: one law, the jounce stop's pushing, the rebound's pulling.
+            let jounce = (-(travel[i] + jounce_travel[l])).max(zero);
+            let rebound = (travel[i] - rebound_travel[l]).max(zero);
+            let depth = jounce + rebound;
+            stop_depth[i] = depth;
+            let rate = jounce.positive_or(jounce_rate[l], -rebound_rate[l]);
+            let progression = jounce.positive_or(jounce_progression[l], rebound_progression[l]);
+            let stop_force = rate * depth * depth / (depth + progression);
+            suspension_force[i] = (-asymmetry[l]).mul_add(travel_rate.abs(), stop_force);
+        }
     }
     out
+}
+
+/// One lane value's scalars.
+#[inline(always)]
+fn one<R: Arith>(x: &R) -> &[R::Scalar] {
+    R::flat(std::slice::from_ref(x))
 }
 
 /// Add one step's road holding to the chunk's sums, lane by lane along the flat wheel arrays
