@@ -23,6 +23,25 @@ trait Inputs {
     fn breaks(&self) -> Vec<f64>;
 }
 
+/// The wheel inputs at time t of a road `profile` (elevation and slope at a distance along
+/// it) driven at `speed_m_s`: the front wheels at v·t, the rear a wheelbase behind.
+fn axle_inputs(
+    t: f64,
+    speed_m_s: f64,
+    wheelbase_m: f64,
+    profile: impl Fn(f64) -> (f64, f64),
+) -> ([f64; N_WHEEL], [f64; N_WHEEL]) {
+    let front = speed_m_s * t;
+    let mut q = [0.0; N_WHEEL];
+    let mut qdot = [0.0; N_WHEEL];
+    for w in 0..N_WHEEL {
+        let (y, slope) = profile(if w < 2 { front } else { front - wheelbase_m });
+        q[w] = y;
+        qdot[w] = slope * speed_m_s;
+    }
+    (q, qdot)
+}
+
 /// A transverse circular-arc hump of height h and chord ℓ at `start_m`, driven at `speed`
 /// (point contact): the front wheels reach it first, the rear a wheelbase later.
 struct Hump {
@@ -49,16 +68,7 @@ impl Hump {
 
 impl Inputs for Hump {
     fn at(&self, t: f64) -> ([f64; N_WHEEL], [f64; N_WHEEL]) {
-        let front = self.speed_m_s * t;
-        let mut q = [0.0; N_WHEEL];
-        let mut qdot = [0.0; N_WHEEL];
-        for w in 0..N_WHEEL {
-            let x = if w < 2 { front } else { front - self.wheelbase_m };
-            let (y, slope) = self.profile(x);
-            q[w] = y;
-            qdot[w] = slope * self.speed_m_s;
-        }
-        (q, qdot)
+        axle_inputs(t, self.speed_m_s, self.wheelbase_m, |x| self.profile(x))
     }
     fn breaks(&self) -> Vec<f64> {
         let mut out = Vec::new();
@@ -80,21 +90,21 @@ struct CosineBump {
     wheelbase_m: f64,
 }
 
+impl CosineBump {
+    fn profile(&self, x: f64) -> (f64, f64) {
+        let u = x - self.start_m;
+        if !(0.0..=self.length_m).contains(&u) {
+            return (0.0, 0.0);
+        }
+        let wavenumber = 2.0 * std::f64::consts::PI / self.length_m;
+        let phase = wavenumber * u;
+        (0.5 * self.height_m * (1.0 - phase.cos()), 0.5 * self.height_m * phase.sin() * wavenumber)
+    }
+}
+
 impl Inputs for CosineBump {
     fn at(&self, t: f64) -> ([f64; N_WHEEL], [f64; N_WHEEL]) {
-        let mut q = [0.0; N_WHEEL];
-        let mut qdot = [0.0; N_WHEEL];
-        for w in 0..N_WHEEL {
-            let lag = if w < 2 { 0.0 } else { self.wheelbase_m };
-            let u = self.speed_m_s * t - lag - self.start_m;
-            if (0.0..=self.length_m).contains(&u) {
-                let phase = 2.0 * std::f64::consts::PI * u / self.length_m;
-                q[w] = 0.5 * self.height_m * (1.0 - phase.cos());
-                qdot[w] =
-                    0.5 * self.height_m * phase.sin() * 2.0 * std::f64::consts::PI / self.length_m * self.speed_m_s;
-            }
-        }
-        (q, qdot)
+        axle_inputs(t, self.speed_m_s, self.wheelbase_m, |x| self.profile(x))
     }
     fn breaks(&self) -> Vec<f64> {
         Vec::new()
@@ -132,16 +142,7 @@ impl Pothole {
 
 impl Inputs for Pothole {
     fn at(&self, t: f64) -> ([f64; N_WHEEL], [f64; N_WHEEL]) {
-        let front = self.speed_m_s * t;
-        let mut q = [0.0; N_WHEEL];
-        let mut qdot = [0.0; N_WHEEL];
-        for w in 0..N_WHEEL {
-            let x = if w < 2 { front } else { front - self.wheelbase_m };
-            let (y, slope) = self.profile(x);
-            q[w] = y;
-            qdot[w] = slope * self.speed_m_s;
-        }
-        (q, qdot)
+        axle_inputs(t, self.speed_m_s, self.wheelbase_m, |x| self.profile(x))
     }
     fn breaks(&self) -> Vec<f64> {
         let mut out = Vec::new();
