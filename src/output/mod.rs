@@ -6,3 +6,4 @@ pub mod profile;
 pub mod schema;
 pub mod signals;
 pub mod table;
+pub mod text;
