@@ -60,6 +60,12 @@ pub struct Scenario {
     pub events: Option<Arc<RoadEvents>>,
 }
 
+/// `x` rounded to six decimals (1 µs, 1 µm): a derived length or time written as the decimal
+/// the user's inputs give.
+fn to_micro(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
+}
+
 /// Events are written by their label.
 fn events_label<S: serde::Serializer>(e: &Option<Arc<RoadEvents>>, s: S) -> std::result::Result<S::Ok, S::Error> {
     match e {
@@ -87,20 +93,22 @@ impl Scenario {
         self.profile.as_deref().filter(|p| !p.is_flat())
     }
 
-    /// Riding time (s).
+    /// Riding time (s): a duration ride's as written; a distance ride's derived from km/h
+    /// (m·3.6/v, so 4 000 m at 120 km/h is 120 s, not 119.999…) and rounded to 1 µs.
     pub fn duration_s(&self) -> f64 {
         match (self.ride, self.varying_profile()) {
             (Ride::Duration(s), _) => s,
-            (Ride::Distance(m), None) => m / self.speed_m_s(),
-            (Ride::Distance(m), Some(p)) => p.time_to_cover_s(m),
+            (Ride::Distance(m), None) => to_micro(m * 3.6 / self.speed_kmh),
+            (Ride::Distance(m), Some(p)) => to_micro(p.time_to_cover_s(m)),
         }
     }
 
-    /// Distance ridden (m).
+    /// Distance ridden (m): a distance ride's as written; a duration ride's derived from km/h
+    /// (t·v/3.6) and rounded to 1 µm.
     pub fn distance_m(&self) -> f64 {
         match (self.ride, self.varying_profile()) {
-            (Ride::Duration(s), None) => s * self.speed_m_s(),
-            (Ride::Duration(s), Some(p)) => p.distance_m(s),
+            (Ride::Duration(s), None) => to_micro(s * self.speed_kmh / 3.6),
+            (Ride::Duration(s), Some(p)) => to_micro(p.distance_m(s)),
             (Ride::Distance(m), _) => m,
         }
     }
@@ -354,6 +362,14 @@ impl Shard {
 
     pub fn contains(&self, id: u32) -> bool {
         id % self.count == self.index
+    }
+
+    /// How messages name the work: "shard 3/8", or "the run" when it is not sharded.
+    pub fn name(&self) -> String {
+        match self.count {
+            1 => "the run".to_string(),
+            _ => format!("shard {self}"),
+        }
     }
 }
 
