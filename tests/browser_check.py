@@ -5,7 +5,9 @@ Usage: browser_check.py REPORT/index.html SCREENSHOT.png [--chromium BINARY]
 
 A copy of the page with a checker script appended is loaded with --dump-dom: after the load
 event the script measures every <figure> (its inline SVG must have a size and drawn marks and
-text), every <img> (none may be broken) and the page height, and writes them into the DOM.
+text; a figure that shades a limit must show the warning shade it names), every <img> (none
+may be broken), every navigation link (it must lead to a section that draws something), the
+page's visible text (no literal backtick) and the page height, and writes them into the DOM.
 Console messages are read from Chromium's log. Then the original page is screenshot at its
 full height. Prints a JSON summary; exits 1 when a check fails. Standard library only.
 """
@@ -28,12 +30,19 @@ window.addEventListener('load', () => {
     return {id: f.id, svg: true, width: box.width, height: box.height,
             marks: svg.querySelectorAll('polyline,path,rect,line,circle,polygon').length,
             texts: svg.querySelectorAll('text').length,
-            caption: (f.querySelector('figcaption') || {}).textContent || ''};
+            caption: (f.querySelector('figcaption') || {}).textContent || '',
+            warning: f.dataset.warning || null,
+            warningShown: !!f.dataset.warning && svg.outerHTML.toLowerCase().includes(f.dataset.warning.toLowerCase())};
   });
+  const nav = [...document.querySelectorAll('nav a')].map(a => {
+    const target = document.querySelector(a.getAttribute('href'));
+    return {href: a.getAttribute('href'), draws: !!target && target.querySelectorAll('figure,table').length > 0};
+  });
+  const backticks = (document.body.innerText.match(/`/g) || []).length;
   const images = [...document.images].map(i => ({src: i.src, ok: i.complete && i.naturalWidth > 0}));
   const out = document.createElement('pre');
   out.id = 'ridesweep-check';
-  out.textContent = JSON.stringify({figures, images, height: document.documentElement.scrollHeight,
+  out.textContent = JSON.stringify({figures, images, nav, backticks, height: document.documentElement.scrollHeight,
                                     sections: document.querySelectorAll('section').length});
   document.body.appendChild(out);
 });
@@ -86,6 +95,13 @@ def main():
                             f"{fig['marks']} marks and {fig['texts']} texts")
         if not fig.get("caption", "").strip():
             failures.append(f"{fig['id']}: no caption")
+        if fig.get("warning") and not fig.get("warningShown"):
+            failures.append(f"{fig['id']}: shades a limit but its SVG has no {fig['warning']} fill")
+    for link in check["nav"]:
+        if not link["draws"]:
+            failures.append(f"navigation link {link['href']} leads to a section that draws nothing")
+    if check["backticks"]:
+        failures.append(f"{check['backticks']} literal backtick(s) in the page's visible text")
     for img in check["images"]:
         if not img["ok"]:
             failures.append(f"broken image {img['src']}")
@@ -101,6 +117,8 @@ def main():
         failures.append(f"screenshot failed: {shot.stderr[-500:]}")
     shutil.rmtree(profile, ignore_errors=True)
     summary = {"pass": not failures, "failures": failures, "figures": len(check["figures"]),
+               "warning_figures": sum(1 for f in check["figures"] if f.get("warning")),
+               "nav_links": len(check["nav"]),
                "sections": check["sections"], "height_px": check["height"], "screenshot": args.screenshot}
     print(json.dumps(summary, indent=1))
     return 0 if not failures else 1

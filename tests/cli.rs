@@ -61,13 +61,17 @@ fn modal_json_lists_eighteen_modes_ascending() {
     let o = ridesweep(&["modal", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
-    let hz: Vec<f64> = v["undamped_hz"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-    assert_eq!(hz.len(), 18);
-    assert!(hz.windows(2).all(|w| w[0] <= w[1]));
+    let natural = |list: &str| -> Vec<f64> {
+        v[list].as_array().unwrap().iter().map(|m| m["natural_hz"].as_f64().unwrap()).collect()
+    };
+    for list in ["normal_modes", "modes"] {
+        let hz = natural(list);
+        assert_eq!(hz.len(), 18, "{list}");
+        assert!(hz.windows(2).all(|w| w[0] <= w[1]), "{list} ascending: {hz:?}");
+    }
     let modes = v["modes"].as_array().unwrap();
-    assert_eq!(modes.len(), 18);
     for m in modes {
-        for key in ["undamped_hz", "damped_hz", "damping_ratio", "dominant_dof"] {
+        for key in ["natural_hz", "damped_hz", "damping_ratio", "overdamped", "real_poles_hz", "dominant_dof"] {
             assert!(m.get(key).is_some(), "{key} in {m}");
         }
     }
@@ -259,6 +263,55 @@ fn evaluate_the_shipped_example_by_iso_axes() {
     assert!(v["ovtv"].as_f64().unwrap() > 0.0);
     let text = ridesweep(&["evaluate", EXAMPLE, "--weighting", "Wk"]);
     assert!(text.status.success() && stdout(&text).contains("seat_z_m_s2"), "{}", stderr(&text));
+}
+
+/// The example's MSIs by hand: ISO's is the seat_z column's Wf MSDV over 3; the paper's total
+/// is the root-sum-of-squares of the z columns' MSDVs over 3; and the seat's MSDV itself is
+/// the ISO Wf formula (its analog transfer function, not the digital filters) applied to the
+/// signal's spectrum, MSDV² = T·Σ|Wf(f_k)|²·|X_k|²·2/N² for one period T of the signal
+/// repeated: evaluate's MSDV² of ten periods less that of nine, the filters long settled.
+#[test]
+fn evaluate_gives_isos_msi_beside_the_papers_by_hand() {
+    let args = ["evaluate", EXAMPLE, "--axis", "seat_z=seat_z_m_s2", "--axis", "back_z=back_z_m_s2"];
+    let o = ridesweep(&[&args[..], &["--axis", "feet_z=floor_z_m_s2", "--json"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let msdv = |column: &str| v["columns"][column]["msdv"].as_f64().unwrap();
+    let (z, back, feet) = (msdv("seat_z_m_s2"), msdv("back_z_m_s2"), msdv("floor_z_m_s2"));
+    assert_eq!(v["msdv_z"].as_f64().unwrap(), z);
+    assert!((v["msi_iso_pct"].as_f64().unwrap() - z / 3.0).abs() < 1e-15);
+    let total = (z * z + back * back + feet * feet).sqrt();
+    assert!((v["msdv"].as_f64().unwrap() / total - 1.0).abs() < 1e-12);
+    assert!((v["msi_pct"].as_f64().unwrap() / (total / 3.0) - 1.0).abs() < 1e-12);
+    assert_eq!(v["msdv_axes"], "seat_z, back_z, feet_z");
+    // The seat's MSDV from its spectrum.
+    let text = std::fs::read_to_string(EXAMPLE).unwrap();
+    let seat: Vec<f64> = text.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    let (n, fs) = (seat.len(), 250.0);
+    let mut x: Vec<rustfft::num_complex::Complex64> = seat.iter().map(|&a| a.into()).collect();
+    rustfft::FftPlanner::new().plan_fft_forward(n).process(&mut x);
+    let wf = ridesweep::metrics::weighting::Weighting::Wf;
+    let power: f64 = (1..n / 2)
+        .map(|k| wf.response(k as f64 * fs / n as f64).norm_sqr() * x[k].norm_sqr() * 2.0 / (n * n) as f64)
+        .sum();
+    let by_hand = power * n as f64 / fs;
+    let dir = tempfile::tempdir().unwrap();
+    let repeated = |periods: usize| -> f64 {
+        let rows: Vec<String> = (0..periods * n).map(|i| format!("{},{}", i as f64 / fs, seat[i % n])).collect();
+        let file = write_file(dir.path(), &format!("seat{periods}.csv"), &format!("t_s,seat\n{}\n", rows.join("\n")));
+        let o = ridesweep(&["evaluate", &file, "--axis", "seat_z=seat", "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_str::<serde_json::Value>(&stdout(&o)).unwrap()["msdv_z"].as_f64().unwrap().powi(2)
+    };
+    let one_period = repeated(10) - repeated(9);
+    eprintln!(
+        "seat MSDV² of one period: evaluate {one_period:.6}, by hand {by_hand:.6} ({:+.2e})",
+        one_period / by_hand - 1.0
+    );
+    // 5× the measured 1.9e-6: the digital Wf against its analog formula, as in the sine test.
+    assert!((one_period / by_hand - 1.0).abs() < 1e-5, "{one_period} against {by_hand}");
+    let o = ridesweep(&["evaluate", EXAMPLE, "--axis", "seat_z=seat_z_m_s2"]);
+    assert!(stdout(&o).contains("MSI 0.244 % (ISO 2631-1 Annex D"), "{}", stdout(&o));
 }
 
 #[test]

@@ -8,16 +8,16 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use common::{refused, ridesweep, run_quick, stderr, stdout};
+use common::{figures_read_as_drawn, refused, ridesweep, run_quick, stderr, stdout};
 use ridesweep::analysis::analyze::analyze;
 use ridesweep::output::table::{column_f64, column_str, read_parquet};
 use ridesweep::report::figure::Plot;
 use ridesweep::report::{build_sections, ReportOptions};
 
-/// The figures of quick.toml's report with a recorded ride: comfort 1, sickness 3, exposure 1,
+/// The figures of quick.toml's report with a recorded ride: comfort 1, sickness 4, exposure 2,
 /// organs (peaks of 3 classes, 11 segment spectra, correlations, the ride's 2), road holding 3
 /// (no trade-off chart without factors), model 2.
-const QUICK_FIGURES: usize = 28;
+const QUICK_FIGURES: usize = 29;
 
 /// Scenario 32 of quick.toml: class C, 120 km/h, 120 s, seed 1 (the paper's Figure 8 case).
 const RIDE_ID: &str = "32";
@@ -42,7 +42,7 @@ fn reported() -> &'static Path {
 }
 
 fn options(ride: Option<PathBuf>) -> ReportOptions {
-    ReportOptions { class: None, speed_kmh: None, ride, segment: "abdomen".into() }
+    ReportOptions { class: None, speed_kmh: None, ride, segment: "abdomen".into(), msi: Default::default() }
 }
 
 #[test]
@@ -81,8 +81,9 @@ fn report_writes_every_figure_as_svg_and_png_in_a_self_contained_page() {
 #[test]
 fn figure_data_are_the_datasets() {
     let out = reported().join("quick");
-    let analysis = analyze(&out).unwrap();
+    let analysis = analyze(&out, Default::default()).unwrap();
     let (_, sections) = build_sections(&out, &options(None)).unwrap();
+    figures_read_as_drawn(&sections);
     let figure = |name: &str| sections.iter().flat_map(|s| &s.figures).find(|f| f.name == name).unwrap().clone();
     // The critical speeds marked are analyze's.
     let Plot::Xy { markers, .. } = figure("comfort_ovtv").plot else { panic!("comfort is an x-y plot") };
@@ -99,14 +100,13 @@ fn figure_data_are_the_datasets() {
         let Plot::Xy { series, .. } = figure(name).plot else { panic!("an x-y plot") };
         assert_eq!(series.len(), 3);
         for s in &series {
-            let days: Vec<(f64, f64)> = analysis
-                .daily_exposure
-                .iter()
-                .filter(|d| format!("class {}", d.roughness_class) == s.name)
-                .map(|d| (d.speed_kmh, of(&d.exposure)))
-                .collect();
+            let of_class =
+                || analysis.daily_exposure.iter().filter(|d| format!("class {}", d.roughness_class) == s.name);
+            // A day has 24 hours: more hours a day to the value is never, and not drawn.
+            let days: Vec<(f64, f64)> =
+                of_class().map(|d| (d.speed_kmh, of(&d.exposure))).filter(|p| p.1 <= 24.0).collect();
             assert_eq!(s.points, days, "{name}: {}", s.name);
-            assert_eq!(days.len(), 3, "{name}: {}: three speeds", s.name);
+            assert_eq!(of_class().count(), 3, "{name}: {}: three speeds", s.name);
         }
     }
     // The comfort lines are the mean OVTV of each class and speed in the scenarios table.

@@ -3,7 +3,8 @@
 //! spread of tests/data/spectral_regression.toml, as written by commit 67756bd (one dense
 //! linear solve of the 18-DOF model and the coherence sums per frequency), within 10⁻⁶
 //! relative. (The fore-aft MSDV came later, `tests/convergence.rs` holds it to the time path; so did the
-//! VDV of seat x and y, which the spectral path leaves null, and the road-holding metrics.)
+//! VDV of seat x and y, which the spectral path leaves null, the road-holding metrics, and
+//! ISO's MSI, a third of the seat's vertical MSDV held here.)
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -42,7 +43,7 @@ fn spectral_values_match_the_direct_solve_of_the_previous_path() {
     }
     // Metrics added after that commit have no direct-path values; every other one must be there.
     let mut since: Vec<String> =
-        ["msdv_x_m_s15", "vdv_seat_x_m_s175", "vdv_seat_y_m_s175", "dz_m_s2", "dzd_8h_m_s2", "sd_mpa"]
+        ["msdv_x_m_s15", "vdv_seat_x_m_s175", "vdv_seat_y_m_s175", "dz_m_s2", "dzd_8h_m_s2", "sd_mpa", "msi_iso_pct"]
             .map(String::from)
             .into();
     since.extend(RoadHolding::names());

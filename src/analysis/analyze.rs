@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use super::holding::{write_holding, RoadHoldingAnalysis};
 use super::nonlinear::LinearModelEffect;
-use super::stats::{linear_fit, partial_correlations, speed_crossing, PartialCorrelation};
+use super::stats::{linear_fit, partial_correlations, proportional_fit, speed_crossing, PartialCorrelation};
 use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
 use crate::metrics::exposure::DailyExposure;
@@ -17,6 +17,7 @@ use crate::output::dataset::{Dataset, Manifest};
 use crate::output::table::{
     column_bool, column_f64, column_opt_str, column_str, read_parquet, write_table, Table, Values,
 };
+use crate::output::text::{maybe, number, table as text_table};
 use crate::scenario::Shard;
 
 /// MSI levels (%) whose riding time is reported: onset (1 %) to the ISO limit (30 %).
@@ -34,18 +35,111 @@ pub struct CriticalSpeed {
     pub note: String,
 }
 
+/// Which MSI `analyze` and `report` work with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MsiKind {
+    /// ISO 2631-1 Annex D: K_m·MSDV of the seat's vertical axis (`msi_iso_pct`).
+    #[default]
+    Iso,
+    /// The source paper's: K_m times the root-sum-of-squares of its five channels (`msi_pct`).
+    Paper,
+}
+
+impl MsiKind {
+    /// The column of `scenarios` and `dose` that holds it.
+    pub fn column(self) -> &'static str {
+        match self {
+            MsiKind::Iso => "msi_iso_pct",
+            MsiKind::Paper => "msi_pct",
+        }
+    }
+
+    /// The MSDV it is K_m times.
+    pub fn msdv_column(self) -> &'static str {
+        match self {
+            MsiKind::Iso => "msdv_seat_z_m_s15",
+            MsiKind::Paper => "msdv_m_s15",
+        }
+    }
+
+    /// Its short name on an axis.
+    pub fn label(self) -> &'static str {
+        match self {
+            MsiKind::Iso => "MSI, ISO 2631-1",
+            MsiKind::Paper => "MSI, paper's total",
+        }
+    }
+
+    /// What it is, for a caption or a heading.
+    pub fn description(self) -> &'static str {
+        match self {
+            MsiKind::Iso => "ISO 2631-1 Annex D: MSI = MSDV_z/3 of the seat's vertical axis",
+            MsiKind::Paper => {
+                "the source paper's: MSI = MSDV/3 of the root-sum-of-squares of seat z, back z, feet z, seat rx and ry"
+            }
+        }
+    }
+}
+
+/// MSI against riding time for one class and speed: the law of a dose, MSI(t) = c·√t
+/// (MSDV² is an integral over time, so on a stationary ride it grows in proportion to t),
+/// fitted to the dose checkpoints; and beside it the source paper's straight line with an
+/// intercept (its Table 4), which extrapolates wrongly.
 #[derive(Debug, Clone, Serialize)]
 pub struct MsiTimeFit {
     pub roughness_class: String,
     pub speed_kmh: f64,
-    pub slope_pct_per_s: f64,
-    pub intercept_pct: f64,
+    /// c of MSI = c·√t (% per √s).
+    pub coefficient_pct_per_sqrt_s: f64,
+    /// R² of the √t law (1 − residual over the variance about the mean).
     pub r2: f64,
     pub n: usize,
-    /// Riding time (s) at which the fit reaches MSI = 1, 10, 20, 30 %.
+    /// Riding time (s) at which the √t law reaches MSI = 1, 10, 20, 30 %.
     pub time_to_msi_s: Vec<(f64, Option<f64>)>,
+    pub linear_slope_pct_per_s: f64,
+    pub linear_intercept_pct: f64,
+    pub linear_r2: f64,
+    /// Riding time (s) at which the paper's straight line reaches each level.
+    pub linear_time_to_msi_s: Vec<(f64, Option<f64>)>,
     /// Longest riding time in the data (s): times beyond it are extrapolations.
     pub max_time_s: f64,
+    /// No ride of the group drives a speed profile or road events. Where one does, the dose
+    /// does not grow as √t along the ride: c is the law that best matches its checkpoints,
+    /// and times beyond the ride assume it repeats as it was.
+    pub stationary: bool,
+}
+
+impl MsiTimeFit {
+    /// Fit both laws to the checkpoints (t_s, MSI %); None with fewer than two distinct times.
+    pub fn of(roughness_class: String, speed_kmh: f64, t: &[f64], msi: &[f64], stationary: bool) -> Option<Self> {
+        let mut distinct = t.to_vec();
+        distinct.sort_by(f64::total_cmp);
+        distinct.dedup();
+        if distinct.len() < 2 {
+            return None;
+        }
+        let root_t: Vec<f64> = t.iter().map(|v| v.sqrt()).collect();
+        let law = proportional_fit(&root_t, msi)?;
+        let line = linear_fit(t, msi)?;
+        let c = law.slope;
+        Some(MsiTimeFit {
+            roughness_class,
+            speed_kmh,
+            coefficient_pct_per_sqrt_s: c,
+            r2: law.r2,
+            n: law.n,
+            time_to_msi_s: MSI_LEVELS_PCT.map(|l| (l, (c > 0.0).then(|| (l / c).powi(2)))).to_vec(),
+            linear_slope_pct_per_s: line.slope,
+            linear_intercept_pct: line.intercept,
+            linear_r2: line.r2,
+            linear_time_to_msi_s: MSI_LEVELS_PCT
+                .map(|l| (l, Some((l - line.intercept) / line.slope).filter(|t| line.slope > 0.0 && *t >= 0.0)))
+                .to_vec(),
+            max_time_s: distinct.last().copied().unwrap_or(0.0),
+            stationary,
+        })
+    }
 }
 
 /// Which road wavelengths carry a metric, per class and speed (spectral datasets).
@@ -78,6 +172,8 @@ pub const WAVELENGTH_METRICS: [&str; 2] = ["ovtv_m_s2", "msdv_m_s15"];
 pub struct Analysis {
     pub rows: usize,
     pub method: String,
+    /// The MSI of the responses and of `msi_time`.
+    pub msi: MsiKind,
     pub partial_correlations: Vec<PartialCorrelation>,
     pub critical_speeds: Vec<CriticalSpeed>,
     pub msi_time: Vec<MsiTimeFit>,
@@ -206,11 +302,20 @@ fn forces_labels(tyre_contact: &[String], bump_stops: &[bool]) -> Vec<Option<Str
         .collect()
 }
 
+/// The dose checkpoints of one class and speed's duration rides.
+#[derive(Default)]
+struct DoseSeries {
+    t_s: Vec<f64>,
+    msi_pct: Vec<f64>,
+    /// No ride of them drives a speed profile or road events.
+    stationary: bool,
+}
+
 /// Analyse the dataset in `dir` and write `dir/analysis/`.
-pub fn analyze(dir: &Path) -> Result<Analysis> {
+pub fn analyze(dir: &Path, msi: MsiKind) -> Result<Analysis> {
     let (dataset, manifest) = open_complete(dir)?;
     let tables = read_tables(&dataset, &manifest, &ANALYZED_TABLES)?;
-    analyze_tables(&dataset, &manifest, &tables)
+    analyze_tables(&dataset, &manifest, &tables, msi)
 }
 
 /// [`analyze`] of tables already read (at least [`ANALYZED_TABLES`]); writes `analysis/`.
@@ -218,8 +323,16 @@ pub fn analyze_tables(
     dataset: &Dataset,
     manifest: &Manifest,
     tables: &BTreeMap<&str, Vec<RecordBatch>>,
+    msi: MsiKind,
 ) -> Result<Analysis> {
     let sc = &tables["scenarios"];
+    if msi == MsiKind::Iso && sc.first().is_some_and(|b| b.column_by_name(msi.column()).is_none()) {
+        return Err(Error::input(format!(
+            "{}: no column {} (a dataset written before ISO's MSI): analyze it with --msi paper, or run it again",
+            dataset.root.display(),
+            msi.column()
+        )));
+    }
     let ids = column_f64(sc, "scenario_id")?;
     // A speed profile and a set of road events are factors of their own beside the speed (a
     // profile's mean), and each its own series.
@@ -256,7 +369,7 @@ pub fn analyze_tables(
     // Road holding beside comfort (datasets written before it lack its columns).
     let holding = has_column("tyre_load_rms_ratio_front");
     let holding_responses = HOLDING_RESPONSES.into_iter().filter(|_| holding);
-    let mut responses: Vec<(String, Vec<f64>)> = ["ovtv_m_s2", "msi_pct", "msdv_m_s15", "aw_seat_z_m_s2"]
+    let mut responses: Vec<(String, Vec<f64>)> = ["ovtv_m_s2", msi.column(), msi.msdv_column(), "aw_seat_z_m_s2"]
         .into_iter()
         .chain(fore_aft)
         .chain(holding_responses)
@@ -318,44 +431,27 @@ pub fn analyze_tables(
     // MSI against riding time: the checkpoints of duration rides, per class and speed.
     let dose = &tables["dose"];
     let (dose_ids, dose_t, dose_msi) =
-        (column_f64(dose, "scenario_id")?, column_f64(dose, "t_s")?, column_f64(dose, "msi_pct")?);
-    let mut groups: BTreeMap<(String, i64), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+        (column_f64(dose, "scenario_id")?, column_f64(dose, "t_s")?, column_f64(dose, msi.column())?);
+    let mut groups: BTreeMap<(String, i64), DoseSeries> = BTreeMap::new();
     for i in 0..dose_ids.len() {
         let Some(&r) = row_of.get(&(dose_ids[i] as i64)) else { continue };
         if ride_kind[r] != "duration" || !dose_msi[i].is_finite() {
             continue;
         }
-        let g = groups.entry((classes[r].clone(), (speeds[r] * 1000.0).round() as i64)).or_default();
-        g.0.push(dose_t[i]);
-        g.1.push(dose_msi[i]);
+        let g = groups
+            .entry((classes[r].clone(), (speeds[r] * 1000.0).round() as i64))
+            .or_insert_with(|| DoseSeries { stationary: true, ..Default::default() });
+        g.t_s.push(dose_t[i]);
+        g.msi_pct.push(dose_msi[i]);
+        let varies = |v: &Vec<Option<String>>| v.get(r).is_some_and(Option::is_some);
+        g.stationary &= !varies(&profiles) && !varies(&events);
     }
-    let mut msi_time = Vec::new();
-    for ((class, speed), (t, msi)) in groups {
-        let distinct = {
-            let mut u = t.clone();
-            u.sort_by(f64::total_cmp);
-            u.dedup();
-            u.len()
-        };
-        let Some(fit) = linear_fit(&t, &msi).filter(|_| distinct >= 2) else { continue };
-        let time_to_msi_s = MSI_LEVELS_PCT
-            .iter()
-            .map(|&level| {
-                let time = (level - fit.intercept) / fit.slope;
-                (level, Some(time).filter(|t| fit.slope > 0.0 && *t >= 0.0))
-            })
-            .collect();
-        msi_time.push(MsiTimeFit {
-            roughness_class: class,
-            speed_kmh: speed as f64 / 1000.0,
-            slope_pct_per_s: fit.slope,
-            intercept_pct: fit.intercept,
-            r2: fit.r2,
-            n: fit.n,
-            time_to_msi_s,
-            max_time_s: t.iter().copied().fold(0.0, f64::max),
-        });
-    }
+    let msi_time = groups
+        .into_iter()
+        .filter_map(|((class, speed), g)| {
+            MsiTimeFit::of(class, speed as f64 / 1000.0, &g.t_s, &g.msi_pct, g.stationary)
+        })
+        .collect();
     let wavelengths = wavelength_shares(&tables["sensitivity"], &row_of, &classes, &speeds, manifest.road_band_cpm[0])?;
     // What makes two rides the same apart from their series: speed, length, seed, factors.
     let mut key_columns = vec![speeds.clone(), column_f64(sc, "duration_s")?, column_f64(sc, "distance_m")?];
@@ -371,6 +467,7 @@ pub fn analyze_tables(
     let analysis = Analysis {
         rows: ids.len(),
         method: manifest.method.clone(),
+        msi,
         partial_correlations: partial,
         critical_speeds: critical,
         msi_time,
@@ -482,9 +579,11 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     let mut t = Table::default();
     t.push("roughness_class", Values::Category(ms.iter().map(|m| m.roughness_class.clone()).collect()));
     t.push("speed_kmh", Values::Float(ms.iter().map(|m| Some(m.speed_kmh)).collect()));
-    t.push("slope_pct_per_s", Values::Float(ms.iter().map(|m| Some(m.slope_pct_per_s)).collect()));
-    t.push("intercept_pct", Values::Float(ms.iter().map(|m| Some(m.intercept_pct)).collect()));
-    t.push("r2", Values::Float(ms.iter().map(|m| Some(m.r2)).collect()));
+    t.push("msi", Values::Category(ms.iter().map(|_| a.msi.column().to_string()).collect()));
+    t.push("stationary", Values::Bool(ms.iter().map(|m| m.stationary).collect()));
+    let f = |g: fn(&MsiTimeFit) -> f64| Values::Float(ms.iter().map(|m| opt(Some(g(m)))).collect());
+    t.push("coefficient_pct_per_sqrt_s", f(|m| m.coefficient_pct_per_sqrt_s));
+    t.push("r2", f(|m| m.r2));
     t.push("n", Values::Int(ms.iter().map(|m| m.n as i64).collect()));
     for (i, level) in MSI_LEVELS_PCT.iter().enumerate() {
         t.push(
@@ -492,7 +591,16 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
             Values::Float(ms.iter().map(|m| m.time_to_msi_s[i].1).collect()),
         );
     }
-    t.push("max_time_s", Values::Float(ms.iter().map(|m| Some(m.max_time_s)).collect()));
+    t.push("linear_slope_pct_per_s", f(|m| m.linear_slope_pct_per_s));
+    t.push("linear_intercept_pct", f(|m| m.linear_intercept_pct));
+    t.push("linear_r2", f(|m| m.linear_r2));
+    for (i, level) in MSI_LEVELS_PCT.iter().enumerate() {
+        t.push(
+            format!("linear_time_to_msi_{}pct_s", *level as u32),
+            Values::Float(ms.iter().map(|m| m.linear_time_to_msi_s[i].1).collect()),
+        );
+    }
+    t.push("max_time_s", f(|m| m.max_time_s));
     write_table(&dir.join("msi_time.parquet"), &t, &meta)?;
     let w = &a.wavelengths;
     let mut t = Table::default();
@@ -525,13 +633,29 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     }
 }
 
-/// Hours as printed: minutes below one hour.
+/// Hours as printed: minutes below one hour; beyond a day, never within one.
 fn hours_text(h: f64) -> String {
     match h {
         h if !h.is_finite() => "-".to_string(),
         h if h < 1.0 => format!("{:.0} min", h * 60.0),
-        h if h < 100.0 => format!("{h:.1} h"),
-        h => format!("{h:.0} h"),
+        h if h <= 24.0 => format!("{h:.1} h"),
+        _ => "never in a day".to_string(),
+    }
+}
+
+/// A riding time as printed: minutes below two hours, hours below ten days, then days; a
+/// star marks an extrapolation beyond `max_s`.
+pub fn riding_time_text(t_s: Option<f64>, max_s: f64) -> String {
+    let Some(t) = t_s else { return "never".into() };
+    let text = match t / 3600.0 {
+        h if h < 2.0 => format!("{:.0} min", t / 60.0),
+        h if h < 48.0 => format!("{} h", number(h, 3)),
+        h => format!("{} d", number(h / 24.0, 3)),
+    };
+    if t > max_s * (1.0 + 1e-9) {
+        text + "*"
+    } else {
+        text
     }
 }
 
@@ -540,59 +664,32 @@ fn p_text(p: f64) -> String {
     if p < f64::MIN_POSITIVE {
         format!("< {:.1e}", f64::MIN_POSITIVE)
     } else {
-        format!("{p:.2e}")
+        number(p, 3)
     }
 }
 
 impl Analysis {
-    /// The printed summary.
+    /// The printed summary: the findings first (critical speeds, MSI against riding time,
+    /// exposure, road holding), the factor ranking and the partial correlations after.
     pub fn summary(&self) -> String {
         let mut s = String::new();
         writeln!(s, "{} scenarios ({} method)\n", self.rows, self.method).ok();
-        writeln!(s, "Partial correlations (response × factor, controlling for the other factors):").ok();
-        let width = self.partial_correlations.iter().map(|p| p.factor.len()).max().unwrap_or(6).max(6);
-        writeln!(s, "  {:<34} {:<width$} {:>8} {:>6} {:>10}", "response", "factor", "r", "n", "p").ok();
-        for p in &self.partial_correlations {
-            writeln!(s, "  {:<34} {:<width$} {:>8.3} {:>6} {:>10}", p.response, p.factor, p.r, p.n, p_text(p.p_value))
-                .ok();
-        }
-        writeln!(s, "\nFactor ranking by |partial r| (strongest first):").ok();
-        let holding_ranked = HOLDING_RESPONSES[..2].iter().copied().filter(|_| self.road_holding.is_some());
-        for response in ["ovtv_m_s2", "msi_pct", "aw_seat_z_m_s2"].into_iter().chain(holding_ranked) {
-            let mut ranked: Vec<&PartialCorrelation> =
-                self.partial_correlations.iter().filter(|p| p.response == response && p.r.is_finite()).collect();
-            ranked.sort_by(|a, b| b.r.abs().total_cmp(&a.r.abs()));
-            let list: Vec<String> = ranked.iter().map(|p| format!("{} ({:+.3})", p.factor, p.r)).collect();
-            writeln!(s, "  {response}: {}", list.join(" > ")).ok();
-        }
-        writeln!(s, "\nComfort critical speeds (mean OVTV over the class's rides reaches the threshold):").ok();
-        for c in &self.critical_speeds {
-            let speed = c.speed_kmh.map_or("-".to_string(), |v| format!("{v:.1} km/h"));
-            writeln!(
-                s,
-                "  class {}  {:<26} {:>5.3} m/s²  {:>12}  ({})",
-                c.roughness_class, c.level, c.threshold_m_s2, speed, c.note
-            )
-            .ok();
-        }
-        writeln!(s, "\nMSI against riding time (linear fit of the dose checkpoints of duration rides):").ok();
-        for m in &self.msi_time {
-            write!(
-                s,
-                "  class {} at {} km/h: MSI = {:.4} + {:.3e}·t %  (R² {:.3}, n {});",
-                m.roughness_class, m.speed_kmh, m.intercept_pct, m.slope_pct_per_s, m.r2, m.n
-            )
-            .ok();
-            for (level, t) in &m.time_to_msi_s {
-                let text = match t {
-                    Some(t) if *t > m.max_time_s => format!(" {level}% at {:.0} min (extrapolated)", t / 60.0),
-                    Some(t) => format!(" {level}% at {:.0} min", t / 60.0),
-                    None => format!(" {level}% never"),
-                };
-                s.push_str(&text);
-            }
-            s.push('\n');
-        }
+        writeln!(s, "Comfort critical speeds (mean OVTV over the class's rides reaches the threshold):").ok();
+        let rows: Vec<Vec<String>> = self
+            .critical_speeds
+            .iter()
+            .map(|c| {
+                vec![
+                    c.roughness_class.clone(),
+                    c.level.replace('_', " "),
+                    number(c.threshold_m_s2, 3),
+                    maybe(c.speed_kmh, 4),
+                    c.note.clone(),
+                ]
+            })
+            .collect();
+        s += &text_table(&["class", "level from", "threshold (m/s²)", "speed (km/h)", "note"], &rows, 2);
+        self.msi_summary(&mut s);
         if let Some(h) = &self.road_holding {
             h.summary(&mut s);
         }
@@ -603,24 +700,30 @@ impl Analysis {
             writeln!(
                 s,
                 "\nDaily exposure (Directive 2002/44/EC, seated: the highest of 1.4·a_wx, 1.4·a_wy, a_wz; a legal \
-                 criterion, not a safe limit). Hours of these rides a day that reach the action value EAV \
+                 criterion, not a safe limit): hours of these rides a day that reach the action value EAV \
                  (A(8) = 0.5 m/s²), the limit value ELV (1.15 m/s²) and the VDV action value (9.1 m/s^1.75):"
             )
             .ok();
-            for d in &self.daily_exposure {
-                let e = &d.exposure;
-                writeln!(
-                    s,
-                    "  class {} at {} km/h: A(8) {:.3} m/s²; EAV after {}, ELV after {}; VDV action value after {}",
-                    d.roughness_class,
-                    d.speed_kmh,
-                    e.a8_m_s2,
-                    hours_text(e.hours_to_eav_h),
-                    hours_text(e.hours_to_elv_h),
-                    hours_text(e.hours_to_vdv_eav_h)
-                )
-                .ok();
-            }
+            let rows: Vec<Vec<String>> = self
+                .daily_exposure
+                .iter()
+                .map(|d| {
+                    let e = &d.exposure;
+                    vec![
+                        d.roughness_class.clone(),
+                        number(d.speed_kmh, 4),
+                        number(e.a8_m_s2, 3),
+                        hours_text(e.hours_to_eav_h),
+                        hours_text(e.hours_to_elv_h),
+                        hours_text(e.hours_to_vdv_eav_h),
+                    ]
+                })
+                .collect();
+            s += &text_table(
+                &["class", "speed (km/h)", "A(8) (m/s²)", "EAV after", "ELV after", "VDV EAV after"],
+                &rows,
+                2,
+            );
         }
         if !self.wavelengths.is_empty() {
             writeln!(
@@ -646,6 +749,96 @@ impl Analysis {
                 .ok();
             }
         }
+        self.correlation_summary(&mut s);
         s
+    }
+
+    fn msi_summary(&self, s: &mut String) {
+        if self.msi_time.is_empty() {
+            return;
+        }
+        writeln!(
+            s,
+            "\nMSI against riding time ({}), the law of a dose MSI = c·√t fitted to the checkpoints of the \
+             duration rides (t in s); * beyond the longest ride, an extrapolation:",
+            self.msi.description()
+        )
+        .ok();
+        let mut header = vec!["class".to_string(), "speed (km/h)".into(), "c (%/√s)".into(), "R²".into()];
+        header.extend(MSI_LEVELS_PCT.iter().map(|l| format!("{l} % after")));
+        let times = |m: &MsiTimeFit, of: &[(f64, Option<f64>)]| -> Vec<String> {
+            of.iter().map(|(_, t)| riding_time_text(*t, m.max_time_s)).collect()
+        };
+        let rows: Vec<Vec<String>> = self
+            .msi_time
+            .iter()
+            .map(|m| {
+                let mut row = vec![
+                    m.roughness_class.clone(),
+                    number(m.speed_kmh, 4),
+                    number(m.coefficient_pct_per_sqrt_s, 4),
+                    number(m.r2, 4),
+                ];
+                row.extend(times(m, &m.time_to_msi_s));
+                row
+            })
+            .collect();
+        let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
+        *s += &text_table(&header_refs, &rows, 2);
+        if self.msi_time.iter().any(|m| !m.stationary) {
+            writeln!(
+                s,
+                "  A series with a speed profile or road events is not stationary: its c is the √t law closest to \
+                 its checkpoints, and a time beyond the ride assumes the ride repeats as it was."
+            )
+            .ok();
+        }
+        writeln!(
+            s,
+            "\nThe source paper's method beside it (its Table 4): a straight line MSI = a + b·t (t in s), which \
+             overstates the growth beyond the rides:"
+        )
+        .ok();
+        let mut header =
+            vec!["class".to_string(), "speed (km/h)".into(), "a (%)".into(), "b (%/s)".into(), "R²".into()];
+        header.extend(MSI_LEVELS_PCT.iter().map(|l| format!("{l} % after")));
+        let rows: Vec<Vec<String>> = self
+            .msi_time
+            .iter()
+            .map(|m| {
+                let mut row = vec![
+                    m.roughness_class.clone(),
+                    number(m.speed_kmh, 4),
+                    number(m.linear_intercept_pct, 4),
+                    number(m.linear_slope_pct_per_s, 4),
+                    number(m.linear_r2, 4),
+                ];
+                row.extend(times(m, &m.linear_time_to_msi_s));
+                row
+            })
+            .collect();
+        let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
+        *s += &text_table(&header_refs, &rows, 2);
+    }
+
+    fn correlation_summary(&self, s: &mut String) {
+        writeln!(s, "\nFactor ranking by |partial r| (strongest first):").ok();
+        let holding_ranked = HOLDING_RESPONSES[..2].iter().copied().filter(|_| self.road_holding.is_some());
+        for response in ["ovtv_m_s2", self.msi.column(), "aw_seat_z_m_s2"].into_iter().chain(holding_ranked) {
+            let mut ranked: Vec<&PartialCorrelation> =
+                self.partial_correlations.iter().filter(|p| p.response == response && p.r.is_finite()).collect();
+            ranked.sort_by(|a, b| b.r.abs().total_cmp(&a.r.abs()));
+            let list: Vec<String> = ranked.iter().map(|p| format!("{} ({:+.3})", p.factor, p.r)).collect();
+            writeln!(s, "  {response}: {}", list.join(" > ")).ok();
+        }
+        writeln!(s, "\nPartial correlations (response × factor, controlling for the other factors):").ok();
+        let rows: Vec<Vec<String>> = self
+            .partial_correlations
+            .iter()
+            .map(|p| {
+                vec![p.response.clone(), p.factor.clone(), format!("{:.3}", p.r), p.n.to_string(), p_text(p.p_value)]
+            })
+            .collect();
+        *s += &text_table(&["response", "factor", "r", "n", "p"], &rows, 2);
     }
 }

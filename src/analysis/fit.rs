@@ -123,11 +123,12 @@ impl<'a> Predictor<'a> {
             .zip(&self.members)
             .map(|(target, members)| match &target.kind {
                 TargetKind::Mode { mode, quantity } => {
-                    let m = &modal.as_ref().expect("modes computed").modes[mode - 1];
+                    // Mode k of its own list: the k-th normal mode, or the k-th damped mode.
+                    let modal = modal.as_ref().expect("modes computed");
                     Ok(match quantity {
-                        ModeQuantity::UndampedHz => m.undamped_hz,
-                        ModeQuantity::DampedHz => m.damped_hz,
-                        ModeQuantity::DampingRatio => m.damping_ratio,
+                        ModeQuantity::UndampedHz => modal.normal_modes[mode - 1].natural_hz,
+                        ModeQuantity::DampedHz => modal.modes[mode - 1].damped_hz,
+                        ModeQuantity::DampingRatio => modal.modes[mode - 1].damping_ratio,
                     })
                 }
                 TargetKind::RigidSeat { frequency_hz, quantity } => {

@@ -105,6 +105,23 @@ pub fn linear_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
     Some(LinearFit { slope, intercept: my - slope * mx, r2, n })
 }
 
+/// Least-squares y = slope·x through the origin (intercept 0); r2 = 1 − SS_res/SS_tot, the
+/// residuals against the variance of y about its mean (as the line's), so a law that fits
+/// worse than y's mean has r2 < 0.
+pub fn proportional_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
+    let n = x.len();
+    let sxx: f64 = x.iter().map(|v| v * v).sum();
+    if n < 2 || sxx == 0.0 {
+        return None;
+    }
+    let slope = x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>() / sxx;
+    let my = y.iter().sum::<f64>() / n as f64;
+    let ss_res: f64 = x.iter().zip(y).map(|(a, b)| (b - slope * a).powi(2)).sum();
+    let ss_tot: f64 = y.iter().map(|v| (v - my).powi(2)).sum();
+    let r2 = if ss_tot == 0.0 { f64::NAN } else { 1.0 - ss_res / ss_tot };
+    Some(LinearFit { slope, intercept: 0.0, r2, n })
+}
+
 /// The x where the piecewise-linear curve through (x, y) (x ascending) first reaches
 /// `threshold` from below; `None` if it never does or already starts above.
 pub fn first_crossing(x: &[f64], y: &[f64], threshold: f64) -> Option<f64> {
@@ -159,5 +176,19 @@ mod tests {
         assert!((fit.slope - 2.0).abs() < 1e-12 && (fit.intercept - 1.0).abs() < 1e-12 && (fit.r2 - 1.0).abs() < 1e-12);
         assert_eq!(first_crossing(&[40.0, 80.0], &[0.2, 0.4], 0.3), Some(60.0));
         assert_eq!(first_crossing(&[40.0, 80.0], &[0.5, 0.6], 0.3), None);
+    }
+
+    /// y = 3x exactly: slope 3, R² 1; y = 3x + 1 through the origin by hand:
+    /// slope = Σxy/Σx² = (3·14 + 6)/14 = 48/14, R² = 1 − SS_res/SS_tot.
+    #[test]
+    fn proportional_fit_by_hand() {
+        let x = [1.0, 2.0, 3.0];
+        let exact = proportional_fit(&x, &[3.0, 6.0, 9.0]).unwrap();
+        assert!((exact.slope - 3.0).abs() < 1e-15 && (exact.r2 - 1.0).abs() < 1e-15);
+        let offset = proportional_fit(&x, &[4.0, 7.0, 10.0]).unwrap();
+        let slope = 48.0 / 14.0;
+        let ss_res: f64 = x.iter().zip([4.0, 7.0, 10.0]).map(|(a, b)| (b - slope * a).powi(2)).sum();
+        assert!((offset.slope - slope).abs() < 1e-14);
+        assert!((offset.r2 - (1.0 - ss_res / 18.0)).abs() < 1e-14, "{offset:?}");
     }
 }

@@ -126,7 +126,8 @@ pub enum TargetKind {
     /// A metric of a ride (a column of the scenarios table or an organ value), named as
     /// [`crate::metrics::ride::RideMetrics::named_values`] names it.
     Ride { class: RoughnessClass, speed_kmh: f64, ride: Ride },
-    /// A mode of the 18-DOF model (1-based, ascending undamped frequency).
+    /// A mode of the 18-DOF model (1-based): `undamped_hz` of the normal modes ascending by
+    /// frequency, `damped_hz` and `damping_ratio` of the damped modes ascending by theirs.
     Mode { mode: usize, quantity: ModeQuantity },
     /// The driver on a rigid seat at one frequency.
     RigidSeat { frequency_hz: f64, quantity: SeatQuantity },

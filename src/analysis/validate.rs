@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::evaluate::spectral::predicted_spread;
 use crate::evaluate::{select, Backend, Evaluator, Method};
 use crate::metrics::holding::{RoadHolding, LINEAR_MODEL_LIMIT};
+use crate::output::text::{number, table};
 use crate::progress::Progress;
 use crate::scenario::ScenarioResult;
 use crate::solve::plan::Plan;
@@ -132,10 +133,11 @@ pub fn validate(plan: &Plan, candidate: &Candidate, quiet: bool) -> Result<Valid
                 scenarios.iter().map(|s| s.id).zip(predicted_spread(plan, &scenarios)).collect();
             let metrics = compare_spectral(&pairs, &spread)?;
             let pass = metrics.iter().all(|m| m.pass);
-            let mut outside_linear_model: Vec<String> =
+            let mut outside: Vec<SeedGroup> =
                 pairs.iter().filter(|(_, s)| outside_the_linear_model(s)).map(|(t, _)| seed_group(t)).collect();
-            outside_linear_model.sort();
-            outside_linear_model.dedup();
+            outside.sort();
+            outside.dedup();
+            let outside_linear_model = outside.into_iter().map(|g| g.name).collect();
             Validation::Spectral(SpectralReport {
                 against: candidate.name,
                 scenarios: scenarios.len(),
@@ -217,7 +219,7 @@ pub fn gpu_tolerance(metric: &str) -> (f64, &'static str) {
             "Wf of the pitch/roll channels keeps ~1e-3 of their broadband level, so f32 round-off in the \
              anti-alias and Wf sections shows; measured 9e-3 on quick.toml",
         )
-    } else if metric.contains("msdv") || metric == "msi_pct" {
+    } else if metric.contains("msdv") || metric.starts_with("msi_") {
         (
             5e-3,
             "Wf at 200 Hz has poles near z = 1, whose f32 coefficients and round-off shift the weighted \
@@ -383,19 +385,20 @@ impl BackendReport {
             self.compared,
             self.adapter.as_ref().map_or(String::new(), |a| format!(" (adapter {a})"))
         );
-        writeln!(s, "{:<44} {:>12} {:>9} {:>11}", "metric", "max rel diff", "scenario", "tolerance").ok();
-        for m in &self.metrics {
-            writeln!(
-                s,
-                "{:<44} {:>12.3e} {:>9} {:>11.1e}  {}",
-                m.metric,
-                m.max_rel_diff,
-                m.scenario_id,
-                m.tolerance,
-                if m.pass { "ok" } else { "FAIL" }
-            )
-            .ok();
-        }
+        let rows: Vec<Vec<String>> = self
+            .metrics
+            .iter()
+            .map(|m| {
+                vec![
+                    m.metric.clone(),
+                    number(m.max_rel_diff, 2),
+                    m.scenario_id.to_string(),
+                    number(m.tolerance, 2),
+                    if m.pass { "ok" } else { "FAIL" }.to_string(),
+                ]
+            })
+            .collect();
+        s += &table(&["metric", "max rel diff", "scenario", "tolerance", ""], &rows, 0);
         writeln!(
             s,
             "{}",
@@ -475,14 +478,30 @@ pub fn spectral_metrics(r: &ScenarioResult) -> Vec<(String, f64)> {
     out
 }
 
-/// A ride's group of seeds: everything but the seed.
-fn seed_group(r: &ScenarioResult) -> String {
+/// A ride's group of seeds: everything but the seed, ordered as numbers (class, speed, ride
+/// kind and length, design point), with its printed name.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+struct SeedGroup {
+    class: String,
+    speed_mkmh: i64,
+    ride: (u8, i64),
+    point: usize,
+    name: String,
+}
+
+fn seed_group(r: &ScenarioResult) -> SeedGroup {
     let s = &r.scenario;
-    let ride = match s.ride {
-        crate::scenario::Ride::Duration(d) => format!("{d} s"),
-        crate::scenario::Ride::Distance(m) => format!("{m} m"),
+    let (ride, text) = match s.ride {
+        crate::scenario::Ride::Duration(d) => ((0, (d * 1e6).round() as i64), format!("{d} s")),
+        crate::scenario::Ride::Distance(m) => ((1, (m * 1e6).round() as i64), format!("{m} m")),
     };
-    format!("class {} {} km/h {ride} point {}", s.roughness, s.speed_kmh, s.design_point)
+    SeedGroup {
+        class: s.roughness.to_string(),
+        speed_mkmh: (s.speed_kmh * 1e3).round() as i64,
+        ride,
+        point: s.design_point,
+        name: format!("class {} {} km/h {text} point {}", s.roughness, s.speed_kmh, s.design_point),
+    }
 }
 
 /// Whether a spectral result expects the tyres to leave the road or the stops to engage more
@@ -498,7 +517,7 @@ pub fn outside_the_linear_model(spectral: &ScenarioResult) -> bool {
 /// of one ride's metrics by scenario id (`evaluate::spectral::predicted_spread`).
 /// Groups of seeds only where the linear model holds (the others: [`outside_the_linear_model`]).
 pub fn compare_spectral(pairs: &Pairs, spread: &BTreeMap<u32, Vec<(String, f64)>>) -> Result<Vec<SpectralDiff>> {
-    let mut groups: BTreeMap<String, (Vec<&ScenarioResult>, &ScenarioResult)> = BTreeMap::new();
+    let mut groups: BTreeMap<SeedGroup, (Vec<&ScenarioResult>, &ScenarioResult)> = BTreeMap::new();
     for &(t, s) in pairs {
         paired_metrics(t, s, spectral_metrics)?;
         if !outside_the_linear_model(s) {
@@ -531,7 +550,7 @@ pub fn compare_spectral(pairs: &Pairs, spread: &BTreeMap<u32, Vec<(String, f64)>
                 .map(|x| ((x - spectral).abs() - allowance).max(0.0) / sd.max(f64::MIN_POSITIVE))
                 .fold(0.0, f64::max);
             out.push(SpectralDiff {
-                group: group.clone(),
+                group: group.name.clone(),
                 metric,
                 seeds: n,
                 time_mean: mean,
@@ -550,32 +569,28 @@ pub fn compare_spectral(pairs: &Pairs, spread: &BTreeMap<u32, Vec<(String, f64)>
 
 /// The printed table of a spectral comparison (a chosen subset of metrics, or all).
 pub fn spectral_table(diffs: &[SpectralDiff], metrics: Option<&[&str]>) -> String {
-    let mut s = String::new();
-    writeln!(
-        s,
-        "{:<34} {:<30} {:>5} {:>12} {:>10} {:>12} {:>10} {:>9} {:>8} {:>6}  ",
-        "group", "metric", "seeds", "time mean", "time SE", "spectral", "pred. SD", "rel diff", "bound", "seed z"
-    )
-    .ok();
-    for d in diffs.iter().filter(|d| metrics.is_none_or(|m| m.contains(&d.metric.as_str()))) {
-        writeln!(
-            s,
-            "{:<34} {:<30} {:>5} {:>12.5e} {:>10.3e} {:>12.5e} {:>10.3e} {:>+9.4} {:>8.4} {:>6.2}  {}",
-            d.group,
-            d.metric,
-            d.seeds,
-            d.time_mean,
-            d.time_se,
-            d.spectral,
-            d.predicted_sd,
-            d.rel_diff,
-            d.bound,
-            d.worst_seed_sd,
-            if d.pass { "ok" } else { "FAIL" }
-        )
-        .ok();
-    }
-    s
+    let rows: Vec<Vec<String>> = diffs
+        .iter()
+        .filter(|d| metrics.is_none_or(|m| m.contains(&d.metric.as_str())))
+        .map(|d| {
+            vec![
+                d.group.clone(),
+                d.metric.clone(),
+                d.seeds.to_string(),
+                number(d.time_mean, 5),
+                number(d.time_se, 3),
+                number(d.spectral, 5),
+                number(d.predicted_sd, 3),
+                format!("{:+.4}", d.rel_diff),
+                format!("{:.4}", d.bound),
+                format!("{:.2}", d.worst_seed_sd),
+                if d.pass { "ok" } else { "FAIL" }.to_string(),
+            ]
+        })
+        .collect();
+    let header =
+        ["group", "metric", "seeds", "time mean", "time SE", "spectral", "pred. SD", "rel diff", "bound", "seed z", ""];
+    table(&header, &rows, 0)
 }
 
 #[cfg(test)]

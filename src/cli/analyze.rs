@@ -18,11 +18,13 @@ pub struct AnalyzeArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub msi: super::MsiFlag,
 }
 
 /// Entry point of `ridesweep analyze`.
 pub fn analyze(args: AnalyzeArgs) -> Result<i32> {
-    let analysis = crate::analysis::analyze::analyze(&args.dir)?;
+    let analysis = crate::analysis::analyze::analyze(&args.dir, args.msi.into())?;
     if args.json {
         print_json(&analysis)?;
     } else {

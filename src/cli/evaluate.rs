@@ -90,8 +90,11 @@ pub fn evaluate(args: EvaluateArgs) -> Result<i32> {
     if let (Some(o), Some(level)) = (report.ovtv, &report.comfort_level) {
         writeln!(s, "OVTV {o:.4} m/s² ({level})").ok();
     }
-    if let (Some(m), Some(msi)) = (report.msdv, report.msi_pct) {
-        writeln!(s, "MSDV {m:.4} m/s^1.5, MSI {msi:.3} %").ok();
+    if let (Some(m), Some(msi)) = (report.msdv_z, report.msi_iso_pct) {
+        writeln!(s, "MSI {msi:.3} % (ISO 2631-1 Annex D: K_m = 1/3 of the seat's vertical MSDV_z {m:.4} m/s^1.5)").ok();
+    }
+    if let (Some(m), Some(msi), Some(axes)) = (report.msdv, report.msi_pct, &report.msdv_axes) {
+        writeln!(s, "paper's MSI {msi:.3} % (K_m of the root-sum-of-squares MSDV {m:.4} m/s^1.5 of {axes})").ok();
     }
     if let Some(m) = report.msdv_x {
         writeln!(s, "fore-aft MSDV (seat x through Wf, not in the total) {m:.4} m/s^1.5").ok();

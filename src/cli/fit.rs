@@ -26,7 +26,7 @@ use crate::progress::install_signal_handler;
     class = \"B\"\n  speed_kmh = 107\n  duration_s = 1200                    # or distance_m\n  \
     value = 0.315                        # or at_most / at_least\n  \
     sigma = 0.02                         # default 5 % of the value\n  \
-    [[target]]\n  metric = \"undamped_hz\"               # also damped_hz, damping_ratio\n  \
+    [[target]]\n  metric = \"undamped_hz\"               # normal mode 1; damped_hz, damping_ratio: damped mode 1\n  \
     mode = 1\n  value = 1.52\n\n\
     Other metrics: seat_to_head_transmissibility and apparent_mass_kg (with frequency_hz), \
     organ_peak_freq_hz, organ_peak_psd_m2_s4_hz and organ_band_power_m2_s4 (with organ). \

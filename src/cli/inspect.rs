@@ -12,6 +12,7 @@ use crate::model::modal::{analyze as modal_analysis, max_circular_frequency, Mod
 use crate::model::statics::StaticEquilibrium;
 use crate::model::{LinearModel, Params, WHEELS};
 use crate::output::table::{write_table, Table, Values};
+use crate::output::text::{number, table};
 use crate::road::iri::{expected_iri_m_km, iri_m_per_km};
 use crate::road::measured::lead_samples;
 use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
@@ -54,7 +55,8 @@ pub fn params(args: ParamsArgs) -> Result<i32> {
 
 #[derive(Args, Debug)]
 pub struct ModalArgs {
-    /// Print JSON: {"undamped_hz": [...], "modes": [{"undamped_hz", "damped_hz", "damping_ratio", "dominant_dof"}],
+    /// Print JSON: {"normal_modes": [{"natural_hz", "dominant_dof"}], "modes": [{"natural_hz", "damped_hz",
+    /// "damping_ratio", "overdamped", "real_poles_hz", "dominant_dof"}],
     /// "static_equilibrium": {"total_weight_n", "tyre_load_n", "suspension_compression_m", "tyre_compression_m"}}
     /// (wheels in the order fr, fl, rr, rl).
     #[arg(long)]
@@ -78,20 +80,32 @@ pub fn modal(args: ModalArgs) -> Result<i32> {
         print_json(&ModalJson { modal: &modal, static_equilibrium: &statics })?;
         return Ok(0);
     }
-    let mut s = String::from("mode  undamped_hz  damped_hz  damping_ratio  dominant_dof\n");
-    for (i, m) in modal.modes.iter().enumerate() {
-        writeln!(
-            s,
-            "{:>4}  {:>11.3}  {:>9.3}  {:>13.3}  {}{}",
-            i + 1,
-            m.undamped_hz,
-            m.damped_hz,
-            m.damping_ratio,
-            m.dominant_dof,
-            if m.damping_ratio >= 1.0 { " (overdamped)" } else { "" }
-        )
-        .ok();
-    }
+    let damped: Vec<Vec<String>> = modal
+        .modes
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let rates: Vec<String> = m.real_poles_hz.iter().map(|r| number(*r, 4)).collect();
+            vec![
+                (i + 1).to_string(),
+                format!("{:.3}", m.natural_hz),
+                if m.overdamped { "-".into() } else { format!("{:.3}", m.damped_hz) },
+                format!("{:.3}", m.damping_ratio),
+                m.dominant_dof.clone(),
+                if m.overdamped { format!("overdamped: real poles {} Hz", rates.join(", ")) } else { String::new() },
+            ]
+        })
+        .collect();
+    let mut s = String::from("Damped modes (pole pairs of the state matrix; natural_hz = |λ|/2π):\n");
+    s += &table(&["mode", "natural_hz", "damped_hz", "damping_ratio", "dominant_dof", ""], &damped, 0);
+    let normal: Vec<Vec<String>> = modal
+        .normal_modes
+        .iter()
+        .enumerate()
+        .map(|(i, m)| vec![(i + 1).to_string(), format!("{:.3}", m.natural_hz), m.dominant_dof.clone()])
+        .collect();
+    s += "\nUndamped normal modes (K φ = ω² M φ), on their own: damping couples them, so a damped mode need not match one:\n";
+    s += &table(&["mode", "natural_hz", "dominant_dof"], &normal, 0);
     writeln!(s, "\nstatic equilibrium (total weight {:.1} N)", statics.total_weight_n).ok();
     writeln!(s, "wheel  tyre_load_n  tyre_compression_mm  suspension_compression_mm").ok();
     for (w, wheel) in WHEELS.iter().enumerate() {

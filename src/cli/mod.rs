@@ -37,6 +37,31 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// `--msi`: which MSI `analyze` and `report` work with.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct MsiFlag {
+    /// The MSI of the correlations, the riding times to MSI levels and the figures: `iso`
+    /// (ISO 2631-1 Annex D, MSDV_z/3 of the seat's vertical axis, `msi_iso_pct`) or `paper`
+    /// (the source paper's MSDV/3 of its five-channel total, `msi_pct`).
+    #[arg(long, value_enum, default_value = "iso", value_name = "KIND")]
+    pub msi: MsiArg,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum MsiArg {
+    Iso,
+    Paper,
+}
+
+impl From<MsiFlag> for crate::analysis::analyze::MsiKind {
+    fn from(f: MsiFlag) -> Self {
+        match f.msi {
+            MsiArg::Iso => Self::Iso,
+            MsiArg::Paper => Self::Paper,
+        }
+    }
+}
+
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Show or check the physical parameters (defaults merged with --params FILE).

@@ -33,12 +33,19 @@ pub struct ReportArgs {
     /// The driver segment drawn from --ride.
     #[arg(long, default_value = "abdomen")]
     pub segment: String,
+    #[command(flatten)]
+    pub msi: super::MsiFlag,
 }
 
 /// Entry point of `ridesweep report`.
 pub fn report(args: ReportArgs) -> Result<i32> {
-    let options =
-        ReportOptions { class: args.class, speed_kmh: args.speed_kmh, ride: args.ride, segment: args.segment };
+    let options = ReportOptions {
+        class: args.class,
+        speed_kmh: args.speed_kmh,
+        ride: args.ride,
+        segment: args.segment,
+        msi: args.msi.into(),
+    };
     let summary = write_report(&args.dir, &options)?;
     let mut text = format!("report: {} figures -> {}\n", summary.figures, summary.index.display());
     for line in &summary.absent {

@@ -91,11 +91,13 @@ pub fn run(args: RunArgs, verbose: bool) -> Result<i32> {
         Some(a) => format!("{} ({a})", r.backend),
         None => format!("{} ({} threads)", r.backend, r.threads),
     };
+    // A run that is not sharded is the whole dataset: no shard to name.
+    let done = if shard.count > 1 { format!("shard {shard}: ") } else { String::new() };
     let text = if summary.already_complete {
-        format!("shard {shard} was already complete in {} (nothing to do)\n", args.out.display())
+        format!("{} was already complete in {} (nothing to do)\n", shard.name(), args.out.display())
     } else {
         format!(
-            "shard {shard}: {} scenarios in {:.1} s on {how}{} → {}\n",
+            "{done}{} scenarios in {:.1} s on {how}{} → {}\n",
             r.scenarios,
             r.wall_s,
             if r.resumed_parts > 0 { format!(", {} parts resumed", r.resumed_parts) } else { String::new() },
@@ -169,7 +171,7 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
         return Ok(0);
     }
     submit_and_wait(&scripts)?;
-    let analysis = crate::analysis::analyze::analyze(&scripts.out).map_err(|e| {
+    let analysis = crate::analysis::analyze::analyze(&scripts.out, Default::default()).map_err(|e| {
         e.context(format!(
             "after the job array (re-run a failed task K with: sbatch --array=K {})",
             scripts.sweep.display()

@@ -249,6 +249,9 @@ fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64
     let total_sd = t * root_sd(t * total_ms, total_var);
     out.push((metric_name::MSDV.to_string(), total_sd));
     out.push((metric_name::MSI.to_string(), msi_pct(total_sd)));
+    let seat_z = metric_name::msdv(IsoAxis::SeatZ);
+    let seat_z_sd = out.iter().find(|(name, _)| *name == seat_z).map_or(f64::NAN, |(_, sd)| *sd);
+    out.push((metric_name::MSI_ISO.to_string(), msi_pct(seat_z_sd)));
     // Segments and organ bands (the Welch bins of a band reach half a bin beyond its edges).
     for j in 0..N_SEG {
         let ch = (CH_FIRST_SEGMENT + j, None, 1.0);
@@ -364,14 +367,13 @@ fn expected_metrics(plan: &Plan, s: &Scenario, r: &SpeedResponse, welch: &Welch)
         SICKNESS_AXES.iter().map(|&a| (a, axis_mean_square(r, a, Weighting::Wf, scale))).collect();
     let msdv_axis = sick_variance.iter().map(|&(a, v)| (a, (v * t).sqrt())).collect();
     let sick_total: f64 = sick_variance.iter().filter(|(a, _)| total.includes(*a)).map(|(_, v)| v).sum();
+    let sick_seat_z = sick_variance.iter().find(|(a, _)| *a == IsoAxis::SeatZ).map_or(f64::NAN, |(_, v)| *v);
+    let dose_at = |tk: f64| DosePoint::new(tk, (sick_total * tk).sqrt(), (sick_seat_z * tk).sqrt());
     let ckpt = plan.file.file.output.checkpoint_s();
-    let mut dose: Vec<DosePoint> = (1..)
-        .map(|k| k as f64 * ckpt)
-        .take_while(|&tk| tk <= t + 1e-9)
-        .map(|tk| DosePoint::new(tk, (sick_total * tk).sqrt()))
-        .collect();
+    let mut dose: Vec<DosePoint> =
+        (1..).map(|k| k as f64 * ckpt).take_while(|&tk| tk <= t + 1e-9).map(dose_at).collect();
     if dose.last().is_none_or(|d| (d.t_s - t).abs() > 1e-9) {
-        dose.push(DosePoint::new(t, (sick_total * t).sqrt()));
+        dose.push(dose_at(t));
     }
     let segment_rms: Vec<f64> = (0..N_SEG).map(|j| (scale * r.variance(CH_FIRST_SEGMENT + j, None)).sqrt()).collect();
     let psd: Vec<Vec<f64>> = (0..N_SEG).map(|j| r.organ_bins.iter().map(|b| scale * b[j]).collect()).collect();

@@ -38,9 +38,16 @@ pub struct EvaluateReport {
     pub point_vtv: serde_json::Map<String, serde_json::Value>,
     pub ovtv: Option<f64>,
     pub comfort_level: Option<String>,
-    /// The paper's total over the mapped vertical and rotational Wf channels.
+    /// MSDV of the column mapped to seat_z through Wf (m/s^1.5).
+    pub msdv_z: Option<f64>,
+    /// ISO 2631-1 Annex D's MSI: K_m·MSDV_z (%).
+    pub msi_iso_pct: Option<f64>,
+    /// The paper's total over the mapped vertical and rotational Wf channels (m/s^1.5).
     pub msdv: Option<f64>,
+    /// The paper's MSI: K_m times its total (%).
     pub msi_pct: Option<f64>,
+    /// The axes the paper's total sums, comma-separated.
+    pub msdv_axes: Option<String>,
     /// MSDV of the column mapped to seat_x through Wf (fore-aft sickness; not in the total).
     pub msdv_x: Option<f64>,
     /// ISO 2631-5 spinal dose of the column mapped to seat_z (its mean removed first).
@@ -189,6 +196,8 @@ pub fn evaluate(
     let paper = MsdvTotal::default();
     let msdv = sickness.iter().any(|(a, _)| paper.includes(*a)).then(|| paper.of(sickness.iter().copied()));
     let msdv_x = sickness.iter().find(|(a, _)| *a == FORE_AFT_AXIS).map(|(_, m)| *m);
+    let msdv_z = sickness.iter().find(|(a, _)| *a == IsoAxis::SeatZ).map(|(_, m)| *m);
+    let summed: Vec<&str> = sickness.iter().filter(|(a, _)| paper.includes(*a)).map(|(a, _)| a.name()).collect();
     Ok(EvaluateReport {
         fs_hz,
         samples,
@@ -200,8 +209,11 @@ pub fn evaluate(
             .collect(),
         ovtv: ovtv_value,
         comfort_level: ovtv_value.map(|v| ComfortLevel::of(v).name().to_string()),
+        msdv_z,
+        msi_iso_pct: msdv_z.map(msi_pct),
         msdv,
         msi_pct: msdv.map(msi_pct),
+        msdv_axes: msdv.map(|_| summed.join(", ")),
         msdv_x,
         spinal_dose: spinal,
     })

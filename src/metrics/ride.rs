@@ -29,17 +29,26 @@ pub const N_AXIS: usize = 11;
 pub const SICKNESS_AXES: [IsoAxis; N_SICK] =
     [IsoAxis::SeatZ, IsoAxis::BackZ, IsoAxis::FeetZ, IsoAxis::SeatRx, IsoAxis::SeatRy, FORE_AFT_AXIS];
 pub const N_SICK: usize = 6;
-/// MSDV and MSI after `t_s` seconds of riding.
+/// MSDV and MSI after `t_s` seconds of riding: the total's (the paper's) and the seat's
+/// vertical axis's (ISO's).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DosePoint {
     pub t_s: f64,
     pub msdv_m_s15: f64,
     pub msi_pct: f64,
+    pub msdv_seat_z_m_s15: f64,
+    pub msi_iso_pct: f64,
 }
 
 impl DosePoint {
-    pub fn new(t_s: f64, msdv_m_s15: f64) -> Self {
-        DosePoint { t_s, msdv_m_s15, msi_pct: msi_pct(msdv_m_s15) }
+    pub fn new(t_s: f64, msdv_m_s15: f64, msdv_seat_z_m_s15: f64) -> Self {
+        DosePoint {
+            t_s,
+            msdv_m_s15,
+            msi_pct: msi_pct(msdv_m_s15),
+            msdv_seat_z_m_s15,
+            msi_iso_pct: msi_pct(msdv_seat_z_m_s15),
+        }
     }
 }
 
@@ -59,7 +68,10 @@ pub struct RideMetrics {
     pub msdv_axis: Vec<(IsoAxis, f64)>,
     /// The total over the channels [`MsdvTotal`] includes.
     pub msdv_m_s15: f64,
+    /// The paper's MSI: K_m times the total.
     pub msi_pct: f64,
+    /// ISO 2631-1's MSI: K_m times the seat's vertical MSDV.
+    pub msi_iso_pct: f64,
     /// RMS of each segment's vertical acceleration (m/s²).
     pub segment_rms_m_s2: Vec<f64>,
     pub organs: Vec<OrganExposure>,
@@ -99,6 +111,7 @@ impl RideMetrics {
         let ovtv_m_s2 = ovtv(&weighted);
         let point_vtv_m_s2 = point_vibration_total_values(&weighted);
         let msdv_m_s15 = msdv_total.of(msdv_axis.iter().copied());
+        let msdv_seat_z = msdv_axis.iter().find(|(a, _)| *a == IsoAxis::SeatZ).map_or(f64::NAN, |(_, m)| *m);
         RideMetrics {
             measured_s,
             axis,
@@ -108,6 +121,7 @@ impl RideMetrics {
             msdv_axis,
             msdv_m_s15,
             msi_pct: msi_pct(msdv_m_s15),
+            msi_iso_pct: msi_pct(msdv_seat_z),
             segment_rms_m_s2,
             organs,
             dose,
@@ -135,6 +149,7 @@ impl RideMetrics {
             (metric_name::OVTV.to_string(), self.ovtv_m_s2),
             (metric_name::MSDV.to_string(), self.msdv_m_s15),
             (metric_name::MSI.to_string(), self.msi_pct),
+            (metric_name::MSI_ISO.to_string(), self.msi_iso_pct),
         ];
         for (axis, d) in &self.axis {
             out.push((metric_name::aw(*axis), d.rms));
@@ -180,7 +195,10 @@ pub mod metric_name {
 
     pub const OVTV: &str = "ovtv_m_s2";
     pub const MSDV: &str = "msdv_m_s15";
+    /// The paper's MSI (of the total MSDV).
     pub const MSI: &str = "msi_pct";
+    /// ISO 2631-1's MSI (of the seat's vertical MSDV).
+    pub const MSI_ISO: &str = "msi_iso_pct";
 
     /// Weighted RMS of an axis.
     pub fn aw(axis: IsoAxis) -> String {

@@ -1,6 +1,8 @@
-//! Motion sickness (ISO 2631-1 Annex D as used by the paper, Section 2.3):
-//! MSDV = (∫ a_wf² dt)^½ per channel, the total by root-sum-of-squares (factors 1) over the
-//! paper's five channels, MSI (%) = K_m·MSDV with K_m = 1/3.
+//! Motion sickness, ISO 2631-1 Annex D: MSDV = (∫ a_wf² dt)^½ per channel and
+//! MSI (%) = K_m·MSDV_z with K_m = 1/3 (a mixed population of adult men and women), MSDV_z
+//! that of the seat's vertical axis. The source paper (Section 2.3) applies K_m to a total
+//! instead, the root-sum-of-squares (factors 1) of five channels: its MSI is kept beside
+//! ISO's and labelled as the paper's.
 //!
 //! Beyond the paper, the seat's fore-aft acceleration has a Wf channel of its own. ISO 2631-1
 //! defines Wf for vertical motion only; horizontal motion sickness peaks in the same band
@@ -14,7 +16,7 @@ use super::comfort::IsoAxis;
 /// The fore-aft Wf channel: the seat's x axis (α̇²g + a_x), the motion of stop-and-go traffic.
 pub const FORE_AFT_AXIS: IsoAxis = IsoAxis::SeatX;
 
-/// K_m of the paper's Eq. (33) (% per m/s^1.5).
+/// K_m of ISO 2631-1 Annex D and of the paper's Eq. (33) (% per m/s^1.5).
 pub const MSI_PCT_PER_MSDV: f64 = 1.0 / 3.0;
 
 /// MSDV (m/s^1.5) from Σ a_wf² of samples `dt_s` apart.
@@ -41,7 +43,8 @@ impl MsdvTotal {
     }
 }
 
-/// Motion sickness incidence (%).
+/// Motion sickness incidence (%) of an MSDV: ISO's of the seat's vertical MSDV, the paper's
+/// of its total.
 pub fn msi_pct(msdv_m_s15: f64) -> f64 {
     MSI_PCT_PER_MSDV * msdv_m_s15
 }

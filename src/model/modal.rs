@@ -8,24 +8,39 @@ use super::assembly::LinearModel;
 use super::response::C64;
 use crate::error::{Error, Result};
 
-/// One mode of the model.
+/// One undamped normal mode: K φ = ω² M φ.
 #[derive(Debug, Clone, Serialize)]
-pub struct Mode {
-    /// Undamped natural frequency (Hz).
-    pub undamped_hz: f64,
-    /// Damped natural frequency (Hz); 0 for an overdamped mode.
-    pub damped_hz: f64,
-    /// Damping ratio ζ of the mode's pole pair (≥ 1 when overdamped).
-    pub damping_ratio: f64,
+pub struct NormalMode {
+    /// Natural frequency ω/2π (Hz).
+    pub natural_hz: f64,
     /// The DOF that carries most of the mode's kinetic energy.
     pub dominant_dof: String,
 }
 
-/// The model's modes, ascending by undamped frequency.
+/// One mode of the damped model: a conjugate pole pair λ, λ̄ (underdamped) or a pair of real
+/// poles (overdamped), each with its own numbers.
+#[derive(Debug, Clone, Serialize)]
+pub struct DampedMode {
+    /// Natural frequency (Hz): |λ|/2π of an underdamped pair, √(λ1·λ2)/2π of an overdamped one.
+    pub natural_hz: f64,
+    /// Damped frequency |Im λ|/2π (Hz); 0 for an overdamped pair.
+    pub damped_hz: f64,
+    /// Damping ratio ζ = −Re λ/|λ| (underdamped), −(λ1 + λ2)/(2√(λ1·λ2)) ≥ 1 (overdamped).
+    pub damping_ratio: f64,
+    pub overdamped: bool,
+    /// An overdamped pair's real poles as rates |λ|/2π (Hz), slower first; empty otherwise.
+    pub real_poles_hz: Vec<f64>,
+    /// The DOF that carries most of the kinetic energy of the pole pair's own shapes.
+    pub dominant_dof: String,
+}
+
+/// The model's modes: the undamped normal modes and the damped modes, each list ascending
+/// by its own natural frequency (the two lists are not paired: damping couples the normal
+/// modes, and a heavily damped mode need not sit near any of them).
 #[derive(Debug, Clone, Serialize)]
 pub struct ModalAnalysis {
-    pub undamped_hz: Vec<f64>,
-    pub modes: Vec<Mode>,
+    pub normal_modes: Vec<NormalMode>,
+    pub modes: Vec<DampedMode>,
 }
 
 /// Undamped natural frequencies (Hz, ascending) and mass-normalised mode shapes (columns).
@@ -74,47 +89,89 @@ fn dominant_dof(model: &LinearModel, shapes: &DMatrix<f64>, m: usize) -> usize {
 pub fn analyze(model: &LinearModel) -> ModalAnalysis {
     let n = model.n_dof();
     let (undamped_hz, shapes) = undamped_modes(model);
-    let poles = state_space_poles(model);
-    // Displacement shape of each pole: the null vector of λ²M + λC + K.
-    let pole_shapes: Vec<DVector<C64>> = poles.iter().map(|&l| quadratic_null_vector(model, l)).collect();
-    let mac = |mode: usize, pole: usize| -> f64 {
-        let phi = shapes.column(mode);
-        let psi = &pole_shapes[pole];
-        let mut cross = C64::new(0.0, 0.0);
-        let (mut phi_norm, mut psi_norm) = (0.0, 0.0);
-        for i in 0..n {
-            cross += psi[i] * phi[i] * model.mass[i];
-            phi_norm += phi[i] * phi[i] * model.mass[i];
-            psi_norm += psi[i].norm_sqr() * model.mass[i];
-        }
-        cross.norm_sqr() / (phi_norm * psi_norm)
-    };
-    // Greedy assignment, best match first: each mode takes two poles (a conjugate pair,
-    // or two real poles when overdamped).
-    let mut candidates: Vec<(f64, usize, usize)> =
-        (0..n).flat_map(|m| (0..poles.len()).map(move |p| (m, p))).map(|(m, p)| (mac(m, p), m, p)).collect();
-    candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let mut assigned: Vec<Vec<C64>> = vec![Vec::new(); n];
-    let mut used = vec![false; poles.len()];
-    for (_, m, p) in candidates {
-        if !used[p] && assigned[m].len() < 2 {
-            used[p] = true;
-            assigned[m].push(poles[p]);
-        }
-    }
-    let modes = (0..n)
-        .map(|m| {
-            let (damped_hz, damping_ratio) = pair_damping(&assigned[m]);
-            let dominant = dominant_dof(model, &shapes, m);
-            Mode {
-                undamped_hz: undamped_hz[m],
-                damped_hz,
-                damping_ratio,
-                dominant_dof: model.dof_names[dominant].to_string(),
-            }
+    let normal_modes = (0..n)
+        .map(|m| NormalMode {
+            natural_hz: undamped_hz[m],
+            dominant_dof: model.dof_names[dominant_dof(model, &shapes, m)].to_string(),
         })
         .collect();
-    ModalAnalysis { undamped_hz, modes }
+    let poles = state_space_poles(model);
+    let is_real = |l: &C64| l.im.abs() <= 1e-9 * l.norm();
+    let energy = |shape: &DVector<C64>| -> Vec<f64> {
+        let e: Vec<f64> = (0..n).map(|i| model.mass[i] * shape[i].norm_sqr()).collect();
+        let total: f64 = e.iter().sum();
+        e.iter().map(|v| v / total).collect()
+    };
+    let dominant = |energies: &[f64]| {
+        let i = (0..n).max_by(|&a, &b| energies[a].total_cmp(&energies[b])).unwrap_or(0);
+        model.dof_names[i].to_string()
+    };
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let mut modes: Vec<DampedMode> = poles
+        .iter()
+        .filter(|l| !is_real(l) && l.im > 0.0)
+        .map(|&l| DampedMode {
+            natural_hz: l.norm() / two_pi,
+            damped_hz: l.im / two_pi,
+            damping_ratio: -l.re / l.norm(),
+            overdamped: false,
+            real_poles_hz: Vec::new(),
+            dominant_dof: dominant(&energy(&quadratic_null_vector(model, l))),
+        })
+        .collect();
+    // Real poles pair up by shape (MAC), best match first: the two decays of one overdamped mode.
+    let real: Vec<(f64, Vec<f64>, DVector<C64>)> = poles
+        .iter()
+        .filter(|l| is_real(l))
+        .map(|&l| {
+            let shape = quadratic_null_vector(model, l);
+            (l.re, energy(&shape), shape)
+        })
+        .collect();
+    let mac = |a: &DVector<C64>, b: &DVector<C64>| {
+        let (mut cross, mut na, mut nb) = (C64::new(0.0, 0.0), 0.0, 0.0);
+        for i in 0..n {
+            cross += a[i].conj() * b[i] * model.mass[i];
+            na += a[i].norm_sqr() * model.mass[i];
+            nb += b[i].norm_sqr() * model.mass[i];
+        }
+        cross.norm_sqr() / (na * nb)
+    };
+    let mut candidates: Vec<(f64, usize, usize)> = (0..real.len())
+        .flat_map(|a| (a + 1..real.len()).map(move |b| (a, b)))
+        .map(|(a, b)| (mac(&real[a].2, &real[b].2), a, b))
+        .collect();
+    candidates.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let mut used = vec![false; real.len()];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (_, a, b) in candidates {
+        if !used[a] && !used[b] {
+            used[a] = true;
+            used[b] = true;
+            groups.push(vec![a, b]);
+        }
+    }
+    groups.extend((0..real.len()).filter(|&i| !used[i]).map(|i| vec![i]));
+    for group in groups {
+        let rates: Vec<f64> = group.iter().map(|&i| -real[i].0).collect();
+        let omega = rates.iter().product::<f64>().powf(1.0 / rates.len() as f64);
+        let energies: Vec<f64> = (0..n).map(|d| group.iter().map(|&i| real[i].1[d]).sum()).collect();
+        let mut real_poles_hz: Vec<f64> = rates.iter().map(|r| r / two_pi).collect();
+        real_poles_hz.sort_by(f64::total_cmp);
+        modes.push(DampedMode {
+            natural_hz: omega / two_pi,
+            damped_hz: 0.0,
+            damping_ratio: match rates.as_slice() {
+                [a, b] => (a + b) / (2.0 * omega),
+                _ => f64::NAN,
+            },
+            overdamped: true,
+            real_poles_hz,
+            dominant_dof: dominant(&energies),
+        });
+    }
+    modes.sort_by(|a, b| a.natural_hz.total_cmp(&b.natural_hz));
+    ModalAnalysis { normal_modes, modes }
 }
 
 /// Eigenvalues of [[0, I], [−M⁻¹K, −M⁻¹C]].
@@ -141,20 +198,6 @@ pub(super) fn quadratic_null_vector(model: &LinearModel, lambda: C64) -> DVector
     let v_t = svd.v_t.expect("requested V");
     let smallest = (0..n).min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b])).unwrap_or(0);
     v_t.row(smallest).adjoint()
-}
-
-/// (damped frequency Hz, damping ratio) of a pole pair λ1, λ2 of λ² + 2ζωλ + ω² = 0.
-fn pair_damping(poles: &[C64]) -> (f64, f64) {
-    let two_pi = 2.0 * std::f64::consts::PI;
-    match poles {
-        [a, b] => {
-            let omega = (a * b).norm().sqrt();
-            let zeta = -(a.re + b.re) / (2.0 * omega);
-            (a.im.abs().max(b.im.abs()) / two_pi, zeta)
-        }
-        [a] => (a.im.abs() / two_pi, -a.re / a.norm()),
-        _ => (f64::NAN, f64::NAN),
-    }
 }
 
 #[cfg(test)]
@@ -197,18 +240,60 @@ mod tests {
         let wn = (k / m).sqrt();
         let zeta = c / (2.0 * (k * m).sqrt());
         let mode = &modal.modes[0];
-        assert!((mode.undamped_hz - wn / (2.0 * std::f64::consts::PI)).abs() < 1e-9);
+        assert!((modal.normal_modes[0].natural_hz - wn / (2.0 * std::f64::consts::PI)).abs() < 1e-9);
+        assert!((mode.natural_hz - wn / (2.0 * std::f64::consts::PI)).abs() < 1e-9);
         assert!((mode.damping_ratio - zeta).abs() < 1e-9);
         let wd = wn * (1.0 - zeta * zeta).sqrt();
         assert!((mode.damped_hz - wd / (2.0 * std::f64::consts::PI)).abs() < 1e-9);
     }
 
+    /// Every pole of the state matrix belongs to one mode: 2n poles, n modes.
     #[test]
     fn every_mode_of_the_full_model_gets_a_pole_pair() {
         let modal = analyze(&LinearModel::full(&Params::default()));
-        assert_eq!(modal.modes.len(), 18);
+        assert_eq!(modal.normal_modes.len(), 18);
+        let poles: usize = modal.modes.iter().map(|m| if m.overdamped { m.real_poles_hz.len() } else { 2 }).sum();
+        assert_eq!(poles, 36, "{:#?}", modal.modes);
         for mode in &modal.modes {
             assert!(mode.damping_ratio.is_finite() && mode.damping_ratio > 0.0, "{mode:?}");
+            assert_eq!(mode.overdamped, mode.damping_ratio >= 1.0, "{mode:?}");
+        }
+    }
+
+    /// Each damped mode's numbers belong to one pole: damped = natural·√(1 − ζ²) for every
+    /// underdamped mode, an overdamped pair's rates multiply to its natural frequency squared,
+    /// and every natural frequency is |λ| of an eigenvalue of the other companion form of the
+    /// equations, [[−M⁻¹C, −M⁻¹K], [I, 0]] (a matrix the analysis never builds).
+    #[test]
+    fn each_damped_mode_adds_up() {
+        let model = LinearModel::full(&Params::default());
+        let modal = analyze(&model);
+        let n = model.n_dof();
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        for i in 0..n {
+            a[(n + i, i)] = 1.0;
+            for j in 0..n {
+                a[(i, j)] = -model.damping[(i, j)] / model.mass[i];
+                a[(i, n + j)] = -model.stiffness[(i, j)] / model.mass[i];
+            }
+        }
+        let moduli: Vec<f64> =
+            a.complex_eigenvalues().iter().map(|l| l.norm() / (2.0 * std::f64::consts::PI)).collect();
+        for mode in &modal.modes {
+            if mode.overdamped {
+                let product: f64 = mode.real_poles_hz.iter().product();
+                assert!((product.sqrt() / mode.natural_hz - 1.0).abs() < 1e-12, "{mode:?}");
+                for rate in &mode.real_poles_hz {
+                    assert!(moduli.iter().any(|m| (m / rate - 1.0).abs() < 1e-9), "{mode:?}: {moduli:?}");
+                }
+            } else {
+                let zeta = mode.damping_ratio;
+                assert!(
+                    (mode.damped_hz / (mode.natural_hz * (1.0 - zeta * zeta).sqrt()) - 1.0).abs() < 1e-12,
+                    "{mode:?}"
+                );
+                assert!(moduli.iter().any(|m| (m / mode.natural_hz - 1.0).abs() < 1e-9), "{mode:?}: {moduli:?}");
+            }
         }
     }
 }

@@ -104,6 +104,19 @@ impl Dataset {
 
     pub fn read_manifest(&self) -> Result<Manifest> {
         let path = self.manifest_path();
+        if !self.root.is_dir() {
+            return Err(Error::input(format!(
+                "{}: no such dataset folder (write one with `ridesweep run SCENARIOS --out {}`)",
+                self.root.display(),
+                self.root.display()
+            )));
+        }
+        if !path.exists() {
+            return Err(Error::input(format!(
+                "{}: not a ridesweep dataset: it has no manifest.json (`ridesweep run … --out` writes one)",
+                self.root.display()
+            )));
+        }
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, "read", e))?;
         serde_json::from_str(&text)
             .map_err(|e| Error::input(format!("{}: not a ridesweep manifest: {e}", path.display())))

@@ -114,6 +114,7 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     t.push("comfort_level", category(results, |r| r.metrics.comfort_level.name().to_string()));
     t.push("msdv_m_s15", float(results, |r| r.metrics.msdv_m_s15));
     t.push("msi_pct", float(results, |r| r.metrics.msi_pct));
+    t.push("msi_iso_pct", float(results, |r| r.metrics.msi_iso_pct));
     for axis in SIMULATED_AXES {
         t.push(format!("aw_{}_m_s2", axis.name()), float(results, |r| axis_value(&r.metrics, axis, |d| d.rms)));
     }
@@ -177,6 +178,8 @@ pub fn dose_table(results: &[ScenarioResult]) -> Table {
     t.push("t_s", Values::Float(rows.iter().map(|(_, d)| Some(d.t_s)).collect()));
     t.push("msdv_m_s15", Values::Float(rows.iter().map(|(_, d)| Some(d.msdv_m_s15)).collect()));
     t.push("msi_pct", Values::Float(rows.iter().map(|(_, d)| Some(d.msi_pct)).collect()));
+    t.push("msdv_seat_z_m_s15", Values::Float(rows.iter().map(|(_, d)| Some(d.msdv_seat_z_m_s15)).collect()));
+    t.push("msi_iso_pct", Values::Float(rows.iter().map(|(_, d)| Some(d.msi_iso_pct)).collect()));
     t
 }
 

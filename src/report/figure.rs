@@ -2,6 +2,9 @@
 //! points, shaded bands and labelled markers on x–y axes (a logarithmic axis is drawn as
 //! log10 of the data with decimal tick labels), or horizontal bars by category.
 
+use std::ops::Range;
+
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -20,9 +23,9 @@ const TEXT_PX: u32 = 16;
 /// DejaVu Sans (Bitstream Vera licence, data/fonts/): PNG text without any system font lookup.
 static FONT: &[u8] = include_bytes!("../../data/fonts/DejaVuSans.ttf");
 
-/// A colour per series index (Tableau 20, dark shades first): readable on white, 14 organs
-/// distinct.
-const COLOURS: [RGBColor; 16] = [
+/// A colour per series index: Tableau 10's eight darker hues, each far from the others on
+/// white; series 8–15 take them again as dashed lines, so 14 organs stay apart.
+const COLOURS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -31,17 +34,10 @@ const COLOURS: [RGBColor; 16] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(23, 190, 207),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(174, 199, 232),
-    RGBColor(255, 152, 150),
-    RGBColor(152, 223, 138),
-    RGBColor(197, 176, 213),
-    RGBColor(255, 187, 120),
-    RGBColor(196, 156, 148),
 ];
 
-/// A shaded band's fill (the comfort levels, the organ bands).
+/// A shaded band's fill, by its place in the figure's list (the comfort levels, the organ
+/// bands): green to violet, as the comfort levels run.
 const BAND_SHADES: [RGBColor; 6] = [
     RGBColor(230, 245, 230),
     RGBColor(250, 250, 215),
@@ -51,8 +47,17 @@ const BAND_SHADES: [RGBColor; 6] = [
     RGBColor(225, 215, 235),
 ];
 
+/// The fill of a band past a limit (an action value, a guideline, a stop): a warning's
+/// orange-red, never the green of "comfortable".
+pub const WARNING_SHADE: RGBColor = RGBColor(253, 222, 206);
+
 pub fn colour(i: usize) -> RGBColor {
     COLOURS[i % COLOURS.len()]
+}
+
+/// Series `i` is dashed when its colour has been used once already.
+fn dashed(i: usize) -> bool {
+    (i / COLOURS.len()) % 2 == 1
 }
 
 #[derive(Debug, Clone)]
@@ -60,14 +65,22 @@ pub struct Axis {
     /// With its unit, e.g. "speed (km/h)".
     pub label: String,
     pub log: bool,
+    /// The drawn range (data units) where the data's own would mislead, e.g. −1 to 1 for
+    /// correlations; None: the data's extent, padded.
+    pub bounds: Option<(f64, f64)>,
 }
 
 impl Axis {
     pub fn linear(label: impl Into<String>) -> Self {
-        Axis { label: label.into(), log: false }
+        Axis { label: label.into(), log: false, bounds: None }
     }
     pub fn log(label: impl Into<String>) -> Self {
-        Axis { label: label.into(), log: true }
+        Axis { label: label.into(), log: true, bounds: None }
+    }
+    /// The axis drawn over `lo..hi` whatever the data.
+    pub fn over(mut self, lo: f64, hi: f64) -> Self {
+        self.bounds = Some((lo, hi));
+        self
     }
 }
 
@@ -75,8 +88,10 @@ impl Axis {
 pub enum Mark {
     Line,
     Points,
-    /// A dashed-looking thin line (a fit).
+    /// A thin line (a fit).
     Thin,
+    /// A dashed line (a method shown for comparison).
+    Dashed,
 }
 
 #[derive(Debug, Clone)]
@@ -94,6 +109,8 @@ pub struct Band {
     pub lo: f64,
     pub hi: f64,
     pub vertical: bool,
+    /// Past a limit: shaded in [`WARNING_SHADE`].
+    pub warning: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -188,34 +205,6 @@ fn to_axis(axis: &Axis, v: f64) -> Option<f64> {
     }
 }
 
-/// A tick label of the drawn axis value `v`: three significant digits.
-fn tick(axis: &Axis, v: f64) -> String {
-    let value = if axis.log { 10f64.powf(v) } else { v };
-    let magnitude = value.abs();
-    if !axis.log && magnitude < 1e-12 {
-        return "0".into();
-    }
-    if !(1e-3..1e5).contains(&magnitude) {
-        return format!("{value:.1e}");
-    }
-    let decimals = (2 - magnitude.log10().floor() as i32).max(0) as usize;
-    let text = format!("{value:.decimals$}");
-    if text.contains('.') {
-        text.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        text
-    }
-}
-
-/// How far to extend a data range of `plot_px` pixels so that the legend of `names` fits on
-/// its right, beside the data: the longest name at the label font (about half an em a
-/// character), its swatch and padding; at least 0.32 of the range.
-fn legend_room<'a>(plot_px: u32, names: impl Iterator<Item = &'a str>) -> f64 {
-    let longest = names.map(|n| n.chars().count()).max().unwrap_or(0) as f64;
-    let share = ((44.0 + 0.5 * TEXT_PX as f64 * longest) / plot_px.max(1) as f64).min(0.6);
-    (share / (1.0 - share)).max(0.32)
-}
-
 /// The drawn range covering `values`, padded by 4 %.
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
@@ -224,6 +213,235 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     let pad = if hi > lo { 0.04 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
     (lo - pad, hi + pad)
+}
+
+/// The drawn range of `axis` (drawn units): its bounds, or the extent of `values` padded.
+fn drawn_range(axis: &Axis, values: impl Iterator<Item = f64>) -> (f64, f64) {
+    match axis.bounds.and_then(|(lo, hi)| Some((to_axis(axis, lo)?, to_axis(axis, hi)?))) {
+        Some(bounds) => bounds,
+        None => range(values),
+    }
+}
+
+/// How an axis's tick labels are written: one style per axis, never a mix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum TickStyle {
+    /// Plain with this many decimals (linear axes).
+    Fixed(usize),
+    /// Plain decimals, as many as each value needs (log axes from 10⁻³ to 10⁵).
+    Plain,
+    /// Mantissa and exponent ("2e-4", "1.5e6").
+    Scientific,
+}
+
+/// The tick marks of an axis drawn over `lo..hi` (drawn units): the labelled ones, the light
+/// grid lines between them, and how the labels are written. A linear axis steps by 1, 2 or 5
+/// times a power of ten; a log axis marks its decades (1, 2 and 5 of each decade where it spans
+/// fewer than three, every digit where even those give fewer than three marks).
+#[derive(Debug, Clone, PartialEq)]
+struct Ticks {
+    bold: Vec<f64>,
+    light: Vec<f64>,
+    style: TickStyle,
+}
+
+/// A drawn range with [`Ticks`] of its own: plotters draws its bold marks with labels and its
+/// light ones as the fine grid.
+struct Ticked {
+    range: RangedCoordf64,
+    ticks: Ticks,
+}
+
+impl Ticked {
+    fn new(lo: f64, hi: f64, ticks: Ticks) -> Self {
+        Ticked { range: (lo..hi).into(), ticks }
+    }
+}
+
+impl Ranged for Ticked {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.range.map(value, limit)
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        match hint.weight().allow_light_points() {
+            true => self.ticks.light.clone(),
+            false => self.ticks.bold.clone(),
+        }
+    }
+
+    fn range(&self) -> Range<f64> {
+        self.range.range()
+    }
+}
+
+fn ticks(axis: &Axis, lo: f64, hi: f64) -> Ticks {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+        return Ticks { bold: vec![lo], light: vec![], style: TickStyle::Scientific };
+    }
+    if axis.log {
+        let decades = || lo.floor() as i32..=hi.ceil() as i32;
+        let at = |mantissas: &[f64]| -> Vec<f64> {
+            decades()
+                .flat_map(|k| mantissas.iter().map(move |m| m.log10() + k as f64))
+                .filter(|t| (lo - 1e-9..=hi + 1e-9).contains(t))
+                .collect()
+        };
+        let whole = at(&[1.0]);
+        let mut bold = match whole.len() {
+            n if n >= 3 => whole.iter().copied().step_by(n.div_ceil(8)).collect(),
+            _ => at(&[1.0, 2.0, 5.0]),
+        };
+        if bold.len() < 3 {
+            bold = at(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+        }
+        let light = at(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+        let plain = bold.iter().all(|t| (-3.0 - 1e-9..5.0).contains(t));
+        return Ticks { bold, light, style: if plain { TickStyle::Plain } else { TickStyle::Scientific } };
+    }
+    let raw = (hi - lo) / 6.0;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * magnitude).find(|s| *s >= raw * 0.999).unwrap_or(raw);
+    let multiples = |step: f64| -> Vec<f64> {
+        let (first, last) = ((lo / step).ceil() as i64, (hi / step).floor() as i64);
+        (first..=last).map(|k| k as f64 * step).collect()
+    };
+    let bold = multiples(step);
+    let largest = bold.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let style = match largest >= 1e5 || step < 1e-3 {
+        true => TickStyle::Scientific,
+        false => TickStyle::Fixed((-step.log10().floor()).max(0.0) as usize),
+    };
+    Ticks { bold, light: multiples(step / 5.0), style }
+}
+
+/// The label of tick `t` (drawn units) of an axis.
+fn tick_label(axis: &Axis, style: TickStyle, t: f64) -> String {
+    let value = if axis.log { 10f64.powf(t) } else { t };
+    match style {
+        _ if !axis.log && value.abs() < 1e-12 => "0".into(),
+        TickStyle::Fixed(decimals) => format!("{value:.decimals$}"),
+        TickStyle::Plain => {
+            let decimals = (-(value.log10() + 1e-9).floor()).max(0.0) as usize;
+            format!("{value:.decimals$}")
+        }
+        TickStyle::Scientific if axis.log => {
+            let exponent = (t + 1e-9).floor();
+            format!("{}e{}", (value / 10f64.powf(exponent)).round(), exponent)
+        }
+        TickStyle::Scientific => format!("{value:.1e}"),
+    }
+}
+
+/// What a legend entry shows beside its name.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Swatch {
+    Line(u32),
+    Dashed,
+    Point,
+    Bar,
+}
+
+/// One entry of a legend.
+#[derive(Debug, Clone)]
+struct Entry {
+    name: String,
+    colour: RGBColor,
+    swatch: Swatch,
+}
+
+/// The legend's width (px) for `entries`: the longest name at the label font (about 0.55 em a
+/// character), its swatch and padding, at most 40 % of the figure.
+fn legend_width(entries: &[Entry], figure_px: u32) -> u32 {
+    let longest = entries.iter().map(|e| e.name.chars().count()).max().unwrap_or(0) as f64;
+    ((52.0 + 0.55 * TEXT_PX as f64 * longest) as u32).min(figure_px * 2 / 5)
+}
+
+/// The legend, on the right of the plot and outside it, so that it covers no data or label.
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: &[Entry]) -> Result<()> {
+    let line_px = TEXT_PX as i32 + 8;
+    let top = 48;
+    for (i, e) in entries.iter().enumerate() {
+        let y = top + i as i32 * line_px;
+        let c = e.colour;
+        match e.swatch {
+            Swatch::Line(width) => area.draw(&PathElement::new(vec![(4, y), (30, y)], c.stroke_width(width))),
+            Swatch::Dashed => [(4, 11), (16, 23), (28, 30)]
+                .iter()
+                .try_for_each(|&(a, b)| area.draw(&PathElement::new(vec![(a, y), (b, y)], c.stroke_width(2)))),
+            Swatch::Point => area.draw(&Circle::new((17, y), 4, c.mix(0.8).filled())),
+            Swatch::Bar => area.draw(&Rectangle::new([(10, y - 5), (24, y + 5)], c.filled())),
+        }
+        .map_err(draw_error)?;
+        let style = ("sans-serif", TEXT_PX).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+        area.draw(&Text::new(e.name.clone(), (38, y), style)).map_err(draw_error)?;
+    }
+    Ok(())
+}
+
+/// The plot's area and the legend's, side by side (no legend area without entries).
+fn split_for_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    entries: &[Entry],
+) -> (DrawingArea<DB, Shift>, Option<DrawingArea<DB, Shift>>) {
+    if entries.is_empty() {
+        return (root.clone(), None);
+    }
+    let width = root.dim_in_pixel().0;
+    let (plot, legend) = root.split_horizontally(width - legend_width(entries, width));
+    (plot, Some(legend))
+}
+
+/// The drawn ranges of an x–y plot (data units): what the axes span.
+pub fn xy_ranges(x: &Axis, y: &Axis, series: &[Series], markers: &[Marker]) -> ((f64, f64), (f64, f64)) {
+    let ((x0, x1), (y0, y1)) = xy_drawn(x, y, series, markers);
+    let back = |axis: &Axis, v: f64| if axis.log { 10f64.powf(v) } else { v };
+    ((back(x, x0), back(x, x1)), (back(y, y0), back(y, y1)))
+}
+
+/// The drawn ranges in drawn units.
+fn xy_drawn(x: &Axis, y: &Axis, series: &[Series], markers: &[Marker]) -> ((f64, f64), (f64, f64)) {
+    let points: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| &s.points)
+        .map(|p| (p.0, p.1))
+        .chain(markers.iter().map(|m| (m.x, m.y)))
+        .filter_map(|(a, b)| Some((to_axis(x, a)?, to_axis(y, b)?)))
+        .collect();
+    (drawn_range(x, points.iter().map(|p| p.0)), drawn_range(y, points.iter().map(|p| p.1)))
+}
+
+/// The legend of an x–y plot: every named series with a point to draw.
+fn xy_entries(x: &Axis, y: &Axis, series: &[Series]) -> Vec<Entry> {
+    series
+        .iter()
+        .filter(|s| !s.name.is_empty() && s.points.iter().any(|&(a, b)| to_axis(x, a).and(to_axis(y, b)).is_some()))
+        .map(|s| Entry {
+            name: s.name.clone(),
+            colour: colour(s.colour),
+            swatch: match s.mark {
+                Mark::Line if dashed(s.colour) => Swatch::Dashed,
+                Mark::Line => Swatch::Line(2),
+                Mark::Thin => Swatch::Line(1),
+                Mark::Dashed => Swatch::Dashed,
+                Mark::Points => Swatch::Point,
+            },
+        })
+        .collect()
+}
+
+impl Plot {
+    /// The names its legend shows, in order.
+    pub fn legend(&self) -> Vec<String> {
+        let entries = match self {
+            Plot::Xy { x, y, series, .. } => xy_entries(x, y, series),
+            Plot::Bars { groups, values, .. } => bar_entries(groups, values),
+        };
+        entries.into_iter().map(|e| e.name).collect()
+    }
 }
 
 fn draw_xy<DB: DrawingBackend>(
@@ -240,18 +458,16 @@ fn draw_xy<DB: DrawingBackend>(
         .map(|s| s.points.iter().filter_map(|&(a, b)| Some((to_axis(x, a)?, to_axis(y, b)?))).collect())
         .collect();
     let marks: Vec<(f64, f64)> = markers.iter().filter_map(|m| Some((to_axis(x, m.x)?, to_axis(y, m.y)?))).collect();
-    let (x0, mut x1) = range(drawn.iter().flatten().chain(&marks).map(|p| p.0));
-    if series.iter().any(|s| !s.name.is_empty()) {
-        let plot_px = root.dim_in_pixel().0.saturating_sub(72 + 24);
-        x1 += legend_room(plot_px, series.iter().map(|s| s.name.as_str())) * (x1 - x0);
-    }
-    let (y0, y1) = range(drawn.iter().flatten().chain(&marks).map(|p| p.1));
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", TITLE_PX))
+    let ((x0, x1), (y0, y1)) = xy_drawn(x, y, series, markers);
+    let (xt, yt) = (ticks(x, x0, x1), ticks(y, y0, y1));
+    let entries = xy_entries(x, y, series);
+    let root = root.titled(title, ("sans-serif", TITLE_PX)).map_err(draw_error)?;
+    let (plot, legend) = split_for_legend(&root, &entries);
+    let mut chart = ChartBuilder::on(&plot)
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(72)
-        .build_cartesian_2d(x0..x1, y0..y1)
+        .build_cartesian_2d(Ticked::new(x0, x1, xt.clone()), Ticked::new(y0, y1, yt.clone()))
         .map_err(draw_error)?;
     // Bands first, clipped to the drawn range, so the mesh and lines lie over them; their names
     // after the mesh, so no grid line crosses them.
@@ -261,7 +477,7 @@ fn draw_xy<DB: DrawingBackend>(
         // An open band (an infinite edge) runs to the edge of the drawn range.
         let edge = |v: f64| if v.is_infinite() { Some(v) } else { to_axis(axis, v) };
         let (Some(lo), Some(hi)) = (edge(band.lo), edge(band.hi)) else { continue };
-        let shade = BAND_SHADES[i % BAND_SHADES.len()].filled();
+        let fill = if band.warning { WARNING_SHADE } else { BAND_SHADES[i % BAND_SHADES.len()] };
         let (corner_a, corner_b, label_at) = if band.vertical {
             let (lo, hi) = (lo.max(x0), hi.min(x1));
             ((lo, y0), (hi, y1), (lo, y0 + 0.06 * (y1 - y0)))
@@ -272,7 +488,7 @@ fn draw_xy<DB: DrawingBackend>(
         if (band.vertical && corner_a.0 >= corner_b.0) || (!band.vertical && corner_a.1 >= corner_b.1) {
             continue;
         }
-        chart.draw_series(std::iter::once(Rectangle::new([corner_a, corner_b], shade))).map_err(draw_error)?;
+        chart.draw_series(std::iter::once(Rectangle::new([corner_a, corner_b], fill.filled()))).map_err(draw_error)?;
         // A band too narrow for its name is shaded but not labelled.
         let room =
             if band.vertical { (corner_b.0 - corner_a.0) / (x1 - x0) } else { (corner_b.1 - corner_a.1) / (y1 - y0) };
@@ -285,8 +501,8 @@ fn draw_xy<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(x.label.as_str())
         .y_desc(y.label.as_str())
-        .x_label_formatter(&|v| tick(x, *v))
-        .y_label_formatter(&|v| tick(y, *v))
+        .x_label_formatter(&|v| tick_label(x, xt.style, *v))
+        .y_label_formatter(&|v| tick_label(y, yt.style, *v))
         .label_style(("sans-serif", TEXT_PX))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
@@ -297,53 +513,51 @@ fn draw_xy<DB: DrawingBackend>(
         .map_err(draw_error)?;
     for (s, points) in series.iter().zip(&drawn) {
         let c = colour(s.colour);
-        let legend = match s.mark {
-            Mark::Line => chart.draw_series(LineSeries::new(points.clone(), c.stroke_width(2))).map_err(draw_error)?,
-            Mark::Thin => chart.draw_series(LineSeries::new(points.clone(), c.stroke_width(1))).map_err(draw_error)?,
+        let dashes = |width: u32| DashedLineSeries::new(points.clone(), 8, 5, c.stroke_width(width));
+        match s.mark {
+            Mark::Line if dashed(s.colour) => chart.draw_series(dashes(2)).map(|_| ()),
+            Mark::Line => chart.draw_series(LineSeries::new(points.clone(), c.stroke_width(2))).map(|_| ()),
+            Mark::Thin => chart.draw_series(LineSeries::new(points.clone(), c.stroke_width(1))).map(|_| ()),
+            Mark::Dashed => chart.draw_series(dashes(2)).map(|_| ()),
             Mark::Points => {
-                chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, c.mix(0.6).filled()))).map_err(draw_error)?
+                chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, c.mix(0.6).filled()))).map(|_| ())
             }
-        };
-        if !s.name.is_empty() {
-            legend
-                .label(s.name.clone())
-                .legend(move |(a, b)| Rectangle::new([(a, b - 4), (a + 14, b + 4)], c.filled()));
         }
+        .map_err(draw_error)?;
     }
     for (m, &p) in markers.iter().zip(&marks) {
         let c = colour(m.colour);
         chart
             .draw_series(std::iter::once(EmptyElement::at(p) + Cross::new((0, 0), 7, c.stroke_width(2))))
             .map_err(draw_error)?;
-        let style = ("sans-serif", TEXT_PX).into_font().color(&c).pos(Pos::new(HPos::Left, VPos::Bottom));
+        // A label near the right edge goes on the marker's left, inside the plot.
+        let right = p.0 > x0 + 0.75 * (x1 - x0);
+        let (h, dx) = if right { (HPos::Right, -0.01) } else { (HPos::Left, 0.01) };
+        let style = ("sans-serif", TEXT_PX).into_font().color(&c).pos(Pos::new(h, VPos::Bottom));
         chart
-            .draw_series(std::iter::once(Text::new(m.label.clone(), (p.0 + 0.01 * (x1 - x0), p.1), style)))
+            .draw_series(std::iter::once(Text::new(m.label.clone(), (p.0 + dx * (x1 - x0), p.1), style)))
             .map_err(draw_error)?;
     }
-    if series.iter().any(|s| !s.name.is_empty()) {
-        draw_legend(&mut chart)?;
+    if let Some(area) = legend {
+        draw_legend(&area, &entries)?;
     }
     Ok(())
-}
-
-/// The legend, in the room kept free on the right of the data.
-fn draw_legend<'a, DB: DrawingBackend + 'a>(
-    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-) -> Result<()> {
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .label_font(("sans-serif", TEXT_PX))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(draw_error)
 }
 
 /// Room for the longest category name at the label font (px).
 fn category_label_width(categories: &[String]) -> u32 {
     let longest = categories.iter().map(|c| c.chars().count()).max().unwrap_or(0) as u32;
     (16 + 9 * longest).clamp(80, 400)
+}
+
+/// The legend of a bar chart: every group with a bar to draw.
+fn bar_entries(groups: &[String], values: &[Vec<f64>]) -> Vec<Entry> {
+    groups
+        .iter()
+        .enumerate()
+        .filter(|(g, _)| values.iter().any(|row| row[*g].is_finite()))
+        .map(|(g, name)| Entry { name: name.clone(), colour: colour(g), swatch: Swatch::Bar })
+        .collect()
 }
 
 fn draw_bars<DB: DrawingBackend>(
@@ -354,16 +568,17 @@ fn draw_bars<DB: DrawingBackend>(
     groups: &[String],
     values: &[Vec<f64>],
 ) -> Result<()> {
-    let (v0, mut v1) = range(values.iter().flatten().copied().filter(|v| v.is_finite()).chain([0.0]));
-    let plot_px = root.dim_in_pixel().0.saturating_sub(category_label_width(categories) + 24);
-    v1 += legend_room(plot_px, groups.iter().map(|g| g.as_str())) * (v1 - v0);
+    let (v0, v1) = drawn_range(value, values.iter().flatten().copied().filter(|v| v.is_finite()).chain([0.0]));
+    let vt = ticks(value, v0, v1);
+    let entries = bar_entries(groups, values);
+    let root = root.titled(title, ("sans-serif", TITLE_PX)).map_err(draw_error)?;
+    let (plot, legend) = split_for_legend(&root, &entries);
     let rows = categories.len() as f64;
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", TITLE_PX))
+    let mut chart = ChartBuilder::on(&plot)
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(category_label_width(categories))
-        .build_cartesian_2d(v0..v1, -0.5..rows - 0.5)
+        .build_cartesian_2d(Ticked::new(v0, v1, vt.clone()), -0.5..rows - 0.5)
         .map_err(draw_error)?;
     let names = categories.to_vec();
     chart
@@ -378,24 +593,51 @@ fn draw_bars<DB: DrawingBackend>(
                 String::new()
             }
         })
-        .x_label_formatter(&|v| tick(value, *v))
+        .x_label_formatter(&|v| tick_label(value, vt.style, *v))
         .label_style(("sans-serif", TEXT_PX))
         .disable_y_mesh()
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(draw_error)?;
     let height = 0.8 / groups.len().max(1) as f64;
-    for (g, name) in groups.iter().enumerate() {
+    for g in 0..groups.len() {
         let c = colour(g);
         let bars = values.iter().enumerate().filter(|(_, row)| row[g].is_finite()).map(|(r, row)| {
             let top = r as f64 - 0.4 + g as f64 * height;
             Rectangle::new([(0.0, top), (row[g], top + height * 0.9)], c.filled())
         });
-        chart
-            .draw_series(bars)
-            .map_err(draw_error)?
-            .label(name.clone())
-            .legend(move |(a, b)| Rectangle::new([(a, b - 4), (a + 14, b + 4)], c.filled()));
+        chart.draw_series(bars).map_err(draw_error)?;
     }
-    draw_legend(&mut chart)
+    if let Some(area) = legend {
+        draw_legend(&area, &entries)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn labels(axis: &Axis, lo: f64, hi: f64) -> Vec<String> {
+        let t = ticks(axis, lo, hi);
+        t.bold.iter().map(|v| tick_label(axis, t.style, *v)).collect()
+    }
+
+    #[test]
+    fn linear_ticks_step_by_one_two_or_five_and_share_their_decimals() {
+        assert_eq!(labels(&Axis::linear(""), 38.4, 121.6), ["40", "60", "80", "100", "120"]);
+        assert_eq!(labels(&Axis::linear(""), -1.0, 1.0), ["-1.0", "-0.5", "0", "0.5", "1.0"]);
+        assert_eq!(labels(&Axis::linear(""), 0.0, 2.5e-4), ["0", "5.0e-5", "1.0e-4", "1.5e-4", "2.0e-4", "2.5e-4"]);
+    }
+
+    #[test]
+    fn log_ticks_mark_decades_in_one_style() {
+        let decimal = |lo: f64, hi: f64| labels(&Axis::log(""), lo.log10(), hi.log10());
+        // 3.2e-4 to 1.6 once read 3.2e-4, 0.0316, 1.58: now decades, all plain.
+        assert_eq!(decimal(3.2e-4, 1.6), ["0.001", "0.01", "0.1", "1"]);
+        assert_eq!(decimal(1e-6, 1e-2), ["1e-6", "1e-5", "1e-4", "1e-3", "1e-2"]);
+        assert_eq!(decimal(1.2, 120.0), ["2", "5", "10", "20", "50", "100"]);
+        assert_eq!(decimal(0.3, 3.0), ["0.5", "1", "2"]);
+        assert_eq!(decimal(6.0, 21.0), ["6", "7", "8", "9", "10", "20"]);
+    }
 }

@@ -79,6 +79,7 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
                 lo: TYRE_LOAD_RATIO_GUIDELINE,
                 hi: f64::INFINITY,
                 vertical: false,
+                warning: true,
             }],
             markers: limit_marker(rides, "1/3", TYRE_LOAD_RATIO_GUIDELINE),
         },
@@ -110,6 +111,7 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
                 lo: LINEAR_MODEL_LIMIT,
                 hi: f64::INFINITY,
                 vertical: false,
+                warning: true,
             }],
             markers: limit_marker(rides, "10⁻³", LINEAR_MODEL_LIMIT),
         },
@@ -183,7 +185,13 @@ fn travel_figure(data: &Data, rides: &Rides, spectral: bool) -> Result<Figure> {
     });
     let (bands, markers) = match nearest_stop_mm {
         Some(stop) => (
-            vec![Band { label: "past the nearest stop".into(), lo: stop, hi: f64::INFINITY, vertical: false }],
+            vec![Band {
+                label: "past the nearest stop".into(),
+                lo: stop,
+                hi: f64::INFINITY,
+                vertical: false,
+                warning: true,
+            }],
             limit_marker(rides, "nearest stop", stop),
         ),
         None => (Vec::new(), Vec::new()),

@@ -5,7 +5,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::figure::Figure;
+use plotters::style::RGBColor;
+
+use super::figure::{Figure, Plot, WARNING_SHADE};
 use crate::output::dataset::Manifest;
 
 /// One section of the page.
@@ -61,6 +63,31 @@ fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
+/// Prose as HTML: escaped, with each `quoted` command or key set as code (a lone backtick
+/// stays as it is).
+fn prose(text: &str) -> String {
+    let parts: Vec<&str> = text.split('`').collect();
+    if parts.len() % 2 == 0 {
+        return escape(text);
+    }
+    parts
+        .iter()
+        .enumerate()
+        .map(|(i, part)| match i % 2 {
+            1 => format!("<code>{}</code>", escape(part)),
+            _ => escape(part),
+        })
+        .collect()
+}
+
+impl Section {
+    /// Whether the section draws anything: a figure or a table (not only a line of what is
+    /// absent).
+    pub fn has_content(&self) -> bool {
+        !self.figures.is_empty() || !self.tables.is_empty()
+    }
+}
+
 const STYLE: &str = "body{font-family:sans-serif;max-width:960px;margin:2em auto;color:#222;line-height:1.45}\
 figure{margin:1.5em 0}figure svg{width:100%;height:auto;border:1px solid #ddd}\
 figcaption{font-size:0.9em;color:#555}table{border-collapse:collapse;margin:1em 0;font-size:0.9em}\
@@ -91,28 +118,36 @@ pub fn page(manifest: &Manifest, dir: &Path, sections: &[Section], svgs: &BTreeM
     )
     .ok();
     write!(h, "<nav>").ok();
-    for s in sections {
+    for s in sections.iter().filter(|s| s.has_content()) {
         write!(h, "<a href=\"#{}\">{}</a>", s.id, escape(&s.title)).ok();
     }
     writeln!(h, "</nav>").ok();
     for s in sections {
         writeln!(h, "<section id=\"{}\"><h2>{}</h2>", s.id, escape(&s.title)).ok();
         for p in &s.paragraphs {
-            writeln!(h, "<p>{}</p>", escape(p)).ok();
+            writeln!(h, "<p>{}</p>", prose(p)).ok();
         }
         if let Some(line) = &s.absent {
-            writeln!(h, "<p class=\"absent\">{}.</p>", escape(line)).ok();
+            writeln!(h, "<p class=\"absent\">{}.</p>", prose(line)).ok();
         }
         for f in &s.figures {
             let svg = svgs.get(&f.name).map_or("", String::as_str);
             // The SVG's own XML declaration does not belong inside HTML.
             let svg = svg.trim_start().strip_prefix("<?xml version=\"1.0\" encoding=\"UTF-8\"?>").unwrap_or(svg);
+            // A figure that shades a limit names the shade, so that a check of the page can find it.
+            let warning = match &f.plot {
+                Plot::Xy { bands, .. } if bands.iter().any(|b| b.warning) => {
+                    let RGBColor(r, g, b) = WARNING_SHADE;
+                    format!(" data-warning=\"#{r:02x}{g:02x}{b:02x}\"")
+                }
+                _ => String::new(),
+            };
             writeln!(
                 h,
-                "<figure id=\"fig-{name}\">{svg}<figcaption><b>{}</b>. {} (<a href=\"{name}.svg\">SVG</a>, \
+                "<figure id=\"fig-{name}\"{warning}>{svg}<figcaption><b>{}</b>. {} (<a href=\"{name}.svg\">SVG</a>, \
                  <a href=\"{name}.png\">PNG</a>)</figcaption></figure>",
                 escape(&f.title),
-                escape(&f.caption),
+                prose(&f.caption),
                 name = f.name
             )
             .ok();

@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 use arrow_array::RecordBatch;
 
 use crate::analysis::analyze::{
-    analyze_tables, open_complete, read_tables, Analysis, RideSeries, ANALYZED_TABLES, MSI_LEVELS_PCT,
+    analyze_tables, open_complete, read_tables, riding_time_text, Analysis, MsiKind, MsiTimeFit, RideSeries,
+    ANALYZED_TABLES, MSI_LEVELS_PCT,
 };
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
@@ -44,6 +45,8 @@ pub struct ReportOptions {
     /// A time history written by `ridesweep ride`, drawn for `segment`.
     pub ride: Option<PathBuf>,
     pub segment: String,
+    /// The MSI drawn and correlated.
+    pub msi: MsiKind,
 }
 
 /// What was written.
@@ -178,7 +181,7 @@ pub fn build_sections(dir: &Path, options: &ReportOptions) -> Result<(Manifest, 
     let mut names = ANALYZED_TABLES.to_vec();
     names.push("spectra");
     let mut tables = read_tables(&dataset, &manifest, &names)?;
-    let analysis = analyze_tables(&dataset, &manifest, &tables)?;
+    let analysis = analyze_tables(&dataset, &manifest, &tables, options.msi)?;
     let mut take = |name: &str| tables.remove(name).unwrap_or_default();
     let data = Data {
         analysis,
@@ -224,6 +227,7 @@ fn comfort(data: &Data, rides: &Rides) -> Result<Section> {
             lo: edges[i],
             hi: edges[i + 1],
             vertical: false,
+            warning: false,
         })
         .collect();
     let classes = rides.classes();
@@ -330,6 +334,9 @@ fn against_speed(rides: &Rides, values: &[f64], kind: &str, metric: &SpeedMetric
     })
 }
 
+/// The hours of a day: more hours a day to a value means it is never reached.
+const DAY_HOURS: f64 = 24.0;
+
 /// Hours a day to the Directive 2002/44/EC action values (A(8) and VDV) against speed, per
 /// class: the day `analyze` spreads over each class and speed's rides (nothing for datasets
 /// written before the exposure columns).
@@ -368,13 +375,19 @@ fn exposure(data: &Data) -> Result<Section> {
         ),
     ];
     for (name, what, column, mean, value, of) in hours {
+        // A day has 24 hours: a ride that needs more never reaches the value in a day.
+        let never: Vec<String> = days
+            .iter()
+            .filter(|d| of(&d.exposure) > DAY_HOURS)
+            .map(|d| format!("{} at {} km/h", d.roughness_class, d.speed_kmh))
+            .collect();
         let series = classes
             .iter()
             .enumerate()
             .map(|(c, class)| {
                 let points: Vec<(f64, f64)> = days
                     .iter()
-                    .filter(|d| d.roughness_class == *class)
+                    .filter(|d| d.roughness_class == *class && of(&d.exposure) <= DAY_HOURS)
                     .map(|d| (d.speed_kmh, of(&d.exposure)))
                     .collect();
                 let mark = if points.len() > 1 { Mark::Line } else { Mark::Points };
@@ -386,13 +399,23 @@ fn exposure(data: &Data) -> Result<Section> {
             title: format!("Hours a day to {what}"),
             caption: format!(
                 "analysis/daily_exposure: {column} per roughness_class and speed_kmh, a working day spread over the \
-                 rides of each (the {mean})."
+                 rides of each (the {mean}); shaded: the value is reached within an 8-hour day.{}",
+                match never.is_empty() {
+                    true => String::new(),
+                    false => format!(" Not reached within 24 hours, so not drawn: {}.", never.join(", ")),
+                }
             ),
             plot: Plot::Xy {
                 x: Axis::linear("speed (km/h)"),
                 y: Axis::log(format!("hours to {value} (h)")),
                 series,
-                bands: vec![Band { label: "within an 8-hour day".into(), lo: 1e-3, hi: 8.0, vertical: false }],
+                bands: vec![Band {
+                    label: "reached within an 8-hour day".into(),
+                    lo: f64::NEG_INFINITY,
+                    hi: 8.0,
+                    vertical: false,
+                    warning: true,
+                }],
                 markers: vec![],
             },
         });
@@ -400,16 +423,22 @@ fn exposure(data: &Data) -> Result<Section> {
     Ok(section)
 }
 
+/// The riding time a working day is drawn to (h).
+const DAY_H: f64 = 8.0;
+
 fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
-    let msi = column_f64(&data.scenarios, "msi_pct")?;
-    let mut section = Section::new("sickness", "Motion sickness").text(
-        "ISO 2631-1 motion sickness: MSI (per cent of people who may vomit) from the Wf-weighted vertical \
-         seat acceleration, against speed at a fixed distance and at a fixed riding time, and against \
-         riding time from the checkpoints along each ride.",
-    );
-    let msi_metric = SpeedMetric { column: "msi_pct", short: "msi", label: "MSI", unit: "%" };
+    let kind = data.analysis.msi;
+    let msi = column_f64(&data.scenarios, kind.column())?;
+    let mut section = Section::new("sickness", "Motion sickness").text(&format!(
+        "Motion sickness incidence, MSI (per cent of people who may vomit), by {}; against speed at a fixed \
+         distance and at a fixed riding time, and against riding time from the checkpoints along each ride \
+         (`ridesweep report --msi paper` draws the paper's MSI instead).",
+        kind.description()
+    ));
+    let msi_metric = SpeedMetric { column: kind.column(), short: "msi", label: kind.label(), unit: "%" };
     for kind in ["distance", "duration"] {
         section = match against_speed(rides, &msi, kind, &msi_metric) {
+            Some(figure) if kind == "duration" => section.figure(band_edge_caption(figure, data, rides)),
             Some(figure) => section.figure(figure),
             None => section.absent_line(&format!("no {kind} rides: MSI against speed at a fixed {kind} is not drawn")),
         };
@@ -418,8 +447,8 @@ fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
     if rides.has_profiles {
         section = section.text(
             "Speed profiles: the fore-aft MSDV (the seat's x axis, α̇²g plus the vehicle's dv/dt, through Wf) \
-             against each profile's mean speed, beside the constant speeds of its class. It is outside the \
-             MSI above unless [output] msdv_fore_aft = true.",
+             against each profile's mean speed, beside the constant speeds of its class. It is outside both MSIs \
+             unless [output] msdv_fore_aft = true adds it to the paper's total.",
         );
         let fore_aft = column_f64(&data.scenarios, "msdv_x_m_s15")?;
         let metric = SpeedMetric { column: "msdv_x_m_s15", short: "msdv_x", label: "fore-aft MSDV", unit: "m/s^1.5" };
@@ -429,10 +458,81 @@ fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
             }
         }
     }
-    // MSI against riding time at the speed with the most checkpoints.
+    section = msi_against_time(data, rides, section)?;
+    let rows = data
+        .analysis
+        .msi_time
+        .iter()
+        .map(|f| {
+            let mut row = vec![f.roughness_class.clone(), format!("{}", f.speed_kmh), format!("{:.4}", f.r2)];
+            for (law, line) in f.time_to_msi_s.iter().zip(&f.linear_time_to_msi_s) {
+                row.push(riding_time_text(law.1, f.max_time_s));
+                row.push(riding_time_text(line.1, f.max_time_s));
+            }
+            row
+        })
+        .collect();
+    let mut header = vec!["class".to_string(), "speed (km/h)".into(), "R² of √t".into()];
+    for level in MSI_LEVELS_PCT {
+        header.push(format!("MSI {level} %: √t law"));
+        header.push(format!("MSI {level} %: paper's line"));
+    }
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    let mut section = section.table(
+        "Riding time to MSI levels: the law of a dose MSI = c·√t fitted to the checkpoints, and the source \
+         paper's straight line MSI = a + b·t beside it (* beyond the longest ride, an extrapolation)",
+        &header,
+        rows,
+    );
+    if data.analysis.msi_time.iter().any(|f| !f.stationary) {
+        section = section.text(
+            "A series with a speed profile or road events is not stationary: its √t law is the one closest to its \
+             checkpoints, and a time beyond the ride assumes the ride repeats as it was.",
+        );
+    }
+    Ok(section)
+}
+
+/// The caption of MSI at a fixed riding time, with what the road band leaves out: below
+/// n_lo the road has no content, so at speed v it holds no frequency below v·n_lo, and Wf's
+/// peak (0.125–0.25 Hz) falls below that edge as the speed rises.
+fn band_edge_caption(mut figure: Figure, data: &Data, rides: &Rides) -> Figure {
+    let n_lo = data.manifest.road_band_cpm[0];
+    let speeds = distinct(rides.speed_kmh.iter().copied().filter(|v| v.is_finite()));
+    let edges: Vec<String> = speeds.iter().map(|v| format!("{v} km/h: {:.2} Hz", v / 3.6 * n_lo)).collect();
+    let below = data
+        .analysis
+        .wavelengths
+        .iter()
+        .filter(|w| w.metric == "msdv_m_s15")
+        .max_by(|a, b| a.speed_kmh.total_cmp(&b.speed_kmh).then(a.below_band_share.total_cmp(&b.below_band_share)));
+    let share = match below {
+        Some(w) => format!(
+            " analyze's road wavelengths put {:.0} % of the paper's MSDV of class {} at {} km/h below the band: a \
+             share these rides leave out, so part of the fall of MSI at high speed is the band's edge, not the road.",
+            100.0 * w.below_band_share,
+            w.roughness_class,
+            w.speed_kmh
+        ),
+        None => " Part of the fall of MSI at high speed is that edge, not the road: a spectral run \
+                 (`--method spectral`) measures the share below the band (analyze's road wavelengths)."
+            .to_string(),
+    };
+    figure.caption += &format!(
+        " The road is generated from {n_lo} cycles/m, so its lowest frequency at each speed is {}, against Wf's \
+         peak at 0.125–0.25 Hz.{share}",
+        edges.join(", ")
+    );
+    figure
+}
+
+/// MSI against riding time at the speed with the most checkpoints: the checkpoints with both
+/// fitted laws, then both laws carried to a working day.
+fn msi_against_time(data: &Data, rides: &Rides, section: Section) -> Result<Section> {
+    let kind = data.analysis.msi;
     let ids = column_f64(&data.dose, "scenario_id")?;
     let t = column_f64(&data.dose, "t_s")?;
-    let dose_msi = column_f64(&data.dose, "msi_pct")?;
+    let dose_msi = column_f64(&data.dose, kind.column())?;
     let row_of = rides.row_of();
     let mut per_speed: BTreeMap<u64, usize> = BTreeMap::new();
     for &id in &ids {
@@ -442,75 +542,90 @@ fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
             }
         }
     }
-    if let Some((&bits, _)) = per_speed.iter().max_by_key(|(_, &n)| n) {
-        let speed = f64::from_bits(bits);
-        let mut series = Vec::new();
-        for (c, class) in rides.classes().iter().enumerate() {
-            let points: Vec<(f64, f64)> = (0..ids.len())
-                .filter_map(|i| {
-                    let r = *row_of.get(&(ids[i] as i64))?;
-                    (rides.kind[r] == "duration" && rides.speed_kmh[r] == speed && rides.class[r] == *class)
-                        .then_some((t[i] / 60.0, dose_msi[i]))
-                })
-                .collect();
-            let max_t = points.iter().map(|p| p.0).fold(0.0, f64::max);
-            series.push(Series { name: format!("class {class}"), colour: c, mark: Mark::Points, points });
-            if let Some(fit) =
-                data.analysis.msi_time.iter().find(|f| f.roughness_class == *class && f.speed_kmh == speed)
-            {
-                let line = (0..=20)
-                    .map(|k| {
-                        let minutes = max_t * k as f64 / 20.0;
-                        (minutes, fit.intercept_pct + fit.slope_pct_per_s * minutes * 60.0)
-                    })
-                    .collect();
-                series.push(Series {
-                    name: format!("class {class}: linear fit"),
-                    colour: c,
-                    mark: Mark::Thin,
-                    points: line,
-                });
-            }
-        }
-        section = section.figure(Figure {
-            name: "msi_time".into(),
-            title: format!("MSI against riding time at {speed} km/h"),
-            caption: format!(
-                "dose: msi_pct at every checkpoint t_s of the duration rides at {speed} km/h (points), with the \
-                 linear fits of analyze (lines)."
-            ),
-            plot: Plot::Xy {
-                x: Axis::linear("riding time (min)"),
-                y: Axis::linear("MSI (%)"),
-                series,
-                bands: vec![],
-                markers: vec![],
-            },
-        });
-    } else {
-        section = section.absent_line("no dose checkpoints of duration rides: MSI against riding time is not drawn");
-    }
-    let rows = data
-        .analysis
-        .msi_time
+    let Some((&bits, _)) = per_speed.iter().max_by_key(|(_, &n)| n) else {
+        return Ok(section.absent_line("no dose checkpoints of duration rides: MSI against riding time is not drawn"));
+    };
+    let speed = f64::from_bits(bits);
+    let fits: Vec<(usize, &MsiTimeFit)> = rides
+        .classes()
         .iter()
-        .map(|f| {
-            let mut row = vec![f.roughness_class.clone(), format!("{}", f.speed_kmh), format!("{:.3}", f.r2)];
-            for level in MSI_LEVELS_PCT {
-                let time = f.time_to_msi_s.iter().find(|(l, _)| *l == level).and_then(|(_, t)| *t);
-                row.push(match time {
-                    Some(s) if s > f.max_time_s => format!("{:.0} (extrapolated)", s / 60.0),
-                    Some(s) => format!("{:.0}", s / 60.0),
-                    None => "–".into(),
-                });
-            }
-            row
+        .enumerate()
+        .filter_map(|(c, class)| {
+            let fit = data.analysis.msi_time.iter().find(|f| f.roughness_class == *class && f.speed_kmh == speed)?;
+            Some((c, fit))
         })
         .collect();
-    let mut header = vec!["class".to_string(), "speed (km/h)".into(), "R²".into()];
-    header.extend(MSI_LEVELS_PCT.iter().map(|l| format!("MSI {l} % (min)")));
-    let header: Vec<&str> = header.iter().map(String::as_str).collect();
-    Ok(section.table("Riding time to MSI levels (linear fits of the checkpoints)", &header, rows))
+    let law = |f: &MsiTimeFit, t_s: f64| f.coefficient_pct_per_sqrt_s * t_s.sqrt();
+    let line = |f: &MsiTimeFit, t_s: f64| f.linear_intercept_pct + f.linear_slope_pct_per_s * t_s;
+    let curves = |f: &MsiTimeFit, c: usize, end_s: f64, minutes: f64| {
+        let at = |k: usize| end_s * k as f64 / 100.0;
+        [
+            Series {
+                name: format!("class {}: √t law", f.roughness_class),
+                colour: c,
+                mark: Mark::Line,
+                points: (0..=100).map(|k| (at(k) / minutes, law(f, at(k)))).collect(),
+            },
+            Series {
+                name: format!("class {}: paper's line", f.roughness_class),
+                colour: c,
+                mark: Mark::Dashed,
+                points: (0..=100).map(|k| (at(k) / minutes, line(f, at(k)))).collect(),
+            },
+        ]
+    };
+    let mut series = Vec::new();
+    for (c, class) in rides.classes().iter().enumerate() {
+        let points: Vec<(f64, f64)> = (0..ids.len())
+            .filter_map(|i| {
+                let r = *row_of.get(&(ids[i] as i64))?;
+                (rides.kind[r] == "duration" && rides.speed_kmh[r] == speed && rides.class[r] == *class)
+                    .then_some((t[i] / 60.0, dose_msi[i]))
+            })
+            .collect();
+        series.push(Series { name: format!("class {class}: checkpoints"), colour: c, mark: Mark::Points, points });
+        if let Some((_, fit)) = fits.iter().find(|(k, _)| *k == c) {
+            series.extend(curves(fit, c, fit.max_time_s, 60.0));
+        }
+    }
+    let xy = |x: &str, series: Vec<Series>| Plot::Xy {
+        x: Axis::linear(x),
+        y: Axis::linear(format!("{} (%)", kind.label())),
+        series,
+        bands: vec![],
+        markers: vec![],
+    };
+    let section = section.figure(Figure {
+        name: "msi_time".into(),
+        title: format!("MSI against riding time at {speed} km/h"),
+        caption: format!(
+            "dose: {} at every checkpoint t_s of the duration rides at {speed} km/h (points), with the law of a \
+             dose MSI = c·√t fitted by analyze (lines) and the source paper's straight line MSI = a + b·t \
+             (dashed).",
+            kind.column()
+        ),
+        plot: xy("riding time (min)", series),
+    });
+    if fits.is_empty() {
+        return Ok(section);
+    }
+    let day_s = DAY_H * 3600.0;
+    let departures: Vec<String> = fits
+        .iter()
+        .map(|(_, f)| format!("class {} {:.2} % against {:.2} %", f.roughness_class, line(f, day_s), law(f, day_s)))
+        .collect();
+    let series = fits.iter().flat_map(|&(c, f)| curves(f, c, day_s, 3600.0)).collect();
+    Ok(section.figure(Figure {
+        name: "msi_time_day".into(),
+        title: format!("Both laws carried to an {DAY_H}-hour ride at {speed} km/h"),
+        caption: format!(
+            "analysis/msi_time: the √t law (lines) and the paper's straight line (dashed) fitted to rides of at \
+             most {:.0} s, extrapolated to {DAY_H} h. After {DAY_H} h the line gives {} by the law.",
+            fits.iter().map(|(_, f)| f.max_time_s).fold(0.0, f64::max),
+            departures.join("; ")
+        ),
+        plot: xy("riding time (h)", series),
+    }))
 }
 
 fn organs(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section> {
@@ -591,8 +706,8 @@ fn organs(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section
                   other factors, over all rides."
             .into(),
         plot: Plot::Bars {
-            value: Axis::linear("partial correlation r"),
-            categories: responses.iter().map(|r| r.replace("organ_peak_psd_", "organ ").replace('_', " ")).collect(),
+            value: Axis::linear("partial correlation r").over(-1.0, 1.0),
+            categories: responses.clone(),
             groups: factors,
             values,
         },
@@ -648,7 +763,7 @@ fn segment_spectra(
             (0..organ.len()).filter(|&i| organ_ids[i] as i64 == id && organ_segment[i] == segment).collect();
         let bands = members
             .iter()
-            .map(|&i| Band { label: organ[i].replace('_', " "), lo: lo[i], hi: hi[i], vertical: true })
+            .map(|&i| Band { label: organ[i].replace('_', " "), lo: lo[i], hi: hi[i], vertical: true, warning: false })
             .collect();
         let markers = members
             .iter()
@@ -726,7 +841,13 @@ fn ride_figures(path: &Path, segment: &str, organs: &[RecordBatch], section: Sec
     let mut bands: Vec<Band> = Vec::new();
     for i in (0..names.len()).filter(|&i| segments[i] == segment) {
         if !bands.iter().any(|b| b.label == names[i].replace('_', " ")) {
-            bands.push(Band { label: names[i].replace('_', " "), lo: lo[i], hi: hi[i], vertical: true });
+            bands.push(Band {
+                label: names[i].replace('_', " "),
+                lo: lo[i],
+                hi: hi[i],
+                vertical: true,
+                warning: false,
+            });
         }
     }
     let file = path.display().to_string();
@@ -768,7 +889,7 @@ fn design_factors(data: &Data) -> Result<Section> {
         return Ok(section.absent_line("the sweep has no [factors]: no design-factor figures"));
     }
     let columns: Vec<String> = paths.iter().map(|p| crate::output::schema::factor_column(p)).collect();
-    let responses = ["ovtv_m_s2", "msi_pct", "aw_seat_z_m_s2"];
+    let responses = ["ovtv_m_s2", data.analysis.msi.column(), "aw_seat_z_m_s2"];
     let values: Vec<Vec<f64>> = columns
         .iter()
         .map(|c| {
@@ -792,11 +913,13 @@ fn design_factors(data: &Data) -> Result<Section> {
         .figure(Figure {
             name: "factors_tornado".into(),
             title: "Design factors: partial correlations".into(),
-            caption: "analyze: partial r of ovtv_m_s2, msi_pct and aw_seat_z_m_s2 with each design factor, the \
-                      factor with the largest |r| on OVTV on top."
-                .into(),
+            caption: format!(
+                "analyze: partial r of ovtv_m_s2, {} and aw_seat_z_m_s2 with each design factor, the factor with the \
+                 largest |r| on OVTV on top.",
+                data.analysis.msi.column()
+            ),
             plot: Plot::Bars {
-                value: Axis::linear("partial correlation r"),
+                value: Axis::linear("partial correlation r").over(-1.0, 1.0),
                 categories: order.iter().map(|&i| paths[i].clone()).collect(),
                 groups: responses.iter().map(|r| r.to_string()).collect(),
                 values: order.iter().map(|&i| values[i].clone()).collect(),
@@ -882,24 +1005,40 @@ fn frequencies(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..n).map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64)).collect()
 }
 
+/// Rates (Hz) as "0.41 and 213 Hz".
+fn join_hz(rates: &[f64]) -> String {
+    let parts: Vec<String> = rates.iter().map(|r| crate::output::text::number(*r, 3)).collect();
+    format!("{} Hz", parts.join(" and "))
+}
+
 fn model(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section> {
     let table: toml::Table =
         data.manifest.params_toml.parse().map_err(|e| Error::input(format!("manifest.json: params_toml: {e}")))?;
     let params = Params::from_table(table, "the dataset's parameters")?;
     let modal = modal_analysis(&LinearModel::full(&params));
-    let rows = modal
+    let damped_rows = modal
         .modes
         .iter()
         .enumerate()
         .map(|(i, m)| {
+            let damped = match m.overdamped {
+                true => format!("overdamped (decays {})", join_hz(&m.real_poles_hz)),
+                false => format!("{:.3}", m.damped_hz),
+            };
             vec![
                 format!("{}", i + 1),
-                format!("{:.3}", m.undamped_hz),
-                format!("{:.3}", m.damped_hz),
+                format!("{:.3}", m.natural_hz),
+                damped,
                 format!("{:.3}", m.damping_ratio),
                 m.dominant_dof.clone(),
             ]
         })
+        .collect();
+    let normal_rows = modal
+        .normal_modes
+        .iter()
+        .enumerate()
+        .map(|(i, m)| vec![format!("{}", i + 1), format!("{:.3}", m.natural_hz), m.dominant_dof.clone()])
         .collect();
     let seat = RigidSeat::new(&params);
     let f = frequencies(0.5, 20.0, 300);
@@ -980,7 +1119,12 @@ fn model(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section>
     };
     Ok(Section::new("model", "The model")
         .text("The 18-DOF driver–vehicle model with the dataset's parameters: its modes and its frequency responses.")
-        .table("Modes", &["mode", "undamped (Hz)", "damped (Hz)", "damping ratio", "dominant DOF"], rows)
+        .table(
+            "Damped modes (pole pairs of the state matrix, each with its own natural frequency |λ|/2π)",
+            &["mode", "natural (Hz)", "damped (Hz)", "damping ratio", "dominant DOF"],
+            damped_rows,
+        )
+        .table("Undamped normal modes (K φ = ω² M φ)", &["mode", "natural (Hz)", "dominant DOF"], normal_rows)
         .figure(whole_body)
         .figure(road))
 }

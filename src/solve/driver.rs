@@ -150,8 +150,10 @@ impl RideFinish<'_> {
         SICKNESS_AXES.iter().zip(sums).map(|(a, s)| (*a, msdv_from_sum_sq(*s, self.slow_dt_s))).collect()
     }
 
-    fn msdv_total(&self, sums: &[f64; N_SICK]) -> f64 {
-        self.msdv_total.of(self.msdv_axis(sums))
+    /// The dose point after `t_s` of the channels' sums.
+    fn dose_point(&self, t_s: f64, sums: &[f64; N_SICK]) -> DosePoint {
+        let seat_z = SICKNESS_AXES.iter().position(|a| *a == IsoAxis::SeatZ).expect("seat z is a Wf channel");
+        DosePoint::new(t_s, self.msdv_total.of(self.msdv_axis(sums)), msdv_from_sum_sq(sums[seat_z], self.slow_dt_s))
     }
 
     /// The ride's metrics; `model` its design point's coefficients (the static tyre loads).
@@ -162,10 +164,10 @@ impl RideFinish<'_> {
             .checkpoints
             .iter()
             .enumerate()
-            .map(|(j, sums)| DosePoint::new((j + 1) as f64 * ckpt_s, self.msdv_total(sums)))
+            .map(|(j, sums)| self.dose_point((j + 1) as f64 * ckpt_s, sums))
             .collect();
         if dose.last().is_none_or(|d| (d.t_s - measured_s).abs() > 0.5 * self.dt_s) {
-            dose.push(DosePoint::new(measured_s, self.msdv_total(&totals.sickness_sum_sq)));
+            dose.push(self.dose_point(measured_s, &totals.sickness_sum_sq));
         }
         let axis =
             SIMULATED_AXES.iter().zip(&totals.axis).map(|(a, s)| (*a, s.values(totals.steps, self.dt_s))).collect();

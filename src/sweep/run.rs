@@ -142,7 +142,7 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
     let resumed_parts = (0..parts.len()).filter(|&p| done(p)).count();
     let pending_steps: u64 =
         (0..parts.len()).filter(|&p| !done(p)).flat_map(|p| parts[p].iter()).map(|s| plan.total_steps(s)).sum();
-    let progress = Progress::new(pending_steps, opts.quiet, &format!("shard {shard}"));
+    let progress = Progress::new(pending_steps, opts.quiet, &shard.name());
     let backend = evaluator.backend().to_string();
     let method = evaluator.method().to_string();
     let columns = RunColumns {
@@ -163,11 +163,12 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
             progress.finish();
             let finished = (0..parts.len()).filter(|&q| done(q)).count();
             return Err(Error::interrupted(format!(
-                "interrupted: {finished} of {} parts of shard {shard} are done; run again with --resume to finish",
-                parts.len()
+                "interrupted: {finished} of {} parts of {} are done; run again with --resume to finish",
+                parts.len(),
+                shard.name()
             )));
         }
-        progress.set_message(format!("shard {shard} part {}/{}", p + 1, parts.len()));
+        progress.set_message(format!("{} part {}/{}", shard.name(), p + 1, parts.len()));
         let results = evaluator.evaluate(plan, part, &progress).inspect_err(|_| progress.finish())?;
         // The scenarios table goes last: a part counts as done only when all of them exist.
         write_table(&dataset.work_part("organs", shard, p), &organs_table(&results), &metadata)?;

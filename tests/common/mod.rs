@@ -110,3 +110,54 @@ pub fn table(dataset: &Path, name: &str) -> Vec<RecordBatch> {
     let part = std::fs::read_dir(dataset.join(name)).unwrap().next().unwrap().unwrap().path();
     read_parquet(&part).unwrap().1
 }
+
+/// Check every figure of a report as an engineer reads it: each legend entry has data, and
+/// each x–y axis without fixed bounds spans the data it draws with at most 10 % to spare.
+pub fn figures_read_as_drawn(sections: &[ridesweep::report::Section]) {
+    use ridesweep::report::figure::{xy_ranges, Plot};
+    for f in sections.iter().flat_map(|s| &s.figures) {
+        for name in f.plot.legend() {
+            let has_data = match &f.plot {
+                Plot::Xy { series, .. } => {
+                    series.iter().any(|s| s.name == name && s.points.iter().any(|p| p.0.is_finite() && p.1.is_finite()))
+                }
+                Plot::Bars { groups, values, .. } => {
+                    let g = groups.iter().position(|g| *g == name).unwrap();
+                    values.iter().any(|row| row[g].is_finite())
+                }
+            };
+            assert!(has_data, "{}: legend entry {name:?} without data", f.name);
+        }
+        let Plot::Xy { x, y, series, markers, .. } = &f.plot else { continue };
+        let (x_drawn, y_drawn) = xy_ranges(x, y, series, markers);
+        for (axis, drawn, of) in [(x, x_drawn, 0), (y, y_drawn, 1)] {
+            if axis.bounds.is_some() {
+                continue;
+            }
+            let unit = |v: f64| if axis.log { v.log10() } else { v };
+            let values: Vec<f64> = series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| if of == 0 { p.0 } else { p.1 }))
+                .chain(markers.iter().map(|m| if of == 0 { m.x } else { m.y }))
+                .filter(|v| v.is_finite() && (!axis.log || *v > 0.0))
+                .map(unit)
+                .collect();
+            let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+            if values.len() < 2 || hi <= lo {
+                continue;
+            }
+            let (d0, d1) = (unit(drawn.0), unit(drawn.1));
+            assert!(d0 <= lo && d1 >= hi, "{}: axis {} drawn {drawn:?} misses data", f.name, axis.label);
+            assert!(
+                (d1 - d0) <= 1.1 * (hi - lo),
+                "{}: axis {:?} drawn over {:.4}..{:.4}, the data {:.4}..{:.4}",
+                f.name,
+                axis.label,
+                d0,
+                d1,
+                lo,
+                hi
+            );
+        }
+    }
+}
