@@ -88,8 +88,6 @@ impl Axis {
 pub enum Mark {
     Line,
     Points,
-    /// A thin line (a fit).
-    Thin,
     /// A dashed line (a method shown for comparison).
     Dashed,
 }
@@ -339,7 +337,7 @@ fn tick_label(axis: &Axis, style: TickStyle, t: f64) -> String {
 /// What a legend entry shows beside its name.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Swatch {
-    Line(u32),
+    Line,
     Dashed,
     Point,
     Bar,
@@ -368,7 +366,7 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: &[Ent
         let y = top + i as i32 * line_px;
         let c = e.colour;
         match e.swatch {
-            Swatch::Line(width) => area.draw(&PathElement::new(vec![(4, y), (30, y)], c.stroke_width(width))),
+            Swatch::Line => area.draw(&PathElement::new(vec![(4, y), (30, y)], c.stroke_width(2))),
             Swatch::Dashed => [(4, 11), (16, 23), (28, 30)]
                 .iter()
                 .try_for_each(|&(a, b)| area.draw(&PathElement::new(vec![(a, y), (b, y)], c.stroke_width(2)))),
@@ -424,8 +422,7 @@ fn xy_entries(x: &Axis, y: &Axis, series: &[Series]) -> Vec<Entry> {
             colour: colour(s.colour),
             swatch: match s.mark {
                 Mark::Line if dashed(s.colour) => Swatch::Dashed,
-                Mark::Line => Swatch::Line(2),
-                Mark::Thin => Swatch::Line(1),
+                Mark::Line => Swatch::Line,
                 Mark::Dashed => Swatch::Dashed,
                 Mark::Points => Swatch::Point,
             },
@@ -517,7 +514,6 @@ fn draw_xy<DB: DrawingBackend>(
         match s.mark {
             Mark::Line if dashed(s.colour) => chart.draw_series(dashes(2)).map(|_| ()),
             Mark::Line => chart.draw_series(LineSeries::new(points.clone(), c.stroke_width(2))).map(|_| ()),
-            Mark::Thin => chart.draw_series(LineSeries::new(points.clone(), c.stroke_width(1))).map(|_| ()),
             Mark::Dashed => chart.draw_series(dashes(2)).map(|_| ()),
             Mark::Points => {
                 chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, c.mix(0.6).filled()))).map(|_| ())
@@ -633,7 +629,7 @@ mod tests {
     #[test]
     fn log_ticks_mark_decades_in_one_style() {
         let decimal = |lo: f64, hi: f64| labels(&Axis::log(""), lo.log10(), hi.log10());
-        // 3.2e-4 to 1.6 once read 3.2e-4, 0.0316, 1.58: now decades, all plain.
+        // Decades, plain while every mark lies from 0.001 to 10⁵, scientific otherwise.
         assert_eq!(decimal(3.2e-4, 1.6), ["0.001", "0.01", "0.1", "1"]);
         assert_eq!(decimal(1e-6, 1e-2), ["1e-6", "1e-5", "1e-4", "1e-3", "1e-2"]);
         assert_eq!(decimal(1.2, 120.0), ["2", "5", "10", "20", "50", "100"]);
