@@ -326,7 +326,8 @@ pub fn analyze_tables(
     msi: MsiKind,
 ) -> Result<Analysis> {
     let sc = &tables["scenarios"];
-    if msi == MsiKind::Iso && sc.first().is_some_and(|b| b.column_by_name(msi.column()).is_none()) {
+    let has_column = |name: &str| sc.first().is_some_and(|b| b.column_by_name(name).is_some());
+    if msi == MsiKind::Iso && !has_column(msi.column()) {
         return Err(Error::input(format!(
             "{}: no column {} (a dataset written before ISO's MSI): analyze it with --msi paper, or run it again",
             dataset.root.display(),
@@ -336,7 +337,6 @@ pub fn analyze_tables(
     let ids = column_f64(sc, "scenario_id")?;
     // A speed profile and a set of road events are factors of their own beside the speed (a
     // profile's mean), and each its own series.
-    let has_column = |name: &str| sc.first().is_some_and(|b| b.column_by_name(name).is_some());
     let RideSeries { label: classes, profiles, events, forces } = RideSeries::read(sc)?;
     let speeds = column_f64(sc, "speed_kmh")?;
     let ovtv = column_f64(sc, "ovtv_m_s2")?;
@@ -764,27 +764,7 @@ impl Analysis {
             self.msi.description()
         )
         .ok();
-        let mut header = vec!["class".to_string(), "speed (km/h)".into(), "c (%/√s)".into(), "R²".into()];
-        header.extend(MSI_LEVELS_PCT.iter().map(|l| format!("{l} % after")));
-        let times = |m: &MsiTimeFit, of: &[(f64, Option<f64>)]| -> Vec<String> {
-            of.iter().map(|(_, t)| riding_time_text(*t, m.max_time_s)).collect()
-        };
-        let rows: Vec<Vec<String>> = self
-            .msi_time
-            .iter()
-            .map(|m| {
-                let mut row = vec![
-                    m.roughness_class.clone(),
-                    number(m.speed_kmh, 4),
-                    number(m.coefficient_pct_per_sqrt_s, 4),
-                    number(m.r2, 4),
-                ];
-                row.extend(times(m, &m.time_to_msi_s));
-                row
-            })
-            .collect();
-        let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
-        *s += &text_table(&header_refs, &rows, 2);
+        *s += &self.msi_table(&["c (%/√s)", "R²"], |m| vec![m.coefficient_pct_per_sqrt_s, m.r2], |m| &m.time_to_msi_s);
         if self.msi_time.iter().any(|m| !m.stationary) {
             writeln!(
                 s,
@@ -799,26 +779,35 @@ impl Analysis {
              overstates the growth beyond the rides:"
         )
         .ok();
-        let mut header =
-            vec!["class".to_string(), "speed (km/h)".into(), "a (%)".into(), "b (%/s)".into(), "R²".into()];
+        *s += &self.msi_table(
+            &["a (%)", "b (%/s)", "R²"],
+            |m| vec![m.linear_intercept_pct, m.linear_slope_pct_per_s, m.linear_r2],
+            |m| &m.linear_time_to_msi_s,
+        );
+    }
+
+    /// One row per MSI fit: class, speed, the law's `columns` (of `values`), then the riding
+    /// time to each level by `times`.
+    fn msi_table(
+        &self,
+        columns: &[&str],
+        values: impl Fn(&MsiTimeFit) -> Vec<f64>,
+        times: impl Fn(&MsiTimeFit) -> &[(f64, Option<f64>)],
+    ) -> String {
+        let mut header: Vec<String> = ["class", "speed (km/h)"].iter().chain(columns).map(|c| c.to_string()).collect();
         header.extend(MSI_LEVELS_PCT.iter().map(|l| format!("{l} % after")));
         let rows: Vec<Vec<String>> = self
             .msi_time
             .iter()
             .map(|m| {
-                let mut row = vec![
-                    m.roughness_class.clone(),
-                    number(m.speed_kmh, 4),
-                    number(m.linear_intercept_pct, 4),
-                    number(m.linear_slope_pct_per_s, 4),
-                    number(m.linear_r2, 4),
-                ];
-                row.extend(times(m, &m.linear_time_to_msi_s));
+                let mut row = vec![m.roughness_class.clone(), number(m.speed_kmh, 4)];
+                row.extend(values(m).into_iter().map(|v| number(v, 4)));
+                row.extend(times(m).iter().map(|(_, t)| riding_time_text(*t, m.max_time_s)));
                 row
             })
             .collect();
-        let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
-        *s += &text_table(&header_refs, &rows, 2);
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        text_table(&header, &rows, 2)
     }
 
     fn correlation_summary(&self, s: &mut String) {

@@ -234,6 +234,7 @@ fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64
     let total = plan.file.file.output.msdv_total();
     let (mut total_ms, mut total_var) = (0.0, 0.0);
     let mut linear_sick = Vec::new();
+    let mut seat_z_sd = f64::NAN;
     for &a in &SICKNESS_AXES {
         let (ms, var, channel) = axis_moments(r, a, Weighting::Wf, scale, t);
         if total.includes(a) {
@@ -243,14 +244,16 @@ fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64
                 None => total_var += var,
             }
         }
-        out.push((metric_name::msdv(a), t * root_sd(t * ms, var)));
+        let sd = t * root_sd(t * ms, var);
+        if a == IsoAxis::SeatZ {
+            seat_z_sd = sd;
+        }
+        out.push((metric_name::msdv(a), sd));
     }
     total_var += scale * scale * r.mean_square_variance(&linear_sick, t, None);
     let total_sd = t * root_sd(t * total_ms, total_var);
     out.push((metric_name::MSDV.to_string(), total_sd));
     out.push((metric_name::MSI.to_string(), msi_pct(total_sd)));
-    let seat_z = metric_name::msdv(IsoAxis::SeatZ);
-    let seat_z_sd = out.iter().find(|(name, _)| *name == seat_z).map_or(f64::NAN, |(_, sd)| *sd);
     out.push((metric_name::MSI_ISO.to_string(), msi_pct(seat_z_sd)));
     // Segments and organ bands (the Welch bins of a band reach half a bin beyond its edges).
     for j in 0..N_SEG {

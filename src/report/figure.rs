@@ -393,48 +393,60 @@ fn split_for_legend<DB: DrawingBackend>(
     (plot, Some(legend))
 }
 
+/// An x–y plot's data on its drawn axes: each series' points and each marker, where the
+/// axes can show them (a log axis drops values ≤ 0).
+struct Drawn {
+    series: Vec<Vec<(f64, f64)>>,
+    markers: Vec<Option<(f64, f64)>>,
+}
+
+impl Drawn {
+    fn of(x: &Axis, y: &Axis, series: &[Series], markers: &[Marker]) -> Self {
+        let point = |a: f64, b: f64| Some((to_axis(x, a)?, to_axis(y, b)?));
+        Drawn {
+            series: series.iter().map(|s| s.points.iter().filter_map(|&(a, b)| point(a, b)).collect()).collect(),
+            markers: markers.iter().map(|m| point(m.x, m.y)).collect(),
+        }
+    }
+
+    /// The drawn ranges in drawn units.
+    fn ranges(&self, x: &Axis, y: &Axis) -> ((f64, f64), (f64, f64)) {
+        let points = || self.series.iter().flatten().chain(self.markers.iter().flatten());
+        (drawn_range(x, points().map(|p| p.0)), drawn_range(y, points().map(|p| p.1)))
+    }
+
+    /// The legend: every named series with a point to draw.
+    fn entries(&self, series: &[Series]) -> Vec<Entry> {
+        series
+            .iter()
+            .zip(&self.series)
+            .filter(|(s, points)| !s.name.is_empty() && !points.is_empty())
+            .map(|(s, _)| Entry {
+                name: s.name.clone(),
+                colour: colour(s.colour),
+                swatch: match s.mark {
+                    Mark::Line if dashed(s.colour) => Swatch::Dashed,
+                    Mark::Line => Swatch::Line,
+                    Mark::Dashed => Swatch::Dashed,
+                    Mark::Points => Swatch::Point,
+                },
+            })
+            .collect()
+    }
+}
+
 /// The drawn ranges of an x–y plot (data units): what the axes span.
 pub fn xy_ranges(x: &Axis, y: &Axis, series: &[Series], markers: &[Marker]) -> ((f64, f64), (f64, f64)) {
-    let ((x0, x1), (y0, y1)) = xy_drawn(x, y, series, markers);
+    let ((x0, x1), (y0, y1)) = Drawn::of(x, y, series, markers).ranges(x, y);
     let back = |axis: &Axis, v: f64| if axis.log { 10f64.powf(v) } else { v };
     ((back(x, x0), back(x, x1)), (back(y, y0), back(y, y1)))
-}
-
-/// The drawn ranges in drawn units.
-fn xy_drawn(x: &Axis, y: &Axis, series: &[Series], markers: &[Marker]) -> ((f64, f64), (f64, f64)) {
-    let points: Vec<(f64, f64)> = series
-        .iter()
-        .flat_map(|s| &s.points)
-        .map(|p| (p.0, p.1))
-        .chain(markers.iter().map(|m| (m.x, m.y)))
-        .filter_map(|(a, b)| Some((to_axis(x, a)?, to_axis(y, b)?)))
-        .collect();
-    (drawn_range(x, points.iter().map(|p| p.0)), drawn_range(y, points.iter().map(|p| p.1)))
-}
-
-/// The legend of an x–y plot: every named series with a point to draw.
-fn xy_entries(x: &Axis, y: &Axis, series: &[Series]) -> Vec<Entry> {
-    series
-        .iter()
-        .filter(|s| !s.name.is_empty() && s.points.iter().any(|&(a, b)| to_axis(x, a).and(to_axis(y, b)).is_some()))
-        .map(|s| Entry {
-            name: s.name.clone(),
-            colour: colour(s.colour),
-            swatch: match s.mark {
-                Mark::Line if dashed(s.colour) => Swatch::Dashed,
-                Mark::Line => Swatch::Line,
-                Mark::Dashed => Swatch::Dashed,
-                Mark::Points => Swatch::Point,
-            },
-        })
-        .collect()
 }
 
 impl Plot {
     /// The names its legend shows, in order.
     pub fn legend(&self) -> Vec<String> {
         let entries = match self {
-            Plot::Xy { x, y, series, .. } => xy_entries(x, y, series),
+            Plot::Xy { x, y, series, markers, .. } => Drawn::of(x, y, series, markers).entries(series),
             Plot::Bars { groups, values, .. } => bar_entries(groups, values),
         };
         entries.into_iter().map(|e| e.name).collect()
@@ -450,14 +462,10 @@ fn draw_xy<DB: DrawingBackend>(
     bands: &[Band],
     markers: &[Marker],
 ) -> Result<()> {
-    let drawn: Vec<Vec<(f64, f64)>> = series
-        .iter()
-        .map(|s| s.points.iter().filter_map(|&(a, b)| Some((to_axis(x, a)?, to_axis(y, b)?))).collect())
-        .collect();
-    let marks: Vec<(f64, f64)> = markers.iter().filter_map(|m| Some((to_axis(x, m.x)?, to_axis(y, m.y)?))).collect();
-    let ((x0, x1), (y0, y1)) = xy_drawn(x, y, series, markers);
+    let drawn = Drawn::of(x, y, series, markers);
+    let ((x0, x1), (y0, y1)) = drawn.ranges(x, y);
     let (xt, yt) = (ticks(x, x0, x1), ticks(y, y0, y1));
-    let entries = xy_entries(x, y, series);
+    let entries = drawn.entries(series);
     let root = root.titled(title, ("sans-serif", TITLE_PX)).map_err(draw_error)?;
     let (plot, legend) = split_for_legend(&root, &entries);
     let mut chart = ChartBuilder::on(&plot)
@@ -508,7 +516,7 @@ fn draw_xy<DB: DrawingBackend>(
     chart
         .draw_series(band_names.into_iter().map(|(name, at)| Text::new(name, at, style.clone())))
         .map_err(draw_error)?;
-    for (s, points) in series.iter().zip(&drawn) {
+    for (s, points) in series.iter().zip(&drawn.series) {
         let c = colour(s.colour);
         let dashes = |width: u32| DashedLineSeries::new(points.clone(), 8, 5, c.stroke_width(width));
         match s.mark {
@@ -521,7 +529,8 @@ fn draw_xy<DB: DrawingBackend>(
         }
         .map_err(draw_error)?;
     }
-    for (m, &p) in markers.iter().zip(&marks) {
+    // A marker the axes cannot show (a log axis at ≤ 0) is left out, the others keep their labels.
+    for (m, p) in markers.iter().zip(&drawn.markers).filter_map(|(m, p)| Some((m, (*p)?))) {
         let c = colour(m.colour);
         chart
             .draw_series(std::iter::once(EmptyElement::at(p) + Cross::new((0, 0), 7, c.stroke_width(2))))
