@@ -24,6 +24,13 @@ fn malformed_scenario_files_are_refused_before_anything_is_written() {
         ("scenario_unknown_factor.toml", &["vehicle.wings", "unknown key"]),
         ("scenario_unstable_factor.toml", &["human.mass.neck = 0.005", "highest natural frequency"]),
         ("scenario_negative_factor.toml", &["vehicle.tyre_stiffness = -1000", "positive"]),
+        ("scenario_unknown_dist.toml", &["factors.\"vehicle.tyre_stiffness\".dist = \"weibull\"", "\"truncnormal\""]),
+        ("scenario_zero_sd.toml", &["factors.\"vehicle.tyre_stiffness\".sd = 0", "sd > 0"]),
+        ("scenario_sobol_not_power_of_two.toml", &["sweep.samples = 1000", "power of two", "512 or 1024"]),
+        (
+            "scenario_normal_goes_negative.toml",
+            &["factors.\"vehicle.tyre_stiffness\"", "goes below 0,", "probability 1.35e-3", "truncnormal"],
+        ),
         ("scenario_negative_duration.toml", &["sweep.durations_s[0]", "positive"]),
         ("scenario_bad_contact.toml", &["line 7", "footprint"]),
         ("scenario_broken_toml.toml", &["line 1"]),

@@ -501,3 +501,84 @@ fn python_readers_load_the_dataset() {
     assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
     eprintln!("{}", stdout(&o));
 }
+
+/// A `sobol` design on the spectral path (N = 64, three factors: N·5 evaluations):
+/// `analyze` writes sobol.parquet and quantiles.parquet and ranks by ST. On the model every
+/// S1 ≤ ST and Σ S1 ≤ 1 within their intervals, and the rear jounce stop, which the linear
+/// model does not have, gets ST = S1 = 0 exactly. The quantiles are those of the A and B rows.
+#[test]
+fn a_sobol_design_decomposes_the_variance_of_every_response() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [600]\nseeds = [1]\n\
+                design = \"sobol\"\nsamples = 64\ndesign_seed = 4\n[factors]\n\
+                \"vehicle.suspension_stiffness_front\" = [24000, 36000]\n\
+                \"seat.g\" = { dist = \"truncnormal\", mean = -0.2, sd = 0.15, min = -0.5, max = 0.3 }\n\
+                \"vehicle.jounce_stop_rate_rear\" = [1e5, 3e5]\n[output]\ncheckpoint_s = 60\n";
+    let file = write_file(dir.path(), "sobol.toml", text);
+    let out = dir.path().join("sobol");
+    let o = ridesweep(&["run", &file, "--out", out.to_str().unwrap(), "--method", "spectral", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ridesweep(&["analyze", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = stdout(&o);
+    assert!(summary.contains("Sobol' indices") && summary.contains("factors ranked by ST"), "{summary}");
+    let (_, sobol) = read_parquet(&out.join("analysis/sobol.parquet")).unwrap();
+    let metric = column_str(&sobol, "metric").unwrap();
+    let factor = column_str(&sobol, "factor").unwrap();
+    let [s1, s1_conf, st, st_conf] = ["s1", "s1_conf", "st", "st_conf"].map(|c| column_f64(&sobol, c).unwrap());
+    let mut metrics = metric.clone();
+    metrics.dedup();
+    assert!(metrics.len() >= 5, "{metrics:?}");
+    for m in &metrics {
+        let rows: Vec<usize> = (0..metric.len()).filter(|&i| &metric[i] == m).collect();
+        assert_eq!(rows.len(), 3, "{m}");
+        for &i in &rows {
+            assert!(
+                s1[i] - s1_conf[i] <= st[i] + st_conf[i],
+                "{m} {}: S1 {} ± {} > ST {} ± {}",
+                factor[i],
+                s1[i],
+                s1_conf[i],
+                st[i],
+                st_conf[i]
+            );
+            if factor[i] == "vehicle.jounce_stop_rate_rear" {
+                assert_eq!((s1[i], st[i]), (0.0, 0.0), "{m}: the stop moves nothing on the linear model");
+            }
+        }
+        let sum: f64 = rows.iter().map(|&i| s1[i]).sum();
+        let conf = rows.iter().map(|&i| s1_conf[i].powi(2)).sum::<f64>().sqrt();
+        assert!(sum - conf <= 1.0, "{m}: Σ S1 = {sum} ± {conf}");
+    }
+    // OVTV: the seat position and the front spring carry the variance.
+    let ovtv_st =
+        |f: &str| (0..metric.len()).find(|&i| metric[i] == "ovtv_m_s2" && factor[i] == f).map(|i| st[i]).unwrap();
+    assert!(ovtv_st("seat.g") > 0.5 && ovtv_st("vehicle.suspension_stiffness_front") > 0.01);
+    // quantiles.parquet against the A and B rows of the scenarios table.
+    let (_, q) = read_parquet(&out.join("analysis/quantiles.parquet")).unwrap();
+    let (qm, p50, points) =
+        (column_str(&q, "metric").unwrap(), column_f64(&q, "p50").unwrap(), column_f64(&q, "design_points").unwrap());
+    let row = qm.iter().position(|m| m == "ovtv_m_s2").unwrap();
+    let (_, sc) = read_parquet(&out.join("scenarios/part-00000-of-00001.parquet")).unwrap();
+    let (matrix, ovtv) = (column_str(&sc, "sobol_matrix").unwrap(), column_f64(&sc, "ovtv_m_s2").unwrap());
+    let mut drawn: Vec<f64> =
+        (0..ovtv.len()).filter(|&i| matrix[i] == "A" || matrix[i] == "B").map(|i| ovtv[i]).collect();
+    drawn.sort_by(f64::total_cmp);
+    assert_eq!((points[row], drawn.len()), (128.0, 128));
+    assert!((p50[row] - 0.5 * (drawn[63] + drawn[64])).abs() < 1e-12, "{} vs {}", p50[row], drawn[63]);
+    // The report draws the indices with their intervals, as analyze wrote them.
+    let options = ridesweep::report::ReportOptions {
+        class: None,
+        speed_kmh: None,
+        ride: None,
+        segment: "abdomen".into(),
+        msi: Default::default(),
+    };
+    let (_, sections) = ridesweep::report::build_sections(&out, &options).unwrap();
+    common::figures_read_as_drawn(&sections);
+    let figure = sections.iter().flat_map(|s| &s.figures).find(|f| f.title == "Sobol' indices of ovtv_m_s2").unwrap();
+    let ridesweep::report::figure::Plot::Bars { categories, values, errors, .. } = &figure.plot else { panic!("bars") };
+    let k = categories.iter().position(|c| c == "seat.g").unwrap();
+    let i = (0..metric.len()).find(|&i| metric[i] == "ovtv_m_s2" && factor[i] == "seat.g").unwrap();
+    assert_eq!((values[k][1], errors[k][1]), (st[i], st_conf[i]));
+}

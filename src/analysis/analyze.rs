@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use super::holding::{write_holding, RoadHoldingAnalysis};
 use super::nonlinear::LinearModelEffect;
+use super::population::Population;
 use super::stats::{linear_fit, partial_correlations, proportional_fit, speed_crossing, PartialCorrelation};
 use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
@@ -186,6 +187,8 @@ pub struct Analysis {
     /// The default forces against the linear model on the same rides, where the dataset holds
     /// both.
     pub linear_model_effect: Option<LinearModelEffect>,
+    /// Percentiles over the design points and, for a `sobol` design, Sobol' indices.
+    pub population: Population,
 }
 
 /// The road-holding responses of the partial correlations.
@@ -398,6 +401,7 @@ pub fn analyze_tables(
     for (name, values) in &responses {
         partial.extend(partial_correlations((name, values), &factors));
     }
+    let population = Population::of(sc, &classes, &speeds, &manifest.factor_paths, &responses)?;
 
     // Critical speeds: the mean OVTV per speed of each class.
     let mut class_names: Vec<String> = classes.clone();
@@ -475,6 +479,7 @@ pub fn analyze_tables(
         daily_exposure,
         road_holding: holding.then(|| RoadHoldingAnalysis::of(sc, &classes, &speeds, &manifest.method)).transpose()?,
         linear_model_effect: LinearModelEffect::of(sc, &classes, &forces, &same_ride)?,
+        population,
     };
     write_analysis(dataset, &analysis)?;
     Ok(analysis)
@@ -627,6 +632,12 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     if let Some(e) = &a.linear_model_effect {
         write_table(&dir.join("linear_model_effect.parquet"), &e.table(), &meta)?;
     }
+    if !a.population.sobol.is_empty() {
+        write_table(&dir.join("sobol.parquet"), &a.population.sobol_table(), &meta)?;
+    }
+    if !a.population.quantiles.is_empty() {
+        write_table(&dir.join("quantiles.parquet"), &a.population.quantile_table(), &meta)?;
+    }
     match &a.road_holding {
         Some(h) => write_holding(&dir, h, &meta),
         None => Ok(()),
@@ -749,6 +760,7 @@ impl Analysis {
                 .ok();
             }
         }
+        self.population.summary(&mut s, &["ovtv_m_s2", self.msi.column()]);
         self.correlation_summary(&mut s);
         s
     }

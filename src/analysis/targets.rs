@@ -6,11 +6,10 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 use serde::Deserialize;
-use wildmatch::WildMatch;
 
 use crate::error::{Error, Result};
 use crate::evaluate::Method;
-use crate::model::params::{read_toml, set_path};
+use crate::model::params::{matching_leaves, read_toml, set_path};
 use crate::model::Params;
 use crate::road::RoughnessClass;
 use crate::scenario::{Ride, Scenarios};
@@ -266,25 +265,10 @@ impl FitFile {
     }
 }
 
-/// Every numeric leaf of `table` by dotted path, in file order.
-fn leaf_paths(table: &toml::Table, prefix: &str, out: &mut Vec<(String, f64)>) {
-    for (key, value) in table {
-        let path = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
-        match value {
-            toml::Value::Table(inner) => leaf_paths(inner, &path, out),
-            toml::Value::Float(f) => out.push((path, *f)),
-            toml::Value::Integer(i) => out.push((path, *i as f64)),
-            _ => {}
-        }
-    }
-}
-
 fn free_parameters(free: &toml::Table, base: &toml::Table, origin: &str) -> Result<Vec<FreeParameter>> {
     if free.is_empty() {
         return Err(Error::input(format!("{origin}: fit.free: expected at least one free parameter")));
     }
-    let mut leaves = Vec::new();
-    leaf_paths(base, "", &mut leaves);
     let mut claimed: BTreeSet<String> = BTreeSet::new();
     let mut out = Vec::new();
     for (name, value) in free {
@@ -292,8 +276,7 @@ fn free_parameters(free: &toml::Table, base: &toml::Table, origin: &str) -> Resu
         let raw: RawFree = value.clone().try_into().map_err(|_| {
             Error::input(format!("{at}: expected [lower, upper] or {{ scale = [lower, upper] }}, found {value}"))
         })?;
-        let pattern = WildMatch::new(name);
-        let matches: Vec<(String, f64)> = leaves.iter().filter(|(p, _)| pattern.matches(p)).cloned().collect();
+        let matches = matching_leaves(base, name);
         if matches.is_empty() {
             return Err(Error::input(format!(
                 "{at}: no parameter has this path (see `ridesweep params --dump`; `*` matches any part of a key)"

@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+use wildmatch::WildMatch;
 
 use crate::error::{Error, Result};
 
@@ -436,6 +437,31 @@ pub fn merge_overrides(base: &mut toml::Table, overrides: &toml::Table, prefix: 
 /// Set one key by its dotted path (as a design factor does), with the same checks as a file.
 pub fn set_path(base: &mut toml::Table, path: &str, value: f64, origin: &str) -> Result<()> {
     merge_overrides(base, &single_key_table(path, value), "", origin)
+}
+
+/// Every numeric leaf of `table` by dotted path, in file order, whose path `pattern` matches
+/// (`*` any part of a key, `?` one character).
+pub fn matching_leaves(table: &toml::Table, pattern: &str) -> Vec<(String, f64)> {
+    fn walk(table: &toml::Table, prefix: &str, pattern: &WildMatch, out: &mut Vec<(String, f64)>) {
+        for (key, value) in table {
+            let path = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
+            let number = match value {
+                toml::Value::Table(inner) => {
+                    walk(inner, &path, pattern, out);
+                    continue;
+                }
+                toml::Value::Float(f) => *f,
+                toml::Value::Integer(i) => *i as f64,
+                _ => continue,
+            };
+            if pattern.matches(&path) {
+                out.push((path, number));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(table, "", &WildMatch::new(pattern), &mut out);
+    out
 }
 
 /// A table that holds `value` at the dotted `path` and nothing else.

@@ -30,9 +30,10 @@ pub struct RunColumns<'a> {
     pub measured: Option<&'a MeasuredProfile>,
 }
 
-/// The column name of a design factor: `factor_` + the parameter path with dots as underscores.
+/// The column name of a design factor: `factor_` + the parameter path with dots as
+/// underscores (and a pattern's `*` as `all`).
 pub fn factor_column(path: &str) -> String {
-    format!("factor_{}", path.replace('.', "_"))
+    format!("factor_{}", path.replace('.', "_").replace('*', "all"))
 }
 
 fn float(results: &[ScenarioResult], f: impl Fn(&ScenarioResult) -> f64) -> Values {
@@ -87,6 +88,22 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     for (i, path) in run.factor_paths.iter().enumerate() {
         t.push(factor_column(path), float(results, |r| run.design_points[r.scenario.design_point].values[i]));
     }
+    // A `sobol` design's rows: sample j of matrix A, B, AB or BA (with the factor swapped in).
+    let role = |r: &ScenarioResult| run.design_points[r.scenario.design_point].sobol;
+    t.push("sobol_sample", Values::NullableInt(results.iter().map(|r| role(r).map(|s| s.sample as i64)).collect()));
+    t.push(
+        "sobol_matrix",
+        Values::NullableCategory(results.iter().map(|r| role(r).map(|s| s.matrix.name().to_string())).collect()),
+    );
+    t.push(
+        "sobol_factor",
+        Values::NullableCategory(
+            results
+                .iter()
+                .map(|r| role(r).and_then(|s| s.matrix.factor()).map(|i| run.factor_paths[i].clone()))
+                .collect(),
+        ),
+    );
     t.push("dt_s", float(results, |_| run.dt_s));
     t.push("contact", category(results, |_| run.contact.to_string()));
     // The spectral path is the linear model whatever its sweep asks of the time paths.

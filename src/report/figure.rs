@@ -90,6 +90,9 @@ pub enum Mark {
     Points,
     /// A dashed line (a method shown for comparison).
     Dashed,
+    /// A shaded area whose points run along its upper edge and back along its lower one (a
+    /// percentile band).
+    Area,
 }
 
 #[derive(Debug, Clone)]
@@ -134,6 +137,8 @@ pub enum Plot {
         categories: Vec<String>,
         groups: Vec<String>,
         values: Vec<Vec<f64>>,
+        /// Half-widths of an interval around each value, drawn as a whisker (empty: none).
+        errors: Vec<Vec<f64>>,
     },
 }
 
@@ -146,6 +151,9 @@ pub struct Figure {
     pub caption: String,
     pub plot: Plot,
 }
+
+/// Opacity of a shaded area over the plot's white.
+const AREA_OPACITY: f64 = 0.25;
 
 /// Register the bundled font once (plotters keeps a global table).
 fn ensure_font() -> Result<()> {
@@ -183,8 +191,8 @@ impl Figure {
         root.fill(&WHITE).map_err(draw_error)?;
         match &self.plot {
             Plot::Xy { x, y, series, bands, markers } => draw_xy(root, &self.title, x, y, series, bands, markers),
-            Plot::Bars { value, categories, groups, values } => {
-                draw_bars(root, &self.title, value, categories, groups, values)
+            Plot::Bars { value, categories, groups, values, errors } => {
+                draw_bars(root, &self.title, value, categories, groups, values, errors)
             }
         }
     }
@@ -341,6 +349,7 @@ enum Swatch {
     Dashed,
     Point,
     Bar,
+    Area,
 }
 
 /// One entry of a legend.
@@ -372,6 +381,7 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: &[Ent
                 .try_for_each(|&(a, b)| area.draw(&PathElement::new(vec![(a, y), (b, y)], c.stroke_width(2)))),
             Swatch::Point => area.draw(&Circle::new((17, y), 4, c.mix(0.8).filled())),
             Swatch::Bar => area.draw(&Rectangle::new([(10, y - 5), (24, y + 5)], c.filled())),
+            Swatch::Area => area.draw(&Rectangle::new([(6, y - 6), (28, y + 6)], c.mix(AREA_OPACITY).filled())),
         }
         .map_err(draw_error)?;
         let style = ("sans-serif", TEXT_PX).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
@@ -429,6 +439,7 @@ impl Drawn {
                     Mark::Line => Swatch::Line,
                     Mark::Dashed => Swatch::Dashed,
                     Mark::Points => Swatch::Point,
+                    Mark::Area => Swatch::Area,
                 },
             })
             .collect()
@@ -526,6 +537,7 @@ fn draw_xy<DB: DrawingBackend>(
             Mark::Points => {
                 chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, c.mix(0.6).filled()))).map(|_| ())
             }
+            Mark::Area => chart.draw_series([Polygon::new(points.clone(), c.mix(AREA_OPACITY).filled())]).map(|_| ()),
         }
         .map_err(draw_error)?;
     }
@@ -572,8 +584,16 @@ fn draw_bars<DB: DrawingBackend>(
     categories: &[String],
     groups: &[String],
     values: &[Vec<f64>],
+    errors: &[Vec<f64>],
 ) -> Result<()> {
-    let (v0, v1) = drawn_range(value, values.iter().flatten().copied().filter(|v| v.is_finite()).chain([0.0]));
+    let error = |r: usize, g: usize| errors.get(r).and_then(|row| row.get(g)).copied().filter(|e| e.is_finite());
+    let ends = values.iter().enumerate().flat_map(|(r, row)| {
+        row.iter().enumerate().flat_map(move |(g, &v)| {
+            let e = error(r, g).unwrap_or(0.0);
+            [v - e, v + e]
+        })
+    });
+    let (v0, v1) = drawn_range(value, ends.filter(|v| v.is_finite()).chain([0.0]));
     let vt = ticks(value, v0, v1);
     let entries = bar_entries(groups, values);
     let root = root.titled(title, ("sans-serif", TITLE_PX)).map_err(draw_error)?;
@@ -612,6 +632,12 @@ fn draw_bars<DB: DrawingBackend>(
             Rectangle::new([(0.0, top), (row[g], top + height * 0.9)], c.filled())
         });
         chart.draw_series(bars).map_err(draw_error)?;
+        let whiskers = values.iter().enumerate().filter_map(|(r, row)| {
+            let e = error(r, g).filter(|_| row[g].is_finite())?;
+            let mid = r as f64 - 0.4 + (g as f64 + 0.45) * height;
+            Some(PathElement::new(vec![(row[g] - e, mid), (row[g] + e, mid)], BLACK.stroke_width(2)))
+        });
+        chart.draw_series(whiskers).map_err(draw_error)?;
     }
     if let Some(area) = legend {
         draw_legend(&area, &entries)?;

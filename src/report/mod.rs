@@ -5,6 +5,7 @@
 pub mod figure;
 mod holding;
 mod html;
+mod population;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -200,6 +201,7 @@ pub fn build_sections(dir: &Path, options: &ReportOptions) -> Result<(Manifest, 
         organs(&data, &rides, options)?,
         holding::road_holding(&data, &rides)?,
         design_factors(&data)?,
+        population::population(&data)?,
         wavelengths(&data, &rides)?,
         model(&data, &rides, options)?,
     ];
@@ -710,6 +712,7 @@ fn organs(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section
             categories: responses.clone(),
             groups: factors,
             values,
+            errors: vec![],
         },
     }))
 }
@@ -923,6 +926,7 @@ fn design_factors(data: &Data) -> Result<Section> {
                 categories: order.iter().map(|&i| paths[i].clone()).collect(),
                 groups: responses.iter().map(|r| r.to_string()).collect(),
                 values: order.iter().map(|&i| values[i].clone()).collect(),
+                errors: vec![],
             },
         });
     let ovtv = column_f64(&data.scenarios, "ovtv_m_s2")?;

@@ -10,12 +10,13 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 use serde::Serialize;
 
+use super::factor::Factor;
 use super::file::{Design, Scenarios, MAX_SCENARIOS};
 use super::profile::SpeedProfile;
 use crate::error::{Error, Result};
 use crate::model::modal::check_time_step;
 use crate::model::nonlinear::with_stops_engaged;
-use crate::model::params::{default_table, merge_overrides, read_toml, set_path};
+use crate::model::params::{default_table, matching_leaves, merge_overrides, read_toml, set_path};
 use crate::model::{Nonlinearity, Params};
 use crate::road::events::RoadEvents;
 use crate::road::spectrum::validate_waviness;
@@ -136,11 +137,51 @@ impl Scenario {
     }
 }
 
+/// Which matrix of Saltelli's scheme a design point is a row of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum SobolMatrix {
+    A,
+    B,
+    /// A with factor i's column from B.
+    AB(usize),
+    /// B with factor i's column from A (second order only).
+    BA(usize),
+}
+
+impl SobolMatrix {
+    pub fn name(self) -> &'static str {
+        match self {
+            SobolMatrix::A => "A",
+            SobolMatrix::B => "B",
+            SobolMatrix::AB(_) => "AB",
+            SobolMatrix::BA(_) => "BA",
+        }
+    }
+
+    /// The factor whose column was swapped in.
+    pub fn factor(self) -> Option<usize> {
+        match self {
+            SobolMatrix::AB(i) | SobolMatrix::BA(i) => Some(i),
+            SobolMatrix::A | SobolMatrix::B => None,
+        }
+    }
+}
+
+/// A design point's place in a `sobol` design: row `sample` of `matrix`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SobolRole {
+    pub sample: usize,
+    pub matrix: SobolMatrix,
+}
+
 /// One combination of design-factor values and the parameters it gives.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DesignPoint {
-    /// Factor values in [`Expansion::factor_paths`] order.
+    /// Factor values in [`Expansion::factor_paths`] order (a scale factor's value is the
+    /// scale).
     pub values: Vec<f64>,
+    /// Its place in a `sobol` design.
+    pub sobol: Option<SobolRole>,
     pub params: Params,
     /// ISO 8608 waviness of the point's roads: the factor [`WAVINESS_FACTOR`], or `[road]`'s.
     pub waviness: f64,
@@ -177,27 +218,39 @@ impl Expansion {
     /// Expand `file` over the merged parameter table `base` (checked by the caller);
     /// `source` names where `base` came from in errors ("the parameters of FILE").
     pub fn from_base(file: &Scenarios, base: toml::Table, source: Option<&str>) -> Result<Self> {
-        let factor_paths: Vec<String> = file.factors.iter().map(|(p, _)| p.clone()).collect();
+        let factor_paths: Vec<String> = file.factors.iter().map(|f| f.name.clone()).collect();
+        let at_source = source.map_or(String::new(), |s| format!(" with {s}"));
+        let at_factor = |f: &Factor| format!("{}: factors.\"{}\"", file.origin, f.name);
+        let keys =
+            file.factors.iter().map(|f| FactorKeys::resolve(f, &base, &at_factor(f))).collect::<Result<Vec<_>>>()?;
+        for (factor, keys) in file.factors.iter().zip(&keys) {
+            check_reach(factor, keys, &base, &at_factor(factor), &at_source)?;
+        }
         let mut design_points: Vec<DesignPoint> = Vec::new();
         let mut scenarios = Vec::new();
         for (sweep_index, sweep) in file.sweeps.iter().enumerate() {
-            let points = match sweep.design {
-                Design::Full => full_factorial(&file.factors),
-                Design::Lhs => {
-                    latin_hypercube(&file.factors, sweep.samples.unwrap_or(1), sweep.design_seed.unwrap_or(0))
-                }
+            let (samples, seed) = (sweep.samples.unwrap_or(1), sweep.design_seed.unwrap_or(0));
+            let points: Vec<(Vec<f64>, Option<SobolRole>)> = match sweep.design {
+                Design::Full => full_factorial(&file.factors).into_iter().map(|v| (v, None)).collect(),
+                Design::Lhs => unit_latin_hypercube(file.factors.len(), samples, seed)
+                    .into_iter()
+                    .map(|u| (quantiles(&file.factors, &u), None))
+                    .collect(),
+                Design::Sobol => saltelli(file.factors.len(), samples, seed, sweep.second_order.unwrap_or(false))
+                    .into_iter()
+                    .map(|(u, role)| (quantiles(&file.factors, &u), Some(role)))
+                    .collect(),
             };
             let first_point = design_points.len();
             let nonlinearity = sweep.nonlinearity(&file.file.solver);
-            for values in points {
-                let params = design_params(&base, &factor_paths, &values, &file.origin)?;
+            for (values, sobol) in points {
+                let params = design_params(&base, &keys, &values, &file.origin, &factor_paths)?;
                 let engaged = nonlinearity.bump_stops.then(|| with_stops_engaged(&params));
                 let checks = [(&params, ""), (engaged.as_ref().unwrap_or(&params), " with the bump stops engaged")];
                 for (checked, what) in checks {
                     check_time_step(&crate::model::LinearModel::full(checked), file.file.solver.dt_s).map_err(|e| {
-                        let source = source.map_or(String::new(), |s| format!(" with {s}"));
                         Error::input(format!(
-                            "{}: solver.{}{what} (design point {}{source})",
+                            "{}: solver.{}{what} (design point {}{at_source})",
                             file.origin,
                             e.message,
                             describe(&factor_paths, &values)
@@ -211,7 +264,7 @@ impl Expansion {
                     }
                     None => file.file.road.waviness,
                 };
-                design_points.push(DesignPoint { values, params, waviness, nonlinearity });
+                design_points.push(DesignPoint { values, sobol, params, waviness, nonlinearity });
             }
             // A measured profile or a flat road is the sweep's one road; its rides have seed 0.
             let (roads, seeds): (Vec<Roughness>, Vec<u64>) = match &file.profile_path {
@@ -287,19 +340,119 @@ fn describe(paths: &[String], values: &[f64]) -> String {
     paths.iter().zip(values).map(|(p, v)| format!("{p} = {v}")).collect::<Vec<_>>().join(", ")
 }
 
+/// The parameter keys a factor sets: its path, or under `scale` every key its pattern matches
+/// with its base value; none for [`WAVINESS_FACTOR`].
+struct FactorKeys {
+    path: Option<String>,
+    scaled: Vec<(String, f64)>,
+}
+
+impl FactorKeys {
+    fn resolve(factor: &Factor, base: &toml::Table, at: &str) -> Result<Self> {
+        if factor.name == WAVINESS_FACTOR {
+            if factor.scale {
+                return Err(Error::input(format!("{at}: the waviness takes values, not a scale")));
+            }
+            return Ok(FactorKeys { path: None, scaled: Vec::new() });
+        }
+        if !factor.scale {
+            return Ok(FactorKeys { path: Some(factor.name.clone()), scaled: Vec::new() });
+        }
+        let scaled = matching_leaves(base, &factor.name);
+        if scaled.is_empty() {
+            return Err(Error::input(format!(
+                "{at}: no parameter has this path (see `ridesweep params --dump`; `*` matches any part of a key)"
+            )));
+        }
+        Ok(FactorKeys { path: None, scaled })
+    }
+
+    /// Set the factor's keys in `table` for the factor value `value`.
+    fn apply(&self, table: &mut toml::Table, value: f64, at: &str) -> Result<()> {
+        if let Some(path) = &self.path {
+            set_path(table, path, value, at)?;
+        }
+        for (path, base) in &self.scaled {
+            set_path(table, path, base * value, at)?;
+        }
+        Ok(())
+    }
+}
+
 /// Parameters of one design point, checked like a parameter file.
-fn design_params(base: &toml::Table, paths: &[String], values: &[f64], origin: &str) -> Result<Params> {
+fn design_params(
+    base: &toml::Table,
+    keys: &[FactorKeys],
+    values: &[f64],
+    origin: &str,
+    paths: &[String],
+) -> Result<Params> {
     let mut table = base.clone();
     let at = format!("{origin}: factors");
-    for (path, value) in paths.iter().zip(values).filter(|(p, _)| *p != WAVINESS_FACTOR) {
-        set_path(&mut table, path, *value, &at)?;
+    for (k, value) in keys.iter().zip(values) {
+        k.apply(&mut table, *value, &at)?;
     }
     Params::from_table(table, &format!("{origin}: design point {}", describe(paths, values)))
 }
 
-fn full_factorial(factors: &[(String, Vec<f64>)]) -> Vec<Vec<f64>> {
+/// Refuse a factor whose distribution reaches values its parameter refuses (the others at
+/// their base values): a bounded one at its ends; an unbounded one where more than
+/// [`NEGLIGIBLE_TAIL`](super::factor::NEGLIGIBLE_TAIL) of it lies beyond, naming the probability of the refused part.
+fn check_reach(factor: &Factor, keys: &FactorKeys, base: &toml::Table, at: &str, source: &str) -> Result<()> {
+    let refusal = |value: f64| -> Option<String> {
+        let result = match factor.name.as_str() {
+            WAVINESS_FACTOR => validate_waviness(value, at).map(|_| ()),
+            _ => {
+                let mut table = base.clone();
+                keys.apply(&mut table, value, at).and_then(|_| Params::from_table(table, at).map(|_| ()))
+            }
+        };
+        result.err().map(|e| e.message.strip_prefix(&format!("{at}: ")).unwrap_or(&e.message).to_string())
+    };
+    let dist = factor.distribution;
+    let (lo, hi) = dist.reach();
+    let median = dist.quantile(0.5);
+    for end in [lo, hi] {
+        let Some(why) = refusal(end) else { continue };
+        if dist.is_bounded() || refusal(median).is_some() {
+            return Err(Error::input(format!(
+                "{at}: its {} reaches {end}, which the parameter refuses{source} ({why})",
+                dist.describe()
+            )));
+        }
+        // The valid values form an interval around the median: bisect for its edge.
+        let (mut bad, mut good) = (end, median);
+        for _ in 0..100 {
+            let mid = 0.5 * (bad + good);
+            match refusal(mid) {
+                Some(_) => bad = mid,
+                None => good = mid,
+            }
+        }
+        let probability = if end < median { dist.cdf(bad) } else { 1.0 - dist.cdf(bad) };
+        // The edge to a millionth of the distribution's reach.
+        let digits = (-((hi - lo) * 1e-6).log10().floor()).max(0.0) as usize;
+        let edge = format!("{good:.digits$}");
+        let edge = if edge.contains('.') { edge.trim_end_matches('0').trim_end_matches('.') } else { &edge };
+        return Err(Error::input(format!(
+            "{at}: a {} goes {} {edge}, which the parameter refuses, with probability {probability:.2e}{source}: \
+             truncate it (dist = \"truncnormal\" with min and max) or narrow it ({why})",
+            dist.describe(),
+            if end < median { "below" } else { "above" },
+        )));
+    }
+    Ok(())
+}
+
+/// A design point's factor values from its coordinates in the unit cube.
+fn quantiles(factors: &[Factor], unit: &[f64]) -> Vec<f64> {
+    factors.iter().zip(unit).map(|(f, u)| f.distribution.quantile(*u)).collect()
+}
+
+fn full_factorial(factors: &[Factor]) -> Vec<Vec<f64>> {
     let mut points = vec![Vec::new()];
-    for (_, levels) in factors {
+    for factor in factors {
+        let levels = factor.levels.clone().unwrap_or_default();
         points = points
             .into_iter()
             .flat_map(|p| {
@@ -314,21 +467,36 @@ fn full_factorial(factors: &[(String, Vec<f64>)]) -> Vec<Vec<f64>> {
     points
 }
 
-/// `n` Latin-hypercube points: each factor's [min, max] split into n strata, one point per
-/// stratum, strata paired by independent random permutations.
-fn latin_hypercube(factors: &[(String, Vec<f64>)], n: usize, seed: u64) -> Vec<Vec<f64>> {
-    let ranges: Vec<(f64, f64)> = factors
-        .iter()
-        .map(|(_, levels)| {
-            let lo = levels.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = levels.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            (lo, hi)
-        })
-        .collect();
-    unit_latin_hypercube(ranges.len(), n, seed)
-        .into_iter()
-        .map(|u| u.iter().zip(&ranges).map(|(u, (lo, hi))| lo + u * (hi - lo)).collect())
-        .collect()
+/// Saltelli's scheme on an Owen-scrambled Sobol' sequence of 2·`dim` dimensions: per sample j
+/// the rows A_j (the first `dim` coordinates), A_B^i (A_j with B_j's coordinate i), with
+/// `second_order` B_A^i (B_j with A_j's coordinate i), and B_j (the last `dim`), in that order.
+pub fn saltelli(dim: usize, n: usize, seed: u64, second_order: bool) -> Vec<(Vec<f64>, SobolRole)> {
+    // The sequence takes a 32-bit seed; the two halves of the design seed fold into it.
+    let scramble = (seed ^ (seed >> 32)) as u32;
+    // The crate's f32 carries 23 bits; the midpoint of its cell keeps every coordinate in (0, 1).
+    let half_cell = 0.5 / (1u64 << 23) as f64;
+    let unit = |j: usize, d: usize| sobol_burley::sample(j as u32, d as u32, scramble) as f64 + half_cell;
+    let mut rows = Vec::with_capacity(n * (dim * (1 + second_order as usize) + 2));
+    for sample in 0..n {
+        let a: Vec<f64> = (0..dim).map(|d| unit(sample, d)).collect();
+        let b: Vec<f64> = (0..dim).map(|d| unit(sample, dim + d)).collect();
+        let role = |matrix| SobolRole { sample, matrix };
+        rows.push((a.clone(), role(SobolMatrix::A)));
+        for i in 0..dim {
+            let mut ab = a.clone();
+            ab[i] = b[i];
+            rows.push((ab, role(SobolMatrix::AB(i))));
+        }
+        if second_order {
+            for i in 0..dim {
+                let mut ba = b.clone();
+                ba[i] = a[i];
+                rows.push((ba, role(SobolMatrix::BA(i))));
+            }
+        }
+        rows.push((b, role(SobolMatrix::B)));
+    }
+    rows
 }
 
 /// `n` Latin-hypercube points in the unit cube of `dim` dimensions, reproducible from `seed`.
@@ -489,5 +657,124 @@ mod tests {
         let unstable = format!("{BASE}[factors]\n\"human.mass.neck\" = [0.01]\n");
         let err = Expansion::new(&parse(&unstable).unwrap(), None).unwrap_err();
         assert!(err.message.contains("highest natural frequency"), "{}", err.message);
+    }
+}
+
+#[cfg(test)]
+mod design_tests {
+    use super::*;
+    use std::path::Path;
+
+    fn expand(text: &str) -> Result<Expansion> {
+        Expansion::new(&Scenarios::parse(text, "test.toml", Path::new("."))?, None)
+    }
+
+    const SWEEP: &str = "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [60]\nseeds = [1]\n";
+
+    /// The first 2^m rows of every dimension put one point in each of 2^m strata (the
+    /// balance that makes N a power of two), and the seed changes the points.
+    #[test]
+    fn the_scrambled_sequence_is_balanced() {
+        for seed in [0, 7] {
+            let rows = saltelli(3, 1024, seed, false);
+            let a: Vec<&Vec<f64>> = rows.iter().filter(|(_, r)| r.matrix == SobolMatrix::A).map(|(u, _)| u).collect();
+            let b: Vec<&Vec<f64>> = rows.iter().filter(|(_, r)| r.matrix == SobolMatrix::B).map(|(u, _)| u).collect();
+            for d in 0..3 {
+                for points in [&a, &b] {
+                    let mut strata: Vec<usize> = points.iter().map(|u| (u[d] * 1024.0) as usize).collect();
+                    strata.sort();
+                    assert_eq!(strata, (0..1024).collect::<Vec<_>>(), "seed {seed}, dimension {d}");
+                }
+            }
+        }
+        assert_ne!(saltelli(2, 4, 0, false), saltelli(2, 4, 1, false));
+    }
+
+    #[test]
+    fn a_sobol_design_has_the_saltelli_rows() {
+        let text = format!(
+            "{SWEEP}design = \"sobol\"\nsamples = 8\ndesign_seed = 3\n[factors]\n\
+             \"vehicle.tyre_stiffness\" = [150000, 210000]\n\"seat.g\" = {{ dist = \"normal\", mean = -0.2, sd = 0.05 }}\n\
+             \"human.mass.*\" = {{ scale = {{ dist = \"normal\", mean = 1, sd = 0.1 }} }}\n"
+        );
+        let e = expand(&text).unwrap();
+        assert_eq!(e.design_points.len(), 8 * (3 + 2));
+        let p = &e.design_points;
+        // Row 0 is A_0, rows 1..=3 are A_B^i, row 4 is B_0: A_B^i takes B's column i.
+        assert_eq!(p[0].sobol, Some(SobolRole { sample: 0, matrix: SobolMatrix::A }));
+        assert_eq!(p[4].sobol, Some(SobolRole { sample: 0, matrix: SobolMatrix::B }));
+        for i in 0..3 {
+            for (k, v) in p[1 + i].values.iter().enumerate() {
+                assert_eq!(*v, if k == i { p[4].values[k] } else { p[0].values[k] });
+            }
+        }
+        // The scale multiplies every mass of the driver.
+        let base = Params::from_table(default_table(), "defaults").unwrap();
+        let scale = p[0].values[2];
+        assert!((p[0].params.human.mass["head"] - scale * base.human.mass["head"]).abs() < 1e-9);
+        assert!((p[0].params.human.mass["torso"] - scale * base.human.mass["torso"]).abs() < 1e-9);
+        let second = text.replace("design_seed = 3", "design_seed = 3\nsecond_order = true");
+        assert_eq!(expand(&second).unwrap().design_points.len(), 8 * (2 * 3 + 2));
+    }
+
+    /// A normal factor's points carry its mean and sd; a truncated one stays in its range.
+    #[test]
+    fn sampled_distributions_have_their_moments() {
+        let text = format!(
+            "{SWEEP}design = \"lhs\"\nsamples = 4000\ndesign_seed = 1\n[factors]\n\
+             \"vehicle.tyre_stiffness\" = {{ dist = \"normal\", mean = 180000, sd = 12000 }}\n\
+             \"seat.g\" = {{ dist = \"truncnormal\", mean = 0.0, sd = 0.3, min = -0.3, max = 0.1 }}\n\
+             \"vehicle.tyre_damping\" = {{ dist = \"lognormal\", median = 150, gsd = 1.3 }}\n"
+        );
+        let e = expand(&text).unwrap();
+        let column = |i: usize| e.design_points.iter().map(|p| p.values[i]).collect::<Vec<f64>>();
+        let (k, g, c) = (column(0), column(1), column(2));
+        let mean = k.iter().sum::<f64>() / k.len() as f64;
+        let sd = (k.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k.len() - 1) as f64).sqrt();
+        // Stratified: far inside the iid spread (sd/√n = 190 N/m).
+        assert!((mean - 180000.0).abs() < 60.0, "{mean}");
+        assert!((sd / 12000.0 - 1.0).abs() < 0.01, "{sd}");
+        assert!(g.iter().all(|v| (-0.3..=0.1).contains(v)));
+        assert!(g.iter().any(|v| *v < -0.29) && g.iter().any(|v| *v > 0.09));
+        let mut logs: Vec<f64> = c.iter().map(|v| v.ln()).collect();
+        logs.sort_by(f64::total_cmp);
+        assert!((logs[2000].exp() / 150.0 - 1.0).abs() < 0.005, "median {}", logs[2000].exp());
+        let full = text.replace("design = \"lhs\"\nsamples = 4000\ndesign_seed = 1\n", "");
+        let err = expand(&full).unwrap_err();
+        assert!(err.message.contains("a distribution needs design"), "{}", err.message);
+    }
+
+    #[test]
+    fn bad_designs_are_refused_with_the_key() {
+        let factor = "[factors]\n\"vehicle.tyre_stiffness\" = [150000, 210000]\n";
+        for (design, key) in [
+            ("design = \"sobol\"\nsamples = 1000\n", "512 or 1024"),
+            ("design = \"sobol\"\nsamples = 3\n", "2 or 4"),
+            ("design = \"sobol\"\n", "samples = absent"),
+            ("design = \"lhs\"\nsamples = 10\nsecond_order = true\n", "second_order"),
+            ("second_order = true\n", "second_order"),
+        ] {
+            let err = expand(&format!("{SWEEP}{design}{factor}")).unwrap_err();
+            assert!(err.message.contains(key), "{design}: {}", err.message);
+            assert!(err.message.contains("test.toml"), "{}", err.message);
+        }
+        // A stiffness that a normal takes below zero with probability Φ(−3) = 1.35e-3.
+        let negative = format!(
+            "{SWEEP}design = \"lhs\"\nsamples = 4\n[factors]\n\"vehicle.tyre_stiffness\" = {{ dist = \"normal\", mean = 30000, sd = 10000 }}\n"
+        );
+        let err = expand(&negative).unwrap_err();
+        eprintln!("{}", err.message);
+        assert!(err.message.contains("factors.\"vehicle.tyre_stiffness\""), "{}", err.message);
+        assert!(err.message.contains("probability 1.35e-3"), "{}", err.message);
+        assert!(err.message.contains("truncnormal"), "{}", err.message);
+        // Truncated, it runs.
+        let truncated = negative
+            .replace("\"normal\"", "\"truncnormal\"")
+            .replace("sd = 10000 }", "sd = 10000, min = 5000, max = 60000 }");
+        expand(&truncated).unwrap();
+        // A scale pattern that matches no key.
+        let nothing =
+            format!("{SWEEP}design = \"lhs\"\nsamples = 4\n[factors]\n\"human.wings.*\" = {{ scale = [0.9, 1.1] }}\n");
+        assert!(expand(&nothing).unwrap_err().message.contains("no parameter has this path"));
     }
 }

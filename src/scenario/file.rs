@@ -22,13 +22,13 @@
 //! A file may hold several sweeps as `[[sweep]]` tables; their scenarios are concatenated.
 //! A sweep's own `events` list replaces `[road] events` for its scenarios (`events = []`: none).
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use serde::de::{self, MapAccess, SeqAccess, Visitor};
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Serialize};
 
+use super::factor::Factor;
+pub use super::levels::{Levels, MAX_SCENARIOS};
 use super::profile::{SpeedProfile, MAX_SPEED_KMH};
 use crate::error::{Error, Result};
 use crate::metrics::sickness::MsdvTotal;
@@ -37,80 +37,10 @@ use crate::road::events::{RoadEventSpec, RoadEvents};
 use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
 use crate::road::{Contact, RoughnessClass, SpatialBand};
 
-/// Largest number of scenarios one file may expand to (a typo guard, not a capacity limit).
-pub const MAX_SCENARIOS: usize = 10_000_000;
-
-/// A list of levels, or an inclusive range { from, to, step }.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(untagged)]
-pub enum Levels {
-    List(Vec<f64>),
-    Range { from: f64, to: f64, step: f64 },
-}
-
-impl<'de> Deserialize<'de> for Levels {
-    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
-        struct LevelsVisitor;
-        impl<'de> Visitor<'de> for LevelsVisitor {
-            type Value = Levels;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a list of numbers or a table { from = …, to = …, step = … }")
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<Levels, A::Error> {
-                let mut out = Vec::new();
-                while let Some(v) = seq.next_element::<f64>()? {
-                    out.push(v);
-                }
-                Ok(Levels::List(out))
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> std::result::Result<Levels, A::Error> {
-                let (mut from, mut to, mut step) = (None, None, None);
-                while let Some(key) = map.next_key::<String>()? {
-                    let slot = match key.as_str() {
-                        "from" => &mut from,
-                        "to" => &mut to,
-                        "step" => &mut step,
-                        other => return Err(de::Error::unknown_field(other, &["from", "to", "step"])),
-                    };
-                    *slot = Some(map.next_value::<f64>()?);
-                }
-                match (from, to, step) {
-                    (Some(from), Some(to), Some(step)) => Ok(Levels::Range { from, to, step }),
-                    _ => Err(de::Error::custom("a range needs all of `from`, `to` and `step`")),
-                }
-            }
-        }
-        deserializer.deserialize_any(LevelsVisitor)
-    }
-}
-
-impl Levels {
-    /// The levels, checked: non-empty, finite, a range with a positive step.
-    pub fn values(&self, key: &str) -> Result<Vec<f64>> {
-        let values = match *self {
-            Levels::List(ref v) => v.clone(),
-            Levels::Range { from, to, step } => {
-                if !(from.is_finite() && to.is_finite() && step.is_finite() && step > 0.0 && to >= from) {
-                    return Err(Error::input(format!(
-                        "{key} = {{ from = {from}, to = {to}, step = {step} }}: expected finite from <= to and step > 0"
-                    )));
-                }
-                let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-                if n > MAX_SCENARIOS {
-                    return Err(Error::input(format!("{key}: the range has {n} levels, more than {MAX_SCENARIOS}")));
-                }
-                (0..n).map(|i| from + i as f64 * step).collect()
-            }
-        };
-        if values.is_empty() {
-            return Err(Error::input(format!("{key}: expected at least one value")));
-        }
-        if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(Error::input(format!("{key}[{i}] = {v}: expected a finite number")));
-        }
-        Ok(values)
-    }
-}
+/// Largest `samples` of a `sobol` design: the length of the scrambled sequence.
+pub const MAX_SOBOL_SAMPLES: usize = 1 << 16;
+/// Most factors of a `sobol` design: A and B take two dimensions of the sequence's 256 each.
+pub const MAX_SOBOL_FACTORS: usize = 128;
 
 /// How design factors are combined.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -119,8 +49,21 @@ pub enum Design {
     /// Full factorial: every combination of the factor levels.
     #[default]
     Full,
-    /// Latin hypercube: `samples` points, each factor stratified over [min, max] of its levels.
+    /// Latin hypercube: `samples` points, each factor stratified over its distribution.
     Lhs,
+    /// Saltelli's scheme for Sobol' indices on a scrambled Sobol' sequence: matrices A, B and
+    /// A_B^i (and B_A^i with `second_order`) of `samples` rows, a power of two.
+    Sobol,
+}
+
+impl Design {
+    pub fn name(self) -> &'static str {
+        match self {
+            Design::Full => "full",
+            Design::Lhs => "lhs",
+            Design::Sobol => "sobol",
+        }
+    }
 }
 
 /// One product of lists.
@@ -145,12 +88,15 @@ pub struct SweepSection {
     pub seeds: Vec<u64>,
     #[serde(default)]
     pub design: Design,
-    /// LHS sample count.
+    /// Sample count of an `lhs` or `sobol` design.
     #[serde(default)]
     pub samples: Option<usize>,
-    /// LHS seed.
+    /// Seed of an `lhs` design's permutations or a `sobol` design's scrambling.
     #[serde(default)]
     pub design_seed: Option<u64>,
+    /// A `sobol` design's B_A^i matrices too, for the second-order indices.
+    #[serde(default)]
+    pub second_order: Option<bool>,
     /// The discrete road events of this sweep's roads, instead of `[road] events`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub events: Option<Vec<RoadEventSpec>>,
@@ -361,8 +307,8 @@ pub struct Scenarios {
     pub text: String,
     pub file: ScenarioFile,
     pub sweeps: Vec<SweepSection>,
-    /// Design factors in file order: (parameter path, levels).
-    pub factors: Vec<(String, Vec<f64>)>,
+    /// Design factors in file order.
+    pub factors: Vec<Factor>,
     /// The parameter file to use, resolved against the scenario file's folder.
     pub params_path: Option<PathBuf>,
     pub organs_path: Option<PathBuf>,
@@ -406,11 +352,7 @@ impl Scenarios {
         }
         let mut factors = Vec::new();
         for (path, value) in &file.factors {
-            let levels: Levels = value
-                .clone()
-                .try_into()
-                .map_err(|e: toml::de::Error| Error::input(format!("{origin}: factors.\"{path}\": {}", e.message())))?;
-            factors.push((path.clone(), levels.values(&format!("{origin}: factors.\"{path}\""))?));
+            factors.push(Factor::parse(path, value, &format!("{origin}: factors.\"{path}\""))?);
         }
         let params = match (&file.params, &file.output.params) {
             (Some(_), Some(_)) => {
@@ -574,28 +516,69 @@ impl Scenarios {
                     }
                 }
             }
-            match sw.design {
-                Design::Full => {
-                    if sw.samples.is_some() || sw.design_seed.is_some() {
-                        return Err(Error::input(format!(
-                            "{at}: `samples` and `design_seed` apply to design = \"lhs\" only"
-                        )));
-                    }
-                }
-                Design::Lhs => {
-                    if self.factors.is_empty() {
-                        return Err(Error::input(format!("{at}.design = \"lhs\": needs a [factors] table")));
-                    }
-                    match sw.samples {
-                        Some(n) if (1..=MAX_SCENARIOS).contains(&n) => {}
-                        other => {
-                            return Err(Error::input(format!(
-                                "{at}.samples = {other:?}: design = \"lhs\" needs 1 <= samples <= {MAX_SCENARIOS}"
-                            )))
-                        }
-                    }
-                }
+            self.check_design(sw, &at)?;
+        }
+        Ok(())
+    }
+
+    /// A sweep's design against its keys and the factors.
+    fn check_design(&self, sw: &SweepSection, at: &str) -> Result<()> {
+        let design = sw.design.name();
+        if sw.design == Design::Full {
+            if let Some(key) = [
+                ("samples", sw.samples.is_some()),
+                ("design_seed", sw.design_seed.is_some()),
+                ("second_order", sw.second_order.is_some()),
+            ]
+            .into_iter()
+            .find_map(|(key, given)| given.then_some(key))
+            {
+                return Err(Error::input(format!("{at}.{key}: applies to design = \"lhs\" or \"sobol\" only")));
             }
+            if let Some(f) = self.factors.iter().find(|f| f.levels.is_none()) {
+                return Err(Error::input(format!(
+                    "{}: factors.\"{}\": a distribution needs design = \"lhs\" or \"sobol\" ({at} is a full factorial, which takes levels)",
+                    self.origin, f.name
+                )));
+            }
+            return Ok(());
+        }
+        if self.factors.is_empty() {
+            return Err(Error::input(format!("{at}.design = \"{design}\": needs a [factors] table")));
+        }
+        let n = match sw.samples {
+            Some(n) if (1..=MAX_SCENARIOS).contains(&n) => n,
+            other => {
+                let given = other.map_or("absent".to_string(), |n| n.to_string());
+                return Err(Error::input(format!(
+                    "{at}.samples = {given}: design = \"{design}\" needs 1 <= samples <= {MAX_SCENARIOS}"
+                )));
+            }
+        };
+        if sw.design == Design::Lhs {
+            if sw.second_order.is_some() {
+                return Err(Error::input(format!("{at}.second_order: applies to design = \"sobol\" only")));
+            }
+            return Ok(());
+        }
+        if !n.is_power_of_two() || n < 2 {
+            let below = (n.next_power_of_two() / 2).max(2);
+            let above = n.next_power_of_two().max(4);
+            return Err(Error::input(format!(
+                "{at}.samples = {n}: design = \"sobol\" needs a power of two of at least 2 (the Sobol' sequence's \
+                 balance holds for those only): {below} or {above}"
+            )));
+        }
+        if n > MAX_SOBOL_SAMPLES {
+            return Err(Error::input(format!(
+                "{at}.samples = {n}: design = \"sobol\" takes at most {MAX_SOBOL_SAMPLES} samples"
+            )));
+        }
+        if self.factors.len() > MAX_SOBOL_FACTORS {
+            return Err(Error::input(format!(
+                "{at}.design = \"sobol\": {} factors, more than the {MAX_SOBOL_FACTORS} the sequence holds",
+                self.factors.len()
+            )));
         }
         Ok(())
     }

@@ -2,10 +2,12 @@
 //! and the result an evaluator returns for each scenario.
 
 pub mod expand;
+pub mod factor;
 pub mod file;
+pub mod levels;
 pub mod profile;
 pub mod result;
 
-pub use expand::{unit_latin_hypercube, DesignPoint, Expansion, Ride, Scenario, Shard};
+pub use expand::{unit_latin_hypercube, DesignPoint, Expansion, Ride, Scenario, Shard, SobolMatrix, SobolRole};
 pub use file::Scenarios;
 pub use result::{BandShare, ScenarioResult};

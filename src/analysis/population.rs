@@ -1,0 +1,317 @@
+//! A dataset's design points as a population: per (series, speed, ride) group, each
+//! response's percentiles over the design points and, for a `sobol` design, its Sobol'
+//! indices per factor. A design point's value is the mean over its road seeds (a seed is a
+//! road realisation, not a factor).
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+use arrow_array::RecordBatch;
+use serde::Serialize;
+
+use super::sobol::{sobol_indices, spread, Estimate, SaltelliResponses, SobolIndices, Spread};
+use crate::error::{Error, Result};
+use crate::output::table::{column_f64, column_opt_str, column_str, Table, Values};
+use crate::output::text::{number, table as text_table};
+
+/// The rides a group's statistics are over: one series, speed and ride length.
+#[derive(Debug, Clone, PartialEq, PartialOrd, Serialize)]
+pub struct RideGroup {
+    /// The series label (class, profile, events, forces).
+    pub series: String,
+    pub speed_kmh: f64,
+    pub ride_kind: String,
+    pub duration_s: f64,
+    pub distance_m: f64,
+}
+
+impl RideGroup {
+    /// The length as the sweep gave it: a distance ride's metres, a duration ride's seconds.
+    pub fn nominal_length(&self) -> f64 {
+        match self.ride_kind.as_str() {
+            "distance" => self.distance_m,
+            _ => self.duration_s,
+        }
+    }
+
+    pub fn name(&self) -> String {
+        let length = match self.ride_kind.as_str() {
+            "distance" => format!("{} m", number(self.distance_m, 6)),
+            _ => format!("{} s", number(self.duration_s, 6)),
+        };
+        format!("{} at {} km/h, {length}", self.series, number(self.speed_kmh, 4))
+    }
+}
+
+/// A response's Sobol' indices in one group.
+#[derive(Debug, Clone, Serialize)]
+pub struct SobolResult {
+    pub group: usize,
+    pub metric: String,
+    pub indices: SobolIndices,
+}
+
+/// A response's spread over the design points of one group.
+#[derive(Debug, Clone, Serialize)]
+pub struct QuantileResult {
+    pub group: usize,
+    pub metric: String,
+    pub spread: Spread,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Population {
+    pub groups: Vec<RideGroup>,
+    /// The design's factors (parameter paths) in the order of the indices.
+    pub factors: Vec<String>,
+    pub sobol: Vec<SobolResult>,
+    pub quantiles: Vec<QuantileResult>,
+}
+
+/// One row of `sobol.parquet`: S1 and ST of a factor, or S2 of a pair.
+struct SobolRow {
+    group: usize,
+    metric: String,
+    factor: String,
+    other_factor: Option<String>,
+    /// S1, ST, S2.
+    estimates: [Option<Estimate>; 3],
+    samples: usize,
+}
+
+/// Where one row of the scenarios table sits.
+struct Row {
+    group: usize,
+    design_point: i64,
+    sobol: Option<SobolCell>,
+}
+
+/// A `sobol` design's row: sample j of a matrix, with the factor swapped in.
+struct SobolCell {
+    sample: usize,
+    matrix: String,
+    factor: Option<usize>,
+}
+
+impl Population {
+    /// The population statistics of the scenario rows `sc` (labels and speeds as `analyze`
+    /// read them) for every response; empty without design factors.
+    pub fn of(
+        sc: &[RecordBatch],
+        series: &[String],
+        speeds_kmh: &[f64],
+        factors: &[String],
+        responses: &[(String, Vec<f64>)],
+    ) -> Result<Self> {
+        if factors.is_empty() || sc.first().is_none_or(|b| b.column_by_name("sobol_sample").is_none()) {
+            return Ok(Population::default());
+        }
+        let (kind, duration, distance) =
+            (column_str(sc, "ride_kind")?, column_f64(sc, "duration_s")?, column_f64(sc, "distance_m")?);
+        let design_point = column_f64(sc, "design_point")?;
+        let (sample, matrix, swapped) =
+            (column_f64(sc, "sobol_sample")?, column_opt_str(sc, "sobol_matrix")?, column_opt_str(sc, "sobol_factor")?);
+        let mut groups: Vec<RideGroup> = Vec::new();
+        let mut rows = Vec::with_capacity(series.len());
+        for r in 0..series.len() {
+            let group = RideGroup {
+                series: series[r].clone(),
+                speed_kmh: speeds_kmh[r],
+                ride_kind: kind[r].clone(),
+                duration_s: duration[r],
+                distance_m: distance[r],
+            };
+            let same = |g: &RideGroup| {
+                g.series == group.series
+                    && (g.speed_kmh - group.speed_kmh).abs() < 1e-9
+                    && g.ride_kind == group.ride_kind
+                    && g.nominal_length() == group.nominal_length()
+            };
+            let index = match groups.iter().position(same) {
+                Some(i) => i,
+                None => {
+                    groups.push(group);
+                    groups.len() - 1
+                }
+            };
+            let sobol = matrix[r].as_ref().map(|m| SobolCell {
+                sample: sample[r] as usize,
+                matrix: m.clone(),
+                factor: swapped[r].as_ref().and_then(|f| factors.iter().position(|p| p == f)),
+            });
+            rows.push(Row { group: index, design_point: design_point[r] as i64, sobol });
+        }
+        let mut population = Population { groups, factors: factors.to_vec(), ..Default::default() };
+        for (g, group) in population.groups.iter().enumerate() {
+            let members: Vec<usize> = (0..rows.len()).filter(|&r| rows[r].group == g).collect();
+            // A `sobol` design's A and B rows sample the population independently; its A_B^i
+            // and B_A^i rows repeat their coordinates.
+            let independent: BTreeMap<i64, bool> = members
+                .iter()
+                .map(|&r| {
+                    (rows[r].design_point, rows[r].sobol.as_ref().is_none_or(|c| c.matrix == "A" || c.matrix == "B"))
+                })
+                .collect();
+            for (m, (metric, values)) in responses.iter().enumerate() {
+                let point_means = seed_means(&members, &rows, values);
+                let drawn: Vec<f64> = point_means.iter().filter(|(p, _)| independent[*p]).map(|(_, v)| *v).collect();
+                if let Some(spread) = spread(&drawn) {
+                    population.quantiles.push(QuantileResult { group: g, metric: metric.clone(), spread });
+                }
+                if let Some(f) = saltelli_responses(&members, &rows, &point_means, factors.len(), group)? {
+                    let seed = (g * responses.len() + m) as u64;
+                    let indices = sobol_indices(&f, seed);
+                    population.sobol.push(SobolResult { group: g, metric: metric.clone(), indices });
+                }
+            }
+        }
+        Ok(population)
+    }
+
+    /// `analysis/sobol.parquet`: a row per (group, metric, factor) with S1 and ST, and per
+    /// factor pair with S2 (`other_factor` set) when the design sampled second order.
+    pub fn sobol_table(&self) -> Table {
+        let mut rows: Vec<SobolRow> = Vec::new();
+        for r in &self.sobol {
+            let row = |factor: usize, other: Option<usize>, s1, st, s2| SobolRow {
+                group: r.group,
+                metric: r.metric.clone(),
+                factor: self.factors[factor].clone(),
+                other_factor: other.map(|k| self.factors[k].clone()),
+                estimates: [s1, st, s2],
+                samples: r.indices.samples,
+            };
+            for i in 0..self.factors.len() {
+                rows.push(row(i, None, Some(r.indices.first[i]), Some(r.indices.total[i]), None));
+            }
+            for &(i, k, s2) in &r.indices.second {
+                rows.push(row(i, Some(k), None, None, Some(s2)));
+            }
+        }
+        let mut t = self.group_columns(rows.iter().map(|r| r.group));
+        t.push("metric", Values::Category(rows.iter().map(|r| r.metric.clone()).collect()));
+        t.push("factor", Values::Category(rows.iter().map(|r| r.factor.clone()).collect()));
+        t.push("other_factor", Values::NullableCategory(rows.iter().map(|r| r.other_factor.clone()).collect()));
+        let finite = |v: f64| Some(v).filter(|v| v.is_finite());
+        for (k, name) in ["s1", "st", "s2"].into_iter().enumerate() {
+            t.push(name, Values::Float(rows.iter().map(|r| r.estimates[k].and_then(|e| finite(e.value))).collect()));
+            t.push(
+                format!("{name}_conf"),
+                Values::Float(rows.iter().map(|r| r.estimates[k].and_then(|e| finite(e.conf))).collect()),
+            );
+        }
+        t.push("samples", Values::Int(rows.iter().map(|r| r.samples as i64).collect()));
+        t
+    }
+
+    /// `analysis/quantiles.parquet`: a row per (group, metric).
+    pub fn quantile_table(&self) -> Table {
+        let q = &self.quantiles;
+        let mut t = self.group_columns(q.iter().map(|r| r.group));
+        t.push("metric", Values::Category(q.iter().map(|r| r.metric.clone()).collect()));
+        let column = |f: fn(&Spread) -> f64| Values::Float(q.iter().map(|r| Some(f(&r.spread))).collect());
+        t.push("p05", column(|s| s.p05));
+        t.push("p50", column(|s| s.p50));
+        t.push("p95", column(|s| s.p95));
+        t.push("mean", column(|s| s.mean));
+        t.push("sd", column(|s| s.sd));
+        t.push("design_points", Values::Int(q.iter().map(|r| r.spread.points as i64).collect()));
+        t
+    }
+
+    fn group_columns(&self, groups: impl Iterator<Item = usize> + Clone) -> Table {
+        let g = |f: fn(&RideGroup) -> f64| Values::Float(groups.clone().map(|i| Some(f(&self.groups[i]))).collect());
+        let mut t = Table::default();
+        t.push("roughness_class", Values::Category(groups.clone().map(|i| self.groups[i].series.clone()).collect()));
+        t.push("speed_kmh", g(|x| x.speed_kmh));
+        t.push("ride_kind", Values::Category(groups.clone().map(|i| self.groups[i].ride_kind.clone()).collect()));
+        t.push("duration_s", g(|x| x.duration_s));
+        t.push("distance_m", g(|x| x.distance_m));
+        t
+    }
+
+    /// The factors ranked by ST for `metrics`, one table per group.
+    pub fn summary(&self, s: &mut String, metrics: &[&str]) {
+        if self.sobol.is_empty() {
+            return;
+        }
+        writeln!(
+            s,
+            "\nSobol' indices (variance-based; ST the share of the variance a factor takes part in, S1 its own; \
+             ± the 95 % bootstrap half-width), factors ranked by ST:"
+        )
+        .ok();
+        for r in self.sobol.iter().filter(|r| metrics.contains(&r.metric.as_str())) {
+            writeln!(s, "  {}, {} ({} samples):", self.groups[r.group].name(), r.metric, r.indices.samples).ok();
+            let mut order: Vec<usize> = (0..self.factors.len()).collect();
+            order.sort_by(|&a, &b| r.indices.total[b].value.total_cmp(&r.indices.total[a].value));
+            let pm = |e: Estimate| format!("{} ± {}", number(e.value, 3), number(e.conf, 2));
+            let rows: Vec<Vec<String>> = order
+                .iter()
+                .map(|&i| vec![self.factors[i].clone(), pm(r.indices.total[i]), pm(r.indices.first[i])])
+                .collect();
+            *s += &text_table(&["factor", "ST", "S1"], &rows, 4);
+            let sum: f64 = r.indices.first.iter().map(|e| e.value).sum();
+            writeln!(s, "    Σ S1 = {} (1 − Σ S1: the share in interactions)", number(sum, 3)).ok();
+        }
+    }
+}
+
+/// Per design point of the group's rows, the mean of `values` over its seeds, in design-point
+/// order.
+fn seed_means(members: &[usize], rows: &[Row], values: &[f64]) -> BTreeMap<i64, f64> {
+    let mut sums: BTreeMap<i64, (f64, usize)> = BTreeMap::new();
+    for &r in members {
+        let e = sums.entry(rows[r].design_point).or_insert((0.0, 0));
+        e.0 += values[r];
+        e.1 += 1;
+    }
+    sums.into_iter().map(|(p, (sum, n))| (p, sum / n as f64)).collect()
+}
+
+/// The group's `sobol` rows as Saltelli responses; None when it has none.
+fn saltelli_responses(
+    members: &[usize],
+    rows: &[Row],
+    point_means: &BTreeMap<i64, f64>,
+    dim: usize,
+    group: &RideGroup,
+) -> Result<Option<SaltelliResponses>> {
+    let cells: Vec<(&SobolCell, i64)> =
+        members.iter().filter_map(|&r| rows[r].sobol.as_ref().map(|s| (s, rows[r].design_point))).collect();
+    let Some(n) = cells.iter().map(|(c, _)| c.sample + 1).max() else { return Ok(None) };
+    let second_order = cells.iter().any(|(c, _)| c.matrix == "BA");
+    let mut f = SaltelliResponses {
+        a: vec![f64::NAN; n],
+        b: vec![f64::NAN; n],
+        ab: vec![vec![f64::NAN; n]; dim],
+        ba: if second_order { vec![vec![f64::NAN; n]; dim] } else { Vec::new() },
+    };
+    let mut filled: BTreeMap<(usize, &str, Option<usize>), i64> = BTreeMap::new();
+    for (SobolCell { sample, matrix, factor }, point) in cells {
+        if let Some(other) = filled.insert((*sample, matrix.as_str(), *factor), point) {
+            if other != point {
+                return Err(Error::input(format!(
+                    "{}: two sobol designs share its rides (design points {other} and {point} are both row {sample} \
+                     of {matrix}); give their sweeps different classes, speeds or rides",
+                    group.name()
+                )));
+            }
+        }
+        let value = point_means[&point];
+        let slot = match (matrix.as_str(), factor) {
+            ("A", _) => &mut f.a[*sample],
+            ("B", _) => &mut f.b[*sample],
+            ("AB", Some(i)) => &mut f.ab[*i][*sample],
+            ("BA", Some(i)) => &mut f.ba[*i][*sample],
+            _ => {
+                return Err(Error::input(format!(
+                    "{}: a sobol row names matrix {matrix} without a factor of the manifest",
+                    group.name()
+                )))
+            }
+        };
+        *slot = value;
+    }
+    Ok(Some(f))
+}
