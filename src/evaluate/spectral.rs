@@ -25,8 +25,8 @@ use crate::scenario::{BandShare, Scenario, ScenarioResult};
 use crate::solve::layout::*;
 use crate::solve::plan::Plan;
 use crate::solve::spectral::{
-    linear_channel, sensitivity_bands, SpeedGrid, SpeedResponse, TrackModel, WheelInputSpectrum, CH_FIRST_SEGMENT,
-    HOLDING_TRAVEL, HOLDING_TYRE_FORCE, N_HOLDING,
+    linear_channel, sensitivity_bands, SpeedGrid, SpeedResponse, TrackCoherence, TrackModel, WheelInputSpectrum,
+    CH_FIRST_SEGMENT, HOLDING_TRAVEL, HOLDING_TYRE_FORCE, N_HOLDING,
 };
 
 /// The spectral path as a sweep evaluator: every scenario's expected metrics.
@@ -130,10 +130,27 @@ pub fn per_response<P, T: Send>(
         });
         table_of.insert(p, i);
     }
+    // The coherence across the road, per distinct set of lines and waviness: a patch length
+    // changes only the along-track factor.
+    let mut lateral: Vec<(&SurfaceLayout, f64)> = Vec::new();
+    let lateral_of: Vec<usize> = tables
+        .iter()
+        .map(|(layout, w, _)| {
+            lateral.iter().position(|(l, lw)| l.same_lines(layout) && lw == w).unwrap_or_else(|| {
+                lateral.push((layout, *w));
+                lateral.len() - 1
+            })
+        })
+        .collect();
+    let coherence: Vec<Arc<TrackCoherence>> = lateral
+        .par_iter()
+        .map(|&(layout, w)| Arc::new(TrackCoherence::new(layout, file.solver.contact, band, w)))
+        .collect();
     let inputs: Vec<WheelInputSpectrum> = tables
         .par_iter()
-        .map(|&(_, w, p)| {
-            WheelInputSpectrum::new(&points[p].params, file.road.lines_per_footprint, file.solver.contact, band, w)
+        .zip(&lateral_of)
+        .map(|((layout, _, _), &c)| {
+            WheelInputSpectrum::with_coherence(layout.clone(), file.solver.contact, band, coherence[c].clone())
         })
         .collect();
     let mut speeds: Vec<u64> = groups.keys().map(|k| k.1).collect();
@@ -298,20 +315,30 @@ impl BandPowers {
             .chain(squared_sick.iter().copied())
             .collect();
         let mut squared_powers = r.squared_band_powers(&squared, bands).into_iter();
-        let axes = SIMULATED_AXES
-            .iter()
-            .map(|&a| match linear_channel(a) {
-                Some(ch) => (r.band_powers(&[(ch, Some(a.weighting()), 1.0)], bands), false),
-                None => (squared_powers.next().expect("one per squared axis"), true),
-            })
-            .collect();
-        let squared_msdv = squared_powers.reduce(|a, b| a.iter().zip(&b).map(|(x, y)| x + y).collect());
         let linear_sick: Vec<(usize, Option<Weighting>, f64)> = SICKNESS_AXES
             .iter()
             .filter(|a| total.includes(**a))
             .filter_map(|a| linear_channel(*a).map(|ch| (ch, Some(Weighting::Wf), 1.0)))
             .collect();
-        BandPowers { axes, msdv: (r.band_powers(&linear_sick, bands), squared_msdv) }
+        // Every linear axis and the linear part of MSDV² in one pass, the MSDV last.
+        let linear_axes: Vec<[(usize, Option<Weighting>, f64); 1]> = SIMULATED_AXES
+            .iter()
+            .filter_map(|&a| linear_channel(a).map(|ch| [(ch, Some(a.weighting()), 1.0)]))
+            .collect();
+        let sums: Vec<&[(usize, Option<Weighting>, f64)]> =
+            linear_axes.iter().map(|t| t.as_slice()).chain([linear_sick.as_slice()]).collect();
+        let mut linear_powers = r.band_powers(&sums, bands);
+        let msdv_linear = linear_powers.pop().expect("the MSDV sum");
+        let mut linear_powers = linear_powers.into_iter();
+        let axes = SIMULATED_AXES
+            .iter()
+            .map(|&a| match linear_channel(a) {
+                Some(_) => (linear_powers.next().expect("one per linear axis"), false),
+                None => (squared_powers.next().expect("one per squared axis"), true),
+            })
+            .collect();
+        let squared_msdv = squared_powers.reduce(|a, b| a.iter().zip(&b).map(|(x, y)| x + y).collect());
+        BandPowers { axes, msdv: (msdv_linear, squared_msdv) }
     }
 
     /// The shares of scenario `s`: every axis, OVTV² (Σ k²·aw², the linear axes ∝ G_d, the

@@ -226,6 +226,22 @@ mod tests {
         assert!((freqs[10] - 127.0).abs() < 1.0, "highest {}", freqs[10]);
     }
 
+    /// Every pole's null vector leaves a residual ‖Q(λ)φ‖ of round-off against ‖Q(λ)‖.
+    #[test]
+    fn null_vectors_annihilate_the_pencil() {
+        let model = LinearModel::full(&Params::default());
+        for lambda in state_space_poles(&model) {
+            let n = model.n_dof();
+            let q = DMatrix::from_fn(n, n, |i, j| {
+                let mass = if i == j { model.mass[i] } else { 0.0 };
+                lambda * lambda * mass + lambda * model.damping[(i, j)] + C64::new(model.stiffness[(i, j)], 0.0)
+            });
+            let phi = quadratic_null_vector(&model, lambda);
+            let residual = (&q * &phi).norm() / (q.norm() * phi.norm());
+            assert!(residual < 1e-12, "λ = {lambda}: residual {residual:e}");
+        }
+    }
+
     #[test]
     fn damped_poles_match_a_single_oscillator() {
         // One mass on a spring–damper to ground: ζ = c / (2√(km)).

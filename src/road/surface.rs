@@ -52,6 +52,11 @@ pub struct SurfaceLayout {
 }
 
 impl SurfaceLayout {
+    /// The same lines across the road and wheel tracks (a patch length aside).
+    pub fn same_lines(&self, other: &SurfaceLayout) -> bool {
+        self.lines_y_m == other.lines_y_m && self.tracks == other.tracks && self.wheel_track == other.wheel_track
+    }
+
     /// `lines_per_footprint` lines (odd, so one runs under the centre) at the centres of equal
     /// strips across the patch width (midpoint rule for the across-track average).
     pub fn new(params: &Params, lines_per_footprint: usize) -> Self {

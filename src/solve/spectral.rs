@@ -59,39 +59,20 @@ fn below_band_grid_cpm(band: SpatialBand) -> Vec<f64> {
 /// Per track pair, the lateral offsets of the line pairs that average into Γ, with weights.
 type LineOffsets = Vec<(f64, f64)>;
 
-/// The wheel-track inputs of a road under one vehicle layout at unit roughness G_ref, with
-/// their coherence tabulated on the log grid of spatial frequency.
-#[derive(Debug, Clone)]
-pub struct WheelInputSpectrum {
-    pub layout: SurfaceLayout,
-    pub contact: Contact,
-    pub band: SpatialBand,
-    /// ISO 8608 waviness w.
-    pub waviness: f64,
-    /// The log grid n_k (cycles/m), from the band's lower to its upper edge.
-    pub n_cpm: Vec<f64>,
+/// The across-track part of the wheel inputs, which a patch length does not change: per track
+/// pair the lateral offsets of the line pairs and Γ tabulated on the log grids.
+#[derive(Debug)]
+pub struct TrackCoherence {
+    waviness: f64,
     /// [t][t′]: offsets and weights of the line pairs of tracks t and t′.
     offsets: Vec<Vec<LineOffsets>>,
-    /// [t][t′][k]: Γ_tt′(n_k).
-    coherence: Vec<Vec<Vec<f64>>>,
-    /// [t][t′][k]: X_tt′(n_k) (m³).
-    spatial: Vec<Vec<Vec<f64>>>,
-    /// The log grid below the band, from lo/[`BELOW_BAND_FACTOR`] to lo (cycles/m): where
-    /// the ISO 8608 line goes on but no road is generated.
-    pub below_n_cpm: Vec<f64>,
-    /// [t][t′][k]: X_tt′ on the grid below the band.
-    below_spatial: Vec<Vec<Vec<f64>>>,
+    /// [t][t′][k]: Γ_tt′ on the band's log grid and on the grid below it.
+    inside: Vec<Vec<Vec<f64>>>,
+    below: Vec<Vec<Vec<f64>>>,
 }
 
-impl WheelInputSpectrum {
-    pub fn new(
-        params: &Params,
-        lines_per_footprint: usize,
-        contact: Contact,
-        band: SpatialBand,
-        waviness: f64,
-    ) -> Self {
-        let layout = SurfaceLayout::new(params, lines_per_footprint);
+impl TrackCoherence {
+    pub fn new(layout: &SurfaceLayout, contact: Contact, band: SpatialBand, waviness: f64) -> Self {
         let nt = layout.tracks.len();
         let y = &layout.lines_y_m;
         let offsets: Vec<Vec<LineOffsets>> = (0..nt)
@@ -124,50 +105,89 @@ impl WheelInputSpectrum {
                     .collect()
             })
             .collect();
-        let n_cpm = log_spaced(band.lo_cpm, band.hi_cpm, LOG_GRID_POINTS);
+        let mut coherence = TrackCoherence { waviness, offsets, inside: Vec::new(), below: Vec::new() };
+        let table = |c: &TrackCoherence, grid: &[f64]| -> Vec<Vec<Vec<f64>>> {
+            (0..nt).map(|t| (0..nt).map(|u| grid.iter().map(|&n| c.at(t, u, n)).collect()).collect()).collect()
+        };
+        coherence.inside = table(&coherence, &log_spaced(band.lo_cpm, band.hi_cpm, LOG_GRID_POINTS));
+        coherence.below = table(&coherence, &below_band_grid_cpm(band));
+        coherence
+    }
+
+    /// Γ_tt′(n): the line coherence averaged over the footprints (computed, not tabulated).
+    fn at(&self, t: usize, u: usize, n_cpm: f64) -> f64 {
+        self.offsets[t][u].iter().map(|&(rho, w)| w * lateral_coherence(n_cpm, rho, self.waviness)).sum()
+    }
+}
+
+/// The wheel-track inputs of a road under one vehicle layout at unit roughness G_ref, with
+/// their cross-spectra tabulated on the log grid of spatial frequency.
+#[derive(Debug, Clone)]
+pub struct WheelInputSpectrum {
+    pub layout: SurfaceLayout,
+    pub contact: Contact,
+    pub band: SpatialBand,
+    /// ISO 8608 waviness w.
+    pub waviness: f64,
+    /// The log grid n_k (cycles/m), from the band's lower to its upper edge.
+    pub n_cpm: Vec<f64>,
+    coherence: Arc<TrackCoherence>,
+    /// [t][t′][k]: X_tt′(n_k) (m³).
+    spatial: Vec<Vec<Vec<f64>>>,
+    /// The log grid below the band, from lo/[`BELOW_BAND_FACTOR`] to lo (cycles/m): where
+    /// the ISO 8608 line goes on but no road is generated.
+    pub below_n_cpm: Vec<f64>,
+    /// [t][t′][k]: X_tt′ on the grid below the band.
+    below_spatial: Vec<Vec<Vec<f64>>>,
+}
+
+impl WheelInputSpectrum {
+    pub fn new(
+        params: &Params,
+        lines_per_footprint: usize,
+        contact: Contact,
+        band: SpatialBand,
+        waviness: f64,
+    ) -> Self {
+        let layout = SurfaceLayout::new(params, lines_per_footprint);
+        let coherence = Arc::new(TrackCoherence::new(&layout, contact, band, waviness));
+        Self::with_coherence(layout, contact, band, coherence)
+    }
+
+    /// The inputs of `layout` from the coherence of its lines across the road (the band's,
+    /// `contact`'s and the waviness of `coherence`), shared by every patch length.
+    pub fn with_coherence(
+        layout: SurfaceLayout,
+        contact: Contact,
+        band: SpatialBand,
+        coherence: Arc<TrackCoherence>,
+    ) -> Self {
+        let nt = layout.tracks.len();
         let mut input = WheelInputSpectrum {
             layout,
             contact,
             band,
-            waviness,
-            n_cpm,
-            offsets,
-            coherence: Vec::new(),
+            waviness: coherence.waviness,
+            n_cpm: log_spaced(band.lo_cpm, band.hi_cpm, LOG_GRID_POINTS),
+            coherence,
             spatial: Vec::new(),
             below_n_cpm: below_band_grid_cpm(band),
             below_spatial: Vec::new(),
         };
-        input.coherence = (0..nt)
-            .map(|t| (0..nt).map(|u| input.n_cpm.iter().map(|&n| input.track_coherence(t, u, n)).collect()).collect())
-            .collect();
-        input.spatial = (0..nt)
-            .map(|t| {
-                (0..nt)
-                    .map(|u| {
-                        input.n_cpm.iter().zip(&input.coherence[t][u]).map(|(&n, &g)| input.scale(n) * g).collect()
-                    })
-                    .collect()
-            })
-            .collect();
-        input.below_spatial = (0..nt)
-            .map(|t| {
-                (0..nt)
-                    .map(|u| {
-                        input.below_n_cpm.iter().map(|&n| input.scale(n) * input.track_coherence(t, u, n)).collect()
-                    })
-                    .collect()
-            })
-            .collect();
+        let spatial = |grid: &[f64], gamma: &[Vec<Vec<f64>>]| -> Vec<Vec<Vec<f64>>> {
+            let scale: Vec<f64> = grid.iter().map(|&n| input.scale(n)).collect();
+            (0..nt)
+                .map(|t| (0..nt).map(|u| scale.iter().zip(&gamma[t][u]).map(|(s, g)| s * g).collect()).collect())
+                .collect()
+        };
+        let inside = spatial(&input.n_cpm, &input.coherence.inside);
+        let below = spatial(&input.below_n_cpm, &input.coherence.below);
+        (input.spatial, input.below_spatial) = (inside, below);
         input
     }
 
     pub fn n_tracks(&self) -> usize {
         self.layout.tracks.len()
-    }
-
-    /// Γ_tt′(n): the line coherence averaged over the footprints (computed, not tabulated).
-    fn track_coherence(&self, t: usize, u: usize, n_cpm: f64) -> f64 {
-        self.offsets[t][u].iter().map(|&(rho, w)| w * lateral_coherence(n_cpm, rho, self.waviness)).sum()
     }
 
     /// G_d(n)·A(n)², the factor of every track pair.
@@ -179,9 +199,8 @@ impl WheelInputSpectrum {
         displacement_psd(REFERENCE_GD_N0_M3, n_cpm, self.waviness) * along
     }
 
-    /// The spatial cross-spectral matrix of the tracks at grid point k or, off the grid, at n:
-    /// computed, or with the coherence interpolated on the log grid (4-point Lagrange in ln n:
-    /// the grid step of 0.17 % leaves an error near 10⁻¹¹ of a smooth Γ).
+    /// The spatial cross-spectral matrix of the tracks at grid point k (tabulated) or, off the
+    /// grid, at n (computed).
     fn matrix(&self, at: SpatialPoint) -> [[f64; N_WHEEL]; N_WHEEL] {
         let nt = self.n_tracks();
         let mut x = [[0.0; N_WHEEL]; N_WHEEL];
@@ -195,36 +214,16 @@ impl WheelInputSpectrum {
                 }
                 return x;
             }
-            SpatialPoint::Interpolated(n) | SpatialPoint::Exact(n) => n,
+            SpatialPoint::Exact(n) => n,
         };
         if !self.band.contains(n_cpm) {
             return x;
         }
         let scale = self.scale(n_cpm);
-        let lagrange = match at {
-            SpatialPoint::Interpolated(n) => {
-                let step = (self.band.hi_cpm / self.band.lo_cpm).ln() / (LOG_GRID_POINTS - 1) as f64;
-                let at = (n / self.band.lo_cpm).ln() / step;
-                let i = (at.floor() as usize).clamp(1, LOG_GRID_POINTS - 3);
-                let s = at - i as f64;
-                let w = [
-                    -s * (s - 1.0) * (s - 2.0) / 6.0,
-                    (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0,
-                    -(s + 1.0) * s * (s - 2.0) / 2.0,
-                    (s + 1.0) * s * (s - 1.0) / 6.0,
-                ];
-                Some((i - 1, w))
-            }
-            _ => None,
-        };
         // Γ is symmetric in the two tracks: each pair once.
         let pairs = (0..nt).flat_map(|t| (t..nt).map(move |u| (t, u)));
         for (t, u) in pairs {
-            let coherence = match lagrange {
-                Some((first, w)) => (0..4).map(|j| w[j] * self.coherence[t][u][first + j]).sum(),
-                None => self.track_coherence(t, u, n_cpm),
-            };
-            x[t][u] = scale * coherence;
+            x[t][u] = scale * self.coherence.at(t, u, n_cpm);
             x[u][t] = x[t][u];
         }
         x
@@ -237,7 +236,6 @@ enum SpatialPoint {
     Grid(usize),
     /// Point k of the grid below the band.
     Below(usize),
-    Interpolated(f64),
     Exact(f64),
 }
 
@@ -577,6 +575,27 @@ impl SpeedGrid {
     }
 }
 
+/// `table[k]` tabulated on the log grid `log_hz`, at `f`: 4-point Lagrange in ln f (the grid
+/// step of 0.17 % leaves an error near 10⁻⁸ of a PSD whose peaks are a few per cent wide);
+/// zero outside the grid.
+fn log_grid_value(log_hz: &[f64], table: &[[f64; 2]], f: f64) -> [f64; 2] {
+    let (first, last) = (log_hz[0], log_hz[log_hz.len() - 1]);
+    if !(f >= first && f <= last) {
+        return [0.0; 2];
+    }
+    let step = (last / first).ln() / (log_hz.len() - 1) as f64;
+    let at = (f / first).ln() / step;
+    let i = (at.floor() as usize).clamp(1, log_hz.len() - 3);
+    let s = at - i as f64;
+    let w = [
+        -s * (s - 1.0) * (s - 2.0) / 6.0,
+        (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0,
+        -(s + 1.0) * s * (s - 2.0) / 2.0,
+        (s + 1.0) * s * (s - 1.0) / 6.0,
+    ];
+    [0, 1].map(|which| (0..4).map(|j| w[j] * table[i - 1 + j][which]).sum())
+}
+
 /// One point of the log grid: PSD of every linear channel and |cross-spectrum|² of every pair
 /// of weighted channels.
 struct GridPoint {
@@ -613,6 +632,8 @@ pub struct SpeedResponse {
     /// One-sided PSDs of pitch and roll rate on the uniform grid, and the gains g, h that
     /// make the squared channels of them.
     rates: [Vec<f64>; 2],
+    /// Their two-sided spectra's FFTs ([`two_sided_spectra`]), for the convolutions.
+    rate_spectra: [Vec<C64>; 2],
     rate_gains: [f64; 2],
 }
 
@@ -630,6 +651,7 @@ impl SpeedResponse {
         let mut log_grid = Vec::with_capacity(grid.log_hz.len());
         let mut rows = [[C64::new(0.0, 0.0); N_WHEEL]; N_CHANNELS];
         let mut holding = Vec::with_capacity(grid.log_hz.len());
+        let mut log_rates = Vec::with_capacity(grid.log_hz.len());
         let delay_s = model.wheelbase_m / v;
         model.track_responses(&model.shapes, &grid.log_hz, v, |k, dofs| {
             for (row, &(dof, gain)) in rows.iter_mut().zip(&model.channels) {
@@ -640,6 +662,7 @@ impl SpeedResponse {
             let (lead_im, lead_re) = (omega * delay_s).sin_cos();
             let held = model.holding_rows(dofs, omega, C64::new(lead_re, lead_im));
             holding.push(held.map(|row| quadratic_form(&row, &x, nt) / v));
+            log_rates.push([OUT_PITCH, OUT_ROLL].map(|dof| omega * omega / v * quadratic_form(&dofs[dof], &x, nt)));
             // Accelerations: (ω²)² on the PSD, and 1/v from spatial to temporal.
             let w4 = (two_pi * grid.log_hz[k]).powi(4) / v;
             let psd = std::array::from_fn(|c| w4 * quadratic_form(&rows[c], &x, nt));
@@ -660,20 +683,15 @@ impl SpeedResponse {
             let w4 = (two_pi * f).powi(4) / v;
             organ_bins.push(rows.iter().map(|r| w4 * quadratic_form(r, &x, nt)).collect());
         });
-        // Angular-rate PSDs on the uniform grid, [k][rate], then the squared channels by
-        // convolution; nothing below the band (and f = 0, the mean, drops out).
-        let first =
-            grid.uniform_hz.iter().position(|&f| f > 0.0 && f >= grid.log_hz[0]).unwrap_or(grid.uniform_hz.len());
-        let mut rate_psd = vec![[0.0; 2]; first];
-        model.track_responses(&model.shapes[OUT_PITCH..=OUT_ROLL], &grid.uniform_hz[first..], v, |k, rows| {
-            let f = grid.uniform_hz[first + k];
-            let x = inputs.matrix(SpatialPoint::Interpolated(f / v));
-            let w2 = (two_pi * f).powi(2) / v;
-            rate_psd.push([0, 1].map(|r| w2 * quadratic_form(&rows[r], &x, nt)));
-        });
+        // Angular-rate PSDs on the uniform grid, interpolated from the log grid (nothing below
+        // or above the band; f = 0, the mean, drops out), then the squared channels by
+        // convolution.
+        let (pitch, roll) =
+            grid.uniform_hz.iter().map(|&f| log_grid_value(&grid.log_hz, &log_rates, f)).map(|r| (r[0], r[1])).unzip();
+        let rates: [Vec<f64>; 2] = [pitch, roll];
         let gains = [params.seat.g, params.seat.h];
-        let rates: [Vec<f64>; 2] = [0, 1].map(|c| rate_psd.iter().map(|p| p[c]).collect());
-        let squared_c = squared_channel_psds([&rates[0], &rates[1]], SQUARED_GRID_STEP_HZ, gains);
+        let rate_spectra = two_sided_spectra([&rates[0], &rates[1]]);
+        let squared_c = squared_channel_psds(&rate_spectra, rates[0].len(), SQUARED_GRID_STEP_HZ, gains);
         let squared = (0..grid.uniform_hz.len()).map(|k| [squared_c[0][k], squared_c[1][k]]).collect();
         let mut below = Vec::with_capacity(grid.below_hz.len());
         model.track_responses(&model.shapes[..OUT_FIRST_WHEEL], &grid.below_hz, v, |k, dofs| {
@@ -684,30 +702,35 @@ impl SpeedResponse {
                 w4 * quadratic_form(&dofs[dof].map(|g| g * gain), &x, nt)
             }));
         });
-        SpeedResponse { grid, log_grid, holding, squared, organ_bins, below, rates, rate_gains: gains }
+        SpeedResponse { grid, log_grid, holding, squared, organ_bins, below, rates, rate_spectra, rate_gains: gains }
     }
 
-    /// The part of ∫ |W|²·Σ c·S over the road below the band and in it that falls in each
-    /// band of `bands` (spatial frequency, cycles/m, ascending and adjoining): each trapezoid
-    /// of the grids is cut at the band edges, so the parts add up to the whole and, inside the
-    /// generated band, to [`Self::variance`]. Terms are (channel, weighting, c).
-    pub fn band_powers(&self, terms: &[(usize, Option<Weighting>, f64)], bands: &[(f64, f64)]) -> Vec<f64> {
+    /// For each sum of `sums`, the part of ∫ |W|²·Σ c·S over the road below the band and in it
+    /// that falls in each band of `bands` (spatial frequency, cycles/m, ascending and
+    /// adjoining): each trapezoid of the grids is cut at the band edges, so the parts add up to
+    /// the whole and, inside the generated band, to [`Self::variance`]. Terms are (channel,
+    /// weighting, c); all sums share one pass over the grids.
+    pub fn band_powers(&self, sums: &[&[(usize, Option<Weighting>, f64)]], bands: &[(f64, f64)]) -> Vec<Vec<f64>> {
         let v = self.grid.speed_m_s;
         let weight = |w: Option<Weighting>, below: bool, k: usize| {
             w.map_or(1.0, |w| if below { self.grid.below_weight(w)[k] } else { self.grid.log_weight(w)[k] })
         };
-        let value = |below: bool, k: usize| -> f64 {
+        let values = |below: bool, k: usize, out: &mut Vec<f64>| {
             let psd = if below { &self.below[k] } else { &self.log_grid[k].psd };
-            terms.iter().map(|&(ch, w, c)| c * weight(w, below, k) * psd[ch]).sum()
+            out.clear();
+            out.extend(
+                sums.iter().map(|terms| terms.iter().map(|&(ch, w, c)| c * weight(w, below, k) * psd[ch]).sum::<f64>()),
+            );
         };
-        let below = self.grid.below_hz.iter().enumerate().map(|(k, &f)| (f, value(true, k)));
-        let inside = self.grid.log_hz.iter().enumerate().map(|(k, &f)| (f, value(false, k)));
-        let mut powers = vec![0.0; bands.len()];
-        let mut prev: Option<(f64, f64)> = None;
-        for (f1, y1) in below.chain(inside) {
-            if let Some((f0, y0)) = prev.filter(|p| f1 > p.0) {
+        let below = self.grid.below_hz.iter().enumerate().map(|(k, &f)| (f, true, k));
+        let inside = self.grid.log_hz.iter().enumerate().map(|(k, &f)| (f, false, k));
+        let mut powers = vec![vec![0.0; bands.len()]; sums.len()];
+        let (mut y0, mut y1) = (Vec::with_capacity(sums.len()), Vec::with_capacity(sums.len()));
+        let mut prev: Option<f64> = None;
+        for (f1, is_below, k) in below.chain(inside) {
+            values(is_below, k, &mut y1);
+            if let Some(f0) = prev.filter(|&f0| f1 > f0) {
                 // The trapezoid's integrand is linear in f: cut it at the band edges.
-                let at = |f: f64| y0 + (y1 - y0) * (f - f0) / (f1 - f0);
                 let first = bands.partition_point(|&(_, hi)| hi * v <= f0).min(bands.len() - 1);
                 for (b, &(lo, hi)) in bands.iter().enumerate().skip(first) {
                     let (a, c) = ((lo * v).max(f0), (hi * v).min(f1));
@@ -715,11 +738,15 @@ impl SpeedResponse {
                         break;
                     }
                     if c > a {
-                        powers[b] += 0.5 * (at(a) + at(c)) * (c - a);
+                        for ((p, &y0), &y1) in powers.iter_mut().zip(&y0).zip(&y1) {
+                            let at = |f: f64| y0 + (y1 - y0) * (f - f0) / (f1 - f0);
+                            p[b] += 0.5 * (at(a) + at(c)) * (c - a);
+                        }
                     }
                 }
             }
-            prev = Some((f1, y1));
+            prev = Some(f1);
+            std::mem::swap(&mut y0, &mut y1);
         }
         powers
     }
@@ -736,7 +763,7 @@ impl SpeedResponse {
         let ifft = fft_pair(len).1;
         // Two-sided P at index m + (n − 1), |W|² at index k: the convolution's index j + n − 1
         // is Q at f′ = j·Δf.
-        let rate_spectra = two_sided_spectra([&self.rates[0], &self.rates[1]]);
+        let rate_spectra = &self.rate_spectra;
         let df = SQUARED_GRID_STEP_HZ;
         let v = self.grid.speed_m_s;
         // The band of each rate frequency m·Δf (None at 0 and below the first band).
@@ -846,7 +873,18 @@ impl SpeedResponse {
 /// Length of the circular convolutions over a uniform grid of n points: long enough that the
 /// two-sided spectra (2n − 1 points) do not wrap onto the part that is read.
 fn convolution_len(n: usize) -> usize {
-    (4 * n).next_power_of_two()
+    // Every index read must not wrap: P⊛P is read at 2(n−1)..3(n−1) of its 4n − 3, and
+    // |W|²⊛P at 0..2(n−1) of its 3n − 2, so 3n − 2 points suffice; the least length with
+    // radices 2, 3 and 5 only keeps the transform fast.
+    let smooth = |mut l: usize| {
+        for p in [2, 3, 5] {
+            while l % p == 0 {
+                l /= p;
+            }
+        }
+        l == 1
+    };
+    (3 * n - 2..).find(|&l| smooth(l)).expect("a 5-smooth number follows every n")
 }
 
 /// Forward and inverse FFT plans of length `len`, from one planner per thread (it keeps the
@@ -870,17 +908,17 @@ pub fn sensitivity_bands(band: SpatialBand) -> Vec<(f64, f64)> {
     edges.windows(2).map(|w| (w[0], w[1])).collect()
 }
 
-/// One-sided PSDs of g·u² for two zero-mean Gaussian u with one-sided PSDs `s_u` on the
-/// uniform grid k·Δf: 4g²(P⊛P)(f), P = s_u/2 the two-sided PSD (the mean drops out).
+/// One-sided PSDs of g·u² for two zero-mean Gaussian u with one-sided PSDs on the uniform grid
+/// k·Δf of n points, given as their [`two_sided_spectra`]: 4g²(P⊛P)(f), P the two-sided PSD
+/// (the mean drops out).
 ///
 /// Why one transform for two: both P are real and even, so one complex FFT of P₀ + iP₁
 /// carries both spectra (split by conjugate symmetry), and one inverse of F₀² + iF₁² gives
 /// both real convolutions.
-pub fn squared_channel_psds(s_u: [&[f64]; 2], df: f64, gain: [f64; 2]) -> [Vec<f64>; 2] {
-    let n = s_u[0].len();
-    let [a, b] = two_sided_spectra(s_u);
+pub fn squared_channel_psds(spectra: &[Vec<C64>; 2], n: usize, df: f64, gain: [f64; 2]) -> [Vec<f64>; 2] {
+    let [a, b] = spectra;
     let len = a.len();
-    let mut p: Vec<C64> = a.iter().zip(&b).map(|(a, b)| a * a + b * b * C64::new(0.0, 1.0)).collect();
+    let mut p: Vec<C64> = a.iter().zip(b).map(|(a, b)| a * a + b * b * C64::new(0.0, 1.0)).collect();
     fft_pair(len).1.process(&mut p);
     // Full convolution index of frequency k·Δf is 2(n−1) + k.
     let scale = |g: f64| 4.0 * g * g / len as f64 * df;
@@ -893,7 +931,7 @@ pub fn squared_channel_psds(s_u: [&[f64]; 2], df: f64, gain: [f64; 2]) -> [Vec<f
 /// −(n−1)..(n−1) placed at index m + (n − 1) of a [`convolution_len`] array (so convolution
 /// index shifts are plain): one transform of P₀ + iP₁, split by the conjugate symmetry of the
 /// transforms of real sequences.
-fn two_sided_spectra(s_u: [&[f64]; 2]) -> [Vec<C64>; 2] {
+pub fn two_sided_spectra(s_u: [&[f64]; 2]) -> [Vec<C64>; 2] {
     let n = s_u[0].len();
     assert_eq!(n, s_u[1].len(), "two channels on one grid");
     let len = convolution_len(n);
@@ -983,7 +1021,7 @@ mod tests {
         };
         let mut worst: f64 = 0.0;
         for (channel, weighting) in [(CH_SEAT_Z, Some(Weighting::Wk)), (CH_RY, Some(Weighting::We)), (7, None)] {
-            let powers = r.band_powers(&[(channel, weighting, 1.0)], &bands);
+            let powers = r.band_powers(&[&[(channel, weighting, 1.0)]], &bands).remove(0);
             worst = worst.max((inside(&powers) / r.variance(channel, weighting) - 1.0).abs());
             assert!(powers.iter().sum::<f64>() > inside(&powers), "energy below the band");
         }
@@ -1010,7 +1048,7 @@ mod tests {
         let sigma2: f64 = s_u.iter().sum::<f64>() * df;
         // The second channel, a quarter of the first, checks that the packed pair separates.
         let quarter: Vec<f64> = s_u.iter().map(|x| 0.25 * x).collect();
-        let [sx, sy] = squared_channel_psds([&s_u, &quarter], df, [0.3, 0.6]);
+        let [sx, sy] = squared_channel_psds(&two_sided_spectra([&s_u, &quarter]), n, df, [0.3, 0.6]);
         let var: f64 = sx.iter().sum::<f64>() * df;
         let want = 2.0 * 0.09 * sigma2 * sigma2;
         assert!((var / want - 1.0).abs() < 0.01, "{var} vs {want}");

@@ -23,7 +23,8 @@ use crate::solve::plan::Plan;
 pub struct BenchRow {
     /// "cpu-1-thread", "cpu-N-threads" (four rides per task in SIMD lanes), "cpu-f32-1-thread",
     /// "cpu-f32-N-threads" (eight, in f32), "cpu-scalar-N-thr"
-    /// (one ride per task), "gpu", "spectral-1-thread", or "cpu-ride-180kmh" (one ride of
+    /// (one ride per task), "gpu", "spectral-1-thread", "spectral-footprint-1-thread" (the
+    /// patch length a factor: a footprint layout per point), or "cpu-ride-180kmh" (one ride of
     /// the row's length, its road generated inside the timing).
     pub path: String,
     pub scenarios: usize,
@@ -71,12 +72,14 @@ pub struct BenchReport {
 }
 
 /// `n` Latin-hypercube design points of the seat and front suspension at 80 km/h on class C:
-/// n spectral responses.
-fn spectral_sweep(n: usize, sim_s: f64, params: Option<&Path>) -> Result<Plan> {
+/// n spectral responses; with `footprint` the tyre patch length varies too, so every point
+/// has its own footprint layout.
+fn spectral_sweep(n: usize, sim_s: f64, params: Option<&Path>, footprint: bool) -> Result<Plan> {
+    let patch = if footprint { "\"tyre.patch_length\" = [0.08, 0.16]\n" } else { "" };
     let text = format!(
         "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [{sim_s}]\nseeds = [1]\ndesign = \"lhs\"\n\
          samples = {n}\ndesign_seed = 1\n[factors]\n\"vehicle.suspension_damping_front\" = [1000, 1800]\n\
-         \"human.stiffness.pelvis_seat\" = [60000, 120000]\n[output]\ncheckpoint_s = {sim_s}\npsd_resolution_hz = 1.0\n"
+         \"human.stiffness.pelvis_seat\" = [60000, 120000]\n{patch}[output]\ncheckpoint_s = {sim_s}\npsd_resolution_hz = 1.0\n"
     );
     Plan::new(Scenarios::parse(&text, "bench", Path::new("."))?, params, None)
 }
@@ -265,12 +268,15 @@ pub fn bench(
             r.host_s = Some(g.host_s);
             report.rows.push(r);
         }
-        if n <= cpu_max {
-            let plan = spectral_sweep(n, sim_s, params)?;
+        for (footprint, name) in [(false, "spectral-1-thread"), (true, "spectral-footprint-1-thread")] {
+            if n > cpu_max {
+                break;
+            }
+            let plan = spectral_sweep(n, sim_s, params, footprint)?;
             let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
             let t = Instant::now();
             one.install(|| SpectralEvaluator.evaluate(&plan, &scenarios, &Progress::hidden()))?;
-            let mut r = row("spectral-1-thread".into(), &plan, t.elapsed().as_secs_f64());
+            let mut r = row(name.into(), &plan, t.elapsed().as_secs_f64());
             r.ms_per_response = Some(1e3 * r.wall_s / n as f64);
             report.rows.push(r);
         }
@@ -298,7 +304,7 @@ impl BenchReport {
         );
         writeln!(
             s,
-            "{:<17} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10} {:>9} {:>8}",
+            "{:<27} {:>9} {:>14} {:>9} {:>14} {:>12} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10} {:>9} {:>8}",
             "path",
             "scenarios",
             "scenario-steps",
@@ -321,7 +327,7 @@ impl BenchReport {
         for r in &self.rows {
             writeln!(
                 s,
-                "{:<17} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10} {:>9} {:>8}",
+                "{:<27} {:>9} {:>14} {:>9.3} {:>14.3e} {:>12.1} {:>9} {:>9} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10} {:>9} {:>8}",
                 r.workgroup_size.map_or(r.path.clone(), |w| format!("{}/wg{w}", r.path)),
                 r.scenarios,
                 r.scenario_steps,
