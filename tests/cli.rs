@@ -567,14 +567,7 @@ fn a_sobol_design_decomposes_the_variance_of_every_response() {
     assert_eq!((points[row], drawn.len()), (128.0, 128));
     assert!((p50[row] - 0.5 * (drawn[63] + drawn[64])).abs() < 1e-12, "{} vs {}", p50[row], drawn[63]);
     // The report draws the indices with their intervals, as analyze wrote them.
-    let options = ridesweep::report::ReportOptions {
-        class: None,
-        speed_kmh: None,
-        ride: None,
-        segment: "abdomen".into(),
-        msi: Default::default(),
-    };
-    let (_, sections) = ridesweep::report::build_sections(&out, &options).unwrap();
+    let (_, sections) = ridesweep::report::build_sections(&out, &common::report_options(None)).unwrap();
     common::figures_read_as_drawn(&sections);
     let figure = sections.iter().flat_map(|s| &s.figures).find(|f| f.title == "Sobol' indices of ovtv_m_s2").unwrap();
     let ridesweep::report::figure::Plot::Bars { categories, values, errors, .. } = &figure.plot else { panic!("bars") };

@@ -4,15 +4,15 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::sync::OnceLock;
 
-use common::{figures_read_as_drawn, refused, ridesweep, run_quick, stderr, stdout};
+use common::{figures_read_as_drawn, refused, report_options, ridesweep, run_quick, stderr, stdout};
 use ridesweep::analysis::analyze::analyze;
 use ridesweep::output::table::{column_f64, column_str, read_parquet};
+use ridesweep::report::build_sections;
 use ridesweep::report::figure::Plot;
-use ridesweep::report::{build_sections, ReportOptions};
 
 /// The figures of quick.toml's report with a recorded ride: comfort 1, sickness 4, exposure 2,
 /// organs (peaks of 3 classes, 11 segment spectra, correlations, the ride's 2), road holding 3
@@ -41,16 +41,12 @@ fn reported() -> &'static Path {
     .path()
 }
 
-fn options(ride: Option<PathBuf>) -> ReportOptions {
-    ReportOptions { class: None, speed_kmh: None, ride, segment: "abdomen".into(), msi: Default::default() }
-}
-
 #[test]
 fn report_writes_every_figure_as_svg_and_png_in_a_self_contained_page() {
     let out = reported().join("quick");
     let report = out.join("report");
     let page = std::fs::read_to_string(report.join("index.html")).unwrap();
-    let (_, sections) = build_sections(&out, &options(Some(out.join("ride.parquet")))).unwrap();
+    let (_, sections) = build_sections(&out, &report_options(Some(out.join("ride.parquet")))).unwrap();
     let figures: Vec<_> = sections.iter().flat_map(|s| &s.figures).collect();
     assert_eq!(figures.len(), QUICK_FIGURES, "{:?}", figures.iter().map(|f| &f.name).collect::<Vec<_>>());
     for f in &figures {
@@ -82,7 +78,7 @@ fn report_writes_every_figure_as_svg_and_png_in_a_self_contained_page() {
 fn figure_data_are_the_datasets() {
     let out = reported().join("quick");
     let analysis = analyze(&out, Default::default()).unwrap();
-    let (_, sections) = build_sections(&out, &options(None)).unwrap();
+    let (_, sections) = build_sections(&out, &report_options(None)).unwrap();
     figures_read_as_drawn(&sections);
     let figure = |name: &str| sections.iter().flat_map(|s| &s.figures).find(|f| f.name == name).unwrap().clone();
     // The critical speeds marked are analyze's.

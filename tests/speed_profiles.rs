@@ -239,14 +239,7 @@ fn analyze_and_report_show_the_fore_aft_msdv_of_each_profile() {
         .find(|c| c.response == "msdv_x_m_s15" && c.factor == "profile_urban")
         .expect("msdv_x_m_s15 against profile_urban");
     assert!(r.r > 0.99, "fore-aft MSDV against the urban indicator: r = {}", r.r);
-    let options = ridesweep::report::ReportOptions {
-        class: None,
-        speed_kmh: None,
-        ride: None,
-        segment: "abdomen".into(),
-        msi: Default::default(),
-    };
-    let (_, sections) = ridesweep::report::build_sections(&out, &options).unwrap();
+    let (_, sections) = ridesweep::report::build_sections(&out, &common::report_options(None)).unwrap();
     common::figures_read_as_drawn(&sections);
     let figure = sections.iter().flat_map(|s| &s.figures).find(|f| f.name == "msdv_x_speed_duration").expect("drawn");
     let ridesweep::report::figure::Plot::Xy { series, .. } = &figure.plot else { panic!("an x-y figure") };

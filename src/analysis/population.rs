@@ -79,18 +79,86 @@ struct SobolRow {
     samples: usize,
 }
 
-/// Where one row of the scenarios table sits.
-struct Row {
-    group: usize,
-    design_point: i64,
-    sobol: Option<SobolCell>,
+/// A `sobol` design's row: sample j of a matrix (with factor i swapped in).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum SobolSlot {
+    A(usize),
+    B(usize),
+    AB(usize, usize),
+    BA(usize, usize),
 }
 
-/// A `sobol` design's row: sample j of a matrix, with the factor swapped in.
-struct SobolCell {
-    sample: usize,
-    matrix: String,
-    factor: Option<usize>,
+impl SobolSlot {
+    fn sample(self) -> usize {
+        match self {
+            SobolSlot::A(j) | SobolSlot::B(j) | SobolSlot::AB(_, j) | SobolSlot::BA(_, j) => j,
+        }
+    }
+}
+
+/// A group's design points, each with its rows (one per road seed) and its place in a `sobol`
+/// design: worked out once, shared by every metric.
+struct GroupDesign {
+    points: Vec<(i64, Vec<usize>)>,
+    slots: Vec<Option<SobolSlot>>,
+}
+
+impl GroupDesign {
+    /// The points of `members` (rows of one group), refusing two sobol designs in one group.
+    fn new(members: &[usize], design_point: &[f64], slots: &[Option<SobolSlot>], group: &RideGroup) -> Result<Self> {
+        let mut rows_of: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
+        for &r in members {
+            rows_of.entry(design_point[r] as i64).or_default().push(r);
+        }
+        let points: Vec<(i64, Vec<usize>)> = rows_of.into_iter().collect();
+        let slots: Vec<Option<SobolSlot>> = points.iter().map(|(_, rows)| slots[rows[0]]).collect();
+        let mut filled: BTreeMap<SobolSlot, i64> = BTreeMap::new();
+        for ((point, _), slot) in points.iter().zip(&slots) {
+            let Some(slot) = slot else { continue };
+            if let Some(other) = filled.insert(*slot, *point) {
+                return Err(Error::input(format!(
+                    "{}: two sobol designs share its rides (design points {other} and {point} are both {slot:?}); \
+                     give their sweeps different classes, speeds or rides",
+                    group.name()
+                )));
+            }
+        }
+        Ok(GroupDesign { points, slots })
+    }
+
+    /// Each design point's mean of `values` over its seeds.
+    fn means(&self, values: &[f64]) -> Vec<f64> {
+        self.points.iter().map(|(_, rows)| rows.iter().map(|&r| values[r]).sum::<f64>() / rows.len() as f64).collect()
+    }
+
+    /// The points that sample the population independently: all but a `sobol` design's A_B^i
+    /// and B_A^i rows, which repeat the coordinates of A and B.
+    fn drawn(&self, means: &[f64]) -> Vec<f64> {
+        let independent = |s: &Option<SobolSlot>| matches!(s, None | Some(SobolSlot::A(_) | SobolSlot::B(_)));
+        means.iter().zip(&self.slots).filter(|(_, s)| independent(s)).map(|(m, _)| *m).collect()
+    }
+
+    /// The point means as Saltelli responses; None without `sobol` rows.
+    fn saltelli(&self, means: &[f64], dim: usize) -> Option<SaltelliResponses> {
+        let n = self.slots.iter().flatten().map(|s| s.sample() + 1).max()?;
+        let second_order = self.slots.iter().flatten().any(|s| matches!(s, SobolSlot::BA(..)));
+        let mut f = SaltelliResponses {
+            a: vec![f64::NAN; n],
+            b: vec![f64::NAN; n],
+            ab: vec![vec![f64::NAN; n]; dim],
+            ba: if second_order { vec![vec![f64::NAN; n]; dim] } else { Vec::new() },
+        };
+        for (slot, &value) in self.slots.iter().zip(means) {
+            match *slot {
+                Some(SobolSlot::A(j)) => f.a[j] = value,
+                Some(SobolSlot::B(j)) => f.b[j] = value,
+                Some(SobolSlot::AB(i, j)) => f.ab[i][j] = value,
+                Some(SobolSlot::BA(i, j)) => f.ba[i][j] = value,
+                None => {}
+            }
+        }
+        Some(f)
+    }
 }
 
 impl Population {
@@ -112,7 +180,8 @@ impl Population {
         let (sample, matrix, swapped) =
             (column_f64(sc, "sobol_sample")?, column_opt_str(sc, "sobol_matrix")?, column_opt_str(sc, "sobol_factor")?);
         let mut groups: Vec<RideGroup> = Vec::new();
-        let mut rows = Vec::with_capacity(series.len());
+        let mut members: Vec<Vec<usize>> = Vec::new();
+        let mut slots = Vec::with_capacity(series.len());
         for r in 0..series.len() {
             let group = RideGroup {
                 series: series[r].clone(),
@@ -127,38 +196,42 @@ impl Population {
                     && g.ride_kind == group.ride_kind
                     && g.nominal_length() == group.nominal_length()
             };
-            let index = match groups.iter().position(same) {
-                Some(i) => i,
-                None => {
-                    groups.push(group);
-                    groups.len() - 1
+            let index = groups.iter().position(same).unwrap_or_else(|| {
+                groups.push(group);
+                members.push(Vec::new());
+                groups.len() - 1
+            });
+            members[index].push(r);
+            let slot = match matrix[r].as_deref() {
+                None => None,
+                Some(m) => {
+                    let j = sample[r] as usize;
+                    let factor = swapped[r].as_ref().and_then(|f| factors.iter().position(|p| p == f));
+                    Some(match (m, factor) {
+                        ("A", _) => SobolSlot::A(j),
+                        ("B", _) => SobolSlot::B(j),
+                        ("AB", Some(i)) => SobolSlot::AB(i, j),
+                        ("BA", Some(i)) => SobolSlot::BA(i, j),
+                        _ => {
+                            return Err(Error::input(format!(
+                                "{}: a sobol row names matrix {m} without a factor of the manifest",
+                                groups[index].name()
+                            )))
+                        }
+                    })
                 }
             };
-            let sobol = matrix[r].as_ref().map(|m| SobolCell {
-                sample: sample[r] as usize,
-                matrix: m.clone(),
-                factor: swapped[r].as_ref().and_then(|f| factors.iter().position(|p| p == f)),
-            });
-            rows.push(Row { group: index, design_point: design_point[r] as i64, sobol });
+            slots.push(slot);
         }
         let mut population = Population { groups, factors: factors.to_vec(), ..Default::default() };
         for (g, group) in population.groups.iter().enumerate() {
-            let members: Vec<usize> = (0..rows.len()).filter(|&r| rows[r].group == g).collect();
-            // A `sobol` design's A and B rows sample the population independently; its A_B^i
-            // and B_A^i rows repeat their coordinates.
-            let independent: BTreeMap<i64, bool> = members
-                .iter()
-                .map(|&r| {
-                    (rows[r].design_point, rows[r].sobol.as_ref().is_none_or(|c| c.matrix == "A" || c.matrix == "B"))
-                })
-                .collect();
+            let design = GroupDesign::new(&members[g], &design_point, &slots, group)?;
             for (m, (metric, values)) in responses.iter().enumerate() {
-                let point_means = seed_means(&members, &rows, values);
-                let drawn: Vec<f64> = point_means.iter().filter(|(p, _)| independent[*p]).map(|(_, v)| *v).collect();
-                if let Some(spread) = spread(&drawn) {
+                let means = design.means(values);
+                if let Some(spread) = spread(&design.drawn(&means)) {
                     population.quantiles.push(QuantileResult { group: g, metric: metric.clone(), spread });
                 }
-                if let Some(f) = saltelli_responses(&members, &rows, &point_means, factors.len(), group)? {
+                if let Some(f) = design.saltelli(&means, factors.len()) {
                     let seed = (g * responses.len() + m) as u64;
                     let indices = sobol_indices(&f, seed);
                     population.sobol.push(SobolResult { group: g, metric: metric.clone(), indices });
@@ -255,63 +328,4 @@ impl Population {
             writeln!(s, "    Σ S1 = {} (1 − Σ S1: the share in interactions)", number(sum, 3)).ok();
         }
     }
-}
-
-/// Per design point of the group's rows, the mean of `values` over its seeds, in design-point
-/// order.
-fn seed_means(members: &[usize], rows: &[Row], values: &[f64]) -> BTreeMap<i64, f64> {
-    let mut sums: BTreeMap<i64, (f64, usize)> = BTreeMap::new();
-    for &r in members {
-        let e = sums.entry(rows[r].design_point).or_insert((0.0, 0));
-        e.0 += values[r];
-        e.1 += 1;
-    }
-    sums.into_iter().map(|(p, (sum, n))| (p, sum / n as f64)).collect()
-}
-
-/// The group's `sobol` rows as Saltelli responses; None when it has none.
-fn saltelli_responses(
-    members: &[usize],
-    rows: &[Row],
-    point_means: &BTreeMap<i64, f64>,
-    dim: usize,
-    group: &RideGroup,
-) -> Result<Option<SaltelliResponses>> {
-    let cells: Vec<(&SobolCell, i64)> =
-        members.iter().filter_map(|&r| rows[r].sobol.as_ref().map(|s| (s, rows[r].design_point))).collect();
-    let Some(n) = cells.iter().map(|(c, _)| c.sample + 1).max() else { return Ok(None) };
-    let second_order = cells.iter().any(|(c, _)| c.matrix == "BA");
-    let mut f = SaltelliResponses {
-        a: vec![f64::NAN; n],
-        b: vec![f64::NAN; n],
-        ab: vec![vec![f64::NAN; n]; dim],
-        ba: if second_order { vec![vec![f64::NAN; n]; dim] } else { Vec::new() },
-    };
-    let mut filled: BTreeMap<(usize, &str, Option<usize>), i64> = BTreeMap::new();
-    for (SobolCell { sample, matrix, factor }, point) in cells {
-        if let Some(other) = filled.insert((*sample, matrix.as_str(), *factor), point) {
-            if other != point {
-                return Err(Error::input(format!(
-                    "{}: two sobol designs share its rides (design points {other} and {point} are both row {sample} \
-                     of {matrix}); give their sweeps different classes, speeds or rides",
-                    group.name()
-                )));
-            }
-        }
-        let value = point_means[&point];
-        let slot = match (matrix.as_str(), factor) {
-            ("A", _) => &mut f.a[*sample],
-            ("B", _) => &mut f.b[*sample],
-            ("AB", Some(i)) => &mut f.ab[*i][*sample],
-            ("BA", Some(i)) => &mut f.ba[*i][*sample],
-            _ => {
-                return Err(Error::input(format!(
-                    "{}: a sobol row names matrix {matrix} without a factor of the manifest",
-                    group.name()
-                )))
-            }
-        };
-        *slot = value;
-    }
-    Ok(Some(f))
 }

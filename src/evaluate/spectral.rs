@@ -149,9 +149,7 @@ pub fn per_response<P, T: Send>(
     let inputs: Vec<WheelInputSpectrum> = tables
         .par_iter()
         .zip(&lateral_of)
-        .map(|((layout, _, _), &c)| {
-            WheelInputSpectrum::with_coherence(layout.clone(), file.solver.contact, band, coherence[c].clone())
-        })
+        .map(|((layout, _, _), &c)| WheelInputSpectrum::with_coherence(layout.clone(), coherence[c].clone()))
         .collect();
     let mut speeds: Vec<u64> = groups.keys().map(|k| k.1).collect();
     speeds.sort_unstable();

@@ -63,6 +63,8 @@ type LineOffsets = Vec<(f64, f64)>;
 /// pair the lateral offsets of the line pairs and Γ tabulated on the log grids.
 #[derive(Debug)]
 pub struct TrackCoherence {
+    contact: Contact,
+    band: SpatialBand,
     waviness: f64,
     /// [t][t′]: offsets and weights of the line pairs of tracks t and t′.
     offsets: Vec<Vec<LineOffsets>>,
@@ -105,7 +107,7 @@ impl TrackCoherence {
                     .collect()
             })
             .collect();
-        let mut coherence = TrackCoherence { waviness, offsets, inside: Vec::new(), below: Vec::new() };
+        let mut coherence = TrackCoherence { contact, band, waviness, offsets, inside: Vec::new(), below: Vec::new() };
         let table = |c: &TrackCoherence, grid: &[f64]| -> Vec<Vec<Vec<f64>>> {
             (0..nt).map(|t| (0..nt).map(|u| grid.iter().map(|&n| c.at(t, u, n)).collect()).collect()).collect()
         };
@@ -151,21 +153,17 @@ impl WheelInputSpectrum {
     ) -> Self {
         let layout = SurfaceLayout::new(params, lines_per_footprint);
         let coherence = Arc::new(TrackCoherence::new(&layout, contact, band, waviness));
-        Self::with_coherence(layout, contact, band, coherence)
+        Self::with_coherence(layout, coherence)
     }
 
-    /// The inputs of `layout` from the coherence of its lines across the road (the band's,
-    /// `contact`'s and the waviness of `coherence`), shared by every patch length.
-    pub fn with_coherence(
-        layout: SurfaceLayout,
-        contact: Contact,
-        band: SpatialBand,
-        coherence: Arc<TrackCoherence>,
-    ) -> Self {
+    /// The inputs of `layout` from the coherence of its lines across the road (with the
+    /// contact, band and waviness it was built for), shared by every patch length.
+    pub fn with_coherence(layout: SurfaceLayout, coherence: Arc<TrackCoherence>) -> Self {
         let nt = layout.tracks.len();
+        let band = coherence.band;
         let mut input = WheelInputSpectrum {
             layout,
-            contact,
+            contact: coherence.contact,
             band,
             waviness: coherence.waviness,
             n_cpm: log_spaced(band.lo_cpm, band.hi_cpm, LOG_GRID_POINTS),
@@ -518,6 +516,8 @@ pub struct SpeedGrid {
     pub uniform_hz: Vec<f64>,
     /// The grid below the band, [`WheelInputSpectrum::below_n_cpm`]·v.
     pub below_hz: Vec<f64>,
+    /// Per uniform point, its stencil on the log grid (None outside the band).
+    uniform_from_log: Vec<Option<(usize, [f64; 4])>>,
     log_weights: [OnceLock<Vec<f64>>; 6],
     uniform_weights: [OnceLock<Vec<f64>>; 6],
     below_weights: [OnceLock<Vec<f64>>; 6],
@@ -527,12 +527,14 @@ pub struct SpeedGrid {
 
 impl SpeedGrid {
     pub fn new(band: SpatialBand, speed_m_s: f64) -> Self {
-        let log_hz = log_spaced(band.lo_cpm, band.hi_cpm, LOG_GRID_POINTS).iter().map(|n| n * speed_m_s).collect();
+        let log_hz: Vec<f64> =
+            log_spaced(band.lo_cpm, band.hi_cpm, LOG_GRID_POINTS).iter().map(|n| n * speed_m_s).collect();
         let f_hi = band.hi_cpm * speed_m_s;
         let n_uniform = (SQUARED_GRID_MAX_HZ.min(2.0 * f_hi) / SQUARED_GRID_STEP_HZ).ceil() as usize;
-        let uniform_hz = (0..=n_uniform).map(|k| k as f64 * SQUARED_GRID_STEP_HZ).collect();
+        let uniform_hz: Vec<f64> = (0..=n_uniform).map(|k| k as f64 * SQUARED_GRID_STEP_HZ).collect();
         SpeedGrid {
             speed_m_s,
+            uniform_from_log: uniform_hz.iter().map(|&f| log_grid_stencil(&log_hz, f)).collect(),
             log_hz,
             uniform_hz,
             below_hz: below_band_grid_cpm(band).iter().map(|n| n * speed_m_s).collect(),
@@ -575,13 +577,13 @@ impl SpeedGrid {
     }
 }
 
-/// `table[k]` tabulated on the log grid `log_hz`, at `f`: 4-point Lagrange in ln f (the grid
-/// step of 0.17 % leaves an error near 10⁻⁸ of a PSD whose peaks are a few per cent wide);
-/// zero outside the grid.
-fn log_grid_value(log_hz: &[f64], table: &[[f64; 2]], f: f64) -> [f64; 2] {
+/// The 4-point Lagrange stencil in ln f on the log grid `log_hz` at `f`: the first point and
+/// the weights (the grid step of 0.17 % leaves an error near 10⁻⁸ of a PSD whose peaks are a
+/// few per cent wide); None outside the grid.
+fn log_grid_stencil(log_hz: &[f64], f: f64) -> Option<(usize, [f64; 4])> {
     let (first, last) = (log_hz[0], log_hz[log_hz.len() - 1]);
     if !(f >= first && f <= last) {
-        return [0.0; 2];
+        return None;
     }
     let step = (last / first).ln() / (log_hz.len() - 1) as f64;
     let at = (f / first).ln() / step;
@@ -593,7 +595,7 @@ fn log_grid_value(log_hz: &[f64], table: &[[f64; 2]], f: f64) -> [f64; 2] {
         -(s + 1.0) * s * (s - 2.0) / 2.0,
         (s + 1.0) * s * (s - 1.0) / 6.0,
     ];
-    [0, 1].map(|which| (0..4).map(|j| w[j] * table[i - 1 + j][which]).sum())
+    Some((i - 1, w))
 }
 
 /// One point of the log grid: PSD of every linear channel and |cross-spectrum|² of every pair
@@ -686,9 +688,10 @@ impl SpeedResponse {
         // Angular-rate PSDs on the uniform grid, interpolated from the log grid (nothing below
         // or above the band; f = 0, the mean, drops out), then the squared channels by
         // convolution.
-        let (pitch, roll) =
-            grid.uniform_hz.iter().map(|&f| log_grid_value(&grid.log_hz, &log_rates, f)).map(|r| (r[0], r[1])).unzip();
-        let rates: [Vec<f64>; 2] = [pitch, roll];
+        let rates: [Vec<f64>; 2] = [0, 1].map(|r| {
+            let at = |&(first, w): &(usize, [f64; 4])| (0..4).map(|j| w[j] * log_rates[first + j][r]).sum();
+            grid.uniform_from_log.iter().map(|stencil| stencil.as_ref().map_or(0.0, at)).collect()
+        });
         let gains = [params.seat.g, params.seat.h];
         let rate_spectra = two_sided_spectra([&rates[0], &rates[1]]);
         let squared_c = squared_channel_psds(&rate_spectra, rates[0].len(), SQUARED_GRID_STEP_HZ, gains);

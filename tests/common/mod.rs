@@ -113,6 +113,17 @@ pub fn table(dataset: &Path, name: &str) -> Vec<RecordBatch> {
 
 /// Check every figure of a report as an engineer reads it: each legend entry has data, and
 /// each x–y axis without fixed bounds spans the data it draws with at most 10 % to spare.
+/// The report's options with the defaults a user gets, and `ride` drawn if given.
+pub fn report_options(ride: Option<PathBuf>) -> ridesweep::report::ReportOptions {
+    ridesweep::report::ReportOptions {
+        class: None,
+        speed_kmh: None,
+        ride,
+        segment: "abdomen".into(),
+        msi: Default::default(),
+    }
+}
+
 pub fn figures_read_as_drawn(sections: &[ridesweep::report::Section]) {
     use ridesweep::report::figure::{xy_ranges, Plot};
     for f in sections.iter().flat_map(|s| &s.figures) {
