@@ -188,12 +188,38 @@ pub(super) fn state_space_poles(model: &LinearModel) -> Vec<C64> {
     a.complex_eigenvalues().iter().copied().collect()
 }
 
+/// The null vector of Q(λ) = λ²M + λC + K at a pole λ, by inverse iteration: Q(λ) is
+/// singular to round-off, so two solves with its LU factors leave the null direction alone
+/// (the SVD's right singular vector, at a twentieth of its cost). Where the factors break
+/// down (an exactly zero pivot) the SVD answers.
 pub(super) fn quadratic_null_vector(model: &LinearModel, lambda: C64) -> DVector<C64> {
     let n = model.n_dof();
     let q = DMatrix::from_fn(n, n, |i, j| {
         let mass = if i == j { model.mass[i] } else { 0.0 };
         lambda * lambda * mass + lambda * model.damping[(i, j)] + C64::new(model.stiffness[(i, j)], 0.0)
     });
+    let lu = q.clone().lu();
+    // A start with a part along every direction: unequal weights, so no symmetry of the
+    // model hides the null vector from it.
+    let mut x = DVector::from_fn(n, |i, _| C64::new(1.0 + i as f64 / n as f64, 0.0));
+    for _ in 0..INVERSE_ITERATIONS {
+        match lu.solve(&x) {
+            Some(y) if y.iter().all(|z| z.is_finite()) => {
+                let norm = y.norm();
+                x = y.unscale(norm);
+            }
+            _ => return smallest_singular_vector(q),
+        }
+    }
+    x
+}
+
+/// Solves of [`quadratic_null_vector`]'s inverse iteration: the first leaves the other
+/// directions at round-off against ‖Q‖ times the null one, the second at its square.
+const INVERSE_ITERATIONS: usize = 2;
+
+fn smallest_singular_vector(q: DMatrix<C64>) -> DVector<C64> {
+    let n = q.nrows();
     let svd = q.svd(false, true);
     let v_t = svd.v_t.expect("requested V");
     let smallest = (0..n).min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b])).unwrap_or(0);

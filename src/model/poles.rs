@@ -51,7 +51,15 @@ impl PoleResidue {
             input_stiffness: Vec::new(),
             input_damping: Vec::new(),
         };
-        for lambda in state_space_poles(model) {
+        // The model is real: complex poles come in exact conjugate pairs from the real Schur
+        // form, and λ̄'s shape and projections are the conjugates of λ's, so each pair costs one
+        // null vector.
+        let all = state_space_poles(model);
+        let paired = all.iter().filter(|l| l.im > 0.0).count() == all.iter().filter(|l| l.im < 0.0).count();
+        for lambda in all {
+            if paired && lambda.im < 0.0 {
+                continue;
+            }
             let phi: Vec<C64> = quadratic_null_vector(model, lambda).iter().copied().collect();
             let (m, c, k) = (bilinear(&phi, &mass), bilinear(&phi, &damping), bilinear(&phi, &stiffness));
             // The root of φᵀQ(λ)φ = 0 nearest the Schur eigenvalue: second-order accurate in φ.
@@ -61,13 +69,22 @@ impl PoleResidue {
                 .min_by(|a, b| (a - lambda).norm().total_cmp(&(b - lambda).norm()))
                 .expect("two roots");
             let a = m * refined * 2.0 + c;
-            out.poles.push(refined);
-            out.shapes.push(phi.iter().map(|p| p / a).collect());
             let project = |matrix: &DMatrix<f64>| -> Vec<C64> {
                 (0..ni).map(|w| (0..n).map(|i| phi[i] * matrix[(i, w)]).sum()).collect()
             };
-            out.input_stiffness.push(project(&model.input_stiffness));
-            out.input_damping.push(project(&model.input_damping));
+            let shape: Vec<C64> = phi.iter().map(|p| p / a).collect();
+            let (stiffness, damping) = (project(&model.input_stiffness), project(&model.input_damping));
+            if paired && lambda.im > 0.0 {
+                let conj = |v: &[C64]| v.iter().map(|z| z.conj()).collect::<Vec<_>>();
+                out.poles.push(refined.conj());
+                out.shapes.push(conj(&shape));
+                out.input_stiffness.push(conj(&stiffness));
+                out.input_damping.push(conj(&damping));
+            }
+            out.poles.push(refined);
+            out.shapes.push(shape);
+            out.input_stiffness.push(stiffness);
+            out.input_damping.push(damping);
         }
         out
     }

@@ -25,7 +25,7 @@ use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 
 use super::layout::*;
-use crate::dsp::quadrature::{log_spaced, trapezoid};
+use crate::dsp::quadrature::{log_simpson_weights, log_spaced, trapezoid, weighted_sum};
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::weighting::Weighting;
 use crate::model::assembly::body_corners;
@@ -37,8 +37,9 @@ use crate::road::{Contact, SpatialBand, REFERENCE_GD_N0_M3};
 
 type C64 = Complex<f64>;
 
-/// Points of the log-spaced frequency grid for the linear channels.
-pub const LOG_GRID_POINTS: usize = 4000;
+/// Points of the log-spaced frequency grid for the linear channels (odd: Simpson panels,
+/// [`log_simpson_weights`]; a step of 0.69 % in f).
+pub const LOG_GRID_POINTS: usize = 1001;
 /// Uniform grid of the squared angular-rate channels: spacing and extent (Hz). Pitch and
 /// roll rates carry nothing above the wheel-hop modes (~13 Hz) that matters here.
 pub const SQUARED_GRID_STEP_HZ: f64 = 0.005;
@@ -48,8 +49,8 @@ pub const SQUARED_GRID_MAX_HZ: f64 = 60.0;
 /// out: 5 octaves. Below the sprung-mass modes the weighted accelerations fall as f² (the car
 /// follows the road: ω⁴ against the n⁻² of the road) and Wf cuts off below 0.08 Hz.
 pub const BELOW_BAND_FACTOR: f64 = 32.0;
-/// Points of the log grid below the band (200 per decade: the integrand is smooth there).
-pub const BELOW_GRID_POINTS: usize = 302;
+/// Points of the log grid below the band (odd, 67 per decade: the integrand is smooth there).
+pub const BELOW_GRID_POINTS: usize = 101;
 
 /// The log grid below `band` (cycles/m), from lo/[`BELOW_BAND_FACTOR`] to lo.
 fn below_band_grid_cpm(band: SpatialBand) -> Vec<f64> {
@@ -516,6 +517,8 @@ pub struct SpeedGrid {
     pub uniform_hz: Vec<f64>,
     /// The grid below the band, [`WheelInputSpectrum::below_n_cpm`]·v.
     pub below_hz: Vec<f64>,
+    /// Simpson weights of the whole log grid ([`log_simpson_weights`]).
+    log_rule: (usize, Vec<f64>),
     /// Per uniform point, its stencil on the log grid (None outside the band).
     uniform_from_log: Vec<Option<(usize, [f64; 4])>>,
     log_weights: [OnceLock<Vec<f64>>; 6],
@@ -535,6 +538,7 @@ impl SpeedGrid {
         SpeedGrid {
             speed_m_s,
             uniform_from_log: uniform_hz.iter().map(|&f| log_grid_stencil(&log_hz, f)).collect(),
+            log_rule: log_simpson_weights(&log_hz, 0.0, f64::INFINITY),
             log_hz,
             uniform_hz,
             below_hz: below_band_grid_cpm(band).iter().map(|n| n * speed_m_s).collect(),
@@ -571,15 +575,15 @@ impl SpeedGrid {
             for (x, &p) in w.iter_mut().zip(self.uniform_weight(weighting)) {
                 x.re = p;
             }
-            fft_pair(w.len()).0.process(&mut w);
+            transform(&*fft_pair(w.len()).0, &mut w);
             w
         })
     }
 }
 
 /// The 4-point Lagrange stencil in ln f on the log grid `log_hz` at `f`: the first point and
-/// the weights (the grid step of 0.17 % leaves an error near 10⁻⁸ of a PSD whose peaks are a
-/// few per cent wide); None outside the grid.
+/// the weights (fourth order in the grid step, a fraction of the few per cent that the PSD's
+/// peaks are wide); None outside the grid.
 fn log_grid_stencil(log_hz: &[f64], f: f64) -> Option<(usize, [f64; 4])> {
     let (first, last) = (log_hz[0], log_hz[log_hz.len() - 1]);
     if !(f >= first && f <= last) {
@@ -710,46 +714,25 @@ impl SpeedResponse {
 
     /// For each sum of `sums`, the part of ∫ |W|²·Σ c·S over the road below the band and in it
     /// that falls in each band of `bands` (spatial frequency, cycles/m, ascending and
-    /// adjoining): each trapezoid of the grids is cut at the band edges, so the parts add up to
-    /// the whole and, inside the generated band, to [`Self::variance`]. Terms are (channel,
-    /// weighting, c); all sums share one pass over the grids.
+    /// adjoining): each grid's Simpson panels are cut at the band edges
+    /// ([`log_simpson_weights`]), so the parts add up to the whole and, inside the generated
+    /// band, to [`Self::variance`]. Terms are (channel, weighting, c).
     pub fn band_powers(&self, sums: &[&[(usize, Option<Weighting>, f64)]], bands: &[(f64, f64)]) -> Vec<Vec<f64>> {
         let v = self.grid.speed_m_s;
-        let weight = |w: Option<Weighting>, below: bool, k: usize| {
-            w.map_or(1.0, |w| if below { self.grid.below_weight(w)[k] } else { self.grid.log_weight(w)[k] })
-        };
-        let values = |below: bool, k: usize, out: &mut Vec<f64>| {
-            let psd = if below { &self.below[k] } else { &self.log_grid[k].psd };
-            out.clear();
-            out.extend(
-                sums.iter().map(|terms| terms.iter().map(|&(ch, w, c)| c * weight(w, below, k) * psd[ch]).sum::<f64>()),
-            );
-        };
-        let below = self.grid.below_hz.iter().enumerate().map(|(k, &f)| (f, true, k));
-        let inside = self.grid.log_hz.iter().enumerate().map(|(k, &f)| (f, false, k));
         let mut powers = vec![vec![0.0; bands.len()]; sums.len()];
-        let (mut y0, mut y1) = (Vec::with_capacity(sums.len()), Vec::with_capacity(sums.len()));
-        let mut prev: Option<f64> = None;
-        for (f1, is_below, k) in below.chain(inside) {
-            values(is_below, k, &mut y1);
-            if let Some(f0) = prev.filter(|&f0| f1 > f0) {
-                // The trapezoid's integrand is linear in f: cut it at the band edges.
-                let first = bands.partition_point(|&(_, hi)| hi * v <= f0).min(bands.len() - 1);
-                for (b, &(lo, hi)) in bands.iter().enumerate().skip(first) {
-                    let (a, c) = ((lo * v).max(f0), (hi * v).min(f1));
-                    if a >= f1 {
-                        break;
-                    }
-                    if c > a {
-                        for ((p, &y0), &y1) in powers.iter_mut().zip(&y0).zip(&y1) {
-                            let at = |f: f64| y0 + (y1 - y0) * (f - f0) / (f1 - f0);
-                            p[b] += 0.5 * (at(a) + at(c)) * (c - a);
-                        }
-                    }
+        for below in [true, false] {
+            let grid_hz = if below { &self.grid.below_hz } else { &self.grid.log_hz };
+            let psd = |k: usize| if below { &self.below[k] } else { &self.log_grid[k].psd };
+            let weight = |w: Option<Weighting>, k: usize| {
+                w.map_or(1.0, |w| if below { self.grid.below_weight(w)[k] } else { self.grid.log_weight(w)[k] })
+            };
+            for (b, &(lo, hi)) in bands.iter().enumerate() {
+                let rule = log_simpson_weights(grid_hz, lo * v, hi * v);
+                for (p, terms) in powers.iter_mut().zip(sums) {
+                    p[b] +=
+                        weighted_sum(&rule, |k| terms.iter().map(|&(ch, w, c)| c * weight(w, k) * psd(k)[ch]).sum());
                 }
             }
-            prev = Some(f1);
-            std::mem::swap(&mut y0, &mut y1);
         }
         powers
     }
@@ -770,27 +753,28 @@ impl SpeedResponse {
         let df = SQUARED_GRID_STEP_HZ;
         let v = self.grid.speed_m_s;
         // The band of each rate frequency m·Δf (None at 0 and below the first band).
+        let mut band = 0;
         let band_of: Vec<Option<usize>> = (0..n)
             .map(|m| {
                 let n_cpm = m as f64 * df / v;
-                (m > 0 && n_cpm >= bands[0].0)
-                    .then(|| bands.partition_point(|&(_, hi)| hi < n_cpm).min(bands.len() - 1))
+                while band + 1 < bands.len() && bands[band].1 < n_cpm {
+                    band += 1;
+                }
+                (m > 0 && n_cpm >= bands[0].0).then_some(band)
             })
             .collect();
-        let powers_of = |which: usize, q: &dyn Fn(usize) -> f64| {
-            let g = self.rate_gains[which];
-            let mut powers = vec![0.0; bands.len()];
-            for j in -(n as i64 - 1)..=(n as i64 - 1) {
-                let m = j.unsigned_abs() as usize;
-                let Some(b) = band_of[m] else { continue };
-                let q_j = q((j + n as i64 - 1) as usize) / len as f64 * df;
-                powers[b] += 4.0 * g * g * 0.5 * self.rates[which][m] * q_j * df;
+        // Q is read at ±m·Δf: both carry the rate frequency m·Δf and its band.
+        let scale = 4.0 * 0.5 * df * df / len as f64;
+        // Axes that share a channel and weighting (seat and backrest y) share their parts.
+        let mut unique: Vec<(usize, Weighting)> = Vec::with_capacity(requests.len());
+        for r in requests {
+            if !unique.contains(r) {
+                unique.push(*r);
             }
-            powers
-        };
+        }
         // Two requests per inverse transform: each Q is real, so Q_a + iQ_b comes back whole.
-        let mut out = Vec::with_capacity(requests.len());
-        for pair in requests.chunks(2) {
+        let mut out: Vec<Vec<f64>> = Vec::with_capacity(unique.len());
+        for pair in unique.chunks(2) {
             let mut q = vec![C64::new(0.0, 0.0); len];
             for (i, &(which, weighting)) in pair.iter().enumerate() {
                 let unit = if i == 0 { C64::new(1.0, 0.0) } else { C64::new(0.0, 1.0) };
@@ -799,24 +783,34 @@ impl SpeedResponse {
                     *x += unit * w * p;
                 }
             }
-            ifft.process(&mut q);
-            out.push(powers_of(pair[0].0, &|i| q[i].re));
-            if let Some(&(which, _)) = pair.get(1) {
-                out.push(powers_of(which, &|i| q[i].im));
+            transform(&*ifft, &mut q);
+            let (first, second) = (pair[0].0, pair.get(1).map_or(pair[0].0, |r| r.0));
+            let mut powers = [vec![0.0; bands.len()], vec![0.0; bands.len()]];
+            for (m, band) in band_of.iter().enumerate() {
+                let Some(b) = *band else { continue };
+                let both = q[n - 1 + m] + q[n - 1 - m];
+                powers[0][b] += self.rates[first][m] * both.re;
+                powers[1][b] += self.rates[second][m] * both.im;
+            }
+            for (powers, which) in powers.into_iter().zip([first, second]).take(pair.len()) {
+                let g = self.rate_gains[which];
+                out.push(powers.into_iter().map(|p| p * g * g * scale).collect());
             }
         }
-        out
+        requests
+            .iter()
+            .map(|r| out[unique.iter().position(|u| u == r).expect("every request is unique once")].clone())
+            .collect()
     }
 
     fn log_weight(&self, weighting: Option<Weighting>) -> Option<&[f64]> {
         weighting.map(|w| self.grid.log_weight(w))
     }
 
-    /// ∫ |W(f)|^2 S_c(f) df over the log grid (trapezoid); `weighting` None = unweighted.
+    /// ∫ |W(f)|^2 S_c(f) df over the log grid; `weighting` None = unweighted.
     pub fn variance(&self, channel: usize, weighting: Option<Weighting>) -> f64 {
         let w = self.log_weight(weighting);
-        let value = |k: usize| self.log_grid[k].psd[channel] * w.map_or(1.0, |w| w[k]);
-        trapezoid(self.grid.log_hz.iter().enumerate().map(|(k, &f)| (f, value(k))))
+        weighted_sum(&self.grid.log_rule, |k| self.log_grid[k].psd[channel] * w.map_or(1.0, |w| w[k]))
     }
 
     /// Variance of the mean square over a ride of `duration_s` of Σ c·y² for linear channels
@@ -829,7 +823,6 @@ impl SpeedResponse {
         duration_s: f64,
         band_hz: Option<(f64, f64)>,
     ) -> f64 {
-        let (lo, hi) = band_hz.unwrap_or((0.0, f64::INFINITY));
         let weights: Vec<Option<&[f64]>> = terms.iter().map(|t| self.log_weight(t.1)).collect();
         let weight = |i: usize, k: usize| weights[i].map_or(1.0, |w| w[k]);
         let value = |k: usize| {
@@ -842,19 +835,21 @@ impl SpeedResponse {
             }
             sum
         };
-        let points = self.grid.log_hz.iter().enumerate().filter(|(_, f)| (lo..=hi).contains(*f));
-        trapezoid(points.map(|(k, &f)| (f, value(k)))) / duration_s
+        match band_hz {
+            Some((lo, hi)) => weighted_sum(&log_simpson_weights(&self.grid.log_hz, lo, hi), value) / duration_s,
+            None => weighted_sum(&self.grid.log_rule, value) / duration_s,
+        }
     }
 
     /// The variance of road-holding output `which` ([`N_HOLDING`]; N² or m²) over the log grid.
     pub fn holding_variance(&self, which: usize) -> f64 {
-        trapezoid(self.grid.log_hz.iter().zip(&self.holding).map(|(&f, s)| (f, s[which])))
+        weighted_sum(&self.grid.log_rule, |k| self.holding[k][which])
     }
 
     /// The variance of the mean square of road-holding output `which` over a ride of
     /// `duration_s`, (1/T)∫S² df (see [`Self::mean_square_variance`]).
     pub fn holding_mean_square_variance(&self, which: usize, duration_s: f64) -> f64 {
-        trapezoid(self.grid.log_hz.iter().zip(&self.holding).map(|(&f, s)| (f, s[which] * s[which]))) / duration_s
+        weighted_sum(&self.grid.log_rule, |k| self.holding[k][which].powi(2)) / duration_s
     }
 
     /// [`Self::mean_square_variance`] of one squared channel as if it were Gaussian with its
@@ -897,6 +892,16 @@ fn fft_pair(len: usize) -> (Arc<dyn rustfft::Fft<f64>>, Arc<dyn rustfft::Fft<f64
     PLANNER.with_borrow_mut(|p| (p.plan_fft_forward(len), p.plan_fft_inverse(len)))
 }
 
+/// `fft` applied to `data` in place with this thread's scratch (`process` would allocate and
+/// zero a fresh one every call).
+fn transform(fft: &dyn rustfft::Fft<f64>, data: &mut [C64]) {
+    thread_local!(static SCRATCH: std::cell::RefCell<Vec<C64>> = const { std::cell::RefCell::new(Vec::new()) });
+    SCRATCH.with_borrow_mut(|scratch| {
+        scratch.resize(fft.get_inplace_scratch_len(), C64::new(0.0, 0.0));
+        fft.process_with_scratch(data, scratch);
+    })
+}
+
 /// Base-ten third-octave bands of road spatial frequency (edges 10^((m ± ½)/10) cycles/m)
 /// from [`BELOW_BAND_FACTOR`] below `band` to its upper edge, cut at its lower edge so that
 /// each lies wholly inside the generated band or below it.
@@ -922,7 +927,7 @@ pub fn squared_channel_psds(spectra: &[Vec<C64>; 2], n: usize, df: f64, gain: [f
     let [a, b] = spectra;
     let len = a.len();
     let mut p: Vec<C64> = a.iter().zip(b).map(|(a, b)| a * a + b * b * C64::new(0.0, 1.0)).collect();
-    fft_pair(len).1.process(&mut p);
+    transform(&*fft_pair(len).1, &mut p);
     // Full convolution index of frequency k·Δf is 2(n−1) + k.
     let scale = |g: f64| 4.0 * g * g / len as f64 * df;
     let [s0, s1] = [scale(gain[0]), scale(gain[1])];
@@ -944,7 +949,7 @@ pub fn two_sided_spectra(s_u: [&[f64]; 2]) -> [Vec<C64>; 2] {
         p[n - 1 + k] = v;
         p[n - 1 - k] = v;
     }
-    fft_pair(len).0.process(&mut p);
+    transform(&*fft_pair(len).0, &mut p);
     let mirror = |k: usize| p[(len - k) % len].conj();
     [
         (0..len).map(|k| (p[k] + mirror(k)) * 0.5).collect(),
