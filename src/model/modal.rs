@@ -190,7 +190,7 @@ pub(super) fn state_space_poles(model: &LinearModel) -> Vec<C64> {
 
 /// The null vector of Q(λ) = λ²M + λC + K at a pole λ, by inverse iteration: Q(λ) is
 /// singular to round-off, so two solves with its LU factors leave the null direction alone
-/// (the SVD's right singular vector, at a twentieth of its cost). Where the factors break
+/// (the SVD's right singular vector, for far less work). Where the factors break
 /// down (an exactly zero pivot) the SVD answers.
 pub(super) fn quadratic_null_vector(model: &LinearModel, lambda: C64) -> DVector<C64> {
     let n = model.n_dof();

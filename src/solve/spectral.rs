@@ -25,7 +25,7 @@ use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 
 use super::layout::*;
-use crate::dsp::quadrature::{log_simpson_weights, log_spaced, trapezoid, weighted_sum};
+use crate::dsp::quadrature::{log_spaced, trapezoid, LogSimpson};
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::weighting::Weighting;
 use crate::model::assembly::body_corners;
@@ -38,7 +38,7 @@ use crate::road::{Contact, SpatialBand, REFERENCE_GD_N0_M3};
 type C64 = Complex<f64>;
 
 /// Points of the log-spaced frequency grid for the linear channels (odd: Simpson panels,
-/// [`log_simpson_weights`]; a step of 0.69 % in f).
+/// [`LogSimpson`]; a step of 0.69 % in f).
 pub const LOG_GRID_POINTS: usize = 1001;
 /// Uniform grid of the squared angular-rate channels: spacing and extent (Hz). Pitch and
 /// roll rates carry nothing above the wheel-hop modes (~13 Hz) that matters here.
@@ -517,8 +517,8 @@ pub struct SpeedGrid {
     pub uniform_hz: Vec<f64>,
     /// The grid below the band, [`WheelInputSpectrum::below_n_cpm`]·v.
     pub below_hz: Vec<f64>,
-    /// Simpson weights of the whole log grid ([`log_simpson_weights`]).
-    log_rule: (usize, Vec<f64>),
+    /// Simpson weights of the whole log grid ([`LogSimpson`]).
+    log_rule: LogSimpson,
     /// Per uniform point, its stencil on the log grid (None outside the band).
     uniform_from_log: Vec<Option<(usize, [f64; 4])>>,
     log_weights: [OnceLock<Vec<f64>>; 6],
@@ -538,7 +538,7 @@ impl SpeedGrid {
         SpeedGrid {
             speed_m_s,
             uniform_from_log: uniform_hz.iter().map(|&f| log_grid_stencil(&log_hz, f)).collect(),
-            log_rule: log_simpson_weights(&log_hz, 0.0, f64::INFINITY),
+            log_rule: LogSimpson::new(&log_hz, 0.0, f64::INFINITY),
             log_hz,
             uniform_hz,
             below_hz: below_band_grid_cpm(band).iter().map(|n| n * speed_m_s).collect(),
@@ -715,7 +715,7 @@ impl SpeedResponse {
     /// For each sum of `sums`, the part of ∫ |W|²·Σ c·S over the road below the band and in it
     /// that falls in each band of `bands` (spatial frequency, cycles/m, ascending and
     /// adjoining): each grid's Simpson panels are cut at the band edges
-    /// ([`log_simpson_weights`]), so the parts add up to the whole and, inside the generated
+    /// ([`LogSimpson`]), so the parts add up to the whole and, inside the generated
     /// band, to [`Self::variance`]. Terms are (channel, weighting, c).
     pub fn band_powers(&self, sums: &[&[(usize, Option<Weighting>, f64)]], bands: &[(f64, f64)]) -> Vec<Vec<f64>> {
         let v = self.grid.speed_m_s;
@@ -727,10 +727,9 @@ impl SpeedResponse {
                 w.map_or(1.0, |w| if below { self.grid.below_weight(w)[k] } else { self.grid.log_weight(w)[k] })
             };
             for (b, &(lo, hi)) in bands.iter().enumerate() {
-                let rule = log_simpson_weights(grid_hz, lo * v, hi * v);
+                let rule = LogSimpson::new(grid_hz, lo * v, hi * v);
                 for (p, terms) in powers.iter_mut().zip(sums) {
-                    p[b] +=
-                        weighted_sum(&rule, |k| terms.iter().map(|&(ch, w, c)| c * weight(w, k) * psd(k)[ch]).sum());
+                    p[b] += rule.integrate(|k| terms.iter().map(|&(ch, w, c)| c * weight(w, k) * psd(k)[ch]).sum());
                 }
             }
         }
@@ -810,7 +809,7 @@ impl SpeedResponse {
     /// ∫ |W(f)|^2 S_c(f) df over the log grid; `weighting` None = unweighted.
     pub fn variance(&self, channel: usize, weighting: Option<Weighting>) -> f64 {
         let w = self.log_weight(weighting);
-        weighted_sum(&self.grid.log_rule, |k| self.log_grid[k].psd[channel] * w.map_or(1.0, |w| w[k]))
+        self.grid.log_rule.integrate(|k| self.log_grid[k].psd[channel] * w.map_or(1.0, |w| w[k]))
     }
 
     /// Variance of the mean square over a ride of `duration_s` of Σ c·y² for linear channels
@@ -836,20 +835,20 @@ impl SpeedResponse {
             sum
         };
         match band_hz {
-            Some((lo, hi)) => weighted_sum(&log_simpson_weights(&self.grid.log_hz, lo, hi), value) / duration_s,
-            None => weighted_sum(&self.grid.log_rule, value) / duration_s,
+            Some((lo, hi)) => LogSimpson::new(&self.grid.log_hz, lo, hi).integrate(value) / duration_s,
+            None => self.grid.log_rule.integrate(value) / duration_s,
         }
     }
 
     /// The variance of road-holding output `which` ([`N_HOLDING`]; N² or m²) over the log grid.
     pub fn holding_variance(&self, which: usize) -> f64 {
-        weighted_sum(&self.grid.log_rule, |k| self.holding[k][which])
+        self.grid.log_rule.integrate(|k| self.holding[k][which])
     }
 
     /// The variance of the mean square of road-holding output `which` over a ride of
     /// `duration_s`, (1/T)∫S² df (see [`Self::mean_square_variance`]).
     pub fn holding_mean_square_variance(&self, which: usize, duration_s: f64) -> f64 {
-        weighted_sum(&self.grid.log_rule, |k| self.holding[k][which].powi(2)) / duration_s
+        self.grid.log_rule.integrate(|k| self.holding[k][which].powi(2)) / duration_s
     }
 
     /// [`Self::mean_square_variance`] of one squared channel as if it were Gaussian with its
