@@ -27,12 +27,13 @@ const GAIN_Y: u32 = 1u;
 const GAIN_RX: u32 = 2u;
 const GAIN_RY: u32 = 3u;
 
-struct Biquad {
-    b0: f32,
-    b1: f32,
-    b2: f32,
-    a1: f32,
-    a2: f32,
+struct StateVariable {
+    e: f32,
+    g: f32,
+    b: f32,
+    c0: f32,
+    c1: f32,
+    d: f32,
 }
 
 struct KcEntry {
@@ -97,10 +98,10 @@ struct Cursor {
 }
 
 struct FilterBank {
-    axis: array<Biquad, 44>,
-    anti_alias: array<Biquad, 2>,
-    sickness: array<Biquad, 4>,
-    spine: array<Biquad, 6>,
+    axis: array<StateVariable, 44>,
+    anti_alias: array<StateVariable, 2>,
+    sickness: array<StateVariable, 4>,
+    spine: array<StateVariable, 6>,
     running_alpha: f32,
     dt: f32,
     decimation: u32,
@@ -138,17 +139,17 @@ struct ChunkInfo {
 // wants 16-byte array strides, which FilterBank and ModelCoeffs (the twin's layouts, declared
 // above) do not have, so both are read as 32-bit words at their members' word offsets
 // (tests/shader_layout.rs holds these equal to the structs' offsets).
-const BIQUAD_WORDS: u32 = 5u;
+const STATE_VARIABLE_WORDS: u32 = 6u;
 const KC_WORDS: u32 = 3u;
 const FILTERS_AXIS: u32 = 0u;
-const FILTERS_ANTI_ALIAS: u32 = 220u;
-const FILTERS_SICKNESS: u32 = 230u;
-const FILTERS_SPINE: u32 = 250u;
-const FILTERS_RUNNING_ALPHA: u32 = 280u;
-const FILTERS_DT: u32 = 281u;
-const FILTERS_DECIMATION: u32 = 282u;
-const FILTERS_AXIS_SECTIONS: u32 = 283u;
-const FILTERS_VEC4S: u32 = 74u;
+const FILTERS_ANTI_ALIAS: u32 = 264u;
+const FILTERS_SICKNESS: u32 = 276u;
+const FILTERS_SPINE: u32 = 300u;
+const FILTERS_RUNNING_ALPHA: u32 = 336u;
+const FILTERS_DT: u32 = 337u;
+const FILTERS_DECIMATION: u32 = 338u;
+const FILTERS_AXIS_SECTIONS: u32 = 339u;
+const FILTERS_VEC4S: u32 = 88u;
 const MODEL_GAIN: u32 = 0u;
 const MODEL_KC: u32 = 324u;
 const MODEL_TYRE_K: u32 = 756u;
@@ -188,8 +189,10 @@ fn filter_f32(w: u32) -> f32 {
     return bitcast<f32>(filter_word(w));
 }
 
-fn filter_biquad(w: u32) -> Biquad {
-    return Biquad(filter_f32(w), filter_f32(w + 1u), filter_f32(w + 2u), filter_f32(w + 3u), filter_f32(w + 4u));
+fn filter_state_variable(w: u32) -> StateVariable {
+    return StateVariable(
+        filter_f32(w), filter_f32(w + 1u), filter_f32(w + 2u), filter_f32(w + 3u), filter_f32(w + 4u), filter_f32(w + 5u)
+    );
 }
 
 fn model_word(m: u32, w: u32) -> u32 {
@@ -206,18 +209,20 @@ fn model_kc(m: u32, entry: u32) -> KcEntry {
     return KcEntry(model_word(m, w), model_f32(m, w + 1u), model_f32(m, w + 2u));
 }
 
-// A biquad step returns its output and its next state (transposed direct form II); the
-// caller stores the state back (WGSL pointers into module-scope arrays are avoided).
-struct BiquadStep {
+// A section's step returns its output and its next state; the caller stores the state back
+// (WGSL pointers into module-scope arrays are avoided).
+struct SectionStep {
     y: f32,
     state: array<f32, 2>,
 }
 
-// Each a·b + c in the order of the twin's f32 `mul_add` (unfused, so the bits are the twin's
-// where the adapter does not fuse).
-fn biquad_step(q: Biquad, s: array<f32, 2>, x: f32) -> BiquadStep {
-    let y = q.b0 * x + s[0];
-    return BiquadStep(y, array<f32, 2>((q.b1 * x + s[1]) - q.a1 * y, q.b2 * x - q.a2 * y));
+// A state-variable section's step: its band-pass (s[0]) and low-pass (s[1]) integrators, each
+// a·b + c in the order of the twin's f32 `mul_add` (unfused, so the bits are the twin's where
+// the adapter does not fuse).
+fn state_variable_step(q: StateVariable, s: array<f32, 2>, x: f32) -> SectionStep {
+    let y = q.d * x + (q.c0 * s[0] + q.c1 * s[1]);
+    let v = x - s[1];
+    return SectionStep(y, array<f32, 2>((s[0] - q.e * s[0]) + q.g * v, (s[1] + q.g * s[0]) + q.b * v));
 }
 
 fn running_ms_step(running_ms: f32, alpha: f32, a: f32) -> f32 {
@@ -420,7 +425,7 @@ fn weight_axes(st: ptr<function, ScenarioState>, axes: array<f32, 11>) -> array<
                 break;
             }
             let idx = i * SECTIONS + s;
-            let step = biquad_step(filter_biquad(FILTERS_AXIS + idx * BIQUAD_WORDS), (*st).axis_filter[idx], y);
+            let step = state_variable_step(filter_state_variable(FILTERS_AXIS + idx * STATE_VARIABLE_WORDS), (*st).axis_filter[idx], y);
             (*st).axis_filter[idx] = step.state;
             y = step.y;
         }
@@ -435,7 +440,7 @@ fn weight_axes(st: ptr<function, ScenarioState>, axes: array<f32, 11>) -> array<
 fn spinal_response(st: ptr<function, ScenarioState>, seat_z: f32) -> f32 {
     var y = seat_z;
     for (var s = 0u; s < SPINE_SECTIONS; s++) {
-        let step = biquad_step(filter_biquad(FILTERS_SPINE + s * BIQUAD_WORDS), (*st).spine_filter[s], y);
+        let step = state_variable_step(filter_state_variable(FILTERS_SPINE + s * STATE_VARIABLE_WORDS), (*st).spine_filter[s], y);
         (*st).spine_filter[s] = step.state;
         y = step.y;
     }
@@ -459,7 +464,7 @@ fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion, seat_x: f32) 
         var y = inputs[c];
         for (var s = 0u; s < 2u; s++) {
             let idx = c * 2u + s;
-            let step = biquad_step(filter_biquad(FILTERS_ANTI_ALIAS + s * BIQUAD_WORDS), (*st).slow_filter[idx], y);
+            let step = state_variable_step(filter_state_variable(FILTERS_ANTI_ALIAS + s * STATE_VARIABLE_WORDS), (*st).slow_filter[idx], y);
             (*st).slow_filter[idx] = step.state;
             y = step.y;
         }
@@ -482,7 +487,7 @@ fn weight_sickness(st: ptr<function, ScenarioState>, m: u32, slow: array<f32, 15
         var y = inputs[c];
         for (var s = 0u; s < SECTIONS; s++) {
             let idx = c * SECTIONS + s;
-            let step = biquad_step(filter_biquad(FILTERS_SICKNESS + s * BIQUAD_WORDS), (*st).sickness_filter[idx], y);
+            let step = state_variable_step(filter_state_variable(FILTERS_SICKNESS + s * STATE_VARIABLE_WORDS), (*st).sickness_filter[idx], y);
             (*st).sickness_filter[idx] = step.state;
             y = step.y;
         }

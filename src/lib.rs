@@ -1,7 +1,7 @@
 //! ridesweep: how road roughness, speed and riding time shake a seated driver.
 //!
 //! Layers, each importing only from those before it: [`error`] and [`progress`] →
-//! [`dsp`] (scalar trait, biquads, decimation, Welch) → [`model`] → [`road`] → [`metrics`]
+//! [`dsp`] (scalar trait, second-order sections, decimation, Welch) → [`model`] → [`road`] → [`metrics`]
 //! → [`scenario`] → [`output`] (Parquet tables, dataset, measured signals) → [`solve`]
 //! (the shader's CPU twin, the GPU host, the spectral solver, the prepared plan) →
 //! [`evaluate`] (the CPU, GPU and spectral evaluators behind one interface) → [`sweep`]

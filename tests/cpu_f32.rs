@@ -42,3 +42,28 @@ fn the_dataset_names_the_f32_lanes_and_spectral_refuses_them() {
     refused(&ridesweep(&[&args[..], &["--backend", "cpu-f32"]].concat()), &["spectral", "--backend cpu"]);
     assert!(!spectral.exists(), "nothing written");
 }
+
+/// The f32 lanes against the f64 reference where f32 drifted before the filters became
+/// state-variable sections: short point-contact rides with a 2 s settle, speed profiles
+/// (fore-aft acceleration at 0.1 Hz), road events on a B road and a flat one, and flight with
+/// the stops engaged. `validate` holds every metric to its tolerance (10⁻³; organ peaks
+/// 2·10⁻³); beyond that, every ride metric must stay within 10⁻⁴ (measured ≤ 10⁻⁵), a
+/// regression guard far inside the contract.
+#[test]
+fn f32_lanes_match_the_reference_on_short_rides_profiles_events_and_flight() {
+    for name in ["point_distance", "profiles", "events", "events_flat", "flight"] {
+        let file = format!("tests/data/f32/{name}.toml");
+        let o = ridesweep(&["validate", &file, "--against", "cpu-f32", "--json", "--quiet"]);
+        assert!(o.status.success(), "{file}: {}\n{}", stdout(&o), stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        assert_eq!(v["compared"], v["scenarios"], "{file}");
+        for m in v["metrics"].as_array().unwrap() {
+            assert_eq!(m["pass"], true, "{file}: {m}");
+            let (metric, diff) = (m["metric"].as_str().unwrap(), m["max_rel_diff"].as_f64().unwrap());
+            assert!(metric.starts_with("organ_") || diff <= 1e-4, "{file}: {metric} differs by {diff}");
+            if !metric.ends_with("_peak_freq_hz") && !metric.starts_with("lift_off_fraction") {
+                assert!(m["tolerance"].as_f64().unwrap() <= 2e-3, "{file}: {metric} tolerance {}", m["tolerance"]);
+            }
+        }
+    }
+}

@@ -38,11 +38,12 @@ fn quick() -> Plan {
     Plan::new(Scenarios::load(Path::new(path)).unwrap(), None, None).unwrap()
 }
 
-/// Three design points (front spring stiffness) on point contact, over distance rides at two
-/// speeds and two seeds: 12 rides, one batch unless the batch is forced smaller.
-const FACTORS_POINT_DISTANCE: &str = "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [60, 110]\ndistances_m = [700]\n\
-    seeds = [3, 4]\n[factors]\n\"vehicle.suspension_stiffness_front\" = [24000, 30000, 42000]\n\
-    [solver]\ncontact = \"point\"\nsettle_s = 2\n[output]\ncheckpoint_s = 10\n";
+/// A scenario file of `tests/data/f32/` (the cases `tests/cpu_f32.rs` holds the CPU's f32
+/// lanes to, each file saying what it exercises).
+fn fixture(name: &str) -> Plan {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/f32").join(format!("{name}.toml"));
+    Plan::new(Scenarios::load(&path).unwrap(), None, None).unwrap()
+}
 
 /// A struct's f32 fields by name, and its integer fields by name.
 type Fields = (Vec<(&'static str, Vec<f32>)>, Vec<(&'static str, u32)>);
@@ -280,7 +281,7 @@ fn gpu_metrics_match_the_cpu_reference_on_every_scenario_of_quick() {
 #[test]
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
 fn gpu_matches_the_cpu_on_a_factor_design_with_point_contact_and_distance_rides_in_any_batching() {
-    let sweep = plan(FACTORS_POINT_DISTANCE);
+    let sweep = fixture("point_distance");
     assert_eq!(sweep.expansion.design_points.len(), 3);
     let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
     assert_eq!(scenarios.len(), 12);
@@ -349,26 +350,12 @@ fn gpu_matches_the_cpu_on_a_measured_road() {
 
 /// Speed profiles on the GPU (the chunk cursors' knot legs) against the CPU reference: the
 /// urban stop-and-go cycle, the motorway slow-down and a 36 ± 20 km/h sine of period 10 s
-/// (its fore-aft acceleration where Wd and Wf are least precise in f32) beside a constant
+/// (its fore-aft acceleration at 0.1 Hz, where Wd and Wf sit closest to z = 1) beside a constant
 /// speed.
 #[test]
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
 fn gpu_matches_the_cpu_on_speed_profiles() {
-    let dir = tempfile::tempdir().unwrap();
-    let omega = 2.0 * std::f64::consts::PI / 10.0;
-    let knots: Vec<(f64, f64)> =
-        (0..=40).map(|i| (i as f64 * 0.25, 36.0 - 20.0 * (omega * i as f64 * 0.25).cos())).collect();
-    let list = |f: fn(&(f64, f64)) -> f64| knots.iter().map(|k| f(k).to_string()).collect::<Vec<_>>().join(", ");
-    let sine = format!("name = \"sine\"\nt_s = [{}]\nspeed_kmh = [{}]\n", list(|k| k.0), list(|k| k.1));
-    std::fs::write(dir.path().join("sine.toml"), sine).unwrap();
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/profiles");
-    let text = format!(
-        "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [60]\nprofiles = [\"{}\", \"{}\", \"sine.toml\"]\n\
-         durations_s = [70]\nseeds = [1]\n[solver]\nsettle_s = 2\n[output]\ncheckpoint_s = 10\n",
-        shipped.join("urban.toml").display(),
-        shipped.join("motorway_braking.toml").display()
-    );
-    let sweep = Plan::new(Scenarios::parse(&text, "profiles gpu test", dir.path()).unwrap(), None, None).unwrap();
+    let sweep = fixture("profiles");
     let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
     let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
     assert_gpu_matches_cpu(&sweep, &results);
@@ -380,15 +367,8 @@ fn gpu_matches_the_cpu_on_speed_profiles() {
 #[test]
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
 fn gpu_matches_the_cpu_on_road_events() {
-    let bump = "{ kind = \"bump\", height_m = 0.075, length_m = 3.7, every_m = 60 }";
-    let hole = "{ kind = \"pothole\", depth_m = 0.05, length_m = 0.6, at_m = [130], side = \"right\" }";
-    for (road, classes) in [("", "classes = [\"B\"]\nseeds = [1]\n"), ("flat = true\n", "")] {
-        let text = format!(
-            "[[sweep]]\n{classes}speeds_kmh = [20, 40]\ndurations_s = [30]\n[[sweep]]\n{classes}speeds_kmh = [40]\n\
-             durations_s = [30]\nevents = [{bump}]\n[road]\n{road}events = [{bump}, {hole}]\n\
-             [solver]\nsettle_s = 2\ncontact = \"point\"\n[output]\ncheckpoint_s = 10\n"
-        );
-        let sweep = plan(&text);
+    for name in ["events", "events_flat"] {
+        let sweep = fixture(name);
         let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
         assert!(scenarios.iter().all(|s| s.events.is_some()));
         let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
@@ -402,14 +382,7 @@ fn gpu_matches_the_cpu_on_road_events() {
 #[test]
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
 fn gpu_matches_the_cpu_where_wheels_fly_and_stops_engage() {
-    let sweep = "speeds_kmh = [20, 30, 40, 50]\ndurations_s = [25]\n";
-    let text = format!(
-        "[[sweep]]\n{sweep}[[sweep]]\n{sweep}tyre_contact = \"linear\"\nbump_stops = false\n[road]\nflat = true\n\
-         events = [{{ kind = \"bump\", height_m = 0.15, length_m = 3.7, every_m = 40 }}]\n\
-         [factors]\n\"vehicle.damper_asymmetry_rear\" = [0.5]\n\
-         [solver]\nsettle_s = 2\ncontact = \"point\"\n[output]\ncheckpoint_s = 10\n"
-    );
-    let sweep = plan(&text);
+    let sweep = fixture("flight");
     let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
     let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
     let worst = |f: fn(&ridesweep::metrics::holding::RoadHolding) -> Option<[f64; 2]>| {

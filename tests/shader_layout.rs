@@ -4,7 +4,7 @@
 
 use std::mem::{offset_of, size_of};
 
-use ridesweep::dsp::filter::Biquad;
+use ridesweep::dsp::filter::StateVariable;
 use ridesweep::metrics::dose::DoseSums;
 use ridesweep::solve::gpu::{
     integrate_source, ACCUMULATE_WGSL, FILTERS_UNIFORM_BYTES, INTEGRATE_WGSL, MAX_SEGMENT_SAMPLES, MAX_UNIFORM_MODELS,
@@ -158,7 +158,7 @@ fn accumulate_wgsl_structs_match_the_rust_layouts() {
 #[test]
 fn wgsl_structs_match_the_rust_layouts() {
     let cases = [
-        ("Biquad", rust_struct!(Biquad<f32>, [b0, b1, b2, a1, a2])),
+        ("StateVariable", rust_struct!(StateVariable<f32>, [e, g, b, c0, c1, d])),
         ("DoseSums", dose_sums()),
         ("KcEntry", rust_struct!(KcEntry<f32>, [col, k, c])),
         ("ModelCoeffs", model_coeffs()),
@@ -275,7 +275,11 @@ fn uniform_word_offsets_are_the_struct_offsets() {
             assert_eq!(word(&name), *offset, "{name}: the word offset of {member}");
         }
     }
-    assert_eq!(word("BIQUAD_WORDS") as usize, size_of::<Biquad<f32>>(), "words per biquad");
+    assert_eq!(
+        word("STATE_VARIABLE_WORDS") as usize,
+        size_of::<StateVariable<f32>>(),
+        "words per state-variable section"
+    );
     assert_eq!(word("KC_WORDS") as usize, size_of::<KcEntry<f32>>(), "words per K/C entry");
     assert_eq!(word("MODEL_WORDS"), model_size, "words per model");
     assert_eq!(4 * word("FILTERS_VEC4S") as usize, FILTERS_UNIFORM_BYTES, "the filter uniform's size");

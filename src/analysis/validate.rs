@@ -183,7 +183,8 @@ impl Validation {
     }
 }
 
-/// Largest relative difference of one metric over all scenarios.
+/// Largest relative difference of one metric over all scenarios (an organ metric relative to
+/// the larger of its reference value and its floor, [`ORGAN_RESOLVED_SHARE`]).
 #[derive(Debug, Clone, Serialize)]
 pub struct MetricDiff {
     pub metric: String,
@@ -209,39 +210,10 @@ pub struct BackendReport {
     pub pass: bool,
 }
 
-/// Tolerance of a metric family, GPU (f32) against CPU (f64), and why.
+/// Tolerance of a metric family, f32 (GPU or CPU lanes) against the f64 reference, and why.
 pub fn gpu_tolerance(metric: &str) -> (f64, &'static str) {
     if metric.ends_with("_peak_freq_hz") {
         (0.0, "the peak must fall in the same PSD bin (reported as Hz difference / bin width)")
-    } else if metric.starts_with("msdv_seat_r") {
-        (
-            2e-2,
-            "Wf of the pitch/roll channels keeps ~1e-3 of their broadband level, so f32 round-off in the \
-             anti-alias and Wf sections shows; measured 9e-3 on quick.toml",
-        )
-    } else if metric.contains("msdv") || metric.starts_with("msi_") {
-        (
-            5e-3,
-            "Wf at 200 Hz has poles near z = 1, whose f32 coefficients and round-off shift the weighted \
-             output; the CPU twin run in f32 shows the same (1.5e-3 to 2e-3 against f64); measured 2.5e-3 on \
-             20-40 s point-contact rides with a 2 s settle, 4e-4 on quick.toml",
-        )
-    } else if metric.contains("_x_") {
-        (
-            5e-3,
-            "squares of small angular rates (paper Eqs 22-23) in f32, measured 4e-4; on a speed profile the \
-             fore-aft a_x (0.1-0.5 Hz) meets Wd's 0.4 Hz high-pass, whose f32 round-off grows as 1/(1 - r)^2 for \
-             poles near z = 1: the CPU twin in f32 shows 1.4e-3 and the GPU 2.0e-3 on 36 +/- 20 km/h sines",
-        )
-    } else if metric.contains("_y_") {
-        (2e-3, "squares of small angular rates (paper Eq 23) in f32; measured 4e-4")
-    } else if metric.starts_with("organ_") {
-        (
-            5e-3,
-            "Welch PSD of f32 segment accelerations; measured 5e-4 on random roads. A band the ride barely \
-             excites keeps the round-off of the whole signal: bumps on a flat road put almost nothing in the \
-             neck's band, where the CPU twin in f32 shows 3.3e-3 against f64 and the GPU the same",
-        )
     } else if metric.starts_with("lift_off_fraction") {
         (
             1e-4,
@@ -249,14 +221,46 @@ pub fn gpu_tolerance(metric: &str) -> (f64, &'static str) {
              counted at a threshold, where an f32 force may fall on the other side of zero",
         )
     } else if metric.starts_with("segment_rms") {
-        (1e-4, "unweighted f32 accelerations, partial sums folded in f64; measured 1e-6")
+        (1e-4, "unweighted f32 accelerations, partial sums folded in f64; measured <= 2e-6")
+    } else if metric.starts_with("organ_") && metric.ends_with("_peak_psd_m2_s4_hz") {
+        (
+            2e-3,
+            "a Welch PSD bin of f32 segment accelerations, relative to the larger of the peak and 0.1 % of \
+             the segment's variance per Hz of band: f32 resolves a band to a fraction of the whole signal, \
+             not of the band; measured <= 5.5e-4 on quick.toml, 1.2e-3 in the neck's band with the wheels in \
+             flight (CPU lanes and GPU alike)",
+        )
+    } else if metric.starts_with("organ_") {
+        (
+            1e-3,
+            "the band's power from a Welch PSD of f32 segment accelerations, relative to the larger of it and \
+             0.1 % of the segment's variance (see the peak); measured <= 2.6e-4",
+        )
     } else {
         (
             1e-3,
-            "f32 state, filters and per-chunk partial sums (folded in f64 on the host); measured <= 4e-4 \
-             on quick.toml and on a 20-minute class C ride at 120 km/h",
+            "f32 state, trapezoidal state-variable sections (poles near z = 1 keep their place and their \
+             round-off small) and per-chunk partial sums folded in f64; measured <= 1.5e-5 on quick.toml, \
+             short point-contact rides, speed profiles, road events and flight",
         )
     }
+}
+
+/// The share of a segment's variance below which an organ band is compared against that
+/// share instead of its own power (see [`gpu_tolerance`]).
+pub const ORGAN_RESOLVED_SHARE: f64 = 1e-3;
+
+/// What each organ metric of a reference result is compared relative to: the metric itself,
+/// or [`ORGAN_RESOLVED_SHARE`] of its segment's variance (per Hz of band for a peak), whichever
+/// is larger. By metric name; other metrics are compared relative to themselves.
+fn organ_floors(r: &ScenarioResult) -> BTreeMap<String, f64> {
+    let mut floors = BTreeMap::new();
+    for o in &r.metrics.organs {
+        let variance = ORGAN_RESOLVED_SHARE * o.rms_m_s2 * o.rms_m_s2;
+        floors.insert(format!("organ_{}_peak_psd_m2_s4_hz", o.organ), variance / (o.band_hi_hz - o.band_lo_hz));
+        floors.insert(crate::metrics::ride::metric_name::organ_band_power(&o.organ), variance);
+    }
+    floors
 }
 
 /// Every compared metric of a result, by name.
@@ -336,6 +340,7 @@ pub fn compare_backends(pairs: &Pairs, bin_hz: f64) -> Result<Vec<MetricDiff>> {
     let mut worst: BTreeMap<String, MetricDiff> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();
     for &(a, b) in pairs {
+        let floors = organ_floors(a);
         for (name, x, y) in paired_metrics(a, b, metric_values)? {
             let diff = if name.ends_with("_peak_freq_hz") {
                 ((x - y).abs() / bin_hz).round()
@@ -344,7 +349,8 @@ pub fn compare_backends(pairs: &Pairs, bin_hz: f64) -> Result<Vec<MetricDiff>> {
             } else if x == y || (x.is_nan() && y.is_nan()) {
                 0.0
             } else {
-                (y - x).abs() / x.abs().max(f64::MIN_POSITIVE)
+                let floor = floors.get(&name).copied().unwrap_or(0.0);
+                (y - x).abs() / x.abs().max(floor).max(f64::MIN_POSITIVE)
             };
             let (tolerance, reason) = gpu_tolerance(&name);
             let entry = worst.entry(name.clone()).or_insert_with(|| {

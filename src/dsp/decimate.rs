@@ -1,12 +1,13 @@
 //! Decimation before the slow channels: the motion-sickness weighting Wf (0.08–0.63 Hz) and
 //! the organ PSDs (up to 30 Hz) run at about 200 Hz instead of the solver rate.
 //!
-//! Why: at 1 kHz the Wf poles sit within 5·10⁻⁴ of z = 1, where f32 coefficients lose the
-//! response; at 200 Hz they sit 2.5·10⁻³ away. 200 Hz rather than 10–20 Hz keeps the bilinear
-//! frequency warping of Wf below 0.01 dB up to 2 Hz and leaves the organ bands (≤ 30 Hz)
-//! below the anti-alias corner.
+//! Why: Wf needs nothing above 2 Hz and the organ PSDs nothing above 30 Hz, so at 200 Hz Wf
+//! runs five times less often and its poles sit 2.5·10⁻³ from z = 1 instead of 5·10⁻⁴ (the
+//! state-variable sections keep them either way). 200 Hz rather than 10–20 Hz keeps the
+//! bilinear frequency warping of Wf below 0.01 dB up to 2 Hz and leaves the organ bands
+//! (≤ 30 Hz) below the anti-alias corner.
 
-use super::filter::{butterworth_low_pass_4, digital_response, Biquad, C64};
+use super::filter::{butterworth_low_pass_4, digital_response, StateVariable, C64};
 
 /// Target rate of the decimated channels (Hz).
 pub const DECIMATED_RATE_HZ: f64 = 200.0;
@@ -22,7 +23,7 @@ pub struct Decimation {
     pub input_rate_hz: f64,
     pub output_rate_hz: f64,
     /// Anti-alias sections run at the input rate (identity when factor = 1).
-    pub anti_alias: [Biquad<f64>; 2],
+    pub anti_alias: [StateVariable<f64>; 2],
 }
 
 impl Decimation {
@@ -30,7 +31,7 @@ impl Decimation {
         let factor = (input_rate_hz / DECIMATED_RATE_HZ).round().max(1.0) as u32;
         let output_rate_hz = input_rate_hz / factor as f64;
         let anti_alias = if factor == 1 {
-            [Biquad::identity(), Biquad::identity()]
+            [StateVariable::identity(), StateVariable::identity()]
         } else {
             butterworth_low_pass_4(ANTI_ALIAS_FRACTION * output_rate_hz).map(|s| s.digital(input_rate_hz))
         };

@@ -1,5 +1,12 @@
 //! Second-order sections: analog prototypes, their bilinear (pre-warped) digital form, and the
 //! streaming step shared by the CPU path, the WGSL shader's twin and `evaluate`.
+//!
+//! The digital form is a trapezoidal state-variable filter in its state space
+//! ([`StateVariable`]), not a direct form: the comfort and sickness weightings have poles near
+//! z = 1 (Wf's 0.08 Hz at 200 Hz, the 0.4 Hz high-passes at 1 kHz), where a direct form's
+//! a₁ ≈ −2 and a₂ ≈ 1 leave the poles' place to f32 rounding and amplify round-off by about
+//! 1/(1 − r)². In f32 it costs what the transposed direct form cost, since the input reaches
+//! the output through one multiply-add.
 
 use bytemuck::{Pod, Zeroable};
 use rustfft::num_complex::Complex;
@@ -8,85 +15,113 @@ use super::real::{Arith, Coef};
 
 pub type C64 = Complex<f64>;
 
-/// A digital biquad y = (b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²) x, run in transposed
-/// direct form II. The layout is shared with `shaders/integrate.wgsl`.
+/// A digital second-order section, the pre-warped bilinear transform of an analog one, run
+/// as a trapezoidal state-variable filter (Zavalishin's topology-preserving SVF) in its state
+/// space: s₀ the band-pass and s₁ the low-pass integrator,
+///
+/// s₀' = s₀ − e·s₀ + g·(x − s₁),  s₁' = s₁ + g·s₀ + b·(x − s₁),  y = d·x + c₀·s₀ + c₁·s₁,
+///
+/// with e = 2(1 − a₁), g = 2a₂, b = 2a₃ from the SVF's a₁ = 1/(1 + γ(γ + k)), a₂ = γ·a₁,
+/// a₃ = γ·a₂ (γ = ω₀/K). Every coefficient of the update is a small quantity (γ, γk, γ²)
+/// kept in its own digits, and the update matrix is near-normal, so poles near z = 1 keep
+/// their place in f32 and their round-off stays small; the input reaches the output through
+/// one multiply-add. The layout is shared with `shaders/integrate.wgsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Biquad<R> {
-    pub b0: R,
-    pub b1: R,
-    pub b2: R,
-    pub a1: R,
-    pub a2: R,
+pub struct StateVariable<R> {
+    pub e: R,
+    pub g: R,
+    pub b: R,
+    pub c0: R,
+    pub c1: R,
+    pub d: R,
 }
 
-// SAFETY: five f32 fields, repr(C): no padding, every bit pattern valid.
-unsafe impl Zeroable for Biquad<f32> {}
-unsafe impl Pod for Biquad<f32> {}
-unsafe impl Zeroable for Biquad<f64> {}
-unsafe impl Pod for Biquad<f64> {}
+// SAFETY: six fields of one float type, repr(C): no padding, every bit pattern valid.
+unsafe impl Zeroable for StateVariable<f32> {}
+unsafe impl Pod for StateVariable<f32> {}
+unsafe impl Zeroable for StateVariable<f64> {}
+unsafe impl Pod for StateVariable<f64> {}
 
-impl<R: Arith> Biquad<R> {
+impl<R: Arith> StateVariable<R> {
     /// The section that passes its input unchanged (pads a weighting to a fixed count).
     pub fn identity() -> Self {
-        Biquad { b0: R::ONE, b1: R::ZERO, b2: R::ZERO, a1: R::ZERO, a2: R::ZERO }
+        StateVariable { e: R::ZERO, g: R::ZERO, b: R::ZERO, c0: R::ZERO, c1: R::ZERO, d: R::ONE }
     }
 }
 
-impl Biquad<f64> {
+impl StateVariable<f64> {
     /// The same coefficients at another precision (rounded once, after the f64 design).
-    pub fn cast<R: Arith>(&self) -> Biquad<R> {
-        Biquad {
-            b0: R::from_f64(self.b0),
-            b1: R::from_f64(self.b1),
-            b2: R::from_f64(self.b2),
-            a1: R::from_f64(self.a1),
-            a2: R::from_f64(self.a2),
+    pub fn cast<R: Arith>(&self) -> StateVariable<R> {
+        StateVariable {
+            e: R::from_f64(self.e),
+            g: R::from_f64(self.g),
+            b: R::from_f64(self.b),
+            c0: R::from_f64(self.c0),
+            c1: R::from_f64(self.c1),
+            d: R::from_f64(self.d),
         }
     }
+}
 
-    /// Frequency response at `freq_hz` for sampling rate `fs_hz`.
-    pub fn response(&self, freq_hz: f64, fs_hz: f64) -> C64 {
-        let z1 = C64::from_polar(1.0, -2.0 * std::f64::consts::PI * freq_hz / fs_hz);
-        let z2 = z1 * z1;
-        (self.b0 + z1 * self.b1 + z2 * self.b2) / (1.0 + z1 * self.a1 + z2 * self.a2)
+impl<C: Copy> StateVariable<C> {
+    /// One step with state `s` (the band-pass and low-pass integrators), in the shader's
+    /// order of operations. The coefficients may be scalars that every lane of `R` shares
+    /// (`C` = f64 for lanes of f64): one broadcast each instead of a lane-wide copy, the same bits.
+    #[inline(always)]
+    pub fn step<R: Arith>(&self, s: &mut [R; 2], x: R) -> R
+    where
+        C: Coef<R>,
+    {
+        let (e, g, b, c0, c1, d): (R, R, R, R, R, R) =
+            (self.e.into(), self.g.into(), self.b.into(), self.c0.into(), self.c1.into(), self.d.into());
+        let y = d.mul_add(x, c0.mul_add(s[0], c1 * s[1]));
+        let v = x - s[1];
+        let (s0, s1) = (s[0], s[1]);
+        s[0] = (s0 - e * s0) + g * v;
+        s[1] = (s1 + g * s0) + b * v;
+        y
+    }
+
+    /// Frequency response at `freq_hz` for sampling rate `fs_hz` of the coefficients as they
+    /// run (after any rounding to `C`), from the step's state space.
+    pub fn response(&self, freq_hz: f64, fs_hz: f64) -> C64
+    where
+        C: Into<f64>,
+    {
+        let [e, g, b, c0, c1, d]: [f64; 6] = [self.e, self.g, self.b, self.c0, self.c1, self.d].map(Into::into);
+        // s' = A s + B x with A = [[1 − e, −g], [g, 1 − b]], B = [g, b].
+        let z = C64::from_polar(1.0, 2.0 * std::f64::consts::PI * freq_hz / fs_hz);
+        let (p, q, r, t) = (z - (1.0 - e), C64::from(g), C64::from(-g), z - (1.0 - b));
+        let det = p * t - q * r;
+        let x0 = (t * g - q * b) / det;
+        let x1 = (p * b - r * g) / det;
+        d + x0 * c0 + x1 * c1
     }
 }
 
-/// One step of a biquad with state `s` (transposed direct form II). The coefficients may be
-/// scalars that every lane of `R` shares (`C` = f64 for lanes of f64): one broadcast each
-/// instead of a lane-wide copy, the same bits.
+/// One step of a cascade of sections, each with its own state.
 #[inline(always)]
-pub fn biquad_step<R: Arith, C: Coef<R>>(q: &Biquad<C>, s: &mut [R; 2], x: R) -> R {
-    let (b0, b1, b2, a1, a2): (R, R, R, R, R) = (q.b0.into(), q.b1.into(), q.b2.into(), q.a1.into(), q.a2.into());
-    let y = b0.mul_add(x, s[0]);
-    s[0] = (-a1).mul_add(y, b1.mul_add(x, s[1]));
-    s[1] = (-a2).mul_add(y, b2 * x);
-    y
-}
-
-/// One step of a cascade of biquads, each with its own state.
-#[inline(always)]
-pub fn cascade_step<R: Arith, C: Coef<R>>(sections: &[Biquad<C>], states: &mut [[R; 2]], x: R) -> R {
+pub fn cascade_step<R: Arith, C: Coef<R>>(sections: &[StateVariable<C>], states: &mut [[R; 2]], x: R) -> R {
     // An indexed loop: an iterator's `fold` is left out of line for eight f32 lanes, and so
     // compiled without the AVX of its caller.
     let mut y = x;
     for i in 0..sections.len().min(states.len()) {
-        y = biquad_step(&sections[i], &mut states[i], y);
+        y = sections[i].step(&mut states[i], y);
     }
     y
 }
 
-/// A cascade of f64 biquads whose state survives between calls: feed a long signal in
+/// A cascade of f64 sections whose state survives between calls: feed a long signal in
 /// chunks of any size.
 #[derive(Debug, Clone)]
 pub struct SosFilter {
-    sections: Vec<Biquad<f64>>,
+    sections: Vec<StateVariable<f64>>,
     state: Vec<[f64; 2]>,
 }
 
 impl SosFilter {
-    pub fn new(sections: Vec<Biquad<f64>>) -> Self {
+    pub fn new(sections: Vec<StateVariable<f64>>) -> Self {
         let state = vec![[0.0; 2]; sections.len()];
         SosFilter { sections, state }
     }
@@ -113,15 +148,28 @@ impl AnalogSection {
         poly(&self.num) / poly(&self.den)
     }
 
-    /// Bilinear transform with pre-warping at `warp_hz`, designed in f64.
-    pub fn digital(&self, fs_hz: f64) -> Biquad<f64> {
+    /// Bilinear transform with pre-warping at `warp_hz`, designed in f64. With s = ω₀·σ the section is
+    /// (n₀ + n₁σ + n₂σ²)/(1 + kσ + σ²), and the transform maps σ to (1/g)·(z − 1)/(z + 1).
+    /// A second-order denominator is required (every section here has one).
+    pub fn digital(&self, fs_hz: f64) -> StateVariable<f64> {
+        let [d0, d1, d2] = self.den;
+        assert!(d0 > 0.0 && d2 > 0.0, "a second-order section needs den[0], den[2] > 0: {self:?}");
+        let w0 = (d0 / d2).sqrt();
+        let k = d1 / (d2 * w0);
+        let [n0, n1, n2] = [self.num[0] / d0, self.num[1] * w0 / d0, self.num[2] * w0 * w0 / d0];
         let w = 2.0 * std::f64::consts::PI * self.warp_hz;
-        let k = w / (w / (2.0 * fs_hz)).tan();
-        let map = |c: &[f64; 3]| {
-            [c[0] + c[1] * k + c[2] * k * k, 2.0 * c[0] - 2.0 * c[2] * k * k, c[0] - c[1] * k + c[2] * k * k]
-        };
-        let (b, a) = (map(&self.num), map(&self.den));
-        Biquad { b0: b[0] / a[0], b1: b[1] / a[0], b2: b[2] / a[0], a1: a[1] / a[0], a2: a[2] / a[0] }
+        let g = w0 * (w / (2.0 * fs_hz)).tan() / w;
+        let a1 = 1.0 / (1.0 + g * (g + k));
+        let (a2, a3) = (g * a1, g * g * a1);
+        let (m0, m1, m2) = (n2, n1 - k * n2, n0 - n2);
+        StateVariable {
+            e: 2.0 * a1 * g * (g + k),
+            g: 2.0 * a2,
+            b: 2.0 * a3,
+            c0: m1 * a1 + m2 * a2,
+            c1: m2 * (1.0 - a3) - m1 * a2,
+            d: m0 + m1 * a2 + m2 * a3,
+        }
     }
 }
 
@@ -131,7 +179,7 @@ pub fn analog_response(sections: &[AnalogSection], freq_hz: f64) -> C64 {
 }
 
 /// Response of a cascade of digital sections.
-pub fn digital_response(sections: &[Biquad<f64>], freq_hz: f64, fs_hz: f64) -> C64 {
+pub fn digital_response(sections: &[StateVariable<f64>], freq_hz: f64, fs_hz: f64) -> C64 {
     sections.iter().map(|s| s.response(freq_hz, fs_hz)).product()
 }
 
@@ -174,10 +222,10 @@ mod tests {
 
     #[test]
     fn bilinear_is_exact_at_the_warp_frequency() {
-        let s = low_pass(10.0, 0.7);
-        let d = s.digital(200.0);
-        let (a, b) = (s.response(10.0), d.response(10.0, 200.0));
-        assert!((a - b).norm() < 1e-12, "{a} vs {b}");
+        for s in [low_pass(10.0, 0.7), butterworth_high_pass(10.0)] {
+            let (a, b) = (s.response(10.0), s.digital(200.0).response(10.0, 200.0));
+            assert!((a - b).norm() < 1e-12, "{a} vs {b}");
+        }
     }
 
     #[test]
@@ -187,6 +235,8 @@ mod tests {
         assert!((analog_response(&bw, 6.0).norm() - 1.0).abs() < 1e-7);
     }
 
+    /// A 7 Hz sine through a 5 Hz low-pass: the streamed output's amplitude is the magnitude
+    /// of the response the coefficients claim.
     #[test]
     fn streaming_step_matches_the_frequency_response() {
         let q = low_pass(5.0, 0.9).digital(1000.0);
@@ -195,11 +245,74 @@ mod tests {
         let mut peak: f64 = 0.0;
         for i in 0..20_000 {
             let x = (2.0 * std::f64::consts::PI * f * i as f64 / 1000.0).sin();
-            let y = biquad_step(&q, &mut s, x);
+            let y = q.step(&mut s, x);
             if i > 10_000 {
                 peak = peak.max(y.abs());
             }
         }
         assert!((peak - q.response(f, 1000.0).norm()).abs() < 1e-3);
+    }
+
+    /// The same analog section as the transposed direct form II biquad this module replaced
+    /// (b and a from the pre-warped bilinear transform), stepped at precision `R`.
+    fn direct_form<R: Arith>(s: &AnalogSection, fs_hz: f64) -> impl FnMut(R) -> R {
+        let w = 2.0 * std::f64::consts::PI * s.warp_hz;
+        let k = w / (w / (2.0 * fs_hz)).tan();
+        let map = |c: &[f64; 3]| {
+            [c[0] + c[1] * k + c[2] * k * k, 2.0 * c[0] - 2.0 * c[2] * k * k, c[0] - c[1] * k + c[2] * k * k]
+        };
+        let (b, a) = (map(&s.num), map(&s.den));
+        let [b0, b1, b2, a1, a2] = [b[0] / a[0], b[1] / a[0], b[2] / a[0], a[1] / a[0], a[2] / a[0]].map(R::from_f64);
+        let mut state = [R::ZERO; 2];
+        move |x| {
+            let y = b0.mul_add(x, state[0]);
+            state[0] = (-a1).mul_add(y, b1.mul_add(x, state[1]));
+            state[1] = (-a2).mul_add(y, b2 * x);
+            y
+        }
+    }
+
+    /// Poles near z = 1 in f32: a broadband signal (white noise high-passed at 1.5 Hz, like a
+    /// body's pitch acceleration) through Wf's low-frequency sections at 200 Hz keeps about
+    /// 2·10⁻³ of its level. The sections in f32 stay within 10⁻⁵ of themselves in f64 in RMS;
+    /// the direct form they replaced is off by 10⁻² (so this test fails with it).
+    #[test]
+    fn f32_sections_keep_poles_near_z_1_where_a_direct_form_does_not() {
+        let fs = 200.0;
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut noise = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut high_pass = SosFilter::new(vec![butterworth_high_pass(1.5).digital(fs)]);
+        let input: Vec<f64> = (0..24_000).map(|_| high_pass.step(noise())).collect();
+        let wf = [butterworth_high_pass(0.08), low_pass(0.63, std::f64::consts::FRAC_1_SQRT_2), low_pass(0.25, 0.86)];
+        let rms_error = |mut reference: Box<dyn FnMut(f64) -> f64>, mut candidate: Box<dyn FnMut(f32) -> f32>| {
+            let (mut sq64, mut sq32, mut sq_in) = (0.0, 0.0, 0.0);
+            for (i, &x) in input.iter().enumerate() {
+                let (y64, y32) = (reference(x), candidate(x as f32) as f64);
+                if i >= 4000 {
+                    (sq64, sq32, sq_in) = (sq64 + y64 * y64, sq32 + y32 * y32, sq_in + x * x);
+                }
+            }
+            ((sq32 / sq64).sqrt() - 1.0, (sq64 / sq_in).sqrt())
+        };
+        let sections: Vec<StateVariable<f64>> = wf.iter().map(|s| s.digital(fs)).collect();
+        let sections32: Vec<StateVariable<f32>> = sections.iter().map(|s| s.cast()).collect();
+        let mut states = (vec![[0.0f64; 2]; 3], vec![[0.0f32; 2]; 3]);
+        let (s64, s32) = (&mut states.0, &mut states.1);
+        let (error, kept) =
+            rms_error(Box::new(|x| cascade_step(&sections, s64, x)), Box::new(|x| cascade_step(&sections32, s32, x)));
+        assert!(kept < 1e-2, "the test needs a signal the sections mostly remove: {kept}");
+        assert!(error.abs() < 1e-5, "state-variable sections in f32: {error}");
+        let mut direct64: Vec<_> = wf.iter().map(|s| direct_form::<f64>(s, fs)).collect();
+        let mut direct32: Vec<_> = wf.iter().map(|s| direct_form::<f32>(s, fs)).collect();
+        let (error, _) = rms_error(
+            Box::new(move |x| direct64.iter_mut().fold(x, |y, f| f(y))),
+            Box::new(move |x| direct32.iter_mut().fold(x, |y, f| f(y))),
+        );
+        assert!(error.abs() > 1e-3, "the direct form should drift here: {error}");
     }
 }

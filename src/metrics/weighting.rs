@@ -8,7 +8,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::dsp::filter::{analog_response, butterworth_high_pass, low_pass, AnalogSection, Biquad, C64};
+use crate::dsp::filter::{analog_response, butterworth_high_pass, low_pass, AnalogSection, StateVariable, C64};
 use crate::error::Error;
 
 /// The weightings of ISO 2631-1 (Wj of ISO 2631-1 Annex for the head, as specified).
@@ -97,7 +97,7 @@ impl Weighting {
     }
 
     /// Digital sections for sampling rate `fs_hz`, designed in f64.
-    pub fn digital_sections(self, fs_hz: f64) -> Vec<Biquad<f64>> {
+    pub fn digital_sections(self, fs_hz: f64) -> Vec<StateVariable<f64>> {
         self.analog_sections().iter().map(|s| s.digital(fs_hz)).collect()
     }
 

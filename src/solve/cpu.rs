@@ -403,7 +403,7 @@ pub fn iso_axes<R: Arith, M: Coef<R>>(
     [x, y, seat_z, rx, ry, x, y, back_z, x, y, feet_z]
 }
 
-/// Comfort weighting of every simulated axis (its biquads in cascade; the identity padding
+/// Comfort weighting of every simulated axis (its sections in cascade; the identity padding
 /// after them is skipped).
 #[inline(always)]
 pub fn weight_axes<R: Arith, F: Coef<R>>(

@@ -4,7 +4,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::dsp::filter::Biquad;
+use crate::dsp::filter::StateVariable;
 use crate::dsp::real::{Arith, Real};
 use crate::metrics::dose::DoseSums;
 pub use crate::metrics::ride::{N_AXIS, N_SICK, SICKNESS_AXES, SIMULATED_AXES};
@@ -155,13 +155,13 @@ pub struct Cursor<R> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterBank<R> {
     /// Comfort weighting of each simulated axis, `SECTIONS` sections each.
-    pub axis: [Biquad<R>; N_AXIS * SECTIONS],
+    pub axis: [StateVariable<R>; N_AXIS * SECTIONS],
     /// Anti-alias low-pass before decimation (4th-order Butterworth).
-    pub anti_alias: [Biquad<R>; 2],
+    pub anti_alias: [StateVariable<R>; 2],
     /// Wf at the decimated rate.
-    pub sickness: [Biquad<R>; SECTIONS],
+    pub sickness: [StateVariable<R>; SECTIONS],
     /// ISO 2631-5 seat-to-spine transfer function at the solver's rate.
-    pub spine: [Biquad<R>; SPINE_SECTIONS],
+    pub spine: [StateVariable<R>; SPINE_SECTIONS],
     /// Running-RMS smoothing per step, 1 − e^(−Δt/τ).
     pub running_alpha: R,
     /// Time step Δt (s).

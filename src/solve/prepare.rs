@@ -4,7 +4,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::layout::*;
 use crate::dsp::decimate::Decimation;
-use crate::dsp::filter::Biquad;
+use crate::dsp::filter::StateVariable;
 use crate::dsp::real::Real;
 use crate::error::{Error, Result};
 use crate::metrics::dose::running_ms_alpha;
@@ -99,8 +99,8 @@ pub fn filter_bank<R: Real>(dt_s: f64) -> FilterBank<R> {
     bank
 }
 
-fn padded_sections<R: Real>(weighting: Weighting, fs: f64) -> [Biquad<R>; SECTIONS] {
-    let mut out = [Biquad::identity(); SECTIONS];
+fn padded_sections<R: Real>(weighting: Weighting, fs: f64) -> [StateVariable<R>; SECTIONS] {
+    let mut out = [StateVariable::identity(); SECTIONS];
     for (slot, s) in out.iter_mut().zip(weighting.digital_sections(fs)) {
         *slot = s.cast();
     }
