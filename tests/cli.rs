@@ -575,3 +575,23 @@ fn a_sobol_design_decomposes_the_variance_of_every_response() {
     let i = (0..metric.len()).find(|&i| metric[i] == "ovtv_m_s2" && factor[i] == "seat.g").unwrap();
     assert_eq!((values[k][1], errors[k][1]), (st[i], st_conf[i]));
 }
+
+/// `bench` ends with a whole run of 16 rides on the default backend, phase by phase: the
+/// phases are each measured, and together they are the run's wall time less what `run`
+/// spends outside its evaluator and its tables (claiming the directory, the manifest).
+#[test]
+fn bench_itemises_a_whole_run() {
+    let o = ridesweep(&["bench", "--cpu-only", "--scenarios", "1", "--sim-s", "2", "--whole-run-s", "3", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    let run = rows.iter().find(|r| r["path"].as_str().unwrap().starts_with("run-16x3s-")).expect("the whole-run row");
+    assert_eq!(run["scenarios"], 16);
+    let p = &run["phases"];
+    let names =
+        ["startup_s", "plan_s", "road_design_s", "first_blocks_s", "backend_choice_s", "integrate_s", "write_s"];
+    let phases: Vec<f64> = names.iter().map(|n| p[n].as_f64().unwrap_or_else(|| panic!("{n}: {p}"))).collect();
+    assert!(phases.iter().all(|&x| x > 0.0), "{p}");
+    let (sum, wall) = (phases.iter().sum::<f64>(), run["wall_s"].as_f64().unwrap());
+    assert!(sum <= wall && sum >= 0.5 * wall, "phases {sum} s of {wall} s");
+}

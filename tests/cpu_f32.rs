@@ -67,3 +67,34 @@ fn f32_lanes_match_the_reference_on_short_rides_profiles_events_and_flight() {
         }
     }
 }
+
+/// `--backend auto` without a hardware GPU runs the f32 lanes, says so under `-v`, and the
+/// manifest's shard record keeps which backend ran and why (a machine with a hardware GPU
+/// runs the GPU and names its adapter instead).
+#[test]
+fn auto_runs_the_f32_lanes_without_a_hardware_gpu_and_records_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("auto");
+    let o = ridesweep(&["-v", "run", "scenarios/quick.toml", "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let record = &manifest["shards"]["0/1"];
+    let because = record["backend_chosen_because"].as_str().unwrap_or_else(|| panic!("no reason: {record}"));
+    let backend = record["backend"].as_str().unwrap();
+    assert!(stderr(&o).contains(&format!("--backend auto runs {backend}: ")), "{}", stderr(&o));
+    if backend == "gpu" {
+        assert!(because.contains("hardware GPU"), "{because}");
+    } else {
+        assert_eq!(backend, "cpu-f32", "{record}");
+        assert!(because.contains("f32 CPU lanes") && because.contains("--backend cpu"), "{because}");
+    }
+    let named = dir.path().join("named");
+    let o =
+        ridesweep(&["run", "scenarios/quick.toml", "--out", named.to_str().unwrap(), "--backend", "cpu", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(named.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["shards"]["0/1"]["backend"], "cpu");
+    assert!(manifest["shards"]["0/1"].get("backend_chosen_because").is_none(), "a named backend needs no reason");
+}

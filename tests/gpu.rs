@@ -431,9 +431,9 @@ fn gpu_reads_each_ride_back_once_and_submits_each_chunk_once() {
 }
 
 /// `--backend gpu` with no adapter at all is an error (exit 2), never a silent fallback;
-/// `--backend auto` then runs on the CPU.
+/// `--backend auto` then runs on the f32 CPU lanes and records why in the manifest.
 #[test]
-fn gpu_backend_without_an_adapter_is_refused_and_auto_falls_back_to_the_cpu() {
+fn gpu_backend_without_an_adapter_is_refused_and_auto_falls_back_to_the_f32_lanes() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = dir.path().join("one.toml");
     std::fs::write(
@@ -464,5 +464,7 @@ fn gpu_backend_without_an_adapter_is_refused_and_auto_falls_back_to_the_cpu() {
     let out = dir.path().join("auto");
     let o = no_adapter("auto", &out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("on cpu"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("on cpu-f32"), "{}", String::from_utf8_lossy(&o.stderr));
+    let manifest = std::fs::read_to_string(out.join("manifest.json")).unwrap();
+    assert!(manifest.contains("f32 CPU lanes"), "{manifest}");
 }

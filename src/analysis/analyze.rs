@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use arrow_array::RecordBatch;
 use serde::Serialize;
@@ -16,7 +16,7 @@ use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
 use crate::metrics::exposure::DailyExposure;
 use crate::output::dataset::{Dataset, Manifest};
 use crate::output::table::{
-    column_bool, column_f64, column_opt_str, column_str, read_parquet, write_table, Table, Values,
+    column_bool, column_f64, column_opt_str, column_str, make_durable, read_parquet, write_table, Table, Values,
 };
 use crate::output::text::{maybe, number, table as text_table};
 use crate::scenario::Shard;
@@ -638,10 +638,13 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     if !a.population.quantiles.is_empty() {
         write_table(&dir.join("quantiles.parquet"), &a.population.quantile_table(), &meta)?;
     }
-    match &a.road_holding {
-        Some(h) => write_holding(&dir, h, &meta),
-        None => Ok(()),
+    if let Some(h) = &a.road_holding {
+        write_holding(&dir, h, &meta)?;
     }
+    let entries = std::fs::read_dir(&dir).map_err(|e| Error::io(&dir, "list", e))?;
+    let written: Vec<PathBuf> =
+        entries.flatten().map(|e| e.path()).filter(|p| p.extension() == Some("parquet".as_ref())).collect();
+    make_durable(&written)
 }
 
 /// Hours as printed: minutes below one hour; beyond a day, never within one.

@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::model::modal::{analyze as modal_analysis, max_circular_frequency, ModalAnalysis};
 use crate::model::statics::StaticEquilibrium;
 use crate::model::{LinearModel, Params, WHEELS};
-use crate::output::table::{write_table, Table, Values};
+use crate::output::table::{make_durable, write_table, Table, Values};
 use crate::output::text::{number, table};
 use crate::road::iri::{expected_iri_m_km, iri_m_per_km};
 use crate::road::measured::lead_samples;
@@ -293,6 +293,7 @@ pub fn road(args: RoadArgs) -> Result<i32> {
         ("ridesweep.road.contact".into(), contact.name().into()),
     ];
     write_table(&args.out, &table, &meta)?;
+    make_durable(std::slice::from_ref(&args.out))?;
     let summary = RoadSummary {
         class: class.to_string(),
         class_gd_n0_1e6_m3: class.gd_n0_m3() * 1e6,

@@ -30,7 +30,7 @@ use crate::error::{Error, ErrorKind, Result};
 #[derive(Parser, Debug)]
 #[command(name = "ridesweep", version, about, long_about, max_term_width = 100)]
 pub struct Cli {
-    /// Say what the automatic choices found (e.g. why `--backend auto` runs on the CPU).
+    /// Say what the automatic choices found (e.g. which backend `--backend auto` runs, and why).
     #[arg(short, long, global = true)]
     pub verbose: bool,
     #[command(subcommand)]

@@ -9,7 +9,7 @@ use super::run::SweepArgs;
 use crate::error::{Error, Result};
 use crate::metrics::ride::SIMULATED_AXES;
 use crate::model::{DOF_NAMES, WHEELS};
-use crate::output::table::{write_table, Table, Values};
+use crate::output::table::{make_durable, write_table, Table, Values};
 use crate::solve::record::{record_ride, RideSeries};
 
 #[derive(Args, Debug)]
@@ -54,6 +54,7 @@ pub fn ride(args: RideArgs) -> Result<i32> {
         ("ridesweep.scenario_key".into(), scenario.key()),
     ];
     write_table(&args.out, &series_table(&series), &metadata)?;
+    make_durable(std::slice::from_ref(&args.out))?;
     print(&format!(
         "ride {} ({}): {} samples ({:.1} s) -> {}\n",
         args.id,

@@ -53,7 +53,8 @@ pub struct RunArgs {
     /// Output dataset directory.
     #[arg(long)]
     pub out: PathBuf,
-    /// Which path integrates the rides.
+    /// Which path integrates the rides: auto takes a hardware GPU, else cpu-f32 (within 1e-3 of the
+    /// f64 reference `cpu`); the manifest records which ran and why.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
     /// Time integration or the spectral (frequency-domain) expectation.
@@ -190,8 +191,8 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
     back (xfer_s) and the host's own time (host_s) and, per simulated scenario-second, the host's CPU\n\
     time (host_us/sim-s: this thread and the rayon pool, not the driver's; wait_us/sim-s: its part\n\
     inside device waits) and the bytes read back (rb_B/sim-s) and road bytes written to the device\n\
-    (up_B/sim-s); one core's time per (design point, speed) of the spectral path (ms/resp), and each\n\
-    measurement's peak memory (peak_MB).")]
+    (up_B/sim-s); one core's time per (design point, speed) of the spectral path (ms/resp), each\n\
+    measurement's peak memory (peak_MB), and a whole run of 16 rides phase by phase (run-16x60s).")]
 pub struct BenchArgs {
     /// Batch sizes to measure (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "1,64,1024,8192")]
@@ -203,6 +204,11 @@ pub struct BenchArgs {
     /// in the timing: time against ride length, and peak memory (flat). E.g. 60,600,3600,10800.
     #[arg(long = "lengths-s", value_delimiter = ',')]
     pub lengths_s: Vec<f64>,
+    /// Then one whole `ridesweep run` of 16 rides of this many seconds (after a 1 s settle) on
+    /// the default backend, from the scenario file to the synced dataset, with its fixed costs
+    /// itemised; 0 skips it.
+    #[arg(long = "whole-run-s", default_value_t = 60.0)]
+    pub whole_run_s: f64,
     /// Skip the GPU path.
     #[arg(long)]
     pub cpu_only: bool,
@@ -226,6 +232,7 @@ pub fn bench(args: BenchArgs) -> Result<i32> {
         &args.scenarios,
         args.sim_s,
         &args.lengths_s,
+        args.whole_run_s,
         args.cpu_only,
         args.cpu_max,
         &args.workgroups,

@@ -34,6 +34,40 @@ pub trait Evaluator {
     }
     /// Results in the order of `scenarios`.
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>>;
+    /// Why `--backend auto` chose this evaluator (None where the backend was named).
+    fn chosen_because(&self) -> Option<String> {
+        None
+    }
+}
+
+/// An evaluator `--backend auto` chose, with the reason (recorded in the manifest).
+struct Chosen {
+    inner: Box<dyn Evaluator>,
+    because: String,
+}
+
+impl Evaluator for Chosen {
+    fn backend(&self) -> &str {
+        self.inner.backend()
+    }
+    fn method(&self) -> &str {
+        self.inner.method()
+    }
+    fn adapter(&self) -> Option<String> {
+        self.inner.adapter()
+    }
+    fn threads(&self) -> usize {
+        self.inner.threads()
+    }
+    fn accepts(&self, plan: &Plan) -> Result<()> {
+        self.inner.accepts(plan)
+    }
+    fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+        self.inner.evaluate(plan, scenarios, progress)
+    }
+    fn chosen_because(&self) -> Option<String> {
+        Some(self.because.clone())
+    }
 }
 
 /// Where the rides are integrated.
@@ -47,7 +81,8 @@ pub enum Backend {
     /// The WGSL compute shader (f32) on a GPU adapter; a software adapter (lavapipe) is
     /// accepted and reported; no adapter is an error.
     Gpu,
-    /// A hardware GPU when there is one, the CPU path otherwise.
+    /// A hardware GPU when there is one, the f32 CPU lanes (`cpu-f32`) otherwise; the
+    /// manifest records which ran and why.
     Auto,
 }
 
@@ -91,22 +126,41 @@ pub fn check_pair(backend: Backend, method: Method) -> Result<()> {
 }
 
 /// The evaluator of a backend and method choice; refuses the pairs [`check_pair`] refuses.
-/// `verbose` says why `auto` fell back to the CPU (the probe is silent otherwise).
+/// `auto` takes a hardware GPU, else the f32 CPU lanes (within 10⁻³ of the f64 reference,
+/// and the fastest CPU path); `verbose` says which and why (the probe is silent otherwise).
 pub fn select(backend: Backend, method: Method, verbose: bool) -> Result<Box<dyn Evaluator>> {
     check_pair(backend, method)?;
-    match (method, backend) {
-        (Method::Spectral, _) => Ok(Box::new(spectral::SpectralEvaluator)),
-        (Method::Time, Backend::Cpu) => Ok(Box::new(cpu::CpuEvaluator::Reference)),
-        (Method::Time, Backend::CpuF32) => Ok(Box::new(cpu::CpuEvaluator::F32)),
-        (Method::Time, Backend::Gpu) => Ok(Box::new(gpu::GpuEvaluator::new(true)?)),
-        (Method::Time, Backend::Auto) => match gpu::GpuEvaluator::new(false) {
-            Ok(gpu) => Ok(Box::new(gpu)),
-            Err(e) => {
-                if verbose {
-                    eprintln!("ridesweep: --backend auto: {e}; running on the CPU");
+    let evaluator: Box<dyn Evaluator> = match (method, backend) {
+        (Method::Spectral, _) => return Ok(Box::new(spectral::SpectralEvaluator)),
+        (Method::Time, Backend::Cpu) => return Ok(Box::new(cpu::CpuEvaluator::Reference)),
+        (Method::Time, Backend::CpuF32) => return Ok(Box::new(cpu::CpuEvaluator::F32)),
+        (Method::Time, Backend::Gpu) => return Ok(Box::new(gpu::GpuEvaluator::new(true)?)),
+        (Method::Time, Backend::Auto) => {
+            let probed = match crate::solve::gpu::no_hardware_gpu() {
+                Some(reason) => Err(reason.to_string()),
+                None => gpu::GpuEvaluator::new(false).map_err(|e| e.to_string()),
+            };
+            match probed {
+                Ok(gpu) => {
+                    let because = format!("a hardware GPU adapter: {}", gpu.adapter().unwrap_or_default());
+                    Box::new(Chosen { inner: Box::new(gpu), because })
                 }
-                Ok(Box::new(cpu::CpuEvaluator::Reference))
+                Err(why) => Box::new(Chosen {
+                    inner: Box::new(cpu::CpuEvaluator::F32),
+                    because: format!(
+                        "{why}; the f32 CPU lanes instead (within 1e-3 of the f64 reference, `validate --against \
+                         cpu-f32`; `--backend cpu` runs the reference)"
+                    ),
+                }),
             }
-        },
+        }
+    };
+    if verbose {
+        eprintln!(
+            "ridesweep: --backend auto runs {}: {}",
+            evaluator.backend(),
+            evaluator.chosen_because().unwrap_or_default()
+        );
     }
+    Ok(evaluator)
 }

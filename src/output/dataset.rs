@@ -61,6 +61,9 @@ pub struct ShardRecord {
     pub backend: String,
     /// The GPU adapter (name, driver, device type) when the backend is "gpu".
     pub adapter: Option<String>,
+    /// Why `--backend auto` chose the backend (absent where it was named).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backend_chosen_because: Option<String>,
     pub threads: usize,
     pub wall_s: f64,
     /// Parts reused from an earlier, interrupted run.

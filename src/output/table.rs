@@ -134,7 +134,9 @@ pub fn temporary_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
-/// Write `batches` (one schema) to `path` atomically: temporary file, fsync, rename.
+/// Write `batches` (one schema) to `path` atomically: a temporary file renamed into place, so
+/// no reader ever sees a half-written file under the final name. Not made durable here: a
+/// command makes everything it wrote durable at once with [`make_durable`].
 pub fn write_parquet(path: &Path, schema: Arc<Schema>, batches: &[RecordBatch], metadata: &Metadata) -> Result<()> {
     if let Some(parent) = path.parent() {
         std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "create directory", e))?;
@@ -151,14 +153,31 @@ pub fn write_parquet(path: &Path, schema: Arc<Schema>, batches: &[RecordBatch], 
         for b in batches {
             writer.write(b)?;
         }
-        let file = writer.into_inner()?;
-        file.sync_all().map_err(|e| Error::io(&tmp, "sync", e))?;
+        writer.into_inner()?;
         std::fs::rename(&tmp, path).map_err(|e| Error::io(path, "rename into place", e))
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Make `files` (each already renamed into place) and the directories holding them survive a
+/// power loss: fsyncs issued side by side, one thread each, so the filesystem's journal
+/// commits them together (one commit's wait instead of one per file; `syncfs` would also
+/// flush every other program's writes on that filesystem).
+pub fn make_durable(files: &[PathBuf]) -> Result<()> {
+    let mut dirs: Vec<PathBuf> = files.iter().filter_map(|f| f.parent().map(Path::to_path_buf)).collect();
+    dirs.sort();
+    dirs.dedup();
+    let sync = |path: &PathBuf| -> Result<()> {
+        File::open(path).and_then(|f| f.sync_all()).map_err(|e| Error::io(path, "sync", e))
+    };
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = files.iter().map(|f| scope.spawn(move || sync(f))).collect();
+        handles.into_iter().try_for_each(|h| h.join().expect("an fsync thread panicked"))
+    })?;
+    dirs.iter().try_for_each(sync)
 }
 
 /// Write one table atomically.

@@ -88,6 +88,22 @@ fn rank(t: wgpu::DeviceType) -> u8 {
     }
 }
 
+/// Why this machine cannot have a hardware GPU that a Vulkan, Metal or DX12 driver could
+/// open, or None where it may: on Linux a hardware GPU has a device node (`/dev/dri/renderD*`
+/// for Mesa and AMD, `/dev/nvidia*` for NVIDIA's driver, `/dev/dxg` under WSL). Where there is
+/// none, `--backend auto` skips the adapter probe, which costs about 100 ms where a software
+/// driver is installed (lavapipe initialises LLVM).
+pub fn no_hardware_gpu() -> Option<&'static str> {
+    if !cfg!(target_os = "linux") {
+        return None;
+    }
+    let render_node = std::fs::read_dir("/dev/dri")
+        .map(|d| d.flatten().any(|e| e.file_name().to_string_lossy().starts_with("renderD")))
+        .unwrap_or(false);
+    let other = ["/dev/nvidia0", "/dev/nvidiactl", "/dev/dxg"].iter().any(|p| std::path::Path::new(p).exists());
+    (!render_node && !other).then_some("no GPU device node (/dev/dri/renderD*, /dev/nvidia*, /dev/dxg)")
+}
+
 impl GpuContext {
     /// Pick the best adapter: a hardware GPU first; a software adapter (lavapipe, device type
     /// Cpu) only with `allow_software`. Backends follow `WGPU_BACKEND` (default: Vulkan, Metal,
@@ -100,7 +116,7 @@ impl GpuContext {
         adapters.sort_by_key(|a| rank(a.get_info().device_type));
         let Some(adapter) = adapters.into_iter().next() else {
             return Err(Error::input(
-                "--backend gpu: no GPU adapter found (install a Vulkan driver; on a machine without a GPU, \
+                "no GPU adapter found (install a Vulkan driver; on a machine without a GPU, \
                  mesa-vulkan-drivers provides the lavapipe software adapter)",
             ));
         };

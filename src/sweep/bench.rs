@@ -12,11 +12,12 @@ use crate::error::{Error, Result};
 use crate::evaluate::cpu::{run_cpu, run_cpu_f32, run_cpu_scalar};
 use crate::evaluate::gpu::GpuEvaluator;
 use crate::evaluate::spectral::SpectralEvaluator;
-use crate::evaluate::Evaluator;
+use crate::evaluate::{select, Backend, Evaluator, Method};
 use crate::progress::{thread_cpu_s, Progress};
-use crate::scenario::{Scenario, ScenarioResult, Scenarios};
+use crate::scenario::{Scenario, ScenarioResult, Scenarios, Shard};
 use crate::solve::gpu::DEFAULT_WORKGROUP_SIZE;
 use crate::solve::plan::Plan;
+use crate::sweep::run::{run, RunOptions};
 
 /// One measurement.
 #[derive(Debug, Clone, Serialize)]
@@ -55,6 +56,27 @@ pub struct BenchRow {
     pub ms_per_response: Option<f64>,
     /// Peak resident memory of the process during this measurement (MB), where Linux reports it.
     pub peak_rss_mb: Option<f64>,
+    /// A whole `ridesweep run` only: where its wall time went.
+    pub phases: Option<RunPhases>,
+}
+
+/// The phases of one whole `ridesweep run` (s): what a short sweep pays besides integrating.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunPhases {
+    /// Starting the process and parsing its arguments (`ridesweep --version`, fastest of three).
+    pub startup_s: f64,
+    /// Parsing the scenario file and preparing the plan (models, filters, expansion).
+    pub plan_s: f64,
+    /// Designing the road filters.
+    pub road_design_s: f64,
+    /// Generating the roads' first blocks.
+    pub first_blocks_s: f64,
+    /// Choosing the backend (`auto`: the GPU probe, where one is needed).
+    pub backend_choice_s: f64,
+    /// The evaluator: integration (and any later road blocks).
+    pub integrate_s: f64,
+    /// Writing, merging and syncing the tables and the manifest.
+    pub write_s: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -83,6 +105,9 @@ fn spectral_sweep(n: usize, sim_s: f64, params: Option<&Path>, footprint: bool) 
     );
     Plan::new(Scenarios::parse(&text, "bench", Path::new("."))?, params, None)
 }
+
+/// Rides of the whole-run row.
+const WHOLE_RUN_RIDES: usize = 16;
 
 /// A sweep of `n` rides of `sim_s` seconds on one class C road, at n distinct speeds.
 fn bench_sweep(n: usize, sim_s: f64, params: Option<&Path>) -> Result<Plan> {
@@ -115,7 +140,61 @@ fn row(path: String, plan: &Plan, wall_s: f64) -> BenchRow {
         road_upload_bytes_per_sim_s: None,
         ms_per_response: None,
         peak_rss_mb: peak_rss_mb(),
+        phases: None,
     }
+}
+
+/// The whole job of `ridesweep run` on `n` rides of `sim_s` s (the [`bench_sweep`]) with the
+/// default backend into a scratch directory, phase by phase as `run` goes through them; the
+/// process start is measured on this binary's `--version`.
+fn whole_run(n: usize, sim_s: f64, params: Option<&Path>) -> Result<BenchRow> {
+    let startup_s = (0..3)
+        .map(|_| {
+            let t = Instant::now();
+            let exe = std::env::current_exe().map_err(|e| Error::failed(format!("cannot locate ridesweep: {e}")))?;
+            let status =
+                std::process::Command::new(exe).arg("--version").output().map_err(|e| Error::failed(e.to_string()))?;
+            if !status.status.success() {
+                return Err(Error::failed("ridesweep --version failed"));
+            }
+            Ok(t.elapsed().as_secs_f64())
+        })
+        .collect::<Result<Vec<f64>>>()?
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    let t = Instant::now();
+    let plan = bench_sweep(n, sim_s, params)?;
+    let plan_s = t.elapsed().as_secs_f64();
+    let keys: Vec<usize> = plan.expansion.scenarios.iter().map(|s| plan.road_of[s.id as usize]).collect();
+    let t = Instant::now();
+    plan.roads.design(&keys);
+    let road_design_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    plan.roads.prepare(&keys);
+    let first_blocks_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let mut evaluator = select(Backend::Auto, Method::Time, false)?;
+    let backend_choice_s = t.elapsed().as_secs_f64();
+    let out = std::env::temp_dir().join(format!("ridesweep-bench-run-{}", std::process::id()));
+    let opts = RunOptions { out: out.clone(), shard: Shard::WHOLE, resume: false, part_size: None, quiet: true };
+    let t = Instant::now();
+    let summary = run(&plan, evaluator.as_mut(), &opts);
+    let run_s = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&out);
+    let summary = summary?;
+    let phases = RunPhases {
+        startup_s,
+        plan_s,
+        road_design_s,
+        first_blocks_s,
+        backend_choice_s,
+        integrate_s: summary.evaluate_s,
+        write_s: summary.write_s,
+    };
+    let wall_s = startup_s + plan_s + road_design_s + first_blocks_s + backend_choice_s + run_s;
+    let mut r = row(format!("run-{n}x{sim_s}s-{}", evaluator.backend()), &plan, wall_s);
+    r.phases = Some(phases);
+    Ok(r)
 }
 
 /// Forget the process's peak resident memory so far: hand freed heap back to the system
@@ -181,10 +260,12 @@ type LanePath = fn(&Plan, &[&Scenario], &Progress) -> Result<Vec<ScenarioResult>
 /// Measure every batch size in `sizes` (the CPU path only up to `cpu_max`; the GPU path with
 /// each integrate workgroup size in `workgroups`, or the default), then one ride of each
 /// length in `lengths_s` on the CPU path, road generation included.
+#[allow(clippy::too_many_arguments)]
 pub fn bench(
     sizes: &[usize],
     sim_s: f64,
     lengths_s: &[f64],
+    whole_run_s: f64,
     cpu_only: bool,
     cpu_max: usize,
     workgroups: &[u32],
@@ -192,6 +273,9 @@ pub fn bench(
 ) -> Result<BenchReport> {
     if !(sim_s.is_finite() && sim_s >= 2.0) || sizes.is_empty() || sizes.contains(&0) {
         return Err(Error::input("bench: expected --sim-s >= 2 and batch sizes >= 1"));
+    }
+    if !(whole_run_s == 0.0 || (whole_run_s.is_finite() && whole_run_s >= 2.0)) {
+        return Err(Error::input("bench: expected --whole-run-s 0 (skip) or >= 2"));
     }
     if lengths_s.iter().any(|&l| !(l.is_finite() && l >= 2.0)) {
         return Err(Error::input("bench: expected every --lengths-s value >= 2"));
@@ -281,6 +365,9 @@ pub fn bench(
             report.rows.push(r);
         }
     }
+    if whole_run_s > 0.0 {
+        report.rows.push(whole_run(WHOLE_RUN_RIDES, whole_run_s, params)?);
+    }
     for &length_s in lengths_s {
         let plan = length_sweep(length_s, params)?;
         let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
@@ -346,6 +433,26 @@ impl BenchReport {
                 r.peak_rss_mb.map_or("-".to_string(), |m| format!("{m:.0}"))
             )
             .ok();
+        }
+        for r in &self.rows {
+            if let Some(p) = &r.phases {
+                let ms = |x: f64| format!("{:.1}", 1e3 * x);
+                writeln!(
+                    s,
+                    "{}: {} ms = start-up {} + plan {} + road design {} + first road blocks {} + backend choice {} + \
+                     integration {} + tables {} (ms)",
+                    r.path,
+                    ms(r.wall_s),
+                    ms(p.startup_s),
+                    ms(p.plan_s),
+                    ms(p.road_design_s),
+                    ms(p.first_blocks_s),
+                    ms(p.backend_choice_s),
+                    ms(p.integrate_s),
+                    ms(p.write_s)
+                )
+                .ok();
+            }
         }
         s
     }

@@ -14,7 +14,7 @@ use crate::output::dataset::{Dataset, Manifest, ShardRecord};
 use crate::output::schema::{
     dose_table, organs_table, scenarios_table, sensitivity_table, spectra_table, RunColumns, TABLES,
 };
-use crate::output::table::{read_parquet, write_parquet, write_table, Metadata};
+use crate::output::table::{make_durable, read_metadata, read_parquet, write_parquet, write_table, Metadata};
 use crate::progress::{stop_requested, Progress};
 use crate::scenario::{Scenario, ScenarioResult, Shard};
 use crate::solve::plan::Plan;
@@ -33,6 +33,9 @@ pub struct RunOptions {
 pub struct RunSummary {
     pub record: ShardRecord,
     pub already_complete: bool,
+    /// Wall time in the evaluator (s) and in writing, merging and syncing the tables (s).
+    pub evaluate_s: f64,
+    pub write_s: f64,
 }
 
 /// The manifest of `plan` evaluated by `method` in `shard_count` shards.
@@ -111,7 +114,12 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
     dataset.claim(&manifest)?;
     let shard = opts.shard;
     if opts.resume && dataset.incomplete_shards(shard.count).iter().all(|(s, _)| *s != shard) {
-        return Ok(RunSummary { record: dataset.read_record(shard)?, already_complete: true });
+        return Ok(RunSummary {
+            record: dataset.read_record(shard)?,
+            already_complete: true,
+            evaluate_s: 0.0,
+            write_s: 0.0,
+        });
     }
     let scenarios = plan.expansion.shard(shard);
     let ids: Vec<u32> = scenarios.iter().map(|s| s.id).collect();
@@ -138,7 +146,9 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
 
     let metadata = part_metadata(&manifest, shard, evaluator);
     let parts: Vec<&[&Scenario]> = scenarios.chunks(part_size).collect();
-    let done = |p: usize| TABLES.iter().all(|t| dataset.work_part(t, shard, p).exists());
+    // A part is done when all its tables are there and readable: files are made durable once,
+    // at the shard's end, so one that a power loss cut short before then is made again.
+    let done = |p: usize| TABLES.iter().all(|t| read_metadata(&dataset.work_part(t, shard, p)).is_ok());
     let resumed_parts = (0..parts.len()).filter(|&p| done(p)).count();
     let pending_steps: u64 =
         (0..parts.len()).filter(|&p| !done(p)).flat_map(|p| parts[p].iter()).map(|s| plan.total_steps(s)).sum();
@@ -155,6 +165,7 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         band: plan.file.band(),
         measured: plan.roads.measured(),
     };
+    let (mut evaluate_s, mut write_s) = (0.0, 0.0);
     for (p, part) in parts.iter().enumerate() {
         if done(p) {
             continue;
@@ -169,18 +180,32 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
             )));
         }
         progress.set_message(format!("{} part {}/{}", shard.name(), p + 1, parts.len()));
+        let evaluating = Instant::now();
         let results = evaluator.evaluate(plan, part, &progress).inspect_err(|_| progress.finish())?;
+        evaluate_s += evaluating.elapsed().as_secs_f64();
+        let writing = Instant::now();
         // The scenarios table goes last: a part counts as done only when all of them exist.
         write_table(&dataset.work_part("organs", shard, p), &organs_table(&results), &metadata)?;
         write_table(&dataset.work_part("sensitivity", shard, p), &sensitivity_table(&results), &metadata)?;
         write_table(&dataset.work_part("dose", shard, p), &dose_table(&results), &metadata)?;
         write_table(&dataset.work_part("spectra", shard, p), &spectra_table(&results), &metadata)?;
         write_table(&dataset.work_part("scenarios", shard, p), &scenarios_table(&results, &columns), &metadata)?;
+        write_s += writing.elapsed().as_secs_f64();
     }
     progress.finish();
-    // Merge: every table of the shard is the concatenation of its parts in order; an empty
-    // shard still writes a zero-row part with the full schema.
+    let finishing = Instant::now();
+    // Merge: every table of the shard is the concatenation of its parts in order (one part is
+    // its own concatenation: renamed into place); an empty shard still writes a zero-row part
+    // with the full schema.
     for table in TABLES {
+        if parts.len() == 1 {
+            let (from, to) = (dataset.work_part(table, shard, 0), dataset.part_path(table, shard));
+            if let Some(parent) = to.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "create directory", e))?;
+            }
+            std::fs::rename(&from, &to).map_err(|e| Error::io(&to, "rename into place", e))?;
+            continue;
+        }
         let mut schema = None;
         let mut batches = Vec::new();
         for p in 0..parts.len() {
@@ -194,11 +219,13 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         };
         write_parquet(&dataset.part_path(table, shard), schema, &batches, &metadata)?;
     }
+    make_durable(&TABLES.map(|t| dataset.part_path(t, shard)))?;
     let record = ShardRecord {
         shard: shard.to_string(),
         scenarios: scenarios.len(),
         backend: backend.clone(),
         adapter: evaluator.adapter(),
+        backend_chosen_because: evaluator.chosen_because(),
         threads: evaluator.threads(),
         wall_s: started.elapsed().as_secs_f64(),
         resumed_parts,
@@ -213,7 +240,8 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         manifest.shards.insert(shard.to_string(), record.clone());
         dataset.write_manifest(&manifest)?;
     }
-    Ok(RunSummary { record, already_complete: false })
+    write_s += finishing.elapsed().as_secs_f64();
+    Ok(RunSummary { record, already_complete: false, evaluate_s, write_s })
 }
 
 fn empty_schema(table: &str, columns: &RunColumns) -> std::sync::Arc<arrow_schema::Schema> {
