@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::evaluate::spectral::predicted_spread;
 use crate::evaluate::{select, Backend, Evaluator, Method};
 use crate::metrics::holding::{RoadHolding, LINEAR_MODEL_LIMIT};
+use crate::metrics::ride::metric_name;
 use crate::output::text::{number, table};
 use crate::progress::Progress;
 use crate::scenario::ScenarioResult;
@@ -257,8 +258,8 @@ fn organ_floors(r: &ScenarioResult) -> BTreeMap<String, f64> {
     let mut floors = BTreeMap::new();
     for o in &r.metrics.organs {
         let variance = ORGAN_RESOLVED_SHARE * o.rms_m_s2 * o.rms_m_s2;
-        floors.insert(format!("organ_{}_peak_psd_m2_s4_hz", o.organ), variance / (o.band_hi_hz - o.band_lo_hz));
-        floors.insert(crate::metrics::ride::metric_name::organ_band_power(&o.organ), variance);
+        floors.insert(metric_name::organ_peak_psd(&o.organ), variance / (o.band_hi_hz - o.band_lo_hz));
+        floors.insert(metric_name::organ_band_power(&o.organ), variance);
     }
     floors
 }

@@ -135,25 +135,19 @@ pub fn select(backend: Backend, method: Method, verbose: bool) -> Result<Box<dyn
         (Method::Time, Backend::Cpu) => return Ok(Box::new(cpu::CpuEvaluator::Reference)),
         (Method::Time, Backend::CpuF32) => return Ok(Box::new(cpu::CpuEvaluator::F32)),
         (Method::Time, Backend::Gpu) => return Ok(Box::new(gpu::GpuEvaluator::new(true)?)),
-        (Method::Time, Backend::Auto) => {
-            let probed = match crate::solve::gpu::no_hardware_gpu() {
-                Some(reason) => Err(reason.to_string()),
-                None => gpu::GpuEvaluator::new(false).map_err(|e| e.to_string()),
-            };
-            match probed {
-                Ok(gpu) => {
-                    let because = format!("a hardware GPU adapter: {}", gpu.adapter().unwrap_or_default());
-                    Box::new(Chosen { inner: Box::new(gpu), because })
-                }
-                Err(why) => Box::new(Chosen {
-                    inner: Box::new(cpu::CpuEvaluator::F32),
-                    because: format!(
-                        "{why}; the f32 CPU lanes instead (within 1e-3 of the f64 reference, `validate --against \
-                         cpu-f32`; `--backend cpu` runs the reference)"
-                    ),
-                }),
+        (Method::Time, Backend::Auto) => match gpu::GpuEvaluator::new(false) {
+            Ok(gpu) => {
+                let because = format!("a hardware GPU adapter: {}", gpu.adapter().unwrap_or_default());
+                Box::new(Chosen { inner: Box::new(gpu), because })
             }
-        }
+            Err(e) => Box::new(Chosen {
+                inner: Box::new(cpu::CpuEvaluator::F32),
+                because: format!(
+                    "{e}; the f32 CPU lanes instead (within 1e-3 of the f64 reference, `validate --against \
+                     cpu-f32`; `--backend cpu` runs the reference)"
+                ),
+            }),
+        },
     };
     if verbose {
         eprintln!(

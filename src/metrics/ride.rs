@@ -180,7 +180,7 @@ impl RideMetrics {
             out.push(("dose_msdv_m_s15".into(), d.msdv_m_s15));
         }
         for o in &self.organs {
-            out.push((format!("organ_{}_peak_psd_m2_s4_hz", o.organ), o.peak_psd_m2_s4_hz));
+            out.push((metric_name::organ_peak_psd(&o.organ), o.peak_psd_m2_s4_hz));
             out.push((metric_name::organ_band_power(&o.organ), o.band_power_m2_s4));
             out.push((format!("organ_{}_peak_freq_hz", o.organ), o.peak_freq_hz));
         }
@@ -222,5 +222,10 @@ pub mod metric_name {
     /// ∫ PSD over an organ's band.
     pub fn organ_band_power(organ: &str) -> String {
         format!("organ_{organ}_band_power_m2_s4")
+    }
+
+    /// The PSD peak inside an organ's band.
+    pub fn organ_peak_psd(organ: &str) -> String {
+        format!("organ_{organ}_peak_psd_m2_s4_hz")
     }
 }

@@ -91,9 +91,9 @@ fn rank(t: wgpu::DeviceType) -> u8 {
 /// Why this machine cannot have a hardware GPU that a Vulkan, Metal or DX12 driver could
 /// open, or None where it may: on Linux a hardware GPU has a device node (`/dev/dri/renderD*`
 /// for Mesa and AMD, `/dev/nvidia*` for NVIDIA's driver, `/dev/dxg` under WSL). Where there is
-/// none, `--backend auto` skips the adapter probe, which costs about 100 ms where a software
-/// driver is installed (lavapipe initialises LLVM).
-pub fn no_hardware_gpu() -> Option<&'static str> {
+/// none, a context that refuses software adapters needs no adapter probe, which costs about
+/// 100 ms where a software driver is installed (lavapipe initialises LLVM).
+fn no_hardware_gpu() -> Option<&'static str> {
     if !cfg!(target_os = "linux") {
         return None;
     }
@@ -109,6 +109,9 @@ impl GpuContext {
     /// Cpu) only with `allow_software`. Backends follow `WGPU_BACKEND` (default: Vulkan, Metal,
     /// DX12).
     pub fn new(allow_software: bool) -> Result<Self> {
+        if let Some(reason) = no_hardware_gpu().filter(|_| !allow_software) {
+            return Err(Error::input(reason));
+        }
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
         let instance = wgpu::Instance::new(desc);
