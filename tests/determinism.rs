@@ -1,6 +1,7 @@
 //! The dataset is the same row for row and value for value whether it was produced in one
 //! go, with one thread, in three shards, or after SIGKILL and `--resume`; Ctrl-C stops at a
 //! part boundary with exit code 130, keeps the finished parts and leaves no temporary file.
+//! The road filters shipped in the binary are those the design makes now.
 
 mod common;
 
@@ -188,4 +189,62 @@ fn ctrl_c_stops_at_a_part_boundary_and_resume_finishes() {
     let whole = dir.path().join("whole");
     run(&scenario, &whole, &[]);
     assert_eq!(canonical(&out), canonical(&whole));
+}
+
+/// The default road family (footprint contact) is shipped, and each shipped
+/// design is what the design code makes of its inputs now: the same noise grid and the same
+/// responses, to round-off (the FFTs' arithmetic differs between CPUs). With
+/// `RIDESWEEP_BLESS=1` the files under `data/road/` are written instead.
+#[test]
+fn the_shipped_road_filters_are_what_the_design_makes() {
+    use std::borrow::Cow;
+
+    use ridesweep::road::shipped::{decode, encode, SHIPPED};
+    use ridesweep::road::stream::StreamDesign;
+    use ridesweep::road::RoadOutput;
+    use ridesweep::scenario::Scenarios;
+    use ridesweep::solve::plan::Plan;
+    let families = [("design-footprint.bin", "footprint")];
+    let bless = std::env::var_os("RIDESWEEP_BLESS").is_some();
+    for (file, contact) in families {
+        let text = format!(
+            "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [60]\nseeds = [1]\n[solver]\ncontact = \"{contact}\"\n"
+        );
+        let plan = Plan::new(Scenarios::parse(&text, contact, Path::new(".")).unwrap(), None, None).unwrap();
+        let (key, design) = plan.roads.design_afresh(0);
+        let (road, grid) = (&plan.roads.keys[0], &plan.roads.grids[0]);
+        let outputs: Vec<RoadOutput> =
+            (0..road.layout.tracks.len()).map(|track| RoadOutput::Track { track, contact: road.contact }).collect();
+        let taken = StreamDesign::new(&road.layout, grid.dx_m, grid.band, road.waviness, &outputs);
+        if bless {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/road").join(file);
+            std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+            std::fs::write(&path, encode(&key, design.decimation(), design.responses())).unwrap();
+            continue;
+        }
+        let (_, shipped) =
+            SHIPPED.iter().find(|(name, _)| *name == file).unwrap_or_else(|| panic!("{file} is not shipped"));
+        let shipped = decode(&shipped.bytes).unwrap_or_else(|| panic!("{file}: not a road design file"));
+        let rewrite = "rewrite it: RIDESWEEP_BLESS=1 cargo test --release --test determinism shipped";
+        assert_eq!(shipped.key, key, "{file} was made from other inputs than the default {contact} road's; {rewrite}");
+        assert_eq!(shipped.decimation, design.decimation(), "{file}: noise grid; {rewrite}");
+        let read_in_place = taken.responses().iter().flatten().flatten().all(|h| matches!(h, Cow::Borrowed(_)));
+        assert!(read_in_place, "{file}: a run on the default {contact} road designs its filter instead of reading it");
+        let fresh = design.responses();
+        assert_eq!(shipped.response.len(), fresh.len(), "{file}: outputs; {rewrite}");
+        for (o, (a, b)) in shipped.response.iter().zip(fresh).enumerate() {
+            for (m, (a, b)) in a.iter().zip(b).enumerate() {
+                let (Some(a), Some(b)) = (a, b) else {
+                    assert!(a.is_none() && b.is_none(), "{file}: output {o} on noise line {m}; {rewrite}");
+                    continue;
+                };
+                let peak = b.iter().fold(0.0f64, |p, x| p.max(x.abs()));
+                let worst = a.iter().zip(b.iter()).map(|(x, y)| (x - y).abs()).fold(0.0f64, f64::max);
+                assert!(
+                    a.len() == b.len() && worst <= 1e-12 * peak,
+                    "{file}: output {o} on noise line {m} differs by {worst:e} of a peak {peak:e}; {rewrite}"
+                );
+            }
+        }
+    }
 }

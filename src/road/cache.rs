@@ -278,6 +278,16 @@ impl RoadSet {
         StreamDesign::new(&k.layout, g.dx_m, g.band, k.waviness, &track_outputs(k))
     }
 
+    /// The filter of road `key`'s family designed now (never a shipped one), and the key that
+    /// names its inputs in a shipped file.
+    pub fn design_afresh(&self, key: usize) -> (String, StreamDesign) {
+        let k = &self.keys[key];
+        let g = &self.grids[key];
+        let outputs = track_outputs(k);
+        let name = super::shipped::key(&k.layout, g.dx_m, g.band, k.waviness, &outputs);
+        (name, StreamDesign::designed(&k.layout, g.dx_m, g.band, k.waviness, &outputs))
+    }
+
     fn designed(&self, key: usize) -> &StreamDesign {
         self.designs[key].get().expect("designed by prepare()")
     }
@@ -369,7 +379,14 @@ impl RoadSet {
 
     /// Block `b` of road `key`, made from its seed (uncached).
     fn generate(&self, key: usize, b: u64) -> Block {
-        self.designed(key).block(self.keys[key].seed, b as i64)
+        self.designed(key).block(self.keys[key].seed, b as i64, self.is_read(key, b + 1))
+    }
+
+    /// Whether a ride reads block `b` of source key `key` (the planned roads of every key
+    /// built on it; a block read beyond them is made all the same, its noise drawn anew).
+    fn is_read(&self, key: usize, b: u64) -> bool {
+        let start = b * self.block_len(key);
+        (0..self.keys.len()).any(|k| self.source[k] == key && start < self.grids[k].n_samples as u64)
     }
 
     /// Have block `b` of road `key` generated on a free pool thread, ahead of its readers. A

@@ -37,6 +37,7 @@
 //!   (one per phase of the road grid); what a block's noise shares with the next block's is
 //!   kept for it ([`CarriedNoise`]).
 
+use std::borrow::Cow;
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -49,6 +50,7 @@ use rayon::prelude::*;
 use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 
+use super::shipped::{self, Responses};
 use super::spectrum::{displacement_psd, lateral_coherence, SpatialBand, REFERENCE_GD_N0_M3};
 use super::surface::{along_track_average, Contact, RoadGrid, RoadOutput, SurfaceLayout};
 
@@ -90,18 +92,16 @@ pub struct StreamDesign {
     /// Per output, per noise line: the block-grid response (real, zero-phase) on bins
     /// 0..=fft_len/(2·decimation), 1/fft_len and sqrt(decimation) included; `None` where the
     /// output does not depend on that line.
-    response: Vec<Vec<Option<Vec<f64>>>>,
+    response: Responses,
     carried_noise: Mutex<CarriedNoise>,
 }
 
-/// The transforms of a filter on the noise grid of `decimation` road samples per noise
-/// sample.
+/// The transforms of a filter's blocks on the noise grid of `decimation` road samples per
+/// noise sample.
 struct CoarsePlans {
     /// Road samples per noise sample: the noise is drawn on a grid this much coarser, whose
     /// Nyquist frequency lies above every response (see [`noise_decimation`]).
     decimation: usize,
-    /// The design inverse of the responses (design_len/decimation points).
-    design_inverse: Arc<dyn ComplexToReal<f64>>,
     /// The forward of the noise and of the responses (fft_len/decimation points).
     forward: Arc<dyn RealToComplex<f64>>,
     /// The blocks' inverse, on the coarse noise grid (fft_len/decimation points).
@@ -113,14 +113,9 @@ struct CoarsePlans {
 
 impl CoarsePlans {
     /// Planned side by side (mostly twiddle factors, a `sin_cos` each).
-    fn new(design_len: usize, fft_len: usize, decimation: usize) -> Self {
-        let ((design_inverse, forward), (inverse, phase_ramps)) = rayon::join(
-            || {
-                rayon::join(
-                    || RealFftPlanner::<f64>::new().plan_fft_inverse(design_len / decimation),
-                    || RealFftPlanner::<f64>::new().plan_fft_forward(fft_len / decimation),
-                )
-            },
+    fn new(fft_len: usize, decimation: usize) -> Self {
+        let (forward, (inverse, phase_ramps)) = rayon::join(
+            || RealFftPlanner::<f64>::new().plan_fft_forward(fft_len / decimation),
             || {
                 rayon::join(
                     || RealFftPlanner::<f64>::new().plan_fft_inverse(fft_len / decimation),
@@ -128,8 +123,14 @@ impl CoarsePlans {
                 )
             },
         );
-        CoarsePlans { decimation, design_inverse, forward, inverse, phase_ramps }
+        CoarsePlans { decimation, forward, inverse, phase_ramps }
     }
+}
+
+/// The design grid's inverse for noise drawn every `decimation`-th road sample
+/// (design_len/decimation points): needed only while designing.
+fn design_inverse(design_len: usize, decimation: usize) -> Arc<dyn ComplexToReal<f64>> {
+    RealFftPlanner::<f64>::new().plan_fft_inverse(design_len / decimation)
 }
 
 /// Noise lines one block drew that the next block of the same road reads too (consecutive
@@ -164,6 +165,10 @@ impl CarriedNoise {
         }
     }
 }
+
+/// A noise line's samples on the coarse grid and their spectrum (its transform's input and
+/// output): the sizes of an inverse's output and input too.
+type LineBuffers = (Vec<f64>, Vec<Complex<f64>>);
 
 /// Blocks being generated now, of any road: they share the machine's cores.
 static BLOCKS_IN_FLIGHT: AtomicUsize = AtomicUsize::new(0);
@@ -230,10 +235,52 @@ pub fn along_track(weights: &[f64], input: &[f64], len: usize) -> Vec<f64> {
 }
 
 impl StreamDesign {
-    /// Design the filter (its bins in parallel on the rayon pool: call it outside any lock a
-    /// pool thread may wait on).
+    /// The filter of this road family: shipped in the binary for the default families
+    /// ([`super::shipped`]), designed otherwise (its bins in parallel on the rayon pool: call
+    /// it outside any lock a pool thread may wait on).
     pub fn new(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand, waviness: f64, outputs: &[RoadOutput]) -> Self {
+        let key = shipped::key(layout, dx_m, band, waviness, outputs);
+        let geometry = BlockGeometry::new(layout, dx_m, band, outputs);
+        let rows = layout.tracks.len() + outputs.len();
+        match shipped::find(&key, outputs.len(), rows, geometry.fft_len) {
+            Some((decimation, response)) => {
+                Self::assemble(outputs, geometry, CoarsePlans::new(geometry.fft_len, decimation), response)
+            }
+            None => Self::designed(layout, dx_m, band, waviness, outputs),
+        }
+    }
+
+    /// The filter designed now, never taken from the shipped ones.
+    pub fn designed(
+        layout: &SurfaceLayout,
+        dx_m: f64,
+        band: SpatialBand,
+        waviness: f64,
+        outputs: &[RoadOutput],
+    ) -> Self {
         Self::with_block_ratio(layout, dx_m, band, waviness, outputs, BLOCK_DESIGN_RATIO)
+    }
+
+    fn assemble(outputs: &[RoadOutput], geometry: BlockGeometry, plans: CoarsePlans, response: Responses) -> Self {
+        let lines = response.first().map_or(0, Vec::len);
+        StreamDesign {
+            outputs: outputs.to_vec(),
+            noise_lines: (0..lines).filter(|&m| response.iter().any(|r| r[m].is_some())).collect(),
+            geometry,
+            plans,
+            response,
+            carried_noise: Mutex::new(CarriedNoise::default()),
+        }
+    }
+
+    /// Road samples per noise sample.
+    pub fn decimation(&self) -> usize {
+        self.plans.decimation
+    }
+
+    /// The responses of the outputs to the noise lines.
+    pub fn responses(&self) -> &Responses {
+        &self.response
     }
 
     /// [`StreamDesign::new`] with blocks of `ratio` design lengths (the road is the same for
@@ -329,7 +376,7 @@ impl StreamDesign {
         let class_line: Vec<f64> = at_bin.iter().map(|at| at.map_or(0.0, |(_, _, amplitude)| amplitude)).collect();
         // Per output, per noise line, per bin up to the coarse Nyquist bin (the band ends below
         // it): the responses on the noise grid of `plans.decimation` road samples per noise sample.
-        let coarse_responses = |plans: &CoarsePlans| -> Vec<Vec<Option<Vec<f64>>>> {
+        let coarse_responses = |plans: &CoarsePlans, design_inverse: &dyn ComplexToReal<f64>| -> Responses {
             let decimation = plans.decimation;
             let coarse_bins = design_len / (2 * decimation) + 1;
             let design: Vec<Vec<Vec<f64>>> = (0..outputs.len())
@@ -355,9 +402,7 @@ impl StreamDesign {
                 .map(|per_noise| {
                     per_noise
                         .par_iter()
-                        .map(|d| {
-                            block_response(d, &window, decimation, fft_len, &*plans.design_inverse, &*plans.forward)
-                        })
+                        .map(|d| block_response(d, &window, decimation, fft_len, design_inverse, &*plans.forward))
                         .collect()
                 })
                 .collect();
@@ -386,31 +431,33 @@ impl StreamDesign {
                         .for_each(|(x, g)| *x *= scale * if footprint { *g } else { 1.0 });
                 });
             });
-            response
+            response.into_iter().map(|per_noise| per_noise.into_iter().map(|h| h.map(Cow::Owned)).collect()).collect()
         };
         // The filter is made on the likely grid (the coarsest whose Nyquist frequency lies above
         // the band) while the check that picks the grid runs on the same plans, and made again
         // only where the check picks another grid.
-        let likely = CoarsePlans::new(design_len, fft_len, likely_decimation(dx_m, band, fft_len));
+        let likely_decimation = likely_decimation(dx_m, band, fft_len);
+        let (likely, likely_inverse) = rayon::join(
+            || CoarsePlans::new(fft_len, likely_decimation),
+            || design_inverse(design_len, likely_decimation),
+        );
         let (decimation, on_likely) = rayon::join(
-            || noise_decimation(&full_block_response(&class_line, &window, fft_len, &likely), fft_len),
-            || coarse_responses(&likely),
+            || {
+                noise_decimation(
+                    &full_block_response(&class_line, &window, fft_len, &likely, &*likely_inverse),
+                    fft_len,
+                )
+            },
+            || coarse_responses(&likely, &*likely_inverse),
         );
         let (plans, response) = if decimation == likely.decimation {
             (likely, on_likely)
         } else {
-            let plans = CoarsePlans::new(design_len, fft_len, decimation);
-            let response = coarse_responses(&plans);
+            let plans = CoarsePlans::new(fft_len, decimation);
+            let response = coarse_responses(&plans, &*design_inverse(design_len, decimation));
             (plans, response)
         };
-        StreamDesign {
-            outputs: outputs.to_vec(),
-            noise_lines: (0..n_rows).filter(|&m| response.iter().any(|r| r[m].is_some())).collect(),
-            geometry: BlockGeometry { half, fft_len, margin, block_len },
-            plans,
-            response,
-            carried_noise: Mutex::new(CarriedNoise::default()),
-        }
+        Self::assemble(outputs, BlockGeometry { half, fft_len, margin, block_len }, plans, response)
     }
 
     /// Final samples per block.
@@ -423,40 +470,45 @@ impl StreamDesign {
         self.geometry.block_bytes(self.outputs.len())
     }
 
-    /// Samples [b·block_len, (b+1)·block_len) of every output of road `seed`.
+    /// Samples [b·block_len, (b+1)·block_len) of every output of road `seed`; with
+    /// `next_follows`, the noise block b + 1 shares with it is kept for it.
     ///
     /// The noise lines are drawn and transformed on scoped threads, as many at a time as the
     /// cores not taken by other blocks being generated, then each output sums them in line
     /// order and is transformed back on a thread of its own: the bits do not depend on the
     /// thread count. (Not rayon: a pool thread waiting inside a block's generation could pick
     /// up a ride that waits for that very block.)
-    pub fn block(&self, seed: u64, b: i64) -> Vec<Vec<f64>> {
+    pub fn block(&self, seed: u64, b: i64, next_follows: bool) -> Vec<Vec<f64>> {
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         let workers = (cores / (BLOCKS_IN_FLIGHT.fetch_add(1, Ordering::Relaxed) + 1)).max(1);
-        let out = self.block_on(seed, b, workers);
+        let out = self.block_on(seed, b, workers, next_follows);
         BLOCKS_IN_FLIGHT.fetch_sub(1, Ordering::Relaxed);
         out
     }
 
     /// [`StreamDesign::block`] on `workers` threads.
-    fn block_on(&self, seed: u64, b: i64, workers: usize) -> Vec<Vec<f64>> {
+    fn block_on(&self, seed: u64, b: i64, workers: usize, next_follows: bool) -> Vec<Vec<f64>> {
         let (first_noise, shift) = self.noise_start(b);
-        let next_first_noise = self.noise_start(b + 1).0;
+        let kept_from = next_follows.then(|| self.noise_start(b + 1).0);
         // Each output's spectrum starts as its first line's term, not as zeros read and then
         // written (a calloc'd page read before its first write faults twice).
         let mut spectra: Vec<Vec<Complex<f64>>> = vec![Vec::new(); self.outputs.len()];
+        // A group's buffers serve the next group and then the inverses: every fresh page
+        // costs a fault.
+        let mut spare: Vec<LineBuffers> = Vec::new();
         for group in self.noise_lines.chunks(workers) {
-            let noise = on_threads(group.to_vec(), group.len(), |m| {
-                self.noise_spectrum(seed, m, first_noise, next_first_noise)
+            let items = group.iter().map(|&m| (m, spare.pop())).collect();
+            let noise = on_threads(items, group.len(), |(m, buffers)| {
+                self.noise_spectrum(seed, m, first_noise, kept_from, buffers)
             });
             on_threads(spectra.iter_mut().zip(&self.response).collect(), workers, |(spectrum, response)| {
-                for (&m, noise_spectrum) in group.iter().zip(&noise) {
+                for (&m, (_, noise_spectrum)) in group.iter().zip(&noise) {
                     match &response[m] {
                         Some(h) if spectrum.is_empty() => {
-                            spectrum.extend(noise_spectrum.iter().zip(h).map(|(x, h)| x * *h));
+                            spectrum.extend(noise_spectrum.iter().zip(h.iter()).map(|(x, h)| x * *h));
                         }
                         Some(h) => {
-                            for ((s, x), h) in spectrum.iter_mut().zip(noise_spectrum).zip(h) {
+                            for ((s, x), h) in spectrum.iter_mut().zip(noise_spectrum).zip(h.iter()) {
                                 *s += x * *h;
                             }
                         }
@@ -464,8 +516,10 @@ impl StreamDesign {
                     }
                 }
             });
+            spare = noise;
         }
-        on_threads(spectra, workers, |spectrum| self.road_samples(&spectrum, shift))
+        let items = spectra.into_iter().map(|spectrum| (spectrum, spare.pop())).collect();
+        on_threads(items, workers, |(spectrum, buffers)| self.road_samples(&spectrum, shift, buffers))
     }
 
     /// The first noise sample of block `b`'s transform, and how many road samples it lies
@@ -484,14 +538,14 @@ impl StreamDesign {
     /// Road sample d·j + r is sample j of the coarse inverse of the spectrum delayed by
     /// shift − r road samples: its bins are the same, turned by e^(2πi·k·(r − shift)/fft_len).
     /// (One inverse at fft_len points, three quarters of its bins zero, cost three times more.)
-    fn road_samples(&self, spectrum: &[Complex<f64>], shift: usize) -> Vec<f64> {
+    fn road_samples(&self, spectrum: &[Complex<f64>], shift: usize, buffers: Option<LineBuffers>) -> Vec<f64> {
         let BlockGeometry { half, margin, block_len, .. } = self.geometry;
         let d = self.plans.decimation;
         // The response spans ±half taps, and a footprint's along-track average ±margin more.
         let first = half + margin;
         let mut samples = vec![0.0; block_len];
-        let mut turned = self.plans.inverse.make_input_vec();
-        let mut coarse = self.plans.inverse.make_output_vec();
+        let (mut coarse, mut turned) =
+            buffers.unwrap_or_else(|| (self.plans.inverse.make_output_vec(), self.plans.inverse.make_input_vec()));
         for r in 0..d {
             // Delays of either sign: the ramp of |r − shift|, conjugated where it is negative.
             match r.abs_diff(shift) {
@@ -514,29 +568,42 @@ impl StreamDesign {
     }
 
     /// The spectrum of noise line `m` of road `seed` over the block's transform, on the coarse
-    /// noise grid from its sample `first_noise`.
-    /// The noise the next block's transform shares with this one (from `next_first_noise`)
-    /// is kept for it, and what the previous block kept is taken instead of drawn again.
-    fn noise_spectrum(&self, seed: u64, m: usize, first_noise: i64, next_first_noise: i64) -> Vec<Complex<f64>> {
-        let mut noise = vec![0.0; self.geometry.fft_len / self.plans.decimation];
+    /// noise grid from its sample `first_noise`, in `buffers` if given (every value is
+    /// overwritten), with the noise buffer it was transformed from.
+    /// The noise the next block's transform shares with this one (from `kept_from`, if it
+    /// follows) is kept for it, and what the previous block kept is taken instead of drawn again.
+    fn noise_spectrum(
+        &self,
+        seed: u64,
+        m: usize,
+        first_noise: i64,
+        kept_from: Option<i64>,
+        buffers: Option<LineBuffers>,
+    ) -> LineBuffers {
+        let (mut noise, mut spectrum) = buffers.unwrap_or_else(|| {
+            (vec![0.0; self.geometry.fft_len / self.plans.decimation], self.plans.forward.make_output_vec())
+        });
         let carried = self.carried_noise.lock().expect("carried noise lock").take(seed, m, first_noise);
         let drawn_from = carried.map_or(0, |c| {
             noise[..c.len()].copy_from_slice(&c);
             c.len()
         });
         white_noise(seed, m as u64, first_noise + drawn_from as i64, &mut noise[drawn_from..]);
-        let shared = noise[(next_first_noise - first_noise) as usize..].to_vec();
-        self.carried_noise.lock().expect("carried noise lock").keep(seed, m, next_first_noise, shared);
-        let mut spectrum = self.plans.forward.make_output_vec();
+        if let Some(next_first) = kept_from {
+            let shared = noise[(next_first - first_noise) as usize..].to_vec();
+            self.carried_noise.lock().expect("carried noise lock").keep(seed, m, next_first, shared);
+        }
         self.plans.forward.process(&mut noise, &mut spectrum).expect("sizes from the plan");
-        spectrum
+        (noise, spectrum)
     }
 
     /// Samples [start, start + len) of every output of road `seed`, assembled from blocks.
     pub fn samples(&self, seed: u64, start: i64, len: usize) -> Vec<Vec<f64>> {
         let mut out = vec![Vec::with_capacity(len); self.outputs.len()];
-        for (b, within) in block_spans(start, len, self.geometry.block_len) {
-            let block = self.block(seed, b);
+        let spans: Vec<_> = block_spans(start, len, self.geometry.block_len).collect();
+        let last = spans.last().map(|(b, _)| *b);
+        for (b, within) in spans {
+            let block = self.block(seed, b, Some(b) != last);
             for (o, samples) in out.iter_mut().zip(&block) {
                 o.extend_from_slice(&samples[within.clone()]);
             }
@@ -567,20 +634,16 @@ pub fn generate(
     StreamDesign::new(layout, grid.dx_m, grid.band, grid.waviness, outputs).samples(seed, first, grid.n_samples)
 }
 
-/// e^(2πi·k·q/len) for q = 1..decimation (outer) and k = 0..=len/(2·decimation).
+/// e^(2πi·k·q/len) for q = 1..decimation (outer) and k = 0..=len/(2·decimation), each as
+/// e^(2πi·j·S/len)·e^(2πi·r/len) for k·q = j·S + r from two short tables: within an ulp or
+/// two of its own `sin_cos`, at a fraction of the cost.
 fn phase_ramps(len: usize, decimation: usize) -> Vec<Vec<Complex<f64>>> {
-    (1..decimation)
-        .map(|q| {
-            (0..=len / (2 * decimation))
-                .into_par_iter()
-                .map(|k| {
-                    // k·q < len/2: exact in f64, one rounding in the angle.
-                    let (sin, cos) = (2.0 * std::f64::consts::PI * (k * q) as f64 / len as f64).sin_cos();
-                    Complex::new(cos, sin)
-                })
-                .collect()
-        })
-        .collect()
+    const S: usize = 256;
+    let last = len / (2 * decimation);
+    let root = |m: usize| Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * m as f64 / len as f64);
+    let fine: Vec<Complex<f64>> = (0..S).map(root).collect();
+    let coarse: Vec<Complex<f64>> = (0..=last * (decimation - 1) / S).map(|j| root(j * S)).collect();
+    (1..decimation).map(|q| (0..=last).map(|k| coarse[k * q / S] * fine[k * q % S]).collect()).collect()
 }
 
 /// The Hann window of the impulse responses, at taps 0..=half (it is even, and zero at ±half).
@@ -656,7 +719,13 @@ fn wrap(k: i64, len: usize) -> usize {
 /// full bin k sums the phases' bins k mod (fft_len/d) turned by e^(−2πi·k·r/fft_len). The
 /// design must be zero above the coarse Nyquist bin design_len/(2d), as the class line is on
 /// the likely grid.
-fn full_block_response(design: &[f64], window: &[f64], fft_len: usize, plans: &CoarsePlans) -> Vec<f64> {
+fn full_block_response(
+    design: &[f64],
+    window: &[f64],
+    fft_len: usize,
+    plans: &CoarsePlans,
+    design_inverse: &dyn ComplexToReal<f64>,
+) -> Vec<f64> {
     let d = plans.decimation;
     let half = window.len() - 1;
     let design_len = 2 * half;
@@ -671,8 +740,8 @@ fn full_block_response(design: &[f64], window: &[f64], fft_len: usize, plans: &C
                 0 => design[..=nyquist].iter().map(|&x| Complex::new(x, 0.0)).collect(),
                 _ => design[..=nyquist].iter().zip(&design_ramps[r - 1]).map(|(&x, w)| w * x).collect(),
             };
-            let mut taps = plans.design_inverse.make_output_vec();
-            coarse_inverse(&mut turned, d, &*plans.design_inverse, &mut taps);
+            let mut taps = design_inverse.make_output_vec();
+            coarse_inverse(&mut turned, d, design_inverse, &mut taps);
             // Tap t = d·j + r at j of the phase's block grid, normalised as `block_response`'s.
             let mut kernel = vec![0.0; coarse_fft];
             // j from ⌈(−half − r)/d⌉ to ⌊(half − r)/d⌋.
@@ -903,9 +972,9 @@ mod tests {
     fn a_block_is_the_same_on_any_number_of_threads() {
         let d = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
         assert_eq!(d.noise_lines, [0, 1, 2, 3]);
-        let alone = d.block_on(5, 1, 1);
+        let alone = d.block_on(5, 1, 1, true);
         for workers in [2, 3, 16] {
-            assert!(d.block_on(5, 1, workers) == alone, "{workers} threads change the road's bits");
+            assert!(d.block_on(5, 1, workers, true) == alone, "{workers} threads change the road's bits");
         }
     }
 
@@ -934,7 +1003,7 @@ mod tests {
             inverse.process(&mut full, &mut line).expect("sizes from the plan");
             let expected = &line[first..first + d.geometry.block_len];
             let scale = expected.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let got = d.road_samples(&spectrum, shift);
+            let got = d.road_samples(&spectrum, shift, None);
             let worst = got.iter().zip(expected).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             assert!(worst < 1e-12 * scale, "shift {shift}: {worst:e} of {scale:e}");
         }
@@ -943,16 +1012,16 @@ mod tests {
     #[test]
     fn a_block_is_the_same_whether_its_noise_was_carried_or_drawn() {
         let d = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
-        let drawn = d.block_on(5, 2, 1);
+        let drawn = d.block_on(5, 2, 1, true);
         let carried_lines = |d: &StreamDesign| d.carried_noise.lock().unwrap().lines.len();
         // Block 2 kept block 3's shared noise, once even where it is made again; a fresh design
         // has none to give.
         assert_eq!(carried_lines(&d), d.noise_lines.len());
-        assert!(d.block_on(5, 2, 1) == drawn);
+        assert!(d.block_on(5, 2, 1, true) == drawn);
         assert_eq!(carried_lines(&d), d.noise_lines.len());
         let fresh = design(&FOOTPRINT, BLOCK_DESIGN_RATIO);
-        fresh.block_on(5, 1, 1);
-        let carried = fresh.block_on(5, 2, 1);
+        fresh.block_on(5, 1, 1, true);
+        let carried = fresh.block_on(5, 2, 1, true);
         // Block 1's noise taken by block 2, block 2's kept for block 3.
         assert_eq!(carried_lines(&fresh), d.noise_lines.len());
         assert!(carried == drawn, "carried noise changes the road's bits");
@@ -1160,7 +1229,13 @@ mod tests {
         let peak = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let round_off = f64::EPSILON * (fft_len as f64).log2() * peak;
         for d in [1, 2, 4] {
-            let assembled = full_block_response(&design, &window, fft_len, &CoarsePlans::new(design_len, fft_len, d));
+            let assembled = full_block_response(
+                &design,
+                &window,
+                fft_len,
+                &CoarsePlans::new(fft_len, d),
+                &*design_inverse(design_len, d),
+            );
             assert_eq!(assembled.len(), full.len());
             let worst = assembled.iter().zip(&full).map(|(a, f)| (a - f).abs()).fold(0.0, f64::max);
             eprintln!("d = {d}: assembled full response, worst difference {:.2e} of the peak", worst / peak);

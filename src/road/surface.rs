@@ -28,7 +28,7 @@ impl Contact {
 }
 
 /// One wheel track: the lines across its footprint.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Track {
     /// Lateral position of the track centre (m), positive to the right.
     pub y_m: f64,
@@ -39,7 +39,7 @@ pub struct Track {
 }
 
 /// Where the lines lie and which wheel runs on which track.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SurfaceLayout {
     /// Lateral position of every generated line (m), ascending.
     pub lines_y_m: Vec<f64>,
@@ -116,7 +116,7 @@ impl RoadGrid {
 }
 
 /// What to compute from the surface.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum RoadOutput {
     /// One generated line.
     Line(usize),
