@@ -41,8 +41,11 @@ fn start_and_wait_for_first_part(scenario: &Path, out: &Path, stderr: Stdio) -> 
         .stderr(stderr)
         .spawn()
         .unwrap();
-    let first = out.join("_work/part-00000-of-00001/scenarios-000000.parquet");
-    assert!(wait_for(&mut child, &first, Duration::from_secs(60)), "the first part never appeared");
+    // The part's tables are written side by side: it is done when all of them are there.
+    for table in TABLES {
+        let first = out.join(format!("_work/part-00000-of-00001/{table}-000000.parquet"));
+        assert!(wait_for(&mut child, &first, Duration::from_secs(60)), "the first part's {table} never appeared");
+    }
     child
 }
 

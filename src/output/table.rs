@@ -16,6 +16,7 @@ use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
+use parquet::schema::types::ColumnPath;
 
 use crate::error::{Error, Result};
 
@@ -145,7 +146,15 @@ pub fn write_parquet(path: &Path, schema: Arc<Schema>, batches: &[RecordBatch], 
     let result = (|| -> Result<()> {
         let file = File::create(&tmp).map_err(|e| Error::io(&tmp, "create", e))?;
         let kv = metadata.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect();
-        let props = WriterProperties::builder()
+        // Measured floats rarely repeat: a dictionary page for each float column doubled the
+        // time to write a wide table and made its file larger.
+        let props = schema
+            .fields()
+            .iter()
+            .filter(|f| f.data_type() == &DataType::Float64)
+            .fold(WriterProperties::builder(), |b, f| {
+                b.set_column_dictionary_enabled(ColumnPath::from(f.name().as_str()), false)
+            })
             .set_compression(Compression::ZSTD(ZstdLevel::default()))
             .set_key_value_metadata(Some(kv))
             .build();

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 
 use crate::error::{Error, Result};
@@ -14,7 +15,7 @@ use crate::output::dataset::{Dataset, Manifest, ShardRecord};
 use crate::output::schema::{
     dose_table, organs_table, scenarios_table, sensitivity_table, spectra_table, RunColumns, TABLES,
 };
-use crate::output::table::{make_durable, read_metadata, read_parquet, write_parquet, write_table, Metadata};
+use crate::output::table::{make_durable, read_metadata, read_parquet, write_parquet, write_table, Metadata, Table};
 use crate::progress::{stop_requested, Progress};
 use crate::scenario::{Scenario, ScenarioResult, Shard};
 use crate::solve::plan::Plan;
@@ -184,12 +185,10 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         let results = evaluator.evaluate(plan, part, &progress).inspect_err(|_| progress.finish())?;
         evaluate_s += evaluating.elapsed().as_secs_f64();
         let writing = Instant::now();
-        // The scenarios table goes last: a part counts as done only when all of them exist.
-        write_table(&dataset.work_part("organs", shard, p), &organs_table(&results), &metadata)?;
-        write_table(&dataset.work_part("sensitivity", shard, p), &sensitivity_table(&results), &metadata)?;
-        write_table(&dataset.work_part("dose", shard, p), &dose_table(&results), &metadata)?;
-        write_table(&dataset.work_part("spectra", shard, p), &spectra_table(&results), &metadata)?;
-        write_table(&dataset.work_part("scenarios", shard, p), &scenarios_table(&results, &columns), &metadata)?;
+        // Side by side (the pool is idle between parts); a part is done only when all exist.
+        TABLES.par_iter().try_for_each(|&table| {
+            write_table(&dataset.work_part(table, shard, p), &part_table(table, &results, &columns), &metadata)
+        })?;
         write_s += writing.elapsed().as_secs_f64();
     }
     progress.finish();
@@ -215,7 +214,7 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         }
         let schema = match schema {
             Some(s) => s,
-            None => empty_schema(table, &columns),
+            None => part_table(table, &[], &columns).schema(),
         };
         write_parquet(&dataset.part_path(table, shard), schema, &batches, &metadata)?;
     }
@@ -244,14 +243,15 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
     Ok(RunSummary { record, already_complete: false, evaluate_s, write_s })
 }
 
-fn empty_schema(table: &str, columns: &RunColumns) -> std::sync::Arc<arrow_schema::Schema> {
-    let empty: [ScenarioResult; 0] = [];
+/// Table `table` (one of [`TABLES`]) of a part's results.
+fn part_table(table: &str, results: &[ScenarioResult], columns: &RunColumns) -> Table {
     match table {
-        "scenarios" => scenarios_table(&empty, columns).schema(),
-        "organs" => organs_table(&empty).schema(),
-        "sensitivity" => sensitivity_table(&empty).schema(),
-        "spectra" => spectra_table(&empty).schema(),
-        _ => dose_table(&empty).schema(),
+        "scenarios" => scenarios_table(results, columns),
+        "organs" => organs_table(results),
+        "sensitivity" => sensitivity_table(results),
+        "spectra" => spectra_table(results),
+        "dose" => dose_table(results),
+        other => unreachable!("`{other}` is not one of the dataset's tables"),
     }
 }
 
