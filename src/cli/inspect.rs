@@ -57,8 +57,10 @@ pub fn params(args: ParamsArgs) -> Result<i32> {
 pub struct ModalArgs {
     /// Print JSON: {"normal_modes": [{"natural_hz", "dominant_dof"}], "modes": [{"natural_hz", "damped_hz",
     /// "damping_ratio", "overdamped", "real_poles_hz", "dominant_dof"}],
-    /// "static_equilibrium": {"total_weight_n", "tyre_load_n", "suspension_compression_m", "tyre_compression_m"}}
-    /// (wheels in the order fr, fl, rr, rl).
+    /// "static_equilibrium": {"total_weight_n", "tyre_load_n", "suspension_compression_m", "tyre_compression_m"},
+    /// "linear_model": {"dof_names", "input_names", "mass", "stiffness", "damping", "input_stiffness",
+    /// "input_damping"}} (wheels in the order fr, fl, rr, rl; the linear model M z̈ + C ż + K z = Kq q + Cq q̇
+    /// in SI units, matrices as lists of rows, for use in other tools).
     #[arg(long)]
     pub json: bool,
     #[command(flatten)]
@@ -68,16 +70,38 @@ pub struct ModalArgs {
 /// Entry point of `ridesweep modal`.
 pub fn modal(args: ModalArgs) -> Result<i32> {
     let params = Params::load(args.params.params.as_deref())?;
-    let modal = modal_analysis(&LinearModel::full(&params));
+    let model = LinearModel::full(&params);
+    let modal = modal_analysis(&model);
     let statics = StaticEquilibrium::of(&params);
     if args.json {
+        #[derive(Serialize)]
+        struct LinearModelJson<'a> {
+            dof_names: &'a [&'static str],
+            input_names: &'a [String],
+            mass: Vec<f64>,
+            stiffness: Vec<Vec<f64>>,
+            damping: Vec<Vec<f64>>,
+            input_stiffness: Vec<Vec<f64>>,
+            input_damping: Vec<Vec<f64>>,
+        }
         #[derive(Serialize)]
         struct ModalJson<'a> {
             #[serde(flatten)]
             modal: &'a ModalAnalysis,
             static_equilibrium: &'a StaticEquilibrium,
+            linear_model: LinearModelJson<'a>,
         }
-        print_json(&ModalJson { modal: &modal, static_equilibrium: &statics })?;
+        let rows = |m: &nalgebra::DMatrix<f64>| m.row_iter().map(|r| r.iter().copied().collect()).collect();
+        let linear_model = LinearModelJson {
+            dof_names: &model.dof_names,
+            input_names: &model.input_names,
+            mass: model.mass.iter().copied().collect(),
+            stiffness: rows(&model.stiffness),
+            damping: rows(&model.damping),
+            input_stiffness: rows(&model.input_stiffness),
+            input_damping: rows(&model.input_damping),
+        };
+        print_json(&ModalJson { modal: &modal, static_equilibrium: &statics, linear_model })?;
         return Ok(0);
     }
     let damped: Vec<Vec<String>> = modal
