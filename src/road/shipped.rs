@@ -4,8 +4,8 @@
 //! its inputs are exactly those it was made from, and designs the filter otherwise.
 //!
 //! The files under `data/road/` are written by the test that also checks them
-//! (`RIDESWEEP_BLESS=1 cargo test --release --test shipped_designs`); it fails when the design
-//! code or the default parameters change and the files were not written again.
+//! (`RIDESWEEP_BLESS=1 cargo test --release --test determinism shipped`); it fails when the
+//! design code or the default parameters change and the files were not written again.
 //!
 //! Format: a line `ridesweep road design <FORMAT>`, a line holding the design's inputs as
 //! JSON (the key), then little-endian u32 decimation, outputs, rows and bins per response, one
