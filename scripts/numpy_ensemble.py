@@ -25,6 +25,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -134,10 +135,8 @@ def main():
         model = {k: np.array(lm[k]) for k in ["mass", "stiffness", "damping", "input_stiffness", "input_damping"]}
         model["dof_names"] = lm["dof_names"]
         params = subprocess.run([exe, "params", "--dump"], check=True, capture_output=True, text=True).stdout
-        vehicle = dict(
-            line.split(" = ") for section in params.split("\n[")[:1] for line in section.splitlines()[1:] if " = " in line
-        )
-        wheelbase_m = float(vehicle["a"]) + float(vehicle["b"])
+        vehicle = tomllib.loads(params)["vehicle"]
+        wheelbase_m = vehicle["a"] + vehicle["b"]
         length_m = max(speeds_kmh()) / 3.6 * (SETTLE_S + RIDE_S) + wheelbase_m + 2.0
         road_file = tmp / "road.parquet"
         subprocess.run(
