@@ -203,8 +203,6 @@ fn the_shipped_road_filters_are_what_the_design_makes() {
     use std::borrow::Cow;
 
     use ridesweep::road::shipped::{decode, encode, SHIPPED};
-    use ridesweep::road::stream::StreamDesign;
-    use ridesweep::road::RoadOutput;
     use ridesweep::scenario::Scenarios;
     use ridesweep::solve::plan::Plan;
     let families = [("design-footprint.bin", "footprint")];
@@ -215,10 +213,8 @@ fn the_shipped_road_filters_are_what_the_design_makes() {
         );
         let plan = Plan::new(Scenarios::parse(&text, contact, Path::new(".")).unwrap(), None, None).unwrap();
         let (key, design) = plan.roads.design_afresh(0);
-        let (road, grid) = (&plan.roads.keys[0], &plan.roads.grids[0]);
-        let outputs: Vec<RoadOutput> =
-            (0..road.layout.tracks.len()).map(|track| RoadOutput::Track { track, contact: road.contact }).collect();
-        let taken = StreamDesign::new(&road.layout, grid.dx_m, grid.band, road.waviness, &outputs);
+        plan.roads.design(&[0]);
+        let taken = plan.roads.designed(0);
         if bless {
             let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/road").join(file);
             std::fs::create_dir_all(path.parent().unwrap()).unwrap();

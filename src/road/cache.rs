@@ -273,22 +273,28 @@ impl RoadSet {
     }
 
     fn new_design(&self, key: usize) -> StreamDesign {
-        let k = &self.keys[key];
-        let g = &self.grids[key];
-        StreamDesign::new(&k.layout, g.dx_m, g.band, k.waviness, &track_outputs(k))
+        self.with_filter_inputs(key, StreamDesign::new)
     }
 
     /// The filter of road `key`'s family designed now (never a shipped one), and the key that
     /// names its inputs in a shipped file.
     pub fn design_afresh(&self, key: usize) -> (String, StreamDesign) {
-        let k = &self.keys[key];
-        let g = &self.grids[key];
-        let outputs = track_outputs(k);
-        let name = super::shipped::key(&k.layout, g.dx_m, g.band, k.waviness, &outputs);
-        (name, StreamDesign::designed(&k.layout, g.dx_m, g.band, k.waviness, &outputs))
+        (self.with_filter_inputs(key, super::shipped::key), self.with_filter_inputs(key, StreamDesign::designed))
     }
 
-    fn designed(&self, key: usize) -> &StreamDesign {
+    /// `f` of the inputs of road `key`'s filter: layout, spacing, band, waviness and outputs.
+    fn with_filter_inputs<T>(
+        &self,
+        key: usize,
+        f: impl FnOnce(&SurfaceLayout, f64, SpatialBand, f64, &[RoadOutput]) -> T,
+    ) -> T {
+        let (k, g) = (&self.keys[key], &self.grids[key]);
+        f(&k.layout, g.dx_m, g.band, k.waviness, &track_outputs(k))
+    }
+
+    /// The filter runs on road `key` use (its family's, designed by [`design`](Self::design)
+    /// or [`prepare`](Self::prepare)).
+    pub fn designed(&self, key: usize) -> &StreamDesign {
         self.designs[key].get().expect("designed by prepare()")
     }
 
