@@ -6,8 +6,8 @@
 //! (the shader's CPU twin, the GPU host, the spectral solver, the prepared plan) →
 //! [`evaluate`] (the CPU, GPU and spectral evaluators behind one interface) → [`sweep`]
 //! (shards, resume, Slurm, bench) → [`analysis`] (statistics, analyze, validation, the
-//! targets file and the fit) →
-//! [`cli`].
+//! targets file and the fit) → [`report`] (the HTML report and its figures) → [`cli`].
+//! `tests/layers.rs` holds every `use crate::…` to [`LAYERS`].
 
 pub mod analysis;
 pub mod cli;
@@ -23,3 +23,9 @@ pub mod road;
 pub mod scenario;
 pub mod solve;
 pub mod sweep;
+
+/// The layer order, lowest first: a module may import from those before it, never after.
+pub const LAYERS: &[&str] = &[
+    "error", "progress", "dsp", "model", "road", "metrics", "scenario", "output", "solve", "evaluate", "sweep",
+    "analysis", "report", "cli",
+];
