@@ -41,6 +41,23 @@ fn malformed_scenario_files_are_refused_before_anything_is_written() {
         ("scenario_checkpoint_beyond_ride.toml", &["output.checkpoint_s = 120", "rides 30.0 s"]),
         ("scenario_bad_waviness.toml", &["road.waviness = 0.5", "from 1 to 4"]),
         ("scenario_bad_waviness_factor.toml", &["factors.\"road.waviness\" = 5", "from 1 to 4"]),
+        ("scenario_repeated_class.toml", &["sweep.classes[2] = C repeats item [0]", "each value once"]),
+        ("scenario_repeated_speed.toml", &["sweep.speeds_kmh[1] = 40 repeats item [0]"]),
+        ("scenario_repeated_seed.toml", &["sweep.seeds[2] = 1 repeats item [0]"]),
+        ("scenario_repeated_distance.toml", &["sweep.distances_m[1] = 500 repeats item [0]"]),
+        ("scenario_repeated_factor_level.toml", &["factors.\"vehicle.tyre_stiffness\"[2] = 181000 repeats item [0]"]),
+        ("scenario_speeds_within_resolution.toml", &["sweep.speeds_kmh[1] = 60.0004 is item [0] (60) to within 0.001"]),
+        ("scenario_range_misses_its_end.toml", &["sweep.speeds_kmh", "to = 120", "the last level would be 100"]),
+        ("scenario_events_overlap.toml", &["sweep.events[0].at_m", "events at 100 m and 100 m overlap"]),
+        ("scenario_repeated_profile.toml", &["sweep.profiles[1]", "a second profile named `urban`"]),
+        (
+            "scenario_two_factors_one_key.toml",
+            &["factors.\"human.mass.pelvis\" and factors.\"human.mass.*\" both set `human.mass.pelvis`"],
+        ),
+        (
+            "scenario_sweeps_repeat_a_ride.toml",
+            &["sweep[1] repeats the ride class=C speed_kmh=80 duration_s=30 seed=1", "of sweep[0]"],
+        ),
         (
             "scenario_unstable_params.toml",
             &["solver.dt_s = 0.001", "params_unstable_at_1ms.toml", "highest natural frequency"],

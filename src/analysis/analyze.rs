@@ -19,7 +19,7 @@ use crate::output::table::{
     column_bool, column_f64, column_opt_str, column_str, make_durable, read_parquet, write_table, Table, Values,
 };
 use crate::output::text::{maybe, number, table as text_table};
-use crate::scenario::Shard;
+use crate::scenario::{Shard, SpeedKey};
 
 /// MSI levels (%) whose riding time is reported: onset (1 %) to the ISO limit (30 %).
 pub const MSI_LEVELS_PCT: [f64; 4] = [1.0, 10.0, 20.0, 30.0];
@@ -409,15 +409,15 @@ pub fn analyze_tables(
     class_names.dedup();
     let mut critical = Vec::new();
     for class in &class_names {
-        let mut by_speed: BTreeMap<i64, (f64, usize)> = BTreeMap::new();
+        let mut by_speed: BTreeMap<SpeedKey, (f64, usize)> = BTreeMap::new();
         for i in 0..ids.len() {
             if &classes[i] == class && ovtv[i].is_finite() {
-                let e = by_speed.entry((speeds[i] * 1000.0).round() as i64).or_insert((0.0, 0));
+                let e = by_speed.entry(SpeedKey::of(speeds[i])).or_insert((0.0, 0));
                 e.0 += ovtv[i];
                 e.1 += 1;
             }
         }
-        let xs: Vec<f64> = by_speed.keys().map(|k| *k as f64 / 1000.0).collect();
+        let xs: Vec<f64> = by_speed.keys().map(|k| k.speed_kmh()).collect();
         let ys: Vec<f64> = by_speed.values().map(|(s, c)| s / *c as f64).collect();
         for (t, threshold) in COMFORT_THRESHOLDS_M_S2.iter().enumerate() {
             let level = ComfortLevel::ALL[t + 1].name().to_string();
@@ -436,14 +436,14 @@ pub fn analyze_tables(
     let dose = &tables["dose"];
     let (dose_ids, dose_t, dose_msi) =
         (column_f64(dose, "scenario_id")?, column_f64(dose, "t_s")?, column_f64(dose, msi.column())?);
-    let mut groups: BTreeMap<(String, i64), DoseSeries> = BTreeMap::new();
+    let mut groups: BTreeMap<(String, SpeedKey), DoseSeries> = BTreeMap::new();
     for i in 0..dose_ids.len() {
         let Some(&r) = row_of.get(&(dose_ids[i] as i64)) else { continue };
         if ride_kind[r] != "duration" || !dose_msi[i].is_finite() {
             continue;
         }
         let g = groups
-            .entry((classes[r].clone(), (speeds[r] * 1000.0).round() as i64))
+            .entry((classes[r].clone(), SpeedKey::of(speeds[r])))
             .or_insert_with(|| DoseSeries { stationary: true, ..Default::default() });
         g.t_s.push(dose_t[i]);
         g.msi_pct.push(dose_msi[i]);
@@ -452,9 +452,7 @@ pub fn analyze_tables(
     }
     let msi_time = groups
         .into_iter()
-        .filter_map(|((class, speed), g)| {
-            MsiTimeFit::of(class, speed as f64 / 1000.0, &g.t_s, &g.msi_pct, g.stationary)
-        })
+        .filter_map(|((class, speed), g)| MsiTimeFit::of(class, speed.speed_kmh(), &g.t_s, &g.msi_pct, g.stationary))
         .collect();
     let wavelengths = wavelength_shares(&tables["sensitivity"], &row_of, &classes, &speeds, manifest.road_band_cpm[0])?;
     // What makes two rides the same apart from their series: speed, length, seed, factors.
@@ -488,9 +486,9 @@ pub fn analyze_tables(
 /// Per class and speed, the day spread over its rides: A(8) the root of the mean A(8)², the
 /// VDV the fourth root of the mean VDV⁴ (both per eight-hour day), and the hours from them.
 fn exposure_days(classes: &[String], speeds: &[f64], a8: &[f64], vdv_8h: &[f64]) -> Vec<ExposureDay> {
-    let mut groups: BTreeMap<(String, i64), (f64, f64, usize)> = BTreeMap::new();
+    let mut groups: BTreeMap<(String, SpeedKey), (f64, f64, usize)> = BTreeMap::new();
     for i in (0..classes.len()).filter(|&i| a8[i].is_finite() && vdv_8h[i].is_finite()) {
-        let g = groups.entry((classes[i].clone(), (speeds[i] * 1000.0).round() as i64)).or_insert((0.0, 0.0, 0));
+        let g = groups.entry((classes[i].clone(), SpeedKey::of(speeds[i]))).or_insert((0.0, 0.0, 0));
         g.0 += a8[i] * a8[i];
         g.1 += vdv_8h[i].powi(4);
         g.2 += 1;
@@ -499,7 +497,7 @@ fn exposure_days(classes: &[String], speeds: &[f64], a8: &[f64], vdv_8h: &[f64])
         .into_iter()
         .map(|((class, speed), (a2, v4, n))| ExposureDay {
             roughness_class: class,
-            speed_kmh: speed as f64 / 1000.0,
+            speed_kmh: speed.speed_kmh(),
             rides: n,
             exposure: DailyExposure::of_day((a2 / n as f64).sqrt(), (v4 / n as f64).powf(0.25)),
         })
@@ -530,14 +528,13 @@ fn wavelength_shares(
         column_f64(sens, "band_hi_cpm")?,
         column_f64(sens, "share")?,
     );
-    let mut groups: BTreeMap<(String, i64, String), GroupShares> = BTreeMap::new();
+    let mut groups: BTreeMap<(String, SpeedKey, String), GroupShares> = BTreeMap::new();
     for i in 0..ids.len() {
         let Some(&r) = row_of.get(&(ids[i] as i64)) else { continue };
         if !WAVELENGTH_METRICS.contains(&metric[i].as_str()) {
             continue;
         }
-        let group =
-            groups.entry((classes[r].clone(), (speeds[r] * 1000.0).round() as i64, metric[i].clone())).or_default();
+        let group = groups.entry((classes[r].clone(), SpeedKey::of(speeds[r]), metric[i].clone())).or_default();
         group.scenarios.insert(r);
         let key = ((lo[i] * 1e9).round() as i64, (hi[i] * 1e9).round() as i64);
         group.bands.entry(key).or_insert((lo[i], hi[i], 0.0)).2 += share[i];
@@ -550,7 +547,7 @@ fn wavelength_shares(
             let below = group.bands.values().filter(|b| b.1 <= generated_lo_cpm * (1.0 + 1e-9)).map(|b| mean(b.2));
             Some(WavelengthShare {
                 roughness_class: class,
-                speed_kmh: speed as f64 / 1000.0,
+                speed_kmh: speed.speed_kmh(),
                 metric,
                 top_band_cpm: [top.0, top.1],
                 top_share: mean(top.2),

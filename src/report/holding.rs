@@ -3,7 +3,7 @@
 //! design of experiments, comfort against road holding with its non-dominated designs.
 
 use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
-use super::{column_f64, mean_by, Data, Rides, Section};
+use super::{column_f64, mean_by_speed, Data, Rides, Section};
 use crate::analysis::holding::axle_columns;
 use crate::analysis::nonlinear::LinearModelEffect;
 use crate::error::Result;
@@ -27,7 +27,7 @@ fn per_class(rides: &Rides, values: &[f64]) -> Vec<Series> {
         .iter()
         .enumerate()
         .map(|(c, class)| {
-            let points = mean_by(&rides.speed_kmh, values, |i| rides.class[i] == *class);
+            let points = mean_by_speed(&rides.speed_kmh, values, |i| rides.class[i] == *class);
             let mark = if points.len() > 1 { Mark::Line } else { Mark::Points };
             Series { name: format!("class {class}"), colour: c, mark, points }
         })

@@ -25,6 +25,7 @@ use crate::model::response::{RigidSeat, C64};
 use crate::model::{LinearModel, Params};
 use crate::output::dataset::{write_atomic, Manifest};
 use crate::output::table::{column_f64, column_str, read_parquet};
+use crate::scenario::SpeedKey;
 use figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
 pub use html::Section;
 
@@ -117,11 +118,17 @@ fn distinct<T: PartialOrd + Clone>(values: impl Iterator<Item = T>) -> Vec<T> {
     out
 }
 
-/// Mean of `y` per distinct `x` among the rows `keep` selects, ascending in x.
-fn mean_by(x: &[f64], y: &[f64], keep: impl Fn(usize) -> bool) -> Vec<(f64, f64)> {
-    let mut groups: BTreeMap<u64, (f64, f64, usize)> = BTreeMap::new();
+/// Mean of `y` per speed (one [`SpeedKey`]) among the rows `keep` selects, ascending in speed.
+fn mean_by_speed(speed_kmh: &[f64], y: &[f64], keep: impl Fn(usize) -> bool) -> Vec<(f64, f64)> {
+    mean_by(speed_kmh, SpeedKey::of, y, keep)
+}
+
+/// Mean of `y` per group of `x` (rows whose `x` has one `key`) among the rows `keep` selects,
+/// ascending in x.
+fn mean_by<K: Ord>(x: &[f64], key: impl Fn(f64) -> K, y: &[f64], keep: impl Fn(usize) -> bool) -> Vec<(f64, f64)> {
+    let mut groups: BTreeMap<K, (f64, f64, usize)> = BTreeMap::new();
     for i in (0..x.len()).filter(|&i| keep(i) && y[i].is_finite()) {
-        let g = groups.entry(x[i].to_bits()).or_insert((x[i], 0.0, 0));
+        let g = groups.entry(key(x[i])).or_insert((x[i], 0.0, 0));
         g.1 += y[i];
         g.2 += 1;
     }
@@ -214,7 +221,7 @@ fn comfort(data: &Data, rides: &Rides) -> Result<Section> {
     for (c, class) in rides.classes().iter().enumerate() {
         let scatter: Vec<(f64, f64)> =
             (0..ovtv.len()).filter(|&i| rides.class[i] == *class).map(|i| (rides.speed_kmh[i], ovtv[i])).collect();
-        let mean = mean_by(&rides.speed_kmh, &ovtv, |i| rides.class[i] == *class);
+        let mean = mean_by_speed(&rides.speed_kmh, &ovtv, |i| rides.class[i] == *class);
         series.push(Series { name: format!("class {class}: mean"), colour: c, mark: Mark::Line, points: mean });
         series.push(Series { name: String::new(), colour: c, mark: Mark::Points, points: scatter });
     }
@@ -305,7 +312,7 @@ fn against_speed(rides: &Rides, values: &[f64], kind: &str, metric: &SpeedMetric
         .iter()
         .enumerate()
         .map(|(c, class)| {
-            let points = mean_by(&rides.speed_kmh, values, |i| {
+            let points = mean_by_speed(&rides.speed_kmh, values, |i| {
                 rides.kind[i] == kind && lengths[i] == length && rides.class[i] == *class
             });
             // A profile sits at one mean speed: a line through one point would not show.
@@ -536,18 +543,18 @@ fn msi_against_time(data: &Data, rides: &Rides, section: Section) -> Result<Sect
     let t = column_f64(&data.dose, "t_s")?;
     let dose_msi = column_f64(&data.dose, kind.column())?;
     let row_of = rides.row_of();
-    let mut per_speed: BTreeMap<u64, usize> = BTreeMap::new();
+    let mut per_speed: BTreeMap<SpeedKey, usize> = BTreeMap::new();
     for &id in &ids {
         if let Some(&r) = row_of.get(&(id as i64)) {
             if rides.kind[r] == "duration" {
-                *per_speed.entry(rides.speed_kmh[r].to_bits()).or_default() += 1;
+                *per_speed.entry(SpeedKey::of(rides.speed_kmh[r])).or_default() += 1;
             }
         }
     }
-    let Some((&bits, _)) = per_speed.iter().max_by_key(|(_, &n)| n) else {
+    let Some((&key, _)) = per_speed.iter().max_by_key(|(_, &n)| n) else {
         return Ok(section.absent_line("no dose checkpoints of duration rides: MSI against riding time is not drawn"));
     };
-    let speed = f64::from_bits(bits);
+    let speed = key.speed_kmh();
     let fits: Vec<(usize, &MsiTimeFit)> = rides
         .classes()
         .iter()
@@ -657,7 +664,7 @@ fn organs(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section
                 name: organ.replace('_', " "),
                 colour: o,
                 mark: Mark::Line,
-                points: mean_by(&speeds, &peaks, |i| {
+                points: mean_by_speed(&speeds, &peaks, |i| {
                     names[i] == *organ && row_of.get(&(ids[i] as i64)).is_some_and(|&r| rides.class[r] == *drawn)
                 }),
             })
@@ -980,7 +987,7 @@ fn wavelengths(data: &Data, rides: &Rides) -> Result<Section> {
                 name: format!("{speed} km/h"),
                 colour: s,
                 mark: Mark::Line,
-                points: mean_by(&centre, &share, |i| {
+                points: mean_by(&centre, f64::to_bits, &share, |i| {
                     metric[i] == m && row_of.get(&(ids[i] as i64)).is_some_and(|&r| rides.speed_kmh[r] == speed)
                 }),
             })

@@ -151,6 +151,13 @@ impl RoadEventSpec {
                 }
                 let mut sorted = list.clone();
                 sorted.sort_by(f64::total_cmp);
+                if let Some(w) = sorted.windows(2).find(|w| w[1] - w[0] < length_m) {
+                    return Err(Error::input(format!(
+                        "{at}.at_m: events at {} m and {} m overlap (length_m = {length_m}): give each place once, \
+                         at least length_m apart",
+                        w[0], w[1]
+                    )));
+                }
                 Placement::At(sorted)
             }
             (Some(_), Some(_)) => return Err(Error::input(format!("{at}: give `every_m` or `at_m`, not both"))),
@@ -309,6 +316,9 @@ mod tests {
         );
         assert!(error("kind = 'bump'\nheight_m = 0.1\nlength_m = 3\nevery_m = 2").contains("every_m = 2"));
         assert!(error("kind = 'bump'\nheight_m = 2\nlength_m = 3\nat_m = [1]").contains("height_m = 2"));
+        assert!(error("kind = 'bump'\nheight_m = 0.05\nlength_m = 3\nat_m = [100, 40, 100]")
+            .contains("events at 100 m and 100 m overlap"));
+        assert!(error("kind = 'bump'\nheight_m = 0.05\nlength_m = 3\nat_m = [10, 12]").contains("at 10 m and 12 m"));
         assert!(error("kind = 'pothole'\ndepth_m = 0.1\nlength_m = 1").contains("give `every_m` or `at_m`"));
         assert!(error("kind = 'pothole'\ndepth_m = -1\nlength_m = 1\nat_m = [3]").contains("depth_m = -1"));
         assert!(error("kind = 'bump'\nheight_m = 0.1\nlength_m = 3\nat_m = [1]\nside = 'left'").contains("side"));

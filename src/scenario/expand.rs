@@ -220,82 +220,20 @@ impl Expansion {
     pub fn from_base(file: &Scenarios, base: toml::Table, source: Option<&str>) -> Result<Self> {
         let factor_paths: Vec<String> = file.factors.iter().map(|f| f.name.clone()).collect();
         let at_source = source.map_or(String::new(), |s| format!(" with {s}"));
-        let at_factor = |f: &Factor| format!("{}: factors.\"{}\"", file.origin, f.name);
-        let keys =
-            file.factors.iter().map(|f| FactorKeys::resolve(f, &base, &at_factor(f))).collect::<Result<Vec<_>>>()?;
-        for (factor, keys) in file.factors.iter().zip(&keys) {
-            check_reach(factor, keys, &base, &at_factor(factor), &at_source)?;
-        }
+        let keys = factor_keys(file, &base, &at_source)?;
         let mut design_points: Vec<DesignPoint> = Vec::new();
+        let mut sweep_of_point = Vec::new();
         let mut scenarios = Vec::new();
         for (sweep_index, sweep) in file.sweeps.iter().enumerate() {
-            let (samples, seed) = (sweep.samples.unwrap_or(1), sweep.design_seed.unwrap_or(0));
-            let points: Vec<(Vec<f64>, Option<SobolRole>)> = match sweep.design {
-                Design::Full => full_factorial(&file.factors).into_iter().map(|v| (v, None)).collect(),
-                Design::Lhs => unit_latin_hypercube(file.factors.len(), samples, seed)
-                    .into_iter()
-                    .map(|u| (quantiles(&file.factors, &u), None))
-                    .collect(),
-                Design::Sobol => saltelli(file.factors.len(), samples, seed, sweep.second_order.unwrap_or(false))
-                    .into_iter()
-                    .map(|(u, role)| (quantiles(&file.factors, &u), Some(role)))
-                    .collect(),
-            };
             let first_point = design_points.len();
-            let nonlinearity = sweep.nonlinearity(&file.file.solver);
-            for (values, sobol) in points {
-                let params = design_params(&base, &keys, &values, &file.origin, &factor_paths)?;
-                let engaged = nonlinearity.bump_stops.then(|| with_stops_engaged(&params));
-                let checks = [(&params, ""), (engaged.as_ref().unwrap_or(&params), " with the bump stops engaged")];
-                for (checked, what) in checks {
-                    check_time_step(&crate::model::LinearModel::full(checked), file.file.solver.dt_s).map_err(|e| {
-                        Error::input(format!(
-                            "{}: solver.{}{what} (design point {}{at_source})",
-                            file.origin,
-                            e.message,
-                            describe(&factor_paths, &values)
-                        ))
-                    })?;
-                }
-                let waviness = match factor_paths.iter().position(|p| p == WAVINESS_FACTOR) {
-                    Some(i) => {
-                        validate_waviness(values[i], &format!("{}: factors.\"{WAVINESS_FACTOR}\"", file.origin))?;
-                        values[i]
-                    }
-                    None => file.file.road.waviness,
-                };
-                design_points.push(DesignPoint { values, sobol, params, waviness, nonlinearity });
+            for (values, sobol) in unit_design(&file.factors, sweep) {
+                let design =
+                    PointDesign { file, base: &base, keys: &keys, paths: &factor_paths, at_source: &at_source };
+                design_points.push(design.point(values, sobol, sweep.nonlinearity(&file.file.solver))?);
+                sweep_of_point.push(sweep_index);
             }
-            // A measured profile or a flat road is the sweep's one road; its rides have seed 0.
-            let (roads, seeds): (Vec<Roughness>, Vec<u64>) = match &file.profile_path {
-                Some(path) => {
-                    let stem =
-                        path.file_stem().map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into());
-                    (vec![Roughness::Measured(stem)], vec![0])
-                }
-                None if file.file.road.flat => (vec![Roughness::Flat], vec![0]),
-                None => (
-                    sweep.classes.iter().map(|c| c.parse().map(Roughness::Class)).collect::<Result<_>>()?,
-                    sweep.seeds.clone(),
-                ),
-            };
-            // One speed dimension: the constant speeds, then the profiles.
-            let mut speeds: Vec<(f64, Option<Arc<SpeedProfile>>)> = match &sweep.speeds_kmh {
-                Some(levels) => levels.values("speeds_kmh")?.into_iter().map(|v| (v, None)).collect(),
-                None => Vec::new(),
-            };
-            for p in &file.speed_profiles[sweep_index] {
-                let speed = if p.is_flat() { p.speed_kmh[0] } else { p.mean_speed_kmh() };
-                speeds.push((speed, Some(p.clone())));
-            }
-            let mut rides = Vec::new();
-            if let Some(d) = &sweep.durations_s {
-                rides.extend(d.values("durations_s")?.into_iter().map(Ride::Duration));
-            }
-            if let Some(d) = &sweep.distances_m {
-                rides.extend(d.values("distances_m")?.into_iter().map(Ride::Distance));
-            }
-            let count = roads.len() * speeds.len() * rides.len() * (design_points.len() - first_point) * seeds.len();
+            let dimensions = SweepDimensions::of(file, sweep_index)?;
+            let count = dimensions.count() * (design_points.len() - first_point);
             if scenarios.len() + count > MAX_SCENARIOS {
                 return Err(Error::input(format!(
                     "{}: the sweep expands to {} scenarios, more than {MAX_SCENARIOS}",
@@ -303,26 +241,10 @@ impl Expansion {
                     scenarios.len() + count
                 )));
             }
-            for roughness in &roads {
-                for (speed_kmh, profile) in &speeds {
-                    for &ride in &rides {
-                        for design_point in first_point..design_points.len() {
-                            for &seed in &seeds {
-                                scenarios.push(Scenario {
-                                    id: scenarios.len() as u32,
-                                    roughness: roughness.clone(),
-                                    speed_kmh: *speed_kmh,
-                                    profile: profile.clone(),
-                                    ride,
-                                    seed,
-                                    design_point,
-                                    events: file.road_events[sweep_index].clone(),
-                                });
-                            }
-                        }
-                    }
-                }
-            }
+            dimensions.push_product(first_point..design_points.len(), &file.road_events[sweep_index], &mut scenarios);
+        }
+        if file.sweeps.len() > 1 {
+            refuse_repeated_rides(file, &scenarios, &design_points, &sweep_of_point)?;
         }
         Ok(Expansion { scenarios, design_points, factor_paths, base_params: base })
     }
@@ -331,6 +253,196 @@ impl Expansion {
     pub fn shard(&self, shard: Shard) -> Vec<&Scenario> {
         self.scenarios.iter().filter(|s| shard.contains(s.id)).collect()
     }
+}
+
+/// Each factor's keys, resolved on `base`, its reach checked, and no key set by two factors.
+fn factor_keys(file: &Scenarios, base: &toml::Table, at_source: &str) -> Result<Vec<FactorKeys>> {
+    let at_factor = |f: &Factor| format!("{}: factors.\"{}\"", file.origin, f.name);
+    let keys = file.factors.iter().map(|f| FactorKeys::resolve(f, base, &at_factor(f))).collect::<Result<Vec<_>>>()?;
+    for (factor, keys) in file.factors.iter().zip(&keys) {
+        check_reach(factor, keys, base, &at_factor(factor), at_source)?;
+    }
+    let mut setter: Vec<(&str, &str)> = Vec::new();
+    for (factor, keys) in file.factors.iter().zip(&keys) {
+        for path in keys.path.iter().chain(keys.scaled.iter().map(|(p, _)| p)) {
+            if let Some((_, first)) = setter.iter().find(|(p, _)| p == path) {
+                return Err(Error::input(format!(
+                    "{}: factors.\"{first}\" and factors.\"{}\" both set `{path}`: the second would overwrite the \
+                     first at every design point (keep one, or narrow a pattern)",
+                    file.origin, factor.name
+                )));
+            }
+            setter.push((path, &factor.name));
+        }
+    }
+    Ok(keys)
+}
+
+/// A sweep's design points as factor values, each with its place in a `sobol` design.
+fn unit_design(factors: &[Factor], sweep: &super::file::SweepSection) -> Vec<(Vec<f64>, Option<SobolRole>)> {
+    let (samples, seed) = (sweep.samples.unwrap_or(1), sweep.design_seed.unwrap_or(0));
+    match sweep.design {
+        Design::Full => full_factorial(factors).into_iter().map(|v| (v, None)).collect(),
+        Design::Lhs => unit_latin_hypercube(factors.len(), samples, seed)
+            .into_iter()
+            .map(|u| (quantiles(factors, &u), None))
+            .collect(),
+        Design::Sobol => saltelli(factors.len(), samples, seed, sweep.second_order.unwrap_or(false))
+            .into_iter()
+            .map(|(u, role)| (quantiles(factors, &u), Some(role)))
+            .collect(),
+    }
+}
+
+/// What turns a design point's factor values into its parameters, each refusal naming the point.
+struct PointDesign<'a> {
+    file: &'a Scenarios,
+    base: &'a toml::Table,
+    keys: &'a [FactorKeys],
+    paths: &'a [String],
+    at_source: &'a str,
+}
+
+impl PointDesign<'_> {
+    fn point(&self, values: Vec<f64>, sobol: Option<SobolRole>, nonlinearity: Nonlinearity) -> Result<DesignPoint> {
+        let (file, at_source) = (self.file, self.at_source);
+        let params = design_params(self.base, self.keys, &values, &file.origin, self.paths)?;
+        let engaged = nonlinearity.bump_stops.then(|| with_stops_engaged(&params));
+        let checks = [(&params, ""), (engaged.as_ref().unwrap_or(&params), " with the bump stops engaged")];
+        for (checked, what) in checks {
+            check_time_step(&crate::model::LinearModel::full(checked), file.file.solver.dt_s).map_err(|e| {
+                Error::input(format!(
+                    "{}: solver.{}{what} (design point {}{at_source})",
+                    file.origin,
+                    e.message,
+                    describe(self.paths, &values)
+                ))
+            })?;
+        }
+        let waviness = match self.paths.iter().position(|p| p == WAVINESS_FACTOR) {
+            Some(i) => {
+                validate_waviness(values[i], &format!("{}: factors.\"{WAVINESS_FACTOR}\"", file.origin))?;
+                values[i]
+            }
+            None => file.file.road.waviness,
+        };
+        Ok(DesignPoint { values, sobol, params, waviness, nonlinearity })
+    }
+}
+
+/// The lists of one sweep whose product, with its design points, are its scenarios.
+struct SweepDimensions {
+    roads: Vec<Roughness>,
+    /// One speed dimension: the constant speeds, then the profiles.
+    speeds: Vec<(f64, Option<Arc<SpeedProfile>>)>,
+    rides: Vec<Ride>,
+    seeds: Vec<u64>,
+}
+
+impl SweepDimensions {
+    fn of(file: &Scenarios, sweep_index: usize) -> Result<Self> {
+        let sweep = &file.sweeps[sweep_index];
+        // A measured profile or a flat road is the sweep's one road; its rides have seed 0.
+        let (roads, seeds): (Vec<Roughness>, Vec<u64>) = match &file.profile_path {
+            Some(path) => {
+                let stem = path.file_stem().map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into());
+                (vec![Roughness::Measured(stem)], vec![0])
+            }
+            None if file.file.road.flat => (vec![Roughness::Flat], vec![0]),
+            None => (
+                sweep.classes.iter().map(|c| c.parse().map(Roughness::Class)).collect::<Result<_>>()?,
+                sweep.seeds.clone(),
+            ),
+        };
+        let mut speeds: Vec<(f64, Option<Arc<SpeedProfile>>)> = match &sweep.speeds_kmh {
+            Some(levels) => levels.values("speeds_kmh")?.into_iter().map(|v| (v, None)).collect(),
+            None => Vec::new(),
+        };
+        for p in &file.speed_profiles[sweep_index] {
+            let speed = if p.is_flat() { p.speed_kmh[0] } else { p.mean_speed_kmh() };
+            speeds.push((speed, Some(p.clone())));
+        }
+        let mut rides = Vec::new();
+        if let Some(d) = &sweep.durations_s {
+            rides.extend(d.values("durations_s")?.into_iter().map(Ride::Duration));
+        }
+        if let Some(d) = &sweep.distances_m {
+            rides.extend(d.values("distances_m")?.into_iter().map(Ride::Distance));
+        }
+        Ok(SweepDimensions { roads, speeds, rides, seeds })
+    }
+
+    /// Scenarios per design point.
+    fn count(&self) -> usize {
+        self.roads.len() * self.speeds.len() * self.rides.len() * self.seeds.len()
+    }
+
+    fn push_product(&self, points: std::ops::Range<usize>, events: &Option<Arc<RoadEvents>>, out: &mut Vec<Scenario>) {
+        for roughness in &self.roads {
+            for (speed_kmh, profile) in &self.speeds {
+                for &ride in &self.rides {
+                    for design_point in points.clone() {
+                        for &seed in &self.seeds {
+                            out.push(Scenario {
+                                id: out.len() as u32,
+                                roughness: roughness.clone(),
+                                speed_kmh: *speed_kmh,
+                                profile: profile.clone(),
+                                ride,
+                                seed,
+                                design_point,
+                                events: events.clone(),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Refuse two sweeps that both hold a ride with the same inputs (road, speed, length, seed,
+/// factor values, nonlinearity): the dataset would hold it twice and weight every statistic by it.
+fn refuse_repeated_rides(
+    file: &Scenarios,
+    scenarios: &[Scenario],
+    points: &[DesignPoint],
+    sweep_of_point: &[usize],
+) -> Result<()> {
+    use std::collections::hash_map::{DefaultHasher, Entry, HashMap};
+    use std::hash::{Hash, Hasher};
+    let inputs = |s: &Scenario| {
+        let point = &points[s.design_point];
+        let values: Vec<u64> = point.values.iter().map(|v| v.to_bits()).collect();
+        let ride = s.key();
+        let ride = ride.split(" point=").next().unwrap_or(&ride).to_string();
+        let events = s.events.as_ref().map_or(String::new(), |e| e.label.clone());
+        (ride, events, values, point.nonlinearity)
+    };
+    let mut first: HashMap<u64, usize> = HashMap::with_capacity(scenarios.len());
+    for (k, s) in scenarios.iter().enumerate() {
+        let key = inputs(s);
+        let mut hasher = DefaultHasher::new();
+        key.hash(&mut hasher);
+        match first.entry(hasher.finish()) {
+            Entry::Vacant(e) => {
+                e.insert(k);
+            }
+            Entry::Occupied(e) => {
+                let earlier = &scenarios[*e.get()];
+                if inputs(earlier) == key && sweep_of_point[earlier.design_point] != sweep_of_point[s.design_point] {
+                    let paths: Vec<String> = file.factors.iter().map(|f| f.name.clone()).collect();
+                    let point = describe(&paths, &points[s.design_point].values);
+                    return Err(Error::input(format!(
+                        "{}: sweep[{}] repeats the ride {} ({point}) of sweep[{}]: leave it out of one of them (the \
+                         dataset would hold it twice and weight every statistic by it)",
+                        file.origin, sweep_of_point[s.design_point], key.0, sweep_of_point[earlier.design_point]
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn describe(paths: &[String], values: &[f64]) -> String {

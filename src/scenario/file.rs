@@ -28,8 +28,10 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::factor::Factor;
+use super::levels::refuse_repeats;
 pub use super::levels::{Levels, MAX_SCENARIOS};
 use super::profile::{SpeedProfile, MAX_SPEED_KMH};
+use super::speed_key::{SpeedKey, SPEED_RESOLUTION_KMH};
 use crate::error::{Error, Result};
 use crate::metrics::sickness::MsdvTotal;
 use crate::model::{Nonlinearity, TyreContact};
@@ -486,15 +488,28 @@ impl Scenarios {
                 }
                 _ => {}
             }
-            for (j, c) in sw.classes.iter().enumerate() {
-                c.parse::<RoughnessClass>().map_err(|e| e.context(format!("{at}.classes[{j}]")))?;
-            }
+            let classes = sw
+                .classes
+                .iter()
+                .enumerate()
+                .map(|(j, c)| c.parse::<RoughnessClass>().map_err(|e| e.context(format!("{at}.classes[{j}]"))))
+                .collect::<Result<Vec<_>>>()?;
+            refuse_repeats(&classes, &format!("{at}.classes"))?;
+            refuse_repeats(&sw.seeds, &format!("{at}.seeds"))?;
             match &sw.speeds_kmh {
                 Some(levels) => {
-                    for (j, v) in levels.values(&format!("{at}.speeds_kmh"))?.iter().enumerate() {
+                    let speeds = levels.values(&format!("{at}.speeds_kmh"))?;
+                    for (j, v) in speeds.iter().enumerate() {
                         if *v <= 0.0 || *v > MAX_SPEED_KMH {
                             return Err(Error::input(format!(
                                 "{at}.speeds_kmh[{j}] = {v}: expected 0 < speed <= {MAX_SPEED_KMH} km/h"
+                            )));
+                        }
+                        if let Some(i) = speeds[..j].iter().position(|u| SpeedKey::of(*u) == SpeedKey::of(*v)) {
+                            return Err(Error::input(format!(
+                                "{at}.speeds_kmh[{j}] = {v} is item [{i}] ({}) to within {SPEED_RESOLUTION_KMH} km/h, \
+                                 the resolution rides are grouped at: give speeds further apart",
+                                speeds[i]
                             )));
                         }
                     }

@@ -55,17 +55,28 @@ impl<'de> Deserialize<'de> for Levels {
 }
 
 impl Levels {
-    /// The levels, checked: non-empty, finite, a range with a positive step.
+    /// The levels, checked: non-empty, finite, none repeated, a range with a positive step.
     pub fn values(&self, key: &str) -> Result<Vec<f64>> {
         let values = match *self {
-            Levels::List(ref v) => v.clone(),
+            Levels::List(ref v) => {
+                refuse_repeats(v, key)?;
+                v.clone()
+            }
             Levels::Range { from, to, step } => {
                 if !(from.is_finite() && to.is_finite() && step.is_finite() && step > 0.0 && to >= from) {
                     return Err(Error::input(format!(
                         "{key} = {{ from = {from}, to = {to}, step = {step} }}: expected finite from <= to and step > 0"
                     )));
                 }
-                let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+                let steps = (to - from) / step;
+                if (steps - steps.round()).abs() > 1e-9 * steps.max(1.0) {
+                    return Err(Error::input(format!(
+                        "{key} = {{ from = {from}, to = {to}, step = {step} }}: `to` is not `from` plus a whole number \
+                         of steps (the last level would be {}); make `to` a level",
+                        from + steps.floor() * step
+                    )));
+                }
+                let n = steps.round() as usize + 1;
                 if n > MAX_SCENARIOS {
                     return Err(Error::input(format!("{key}: the range has {n} levels, more than {MAX_SCENARIOS}")));
                 }
@@ -80,4 +91,18 @@ impl Levels {
         }
         Ok(values)
     }
+}
+
+/// Refuse a list that holds a value twice: the repeat would run the same rides again and weight
+/// every statistic by them.
+pub fn refuse_repeats<T: PartialEq + fmt::Display>(values: &[T], key: &str) -> Result<()> {
+    for (j, v) in values.iter().enumerate() {
+        if let Some(i) = values[..j].iter().position(|u| u == v) {
+            return Err(Error::input(format!(
+                "{key}[{j}] = {v} repeats item [{i}] of the list: give each value once (a repeat runs the same rides again and \
+                 weights every statistic by them)"
+            )));
+        }
+    }
+    Ok(())
 }
