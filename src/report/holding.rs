@@ -2,13 +2,15 @@
 //! region outside the linear model shaded; suspension travel against the stops; and, for a
 //! design of experiments, comfort against road holding with its non-dominated designs.
 
+use super::data::{mean_by_speed, Data, Rides};
 use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
-use super::{column_f64, mean_by_speed, Data, Rides, Section};
+use super::html::Section;
 use crate::analysis::holding::axle_columns;
 use crate::analysis::nonlinear::LinearModelEffect;
 use crate::error::Result;
 use crate::metrics::holding::{LINEAR_MODEL_LIMIT, TYRE_LOAD_RATIO_GUIDELINE};
 use crate::model::Params;
+use crate::output::table::column_f64;
 
 /// Lift-off below this is not drawn: a Gaussian tail of 10⁻³⁰ says no more than one of 10⁻⁹,
 /// and would squeeze the decades that matter.

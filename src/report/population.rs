@@ -2,9 +2,9 @@
 //! intervals) per metric, and the p05–p95 band around the median of OVTV and MSI against
 //! speed.
 
+use super::data::Data;
 use super::figure::{Axis, Figure, Mark, Plot, Series};
 use super::html::Section;
-use super::Data;
 use crate::analysis::population::{Population, RideGroup};
 use crate::error::Result;
 use crate::output::text::number;
