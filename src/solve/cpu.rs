@@ -1,5 +1,6 @@
 //! The CPU twin of `shaders/integrate.wgsl` (the vello pattern): the same stages, with the
-//! same names, over the same structs, in the same order. `integrate_main` takes the
+//! same names, over the same structs, in the same order (the drivers that call them first
+//! here, last in the shader; `tests/shader_layout.rs` holds the order). `integrate_main` takes the
 //! shader's bindings in binding order; one call advances every scenario by one chunk.
 //! Run with R = f64 it is the reference path; with R = f32 it mirrors the GPU's arithmetic.
 // Indexed loops on purpose: they read line by line like the shader's.
