@@ -1,7 +1,6 @@
 //! `analyze`: read a complete dataset and derive the paper's results from it.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use arrow_array::RecordBatch;
@@ -18,7 +17,6 @@ use crate::output::dataset::{Dataset, Manifest};
 use crate::output::table::{
     column_bool, column_f64, column_opt_str, column_str, make_durable, read_parquet, write_table, Table, Values,
 };
-use crate::output::text::{maybe, number, table as text_table};
 use crate::scenario::{Shard, SpeedKey};
 
 /// MSI levels (%) whose riding time is reported: onset (1 %) to the ISO limit (30 %).
@@ -192,7 +190,7 @@ pub struct Analysis {
 }
 
 /// The road-holding responses of the partial correlations.
-const HOLDING_RESPONSES: [&str; 4] = [
+pub(super) const HOLDING_RESPONSES: [&str; 4] = [
     "tyre_load_rms_ratio_front",
     "tyre_load_rms_ratio_rear",
     "suspension_travel_rms_front_m",
@@ -342,21 +340,61 @@ pub fn analyze_tables(
     // profile's mean), and each its own series.
     let RideSeries { label: classes, profiles, events, forces } = RideSeries::read(sc)?;
     let speeds = column_f64(sc, "speed_kmh")?;
-    let ovtv = column_f64(sc, "ovtv_m_s2")?;
-    let ride_kind = column_str(sc, "ride_kind")?;
+    let factors = factor_columns(sc, manifest, &profiles, &events)?;
+    let row_of: BTreeMap<i64, usize> = ids.iter().enumerate().map(|(i, id)| (*id as i64, i)).collect();
+    // Road holding beside comfort (datasets written before it lack its columns).
+    let holding = has_column("tyre_load_rms_ratio_front");
+    let responses = response_columns(sc, &tables["organs"], &row_of, msi, &has_column)?;
+    let mut partial = Vec::new();
+    for (name, values) in &responses {
+        partial.extend(partial_correlations((name, values), &factors));
+    }
+    let population = Population::of(sc, &classes, &speeds, &manifest.factor_paths, &responses)?;
+    let critical = critical_speeds(&classes, &speeds, &column_f64(sc, "ovtv_m_s2")?);
+    let series =
+        SeriesColumns { row_of: &row_of, classes: &classes, speeds: &speeds, profiles: &profiles, events: &events };
+    let msi_time = msi_time_fits(&tables["dose"], &series, &column_str(sc, "ride_kind")?, msi)?;
+    let wavelengths = wavelength_shares(&tables["sensitivity"], &row_of, &classes, &speeds, manifest.road_band_cpm[0])?;
+    let same_ride = same_ride_keys(sc, &speeds, manifest)?;
+    let daily_exposure = match has_column("a8_m_s2") {
+        true => exposure_days(&classes, &speeds, &column_f64(sc, "a8_m_s2")?, &column_f64(sc, "vdv_8h_m_s175")?),
+        false => Vec::new(),
+    };
+    let analysis = Analysis {
+        rows: ids.len(),
+        method: manifest.method.clone(),
+        msi,
+        partial_correlations: partial,
+        critical_speeds: critical,
+        msi_time,
+        wavelengths,
+        daily_exposure,
+        road_holding: holding.then(|| RoadHoldingAnalysis::of(sc, &classes, &speeds, &manifest.method)).transpose()?,
+        linear_model_effect: LinearModelEffect::of(sc, &classes, &forces, &same_ride)?,
+        population,
+    };
+    write_analysis(dataset, &analysis)?;
+    Ok(analysis)
+}
 
-    // Factors: roughness as class index, speed, riding time, and every design factor.
+/// The factors of the partial correlations: roughness as class index, speed, riding time,
+/// every design factor, and one indicator per speed profile and per set of road events.
+fn factor_columns(
+    sc: &[RecordBatch],
+    manifest: &Manifest,
+    profiles: &[Option<String>],
+    events: &[Option<String>],
+) -> Result<Vec<(String, Vec<f64>)>> {
     let mut factors = vec![
         ("roughness_class_index".to_string(), column_f64(sc, "class_index")?),
-        ("speed_kmh".to_string(), speeds.clone()),
+        ("speed_kmh".to_string(), column_f64(sc, "speed_kmh")?),
         ("riding_time_s".to_string(), column_f64(sc, "duration_s")?),
     ];
     for path in &manifest.factor_paths {
         let col = crate::output::schema::factor_column(path);
         factors.push((col.clone(), column_f64(sc, &col)?));
     }
-    // One indicator per profile and per set of road events.
-    for (prefix, values) in [("profile", &profiles), ("events", &events)] {
+    for (prefix, values) in [("profile", profiles), ("events", events)] {
         let mut names: Vec<&String> = values.iter().flatten().collect();
         names.sort();
         names.dedup();
@@ -367,9 +405,20 @@ pub fn analyze_tables(
     }
     // A measured road has no class index: roughness is then not a factor.
     factors.retain(|(_, v)| v.iter().any(|x| x.is_finite()));
+    Ok(factors)
+}
+
+/// The responses correlated: comfort, sickness and the seat axis, the fore-aft MSDV and road
+/// holding where the dataset has them, and each organ's band peak (pivoted from `organs`).
+fn response_columns(
+    sc: &[RecordBatch],
+    org: &[RecordBatch],
+    row_of: &BTreeMap<i64, usize>,
+    msi: MsiKind,
+    has_column: &dyn Fn(&str) -> bool,
+) -> Result<Vec<(String, Vec<f64>)>> {
     // The fore-aft MSDV is what a speed profile moves (datasets written before it lack it).
     let fore_aft = has_column("msdv_x_m_s15").then_some("msdv_x_m_s15");
-    // Road holding beside comfort (datasets written before it lack its columns).
     let holding = has_column("tyre_load_rms_ratio_front");
     let holding_responses = HOLDING_RESPONSES.into_iter().filter(|_| holding);
     let mut responses: Vec<(String, Vec<f64>)> = ["ovtv_m_s2", msi.column(), msi.msdv_column(), "aw_seat_z_m_s2"]
@@ -378,16 +427,13 @@ pub fn analyze_tables(
         .chain(holding_responses)
         .map(|r| Ok((r.to_string(), column_f64(sc, r)?)))
         .collect::<Result<_>>()?;
-    // Organ band peaks, pivoted to one response per organ.
-    let org = &tables["organs"];
     let (org_ids, org_names, org_peaks) =
         (column_f64(org, "scenario_id")?, column_str(org, "organ")?, column_f64(org, "peak_psd_m2_s4_hz")?);
-    let row_of: BTreeMap<i64, usize> = ids.iter().enumerate().map(|(i, id)| (*id as i64, i)).collect();
     let mut organ_names: Vec<String> = org_names.clone();
     let mut seen = std::collections::BTreeSet::new();
     organ_names.retain(|o| seen.insert(o.clone()));
     for organ in &organ_names {
-        let mut col = vec![f64::NAN; ids.len()];
+        let mut col = vec![f64::NAN; row_of.len()];
         for i in 0..org_ids.len() {
             if &org_names[i] == organ {
                 if let Some(&r) = row_of.get(&(org_ids[i] as i64)) {
@@ -397,20 +443,18 @@ pub fn analyze_tables(
         }
         responses.push((format!("organ_peak_psd_{organ}"), col));
     }
-    let mut partial = Vec::new();
-    for (name, values) in &responses {
-        partial.extend(partial_correlations((name, values), &factors));
-    }
-    let population = Population::of(sc, &classes, &speeds, &manifest.factor_paths, &responses)?;
+    Ok(responses)
+}
 
-    // Critical speeds: the mean OVTV per speed of each class.
-    let mut class_names: Vec<String> = classes.clone();
+/// Comfort critical speeds: per class, where the mean OVTV per speed reaches each threshold.
+fn critical_speeds(classes: &[String], speeds: &[f64], ovtv: &[f64]) -> Vec<CriticalSpeed> {
+    let mut class_names: Vec<String> = classes.to_vec();
     class_names.sort();
     class_names.dedup();
     let mut critical = Vec::new();
     for class in &class_names {
         let mut by_speed: BTreeMap<SpeedKey, (f64, usize)> = BTreeMap::new();
-        for i in 0..ids.len() {
+        for i in 0..classes.len() {
             if &classes[i] == class && ovtv[i].is_finite() {
                 let e = by_speed.entry(SpeedKey::of(speeds[i])).or_insert((0.0, 0));
                 e.0 += ovtv[i];
@@ -431,56 +475,55 @@ pub fn analyze_tables(
             });
         }
     }
+    critical
+}
 
-    // MSI against riding time: the checkpoints of duration rides, per class and speed.
-    let dose = &tables["dose"];
+/// The scenario columns that put a ride in its series: row by id, class, speed, profile, events.
+struct SeriesColumns<'a> {
+    row_of: &'a BTreeMap<i64, usize>,
+    classes: &'a [String],
+    speeds: &'a [f64],
+    profiles: &'a [Option<String>],
+    events: &'a [Option<String>],
+}
+
+/// MSI against riding time: the dose checkpoints of duration rides, fitted per class and speed.
+fn msi_time_fits(
+    dose: &[RecordBatch],
+    s: &SeriesColumns,
+    ride_kind: &[String],
+    msi: MsiKind,
+) -> Result<Vec<MsiTimeFit>> {
     let (dose_ids, dose_t, dose_msi) =
         (column_f64(dose, "scenario_id")?, column_f64(dose, "t_s")?, column_f64(dose, msi.column())?);
     let mut groups: BTreeMap<(String, SpeedKey), DoseSeries> = BTreeMap::new();
     for i in 0..dose_ids.len() {
-        let Some(&r) = row_of.get(&(dose_ids[i] as i64)) else { continue };
+        let Some(&r) = s.row_of.get(&(dose_ids[i] as i64)) else { continue };
         if ride_kind[r] != "duration" || !dose_msi[i].is_finite() {
             continue;
         }
         let g = groups
-            .entry((classes[r].clone(), SpeedKey::of(speeds[r])))
+            .entry((s.classes[r].clone(), SpeedKey::of(s.speeds[r])))
             .or_insert_with(|| DoseSeries { stationary: true, ..Default::default() });
         g.t_s.push(dose_t[i]);
         g.msi_pct.push(dose_msi[i]);
-        let varies = |v: &Vec<Option<String>>| v.get(r).is_some_and(Option::is_some);
-        g.stationary &= !varies(&profiles) && !varies(&events);
+        let varies = |v: &[Option<String>]| v.get(r).is_some_and(Option::is_some);
+        g.stationary &= !varies(s.profiles) && !varies(s.events);
     }
-    let msi_time = groups
+    Ok(groups
         .into_iter()
         .filter_map(|((class, speed), g)| MsiTimeFit::of(class, speed.speed_kmh(), &g.t_s, &g.msi_pct, g.stationary))
-        .collect();
-    let wavelengths = wavelength_shares(&tables["sensitivity"], &row_of, &classes, &speeds, manifest.road_band_cpm[0])?;
-    // What makes two rides the same apart from their series: speed, length, seed, factors.
-    let mut key_columns = vec![speeds.clone(), column_f64(sc, "duration_s")?, column_f64(sc, "distance_m")?];
+        .collect())
+}
+
+/// What makes two rides the same apart from their series: speed, length, seed, factors.
+fn same_ride_keys(sc: &[RecordBatch], speeds: &[f64], manifest: &Manifest) -> Result<Vec<Vec<f64>>> {
+    let mut key_columns = vec![speeds.to_vec(), column_f64(sc, "duration_s")?, column_f64(sc, "distance_m")?];
     key_columns.push(column_f64(sc, "seed")?);
     for path in &manifest.factor_paths {
         key_columns.push(column_f64(sc, &crate::output::schema::factor_column(path))?);
     }
-    let same_ride: Vec<Vec<f64>> = (0..ids.len()).map(|i| key_columns.iter().map(|c| c[i]).collect()).collect();
-    let daily_exposure = match has_column("a8_m_s2") {
-        true => exposure_days(&classes, &speeds, &column_f64(sc, "a8_m_s2")?, &column_f64(sc, "vdv_8h_m_s175")?),
-        false => Vec::new(),
-    };
-    let analysis = Analysis {
-        rows: ids.len(),
-        method: manifest.method.clone(),
-        msi,
-        partial_correlations: partial,
-        critical_speeds: critical,
-        msi_time,
-        wavelengths,
-        daily_exposure,
-        road_holding: holding.then(|| RoadHoldingAnalysis::of(sc, &classes, &speeds, &manifest.method)).transpose()?,
-        linear_model_effect: LinearModelEffect::of(sc, &classes, &forces, &same_ride)?,
-        population,
-    };
-    write_analysis(dataset, &analysis)?;
-    Ok(analysis)
+    Ok((0..speeds.len()).map(|i| key_columns.iter().map(|c| c[i]).collect()).collect())
 }
 
 /// Per class and speed, the day spread over its rides: A(8) the root of the mean A(8)², the
@@ -642,204 +685,4 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     let written: Vec<PathBuf> =
         entries.flatten().map(|e| e.path()).filter(|p| p.extension() == Some("parquet".as_ref())).collect();
     make_durable(&written)
-}
-
-/// Hours as printed: minutes below one hour; beyond a day, never within one.
-fn hours_text(h: f64) -> String {
-    match h {
-        h if !h.is_finite() => "-".to_string(),
-        h if h < 1.0 => format!("{:.0} min", h * 60.0),
-        h if h <= 24.0 => format!("{h:.1} h"),
-        _ => "never in a day".to_string(),
-    }
-}
-
-/// A riding time as printed: minutes below two hours, hours below ten days, then days; a
-/// star marks an extrapolation beyond `max_s`.
-pub fn riding_time_text(t_s: Option<f64>, max_s: f64) -> String {
-    let Some(t) = t_s else { return "never".into() };
-    let text = match t / 3600.0 {
-        h if h < 2.0 => format!("{:.0} min", t / 60.0),
-        h if h < 48.0 => format!("{} h", number(h, 3)),
-        h => format!("{} d", number(h / 24.0, 3)),
-    };
-    if t > max_s * (1.0 + 1e-9) {
-        text + "*"
-    } else {
-        text
-    }
-}
-
-/// A p-value as printed: below the smallest positive double it is shown as a bound, never as 0.
-fn p_text(p: f64) -> String {
-    if p < f64::MIN_POSITIVE {
-        format!("< {:.1e}", f64::MIN_POSITIVE)
-    } else {
-        number(p, 3)
-    }
-}
-
-impl Analysis {
-    /// The printed summary: the findings first (critical speeds, MSI against riding time,
-    /// exposure, road holding), the factor ranking and the partial correlations after.
-    pub fn summary(&self) -> String {
-        let mut s = String::new();
-        writeln!(s, "{} scenarios ({} method)\n", self.rows, self.method).ok();
-        writeln!(s, "Comfort critical speeds (mean OVTV over the class's rides reaches the threshold):").ok();
-        let rows: Vec<Vec<String>> = self
-            .critical_speeds
-            .iter()
-            .map(|c| {
-                vec![
-                    c.roughness_class.clone(),
-                    c.level.replace('_', " "),
-                    number(c.threshold_m_s2, 3),
-                    maybe(c.speed_kmh, 4),
-                    c.note.clone(),
-                ]
-            })
-            .collect();
-        s += &text_table(&["class", "level from", "threshold (m/s²)", "speed (km/h)", "note"], &rows, 2);
-        self.msi_summary(&mut s);
-        if let Some(h) = &self.road_holding {
-            h.summary(&mut s);
-        }
-        if let Some(e) = &self.linear_model_effect {
-            e.summary(&mut s);
-        }
-        if !self.daily_exposure.is_empty() {
-            writeln!(
-                s,
-                "\nDaily exposure (Directive 2002/44/EC, seated: the highest of 1.4·a_wx, 1.4·a_wy, a_wz; a legal \
-                 criterion, not a safe limit): hours of these rides a day that reach the action value EAV \
-                 (A(8) = 0.5 m/s²), the limit value ELV (1.15 m/s²) and the VDV action value (9.1 m/s^1.75):"
-            )
-            .ok();
-            let rows: Vec<Vec<String>> = self
-                .daily_exposure
-                .iter()
-                .map(|d| {
-                    let e = &d.exposure;
-                    vec![
-                        d.roughness_class.clone(),
-                        number(d.speed_kmh, 4),
-                        number(e.a8_m_s2, 3),
-                        hours_text(e.hours_to_eav_h),
-                        hours_text(e.hours_to_elv_h),
-                        hours_text(e.hours_to_vdv_eav_h),
-                    ]
-                })
-                .collect();
-            s += &text_table(
-                &["class", "speed (km/h)", "A(8) (m/s²)", "EAV after", "ELV after", "VDV EAV after"],
-                &rows,
-                2,
-            );
-        }
-        if !self.wavelengths.is_empty() {
-            writeln!(
-                s,
-                "\nRoad wavelengths (spectral): the band of spatial frequency carrying most of each metric's mean \
-                 square, and the share below the generated band:"
-            )
-            .ok();
-            for w in &self.wavelengths {
-                writeln!(
-                    s,
-                    "  class {} at {} km/h, {:<10}: {:.4}–{:.4} cycles/m ({:.0}–{:.0} m) {:>5.1} %; below the band {:.2} %",
-                    w.roughness_class,
-                    w.speed_kmh,
-                    w.metric,
-                    w.top_band_cpm[0],
-                    w.top_band_cpm[1],
-                    1.0 / w.top_band_cpm[1],
-                    1.0 / w.top_band_cpm[0],
-                    100.0 * w.top_share,
-                    100.0 * w.below_band_share
-                )
-                .ok();
-            }
-        }
-        self.population.summary(&mut s, &["ovtv_m_s2", self.msi.column()]);
-        self.correlation_summary(&mut s);
-        s
-    }
-
-    fn msi_summary(&self, s: &mut String) {
-        if self.msi_time.is_empty() {
-            return;
-        }
-        writeln!(
-            s,
-            "\nMSI against riding time ({}), the law of a dose MSI = c·√t fitted to the checkpoints of the \
-             duration rides (t in s); * beyond the longest ride, an extrapolation:",
-            self.msi.description()
-        )
-        .ok();
-        *s += &self.msi_table(&["c (%/√s)", "R²"], |m| vec![m.coefficient_pct_per_sqrt_s, m.r2], |m| &m.time_to_msi_s);
-        if self.msi_time.iter().any(|m| !m.stationary) {
-            writeln!(
-                s,
-                "  A series with a speed profile or road events is not stationary: its c is the √t law closest to \
-                 its checkpoints, and a time beyond the ride assumes the ride repeats as it was."
-            )
-            .ok();
-        }
-        writeln!(
-            s,
-            "\nThe source paper's method beside it (its Table 4): a straight line MSI = a + b·t (t in s), which \
-             overstates the growth beyond the rides:"
-        )
-        .ok();
-        *s += &self.msi_table(
-            &["a (%)", "b (%/s)", "R²"],
-            |m| vec![m.linear_intercept_pct, m.linear_slope_pct_per_s, m.linear_r2],
-            |m| &m.linear_time_to_msi_s,
-        );
-    }
-
-    /// One row per MSI fit: class, speed, the law's `columns` (of `values`), then the riding
-    /// time to each level by `times`.
-    fn msi_table(
-        &self,
-        columns: &[&str],
-        values: impl Fn(&MsiTimeFit) -> Vec<f64>,
-        times: impl Fn(&MsiTimeFit) -> &[(f64, Option<f64>)],
-    ) -> String {
-        let mut header: Vec<String> = ["class", "speed (km/h)"].iter().chain(columns).map(|c| c.to_string()).collect();
-        header.extend(MSI_LEVELS_PCT.iter().map(|l| format!("{l} % after")));
-        let rows: Vec<Vec<String>> = self
-            .msi_time
-            .iter()
-            .map(|m| {
-                let mut row = vec![m.roughness_class.clone(), number(m.speed_kmh, 4)];
-                row.extend(values(m).into_iter().map(|v| number(v, 4)));
-                row.extend(times(m).iter().map(|(_, t)| riding_time_text(*t, m.max_time_s)));
-                row
-            })
-            .collect();
-        let header: Vec<&str> = header.iter().map(String::as_str).collect();
-        text_table(&header, &rows, 2)
-    }
-
-    fn correlation_summary(&self, s: &mut String) {
-        writeln!(s, "\nFactor ranking by |partial r| (strongest first):").ok();
-        let holding_ranked = HOLDING_RESPONSES[..2].iter().copied().filter(|_| self.road_holding.is_some());
-        for response in ["ovtv_m_s2", self.msi.column(), "aw_seat_z_m_s2"].into_iter().chain(holding_ranked) {
-            let mut ranked: Vec<&PartialCorrelation> =
-                self.partial_correlations.iter().filter(|p| p.response == response && p.r.is_finite()).collect();
-            ranked.sort_by(|a, b| b.r.abs().total_cmp(&a.r.abs()));
-            let list: Vec<String> = ranked.iter().map(|p| format!("{} ({:+.3})", p.factor, p.r)).collect();
-            writeln!(s, "  {response}: {}", list.join(" > ")).ok();
-        }
-        writeln!(s, "\nPartial correlations (response × factor, controlling for the other factors):").ok();
-        let rows: Vec<Vec<String>> = self
-            .partial_correlations
-            .iter()
-            .map(|p| {
-                vec![p.response.clone(), p.factor.clone(), format!("{:.3}", p.r), p.n.to_string(), p_text(p.p_value)]
-            })
-            .collect();
-        *s += &text_table(&["response", "factor", "r", "n", "p"], &rows, 2);
-    }
 }

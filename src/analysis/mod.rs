@@ -10,5 +10,6 @@ pub mod nonlinear;
 pub mod population;
 pub mod sobol;
 pub mod stats;
+pub mod summary;
 pub mod targets;
 pub mod validate;

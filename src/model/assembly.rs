@@ -14,7 +14,7 @@ pub const N_DOF: usize = 18;
 /// Number of wheels (road inputs).
 pub const N_WHEEL: usize = 4;
 
-/// DOF names in model order (DESIGN.md §2): sprung mass bounce, pitch, roll, the four
+/// DOF names in model order (docs/methods.md, "The model"): sprung mass bounce, pitch, roll, the four
 /// unsprung masses (front right, front left, rear right, rear left), then the 11 segments.
 pub const DOF_NAMES: [&str; N_DOF] = [
     "sprung_z",

@@ -1,6 +1,6 @@
 //! Physical parameters of the driver–vehicle model, loaded from TOML.
 //!
-//! The defaults ship as `data/params.toml` (provenance in the README). A user file may
+//! The defaults ship as `data/params.toml` (provenance in docs/methods.md). A user file may
 //! override any subset of keys: it is merged key by key over the defaults, so unknown keys
 //! and wrongly typed values are caught with their full path before anything runs.
 

@@ -1,4 +1,4 @@
-//! The dataset directory (DESIGN.md §7): one folder per table with one Parquet part per
+//! The dataset directory (docs/user-guide.md, "The dataset"): one folder per table with one Parquet part per
 //! shard, `manifest.json`, shard completion records, and the work folder of resumable parts.
 //!
 //! ```text
