@@ -173,7 +173,7 @@ pub fn spread(values: &[f64]) -> Option<Spread> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::expand::saltelli;
+    use crate::scenario::doe::saltelli;
     use crate::scenario::SobolMatrix;
     use std::f64::consts::PI;
 

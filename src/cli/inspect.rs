@@ -13,12 +13,9 @@ use crate::model::statics::StaticEquilibrium;
 use crate::model::{LinearModel, Params, WHEELS};
 use crate::output::table::{make_durable, write_table, Table, Values};
 use crate::output::text::{number, table};
-use crate::road::iri::{expected_iri_m_km, iri_m_per_km};
-use crate::road::measured::lead_samples;
-use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
-use crate::road::stream::generate;
-use crate::road::surface::{RoadGrid, RoadOutput, SurfaceLayout};
-use crate::road::{fit_gd_n0, Contact, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
+use crate::road::record::RoadSpec;
+use crate::road::spectrum::DEFAULT_WAVINESS;
+use crate::road::{Contact, SpatialBand};
 
 #[derive(Args, Debug)]
 #[command(after_help = "Examples:\n  ridesweep params --dump > my-car.toml   # edit, keep only what you change\n  \
@@ -239,79 +236,50 @@ struct RoadSummary {
 
 /// Entry point of `ridesweep road`.
 pub fn road(args: RoadArgs) -> Result<i32> {
-    let class: RoughnessClass = args.class.parse().map_err(|e: Error| e.context("--class"))?;
-    if !(args.length_m.is_finite() && args.length_m > 0.0) {
-        return Err(Error::input(format!("--length-m {}: expected a positive length", args.length_m)));
-    }
-    let band = SpatialBand { lo_cpm: args.band_lo_cpm, hi_cpm: args.band_hi_cpm };
-    band.validate("--band-lo-cpm/--band-hi-cpm")?;
-    validate_waviness(args.waviness, "--waviness")?;
-    if !(args.dx_m.is_finite() && args.dx_m > 0.0 && args.dx_m <= 0.5 / band.hi_cpm) {
-        return Err(Error::input(format!(
-            "--dx-m {}: expected 0 < dx <= 1/(2·band-hi) = {} m",
-            args.dx_m,
-            0.5 / band.hi_cpm
-        )));
-    }
-    if args.length_m / args.dx_m > 2e8 {
-        return Err(Error::input(format!("--length-m {}: more than 2·10⁸ samples at dx {}", args.length_m, args.dx_m)));
-    }
-    if args.lines_per_footprint % 2 == 0 {
-        return Err(Error::input("--lines-per-footprint: expected an odd number"));
-    }
-    let params = Params::load(args.params.params.as_deref())?;
-    let layout = SurfaceLayout::new(&params, args.lines_per_footprint);
-    // From x = −LEAD_M: the record a ride on it as a measured profile starts at x = 0, where a
-    // ride on this class and seed starts.
-    let lead = lead_samples(args.dx_m);
-    let grid = RoadGrid::covering(args.length_m + lead as f64 * args.dx_m, args.dx_m, band, args.waviness);
-    let contact: Contact = args.contact.into();
-    // The footprint tracks lead, as in a ride's road (each output's realisation depends on the
-    // outputs before it only), so the lines are those whose footprint averages a ride of this
-    // seed reads, whichever contact is written; a point contact's tracks are centre lines.
-    let tracks = |contact: Contact| (0..layout.tracks.len()).map(move |track| RoadOutput::Track { track, contact });
-    let mut outputs: Vec<RoadOutput> = tracks(Contact::Footprint).collect();
-    outputs.extend((0..layout.lines_y_m.len()).map(RoadOutput::Line));
-    let wheel_outputs = match contact {
-        Contact::Footprint => 0,
-        Contact::Point => {
-            outputs.extend(tracks(Contact::Point));
-            layout.tracks.len() + layout.lines_y_m.len()
-        }
+    let spec = RoadSpec {
+        class: args.class.parse().map_err(|e: Error| e.context("--class"))?,
+        seed: args.seed,
+        length_m: args.length_m,
+        dx_m: args.dx_m,
+        band: SpatialBand { lo_cpm: args.band_lo_cpm, hi_cpm: args.band_hi_cpm },
+        waviness: args.waviness,
+        contact: args.contact.into(),
+        lines_per_footprint: args.lines_per_footprint,
     };
-    let line_outputs = layout.tracks.len();
-    let generated = generate(&layout, &grid, args.seed, &outputs, -(lead as i64));
-    let scale = (class.gd_n0_m3() / REFERENCE_GD_N0_M3).sqrt();
-    let n = (lead + (args.length_m / args.dx_m).floor() as usize + 1).min(grid.n_samples);
-    let column = |v: &Vec<f64>| Values::Float(v[..n].iter().map(|x| Some(x * scale)).collect());
+    spec.check(|key| match key {
+        "band_cpm" => "--band-lo-cpm/--band-hi-cpm".to_string(),
+        other => format!("--{}", other.replace('_', "-")),
+    })?;
+    let params = Params::load(args.params.params.as_deref())?;
+    let record = spec.record(&params);
+    let (class, band, contact) = (spec.class, spec.band, spec.contact);
     let mut table = Table::default();
-    table.push("x_m", Values::Float((0..n).map(|i| Some((i as f64 - lead as f64) * args.dx_m)).collect()));
+    let column = |v: &[f64]| Values::Float(v.iter().map(|x| Some(*x)).collect());
+    table.push("x_m", column(&record.x_m));
     let mut lines = Vec::new();
-    for (i, y) in layout.lines_y_m.iter().enumerate() {
+    for (i, line) in record.lines.iter().enumerate() {
         let name = format!("line_{i:02}_m");
-        table.push(name.clone(), column(&generated[line_outputs + i]));
-        lines.push(LineSummary { column: name, y_m: *y });
+        table.push(name.clone(), column(&line.samples_m));
+        lines.push(LineSummary { column: name, y_m: line.y_m });
     }
     let mut wheels = Vec::new();
-    for (w, wheel) in WHEELS.iter().enumerate() {
-        let track = layout.wheel_track[w];
-        let name = format!("wheel_{wheel}_m");
-        table.push(name.clone(), column(&generated[wheel_outputs + track]));
-        let centre: Vec<f64> =
-            generated[line_outputs + layout.tracks[track].centre_line][..n].iter().map(|x| x * scale).collect();
+    for w in &record.wheels {
+        let name = format!("wheel_{}_m", w.wheel);
+        table.push(name.clone(), column(&w.samples_m));
         wheels.push(WheelSummary {
-            wheel: wheel.to_string(),
+            wheel: w.wheel.to_string(),
             column: name,
-            track_y_m: layout.tracks[track].y_m,
-            gd_n0_1e6_m3: fit_gd_n0(&centre, args.dx_m, band, args.waviness) * 1e6,
-            iri_m_km: iri_m_per_km(&centre, args.dx_m),
+            track_y_m: w.track_y_m,
+            gd_n0_1e6_m3: w.gd_n0_m3 * 1e6,
+            iri_m_km: w.iri_m_km,
         });
     }
+    let lines_y_m: Vec<f64> = record.lines.iter().map(|l| l.y_m).collect();
     let meta = vec![
         ("ridesweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ("ridesweep.road.class".into(), class.to_string()),
         ("ridesweep.road.seed".into(), args.seed.to_string()),
-        ("ridesweep.road.lines_y_m".into(), serde_json::to_string(&layout.lines_y_m).unwrap_or_default()),
+        ("ridesweep.road.lines_y_m".into(), serde_json::to_string(&lines_y_m).unwrap_or_default()),
         ("ridesweep.road.band_cpm".into(), format!("[{}, {}]", band.lo_cpm, band.hi_cpm)),
         ("ridesweep.road.waviness".into(), args.waviness.to_string()),
         ("ridesweep.road.contact".into(), contact.name().into()),
@@ -326,7 +294,7 @@ pub fn road(args: RoadArgs) -> Result<i32> {
         dx_m: args.dx_m,
         band_cpm: [band.lo_cpm, band.hi_cpm],
         waviness: args.waviness,
-        expected_iri_m_km: expected_iri_m_km(class.gd_n0_m3(), args.waviness, band),
+        expected_iri_m_km: record.expected_iri_m_km,
         contact: contact.name().into(),
         out: args.out.display().to_string(),
         lines,

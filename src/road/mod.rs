@@ -6,6 +6,7 @@ pub mod cache;
 pub mod events;
 pub mod iri;
 pub mod measured;
+pub mod record;
 pub mod shipped;
 pub mod spectrum;
 pub mod stream;

@@ -165,6 +165,17 @@ impl SpatialBand {
         n_cpm >= self.lo_cpm && n_cpm <= self.hi_cpm
     }
 
+    /// Refuse a sample spacing that cannot carry the band's top: 0 < dx ≤ 1/(2·hi_cpm).
+    pub fn validate_spacing(&self, dx_m: f64, origin: &str) -> crate::error::Result<()> {
+        if !(dx_m.is_finite() && dx_m > 0.0 && dx_m <= 0.5 / self.hi_cpm) {
+            return Err(Error::input(format!(
+                "{origin} = {dx_m}: expected 0 < dx_m <= 1/(2·hi_cpm) = {} m",
+                0.5 / self.hi_cpm
+            )));
+        }
+        Ok(())
+    }
+
     pub fn validate(&self, origin: &str) -> crate::error::Result<()> {
         if !(self.lo_cpm.is_finite() && self.hi_cpm.is_finite() && self.lo_cpm > 0.0 && self.hi_cpm > self.lo_cpm) {
             return Err(Error::input(format!(

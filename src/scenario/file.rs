@@ -424,13 +424,7 @@ impl Scenarios {
         let r = &self.file.road;
         let band = SpatialBand { lo_cpm: r.band_cpm[0], hi_cpm: r.band_cpm[1] };
         band.validate(&format!("{o}: road.band_cpm"))?;
-        if !(r.dx_m.is_finite() && r.dx_m > 0.0 && r.dx_m <= 0.5 / band.hi_cpm) {
-            return Err(Error::input(format!(
-                "{o}: road.dx_m = {}: expected 0 < dx_m <= 1/(2·hi_cpm) = {} m",
-                r.dx_m,
-                0.5 / band.hi_cpm
-            )));
-        }
+        band.validate_spacing(r.dx_m, &format!("{o}: road.dx_m"))?;
         validate_waviness(r.waviness, &format!("{o}: road.waviness"))?;
         if r.lines_per_footprint % 2 == 0 || r.lines_per_footprint > 15 {
             return Err(Error::input(format!(
@@ -452,88 +446,92 @@ impl Scenarios {
             )));
         }
         for (i, sw) in self.sweeps.iter().enumerate() {
-            let at = if self.sweeps.len() == 1 { format!("{o}: sweep") } else { format!("{o}: sweep[{i}]") };
-            if r.flat && r.profile.is_some() {
-                return Err(Error::input(format!(
-                    "{o}: road.flat = true and road.profile: a road is measured or flat, not both"
-                )));
-            }
-            if r.flat && self.road_events[i].is_none() {
-                return Err(Error::input(format!(
-                    "{at}: road.flat = true with no road events: nothing would excite the vehicle (give [road] events \
-                     or the sweep's `events`)"
-                )));
-            }
-            let flat = r.flat.then(|| "road.flat = true".to_string());
-            match (
-                r.profile.as_ref().map(|p| format!("road.profile = \"{p}\"")).or(flat),
-                sw.classes.is_empty(),
-                sw.seeds.is_empty(),
-            ) {
-                (Some(p), false, _) => {
-                    return Err(Error::input(format!(
-                        "{at}.classes: {p} is the road; give no roughness classes with it"
-                    )))
-                }
-                (Some(p), _, false) => {
-                    return Err(Error::input(format!("{at}.seeds: {p} is one road; give no seeds with it")))
-                }
-                (None, true, _) => {
-                    return Err(Error::input(format!(
-                        "{at}.classes: expected at least one roughness class (or a measured road.profile, or road.flat)"
-                    )))
-                }
-                (None, _, true) => {
-                    return Err(Error::input(format!("{at}.seeds: expected at least one seed")));
-                }
-                _ => {}
-            }
-            let classes = sw
-                .classes
-                .iter()
-                .enumerate()
-                .map(|(j, c)| c.parse::<RoughnessClass>().map_err(|e| e.context(format!("{at}.classes[{j}]"))))
-                .collect::<Result<Vec<_>>>()?;
-            refuse_repeats(&classes, &format!("{at}.classes"))?;
-            refuse_repeats(&sw.seeds, &format!("{at}.seeds"))?;
-            match &sw.speeds_kmh {
-                Some(levels) => {
-                    let speeds = levels.values(&format!("{at}.speeds_kmh"))?;
-                    for (j, v) in speeds.iter().enumerate() {
-                        if *v <= 0.0 || *v > MAX_SPEED_KMH {
-                            return Err(Error::input(format!(
-                                "{at}.speeds_kmh[{j}] = {v}: expected 0 < speed <= {MAX_SPEED_KMH} km/h"
-                            )));
-                        }
-                        if let Some(i) = speeds[..j].iter().position(|u| SpeedKey::of(*u) == SpeedKey::of(*v)) {
-                            return Err(Error::input(format!(
-                                "{at}.speeds_kmh[{j}] = {v} is item [{i}] ({}) to within {SPEED_RESOLUTION_KMH} km/h, \
-                                 the resolution rides are grouped at: give speeds further apart",
-                                speeds[i]
-                            )));
-                        }
-                    }
-                }
-                None if sw.profiles.is_empty() => {
-                    return Err(Error::input(format!("{at}: give speeds_kmh and/or profiles")));
-                }
-                None => {}
-            }
-            if sw.durations_s.is_none() && sw.distances_m.is_none() {
-                return Err(Error::input(format!("{at}: give durations_s and/or distances_m")));
-            }
-            for (key, levels) in [("durations_s", &sw.durations_s), ("distances_m", &sw.distances_m)] {
-                if let Some(l) = levels {
-                    for (j, v) in l.values(&format!("{at}.{key}"))?.iter().enumerate() {
-                        if *v <= 0.0 {
-                            return Err(Error::input(format!("{at}.{key}[{j}] = {v}: expected a positive value")));
-                        }
-                    }
-                }
-            }
-            self.check_design(sw, &at)?;
+            self.check_sweep(i, sw)?;
         }
         Ok(())
+    }
+
+    /// One sweep's lists against the road, each other and their limits.
+    fn check_sweep(&self, i: usize, sw: &SweepSection) -> Result<()> {
+        let (o, r) = (&self.origin, &self.file.road);
+        let at = if self.sweeps.len() == 1 { format!("{o}: sweep") } else { format!("{o}: sweep[{i}]") };
+        if r.flat && r.profile.is_some() {
+            return Err(Error::input(format!(
+                "{o}: road.flat = true and road.profile: a road is measured or flat, not both"
+            )));
+        }
+        if r.flat && self.road_events[i].is_none() {
+            return Err(Error::input(format!(
+                "{at}: road.flat = true with no road events: nothing would excite the vehicle (give [road] events \
+                 or the sweep's `events`)"
+            )));
+        }
+        let flat = r.flat.then(|| "road.flat = true".to_string());
+        match (
+            r.profile.as_ref().map(|p| format!("road.profile = \"{p}\"")).or(flat),
+            sw.classes.is_empty(),
+            sw.seeds.is_empty(),
+        ) {
+            (Some(p), false, _) => {
+                return Err(Error::input(format!("{at}.classes: {p} is the road; give no roughness classes with it")))
+            }
+            (Some(p), _, false) => {
+                return Err(Error::input(format!("{at}.seeds: {p} is one road; give no seeds with it")))
+            }
+            (None, true, _) => {
+                return Err(Error::input(format!(
+                    "{at}.classes: expected at least one roughness class (or a measured road.profile, or road.flat)"
+                )))
+            }
+            (None, _, true) => {
+                return Err(Error::input(format!("{at}.seeds: expected at least one seed")));
+            }
+            _ => {}
+        }
+        let classes = sw
+            .classes
+            .iter()
+            .enumerate()
+            .map(|(j, c)| c.parse::<RoughnessClass>().map_err(|e| e.context(format!("{at}.classes[{j}]"))))
+            .collect::<Result<Vec<_>>>()?;
+        refuse_repeats(&classes, &format!("{at}.classes"))?;
+        refuse_repeats(&sw.seeds, &format!("{at}.seeds"))?;
+        match &sw.speeds_kmh {
+            Some(levels) => {
+                let speeds = levels.values(&format!("{at}.speeds_kmh"))?;
+                for (j, v) in speeds.iter().enumerate() {
+                    if *v <= 0.0 || *v > MAX_SPEED_KMH {
+                        return Err(Error::input(format!(
+                            "{at}.speeds_kmh[{j}] = {v}: expected 0 < speed <= {MAX_SPEED_KMH} km/h"
+                        )));
+                    }
+                    if let Some(i) = speeds[..j].iter().position(|u| SpeedKey::of(*u) == SpeedKey::of(*v)) {
+                        return Err(Error::input(format!(
+                            "{at}.speeds_kmh[{j}] = {v} is item [{i}] ({}) to within {SPEED_RESOLUTION_KMH} km/h, \
+                             the resolution rides are grouped at: give speeds further apart",
+                            speeds[i]
+                        )));
+                    }
+                }
+            }
+            None if sw.profiles.is_empty() => {
+                return Err(Error::input(format!("{at}: give speeds_kmh and/or profiles")));
+            }
+            None => {}
+        }
+        if sw.durations_s.is_none() && sw.distances_m.is_none() {
+            return Err(Error::input(format!("{at}: give durations_s and/or distances_m")));
+        }
+        for (key, levels) in [("durations_s", &sw.durations_s), ("distances_m", &sw.distances_m)] {
+            if let Some(l) = levels {
+                for (j, v) in l.values(&format!("{at}.{key}"))?.iter().enumerate() {
+                    if *v <= 0.0 {
+                        return Err(Error::input(format!("{at}.{key}[{j}] = {v}: expected a positive value")));
+                    }
+                }
+            }
+        }
+        self.check_design(sw, &at)
     }
 
     /// A sweep's design against its keys and the factors.

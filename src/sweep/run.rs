@@ -124,26 +124,8 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
     }
     let scenarios = plan.expansion.shard(shard);
     let ids: Vec<u32> = scenarios.iter().map(|s| s.id).collect();
-    let plan_path = dataset.work_dir(shard).join("plan.json");
-    let mut part_size = opts.part_size.unwrap_or_else(|| default_part_size(plan, &scenarios, evaluator)).max(1);
-    if opts.resume {
-        dataset.remove_temporaries(shard)?;
-        if let Ok(text) = std::fs::read_to_string(&plan_path) {
-            let work: WorkPlan = serde_json::from_str(&text)
-                .map_err(|e| Error::input(format!("{}: unreadable work plan: {e}", plan_path.display())))?;
-            if work.scenario_ids != ids {
-                return Err(Error::input(format!(
-                    "{}: the unfinished parts belong to other scenarios; run without --resume",
-                    plan_path.display()
-                )));
-            }
-            part_size = work.part_size;
-        }
-    } else {
-        dataset.clear_shard(shard)?;
-    }
-    let work = WorkPlan { part_size, scenario_ids: ids };
-    crate::output::dataset::write_atomic(&plan_path, serde_json::to_string(&work).expect("plan").as_bytes())?;
+    let default_size = || opts.part_size.unwrap_or_else(|| default_part_size(plan, &scenarios, evaluator)).max(1);
+    let part_size = work_plan(&dataset, shard, ids, opts.resume, default_size)?;
 
     let metadata = part_metadata(&manifest, shard, evaluator);
     let parts: Vec<&[&Scenario]> = scenarios.chunks(part_size).collect();
@@ -193,31 +175,7 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
     }
     progress.finish();
     let finishing = Instant::now();
-    // Merge: every table of the shard is the concatenation of its parts in order (one part is
-    // its own concatenation: renamed into place); an empty shard still writes a zero-row part
-    // with the full schema.
-    for table in TABLES {
-        if parts.len() == 1 {
-            let (from, to) = (dataset.work_part(table, shard, 0), dataset.part_path(table, shard));
-            if let Some(parent) = to.parent() {
-                std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "create directory", e))?;
-            }
-            std::fs::rename(&from, &to).map_err(|e| Error::io(&to, "rename into place", e))?;
-            continue;
-        }
-        let mut schema = None;
-        let mut batches = Vec::new();
-        for p in 0..parts.len() {
-            let (s, b) = read_parquet(&dataset.work_part(table, shard, p))?;
-            schema.get_or_insert(s);
-            batches.extend(b);
-        }
-        let schema = match schema {
-            Some(s) => s,
-            None => part_table(table, &[], &columns).schema(),
-        };
-        write_parquet(&dataset.part_path(table, shard), schema, &batches, &metadata)?;
-    }
+    merge_parts(&dataset, shard, parts.len(), &columns, &metadata)?;
     make_durable(&TABLES.map(|t| dataset.part_path(t, shard)))?;
     let record = ShardRecord {
         shard: shard.to_string(),
@@ -241,6 +199,68 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
     }
     write_s += finishing.elapsed().as_secs_f64();
     Ok(RunSummary { record, already_complete: false, evaluate_s, write_s })
+}
+
+/// The part size of a shard's run, written beside its parts: on `resume`, the one its
+/// unfinished parts were cut with (the scenarios must be the same); otherwise `default_size`,
+/// the shard's earlier parts cleared.
+fn work_plan(
+    dataset: &Dataset,
+    shard: Shard,
+    ids: Vec<u32>,
+    resume: bool,
+    default_size: impl Fn() -> usize,
+) -> Result<usize> {
+    let plan_path = dataset.work_dir(shard).join("plan.json");
+    let mut part_size = default_size();
+    if resume {
+        dataset.remove_temporaries(shard)?;
+        if let Ok(text) = std::fs::read_to_string(&plan_path) {
+            let work: WorkPlan = serde_json::from_str(&text)
+                .map_err(|e| Error::input(format!("{}: unreadable work plan: {e}", plan_path.display())))?;
+            if work.scenario_ids != ids {
+                return Err(Error::input(format!(
+                    "{}: the unfinished parts belong to other scenarios; run without --resume",
+                    plan_path.display()
+                )));
+            }
+            part_size = work.part_size;
+        }
+    } else {
+        dataset.clear_shard(shard)?;
+    }
+    let work = WorkPlan { part_size, scenario_ids: ids };
+    crate::output::dataset::write_atomic(&plan_path, serde_json::to_string(&work).expect("plan").as_bytes())?;
+    Ok(part_size)
+}
+
+/// Every table of the shard as the concatenation of its `parts` parts in order (one part is
+/// its own concatenation: renamed into place); an empty shard still writes a zero-row part
+/// with the full schema.
+fn merge_parts(dataset: &Dataset, shard: Shard, parts: usize, columns: &RunColumns, metadata: &Metadata) -> Result<()> {
+    for table in TABLES {
+        if parts == 1 {
+            let (from, to) = (dataset.work_part(table, shard, 0), dataset.part_path(table, shard));
+            if let Some(parent) = to.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "create directory", e))?;
+            }
+            std::fs::rename(&from, &to).map_err(|e| Error::io(&to, "rename into place", e))?;
+            continue;
+        }
+        let mut schema = None;
+        let mut batches = Vec::new();
+        for p in 0..parts {
+            let (s, b) = read_parquet(&dataset.work_part(table, shard, p))?;
+            schema.get_or_insert(s);
+            batches.extend(b);
+        }
+        let schema = match schema {
+            Some(s) => s,
+            None => part_table(table, &[], columns).schema(),
+        };
+        write_parquet(&dataset.part_path(table, shard), schema, &batches, metadata)?;
+    }
+    Ok(())
 }
 
 /// Table `table` (one of [`TABLES`]) of a part's results.
