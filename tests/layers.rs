@@ -1,11 +1,14 @@
 //! The import rule of `src/`: every `crate::`, `super::` and `self::` path (and `use child::…`
 //! of a `mod child;`) resolved to the file it names; none may point up `ridesweep::LAYERS`, and
 //! no files may import each other in a cycle. Unit tests (`#[cfg(test)]` onwards) may reach
-//! anywhere.
+//! anywhere. Also the sizes of the rooms: no source file over 800 lines, no function over 100.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+const MAX_FILE_LINES: usize = 800;
+const MAX_FN_LINES: usize = 100;
 
 /// One source file: its module path (`["road", "stream"]`; `[]` for lib.rs and main.rs) and its
 /// text up to `#[cfg(test)]`, comments blanked so byte offsets still give line numbers.
@@ -406,4 +409,48 @@ fn copy_tree(from: &Path, to: &Path) {
             std::fs::copy(&path, &target).unwrap();
         }
     }
+}
+/// Functions (`fn name(…) … {` to its closing brace) longer than `MAX_FN_LINES`, as `file:line name (n lines)`.
+fn long_functions(path: &Path, text: &str) -> Vec<String> {
+    let code = code_only(text);
+    let bytes = code.as_bytes();
+    let mut long = Vec::new();
+    for (k, _) in code.match_indices("fn ") {
+        if code[..k].chars().next_back().is_some_and(is_ident) {
+            continue;
+        }
+        let name: String = code[k + 3..].chars().take_while(|&c| is_ident(c)).collect();
+        let Some(open) = code[k..].find(['{', ';']).map(|o| o + k) else { continue };
+        if bytes[open] == b';' || name.is_empty() {
+            continue;
+        }
+        let close = matching_brace(bytes, open)
+            .unwrap_or_else(|| panic!("{}: fn {name}'s braces do not close", path.display()));
+        let first = code[..k].matches('\n').count() + 1;
+        let lines = code[k..close].matches('\n').count() + 1;
+        if lines > MAX_FN_LINES {
+            long.push(format!("{}:{first} fn {name} ({lines} lines)", path.display()));
+        }
+    }
+    long
+}
+
+#[test]
+fn no_source_file_or_function_is_too_long_to_read() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for dir in ["src", "tests", "benches"] {
+        collect(&root.join(dir), &mut files);
+    }
+    let mut report = Vec::new();
+    for path in &files {
+        let text = std::fs::read_to_string(path).unwrap();
+        let rel = path.strip_prefix(root).unwrap();
+        let lines = text.lines().count();
+        if lines > MAX_FILE_LINES {
+            report.push(format!("{}: {lines} lines (at most {MAX_FILE_LINES})", rel.display()));
+        }
+        report.extend(long_functions(rel, &text));
+    }
+    assert!(report.is_empty(), "rooms too large to read:\n{}", report.join("\n"));
 }

@@ -356,11 +356,10 @@ pub fn fit(predictor: &Predictor, progress: &dyn Fn(&str)) -> Result<FitOutcome>
     })
 }
 
-/// The Jacobian of the residuals at `values` by central differences in fractions of each
-/// range (one-sided at a bound), its singular values, and what it leaves unresolved.
-pub fn identifiability(predictor: &Predictor, values: &[f64]) -> Result<Identifiability> {
-    let free = &predictor.fit.free;
-    let targets = &predictor.fit.targets;
+/// ∂ residual_i / ∂ value_j at `values`, in fractions of each range, by central differences
+/// (one-sided at a bound).
+fn residual_jacobian(predictor: &Predictor, values: &[f64]) -> Result<DMatrix<f64>> {
+    let (free, targets) = (&predictor.fit.free, &predictor.fit.targets);
     let n = free.len();
     let residuals = |v: &[f64]| -> Result<Vec<f64>> {
         let p = predictor.predict(v)?;
@@ -382,6 +381,15 @@ pub fn identifiability(predictor: &Predictor, values: &[f64]) -> Result<Identifi
             jacobian[(i, j)] = (r_hi[i] - r_lo[i]) / ((hi - lo) / range);
         }
     }
+    Ok(jacobian)
+}
+
+/// The Jacobian of the residuals at `values` ([`residual_jacobian`]), its singular values, and what it leaves unresolved.
+pub fn identifiability(predictor: &Predictor, values: &[f64]) -> Result<Identifiability> {
+    let free = &predictor.fit.free;
+    let targets = &predictor.fit.targets;
+    let n = free.len();
+    let jacobian = residual_jacobian(predictor, values)?;
     // A coordinate held at a bound is fixed there by the bound, not by the targets: the
     // analysis runs over the others.
     let at_bound: Vec<Option<&str>> = (0..n)

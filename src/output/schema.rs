@@ -47,6 +47,13 @@ fn category(results: &[ScenarioResult], f: impl Fn(&ScenarioResult) -> String) -
 /// `scenarios`: one row per scenario, inputs then metrics.
 pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     let mut t = Table::default();
+    push_inputs(&mut t, results, run);
+    push_metrics(&mut t, results);
+    t
+}
+
+/// The scenario's inputs: road, speed, ride, design point, and how it was run.
+fn push_inputs(t: &mut Table, results: &[ScenarioResult], run: &RunColumns) {
     t.push("scenario_id", Values::Int(results.iter().map(|r| r.scenario.id as i64).collect()));
     t.push("scenario_key", Values::Text(results.iter().map(|r| r.scenario.key()).collect()));
     t.push("roughness_class", category(results, |r| r.scenario.roughness.to_string()));
@@ -119,6 +126,10 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     t.push("bump_stops", Values::Bool(results.iter().map(|r| forces(r).bump_stops).collect()));
     t.push("backend", category(results, |_| run.backend.to_string()));
     t.push("method", category(results, |_| run.method.to_string()));
+}
+
+/// The ride's metrics: comfort, sickness, doses, spinal dose, daily exposure, road holding.
+fn push_metrics(t: &mut Table, results: &[ScenarioResult]) {
     for point in MeasurementPoint::ALL {
         t.push(
             format!("pvtv_{}_m_s2", point.name()),
@@ -159,7 +170,6 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     for (i, name) in RoadHolding::names().into_iter().enumerate() {
         t.push(name, Values::Float(holding.iter().map(|row| Some(row[i].1).filter(|v| v.is_finite())).collect()));
     }
-    t
 }
 
 fn axis_value(m: &RideMetrics, axis: IsoAxis, f: impl Fn(&crate::metrics::dose::DoseValues) -> f64) -> f64 {

@@ -118,6 +118,33 @@ fn track_outputs(key: &RoadKey) -> Vec<RoadOutput> {
     (0..key.layout.tracks.len()).map(|track| RoadOutput::Track { track, contact: key.contact }).collect()
 }
 
+/// Refuse a measured profile that a road of the sweep needs more of than it holds, or whose
+/// two tracks the vehicle does not fit.
+fn check_measured_reach(m: &MeasuredProfile, keys: &[RoadKey], grids: &[RoadGrid], dx_m: f64) -> Result<()> {
+    for (k, g) in keys.iter().zip(grids) {
+        if k.layout.tracks.len() != 2 {
+            return Err(Error::input(format!(
+                "{}: a measured profile has two wheel tracks: the vehicle's rear track half-width d must equal \
+                     the front's c",
+                m.origin
+            )));
+        }
+        let needed = g.n_samples + footprint_margin(&k.layout, dx_m);
+        if needed > m.ride_samples() {
+            return Err(Error::input(format!(
+                "{}: too short: the longest ride needs {:.1} m of road from its start ({} m after the \
+                     record's first x_m; settling, the ride, the wheelbase and the footprint included), the \
+                     record holds {:.1} m",
+                m.origin,
+                needed as f64 * dx_m,
+                super::measured::LEAD_M,
+                m.ride_samples() as f64 * dx_m
+            )));
+        }
+    }
+    Ok(())
+}
+
 impl RoadSet {
     /// `needs`: what each scenario asks of its road. Returns the set and each scenario's road
     /// index. With `measured`, every scenario drives that profile; one whose vehicle needs
@@ -155,27 +182,7 @@ impl RoadSet {
         let grids: Vec<RoadGrid> =
             keys.iter().zip(&lengths).map(|(k, &l)| RoadGrid::covering(l, dx_m, band, k.waviness)).collect();
         if let Some(m) = &measured {
-            for (k, g) in keys.iter().zip(&grids) {
-                if k.layout.tracks.len() != 2 {
-                    return Err(Error::input(format!(
-                        "{}: a measured profile has two wheel tracks: the vehicle's rear track half-width d must equal \
-                         the front's c",
-                        m.origin
-                    )));
-                }
-                let needed = g.n_samples + footprint_margin(&k.layout, dx_m);
-                if needed > m.ride_samples() {
-                    return Err(Error::input(format!(
-                        "{}: too short: the longest ride needs {:.1} m of road from its start ({} m after the \
-                         record's first x_m; settling, the ride, the wheelbase and the footprint included), the \
-                         record holds {:.1} m",
-                        m.origin,
-                        needed as f64 * dx_m,
-                        super::measured::LEAD_M,
-                        m.ride_samples() as f64 * dx_m
-                    )));
-                }
-            }
+            check_measured_reach(m, &keys, &grids, dx_m)?;
         }
         let mut designs: Vec<Arc<OnceLock<StreamDesign>>> = Vec::new();
         let mut source = Vec::new();

@@ -257,6 +257,54 @@ fn length_sweep(sim_s: f64, params: Option<&Path>) -> Result<Plan> {
 /// A CPU lane path (`run_cpu`, `run_cpu_f32`).
 type LanePath = fn(&Plan, &[&Scenario], &Progress) -> Result<Vec<ScenarioResult>>;
 
+/// The CPU rows of one batch: f64 and f32 lanes on one thread and on all, and f64 one ride
+/// per task.
+fn cpu_rows(plan: &Plan, scenarios: &[&Scenario], one: &rayon::ThreadPool, threads: usize) -> Result<Vec<BenchRow>> {
+    let mut rows = Vec::new();
+    // The f64 reference in four lanes, then the GPU's f32 arithmetic in eight.
+    let lane_paths: [(&str, LanePath); 2] = [("cpu", run_cpu), ("cpu-f32", run_cpu_f32)];
+    for (name, run) in lane_paths {
+        reset_peak_rss();
+        let t = Instant::now();
+        one.install(|| run(plan, scenarios, &Progress::hidden()))?;
+        rows.push(row(format!("{name}-1-thread"), plan, t.elapsed().as_secs_f64()));
+        if threads > 1 {
+            reset_peak_rss();
+            let t = Instant::now();
+            run(plan, scenarios, &Progress::hidden())?;
+            rows.push(row(format!("{name}-{threads}-threads"), plan, t.elapsed().as_secs_f64()));
+        }
+    }
+    // The same rides one per task in f64, without lanes: the ratio to the cpu rows.
+    reset_peak_rss();
+    let t = Instant::now();
+    run_cpu_scalar::<f64>(plan, scenarios, &Progress::hidden())?;
+    rows.push(row(format!("cpu-scalar-{threads}-thr"), plan, t.elapsed().as_secs_f64()));
+    Ok(rows)
+}
+
+/// The GPU row of one batch at `workgroup`, with the device's and the host's shares.
+fn gpu_row(g: &mut GpuEvaluator, plan: &Plan, scenarios: &[&Scenario], workgroup: u32) -> Result<BenchRow> {
+    reset_peak_rss();
+    g.timings = Default::default();
+    g.host_s = 0.0;
+    let cpu = own_threads_cpu_s();
+    let t = Instant::now();
+    g.evaluate(plan, scenarios, &Progress::hidden())?;
+    let mut r = row("gpu".into(), plan, t.elapsed().as_secs_f64());
+    r.workgroup_size = Some(workgroup);
+    let sim_s = r.scenario_steps as f64 * plan.dt_s;
+    r.host_cpu_s_per_sim_s = own_threads_cpu_s().zip(cpu).map(|(after, before)| (after - before) / sim_s);
+    r.wait_cpu_s_per_sim_s = Some(g.timings.wait_cpu_s / sim_s);
+    r.readback_bytes_per_sim_s = Some(g.timings.readback_bytes as f64 / sim_s);
+    r.road_upload_bytes_per_sim_s = Some(g.timings.road_upload_bytes as f64 / sim_s);
+    r.gpu_setup_s = Some(g.timings.setup_s);
+    r.gpu_kernel_s = Some(g.timings.kernel_s);
+    r.gpu_transfer_s = Some(g.timings.transfer_s);
+    r.host_s = Some(g.host_s);
+    Ok(r)
+}
+
 /// Measure every batch size in `sizes` (the CPU path only up to `cpu_max`; the GPU path with
 /// each integrate workgroup size in `workgroups`, or the default), then one ride of each
 /// length in `lengths_s` on the CPU path, road generation included.
@@ -300,25 +348,7 @@ pub fn bench(
         // Generate the road outside the timings (it stays cached: every ride shares it).
         plan.roads.get(&[0]);
         if n <= cpu_max {
-            // The f64 reference in four lanes, then the GPU's f32 arithmetic in eight.
-            let lane_paths: [(&str, LanePath); 2] = [("cpu", run_cpu), ("cpu-f32", run_cpu_f32)];
-            for (name, run) in lane_paths {
-                reset_peak_rss();
-                let t = Instant::now();
-                one.install(|| run(&plan, &scenarios, &Progress::hidden()))?;
-                report.rows.push(row(format!("{name}-1-thread"), &plan, t.elapsed().as_secs_f64()));
-                if threads > 1 {
-                    reset_peak_rss();
-                    let t = Instant::now();
-                    run(&plan, &scenarios, &Progress::hidden())?;
-                    report.rows.push(row(format!("{name}-{threads}-threads"), &plan, t.elapsed().as_secs_f64()));
-                }
-            }
-            // The same rides one per task in f64, without lanes: the ratio to the cpu rows.
-            reset_peak_rss();
-            let t = Instant::now();
-            run_cpu_scalar::<f64>(&plan, &scenarios, &Progress::hidden())?;
-            report.rows.push(row(format!("cpu-scalar-{threads}-thr"), &plan, t.elapsed().as_secs_f64()));
+            report.rows.extend(cpu_rows(&plan, &scenarios, &one, threads)?);
         }
         let sizes_wg = if workgroups.is_empty() { &[DEFAULT_WORKGROUP_SIZE][..] } else { workgroups };
         for &workgroup in sizes_wg {
@@ -333,23 +363,7 @@ pub fn bench(
                 g.evaluate(&one_ride, &one_ride.expansion.scenarios.iter().collect::<Vec<_>>(), &Progress::hidden())?;
                 warm = Some(workgroup);
             }
-            reset_peak_rss();
-            g.timings = Default::default();
-            g.host_s = 0.0;
-            let cpu = own_threads_cpu_s();
-            let t = Instant::now();
-            g.evaluate(&plan, &scenarios, &Progress::hidden())?;
-            let mut r = row("gpu".into(), &plan, t.elapsed().as_secs_f64());
-            r.workgroup_size = Some(workgroup);
-            let sim_s = r.scenario_steps as f64 * plan.dt_s;
-            r.host_cpu_s_per_sim_s = own_threads_cpu_s().zip(cpu).map(|(after, before)| (after - before) / sim_s);
-            r.wait_cpu_s_per_sim_s = Some(g.timings.wait_cpu_s / sim_s);
-            r.readback_bytes_per_sim_s = Some(g.timings.readback_bytes as f64 / sim_s);
-            r.road_upload_bytes_per_sim_s = Some(g.timings.road_upload_bytes as f64 / sim_s);
-            r.gpu_setup_s = Some(g.timings.setup_s);
-            r.gpu_kernel_s = Some(g.timings.kernel_s);
-            r.gpu_transfer_s = Some(g.timings.transfer_s);
-            r.host_s = Some(g.host_s);
+            let r = gpu_row(g, &plan, &scenarios, workgroup)?;
             report.rows.push(r);
         }
         for (footprint, name) in [(false, "spectral-1-thread"), (true, "spectral-footprint-1-thread")] {
