@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use ridesweep::output::schema::TABLES;
+use ridesweep::output::schema::DatasetTable;
 use ridesweep::output::table::read_parquet;
 
 const SWEEP: &str =
@@ -42,7 +42,7 @@ fn start_and_wait_for_first_part(scenario: &Path, out: &Path, stderr: Stdio) -> 
         .spawn()
         .unwrap();
     // The part's tables are written side by side: it is done when all of them are there.
-    for table in TABLES {
+    for table in DatasetTable::ALL {
         let first = out.join(format!("_work/part-00000-of-00001/{table}-000000.parquet"));
         assert!(wait_for(&mut child, &first, Duration::from_secs(60)), "the first part's {table} never appeared");
     }
@@ -52,8 +52,8 @@ fn start_and_wait_for_first_part(scenario: &Path, out: &Path, stderr: Stdio) -> 
 /// Every row of every table, as exact bit patterns, ordered by scenario then written order.
 fn canonical(dir: &Path) -> Vec<Vec<String>> {
     let mut tables = Vec::new();
-    for table in TABLES {
-        let mut parts: Vec<PathBuf> = std::fs::read_dir(dir.join(table))
+    for table in DatasetTable::ALL {
+        let mut parts: Vec<PathBuf> = std::fs::read_dir(dir.join(table.name()))
             .unwrap()
             .map(|e| e.unwrap().path())
             .filter(|p| p.extension().is_some_and(|e| e == "parquet"))

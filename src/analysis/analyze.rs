@@ -14,6 +14,7 @@ use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
 use crate::metrics::exposure::DailyExposure;
 use crate::output::dataset::{Dataset, Manifest};
+use crate::output::schema::DatasetTable;
 use crate::output::table::{
     column_bool, column_f64, column_opt_str, column_str, make_durable, read_parquet, write_table, Table, Values,
 };
@@ -198,7 +199,7 @@ pub(super) const HOLDING_RESPONSES: [&str; 4] = [
 ];
 
 /// Read one table of a dataset: all its parts, in shard order.
-pub fn read_table(dataset: &Dataset, table: &str, shards: u32) -> Result<Vec<RecordBatch>> {
+pub fn read_table(dataset: &Dataset, table: DatasetTable, shards: u32) -> Result<Vec<RecordBatch>> {
     let mut out = Vec::new();
     for index in 0..shards {
         let (_, batches) = read_parquet(&dataset.part_path(table, Shard { index, count: shards }))?;
@@ -231,15 +232,16 @@ pub fn open_complete(dir: &Path) -> Result<(Dataset, Manifest)> {
 }
 
 /// The tables `analyze` reads (not the segment spectra).
-pub const ANALYZED_TABLES: [&str; 4] = ["scenarios", "organs", "dose", "sensitivity"];
+pub const ANALYZED_TABLES: [DatasetTable; 4] =
+    [DatasetTable::Scenarios, DatasetTable::Organs, DatasetTable::Dose, DatasetTable::Sensitivity];
 
 /// Every table of `names`, each with all its parts.
-pub fn read_tables<'a>(
+pub fn read_tables(
     dataset: &Dataset,
     manifest: &Manifest,
-    names: &[&'a str],
-) -> Result<BTreeMap<&'a str, Vec<RecordBatch>>> {
-    names.iter().map(|t| Ok((*t, read_table(dataset, t, manifest.shard_count)?))).collect()
+    names: &[DatasetTable],
+) -> Result<BTreeMap<DatasetTable, Vec<RecordBatch>>> {
+    names.iter().map(|&t| Ok((t, read_table(dataset, t, manifest.shard_count)?))).collect()
 }
 
 /// What sets a ride's series apart beside its speed: its class, its speed profile, its
@@ -323,10 +325,10 @@ pub fn analyze(dir: &Path, msi: MsiKind) -> Result<Analysis> {
 pub fn analyze_tables(
     dataset: &Dataset,
     manifest: &Manifest,
-    tables: &BTreeMap<&str, Vec<RecordBatch>>,
+    tables: &BTreeMap<DatasetTable, Vec<RecordBatch>>,
     msi: MsiKind,
 ) -> Result<Analysis> {
-    let sc = &tables["scenarios"];
+    let sc = &tables[&DatasetTable::Scenarios];
     let has_column = |name: &str| sc.first().is_some_and(|b| b.column_by_name(name).is_some());
     if msi == MsiKind::Iso && !has_column(msi.column()) {
         return Err(Error::input(format!(
@@ -344,7 +346,7 @@ pub fn analyze_tables(
     let row_of: BTreeMap<i64, usize> = ids.iter().enumerate().map(|(i, id)| (*id as i64, i)).collect();
     // Road holding beside comfort (datasets written before it lack its columns).
     let holding = has_column("tyre_load_rms_ratio_front");
-    let responses = response_columns(sc, &tables["organs"], &row_of, msi, &has_column)?;
+    let responses = response_columns(sc, &tables[&DatasetTable::Organs], &row_of, msi, &has_column)?;
     let mut partial = Vec::new();
     for (name, values) in &responses {
         partial.extend(partial_correlations((name, values), &factors));
@@ -353,8 +355,9 @@ pub fn analyze_tables(
     let critical = critical_speeds(&classes, &speeds, &column_f64(sc, "ovtv_m_s2")?);
     let series =
         SeriesColumns { row_of: &row_of, classes: &classes, speeds: &speeds, profiles: &profiles, events: &events };
-    let msi_time = msi_time_fits(&tables["dose"], &series, &column_str(sc, "ride_kind")?, msi)?;
-    let wavelengths = wavelength_shares(&tables["sensitivity"], &row_of, &classes, &speeds, manifest.road_band_cpm[0])?;
+    let msi_time = msi_time_fits(&tables[&DatasetTable::Dose], &series, &column_str(sc, "ride_kind")?, msi)?;
+    let wavelengths =
+        wavelength_shares(&tables[&DatasetTable::Sensitivity], &row_of, &classes, &speeds, manifest.road_band_cpm[0])?;
     let same_ride = same_ride_keys(sc, &speeds, manifest)?;
     let daily_exposure = match has_column("a8_m_s2") {
         true => exposure_days(&classes, &speeds, &column_f64(sc, "a8_m_s2")?, &column_f64(sc, "vdv_8h_m_s175")?),

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::schema::TABLES;
+use super::schema::DatasetTable;
 use crate::error::{Error, Result};
 use crate::model::statics::StaticEquilibrium;
 use crate::scenario::Shard;
@@ -89,8 +89,8 @@ impl Dataset {
         self.root.join("manifest.json")
     }
 
-    pub fn part_path(&self, table: &str, shard: Shard) -> PathBuf {
-        self.root.join(table).join(format!("{}.parquet", Self::part_name(shard)))
+    pub fn part_path(&self, table: DatasetTable, shard: Shard) -> PathBuf {
+        self.root.join(table.name()).join(format!("{}.parquet", Self::part_name(shard)))
     }
 
     pub fn record_path(&self, shard: Shard) -> PathBuf {
@@ -101,7 +101,7 @@ impl Dataset {
         self.root.join("_work").join(Self::part_name(shard))
     }
 
-    pub fn work_part(&self, table: &str, shard: Shard, part: usize) -> PathBuf {
+    pub fn work_part(&self, table: DatasetTable, shard: Shard, part: usize) -> PathBuf {
         self.work_dir(shard).join(format!("{table}-{part:06}.parquet"))
     }
 
@@ -168,7 +168,10 @@ impl Dataset {
                     let reason = if self.work_dir(shard).exists() { "unfinished (parts in _work)" } else { "not run" };
                     return Some((shard, reason.to_string()));
                 }
-                TABLES.iter().find(|t| !self.part_path(t, shard).exists()).map(|t| (shard, format!("{t} part missing")))
+                DatasetTable::ALL
+                    .iter()
+                    .find(|&&t| !self.part_path(t, shard).exists())
+                    .map(|t| (shard, format!("{t} part missing")))
             })
             .collect()
     }
@@ -176,7 +179,7 @@ impl Dataset {
     /// Remove what an earlier run of `shard` left: its parts, record, work folder and any
     /// temporary files of its name.
     pub fn clear_shard(&self, shard: Shard) -> Result<()> {
-        for table in TABLES {
+        for table in DatasetTable::ALL {
             remove_if_exists(&self.part_path(table, shard))?;
         }
         remove_if_exists(&self.record_path(shard))?;
@@ -190,7 +193,11 @@ impl Dataset {
     /// Remove temporary files of `shard` (left by a killed run) outside its work folder.
     pub fn remove_temporaries(&self, shard: Shard) -> Result<()> {
         let name = Self::part_name(shard);
-        for dir in TABLES.iter().map(|t| self.root.join(t)).chain([self.root.join("_shards"), self.work_dir(shard)]) {
+        for dir in DatasetTable::ALL
+            .iter()
+            .map(|t| self.root.join(t.name()))
+            .chain([self.root.join("_shards"), self.work_dir(shard)])
+        {
             let Ok(entries) = std::fs::read_dir(&dir) else { continue };
             for entry in entries.flatten() {
                 let file = entry.file_name().to_string_lossy().into_owned();

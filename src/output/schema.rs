@@ -251,5 +251,44 @@ pub fn spectra_table(results: &[ScenarioResult]) -> Table {
     t
 }
 
-/// The dataset's table names, in writing order.
-pub const TABLES: [&str; 5] = ["scenarios", "organs", "dose", "sensitivity", "spectra"];
+/// The dataset's tables, each a folder of Parquet parts named after it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum DatasetTable {
+    Scenarios,
+    Organs,
+    Dose,
+    Sensitivity,
+    Spectra,
+}
+
+impl DatasetTable {
+    pub const ALL: [DatasetTable; 5] = [Self::Scenarios, Self::Organs, Self::Dose, Self::Sensitivity, Self::Spectra];
+
+    /// The table's folder and file-name prefix.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Scenarios => "scenarios",
+            Self::Organs => "organs",
+            Self::Dose => "dose",
+            Self::Sensitivity => "sensitivity",
+            Self::Spectra => "spectra",
+        }
+    }
+
+    /// This table of a part's results (with no results: its empty table, full schema).
+    pub fn of(self, results: &[ScenarioResult], run: &RunColumns) -> Table {
+        match self {
+            Self::Scenarios => scenarios_table(results, run),
+            Self::Organs => organs_table(results),
+            Self::Dose => dose_table(results),
+            Self::Sensitivity => sensitivity_table(results),
+            Self::Spectra => spectra_table(results),
+        }
+    }
+}
+
+impl std::fmt::Display for DatasetTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}

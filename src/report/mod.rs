@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 use crate::analysis::analyze::{analyze_tables, open_complete, read_tables, ANALYZED_TABLES};
 use crate::error::{Error, Result};
 use crate::output::dataset::{write_atomic, Manifest};
+use crate::output::schema::DatasetTable;
 use crate::output::table::column_str;
 pub use data::ReportOptions;
 use data::{Data, Rides};
@@ -71,17 +72,17 @@ pub fn write_report(dir: &Path, options: &ReportOptions) -> Result<ReportSummary
 pub fn build_sections(dir: &Path, options: &ReportOptions) -> Result<(Manifest, Vec<Section>)> {
     let (dataset, manifest) = open_complete(dir)?;
     let mut names = ANALYZED_TABLES.to_vec();
-    names.push("spectra");
+    names.push(DatasetTable::Spectra);
     let mut tables = read_tables(&dataset, &manifest, &names)?;
     let analysis = analyze_tables(&dataset, &manifest, &tables, options.msi)?;
-    let mut take = |name: &str| tables.remove(name).unwrap_or_default();
+    let mut take = |table: DatasetTable| tables.remove(&table).unwrap_or_default();
     let data = Data {
         analysis,
-        scenarios: take("scenarios"),
-        organs: take("organs"),
-        dose: take("dose"),
-        sensitivity: take("sensitivity"),
-        spectra: take("spectra"),
+        scenarios: take(DatasetTable::Scenarios),
+        organs: take(DatasetTable::Organs),
+        dose: take(DatasetTable::Dose),
+        sensitivity: take(DatasetTable::Sensitivity),
+        spectra: take(DatasetTable::Spectra),
         manifest,
     };
     let rides = Rides::read(&data.scenarios)?;

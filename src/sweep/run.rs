@@ -12,12 +12,10 @@ use crate::evaluate::Evaluator;
 use crate::model::statics::StaticEquilibrium;
 use crate::model::Params;
 use crate::output::dataset::{Dataset, Manifest, ShardRecord};
-use crate::output::schema::{
-    dose_table, organs_table, scenarios_table, sensitivity_table, spectra_table, RunColumns, TABLES,
-};
-use crate::output::table::{make_durable, read_metadata, read_parquet, write_parquet, write_table, Metadata, Table};
+use crate::output::schema::{DatasetTable, RunColumns};
+use crate::output::table::{make_durable, read_metadata, read_parquet, write_parquet, write_table, Metadata};
 use crate::progress::{stop_requested, Progress};
-use crate::scenario::{Scenario, ScenarioResult, Shard};
+use crate::scenario::{Scenario, Shard};
 use crate::solve::plan::Plan;
 
 pub struct RunOptions {
@@ -131,7 +129,7 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
     let parts: Vec<&[&Scenario]> = scenarios.chunks(part_size).collect();
     // A part is done when all its tables are there and readable: files are made durable once,
     // at the shard's end, so one that a power loss cut short before then is made again.
-    let done = |p: usize| TABLES.iter().all(|t| read_metadata(&dataset.work_part(t, shard, p)).is_ok());
+    let done = |p: usize| DatasetTable::ALL.iter().all(|&t| read_metadata(&dataset.work_part(t, shard, p)).is_ok());
     let resumed_parts = (0..parts.len()).filter(|&p| done(p)).count();
     let pending_steps: u64 =
         (0..parts.len()).filter(|&p| !done(p)).flat_map(|p| parts[p].iter()).map(|s| plan.total_steps(s)).sum();
@@ -168,15 +166,15 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         evaluate_s += evaluating.elapsed().as_secs_f64();
         let writing = Instant::now();
         // Side by side (the pool is idle between parts); a part is done only when all exist.
-        TABLES.par_iter().try_for_each(|&table| {
-            write_table(&dataset.work_part(table, shard, p), &part_table(table, &results, &columns), &metadata)
+        DatasetTable::ALL.par_iter().try_for_each(|&table| {
+            write_table(&dataset.work_part(table, shard, p), &table.of(&results, &columns), &metadata)
         })?;
         write_s += writing.elapsed().as_secs_f64();
     }
     progress.finish();
     let finishing = Instant::now();
     merge_parts(&dataset, shard, parts.len(), &columns, &metadata)?;
-    make_durable(&TABLES.map(|t| dataset.part_path(t, shard)))?;
+    make_durable(&DatasetTable::ALL.map(|t| dataset.part_path(t, shard)))?;
     let record = ShardRecord {
         shard: shard.to_string(),
         scenarios: scenarios.len(),
@@ -238,7 +236,7 @@ fn work_plan(
 /// its own concatenation: renamed into place); an empty shard still writes a zero-row part
 /// with the full schema.
 fn merge_parts(dataset: &Dataset, shard: Shard, parts: usize, columns: &RunColumns, metadata: &Metadata) -> Result<()> {
-    for table in TABLES {
+    for table in DatasetTable::ALL {
         if parts == 1 {
             let (from, to) = (dataset.work_part(table, shard, 0), dataset.part_path(table, shard));
             if let Some(parent) = to.parent() {
@@ -256,23 +254,11 @@ fn merge_parts(dataset: &Dataset, shard: Shard, parts: usize, columns: &RunColum
         }
         let schema = match schema {
             Some(s) => s,
-            None => part_table(table, &[], columns).schema(),
+            None => table.of(&[], columns).schema(),
         };
         write_parquet(&dataset.part_path(table, shard), schema, &batches, metadata)?;
     }
     Ok(())
-}
-
-/// Table `table` (one of [`TABLES`]) of a part's results.
-fn part_table(table: &str, results: &[ScenarioResult], columns: &RunColumns) -> Table {
-    match table {
-        "scenarios" => scenarios_table(results, columns),
-        "organs" => organs_table(results),
-        "sensitivity" => sensitivity_table(results),
-        "spectra" => spectra_table(results),
-        "dose" => dose_table(results),
-        other => unreachable!("`{other}` is not one of the dataset's tables"),
-    }
 }
 
 fn part_metadata(manifest: &Manifest, shard: Shard, evaluator: &dyn Evaluator) -> Metadata {
