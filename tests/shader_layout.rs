@@ -350,3 +350,31 @@ fn private_footprint_per_invocation_is_what_the_roofline_says() {
     let butterflies = of(&accumulate, "accumulate_spectra");
     assert!((256..=256 + counters).contains(&butterflies), "two halves of 16 butterflies: {butterflies} B");
 }
+
+/// The twin's stages (`src/solve/cpu.rs`, `pub fn`) are the shader's (`fn`), in the shader's
+/// order; the entry point and the per-scenario driver that call them (`integrate_main`,
+/// `integrate_scenario`) are in both, the twin's first, the shader's last.
+#[test]
+fn the_cpu_twin_has_the_shaders_stages_in_its_order() {
+    const DRIVERS: [&str; 2] = ["integrate_main", "integrate_scenario"];
+    let names = |source: &str, prefix: &str| -> Vec<String> {
+        source
+            .lines()
+            .filter_map(|l| l.strip_prefix(prefix))
+            .map(|r| r.split(['(', '<']).next().unwrap().to_string())
+            .collect()
+    };
+    let shader = names(INTEGRATE_WGSL, "fn ");
+    let twin = names(include_str!("../src/solve/cpu.rs"), "pub fn ");
+    let in_both = |of: &[String], other: &[String]| -> Vec<String> {
+        of.iter().filter(|s| other.contains(s) && !DRIVERS.contains(&s.as_str())).cloned().collect()
+    };
+    let stages = in_both(&shader, &twin);
+    assert_eq!(stages, in_both(&twin, &shader), "the twin's stages are in another order than the shader's");
+    for stage in ["road_input", "road_holding", "accumulate_holding", "dynamics_step", "iso_axes", "weight_axes"] {
+        assert!(stages.iter().any(|s| s == stage), "stage `{stage}` is not in both: shader {shader:?}, twin {twin:?}");
+    }
+    for driver in DRIVERS {
+        assert_eq!(shader.iter().chain(&twin).filter(|s| *s == driver).count(), 2, "`{driver}` is not in both");
+    }
+}
