@@ -1,13 +1,13 @@
 //! The full 18-DOF assembly against an independent construction: M, K, C and the road-input
 //! matrices as Hessians of the kinetic, potential and dissipation energies, written spring by
-//! spring from DESIGN.md §2 (not through the model's link list); rigid pitch and roll of car,
+//! spring of docs/methods.md ("The model") (not through the model's link list); rigid pitch and roll of car,
 //! seat and driver with the road following stretch nothing; the seat point moves by g and −h
 //! for unit pitch and roll.
 
 use nalgebra::{DMatrix, DVector};
 use ridesweep::model::{LinearModel, Params};
 
-/// Coordinates: the 18 DOFs (z_r, α, β, wheels FR FL RR RL, the 11 segments in DESIGN.md
+/// Coordinates: the 18 DOFs (z_r, α, β, wheels FR FL RR RL, the 11 segments in docs/methods.md
 /// order), then the road under FR, FL, RR, RL.
 const N: usize = 18;
 const N_ALL: usize = N + 4;
@@ -31,7 +31,7 @@ const PELVIS: usize = 17;
 /// One spring–damper: stiffness, damping and its elongation as a function of the coordinates.
 type Spring = (f64, f64, Box<dyn Fn(&[f64]) -> f64>);
 
-/// Every spring of DESIGN.md §2, each elongation written out point by point.
+/// Every spring of docs/methods.md ("The model"), each elongation written out point by point.
 fn springs(p: &Params) -> Vec<Spring> {
     let v = p.vehicle.clone();
     let (g, h) = (p.seat.g, p.seat.h);
