@@ -3,6 +3,8 @@
 //! ignored by default; `cargo test -- --ignored` (as `.ci/run` does) runs them and fails
 //! when there is none.
 
+mod common;
+
 use std::path::Path;
 
 use ridesweep::analysis::validate::{compare_backends, pair_by_id};
@@ -30,7 +32,7 @@ fn gpu_evaluator() -> GpuEvaluator {
 }
 
 fn plan(text: &str) -> Plan {
-    Plan::new(Scenarios::parse(text, "gpu test", Path::new(".")).unwrap(), None, None).unwrap()
+    Plan::from_text(text, "gpu test").unwrap()
 }
 
 fn quick() -> Plan {
@@ -335,11 +337,18 @@ fn gpu_reads_models_from_a_uniform_or_from_storage_with_the_same_bits() {
 fn gpu_matches_the_cpu_on_a_measured_road() {
     let dir = tempfile::tempdir().unwrap();
     let road = dir.path().join("road.parquet");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ridesweep"))
-        .args(["road", "--class", "B", "--seed", "2", "--length-m", "900", "--out", road.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = common::ridesweep(&[
+        "road",
+        "--class",
+        "B",
+        "--seed",
+        "2",
+        "--length-m",
+        "900",
+        "--out",
+        road.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
     let text = "[sweep]\nspeeds_kmh = [60, 110]\ndistances_m = [700]\n[road]\nprofile = \"road.parquet\"\n\
         [solver]\ncontact = \"footprint\"\nsettle_s = 2\n[output]\ncheckpoint_s = 10\n";
     let sweep = Plan::new(Scenarios::parse(text, "measured gpu test", dir.path()).unwrap(), None, None).unwrap();
@@ -442,7 +451,7 @@ fn gpu_backend_without_an_adapter_is_refused_and_auto_falls_back_to_the_f32_lane
     )
     .unwrap();
     let no_adapter = |backend: &str, out: &Path| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_ridesweep"))
+        common::command()
             .arg("run")
             .arg(&scenario)
             .arg("--out")
@@ -451,7 +460,6 @@ fn gpu_backend_without_an_adapter_is_refused_and_auto_falls_back_to_the_f32_lane
             .env("WGPU_BACKEND", "vulkan")
             .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
             .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
-            .env("XDG_RUNTIME_DIR", std::env::temp_dir())
             .output()
             .unwrap()
     };

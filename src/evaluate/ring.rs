@@ -177,15 +177,14 @@ impl RoadRings {
 
 #[cfg(test)]
 mod tests {
-    use std::path::Path;
 
     use super::*;
-    use crate::scenario::{Scenario, Scenarios};
+    use crate::scenario::Scenario;
 
     fn plan(sweep: &str) -> Plan {
         let text =
             format!("[sweep]\n{sweep}\nseeds = [1]\n[solver]\ndt_s = 0.001\n[output]\npsd_resolution_hz = 1.0\n");
-        Plan::new(Scenarios::parse(&text, "ring test", Path::new(".")).unwrap(), None, None).unwrap()
+        Plan::from_text(&text, "ring test").unwrap()
     }
 
     /// Drive every ride of `plan` chunk by chunk with its rings' writes applied to a buffer,

@@ -52,6 +52,12 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// The plan of a scenario file given as text, named `origin` in errors, its paths
+    /// relative to the current directory, with the default parameters and organs.
+    pub fn from_text(text: &str, origin: &str) -> Result<Self> {
+        Plan::new(Scenarios::parse(text, origin, Path::new("."))?, None, None)
+    }
+
     /// Prepare `file`; `params_override` and `organs_override` are the `--params`/`--organs` flags.
     pub fn new(file: Scenarios, params_override: Option<&Path>, organs_override: Option<&Path>) -> Result<Self> {
         let expansion = Expansion::new(&file, params_override)?;

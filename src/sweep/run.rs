@@ -276,19 +276,17 @@ fn part_metadata(manifest: &Manifest, shard: Shard, evaluator: &dyn Evaluator) -
 
 #[cfg(test)]
 mod tests {
-    use std::path::Path;
 
     use super::*;
     use crate::evaluate::cpu::CpuEvaluator;
     use crate::evaluate::spectral::SpectralEvaluator;
-    use crate::scenario::Scenarios;
 
     fn plan(durations_s: &str) -> Plan {
         let text = format!(
             "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [60, 80]\ndurations_s = [{durations_s}]\nseeds = [1]\n\
              [solver]\ndt_s = 0.001\nsettle_s = 1.0\n[output]\npsd_resolution_hz = 1.0\n"
         );
-        Plan::new(Scenarios::parse(&text, "parts", Path::new(".")).expect("sweep"), None, None).expect("plan")
+        Plan::from_text(&text, "parts").expect("plan")
     }
 
     /// Parts hold about `PART_STEPS` of CPU work, within 64…4096 scenarios.
