@@ -168,7 +168,14 @@ fn a_truncated_parquet_part_is_named_by_analyze() {
     let scenario = dir.path().join("small.toml");
     std::fs::write(
         &scenario,
-        "[sweep]\nclasses = [\"A\"]\nspeeds_kmh = [60]\ndurations_s = [30]\nseeds = [1]\n[solver]\nsettle_s = 2\n",
+        r#"[sweep]
+classes = ["A"]
+speeds_kmh = [60]
+durations_s = [30]
+seeds = [1]
+[solver]
+settle_s = 2
+"#,
     )
     .unwrap();
     let out: PathBuf = dir.path().join("data");

@@ -144,8 +144,14 @@ fn analyze_names_where_the_linear_model_does_not_hold() {
     let file = dir.path().join("rough.toml");
     std::fs::write(
         &file,
-        "[sweep]\nclasses = [\"B\", \"E\"]\nspeeds_kmh = [60, 120]\ndurations_s = [60]\nseeds = [1]\n\
-         [solver]\nsettle_s = 2\n",
+        r#"[sweep]
+classes = ["B", "E"]
+speeds_kmh = [60, 120]
+durations_s = [60]
+seeds = [1]
+[solver]
+settle_s = 2
+"#,
     )
     .unwrap();
     for method in ["spectral", "time"] {
@@ -509,11 +515,21 @@ fn python_readers_load_the_dataset() {
 #[test]
 fn a_sobol_design_decomposes_the_variance_of_every_response() {
     let dir = tempfile::tempdir().unwrap();
-    let text = "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [600]\nseeds = [1]\n\
-                design = \"sobol\"\nsamples = 64\ndesign_seed = 4\n[factors]\n\
-                \"vehicle.suspension_stiffness_front\" = [24000, 36000]\n\
-                \"seat.g\" = { dist = \"truncnormal\", mean = -0.2, sd = 0.15, min = -0.5, max = 0.3 }\n\
-                \"vehicle.jounce_stop_rate_rear\" = [1e5, 3e5]\n[output]\ncheckpoint_s = 60\n";
+    let text = r#"[sweep]
+classes = ["C"]
+speeds_kmh = [80]
+durations_s = [600]
+seeds = [1]
+design = "sobol"
+samples = 64
+design_seed = 4
+[factors]
+"vehicle.suspension_stiffness_front" = [24000, 36000]
+"seat.g" = { dist = "truncnormal", mean = -0.2, sd = 0.15, min = -0.5, max = 0.3 }
+"vehicle.jounce_stop_rate_rear" = [1e5, 3e5]
+[output]
+checkpoint_s = 60
+"#;
     let file = write_file(dir.path(), "sobol.toml", text);
     let out = dir.path().join("sobol");
     let o = ridesweep(&["run", &file, "--out", out.to_str().unwrap(), "--method", "spectral", "--quiet"]);

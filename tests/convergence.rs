@@ -82,8 +82,16 @@ fn point_contact_distance_rides_and_half_the_time_step_converge_too() {
 /// design factor beside w = 2: every metric converges as for w = 2.
 #[test]
 fn roads_of_another_waviness_converge_too() {
-    let text = "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [50, 110]\ndurations_s = [600]\nseeds = [1, 2, 3, 4, 5, 6]\n\
-                [factors]\n\"road.waviness\" = [3.0]\n[output]\ncheckpoint_s = 60\n";
+    let text = r#"[sweep]
+classes = ["C"]
+speeds_kmh = [50, 110]
+durations_s = [600]
+seeds = [1, 2, 3, 4, 5, 6]
+[factors]
+"road.waviness" = [3.0]
+[output]
+checkpoint_s = 60
+"#;
     let plan = Plan::new(Scenarios::parse(text, "waviness 3", Path::new(".")).unwrap(), None, None).unwrap();
     assert!(plan.expansion.design_points.iter().all(|p| p.waviness == 3.0));
     assert_plan_converges("waviness 3", &plan, 2);
@@ -95,8 +103,14 @@ fn roads_of_another_waviness_converge_too() {
 /// to the predicted scatter like the other convergence checks).
 #[test]
 fn a_bands_share_is_what_a_road_of_that_band_alone_gives() {
-    let ride = "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [600]\nseeds = [1, 2, 3, 4, 5, 6]\n\
-                [output]\ncheckpoint_s = 60\n";
+    let ride = r#"[sweep]
+classes = ["C"]
+speeds_kmh = [80]
+durations_s = [600]
+seeds = [1, 2, 3, 4, 5, 6]
+[output]
+checkpoint_s = 60
+"#;
     let parse =
         |text: &str| Plan::new(Scenarios::parse(text, "one band", Path::new(".")).unwrap(), None, None).unwrap();
     let full = parse(ride);
@@ -107,7 +121,11 @@ fn a_bands_share_is_what_a_road_of_that_band_alone_gives() {
     let whole = spectral(&full);
     // The band 0.0708–0.0891 cycles/m: the largest share of OVTV at this speed.
     let (lo, hi) = (10f64.powf(-1.15), 10f64.powf(-1.05));
-    let narrow = parse(&format!("{ride}[road]\nband_cpm = [{lo}, {hi}]\n"));
+    let narrow = parse(&format!(
+        r#"{ride}[road]
+band_cpm = [{lo}, {hi}]
+"#
+    ));
     let alone = spectral(&narrow);
     let mut worst: f64 = 0.0;
     for metric in ["aw_seat_z_m_s2", "aw_back_z_m_s2", "aw_feet_z_m_s2", "aw_seat_ry_m_s2", "msdv_m_s15"] {
@@ -155,8 +173,14 @@ fn a_bands_share_is_what_a_road_of_that_band_alone_gives() {
 fn the_predicted_spread_matches_the_scatter_of_forty_seeds() {
     let seeds: Vec<String> = (1..=40).map(|s| s.to_string()).collect();
     let text = format!(
-        "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [40, 100]\ndurations_s = [300]\nseeds = [{}]\n\
-         [output]\ncheckpoint_s = 60\n",
+        r#"[sweep]
+classes = ["C"]
+speeds_kmh = [40, 100]
+durations_s = [300]
+seeds = [{}]
+[output]
+checkpoint_s = 60
+"#,
         seeds.join(", ")
     );
     let plan = Plan::new(Scenarios::parse(&text, "forty seeds", Path::new(".")).unwrap(), None, None).unwrap();
@@ -196,7 +220,13 @@ fn the_predicted_spread_matches_the_scatter_of_forty_seeds() {
 /// still sum to one with the fore-aft channel's part (∝ G_d²) in them.
 #[test]
 fn the_spectral_total_counts_the_fore_aft_channel_when_asked() {
-    let ride = "[sweep]\nclasses = [\"A\", \"D\"]\nspeeds_kmh = [60]\ndurations_s = [300]\nseeds = [1]\n[output]\n";
+    let ride = r#"[sweep]
+classes = ["A", "D"]
+speeds_kmh = [60]
+durations_s = [300]
+seeds = [1]
+[output]
+"#;
     let evaluate = |extra: &str| {
         let plan =
             Plan::new(Scenarios::parse(&format!("{ride}{extra}"), "fore-aft", Path::new(".")).unwrap(), None, None)

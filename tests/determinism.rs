@@ -12,9 +12,18 @@ use std::time::{Duration, Instant};
 use ridesweep::output::schema::DatasetTable;
 use ridesweep::output::table::read_parquet;
 
-const SWEEP: &str =
-    "[sweep]\nclasses = [\"A\", \"C\"]\nspeeds_kmh = [40, 80, 120]\ndurations_s = [200]\nseeds = [1, 2]\n\
-                     [solver]\nsettle_s = 5\n[output]\ncheckpoint_s = 50\n[factors]\n\"seat.g\" = [-0.2]\n";
+const SWEEP: &str = r#"[sweep]
+classes = ["A", "C"]
+speeds_kmh = [40, 80, 120]
+durations_s = [200]
+seeds = [1, 2]
+[solver]
+settle_s = 5
+[output]
+checkpoint_s = 50
+[factors]
+"seat.g" = [-0.2]
+"#;
 
 fn run(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
     let o = common::command()
@@ -209,7 +218,14 @@ fn the_shipped_road_filters_are_what_the_design_makes() {
     let bless = std::env::var_os("RIDESWEEP_BLESS").is_some();
     for (file, contact) in families {
         let text = format!(
-            "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [60]\nseeds = [1]\n[solver]\ncontact = \"{contact}\"\n"
+            r#"[sweep]
+classes = ["C"]
+speeds_kmh = [80]
+durations_s = [60]
+seeds = [1]
+[solver]
+contact = "{contact}"
+"#
         );
         let plan = Plan::new(Scenarios::parse(&text, contact, Path::new(".")).unwrap(), None, None).unwrap();
         let (key, design) = plan.roads.design_afresh(0);

@@ -25,8 +25,16 @@ fn daily_exposure_follows_the_directives_relations_on_a_run() {
     let out = run_text(
         dir.path(),
         "day",
-        "[sweep]\nclasses = [\"B\", \"C\"]\nspeeds_kmh = [50, 90]\ndurations_s = [40]\nseeds = [1, 2]\n\
-         [solver]\nsettle_s = 5\n[output]\npsd_resolution_hz = 0.5\n",
+        r#"[sweep]
+classes = ["B", "C"]
+speeds_kmh = [50, 90]
+durations_s = [40]
+seeds = [1, 2]
+[solver]
+settle_s = 5
+[output]
+psd_resolution_hz = 0.5
+"#,
     );
     let sc = table(&out, "scenarios");
     let col = |name: &str| column_f64(&sc, name).unwrap();
@@ -74,8 +82,15 @@ fn daily_exposure_follows_the_directives_relations_on_a_run() {
 }
 
 /// Rides of two minutes with checkpoints every 30 s, four seeds, where the linear model holds.
-const DOSE_RIDES: &str = "[sweep]\nclasses = [\"B\", \"C\"]\nspeeds_kmh = [40, 80]\ndurations_s = [120]\n\
-                          seeds = [1, 2, 3, 4]\n[output]\ncheckpoint_s = 30\npsd_resolution_hz = 0.5\n";
+const DOSE_RIDES: &str = r#"[sweep]
+classes = ["B", "C"]
+speeds_kmh = [40, 80]
+durations_s = [120]
+seeds = [1, 2, 3, 4]
+[output]
+checkpoint_s = 30
+psd_resolution_hz = 0.5
+"#;
 
 /// `DOSE_RIDES` by `method` into `dir`/`method`.
 fn dose_rides(dir: &Path, method: &str) -> std::path::PathBuf {

@@ -247,7 +247,14 @@ settle_s = 5
     let scenario = dir.path().join("rides.toml");
     std::fs::write(
         &scenario,
-        "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [60]\ndurations_s = [60]\nseeds = [1, 2]\n[solver]\nsettle_s = 5\n",
+        r#"[sweep]
+classes = ["C"]
+speeds_kmh = [60]
+durations_s = [60]
+seeds = [1, 2]
+[solver]
+settle_s = 5
+"#,
     )
     .unwrap();
     let out = dir.path().join("out");

@@ -125,12 +125,8 @@ fn relative_gap(cpu: &[f32], gpu: &[f32]) -> f32 {
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
 fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
     let ctx = gpu();
-    // Three classes at three speeds on one road (seed 1, shared at offset 0): a 2 s settle,
-    // then 10 s measured with checkpoints at 5 and 10 s.
-    let sweep = plan(
-        "[sweep]\nclasses = [\"A\", \"B\", \"C\"]\nspeeds_kmh = [40, 80, 120]\ndurations_s = [10]\nseeds = [1]\n\
-         [solver]\nsettle_s = 2\n[output]\ncheckpoint_s = 5\npsd_resolution_hz = 0.5\n",
-    );
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/gpu/three_classes_one_road.toml");
+    let sweep = Plan::new(Scenarios::load(Path::new(path)).unwrap(), None, None).unwrap();
     let picked: Vec<_> = [0usize, 4, 8].iter().map(|&i| &sweep.expansion.scenarios[i]).collect();
     let keys: Vec<usize> = picked.iter().map(|s| sweep.road_of[s.id as usize]).collect();
     assert!(keys.iter().all(|k| *k == keys[0]));
@@ -302,10 +298,23 @@ fn gpu_matches_the_cpu_on_a_factor_design_with_point_contact_and_distance_rides_
 /// seed's rides of the same points: more design points than the model uniform holds, so one
 /// batch reads its models from storage; cut into batches of 12 points each, the uniform serves.
 /// Both agree with the CPU reference, with each other to the last bit, and keep the input order.
-const LHS_24: &str = "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [80]\ndurations_s = [20]\nseeds = [1, 2]\n\
-    design = \"lhs\"\nsamples = 24\ndesign_seed = 7\n[factors]\n\
-    \"vehicle.suspension_stiffness_front\" = [24000, 36000]\n\"seat.g\" = [-0.5, 0.3]\n\
-    [solver]\nsettle_s = 2\n[output]\ncheckpoint_s = 10\npsd_resolution_hz = 1\n";
+const LHS_24: &str = r#"[sweep]
+classes = ["C"]
+speeds_kmh = [80]
+durations_s = [20]
+seeds = [1, 2]
+design = "lhs"
+samples = 24
+design_seed = 7
+[factors]
+"vehicle.suspension_stiffness_front" = [24000, 36000]
+"seat.g" = [-0.5, 0.3]
+[solver]
+settle_s = 2
+[output]
+checkpoint_s = 10
+psd_resolution_hz = 1
+"#;
 
 #[test]
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
@@ -349,8 +358,17 @@ fn gpu_matches_the_cpu_on_a_measured_road() {
         road.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", common::stderr(&o));
-    let text = "[sweep]\nspeeds_kmh = [60, 110]\ndistances_m = [700]\n[road]\nprofile = \"road.parquet\"\n\
-        [solver]\ncontact = \"footprint\"\nsettle_s = 2\n[output]\ncheckpoint_s = 10\n";
+    let text = r#"[sweep]
+speeds_kmh = [60, 110]
+distances_m = [700]
+[road]
+profile = "road.parquet"
+[solver]
+contact = "footprint"
+settle_s = 2
+[output]
+checkpoint_s = 10
+"#;
     let sweep = Plan::new(Scenarios::parse(text, "measured gpu test", dir.path()).unwrap(), None, None).unwrap();
     let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
     let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
@@ -410,8 +428,17 @@ fn gpu_matches_the_cpu_where_wheels_fly_and_stops_engage() {
 fn gpu_reads_each_ride_back_once_and_submits_each_chunk_once() {
     let read_back = |durations_s: u32| {
         let sweep = plan(&format!(
-            "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [50, 70, 90]\ndurations_s = [{durations_s}]\nseeds = [1]\n\
-             [solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 1.0\n"
+            r#"[sweep]
+classes = ["C"]
+speeds_kmh = [50, 70, 90]
+durations_s = [{durations_s}]
+seeds = [1]
+[solver]
+settle_s = 1
+[output]
+checkpoint_s = 3
+psd_resolution_hz = 1.0
+"#
         ));
         let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
         let mut g = gpu_evaluator();
@@ -447,7 +474,14 @@ fn gpu_backend_without_an_adapter_is_refused_and_auto_falls_back_to_the_f32_lane
     let scenario = dir.path().join("one.toml");
     std::fs::write(
         &scenario,
-        "[sweep]\nclasses = [\"A\"]\nspeeds_kmh = [60]\ndurations_s = [25]\nseeds = [1]\n[solver]\nsettle_s = 1\n",
+        r#"[sweep]
+classes = ["A"]
+speeds_kmh = [60]
+durations_s = [25]
+seeds = [1]
+[solver]
+settle_s = 1
+"#,
     )
     .unwrap();
     let no_adapter = |backend: &str, out: &Path| {

@@ -21,17 +21,37 @@ const ROUND_TRIP: f64 = 1e-9;
 /// 4 s rides after 1 s settling at 40 and 90 km/h on class B (125 m of road at most).
 fn sweep(road: &str, contact: &str) -> String {
     format!(
-        "[sweep]\n{road}speeds_kmh = [40, 90]\ndurations_s = [4]\n[solver]\ncontact = \"{contact}\"\nsettle_s = 1\n\
-         [output]\ncheckpoint_s = 2\npsd_resolution_hz = 0.5\n"
+        r#"[sweep]
+{road}speeds_kmh = [40, 90]
+durations_s = [4]
+[solver]
+contact = "{contact}"
+settle_s = 1
+[output]
+checkpoint_s = 2
+psd_resolution_hz = 0.5
+"#
     )
 }
 
 fn class_b(contact: &str) -> String {
-    sweep("classes = [\"B\"]\nseeds = [1]\n", contact)
+    sweep(
+        r#"classes = ["B"]
+seeds = [1]
+"#,
+        contact,
+    )
 }
 
 fn measured(file: &str, contact: &str) -> String {
-    sweep("", contact).replace("[solver]", &format!("[road]\nprofile = \"{file}\"\n[solver]"))
+    sweep("", contact).replace(
+        "[solver]",
+        &format!(
+            r#"[road]
+profile = "{file}"
+[solver]"#
+        ),
+    )
 }
 
 /// `text` with bumps every 30 m and a pothole on its road (road events add to a measured road
@@ -39,9 +59,25 @@ fn measured(file: &str, contact: &str) -> String {
 fn with_events(text: &str) -> String {
     let events = "events = [{ kind = \"bump\", height_m = 0.075, length_m = 3.7, every_m = 30 }, \
                   { kind = \"pothole\", depth_m = 0.05, length_m = 0.6, at_m = [20], side = \"left\" }]\n";
-    match text.contains("[road]\n") {
-        true => text.replace("[road]\n", &format!("[road]\n{events}")),
-        false => text.replace("[solver]", &format!("[road]\n{events}[solver]")),
+    match text.contains(
+        r#"[road]
+"#,
+    ) {
+        true => text.replace(
+            r#"[road]
+"#,
+            &format!(
+                r#"[road]
+{events}"#
+            ),
+        ),
+        false => text.replace(
+            "[solver]",
+            &format!(
+                r#"[road]
+{events}[solver]"#
+            ),
+        ),
     }
 }
 
@@ -149,12 +185,24 @@ fn bad_profiles_and_sweeps_are_refused_before_anything_is_written() {
         ("missing", measured("nowhere.parquet", "point"), &["nowhere.parquet"]),
         (
             "with_classes",
-            measured("road.parquet", "point").replace("[sweep]\n", "[sweep]\nclasses = [\"B\"]\n"),
+            measured("road.parquet", "point").replace(
+                r#"[sweep]
+"#,
+                r#"[sweep]
+classes = ["B"]
+"#,
+            ),
             &["sweep.classes", "give no roughness classes"],
         ),
         (
             "with_seeds",
-            measured("road.parquet", "point").replace("[sweep]\n", "[sweep]\nseeds = [1]\n"),
+            measured("road.parquet", "point").replace(
+                r#"[sweep]
+"#,
+                r#"[sweep]
+seeds = [1]
+"#,
+            ),
             &["sweep.seeds", "give no seeds"],
         ),
     ];

@@ -48,10 +48,19 @@ fn event_plan(contact: &str, speed_kmh: f64, seconds: f64) -> Plan {
 /// The ride over the events with the `[solver]` lines `forces`.
 fn forces_plan(contact: &str, speed_kmh: f64, seconds: f64, forces: &str) -> Plan {
     let text = format!(
-        "[sweep]\nspeeds_kmh = [{speed_kmh}]\ndurations_s = [{seconds}]\n[road]\nflat = true\nevents = [\
-         {{ kind = \"bump\", height_m = {BUMP_H_M}, length_m = {BUMP_L_M}, at_m = [{BUMP_AT_M}] }}, \
-         {{ kind = \"pothole\", depth_m = {HOLE_D_M}, length_m = {HOLE_L_M}, at_m = [{HOLE_AT_M}], side = \"right\" }}]\n\
-         [solver]\nsettle_s = 1\ncontact = \"{contact}\"\n{forces}[output]\ncheckpoint_s = 1\npsd_resolution_hz = 0.5\n"
+        r#"[sweep]
+speeds_kmh = [{speed_kmh}]
+durations_s = [{seconds}]
+[road]
+flat = true
+events = [{{ kind = "bump", height_m = {BUMP_H_M}, length_m = {BUMP_L_M}, at_m = [{BUMP_AT_M}] }}, {{ kind = "pothole", depth_m = {HOLE_D_M}, length_m = {HOLE_L_M}, at_m = [{HOLE_AT_M}], side = "right" }}]
+[solver]
+settle_s = 1
+contact = "{contact}"
+{forces}[output]
+checkpoint_s = 1
+psd_resolution_hz = 0.5
+"#
     );
     Plan::new(Scenarios::parse(&text, "events", Path::new(".")).unwrap(), None, None).unwrap()
 }
@@ -215,15 +224,31 @@ fn a_bump_rides_tyre_forces_and_suspension_travels_are_the_linear_models_respons
 fn crest_factor_and_vdv_grow_with_bump_height_faster_than_a_w() {
     let dir = tempfile::tempdir().unwrap();
     let heights = [0.025, 0.05, 0.075, 0.1];
-    let mut text =
-        String::from("[[sweep]]\nclasses = [\"B\"]\nspeeds_kmh = [30]\ndurations_s = [60]\nseeds = [3]\nevents = []\n");
+    let mut text = String::from(
+        r#"[[sweep]]
+classes = ["B"]
+speeds_kmh = [30]
+durations_s = [60]
+seeds = [3]
+events = []
+"#,
+    );
     for h in heights {
         text += &format!(
-            "[[sweep]]\nclasses = [\"B\"]\nspeeds_kmh = [30]\ndurations_s = [60]\nseeds = [3]\n\
-             events = [{{ kind = \"bump\", height_m = {h}, length_m = 3.7, every_m = 100 }}]\n"
+            r#"[[sweep]]
+classes = ["B"]
+speeds_kmh = [30]
+durations_s = [60]
+seeds = [3]
+events = [{{ kind = "bump", height_m = {h}, length_m = 3.7, every_m = 100 }}]
+"#
         );
     }
-    text += "[solver]\nsettle_s = 2\n[output]\ncheckpoint_s = 30\n";
+    text += r#"[solver]
+settle_s = 2
+[output]
+checkpoint_s = 30
+"#;
     let out = run_text(dir.path(), "heights", &text);
     let sc = table(&out, "scenarios");
     let ids = column_f64(&sc, "scenario_id").unwrap();
@@ -251,32 +276,59 @@ fn crest_factor_and_vdv_grow_with_bump_height_faster_than_a_w() {
 fn bad_events_and_the_spectral_path_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let write = |name: &str, text: &str| write_file(dir.path(), name, text);
-    let sweep = "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [30]\ndurations_s = [30]\nseeds = [1]\n";
+    let sweep = r#"[sweep]
+classes = ["B"]
+speeds_kmh = [30]
+durations_s = [30]
+seeds = [1]
+"#;
     let bump = "events = [{ kind = \"bump\", height_m = 0.075, length_m = 3.7, every_m = 250 }]\n";
     let cases: [(&str, String, &[&str]); 5] = [
         (
             "no_height.toml",
-            format!("{sweep}[road]\nevents = [{{ kind = \"bump\", length_m = 3, at_m = [9] }}]\n"),
+            format!(
+                r#"{sweep}[road]
+events = [{{ kind = "bump", length_m = 3, at_m = [9] }}]
+"#
+            ),
             &["road.events[0]", "a bump needs `height_m`"],
         ),
         (
             "kind.toml",
-            format!("{sweep}[road]\nevents = [{{ kind = \"ramp\", length_m = 3, at_m = [9] }}]\n"),
+            format!(
+                r#"{sweep}[road]
+events = [{{ kind = "ramp", length_m = 3, at_m = [9] }}]
+"#
+            ),
             &["kind.toml", "ramp"],
         ),
         (
             "flat_classes.toml",
-            format!("{sweep}[road]\nflat = true\n{bump}"),
+            format!(
+                r#"{sweep}[road]
+flat = true
+{bump}"#
+            ),
             &["sweep.classes", "road.flat = true is the road"],
         ),
         (
             "flat_empty.toml",
-            "[sweep]\nspeeds_kmh = [30]\ndurations_s = [30]\n[road]\nflat = true\n".into(),
+            r#"[sweep]
+speeds_kmh = [30]
+durations_s = [30]
+[road]
+flat = true
+"#
+            .into(),
             &["road.flat = true with no road events"],
         ),
         (
             "overlap.toml",
-            format!("{sweep}[road]\nevents = [{{ kind = \"pothole\", depth_m = 0.05, length_m = 2, every_m = 1 }}]\n"),
+            format!(
+                r#"{sweep}[road]
+events = [{{ kind = "pothole", depth_m = 0.05, length_m = 2, every_m = 1 }}]
+"#
+            ),
             &["road.events[0].every_m = 1", "do not overlap"],
         ),
     ];
@@ -286,7 +338,13 @@ fn bad_events_and_the_spectral_path_are_refused() {
         refused(&ridesweep(&["run", &file, "--out", out.to_str().unwrap(), "--backend", "cpu"]), needles);
         assert!(!out.exists(), "{name}: output written for a refused file");
     }
-    let file = write("spectral.toml", &format!("{sweep}[road]\n{bump}"));
+    let file = write(
+        "spectral.toml",
+        &format!(
+            r#"{sweep}[road]
+{bump}"#
+        ),
+    );
     let out = dir.path().join("spectral");
     refused(
         &ridesweep(&["run", &file, "--out", out.to_str().unwrap(), "--method", "spectral"]),
@@ -320,8 +378,15 @@ fn validate_against_spectral_leaves_out_rides_outside_the_linear_model() {
     let file = write_file(
         dir.path(),
         "outside.toml",
-        "[sweep]\nclasses = [\"B\", \"E\"]\nspeeds_kmh = [120]\ndurations_s = [60]\nseeds = [1, 2]\n\
-         [output]\ncheckpoint_s = 5\npsd_resolution_hz = 0.5\n",
+        r#"[sweep]
+classes = ["B", "E"]
+speeds_kmh = [120]
+durations_s = [60]
+seeds = [1, 2]
+[output]
+checkpoint_s = 5
+psd_resolution_hz = 0.5
+"#,
     );
     let o = ridesweep(&["validate", &file, "--against", "spectral", "--json", "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -345,9 +410,19 @@ fn analyze_sets_the_default_forces_beside_the_linear_model() {
         dir.path(),
         "beside",
         &format!(
-            "[[sweep]]\n{sweep}[[sweep]]\n{sweep}tyre_contact = \"linear\"\nbump_stops = false\n[road]\nflat = true\n\
-             events = [{{ kind = \"bump\", height_m = 0.1, length_m = 3.7, every_m = 50 }}]\n\
-             [solver]\ncontact = \"point\"\n[output]\ncheckpoint_s = 5\npsd_resolution_hz = 0.5\n"
+            r#"[[sweep]]
+{sweep}[[sweep]]
+{sweep}tyre_contact = "linear"
+bump_stops = false
+[road]
+flat = true
+events = [{{ kind = "bump", height_m = 0.1, length_m = 3.7, every_m = 50 }}]
+[solver]
+contact = "point"
+[output]
+checkpoint_s = 5
+psd_resolution_hz = 0.5
+"#
         ),
     );
     let o = ridesweep(&["analyze", out.to_str().unwrap()]);

@@ -19,8 +19,19 @@ fn a_flat_profile_gives_the_bits_of_its_constant_speed() {
     let out = run_text(
         dir.path(),
         "sweep",
-        "[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [63]\nprofiles = [\"flat.toml\"]\ndurations_s = [9]\n\
-         distances_m = [120]\nseeds = [4]\n[solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n",
+        r#"[sweep]
+classes = ["C"]
+speeds_kmh = [63]
+profiles = ["flat.toml"]
+durations_s = [9]
+distances_m = [120]
+seeds = [4]
+[solver]
+settle_s = 1
+[output]
+checkpoint_s = 3
+psd_resolution_hz = 0.5
+"#,
     );
     let sc = table(&out, "scenarios");
     assert_eq!(column_opt_str(&sc, "profile").unwrap(), [None, None, Some("flat".into()), Some("flat".into())]);
@@ -49,8 +60,17 @@ fn a_flat_profile_gives_the_bits_of_its_constant_speed() {
 #[test]
 fn the_wheels_read_the_road_at_the_integral_of_the_speed() {
     let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let text = "[sweep]\nclasses = [\"B\"]\nprofiles = [\"profiles/urban.toml\"]\ndurations_s = [70]\nseeds = [1]\n\
-                [solver]\nsettle_s = 3\ncontact = \"point\"\n[output]\ncheckpoint_s = 10\n";
+    let text = r#"[sweep]
+classes = ["B"]
+profiles = ["profiles/urban.toml"]
+durations_s = [70]
+seeds = [1]
+[solver]
+settle_s = 3
+contact = "point"
+[output]
+checkpoint_s = 10
+"#;
     let plan = Plan::new(Scenarios::parse(text, "urban", &scenarios).unwrap(), None, None).unwrap();
     let s = &plan.expansion.scenarios[0];
     let profile = s.profile.clone().unwrap();
@@ -84,7 +104,14 @@ fn bad_profiles_and_the_spectral_path_are_refused_before_anything_is_written() {
     std::fs::write(dir.path().join("open.toml"), "name = \"open\"\nt_s = [0, 5]\nspeed_kmh = [30, 50]\n").unwrap();
     std::fs::write(dir.path().join("go.csv"), "t_s,speed_kmh\n0,0\n4,40\n9,0\n").unwrap();
     let sweep = |profile: &str| {
-        format!("[sweep]\nclasses = [\"B\"]\nprofiles = [\"{profile}\"]\ndurations_s = [30]\nseeds = [1]\n")
+        format!(
+            r#"[sweep]
+classes = ["B"]
+profiles = ["{profile}"]
+durations_s = [30]
+seeds = [1]
+"#
+        )
     };
     let cases: Vec<(&str, String, &[&str], &[&str])> = vec![
         ("open", sweep("open.toml"), &["open.toml", "sweep.profiles[0]", "must end at its first speed"], &[]),
@@ -116,8 +143,14 @@ fn fore_aft_rides(profiles: &[(String, String)], output: &str, duration_s: f64) 
     }
     let list: Vec<String> = profiles.iter().map(|(f, _)| format!("\"{f}\"")).collect();
     let text = format!(
-        "[sweep]\nclasses = [\"B\"]\nprofiles = [{}]\ndurations_s = [{duration_s}]\nseeds = [1]\n\
-         [output]\npsd_resolution_hz = 0.5\n{output}",
+        r#"[sweep]
+classes = ["B"]
+profiles = [{}]
+durations_s = [{duration_s}]
+seeds = [1]
+[output]
+psd_resolution_hz = 0.5
+{output}"#,
         list.join(", ")
     );
     let out = run_text(dir.path(), "sweep", &text);
@@ -227,8 +260,18 @@ fn analyze_and_report_show_the_fore_aft_msdv_of_each_profile() {
     let dir = tempfile::tempdir().unwrap();
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/profiles");
     let text = format!(
-        "[sweep]\nclasses = [\"B\"]\nspeeds_kmh = [22.5, 60]\nprofiles = [\"{}\"]\ndurations_s = [65]\n\
-         seeds = [1, 2]\n[solver]\nsettle_s = 5\n[output]\ncheckpoint_s = 20\npsd_resolution_hz = 0.5\n",
+        r#"[sweep]
+classes = ["B"]
+speeds_kmh = [22.5, 60]
+profiles = ["{}"]
+durations_s = [65]
+seeds = [1, 2]
+[solver]
+settle_s = 5
+[output]
+checkpoint_s = 20
+psd_resolution_hz = 0.5
+"#,
         shipped.join("urban.toml").display()
     );
     let out = run_text(dir.path(), "sweep", &text);

@@ -25,14 +25,24 @@ fn bump_plan(at_m: &[&str]) -> Plan {
         .iter()
         .map(|at| {
             format!(
-                "[[sweep]]\nspeeds_kmh = [20]\ndurations_s = [70]\n\
-                 events = [{{ kind = \"bump\", height_m = 0.075, length_m = 3.7, at_m = [{at}] }}]\n"
+                r#"[[sweep]]
+speeds_kmh = [20]
+durations_s = [70]
+events = [{{ kind = "bump", height_m = 0.075, length_m = 3.7, at_m = [{at}] }}]
+"#
             )
         })
         .collect();
     let text = format!(
-        "{sweeps}[road]\nflat = true\n[solver]\nsettle_s = 1\ncontact = \"point\"\n[output]\ncheckpoint_s = 10\n\
-         psd_resolution_hz = 0.5\n"
+        r#"{sweeps}[road]
+flat = true
+[solver]
+settle_s = 1
+contact = "point"
+[output]
+checkpoint_s = 10
+psd_resolution_hz = 0.5
+"#
     );
     Plan::new(Scenarios::parse(&text, "spine", Path::new(".")).unwrap(), None, None).unwrap()
 }
