@@ -263,15 +263,22 @@ fn assert_gpu_matches_cpu(sweep: &Plan, gpu: &[ScenarioResult]) {
     }
 }
 
+/// Every scenario of `sweep` on the GPU, held to the CPU reference ([`assert_gpu_matches_cpu`]);
+/// the GPU's results.
+fn gpu_matches_cpu(sweep: &Plan) -> Vec<ScenarioResult> {
+    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+    let gpu = gpu_evaluator().evaluate(sweep, &scenarios, &Progress::hidden()).unwrap();
+    assert_gpu_matches_cpu(sweep, &gpu);
+    gpu
+}
+
 /// All 36 scenarios of quick.toml (both seeds, 40–120 km/h, duration and distance rides).
 #[test]
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
 fn gpu_metrics_match_the_cpu_reference_on_every_scenario_of_quick() {
     let sweep = quick();
-    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
-    assert_eq!(scenarios.len(), 36);
-    let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
-    assert_gpu_matches_cpu(&sweep, &results);
+    assert_eq!(sweep.expansion.scenarios.len(), 36);
+    gpu_matches_cpu(&sweep);
 }
 
 /// Three design points in one batch, point contact, distance rides; and the same sweep cut
@@ -370,9 +377,7 @@ settle_s = 2
 checkpoint_s = 10
 "#;
     let sweep = Plan::new(Scenarios::parse(text, "measured gpu test", dir.path()).unwrap(), None, None).unwrap();
-    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
-    let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
-    assert_gpu_matches_cpu(&sweep, &results);
+    gpu_matches_cpu(&sweep);
 }
 
 /// Speed profiles on the GPU (the chunk cursors' knot legs) against the CPU reference: the
@@ -383,9 +388,7 @@ checkpoint_s = 10
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
 fn gpu_matches_the_cpu_on_speed_profiles() {
     let sweep = fixture("profiles");
-    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
-    let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
-    assert_gpu_matches_cpu(&sweep, &results);
+    gpu_matches_cpu(&sweep);
 }
 
 /// GPU against CPU on road events: bumps every 60 m and a right-hand pothole at 20 and
@@ -396,10 +399,8 @@ fn gpu_matches_the_cpu_on_speed_profiles() {
 fn gpu_matches_the_cpu_on_road_events() {
     for name in ["events", "events_flat"] {
         let sweep = fixture(name);
-        let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
-        assert!(scenarios.iter().all(|s| s.events.is_some()));
-        let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
-        assert_gpu_matches_cpu(&sweep, &results);
+        assert!(sweep.expansion.scenarios.iter().all(|s| s.events.is_some()));
+        gpu_matches_cpu(&sweep);
     }
 }
 
@@ -410,13 +411,11 @@ fn gpu_matches_the_cpu_on_road_events() {
 #[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
 fn gpu_matches_the_cpu_where_wheels_fly_and_stops_engage() {
     let sweep = fixture("flight");
-    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
-    let results = gpu_evaluator().evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    let results = gpu_matches_cpu(&sweep);
     let worst = |f: fn(&ridesweep::metrics::holding::RoadHolding) -> Option<[f64; 2]>| {
         results.iter().filter_map(|r| r.metrics.holding.as_ref().and_then(f)).flatten().fold(0.0, f64::max)
     };
     assert!(worst(|h| h.lift_off_fraction) > 0.01 && worst(|h| h.bump_stop_fraction) > 0.01, "flight and stops");
-    assert_gpu_matches_cpu(&sweep, &results);
 }
 
 /// The GPU path reads each ride back once, whatever its length (`bench` reports the bytes
