@@ -342,11 +342,11 @@ pub fn analyze_tables(
     // profile's mean), and each its own series.
     let RideSeries { label: classes, profiles, events, forces } = RideSeries::read(sc)?;
     let speeds = column_f64(sc, "speed_kmh")?;
-    let factors = factor_columns(sc, manifest, &profiles, &events)?;
+    let factors = factor_columns(sc, manifest, &speeds, &profiles, &events)?;
     let row_of: BTreeMap<i64, usize> = ids.iter().enumerate().map(|(i, id)| (*id as i64, i)).collect();
     // Road holding beside comfort (datasets written before it lack its columns).
     let holding = has_column("tyre_load_rms_ratio_front");
-    let responses = response_columns(sc, &tables[&DatasetTable::Organs], &row_of, msi, &has_column)?;
+    let responses = response_columns(sc, &tables[&DatasetTable::Organs], &row_of, msi, holding, &has_column)?;
     let mut partial = Vec::new();
     for (name, values) in &responses {
         partial.extend(partial_correlations((name, values), &factors));
@@ -385,12 +385,13 @@ pub fn analyze_tables(
 fn factor_columns(
     sc: &[RecordBatch],
     manifest: &Manifest,
+    speeds: &[f64],
     profiles: &[Option<String>],
     events: &[Option<String>],
 ) -> Result<Vec<(String, Vec<f64>)>> {
     let mut factors = vec![
         ("roughness_class_index".to_string(), column_f64(sc, "class_index")?),
-        ("speed_kmh".to_string(), column_f64(sc, "speed_kmh")?),
+        ("speed_kmh".to_string(), speeds.to_vec()),
         ("riding_time_s".to_string(), column_f64(sc, "duration_s")?),
     ];
     for path in &manifest.factor_paths {
@@ -411,18 +412,19 @@ fn factor_columns(
     Ok(factors)
 }
 
-/// The responses correlated: comfort, sickness and the seat axis, the fore-aft MSDV and road
-/// holding where the dataset has them, and each organ's band peak (pivoted from `organs`).
+/// The responses correlated: comfort, sickness and the seat axis, the fore-aft MSDV where the
+/// dataset has it, road holding with `holding`, and each organ's band peak (pivoted from
+/// `organs`).
 fn response_columns(
     sc: &[RecordBatch],
     org: &[RecordBatch],
     row_of: &BTreeMap<i64, usize>,
     msi: MsiKind,
+    holding: bool,
     has_column: &dyn Fn(&str) -> bool,
 ) -> Result<Vec<(String, Vec<f64>)>> {
     // The fore-aft MSDV is what a speed profile moves (datasets written before it lack it).
     let fore_aft = has_column("msdv_x_m_s15").then_some("msdv_x_m_s15");
-    let holding = has_column("tyre_load_rms_ratio_front");
     let holding_responses = HOLDING_RESPONSES.into_iter().filter(|_| holding);
     let mut responses: Vec<(String, Vec<f64>)> = ["ovtv_m_s2", msi.column(), msi.msdv_column(), "aw_seat_z_m_s2"]
         .into_iter()

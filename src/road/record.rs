@@ -14,7 +14,7 @@ use crate::model::{Params, WHEELS};
 /// Most samples one record may hold (a typo guard: 2·10⁸ samples is 1.6 GB per line).
 pub const MAX_RECORD_SAMPLES: f64 = 2e8;
 
-/// What road to record; `at` names each input in errors (a flag or a key).
+/// What road to record.
 pub struct RoadSpec {
     pub class: RoughnessClass,
     pub seed: u64,

@@ -121,6 +121,12 @@ impl Scenario {
 
     /// A readable key that names the scenario's inputs.
     pub fn key(&self) -> String {
+        let events = self.events.as_ref().map_or(String::new(), |e| format!(" events={}", e.label));
+        format!("{} point={}{events}", self.ride_text(), self.design_point)
+    }
+
+    /// The key's road, speed, length and seed: the ride whatever its design point and events.
+    fn ride_text(&self) -> String {
         let ride = match self.ride {
             Ride::Duration(s) => format!("duration_s={s}"),
             Ride::Distance(m) => format!("distance_m={m}"),
@@ -129,8 +135,7 @@ impl Scenario {
             Some(p) => format!("profile={}", p.name),
             None => format!("speed_kmh={}", self.speed_kmh),
         };
-        let events = self.events.as_ref().map_or(String::new(), |e| format!(" events={}", e.label));
-        format!("class={} {speed} {ride} seed={} point={}{events}", self.roughness, self.seed, self.design_point)
+        format!("class={} {speed} {ride} seed={}", self.roughness, self.seed)
     }
 }
 
@@ -374,8 +379,7 @@ fn refuse_repeated_rides(
     let inputs = |s: &Scenario| {
         let point = &points[s.design_point];
         let values: Vec<u64> = point.values.iter().map(|v| v.to_bits()).collect();
-        let ride = s.key();
-        let ride = ride.split(" point=").next().unwrap_or(&ride).to_string();
+        let ride = s.ride_text();
         let events = s.events.as_ref().map_or(String::new(), |e| e.label.clone());
         (ride, events, values, point.nonlinearity)
     };

@@ -122,8 +122,8 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
     }
     let scenarios = plan.expansion.shard(shard);
     let ids: Vec<u32> = scenarios.iter().map(|s| s.id).collect();
-    let default_size = || opts.part_size.unwrap_or_else(|| default_part_size(plan, &scenarios, evaluator)).max(1);
-    let part_size = work_plan(&dataset, shard, ids, opts.resume, default_size)?;
+    let part_size = opts.part_size.unwrap_or_else(|| default_part_size(plan, &scenarios, evaluator)).max(1);
+    let part_size = work_plan(&dataset, shard, ids, opts.resume, part_size)?;
 
     let metadata = part_metadata(&manifest, shard, evaluator);
     let parts: Vec<&[&Scenario]> = scenarios.chunks(part_size).collect();
@@ -200,17 +200,10 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
 }
 
 /// The part size of a shard's run, written beside its parts: on `resume`, the one its
-/// unfinished parts were cut with (the scenarios must be the same); otherwise `default_size`,
+/// unfinished parts were cut with (the scenarios must be the same); otherwise `part_size`,
 /// the shard's earlier parts cleared.
-fn work_plan(
-    dataset: &Dataset,
-    shard: Shard,
-    ids: Vec<u32>,
-    resume: bool,
-    default_size: impl Fn() -> usize,
-) -> Result<usize> {
+fn work_plan(dataset: &Dataset, shard: Shard, ids: Vec<u32>, resume: bool, mut part_size: usize) -> Result<usize> {
     let plan_path = dataset.work_dir(shard).join("plan.json");
-    let mut part_size = default_size();
     if resume {
         dataset.remove_temporaries(shard)?;
         if let Ok(text) = std::fs::read_to_string(&plan_path) {
