@@ -401,11 +401,18 @@ pub fn identifiability(predictor: &Predictor, values: &[f64]) -> Result<Identifi
     let interior: Vec<usize> = (0..n).filter(|&j| at_bound[j].is_none()).collect();
     let m = interior.len();
     let sub = DMatrix::from_fn(targets.len(), m, |i, c| jacobian[(i, interior[c])]);
-    let eigen = SymmetricEigen::new(sub.transpose() * &sub);
-    let vectors = &eigen.eigenvectors;
+    // Every coordinate at a bound leaves nothing to decompose (nalgebra refuses 0 × 0).
+    let (eigenvalues, vectors) = match m {
+        0 => (nalgebra::DVector::zeros(0), DMatrix::zeros(0, 0)),
+        _ => {
+            let eigen = SymmetricEigen::new(sub.transpose() * &sub);
+            (eigen.eigenvalues, eigen.eigenvectors)
+        }
+    };
+    let vectors = &vectors;
     let mut order: Vec<usize> = (0..m).collect();
-    order.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
-    let singular_values: Vec<f64> = order.iter().map(|&k| eigen.eigenvalues[k].max(0.0).sqrt()).collect();
+    order.sort_by(|&a, &b| eigenvalues[b].total_cmp(&eigenvalues[a]));
+    let singular_values: Vec<f64> = order.iter().map(|&k| eigenvalues[k].max(0.0).sqrt()).collect();
     let largest = singular_values.first().copied().unwrap_or(0.0);
     let resolved = |s: f64| s > NULL_SINGULAR_FRACTION * largest && s > 0.0;
     // Covariance of the range fractions: the pseudo-inverse of JᵀJ over resolved directions.
