@@ -14,18 +14,15 @@ const PITCH_DOF: u32 = 1u;
 const ROLL_DOF: u32 = 2u;
 const FIRST_WHEEL_DOF: u32 = 3u;
 const FIRST_SEGMENT_DOF: u32 = 7u;
-const THORACIC_SPINE_SEG: u32 = 5u;
-const PELVIS_SEG: u32 = 10u;
 const SLOW_SPRUNG_Z: u32 = 11u;
 const SLOW_PITCH: u32 = 12u;
 const SLOW_ROLL: u32 = 13u;
 const SLOW_SEAT_X: u32 = 14u;
 const AXIS_SEAT_X: u32 = 0u;
 const AXIS_SEAT_Z: u32 = 2u;
-const GAIN_X: u32 = 0u;
-const GAIN_Y: u32 = 1u;
-const GAIN_RX: u32 = 2u;
-const GAIN_RY: u32 = 3u;
+const AXIS_BACK_X: u32 = 5u;
+const AXIS_FEET_X: u32 = 8u;
+const AXIS_TERMS: u32 = 3u;
 
 struct StateVariable {
     e: f32,
@@ -42,12 +39,26 @@ struct KcEntry {
     c: f32,
 }
 
+struct AxisTerm {
+    dof: u32,
+    accel: f32,
+    displacement: f32,
+    rate_squared: f32,
+}
+
+struct SlowTerm {
+    channel: u32,
+    gain: f32,
+}
+
 struct ModelCoeffs {
     gain: array<f32, 324>,
     kc: array<KcEntry, 144>,
     tyre_k: array<f32, 4>,
     tyre_c: array<f32, 4>,
-    axis_gain: array<f32, 4>,
+    axis_terms: array<AxisTerm, 33>,
+    sickness_terms: array<SlowTerm, 18>,
+    axis_term_count: array<u32, 11>,
     pitch_load: f32,
     static_load: array<f32, 4>,
     corner_lever: array<f32, 4>,
@@ -141,6 +152,8 @@ struct ChunkInfo {
 // (tests/shader_layout.rs holds these equal to the structs' offsets).
 const STATE_VARIABLE_WORDS: u32 = 6u;
 const KC_WORDS: u32 = 3u;
+const AXIS_TERM_WORDS: u32 = 4u;
+const SLOW_TERM_WORDS: u32 = 2u;
 const FILTERS_AXIS: u32 = 0u;
 const FILTERS_ANTI_ALIAS: u32 = 264u;
 const FILTERS_SICKNESS: u32 = 276u;
@@ -154,21 +167,23 @@ const MODEL_GAIN: u32 = 0u;
 const MODEL_KC: u32 = 324u;
 const MODEL_TYRE_K: u32 = 756u;
 const MODEL_TYRE_C: u32 = 760u;
-const MODEL_AXIS_GAIN: u32 = 764u;
-const MODEL_PITCH_LOAD: u32 = 768u;
-const MODEL_STATIC_LOAD: u32 = 769u;
-const MODEL_CORNER_LEVER: u32 = 773u;
-const MODEL_CORNER_TRACK: u32 = 777u;
-const MODEL_JOUNCE_TRAVEL: u32 = 781u;
-const MODEL_REBOUND_TRAVEL: u32 = 785u;
-const MODEL_JOUNCE_STOP_RATE: u32 = 789u;
-const MODEL_JOUNCE_STOP_PROGRESSION: u32 = 793u;
-const MODEL_REBOUND_STOP_RATE: u32 = 797u;
-const MODEL_REBOUND_STOP_PROGRESSION: u32 = 801u;
-const MODEL_DAMPER_ASYMMETRY: u32 = 805u;
-const MODEL_UNILATERAL_TYRE: u32 = 809u;
-const MODEL_WORDS: u32 = 810u;
-// 64 KiB, the least uniform binding every adapter offers: 20 models. A batch of more design
+const MODEL_AXIS_TERMS: u32 = 764u;
+const MODEL_SICKNESS_TERMS: u32 = 896u;
+const MODEL_AXIS_TERM_COUNT: u32 = 932u;
+const MODEL_PITCH_LOAD: u32 = 943u;
+const MODEL_STATIC_LOAD: u32 = 944u;
+const MODEL_CORNER_LEVER: u32 = 948u;
+const MODEL_CORNER_TRACK: u32 = 952u;
+const MODEL_JOUNCE_TRAVEL: u32 = 956u;
+const MODEL_REBOUND_TRAVEL: u32 = 960u;
+const MODEL_JOUNCE_STOP_RATE: u32 = 964u;
+const MODEL_JOUNCE_STOP_PROGRESSION: u32 = 968u;
+const MODEL_REBOUND_STOP_RATE: u32 = 972u;
+const MODEL_REBOUND_STOP_PROGRESSION: u32 = 976u;
+const MODEL_DAMPER_ASYMMETRY: u32 = 980u;
+const MODEL_UNILATERAL_TYRE: u32 = 984u;
+const MODEL_WORDS: u32 = 985u;
+// 64 KiB, the least uniform binding every adapter offers: 16 models. A batch of more design
 // points is compiled with `models` in read-only storage (src/solve/gpu.rs: integrate_source).
 const MODELS_VEC4S: u32 = 4096u;
 
@@ -207,6 +222,16 @@ fn model_f32(m: u32, w: u32) -> f32 {
 fn model_kc(m: u32, entry: u32) -> KcEntry {
     let w = MODEL_KC + entry * KC_WORDS;
     return KcEntry(model_word(m, w), model_f32(m, w + 1u), model_f32(m, w + 2u));
+}
+
+fn model_axis_term(m: u32, entry: u32) -> AxisTerm {
+    let w = MODEL_AXIS_TERMS + entry * AXIS_TERM_WORDS;
+    return AxisTerm(model_word(m, w), model_f32(m, w + 1u), model_f32(m, w + 2u), model_f32(m, w + 3u));
+}
+
+fn model_sickness_term(m: u32, entry: u32) -> SlowTerm {
+    let w = MODEL_SICKNESS_TERMS + entry * SLOW_TERM_WORDS;
+    return SlowTerm(model_word(m, w), model_f32(m, w + 1u));
 }
 
 // A section's step returns its output and its next state; the caller stores the state back
@@ -403,17 +428,28 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, hol
     return out;
 }
 
-// The paper's Eqs (22)–(28), in SIMULATED_AXES order: seat x, y, z, rx, ry; back x, y, z;
-// feet x, y, z. The x axes add the vehicle's longitudinal acceleration.
-fn iso_axes(m: u32, motion: Motion, accel: f32) -> array<f32, 11> {
-    let x = motion.vel[PITCH_DOF] * motion.vel[PITCH_DOF] * model_f32(m, MODEL_AXIS_GAIN + GAIN_X) + accel;
-    let y = motion.vel[ROLL_DOF] * motion.vel[ROLL_DOF] * model_f32(m, MODEL_AXIS_GAIN + GAIN_Y);
-    let rx = motion.a[ROLL_DOF] * model_f32(m, MODEL_AXIS_GAIN + GAIN_RX);
-    let ry = motion.a[PITCH_DOF] * model_f32(m, MODEL_AXIS_GAIN + GAIN_RY);
-    let seat_z = motion.a[FIRST_SEGMENT_DOF + PELVIS_SEG];
-    let back_z = motion.a[FIRST_SEGMENT_DOF + THORACIC_SPINE_SEG];
-    let feet_z = motion.a[SPRUNG_Z_DOF];
-    return array<f32, 11>(x, y, seat_z, rx, ry, x, y, back_z, x, y, feet_z);
+// Every simulated axis from the step's motion, in SIMULATED_AXES order: each axis's terms
+// (accelerations, displacements z at the step's start, squared mean rates) in the model's
+// AxisTerms (the padding after them skipped); the x axes add the vehicle's longitudinal
+// acceleration.
+fn iso_axes(m: u32, motion: Motion, z: array<f32, 18>, accel: f32) -> array<f32, 11> {
+    var out: array<f32, 11>;
+    for (var i = 0u; i < N_AXIS; i++) {
+        var sum = 0.0;
+        for (var t = 0u; t < AXIS_TERMS; t++) {
+            if (t >= model_word(m, MODEL_AXIS_TERM_COUNT + i)) {
+                break;
+            }
+            let term = model_axis_term(m, i * AXIS_TERMS + t);
+            let rate = motion.vel[term.dof];
+            sum += term.accel * motion.a[term.dof] + term.displacement * z[term.dof] + term.rate_squared * (rate * rate);
+        }
+        out[i] = sum;
+    }
+    out[AXIS_SEAT_X] += accel;
+    out[AXIS_BACK_X] += accel;
+    out[AXIS_FEET_X] += accel;
+    return out;
 }
 
 fn weight_axes(st: ptr<function, ScenarioState>, axes: array<f32, 11>) -> array<f32, 11> {
@@ -473,18 +509,16 @@ fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion, seat_x: f32) 
     return out;
 }
 
+// Wf weighting at the slow rate of the sickness channels, each channel's input the model's
+// SlowTerms of the slow channels.
 fn weight_sickness(st: ptr<function, ScenarioState>, m: u32, slow: array<f32, 15>) -> array<f32, 6> {
-    let inputs = array<f32, 6>(
-        slow[PELVIS_SEG],
-        slow[THORACIC_SPINE_SEG],
-        slow[SLOW_SPRUNG_Z],
-        slow[SLOW_ROLL] * model_f32(m, MODEL_AXIS_GAIN + GAIN_RX),
-        slow[SLOW_PITCH] * model_f32(m, MODEL_AXIS_GAIN + GAIN_RY),
-        slow[SLOW_SEAT_X],
-    );
     var out: array<f32, 6>;
     for (var c = 0u; c < N_SICK; c++) {
-        var y = inputs[c];
+        var y = 0.0;
+        for (var t = 0u; t < AXIS_TERMS; t++) {
+            let term = model_sickness_term(m, c * AXIS_TERMS + t);
+            y += term.gain * slow[term.channel];
+        }
         for (var s = 0u; s < SECTIONS; s++) {
             let idx = c * SECTIONS + s;
             let step = state_variable_step(filter_state_variable(FILTERS_SICKNESS + s * STATE_VARIABLE_WORDS), (*st).sickness_filter[idx], y);
@@ -515,8 +549,9 @@ fn integrate_scenario(id: u32) {
         if (measuring) {
             accumulate_holding(&acc, holding);
         }
+        let z = st.z;
         let motion = dynamics_step(m, &st, input, holding, filter_f32(FILTERS_DT));
-        let axes = iso_axes(m, motion, input.accel);
+        let axes = iso_axes(m, motion, z, input.accel);
         let weighted = weight_axes(&st, axes);
         let spine_peak_6 = spinal_response(&st, axes[AXIS_SEAT_Z]);
         if (measuring) {

@@ -128,7 +128,9 @@ band_cpm = [{lo}, {hi}]
     ));
     let alone = spectral(&narrow);
     let mut worst: f64 = 0.0;
-    for metric in ["aw_seat_z_m_s2", "aw_back_z_m_s2", "aw_feet_z_m_s2", "aw_seat_ry_m_s2", "msdv_m_s15"] {
+    for metric in
+        ["aw_seat_z_m_s2", "aw_back_z_m_s2", "aw_feet_z_m_s2", "aw_seat_ry_rad_s2", "aw_back_x_m_s2", "msdv_m_s15"]
+    {
         let bands: Vec<_> = whole.sensitivity.iter().filter(|b| b.metric == metric).collect();
         let share = bands
             .iter()

@@ -19,10 +19,11 @@ fn f32_lanes_match_the_reference_within_the_gpu_tolerances_on_quick() {
     for m in metrics {
         assert_eq!(m["pass"], true, "{m}");
     }
-    // f32, not a second f64 run: the comfort value moves, within its tolerance.
+    // f32, not a second f64 run (which agrees to 1e-12): the comfort value moves by f32
+    // round-off, within its tolerance.
     let ovtv = metrics.iter().find(|m| m["metric"] == "ovtv_m_s2").unwrap();
     let diff = ovtv["max_rel_diff"].as_f64().unwrap();
-    assert!(diff > 1e-7 && diff < 1e-3, "OVTV differs by {diff}");
+    assert!(diff > 1e-9 && diff < 1e-3, "OVTV differs by {diff}");
 }
 
 #[test]

@@ -37,7 +37,7 @@ const TARGETS: [&str; 9] = [
     "metric = \"damping_ratio\"\nmode = 1",
     "metric = \"seat_to_head_transmissibility\"\nfrequency_hz = 4.0",
     "metric = \"apparent_mass_kg\"\nfrequency_hz = 6.0",
-    "metric = \"aw_seat_ry_m_s2\"\nclass = \"C\"\nspeed_kmh = 60\nduration_s = 600",
+    "metric = \"aw_seat_ry_rad_s2\"\nclass = \"C\"\nspeed_kmh = 60\nduration_s = 600",
     "metric = \"aw_seat_z_m_s2\"\nclass = \"C\"\nspeed_kmh = 60\nduration_s = 600",
     "metric = \"ovtv_m_s2\"\nclass = \"C\"\nspeed_kmh = 60\nduration_s = 600",
 ];
@@ -228,7 +228,7 @@ starts = 1
 [fit.free]
 "vehicle.suspension_damping_rear" = [800, 3000]
 [[target]]
-metric = "aw_seat_ry_m_s2"
+metric = "aw_seat_ry_rad_s2"
 class = "C"
 speed_kmh = 60
 duration_s = 60
@@ -263,7 +263,7 @@ settle_s = 5
     assert!(o.status.success(), "{}", stderr(&o));
     let part = std::fs::read_dir(out.join("scenarios")).unwrap().next().unwrap().unwrap().path();
     let (_, batches) = ridesweep::output::table::read_parquet(&part).unwrap();
-    let values = ridesweep::output::table::column_f64(&batches, "aw_seat_ry_m_s2").unwrap();
+    let values = ridesweep::output::table::column_f64(&batches, "aw_seat_ry_rad_s2").unwrap();
     let mean = values.iter().sum::<f64>() / values.len() as f64;
     assert_eq!(values.len(), 2);
     assert!((mean - after).abs() <= 1e-12 * mean, "run's seed mean {mean}, fit's prediction {after}");

@@ -18,7 +18,10 @@ const ROAD_COLUMNS: [&str; 4] = ["gd_n0_m3", "expected_iri_m_km", "measured_iri_
 /// footprint average (per bin on one side, per sample on the other).
 const ROUND_TRIP: f64 = 1e-9;
 
-/// 4 s rides after 1 s settling at 40 and 90 km/h on class B (125 m of road at most).
+/// 4 s rides after 1 s settling at 40 and 90 km/h on class B (125 m of road at most). A
+/// measured road is de-trended; the random road it was written from keeps its grade, whose
+/// gravity component a tilted seat accelerometer reads as a constant that the weightings take
+/// longer than the 1 s to remove: the comparison leaves it out (`tilt_gravity = false`).
 fn sweep(road: &str, contact: &str) -> String {
     format!(
         r#"[sweep]
@@ -27,6 +30,7 @@ durations_s = [4]
 [solver]
 contact = "{contact}"
 settle_s = 1
+tilt_gravity = false
 [output]
 checkpoint_s = 2
 psd_resolution_hz = 0.5

@@ -166,7 +166,7 @@ fn a_recorded_ride_is_runs_ride_step_for_step() {
     let ids = column_f64(&sc, "scenario_id").unwrap();
     let row = ids.iter().position(|&i| i == 32.0).unwrap();
     for axis in ridesweep::metrics::ride::SIMULATED_AXES {
-        let name = format!("aw_{}_m_s2", axis.name());
+        let name = ridesweep::metrics::ride::metric_name::aw(axis, ridesweep::metrics::axes::AxisDefinition::Iso);
         let samples = column_f64(&ride, &name).unwrap();
         let rms = (samples.iter().map(|a| a * a).sum::<f64>() / samples.len() as f64).sqrt();
         let dataset = column_f64(&sc, &name).unwrap()[row];

@@ -58,7 +58,9 @@ fn model_coeffs() -> Layout {
             kc,
             tyre_k,
             tyre_c,
-            axis_gain,
+            axis_terms,
+            sickness_terms,
+            axis_term_count,
             pitch_load,
             static_load,
             corner_lever,
@@ -161,6 +163,8 @@ fn wgsl_structs_match_the_rust_layouts() {
         ("StateVariable", rust_struct!(StateVariable<f32>, [e, g, b, c0, c1, d])),
         ("DoseSums", dose_sums()),
         ("KcEntry", rust_struct!(KcEntry<f32>, [col, k, c])),
+        ("AxisTerm", rust_struct!(AxisTerm<f32>, [dof, accel, displacement, rate_squared])),
+        ("SlowTerm", rust_struct!(SlowTerm<f32>, [channel, gain])),
         ("ModelCoeffs", model_coeffs()),
         (
             "ScenarioParams",
@@ -245,17 +249,14 @@ fn shader_constants_match_the_rust_ones() {
         ("AXIS_SEAT_X", AXIS_SEAT_X),
         ("AXIS_SEAT_Z", AXIS_SEAT_Z),
         ("SPINE_SECTIONS", SPINE_SECTIONS),
-        ("GAIN_X", GAIN_X),
-        ("GAIN_Y", GAIN_Y),
-        ("GAIN_RX", GAIN_RX),
-        ("GAIN_RY", GAIN_RY),
+        ("AXIS_BACK_X", AXIS_BACK_X),
+        ("AXIS_FEET_X", AXIS_FEET_X),
+        ("AXIS_TERMS", AXIS_TERMS),
         ("SPRUNG_Z_DOF", SPRUNG_Z_DOF),
         ("PITCH_DOF", PITCH_DOF),
         ("ROLL_DOF", ROLL_DOF),
         ("FIRST_WHEEL_DOF", FIRST_WHEEL_DOF),
         ("FIRST_SEGMENT_DOF", FIRST_SEGMENT_DOF),
-        ("THORACIC_SPINE_SEG", THORACIC_SPINE_SEG),
-        ("PELVIS_SEG", PELVIS_SEG),
     ] {
         assert_eq!(constant(&module, name) as usize, value, "constant {name}");
     }
@@ -281,6 +282,8 @@ fn uniform_word_offsets_are_the_struct_offsets() {
         "words per state-variable section"
     );
     assert_eq!(word("KC_WORDS") as usize, size_of::<KcEntry<f32>>(), "words per K/C entry");
+    assert_eq!(word("AXIS_TERM_WORDS") as usize, size_of::<AxisTerm<f32>>(), "words per axis term");
+    assert_eq!(word("SLOW_TERM_WORDS") as usize, size_of::<SlowTerm<f32>>(), "words per sickness term");
     assert_eq!(word("MODEL_WORDS"), model_size, "words per model");
     assert_eq!(4 * word("FILTERS_VEC4S") as usize, FILTERS_UNIFORM_BYTES, "the filter uniform's size");
     assert!(FILTERS_UNIFORM_BYTES >= filters_size as usize, "the filter bank fits its uniform");

@@ -136,6 +136,9 @@ seeds = [1]
 
 /// Rides of `profiles` (file name, TOML text) on class B, seed 1, `duration_s` each, with
 /// `output` added to the `[output]` table; returns (profile, msdv_x_m_s15, msdv_m_s15) per row.
+/// The paper's axes: its fore-aft channel is the profile's acceleration and the road's tiny
+/// α̇²g, which these closed forms hold; ISO's adds the body's pitch and its tilt under gravity
+/// (`solve::tests::constant_braking_settles_at_the_closed_form_pitch_and_axle_loads`).
 fn fore_aft_rides(profiles: &[(String, String)], output: &str, duration_s: f64) -> Vec<(String, f64, f64)> {
     let dir = tempfile::tempdir().unwrap();
     for (file, text) in profiles {
@@ -148,6 +151,8 @@ classes = ["B"]
 profiles = [{}]
 durations_s = [{duration_s}]
 seeds = [1]
+[solver]
+axes = "paper"
 [output]
 psd_resolution_hz = 0.5
 {output}"#,
@@ -254,7 +259,7 @@ fn the_urban_cycles_fore_aft_msdv_comes_from_its_acceleration() {
 
 /// `analyze` takes the profiles as factors of the fore-aft MSDV, and `report` draws it against
 /// speed with each profile a series of its own at its mean speed: the figure's points are the
-/// dataset's means over seeds.
+/// dataset's means over seeds (the paper's axes, as [`fore_aft_rides`]).
 #[test]
 fn analyze_and_report_show_the_fore_aft_msdv_of_each_profile() {
     let dir = tempfile::tempdir().unwrap();
@@ -268,6 +273,7 @@ durations_s = [65]
 seeds = [1, 2]
 [solver]
 settle_s = 5
+axes = "paper"
 [output]
 checkpoint_s = 20
 psd_resolution_hz = 0.5

@@ -12,7 +12,6 @@ use common::response_by_fft;
 use ridesweep::dsp::filter::analog_response;
 use ridesweep::evaluate::cpu::run_cpu;
 use ridesweep::metrics::spine::{response_peaks, transfer_sections, SpinalDose, DOSE_FACTOR};
-use ridesweep::model::params::SEGMENTS;
 use ridesweep::model::DOF_NAMES;
 use ridesweep::progress::Progress;
 use ridesweep::scenario::Scenarios;
@@ -62,8 +61,11 @@ fn the_swept_dose_is_formulae_2_and_3_of_the_rides_seat_acceleration() {
     let s = &plan.expansion.scenarios[0];
     let swept = run_cpu(&plan, &[s], &Progress::hidden()).unwrap().remove(0).metrics.spinal;
     let series = record_ride(&plan, s, f64::INFINITY);
-    let pelvis = DOF_NAMES.iter().position(|d| *d == SEGMENTS[SEGMENTS.len() - 1]).unwrap();
-    let seat_z: Vec<f64> = series.acceleration.iter().map(|a| a[pelvis]).collect();
+    // ISO's seat pan on the rigid seat: the body's seat point, z̈ + g·α̈ − h·β̈.
+    let dof = |name: &str| DOF_NAMES.iter().position(|d| *d == name).unwrap();
+    let (z, pitch, roll) = (dof("sprung_z"), dof("pitch"), dof("roll"));
+    let seat = &plan.expansion.design_points[0].params.seat;
+    let seat_z: Vec<f64> = series.acceleration.iter().map(|a| a[z] + seat.g * a[pitch] - seat.h * a[roll]).collect();
     let by_fft = dose_by_fft(&seat_z, series.dt_s);
     // The bilinear sections warp frequency by about (πf/fs)²/3: 1e-3 at 20 Hz at 1 kHz, far
     // less where a bump's response lies (near the 5 Hz resonance).

@@ -7,6 +7,8 @@ use clap::Args;
 use super::print;
 use super::run::SweepArgs;
 use crate::error::{Error, Result};
+use crate::metrics::axes::AxisDefinition;
+use crate::metrics::ride::metric_name;
 use crate::metrics::ride::SIMULATED_AXES;
 use crate::model::{DOF_NAMES, WHEELS};
 use crate::output::table::{make_durable, write_table, Table, Values};
@@ -53,7 +55,7 @@ pub fn ride(args: RideArgs) -> Result<i32> {
         ("ridesweep.scenario_file".into(), args.sweep.scenario.display().to_string()),
         ("ridesweep.scenario_key".into(), scenario.key()),
     ];
-    write_table(&args.out, &series_table(&series), &metadata)?;
+    write_table(&args.out, &series_table(&series, plan.file.file.solver.axes), &metadata)?;
     make_durable(std::slice::from_ref(&args.out))?;
     print(&format!(
         "ride {} ({}): {} samples ({:.1} s) -> {}\n",
@@ -66,7 +68,7 @@ pub fn ride(args: RideArgs) -> Result<i32> {
     Ok(0)
 }
 
-fn series_table(series: &RideSeries) -> Table {
+fn series_table(series: &RideSeries, axes: AxisDefinition) -> Table {
     let column = |f: &dyn Fn(usize) -> f64| Values::Float((0..series.acceleration.len()).map(|i| Some(f(i))).collect());
     let mut t = Table::default();
     t.push("t_s", column(&|i| i as f64 * series.dt_s));
@@ -78,7 +80,7 @@ fn series_table(series: &RideSeries) -> Table {
         t.push(format!("a_{dof}_{unit}"), column(&|i| series.acceleration[i][d]));
     }
     for (a, axis) in SIMULATED_AXES.iter().enumerate() {
-        t.push(format!("aw_{}_m_s2", axis.name()), column(&|i| series.weighted[i][a]));
+        t.push(metric_name::aw(*axis, axes), column(&|i| series.weighted[i][a]));
     }
     for (w, wheel) in WHEELS.iter().enumerate() {
         t.push(format!("tyre_force_{wheel}_n"), column(&|i| series.tyre_force_n[i][w]));

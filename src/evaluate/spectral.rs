@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use super::Evaluator;
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
+use crate::metrics::axes::AxisDefinition;
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::dose::DoseValues;
 use crate::metrics::holding::{RoadHolding, AXLES};
@@ -25,8 +26,8 @@ use crate::scenario::{BandShare, Scenario, ScenarioResult};
 use crate::solve::layout::*;
 use crate::solve::plan::Plan;
 use crate::solve::spectral::{
-    linear_channel, sensitivity_bands, SpeedGrid, SpeedResponse, TrackCoherence, TrackModel, WheelInputSpectrum,
-    CH_FIRST_SEGMENT, HOLDING_TRAVEL, HOLDING_TYRE_FORCE, N_HOLDING,
+    sensitivity_bands, SpeedGrid, SpeedResponse, TrackCoherence, TrackModel, WheelInputSpectrum, CH_FIRST_SEGMENT,
+    HOLDING_TRAVEL, HOLDING_TYRE_FORCE, N_HOLDING,
 };
 
 /// The spectral path as a sweep evaluator: every scenario's expected metrics.
@@ -72,10 +73,10 @@ impl Evaluator for SpectralEvaluator {
         per_response(
             plan,
             scenarios,
-            |r| BandPowers::new(r, &bands, plan.file.file.output.msdv_total()),
+            |r| BandPowers::new(r, &bands, plan.file.file.msdv_total()),
             |s, r, powers| {
                 let metrics = expected_metrics(plan, s, r, welch);
-                let sensitivity = powers.shares(s, &bands);
+                let sensitivity = powers.shares(s, &bands, plan.file.file.solver.axes);
                 progress.advance(plan.total_steps(s))?;
                 Ok(ScenarioResult { scenario: s.clone(), metrics, sensitivity })
             },
@@ -156,14 +157,14 @@ pub fn per_response<P, T: Send>(
     speeds.dedup();
     let grids: HashMap<u64, Arc<SpeedGrid>> =
         speeds.par_iter().map(|&v| (v, Arc::new(SpeedGrid::new(band, f64::from_bits(v) / 3.6)))).collect();
+    let axes = file.solver.axis_reading();
     let models: HashMap<usize, TrackModel> =
-        used.par_iter().map(|&p| (p, TrackModel::new(&points[p].params, &inputs[table_of[&p]].layout))).collect();
+        used.par_iter().map(|&p| (p, TrackModel::new(&points[p].params, &inputs[table_of[&p]].layout, axes))).collect();
     let groups: Vec<(ResponseKey, Vec<usize>)> = groups.into_iter().collect();
     let mut out: Vec<(usize, T)> = groups
         .par_iter()
         .flat_map_iter(|&((p, speed), ref members)| {
-            let response =
-                SpeedResponse::new(&models[&p], &inputs[table_of[&p]], grids[&speed].clone(), &points[p].params, &bins);
+            let response = SpeedResponse::new(&models[&p], &inputs[table_of[&p]], grids[&speed].clone(), &bins);
             let prepared = prepare(&response);
             members.iter().map(|&i| (i, eval(scenarios[i], &response, &prepared))).collect::<Vec<_>>()
         })
@@ -203,7 +204,7 @@ fn class_scale(s: &Scenario) -> f64 {
 
 /// The expected mean square of axis `a` weighted by `w` on a road `scale` times the unit one.
 fn axis_mean_square(r: &SpeedResponse, a: IsoAxis, w: Weighting, scale: f64) -> f64 {
-    match linear_channel(a) {
+    match r.linear_channel(a) {
         Some(ch) => scale * r.variance(ch, Some(w)),
         None => scale * scale * r.squared_variance(squared_channel(a), w),
     }
@@ -213,7 +214,7 @@ fn axis_mean_square(r: &SpeedResponse, a: IsoAxis, w: Weighting, scale: f64) -> 
 /// axis its channel (whose cross-spectra give the joint variance of sums).
 fn axis_moments(r: &SpeedResponse, a: IsoAxis, w: Weighting, scale: f64, t_s: f64) -> (f64, f64, Option<usize>) {
     let ms = axis_mean_square(r, a, w, scale);
-    match linear_channel(a) {
+    match r.linear_channel(a) {
         Some(ch) => (ms, scale * scale * r.mean_square_variance(&[(ch, Some(w), 1.0)], t_s, None), Some(ch)),
         None => {
             let var = SQUARED_AXIS_VARIANCE_FACTOR * r.squared_mean_square_variance(squared_channel(a), w, t_s);
@@ -240,13 +241,13 @@ fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64
             None => ovtv_var += k2 * k2 * var,
         }
         ovtv_ms += k2 * ms;
-        out.push((metric_name::aw(a), root_sd(ms, var)));
+        out.push((metric_name::aw(a, plan.file.file.solver.axes), root_sd(ms, var)));
     }
     ovtv_var += scale * scale * r.mean_square_variance(&linear_terms, t, None);
     out.push((metric_name::OVTV.to_string(), root_sd(ovtv_ms, ovtv_var)));
     // Motion sickness: MSDV² = T·ms per channel and T·Σ ms over the channels of the total
     // (the fore-aft one, a squared axis, independent of the rest as in OVTV).
-    let total = plan.file.file.output.msdv_total();
+    let total = plan.file.file.msdv_total();
     let (mut total_ms, mut total_var) = (0.0, 0.0);
     let mut linear_sick = Vec::new();
     let mut seat_z_sd = f64::NAN;
@@ -263,7 +264,7 @@ fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64
         if a == IsoAxis::SeatZ {
             seat_z_sd = sd;
         }
-        out.push((metric_name::msdv(a), sd));
+        out.push((metric_name::msdv(a, total.axes), sd));
     }
     total_var += scale * scale * r.mean_square_variance(&linear_sick, t, None);
     let total_sd = t * root_sd(t * total_ms, total_var);
@@ -303,12 +304,12 @@ impl BandPowers {
     fn new(r: &SpeedResponse, bands: &[(f64, f64)], total: MsdvTotal) -> Self {
         let squared_sick: Vec<(usize, Weighting)> = SICKNESS_AXES
             .iter()
-            .filter(|a| total.includes(**a) && linear_channel(**a).is_none())
+            .filter(|a| total.includes(**a) && r.linear_channel(**a).is_none())
             .map(|a| (squared_channel(*a), Weighting::Wf))
             .collect();
         let squared: Vec<(usize, Weighting)> = SIMULATED_AXES
             .iter()
-            .filter(|a| linear_channel(**a).is_none())
+            .filter(|a| r.linear_channel(**a).is_none())
             .map(|a| (squared_channel(*a), a.weighting()))
             .chain(squared_sick.iter().copied())
             .collect();
@@ -316,12 +317,12 @@ impl BandPowers {
         let linear_sick: Vec<(usize, Option<Weighting>, f64)> = SICKNESS_AXES
             .iter()
             .filter(|a| total.includes(**a))
-            .filter_map(|a| linear_channel(*a).map(|ch| (ch, Some(Weighting::Wf), 1.0)))
+            .filter_map(|a| r.linear_channel(*a).map(|ch| (ch, Some(Weighting::Wf), 1.0)))
             .collect();
         // Every linear axis and the linear part of MSDV² in one pass, the MSDV last.
         let linear_axes: Vec<[(usize, Option<Weighting>, f64); 1]> = SIMULATED_AXES
             .iter()
-            .filter_map(|&a| linear_channel(a).map(|ch| [(ch, Some(a.weighting()), 1.0)]))
+            .filter_map(|&a| r.linear_channel(a).map(|ch| [(ch, Some(a.weighting()), 1.0)]))
             .collect();
         let sums: Vec<&[(usize, Option<Weighting>, f64)]> =
             linear_axes.iter().map(|t| t.as_slice()).chain([linear_sick.as_slice()]).collect();
@@ -330,7 +331,7 @@ impl BandPowers {
         let mut linear_powers = linear_powers.into_iter();
         let axes = SIMULATED_AXES
             .iter()
-            .map(|&a| match linear_channel(a) {
+            .map(|&a| match r.linear_channel(a) {
                 Some(_) => (linear_powers.next().expect("one per linear axis"), false),
                 None => (squared_powers.next().expect("one per squared axis"), true),
             })
@@ -341,7 +342,7 @@ impl BandPowers {
 
     /// The shares of scenario `s`: every axis, OVTV² (Σ k²·aw², the linear axes ∝ G_d, the
     /// squared ones ∝ G_d²), MSDV².
-    fn shares(&self, s: &Scenario, bands: &[(f64, f64)]) -> Vec<BandShare> {
+    fn shares(&self, s: &Scenario, bands: &[(f64, f64)], axes: AxisDefinition) -> Vec<BandShare> {
         let scale = class_scale(s);
         let mut out = Vec::new();
         let mut push = |metric: String, powers: &[f64]| {
@@ -357,7 +358,7 @@ impl BandPowers {
         for (&a, (powers, squared)) in SIMULATED_AXES.iter().zip(&self.axes) {
             let weight = a.comfort_factor().powi(2) * if *squared { scale * scale } else { scale };
             ovtv.iter_mut().zip(powers).for_each(|(o, p)| *o += weight * p);
-            push(metric_name::aw(a), powers);
+            push(metric_name::aw(a, axes), powers);
         }
         push(metric_name::OVTV.to_string(), &ovtv);
         let (linear, squared) = &self.msdv;
@@ -385,12 +386,12 @@ fn expected_metrics(plan: &Plan, s: &Scenario, r: &SpeedResponse, welch: &Welch)
     // VDV⁴ = 3σ⁴T holds for a Gaussian axis; the squared axes are not Gaussian: no VDV.
     let dose = |a: IsoAxis, variance: f64| DoseValues {
         rms: variance.sqrt(),
-        vdv: if linear_channel(a).is_some() { (3.0 * variance * variance * t).powf(0.25) } else { f64::NAN },
+        vdv: if r.linear_channel(a).is_some() { (3.0 * variance * variance * t).powf(0.25) } else { f64::NAN },
         mtvv: f64::NAN,
         crest_factor: f64::NAN,
     };
     let axis = SIMULATED_AXES.iter().map(|&a| (a, dose(a, axis_mean_square(r, a, a.weighting(), scale)))).collect();
-    let total = plan.file.file.output.msdv_total();
+    let total = plan.file.file.msdv_total();
     let sick_variance: Vec<(IsoAxis, f64)> =
         SICKNESS_AXES.iter().map(|&a| (a, axis_mean_square(r, a, Weighting::Wf, scale))).collect();
     let msdv_axis = sick_variance.iter().map(|&(a, v)| (a, (v * t).sqrt())).collect();

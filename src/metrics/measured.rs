@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::axes::AxisDefinition;
 use super::comfort::{ovtv, point_vibration_total_values, ComfortLevel, IsoAxis};
 use super::dose::{dose_of, DoseValues};
 use super::sickness::{msdv_from_sum_sq, msi_pct, MsdvTotal, FORE_AFT_AXIS};
@@ -193,7 +194,7 @@ pub fn evaluate(
         columns.insert(name.clone(), serde_json::to_value(&report).expect("a report serialises"));
     }
     let ovtv_value = (!comfort.is_empty()).then(|| ovtv(&comfort));
-    let paper = MsdvTotal::default();
+    let paper = MsdvTotal { fore_aft: false, axes: AxisDefinition::Iso };
     let msdv = sickness.iter().any(|(a, _)| paper.includes(*a)).then(|| paper.of(sickness.iter().copied()));
     let msdv_x = sickness.iter().find(|(a, _)| *a == FORE_AFT_AXIS).map(|(_, m)| *m);
     let msdv_z = sickness.iter().find(|(a, _)| *a == IsoAxis::SeatZ).map(|(_, m)| *m);

@@ -2,6 +2,7 @@
 //! organ vibration risk and the daily exposure of Directive 2002/44/EC; road holding and
 //! suspension travel beside them; the metrics of one ride, and of measured signals.
 
+pub mod axes;
 pub mod comfort;
 pub mod dose;
 pub mod exposure;

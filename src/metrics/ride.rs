@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use super::axes::AxisDefinition;
 use super::comfort::{ovtv, point_vibration_total_values, ComfortLevel, IsoAxis, MeasurementPoint};
 use super::dose::DoseValues;
 use super::exposure::DailyExposure;
@@ -55,6 +56,8 @@ impl DosePoint {
 /// Everything one ride is evaluated to.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RideMetrics {
+    /// The axes' definition the values are read by (it names their units).
+    pub axes: AxisDefinition,
     /// Measured riding time (s).
     pub measured_s: f64,
     /// Dose values of each weighted axis (m/s²; VDV m/s^1.75); MTVV and crest factor are
@@ -113,6 +116,7 @@ impl RideMetrics {
         let msdv_m_s15 = msdv_total.of(msdv_axis.iter().copied());
         let msdv_seat_z = msdv_axis.iter().find(|(a, _)| *a == IsoAxis::SeatZ).map_or(f64::NAN, |(_, m)| *m);
         RideMetrics {
+            axes: msdv_total.axes,
             measured_s,
             axis,
             point_vtv_m_s2,
@@ -152,7 +156,7 @@ impl RideMetrics {
             (metric_name::MSI_ISO.to_string(), self.msi_iso_pct),
         ];
         for (axis, d) in &self.axis {
-            out.push((metric_name::aw(*axis), d.rms));
+            out.push((metric_name::aw(*axis, self.axes), d.rms));
         }
         if let Some(d) = self.axis_dose(IsoAxis::SeatZ) {
             out.push(("vdv_seat_z_m_s175".into(), d.vdv));
@@ -168,7 +172,7 @@ impl RideMetrics {
         out.push(("dzd_8h_m_s2".into(), self.spinal.dzd_8h_m_s2));
         out.push(("sd_mpa".into(), self.spinal.sd_mpa));
         for (axis, v) in &self.msdv_axis {
-            out.push((metric_name::msdv(*axis), *v));
+            out.push((metric_name::msdv(*axis, self.axes), *v));
         }
         out.extend(RoadHolding::named(self.holding.as_ref()));
         for (j, v) in self.segment_rms_m_s2.iter().enumerate() {
@@ -190,7 +194,7 @@ impl RideMetrics {
 
 /// The names metrics go by in `validate` and the spectral spread (units in the name).
 pub mod metric_name {
-    use super::IsoAxis;
+    use super::{AxisDefinition, IsoAxis};
     use crate::model::params::SEGMENTS;
 
     pub const OVTV: &str = "ovtv_m_s2";
@@ -200,18 +204,19 @@ pub mod metric_name {
     /// ISO 2631-1's MSI (of the seat's vertical MSDV).
     pub const MSI_ISO: &str = "msi_iso_pct";
 
-    /// Weighted RMS of an axis.
-    pub fn aw(axis: IsoAxis) -> String {
-        format!("aw_{}_m_s2", axis.name())
+    /// Weighted RMS of an axis read as `axes` defines it (ISO's rotations in rad/s²).
+    pub fn aw(axis: IsoAxis, axes: AxisDefinition) -> String {
+        format!("aw_{}_{}", axis.name(), axes.unit(axis))
     }
 
     /// MSDV of one Wf channel; the fore-aft one is `msdv_x_m_s15`, the name its users know
-    /// it by (there is one fore-aft channel, not one per point).
-    pub fn msdv(axis: IsoAxis) -> String {
+    /// it by (there is one fore-aft channel, not one per point); ISO's rotations rad/s^1.5.
+    pub fn msdv(axis: IsoAxis, axes: AxisDefinition) -> String {
         if axis == super::FORE_AFT_AXIS {
             return "msdv_x_m_s15".into();
         }
-        format!("msdv_{}_m_s15", axis.name())
+        let unit = axes.unit(axis).replace("_s2", "_s15");
+        format!("msdv_{}_{unit}", axis.name())
     }
 
     /// Unweighted RMS of segment `j` (of [`SEGMENTS`]).

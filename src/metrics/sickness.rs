@@ -11,9 +11,10 @@
 //! and lateral MSDVs are how Turner & Griffin (1999, Ergonomics 42(3)) related road-vehicle
 //! motion to sickness. The total leaves it out unless asked ([`MsdvTotal`]).
 
+use super::axes::AxisDefinition;
 use super::comfort::IsoAxis;
 
-/// The fore-aft Wf channel: the seat's x axis (α̇²g + a_x), the motion of stop-and-go traffic.
+/// The fore-aft Wf channel: the seat's x axis, the motion of stop-and-go traffic.
 pub const FORE_AFT_AXIS: IsoAxis = IsoAxis::SeatX;
 
 /// K_m of ISO 2631-1 Annex D and of the paper's Eq. (33) (% per m/s^1.5).
@@ -26,15 +27,20 @@ pub fn msdv_from_sum_sq(sum_sq: f64, dt_s: f64) -> f64 {
 
 /// Which Wf channels the total MSDV sums (root-sum-of-squares, factors 1): the paper's five
 /// (seat, back and feet z, seat rx and ry) and, with `fore_aft`, the seat's x
-/// (`[output] msdv_fore_aft`).
+/// (`[output] msdv_fore_aft`), over the channels as `axes` defines them. The rotations count
+/// only with the paper's axes, where they are lever-armed m/s²: by ISO's definition they are
+/// rad/s², which a sum of accelerations cannot take.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct MsdvTotal {
     pub fore_aft: bool,
+    pub axes: AxisDefinition,
 }
 
 impl MsdvTotal {
     pub fn includes(self, axis: IsoAxis) -> bool {
-        axis.in_motion_sickness() || (self.fore_aft && axis == FORE_AFT_AXIS)
+        let rotation = matches!(axis, IsoAxis::SeatRx | IsoAxis::SeatRy);
+        let paper_channel = axis.in_motion_sickness() && (self.axes == AxisDefinition::Paper || !rotation);
+        paper_channel || (self.fore_aft && axis == FORE_AFT_AXIS)
     }
 
     /// The total of per-channel MSDVs (m/s^1.5); channels it does not include are skipped.

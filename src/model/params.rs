@@ -157,8 +157,14 @@ pub struct SeatParams {
     pub g: f64,
     /// Lateral offset of the seat from the centre of mass, positive to the left (m).
     pub h: f64,
-    /// Vertical distance from the centre of mass to the seat (m); enters the roll channel.
+    /// Height of the seat pan above the centre of mass (m).
     pub h_s: f64,
+    /// The backrest's measuring point from the seat pan's (m): forward (+) and up (+).
+    pub backrest_x: f64,
+    pub backrest_z: f64,
+    /// The floor under the feet from the seat pan (m): forward (+) and up (+, so below is −).
+    pub feet_x: f64,
+    pub feet_z: f64,
 }
 
 /// The tyre's contact with the road (the 3D footprint of paper Eqs (19)–(20)).
@@ -353,7 +359,16 @@ impl Params {
                 )));
             }
         }
-        for (key, value) in [("seat.g", self.seat.g), ("seat.h", self.seat.h), ("seat.h_s", self.seat.h_s)] {
+        let seat = &self.seat;
+        for (key, value) in [
+            ("seat.g", seat.g),
+            ("seat.h", seat.h),
+            ("seat.h_s", seat.h_s),
+            ("seat.backrest_x", seat.backrest_x),
+            ("seat.backrest_z", seat.backrest_z),
+            ("seat.feet_x", seat.feet_x),
+            ("seat.feet_z", seat.feet_z),
+        ] {
             if !value.is_finite() {
                 return Err(Error::input(format!("{key} = {value}: expected a finite number (m)")));
             }

@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 
 use super::table::{Table, Values};
+use crate::metrics::axes::AxisDefinition;
 use crate::metrics::comfort::{IsoAxis, MeasurementPoint};
 use crate::metrics::exposure::DailyExposure;
 use crate::metrics::holding::RoadHolding;
@@ -28,6 +29,8 @@ pub struct RunColumns<'a> {
     pub band: SpatialBand,
     /// The measured road of a `[road] profile` sweep.
     pub measured: Option<&'a MeasuredProfile>,
+    /// The axes' definition (it names the rotations' units).
+    pub axes: AxisDefinition,
 }
 
 /// The column name of a design factor: `factor_` + the parameter path with dots as
@@ -48,7 +51,7 @@ fn category(results: &[ScenarioResult], f: impl Fn(&ScenarioResult) -> String) -
 pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     let mut t = Table::default();
     push_inputs(&mut t, results, run);
-    push_metrics(&mut t, results);
+    push_metrics(&mut t, results, run.axes);
     t
 }
 
@@ -129,7 +132,7 @@ fn push_inputs(t: &mut Table, results: &[ScenarioResult], run: &RunColumns) {
 }
 
 /// The ride's metrics: comfort, sickness, doses, spinal dose, daily exposure, road holding.
-fn push_metrics(t: &mut Table, results: &[ScenarioResult]) {
+fn push_metrics(t: &mut Table, results: &[ScenarioResult], axes: AxisDefinition) {
     for point in MeasurementPoint::ALL {
         t.push(
             format!("pvtv_{}_m_s2", point.name()),
@@ -144,7 +147,7 @@ fn push_metrics(t: &mut Table, results: &[ScenarioResult]) {
     t.push("msi_pct", float(results, |r| r.metrics.msi_pct));
     t.push("msi_iso_pct", float(results, |r| r.metrics.msi_iso_pct));
     for axis in SIMULATED_AXES {
-        t.push(format!("aw_{}_m_s2", axis.name()), float(results, |r| axis_value(&r.metrics, axis, |d| d.rms)));
+        t.push(metric_name::aw(axis, axes), float(results, |r| axis_value(&r.metrics, axis, |d| d.rms)));
     }
     let seat_z = IsoAxis::SeatZ;
     t.push("vdv_seat_z_m_s175", float(results, |r| axis_value(&r.metrics, seat_z, |d| d.vdv)));
@@ -163,7 +166,7 @@ fn push_metrics(t: &mut Table, results: &[ScenarioResult]) {
     t.push("vdv_8h_m_s175", exposure(|e| e.vdv_8h_m_s175));
     t.push("hours_to_vdv_eav_h", exposure(|e| e.hours_to_vdv_eav_h));
     for (i, axis) in SICKNESS_AXES.iter().enumerate() {
-        t.push(metric_name::msdv(*axis), float(results, |r| r.metrics.msdv_axis[i].1));
+        t.push(metric_name::msdv(*axis, axes), float(results, |r| r.metrics.msdv_axis[i].1));
     }
     let holding: Vec<Vec<(String, f64)>> =
         results.iter().map(|r| RoadHolding::named(r.metrics.holding.as_ref())).collect();

@@ -33,6 +33,7 @@ pub use super::levels::{Levels, MAX_SCENARIOS};
 use super::profile::{SpeedProfile, MAX_SPEED_KMH};
 use super::speed_key::{SpeedKey, SPEED_RESOLUTION_KMH};
 use crate::error::{Error, Result};
+use crate::metrics::axes::{AxisDefinition, AxisReading};
 use crate::metrics::sickness::MsdvTotal;
 use crate::model::{Nonlinearity, TyreContact};
 use crate::road::events::{RoadEventSpec, RoadEvents};
@@ -131,15 +132,27 @@ pub struct SolverSection {
     /// Simulated time before measurement starts (s): settles the start transient and filters.
     #[serde(default = "default_settle")]
     pub settle_s: f64,
-    /// The mapping of model outputs to ISO axes; only the paper's Eqs (22)–(28) exist.
-    #[serde(default = "default_axes")]
-    pub axes: String,
+    /// Where the ISO axes are read: "iso" (the seat pan, backrest and floor, as the standard
+    /// places its transducers) or "paper" (the source's Eqs (22)–(28)).
+    #[serde(default)]
+    pub axes: AxisDefinition,
+    /// ISO's horizontal axes include the gravity component a tilted seat-mounted
+    /// accelerometer reads (g·α fore-aft, −g·β lateral).
+    #[serde(default = "default_tilt_gravity")]
+    pub tilt_gravity: bool,
     /// The time paths' tyres: "unilateral" (they leave the road) or "linear".
     #[serde(default)]
     pub tyre_contact: TyreContact,
     /// Bump stops at the travel limits in the time paths.
     #[serde(default = "default_bump_stops")]
     pub bump_stops: bool,
+}
+
+impl SolverSection {
+    /// The axes the solver reads.
+    pub fn axis_reading(&self) -> AxisReading {
+        AxisReading { definition: self.axes, tilt_gravity: self.tilt_gravity }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -205,8 +218,8 @@ fn default_contact() -> Contact {
 fn default_settle() -> f64 {
     20.0
 }
-fn default_axes() -> String {
-    "paper".into()
+fn default_tilt_gravity() -> bool {
+    true
 }
 fn default_bump_stops() -> bool {
     true
@@ -234,7 +247,8 @@ impl Default for SolverSection {
             dt_s: default_dt(),
             contact: default_contact(),
             settle_s: default_settle(),
-            axes: default_axes(),
+            axes: AxisDefinition::default(),
+            tilt_gravity: default_tilt_gravity(),
             tyre_contact: TyreContact::default(),
             bump_stops: default_bump_stops(),
         }
@@ -260,11 +274,6 @@ impl OutputSection {
     /// The checkpoint interval (s): the file's, or [`DEFAULT_CHECKPOINT_S`].
     pub fn checkpoint_s(&self) -> f64 {
         self.explicit_checkpoint_s.unwrap_or(DEFAULT_CHECKPOINT_S)
-    }
-
-    /// The channels `msdv_m_s15` sums.
-    pub fn msdv_total(&self) -> MsdvTotal {
-        MsdvTotal { fore_aft: self.msdv_fore_aft }
     }
 }
 
@@ -300,6 +309,14 @@ pub struct ScenarioFileOf<S> {
 }
 
 pub type ScenarioFile = ScenarioFileOf<Vec<SweepSection>>;
+
+impl<S> ScenarioFileOf<S> {
+    /// The channels `msdv_m_s15` sums: the paper's (its rotations only with its own axes, in
+    /// m/s²) and, asked for, the fore-aft one.
+    pub fn msdv_total(&self) -> MsdvTotal {
+        MsdvTotal { fore_aft: self.output.msdv_fore_aft, axes: self.solver.axes }
+    }
+}
 
 /// A parsed, checked scenario file.
 #[derive(Debug, Clone)]
@@ -418,8 +435,10 @@ impl Scenarios {
         if !(s.settle_s.is_finite() && s.settle_s >= 0.0) {
             return Err(Error::input(format!("{o}: solver.settle_s = {}: expected a finite number >= 0", s.settle_s)));
         }
-        if s.axes != "paper" {
-            return Err(Error::input(format!("{o}: solver.axes = \"{}\": expected \"paper\"", s.axes)));
+        if s.axes == AxisDefinition::Paper && !s.tilt_gravity {
+            return Err(Error::input(format!(
+                "{o}: solver.tilt_gravity = false: the gravity component belongs to axes = \"iso\" (the paper's axes have none)"
+            )));
         }
         let r = &self.file.road;
         let band = SpatialBand { lo_cpm: r.band_cpm[0], hi_cpm: r.band_cpm[1] };

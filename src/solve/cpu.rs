@@ -96,8 +96,9 @@ pub fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T>(
         if measuring {
             accumulate_holding(acc, &holding);
         }
+        let z = st.z;
         let (a, vel) = dynamics_step(model, st, &q, &qdot, &holding, accel, filters.dt.into());
-        let axes = iso_axes(model, &a, &vel, accel);
+        let axes = iso_axes(model, &a, &vel, &z, accel);
         let weighted = weight_axes(filters, st, &axes);
         let spine_peak_6 = spinal_response(filters, st, axes[AXIS_SEAT_Z]);
         if measuring {
@@ -383,25 +384,30 @@ pub fn dynamics_step<R: Arith, M: Coef<R>>(
     (a, vel)
 }
 
-/// The paper's Eqs (22)–(28): x = α̇²g (seat, back, feet), y = β̇²h, back z = thoracic spine,
-/// seat z = pelvis, feet z = sprung mass, rx = β̈(h + h_s/2), ry = α̈g; the x axes add the
-/// vehicle's longitudinal acceleration `accel`. Order: [`SIMULATED_AXES`].
+/// Every simulated axis from the step's motion, in [`SIMULATED_AXES`] order: each axis's
+/// terms (accelerations `a`, displacements `z` at the step's start, squared mean rates
+/// `vel`) in the model's [`AxisTerm`]s (the padding after them skipped); the x axes add the
+/// vehicle's longitudinal acceleration `accel`.
 #[inline(always)]
 pub fn iso_axes<R: Arith, M: Coef<R>>(
     model: &ModelCoeffs<M>,
     a: &[R; N_DOF],
     vel: &[R; N_DOF],
+    z: &[R; N_DOF],
     accel: R,
 ) -> [R; N_AXIS] {
-    let gain = |g: usize| -> R { model.axis_gain[g].into() };
-    let x = vel[PITCH_DOF] * vel[PITCH_DOF] * gain(GAIN_X) + accel;
-    let y = vel[ROLL_DOF] * vel[ROLL_DOF] * gain(GAIN_Y);
-    let rx = a[ROLL_DOF] * gain(GAIN_RX);
-    let ry = a[PITCH_DOF] * gain(GAIN_RY);
-    let seat_z = a[FIRST_SEGMENT_DOF + PELVIS_SEG];
-    let back_z = a[FIRST_SEGMENT_DOF + THORACIC_SPINE_SEG];
-    let feet_z = a[SPRUNG_Z_DOF];
-    [x, y, seat_z, rx, ry, x, y, back_z, x, y, feet_z]
+    let mut out = [R::ZERO; N_AXIS];
+    for (i, axis) in out.iter_mut().enumerate() {
+        for term in &model.axis_terms[i * AXIS_TERMS..i * AXIS_TERMS + model.axis_term_count[i] as usize] {
+            let d = term.dof as usize;
+            let (ga, gz, gv): (R, R, R) = (term.accel.into(), term.displacement.into(), term.rate_squared.into());
+            *axis += ga * a[d] + gz * z[d] + gv * (vel[d] * vel[d]);
+        }
+    }
+    for i in [AXIS_SEAT_X, AXIS_BACK_X, AXIS_FEET_X] {
+        out[i] += accel;
+    }
+    out
 }
 
 /// Comfort weighting of every simulated axis (its sections in cascade; the identity padding
@@ -454,8 +460,9 @@ pub fn slow_channels<R: Arith, F: Coef<R>>(
     out
 }
 
-/// Wf weighting at the slow rate of the sickness channels, in [`SICKNESS_AXES`] order: the
-/// paper's seat z, back z, feet z, rx, ry, then seat fore-aft.
+/// Wf weighting at the slow rate of the sickness channels, in [`SICKNESS_AXES`] order (seat z,
+/// back z, feet z, rx, ry, then seat fore-aft), each channel's input the model's
+/// [`SlowTerm`]s of the slow channels.
 #[inline(always)]
 pub fn weight_sickness<R: Arith, F: Coef<R>, M: Coef<R>>(
     filters: &FilterBank<F>,
@@ -463,14 +470,13 @@ pub fn weight_sickness<R: Arith, F: Coef<R>, M: Coef<R>>(
     model: &ModelCoeffs<M>,
     slow: &[R; N_SLOW],
 ) -> [R; N_SICK] {
-    let inputs = [
-        slow[PELVIS_SEG],
-        slow[THORACIC_SPINE_SEG],
-        slow[SLOW_SPRUNG_Z],
-        slow[SLOW_ROLL] * model.axis_gain[GAIN_RX].into(),
-        slow[SLOW_PITCH] * model.axis_gain[GAIN_RY].into(),
-        slow[SLOW_SEAT_X],
-    ];
+    let mut inputs = [R::ZERO; N_SICK];
+    for (c, input) in inputs.iter_mut().enumerate() {
+        for term in &model.sickness_terms[c * AXIS_TERMS..(c + 1) * AXIS_TERMS] {
+            let gain: R = term.gain.into();
+            *input += gain * slow[term.channel as usize];
+        }
+    }
     let mut out = [R::ZERO; N_SICK];
     for c in 0..N_SICK {
         let range = c * SECTIONS..(c + 1) * SECTIONS;

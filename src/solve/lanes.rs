@@ -133,7 +133,13 @@ fn pack_models<T: Real, const N: usize>(models: &[&ModelCoeffs<f64>; N]) -> Opti
     if models.iter().all(|m| *m == first) {
         return Some(LaneModel::Shared(Box::new(first.cast())));
     }
-    if models.iter().any(|m| m.kc.iter().zip(&first.kc).any(|(a, b)| a.col != b.col)) {
+    let same_pattern = |m: &ModelCoeffs<f64>| {
+        m.kc.iter().zip(&first.kc).all(|(a, b)| a.col == b.col)
+            && m.axis_terms.iter().zip(&first.axis_terms).all(|(a, b)| a.dof == b.dof)
+            && m.sickness_terms.iter().zip(&first.sickness_terms).all(|(a, b)| a.channel == b.channel)
+            && m.axis_term_count == first.axis_term_count
+    };
+    if !models.iter().all(|m| same_pattern(m)) {
         return None;
     }
     let mut out: ModelCoeffs<Lanes<T, N>> = bytemuck::Zeroable::zeroed();
@@ -145,7 +151,17 @@ fn pack_models<T: Real, const N: usize>(models: &[&ModelCoeffs<f64>; N]) -> Opti
     }
     out.tyre_k = std::array::from_fn(|w| lanes_of(|l| models[l].tyre_k[w]));
     out.tyre_c = std::array::from_fn(|w| lanes_of(|l| models[l].tyre_c[w]));
-    out.axis_gain = std::array::from_fn(|i| lanes_of(|l| models[l].axis_gain[i]));
+    out.axis_terms = std::array::from_fn(|i| AxisTerm {
+        dof: first.axis_terms[i].dof,
+        accel: lanes_of(|l| models[l].axis_terms[i].accel),
+        displacement: lanes_of(|l| models[l].axis_terms[i].displacement),
+        rate_squared: lanes_of(|l| models[l].axis_terms[i].rate_squared),
+    });
+    out.axis_term_count = first.axis_term_count;
+    out.sickness_terms = std::array::from_fn(|i| SlowTerm {
+        channel: first.sickness_terms[i].channel,
+        gain: lanes_of(|l| models[l].sickness_terms[i].gain),
+    });
     out.pitch_load = lanes_of(|l| models[l].pitch_load);
     out.static_load = std::array::from_fn(|w| lanes_of(|l| models[l].static_load[w]));
     out.corner_lever = std::array::from_fn(|w| lanes_of(|l| models[l].corner_lever[w]));

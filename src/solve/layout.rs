@@ -23,15 +23,18 @@ pub const FIRST_SEGMENT_DOF: usize = crate::model::assembly::FIRST_SEGMENT;
 pub const THORACIC_SPINE_SEG: usize = 5;
 pub const PELVIS_SEG: usize = 10;
 /// Decimated ("slow") channels: the 11 segment accelerations, then sprung-mass bounce,
-/// pitch and roll accelerations, then the seat's fore-aft axis (α̇²g + a_x).
+/// pitch and roll accelerations, then the seat's fore-aft axis.
 pub const N_SLOW: usize = 15;
 pub const SLOW_SPRUNG_Z: usize = 11;
 pub const SLOW_PITCH: usize = 12;
 pub const SLOW_ROLL: usize = 13;
 pub const SLOW_SEAT_X: usize = 14;
-/// The seat x and z axes' places in [`SIMULATED_AXES`] (and in the shader's axis array).
+/// The seat x and z axes' places in [`SIMULATED_AXES`] (and in the shader's axis array), and
+/// those of the backrest's and the feet's x axes.
 pub const AXIS_SEAT_X: usize = 0;
 pub const AXIS_SEAT_Z: usize = 2;
+pub const AXIS_BACK_X: usize = 5;
+pub const AXIS_FEET_X: usize = 8;
 /// Nonzeros of K and C kept per row (ELL layout). The densest rows (bounce, pitch, roll)
 /// couple to themselves, each other, four wheels and the pelvis: 8. A fixed count makes every
 /// loop of a step constant-trip, which shader compilers unroll (lavapipe also caps the
@@ -51,6 +54,30 @@ pub struct KcEntry<R> {
     pub c: R,
 }
 
+/// One DOF's part in an ISO axis ([`MotionTerm`](crate::metrics::axes::MotionTerm)): the
+/// axis adds accel·z̈ + displacement·z + rate_squared·ż² of DOF `dof`. Unused slots have
+/// dof 0 and zero gains.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AxisTerm<R> {
+    pub dof: u32,
+    pub accel: R,
+    pub displacement: R,
+    pub rate_squared: R,
+}
+
+/// One slow channel's part in a sickness channel's input: gain·slow[channel]. Unused slots
+/// have channel 0 and gain 0.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SlowTerm<R> {
+    pub channel: u32,
+    pub gain: R,
+}
+
+/// Terms per axis and per sickness channel.
+pub const AXIS_TERMS: usize = crate::metrics::axes::MAX_AXIS_TERMS;
+
 /// The coefficients of one parameter set for one time step.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,9 +90,14 @@ pub struct ModelCoeffs<R> {
     pub tyre_k: [R; N_WHEEL],
     /// Tyre damping per wheel (N·s/m).
     pub tyre_c: [R; N_WHEEL],
-    /// Lever arms of the paper's axis channels (m): x = α̇²·g, y = β̇²·h,
-    /// rx = β̈·(h + h_s/2), ry = α̈·g.
-    pub axis_gain: [R; 4],
+    /// Each simulated axis's linear form in the motion, `AXIS_TERMS` per axis in
+    /// [`SIMULATED_AXES`] order (the x axes also add the longitudinal acceleration).
+    pub axis_terms: [AxisTerm<R>; N_AXIS * AXIS_TERMS],
+    /// Each sickness channel's input from the slow channels, `AXIS_TERMS` per channel in
+    /// [`SICKNESS_AXES`] order.
+    pub sickness_terms: [SlowTerm<R>; N_SICK * AXIS_TERMS],
+    /// Terms each axis uses before its padding (the step skips those).
+    pub axis_term_count: [u32; N_AXIS],
     /// Pitch moment per unit longitudinal acceleration (kg·m): Σ m·height above the road of
     /// the sprung mass and the driver on it, so dv/dt < 0 (braking) pitches the nose down.
     pub pitch_load: R,
@@ -89,11 +121,6 @@ pub struct ModelCoeffs<R> {
     /// 1 where a tyre can only push (it leaves the road), 0 for the linear tyre.
     pub unilateral_tyre: R,
 }
-
-pub const GAIN_X: usize = 0;
-pub const GAIN_Y: usize = 1;
-pub const GAIN_RX: usize = 2;
-pub const GAIN_RY: usize = 3;
 
 /// What one scenario is: which model, which road, how long, how fast.
 #[repr(C)]
@@ -416,6 +443,8 @@ macro_rules! zeroable_and_pod_f32 {
 
 zeroable_and_pod_f32!(
     KcEntry,
+    AxisTerm,
+    SlowTerm,
     ModelCoeffs,
     ScenarioParams,
     Leg,
@@ -467,29 +496,33 @@ impl ScenarioParams<f64> {
 impl ModelCoeffs<f64> {
     /// The same coefficients at the solver's precision (rounded once).
     pub fn cast<R: Arith>(&self) -> ModelCoeffs<R> {
-        let mut out: ModelCoeffs<R> = Zeroable::zeroed();
-        for (o, g) in out.gain.iter_mut().zip(&self.gain) {
-            *o = R::from_f64(*g);
+        let f = |x: &[f64; N_WHEEL]| x.map(R::from_f64);
+        ModelCoeffs {
+            gain: self.gain.map(R::from_f64),
+            kc: self.kc.map(|e| KcEntry { col: e.col, k: R::from_f64(e.k), c: R::from_f64(e.c) }),
+            tyre_k: f(&self.tyre_k),
+            tyre_c: f(&self.tyre_c),
+            axis_terms: self.axis_terms.map(|t| AxisTerm {
+                dof: t.dof,
+                accel: R::from_f64(t.accel),
+                displacement: R::from_f64(t.displacement),
+                rate_squared: R::from_f64(t.rate_squared),
+            }),
+            sickness_terms: self.sickness_terms.map(|t| SlowTerm { channel: t.channel, gain: R::from_f64(t.gain) }),
+            axis_term_count: self.axis_term_count,
+            pitch_load: R::from_f64(self.pitch_load),
+            static_load: f(&self.static_load),
+            corner_lever: f(&self.corner_lever),
+            corner_track: f(&self.corner_track),
+            jounce_travel: f(&self.jounce_travel),
+            rebound_travel: f(&self.rebound_travel),
+            jounce_stop_rate: f(&self.jounce_stop_rate),
+            jounce_stop_progression: f(&self.jounce_stop_progression),
+            rebound_stop_rate: f(&self.rebound_stop_rate),
+            rebound_stop_progression: f(&self.rebound_stop_progression),
+            damper_asymmetry: f(&self.damper_asymmetry),
+            unilateral_tyre: R::from_f64(self.unilateral_tyre),
         }
-        for (o, e) in out.kc.iter_mut().zip(&self.kc) {
-            *o = KcEntry { col: e.col, k: R::from_f64(e.k), c: R::from_f64(e.c) };
-        }
-        out.tyre_k = self.tyre_k.map(R::from_f64);
-        out.tyre_c = self.tyre_c.map(R::from_f64);
-        out.axis_gain = self.axis_gain.map(R::from_f64);
-        out.pitch_load = R::from_f64(self.pitch_load);
-        out.static_load = self.static_load.map(R::from_f64);
-        out.corner_lever = self.corner_lever.map(R::from_f64);
-        out.corner_track = self.corner_track.map(R::from_f64);
-        out.jounce_travel = self.jounce_travel.map(R::from_f64);
-        out.rebound_travel = self.rebound_travel.map(R::from_f64);
-        out.jounce_stop_rate = self.jounce_stop_rate.map(R::from_f64);
-        out.jounce_stop_progression = self.jounce_stop_progression.map(R::from_f64);
-        out.rebound_stop_rate = self.rebound_stop_rate.map(R::from_f64);
-        out.rebound_stop_progression = self.rebound_stop_progression.map(R::from_f64);
-        out.damper_asymmetry = self.damper_asymmetry.map(R::from_f64);
-        out.unilateral_tyre = R::from_f64(self.unilateral_tyre);
-        out
     }
 }
 

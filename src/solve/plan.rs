@@ -110,7 +110,7 @@ impl Plan {
         let models = expansion
             .design_points
             .iter()
-            .map(|p| model_coeffs::<f64>(&p.params, p.nonlinearity, dt_s))
+            .map(|p| model_coeffs::<f64>(&p.params, p.nonlinearity, solver.axis_reading(), dt_s))
             .collect::<Result<Vec<_>>>()?;
         let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
         let road = &file.file.road;
@@ -249,7 +249,7 @@ impl Plan {
             ckpt_steps: self.ckpt_steps,
             welch: &self.welch,
             keep_spectra: self.file.file.output.spectra,
-            msdv_total: self.file.file.output.msdv_total(),
+            msdv_total: self.file.file.msdv_total(),
         }
     }
 }

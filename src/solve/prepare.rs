@@ -7,17 +7,25 @@ use crate::dsp::decimate::Decimation;
 use crate::dsp::filter::StateVariable;
 use crate::dsp::real::Real;
 use crate::error::{Error, Result};
+use crate::metrics::axes::{AxisReading, MotionTerm};
+use crate::metrics::comfort::IsoAxis;
 use crate::metrics::dose::running_ms_alpha;
+use crate::metrics::sickness::FORE_AFT_AXIS;
 use crate::metrics::spine::transfer_sections;
 use crate::metrics::weighting::Weighting;
 use crate::model::assembly::{body_corners, FIRST_WHEEL};
 use crate::model::statics::StaticEquilibrium;
 use crate::model::{LinearModel, Nonlinearity, Params, TyreContact};
 
-/// The solver coefficients of `params` with the forces `nonlinear` for time step `dt_s`
-/// (checked by [`check_time_step`](crate::model::modal::check_time_step) when the scenarios
-/// are expanded).
-pub fn model_coeffs<R: Real>(params: &Params, nonlinear: Nonlinearity, dt_s: f64) -> Result<ModelCoeffs<R>> {
+/// The solver coefficients of `params` with the forces `nonlinear`, reading the axes
+/// `axes`, for time step `dt_s` (checked by
+/// [`check_time_step`](crate::model::modal::check_time_step) when the scenarios are expanded).
+pub fn model_coeffs<R: Real>(
+    params: &Params,
+    nonlinear: Nonlinearity,
+    axes: AxisReading,
+    dt_s: f64,
+) -> Result<ModelCoeffs<R>> {
     let model = LinearModel::full(params);
     let lhs = DMatrix::from_fn(N_DOF, N_DOF, |i, j| {
         (if i == j { model.mass[i] } else { 0.0 }) + 0.5 * dt_s * model.damping[(i, j)]
@@ -52,11 +60,23 @@ pub fn model_coeffs<R: Real>(params: &Params, nonlinear: Nonlinearity, dt_s: f64
         coeffs.tyre_k[w] = R::from_f64(model.input_stiffness[(FIRST_WHEEL + w, w)]);
         coeffs.tyre_c[w] = R::from_f64(model.input_damping[(FIRST_WHEEL + w, w)]);
     }
-    let seat = &params.seat;
-    coeffs.axis_gain[GAIN_X] = R::from_f64(seat.g);
-    coeffs.axis_gain[GAIN_Y] = R::from_f64(seat.h);
-    coeffs.axis_gain[GAIN_RX] = R::from_f64(seat.h + 0.5 * seat.h_s);
-    coeffs.axis_gain[GAIN_RY] = R::from_f64(seat.g);
+    let forms: Vec<Vec<MotionTerm>> = SIMULATED_AXES.iter().map(|&a| axes.form(params, a)).collect();
+    coeffs.axis_term_count = std::array::from_fn(|i| forms[i].len() as u32);
+    for (slots, form) in coeffs.axis_terms.chunks_exact_mut(AXIS_TERMS).zip(&forms) {
+        for (slot, t) in slots.iter_mut().zip(form) {
+            *slot = AxisTerm {
+                dof: t.dof as u32,
+                accel: R::from_f64(t.accel),
+                displacement: R::from_f64(t.displacement),
+                rate_squared: R::from_f64(t.rate_squared),
+            };
+        }
+    }
+    for (slots, axis) in coeffs.sickness_terms.chunks_exact_mut(AXIS_TERMS).zip(SICKNESS_AXES) {
+        for (slot, (channel, gain)) in slots.iter_mut().zip(sickness_input(&forms, axis)?) {
+            *slot = SlowTerm { channel: channel as u32, gain: R::from_f64(gain) };
+        }
+    }
     coeffs.pitch_load = R::from_f64(pitch_load(params));
     coeffs.static_load = StaticEquilibrium::of(params).tyre_load_n.map(R::from_f64);
     let corners = body_corners(&params.vehicle);
@@ -77,6 +97,35 @@ pub fn model_coeffs<R: Real>(params: &Params, nonlinear: Nonlinearity, dt_s: f64
     }
     coeffs.unilateral_tyre = R::from_f64(if nonlinear.tyre_contact == TyreContact::Unilateral { 1.0 } else { 0.0 });
     Ok(coeffs)
+}
+
+/// A sickness channel's input as (slow channel, gain) terms: the fore-aft axis is a slow
+/// channel of its own; every other is its axis's form, which must read accelerations only
+/// (the slow channels carry DOF accelerations).
+fn sickness_input(forms: &[Vec<MotionTerm>], axis: IsoAxis) -> Result<Vec<(usize, f64)>> {
+    if axis == FORE_AFT_AXIS {
+        return Ok(vec![(SLOW_SEAT_X, 1.0)]);
+    }
+    let form = &forms[SIMULATED_AXES.iter().position(|&a| a == axis).expect("a simulated axis")];
+    form.iter()
+        .map(|t| {
+            let channel = match t.dof {
+                SPRUNG_Z_DOF => SLOW_SPRUNG_Z,
+                PITCH_DOF => SLOW_PITCH,
+                ROLL_DOF => SLOW_ROLL,
+                d if (FIRST_SEGMENT_DOF..FIRST_SEGMENT_DOF + N_SEG).contains(&d) => d - FIRST_SEGMENT_DOF,
+                d => {
+                    return Err(Error::failed(format!(
+                        "sickness axis {axis} reads DOF {d}, which no slow channel carries"
+                    )))
+                }
+            };
+            if t.displacement != 0.0 || t.rate_squared != 0.0 {
+                return Err(Error::failed(format!("sickness axis {axis} reads more than accelerations")));
+            }
+            Ok((channel, t.accel))
+        })
+        .collect()
 }
 
 /// The filter bank for time step `dt_s`: each simulated axis's comfort weighting at 1/Δt,

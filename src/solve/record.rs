@@ -47,8 +47,9 @@ pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
         for k in 0..plan.chunk_steps.min(end - start) {
             let (q, qdot, accel) = road_input(&scn, &cursor, &road.samples, k);
             let holding = road_holding(model, &state, &q, &qdot);
+            let z = state.z;
             let (a, vel) = dynamics_step(model, &mut state, &q, &qdot, &holding, accel, filters.dt);
-            let weighted = weight_axes(filters, &mut state, &iso_axes(model, &a, &vel, accel));
+            let weighted = weight_axes(filters, &mut state, &iso_axes(model, &a, &vel, &z, accel));
             if state.step >= scn.n_settle {
                 series.road_m.push(q);
                 series.acceleration.push(a);

@@ -6,6 +6,7 @@ use nalgebra::Complex;
 use super::cpu::{dynamics_step, road_holding, road_input};
 use super::layout::*;
 use super::prepare::{initial_state, model_coeffs};
+use crate::metrics::axes::AxisReading;
 use crate::model::{LinearModel, Nonlinearity, Params};
 
 /// One step of the twin's stages: the forces of the state, then the dynamics.
@@ -55,16 +56,18 @@ fn one_dof_oscillator_follows_its_closed_form() {
 /// A road made of sinusoids (right track sin, left track 0.7·cos) read through the same
 /// lookup the sweeps use; the steady-state acceleration amplitudes of the time integration
 /// match ω²|H(ω)Q| from (K − ω²M + iωC)X = (Kq + iωCq)Q within 0.35 % (3× the measured
-/// 0.114 %) at Δt = 1 ms.
+/// 0.114 %) at Δt = 1 ms, and so do ISO's axes, the body read at the seat pan, backrest and
+/// floor by the seat geometry (z + x·α − y·β, −z·α̈ + g·α, z·β̈ − g·β, β̈, α̈).
 #[test]
 fn harmonic_road_response_matches_the_frequency_response() {
     let params = Params::default();
     let model = LinearModel::full(&params);
     let dt = 1e-3;
-    let coeffs = [model_coeffs::<f64>(&params, Nonlinearity::LINEAR, dt).unwrap()];
+    let coeffs = [model_coeffs::<f64>(&params, Nonlinearity::LINEAR, AxisReading::default(), dt).unwrap()];
     let wheelbase = params.vehicle.wheelbase();
     let checked = ["sprung_z", "pitch", "roll", "wheel_fr", "wheel_rl", "head", "thoracic_spine", "pelvis", "abdomen"];
     let mut worst: (f64, f64, &str) = (0.0, 0.0, "");
+    let mut worst_axis: (f64, f64, &str) = (0.0, 0.0, "");
     for f in [0.8, 1.5, 3.0, 4.7, 8.0, 11.0, 13.3, 20.0] {
         let speed = 15.0;
         let wavelength = speed / f;
@@ -105,26 +108,44 @@ fn harmonic_road_response_matches_the_frequency_response() {
         let settle = (20.0 / dt) as u32;
         let periods = (10.0 * f).ceil();
         let measure = (periods / f / dt).round() as u32;
-        let mut sin_sum = [0.0; N_DOF];
-        let mut cos_sum = [0.0; N_DOF];
+        let mut sin_sum = [0.0; N_DOF + N_AXIS];
+        let mut cos_sum = [0.0; N_DOF + N_AXIS];
         for n in 0..settle + measure {
             // The cursor moves on every step so the lookup is exercised across chunks.
             let cursor = motion.cursor::<f64>(n - n % 1000, 1000);
             let (qq, qd, accel) = road_input(&scn, &cursor, &road, n % 1000);
-            let (a, _) = step(&coeffs[0], &mut st, &qq, &qd, accel, dt);
+            let z = st.z;
+            let (a, vel) = step(&coeffs[0], &mut st, &qq, &qd, accel, dt);
+            let axes = super::cpu::iso_axes(&coeffs[0], &a, &vel, &z, accel);
             if n >= settle {
                 let t = n as f64 * dt;
-                for d in 0..N_DOF {
-                    sin_sum[d] += a[d] * (w * t).sin();
-                    cos_sum[d] += a[d] * (w * t).cos();
+                for (d, x) in a.iter().chain(&axes).enumerate() {
+                    sin_sum[d] += x * (w * t).sin();
+                    cos_sum[d] += x * (w * t).cos();
                 }
             }
+        }
+        let amplitude_of = |d: usize| 2.0 / measure as f64 * (sin_sum[d].powi(2) + cos_sum[d].powi(2)).sqrt();
+        let iso = iso_axes_of_the_body(&params, &model, &h, &q, w);
+        for (name, expected) in iso {
+            let axis = SIMULATED_AXES.iter().position(|a| a.name() == name).unwrap();
+            let err = (amplitude_of(N_DOF + axis) / expected.norm() - 1.0).abs();
+            if err > worst_axis.0 {
+                worst_axis = (err, f, name);
+            }
+            assert!(
+                err <= 0.0035,
+                "{name} at {f} Hz: {} vs {} ({:.3} %)",
+                amplitude_of(N_DOF + axis),
+                expected.norm(),
+                100.0 * err
+            );
         }
         for name in checked {
             let d = model.dof(name).unwrap();
             let x: Complex<f64> = (0..4).map(|i| h[(d, i)] * q[i]).sum();
             let expected = w * w * x.norm();
-            let measured = 2.0 / measure as f64 * (sin_sum[d].powi(2) + cos_sum[d].powi(2)).sqrt();
+            let measured = amplitude_of(d);
             let err = (measured / expected - 1.0).abs();
             if err > worst.0 {
                 worst = (err, f, name);
@@ -133,6 +154,34 @@ fn harmonic_road_response_matches_the_frequency_response() {
         }
     }
     eprintln!("harmonic road: worst amplitude error {:.4} % ({} Hz, {})", 100.0 * worst.0, worst.1, worst.2);
+    eprintln!("harmonic road, ISO axes: worst {:.4} % ({} Hz, {})", 100.0 * worst_axis.0, worst_axis.1, worst_axis.2);
+}
+
+/// ISO's axes of the rigid body from its displacement response `h` to the wheel inputs `q`
+/// at ω = `w`: the complex acceleration amplitudes at the seat pan, backrest and floor by the
+/// seat geometry, with gravity's part along the tilted axes.
+fn iso_axes_of_the_body(
+    params: &Params,
+    model: &LinearModel,
+    h: &nalgebra::DMatrix<Complex<f64>>,
+    q: &[Complex<f64>; 4],
+    w: f64,
+) -> [(&'static str, Complex<f64>); 5] {
+    let x_of = |name: &str| -> Complex<f64> {
+        let d = model.dof(name).unwrap();
+        (0..4).map(|i| h[(d, i)] * q[i]).sum()
+    };
+    let (x_z, x_pitch, x_roll) = (x_of("sprung_z"), x_of("pitch"), x_of("roll"));
+    let seat = &params.seat;
+    let g0 = crate::model::statics::STANDARD_GRAVITY_M_S2;
+    let w2 = w * w;
+    [
+        ("seat_z", w2 * (x_z + seat.g * x_pitch - seat.h * x_roll)),
+        ("back_x", (w2 * (seat.h_s + seat.backrest_z) + g0) * x_pitch),
+        ("feet_y", (-w2 * (seat.h_s + seat.feet_z) - g0) * x_roll),
+        ("seat_rx", w2 * x_roll),
+        ("seat_ry", w2 * x_pitch),
+    ]
 }
 
 #[test]
@@ -170,7 +219,7 @@ fn constant_braking_settles_at_the_closed_form_pitch_and_axle_loads() {
     assert!(((tyre_load(2) + tyre_load(3)) / -transfer - 1.0).abs() < 1e-9);
     // The solver from rest, 20 s at the constant deceleration on a flat road.
     let dt = 1e-3;
-    let coeffs = model_coeffs::<f64>(&params, Nonlinearity::LINEAR, dt).unwrap();
+    let coeffs = model_coeffs::<f64>(&params, Nonlinearity::LINEAR, AxisReading::default(), dt).unwrap();
     let mut st = ScenarioState::<f64>::zeroed();
     let mut last = (vec![0.0; N_DOF], vec![0.0; N_DOF]);
     for _ in 0..20_000 {
@@ -180,6 +229,9 @@ fn constant_braking_settles_at_the_closed_form_pitch_and_axle_loads() {
     assert!((st.z[PITCH_DOF] / pitch - 1.0).abs() < 1e-6, "solver pitch {} against {pitch}", st.z[PITCH_DOF]);
     let a: [f64; N_DOF] = last.0.try_into().unwrap();
     let vel: [f64; N_DOF] = last.1.try_into().unwrap();
-    let axes = super::cpu::iso_axes(&coeffs, &a, &vel, accel);
-    assert!((axes[0] - accel).abs() < 1e-9, "seat x {} once settled, a_x {accel}", axes[0]);
+    // Settled, a seat accelerometer reads the deceleration and gravity's part along the
+    // pitched seat (ISO's axes with the tilt's gravity component).
+    let axes = super::cpu::iso_axes(&coeffs, &a, &vel, &st.z, accel);
+    let tilted = accel + crate::model::statics::STANDARD_GRAVITY_M_S2 * pitch;
+    assert!((axes[0] / tilted - 1.0).abs() < 1e-6, "seat x {} once settled, a_x + g·α {tilted}", axes[0]);
 }

@@ -145,6 +145,7 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         design_points: &plan.expansion.design_points,
         band: plan.file.band(),
         measured: plan.roads.measured(),
+        axes: plan.file.file.solver.axes,
     };
     let (mut evaluate_s, mut write_s) = (0.0, 0.0);
     for (p, part) in parts.iter().enumerate() {

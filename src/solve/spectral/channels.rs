@@ -3,6 +3,7 @@
 
 use rustfft::num_complex::Complex;
 
+use crate::metrics::axes::AxisReading;
 use crate::metrics::comfort::IsoAxis;
 use crate::model::{Params, N_WHEEL};
 use crate::solve::layout::*;
@@ -40,43 +41,54 @@ pub const N_HOLDING: usize = 2 * N_WHEEL;
 pub const HOLDING_TYRE_FORCE: usize = 0;
 pub const HOLDING_TRAVEL: usize = N_WHEEL;
 
-/// Linear output channels: (index into [`OUT_DOFS`], gain) of the DOF accelerations.
-pub(super) fn channels(params: &Params) -> [(usize, f64); N_CHANNELS] {
-    let mut rows = [(0, 1.0); N_CHANNELS];
-    rows[CH_SEAT_Z] = (OUT_SEGMENTS + PELVIS_SEG, 1.0);
-    rows[CH_BACK_Z] = (OUT_SEGMENTS + THORACIC_SPINE_SEG, 1.0);
-    rows[CH_FEET_Z] = (OUT_SPRUNG_Z, 1.0);
-    rows[CH_RX] = (OUT_ROLL, params.seat.h + 0.5 * params.seat.h_s);
-    rows[CH_RY] = (OUT_PITCH, params.seat.g);
-    for j in 0..N_SEG {
-        rows[CH_FIRST_SEGMENT + j] = (OUT_SEGMENTS + j, 1.0);
-    }
-    rows
+/// One term of a linear channel: (index into [`OUT_DOFS`], gain on the DOF's acceleration,
+/// gain on its displacement).
+pub(super) type ChannelTerm = (usize, f64, f64);
+
+/// The linear output channels: every simulated axis ([`SIMULATED_AXES`] order; an axis that
+/// is not linear in the motion, the paper's x and y, has no terms), then every segment's
+/// acceleration. The axes are read as `axes` defines them.
+pub(super) fn channels(params: &Params, axes: AxisReading) -> Vec<Vec<ChannelTerm>> {
+    let out_of = |dof: usize| OUT_DOFS.iter().position(|&d| d == dof).expect("a DOF the channels read");
+    let axis_rows = SIMULATED_AXES.iter().map(|&a| {
+        let form = axes.form(params, a);
+        if form.iter().any(|t| t.rate_squared != 0.0) {
+            return Vec::new();
+        }
+        form.iter().map(|t| (out_of(t.dof), t.accel, t.displacement)).collect()
+    });
+    let segments = (0..N_SEG).map(|j| vec![(OUT_SEGMENTS + j, 1.0, 0.0)]);
+    axis_rows.chain(segments).collect()
 }
 
-pub(super) const CH_SEAT_Z: usize = 0;
-pub(super) const CH_BACK_Z: usize = 1;
-pub(super) const CH_FEET_Z: usize = 2;
-pub(super) const CH_RX: usize = 3;
-pub(super) const CH_RY: usize = 4;
+/// A channel's displacement-response row at ω from the DOFs' rows: Σ (accel − displacement/ω²)·G,
+/// so that ω⁴·|row|² is the channel's acceleration PSD.
+pub(super) fn channel_row(terms: &[ChannelTerm], dofs: &[TrackRow], omega: f64) -> TrackRow {
+    let mut row = [C64::new(0.0, 0.0); N_WHEEL];
+    for (i, &(dof, accel, displacement)) in terms.iter().enumerate() {
+        let gain = accel - displacement / (omega * omega);
+        let part = dofs[dof].map(|g| g * gain);
+        if i == 0 {
+            row = part;
+        } else {
+            row.iter_mut().zip(part).for_each(|(r, p)| *r += p);
+        }
+    }
+    row
+}
+
+/// The linear channel of a simulated axis (its place in [`SIMULATED_AXES`]), whether or not
+/// the axis is linear (see [`SpeedResponse::linear_channel`](super::SpeedResponse::linear_channel)).
+pub fn axis_channel(axis: IsoAxis) -> usize {
+    SIMULATED_AXES.iter().position(|&a| a == axis).expect("a simulated axis")
+}
+
 /// The linear channel of segment j is `CH_FIRST_SEGMENT + j`.
-pub const CH_FIRST_SEGMENT: usize = 5;
+pub const CH_FIRST_SEGMENT: usize = N_AXIS;
 /// Number of linear channels.
 pub const N_CHANNELS: usize = CH_FIRST_SEGMENT + N_SEG;
 
-/// The linear channel of a weighted axis; None for the squared angular-rate axes (x, y).
-pub fn linear_channel(axis: IsoAxis) -> Option<usize> {
-    match axis {
-        IsoAxis::SeatZ => Some(CH_SEAT_Z),
-        IsoAxis::BackZ => Some(CH_BACK_Z),
-        IsoAxis::FeetZ => Some(CH_FEET_Z),
-        IsoAxis::SeatRx => Some(CH_RX),
-        IsoAxis::SeatRy => Some(CH_RY),
-        _ => None,
-    }
-}
-
-/// The weighted linear channels (seat z, back z, feet z, rx, ry) whose cross-spectra are kept.
+/// The weighted channels (the axes) whose cross-spectra are kept.
 pub(super) const N_WEIGHTED: usize = CH_FIRST_SEGMENT;
 /// Pairs a < b of the weighted channels.
 pub(super) const N_PAIRS: usize = N_WEIGHTED * (N_WEIGHTED - 1) / 2;

@@ -31,6 +31,8 @@ use rustfft::FftPlanner;
 
 use super::layout::*;
 use crate::dsp::quadrature::{log_spaced, trapezoid, LogSimpson};
+use crate::metrics::axes::AxisReading;
+use crate::metrics::comfort::IsoAxis;
 use crate::metrics::weighting::Weighting;
 use crate::model::assembly::body_corners;
 use crate::model::poles::PoleResidue;
@@ -48,8 +50,12 @@ pub struct TrackModel {
     poles: Vec<C64>,
     /// φ_p[dof]/a_p of the [`OUT_DOFS`], [out dof][pole].
     shapes: Vec<Vec<C64>>,
-    /// The linear channels: (out dof, gain).
-    channels: [(usize, f64); N_CHANNELS],
+    /// The linear channels' terms ([`channels`]).
+    channels: Vec<Vec<ChannelTerm>>,
+    /// Which simulated axes are linear channels; the gains (g, h) of the squared ones
+    /// (x = α̇²·g, y = β̇²·h, the paper's) where there are any.
+    linear_axes: [bool; N_AXIS],
+    squared_gains: Option<[f64; 2]>,
     /// φ_pᵀKq and φ_pᵀCq, [pole][wheel].
     input_stiffness: Vec<[C64; N_WHEEL]>,
     input_damping: Vec<[C64; N_WHEEL]>,
@@ -61,14 +67,20 @@ pub struct TrackModel {
 }
 
 impl TrackModel {
-    pub fn new(params: &Params, layout: &SurfaceLayout) -> Self {
+    pub fn new(params: &Params, layout: &SurfaceLayout, axes: AxisReading) -> Self {
         let poles = PoleResidue::new(&LinearModel::full(params));
+        let linear_axes = SIMULATED_AXES.map(|a| axes.is_linear(params, a));
+        let rate_gain = |a: IsoAxis| axes.form(params, a).iter().map(|t| t.rate_squared).sum::<f64>();
+        let squared_gains =
+            linear_axes.contains(&false).then(|| [rate_gain(IsoAxis::SeatX), rate_gain(IsoAxis::SeatY)]);
         let wheels = |m: &Vec<Vec<C64>>| -> Vec<[C64; N_WHEEL]> {
             m.iter().map(|row| std::array::from_fn(|w| row[w])).collect()
         };
         TrackModel {
             shapes: OUT_DOFS.iter().map(|&dof| poles.shapes.iter().map(|s| s[dof]).collect()).collect(),
-            channels: channels(params),
+            channels: channels(params, axes),
+            linear_axes,
+            squared_gains,
             input_stiffness: wheels(&poles.input_stiffness),
             input_damping: wheels(&poles.input_damping),
             wheel_track: layout.wheel_track,
@@ -365,16 +377,11 @@ pub struct SpeedResponse {
     /// Their two-sided spectra's FFTs ([`two_sided_spectra`]), for the convolutions.
     rate_spectra: [Vec<C64>; 2],
     rate_gains: [f64; 2],
+    linear_axes: [bool; N_AXIS],
 }
 
 impl SpeedResponse {
-    pub fn new(
-        model: &TrackModel,
-        inputs: &WheelInputSpectrum,
-        grid: Arc<SpeedGrid>,
-        params: &Params,
-        organ_bin_hz: &[f64],
-    ) -> Self {
+    pub fn new(model: &TrackModel, inputs: &WheelInputSpectrum, grid: Arc<SpeedGrid>, organ_bin_hz: &[f64]) -> Self {
         let v = grid.speed_m_s;
         let nt = inputs.n_tracks();
         let two_pi = 2.0 * std::f64::consts::PI;
@@ -384,11 +391,11 @@ impl SpeedResponse {
         let mut log_rates = Vec::with_capacity(grid.log_hz.len());
         let delay_s = model.wheelbase_m / v;
         model.track_responses(&model.shapes, &grid.log_hz, v, |k, dofs| {
-            for (row, &(dof, gain)) in rows.iter_mut().zip(&model.channels) {
-                *row = dofs[dof].map(|g| g * gain);
-            }
             let x = inputs.matrix(SpatialPoint::Grid(k));
             let omega = two_pi * grid.log_hz[k];
+            for (row, terms) in rows.iter_mut().zip(&model.channels) {
+                *row = channel_row(terms, dofs, omega);
+            }
             let (lead_im, lead_re) = (omega * delay_s).sin_cos();
             let held = model.holding_rows(dofs, omega, C64::new(lead_re, lead_im));
             holding.push(held.map(|row| quadratic_form(&row, &x, nt) / v));
@@ -416,24 +423,47 @@ impl SpeedResponse {
         // Angular-rate PSDs on the uniform grid, interpolated from the log grid (nothing below
         // or above the band; f = 0, the mean, drops out), then the squared channels by
         // convolution.
-        let rates: [Vec<f64>; 2] = [0, 1].map(|r| {
-            let at = |&(first, w): &(usize, [f64; 4])| (0..4).map(|j| w[j] * log_rates[first + j][r]).sum();
-            grid.uniform_from_log.iter().map(|stencil| stencil.as_ref().map_or(0.0, at)).collect()
-        });
-        let gains = [params.seat.g, params.seat.h];
-        let rate_spectra = two_sided_spectra([&rates[0], &rates[1]]);
-        let squared_c = squared_channel_psds(&rate_spectra, rates[0].len(), SQUARED_GRID_STEP_HZ, gains);
-        let squared = (0..grid.uniform_hz.len()).map(|k| [squared_c[0][k], squared_c[1][k]]).collect();
+        // (Only where an axis is a squared one: the paper's.)
+        let (rates, rate_spectra, squared, gains) = match model.squared_gains {
+            Some(gains) => {
+                let rates: [Vec<f64>; 2] = [0, 1].map(|r| {
+                    let at = |&(first, w): &(usize, [f64; 4])| (0..4).map(|j| w[j] * log_rates[first + j][r]).sum();
+                    grid.uniform_from_log.iter().map(|stencil| stencil.as_ref().map_or(0.0, at)).collect()
+                });
+                let rate_spectra = two_sided_spectra([&rates[0], &rates[1]]);
+                let squared_c = squared_channel_psds(&rate_spectra, rates[0].len(), SQUARED_GRID_STEP_HZ, gains);
+                let squared = (0..grid.uniform_hz.len()).map(|k| [squared_c[0][k], squared_c[1][k]]).collect();
+                (rates, rate_spectra, squared, gains)
+            }
+            None => (Default::default(), Default::default(), Vec::new(), [0.0; 2]),
+        };
         let mut below = Vec::with_capacity(grid.below_hz.len());
         model.track_responses(&model.shapes[..OUT_FIRST_WHEEL], &grid.below_hz, v, |k, dofs| {
             let x = inputs.matrix(SpatialPoint::Below(k));
             let w4 = (two_pi * grid.below_hz[k]).powi(4) / v;
+            let omega = two_pi * grid.below_hz[k];
             below.push(std::array::from_fn(|c| {
-                let (dof, gain) = model.channels[c];
-                w4 * quadratic_form(&dofs[dof].map(|g| g * gain), &x, nt)
+                w4 * quadratic_form(&channel_row(&model.channels[c], dofs, omega), &x, nt)
             }));
         });
-        SpeedResponse { grid, log_grid, holding, squared, organ_bins, below, rates, rate_spectra, rate_gains: gains }
+        SpeedResponse {
+            grid,
+            log_grid,
+            holding,
+            squared,
+            organ_bins,
+            below,
+            rates,
+            rate_spectra,
+            rate_gains: gains,
+            linear_axes: model.linear_axes,
+        }
+    }
+
+    /// The linear channel of a simulated axis; None for a squared axis (the paper's x, y).
+    pub fn linear_channel(&self, axis: IsoAxis) -> Option<usize> {
+        let channel = axis_channel(axis);
+        self.linear_axes[channel].then_some(channel)
     }
 
     /// For each sum of `sums`, the part of ∫ |W|²·Σ c·S over the road below the band and in it

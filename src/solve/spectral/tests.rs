@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::dsp::psd::Welch;
+use crate::metrics::axes::AxisDefinition;
 use crate::road::spectrum::DEFAULT_WAVINESS;
 use crate::road::stream::generate;
 use crate::road::surface::{RoadGrid, RoadOutput};
@@ -55,31 +56,100 @@ fn wheel_input_spectra_match_generated_footprint_inputs() {
 }
 
 /// The band parts of every linear channel add up, inside the generated band, to its
-/// variance, and those of the squared channels to theirs; the bands tile the range.
+/// variance, and those of the squared channels (the paper's axes) to theirs; the bands tile
+/// the range.
 #[test]
 fn band_powers_add_up_to_the_variances() {
     let params = Params::default();
     let band = SpatialBand::default();
     let inputs = WheelInputSpectrum::new(&params, 5, Contact::Footprint, band, DEFAULT_WAVINESS);
-    let model = TrackModel::new(&params, &inputs.layout);
-    let r = SpeedResponse::new(&model, &inputs, Arc::new(SpeedGrid::new(band, 25.0)), &params, &[]);
     let bands = sensitivity_bands(band);
     assert!(bands.windows(2).all(|w| w[0].1 == w[1].0 && w[0].0 < w[0].1));
     assert_eq!(bands.iter().filter(|b| b.1 == band.lo_cpm).count(), 1, "cut at the band's lower edge");
     let inside =
         |powers: &[f64]| -> f64 { bands.iter().zip(powers).filter(|(b, _)| b.0 >= band.lo_cpm).map(|(_, p)| p).sum() };
     let mut worst: f64 = 0.0;
-    for (channel, weighting) in [(CH_SEAT_Z, Some(Weighting::Wk)), (CH_RY, Some(Weighting::We)), (7, None)] {
-        let powers = r.band_powers(&[&[(channel, weighting, 1.0)]], &bands).remove(0);
-        worst = worst.max((inside(&powers) / r.variance(channel, weighting) - 1.0).abs());
-        assert!(powers.iter().sum::<f64>() > inside(&powers), "energy below the band");
-    }
-    let requests = [(0, Weighting::Wd), (1, Weighting::Wk)];
-    for (powers, (which, w)) in r.squared_band_powers(&requests, &bands).iter().zip(requests) {
-        worst = worst.max((powers.iter().sum::<f64>() / r.squared_variance(which, w) - 1.0).abs());
+    for definition in [AxisDefinition::Iso, AxisDefinition::Paper] {
+        let model = TrackModel::new(&params, &inputs.layout, AxisReading { definition, tilt_gravity: true });
+        let r = SpeedResponse::new(&model, &inputs, Arc::new(SpeedGrid::new(band, 25.0)), &[]);
+        let linear = [
+            (axis_channel(IsoAxis::SeatZ), Some(Weighting::Wk)),
+            (axis_channel(IsoAxis::SeatRy), Some(Weighting::We)),
+            (CH_FIRST_SEGMENT + 2, None),
+        ];
+        let fore_aft =
+            (definition == AxisDefinition::Iso).then_some((axis_channel(IsoAxis::BackX), Some(Weighting::Wc)));
+        for (channel, weighting) in linear.into_iter().chain(fore_aft) {
+            let powers = r.band_powers(&[&[(channel, weighting, 1.0)]], &bands).remove(0);
+            worst = worst.max((inside(&powers) / r.variance(channel, weighting) - 1.0).abs());
+            assert!(powers.iter().sum::<f64>() > inside(&powers), "{definition}: energy below the band");
+        }
+        if definition == AxisDefinition::Paper {
+            let requests = [(0, Weighting::Wd), (1, Weighting::Wk)];
+            for (powers, (which, w)) in r.squared_band_powers(&requests, &bands).iter().zip(requests) {
+                worst = worst.max((powers.iter().sum::<f64>() / r.squared_variance(which, w) - 1.0).abs());
+            }
+        }
     }
     eprintln!("band parts against the variances: worst relative difference {worst:.2e}");
     assert!(worst < 1e-9, "{worst}");
+}
+
+/// ISO's axes on the spectral path read the rigid body at its interfaces: the PSD of the seat
+/// pan's z, the backrest's x, the floor's y and the seat's rx and ry against the body's
+/// frequency response solved directly ((K − ω²M + iωC)X = (Kq + iωCq)Q, not the poles),
+/// combined by the seat geometry: z + x·α − y·β, −z·α̈ + g·α, z·β̈ − g·β, β̈ and α̈.
+#[test]
+fn iso_axes_are_the_body_at_the_seat_backrest_and_floor() {
+    let params = Params::default();
+    let band = SpatialBand::default();
+    let inputs = WheelInputSpectrum::new(&params, 5, Contact::Footprint, band, DEFAULT_WAVINESS);
+    let model = TrackModel::new(&params, &inputs.layout, AxisReading::default());
+    let speed = 22.0;
+    let grid = Arc::new(SpeedGrid::new(band, speed));
+    let r = SpeedResponse::new(&model, &inputs, grid.clone(), &[]);
+    let linear = crate::model::LinearModel::full(&params);
+    let (sprung, pitch, roll) =
+        (linear.dof("sprung_z").unwrap(), linear.dof("pitch").unwrap(), linear.dof("roll").unwrap());
+    let seat = &params.seat;
+    let g0 = crate::model::statics::STANDARD_GRAVITY_M_S2;
+    let nt = inputs.n_tracks();
+    let mut worst: f64 = 0.0;
+    for k in (0..grid.log_hz.len()).step_by(97) {
+        let f = grid.log_hz[k];
+        let w = 2.0 * std::f64::consts::PI * f;
+        let h = linear.displacement_response(f);
+        let lead = C64::from_polar(1.0, w * params.vehicle.wheelbase() / speed);
+        // Acceleration response of a DOF combination per track (DOF accelerations −ω²X).
+        let track_row = |combo: &dyn Fn(usize) -> C64| -> TrackRow {
+            let mut row = [C64::new(0.0, 0.0); N_WHEEL];
+            for wheel in 0..N_WHEEL {
+                let delayed = if wheel < 2 { lead } else { C64::new(1.0, 0.0) };
+                row[model.wheel_track[wheel]] += combo(wheel) * delayed;
+            }
+            row
+        };
+        let a = |dof: usize, wheel: usize| -w * w * h[(dof, wheel)];
+        let x = |dof: usize, wheel: usize| h[(dof, wheel)];
+        let back_z = seat.h_s + seat.backrest_z;
+        let feet_z = seat.h_s + seat.feet_z;
+        let cases: [(IsoAxis, &dyn Fn(usize) -> C64); 5] = [
+            (IsoAxis::SeatZ, &|wh| a(sprung, wh) + seat.g * a(pitch, wh) - seat.h * a(roll, wh)),
+            (IsoAxis::BackX, &|wh| -back_z * a(pitch, wh) + g0 * x(pitch, wh)),
+            (IsoAxis::FeetY, &|wh| feet_z * a(roll, wh) - g0 * x(roll, wh)),
+            (IsoAxis::SeatRx, &|wh| a(roll, wh)),
+            (IsoAxis::SeatRy, &|wh| a(pitch, wh)),
+        ];
+        let spatial = inputs.matrix(SpatialPoint::Grid(k));
+        for (axis, combo) in cases {
+            let expected = quadratic_form(&track_row(combo), &spatial, nt) / speed;
+            let got = r.log_grid[k].psd[axis_channel(axis)];
+            let err = (got / expected - 1.0).abs();
+            worst = worst.max(err);
+            assert!(err < 1e-6, "{axis} at {f:.3} Hz: spectral {got:e}, direct {expected:e}");
+        }
+    }
+    eprintln!("ISO axes on the spectral path against the direct frequency response: worst {worst:.2e}");
 }
 
 /// A narrow-band u with PSD at f0 gives g·u² a line at 2f0 of power g²σ⁴/2 and the same
