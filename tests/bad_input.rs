@@ -38,6 +38,8 @@ fn malformed_scenario_files_are_refused_before_anything_is_written() {
         ("scenario_zero_speed.toml", &["sweep.speeds_kmh[0] = 0", "0 < speed"]),
         ("scenario_negative_speed.toml", &["sweep.speeds_kmh[1] = -20", "0 < speed"]),
         ("scenario_negative_settle.toml", &["solver.settle_s = -5", ">= 0"]),
+        ("scenario_old_worker.toml", &["exposure", "age 129", "static stress"]),
+        ("scenario_bad_axes.toml", &["line 8", "`seat`", "iso", "paper"]),
         ("scenario_checkpoint_beyond_ride.toml", &["output.checkpoint_s = 120", "rides 30.0 s"]),
         ("scenario_bad_waviness.toml", &["road.waviness = 0.5", "from 1 to 4"]),
         ("scenario_bad_waviness_factor.toml", &["factors.\"road.waviness\" = 5", "from 1 to 4"]),

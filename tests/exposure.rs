@@ -42,6 +42,7 @@ psd_resolution_hz = 0.5
     let (vx, vy, vz) = (col("vdv_seat_x_m_s175"), col("vdv_seat_y_m_s175"), col("vdv_seat_z_m_s175"));
     let (a8, eav, elv) = (col("a8_m_s2"), col("hours_to_eav_h"), col("hours_to_elv_h"));
     let (vdv_8h, vdv_eav, t) = (col("vdv_8h_m_s175"), col("hours_to_vdv_eav_h"), col("duration_s"));
+    let vdv_elv = col("hours_to_vdv_elv_h");
     for i in 0..a8.len() {
         let basis = (1.4 * ax[i]).max(1.4 * ay[i]).max(az[i]);
         assert!(close(a8[i], basis), "row {i}: A(8) {} against the basis {basis}", a8[i]);
@@ -51,8 +52,9 @@ psd_resolution_hz = 0.5
         let vdv_basis = (1.4 * vx[i]).max(1.4 * vy[i]).max(vz[i]);
         assert!(close(vdv_8h[i], vdv_basis * (28_800.0 / t[i]).powf(0.25)), "row {i}: VDV(8 h) {}", vdv_8h[i]);
         assert!(close(vdv_basis * (vdv_eav[i] * 3600.0 / t[i]).powf(0.25), 9.1), "row {i}: {} h", vdv_eav[i]);
-        // At constant speed the seat's horizontal axes are the paper's squared angular rates,
-        // far below the vertical: z sets both bases.
+        assert!(close(vdv_basis * (vdv_elv[i] * 3600.0 / t[i]).powf(0.25), 21.0), "row {i}: {} h", vdv_elv[i]);
+        // At constant speed the seat pan's horizontal axes (the body's pitch and roll there,
+        // gravity along the tilted seat) stay below the vertical: z sets both bases.
         assert_eq!((basis, vdv_basis), (az[i], vz[i]), "row {i}");
     }
     let o = ridesweep(&["analyze", out.to_str().unwrap()]);

@@ -13,7 +13,7 @@
 //! of a step at each edge; they now integrate to the edges: they must have grown, by no more
 //! than [`ORGAN_EDGE_TOLERANCE`]. (The fore-aft MSDV came later, `tests/convergence.rs` holds it to the time path; so did the
 //! VDV of seat x and y, which the spectral path leaves null, the road-holding metrics, and
-//! ISO's MSI, a third of the seat's vertical MSDV held here.)
+//! ISO's MSI, a third of the seat's vertical MSDV held here, and ISO 2631-5's R and P.)
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -55,8 +55,10 @@ fn spectral_values_match_the_direct_solve_of_the_previous_path() {
     // Metrics added after that commit have no direct-path values; every other one must be there.
     let mut since: Vec<String> =
         ["msdv_x_m_s15", "vdv_seat_x_m_s175", "vdv_seat_y_m_s175", "dz_m_s2", "dzd_8h_m_s2", "sd_mpa", "msi_iso_pct"]
+            .into_iter()
+            .chain(["spine_r_factor", "spine_injury_probability"])
             .map(String::from)
-            .into();
+            .collect();
     since.extend(RoadHolding::names());
     let kept: Vec<_> = got.keys().filter(|k| !since.contains(&k.2)).collect();
     assert_eq!(kept, want.keys().collect::<Vec<_>>(), "the same metrics");

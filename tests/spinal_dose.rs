@@ -71,7 +71,7 @@ fn the_swept_dose_is_formulae_2_and_3_of_the_rides_seat_acceleration() {
     // less where a bump's response lies (near the 5 Hz resonance).
     let gap = (swept.dz_m_s2 / by_fft - 1.0).abs();
     assert!(gap < 1e-3, "swept D_z {} against {by_fft} by FFT ({gap:.2e})", swept.dz_m_s2);
-    let day = SpinalDose::of((swept.dz_m_s2 / DOSE_FACTOR).powi(6), 70.0);
+    let day = SpinalDose::of((swept.dz_m_s2 / DOSE_FACTOR).powi(6), 70.0, &Default::default());
     assert!((swept.sd_mpa / day.sd_mpa - 1.0).abs() < 1e-12 && swept.sd_mpa > 0.0);
 }
 

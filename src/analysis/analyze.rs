@@ -673,6 +673,7 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     t.push("hours_to_elv_h", e(|x| x.hours_to_elv_h));
     t.push("vdv_8h_m_s175", e(|x| x.vdv_8h_m_s175));
     t.push("hours_to_vdv_eav_h", e(|x| x.hours_to_vdv_eav_h));
+    t.push("hours_to_vdv_elv_h", e(|x| x.hours_to_vdv_elv_h));
     write_table(&dir.join("daily_exposure.parquet"), &t, &meta)?;
     if let Some(e) = &a.linear_model_effect {
         write_table(&dir.join("linear_model_effect.parquet"), &e.table(), &meta)?;

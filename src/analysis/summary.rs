@@ -75,7 +75,8 @@ impl Analysis {
                 s,
                 "\nDaily exposure (Directive 2002/44/EC, seated: the highest of 1.4·a_wx, 1.4·a_wy, a_wz; a legal \
                  criterion, not a safe limit): hours of these rides a day that reach the action value EAV \
-                 (A(8) = 0.5 m/s²), the limit value ELV (1.15 m/s²) and the VDV action value (9.1 m/s^1.75):"
+                 (A(8) = 0.5 m/s²), the limit value ELV (1.15 m/s²) and the VDV action and limit values (9.1 and \
+                 21 m/s^1.75):"
             )
             .ok();
             let rows: Vec<Vec<String>> = self
@@ -90,11 +91,12 @@ impl Analysis {
                         hours_text(e.hours_to_eav_h),
                         hours_text(e.hours_to_elv_h),
                         hours_text(e.hours_to_vdv_eav_h),
+                        hours_text(e.hours_to_vdv_elv_h),
                     ]
                 })
                 .collect();
             s += &text_table(
-                &["class", "speed (km/h)", "A(8) (m/s²)", "EAV after", "ELV after", "VDV EAV after"],
+                &["class", "speed (km/h)", "A(8) (m/s²)", "EAV after", "ELV after", "VDV EAV after", "VDV ELV after"],
                 &rows,
                 2,
             );

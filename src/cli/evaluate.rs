@@ -106,6 +106,20 @@ pub fn evaluate(args: EvaluateArgs) -> Result<i32> {
             d.dz_m_s2, d.dzd_8h_m_s2, d.sd_mpa
         )
         .ok();
+        let life = crate::metrics::spine::WorkingLife::default();
+        writeln!(
+            s,
+            "  Annex C: R {:.3}, probability of an adverse health effect {:.1} % (a {} driver, {} h a day, {} days a \
+             year for {} years from age {})",
+            d.r_factor,
+            100.0 * d.injury_probability,
+            life.sex.name(),
+            life.daily_hours,
+            life.days_per_year,
+            life.years,
+            life.start_age_years
+        )
+        .ok();
     }
     if axes.is_empty() && weighting.is_none() {
         s.push_str("(unweighted: give --weighting W or --axis AXIS=COLUMN for ISO 2631-1 values)\n");

@@ -13,6 +13,7 @@ pub const REFERENCE_DAY_S: f64 = 8.0 * 3600.0;
 pub const A8_ACTION_M_S2: f64 = 0.5;
 pub const A8_LIMIT_M_S2: f64 = 1.15;
 pub const VDV_ACTION_M_S175: f64 = 9.1;
+pub const VDV_LIMIT_M_S175: f64 = 21.0;
 /// The Annex's factor on the horizontal axes of a seated worker.
 pub const HORIZONTAL_FACTOR: f64 = 1.4;
 
@@ -29,6 +30,8 @@ pub struct DailyExposure {
     pub vdv_8h_m_s175: f64,
     /// Hours of this ride a day that reach the VDV action value (9.1 m/s^1.75).
     pub hours_to_vdv_eav_h: f64,
+    /// Hours that reach the VDV limit value (21 m/s^1.75).
+    pub hours_to_vdv_elv_h: f64,
 }
 
 impl DailyExposure {
@@ -54,6 +57,7 @@ impl DailyExposure {
             hours_to_elv_h: day_h * (A8_LIMIT_M_S2 / a8_m_s2).powi(2),
             vdv_8h_m_s175,
             hours_to_vdv_eav_h: day_h * (VDV_ACTION_M_S175 / vdv_8h_m_s175).powi(4),
+            hours_to_vdv_elv_h: day_h * (VDV_LIMIT_M_S175 / vdv_8h_m_s175).powi(4),
         }
     }
 }
@@ -76,6 +80,7 @@ mod tests {
         assert!((e.vdv_8h_m_s175 - 6.0).abs() < 1e-12, "{}", e.vdv_8h_m_s175);
         let vdv_at = |hours: f64| 3.0 * (hours * 3600.0 / 1800.0).powf(0.25);
         assert!((vdv_at(e.hours_to_vdv_eav_h) - 9.1).abs() < 1e-12, "{}", e.hours_to_vdv_eav_h);
+        assert!((vdv_at(e.hours_to_vdv_elv_h) - 21.0).abs() < 1e-12, "{}", e.hours_to_vdv_elv_h);
         // Without the horizontal axes (a path that cannot give them) z alone is the basis.
         let z = DailyExposure::of([f64::NAN, f64::NAN, 0.4], [f64::NAN, f64::NAN, 3.0], 1800.0);
         assert_eq!((z.a8_m_s2, z.hours_to_eav_h), (0.4, 8.0 * (0.5f64 / 0.4).powi(2)));

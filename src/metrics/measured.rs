@@ -8,7 +8,7 @@ use super::comfort::{ovtv, point_vibration_total_values, ComfortLevel, IsoAxis};
 use super::dose::{dose_of, DoseValues};
 use super::sickness::{msdv_from_sum_sq, msi_pct, MsdvTotal, FORE_AFT_AXIS};
 use super::signals::Signals;
-use super::spine::{response_peaks, transfer_sections, SpinalDose};
+use super::spine::{response_peaks, transfer_sections, SpinalDose, WorkingLife};
 use super::weighting::Weighting;
 use crate::dsp::decimate::Decimation;
 use crate::dsp::filter::SosFilter;
@@ -72,7 +72,7 @@ fn spinal_dose(signal: &[f64], fs_hz: f64, column: &str) -> Result<SpinalDose> {
     let mut filter = SosFilter::new(transfer_sections().iter().map(|s| s.digital(fs_hz)).collect());
     let response: Vec<f64> = signal.iter().map(|&x| filter.step(x - mean)).collect();
     let sum_6: f64 = response_peaks(&response).iter().map(|p| p.powi(6)).sum();
-    Ok(SpinalDose::of(sum_6, signal.len() as f64 / fs_hz))
+    Ok(SpinalDose::of(sum_6, signal.len() as f64 / fs_hz, &WorkingLife::default()))
 }
 
 /// Time a weighting needs to settle from rest (s): 1/f1 of its band-limiting high-pass.

@@ -171,6 +171,8 @@ impl RideMetrics {
         out.push(("dz_m_s2".into(), self.spinal.dz_m_s2));
         out.push(("dzd_8h_m_s2".into(), self.spinal.dzd_8h_m_s2));
         out.push(("sd_mpa".into(), self.spinal.sd_mpa));
+        out.push(("spine_r_factor".into(), self.spinal.r_factor));
+        out.push(("spine_injury_probability".into(), self.spinal.injury_probability));
         for (axis, v) in &self.msdv_axis {
             out.push((metric_name::msdv(*axis, self.axes), *v));
         }

@@ -10,12 +10,18 @@
 //!   dose D_zd = D_z·(t_d/t_m)^(1/6), here for an 8-hour day of the ride.
 //! - Annex C, Formulae C.1/C.2: the daily compressive stress S_d = m_z·D_zd with m_z =
 //!   0.029 MPa per m/s² (the standard's 82 kg male; 0.025 for its 64 kg female).
+//! - Annex C, Formulae C.3–C.5 and Tables C.1/C.2: over a working life of n years from age b,
+//!   N days a year ([`WorkingLife`]), the stress variable
+//!   R = [Σ_{i<n} (S_d·N^(1/6) / (S_u(b + i) − S_stat))⁶]^(1/6) with the ultimate strength
+//!   S_u = 6.75 − S_age·age MPa and the static stress S_stat = m_z·9.81, and the probability of
+//!   an adverse health effect (lumbar injury) P = 1 − exp(−(R/α)^β) of the Weibull model.
+//!   The standard calls R below its 10 % level low and above its 90 % level very high.
 //!
 //! The constants are transcribed from the standard as the `phonometry` library states and
 //! validates them (J. M. Requena Plens, `vibration/human/multiple_shock.py`, checked there
 //! against the Annex C worked example and Annex D, Table D.1).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::dsp::filter::AnalogSection;
 
@@ -33,6 +39,100 @@ pub const DOSE_EXPONENT: i32 = 6;
 pub const MZ_MPA_PER_M_S2: f64 = 0.029;
 /// The working day the daily dose is scaled to (s).
 pub const WORKING_DAY_S: f64 = 8.0 * 3600.0;
+/// Annex C, Formula C.4: the lumbar spine's ultimate strength at age 0 (MPa).
+pub const ULTIMATE_STRENGTH_MPA: f64 = 6.75;
+/// Annex C: the gravity the static stress S_stat = m_z·g is taken at (m/s²).
+pub const STATIC_GRAVITY_M_S2: f64 = 9.81;
+
+/// The sex Annex C's constants are of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Sex {
+    #[default]
+    Male,
+    Female,
+}
+
+impl Sex {
+    pub fn name(self) -> &'static str {
+        match self {
+            Sex::Male => "male",
+            Sex::Female => "female",
+        }
+    }
+
+    /// m_z (MPa per m/s², Formula C.2), S_age (MPa a year, Formula C.4), the Weibull α and β
+    /// (Table C.1) and the R of 10, 50 and 90 % probability (Table C.2).
+    fn constants(self) -> (f64, f64, (f64, f64), [f64; 3]) {
+        match self {
+            Sex::Male => (MZ_MPA_PER_M_S2, 0.052, (1.613, 2.799), [0.72, 1.42, 2.17]),
+            Sex::Female => (0.025, 0.039, (0.959, 3.709), [0.52, 0.87, 1.20]),
+        }
+    }
+}
+
+/// Who is exposed, and for how long: the assumptions Annex C's assessment rests on
+/// (`[exposure]` in a scenario file). The defaults are typical of a professional driver, not
+/// the standard's (its worked example: age 20, 20 years, 120 days a year).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorkingLife {
+    /// Hours a day spent on the ride.
+    pub daily_hours: f64,
+    /// Age when the exposure starts (years).
+    pub start_age_years: f64,
+    /// Years of exposure.
+    pub years: u32,
+    /// Days of exposure a year.
+    pub days_per_year: f64,
+    pub sex: Sex,
+}
+
+impl Default for WorkingLife {
+    fn default() -> Self {
+        WorkingLife { daily_hours: 8.0, start_age_years: 20.0, years: 20, days_per_year: 240.0, sex: Sex::Male }
+    }
+}
+
+impl WorkingLife {
+    /// Refuses a working life the standard's model cannot take (`origin` names the table).
+    pub fn validate(&self, origin: &str) -> Result<(), String> {
+        let (mz, s_age, _, _) = self.sex.constants();
+        let oldest = self.start_age_years + self.years.saturating_sub(1) as f64;
+        if !(self.daily_hours > 0.0 && self.daily_hours <= 24.0) {
+            return Err(format!("{origin}.daily_hours = {}: expected 0 < hours <= 24", self.daily_hours));
+        }
+        if !(self.days_per_year > 0.0 && self.days_per_year <= 366.0) {
+            return Err(format!("{origin}.days_per_year = {}: expected 0 < days <= 366", self.days_per_year));
+        }
+        if self.years == 0 || self.start_age_years.is_nan() || self.start_age_years < 0.0 {
+            return Err(format!("{origin}: expected years >= 1 and start_age_years >= 0"));
+        }
+        if ULTIMATE_STRENGTH_MPA - s_age * oldest <= mz * STATIC_GRAVITY_M_S2 {
+            return Err(format!(
+                "{origin}: at age {oldest} the spine's ultimate strength of ISO 2631-5 Formula C.4 is below its static stress"
+            ));
+        }
+        Ok(())
+    }
+
+    /// R of Formula C.3 and P of Formula C.5 for the daily dose of `dz_m_s2` measured over
+    /// `measured_s`, a day being `daily_hours` of the same.
+    pub fn risk(&self, dz_m_s2: f64, measured_s: f64) -> (f64, f64) {
+        let (mz, s_age, (alpha, beta), _) = self.sex.constants();
+        let daily_dose = dz_m_s2 * (self.daily_hours * 3600.0 / measured_s).powf(1.0 / DOSE_EXPONENT as f64);
+        let numerator = mz * daily_dose * self.days_per_year.powf(1.0 / DOSE_EXPONENT as f64);
+        let static_stress = mz * STATIC_GRAVITY_M_S2;
+        let sum: f64 = (0..self.years)
+            .map(|i| {
+                let strength = ULTIMATE_STRENGTH_MPA - s_age * (self.start_age_years + i as f64);
+                (numerator / (strength - static_stress)).powi(DOSE_EXPONENT)
+            })
+            .sum();
+        let r = sum.powf(1.0 / DOSE_EXPONENT as f64);
+        (r, 1.0 - (-(r / alpha).powf(beta)).exp())
+    }
+}
 
 /// Formula 1 as analog sections: the zero with the first (lowest) pole pair, then the other
 /// pole pairs, each pre-warped at its pole's frequency.
@@ -54,17 +154,29 @@ pub struct SpinalDose {
     pub dzd_8h_m_s2: f64,
     /// S_d of that day (MPa), Formula C.1.
     pub sd_mpa: f64,
+    /// Annex C's R over the working life (Formula C.3), and its probability of an adverse
+    /// health effect, P (0–1, Formula C.5).
+    pub r_factor: f64,
+    pub injury_probability: f64,
 }
 
 impl SpinalDose {
-    pub fn of(peaks_sum_6: f64, measured_s: f64) -> Self {
+    /// Of Σ A⁶ over `measured_s`, and its risk over the working life `life`.
+    pub fn of(peaks_sum_6: f64, measured_s: f64, life: &WorkingLife) -> Self {
         let dz_m_s2 = DOSE_FACTOR * peaks_sum_6.powf(1.0 / DOSE_EXPONENT as f64);
         let dzd_8h_m_s2 = dz_m_s2 * (WORKING_DAY_S / measured_s).powf(1.0 / DOSE_EXPONENT as f64);
-        SpinalDose { dz_m_s2, dzd_8h_m_s2, sd_mpa: MZ_MPA_PER_M_S2 * dzd_8h_m_s2 }
+        let (r_factor, injury_probability) = life.risk(dz_m_s2, measured_s);
+        SpinalDose { dz_m_s2, dzd_8h_m_s2, sd_mpa: MZ_MPA_PER_M_S2 * dzd_8h_m_s2, r_factor, injury_probability }
     }
 
     /// None of it (the spectral path: peaks are not a function of the spectrum alone).
-    pub const NONE: SpinalDose = SpinalDose { dz_m_s2: f64::NAN, dzd_8h_m_s2: f64::NAN, sd_mpa: f64::NAN };
+    pub const NONE: SpinalDose = SpinalDose {
+        dz_m_s2: f64::NAN,
+        dzd_8h_m_s2: f64::NAN,
+        sd_mpa: f64::NAN,
+        r_factor: f64::NAN,
+        injury_probability: f64::NAN,
+    };
 }
 
 /// The positive peaks of `response`: the maximum of each run of positive samples (a run
@@ -163,13 +275,36 @@ mod tests {
     #[test]
     fn the_dose_follows_annex_c() {
         let peaks_sum_6 = 5.0 * 40f64.powi(6);
-        let day = SpinalDose::of(peaks_sum_6, WORKING_DAY_S);
+        let day = SpinalDose::of(peaks_sum_6, WORKING_DAY_S, &WorkingLife::default());
         assert!((day.dz_m_s2 - 55.97).abs() < 0.005, "{}", day.dz_m_s2);
         assert_eq!(day.dzd_8h_m_s2, day.dz_m_s2);
         assert!((day.sd_mpa - 0.029 * 55.97).abs() < 2e-4);
         assert!((0.025 * day.dzd_8h_m_s2 - 1.40).abs() < 0.005);
-        let hour = SpinalDose::of(peaks_sum_6, 3600.0);
+        let hour = SpinalDose::of(peaks_sum_6, 3600.0, &WorkingLife::default());
         assert!((hour.dzd_8h_m_s2 / hour.dz_m_s2 - 8f64.powf(1.0 / 6.0)).abs() < 1e-12);
         assert_eq!(response_peaks(&[0.0, 1.0, 3.0, 2.0, -1.0, -4.0, 5.0, 1.0]), [3.0, 5.0]);
+    }
+
+    /// Annex C's worked example goes on: the 82 kg male exposed from age 20 for 20 years at
+    /// 120 days a year to that day has R = 1.22 and a probability of lumbar injury of 37 %
+    /// (the standard's two digits, as `phonometry` quotes them). And the Weibull models of
+    /// Table C.1 give Table C.2's R at 10, 50 and 90 % to its two decimals, for both sexes.
+    #[test]
+    fn the_risk_follows_annex_c() {
+        let example =
+            WorkingLife { daily_hours: 8.0, start_age_years: 20.0, years: 20, days_per_year: 120.0, sex: Sex::Male };
+        let day = SpinalDose::of(5.0 * 40f64.powi(6), WORKING_DAY_S, &example);
+        eprintln!("Annex C example: R {:.4}, P {:.4}", day.r_factor, day.injury_probability);
+        assert!((day.r_factor - 1.22).abs() < 0.005, "R {}", day.r_factor);
+        assert!((day.injury_probability - 0.37).abs() < 0.005, "P {}", day.injury_probability);
+        for sex in [Sex::Male, Sex::Female] {
+            let (_, _, (alpha, beta), levels) = sex.constants();
+            for (r, p) in levels.iter().zip([0.1, 0.5, 0.9]) {
+                let at_level = alpha * (-(1.0f64 - p).ln()).powf(1.0 / beta);
+                assert!((at_level - r).abs() < 0.005 + 1e-12, "{sex:?}: R of {p}: {at_level} against Table C.2's {r}");
+            }
+        }
+        assert!(WorkingLife { start_age_years: 120.0, ..example }.validate("exposure").is_err());
+        assert!(example.validate("exposure").is_ok());
     }
 }

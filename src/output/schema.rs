@@ -159,12 +159,15 @@ fn push_metrics(t: &mut Table, results: &[ScenarioResult], axes: AxisDefinition)
     t.push("dz_m_s2", float(results, |r| r.metrics.spinal.dz_m_s2));
     t.push("dzd_8h_m_s2", float(results, |r| r.metrics.spinal.dzd_8h_m_s2));
     t.push("sd_mpa", float(results, |r| r.metrics.spinal.sd_mpa));
+    t.push("spine_r_factor", float(results, |r| r.metrics.spinal.r_factor));
+    t.push("spine_injury_probability", float(results, |r| r.metrics.spinal.injury_probability));
     let exposure = |f: fn(&DailyExposure) -> f64| float(results, move |r| f(&r.metrics.daily_exposure()));
     t.push("a8_m_s2", exposure(|e| e.a8_m_s2));
     t.push("hours_to_eav_h", exposure(|e| e.hours_to_eav_h));
     t.push("hours_to_elv_h", exposure(|e| e.hours_to_elv_h));
     t.push("vdv_8h_m_s175", exposure(|e| e.vdv_8h_m_s175));
     t.push("hours_to_vdv_eav_h", exposure(|e| e.hours_to_vdv_eav_h));
+    t.push("hours_to_vdv_elv_h", exposure(|e| e.hours_to_vdv_elv_h));
     for (i, axis) in SICKNESS_AXES.iter().enumerate() {
         t.push(metric_name::msdv(*axis, axes), float(results, |r| r.metrics.msdv_axis[i].1));
     }

@@ -35,6 +35,7 @@ use super::speed_key::{SpeedKey, SPEED_RESOLUTION_KMH};
 use crate::error::{Error, Result};
 use crate::metrics::axes::{AxisDefinition, AxisReading};
 use crate::metrics::sickness::MsdvTotal;
+use crate::metrics::spine::WorkingLife;
 use crate::model::{Nonlinearity, TyreContact};
 use crate::road::events::{RoadEventSpec, RoadEvents};
 use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
@@ -304,6 +305,9 @@ pub struct ScenarioFileOf<S> {
     pub road: RoadSection,
     #[serde(default)]
     pub output: OutputSection,
+    /// The working life ISO 2631-5's risk of the spinal dose is read over.
+    #[serde(default)]
+    pub exposure: WorkingLife,
     #[serde(default)]
     pub params: Option<String>,
 }
@@ -360,6 +364,7 @@ impl Scenarios {
                     solver: one.solver,
                     road: one.road,
                     output: one.output,
+                    exposure: one.exposure,
                     params: one.params,
                 }
             }
@@ -435,6 +440,7 @@ impl Scenarios {
         if !(s.settle_s.is_finite() && s.settle_s >= 0.0) {
             return Err(Error::input(format!("{o}: solver.settle_s = {}: expected a finite number >= 0", s.settle_s)));
         }
+        self.file.exposure.validate(&format!("{o}: exposure")).map_err(Error::input)?;
         if s.axes == AxisDefinition::Paper && !s.tilt_gravity {
             return Err(Error::input(format!(
                 "{o}: solver.tilt_gravity = false: the gravity component belongs to axes = \"iso\" (the paper's axes have none)"

@@ -14,7 +14,7 @@ use crate::metrics::holding::RoadHolding;
 use crate::metrics::organs::{organ_exposures, OrganTable};
 use crate::metrics::ride::{DosePoint, RideMetrics, SegmentSpectra};
 use crate::metrics::sickness::{msdv_from_sum_sq, MsdvTotal};
-use crate::metrics::spine::SpinalDose;
+use crate::metrics::spine::{SpinalDose, WorkingLife};
 
 /// Steps per chunk: about one simulated second, and never more than a checkpoint interval
 /// (the shader records at most one checkpoint per chunk).
@@ -143,6 +143,8 @@ pub struct RideFinish<'a> {
     /// Return the segment PSDs with the metrics.
     pub keep_spectra: bool,
     pub msdv_total: MsdvTotal,
+    /// The working life the spinal dose's risk is read over.
+    pub working_life: WorkingLife,
 }
 
 impl RideFinish<'_> {
@@ -180,7 +182,7 @@ impl RideFinish<'_> {
             self.keep_spectra.then(|| SegmentSpectra { resolution_hz: self.welch.resolution_hz(), psd_m2_s4_hz: psd });
         RideMetrics {
             spectra,
-            spinal: SpinalDose::of(totals.spine_peaks_6, measured_s),
+            spinal: SpinalDose::of(totals.spine_peaks_6, measured_s, &self.working_life),
             holding: Some(RoadHolding::from_time(
                 &totals.tyre_load_sum_sq,
                 &totals.travel_sum_sq,

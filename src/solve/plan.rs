@@ -250,6 +250,7 @@ impl Plan {
             welch: &self.welch,
             keep_spectra: self.file.file.output.spectra,
             msdv_total: self.file.file.msdv_total(),
+            working_life: self.file.file.exposure,
         }
     }
 }
