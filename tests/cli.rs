@@ -316,8 +316,10 @@ fn evaluate_gives_isos_msi_beside_the_papers_by_hand() {
     );
     // 5× the measured 1.9e-6: the digital Wf against its analog formula, as in the sine test.
     assert!((one_period / by_hand - 1.0).abs() < 1e-5, "{one_period} against {by_hand}");
+    // The text says the JSON's ISO MSI.
     let o = ridesweep(&["evaluate", EXAMPLE, "--axis", "seat_z=seat_z_m_s2"]);
-    assert!(stdout(&o).contains("MSI 0.244 % (ISO 2631-1 Annex D"), "{}", stdout(&o));
+    let said = format!("MSI {:.3} % (ISO 2631-1 Annex D", z / 3.0);
+    assert!(stdout(&o).contains(&said), "`{said}` not in {}", stdout(&o));
 }
 
 #[test]

@@ -18,9 +18,10 @@ use crate::output::signals::read_signals;
     --axis feet_z=floor_z_m_s2 --axis seat_x=seat_x_m_s2\n  \
     ridesweep evaluate data/examples/seat_vibration.csv --weighting Wk --json\n\n\
     Columns are accelerations in m/s² (rad/s² for rotational axes); a `t_s` column gives the sampling\n\
-    rate when --fs is omitted. Axes: seat_x seat_y seat_z seat_rx seat_ry seat_rz back_x back_y back_z\n\
+    rate when --fs is omitted. Each column's mean (a DC-coupled accelerometer's 1 g) is removed and\n\
+    reported; the weightings start from the state the record leaves them in, not at rest. Axes: seat_x seat_y seat_z seat_rx seat_ry seat_rz back_x back_y back_z\n\
     feet_x feet_y feet_z, each weighted as ISO 2631-1 prescribes (Wd, Wk, We, Wc) with its comfort factor.\n\
-    MSDV/MSI use Wf on seat_z, back_z, feet_z, seat_rx, seat_ry (the paper's channels).")]
+    MSDV/MSI use Wf on seat_z (ISO's MSI); the paper's total adds back_z and feet_z.")]
 pub struct EvaluateArgs {
     /// CSV file with a header row, or a Parquet file (.parquet); every numeric column is a signal.
     pub input: PathBuf,
@@ -63,18 +64,19 @@ pub fn evaluate(args: EvaluateArgs) -> Result<i32> {
         format!("{}: {} samples at {} Hz ({:.1} s)\n", signals.origin, report.samples, report.fs_hz, report.duration_s);
     writeln!(
         s,
-        "{:<20} {:<8} {:<8} {:>9} {:>12} {:>9} {:>9} {:>7} {:>9}",
-        "column", "axis", "weight", "rms", "weighted_rms", "vdv", "mtvv", "crest", "msdv"
+        "{:<20} {:<8} {:<8} {:>9} {:>9} {:>12} {:>9} {:>9} {:>7} {:>9}",
+        "column", "axis", "weight", "mean", "rms", "weighted_rms", "vdv", "mtvv", "crest", "msdv"
     )
     .ok();
     for (name, value) in &report.columns {
         let c: ColumnReport = serde_json::from_value(value.clone()).expect("a column report");
         writeln!(
             s,
-            "{:<20} {:<8} {:<8} {:>9.4} {:>12} {:>9} {:>9} {:>7} {:>9}",
+            "{:<20} {:<8} {:<8} {:>9.4} {:>9.4} {:>12} {:>9} {:>9} {:>7} {:>9}",
             name,
             c.axis.as_deref().unwrap_or("-"),
             c.weighting.as_deref().unwrap_or("-"),
+            c.mean,
             c.rms,
             f(c.weighted_rms),
             f(c.vdv),

@@ -1,5 +1,12 @@
 //! ISO 2631-1 evaluation of measured signals (`ridesweep evaluate`): the same weightings,
 //! dose values, OVTV, MSDV and MSI as the sweeps, applied to a user's columns.
+//!
+//! As a measurement chain takes them (ISO 8041's instruments band-limit their input): each
+//! column's mean is removed first, the 1 g of a DC-coupled accelerometer and any offset
+//! (reported as `mean`), and every weighting starts from a steady state rather than from rest:
+//! it first runs over the record's last settling time (1/f1 of its band-limiting high-pass),
+//! whose outputs are dropped ([`primed`]), so the record is evaluated whole, from the state
+//! the signal itself leaves the filter in (exact for a record of whole periods).
 
 use serde::{Deserialize, Serialize};
 
@@ -17,7 +24,9 @@ use crate::error::{Error, Result};
 /// Per-column results; keys that do not apply are null.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct ColumnReport {
-    /// Unweighted RMS (m/s², rad/s² for rotational axes).
+    /// The column's mean, removed before everything else (m/s², rad/s² for rotational axes).
+    pub mean: f64,
+    /// Unweighted RMS of the column less its mean (m/s², rad/s² for rotational axes).
     pub rms: f64,
     pub weighting: Option<String>,
     pub axis: Option<String>,
@@ -58,9 +67,9 @@ pub struct EvaluateReport {
 /// Lowest sampling rate for the spinal dose: twice the top of ISO 2631-5's 80 Hz band.
 const SPINE_MIN_FS_HZ: f64 = 160.0;
 
-/// ISO 2631-5 spinal dose of a seat's vertical acceleration sampled at `fs_hz`: Formula 1's
-/// sections at that rate over the signal less its mean (the standard's conditioned input),
-/// its positive peaks, Formulae 3 and 4.
+/// ISO 2631-5 spinal dose of a seat's vertical acceleration sampled at `fs_hz` (its mean
+/// removed: the standard's conditioned input): Formula 1's sections at that rate, its
+/// positive peaks, Formulae 3 and 4.
 fn spinal_dose(signal: &[f64], fs_hz: f64, column: &str) -> Result<SpinalDose> {
     if fs_hz < SPINE_MIN_FS_HZ {
         return Err(Error::input(format!(
@@ -68,9 +77,8 @@ fn spinal_dose(signal: &[f64], fs_hz: f64, column: &str) -> Result<SpinalDose> {
              (its band reaches 80 Hz); got {fs_hz} Hz"
         )));
     }
-    let mean = signal.iter().sum::<f64>() / signal.len().max(1) as f64;
     let mut filter = SosFilter::new(transfer_sections().iter().map(|s| s.digital(fs_hz)).collect());
-    let response: Vec<f64> = signal.iter().map(|&x| filter.step(x - mean)).collect();
+    let response: Vec<f64> = signal.iter().map(|&x| filter.step(x)).collect();
     let sum_6: f64 = response_peaks(&response).iter().map(|p| p.powi(6)).sum();
     Ok(SpinalDose::of(sum_6, signal.len() as f64 / fs_hz, &WorkingLife::default()))
 }
@@ -81,7 +89,8 @@ pub fn settling_time_s(w: Weighting) -> f64 {
 }
 
 /// Wf through the decimated path the sweeps use: anti-alias, keep every R-th sample, Wf at
-/// the decimated rate. Returns the weighted samples and their spacing (s).
+/// the decimated rate. Returns the weighted samples and their spacing (s). The filters start
+/// at rest: [`evaluate`] primes them ([`primed`]).
 pub fn sickness_weighted(signal: &[f64], fs_hz: f64) -> (Vec<f64>, f64) {
     let dec = Decimation::for_rate(fs_hz);
     let mut anti_alias = SosFilter::new(dec.anti_alias.to_vec());
@@ -96,15 +105,38 @@ pub fn sickness_weighted(signal: &[f64], fs_hz: f64) -> (Vec<f64>, f64) {
     (out, 1.0 / dec.output_rate_hz)
 }
 
+/// `signal` with its last `settle_s` (at most all of it, a whole number of `multiple`
+/// samples) in front of it, ramped to join its first sample: a filter run over it, its first
+/// n outputs dropped, meets the signal in the state the signal itself leaves it in instead
+/// of at rest. For a record of whole periods that is the steady state (from rest, the
+/// build-up costs a 0.16 Hz wave 1.5 % of its MSDV over 125 s); for another the join leaves a
+/// transient of about that size. Returns the padded signal and n.
+pub fn primed(signal: &[f64], fs_hz: f64, settle_s: f64, multiple: usize) -> (Vec<f64>, usize) {
+    let wanted = (settle_s * fs_hz).ceil() as usize;
+    let n = (wanted.min(signal.len()) / multiple) * multiple;
+    let (tail, first) = (&signal[signal.len() - n..], signal.first().copied().unwrap_or(0.0));
+    let jump = first - tail.last().copied().unwrap_or(first);
+    let mut out: Vec<f64> = tail.iter().enumerate().map(|(k, x)| x + jump * (k + 1) as f64 / n as f64).collect();
+    out.extend_from_slice(signal);
+    (out, n)
+}
+
+/// The dose values of `signal` (its mean removed) weighted by `w`, the filters primed
+/// ([`primed`]); with Wf also its MSDV.
 fn weighted(signal: &[f64], fs_hz: f64, w: Weighting) -> (DoseValues, Option<f64>) {
+    let settle_s = settling_time_s(w);
     if w == Weighting::Wf {
-        let (y, dt) = sickness_weighted(signal, fs_hz);
+        let factor = Decimation::for_rate(fs_hz).factor as usize;
+        let (padded, n) = primed(signal, fs_hz, settle_s, factor);
+        let (y, dt) = sickness_weighted(&padded, fs_hz);
+        let y = &y[n / factor..];
         let sum_sq: f64 = y.iter().map(|v| v * v).sum();
-        (dose_of(&y, dt), Some(msdv_from_sum_sq(sum_sq, dt)))
+        (dose_of(y, dt), Some(msdv_from_sum_sq(sum_sq, dt)))
     } else {
+        let (padded, n) = primed(signal, fs_hz, settle_s, 1);
         let mut f = SosFilter::new(w.digital_sections(fs_hz));
-        let y: Vec<f64> = signal.iter().map(|&x| f.step(x)).collect();
-        (dose_of(&y, 1.0 / fs_hz), None)
+        let y: Vec<f64> = padded.iter().map(|&x| f.step(x)).collect();
+        (dose_of(&y[n..], 1.0 / fs_hz), None)
     }
 }
 
@@ -152,10 +184,13 @@ pub fn evaluate(
     let mut spinal = None;
     let mut comfort = Vec::new();
     let mut sickness = Vec::new();
-    for (name, values) in &signals.columns {
+    for (name, raw) in &signals.columns {
+        let mean = raw.iter().sum::<f64>() / samples.max(1) as f64;
+        let values: &[f64] = &raw.iter().map(|x| x - mean).collect::<Vec<f64>>();
         let rms = (values.iter().map(|v| v * v).sum::<f64>() / samples.max(1) as f64).sqrt();
         let mapped: Vec<IsoAxis> = axes.iter().filter(|(_, c)| c == name).map(|(a, _)| *a).collect();
         let mut report = ColumnReport {
+            mean,
             rms,
             weighting: None,
             axis: None,
@@ -261,6 +296,49 @@ mod tests {
         let h5 = crate::dsp::filter::analog_response(&transfer_sections(), 5.0).norm();
         let want = super::super::spine::DOSE_FACTOR * h5 * 300f64.powf(1.0 / 6.0);
         assert!((dose.dz_m_s2 / want - 1.0).abs() < 2e-3, "D_z {} against {want}", dose.dz_m_s2);
+    }
+
+    /// A DC-coupled accelerometer's 1 g does not change a thing: a 5 Hz, 1 m/s² sine on a
+    /// 9.81 m/s² offset gives the sine's VDV, MTVV, crest factor and MSDV (to 1 %; measured
+    /// below 10⁻¹¹). And the weightings start steady: the MSDV of 20 whole periods of a
+    /// 0.16 Hz wave of any phase (a cosine starts at its crest) is that of the steady response,
+    /// A·|Wf|/√2·√T with the digital chain's gain (measured within 1.6·10⁻⁴), not that less
+    /// Wf's build-up from rest (−1.5 %).
+    #[test]
+    fn a_gravity_offset_and_the_filters_start_up_change_nothing() {
+        let column = |x: Vec<f64>, fs: f64| -> ColumnReport {
+            let signals = Signals { origin: "test".into(), columns: vec![("a".into(), x)], time_s: None };
+            let r = evaluate(&signals, fs, None, &[(IsoAxis::SeatZ, "a".to_string())]).unwrap();
+            serde_json::from_value(r.columns["a"].clone()).unwrap()
+        };
+        let fs = 1000.0;
+        let sine = sine(1.0, 5.0, fs, 60.0);
+        let offset: Vec<f64> = sine.iter().map(|x| x + 9.81).collect();
+        let (plain, lifted) = (column(sine, fs), column(offset, fs));
+        assert!((lifted.mean - 9.81).abs() < 1e-3, "the offset is reported: {}", lifted.mean);
+        let pairs = [
+            ("VDV", plain.vdv, lifted.vdv),
+            ("MTVV", plain.mtvv, lifted.mtvv),
+            ("crest factor", plain.crest_factor, lifted.crest_factor),
+            ("MSDV", plain.msdv, lifted.msdv),
+        ];
+        for (name, a, b) in pairs {
+            let (a, b) = (a.unwrap(), b.unwrap());
+            eprintln!("{name}: sine {a:.6}, on 9.81 m/s² {b:.6} ({:+.1e})", b / a - 1.0);
+            assert!((b / a - 1.0).abs() < 0.01, "{name}: {a} against {b} on the offset");
+        }
+        let (f, fs, t): (f64, f64, f64) = (0.16, 250.0, 125.0);
+        let dec = Decimation::for_rate(fs);
+        let wf = Weighting::Wf.digital_sections(dec.output_rate_hz);
+        let gain =
+            dec.anti_alias_response(f).norm() * crate::dsp::filter::digital_response(&wf, f, dec.output_rate_hz).norm();
+        let steady = gain / 2f64.sqrt() * t.sqrt();
+        for (name, phase) in [("cosine", std::f64::consts::FRAC_PI_2), ("sine", 0.0), ("phase 1 rad", 1.0)] {
+            let wave = (0..(t * fs) as usize).map(|i| (2.0 * std::f64::consts::PI * f * i as f64 / fs + phase).sin());
+            let msdv = column(wave.collect(), fs).msdv.unwrap();
+            eprintln!("MSDV of a 0.16 Hz {name}: {msdv:.6}, steady {steady:.6} ({:+.1e})", msdv / steady - 1.0);
+            assert!((msdv / steady - 1.0).abs() < 0.01, "{name}: MSDV {msdv} against the steady {steady}");
+        }
     }
 
     #[test]
