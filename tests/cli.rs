@@ -613,3 +613,42 @@ fn bench_itemises_a_whole_run() {
     let (sum, wall) = (phases.iter().sum::<f64>(), run["wall_s"].as_f64().unwrap());
     assert!(sum <= wall && sum >= 0.5 * wall, "phases {sum} s of {wall} s");
 }
+
+/// `analyze` on logs: a class step quadruples G_d, which doubles every RMS of the linear model
+/// exactly (the spectral path), so ln OVTV against the class index has the slope ln 2; rides of
+/// one distance move ln riding time with ln speed, which `analyze` says; a grid's p-values are
+/// labelled descriptive.
+#[test]
+fn analyze_gives_elasticities_and_says_what_the_design_confounds() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, rides: &str| -> serde_json::Value {
+        let text =
+            format!("[sweep]\nclasses = [\"A\", \"B\", \"C\"]\nspeeds_kmh = [40, 80, 120]\n{rides}seeds = [1]\n");
+        let file = write_file(dir.path(), &format!("{name}.toml"), &text);
+        let out = dir.path().join(name);
+        let o = ridesweep(&["run", &file, "--method", "spectral", "--out", out.to_str().unwrap(), "--quiet"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = ridesweep(&["analyze", out.to_str().unwrap()]);
+        assert!(stdout(&text).contains("p (descriptive)"), "{}", stdout(&text));
+        let o = ridesweep(&["analyze", out.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_str(&stdout(&o)).unwrap()
+    };
+    let both = run("both", "durations_s = [60, 600]\ndistances_m = [2000]\n");
+    let log = both["log_partial_correlations"].as_array().unwrap();
+    let class = log
+        .iter()
+        .find(|p| p["response"] == "ln_ovtv_m_s2" && p["factor"] == "roughness_class_index")
+        .expect("ln OVTV against the class index");
+    let slope = class["slope"].as_f64().unwrap();
+    assert!((slope - 2f64.ln()).abs() < 1e-9, "elasticity per class {slope}, ln 2 = {}", 2f64.ln());
+    assert_eq!(both["sampled_design"], false);
+    let distance = run("distance", "distances_m = [2000]\n");
+    let pairs = distance["confounded"].as_array().unwrap();
+    assert!(
+        pairs.iter().any(|p| p[0] == "ln_speed_kmh"
+            && p[1] == "ln_riding_time_s"
+            && (p[2].as_f64().unwrap() + 1.0).abs() < 1e-9),
+        "{pairs:?}"
+    );
+}

@@ -9,7 +9,9 @@ use serde::Serialize;
 use super::holding::{write_holding, RoadHoldingAnalysis};
 use super::nonlinear::LinearModelEffect;
 use super::population::Population;
-use super::stats::{linear_fit, partial_correlations, proportional_fit, speed_crossing, PartialCorrelation};
+use super::stats::{
+    confounded_pairs, linear_fit, partial_correlations, proportional_fit, speed_crossing, PartialCorrelation,
+};
 use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
 use crate::metrics::exposure::DailyExposure;
@@ -175,6 +177,15 @@ pub struct Analysis {
     /// The MSI of the responses and of `msi_time`.
     pub msi: MsiKind,
     pub partial_correlations: Vec<PartialCorrelation>,
+    /// The same of the logs of the (positive) responses against ln speed, ln riding time, the
+    /// class index (∝ ln G_d) and the other factors: slopes are elasticities, and a response
+    /// that multiplies its factors' effects is linear here.
+    pub log_partial_correlations: Vec<PartialCorrelation>,
+    /// Factor pairs the design moves together (|r| ≥ [`CONFOUNDED_R`]), raw or as logs.
+    pub confounded: Vec<(String, String, f64)>,
+    /// Whether a design drew the factors at random (lhs, sobol); otherwise they are set by a
+    /// grid and p-values only describe.
+    pub sampled_design: bool,
     pub critical_speeds: Vec<CriticalSpeed>,
     pub msi_time: Vec<MsiTimeFit>,
     pub wavelengths: Vec<WavelengthShare>,
@@ -351,6 +362,20 @@ pub fn analyze_tables(
     for (name, values) in &responses {
         partial.extend(partial_correlations((name, values), &factors));
     }
+    let log_factors = logarithmic(&factors);
+    let mut log_partial = Vec::new();
+    for (name, values) in &responses {
+        if values.iter().filter(|v| v.is_finite()).all(|&v| v > 0.0) {
+            let ln: Vec<f64> = values.iter().map(|v| v.ln()).collect();
+            log_partial.extend(partial_correlations((&format!("ln_{name}"), &ln), &log_factors));
+        }
+    }
+    let mut confounded = confounded_pairs(&factors, CONFOUNDED_R);
+    confounded.extend(
+        confounded_pairs(&log_factors, CONFOUNDED_R)
+            .into_iter()
+            .filter(|p| p.0.starts_with("ln_") || p.1.starts_with("ln_")),
+    );
     let population = Population::of(sc, &classes, &speeds, &manifest.factor_paths, &responses)?;
     let critical = critical_speeds(&classes, &speeds, &column_f64(sc, "ovtv_m_s2")?);
     let series =
@@ -368,6 +393,9 @@ pub fn analyze_tables(
         method: manifest.method.clone(),
         msi,
         partial_correlations: partial,
+        log_partial_correlations: log_partial,
+        confounded,
+        sampled_design: sampled_design(&manifest.scenario_toml),
         critical_speeds: critical,
         msi_time,
         wavelengths,
@@ -382,6 +410,32 @@ pub fn analyze_tables(
 
 /// The factors of the partial correlations: roughness as class index, speed, riding time,
 /// every design factor, and one indicator per speed profile and per set of road events.
+/// |Pearson r| from which two factors count as confounded by their design.
+pub const CONFOUNDED_R: f64 = 0.9;
+
+/// The factors with speed and riding time as their logarithms (the class index is already
+/// the base-4 logarithm of G_d).
+fn logarithmic(factors: &[(String, Vec<f64>)]) -> Vec<(String, Vec<f64>)> {
+    factors
+        .iter()
+        .map(|(name, v)| match name.as_str() {
+            "speed_kmh" | "riding_time_s" => (format!("ln_{name}"), v.iter().map(|x| x.ln()).collect()),
+            _ => (name.clone(), v.clone()),
+        })
+        .collect()
+}
+
+/// Whether any sweep of the scenario text draws its design points at random.
+fn sampled_design(scenario_toml: &str) -> bool {
+    let Ok(table) = scenario_toml.parse::<toml::Table>() else { return false };
+    let sampled = |s: &toml::Value| matches!(s.get("design").and_then(|d| d.as_str()), Some("lhs" | "sobol"));
+    match table.get("sweep") {
+        Some(toml::Value::Array(sweeps)) => sweeps.iter().any(sampled),
+        Some(one) => sampled(one),
+        None => false,
+    }
+}
+
 fn factor_columns(
     sc: &[RecordBatch],
     manifest: &Manifest,
@@ -610,12 +664,19 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     let meta = vec![("ridesweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string())];
     let opt = |v: Option<f64>| v.filter(|x| x.is_finite());
     let mut t = Table::default();
-    let pc = &a.partial_correlations;
-    t.push("response", Values::Category(pc.iter().map(|p| p.response.clone()).collect()));
-    t.push("factor", Values::Category(pc.iter().map(|p| p.factor.clone()).collect()));
-    t.push("partial_r", Values::Float(pc.iter().map(|p| opt(Some(p.r))).collect()));
-    t.push("n", Values::Int(pc.iter().map(|p| p.n as i64).collect()));
-    t.push("p_value", Values::Float(pc.iter().map(|p| opt(Some(p.p_value))).collect()));
+    let pc: Vec<(&str, &PartialCorrelation)> = a
+        .partial_correlations
+        .iter()
+        .map(|p| ("raw", p))
+        .chain(a.log_partial_correlations.iter().map(|p| ("log", p)))
+        .collect();
+    t.push("response", Values::Category(pc.iter().map(|p| p.1.response.clone()).collect()));
+    t.push("factor", Values::Category(pc.iter().map(|p| p.1.factor.clone()).collect()));
+    t.push("scale", Values::Category(pc.iter().map(|p| p.0.to_string()).collect()));
+    t.push("partial_r", Values::Float(pc.iter().map(|p| opt(Some(p.1.r))).collect()));
+    t.push("slope", Values::Float(pc.iter().map(|p| opt(Some(p.1.slope))).collect()));
+    t.push("n", Values::Int(pc.iter().map(|p| p.1.n as i64).collect()));
+    t.push("p_value", Values::Float(pc.iter().map(|p| opt(Some(p.1.p_value))).collect()));
     write_table(&dir.join("partial_correlations.parquet"), &t, &meta)?;
     let cs = &a.critical_speeds;
     let mut t = Table::default();

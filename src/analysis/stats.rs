@@ -15,6 +15,36 @@ pub struct PartialCorrelation {
     pub n: usize,
     /// Two-sided p-value of r = 0 (t-test with n − 2 − (k − 1) degrees of freedom).
     pub p_value: f64,
+    /// The multiple regression's coefficient of the factor: the response's change per unit of
+    /// it, the others held (of logs against logs, an elasticity).
+    pub slope: f64,
+}
+
+/// Pairs of `factors` whose Pearson |r| over the rows is at least `threshold`: factors a design
+/// moves together, whose partial correlations do not separate them.
+pub fn confounded_pairs(factors: &[(String, Vec<f64>)], threshold: f64) -> Vec<(String, String, f64)> {
+    let varying: Vec<&(String, Vec<f64>)> =
+        factors.iter().filter(|(_, v)| v.iter().any(|x| (x - v[0]).abs() > 1e-12 * v[0].abs().max(1.0))).collect();
+    if varying.len() < 2 || varying.iter().any(|(_, v)| v.iter().any(|x| !x.is_finite())) {
+        return Vec::new();
+    }
+    let columns: Vec<&[f64]> = varying.iter().map(|(_, v)| v.as_slice()).collect();
+    let corr = pearson_matrix(&columns);
+    let mut pairs = Vec::new();
+    for i in 0..varying.len() {
+        for j in i + 1..varying.len() {
+            if corr[(i, j)].abs() >= threshold {
+                pairs.push((varying[i].0.clone(), varying[j].0.clone(), corr[(i, j)]));
+            }
+        }
+    }
+    pairs
+}
+
+/// The standard deviation's scale of a column (Σ(x − x̄)²)^½: ratios of two are ratios of SDs.
+fn spread(v: &[f64]) -> f64 {
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    v.iter().map(|x| (x - mean).powi(2)).sum::<f64>().sqrt()
 }
 
 fn pearson_matrix(columns: &[&[f64]]) -> DMatrix<f64> {
@@ -53,6 +83,7 @@ pub fn partial_correlations(response: (&str, &[f64]), factors: &[(String, Vec<f6
         r: f64::NAN,
         n,
         p_value: f64::NAN,
+        slope: f64::NAN,
     };
     let y_constant = y.iter().all(|v| (v - y.first().copied().unwrap_or(0.0)).abs() == 0.0);
     if k == 0 || n < k + 3 || y_constant {
@@ -66,6 +97,7 @@ pub fn partial_correlations(response: (&str, &[f64]), factors: &[(String, Vec<f6
     };
     let df = (n - 2 - (k - 1)) as f64;
     let t_dist = StudentsT::new(0.0, 1.0, df).expect("df > 0");
+    let y_spread = spread(&y);
     varying
         .iter()
         .enumerate()
@@ -74,7 +106,9 @@ pub fn partial_correlations(response: (&str, &[f64]), factors: &[(String, Vec<f6
             let t = r * (df / (1.0 - r * r).max(1e-300)).sqrt();
             // The survival function keeps the digits of a tiny p that 1 − cdf would round to 0.
             let p_value = 2.0 * t_dist.sf(t.abs());
-            PartialCorrelation { response: response.0.to_string(), factor: (*name).clone(), r, n, p_value }
+            // β_j = −P_yj/P_yy in standard units, scaled back by σ_y/σ_j.
+            let slope = -precision[(0, j + 1)] / precision[(0, 0)] * y_spread / spread(&varying[j].1);
+            PartialCorrelation { response: response.0.to_string(), factor: (*name).clone(), r, n, p_value, slope }
         })
         .collect()
 }
@@ -168,6 +202,24 @@ mod tests {
         assert!((pc[1].r + 1.0 / 1.25f64.sqrt()).abs() < 0.01, "{:?}", pc[1]);
         assert!(pc[2].r.abs() < 0.05 && pc[2].p_value > 0.01, "{:?}", pc[2]);
         assert!(pc[0].p_value < 1e-12);
+        // The regression's coefficients are the generating ones (standard error 0.5/√n).
+        assert!((pc[0].slope - 2.0).abs() < 0.03 && (pc[1].slope + 1.0).abs() < 0.03, "{pc:?}");
+        assert!(pc[2].slope.abs() < 0.03, "{:?}", pc[2]);
+    }
+
+    /// Rides of one distance at several speeds: ln t = ln d − ln v moves with ln v exactly, a
+    /// second factor drawn independently does not.
+    #[test]
+    fn a_design_that_moves_two_factors_together_is_found() {
+        let speeds = [40.0, 60.0, 80.0, 100.0, 120.0, 40.0, 60.0, 80.0, 100.0, 120.0];
+        let ln_v: Vec<f64> = speeds.iter().map(|v: &f64| v.ln()).collect();
+        let ln_t: Vec<f64> = speeds.iter().map(|v| (40_000.0 / (v / 3.6)).ln()).collect();
+        let other: Vec<f64> = (0..10).map(|i| (i % 2) as f64).collect();
+        let factors = vec![("ln_v".to_string(), ln_v), ("ln_t".to_string(), ln_t), ("other".to_string(), other)];
+        let pairs = confounded_pairs(&factors, 0.9);
+        assert_eq!(pairs.len(), 1, "{pairs:?}");
+        assert_eq!((pairs[0].0.as_str(), pairs[0].1.as_str()), ("ln_v", "ln_t"));
+        assert!((pairs[0].2 + 1.0).abs() < 1e-12, "{pairs:?}");
     }
 
     #[test]

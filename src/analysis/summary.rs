@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 
 use super::analyze::*;
 use super::stats::PartialCorrelation;
+use crate::metrics::sickness::ANNEX_D_EXPOSURE_S;
 use crate::output::text::{maybe, number, table as text_table};
 
 /// Hours as printed: minutes below one hour; beyond a day, never within one.
@@ -18,20 +19,28 @@ fn hours_text(h: f64) -> String {
 }
 
 /// A riding time as printed: minutes below two hours, hours below ten days, then days; a
-/// star marks an extrapolation beyond `max_s`.
+/// star marks an extrapolation beyond `max_s`, a dagger a time outside the exposures ISO
+/// 2631-1 Annex D's K_m rests on.
 pub fn riding_time_text(t_s: Option<f64>, max_s: f64) -> String {
     let Some(t) = t_s else { return "never".into() };
-    let text = match t / 3600.0 {
+    let mut text = match t / 3600.0 {
         h if h < 2.0 => format!("{:.0} min", t / 60.0),
         h if h < 48.0 => format!("{} h", number(h, 3)),
         h => format!("{} d", number(h / 24.0, 3)),
     };
     if t > max_s * (1.0 + 1e-9) {
-        text + "*"
-    } else {
-        text
+        text.push('*');
     }
+    let (shortest, longest) = ANNEX_D_EXPOSURE_S;
+    if !(shortest..=longest).contains(&t) {
+        text.push('†');
+    }
+    text
 }
+
+/// The mark of [`riding_time_text`]'s dagger, as the tables explain it.
+pub const ANNEX_D_MARK: &str = "† outside the 20 min to 6 h of exposures ISO 2631-1 Annex D's K_m rests on, \
+                                 an extrapolation of the relation itself";
 
 /// A p-value as printed: below the smallest positive double it is shown as a bound, never as 0.
 fn p_text(p: f64) -> String {
@@ -137,7 +146,7 @@ impl Analysis {
         writeln!(
             s,
             "\nMSI against riding time ({}), the law of a dose MSI = c·√t fitted to the checkpoints of the \
-             duration rides (t in s); * beyond the longest ride, an extrapolation:",
+             duration rides (t in s); * beyond the longest ride, an extrapolation; {ANNEX_D_MARK}:",
             self.msi.description()
         )
         .ok();
@@ -197,14 +206,49 @@ impl Analysis {
             let list: Vec<String> = ranked.iter().map(|p| format!("{} ({:+.3})", p.factor, p.r)).collect();
             writeln!(s, "  {response}: {}", list.join(" > ")).ok();
         }
-        writeln!(s, "\nPartial correlations (response × factor, controlling for the other factors):").ok();
-        let rows: Vec<Vec<String>> = self
-            .partial_correlations
-            .iter()
-            .map(|p| {
-                vec![p.response.clone(), p.factor.clone(), format!("{:.3}", p.r), p.n.to_string(), p_text(p.p_value)]
-            })
-            .collect();
-        *s += &text_table(&["response", "factor", "r", "n", "p"], &rows, 2);
+        let p_header = if self.sampled_design { "p" } else { "p (descriptive)" };
+        let table = |pc: &[PartialCorrelation]| -> String {
+            let rows: Vec<Vec<String>> = pc
+                .iter()
+                .map(|p| {
+                    let cells = [format!("{:.3}", p.r), number(p.slope, 4), p.n.to_string(), p_text(p.p_value)];
+                    [p.response.clone(), p.factor.clone()].into_iter().chain(cells).collect()
+                })
+                .collect();
+            text_table(&["response", "factor", "r", "slope", "n", p_header], &rows, 2)
+        };
+        writeln!(
+            s,
+            "\nPartial correlations (response × factor, controlling for the other factors; slope: the \
+                     multiple regression's coefficient):"
+        )
+        .ok();
+        *s += &table(&self.partial_correlations);
+        if !self.log_partial_correlations.is_empty() {
+            writeln!(
+                s,
+                "\nThe same of the logs (ln response against ln speed, ln riding time, the class index ∝ ln G_d and the \
+                 other factors): responses that multiply their factors' effects are linear here, and a slope against \
+                 a logarithm is an elasticity:"
+            )
+            .ok();
+            *s += &table(&self.log_partial_correlations);
+        }
+        for (a, b, r) in &self.confounded {
+            writeln!(
+                s,
+                "warning: {a} and {b} move together in this design (r = {r:+.3}): their partial correlations do \
+                         not separate their effects"
+            )
+            .ok();
+        }
+        if !self.sampled_design {
+            writeln!(
+                s,
+                "p-values are descriptive: the factors are set by a grid, not drawn from a population, so p \
+                         measures r against the scatter of the road seeds and tests no hypothesis about one."
+            )
+            .ok();
+        }
     }
 }

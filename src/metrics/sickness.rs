@@ -19,6 +19,9 @@ pub const FORE_AFT_AXIS: IsoAxis = IsoAxis::SeatX;
 
 /// K_m of ISO 2631-1 Annex D and of the paper's Eq. (33) (% per m/s^1.5).
 pub const MSI_PCT_PER_MSDV: f64 = 1.0 / 3.0;
+/// The exposures K_m rests on (ISO 2631-1 Annex D: from about 20 min to 6 h, s): an MSI of a
+/// shorter or longer exposure is an extrapolation of the relation.
+pub const ANNEX_D_EXPOSURE_S: (f64, f64) = (1200.0, 21_600.0);
 
 /// MSDV (m/s^1.5) from Σ a_wf² of samples `dt_s` apart.
 pub fn msdv_from_sum_sq(sum_sq: f64, dt_s: f64) -> f64 {

@@ -1,5 +1,5 @@
-//! Vibration risk to organs: PSD peaks in each organ's band against speed, the segment
-//! spectra, and a recorded ride's time history and spectrum.
+//! The paper's organ band-peak indicator: PSD peaks in each organ's band against speed, the
+//! segment spectra, and a recorded ride's time history and spectrum.
 
 use std::path::Path;
 
@@ -23,9 +23,10 @@ const RIDE_DRAW_DT_S: f64 = 0.005;
 
 pub(super) fn organs(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section> {
     let mut section = Section::new("organs", "Organs").text(
-        "Vibration risk to organs: the peak of each organ segment's acceleration PSD inside the organ's \
-         natural-frequency band (the paper's Table 2), against speed, and how roughness, speed and riding \
-         time correlate with it.",
+        "The paper's organ band-peak indicator: the peak of each organ segment's acceleration PSD inside \
+         the organ's natural-frequency band (the paper's Table 2), against speed, and how roughness, speed and \
+         riding time correlate with it. An indicator, not a risk: no dose–response stands behind it, and the \
+         segments are lumped masses, not organs (the liver is read on the 0.5 kg diaphragm segment).",
     );
     let ids = column_f64(&data.organs, "scenario_id")?;
     let names = column_str(&data.organs, "organ")?;

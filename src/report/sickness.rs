@@ -70,7 +70,8 @@ pub(super) fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut section = section.table(
         "Riding time to MSI levels: the law of a dose MSI = c·√t fitted to the checkpoints, and the source \
-         paper's straight line MSI = a + b·t beside it (* beyond the longest ride, an extrapolation)",
+         paper's straight line MSI = a + b·t beside it (* beyond the longest ride, an extrapolation; † outside \
+         the 20 min to 6 h of exposures ISO 2631-1 Annex D's K_m rests on)",
         &header,
         rows,
     );
@@ -210,7 +211,8 @@ fn msi_against_time(data: &Data, rides: &Rides, section: Section) -> Result<Sect
         title: format!("Both laws carried to an {DAY_H}-hour ride at {speed} km/h"),
         caption: format!(
             "analysis/msi_time: the √t law (lines) and the paper's straight line (dashed) fitted to rides of at \
-             most {:.0} s, extrapolated to {DAY_H} h. After {DAY_H} h the line gives {} by the law.",
+             most {:.0} s, extrapolated to {DAY_H} h (ISO 2631-1 Annex D's K_m rests on exposures of 20 min to \
+             6 h: beyond them the MSI itself is an extrapolation). After {DAY_H} h the line gives {} by the law.",
             fits.iter().map(|(_, f)| f.max_time_s).fold(0.0, f64::max),
             departures.join("; ")
         ),
