@@ -628,6 +628,13 @@ fn analyze_gives_elasticities_and_says_what_the_design_confounds() {
         let out = dir.path().join(name);
         let o = ridesweep(&["run", &file, "--method", "spectral", "--out", out.to_str().unwrap(), "--quiet"]);
         assert!(o.status.success(), "{}", stderr(&o));
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+        assert_eq!(
+            (&manifest["axes"], &manifest["tilt_gravity"]),
+            (&"iso".into(), &true.into()),
+            "the manifest names the axes"
+        );
         let text = ridesweep(&["analyze", out.to_str().unwrap()]);
         assert!(stdout(&text).contains("p (descriptive)"), "{}", stdout(&text));
         let o = ridesweep(&["analyze", out.to_str().unwrap(), "--json"]);

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use super::schema::DatasetTable;
 use crate::error::{Error, Result};
+use crate::metrics::axes::AxisDefinition;
 use crate::model::statics::StaticEquilibrium;
 use crate::scenario::Shard;
 
@@ -37,6 +38,12 @@ pub struct Manifest {
     pub dt_s: f64,
     pub settle_s: f64,
     pub contact: String,
+    /// The axes' definition the metrics are read by (datasets written before it was recorded
+    /// were read by the paper's), and for ISO's whether gravity along a tilted seat counts.
+    #[serde(default = "axes_before_the_record")]
+    pub axes: AxisDefinition,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt_gravity: Option<bool>,
     pub road_band_cpm: [f64; 2],
     pub road_dx_m: f64,
     pub lines_per_footprint: usize,
@@ -50,6 +57,10 @@ pub struct Manifest {
     /// Completion records of the shards, filled in by single-shard runs and by `analyze`.
     #[serde(default)]
     pub shards: BTreeMap<String, ShardRecord>,
+}
+
+fn axes_before_the_record() -> AxisDefinition {
+    AxisDefinition::Paper
 }
 
 /// How one shard was computed.

@@ -9,6 +9,7 @@ use sha2::{Digest, Sha256};
 
 use crate::error::{Error, Result};
 use crate::evaluate::Evaluator;
+use crate::metrics::axes::AxisDefinition;
 use crate::model::statics::StaticEquilibrium;
 use crate::model::Params;
 use crate::output::dataset::{Dataset, Manifest, ShardRecord};
@@ -42,12 +43,14 @@ pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
     let f = &plan.file;
     let params_toml = toml::to_string(&plan.expansion.base_params).expect("parameters serialise");
     let organs_toml = toml::to_string(&plan.organs).expect("organs serialise");
+    let solver = &f.file.solver;
+    // The axes are hashed as read: a default that changed must not resume another's parts.
+    let axes = format!("axes {} tilt_gravity {}", solver.axes, solver.tilt_gravity);
     let mut hash = Sha256::new();
-    for part in [f.text.as_str(), &params_toml, &organs_toml, method, &shard_count.to_string()] {
+    for part in [f.text.as_str(), &params_toml, &organs_toml, method, &shard_count.to_string(), &axes] {
         hash.update(part.as_bytes());
         hash.update([0u8]);
     }
-    let solver = &f.file.solver;
     Manifest {
         tool: "ridesweep".into(),
         version: env!("CARGO_PKG_VERSION").into(),
@@ -62,6 +65,8 @@ pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
         dt_s: solver.dt_s,
         settle_s: solver.settle_s,
         contact: solver.contact.name().into(),
+        axes: solver.axes,
+        tilt_gravity: (solver.axes == AxisDefinition::Iso).then_some(solver.tilt_gravity),
         road_band_cpm: f.file.road.band_cpm,
         road_dx_m: f.file.road.dx_m,
         lines_per_footprint: f.file.road.lines_per_footprint,
