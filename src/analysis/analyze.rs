@@ -20,6 +20,7 @@ use crate::output::schema::DatasetTable;
 use crate::output::table::{
     column_bool, column_f64, column_opt_str, column_str, make_durable, read_parquet, write_table, Table, Values,
 };
+use crate::scenario::file::Design;
 use crate::scenario::{Shard, SpeedKey};
 
 /// MSI levels (%) whose riding time is reported: onset (1 %) to the ISO limit (30 %).
@@ -428,7 +429,10 @@ fn logarithmic(factors: &[(String, Vec<f64>)]) -> Vec<(String, Vec<f64>)> {
 /// Whether any sweep of the scenario text draws its design points at random.
 fn sampled_design(scenario_toml: &str) -> bool {
     let Ok(table) = scenario_toml.parse::<toml::Table>() else { return false };
-    let sampled = |s: &toml::Value| matches!(s.get("design").and_then(|d| d.as_str()), Some("lhs" | "sobol"));
+    let sampled = |s: &toml::Value| {
+        let design = s.get("design").and_then(|d| d.clone().try_into::<Design>().ok());
+        matches!(design, Some(Design::Lhs | Design::Sobol))
+    };
     match table.get("sweep") {
         Some(toml::Value::Array(sweeps)) => sweeps.iter().any(sampled),
         Some(one) => sampled(one),
@@ -752,4 +756,17 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     let written: Vec<PathBuf> =
         entries.flatten().map(|e| e.path()).filter(|p| p.extension() == Some("parquet".as_ref())).collect();
     make_durable(&written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sampled_design;
+
+    #[test]
+    fn a_design_is_sampled_where_a_sweep_draws_lhs_or_sobol() {
+        assert!(sampled_design("[sweep]\ndesign = \"lhs\"\nsamples = 8\n"));
+        assert!(sampled_design("[[sweep]]\nclasses = [\"A\"]\n[[sweep]]\ndesign = \"sobol\"\n"));
+        assert!(!sampled_design("[sweep]\ndesign = \"full\"\n"));
+        assert!(!sampled_design("[sweep]\nclasses = [\"A\"]\n"));
+    }
 }

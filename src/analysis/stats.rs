@@ -23,8 +23,7 @@ pub struct PartialCorrelation {
 /// Pairs of `factors` whose Pearson |r| over the rows is at least `threshold`: factors a design
 /// moves together, whose partial correlations do not separate them.
 pub fn confounded_pairs(factors: &[(String, Vec<f64>)], threshold: f64) -> Vec<(String, String, f64)> {
-    let varying: Vec<&(String, Vec<f64>)> =
-        factors.iter().filter(|(_, v)| v.iter().any(|x| (x - v[0]).abs() > 1e-12 * v[0].abs().max(1.0))).collect();
+    let varying: Vec<&(String, Vec<f64>)> = factors.iter().filter(|(_, v)| varies(v)).collect();
     if varying.len() < 2 || varying.iter().any(|(_, v)| v.iter().any(|x| !x.is_finite())) {
         return Vec::new();
     }
@@ -39,6 +38,12 @@ pub fn confounded_pairs(factors: &[(String, Vec<f64>)], threshold: f64) -> Vec<(
         }
     }
     pairs
+}
+
+/// Whether a column takes more than one value (beyond round-off): a constant factor explains
+/// nothing.
+fn varies(v: &[f64]) -> bool {
+    v.iter().any(|x| (x - v[0]).abs() > 1e-12 * v[0].abs().max(1.0))
 }
 
 /// The standard deviation's scale of a column (Σ(x − x̄)²)^½: ratios of two are ratios of SDs.
@@ -70,11 +75,8 @@ pub fn partial_correlations(response: (&str, &[f64]), factors: &[(String, Vec<f6
         .collect();
     let pick = |v: &[f64]| rows.iter().map(|&i| v[i]).collect::<Vec<f64>>();
     let y = pick(response.1);
-    let varying: Vec<(&String, Vec<f64>)> = factors
-        .iter()
-        .map(|(name, v)| (name, pick(v)))
-        .filter(|(_, v)| v.iter().any(|x| (x - v[0]).abs() > 1e-12 * v[0].abs().max(1.0)))
-        .collect();
+    let varying: Vec<(&String, Vec<f64>)> =
+        factors.iter().map(|(name, v)| (name, pick(v))).filter(|(_, v)| varies(v)).collect();
     let n = rows.len();
     let k = varying.len();
     let nan = |name: &String| PartialCorrelation {

@@ -142,11 +142,6 @@ impl AxisReading {
             A::SeatRz => unreachable!("no yaw DOF: seat rz is not simulated"),
         }
     }
-
-    /// Whether an axis is linear in the motion (every ISO axis; not the paper's x and y).
-    pub fn is_linear(&self, params: &Params, axis: IsoAxis) -> bool {
-        self.form(params, axis).iter().all(|t| t.rate_squared == 0.0)
-    }
 }
 
 fn paper_form(params: &Params, axis: IsoAxis) -> Vec<MotionTerm> {

@@ -26,6 +26,11 @@ pub const SIMULATED_AXES: [IsoAxis; N_AXIS] = [
     IsoAxis::FeetZ,
 ];
 pub const N_AXIS: usize = 11;
+
+/// The place of a simulated axis in [`SIMULATED_AXES`] (seat rz is not simulated).
+pub fn simulated_index(axis: IsoAxis) -> usize {
+    SIMULATED_AXES.iter().position(|&a| a == axis).expect("a simulated axis")
+}
 /// The Wf channels: the paper's five (seat z, back z, feet z, rx, ry), then seat fore-aft.
 pub const SICKNESS_AXES: [IsoAxis; N_SICK] =
     [IsoAxis::SeatZ, IsoAxis::BackZ, IsoAxis::FeetZ, IsoAxis::SeatRx, IsoAxis::SeatRy, FORE_AFT_AXIS];

@@ -12,7 +12,7 @@
 //! motion to sickness. The total leaves it out unless asked ([`MsdvTotal`]).
 
 use super::axes::AxisDefinition;
-use super::comfort::IsoAxis;
+use super::comfort::{IsoAxis, MeasurementPoint};
 
 /// The fore-aft Wf channel: the seat's x axis, the motion of stop-and-go traffic.
 pub const FORE_AFT_AXIS: IsoAxis = IsoAxis::SeatX;
@@ -41,7 +41,7 @@ pub struct MsdvTotal {
 
 impl MsdvTotal {
     pub fn includes(self, axis: IsoAxis) -> bool {
-        let rotation = matches!(axis, IsoAxis::SeatRx | IsoAxis::SeatRy);
+        let rotation = axis.point() == MeasurementPoint::SeatRotational;
         let paper_channel = axis.in_motion_sickness() && (self.axes == AxisDefinition::Paper || !rotation);
         paper_channel || (self.fore_aft && axis == FORE_AFT_AXIS)
     }

@@ -97,7 +97,6 @@ impl Default for WorkingLife {
 impl WorkingLife {
     /// Refuses a working life the standard's model cannot take (`origin` names the table).
     pub fn validate(&self, origin: &str) -> Result<(), String> {
-        let (mz, s_age, _, _) = self.sex.constants();
         let oldest = self.start_age_years + self.years.saturating_sub(1) as f64;
         if !(self.daily_hours > 0.0 && self.daily_hours <= 24.0) {
             return Err(format!("{origin}.daily_hours = {}: expected 0 < hours <= 24", self.daily_hours));
@@ -108,7 +107,7 @@ impl WorkingLife {
         if self.years == 0 || self.start_age_years.is_nan() || self.start_age_years < 0.0 {
             return Err(format!("{origin}: expected years >= 1 and start_age_years >= 0"));
         }
-        if ULTIMATE_STRENGTH_MPA - s_age * oldest <= mz * STATIC_GRAVITY_M_S2 {
+        if self.strength_above_static_mpa(oldest) <= 0.0 {
             return Err(format!(
                 "{origin}: at age {oldest} the spine's ultimate strength of ISO 2631-5 Formula C.4 is below its static stress"
             ));
@@ -116,18 +115,20 @@ impl WorkingLife {
         Ok(())
     }
 
+    /// S_u − S_stat at `age_years` (MPa): Formula C.4's ultimate strength less the static stress.
+    fn strength_above_static_mpa(&self, age_years: f64) -> f64 {
+        let (mz, s_age, _, _) = self.sex.constants();
+        ULTIMATE_STRENGTH_MPA - s_age * age_years - mz * STATIC_GRAVITY_M_S2
+    }
+
     /// R of Formula C.3 and P of Formula C.5 for the daily dose of `dz_m_s2` measured over
     /// `measured_s`, a day being `daily_hours` of the same.
     pub fn risk(&self, dz_m_s2: f64, measured_s: f64) -> (f64, f64) {
-        let (mz, s_age, (alpha, beta), _) = self.sex.constants();
+        let (mz, _, (alpha, beta), _) = self.sex.constants();
         let daily_dose = dz_m_s2 * (self.daily_hours * 3600.0 / measured_s).powf(1.0 / DOSE_EXPONENT as f64);
         let numerator = mz * daily_dose * self.days_per_year.powf(1.0 / DOSE_EXPONENT as f64);
-        let static_stress = mz * STATIC_GRAVITY_M_S2;
         let sum: f64 = (0..self.years)
-            .map(|i| {
-                let strength = ULTIMATE_STRENGTH_MPA - s_age * (self.start_age_years + i as f64);
-                (numerator / (strength - static_stress)).powi(DOSE_EXPONENT)
-            })
+            .map(|i| (numerator / self.strength_above_static_mpa(self.start_age_years + i as f64)).powi(DOSE_EXPONENT))
             .sum();
         let r = sum.powf(1.0 / DOSE_EXPONENT as f64);
         (r, 1.0 - (-(r / alpha).powf(beta)).exp())

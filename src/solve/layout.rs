@@ -7,7 +7,7 @@ use bytemuck::{Pod, Zeroable};
 use crate::dsp::filter::StateVariable;
 use crate::dsp::real::{Arith, Real};
 use crate::metrics::dose::DoseSums;
-pub use crate::metrics::ride::{N_AXIS, N_SICK, SICKNESS_AXES, SIMULATED_AXES};
+pub use crate::metrics::ride::{simulated_index, N_AXIS, N_SICK, SICKNESS_AXES, SIMULATED_AXES};
 pub use crate::metrics::spine::SPINE_SECTIONS;
 use crate::metrics::weighting::MAX_SECTIONS;
 pub use crate::model::{N_DOF, N_WHEEL};
@@ -19,9 +19,6 @@ pub const PITCH_DOF: usize = crate::model::assembly::PITCH;
 pub const ROLL_DOF: usize = crate::model::assembly::ROLL;
 pub const FIRST_WHEEL_DOF: usize = crate::model::assembly::FIRST_WHEEL;
 pub const FIRST_SEGMENT_DOF: usize = crate::model::assembly::FIRST_SEGMENT;
-/// Segment indices of the back (thoracic spine) and seat (pelvis) channels.
-pub const THORACIC_SPINE_SEG: usize = 5;
-pub const PELVIS_SEG: usize = 10;
 /// Decimated ("slow") channels: the 11 segment accelerations, then sprung-mass bounce,
 /// pitch and roll accelerations, then the seat's fore-aft axis.
 pub const N_SLOW: usize = 15;
@@ -575,8 +572,6 @@ mod tests {
 
     #[test]
     fn channel_indices_name_the_segments_they_claim() {
-        assert_eq!(SEGMENTS[THORACIC_SPINE_SEG], "thoracic_spine");
-        assert_eq!(SEGMENTS[PELVIS_SEG], "pelvis");
         assert_eq!(crate::model::DOF_NAMES[FIRST_SEGMENT_DOF], SEGMENTS[0]);
     }
 }

@@ -106,7 +106,7 @@ fn sickness_input(forms: &[Vec<MotionTerm>], axis: IsoAxis) -> Result<Vec<(usize
     if axis == FORE_AFT_AXIS {
         return Ok(vec![(SLOW_SEAT_X, 1.0)]);
     }
-    let form = &forms[SIMULATED_AXES.iter().position(|&a| a == axis).expect("a simulated axis")];
+    let form = &forms[simulated_index(axis)];
     form.iter()
         .map(|t| {
             let channel = match t.dof {

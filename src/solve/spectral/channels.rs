@@ -4,7 +4,6 @@
 use rustfft::num_complex::Complex;
 
 use crate::metrics::axes::AxisReading;
-use crate::metrics::comfort::IsoAxis;
 use crate::model::{Params, N_WHEEL};
 use crate::solve::layout::*;
 
@@ -45,8 +44,8 @@ pub const HOLDING_TRAVEL: usize = N_WHEEL;
 /// gain on its displacement).
 pub(super) type ChannelTerm = (usize, f64, f64);
 
-/// The linear output channels: every simulated axis ([`SIMULATED_AXES`] order; an axis that
-/// is not linear in the motion, the paper's x and y, has no terms), then every segment's
+/// The linear output channels: every simulated axis (channel [`simulated_index`]; an axis
+/// that is not linear in the motion, the paper's x and y, has no terms), then every segment's
 /// acceleration. The axes are read as `axes` defines them.
 pub(super) fn channels(params: &Params, axes: AxisReading) -> Vec<Vec<ChannelTerm>> {
     let out_of = |dof: usize| OUT_DOFS.iter().position(|&d| d == dof).expect("a DOF the channels read");
@@ -65,22 +64,11 @@ pub(super) fn channels(params: &Params, axes: AxisReading) -> Vec<Vec<ChannelTer
 /// so that ω⁴·|row|² is the channel's acceleration PSD.
 pub(super) fn channel_row(terms: &[ChannelTerm], dofs: &[TrackRow], omega: f64) -> TrackRow {
     let mut row = [C64::new(0.0, 0.0); N_WHEEL];
-    for (i, &(dof, accel, displacement)) in terms.iter().enumerate() {
+    for &(dof, accel, displacement) in terms {
         let gain = accel - displacement / (omega * omega);
-        let part = dofs[dof].map(|g| g * gain);
-        if i == 0 {
-            row = part;
-        } else {
-            row.iter_mut().zip(part).for_each(|(r, p)| *r += p);
-        }
+        row.iter_mut().zip(&dofs[dof]).for_each(|(r, g)| *r += g * gain);
     }
     row
-}
-
-/// The linear channel of a simulated axis (its place in [`SIMULATED_AXES`]), whether or not
-/// the axis is linear (see [`SpeedResponse::linear_channel`](super::SpeedResponse::linear_channel)).
-pub fn axis_channel(axis: IsoAxis) -> usize {
-    SIMULATED_AXES.iter().position(|&a| a == axis).expect("a simulated axis")
 }
 
 /// The linear channel of segment j is `CH_FIRST_SEGMENT + j`.

@@ -69,7 +69,8 @@ pub struct TrackModel {
 impl TrackModel {
     pub fn new(params: &Params, layout: &SurfaceLayout, axes: AxisReading) -> Self {
         let poles = PoleResidue::new(&LinearModel::full(params));
-        let linear_axes = SIMULATED_AXES.map(|a| axes.is_linear(params, a));
+        let channels = channels(params, axes);
+        let linear_axes: [bool; N_AXIS] = std::array::from_fn(|i| !channels[i].is_empty());
         let rate_gain = |a: IsoAxis| axes.form(params, a).iter().map(|t| t.rate_squared).sum::<f64>();
         let squared_gains =
             linear_axes.contains(&false).then(|| [rate_gain(IsoAxis::SeatX), rate_gain(IsoAxis::SeatY)]);
@@ -78,7 +79,7 @@ impl TrackModel {
         };
         TrackModel {
             shapes: OUT_DOFS.iter().map(|&dof| poles.shapes.iter().map(|s| s[dof]).collect()).collect(),
-            channels: channels(params, axes),
+            channels,
             linear_axes,
             squared_gains,
             input_stiffness: wheels(&poles.input_stiffness),
@@ -440,8 +441,8 @@ impl SpeedResponse {
         let mut below = Vec::with_capacity(grid.below_hz.len());
         model.track_responses(&model.shapes[..OUT_FIRST_WHEEL], &grid.below_hz, v, |k, dofs| {
             let x = inputs.matrix(SpatialPoint::Below(k));
-            let w4 = (two_pi * grid.below_hz[k]).powi(4) / v;
             let omega = two_pi * grid.below_hz[k];
+            let w4 = omega.powi(4) / v;
             below.push(std::array::from_fn(|c| {
                 w4 * quadratic_form(&channel_row(&model.channels[c], dofs, omega), &x, nt)
             }));
@@ -462,7 +463,7 @@ impl SpeedResponse {
 
     /// The linear channel of a simulated axis; None for a squared axis (the paper's x, y).
     pub fn linear_channel(&self, axis: IsoAxis) -> Option<usize> {
-        let channel = axis_channel(axis);
+        let channel = simulated_index(axis);
         self.linear_axes[channel].then_some(channel)
     }
 

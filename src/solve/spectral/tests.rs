@@ -73,12 +73,12 @@ fn band_powers_add_up_to_the_variances() {
         let model = TrackModel::new(&params, &inputs.layout, AxisReading { definition, tilt_gravity: true });
         let r = SpeedResponse::new(&model, &inputs, Arc::new(SpeedGrid::new(band, 25.0)), &[]);
         let linear = [
-            (axis_channel(IsoAxis::SeatZ), Some(Weighting::Wk)),
-            (axis_channel(IsoAxis::SeatRy), Some(Weighting::We)),
+            (simulated_index(IsoAxis::SeatZ), Some(Weighting::Wk)),
+            (simulated_index(IsoAxis::SeatRy), Some(Weighting::We)),
             (CH_FIRST_SEGMENT + 2, None),
         ];
         let fore_aft =
-            (definition == AxisDefinition::Iso).then_some((axis_channel(IsoAxis::BackX), Some(Weighting::Wc)));
+            (definition == AxisDefinition::Iso).then_some((simulated_index(IsoAxis::BackX), Some(Weighting::Wc)));
         for (channel, weighting) in linear.into_iter().chain(fore_aft) {
             let powers = r.band_powers(&[&[(channel, weighting, 1.0)]], &bands).remove(0);
             worst = worst.max((inside(&powers) / r.variance(channel, weighting) - 1.0).abs());
@@ -143,7 +143,7 @@ fn iso_axes_are_the_body_at_the_seat_backrest_and_floor() {
         let spatial = inputs.matrix(SpatialPoint::Grid(k));
         for (axis, combo) in cases {
             let expected = quadratic_form(&track_row(combo), &spatial, nt) / speed;
-            let got = r.log_grid[k].psd[axis_channel(axis)];
+            let got = r.log_grid[k].psd[simulated_index(axis)];
             let err = (got / expected - 1.0).abs();
             worst = worst.max(err);
             assert!(err < 1e-6, "{axis} at {f:.3} Hz: spectral {got:e}, direct {expected:e}");
