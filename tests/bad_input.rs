@@ -22,6 +22,10 @@ fn malformed_scenario_files_are_refused_before_anything_is_written() {
         ("scenario_huge_range.toml", &["sweep.speeds_kmh", "more than"]),
         ("scenario_bad_class.toml", &["sweep.classes[1]", "`Q`"]),
         ("scenario_unknown_factor.toml", &["vehicle.wings", "unknown key"]),
+        (
+            "scenario_unknown_factor_with_dist.toml",
+            &["factors.\"vehicle.wing_area\": unknown parameter `vehicle.wing_area`", "expected one of"],
+        ),
         ("scenario_unstable_factor.toml", &["human.mass.neck = 0.005", "highest natural frequency"]),
         ("scenario_negative_factor.toml", &["vehicle.tyre_stiffness = -1000", "positive"]),
         ("scenario_unknown_dist.toml", &["factors.\"vehicle.tyre_stiffness\".dist = \"weibull\"", "\"truncnormal\""]),
@@ -60,6 +64,17 @@ fn malformed_scenario_files_are_refused_before_anything_is_written() {
             "scenario_sweeps_repeat_a_ride.toml",
             &["sweep[1] repeats the ride class=C speed_kmh=80 duration_s=30 seed=1", "of sweep[0]"],
         ),
+        (
+            "scenario_spring_in_kn.toml",
+            &["design point 0", "vehicle.suspension_stiffness_front = 25", "static sag", "in N/m"],
+        ),
+        (
+            "scenario_damper_in_kn.toml",
+            &["vehicle.suspension_damping_front = 1.4", "bounce mode damped by ζ = 0.00", "N·s/m"],
+        ),
+        ("scenario_mass_in_tonnes.toml", &["design point 1", "vehicle.sprung_mass = 1.2", "bounce mode at", "in kg"]),
+        ("scenario_tyre_in_kn.toml", &["vehicle.tyre_stiffness = 200", "tyre", "a third of tyre.radius"]),
+        ("scenario_seat_below_floor.toml", &["design point 1", "seat.feet_z = 0.05", "below the floor"]),
         (
             "scenario_unstable_params.toml",
             &["solver.dt_s = 0.001", "params_unstable_at_1ms.toml", "highest natural frequency"],

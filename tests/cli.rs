@@ -97,6 +97,7 @@ fn the_holding_study_shows_the_comfort_road_holding_trade_off() {
     let o =
         ridesweep(&["run", study.to_str().unwrap(), "--method", "spectral", "--out", out.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty() && stdout(&o).is_empty(), "--quiet printed: {}{}", stdout(&o), stderr(&o));
     let o = ridesweep(&["analyze", out.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
@@ -177,7 +178,9 @@ settle_s = 2
         assert!(!listed.contains("class B at"), "{method}: class B holds the road: {listed}");
         let (_, t) = read_parquet(&out.join("analysis/road_holding.parquet")).unwrap();
         let class = column_str(&t, "roughness_class").unwrap();
-        let lift = column_f64(&t, "lift_off_rear").unwrap();
+        // The scenarios table's names: the spectral path's probability, the time path's fraction.
+        let column = if method == "spectral" { "lift_off_probability_rear" } else { "lift_off_fraction_rear" };
+        let lift = column_f64(&t, column).unwrap();
         for i in 0..class.len() {
             assert_eq!(class[i] == "E", lift[i] > 1e-3, "{method}: class {} lift-off {}", class[i], lift[i]);
         }
@@ -371,11 +374,16 @@ fn quick_sweep_shows_the_expected_physics() {
     };
     for sd in [1.0, 2.0] {
         for c in ["A", "B", "C"] {
-            // OVTV rises with speed; at a fixed distance MSI falls with speed.
+            // OVTV and MSI over a fixed time rise with speed. Over a fixed distance MSI barely
+            // moves: on an n⁻² road the car that follows it feels a_w² ∝ v for t = d/v, so
+            // MSDV² = a_w²·t does not depend on v (the rides: within ±12 %).
             let o: Vec<f64> = [40.0, 80.0, 120.0].iter().map(|&s| ovtv[pick(c, "duration", s, sd)]).collect();
             assert!(o[0] < o[1] && o[1] < o[2], "class {c} seed {sd}: OVTV {o:?}");
+            let m: Vec<f64> = [40.0, 80.0, 120.0].iter().map(|&s| msi[pick(c, "duration", s, sd)]).collect();
+            assert!(m[0] < m[1] && m[1] < m[2], "class {c} seed {sd}: MSI over 120 s {m:?}");
             let m: Vec<f64> = [40.0, 80.0, 120.0].iter().map(|&s| msi[pick(c, "distance", s, sd)]).collect();
-            assert!(m[0] > m[1] && m[1] > m[2], "class {c} seed {sd}: MSI over 2 km {m:?}");
+            let spread = m.iter().copied().fold(0.0, f64::max) / m.iter().copied().fold(f64::INFINITY, f64::min);
+            assert!(spread < 1.25, "class {c} seed {sd}: MSI over 2 km {m:?}");
         }
         for s in [40.0, 80.0, 120.0] {
             // OVTV rises with the roughness class.

@@ -26,10 +26,15 @@ use ridesweep::solve::plan::Plan;
 /// Every metric of every group of `plan`, time path against the spectral expectation.
 /// |share × whole − band alone| / band alone of the band test.
 const BAND_ALONE_TOLERANCE: f64 = 1e-4;
-/// The default road band's lower edge (cycles/m).
-const GENERATED_LO_CPM: f64 = 0.011;
+/// MSDV of the default road band against the ISO 8608 line continued to 0.0005 cycles/m.
+const CONTINUED_BAND_TOLERANCE: f64 = 0.02;
 
 fn time_against_spectral(plan: &Plan) -> Vec<SpectralDiff> {
+    time_rides_against_spectral(plan).1
+}
+
+/// The time path's rides of `plan` and [`time_against_spectral`]'s comparison.
+fn time_rides_against_spectral(plan: &Plan) -> (Vec<ScenarioResult>, Vec<SpectralDiff>) {
     let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
     let time = run_cpu(plan, &scenarios, &Progress::hidden()).unwrap();
     let spectral = SpectralEvaluator.evaluate(plan, &scenarios, &Progress::hidden()).unwrap();
@@ -37,7 +42,8 @@ fn time_against_spectral(plan: &Plan) -> Vec<SpectralDiff> {
     assert_eq!(pairs.len(), scenarios.len());
     let spread: BTreeMap<u32, Vec<(String, f64)>> =
         scenarios.iter().map(|s| s.id).zip(predicted_spread(plan, &scenarios)).collect();
-    compare_spectral(&pairs, &spread).unwrap()
+    let diffs = compare_spectral(&pairs, &spread).unwrap();
+    (time, diffs)
 }
 
 fn load(name: &str) -> Plan {
@@ -138,7 +144,7 @@ band_cpm = [{lo}, {hi}]
             .unwrap_or_else(|| panic!("{metric}: no band at {lo}"))
             .share;
         // The metric's value holds the generated band's part; the shares the road below it too.
-        let generated: f64 = bands.iter().filter(|b| b.band_lo_cpm >= GENERATED_LO_CPM).map(|b| b.share).sum();
+        let generated: f64 = bands.iter().filter(|b| b.in_road_band).map(|b| b.share).sum();
         let value = |r: &ScenarioResult| r.metrics.named_values().into_iter().find(|(n, _)| n == metric).unwrap().1;
         let from_share = share / generated * value(&whole).powi(2);
         let rel = from_share / value(&alone).powi(2) - 1.0;
@@ -253,4 +259,60 @@ seeds = [1]
         assert!(a.iter().zip(&b).any(|(u, v)| u != v), "the fore-aft channel is in the shares");
         eprintln!("{}: fore-aft {x:.3e}, total {:.5e} → {:.5e}", p.scenario.key(), value(p, "msdv_m_s15"), want);
     }
+}
+
+/// On the default road (its band follows the metrics), class C's MSDV rises with speed from 40
+/// to 180 km/h on both paths, as the ISO 8608 line makes it: G_d ∝ n⁻² puts more
+/// low-frequency acceleration under a faster car. The spectral expectation holds to within
+/// [`CONTINUED_BAND_TOLERANCE`] of the road continued to 0.0005 cycles/m, and the time path
+/// (linear tyres and no stops, so that it is the model the expectation is of) converges to it
+/// like the other convergence checks; each speed's below-band share is near zero.
+#[test]
+fn motion_sickness_rises_with_speed_on_the_default_road() {
+    let ride = r#"[sweep]
+classes = ["C"]
+speeds_kmh = [40, 80, 120, 180]
+durations_s = [300]
+seeds = [1, 2, 3, 4]
+[solver]
+tyre_contact = "linear"
+bump_stops = false
+[output]
+checkpoint_s = 60
+"#;
+    let parse =
+        |text: &str| Plan::new(Scenarios::parse(text, "default band", Path::new(".")).unwrap(), None, None).unwrap();
+    let spectral = |plan: &Plan| {
+        let scenarios: Vec<_> = plan.expansion.scenarios.iter().filter(|s| s.seed == 1).collect();
+        SpectralEvaluator.evaluate(plan, &scenarios, &Progress::hidden()).unwrap()
+    };
+    let default = parse(ride);
+    let continued = parse(&format!("{ride}[road]\nband_cpm = [0.0005, 10]\n"));
+    let msdv = |r: &ScenarioResult| r.metrics.named_values().into_iter().find(|(n, _)| n == "msdv_m_s15").unwrap().1;
+    let (expected, wide) = (spectral(&default), spectral(&continued));
+    for (e, w) in expected.iter().zip(&wide) {
+        let below: f64 =
+            e.sensitivity.iter().filter(|b| b.metric == "msdv_m_s15" && !b.in_road_band).map(|b| b.share).sum();
+        let rel = msdv(e) / msdv(w) - 1.0;
+        eprintln!(
+            "{} km/h: MSDV {:.4} (continued {:.4}: {rel:+.2e}), below the band {below:.2e}",
+            e.scenario.speed_kmh,
+            msdv(e),
+            msdv(w)
+        );
+        assert!(rel.abs() < CONTINUED_BAND_TOLERANCE, "{} km/h: {rel:+.4}", e.scenario.speed_kmh);
+        assert!(below < 1e-3, "{} km/h: {below} of MSDV below the band", e.scenario.speed_kmh);
+    }
+    assert!(expected.windows(2).all(|p| msdv(&p[1]) > msdv(&p[0])), "the expectation does not rise with speed");
+    let (time, diffs) = time_rides_against_spectral(&default);
+    let mean_msdv = |v: f64| {
+        let rides: Vec<f64> = time.iter().filter(|r| r.scenario.speed_kmh == v).map(msdv).collect();
+        rides.iter().sum::<f64>() / rides.len() as f64
+    };
+    let means: Vec<f64> = [40.0, 80.0, 120.0, 180.0].into_iter().map(mean_msdv).collect();
+    eprintln!("time path, mean of four seeds: {means:.4?}");
+    assert!(means.windows(2).all(|p| p[1] > p[0]), "the time path does not rise with speed: {means:?}");
+    let failed: Vec<_> =
+        diffs.iter().filter(|d| !d.pass).map(|d| format!("{} {}: {:+.4}", d.group, d.metric, d.rel_diff)).collect();
+    assert!(failed.is_empty(), "outside their bound: {failed:#?}");
 }

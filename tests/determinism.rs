@@ -175,8 +175,16 @@ fn one_go_one_thread_three_shards_and_a_resumed_kill_give_the_same_dataset() {
         !killed.join("scenarios/part-00000-of-00001.parquet").exists(),
         "a killed run leaves no complete-looking part"
     );
-    let o = run(&scenario, &killed, &["--resume", "--threads", "1", "--part-size", "1"]);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("resumed"), "{}", String::from_utf8_lossy(&o.stderr));
+    // Without --quiet, so that the summary line says what was resumed.
+    let o = common::command()
+        .arg("run")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&killed)
+        .args(["--backend", "cpu", "--resume", "--threads", "1", "--part-size", "1"])
+        .output()
+        .unwrap();
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("resumed"), "{o:?}");
     assert_eq!(canonical(&killed), reference, "after SIGKILL and --resume");
     assert!(temporaries(&killed).is_empty(), "{:?}", temporaries(&killed));
 }
@@ -203,7 +211,8 @@ fn ctrl_c_stops_at_a_part_boundary_and_resume_finishes() {
     assert_eq!(canonical(&out), canonical(&whole));
 }
 
-/// The default road family (footprint contact) is shipped, and each shipped
+/// The paper's road family (footprint contact, `band_cpm = [0.011, 10]`: paper.toml and every
+/// fixed-band study of it) is shipped, and each shipped
 /// design is what the design code makes of its inputs now: the same noise grid and the same
 /// responses, to round-off (the FFTs' arithmetic differs between CPUs). With
 /// `RIDESWEEP_BLESS=1` the files under `data/road/` are written instead.
@@ -225,6 +234,8 @@ durations_s = [60]
 seeds = [1]
 [solver]
 contact = "{contact}"
+[road]
+band_cpm = [0.011, 10]
 "#
         );
         let plan = Plan::new(Scenarios::parse(&text, contact, Path::new(".")).unwrap(), None, None).unwrap();
@@ -241,10 +252,10 @@ contact = "{contact}"
             SHIPPED.iter().find(|(name, _)| *name == file).unwrap_or_else(|| panic!("{file} is not shipped"));
         let shipped = decode(&shipped.bytes).unwrap_or_else(|| panic!("{file}: not a road design file"));
         let rewrite = "rewrite it: RIDESWEEP_BLESS=1 cargo test --release --test determinism shipped";
-        assert_eq!(shipped.key, key, "{file} was made from other inputs than the default {contact} road's; {rewrite}");
+        assert_eq!(shipped.key, key, "{file} was made from other inputs than the paper's {contact} road's; {rewrite}");
         assert_eq!(shipped.decimation, design.decimation(), "{file}: noise grid; {rewrite}");
         let read_in_place = taken.responses().iter().flatten().flatten().all(|h| matches!(h, Cow::Borrowed(_)));
-        assert!(read_in_place, "{file}: a run on the default {contact} road designs its filter instead of reading it");
+        assert!(read_in_place, "{file}: a run on the paper's {contact} road designs its filter instead of reading it");
         let fresh = design.responses();
         assert_eq!(shipped.response.len(), fresh.len(), "{file}: outputs; {rewrite}");
         for (o, (a, b)) in shipped.response.iter().zip(fresh).enumerate() {

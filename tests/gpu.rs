@@ -483,13 +483,14 @@ settle_s = 1
 "#,
     )
     .unwrap();
+    // Not --quiet: the summary line names the backend that ran.
     let no_adapter = |backend: &str, out: &Path| {
         common::command()
             .arg("run")
             .arg(&scenario)
             .arg("--out")
             .arg(out)
-            .args(["--backend", backend, "--quiet"])
+            .args(["--backend", backend])
             .env("WGPU_BACKEND", "vulkan")
             .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
             .env("VK_DRIVER_FILES", "/nonexistent/icd.json")

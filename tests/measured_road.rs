@@ -13,7 +13,7 @@ use common::{refused, ridesweep, run_text, stderr, table};
 use ridesweep::output::table::{column_f64, column_opt_str, column_str, read_parquet};
 
 /// Columns that describe the road, not the ride: they differ by design.
-const ROAD_COLUMNS: [&str; 4] = ["gd_n0_m3", "expected_iri_m_km", "measured_iri_m_km", "seed"];
+const ROAD_COLUMNS: [&str; 5] = ["gd_n0_m3", "expected_iri_m_km", "road_band_lo_cpm", "measured_iri_m_km", "seed"];
 /// The round trip's bound: the same road and the same ride, up to round-off in forming the
 /// footprint average (per bin on one side, per sample on the other).
 const ROUND_TRIP: f64 = 1e-9;
@@ -38,6 +38,8 @@ psd_resolution_hz = 0.5
     )
 }
 
+/// Class B over the band `ridesweep road` writes by default (the paper's): rides at 40 and
+/// 90 km/h over the default band would drive two roads, each of its speed's band.
 fn class_b(contact: &str) -> String {
     sweep(
         r#"classes = ["B"]
@@ -45,6 +47,7 @@ seeds = [1]
 "#,
         contact,
     )
+    .replace("[solver]", "[road]\nband_cpm = [0.011, 10]\n[solver]")
 }
 
 fn measured(file: &str, contact: &str) -> String {

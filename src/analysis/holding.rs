@@ -52,6 +52,10 @@ pub struct HoldingSpeed {
 pub struct RoadHoldingAnalysis {
     pub groups: Vec<HoldingGroup>,
     pub critical_speeds: Vec<HoldingSpeed>,
+    /// The scenarios columns (before `_front`/`_rear`) the lift-off and bump-stop means are
+    /// of: the time path's fractions or the spectral path's probabilities.
+    pub lift_off_column: &'static str,
+    pub bump_stop_column: &'static str,
 }
 
 /// A per-axle column of the road-holding table: name, unit suffix, and its values.
@@ -68,14 +72,12 @@ impl RoadHoldingAnalysis {
         let ratio = axle_columns(sc, "tyre_load_rms_ratio", "")?;
         let travel = axle_columns(sc, "suspension_travel_rms", "_m")?;
         let spectral = method == "spectral";
-        let lift_off = axle_columns(sc, if spectral { "lift_off_probability" } else { "lift_off_fraction" }, "")?;
+        let lift_off_column = if spectral { "lift_off_probability" } else { "lift_off_fraction" };
+        let lift_off = axle_columns(sc, lift_off_column, "")?;
         // The time path's count (datasets written before it: NaN from the spectral column).
         let has_fraction = sc.first().is_some_and(|b| b.column_by_name("bump_stop_fraction_front").is_some());
-        let bump_stop = axle_columns(
-            sc,
-            if spectral || !has_fraction { "bump_stop_probability" } else { "bump_stop_fraction" },
-            "",
-        )?;
+        let bump_stop_column = if spectral || !has_fraction { "bump_stop_probability" } else { "bump_stop_fraction" };
+        let bump_stop = axle_columns(sc, bump_stop_column, "")?;
         let mut by_group: BTreeMap<(String, i64), Vec<usize>> = BTreeMap::new();
         for i in (0..classes.len()).filter(|&i| ratio[0][i].is_finite()) {
             by_group.entry((classes[i].clone(), (speeds[i] * 1000.0).round() as i64)).or_default().push(i);
@@ -107,7 +109,7 @@ impl RoadHoldingAnalysis {
                 critical_speeds.push(HoldingSpeed { roughness_class: class.clone(), axle, speed_kmh: speed, note });
             }
         }
-        Ok(RoadHoldingAnalysis { groups, critical_speeds })
+        Ok(RoadHoldingAnalysis { groups, critical_speeds, lift_off_column, bump_stop_column })
     }
 
     /// `analysis/road_holding.parquet` (per class and speed) and
@@ -122,8 +124,8 @@ impl RoadHoldingAnalysis {
         let per_axle: [AxleColumn; 4] = [
             ("tyre_load_rms_ratio", "", |x| x.tyre_load_rms_ratio),
             ("suspension_travel_rms", "_m", |x| x.suspension_travel_rms_m),
-            ("lift_off", "", |x| x.lift_off),
-            ("bump_stop", "", |x| x.bump_stop),
+            (self.lift_off_column, "", |x| x.lift_off),
+            (self.bump_stop_column, "", |x| x.bump_stop),
         ];
         for (name, unit, f) in per_axle {
             for (a, axle) in AXLES.iter().enumerate() {

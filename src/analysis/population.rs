@@ -303,6 +303,18 @@ impl Population {
         t
     }
 
+    /// How far the response of `r` spreads over the design points, in words: the indices
+    /// share out that spread, so a large index of a tiny spread reads as what it is.
+    pub fn spread_text(&self, r: &SobolResult) -> Option<String> {
+        let q = self.quantiles.iter().find(|q| q.group == r.group && q.metric == r.metric)?.spread;
+        Some(format!(
+            "the response over the design: p05–p95 {}–{}, coefficient of variation {} %",
+            number(q.p05, 4),
+            number(q.p95, 4),
+            number(100.0 * q.sd / q.mean, 2)
+        ))
+    }
+
     /// The factors ranked by ST for `metrics`, one table per group.
     pub fn summary(&self, s: &mut String, metrics: &[&str]) {
         if self.sobol.is_empty() {
@@ -316,6 +328,10 @@ impl Population {
         .ok();
         for r in self.sobol.iter().filter(|r| metrics.contains(&r.metric.as_str())) {
             writeln!(s, "  {}, {} ({} samples):", self.groups[r.group].name(), r.metric, r.indices.samples).ok();
+            // The indices share out the response's spread: say how large that spread is.
+            if let Some(spread) = self.spread_text(r) {
+                writeln!(s, "    {spread}").ok();
+            }
             let mut order: Vec<usize> = (0..self.factors.len()).collect();
             order.sort_by(|&a, &b| r.indices.total[b].value.total_cmp(&r.indices.total[a].value));
             let pm = |e: Estimate| format!("{} ± {}", number(e.value, 3), number(e.conf, 2));

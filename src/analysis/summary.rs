@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use super::analyze::*;
 use super::stats::PartialCorrelation;
 use crate::metrics::sickness::ANNEX_D_EXPOSURE_S;
+use crate::output::schema::factor_column;
 use crate::output::text::{maybe, number, table as text_table};
 
 /// Hours as printed: minutes below one hour; beyond a day, never within one.
@@ -18,14 +19,19 @@ fn hours_text(h: f64) -> String {
     }
 }
 
-/// A riding time as printed: minutes below two hours, hours below ten days, then days; a
-/// star marks an extrapolation beyond `max_s`, a dagger a time outside the exposures ISO
-/// 2631-1 Annex D's K_m rests on.
+/// Riding times beyond this are printed as "> 7 d": a √t law extrapolated past a week says
+/// only that the level is out of reach (s).
+pub const LONGEST_PRINTED_RIDE_S: f64 = 7.0 * 86_400.0;
+
+/// A riding time as printed: minutes below two hours, hours below two days, then days up to
+/// a week and "> 7 d" beyond; a star marks an extrapolation beyond `max_s`, a dagger a time
+/// outside the exposures ISO 2631-1 Annex D's K_m rests on.
 pub fn riding_time_text(t_s: Option<f64>, max_s: f64) -> String {
     let Some(t) = t_s else { return "never".into() };
     let mut text = match t / 3600.0 {
         h if h < 2.0 => format!("{:.0} min", t / 60.0),
         h if h < 48.0 => format!("{} h", number(h, 3)),
+        _ if t > LONGEST_PRINTED_RIDE_S => "> 7 d".to_string(),
         h => format!("{} d", number(h / 24.0, 3)),
     };
     if t > max_s * (1.0 + 1e-9) {
@@ -196,6 +202,13 @@ impl Analysis {
         text_table(&header, &rows, 2)
     }
 
+    /// A factor as the text names it: a design factor by its parameter path (as the Sobol'
+    /// block does), the others by their column.
+    fn factor_label(&self, name: &str) -> String {
+        let path = self.population.factors.iter().find(|p| factor_column(p) == name);
+        path.map_or_else(|| name.to_string(), |p| p.clone())
+    }
+
     fn correlation_summary(&self, s: &mut String) {
         writeln!(s, "\nFactor ranking by |partial r| (strongest first):").ok();
         let holding_ranked = HOLDING_RESPONSES[..2].iter().copied().filter(|_| self.road_holding.is_some());
@@ -203,7 +216,8 @@ impl Analysis {
             let mut ranked: Vec<&PartialCorrelation> =
                 self.partial_correlations.iter().filter(|p| p.response == response && p.r.is_finite()).collect();
             ranked.sort_by(|a, b| b.r.abs().total_cmp(&a.r.abs()));
-            let list: Vec<String> = ranked.iter().map(|p| format!("{} ({:+.3})", p.factor, p.r)).collect();
+            let list: Vec<String> =
+                ranked.iter().map(|p| format!("{} ({:+.3})", self.factor_label(&p.factor), p.r)).collect();
             writeln!(s, "  {response}: {}", list.join(" > ")).ok();
         }
         let p_header = if self.sampled_design { "p" } else { "p (descriptive)" };
@@ -212,7 +226,7 @@ impl Analysis {
                 .iter()
                 .map(|p| {
                     let cells = [format!("{:.3}", p.r), number(p.slope, 4), p.n.to_string(), p_text(p.p_value)];
-                    [p.response.clone(), p.factor.clone()].into_iter().chain(cells).collect()
+                    [p.response.clone(), self.factor_label(&p.factor)].into_iter().chain(cells).collect()
                 })
                 .collect();
             text_table(&["response", "factor", "r", "slope", "n", p_header], &rows, 2)
@@ -235,6 +249,7 @@ impl Analysis {
             *s += &table(&self.log_partial_correlations);
         }
         for (a, b, r) in &self.confounded {
+            let (a, b) = (self.factor_label(a), self.factor_label(b));
             writeln!(
                 s,
                 "warning: {a} and {b} move together in this design (r = {r:+.3}): their partial correlations do \

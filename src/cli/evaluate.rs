@@ -90,7 +90,7 @@ pub fn evaluate(args: EvaluateArgs) -> Result<i32> {
         writeln!(s, "point vibration total value, {point}: {:.4} m/s²", value.as_f64().unwrap_or(f64::NAN)).ok();
     }
     if let (Some(o), Some(level)) = (report.ovtv, &report.comfort_level) {
-        writeln!(s, "OVTV {o:.4} m/s² ({level})").ok();
+        writeln!(s, "OVTV {o:.4} m/s² ({})", level.replace('_', " ")).ok();
     }
     if let (Some(m), Some(msi)) = (report.msdv_z, report.msi_iso_pct) {
         writeln!(s, "MSI {msi:.3} % (ISO 2631-1 Annex D: K_m = 1/3 of the seat's vertical MSDV_z {m:.4} m/s^1.5)").ok();

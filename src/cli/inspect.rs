@@ -16,6 +16,7 @@ use crate::output::text::{number, table};
 use crate::road::record::RoadSpec;
 use crate::road::spectrum::DEFAULT_WAVINESS;
 use crate::road::{Contact, SpatialBand};
+use crate::scenario::file::metrics_road_band;
 
 #[derive(Args, Debug)]
 #[command(after_help = "Examples:\n  ridesweep params --dump > my-car.toml   # edit, keep only what you change\n  \
@@ -54,7 +55,8 @@ pub fn params(args: ParamsArgs) -> Result<i32> {
 pub struct ModalArgs {
     /// Print JSON: {"normal_modes": [{"natural_hz", "dominant_dof"}], "modes": [{"natural_hz", "damped_hz",
     /// "damping_ratio", "overdamped", "real_poles_hz", "dominant_dof"}],
-    /// "static_equilibrium": {"total_weight_n", "tyre_load_n", "suspension_compression_m", "tyre_compression_m"},
+    /// "static_equilibrium": {"total_weight_n", "tyre_load_n", "suspension_compression_m", "tyre_compression_m",
+    /// "seat_compression_m"},
     /// "linear_model": {"dof_names", "input_names", "mass", "stiffness", "damping", "input_stiffness",
     /// "input_damping"}} (wheels in the order fr, fl, rr, rl; the linear model M z̈ + C ż + K z = Kq q + Cq q̇
     /// in SI units, matrices as lists of rows, for use in other tools).
@@ -157,15 +159,21 @@ pub struct RoadArgs {
     pub seed: u64,
     /// Output Parquet file: x_m, one column per generated line, wheel_fr_m … wheel_rl_m. It
     /// starts at x = −1 m, so that as a measured `[road] profile` a ride on it starts at x = 0
-    /// on the very road a ride of this class and seed drives.
+    /// on the very road a ride of this class, seed and band drives (`--speed-kmh` gives a
+    /// ride's default band).
     #[arg(long)]
     pub out: PathBuf,
     /// Sample spacing (m).
     #[arg(long = "dx-m", default_value_t = 0.01)]
     pub dx_m: f64,
-    /// Lowest spatial frequency (cycles/m).
-    #[arg(long = "band-lo-cpm", default_value_t = SpatialBand::default().lo_cpm)]
-    pub band_lo_cpm: f64,
+    /// Lowest spatial frequency (cycles/m); without it and `--speed-kmh`, the source paper's
+    /// 0.011.
+    #[arg(long = "band-lo-cpm", conflicts_with = "speed_kmh")]
+    pub band_lo_cpm: Option<f64>,
+    /// The band a ride at this top speed drives by default: down to the wavelength Wf's
+    /// 0.08 Hz high pass has at that speed (rounded down to a half-octave step).
+    #[arg(long = "speed-kmh")]
+    pub speed_kmh: Option<f64>,
     /// Highest spatial frequency (cycles/m).
     #[arg(long = "band-hi-cpm", default_value_t = SpatialBand::default().hi_cpm)]
     pub band_hi_cpm: f64,
@@ -234,6 +242,16 @@ struct RoadSummary {
     wheels: Vec<WheelSummary>,
 }
 
+/// `--band-lo-cpm`, the default band's at `--speed-kmh`, or the paper's.
+fn road_band_lo_cpm(args: &RoadArgs) -> Result<f64> {
+    match (args.band_lo_cpm, args.speed_kmh) {
+        (Some(lo), _) => Ok(lo),
+        (None, Some(v)) if v.is_finite() && v > 0.0 => Ok(metrics_road_band().at(v / 3.6).lo_cpm),
+        (None, Some(v)) => Err(Error::input(format!("--speed-kmh {v}: expected a speed above 0"))),
+        (None, None) => Ok(SpatialBand::PAPER.lo_cpm),
+    }
+}
+
 /// Entry point of `ridesweep road`.
 pub fn road(args: RoadArgs) -> Result<i32> {
     let spec = RoadSpec {
@@ -241,7 +259,7 @@ pub fn road(args: RoadArgs) -> Result<i32> {
         seed: args.seed,
         length_m: args.length_m,
         dx_m: args.dx_m,
-        band: SpatialBand { lo_cpm: args.band_lo_cpm, hi_cpm: args.band_hi_cpm },
+        band: SpatialBand { lo_cpm: road_band_lo_cpm(&args)?, hi_cpm: args.band_hi_cpm },
         waviness: args.waviness,
         contact: args.contact.into(),
         lines_per_footprint: args.lines_per_footprint,

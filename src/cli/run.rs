@@ -70,7 +70,7 @@ pub struct RunArgs {
     /// scenario-steps of work, from 64 long rides to 4096 short ones; 64 spectral responses).
     #[arg(long)]
     pub part_size: Option<usize>,
-    /// No progress bar.
+    /// No progress bar and no summary line: nothing on success (errors still go to stderr).
     #[arg(long)]
     pub quiet: bool,
 }
@@ -105,7 +105,9 @@ pub fn run(args: RunArgs, verbose: bool) -> Result<i32> {
             args.out.display()
         )
     };
-    eprint!("{text}");
+    if !args.quiet {
+        eprint!("{text}");
+    }
     Ok(0)
 }
 

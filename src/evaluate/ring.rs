@@ -181,9 +181,12 @@ mod tests {
     use super::*;
     use crate::scenario::Scenario;
 
+    /// One band for every speed, so that rides at two speeds share one road.
+    const ROAD: &str = "[road]\nband_cpm = [0.011, 10]\n";
+
     fn plan(sweep: &str) -> Plan {
         let text =
-            format!("[sweep]\n{sweep}\nseeds = [1]\n[solver]\ndt_s = 0.001\n[output]\npsd_resolution_hz = 1.0\n");
+            format!("[sweep]\n{sweep}\nseeds = [1]\n[solver]\ndt_s = 0.001\n[output]\npsd_resolution_hz = 1.0\n{ROAD}");
         Plan::from_text(&text, "ring test").unwrap()
     }
 

@@ -20,8 +20,8 @@ use crate::metrics::sickness::{msi_pct, MsdvTotal};
 use crate::metrics::weighting::Weighting;
 use crate::model::params::SEGMENTS;
 use crate::progress::Progress;
-use crate::road::SurfaceLayout;
 use crate::road::REFERENCE_GD_N0_M3;
+use crate::road::{SpatialBand, SurfaceLayout};
 use crate::scenario::{BandShare, Scenario, ScenarioResult};
 use crate::solve::layout::*;
 use crate::solve::plan::Plan;
@@ -69,14 +69,17 @@ impl Evaluator for SpectralEvaluator {
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
         self.accepts(plan)?;
         let welch = &plan.welch;
-        let bands = sensitivity_bands(plan.file.band());
         per_response(
             plan,
             scenarios,
-            |r| BandPowers::new(r, &bands, plan.file.file.msdv_total()),
-            |s, r, powers| {
+            |r| {
+                let bands = sensitivity_bands(r.band());
+                let powers = BandPowers::new(r, &bands, plan.file.file.msdv_total());
+                (bands, powers)
+            },
+            |s, r, (bands, powers)| {
                 let metrics = expected_metrics(plan, s, r, welch);
-                let sensitivity = powers.shares(s, &bands, plan.file.file.solver.axes);
+                let sensitivity = powers.shares(s, bands, r.band(), plan.file.file.solver.axes);
                 progress.advance(plan.total_steps(s))?;
                 Ok(ScenarioResult { scenario: s.clone(), metrics, sensitivity })
             },
@@ -110,7 +113,8 @@ pub fn per_response<P, T: Send>(
     eval: impl Fn(&Scenario, &SpeedResponse, &P) -> T + Sync,
 ) -> Vec<T> {
     let file = &plan.file.file;
-    let band = plan.file.band();
+    let road_band = plan.file.road_band();
+    let band_of_speed = |v: u64| road_band.at(f64::from_bits(v) / 3.6);
     let points = &plan.expansion.design_points;
     let welch = &plan.welch;
     let bins: Vec<f64> = (0..=plan.organs.top_bin(welch)).map(|k| welch.frequency(k)).collect();
@@ -118,53 +122,63 @@ pub fn per_response<P, T: Send>(
     for (i, s) in scenarios.iter().enumerate() {
         groups.entry(response_key(s)).or_default().push(i);
     }
-    let mut used: Vec<usize> = groups.keys().map(|k| k.0).collect();
+    let mut used: Vec<(usize, SpatialBand)> = groups.keys().map(|&(p, v)| (p, band_of_speed(v))).collect();
     used.dedup();
-    // One input table per distinct (layout, waviness), built from its first design point.
-    let mut tables: Vec<(SurfaceLayout, f64, usize)> = Vec::new();
-    let mut table_of: HashMap<usize, usize> = HashMap::new();
-    for &p in &used {
+    // One input table per distinct (layout, waviness, band), built from its first design point.
+    let mut tables: Vec<(SurfaceLayout, f64, SpatialBand)> = Vec::new();
+    let mut table_of: HashMap<(usize, u64), usize> = HashMap::new();
+    for &(p, band) in &used {
         let layout = SurfaceLayout::new(&points[p].params, file.road.lines_per_footprint);
-        let i = tables.iter().position(|(l, w, _)| *l == layout && *w == points[p].waviness).unwrap_or_else(|| {
-            tables.push((layout, points[p].waviness, p));
+        let same =
+            |(l, w, b): &(SurfaceLayout, f64, SpatialBand)| *l == layout && *w == points[p].waviness && *b == band;
+        let i = tables.iter().position(same).unwrap_or_else(|| {
+            tables.push((layout, points[p].waviness, band));
             tables.len() - 1
         });
-        table_of.insert(p, i);
+        table_of.insert((p, band.lo_cpm.to_bits()), i);
     }
-    // The coherence across the road, per distinct set of lines and waviness: a patch length
-    // changes only the along-track factor.
-    let mut lateral: Vec<(&SurfaceLayout, f64)> = Vec::new();
+    // The coherence across the road, per distinct set of lines, waviness and band: a patch
+    // length changes only the along-track factor.
+    let mut lateral: Vec<(&SurfaceLayout, f64, SpatialBand)> = Vec::new();
     let lateral_of: Vec<usize> = tables
         .iter()
-        .map(|(layout, w, _)| {
-            lateral.iter().position(|(l, lw)| l.same_lines(layout) && lw == w).unwrap_or_else(|| {
-                lateral.push((layout, *w));
+        .map(|(layout, w, band)| {
+            lateral.iter().position(|(l, lw, lb)| l.same_lines(layout) && lw == w && lb == band).unwrap_or_else(|| {
+                lateral.push((layout, *w, *band));
                 lateral.len() - 1
             })
         })
         .collect();
     let coherence: Vec<Arc<TrackCoherence>> = lateral
         .par_iter()
-        .map(|&(layout, w)| Arc::new(TrackCoherence::new(layout, file.solver.contact, band, w)))
+        .map(|&(layout, w, band)| Arc::new(TrackCoherence::new(layout, file.solver.contact, band, w)))
         .collect();
     let inputs: Vec<WheelInputSpectrum> = tables
         .par_iter()
         .zip(&lateral_of)
         .map(|((layout, _, _), &c)| WheelInputSpectrum::with_coherence(layout.clone(), coherence[c].clone()))
         .collect();
+    let input_of = |p: usize, v: u64| &inputs[table_of[&(p, band_of_speed(v).lo_cpm.to_bits())]];
     let mut speeds: Vec<u64> = groups.keys().map(|k| k.1).collect();
     speeds.sort_unstable();
     speeds.dedup();
     let grids: HashMap<u64, Arc<SpeedGrid>> =
-        speeds.par_iter().map(|&v| (v, Arc::new(SpeedGrid::new(band, f64::from_bits(v) / 3.6)))).collect();
+        speeds.par_iter().map(|&v| (v, Arc::new(SpeedGrid::new(band_of_speed(v), f64::from_bits(v) / 3.6)))).collect();
     let axes = file.solver.axis_reading();
-    let models: HashMap<usize, TrackModel> =
-        used.par_iter().map(|&p| (p, TrackModel::new(&points[p].params, &inputs[table_of[&p]].layout, axes))).collect();
+    let mut modelled: Vec<usize> = used.iter().map(|&(p, _)| p).collect();
+    modelled.dedup();
+    let models: HashMap<usize, TrackModel> = modelled
+        .par_iter()
+        .map(|&p| {
+            let layout = SurfaceLayout::new(&points[p].params, file.road.lines_per_footprint);
+            (p, TrackModel::new(&points[p].params, &layout, axes))
+        })
+        .collect();
     let groups: Vec<(ResponseKey, Vec<usize>)> = groups.into_iter().collect();
     let mut out: Vec<(usize, T)> = groups
         .par_iter()
         .flat_map_iter(|&((p, speed), ref members)| {
-            let response = SpeedResponse::new(&models[&p], &inputs[table_of[&p]], grids[&speed].clone(), &bins);
+            let response = SpeedResponse::new(&models[&p], input_of(p, speed), grids[&speed].clone(), &bins);
             let prepared = prepare(&response);
             members.iter().map(|&i| (i, eval(scenarios[i], &response, &prepared))).collect::<Vec<_>>()
         })
@@ -342,7 +356,7 @@ impl BandPowers {
 
     /// The shares of scenario `s`: every axis, OVTV² (Σ k²·aw², the linear axes ∝ G_d, the
     /// squared ones ∝ G_d²), MSDV².
-    fn shares(&self, s: &Scenario, bands: &[(f64, f64)], axes: AxisDefinition) -> Vec<BandShare> {
+    fn shares(&self, s: &Scenario, bands: &[(f64, f64)], road: SpatialBand, axes: AxisDefinition) -> Vec<BandShare> {
         let scale = class_scale(s);
         let mut out = Vec::new();
         let mut push = |metric: String, powers: &[f64]| {
@@ -351,6 +365,7 @@ impl BandPowers {
                 metric: metric.clone(),
                 band_lo_cpm: lo,
                 band_hi_cpm: hi,
+                in_road_band: lo >= road.lo_cpm,
                 share: p / total,
             }));
         };

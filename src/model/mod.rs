@@ -5,6 +5,7 @@ pub mod assembly;
 pub mod modal;
 pub mod nonlinear;
 pub mod params;
+pub mod plausibility;
 pub mod poles;
 pub mod response;
 pub mod statics;

@@ -6,8 +6,11 @@
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
-use super::assembly::{body_corners, full_inertia, LinearModel, FIRST_WHEEL, N_WHEEL, PITCH, ROLL, SPRUNG_Z};
-use super::params::Params;
+use super::assembly::{
+    body_corners, full_inertia, links, Coord, LinearModel, Point, SeatMount, FIRST_WHEEL, N_WHEEL, PITCH, ROLL,
+    SPRUNG_Z,
+};
+use super::params::{Params, HUMAN_LINKS, SEAT};
 
 /// Standard acceleration of gravity (m/s²): a defined constant (3rd CGPM, 1901), not a
 /// parameter of the car.
@@ -24,6 +27,44 @@ pub struct StaticEquilibrium {
     pub suspension_compression_m: [f64; N_WHEEL],
     /// Static compression of each tyre (m).
     pub tyre_compression_m: [f64; N_WHEEL],
+    /// Static compression of the driver's cushion, the pelvis–seat link (m); absent in
+    /// datasets written before it was recorded.
+    #[serde(default)]
+    pub seat_compression_m: f64,
+}
+
+/// [min, max] of each figure of [`StaticEquilibrium`] over a design's points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StaticRange {
+    pub tyre_load_n: [[f64; 2]; N_WHEEL],
+    pub suspension_compression_m: [[f64; 2]; N_WHEEL],
+    pub tyre_compression_m: [[f64; 2]; N_WHEEL],
+    pub seat_compression_m: [f64; 2],
+}
+
+impl StaticRange {
+    /// The range over `states`; `None` when there are none.
+    pub fn over<'a>(states: impl IntoIterator<Item = &'a StaticEquilibrium>) -> Option<Self> {
+        let widen = |r: &mut [f64; 2], x: f64| *r = [r[0].min(x), r[1].max(x)];
+        let mut states = states.into_iter();
+        let first = states.next()?;
+        let point = |x: f64| [x, x];
+        let mut range = StaticRange {
+            tyre_load_n: first.tyre_load_n.map(point),
+            suspension_compression_m: first.suspension_compression_m.map(point),
+            tyre_compression_m: first.tyre_compression_m.map(point),
+            seat_compression_m: point(first.seat_compression_m),
+        };
+        for s in states {
+            for w in 0..N_WHEEL {
+                widen(&mut range.tyre_load_n[w], s.tyre_load_n[w]);
+                widen(&mut range.suspension_compression_m[w], s.suspension_compression_m[w]);
+                widen(&mut range.tyre_compression_m[w], s.tyre_compression_m[w]);
+            }
+            widen(&mut range.seat_compression_m, s.seat_compression_m);
+        }
+        Some(range)
+    }
 }
 
 impl StaticEquilibrium {
@@ -51,8 +92,17 @@ impl StaticEquilibrium {
                 wheel(w) - (z[SPRUNG_Z] + lever * z[PITCH] + track * z[ROLL])
             }),
             tyre_compression_m: std::array::from_fn(|w| -wheel(w)),
+            seat_compression_m: seat_compression_m(params, &z),
         }
     }
+}
+
+/// Compression of the link the driver sits on, from the static displacements `z`.
+fn seat_compression_m(params: &Params, z: &DVector<f64>) -> f64 {
+    let (name, _, _) = HUMAN_LINKS.iter().find(|l| l.2 == SEAT).expect("the driver sits on a seat link");
+    let link = links(params, SeatMount::SprungMass).into_iter().find(|l| l.name == *name).expect("a link of the model");
+    let at = |p: &Point| -> f64 { p.iter().map(|&(c, k)| if let Coord::Dof(i) = c { k * z[i] } else { 0.0 }).sum() };
+    at(&link.lower) - at(&link.upper)
 }
 
 #[cfg(test)]

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use super::schema::DatasetTable;
 use crate::error::{Error, Result};
 use crate::metrics::axes::AxisDefinition;
-use crate::model::statics::StaticEquilibrium;
+use crate::model::statics::{StaticEquilibrium, StaticRange};
 use crate::scenario::Shard;
 
 /// What a dataset is: identical for every shard of one sweep.
@@ -44,7 +44,12 @@ pub struct Manifest {
     pub axes: AxisDefinition,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tilt_gravity: Option<bool>,
+    /// The widest band any ride's road is generated over (cycles/m): the lowest lower edge.
     pub road_band_cpm: [f64; 2],
+    /// How each ride's band was chosen: "fixed" (`[road] band_cpm`; datasets written before
+    /// it was recorded) or "follows the metrics" (the scenarios table's `road_band_lo_cpm`).
+    #[serde(default = "fixed_band")]
+    pub road_band: String,
     pub road_dx_m: f64,
     pub lines_per_footprint: usize,
     pub checkpoint_s: f64,
@@ -54,9 +59,16 @@ pub struct Manifest {
     /// absent in datasets written before it was recorded.
     #[serde(default)]
     pub static_equilibrium: Option<StaticEquilibrium>,
+    /// [min, max] of each static figure over the design points, when there are factors.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub static_range: Option<StaticRange>,
     /// Completion records of the shards, filled in by single-shard runs and by `analyze`.
     #[serde(default)]
     pub shards: BTreeMap<String, ShardRecord>,
+}
+
+fn fixed_band() -> String {
+    "fixed".into()
 }
 
 fn axes_before_the_record() -> AxisDefinition {

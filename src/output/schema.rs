@@ -13,7 +13,7 @@ use crate::model::params::SEGMENTS;
 use crate::model::Nonlinearity;
 use crate::road::iri::expected_iri_m_km;
 use crate::road::measured::MeasuredProfile;
-use crate::road::{RoughnessClass, SpatialBand};
+use crate::road::{RoadBand, RoughnessClass};
 use crate::scenario::{BandShare, DesignPoint, ScenarioResult};
 
 /// What every row of a run shares.
@@ -25,8 +25,8 @@ pub struct RunColumns<'a> {
     pub method: &'a str,
     pub factor_paths: &'a [String],
     pub design_points: &'a [DesignPoint],
-    /// The generated roads' band.
-    pub band: SpatialBand,
+    /// How each ride's generated road band is chosen.
+    pub road_band: RoadBand,
     /// The measured road of a `[road] profile` sweep.
     pub measured: Option<&'a MeasuredProfile>,
     /// The axes' definition (it names the rotations' units).
@@ -71,14 +71,16 @@ fn push_inputs(t: &mut Table, results: &[ScenarioResult], run: &RunColumns) {
     let waviness = |r: &ScenarioResult| run.design_points[r.scenario.design_point].waviness;
     t.push("waviness", float(results, waviness));
     // One integral per (class, waviness), not per row.
-    let mut iri: BTreeMap<(RoughnessClass, u64), f64> = BTreeMap::new();
+    let band = |r: &ScenarioResult| run.road_band.at(r.scenario.top_speed_m_s());
+    let iri_key = |r: &ScenarioResult, c: RoughnessClass| (c, waviness(r).to_bits(), band(r).lo_cpm.to_bits());
+    let mut iri: BTreeMap<(RoughnessClass, u64, u64), f64> = BTreeMap::new();
     for r in results {
         if let Some(c) = class(r) {
-            let w = waviness(r);
-            iri.entry((c, w.to_bits())).or_insert_with(|| expected_iri_m_km(c.gd_n0_m3(), w, run.band));
+            iri.entry(iri_key(r, c)).or_insert_with(|| expected_iri_m_km(c.gd_n0_m3(), waviness(r), band(r)));
         }
     }
-    t.push("expected_iri_m_km", float(results, |r| class(r).map_or(f64::NAN, |c| iri[&(c, waviness(r).to_bits())])));
+    t.push("expected_iri_m_km", float(results, |r| class(r).map_or(f64::NAN, |c| iri[&iri_key(r, c)])));
+    t.push("road_band_lo_cpm", float(results, |r| if class(r).is_some() { band(r).lo_cpm } else { f64::NAN }));
     t.push("measured_iri_m_km", float(results, |r| measured(r).map_or(f64::NAN, |m| m.iri_m_km)));
     t.push("speed_kmh", float(results, |r| r.scenario.speed_kmh));
     t.push(
@@ -227,6 +229,7 @@ pub fn sensitivity_table(results: &[ScenarioResult]) -> Table {
     t.push("metric", Values::Category(rows.iter().map(|(_, b)| b.metric.clone()).collect()));
     t.push("band_lo_cpm", f(&|b| b.band_lo_cpm));
     t.push("band_hi_cpm", f(&|b| b.band_hi_cpm));
+    t.push("in_road_band", Values::Bool(rows.iter().map(|(_, b)| b.in_road_band).collect()));
     t.push("share", f(&|b| b.share));
     t
 }

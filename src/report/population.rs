@@ -88,10 +88,11 @@ fn sobol_figures(mut section: Section, p: &Population, msi: &str) -> Section {
             name: format!("sobol_{k}"),
             title: format!("Sobol' indices of {}", r.metric),
             caption: format!(
-                "analysis/sobol.parquet: s1, st and their 95 % half-widths of {} over {} samples, {}.",
+                "analysis/sobol.parquet: s1, st and their 95 % half-widths of {} over {} samples, {}; {}.",
                 r.metric,
                 i.samples,
-                p.groups[r.group].name()
+                p.groups[r.group].name(),
+                p.spread_text(r).unwrap_or_else(|| "its spread over the design is not known".into())
             ),
             plot: Plot::Bars {
                 value: Axis::linear("Sobol' index").over(lowest, 1.0),

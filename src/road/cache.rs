@@ -31,6 +31,8 @@ pub struct RoadKey {
     pub contact: Contact,
     /// ISO 8608 waviness w of the road's PSD.
     pub waviness: f64,
+    /// The spatial band it is generated over.
+    pub band: SpatialBand,
     /// Discrete events on the road, if any.
     pub events: Option<RideEvents>,
 }
@@ -60,6 +62,8 @@ pub struct RoadNeed {
     pub params: Params,
     /// ISO 8608 waviness w of the road's PSD.
     pub waviness: f64,
+    /// The spatial band of its road.
+    pub band: SpatialBand,
     /// The road length it travels (m).
     pub length_m: f64,
     pub events: Option<RideEvents>,
@@ -96,7 +100,7 @@ struct BlockCache {
 pub struct RoadSet {
     pub keys: Vec<RoadKey>,
     /// The key whose generated blocks each key reads: the first with its seed, layout,
-    /// contact and waviness (itself unless it has events).
+    /// contact, waviness and band (itself unless it has events).
     source: Vec<usize>,
     /// The along-track average of the events' elevation of each key with events and
     /// footprint contact (empty otherwise).
@@ -154,7 +158,6 @@ impl RoadSet {
         contact: Contact,
         lines_per_footprint: usize,
         dx_m: f64,
-        band: SpatialBand,
         measured: Option<Arc<MeasuredProfile>>,
     ) -> Result<(RoadSet, Vec<usize>)> {
         let lines_per_footprint = measured.as_ref().map_or(lines_per_footprint, |m| m.lines_per_track);
@@ -164,7 +167,14 @@ impl RoadSet {
         let mut index = Vec::new();
         for need in needs {
             let layout = SurfaceLayout::new(&need.params, lines_per_footprint);
-            let key = RoadKey { seed: need.seed, layout, contact, waviness: need.waviness, events: need.events };
+            let key = RoadKey {
+                seed: need.seed,
+                layout,
+                contact,
+                waviness: need.waviness,
+                band: need.band,
+                events: need.events,
+            };
             let length = need.length_m;
             let k = match keys.iter().position(|k| *k == key) {
                 Some(k) => k,
@@ -180,16 +190,17 @@ impl RoadSet {
             index.push(k);
         }
         let grids: Vec<RoadGrid> =
-            keys.iter().zip(&lengths).map(|(k, &l)| RoadGrid::covering(l, dx_m, band, k.waviness)).collect();
+            keys.iter().zip(&lengths).map(|(k, &l)| RoadGrid::covering(l, dx_m, k.band, k.waviness)).collect();
         if let Some(m) = &measured {
             check_measured_reach(m, &keys, &grids, dx_m)?;
         }
         let mut designs: Vec<Arc<OnceLock<StreamDesign>>> = Vec::new();
         let mut source = Vec::new();
         for (i, k) in keys.iter().enumerate() {
-            let family = keys[..i].iter().position(|o| o.layout == k.layout && o.waviness == k.waviness);
+            let same_family = |o: &RoadKey| o.layout == k.layout && o.waviness == k.waviness && o.band == k.band;
+            let family = keys[..i].iter().position(same_family);
             designs.push(family.map_or_else(|| Arc::new(OnceLock::new()), |j| designs[j].clone()));
-            let unit = |o: &RoadKey| o.seed == k.seed && o.layout == k.layout && o.waviness == k.waviness;
+            let unit = |o: &RoadKey| o.seed == k.seed && same_family(o);
             source.push(keys[..i].iter().position(unit).unwrap_or(i));
         }
         // A block is kept between its rides when several rides read it, whatever their events.
@@ -204,9 +215,10 @@ impl RoadSet {
         for (i, k) in keys.iter().enumerate() {
             let weights = match (&k.events, contact) {
                 (Some(_), Contact::Footprint) => {
-                    match (0..i).find(|&o| keys[o].layout == k.layout && !event_weights[o].is_empty()) {
+                    let same = |o: usize| keys[o].layout == k.layout && keys[o].band.hi_cpm == k.band.hi_cpm;
+                    match (0..i).find(|&o| same(o) && !event_weights[o].is_empty()) {
                         Some(o) => event_weights[o].clone(),
-                        None => footprint_weights(&k.layout, dx_m, band),
+                        None => footprint_weights(&k.layout, dx_m, k.band),
                     }
                 }
                 _ => Vec::new(),
@@ -219,7 +231,7 @@ impl RoadSet {
             .filter(|&k| source_riders[k] > 1)
             .map(|k| {
                 let outputs = track_outputs(&keys[k]);
-                let geometry = BlockGeometry::new(&keys[k].layout, dx_m, band, &outputs);
+                let geometry = BlockGeometry::new(&keys[k].layout, dx_m, keys[k].band, &outputs);
                 let longest = (0..keys.len()).filter(|&o| source[o] == k).map(|o| grids[o].n_samples).max();
                 longest.unwrap_or(0).div_ceil(geometry.block_len) * geometry.block_bytes(outputs.len())
             })
@@ -544,16 +556,16 @@ mod tests {
     #[test]
     fn a_shared_road_is_made_once_per_block() {
         let params = Params::default();
-        let band = SpatialBand { lo_cpm: 0.011, hi_cpm: 10.0 };
         // 20 km on one seed, point contact: 8 blocks of 2.6 km, more than the working blocks.
         let needs = (0..2).map(|_| RoadNeed {
             seed: 1,
             params: params.clone(),
             waviness: 2.0,
+            band: SpatialBand::PAPER,
             length_m: 20_000.0,
             events: None,
         });
-        let (roads, index) = RoadSet::plan(needs, Contact::Point, 5, 0.01, band, None).unwrap();
+        let (roads, index) = RoadSet::plan(needs, Contact::Point, 5, 0.01, None).unwrap();
         assert_eq!(index, [0, 0]);
         roads.prepare(&[0]);
         let n = roads.grids[0].n_samples;

@@ -12,7 +12,7 @@ pub mod spectrum;
 pub mod stream;
 pub mod surface;
 
-pub use spectrum::{Roughness, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
+pub use spectrum::{RoadBand, Roughness, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
 pub use surface::{Contact, RoadGrid, RoadOutput, SurfaceLayout};
 
 use crate::dsp::psd::Welch;

@@ -1,6 +1,7 @@
-//! Road filters designed ahead of time for the default road families and shipped in the
-//! binary: designing one (FFT plans, a dozen long transforms and the noise-grid check) costs
-//! more than the integration of a short run. `StreamDesign::new` takes a shipped design when
+//! Road filters designed ahead of time for the paper's road family (`band_cpm = [0.011, 10]`)
+//! and shipped in the binary: designing one (FFT plans, a dozen long transforms and the
+//! noise-grid check) costs about 40 ms, more than the integration of a short run. The bands
+//! that follow the metrics (one per half-octave of speed) are designed when asked for. `StreamDesign::new` takes a shipped design when
 //! its inputs are exactly those it was made from, and designs the filter otherwise.
 //!
 //! The files under `data/road/` are written by the test that also checks them
@@ -28,7 +29,7 @@ pub type Responses = Vec<Vec<Option<Cow<'static, [f64]>>>>;
 /// Version of the file format and of the key; a key of another version never matches.
 const FORMAT: u32 = 1;
 
-/// The shipped designs, by file name under `data/road/`: the default footprint road (the
+/// The shipped designs, by file name under `data/road/`: the paper's footprint road (the
 /// default contact; point contact's filter, a third as large, is designed when asked for).
 pub const SHIPPED: &[(&str, &Aligned<[u8]>)] = &[("design-footprint.bin", FOOTPRINT)];
 

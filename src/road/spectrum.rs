@@ -156,11 +156,31 @@ pub struct SpatialBand {
 
 impl Default for SpatialBand {
     fn default() -> Self {
-        SpatialBand { lo_cpm: 0.011, hi_cpm: 10.0 }
+        Self::PAPER
     }
 }
 
+/// Steps per octave of the lower edges a band that follows the metrics takes: speeds whose
+/// edges round down to one step share one road filter and one road.
+const EDGE_STEPS_PER_OCTAVE: f64 = 2.0;
+
 impl SpatialBand {
+    /// The source paper's band (cycles/m): wavelengths of 0.1–91 m.
+    pub const PAPER: SpatialBand = SpatialBand { lo_cpm: 0.011, hi_cpm: 10.0 };
+
+    /// The band a ride whose top speed is `speed_m_s` needs so that the road holds every
+    /// frequency from `lowest_hz` up (the slowest weighting's band-limiting high pass): the
+    /// lower edge at `lowest_hz / v`, or the paper's where that is lower, rounded down to a
+    /// half-octave below the paper's edge; the upper edge the paper's. The ISO 8608 line goes on
+    /// down to it.
+    pub fn following_metrics(speed_m_s: f64, lowest_hz: f64) -> SpatialBand {
+        let needed = lowest_hz / speed_m_s;
+        if needed.is_nan() || needed >= Self::PAPER.lo_cpm {
+            return Self::PAPER;
+        }
+        let steps = (EDGE_STEPS_PER_OCTAVE * (Self::PAPER.lo_cpm / needed).log2()).ceil();
+        SpatialBand { lo_cpm: Self::PAPER.lo_cpm * 2f64.powf(-steps / EDGE_STEPS_PER_OCTAVE), ..Self::PAPER }
+    }
     pub fn contains(&self, n_cpm: f64) -> bool {
         n_cpm >= self.lo_cpm && n_cpm <= self.hi_cpm
     }
@@ -187,6 +207,33 @@ impl SpatialBand {
     }
 }
 
+/// How a sweep's rides get their road band.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RoadBand {
+    /// `[road] band_cpm`: one band for every ride.
+    Fixed(SpatialBand),
+    /// The default: [`SpatialBand::following_metrics`] at each ride's top speed.
+    FollowsMetrics { lowest_hz: f64 },
+}
+
+impl RoadBand {
+    /// The band of a ride whose top speed is `top_speed_m_s`.
+    pub fn at(&self, top_speed_m_s: f64) -> SpatialBand {
+        match *self {
+            RoadBand::Fixed(band) => band,
+            RoadBand::FollowsMetrics { lowest_hz } => SpatialBand::following_metrics(top_speed_m_s, lowest_hz),
+        }
+    }
+
+    /// The rule in words, as the manifest records it.
+    pub fn rule(&self) -> &'static str {
+        match self {
+            RoadBand::Fixed(_) => "fixed",
+            RoadBand::FollowsMetrics { .. } => "follows the metrics",
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -198,6 +245,22 @@ mod tests {
         assert!((RoughnessClass::H.gd_n0_m3() - 262144e-6).abs() < 1e-12);
         assert_eq!("c".parse::<RoughnessClass>().unwrap(), RoughnessClass::C);
         assert!("X".parse::<RoughnessClass>().is_err());
+    }
+
+    /// Wf's 0.08 Hz at 180 km/h is n = 0.0016 cycles/m (625 m): the edge rounds down to the
+    /// half-octave step 0.011·2^(−3) = 0.001375 (0.00194 = 0.011·2^(−2.5) is too high); at 20 km/h the paper's
+    /// 0.011 already reaches 0.061 Hz.
+    #[test]
+    fn a_band_that_follows_the_metrics_reaches_the_slowest_weighting() {
+        for v_kmh in [30.0f64, 40.0, 80.0, 120.0, 180.0, 400.0] {
+            let band = SpatialBand::following_metrics(v_kmh / 3.6, 0.08);
+            let needed = 0.08 / (v_kmh / 3.6);
+            assert!(band.lo_cpm <= needed && band.lo_cpm > needed / 2f64.sqrt(), "{v_kmh} km/h: {band:?}");
+            assert_eq!(band.hi_cpm, 10.0);
+        }
+        assert!((SpatialBand::following_metrics(50.0, 0.08).lo_cpm - 0.011 * 2f64.powf(-3.0)).abs() < 1e-15);
+        assert_eq!(SpatialBand::following_metrics(20.0 / 3.6, 0.08), SpatialBand::PAPER);
+        assert_eq!(RoadBand::Fixed(SpatialBand::PAPER).at(50.0), SpatialBand::PAPER);
     }
 
     #[test]

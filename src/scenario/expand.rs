@@ -14,6 +14,8 @@ use crate::error::{Error, Result};
 use crate::model::modal::check_time_step;
 use crate::model::nonlinear::with_stops_engaged;
 use crate::model::params::{default_table, matching_leaves, merge_overrides, read_toml, set_path};
+use crate::model::plausibility;
+use crate::model::statics::StaticEquilibrium;
 use crate::model::{Nonlinearity, Params};
 use crate::road::events::RoadEvents;
 use crate::road::spectrum::validate_waviness;
@@ -86,6 +88,14 @@ impl Scenario {
         self.speed_kmh / 3.6
     }
 
+    /// The highest speed of the ride (m/s): its constant speed, or its profile's top.
+    pub fn top_speed_m_s(&self) -> f64 {
+        match self.varying_profile() {
+            None => self.speed_m_s(),
+            Some(p) => p.speed_kmh.iter().copied().fold(0.0, f64::max) / 3.6,
+        }
+    }
+
     /// The profile whose speed changes, if the scenario drives one.
     pub fn varying_profile(&self) -> Option<&SpeedProfile> {
         self.profile.as_deref().filter(|p| !p.is_flat())
@@ -152,6 +162,8 @@ pub struct DesignPoint {
     pub waviness: f64,
     /// The forces beyond the linear model its time paths include (its sweep's).
     pub nonlinearity: Nonlinearity,
+    /// Its static equilibrium (checked plausible).
+    pub statics: StaticEquilibrium,
 }
 
 /// The design factor that varies the roads' waviness instead of a parameter.
@@ -194,7 +206,8 @@ impl Expansion {
             for (values, sobol) in unit_design(&file.factors, sweep) {
                 let design =
                     PointDesign { file, base: &base, keys: &keys, paths: &factor_paths, at_source: &at_source };
-                design_points.push(design.point(values, sobol, sweep.nonlinearity(&file.file.solver))?);
+                let index = design_points.len();
+                design_points.push(design.point(index, values, sobol, sweep.nonlinearity(&file.file.solver))?);
                 sweep_of_point.push(sweep_index);
             }
             let dimensions = SweepDimensions::of(file, sweep_index)?;
@@ -269,9 +282,23 @@ struct PointDesign<'a> {
 }
 
 impl PointDesign<'_> {
-    fn point(&self, values: Vec<f64>, sobol: Option<SobolRole>, nonlinearity: Nonlinearity) -> Result<DesignPoint> {
+    fn point(
+        &self,
+        index: usize,
+        values: Vec<f64>,
+        sobol: Option<SobolRole>,
+        nonlinearity: Nonlinearity,
+    ) -> Result<DesignPoint> {
         let (file, at_source) = (self.file, self.at_source);
         let params = design_params(self.base, self.keys, &values, &file.origin, self.paths)?;
+        let statics = StaticEquilibrium::of(&params);
+        plausibility::check(&params, &statics).map_err(|why| {
+            Error::input(format!(
+                "{}: design point {index} ({}{at_source}) is not a car that can exist: {why}",
+                file.origin,
+                describe(self.paths, &values)
+            ))
+        })?;
         let engaged = nonlinearity.bump_stops.then(|| with_stops_engaged(&params));
         let checks = [(&params, ""), (engaged.as_ref().unwrap_or(&params), " with the bump stops engaged")];
         for (checked, what) in checks {
@@ -291,7 +318,7 @@ impl PointDesign<'_> {
             }
             None => file.file.road.waviness,
         };
-        Ok(DesignPoint { values, sobol, params, waviness, nonlinearity })
+        Ok(DesignPoint { values, sobol, params, waviness, nonlinearity, statics })
     }
 }
 
@@ -432,6 +459,15 @@ impl FactorKeys {
             return Ok(FactorKeys { path: None, scaled: Vec::new() });
         }
         if !factor.scale {
+            if matching_leaves(base, &factor.name).is_empty() {
+                // The parameters' own refusal lists the keys that exist.
+                let mut table = base.clone();
+                let why = set_path(&mut table, &factor.name, 1.0, at)
+                    .and_then(|_| Params::from_table(table, at).map(|_| ()))
+                    .err()
+                    .map_or_else(String::new, |e| format!(" ({})", e.message.trim_start_matches(&format!("{at}: "))));
+                return Err(Error::input(format!("{at}: unknown parameter `{}`{why}", factor.name)));
+            }
             return Ok(FactorKeys { path: Some(factor.name.clone()), scaled: Vec::new() });
         }
         let scaled = matching_leaves(base, &factor.name);
@@ -721,7 +757,7 @@ mod design_tests {
         }
         // A stiffness that a normal takes below zero with probability Φ(−3) = 1.35e-3.
         let negative = format!(
-            "{SWEEP}design = \"lhs\"\nsamples = 4\n[factors]\n\"vehicle.tyre_stiffness\" = {{ dist = \"normal\", mean = 30000, sd = 10000 }}\n"
+            "{SWEEP}design = \"lhs\"\nsamples = 4\n[factors]\n\"vehicle.tyre_stiffness\" = {{ dist = \"normal\", mean = 210000, sd = 70000 }}\n"
         );
         let err = expand(&negative).unwrap_err();
         eprintln!("{}", err.message);
@@ -731,7 +767,7 @@ mod design_tests {
         // Truncated, it runs.
         let truncated = negative
             .replace("\"normal\"", "\"truncnormal\"")
-            .replace("sd = 10000 }", "sd = 10000, min = 5000, max = 60000 }");
+            .replace("sd = 70000 }", "sd = 70000, min = 150000, max = 300000 }");
         expand(&truncated).unwrap();
         // A scale pattern that matches no key.
         let nothing =

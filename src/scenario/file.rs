@@ -36,10 +36,11 @@ use crate::error::{Error, Result};
 use crate::metrics::axes::{AxisDefinition, AxisReading};
 use crate::metrics::sickness::MsdvTotal;
 use crate::metrics::spine::WorkingLife;
+use crate::metrics::weighting::Weighting;
 use crate::model::{Nonlinearity, TyreContact};
 use crate::road::events::{RoadEventSpec, RoadEvents};
 use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
-use crate::road::{Contact, RoughnessClass, SpatialBand};
+use crate::road::{Contact, RoadBand, RoughnessClass, SpatialBand};
 
 /// Largest `samples` of a `sobol` design: the length of the scrambled sequence.
 pub const MAX_SOBOL_SAMPLES: usize = 1 << 16;
@@ -159,9 +160,11 @@ impl SolverSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RoadSection {
-    /// Spatial band [lo, hi] of the generated roads (cycles/m).
-    #[serde(default = "default_band")]
-    pub band_cpm: [f64; 2],
+    /// Spatial band [lo, hi] of the generated roads (cycles/m), one for every ride (the
+    /// paper's is [0.011, 10]); by default each ride's band follows its metrics
+    /// ([`SpatialBand::following_metrics`] at its top speed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub band_cpm: Option<[f64; 2]>,
     /// Road sample spacing (m).
     #[serde(default = "default_dx")]
     pub dx_m: f64,
@@ -225,10 +228,6 @@ fn default_tilt_gravity() -> bool {
 fn default_bump_stops() -> bool {
     true
 }
-fn default_band() -> [f64; 2] {
-    let b = SpatialBand::default();
-    [b.lo_cpm, b.hi_cpm]
-}
 fn default_dx() -> f64 {
     0.01
 }
@@ -258,7 +257,7 @@ impl Default for SolverSection {
 impl Default for RoadSection {
     fn default() -> Self {
         RoadSection {
-            band_cpm: default_band(),
+            band_cpm: None,
             dx_m: default_dx(),
             lines_per_footprint: default_lines(),
             waviness: default_waviness(),
@@ -289,6 +288,13 @@ impl Default for OutputSection {
             msdv_fore_aft: false,
         }
     }
+}
+
+/// The default road band: each ride's reaches down to the slowest weighting's band-limiting
+/// high pass (Wf's 0.08 Hz) at the ride's top speed.
+pub fn metrics_road_band() -> RoadBand {
+    let lowest_hz = Weighting::ALL.iter().map(|w| w.params().f1).fold(f64::INFINITY, f64::min);
+    RoadBand::FollowsMetrics { lowest_hz }
 }
 
 /// The whole file; `S` is one `[sweep]` table or a list of `[[sweep]]` tables.
@@ -447,7 +453,7 @@ impl Scenarios {
             )));
         }
         let r = &self.file.road;
-        let band = SpatialBand { lo_cpm: r.band_cpm[0], hi_cpm: r.band_cpm[1] };
+        let band = self.reference_band();
         band.validate(&format!("{o}: road.band_cpm"))?;
         band.validate_spacing(r.dx_m, &format!("{o}: road.dx_m"))?;
         validate_waviness(r.waviness, &format!("{o}: road.waviness"))?;
@@ -621,7 +627,18 @@ impl Scenarios {
         Ok(())
     }
 
-    pub fn band(&self) -> SpatialBand {
-        SpatialBand { lo_cpm: self.file.road.band_cpm[0], hi_cpm: self.file.road.band_cpm[1] }
+    /// How the rides get their road band: `[road] band_cpm`, or following the metrics down
+    /// to the slowest weighting's band-limiting high pass. A measured road's rides read it
+    /// through [`Self::reference_band`].
+    pub fn road_band(&self) -> RoadBand {
+        if self.file.road.band_cpm.is_some() || self.profile_path.is_some() {
+            return RoadBand::Fixed(self.reference_band());
+        }
+        metrics_road_band()
+    }
+
+    /// `[road] band_cpm`, or the paper's band: what a measured road's fit and resampling read.
+    pub fn reference_band(&self) -> SpatialBand {
+        self.file.road.band_cpm.map_or(SpatialBand::PAPER, |[lo_cpm, hi_cpm]| SpatialBand { lo_cpm, hi_cpm })
     }
 }

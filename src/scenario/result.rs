@@ -19,5 +19,8 @@ pub struct BandShare {
     pub metric: String,
     pub band_lo_cpm: f64,
     pub band_hi_cpm: f64,
+    /// Whether the band lies in the generated road band (the others carry what the ISO 8608
+    /// line continued below it would add).
+    pub in_road_band: bool,
     pub share: f64,
 }

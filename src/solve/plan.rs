@@ -51,6 +51,40 @@ pub struct Plan {
     pub road_of: Vec<usize>,
 }
 
+/// Refuse a ride too short for the organ PSD's resolution (`min_ride_s`), shorter than an
+/// explicit checkpoint interval, or too long for the step counters at `dt_s`.
+fn refuse_unfit_rides(file: &Scenarios, expansion: &Expansion, min_ride_s: f64, dt_s: f64) -> Result<()> {
+    for s in &expansion.scenarios {
+        if s.duration_s() < min_ride_s {
+            return Err(Error::input(format!(
+                "{}: scenario {} ({}) rides {:.1} s; the organ PSD at [output] psd_resolution_hz = {} needs \
+                 at least {:.1} s (a coarser resolution takes shorter rides)",
+                file.origin,
+                s.id,
+                s.key(),
+                s.duration_s(),
+                file.file.output.psd_resolution_hz,
+                min_ride_s
+            )));
+        }
+        let longer = file.file.output.explicit_checkpoint_s.filter(|&c| c > s.duration_s() + 0.5 * dt_s);
+        if let Some(checkpoint_s) = longer {
+            return Err(Error::input(format!(
+                "{}: output.checkpoint_s = {checkpoint_s} is longer than scenario {} ({}), which rides {:.1} s: \
+                 expected at most the shortest ride",
+                file.origin,
+                s.id,
+                s.key(),
+                s.duration_s()
+            )));
+        }
+        if s.duration_s() / dt_s > (u32::MAX / 2) as f64 {
+            return Err(Error::input(format!("{}: scenario {} is too long for dt_s = {dt_s}", file.origin, s.id)));
+        }
+    }
+    Ok(())
+}
+
 impl Plan {
     /// The plan of a scenario file given as text, named `origin` in errors, its paths
     /// relative to the current directory, with the default parameters and organs.
@@ -80,33 +114,7 @@ impl Plan {
             decimation.output_rate_hz,
         );
         let min_ride_s = welch.nperseg() as f64 / decimation.output_rate_hz;
-        for s in &expansion.scenarios {
-            if s.duration_s() < min_ride_s {
-                return Err(Error::input(format!(
-                    "{}: scenario {} ({}) rides {:.1} s; the organ PSD at {} Hz resolution needs at least {:.1} s",
-                    file.origin,
-                    s.id,
-                    s.key(),
-                    s.duration_s(),
-                    file.file.output.psd_resolution_hz,
-                    min_ride_s
-                )));
-            }
-            let longer = file.file.output.explicit_checkpoint_s.filter(|&c| c > s.duration_s() + 0.5 * dt_s);
-            if let Some(checkpoint_s) = longer {
-                return Err(Error::input(format!(
-                    "{}: output.checkpoint_s = {checkpoint_s} is longer than scenario {} ({}), which rides {:.1} s: \
-                     expected at most the shortest ride",
-                    file.origin,
-                    s.id,
-                    s.key(),
-                    s.duration_s()
-                )));
-            }
-            if s.duration_s() / dt_s > (u32::MAX / 2) as f64 {
-                return Err(Error::input(format!("{}: scenario {} is too long for dt_s = {dt_s}", file.origin, s.id)));
-            }
-        }
+        refuse_unfit_rides(&file, &expansion, min_ride_s, dt_s)?;
         let models = expansion
             .design_points
             .iter()
@@ -114,6 +122,7 @@ impl Plan {
             .collect::<Result<Vec<_>>>()?;
         let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
         let road = &file.file.road;
+        let road_band = file.road_band();
         let needs = expansion.scenarios.iter().map(|s| {
             let point = &expansion.design_points[s.design_point];
             let travelled = match s.varying_profile() {
@@ -136,16 +145,16 @@ impl Plan {
                 seed: s.seed,
                 params: point.params.clone(),
                 waviness: point.waviness,
+                band: road_band.at(s.top_speed_m_s()),
                 length_m: travelled + wheelbase + ROAD_MARGIN_M,
                 events,
             }
         });
         let measured = match &file.profile_path {
-            Some(path) => Some(Arc::new(load_profile(path, road.dx_m, file.band(), road.waviness)?)),
+            Some(path) => Some(Arc::new(load_profile(path, road.dx_m, file.reference_band(), road.waviness)?)),
             None => None,
         };
-        let (roads, road_of) =
-            RoadSet::plan(needs, solver.contact, road.lines_per_footprint, road.dx_m, file.band(), measured)?;
+        let (roads, road_of) = RoadSet::plan(needs, solver.contact, road.lines_per_footprint, road.dx_m, measured)?;
         let max_measure_steps =
             expansion.scenarios.iter().map(|s| (s.duration_s() / dt_s).round() as u32).max().unwrap_or(0);
         let psd_bins = psd_bins(&organs, &welch, file.file.output.spectra);

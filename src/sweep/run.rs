@@ -10,7 +10,7 @@ use sha2::{Digest, Sha256};
 use crate::error::{Error, Result};
 use crate::evaluate::Evaluator;
 use crate::metrics::axes::AxisDefinition;
-use crate::model::statics::StaticEquilibrium;
+use crate::model::statics::{StaticEquilibrium, StaticRange};
 use crate::model::Params;
 use crate::output::dataset::{Dataset, Manifest, ShardRecord};
 use crate::output::schema::{DatasetTable, RunColumns};
@@ -46,8 +46,9 @@ pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
     let solver = &f.file.solver;
     // The axes are hashed as read: a default that changed must not resume another's parts.
     let axes = format!("axes {} tilt_gravity {}", solver.axes, solver.tilt_gravity);
+    let band = format!("road band {}", f.road_band().rule());
     let mut hash = Sha256::new();
-    for part in [f.text.as_str(), &params_toml, &organs_toml, method, &shard_count.to_string(), &axes] {
+    for part in [f.text.as_str(), &params_toml, &organs_toml, method, &shard_count.to_string(), &axes, &band] {
         hash.update(part.as_bytes());
         hash.update([0u8]);
     }
@@ -67,7 +68,8 @@ pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
         contact: solver.contact.name().into(),
         axes: solver.axes,
         tilt_gravity: (solver.axes == AxisDefinition::Iso).then_some(solver.tilt_gravity),
-        road_band_cpm: f.file.road.band_cpm,
+        road_band_cpm: widest_band(plan),
+        road_band: f.road_band().rule().into(),
         road_dx_m: f.file.road.dx_m,
         lines_per_footprint: f.file.road.lines_per_footprint,
         checkpoint_s: f.file.output.checkpoint_s(),
@@ -76,8 +78,19 @@ pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
         static_equilibrium: Params::from_table(plan.expansion.base_params.clone(), &f.origin)
             .ok()
             .map(|p| StaticEquilibrium::of(&p)),
+        static_range: (!plan.expansion.factor_paths.is_empty())
+            .then(|| StaticRange::over(plan.expansion.design_points.iter().map(|p| &p.statics)))
+            .flatten(),
         shards: Default::default(),
     }
+}
+
+/// The widest road band of the plan's rides: the lowest lower edge (cycles/m).
+fn widest_band(plan: &Plan) -> [f64; 2] {
+    let road_band = plan.file.road_band();
+    let bands = plan.expansion.scenarios.iter().map(|s| road_band.at(s.top_speed_m_s()));
+    let widest = bands.reduce(|a, b| if b.lo_cpm < a.lo_cpm { b } else { a }).unwrap_or(plan.file.reference_band());
+    [widest.lo_cpm, widest.hi_cpm]
 }
 
 /// Scenario-steps in a default part of a CPU time integration: seconds of work on two
@@ -148,7 +161,7 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         method: &method,
         factor_paths: &plan.expansion.factor_paths,
         design_points: &plan.expansion.design_points,
-        band: plan.file.band(),
+        road_band: plan.file.road_band(),
         measured: plan.roads.measured(),
         axes: plan.file.file.solver.axes,
     };

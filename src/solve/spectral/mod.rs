@@ -247,6 +247,8 @@ fn quadratic_form(a: &TrackRow, x: &[[f64; N_WHEEL]; N_WHEEL], n_tracks: usize) 
 /// The frequency grids of one speed over a band, with the weightings tabulated on them.
 pub struct SpeedGrid {
     pub speed_m_s: f64,
+    /// The road band the grids span.
+    pub band: SpatialBand,
     /// f_k = n_k·v: the log grid of [`WheelInputSpectrum::n_cpm`] at this speed.
     pub log_hz: Vec<f64>,
     /// k·Δf up to the lesser of [`SQUARED_GRID_MAX_HZ`] and twice the band's upper edge: the
@@ -274,6 +276,7 @@ impl SpeedGrid {
         let uniform_hz: Vec<f64> = (0..=n_uniform).map(|k| k as f64 * SQUARED_GRID_STEP_HZ).collect();
         SpeedGrid {
             speed_m_s,
+            band,
             uniform_from_log: uniform_hz.iter().map(|&f| log_grid_stencil(&log_hz, f)).collect(),
             log_rule: LogSimpson::new(&log_hz, 0.0, f64::INFINITY),
             log_hz,
@@ -382,6 +385,11 @@ pub struct SpeedResponse {
 }
 
 impl SpeedResponse {
+    /// The road band of its speed.
+    pub fn band(&self) -> SpatialBand {
+        self.grid.band
+    }
+
     pub fn new(model: &TrackModel, inputs: &WheelInputSpectrum, grid: Arc<SpeedGrid>, organ_bin_hz: &[f64]) -> Self {
         let v = grid.speed_m_s;
         let nt = inputs.n_tracks();
