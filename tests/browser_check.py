@@ -8,6 +8,9 @@ event the script measures every <figure> (its inline SVG must have a size and dr
 text; a figure that shades a limit must show the warning shade it names), every <img> (none
 may be broken), every navigation link (it must lead to a section that draws something), the
 page's visible text (no literal backtick) and the page height, and writes them into the DOM.
+A figure fails with an empty plot area (no data series) or a series (a legend entry) whose
+colour the SVG paints nowhere left of the legend that shows (`data-series` names each series'
+colour, `data-legend-left` where the legend begins).
 Console messages are read from Chromium's log. Then the original page is screenshot at its
 full height. Prints a JSON summary; exits 1 when a check fails. Standard library only.
 """
@@ -27,7 +30,27 @@ window.addEventListener('load', () => {
     const svg = f.querySelector('svg');
     if (!svg) return {id: f.id, svg: false};
     const box = svg.getBoundingClientRect();
-    return {id: f.id, svg: true, width: box.width, height: box.height,
+    // Per colour: the series drawn in it, against the SVG elements stroked or filled in it
+    // left of the legend (each series draws at least one there).
+    const series = (f.dataset.series || '').split(' ').filter(Boolean).map(t => t.split(':'));
+    // Only what shows: a line of two distinct points or more, a polygon of three, a bar
+    // with an area (a one-point polyline, or a zero-width bar, draws nothing).
+    const shows = e => {
+      const tag = e.tagName.toLowerCase();
+      const corners = () => new Set((e.getAttribute('points') || '').trim().split(/\s+/).filter(Boolean)).size;
+      if (tag === 'polyline') return corners() >= 2;
+      if (tag === 'polygon') return corners() >= 3;
+      if (tag === 'rect') return +e.getAttribute('width') > 0 && +e.getAttribute('height') > 0;
+      return true;
+    };
+    const legendLeft = +(f.dataset.legendLeft || 1e9);
+    const painted = c => [...svg.querySelectorAll('*')].filter(e => shows(e) && e.getBBox().x < legendLeft &&
+      [e.getAttribute('stroke'), e.getAttribute('fill')].some(v => v && v.toLowerCase() === c)).length;
+    const starved = [...new Set(series.map(s => s[0]))].filter(c => {
+      const mine = series.filter(s => s[0] === c);
+      return painted(c) < mine.length;
+    });
+    return {id: f.id, svg: true, width: box.width, height: box.height, series: series.length, starved,
             marks: svg.querySelectorAll('polyline,path,rect,line,circle,polygon').length,
             texts: svg.querySelectorAll('text').length,
             caption: (f.querySelector('figcaption') || {}).textContent || '',
@@ -93,6 +116,10 @@ def main():
         elif fig["width"] < 300 or fig["height"] < 150 or fig["marks"] < 5 or fig["texts"] < 3:
             failures.append(f"{fig['id']}: rendered {fig['width']:.0f}x{fig['height']:.0f} px with "
                             f"{fig['marks']} marks and {fig['texts']} texts")
+        elif fig["series"] == 0:
+            failures.append(f"{fig['id']}: an empty plot area (no data series)")
+        elif fig["starved"]:
+            failures.append(f"{fig['id']}: a legend entry or series without data (colours {fig['starved']})")
         if not fig.get("caption", "").strip():
             failures.append(f"{fig['id']}: no caption")
         if fig.get("warning") and not fig.get("warningShown"):

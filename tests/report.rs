@@ -94,7 +94,14 @@ fn figure_data_are_the_datasets() {
         [("hours_to_eav", |e| e.hours_to_eav_h), ("hours_to_vdv_eav", |e| e.hours_to_vdv_eav_h)];
     for (name, of) in hours {
         let Plot::Xy { series, .. } = figure(name).plot else { panic!("an x-y plot") };
-        assert_eq!(series.len(), 3);
+        // A class that never reaches the value in a day has no line (and no legend entry).
+        let reaching: std::collections::BTreeSet<String> = analysis
+            .daily_exposure
+            .iter()
+            .filter(|d| of(&d.exposure) <= 24.0)
+            .map(|d| format!("class {}", d.roughness_class))
+            .collect();
+        assert_eq!(series.iter().map(|s| s.name.clone()).collect::<std::collections::BTreeSet<_>>(), reaching);
         for s in &series {
             let of_class =
                 || analysis.daily_exposure.iter().filter(|d| format!("class {}", d.roughness_class) == s.name);
@@ -200,26 +207,55 @@ fn a_recorded_ride_is_runs_ride_step_for_step() {
     refused(&o, &["--seconds 0", "positive"]);
 }
 
-#[test]
-#[ignore = "needs headless Chromium (`apt-get install chromium`; RIDESWEEP_CHROMIUM names another binary)"]
-fn the_report_renders_in_headless_chromium() {
-    let out = reported().join("quick");
+/// `tests/browser_check.py` on the report of the dataset `out` (screenshot to `shot`): its
+/// JSON summary, after asserting that every check passed.
+fn browser_check(out: &Path, shot: &Path) -> serde_json::Value {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
-    // Kept as a CI artifact.
-    let shots = repo.join("out");
-    std::fs::create_dir_all(&shots).unwrap();
-    let shot = shots.join("report-screenshot.png");
     let python = std::env::var("RIDESWEEP_PYTHON").unwrap_or_else(|_| "python3".into());
     let o = Command::new(python)
         .arg(repo.join("tests/browser_check.py"))
         .arg(out.join("report/index.html"))
-        .arg(&shot)
+        .arg(shot)
         .output()
         .expect("python runs");
-    eprintln!("{}", stdout(&o));
-    assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
-    let summary: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    eprintln!("{}: {}", out.display(), stdout(&o));
+    assert!(o.status.success(), "{}: {}\n{}", out.display(), stdout(&o), stderr(&o));
+    serde_json::from_str(&stdout(&o)).unwrap()
+}
+
+/// Every figure of three differently shaped datasets, as a person sees it in Chromium: no
+/// empty plot area, no series or legend entry without data (the checker's own test: on a
+/// one-speed report that still drew its speed figures it fails, for the organ peaks).
+#[test]
+#[ignore = "needs headless Chromium (`apt-get install chromium`; RIDESWEEP_CHROMIUM names another binary)"]
+fn the_report_renders_in_headless_chromium() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // Kept as a CI artifact.
+    let shots = repo.join("out");
+    std::fs::create_dir_all(&shots).unwrap();
+    let summary = browser_check(&reported().join("quick"), &shots.join("report-screenshot.png"));
     assert_eq!(summary["figures"], QUICK_FIGURES);
+    // A one-speed Sobol' study (sobol.toml's factors, 16 samples, spectral) and a flat road
+    // with events (time path): the figures their shape gives meaning to, the rest named.
+    let dir = tempfile::tempdir().unwrap();
+    let sobol =
+        std::fs::read_to_string(repo.join("scenarios/sobol.toml")).unwrap().replace("samples = 1024", "samples = 16");
+    let events = std::fs::read_to_string(repo.join("tests/data/f32/events_flat.toml")).unwrap();
+    for (name, text, method) in [("one_speed_sobol", sobol, "spectral"), ("flat_events", events, "time")] {
+        let file = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let out = dir.path().join(name);
+        let o =
+            ridesweep(&["run", file.to_str().unwrap(), "--method", method, "--out", out.to_str().unwrap(), "--quiet"]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let o = ridesweep(&["report", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        if name == "one_speed_sobol" {
+            assert!(stdout(&o).contains("not drawn (one speed (km/h) only, 80"), "{}", stdout(&o));
+        }
+        let summary = browser_check(&out, &dir.path().join(format!("{name}.png")));
+        assert!(summary["figures"].as_u64().unwrap() >= 5, "{name}: {summary}");
+    }
 }
 
 #[test]

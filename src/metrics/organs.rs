@@ -91,6 +91,9 @@ pub struct OrganExposure {
     pub peak_freq_hz: f64,
     /// The PSD peak inside the band (m²/s⁴/Hz).
     pub peak_psd_m2_s4_hz: f64,
+    /// Whether the peak is the band's first or last bin: the band's edge on a slope, no
+    /// resonance inside it.
+    pub peak_at_band_edge: bool,
     /// ∫ PSD over the band (m²/s⁴).
     pub band_power_m2_s4: f64,
     /// RMS of the segment's vertical acceleration, all frequencies (m/s²).
@@ -108,8 +111,9 @@ pub fn organ_exposures(table: &OrganTable, welch: &Welch, psd: &[Vec<f64>], rms_
             let [lo, hi] = o.band_hz;
             let spectrum = &psd[seg];
             // One pass over the band: its highest bin (the last of equals), and its power.
-            let in_band = (0..spectrum.len()).filter(|&k| (lo..=hi).contains(&welch.frequency(k)));
-            let (peak, sum) = in_band.fold((None::<usize>, 0.0), |(peak, sum), k| {
+            let in_band = || (0..spectrum.len()).filter(|&k| (lo..=hi).contains(&welch.frequency(k)));
+            let edges = (in_band().next(), in_band().next_back());
+            let (peak, sum) = in_band().fold((None::<usize>, 0.0), |(peak, sum), k| {
                 let higher = peak.is_none_or(|p| spectrum[k].total_cmp(&spectrum[p]).is_ge());
                 (if higher { Some(k) } else { peak }, sum + spectrum[k])
             });
@@ -121,6 +125,7 @@ pub fn organ_exposures(table: &OrganTable, welch: &Welch, psd: &[Vec<f64>], rms_
                 band_hi_hz: hi,
                 peak_freq_hz: peak.map_or(f64::NAN, |k| welch.frequency(k)),
                 peak_psd_m2_s4_hz: peak.map_or(f64::NAN, |k| spectrum[k]),
+                peak_at_band_edge: peak.is_some() && (peak == edges.0 || peak == edges.1),
                 band_power_m2_s4: band_power,
                 rms_m_s2: rms_m_s2[seg],
             }

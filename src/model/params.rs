@@ -258,6 +258,39 @@ impl Default for Params {
     }
 }
 
+/// The units the shipped defaults' comments write, as they write them.
+const PARAMETER_UNITS: [&str; 8] = ["m", "kg", "kg*m^2", "N/m", "N*s/m", "N", "s", "Hz"];
+
+/// The unit of the parameter at the dotted `path` as the shipped defaults' comments give it
+/// (`N/m`, `kg*m^2` written `kg·m²`), the key's own or its section's; None for a unitless
+/// parameter or an unknown path.
+pub fn parameter_unit(path: &str) -> Option<String> {
+    let (section, key) = path.rsplit_once('.')?;
+    let mut in_section = false;
+    let mut section_unit = None;
+    let unit_of = |comment: &str| -> Option<String> {
+        let word = comment.trim().split([',', ' ']).next()?.trim();
+        PARAMETER_UNITS.contains(&word).then(|| word.replace("*m^2", "·m²").replace('*', "·"))
+    };
+    for line in DEFAULT_PARAMS_TOML.lines() {
+        let line = line.trim();
+        if let Some(header) = line.strip_prefix('[') {
+            let (name, comment) = header.split_once(']').unwrap_or((header, ""));
+            in_section = name == section;
+            section_unit = comment.trim().strip_prefix('#').and_then(unit_of);
+            continue;
+        }
+        if !in_section {
+            continue;
+        }
+        let Some((name, rest)) = line.split_once('=') else { continue };
+        if name.trim() == key {
+            return rest.split_once('#').and_then(|(_, comment)| unit_of(comment)).or(section_unit);
+        }
+    }
+    None
+}
+
 /// The default parameters as a TOML table (file order preserved).
 pub fn default_table() -> toml::Table {
     DEFAULT_PARAMS_TOML.parse().expect("the shipped data/params.toml parses")
@@ -517,6 +550,20 @@ mod tests {
         let mut table = default_table();
         merge_overrides(&mut table, &parse_toml(text, "test.toml")?, "", "test.toml")?;
         Params::from_table(table, "test.toml")
+    }
+
+    /// Units read off the defaults' comments: a key's own, its section's, or none.
+    #[test]
+    fn parameters_have_the_units_of_their_comments() {
+        assert_eq!(parameter_unit("vehicle.suspension_stiffness_front").as_deref(), Some("N/m"));
+        assert_eq!(parameter_unit("vehicle.suspension_damping_rear").as_deref(), Some("N·s/m"));
+        assert_eq!(parameter_unit("vehicle.pitch_inertia").as_deref(), Some("kg·m²"));
+        assert_eq!(parameter_unit("seat.g").as_deref(), Some("m"));
+        assert_eq!(parameter_unit("tyre.patch_length").as_deref(), Some("m"));
+        assert_eq!(parameter_unit("human.stiffness.pelvis_seat").as_deref(), Some("N/m"));
+        assert_eq!(parameter_unit("human.mass.head").as_deref(), Some("kg"));
+        assert_eq!(parameter_unit("vehicle.damper_asymmetry_front"), None);
+        assert_eq!(parameter_unit("vehicle.wings"), None);
     }
 
     #[test]

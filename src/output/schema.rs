@@ -199,6 +199,7 @@ pub fn organs_table(results: &[ScenarioResult]) -> Table {
     t.push("band_hi_hz", f(&|o| o.band_hi_hz));
     t.push("peak_freq_hz", f(&|o| o.peak_freq_hz));
     t.push("peak_psd_m2_s4_hz", f(&|o| o.peak_psd_m2_s4_hz));
+    t.push("peak_at_band_edge", Values::Bool(rows.iter().map(|(_, o)| o.peak_at_band_edge).collect()));
     t.push("band_power_m2_s4", f(&|o| o.band_power_m2_s4));
     t.push("rms_m_s2", f(&|o| o.rms_m_s2));
     t

@@ -44,6 +44,7 @@ pub(super) fn comfort(data: &Data, rides: &Rides) -> Result<Section> {
                 x: speed,
                 y: c.threshold_m_s2,
                 colour,
+                level: false,
             })
         })
         .collect();

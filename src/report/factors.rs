@@ -4,6 +4,7 @@ use super::data::Data;
 use super::figure::{Axis, Figure, Mark, Plot, Series};
 use super::html::Section;
 use crate::error::Result;
+use crate::model::params::parameter_unit;
 use crate::output::table::column_f64;
 
 pub(super) fn design_factors(data: &Data) -> Result<Section> {
@@ -58,7 +59,7 @@ pub(super) fn design_factors(data: &Data) -> Result<Section> {
             title: format!("OVTV against {path}"),
             caption: format!("scenarios: ovtv_m_s2 of every ride against {column}."),
             plot: Plot::Xy {
-                x: Axis::linear(path.clone()),
+                x: Axis::linear(factor_axis_label(path)),
                 y: Axis::linear("OVTV (m/s²)"),
                 series: vec![Series {
                     name: "one ride".into(),
@@ -72,4 +73,14 @@ pub(super) fn design_factors(data: &Data) -> Result<Section> {
         });
     }
     Ok(section)
+}
+
+/// A design factor's axis: its path with its unit (a scale factor's is a plain multiple; the
+/// waviness has none).
+pub fn factor_axis_label(path: &str) -> String {
+    match parameter_unit(path) {
+        Some(unit) => format!("{path} ({unit})"),
+        None if path.contains('*') => format!("{path} (scale)"),
+        None => path.to_string(),
+    }
 }

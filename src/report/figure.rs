@@ -13,6 +13,8 @@ use plotters::style::{register_font, FontStyle};
 
 use crate::error::{Error, Result};
 
+mod marks;
+
 /// The page's figure size (px).
 pub const SIZE: (u32, u32) = (900, 520);
 /// Font sizes (px): at 16 px the rasterised PNG text keeps its thin strokes (at 14 px an `l`
@@ -114,12 +116,22 @@ pub struct Band {
     pub warning: bool,
 }
 
+/// A labelled point (a cross), or with `level` a labelled horizontal line across the plot
+/// at `y` (a threshold: no data point, its `x` unused).
 #[derive(Debug, Clone)]
 pub struct Marker {
     pub label: String,
     pub x: f64,
     pub y: f64,
     pub colour: usize,
+    pub level: bool,
+}
+
+impl Marker {
+    /// A threshold at `y`, drawn as a labelled line.
+    pub fn level(label: impl Into<String>, y: f64, colour: usize) -> Self {
+        Marker { label: label.into(), x: f64::NAN, y, colour, level: true }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -167,6 +179,37 @@ fn ensure_font() -> Result<()> {
 }
 
 impl Figure {
+    /// The figure as it can be drawn, or why it cannot: its series without a point left out
+    /// (a legend entry without data misleads), and nothing drawn where no point is left or
+    /// every point lies at one x (one speed gives no speed axis).
+    pub fn drawable(mut self) -> std::result::Result<Figure, String> {
+        match &mut self.plot {
+            Plot::Xy { x, y, series, markers, .. } => {
+                let on_axes = |&(px, py): &(f64, f64)| to_axis(x, px).is_some() && to_axis(y, py).is_some();
+                series.retain(|s| s.points.iter().any(on_axes));
+                let mut xs: Vec<f64> = series
+                    .iter()
+                    .flat_map(|s| s.points.iter().filter(|p| on_axes(p)).map(|p| p.0))
+                    .chain(markers.iter().filter(|m| !m.level).map(|m| m.x).filter(|v| v.is_finite()))
+                    .collect();
+                xs.sort_by(f64::total_cmp);
+                xs.dedup();
+                match xs.as_slice() {
+                    [] => Err("no data to draw".into()),
+                    [only] => Err(format!(
+                        "one {} only, {only}: nothing to draw along it; the values are in the tables",
+                        x.label
+                    )),
+                    _ => Ok(self),
+                }
+            }
+            Plot::Bars { values, .. } => match values.iter().flatten().any(|v| v.is_finite()) {
+                true => Ok(self),
+                false => Err("no data to draw".into()),
+            },
+        }
+    }
+
     /// The figure as an SVG document.
     pub fn svg(&self) -> Result<String> {
         ensure_font()?;
@@ -221,11 +264,17 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// The drawn range of `axis` (drawn units): its bounds, or the extent of `values` padded.
+/// The drawn range of `axis` (drawn units): its bounds, or the extent of `values` padded; a
+/// linear axis of values that are none of them negative does not go below 0.
 fn drawn_range(axis: &Axis, values: impl Iterator<Item = f64>) -> (f64, f64) {
     match axis.bounds.and_then(|(lo, hi)| Some((to_axis(axis, lo)?, to_axis(axis, hi)?))) {
         Some(bounds) => bounds,
-        None => range(values),
+        None => {
+            let values: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+            let (lo, hi) = range(values.iter().copied());
+            let non_negative = !axis.log && !values.is_empty() && values.iter().all(|&v| v >= 0.0);
+            (if non_negative { lo.max(0.0) } else { lo }, hi)
+        }
     }
 }
 
@@ -403,11 +452,21 @@ fn split_for_legend<DB: DrawingBackend>(
     (plot, Some(legend))
 }
 
+/// How a series of `points` is drawn: a line of one point draws nothing, so it is a point.
+fn drawn_mark(mark: Mark, points: &[(f64, f64)]) -> Mark {
+    match mark {
+        Mark::Line | Mark::Dashed if points.len() < 2 => Mark::Points,
+        other => other,
+    }
+}
+
 /// An x–y plot's data on its drawn axes: each series' points and each marker, where the
 /// axes can show them (a log axis drops values ≤ 0).
 struct Drawn {
     series: Vec<Vec<(f64, f64)>>,
     markers: Vec<Option<(f64, f64)>>,
+    /// The drawn y of each level marker (None for a point marker or one the axis cannot show).
+    levels: Vec<Option<f64>>,
 }
 
 impl Drawn {
@@ -415,14 +474,16 @@ impl Drawn {
         let point = |a: f64, b: f64| Some((to_axis(x, a)?, to_axis(y, b)?));
         Drawn {
             series: series.iter().map(|s| s.points.iter().filter_map(|&(a, b)| point(a, b)).collect()).collect(),
-            markers: markers.iter().map(|m| point(m.x, m.y)).collect(),
+            markers: markers.iter().map(|m| if m.level { None } else { point(m.x, m.y) }).collect(),
+            levels: markers.iter().map(|m| if m.level { to_axis(y, m.y) } else { None }).collect(),
         }
     }
 
-    /// The drawn ranges in drawn units.
+    /// The drawn ranges in drawn units (a level spans y only).
     fn ranges(&self, x: &Axis, y: &Axis) -> ((f64, f64), (f64, f64)) {
         let points = || self.series.iter().flatten().chain(self.markers.iter().flatten());
-        (drawn_range(x, points().map(|p| p.0)), drawn_range(y, points().map(|p| p.1)))
+        let ys = points().map(|p| p.1).chain(self.levels.iter().flatten().copied());
+        (drawn_range(x, points().map(|p| p.0)), drawn_range(y, ys))
     }
 
     /// The legend: every named series with a point to draw.
@@ -431,10 +492,10 @@ impl Drawn {
             .iter()
             .zip(&self.series)
             .filter(|(s, points)| !s.name.is_empty() && !points.is_empty())
-            .map(|(s, _)| Entry {
+            .map(|(s, points)| Entry {
                 name: s.name.clone(),
                 colour: colour(s.colour),
-                swatch: match s.mark {
+                swatch: match drawn_mark(s.mark, points) {
                     Mark::Line if dashed(s.colour) => Swatch::Dashed,
                     Mark::Line => Swatch::Line,
                     Mark::Dashed => Swatch::Dashed,
@@ -454,13 +515,37 @@ pub fn xy_ranges(x: &Axis, y: &Axis, series: &[Series], markers: &[Marker]) -> (
 }
 
 impl Plot {
-    /// The names its legend shows, in order.
-    pub fn legend(&self) -> Vec<String> {
-        let entries = match self {
+    /// Each series' colour and whether the legend names it (an x–y plot's series, a bar
+    /// chart's groups).
+    pub fn drawn_series(&self) -> Vec<(RGBColor, bool)> {
+        match self {
+            Plot::Xy { series, .. } => series.iter().map(|s| (colour(s.colour), !s.name.is_empty())).collect(),
+            Plot::Bars { groups, values, .. } => {
+                bar_entries(groups, values).into_iter().map(|e| (e.colour, true)).collect()
+            }
+        }
+    }
+
+    fn legend_entries(&self) -> Vec<Entry> {
+        match self {
             Plot::Xy { x, y, series, markers, .. } => Drawn::of(x, y, series, markers).entries(series),
             Plot::Bars { groups, values, .. } => bar_entries(groups, values),
-        };
-        entries.into_iter().map(|e| e.name).collect()
+        }
+    }
+
+    /// The names its legend shows, in order.
+    pub fn legend(&self) -> Vec<String> {
+        self.legend_entries().into_iter().map(|e| e.name).collect()
+    }
+
+    /// Where the plot ends and the legend begins (px from the figure's left edge).
+    pub fn legend_left_px(&self) -> u32 {
+        let entries = self.legend_entries();
+        if entries.is_empty() {
+            SIZE.0
+        } else {
+            SIZE.0 - legend_width(&entries, SIZE.0)
+        }
     }
 }
 
@@ -530,7 +615,7 @@ fn draw_xy<DB: DrawingBackend>(
     for (s, points) in series.iter().zip(&drawn.series) {
         let c = colour(s.colour);
         let dashes = |width: u32| DashedLineSeries::new(points.clone(), 8, 5, c.stroke_width(width));
-        match s.mark {
+        match drawn_mark(s.mark, points) {
             Mark::Line if dashed(s.colour) => chart.draw_series(dashes(2)).map(|_| ()),
             Mark::Line => chart.draw_series(LineSeries::new(points.clone(), c.stroke_width(2))).map(|_| ()),
             Mark::Dashed => chart.draw_series(dashes(2)).map(|_| ()),
@@ -541,20 +626,7 @@ fn draw_xy<DB: DrawingBackend>(
         }
         .map_err(draw_error)?;
     }
-    // A marker the axes cannot show (a log axis at ≤ 0) is left out, the others keep their labels.
-    for (m, p) in markers.iter().zip(&drawn.markers).filter_map(|(m, p)| Some((m, (*p)?))) {
-        let c = colour(m.colour);
-        chart
-            .draw_series(std::iter::once(EmptyElement::at(p) + Cross::new((0, 0), 7, c.stroke_width(2))))
-            .map_err(draw_error)?;
-        // A label near the right edge goes on the marker's left, inside the plot.
-        let right = p.0 > x0 + 0.75 * (x1 - x0);
-        let (h, dx) = if right { (HPos::Right, -0.01) } else { (HPos::Left, 0.01) };
-        let style = ("sans-serif", TEXT_PX).into_font().color(&c).pos(Pos::new(h, VPos::Bottom));
-        chart
-            .draw_series(std::iter::once(Text::new(m.label.clone(), (p.0 + dx * (x1 - x0), p.1), style)))
-            .map_err(draw_error)?;
-    }
+    marks::draw_markers(&mut chart, markers, &drawn, ((x0, x1), y0))?;
     if let Some(area) = legend {
         draw_legend(&area, &entries)?;
     }

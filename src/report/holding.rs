@@ -36,16 +36,6 @@ fn per_class(rides: &Rides, values: &[f64]) -> Vec<Series> {
         .collect()
 }
 
-/// A marker at the slowest speed on `y`, so that a limit shows even where no ride reaches it.
-fn limit_marker(rides: &Rides, label: &str, y: f64) -> Vec<Marker> {
-    let x = rides.speed_kmh.iter().copied().fold(f64::INFINITY, f64::min);
-    if x.is_finite() {
-        vec![Marker { label: label.into(), x, y, colour: 7 }]
-    } else {
-        Vec::new()
-    }
-}
-
 pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
     let section = Section::new("holding", "Road holding");
     let has = data.scenarios.first().is_some_and(|b| b.column_by_name("tyre_load_rms_ratio_front").is_some());
@@ -83,7 +73,7 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
                 vertical: false,
                 warning: true,
             }],
-            markers: limit_marker(rides, "1/3", TYRE_LOAD_RATIO_GUIDELINE),
+            markers: vec![Marker::level("guideline 1/3", TYRE_LOAD_RATIO_GUIDELINE, 1)],
         },
     });
     let (lift_name, lift_label) = if spectral {
@@ -115,7 +105,7 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
                 vertical: false,
                 warning: true,
             }],
-            markers: limit_marker(rides, "10⁻³", LINEAR_MODEL_LIMIT),
+            markers: vec![Marker::level("limit 10⁻³", LINEAR_MODEL_LIMIT, 1)],
         },
     });
     section = section.figure(travel_figure(data, rides, spectral)?);
@@ -194,7 +184,7 @@ fn travel_figure(data: &Data, rides: &Rides, spectral: bool) -> Result<Figure> {
                 vertical: false,
                 warning: true,
             }],
-            limit_marker(rides, "nearest stop", stop),
+            vec![Marker::level("nearest stop", stop, 1)],
         ),
         None => (Vec::new(), Vec::new()),
     };
@@ -265,7 +255,7 @@ fn trade_off(data: &Data, section: Section, ratio: &[f64]) -> Result<Section> {
     let markers = front
         .iter()
         .enumerate()
-        .map(|(k, &i)| Marker { label: format!("{}", k + 1), x: points[i].0, y: points[i].1, colour: 1 })
+        .map(|(k, &i)| Marker { label: format!("{}", k + 1), x: points[i].0, y: points[i].1, colour: 1, level: false })
         .collect();
     let figure = Figure {
         name: "holding_trade_off".into(),
@@ -274,7 +264,8 @@ fn trade_off(data: &Data, section: Section, ratio: &[f64]) -> Result<Section> {
             "scenarios: ovtv_m_s2 against the larger of tyre_load_rms_ratio_front and _rear, one point per \
              design_point (mean over its rides of roughness_class {} at speed_kmh {}); the line joins the \
              non-dominated designs (no other design has both a lower OVTV and a lower ratio), numbered as in \
-             the table below.",
+             the table below (a number that would overlap another is left out of the chart; the table has them \
+             all).",
             class[first], speed[first]
         ),
         plot: Plot::Xy {
@@ -289,7 +280,7 @@ fn trade_off(data: &Data, section: Section, ratio: &[f64]) -> Result<Section> {
         },
     };
     let mut header = vec!["#".to_string(), "OVTV (m/s²)".into(), "tyre-load ratio".into(), "RMS travel (mm)".into()];
-    header.extend(data.manifest.factor_paths.iter().cloned());
+    header.extend(data.manifest.factor_paths.iter().map(|p| super::factors::factor_axis_label(p)));
     let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
     let table = front
         .iter()

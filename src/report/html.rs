@@ -40,8 +40,14 @@ impl Section {
         self
     }
 
+    /// Add `figure` where the data give it meaning ([`Figure::drawable`]); otherwise name it
+    /// in the section's not-drawn line with the reason.
     pub fn figure(mut self, figure: Figure) -> Self {
-        self.figures.push(figure);
+        let title = figure.title.clone();
+        match figure.drawable() {
+            Ok(figure) => self.figures.push(figure),
+            Err(why) => self = self.absent_line(&format!("{title}: not drawn ({why})")),
+        }
         self
     }
 
@@ -142,10 +148,20 @@ pub fn page(manifest: &Manifest, dir: &Path, sections: &[Section], svgs: &BTreeM
                 }
                 _ => String::new(),
             };
+            // Each drawn series' colour and whether the legend names it, so that a check of
+            // the page can tell a plot with data from an empty one.
+            let series = f
+                .plot
+                .drawn_series()
+                .into_iter()
+                .map(|(RGBColor(r, g, b), named)| format!("#{r:02x}{g:02x}{b:02x}:{}", u8::from(named)))
+                .collect::<Vec<_>>()
+                .join(" ");
             writeln!(
                 h,
-                "<figure id=\"fig-{name}\"{warning}>{svg}<figcaption><b>{}</b>. {} (<a href=\"{name}.svg\">SVG</a>, \
+                "<figure id=\"fig-{name}\"{warning} data-series=\"{series}\" data-legend-left=\"{}\">{svg}<figcaption><b>{}</b>. {} (<a href=\"{name}.svg\">SVG</a>, \
                  <a href=\"{name}.png\">PNG</a>)</figcaption></figure>",
+                f.plot.legend_left_px(),
                 escape(&f.title),
                 prose(&f.caption),
                 name = f.name

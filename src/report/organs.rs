@@ -10,7 +10,7 @@ use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
 use super::html::Section;
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
-use crate::output::table::{column_f64, column_str, read_parquet};
+use crate::output::table::{column_bool, column_f64, column_str, read_parquet};
 
 /// Resolution of the PSD of a recorded ride (Hz).
 const RIDE_PSD_RESOLUTION_HZ: f64 = 0.1;
@@ -148,6 +148,8 @@ fn segment_spectra(
     let hi = column_f64(&data.organs, "band_hi_hz")?;
     let peak_f = column_f64(&data.organs, "peak_freq_hz")?;
     let peak = column_f64(&data.organs, "peak_psd_m2_s4_hz")?;
+    // Datasets written before the flag: none marked.
+    let at_edge = column_bool(&data.organs, "peak_at_band_edge").unwrap_or_else(|_| vec![false; peak.len()]);
     let mut section = section;
     for segment in distinct(organ_segment.iter().cloned()) {
         let points: Vec<(f64, f64)> = (0..psd.len())
@@ -164,10 +166,18 @@ fn segment_spectra(
             .iter()
             .enumerate()
             .map(|(k, &i)| Marker {
-                label: format!("{} peak {:.2} Hz", organ[i].replace('_', " "), peak_f[i]),
+                label: match at_edge[i] {
+                    true => format!(
+                        "{} {:.2} Hz: at the band edge (no resonance inside)",
+                        organ[i].replace('_', " "),
+                        peak_f[i]
+                    ),
+                    false => format!("{} peak {:.2} Hz", organ[i].replace('_', " "), peak_f[i]),
+                },
                 x: peak_f[i],
                 y: peak[i],
                 colour: k + 1,
+                level: false,
             })
             .collect();
         let organs: Vec<String> = members.iter().map(|&i| organ[i].replace('_', " ")).collect();

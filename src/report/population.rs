@@ -20,15 +20,21 @@ pub fn population(data: &Data) -> Result<Section> {
     }
     let msi = data.analysis.msi.column();
     let mut section = sobol_figures(section, p, msi);
-    section = section.text(
+    let bands: Vec<Figure> = [("ovtv_m_s2", "OVTV (m/s²)"), (msi, "MSI (%)")]
+        .into_iter()
+        .filter_map(|(metric, label)| percentile_band(p, metric, label))
+        .collect();
+    let drawn = match bands.is_empty() {
+        true => "the table below (no speed axis to draw a band along: the rides have one speed)",
+        false => "the band from the 5th to the 95th percentile around the median against speed, and the table below",
+    };
+    section = section.text(&format!(
         "Percentiles over the design points (each point's mean over its road seeds; of a sobol design the A and B \
-         rows only, which sample the factors' distributions independently): the band from the 5th to the 95th \
-         percentile around the median. analysis/quantiles.parquet holds every metric.",
-    );
-    for (metric, label) in [("ovtv_m_s2", "OVTV (m/s²)"), (msi, "MSI (%)")] {
-        if let Some(figure) = percentile_band(p, metric, label) {
-            section = section.figure(figure);
-        }
+         rows only, which sample the factors' distributions independently): {drawn}. analysis/quantiles.parquet \
+         holds every metric."
+    ));
+    for figure in bands {
+        section = section.figure(figure);
     }
     let rows: Vec<Vec<String>> = p
         .quantiles

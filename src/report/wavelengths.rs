@@ -3,10 +3,10 @@
 use arrow_array::RecordBatch;
 
 use super::data::{distinct, mean_by, Data, Rides};
-use super::figure::{Axis, Figure, Mark, Plot, Series};
+use super::figure::{Axis, Band, Figure, Mark, Plot, Series};
 use super::html::Section;
 use crate::error::Result;
-use crate::output::table::{column_f64, column_str};
+use crate::output::table::{column_bool, column_f64, column_str};
 
 pub(super) fn wavelengths(data: &Data, rides: &Rides) -> Result<Section> {
     let section = Section::new("wavelengths", "Road wavelengths");
@@ -21,37 +21,60 @@ pub(super) fn wavelengths(data: &Data, rides: &Rides) -> Result<Section> {
     let hi = column_f64(&data.sensitivity, "band_hi_cpm")?;
     let share = column_f64(&data.sensitivity, "share")?;
     let row_of = rides.row_of();
-    let centre: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| (a * b).sqrt()).collect();
+    // Datasets written before the flag: every band counted as generated.
+    let in_road = column_bool(&data.sensitivity, "in_road_band").unwrap_or_else(|_| vec![true; lo.len()]);
+    let of_speed = |i: usize, speed: f64| row_of.get(&(ids[i] as i64)).is_some_and(|&r| rides.speed_kmh[r] == speed);
     let speeds = distinct(rides.speed_kmh.iter().copied());
+    // Below every speed's generated band: the ISO line continued, which no ride's road holds.
+    let generated_from = (0..lo.len()).filter(|&i| in_road[i]).map(|i| lo[i]).fold(f64::INFINITY, f64::min);
+    let lowest = lo.iter().copied().fold(f64::INFINITY, f64::min);
     let mut section = section.text(
-        "Which road wavelengths carry comfort and sickness: the share of each metric's mean square per band of \
-         road spatial frequency (the lowest band continues the ISO road below the generated band).",
+        "Which road wavelengths carry comfort and sickness: the share of each metric's mean square per decade of \
+         road spatial frequency, band by band (a band's share over its width, so that a band cut at the road \
+         band's edge reads like its neighbours); shaded: below the generated band, where the ISO road goes on \
+         but no ride's road holds anything.",
     );
     for m in ["ovtv_m_s2", "msdv_m_s15"] {
         let series = speeds
             .iter()
             .enumerate()
-            .map(|(s, &speed)| Series {
-                name: format!("{speed} km/h"),
-                colour: s,
-                mark: Mark::Line,
-                points: mean_by(&centre, f64::to_bits, &share, |i| {
-                    metric[i] == m && row_of.get(&(ids[i] as i64)).is_some_and(|&r| rides.speed_kmh[r] == speed)
-                }),
+            .map(|(s, &speed)| {
+                // Each band's mean share, keyed by its lower edge, then drawn as a step over it.
+                let bands = mean_by(&lo, f64::to_bits, &share, |i| metric[i] == m && of_speed(i, speed));
+                let tops = mean_by(&lo, f64::to_bits, &hi, |i| metric[i] == m && of_speed(i, speed));
+                let points = bands
+                    .iter()
+                    .zip(&tops)
+                    .flat_map(|(&(lo, share), &(_, hi))| {
+                        let per_decade = share / (hi / lo).log10();
+                        [(lo, per_decade), (hi, per_decade)]
+                    })
+                    .collect();
+                Series { name: format!("{speed} km/h"), colour: s, mark: Mark::Line, points }
             })
             .collect();
+        let bands = match generated_from.is_finite() && generated_from > lowest {
+            true => vec![Band {
+                label: "below the road band".into(),
+                lo: lowest,
+                hi: generated_from,
+                vertical: true,
+                warning: false,
+            }],
+            false => vec![],
+        };
         section = section.figure(Figure {
             name: format!("wavelengths_{m}"),
             title: format!("Share of {m} per road wavelength band"),
             caption: format!(
-                "sensitivity: share of {m} per band (band_lo_cpm–band_hi_cpm, drawn at the geometric centre), mean \
-                 over the rides of each speed_kmh."
+                "sensitivity: share of {m} per band (band_lo_cpm–band_hi_cpm) over the band's width in decades, \
+                 mean over the rides of each speed_kmh; shaded: below the lowest in_road_band band."
             ),
             plot: Plot::Xy {
                 x: Axis::log("road spatial frequency (cycles/m)"),
-                y: Axis::linear("share of the mean square"),
+                y: Axis::linear("share of the mean square per decade"),
                 series,
-                bands: vec![],
+                bands,
                 markers: vec![],
             },
         });
