@@ -185,21 +185,22 @@ impl Figure {
     pub fn drawable(mut self) -> std::result::Result<Figure, String> {
         match &mut self.plot {
             Plot::Xy { x, y, series, markers, .. } => {
-                let on_axes = |&(px, py): &(f64, f64)| to_axis(x, px).is_some() && to_axis(y, py).is_some();
-                series.retain(|s| s.points.iter().any(on_axes));
-                let mut xs: Vec<f64> = series
-                    .iter()
-                    .flat_map(|s| s.points.iter().filter(|p| on_axes(p)).map(|p| p.0))
-                    .chain(markers.iter().filter(|m| !m.level).map(|m| m.x).filter(|v| v.is_finite()))
-                    .collect();
+                let drawn = Drawn::of(x, y, series, markers);
+                let mut has_points = drawn.series.iter().map(|points| !points.is_empty());
+                series.retain(|_| has_points.next().unwrap_or(false));
+                let mut xs: Vec<f64> =
+                    drawn.series.iter().flatten().chain(drawn.markers.iter().flatten()).map(|p| p.0).collect();
                 xs.sort_by(f64::total_cmp);
                 xs.dedup();
                 match xs.as_slice() {
                     [] => Err("no data to draw".into()),
-                    [only] => Err(format!(
-                        "one {} only, {only}: nothing to draw along it; the values are in the tables",
-                        x.label
-                    )),
+                    [only] => {
+                        let only = if x.log { 10f64.powf(*only) } else { *only };
+                        Err(format!(
+                            "one {} only, {only}: nothing to draw along it; the values are in the tables",
+                            x.label
+                        ))
+                    }
                     _ => Ok(self),
                 }
             }
@@ -412,8 +413,13 @@ struct Entry {
 /// The legend's width (px) for `entries`: the longest name at the label font (about 0.55 em a
 /// character), its swatch and padding, at most 40 % of the figure.
 fn legend_width(entries: &[Entry], figure_px: u32) -> u32 {
-    let longest = entries.iter().map(|e| e.name.chars().count()).max().unwrap_or(0) as f64;
-    ((52.0 + 0.55 * TEXT_PX as f64 * longest) as u32).min(figure_px * 2 / 5)
+    let longest = entries.iter().map(|e| e.name.chars().count()).max().unwrap_or(0);
+    ((52.0 + text_width_px(longest)) as u32).min(figure_px * 2 / 5)
+}
+
+/// The width of `chars` characters at the text font (px): DejaVu Sans averages 0.55 em.
+fn text_width_px(chars: usize) -> f64 {
+    0.55 * TEXT_PX as f64 * chars as f64
 }
 
 /// The legend, on the right of the plot and outside it, so that it covers no data or label.

@@ -85,10 +85,9 @@ pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
     }
 }
 
-/// The widest road band of the plan's rides: the lowest lower edge (cycles/m).
+/// The widest road band of the plan's roads: the lowest lower edge (cycles/m).
 fn widest_band(plan: &Plan) -> [f64; 2] {
-    let road_band = plan.file.road_band();
-    let bands = plan.expansion.scenarios.iter().map(|s| road_band.at(s.top_speed_m_s()));
+    let bands = plan.roads.keys.iter().map(|k| k.band);
     let widest = bands.reduce(|a, b| if b.lo_cpm < a.lo_cpm { b } else { a }).unwrap_or(plan.file.reference_band());
     [widest.lo_cpm, widest.hi_cpm]
 }

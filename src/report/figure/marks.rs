@@ -4,13 +4,8 @@
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{colour, draw_error, Drawn, Marker, Ticked, TEXT_PX};
+use super::{colour, draw_error, text_width_px, Drawn, Marker, Ticked, TEXT_PX};
 use crate::error::Result;
-
-/// The width of `label` at the text font (px): DejaVu Sans averages 0.55 em a character.
-fn label_width_px(label: &str) -> i32 {
-    (0.55 * TEXT_PX as f64 * label.chars().count() as f64).ceil() as i32
-}
 
 /// Draw `markers` (their drawn places in `drawn`) on `chart`, whose drawn x range is `x` and
 /// lowest drawn y `y0`.
@@ -31,7 +26,7 @@ pub(super) fn draw_markers<DB: DrawingBackend>(
             .draw_series(std::iter::once(EmptyElement::at(p) + Cross::new((0, 0), 7, c.stroke_width(2))))
             .map_err(draw_error)?;
         let (px, py) = chart.backend_coord(&p);
-        let width = label_width_px(&m.label);
+        let width = text_width_px(m.label.chars().count()).ceil() as i32;
         let right = px + 8 + width > right_edge_px;
         let left_px = if right { px - 8 - width } else { px + 8 };
         let rect = [left_px, py - TEXT_PX as i32, left_px + width, py];
