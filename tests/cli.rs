@@ -9,6 +9,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use common::{refused, ridesweep, run_quick, stderr, stdout, write_file};
+use ridesweep::output::columns as column;
 use ridesweep::output::table::{column_f64, column_str, read_parquet};
 
 fn repo(path: &str) -> PathBuf {
@@ -122,12 +123,12 @@ fn the_holding_study_shows_the_comfort_road_holding_trade_off() {
     let groups = v["road_holding"]["groups"].as_array().unwrap();
     assert_eq!(groups.len(), 1);
     let (_, holding) = read_parquet(&out.join("analysis/road_holding.parquet")).unwrap();
-    assert_eq!(column_f64(&holding, "speed_kmh").unwrap(), vec![100.0]);
+    assert_eq!(column_f64(&holding, column::SPEED_KMH).unwrap(), vec![100.0]);
     let (_, speeds) = read_parquet(&out.join("analysis/holding_critical_speeds.parquet")).unwrap();
     assert_eq!(column_str(&speeds, "axle").unwrap(), vec!["front", "rear"]);
     // The comfort-best and the road-holding-best design points differ.
     let (_, sc) = read_parquet(&out.join("scenarios/part-00000-of-00001.parquet")).unwrap();
-    let ovtv = column_f64(&sc, "ovtv_m_s2").unwrap();
+    let ovtv = column_f64(&sc, column::OVTV).unwrap();
     let (front, rear) =
         (column_f64(&sc, "tyre_load_rms_ratio_front").unwrap(), column_f64(&sc, "tyre_load_rms_ratio_rear").unwrap());
     let worse: Vec<f64> = front.iter().zip(&rear).map(|(f, r)| f.max(*r)).collect();
@@ -177,7 +178,7 @@ settle_s = 2
         assert!(listed.contains("class E at 60 km/h") && listed.contains("class E at 120 km/h"), "{method}: {listed}");
         assert!(!listed.contains("class B at"), "{method}: class B holds the road: {listed}");
         let (_, t) = read_parquet(&out.join("analysis/road_holding.parquet")).unwrap();
-        let class = column_str(&t, "roughness_class").unwrap();
+        let class = column_str(&t, column::ROUGHNESS_CLASS).unwrap();
         // The scenarios table's names: the spectral path's probability, the time path's fraction.
         let column = if method == "spectral" { "lift_off_probability_rear" } else { "lift_off_fraction_rear" };
         let lift = column_f64(&t, column).unwrap();
@@ -362,12 +363,12 @@ fn quick_dataset() -> &'static Path {
 fn quick_sweep_shows_the_expected_physics() {
     let out = quick_dataset().join("quick");
     let (_, sc) = read_parquet(&out.join("scenarios/part-00000-of-00001.parquet")).unwrap();
-    let class = column_str(&sc, "roughness_class").unwrap();
-    let kind = column_str(&sc, "ride_kind").unwrap();
-    let speed = column_f64(&sc, "speed_kmh").unwrap();
-    let seed = column_f64(&sc, "seed").unwrap();
-    let ovtv = column_f64(&sc, "ovtv_m_s2").unwrap();
-    let msi = column_f64(&sc, "msi_pct").unwrap();
+    let class = column_str(&sc, column::ROUGHNESS_CLASS).unwrap();
+    let kind = column_str(&sc, column::RIDE_KIND).unwrap();
+    let speed = column_f64(&sc, column::SPEED_KMH).unwrap();
+    let seed = column_f64(&sc, column::SEED).unwrap();
+    let ovtv = column_f64(&sc, column::OVTV).unwrap();
+    let msi = column_f64(&sc, column::MSI).unwrap();
     assert_eq!(ovtv.len(), 36);
     let pick = |c: &str, k: &str, s: f64, sd: f64| {
         (0..ovtv.len()).find(|&i| class[i] == c && kind[i] == k && speed[i] == s && seed[i] == sd).unwrap()
@@ -394,9 +395,9 @@ fn quick_sweep_shows_the_expected_physics() {
     // MSI grows with riding time along every ride.
     let (_, dose) = read_parquet(&out.join("dose/part-00000-of-00001.parquet")).unwrap();
     let (ids, t, m) = (
-        column_f64(&dose, "scenario_id").unwrap(),
-        column_f64(&dose, "t_s").unwrap(),
-        column_f64(&dose, "msi_pct").unwrap(),
+        column_f64(&dose, column::SCENARIO_ID).unwrap(),
+        column_f64(&dose, column::T_S).unwrap(),
+        column_f64(&dose, column::MSI).unwrap(),
     );
     for i in 1..ids.len() {
         if ids[i] == ids[i - 1] {
@@ -404,7 +405,7 @@ fn quick_sweep_shows_the_expected_physics() {
         }
     }
     let (_, organs) = read_parquet(&out.join("organs/part-00000-of-00001.parquet")).unwrap();
-    assert_eq!(column_f64(&organs, "scenario_id").unwrap().len(), 36 * 14);
+    assert_eq!(column_f64(&organs, column::SCENARIO_ID).unwrap().len(), 36 * 14);
 }
 
 #[test]
@@ -442,10 +443,10 @@ fn spectral_datasets_carry_band_shares_and_analyze_reports_the_wavelengths() {
     assert!(o.status.success(), "{}", stderr(&o));
     let (_, sens) = read_parquet(&out.join("sensitivity/part-00000-of-00001.parquet")).unwrap();
     let (ids, metrics, his, shares) = (
-        column_f64(&sens, "scenario_id").unwrap(),
-        column_str(&sens, "metric").unwrap(),
-        column_f64(&sens, "band_hi_cpm").unwrap(),
-        column_f64(&sens, "share").unwrap(),
+        column_f64(&sens, column::SCENARIO_ID).unwrap(),
+        column_str(&sens, column::METRIC).unwrap(),
+        column_f64(&sens, column::BAND_HI_CPM).unwrap(),
+        column_f64(&sens, column::SHARE).unwrap(),
     );
     let mut sums: std::collections::BTreeMap<(i64, String), f64> = Default::default();
     for i in 0..ids.len() {
@@ -481,7 +482,7 @@ fn spectral_datasets_carry_band_shares_and_analyze_reports_the_wavelengths() {
     );
     let time = quick_dataset().join("quick");
     let (_, empty) = read_parquet(&time.join("sensitivity/part-00000-of-00001.parquet")).unwrap();
-    assert!(column_f64(&empty, "scenario_id").unwrap().is_empty());
+    assert!(column_f64(&empty, column::SCENARIO_ID).unwrap().is_empty());
     let o = ridesweep(&["analyze", time.to_str().unwrap(), "--json"]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert!(v["wavelengths"].as_array().unwrap().is_empty());
@@ -549,7 +550,7 @@ checkpoint_s = 60
     let summary = stdout(&o);
     assert!(summary.contains("Sobol' indices") && summary.contains("factors ranked by ST"), "{summary}");
     let (_, sobol) = read_parquet(&out.join("analysis/sobol.parquet")).unwrap();
-    let metric = column_str(&sobol, "metric").unwrap();
+    let metric = column_str(&sobol, column::METRIC).unwrap();
     let factor = column_str(&sobol, "factor").unwrap();
     let [s1, s1_conf, st, st_conf] = ["s1", "s1_conf", "st", "st_conf"].map(|c| column_f64(&sobol, c).unwrap());
     let mut metrics = metric.clone();
@@ -582,11 +583,14 @@ checkpoint_s = 60
     assert!(ovtv_st("seat.g") > 0.5 && ovtv_st("vehicle.suspension_stiffness_front") > 0.01);
     // quantiles.parquet against the A and B rows of the scenarios table.
     let (_, q) = read_parquet(&out.join("analysis/quantiles.parquet")).unwrap();
-    let (qm, p50, points) =
-        (column_str(&q, "metric").unwrap(), column_f64(&q, "p50").unwrap(), column_f64(&q, "design_points").unwrap());
+    let (qm, p50, points) = (
+        column_str(&q, column::METRIC).unwrap(),
+        column_f64(&q, "p50").unwrap(),
+        column_f64(&q, "design_points").unwrap(),
+    );
     let row = qm.iter().position(|m| m == "ovtv_m_s2").unwrap();
     let (_, sc) = read_parquet(&out.join("scenarios/part-00000-of-00001.parquet")).unwrap();
-    let (matrix, ovtv) = (column_str(&sc, "sobol_matrix").unwrap(), column_f64(&sc, "ovtv_m_s2").unwrap());
+    let (matrix, ovtv) = (column_str(&sc, column::SOBOL_MATRIX).unwrap(), column_f64(&sc, column::OVTV).unwrap());
     let mut drawn: Vec<f64> =
         (0..ovtv.len()).filter(|&i| matrix[i] == "A" || matrix[i] == "B").map(|i| ovtv[i]).collect();
     drawn.sort_by(f64::total_cmp);
@@ -596,7 +600,12 @@ checkpoint_s = 60
     let (_, sections) = ridesweep::report::build_sections(&out, &common::report_options(None)).unwrap();
     common::figures_read_as_drawn(&sections);
     let figure = sections.iter().flat_map(|s| &s.figures).find(|f| f.title == "Sobol' indices of ovtv_m_s2").unwrap();
-    let ridesweep::report::figure::Plot::Bars { categories, values, errors, .. } = &figure.plot else { panic!("bars") };
+    let ridesweep::report::figure::Plot::Bars(ridesweep::report::figure::BarPlot {
+        categories, values, errors, ..
+    }) = &figure.plot
+    else {
+        panic!("bars")
+    };
     let k = categories.iter().position(|c| c == "seat.g").unwrap();
     let i = (0..metric.len()).find(|&i| metric[i] == "ovtv_m_s2" && factor[i] == "seat.g").unwrap();
     assert_eq!((values[k][1], errors[k][1]), (st[i], st_conf[i]));

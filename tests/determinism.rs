@@ -5,10 +5,12 @@
 
 mod common;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use ridesweep::output::columns as column;
 use ridesweep::output::schema::DatasetTable;
 use ridesweep::output::table::read_parquet;
 
@@ -73,7 +75,7 @@ fn canonical(dir: &Path) -> Vec<Vec<String>> {
             let (_, batches) = read_parquet(&part).unwrap();
             for b in batches {
                 let ids = b
-                    .column_by_name("scenario_id")
+                    .column_by_name(column::SCENARIO_ID)
                     .unwrap()
                     .as_any()
                     .downcast_ref::<arrow_array::Int64Array>()
@@ -130,7 +132,8 @@ fn wait_for(child: &mut Child, path: &Path, limit: Duration) -> bool {
     false
 }
 
-fn temporaries(dir: &Path) -> Vec<PathBuf> {
+/// Every file under `dir`, at any depth.
+fn files_under(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
@@ -138,12 +141,16 @@ fn temporaries(dir: &Path) -> Vec<PathBuf> {
             let p = e.path();
             if p.is_dir() {
                 stack.push(p);
-            } else if p.to_string_lossy().ends_with(".tmp") {
+            } else {
                 out.push(p);
             }
         }
     }
     out
+}
+
+fn temporaries(dir: &Path) -> Vec<PathBuf> {
+    files_under(dir).into_iter().filter(|p| p.to_string_lossy().ends_with(".tmp")).collect()
 }
 
 #[test]
@@ -273,4 +280,52 @@ band_cpm = [0.011, 10]
             }
         }
     }
+}
+
+/// Every file under `dir` with its bytes and modification time (a file rewritten with the same
+/// bytes is still written).
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (Vec<u8>, std::time::SystemTime)> {
+    files_under(dir)
+        .into_iter()
+        .map(|p| {
+            let modified = std::fs::metadata(&p).unwrap().modified().unwrap();
+            (p.strip_prefix(dir).unwrap().to_path_buf(), (std::fs::read(&p).unwrap(), modified))
+        })
+        .collect()
+}
+
+/// A sharded dataset is complete when its last shard is: that run gathers the shard records
+/// into the manifest, and `analyze` and `report` then read it without writing a byte into it
+/// (a dataset on a read-only volume analyses into another directory).
+#[test]
+fn analyze_and_report_read_a_dataset_and_write_only_where_told() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("sweep.toml");
+    std::fs::write(
+        &scenario,
+        SWEEP.replace("durations_s = [200]", "durations_s = [30]").replace("checkpoint_s = 50", "checkpoint_s = 10"),
+    )
+    .unwrap();
+    let data = dir.path().join("data");
+    for i in 0..2 {
+        run(&scenario, &data, &["--shard", &format!("{i}/2")]);
+    }
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(data.join("manifest.json")).unwrap()).unwrap();
+    let shards = manifest["shards"].as_object().expect("shard records");
+    assert_eq!(shards.keys().collect::<Vec<_>>(), ["0/2", "1/2"], "{manifest}");
+    let before = snapshot(&data);
+    // Apart in time from the run's writes, so that a rewrite shows in the modification time.
+    std::thread::sleep(Duration::from_millis(20));
+    let elsewhere = dir.path().join("elsewhere");
+    for (command, out, written) in
+        [("analyze", "analysis", "partial_correlations.parquet"), ("report", "report", "index.html")]
+    {
+        let o = common::command().arg(command).arg(&data).arg("--out").arg(elsewhere.join(out)).output().unwrap();
+        assert!(o.status.success(), "{command}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(elsewhere.join(out).join(written).exists(), "{command} wrote no {written}");
+    }
+    let after = snapshot(&data);
+    assert_eq!(after.keys().collect::<Vec<_>>(), before.keys().collect::<Vec<_>>(), "files added or removed");
+    assert!(after == before, "a file of the dataset changed");
 }

@@ -11,6 +11,7 @@ use std::path::Path;
 use common::{ridesweep, run_text, stderr, stdout, table, write_file};
 use ridesweep::analysis::analyze::{analyze, MsiKind, MSI_LEVELS_PCT};
 use ridesweep::evaluate::spectral::predicted_spread;
+use ridesweep::output::columns as column;
 use ridesweep::output::table::{column_f64, column_str, read_parquet};
 use ridesweep::scenario::Scenarios;
 use ridesweep::solve::plan::Plan;
@@ -63,9 +64,9 @@ psd_resolution_hz = 0.5
     assert!(stdout(&o).contains("not a safe limit"), "{}", stdout(&o));
     // One working day spread over the two seeds of each class and speed: A(8)² and VDV⁴ add.
     let days = read_parquet(&out.join("analysis/daily_exposure.parquet")).unwrap().1;
-    let (class, speed) = (column_str(&sc, "roughness_class").unwrap(), col("speed_kmh"));
+    let (class, speed) = (column_str(&sc, column::ROUGHNESS_CLASS).unwrap(), col("speed_kmh"));
     let (day_class, day_speed) =
-        (column_str(&days, "roughness_class").unwrap(), column_f64(&days, "speed_kmh").unwrap());
+        (column_str(&days, column::ROUGHNESS_CLASS).unwrap(), column_f64(&days, column::SPEED_KMH).unwrap());
     let day = |name: &str| column_f64(&days, name).unwrap();
     let (day_a8, day_eav, day_elv, day_vdv_eav) =
         (day("a8_m_s2"), day("hours_to_eav_h"), day("hours_to_elv_h"), day("hours_to_vdv_eav_h"));
@@ -130,11 +131,11 @@ fn msi_grows_as_the_root_of_riding_time_on_exact_rides() {
         assert!((iso[i] - msdv_z[i] / 3.0).abs() <= 1e-15 * iso[i], "scenario row {i}");
     }
     let dose = table(&out, "dose");
-    let (d_iso, d_z) = (column_f64(&dose, "msi_iso_pct").unwrap(), column_f64(&dose, "msdv_seat_z_m_s15").unwrap());
+    let (d_iso, d_z) = (column_f64(&dose, column::MSI_ISO).unwrap(), column_f64(&dose, "msdv_seat_z_m_s15").unwrap());
     assert!(d_iso.iter().zip(&d_z).all(|(m, z)| (m - z / 3.0).abs() <= 1e-15 * m));
     let analysis = analyze(&out, MsiKind::Iso).unwrap();
     assert_eq!(analysis.msi_time.len(), 4, "two classes at two speeds");
-    let (class, speed) = (column_str(&sc, "roughness_class").unwrap(), col("speed_kmh"));
+    let (class, speed) = (column_str(&sc, column::ROUGHNESS_CLASS).unwrap(), col("speed_kmh"));
     for fit in &analysis.msi_time {
         let i = (0..iso.len()).find(|&i| class[i] == fit.roughness_class && speed[i] == fit.speed_kmh).unwrap();
         let c = iso[i] / t_end[i].sqrt();
@@ -148,8 +149,8 @@ fn msi_grows_as_the_root_of_riding_time_on_exact_rides() {
     }
     // The paper's straight line on the paper's MSI is the least-squares line of the checkpoints.
     let paper = analyze(&out, MsiKind::Paper).unwrap();
-    let ids = column_f64(&dose, "scenario_id").unwrap();
-    let (t, msi) = (column_f64(&dose, "t_s").unwrap(), column_f64(&dose, "msi_pct").unwrap());
+    let ids = column_f64(&dose, column::SCENARIO_ID).unwrap();
+    let (t, msi) = (column_f64(&dose, column::T_S).unwrap(), column_f64(&dose, column::MSI).unwrap());
     let scenario_ids = col("scenario_id");
     for fit in &paper.msi_time {
         let rows: Vec<usize> = (0..ids.len())
@@ -184,9 +185,9 @@ fn time_path_msi_law_agrees_with_the_exact_one_within_its_spread() {
     let spread = predicted_spread(&plan, &scenarios);
     let sc = table(&spectral, "scenarios");
     let (class, speed, iso) = (
-        column_str(&sc, "roughness_class").unwrap(),
-        column_f64(&sc, "speed_kmh").unwrap(),
-        column_f64(&sc, "msi_iso_pct").unwrap(),
+        column_str(&sc, column::ROUGHNESS_CLASS).unwrap(),
+        column_f64(&sc, column::SPEED_KMH).unwrap(),
+        column_f64(&sc, column::MSI_ISO).unwrap(),
     );
     let checkpoints = [30.0, 60.0, 90.0, 120.0];
     let weights_sum: f64 = checkpoints.iter().sum();

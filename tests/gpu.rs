@@ -449,7 +449,7 @@ psd_resolution_hz = 1.0
             .iter()
             .filter_map(|seg| {
                 let bands: Vec<[f64; 2]> =
-                    organs.organ.iter().filter(|o| *o.segment == **seg).map(|o| o.band_hz).collect();
+                    organs.organ.iter().filter(|o| o.segment.name() == *seg).map(|o| o.band_hz).collect();
                 let lo = bands.iter().map(|b| (b[0] / resolution_hz).ceil()).reduce(f64::min)?;
                 let hi = bands.iter().map(|b| (b[1] / resolution_hz).floor()).reduce(f64::max)?;
                 Some((hi - lo) as usize + 1)

@@ -1,7 +1,7 @@
 //! The import rule of `src/`: every `crate::`, `super::` and `self::` path (and `use child::…`
 //! of a `mod child;`) resolved to the file it names; none may point up `ridesweep::LAYERS`, and
-//! no files may import each other in a cycle. Unit tests (`#[cfg(test)]` onwards) may reach
-//! anywhere. Also the sizes of the rooms: no source file over 800 lines, no function over 100.
+//! no files may import each other in a cycle. Unit tests (the items under `#[cfg(test)]`) may
+//! reach anywhere. Also the sizes of the rooms: no source file over 800 lines, no function over 100.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -11,7 +11,8 @@ const MAX_FILE_LINES: usize = 800;
 const MAX_FN_LINES: usize = 100;
 
 /// One source file: its module path (`["road", "stream"]`; `[]` for lib.rs and main.rs) and its
-/// text up to `#[cfg(test)]`, comments blanked so byte offsets still give line numbers.
+/// code without the items under `#[cfg(test)]`, those and comments blanked so byte offsets
+/// still give line numbers.
 struct Source {
     path: PathBuf,
     module: Vec<String>,
@@ -33,11 +34,31 @@ fn sources(src: &Path) -> Vec<Source> {
                 module.pop();
             }
             let text = std::fs::read_to_string(&path).unwrap();
-            let code = code_only(&text);
-            let code = code.split("#[cfg(test)]").next().unwrap().to_string();
+            let code = without_test_items(&code_only(&text));
             Source { path, module, code }
         })
         .collect()
+}
+
+/// `code` with each item under `#[cfg(test)]` blanked (to its `;`, or its braces' close),
+/// newlines kept: what follows such an item is checked like the rest of the file.
+fn without_test_items(code: &str) -> String {
+    let mut out = code.as_bytes().to_vec();
+    let attribute = "#[cfg(test)]";
+    for (k, _) in code.match_indices(attribute) {
+        let rest = &code.as_bytes()[k + attribute.len()..];
+        let end = match rest.iter().position(|&b| b == b';' || b == b'{') {
+            Some(p) if rest[p] == b';' => k + attribute.len() + p + 1,
+            Some(p) => matching_brace(code.as_bytes(), k + attribute.len() + p).map_or(code.len(), |c| c + 1),
+            None => code.len(),
+        };
+        for c in &mut out[k..end] {
+            if *c != b'\n' {
+                *c = b' ';
+            }
+        }
+    }
+    String::from_utf8(out).expect("blanking ASCII keeps UTF-8")
 }
 
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -383,7 +404,7 @@ fn lib_declares_every_layer_and_only_those() {
 }
 
 /// An upward import and a two-file cycle planted in a copy of the tree are both found, each
-/// with its file and line.
+/// with its file and line, also where the import follows a unit-test module.
 #[test]
 fn a_planted_upward_import_and_cycle_are_caught() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
@@ -393,8 +414,18 @@ fn a_planted_upward_import_and_cycle_are_caught() {
     let error = copy.join("error.rs");
     let text = std::fs::read_to_string(&error).unwrap();
     std::fs::write(&error, format!("use crate::cli::Cli;\n{text}")).unwrap();
+    // An import after a `#[cfg(test)] mod tests;` is still the file's own.
+    let spectral = copy.join("solve/spectral/mod.rs");
+    let text = std::fs::read_to_string(&spectral).unwrap();
+    let test_module = "#[cfg(test)]\nmod tests;\n";
+    assert!(text.contains(test_module), "solve/spectral/mod.rs declares its tests before its imports");
+    let planted = text.replacen(test_module, &format!("{test_module}use crate::report::Report;\n"), 1);
+    let line = planted[..planted.find("use crate::report::Report").unwrap()].matches('\n').count() + 1;
+    std::fs::write(&spectral, planted).unwrap();
     let report = violations(&copy);
     assert!(report.iter().any(|l| l.starts_with("src/error.rs:1: `error` imports `cli`")), "{report:?}");
+    let upward = format!("src/solve/spectral/mod.rs:{line}: `solve` imports `report`");
+    assert!(report.iter().any(|l| l.starts_with(&upward)), "{upward} not in {report:?}");
     assert!(report.iter().any(|l| l.starts_with("import cycle:") && l.contains("error.rs:1")), "{report:?}");
 }
 

@@ -10,6 +10,7 @@ use std::path::Path;
 
 use arrow_array::{Array, Float64Array};
 use common::{refused, ridesweep, run_text, stderr, table};
+use ridesweep::output::columns as column;
 use ridesweep::output::table::{column_f64, column_opt_str, column_str, read_parquet};
 
 /// Columns that describe the road, not the ride: they differ by design.
@@ -137,7 +138,7 @@ fn a_written_random_road_driven_as_a_measured_profile_gives_its_rides() {
         let profile = run_text(dir.path(), &format!("profile_{contact}"), &measured("road.parquet", contact));
         assert_same_rides(&class, &profile, ROUND_TRIP);
         let sc = table(&profile, "scenarios");
-        assert!(column_str(&sc, "roughness_class").unwrap().iter().all(|c| c == "measured:road"));
+        assert!(column_str(&sc, column::ROUGHNESS_CLASS).unwrap().iter().all(|c| c == "measured:road"));
         // The profile's own roughness: one 300 m realisation of class B scatters around the
         // class mean (64·10⁻⁶ m³) within the class's bounds, and its IRI around the IRI a
         // Gaussian class-B road has on average (computed from the spectrum, not the road).
@@ -146,7 +147,7 @@ fn a_written_random_road_driven_as_a_measured_profile_gives_its_rides() {
         let iri = column_f64(&sc, "measured_iri_m_km").unwrap()[0];
         let expected = column_f64(&table(&class, "scenarios"), "expected_iri_m_km").unwrap()[0];
         assert!((iri / expected - 1.0).abs() < 0.25, "IRI {iri} against the class's {expected}");
-        assert!(column_f64(&sc, "class_index").unwrap()[0].is_nan(), "a measured road has no class index");
+        assert!(column_f64(&sc, column::CLASS_INDEX).unwrap()[0].is_nan(), "a measured road has no class index");
         let class = run_text(dir.path(), &format!("class_events_{contact}"), &with_events(&class_b(contact)));
         let profile = run_text(
             dir.path(),

@@ -10,9 +10,10 @@ use std::sync::OnceLock;
 
 use common::{figures_read_as_drawn, refused, report_options, ridesweep, run_quick, stderr, stdout};
 use ridesweep::analysis::analyze::analyze;
+use ridesweep::output::columns as column;
 use ridesweep::output::table::{column_f64, column_str, read_parquet};
 use ridesweep::report::build_sections;
-use ridesweep::report::figure::Plot;
+use ridesweep::report::figure::{Plot, XyPlot};
 
 /// The figures of quick.toml's report with a recorded ride: comfort 1, sickness 4, exposure 2,
 /// organs (peaks of 3 classes, 11 segment spectra, correlations, the ride's 2), road holding 3
@@ -82,7 +83,7 @@ fn figure_data_are_the_datasets() {
     figures_read_as_drawn(&sections);
     let figure = |name: &str| sections.iter().flat_map(|s| &s.figures).find(|f| f.name == name).unwrap().clone();
     // The critical speeds marked are analyze's.
-    let Plot::Xy { markers, .. } = figure("comfort_ovtv").plot else { panic!("comfort is an x-y plot") };
+    let Plot::Xy(XyPlot { markers, .. }) = figure("comfort_ovtv").plot else { panic!("comfort is an x-y plot") };
     let expected: Vec<(f64, f64)> =
         analysis.critical_speeds.iter().filter_map(|c| Some((c.speed_kmh?, c.threshold_m_s2))).collect();
     let drawn: Vec<(f64, f64)> = markers.iter().map(|m| (m.x, m.y)).collect();
@@ -93,7 +94,7 @@ fn figure_data_are_the_datasets() {
     let hours: [(&str, Hours); 2] =
         [("hours_to_eav", |e| e.hours_to_eav_h), ("hours_to_vdv_eav", |e| e.hours_to_vdv_eav_h)];
     for (name, of) in hours {
-        let Plot::Xy { series, .. } = figure(name).plot else { panic!("an x-y plot") };
+        let Plot::Xy(XyPlot { series, .. }) = figure(name).plot else { panic!("an x-y plot") };
         // A class that never reaches the value in a day has no line (and no legend entry).
         let reaching: std::collections::BTreeSet<String> = analysis
             .daily_exposure
@@ -116,11 +117,11 @@ fn figure_data_are_the_datasets() {
     let (_, sc) =
         read_parquet(&std::fs::read_dir(out.join("scenarios")).unwrap().next().unwrap().unwrap().path()).unwrap();
     let (class, speed, ovtv) = (
-        column_str(&sc, "roughness_class").unwrap(),
-        column_f64(&sc, "speed_kmh").unwrap(),
-        column_f64(&sc, "ovtv_m_s2").unwrap(),
+        column_str(&sc, column::ROUGHNESS_CLASS).unwrap(),
+        column_f64(&sc, column::SPEED_KMH).unwrap(),
+        column_f64(&sc, column::OVTV).unwrap(),
     );
-    let Plot::Xy { series, .. } = figure("comfort_ovtv").plot else { unreachable!() };
+    let Plot::Xy(XyPlot { series, .. }) = figure("comfort_ovtv").plot else { unreachable!() };
     let c_line = series.iter().find(|s| s.name == "class C: mean").unwrap();
     let rows: Vec<f64> = (0..ovtv.len()).filter(|&i| class[i] == "C" && speed[i] == 120.0).map(|i| ovtv[i]).collect();
     let mean = rows.iter().sum::<f64>() / rows.len() as f64;
@@ -130,7 +131,7 @@ fn figure_data_are_the_datasets() {
     // ratio, and the guideline is marked at 1/3.
     let (front, rear) =
         (column_f64(&sc, "tyre_load_rms_ratio_front").unwrap(), column_f64(&sc, "tyre_load_rms_ratio_rear").unwrap());
-    let Plot::Xy { series, markers, .. } = figure("holding_tyre_load").plot else { unreachable!() };
+    let Plot::Xy(XyPlot { series, markers, .. }) = figure("holding_tyre_load").plot else { unreachable!() };
     let c_line = series.iter().find(|s| s.name == "class C").unwrap();
     let rows: Vec<f64> =
         (0..ovtv.len()).filter(|&i| class[i] == "C" && speed[i] == 120.0).map(|i| front[i].max(rear[i])).collect();
@@ -139,14 +140,14 @@ fn figure_data_are_the_datasets() {
     assert!((drawn - mean).abs() <= 1e-12 * mean, "tyre-load ratio {drawn} vs {mean}");
     assert_eq!(markers[0].y, 1.0 / 3.0);
     // The stomach's peak marked on the abdomen spectrum is the organs table's row of scenario 32.
-    let Plot::Xy { markers, series, .. } = figure("psd_abdomen").plot else { unreachable!() };
+    let Plot::Xy(XyPlot { markers, series, .. }) = figure("psd_abdomen").plot else { unreachable!() };
     let (_, org) =
         read_parquet(&std::fs::read_dir(out.join("organs")).unwrap().next().unwrap().unwrap().path()).unwrap();
     let (ids, organ, peak_f, peak) = (
-        column_f64(&org, "scenario_id").unwrap(),
-        column_str(&org, "organ").unwrap(),
-        column_f64(&org, "peak_freq_hz").unwrap(),
-        column_f64(&org, "peak_psd_m2_s4_hz").unwrap(),
+        column_f64(&org, column::SCENARIO_ID).unwrap(),
+        column_str(&org, column::ORGAN).unwrap(),
+        column_f64(&org, column::PEAK_FREQ_HZ).unwrap(),
+        column_f64(&org, column::PEAK_PSD).unwrap(),
     );
     let row = (0..ids.len()).find(|&i| ids[i] == 32.0 && organ[i] == "stomach").unwrap();
     let stomach = markers.iter().find(|m| m.label.starts_with("stomach")).unwrap();
@@ -161,7 +162,7 @@ fn figure_data_are_the_datasets() {
 fn a_recorded_ride_is_runs_ride_step_for_step() {
     let out = reported().join("quick");
     let (_, ride) = read_parquet(&out.join("ride.parquet")).unwrap();
-    let t = column_f64(&ride, "t_s").unwrap();
+    let t = column_f64(&ride, column::T_S).unwrap();
     assert_eq!(t.len(), 60_000, "60 s at 1 ms");
     // The whole 120 s ride: its weighted RMS equals the dataset's, to rounding.
     let whole = out.join("ride-whole.parquet");
@@ -170,7 +171,7 @@ fn a_recorded_ride_is_runs_ride_step_for_step() {
     let (_, ride) = read_parquet(&whole).unwrap();
     let (_, sc) =
         read_parquet(&std::fs::read_dir(out.join("scenarios")).unwrap().next().unwrap().unwrap().path()).unwrap();
-    let ids = column_f64(&sc, "scenario_id").unwrap();
+    let ids = column_f64(&sc, column::SCENARIO_ID).unwrap();
     let row = ids.iter().position(|&i| i == 32.0).unwrap();
     for axis in ridesweep::metrics::ride::SIMULATED_AXES {
         let name = ridesweep::metrics::ride::metric_name::aw(axis, ridesweep::metrics::axes::AxisDefinition::Iso);

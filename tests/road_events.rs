@@ -11,6 +11,7 @@ use common::{refused, response_by_fft, ridesweep, run_text, table, write_file};
 use ridesweep::model::poles::PoleResidue;
 use ridesweep::model::statics::StaticEquilibrium;
 use ridesweep::model::{LinearModel, DOF_NAMES};
+use ridesweep::output::columns as column;
 use ridesweep::output::table::{column_f64, column_opt_str};
 use ridesweep::scenario::Scenarios;
 use ridesweep::solve::plan::Plan;
@@ -251,7 +252,7 @@ checkpoint_s = 30
 "#;
     let out = run_text(dir.path(), "heights", &text);
     let sc = table(&out, "scenarios");
-    let ids = column_f64(&sc, "scenario_id").unwrap();
+    let ids = column_f64(&sc, column::SCENARIO_ID).unwrap();
     let by_id = |name: &str| {
         let v = column_f64(&sc, name).unwrap();
         let mut rows: Vec<(f64, f64)> = ids.iter().copied().zip(v).collect();
@@ -431,7 +432,7 @@ psd_resolution_hz = 0.5
     assert!(text.contains("Against the linear model"), "{text}");
     assert!(text.contains("flat · bump 0.1x3.7 m every 50 m · linear tyres, no stops at 50 km/h"), "{text}");
     let (_, t) = ridesweep::output::table::read_parquet(&out.join("analysis/linear_model_effect.parquet")).unwrap();
-    assert_eq!(column_f64(&t, "speed_kmh").unwrap(), vec![30.0, 50.0]);
+    assert_eq!(column_f64(&t, column::SPEED_KMH).unwrap(), vec![30.0, 50.0]);
     assert_eq!(column_f64(&t, "rides").unwrap(), vec![1.0, 1.0]);
     let flight = column_f64(&t, "lift_off_fraction_rear").unwrap();
     let tensile = column_f64(&t, "tensile_fraction_linear_rear").unwrap();

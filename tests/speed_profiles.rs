@@ -7,6 +7,7 @@ mod common;
 use std::path::Path;
 
 use common::{refused, ridesweep, run_text, table};
+use ridesweep::output::columns as column;
 use ridesweep::output::table::{column_f64, column_opt_str};
 use ridesweep::scenario::Scenarios;
 use ridesweep::solve::plan::Plan;
@@ -35,12 +36,12 @@ psd_resolution_hz = 0.5
     );
     let sc = table(&out, "scenarios");
     assert_eq!(column_opt_str(&sc, "profile").unwrap(), [None, None, Some("flat".into()), Some("flat".into())]);
-    let ids = column_f64(&sc, "scenario_id").unwrap();
+    let ids = column_f64(&sc, column::SCENARIO_ID).unwrap();
     // Rows 0, 1: 63 km/h for 9 s and for 120 m; rows 2, 3: the same on the flat profile.
     for name in ["scenarios", "organs", "dose"] {
         let t = table(&out, name);
         let schema = t[0].schema();
-        let id = column_f64(&t, "scenario_id").unwrap();
+        let id = column_f64(&t, column::SCENARIO_ID).unwrap();
         for field in schema.fields() {
             let Ok(values) = column_f64(&t, field.name()) else { continue };
             if field.name() == "scenario_id" {
@@ -161,7 +162,7 @@ psd_resolution_hz = 0.5
     let out = run_text(dir.path(), "sweep", &text);
     let sc = table(&out, "scenarios");
     let names = column_opt_str(&sc, "profile").unwrap();
-    let (x, total) = (column_f64(&sc, "msdv_x_m_s15").unwrap(), column_f64(&sc, "msdv_m_s15").unwrap());
+    let (x, total) = (column_f64(&sc, column::MSDV_X).unwrap(), column_f64(&sc, column::MSDV).unwrap());
     names.into_iter().zip(x).zip(total).map(|((n, x), t)| (n.unwrap_or_default(), x, t)).collect()
 }
 
@@ -291,10 +292,12 @@ psd_resolution_hz = 0.5
     let (_, sections) = ridesweep::report::build_sections(&out, &common::report_options(None)).unwrap();
     common::figures_read_as_drawn(&sections);
     let figure = sections.iter().flat_map(|s| &s.figures).find(|f| f.name == "msdv_x_speed_duration").expect("drawn");
-    let ridesweep::report::figure::Plot::Xy { series, .. } = &figure.plot else { panic!("an x-y figure") };
+    let ridesweep::report::figure::Plot::Xy(ridesweep::report::figure::XyPlot { series, .. }) = &figure.plot else {
+        panic!("an x-y figure")
+    };
     let sc = table(&out, "scenarios");
-    let (names, x) = (column_opt_str(&sc, "profile").unwrap(), column_f64(&sc, "msdv_x_m_s15").unwrap());
-    let speed = column_f64(&sc, "speed_kmh").unwrap();
+    let (names, x) = (column_opt_str(&sc, "profile").unwrap(), column_f64(&sc, column::MSDV_X).unwrap());
+    let speed = column_f64(&sc, column::SPEED_KMH).unwrap();
     let urban: Vec<usize> = (0..names.len()).filter(|&i| names[i].as_deref() == Some("urban")).collect();
     let mean = urban.iter().map(|&i| x[i]).sum::<f64>() / urban.len() as f64;
     let drawn = series.iter().find(|s| s.name == "class B · urban").expect("the urban series");

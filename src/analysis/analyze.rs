@@ -15,13 +15,14 @@ use super::stats::{
 use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
 use crate::metrics::exposure::DailyExposure;
+use crate::output::columns as column;
 use crate::output::dataset::{Dataset, Manifest};
 use crate::output::schema::DatasetTable;
 use crate::output::table::{
     column_bool, column_f64, column_opt_str, column_str, make_durable, read_parquet, write_table, Table, Values,
 };
 use crate::scenario::file::Design;
-use crate::scenario::{Shard, SpeedKey};
+use crate::scenario::{Method, Shard, SpeedKey};
 
 /// MSI levels (%) whose riding time is reported: onset (1 %) to the ISO limit (30 %).
 pub const MSI_LEVELS_PCT: [f64; 4] = [1.0, 10.0, 20.0, 30.0];
@@ -53,8 +54,8 @@ impl MsiKind {
     /// The column of `scenarios` and `dose` that holds it.
     pub fn column(self) -> &'static str {
         match self {
-            MsiKind::Iso => "msi_iso_pct",
-            MsiKind::Paper => "msi_pct",
+            MsiKind::Iso => column::MSI_ISO,
+            MsiKind::Paper => column::MSI,
         }
     }
 
@@ -62,7 +63,7 @@ impl MsiKind {
     pub fn msdv_column(self) -> &'static str {
         match self {
             MsiKind::Iso => "msdv_seat_z_m_s15",
-            MsiKind::Paper => "msdv_m_s15",
+            MsiKind::Paper => column::MSDV,
         }
     }
 
@@ -169,12 +170,12 @@ pub struct ExposureDay {
 }
 
 /// The metrics whose wavelengths `analyze` reports.
-pub const WAVELENGTH_METRICS: [&str; 2] = ["ovtv_m_s2", "msdv_m_s15"];
+pub const WAVELENGTH_METRICS: [&str; 2] = [column::OVTV, column::MSDV];
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Analysis {
     pub rows: usize,
-    pub method: String,
+    pub method: Method,
     /// The MSI of the responses and of `msi_time`.
     pub msi: MsiKind,
     pub partial_correlations: Vec<PartialCorrelation>,
@@ -220,7 +221,8 @@ pub fn read_table(dataset: &Dataset, table: DatasetTable, shards: u32) -> Result
     Ok(out)
 }
 
-/// Check completeness (naming missing shards) and merge the shard records into the manifest.
+/// Check completeness (naming missing shards) and gather the shard records into the manifest
+/// read (in memory: nothing is written to the dataset, which may be read-only).
 pub fn open_complete(dir: &Path) -> Result<(Dataset, Manifest)> {
     let dataset = Dataset::new(dir);
     let mut manifest = dataset.read_manifest()?;
@@ -239,7 +241,6 @@ pub fn open_complete(dir: &Path) -> Result<(Dataset, Manifest)> {
         let shard = Shard { index, count: manifest.shard_count };
         manifest.shards.insert(shard.to_string(), dataset.read_record(shard)?);
     }
-    dataset.write_manifest(&manifest)?;
     Ok((dataset, manifest))
 }
 
@@ -277,11 +278,11 @@ impl RideSeries {
             false => Ok(Vec::new()),
         };
         let (profiles, events) = (optional("profile")?, optional("road_events")?);
-        let forces = match sc.first().is_some_and(|b| b.column_by_name("bump_stops").is_some()) {
-            true => forces_labels(&column_str(sc, "tyre_contact")?, &column_bool(sc, "bump_stops")?),
+        let forces = match sc.first().is_some_and(|b| b.column_by_name(column::BUMP_STOPS).is_some()) {
+            true => forces_labels(&column_str(sc, column::TYRE_CONTACT)?, &column_bool(sc, column::BUMP_STOPS)?),
             false => Vec::new(),
         };
-        let mut label = column_str(sc, "roughness_class")?;
+        let mut label = column_str(sc, column::ROUGHNESS_CLASS)?;
         for extra in [&profiles, &events, &forces] {
             for (l, e) in label.iter_mut().zip(extra.iter()) {
                 if let Some(e) = e {
@@ -326,14 +327,14 @@ struct DoseSeries {
     stationary: bool,
 }
 
-/// Analyse the dataset in `dir` and write `dir/analysis/`.
+/// Analyse the dataset in `dir` (read only: [`write_analysis`] writes the tables).
 pub fn analyze(dir: &Path, msi: MsiKind) -> Result<Analysis> {
     let (dataset, manifest) = open_complete(dir)?;
     let tables = read_tables(&dataset, &manifest, &ANALYZED_TABLES)?;
     analyze_tables(&dataset, &manifest, &tables, msi)
 }
 
-/// [`analyze`] of tables already read (at least [`ANALYZED_TABLES`]); writes `analysis/`.
+/// [`analyze`] of tables already read (at least [`ANALYZED_TABLES`]).
 pub fn analyze_tables(
     dataset: &Dataset,
     manifest: &Manifest,
@@ -349,11 +350,11 @@ pub fn analyze_tables(
             msi.column()
         )));
     }
-    let ids = column_f64(sc, "scenario_id")?;
+    let ids = column_f64(sc, column::SCENARIO_ID)?;
     // A speed profile and a set of road events are factors of their own beside the speed (a
     // profile's mean), and each its own series.
     let RideSeries { label: classes, profiles, events, forces } = RideSeries::read(sc)?;
-    let speeds = column_f64(sc, "speed_kmh")?;
+    let speeds = column_f64(sc, column::SPEED_KMH)?;
     let factors = factor_columns(sc, manifest, &speeds, &profiles, &events)?;
     let row_of: BTreeMap<i64, usize> = ids.iter().enumerate().map(|(i, id)| (*id as i64, i)).collect();
     // Road holding beside comfort (datasets written before it lack its columns).
@@ -378,20 +379,20 @@ pub fn analyze_tables(
             .filter(|p| p.0.starts_with("ln_") || p.1.starts_with("ln_")),
     );
     let population = Population::of(sc, &classes, &speeds, &manifest.factor_paths, &responses)?;
-    let critical = critical_speeds(&classes, &speeds, &column_f64(sc, "ovtv_m_s2")?);
+    let critical = critical_speeds(&classes, &speeds, &column_f64(sc, column::OVTV)?);
     let series =
         SeriesColumns { row_of: &row_of, classes: &classes, speeds: &speeds, profiles: &profiles, events: &events };
-    let msi_time = msi_time_fits(&tables[&DatasetTable::Dose], &series, &column_str(sc, "ride_kind")?, msi)?;
+    let msi_time = msi_time_fits(&tables[&DatasetTable::Dose], &series, &column_str(sc, column::RIDE_KIND)?, msi)?;
     let wavelengths =
         wavelength_shares(&tables[&DatasetTable::Sensitivity], &row_of, &classes, &speeds, manifest.road_band_cpm[0])?;
     let same_ride = same_ride_keys(sc, &speeds, manifest)?;
-    let daily_exposure = match has_column("a8_m_s2") {
-        true => exposure_days(&classes, &speeds, &column_f64(sc, "a8_m_s2")?, &column_f64(sc, "vdv_8h_m_s175")?),
+    let daily_exposure = match has_column(column::A8) {
+        true => exposure_days(&classes, &speeds, &column_f64(sc, column::A8)?, &column_f64(sc, column::VDV_8H)?),
         false => Vec::new(),
     };
     let analysis = Analysis {
         rows: ids.len(),
-        method: manifest.method.clone(),
+        method: manifest.method,
         msi,
         partial_correlations: partial,
         log_partial_correlations: log_partial,
@@ -401,11 +402,10 @@ pub fn analyze_tables(
         msi_time,
         wavelengths,
         daily_exposure,
-        road_holding: holding.then(|| RoadHoldingAnalysis::of(sc, &classes, &speeds, &manifest.method)).transpose()?,
+        road_holding: holding.then(|| RoadHoldingAnalysis::of(sc, &classes, &speeds, manifest.method)).transpose()?,
         linear_model_effect: LinearModelEffect::of(sc, &classes, &forces, &same_ride)?,
         population,
     };
-    write_analysis(dataset, &analysis)?;
     Ok(analysis)
 }
 
@@ -448,9 +448,9 @@ fn factor_columns(
     events: &[Option<String>],
 ) -> Result<Vec<(String, Vec<f64>)>> {
     let mut factors = vec![
-        ("roughness_class_index".to_string(), column_f64(sc, "class_index")?),
+        ("roughness_class_index".to_string(), column_f64(sc, column::CLASS_INDEX)?),
         ("speed_kmh".to_string(), speeds.to_vec()),
-        ("riding_time_s".to_string(), column_f64(sc, "duration_s")?),
+        ("riding_time_s".to_string(), column_f64(sc, column::DURATION_S)?),
     ];
     for path in &manifest.factor_paths {
         let col = crate::output::schema::factor_column(path);
@@ -482,16 +482,16 @@ fn response_columns(
     has_column: &dyn Fn(&str) -> bool,
 ) -> Result<Vec<(String, Vec<f64>)>> {
     // The fore-aft MSDV is what a speed profile moves (datasets written before it lack it).
-    let fore_aft = has_column("msdv_x_m_s15").then_some("msdv_x_m_s15");
+    let fore_aft = has_column(column::MSDV_X).then_some(column::MSDV_X);
     let holding_responses = HOLDING_RESPONSES.into_iter().filter(|_| holding);
-    let mut responses: Vec<(String, Vec<f64>)> = ["ovtv_m_s2", msi.column(), msi.msdv_column(), "aw_seat_z_m_s2"]
+    let mut responses: Vec<(String, Vec<f64>)> = [column::OVTV, msi.column(), msi.msdv_column(), column::AW_SEAT_Z]
         .into_iter()
         .chain(fore_aft)
         .chain(holding_responses)
         .map(|r| Ok((r.to_string(), column_f64(sc, r)?)))
         .collect::<Result<_>>()?;
     let (org_ids, org_names, org_peaks) =
-        (column_f64(org, "scenario_id")?, column_str(org, "organ")?, column_f64(org, "peak_psd_m2_s4_hz")?);
+        (column_f64(org, column::SCENARIO_ID)?, column_str(org, column::ORGAN)?, column_f64(org, column::PEAK_PSD)?);
     let mut organ_names: Vec<String> = org_names.clone();
     let mut seen = std::collections::BTreeSet::new();
     organ_names.retain(|o| seen.insert(o.clone()));
@@ -558,7 +558,7 @@ fn msi_time_fits(
     msi: MsiKind,
 ) -> Result<Vec<MsiTimeFit>> {
     let (dose_ids, dose_t, dose_msi) =
-        (column_f64(dose, "scenario_id")?, column_f64(dose, "t_s")?, column_f64(dose, msi.column())?);
+        (column_f64(dose, column::SCENARIO_ID)?, column_f64(dose, column::T_S)?, column_f64(dose, msi.column())?);
     let mut groups: BTreeMap<(String, SpeedKey), DoseSeries> = BTreeMap::new();
     for i in 0..dose_ids.len() {
         let Some(&r) = s.row_of.get(&(dose_ids[i] as i64)) else { continue };
@@ -581,8 +581,9 @@ fn msi_time_fits(
 
 /// What makes two rides the same apart from their series: speed, length, seed, factors.
 fn same_ride_keys(sc: &[RecordBatch], speeds: &[f64], manifest: &Manifest) -> Result<Vec<Vec<f64>>> {
-    let mut key_columns = vec![speeds.to_vec(), column_f64(sc, "duration_s")?, column_f64(sc, "distance_m")?];
-    key_columns.push(column_f64(sc, "seed")?);
+    let mut key_columns =
+        vec![speeds.to_vec(), column_f64(sc, column::DURATION_S)?, column_f64(sc, column::DISTANCE_M)?];
+    key_columns.push(column_f64(sc, column::SEED)?);
     for path in &manifest.factor_paths {
         key_columns.push(column_f64(sc, &crate::output::schema::factor_column(path))?);
     }
@@ -628,11 +629,11 @@ fn wavelength_shares(
     generated_lo_cpm: f64,
 ) -> Result<Vec<WavelengthShare>> {
     let (ids, metric, lo, hi, share) = (
-        column_f64(sens, "scenario_id")?,
-        column_str(sens, "metric")?,
-        column_f64(sens, "band_lo_cpm")?,
-        column_f64(sens, "band_hi_cpm")?,
-        column_f64(sens, "share")?,
+        column_f64(sens, column::SCENARIO_ID)?,
+        column_str(sens, column::METRIC)?,
+        column_f64(sens, column::BAND_LO_CPM)?,
+        column_f64(sens, column::BAND_HI_CPM)?,
+        column_f64(sens, column::SHARE)?,
     );
     let mut groups: BTreeMap<(String, SpeedKey, String), GroupShares> = BTreeMap::new();
     for i in 0..ids.len() {
@@ -663,8 +664,9 @@ fn wavelength_shares(
         .collect())
 }
 
-fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
-    let dir = dataset.root.join("analysis");
+/// Write the analysis's tables into `dir` (`analyze`'s default: the dataset's `analysis/`).
+pub fn write_analysis(dir: &Path, a: &Analysis) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create directory", e))?;
     let meta = vec![("ridesweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string())];
     let opt = |v: Option<f64>| v.filter(|x| x.is_finite());
     let mut t = Table::default();
@@ -684,7 +686,7 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     write_table(&dir.join("partial_correlations.parquet"), &t, &meta)?;
     let cs = &a.critical_speeds;
     let mut t = Table::default();
-    t.push("roughness_class", Values::Category(cs.iter().map(|c| c.roughness_class.clone()).collect()));
+    t.push(column::ROUGHNESS_CLASS, Values::Category(cs.iter().map(|c| c.roughness_class.clone()).collect()));
     t.push("comfort_level", Values::Category(cs.iter().map(|c| c.level.clone()).collect()));
     t.push("threshold_m_s2", Values::Float(cs.iter().map(|c| Some(c.threshold_m_s2)).collect()));
     t.push("critical_speed_kmh", Values::Float(cs.iter().map(|c| c.speed_kmh).collect()));
@@ -692,8 +694,8 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     write_table(&dir.join("critical_speeds.parquet"), &t, &meta)?;
     let ms = &a.msi_time;
     let mut t = Table::default();
-    t.push("roughness_class", Values::Category(ms.iter().map(|m| m.roughness_class.clone()).collect()));
-    t.push("speed_kmh", Values::Float(ms.iter().map(|m| Some(m.speed_kmh)).collect()));
+    t.push(column::ROUGHNESS_CLASS, Values::Category(ms.iter().map(|m| m.roughness_class.clone()).collect()));
+    t.push(column::SPEED_KMH, Values::Float(ms.iter().map(|m| Some(m.speed_kmh)).collect()));
     t.push("msi", Values::Category(ms.iter().map(|_| a.msi.column().to_string()).collect()));
     t.push("stationary", Values::Bool(ms.iter().map(|m| m.stationary).collect()));
     let f = |g: fn(&MsiTimeFit) -> f64| Values::Float(ms.iter().map(|m| opt(Some(g(m)))).collect());
@@ -719,9 +721,9 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     write_table(&dir.join("msi_time.parquet"), &t, &meta)?;
     let w = &a.wavelengths;
     let mut t = Table::default();
-    t.push("roughness_class", Values::Category(w.iter().map(|x| x.roughness_class.clone()).collect()));
-    t.push("speed_kmh", Values::Float(w.iter().map(|x| Some(x.speed_kmh)).collect()));
-    t.push("metric", Values::Category(w.iter().map(|x| x.metric.clone()).collect()));
+    t.push(column::ROUGHNESS_CLASS, Values::Category(w.iter().map(|x| x.roughness_class.clone()).collect()));
+    t.push(column::SPEED_KMH, Values::Float(w.iter().map(|x| Some(x.speed_kmh)).collect()));
+    t.push(column::METRIC, Values::Category(w.iter().map(|x| x.metric.clone()).collect()));
     t.push("top_band_lo_cpm", Values::Float(w.iter().map(|x| Some(x.top_band_cpm[0])).collect()));
     t.push("top_band_hi_cpm", Values::Float(w.iter().map(|x| Some(x.top_band_cpm[1])).collect()));
     t.push("top_share", Values::Float(w.iter().map(|x| Some(x.top_share)).collect()));
@@ -729,14 +731,14 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
     write_table(&dir.join("wavelengths.parquet"), &t, &meta)?;
     let d = &a.daily_exposure;
     let mut t = Table::default();
-    t.push("roughness_class", Values::Category(d.iter().map(|x| x.roughness_class.clone()).collect()));
-    t.push("speed_kmh", Values::Float(d.iter().map(|x| Some(x.speed_kmh)).collect()));
+    t.push(column::ROUGHNESS_CLASS, Values::Category(d.iter().map(|x| x.roughness_class.clone()).collect()));
+    t.push(column::SPEED_KMH, Values::Float(d.iter().map(|x| Some(x.speed_kmh)).collect()));
     t.push("rides", Values::Int(d.iter().map(|x| x.rides as i64).collect()));
     let e = |f: fn(&DailyExposure) -> f64| Values::Float(d.iter().map(|x| opt(Some(f(&x.exposure)))).collect());
-    t.push("a8_m_s2", e(|x| x.a8_m_s2));
+    t.push(column::A8, e(|x| x.a8_m_s2));
     t.push("hours_to_eav_h", e(|x| x.hours_to_eav_h));
     t.push("hours_to_elv_h", e(|x| x.hours_to_elv_h));
-    t.push("vdv_8h_m_s175", e(|x| x.vdv_8h_m_s175));
+    t.push(column::VDV_8H, e(|x| x.vdv_8h_m_s175));
     t.push("hours_to_vdv_eav_h", e(|x| x.hours_to_vdv_eav_h));
     t.push("hours_to_vdv_elv_h", e(|x| x.hours_to_vdv_elv_h));
     write_table(&dir.join("daily_exposure.parquet"), &t, &meta)?;
@@ -750,9 +752,9 @@ fn write_analysis(dataset: &Dataset, a: &Analysis) -> Result<()> {
         write_table(&dir.join("quantiles.parquet"), &a.population.quantile_table(), &meta)?;
     }
     if let Some(h) = &a.road_holding {
-        write_holding(&dir, h, &meta)?;
+        write_holding(dir, h, &meta)?;
     }
-    let entries = std::fs::read_dir(&dir).map_err(|e| Error::io(&dir, "list", e))?;
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, "list", e))?;
     let written: Vec<PathBuf> =
         entries.flatten().map(|e| e.path()).filter(|p| p.extension() == Some("parquet".as_ref())).collect();
     make_durable(&written)

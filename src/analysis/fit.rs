@@ -22,7 +22,7 @@ use crate::model::params::set_path;
 use crate::model::response::RigidSeat;
 use crate::model::{LinearModel, Params};
 use crate::progress::{stop_requested, Progress};
-use crate::scenario::{unit_latin_hypercube, Expansion, Scenario};
+use crate::scenario::{unit_latin_hypercube, Expansion, Scenario, SpeedKey};
 use crate::solve::plan::Plan;
 
 /// Starts other than the base point lie in this central part of each coordinate's range
@@ -73,7 +73,8 @@ impl<'a> Predictor<'a> {
             for (t, target) in fit.targets.iter().enumerate() {
                 let TargetKind::Ride { class, speed_kmh, ride } = &target.kind else { continue };
                 for (i, s) in expansion.scenarios.iter().enumerate() {
-                    if s.roughness.class() == Some(*class) && s.speed_kmh == *speed_kmh && s.ride == *ride {
+                    if s.roughness.class() == Some(*class) && SpeedKey::same(s.speed_kmh, *speed_kmh) && s.ride == *ride
+                    {
                         let at = needed.iter().position(|&n| n == i).unwrap_or_else(|| {
                             needed.push(i);
                             needed.len() - 1

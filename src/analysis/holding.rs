@@ -12,7 +12,9 @@ use serde::Serialize;
 use super::stats::speed_crossing;
 use crate::error::Result;
 use crate::metrics::holding::{AXLES, LINEAR_MODEL_LIMIT, TYRE_LOAD_RATIO_GUIDELINE};
+use crate::output::columns as column;
 use crate::output::table::{column_f64, Metadata, Table, Values};
+use crate::scenario::{Method, SpeedKey};
 
 /// One class and speed, the mean over its rides (the worse wheel of each axle).
 #[derive(Debug, Clone, Serialize)]
@@ -68,19 +70,19 @@ pub fn axle_columns(sc: &[RecordBatch], name: &str, unit: &str) -> Result<[Vec<f
 
 impl RoadHoldingAnalysis {
     /// From the scenarios table; `classes` and `speeds` its rows' series label and speed.
-    pub fn of(sc: &[RecordBatch], classes: &[String], speeds: &[f64], method: &str) -> Result<Self> {
+    pub fn of(sc: &[RecordBatch], classes: &[String], speeds: &[f64], method: Method) -> Result<Self> {
         let ratio = axle_columns(sc, "tyre_load_rms_ratio", "")?;
         let travel = axle_columns(sc, "suspension_travel_rms", "_m")?;
-        let spectral = method == "spectral";
+        let spectral = method == Method::Spectral;
         let lift_off_column = if spectral { "lift_off_probability" } else { "lift_off_fraction" };
         let lift_off = axle_columns(sc, lift_off_column, "")?;
         // The time path's count (datasets written before it: NaN from the spectral column).
         let has_fraction = sc.first().is_some_and(|b| b.column_by_name("bump_stop_fraction_front").is_some());
         let bump_stop_column = if spectral || !has_fraction { "bump_stop_probability" } else { "bump_stop_fraction" };
         let bump_stop = axle_columns(sc, bump_stop_column, "")?;
-        let mut by_group: BTreeMap<(String, i64), Vec<usize>> = BTreeMap::new();
+        let mut by_group: BTreeMap<(String, SpeedKey), Vec<usize>> = BTreeMap::new();
         for i in (0..classes.len()).filter(|&i| ratio[0][i].is_finite()) {
-            by_group.entry((classes[i].clone(), (speeds[i] * 1000.0).round() as i64)).or_default().push(i);
+            by_group.entry((classes[i].clone(), SpeedKey::of(speeds[i]))).or_default().push(i);
         }
         let mean = |col: &[Vec<f64>; 2], rows: &[usize]| -> [f64; 2] {
             [0, 1].map(|a| rows.iter().map(|&i| col[a][i]).sum::<f64>() / rows.len() as f64)
@@ -89,7 +91,7 @@ impl RoadHoldingAnalysis {
             .into_iter()
             .map(|((class, speed), rows)| HoldingGroup {
                 roughness_class: class,
-                speed_kmh: speed as f64 / 1000.0,
+                speed_kmh: speed.speed_kmh(),
                 rides: rows.len(),
                 tyre_load_rms_ratio: mean(&ratio, &rows),
                 suspension_travel_rms_m: mean(&travel, &rows),
@@ -118,8 +120,8 @@ impl RoadHoldingAnalysis {
         let g = &self.groups;
         let finite = |v: f64| Some(v).filter(|x| x.is_finite());
         let mut t = Table::default();
-        t.push("roughness_class", Values::Category(g.iter().map(|x| x.roughness_class.clone()).collect()));
-        t.push("speed_kmh", Values::Float(g.iter().map(|x| Some(x.speed_kmh)).collect()));
+        t.push(column::ROUGHNESS_CLASS, Values::Category(g.iter().map(|x| x.roughness_class.clone()).collect()));
+        t.push(column::SPEED_KMH, Values::Float(g.iter().map(|x| Some(x.speed_kmh)).collect()));
         t.push("rides", Values::Int(g.iter().map(|x| x.rides as i64).collect()));
         let per_axle: [AxleColumn; 4] = [
             ("tyre_load_rms_ratio", "", |x| x.tyre_load_rms_ratio),
@@ -135,7 +137,7 @@ impl RoadHoldingAnalysis {
         t.push("linear_model_holds", Values::Bool(g.iter().map(|x| x.linear_model_holds()).collect()));
         let c = &self.critical_speeds;
         let mut s = Table::default();
-        s.push("roughness_class", Values::Category(c.iter().map(|x| x.roughness_class.clone()).collect()));
+        s.push(column::ROUGHNESS_CLASS, Values::Category(c.iter().map(|x| x.roughness_class.clone()).collect()));
         s.push("axle", Values::Category(c.iter().map(|x| x.axle.to_string()).collect()));
         s.push("tyre_load_rms_ratio", Values::Float(c.iter().map(|_| Some(TYRE_LOAD_RATIO_GUIDELINE)).collect()));
         s.push("critical_speed_kmh", Values::Float(c.iter().map(|x| x.speed_kmh).collect()));

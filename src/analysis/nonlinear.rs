@@ -11,11 +11,13 @@ use serde::Serialize;
 use super::holding::axle_columns;
 use crate::error::Result;
 use crate::metrics::holding::AXLES;
+use crate::output::columns as column;
 use crate::output::table::{column_f64, Table, Values};
+use crate::scenario::SpeedKey;
 
 /// The metrics a shock changes most, compared between the two models.
 pub const EFFECT_METRICS: [&str; 5] =
-    ["vdv_seat_z_m_s175", "crest_factor_seat_z", "sd_mpa", "dz_m_s2", "aw_seat_z_m_s2"];
+    ["vdv_seat_z_m_s175", "crest_factor_seat_z", "sd_mpa", "dz_m_s2", column::AW_SEAT_Z];
 
 /// The label [`super::analyze::RideSeries`] gives the linear model's rides.
 pub const LINEAR_FORCES: &str = "linear tyres, no stops";
@@ -59,7 +61,7 @@ impl LinearModelEffect {
         if forces.is_empty() {
             return Ok(None);
         }
-        let speeds = column_f64(sc, "speed_kmh")?;
+        let speeds = column_f64(sc, column::SPEED_KMH)?;
         let lift_off = axle_columns(sc, "lift_off_fraction", "")?;
         let bump_stop = axle_columns(sc, "bump_stop_fraction", "")?;
         let metrics: Vec<Vec<f64>> = EFFECT_METRICS.iter().map(|m| column_f64(sc, m)).collect::<Result<_>>()?;
@@ -70,10 +72,10 @@ impl LinearModelEffect {
         let key = |i: usize| (series(i), keys[i].iter().map(|v| v.to_bits()).collect::<Vec<u64>>());
         let linear: BTreeMap<_, usize> =
             (0..labels.len()).filter(|&i| forces[i].as_deref() == Some(LINEAR_FORCES)).map(|i| (key(i), i)).collect();
-        let mut groups: BTreeMap<(String, i64), Vec<(usize, usize)>> = BTreeMap::new();
+        let mut groups: BTreeMap<(String, SpeedKey), Vec<(usize, usize)>> = BTreeMap::new();
         for i in (0..labels.len()).filter(|&i| forces[i].is_none()) {
             if let Some(&j) = linear.get(&key(i)) {
-                groups.entry((series(i), (speeds[i] * 1000.0).round() as i64)).or_default().push((i, j));
+                groups.entry((series(i), SpeedKey::of(speeds[i]))).or_default().push((i, j));
             }
         }
         if groups.is_empty() {
@@ -86,7 +88,7 @@ impl LinearModelEffect {
             .into_iter()
             .map(|((series, speed), pairs)| EffectGroup {
                 series,
-                speed_kmh: speed as f64 / 1000.0,
+                speed_kmh: speed.speed_kmh(),
                 rides: pairs.len(),
                 lift_off_fraction: [0, 1].map(|a| mean(&pairs, &|p| lift_off[a][p.0])),
                 bump_stop_fraction: [0, 1].map(|a| mean(&pairs, &|p| bump_stop[a][p.0])),
@@ -107,7 +109,7 @@ impl LinearModelEffect {
         let g = &self.groups;
         let mut t = Table::default();
         t.push("series", Values::Category(g.iter().map(|x| x.series.clone()).collect()));
-        t.push("speed_kmh", Values::Float(g.iter().map(|x| Some(x.speed_kmh)).collect()));
+        t.push(column::SPEED_KMH, Values::Float(g.iter().map(|x| Some(x.speed_kmh)).collect()));
         t.push("rides", Values::Int(g.iter().map(|x| x.rides as i64).collect()));
         let per_axle: [(&str, AxleValues); 3] = [
             ("lift_off_fraction", |x| x.lift_off_fraction),

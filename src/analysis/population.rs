@@ -11,8 +11,10 @@ use serde::Serialize;
 
 use super::sobol::{sobol_indices, spread, Estimate, SaltelliResponses, SobolIndices, Spread};
 use crate::error::{Error, Result};
+use crate::output::columns as column;
 use crate::output::table::{column_f64, column_opt_str, column_str, Table, Values};
 use crate::output::text::{number, table as text_table};
+use crate::scenario::SpeedKey;
 
 /// The rides a group's statistics are over: one series, speed and ride length.
 #[derive(Debug, Clone, PartialEq, PartialOrd, Serialize)]
@@ -171,14 +173,20 @@ impl Population {
         factors: &[String],
         responses: &[(String, Vec<f64>)],
     ) -> Result<Self> {
-        if factors.is_empty() || sc.first().is_none_or(|b| b.column_by_name("sobol_sample").is_none()) {
+        if factors.is_empty() || sc.first().is_none_or(|b| b.column_by_name(column::SOBOL_SAMPLE).is_none()) {
             return Ok(Population::default());
         }
-        let (kind, duration, distance) =
-            (column_str(sc, "ride_kind")?, column_f64(sc, "duration_s")?, column_f64(sc, "distance_m")?);
-        let design_point = column_f64(sc, "design_point")?;
-        let (sample, matrix, swapped) =
-            (column_f64(sc, "sobol_sample")?, column_opt_str(sc, "sobol_matrix")?, column_opt_str(sc, "sobol_factor")?);
+        let (kind, duration, distance) = (
+            column_str(sc, column::RIDE_KIND)?,
+            column_f64(sc, column::DURATION_S)?,
+            column_f64(sc, column::DISTANCE_M)?,
+        );
+        let design_point = column_f64(sc, column::DESIGN_POINT)?;
+        let (sample, matrix, swapped) = (
+            column_f64(sc, column::SOBOL_SAMPLE)?,
+            column_opt_str(sc, column::SOBOL_MATRIX)?,
+            column_opt_str(sc, column::SOBOL_FACTOR)?,
+        );
         let mut groups: Vec<RideGroup> = Vec::new();
         let mut members: Vec<Vec<usize>> = Vec::new();
         let mut slots = Vec::with_capacity(series.len());
@@ -192,7 +200,7 @@ impl Population {
             };
             let same = |g: &RideGroup| {
                 g.series == group.series
-                    && (g.speed_kmh - group.speed_kmh).abs() < 1e-9
+                    && SpeedKey::same(g.speed_kmh, group.speed_kmh)
                     && g.ride_kind == group.ride_kind
                     && g.nominal_length() == group.nominal_length()
             };
@@ -262,7 +270,7 @@ impl Population {
             }
         }
         let mut t = self.group_columns(rows.iter().map(|r| r.group));
-        t.push("metric", Values::Category(rows.iter().map(|r| r.metric.clone()).collect()));
+        t.push(column::METRIC, Values::Category(rows.iter().map(|r| r.metric.clone()).collect()));
         t.push("factor", Values::Category(rows.iter().map(|r| r.factor.clone()).collect()));
         t.push("other_factor", Values::NullableCategory(rows.iter().map(|r| r.other_factor.clone()).collect()));
         let finite = |v: f64| Some(v).filter(|v| v.is_finite());
@@ -281,13 +289,13 @@ impl Population {
     pub fn quantile_table(&self) -> Table {
         let q = &self.quantiles;
         let mut t = self.group_columns(q.iter().map(|r| r.group));
-        t.push("metric", Values::Category(q.iter().map(|r| r.metric.clone()).collect()));
-        let column = |f: fn(&Spread) -> f64| Values::Float(q.iter().map(|r| Some(f(&r.spread))).collect());
-        t.push("p05", column(|s| s.p05));
-        t.push("p50", column(|s| s.p50));
-        t.push("p95", column(|s| s.p95));
-        t.push("mean", column(|s| s.mean));
-        t.push("sd", column(|s| s.sd));
+        t.push(column::METRIC, Values::Category(q.iter().map(|r| r.metric.clone()).collect()));
+        let of_spread = |f: fn(&Spread) -> f64| Values::Float(q.iter().map(|r| Some(f(&r.spread))).collect());
+        t.push("p05", of_spread(|s| s.p05));
+        t.push("p50", of_spread(|s| s.p50));
+        t.push("p95", of_spread(|s| s.p95));
+        t.push("mean", of_spread(|s| s.mean));
+        t.push("sd", of_spread(|s| s.sd));
         t.push("design_points", Values::Int(q.iter().map(|r| r.spread.points as i64).collect()));
         t
     }
@@ -295,11 +303,14 @@ impl Population {
     fn group_columns(&self, groups: impl Iterator<Item = usize> + Clone) -> Table {
         let g = |f: fn(&RideGroup) -> f64| Values::Float(groups.clone().map(|i| Some(f(&self.groups[i]))).collect());
         let mut t = Table::default();
-        t.push("roughness_class", Values::Category(groups.clone().map(|i| self.groups[i].series.clone()).collect()));
-        t.push("speed_kmh", g(|x| x.speed_kmh));
-        t.push("ride_kind", Values::Category(groups.clone().map(|i| self.groups[i].ride_kind.clone()).collect()));
-        t.push("duration_s", g(|x| x.duration_s));
-        t.push("distance_m", g(|x| x.distance_m));
+        t.push(
+            column::ROUGHNESS_CLASS,
+            Values::Category(groups.clone().map(|i| self.groups[i].series.clone()).collect()),
+        );
+        t.push(column::SPEED_KMH, g(|x| x.speed_kmh));
+        t.push(column::RIDE_KIND, Values::Category(groups.clone().map(|i| self.groups[i].ride_kind.clone()).collect()));
+        t.push(column::DURATION_S, g(|x| x.duration_s));
+        t.push(column::DISTANCE_M, g(|x| x.distance_m));
         t
     }
 

@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use super::analyze::*;
 use super::stats::PartialCorrelation;
 use crate::metrics::sickness::ANNEX_D_EXPOSURE_S;
+use crate::output::columns as column;
 use crate::output::schema::factor_column;
 use crate::output::text::{maybe, number, table as text_table};
 
@@ -140,7 +141,7 @@ impl Analysis {
                 .ok();
             }
         }
-        self.population.summary(&mut s, &["ovtv_m_s2", self.msi.column()]);
+        self.population.summary(&mut s, &[column::OVTV, self.msi.column()]);
         self.correlation_summary(&mut s);
         s
     }
@@ -212,7 +213,7 @@ impl Analysis {
     fn correlation_summary(&self, s: &mut String) {
         writeln!(s, "\nFactor ranking by |partial r| (strongest first):").ok();
         let holding_ranked = HOLDING_RESPONSES[..2].iter().copied().filter(|_| self.road_holding.is_some());
-        for response in ["ovtv_m_s2", self.msi.column(), "aw_seat_z_m_s2"].into_iter().chain(holding_ranked) {
+        for response in [column::OVTV, self.msi.column(), column::AW_SEAT_Z].into_iter().chain(holding_ranked) {
             let mut ranked: Vec<&PartialCorrelation> =
                 self.partial_correlations.iter().filter(|p| p.response == response && p.r.is_finite()).collect();
             ranked.sort_by(|a, b| b.r.abs().total_cmp(&a.r.abs()));

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use crate::ensure;
 use crate::error::{Error, Result};
 use crate::evaluate::Method;
 use crate::model::params::{matching_leaves, read_toml, set_path};
@@ -299,9 +300,10 @@ fn free_parameters(free: &toml::Table, base: &toml::Table, origin: &str) -> Resu
                 (scale, FreeKind::Scale { keys: matches.clone() }, 1.0)
             }
         };
-        if !(lower.is_finite() && upper.is_finite() && lower < upper) {
-            return Err(Error::input(format!("{at}: bounds [{lower}, {upper}]: expected finite lower < upper")));
-        }
+        ensure!(
+            lower.is_finite() && upper.is_finite() && lower < upper,
+            "{at}: bounds [{lower}, {upper}]: expected finite lower < upper"
+        );
         for (path, _) in &matches {
             if !claimed.insert(path.clone()) {
                 return Err(Error::input(format!("{at}: `{path}` is already free under another entry")));
@@ -332,11 +334,10 @@ fn target(t: &RawTarget, index: usize, origin: &str) -> Result<Target> {
         return Err(Error::input(format!("{at}: value {value}: expected a finite number")));
     }
     let sigma = t.sigma.unwrap_or(DEFAULT_RELATIVE_SIGMA * value.abs());
-    if !(sigma.is_finite() && sigma > 0.0) {
-        return Err(Error::input(format!(
-            "{at}: sigma = {sigma}: expected a positive number (give `sigma` for a zero value)"
-        )));
-    }
+    ensure!(
+        sigma.is_finite() && sigma > 0.0,
+        "{at}: sigma = {sigma}: expected a positive number (give `sigma` for a zero value)"
+    );
     let refuse = |key: &str, present: bool| -> Result<()> {
         if present {
             Err(Error::input(format!("{at}: `{key}` does not apply to this metric")))
@@ -361,9 +362,7 @@ fn target(t: &RawTarget, index: usize, origin: &str) -> Result<Target> {
         refuse("class/speed_kmh/duration_s/distance_m/organ", ride_keys)?;
         refuse("mode", t.mode.is_some())?;
         let f = t.frequency_hz.ok_or_else(|| Error::input(format!("{at}: expected `frequency_hz`")))?;
-        if !(f.is_finite() && f > 0.0) {
-            return Err(Error::input(format!("{at}: frequency_hz = {f}: expected a positive frequency")));
-        }
+        ensure!(f.is_finite() && f > 0.0, "{at}: frequency_hz = {f}: expected a positive frequency");
         (TargetKind::RigidSeat { frequency_hz: f, quantity }, t.metric.clone(), format!("{} at {f} Hz", t.metric))
     } else {
         refuse("mode", t.mode.is_some())?;
@@ -383,9 +382,7 @@ fn target(t: &RawTarget, index: usize, origin: &str) -> Result<Target> {
             .parse()
             .map_err(|e: Error| e.context(&at))?;
         let speed_kmh = t.speed_kmh.ok_or_else(|| Error::input(format!("{at}: expected `speed_kmh`")))?;
-        if !(speed_kmh.is_finite() && speed_kmh > 0.0) {
-            return Err(Error::input(format!("{at}: speed_kmh = {speed_kmh}: expected a positive speed")));
-        }
+        ensure!(speed_kmh.is_finite() && speed_kmh > 0.0, "{at}: speed_kmh = {speed_kmh}: expected a positive speed");
         let ride = match (t.duration_s, t.distance_m) {
             (Some(d), None) if d.is_finite() && d > 0.0 => Ride::Duration(d),
             (None, Some(m)) if m.is_finite() && m > 0.0 => Ride::Distance(m),

@@ -13,6 +13,7 @@ use crate::evaluate::spectral::predicted_spread;
 use crate::evaluate::{select, Backend, Evaluator, Method};
 use crate::metrics::holding::{RoadHolding, LINEAR_MODEL_LIMIT};
 use crate::metrics::ride::metric_name;
+use crate::output::columns as column;
 use crate::output::text::{number, table};
 use crate::progress::Progress;
 use crate::scenario::ScenarioResult;
@@ -456,9 +457,9 @@ pub const Z_SEED: f64 = 4.5;
 /// comfort, seat vertical RMS, motion sickness, and the band powers of the pelvis (pelvis,
 /// urinary bladder) and abdomen (stomach, kidneys) PSDs.
 pub const SPECTRAL_HEADLINE_METRICS: [&str; 7] = [
-    "ovtv_m_s2",
-    "aw_seat_z_m_s2",
-    "msdv_m_s15",
+    column::OVTV,
+    column::AW_SEAT_Z,
+    column::MSDV,
     "organ_pelvis_band_power_m2_s4",
     "organ_urinary_bladder_band_power_m2_s4",
     "organ_stomach_band_power_m2_s4",
@@ -470,9 +471,9 @@ pub fn spectral_metrics(r: &ScenarioResult) -> Vec<(String, f64)> {
     let mut out: Vec<(String, f64)> = metric_values(r)
         .into_iter()
         .filter(|(n, _)| {
-            n == "ovtv_m_s2"
-                || n == "msdv_m_s15"
-                || n == "msi_pct"
+            n == column::OVTV
+                || n == column::MSDV
+                || n == column::MSI
                 || n.starts_with("aw_")
                 || n.starts_with("msdv_")
                 || n.starts_with("segment_rms")

@@ -1,4 +1,4 @@
-//! `report`: draw a dataset's figures and tables into DIR/report/.
+//! `report`: draw a dataset's figures and tables into DIR/report/ (or --out).
 
 use std::path::PathBuf;
 
@@ -30,6 +30,9 @@ pub struct ReportArgs {
     /// A time history written by `ridesweep ride`: its segment acceleration and PSD are drawn.
     #[arg(long, value_name = "FILE")]
     pub ride: Option<PathBuf>,
+    /// Directory of the report (default: DIR/report); a read-only dataset is reported elsewhere.
+    #[arg(long, value_name = "REPORT_DIR")]
+    pub out: Option<PathBuf>,
     /// The driver segment drawn from --ride.
     #[arg(long, default_value = "abdomen")]
     pub segment: String,
@@ -46,7 +49,8 @@ pub fn report(args: ReportArgs) -> Result<i32> {
         segment: args.segment,
         msi: args.msi.into(),
     };
-    let summary = write_report(&args.dir, &options)?;
+    let out = args.out.unwrap_or_else(|| args.dir.join("report"));
+    let summary = write_report(&args.dir, &out, &options)?;
     let mut text = format!("report: {} figures -> {}\n", summary.figures, summary.index.display());
     for line in &summary.absent {
         text += &format!("  not drawn: {line}\n");

@@ -6,11 +6,13 @@ use clap::Args;
 
 use super::print;
 use super::run::SweepArgs;
+use crate::ensure;
 use crate::error::{Error, Result};
 use crate::metrics::axes::AxisDefinition;
 use crate::metrics::ride::metric_name;
 use crate::metrics::ride::SIMULATED_AXES;
 use crate::model::{DOF_NAMES, WHEELS};
+use crate::output::columns as column;
 use crate::output::table::{make_durable, write_table, Table, Values};
 use crate::solve::record::{record_ride, RideSeries};
 
@@ -41,9 +43,7 @@ pub struct RideArgs {
 /// Entry point of `ridesweep ride`.
 pub fn ride(args: RideArgs) -> Result<i32> {
     if let Some(s) = args.seconds {
-        if !(s.is_finite() && s > 0.0) {
-            return Err(Error::input(format!("--seconds {s}: expected a positive duration")));
-        }
+        ensure!(s.is_finite() && s > 0.0, "--seconds {s}: expected a positive duration");
     }
     let plan = args.sweep.load()?;
     let count = plan.expansion.scenarios.len();
@@ -69,24 +69,24 @@ pub fn ride(args: RideArgs) -> Result<i32> {
 }
 
 fn series_table(series: &RideSeries, axes: AxisDefinition) -> Table {
-    let column = |f: &dyn Fn(usize) -> f64| Values::Float((0..series.acceleration.len()).map(|i| Some(f(i))).collect());
+    let values = |f: &dyn Fn(usize) -> f64| Values::Float((0..series.acceleration.len()).map(|i| Some(f(i))).collect());
     let mut t = Table::default();
-    t.push("t_s", column(&|i| i as f64 * series.dt_s));
+    t.push(column::T_S, values(&|i| i as f64 * series.dt_s));
     for (w, wheel) in WHEELS.iter().enumerate() {
-        t.push(format!("road_{wheel}_m"), column(&|i| series.road_m[i][w]));
+        t.push(format!("road_{wheel}_m"), values(&|i| series.road_m[i][w]));
     }
     for (d, dof) in DOF_NAMES.iter().enumerate() {
         let unit = if *dof == "pitch" || *dof == "roll" { "rad_s2" } else { "m_s2" };
-        t.push(format!("a_{dof}_{unit}"), column(&|i| series.acceleration[i][d]));
+        t.push(format!("a_{dof}_{unit}"), values(&|i| series.acceleration[i][d]));
     }
     for (a, axis) in SIMULATED_AXES.iter().enumerate() {
-        t.push(metric_name::aw(*axis, axes), column(&|i| series.weighted[i][a]));
+        t.push(metric_name::aw(*axis, axes), values(&|i| series.weighted[i][a]));
     }
     for (w, wheel) in WHEELS.iter().enumerate() {
-        t.push(format!("tyre_force_{wheel}_n"), column(&|i| series.tyre_force_n[i][w]));
+        t.push(format!("tyre_force_{wheel}_n"), values(&|i| series.tyre_force_n[i][w]));
     }
     for (w, wheel) in WHEELS.iter().enumerate() {
-        t.push(format!("suspension_travel_{wheel}_m"), column(&|i| series.suspension_travel_m[i][w]));
+        t.push(format!("suspension_travel_{wheel}_m"), values(&|i| series.suspension_travel_m[i][w]));
     }
     t
 }

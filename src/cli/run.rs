@@ -180,6 +180,7 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
             scripts.sweep.display()
         ))
     })?;
+    crate::analysis::analyze::write_analysis(&scripts.out.join("analysis"), &analysis)?;
     print(&analysis.summary())?;
     Ok(0)
 }

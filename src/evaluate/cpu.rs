@@ -6,14 +6,14 @@
 
 use rayon::prelude::*;
 
-use super::Evaluator;
+use super::{Backend, Evaluator, Method};
 use crate::dsp::real::Real;
 use crate::error::{Error, Result};
 use crate::progress::Progress;
 use crate::scenario::{Scenario, ScenarioResult};
 use crate::solve::accumulate::{RideStore, RideTotals};
 use crate::solve::driver::{drive, CpuIntegrator};
-use crate::solve::lanes::LaneIntegrator;
+use crate::solve::lanes::{LaneIntegrator, LaneRide};
 use crate::solve::layout::ModelCoeffs;
 use crate::solve::plan::Plan;
 
@@ -24,14 +24,14 @@ pub enum CpuEvaluator {
 }
 
 impl Evaluator for CpuEvaluator {
-    fn backend(&self) -> &str {
+    fn backend(&self) -> Backend {
         match self {
-            CpuEvaluator::Reference => "cpu",
-            CpuEvaluator::F32 => "cpu-f32",
+            CpuEvaluator::Reference => Backend::Cpu,
+            CpuEvaluator::F32 => Backend::CpuF32,
         }
     }
-    fn method(&self) -> &str {
-        "time"
+    fn method(&self) -> Method {
+        Method::Time
     }
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
         match self {
@@ -127,12 +127,13 @@ fn run_lanes<T: Real, const N: usize>(
                     .iter()
                     .map(|&i| {
                         let s = scenarios[i];
-                        let (scn, motion, state) = plan.ride_setup(s);
-                        ((&plan.models[s.design_point], scn, plan.road_of[s.id as usize], state), motion)
+                        let (params, motion, initial) = plan.ride_setup(s);
+                        let (model, road) = (&plan.models[s.design_point], plan.road_of[s.id as usize]);
+                        (LaneRide { model, params, road, initial }, motion)
                     })
                     .collect();
                 let (rides, motions): (Vec<_>, Vec<_>) = rides.into_iter().unzip();
-                let host: Vec<_> = rides.iter().map(|r| r.1).collect();
+                let host: Vec<_> = rides.iter().map(|r| r.params).collect();
                 let store = RideStore::new(plan.accumulate_info(bundle.len()), plan.psd_bins, &plan.welch);
                 let mut integrator =
                     LaneIntegrator::<T, N>::new(&plan.filters, &rides, &plan.roads, Some(scope), store)

@@ -8,7 +8,7 @@ use std::ops::Range;
 use std::time::Instant;
 
 use super::ring::RoadRings;
-use super::Evaluator;
+use super::{Backend, Evaluator, Method};
 use crate::error::{Error, Result};
 use crate::progress::Progress;
 use crate::scenario::{Scenario, ScenarioResult};
@@ -44,11 +44,11 @@ impl GpuEvaluator {
 }
 
 impl Evaluator for GpuEvaluator {
-    fn backend(&self) -> &str {
-        "gpu"
+    fn backend(&self) -> Backend {
+        Backend::Gpu
     }
-    fn method(&self) -> &str {
-        "time"
+    fn method(&self) -> Method {
+        Method::Time
     }
     fn adapter(&self) -> Option<String> {
         Some(self.ctx.describe())

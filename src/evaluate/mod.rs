@@ -11,16 +11,16 @@ pub mod spectral;
 
 use crate::error::{Error, Result};
 use crate::progress::Progress;
+pub use crate::scenario::{Backend, Method};
 use crate::scenario::{Scenario, ScenarioResult};
 use crate::solve::plan::Plan;
 
 /// Something that turns scenarios into results: the CPU or GPU time integration, or the
 /// spectral path.
 pub trait Evaluator {
-    /// "cpu", "cpu-f32" or "gpu".
-    fn backend(&self) -> &str;
-    /// "time" or "spectral".
-    fn method(&self) -> &str;
+    /// The backend that runs (never [`Backend::Auto`]).
+    fn backend(&self) -> Backend;
+    fn method(&self) -> Method;
     /// The GPU adapter, if any.
     fn adapter(&self) -> Option<String> {
         None
@@ -47,10 +47,10 @@ struct Chosen {
 }
 
 impl Evaluator for Chosen {
-    fn backend(&self) -> &str {
+    fn backend(&self) -> Backend {
         self.inner.backend()
     }
-    fn method(&self) -> &str {
+    fn method(&self) -> Method {
         self.inner.method()
     }
     fn adapter(&self) -> Option<String> {
@@ -67,53 +67,6 @@ impl Evaluator for Chosen {
     }
     fn chosen_because(&self) -> Option<String> {
         Some(self.because.clone())
-    }
-}
-
-/// Where the rides are integrated.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Backend {
-    /// The f64 CPU reference path on all cores (rayon).
-    Cpu,
-    /// The GPU's f32 arithmetic on all CPU cores, eight rides per SIMD register instead of
-    /// four: faster, within the GPU's tolerances of the reference (`validate --against cpu-f32`).
-    CpuF32,
-    /// The WGSL compute shader (f32) on a GPU adapter; a software adapter (lavapipe) is
-    /// accepted and reported; no adapter is an error.
-    Gpu,
-    /// A hardware GPU when there is one, the f32 CPU lanes (`cpu-f32`) otherwise; the
-    /// manifest records which ran and why.
-    Auto,
-}
-
-/// How a ride's metrics are obtained.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Method {
-    /// Central-difference time integration over generated roads.
-    Time,
-    /// Expected values from the frequency response of the linear model (stationary ride).
-    Spectral,
-}
-
-impl Backend {
-    /// The flag value (`--backend cpu|gpu|auto`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Backend::Cpu => "cpu",
-            Backend::CpuF32 => "cpu-f32",
-            Backend::Gpu => "gpu",
-            Backend::Auto => "auto",
-        }
-    }
-}
-
-impl Method {
-    /// The flag value (`--method time|spectral`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Time => "time",
-            Method::Spectral => "spectral",
-        }
     }
 }
 

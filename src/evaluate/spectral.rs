@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::Evaluator;
+use super::{Backend, Evaluator, Method};
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
 use crate::metrics::axes::AxisDefinition;
@@ -18,7 +18,6 @@ use crate::metrics::organs::organ_exposures;
 use crate::metrics::ride::{metric_name, DosePoint, RideMetrics, SegmentSpectra};
 use crate::metrics::sickness::{msi_pct, MsdvTotal};
 use crate::metrics::weighting::Weighting;
-use crate::model::params::SEGMENTS;
 use crate::progress::Progress;
 use crate::road::REFERENCE_GD_N0_M3;
 use crate::road::{SpatialBand, SurfaceLayout};
@@ -34,11 +33,11 @@ use crate::solve::spectral::{
 pub struct SpectralEvaluator;
 
 impl Evaluator for SpectralEvaluator {
-    fn backend(&self) -> &str {
-        "cpu"
+    fn backend(&self) -> Backend {
+        Backend::Cpu
     }
-    fn method(&self) -> &str {
-        "spectral"
+    fn method(&self) -> Method {
+        Method::Spectral
     }
 
     fn accepts(&self, plan: &Plan) -> Result<()> {
@@ -293,7 +292,7 @@ fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64
     }
     let half_bin = 0.5 * plan.welch.resolution_hz();
     for o in &plan.organs.organ {
-        let j = SEGMENTS.iter().position(|seg| **seg == *o.segment).expect("validated segment");
+        let j = o.segment.index();
         let band = (o.band_hz[0] - half_bin, o.band_hz[1] + half_bin);
         let var = r.mean_square_variance(&[(CH_FIRST_SEGMENT + j, None, 1.0)], t, Some(band));
         out.push((metric_name::organ_band_power(&o.name), (WELCH_HANN_VARIANCE_FACTOR * scale * scale * var).sqrt()));

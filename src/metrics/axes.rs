@@ -17,8 +17,8 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use super::comfort::IsoAxis;
-use crate::model::assembly::{FIRST_SEGMENT, PITCH, ROLL, SPRUNG_Z};
-use crate::model::params::SEGMENTS;
+use crate::model::assembly::{segment_dof, PITCH, ROLL, SPRUNG_Z};
+use crate::model::params::Segment;
 use crate::model::statics::STANDARD_GRAVITY_M_S2;
 use crate::model::Params;
 
@@ -146,14 +146,13 @@ impl AxisReading {
 
 fn paper_form(params: &Params, axis: IsoAxis) -> Vec<MotionTerm> {
     let s = &params.seat;
-    let segment = |name: &str| FIRST_SEGMENT + SEGMENTS.iter().position(|&n| n == name).expect("a model segment");
     let rate_squared = |dof: usize, gain: f64| MotionTerm { dof, accel: 0.0, displacement: 0.0, rate_squared: gain };
     use IsoAxis as A;
     vec![match axis {
         A::SeatX | A::BackX | A::FeetX => rate_squared(PITCH, s.g),
         A::SeatY | A::BackY | A::FeetY => rate_squared(ROLL, s.h),
-        A::SeatZ => MotionTerm::accel(segment("pelvis"), 1.0),
-        A::BackZ => MotionTerm::accel(segment("thoracic_spine"), 1.0),
+        A::SeatZ => MotionTerm::accel(segment_dof(Segment::PELVIS), 1.0),
+        A::BackZ => MotionTerm::accel(segment_dof(Segment::THORACIC_SPINE), 1.0),
         A::FeetZ => MotionTerm::accel(SPRUNG_Z, 1.0),
         A::SeatRx => MotionTerm::accel(ROLL, s.h + 0.5 * s.h_s),
         A::SeatRy => MotionTerm::accel(PITCH, s.g),

@@ -8,8 +8,9 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::dsp::psd::Welch;
+use crate::ensure;
 use crate::error::{Error, Result};
-use crate::model::params::{parse_toml, SEGMENTS};
+use crate::model::params::Segment;
 
 pub const DEFAULT_ORGANS_TOML: &str = include_str!("../../data/organs.toml");
 
@@ -22,7 +23,7 @@ pub struct Organ {
     /// Natural-frequency band [lo, hi] (Hz).
     pub band_hz: [f64; 2],
     /// The model segment whose vertical acceleration stands for the organ.
-    pub segment: Arc<str>,
+    pub segment: Segment,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,25 +45,22 @@ impl OrganTable {
     }
 
     pub fn parse(text: &str, origin: &str) -> Result<Self> {
-        let table: OrganTable = toml::Value::Table(parse_toml(text, origin)?)
-            .try_into()
-            .map_err(|e: toml::de::Error| Error::input(format!("{origin}: {}", e.message())))?;
+        // Deserialised from the text (not the parsed table) so an error has its line.
+        let table: OrganTable = toml::from_str(text).map_err(|e: toml::de::Error| {
+            let line = e.span().map(|span| text[..span.start].matches('\n').count() + 1);
+            let at = line.map_or_else(String::new, |l| format!("line {l}: "));
+            Error::input(format!("{origin}: {at}{}", e.message()))
+        })?;
         if table.organ.is_empty() {
             return Err(Error::input(format!("{origin}: `organ`: expected at least one [[organ]] entry")));
         }
         for (i, o) in table.organ.iter().enumerate() {
             let key = format!("{origin}: organ[{i}] ({})", o.name);
-            if !SEGMENTS.contains(&&*o.segment) {
-                return Err(Error::input(format!(
-                    "{key}: segment `{}` unknown (expected one of {})",
-                    o.segment,
-                    SEGMENTS.join(", ")
-                )));
-            }
             let [lo, hi] = o.band_hz;
-            if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
-                return Err(Error::input(format!("{key}: band_hz = [{lo}, {hi}]: expected 0 < lo < hi")));
-            }
+            ensure!(
+                lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo,
+                "{key}: band_hz = [{lo}, {hi}]: expected 0 < lo < hi"
+            );
         }
         Ok(table)
     }
@@ -84,7 +82,7 @@ impl OrganTable {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct OrganExposure {
     pub organ: Arc<str>,
-    pub segment: Arc<str>,
+    pub segment: Segment,
     pub band_lo_hz: f64,
     pub band_hi_hz: f64,
     /// Frequency of the PSD peak inside the band (Hz).
@@ -107,7 +105,7 @@ pub fn organ_exposures(table: &OrganTable, welch: &Welch, psd: &[Vec<f64>], rms_
         .organ
         .iter()
         .map(|o| {
-            let seg = SEGMENTS.iter().position(|s| **s == *o.segment).expect("validated segment");
+            let seg = o.segment.index();
             let [lo, hi] = o.band_hz;
             let spectrum = &psd[seg];
             // One pass over the band: its highest bin (the last of equals), and its power.
@@ -120,7 +118,7 @@ pub fn organ_exposures(table: &OrganTable, welch: &Welch, psd: &[Vec<f64>], rms_
             let band_power = sum * welch.resolution_hz();
             OrganExposure {
                 organ: o.name.clone(),
-                segment: o.segment.clone(),
+                segment: o.segment,
                 band_lo_hz: lo,
                 band_hi_hz: hi,
                 peak_freq_hz: peak.map_or(f64::NAN, |k| welch.frequency(k)),
@@ -136,6 +134,7 @@ pub fn organ_exposures(table: &OrganTable, welch: &Welch, psd: &[Vec<f64>], rms_
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::params::SEGMENTS;
 
     #[test]
     fn known_sines_land_in_their_organ_bands_with_their_power() {
@@ -147,8 +146,8 @@ mod tests {
         // abdomen: 2.5 Hz (stomach 2–3).
         let sine = |a: f64, f: f64, t: f64| a * (2.0 * std::f64::consts::PI * f * t).sin();
         let mut psd = vec![vec![0.0; welch.n_bins()]; SEGMENTS.len()];
-        let pelvis = SEGMENTS.iter().position(|s| *s == "pelvis").unwrap();
-        let abdomen = SEGMENTS.iter().position(|s| *s == "abdomen").unwrap();
+        let pelvis = Segment::PELVIS.index();
+        let abdomen = Segment::ABDOMEN.index();
         psd[pelvis] = welch.auto(&t.iter().map(|&t| sine(0.6, 7.0, t) + sine(0.3, 14.0, t)).collect::<Vec<_>>());
         psd[abdomen] = welch.auto(&t.iter().map(|&t| sine(0.2, 2.5, t)).collect::<Vec<_>>());
         let rms = vec![0.0; SEGMENTS.len()];

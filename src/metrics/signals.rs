@@ -1,6 +1,7 @@
 //! Measured signals for `evaluate`: named numeric columns and their sampling rate (given, or
 //! from a `t_s` column). Reading them from CSV or Parquet is `output::signals`.
 
+use crate::ensure;
 use crate::error::{Error, Result};
 
 /// The time column name, used for the sampling rate and never evaluated as a signal.
@@ -23,9 +24,7 @@ impl Signals {
     /// The sampling rate: `fs_hz` if given, else from a uniformly spaced `t_s` column.
     pub fn sampling_rate(&self, fs_hz: Option<f64>) -> Result<f64> {
         if let Some(fs) = fs_hz {
-            if !(fs.is_finite() && fs > 0.0) {
-                return Err(Error::input(format!("--fs {fs}: expected a positive sampling rate (Hz)")));
-            }
+            ensure!(fs.is_finite() && fs > 0.0, "--fs {fs}: expected a positive sampling rate (Hz)");
             return Ok(fs);
         }
         let Some(t) = &self.time_s else {

@@ -7,7 +7,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::params::{Params, VehicleParams, HUMAN_LINKS, SEAT, SEGMENTS};
+use super::params::{HumanLink, LinkEnd, Params, Segment, VehicleParams, HUMAN_LINKS, SEAT, SEGMENTS};
 
 /// Number of DOFs of the full driver–vehicle model.
 pub const N_DOF: usize = 18;
@@ -40,6 +40,11 @@ pub const DOF_NAMES: [&str; N_DOF] = [
 /// Wheel names in input order.
 pub const WHEELS: [&str; N_WHEEL] = ["fr", "fl", "rr", "rl"];
 
+/// Whether wheel `w` (in [`WHEELS`] order) is on the front axle.
+pub const fn is_front_wheel(w: usize) -> bool {
+    w < N_WHEEL / 2
+}
+
 pub const SPRUNG_Z: usize = 0;
 pub const PITCH: usize = 1;
 pub const ROLL: usize = 2;
@@ -47,8 +52,8 @@ pub const FIRST_WHEEL: usize = 3;
 pub const FIRST_SEGMENT: usize = 7;
 
 /// Index of a segment's DOF in the full model.
-pub fn segment_dof(segment: &str) -> usize {
-    FIRST_SEGMENT + SEGMENTS.iter().position(|s| *s == segment).expect("a known segment")
+pub fn segment_dof(segment: Segment) -> usize {
+    FIRST_SEGMENT + segment.index()
 }
 
 /// A coordinate a link end can depend on.
@@ -96,7 +101,7 @@ pub fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
     let dof = |i| (Coord::Dof(i), 1.0);
     let mut out = Vec::new();
     for (i, (lever, track)) in body_corners(v).into_iter().enumerate() {
-        let front = i < 2;
+        let front = is_front_wheel(i);
         let (k, c) = if front {
             (v.suspension_stiffness_front, v.suspension_damping_front)
         } else {
@@ -123,8 +128,11 @@ pub fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
         }
         SeatMount::Prescribed => vec![(Coord::Seat, 1.0)],
     };
-    for (name, upper, lower) in HUMAN_LINKS {
-        let lower_point = if lower == SEAT { seat.clone() } else { vec![dof(segment_dof(lower))] };
+    for HumanLink { name, upper, lower } in HUMAN_LINKS {
+        let lower_point = match lower {
+            LinkEnd::Seat => seat.clone(),
+            LinkEnd::Segment(segment) => vec![dof(segment_dof(segment))],
+        };
         out.push(Link {
             name: name.to_string(),
             stiffness: params.human.link_stiffness(name),
@@ -144,7 +152,7 @@ pub fn full_inertia(params: &Params) -> [f64; N_DOF] {
     m[PITCH] = v.pitch_inertia;
     m[ROLL] = v.roll_inertia;
     for i in 0..N_WHEEL {
-        m[FIRST_WHEEL + i] = if i < 2 { v.unsprung_mass_front } else { v.unsprung_mass_rear };
+        m[FIRST_WHEEL + i] = if is_front_wheel(i) { v.unsprung_mass_front } else { v.unsprung_mass_rear };
     }
     for (j, s) in SEGMENTS.iter().enumerate() {
         m[FIRST_SEGMENT + j] = params.human.segment_mass(s);

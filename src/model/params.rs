@@ -10,6 +10,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use wildmatch::WildMatch;
 
+use crate::ensure;
 use crate::error::{Error, Result};
 
 /// The shipped default parameter file.
@@ -30,24 +31,124 @@ pub const SEGMENTS: [&str; 11] = [
     "pelvis",
 ];
 
+/// A driver segment, named once: its place in [`SEGMENTS`] (its DOF is the first segment's
+/// plus that). Read from data files by name, written by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Segment(usize);
+
+impl Segment {
+    pub const PELVIS: Segment = Segment::of("pelvis");
+    pub const ABDOMEN: Segment = Segment::of("abdomen");
+    pub const THORACIC_SPINE: Segment = Segment::of("thoracic_spine");
+
+    /// The segment named `name` (at compile time: an unknown name does not build).
+    const fn of(name: &str) -> Segment {
+        let mut i = 0;
+        while i < SEGMENTS.len() {
+            if same_bytes(SEGMENTS[i].as_bytes(), name.as_bytes()) {
+                return Segment(i);
+            }
+            i += 1;
+        }
+        panic!("not a segment of SEGMENTS")
+    }
+
+    /// The segment named `name`, if the model has it.
+    pub fn named(name: &str) -> Option<Segment> {
+        SEGMENTS.iter().position(|s| *s == name).map(Segment)
+    }
+
+    /// Every segment, in DOF order.
+    pub fn all() -> impl Iterator<Item = Segment> {
+        (0..SEGMENTS.len()).map(Segment)
+    }
+
+    /// Its place in [`SEGMENTS`] (and in every per-segment array).
+    pub fn index(self) -> usize {
+        self.0
+    }
+
+    pub fn name(self) -> &'static str {
+        SEGMENTS[self.0]
+    }
+}
+
+const fn same_bytes(a: &[u8], b: &[u8]) -> bool {
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+impl std::fmt::Display for Segment {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for Segment {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Segment {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        Segment::named(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!("segment `{name}` unknown (expected one of {})", SEGMENTS.join(", ")))
+        })
+    }
+}
+
 /// The name the pelvis–seat link uses for the seat end; the seat is rigid on the sprung mass.
 pub const SEAT: &str = "seat";
 
-/// The 12 driver links (spring and damper in parallel): name, upper body, lower body.
-/// Paper Eqs (1)–(11).
-pub const HUMAN_LINKS: [(&str, &str, &str); 12] = [
-    ("head_neck", "head", "neck"),
-    ("neck_thoracic_spine", "neck", "thoracic_spine"),
-    ("lower_arm_upper_arm", "lower_arm", "upper_arm"),
-    ("upper_arm_torso", "upper_arm", "torso"),
-    ("torso_thorax", "torso", "thorax"),
-    ("torso_thoracic_spine", "torso", "thoracic_spine"),
-    ("thoracic_spine_lumbar_spine", "thoracic_spine", "lumbar_spine"),
-    ("thorax_diaphragm", "thorax", "diaphragm"),
-    ("diaphragm_abdomen", "diaphragm", "abdomen"),
-    ("lumbar_spine_pelvis", "lumbar_spine", "pelvis"),
-    ("abdomen_pelvis", "abdomen", "pelvis"),
-    ("pelvis_seat", "pelvis", SEAT),
+/// What a driver link's lower end holds on to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinkEnd {
+    Segment(Segment),
+    /// The seat ([`SEAT`]): rigid on the sprung mass, or a prescribed motion.
+    Seat,
+}
+
+/// One driver link: a spring and a damper in parallel from a segment down to another or the seat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HumanLink {
+    /// Its key in `human.stiffness` and `human.damping`.
+    pub name: &'static str,
+    pub upper: Segment,
+    pub lower: LinkEnd,
+}
+
+const fn link(name: &'static str, upper: &str, lower: &str) -> HumanLink {
+    HumanLink { name, upper: Segment::of(upper), lower: LinkEnd::Segment(Segment::of(lower)) }
+}
+
+/// The link the driver sits on (the cushion): pelvis to seat.
+pub const SEAT_LINK: HumanLink = HumanLink { name: "pelvis_seat", upper: Segment::PELVIS, lower: LinkEnd::Seat };
+
+/// The 12 driver links. Paper Eqs (1)–(11).
+pub const HUMAN_LINKS: [HumanLink; 12] = [
+    link("head_neck", "head", "neck"),
+    link("neck_thoracic_spine", "neck", "thoracic_spine"),
+    link("lower_arm_upper_arm", "lower_arm", "upper_arm"),
+    link("upper_arm_torso", "upper_arm", "torso"),
+    link("torso_thorax", "torso", "thorax"),
+    link("torso_thoracic_spine", "torso", "thoracic_spine"),
+    link("thoracic_spine_lumbar_spine", "thoracic_spine", "lumbar_spine"),
+    link("thorax_diaphragm", "thorax", "diaphragm"),
+    link("diaphragm_abdomen", "diaphragm", "abdomen"),
+    link("lumbar_spine_pelvis", "lumbar_spine", "pelvis"),
+    link("abdomen_pelvis", "abdomen", "pelvis"),
+    SEAT_LINK,
 ];
 
 /// The complete parameter set.
@@ -386,11 +487,7 @@ impl Params {
             ("vehicle.damper_asymmetry_front", v.damper_asymmetry_front),
             ("vehicle.damper_asymmetry_rear", v.damper_asymmetry_rear),
         ] {
-            if !(value.is_finite() && value.abs() < 1.0) {
-                return Err(Error::input(format!(
-                    "{key} = {value}: expected -1 < asymmetry < 1 ((c_rebound - c_compression) / (c_rebound + c_compression))"
-                )));
-            }
+            ensure!(value.is_finite() && value.abs() < 1.0, "{key} = {value}: expected -1 < asymmetry < 1 ((c_rebound - c_compression) / (c_rebound + c_compression))");
         }
         let seat = &self.seat;
         for (key, value) in [
@@ -413,7 +510,7 @@ impl Params {
             )));
         }
         let h = &self.human;
-        let link_names: Vec<&str> = HUMAN_LINKS.iter().map(|l| l.0).collect();
+        let link_names: Vec<&str> = HUMAN_LINKS.iter().map(|l| l.name).collect();
         check_names("human.mass", &h.mass, &SEGMENTS)?;
         check_names("human.stiffness", &h.stiffness, &link_names)?;
         check_names("human.damping", &h.damping, &link_names)?;

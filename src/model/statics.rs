@@ -10,7 +10,7 @@ use super::assembly::{
     body_corners, full_inertia, links, Coord, LinearModel, Point, SeatMount, FIRST_WHEEL, N_WHEEL, PITCH, ROLL,
     SPRUNG_Z,
 };
-use super::params::{Params, HUMAN_LINKS, SEAT};
+use super::params::{Params, SEAT_LINK};
 
 /// Standard acceleration of gravity (m/s²): a defined constant (3rd CGPM, 1901), not a
 /// parameter of the car.
@@ -99,8 +99,10 @@ impl StaticEquilibrium {
 
 /// Compression of the link the driver sits on, from the static displacements `z`.
 fn seat_compression_m(params: &Params, z: &DVector<f64>) -> f64 {
-    let (name, _, _) = HUMAN_LINKS.iter().find(|l| l.2 == SEAT).expect("the driver sits on a seat link");
-    let link = links(params, SeatMount::SprungMass).into_iter().find(|l| l.name == *name).expect("a link of the model");
+    let link = links(params, SeatMount::SprungMass)
+        .into_iter()
+        .find(|l| l.name == SEAT_LINK.name)
+        .expect("a link of the model");
     let at = |p: &Point| -> f64 { p.iter().map(|&(c, k)| if let Coord::Dof(i) = c { k * z[i] } else { 0.0 }).sum() };
     at(&link.lower) - at(&link.upper)
 }

@@ -17,7 +17,7 @@ use super::schema::DatasetTable;
 use crate::error::{Error, Result};
 use crate::metrics::axes::AxisDefinition;
 use crate::model::statics::{StaticEquilibrium, StaticRange};
-use crate::scenario::Shard;
+use crate::scenario::{Backend, Method, Shard};
 
 /// What a dataset is: identical for every shard of one sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,7 +32,7 @@ pub struct Manifest {
     /// The parameter table the sweep started from (before design factors).
     pub params_toml: String,
     pub organs_toml: String,
-    pub method: String,
+    pub method: Method,
     pub shard_count: u32,
     pub scenario_count: usize,
     pub dt_s: f64,
@@ -80,9 +80,8 @@ fn axes_before_the_record() -> AxisDefinition {
 pub struct ShardRecord {
     pub shard: String,
     pub scenarios: usize,
-    /// "cpu", "cpu-f32" or "gpu".
-    pub backend: String,
-    /// The GPU adapter (name, driver, device type) when the backend is "gpu".
+    pub backend: Backend,
+    /// The GPU adapter (name, driver, device type) when the backend is the GPU.
     pub adapter: Option<String>,
     /// Why `--backend auto` chose the backend (absent where it was named).
     #[serde(default, skip_serializing_if = "Option::is_none")]

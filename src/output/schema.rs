@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 
+use super::columns as column;
 use super::table::{Table, Values};
 use crate::metrics::axes::AxisDefinition;
 use crate::metrics::comfort::{IsoAxis, MeasurementPoint};
@@ -14,15 +15,14 @@ use crate::model::Nonlinearity;
 use crate::road::iri::expected_iri_m_km;
 use crate::road::measured::MeasuredProfile;
 use crate::road::{RoadBand, RoughnessClass};
-use crate::scenario::{BandShare, DesignPoint, ScenarioResult};
+use crate::scenario::{Backend, BandShare, DesignPoint, Method, ScenarioResult};
 
 /// What every row of a run shares.
 pub struct RunColumns<'a> {
     pub dt_s: f64,
     pub contact: &'a str,
-    pub backend: &'a str,
-    /// "time" or "spectral".
-    pub method: &'a str,
+    pub backend: Backend,
+    pub method: Method,
     pub factor_paths: &'a [String],
     pub design_points: &'a [DesignPoint],
     /// How each ride's generated road band is chosen.
@@ -57,11 +57,14 @@ pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
 
 /// The scenario's inputs: road, speed, ride, design point, and how it was run.
 fn push_inputs(t: &mut Table, results: &[ScenarioResult], run: &RunColumns) {
-    t.push("scenario_id", Values::Int(results.iter().map(|r| r.scenario.id as i64).collect()));
+    t.push(column::SCENARIO_ID, Values::Int(results.iter().map(|r| r.scenario.id as i64).collect()));
     t.push("scenario_key", Values::Text(results.iter().map(|r| r.scenario.key()).collect()));
-    t.push("roughness_class", category(results, |r| r.scenario.roughness.to_string()));
+    t.push(column::ROUGHNESS_CLASS, category(results, |r| r.scenario.roughness.to_string()));
     let class = |r: &ScenarioResult| r.scenario.roughness.class();
-    t.push("class_index", Values::NullableInt(results.iter().map(|r| class(r).map(|c| c.index() as i64)).collect()));
+    t.push(
+        column::CLASS_INDEX,
+        Values::NullableInt(results.iter().map(|r| class(r).map(|c| c.index() as i64)).collect()),
+    );
     // A measured road's own: its fitted G_d(n0) and its IRI.
     let measured = |r: &ScenarioResult| if class(r).is_some() { None } else { run.measured };
     t.push(
@@ -82,7 +85,7 @@ fn push_inputs(t: &mut Table, results: &[ScenarioResult], run: &RunColumns) {
     t.push("expected_iri_m_km", float(results, |r| class(r).map_or(f64::NAN, |c| iri[&iri_key(r, c)])));
     t.push("road_band_lo_cpm", float(results, |r| if class(r).is_some() { band(r).lo_cpm } else { f64::NAN }));
     t.push("measured_iri_m_km", float(results, |r| measured(r).map_or(f64::NAN, |m| m.iri_m_km)));
-    t.push("speed_kmh", float(results, |r| r.scenario.speed_kmh));
+    t.push(column::SPEED_KMH, float(results, |r| r.scenario.speed_kmh));
     t.push(
         "profile",
         Values::NullableCategory(results.iter().map(|r| r.scenario.profile.as_ref().map(|p| p.name.clone())).collect()),
@@ -92,17 +95,20 @@ fn push_inputs(t: &mut Table, results: &[ScenarioResult], run: &RunColumns) {
         Values::NullableCategory(results.iter().map(|r| r.scenario.events.as_ref().map(|e| e.label.clone())).collect()),
     );
     t.push("mean_speed_kmh", float(results, |r| r.scenario.mean_speed_kmh()));
-    t.push("ride_kind", category(results, |r| r.scenario.ride.kind().to_string()));
-    t.push("duration_s", float(results, |r| r.scenario.duration_s()));
-    t.push("distance_m", float(results, |r| r.scenario.distance_m()));
-    t.push("seed", Values::Int(results.iter().map(|r| r.scenario.seed as i64).collect()));
-    t.push("design_point", Values::Int(results.iter().map(|r| r.scenario.design_point as i64).collect()));
+    t.push(column::RIDE_KIND, category(results, |r| r.scenario.ride.kind().to_string()));
+    t.push(column::DURATION_S, float(results, |r| r.scenario.duration_s()));
+    t.push(column::DISTANCE_M, float(results, |r| r.scenario.distance_m()));
+    t.push(column::SEED, Values::Int(results.iter().map(|r| r.scenario.seed as i64).collect()));
+    t.push(column::DESIGN_POINT, Values::Int(results.iter().map(|r| r.scenario.design_point as i64).collect()));
     for (i, path) in run.factor_paths.iter().enumerate() {
         t.push(factor_column(path), float(results, |r| run.design_points[r.scenario.design_point].values[i]));
     }
     // A `sobol` design's rows: sample j of matrix A, B, AB or BA (with the factor swapped in).
     let role = |r: &ScenarioResult| run.design_points[r.scenario.design_point].sobol;
-    t.push("sobol_sample", Values::NullableInt(results.iter().map(|r| role(r).map(|s| s.sample as i64)).collect()));
+    t.push(
+        column::SOBOL_SAMPLE,
+        Values::NullableInt(results.iter().map(|r| role(r).map(|s| s.sample as i64)).collect()),
+    );
     t.push(
         "sobol_matrix",
         Values::NullableCategory(results.iter().map(|r| role(r).map(|s| s.matrix.name().to_string())).collect()),
@@ -121,16 +127,16 @@ fn push_inputs(t: &mut Table, results: &[ScenarioResult], run: &RunColumns) {
     // The spectral path is the linear model whatever its sweep asks of the time paths.
     let forces = |r: &ScenarioResult| {
         let point = &run.design_points[r.scenario.design_point];
-        if run.method == "spectral" {
+        if run.method == Method::Spectral {
             Nonlinearity::LINEAR
         } else {
             point.nonlinearity
         }
     };
-    t.push("tyre_contact", category(results, |r| forces(r).tyre_contact.name().to_string()));
-    t.push("bump_stops", Values::Bool(results.iter().map(|r| forces(r).bump_stops).collect()));
-    t.push("backend", category(results, |_| run.backend.to_string()));
-    t.push("method", category(results, |_| run.method.to_string()));
+    t.push(column::TYRE_CONTACT, category(results, |r| forces(r).tyre_contact.name().to_string()));
+    t.push(column::BUMP_STOPS, Values::Bool(results.iter().map(|r| forces(r).bump_stops).collect()));
+    t.push("backend", category(results, |_| run.backend.name().to_string()));
+    t.push("method", category(results, |_| run.method.name().to_string()));
 }
 
 /// The ride's metrics: comfort, sickness, doses, spinal dose, daily exposure, road holding.
@@ -143,11 +149,11 @@ fn push_metrics(t: &mut Table, results: &[ScenarioResult], axes: AxisDefinition)
             }),
         );
     }
-    t.push("ovtv_m_s2", float(results, |r| r.metrics.ovtv_m_s2));
+    t.push(column::OVTV, float(results, |r| r.metrics.ovtv_m_s2));
     t.push("comfort_level", category(results, |r| r.metrics.comfort_level.name().to_string()));
-    t.push("msdv_m_s15", float(results, |r| r.metrics.msdv_m_s15));
-    t.push("msi_pct", float(results, |r| r.metrics.msi_pct));
-    t.push("msi_iso_pct", float(results, |r| r.metrics.msi_iso_pct));
+    t.push(column::MSDV, float(results, |r| r.metrics.msdv_m_s15));
+    t.push(column::MSI, float(results, |r| r.metrics.msi_pct));
+    t.push(column::MSI_ISO, float(results, |r| r.metrics.msi_iso_pct));
     for axis in SIMULATED_AXES {
         t.push(metric_name::aw(axis, axes), float(results, |r| axis_value(&r.metrics, axis, |d| d.rms)));
     }
@@ -164,10 +170,10 @@ fn push_metrics(t: &mut Table, results: &[ScenarioResult], axes: AxisDefinition)
     t.push("spine_r_factor", float(results, |r| r.metrics.spinal.r_factor));
     t.push("spine_injury_probability", float(results, |r| r.metrics.spinal.injury_probability));
     let exposure = |f: fn(&DailyExposure) -> f64| float(results, move |r| f(&r.metrics.daily_exposure()));
-    t.push("a8_m_s2", exposure(|e| e.a8_m_s2));
+    t.push(column::A8, exposure(|e| e.a8_m_s2));
     t.push("hours_to_eav_h", exposure(|e| e.hours_to_eav_h));
     t.push("hours_to_elv_h", exposure(|e| e.hours_to_elv_h));
-    t.push("vdv_8h_m_s175", exposure(|e| e.vdv_8h_m_s175));
+    t.push(column::VDV_8H, exposure(|e| e.vdv_8h_m_s175));
     t.push("hours_to_vdv_eav_h", exposure(|e| e.hours_to_vdv_eav_h));
     t.push("hours_to_vdv_elv_h", exposure(|e| e.hours_to_vdv_elv_h));
     for (i, axis) in SICKNESS_AXES.iter().enumerate() {
@@ -192,14 +198,14 @@ pub fn organs_table(results: &[ScenarioResult]) -> Table {
         Values::Float(rows.iter().map(|(_, o)| Some(g(o)).filter(|v| v.is_finite())).collect())
     };
     let mut t = Table::default();
-    t.push("scenario_id", Values::Int(rows.iter().map(|(id, _)| *id).collect()));
-    t.push("organ", Values::Category(rows.iter().map(|(_, o)| o.organ.to_string()).collect()));
-    t.push("segment", Values::Category(rows.iter().map(|(_, o)| o.segment.to_string()).collect()));
-    t.push("band_lo_hz", f(&|o| o.band_lo_hz));
-    t.push("band_hi_hz", f(&|o| o.band_hi_hz));
-    t.push("peak_freq_hz", f(&|o| o.peak_freq_hz));
-    t.push("peak_psd_m2_s4_hz", f(&|o| o.peak_psd_m2_s4_hz));
-    t.push("peak_at_band_edge", Values::Bool(rows.iter().map(|(_, o)| o.peak_at_band_edge).collect()));
+    t.push(column::SCENARIO_ID, Values::Int(rows.iter().map(|(id, _)| *id).collect()));
+    t.push(column::ORGAN, Values::Category(rows.iter().map(|(_, o)| o.organ.to_string()).collect()));
+    t.push(column::SEGMENT, Values::Category(rows.iter().map(|(_, o)| o.segment.to_string()).collect()));
+    t.push(column::BAND_LO_HZ, f(&|o| o.band_lo_hz));
+    t.push(column::BAND_HI_HZ, f(&|o| o.band_hi_hz));
+    t.push(column::PEAK_FREQ_HZ, f(&|o| o.peak_freq_hz));
+    t.push(column::PEAK_PSD, f(&|o| o.peak_psd_m2_s4_hz));
+    t.push(column::PEAK_AT_BAND_EDGE, Values::Bool(rows.iter().map(|(_, o)| o.peak_at_band_edge).collect()));
     t.push("band_power_m2_s4", f(&|o| o.band_power_m2_s4));
     t.push("rms_m_s2", f(&|o| o.rms_m_s2));
     t
@@ -210,12 +216,12 @@ pub fn dose_table(results: &[ScenarioResult]) -> Table {
     let rows: Vec<(i64, &crate::metrics::ride::DosePoint)> =
         results.iter().flat_map(|r| r.metrics.dose.iter().map(move |d| (r.scenario.id as i64, d))).collect();
     let mut t = Table::default();
-    t.push("scenario_id", Values::Int(rows.iter().map(|(id, _)| *id).collect()));
-    t.push("t_s", Values::Float(rows.iter().map(|(_, d)| Some(d.t_s)).collect()));
-    t.push("msdv_m_s15", Values::Float(rows.iter().map(|(_, d)| Some(d.msdv_m_s15)).collect()));
-    t.push("msi_pct", Values::Float(rows.iter().map(|(_, d)| Some(d.msi_pct)).collect()));
+    t.push(column::SCENARIO_ID, Values::Int(rows.iter().map(|(id, _)| *id).collect()));
+    t.push(column::T_S, Values::Float(rows.iter().map(|(_, d)| Some(d.t_s)).collect()));
+    t.push(column::MSDV, Values::Float(rows.iter().map(|(_, d)| Some(d.msdv_m_s15)).collect()));
+    t.push(column::MSI, Values::Float(rows.iter().map(|(_, d)| Some(d.msi_pct)).collect()));
     t.push("msdv_seat_z_m_s15", Values::Float(rows.iter().map(|(_, d)| Some(d.msdv_seat_z_m_s15)).collect()));
-    t.push("msi_iso_pct", Values::Float(rows.iter().map(|(_, d)| Some(d.msi_iso_pct)).collect()));
+    t.push(column::MSI_ISO, Values::Float(rows.iter().map(|(_, d)| Some(d.msi_iso_pct)).collect()));
     t
 }
 
@@ -226,12 +232,12 @@ pub fn sensitivity_table(results: &[ScenarioResult]) -> Table {
         results.iter().flat_map(|r| r.sensitivity.iter().map(move |b| (r.scenario.id as i64, b))).collect();
     let f = |g: &dyn Fn(&BandShare) -> f64| Values::Float(rows.iter().map(|(_, b)| Some(g(b))).collect());
     let mut t = Table::default();
-    t.push("scenario_id", Values::Int(rows.iter().map(|(id, _)| *id).collect()));
-    t.push("metric", Values::Category(rows.iter().map(|(_, b)| b.metric.clone()).collect()));
-    t.push("band_lo_cpm", f(&|b| b.band_lo_cpm));
-    t.push("band_hi_cpm", f(&|b| b.band_hi_cpm));
-    t.push("in_road_band", Values::Bool(rows.iter().map(|(_, b)| b.in_road_band).collect()));
-    t.push("share", f(&|b| b.share));
+    t.push(column::SCENARIO_ID, Values::Int(rows.iter().map(|(id, _)| *id).collect()));
+    t.push(column::METRIC, Values::Category(rows.iter().map(|(_, b)| b.metric.clone()).collect()));
+    t.push(column::BAND_LO_CPM, f(&|b| b.band_lo_cpm));
+    t.push(column::BAND_HI_CPM, f(&|b| b.band_hi_cpm));
+    t.push(column::IN_ROAD_BAND, Values::Bool(rows.iter().map(|(_, b)| b.in_road_band).collect()));
+    t.push(column::SHARE, f(&|b| b.share));
     t
 }
 
@@ -254,10 +260,10 @@ pub fn spectra_table(results: &[ScenarioResult]) -> Table {
         }
     }
     let mut t = Table::default();
-    t.push("scenario_id", Values::Int(ids));
-    t.push("segment", Values::Category(segments));
-    t.push("freq_hz", Values::Float(freq));
-    t.push("psd_m2_s4_hz", Values::Float(psd));
+    t.push(column::SCENARIO_ID, Values::Int(ids));
+    t.push(column::SEGMENT, Values::Category(segments));
+    t.push(column::FREQ_HZ, Values::Float(freq));
+    t.push(column::PSD, Values::Float(psd));
     t
 }
 

@@ -1,14 +1,15 @@
 //! Comfort: OVTV against speed per class, with the comfort levels, and the weighted axes.
 
 use super::data::{distinct, mean_by_speed, Data, Rides};
-use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
+use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series, XyPlot};
 use super::html::Section;
 use crate::error::Result;
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
+use crate::output::columns as column;
 use crate::output::table::column_f64;
 
 pub(super) fn comfort(data: &Data, rides: &Rides) -> Result<Section> {
-    let ovtv = column_f64(&data.scenarios, "ovtv_m_s2")?;
+    let ovtv = column_f64(&data.scenarios, column::OVTV)?;
     let mut series = Vec::new();
     for (c, class) in rides.classes().iter().enumerate() {
         let scatter: Vec<(f64, f64)> =
@@ -55,7 +56,13 @@ pub(super) fn comfort(data: &Data, rides: &Rides) -> Result<Section> {
                   (lines), over the comfort levels of the paper's Table 1; crosses: the critical speeds of \
                   analyze (mean OVTV reaching a threshold)."
             .into(),
-        plot: Plot::Xy { x: Axis::linear("speed (km/h)"), y: Axis::linear("OVTV (m/s²)"), series, bands, markers },
+        plot: Plot::Xy(XyPlot {
+            x: Axis::linear("speed (km/h)"),
+            y: Axis::linear("OVTV (m/s²)"),
+            series,
+            bands,
+            markers,
+        }),
     };
     let rows = data
         .analysis
@@ -126,12 +133,12 @@ pub(super) fn against_speed(rides: &Rides, values: &[f64], kind: &str, metric: &
              and speed_kmh.",
             metric.column
         ),
-        plot: Plot::Xy {
+        plot: Plot::Xy(XyPlot {
             x: Axis::linear("speed (km/h)"),
             y: Axis::linear(format!("{} ({})", metric.label, metric.unit)),
             series,
             bands: vec![],
             markers: vec![],
-        },
+        }),
     })
 }

@@ -8,6 +8,7 @@ use arrow_array::RecordBatch;
 
 use crate::analysis::analyze::{Analysis, MsiKind, RideSeries};
 use crate::error::Result;
+use crate::output::columns as column;
 use crate::output::dataset::Manifest;
 use crate::output::table::{column_f64, column_str};
 use crate::scenario::SpeedKey;
@@ -55,13 +56,13 @@ impl Rides {
         // A speed-profile ride is drawn at its mean speed.
         let series = RideSeries::read(batches)?;
         Ok(Rides {
-            id: column_f64(batches, "scenario_id")?.iter().map(|&v| v as i64).collect(),
+            id: column_f64(batches, column::SCENARIO_ID)?.iter().map(|&v| v as i64).collect(),
             has_profiles: series.has_profiles(),
             class: series.label,
-            speed_kmh: column_f64(batches, "speed_kmh")?,
-            kind: column_str(batches, "ride_kind")?,
-            duration_s: column_f64(batches, "duration_s")?,
-            distance_m: column_f64(batches, "distance_m")?,
+            speed_kmh: column_f64(batches, column::SPEED_KMH)?,
+            kind: column_str(batches, column::RIDE_KIND)?,
+            duration_s: column_f64(batches, column::DURATION_S)?,
+            distance_m: column_f64(batches, column::DISTANCE_M)?,
         })
     }
 
@@ -83,6 +84,12 @@ pub(super) fn distinct<T: PartialOrd + Clone>(values: impl Iterator<Item = T>) -
     }
     out.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
     out
+}
+
+/// The distinct speeds among `speeds_kmh` (one per [`SpeedKey`]), ascending.
+pub(super) fn distinct_speeds(speeds_kmh: impl Iterator<Item = f64>) -> Vec<f64> {
+    let keys: std::collections::BTreeSet<SpeedKey> = speeds_kmh.filter(|v| v.is_finite()).map(SpeedKey::of).collect();
+    keys.into_iter().map(SpeedKey::speed_kmh).collect()
 }
 
 /// Mean of `y` per speed (one [`SpeedKey`]) among the rows `keep` selects, ascending in speed.

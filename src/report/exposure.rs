@@ -1,7 +1,7 @@
 //! Daily exposure: the hours a day to the Directive 2002/44/EC action and limit values.
 
 use super::data::{distinct, Data};
-use super::figure::{Axis, Band, Figure, Mark, Plot, Series};
+use super::figure::{Axis, Band, Figure, Mark, Plot, Series, XyPlot};
 use super::html::Section;
 use crate::error::Result;
 use crate::metrics::exposure::DailyExposure;
@@ -77,7 +77,7 @@ pub(super) fn exposure(data: &Data) -> Result<Section> {
                     false => format!(" Not reached within 24 hours, so not drawn: {}.", never.join(", ")),
                 }
             ),
-            plot: Plot::Xy {
+            plot: Plot::Xy(XyPlot {
                 x: Axis::linear("speed (km/h)"),
                 y: Axis::log(format!("hours to {value} (h)")),
                 series,
@@ -89,7 +89,7 @@ pub(super) fn exposure(data: &Data) -> Result<Section> {
                     warning: true,
                 }],
                 markers: vec![],
-            },
+            }),
         });
     }
     Ok(section)

@@ -1,10 +1,11 @@
 //! Design factors: each response against each factor, and their ranking.
 
 use super::data::Data;
-use super::figure::{Axis, Figure, Mark, Plot, Series};
+use super::figure::{Axis, BarPlot, Figure, Mark, Plot, Series, XyPlot};
 use super::html::Section;
 use crate::error::Result;
 use crate::model::params::parameter_unit;
+use crate::output::columns as column;
 use crate::output::table::column_f64;
 
 pub(super) fn design_factors(data: &Data) -> Result<Section> {
@@ -14,7 +15,7 @@ pub(super) fn design_factors(data: &Data) -> Result<Section> {
         return Ok(section.absent_line("the sweep has no [factors]: no design-factor figures"));
     }
     let columns: Vec<String> = paths.iter().map(|p| crate::output::schema::factor_column(p)).collect();
-    let responses = ["ovtv_m_s2", data.analysis.msi.column(), "aw_seat_z_m_s2"];
+    let responses = [column::OVTV, data.analysis.msi.column(), column::AW_SEAT_Z];
     let values: Vec<Vec<f64>> = columns
         .iter()
         .map(|c| {
@@ -43,22 +44,22 @@ pub(super) fn design_factors(data: &Data) -> Result<Section> {
                  largest |r| on OVTV on top.",
                 data.analysis.msi.column()
             ),
-            plot: Plot::Bars {
+            plot: Plot::Bars(BarPlot {
                 value: Axis::linear("partial correlation r").over(-1.0, 1.0),
                 categories: order.iter().map(|&i| paths[i].clone()).collect(),
                 groups: responses.iter().map(|r| r.to_string()).collect(),
                 values: order.iter().map(|&i| values[i].clone()).collect(),
                 errors: vec![],
-            },
+            }),
         });
-    let ovtv = column_f64(&data.scenarios, "ovtv_m_s2")?;
+    let ovtv = column_f64(&data.scenarios, column::OVTV)?;
     for (k, (path, column)) in paths.iter().zip(&columns).enumerate() {
         let x = column_f64(&data.scenarios, column)?;
         section = section.figure(Figure {
             name: format!("factor_{k}"),
             title: format!("OVTV against {path}"),
             caption: format!("scenarios: ovtv_m_s2 of every ride against {column}."),
-            plot: Plot::Xy {
+            plot: Plot::Xy(XyPlot {
                 x: Axis::linear(factor_axis_label(path)),
                 y: Axis::linear("OVTV (m/s²)"),
                 series: vec![Series {
@@ -69,7 +70,7 @@ pub(super) fn design_factors(data: &Data) -> Result<Section> {
                 }],
                 bands: vec![],
                 markers: vec![],
-            },
+            }),
         });
     }
     Ok(section)

@@ -136,22 +136,31 @@ impl Marker {
 
 #[derive(Debug, Clone)]
 pub enum Plot {
-    Xy {
-        x: Axis,
-        y: Axis,
-        series: Vec<Series>,
-        bands: Vec<Band>,
-        markers: Vec<Marker>,
-    },
+    Xy(XyPlot),
     /// Horizontal bars: one row per category, one bar per group within it.
-    Bars {
-        value: Axis,
-        categories: Vec<String>,
-        groups: Vec<String>,
-        values: Vec<Vec<f64>>,
-        /// Half-widths of an interval around each value, drawn as a whisker (empty: none).
-        errors: Vec<Vec<f64>>,
-    },
+    Bars(BarPlot),
+}
+
+/// Lines and points over two axes, with shaded bands and labelled markers.
+#[derive(Debug, Clone)]
+pub struct XyPlot {
+    pub x: Axis,
+    pub y: Axis,
+    pub series: Vec<Series>,
+    pub bands: Vec<Band>,
+    pub markers: Vec<Marker>,
+}
+
+/// Horizontal bars along one value axis.
+#[derive(Debug, Clone)]
+pub struct BarPlot {
+    pub value: Axis,
+    pub categories: Vec<String>,
+    pub groups: Vec<String>,
+    /// One row per category, one value per group.
+    pub values: Vec<Vec<f64>>,
+    /// Half-widths of an interval around each value, drawn as a whisker (empty: none).
+    pub errors: Vec<Vec<f64>>,
 }
 
 #[derive(Debug, Clone)]
@@ -184,7 +193,7 @@ impl Figure {
     /// every point lies at one x (one speed gives no speed axis).
     pub fn drawable(mut self) -> std::result::Result<Figure, String> {
         match &mut self.plot {
-            Plot::Xy { x, y, series, markers, .. } => {
+            Plot::Xy(XyPlot { x, y, series, markers, .. }) => {
                 let drawn = Drawn::of(x, y, series, markers);
                 let mut has_points = drawn.series.iter().map(|points| !points.is_empty());
                 series.retain(|_| has_points.next().unwrap_or(false));
@@ -204,7 +213,7 @@ impl Figure {
                     _ => Ok(self),
                 }
             }
-            Plot::Bars { values, .. } => match values.iter().flatten().any(|v| v.is_finite()) {
+            Plot::Bars(BarPlot { values, .. }) => match values.iter().flatten().any(|v| v.is_finite()) {
                 true => Ok(self),
                 false => Err("no data to draw".into()),
             },
@@ -234,10 +243,8 @@ impl Figure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         root.fill(&WHITE).map_err(draw_error)?;
         match &self.plot {
-            Plot::Xy { x, y, series, bands, markers } => draw_xy(root, &self.title, x, y, series, bands, markers),
-            Plot::Bars { value, categories, groups, values, errors } => {
-                draw_bars(root, &self.title, value, categories, groups, values, errors)
-            }
+            Plot::Xy(plot) => draw_xy(root, &self.title, plot),
+            Plot::Bars(plot) => draw_bars(root, &self.title, plot),
         }
     }
 }
@@ -525,8 +532,8 @@ impl Plot {
     /// chart's groups).
     pub fn drawn_series(&self) -> Vec<(RGBColor, bool)> {
         match self {
-            Plot::Xy { series, .. } => series.iter().map(|s| (colour(s.colour), !s.name.is_empty())).collect(),
-            Plot::Bars { groups, values, .. } => {
+            Plot::Xy(XyPlot { series, .. }) => series.iter().map(|s| (colour(s.colour), !s.name.is_empty())).collect(),
+            Plot::Bars(BarPlot { groups, values, .. }) => {
                 bar_entries(groups, values).into_iter().map(|e| (e.colour, true)).collect()
             }
         }
@@ -534,8 +541,8 @@ impl Plot {
 
     fn legend_entries(&self) -> Vec<Entry> {
         match self {
-            Plot::Xy { x, y, series, markers, .. } => Drawn::of(x, y, series, markers).entries(series),
-            Plot::Bars { groups, values, .. } => bar_entries(groups, values),
+            Plot::Xy(XyPlot { x, y, series, markers, .. }) => Drawn::of(x, y, series, markers).entries(series),
+            Plot::Bars(BarPlot { groups, values, .. }) => bar_entries(groups, values),
         }
     }
 
@@ -555,15 +562,8 @@ impl Plot {
     }
 }
 
-fn draw_xy<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    x: &Axis,
-    y: &Axis,
-    series: &[Series],
-    bands: &[Band],
-    markers: &[Marker],
-) -> Result<()> {
+fn draw_xy<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, plot: &XyPlot) -> Result<()> {
+    let XyPlot { x, y, series, bands, markers } = plot;
     let drawn = Drawn::of(x, y, series, markers);
     let ((x0, x1), (y0, y1)) = drawn.ranges(x, y);
     let (xt, yt) = (ticks(x, x0, x1), ticks(y, y0, y1));
@@ -655,15 +655,8 @@ fn bar_entries(groups: &[String], values: &[Vec<f64>]) -> Vec<Entry> {
         .collect()
 }
 
-fn draw_bars<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    value: &Axis,
-    categories: &[String],
-    groups: &[String],
-    values: &[Vec<f64>],
-    errors: &[Vec<f64>],
-) -> Result<()> {
+fn draw_bars<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, plot: &BarPlot) -> Result<()> {
+    let BarPlot { value, categories, groups, values, errors } = plot;
     let error = |r: usize, g: usize| errors.get(r).and_then(|row| row.get(g)).copied().filter(|e| e.is_finite());
     let ends = values.iter().enumerate().flat_map(|(r, row)| {
         row.iter().enumerate().flat_map(move |(g, &v)| {

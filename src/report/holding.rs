@@ -3,14 +3,16 @@
 //! design of experiments, comfort against road holding with its non-dominated designs.
 
 use super::data::{mean_by_speed, Data, Rides};
-use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
+use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series, XyPlot};
 use super::html::Section;
 use crate::analysis::holding::axle_columns;
 use crate::analysis::nonlinear::LinearModelEffect;
 use crate::error::Result;
 use crate::metrics::holding::{LINEAR_MODEL_LIMIT, TYRE_LOAD_RATIO_GUIDELINE};
 use crate::model::Params;
+use crate::output::columns as column;
 use crate::output::table::column_f64;
+use crate::scenario::{Method, SpeedKey};
 
 /// Lift-off below this is not drawn: a Gaussian tail of 10⁻³⁰ says no more than one of 10⁻⁹,
 /// and would squeeze the decades that matter.
@@ -44,7 +46,7 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
             "no road-holding columns (a dataset written before them): tyre loads and suspension travel not drawn",
         ));
     }
-    let spectral = data.manifest.method == "spectral";
+    let spectral = data.manifest.method == Method::Spectral;
     let mut section = section.text(
         "What a suspension engineer weighs against comfort: how much the tyre loads vary about their static values \
          (a ratio of 1/3 is the common guideline: a Gaussian load then leaves the road 0.13 % of the time), how \
@@ -62,7 +64,7 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
                   static load of the same wheel, the worse wheel of each axle), mean per roughness_class and \
                   speed_kmh; shaded: beyond the 1/3 guideline."
             .into(),
-        plot: Plot::Xy {
+        plot: Plot::Xy(XyPlot {
             x: Axis::linear("speed (km/h)"),
             y: Axis::linear("RMS dynamic / static tyre load"),
             series: per_class(rides, &ratio),
@@ -74,7 +76,7 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
                 warning: true,
             }],
             markers: vec![Marker::level("guideline 1/3", TYRE_LOAD_RATIO_GUIDELINE, 1)],
-        },
+        }),
     });
     let (lift_name, lift_label) = if spectral {
         ("lift_off_probability", "Gaussian probability of a tensile tyre force")
@@ -94,7 +96,7 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
              speed_kmh, on a log axis (a mean below {LIFT_OFF_FLOOR:.0e}, zero included, is not drawn); shaded: \
              outside the linear model (above {LINEAR_MODEL_LIMIT:.0e})."
         ),
-        plot: Plot::Xy {
+        plot: Plot::Xy(XyPlot {
             x: Axis::linear("speed (km/h)"),
             y: Axis::log(lift_label),
             series: lift_series,
@@ -106,7 +108,7 @@ pub(super) fn road_holding(data: &Data, rides: &Rides) -> Result<Section> {
                 warning: true,
             }],
             markers: vec![Marker::level("limit 10⁻³", LINEAR_MODEL_LIMIT, 1)],
-        },
+        }),
     });
     section = section.figure(travel_figure(data, rides, spectral)?);
     if !data.manifest.factor_paths.is_empty() {
@@ -196,13 +198,13 @@ fn travel_figure(data: &Data, rides: &Rides, spectral: bool) -> Result<Figure> {
              roughness_class and speed_kmh; shaded: beyond the nearest of the base parameters' jounce and rebound \
              travels (vehicle.jounce_travel_*, vehicle.rebound_travel_*)."
         ),
-        plot: Plot::Xy {
+        plot: Plot::Xy(XyPlot {
             x: Axis::linear("speed (km/h)"),
             y: Axis::linear(format!("{what} (mm)")),
             series: per_class(rides, &values),
             bands,
             markers,
-        },
+        }),
     })
 }
 
@@ -227,17 +229,18 @@ pub fn non_dominated(points: &[(f64, f64)]) -> Vec<usize> {
 /// the first class and speed), the non-dominated designs as a line, numbered, and listed.
 fn trade_off(data: &Data, section: Section, ratio: &[f64]) -> Result<Section> {
     let sc = &data.scenarios;
-    let ovtv = column_f64(sc, "ovtv_m_s2")?;
-    let class = super::column_str(sc, "roughness_class")?;
-    let speed = column_f64(sc, "speed_kmh")?;
-    let point = column_f64(sc, "design_point")?;
+    let ovtv = column_f64(sc, column::OVTV)?;
+    let class = super::column_str(sc, column::ROUGHNESS_CLASS)?;
+    let speed = column_f64(sc, column::SPEED_KMH)?;
+    let point = column_f64(sc, column::DESIGN_POINT)?;
     let Some(first) = (0..ovtv.len()).find(|&i| ovtv[i].is_finite() && ratio[i].is_finite()) else {
         return Ok(section.absent_line("no ride with both OVTV and a tyre-load ratio: no trade-off chart"));
     };
     let columns: Vec<String> =
         data.manifest.factor_paths.iter().map(|p| crate::output::schema::factor_column(p)).collect();
     let factors: Vec<Vec<f64>> = columns.iter().map(|c| column_f64(sc, c)).collect::<Result<_>>()?;
-    let rows: Vec<usize> = (0..ovtv.len()).filter(|&i| class[i] == class[first] && speed[i] == speed[first]).collect();
+    let rows: Vec<usize> =
+        (0..ovtv.len()).filter(|&i| class[i] == class[first] && SpeedKey::same(speed[i], speed[first])).collect();
     let travel = worse_axle(data, "suspension_travel_rms", "_m")?;
     // Per design point: Σ ratio, Σ OVTV, Σ travel, rides, and its first row (for the factors).
     let mut designs: std::collections::BTreeMap<i64, ([f64; 3], usize, usize)> = Default::default();
@@ -268,7 +271,7 @@ fn trade_off(data: &Data, section: Section, ratio: &[f64]) -> Result<Section> {
              all).",
             class[first], speed[first]
         ),
-        plot: Plot::Xy {
+        plot: Plot::Xy(XyPlot {
             x: Axis::linear("RMS dynamic / static tyre load (worse axle)"),
             y: Axis::linear("OVTV (m/s²)"),
             series: vec![
@@ -277,7 +280,7 @@ fn trade_off(data: &Data, section: Section, ratio: &[f64]) -> Result<Section> {
             ],
             bands: vec![],
             markers,
-        },
+        }),
     };
     let mut header = vec!["#".to_string(), "OVTV (m/s²)".into(), "tyre-load ratio".into(), "RMS travel (mm)".into()];
     header.extend(data.manifest.factor_paths.iter().map(|p| super::factors::factor_axis_label(p)));

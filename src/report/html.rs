@@ -7,7 +7,7 @@ use std::path::Path;
 
 use plotters::style::RGBColor;
 
-use super::figure::{Figure, Plot, WARNING_SHADE};
+use super::figure::{Figure, Plot, XyPlot, WARNING_SHADE};
 use crate::output::dataset::Manifest;
 
 /// One section of the page.
@@ -118,7 +118,7 @@ pub fn page(manifest: &Manifest, dir: &Path, sections: &[Section], svgs: &BTreeM
         escape(&dir.display().to_string()),
         manifest.scenario_count,
         escape(&manifest.scenario_file),
-        escape(&manifest.method),
+        escape(manifest.method.name()),
         escape(&manifest.contact),
         manifest.dt_s
     )
@@ -142,7 +142,7 @@ pub fn page(manifest: &Manifest, dir: &Path, sections: &[Section], svgs: &BTreeM
             let svg = svg.trim_start().strip_prefix("<?xml version=\"1.0\" encoding=\"UTF-8\"?>").unwrap_or(svg);
             // A figure that shades a limit names the shade, so that a check of the page can find it.
             let warning = match &f.plot {
-                Plot::Xy { bands, .. } if bands.iter().any(|b| b.warning) => {
+                Plot::Xy(XyPlot { bands, .. }) if bands.iter().any(|b| b.warning) => {
                     let RGBColor(r, g, b) = WARNING_SHADE;
                     format!(" data-warning=\"#{r:02x}{g:02x}{b:02x}\"")
                 }

@@ -36,39 +36,42 @@ pub struct ReportSummary {
     pub absent: Vec<String>,
 }
 
-/// Write `dir/report/`: `index.html`, and every figure as SVG and PNG.
-pub fn write_report(dir: &Path, options: &ReportOptions) -> Result<ReportSummary> {
+/// Write the report of the dataset in `dir` into `out` (the CLI's default: `dir/report/`):
+/// `index.html`, and every figure as SVG and PNG. Nothing else is written, into the dataset or
+/// elsewhere.
+pub fn write_report(dir: &Path, out: &Path, options: &ReportOptions) -> Result<ReportSummary> {
     let (manifest, sections) = build_sections(dir, options)?;
     // Written beside and swapped in whole: no half-written report, no stale figure of an
     // earlier one.
-    let out = dir.join(".report-partial");
-    if out.exists() {
-        std::fs::remove_dir_all(&out).map_err(|e| Error::io(&out, "remove", e))?;
+    let name = out.file_name().map_or_else(|| "report".into(), |n| n.to_string_lossy().into_owned());
+    let partial = out.with_file_name(format!(".{name}-partial"));
+    if partial.exists() {
+        std::fs::remove_dir_all(&partial).map_err(|e| Error::io(&partial, "remove", e))?;
     }
-    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, "create", e))?;
+    std::fs::create_dir_all(&partial).map_err(|e| Error::io(&partial, "create", e))?;
     let mut figures = 0;
     let mut svgs: BTreeMap<String, String> = BTreeMap::new();
     for f in sections.iter().flat_map(|s| &s.figures) {
         let svg = f.svg()?;
-        write_atomic(&out.join(format!("{}.svg", f.name)), svg.as_bytes())?;
-        f.png(&out.join(format!("{}.png", f.name)))?;
+        write_atomic(&partial.join(format!("{}.svg", f.name)), svg.as_bytes())?;
+        f.png(&partial.join(format!("{}.png", f.name)))?;
         svgs.insert(f.name.clone(), svg);
         figures += 1;
     }
     let page = html::page(&manifest, dir, &sections, &svgs);
-    write_atomic(&out.join("index.html"), page.as_bytes())?;
-    let report = dir.join("report");
+    write_atomic(&partial.join("index.html"), page.as_bytes())?;
+    let report = out;
     if report.exists() {
-        std::fs::remove_dir_all(&report).map_err(|e| Error::io(&report, "remove", e))?;
+        std::fs::remove_dir_all(report).map_err(|e| Error::io(report, "remove", e))?;
     }
-    std::fs::rename(&out, &report).map_err(|e| Error::io(&report, "create", e))?;
+    std::fs::rename(&partial, report).map_err(|e| Error::io(report, "create", e))?;
     let index = report.join("index.html");
     let absent = sections.iter().filter_map(|s| s.absent.clone()).collect();
     Ok(ReportSummary { index, figures, absent })
 }
 
-/// Every section of the report of the dataset in `dir` (runs `analyze` on the same tables,
-/// which writes `dir/analysis/`), with its figures as data.
+/// Every section of the report of the dataset in `dir` (runs `analyze` on the same tables),
+/// with its figures as data.
 pub fn build_sections(dir: &Path, options: &ReportOptions) -> Result<(Manifest, Vec<Section>)> {
     let (dataset, manifest) = open_complete(dir)?;
     let mut names = ANALYZED_TABLES.to_vec();

@@ -1,8 +1,8 @@
 //! The model's own responses: natural frequencies and the frequency responses of the seat
 //! and segments.
 
-use super::data::{distinct, Data, ReportOptions, Rides};
-use super::figure::{Axis, Figure, Mark, Plot, Series};
+use super::data::{distinct_speeds, Data, ReportOptions, Rides};
+use super::figure::{Axis, Figure, Mark, Plot, Series, XyPlot};
 use super::html::Section;
 use crate::error::{Error, Result};
 use crate::model::modal::analyze as modal_analysis;
@@ -50,7 +50,7 @@ pub(super) fn model(data: &Data, rides: &Rides, options: &ReportOptions) -> Resu
         .map(|(i, m)| vec![format!("{}", i + 1), format!("{:.3}", m.natural_hz), m.dominant_dof.clone()])
         .collect();
     let whole_body = rigid_seat_figure(&params);
-    let speeds = distinct(rides.speed_kmh.iter().copied());
+    let speeds = distinct_speeds(rides.speed_kmh.iter().copied());
     let speed_kmh = options.speed_kmh.unwrap_or_else(|| speeds.get(speeds.len() / 2).copied().unwrap_or(80.0));
     let road = road_response_figure(&params, speed_kmh);
     Ok(Section::new("model", "The model")
@@ -75,7 +75,7 @@ fn rigid_seat_figure(params: &Params) -> Figure {
         caption: "The linear model of the dataset's parameters: seat-to-head transmissibility and normalised \
                   apparent mass (apparent mass / static mass on the seat) against frequency."
             .into(),
-        plot: Plot::Xy {
+        plot: Plot::Xy(XyPlot {
             x: Axis::log("frequency (Hz)"),
             y: Axis::linear("ratio (–)"),
             series: vec![
@@ -94,7 +94,7 @@ fn rigid_seat_figure(params: &Params) -> Figure {
             ],
             bands: vec![],
             markers: vec![],
-        },
+        }),
     }
 }
 
@@ -139,12 +139,12 @@ fn road_response_figure(params: &Params, speed_kmh: f64) -> Figure {
             "The linear model of the dataset's parameters: |acceleration| per metre of one road profile under all \
              four wheels (rear wheels {delay_s:.3} s later), for the body and the driver's segments."
         ),
-        plot: Plot::Xy {
+        plot: Plot::Xy(XyPlot {
             x: Axis::log("frequency (Hz)"),
             y: Axis::log("|a / road| (m/s² per m)"),
             series,
             bands: vec![],
             markers: vec![],
-        },
+        }),
     }
 }

@@ -5,12 +5,14 @@ use std::path::Path;
 
 use arrow_array::RecordBatch;
 
-use super::data::{distinct, file_stem, mean_by_speed, Data, ReportOptions, Rides};
-use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series};
+use super::data::{distinct, distinct_speeds, file_stem, mean_by_speed, Data, ReportOptions, Rides};
+use super::figure::{Axis, Band, BarPlot, Figure, Mark, Marker, Plot, Series, XyPlot};
 use super::html::Section;
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
+use crate::output::columns as column;
 use crate::output::table::{column_bool, column_f64, column_str, read_parquet};
+use crate::scenario::SpeedKey;
 
 /// Resolution of the PSD of a recorded ride (Hz).
 const RIDE_PSD_RESOLUTION_HZ: f64 = 0.1;
@@ -28,9 +30,9 @@ pub(super) fn organs(data: &Data, rides: &Rides, options: &ReportOptions) -> Res
          riding time correlate with it. An indicator, not a risk: no dose–response stands behind it, and the \
          segments are lumped masses, not organs (the liver is read on the 0.5 kg diaphragm segment).",
     );
-    let ids = column_f64(&data.organs, "scenario_id")?;
-    let names = column_str(&data.organs, "organ")?;
-    let peaks = column_f64(&data.organs, "peak_psd_m2_s4_hz")?;
+    let ids = column_f64(&data.organs, column::SCENARIO_ID)?;
+    let names = column_str(&data.organs, column::ORGAN)?;
+    let peaks = column_f64(&data.organs, column::PEAK_PSD)?;
     let classes = rides.classes();
     let class = options.class.clone().or_else(|| classes.last().cloned());
     let Some(class) = class else { return Ok(section.absent_line("no rides")) };
@@ -60,13 +62,13 @@ pub(super) fn organs(data: &Data, rides: &Rides, options: &ReportOptions) -> Res
             caption: format!(
                 "organs: peak_psd_m2_s4_hz per organ of the class {drawn} rides, mean over rides per speed_kmh."
             ),
-            plot: Plot::Xy {
+            plot: Plot::Xy(XyPlot {
                 x: Axis::linear("speed (km/h)"),
                 y: Axis::log("peak PSD (m²/s⁴/Hz)"),
                 series,
                 bands: vec![],
                 markers: vec![],
-            },
+            }),
         });
     }
     section = segment_spectra(data, rides, &class, options, section)?;
@@ -99,13 +101,13 @@ pub(super) fn organs(data: &Data, rides: &Rides, options: &ReportOptions) -> Res
         caption: "analyze: partial r of every response (rows) with every factor (bars), controlling for the \
                   other factors, over all rides."
             .into(),
-        plot: Plot::Bars {
+        plot: Plot::Bars(BarPlot {
             value: Axis::linear("partial correlation r").over(-1.0, 1.0),
             categories: responses.clone(),
             groups: factors,
             values,
             errors: vec![],
-        },
+        }),
     }))
 }
 
@@ -123,33 +125,33 @@ fn segment_spectra(
             "no spectra table rows: set `spectra = true` in the scenario file's [output] for the segment PSD figures",
         ));
     }
-    let speeds = distinct((0..rides.id.len()).filter(|&i| rides.class[i] == class).map(|i| rides.speed_kmh[i]));
+    let speeds = distinct_speeds((0..rides.id.len()).filter(|&i| rides.class[i] == class).map(|i| rides.speed_kmh[i]));
     let speed = options.speed_kmh.or_else(|| speeds.last().copied()).unwrap_or(f64::NAN);
-    if !speeds.contains(&speed) {
+    if !speeds.iter().any(|&s| SpeedKey::same(s, speed)) {
         let list: Vec<String> = speeds.iter().map(|s| s.to_string()).collect();
         return Err(Error::input(format!("--speed-kmh {speed}: class {class} has rides at {} km/h", list.join(", "))));
     }
     // The longest ride of that class and speed, lowest scenario id first.
     let Some(row) = (0..rides.id.len())
-        .filter(|&i| rides.class[i] == class && rides.speed_kmh[i] == speed)
+        .filter(|&i| rides.class[i] == class && SpeedKey::same(rides.speed_kmh[i], speed))
         .max_by(|&a, &b| rides.duration_s[a].total_cmp(&rides.duration_s[b]).then(rides.id[b].cmp(&rides.id[a])))
     else {
         return Ok(section);
     };
     let id = rides.id[row];
-    let spectra_ids = column_f64(&data.spectra, "scenario_id")?;
-    let spectra_segment = column_str(&data.spectra, "segment")?;
-    let freq = column_f64(&data.spectra, "freq_hz")?;
-    let psd = column_f64(&data.spectra, "psd_m2_s4_hz")?;
-    let organ_ids = column_f64(&data.organs, "scenario_id")?;
-    let organ = column_str(&data.organs, "organ")?;
-    let organ_segment = column_str(&data.organs, "segment")?;
-    let lo = column_f64(&data.organs, "band_lo_hz")?;
-    let hi = column_f64(&data.organs, "band_hi_hz")?;
-    let peak_f = column_f64(&data.organs, "peak_freq_hz")?;
-    let peak = column_f64(&data.organs, "peak_psd_m2_s4_hz")?;
+    let spectra_ids = column_f64(&data.spectra, column::SCENARIO_ID)?;
+    let spectra_segment = column_str(&data.spectra, column::SEGMENT)?;
+    let freq = column_f64(&data.spectra, column::FREQ_HZ)?;
+    let psd = column_f64(&data.spectra, column::PSD)?;
+    let organ_ids = column_f64(&data.organs, column::SCENARIO_ID)?;
+    let organ = column_str(&data.organs, column::ORGAN)?;
+    let organ_segment = column_str(&data.organs, column::SEGMENT)?;
+    let lo = column_f64(&data.organs, column::BAND_LO_HZ)?;
+    let hi = column_f64(&data.organs, column::BAND_HI_HZ)?;
+    let peak_f = column_f64(&data.organs, column::PEAK_FREQ_HZ)?;
+    let peak = column_f64(&data.organs, column::PEAK_PSD)?;
     // Datasets written before the flag: none marked.
-    let at_edge = column_bool(&data.organs, "peak_at_band_edge").unwrap_or_else(|_| vec![false; peak.len()]);
+    let at_edge = column_bool(&data.organs, column::PEAK_AT_BAND_EDGE).unwrap_or_else(|_| vec![false; peak.len()]);
     let mut section = section;
     for segment in distinct(organ_segment.iter().cloned()) {
         let points: Vec<(f64, f64)> = (0..psd.len())
@@ -189,13 +191,13 @@ fn segment_spectra(
                 rides.duration_s[row],
                 organs.join(", ")
             ),
-            plot: Plot::Xy {
+            plot: Plot::Xy(XyPlot {
                 x: Axis::linear("frequency (Hz)"),
                 y: Axis::log("PSD (m²/s⁴/Hz)"),
                 series: vec![Series { name: format!("scenario {id}"), colour: 0, mark: Mark::Line, points }],
                 bands,
                 markers,
-            },
+            }),
         });
     }
     Ok(section)
@@ -205,11 +207,11 @@ fn segment_spectra(
 /// shaded (the source paper's Figure 8).
 fn ride_figures(path: &Path, segment: &str, organs: &[RecordBatch], section: Section) -> Result<Section> {
     let (_, batches) = read_parquet(path)?;
-    let column = format!("a_{segment}_m_s2");
-    let t = column_f64(&batches, "t_s").map_err(|e| e.context(path.display()))?;
-    let a = column_f64(&batches, &column).map_err(|e| {
+    let wanted = format!("a_{segment}_m_s2");
+    let t = column_f64(&batches, column::T_S).map_err(|e| e.context(path.display()))?;
+    let a = column_f64(&batches, &wanted).map_err(|e| {
         Error::input(format!(
-            "{}: no column {column}: --segment names a driver segment ({})",
+            "{}: no column {wanted}: --segment names a driver segment ({})",
             path.display(),
             e.message
         ))
@@ -237,12 +239,12 @@ fn ride_figures(path: &Path, segment: &str, organs: &[RecordBatch], section: Sec
     let stride = ((RIDE_DRAW_DT_S / dt).round() as usize).max(1);
     let history: Vec<(f64, f64)> = (0..a.len().min(shown)).step_by(stride).map(|i| (t[i], a[i])).collect();
     let psd = welch.auto(&a);
-    let top = column_f64(organs, "band_hi_hz")?.into_iter().fold(0.0, f64::max);
+    let top = column_f64(organs, column::BAND_HI_HZ)?.into_iter().fold(0.0, f64::max);
     let spectrum: Vec<(f64, f64)> =
         (1..psd.len()).map(|k| (welch.frequency(k), psd[k])).take_while(|(f, _)| *f <= top).collect();
-    let names = column_str(organs, "organ")?;
-    let segments = column_str(organs, "segment")?;
-    let (lo, hi) = (column_f64(organs, "band_lo_hz")?, column_f64(organs, "band_hi_hz")?);
+    let names = column_str(organs, column::ORGAN)?;
+    let segments = column_str(organs, column::SEGMENT)?;
+    let (lo, hi) = (column_f64(organs, column::BAND_LO_HZ)?, column_f64(organs, column::BAND_HI_HZ)?);
     let mut bands: Vec<Band> = Vec::new();
     for i in (0..names.len()).filter(|&i| segments[i] == segment) {
         if !bands.iter().any(|b| b.label == names[i].replace('_', " ")) {
@@ -261,28 +263,28 @@ fn ride_figures(path: &Path, segment: &str, organs: &[RecordBatch], section: Sec
         .figure(Figure {
             name: "ride_history".into(),
             title: format!("{name} acceleration: the first {RIDE_WINDOW_S} s of the recorded ride"),
-            caption: format!("{file}: {column} against t_s (drawn every {RIDE_DRAW_DT_S} s)."),
-            plot: Plot::Xy {
+            caption: format!("{file}: {wanted} against t_s (drawn every {RIDE_DRAW_DT_S} s)."),
+            plot: Plot::Xy(XyPlot {
                 x: Axis::linear("time (s)"),
                 y: Axis::linear("acceleration (m/s²)"),
                 series: vec![Series { name: name.clone(), colour: 0, mark: Mark::Line, points: history }],
                 bands: vec![],
                 markers: vec![],
-            },
+            }),
         })
         .figure(Figure {
             name: "ride_psd".into(),
             title: format!("{name} acceleration PSD of the recorded ride"),
             caption: format!(
-                "{file}: Welch PSD of {column} over the whole record (Hann, 50 % overlap, {:.3} Hz bins); shaded:                  the organ bands of this segment.",
+                "{file}: Welch PSD of {wanted} over the whole record (Hann, 50 % overlap, {:.3} Hz bins); shaded:                  the organ bands of this segment.",
                 welch.resolution_hz()
             ),
-            plot: Plot::Xy {
+            plot: Plot::Xy(XyPlot {
                 x: Axis::linear("frequency (Hz)"),
                 y: Axis::log("PSD (m²/s⁴/Hz)"),
                 series: vec![Series { name: name.clone(), colour: 1, mark: Mark::Line, points: spectrum }],
                 bands,
                 markers: vec![],
-            },
+            }),
         }))
 }

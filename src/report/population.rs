@@ -3,10 +3,11 @@
 //! speed.
 
 use super::data::Data;
-use super::figure::{Axis, Figure, Mark, Plot, Series};
+use super::figure::{Axis, BarPlot, Figure, Mark, Plot, Series, XyPlot};
 use super::html::Section;
 use crate::analysis::population::{Population, RideGroup};
 use crate::error::Result;
+use crate::output::columns as column;
 use crate::output::text::number;
 
 /// Groups whose Sobol' bars are drawn (the rest are in `analysis/sobol.parquet`).
@@ -20,7 +21,7 @@ pub fn population(data: &Data) -> Result<Section> {
     }
     let msi = data.analysis.msi.column();
     let mut section = sobol_figures(section, p, msi);
-    let bands: Vec<Figure> = [("ovtv_m_s2", "OVTV (m/s²)"), (msi, "MSI (%)")]
+    let bands: Vec<Figure> = [(column::OVTV, "OVTV (m/s²)"), (msi, "MSI (%)")]
         .into_iter()
         .filter_map(|(metric, label)| percentile_band(p, metric, label))
         .collect();
@@ -39,7 +40,7 @@ pub fn population(data: &Data) -> Result<Section> {
     let rows: Vec<Vec<String>> = p
         .quantiles
         .iter()
-        .filter(|q| q.metric == "ovtv_m_s2" || q.metric == msi)
+        .filter(|q| q.metric == column::OVTV || q.metric == msi)
         .map(|q| {
             let s = &q.spread;
             let mut row = vec![p.groups[q.group].name(), q.metric.clone()];
@@ -64,7 +65,7 @@ fn sobol_figures(mut section: Section, p: &Population, msi: &str) -> Section {
          (with its interactions); the whiskers are 95 % bootstrap intervals. A factor with ST near 0 can be fixed \
          at any value of its range.",
     );
-    let metrics = ["ovtv_m_s2", msi, "aw_seat_z_m_s2", "tyre_load_rms_ratio_front", "tyre_load_rms_ratio_rear"];
+    let metrics = [column::OVTV, msi, column::AW_SEAT_Z, "tyre_load_rms_ratio_front", "tyre_load_rms_ratio_rear"];
     let groups: Vec<usize> = {
         let mut g: Vec<usize> = p.sobol.iter().map(|r| r.group).collect();
         g.dedup();
@@ -100,13 +101,13 @@ fn sobol_figures(mut section: Section, p: &Population, msi: &str) -> Section {
                 p.groups[r.group].name(),
                 p.spread_text(r).unwrap_or_else(|| "its spread over the design is not known".into())
             ),
-            plot: Plot::Bars {
+            plot: Plot::Bars(BarPlot {
                 value: Axis::linear("Sobol' index").over(lowest, 1.0),
                 categories: order.iter().map(|&f| p.factors[f].clone()).collect(),
                 groups: vec!["S1 (alone)".into(), "ST (with interactions)".into()],
                 values: order.iter().map(|&f| vec![i.first[f].value, i.total[f].value]).collect(),
                 errors: order.iter().map(|&f| vec![i.first[f].conf, i.total[f].conf]).collect(),
-            },
+            }),
         });
     }
     section
@@ -168,12 +169,12 @@ fn percentile_band(p: &Population, metric: &str, label: &str) -> Option<Figure> 
         name: format!("percentiles_{}", metric.trim_end_matches("_m_s2").trim_end_matches("_pct")),
         title: format!("{label}: the population's spread against speed"),
         caption: format!("analysis/quantiles.parquet: p05, p50 and p95 of {metric} over the design points."),
-        plot: Plot::Xy {
+        plot: Plot::Xy(XyPlot {
             x: Axis::linear("speed (km/h)"),
             y: Axis::linear(label),
             series,
             bands: vec![],
             markers: vec![],
-        },
+        }),
     })
 }

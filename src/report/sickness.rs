@@ -4,12 +4,13 @@
 use std::collections::BTreeMap;
 
 use super::comfort::{against_speed, SpeedMetric};
-use super::data::{distinct, Data, Rides};
-use super::figure::{Axis, Figure, Mark, Plot, Series};
+use super::data::{distinct_speeds, Data, Rides};
+use super::figure::{Axis, Figure, Mark, Plot, Series, XyPlot};
 use super::html::Section;
 use crate::analysis::analyze::{MsiTimeFit, MSI_LEVELS_PCT};
 use crate::analysis::summary::riding_time_text;
 use crate::error::Result;
+use crate::output::columns as column;
 use crate::output::table::column_f64;
 use crate::scenario::SpeedKey;
 
@@ -40,8 +41,8 @@ pub(super) fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
              against each profile's mean speed, beside the constant speeds of its class. It is outside both MSIs \
              unless [output] msdv_fore_aft = true adds it to the paper's total.",
         );
-        let fore_aft = column_f64(&data.scenarios, "msdv_x_m_s15")?;
-        let metric = SpeedMetric { column: "msdv_x_m_s15", short: "msdv_x", label: "fore-aft MSDV", unit: "m/s^1.5" };
+        let fore_aft = column_f64(&data.scenarios, column::MSDV_X)?;
+        let metric = SpeedMetric { column: column::MSDV_X, short: "msdv_x", label: "fore-aft MSDV", unit: "m/s^1.5" };
         for kind in ["distance", "duration"] {
             if let Some(figure) = against_speed(rides, &fore_aft, kind, &metric) {
                 section = section.figure(figure);
@@ -89,13 +90,13 @@ pub(super) fn sickness(data: &Data, rides: &Rides) -> Result<Section> {
 /// peak (0.125–0.25 Hz) falls below that edge as the speed rises.
 fn band_edge_caption(mut figure: Figure, data: &Data, rides: &Rides) -> Figure {
     let n_lo = data.manifest.road_band_cpm[0];
-    let speeds = distinct(rides.speed_kmh.iter().copied().filter(|v| v.is_finite()));
+    let speeds = distinct_speeds(rides.speed_kmh.iter().copied());
     let edges: Vec<String> = speeds.iter().map(|v| format!("{v} km/h: {:.2} Hz", v / 3.6 * n_lo)).collect();
     let below = data
         .analysis
         .wavelengths
         .iter()
-        .filter(|w| w.metric == "msdv_m_s15")
+        .filter(|w| w.metric == column::MSDV)
         .max_by(|a, b| a.speed_kmh.total_cmp(&b.speed_kmh).then(a.below_band_share.total_cmp(&b.below_band_share)));
     let share = match below {
         Some(w) => format!(
@@ -117,23 +118,24 @@ fn band_edge_caption(mut figure: Figure, data: &Data, rides: &Rides) -> Figure {
     figure
 }
 
+/// The speed with the most dose checkpoints (rows `ids`) of duration rides.
+fn busiest_speed(ids: &[f64], rides: &Rides, row_of: &BTreeMap<i64, usize>) -> Option<SpeedKey> {
+    let mut per_speed: BTreeMap<SpeedKey, usize> = BTreeMap::new();
+    for r in ids.iter().filter_map(|id| row_of.get(&(*id as i64))).filter(|&&r| rides.kind[r] == "duration") {
+        *per_speed.entry(SpeedKey::of(rides.speed_kmh[*r])).or_default() += 1;
+    }
+    per_speed.into_iter().max_by_key(|&(_, n)| n).map(|(key, _)| key)
+}
+
 /// MSI against riding time at the speed with the most checkpoints: the checkpoints with both
 /// fitted laws, then both laws carried to a working day.
 fn msi_against_time(data: &Data, rides: &Rides, section: Section) -> Result<Section> {
     let kind = data.analysis.msi;
-    let ids = column_f64(&data.dose, "scenario_id")?;
-    let t = column_f64(&data.dose, "t_s")?;
+    let ids = column_f64(&data.dose, column::SCENARIO_ID)?;
+    let t = column_f64(&data.dose, column::T_S)?;
     let dose_msi = column_f64(&data.dose, kind.column())?;
     let row_of = rides.row_of();
-    let mut per_speed: BTreeMap<SpeedKey, usize> = BTreeMap::new();
-    for &id in &ids {
-        if let Some(&r) = row_of.get(&(id as i64)) {
-            if rides.kind[r] == "duration" {
-                *per_speed.entry(SpeedKey::of(rides.speed_kmh[r])).or_default() += 1;
-            }
-        }
-    }
-    let Some((&key, _)) = per_speed.iter().max_by_key(|(_, &n)| n) else {
+    let Some(key) = busiest_speed(&ids, rides, &row_of) else {
         return Ok(section.absent_line("no dose checkpoints of duration rides: MSI against riding time is not drawn"));
     };
     let speed = key.speed_kmh();
@@ -142,7 +144,11 @@ fn msi_against_time(data: &Data, rides: &Rides, section: Section) -> Result<Sect
         .iter()
         .enumerate()
         .filter_map(|(c, class)| {
-            let fit = data.analysis.msi_time.iter().find(|f| f.roughness_class == *class && f.speed_kmh == speed)?;
+            let fit = data
+                .analysis
+                .msi_time
+                .iter()
+                .find(|f| f.roughness_class == *class && SpeedKey::same(f.speed_kmh, speed))?;
             Some((c, fit))
         })
         .collect();
@@ -170,7 +176,7 @@ fn msi_against_time(data: &Data, rides: &Rides, section: Section) -> Result<Sect
         let points: Vec<(f64, f64)> = (0..ids.len())
             .filter_map(|i| {
                 let r = *row_of.get(&(ids[i] as i64))?;
-                (rides.kind[r] == "duration" && rides.speed_kmh[r] == speed && rides.class[r] == *class)
+                (rides.kind[r] == "duration" && SpeedKey::same(rides.speed_kmh[r], speed) && rides.class[r] == *class)
                     .then_some((t[i] / 60.0, dose_msi[i]))
             })
             .collect();
@@ -179,12 +185,14 @@ fn msi_against_time(data: &Data, rides: &Rides, section: Section) -> Result<Sect
             series.extend(curves(fit, c, fit.max_time_s, 60.0));
         }
     }
-    let xy = |x: &str, series: Vec<Series>| Plot::Xy {
-        x: Axis::linear(x),
-        y: Axis::linear(format!("{} (%)", kind.label())),
-        series,
-        bands: vec![],
-        markers: vec![],
+    let xy = |x: &str, series: Vec<Series>| {
+        Plot::Xy(XyPlot {
+            x: Axis::linear(x),
+            y: Axis::linear(format!("{} (%)", kind.label())),
+            series,
+            bands: vec![],
+            markers: vec![],
+        })
     };
     let section = section.figure(Figure {
         name: "msi_time".into(),

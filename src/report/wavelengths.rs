@@ -2,11 +2,13 @@
 
 use arrow_array::RecordBatch;
 
-use super::data::{distinct, mean_by, Data, Rides};
-use super::figure::{Axis, Band, Figure, Mark, Plot, Series};
+use super::data::{distinct_speeds, mean_by, Data, Rides};
+use super::figure::{Axis, Band, Figure, Mark, Plot, Series, XyPlot};
 use super::html::Section;
 use crate::error::Result;
+use crate::output::columns as column;
 use crate::output::table::{column_bool, column_f64, column_str};
+use crate::scenario::SpeedKey;
 
 pub(super) fn wavelengths(data: &Data, rides: &Rides) -> Result<Section> {
     let section = Section::new("wavelengths", "Road wavelengths");
@@ -15,16 +17,17 @@ pub(super) fn wavelengths(data: &Data, rides: &Rides) -> Result<Section> {
             "no sensitivity table rows (a time-path dataset): run with --method spectral for the road-wavelength shares",
         ));
     }
-    let ids = column_f64(&data.sensitivity, "scenario_id")?;
-    let metric = column_str(&data.sensitivity, "metric")?;
-    let lo = column_f64(&data.sensitivity, "band_lo_cpm")?;
-    let hi = column_f64(&data.sensitivity, "band_hi_cpm")?;
-    let share = column_f64(&data.sensitivity, "share")?;
+    let ids = column_f64(&data.sensitivity, column::SCENARIO_ID)?;
+    let metric = column_str(&data.sensitivity, column::METRIC)?;
+    let lo = column_f64(&data.sensitivity, column::BAND_LO_CPM)?;
+    let hi = column_f64(&data.sensitivity, column::BAND_HI_CPM)?;
+    let share = column_f64(&data.sensitivity, column::SHARE)?;
     let row_of = rides.row_of();
     // Datasets written before the flag: every band counted as generated.
-    let in_road = column_bool(&data.sensitivity, "in_road_band").unwrap_or_else(|_| vec![true; lo.len()]);
-    let of_speed = |i: usize, speed: f64| row_of.get(&(ids[i] as i64)).is_some_and(|&r| rides.speed_kmh[r] == speed);
-    let speeds = distinct(rides.speed_kmh.iter().copied());
+    let in_road = column_bool(&data.sensitivity, column::IN_ROAD_BAND).unwrap_or_else(|_| vec![true; lo.len()]);
+    let of_speed =
+        |i: usize, speed: f64| row_of.get(&(ids[i] as i64)).is_some_and(|&r| SpeedKey::same(rides.speed_kmh[r], speed));
+    let speeds = distinct_speeds(rides.speed_kmh.iter().copied());
     // Below every speed's generated band: the ISO line continued, which no ride's road holds.
     let generated_from = (0..lo.len()).filter(|&i| in_road[i]).map(|i| lo[i]).fold(f64::INFINITY, f64::min);
     let lowest = lo.iter().copied().fold(f64::INFINITY, f64::min);
@@ -34,7 +37,7 @@ pub(super) fn wavelengths(data: &Data, rides: &Rides) -> Result<Section> {
          band's edge reads like its neighbours); shaded: below the generated band, where the ISO road goes on \
          but no ride's road holds anything.",
     );
-    for m in ["ovtv_m_s2", "msdv_m_s15"] {
+    for m in [column::OVTV, column::MSDV] {
         let series = speeds
             .iter()
             .enumerate()
@@ -70,13 +73,13 @@ pub(super) fn wavelengths(data: &Data, rides: &Rides) -> Result<Section> {
                 "sensitivity: share of {m} per band (band_lo_cpm–band_hi_cpm) over the band's width in decades, \
                  mean over the rides of each speed_kmh; shaded: below the lowest in_road_band band."
             ),
-            plot: Plot::Xy {
+            plot: Plot::Xy(XyPlot {
                 x: Axis::log("road spatial frequency (cycles/m)"),
                 y: Axis::linear("share of the mean square per decade"),
                 series,
                 bands,
                 markers: vec![],
-            },
+            }),
         });
     }
     Ok(section)

@@ -8,6 +8,7 @@ use super::spectrum::validate_waviness;
 use super::stream::generate;
 use super::surface::{RoadGrid, RoadOutput, SurfaceLayout};
 use super::{fit_gd_n0, Contact, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
+use crate::ensure;
 use crate::error::{Error, Result};
 use crate::model::{Params, WHEELS};
 
@@ -54,9 +55,12 @@ pub struct RoadRecord {
 impl RoadSpec {
     /// Refuse what cannot be generated; `key` names an input in the messages (`--dx-m`).
     pub fn check(&self, key: impl Fn(&str) -> String) -> Result<()> {
-        if !(self.length_m.is_finite() && self.length_m > 0.0) {
-            return Err(Error::input(format!("{} = {}: expected a positive length", key("length_m"), self.length_m)));
-        }
+        ensure!(
+            self.length_m.is_finite() && self.length_m > 0.0,
+            "{} = {}: expected a positive length",
+            key("length_m"),
+            self.length_m
+        );
         self.band.validate(&key("band_cpm"))?;
         validate_waviness(self.waviness, &key("waviness"))?;
         self.band.validate_spacing(self.dx_m, &key("dx_m"))?;

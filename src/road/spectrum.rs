@@ -6,6 +6,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use crate::ensure;
 use crate::error::Error;
 
 /// Reference spatial frequency n0 of ISO 8608 (cycles/m).
@@ -187,22 +188,21 @@ impl SpatialBand {
 
     /// Refuse a sample spacing that cannot carry the band's top: 0 < dx ≤ 1/(2·hi_cpm).
     pub fn validate_spacing(&self, dx_m: f64, origin: &str) -> crate::error::Result<()> {
-        if !(dx_m.is_finite() && dx_m > 0.0 && dx_m <= 0.5 / self.hi_cpm) {
-            return Err(Error::input(format!(
-                "{origin} = {dx_m}: expected 0 < dx_m <= 1/(2·hi_cpm) = {} m",
-                0.5 / self.hi_cpm
-            )));
-        }
+        ensure!(
+            dx_m.is_finite() && dx_m > 0.0 && dx_m <= 0.5 / self.hi_cpm,
+            "{origin} = {dx_m}: expected 0 < dx_m <= 1/(2·hi_cpm) = {} m",
+            0.5 / self.hi_cpm
+        );
         Ok(())
     }
 
     pub fn validate(&self, origin: &str) -> crate::error::Result<()> {
-        if !(self.lo_cpm.is_finite() && self.hi_cpm.is_finite() && self.lo_cpm > 0.0 && self.hi_cpm > self.lo_cpm) {
-            return Err(Error::input(format!(
-                "{origin}: road band [{}, {}] cycles/m: expected 0 < lo_cpm < hi_cpm",
-                self.lo_cpm, self.hi_cpm
-            )));
-        }
+        ensure!(
+            self.lo_cpm.is_finite() && self.hi_cpm.is_finite() && self.lo_cpm > 0.0 && self.hi_cpm > self.lo_cpm,
+            "{origin}: road band [{}, {}] cycles/m: expected 0 < lo_cpm < hi_cpm",
+            self.lo_cpm,
+            self.hi_cpm
+        );
         Ok(())
     }
 }

@@ -32,6 +32,7 @@ use super::levels::refuse_repeats;
 pub use super::levels::{Levels, MAX_SCENARIOS};
 use super::profile::{SpeedProfile, MAX_SPEED_KMH};
 use super::speed_key::{SpeedKey, SPEED_RESOLUTION_KMH};
+use crate::ensure;
 use crate::error::{Error, Result};
 use crate::metrics::axes::{AxisDefinition, AxisReading};
 use crate::metrics::sickness::MsdvTotal;
@@ -437,15 +438,16 @@ impl Scenarios {
     fn validate(&self) -> Result<()> {
         let o = &self.origin;
         let s = &self.file.solver;
-        if !(s.dt_s.is_finite() && s.dt_s > 0.0 && s.dt_s <= 0.0025) {
-            return Err(Error::input(format!(
-                "{o}: solver.dt_s = {}: expected 0 < dt_s <= 0.0025 s (the comfort weightings need at least 400 Hz)",
-                s.dt_s
-            )));
-        }
-        if !(s.settle_s.is_finite() && s.settle_s >= 0.0) {
-            return Err(Error::input(format!("{o}: solver.settle_s = {}: expected a finite number >= 0", s.settle_s)));
-        }
+        ensure!(
+            s.dt_s.is_finite() && s.dt_s > 0.0 && s.dt_s <= 0.0025,
+            "{o}: solver.dt_s = {}: expected 0 < dt_s <= 0.0025 s (the comfort weightings need at least 400 Hz)",
+            s.dt_s
+        );
+        ensure!(
+            s.settle_s.is_finite() && s.settle_s >= 0.0,
+            "{o}: solver.settle_s = {}: expected a finite number >= 0",
+            s.settle_s
+        );
         self.file.exposure.validate(&format!("{o}: exposure")).map_err(Error::input)?;
         if s.axes == AxisDefinition::Paper && !s.tilt_gravity {
             return Err(Error::input(format!(
@@ -464,18 +466,16 @@ impl Scenarios {
             )));
         }
         let out = &self.file.output;
-        if !(out.checkpoint_s().is_finite() && out.checkpoint_s() >= s.dt_s) {
-            return Err(Error::input(format!(
-                "{o}: output.checkpoint_s = {}: expected a finite interval of at least dt_s",
-                out.checkpoint_s()
-            )));
-        }
-        if !(out.psd_resolution_hz.is_finite() && out.psd_resolution_hz > 0.0 && out.psd_resolution_hz <= 1.0) {
-            return Err(Error::input(format!(
-                "{o}: output.psd_resolution_hz = {}: expected 0 < resolution <= 1 Hz",
-                out.psd_resolution_hz
-            )));
-        }
+        ensure!(
+            out.checkpoint_s().is_finite() && out.checkpoint_s() >= s.dt_s,
+            "{o}: output.checkpoint_s = {}: expected a finite interval of at least dt_s",
+            out.checkpoint_s()
+        );
+        ensure!(
+            out.psd_resolution_hz.is_finite() && out.psd_resolution_hz > 0.0 && out.psd_resolution_hz <= 1.0,
+            "{o}: output.psd_resolution_hz = {}: expected 0 < resolution <= 1 Hz",
+            out.psd_resolution_hz
+        );
         for (i, sw) in self.sweeps.iter().enumerate() {
             self.check_sweep(i, sw)?;
         }

@@ -5,6 +5,7 @@ use std::fmt;
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 
+use crate::ensure;
 use crate::error::{Error, Result};
 
 /// Largest number of scenarios one file may expand to (a typo guard, not a capacity limit).
@@ -63,11 +64,10 @@ impl Levels {
                 v.clone()
             }
             Levels::Range { from, to, step } => {
-                if !(from.is_finite() && to.is_finite() && step.is_finite() && step > 0.0 && to >= from) {
-                    return Err(Error::input(format!(
-                        "{key} = {{ from = {from}, to = {to}, step = {step} }}: expected finite from <= to and step > 0"
-                    )));
-                }
+                ensure!(
+                    from.is_finite() && to.is_finite() && step.is_finite() && step > 0.0 && to >= from,
+                    "{key} = {{ from = {from}, to = {to}, step = {step} }}: expected finite from <= to and step > 0"
+                );
                 let steps = (to - from) / step;
                 if (steps - steps.round()).abs() > 1e-9 * steps.max(1.0) {
                     return Err(Error::input(format!(

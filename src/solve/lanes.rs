@@ -116,19 +116,15 @@ impl<T: Real, const N: usize> WheelInputs<Lanes<T, N>> for LaneRoads<'_, T, N> {
     }
 }
 
-fn lanes_of<T: Real, const N: usize>(f: impl Fn(usize) -> f64) -> Lanes<T, N> {
-    Lanes(std::array::from_fn(|l| T::from_f64(f(l))))
-}
-
 /// A bundle's model: one set of scalars where every lane is the same design point (1/N of
 /// the bytes, broadcast), else each lane's own.
-enum LaneModel<T, const N: usize> {
+pub(super) enum LaneModel<T, const N: usize> {
     Shared(Box<ModelCoeffs<T>>),
     PerLane(Box<ModelCoeffs<Lanes<T, N>>>),
 }
 
 /// One bundle's coefficients, or `None` where the lanes' K and C patterns differ.
-fn pack_models<T: Real, const N: usize>(models: &[&ModelCoeffs<f64>; N]) -> Option<LaneModel<T, N>> {
+pub(super) fn pack_models<T: Real, const N: usize>(models: &[&ModelCoeffs<f64>; N]) -> Option<LaneModel<T, N>> {
     let first = models[0];
     if models.iter().all(|m| *m == first) {
         return Some(LaneModel::Shared(Box::new(first.cast())));
@@ -142,87 +138,18 @@ fn pack_models<T: Real, const N: usize>(models: &[&ModelCoeffs<f64>; N]) -> Opti
     if !models.iter().all(|m| same_pattern(m)) {
         return None;
     }
-    let mut out: ModelCoeffs<Lanes<T, N>> = bytemuck::Zeroable::zeroed();
-    for (i, g) in out.gain.iter_mut().enumerate() {
-        *g = lanes_of(|l| models[l].gain[i]);
-    }
-    for (i, e) in out.kc.iter_mut().enumerate() {
-        *e = KcEntry { col: first.kc[i].col, k: lanes_of(|l| models[l].kc[i].k), c: lanes_of(|l| models[l].kc[i].c) };
-    }
-    out.tyre_k = std::array::from_fn(|w| lanes_of(|l| models[l].tyre_k[w]));
-    out.tyre_c = std::array::from_fn(|w| lanes_of(|l| models[l].tyre_c[w]));
-    out.axis_terms = std::array::from_fn(|i| AxisTerm {
-        dof: first.axis_terms[i].dof,
-        accel: lanes_of(|l| models[l].axis_terms[i].accel),
-        displacement: lanes_of(|l| models[l].axis_terms[i].displacement),
-        rate_squared: lanes_of(|l| models[l].axis_terms[i].rate_squared),
-    });
-    out.axis_term_count = first.axis_term_count;
-    out.sickness_terms = std::array::from_fn(|i| SlowTerm {
-        channel: first.sickness_terms[i].channel,
-        gain: lanes_of(|l| models[l].sickness_terms[i].gain),
-    });
-    out.pitch_load = lanes_of(|l| models[l].pitch_load);
-    out.static_load = std::array::from_fn(|w| lanes_of(|l| models[l].static_load[w]));
-    out.corner_lever = std::array::from_fn(|w| lanes_of(|l| models[l].corner_lever[w]));
-    out.corner_track = std::array::from_fn(|w| lanes_of(|l| models[l].corner_track[w]));
-    out.jounce_travel = std::array::from_fn(|w| lanes_of(|l| models[l].jounce_travel[w]));
-    out.rebound_travel = std::array::from_fn(|w| lanes_of(|l| models[l].rebound_travel[w]));
-    out.jounce_stop_rate = std::array::from_fn(|w| lanes_of(|l| models[l].jounce_stop_rate[w]));
-    out.jounce_stop_progression = std::array::from_fn(|w| lanes_of(|l| models[l].jounce_stop_progression[w]));
-    out.rebound_stop_rate = std::array::from_fn(|w| lanes_of(|l| models[l].rebound_stop_rate[w]));
-    out.rebound_stop_progression = std::array::from_fn(|w| lanes_of(|l| models[l].rebound_stop_progression[w]));
-    out.damper_asymmetry = std::array::from_fn(|w| lanes_of(|l| models[l].damper_asymmetry[w]));
-    out.unilateral_tyre = lanes_of(|l| models[l].unilateral_tyre);
+    let out = ModelCoeffs::zip_map(*models, |xs| Lanes(xs.map(T::from_f64)));
     Some(LaneModel::PerLane(Box::new(out)))
-}
-
-fn pack_pairs<T: Real, const N: usize>(
-    lanes: &[&ScenarioState<f64>; N],
-    pick: impl Fn(&ScenarioState<f64>) -> &[[f64; 2]],
-) -> Vec<[Lanes<T, N>; 2]> {
-    let len = pick(lanes[0]).len();
-    (0..len).map(|i| [0, 1].map(|j| lanes_of(|l| pick(lanes[l])[i][j]))).collect()
 }
 
 /// N scenarios' states in lanes (their step counters must agree).
 fn pack_states<T: Real, const N: usize>(lanes: &[&ScenarioState<f64>; N]) -> ScenarioState<Lanes<T, N>> {
-    let mut out = ScenarioState::<Lanes<T, N>>::zeroed();
-    out.z = std::array::from_fn(|i| lanes_of(|l| lanes[l].z[i]));
-    out.v = std::array::from_fn(|i| lanes_of(|l| lanes[l].v[i]));
-    out.axis_filter.copy_from_slice(&pack_pairs(lanes, |s| &s.axis_filter));
-    out.slow_filter.copy_from_slice(&pack_pairs(lanes, |s| &s.slow_filter));
-    out.sickness_filter.copy_from_slice(&pack_pairs(lanes, |s| &s.sickness_filter));
-    out.spine_filter.copy_from_slice(&pack_pairs(lanes, |s| &s.spine_filter));
-    out.running_ms = std::array::from_fn(|i| lanes_of(|l| lanes[l].running_ms[i]));
-    out.spine_peak = lanes_of(|l| lanes[l].spine_peak);
-    out.step = lanes[0].step;
-    out
+    ScenarioState::zip_map(*lanes, |xs| Lanes(xs.map(T::from_f64)))
 }
 
 /// Lane `l` of a bundle's chunk sums.
 fn lane_accum<T: Real, const N: usize>(acc: &ChunkAccum<Lanes<T, N>>, l: usize) -> ChunkAccum<T> {
-    let mut out = ChunkAccum::<T>::zeroed();
-    for (o, a) in out.axis.iter_mut().zip(&acc.axis) {
-        o.sum_sq = a.sum_sq.lane(l);
-        o.sum_q4 = a.sum_q4.lane(l);
-        o.peak = a.peak.lane(l);
-        o.max_running_ms = a.max_running_ms.lane(l);
-    }
-    out.segment_sum_sq = acc.segment_sum_sq.map(|x| x.lane(l));
-    out.sickness_sum_sq = acc.sickness_sum_sq.map(|x| x.lane(l));
-    out.sickness_ckpt_sum_sq = acc.sickness_ckpt_sum_sq.map(|x| x.lane(l));
-    out.spine_peaks_6 = acc.spine_peaks_6.lane(l);
-    out.tyre_load_sum_sq = acc.tyre_load_sum_sq.map(|x| x.lane(l));
-    out.travel_sum_sq = acc.travel_sum_sq.map(|x| x.lane(l));
-    out.travel_peak = acc.travel_peak.map(|x| x.lane(l));
-    out.lift_off_steps = acc.lift_off_steps.map(|x| x.lane(l));
-    out.stop_steps = acc.stop_steps.map(|x| x.lane(l));
-    out.steps = acc.steps;
-    out.slow_samples = acc.slow_samples;
-    out.ckpt_hit = acc.ckpt_hit;
-    out.steps_taken = acc.steps_taken;
-    out
+    ChunkAccum::zip_map([acc], |[x]| x.lane(l))
 }
 
 /// Up to N scenarios with a common timing, advanced in lanes at precision T, each reading its
@@ -248,8 +175,14 @@ pub struct LaneIntegrator<'a, 's, T: Real, const N: usize> {
     store: RideStore<T>,
 }
 
-/// One ride of a bundle: its coefficients, parameters, road (index into the set) and initial state.
-pub type LaneRide<'m> = (&'m ModelCoeffs<f64>, ScenarioParams<f64>, usize, ScenarioState<f64>);
+/// One ride of a bundle.
+pub struct LaneRide<'m> {
+    pub model: &'m ModelCoeffs<f64>,
+    pub params: ScenarioParams<f64>,
+    /// Its road: an index into the road set.
+    pub road: usize,
+    pub initial: ScenarioState<f64>,
+}
 
 impl<'a, 's, T: Real, const N: usize> LaneIntegrator<'a, 's, T, N> {
     /// `rides`: 1 to N scenarios on `roads`. `None` where their timings or K/C patterns
@@ -266,21 +199,22 @@ impl<'a, 's, T: Real, const N: usize> LaneIntegrator<'a, 's, T, N> {
         assert!((1..=N).contains(&n), "a bundle holds 1 to {N} scenarios");
         let lane = |l: usize| &rides[if l < n { l } else { 0 }];
         let timing = |s: &ScenarioParams<f64>| (s.n_settle, s.n_measure, s.ckpt_steps);
-        if rides.iter().any(|r| timing(&r.1) != timing(&rides[0].1) || r.3.step != rides[0].3.step) {
+        let first = &rides[0];
+        if rides.iter().any(|r| timing(&r.params) != timing(&first.params) || r.initial.step != first.initial.step) {
             return None;
         }
-        let model = pack_models(&std::array::from_fn(|l| lane(l).0))?;
+        let model = pack_models(&std::array::from_fn(|l| lane(l).model))?;
         let per = store.info.slow_capacity as usize * N_SEG;
         Some(LaneIntegrator {
             filters: filters.cast(),
             model,
-            scenarios: std::array::from_fn(|l| lane(l).1.cast()),
+            scenarios: std::array::from_fn(|l| lane(l).params.cast()),
             roads,
-            keys: std::array::from_fn(|l| lane(l).2),
+            keys: std::array::from_fn(|l| lane(l).road),
             window: Vec::new(),
             prefetch,
             prefetched: [u64::MAX; N],
-            state: Box::new(pack_states(&std::array::from_fn(|l| &lane(l).3))),
+            state: Box::new(pack_states(&std::array::from_fn(|l| &lane(l).initial))),
             acc: Box::new(ChunkAccum::zeroed()),
             slow_lanes: vec![Lanes::ZERO; per],
             n,

@@ -493,33 +493,7 @@ impl ScenarioParams<f64> {
 impl ModelCoeffs<f64> {
     /// The same coefficients at the solver's precision (rounded once).
     pub fn cast<R: Arith>(&self) -> ModelCoeffs<R> {
-        let f = |x: &[f64; N_WHEEL]| x.map(R::from_f64);
-        ModelCoeffs {
-            gain: self.gain.map(R::from_f64),
-            kc: self.kc.map(|e| KcEntry { col: e.col, k: R::from_f64(e.k), c: R::from_f64(e.c) }),
-            tyre_k: f(&self.tyre_k),
-            tyre_c: f(&self.tyre_c),
-            axis_terms: self.axis_terms.map(|t| AxisTerm {
-                dof: t.dof,
-                accel: R::from_f64(t.accel),
-                displacement: R::from_f64(t.displacement),
-                rate_squared: R::from_f64(t.rate_squared),
-            }),
-            sickness_terms: self.sickness_terms.map(|t| SlowTerm { channel: t.channel, gain: R::from_f64(t.gain) }),
-            axis_term_count: self.axis_term_count,
-            pitch_load: R::from_f64(self.pitch_load),
-            static_load: f(&self.static_load),
-            corner_lever: f(&self.corner_lever),
-            corner_track: f(&self.corner_track),
-            jounce_travel: f(&self.jounce_travel),
-            rebound_travel: f(&self.rebound_travel),
-            jounce_stop_rate: f(&self.jounce_stop_rate),
-            jounce_stop_progression: f(&self.jounce_stop_progression),
-            rebound_stop_rate: f(&self.rebound_stop_rate),
-            rebound_stop_progression: f(&self.rebound_stop_progression),
-            damper_asymmetry: f(&self.damper_asymmetry),
-            unilateral_tyre: R::from_f64(self.unilateral_tyre),
-        }
+        ModelCoeffs::zip_map([self], |[x]| R::from_f64(x))
     }
 }
 
@@ -542,26 +516,7 @@ impl FilterBank<f64> {
 impl ScenarioState<f64> {
     /// The state at the solver's precision.
     pub fn cast<R: Arith>(&self) -> ScenarioState<R> {
-        let mut out = ScenarioState::<R>::zeroed();
-        for i in 0..N_DOF {
-            out.z[i] = R::from_f64(self.z[i]);
-            out.v[i] = R::from_f64(self.v[i]);
-        }
-        let copy2 = |dst: &mut [[R; 2]], src: &[[f64; 2]]| {
-            for (d, s) in dst.iter_mut().zip(src) {
-                *d = [R::from_f64(s[0]), R::from_f64(s[1])];
-            }
-        };
-        copy2(&mut out.axis_filter, &self.axis_filter);
-        copy2(&mut out.slow_filter, &self.slow_filter);
-        copy2(&mut out.sickness_filter, &self.sickness_filter);
-        copy2(&mut out.spine_filter, &self.spine_filter);
-        for i in 0..N_AXIS {
-            out.running_ms[i] = R::from_f64(self.running_ms[i]);
-        }
-        out.spine_peak = R::from_f64(self.spine_peak);
-        out.step = self.step;
-        out
+        ScenarioState::zip_map([self], |[x]| R::from_f64(x))
     }
 }
 

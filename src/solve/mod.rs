@@ -6,6 +6,7 @@
 pub mod accumulate;
 pub mod cpu;
 pub mod driver;
+pub mod field_map;
 pub mod gpu;
 pub mod lanes;
 pub mod layout;

@@ -16,7 +16,6 @@ use crate::dsp::decimate::Decimation;
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
 use crate::metrics::organs::OrganTable;
-use crate::model::params::SEGMENTS;
 use crate::model::LinearModel;
 use crate::output::profile::load_profile;
 use crate::road::cache::{RideEvents, RoadNeed, RoadSet};
@@ -85,6 +84,42 @@ fn refuse_unfit_rides(file: &Scenarios, expansion: &Expansion, min_ride_s: f64, 
     Ok(())
 }
 
+/// What each scenario needs of its road: seed, design, band, length (its settling and
+/// measured distance, the wheelbase and a margin) and its events, placed from where its front
+/// axle starts measuring; one at a time, as the road set takes them.
+fn road_needs<'a>(file: &'a Scenarios, expansion: &'a Expansion, n_settle: u32) -> impl Iterator<Item = RoadNeed> + 'a {
+    let solver = &file.file.solver;
+    let dt_s = solver.dt_s;
+    let road_band = file.road_band();
+    expansion.scenarios.iter().map(move |s| {
+        let point = &expansion.design_points[s.design_point];
+        let travelled = match s.varying_profile() {
+            Some(p) => p.distance_m(s.duration_s()) - p.distance_m(-solver.settle_s),
+            None => (solver.settle_s + s.duration_s()) * s.speed_m_s(),
+        };
+        let wheelbase = point.params.vehicle.wheelbase();
+        // Events count from the front axle where measurement starts.
+        let settle_s = n_settle as f64 * dt_s;
+        let settled_m = match s.varying_profile() {
+            Some(p) => p.distance_m(0.0) - p.distance_m(-settle_s),
+            None => settle_s * s.speed_m_s(),
+        };
+        let events = s.events.as_ref().map(|events| RideEvents {
+            events: events.clone(),
+            road_scale: s.roughness.road_scale(),
+            origin_m: settled_m + wheelbase,
+        });
+        RoadNeed {
+            seed: s.seed,
+            params: point.params.clone(),
+            waviness: point.waviness,
+            band: road_band.at(s.top_speed_m_s()),
+            length_m: travelled + wheelbase + ROAD_MARGIN_M,
+            events,
+        }
+    })
+}
+
 impl Plan {
     /// The plan of a scenario file given as text, named `origin` in errors, its paths
     /// relative to the current directory, with the default parameters and organs.
@@ -122,34 +157,7 @@ impl Plan {
             .collect::<Result<Vec<_>>>()?;
         let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
         let road = &file.file.road;
-        let road_band = file.road_band();
-        let needs = expansion.scenarios.iter().map(|s| {
-            let point = &expansion.design_points[s.design_point];
-            let travelled = match s.varying_profile() {
-                Some(p) => p.distance_m(s.duration_s()) - p.distance_m(-solver.settle_s),
-                None => (solver.settle_s + s.duration_s()) * s.speed_m_s(),
-            };
-            let wheelbase = point.params.vehicle.wheelbase();
-            // Events count from the front axle where measurement starts.
-            let settle_s = n_settle as f64 * dt_s;
-            let settled_m = match s.varying_profile() {
-                Some(p) => p.distance_m(0.0) - p.distance_m(-settle_s),
-                None => settle_s * s.speed_m_s(),
-            };
-            let events = s.events.as_ref().map(|events| RideEvents {
-                events: events.clone(),
-                road_scale: s.roughness.road_scale(),
-                origin_m: settled_m + wheelbase,
-            });
-            RoadNeed {
-                seed: s.seed,
-                params: point.params.clone(),
-                waviness: point.waviness,
-                band: road_band.at(s.top_speed_m_s()),
-                length_m: travelled + wheelbase + ROAD_MARGIN_M,
-                events,
-            }
-        });
+        let needs = road_needs(&file, &expansion, n_settle);
         let measured = match &file.profile_path {
             Some(path) => Some(Arc::new(load_profile(path, road.dx_m, file.reference_band(), road.waviness)?)),
             None => None,
@@ -274,7 +282,7 @@ fn psd_bins(organs: &OrganTable, welch: &Welch, spectra: bool) -> [BinRange; N_S
     BinRange::layout(std::array::from_fn(|seg| {
         let in_band = |k: &u32| {
             let f = welch.frequency(*k as usize);
-            organs.organ.iter().any(|o| *o.segment == *SEGMENTS[seg] && (o.band_hz[0]..=o.band_hz[1]).contains(&f))
+            organs.organ.iter().any(|o| o.segment.index() == seg && (o.band_hz[0]..=o.band_hz[1]).contains(&f))
         };
         let mut bins = (0..welch.n_bins() as u32).filter(in_band);
         let first = bins.next()?;

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::ensure;
 use crate::error::{Error, Result};
 use crate::evaluate::cpu::{run_cpu, run_cpu_f32, run_cpu_scalar};
 use crate::evaluate::gpu::GpuEvaluator;
@@ -322,9 +323,10 @@ pub fn bench(
     if !(sim_s.is_finite() && sim_s >= 2.0) || sizes.is_empty() || sizes.contains(&0) {
         return Err(Error::input("bench: expected --sim-s >= 2 and batch sizes >= 1"));
     }
-    if !(whole_run_s == 0.0 || (whole_run_s.is_finite() && whole_run_s >= 2.0)) {
-        return Err(Error::input("bench: expected --whole-run-s 0 (skip) or >= 2"));
-    }
+    ensure!(
+        whole_run_s == 0.0 || (whole_run_s.is_finite() && whole_run_s >= 2.0),
+        "bench: expected --whole-run-s 0 (skip) or >= 2"
+    );
     if lengths_s.iter().any(|&l| !(l.is_finite() && l >= 2.0)) {
         return Err(Error::input("bench: expected every --lengths-s value >= 2"));
     }

@@ -16,7 +16,7 @@ use crate::output::dataset::{Dataset, Manifest, ShardRecord};
 use crate::output::schema::{DatasetTable, RunColumns};
 use crate::output::table::{make_durable, read_metadata, read_parquet, write_parquet, write_table, Metadata};
 use crate::progress::{stop_requested, Progress};
-use crate::scenario::{Scenario, Shard};
+use crate::scenario::{Backend, Method, Scenario, Shard};
 use crate::solve::plan::Plan;
 
 pub struct RunOptions {
@@ -39,7 +39,7 @@ pub struct RunSummary {
 }
 
 /// The manifest of `plan` evaluated by `method` in `shard_count` shards.
-pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
+pub fn manifest(plan: &Plan, method: Method, shard_count: u32) -> Manifest {
     let f = &plan.file;
     let params_toml = toml::to_string(&plan.expansion.base_params).expect("parameters serialise");
     let organs_toml = toml::to_string(&plan.organs).expect("organs serialise");
@@ -48,7 +48,7 @@ pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
     let axes = format!("axes {} tilt_gravity {}", solver.axes, solver.tilt_gravity);
     let band = format!("road band {}", f.road_band().rule());
     let mut hash = Sha256::new();
-    for part in [f.text.as_str(), &params_toml, &organs_toml, method, &shard_count.to_string(), &axes, &band] {
+    for part in [f.text.as_str(), &params_toml, &organs_toml, method.name(), &shard_count.to_string(), &axes, &band] {
         hash.update(part.as_bytes());
         hash.update([0u8]);
     }
@@ -60,7 +60,7 @@ pub fn manifest(plan: &Plan, method: &str, shard_count: u32) -> Manifest {
         scenario_toml: f.text.clone(),
         params_toml,
         organs_toml,
-        method: method.into(),
+        method,
         shard_count,
         scenario_count: plan.expansion.scenarios.len(),
         dt_s: solver.dt_s,
@@ -103,10 +103,10 @@ const PART_STEPS: u64 = 50_000_000;
 pub fn default_part_size(plan: &Plan, scenarios: &[&Scenario], evaluator: &dyn Evaluator) -> usize {
     const MOST: usize = 4096;
     const LEAST: usize = 64;
-    if evaluator.backend() == "gpu" {
+    if evaluator.backend() == Backend::Gpu {
         return MOST;
     }
-    if evaluator.method() != "time" {
+    if evaluator.method() == Method::Spectral {
         return LEAST;
     }
     let steps: u64 = scenarios.iter().map(|s| plan.total_steps(s)).sum();
@@ -121,7 +121,8 @@ struct WorkPlan {
     scenario_ids: Vec<u32>,
 }
 
-/// Run one shard of `plan` with `evaluator` into `opts.out`.
+/// Run one shard of `plan` with `evaluator` into `opts.out`: resume or clear the shard's
+/// work, evaluate and write its pending parts, merge them into the shard's tables, record it.
 pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Result<RunSummary> {
     let started = Instant::now();
     evaluator.accepts(plan)?;
@@ -138,83 +139,125 @@ pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Res
         });
     }
     let scenarios = plan.expansion.shard(shard);
-    let ids: Vec<u32> = scenarios.iter().map(|s| s.id).collect();
-    let part_size = opts.part_size.unwrap_or_else(|| default_part_size(plan, &scenarios, evaluator)).max(1);
-    let part_size = work_plan(&dataset, shard, ids, opts.resume, part_size)?;
-
-    let metadata = part_metadata(&manifest, shard, evaluator);
-    let parts: Vec<&[&Scenario]> = scenarios.chunks(part_size).collect();
-    // A part is done when all its tables are there and readable: files are made durable once,
-    // at the shard's end, so one that a power loss cut short before then is made again.
-    let done = |p: usize| DatasetTable::ALL.iter().all(|&t| read_metadata(&dataset.work_part(t, shard, p)).is_ok());
-    let resumed_parts = (0..parts.len()).filter(|&p| done(p)).count();
-    let pending_steps: u64 =
-        (0..parts.len()).filter(|&p| !done(p)).flat_map(|p| parts[p].iter()).map(|s| plan.total_steps(s)).sum();
-    let progress = Progress::new(pending_steps, opts.quiet, &shard.name());
-    let backend = evaluator.backend().to_string();
-    let method = evaluator.method().to_string();
     let columns = RunColumns {
         dt_s: plan.dt_s,
         contact: plan.contact().name(),
-        backend: &backend,
-        method: &method,
+        backend: evaluator.backend(),
+        method: evaluator.method(),
         factor_paths: &plan.expansion.factor_paths,
         design_points: &plan.expansion.design_points,
         road_band: plan.file.road_band(),
         measured: plan.roads.measured(),
         axes: plan.file.file.solver.axes,
     };
-    let (mut evaluate_s, mut write_s) = (0.0, 0.0);
-    for (p, part) in parts.iter().enumerate() {
-        if done(p) {
-            continue;
-        }
-        if stop_requested() {
-            progress.finish();
-            let finished = (0..parts.len()).filter(|&q| done(q)).count();
-            return Err(Error::interrupted(format!(
-                "interrupted: {finished} of {} parts of {} are done; run again with --resume to finish",
-                parts.len(),
-                shard.name()
-            )));
-        }
-        progress.set_message(format!("{} part {}/{}", shard.name(), p + 1, parts.len()));
-        let evaluating = Instant::now();
-        let results = evaluator.evaluate(plan, part, &progress).inspect_err(|_| progress.finish())?;
-        evaluate_s += evaluating.elapsed().as_secs_f64();
-        let writing = Instant::now();
-        // Side by side (the pool is idle between parts); a part is done only when all exist.
-        DatasetTable::ALL.par_iter().try_for_each(|&table| {
-            write_table(&dataset.work_part(table, shard, p), &table.of(&results, &columns), &metadata)
-        })?;
-        write_s += writing.elapsed().as_secs_f64();
-    }
-    progress.finish();
+    let metadata = part_metadata(&manifest, shard, evaluator);
+    let work = ShardWork { plan, dataset: &dataset, shard, columns: &columns, metadata: &metadata };
+    let parts = work.evaluate_parts(evaluator, &scenarios, opts)?;
     let finishing = Instant::now();
-    merge_parts(&dataset, shard, parts.len(), &columns, &metadata)?;
+    merge_parts(&dataset, shard, parts.count, &columns, &metadata)?;
     make_durable(&DatasetTable::ALL.map(|t| dataset.part_path(t, shard)))?;
     let record = ShardRecord {
         shard: shard.to_string(),
         scenarios: scenarios.len(),
-        backend: backend.clone(),
+        backend: evaluator.backend(),
         adapter: evaluator.adapter(),
         backend_chosen_because: evaluator.chosen_because(),
         threads: evaluator.threads(),
         wall_s: started.elapsed().as_secs_f64(),
-        resumed_parts,
+        resumed_parts: parts.resumed,
     };
-    dataset.write_record(shard, &record)?;
+    record_shard(&dataset, &mut manifest, shard, &record)?;
+    let write_s = parts.write_s + finishing.elapsed().as_secs_f64();
+    Ok(RunSummary { record, already_complete: false, evaluate_s: parts.evaluate_s, write_s })
+}
+
+/// What one shard's run writes into and with.
+struct ShardWork<'a> {
+    plan: &'a Plan,
+    dataset: &'a Dataset,
+    shard: Shard,
+    columns: &'a RunColumns<'a>,
+    metadata: &'a Metadata,
+}
+
+/// The parts of a shard once all are written.
+struct PartsDone {
+    count: usize,
+    /// Parts an earlier, interrupted run had finished.
+    resumed: usize,
+    /// Wall time in the evaluator and in writing the parts (s).
+    evaluate_s: f64,
+    write_s: f64,
+}
+
+impl ShardWork<'_> {
+    /// Cuts `scenarios` into parts (those of an interrupted run on `--resume`), then evaluates
+    /// and writes each part not yet done; Ctrl-C stops between parts.
+    fn evaluate_parts(
+        &self,
+        evaluator: &mut dyn Evaluator,
+        scenarios: &[&Scenario],
+        opts: &RunOptions,
+    ) -> Result<PartsDone> {
+        let (plan, dataset, shard) = (self.plan, self.dataset, self.shard);
+        let ids: Vec<u32> = scenarios.iter().map(|s| s.id).collect();
+        let part_size = opts.part_size.unwrap_or_else(|| default_part_size(plan, scenarios, evaluator)).max(1);
+        let part_size = work_plan(dataset, shard, ids, opts.resume, part_size)?;
+        let parts: Vec<&[&Scenario]> = scenarios.chunks(part_size).collect();
+        // A part is done when all its tables are there and readable: files are made durable
+        // once, at the shard's end, so one that a power loss cut short before then is made again.
+        let done = |p: usize| DatasetTable::ALL.iter().all(|&t| read_metadata(&dataset.work_part(t, shard, p)).is_ok());
+        let resumed = (0..parts.len()).filter(|&p| done(p)).count();
+        let pending_steps: u64 =
+            (0..parts.len()).filter(|&p| !done(p)).flat_map(|p| parts[p].iter()).map(|s| plan.total_steps(s)).sum();
+        let progress = Progress::new(pending_steps, opts.quiet, &shard.name());
+        let (mut evaluate_s, mut write_s) = (0.0, 0.0);
+        for (p, part) in parts.iter().enumerate() {
+            if done(p) {
+                continue;
+            }
+            if stop_requested() {
+                progress.finish();
+                let finished = (0..parts.len()).filter(|&q| done(q)).count();
+                return Err(Error::interrupted(format!(
+                    "interrupted: {finished} of {} parts of {} are done; run again with --resume to finish",
+                    parts.len(),
+                    shard.name()
+                )));
+            }
+            progress.set_message(format!("{} part {}/{}", shard.name(), p + 1, parts.len()));
+            let evaluating = Instant::now();
+            let results = evaluator.evaluate(plan, part, &progress).inspect_err(|_| progress.finish())?;
+            evaluate_s += evaluating.elapsed().as_secs_f64();
+            let writing = Instant::now();
+            // Side by side (the pool is idle between parts); a part is done only when all exist.
+            DatasetTable::ALL.par_iter().try_for_each(|&table| {
+                write_table(&dataset.work_part(table, shard, p), &table.of(&results, self.columns), self.metadata)
+            })?;
+            write_s += writing.elapsed().as_secs_f64();
+        }
+        progress.finish();
+        Ok(PartsDone { count: parts.len(), resumed, evaluate_s, write_s })
+    }
+}
+
+/// Writes the shard's completion record and removes its work; the run that completes the
+/// dataset (the only one, or the last shard to finish) gathers every shard's record into the
+/// manifest, so readers (`analyze`, the report) write nothing.
+fn record_shard(dataset: &Dataset, manifest: &mut Manifest, shard: Shard, record: &ShardRecord) -> Result<()> {
+    dataset.write_record(shard, record)?;
     let work = dataset.work_dir(shard);
     std::fs::remove_dir_all(&work).map_err(|e| Error::io(&work, "remove", e))?;
-    if dataset.incomplete_shards(shard.count).is_empty() {
-        dataset.remove_empty_work_root()?;
+    if !dataset.incomplete_shards(shard.count).is_empty() {
+        return Ok(());
     }
-    if shard.count == 1 {
-        manifest.shards.insert(shard.to_string(), record.clone());
-        dataset.write_manifest(&manifest)?;
+    dataset.remove_empty_work_root()?;
+    for index in 0..shard.count {
+        let each = Shard { index, count: shard.count };
+        let record = if each == shard { record.clone() } else { dataset.read_record(each)? };
+        manifest.shards.insert(each.to_string(), record);
     }
-    write_s += finishing.elapsed().as_secs_f64();
-    Ok(RunSummary { record, already_complete: false, evaluate_s, write_s })
+    dataset.write_manifest(manifest)
 }
 
 /// The part size of a shard's run, written beside its parts: on `resume`, the one its

@@ -125,21 +125,21 @@ pub fn report_options(ride: Option<PathBuf>) -> ridesweep::report::ReportOptions
 }
 
 pub fn figures_read_as_drawn(sections: &[ridesweep::report::Section]) {
-    use ridesweep::report::figure::{xy_ranges, Plot};
+    use ridesweep::report::figure::{xy_ranges, BarPlot, Plot, XyPlot};
     for f in sections.iter().flat_map(|s| &s.figures) {
         for name in f.plot.legend() {
             let has_data = match &f.plot {
-                Plot::Xy { series, .. } => {
+                Plot::Xy(XyPlot { series, .. }) => {
                     series.iter().any(|s| s.name == name && s.points.iter().any(|p| p.0.is_finite() && p.1.is_finite()))
                 }
-                Plot::Bars { groups, values, .. } => {
+                Plot::Bars(BarPlot { groups, values, .. }) => {
                     let g = groups.iter().position(|g| *g == name).unwrap();
                     values.iter().any(|row| row[g].is_finite())
                 }
             };
             assert!(has_data, "{}: legend entry {name:?} without data", f.name);
         }
-        let Plot::Xy { x, y, series, markers, .. } = &f.plot else { continue };
+        let Plot::Xy(XyPlot { x, y, series, markers, .. }) = &f.plot else { continue };
         let (x_drawn, y_drawn) = xy_ranges(x, y, series, markers);
         for (axis, drawn, of) in [(x, x_drawn, 0), (y, y_drawn, 1)] {
             if axis.bounds.is_some() {
