@@ -41,10 +41,10 @@ fn springs(p: &Params) -> Vec<Spring> {
     // front left z_r + aα − cβ, rear right z_r − bα + dβ, rear left z_r − bα − dβ.
     let (a, b, c, d) = (v.a, v.b, v.c, v.d);
     let (kf, cf, kr, cr) = (
-        v.suspension_stiffness_front,
-        v.suspension_damping_front,
-        v.suspension_stiffness_rear,
-        v.suspension_damping_rear,
+        v.suspension_stiffness.front,
+        v.suspension_damping.front,
+        v.suspension_stiffness.rear,
+        v.suspension_damping.rear,
     );
     out.push((kf, cf, Box::new(move |x: &[f64]| x[ZR] + a * x[ALPHA] + c * x[BETA] - x[WHEEL[0]])));
     out.push((kf, cf, Box::new(move |x: &[f64]| x[ZR] + a * x[ALPHA] - c * x[BETA] - x[WHEEL[1]])));
@@ -143,10 +143,10 @@ fn assembly_matches_energies(params: &Params) {
         v.sprung_mass,
         v.pitch_inertia,
         v.roll_inertia,
-        v.unsprung_mass_front,
-        v.unsprung_mass_front,
-        v.unsprung_mass_rear,
-        v.unsprung_mass_rear,
+        v.unsprung_mass.front,
+        v.unsprung_mass.front,
+        v.unsprung_mass.rear,
+        v.unsprung_mass.rear,
         h.segment_mass("head"),
         h.segment_mass("neck"),
         h.segment_mass("lower_arm"),

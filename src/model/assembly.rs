@@ -40,11 +40,6 @@ pub const DOF_NAMES: [&str; N_DOF] = [
 /// Wheel names in input order.
 pub const WHEELS: [&str; N_WHEEL] = ["fr", "fl", "rr", "rl"];
 
-/// Whether wheel `w` (in [`WHEELS`] order) is on the front axle.
-pub const fn is_front_wheel(w: usize) -> bool {
-    w < N_WHEEL / 2
-}
-
 pub const SPRUNG_Z: usize = 0;
 pub const PITCH: usize = 1;
 pub const ROLL: usize = 2;
@@ -101,12 +96,7 @@ pub fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
     let dof = |i| (Coord::Dof(i), 1.0);
     let mut out = Vec::new();
     for (i, (lever, track)) in body_corners(v).into_iter().enumerate() {
-        let front = is_front_wheel(i);
-        let (k, c) = if front {
-            (v.suspension_stiffness_front, v.suspension_damping_front)
-        } else {
-            (v.suspension_stiffness_rear, v.suspension_damping_rear)
-        };
+        let (k, c) = (v.suspension_stiffness.of_wheel(i), v.suspension_damping.of_wheel(i));
         out.push(Link {
             name: format!("suspension_{}", WHEELS[i]),
             stiffness: k,
@@ -152,7 +142,7 @@ pub fn full_inertia(params: &Params) -> [f64; N_DOF] {
     m[PITCH] = v.pitch_inertia;
     m[ROLL] = v.roll_inertia;
     for i in 0..N_WHEEL {
-        m[FIRST_WHEEL + i] = if is_front_wheel(i) { v.unsprung_mass_front } else { v.unsprung_mass_rear };
+        m[FIRST_WHEEL + i] = v.unsprung_mass.of_wheel(i);
     }
     for (j, s) in SEGMENTS.iter().enumerate() {
         m[FIRST_SEGMENT + j] = params.human.segment_mass(s);

@@ -9,6 +9,7 @@ pub mod plausibility;
 pub mod poles;
 pub mod response;
 pub mod statics;
+pub mod vehicle;
 
 pub use assembly::{LinearModel, DOF_NAMES, N_DOF, N_WHEEL, WHEELS};
 pub use nonlinear::{Nonlinearity, TyreContact};

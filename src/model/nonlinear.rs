@@ -54,7 +54,7 @@ pub fn with_stops_engaged(params: &Params) -> Params {
     let mut out = params.clone();
     let v = &mut out.vehicle;
     let (front, rear) = (params.vehicle.stops(0), params.vehicle.stops(2));
-    v.suspension_stiffness_front += front.jounce.rate.max(front.rebound.rate);
-    v.suspension_stiffness_rear += rear.jounce.rate.max(rear.rebound.rate);
+    v.suspension_stiffness.front += front.jounce.rate.max(front.rebound.rate);
+    v.suspension_stiffness.rear += rear.jounce.rate.max(rear.rebound.rate);
     out
 }

@@ -10,7 +10,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use wildmatch::WildMatch;
 
-use crate::ensure;
+pub use super::vehicle::{is_front_wheel, AxlePair, StopLaw, VehicleParams, WheelStops};
 use crate::error::{Error, Result};
 
 /// The shipped default parameter file.
@@ -161,95 +161,6 @@ pub struct Params {
     pub human: HumanParams,
 }
 
-/// The 7-DOF full car.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct VehicleParams {
-    /// Sprung mass including the seat, m_r (kg).
-    pub sprung_mass: f64,
-    /// Pitch moment of inertia about the centre of mass, J (kg·m²).
-    pub pitch_inertia: f64,
-    /// Roll moment of inertia about the centre of mass, I (kg·m²).
-    pub roll_inertia: f64,
-    /// Mass of each front wheel (kg).
-    pub unsprung_mass_front: f64,
-    /// Mass of each rear wheel (kg).
-    pub unsprung_mass_rear: f64,
-    /// Suspension spring rate per front wheel (N/m).
-    pub suspension_stiffness_front: f64,
-    /// Suspension spring rate per rear wheel (N/m).
-    pub suspension_stiffness_rear: f64,
-    /// Suspension damping per front wheel (N·s/m).
-    pub suspension_damping_front: f64,
-    /// Suspension damping per rear wheel (N·s/m).
-    pub suspension_damping_rear: f64,
-    /// Tyre radial stiffness, every wheel (N/m).
-    pub tyre_stiffness: f64,
-    /// Tyre radial damping, every wheel (N·s/m); may be zero.
-    pub tyre_damping: f64,
-    /// Centre of mass to front axle (m).
-    pub a: f64,
-    /// Centre of mass to rear axle (m).
-    pub b: f64,
-    /// Half front track (m); the right wheel is at +c.
-    pub c: f64,
-    /// Half rear track (m); the right wheel is at +d.
-    pub d: f64,
-    /// Height of the sprung mass's centre above the road (m): the lever of the inertial load
-    /// m·dv/dt about the axles' contact line (speed profiles).
-    pub cg_height: f64,
-    /// Suspension travel from the static position to the jounce stop, each front wheel (m).
-    pub jounce_travel_front: f64,
-    /// Suspension travel from the static position to the rebound stop, each front wheel (m).
-    pub rebound_travel_front: f64,
-    /// As `jounce_travel_front`, each rear wheel (m).
-    pub jounce_travel_rear: f64,
-    /// As `rebound_travel_front`, each rear wheel (m).
-    pub rebound_travel_rear: f64,
-    /// Bump stops: deep-stop rate k (N/m) and progression δ0 (m) of F = k·δ²/(δ + δ0),
-    /// δ the depth past the stop ([`StopLaw`]).
-    pub jounce_stop_rate_front: f64,
-    pub jounce_stop_progression_front: f64,
-    pub jounce_stop_rate_rear: f64,
-    pub jounce_stop_progression_rear: f64,
-    pub rebound_stop_rate_front: f64,
-    pub rebound_stop_progression_front: f64,
-    pub rebound_stop_rate_rear: f64,
-    pub rebound_stop_progression_rear: f64,
-    /// (c_rebound − c_compression)/(c_rebound + c_compression) of each front damper: it
-    /// gives c·(1 ± asymmetry), c = `suspension_damping_front`.
-    pub damper_asymmetry_front: f64,
-    /// As `damper_asymmetry_front`, each rear damper.
-    pub damper_asymmetry_rear: f64,
-}
-
-/// A bump stop's progressive law: F = rate·δ²/(δ + progression) at depth δ ≥ 0 past the
-/// stop. Its stiffness rises from 0 at first touch to `rate` deep in the stop.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StopLaw {
-    /// The stiffness deep in the stop (N/m).
-    pub rate: f64,
-    /// The depth over which it stiffens (m).
-    pub progression: f64,
-}
-
-impl StopLaw {
-    /// The force at depth `depth_m` past the stop (N; 0 before it).
-    pub fn force_n(&self, depth_m: f64) -> f64 {
-        let d = depth_m.max(0.0);
-        self.rate * d * d / (d + self.progression)
-    }
-}
-
-/// The stops of one wheel: where they sit (travel from static, m) and their laws.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WheelStops {
-    pub jounce_travel_m: f64,
-    pub rebound_travel_m: f64,
-    pub jounce: StopLaw,
-    pub rebound: StopLaw,
-}
-
 /// Where the (rigid) seat sits on the sprung mass.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -290,48 +201,6 @@ pub struct HumanParams {
     pub stiffness: BTreeMap<String, f64>,
     /// Link damping (N·s/m), keyed by the names of [`HUMAN_LINKS`].
     pub damping: BTreeMap<String, f64>,
-}
-
-impl VehicleParams {
-    /// Axle-to-axle distance a + b (m): the rear wheels see the front's road this much later.
-    pub fn wheelbase(&self) -> f64 {
-        self.a + self.b
-    }
-
-    /// (jounce, rebound) travel to the stops of wheel `w` (m), front wheels first.
-    pub fn travel_limits_m(&self, w: usize) -> (f64, f64) {
-        let s = self.stops(w);
-        (s.jounce_travel_m, s.rebound_travel_m)
-    }
-
-    /// The bump stops of wheel `w`, front wheels first.
-    pub fn stops(&self, w: usize) -> WheelStops {
-        let law = |rate, progression| StopLaw { rate, progression };
-        if w < 2 {
-            WheelStops {
-                jounce_travel_m: self.jounce_travel_front,
-                rebound_travel_m: self.rebound_travel_front,
-                jounce: law(self.jounce_stop_rate_front, self.jounce_stop_progression_front),
-                rebound: law(self.rebound_stop_rate_front, self.rebound_stop_progression_front),
-            }
-        } else {
-            WheelStops {
-                jounce_travel_m: self.jounce_travel_rear,
-                rebound_travel_m: self.rebound_travel_rear,
-                jounce: law(self.jounce_stop_rate_rear, self.jounce_stop_progression_rear),
-                rebound: law(self.rebound_stop_rate_rear, self.rebound_stop_progression_rear),
-            }
-        }
-    }
-
-    /// (damping c, asymmetry) of wheel `w`'s damper, front wheels first.
-    pub fn damper(&self, w: usize) -> (f64, f64) {
-        if w < 2 {
-            (self.suspension_damping_front, self.damper_asymmetry_front)
-        } else {
-            (self.suspension_damping_rear, self.damper_asymmetry_rear)
-        }
-    }
 }
 
 impl HumanParams {
@@ -442,52 +311,13 @@ impl Params {
     /// Refuse values that make the model meaningless, naming the key.
     pub fn validate(&self) -> Result<()> {
         let v = &self.vehicle;
-        let positive = [
-            ("vehicle.sprung_mass", v.sprung_mass),
-            ("vehicle.pitch_inertia", v.pitch_inertia),
-            ("vehicle.roll_inertia", v.roll_inertia),
-            ("vehicle.unsprung_mass_front", v.unsprung_mass_front),
-            ("vehicle.unsprung_mass_rear", v.unsprung_mass_rear),
-            ("vehicle.suspension_stiffness_front", v.suspension_stiffness_front),
-            ("vehicle.suspension_stiffness_rear", v.suspension_stiffness_rear),
-            ("vehicle.tyre_stiffness", v.tyre_stiffness),
-            ("vehicle.a", v.a),
-            ("vehicle.b", v.b),
-            ("vehicle.c", v.c),
-            ("vehicle.d", v.d),
-            ("vehicle.jounce_travel_front", v.jounce_travel_front),
-            ("vehicle.rebound_travel_front", v.rebound_travel_front),
-            ("vehicle.jounce_travel_rear", v.jounce_travel_rear),
-            ("vehicle.rebound_travel_rear", v.rebound_travel_rear),
-            ("vehicle.jounce_stop_progression_front", v.jounce_stop_progression_front),
-            ("vehicle.jounce_stop_progression_rear", v.jounce_stop_progression_rear),
-            ("vehicle.rebound_stop_progression_front", v.rebound_stop_progression_front),
-            ("vehicle.rebound_stop_progression_rear", v.rebound_stop_progression_rear),
+        v.validate()?;
+        for (key, value) in [
             ("tyre.radius", self.tyre.radius),
             ("tyre.patch_length", self.tyre.patch_length),
             ("tyre.patch_width", self.tyre.patch_width),
-        ];
-        for (key, value) in positive {
-            require_positive(key, value)?;
-        }
-        let non_negative = [
-            ("vehicle.suspension_damping_front", v.suspension_damping_front),
-            ("vehicle.suspension_damping_rear", v.suspension_damping_rear),
-            ("vehicle.tyre_damping", v.tyre_damping),
-            ("vehicle.cg_height", v.cg_height),
-            ("vehicle.jounce_stop_rate_front", v.jounce_stop_rate_front),
-            ("vehicle.jounce_stop_rate_rear", v.jounce_stop_rate_rear),
-            ("vehicle.rebound_stop_rate_front", v.rebound_stop_rate_front),
-            ("vehicle.rebound_stop_rate_rear", v.rebound_stop_rate_rear),
-        ];
-        for (key, value) in non_negative {
-            require_non_negative(key, value)?;
-        }
-        for (key, value) in [
-            ("vehicle.damper_asymmetry_front", v.damper_asymmetry_front),
-            ("vehicle.damper_asymmetry_rear", v.damper_asymmetry_rear),
         ] {
-            ensure!(value.is_finite() && value.abs() < 1.0, "{key} = {value}: expected -1 < asymmetry < 1 ((c_rebound - c_compression) / (c_rebound + c_compression))");
+            require_positive(key, value)?;
         }
         let seat = &self.seat;
         for (key, value) in [

@@ -126,7 +126,7 @@ mod tests {
             let g = STANDARD_GRAVITY_M_S2;
             let v = &p.vehicle;
             let driver: f64 = SEGMENTS.iter().map(|seg| p.human.segment_mass(seg)).sum();
-            let unsprung = [v.unsprung_mass_front, v.unsprung_mass_front, v.unsprung_mass_rear, v.unsprung_mass_rear];
+            let unsprung: [f64; N_WHEEL] = std::array::from_fn(|w| v.unsprung_mass.of_wheel(w));
             let weight = g * (v.sprung_mass + driver + unsprung.iter().sum::<f64>());
             let corners = body_corners(v);
             let sum: f64 = s.tyre_load_n.iter().sum();
@@ -142,7 +142,7 @@ mod tests {
             assert!((roll_tyres - roll_weights).abs() <= 1e-12 * moment_scale, "{roll_tyres} vs {roll_weights}");
             // Each suspension carries its tyre's load less its wheel's weight.
             for (w, m_u) in unsprung.iter().enumerate() {
-                let k_s = if w < 2 { v.suspension_stiffness_front } else { v.suspension_stiffness_rear };
+                let k_s = v.suspension_stiffness.of_wheel(w);
                 let spring = k_s * s.suspension_compression_m[w];
                 let expected = s.tyre_load_n[w] - g * m_u;
                 assert!((spring - expected).abs() <= 1e-9 * weight, "wheel {w}: {spring} vs {expected}");

@@ -173,7 +173,7 @@ fn travel_figure(data: &Data, rides: &Rides, spectral: bool) -> Result<Figure> {
         .and_then(|t| Params::from_table(t, "the manifest's parameters").ok());
     let nearest_stop_mm = params.map(|p| {
         let v = &p.vehicle;
-        1e3 * [v.jounce_travel_front, v.rebound_travel_front, v.jounce_travel_rear, v.rebound_travel_rear]
+        1e3 * [v.jounce_travel.front, v.rebound_travel.front, v.jounce_travel.rear, v.rebound_travel.rear]
             .into_iter()
             .fold(f64::INFINITY, f64::min)
     });

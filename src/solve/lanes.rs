@@ -20,6 +20,7 @@ use super::layout::*;
 use crate::dsp::lanes::Lanes;
 use crate::dsp::real::{Arith, Real};
 use crate::error::Result;
+use crate::model::params::is_front_wheel;
 use crate::road::cache::RoadSet;
 
 /// N scenarios' wheel inputs, each lane reading its own stretch of one window at its own
@@ -103,7 +104,7 @@ impl<T: Real, const N: usize> WheelInputs<Lanes<T, N>> for LaneRoads<'_, T, N> {
         let mut q = [Lanes::ZERO; N_WHEEL];
         let mut qdot = [Lanes::ZERO; N_WHEEL];
         for w in 0..N_WHEEL {
-            let (at, frac) = if w < 2 { (&front, front_frac) } else { (&rear, rear_frac) };
+            let (at, frac) = if is_front_wheel(w) { (&front, front_frac) } else { (&rear, rear_frac) };
             let (mut lo, mut hi) = (Lanes::<T, N>::ZERO, Lanes::<T, N>::ZERO);
             for l in 0..N {
                 lo.0[l] = T::from_f64(self.window[at[l]][w]);

@@ -481,8 +481,8 @@ fn landing_stays_second_order_in_the_contact_force() {
 #[test]
 fn a_ride_with_flight_balances_its_energy_to_the_step_order() {
     let mut params = Params::default();
-    params.vehicle.damper_asymmetry_front = 0.5;
-    params.vehicle.damper_asymmetry_rear = 0.5;
+    params.vehicle.damper_asymmetry.front = 0.5;
+    params.vehicle.damper_asymmetry.rear = 0.5;
     let h = CosineBump {
         height_m: 0.12,
         length_m: 3.0,

@@ -204,7 +204,7 @@ fn constant_braking_settles_at_the_closed_form_pitch_and_axle_loads() {
     let accel = -4.0;
     let moment = super::prepare::pitch_load(&params) * accel;
     let series = |k_s: f64| 2.0 * k_s * v.tyre_stiffness / (k_s + v.tyre_stiffness);
-    let (k_f, k_r, l) = (series(v.suspension_stiffness_front), series(v.suspension_stiffness_rear), v.wheelbase());
+    let (k_f, k_r, l) = (series(v.suspension_stiffness.front), series(v.suspension_stiffness.rear), v.wheelbase());
     let pitch = moment * (k_f + k_r) / (k_f * k_r * l * l);
     let transfer = -moment / l;
     assert!(pitch < 0.0 && transfer > 0.0, "braking dips the nose and loads the front axle");

@@ -35,6 +35,7 @@ use crate::metrics::axes::AxisReading;
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::weighting::Weighting;
 use crate::model::assembly::body_corners;
+use crate::model::params::is_front_wheel;
 use crate::model::poles::PoleResidue;
 use crate::model::{LinearModel, Params, N_WHEEL};
 use crate::road::surface::SurfaceLayout;
@@ -103,7 +104,7 @@ impl TrackModel {
             let (lever, track) = self.corners[w];
             for t in 0..N_WHEEL {
                 let own = if t == self.wheel_track[w] {
-                    if w < 2 {
+                    if is_front_wheel(w) {
                         lead
                     } else {
                         C64::new(1.0, 0.0)
