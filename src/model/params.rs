@@ -10,6 +10,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use wildmatch::WildMatch;
 
+use super::vehicle::Rule;
 pub use super::vehicle::{is_front_wheel, AxlePair, StopLaw, VehicleParams, WheelStops};
 use crate::error::{Error, Result};
 
@@ -56,11 +57,6 @@ impl Segment {
     /// The segment named `name`, if the model has it.
     pub fn named(name: &str) -> Option<Segment> {
         SEGMENTS.iter().position(|s| *s == name).map(Segment)
-    }
-
-    /// Every segment, in DOF order.
-    pub fn all() -> impl Iterator<Item = Segment> {
-        (0..SEGMENTS.len()).map(Segment)
     }
 
     /// Its place in [`SEGMENTS`] (and in every per-segment array).
@@ -317,7 +313,7 @@ impl Params {
             ("tyre.patch_length", self.tyre.patch_length),
             ("tyre.patch_width", self.tyre.patch_width),
         ] {
-            require_positive(key, value)?;
+            Rule::Positive.check(key, value)?;
         }
         let seat = &self.seat;
         for (key, value) in [
@@ -345,31 +341,15 @@ impl Params {
         check_names("human.stiffness", &h.stiffness, &link_names)?;
         check_names("human.damping", &h.damping, &link_names)?;
         for (name, &m) in &h.mass {
-            require_positive(&format!("human.mass.{name}"), m)?;
+            Rule::Positive.check(&format!("human.mass.{name}"), m)?;
         }
         for (name, &k) in &h.stiffness {
-            require_positive(&format!("human.stiffness.{name}"), k)?;
+            Rule::Positive.check(&format!("human.stiffness.{name}"), k)?;
         }
         for (name, &c) in &h.damping {
-            require_non_negative(&format!("human.damping.{name}"), c)?;
+            Rule::NonNegative.check(&format!("human.damping.{name}"), c)?;
         }
         Ok(())
-    }
-}
-
-fn require_positive(key: &str, value: f64) -> Result<()> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::input(format!("{key} = {value}: expected a positive finite number")))
-    }
-}
-
-fn require_non_negative(key: &str, value: f64) -> Result<()> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(Error::input(format!("{key} = {value}: expected a finite number >= 0")))
     }
 }
 

@@ -30,9 +30,9 @@ impl<T: Copy> AxlePair<T> {
     }
 }
 
-/// What a parameter's value must be.
+/// What a parameter's value must be (finite, and the rule's own bound).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Rule {
+pub(super) enum Rule {
     Positive,
     NonNegative,
     /// (c_rebound − c_compression)/(c_rebound + c_compression): strictly between −1 and 1.
@@ -40,7 +40,8 @@ enum Rule {
 }
 
 impl Rule {
-    fn check(self, key: &str, value: f64) -> Result<()> {
+    /// Refuses `value` outside the rule, naming `key`.
+    pub(super) fn check(self, key: &str, value: f64) -> Result<()> {
         let (holds, expected) = match self {
             Rule::Positive => (value > 0.0, "a positive finite number"),
             Rule::NonNegative => (value >= 0.0, "a finite number >= 0"),

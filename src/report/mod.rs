@@ -60,12 +60,11 @@ pub fn write_report(dir: &Path, out: &Path, options: &ReportOptions) -> Result<R
     }
     let page = html::page(&manifest, dir, &sections, &svgs);
     write_atomic(&partial.join("index.html"), page.as_bytes())?;
-    let report = out;
-    if report.exists() {
-        std::fs::remove_dir_all(report).map_err(|e| Error::io(report, "remove", e))?;
+    if out.exists() {
+        std::fs::remove_dir_all(out).map_err(|e| Error::io(out, "remove", e))?;
     }
-    std::fs::rename(&partial, report).map_err(|e| Error::io(report, "create", e))?;
-    let index = report.join("index.html");
+    std::fs::rename(&partial, out).map_err(|e| Error::io(out, "create", e))?;
+    let index = out.join("index.html");
     let absent = sections.iter().filter_map(|s| s.absent.clone()).collect();
     Ok(ReportSummary { index, figures, absent })
 }
