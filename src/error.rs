@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 /// What went wrong, at the level a user acts on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ErrorKind {
+pub(crate) enum ErrorKind {
     /// The user's input (file, key, value, flag) is wrong: fix it and run again.
     Input,
     /// The input was fine but the work failed (I/O, GPU device, numerical failure).
@@ -26,12 +26,12 @@ pub enum ErrorKind {
 /// gives the cause itself to a caller that branches on it (an `io::ErrorKind`, say).
 #[derive(Debug, Clone)]
 pub struct Error {
-    pub kind: ErrorKind,
-    pub message: String,
+    pub(crate) kind: ErrorKind,
+    pub(crate) message: String,
     cause: Option<Arc<dyn std::error::Error + Send + Sync + 'static>>,
 }
 
-pub type Result<T, E = Error> = std::result::Result<T, E>;
+pub(crate) type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
     fn new(kind: ErrorKind, message: impl Into<String>) -> Self {
@@ -39,33 +39,33 @@ impl Error {
     }
 
     /// The user's input is wrong (exit 2).
-    pub fn input(message: impl Into<String>) -> Self {
+    pub(crate) fn input(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Input, message)
     }
 
     /// The work failed (exit 2).
-    pub fn failed(message: impl Into<String>) -> Self {
+    pub(crate) fn failed(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Failed, message)
     }
 
     /// A check found a difference (exit 1).
-    pub fn check(message: impl Into<String>) -> Self {
+    pub(crate) fn check(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Check, message)
     }
 
     /// Stopped by a signal (exit 130).
-    pub fn interrupted(message: impl Into<String>) -> Self {
+    pub(crate) fn interrupted(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Interrupted, message)
     }
 
     /// The same error, caused by `cause` (whose text the message should already carry).
-    pub fn caused_by(mut self, cause: impl std::error::Error + Send + Sync + 'static) -> Self {
+    pub(crate) fn caused_by(mut self, cause: impl std::error::Error + Send + Sync + 'static) -> Self {
         self.cause = Some(Arc::new(cause));
         self
     }
 
     /// An I/O error about `path`; a missing or unreadable input file is the user's to fix.
-    pub fn io(path: &Path, action: &str, err: std::io::Error) -> Self {
+    pub(crate) fn io(path: &Path, action: &str, err: std::io::Error) -> Self {
         let kind = match err.kind() {
             std::io::ErrorKind::NotFound | std::io::ErrorKind::PermissionDenied => ErrorKind::Input,
             _ => ErrorKind::Failed,
@@ -74,13 +74,13 @@ impl Error {
     }
 
     /// Prefix the message with where it happened (a file, a scenario, a shard).
-    pub fn context(mut self, what: impl fmt::Display) -> Self {
+    pub(crate) fn context(mut self, what: impl fmt::Display) -> Self {
         self.message = format!("{what}: {}", self.message);
         self
     }
 
     /// The process exit code of this kind of error (README, "Exit codes").
-    pub fn exit_code(&self) -> i32 {
+    pub(crate) fn exit_code(&self) -> i32 {
         match self.kind {
             ErrorKind::Check => 1,
             ErrorKind::Input | ErrorKind::Failed => 2,

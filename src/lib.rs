@@ -9,6 +9,8 @@
 //! targets file and the fit) → [`report`] (the HTML report and its figures) → [`cli`].
 //! `tests/layers.rs` holds every `use crate::…` to [`LAYERS`].
 
+#![warn(missing_docs)]
+
 pub mod analysis;
 pub mod cli;
 pub mod dsp;

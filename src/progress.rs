@@ -13,7 +13,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::error::{Error, Result};
 
 /// CPU time the calling thread has used (s); `None` where the platform has no thread clock.
-pub fn thread_cpu_s() -> Option<f64> {
+pub(crate) fn thread_cpu_s() -> Option<f64> {
     #[cfg(unix)]
     {
         let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
@@ -29,7 +29,7 @@ static SIGNALS: AtomicU8 = AtomicU8::new(0);
 static HANDLER: Once = Once::new();
 
 /// Route Ctrl-C and SIGTERM to the stop protocol (idempotent).
-pub fn install_signal_handler() {
+pub(crate) fn install_signal_handler() {
     HANDLER.call_once(|| {
         let _ = ctrlc::set_handler(|| {
             let n = SIGNALS.fetch_add(1, Ordering::SeqCst) + 1;
@@ -41,7 +41,7 @@ pub fn install_signal_handler() {
 }
 
 /// True once a stop was requested: start no new part.
-pub fn stop_requested() -> bool {
+pub(crate) fn stop_requested() -> bool {
     SIGNALS.load(Ordering::SeqCst) >= 1
 }
 
@@ -55,7 +55,7 @@ pub struct Progress {
 }
 
 impl Progress {
-    pub fn new(total_steps: u64, quiet: bool, message: &str) -> Self {
+    pub(crate) fn new(total_steps: u64, quiet: bool, message: &str) -> Self {
         let bar = if quiet || !std::io::stderr().is_terminal() {
             ProgressBar::hidden()
         } else {
@@ -78,7 +78,7 @@ impl Progress {
     }
 
     /// Count `steps` scenario-steps; fails when a second signal asked to abort.
-    pub fn advance(&self, steps: u64) -> Result<()> {
+    pub(crate) fn advance(&self, steps: u64) -> Result<()> {
         self.bar.inc(steps);
         if abort_requested() {
             return Err(Error::interrupted("interrupted: the part in progress was abandoned"));
@@ -86,11 +86,11 @@ impl Progress {
         Ok(())
     }
 
-    pub fn set_message(&self, message: String) {
+    pub(crate) fn set_message(&self, message: String) {
         self.bar.set_message(message);
     }
 
-    pub fn finish(&self) {
+    pub(crate) fn finish(&self) {
         self.bar.finish_and_clear();
     }
 }

@@ -360,15 +360,16 @@ fn private_footprint_per_invocation_is_what_the_roofline_says() {
 #[test]
 fn the_cpu_twin_has_the_shaders_stages_in_its_order() {
     const DRIVERS: [&str; 2] = ["integrate_main", "integrate_scenario"];
-    let names = |source: &str, prefix: &str| -> Vec<String> {
+    // A function's name at the top level, whatever its visibility.
+    let names = |source: &str| -> Vec<String> {
         source
             .lines()
-            .filter_map(|l| l.strip_prefix(prefix))
+            .filter_map(|l| ["fn ", "pub fn ", "pub(crate) fn "].iter().find_map(|p| l.strip_prefix(p)))
             .map(|r| r.split(['(', '<']).next().unwrap().to_string())
             .collect()
     };
-    let shader = names(INTEGRATE_WGSL, "fn ");
-    let twin = names(include_str!("../src/solve/cpu.rs"), "pub fn ");
+    let shader = names(INTEGRATE_WGSL);
+    let twin = names(include_str!("../src/solve/cpu.rs"));
     let in_both = |of: &[String], other: &[String]| -> Vec<String> {
         of.iter().filter(|s| other.contains(s) && !DRIVERS.contains(&s.as_str())).cloned().collect()
     };

@@ -27,16 +27,18 @@ use crate::scenario::{Method, Shard, SpeedKey};
 /// MSI levels (%) whose riding time is reported: onset (1 %) to the ISO limit (30 %).
 pub const MSI_LEVELS_PCT: [f64; 4] = [1.0, 10.0, 20.0, 30.0];
 
+/// The speed at which one class's mean OVTV reaches one ISO 2631-1 Annex C comfort level.
 #[derive(Debug, Clone, Serialize)]
 pub struct CriticalSpeed {
-    pub roughness_class: String,
+    pub(crate) roughness_class: String,
     /// The comfort level that starts at this threshold.
-    pub level: String,
+    pub(crate) level: String,
+    /// The level's lower bound on the OVTV (m/s²).
     pub threshold_m_s2: f64,
     /// Speed (km/h) where the mean OVTV over the class's rides reaches the threshold; None
     /// when it is not reached within the swept speeds (or already exceeded at the lowest).
     pub speed_kmh: Option<f64>,
-    pub note: String,
+    pub(crate) note: String,
 }
 
 /// Which MSI `analyze` and `report` work with.
@@ -52,7 +54,7 @@ pub enum MsiKind {
 
 impl MsiKind {
     /// The column of `scenarios` and `dose` that holds it.
-    pub fn column(self) -> &'static str {
+    pub(crate) fn column(self) -> &'static str {
         match self {
             MsiKind::Iso => column::MSI_ISO,
             MsiKind::Paper => column::MSI,
@@ -60,7 +62,7 @@ impl MsiKind {
     }
 
     /// The MSDV it is K_m times.
-    pub fn msdv_column(self) -> &'static str {
+    pub(crate) fn msdv_column(self) -> &'static str {
         match self {
             MsiKind::Iso => "msdv_seat_z_m_s15",
             MsiKind::Paper => column::MSDV,
@@ -68,7 +70,7 @@ impl MsiKind {
     }
 
     /// Its short name on an axis.
-    pub fn label(self) -> &'static str {
+    pub(crate) fn label(self) -> &'static str {
         match self {
             MsiKind::Iso => "MSI, ISO 2631-1",
             MsiKind::Paper => "MSI, paper's total",
@@ -76,7 +78,7 @@ impl MsiKind {
     }
 
     /// What it is, for a caption or a heading.
-    pub fn description(self) -> &'static str {
+    pub(crate) fn description(self) -> &'static str {
         match self {
             MsiKind::Iso => "ISO 2631-1 Annex D: MSI = MSDV_z/3 of the seat's vertical axis",
             MsiKind::Paper => {
@@ -92,22 +94,27 @@ impl MsiKind {
 /// intercept (its Table 4), which extrapolates wrongly.
 #[derive(Debug, Clone, Serialize)]
 pub struct MsiTimeFit {
+    /// The roughness class of the rides fitted.
     pub roughness_class: String,
+    /// Their speed (km/h).
     pub speed_kmh: f64,
     /// c of MSI = c·√t (% per √s).
     pub coefficient_pct_per_sqrt_s: f64,
     /// R² of the √t law (1 − residual over the variance about the mean).
     pub r2: f64,
-    pub n: usize,
+    pub(crate) n: usize,
     /// Riding time (s) at which the √t law reaches MSI = 1, 10, 20, 30 %.
     pub time_to_msi_s: Vec<(f64, Option<f64>)>,
+    /// Slope of the paper's straight line MSI = slope·t + intercept (% per s).
     pub linear_slope_pct_per_s: f64,
+    /// Its intercept (%).
     pub linear_intercept_pct: f64,
+    /// R² of the straight line.
     pub linear_r2: f64,
     /// Riding time (s) at which the paper's straight line reaches each level.
     pub linear_time_to_msi_s: Vec<(f64, Option<f64>)>,
     /// Longest riding time in the data (s): times beyond it are extrapolations.
-    pub max_time_s: f64,
+    pub(crate) max_time_s: f64,
     /// No ride of the group drives a speed profile or road events. Where one does, the dose
     /// does not grow as √t along the ride: c is the law that best matches its checkpoints,
     /// and times beyond the ride assume it repeats as it was.
@@ -116,7 +123,13 @@ pub struct MsiTimeFit {
 
 impl MsiTimeFit {
     /// Fit both laws to the checkpoints (t_s, MSI %); None with fewer than two distinct times.
-    pub fn of(roughness_class: String, speed_kmh: f64, t: &[f64], msi: &[f64], stationary: bool) -> Option<Self> {
+    pub(crate) fn of(
+        roughness_class: String,
+        speed_kmh: f64,
+        t: &[f64],
+        msi: &[f64],
+        stationary: bool,
+    ) -> Option<Self> {
         let mut distinct = t.to_vec();
         distinct.sort_by(f64::total_cmp);
         distinct.dedup();
@@ -148,59 +161,67 @@ impl MsiTimeFit {
 
 /// Which road wavelengths carry a metric, per class and speed (spectral datasets).
 #[derive(Debug, Clone, Serialize)]
-pub struct WavelengthShare {
-    pub roughness_class: String,
-    pub speed_kmh: f64,
-    pub metric: String,
+pub(crate) struct WavelengthShare {
+    pub(crate) roughness_class: String,
+    pub(crate) speed_kmh: f64,
+    pub(crate) metric: String,
     /// The band of road spatial frequency with the largest mean share (cycles/m).
-    pub top_band_cpm: [f64; 2],
-    pub top_share: f64,
+    pub(crate) top_band_cpm: [f64; 2],
+    pub(crate) top_share: f64,
     /// Mean share below the generated band's lower edge: what a time-domain sweep misses.
-    pub below_band_share: f64,
+    pub(crate) below_band_share: f64,
 }
 
 /// A working day on the rides of one class and speed (Directive 2002/44/EC, seated worker),
 /// spread evenly over them: A(8)² and VDV⁴ are the means of the rides'.
 #[derive(Debug, Clone, Serialize)]
 pub struct ExposureDay {
+    /// The roughness class of the day's rides.
     pub roughness_class: String,
+    /// Their speed (km/h).
     pub speed_kmh: f64,
-    pub rides: usize,
+    pub(crate) rides: usize,
+    /// A(8), VDV and the Directive's action and limit values for the day.
     pub exposure: DailyExposure,
 }
 
 /// The metrics whose wavelengths `analyze` reports.
-pub const WAVELENGTH_METRICS: [&str; 2] = [column::OVTV, column::MSDV];
+pub(crate) const WAVELENGTH_METRICS: [&str; 2] = [column::OVTV, column::MSDV];
 
+/// What `analyze` finds in a dataset: partial correlations, critical speeds, MSI against time,
+/// road wavelengths, daily exposure, road holding and the model's linearity.
 #[derive(Debug, Clone, Serialize)]
 pub struct Analysis {
-    pub rows: usize,
-    pub method: Method,
+    pub(crate) rows: usize,
+    pub(crate) method: Method,
     /// The MSI of the responses and of `msi_time`.
-    pub msi: MsiKind,
+    pub(crate) msi: MsiKind,
+    /// Partial correlation of each response with each factor, the others held out.
     pub partial_correlations: Vec<PartialCorrelation>,
     /// The same of the logs of the (positive) responses against ln speed, ln riding time, the
     /// class index (∝ ln G_d) and the other factors: slopes are elasticities, and a response
     /// that multiplies its factors' effects is linear here.
-    pub log_partial_correlations: Vec<PartialCorrelation>,
+    pub(crate) log_partial_correlations: Vec<PartialCorrelation>,
     /// Factor pairs the design moves together (|r| ≥ [`CONFOUNDED_R`]), raw or as logs.
-    pub confounded: Vec<(String, String, f64)>,
+    pub(crate) confounded: Vec<(String, String, f64)>,
     /// Whether a design drew the factors at random (lhs, sobol); otherwise they are set by a
     /// grid and p-values only describe.
-    pub sampled_design: bool,
+    pub(crate) sampled_design: bool,
+    /// Critical speeds of each class at each ISO 2631-1 comfort level.
     pub critical_speeds: Vec<CriticalSpeed>,
+    /// MSI against riding time for each class and speed.
     pub msi_time: Vec<MsiTimeFit>,
-    pub wavelengths: Vec<WavelengthShare>,
+    pub(crate) wavelengths: Vec<WavelengthShare>,
     /// Empty for datasets written before the exposure columns.
     pub daily_exposure: Vec<ExposureDay>,
     /// Tyre loads, suspension travel and where the linear model holds (None for datasets
     /// written before the road-holding metrics).
-    pub road_holding: Option<RoadHoldingAnalysis>,
+    pub(crate) road_holding: Option<RoadHoldingAnalysis>,
     /// The default forces against the linear model on the same rides, where the dataset holds
     /// both.
-    pub linear_model_effect: Option<LinearModelEffect>,
+    pub(crate) linear_model_effect: Option<LinearModelEffect>,
     /// Percentiles over the design points and, for a `sobol` design, Sobol' indices.
-    pub population: Population,
+    pub(crate) population: Population,
 }
 
 /// The road-holding responses of the partial correlations.
@@ -212,7 +233,7 @@ pub(super) const HOLDING_RESPONSES: [&str; 4] = [
 ];
 
 /// Read one table of a dataset: all its parts, in shard order.
-pub fn read_table(dataset: &Dataset, table: DatasetTable, shards: u32) -> Result<Vec<RecordBatch>> {
+pub(crate) fn read_table(dataset: &Dataset, table: DatasetTable, shards: u32) -> Result<Vec<RecordBatch>> {
     let mut out = Vec::new();
     for index in 0..shards {
         let (_, batches) = read_parquet(&dataset.part_path(table, Shard { index, count: shards }))?;
@@ -223,7 +244,7 @@ pub fn read_table(dataset: &Dataset, table: DatasetTable, shards: u32) -> Result
 
 /// Check completeness (naming missing shards) and gather the shard records into the manifest
 /// read (in memory: nothing is written to the dataset, which may be read-only).
-pub fn open_complete(dir: &Path) -> Result<(Dataset, Manifest)> {
+pub(crate) fn open_complete(dir: &Path) -> Result<(Dataset, Manifest)> {
     let dataset = Dataset::new(dir);
     let mut manifest = dataset.read_manifest()?;
     let missing = dataset.incomplete_shards(manifest.shard_count);
@@ -245,11 +266,11 @@ pub fn open_complete(dir: &Path) -> Result<(Dataset, Manifest)> {
 }
 
 /// The tables `analyze` reads (not the segment spectra).
-pub const ANALYZED_TABLES: [DatasetTable; 4] =
+pub(crate) const ANALYZED_TABLES: [DatasetTable; 4] =
     [DatasetTable::Scenarios, DatasetTable::Organs, DatasetTable::Dose, DatasetTable::Sensitivity];
 
 /// Every table of `names`, each with all its parts.
-pub fn read_tables(
+pub(crate) fn read_tables(
     dataset: &Dataset,
     manifest: &Manifest,
     names: &[DatasetTable],
@@ -261,18 +282,18 @@ pub fn read_tables(
 /// road events and, in a dataset that holds both, the linear model beside the default forces.
 /// A profile ride or an event ride is a series of its own ("B · urban", "C · bump 0.075x3.7 m
 /// every 250 m", "C · linear tyres, no stops"), not a point of its class's constant-speed curve.
-pub struct RideSeries {
-    pub label: Vec<String>,
+pub(crate) struct RideSeries {
+    pub(crate) label: Vec<String>,
     /// Each ride's profile and events (empty for datasets written before them).
-    pub profiles: Vec<Option<String>>,
-    pub events: Vec<Option<String>>,
+    pub(crate) profiles: Vec<Option<String>>,
+    pub(crate) events: Vec<Option<String>>,
     /// Each ride's departure from the default forces ("linear tyres", "no stops"), where the
     /// dataset holds more than one kind (empty otherwise).
-    pub forces: Vec<Option<String>>,
+    pub(crate) forces: Vec<Option<String>>,
 }
 
 impl RideSeries {
-    pub fn read(sc: &[RecordBatch]) -> Result<Self> {
+    pub(crate) fn read(sc: &[RecordBatch]) -> Result<Self> {
         let optional = |name: &str| match sc.first().is_some_and(|b| b.column_by_name(name).is_some()) {
             true => column_opt_str(sc, name),
             false => Ok(Vec::new()),
@@ -293,7 +314,7 @@ impl RideSeries {
         Ok(RideSeries { label, profiles, events, forces })
     }
 
-    pub fn has_profiles(&self) -> bool {
+    pub(crate) fn has_profiles(&self) -> bool {
         self.profiles.iter().any(Option::is_some)
     }
 }
@@ -335,7 +356,7 @@ pub fn analyze(dir: &Path, msi: MsiKind) -> Result<Analysis> {
 }
 
 /// [`analyze`] of tables already read (at least [`ANALYZED_TABLES`]).
-pub fn analyze_tables(
+pub(crate) fn analyze_tables(
     dataset: &Dataset,
     manifest: &Manifest,
     tables: &BTreeMap<DatasetTable, Vec<RecordBatch>>,
@@ -412,7 +433,7 @@ pub fn analyze_tables(
 /// The factors of the partial correlations: roughness as class index, speed, riding time,
 /// every design factor, and one indicator per speed profile and per set of road events.
 /// |Pearson r| from which two factors count as confounded by their design.
-pub const CONFOUNDED_R: f64 = 0.9;
+pub(crate) const CONFOUNDED_R: f64 = 0.9;
 
 /// The factors with speed and riding time as their logarithms (the class index is already
 /// the base-4 logarithm of G_d).
@@ -665,7 +686,7 @@ fn wavelength_shares(
 }
 
 /// Write the analysis's tables into `dir` (`analyze`'s default: the dataset's `analysis/`).
-pub fn write_analysis(dir: &Path, a: &Analysis) -> Result<()> {
+pub(crate) fn write_analysis(dir: &Path, a: &Analysis) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create directory", e))?;
     let meta = vec![("ridesweep.version".to_string(), env!("CARGO_PKG_VERSION").to_string())];
     let opt = |v: Option<f64>| v.filter(|x| x.is_finite());

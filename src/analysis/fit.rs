@@ -65,6 +65,8 @@ pub struct Predictor<'a> {
 }
 
 impl<'a> Predictor<'a> {
+    /// A predictor of `fit`'s targets from the base parameters `base`, with `organs` for the
+    /// organ targets; refuses a free parameter or target the model does not have.
     pub fn new(fit: &'a FitFile, base: toml::Table, organs: OrganTable) -> Result<Self> {
         let mut needed = Vec::new();
         let mut members = vec![Vec::new(); fit.targets.len()];
@@ -88,7 +90,7 @@ impl<'a> Predictor<'a> {
     }
 
     /// Model evaluations so far.
-    pub fn evaluations(&self) -> usize {
+    pub(crate) fn evaluations(&self) -> usize {
         self.evaluations.get()
     }
 
@@ -98,7 +100,7 @@ impl<'a> Predictor<'a> {
     }
 
     /// The parameter table at `values` of the free coordinates.
-    pub fn table_at(&self, values: &[f64]) -> Result<toml::Table> {
+    pub(crate) fn table_at(&self, values: &[f64]) -> Result<toml::Table> {
         let mut table = self.base.clone();
         for (free, &value) in self.fit.free.iter().zip(values) {
             for (path, v) in free.keys_at(value) {
@@ -258,12 +260,12 @@ fn from_argmin(e: argmin::core::Error) -> Error {
 
 /// One start of the optimiser.
 #[derive(Debug, Clone, Serialize)]
-pub struct StartOutcome {
+pub(crate) struct StartOutcome {
     /// Where it started (free-coordinate values).
-    pub from: Vec<f64>,
-    pub objective_start: f64,
-    pub objective_end: f64,
-    pub evaluations: usize,
+    pub(crate) from: Vec<f64>,
+    pub(crate) objective_start: f64,
+    pub(crate) objective_end: f64,
+    pub(crate) evaluations: usize,
 }
 
 /// What the targets determine at the optimum.
@@ -276,7 +278,7 @@ pub struct Identifiability {
     /// NaN when held at a bound).
     pub standard_error: Vec<f64>,
     /// Correlation of the coordinates' estimates (NaN where unresolved).
-    pub correlation: Vec<Vec<f64>>,
+    pub(crate) correlation: Vec<Vec<f64>>,
     /// Coordinates the targets cannot pin down, each with the reason.
     pub not_pinned: Vec<(String, String)>,
 }
@@ -284,14 +286,18 @@ pub struct Identifiability {
 /// The fit's result.
 #[derive(Debug, Clone, Serialize)]
 pub struct FitOutcome {
+    /// The free coordinates before the fit (the base parameters' values).
     pub before: Vec<f64>,
+    /// The free coordinates the fit found.
     pub after: Vec<f64>,
-    pub predictions_before: Vec<f64>,
-    pub predictions_after: Vec<f64>,
+    pub(crate) predictions_before: Vec<f64>,
+    pub(crate) predictions_after: Vec<f64>,
+    /// The objective (weighted sum of squared relative misses) before the fit.
     pub objective_before: f64,
-    pub objective_after: f64,
-    pub evaluations: usize,
-    pub starts: Vec<StartOutcome>,
+    pub(crate) objective_after: f64,
+    pub(crate) evaluations: usize,
+    pub(crate) starts: Vec<StartOutcome>,
+    /// How well the targets pin each free coordinate.
     pub identifiability: Identifiability,
 }
 

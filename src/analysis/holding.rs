@@ -18,59 +18,59 @@ use crate::scenario::{Method, SpeedKey};
 
 /// One class and speed, the mean over its rides (the worse wheel of each axle).
 #[derive(Debug, Clone, Serialize)]
-pub struct HoldingGroup {
-    pub roughness_class: String,
-    pub speed_kmh: f64,
-    pub rides: usize,
-    pub tyre_load_rms_ratio: [f64; 2],
-    pub suspension_travel_rms_m: [f64; 2],
+pub(crate) struct HoldingGroup {
+    pub(crate) roughness_class: String,
+    pub(crate) speed_kmh: f64,
+    pub(crate) rides: usize,
+    pub(crate) tyre_load_rms_ratio: [f64; 2],
+    pub(crate) suspension_travel_rms_m: [f64; 2],
     /// The time path's fraction of time without contact force, or the spectral path's
     /// Gaussian probability of a tensile tyre force.
-    pub lift_off: [f64; 2],
+    pub(crate) lift_off: [f64; 2],
     /// The time path's fraction of time past a stop, or the spectral path's Gaussian
     /// probability of a travel past the stops (NaN in datasets written before the stops).
-    pub bump_stop: [f64; 2],
+    pub(crate) bump_stop: [f64; 2],
 }
 
 impl HoldingGroup {
     /// Whether the linear model holds: no lift-off or bump-stop value above
     /// [`LINEAR_MODEL_LIMIT`].
-    pub fn linear_model_holds(&self) -> bool {
+    pub(crate) fn linear_model_holds(&self) -> bool {
         self.lift_off.iter().chain(&self.bump_stop).all(|v| v.is_nan() || *v <= LINEAR_MODEL_LIMIT)
     }
 }
 
 /// The speed at which a class's mean tyre-load ratio on one axle reaches the guideline.
 #[derive(Debug, Clone, Serialize)]
-pub struct HoldingSpeed {
-    pub roughness_class: String,
-    pub axle: &'static str,
-    pub speed_kmh: Option<f64>,
-    pub note: String,
+pub(crate) struct HoldingSpeed {
+    pub(crate) roughness_class: String,
+    pub(crate) axle: &'static str,
+    pub(crate) speed_kmh: Option<f64>,
+    pub(crate) note: String,
 }
 
 /// What `analyze` says of road holding.
 #[derive(Debug, Clone, Serialize)]
-pub struct RoadHoldingAnalysis {
-    pub groups: Vec<HoldingGroup>,
-    pub critical_speeds: Vec<HoldingSpeed>,
+pub(crate) struct RoadHoldingAnalysis {
+    pub(crate) groups: Vec<HoldingGroup>,
+    pub(crate) critical_speeds: Vec<HoldingSpeed>,
     /// The scenarios columns (before `_front`/`_rear`) the lift-off and bump-stop means are
     /// of: the time path's fractions or the spectral path's probabilities.
-    pub lift_off_column: &'static str,
-    pub bump_stop_column: &'static str,
+    pub(crate) lift_off_column: &'static str,
+    pub(crate) bump_stop_column: &'static str,
 }
 
 /// A per-axle column of the road-holding table: name, unit suffix, and its values.
 type AxleColumn = (&'static str, &'static str, fn(&HoldingGroup) -> [f64; 2]);
 
 /// The axle columns of metric `name` (`_front`/`_rear` before the unit suffix `unit`).
-pub fn axle_columns(sc: &[RecordBatch], name: &str, unit: &str) -> Result<[Vec<f64>; 2]> {
+pub(crate) fn axle_columns(sc: &[RecordBatch], name: &str, unit: &str) -> Result<[Vec<f64>; 2]> {
     Ok([column_f64(sc, &format!("{name}_front{unit}"))?, column_f64(sc, &format!("{name}_rear{unit}"))?])
 }
 
 impl RoadHoldingAnalysis {
     /// From the scenarios table; `classes` and `speeds` its rows' series label and speed.
-    pub fn of(sc: &[RecordBatch], classes: &[String], speeds: &[f64], method: Method) -> Result<Self> {
+    pub(crate) fn of(sc: &[RecordBatch], classes: &[String], speeds: &[f64], method: Method) -> Result<Self> {
         let ratio = axle_columns(sc, "tyre_load_rms_ratio", "")?;
         let travel = axle_columns(sc, "suspension_travel_rms", "_m")?;
         let spectral = method == Method::Spectral;
@@ -116,7 +116,7 @@ impl RoadHoldingAnalysis {
 
     /// `analysis/road_holding.parquet` (per class and speed) and
     /// `analysis/holding_critical_speeds.parquet`.
-    pub fn tables(&self) -> [(&'static str, Table); 2] {
+    pub(crate) fn tables(&self) -> [(&'static str, Table); 2] {
         let g = &self.groups;
         let finite = |v: f64| Some(v).filter(|x| x.is_finite());
         let mut t = Table::default();
@@ -146,7 +146,7 @@ impl RoadHoldingAnalysis {
     }
 
     /// The printed part of `analyze`'s summary.
-    pub fn summary(&self, s: &mut String) {
+    pub(crate) fn summary(&self, s: &mut String) {
         writeln!(
             s,
             "\nRoad holding (the worse wheel of each axle): the speed at which the RMS dynamic tyre load \
@@ -195,7 +195,7 @@ impl RoadHoldingAnalysis {
 }
 
 /// Write the road-holding tables to `dir`.
-pub fn write_holding(dir: &std::path::Path, holding: &RoadHoldingAnalysis, meta: &Metadata) -> Result<()> {
+pub(crate) fn write_holding(dir: &std::path::Path, holding: &RoadHoldingAnalysis, meta: &Metadata) -> Result<()> {
     for (name, table) in holding.tables() {
         crate::output::table::write_table(&dir.join(name), &table, meta)?;
     }

@@ -5,11 +5,11 @@
 
 pub mod analyze;
 pub mod fit;
-pub mod holding;
-pub mod nonlinear;
-pub mod population;
-pub mod sobol;
-pub mod stats;
-pub mod summary;
+pub(crate) mod holding;
+pub(crate) mod nonlinear;
+pub(crate) mod population;
+pub(crate) mod sobol;
+pub(crate) mod stats;
+pub(crate) mod summary;
 pub mod targets;
 pub mod validate;

@@ -16,27 +16,27 @@ use crate::output::table::{column_f64, Table, Values};
 use crate::scenario::SpeedKey;
 
 /// The metrics a shock changes most, compared between the two models.
-pub const EFFECT_METRICS: [&str; 5] =
+pub(crate) const EFFECT_METRICS: [&str; 5] =
     ["vdv_seat_z_m_s175", "crest_factor_seat_z", "sd_mpa", "dz_m_s2", column::AW_SEAT_Z];
 
 /// The label [`super::analyze::RideSeries`] gives the linear model's rides.
-pub const LINEAR_FORCES: &str = "linear tyres, no stops";
+pub(crate) const LINEAR_FORCES: &str = "linear tyres, no stops";
 
 /// One series and speed: the means over the rides both models drove.
 #[derive(Debug, Clone, Serialize)]
-pub struct EffectGroup {
+pub(crate) struct EffectGroup {
     /// The series without the model (class, profile, events).
-    pub series: String,
-    pub speed_kmh: f64,
+    pub(crate) series: String,
+    pub(crate) speed_kmh: f64,
     /// Pairs of rides (the same road, speed, length and seed on both models).
-    pub rides: usize,
+    pub(crate) rides: usize,
     /// With the default forces: the share of time a wheel flies and a suspension is past a stop.
-    pub lift_off_fraction: [f64; 2],
-    pub bump_stop_fraction: [f64; 2],
+    pub(crate) lift_off_fraction: [f64; 2],
+    pub(crate) bump_stop_fraction: [f64; 2],
     /// The linear model's share of time with a tensile tyre.
-    pub tensile_fraction_linear: [f64; 2],
+    pub(crate) tensile_fraction_linear: [f64; 2],
     /// Per [`EFFECT_METRICS`]: (default forces, linear model).
-    pub metrics: Vec<(String, f64, f64)>,
+    pub(crate) metrics: Vec<(String, f64, f64)>,
 }
 
 /// A per-axle value of a group.
@@ -44,15 +44,15 @@ type AxleValues = fn(&EffectGroup) -> [f64; 2];
 
 /// The comparison, where a dataset holds both models.
 #[derive(Debug, Clone, Serialize)]
-pub struct LinearModelEffect {
-    pub groups: Vec<EffectGroup>,
+pub(crate) struct LinearModelEffect {
+    pub(crate) groups: Vec<EffectGroup>,
 }
 
 impl LinearModelEffect {
     /// From the scenarios table: `labels` each ride's series, `forces` its departure from the
     /// default forces ([`super::analyze::RideSeries`]), `keys` what else makes two rides the same
     /// (speed, length, seed, factors). None where the dataset holds no pair.
-    pub fn of(
+    pub(crate) fn of(
         sc: &[RecordBatch],
         labels: &[String],
         forces: &[Option<String>],
@@ -105,7 +105,7 @@ impl LinearModelEffect {
 
     /// `analysis/linear_model_effect.parquet`: per series and speed, flight and stops, and each
     /// metric with the default forces, on the linear model, and their ratio.
-    pub fn table(&self) -> Table {
+    pub(crate) fn table(&self) -> Table {
         let g = &self.groups;
         let mut t = Table::default();
         t.push("series", Values::Category(g.iter().map(|x| x.series.clone()).collect()));
@@ -133,7 +133,7 @@ impl LinearModelEffect {
     }
 
     /// The printed part of `analyze`'s summary.
-    pub fn summary(&self, s: &mut String) {
+    pub(crate) fn summary(&self, s: &mut String) {
         writeln!(
             s,
             "\nAgainst the linear model (the same rides with linear tyres and no stops): the share of time a \

@@ -18,25 +18,25 @@ use crate::scenario::SpeedKey;
 
 /// The rides a group's statistics are over: one series, speed and ride length.
 #[derive(Debug, Clone, PartialEq, PartialOrd, Serialize)]
-pub struct RideGroup {
+pub(crate) struct RideGroup {
     /// The series label (class, profile, events, forces).
-    pub series: String,
-    pub speed_kmh: f64,
-    pub ride_kind: String,
-    pub duration_s: f64,
-    pub distance_m: f64,
+    pub(crate) series: String,
+    pub(crate) speed_kmh: f64,
+    pub(crate) ride_kind: String,
+    pub(crate) duration_s: f64,
+    pub(crate) distance_m: f64,
 }
 
 impl RideGroup {
     /// The length as the sweep gave it: a distance ride's metres, a duration ride's seconds.
-    pub fn nominal_length(&self) -> f64 {
+    pub(crate) fn nominal_length(&self) -> f64 {
         match self.ride_kind.as_str() {
             "distance" => self.distance_m,
             _ => self.duration_s,
         }
     }
 
-    pub fn name(&self) -> String {
+    pub(crate) fn name(&self) -> String {
         let length = match self.ride_kind.as_str() {
             "distance" => format!("{} m", number(self.distance_m, 6)),
             _ => format!("{} s", number(self.duration_s, 6)),
@@ -47,27 +47,27 @@ impl RideGroup {
 
 /// A response's Sobol' indices in one group.
 #[derive(Debug, Clone, Serialize)]
-pub struct SobolResult {
-    pub group: usize,
-    pub metric: String,
-    pub indices: SobolIndices,
+pub(crate) struct SobolResult {
+    pub(crate) group: usize,
+    pub(crate) metric: String,
+    pub(crate) indices: SobolIndices,
 }
 
 /// A response's spread over the design points of one group.
 #[derive(Debug, Clone, Serialize)]
-pub struct QuantileResult {
-    pub group: usize,
-    pub metric: String,
-    pub spread: Spread,
+pub(crate) struct QuantileResult {
+    pub(crate) group: usize,
+    pub(crate) metric: String,
+    pub(crate) spread: Spread,
 }
 
 #[derive(Debug, Clone, Default, Serialize)]
-pub struct Population {
-    pub groups: Vec<RideGroup>,
+pub(crate) struct Population {
+    pub(crate) groups: Vec<RideGroup>,
     /// The design's factors (parameter paths) in the order of the indices.
-    pub factors: Vec<String>,
-    pub sobol: Vec<SobolResult>,
-    pub quantiles: Vec<QuantileResult>,
+    pub(crate) factors: Vec<String>,
+    pub(crate) sobol: Vec<SobolResult>,
+    pub(crate) quantiles: Vec<QuantileResult>,
 }
 
 /// One row of `sobol.parquet`: S1 and ST of a factor, or S2 of a pair.
@@ -166,7 +166,7 @@ impl GroupDesign {
 impl Population {
     /// The population statistics of the scenario rows `sc` (labels and speeds as `analyze`
     /// read them) for every response; empty without design factors.
-    pub fn of(
+    pub(crate) fn of(
         sc: &[RecordBatch],
         series: &[String],
         speeds_kmh: &[f64],
@@ -251,7 +251,7 @@ impl Population {
 
     /// `analysis/sobol.parquet`: a row per (group, metric, factor) with S1 and ST, and per
     /// factor pair with S2 (`other_factor` set) when the design sampled second order.
-    pub fn sobol_table(&self) -> Table {
+    pub(crate) fn sobol_table(&self) -> Table {
         let mut rows: Vec<SobolRow> = Vec::new();
         for r in &self.sobol {
             let row = |factor: usize, other: Option<usize>, s1, st, s2| SobolRow {
@@ -286,7 +286,7 @@ impl Population {
     }
 
     /// `analysis/quantiles.parquet`: a row per (group, metric).
-    pub fn quantile_table(&self) -> Table {
+    pub(crate) fn quantile_table(&self) -> Table {
         let q = &self.quantiles;
         let mut t = self.group_columns(q.iter().map(|r| r.group));
         t.push(column::METRIC, Values::Category(q.iter().map(|r| r.metric.clone()).collect()));
@@ -316,7 +316,7 @@ impl Population {
 
     /// How far the response of `r` spreads over the design points, in words: the indices
     /// share out that spread, so a large index of a tiny spread reads as what it is.
-    pub fn spread_text(&self, r: &SobolResult) -> Option<String> {
+    pub(crate) fn spread_text(&self, r: &SobolResult) -> Option<String> {
         let q = self.quantiles.iter().find(|q| q.group == r.group && q.metric == r.metric)?.spread;
         Some(format!(
             "the response over the design: p05–p95 {}–{}, coefficient of variation {} %",
@@ -327,7 +327,7 @@ impl Population {
     }
 
     /// The factors ranked by ST for `metrics`, one table per group.
-    pub fn summary(&self, s: &mut String, metrics: &[&str]) {
+    pub(crate) fn summary(&self, s: &mut String, metrics: &[&str]) {
         if self.sobol.is_empty() {
             return;
         }

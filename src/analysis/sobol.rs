@@ -12,38 +12,38 @@ use serde::Serialize;
 use statrs::distribution::{ContinuousCDF, Normal};
 
 /// Bootstrap resamples of the confidence half-widths.
-pub const BOOTSTRAP_RESAMPLES: usize = 200;
+pub(crate) const BOOTSTRAP_RESAMPLES: usize = 200;
 /// The confidence level of the half-widths.
-pub const CONFIDENCE: f64 = 0.95;
+pub(crate) const CONFIDENCE: f64 = 0.95;
 
 /// An estimate and its 95 % half-width (z·sd over the bootstrap resamples).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Estimate {
-    pub value: f64,
-    pub conf: f64,
+pub(crate) struct Estimate {
+    pub(crate) value: f64,
+    pub(crate) conf: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SobolIndices {
+pub(crate) struct SobolIndices {
     /// Per factor.
-    pub first: Vec<Estimate>,
-    pub total: Vec<Estimate>,
+    pub(crate) first: Vec<Estimate>,
+    pub(crate) total: Vec<Estimate>,
     /// (i, k, S2_ik) for i < k, when the B_A^i rows were sampled.
-    pub second: Vec<(usize, usize, Estimate)>,
+    pub(crate) second: Vec<(usize, usize, Estimate)>,
     /// The samples with every row finite (the others are left out).
-    pub samples: usize,
+    pub(crate) samples: usize,
 }
 
 /// The responses of a Saltelli design: per sample j, f(A_j), f(B_j), f(A_B^i)_j for every
 /// factor i, and f(B_A^i)_j when sampled.
 #[derive(Debug, Clone, Default)]
-pub struct SaltelliResponses {
-    pub a: Vec<f64>,
-    pub b: Vec<f64>,
+pub(crate) struct SaltelliResponses {
+    pub(crate) a: Vec<f64>,
+    pub(crate) b: Vec<f64>,
     /// [i][j]
-    pub ab: Vec<Vec<f64>>,
+    pub(crate) ab: Vec<Vec<f64>>,
     /// [i][j]; empty without second order.
-    pub ba: Vec<Vec<f64>>,
+    pub(crate) ba: Vec<Vec<f64>>,
 }
 
 impl SaltelliResponses {
@@ -88,7 +88,7 @@ fn estimate(f: &SaltelliResponses, rows: &[usize], centre: f64) -> Point {
 
 /// S1, ST (and S2) with their half-widths from [`BOOTSTRAP_RESAMPLES`] resamples of the
 /// samples, reproducible from `seed`. A response that does not vary gives NaN indices.
-pub fn sobol_indices(f: &SaltelliResponses, seed: u64) -> SobolIndices {
+pub(crate) fn sobol_indices(f: &SaltelliResponses, seed: u64) -> SobolIndices {
     let rows = f.complete();
     let dim = f.ab.len();
     let pairs: Vec<(usize, usize)> = match f.ba.is_empty() {
@@ -138,19 +138,19 @@ pub fn sobol_indices(f: &SaltelliResponses, seed: u64) -> SobolIndices {
 
 /// The spread of a response over a design's points.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Spread {
-    pub p05: f64,
-    pub p50: f64,
-    pub p95: f64,
-    pub mean: f64,
+pub(crate) struct Spread {
+    pub(crate) p05: f64,
+    pub(crate) p50: f64,
+    pub(crate) p95: f64,
+    pub(crate) mean: f64,
     /// The sample standard deviation.
-    pub sd: f64,
-    pub points: usize,
+    pub(crate) sd: f64,
+    pub(crate) points: usize,
 }
 
 /// Percentiles (linear between order statistics, as NumPy's default), mean and sd of the
 /// finite `values`; None when there are none.
-pub fn spread(values: &[f64]) -> Option<Spread> {
+pub(crate) fn spread(values: &[f64]) -> Option<Spread> {
     let mut sorted: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
     if sorted.is_empty() {
         return None;
@@ -173,8 +173,7 @@ pub fn spread(values: &[f64]) -> Option<Spread> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::doe::saltelli;
-    use crate::scenario::SobolMatrix;
+    use crate::scenario::doe::{saltelli, SobolMatrix};
     use std::f64::consts::PI;
 
     const A: f64 = 7.0;

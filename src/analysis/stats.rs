@@ -12,17 +12,17 @@ pub struct PartialCorrelation {
     pub factor: String,
     pub r: f64,
     /// Rows used (all values finite).
-    pub n: usize,
+    pub(crate) n: usize,
     /// Two-sided p-value of r = 0 (t-test with n − 2 − (k − 1) degrees of freedom).
-    pub p_value: f64,
+    pub(crate) p_value: f64,
     /// The multiple regression's coefficient of the factor: the response's change per unit of
     /// it, the others held (of logs against logs, an elasticity).
-    pub slope: f64,
+    pub(crate) slope: f64,
 }
 
 /// Pairs of `factors` whose Pearson |r| over the rows is at least `threshold`: factors a design
 /// moves together, whose partial correlations do not separate them.
-pub fn confounded_pairs(factors: &[(String, Vec<f64>)], threshold: f64) -> Vec<(String, String, f64)> {
+pub(crate) fn confounded_pairs(factors: &[(String, Vec<f64>)], threshold: f64) -> Vec<(String, String, f64)> {
     let varying: Vec<&(String, Vec<f64>)> = factors.iter().filter(|(_, v)| varies(v)).collect();
     if varying.len() < 2 || varying.iter().any(|(_, v)| v.iter().any(|x| !x.is_finite())) {
         return Vec::new();
@@ -69,7 +69,10 @@ fn pearson_matrix(columns: &[&[f64]]) -> DMatrix<f64> {
 
 /// Partial correlations of `response` with each of `factors` (constant factors are left
 /// out: they cannot explain anything). Rows with a non-finite value are dropped.
-pub fn partial_correlations(response: (&str, &[f64]), factors: &[(String, Vec<f64>)]) -> Vec<PartialCorrelation> {
+pub(crate) fn partial_correlations(
+    response: (&str, &[f64]),
+    factors: &[(String, Vec<f64>)],
+) -> Vec<PartialCorrelation> {
     let rows: Vec<usize> = (0..response.1.len())
         .filter(|&i| response.1[i].is_finite() && factors.iter().all(|(_, f)| f[i].is_finite()))
         .collect();
@@ -117,14 +120,14 @@ pub fn partial_correlations(response: (&str, &[f64]), factors: &[(String, Vec<f6
 
 /// Least-squares line y = intercept + slope·x.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct LinearFit {
-    pub slope: f64,
-    pub intercept: f64,
-    pub r2: f64,
-    pub n: usize,
+pub(crate) struct LinearFit {
+    pub(crate) slope: f64,
+    pub(crate) intercept: f64,
+    pub(crate) r2: f64,
+    pub(crate) n: usize,
 }
 
-pub fn linear_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
+pub(crate) fn linear_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
     let n = x.len();
     if n < 2 {
         return None;
@@ -144,7 +147,7 @@ pub fn linear_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
 /// Least-squares y = slope·x through the origin (intercept 0); r2 = 1 − SS_res/SS_tot, the
 /// residuals against the variance of y about its mean (as the line's), so a law that fits
 /// worse than y's mean has r2 < 0.
-pub fn proportional_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
+pub(crate) fn proportional_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
     let n = x.len();
     let sxx: f64 = x.iter().map(|v| v * v).sum();
     if n < 2 || sxx == 0.0 {
@@ -160,7 +163,7 @@ pub fn proportional_fit(x: &[f64], y: &[f64]) -> Option<LinearFit> {
 
 /// The x where the piecewise-linear curve through (x, y) (x ascending) first reaches
 /// `threshold` from below; `None` if it never does or already starts above.
-pub fn first_crossing(x: &[f64], y: &[f64], threshold: f64) -> Option<f64> {
+pub(crate) fn first_crossing(x: &[f64], y: &[f64], threshold: f64) -> Option<f64> {
     if y.first().is_none_or(|&y0| y0 >= threshold) {
         return None;
     }
@@ -172,7 +175,7 @@ pub fn first_crossing(x: &[f64], y: &[f64], threshold: f64) -> Option<f64> {
 
 /// [`first_crossing`] of a curve over speed (km/h), with a note of how: "interpolated",
 /// "already reached at X km/h" or "not reached up to X km/h".
-pub fn speed_crossing(speeds_kmh: &[f64], y: &[f64], threshold: f64) -> (Option<f64>, String) {
+pub(crate) fn speed_crossing(speeds_kmh: &[f64], y: &[f64], threshold: f64) -> (Option<f64>, String) {
     let speed = first_crossing(speeds_kmh, y, threshold);
     let note = match (speed, y.first()) {
         (Some(_), _) => "interpolated".to_string(),

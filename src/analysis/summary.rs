@@ -22,12 +22,12 @@ fn hours_text(h: f64) -> String {
 
 /// Riding times beyond this are printed as "> 7 d": a √t law extrapolated past a week says
 /// only that the level is out of reach (s).
-pub const LONGEST_PRINTED_RIDE_S: f64 = 7.0 * 86_400.0;
+pub(crate) const LONGEST_PRINTED_RIDE_S: f64 = 7.0 * 86_400.0;
 
 /// A riding time as printed: minutes below two hours, hours below two days, then days up to
 /// a week and "> 7 d" beyond; a star marks an extrapolation beyond `max_s`, a dagger a time
 /// outside the exposures ISO 2631-1 Annex D's K_m rests on.
-pub fn riding_time_text(t_s: Option<f64>, max_s: f64) -> String {
+pub(crate) fn riding_time_text(t_s: Option<f64>, max_s: f64) -> String {
     let Some(t) = t_s else { return "never".into() };
     let mut text = match t / 3600.0 {
         h if h < 2.0 => format!("{:.0} min", t / 60.0),
@@ -46,7 +46,7 @@ pub fn riding_time_text(t_s: Option<f64>, max_s: f64) -> String {
 }
 
 /// The mark of [`riding_time_text`]'s dagger, as the tables explain it.
-pub const ANNEX_D_MARK: &str = "† outside the 20 min to 6 h of exposures ISO 2631-1 Annex D's K_m rests on, \
+pub(crate) const ANNEX_D_MARK: &str = "† outside the 20 min to 6 h of exposures ISO 2631-1 Annex D's K_m rests on, \
                                  an extrapolation of the relation itself";
 
 /// A p-value as printed: below the smallest positive double it is shown as a bound, never as 0.
@@ -61,7 +61,7 @@ fn p_text(p: f64) -> String {
 impl Analysis {
     /// The printed summary: the findings first (critical speeds, MSI against riding time,
     /// exposure, road holding), the factor ranking and the partial correlations after.
-    pub fn summary(&self) -> String {
+    pub(crate) fn summary(&self) -> String {
         let mut s = String::new();
         writeln!(s, "{} scenarios ({} method)\n", self.rows, self.method).ok();
         writeln!(s, "Comfort critical speeds (mean OVTV over the class's rides reaches the threshold):").ok();

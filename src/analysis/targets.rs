@@ -16,28 +16,27 @@ use crate::road::RoughnessClass;
 use crate::scenario::{Ride, Scenarios};
 
 /// The default residual scale: this fraction of the target value.
-pub const DEFAULT_RELATIVE_SIGMA: f64 = 0.05;
+pub(crate) const DEFAULT_RELATIVE_SIGMA: f64 = 0.05;
 
 /// Seeds a time-path fit averages over when the file names none.
-pub const DEFAULT_TIME_SEEDS: [u64; 4] = [1, 2, 3, 4];
+pub(crate) const DEFAULT_TIME_SEEDS: [u64; 4] = [1, 2, 3, 4];
 
 /// Starts of the optimiser when the file names none: the base point and a Latin hypercube.
-pub const DEFAULT_STARTS: usize = 4;
+pub(crate) const DEFAULT_STARTS: usize = 4;
 
 /// A checked targets file.
 #[derive(Debug, Clone)]
 pub struct FitFile {
-    pub origin: String,
-    pub method: Method,
-    /// Road realisations a time-path ride target averages over.
-    pub seeds: Vec<u64>,
-    pub starts: usize,
+    pub(crate) origin: String,
+    pub(crate) method: Method,
+    pub(crate) starts: usize,
     /// Seed of the Latin hypercube of starts.
-    pub design_seed: u64,
+    pub(crate) design_seed: u64,
+    /// The parameters the fit may move, with their bounds.
     pub free: Vec<FreeParameter>,
-    pub targets: Vec<Target>,
+    pub(crate) targets: Vec<Target>,
     /// The scenario file the ride targets are evaluated on (`None` without ride targets).
-    pub scenarios: Option<Scenarios>,
+    pub(crate) scenarios: Option<Scenarios>,
 }
 
 /// One free coordinate of the fit.
@@ -45,15 +44,15 @@ pub struct FitFile {
 pub struct FreeParameter {
     /// As written in `[fit.free]`.
     pub name: String,
-    pub lower: f64,
-    pub upper: f64,
+    pub(crate) lower: f64,
+    pub(crate) upper: f64,
     /// The coordinate's value in the base parameters.
-    pub base: f64,
-    pub kind: FreeKind,
+    pub(crate) base: f64,
+    pub(crate) kind: FreeKind,
 }
 
 #[derive(Debug, Clone, PartialEq)]
-pub enum FreeKind {
+pub(crate) enum FreeKind {
     /// The key's value itself.
     Value { path: String },
     /// One factor on the base value of every matching key: (path, base value).
@@ -62,7 +61,7 @@ pub enum FreeKind {
 
 impl FreeParameter {
     /// The parameter keys this coordinate sets, with their values at `value`.
-    pub fn keys_at(&self, value: f64) -> Vec<(String, f64)> {
+    pub(crate) fn keys_at(&self, value: f64) -> Vec<(String, f64)> {
         match &self.kind {
             FreeKind::Value { path } => vec![(path.clone(), value)],
             FreeKind::Scale { keys } => keys.iter().map(|(p, base)| (p.clone(), base * value)).collect(),
@@ -70,7 +69,7 @@ impl FreeParameter {
     }
 
     /// "(scale)" for a scale factor, "" for a value.
-    pub fn unit_note(&self) -> &'static str {
+    pub(crate) fn unit_note(&self) -> &'static str {
         match self.kind {
             FreeKind::Value { .. } => "",
             FreeKind::Scale { .. } => " (scale)",
@@ -80,14 +79,14 @@ impl FreeParameter {
 
 /// How a prediction is held to a target value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Relation {
+pub(crate) enum Relation {
     Equal,
     AtMost,
     AtLeast,
 }
 
 impl Relation {
-    pub fn symbol(self) -> &'static str {
+    pub(crate) fn symbol(self) -> &'static str {
         match self {
             Relation::Equal => "=",
             Relation::AtMost => "<=",
@@ -98,19 +97,19 @@ impl Relation {
 
 /// One value the model should meet.
 #[derive(Debug, Clone)]
-pub struct Target {
+pub(crate) struct Target {
     /// A readable name: metric and where it is taken.
-    pub label: String,
-    pub metric: String,
-    pub value: f64,
-    pub relation: Relation,
-    pub sigma: f64,
-    pub kind: TargetKind,
+    pub(crate) label: String,
+    pub(crate) metric: String,
+    pub(crate) value: f64,
+    pub(crate) relation: Relation,
+    pub(crate) sigma: f64,
+    pub(crate) kind: TargetKind,
 }
 
 impl Target {
     /// The residual in sigmas: signed for `=`, zero while a bound holds.
-    pub fn residual(&self, predicted: f64) -> f64 {
+    pub(crate) fn residual(&self, predicted: f64) -> f64 {
         let r = (predicted - self.value) / self.sigma;
         match self.relation {
             Relation::Equal => r,
@@ -122,7 +121,7 @@ impl Target {
 
 /// Where a target's prediction comes from.
 #[derive(Debug, Clone, PartialEq)]
-pub enum TargetKind {
+pub(crate) enum TargetKind {
     /// A metric of a ride (a column of the scenarios table or an organ value), named as
     /// [`crate::metrics::ride::RideMetrics::named_values`] names it.
     Ride { class: RoughnessClass, speed_kmh: f64, ride: Ride },
@@ -134,14 +133,14 @@ pub enum TargetKind {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ModeQuantity {
+pub(crate) enum ModeQuantity {
     UndampedHz,
     DampedHz,
     DampingRatio,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SeatQuantity {
+pub(crate) enum SeatQuantity {
     Transmissibility,
     ApparentMassKg,
 }
@@ -256,7 +255,6 @@ impl FitFile {
         Ok(FitFile {
             origin: origin.to_string(),
             method,
-            seeds,
             starts,
             design_seed: raw.fit.design_seed,
             free,
@@ -451,6 +449,6 @@ fn push_new<T: PartialEq>(list: &mut Vec<T>, value: T) {
 }
 
 /// Read a `--params` file's own keys (what `fit` writes back beside the fitted ones).
-pub fn base_overrides(path: Option<&Path>) -> Result<toml::Table> {
+pub(crate) fn base_overrides(path: Option<&Path>) -> Result<toml::Table> {
     path.map_or_else(|| Ok(toml::Table::new()), read_toml)
 }

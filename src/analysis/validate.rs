@@ -21,7 +21,7 @@ use crate::solve::plan::Plan;
 
 /// How a candidate's results are held to the reference's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Comparison {
+pub(crate) enum Comparison {
     /// Scenario by scenario and metric by metric, within [`gpu_tolerance`].
     PerScenario,
     /// The reference's mean over the seeds of each group against the candidate's expectation.
@@ -30,21 +30,21 @@ pub enum Comparison {
 
 /// A path `validate` holds against the CPU reference.
 #[derive(Debug, Clone, Copy)]
-pub struct Candidate {
+pub(crate) struct Candidate {
     /// The `--against` value.
-    pub name: &'static str,
+    pub(crate) name: &'static str,
     /// One line for `--help`.
-    pub help: &'static str,
-    pub backend: Backend,
-    pub method: Method,
+    pub(crate) help: &'static str,
+    pub(crate) backend: Backend,
+    pub(crate) method: Method,
     /// How the report names it.
-    pub label: &'static str,
-    pub comparison: Comparison,
+    pub(crate) label: &'static str,
+    pub(crate) comparison: Comparison,
 }
 
 /// Every path `validate` can hold against the CPU reference: a new evaluator is validated by
 /// adding its line here.
-pub const CANDIDATES: [Candidate; 3] = [
+pub(crate) const CANDIDATES: [Candidate; 3] = [
     Candidate {
         name: "gpu",
         help: "GPU (f32 WGSL shader) against the CPU reference (f64), per metric",
@@ -72,34 +72,34 @@ pub const CANDIDATES: [Candidate; 3] = [
 ];
 
 /// The reference every candidate is held against: the f64 CPU time integration.
-pub const REFERENCE: (Backend, Method, &str) = (Backend::Cpu, Method::Time, "cpu (f64)");
+pub(crate) const REFERENCE: (Backend, Method, &str) = (Backend::Cpu, Method::Time, "cpu (f64)");
 
 /// The outcome of one `validate`, printed as a table or serialised as JSON.
 #[derive(Debug, Clone, Serialize)]
 #[serde(untagged)]
-pub enum Validation {
+pub(crate) enum Validation {
     Backends(BackendReport),
     Spectral(SpectralReport),
 }
 
 /// Time against spectral: every metric of every group of seeds.
 #[derive(Debug, Clone, Serialize)]
-pub struct SpectralReport {
-    pub against: &'static str,
-    pub scenarios: usize,
+pub(crate) struct SpectralReport {
+    pub(crate) against: &'static str,
+    pub(crate) scenarios: usize,
     /// Scenarios compared pairwise by id; equals `scenarios` in a finished validation.
-    pub compared: usize,
-    pub pass: bool,
-    pub metrics: Vec<SpectralDiff>,
+    pub(crate) compared: usize,
+    pub(crate) pass: bool,
+    pub(crate) metrics: Vec<SpectralDiff>,
     /// Groups of seeds not compared: the spectral path's lift-off or bump-stop probability
     /// passes [`LINEAR_MODEL_LIMIT`], where the time path's tyres leave the road and its
     /// stops engage, as the linear expectation's do not.
-    pub outside_linear_model: Vec<String>,
+    pub(crate) outside_linear_model: Vec<String>,
 }
 
 /// Run every scenario of `plan` on the reference and on `candidate` and compare them.
 /// `quiet` hides the progress bars.
-pub fn validate(plan: &Plan, candidate: &Candidate, quiet: bool) -> Result<Validation> {
+pub(crate) fn validate(plan: &Plan, candidate: &Candidate, quiet: bool) -> Result<Validation> {
     // The candidate first: a missing GPU is reported before the reference's work.
     let mut candidate_path = select(candidate.backend, candidate.method, false)?;
     let (backend, method, reference_label) = REFERENCE;
@@ -153,7 +153,7 @@ pub fn validate(plan: &Plan, candidate: &Candidate, quiet: bool) -> Result<Valid
 }
 
 impl Validation {
-    pub fn pass(&self) -> bool {
+    pub(crate) fn pass(&self) -> bool {
         match self {
             Validation::Backends(r) => r.pass,
             Validation::Spectral(r) => r.pass,
@@ -161,7 +161,7 @@ impl Validation {
     }
 
     /// The printed report; `all` lists every spectral metric, not only the headline ones.
-    pub fn text(&self, all: bool) -> String {
+    pub(crate) fn text(&self, all: bool) -> String {
         match self {
             Validation::Backends(r) => r.table(),
             Validation::Spectral(r) => {
@@ -189,31 +189,35 @@ impl Validation {
 /// the larger of its reference value and its floor, [`ORGAN_RESOLVED_SHARE`]).
 #[derive(Debug, Clone, Serialize)]
 pub struct MetricDiff {
+    /// The metric's name (units in the name).
     pub metric: String,
+    /// Its largest relative difference between the backends.
     pub max_rel_diff: f64,
     /// Where it occurs.
     pub scenario_id: u32,
-    pub reference: f64,
-    pub candidate: f64,
+    pub(crate) reference: f64,
+    pub(crate) candidate: f64,
+    /// The largest relative difference allowed.
     pub tolerance: f64,
-    pub reason: &'static str,
+    pub(crate) reason: &'static str,
+    /// Whether `max_rel_diff` is within `tolerance`.
     pub pass: bool,
 }
 
 #[derive(Debug, Clone, Serialize)]
-pub struct BackendReport {
-    pub reference: String,
-    pub candidate: String,
-    pub adapter: Option<String>,
-    pub scenarios: usize,
+pub(crate) struct BackendReport {
+    pub(crate) reference: String,
+    pub(crate) candidate: String,
+    pub(crate) adapter: Option<String>,
+    pub(crate) scenarios: usize,
     /// Scenarios compared pairwise by id; equals `scenarios` in a finished validation.
-    pub compared: usize,
-    pub metrics: Vec<MetricDiff>,
-    pub pass: bool,
+    pub(crate) compared: usize,
+    pub(crate) metrics: Vec<MetricDiff>,
+    pub(crate) pass: bool,
 }
 
 /// Tolerance of a metric family, f32 (GPU or CPU lanes) against the f64 reference, and why.
-pub fn gpu_tolerance(metric: &str) -> (f64, &'static str) {
+pub(crate) fn gpu_tolerance(metric: &str) -> (f64, &'static str) {
     if metric.ends_with("_peak_freq_hz") {
         (0.0, "the peak must fall in the same PSD bin (reported as Hz difference / bin width)")
     } else if metric.starts_with("lift_off_fraction") {
@@ -250,7 +254,7 @@ pub fn gpu_tolerance(metric: &str) -> (f64, &'static str) {
 
 /// The share of a segment's variance below which an organ band is compared against that
 /// share instead of its own power (see [`gpu_tolerance`]).
-pub const ORGAN_RESOLVED_SHARE: f64 = 1e-3;
+pub(crate) const ORGAN_RESOLVED_SHARE: f64 = 1e-3;
 
 /// What each organ metric of a reference result is compared relative to: the metric itself,
 /// or [`ORGAN_RESOLVED_SHARE`] of its segment's variance (per Hz of band for a peak), whichever
@@ -266,7 +270,7 @@ fn organ_floors(r: &ScenarioResult) -> BTreeMap<String, f64> {
 }
 
 /// Every compared metric of a result, by name.
-pub fn metric_values(r: &ScenarioResult) -> Vec<(String, f64)> {
+pub(crate) fn metric_values(r: &ScenarioResult) -> Vec<(String, f64)> {
     r.metrics.named_values()
 }
 
@@ -334,7 +338,7 @@ fn paired_metrics(
 }
 
 /// Scenario pairs (reference, candidate) of one id, from [`pair_by_id`].
-pub type Pairs<'a> = [(&'a ScenarioResult, &'a ScenarioResult)];
+pub(crate) type Pairs<'a> = [(&'a ScenarioResult, &'a ScenarioResult)];
 
 /// Compare the candidate with the reference, pair by pair. `bin_hz` is the organ PSD
 /// resolution (a peak-frequency difference is counted in bins).
@@ -384,7 +388,7 @@ pub fn compare_backends(pairs: &Pairs, bin_hz: f64) -> Result<Vec<MetricDiff>> {
 }
 
 impl BackendReport {
-    pub fn table(&self) -> String {
+    pub(crate) fn table(&self) -> String {
         let mut s = format!(
             "validate: {} against {} on {} scenarios, {} compared pairwise by id{}\n",
             self.candidate,
@@ -422,13 +426,16 @@ impl BackendReport {
 /// predicts for one ride (not the scatter the seeds show, which a wild seed would widen).
 #[derive(Debug, Clone, Serialize)]
 pub struct SpectralDiff {
+    /// The group's inputs, seeds aside.
     pub group: String,
+    /// The metric's name (units in the name).
     pub metric: String,
+    /// Rides (seeds) in the group.
     pub seeds: usize,
-    pub time_mean: f64,
+    pub(crate) time_mean: f64,
     /// Standard error of the mean as the seeds show it (for information).
     pub time_se: f64,
-    pub spectral: f64,
+    pub(crate) spectral: f64,
     /// Predicted standard deviation of one ride's value over road realisations.
     pub predicted_sd: f64,
     /// (time mean − spectral) / spectral.
@@ -438,20 +445,21 @@ pub struct SpectralDiff {
     /// The farthest seed from the expectation, in predicted standard deviations (after the
     /// discretisation allowance); each must stay within `Z_SEED`.
     pub worst_seed_sd: f64,
+    /// Whether `rel_diff` is within `bound` and every seed within `Z_SEED`.
     pub pass: bool,
 }
 
 /// Systematic allowance of the time path against the analog, continuous oracle: digital
 /// weighting (< 0.05 dB in band), central-difference dispersion and the AA filter (< 0.2 %).
-pub const DISCRETISATION_ALLOWANCE: f64 = 0.01;
+pub(crate) const DISCRETISATION_ALLOWANCE: f64 = 0.01;
 
 /// Standard deviations a group mean may stray from the expectation: about 6·10⁻⁵ two-sided
 /// for a Gaussian, so the ~300 comparisons of the convergence check have a 2 % chance of one
 /// false alarm.
-pub const Z_MEAN: f64 = 4.0;
+pub(crate) const Z_MEAN: f64 = 4.0;
 
 /// Standard deviations one seed may stray (7·10⁻⁶ two-sided: the ~1 500 per-seed checks).
-pub const Z_SEED: f64 = 4.5;
+pub(crate) const Z_SEED: f64 = 4.5;
 
 /// The metrics `validate --against spectral` prints by default and the convergence test holds:
 /// comfort, seat vertical RMS, motion sickness, and the band powers of the pelvis (pelvis,
@@ -467,7 +475,7 @@ pub const SPECTRAL_HEADLINE_METRICS: [&str; 7] = [
 ];
 
 /// Metrics compared with the spectral path (MTVV and crest factors have no expectation).
-pub fn spectral_metrics(r: &ScenarioResult) -> Vec<(String, f64)> {
+pub(crate) fn spectral_metrics(r: &ScenarioResult) -> Vec<(String, f64)> {
     let mut out: Vec<(String, f64)> = metric_values(r)
         .into_iter()
         .filter(|(n, _)| {
@@ -514,7 +522,7 @@ fn seed_group(r: &ScenarioResult) -> SeedGroup {
 
 /// Whether a spectral result expects the tyres to leave the road or the stops to engage more
 /// often than [`LINEAR_MODEL_LIMIT`]: there the time path is not the linear model.
-pub fn outside_the_linear_model(spectral: &ScenarioResult) -> bool {
+pub(crate) fn outside_the_linear_model(spectral: &ScenarioResult) -> bool {
     let h = spectral.metrics.holding.as_ref();
     let worst = |f: fn(&RoadHolding) -> Option<[f64; 2]>| h.and_then(f).map_or(0.0, |[a, b]| a.max(b));
     worst(|h| h.lift_off_probability).max(worst(|h| h.bump_stop_probability)) > LINEAR_MODEL_LIMIT

@@ -13,21 +13,21 @@ use crate::error::Result;
     after_help = "Writes OUT/{partial_correlations,critical_speeds,msi_time,wavelengths,daily_exposure,road_holding,\n    holding_critical_speeds}.parquet (OUT: --out, default DIR/analysis) and prints a summary.\n\
     Reads the dataset and writes nothing else into it, so a read-only dataset (an archive, a shared\n    volume) is analysed with --out elsewhere. Refuses a dataset with missing shards and names them."
 )]
-pub struct AnalyzeArgs {
+pub(crate) struct AnalyzeArgs {
     /// Dataset directory written by `ridesweep run`.
-    pub dir: PathBuf,
+    pub(crate) dir: PathBuf,
     /// Directory of the analysis tables (default: DIR/analysis).
     #[arg(long, value_name = "ANALYSIS_DIR")]
-    pub out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Print the summary as JSON.
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
     #[command(flatten)]
-    pub msi: super::MsiFlag,
+    pub(crate) msi: super::MsiFlag,
 }
 
 /// Entry point of `ridesweep analyze`.
-pub fn analyze(args: AnalyzeArgs) -> Result<i32> {
+pub(crate) fn analyze(args: AnalyzeArgs) -> Result<i32> {
     let analysis = crate::analysis::analyze::analyze(&args.dir, args.msi.into())?;
     write_analysis(&args.out.unwrap_or_else(|| args.dir.join("analysis")), &analysis)?;
     if args.json {

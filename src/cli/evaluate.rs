@@ -22,25 +22,25 @@ use crate::output::signals::read_signals;
     reported; the weightings start from the state the record leaves them in, not at rest. Axes: seat_x seat_y seat_z seat_rx seat_ry seat_rz back_x back_y back_z\n\
     feet_x feet_y feet_z, each weighted as ISO 2631-1 prescribes (Wd, Wk, We, Wc) with its comfort factor.\n\
     MSDV/MSI use Wf on seat_z (ISO's MSI); the paper's total adds back_z and feet_z.")]
-pub struct EvaluateArgs {
+pub(crate) struct EvaluateArgs {
     /// CSV file with a header row, or a Parquet file (.parquet); every numeric column is a signal.
-    pub input: PathBuf,
+    pub(crate) input: PathBuf,
     /// Sampling rate (Hz); may be omitted when the file has a `t_s` column.
     #[arg(long)]
-    pub fs: Option<f64>,
+    pub(crate) fs: Option<f64>,
     /// Weight every (unmapped) column by this weighting: Wk, Wd, Wc, We, Wf or Wj.
     #[arg(long)]
-    pub weighting: Option<String>,
+    pub(crate) weighting: Option<String>,
     /// Map a column to an ISO axis: AXIS=COLUMN (repeatable).
     #[arg(long = "axis", value_name = "AXIS=COLUMN")]
-    pub axes: Vec<String>,
+    pub(crate) axes: Vec<String>,
     /// Print JSON.
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 /// Entry point of `ridesweep evaluate`.
-pub fn evaluate(args: EvaluateArgs) -> Result<i32> {
+pub(crate) fn evaluate(args: EvaluateArgs) -> Result<i32> {
     let weighting = args.weighting.as_deref().map(str::parse::<Weighting>).transpose()?;
     let axes = args
         .axes

@@ -33,25 +33,25 @@ use crate::progress::install_signal_handler;
     [solver], [road] and [output] sections set how the rides are evaluated, as in a scenario file.\n\n\
     Examples:\n  ridesweep fit data/targets/paper.toml --out fitted.toml\n  \
     ridesweep run scenarios/paper.toml --params fitted.toml --out out/paper-fit")]
-pub struct FitArgs {
+pub(crate) struct FitArgs {
     /// Targets file (TOML): `[fit]` method, `[fit.free]` bounds, `[[target]]` values.
-    pub targets: PathBuf,
+    pub(crate) targets: PathBuf,
     /// Where to write the fitted parameters: a `--params` file with the base file's keys and the
     /// fitted ones.
     #[arg(long, value_name = "FILE")]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     #[command(flatten)]
-    pub params: ParamsFlag,
+    pub(crate) params: ParamsFlag,
     /// Print JSON: {"params", "targets", "objective_before", "objective_after", "evaluations", ...}.
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
     /// No progress lines on stderr.
     #[arg(short, long)]
-    pub quiet: bool,
+    pub(crate) quiet: bool,
 }
 
 /// Entry point of `ridesweep fit`.
-pub fn fit(args: FitArgs) -> Result<i32> {
+pub(crate) fn fit(args: FitArgs) -> Result<i32> {
     install_signal_handler();
     let (_, base) = Params::load_table(args.params.params.as_deref())?;
     let file = FitFile::load(&args.targets, &base)?;

@@ -21,16 +21,16 @@ use crate::scenario::file::metrics_road_band;
 #[derive(Args, Debug)]
 #[command(after_help = "Examples:\n  ridesweep params --dump > my-car.toml   # edit, keep only what you change\n  \
                          ridesweep params --params my-car.toml    # check it")]
-pub struct ParamsArgs {
+pub(crate) struct ParamsArgs {
     /// Print the full parameter set as TOML (defaults merged with --params).
     #[arg(long)]
-    pub dump: bool,
+    pub(crate) dump: bool,
     #[command(flatten)]
-    pub params: ParamsFlag,
+    pub(crate) params: ParamsFlag,
 }
 
 /// Entry point of `ridesweep params`.
-pub fn params(args: ParamsArgs) -> Result<i32> {
+pub(crate) fn params(args: ParamsArgs) -> Result<i32> {
     let (params, table) = Params::load_table(args.params.params.as_deref())?;
     if args.dump {
         let text = toml::to_string(&table).map_err(|e| Error::failed(format!("TOML: {e}")))?;
@@ -52,7 +52,7 @@ pub fn params(args: ParamsArgs) -> Result<i32> {
 }
 
 #[derive(Args, Debug)]
-pub struct ModalArgs {
+pub(crate) struct ModalArgs {
     /// Print JSON: {"normal_modes": [{"natural_hz", "dominant_dof"}], "modes": [{"natural_hz", "damped_hz",
     /// "damping_ratio", "overdamped", "real_poles_hz", "dominant_dof"}],
     /// "static_equilibrium": {"total_weight_n", "tyre_load_n", "suspension_compression_m", "tyre_compression_m",
@@ -61,13 +61,13 @@ pub struct ModalArgs {
     /// "input_damping"}} (wheels in the order fr, fl, rr, rl; the linear model M z̈ + C ż + K z = Kq q + Cq q̇
     /// in SI units, matrices as lists of rows, for use in other tools).
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
     #[command(flatten)]
-    pub params: ParamsFlag,
+    pub(crate) params: ParamsFlag,
 }
 
 /// Entry point of `ridesweep modal`.
-pub fn modal(args: ModalArgs) -> Result<i32> {
+pub(crate) fn modal(args: ModalArgs) -> Result<i32> {
     let params = Params::load(args.params.params.as_deref())?;
     let model = LinearModel::full(&params);
     let modal = modal_analysis(&model);
@@ -147,54 +147,54 @@ pub fn modal(args: ModalArgs) -> Result<i32> {
 
 #[derive(Args, Debug)]
 #[command(after_help = "Example:\n  ridesweep road --class C --length-m 2000 --seed 1 --out road.parquet --json")]
-pub struct RoadArgs {
+pub(crate) struct RoadArgs {
     /// ISO 8608 roughness class, A to H (G_d(n0) = 16·4^k ·10⁻⁶ m³).
     #[arg(long)]
-    pub class: String,
+    pub(crate) class: String,
     /// Road length (m).
     #[arg(long = "length-m")]
-    pub length_m: f64,
+    pub(crate) length_m: f64,
     /// Realisation seed: the same seed gives the same road.
     #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    pub(crate) seed: u64,
     /// Output Parquet file: x_m, one column per generated line, wheel_fr_m … wheel_rl_m. It
     /// starts at x = −1 m, so that as a measured `[road] profile` a ride on it starts at x = 0
     /// on the very road a ride of this class, seed and band drives (`--speed-kmh` gives a
     /// ride's default band).
     #[arg(long)]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Sample spacing (m).
     #[arg(long = "dx-m", default_value_t = 0.01)]
-    pub dx_m: f64,
+    pub(crate) dx_m: f64,
     /// Lowest spatial frequency (cycles/m); without it and `--speed-kmh`, the source paper's
     /// 0.011.
     #[arg(long = "band-lo-cpm", conflicts_with = "speed_kmh")]
-    pub band_lo_cpm: Option<f64>,
+    pub(crate) band_lo_cpm: Option<f64>,
     /// The band a ride at this top speed drives by default: down to the wavelength Wf's
     /// 0.08 Hz high pass has at that speed (rounded down to a half-octave step).
     #[arg(long = "speed-kmh")]
-    pub speed_kmh: Option<f64>,
+    pub(crate) speed_kmh: Option<f64>,
     /// Highest spatial frequency (cycles/m).
     #[arg(long = "band-hi-cpm", default_value_t = SpatialBand::default().hi_cpm)]
-    pub band_hi_cpm: f64,
+    pub(crate) band_hi_cpm: f64,
     /// ISO 8608 waviness w of the PSD G_d(n0)·(n/n0)^(−w).
     #[arg(long, default_value_t = DEFAULT_WAVINESS)]
-    pub waviness: f64,
+    pub(crate) waviness: f64,
     /// Lines across each tyre footprint (odd).
     #[arg(long = "lines-per-footprint", default_value_t = 5)]
-    pub lines_per_footprint: usize,
+    pub(crate) lines_per_footprint: usize,
     /// Wheel inputs from the footprint average (default) or the centre line.
     #[arg(long, value_enum, default_value = "footprint")]
-    pub contact: ContactArg,
+    pub(crate) contact: ContactArg,
     /// Print the summary as JSON.
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
     #[command(flatten)]
-    pub params: ParamsFlag,
+    pub(crate) params: ParamsFlag,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
-pub enum ContactArg {
+pub(crate) enum ContactArg {
     Footprint,
     Point,
 }
@@ -253,7 +253,7 @@ fn road_band_lo_cpm(args: &RoadArgs) -> Result<f64> {
 }
 
 /// Entry point of `ridesweep road`.
-pub fn road(args: RoadArgs) -> Result<i32> {
+pub(crate) fn road(args: RoadArgs) -> Result<i32> {
     let spec = RoadSpec {
         class: args.class.parse().map_err(|e: Error| e.context("--class"))?,
         seed: args.seed,

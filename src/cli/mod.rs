@@ -8,7 +8,7 @@ mod fit;
 mod inspect;
 mod report;
 mod ride;
-pub mod run;
+pub(crate) mod run;
 mod validate;
 
 use std::io::Write;
@@ -29,26 +29,26 @@ use crate::error::{Error, ErrorKind, Result};
 /// out/quick` and `ridesweep report out/quick` (open out/quick/report/index.html).
 #[derive(Parser, Debug)]
 #[command(name = "ridesweep", version, about, long_about, max_term_width = 100)]
-pub struct Cli {
+pub(crate) struct Cli {
     /// Say what the automatic choices found (e.g. which backend `--backend auto` runs, and why).
     #[arg(short, long, global = true)]
-    pub verbose: bool,
+    pub(crate) verbose: bool,
     #[command(subcommand)]
-    pub command: Command,
+    pub(crate) command: Command,
 }
 
 /// `--msi`: which MSI `analyze` and `report` work with.
 #[derive(clap::Args, Debug, Clone, Copy)]
-pub struct MsiFlag {
+pub(crate) struct MsiFlag {
     /// The MSI of the correlations, the riding times to MSI levels and the figures: `iso`
     /// (ISO 2631-1 Annex D, MSDV_z/3 of the seat's vertical axis, `msi_iso_pct`) or `paper`
     /// (the source paper's MSDV/3 of its five-channel total, `msi_pct`).
     #[arg(long, value_enum, default_value = "iso", value_name = "KIND")]
-    pub msi: MsiArg,
+    pub(crate) msi: MsiArg,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
-pub enum MsiArg {
+pub(crate) enum MsiArg {
     Iso,
     Paper,
 }
@@ -63,7 +63,7 @@ impl From<MsiFlag> for crate::analysis::analyze::MsiKind {
 }
 
 #[derive(Subcommand, Debug)]
-pub enum Command {
+pub(crate) enum Command {
     /// Show or check the physical parameters (defaults merged with --params FILE).
     Params(inspect::ParamsArgs),
     /// Natural frequencies, damping ratios and dominant DOFs of the 18-DOF model.
@@ -92,10 +92,10 @@ pub enum Command {
 
 /// Common option: a parameter file merged over the defaults.
 #[derive(clap::Args, Debug, Clone, Default)]
-pub struct ParamsFlag {
+pub(crate) struct ParamsFlag {
     /// Parameter file (TOML) overriding any subset of the defaults (`ridesweep params --dump`).
     #[arg(long, value_name = "FILE")]
-    pub params: Option<PathBuf>,
+    pub(crate) params: Option<PathBuf>,
 }
 
 /// Parse, run, map errors to exit codes.
@@ -146,7 +146,7 @@ fn try_main(cli: Cli) -> Result<i32> {
 }
 
 /// Print to stdout; a closed pipe (`ridesweep … | head`) is a normal end.
-pub fn print(text: &str) -> Result<()> {
+pub(crate) fn print(text: &str) -> Result<()> {
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
         Ok(()) => Ok(()),
@@ -156,7 +156,7 @@ pub fn print(text: &str) -> Result<()> {
 }
 
 /// Print a value as pretty JSON.
-pub fn print_json(value: &impl serde::Serialize) -> Result<()> {
+pub(crate) fn print_json(value: &impl serde::Serialize) -> Result<()> {
     let text = serde_json::to_string_pretty(value).map_err(|e| Error::failed(format!("JSON: {e}")))?;
     print(&(text + "\n"))
 }

@@ -17,31 +17,31 @@ use crate::report::{write_report, ReportOptions};
                          Open DIR/report/index.html in a browser: it is self-contained (figures inline as SVG); \
                          every figure is also written as DIR/report/NAME.svg and NAME.png."
 )]
-pub struct ReportArgs {
+pub(crate) struct ReportArgs {
     /// A complete dataset folder (what `ridesweep run --out` wrote).
-    pub dir: PathBuf,
+    pub(crate) dir: PathBuf,
     /// Roughness class of the segment spectra (default: the roughest in the dataset).
     #[arg(long, value_name = "CLASS")]
-    pub class: Option<String>,
+    pub(crate) class: Option<String>,
     /// Speed of the segment spectra (default: the class's highest) and of the model's frequency
     /// responses (default: the dataset's median speed).
     #[arg(long, value_name = "KMH")]
-    pub speed_kmh: Option<f64>,
+    pub(crate) speed_kmh: Option<f64>,
     /// A time history written by `ridesweep ride`: its segment acceleration and PSD are drawn.
     #[arg(long, value_name = "FILE")]
-    pub ride: Option<PathBuf>,
+    pub(crate) ride: Option<PathBuf>,
     /// Directory of the report (default: DIR/report); a read-only dataset is reported elsewhere.
     #[arg(long, value_name = "REPORT_DIR")]
-    pub out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// The driver segment drawn from --ride.
     #[arg(long, default_value = "abdomen")]
-    pub segment: String,
+    pub(crate) segment: String,
     #[command(flatten)]
-    pub msi: super::MsiFlag,
+    pub(crate) msi: super::MsiFlag,
 }
 
 /// Entry point of `ridesweep report`.
-pub fn report(args: ReportArgs) -> Result<i32> {
+pub(crate) fn report(args: ReportArgs) -> Result<i32> {
     let options = ReportOptions {
         class: args.class,
         speed_kmh: args.speed_kmh,

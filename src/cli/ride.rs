@@ -26,22 +26,22 @@ use crate::solve::record::{record_ride, RideSeries};
                          suspension_travel_<wheel>_m (body corner minus wheel, from static, extension \
                          positive). The ride is the CPU reference \
                          path's, step for step (the same road, cursors and arithmetic as `run`).")]
-pub struct RideArgs {
+pub(crate) struct RideArgs {
     #[command(flatten)]
-    pub sweep: SweepArgs,
+    pub(crate) sweep: SweepArgs,
     /// The scenario_id to record (as in the dataset's scenarios table).
     #[arg(long)]
-    pub id: u32,
+    pub(crate) id: u32,
     /// Seconds of the measured ride to record, from its start (default: the whole ride).
     #[arg(long, value_name = "S")]
-    pub seconds: Option<f64>,
+    pub(crate) seconds: Option<f64>,
     /// The Parquet file to write.
     #[arg(long, value_name = "FILE")]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
 }
 
 /// Entry point of `ridesweep ride`.
-pub fn ride(args: RideArgs) -> Result<i32> {
+pub(crate) fn ride(args: RideArgs) -> Result<i32> {
     if let Some(s) = args.seconds {
         ensure!(s.is_finite() && s > 0.0, "--seconds {s}: expected a positive duration");
     }

@@ -14,21 +14,21 @@ use crate::sweep::run::{run as run_shard, RunOptions};
 use crate::sweep::slurm::{submit_and_wait, write_scripts, SlurmOptions};
 
 #[derive(Args, Debug, Clone)]
-pub struct SweepArgs {
+pub(crate) struct SweepArgs {
     /// Scenario file (TOML): see scenarios/quick.toml.
-    pub scenario: PathBuf,
+    pub(crate) scenario: PathBuf,
     #[command(flatten)]
-    pub params: ParamsFlag,
+    pub(crate) params: ParamsFlag,
     /// Organ table (TOML) replacing data/organs.toml.
     #[arg(long, value_name = "FILE")]
-    pub organs: Option<PathBuf>,
+    pub(crate) organs: Option<PathBuf>,
     /// Worker threads of the CPU path (default: all cores).
     #[arg(long)]
-    pub threads: Option<usize>,
+    pub(crate) threads: Option<usize>,
 }
 
 impl SweepArgs {
-    pub fn load(&self) -> Result<Plan> {
+    pub(crate) fn load(&self) -> Result<Plan> {
         if let Some(n) = self.threads {
             if n == 0 {
                 return Err(Error::input("--threads 0: expected at least one thread"));
@@ -47,36 +47,36 @@ impl SweepArgs {
     ridesweep run scenarios/paper.toml --out out/paper --shard 3/16 --resume   # after a kill\n\n\
     The dataset: OUT/scenarios, OUT/organs, OUT/dose (Parquet parts), OUT/manifest.json.\n\
     Ctrl-C finishes the current part and stops (a second Ctrl-C abandons it); --resume goes on.")]
-pub struct RunArgs {
+pub(crate) struct RunArgs {
     #[command(flatten)]
-    pub sweep: SweepArgs,
+    pub(crate) sweep: SweepArgs,
     /// Output dataset directory.
     #[arg(long)]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Which path integrates the rides: auto takes a hardware GPU, else cpu-f32 (within 1e-3 of the
     /// f64 reference `cpu`); the manifest records which ran and why.
     #[arg(long, value_enum, default_value = "auto")]
-    pub backend: Backend,
+    pub(crate) backend: Backend,
     /// Time integration or the spectral (frequency-domain) expectation.
     #[arg(long, value_enum, default_value = "time")]
-    pub method: Method,
+    pub(crate) method: Method,
     /// Run only shard I of N (scenarios with id ≡ I mod N); N is always explicit.
     #[arg(long, default_value = "0/1")]
-    pub shard: String,
+    pub(crate) shard: String,
     /// Keep the parts an interrupted run of this shard finished and compute only the rest.
     #[arg(long)]
-    pub resume: bool,
+    pub(crate) resume: bool,
     /// Scenarios per resumable part (default: 4096 on a GPU; on the CPU about 5·10⁷
     /// scenario-steps of work, from 64 long rides to 4096 short ones; 64 spectral responses).
     #[arg(long)]
-    pub part_size: Option<usize>,
+    pub(crate) part_size: Option<usize>,
     /// No progress bar and no summary line: nothing on success (errors still go to stderr).
     #[arg(long)]
-    pub quiet: bool,
+    pub(crate) quiet: bool,
 }
 
 /// Entry point of `ridesweep run`.
-pub fn run(args: RunArgs, verbose: bool) -> Result<i32> {
+pub(crate) fn run(args: RunArgs, verbose: bool) -> Result<i32> {
     let shard: Shard = args.shard.parse()?;
     let plan = args.sweep.load()?;
     let mut evaluator = select(args.backend, args.method, verbose)?;
@@ -117,32 +117,32 @@ pub fn run(args: RunArgs, verbose: bool) -> Result<i32> {
     Writes OUT/slurm/sweep.sbatch (a job array of N tasks, each `ridesweep run --shard $SLURM_ARRAY_TASK_ID/N`)\n\
     and OUT/slurm/analyze.sbatch. With --submit: submits the array, waits, then runs analyze.\n\
     Re-run one failed task with: sbatch --array=K OUT/slurm/sweep.sbatch")]
-pub struct SlurmArgs {
+pub(crate) struct SlurmArgs {
     #[command(flatten)]
-    pub sweep: SweepArgs,
+    pub(crate) sweep: SweepArgs,
     /// Output dataset directory (shared by all tasks).
     #[arg(long)]
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Number of shards (array tasks).
     #[arg(long)]
-    pub shards: u32,
+    pub(crate) shards: u32,
     /// Backend of every task.
     #[arg(long, value_enum, default_value = "auto")]
-    pub backend: Backend,
+    pub(crate) backend: Backend,
     /// Method of every task.
     #[arg(long, value_enum, default_value = "time")]
-    pub method: Method,
+    pub(crate) method: Method,
     /// Extra `#SBATCH` option, repeatable (e.g. --sbatch-arg=--partition=gpu).
     #[arg(long = "sbatch-arg", value_name = "ARG", allow_hyphen_values = true)]
-    pub sbatch_args: Vec<String>,
+    pub(crate) sbatch_args: Vec<String>,
     /// Submit with sbatch, wait for the array, then run analyze.
     #[arg(long)]
-    pub submit: bool,
+    pub(crate) submit: bool,
 }
 
 /// Entry point of `ridesweep slurm`: check the sweep, write the scripts, optionally submit,
 /// wait and analyse.
-pub fn slurm(args: SlurmArgs) -> Result<i32> {
+pub(crate) fn slurm(args: SlurmArgs) -> Result<i32> {
     // Everything a task would refuse is refused here, before anything is written or submitted.
     let plan = args.sweep.load()?;
     let opts = SlurmOptions {
@@ -196,41 +196,41 @@ pub fn slurm(args: SlurmArgs) -> Result<i32> {
     inside device waits) and the bytes read back (rb_B/sim-s) and road bytes written to the device\n\
     (up_B/sim-s); one core's time per (design point, speed) of the spectral path (ms/resp), each\n\
     measurement's peak memory (peak_MB), and a whole run of 16 rides phase by phase (run-16x60s).")]
-pub struct BenchArgs {
+pub(crate) struct BenchArgs {
     /// Batch sizes to measure (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "1,64,1024,8192")]
-    pub scenarios: Vec<usize>,
+    pub(crate) scenarios: Vec<usize>,
     /// Simulated seconds per scenario (after a 1 s settle).
     #[arg(long = "sim-s", default_value_t = 2.0)]
-    pub sim_s: f64,
+    pub(crate) sim_s: f64,
     /// Then one 180 km/h ride of each of these lengths (s, comma-separated), its road generated
     /// in the timing: time against ride length, and peak memory (flat). E.g. 60,600,3600,10800.
     #[arg(long = "lengths-s", value_delimiter = ',')]
-    pub lengths_s: Vec<f64>,
+    pub(crate) lengths_s: Vec<f64>,
     /// Then one whole `ridesweep run` of 16 rides of this many seconds (after a 1 s settle) on
     /// the default backend, from the scenario file to the synced dataset, with its fixed costs
     /// itemised; 0 skips it.
     #[arg(long = "whole-run-s", default_value_t = 60.0)]
-    pub whole_run_s: f64,
+    pub(crate) whole_run_s: f64,
     /// Skip the GPU path.
     #[arg(long)]
-    pub cpu_only: bool,
+    pub(crate) cpu_only: bool,
     /// Workgroup sizes of the GPU path's integrate pass to time it with (comma-separated, e.g.
     /// 32,64,128,256; default: the one runs use, 64). The table shows each as gpu/wgN.
     #[arg(long, value_delimiter = ',')]
-    pub workgroups: Vec<u32>,
+    pub(crate) workgroups: Vec<u32>,
     /// Largest batch the CPU path is timed on (it is linear beyond a few per core).
     #[arg(long, default_value_t = 1024)]
-    pub cpu_max: usize,
+    pub(crate) cpu_max: usize,
     /// Print JSON.
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
     #[command(flatten)]
-    pub params: ParamsFlag,
+    pub(crate) params: ParamsFlag,
 }
 
 /// Entry point of `ridesweep bench`.
-pub fn bench(args: BenchArgs) -> Result<i32> {
+pub(crate) fn bench(args: BenchArgs) -> Result<i32> {
     let report = crate::sweep::bench::bench(
         &args.scenarios,
         args.sim_s,

@@ -23,26 +23,26 @@ fn against_values() -> PossibleValuesParser {
     occurs and the tolerance (with its reason in --json). Time vs spectral compares the mean over seeds with the\n\
     expectation within 4 σ/√seeds + 1 %, and each seed within 4.5 σ + 1 %, σ the scatter of one ride\n\
     that the spectral path predicts. Exit code 1 when any metric fails.")]
-pub struct ValidateArgs {
+pub(crate) struct ValidateArgs {
     #[command(flatten)]
-    pub sweep: SweepArgs,
+    pub(crate) sweep: SweepArgs,
     /// What to hold the CPU time integration against.
     #[arg(long, default_value = "gpu", value_parser = against_values())]
-    pub against: String,
+    pub(crate) against: String,
     /// Spectral comparison: list every metric, not only OVTV, seat-z RMS, MSDV and the
     /// pelvis and abdomen band powers.
     #[arg(long)]
-    pub all: bool,
+    pub(crate) all: bool,
     /// No progress bar.
     #[arg(long)]
-    pub quiet: bool,
+    pub(crate) quiet: bool,
     /// Print JSON.
     #[arg(long)]
-    pub json: bool,
+    pub(crate) json: bool,
 }
 
 /// Entry point of `ridesweep validate`.
-pub fn validate(args: ValidateArgs) -> Result<i32> {
+pub(crate) fn validate(args: ValidateArgs) -> Result<i32> {
     let plan = args.sweep.load()?;
     let candidate = CANDIDATES.iter().find(|c| c.name == args.against).expect("clap accepts only candidates");
     let validation = run_validation(&plan, candidate, args.quiet)?;

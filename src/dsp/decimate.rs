@@ -7,27 +7,27 @@
 //! bilinear frequency warping of Wf below 0.01 dB up to 2 Hz and leaves the organ bands
 //! (≤ 30 Hz) below the anti-alias corner.
 
-use super::filter::{butterworth_low_pass_4, digital_response, StateVariable, C64};
+use super::filter::{butterworth_low_pass_4, StateVariable};
 
 /// Target rate of the decimated channels (Hz).
-pub const DECIMATED_RATE_HZ: f64 = 200.0;
+pub(crate) const DECIMATED_RATE_HZ: f64 = 200.0;
 /// Anti-alias corner as a fraction of the decimated rate: 60 Hz at 200 Hz keeps 30 Hz within
 /// 0.02 dB and puts everything that folds onto 0–30 Hz (≥ 170 Hz) 42 dB down.
-pub const ANTI_ALIAS_FRACTION: f64 = 0.3;
+pub(crate) const ANTI_ALIAS_FRACTION: f64 = 0.3;
 
 /// Integer decimation with a 4th-order Butterworth anti-alias filter.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Decimation {
+pub(crate) struct Decimation {
     /// Keep every `factor`-th sample.
-    pub factor: u32,
-    pub input_rate_hz: f64,
-    pub output_rate_hz: f64,
+    pub(crate) factor: u32,
+    pub(crate) input_rate_hz: f64,
+    pub(crate) output_rate_hz: f64,
     /// Anti-alias sections run at the input rate (identity when factor = 1).
-    pub anti_alias: [StateVariable<f64>; 2],
+    pub(crate) anti_alias: [StateVariable<f64>; 2],
 }
 
 impl Decimation {
-    pub fn for_rate(input_rate_hz: f64) -> Self {
+    pub(crate) fn for_rate(input_rate_hz: f64) -> Self {
         let factor = (input_rate_hz / DECIMATED_RATE_HZ).round().max(1.0) as u32;
         let output_rate_hz = input_rate_hz / factor as f64;
         let anti_alias = if factor == 1 {
@@ -39,8 +39,9 @@ impl Decimation {
     }
 
     /// Response of the anti-alias filter at `freq_hz`.
-    pub fn anti_alias_response(&self, freq_hz: f64) -> C64 {
-        digital_response(&self.anti_alias, freq_hz, self.input_rate_hz)
+    #[cfg(test)]
+    pub(crate) fn anti_alias_response(&self, freq_hz: f64) -> super::filter::C64 {
+        super::filter::digital_response(&self.anti_alias, freq_hz, self.input_rate_hz)
     }
 }
 

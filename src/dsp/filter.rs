@@ -13,7 +13,7 @@ use rustfft::num_complex::Complex;
 
 use super::real::{Arith, Coef};
 
-pub type C64 = Complex<f64>;
+pub(crate) type C64 = Complex<f64>;
 
 /// A digital second-order section, the pre-warped bilinear transform of an analog one, run
 /// as a trapezoidal state-variable filter (Zavalishin's topology-preserving SVF) in its state
@@ -29,11 +29,17 @@ pub type C64 = Complex<f64>;
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StateVariable<R> {
+    /// 2(1 − a₁): the state's decay per step.
     pub e: R,
+    /// 2a₂: the coupling between the two states.
     pub g: R,
+    /// 2a₃: the input's gain into the second state.
     pub b: R,
+    /// Output gain on the first state.
     pub c0: R,
+    /// Output gain on the second state.
     pub c1: R,
+    /// Direct gain from input to output.
     pub d: R,
 }
 
@@ -45,14 +51,14 @@ unsafe impl Pod for StateVariable<f64> {}
 
 impl<R: Arith> StateVariable<R> {
     /// The section that passes its input unchanged (pads a weighting to a fixed count).
-    pub fn identity() -> Self {
+    pub(crate) fn identity() -> Self {
         StateVariable { e: R::ZERO, g: R::ZERO, b: R::ZERO, c0: R::ZERO, c1: R::ZERO, d: R::ONE }
     }
 }
 
 impl StateVariable<f64> {
     /// The same coefficients at another precision (rounded once, after the f64 design).
-    pub fn cast<R: Arith>(&self) -> StateVariable<R> {
+    pub(crate) fn cast<R: Arith>(&self) -> StateVariable<R> {
         StateVariable {
             e: R::from_f64(self.e),
             g: R::from_f64(self.g),
@@ -69,7 +75,7 @@ impl<C: Copy> StateVariable<C> {
     /// order of operations. The coefficients may be scalars that every lane of `R` shares
     /// (`C` = f64 for lanes of f64): one broadcast each instead of a lane-wide copy, the same bits.
     #[inline(always)]
-    pub fn step<R: Arith>(&self, s: &mut [R; 2], x: R) -> R
+    pub(crate) fn step<R: Arith>(&self, s: &mut [R; 2], x: R) -> R
     where
         C: Coef<R>,
     {
@@ -85,7 +91,8 @@ impl<C: Copy> StateVariable<C> {
 
     /// Frequency response at `freq_hz` for sampling rate `fs_hz` of the coefficients as they
     /// run (after any rounding to `C`), from the step's state space.
-    pub fn response(&self, freq_hz: f64, fs_hz: f64) -> C64
+    #[cfg(test)]
+    pub(crate) fn response(&self, freq_hz: f64, fs_hz: f64) -> C64
     where
         C: Into<f64>,
     {
@@ -102,7 +109,7 @@ impl<C: Copy> StateVariable<C> {
 
 /// One step of a cascade of sections, each with its own state.
 #[inline(always)]
-pub fn cascade_step<R: Arith, C: Coef<R>>(sections: &[StateVariable<C>], states: &mut [[R; 2]], x: R) -> R {
+pub(crate) fn cascade_step<R: Arith, C: Coef<R>>(sections: &[StateVariable<C>], states: &mut [[R; 2]], x: R) -> R {
     // An indexed loop: an iterator's `fold` is left out of line for eight f32 lanes, and so
     // compiled without the AVX of its caller.
     let mut y = x;
@@ -115,19 +122,19 @@ pub fn cascade_step<R: Arith, C: Coef<R>>(sections: &[StateVariable<C>], states:
 /// A cascade of f64 sections whose state survives between calls: feed a long signal in
 /// chunks of any size.
 #[derive(Debug, Clone)]
-pub struct SosFilter {
+pub(crate) struct SosFilter {
     sections: Vec<StateVariable<f64>>,
     state: Vec<[f64; 2]>,
 }
 
 impl SosFilter {
-    pub fn new(sections: Vec<StateVariable<f64>>) -> Self {
+    pub(crate) fn new(sections: Vec<StateVariable<f64>>) -> Self {
         let state = vec![[0.0; 2]; sections.len()];
         SosFilter { sections, state }
     }
 
     #[inline]
-    pub fn step(&mut self, x: f64) -> f64 {
+    pub(crate) fn step(&mut self, x: f64) -> f64 {
         cascade_step(&self.sections, &mut self.state, x)
     }
 }
@@ -136,13 +143,13 @@ impl SosFilter {
 /// frequency at which its digital form is pre-warped to be exact.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AnalogSection {
-    pub num: [f64; 3],
-    pub den: [f64; 3],
-    pub warp_hz: f64,
+    pub(crate) num: [f64; 3],
+    pub(crate) den: [f64; 3],
+    pub(crate) warp_hz: f64,
 }
 
 impl AnalogSection {
-    pub fn response(&self, freq_hz: f64) -> C64 {
+    pub(crate) fn response(&self, freq_hz: f64) -> C64 {
         let s = C64::new(0.0, 2.0 * std::f64::consts::PI * freq_hz);
         let poly = |c: &[f64; 3]| c[0] + s * c[1] + s * s * c[2];
         poly(&self.num) / poly(&self.den)
@@ -151,7 +158,7 @@ impl AnalogSection {
     /// Bilinear transform with pre-warping at `warp_hz`, designed in f64. With s = ω₀·σ the section is
     /// (n₀ + n₁σ + n₂σ²)/(1 + kσ + σ²), and the transform maps σ to (1/g)·(z − 1)/(z + 1).
     /// A second-order denominator is required (every section here has one).
-    pub fn digital(&self, fs_hz: f64) -> StateVariable<f64> {
+    pub(crate) fn digital(&self, fs_hz: f64) -> StateVariable<f64> {
         let [d0, d1, d2] = self.den;
         assert!(d0 > 0.0 && d2 > 0.0, "a second-order section needs den[0], den[2] > 0: {self:?}");
         let w0 = (d0 / d2).sqrt();
@@ -179,25 +186,26 @@ pub fn analog_response(sections: &[AnalogSection], freq_hz: f64) -> C64 {
 }
 
 /// Response of a cascade of digital sections.
-pub fn digital_response(sections: &[StateVariable<f64>], freq_hz: f64, fs_hz: f64) -> C64 {
+#[cfg(test)]
+pub(crate) fn digital_response(sections: &[StateVariable<f64>], freq_hz: f64, fs_hz: f64) -> C64 {
     sections.iter().map(|s| s.response(freq_hz, fs_hz)).product()
 }
 
 /// 2nd-order Butterworth high-pass at `f_hz`: s²/(ω² + ω s/Q + s²), Q = 1/√2.
-pub fn butterworth_high_pass(f_hz: f64) -> AnalogSection {
+pub(crate) fn butterworth_high_pass(f_hz: f64) -> AnalogSection {
     let w = 2.0 * std::f64::consts::PI * f_hz;
     let s2 = 1.0 / (w * w);
     AnalogSection { num: [0.0, 0.0, s2], den: [1.0, std::f64::consts::SQRT_2 / w, s2], warp_hz: f_hz }
 }
 
 /// Low-pass with pole quality `q` at `f_hz`: 1/(1 + s/(Qω) + s²/ω²).
-pub fn low_pass(f_hz: f64, q: f64) -> AnalogSection {
+pub(crate) fn low_pass(f_hz: f64, q: f64) -> AnalogSection {
     let w = 2.0 * std::f64::consts::PI * f_hz;
     AnalogSection { num: [1.0, 0.0, 0.0], den: [1.0, 1.0 / (q * w), 1.0 / (w * w)], warp_hz: f_hz }
 }
 
 /// A 4th-order Butterworth low-pass as two sections (Q = 0.5412 and 1.3066).
-pub fn butterworth_low_pass_4(f_hz: f64) -> [AnalogSection; 2] {
+pub(crate) fn butterworth_low_pass_4(f_hz: f64) -> [AnalogSection; 2] {
     let q = |k: f64| 1.0 / (2.0 * (std::f64::consts::PI * (2.0 * k - 1.0) / 8.0).sin());
     [low_pass(f_hz, q(1.0)), low_pass(f_hz, q(2.0))]
 }

@@ -1,5 +1,5 @@
 //! Values that move together: the state of several scenarios in one AVX register, four in
-//! f64 ([`F64x4`], the reference) or eight in f32 ([`F32x8`], the GPU's arithmetic).
+//! f64 (`Lanes<f64, 4>`, the reference) or eight in f32 (`Lanes<f32, 8>`, the GPU's arithmetic).
 //!
 //! Every operation is the IEEE operation of each lane on its own, in the same order as the
 //! scalar code (Rust fuses a·b + c only where `mul_add` says so), so a scenario integrated in
@@ -19,13 +19,7 @@ use super::real::{Arith, Real};
 /// `N` scenarios' values of one quantity, aligned as one 256-bit register.
 #[repr(C, align(32))]
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Lanes<T, const N: usize>(pub [T; N]);
-
-/// Four f64 lanes: the reference's bundle.
-pub type F64x4 = Lanes<f64, 4>;
-
-/// Eight f32 lanes: the GPU's arithmetic, twice the scenarios per register.
-pub type F32x8 = Lanes<f32, 8>;
+pub(crate) struct Lanes<T, const N: usize>(pub(crate) [T; N]);
 
 // SAFETY: an array of f32 or f64; all-zero bits are 0.0 in every lane.
 unsafe impl<T: Real, const N: usize> bytemuck::Zeroable for Lanes<T, N> {}
@@ -62,13 +56,13 @@ impl<T: Real, const N: usize> Lanes<T, N> {
 
     /// Each lane rounded down (as the scalar `floor`).
     #[inline(always)]
-    pub fn floor(self) -> Self {
+    pub(crate) fn floor(self) -> Self {
         self.map(T::floor)
     }
 
     /// Lane `l`'s value.
     #[inline(always)]
-    pub fn lane(self, l: usize) -> T {
+    pub(crate) fn lane(self, l: usize) -> T {
         self.0[l]
     }
 }
@@ -133,10 +127,6 @@ impl<T: Real, const N: usize> Arith for Lanes<T, N> {
         Lanes([T::from_f64(x); N])
     }
     #[inline(always)]
-    fn sqrt(self) -> Self {
-        self.map(T::sqrt)
-    }
-    #[inline(always)]
     fn abs(self) -> Self {
         self.map(T::abs)
     }
@@ -183,7 +173,6 @@ mod tests {
             assert!(same((-a).lane(l), -x));
             assert!(same(a.abs().lane(l), x.abs()));
             assert!(same(a.max(b).lane(l), x.max(y)));
-            assert!(same(b.sqrt().lane(l), y.sqrt()));
             assert!(same(a.floor().lane(l), x.floor()));
             assert!(same(a.mul_add(b, a).lane(l), x.mul_add(y, x)));
             assert!(same(a.positive_or(a, b).lane(l), x.positive_or(x, y)));

@@ -3,9 +3,9 @@
 //! trapezoid quadrature.
 //! Imports nothing of ridesweep above it.
 
-pub mod decimate;
+pub(crate) mod decimate;
 pub mod filter;
-pub mod lanes;
-pub mod psd;
-pub mod quadrature;
-pub mod real;
+pub(crate) mod lanes;
+pub(crate) mod psd;
+pub(crate) mod quadrature;
+pub(crate) mod real;

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use realfft::{RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex;
 
-pub type C64 = Complex<f64>;
+pub(crate) type C64 = Complex<f64>;
 
 /// Welch estimator for segments of `nperseg` samples at `fs` Hz.
 #[derive(Clone)]
@@ -21,7 +21,7 @@ pub struct Welch {
 }
 
 impl Welch {
-    pub fn new(nperseg: usize, fs: f64) -> Self {
+    pub(crate) fn new(nperseg: usize, fs: f64) -> Self {
         assert!(nperseg >= 2, "a Welch segment needs at least two samples");
         // Periodic Hann: the standard choice for overlapped spectral averaging.
         let window: Vec<f64> =
@@ -33,11 +33,11 @@ impl Welch {
 
     /// Segment length for a frequency resolution of at most `resolution_hz`: the next power
     /// of two of fs / resolution.
-    pub fn nperseg_for(fs: f64, resolution_hz: f64) -> usize {
+    pub(crate) fn nperseg_for(fs: f64, resolution_hz: f64) -> usize {
         ((fs / resolution_hz).ceil() as usize).next_power_of_two()
     }
 
-    pub fn nperseg(&self) -> usize {
+    pub(crate) fn nperseg(&self) -> usize {
         self.nperseg
     }
 
@@ -47,16 +47,16 @@ impl Welch {
     }
 
     /// Number of one-sided bins, DC to Nyquist.
-    pub fn n_bins(&self) -> usize {
+    pub(crate) fn n_bins(&self) -> usize {
         self.nperseg / 2 + 1
     }
 
-    pub fn frequency(&self, bin: usize) -> f64 {
+    pub(crate) fn frequency(&self, bin: usize) -> f64 {
         bin as f64 * self.resolution_hz()
     }
 
     /// The FFT of one Hann-windowed segment, bins DC to Nyquist.
-    pub fn windowed_spectrum(&self, segment: &[f64]) -> Vec<C64> {
+    pub(crate) fn windowed_spectrum(&self, segment: &[f64]) -> Vec<C64> {
         let mut buf: Vec<f64> = segment.iter().zip(&self.window).map(|(x, w)| x * w).collect();
         let mut spectrum = self.fft.make_output_vec();
         self.fft.process(&mut buf, &mut spectrum).expect("sizes from the plan");
@@ -74,7 +74,7 @@ impl Welch {
 
     /// Averaged one-sided cross spectral density S_xy (units² / Hz), E[X conj(Y)].
     /// Returns zeros when the record is shorter than one segment.
-    pub fn cross(&self, x: &[f64], y: &[f64]) -> Vec<C64> {
+    pub(crate) fn cross(&self, x: &[f64], y: &[f64]) -> Vec<C64> {
         assert_eq!(x.len(), y.len());
         let mut acc = vec![C64::new(0.0, 0.0); self.n_bins()];
         let step = self.nperseg / 2;
@@ -94,13 +94,13 @@ impl Welch {
     }
 
     /// The window (periodic Hann, `nperseg` samples).
-    pub fn window(&self) -> &[f64] {
+    pub(crate) fn window(&self) -> &[f64] {
         &self.window
     }
 
     /// The averaged one-sided PSD (units² / Hz) from Σ |X_k|² over `segments` segments
     /// (bins from DC up), made in the sums' own storage; empty before the first segment.
-    pub fn density(&self, mut sums: Vec<f64>, segments: usize) -> Vec<f64> {
+    pub(crate) fn density(&self, mut sums: Vec<f64>, segments: usize) -> Vec<f64> {
         if segments == 0 {
             sums.clear();
             return sums;
@@ -113,7 +113,7 @@ impl Welch {
     }
 
     /// Averaged one-sided PSD (units² / Hz).
-    pub fn auto(&self, x: &[f64]) -> Vec<f64> {
+    pub(crate) fn auto(&self, x: &[f64]) -> Vec<f64> {
         self.cross(x, x).into_iter().map(|c| c.re).collect()
     }
 }

@@ -2,7 +2,7 @@
 //! grids the spectral integrals use.
 
 /// ∫ y dx by the trapezoid rule over points (x, y) in ascending x.
-pub fn trapezoid(points: impl Iterator<Item = (f64, f64)>) -> f64 {
+pub(crate) fn trapezoid(points: impl Iterator<Item = (f64, f64)>) -> f64 {
     let mut total = 0.0;
     let mut prev: Option<(f64, f64)> = None;
     for (x, y) in points {
@@ -15,7 +15,7 @@ pub fn trapezoid(points: impl Iterator<Item = (f64, f64)>) -> f64 {
 }
 
 /// `points` values from `lo` to `hi` in equal ratios: lo·r^k, r = (hi/lo)^(1/(points − 1)).
-pub fn log_spaced(lo: f64, hi: f64, points: usize) -> Vec<f64> {
+pub(crate) fn log_spaced(lo: f64, hi: f64, points: usize) -> Vec<f64> {
     let ratio = (hi / lo).powf(1.0 / (points - 1) as f64);
     (0..points).map(|k| lo * ratio.powi(k as i32)).collect()
 }
@@ -29,7 +29,7 @@ pub fn log_spaced(lo: f64, hi: f64, points: usize) -> Vec<f64> {
 /// Why Simpson in ln x: the spectra are smooth in ln f (resonances a few per cent wide, the
 /// road a power law), so the error falls as h⁴ instead of the trapezoid's h².
 #[derive(Debug, Clone)]
-pub struct LogSimpson {
+pub(crate) struct LogSimpson {
     /// The first grid point with a weight.
     first: usize,
     /// The weights from there on.
@@ -38,7 +38,7 @@ pub struct LogSimpson {
 
 impl LogSimpson {
     /// The rule of ∫ over [a, b] (clipped to the grid) on the grid `x`.
-    pub fn new(x: &[f64], a: f64, b: f64) -> Self {
+    pub(crate) fn new(x: &[f64], a: f64, b: f64) -> Self {
         assert!(x.len() >= 3 && x.len() % 2 == 1, "Simpson's rule needs an odd number of points, got {}", x.len());
         let last = x.len() - 1;
         let h = (x[last] / x[0]).ln() / last as f64;
@@ -73,7 +73,7 @@ impl LogSimpson {
     }
 
     /// ∫ y dx from y at each grid point (`y(k)` is called only where there is a weight).
-    pub fn integrate(&self, y: impl Fn(usize) -> f64) -> f64 {
+    pub(crate) fn integrate(&self, y: impl Fn(usize) -> f64) -> f64 {
         self.weights.iter().enumerate().map(|(i, w)| w * y(self.first + i)).sum()
     }
 }

@@ -8,7 +8,7 @@ use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
 /// A coefficient of a step over `R`: `R` itself, or a scalar that every lane of `R` shares
 /// (converted by a broadcast, so a shared coefficient costs one scalar, not a lane-wide copy).
-pub trait Coef<R>: Copy + Into<R> {}
+pub(crate) trait Coef<R>: Copy + Into<R> {}
 
 impl<R, C: Copy + Into<R>> Coef<R> for C {}
 
@@ -41,7 +41,6 @@ pub trait Arith:
     fn flat_mut(values: &mut [Self]) -> &mut [Self::Scalar];
     /// The value (in every lane).
     fn from_f64(x: f64) -> Self;
-    fn sqrt(self) -> Self;
     fn abs(self) -> Self;
     fn max(self, other: Self) -> Self;
     /// `if_positive` where self > 0, else `otherwise` (lane by lane; `select` in WGSL).
@@ -78,10 +77,6 @@ macro_rules! impl_real {
             #[inline(always)]
             fn from_f64(x: f64) -> Self {
                 x as $t
-            }
-            #[inline(always)]
-            fn sqrt(self) -> Self {
-                <$t>::sqrt(self)
             }
             #[inline(always)]
             fn abs(self) -> Self {

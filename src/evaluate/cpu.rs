@@ -18,7 +18,7 @@ use crate::solve::layout::ModelCoeffs;
 use crate::solve::plan::Plan;
 
 /// The CPU paths: the f64 reference, or the GPU's f32 arithmetic in twice the lanes.
-pub enum CpuEvaluator {
+pub(crate) enum CpuEvaluator {
     Reference,
     F32,
 }
@@ -96,7 +96,7 @@ pub fn run_cpu(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Res
 /// register, as four f64), tasks in parallel: the step at about 1.8× the reference's rate
 /// (whole jobs 1.2–1.6×, their roads and spectra unchanged), within the GPU's tolerances of
 /// it. Results come back in the order given.
-pub fn run_cpu_f32(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+pub(crate) fn run_cpu_f32(plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
     run_lanes::<f32, 8>(plan, scenarios, progress)
 }
 
@@ -153,7 +153,7 @@ fn run_lanes<T: Real, const N: usize>(
 
 /// Evaluate `scenarios` one ride per task at precision `R`, in parallel. Results come back
 /// in the order given.
-pub fn run_cpu_scalar<R: Real>(
+pub(crate) fn run_cpu_scalar<R: Real>(
     plan: &Plan,
     scenarios: &[&Scenario],
     progress: &Progress,

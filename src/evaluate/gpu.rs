@@ -20,10 +20,11 @@ use crate::solve::plan::Plan;
 
 /// The GPU time integration as a sweep evaluator.
 pub struct GpuEvaluator {
-    pub ctx: GpuContext,
+    pub(crate) ctx: GpuContext,
+    /// Time spent in setup, uploads, dispatches and read-backs, summed over the sweep.
     pub timings: GpuTimings,
     /// Host time spent folding chunk results into the rides (s).
-    pub host_s: f64,
+    pub(crate) host_s: f64,
     /// Most scenarios one batch holds (the bindings' limit applies too); tests lower it to
     /// show that results do not depend on how a sweep is cut into batches.
     pub max_batch: usize,

@@ -6,12 +6,12 @@
 
 pub mod cpu;
 pub mod gpu;
-pub mod ring;
+pub(crate) mod ring;
 pub mod spectral;
 
 use crate::error::{Error, Result};
 use crate::progress::Progress;
-pub use crate::scenario::{Backend, Method};
+pub(crate) use crate::scenario::{Backend, Method};
 use crate::scenario::{Scenario, ScenarioResult};
 use crate::solve::plan::Plan;
 
@@ -20,11 +20,13 @@ use crate::solve::plan::Plan;
 pub trait Evaluator {
     /// The backend that runs (never [`Backend::Auto`]).
     fn backend(&self) -> Backend;
+    /// The method it runs: time integration or the spectral path.
     fn method(&self) -> Method;
     /// The GPU adapter, if any.
     fn adapter(&self) -> Option<String> {
         None
     }
+    /// Worker threads it uses on the host.
     fn threads(&self) -> usize {
         rayon::current_num_threads()
     }
@@ -71,7 +73,7 @@ impl Evaluator for Chosen {
 }
 
 /// Refuses a backend that cannot run `method`: the spectral path is the CPU's, in f64.
-pub fn check_pair(backend: Backend, method: Method) -> Result<()> {
+pub(crate) fn check_pair(backend: Backend, method: Method) -> Result<()> {
     if method == Method::Spectral && matches!(backend, Backend::Gpu | Backend::CpuF32) {
         return Err(Error::input("--method spectral runs on the CPU in f64: use --backend cpu or auto"));
     }
@@ -81,7 +83,7 @@ pub fn check_pair(backend: Backend, method: Method) -> Result<()> {
 /// The evaluator of a backend and method choice; refuses the pairs [`check_pair`] refuses.
 /// `auto` takes a hardware GPU, else the f32 CPU lanes (within 10⁻³ of the f64 reference,
 /// and the fastest CPU path); `verbose` says which and why (the probe is silent otherwise).
-pub fn select(backend: Backend, method: Method, verbose: bool) -> Result<Box<dyn Evaluator>> {
+pub(crate) fn select(backend: Backend, method: Method, verbose: bool) -> Result<Box<dyn Evaluator>> {
     check_pair(backend, method)?;
     let evaluator: Box<dyn Evaluator> = match (method, backend) {
         (Method::Spectral, _) => return Ok(Box::new(spectral::SpectralEvaluator)),

@@ -30,7 +30,7 @@ struct Ring {
 }
 
 /// The rings of one batch and which ring each of its scenarios reads.
-pub struct RoadRings {
+pub(crate) struct RoadRings {
     rings: Vec<Ring>,
     /// Each road's ring, and each scenario's.
     index: HashMap<usize, usize>,
@@ -50,7 +50,7 @@ pub struct RoadRings {
 impl RoadRings {
     /// The rings of a batch whose scenarios read road `keys[i]` with parameters `params[i]`
     /// and motion `motions[i]`, integrated `chunk_steps` at a time.
-    pub fn new(
+    pub(crate) fn new(
         plan: &Plan,
         keys: &[usize],
         params: &[ScenarioParams<f64>],
@@ -106,17 +106,17 @@ impl RoadRings {
     }
 
     /// The length of road `key`'s ring (samples; 0 if no scenario reads it).
-    pub fn len_of(&self, key: usize) -> u64 {
+    pub(crate) fn len_of(&self, key: usize) -> u64 {
         self.index.get(&key).map_or(0, |&r| self.rings[r].len)
     }
 
     /// Samples of the device buffer the rings take together.
-    pub fn samples(&self) -> usize {
+    pub(crate) fn samples(&self) -> usize {
         self.rings.iter().map(|r| r.len as usize).sum()
     }
 
     /// Point each scenario at its ring.
-    pub fn place(&self, params: &mut [ScenarioParams<f64>]) {
+    pub(crate) fn place(&self, params: &mut [ScenarioParams<f64>]) {
         for (p, &r) in params.iter_mut().zip(&self.ring_of) {
             p.road_offset = self.rings[r].offset as u32;
             p.road_len = self.rings[r].len as u32;
@@ -128,7 +128,7 @@ impl RoadRings {
     /// `at` of the device's road buffer, each ring filled as far ahead as it holds once a ride
     /// needs a sample it has not written yet. Errors where a ring cannot hold what its rides
     /// span.
-    pub fn advance(
+    pub(crate) fn advance(
         &mut self,
         plan: &Plan,
         steps: u32,

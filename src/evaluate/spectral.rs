@@ -89,7 +89,7 @@ impl Evaluator for SpectralEvaluator {
 }
 
 /// Every scenario's expected metrics without the band shares: what a fit evaluates.
-pub fn expected_rides(plan: &Plan, scenarios: &[&Scenario]) -> Vec<RideMetrics> {
+pub(crate) fn expected_rides(plan: &Plan, scenarios: &[&Scenario]) -> Vec<RideMetrics> {
     per_response(plan, scenarios, |_| (), |s, r, _| expected_metrics(plan, s, r, &plan.welch))
 }
 
@@ -105,7 +105,7 @@ fn response_key(s: &Scenario) -> ResponseKey {
 /// speed), and dropped once their scenarios are done;
 /// the road-input tables are shared by design points of one layout, the frequency grids and
 /// weightings by all design points at one speed.
-pub fn per_response<P, T: Send>(
+pub(crate) fn per_response<P, T: Send>(
     plan: &Plan,
     scenarios: &[&Scenario],
     prepare: impl Fn(&SpeedResponse) -> P + Sync,
@@ -191,12 +191,12 @@ pub fn per_response<P, T: Send>(
 /// a Gaussian with its spectrum. The factor is the ratio for the unfiltered square of a
 /// Gaussian, (κ − 1)/2 with κ = 15 its kurtosis: an upper estimate, since filtering moves the
 /// process towards Gaussian.
-pub const SQUARED_AXIS_VARIANCE_FACTOR: f64 = 7.0;
+pub(crate) const SQUARED_AXIS_VARIANCE_FACTOR: f64 = 7.0;
 
 /// Variance factor of a Welch band power (Hann window, 50 % overlap) over the mean square of
 /// the band-passed signal: the summed squared windows weight time by 1 − ½·sin²(2πt/N), whose
 /// mean square over its squared mean is 0.59375/0.5625.
-pub const WELCH_HANN_VARIANCE_FACTOR: f64 = 0.59375 / 0.5625;
+pub(crate) const WELCH_HANN_VARIANCE_FACTOR: f64 = 0.59375 / 0.5625;
 
 /// The predicted standard deviation over road realisations (seeds) of each metric of each
 /// scenario's ride, by metric name, from the output spectra of the linear model: what one

@@ -35,7 +35,7 @@ pub enum AxisDefinition {
 }
 
 impl AxisDefinition {
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Self::Iso => "iso",
             Self::Paper => "paper",
@@ -44,7 +44,7 @@ impl AxisDefinition {
 
     /// The unit suffix of an axis's columns: rotations are rad/s² by ISO's definition, the
     /// paper's lever-armed rotations m/s².
-    pub fn unit(self, axis: IsoAxis) -> &'static str {
+    pub(crate) fn unit(self, axis: IsoAxis) -> &'static str {
         match (self, axis.point()) {
             (Self::Iso, super::comfort::MeasurementPoint::SeatRotational) => "rad_s2",
             _ => "m_s2",
@@ -61,9 +61,9 @@ impl fmt::Display for AxisDefinition {
 /// The axes a run reads: the definition, and for ISO's whether a tilted accelerometer's
 /// gravity component is part of the horizontal axes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct AxisReading {
-    pub definition: AxisDefinition,
-    pub tilt_gravity: bool,
+pub(crate) struct AxisReading {
+    pub(crate) definition: AxisDefinition,
+    pub(crate) tilt_gravity: bool,
 }
 
 impl Default for AxisReading {
@@ -75,15 +75,15 @@ impl Default for AxisReading {
 /// One DOF's part in an axis: the gains on its acceleration, its displacement and its
 /// squared rate (the paper's x and y only).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MotionTerm {
-    pub dof: usize,
-    pub accel: f64,
-    pub displacement: f64,
-    pub rate_squared: f64,
+pub(crate) struct MotionTerm {
+    pub(crate) dof: usize,
+    pub(crate) accel: f64,
+    pub(crate) displacement: f64,
+    pub(crate) rate_squared: f64,
 }
 
 /// Terms per axis at most (a vertical axis reads heave, pitch and roll).
-pub const MAX_AXIS_TERMS: usize = 3;
+pub(crate) const MAX_AXIS_TERMS: usize = 3;
 
 impl MotionTerm {
     fn accel(dof: usize, gain: f64) -> Self {
@@ -93,16 +93,16 @@ impl MotionTerm {
 
 /// A measurement point on the body from the centre of mass (m): forward, left, up.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BodyPoint {
-    pub x_m: f64,
-    pub y_m: f64,
-    pub z_m: f64,
+pub(crate) struct BodyPoint {
+    pub(crate) x_m: f64,
+    pub(crate) y_m: f64,
+    pub(crate) z_m: f64,
 }
 
 impl AxisReading {
     /// The point an axis is read at by ISO's definition: the seat pan, the backrest or the
     /// floor under the feet (the seat's rotations at the seat pan).
-    pub fn point(params: &Params, axis: IsoAxis) -> BodyPoint {
+    pub(crate) fn point(params: &Params, axis: IsoAxis) -> BodyPoint {
         use super::comfort::MeasurementPoint as P;
         let s = &params.seat;
         let seat = BodyPoint { x_m: s.g, y_m: s.h, z_m: s.h_s };
@@ -116,7 +116,7 @@ impl AxisReading {
 
     /// The linear form of `axis` in the model's motion (at most [`MAX_AXIS_TERMS`] terms;
     /// every x axis also adds the longitudinal acceleration).
-    pub fn form(&self, params: &Params, axis: IsoAxis) -> Vec<MotionTerm> {
+    pub(crate) fn form(&self, params: &Params, axis: IsoAxis) -> Vec<MotionTerm> {
         match self.definition {
             AxisDefinition::Iso => self.iso_form(params, axis),
             AxisDefinition::Paper => paper_form(params, axis),

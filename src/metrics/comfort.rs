@@ -28,7 +28,7 @@ pub enum IsoAxis {
 }
 
 impl IsoAxis {
-    pub const ALL: [IsoAxis; 12] = [
+    pub(crate) const ALL: [IsoAxis; 12] = [
         Self::SeatX,
         Self::SeatY,
         Self::SeatZ,
@@ -43,7 +43,7 @@ impl IsoAxis {
         Self::FeetZ,
     ];
 
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Self::SeatX => "seat_x",
             Self::SeatY => "seat_y",
@@ -61,7 +61,7 @@ impl IsoAxis {
     }
 
     /// The comfort weighting ISO 2631-1 prescribes for the axis.
-    pub fn weighting(self) -> Weighting {
+    pub(crate) fn weighting(self) -> Weighting {
         match self {
             Self::SeatX | Self::SeatY | Self::BackY | Self::BackZ => Weighting::Wd,
             Self::SeatZ | Self::FeetX | Self::FeetY | Self::FeetZ => Weighting::Wk,
@@ -71,7 +71,7 @@ impl IsoAxis {
     }
 
     /// The comfort axis factor k of ISO 2631-1 §8.2.
-    pub fn comfort_factor(self) -> f64 {
+    pub(crate) fn comfort_factor(self) -> f64 {
         match self {
             Self::SeatX | Self::SeatY | Self::SeatZ => 1.0,
             Self::SeatRx => 0.63,
@@ -86,7 +86,7 @@ impl IsoAxis {
     }
 
     /// The axes the paper weights by Wf for motion sickness (Section 2.3, factors 1).
-    pub fn in_motion_sickness(self) -> bool {
+    pub(crate) fn in_motion_sickness(self) -> bool {
         matches!(self, Self::SeatZ | Self::BackZ | Self::FeetZ | Self::SeatRx | Self::SeatRy)
     }
 }
@@ -110,7 +110,7 @@ impl FromStr for IsoAxis {
 /// The measurement points of ISO 2631-1 §8.2 (the seat's rotational axes count as a point).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "snake_case")]
-pub enum MeasurementPoint {
+pub(crate) enum MeasurementPoint {
     Seat,
     SeatRotational,
     Back,
@@ -118,9 +118,9 @@ pub enum MeasurementPoint {
 }
 
 impl MeasurementPoint {
-    pub const ALL: [MeasurementPoint; 4] = [Self::Seat, Self::SeatRotational, Self::Back, Self::Feet];
+    pub(crate) const ALL: [MeasurementPoint; 4] = [Self::Seat, Self::SeatRotational, Self::Back, Self::Feet];
 
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Self::Seat => "seat",
             Self::SeatRotational => "seat_rot",
@@ -131,7 +131,7 @@ impl MeasurementPoint {
 }
 
 impl IsoAxis {
-    pub fn point(self) -> MeasurementPoint {
+    pub(crate) fn point(self) -> MeasurementPoint {
         match self {
             Self::SeatX | Self::SeatY | Self::SeatZ => MeasurementPoint::Seat,
             Self::SeatRx | Self::SeatRy | Self::SeatRz => MeasurementPoint::SeatRotational,
@@ -143,7 +143,7 @@ impl IsoAxis {
 
 /// Point vibration total values (ISO 2631-1 §8.2): root-sum-of-squares of k·a_w,rms over the
 /// axes of each point present.
-pub fn point_vibration_total_values(weighted_rms: &[(IsoAxis, f64)]) -> Vec<(MeasurementPoint, f64)> {
+pub(crate) fn point_vibration_total_values(weighted_rms: &[(IsoAxis, f64)]) -> Vec<(MeasurementPoint, f64)> {
     MeasurementPoint::ALL
         .into_iter()
         .filter_map(|p| {
@@ -154,14 +154,14 @@ pub fn point_vibration_total_values(weighted_rms: &[(IsoAxis, f64)]) -> Vec<(Mea
 }
 
 /// Overall vibration total value: root-sum-of-squares of k·a_w,rms over the given axes.
-pub fn ovtv(weighted_rms: &[(IsoAxis, f64)]) -> f64 {
+pub(crate) fn ovtv(weighted_rms: &[(IsoAxis, f64)]) -> f64 {
     weighted_rms.iter().map(|(axis, rms)| (axis.comfort_factor() * rms).powi(2)).sum::<f64>().sqrt()
 }
 
 /// The comfort levels of the paper's Table 1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "snake_case")]
-pub enum ComfortLevel {
+pub(crate) enum ComfortLevel {
     Comfortable,
     ALittleUncomfortable,
     RelativelyUncomfortable,
@@ -171,10 +171,10 @@ pub enum ComfortLevel {
 }
 
 /// Upper OVTV limits (m/s²) of the first five levels of Table 1.
-pub const COMFORT_THRESHOLDS_M_S2: [f64; 5] = [0.315, 0.580, 0.920, 1.460, 2.250];
+pub(crate) const COMFORT_THRESHOLDS_M_S2: [f64; 5] = [0.315, 0.580, 0.920, 1.460, 2.250];
 
 impl ComfortLevel {
-    pub const ALL: [ComfortLevel; 6] = [
+    pub(crate) const ALL: [ComfortLevel; 6] = [
         Self::Comfortable,
         Self::ALittleUncomfortable,
         Self::RelativelyUncomfortable,
@@ -184,12 +184,12 @@ impl ComfortLevel {
     ];
 
     /// The level of an OVTV (m/s²); a value on a boundary belongs to the level above.
-    pub fn of(ovtv_m_s2: f64) -> Self {
+    pub(crate) fn of(ovtv_m_s2: f64) -> Self {
         let index = COMFORT_THRESHOLDS_M_S2.iter().filter(|&&t| ovtv_m_s2 >= t).count();
         Self::ALL[index]
     }
 
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Self::Comfortable => "comfortable",
             Self::ALittleUncomfortable => "a_little_uncomfortable",

@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::dsp::real::Arith;
 
 /// Integration time of the running RMS behind MTVV (s), ISO 2631-1 §6.3.1.
-pub const RUNNING_RMS_TAU_S: f64 = 1.0;
+pub(crate) const RUNNING_RMS_TAU_S: f64 = 1.0;
 
 /// Partial sums of one weighted channel. Shared layout with `shaders/common.wgsl`.
 #[repr(C)]
@@ -32,20 +32,20 @@ unsafe impl Pod for DoseSums<f64> {}
 
 /// Smoothing factor of the running mean square per sample: ms ← ms + α(a² − ms) with
 /// α = 1 − e^(−Δt/τ), exact for the continuous exponential window at the samples.
-pub fn running_ms_alpha(dt_s: f64) -> f64 {
+pub(crate) fn running_ms_alpha(dt_s: f64) -> f64 {
     1.0 - (-dt_s / RUNNING_RMS_TAU_S).exp()
 }
 
 /// Advance the running mean square by one sample (always, so it is settled when
 /// measurement starts).
 #[inline(always)]
-pub fn running_ms_step<R: Arith>(running_ms: &mut R, alpha: R, a: R) {
+pub(crate) fn running_ms_step<R: Arith>(running_ms: &mut R, alpha: R, a: R) {
     *running_ms = alpha.mul_add(a * a - *running_ms, *running_ms);
 }
 
 /// Add one measured sample to the partial sums.
 #[inline(always)]
-pub fn dose_step<R: Arith>(sums: &mut DoseSums<R>, running_ms: R, a: R) {
+pub(crate) fn dose_step<R: Arith>(sums: &mut DoseSums<R>, running_ms: R, a: R) {
     let a2 = a * a;
     sums.sum_sq += a2;
     sums.sum_q4 = a2.mul_add(a2, sums.sum_q4);
@@ -55,7 +55,7 @@ pub fn dose_step<R: Arith>(sums: &mut DoseSums<R>, running_ms: R, a: R) {
 
 impl DoseSums<f64> {
     /// Dose values of `samples` samples at step `dt_s`.
-    pub fn values(&self, samples: u64, dt_s: f64) -> DoseValues {
+    pub(crate) fn values(&self, samples: u64, dt_s: f64) -> DoseValues {
         let rms = (self.sum_sq / samples.max(1) as f64).sqrt();
         DoseValues {
             rms,
@@ -68,15 +68,15 @@ impl DoseSums<f64> {
 
 /// Dose values of one weighted channel (m/s², VDV in m/s^1.75).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct DoseValues {
-    pub rms: f64,
-    pub vdv: f64,
-    pub mtvv: f64,
-    pub crest_factor: f64,
+pub(crate) struct DoseValues {
+    pub(crate) rms: f64,
+    pub(crate) vdv: f64,
+    pub(crate) mtvv: f64,
+    pub(crate) crest_factor: f64,
 }
 
 /// Stream a whole signal through the dose step (used by `evaluate` and the closed-form tests).
-pub fn dose_of(signal: &[f64], dt_s: f64) -> DoseValues {
+pub(crate) fn dose_of(signal: &[f64], dt_s: f64) -> DoseValues {
     let alpha = running_ms_alpha(dt_s);
     let mut sums = DoseSums::<f64>::default();
     let mut running = 0.0;

@@ -8,36 +8,36 @@
 use serde::Serialize;
 
 /// The reference day (s): A(8) is the exposure of eight hours.
-pub const REFERENCE_DAY_S: f64 = 8.0 * 3600.0;
+pub(crate) const REFERENCE_DAY_S: f64 = 8.0 * 3600.0;
 /// Article 3: daily exposure action and limit values, A(8) (m/s²) and VDV (m/s^1.75).
-pub const A8_ACTION_M_S2: f64 = 0.5;
-pub const A8_LIMIT_M_S2: f64 = 1.15;
-pub const VDV_ACTION_M_S175: f64 = 9.1;
-pub const VDV_LIMIT_M_S175: f64 = 21.0;
+pub(crate) const A8_ACTION_M_S2: f64 = 0.5;
+pub(crate) const A8_LIMIT_M_S2: f64 = 1.15;
+pub(crate) const VDV_ACTION_M_S175: f64 = 9.1;
+pub(crate) const VDV_LIMIT_M_S175: f64 = 21.0;
 /// The Annex's factor on the horizontal axes of a seated worker.
-pub const HORIZONTAL_FACTOR: f64 = 1.4;
+pub(crate) const HORIZONTAL_FACTOR: f64 = 1.4;
 
 /// One ride's daily exposure, as if a working day were spent on it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DailyExposure {
     /// A(8) of an eight-hour day of this ride: its basis value (m/s²).
-    pub a8_m_s2: f64,
+    pub(crate) a8_m_s2: f64,
     /// Hours of this ride a day that reach the exposure action value (A(8) = 0.5 m/s²).
     pub hours_to_eav_h: f64,
     /// Hours that reach the exposure limit value (A(8) = 1.15 m/s²).
-    pub hours_to_elv_h: f64,
+    pub(crate) hours_to_elv_h: f64,
     /// The VDV basis scaled to an eight-hour day (m/s^1.75).
-    pub vdv_8h_m_s175: f64,
+    pub(crate) vdv_8h_m_s175: f64,
     /// Hours of this ride a day that reach the VDV action value (9.1 m/s^1.75).
     pub hours_to_vdv_eav_h: f64,
     /// Hours that reach the VDV limit value (21 m/s^1.75).
-    pub hours_to_vdv_elv_h: f64,
+    pub(crate) hours_to_vdv_elv_h: f64,
 }
 
 impl DailyExposure {
     /// From the seat's weighted RMS `aw_m_s2` and VDVs `vdv_m_s175` (x, y, z) over a ride of
     /// `duration_s`. An axis a path cannot give (NaN) does not count towards its basis.
-    pub fn of(aw_m_s2: [f64; 3], vdv_m_s175: [f64; 3], duration_s: f64) -> Self {
+    pub(crate) fn of(aw_m_s2: [f64; 3], vdv_m_s175: [f64; 3], duration_s: f64) -> Self {
         let basis = |v: [f64; 3]| {
             [HORIZONTAL_FACTOR * v[0], HORIZONTAL_FACTOR * v[1], v[2]]
                 .into_iter()
@@ -49,7 +49,7 @@ impl DailyExposure {
 
     /// From an eight-hour day's A(8) and VDV: A(8) grows as the square root of the hours, VDV
     /// as the fourth root.
-    pub fn of_day(a8_m_s2: f64, vdv_8h_m_s175: f64) -> Self {
+    pub(crate) fn of_day(a8_m_s2: f64, vdv_8h_m_s175: f64) -> Self {
         let day_h = REFERENCE_DAY_S / 3600.0;
         DailyExposure {
             a8_m_s2,

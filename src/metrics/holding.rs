@@ -10,28 +10,28 @@ use statrs::function::erf::erfc;
 use crate::model::N_WHEEL;
 
 /// The axles, in the order of every per-axle array here.
-pub const AXLES: [&str; 2] = ["front", "rear"];
+pub(crate) const AXLES: [&str; 2] = ["front", "rear"];
 
 /// A common road-holding guideline: the RMS dynamic tyre load at most a third of the static
 /// load, so that a Gaussian load leaves the road less than Φ(−3) = 0.13 % of the time
 /// (Mitschke & Wallentowitz, Dynamik der Kraftfahrzeuge, the 3σ rule for the wheel load).
-pub const TYRE_LOAD_RATIO_GUIDELINE: f64 = 1.0 / 3.0;
+pub(crate) const TYRE_LOAD_RATIO_GUIDELINE: f64 = 1.0 / 3.0;
 
 /// Above this probability or fraction of lift-off or of a travel past the stops a scenario is
 /// outside the linear model: its linear tyre pulls on the road, or its travel passes the stops
 /// the model does not have, often enough to matter for its metrics.
-pub const LINEAR_MODEL_LIMIT: f64 = 1e-3;
+pub(crate) const LINEAR_MODEL_LIMIT: f64 = 1e-3;
 
 /// Road holding of one ride, per axle ([`AXLES`]). The peaks and fractions need a time
 /// history, the Gaussian probabilities a spectral solution: each path leaves the other's `None`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RoadHolding {
     /// RMS of the dynamic tyre load over the static load of the same wheel.
-    pub tyre_load_rms_ratio: [f64; 2],
+    pub(crate) tyre_load_rms_ratio: [f64; 2],
     /// RMS suspension travel from static, body corner minus wheel (m).
-    pub suspension_travel_rms_m: [f64; 2],
+    pub(crate) suspension_travel_rms_m: [f64; 2],
     /// Largest |travel| from static (m): the time path.
-    pub suspension_travel_peak_m: Option<[f64; 2]>,
+    pub(crate) suspension_travel_peak_m: Option<[f64; 2]>,
     /// Fraction of the measured time without contact force (the wheel in flight; a linear
     /// tyre: its force tensile): the time path.
     pub lift_off_fraction: Option<[f64; 2]>,
@@ -39,10 +39,10 @@ pub struct RoadHolding {
     /// would be): the time path.
     pub bump_stop_fraction: Option<[f64; 2]>,
     /// Gaussian probability that the tyre force is tensile, Φ(−1/ratio): the spectral path.
-    pub lift_off_probability: Option<[f64; 2]>,
+    pub(crate) lift_off_probability: Option<[f64; 2]>,
     /// Gaussian probability that the travel passes the jounce or the rebound limit: the
     /// spectral path.
-    pub bump_stop_probability: Option<[f64; 2]>,
+    pub(crate) bump_stop_probability: Option<[f64; 2]>,
 }
 
 /// The larger of each axle's two wheels (front right and left, rear right and left).
@@ -51,7 +51,7 @@ fn per_axle(wheels: [f64; N_WHEEL]) -> [f64; 2] {
 }
 
 /// Φ(−x), the upper tail of the standard normal distribution.
-pub fn normal_tail(x: f64) -> f64 {
+pub(crate) fn normal_tail(x: f64) -> f64 {
     0.5 * erfc(x / std::f64::consts::SQRT_2)
 }
 
@@ -63,7 +63,7 @@ impl RoadHolding {
 
     /// Every value of `holding` by its column name (NaN where it has none, or where there is
     /// no holding at all: measured signals), front then rear of each metric.
-    pub fn named(holding: Option<&RoadHolding>) -> Vec<(String, f64)> {
+    pub(crate) fn named(holding: Option<&RoadHolding>) -> Vec<(String, f64)> {
         let none = [f64::NAN; 2];
         let get = |f: fn(&RoadHolding) -> Option<[f64; 2]>| holding.and_then(f).unwrap_or(none);
         let metrics: [(&str, &str, [f64; 2]); 7] = [
@@ -88,7 +88,7 @@ impl RoadHolding {
     /// tyre force (N²), Σ s² of the travel (m²), the largest |s| (m), the steps without
     /// contact force and those past a stop; `static_load_n` the wheels' static loads.
     #[allow(clippy::too_many_arguments)]
-    pub fn from_time(
+    pub(crate) fn from_time(
         tyre_load_sum_sq: &[f64; N_WHEEL],
         travel_sum_sq: &[f64; N_WHEEL],
         travel_peak_m: &[f64; N_WHEEL],
@@ -111,7 +111,7 @@ impl RoadHolding {
 
     /// From the expected variances of a stationary Gaussian ride, per wheel: of the dynamic
     /// tyre force (N²) and of the travel (m²); `travel_limits_m` (jounce, rebound) per wheel.
-    pub fn from_variances(
+    pub(crate) fn from_variances(
         tyre_force_var: &[f64; N_WHEEL],
         travel_var: &[f64; N_WHEEL],
         static_load_n: &[f64; N_WHEEL],

@@ -23,45 +23,45 @@ use crate::error::{Error, Result};
 
 /// Per-column results; keys that do not apply are null.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct ColumnReport {
+pub(crate) struct ColumnReport {
     /// The column's mean, removed before everything else (m/s², rad/s² for rotational axes).
-    pub mean: f64,
+    pub(crate) mean: f64,
     /// Unweighted RMS of the column less its mean (m/s², rad/s² for rotational axes).
-    pub rms: f64,
-    pub weighting: Option<String>,
-    pub axis: Option<String>,
-    pub weighted_rms: Option<f64>,
-    pub vdv: Option<f64>,
-    pub mtvv: Option<f64>,
-    pub crest_factor: Option<f64>,
+    pub(crate) rms: f64,
+    pub(crate) weighting: Option<String>,
+    pub(crate) axis: Option<String>,
+    pub(crate) weighted_rms: Option<f64>,
+    pub(crate) vdv: Option<f64>,
+    pub(crate) mtvv: Option<f64>,
+    pub(crate) crest_factor: Option<f64>,
     /// MSDV (m/s^1.5) through Wf.
-    pub msdv: Option<f64>,
+    pub(crate) msdv: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct EvaluateReport {
-    pub fs_hz: f64,
-    pub samples: usize,
-    pub duration_s: f64,
-    pub columns: serde_json::Map<String, serde_json::Value>,
+pub(crate) struct EvaluateReport {
+    pub(crate) fs_hz: f64,
+    pub(crate) samples: usize,
+    pub(crate) duration_s: f64,
+    pub(crate) columns: serde_json::Map<String, serde_json::Value>,
     /// Point vibration total values of the mapped points (m/s²).
-    pub point_vtv: serde_json::Map<String, serde_json::Value>,
-    pub ovtv: Option<f64>,
-    pub comfort_level: Option<String>,
+    pub(crate) point_vtv: serde_json::Map<String, serde_json::Value>,
+    pub(crate) ovtv: Option<f64>,
+    pub(crate) comfort_level: Option<String>,
     /// MSDV of the column mapped to seat_z through Wf (m/s^1.5).
-    pub msdv_z: Option<f64>,
+    pub(crate) msdv_z: Option<f64>,
     /// ISO 2631-1 Annex D's MSI: K_m·MSDV_z (%).
-    pub msi_iso_pct: Option<f64>,
+    pub(crate) msi_iso_pct: Option<f64>,
     /// The paper's total over the mapped vertical and rotational Wf channels (m/s^1.5).
-    pub msdv: Option<f64>,
+    pub(crate) msdv: Option<f64>,
     /// The paper's MSI: K_m times its total (%).
-    pub msi_pct: Option<f64>,
+    pub(crate) msi_pct: Option<f64>,
     /// The axes the paper's total sums, comma-separated.
-    pub msdv_axes: Option<String>,
+    pub(crate) msdv_axes: Option<String>,
     /// MSDV of the column mapped to seat_x through Wf (fore-aft sickness; not in the total).
-    pub msdv_x: Option<f64>,
+    pub(crate) msdv_x: Option<f64>,
     /// ISO 2631-5 spinal dose of the column mapped to seat_z (its mean removed first).
-    pub spinal_dose: Option<SpinalDose>,
+    pub(crate) spinal_dose: Option<SpinalDose>,
 }
 
 /// Lowest sampling rate for the spinal dose: twice the top of ISO 2631-5's 80 Hz band.
@@ -84,14 +84,14 @@ fn spinal_dose(signal: &[f64], fs_hz: f64, column: &str) -> Result<SpinalDose> {
 }
 
 /// Time a weighting needs to settle from rest (s): 1/f1 of its band-limiting high-pass.
-pub fn settling_time_s(w: Weighting) -> f64 {
+pub(crate) fn settling_time_s(w: Weighting) -> f64 {
     1.0 / w.params().f1
 }
 
 /// Wf through the decimated path the sweeps use: anti-alias, keep every R-th sample, Wf at
 /// the decimated rate. Returns the weighted samples and their spacing (s). The filters start
 /// at rest: [`evaluate`] primes them ([`primed`]).
-pub fn sickness_weighted(signal: &[f64], fs_hz: f64) -> (Vec<f64>, f64) {
+pub(crate) fn sickness_weighted(signal: &[f64], fs_hz: f64) -> (Vec<f64>, f64) {
     let dec = Decimation::for_rate(fs_hz);
     let mut anti_alias = SosFilter::new(dec.anti_alias.to_vec());
     let mut wf = SosFilter::new(Weighting::Wf.digital_sections(dec.output_rate_hz));
@@ -111,7 +111,7 @@ pub fn sickness_weighted(signal: &[f64], fs_hz: f64) -> (Vec<f64>, f64) {
 /// of at rest. For a record of whole periods that is the steady state (from rest, the
 /// build-up costs a 0.16 Hz wave 1.5 % of its MSDV over 125 s); for another the join leaves a
 /// transient of about that size. Returns the padded signal and n.
-pub fn primed(signal: &[f64], fs_hz: f64, settle_s: f64, multiple: usize) -> (Vec<f64>, usize) {
+pub(crate) fn primed(signal: &[f64], fs_hz: f64, settle_s: f64, multiple: usize) -> (Vec<f64>, usize) {
     let wanted = (settle_s * fs_hz).ceil() as usize;
     let n = (wanted.min(signal.len()) / multiple) * multiple;
     let (tail, first) = (&signal[signal.len() - n..], signal.first().copied().unwrap_or(0.0));
@@ -159,7 +159,7 @@ fn check_weighting(w: Weighting, fs_hz: f64, duration_s: f64, column: &str) -> R
 
 /// Evaluate `signals` at `fs_hz`: every column by `weighting` if given, mapped columns by
 /// their axis's ISO weighting, with OVTV, comfort level, MSDV and MSI over the mapped axes.
-pub fn evaluate(
+pub(crate) fn evaluate(
     signals: &Signals,
     fs_hz: f64,
     weighting: Option<Weighting>,

@@ -3,14 +3,14 @@
 //! suspension travel beside them; the metrics of one ride, and of measured signals.
 
 pub mod axes;
-pub mod comfort;
+pub(crate) mod comfort;
 pub mod dose;
 pub mod exposure;
 pub mod holding;
-pub mod measured;
+pub(crate) mod measured;
 pub mod organs;
 pub mod ride;
-pub mod sickness;
-pub mod signals;
+pub(crate) mod sickness;
+pub(crate) mod signals;
 pub mod spine;
 pub mod weighting;

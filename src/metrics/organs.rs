@@ -12,23 +12,25 @@ use crate::ensure;
 use crate::error::{Error, Result};
 use crate::model::params::Segment;
 
-pub const DEFAULT_ORGANS_TOML: &str = include_str!("../../data/organs.toml");
+pub(crate) const DEFAULT_ORGANS_TOML: &str = include_str!("../../data/organs.toml");
 
 /// One organ of the paper's Table 2.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Organ {
     /// Shared with every ride's exposure (one per organ per ride: no copy of the name each).
-    pub name: Arc<str>,
+    pub(crate) name: Arc<str>,
     /// Natural-frequency band [lo, hi] (Hz).
     pub band_hz: [f64; 2],
     /// The model segment whose vertical acceleration stands for the organ.
     pub segment: Segment,
 }
 
+/// The organs whose vibration risk is read from PSD peaks, as in `data/organs.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OrganTable {
+    /// Each organ: its natural-frequency band and the segment that stands for it.
     pub organ: Vec<Organ>,
 }
 
@@ -39,12 +41,12 @@ impl Default for OrganTable {
 }
 
 impl OrganTable {
-    pub fn load(path: &Path) -> Result<Self> {
+    pub(crate) fn load(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
         Self::parse(&text, &path.display().to_string())
     }
 
-    pub fn parse(text: &str, origin: &str) -> Result<Self> {
+    pub(crate) fn parse(text: &str, origin: &str) -> Result<Self> {
         // Deserialised from the text (not the parsed table) so an error has its line.
         let table: OrganTable = toml::from_str(text).map_err(|e: toml::de::Error| {
             let line = e.span().map(|span| text[..span.start].matches('\n').count() + 1);
@@ -66,13 +68,13 @@ impl OrganTable {
     }
 
     /// Highest band edge (Hz): the PSD is kept up to here.
-    pub fn max_frequency_hz(&self) -> f64 {
+    pub(crate) fn max_frequency_hz(&self) -> f64 {
         self.organ.iter().map(|o| o.band_hz[1]).fold(0.0, f64::max)
     }
 
     /// The last bin of `welch` a kept spectrum needs: one past the highest band edge, at most
     /// Nyquist.
-    pub fn top_bin(&self, welch: &Welch) -> usize {
+    pub(crate) fn top_bin(&self, welch: &Welch) -> usize {
         let past_top = (self.max_frequency_hz() / welch.resolution_hz()).ceil() as usize + 1;
         past_top.min(welch.n_bins() - 1)
     }
@@ -80,27 +82,32 @@ impl OrganTable {
 
 /// One organ's exposure.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct OrganExposure {
-    pub organ: Arc<str>,
-    pub segment: Segment,
-    pub band_lo_hz: f64,
-    pub band_hi_hz: f64,
+pub(crate) struct OrganExposure {
+    pub(crate) organ: Arc<str>,
+    pub(crate) segment: Segment,
+    pub(crate) band_lo_hz: f64,
+    pub(crate) band_hi_hz: f64,
     /// Frequency of the PSD peak inside the band (Hz).
-    pub peak_freq_hz: f64,
+    pub(crate) peak_freq_hz: f64,
     /// The PSD peak inside the band (m²/s⁴/Hz).
-    pub peak_psd_m2_s4_hz: f64,
+    pub(crate) peak_psd_m2_s4_hz: f64,
     /// Whether the peak is the band's first or last bin: the band's edge on a slope, no
     /// resonance inside it.
-    pub peak_at_band_edge: bool,
+    pub(crate) peak_at_band_edge: bool,
     /// ∫ PSD over the band (m²/s⁴).
-    pub band_power_m2_s4: f64,
+    pub(crate) band_power_m2_s4: f64,
     /// RMS of the segment's vertical acceleration, all frequencies (m/s²).
-    pub rms_m_s2: f64,
+    pub(crate) rms_m_s2: f64,
 }
 
 /// Organ exposures from per-segment PSDs (indexed like [`SEGMENTS`], bins of `welch`) and
 /// per-segment RMS values.
-pub fn organ_exposures(table: &OrganTable, welch: &Welch, psd: &[Vec<f64>], rms_m_s2: &[f64]) -> Vec<OrganExposure> {
+pub(crate) fn organ_exposures(
+    table: &OrganTable,
+    welch: &Welch,
+    psd: &[Vec<f64>],
+    rms_m_s2: &[f64],
+) -> Vec<OrganExposure> {
     table
         .organ
         .iter()

@@ -25,6 +25,7 @@ pub const SIMULATED_AXES: [IsoAxis; N_AXIS] = [
     IsoAxis::FeetY,
     IsoAxis::FeetZ,
 ];
+/// The simulated ISO axes: seat x, y, z, rx, ry, backrest x, y, z and feet x, y, z.
 pub const N_AXIS: usize = 11;
 
 /// The place of a simulated axis in [`SIMULATED_AXES`] (seat rz is not simulated).
@@ -34,20 +35,21 @@ pub fn simulated_index(axis: IsoAxis) -> usize {
 /// The Wf channels: the paper's five (seat z, back z, feet z, rx, ry), then seat fore-aft.
 pub const SICKNESS_AXES: [IsoAxis; N_SICK] =
     [IsoAxis::SeatZ, IsoAxis::BackZ, IsoAxis::FeetZ, IsoAxis::SeatRx, IsoAxis::SeatRy, FORE_AFT_AXIS];
+/// Channels of the motion-sickness (Wf) dose.
 pub const N_SICK: usize = 6;
 /// MSDV and MSI after `t_s` seconds of riding: the total's (the paper's) and the seat's
 /// vertical axis's (ISO's).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct DosePoint {
-    pub t_s: f64,
-    pub msdv_m_s15: f64,
-    pub msi_pct: f64,
-    pub msdv_seat_z_m_s15: f64,
-    pub msi_iso_pct: f64,
+pub(crate) struct DosePoint {
+    pub(crate) t_s: f64,
+    pub(crate) msdv_m_s15: f64,
+    pub(crate) msi_pct: f64,
+    pub(crate) msdv_seat_z_m_s15: f64,
+    pub(crate) msi_iso_pct: f64,
 }
 
 impl DosePoint {
-    pub fn new(t_s: f64, msdv_m_s15: f64, msdv_seat_z_m_s15: f64) -> Self {
+    pub(crate) fn new(t_s: f64, msdv_m_s15: f64, msdv_seat_z_m_s15: f64) -> Self {
         DosePoint {
             t_s,
             msdv_m_s15,
@@ -62,29 +64,29 @@ impl DosePoint {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RideMetrics {
     /// The axes' definition the values are read by (it names their units).
-    pub axes: AxisDefinition,
+    pub(crate) axes: AxisDefinition,
     /// Measured riding time (s).
-    pub measured_s: f64,
+    pub(crate) measured_s: f64,
     /// Dose values of each weighted axis (m/s²; VDV m/s^1.75); MTVV and crest factor are
     /// NaN where a path cannot give them (spectral).
-    pub axis: Vec<(IsoAxis, DoseValues)>,
+    pub(crate) axis: Vec<(IsoAxis, DoseValues)>,
     /// Point vibration total values (m/s²) of the points the axes cover.
-    pub point_vtv_m_s2: Vec<(MeasurementPoint, f64)>,
-    pub ovtv_m_s2: f64,
-    pub comfort_level: ComfortLevel,
+    pub(crate) point_vtv_m_s2: Vec<(MeasurementPoint, f64)>,
+    pub(crate) ovtv_m_s2: f64,
+    pub(crate) comfort_level: ComfortLevel,
     /// MSDV of each Wf channel (m/s^1.5), in [`SICKNESS_AXES`] order.
-    pub msdv_axis: Vec<(IsoAxis, f64)>,
+    pub(crate) msdv_axis: Vec<(IsoAxis, f64)>,
     /// The total over the channels [`MsdvTotal`] includes.
-    pub msdv_m_s15: f64,
+    pub(crate) msdv_m_s15: f64,
     /// The paper's MSI: K_m times the total.
-    pub msi_pct: f64,
+    pub(crate) msi_pct: f64,
     /// ISO 2631-1's MSI: K_m times the seat's vertical MSDV.
-    pub msi_iso_pct: f64,
+    pub(crate) msi_iso_pct: f64,
     /// RMS of each segment's vertical acceleration (m/s²).
-    pub segment_rms_m_s2: Vec<f64>,
-    pub organs: Vec<OrganExposure>,
+    pub(crate) segment_rms_m_s2: Vec<f64>,
+    pub(crate) organs: Vec<OrganExposure>,
     /// MSDV and MSI at the checkpoints and at the end of the ride.
-    pub dose: Vec<DosePoint>,
+    pub(crate) dose: Vec<DosePoint>,
     /// ISO 2631-5 spinal dose of the seat's vertical acceleration (NaN where a path cannot
     /// give it: spectral).
     pub spinal: SpinalDose,
@@ -92,21 +94,21 @@ pub struct RideMetrics {
     pub holding: Option<RoadHolding>,
     /// The segments' acceleration PSDs, kept when `[output] spectra = true`.
     #[serde(skip)]
-    pub spectra: Option<SegmentSpectra>,
+    pub(crate) spectra: Option<SegmentSpectra>,
 }
 
 /// The acceleration PSD of every driver segment from 0 Hz to the top organ band.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SegmentSpectra {
+pub(crate) struct SegmentSpectra {
     /// Bin spacing (Hz): bin k is at k · resolution.
-    pub resolution_hz: f64,
+    pub(crate) resolution_hz: f64,
     /// [segment][bin] (m²/s⁴/Hz), segments in [`crate::model::params::SEGMENTS`] order.
-    pub psd_m2_s4_hz: Vec<Vec<f64>>,
+    pub(crate) psd_m2_s4_hz: Vec<Vec<f64>>,
 }
 
 impl RideMetrics {
     /// Assemble the totals (OVTV, comfort level, MSDV, MSI) from the per-axis values.
-    pub fn from_parts(
+    pub(crate) fn from_parts(
         measured_s: f64,
         axis: Vec<(IsoAxis, DoseValues)>,
         msdv_axis: Vec<(IsoAxis, f64)>,
@@ -140,12 +142,12 @@ impl RideMetrics {
         }
     }
 
-    pub fn axis_dose(&self, axis: IsoAxis) -> Option<&DoseValues> {
+    pub(crate) fn axis_dose(&self, axis: IsoAxis) -> Option<&DoseValues> {
         self.axis.iter().find(|(a, _)| *a == axis).map(|(_, d)| d)
     }
 
     /// The daily exposure of a working day spent on this ride (seat x, y, z).
-    pub fn daily_exposure(&self) -> DailyExposure {
+    pub(crate) fn daily_exposure(&self) -> DailyExposure {
         let seat = [IsoAxis::SeatX, IsoAxis::SeatY, IsoAxis::SeatZ];
         let of = |f: fn(&DoseValues) -> f64| seat.map(|a| self.axis_dose(a).map_or(f64::NAN, f));
         DailyExposure::of(of(|d| d.rms), of(|d| d.vdv), self.measured_s)
@@ -204,7 +206,9 @@ pub mod metric_name {
     use super::{AxisDefinition, IsoAxis};
     use crate::model::params::SEGMENTS;
 
+    /// The overall vibration total value.
     pub const OVTV: &str = "ovtv_m_s2";
+    /// The total motion sickness dose value.
     pub const MSDV: &str = "msdv_m_s15";
     /// The paper's MSI (of the total MSDV).
     pub const MSI: &str = "msi_pct";
@@ -218,7 +222,7 @@ pub mod metric_name {
 
     /// MSDV of one Wf channel; the fore-aft one is `msdv_x_m_s15`, the name its users know
     /// it by (there is one fore-aft channel, not one per point); ISO's rotations rad/s^1.5.
-    pub fn msdv(axis: IsoAxis, axes: AxisDefinition) -> String {
+    pub(crate) fn msdv(axis: IsoAxis, axes: AxisDefinition) -> String {
         if axis == super::FORE_AFT_AXIS {
             return "msdv_x_m_s15".into();
         }
@@ -227,17 +231,17 @@ pub mod metric_name {
     }
 
     /// Unweighted RMS of segment `j` (of [`SEGMENTS`]).
-    pub fn segment_rms(j: usize) -> String {
+    pub(crate) fn segment_rms(j: usize) -> String {
         format!("segment_rms_{}_m_s2", SEGMENTS[j])
     }
 
     /// ∫ PSD over an organ's band.
-    pub fn organ_band_power(organ: &str) -> String {
+    pub(crate) fn organ_band_power(organ: &str) -> String {
         format!("organ_{organ}_band_power_m2_s4")
     }
 
     /// The PSD peak inside an organ's band.
-    pub fn organ_peak_psd(organ: &str) -> String {
+    pub(crate) fn organ_peak_psd(organ: &str) -> String {
         format!("organ_{organ}_peak_psd_m2_s4_hz")
     }
 }

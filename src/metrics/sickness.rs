@@ -15,16 +15,16 @@ use super::axes::AxisDefinition;
 use super::comfort::{IsoAxis, MeasurementPoint};
 
 /// The fore-aft Wf channel: the seat's x axis, the motion of stop-and-go traffic.
-pub const FORE_AFT_AXIS: IsoAxis = IsoAxis::SeatX;
+pub(crate) const FORE_AFT_AXIS: IsoAxis = IsoAxis::SeatX;
 
 /// K_m of ISO 2631-1 Annex D and of the paper's Eq. (33) (% per m/s^1.5).
-pub const MSI_PCT_PER_MSDV: f64 = 1.0 / 3.0;
+pub(crate) const MSI_PCT_PER_MSDV: f64 = 1.0 / 3.0;
 /// The exposures K_m rests on (ISO 2631-1 Annex D: from about 20 min to 6 h, s): an MSI of a
 /// shorter or longer exposure is an extrapolation of the relation.
-pub const ANNEX_D_EXPOSURE_S: (f64, f64) = (1200.0, 21_600.0);
+pub(crate) const ANNEX_D_EXPOSURE_S: (f64, f64) = (1200.0, 21_600.0);
 
 /// MSDV (m/s^1.5) from Σ a_wf² of samples `dt_s` apart.
-pub fn msdv_from_sum_sq(sum_sq: f64, dt_s: f64) -> f64 {
+pub(crate) fn msdv_from_sum_sq(sum_sq: f64, dt_s: f64) -> f64 {
     (sum_sq * dt_s).sqrt()
 }
 
@@ -34,27 +34,27 @@ pub fn msdv_from_sum_sq(sum_sq: f64, dt_s: f64) -> f64 {
 /// only with the paper's axes, where they are lever-armed m/s²: by ISO's definition they are
 /// rad/s², which a sum of accelerations cannot take.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct MsdvTotal {
-    pub fore_aft: bool,
-    pub axes: AxisDefinition,
+pub(crate) struct MsdvTotal {
+    pub(crate) fore_aft: bool,
+    pub(crate) axes: AxisDefinition,
 }
 
 impl MsdvTotal {
-    pub fn includes(self, axis: IsoAxis) -> bool {
+    pub(crate) fn includes(self, axis: IsoAxis) -> bool {
         let rotation = axis.point() == MeasurementPoint::SeatRotational;
         let paper_channel = axis.in_motion_sickness() && (self.axes == AxisDefinition::Paper || !rotation);
         paper_channel || (self.fore_aft && axis == FORE_AFT_AXIS)
     }
 
     /// The total of per-channel MSDVs (m/s^1.5); channels it does not include are skipped.
-    pub fn of(self, channels: impl IntoIterator<Item = (IsoAxis, f64)>) -> f64 {
+    pub(crate) fn of(self, channels: impl IntoIterator<Item = (IsoAxis, f64)>) -> f64 {
         channels.into_iter().filter(|(a, _)| self.includes(*a)).map(|(_, m)| m * m).sum::<f64>().sqrt()
     }
 }
 
 /// Motion sickness incidence (%) of an MSDV: ISO's of the seat's vertical MSDV, the paper's
 /// of its total.
-pub fn msi_pct(msdv_m_s15: f64) -> f64 {
+pub(crate) fn msi_pct(msdv_m_s15: f64) -> f64 {
     MSI_PCT_PER_MSDV * msdv_m_s15
 }
 

@@ -5,24 +5,24 @@ use crate::ensure;
 use crate::error::{Error, Result};
 
 /// The time column name, used for the sampling rate and never evaluated as a signal.
-pub const TIME_COLUMN: &str = "t_s";
+pub(crate) const TIME_COLUMN: &str = "t_s";
 
 /// Named numeric columns of equal length.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Signals {
-    pub origin: String,
-    pub columns: Vec<(String, Vec<f64>)>,
+pub(crate) struct Signals {
+    pub(crate) origin: String,
+    pub(crate) columns: Vec<(String, Vec<f64>)>,
     /// The `t_s` column, if the file has one.
-    pub time_s: Option<Vec<f64>>,
+    pub(crate) time_s: Option<Vec<f64>>,
 }
 
 impl Signals {
-    pub fn samples(&self) -> usize {
+    pub(crate) fn samples(&self) -> usize {
         self.columns.first().map_or(0, |(_, v)| v.len())
     }
 
     /// The sampling rate: `fs_hz` if given, else from a uniformly spaced `t_s` column.
-    pub fn sampling_rate(&self, fs_hz: Option<f64>) -> Result<f64> {
+    pub(crate) fn sampling_rate(&self, fs_hz: Option<f64>) -> Result<f64> {
         if let Some(fs) = fs_hz {
             ensure!(fs.is_finite() && fs > 0.0, "--fs {fs}: expected a positive sampling rate (Hz)");
             return Ok(fs);

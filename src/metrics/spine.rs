@@ -26,35 +26,35 @@ use serde::{Deserialize, Serialize};
 use crate::dsp::filter::AnalogSection;
 
 /// Formula 1's complex zero (ω₁ rad/s, ζ₁).
-pub const TRANSFER_ZERO: (f64, f64) = (34.0, 0.35);
+pub(crate) const TRANSFER_ZERO: (f64, f64) = (34.0, 0.35);
 /// Formula 1's complex pole pairs (ω_k rad/s, ζ_k).
-pub const TRANSFER_POLES: [(f64, f64); 6] =
+pub(crate) const TRANSFER_POLES: [(f64, f64); 6] =
     [(31.0, 0.21), (230.0, 0.88), (260.0, 0.80), (320.0, 0.40), (380.0, 0.75), (420.0, 0.65)];
 /// Sections of the transfer function (one per pole pair).
 pub const SPINE_SECTIONS: usize = TRANSFER_POLES.len();
 /// Formula 3: the spine's amplitude factor and the Palmgren–Miner exponent.
 pub const DOSE_FACTOR: f64 = 1.07;
-pub const DOSE_EXPONENT: i32 = 6;
+pub(crate) const DOSE_EXPONENT: i32 = 6;
 /// Annex C, Formula C.2: stress per acceleration dose of the standard's 82 kg male (MPa per m/s²).
-pub const MZ_MPA_PER_M_S2: f64 = 0.029;
+pub(crate) const MZ_MPA_PER_M_S2: f64 = 0.029;
 /// The working day the daily dose is scaled to (s).
-pub const WORKING_DAY_S: f64 = 8.0 * 3600.0;
+pub(crate) const WORKING_DAY_S: f64 = 8.0 * 3600.0;
 /// Annex C, Formula C.4: the lumbar spine's ultimate strength at age 0 (MPa).
-pub const ULTIMATE_STRENGTH_MPA: f64 = 6.75;
+pub(crate) const ULTIMATE_STRENGTH_MPA: f64 = 6.75;
 /// Annex C: the gravity the static stress S_stat = m_z·g is taken at (m/s²).
-pub const STATIC_GRAVITY_M_S2: f64 = 9.81;
+pub(crate) const STATIC_GRAVITY_M_S2: f64 = 9.81;
 
 /// The sex Annex C's constants are of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Sex {
+pub(crate) enum Sex {
     #[default]
     Male,
     Female,
 }
 
 impl Sex {
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Sex::Male => "male",
             Sex::Female => "female",
@@ -78,14 +78,14 @@ impl Sex {
 #[serde(deny_unknown_fields, default)]
 pub struct WorkingLife {
     /// Hours a day spent on the ride.
-    pub daily_hours: f64,
+    pub(crate) daily_hours: f64,
     /// Age when the exposure starts (years).
-    pub start_age_years: f64,
+    pub(crate) start_age_years: f64,
     /// Years of exposure.
-    pub years: u32,
+    pub(crate) years: u32,
     /// Days of exposure a year.
-    pub days_per_year: f64,
-    pub sex: Sex,
+    pub(crate) days_per_year: f64,
+    pub(crate) sex: Sex,
 }
 
 impl Default for WorkingLife {
@@ -96,7 +96,7 @@ impl Default for WorkingLife {
 
 impl WorkingLife {
     /// Refuses a working life the standard's model cannot take (`origin` names the table).
-    pub fn validate(&self, origin: &str) -> Result<(), String> {
+    pub(crate) fn validate(&self, origin: &str) -> Result<(), String> {
         let oldest = self.start_age_years + self.years.saturating_sub(1) as f64;
         if !(self.daily_hours > 0.0 && self.daily_hours <= 24.0) {
             return Err(format!("{origin}.daily_hours = {}: expected 0 < hours <= 24", self.daily_hours));
@@ -123,7 +123,7 @@ impl WorkingLife {
 
     /// R of Formula C.3 and P of Formula C.5 for the daily dose of `dz_m_s2` measured over
     /// `measured_s`, a day being `daily_hours` of the same.
-    pub fn risk(&self, dz_m_s2: f64, measured_s: f64) -> (f64, f64) {
+    pub(crate) fn risk(&self, dz_m_s2: f64, measured_s: f64) -> (f64, f64) {
         let (mz, _, (alpha, beta), _) = self.sex.constants();
         let daily_dose = dz_m_s2 * (self.daily_hours * 3600.0 / measured_s).powf(1.0 / DOSE_EXPONENT as f64);
         let numerator = mz * daily_dose * self.days_per_year.powf(1.0 / DOSE_EXPONENT as f64);
@@ -152,13 +152,13 @@ pub struct SpinalDose {
     /// D_z (m/s²), Formula 3.
     pub dz_m_s2: f64,
     /// D_zd of an 8-hour day of the ride (m/s²), Formula 4.
-    pub dzd_8h_m_s2: f64,
+    pub(crate) dzd_8h_m_s2: f64,
     /// S_d of that day (MPa), Formula C.1.
     pub sd_mpa: f64,
     /// Annex C's R over the working life (Formula C.3), and its probability of an adverse
     /// health effect, P (0–1, Formula C.5).
-    pub r_factor: f64,
-    pub injury_probability: f64,
+    pub(crate) r_factor: f64,
+    pub(crate) injury_probability: f64,
 }
 
 impl SpinalDose {
@@ -171,7 +171,7 @@ impl SpinalDose {
     }
 
     /// None of it (the spectral path: peaks are not a function of the spectrum alone).
-    pub const NONE: SpinalDose = SpinalDose {
+    pub(crate) const NONE: SpinalDose = SpinalDose {
         dz_m_s2: f64::NAN,
         dzd_8h_m_s2: f64::NAN,
         sd_mpa: f64::NAN,

@@ -14,35 +14,41 @@ use crate::error::Error;
 /// The weightings of ISO 2631-1 (Wj of ISO 2631-1 Annex for the head, as specified).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Weighting {
+    /// Vertical (z) seat, feet and standing; ISO 2631-1 Table 3.
     Wk,
+    /// Horizontal (x, y) seat, feet and backrest y, z.
     Wd,
+    /// Backrest fore-aft (x).
     Wc,
+    /// Rotation (roll, pitch, yaw) of the seat.
     We,
+    /// Motion sickness, vertical (0.1–0.5 Hz).
     Wf,
+    /// The head's vertical axis.
     Wj,
 }
 
 /// The parameters of one weighting (Hz; `None` where the stage is absent or f = ∞).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WeightingParams {
-    pub f1: f64,
-    pub f2: f64,
+pub(crate) struct WeightingParams {
+    pub(crate) f1: f64,
+    pub(crate) f2: f64,
     /// a–v transition: numerator corner f3 (None = ∞) …
-    pub f3: Option<f64>,
+    pub(crate) f3: Option<f64>,
     /// … and denominator corner f4 with quality Q4 (None = no a–v transition).
-    pub f4_q4: Option<(f64, f64)>,
+    pub(crate) f4_q4: Option<(f64, f64)>,
     /// Upward step: f5, Q5, f6, Q6 (None = no upward step).
-    pub step: Option<(f64, f64, f64, f64)>,
+    pub(crate) step: Option<(f64, f64, f64, f64)>,
 }
 
 /// Butterworth quality of the band-limiting filters.
 const Q_BAND_LIMIT: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 impl Weighting {
-    pub const ALL: [Weighting; 6] = [Self::Wk, Self::Wd, Self::Wc, Self::We, Self::Wf, Self::Wj];
+    pub(crate) const ALL: [Weighting; 6] = [Self::Wk, Self::Wd, Self::Wc, Self::We, Self::Wf, Self::Wj];
 
     /// ISO 2631-1 Table A.2 (Wj as specified for this project).
-    pub fn params(self) -> WeightingParams {
+    pub(crate) fn params(self) -> WeightingParams {
         let (f1, f2, f3, f4_q4, step) = match self {
             Self::Wk => (0.4, 100.0, Some(12.5), Some((12.5, 0.63)), Some((2.37, 0.91, 3.35, 0.91))),
             Self::Wd => (0.4, 100.0, Some(2.0), Some((2.0, 0.63)), None),
@@ -55,7 +61,7 @@ impl Weighting {
     }
 
     /// The analog stages H_h·H_l·H_t·H_s as second-order sections.
-    pub fn analog_sections(self) -> Vec<AnalogSection> {
+    pub(crate) fn analog_sections(self) -> Vec<AnalogSection> {
         let p = self.params();
         let two_pi = 2.0 * std::f64::consts::PI;
         let mut sections = vec![butterworth_high_pass(p.f1), low_pass(p.f2, Q_BAND_LIMIT)];
@@ -86,22 +92,22 @@ impl Weighting {
     }
 
     /// |H(f)|² at every frequency of `freqs_hz`, the sections built once.
-    pub fn power_response(self, freqs_hz: &[f64]) -> Vec<f64> {
+    pub(crate) fn power_response(self, freqs_hz: &[f64]) -> Vec<f64> {
         let sections = self.analog_sections();
         freqs_hz.iter().map(|&f| analog_response(&sections, f).norm_sqr()).collect()
     }
 
     /// Position in [`Weighting::ALL`].
-    pub fn index(self) -> usize {
+    pub(crate) fn index(self) -> usize {
         self as usize
     }
 
     /// Digital sections for sampling rate `fs_hz`, designed in f64.
-    pub fn digital_sections(self, fs_hz: f64) -> Vec<StateVariable<f64>> {
+    pub(crate) fn digital_sections(self, fs_hz: f64) -> Vec<StateVariable<f64>> {
         self.analog_sections().iter().map(|s| s.digital(fs_hz)).collect()
     }
 
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Self::Wk => "Wk",
             Self::Wd => "Wd",
@@ -130,7 +136,7 @@ impl FromStr for Weighting {
 }
 
 /// Most sections any weighting needs; the GPU pads every weighting to this many.
-pub const MAX_SECTIONS: usize = 4;
+pub(crate) const MAX_SECTIONS: usize = 4;
 
 #[cfg(test)]
 mod tests {

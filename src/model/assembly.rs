@@ -40,20 +40,20 @@ pub const DOF_NAMES: [&str; N_DOF] = [
 /// Wheel names in input order.
 pub const WHEELS: [&str; N_WHEEL] = ["fr", "fl", "rr", "rl"];
 
-pub const SPRUNG_Z: usize = 0;
-pub const PITCH: usize = 1;
-pub const ROLL: usize = 2;
-pub const FIRST_WHEEL: usize = 3;
-pub const FIRST_SEGMENT: usize = 7;
+pub(crate) const SPRUNG_Z: usize = 0;
+pub(crate) const PITCH: usize = 1;
+pub(crate) const ROLL: usize = 2;
+pub(crate) const FIRST_WHEEL: usize = 3;
+pub(crate) const FIRST_SEGMENT: usize = 7;
 
 /// Index of a segment's DOF in the full model.
-pub fn segment_dof(segment: Segment) -> usize {
+pub(crate) fn segment_dof(segment: Segment) -> usize {
     FIRST_SEGMENT + segment.index()
 }
 
 /// A coordinate a link end can depend on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Coord {
+pub(crate) enum Coord {
     /// A DOF of the full model (index into [`DOF_NAMES`]).
     Dof(usize),
     /// The road under wheel i (index into [`WHEELS`]).
@@ -63,21 +63,21 @@ pub enum Coord {
 }
 
 /// A point of the model: Σ coefficient · coordinate.
-pub type Point = Vec<(Coord, f64)>;
+pub(crate) type Point = Vec<(Coord, f64)>;
 
 /// A spring k and a damper c in parallel between two points.
 #[derive(Debug, Clone)]
-pub struct Link {
-    pub name: String,
-    pub stiffness: f64,
-    pub damping: f64,
-    pub upper: Point,
-    pub lower: Point,
+pub(crate) struct Link {
+    pub(crate) name: String,
+    pub(crate) stiffness: f64,
+    pub(crate) damping: f64,
+    pub(crate) upper: Point,
+    pub(crate) lower: Point,
 }
 
 /// How the pelvis–seat link is anchored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SeatMount {
+pub(crate) enum SeatMount {
     /// On the sprung mass at (g, h): z_r + g·α − h·β (the full model).
     SprungMass,
     /// On a prescribed rigid seat motion (the driver alone).
@@ -86,12 +86,12 @@ pub enum SeatMount {
 
 /// The body point above each wheel as (pitch lever, roll lever) (m): it moves as
 /// z_r + lever·α + track·β (α > 0 lifts the front, β > 0 lifts the right side).
-pub fn body_corners(v: &VehicleParams) -> [(f64, f64); N_WHEEL] {
+pub(crate) fn body_corners(v: &VehicleParams) -> [(f64, f64); N_WHEEL] {
     [(v.a, v.c), (v.a, -v.c), (-v.b, v.d), (-v.b, -v.d)]
 }
 
 /// All links of the model: four suspensions, four tyres and the twelve driver links.
-pub fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
+pub(crate) fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
     let v = &params.vehicle;
     let dof = |i| (Coord::Dof(i), 1.0);
     let mut out = Vec::new();
@@ -135,7 +135,7 @@ pub fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
 }
 
 /// Inertia of every DOF of the full model, in [`DOF_NAMES`] order (kg or kg·m²).
-pub fn full_inertia(params: &Params) -> [f64; N_DOF] {
+pub(crate) fn full_inertia(params: &Params) -> [f64; N_DOF] {
     let v = &params.vehicle;
     let mut m = [0.0; N_DOF];
     m[SPRUNG_Z] = v.sprung_mass;
@@ -154,12 +154,14 @@ pub fn full_inertia(params: &Params) -> [f64; N_DOF] {
 #[derive(Debug, Clone)]
 pub struct LinearModel {
     /// Names of the model's DOFs, in order.
-    pub dof_names: Vec<&'static str>,
+    pub(crate) dof_names: Vec<&'static str>,
     /// Names of the prescribed inputs, in order.
-    pub input_names: Vec<String>,
+    pub(crate) input_names: Vec<String>,
     /// Diagonal of M (kg or kg·m²).
     pub mass: DVector<f64>,
+    /// K (N/m, N·m/rad).
     pub stiffness: DMatrix<f64>,
+    /// C (N·s/m, N·m·s/rad).
     pub damping: DMatrix<f64>,
     /// Kq: generalized force per unit input displacement (N/m).
     pub input_stiffness: DMatrix<f64>,
@@ -176,14 +178,15 @@ impl LinearModel {
     }
 
     /// The 7-DOF car alone (the driver removed).
-    pub fn vehicle_only(params: &Params) -> Self {
+    #[cfg(test)]
+    pub(crate) fn vehicle_only(params: &Params) -> Self {
         let dofs: Vec<usize> = (0..FIRST_SEGMENT).collect();
         let inputs: Vec<Coord> = (0..N_WHEEL).map(Coord::Road).collect();
         Self::assemble(params, SeatMount::SprungMass, &dofs, &inputs)
     }
 
     /// The 11-DOF driver on a rigid seat with prescribed vertical motion.
-    pub fn driver_on_rigid_seat(params: &Params) -> Self {
+    pub(crate) fn driver_on_rigid_seat(params: &Params) -> Self {
         let dofs: Vec<usize> = (FIRST_SEGMENT..N_DOF).collect();
         Self::assemble(params, SeatMount::Prescribed, &dofs, &[Coord::Seat])
     }
@@ -216,17 +219,17 @@ impl LinearModel {
         model
     }
 
-    pub fn n_dof(&self) -> usize {
+    pub(crate) fn n_dof(&self) -> usize {
         self.mass.len()
     }
 
     /// Index of a DOF by name.
-    pub fn dof(&self, name: &str) -> Option<usize> {
+    pub(crate) fn dof(&self, name: &str) -> Option<usize> {
         self.dof_names.iter().position(|d| *d == name)
     }
 
     /// The static gain K⁻¹Kq (n × inputs): the displacement under constant unit inputs.
-    pub fn static_gain(&self) -> DMatrix<f64> {
+    pub(crate) fn static_gain(&self) -> DMatrix<f64> {
         self.stiffness.clone().lu().solve(&self.input_stiffness).expect("K is regular: every body is restrained")
     }
 }

@@ -10,41 +10,41 @@ use crate::error::{Error, Result};
 
 /// One undamped normal mode: K φ = ω² M φ.
 #[derive(Debug, Clone, Serialize)]
-pub struct NormalMode {
+pub(crate) struct NormalMode {
     /// Natural frequency ω/2π (Hz).
-    pub natural_hz: f64,
+    pub(crate) natural_hz: f64,
     /// The DOF that carries most of the mode's kinetic energy.
-    pub dominant_dof: String,
+    pub(crate) dominant_dof: String,
 }
 
 /// One mode of the damped model: a conjugate pole pair λ, λ̄ (underdamped) or a pair of real
 /// poles (overdamped), each with its own numbers.
 #[derive(Debug, Clone, Serialize)]
-pub struct DampedMode {
+pub(crate) struct DampedMode {
     /// Natural frequency (Hz): |λ|/2π of an underdamped pair, √(λ1·λ2)/2π of an overdamped one.
-    pub natural_hz: f64,
+    pub(crate) natural_hz: f64,
     /// Damped frequency |Im λ|/2π (Hz); 0 for an overdamped pair.
-    pub damped_hz: f64,
+    pub(crate) damped_hz: f64,
     /// Damping ratio ζ = −Re λ/|λ| (underdamped), −(λ1 + λ2)/(2√(λ1·λ2)) ≥ 1 (overdamped).
-    pub damping_ratio: f64,
-    pub overdamped: bool,
+    pub(crate) damping_ratio: f64,
+    pub(crate) overdamped: bool,
     /// An overdamped pair's real poles as rates |λ|/2π (Hz), slower first; empty otherwise.
-    pub real_poles_hz: Vec<f64>,
+    pub(crate) real_poles_hz: Vec<f64>,
     /// The DOF that carries most of the kinetic energy of the pole pair's own shapes.
-    pub dominant_dof: String,
+    pub(crate) dominant_dof: String,
 }
 
 /// The model's modes: the undamped normal modes and the damped modes, each list ascending
 /// by its own natural frequency (the two lists are not paired: damping couples the normal
 /// modes, and a heavily damped mode need not sit near any of them).
 #[derive(Debug, Clone, Serialize)]
-pub struct ModalAnalysis {
-    pub normal_modes: Vec<NormalMode>,
-    pub modes: Vec<DampedMode>,
+pub(crate) struct ModalAnalysis {
+    pub(crate) normal_modes: Vec<NormalMode>,
+    pub(crate) modes: Vec<DampedMode>,
 }
 
 /// Undamped natural frequencies (Hz, ascending) and mass-normalised mode shapes (columns).
-pub fn undamped_modes(model: &LinearModel) -> (Vec<f64>, DMatrix<f64>) {
+pub(crate) fn undamped_modes(model: &LinearModel) -> (Vec<f64>, DMatrix<f64>) {
     let n = model.n_dof();
     let inv_sqrt_m = DVector::from_iterator(n, model.mass.iter().map(|m| 1.0 / m.sqrt()));
     let scaled = DMatrix::from_fn(n, n, |i, j| inv_sqrt_m[i] * model.stiffness[(i, j)] * inv_sqrt_m[j]);
@@ -58,13 +58,13 @@ pub fn undamped_modes(model: &LinearModel) -> (Vec<f64>, DMatrix<f64>) {
 
 /// Highest undamped natural circular frequency ω_max (rad/s): central differences need
 /// ω_max·Δt < 2.
-pub fn max_circular_frequency(model: &LinearModel) -> f64 {
+pub(crate) fn max_circular_frequency(model: &LinearModel) -> f64 {
     let (freqs, _) = undamped_modes(model);
     2.0 * std::f64::consts::PI * freqs.last().copied().unwrap_or(0.0)
 }
 
 /// Refuse a time step the central-difference method cannot integrate: ω_max·Δt ≥ 2.
-pub fn check_time_step(model: &LinearModel, dt_s: f64) -> Result<()> {
+pub(crate) fn check_time_step(model: &LinearModel, dt_s: f64) -> Result<()> {
     let (freqs, shapes) = undamped_modes(model);
     let w_max = 2.0 * std::f64::consts::PI * freqs.last().copied().unwrap_or(0.0);
     if !(dt_s.is_finite() && dt_s > 0.0) || w_max * dt_s >= 2.0 {
@@ -86,7 +86,7 @@ fn dominant_dof(model: &LinearModel, shapes: &DMatrix<f64>, m: usize) -> usize {
 }
 
 /// Full modal analysis of `model`.
-pub fn analyze(model: &LinearModel) -> ModalAnalysis {
+pub(crate) fn analyze(model: &LinearModel) -> ModalAnalysis {
     let n = model.n_dof();
     let (undamped_hz, shapes) = undamped_modes(model);
     let normal_modes = (0..n)

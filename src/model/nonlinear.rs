@@ -8,7 +8,7 @@ use super::params::Params;
 /// How a tyre meets the road.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
-pub enum TyreContact {
+pub(crate) enum TyreContact {
     /// The contact force is the static load plus the dynamic force, never below zero: the
     /// wheel leaves the road and lands again.
     #[default]
@@ -19,7 +19,7 @@ pub enum TyreContact {
 }
 
 impl TyreContact {
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             TyreContact::Unilateral => "unilateral",
             TyreContact::Linear => "linear",
@@ -29,16 +29,16 @@ impl TyreContact {
 
 /// The forces beyond the linear model's that a time path includes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
-pub struct Nonlinearity {
-    pub tyre_contact: TyreContact,
+pub(crate) struct Nonlinearity {
+    pub(crate) tyre_contact: TyreContact,
     /// Bump stops at the travel limits (`vehicle.*_stop_*`); without them the travel is
     /// unlimited and only counted where it passes a limit.
-    pub bump_stops: bool,
+    pub(crate) bump_stops: bool,
 }
 
 impl Nonlinearity {
     /// The linear model: linear tyres, no stops.
-    pub const LINEAR: Nonlinearity = Nonlinearity { tyre_contact: TyreContact::Linear, bump_stops: false };
+    pub(crate) const LINEAR: Nonlinearity = Nonlinearity { tyre_contact: TyreContact::Linear, bump_stops: false };
 }
 
 impl Default for Nonlinearity {
@@ -50,7 +50,7 @@ impl Default for Nonlinearity {
 /// The parameters with each suspension at its stiffest: its spring with the stiffer of its
 /// stops at their deep rate in parallel. A time step stable for this model is stable with
 /// the stops engaged (the stop law's stiffness never exceeds its deep rate).
-pub fn with_stops_engaged(params: &Params) -> Params {
+pub(crate) fn with_stops_engaged(params: &Params) -> Params {
     let mut out = params.clone();
     let v = &mut out.vehicle;
     let (front, rear) = (params.vehicle.stops(0), params.vehicle.stops(2));

@@ -11,11 +11,11 @@ use serde::{Deserialize, Serialize};
 use wildmatch::WildMatch;
 
 use super::vehicle::Rule;
-pub use super::vehicle::{is_front_wheel, AxlePair, StopLaw, VehicleParams, WheelStops};
+pub(crate) use super::vehicle::{is_front_wheel, VehicleParams};
 use crate::error::{Error, Result};
 
 /// The shipped default parameter file.
-pub const DEFAULT_PARAMS_TOML: &str = include_str!("../../data/params.toml");
+pub(crate) const DEFAULT_PARAMS_TOML: &str = include_str!("../../data/params.toml");
 
 /// The 11 driver segments, in DOF order (DOFs 7..18 of the full model).
 pub const SEGMENTS: [&str; 11] = [
@@ -38,9 +38,10 @@ pub const SEGMENTS: [&str; 11] = [
 pub struct Segment(usize);
 
 impl Segment {
-    pub const PELVIS: Segment = Segment::of("pelvis");
-    pub const ABDOMEN: Segment = Segment::of("abdomen");
-    pub const THORACIC_SPINE: Segment = Segment::of("thoracic_spine");
+    pub(crate) const PELVIS: Segment = Segment::of("pelvis");
+    #[cfg(test)]
+    pub(crate) const ABDOMEN: Segment = Segment::of("abdomen");
+    pub(crate) const THORACIC_SPINE: Segment = Segment::of("thoracic_spine");
 
     /// The segment named `name` (at compile time: an unknown name does not build).
     const fn of(name: &str) -> Segment {
@@ -55,15 +56,16 @@ impl Segment {
     }
 
     /// The segment named `name`, if the model has it.
-    pub fn named(name: &str) -> Option<Segment> {
+    pub(crate) fn named(name: &str) -> Option<Segment> {
         SEGMENTS.iter().position(|s| *s == name).map(Segment)
     }
 
     /// Its place in [`SEGMENTS`] (and in every per-segment array).
-    pub fn index(self) -> usize {
+    pub(crate) fn index(self) -> usize {
         self.0
     }
 
+    /// The segment's name in [`SEGMENTS`] and the data files.
     pub fn name(self) -> &'static str {
         SEGMENTS[self.0]
     }
@@ -105,11 +107,11 @@ impl<'de> Deserialize<'de> for Segment {
 }
 
 /// The name the pelvis–seat link uses for the seat end; the seat is rigid on the sprung mass.
-pub const SEAT: &str = "seat";
+pub(crate) const SEAT: &str = "seat";
 
 /// What a driver link's lower end holds on to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LinkEnd {
+pub(crate) enum LinkEnd {
     Segment(Segment),
     /// The seat ([`SEAT`]): rigid on the sprung mass, or a prescribed motion.
     Seat,
@@ -117,11 +119,11 @@ pub enum LinkEnd {
 
 /// One driver link: a spring and a damper in parallel from a segment down to another or the seat.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct HumanLink {
+pub(crate) struct HumanLink {
     /// Its key in `human.stiffness` and `human.damping`.
-    pub name: &'static str,
-    pub upper: Segment,
-    pub lower: LinkEnd,
+    pub(crate) name: &'static str,
+    pub(crate) upper: Segment,
+    pub(crate) lower: LinkEnd,
 }
 
 const fn link(name: &'static str, upper: &str, lower: &str) -> HumanLink {
@@ -129,10 +131,10 @@ const fn link(name: &'static str, upper: &str, lower: &str) -> HumanLink {
 }
 
 /// The link the driver sits on (the cushion): pelvis to seat.
-pub const SEAT_LINK: HumanLink = HumanLink { name: "pelvis_seat", upper: Segment::PELVIS, lower: LinkEnd::Seat };
+pub(crate) const SEAT_LINK: HumanLink = HumanLink { name: "pelvis_seat", upper: Segment::PELVIS, lower: LinkEnd::Seat };
 
 /// The 12 driver links. Paper Eqs (1)–(11).
-pub const HUMAN_LINKS: [HumanLink; 12] = [
+pub(crate) const HUMAN_LINKS: [HumanLink; 12] = [
     link("head_neck", "head", "neck"),
     link("neck_thoracic_spine", "neck", "thoracic_spine"),
     link("lower_arm_upper_arm", "lower_arm", "upper_arm"),
@@ -147,17 +149,22 @@ pub const HUMAN_LINKS: [HumanLink; 12] = [
     SEAT_LINK,
 ];
 
-/// The complete parameter set.
+/// The complete parameter set. The defaults, with their sources, are `data/params.toml`
+/// ([`Params::default`]); `--params FILE` overrides any subset of its keys.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
+    /// The 7-DOF car: masses, inertias, geometry, suspensions and their stops.
     pub vehicle: VehicleParams,
+    /// The seat cushion and backrest between the car and the driver.
     pub seat: SeatParams,
+    /// The tyres and their footprint.
     pub tyre: TyreParams,
+    /// The seated driver's 11 segments and their links.
     pub human: HumanParams,
 }
 
-/// Where the (rigid) seat sits on the sprung mass.
+/// Where the (rigid) seat sits on the sprung mass (`[seat]` of `data/params.toml`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SeatParams {
@@ -166,54 +173,61 @@ pub struct SeatParams {
     /// Lateral offset of the seat from the centre of mass, positive to the left (m).
     pub h: f64,
     /// Height of the seat pan above the centre of mass (m).
-    pub h_s: f64,
-    /// The backrest's measuring point from the seat pan's (m): forward (+) and up (+).
-    pub backrest_x: f64,
-    pub backrest_z: f64,
-    /// The floor under the feet from the seat pan (m): forward (+) and up (+, so below is −).
-    pub feet_x: f64,
-    pub feet_z: f64,
+    pub(crate) h_s: f64,
+    /// The backrest's measuring point forward (+) of the seat pan's (m).
+    pub(crate) backrest_x: f64,
+    /// The backrest's measuring point above (+) the seat pan's (m).
+    pub(crate) backrest_z: f64,
+    /// The floor under the feet forward (+) of the seat pan (m).
+    pub(crate) feet_x: f64,
+    /// The floor under the feet above the seat pan (m; below is −).
+    pub(crate) feet_z: f64,
 }
 
-/// The tyre's contact with the road (the 3D footprint of paper Eqs (19)–(20)).
+/// The tyre's contact with the road (the 3D footprint of paper Eqs (19)–(20); `[tyre]` of
+/// `data/params.toml`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TyreParams {
     /// Unloaded radius r0 (m); drops out of the dynamics (static offset only).
-    pub radius: f64,
+    pub(crate) radius: f64,
     /// Contact patch length 2m along the track (m).
     pub patch_length: f64,
     /// Contact patch width 2n across the track (m).
-    pub patch_width: f64,
+    pub(crate) patch_width: f64,
 }
 
-/// The seated driver: masses per segment, stiffness and damping per link.
+/// The seated driver: masses per segment, stiffness and damping per link (`[human.*]` of
+/// `data/params.toml`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HumanParams {
     /// Segment masses (kg), keyed by [`SEGMENTS`].
-    pub mass: BTreeMap<String, f64>,
+    pub(crate) mass: BTreeMap<String, f64>,
     /// Link stiffness (N/m), keyed by the names of [`HUMAN_LINKS`].
-    pub stiffness: BTreeMap<String, f64>,
+    pub(crate) stiffness: BTreeMap<String, f64>,
     /// Link damping (N·s/m), keyed by the names of [`HUMAN_LINKS`].
-    pub damping: BTreeMap<String, f64>,
+    pub(crate) damping: BTreeMap<String, f64>,
 }
 
 impl HumanParams {
+    /// The mass of the segment named `segment` (kg).
     pub fn segment_mass(&self, segment: &str) -> f64 {
         self.mass[segment]
     }
 
+    /// The stiffness of the link named `link` (N/m).
     pub fn link_stiffness(&self, link: &str) -> f64 {
         self.stiffness[link]
     }
 
+    /// The damping of the link named `link` (N·s/m).
     pub fn link_damping(&self, link: &str) -> f64 {
         self.damping[link]
     }
 
     /// The driver's mass on the seat (kg).
-    pub fn total_mass(&self) -> f64 {
+    pub(crate) fn total_mass(&self) -> f64 {
         self.mass.values().sum()
     }
 }
@@ -230,7 +244,7 @@ const PARAMETER_UNITS: [&str; 8] = ["m", "kg", "kg*m^2", "N/m", "N*s/m", "N", "s
 /// The unit of the parameter at the dotted `path` as the shipped defaults' comments give it
 /// (`N/m`, `kg*m^2` written `kg·m²`), the key's own or its section's; None for a unitless
 /// parameter or an unknown path.
-pub fn parameter_unit(path: &str) -> Option<String> {
+pub(crate) fn parameter_unit(path: &str) -> Option<String> {
     let (section, key) = path.rsplit_once('.')?;
     let mut in_section = false;
     let mut section_unit = None;
@@ -263,24 +277,24 @@ pub fn default_table() -> toml::Table {
 }
 
 /// Parse a TOML document, naming the file and the line on error.
-pub fn parse_toml(text: &str, origin: &str) -> Result<toml::Table> {
+pub(crate) fn parse_toml(text: &str, origin: &str) -> Result<toml::Table> {
     text.parse::<toml::Table>().map_err(|e| Error::input(format!("{origin}: invalid TOML: {e}")))
 }
 
 /// Read and parse a TOML file.
-pub fn read_toml(path: &Path) -> Result<toml::Table> {
+pub(crate) fn read_toml(path: &Path) -> Result<toml::Table> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
     parse_toml(&text, &path.display().to_string())
 }
 
 impl Params {
     /// The defaults with `file`'s keys merged over them (or the defaults alone).
-    pub fn load(file: Option<&Path>) -> Result<Params> {
+    pub(crate) fn load(file: Option<&Path>) -> Result<Params> {
         Ok(Self::load_table(file)?.0)
     }
 
     /// Like [`Params::load`], also returning the merged table (what `params --dump` prints).
-    pub fn load_table(file: Option<&Path>) -> Result<(Params, toml::Table)> {
+    pub(crate) fn load_table(file: Option<&Path>) -> Result<(Params, toml::Table)> {
         let mut table = default_table();
         let origin = match file {
             Some(path) => {
@@ -296,7 +310,7 @@ impl Params {
     }
 
     /// Deserialize and validate a complete table.
-    pub fn from_table(table: toml::Table, origin: &str) -> Result<Params> {
+    pub(crate) fn from_table(table: toml::Table, origin: &str) -> Result<Params> {
         let params: Params = toml::Value::Table(table)
             .try_into()
             .map_err(|e: toml::de::Error| Error::input(format!("{origin}: {}", e.message())))?;
@@ -305,7 +319,7 @@ impl Params {
     }
 
     /// Refuse values that make the model meaningless, naming the key.
-    pub fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         let v = &self.vehicle;
         v.validate()?;
         for (key, value) in [
@@ -390,13 +404,13 @@ pub fn merge_overrides(base: &mut toml::Table, overrides: &toml::Table, prefix: 
 }
 
 /// Set one key by its dotted path (as a design factor does), with the same checks as a file.
-pub fn set_path(base: &mut toml::Table, path: &str, value: f64, origin: &str) -> Result<()> {
+pub(crate) fn set_path(base: &mut toml::Table, path: &str, value: f64, origin: &str) -> Result<()> {
     merge_overrides(base, &single_key_table(path, value), "", origin)
 }
 
 /// Every numeric leaf of `table` by dotted path, in file order, whose path `pattern` matches
 /// (`*` any part of a key, `?` one character).
-pub fn matching_leaves(table: &toml::Table, pattern: &str) -> Vec<(String, f64)> {
+pub(crate) fn matching_leaves(table: &toml::Table, pattern: &str) -> Vec<(String, f64)> {
     fn walk(table: &toml::Table, prefix: &str, pattern: &WildMatch, out: &mut Vec<(String, f64)>) {
         for (key, value) in table {
             let path = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
@@ -420,7 +434,7 @@ pub fn matching_leaves(table: &toml::Table, pattern: &str) -> Vec<(String, f64)>
 }
 
 /// A table that holds `value` at the dotted `path` and nothing else.
-pub fn single_key_table(path: &str, value: f64) -> toml::Table {
+pub(crate) fn single_key_table(path: &str, value: f64) -> toml::Table {
     let mut table = toml::Table::new();
     let mut parts: Vec<&str> = path.split('.').collect();
     let leaf = parts.pop().unwrap_or_default();

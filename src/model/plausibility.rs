@@ -11,24 +11,24 @@ use super::statics::StaticEquilibrium;
 
 /// Static compression of a suspension, over which the design is refused (m): a car's static
 /// sag is 0.05–0.25 m.
-pub const MAX_STATIC_SAG_M: f64 = 0.5;
+pub(crate) const MAX_STATIC_SAG_M: f64 = 0.5;
 /// Static compression of a tyre over its radius, over which the design is refused: a tyre
 /// deflects by 3–8 % of its radius.
-pub const MAX_TYRE_COMPRESSION_OF_RADIUS: f64 = 1.0 / 3.0;
+pub(crate) const MAX_TYRE_COMPRESSION_OF_RADIUS: f64 = 1.0 / 3.0;
 /// Static compression of the driver's cushion (the pelvis–seat link), over which the design is
 /// refused (m): a seat cushion sags by 0.01–0.06 m.
-pub const MAX_SEAT_COMPRESSION_M: f64 = 0.15;
+pub(crate) const MAX_SEAT_COMPRESSION_M: f64 = 0.15;
 /// The body's bounce, pitch and roll modes' natural frequencies (Hz): cars ride at 1–2 Hz.
-pub const BODY_MODE_HZ: [f64; 2] = [0.3, 5.0];
+pub(crate) const BODY_MODE_HZ: [f64; 2] = [0.3, 5.0];
 /// The body's bounce, pitch and roll modes' damping ratios: cars damp them by 0.15–0.5, a
 /// study of soft springs and hard dampers overdamps pitch (ζ ≈ 1.1 in scenarios/holding.toml).
-pub const BODY_DAMPING_RATIO: [f64; 2] = [0.02, 5.0];
+pub(crate) const BODY_DAMPING_RATIO: [f64; 2] = [0.02, 5.0];
 
 /// What makes a parameter set implausible: the figure that failed and the likely cause.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Implausible {
-    pub figure: String,
-    pub hint: &'static str,
+pub(crate) struct Implausible {
+    pub(crate) figure: String,
+    pub(crate) hint: &'static str,
 }
 
 impl std::fmt::Display for Implausible {
@@ -42,7 +42,7 @@ const DAMPER_HINT: &str = "damper rates are in N·s/m (kN·s/m × 1000)";
 const MODE_HINT: &str = "masses are in kg, inertias in kg·m², rates in N/m";
 
 /// The first bound `params` breaks, if any, with its static equilibrium `statics`.
-pub fn check(params: &Params, statics: &StaticEquilibrium) -> Result<(), Implausible> {
+pub(crate) fn check(params: &Params, statics: &StaticEquilibrium) -> Result<(), Implausible> {
     for (w, wheel) in ["front-right", "front-left", "rear-right", "rear-left"].iter().enumerate() {
         let sag = statics.suspension_compression_m[w];
         if beyond(sag, MAX_STATIC_SAG_M) {

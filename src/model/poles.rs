@@ -17,16 +17,17 @@ use super::response::C64;
 #[derive(Debug, Clone)]
 pub struct PoleResidue {
     /// λ_p, 2n of them.
-    pub poles: Vec<C64>,
+    pub(crate) poles: Vec<C64>,
     /// φ_p / a_p, [pole][dof].
-    pub shapes: Vec<Vec<C64>>,
+    pub(crate) shapes: Vec<Vec<C64>>,
     /// φ_pᵀKq, [pole][input].
-    pub input_stiffness: Vec<Vec<C64>>,
+    pub(crate) input_stiffness: Vec<Vec<C64>>,
     /// φ_pᵀCq, [pole][input].
-    pub input_damping: Vec<Vec<C64>>,
+    pub(crate) input_damping: Vec<Vec<C64>>,
 }
 
 impl PoleResidue {
+    /// The poles and residues of `model`, from its state-space eigenproblem.
     pub fn new(model: &LinearModel) -> Self {
         let n = model.n_dof();
         let ni = model.input_names.len();

@@ -5,11 +5,11 @@ use nalgebra::{Complex, DMatrix};
 use super::assembly::LinearModel;
 use super::params::Params;
 
-pub type C64 = Complex<f64>;
+pub(crate) type C64 = Complex<f64>;
 
 impl LinearModel {
     /// Dynamic stiffness K − ω²M + iωC at `freq_hz`.
-    pub fn dynamic_stiffness(&self, freq_hz: f64) -> DMatrix<C64> {
+    pub(crate) fn dynamic_stiffness(&self, freq_hz: f64) -> DMatrix<C64> {
         let w = 2.0 * std::f64::consts::PI * freq_hz;
         let n = self.n_dof();
         DMatrix::from_fn(n, n, |i, j| {
@@ -19,7 +19,7 @@ impl LinearModel {
     }
 
     /// Input force per unit harmonic input, Kq + iωCq (n × inputs).
-    pub fn input_force(&self, freq_hz: f64) -> DMatrix<C64> {
+    pub(crate) fn input_force(&self, freq_hz: f64) -> DMatrix<C64> {
         let w = 2.0 * std::f64::consts::PI * freq_hz;
         DMatrix::from_fn(self.n_dof(), self.input_names.len(), |i, j| {
             C64::new(self.input_stiffness[(i, j)], w * self.input_damping[(i, j)])
@@ -28,7 +28,7 @@ impl LinearModel {
 
     /// Displacement response per unit input displacement, H_z(f) (n × inputs).
     /// Multiply by −ω² for accelerations.
-    pub fn displacement_response(&self, freq_hz: f64) -> DMatrix<C64> {
+    pub(crate) fn displacement_response(&self, freq_hz: f64) -> DMatrix<C64> {
         self.dynamic_stiffness(freq_hz)
             .lu()
             .solve(&self.input_force(freq_hz))
@@ -38,7 +38,7 @@ impl LinearModel {
 
 /// The seated driver on a rigid seat driven vertically: the whole-body responses that
 /// laboratory tests measure (seat-to-head transmissibility, apparent mass).
-pub struct RigidSeat {
+pub(crate) struct RigidSeat {
     model: LinearModel,
     head: usize,
     pelvis: usize,
@@ -48,7 +48,7 @@ pub struct RigidSeat {
 }
 
 impl RigidSeat {
-    pub fn new(params: &Params) -> Self {
+    pub(crate) fn new(params: &Params) -> Self {
         let model = LinearModel::driver_on_rigid_seat(params);
         RigidSeat {
             head: model.dof("head").expect("the driver model has a head"),
@@ -61,13 +61,13 @@ impl RigidSeat {
 
     /// |head acceleration / seat acceleration| at `freq_hz`: both scale by −ω², so it is the
     /// head's displacement per unit seat displacement.
-    pub fn seat_to_head_transmissibility(&self, freq_hz: f64) -> f64 {
+    pub(crate) fn seat_to_head_transmissibility(&self, freq_hz: f64) -> f64 {
         self.model.displacement_response(freq_hz)[(self.head, 0)].norm()
     }
 
     /// |seat force / seat acceleration| (kg) at `freq_hz`: the pelvis–seat link's force per
     /// unit seat displacement over ω².
-    pub fn apparent_mass_kg(&self, freq_hz: f64) -> f64 {
+    pub(crate) fn apparent_mass_kg(&self, freq_hz: f64) -> f64 {
         let w = 2.0 * std::f64::consts::PI * freq_hz;
         let x = self.model.displacement_response(freq_hz);
         let force = C64::new(self.seat_stiffness, w * self.seat_damping) * (C64::new(1.0, 0.0) - x[(self.pelvis, 0)]);

@@ -14,37 +14,37 @@ use super::params::{Params, SEAT_LINK};
 
 /// Standard acceleration of gravity (m/s²): a defined constant (3rd CGPM, 1901), not a
 /// parameter of the car.
-pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
+pub(crate) const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 
 /// The static state of one parameter set, wheels in [`super::WHEELS`] order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StaticEquilibrium {
     /// Total weight of the car and the driver (N).
-    pub total_weight_n: f64,
+    pub(crate) total_weight_n: f64,
     /// Static tyre load of each wheel (N, pushing).
     pub tyre_load_n: [f64; N_WHEEL],
     /// Static compression of each suspension, wheel minus body corner (m).
-    pub suspension_compression_m: [f64; N_WHEEL],
+    pub(crate) suspension_compression_m: [f64; N_WHEEL],
     /// Static compression of each tyre (m).
-    pub tyre_compression_m: [f64; N_WHEEL],
+    pub(crate) tyre_compression_m: [f64; N_WHEEL],
     /// Static compression of the driver's cushion, the pelvis–seat link (m); absent in
     /// datasets written before it was recorded.
     #[serde(default)]
-    pub seat_compression_m: f64,
+    pub(crate) seat_compression_m: f64,
 }
 
 /// [min, max] of each figure of [`StaticEquilibrium`] over a design's points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StaticRange {
-    pub tyre_load_n: [[f64; 2]; N_WHEEL],
-    pub suspension_compression_m: [[f64; 2]; N_WHEEL],
-    pub tyre_compression_m: [[f64; 2]; N_WHEEL],
-    pub seat_compression_m: [f64; 2],
+pub(crate) struct StaticRange {
+    pub(crate) tyre_load_n: [[f64; 2]; N_WHEEL],
+    pub(crate) suspension_compression_m: [[f64; 2]; N_WHEEL],
+    pub(crate) tyre_compression_m: [[f64; 2]; N_WHEEL],
+    pub(crate) seat_compression_m: [f64; 2],
 }
 
 impl StaticRange {
     /// The range over `states`; `None` when there are none.
-    pub fn over<'a>(states: impl IntoIterator<Item = &'a StaticEquilibrium>) -> Option<Self> {
+    pub(crate) fn over<'a>(states: impl IntoIterator<Item = &'a StaticEquilibrium>) -> Option<Self> {
         let widen = |r: &mut [f64; 2], x: f64| *r = [r[0].min(x), r[1].max(x)];
         let mut states = states.into_iter();
         let first = states.next()?;

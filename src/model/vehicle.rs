@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 
 /// Whether wheel `w` (fr, fl, rr, rl: the model's wheel order) is on the front axle.
-pub const fn is_front_wheel(w: usize) -> bool {
+pub(crate) const fn is_front_wheel(w: usize) -> bool {
     w < 2
 }
 
@@ -21,7 +21,7 @@ pub struct AxlePair<T> {
 
 impl<T: Copy> AxlePair<T> {
     /// The value of wheel `w` (fr, fl, rr, rl).
-    pub fn of_wheel(&self, w: usize) -> T {
+    pub(crate) fn of_wheel(&self, w: usize) -> T {
         if is_front_wheel(w) {
             self.front
         } else {
@@ -62,7 +62,8 @@ macro_rules! vehicle_params {
         shared { $( $(#[$sm:meta])* $s:ident: $srule:ident, )* }
         axles { $( $(#[$am:meta])* $a:ident ($af:ident, $ar:ident): $arule:ident, )* }
     ) => {
-        /// The 7-DOF full car.
+        /// The 7-DOF full car (`[vehicle]` of `data/params.toml`, the front and rear values of a
+        /// pair as `KEY_front` and `KEY_rear`).
         #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
         #[serde(from = "VehicleFile", into = "VehicleFile")]
         pub struct VehicleParams {
@@ -155,28 +156,20 @@ vehicle_params! {
 /// A bump stop's progressive law: F = rate·δ²/(δ + progression) at depth δ ≥ 0 past the
 /// stop. Its stiffness rises from 0 at first touch to `rate` deep in the stop.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StopLaw {
+pub(crate) struct StopLaw {
     /// The stiffness deep in the stop (N/m).
-    pub rate: f64,
+    pub(crate) rate: f64,
     /// The depth over which it stiffens (m).
-    pub progression: f64,
-}
-
-impl StopLaw {
-    /// The force at depth `depth_m` past the stop (N; 0 before it).
-    pub fn force_n(&self, depth_m: f64) -> f64 {
-        let d = depth_m.max(0.0);
-        self.rate * d * d / (d + self.progression)
-    }
+    pub(crate) progression: f64,
 }
 
 /// The stops of one wheel: where they sit (travel from static, m) and their laws.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WheelStops {
-    pub jounce_travel_m: f64,
-    pub rebound_travel_m: f64,
-    pub jounce: StopLaw,
-    pub rebound: StopLaw,
+pub(crate) struct WheelStops {
+    pub(crate) jounce_travel_m: f64,
+    pub(crate) rebound_travel_m: f64,
+    pub(crate) jounce: StopLaw,
+    pub(crate) rebound: StopLaw,
 }
 
 impl VehicleParams {
@@ -186,12 +179,12 @@ impl VehicleParams {
     }
 
     /// (jounce, rebound) travel to the stops of wheel `w` (m), front wheels first.
-    pub fn travel_limits_m(&self, w: usize) -> (f64, f64) {
+    pub(crate) fn travel_limits_m(&self, w: usize) -> (f64, f64) {
         (self.jounce_travel.of_wheel(w), self.rebound_travel.of_wheel(w))
     }
 
     /// The bump stops of wheel `w`, front wheels first.
-    pub fn stops(&self, w: usize) -> WheelStops {
+    pub(crate) fn stops(&self, w: usize) -> WheelStops {
         WheelStops {
             jounce_travel_m: self.jounce_travel.of_wheel(w),
             rebound_travel_m: self.rebound_travel.of_wheel(w),
@@ -207,12 +200,12 @@ impl VehicleParams {
     }
 
     /// (damping c, asymmetry) of wheel `w`'s damper, front wheels first.
-    pub fn damper(&self, w: usize) -> (f64, f64) {
+    pub(crate) fn damper(&self, w: usize) -> (f64, f64) {
         (self.suspension_damping.of_wheel(w), self.damper_asymmetry.of_wheel(w))
     }
 
     /// Refuses a value outside its rule, naming its key (`vehicle.…`).
-    pub fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         for (key, value, rule) in self.keyed() {
             rule.check(&format!("vehicle.{key}"), value)?;
         }

@@ -22,49 +22,49 @@ use crate::scenario::{Backend, Method, Shard};
 /// What a dataset is: identical for every shard of one sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
-    pub tool: String,
-    pub version: String,
+    pub(crate) tool: String,
+    pub(crate) version: String,
     /// SHA-256 of everything that determines the results (scenario text, parameters,
     /// organ table, method, shard count).
-    pub sweep_sha256: String,
-    pub scenario_file: String,
-    pub scenario_toml: String,
+    pub(crate) sweep_sha256: String,
+    pub(crate) scenario_file: String,
+    pub(crate) scenario_toml: String,
     /// The parameter table the sweep started from (before design factors).
-    pub params_toml: String,
-    pub organs_toml: String,
-    pub method: Method,
-    pub shard_count: u32,
-    pub scenario_count: usize,
-    pub dt_s: f64,
-    pub settle_s: f64,
-    pub contact: String,
+    pub(crate) params_toml: String,
+    pub(crate) organs_toml: String,
+    pub(crate) method: Method,
+    pub(crate) shard_count: u32,
+    pub(crate) scenario_count: usize,
+    pub(crate) dt_s: f64,
+    pub(crate) settle_s: f64,
+    pub(crate) contact: String,
     /// The axes' definition the metrics are read by (datasets written before it was recorded
     /// were read by the paper's), and for ISO's whether gravity along a tilted seat counts.
     #[serde(default = "axes_before_the_record")]
-    pub axes: AxisDefinition,
+    pub(crate) axes: AxisDefinition,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tilt_gravity: Option<bool>,
+    pub(crate) tilt_gravity: Option<bool>,
     /// The widest band any ride's road is generated over (cycles/m): the lowest lower edge.
-    pub road_band_cpm: [f64; 2],
+    pub(crate) road_band_cpm: [f64; 2],
     /// How each ride's band was chosen: "fixed" (`[road] band_cpm`; datasets written before
     /// it was recorded) or "follows the metrics" (the scenarios table's `road_band_lo_cpm`).
     #[serde(default = "fixed_band")]
-    pub road_band: String,
-    pub road_dx_m: f64,
-    pub lines_per_footprint: usize,
-    pub checkpoint_s: f64,
-    pub psd_resolution_hz: f64,
-    pub factor_paths: Vec<String>,
+    pub(crate) road_band: String,
+    pub(crate) road_dx_m: f64,
+    pub(crate) lines_per_footprint: usize,
+    pub(crate) checkpoint_s: f64,
+    pub(crate) psd_resolution_hz: f64,
+    pub(crate) factor_paths: Vec<String>,
     /// Static tyre loads and deflections of the base parameters (before design factors);
     /// absent in datasets written before it was recorded.
     #[serde(default)]
-    pub static_equilibrium: Option<StaticEquilibrium>,
+    pub(crate) static_equilibrium: Option<StaticEquilibrium>,
     /// [min, max] of each static figure over the design points, when there are factors.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub static_range: Option<StaticRange>,
+    pub(crate) static_range: Option<StaticRange>,
     /// Completion records of the shards, filled in by single-shard runs and by `analyze`.
     #[serde(default)]
-    pub shards: BTreeMap<String, ShardRecord>,
+    pub(crate) shards: BTreeMap<String, ShardRecord>,
 }
 
 fn fixed_band() -> String {
@@ -77,57 +77,57 @@ fn axes_before_the_record() -> AxisDefinition {
 
 /// How one shard was computed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ShardRecord {
-    pub shard: String,
-    pub scenarios: usize,
-    pub backend: Backend,
+pub(crate) struct ShardRecord {
+    pub(crate) shard: String,
+    pub(crate) scenarios: usize,
+    pub(crate) backend: Backend,
     /// The GPU adapter (name, driver, device type) when the backend is the GPU.
-    pub adapter: Option<String>,
+    pub(crate) adapter: Option<String>,
     /// Why `--backend auto` chose the backend (absent where it was named).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub backend_chosen_because: Option<String>,
-    pub threads: usize,
-    pub wall_s: f64,
+    pub(crate) backend_chosen_because: Option<String>,
+    pub(crate) threads: usize,
+    pub(crate) wall_s: f64,
     /// Parts reused from an earlier, interrupted run.
-    pub resumed_parts: usize,
+    pub(crate) resumed_parts: usize,
 }
 
 /// Paths of a dataset directory.
 #[derive(Debug, Clone)]
-pub struct Dataset {
-    pub root: PathBuf,
+pub(crate) struct Dataset {
+    pub(crate) root: PathBuf,
 }
 
 impl Dataset {
-    pub fn new(root: &Path) -> Self {
+    pub(crate) fn new(root: &Path) -> Self {
         Dataset { root: root.to_path_buf() }
     }
 
-    pub fn part_name(shard: Shard) -> String {
+    pub(crate) fn part_name(shard: Shard) -> String {
         format!("part-{:05}-of-{:05}", shard.index, shard.count)
     }
 
-    pub fn manifest_path(&self) -> PathBuf {
+    pub(crate) fn manifest_path(&self) -> PathBuf {
         self.root.join("manifest.json")
     }
 
-    pub fn part_path(&self, table: DatasetTable, shard: Shard) -> PathBuf {
+    pub(crate) fn part_path(&self, table: DatasetTable, shard: Shard) -> PathBuf {
         self.root.join(table.name()).join(format!("{}.parquet", Self::part_name(shard)))
     }
 
-    pub fn record_path(&self, shard: Shard) -> PathBuf {
+    pub(crate) fn record_path(&self, shard: Shard) -> PathBuf {
         self.root.join("_shards").join(format!("{}.json", Self::part_name(shard)))
     }
 
-    pub fn work_dir(&self, shard: Shard) -> PathBuf {
+    pub(crate) fn work_dir(&self, shard: Shard) -> PathBuf {
         self.root.join("_work").join(Self::part_name(shard))
     }
 
-    pub fn work_part(&self, table: DatasetTable, shard: Shard, part: usize) -> PathBuf {
+    pub(crate) fn work_part(&self, table: DatasetTable, shard: Shard, part: usize) -> PathBuf {
         self.work_dir(shard).join(format!("{table}-{part:06}.parquet"))
     }
 
-    pub fn read_manifest(&self) -> Result<Manifest> {
+    pub(crate) fn read_manifest(&self) -> Result<Manifest> {
         let path = self.manifest_path();
         if !self.root.is_dir() {
             return Err(Error::input(format!(
@@ -148,7 +148,7 @@ impl Dataset {
     }
 
     /// Write the manifest, or check that the one present describes the same sweep.
-    pub fn claim(&self, manifest: &Manifest) -> Result<()> {
+    pub(crate) fn claim(&self, manifest: &Manifest) -> Result<()> {
         std::fs::create_dir_all(&self.root).map_err(|e| Error::io(&self.root, "create directory", e))?;
         if self.manifest_path().exists() {
             let present = self.read_manifest()?;
@@ -165,24 +165,24 @@ impl Dataset {
         self.write_manifest(manifest)
     }
 
-    pub fn write_manifest(&self, manifest: &Manifest) -> Result<()> {
+    pub(crate) fn write_manifest(&self, manifest: &Manifest) -> Result<()> {
         let text = serde_json::to_string_pretty(manifest).expect("a manifest serialises");
         write_atomic(&self.manifest_path(), text.as_bytes())
     }
 
-    pub fn write_record(&self, shard: Shard, record: &ShardRecord) -> Result<()> {
+    pub(crate) fn write_record(&self, shard: Shard, record: &ShardRecord) -> Result<()> {
         let text = serde_json::to_string_pretty(record).expect("a record serialises");
         write_atomic(&self.record_path(shard), text.as_bytes())
     }
 
-    pub fn read_record(&self, shard: Shard) -> Result<ShardRecord> {
+    pub(crate) fn read_record(&self, shard: Shard) -> Result<ShardRecord> {
         let path = self.record_path(shard);
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, "read", e))?;
         serde_json::from_str(&text).map_err(|e| Error::input(format!("{}: not a shard record: {e}", path.display())))
     }
 
     /// Shards that are not complete, with the reason.
-    pub fn incomplete_shards(&self, count: u32) -> Vec<(Shard, String)> {
+    pub(crate) fn incomplete_shards(&self, count: u32) -> Vec<(Shard, String)> {
         (0..count)
             .map(|index| Shard { index, count })
             .filter_map(|shard| {
@@ -200,7 +200,7 @@ impl Dataset {
 
     /// Remove what an earlier run of `shard` left: its parts, record, work folder and any
     /// temporary files of its name.
-    pub fn clear_shard(&self, shard: Shard) -> Result<()> {
+    pub(crate) fn clear_shard(&self, shard: Shard) -> Result<()> {
         for table in DatasetTable::ALL {
             remove_if_exists(&self.part_path(table, shard))?;
         }
@@ -213,7 +213,7 @@ impl Dataset {
     }
 
     /// Remove temporary files of `shard` (left by a killed run) outside its work folder.
-    pub fn remove_temporaries(&self, shard: Shard) -> Result<()> {
+    pub(crate) fn remove_temporaries(&self, shard: Shard) -> Result<()> {
         let name = Self::part_name(shard);
         for dir in DatasetTable::ALL
             .iter()
@@ -234,7 +234,7 @@ impl Dataset {
 
     /// Remove `OUT/_work` once no shard has parts in progress (every shard's own folder is
     /// removed when it finishes; the last one leaves the empty parent).
-    pub fn remove_empty_work_root(&self) -> Result<()> {
+    pub(crate) fn remove_empty_work_root(&self) -> Result<()> {
         let root = self.root.join("_work");
         match std::fs::remove_dir(&root) {
             Ok(()) => Ok(()),
@@ -255,7 +255,7 @@ fn remove_if_exists(path: &Path) -> Result<()> {
 }
 
 /// Write a small file atomically (temporary name, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(parent) = path.parent() {
         std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "create directory", e))?;
     }

@@ -2,9 +2,9 @@
 //! measured records read in (the signals `evaluate` reads, road profiles).
 
 pub mod columns;
-pub mod dataset;
-pub mod profile;
+pub(crate) mod dataset;
+pub(crate) mod profile;
 pub mod schema;
-pub mod signals;
+pub(crate) mod signals;
 pub mod table;
-pub mod text;
+pub(crate) mod text;

@@ -10,7 +10,7 @@ use crate::road::SpatialBand;
 
 /// Read and condition the profile at `path` for spacing `dx_m` and `band`; `waviness` is the
 /// slope its G_d(n0) is fitted with.
-pub fn load_profile(path: &Path, dx_m: f64, band: SpatialBand, waviness: f64) -> Result<MeasuredProfile> {
+pub(crate) fn load_profile(path: &Path, dx_m: f64, band: SpatialBand, waviness: f64) -> Result<MeasuredProfile> {
     let origin = path.display().to_string();
     let columns = read_columns(path)?;
     let names: Vec<String> = columns.iter().map(|(n, _)| n.clone()).collect();

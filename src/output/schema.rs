@@ -18,24 +18,24 @@ use crate::road::{RoadBand, RoughnessClass};
 use crate::scenario::{Backend, BandShare, DesignPoint, Method, ScenarioResult};
 
 /// What every row of a run shares.
-pub struct RunColumns<'a> {
-    pub dt_s: f64,
-    pub contact: &'a str,
-    pub backend: Backend,
-    pub method: Method,
-    pub factor_paths: &'a [String],
-    pub design_points: &'a [DesignPoint],
+pub(crate) struct RunColumns<'a> {
+    pub(crate) dt_s: f64,
+    pub(crate) contact: &'a str,
+    pub(crate) backend: Backend,
+    pub(crate) method: Method,
+    pub(crate) factor_paths: &'a [String],
+    pub(crate) design_points: &'a [DesignPoint],
     /// How each ride's generated road band is chosen.
-    pub road_band: RoadBand,
+    pub(crate) road_band: RoadBand,
     /// The measured road of a `[road] profile` sweep.
-    pub measured: Option<&'a MeasuredProfile>,
+    pub(crate) measured: Option<&'a MeasuredProfile>,
     /// The axes' definition (it names the rotations' units).
-    pub axes: AxisDefinition,
+    pub(crate) axes: AxisDefinition,
 }
 
 /// The column name of a design factor: `factor_` + the parameter path with dots as
 /// underscores (and a pattern's `*` as `all`).
-pub fn factor_column(path: &str) -> String {
+pub(crate) fn factor_column(path: &str) -> String {
     format!("factor_{}", path.replace('.', "_").replace('*', "all"))
 }
 
@@ -48,7 +48,7 @@ fn category(results: &[ScenarioResult], f: impl Fn(&ScenarioResult) -> String) -
 }
 
 /// `scenarios`: one row per scenario, inputs then metrics.
-pub fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
+pub(crate) fn scenarios_table(results: &[ScenarioResult], run: &RunColumns) -> Table {
     let mut t = Table::default();
     push_inputs(&mut t, results, run);
     push_metrics(&mut t, results, run.axes);
@@ -191,7 +191,7 @@ fn axis_value(m: &RideMetrics, axis: IsoAxis, f: impl Fn(&crate::metrics::dose::
 }
 
 /// `organs`: one row per scenario × organ.
-pub fn organs_table(results: &[ScenarioResult]) -> Table {
+pub(crate) fn organs_table(results: &[ScenarioResult]) -> Table {
     let rows: Vec<(i64, &crate::metrics::organs::OrganExposure)> =
         results.iter().flat_map(|r| r.metrics.organs.iter().map(move |o| (r.scenario.id as i64, o))).collect();
     let f = |g: &dyn Fn(&crate::metrics::organs::OrganExposure) -> f64| {
@@ -212,7 +212,7 @@ pub fn organs_table(results: &[ScenarioResult]) -> Table {
 }
 
 /// `dose`: one row per scenario × checkpoint.
-pub fn dose_table(results: &[ScenarioResult]) -> Table {
+pub(crate) fn dose_table(results: &[ScenarioResult]) -> Table {
     let rows: Vec<(i64, &crate::metrics::ride::DosePoint)> =
         results.iter().flat_map(|r| r.metrics.dose.iter().map(move |d| (r.scenario.id as i64, d))).collect();
     let mut t = Table::default();
@@ -227,7 +227,7 @@ pub fn dose_table(results: &[ScenarioResult]) -> Table {
 
 /// `sensitivity`: one row per scenario × metric × band of road spatial frequency (the
 /// spectral path; no rows from the time path).
-pub fn sensitivity_table(results: &[ScenarioResult]) -> Table {
+pub(crate) fn sensitivity_table(results: &[ScenarioResult]) -> Table {
     let rows: Vec<(i64, &BandShare)> =
         results.iter().flat_map(|r| r.sensitivity.iter().map(move |b| (r.scenario.id as i64, b))).collect();
     let f = |g: &dyn Fn(&BandShare) -> f64| Values::Float(rows.iter().map(|(_, b)| Some(g(b))).collect());
@@ -243,7 +243,7 @@ pub fn sensitivity_table(results: &[ScenarioResult]) -> Table {
 
 /// `spectra`: one row per scenario × segment × PSD bin, when `[output] spectra = true`
 /// (no rows otherwise).
-pub fn spectra_table(results: &[ScenarioResult]) -> Table {
+pub(crate) fn spectra_table(results: &[ScenarioResult]) -> Table {
     let mut ids = Vec::new();
     let mut segments = Vec::new();
     let mut freq = Vec::new();
@@ -270,14 +270,20 @@ pub fn spectra_table(results: &[ScenarioResult]) -> Table {
 /// The dataset's tables, each a folder of Parquet parts named after it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum DatasetTable {
+    /// One row per ride: its inputs and its metrics.
     Scenarios,
+    /// One row per ride and organ: PSD peaks in the organ's band.
     Organs,
+    /// One row per ride and checkpoint: MSDV and MSI against riding time.
     Dose,
+    /// One row per ride, metric and road band: the band's share of the metric.
     Sensitivity,
+    /// Segment PSDs, where a scenario file keeps them.
     Spectra,
 }
 
 impl DatasetTable {
+    /// Every table, in the order the dataset lists them.
     pub const ALL: [DatasetTable; 5] = [Self::Scenarios, Self::Organs, Self::Dose, Self::Sensitivity, Self::Spectra];
 
     /// The table's folder and file-name prefix.
@@ -292,7 +298,7 @@ impl DatasetTable {
     }
 
     /// This table of a part's results (with no results: its empty table, full schema).
-    pub fn of(self, results: &[ScenarioResult], run: &RunColumns) -> Table {
+    pub(crate) fn of(self, results: &[ScenarioResult], run: &RunColumns) -> Table {
         match self {
             Self::Scenarios => scenarios_table(results, run),
             Self::Organs => organs_table(results),

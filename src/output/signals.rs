@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::metrics::signals::{Signals, TIME_COLUMN};
 
 /// Read `path`: Parquet when it ends in `.parquet`/`.pq`, CSV otherwise.
-pub fn read_signals(path: &Path) -> Result<Signals> {
+pub(crate) fn read_signals(path: &Path) -> Result<Signals> {
     let origin = path.display().to_string();
     let mut columns = read_columns(path)?;
     let time_s = columns.iter().position(|(n, _)| n == TIME_COLUMN).map(|i| columns.remove(i).1);
@@ -23,7 +23,7 @@ pub fn read_signals(path: &Path) -> Result<Signals> {
 
 /// The numeric columns of `path` (Parquet when it ends in `.parquet`/`.pq`, CSV otherwise),
 /// every sample finite.
-pub fn read_columns(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
+pub(crate) fn read_columns(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let columns = if ext == "parquet" || ext == "pq" { read_parquet_columns(path)? } else { read_csv(path)? };
     for (name, values) in &columns {

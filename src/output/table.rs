@@ -23,6 +23,7 @@ use crate::error::{Error, Result};
 /// Values of one column.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Values {
+    /// Integers.
     Int(Vec<i64>),
     /// Integers with nulls where a row has none.
     NullableInt(Vec<Option<i64>>),
@@ -32,7 +33,9 @@ pub enum Values {
     Category(Vec<String>),
     /// Dictionary-encoded strings with nulls where a row has none.
     NullableCategory(Vec<Option<String>>),
+    /// Strings stored plain.
     Text(Vec<String>),
+    /// Booleans.
     Bool(Vec<bool>),
 }
 
@@ -88,19 +91,20 @@ impl Values {
 /// Named columns of equal length, in order.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Table {
-    pub columns: Vec<(String, Values)>,
+    pub(crate) columns: Vec<(String, Values)>,
 }
 
 impl Table {
+    /// Appends the column `name`.
     pub fn push(&mut self, name: impl Into<String>, values: Values) {
         self.columns.push((name.into(), values));
     }
 
-    pub fn rows(&self) -> usize {
+    pub(crate) fn rows(&self) -> usize {
         self.columns.first().map_or(0, |(_, v)| v.len())
     }
 
-    pub fn schema(&self) -> Arc<Schema> {
+    pub(crate) fn schema(&self) -> Arc<Schema> {
         let fields: Vec<Field> = self
             .columns
             .iter()
@@ -115,7 +119,7 @@ impl Table {
         Arc::new(Schema::new(fields))
     }
 
-    pub fn to_batch(&self) -> Result<RecordBatch> {
+    pub(crate) fn to_batch(&self) -> Result<RecordBatch> {
         let rows = self.rows();
         if let Some((name, _)) = self.columns.iter().find(|(_, v)| v.len() != rows) {
             return Err(Error::failed(format!("column {name} has a different length")));
@@ -126,11 +130,11 @@ impl Table {
 }
 
 /// Provenance written into every Parquet file's key-value metadata.
-pub type Metadata = Vec<(String, String)>;
+pub(crate) type Metadata = Vec<(String, String)>;
 
 /// The temporary name a file is written under before its rename: it does not end in
 /// `.parquet`, so globs such as `scenarios/*.parquet` never see a half-written file.
-pub fn temporary_path(path: &Path) -> PathBuf {
+pub(crate) fn temporary_path(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
@@ -138,7 +142,12 @@ pub fn temporary_path(path: &Path) -> PathBuf {
 /// Write `batches` (one schema) to `path` atomically: a temporary file renamed into place, so
 /// no reader ever sees a half-written file under the final name. Not made durable here: a
 /// command makes everything it wrote durable at once with [`make_durable`].
-pub fn write_parquet(path: &Path, schema: Arc<Schema>, batches: &[RecordBatch], metadata: &Metadata) -> Result<()> {
+pub(crate) fn write_parquet(
+    path: &Path,
+    schema: Arc<Schema>,
+    batches: &[RecordBatch],
+    metadata: &Metadata,
+) -> Result<()> {
     if let Some(parent) = path.parent() {
         std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, "create directory", e))?;
     }
@@ -175,7 +184,7 @@ pub fn write_parquet(path: &Path, schema: Arc<Schema>, batches: &[RecordBatch], 
 /// power loss: fsyncs issued side by side, one thread each, so the filesystem's journal
 /// commits them together (one commit's wait instead of one per file; `syncfs` would also
 /// flush every other program's writes on that filesystem).
-pub fn make_durable(files: &[PathBuf]) -> Result<()> {
+pub(crate) fn make_durable(files: &[PathBuf]) -> Result<()> {
     let mut dirs: Vec<PathBuf> = files.iter().filter_map(|f| f.parent().map(Path::to_path_buf)).collect();
     dirs.sort();
     dirs.dedup();
@@ -206,7 +215,7 @@ pub fn read_parquet(path: &Path) -> Result<(Arc<Schema>, Vec<RecordBatch>)> {
 }
 
 /// The key-value metadata of a Parquet file.
-pub fn read_metadata(path: &Path) -> Result<Metadata> {
+pub(crate) fn read_metadata(path: &Path) -> Result<Metadata> {
     let file = File::open(path).map_err(|e| Error::io(path, "open", e))?;
     let builder = ParquetRecordBatchReaderBuilder::try_new(file)
         .map_err(|e| Error::input(format!("{}: not a readable Parquet file: {e}", path.display())))?;
@@ -231,7 +240,7 @@ pub fn column_f64(batches: &[RecordBatch], name: &str) -> Result<Vec<f64>> {
 }
 
 /// A boolean column by name (a null reads as false).
-pub fn column_bool(batches: &[RecordBatch], name: &str) -> Result<Vec<bool>> {
+pub(crate) fn column_bool(batches: &[RecordBatch], name: &str) -> Result<Vec<bool>> {
     let mut out = Vec::new();
     for b in batches {
         let col = b.column_by_name(name).ok_or_else(|| Error::input(format!("missing column `{name}`")))?;

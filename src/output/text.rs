@@ -6,7 +6,7 @@ use comfy_table::{presets::NOTHING, CellAlignment, Table};
 /// `x` to `sig` significant digits: plain from 10⁻³ up to 10⁵ ("1.043", "120", "0.0316"),
 /// scientific outside ("3.4e-16", "2.1e5"); "0" for zero and "-" for a value that is not
 /// finite. Trailing zeros of the plain form are dropped.
-pub fn number(x: f64, sig: usize) -> String {
+pub(crate) fn number(x: f64, sig: usize) -> String {
     let sig = sig.max(1);
     if !x.is_finite() {
         return "-".into();
@@ -29,13 +29,13 @@ pub fn number(x: f64, sig: usize) -> String {
 }
 
 /// An optional number: `number`, or "-".
-pub fn maybe(x: Option<f64>, sig: usize) -> String {
+pub(crate) fn maybe(x: Option<f64>, sig: usize) -> String {
     x.map_or_else(|| "-".into(), |v| number(v, sig))
 }
 
 /// `rows` under `header` in aligned columns, each line indented by `indent` spaces: a column
 /// whose cells are all numbers (or "-") is right-aligned, any other left-aligned.
-pub fn table(header: &[&str], rows: &[Vec<String>], indent: usize) -> String {
+pub(crate) fn table(header: &[&str], rows: &[Vec<String>], indent: usize) -> String {
     let mut t = Table::new();
     t.load_preset(NOTHING);
     t.set_header(header.to_vec());

@@ -23,6 +23,7 @@ pub struct ReportOptions {
     pub speed_kmh: Option<f64>,
     /// A time history written by `ridesweep ride`, drawn for `segment`.
     pub ride: Option<PathBuf>,
+    /// The segment whose time history and spectra are drawn.
     pub segment: String,
     /// The MSI drawn and correlated.
     pub msi: MsiKind,

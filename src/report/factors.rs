@@ -78,7 +78,7 @@ pub(super) fn design_factors(data: &Data) -> Result<Section> {
 
 /// A design factor's axis: its path with its unit (a scale factor's is a plain multiple; the
 /// waviness has none).
-pub fn factor_axis_label(path: &str) -> String {
+pub(crate) fn factor_axis_label(path: &str) -> String {
     match parameter_unit(path) {
         Some(unit) => format!("{path} ({unit})"),
         None if path.contains('*') => format!("{path} (scale)"),

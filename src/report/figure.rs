@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 mod marks;
 
 /// The page's figure size (px).
-pub const SIZE: (u32, u32) = (900, 520);
+pub(crate) const SIZE: (u32, u32) = (900, 520);
 /// Font sizes (px): at 16 px the rasterised PNG text keeps its thin strokes (at 14 px an `l`
 /// all but vanishes).
 const TITLE_PX: u32 = 21;
@@ -51,9 +51,9 @@ const BAND_SHADES: [RGBColor; 6] = [
 
 /// The fill of a band past a limit (an action value, a guideline, a stop): a warning's
 /// orange-red, never the green of "comfortable".
-pub const WARNING_SHADE: RGBColor = RGBColor(253, 222, 206);
+pub(crate) const WARNING_SHADE: RGBColor = RGBColor(253, 222, 206);
 
-pub fn colour(i: usize) -> RGBColor {
+pub(crate) fn colour(i: usize) -> RGBColor {
     COLOURS[i % COLOURS.len()]
 }
 
@@ -62,10 +62,12 @@ fn dashed(i: usize) -> bool {
     (i / COLOURS.len()) % 2 == 1
 }
 
+/// One axis of a plot.
 #[derive(Debug, Clone)]
 pub struct Axis {
     /// With its unit, e.g. "speed (km/h)".
     pub label: String,
+    /// Whether it is logarithmic.
     pub log: bool,
     /// The drawn range (data units) where the data's own would mislead, e.g. −1 to 1 for
     /// correlations; None: the data's extent, padded.
@@ -73,21 +75,21 @@ pub struct Axis {
 }
 
 impl Axis {
-    pub fn linear(label: impl Into<String>) -> Self {
+    pub(crate) fn linear(label: impl Into<String>) -> Self {
         Axis { label: label.into(), log: false, bounds: None }
     }
-    pub fn log(label: impl Into<String>) -> Self {
+    pub(crate) fn log(label: impl Into<String>) -> Self {
         Axis { label: label.into(), log: true, bounds: None }
     }
     /// The axis drawn over `lo..hi` whatever the data.
-    pub fn over(mut self, lo: f64, hi: f64) -> Self {
+    pub(crate) fn over(mut self, lo: f64, hi: f64) -> Self {
         self.bounds = Some((lo, hi));
         self
     }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Mark {
+pub(crate) enum Mark {
     Line,
     Points,
     /// A dashed line (a method shown for comparison).
@@ -97,45 +99,53 @@ pub enum Mark {
     Area,
 }
 
+/// One named series of points, drawn as lines, points, a dashed line or an area.
 #[derive(Debug, Clone)]
 pub struct Series {
+    /// Its name in the legend.
     pub name: String,
-    pub colour: usize,
-    pub mark: Mark,
+    pub(crate) colour: usize,
+    pub(crate) mark: Mark,
+    /// Its (x, y) points in data units.
     pub points: Vec<(f64, f64)>,
 }
 
 /// A shaded range of y (horizontal) or of x (vertical), with its name.
 #[derive(Debug, Clone)]
-pub struct Band {
-    pub label: String,
-    pub lo: f64,
-    pub hi: f64,
-    pub vertical: bool,
+pub(crate) struct Band {
+    pub(crate) label: String,
+    pub(crate) lo: f64,
+    pub(crate) hi: f64,
+    pub(crate) vertical: bool,
     /// Past a limit: shaded in [`WARNING_SHADE`].
-    pub warning: bool,
+    pub(crate) warning: bool,
 }
 
 /// A labelled point (a cross), or with `level` a labelled horizontal line across the plot
 /// at `y` (a threshold: no data point, its `x` unused).
 #[derive(Debug, Clone)]
 pub struct Marker {
+    /// The marker's text.
     pub label: String,
+    /// Its x (data units).
     pub x: f64,
+    /// Its y (data units).
     pub y: f64,
-    pub colour: usize,
-    pub level: bool,
+    pub(crate) colour: usize,
+    pub(crate) level: bool,
 }
 
 impl Marker {
     /// A threshold at `y`, drawn as a labelled line.
-    pub fn level(label: impl Into<String>, y: f64, colour: usize) -> Self {
+    pub(crate) fn level(label: impl Into<String>, y: f64, colour: usize) -> Self {
         Marker { label: label.into(), x: f64::NAN, y, colour, level: true }
     }
 }
 
+/// What a figure draws.
 #[derive(Debug, Clone)]
 pub enum Plot {
+    /// Lines and points over two axes.
     Xy(XyPlot),
     /// Horizontal bars: one row per category, one bar per group within it.
     Bars(BarPlot),
@@ -144,18 +154,24 @@ pub enum Plot {
 /// Lines and points over two axes, with shaded bands and labelled markers.
 #[derive(Debug, Clone)]
 pub struct XyPlot {
+    /// The horizontal axis.
     pub x: Axis,
+    /// The vertical axis.
     pub y: Axis,
+    /// The series drawn, in order.
     pub series: Vec<Series>,
-    pub bands: Vec<Band>,
+    pub(crate) bands: Vec<Band>,
+    /// Labelled points and threshold lines.
     pub markers: Vec<Marker>,
 }
 
 /// Horizontal bars along one value axis.
 #[derive(Debug, Clone)]
 pub struct BarPlot {
-    pub value: Axis,
+    pub(crate) value: Axis,
+    /// The rows' labels.
     pub categories: Vec<String>,
+    /// The groups' labels (the legend).
     pub groups: Vec<String>,
     /// One row per category, one value per group.
     pub values: Vec<Vec<f64>>,
@@ -163,13 +179,16 @@ pub struct BarPlot {
     pub errors: Vec<Vec<f64>>,
 }
 
+/// One figure of the report: a plot, its title and its caption.
 #[derive(Debug, Clone)]
 pub struct Figure {
     /// File stem of its SVG and PNG.
     pub name: String,
+    /// The title above the plot.
     pub title: String,
     /// Which rows of which table it draws.
     pub caption: String,
+    /// What it draws.
     pub plot: Plot,
 }
 
@@ -191,7 +210,7 @@ impl Figure {
     /// The figure as it can be drawn, or why it cannot: its series without a point left out
     /// (a legend entry without data misleads), and nothing drawn where no point is left or
     /// every point lies at one x (one speed gives no speed axis).
-    pub fn drawable(mut self) -> std::result::Result<Figure, String> {
+    pub(crate) fn drawable(mut self) -> std::result::Result<Figure, String> {
         match &mut self.plot {
             Plot::Xy(XyPlot { x, y, series, markers, .. }) => {
                 let drawn = Drawn::of(x, y, series, markers);
@@ -221,7 +240,7 @@ impl Figure {
     }
 
     /// The figure as an SVG document.
-    pub fn svg(&self) -> Result<String> {
+    pub(crate) fn svg(&self) -> Result<String> {
         ensure_font()?;
         let mut text = String::new();
         {
@@ -233,7 +252,7 @@ impl Figure {
     }
 
     /// Write the figure as a PNG file.
-    pub fn png(&self, path: &std::path::Path) -> Result<()> {
+    pub(crate) fn png(&self, path: &std::path::Path) -> Result<()> {
         ensure_font()?;
         let root = BitMapBackend::new(path, SIZE).into_drawing_area();
         self.draw(&root)?;
@@ -530,7 +549,7 @@ pub fn xy_ranges(x: &Axis, y: &Axis, series: &[Series], markers: &[Marker]) -> (
 impl Plot {
     /// Each series' colour and whether the legend names it (an x–y plot's series, a bar
     /// chart's groups).
-    pub fn drawn_series(&self) -> Vec<(RGBColor, bool)> {
+    pub(crate) fn drawn_series(&self) -> Vec<(RGBColor, bool)> {
         match self {
             Plot::Xy(XyPlot { series, .. }) => series.iter().map(|s| (colour(s.colour), !s.name.is_empty())).collect(),
             Plot::Bars(BarPlot { groups, values, .. }) => {
@@ -552,7 +571,7 @@ impl Plot {
     }
 
     /// Where the plot ends and the legend begins (px from the figure's left edge).
-    pub fn legend_left_px(&self) -> u32 {
+    pub(crate) fn legend_left_px(&self) -> u32 {
         let entries = self.legend_entries();
         if entries.is_empty() {
             SIZE.0

@@ -210,7 +210,7 @@ fn travel_figure(data: &Data, rides: &Rides, spectral: bool) -> Result<Figure> {
 
 /// The designs no other design beats on both OVTV and tyre-load ratio (both lower is
 /// better), ascending in OVTV: indices into `points`.
-pub fn non_dominated(points: &[(f64, f64)]) -> Vec<usize> {
+pub(crate) fn non_dominated(points: &[(f64, f64)]) -> Vec<usize> {
     let mut order: Vec<usize> =
         (0..points.len()).filter(|&i| points[i].0.is_finite() && points[i].1.is_finite()).collect();
     order.sort_by(|&a, &b| points[a].0.total_cmp(&points[b].0).then(points[a].1.total_cmp(&points[b].1)));

@@ -13,18 +13,19 @@ use crate::output::dataset::Manifest;
 /// One section of the page.
 #[derive(Debug, Clone)]
 pub struct Section {
-    pub id: String,
-    pub title: String,
-    pub paragraphs: Vec<String>,
+    pub(crate) id: String,
+    pub(crate) title: String,
+    pub(crate) paragraphs: Vec<String>,
+    /// Its figures, in order.
     pub figures: Vec<Figure>,
     /// (caption, header, rows)
-    pub tables: Vec<(String, Vec<String>, Vec<Vec<String>>)>,
+    pub(crate) tables: Vec<(String, Vec<String>, Vec<Vec<String>>)>,
     /// The line shown for what this dataset cannot draw.
-    pub absent: Option<String>,
+    pub(crate) absent: Option<String>,
 }
 
 impl Section {
-    pub fn new(id: &str, title: &str) -> Self {
+    pub(crate) fn new(id: &str, title: &str) -> Self {
         Section {
             id: id.into(),
             title: title.into(),
@@ -35,14 +36,14 @@ impl Section {
         }
     }
 
-    pub fn text(mut self, text: &str) -> Self {
+    pub(crate) fn text(mut self, text: &str) -> Self {
         self.paragraphs.push(text.into());
         self
     }
 
     /// Add `figure` where the data give it meaning ([`Figure::drawable`]); otherwise name it
     /// in the section's not-drawn line with the reason.
-    pub fn figure(mut self, figure: Figure) -> Self {
+    pub(crate) fn figure(mut self, figure: Figure) -> Self {
         let title = figure.title.clone();
         match figure.drawable() {
             Ok(figure) => self.figures.push(figure),
@@ -51,12 +52,12 @@ impl Section {
         self
     }
 
-    pub fn table(mut self, caption: &str, header: &[&str], rows: Vec<Vec<String>>) -> Self {
+    pub(crate) fn table(mut self, caption: &str, header: &[&str], rows: Vec<Vec<String>>) -> Self {
         self.tables.push((caption.into(), header.iter().map(|h| h.to_string()).collect(), rows));
         self
     }
 
-    pub fn absent_line(mut self, line: &str) -> Self {
+    pub(crate) fn absent_line(mut self, line: &str) -> Self {
         self.absent = Some(match self.absent.take() {
             Some(previous) => format!("{previous}; {line}"),
             None => line.into(),
@@ -89,7 +90,7 @@ fn prose(text: &str) -> String {
 impl Section {
     /// Whether the section draws anything: a figure or a table (not only a line of what is
     /// absent).
-    pub fn has_content(&self) -> bool {
+    pub(crate) fn has_content(&self) -> bool {
         !self.figures.is_empty() || !self.tables.is_empty()
     }
 }
@@ -102,7 +103,7 @@ caption{text-align:left;font-weight:bold;padding:4px 0}.absent{color:#955;font-s
 nav a{margin-right:1em}";
 
 /// The whole page; `svgs` holds each figure's SVG by name.
-pub fn page(manifest: &Manifest, dir: &Path, sections: &[Section], svgs: &BTreeMap<String, String>) -> String {
+pub(crate) fn page(manifest: &Manifest, dir: &Path, sections: &[Section], svgs: &BTreeMap<String, String>) -> String {
     let mut h = String::new();
     writeln!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">").ok();
     writeln!(

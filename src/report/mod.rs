@@ -29,17 +29,17 @@ pub use html::Section;
 
 /// What was written.
 #[derive(Debug, Clone)]
-pub struct ReportSummary {
-    pub index: PathBuf,
-    pub figures: usize,
+pub(crate) struct ReportSummary {
+    pub(crate) index: PathBuf,
+    pub(crate) figures: usize,
     /// Sections left out, each with the one line the page shows.
-    pub absent: Vec<String>,
+    pub(crate) absent: Vec<String>,
 }
 
 /// Write the report of the dataset in `dir` into `out` (the CLI's default: `dir/report/`):
 /// `index.html`, and every figure as SVG and PNG. Nothing else is written, into the dataset or
 /// elsewhere.
-pub fn write_report(dir: &Path, out: &Path, options: &ReportOptions) -> Result<ReportSummary> {
+pub(crate) fn write_report(dir: &Path, out: &Path, options: &ReportOptions) -> Result<ReportSummary> {
     let (manifest, sections) = build_sections(dir, options)?;
     // Written beside and swapped in whole: no half-written report, no stale figure of an
     // earlier one.

@@ -13,7 +13,7 @@ use crate::output::text::number;
 /// Groups whose Sobol' bars are drawn (the rest are in `analysis/sobol.parquet`).
 const MAX_SOBOL_GROUPS: usize = 4;
 
-pub fn population(data: &Data) -> Result<Section> {
+pub(crate) fn population(data: &Data) -> Result<Section> {
     let section = Section::new("population", "Sensitivity and population");
     let p = &data.analysis.population;
     if p.quantiles.is_empty() {

@@ -25,16 +25,16 @@ use crate::model::{Params, N_WHEEL};
 
 /// What makes two scenarios share a road.
 #[derive(Debug, Clone, PartialEq)]
-pub struct RoadKey {
-    pub seed: u64,
-    pub layout: SurfaceLayout,
-    pub contact: Contact,
+pub(crate) struct RoadKey {
+    pub(crate) seed: u64,
+    pub(crate) layout: SurfaceLayout,
+    pub(crate) contact: Contact,
     /// ISO 8608 waviness w of the road's PSD.
-    pub waviness: f64,
+    pub(crate) waviness: f64,
     /// The spatial band it is generated over.
-    pub band: SpatialBand,
+    pub(crate) band: SpatialBand,
     /// Discrete events on the road, if any.
-    pub events: Option<RideEvents>,
+    pub(crate) events: Option<RideEvents>,
 }
 
 impl RoadKey {
@@ -46,27 +46,27 @@ impl RoadKey {
 
 /// The events of one ride's road and what places them on it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct RideEvents {
-    pub events: Arc<RoadEvents>,
+pub(crate) struct RideEvents {
+    pub(crate) events: Arc<RoadEvents>,
     /// What the unit random road is multiplied by under them: the class's road scale (0 on a
     /// flat road, 1 on a measured one).
-    pub road_scale: f64,
+    pub(crate) road_scale: f64,
     /// Road x (m) of the events' origin: the front axle's position when measurement starts.
-    pub origin_m: f64,
+    pub(crate) origin_m: f64,
 }
 
 /// What a scenario asks of its road.
 #[derive(Debug, Clone)]
-pub struct RoadNeed {
-    pub seed: u64,
-    pub params: Params,
+pub(crate) struct RoadNeed {
+    pub(crate) seed: u64,
+    pub(crate) params: Params,
     /// ISO 8608 waviness w of the road's PSD.
-    pub waviness: f64,
+    pub(crate) waviness: f64,
     /// The spatial band of its road.
-    pub band: SpatialBand,
+    pub(crate) band: SpatialBand,
     /// The road length it travels (m).
-    pub length_m: f64,
-    pub events: Option<RideEvents>,
+    pub(crate) length_m: f64,
+    pub(crate) events: Option<RideEvents>,
 }
 
 /// Wheel inputs of one road at unit roughness, whole: per sample, the input of each wheel's
@@ -79,7 +79,7 @@ pub struct WheelRoad {
 
 /// Road memory kept between uses at most (bytes). Blocks stay while the sweep has other
 /// rides on the same road; a road ridden once keeps only its working blocks.
-pub const ROAD_CACHE_BYTES: usize = 192 << 20;
+pub(crate) const ROAD_CACHE_BYTES: usize = 192 << 20;
 /// Blocks kept in any case: the working window of every thread.
 const MIN_BLOCKS_PER_THREAD: usize = 2;
 
@@ -98,7 +98,7 @@ struct BlockCache {
 
 /// The roads a sweep needs and a bounded cache of their generated blocks.
 pub struct RoadSet {
-    pub keys: Vec<RoadKey>,
+    pub(crate) keys: Vec<RoadKey>,
     /// The key whose generated blocks each key reads: the first with its seed, layout,
     /// contact, waviness and band (itself unless it has events).
     source: Vec<usize>,
@@ -153,7 +153,7 @@ impl RoadSet {
     /// `needs`: what each scenario asks of its road. Returns the set and each scenario's road
     /// index. With `measured`, every scenario drives that profile; one whose vehicle needs
     /// more than two tracks or more road than it holds is refused.
-    pub fn plan(
+    pub(crate) fn plan(
         needs: impl Iterator<Item = RoadNeed>,
         contact: Contact,
         lines_per_footprint: usize,
@@ -251,7 +251,7 @@ impl RoadSet {
     }
 
     /// The measured road the sweep drives, if any.
-    pub fn measured(&self) -> Option<&MeasuredProfile> {
+    pub(crate) fn measured(&self) -> Option<&MeasuredProfile> {
         self.measured.as_deref()
     }
 
@@ -283,7 +283,7 @@ impl RoadSet {
 
     /// Take over `previous`'s designs and generated blocks when both sets plan the same roads
     /// (a fit that changes no parameter of the road layout or the wheelbase regenerates nothing).
-    pub fn reuse(&mut self, previous: RoadSet) {
+    pub(crate) fn reuse(&mut self, previous: RoadSet) {
         if self.keys == previous.keys && self.grids == previous.grids && self.measured == previous.measured {
             self.designs = previous.designs;
             self.cache = previous.cache;
@@ -335,7 +335,7 @@ impl RoadSet {
 
     /// Design the filters of `wanted` roads and generate their first two blocks, in parallel.
     /// Call before reading them, from outside the pool's tasks.
-    pub fn prepare(&self, wanted: &[usize]) {
+    pub(crate) fn prepare(&self, wanted: &[usize]) {
         if let Some(profile) = &self.measured {
             let mut keys = wanted.to_vec();
             keys.sort_unstable();
@@ -361,7 +361,7 @@ impl RoadSet {
 
     /// What a ride on road `key` multiplies its samples by: `roughness_scale` (its class's road
     /// scale), or 1 where the road's samples carry their scale with their events.
-    pub fn solver_scale(&self, key: usize, roughness_scale: f64) -> f64 {
+    pub(crate) fn solver_scale(&self, key: usize, roughness_scale: f64) -> f64 {
         match self.keys[key].events {
             Some(_) => 1.0,
             None => roughness_scale,
@@ -417,7 +417,7 @@ impl RoadSet {
     /// Have block `b` of road `key` generated on a free pool thread, ahead of its readers. A
     /// no-op where the block is cached already, past the road's planned length, or evicted
     /// before its turn.
-    pub fn prefetch<'s>(&'s self, scope: &rayon::Scope<'s>, key: usize, b: u64) {
+    pub(crate) fn prefetch<'s>(&'s self, scope: &rayon::Scope<'s>, key: usize, b: u64) {
         // Nothing past the longest ride's road (a measured road is one block).
         let past_end = || b * self.block_len(key) >= self.grids[key].n_samples as u64;
         if self.measured.is_some() || !self.keys[key].reads_blocks() || past_end() {
@@ -436,7 +436,7 @@ impl RoadSet {
     }
 
     /// Samples per block of road `key` (a measured road, or a flat one, is one block).
-    pub fn block_len(&self, key: usize) -> u64 {
+    pub(crate) fn block_len(&self, key: usize) -> u64 {
         if self.measured.is_some() || !self.keys[key].reads_blocks() {
             return self.grids[key].n_samples as u64;
         }
@@ -451,7 +451,7 @@ impl RoadSet {
     }
 
     /// Wheel inputs of road `key` at samples start..start + len, appended to `out`.
-    pub fn wheel_samples(&self, key: usize, start: u64, len: usize, out: &mut Vec<[f64; N_WHEEL]>) {
+    pub(crate) fn wheel_samples(&self, key: usize, start: u64, len: usize, out: &mut Vec<[f64; N_WHEEL]>) {
         if len == 0 {
             return;
         }

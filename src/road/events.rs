@@ -15,30 +15,30 @@ use crate::error::{Error, Result};
 /// What a `[road] events` entry gives, as written (checked by [`RoadEventSpec::check`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RoadEventSpec {
-    pub kind: EventKind,
+pub(crate) struct RoadEventSpec {
+    pub(crate) kind: EventKind,
     /// A bump's height (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub height_m: Option<f64>,
+    pub(crate) height_m: Option<f64>,
     /// A pothole's depth (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub depth_m: Option<f64>,
+    pub(crate) depth_m: Option<f64>,
     /// Length along the road (m): a bump's chord, a pothole's opening.
-    pub length_m: f64,
+    pub(crate) length_m: f64,
     /// Events every this many metres, the first one this far into the ride ...
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub every_m: Option<f64>,
+    pub(crate) every_m: Option<f64>,
     /// ... or at these distances into the ride (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub at_m: Option<Vec<f64>>,
+    pub(crate) at_m: Option<Vec<f64>>,
     /// The wheel tracks a pothole lies in (a bump spans the lane).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub side: Option<Side>,
+    pub(crate) side: Option<Side>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum EventKind {
+pub(crate) enum EventKind {
     Bump,
     Pothole,
 }
@@ -46,7 +46,7 @@ pub enum EventKind {
 /// Which wheel tracks a pothole lies in; the right track is the one at positive lateral y.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Side {
+pub(crate) enum Side {
     Left,
     Right,
     Both,
@@ -64,7 +64,7 @@ impl Side {
 
 /// The cross-section of one event along the road.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Shape {
+pub(crate) enum Shape {
     /// A circular arc of chord `length_m` rising `height_m` at its middle, across the lane.
     Bump { height_m: f64, radius_m: f64 },
     /// A dip `depth_m` deep over its whole opening, in the tracks of `side`.
@@ -73,7 +73,7 @@ pub enum Shape {
 
 /// Where along the ride an event's start lies (m from the ride's start).
 #[derive(Debug, Clone, PartialEq)]
-pub enum Placement {
+pub(crate) enum Placement {
     /// At `every_m`, 2·`every_m`, …
     Every(f64),
     /// At each listed distance, ascending.
@@ -82,23 +82,23 @@ pub enum Placement {
 
 /// One checked event.
 #[derive(Debug, Clone, PartialEq)]
-pub struct RoadEvent {
-    pub shape: Shape,
-    pub length_m: f64,
-    pub placement: Placement,
+pub(crate) struct RoadEvent {
+    pub(crate) shape: Shape,
+    pub(crate) length_m: f64,
+    pub(crate) placement: Placement,
 }
 
 /// The events of a sweep's roads and a short label naming them (the scenario key's and the
 /// `road_events` column's).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoadEvents {
-    pub events: Vec<RoadEvent>,
-    pub label: String,
+    pub(crate) events: Vec<RoadEvent>,
+    pub(crate) label: String,
 }
 
 impl RoadEventSpec {
     /// The checked event; `at` names the entry in errors ("FILE: road.events[1]").
-    pub fn check(&self, at: &str) -> Result<RoadEvent> {
+    pub(crate) fn check(&self, at: &str) -> Result<RoadEvent> {
         let positive = |key: &str, v: Option<f64>| -> Result<f64> {
             match v {
                 Some(v) if v.is_finite() && v > 0.0 => Ok(v),
@@ -168,7 +168,7 @@ impl RoadEventSpec {
 }
 
 impl EventKind {
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             EventKind::Bump => "bump",
             EventKind::Pothole => "pothole",
@@ -178,7 +178,7 @@ impl EventKind {
 
 impl RoadEvents {
     /// The checked events of `specs` (None when there are none); `at` names the list in errors.
-    pub fn check(specs: &[RoadEventSpec], at: &str) -> Result<Option<Arc<RoadEvents>>> {
+    pub(crate) fn check(specs: &[RoadEventSpec], at: &str) -> Result<Option<Arc<RoadEvents>>> {
         if specs.is_empty() {
             return Ok(None);
         }
@@ -190,12 +190,12 @@ impl RoadEvents {
 
     /// Elevation (m) at `x_m` along the ride of a wheel track on the right (`right_track`) or
     /// the left side of the lane; 0 where no event lies.
-    pub fn elevation_m(&self, x_m: f64, right_track: bool) -> f64 {
+    pub(crate) fn elevation_m(&self, x_m: f64, right_track: bool) -> f64 {
         self.events.iter().map(|e| e.elevation_m(x_m, right_track)).sum()
     }
 
     /// Whether no event reaches into [from_m, to_m] (the stretch is flat).
-    pub fn none_within(&self, from_m: f64, to_m: f64) -> bool {
+    pub(crate) fn none_within(&self, from_m: f64, to_m: f64) -> bool {
         self.events.iter().all(|e| e.starts_within(from_m - e.length_m, to_m).is_none())
     }
 }

@@ -23,7 +23,7 @@ impl GoldenCar {
 }
 
 /// IRI (m/km) of a longitudinal profile sampled every `dx_m` metres.
-pub fn iri_m_per_km(profile_m: &[f64], dx_m: f64) -> f64 {
+pub(crate) fn iri_m_per_km(profile_m: &[f64], dx_m: f64) -> f64 {
     let smooth_len = ((GoldenCar::SMOOTHING_BASE_M / dx_m).round() as usize).max(1);
     if profile_m.len() < smooth_len + 2 {
         return f64::NAN;
@@ -86,7 +86,7 @@ fn stroke_rate_response(n_cpm: f64) -> Complex<f64> {
 
 /// Expected IRI (m/km) of a Gaussian road with PSD G_d(n0)·(n/n0)^(−w) inside `band`:
 /// E|stroke rate|/v with E|·| = σ·√(2/π), σ² = ∫ |H(n)|² G_d(n) dn.
-pub fn expected_iri_m_km(gd_n0_m3: f64, waviness: f64, band: SpatialBand) -> f64 {
+pub(crate) fn expected_iri_m_km(gd_n0_m3: f64, waviness: f64, band: SpatialBand) -> f64 {
     let value = |n: f64| stroke_rate_response(n).norm_sqr() * displacement_psd(gd_n0_m3, n, waviness);
     let grid = log_spaced(band.lo_cpm, band.hi_cpm, EXPECTED_IRI_GRID_POINTS);
     let variance = trapezoid(grid.iter().map(|&n| (n, value(n))));

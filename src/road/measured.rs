@@ -41,12 +41,12 @@ use super::{fit_gd_n0, SpatialBand};
 use crate::error::{Error, Result};
 
 /// Distance from a record's first sample to where its rides' rear axle starts (m).
-pub const LEAD_M: f64 = 1.0;
+pub(crate) const LEAD_M: f64 = 1.0;
 /// Largest departure of one step of `x_m` from the record's mean step, as a fraction of it.
-pub const SPACING_TOLERANCE: f64 = 0.01;
+pub(crate) const SPACING_TOLERANCE: f64 = 0.01;
 /// A resampled record's low-pass is flat to this fraction of the lower Nyquist frequency and
 /// zero at it.
-pub const PASS_FRACTION: f64 = 0.8;
+pub(crate) const PASS_FRACTION: f64 = 0.8;
 /// Length of the bridge that closes a record into a period for resampling (m).
 const BRIDGE_M: f64 = 4.0;
 /// Fine-grid samples per solver sample when a record is resampled.
@@ -56,13 +56,13 @@ const SAME_GRID: f64 = 1e-9;
 
 /// The columns of a profile file that hold its lines, in ascending lateral position.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ProfileColumns {
-    pub x: usize,
-    pub lines: Vec<usize>,
+pub(crate) struct ProfileColumns {
+    pub(crate) x: usize,
+    pub(crate) lines: Vec<usize>,
 }
 
 /// Which of `names` a measured profile reads; `origin` names the file in errors.
-pub fn profile_columns(names: &[String], origin: &str) -> Result<ProfileColumns> {
+pub(crate) fn profile_columns(names: &[String], origin: &str) -> Result<ProfileColumns> {
     let find = |n: &str| names.iter().position(|c| c == n);
     let x = find("x_m")
         .ok_or_else(|| Error::input(format!("{origin}: no column `x_m` (the distance along the road, m)")))?;
@@ -111,28 +111,28 @@ pub fn profile_columns(names: &[String], origin: &str) -> Result<ProfileColumns>
 
 /// A measured road, conditioned to the solver's grid.
 #[derive(Debug, Clone, PartialEq)]
-pub struct MeasuredProfile {
+pub(crate) struct MeasuredProfile {
     /// The file stem: `roughness_class` is `measured:<name>`.
-    pub name: String,
+    pub(crate) name: String,
     /// The file, as given (for errors).
-    pub origin: String,
+    pub(crate) origin: String,
     /// The solver's spacing (m) and the record's.
-    pub dx_m: f64,
-    pub record_dx_m: f64,
+    pub(crate) dx_m: f64,
+    pub(crate) record_dx_m: f64,
     /// Lines across the lane in ascending lateral position, from the record's first x at
     /// `dx_m` (m).
-    pub lines: Vec<Vec<f64>>,
+    pub(crate) lines: Vec<Vec<f64>>,
     /// Lines across one wheel track's footprint (odd).
-    pub lines_per_track: usize,
+    pub(crate) lines_per_track: usize,
     /// Fitted G_d(n0) (m³) and IRI (m/km) of the two tracks' centre lines, averaged.
-    pub gd_n0_m3: f64,
-    pub iri_m_km: f64,
+    pub(crate) gd_n0_m3: f64,
+    pub(crate) iri_m_km: f64,
 }
 
 impl MeasuredProfile {
     /// Check a record (`x_m`, and `lines` in ascending lateral position, m) and condition it
     /// to spacing `dx_m` within `band`; `waviness` is the slope of the fitted G_d(n0).
-    pub fn new(
+    pub(crate) fn new(
         name: &str,
         origin: &str,
         x_m: &[f64],
@@ -200,18 +200,18 @@ impl MeasuredProfile {
     }
 
     /// The sample where the rides' rear axle starts.
-    pub fn lead_samples(&self) -> usize {
+    pub(crate) fn lead_samples(&self) -> usize {
         lead_samples(self.dx_m)
     }
 
     /// Samples from the rides' start to the record's end.
-    pub fn ride_samples(&self) -> usize {
+    pub(crate) fn ride_samples(&self) -> usize {
         self.lines[0].len().saturating_sub(self.lead_samples())
     }
 }
 
 /// [`LEAD_M`] in samples of spacing `dx_m`.
-pub fn lead_samples(dx_m: f64) -> usize {
+pub(crate) fn lead_samples(dx_m: f64) -> usize {
     (LEAD_M / dx_m).round() as usize
 }
 

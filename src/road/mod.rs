@@ -2,24 +2,24 @@
 //! inputs, IRI, measured profiles, and the block cache that shares a road among the
 //! scenarios of a seed.
 
-pub mod cache;
-pub mod events;
-pub mod iri;
-pub mod measured;
-pub mod record;
+pub(crate) mod cache;
+pub(crate) mod events;
+pub(crate) mod iri;
+pub(crate) mod measured;
+pub(crate) mod record;
 pub mod shipped;
-pub mod spectrum;
-pub mod stream;
-pub mod surface;
+pub(crate) mod spectrum;
+pub(crate) mod stream;
+pub(crate) mod surface;
 
-pub use spectrum::{RoadBand, Roughness, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
-pub use surface::{Contact, RoadGrid, RoadOutput, SurfaceLayout};
+pub(crate) use spectrum::{RoadBand, Roughness, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
+pub(crate) use surface::{Contact, SurfaceLayout};
 
 use crate::dsp::psd::Welch;
 
 /// Least-squares fit of G_d(n0) (m³) to a profile with the ISO 8608 slope `waviness` held
 /// fixed: the geometric mean over 1/3-octave bands inside `band` of the band-mean PSD·(n/n0)^w.
-pub fn fit_gd_n0(profile_m: &[f64], dx_m: f64, band: SpatialBand, waviness: f64) -> f64 {
+pub(crate) fn fit_gd_n0(profile_m: &[f64], dx_m: f64, band: SpatialBand, waviness: f64) -> f64 {
     let fs = 1.0 / dx_m;
     // Segments long enough to resolve the lowest band, capped at the record length.
     let wanted = Welch::nperseg_for(fs, band.lo_cpm / 4.0);

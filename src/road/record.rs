@@ -13,48 +13,48 @@ use crate::error::{Error, Result};
 use crate::model::{Params, WHEELS};
 
 /// Most samples one record may hold (a typo guard: 2·10⁸ samples is 1.6 GB per line).
-pub const MAX_RECORD_SAMPLES: f64 = 2e8;
+pub(crate) const MAX_RECORD_SAMPLES: f64 = 2e8;
 
 /// What road to record.
-pub struct RoadSpec {
-    pub class: RoughnessClass,
-    pub seed: u64,
-    pub length_m: f64,
-    pub dx_m: f64,
-    pub band: SpatialBand,
-    pub waviness: f64,
+pub(crate) struct RoadSpec {
+    pub(crate) class: RoughnessClass,
+    pub(crate) seed: u64,
+    pub(crate) length_m: f64,
+    pub(crate) dx_m: f64,
+    pub(crate) band: SpatialBand,
+    pub(crate) waviness: f64,
     /// The wheel inputs' contact (the lines are those of the footprint road either way).
-    pub contact: Contact,
-    pub lines_per_footprint: usize,
+    pub(crate) contact: Contact,
+    pub(crate) lines_per_footprint: usize,
 }
 
 /// One generated line, at its lateral position.
-pub struct LineRecord {
-    pub y_m: f64,
-    pub samples_m: Vec<f64>,
+pub(crate) struct LineRecord {
+    pub(crate) y_m: f64,
+    pub(crate) samples_m: Vec<f64>,
 }
 
 /// One wheel's input, with what its track's centre line measures.
-pub struct WheelRecord {
-    pub wheel: &'static str,
-    pub track_y_m: f64,
-    pub gd_n0_m3: f64,
-    pub iri_m_km: f64,
-    pub samples_m: Vec<f64>,
+pub(crate) struct WheelRecord {
+    pub(crate) wheel: &'static str,
+    pub(crate) track_y_m: f64,
+    pub(crate) gd_n0_m3: f64,
+    pub(crate) iri_m_km: f64,
+    pub(crate) samples_m: Vec<f64>,
 }
 
 /// A recorded road: positions, lines and wheel inputs, at the class's roughness.
-pub struct RoadRecord {
-    pub x_m: Vec<f64>,
-    pub lines: Vec<LineRecord>,
-    pub wheels: Vec<WheelRecord>,
+pub(crate) struct RoadRecord {
+    pub(crate) x_m: Vec<f64>,
+    pub(crate) lines: Vec<LineRecord>,
+    pub(crate) wheels: Vec<WheelRecord>,
     /// The IRI a Gaussian road of this class, waviness and band has on average (m/km).
-    pub expected_iri_m_km: f64,
+    pub(crate) expected_iri_m_km: f64,
 }
 
 impl RoadSpec {
     /// Refuse what cannot be generated; `key` names an input in the messages (`--dx-m`).
-    pub fn check(&self, key: impl Fn(&str) -> String) -> Result<()> {
+    pub(crate) fn check(&self, key: impl Fn(&str) -> String) -> Result<()> {
         ensure!(
             self.length_m.is_finite() && self.length_m > 0.0,
             "{} = {}: expected a positive length",
@@ -79,7 +79,7 @@ impl RoadSpec {
     }
 
     /// The road of this class and seed with the vehicle of `params`.
-    pub fn record(&self, params: &Params) -> RoadRecord {
+    pub(crate) fn record(&self, params: &Params) -> RoadRecord {
         let layout = SurfaceLayout::new(params, self.lines_per_footprint);
         let lead = lead_samples(self.dx_m);
         let grid = RoadGrid::covering(self.length_m + lead as f64 * self.dx_m, self.dx_m, self.band, self.waviness);

@@ -24,7 +24,7 @@ use super::surface::{RoadOutput, SurfaceLayout};
 /// Per output, per noise line: a filter's block-grid response on the coarse bins (designed,
 /// or read in place from a shipped file), or `None` where the output does not depend on that
 /// line.
-pub type Responses = Vec<Vec<Option<Cow<'static, [f64]>>>>;
+pub(crate) type Responses = Vec<Vec<Option<Cow<'static, [f64]>>>>;
 
 /// Version of the file format and of the key; a key of another version never matches.
 const FORMAT: u32 = 1;
@@ -40,6 +40,7 @@ static FOOTPRINT: &Aligned<[u8]> =
 #[repr(C)]
 pub struct Aligned<Bytes: ?Sized> {
     f64_alignment: [f64; 0],
+    /// The bytes themselves.
     pub bytes: Bytes,
 }
 
@@ -55,13 +56,19 @@ struct Key<'a> {
 
 /// What a design is made from, as the line that names it in a shipped file (floats printed
 /// so that they read back to the same bits).
-pub fn key(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand, waviness: f64, outputs: &[RoadOutput]) -> String {
+pub(crate) fn key(
+    layout: &SurfaceLayout,
+    dx_m: f64,
+    band: SpatialBand,
+    waviness: f64,
+    outputs: &[RoadOutput],
+) -> String {
     serde_json::to_string(&Key { format: FORMAT, layout, dx_m, band, waviness, outputs }).expect("plain data")
 }
 
 /// The decimation and responses of the shipped design named `key`, if one is shipped and has
 /// the shape a design of `outputs` outputs, `rows` factor rows and `fft_len`-point blocks has.
-pub fn find(key: &str, outputs: usize, rows: usize, fft_len: usize) -> Option<(usize, Responses)> {
+pub(crate) fn find(key: &str, outputs: usize, rows: usize, fft_len: usize) -> Option<(usize, Responses)> {
     let (_, file) = SHIPPED.iter().find(|(_, file)| key_of(&file.bytes) == Some(key))?;
     let shipped = decode(&file.bytes)?;
     let bins = fft_len / (2 * shipped.decimation) + 1;
@@ -82,8 +89,11 @@ fn key_of(bytes: &[u8]) -> Option<&str> {
 
 /// A design as read from a shipped file.
 pub struct Shipped {
+    /// The line that names what the design is made from.
     pub key: String,
+    /// The noise's decimation factor.
     pub decimation: usize,
+    /// The design's responses: per output, per noise line (see `Responses`).
     pub response: Responses,
 }
 

@@ -10,15 +10,15 @@ use crate::ensure;
 use crate::error::Error;
 
 /// Reference spatial frequency n0 of ISO 8608 (cycles/m).
-pub const N0_CPM: f64 = 0.1;
+pub(crate) const N0_CPM: f64 = 0.1;
 /// ISO 8608 §5 waviness w of the displacement PSD G_d(n) = G_d(n0)·(n/n0)^(−w): the default
 /// of `[road] waviness`.
-pub const DEFAULT_WAVINESS: f64 = 2.0;
+pub(crate) const DEFAULT_WAVINESS: f64 = 2.0;
 /// Waviness values a scenario may ask for (ISO 8608 reports measured roads within 1.5–3.5;
 /// the coherence below needs w > 0, the road's variance a finite low band edge).
-pub const WAVINESS_RANGE: [f64; 2] = [1.0, 4.0];
+pub(crate) const WAVINESS_RANGE: [f64; 2] = [1.0, 4.0];
 /// Roughness at which roads are generated and stored (m³); scenarios scale from it.
-pub const REFERENCE_GD_N0_M3: f64 = 1e-6;
+pub(crate) const REFERENCE_GD_N0_M3: f64 = 1e-6;
 
 /// An ISO 8608 roughness class.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -34,15 +34,16 @@ pub enum RoughnessClass {
 }
 
 impl RoughnessClass {
-    pub const ALL: [RoughnessClass; 8] = [Self::A, Self::B, Self::C, Self::D, Self::E, Self::F, Self::G, Self::H];
+    pub(crate) const ALL: [RoughnessClass; 8] =
+        [Self::A, Self::B, Self::C, Self::D, Self::E, Self::F, Self::G, Self::H];
 
     /// 1 for A, 2 for B, … (the roughness factor of the partial correlations).
-    pub fn index(self) -> u32 {
+    pub(crate) fn index(self) -> u32 {
         self as u32 + 1
     }
 
     /// The class's geometric-mean G_d(n0) (m³): 16·10⁻⁶ for A, ×4 per class.
-    pub fn gd_n0_m3(self) -> f64 {
+    pub(crate) fn gd_n0_m3(self) -> f64 {
         16e-6 * 4f64.powi(self as i32)
     }
 }
@@ -72,7 +73,7 @@ pub enum Roughness {
 }
 
 impl Roughness {
-    pub fn class(&self) -> Option<RoughnessClass> {
+    pub(crate) fn class(&self) -> Option<RoughnessClass> {
         match self {
             Roughness::Class(c) => Some(*c),
             Roughness::Measured(_) | Roughness::Flat => None,
@@ -107,7 +108,7 @@ impl Serialize for Roughness {
 }
 
 /// Refuses a waviness outside [`WAVINESS_RANGE`]; `origin` names the key.
-pub fn validate_waviness(waviness: f64, origin: &str) -> crate::error::Result<()> {
+pub(crate) fn validate_waviness(waviness: f64, origin: &str) -> crate::error::Result<()> {
     let [lo, hi] = WAVINESS_RANGE;
     if !(lo..=hi).contains(&waviness) {
         return Err(Error::input(format!(
@@ -118,7 +119,7 @@ pub fn validate_waviness(waviness: f64, origin: &str) -> crate::error::Result<()
 }
 
 /// One-sided displacement PSD G_d(n) (m³) at spatial frequency `n_cpm` (cycles/m).
-pub fn displacement_psd(gd_n0_m3: f64, n_cpm: f64, waviness: f64) -> f64 {
+pub(crate) fn displacement_psd(gd_n0_m3: f64, n_cpm: f64, waviness: f64) -> f64 {
     gd_n0_m3 * (n_cpm / N0_CPM).powf(-waviness)
 }
 
@@ -130,7 +131,7 @@ pub fn displacement_psd(gd_n0_m3: f64, n_cpm: f64, waviness: f64) -> f64 {
 /// the same integral weighted by cos(2πmρ), and ∫₀^∞ cos(bm)(m² + n²)^(−ν−½) dm
 /// = √π/Γ(ν+½)·(b/2n)^ν K_ν(nb) over its value at b = 0, √π Γ(ν)/(2Γ(ν+½)) n^(−2ν), gives γ.
 /// For w = 2 this is z·K1(z).
-pub fn lateral_coherence(n_cpm: f64, rho_m: f64, waviness: f64) -> f64 {
+pub(crate) fn lateral_coherence(n_cpm: f64, rho_m: f64, waviness: f64) -> f64 {
     let z = 2.0 * std::f64::consts::PI * n_cpm * rho_m.abs();
     let nu = 0.5 * waviness;
     if z < 1e-12 {
@@ -147,12 +148,12 @@ pub fn lateral_coherence(n_cpm: f64, rho_m: f64, waviness: f64) -> f64 {
 /// The spatial band a road is generated over (cycles/m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct SpatialBand {
+pub(crate) struct SpatialBand {
     /// Lowest spatial frequency (cycles/m). Wf peaks at 0.1–0.5 Hz: at 40 km/h those are
     /// wavelengths of 22–110 m, so a higher limit removes motion-sickness input.
-    pub lo_cpm: f64,
+    pub(crate) lo_cpm: f64,
     /// Highest spatial frequency (cycles/m).
-    pub hi_cpm: f64,
+    pub(crate) hi_cpm: f64,
 }
 
 impl Default for SpatialBand {
@@ -167,14 +168,14 @@ const EDGE_STEPS_PER_OCTAVE: f64 = 2.0;
 
 impl SpatialBand {
     /// The source paper's band (cycles/m): wavelengths of 0.1–91 m.
-    pub const PAPER: SpatialBand = SpatialBand { lo_cpm: 0.011, hi_cpm: 10.0 };
+    pub(crate) const PAPER: SpatialBand = SpatialBand { lo_cpm: 0.011, hi_cpm: 10.0 };
 
     /// The band a ride whose top speed is `speed_m_s` needs so that the road holds every
     /// frequency from `lowest_hz` up (the slowest weighting's band-limiting high pass): the
     /// lower edge at `lowest_hz / v`, or the paper's where that is lower, rounded down to a
     /// half-octave below the paper's edge; the upper edge the paper's. The ISO 8608 line goes on
     /// down to it.
-    pub fn following_metrics(speed_m_s: f64, lowest_hz: f64) -> SpatialBand {
+    pub(crate) fn following_metrics(speed_m_s: f64, lowest_hz: f64) -> SpatialBand {
         let needed = lowest_hz / speed_m_s;
         if needed.is_nan() || needed >= Self::PAPER.lo_cpm {
             return Self::PAPER;
@@ -182,12 +183,12 @@ impl SpatialBand {
         let steps = (EDGE_STEPS_PER_OCTAVE * (Self::PAPER.lo_cpm / needed).log2()).ceil();
         SpatialBand { lo_cpm: Self::PAPER.lo_cpm * 2f64.powf(-steps / EDGE_STEPS_PER_OCTAVE), ..Self::PAPER }
     }
-    pub fn contains(&self, n_cpm: f64) -> bool {
+    pub(crate) fn contains(&self, n_cpm: f64) -> bool {
         n_cpm >= self.lo_cpm && n_cpm <= self.hi_cpm
     }
 
     /// Refuse a sample spacing that cannot carry the band's top: 0 < dx ≤ 1/(2·hi_cpm).
-    pub fn validate_spacing(&self, dx_m: f64, origin: &str) -> crate::error::Result<()> {
+    pub(crate) fn validate_spacing(&self, dx_m: f64, origin: &str) -> crate::error::Result<()> {
         ensure!(
             dx_m.is_finite() && dx_m > 0.0 && dx_m <= 0.5 / self.hi_cpm,
             "{origin} = {dx_m}: expected 0 < dx_m <= 1/(2·hi_cpm) = {} m",
@@ -196,7 +197,7 @@ impl SpatialBand {
         Ok(())
     }
 
-    pub fn validate(&self, origin: &str) -> crate::error::Result<()> {
+    pub(crate) fn validate(&self, origin: &str) -> crate::error::Result<()> {
         ensure!(
             self.lo_cpm.is_finite() && self.hi_cpm.is_finite() && self.lo_cpm > 0.0 && self.hi_cpm > self.lo_cpm,
             "{origin}: road band [{}, {}] cycles/m: expected 0 < lo_cpm < hi_cpm",
@@ -209,7 +210,7 @@ impl SpatialBand {
 
 /// How a sweep's rides get their road band.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum RoadBand {
+pub(crate) enum RoadBand {
     /// `[road] band_cpm`: one band for every ride.
     Fixed(SpatialBand),
     /// The default: [`SpatialBand::following_metrics`] at each ride's top speed.
@@ -218,7 +219,7 @@ pub enum RoadBand {
 
 impl RoadBand {
     /// The band of a ride whose top speed is `top_speed_m_s`.
-    pub fn at(&self, top_speed_m_s: f64) -> SpatialBand {
+    pub(crate) fn at(&self, top_speed_m_s: f64) -> SpatialBand {
         match *self {
             RoadBand::Fixed(band) => band,
             RoadBand::FollowsMetrics { lowest_hz } => SpatialBand::following_metrics(top_speed_m_s, lowest_hz),
@@ -226,7 +227,7 @@ impl RoadBand {
     }
 
     /// The rule in words, as the manifest records it.
-    pub fn rule(&self) -> &'static str {
+    pub(crate) fn rule(&self) -> &'static str {
         match self {
             RoadBand::Fixed(_) => "fixed",
             RoadBand::FollowsMetrics { .. } => "follows the metrics",

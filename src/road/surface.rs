@@ -11,7 +11,7 @@ use crate::model::{Params, N_WHEEL};
 /// How a tyre reads the road.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Contact {
+pub(crate) enum Contact {
     /// The 3D footprint: the road averaged over the 2m × 2n contact patch (paper Eq. 19–20).
     Footprint,
     /// The road under the wheel centre line (the paper's verification case).
@@ -19,7 +19,7 @@ pub enum Contact {
 }
 
 impl Contact {
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Contact::Footprint => "footprint",
             Contact::Point => "point",
@@ -29,37 +29,37 @@ impl Contact {
 
 /// One wheel track: the lines across its footprint.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Track {
+pub(crate) struct Track {
     /// Lateral position of the track centre (m), positive to the right.
-    pub y_m: f64,
+    pub(crate) y_m: f64,
     /// Indices of the lines across the footprint.
-    pub lines: Vec<usize>,
+    pub(crate) lines: Vec<usize>,
     /// The line under the wheel centre.
-    pub centre_line: usize,
+    pub(crate) centre_line: usize,
 }
 
 /// Where the lines lie and which wheel runs on which track.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SurfaceLayout {
+pub(crate) struct SurfaceLayout {
     /// Lateral position of every generated line (m), ascending.
-    pub lines_y_m: Vec<f64>,
+    pub(crate) lines_y_m: Vec<f64>,
     /// Distinct wheel tracks; the rear wheels share the front tracks when c = d.
-    pub tracks: Vec<Track>,
+    pub(crate) tracks: Vec<Track>,
     /// The track of each wheel, in [`crate::model::WHEELS`] order.
-    pub wheel_track: [usize; N_WHEEL],
+    pub(crate) wheel_track: [usize; N_WHEEL],
     /// Contact patch length 2m (m).
-    pub patch_length_m: f64,
+    pub(crate) patch_length_m: f64,
 }
 
 impl SurfaceLayout {
     /// The same lines across the road and wheel tracks (a patch length aside).
-    pub fn same_lines(&self, other: &SurfaceLayout) -> bool {
+    pub(crate) fn same_lines(&self, other: &SurfaceLayout) -> bool {
         self.lines_y_m == other.lines_y_m && self.tracks == other.tracks && self.wheel_track == other.wheel_track
     }
 
     /// `lines_per_footprint` lines (odd, so one runs under the centre) at the centres of equal
     /// strips across the patch width (midpoint rule for the across-track average).
-    pub fn new(params: &Params, lines_per_footprint: usize) -> Self {
+    pub(crate) fn new(params: &Params, lines_per_footprint: usize) -> Self {
         assert!(lines_per_footprint % 2 == 1, "an odd number of lines puts one under the wheel centre");
         let v = &params.vehicle;
         let wheel_y = [v.c, -v.c, v.d, -v.d];
@@ -102,22 +102,22 @@ pub struct RoadGrid {
     /// Sample spacing (m).
     pub dx_m: f64,
     /// Number of samples.
-    pub n_samples: usize,
-    pub band: SpatialBand,
+    pub(crate) n_samples: usize,
+    pub(crate) band: SpatialBand,
     /// ISO 8608 waviness w of the displacement PSD.
-    pub waviness: f64,
+    pub(crate) waviness: f64,
 }
 
 impl RoadGrid {
     /// Samples covering `length_m`, with the look-ahead sample of the interpolation.
-    pub fn covering(length_m: f64, dx_m: f64, band: SpatialBand, waviness: f64) -> Self {
+    pub(crate) fn covering(length_m: f64, dx_m: f64, band: SpatialBand, waviness: f64) -> Self {
         RoadGrid { dx_m, n_samples: ((length_m / dx_m).ceil() as usize + 2).max(4), band, waviness }
     }
 }
 
 /// What to compute from the surface.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum RoadOutput {
+pub(crate) enum RoadOutput {
     /// One generated line.
     Line(usize),
     /// The input a wheel on this track receives.
@@ -125,7 +125,7 @@ pub enum RoadOutput {
 }
 
 /// Transfer function of the average over a patch of length L along the track: sinc(nL).
-pub fn along_track_average(n_cpm: f64, patch_length_m: f64) -> f64 {
+pub(crate) fn along_track_average(n_cpm: f64, patch_length_m: f64) -> f64 {
     let x = std::f64::consts::PI * n_cpm * patch_length_m;
     if x.abs() < 1e-12 {
         1.0

@@ -9,7 +9,7 @@ use super::factor::Factor;
 
 /// Which matrix of Saltelli's scheme a design point is a row of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum SobolMatrix {
+pub(crate) enum SobolMatrix {
     A,
     B,
     /// A with factor i's column from B.
@@ -19,7 +19,7 @@ pub enum SobolMatrix {
 }
 
 impl SobolMatrix {
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             SobolMatrix::A => "A",
             SobolMatrix::B => "B",
@@ -29,7 +29,7 @@ impl SobolMatrix {
     }
 
     /// The factor whose column was swapped in.
-    pub fn factor(self) -> Option<usize> {
+    pub(crate) fn factor(self) -> Option<usize> {
         match self {
             SobolMatrix::AB(i) | SobolMatrix::BA(i) => Some(i),
             SobolMatrix::A | SobolMatrix::B => None,
@@ -39,9 +39,9 @@ impl SobolMatrix {
 
 /// A design point's place in a `sobol` design: row `sample` of `matrix`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SobolRole {
-    pub sample: usize,
-    pub matrix: SobolMatrix,
+pub(crate) struct SobolRole {
+    pub(crate) sample: usize,
+    pub(crate) matrix: SobolMatrix,
 }
 
 /// A design point's factor values from its coordinates in the unit cube.
@@ -70,7 +70,7 @@ pub(super) fn full_factorial(factors: &[Factor]) -> Vec<Vec<f64>> {
 /// Saltelli's scheme on an Owen-scrambled Sobol' sequence of 2·`dim` dimensions: per sample j
 /// the rows A_j (the first `dim` coordinates), A_B^i (A_j with B_j's coordinate i), with
 /// `second_order` B_A^i (B_j with A_j's coordinate i), and B_j (the last `dim`), in that order.
-pub fn saltelli(dim: usize, n: usize, seed: u64, second_order: bool) -> Vec<(Vec<f64>, SobolRole)> {
+pub(crate) fn saltelli(dim: usize, n: usize, seed: u64, second_order: bool) -> Vec<(Vec<f64>, SobolRole)> {
     // The sequence takes a 32-bit seed; the two halves of the design seed fold into it.
     let scramble = (seed ^ (seed >> 32)) as u32;
     // The crate's f32 carries 23 bits; the midpoint of its cell keeps every coordinate in (0, 1).
@@ -100,7 +100,7 @@ pub fn saltelli(dim: usize, n: usize, seed: u64, second_order: bool) -> Vec<(Vec
 }
 
 /// `n` Latin-hypercube points in the unit cube of `dim` dimensions, reproducible from `seed`.
-pub fn unit_latin_hypercube(dim: usize, n: usize, seed: u64) -> Vec<Vec<f64>> {
+pub(crate) fn unit_latin_hypercube(dim: usize, n: usize, seed: u64) -> Vec<Vec<f64>> {
     let mut rng = ChaCha20Rng::seed_from_u64(seed);
     let mut columns = Vec::new();
     for _ in 0..dim {

@@ -23,7 +23,7 @@ use crate::road::Roughness;
 
 /// How long a ride lasts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub enum Ride {
+pub(crate) enum Ride {
     /// A riding time (s).
     Duration(f64),
     /// A distance (m), ridden at the scenario's speed.
@@ -31,7 +31,7 @@ pub enum Ride {
 }
 
 impl Ride {
-    pub fn kind(self) -> &'static str {
+    pub(crate) fn kind(self) -> &'static str {
         match self {
             Ride::Duration(_) => "duration",
             Ride::Distance(_) => "distance",
@@ -51,7 +51,7 @@ pub struct Scenario {
     /// The speed profile driven, if any (a flat one drives as its constant speed).
     #[serde(serialize_with = "profile_name")]
     pub profile: Option<Arc<SpeedProfile>>,
-    pub ride: Ride,
+    pub(crate) ride: Ride,
     pub seed: u64,
     /// Index into [`Expansion::design_points`].
     pub design_point: usize,
@@ -89,7 +89,7 @@ impl Scenario {
     }
 
     /// The highest speed of the ride (m/s): its constant speed, or its profile's top.
-    pub fn top_speed_m_s(&self) -> f64 {
+    pub(crate) fn top_speed_m_s(&self) -> f64 {
         match self.varying_profile() {
             None => self.speed_m_s(),
             Some(p) => p.speed_kmh.iter().copied().fold(0.0, f64::max) / 3.6,
@@ -97,13 +97,13 @@ impl Scenario {
     }
 
     /// The profile whose speed changes, if the scenario drives one.
-    pub fn varying_profile(&self) -> Option<&SpeedProfile> {
+    pub(crate) fn varying_profile(&self) -> Option<&SpeedProfile> {
         self.profile.as_deref().filter(|p| !p.is_flat())
     }
 
     /// Riding time (s): a duration ride's as written; a distance ride's derived from km/h
     /// (m·3.6/v, so 4 000 m at 120 km/h is 120 s, not 119.999…) and rounded to 1 µs.
-    pub fn duration_s(&self) -> f64 {
+    pub(crate) fn duration_s(&self) -> f64 {
         match (self.ride, self.varying_profile()) {
             (Ride::Duration(s), _) => s,
             (Ride::Distance(m), None) => to_micro(m * 3.6 / self.speed_kmh),
@@ -113,7 +113,7 @@ impl Scenario {
 
     /// Distance ridden (m): a distance ride's as written; a duration ride's derived from km/h
     /// (t·v/3.6) and rounded to 1 µm.
-    pub fn distance_m(&self) -> f64 {
+    pub(crate) fn distance_m(&self) -> f64 {
         match (self.ride, self.varying_profile()) {
             (Ride::Duration(s), None) => to_micro(s * self.speed_kmh / 3.6),
             (Ride::Duration(s), Some(p)) => to_micro(p.distance_m(s)),
@@ -122,7 +122,7 @@ impl Scenario {
     }
 
     /// The ride's mean speed (km/h).
-    pub fn mean_speed_kmh(&self) -> f64 {
+    pub(crate) fn mean_speed_kmh(&self) -> f64 {
         match self.varying_profile() {
             None => self.speed_kmh,
             Some(_) => self.distance_m() / self.duration_s() * 3.6,
@@ -154,34 +154,34 @@ impl Scenario {
 pub struct DesignPoint {
     /// Factor values in [`Expansion::factor_paths`] order (a scale factor's value is the
     /// scale).
-    pub values: Vec<f64>,
+    pub(crate) values: Vec<f64>,
     /// Its place in a `sobol` design.
-    pub sobol: Option<SobolRole>,
+    pub(crate) sobol: Option<SobolRole>,
     pub params: Params,
     /// ISO 8608 waviness of the point's roads: the factor [`WAVINESS_FACTOR`], or `[road]`'s.
     pub waviness: f64,
     /// The forces beyond the linear model its time paths include (its sweep's).
-    pub nonlinearity: Nonlinearity,
+    pub(crate) nonlinearity: Nonlinearity,
     /// Its static equilibrium (checked plausible).
-    pub statics: StaticEquilibrium,
+    pub(crate) statics: StaticEquilibrium,
 }
 
 /// The design factor that varies the roads' waviness instead of a parameter.
-pub const WAVINESS_FACTOR: &str = "road.waviness";
+pub(crate) const WAVINESS_FACTOR: &str = "road.waviness";
 
 /// All scenarios of a file.
 #[derive(Debug, Clone)]
 pub struct Expansion {
     pub scenarios: Vec<Scenario>,
     pub design_points: Vec<DesignPoint>,
-    pub factor_paths: Vec<String>,
+    pub(crate) factor_paths: Vec<String>,
     /// The merged base parameter table (before factors).
-    pub base_params: toml::Table,
+    pub(crate) base_params: toml::Table,
 }
 
 impl Expansion {
     /// Expand `file`. `params_override` (the `--params` flag) replaces the file's `params`.
-    pub fn new(file: &Scenarios, params_override: Option<&std::path::Path>) -> Result<Self> {
+    pub(crate) fn new(file: &Scenarios, params_override: Option<&std::path::Path>) -> Result<Self> {
         let mut base = default_table();
         let params_path = params_override.map(|p| p.to_path_buf()).or_else(|| file.params_path.clone());
         if let Some(path) = &params_path {
@@ -194,7 +194,7 @@ impl Expansion {
 
     /// Expand `file` over the merged parameter table `base` (checked by the caller);
     /// `source` names where `base` came from in errors ("the parameters of FILE").
-    pub fn from_base(file: &Scenarios, base: toml::Table, source: Option<&str>) -> Result<Self> {
+    pub(crate) fn from_base(file: &Scenarios, base: toml::Table, source: Option<&str>) -> Result<Self> {
         let factor_paths: Vec<String> = file.factors.iter().map(|f| f.name.clone()).collect();
         let at_source = source.map_or(String::new(), |s| format!(" with {s}"));
         let keys = factor_keys(file, &base, &at_source)?;
@@ -228,7 +228,7 @@ impl Expansion {
     }
 
     /// The scenarios of shard `shard`.
-    pub fn shard(&self, shard: Shard) -> Vec<&Scenario> {
+    pub(crate) fn shard(&self, shard: Shard) -> Vec<&Scenario> {
         self.scenarios.iter().filter(|s| shard.contains(s.id)).collect()
     }
 }

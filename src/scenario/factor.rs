@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 
 /// What a factor's coordinate follows in `lhs` and `sobol` designs.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Distribution {
+pub(crate) enum Distribution {
     Uniform {
         min: f64,
         max: f64,
@@ -43,7 +43,7 @@ pub enum Distribution {
 
 /// The probability below which a tail counts as never sampled when a distribution is checked
 /// against the parameter's valid range: at most 10⁻³ over the largest design a file may hold.
-pub const NEGLIGIBLE_TAIL: f64 = 1e-10;
+pub(crate) const NEGLIGIBLE_TAIL: f64 = 1e-10;
 
 fn standard_normal() -> Normal {
     Normal::standard()
@@ -52,7 +52,7 @@ fn standard_normal() -> Normal {
 impl Distribution {
     /// The value at cumulative probability `u` in [0, 1] (an unbounded tail at u = 0 or 1
     /// is taken half a double's step inside, where a design lands with probability 2⁻⁵³).
-    pub fn quantile(&self, u: f64) -> f64 {
+    pub(crate) fn quantile(&self, u: f64) -> f64 {
         let z = |p: f64| standard_normal().inverse_cdf(p.clamp(f64::EPSILON / 2.0, 1.0 - f64::EPSILON / 2.0));
         match *self {
             Distribution::Uniform { min, max } => min + u * (max - min),
@@ -70,7 +70,7 @@ impl Distribution {
     }
 
     /// P(X ≤ x).
-    pub fn cdf(&self, x: f64) -> f64 {
+    pub(crate) fn cdf(&self, x: f64) -> f64 {
         match *self {
             Distribution::Uniform { min, max } if max > min => ((x - min) / (max - min)).clamp(0.0, 1.0),
             Distribution::Uniform { min, .. } => (x >= min) as u8 as f64,
@@ -86,7 +86,7 @@ impl Distribution {
 
     /// The values a design can reach: the support, or for an unbounded tail the quantile at
     /// [`NEGLIGIBLE_TAIL`].
-    pub fn reach(&self) -> (f64, f64) {
+    pub(crate) fn reach(&self) -> (f64, f64) {
         match *self {
             Distribution::Uniform { min, max } | Distribution::TruncNormal { min, max, .. } => (min, max),
             _ => (self.quantile(NEGLIGIBLE_TAIL), self.quantile(1.0 - NEGLIGIBLE_TAIL)),
@@ -94,11 +94,11 @@ impl Distribution {
     }
 
     /// Whether its support is bounded on both sides (a value outside can never be drawn).
-    pub fn is_bounded(&self) -> bool {
+    pub(crate) fn is_bounded(&self) -> bool {
         matches!(self, Distribution::Uniform { .. } | Distribution::TruncNormal { .. })
     }
 
-    pub fn describe(&self) -> String {
+    pub(crate) fn describe(&self) -> String {
         match *self {
             Distribution::Uniform { min, max } => format!("uniform on [{min}, {max}]"),
             Distribution::Normal { mean, sd } => format!("normal (mean {mean}, sd {sd})"),
@@ -112,20 +112,20 @@ impl Distribution {
 
 /// One design factor as written.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Factor {
+pub(crate) struct Factor {
     /// The parameter path, or a pattern (`*` matches any part of a key) under `scale`.
-    pub name: String,
+    pub(crate) name: String,
     /// One factor on the base value of every key the name matches.
-    pub scale: bool,
+    pub(crate) scale: bool,
     /// The levels as written; none for a distribution (which a full factorial cannot take).
-    pub levels: Option<Vec<f64>>,
+    pub(crate) levels: Option<Vec<f64>>,
     /// What `lhs` and `sobol` sample: uniform on [min, max] of the levels, or as given.
-    pub distribution: Distribution,
+    pub(crate) distribution: Distribution,
 }
 
 impl Factor {
     /// Parse `factors."name" = value`; `at` names it in errors.
-    pub fn parse(name: &str, value: &toml::Value, at: &str) -> Result<Self> {
+    pub(crate) fn parse(name: &str, value: &toml::Value, at: &str) -> Result<Self> {
         let (value, scale, at) = match value.as_table().and_then(|t| t.get("scale")) {
             Some(inner) => {
                 if value.as_table().is_some_and(|t| t.len() > 1) {

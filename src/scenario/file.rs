@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use super::factor::Factor;
 use super::levels::refuse_repeats;
-pub use super::levels::{Levels, MAX_SCENARIOS};
+pub(crate) use super::levels::{Levels, MAX_SCENARIOS};
 use super::profile::{SpeedProfile, MAX_SPEED_KMH};
 use super::speed_key::{SpeedKey, SPEED_RESOLUTION_KMH};
 use crate::ensure;
@@ -44,14 +44,14 @@ use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
 use crate::road::{Contact, RoadBand, RoughnessClass, SpatialBand};
 
 /// Largest `samples` of a `sobol` design: the length of the scrambled sequence.
-pub const MAX_SOBOL_SAMPLES: usize = 1 << 16;
+pub(crate) const MAX_SOBOL_SAMPLES: usize = 1 << 16;
 /// Most factors of a `sobol` design: A and B take two dimensions of the sequence's 256 each.
-pub const MAX_SOBOL_FACTORS: usize = 128;
+pub(crate) const MAX_SOBOL_FACTORS: usize = 128;
 
 /// How design factors are combined.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
-pub enum Design {
+pub(crate) enum Design {
     /// Full factorial: every combination of the factor levels.
     #[default]
     Full,
@@ -63,7 +63,7 @@ pub enum Design {
 }
 
 impl Design {
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Design::Full => "full",
             Design::Lhs => "lhs",
@@ -75,48 +75,48 @@ impl Design {
 /// One product of lists.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct SweepSection {
+pub(crate) struct SweepSection {
     /// ISO 8608 classes (absent with a measured `[road] profile`).
     #[serde(default)]
-    pub classes: Vec<String>,
+    pub(crate) classes: Vec<String>,
     /// Constant speeds (km/h); with `profiles`, one dimension of speeds.
     #[serde(default)]
-    pub speeds_kmh: Option<Levels>,
+    pub(crate) speeds_kmh: Option<Levels>,
     /// Speed profiles (TOML or CSV files, relative to the scenario file).
     #[serde(default)]
-    pub profiles: Vec<String>,
+    pub(crate) profiles: Vec<String>,
     #[serde(default)]
-    pub durations_s: Option<Levels>,
+    pub(crate) durations_s: Option<Levels>,
     #[serde(default)]
-    pub distances_m: Option<Levels>,
+    pub(crate) distances_m: Option<Levels>,
     /// Road realisations (absent with a measured `[road] profile`).
     #[serde(default)]
-    pub seeds: Vec<u64>,
+    pub(crate) seeds: Vec<u64>,
     #[serde(default)]
-    pub design: Design,
+    pub(crate) design: Design,
     /// Sample count of an `lhs` or `sobol` design.
     #[serde(default)]
-    pub samples: Option<usize>,
+    pub(crate) samples: Option<usize>,
     /// Seed of an `lhs` design's permutations or a `sobol` design's scrambling.
     #[serde(default)]
-    pub design_seed: Option<u64>,
+    pub(crate) design_seed: Option<u64>,
     /// A `sobol` design's B_A^i matrices too, for the second-order indices.
     #[serde(default)]
-    pub second_order: Option<bool>,
+    pub(crate) second_order: Option<bool>,
     /// The discrete road events of this sweep's roads, instead of `[road] events`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub events: Option<Vec<RoadEventSpec>>,
+    pub(crate) events: Option<Vec<RoadEventSpec>>,
     /// This sweep's tyre contact and bump stops, instead of `[solver]`'s (a study beside the
     /// linear model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tyre_contact: Option<TyreContact>,
+    pub(crate) tyre_contact: Option<TyreContact>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bump_stops: Option<bool>,
+    pub(crate) bump_stops: Option<bool>,
 }
 
 impl SweepSection {
     /// The forces of this sweep's time paths: its own, else `solver`'s.
-    pub fn nonlinearity(&self, solver: &SolverSection) -> Nonlinearity {
+    pub(crate) fn nonlinearity(&self, solver: &SolverSection) -> Nonlinearity {
         Nonlinearity {
             tyre_contact: self.tyre_contact.unwrap_or(solver.tyre_contact),
             bump_stops: self.bump_stops.unwrap_or(solver.bump_stops),
@@ -126,92 +126,92 @@ impl SweepSection {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct SolverSection {
+pub(crate) struct SolverSection {
     /// Time step (s).
     #[serde(default = "default_dt")]
-    pub dt_s: f64,
+    pub(crate) dt_s: f64,
     #[serde(default = "default_contact")]
-    pub contact: Contact,
+    pub(crate) contact: Contact,
     /// Simulated time before measurement starts (s): settles the start transient and filters.
     #[serde(default = "default_settle")]
-    pub settle_s: f64,
+    pub(crate) settle_s: f64,
     /// Where the ISO axes are read: "iso" (the seat pan, backrest and floor, as the standard
     /// places its transducers) or "paper" (the source's Eqs (22)–(28)).
     #[serde(default)]
-    pub axes: AxisDefinition,
+    pub(crate) axes: AxisDefinition,
     /// ISO's horizontal axes include the gravity component a tilted seat-mounted
     /// accelerometer reads (g·α fore-aft, −g·β lateral).
     #[serde(default = "default_tilt_gravity")]
-    pub tilt_gravity: bool,
+    pub(crate) tilt_gravity: bool,
     /// The time paths' tyres: "unilateral" (they leave the road) or "linear".
     #[serde(default)]
-    pub tyre_contact: TyreContact,
+    pub(crate) tyre_contact: TyreContact,
     /// Bump stops at the travel limits in the time paths.
     #[serde(default = "default_bump_stops")]
-    pub bump_stops: bool,
+    pub(crate) bump_stops: bool,
 }
 
 impl SolverSection {
     /// The axes the solver reads.
-    pub fn axis_reading(&self) -> AxisReading {
+    pub(crate) fn axis_reading(&self) -> AxisReading {
         AxisReading { definition: self.axes, tilt_gravity: self.tilt_gravity }
     }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RoadSection {
+pub(crate) struct RoadSection {
     /// Spatial band [lo, hi] of the generated roads (cycles/m), one for every ride (the
     /// paper's is [0.011, 10]); by default each ride's band follows its metrics
     /// ([`SpatialBand::following_metrics`] at its top speed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub band_cpm: Option<[f64; 2]>,
+    pub(crate) band_cpm: Option<[f64; 2]>,
     /// Road sample spacing (m).
     #[serde(default = "default_dx")]
-    pub dx_m: f64,
+    pub(crate) dx_m: f64,
     /// Lines across each tyre footprint (odd).
     #[serde(default = "default_lines")]
-    pub lines_per_footprint: usize,
+    pub(crate) lines_per_footprint: usize,
     /// ISO 8608 waviness w of the PSD G_d(n0)·(n/n0)^(−w); also a design factor,
     /// `"road.waviness"`.
     #[serde(default = "default_waviness")]
-    pub waviness: f64,
+    pub(crate) waviness: f64,
     /// A measured road profile (Parquet or CSV, relative to the scenario file) driven instead
     /// of random roads: the sweeps then give no `classes` and no `seeds`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub profile: Option<String>,
+    pub(crate) profile: Option<String>,
     /// A flat road under the events: the sweeps then give no `classes` and no `seeds`.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub flat: bool,
+    pub(crate) flat: bool,
     /// Discrete events (bumps, potholes) on every sweep's roads, unless a sweep gives its own.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub events: Vec<RoadEventSpec>,
+    pub(crate) events: Vec<RoadEventSpec>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct OutputSection {
+pub(crate) struct OutputSection {
     /// MSDV/MSI checkpoint interval along each ride (s); [`OutputSection::checkpoint_s`]
     /// gives the default. An explicit interval longer than a ride is refused; the default is not
     /// (such a ride records its end only).
     #[serde(default, rename = "checkpoint_s", skip_serializing_if = "Option::is_none")]
-    pub explicit_checkpoint_s: Option<f64>,
+    pub(crate) explicit_checkpoint_s: Option<f64>,
     /// Organ PSD resolution, at most this (Hz).
     #[serde(default = "default_resolution")]
-    pub psd_resolution_hz: f64,
+    pub(crate) psd_resolution_hz: f64,
     /// Parameter file, relative to the scenario file (also accepted at the top level).
     #[serde(default)]
-    pub params: Option<String>,
+    pub(crate) params: Option<String>,
     /// Organ table, relative to the scenario file.
     #[serde(default)]
-    pub organs: Option<String>,
+    pub(crate) organs: Option<String>,
     /// Keep every segment's acceleration PSD (0 to the top organ band) in the `spectra` table.
     #[serde(default)]
-    pub spectra: bool,
+    pub(crate) spectra: bool,
     /// Count the seat's fore-aft Wf channel (`msdv_x_m_s15`) in `msdv_m_s15` and `msi_pct`;
     /// off, the total is the paper's five channels.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub msdv_fore_aft: bool,
+    pub(crate) msdv_fore_aft: bool,
 }
 
 fn default_dt() -> f64 {
@@ -269,11 +269,11 @@ impl Default for RoadSection {
     }
 }
 /// The checkpoint interval of a file that gives none (s).
-pub const DEFAULT_CHECKPOINT_S: f64 = 60.0;
+pub(crate) const DEFAULT_CHECKPOINT_S: f64 = 60.0;
 
 impl OutputSection {
     /// The checkpoint interval (s): the file's, or [`DEFAULT_CHECKPOINT_S`].
-    pub fn checkpoint_s(&self) -> f64 {
+    pub(crate) fn checkpoint_s(&self) -> f64 {
         self.explicit_checkpoint_s.unwrap_or(DEFAULT_CHECKPOINT_S)
     }
 }
@@ -293,7 +293,7 @@ impl Default for OutputSection {
 
 /// The default road band: each ride's reaches down to the slowest weighting's band-limiting
 /// high pass (Wf's 0.08 Hz) at the ride's top speed.
-pub fn metrics_road_band() -> RoadBand {
+pub(crate) fn metrics_road_band() -> RoadBand {
     let lowest_hz = Weighting::ALL.iter().map(|w| w.params().f1).fold(f64::INFINITY, f64::min);
     RoadBand::FollowsMetrics { lowest_hz }
 }
@@ -301,30 +301,30 @@ pub fn metrics_road_band() -> RoadBand {
 /// The whole file; `S` is one `[sweep]` table or a list of `[[sweep]]` tables.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ScenarioFileOf<S> {
-    pub sweep: S,
+pub(crate) struct ScenarioFileOf<S> {
+    pub(crate) sweep: S,
     /// Design factors: parameter path → levels.
     #[serde(default)]
-    pub factors: toml::Table,
+    pub(crate) factors: toml::Table,
     #[serde(default)]
-    pub solver: SolverSection,
+    pub(crate) solver: SolverSection,
     #[serde(default)]
-    pub road: RoadSection,
+    pub(crate) road: RoadSection,
     #[serde(default)]
-    pub output: OutputSection,
+    pub(crate) output: OutputSection,
     /// The working life ISO 2631-5's risk of the spinal dose is read over.
     #[serde(default)]
-    pub exposure: WorkingLife,
+    pub(crate) exposure: WorkingLife,
     #[serde(default)]
-    pub params: Option<String>,
+    pub(crate) params: Option<String>,
 }
 
-pub type ScenarioFile = ScenarioFileOf<Vec<SweepSection>>;
+pub(crate) type ScenarioFile = ScenarioFileOf<Vec<SweepSection>>;
 
 impl<S> ScenarioFileOf<S> {
     /// The channels `msdv_m_s15` sums: the paper's (its rotations only with its own axes, in
     /// m/s²) and, asked for, the fore-aft one.
-    pub fn msdv_total(&self) -> MsdvTotal {
+    pub(crate) fn msdv_total(&self) -> MsdvTotal {
         MsdvTotal { fore_aft: self.output.msdv_fore_aft, axes: self.solver.axes }
     }
 }
@@ -332,25 +332,26 @@ impl<S> ScenarioFileOf<S> {
 /// A parsed, checked scenario file.
 #[derive(Debug, Clone)]
 pub struct Scenarios {
-    pub origin: String,
+    pub(crate) origin: String,
     /// The file's text (kept in the manifest for provenance).
-    pub text: String,
-    pub file: ScenarioFile,
-    pub sweeps: Vec<SweepSection>,
+    pub(crate) text: String,
+    pub(crate) file: ScenarioFile,
+    pub(crate) sweeps: Vec<SweepSection>,
     /// Design factors in file order.
-    pub factors: Vec<Factor>,
+    pub(crate) factors: Vec<Factor>,
     /// The parameter file to use, resolved against the scenario file's folder.
-    pub params_path: Option<PathBuf>,
-    pub organs_path: Option<PathBuf>,
+    pub(crate) params_path: Option<PathBuf>,
+    pub(crate) organs_path: Option<PathBuf>,
     /// The measured road profile, resolved against the scenario file's folder.
-    pub profile_path: Option<PathBuf>,
+    pub(crate) profile_path: Option<PathBuf>,
     /// Each sweep's speed profiles, read and checked.
-    pub speed_profiles: Vec<Vec<Arc<SpeedProfile>>>,
+    pub(crate) speed_profiles: Vec<Vec<Arc<SpeedProfile>>>,
     /// Each sweep's road events, checked (None: none).
-    pub road_events: Vec<Option<Arc<RoadEvents>>>,
+    pub(crate) road_events: Vec<Option<Arc<RoadEvents>>>,
 }
 
 impl Scenarios {
+    /// Reads and checks the scenario file at `path` (with the files it names, relative to it).
     pub fn load(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
         let base = path.parent().unwrap_or(Path::new("."));
@@ -630,7 +631,7 @@ impl Scenarios {
     /// How the rides get their road band: `[road] band_cpm`, or following the metrics down
     /// to the slowest weighting's band-limiting high pass. A measured road's rides read it
     /// through [`Self::reference_band`].
-    pub fn road_band(&self) -> RoadBand {
+    pub(crate) fn road_band(&self) -> RoadBand {
         if self.file.road.band_cpm.is_some() || self.profile_path.is_some() {
             return RoadBand::Fixed(self.reference_band());
         }
@@ -638,7 +639,7 @@ impl Scenarios {
     }
 
     /// `[road] band_cpm`, or the paper's band: what a measured road's fit and resampling read.
-    pub fn reference_band(&self) -> SpatialBand {
+    pub(crate) fn reference_band(&self) -> SpatialBand {
         self.file.road.band_cpm.map_or(SpatialBand::PAPER, |[lo_cpm, hi_cpm]| SpatialBand { lo_cpm, hi_cpm })
     }
 }

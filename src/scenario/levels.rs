@@ -9,12 +9,12 @@ use crate::ensure;
 use crate::error::{Error, Result};
 
 /// Largest number of scenarios one file may expand to (a typo guard, not a capacity limit).
-pub const MAX_SCENARIOS: usize = 10_000_000;
+pub(crate) const MAX_SCENARIOS: usize = 10_000_000;
 
 /// A list of levels, or an inclusive range { from, to, step }.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
-pub enum Levels {
+pub(crate) enum Levels {
     List(Vec<f64>),
     Range { from: f64, to: f64, step: f64 },
 }
@@ -57,7 +57,7 @@ impl<'de> Deserialize<'de> for Levels {
 
 impl Levels {
     /// The levels, checked: non-empty, finite, none repeated, a range with a positive step.
-    pub fn values(&self, key: &str) -> Result<Vec<f64>> {
+    pub(crate) fn values(&self, key: &str) -> Result<Vec<f64>> {
         let values = match *self {
             Levels::List(ref v) => {
                 refuse_repeats(v, key)?;
@@ -95,7 +95,7 @@ impl Levels {
 
 /// Refuse a list that holds a value twice: the repeat would run the same rides again and weight
 /// every statistic by them.
-pub fn refuse_repeats<T: PartialEq + fmt::Display>(values: &[T], key: &str) -> Result<()> {
+pub(crate) fn refuse_repeats<T: PartialEq + fmt::Display>(values: &[T], key: &str) -> Result<()> {
     for (j, v) in values.iter().enumerate() {
         if let Some(i) = values[..j].iter().position(|u| u == v) {
             return Err(Error::input(format!(

@@ -35,7 +35,7 @@ pub enum Method {
 
 impl Backend {
     /// The flag value (`--backend cpu|cpu-f32|gpu|auto`), as datasets record it.
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Backend::Cpu => "cpu",
             Backend::CpuF32 => "cpu-f32",
@@ -47,7 +47,7 @@ impl Backend {
 
 impl Method {
     /// The flag value (`--method time|spectral`), as datasets record it.
-    pub fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Method::Time => "time",
             Method::Spectral => "spectral",

@@ -13,22 +13,22 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 
 /// Highest speed a profile may reach (km/h), as for `speeds_kmh`.
-pub const MAX_SPEED_KMH: f64 = 400.0;
+pub(crate) const MAX_SPEED_KMH: f64 = 400.0;
 
 /// A speed profile, checked.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpeedProfile {
-    pub name: String,
+    pub(crate) name: String,
     /// Knot times (s), from 0, increasing.
-    pub t_s: Vec<f64>,
+    pub(crate) t_s: Vec<f64>,
     /// Speed at each knot (km/h).
-    pub speed_kmh: Vec<f64>,
+    pub(crate) speed_kmh: Vec<f64>,
 }
 
 impl SpeedProfile {
     /// Read and check the profile at `path` (TOML when it ends in `.toml`, CSV otherwise).
-    pub fn load(path: &Path) -> Result<Self> {
+    pub(crate) fn load(path: &Path) -> Result<Self> {
         let origin = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;
         let profile = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml")) {
@@ -42,7 +42,7 @@ impl SpeedProfile {
 
     /// Refuses a profile that does not start at t = 0, is not increasing in time, leaves
     /// 0..=[`MAX_SPEED_KMH`], never moves, or does not end at its first speed.
-    pub fn check(p: SpeedProfile, origin: &str) -> Result<Self> {
+    pub(crate) fn check(p: SpeedProfile, origin: &str) -> Result<Self> {
         let bad = |what: String| Err(Error::input(format!("{origin}: {what}")));
         if p.t_s.len() != p.speed_kmh.len() {
             return bad(format!("{} times but {} speeds: expected one speed per time", p.t_s.len(), p.speed_kmh.len()));
@@ -80,27 +80,27 @@ impl SpeedProfile {
     }
 
     /// One period (s).
-    pub fn period_s(&self) -> f64 {
+    pub(crate) fn period_s(&self) -> f64 {
         self.t_s[self.t_s.len() - 1]
     }
 
     /// Distance of one period (m).
-    pub fn period_m(&self) -> f64 {
+    pub(crate) fn period_m(&self) -> f64 {
         self.pieces().map(|p| p.distance_m(p.duration_s)).sum()
     }
 
     /// Mean speed over a period (km/h).
-    pub fn mean_speed_kmh(&self) -> f64 {
+    pub(crate) fn mean_speed_kmh(&self) -> f64 {
         self.period_m() / self.period_s() * 3.6
     }
 
     /// Whether the speed never changes (then a ride on it is a ride at that constant speed).
-    pub fn is_flat(&self) -> bool {
+    pub(crate) fn is_flat(&self) -> bool {
         self.speed_kmh.iter().all(|&v| v == self.speed_kmh[0])
     }
 
     /// The linear pieces of one period, in order.
-    pub fn pieces(&self) -> impl Iterator<Item = Piece> + '_ {
+    pub(crate) fn pieces(&self) -> impl Iterator<Item = Piece> + '_ {
         self.t_s.windows(2).zip(self.speed_kmh.windows(2)).map(|(t, v)| Piece {
             start_s: t[0],
             duration_s: t[1] - t[0],
@@ -124,7 +124,7 @@ impl SpeedProfile {
     }
 
     /// Time from t = 0 to cover `distance_m` (s).
-    pub fn time_to_cover_s(&self, distance_m: f64) -> f64 {
+    pub(crate) fn time_to_cover_s(&self, distance_m: f64) -> f64 {
         let periods = (distance_m / self.period_m()).floor();
         let mut left = distance_m - periods * self.period_m();
         let mut t = periods * self.period_s();
@@ -142,16 +142,16 @@ impl SpeedProfile {
 
 /// One linear piece of a profile: constant acceleration from `speed_m_s`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Piece {
-    pub start_s: f64,
-    pub duration_s: f64,
-    pub speed_m_s: f64,
-    pub accel_m_s2: f64,
+pub(crate) struct Piece {
+    pub(crate) start_s: f64,
+    pub(crate) duration_s: f64,
+    pub(crate) speed_m_s: f64,
+    pub(crate) accel_m_s2: f64,
 }
 
 impl Piece {
     /// Distance `t` seconds into the piece (m).
-    pub fn distance_m(&self, t: f64) -> f64 {
+    pub(crate) fn distance_m(&self, t: f64) -> f64 {
         self.speed_m_s * t + 0.5 * self.accel_m_s2 * t * t
     }
 

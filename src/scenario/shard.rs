@@ -9,20 +9,20 @@ use crate::error::{Error, Result};
 
 /// Shard I of N: the scenarios whose id ≡ I (mod N), so every shard mixes short and long rides.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct Shard {
-    pub index: u32,
-    pub count: u32,
+pub(crate) struct Shard {
+    pub(crate) index: u32,
+    pub(crate) count: u32,
 }
 
 impl Shard {
-    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+    pub(crate) const WHOLE: Shard = Shard { index: 0, count: 1 };
 
-    pub fn contains(&self, id: u32) -> bool {
+    pub(crate) fn contains(&self, id: u32) -> bool {
         id % self.count == self.index
     }
 
     /// How messages name the work: "shard 3/8", or "the run" when it is not sharded.
-    pub fn name(&self) -> String {
+    pub(crate) fn name(&self) -> String {
         match self.count {
             1 => "the run".to_string(),
             _ => format!("shard {self}"),

@@ -5,26 +5,26 @@
 const KEYS_PER_KMH: f64 = 1000.0;
 
 /// Speeds closer than this are one speed (km/h).
-pub const SPEED_RESOLUTION_KMH: f64 = 1.0 / KEYS_PER_KMH;
+pub(crate) const SPEED_RESOLUTION_KMH: f64 = 1.0 / KEYS_PER_KMH;
 
 /// A speed rounded to [`SPEED_RESOLUTION_KMH`], for grouping, ordering and comparing rides.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct SpeedKey(i64);
+pub(crate) struct SpeedKey(i64);
 
 impl SpeedKey {
-    pub fn of(speed_kmh: f64) -> Self {
+    pub(crate) fn of(speed_kmh: f64) -> Self {
         SpeedKey((speed_kmh * KEYS_PER_KMH).round() as i64)
     }
 
     /// The speed the key stands for (km/h): the double nearest the key's decimal, so a speed
     /// written with at most three decimals comes back as written (a division of two exact
     /// integers is rounded once; a product with 10⁻³ would be rounded twice).
-    pub fn speed_kmh(self) -> f64 {
+    pub(crate) fn speed_kmh(self) -> f64 {
         self.0 as f64 / KEYS_PER_KMH
     }
 
     /// Whether two speeds are one speed.
-    pub fn same(a_kmh: f64, b_kmh: f64) -> bool {
+    pub(crate) fn same(a_kmh: f64, b_kmh: f64) -> bool {
         Self::of(a_kmh) == Self::of(b_kmh)
     }
 }

@@ -18,7 +18,7 @@ use crate::metrics::dose::DoseSums;
 /// Bindings: 0 info, 1 tables (the Welch window here), 2 bins, 3 accums, 4 slow_out,
 /// 5 ring (rw), 6 rides (rw), 7 ckpt_sums (rw), 8 psd (rw: every `hi`, then every `lo`).
 #[allow(clippy::too_many_arguments)]
-pub fn accumulate_main<R: Real>(
+pub(crate) fn accumulate_main<R: Real>(
     info: &AccumulateInfo,
     welch: &Welch,
     bins: &[BinRange; N_SEG],
@@ -64,7 +64,12 @@ pub fn accumulate_main<R: Real>(
 
 /// Fold one chunk's sums into the ride's totals; a checkpoint inside the chunk records the
 /// sickness totals as they were there.
-pub fn fold_chunk<R: Real>(info: &AccumulateInfo, acc: &ChunkAccum<R>, ride: &mut RideSums<R>, ckpt: &mut [Pair<R>]) {
+pub(crate) fn fold_chunk<R: Real>(
+    info: &AccumulateInfo,
+    acc: &ChunkAccum<R>,
+    ride: &mut RideSums<R>,
+    ckpt: &mut [Pair<R>],
+) {
     if acc.ckpt_hit != 0 && ride.checkpoints < info.ckpt_capacity {
         let base = ride.checkpoints as usize * N_SICK;
         for i in 0..N_SICK {
@@ -99,7 +104,7 @@ pub fn fold_chunk<R: Real>(info: &AccumulateInfo, acc: &ChunkAccum<R>, ride: &mu
 
 /// Append the chunk's `count` slow samples (interleaved by channel) to the channels' rings,
 /// after the `written` the ride holds so far.
-pub fn append_slow<R: Real>(info: &AccumulateInfo, count: u32, slow: &[R], ring: &mut [R], written: u32) {
+pub(crate) fn append_slow<R: Real>(info: &AccumulateInfo, count: u32, slow: &[R], ring: &mut [R], written: u32) {
     let len = info.ring_len as usize;
     for i in 0..count as usize {
         let at = (written as usize + i) % len;
@@ -111,7 +116,7 @@ pub fn append_slow<R: Real>(info: &AccumulateInfo, count: u32, slow: &[R], ring:
 
 /// Add the periodogram |X_k|² (Hann window, no scaling) of the segment of one channel's ring
 /// that starts at slow sample `start` to its kept bins.
-pub fn accumulate_spectra<R: Real>(
+pub(crate) fn accumulate_spectra<R: Real>(
     info: &AccumulateInfo,
     welch: &Welch,
     bins: &BinRange,
@@ -142,25 +147,31 @@ pub fn accumulate_spectra<R: Real>(
 /// One ride's totals in f64, as the host reads them at the ride's end.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RideTotals {
+    /// Σ of each simulated axis's weighted dose sums.
     pub axis: [DoseSums<f64>; N_AXIS],
+    /// Σ a² of each segment's unweighted acceleration (m²/s⁴).
     pub segment_sum_sq: [f64; N_SEG],
+    /// Σ a_wf² of each sickness channel at the slow rate.
     pub sickness_sum_sq: [f64; N_SICK],
     /// Σ A⁶ of the spinal response's positive peaks.
-    pub spine_peaks_6: f64,
+    pub(crate) spine_peaks_6: f64,
     /// Per wheel: Σ F² of the tyre's dynamic force (N²), Σ s² of the suspension travel (m²),
     /// the largest |s| (m), the measured steps without contact force and those past a stop.
-    pub tyre_load_sum_sq: [f64; N_WHEEL],
-    pub travel_sum_sq: [f64; N_WHEEL],
-    pub travel_peak: [f64; N_WHEEL],
-    pub lift_off_steps: [f64; N_WHEEL],
-    pub stop_steps: [f64; N_WHEEL],
+    pub(crate) tyre_load_sum_sq: [f64; N_WHEEL],
+    pub(crate) travel_sum_sq: [f64; N_WHEEL],
+    pub(crate) travel_peak: [f64; N_WHEEL],
+    pub(crate) lift_off_steps: [f64; N_WHEEL],
+    pub(crate) stop_steps: [f64; N_WHEEL],
+    /// Measured steps.
     pub steps: u64,
+    /// Steps taken, settling included.
     pub steps_taken: u64,
     /// The sickness channels' Σ a_wf² at each checkpoint, in order.
     pub checkpoints: Vec<[f64; N_SICK]>,
     /// Σ |X_k|² over the Welch segments of each segment channel, indexed from DC (zero below
     /// the channel's first kept bin).
     pub psd_sums: Vec<Vec<f64>>,
+    /// Welch segments summed into `psd_sums`.
     pub segments: usize,
 }
 
@@ -203,7 +214,7 @@ impl RideTotals {
 
 /// Every ride's totals from a batch's buffers: its sums, checkpoint slots and PSD `hi`s, in
 /// scenario order.
-pub fn ride_totals<R: Real>(
+pub(crate) fn ride_totals<R: Real>(
     info: &AccumulateInfo,
     bins: &[BinRange; N_SEG],
     rides: &[RideSums<R>],
@@ -220,16 +231,17 @@ pub fn ride_totals<R: Real>(
 
 /// The rides' buffers in host memory, the CPU paths' counterpart of the GPU's device buffers.
 pub struct RideStore<R> {
-    pub info: AccumulateInfo,
+    pub(crate) info: AccumulateInfo,
     welch: Welch,
     bins: [BinRange; N_SEG],
-    pub rides: Vec<RideSums<R>>,
+    pub(crate) rides: Vec<RideSums<R>>,
     ring: Vec<R>,
     ckpt_sums: Vec<Pair<R>>,
     psd: Vec<R>,
 }
 
 impl<R: Real> RideStore<R> {
+    /// The totals of `info.n_scenarios` rides, keeping the PSD bins `bins` of `welch`'s segments.
     pub fn new(info: AccumulateInfo, bins: [BinRange; N_SEG], welch: &Welch) -> Self {
         let n = info.n_scenarios as usize;
         RideStore {
@@ -244,7 +256,7 @@ impl<R: Real> RideStore<R> {
     }
 
     /// Run the accumulate pass over one chunk's output.
-    pub fn accumulate(&mut self, accums: &[ChunkAccum<R>], slow_out: &[R]) {
+    pub(crate) fn accumulate(&mut self, accums: &[ChunkAccum<R>], slow_out: &[R]) {
         accumulate_main(
             &self.info,
             &self.welch,
@@ -258,7 +270,7 @@ impl<R: Real> RideStore<R> {
         );
     }
 
-    pub fn totals(&self) -> Vec<RideTotals> {
+    pub(crate) fn totals(&self) -> Vec<RideTotals> {
         ride_totals(&self.info, &self.bins, &self.rides, &self.ckpt_sums, &self.psd)
     }
 }

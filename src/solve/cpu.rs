@@ -18,7 +18,7 @@ use crate::metrics::dose::{dose_step, running_ms_step};
 /// 6 states (rw), 7 accums (rw), 8 slow_out (rw). (The shader reads 1 and 2, uniforms there,
 /// as words at these structs' offsets.)
 #[allow(clippy::too_many_arguments)]
-pub fn integrate_main<R: Real>(
+pub(crate) fn integrate_main<R: Real>(
     chunk: &ChunkInfo,
     filters: &FilterBank<R>,
     models: &[ModelCoeffs<R>],
@@ -44,16 +44,16 @@ pub fn integrate_main<R: Real>(
 
 /// Where a scenario's wheel inputs come from at step k of a chunk: one scenario's road
 /// ([`RoadReader`]), or the roads of the scenarios in a bundle of SIMD lanes.
-pub trait WheelInputs<R> {
+pub(crate) trait WheelInputs<R> {
     /// The wheels' road elevations and rates, and the vehicle's longitudinal acceleration.
     fn at(&self, k: u32) -> ([R; N_WHEEL], [R; N_WHEEL], R);
 }
 
 /// One scenario's wheel inputs, read from its road as the shader reads them.
-pub struct RoadReader<'a, R> {
-    pub scn: &'a ScenarioParams<R>,
-    pub cursor: &'a Cursor<R>,
-    pub road: &'a [[R; 4]],
+pub(crate) struct RoadReader<'a, R> {
+    pub(crate) scn: &'a ScenarioParams<R>,
+    pub(crate) cursor: &'a Cursor<R>,
+    pub(crate) road: &'a [[R; 4]],
 }
 
 impl<R: Real> WheelInputs<R> for RoadReader<'_, R> {
@@ -74,7 +74,7 @@ impl<R: Real> WheelInputs<R> for RoadReader<'_, R> {
 /// coefficients are then 8 KiB instead of 34.
 #[allow(clippy::too_many_arguments)]
 #[multiversion::multiversion(targets("x86_64+avx+avx2+fma"))]
-pub fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T>(
+pub(crate) fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T>(
     chunk: &ChunkInfo,
     filters: &FilterBank<F>,
     model: &ModelCoeffs<M>,
@@ -142,7 +142,7 @@ pub fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T>(
 /// linear interpolation between stored samples, from an integer index plus a fraction, on
 /// the cursor's leg that step lies on; and that leg's longitudinal acceleration (m/s²).
 #[inline(always)]
-pub fn road_input<R: Real>(
+pub(crate) fn road_input<R: Real>(
     scn: &ScenarioParams<R>,
     cursor: &Cursor<R>,
     road: &[[R; 4]],
@@ -175,30 +175,30 @@ pub fn road_input<R: Real>(
 /// What holds the car on the road at one step, per wheel, from the state z_n, v_n the step
 /// starts from (the state the forces of that step act on), and the forces beyond the linear
 /// model's that it puts on the car.
-pub struct Holding<R> {
+pub(crate) struct Holding<R> {
     /// The tyre's dynamic force: k_t·(q − z_w) + c_t·(q̇ − ż_w), or minus the static load
     /// where a unilateral tyre has left the road (N, pushing positive).
-    pub tyre_force: [R; N_WHEEL],
+    pub(crate) tyre_force: [R; N_WHEEL],
     /// The static load plus the dynamic force: the contact force (N; never below 0 where the
     /// tyre is unilateral).
-    pub contact_force: [R; N_WHEEL],
+    pub(crate) contact_force: [R; N_WHEEL],
     /// The pull of a linear tyre that a unilateral one does not exert (N, ≥ 0): it comes off
     /// the linear model's force on the wheel.
-    pub tyre_release: [R; N_WHEEL],
+    pub(crate) tyre_release: [R; N_WHEEL],
     /// Suspension travel from static, body corner minus wheel (m, extension positive).
-    pub travel: [R; N_WHEEL],
+    pub(crate) travel: [R; N_WHEEL],
     /// How far past its stops each travel is (m; 0 between them).
-    pub stop_depth: [R; N_WHEEL],
+    pub(crate) stop_depth: [R; N_WHEEL],
     /// The suspension's force beyond its linear spring and damper, the stops' and the damper
     /// asymmetry's (N, pushing body corner and wheel apart positive).
-    pub suspension_force: [R; N_WHEEL],
+    pub(crate) suspension_force: [R; N_WHEEL],
 }
 
 /// The tyre and suspension forces of the state the step starts from. Branch-free: a tyre
 /// that keeps contact, a travel between the stops and a symmetric damper add exact zeros,
 /// so such a ride keeps the linear model's bits.
 #[inline(always)]
-pub fn road_holding<R: Arith, M: Coef<R>>(
+pub(crate) fn road_holding<R: Arith, M: Coef<R>>(
     model: &ModelCoeffs<M>,
     st: &ScenarioState<R>,
     q: &[R; N_WHEEL],
@@ -276,7 +276,7 @@ fn one<R: Arith>(x: &R) -> &[R::Scalar] {
 /// Add one step's road holding to the chunk's sums, lane by lane along the flat wheel arrays
 /// (written per wheel, LLVM vectorised it across the wheels and transposed every lane bundle).
 #[inline(always)]
-pub fn accumulate_holding<R: Arith>(acc: &mut ChunkAccum<R>, holding: &Holding<R>) {
+pub(crate) fn accumulate_holding<R: Arith>(acc: &mut ChunkAccum<R>, holding: &Holding<R>) {
     let (force, travel, contact) =
         (R::flat(&holding.tyre_force), R::flat(&holding.travel), R::flat(&holding.contact_force));
     let force_sq = R::flat_mut(&mut acc.tyre_load_sum_sq);
@@ -317,7 +317,7 @@ const GAIN_ROW_BLOCK: usize = 9;
 /// asymmetry) join F_n explicitly, from z_n and v_n.
 /// Returns the acceleration a_n and the central velocity (z_{n+1} − z_{n−1})/(2Δt).
 #[inline(always)]
-pub fn dynamics_step<R: Arith, M: Coef<R>>(
+pub(crate) fn dynamics_step<R: Arith, M: Coef<R>>(
     model: &ModelCoeffs<M>,
     st: &mut ScenarioState<R>,
     q: &[R; N_WHEEL],
@@ -389,7 +389,7 @@ pub fn dynamics_step<R: Arith, M: Coef<R>>(
 /// `vel`) in the model's [`AxisTerm`]s (the padding after them skipped); the x axes add the
 /// vehicle's longitudinal acceleration `accel`.
 #[inline(always)]
-pub fn iso_axes<R: Arith, M: Coef<R>>(
+pub(crate) fn iso_axes<R: Arith, M: Coef<R>>(
     model: &ModelCoeffs<M>,
     a: &[R; N_DOF],
     vel: &[R; N_DOF],
@@ -413,7 +413,7 @@ pub fn iso_axes<R: Arith, M: Coef<R>>(
 /// Comfort weighting of every simulated axis (its sections in cascade; the identity padding
 /// after them is skipped).
 #[inline(always)]
-pub fn weight_axes<R: Arith, F: Coef<R>>(
+pub(crate) fn weight_axes<R: Arith, F: Coef<R>>(
     filters: &FilterBank<F>,
     st: &mut ScenarioState<R>,
     axes: &[R; N_AXIS],
@@ -430,7 +430,11 @@ pub fn weight_axes<R: Arith, F: Coef<R>>(
 /// the largest value of each positive half-cycle, returned as A⁶ at the step the response
 /// falls back to ≤ 0 (0 at every other step).
 #[inline(always)]
-pub fn spinal_response<R: Arith, F: Coef<R>>(filters: &FilterBank<F>, st: &mut ScenarioState<R>, seat_z: R) -> R {
+pub(crate) fn spinal_response<R: Arith, F: Coef<R>>(
+    filters: &FilterBank<F>,
+    st: &mut ScenarioState<R>,
+    seat_z: R,
+) -> R {
     let response = cascade_step(&filters.spine, &mut st.spine_filter, seat_z);
     let peak = st.spine_peak;
     let cube = peak * peak * peak;
@@ -441,7 +445,7 @@ pub fn spinal_response<R: Arith, F: Coef<R>>(filters: &FilterBank<F>, st: &mut S
 /// Anti-alias low-pass of the slow channels, every step: segments, bounce, pitch, roll and
 /// the seat's fore-aft axis `seat_x`.
 #[inline(always)]
-pub fn slow_channels<R: Arith, F: Coef<R>>(
+pub(crate) fn slow_channels<R: Arith, F: Coef<R>>(
     filters: &FilterBank<F>,
     st: &mut ScenarioState<R>,
     a: &[R; N_DOF],
@@ -464,7 +468,7 @@ pub fn slow_channels<R: Arith, F: Coef<R>>(
 /// back z, feet z, rx, ry, then seat fore-aft), each channel's input the model's
 /// [`SlowTerm`]s of the slow channels.
 #[inline(always)]
-pub fn weight_sickness<R: Arith, F: Coef<R>, M: Coef<R>>(
+pub(crate) fn weight_sickness<R: Arith, F: Coef<R>, M: Coef<R>>(
     filters: &FilterBank<F>,
     st: &mut ScenarioState<R>,
     model: &ModelCoeffs<M>,

@@ -18,12 +18,12 @@ use crate::metrics::spine::{SpinalDose, WorkingLife};
 
 /// Steps per chunk: about one simulated second, and never more than a checkpoint interval
 /// (the shader records at most one checkpoint per chunk).
-pub fn chunk_steps(dt_s: f64, ckpt_steps: u32) -> u32 {
+pub(crate) fn chunk_steps(dt_s: f64, ckpt_steps: u32) -> u32 {
     ((1.0 / dt_s).round() as u32).clamp(1, ckpt_steps.max(1))
 }
 
 /// Slow samples one chunk can produce per scenario.
-pub fn slow_capacity(chunk_steps: u32, decimation: u32) -> u32 {
+pub(crate) fn slow_capacity(chunk_steps: u32, decimation: u32) -> u32 {
     chunk_steps.div_ceil(decimation) + 1
 }
 
@@ -39,7 +39,7 @@ pub trait Integrator<R: Real> {
 /// Run a batch to the end of its longest ride and return its rides' totals. `host` holds
 /// the f64 scenario parameters and `motions` their motions along their roads; `progress`
 /// receives the scenario-steps of each chunk.
-pub fn drive<R: Real, I: Integrator<R>>(
+pub(crate) fn drive<R: Real, I: Integrator<R>>(
     integrator: &mut I,
     host: &[ScenarioParams<f64>],
     motions: &[Motion],
@@ -76,18 +76,22 @@ pub fn drive<R: Real, I: Integrator<R>>(
 
 /// The CPU path: [`integrate_main`] and the accumulate pass over host memory.
 pub struct CpuIntegrator<'a, R: Real> {
-    pub filters: &'a FilterBank<R>,
-    pub models: &'a [ModelCoeffs<R>],
-    pub scenarios: Vec<ScenarioParams<R>>,
-    pub road: &'a [[R; 4]],
+    pub(crate) filters: &'a FilterBank<R>,
+    pub(crate) models: &'a [ModelCoeffs<R>],
+    pub(crate) scenarios: Vec<ScenarioParams<R>>,
+    pub(crate) road: &'a [[R; 4]],
+    /// Each scenario's state after the last chunk.
     pub states: Vec<ScenarioState<R>>,
     /// The last chunk's sums and slow samples (tests compare them with the GPU's).
     pub accums: Vec<ChunkAccum<R>>,
+    /// The last chunk's slow samples of the segment channels, [scenario][sample][segment].
     pub slow: Vec<R>,
-    pub store: RideStore<R>,
+    pub(crate) store: RideStore<R>,
 }
 
 impl<'a, R: Real> CpuIntegrator<'a, R> {
+    /// A CPU integrator of `scenarios` from `states` on `models`, `filters` and `road`, folding
+    /// each chunk into `store`.
     pub fn new(
         filters: &'a FilterBank<R>,
         models: &'a [ModelCoeffs<R>],
@@ -135,16 +139,16 @@ impl<R: Real> Integrator<R> for CpuIntegrator<'_, R> {
 
 /// What turns a ride's totals into its metrics: the time steps, the checkpoint interval
 /// and the Welch estimator of the organ PSDs.
-pub struct RideFinish<'a> {
-    pub dt_s: f64,
-    pub slow_dt_s: f64,
-    pub ckpt_steps: u32,
-    pub welch: &'a Welch,
+pub(crate) struct RideFinish<'a> {
+    pub(crate) dt_s: f64,
+    pub(crate) slow_dt_s: f64,
+    pub(crate) ckpt_steps: u32,
+    pub(crate) welch: &'a Welch,
     /// Return the segment PSDs with the metrics.
-    pub keep_spectra: bool,
-    pub msdv_total: MsdvTotal,
+    pub(crate) keep_spectra: bool,
+    pub(crate) msdv_total: MsdvTotal,
     /// The working life the spinal dose's risk is read over.
-    pub working_life: WorkingLife,
+    pub(crate) working_life: WorkingLife,
 }
 
 impl RideFinish<'_> {
@@ -159,7 +163,7 @@ impl RideFinish<'_> {
     }
 
     /// The ride's metrics; `model` its design point's coefficients (the static tyre loads).
-    pub fn metrics(&self, totals: RideTotals, organs: &OrganTable, model: &ModelCoeffs<f64>) -> RideMetrics {
+    pub(crate) fn metrics(&self, totals: RideTotals, organs: &OrganTable, model: &ModelCoeffs<f64>) -> RideMetrics {
         let measured_s = totals.steps as f64 * self.dt_s;
         let ckpt_s = self.ckpt_steps as f64 * self.dt_s;
         let mut dose: Vec<DosePoint> = totals

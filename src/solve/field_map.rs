@@ -22,7 +22,7 @@ impl<R: Copy> ModelCoeffs<R> {
     /// One set of coefficients from N: each scalar field `f` of the N values, each index field
     /// (K and C columns, axis DOFs, slow channels, term counts) the first's, so the N must
     /// share one sparsity pattern.
-    pub fn zip_map<S, const N: usize>(sets: [&Self; N], f: impl Fn([R; N]) -> S) -> ModelCoeffs<S> {
+    pub(crate) fn zip_map<S, const N: usize>(sets: [&Self; N], f: impl Fn([R; N]) -> S) -> ModelCoeffs<S> {
         let f = &f;
         let first = sets[0];
         ModelCoeffs {
@@ -64,7 +64,7 @@ impl<R: Copy> ModelCoeffs<R> {
 impl<R: Copy> ScenarioState<R> {
     /// One state from N: each scalar field `f` of the N values, the step counter the first's
     /// (the N are at one step).
-    pub fn zip_map<S, const N: usize>(states: [&Self; N], f: impl Fn([R; N]) -> S) -> ScenarioState<S> {
+    pub(crate) fn zip_map<S, const N: usize>(states: [&Self; N], f: impl Fn([R; N]) -> S) -> ScenarioState<S> {
         let f = &f;
         ScenarioState {
             z: each(states.map(|s| &s.z), f),
@@ -83,7 +83,7 @@ impl<R: Copy> ScenarioState<R> {
 impl<R: Copy> ChunkAccum<R> {
     /// One chunk's sums from N: each scalar field `f` of the N values, the step and sample
     /// counters the first's (the N advance together).
-    pub fn zip_map<S, const N: usize>(sums: [&Self; N], f: impl Fn([R; N]) -> S) -> ChunkAccum<S> {
+    pub(crate) fn zip_map<S, const N: usize>(sums: [&Self; N], f: impl Fn([R; N]) -> S) -> ChunkAccum<S> {
         let f = &f;
         ChunkAccum {
             axis: std::array::from_fn(|i| DoseSums {

@@ -20,6 +20,7 @@ use crate::progress::thread_cpu_s;
 /// then the accumulate pass.
 pub const INTEGRATE_WGSL: &str =
     concat!(include_str!("../../shaders/common.wgsl"), include_str!("../../shaders/integrate.wgsl"));
+/// The accumulate pass's source, after the shared declarations.
 pub const ACCUMULATE_WGSL: &str =
     concat!(include_str!("../../shaders/common.wgsl"), include_str!("../../shaders/accumulate.wgsl"));
 /// Longest Welch segment the accumulate pass transforms in workgroup memory (`2 × MAX_HALF`
@@ -28,7 +29,7 @@ pub const MAX_SEGMENT_SAMPLES: usize = 4096;
 /// Invocations per workgroup of the integrate pass unless set otherwise (its `WORKGROUP_SIZE`
 /// override; `ridesweep bench --workgroups` measures others). The accumulate pass's
 /// cooperative FFT is written for its own fixed 64.
-pub const DEFAULT_WORKGROUP_SIZE: u32 = 64;
+pub(crate) const DEFAULT_WORKGROUP_SIZE: u32 = 64;
 /// Bytes of the integrate pass's model uniform (`MODELS_VEC4S` × 16 in the shader): 64 KiB,
 /// the least uniform binding every adapter offers.
 pub const MODELS_UNIFORM_BYTES: usize = 1 << 16;
@@ -58,12 +59,12 @@ pub fn integrate_source(models: usize) -> std::borrow::Cow<'static, str> {
 /// rounded up to whole 16-byte rows.
 pub const FILTERS_UNIFORM_BYTES: usize = std::mem::size_of::<FilterBank<f32>>().div_ceil(16) * 16;
 /// Steps per dispatch on a software adapter (a quarter of what lavapipe's loop cap allows).
-pub const SOFTWARE_DISPATCH_STEPS: u32 = 250;
+pub(crate) const SOFTWARE_DISPATCH_STEPS: u32 = 250;
 
 /// An adapter, its device and the compiled pipeline.
 pub struct GpuContext {
-    pub device: wgpu::Device,
-    pub queue: wgpu::Queue,
+    pub(crate) device: wgpu::Device,
+    pub(crate) queue: wgpu::Queue,
     /// The integrate pass with its models in a uniform; with them in storage, compiled the first
     /// time a batch has more than [`MAX_UNIFORM_MODELS`] design points.
     integrate: Pass,
@@ -71,11 +72,11 @@ pub struct GpuContext {
     /// Invocations per workgroup the integrate pass was compiled with.
     workgroup_size: u32,
     accumulate: Pass,
-    pub info: wgpu::AdapterInfo,
-    pub limits: wgpu::Limits,
+    pub(crate) info: wgpu::AdapterInfo,
+    pub(crate) limits: wgpu::Limits,
     /// Most steps one dispatch advances: software rasterisers cap the iterations of loops
     /// they do not unroll (lavapipe: 65 535 per dispatch, about 66 per step of this shader).
-    pub max_dispatch_steps: u32,
+    pub(crate) max_dispatch_steps: u32,
 }
 
 fn rank(t: wgpu::DeviceType) -> u8 {
@@ -167,12 +168,12 @@ impl GpuContext {
     }
 
     /// Invocations per workgroup of the integrate pass.
-    pub fn workgroup_size(&self) -> u32 {
+    pub(crate) fn workgroup_size(&self) -> u32 {
         self.workgroup_size
     }
 
     /// Recompile the integrate pass with `size` invocations per workgroup.
-    pub fn set_workgroup_size(&mut self, size: u32) -> Result<()> {
+    pub(crate) fn set_workgroup_size(&mut self, size: u32) -> Result<()> {
         let l = &self.limits;
         let most = l.max_compute_invocations_per_workgroup.min(l.max_compute_workgroup_size_x);
         if size == 0 || size > most {
@@ -187,19 +188,19 @@ impl GpuContext {
         Ok(())
     }
 
-    pub fn is_software(&self) -> bool {
+    pub(crate) fn is_software(&self) -> bool {
         self.info.device_type == wgpu::DeviceType::Cpu
     }
 
     /// "name (backend, device type, driver)".
-    pub fn describe(&self) -> String {
+    pub(crate) fn describe(&self) -> String {
         let i = &self.info;
         let driver = if i.driver.is_empty() { String::new() } else { format!(", {} {}", i.driver, i.driver_info) };
         format!("{} ({:?}, {:?}{driver})", i.name, i.backend, i.device_type)
     }
 
     /// Largest buffer one storage binding may hold (bytes).
-    pub fn max_binding_bytes(&self) -> u64 {
+    pub(crate) fn max_binding_bytes(&self) -> u64 {
         self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size)
     }
 }
@@ -339,20 +340,20 @@ pub fn spectrum_tables(welch: &Welch) -> Vec<f32> {
 #[derive(Debug, Clone, Copy, Default, serde::Serialize)]
 pub struct GpuTimings {
     /// Waiting for the device: for the chunk before the one just submitted, and for the last (s).
-    pub kernel_s: f64,
+    pub(crate) kernel_s: f64,
     /// Reading the rides' totals back (s).
-    pub transfer_s: f64,
+    pub(crate) transfer_s: f64,
     /// Buffer creation and initial uploads (s).
-    pub setup_s: f64,
+    pub(crate) setup_s: f64,
     /// Bytes read back from the device (the rides' totals, checkpoints and PSD sums).
     pub readback_bytes: u64,
     /// Road bytes written to the device ring by ring, chunk by chunk.
-    pub road_upload_bytes: u64,
+    pub(crate) road_upload_bytes: u64,
     /// Command buffers the chunks were submitted in: one each, whatever the dispatch slices.
     pub chunk_submissions: u64,
     /// CPU time the calling thread spent inside device waits (s): a software adapter spins
     /// there; a hardware driver sleeps.
-    pub wait_cpu_s: f64,
+    pub(crate) wait_cpu_s: f64,
 }
 
 /// One batch resident on the device.
@@ -384,13 +385,15 @@ pub struct GpuIntegrator<'a> {
     in_flight: Option<wgpu::SubmissionIndex>,
     /// Thread CPU inside waits so far (waits borrow `self` shared; folded into `timings`).
     wait_cpu_s: std::cell::Cell<f64>,
-    pub timings: GpuTimings,
+    pub(crate) timings: GpuTimings,
 }
 
 /// The road the integrate pass reads: given whole, or rings of this many samples in all that
 /// [`GpuIntegrator::write_road`] fills chunk by chunk.
 pub enum RoadBuffer<'r> {
+    /// The whole road, uploaded once.
     Whole(&'r [[f32; 4]]),
+    /// Rings of this many samples, written chunk by chunk.
     Rings(usize),
 }
 
@@ -583,7 +586,7 @@ impl<'a> GpuIntegrator<'a> {
 
     /// Write road samples from sample `at` of the road buffer (before the chunk that reads
     /// them is advanced; the queue orders the write after the chunks already submitted).
-    pub fn write_road(&mut self, at: usize, samples: &[[f32; 4]]) {
+    pub(crate) fn write_road(&mut self, at: usize, samples: &[[f32; 4]]) {
         let bytes: &[u8] = bytemuck::cast_slice(samples);
         self.ctx.queue.write_buffer(&self.road_buf, (at * std::mem::size_of::<[f32; 4]>()) as u64, bytes);
         self.timings.road_upload_bytes += bytes.len() as u64;

@@ -1,6 +1,6 @@
 //! The CPU twin made lane-wide: N scenarios integrated together in the SIMD lanes of
 //! [`Lanes<T, N>`], through the very stages of `solve::cpu` (the shader's twin), instantiated
-//! over the lane type: four in f64 ([`F64x4`], the reference) or eight in f32 ([`F32x8`], the
+//! over the lane type: four in f64 (`Lanes<f64, 4>`, the reference) or eight in f32 (`Lanes<f32, 8>`, the
 //! GPU's arithmetic). Each lane is the scalar operation sequence of its scenario at its
 //! precision, so a scenario gives the same bits in a lane as alone
 //! (`evaluate::cpu::tests::lanes_give_the_scalar_bits`).
@@ -155,7 +155,7 @@ fn lane_accum<T: Real, const N: usize>(acc: &ChunkAccum<Lanes<T, N>>, l: usize) 
 
 /// Up to N scenarios with a common timing, advanced in lanes at precision T, each reading its
 /// road through a window that the host refills every chunk from the road's streamed blocks.
-pub struct LaneIntegrator<'a, 's, T: Real, const N: usize> {
+pub(crate) struct LaneIntegrator<'a, 's, T: Real, const N: usize> {
     /// The same for every lane (one time step): read as scalars and broadcast.
     filters: FilterBank<T>,
     model: LaneModel<T, N>,
@@ -177,19 +177,19 @@ pub struct LaneIntegrator<'a, 's, T: Real, const N: usize> {
 }
 
 /// One ride of a bundle.
-pub struct LaneRide<'m> {
-    pub model: &'m ModelCoeffs<f64>,
-    pub params: ScenarioParams<f64>,
+pub(crate) struct LaneRide<'m> {
+    pub(crate) model: &'m ModelCoeffs<f64>,
+    pub(crate) params: ScenarioParams<f64>,
     /// Its road: an index into the road set.
-    pub road: usize,
-    pub initial: ScenarioState<f64>,
+    pub(crate) road: usize,
+    pub(crate) initial: ScenarioState<f64>,
 }
 
 impl<'a, 's, T: Real, const N: usize> LaneIntegrator<'a, 's, T, N> {
     /// `rides`: 1 to N scenarios on `roads`. `None` where their timings or K/C patterns
     /// differ (they cannot share lanes).
     /// With `prefetch`, the block after each lane's window is generated ahead on a free thread.
-    pub fn new(
+    pub(crate) fn new(
         filters: &FilterBank<f64>,
         rides: &[LaneRide],
         roads: &'s RoadSet,

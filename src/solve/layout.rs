@@ -14,23 +14,35 @@ pub use crate::model::{N_DOF, N_WHEEL};
 
 /// Segments (DOFs 7..18) whose accelerations feed the organ PSDs.
 pub const N_SEG: usize = 11;
+/// The sprung mass's bounce DOF.
 pub const SPRUNG_Z_DOF: usize = crate::model::assembly::SPRUNG_Z;
+/// The sprung mass's pitch DOF.
 pub const PITCH_DOF: usize = crate::model::assembly::PITCH;
+/// The sprung mass's roll DOF.
 pub const ROLL_DOF: usize = crate::model::assembly::ROLL;
+/// The first of the four wheel DOFs (fr, fl, rr, rl).
 pub const FIRST_WHEEL_DOF: usize = crate::model::assembly::FIRST_WHEEL;
+/// The first of the driver's 11 segment DOFs.
 pub const FIRST_SEGMENT_DOF: usize = crate::model::assembly::FIRST_SEGMENT;
 /// Decimated ("slow") channels: the 11 segment accelerations, then sprung-mass bounce,
 /// pitch and roll accelerations, then the seat's fore-aft axis.
 pub const N_SLOW: usize = 15;
+/// Slow channel of the sprung mass's bounce acceleration.
 pub const SLOW_SPRUNG_Z: usize = 11;
+/// Slow channel of the sprung mass's pitch acceleration.
 pub const SLOW_PITCH: usize = 12;
+/// Slow channel of the sprung mass's roll acceleration.
 pub const SLOW_ROLL: usize = 13;
+/// Slow channel of the seat's fore-aft acceleration.
 pub const SLOW_SEAT_X: usize = 14;
 /// The seat x and z axes' places in [`SIMULATED_AXES`] (and in the shader's axis array), and
 /// those of the backrest's and the feet's x axes.
 pub const AXIS_SEAT_X: usize = 0;
+/// The seat's vertical axis in [`SIMULATED_AXES`].
 pub const AXIS_SEAT_Z: usize = 2;
+/// The backrest's fore-aft axis in [`SIMULATED_AXES`].
 pub const AXIS_BACK_X: usize = 5;
+/// The feet's fore-aft axis in [`SIMULATED_AXES`].
 pub const AXIS_FEET_X: usize = 8;
 /// Nonzeros of K and C kept per row (ELL layout). The densest rows (bounce, pitch, roll)
 /// couple to themselves, each other, four wheels and the pelvis: 8. A fixed count makes every
@@ -46,8 +58,11 @@ pub const SECTIONS: usize = MAX_SECTIONS;
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct KcEntry<R> {
+    /// The DOF this entry couples its row to ([`N_DOF`] in padding).
     pub col: u32,
+    /// Stiffness (N/m or N·m/rad).
     pub k: R,
+    /// Damping (N·s/m or N·m·s/rad).
     pub c: R,
 }
 
@@ -57,9 +72,13 @@ pub struct KcEntry<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AxisTerm<R> {
+    /// The DOF whose motion the axis reads.
     pub dof: u32,
+    /// Gain on its acceleration.
     pub accel: R,
+    /// Gain on its displacement.
     pub displacement: R,
+    /// Gain on its squared velocity.
     pub rate_squared: R,
 }
 
@@ -68,7 +87,9 @@ pub struct AxisTerm<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SlowTerm<R> {
+    /// The slow channel read.
     pub channel: u32,
+    /// Its gain.
     pub gain: R,
 }
 
@@ -103,14 +124,19 @@ pub struct ModelCoeffs<R> {
     /// Pitch and roll levers of the body corner above each wheel (m): suspension travel is
     /// z_r + lever·α + track·β − z_wheel.
     pub corner_lever: [R; N_WHEEL],
+    /// Roll lever (half-track, m) of the body corner above each wheel.
     pub corner_track: [R; N_WHEEL],
     /// Travel from static to each wheel's jounce and rebound stop (m, both positive).
     pub jounce_travel: [R; N_WHEEL],
+    /// Travel from static to each wheel's rebound stop (m, positive).
     pub rebound_travel: [R; N_WHEEL],
     /// Each stop's law k·δ²/(δ + δ0): k (N/m; 0 where the stops are off) and δ0 (m).
     pub jounce_stop_rate: [R; N_WHEEL],
+    /// δ0 of each jounce stop (m).
     pub jounce_stop_progression: [R; N_WHEEL],
+    /// k of each rebound stop (N/m; 0 where the stops are off).
     pub rebound_stop_rate: [R; N_WHEEL],
+    /// δ0 of each rebound stop (m).
     pub rebound_stop_progression: [R; N_WHEEL],
     /// c·asymmetry of each damper (N·s/m): it adds −c·asymmetry·|ṡ| to the linear damper's
     /// force, giving c·(1 + asymmetry) in rebound and c·(1 − asymmetry) in compression.
@@ -123,6 +149,7 @@ pub struct ModelCoeffs<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ScenarioParams<R> {
+    /// Index of this scenario's [`ModelCoeffs`] in the model buffer.
     pub model: u32,
     /// First sample of this scenario's road in the shared road buffer.
     pub road_offset: u32,
@@ -136,6 +163,7 @@ pub struct ScenarioParams<R> {
     pub ckpt_steps: u32,
     /// Whole samples from the rear axle to the front axle.
     pub front_offset_index: u32,
+    /// Padding to a 16-byte multiple.
     pub _pad: u32,
     /// sqrt(G_d(n0) / G_ref): the stored unit road times this is the class road.
     pub road_scale: R,
@@ -149,11 +177,15 @@ pub struct ScenarioParams<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Leg<R> {
+    /// Whole road sample behind the rear axle at j = 0.
     pub rear_index: u32,
+    /// Fraction of a sample past `rear_index` at j = 0.
     pub rear_frac: R,
-    /// v·Δt/Δx at j = 0, and ½a·Δt²/Δx.
+    /// v·Δt/Δx at j = 0: the samples travelled per step.
     pub step_samples: R,
+    /// ½a·Δt²/Δx: the growth of the samples travelled per step.
     pub step_growth: R,
+    /// road_scale·v/Δx at j = 0 (1/s).
     pub slope_scale: R,
     /// road_scale·a·Δt/Δx.
     pub slope_growth: R,
@@ -168,9 +200,13 @@ pub struct Leg<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Cursor<R> {
+    /// The leg from the chunk's first step.
     pub start: Leg<R>,
+    /// The leg from `knot_step` on.
     pub knot: Leg<R>,
+    /// Step of the chunk where `knot` takes over (`u32::MAX`: none).
     pub knot_step: u32,
+    /// Padding to a 16-byte multiple.
     pub _pad: u32,
 }
 
@@ -204,9 +240,13 @@ pub struct ScenarioState<R> {
     pub z: [R; N_DOF],
     /// Backward-difference velocities (z_n − z_{n−1})/Δt (m/s, rad/s).
     pub v: [R; N_DOF],
+    /// State of each axis's weighting sections.
     pub axis_filter: [[R; 2]; N_AXIS * SECTIONS],
+    /// State of the anti-alias sections of each slow channel.
     pub slow_filter: [[R; 2]; N_SLOW * 2],
+    /// State of each sickness channel's Wf sections.
     pub sickness_filter: [[R; 2]; N_SICK * SECTIONS],
+    /// State of the ISO 2631-5 spine sections.
     pub spine_filter: [[R; 2]; SPINE_SECTIONS],
     /// Running mean square of each weighted axis (m²/s⁴).
     pub running_ms: [R; N_AXIS],
@@ -221,6 +261,7 @@ pub struct ScenarioState<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChunkAccum<R> {
+    /// Σ of each simulated axis's weighted dose sums in this chunk.
     pub axis: [DoseSums<R>; N_AXIS],
     /// Σ a² of each segment's unweighted acceleration (m²/s⁴).
     pub segment_sum_sq: [R; N_SEG],
@@ -261,13 +302,17 @@ pub struct ChunkInfo {
     pub steps: u32,
     /// Slow samples per scenario the organ output holds.
     pub slow_capacity: u32,
+    /// Scenarios in this dispatch.
     pub n_scenarios: u32,
     /// Invocations per row of the 2-D dispatch grid (the GPU integrator sets it).
     pub row_width: u32,
     /// Step of the chunk this dispatch starts at (0: reset the chunk's partial sums).
     pub first_step: u32,
+    /// Padding to a 32-byte uniform.
     pub _pad0: u32,
+    /// Padding to a 32-byte uniform.
     pub _pad1: u32,
+    /// Padding to a 32-byte uniform.
     pub _pad2: u32,
 }
 
@@ -278,13 +323,15 @@ pub struct ChunkInfo {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Pair<R> {
+    /// The sum rounded once.
     pub hi: R,
+    /// The rounding error `hi` leaves out.
     pub lo: R,
 }
 
 /// `p + x`, compensated (Knuth's TwoSum, then Fast2Sum to renormalise; `pair_add` in WGSL).
 #[inline(always)]
-pub fn pair_add<R: Arith>(p: Pair<R>, x: R) -> Pair<R> {
+pub(crate) fn pair_add<R: Arith>(p: Pair<R>, x: R) -> Pair<R> {
     let s = p.hi + x;
     let b = s - p.hi;
     let err = (p.hi - (s - b)) + (x - b);
@@ -294,7 +341,7 @@ pub fn pair_add<R: Arith>(p: Pair<R>, x: R) -> Pair<R> {
 }
 
 impl<R: Real> Pair<R> {
-    pub fn value(&self) -> f64 {
+    pub(crate) fn value(&self) -> f64 {
         self.hi.to_f64() + self.lo.to_f64()
     }
 }
@@ -303,9 +350,13 @@ impl<R: Real> Pair<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DoseTotals<R> {
+    /// Σ a_w² over the measured steps (m²/s⁴).
     pub sum_sq: Pair<R>,
+    /// Σ a_w⁴ over the measured steps (m⁴/s⁸), for the VDV.
     pub sum_q4: Pair<R>,
+    /// Largest |a_w| (m/s²).
     pub peak: R,
+    /// Largest running mean square (m²/s⁴), for the MTVV.
     pub max_running_ms: R,
 }
 
@@ -315,14 +366,23 @@ pub struct DoseTotals<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RideSums<R> {
+    /// Ride totals of each simulated axis.
     pub axis: [DoseTotals<R>; N_AXIS],
+    /// Σ a² of each segment's unweighted acceleration (m²/s⁴).
     pub segment_sum_sq: [Pair<R>; N_SEG],
+    /// Σ a_wf² of each sickness channel at the slow rate.
     pub sickness_sum_sq: [Pair<R>; N_SICK],
+    /// Σ A⁶ of the spinal response's positive peaks (m⁶/s¹²).
     pub spine_peaks_6: Pair<R>,
+    /// Σ F² of each tyre's dynamic force (N²).
     pub tyre_load_sum_sq: [Pair<R>; N_WHEEL],
+    /// Σ s² of each suspension's travel from static (m²).
     pub travel_sum_sq: [Pair<R>; N_WHEEL],
+    /// Largest |s| of each suspension's travel (m).
     pub travel_peak: [R; N_WHEEL],
+    /// Measured steps with each tyre off the road.
     pub lift_off_steps: [Pair<R>; N_WHEEL],
+    /// Measured steps with each suspension past a stop.
     pub stop_steps: [Pair<R>; N_WHEEL],
     /// Measured steps.
     pub steps: u32,
@@ -342,15 +402,19 @@ pub struct RideSums<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable)]
 pub struct BinRange {
+    /// First bin kept.
     pub first: u32,
+    /// Bins kept.
     pub count: u32,
+    /// Where the channel's bins start among the scenario's.
     pub offset: u32,
+    /// Padding to 16 bytes.
     pub _pad: u32,
 }
 
 impl BinRange {
     /// Ranges of `first..=last` bins per channel (`None`: none kept), laid out one after another.
-    pub fn layout(spans: [Option<(u32, u32)>; N_SEG]) -> [BinRange; N_SEG] {
+    pub(crate) fn layout(spans: [Option<(u32, u32)>; N_SEG]) -> [BinRange; N_SEG] {
         let mut offset = 0;
         spans.map(|span| {
             let (first, count) = span.map_or((0, 0), |(first, last)| (first, last + 1 - first));
@@ -365,6 +429,7 @@ impl BinRange {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable)]
 pub struct AccumulateInfo {
+    /// Scenarios in this pass.
     pub n_scenarios: u32,
     /// Workgroups per row of the 2-D dispatch grid (one workgroup per scenario).
     pub row_width: u32,
@@ -374,6 +439,7 @@ pub struct AccumulateInfo {
     pub nperseg: u32,
     /// nperseg / 2: the complex FFT's length (two real samples per complex point) and the hop.
     pub half: u32,
+    /// log2(half): the FFT's stages.
     pub log2_half: u32,
     /// Slow samples each channel's ring holds: one segment plus one chunk.
     pub ring_len: u32,
@@ -381,13 +447,16 @@ pub struct AccumulateInfo {
     pub bins: u32,
     /// Checkpoints each ride may record.
     pub ckpt_capacity: u32,
+    /// Padding to a 48-byte uniform.
     pub _pad0: u32,
+    /// Padding to a 48-byte uniform.
     pub _pad1: u32,
+    /// Padding to a 48-byte uniform.
     pub _pad2: u32,
 }
 
 impl AccumulateInfo {
-    pub fn new(
+    pub(crate) fn new(
         n_scenarios: usize,
         slow_capacity: u32,
         nperseg: usize,
@@ -412,17 +481,17 @@ impl AccumulateInfo {
     }
 
     /// Ring samples of one scenario (all channels).
-    pub fn ring_per_scenario(&self) -> usize {
+    pub(crate) fn ring_per_scenario(&self) -> usize {
         N_SEG * self.ring_len as usize
     }
 
     /// PSD bins of one scenario (all channels); the device holds a `hi` and a `lo` of each.
-    pub fn bins_per_scenario(&self) -> usize {
+    pub(crate) fn bins_per_scenario(&self) -> usize {
         self.bins as usize
     }
 
     /// Checkpoint sums of one scenario.
-    pub fn ckpts_per_scenario(&self) -> usize {
+    pub(crate) fn ckpts_per_scenario(&self) -> usize {
         N_SICK * self.ckpt_capacity as usize
     }
 }
@@ -455,19 +524,19 @@ zeroable_and_pod_f32!(
 );
 
 impl<R: Arith> ScenarioState<R> {
-    pub fn zeroed() -> Self {
+    pub(crate) fn zeroed() -> Self {
         Zeroable::zeroed()
     }
 }
 
 impl<R: Arith> ChunkAccum<R> {
-    pub fn zeroed() -> Self {
+    pub(crate) fn zeroed() -> Self {
         Zeroable::zeroed()
     }
 }
 
 impl<R: Arith> RideSums<R> {
-    pub fn zeroed() -> Self {
+    pub(crate) fn zeroed() -> Self {
         Zeroable::zeroed()
     }
 }

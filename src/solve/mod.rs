@@ -4,17 +4,17 @@
 //! spectral path, and the prepared [`plan::Plan`] every evaluator reads.
 
 pub mod accumulate;
-pub mod cpu;
+pub(crate) mod cpu;
 pub mod driver;
-pub mod field_map;
+pub(crate) mod field_map;
 pub mod gpu;
-pub mod lanes;
+pub(crate) mod lanes;
 pub mod layout;
-pub mod motion;
+pub(crate) mod motion;
 pub mod plan;
-pub mod prepare;
+pub(crate) mod prepare;
 pub mod record;
-pub mod spectral;
+pub(crate) mod spectral;
 
 #[cfg(test)]
 mod nonlinear_tests;

@@ -74,14 +74,14 @@ pub struct Motion {
 
 impl Motion {
     /// A constant speed `v_m_s`.
-    pub fn constant(v_m_s: f64, dt_s: f64, dx_m: f64, road_scale: f64) -> Self {
+    pub(crate) fn constant(v_m_s: f64, dt_s: f64, dx_m: f64, road_scale: f64) -> Self {
         let piece = Piece::new(0.0, 0.0, v_m_s, 0.0, dt_s, dx_m, road_scale);
         Motion { pieces: vec![piece], period_steps: 0.0, period_samples: 0.0, clock_start: 0.0, origin: 0.0 }
     }
 
     /// Speed profile `p`, its t = 0 at ride step `n_settle` (measurement starts there;
     /// settling drives the end of the previous period).
-    pub fn profile(p: &SpeedProfile, dt_s: f64, dx_m: f64, road_scale: f64, n_settle: u32) -> Self {
+    pub(crate) fn profile(p: &SpeedProfile, dt_s: f64, dx_m: f64, road_scale: f64, n_settle: u32) -> Self {
         let pieces = p
             .pieces()
             .map(|piece| {
@@ -143,7 +143,7 @@ impl Motion {
 
     /// The fewest and the most samples the axle advances in one step: the speeds at the
     /// pieces' ends (it is linear in between).
-    pub fn step_samples_range(&self) -> (f64, f64) {
+    pub(crate) fn step_samples_range(&self) -> (f64, f64) {
         let ends = self.pieces.iter().enumerate().flat_map(|(i, p)| {
             let next = self.pieces.get(i + 1).map_or(self.period_steps, |q| q.start_step);
             let length = if self.period_steps == 0.0 { 0.0 } else { next - p.start_step };
@@ -169,7 +169,7 @@ impl Motion {
 impl<R: Real> Cursor<R> {
     /// Samples from the start leg's `rear_index` to the rear axle's position after `steps`
     /// steps of the chunk.
-    pub fn reach(&self, steps: u32) -> f64 {
+    pub(crate) fn reach(&self, steps: u32) -> f64 {
         let (leg, j) =
             if steps >= self.knot_step { (&self.knot, steps - self.knot_step) } else { (&self.start, steps) };
         let j = j as f64;

@@ -325,7 +325,7 @@ fn central_difference<I: Inputs + ?Sized>(
     end_s: f64,
     dt_s: f64,
 ) -> Record {
-    let coeffs = model_coeffs::<f64>(params, nonlinear, AxisReading::default(), dt_s).unwrap();
+    let coeffs = model_coeffs(params, nonlinear, AxisReading::default(), dt_s).unwrap();
     let mut st = ScenarioState::<f64>::zeroed();
     let steps = (end_s / dt_s).round() as usize;
     let mut record = Record { dt_s, acceleration: Vec::new(), contact_n: Vec::new(), stop_steps: 0 };
@@ -517,7 +517,7 @@ fn a_ride_with_flight_balances_its_energy_to_the_step_order() {
     };
     let corners = body_corners(v);
     let balance = |dt: f64| -> (f64, usize, usize) {
-        let coeffs = model_coeffs::<f64>(&params, Nonlinearity::default(), AxisReading::default(), dt).unwrap();
+        let coeffs = model_coeffs(&params, Nonlinearity::default(), AxisReading::default(), dt).unwrap();
         let mut st = ScenarioState::<f64>::zeroed();
         let steps = (4.0 / dt).round() as usize;
         let (mut energy, mut work, mut dissipated, mut gross) = (Vec::new(), 0.0, 0.0, 0.0);

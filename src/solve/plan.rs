@@ -27,24 +27,29 @@ const ROAD_MARGIN_M: f64 = 1.0;
 
 /// Everything the evaluators need to turn scenarios into ride metrics, prepared once per sweep.
 pub struct Plan {
-    pub file: Scenarios,
+    pub(crate) file: Scenarios,
+    /// The scenarios, expanded from the file.
     pub expansion: Expansion,
-    pub organs: OrganTable,
+    pub(crate) organs: OrganTable,
+    /// The solver's time step (s).
     pub dt_s: f64,
-    pub n_settle: u32,
-    pub ckpt_steps: u32,
-    pub chunk_steps: u32,
-    pub decimation: Decimation,
+    pub(crate) n_settle: u32,
+    pub(crate) ckpt_steps: u32,
+    pub(crate) chunk_steps: u32,
+    pub(crate) decimation: Decimation,
+    /// The Welch estimator of the segment PSDs.
     pub welch: Welch,
     /// MSDV checkpoints of the longest ride.
-    pub max_checkpoints: u32,
+    pub(crate) max_checkpoints: u32,
     /// The PSD bins each segment channel keeps: its organs' bands, or DC up with `spectra`.
     pub psd_bins: [BinRange; N_SEG],
+    /// The filters, designed for `dt_s`.
     pub filters: FilterBank<f64>,
     /// Solver coefficients per design point.
     pub models: Vec<ModelCoeffs<f64>>,
     /// K⁻¹Kq per design point: a ride's initial static equilibrium on its road.
-    pub static_gains: Vec<DMatrix<f64>>,
+    pub(crate) static_gains: Vec<DMatrix<f64>>,
+    /// The roads the scenarios ride.
     pub roads: RoadSet,
     /// Road index of each scenario (by id).
     pub road_of: Vec<usize>,
@@ -138,7 +143,7 @@ impl Plan {
     }
 
     /// Prepare the scenarios of `expansion` (expanded from `file`) with the organ table `organs`.
-    pub fn from_expansion(file: Scenarios, expansion: Expansion, organs: OrganTable) -> Result<Self> {
+    pub(crate) fn from_expansion(file: Scenarios, expansion: Expansion, organs: OrganTable) -> Result<Self> {
         let solver = &file.file.solver;
         let dt_s = solver.dt_s;
         let n_settle = (solver.settle_s / dt_s).round() as u32;
@@ -153,7 +158,7 @@ impl Plan {
         let models = expansion
             .design_points
             .iter()
-            .map(|p| model_coeffs::<f64>(&p.params, p.nonlinearity, solver.axis_reading(), dt_s))
+            .map(|p| model_coeffs(&p.params, p.nonlinearity, solver.axis_reading(), dt_s))
             .collect::<Result<Vec<_>>>()?;
         let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
         let road = &file.file.road;
@@ -169,7 +174,7 @@ impl Plan {
         Ok(Plan {
             max_checkpoints: max_measure_steps / ckpt_steps,
             psd_bins,
-            filters: filter_bank::<f64>(dt_s),
+            filters: filter_bank(dt_s),
             chunk_steps: chunk_steps(dt_s, ckpt_steps).min(shortest_piece_steps(&expansion, dt_s)),
             file,
             expansion,
@@ -186,16 +191,17 @@ impl Plan {
         })
     }
 
-    pub fn contact(&self) -> Contact {
+    pub(crate) fn contact(&self) -> Contact {
         self.file.file.solver.contact
     }
 
+    /// Slow samples per scenario a chunk's organ output holds.
     pub fn slow_capacity(&self) -> u32 {
         slow_capacity(self.chunk_steps, self.decimation.factor)
     }
 
     /// Steps a scenario takes, settling included.
-    pub fn total_steps(&self, s: &Scenario) -> u64 {
+    pub(crate) fn total_steps(&self, s: &Scenario) -> u64 {
         self.n_settle as u64 + (s.duration_s() / self.dt_s).round() as u64
     }
 
@@ -209,18 +215,18 @@ impl Plan {
 
     /// The scenario's initial state: static equilibrium on its road under its parameters
     /// `scn` (from [`Plan::ride_motion`]) at the start of `motion`.
-    pub fn ride_start(&self, s: &Scenario, scn: &ScenarioParams<f64>, motion: &Motion) -> ScenarioState<f64> {
+    pub(crate) fn ride_start(&self, s: &Scenario, scn: &ScenarioParams<f64>, motion: &Motion) -> ScenarioState<f64> {
         let key = self.road_of[s.id as usize];
         let mut start = Vec::new();
         self.roads.wheel_samples(key, 0, scn.front_offset_index as usize + 2, &mut start);
         let window = ScenarioParams { road_len: start.len() as u32, ..*scn };
         let (q, qdot, _) = road_input(&window, &motion.cursor::<f64>(0, 1), &start, 0);
-        initial_state::<f64>(&self.static_gains[s.design_point], &q, &qdot)
+        initial_state(&self.static_gains[s.design_point], &q, &qdot)
     }
 
     /// The scenario's solver parameters on its whole road (placed at offset 0) and its motion
     /// along it (no road is read).
-    pub fn ride_motion(&self, s: &Scenario) -> (ScenarioParams<f64>, Motion) {
+    pub(crate) fn ride_motion(&self, s: &Scenario) -> (ScenarioParams<f64>, Motion) {
         let params = &self.expansion.design_points[s.design_point].params;
         let key = self.road_of[s.id as usize];
         let grid = self.roads.grids[key];
@@ -259,7 +265,7 @@ impl Plan {
         )
     }
 
-    pub fn finish(&self) -> RideFinish<'_> {
+    pub(crate) fn finish(&self) -> RideFinish<'_> {
         RideFinish {
             dt_s: self.dt_s,
             slow_dt_s: self.dt_s * self.decimation.factor as f64,

@@ -11,13 +11,14 @@ use crate::scenario::Scenario;
 /// One ride's samples at the solver's time step, from the start of measurement.
 #[derive(Debug, Clone)]
 pub struct RideSeries {
+    /// Time step between samples (s).
     pub dt_s: f64,
     /// Road elevation under each wheel [FR, FL, RR, RL] (m), per step.
     pub road_m: Vec<[f64; N_WHEEL]>,
     /// Acceleration of every DOF (m/s², rad/s² for pitch and roll), per step.
     pub acceleration: Vec<[f64; N_DOF]>,
     /// The ISO axes after their comfort weightings, per step (SIMULATED_AXES order).
-    pub weighted: Vec<[f64; N_AXIS]>,
+    pub(crate) weighted: Vec<[f64; N_AXIS]>,
     /// Each tyre's contact force, static load included (N; 0 where a unilateral tyre has
     /// left the road, negative where a linear one would pull on it), per step.
     pub tyre_force_n: Vec<[f64; N_WHEEL]>,

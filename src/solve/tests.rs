@@ -63,7 +63,7 @@ fn harmonic_road_response_matches_the_frequency_response() {
     let params = Params::default();
     let model = LinearModel::full(&params);
     let dt = 1e-3;
-    let coeffs = [model_coeffs::<f64>(&params, Nonlinearity::LINEAR, AxisReading::default(), dt).unwrap()];
+    let coeffs = [model_coeffs(&params, Nonlinearity::LINEAR, AxisReading::default(), dt).unwrap()];
     let wheelbase = params.vehicle.wheelbase();
     let checked = ["sprung_z", "pitch", "roll", "wheel_fr", "wheel_rl", "head", "thoracic_spine", "pelvis", "abdomen"];
     let mut worst: (f64, f64, &str) = (0.0, 0.0, "");
@@ -104,7 +104,7 @@ fn harmonic_road_response_matches_the_frequency_response() {
         let motion = super::motion::Motion::constant(speed, dt, dx, 0.002);
         let start = motion.cursor::<f64>(0, 1000);
         let (q0, qd0, _) = road_input(&scn, &start, &road, 0);
-        let mut st = initial_state::<f64>(&model.static_gain(), &q0, &qd0);
+        let mut st = initial_state(&model.static_gain(), &q0, &qd0);
         let settle = (20.0 / dt) as u32;
         let periods = (10.0 * f).ceil();
         let measure = (periods / f / dt).round() as u32;
@@ -219,7 +219,7 @@ fn constant_braking_settles_at_the_closed_form_pitch_and_axle_loads() {
     assert!(((tyre_load(2) + tyre_load(3)) / -transfer - 1.0).abs() < 1e-9);
     // The solver from rest, 20 s at the constant deceleration on a flat road.
     let dt = 1e-3;
-    let coeffs = model_coeffs::<f64>(&params, Nonlinearity::LINEAR, AxisReading::default(), dt).unwrap();
+    let coeffs = model_coeffs(&params, Nonlinearity::LINEAR, AxisReading::default(), dt).unwrap();
     let mut st = ScenarioState::<f64>::zeroed();
     let mut last = (vec![0.0; N_DOF], vec![0.0; N_DOF]);
     for _ in 0..20_000 {

@@ -22,76 +22,77 @@ use crate::sweep::run::{run, RunOptions};
 
 /// One measurement.
 #[derive(Debug, Clone, Serialize)]
-pub struct BenchRow {
+pub(crate) struct BenchRow {
     /// "cpu-1-thread", "cpu-N-threads" (four rides per task in SIMD lanes), "cpu-f32-1-thread",
     /// "cpu-f32-N-threads" (eight, in f32), "cpu-scalar-N-thr"
     /// (one ride per task), "gpu", "spectral-1-thread", "spectral-footprint-1-thread" (the
     /// patch length a factor: a footprint layout per point), or "cpu-ride-180kmh" (one ride of
     /// the row's length, its road generated inside the timing).
-    pub path: String,
-    pub scenarios: usize,
+    pub(crate) path: String,
+    pub(crate) scenarios: usize,
     /// Steps integrated (all scenarios, settling included).
-    pub scenario_steps: u64,
-    pub wall_s: f64,
-    pub steps_per_s: f64,
+    pub(crate) scenario_steps: u64,
+    pub(crate) wall_s: f64,
+    pub(crate) steps_per_s: f64,
     /// Simulated seconds per wall-clock second, summed over scenarios.
-    pub sim_s_per_s: f64,
+    pub(crate) sim_s_per_s: f64,
     /// GPU only: invocations per workgroup of the integrate pass.
-    pub workgroup_size: Option<u32>,
+    pub(crate) workgroup_size: Option<u32>,
     /// GPU only: where the time went (s).
-    pub gpu_setup_s: Option<f64>,
-    pub gpu_kernel_s: Option<f64>,
-    pub gpu_transfer_s: Option<f64>,
-    pub host_s: Option<f64>,
+    pub(crate) gpu_setup_s: Option<f64>,
+    pub(crate) gpu_kernel_s: Option<f64>,
+    pub(crate) gpu_transfer_s: Option<f64>,
+    pub(crate) host_s: Option<f64>,
     /// GPU only: CPU time of ridesweep's own threads (this one and the rayon pool, summed;
     /// not the driver's) per simulated scenario-second (s/s).
-    pub host_cpu_s_per_sim_s: Option<f64>,
+    pub(crate) host_cpu_s_per_sim_s: Option<f64>,
     /// GPU only: the part of `host_cpu_s_per_sim_s` the calling thread spent inside device
     /// waits (a software adapter spins there; a hardware driver sleeps).
-    pub wait_cpu_s_per_sim_s: Option<f64>,
+    pub(crate) wait_cpu_s_per_sim_s: Option<f64>,
     /// GPU only: bytes read back from the device per simulated scenario-second.
-    pub readback_bytes_per_sim_s: Option<f64>,
+    pub(crate) readback_bytes_per_sim_s: Option<f64>,
     /// GPU only: road bytes written to the device per simulated scenario-second.
-    pub road_upload_bytes_per_sim_s: Option<f64>,
+    pub(crate) road_upload_bytes_per_sim_s: Option<f64>,
     /// Spectral only: one core's time per (design point, speed) response, metrics included (ms).
-    pub ms_per_response: Option<f64>,
+    pub(crate) ms_per_response: Option<f64>,
     /// Peak resident memory of the process during this measurement (MB), where Linux reports it.
-    pub peak_rss_mb: Option<f64>,
+    pub(crate) peak_rss_mb: Option<f64>,
     /// A whole `ridesweep run` only: where its wall time went.
-    pub phases: Option<RunPhases>,
+    pub(crate) phases: Option<RunPhases>,
 }
 
 /// The phases of one whole `ridesweep run` (s): what a short sweep pays besides integrating.
 #[derive(Debug, Clone, Serialize)]
-pub struct RunPhases {
+pub(crate) struct RunPhases {
     /// Starting the process and parsing its arguments (`ridesweep --version`, fastest of three).
-    pub startup_s: f64,
+    pub(crate) startup_s: f64,
     /// Parsing the scenario file and preparing the plan (models, filters, expansion).
-    pub plan_s: f64,
+    pub(crate) plan_s: f64,
     /// Designing the road filters.
-    pub road_design_s: f64,
+    pub(crate) road_design_s: f64,
     /// Generating the roads' first blocks.
-    pub first_blocks_s: f64,
+    pub(crate) first_blocks_s: f64,
     /// Choosing the backend (`auto`: the GPU probe, where one is needed).
-    pub backend_choice_s: f64,
+    pub(crate) backend_choice_s: f64,
     /// The evaluator: integration (and any later road blocks).
-    pub integrate_s: f64,
+    pub(crate) integrate_s: f64,
     /// Writing, merging and syncing the tables and the manifest.
-    pub write_s: f64,
+    pub(crate) write_s: f64,
 }
 
+/// What `ridesweep bench` measured: simulated time, throughput and where the time went.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchReport {
-    pub sim_s: f64,
-    pub dt_s: f64,
-    pub threads: usize,
+    pub(crate) sim_s: f64,
+    pub(crate) dt_s: f64,
+    pub(crate) threads: usize,
     /// The host CPU and the step's instruction set, for knowing which rows compare: the same
     /// binary measures ×2.7 apart on two 2-core machines of this project (an AVX2 core that
     /// issues 256-bit FMAs whole, and a Zen 1 EPYC that splits them in two).
-    pub cpu: String,
-    pub adapter: Option<String>,
-    pub gpu_error: Option<String>,
-    pub rows: Vec<BenchRow>,
+    pub(crate) cpu: String,
+    pub(crate) adapter: Option<String>,
+    pub(crate) gpu_error: Option<String>,
+    pub(crate) rows: Vec<BenchRow>,
 }
 
 /// `n` Latin-hypercube design points of the seat and front suspension at 80 km/h on class C:
@@ -396,6 +397,7 @@ pub fn bench(
 }
 
 impl BenchReport {
+    /// The report as an aligned text table.
     pub fn table(&self) -> String {
         let mut s = format!(
             "ridesweep bench: {} s rides after 1 s settle, dt {} s, class C; {} CPU threads on {}; GPU: {}\n",

@@ -2,5 +2,5 @@
 //! scale-out as a Slurm job array, and the throughput benchmark of the evaluators.
 
 pub mod bench;
-pub mod run;
-pub mod slurm;
+pub(crate) mod run;
+pub(crate) mod slurm;

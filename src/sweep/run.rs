@@ -19,27 +19,27 @@ use crate::progress::{stop_requested, Progress};
 use crate::scenario::{Backend, Method, Scenario, Shard};
 use crate::solve::plan::Plan;
 
-pub struct RunOptions {
-    pub out: PathBuf,
-    pub shard: Shard,
-    pub resume: bool,
+pub(crate) struct RunOptions {
+    pub(crate) out: PathBuf,
+    pub(crate) shard: Shard,
+    pub(crate) resume: bool,
     /// Scenarios per resumable part; `None`: [`default_part_size`].
-    pub part_size: Option<usize>,
-    pub quiet: bool,
+    pub(crate) part_size: Option<usize>,
+    pub(crate) quiet: bool,
 }
 
 /// What a run did.
 #[derive(Debug, Clone)]
-pub struct RunSummary {
-    pub record: ShardRecord,
-    pub already_complete: bool,
+pub(crate) struct RunSummary {
+    pub(crate) record: ShardRecord,
+    pub(crate) already_complete: bool,
     /// Wall time in the evaluator (s) and in writing, merging and syncing the tables (s).
-    pub evaluate_s: f64,
-    pub write_s: f64,
+    pub(crate) evaluate_s: f64,
+    pub(crate) write_s: f64,
 }
 
 /// The manifest of `plan` evaluated by `method` in `shard_count` shards.
-pub fn manifest(plan: &Plan, method: Method, shard_count: u32) -> Manifest {
+pub(crate) fn manifest(plan: &Plan, method: Method, shard_count: u32) -> Manifest {
     let f = &plan.file;
     let params_toml = toml::to_string(&plan.expansion.base_params).expect("parameters serialise");
     let organs_toml = toml::to_string(&plan.organs).expect("organs serialise");
@@ -100,7 +100,7 @@ const PART_STEPS: u64 = 50_000_000;
 /// Scenarios per part where the user does not say: a GPU batch (4096) on the GPU; 64 spectral
 /// responses; in a CPU time integration about [`PART_STEPS`] of work, 64 (long rides) to 4096
 /// (short ones). Parts of 64 two-second rides spent half of a run writing and syncing files.
-pub fn default_part_size(plan: &Plan, scenarios: &[&Scenario], evaluator: &dyn Evaluator) -> usize {
+pub(crate) fn default_part_size(plan: &Plan, scenarios: &[&Scenario], evaluator: &dyn Evaluator) -> usize {
     const MOST: usize = 4096;
     const LEAST: usize = 64;
     if evaluator.backend() == Backend::Gpu {
@@ -123,7 +123,7 @@ struct WorkPlan {
 
 /// Run one shard of `plan` with `evaluator` into `opts.out`: resume or clear the shard's
 /// work, evaluate and write its pending parts, merge them into the shard's tables, record it.
-pub fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Result<RunSummary> {
+pub(crate) fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions) -> Result<RunSummary> {
     let started = Instant::now();
     evaluator.accepts(plan)?;
     let dataset = Dataset::new(&opts.out);

@@ -13,29 +13,29 @@ use crate::output::dataset::write_atomic;
 
 /// What every array task runs: the sweep, where it writes, and the options of `run`.
 #[derive(Debug, Clone)]
-pub struct SlurmOptions {
-    pub scenario: PathBuf,
-    pub out: PathBuf,
+pub(crate) struct SlurmOptions {
+    pub(crate) scenario: PathBuf,
+    pub(crate) out: PathBuf,
     /// Number of shards (array tasks).
-    pub shards: u32,
-    pub backend: Backend,
-    pub method: Method,
-    pub params: Option<PathBuf>,
-    pub organs: Option<PathBuf>,
-    pub threads: Option<usize>,
+    pub(crate) shards: u32,
+    pub(crate) backend: Backend,
+    pub(crate) method: Method,
+    pub(crate) params: Option<PathBuf>,
+    pub(crate) organs: Option<PathBuf>,
+    pub(crate) threads: Option<usize>,
     /// Extra `#SBATCH` options.
-    pub sbatch_args: Vec<String>,
+    pub(crate) sbatch_args: Vec<String>,
 }
 
 /// The written scripts.
 #[derive(Debug, Clone)]
-pub struct SlurmScripts {
+pub(crate) struct SlurmScripts {
     /// The dataset directory, absolute.
-    pub out: PathBuf,
+    pub(crate) out: PathBuf,
     /// The job array.
-    pub sweep: PathBuf,
+    pub(crate) sweep: PathBuf,
     /// The follow-up `analyze`.
-    pub analyze: PathBuf,
+    pub(crate) analyze: PathBuf,
 }
 
 fn absolute(path: &Path) -> Result<PathBuf> {
@@ -48,7 +48,7 @@ fn sh(s: &str) -> String {
 }
 
 /// The job-array script.
-pub fn sweep_script(exe: &Path, opts: &SlurmOptions, scenario: &Path, out: &Path) -> Result<String> {
+pub(crate) fn sweep_script(exe: &Path, opts: &SlurmOptions, scenario: &Path, out: &Path) -> Result<String> {
     let n = opts.shards;
     let mut s = String::from("#!/bin/bash\n");
     writeln!(s, "#SBATCH --job-name=ridesweep").ok();
@@ -81,7 +81,7 @@ pub fn sweep_script(exe: &Path, opts: &SlurmOptions, scenario: &Path, out: &Path
 }
 
 /// The follow-up script: analyze once every task is done (submitted with a dependency).
-pub fn analyze_script(exe: &Path, out: &Path) -> String {
+pub(crate) fn analyze_script(exe: &Path, out: &Path) -> String {
     format!(
         "#!/bin/bash\n#SBATCH --job-name=ridesweep-analyze\n#SBATCH --output={}/slurm/logs/analyze_%j.out\n\
          set -euo pipefail\nexec {} analyze {}\n",
@@ -93,7 +93,7 @@ pub fn analyze_script(exe: &Path, out: &Path) -> String {
 
 /// Write `OUT/slurm/sweep.sbatch` and `OUT/slurm/analyze.sbatch` for `opts`; `exe` is the
 /// ridesweep binary every task runs.
-pub fn write_scripts(exe: &Path, opts: &SlurmOptions) -> Result<SlurmScripts> {
+pub(crate) fn write_scripts(exe: &Path, opts: &SlurmOptions) -> Result<SlurmScripts> {
     if opts.shards == 0 {
         return Err(Error::input("--shards 0: expected at least one shard"));
     }
@@ -110,7 +110,7 @@ pub fn write_scripts(exe: &Path, opts: &SlurmOptions) -> Result<SlurmScripts> {
 
 /// Submit the job array and wait for every task (`sbatch --wait`). A failed task is reported
 /// here and named by the dataset check that follows (`analyze`).
-pub fn submit_and_wait(scripts: &SlurmScripts) -> Result<()> {
+pub(crate) fn submit_and_wait(scripts: &SlurmScripts) -> Result<()> {
     // `sbatch --wait` returns when every task has ended, with the highest task exit code.
     let status = Command::new("sbatch")
         .arg("--wait")

@@ -41,7 +41,7 @@ impl StreamDesign {
     /// order and is transformed back on a thread of its own: the bits do not depend on the
     /// thread count. (Not rayon: a pool thread waiting inside a block's generation could pick
     /// up a ride that waits for that very block.)
-    pub fn block(&self, seed: u64, b: i64, next_follows: bool) -> Vec<Vec<f64>> {
+    pub(crate) fn block(&self, seed: u64, b: i64, next_follows: bool) -> Vec<Vec<f64>> {
         let (_in_flight, workers) = InFlight::enter();
         self.block_on(seed, b, workers, next_follows)
     }
@@ -163,7 +163,7 @@ impl StreamDesign {
     }
 
     /// Samples [start, start + len) of every output of road `seed`, assembled from blocks.
-    pub fn samples(&self, seed: u64, start: i64, len: usize) -> Vec<Vec<f64>> {
+    pub(crate) fn samples(&self, seed: u64, start: i64, len: usize) -> Vec<Vec<f64>> {
         let mut out = vec![Vec::with_capacity(len); self.outputs.len()];
         let spans: Vec<_> = block_spans(start, len, self.geometry.block_len).collect();
         let last = spans.last().map(|(b, _)| *b);
@@ -179,7 +179,11 @@ impl StreamDesign {
 
 /// The blocks of `block_len` samples that samples [start, start + len) lie in, each with the
 /// range of its own samples they take (blocks left of x = 0 have negative indices).
-pub fn block_spans(start: i64, len: usize, block_len: usize) -> impl Iterator<Item = (i64, std::ops::Range<usize>)> {
+pub(crate) fn block_spans(
+    start: i64,
+    len: usize,
+    block_len: usize,
+) -> impl Iterator<Item = (i64, std::ops::Range<usize>)> {
     let s = block_len as i64;
     let end = start + len as i64;
     (start.div_euclid(s)..(end + s - 1).div_euclid(s))
@@ -189,7 +193,7 @@ pub fn block_spans(start: i64, len: usize, block_len: usize) -> impl Iterator<It
 /// The requested outputs of road realisation `seed` at the reference roughness
 /// [`super::REFERENCE_GD_N0_M3`] (scale by sqrt(G_d(n0)/G_ref) for a class), streamed
 /// ([`StreamDesign`]): `grid.n_samples` samples each from sample `first`, x = i·dx.
-pub fn generate(
+pub(crate) fn generate(
     layout: &SurfaceLayout,
     grid: &RoadGrid,
     seed: u64,

@@ -17,7 +17,7 @@ use crate::road::surface::{along_track_average, Contact, RoadOutput, SurfaceLayo
 
 /// Half-width of the rounded band edges, as a fraction of the band's narrowest feature (its
 /// lower edge or its width): the Hann window's main lobe, ±2/(design length·Δx).
-pub const EDGE_FRACTION: f64 = 0.05;
+pub(crate) const EDGE_FRACTION: f64 = 0.05;
 
 /// Longest design grid (samples): bounds the filter's memory where the band is very narrow.
 pub(super) const MAX_DESIGN_LEN: usize = 1 << 18;
@@ -40,7 +40,7 @@ pub(super) const BLOCK_DESIGN_RATIO: usize = 2;
 
 /// The designed filter of one road family (layout, spectrum, spacing, outputs): seed-free.
 pub struct StreamDesign {
-    pub outputs: Vec<RoadOutput>,
+    pub(crate) outputs: Vec<RoadOutput>,
     /// The noise lines the outputs depend on (columns of the factor that are not zero).
     pub(super) noise_lines: Vec<usize>,
     pub(super) geometry: BlockGeometry,
@@ -55,19 +55,19 @@ pub struct StreamDesign {
 
 /// The sizes of a design's blocks, known before it is designed.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BlockGeometry {
+pub(crate) struct BlockGeometry {
     /// Taps each side of the impulse response.
-    pub half: usize,
-    pub fft_len: usize,
+    pub(crate) half: usize,
+    pub(crate) fft_len: usize,
     /// Samples each side of a footprint output read by the along-track average.
-    pub margin: usize,
+    pub(crate) margin: usize,
     /// Final samples per block.
-    pub block_len: usize,
+    pub(crate) block_len: usize,
 }
 
 impl BlockGeometry {
     /// The blocks [`StreamDesign::new`] makes for these arguments.
-    pub fn new(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand, outputs: &[RoadOutput]) -> Self {
+    pub(crate) fn new(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand, outputs: &[RoadOutput]) -> Self {
         Self::with_ratio(layout, dx_m, band, outputs, BLOCK_DESIGN_RATIO)
     }
 
@@ -90,26 +90,26 @@ impl BlockGeometry {
     }
 
     /// Bytes one generated block of `outputs` outputs holds.
-    pub fn block_bytes(&self, outputs: usize) -> usize {
+    pub(crate) fn block_bytes(&self, outputs: usize) -> usize {
         outputs * self.block_len * std::mem::size_of::<f64>()
     }
 }
 
 /// Samples each side of a footprint output that its along-track average reads.
-pub fn footprint_margin(layout: &SurfaceLayout, dx_m: f64) -> usize {
+pub(crate) fn footprint_margin(layout: &SurfaceLayout, dx_m: f64) -> usize {
     (layout.patch_length_m / (2.0 * dx_m)).ceil() as usize + 2
 }
 
 /// The along-track average of the footprint (weights at offsets −margin..=margin, see
 /// [`along_track_weights`]) for spacing `dx_m` and band `band`.
-pub fn footprint_weights(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand) -> Vec<f64> {
+pub(crate) fn footprint_weights(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand) -> Vec<f64> {
     along_track_weights(layout.patch_length_m / (2.0 * dx_m), footprint_margin(layout, dx_m), band.hi_cpm * dx_m)
 }
 
 /// `len` samples of `input` averaged along the track by `weights`: out[i] = Σ_d w_d·input[i + d].
 /// Tap by tap over the whole span: loops that vectorise (the first tap writes, so no zeroed
 /// page is read before it is written).
-pub fn along_track(weights: &[f64], input: &[f64], len: usize) -> Vec<f64> {
+pub(crate) fn along_track(weights: &[f64], input: &[f64], len: usize) -> Vec<f64> {
     let (w0, rest) = weights.split_first().expect("at least one tap");
     let mut out: Vec<f64> = input[..len].iter().map(|x| w0 * x).collect();
     for (d, w) in rest.iter().enumerate() {
@@ -124,7 +124,13 @@ impl StreamDesign {
     /// The filter of this road family: shipped in the binary for the default families
     /// ([`super::shipped`]), designed otherwise (its bins in parallel on the rayon pool: call
     /// it outside any lock a pool thread may wait on).
-    pub fn new(layout: &SurfaceLayout, dx_m: f64, band: SpatialBand, waviness: f64, outputs: &[RoadOutput]) -> Self {
+    pub(crate) fn new(
+        layout: &SurfaceLayout,
+        dx_m: f64,
+        band: SpatialBand,
+        waviness: f64,
+        outputs: &[RoadOutput],
+    ) -> Self {
         let key = shipped::key(layout, dx_m, band, waviness, outputs);
         let geometry = BlockGeometry::new(layout, dx_m, band, outputs);
         let rows = layout.tracks.len() + outputs.len();
@@ -137,7 +143,7 @@ impl StreamDesign {
     }
 
     /// The filter designed now, never taken from the shipped ones.
-    pub fn designed(
+    pub(crate) fn designed(
         layout: &SurfaceLayout,
         dx_m: f64,
         band: SpatialBand,
@@ -214,12 +220,12 @@ impl StreamDesign {
     }
 
     /// Final samples per block.
-    pub fn block_len(&self) -> usize {
+    pub(crate) fn block_len(&self) -> usize {
         self.geometry.block_len
     }
 
     /// Bytes one generated block holds.
-    pub fn block_bytes(&self) -> usize {
+    pub(crate) fn block_bytes(&self) -> usize {
         self.geometry.block_bytes(self.outputs.len())
     }
 }

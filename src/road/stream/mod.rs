@@ -46,6 +46,5 @@ mod plans;
 #[cfg(test)]
 mod tests;
 
-pub use block::{block_spans, generate};
-pub use design::{along_track, footprint_margin, footprint_weights, BlockGeometry, StreamDesign, EDGE_FRACTION};
-pub use noise::NOISE_TILE;
+pub(crate) use block::{block_spans, generate};
+pub(crate) use design::{along_track, footprint_margin, footprint_weights, BlockGeometry, StreamDesign};

@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 /// Noise samples per independently seeded tile.
-pub const NOISE_TILE: usize = 4096;
+pub(crate) const NOISE_TILE: usize = 4096;
 
 /// ChaCha words reserved per tile: 4096 normals take about 8 200 (the ziggurat rarely
 /// draws twice), so tiles never overlap.

@@ -36,9 +36,9 @@ pub(super) const OUT_DOFS: [usize; OUT_FIRST_WHEEL + N_WHEEL] = {
 
 /// The road-holding outputs, displacements and forces rather than accelerations: the dynamic
 /// force of each tyre (N), then the travel of each suspension (m).
-pub const N_HOLDING: usize = 2 * N_WHEEL;
-pub const HOLDING_TYRE_FORCE: usize = 0;
-pub const HOLDING_TRAVEL: usize = N_WHEEL;
+pub(crate) const N_HOLDING: usize = 2 * N_WHEEL;
+pub(crate) const HOLDING_TYRE_FORCE: usize = 0;
+pub(crate) const HOLDING_TRAVEL: usize = N_WHEEL;
 
 /// One term of a linear channel: (index into [`OUT_DOFS`], gain on the DOF's acceleration,
 /// gain on its displacement).
@@ -72,9 +72,9 @@ pub(super) fn channel_row(terms: &[ChannelTerm], dofs: &[TrackRow], omega: f64) 
 }
 
 /// The linear channel of segment j is `CH_FIRST_SEGMENT + j`.
-pub const CH_FIRST_SEGMENT: usize = N_AXIS;
+pub(crate) const CH_FIRST_SEGMENT: usize = N_AXIS;
 /// Number of linear channels.
-pub const N_CHANNELS: usize = CH_FIRST_SEGMENT + N_SEG;
+pub(crate) const N_CHANNELS: usize = CH_FIRST_SEGMENT + N_SEG;
 
 /// The weighted channels (the axes) whose cross-spectra are kept.
 pub(super) const N_WEIGHTED: usize = CH_FIRST_SEGMENT;

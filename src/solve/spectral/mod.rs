@@ -42,12 +42,12 @@ use crate::road::surface::SurfaceLayout;
 use crate::road::SpatialBand;
 
 type C64 = Complex<f64>;
-pub use channels::*;
-pub use road_input::*;
+pub(crate) use channels::*;
+pub(crate) use road_input::*;
 
 /// One parameter set's responses to the road tracks: the poles, and per pole the residue
 /// factors of the output channels and of the wheel inputs.
-pub struct TrackModel {
+pub(crate) struct TrackModel {
     poles: Vec<C64>,
     /// φ_p[dof]/a_p of the [`OUT_DOFS`], [out dof][pole].
     shapes: Vec<Vec<C64>>,
@@ -68,7 +68,7 @@ pub struct TrackModel {
 }
 
 impl TrackModel {
-    pub fn new(params: &Params, layout: &SurfaceLayout, axes: AxisReading) -> Self {
+    pub(crate) fn new(params: &Params, layout: &SurfaceLayout, axes: AxisReading) -> Self {
         let poles = PoleResidue::new(&LinearModel::full(params));
         let channels = channels(params, axes);
         let linear_axes: [bool; N_AXIS] = std::array::from_fn(|i| !channels[i].is_empty());
@@ -246,17 +246,17 @@ fn quadratic_form(a: &TrackRow, x: &[[f64; N_WHEEL]; N_WHEEL], n_tracks: usize) 
 }
 
 /// The frequency grids of one speed over a band, with the weightings tabulated on them.
-pub struct SpeedGrid {
-    pub speed_m_s: f64,
+pub(crate) struct SpeedGrid {
+    pub(crate) speed_m_s: f64,
     /// The road band the grids span.
-    pub band: SpatialBand,
+    pub(crate) band: SpatialBand,
     /// f_k = n_k·v: the log grid of [`WheelInputSpectrum::n_cpm`] at this speed.
-    pub log_hz: Vec<f64>,
+    pub(crate) log_hz: Vec<f64>,
     /// k·Δf up to the lesser of [`SQUARED_GRID_MAX_HZ`] and twice the band's upper edge: the
     /// square of a rate carries the sums of its frequencies.
-    pub uniform_hz: Vec<f64>,
+    pub(crate) uniform_hz: Vec<f64>,
     /// The grid below the band, [`WheelInputSpectrum::below_n_cpm`]·v.
-    pub below_hz: Vec<f64>,
+    pub(crate) below_hz: Vec<f64>,
     /// Simpson weights of the whole log grid ([`LogSimpson`]).
     log_rule: LogSimpson,
     /// Per uniform point, its stencil on the log grid (None outside the band).
@@ -269,7 +269,7 @@ pub struct SpeedGrid {
 }
 
 impl SpeedGrid {
-    pub fn new(band: SpatialBand, speed_m_s: f64) -> Self {
+    pub(crate) fn new(band: SpatialBand, speed_m_s: f64) -> Self {
         let log_hz: Vec<f64> =
             log_spaced(band.lo_cpm, band.hi_cpm, LOG_GRID_POINTS).iter().map(|n| n * speed_m_s).collect();
         let f_hi = band.hi_cpm * speed_m_s;
@@ -295,17 +295,17 @@ impl SpeedGrid {
     }
 
     /// |W(f_k)|² on the log grid.
-    pub fn log_weight(&self, weighting: Weighting) -> &[f64] {
+    pub(crate) fn log_weight(&self, weighting: Weighting) -> &[f64] {
         Self::table(&self.log_weights[weighting.index()], weighting, &self.log_hz)
     }
 
     /// |W(f)|² on the uniform grid.
-    pub fn uniform_weight(&self, weighting: Weighting) -> &[f64] {
+    pub(crate) fn uniform_weight(&self, weighting: Weighting) -> &[f64] {
         Self::table(&self.uniform_weights[weighting.index()], weighting, &self.uniform_hz)
     }
 
     /// |W(f)|² on the grid below the band.
-    pub fn below_weight(&self, weighting: Weighting) -> &[f64] {
+    pub(crate) fn below_weight(&self, weighting: Weighting) -> &[f64] {
         Self::table(&self.below_weights[weighting.index()], weighting, &self.below_hz)
     }
 
@@ -364,7 +364,7 @@ impl GridPoint {
 
 /// Expected spectra of one parameter set at one speed, at unit roughness (scale by
 /// G_d(n0)/G_ref for a class).
-pub struct SpeedResponse {
+pub(crate) struct SpeedResponse {
     grid: Arc<SpeedGrid>,
     /// PSD per linear channel and the weighted channels' cross-spectra on the log grid.
     log_grid: Vec<GridPoint>,
@@ -373,7 +373,7 @@ pub struct SpeedResponse {
     /// PSD of x = α̇²·g and y = β̇²·h (per (G_d/G_ref)², they are quadratic) on the uniform grid.
     squared: Vec<[f64; 2]>,
     /// Segment PSDs at the organ Welch bins, [bin][segment].
-    pub organ_bins: Vec<Vec<f64>>,
+    pub(crate) organ_bins: Vec<Vec<f64>>,
     /// PSD per linear channel on the grid below the band (the ISO line continued).
     below: Vec<[f64; N_CHANNELS]>,
     /// One-sided PSDs of pitch and roll rate on the uniform grid, and the gains g, h that
@@ -387,11 +387,16 @@ pub struct SpeedResponse {
 
 impl SpeedResponse {
     /// The road band of its speed.
-    pub fn band(&self) -> SpatialBand {
+    pub(crate) fn band(&self) -> SpatialBand {
         self.grid.band
     }
 
-    pub fn new(model: &TrackModel, inputs: &WheelInputSpectrum, grid: Arc<SpeedGrid>, organ_bin_hz: &[f64]) -> Self {
+    pub(crate) fn new(
+        model: &TrackModel,
+        inputs: &WheelInputSpectrum,
+        grid: Arc<SpeedGrid>,
+        organ_bin_hz: &[f64],
+    ) -> Self {
         let v = grid.speed_m_s;
         let nt = inputs.n_tracks();
         let two_pi = 2.0 * std::f64::consts::PI;
@@ -471,7 +476,7 @@ impl SpeedResponse {
     }
 
     /// The linear channel of a simulated axis; None for a squared axis (the paper's x, y).
-    pub fn linear_channel(&self, axis: IsoAxis) -> Option<usize> {
+    pub(crate) fn linear_channel(&self, axis: IsoAxis) -> Option<usize> {
         let channel = simulated_index(axis);
         self.linear_axes[channel].then_some(channel)
     }
@@ -481,7 +486,11 @@ impl SpeedResponse {
     /// adjoining): each grid's Simpson panels are cut at the band edges
     /// ([`LogSimpson`]), so the parts add up to the whole and, inside the generated
     /// band, to [`Self::variance`]. Terms are (channel, weighting, c).
-    pub fn band_powers(&self, sums: &[&[(usize, Option<Weighting>, f64)]], bands: &[(f64, f64)]) -> Vec<Vec<f64>> {
+    pub(crate) fn band_powers(
+        &self,
+        sums: &[&[(usize, Option<Weighting>, f64)]],
+        bands: &[(f64, f64)],
+    ) -> Vec<Vec<f64>> {
         let v = self.grid.speed_m_s;
         let mut powers = vec![vec![0.0; bands.len()]; sums.len()];
         for below in [true, false] {
@@ -506,7 +515,7 @@ impl SpeedResponse {
     /// the share 4g²∫_{f′ in b} P(f′)·Q(f′)df′ with Q(f′) = ∫₀^∞ |W(f)|² P(f − f′) df (P the
     /// two-sided rate PSD, even, so Q = |W|² ⊛ P: one FFT convolution). Inside the generated
     /// band only: the rates are not computed below it.
-    pub fn squared_band_powers(&self, requests: &[(usize, Weighting)], bands: &[(f64, f64)]) -> Vec<Vec<f64>> {
+    pub(crate) fn squared_band_powers(&self, requests: &[(usize, Weighting)], bands: &[(f64, f64)]) -> Vec<Vec<f64>> {
         let n = self.grid.uniform_hz.len();
         let len = convolution_len(n);
         let ifft = fft_pair(len).1;
@@ -571,7 +580,7 @@ impl SpeedResponse {
     }
 
     /// ∫ |W(f)|^2 S_c(f) df over the log grid; `weighting` None = unweighted.
-    pub fn variance(&self, channel: usize, weighting: Option<Weighting>) -> f64 {
+    pub(crate) fn variance(&self, channel: usize, weighting: Option<Weighting>) -> f64 {
         let w = self.log_weight(weighting);
         self.grid.log_rule.integrate(|k| self.log_grid[k].psd[channel] * w.map_or(1.0, |w| w[k]))
     }
@@ -580,7 +589,7 @@ impl SpeedResponse {
     /// y given as (channel, weighting, c), optionally band-limited to [lo, hi] Hz: for jointly
     /// Gaussian stationary y_a, Cov(ms_a, ms_b) = (1/T) ∫₀^∞ |S_ab(f)|² df (S one-sided), once T
     /// is long against their correlation times. Scale by (G_d(n0)/G_ref)² for a class.
-    pub fn mean_square_variance(
+    pub(crate) fn mean_square_variance(
         &self,
         terms: &[(usize, Option<Weighting>, f64)],
         duration_s: f64,
@@ -605,26 +614,26 @@ impl SpeedResponse {
     }
 
     /// The variance of road-holding output `which` ([`N_HOLDING`]; N² or m²) over the log grid.
-    pub fn holding_variance(&self, which: usize) -> f64 {
+    pub(crate) fn holding_variance(&self, which: usize) -> f64 {
         self.grid.log_rule.integrate(|k| self.holding[k][which])
     }
 
     /// The variance of the mean square of road-holding output `which` over a ride of
     /// `duration_s`, (1/T)∫S² df (see [`Self::mean_square_variance`]).
-    pub fn holding_mean_square_variance(&self, which: usize, duration_s: f64) -> f64 {
+    pub(crate) fn holding_mean_square_variance(&self, which: usize, duration_s: f64) -> f64 {
         self.grid.log_rule.integrate(|k| self.holding[k][which].powi(2)) / duration_s
     }
 
     /// [`Self::mean_square_variance`] of one squared channel as if it were Gaussian with its
     /// PSD (it is not: see the caller's factor). Scale by (G_d(n0)/G_ref)⁴.
-    pub fn squared_mean_square_variance(&self, which: usize, weighting: Weighting, duration_s: f64) -> f64 {
+    pub(crate) fn squared_mean_square_variance(&self, which: usize, weighting: Weighting, duration_s: f64) -> f64 {
         let w = self.grid.uniform_weight(weighting);
         let points = self.grid.uniform_hz.iter().zip(&self.squared).zip(w);
         trapezoid(points.map(|((&f, s), w)| (f, (s[which] * w).powi(2)))) / duration_s
     }
 
     /// ∫ |W(f)|^2 S(f) df of the squared channel `which` (0: x = α̇²g, 1: y = β̇²h).
-    pub fn squared_variance(&self, which: usize, weighting: Weighting) -> f64 {
+    pub(crate) fn squared_variance(&self, which: usize, weighting: Weighting) -> f64 {
         let w = self.grid.uniform_weight(weighting);
         let points = self.grid.uniform_hz.iter().zip(&self.squared).zip(w);
         trapezoid(points.map(|((&f, s), w)| (f, s[which] * w)))
@@ -668,7 +677,7 @@ fn transform(fft: &dyn rustfft::Fft<f64>, data: &mut [C64]) {
 /// Base-ten third-octave bands of road spatial frequency (edges 10^((m ± ½)/10) cycles/m)
 /// from [`BELOW_BAND_FACTOR`] below `band` to its upper edge, cut at its lower edge so that
 /// each lies wholly inside the generated band or below it.
-pub fn sensitivity_bands(band: SpatialBand) -> Vec<(f64, f64)> {
+pub(crate) fn sensitivity_bands(band: SpatialBand) -> Vec<(f64, f64)> {
     let lo = band.lo_cpm / BELOW_BAND_FACTOR;
     let mut edges = vec![lo, band.lo_cpm, band.hi_cpm];
     let first = (10.0 * lo.log10() - 0.5).ceil() as i32;
@@ -686,7 +695,7 @@ pub fn sensitivity_bands(band: SpatialBand) -> Vec<(f64, f64)> {
 /// Why one transform for two: both P are real and even, so one complex FFT of P₀ + iP₁
 /// carries both spectra (split by conjugate symmetry), and one inverse of F₀² + iF₁² gives
 /// both real convolutions.
-pub fn squared_channel_psds(spectra: &[Vec<C64>; 2], n: usize, df: f64, gain: [f64; 2]) -> [Vec<f64>; 2] {
+pub(crate) fn squared_channel_psds(spectra: &[Vec<C64>; 2], n: usize, df: f64, gain: [f64; 2]) -> [Vec<f64>; 2] {
     let [a, b] = spectra;
     let len = a.len();
     let mut p: Vec<C64> = a.iter().zip(b).map(|(a, b)| a * a + b * b * C64::new(0.0, 1.0)).collect();
@@ -702,7 +711,7 @@ pub fn squared_channel_psds(spectra: &[Vec<C64>; 2], n: usize, df: f64, gain: [f
 /// −(n−1)..(n−1) placed at index m + (n − 1) of a [`convolution_len`] array (so convolution
 /// index shifts are plain): one transform of P₀ + iP₁, split by the conjugate symmetry of the
 /// transforms of real sequences.
-pub fn two_sided_spectra(s_u: [&[f64]; 2]) -> [Vec<C64>; 2] {
+pub(crate) fn two_sided_spectra(s_u: [&[f64]; 2]) -> [Vec<C64>; 2] {
     let n = s_u[0].len();
     assert_eq!(n, s_u[1].len(), "two channels on one grid");
     let len = convolution_len(n);

@@ -4,25 +4,25 @@
 use std::sync::Arc;
 
 use crate::dsp::quadrature::log_spaced;
-use crate::model::{Params, N_WHEEL};
+use crate::model::N_WHEEL;
 use crate::road::spectrum::{displacement_psd, lateral_coherence};
 use crate::road::surface::{along_track_average, SurfaceLayout};
 use crate::road::{Contact, SpatialBand, REFERENCE_GD_N0_M3};
 
 /// Points of the log-spaced frequency grid for the linear channels (odd: Simpson panels,
 /// [`LogSimpson`]; a step of 0.69 % in f).
-pub const LOG_GRID_POINTS: usize = 1001;
+pub(crate) const LOG_GRID_POINTS: usize = 1001;
 /// Uniform grid of the squared angular-rate channels: spacing and extent (Hz). Pitch and
 /// roll rates carry nothing above the wheel-hop modes (~13 Hz) that matters here.
-pub const SQUARED_GRID_STEP_HZ: f64 = 0.005;
-pub const SQUARED_GRID_MAX_HZ: f64 = 60.0;
+pub(crate) const SQUARED_GRID_STEP_HZ: f64 = 0.005;
+pub(crate) const SQUARED_GRID_MAX_HZ: f64 = 60.0;
 
 /// How far below the band's lower edge the sensitivity looks for the energy a sweep leaves
 /// out: 5 octaves. Below the sprung-mass modes the weighted accelerations fall as f² (the car
 /// follows the road: ω⁴ against the n⁻² of the road) and Wf cuts off below 0.08 Hz.
-pub const BELOW_BAND_FACTOR: f64 = 32.0;
+pub(crate) const BELOW_BAND_FACTOR: f64 = 32.0;
 /// Points of the log grid below the band (odd, 67 per decade: the integrand is smooth there).
-pub const BELOW_GRID_POINTS: usize = 101;
+pub(crate) const BELOW_GRID_POINTS: usize = 101;
 
 /// The log grid below `band` (cycles/m), from lo/[`BELOW_BAND_FACTOR`] to lo.
 pub(super) fn below_band_grid_cpm(band: SpatialBand) -> Vec<f64> {
@@ -35,7 +35,7 @@ pub(super) type LineOffsets = Vec<(f64, f64)>;
 /// The across-track part of the wheel inputs, which a patch length does not change: per track
 /// pair the lateral offsets of the line pairs and Γ tabulated on the log grids.
 #[derive(Debug)]
-pub struct TrackCoherence {
+pub(crate) struct TrackCoherence {
     contact: Contact,
     band: SpatialBand,
     waviness: f64,
@@ -47,7 +47,7 @@ pub struct TrackCoherence {
 }
 
 impl TrackCoherence {
-    pub fn new(layout: &SurfaceLayout, contact: Contact, band: SpatialBand, waviness: f64) -> Self {
+    pub(crate) fn new(layout: &SurfaceLayout, contact: Contact, band: SpatialBand, waviness: f64) -> Self {
         let nt = layout.tracks.len();
         let y = &layout.lines_y_m;
         let offsets: Vec<Vec<LineOffsets>> = (0..nt)
@@ -98,27 +98,28 @@ impl TrackCoherence {
 /// The wheel-track inputs of a road under one vehicle layout at unit roughness G_ref, with
 /// their cross-spectra tabulated on the log grid of spatial frequency.
 #[derive(Debug, Clone)]
-pub struct WheelInputSpectrum {
-    pub layout: SurfaceLayout,
-    pub contact: Contact,
-    pub band: SpatialBand,
+pub(crate) struct WheelInputSpectrum {
+    pub(crate) layout: SurfaceLayout,
+    pub(crate) contact: Contact,
+    pub(crate) band: SpatialBand,
     /// ISO 8608 waviness w.
-    pub waviness: f64,
+    pub(crate) waviness: f64,
     /// The log grid n_k (cycles/m), from the band's lower to its upper edge.
-    pub n_cpm: Vec<f64>,
+    pub(crate) n_cpm: Vec<f64>,
     coherence: Arc<TrackCoherence>,
     /// [t][t′][k]: X_tt′(n_k) (m³).
     spatial: Vec<Vec<Vec<f64>>>,
     /// The log grid below the band, from lo/[`BELOW_BAND_FACTOR`] to lo (cycles/m): where
     /// the ISO 8608 line goes on but no road is generated.
-    pub below_n_cpm: Vec<f64>,
+    pub(crate) below_n_cpm: Vec<f64>,
     /// [t][t′][k]: X_tt′ on the grid below the band.
     below_spatial: Vec<Vec<Vec<f64>>>,
 }
 
 impl WheelInputSpectrum {
-    pub fn new(
-        params: &Params,
+    #[cfg(test)]
+    pub(crate) fn new(
+        params: &crate::model::Params,
         lines_per_footprint: usize,
         contact: Contact,
         band: SpatialBand,
@@ -131,7 +132,7 @@ impl WheelInputSpectrum {
 
     /// The inputs of `layout` from the coherence of its lines across the road (with the
     /// contact, band and waviness it was built for), shared by every patch length.
-    pub fn with_coherence(layout: SurfaceLayout, coherence: Arc<TrackCoherence>) -> Self {
+    pub(crate) fn with_coherence(layout: SurfaceLayout, coherence: Arc<TrackCoherence>) -> Self {
         let nt = layout.tracks.len();
         let band = coherence.band;
         let mut input = WheelInputSpectrum {
@@ -157,7 +158,7 @@ impl WheelInputSpectrum {
         input
     }
 
-    pub fn n_tracks(&self) -> usize {
+    pub(crate) fn n_tracks(&self) -> usize {
         self.layout.tracks.len()
     }
 
