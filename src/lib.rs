@@ -10,6 +10,9 @@
 //! `tests/layers.rs` holds every `use crate::…` to [`LAYERS`].
 
 #![warn(missing_docs)]
+// The internals are documented too (`cargo doc --document-private-items`), so a public item
+// may link to a crate-private one.
+#![allow(rustdoc::private_intra_doc_links)]
 
 pub mod analysis;
 pub mod cli;

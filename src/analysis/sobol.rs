@@ -40,9 +40,9 @@ pub(crate) struct SobolIndices {
 pub(crate) struct SaltelliResponses {
     pub(crate) a: Vec<f64>,
     pub(crate) b: Vec<f64>,
-    /// [i][j]
+    /// `[i][j]`
     pub(crate) ab: Vec<Vec<f64>>,
-    /// [i][j]; empty without second order.
+    /// `[i][j]`; empty without second order.
     pub(crate) ba: Vec<Vec<f64>>,
 }
 

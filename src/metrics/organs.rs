@@ -100,7 +100,7 @@ pub(crate) struct OrganExposure {
     pub(crate) rms_m_s2: f64,
 }
 
-/// Organ exposures from per-segment PSDs (indexed like [`SEGMENTS`], bins of `welch`) and
+/// Organ exposures from per-segment PSDs (indexed like [`SEGMENTS`](crate::model::params::SEGMENTS), bins of `welch`) and
 /// per-segment RMS values.
 pub(crate) fn organ_exposures(
     table: &OrganTable,

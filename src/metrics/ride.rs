@@ -102,7 +102,7 @@ pub struct RideMetrics {
 pub(crate) struct SegmentSpectra {
     /// Bin spacing (Hz): bin k is at k · resolution.
     pub(crate) resolution_hz: f64,
-    /// [segment][bin] (m²/s⁴/Hz), segments in [`crate::model::params::SEGMENTS`] order.
+    /// `[segment][bin]` (m²/s⁴/Hz), segments in [`crate::model::params::SEGMENTS`] order.
     pub(crate) psd_m2_s4_hz: Vec<Vec<f64>>,
 }
 

@@ -18,11 +18,11 @@ use super::response::C64;
 pub struct PoleResidue {
     /// λ_p, 2n of them.
     pub(crate) poles: Vec<C64>,
-    /// φ_p / a_p, [pole][dof].
+    /// φ_p / a_p, `[pole][dof]`.
     pub(crate) shapes: Vec<Vec<C64>>,
-    /// φ_pᵀKq, [pole][input].
+    /// φ_pᵀKq, `[pole][input]`.
     pub(crate) input_stiffness: Vec<Vec<C64>>,
-    /// φ_pᵀCq, [pole][input].
+    /// φ_pᵀCq, `[pole][input]`.
     pub(crate) input_damping: Vec<Vec<C64>>,
 }
 

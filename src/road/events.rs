@@ -97,7 +97,7 @@ pub struct RoadEvents {
 }
 
 impl RoadEventSpec {
-    /// The checked event; `at` names the entry in errors ("FILE: road.events[1]").
+    /// The checked event; `at` names the entry in errors (`FILE: road.events[1]`).
     pub(crate) fn check(&self, at: &str) -> Result<RoadEvent> {
         let positive = |key: &str, v: Option<f64>| -> Result<f64> {
             match v {

@@ -84,7 +84,7 @@ pub struct CpuIntegrator<'a, R: Real> {
     pub states: Vec<ScenarioState<R>>,
     /// The last chunk's sums and slow samples (tests compare them with the GPU's).
     pub accums: Vec<ChunkAccum<R>>,
-    /// The last chunk's slow samples of the segment channels, [scenario][sample][segment].
+    /// The last chunk's slow samples of the segment channels, `[scenario][sample][segment]`.
     pub slow: Vec<R>,
     pub(crate) store: RideStore<R>,
 }

@@ -82,7 +82,7 @@ pub struct AxisTerm<R> {
     pub rate_squared: R,
 }
 
-/// One slow channel's part in a sickness channel's input: gain·slow[channel]. Unused slots
+/// One slow channel's part in a sickness channel's input: `gain·slow[channel]`. Unused slots
 /// have channel 0 and gain 0.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -191,7 +191,7 @@ pub(crate) fn block_spans(
 }
 
 /// The requested outputs of road realisation `seed` at the reference roughness
-/// [`super::REFERENCE_GD_N0_M3`] (scale by sqrt(G_d(n0)/G_ref) for a class), streamed
+/// [`REFERENCE_GD_N0_M3`](crate::road::spectrum::REFERENCE_GD_N0_M3) (scale by sqrt(G_d(n0)/G_ref) for a class), streamed
 /// ([`StreamDesign`]): `grid.n_samples` samples each from sample `first`, x = i·dx.
 pub(crate) fn generate(
     layout: &SurfaceLayout,

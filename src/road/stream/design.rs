@@ -106,7 +106,7 @@ pub(crate) fn footprint_weights(layout: &SurfaceLayout, dx_m: f64, band: Spatial
     along_track_weights(layout.patch_length_m / (2.0 * dx_m), footprint_margin(layout, dx_m), band.hi_cpm * dx_m)
 }
 
-/// `len` samples of `input` averaged along the track by `weights`: out[i] = Σ_d w_d·input[i + d].
+/// `len` samples of `input` averaged along the track by `weights`: `out[i] = Σ_d w_d·input[i + d]`.
 /// Tap by tap over the whole span: loops that vectorise (the first tap writes, so no zeroed
 /// page is read before it is written).
 pub(crate) fn along_track(weights: &[f64], input: &[f64], len: usize) -> Vec<f64> {
@@ -122,7 +122,7 @@ pub(crate) fn along_track(weights: &[f64], input: &[f64], len: usize) -> Vec<f64
 
 impl StreamDesign {
     /// The filter of this road family: shipped in the binary for the default families
-    /// ([`super::shipped`]), designed otherwise (its bins in parallel on the rayon pool: call
+    /// ([`shipped`]), designed otherwise (its bins in parallel on the rayon pool: call
     /// it outside any lock a pool thread may wait on).
     pub(crate) fn new(
         layout: &SurfaceLayout,
@@ -569,7 +569,7 @@ pub(super) fn noise_decimation(response: &[f64], fft_len: usize) -> usize {
 /// Taps at offsets −margin..=margin of the along-track average over a patch of `2h` samples:
 /// the symmetric FIR closest, by weighted least squares, to the continuous average's response
 /// sinc(π·f·2h) at every frequency f up to the Nyquist limit, the generated band [0, `top`
-/// cycles/sample] weighted [`IN_BAND_WEIGHT`] times the rest; scaled to unit DC gain.
+/// cycles/sample] weighted `IN_BAND_WEIGHT` times the rest; scaled to unit DC gain.
 /// (Quadrature rules on the samples miss it by (πfΔx)²/3 at the band's top; an in-band-only
 /// fit is exact there but rings above it.)
 pub(super) fn along_track_weights(h: f64, margin: usize, top: f64) -> Vec<f64> {

@@ -3,10 +3,10 @@
 //! in fixed memory and depends only on its seed.
 //!
 //! - **Noise**: per generated line, unit Gaussian white noise drawn by sample index: tiles of
-//!   [`NOISE_TILE`] samples, each from its own position of a seekable ChaCha8 stream (stream =
+//!   [`NOISE_TILE`](noise::NOISE_TILE) samples, each from its own position of a seekable ChaCha8 stream (stream =
 //!   line, word position = tile). Sample i of line m is the same whatever block, ride length
 //!   or thread asks for it. The noise is drawn on a grid d times coarser than the road (d = 4
-//!   at Δx = 0.01 m: [`noise_decimation`]), at every d-th road sample, scaled by sqrt(d):
+//!   at Δx = 0.01 m: [`noise_decimation`](design::noise_decimation)), at every d-th road sample, scaled by sqrt(d):
 //!   below the coarse Nyquist bin its block spectrum is that of noise on every sample, and
 //!   the responses are cut above it.
 //! - **Filter**: per spatial-frequency bin of the design grid, the outputs are the lower
@@ -22,7 +22,7 @@
 //!   to each noise line is transformed to a centred impulse response of `2·half + 1` taps,
 //!   Hann-windowed, and transformed back on the block
 //!   grid. The window's main lobe, ±2/(2·half·Δx), rounds the band edges: `half` is chosen
-//!   so that it spans [`EDGE_FRACTION`] of the band's narrowest feature (its lower edge, or
+//!   so that it spans [`EDGE_FRACTION`](design::EDGE_FRACTION) of the band's narrowest feature (its lower edge, or
 //!   its width), up to 2^17 taps each side. At Δx = 0.01 m the default band (0.011–10
 //!   cycles/m) reaches that cap: ±1310 m, 14 wavelengths of its lowest frequency, edges
 //!   rounded over ±7 % of 0.011 cycles/m. (With ±28 %, 3.6 wavelengths, the time path's MSDV
@@ -35,7 +35,7 @@
 //! - **Blocks**: the noise lines' block spectra, summed per output with its responses on the
 //!   bins below the coarse Nyquist bin, are transformed back as d inverses on the noise grid
 //!   (one per phase of the road grid); what a block's noise shares with the next block's is
-//!   kept for it ([`CarriedNoise`]).
+//!   kept for it ([`CarriedNoise`](noise::CarriedNoise)).
 //!
 //! The statistics this makes and how they are checked: `docs/methods.md` ("Road").
 

@@ -10,7 +10,7 @@ use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 /// noise sample.
 pub(super) struct CoarsePlans {
     /// Road samples per noise sample: the noise is drawn on a grid this much coarser, whose
-    /// Nyquist frequency lies above every response (see [`noise_decimation`]).
+    /// Nyquist frequency lies above every response (see [`noise_decimation`](super::design::noise_decimation)).
     pub(super) decimation: usize,
     /// The forward of the noise and of the responses (fft_len/decimation points).
     pub(super) forward: Arc<dyn RealToComplex<f64>>,

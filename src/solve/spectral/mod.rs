@@ -49,15 +49,15 @@ pub(crate) use road_input::*;
 /// factors of the output channels and of the wheel inputs.
 pub(crate) struct TrackModel {
     poles: Vec<C64>,
-    /// φ_p[dof]/a_p of the [`OUT_DOFS`], [out dof][pole].
+    /// `φ_p[dof]/a_p` of the [`OUT_DOFS`], `[out dof][pole]`.
     shapes: Vec<Vec<C64>>,
-    /// The linear channels' terms ([`channels`]).
+    /// The linear channels' terms ([`channels()`]).
     channels: Vec<Vec<ChannelTerm>>,
     /// Which simulated axes are linear channels; the gains (g, h) of the squared ones
     /// (x = α̇²·g, y = β̇²·h, the paper's) where there are any.
     linear_axes: [bool; N_AXIS],
     squared_gains: Option<[f64; 2]>,
-    /// φ_pᵀKq and φ_pᵀCq, [pole][wheel].
+    /// φ_pᵀKq and φ_pᵀCq, `[pole][wheel]`.
     input_stiffness: Vec<[C64; N_WHEEL]>,
     input_damping: Vec<[C64; N_WHEEL]>,
     wheel_track: [usize; N_WHEEL],
@@ -121,7 +121,7 @@ impl TrackModel {
     }
 
     /// Displacement responses G_t(f) of the channels `shapes` to the tracks at speed v, at
-    /// every frequency of `freqs_hz`: `visit(i, rows)` gets rows[channel][track] at freqs_hz[i].
+    /// every frequency of `freqs_hz`: `visit(i, rows)` gets `rows[channel][track]` at `freqs_hz[i]`.
     ///
     /// Why blocks: the frequencies of a block are independent lanes of one pole loop, laid
     /// out so that the compiler vectorises the complex multiply–adds across them.
@@ -372,7 +372,7 @@ pub(crate) struct SpeedResponse {
     holding: Vec<[f64; N_HOLDING]>,
     /// PSD of x = α̇²·g and y = β̇²·h (per (G_d/G_ref)², they are quadratic) on the uniform grid.
     squared: Vec<[f64; 2]>,
-    /// Segment PSDs at the organ Welch bins, [bin][segment].
+    /// Segment PSDs at the organ Welch bins, `[bin][segment]`.
     pub(crate) organ_bins: Vec<Vec<f64>>,
     /// PSD per linear channel on the grid below the band (the ISO line continued).
     below: Vec<[f64; N_CHANNELS]>,

@@ -10,7 +10,7 @@ use crate::road::surface::{along_track_average, SurfaceLayout};
 use crate::road::{Contact, SpatialBand, REFERENCE_GD_N0_M3};
 
 /// Points of the log-spaced frequency grid for the linear channels (odd: Simpson panels,
-/// [`LogSimpson`]; a step of 0.69 % in f).
+/// [`LogSimpson`](crate::dsp::quadrature::LogSimpson); a step of 0.69 % in f).
 pub(crate) const LOG_GRID_POINTS: usize = 1001;
 /// Uniform grid of the squared angular-rate channels: spacing and extent (Hz). Pitch and
 /// roll rates carry nothing above the wheel-hop modes (~13 Hz) that matters here.
@@ -39,9 +39,9 @@ pub(crate) struct TrackCoherence {
     contact: Contact,
     band: SpatialBand,
     waviness: f64,
-    /// [t][t′]: offsets and weights of the line pairs of tracks t and t′.
+    /// `[t][t′]`: offsets and weights of the line pairs of tracks t and t′.
     offsets: Vec<Vec<LineOffsets>>,
-    /// [t][t′][k]: Γ_tt′ on the band's log grid and on the grid below it.
+    /// `[t][t′][k]`: Γ_tt′ on the band's log grid and on the grid below it.
     inside: Vec<Vec<Vec<f64>>>,
     below: Vec<Vec<Vec<f64>>>,
 }
@@ -107,12 +107,12 @@ pub(crate) struct WheelInputSpectrum {
     /// The log grid n_k (cycles/m), from the band's lower to its upper edge.
     pub(crate) n_cpm: Vec<f64>,
     coherence: Arc<TrackCoherence>,
-    /// [t][t′][k]: X_tt′(n_k) (m³).
+    /// `[t][t′][k]`: X_tt′(n_k) (m³).
     spatial: Vec<Vec<Vec<f64>>>,
     /// The log grid below the band, from lo/[`BELOW_BAND_FACTOR`] to lo (cycles/m): where
     /// the ISO 8608 line goes on but no road is generated.
     pub(crate) below_n_cpm: Vec<f64>,
-    /// [t][t′][k]: X_tt′ on the grid below the band.
+    /// `[t][t′][k]`: X_tt′ on the grid below the band.
     below_spatial: Vec<Vec<Vec<f64>>>,
 }
 
