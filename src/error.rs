@@ -116,7 +116,6 @@ impl From<arrow_schema::ArrowError> for Error {
 /// Refuse the user's input unless `cond` holds: `ensure!(n > 0, "{key} = {n}: expected a
 /// positive count")` returns [`Error::input`] of the formatted message from the enclosing
 /// function.
-#[macro_export]
 macro_rules! ensure {
     ($cond:expr, $($message:tt)+) => {
         if !$cond {
@@ -124,6 +123,7 @@ macro_rules! ensure {
         }
     };
 }
+pub(crate) use ensure;
 
 #[cfg(test)]
 mod tests {

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use crate::ensure;
+use crate::error::ensure;
 use crate::error::{Error, Result};
 use crate::evaluate::Method;
 use crate::model::params::{matching_leaves, read_toml, set_path};

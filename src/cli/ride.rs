@@ -6,7 +6,7 @@ use clap::Args;
 
 use super::print;
 use super::run::SweepArgs;
-use crate::ensure;
+use crate::error::ensure;
 use crate::error::{Error, Result};
 use crate::metrics::axes::AxisDefinition;
 use crate::metrics::ride::metric_name;

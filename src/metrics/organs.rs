@@ -8,7 +8,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::dsp::psd::Welch;
-use crate::ensure;
+use crate::error::ensure;
 use crate::error::{Error, Result};
 use crate::model::params::Segment;
 

@@ -1,7 +1,7 @@
 //! Measured signals for `evaluate`: named numeric columns and their sampling rate (given, or
 //! from a `t_s` column). Reading them from CSV or Parquet is `output::signals`.
 
-use crate::ensure;
+use crate::error::ensure;
 use crate::error::{Error, Result};
 
 /// The time column name, used for the sampling rate and never evaluated as a signal.

@@ -8,7 +8,7 @@ use super::spectrum::validate_waviness;
 use super::stream::generate;
 use super::surface::{RoadGrid, RoadOutput, SurfaceLayout};
 use super::{fit_gd_n0, Contact, RoughnessClass, SpatialBand, REFERENCE_GD_N0_M3};
-use crate::ensure;
+use crate::error::ensure;
 use crate::error::{Error, Result};
 use crate::model::{Params, WHEELS};
 

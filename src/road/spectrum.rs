@@ -6,7 +6,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::ensure;
+use crate::error::ensure;
 use crate::error::Error;
 
 /// Reference spatial frequency n0 of ISO 8608 (cycles/m).

@@ -32,7 +32,7 @@ use super::levels::refuse_repeats;
 pub(crate) use super::levels::{Levels, MAX_SCENARIOS};
 use super::profile::{SpeedProfile, MAX_SPEED_KMH};
 use super::speed_key::{SpeedKey, SPEED_RESOLUTION_KMH};
-use crate::ensure;
+use crate::error::ensure;
 use crate::error::{Error, Result};
 use crate::metrics::axes::{AxisDefinition, AxisReading};
 use crate::metrics::sickness::MsdvTotal;

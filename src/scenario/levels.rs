@@ -5,7 +5,7 @@ use std::fmt;
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
 
-use crate::ensure;
+use crate::error::ensure;
 use crate::error::{Error, Result};
 
 /// Largest number of scenarios one file may expand to (a typo guard, not a capacity limit).

@@ -1,4 +1,4 @@
-//! Host-side preparation of the shared structs, in f64, rounded once to the solver's scalar.
+//! Host-side preparation of the shared structs, in f64 (the f32 instances are their `cast`s).
 
 use nalgebra::{DMatrix, DVector};
 

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::ensure;
+use crate::error::ensure;
 use crate::error::{Error, Result};
 use crate::evaluate::cpu::{run_cpu, run_cpu_f32, run_cpu_scalar};
 use crate::evaluate::gpu::GpuEvaluator;
