@@ -21,6 +21,7 @@ use std::path::Path;
 use ridesweep::evaluate::spectral::{predicted_spread, SpectralEvaluator};
 use ridesweep::evaluate::Evaluator;
 use ridesweep::metrics::holding::RoadHolding;
+use ridesweep::metrics::seat::SeatRide;
 use ridesweep::progress::Progress;
 use ridesweep::scenario::Scenarios;
 use ridesweep::solve::plan::Plan;
@@ -60,6 +61,7 @@ fn spectral_values_match_the_direct_solve_of_the_previous_path() {
             .map(String::from)
             .collect();
     since.extend(RoadHolding::names());
+    since.extend(SeatRide::names());
     let kept: Vec<_> = got.keys().filter(|k| !since.contains(&k.2)).collect();
     assert_eq!(kept, want.keys().collect::<Vec<_>>(), "the same metrics");
     let mut worst = (0.0f64, String::new());

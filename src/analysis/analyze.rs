@@ -10,11 +10,12 @@ use super::holding::{write_holding, RoadHoldingAnalysis};
 use super::nonlinear::LinearModelEffect;
 use super::population::Population;
 use super::stats::{
-    confounded_pairs, linear_fit, partial_correlations, proportional_fit, speed_crossing, PartialCorrelation,
+    confounded_pairs, linear_fit, partial_correlations, proportional_fit, speed_crossing, varies, PartialCorrelation,
 };
 use crate::error::{Error, Result};
 use crate::metrics::comfort::{ComfortLevel, COMFORT_THRESHOLDS_M_S2};
 use crate::metrics::exposure::DailyExposure;
+use crate::metrics::seat::SEAT_FACTOR;
 use crate::output::columns as column;
 use crate::output::dataset::{Dataset, Manifest};
 use crate::output::schema::DatasetTable;
@@ -492,8 +493,8 @@ fn factor_columns(
 }
 
 /// The responses correlated: comfort, sickness and the seat axis, the fore-aft MSDV where the
-/// dataset has it, road holding with `holding`, and each organ's band peak (pivoted from
-/// `organs`).
+/// dataset has it, road holding with `holding`, the SEAT value where it varies, and each
+/// organ's band peak (pivoted from `organs`).
 fn response_columns(
     sc: &[RecordBatch],
     org: &[RecordBatch],
@@ -511,6 +512,10 @@ fn response_columns(
         .chain(holding_responses)
         .map(|r| Ok((r.to_string(), column_f64(sc, r)?)))
         .collect::<Result<_>>()?;
+    // SEAT where a path gives it (the spectral path, for now) and varies (not on a rigid seat).
+    let seat = has_column(SEAT_FACTOR).then(|| column_f64(sc, SEAT_FACTOR)).transpose()?;
+    responses
+        .extend(seat.filter(|v| v.iter().all(|x| x.is_finite()) && varies(v)).map(|v| (SEAT_FACTOR.to_string(), v)));
     let (org_ids, org_names, org_peaks) =
         (column_f64(org, column::SCENARIO_ID)?, column_str(org, column::ORGAN)?, column_f64(org, column::PEAK_PSD)?);
     let mut organ_names: Vec<String> = org_names.clone();

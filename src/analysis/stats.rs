@@ -42,7 +42,7 @@ pub(crate) fn confounded_pairs(factors: &[(String, Vec<f64>)], threshold: f64) -
 
 /// Whether a column takes more than one value (beyond round-off): a constant factor explains
 /// nothing.
-fn varies(v: &[f64]) -> bool {
+pub(crate) fn varies(v: &[f64]) -> bool {
     v.iter().any(|x| (x - v[0]).abs() > 1e-12 * v[0].abs().max(1.0))
 }
 

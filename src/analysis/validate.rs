@@ -552,6 +552,11 @@ pub fn compare_spectral(pairs: &Pairs, spread: &BTreeMap<u32, Vec<(String, f64)>
                 Error::failed(format!("no predicted spread of {metric} for scenario {}", expected.scenario.id))
             })?;
             let xs: Vec<f64> = values.iter().map(|v| v[i].1).collect();
+            // A metric the time path does not give (the seat's, until it models the
+            // suspension seat) has nothing to compare.
+            if xs.iter().all(|x| !x.is_finite()) {
+                continue;
+            }
             let mean = xs.iter().sum::<f64>() / n as f64;
             let time_se = if n > 1 {
                 (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64 / n as f64).sqrt()

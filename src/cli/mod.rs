@@ -66,7 +66,7 @@ impl From<MsiFlag> for crate::analysis::analyze::MsiKind {
 pub(crate) enum Command {
     /// Show or check the physical parameters (defaults merged with --params FILE).
     Params(inspect::ParamsArgs),
-    /// Natural frequencies, damping ratios and dominant DOFs of the 18-DOF model.
+    /// Natural frequencies, damping ratios and dominant DOFs of the model (18 DOFs; 19 on a suspension seat).
     Modal(inspect::ModalArgs),
     /// Generate an ISO 8608 road and write its lines and wheel inputs as Parquet.
     Road(inspect::RoadArgs),

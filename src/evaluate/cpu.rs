@@ -34,6 +34,7 @@ impl Evaluator for CpuEvaluator {
         Method::Time
     }
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+        self.accepts(plan)?;
         match self {
             CpuEvaluator::Reference => run_cpu(plan, scenarios, progress),
             CpuEvaluator::F32 => run_cpu_f32(plan, scenarios, progress),

@@ -56,6 +56,7 @@ impl Evaluator for GpuEvaluator {
     }
 
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
+        self.accepts(plan)?;
         let filters = plan.filters.cast::<f32>();
         let capacity = plan.slow_capacity();
         let limit = self.ctx.max_binding_bytes();

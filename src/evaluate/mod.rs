@@ -30,9 +30,10 @@ pub trait Evaluator {
     fn threads(&self) -> usize {
         rayon::current_num_threads()
     }
-    /// Refuses a plan this evaluator cannot run, before anything is written.
-    fn accepts(&self, _plan: &Plan) -> Result<()> {
-        Ok(())
+    /// Refuses a plan this evaluator cannot run, before anything is written (by default the
+    /// time paths' refusals; the spectral path has its own).
+    fn accepts(&self, plan: &Plan) -> Result<()> {
+        plan.time_paths_accept()
     }
     /// Results in the order of `scenarios`.
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>>;

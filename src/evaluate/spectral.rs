@@ -11,13 +11,17 @@ use super::{Backend, Evaluator, Method};
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
 use crate::metrics::axes::AxisDefinition;
+use crate::metrics::axes::AxisReading;
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::dose::DoseValues;
 use crate::metrics::holding::{RoadHolding, AXLES};
 use crate::metrics::organs::organ_exposures;
 use crate::metrics::ride::{metric_name, DosePoint, RideMetrics, SegmentSpectra};
+use crate::metrics::seat::{SeatRide, AW_FLOOR_Z};
 use crate::metrics::sickness::{msi_pct, MsdvTotal};
 use crate::metrics::weighting::Weighting;
+use crate::model::seat::equivalent_damping;
+use crate::model::Params;
 use crate::progress::Progress;
 use crate::road::REFERENCE_GD_N0_M3;
 use crate::road::{SpatialBand, SurfaceLayout};
@@ -26,7 +30,7 @@ use crate::solve::layout::*;
 use crate::solve::plan::Plan;
 use crate::solve::spectral::{
     sensitivity_bands, SpeedGrid, SpeedResponse, TrackCoherence, TrackModel, WheelInputSpectrum, CH_FIRST_SEGMENT,
-    HOLDING_TRAVEL, HOLDING_TYRE_FORCE, N_HOLDING,
+    CH_FLOOR_Z, HOLDING_TRAVEL, HOLDING_TYRE_FORCE, N_HOLDING,
 };
 
 /// The spectral path as a sweep evaluator: every scenario's expected metrics.
@@ -93,11 +97,15 @@ pub(crate) fn expected_rides(plan: &Plan, scenarios: &[&Scenario]) -> Vec<RideMe
     per_response(plan, scenarios, |_| (), |s, r, _| expected_metrics(plan, s, r, &plan.welch))
 }
 
-/// One response per (design point, speed); classes, seeds and ride lengths only scale it.
-type ResponseKey = (usize, u64);
+/// One response per (design point, speed), and per class where a suspension seat's friction
+/// makes the linearised model depend on the road's amplitude (the class scale's bits, else 0);
+/// seeds and ride lengths only scale it.
+type ResponseKey = (usize, u64, u64);
 
-fn response_key(s: &Scenario) -> ResponseKey {
-    (s.design_point, s.speed_kmh.to_bits())
+fn response_key(plan: &Plan, s: &Scenario) -> ResponseKey {
+    let params = &plan.expansion.design_points[s.design_point].params;
+    let friction = params.seat.suspension().is_some_and(|seat| seat.friction > 0.0);
+    (s.design_point, s.speed_kmh.to_bits(), if friction { class_scale(s).to_bits() } else { 0 })
 }
 
 /// `eval` of every scenario with its speed response and what `prepare` derived from that
@@ -119,9 +127,9 @@ pub(crate) fn per_response<P, T: Send>(
     let bins: Vec<f64> = (0..=plan.organs.top_bin(welch)).map(|k| welch.frequency(k)).collect();
     let mut groups: BTreeMap<ResponseKey, Vec<usize>> = BTreeMap::new();
     for (i, s) in scenarios.iter().enumerate() {
-        groups.entry(response_key(s)).or_default().push(i);
+        groups.entry(response_key(plan, s)).or_default().push(i);
     }
-    let mut used: Vec<(usize, SpatialBand)> = groups.keys().map(|&(p, v)| (p, band_of_speed(v))).collect();
+    let mut used: Vec<(usize, SpatialBand)> = groups.keys().map(|&(p, v, _)| (p, band_of_speed(v))).collect();
     used.dedup();
     // One input table per distinct (layout, waviness, band), built from its first design point.
     let mut tables: Vec<(SurfaceLayout, f64, SpatialBand)> = Vec::new();
@@ -164,7 +172,8 @@ pub(crate) fn per_response<P, T: Send>(
     let grids: HashMap<u64, Arc<SpeedGrid>> =
         speeds.par_iter().map(|&v| (v, Arc::new(SpeedGrid::new(band_of_speed(v), f64::from_bits(v) / 3.6)))).collect();
     let axes = file.solver.axis_reading();
-    let mut modelled: Vec<usize> = used.iter().map(|&(p, _)| p).collect();
+    // The design points whose model is the same on every road (all but friction seats').
+    let mut modelled: Vec<usize> = groups.keys().filter(|k| k.2 == 0).map(|k| k.0).collect();
     modelled.dedup();
     let models: HashMap<usize, TrackModel> = modelled
         .par_iter()
@@ -176,8 +185,19 @@ pub(crate) fn per_response<P, T: Send>(
     let groups: Vec<(ResponseKey, Vec<usize>)> = groups.into_iter().collect();
     let mut out: Vec<(usize, T)> = groups
         .par_iter()
-        .flat_map_iter(|&((p, speed), ref members)| {
-            let response = SpeedResponse::new(&models[&p], input_of(p, speed), grids[&speed].clone(), &bins);
+        .flat_map_iter(|&((p, speed, amplitude), ref members)| {
+            let linearised;
+            let model = match models.get(&p) {
+                Some(model) => model,
+                None => {
+                    let layout = SurfaceLayout::new(&points[p].params, file.road.lines_per_footprint);
+                    let (input, grid) = (input_of(p, speed), &grids[&speed]);
+                    linearised =
+                        linearised_seat(&points[p].params, &layout, axes, input, grid, f64::from_bits(amplitude));
+                    &linearised
+                }
+            };
+            let response = SpeedResponse::new(model, input_of(p, speed), grids[&speed].clone(), &bins);
             let prepared = prepare(&response);
             members.iter().map(|&i| (i, eval(scenarios[i], &response, &prepared))).collect::<Vec<_>>()
         })
@@ -297,6 +317,9 @@ fn ride_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse) -> Vec<(String, f64
         let var = r.mean_square_variance(&[(CH_FIRST_SEGMENT + j, None, 1.0)], t, Some(band));
         out.push((metric_name::organ_band_power(&o.name), (WELCH_HANN_VARIANCE_FACTOR * scale * scale * var).sqrt()));
     }
+    let floor = (CH_FLOOR_Z, Some(Weighting::Wk), 1.0);
+    let floor_ms = scale * r.variance(floor.0, floor.1);
+    out.push((AW_FLOOR_Z.into(), root_sd(floor_ms, scale * scale * r.mean_square_variance(&[floor], t, None))));
     out.extend(holding_spread(plan, s, r, scale));
     out
 }
@@ -430,8 +453,21 @@ fn expected_metrics(plan: &Plan, s: &Scenario, r: &SpeedResponse, welch: &Welch)
     RideMetrics {
         spectra,
         holding: Some(expected_holding(plan, s, r, scale)),
+        seat: Some(expected_seat(plan, s, r, scale)),
         ..RideMetrics::from_parts(t, axis, msdv_axis, total, segment_rms, organs, dose)
     }
+}
+
+/// The seat of scenario `s` on a road `scale` times the unit one: SEAT from the Wk-weighted
+/// seat and floor, and a Gaussian travel against the end stops.
+fn expected_seat(plan: &Plan, s: &Scenario, r: &SpeedResponse, scale: f64) -> SeatRide {
+    let seat = &plan.expansion.design_points[s.design_point].params.seat;
+    SeatRide::from_variances(
+        axis_mean_square(r, IsoAxis::SeatZ, Weighting::Wk, scale),
+        scale * r.variance(CH_FLOOR_Z, Some(Weighting::Wk)),
+        scale * r.seat_travel_variance(),
+        seat.suspension().map(|s| 0.5 * s.stroke),
+    )
 }
 
 /// The unit-road variance of every road-holding output of a speed response ([`N_HOLDING`]).
@@ -447,7 +483,7 @@ fn expected_holding(plan: &Plan, s: &Scenario, r: &SpeedResponse, scale: f64) ->
     RoadHolding::from_variances(
         &std::array::from_fn(|w| scale * var[HOLDING_TYRE_FORCE + w]),
         &std::array::from_fn(|w| scale * var[HOLDING_TRAVEL + w]),
-        &plan.models[s.design_point].static_load,
+        &plan.expansion.design_points[s.design_point].statics.tyre_load_n,
         &std::array::from_fn(|w| vehicle.travel_limits_m(w)),
     )
 }
@@ -456,7 +492,7 @@ fn expected_holding(plan: &Plan, s: &Scenario, r: &SpeedResponse, scale: f64) ->
 /// square is the larger (the two wheels of an axle differ little on an isotropic road).
 fn holding_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse, scale: f64) -> Vec<(String, f64)> {
     let t = s.duration_s();
-    let static_load = &plan.models[s.design_point].static_load;
+    let static_load = &plan.expansion.design_points[s.design_point].statics.tyre_load_n;
     let var = holding_variances(r);
     let root_sd = |which: usize| {
         (scale * scale * r.holding_mean_square_variance(which, t)).sqrt() / (2.0 * (scale * var[which]).sqrt())
@@ -473,4 +509,106 @@ fn holding_spread(plan: &Plan, s: &Scenario, r: &SpeedResponse, scale: f64) -> V
         out.push((format!("suspension_travel_rms_{axle}_m"), root_sd(larger(HOLDING_TRAVEL).0)));
     }
     out
+}
+
+/// Bisection stops when the bracket of c_eq is this fraction of its upper bound F/v0.
+const EQUIVALENT_DAMPING_TOLERANCE: f64 = 1e-9;
+
+/// The spectral model of design point `params` on a road `scale` times the unit one at the
+/// grid's speed. A suspension seat's friction F·tanh(v/v0) on the relative velocity v is
+/// replaced by the damper with the same expected force gradient for the Gaussian v the
+/// linearised model itself gives, c_eq = E[∂F/∂v] (statistical linearisation: Roberts &
+/// Spanos, Random Vibration and Statistical Linearization, 1990, ch. 5): a fixed point found by
+/// bisection on [0, F/v0] (c_eq cannot exceed the slope at v = 0). The friction's effect
+/// depends on the road's amplitude, so each roughness class has its own model.
+pub(crate) fn linearised_seat(
+    params: &Params,
+    layout: &SurfaceLayout,
+    axes: AxisReading,
+    inputs: &WheelInputSpectrum,
+    grid: &SpeedGrid,
+    scale: f64,
+) -> TrackModel {
+    let Some(seat) = params.seat.suspension().filter(|s| s.friction > 0.0) else {
+        return TrackModel::new(params, layout, axes);
+    };
+    let with = |c_eq: f64| {
+        let mut p = params.clone();
+        p.seat.suspension.damping += c_eq;
+        TrackModel::new(&p, layout, axes)
+    };
+    // The gap c − c_eq(σ(c)) is negative at 0 and not negative at F/v0.
+    let gap = |c: f64| {
+        let sd = (scale * with(c).seat_rate_variance(inputs, grid)).sqrt();
+        c - equivalent_damping(seat.friction, seat.friction_velocity, sd)
+    };
+    let (mut lo, mut hi) = (0.0, seat.friction / seat.friction_velocity);
+    let tolerance = EQUIVALENT_DAMPING_TOLERANCE * hi;
+    while hi - lo > tolerance {
+        let mid = 0.5 * (lo + hi);
+        if gap(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    with(0.5 * (lo + hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every metric of a short spectral sweep with the parameter overrides `params_toml`.
+    fn spectral_metrics(params_toml: &str, name: &str) -> Vec<Vec<(String, f64)>> {
+        let dir = std::env::temp_dir().join(format!("ridesweep-seat-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("params.toml"), params_toml).unwrap();
+        let text = "params = \"params.toml\"\n[sweep]\nclasses = [\"B\", \"D\"]\nspeeds_kmh = [30, 90]\n\
+                    durations_s = [60]\nseeds = [1]\n[solver]\ndt_s = 1e-7\ncontact = \"footprint\"\n";
+        let file = crate::scenario::Scenarios::parse(text, "seat test", &dir).unwrap();
+        let plan = Plan::new(file, None, None).unwrap();
+        let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
+        let rides = expected_rides(&plan, &scenarios);
+        std::fs::remove_dir_all(&dir).ok();
+        rides.iter().map(|r| r.named_values()).collect()
+    }
+
+    /// A suspension seat made stiff and light, without friction, tends to the rigid seat:
+    /// the worst relative difference over every metric but the seat's travel (and Gaussian tail
+    /// probabilities below 10⁻¹²) falls as the seat stiffens, from the cushion's series
+    /// compliance k_cushion/k_seat ≈ 10⁻² at 10⁷ N/m to 1.6·10⁻⁴ at 10⁹ N/m and 0.01 kg. Stiffer
+    /// or lighter seats do not get closer: the pole–residue form loses digits once the frame's
+    /// pole is 10⁵ times the body's (ω² = k/m ≈ 10¹¹ s⁻²).
+    #[test]
+    fn stiff_light_suspension_seat_tends_to_the_rigid_seat() {
+        let rigid = spectral_metrics("", "rigid");
+        let worst_against_rigid = |mass: f64, stiffness: f64| {
+            let params = format!(
+                "[seat]\nkind = \"suspension\"\n[seat.suspension]\nmass = {mass:e}\nstiffness = {stiffness:e}\n\
+                 damping = 0.0\nfriction = 0.0\n"
+            );
+            let stiff = spectral_metrics(&params, &format!("stiff-{stiffness:e}"));
+            let mut worst = (0.0, String::new());
+            for ((name, a), (other, b)) in rigid.iter().flatten().zip(stiff.iter().flatten()) {
+                assert_eq!(name, other);
+                if name.starts_with("seat_travel")
+                    || name.starts_with("seat_end_stop")
+                    || a.is_nan()
+                    || a.abs() <= 1e-12
+                {
+                    continue;
+                }
+                let err = (a - b).abs() / a.abs();
+                if err > worst.0 {
+                    worst = (err, name.clone());
+                }
+            }
+            eprintln!("seat of {mass} kg, {stiffness:e} N/m against the rigid seat: worst {worst:?}");
+            worst.0
+        };
+        let (soft, stiff) = (worst_against_rigid(1e-2, 1e7), worst_against_rigid(1e-2, 1e9));
+        assert!(stiff < 3e-4, "{stiff}");
+        assert!(soft > 30.0 * stiff, "{soft} vs {stiff}: no convergence");
+    }
 }

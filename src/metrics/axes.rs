@@ -3,7 +3,8 @@
 //! standard places its transducers) or the source paper's Eqs (22)–(28).
 //!
 //! ISO 2631-1 (§8.2, Figure 1) measures a seated person at the seat pan, the backrest and the
-//! floor under the feet, each a point on the body here (the seat is rigid): a point P at
+//! floor under the feet, each a point on the body on a rigid seat (a suspension seat's pan and
+//! backrest move vertically with its frame; their x, y and rotations stay the body's): a point P at
 //! (x, y, z) from the centre of mass (forward, left, up) moves by
 //! z + x·α − y·β vertically, −z·α fore-aft and z·β laterally for small pitch α (front up) and
 //! roll β (left side down). A seat-mounted accelerometer tilted by α and β also reads gravity's
@@ -17,7 +18,7 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use super::comfort::IsoAxis;
-use crate::model::assembly::{segment_dof, PITCH, ROLL, SPRUNG_Z};
+use crate::model::assembly::{segment_dof, PITCH, ROLL, SEAT_FRAME, SPRUNG_Z};
 use crate::model::params::Segment;
 use crate::model::statics::STANDARD_GRAVITY_M_S2;
 use crate::model::Params;
@@ -134,14 +135,30 @@ impl AxisReading {
             A::SeatY | A::BackY | A::FeetY => {
                 vec![MotionTerm { dof: ROLL, accel: p.z_m, displacement: -gravity, rate_squared: 0.0 }]
             }
-            A::SeatZ | A::BackZ | A::FeetZ => {
-                vec![MotionTerm::accel(SPRUNG_Z, 1.0), MotionTerm::accel(PITCH, p.x_m), MotionTerm::accel(ROLL, -p.y_m)]
+            // A suspension seat's pan and backrest ride on its frame, which moves vertically on
+            // the body: a point x ahead of the pan moves as the frame plus x·α. The feet stay on
+            // the floor.
+            A::SeatZ | A::BackZ if params.seat.suspension().is_some() => {
+                let x_m = p.x_m - params.seat.g;
+                vec![MotionTerm::accel(SEAT_FRAME, 1.0), MotionTerm::accel(PITCH, x_m)]
             }
+            A::SeatZ | A::BackZ | A::FeetZ => vertical_form(p),
             A::SeatRx => vec![MotionTerm::accel(ROLL, 1.0)],
             A::SeatRy => vec![MotionTerm::accel(PITCH, 1.0)],
             A::SeatRz => unreachable!("no yaw DOF: seat rz is not simulated"),
         }
     }
+}
+
+/// The vertical motion of a body point: z_r + x·α − y·β.
+fn vertical_form(p: BodyPoint) -> Vec<MotionTerm> {
+    vec![MotionTerm::accel(SPRUNG_Z, 1.0), MotionTerm::accel(PITCH, p.x_m), MotionTerm::accel(ROLL, -p.y_m)]
+}
+
+/// The floor at the seat mount, vertical (the body under the seat, for either seat kind and
+/// either definition of the axes): the denominator of ISO 10326-1's SEAT value.
+pub(crate) fn floor_form(params: &Params) -> Vec<MotionTerm> {
+    vertical_form(BodyPoint { x_m: params.seat.g, y_m: params.seat.h, z_m: 0.0 })
 }
 
 fn paper_form(params: &Params, axis: IsoAxis) -> Vec<MotionTerm> {

@@ -8,6 +8,7 @@ use super::dose::DoseValues;
 use super::exposure::DailyExposure;
 use super::holding::RoadHolding;
 use super::organs::OrganExposure;
+use super::seat::SeatRide;
 use super::sickness::{msi_pct, MsdvTotal, FORE_AFT_AXIS};
 use super::spine::SpinalDose;
 
@@ -92,6 +93,9 @@ pub struct RideMetrics {
     pub spinal: SpinalDose,
     /// Tyre loads and suspension travel (none for measured signals).
     pub holding: Option<RoadHolding>,
+    /// The seat's SEAT value and travel (none for measured signals, and on the time paths
+    /// until they model the seat's suspension).
+    pub seat: Option<SeatRide>,
     /// The segments' acceleration PSDs, kept when `[output] spectra = true`.
     #[serde(skip)]
     pub(crate) spectra: Option<SegmentSpectra>,
@@ -138,6 +142,7 @@ impl RideMetrics {
             dose,
             spinal: SpinalDose::NONE,
             holding: None,
+            seat: None,
             spectra: None,
         }
     }
@@ -184,6 +189,7 @@ impl RideMetrics {
             out.push((metric_name::msdv(*axis, self.axes), *v));
         }
         out.extend(RoadHolding::named(self.holding.as_ref()));
+        out.extend(SeatRide::named(self.seat.as_ref()));
         for (j, v) in self.segment_rms_m_s2.iter().enumerate() {
             out.push((metric_name::segment_rms(j), *v));
         }

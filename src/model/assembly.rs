@@ -9,8 +9,12 @@ use nalgebra::{DMatrix, DVector};
 
 use super::params::{HumanLink, LinkEnd, Params, Segment, VehicleParams, HUMAN_LINKS, SEAT, SEGMENTS};
 
-/// Number of DOFs of the full driver–vehicle model.
+/// Number of DOFs of the full driver–vehicle model on a rigid seat (the source's model).
 pub const N_DOF: usize = 18;
+/// The seat frame's DOF, after the driver's: present only on a suspension seat.
+pub(crate) const SEAT_FRAME: usize = N_DOF;
+/// The seat frame's DOF name.
+pub(crate) const SEAT_FRAME_NAME: &str = "seat_frame";
 /// Number of wheels (road inputs).
 pub const N_WHEEL: usize = 4;
 
@@ -45,6 +49,22 @@ pub(crate) const PITCH: usize = 1;
 pub(crate) const ROLL: usize = 2;
 pub(crate) const FIRST_WHEEL: usize = 3;
 pub(crate) const FIRST_SEGMENT: usize = 7;
+
+/// Number of DOFs of the full model of `params`: the rigid seat's, and one more for a
+/// suspension seat's frame.
+pub(crate) fn n_dof(params: &Params) -> usize {
+    N_DOF + usize::from(params.seat.suspension().is_some())
+}
+
+/// The name of DOF `d` of a full model.
+pub(crate) fn dof_name(d: usize) -> &'static str {
+    DOF_NAMES.get(d).copied().unwrap_or(SEAT_FRAME_NAME)
+}
+
+/// The vertical motion of the body's seat mount at (g, h): z_r + g·α − h·β.
+pub(crate) fn seat_mount(params: &Params) -> Point {
+    vec![(Coord::Dof(SPRUNG_Z), 1.0), (Coord::Dof(PITCH), params.seat.g), (Coord::Dof(ROLL), -params.seat.h)]
+}
 
 /// Index of a segment's DOF in the full model.
 pub(crate) fn segment_dof(segment: Segment) -> usize {
@@ -90,7 +110,11 @@ pub(crate) fn body_corners(v: &VehicleParams) -> [(f64, f64); N_WHEEL] {
     [(v.a, v.c), (v.a, -v.c), (-v.b, v.d), (-v.b, -v.d)]
 }
 
-/// All links of the model: four suspensions, four tyres and the twelve driver links.
+/// The suspension seat's spring and damper, mount to frame.
+pub(crate) const SEAT_SUSPENSION_LINK: &str = "seat_suspension";
+
+/// All links of the model: four suspensions, four tyres, the seat's suspension where it has
+/// one, and the twelve driver links.
 pub(crate) fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
     let v = &params.vehicle;
     let dof = |i| (Coord::Dof(i), 1.0);
@@ -112,15 +136,25 @@ pub(crate) fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
             lower: vec![(Coord::Road(i), 1.0)],
         });
     }
-    let seat: Point = match mount {
-        SeatMount::SprungMass => {
-            vec![dof(SPRUNG_Z), (Coord::Dof(PITCH), params.seat.g), (Coord::Dof(ROLL), -params.seat.h)]
+    // The cushion's lower end: the body's mount, the suspension seat's frame on it, or the
+    // prescribed seat motion of the driver alone.
+    let cushion: Point = match (mount, params.seat.suspension()) {
+        (SeatMount::SprungMass, None) => seat_mount(params),
+        (SeatMount::SprungMass, Some(seat)) => {
+            out.push(Link {
+                name: SEAT_SUSPENSION_LINK.to_string(),
+                stiffness: seat.stiffness,
+                damping: seat.damping,
+                upper: vec![dof(SEAT_FRAME)],
+                lower: seat_mount(params),
+            });
+            vec![dof(SEAT_FRAME)]
         }
-        SeatMount::Prescribed => vec![(Coord::Seat, 1.0)],
+        (SeatMount::Prescribed, _) => vec![(Coord::Seat, 1.0)],
     };
     for HumanLink { name, upper, lower } in HUMAN_LINKS {
         let lower_point = match lower {
-            LinkEnd::Seat => seat.clone(),
+            LinkEnd::Seat => cushion.clone(),
             LinkEnd::Segment(segment) => vec![dof(segment_dof(segment))],
         };
         out.push(Link {
@@ -134,11 +168,13 @@ pub(crate) fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
     out
 }
 
-/// Inertia of every DOF of the full model, in [`DOF_NAMES`] order (kg or kg·m²).
-pub(crate) fn full_inertia(params: &Params) -> [f64; N_DOF] {
+/// Inertia of every DOF of the full model, in DOF order (kg or kg·m²): a suspension seat's
+/// frame takes its mass out of the sprung mass.
+pub(crate) fn full_inertia(params: &Params) -> Vec<f64> {
     let v = &params.vehicle;
-    let mut m = [0.0; N_DOF];
-    m[SPRUNG_Z] = v.sprung_mass;
+    let frame = params.seat.suspension().map(|s| s.mass);
+    let mut m = vec![0.0; n_dof(params)];
+    m[SPRUNG_Z] = v.sprung_mass - frame.unwrap_or(0.0);
     m[PITCH] = v.pitch_inertia;
     m[ROLL] = v.roll_inertia;
     for i in 0..N_WHEEL {
@@ -146,6 +182,9 @@ pub(crate) fn full_inertia(params: &Params) -> [f64; N_DOF] {
     }
     for (j, s) in SEGMENTS.iter().enumerate() {
         m[FIRST_SEGMENT + j] = params.human.segment_mass(s);
+    }
+    if let Some(mass) = frame {
+        m[SEAT_FRAME] = mass;
     }
     m
 }
@@ -170,9 +209,10 @@ pub struct LinearModel {
 }
 
 impl LinearModel {
-    /// The 18-DOF driver–vehicle model driven by the four wheel inputs.
+    /// The driver–vehicle model driven by the four wheel inputs: 18 DOFs on a rigid seat,
+    /// 19 on a suspension seat.
     pub fn full(params: &Params) -> Self {
-        let dofs: Vec<usize> = (0..N_DOF).collect();
+        let dofs: Vec<usize> = (0..n_dof(params)).collect();
         let inputs: Vec<Coord> = (0..N_WHEEL).map(Coord::Road).collect();
         Self::assemble(params, SeatMount::SprungMass, &dofs, &inputs)
     }
@@ -197,7 +237,7 @@ impl LinearModel {
         let ni = inputs.len();
         let inertia = full_inertia(params);
         let mut model = LinearModel {
-            dof_names: dofs.iter().map(|&d| DOF_NAMES[d]).collect(),
+            dof_names: dofs.iter().map(|&d| dof_name(d)).collect(),
             input_names: inputs.iter().map(coord_name).collect(),
             mass: DVector::from_iterator(n, dofs.iter().map(|&d| inertia[d])),
             stiffness: DMatrix::zeros(n, n),
@@ -236,7 +276,7 @@ impl LinearModel {
 
 fn coord_name(c: &Coord) -> String {
     match c {
-        Coord::Dof(d) => DOF_NAMES[*d].to_string(),
+        Coord::Dof(d) => dof_name(*d).to_string(),
         Coord::Road(i) => format!("road_{}", WHEELS[*i]),
         Coord::Seat => SEAT.to_string(),
     }

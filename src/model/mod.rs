@@ -8,6 +8,7 @@ pub mod params;
 pub(crate) mod plausibility;
 pub mod poles;
 pub(crate) mod response;
+pub mod seat;
 pub mod statics;
 pub(crate) mod vehicle;
 

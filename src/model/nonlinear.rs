@@ -58,3 +58,12 @@ pub(crate) fn with_stops_engaged(params: &Params) -> Params {
     v.suspension_stiffness.rear += rear.jounce.rate.max(rear.rebound.rate);
     out
 }
+
+/// The parameters with a suspension seat at its stiffest, an end stop at its deep rate in
+/// parallel with its spring; None for a rigid seat.
+pub(crate) fn with_seat_stops_engaged(params: &Params) -> Option<Params> {
+    let engaged = params.seat.suspension()?.engaged_stiffness();
+    let mut out = params.clone();
+    out.seat.suspension.stiffness = engaged;
+    Some(out)
+}

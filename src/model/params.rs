@@ -10,6 +10,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use wildmatch::WildMatch;
 
+use super::seat::{SeatKind, SuspensionSeat};
 use super::vehicle::Rule;
 pub(crate) use super::vehicle::{is_front_wheel, VehicleParams};
 use crate::error::{Error, Result};
@@ -182,6 +183,17 @@ pub struct SeatParams {
     pub(crate) feet_x: f64,
     /// The floor under the feet above the seat pan (m; below is −).
     pub(crate) feet_z: f64,
+    /// Rigid on the body, or on a suspension.
+    pub kind: SeatKind,
+    /// The suspension seat's parameters (used when `kind` is [`SeatKind::Suspension`]).
+    pub suspension: SuspensionSeat,
+}
+
+impl SeatParams {
+    /// The suspension, when the seat has one.
+    pub(crate) fn suspension(&self) -> Option<&SuspensionSeat> {
+        (self.kind == SeatKind::Suspension).then_some(&self.suspension)
+    }
 }
 
 /// The tyre's contact with the road (the 3D footprint of paper Eqs (19)–(20); `[tyre]` of
@@ -239,7 +251,7 @@ impl Default for Params {
 }
 
 /// The units the shipped defaults' comments write, as they write them.
-const PARAMETER_UNITS: [&str; 8] = ["m", "kg", "kg*m^2", "N/m", "N*s/m", "N", "s", "Hz"];
+const PARAMETER_UNITS: [&str; 9] = ["m", "kg", "kg*m^2", "N/m", "N*s/m", "N", "s", "Hz", "m/s"];
 
 /// The unit of the parameter at the dotted `path` as the shipped defaults' comments give it
 /// (`N/m`, `kg*m^2` written `kg·m²`), the key's own or its section's; None for a unitless
@@ -311,6 +323,10 @@ impl Params {
 
     /// Deserialize and validate a complete table.
     pub(crate) fn from_table(table: toml::Table, origin: &str) -> Result<Params> {
+        let kind = table.get("seat").and_then(|s| s.get("kind"));
+        if let Some(kind) = kind.filter(|k| !SeatKind::ALL.iter().any(|s| k.as_str() == Some(s.name()))) {
+            return Err(Error::input(format!("{origin}: seat.kind = {kind}: expected \"rigid\" or \"suspension\"")));
+        }
         let params: Params = toml::Value::Table(table)
             .try_into()
             .map_err(|e: toml::de::Error| Error::input(format!("{origin}: {}", e.message())))?;
@@ -342,6 +358,13 @@ impl Params {
             if !value.is_finite() {
                 return Err(Error::input(format!("{key} = {value}: expected a finite number (m)")));
             }
+        }
+        seat.suspension.validate()?;
+        if seat.kind == SeatKind::Suspension && seat.suspension.mass >= v.sprung_mass {
+            return Err(Error::input(format!(
+                "seat.suspension.mass = {}: the seat frame is part of vehicle.sprung_mass = {} and must be lighter",
+                seat.suspension.mass, v.sprung_mass
+            )));
         }
         if self.tyre.patch_width >= 2.0 * v.c.min(v.d) {
             return Err(Error::input(format!(

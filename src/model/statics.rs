@@ -73,19 +73,28 @@ impl StaticEquilibrium {
     pub fn of(params: &Params) -> Self {
         let model = LinearModel::full(params);
         let inertia = full_inertia(params);
-        let load = DVector::from_iterator(
+        let mut load = DVector::from_iterator(
             inertia.len(),
             inertia
                 .iter()
                 .enumerate()
                 .map(|(i, m)| if i == PITCH || i == ROLL { 0.0 } else { -m * STANDARD_GRAVITY_M_S2 }),
         );
+        // The sprung mass's centre of mass includes the seat: without the suspension seat's
+        // frame the body's own lies opposite the mount, so its weight balances the frame's
+        // moment and the tyre loads are those of the rigid seat.
+        let total_weight_n = -load.sum();
+        if let Some(seat) = params.seat.suspension() {
+            let frame_weight = seat.mass * STANDARD_GRAVITY_M_S2;
+            load[PITCH] = frame_weight * params.seat.g;
+            load[ROLL] = -frame_weight * params.seat.h;
+        }
         let z = model.stiffness.clone().lu().solve(&load).expect("K is regular: every body is restrained");
         let k_t = params.vehicle.tyre_stiffness;
         let corners = body_corners(&params.vehicle);
         let wheel = |w: usize| z[FIRST_WHEEL + w];
         StaticEquilibrium {
-            total_weight_n: -load.sum(),
+            total_weight_n,
             tyre_load_n: std::array::from_fn(|w| -k_t * wheel(w)),
             suspension_compression_m: std::array::from_fn(|w| {
                 let (lever, track) = corners[w];

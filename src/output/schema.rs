@@ -10,6 +10,7 @@ use crate::metrics::exposure::DailyExposure;
 use crate::metrics::holding::RoadHolding;
 use crate::metrics::ride::RideMetrics;
 use crate::metrics::ride::{metric_name, SICKNESS_AXES, SIMULATED_AXES};
+use crate::metrics::seat::SeatRide;
 use crate::model::params::SEGMENTS;
 use crate::model::Nonlinearity;
 use crate::road::iri::expected_iri_m_km;
@@ -179,10 +180,16 @@ fn push_metrics(t: &mut Table, results: &[ScenarioResult], axes: AxisDefinition)
     for (i, axis) in SICKNESS_AXES.iter().enumerate() {
         t.push(metric_name::msdv(*axis, axes), float(results, |r| r.metrics.msdv_axis[i].1));
     }
-    let holding: Vec<Vec<(String, f64)>> =
-        results.iter().map(|r| RoadHolding::named(r.metrics.holding.as_ref())).collect();
-    for (i, name) in RoadHolding::names().into_iter().enumerate() {
-        t.push(name, Values::Float(holding.iter().map(|row| Some(row[i].1).filter(|v| v.is_finite())).collect()));
+    push_named(t, RoadHolding::names(), results.iter().map(|r| RoadHolding::named(r.metrics.holding.as_ref())));
+    push_named(t, SeatRide::names(), results.iter().map(|r| SeatRide::named(r.metrics.seat.as_ref())));
+}
+
+/// One float column per name of `names` from each result's named values (`rows`, in the
+/// names' order), null where a value is not finite.
+fn push_named(t: &mut Table, names: Vec<String>, rows: impl Iterator<Item = Vec<(String, f64)>>) {
+    let rows: Vec<Vec<(String, f64)>> = rows.collect();
+    for (i, name) in names.into_iter().enumerate() {
+        t.push(name, Values::Float(rows.iter().map(|row| Some(row[i].1).filter(|v| v.is_finite())).collect()));
     }
 }
 

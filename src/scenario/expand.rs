@@ -12,7 +12,7 @@ use super::profile::SpeedProfile;
 use super::shard::Shard;
 use crate::error::{Error, Result};
 use crate::model::modal::check_time_step;
-use crate::model::nonlinear::with_stops_engaged;
+use crate::model::nonlinear::{with_seat_stops_engaged, with_stops_engaged};
 use crate::model::params::{default_table, matching_leaves, merge_overrides, read_toml, set_path};
 use crate::model::plausibility;
 use crate::model::statics::StaticEquilibrium;
@@ -300,8 +300,13 @@ impl PointDesign<'_> {
             ))
         })?;
         let engaged = nonlinearity.bump_stops.then(|| with_stops_engaged(&params));
-        let checks = [(&params, ""), (engaged.as_ref().unwrap_or(&params), " with the bump stops engaged")];
-        for (checked, what) in checks {
+        let seat_engaged = with_seat_stops_engaged(&params);
+        let checks = [
+            Some((&params, "")),
+            engaged.as_ref().map(|p| (p, " with the bump stops engaged")),
+            seat_engaged.as_ref().map(|p| (p, " with the seat's end stops engaged")),
+        ];
+        for (checked, what) in checks.into_iter().flatten() {
             check_time_step(&crate::model::LinearModel::full(checked), file.file.solver.dt_s).map_err(|e| {
                 Error::input(format!(
                     "{}: solver.{}{what} (design point {}{at_source})",

@@ -45,7 +45,8 @@ pub struct Plan {
     pub psd_bins: [BinRange; N_SEG],
     /// The filters, designed for `dt_s`.
     pub filters: FilterBank<f64>,
-    /// Solver coefficients per design point.
+    /// Solver coefficients per design point (none where a design point has a suspension
+    /// seat, which the time paths do not run yet: [`Plan::time_paths_accept`]).
     pub models: Vec<ModelCoeffs<f64>>,
     /// K⁻¹Kq per design point: a ride's initial static equilibrium on its road.
     pub(crate) static_gains: Vec<DMatrix<f64>>,
@@ -155,11 +156,15 @@ impl Plan {
         );
         let min_ride_s = welch.nperseg() as f64 / decimation.output_rate_hz;
         refuse_unfit_rides(&file, &expansion, min_ride_s, dt_s)?;
-        let models = expansion
-            .design_points
-            .iter()
-            .map(|p| model_coeffs(&p.params, p.nonlinearity, solver.axis_reading(), dt_s))
-            .collect::<Result<Vec<_>>>()?;
+        let rigid = expansion.design_points.iter().all(|p| p.params.seat.suspension().is_none());
+        let models = match rigid {
+            true => expansion
+                .design_points
+                .iter()
+                .map(|p| model_coeffs(&p.params, p.nonlinearity, solver.axis_reading(), dt_s))
+                .collect::<Result<Vec<_>>>()?,
+            false => Vec::new(),
+        };
         let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
         let road = &file.file.road;
         let needs = road_needs(&file, &expansion, n_settle);
@@ -189,6 +194,19 @@ impl Plan {
             roads,
             road_of,
         })
+    }
+
+    /// Refuses a plan the time paths cannot run: a design point on a suspension seat (the
+    /// spectral path models it; the time paths follow).
+    pub(crate) fn time_paths_accept(&self) -> Result<()> {
+        match self.expansion.design_points.iter().position(|p| p.params.seat.suspension().is_some()) {
+            Some(p) if self.models.len() <= p => Err(Error::input(format!(
+                "{}: seat.kind = \"suspension\" (design point {p}) runs on the spectral path only in this \
+                 version: use --method spectral, or seat.kind = \"rigid\" for the time paths",
+                self.file.origin
+            ))),
+            _ => Ok(()),
+        }
     }
 
     pub(crate) fn contact(&self) -> Contact {

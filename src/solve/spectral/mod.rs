@@ -49,8 +49,13 @@ pub(crate) use road_input::*;
 /// factors of the output channels and of the wheel inputs.
 pub(crate) struct TrackModel {
     poles: Vec<C64>,
-    /// `φ_p[dof]/a_p` of the [`OUT_DOFS`], `[out dof][pole]`.
+    /// `φ_p[dof]/a_p` of the output DOFs ([`out_dofs`]), `[out dof][pole]`.
     shapes: Vec<Vec<C64>>,
+    /// The first wheel's output row.
+    first_wheel: usize,
+    /// A suspension seat's mount levers (g, h): its travel is the frame minus
+    /// z_r + g·α − h·β. None on a rigid seat.
+    seat_mount: Option<(f64, f64)>,
     /// The linear channels' terms ([`channels()`]).
     channels: Vec<Vec<ChannelTerm>>,
     /// Which simulated axes are linear channels; the gains (g, h) of the squared ones
@@ -70,7 +75,8 @@ pub(crate) struct TrackModel {
 impl TrackModel {
     pub(crate) fn new(params: &Params, layout: &SurfaceLayout, axes: AxisReading) -> Self {
         let poles = PoleResidue::new(&LinearModel::full(params));
-        let channels = channels(params, axes);
+        let (out, first_wheel) = out_dofs(params);
+        let channels = channels(params, axes, &out);
         let linear_axes: [bool; N_AXIS] = std::array::from_fn(|i| !channels[i].is_empty());
         let rate_gain = |a: IsoAxis| axes.form(params, a).iter().map(|t| t.rate_squared).sum::<f64>();
         let squared_gains =
@@ -79,7 +85,9 @@ impl TrackModel {
             m.iter().map(|row| std::array::from_fn(|w| row[w])).collect()
         };
         TrackModel {
-            shapes: OUT_DOFS.iter().map(|&dof| poles.shapes.iter().map(|s| s[dof]).collect()).collect(),
+            shapes: out.iter().map(|&dof| poles.shapes.iter().map(|s| s[dof]).collect()).collect(),
+            first_wheel,
+            seat_mount: params.seat.suspension().map(|_| (params.seat.g, params.seat.h)),
             channels,
             linear_axes,
             squared_gains,
@@ -100,7 +108,7 @@ impl TrackModel {
         let tyre = C64::new(self.tyre.0, omega * self.tyre.1);
         let mut rows = [[C64::new(0.0, 0.0); N_WHEEL]; N_HOLDING];
         for w in 0..N_WHEEL {
-            let wheel = &dofs[OUT_FIRST_WHEEL + w];
+            let wheel = &dofs[self.first_wheel + w];
             let (lever, track) = self.corners[w];
             for t in 0..N_WHEEL {
                 let own = if t == self.wheel_track[w] {
@@ -118,6 +126,19 @@ impl TrackModel {
             }
         }
         rows
+    }
+
+    /// The variance of a suspension seat's relative velocity, frame minus mount ((m/s)²), on
+    /// the unit road at the grid's speed: ∫ω²·S_travel over the log grid (0 on a rigid seat).
+    pub(crate) fn seat_rate_variance(&self, inputs: &WheelInputSpectrum, grid: &SpeedGrid) -> f64 {
+        let Some(mount) = self.seat_mount else { return 0.0 };
+        let (v, nt) = (grid.speed_m_s, inputs.n_tracks());
+        let mut rate_psd = vec![0.0; grid.log_hz.len()];
+        self.track_responses(&self.shapes[OUT_SPRUNG_Z..OUT_SEAT_FRAME + 1], &grid.log_hz, v, |k, body| {
+            let (omega, x) = (2.0 * std::f64::consts::PI * grid.log_hz[k], inputs.matrix(SpatialPoint::Grid(k)));
+            rate_psd[k] = omega * omega * quadratic_form(&seat_travel_row(mount, body), &x, nt) / v;
+        });
+        grid.log_rule.integrate(|k| rate_psd[k])
     }
 
     /// Displacement responses G_t(f) of the channels `shapes` to the tracks at speed v, at
@@ -370,6 +391,8 @@ pub(crate) struct SpeedResponse {
     log_grid: Vec<GridPoint>,
     /// PSD of each road-holding output ([`N_HOLDING`]) on the log grid.
     holding: Vec<[f64; N_HOLDING]>,
+    /// PSD of a suspension seat's travel on the log grid (m²/Hz; empty on a rigid seat).
+    seat_travel: Vec<f64>,
     /// PSD of x = α̇²·g and y = β̇²·h (per (G_d/G_ref)², they are quadratic) on the uniform grid.
     squared: Vec<[f64; 2]>,
     /// Segment PSDs at the organ Welch bins, `[bin][segment]`.
@@ -403,6 +426,7 @@ impl SpeedResponse {
         let mut log_grid = Vec::with_capacity(grid.log_hz.len());
         let mut rows = [[C64::new(0.0, 0.0); N_WHEEL]; N_CHANNELS];
         let mut holding = Vec::with_capacity(grid.log_hz.len());
+        let mut seat_travel = Vec::new();
         let mut log_rates = Vec::with_capacity(grid.log_hz.len());
         let delay_s = model.wheelbase_m / v;
         model.track_responses(&model.shapes, &grid.log_hz, v, |k, dofs| {
@@ -414,6 +438,9 @@ impl SpeedResponse {
             let (lead_im, lead_re) = (omega * delay_s).sin_cos();
             let held = model.holding_rows(dofs, omega, C64::new(lead_re, lead_im));
             holding.push(held.map(|row| quadratic_form(&row, &x, nt) / v));
+            if let Some(mount) = model.seat_mount {
+                seat_travel.push(quadratic_form(&seat_travel_row(mount, &dofs[OUT_SPRUNG_Z..]), &x, nt) / v);
+            }
             log_rates.push([OUT_PITCH, OUT_ROLL].map(|dof| omega * omega / v * quadratic_form(&dofs[dof], &x, nt)));
             // Accelerations: (ω²)² on the PSD, and 1/v from spatial to temporal.
             let w4 = (two_pi * grid.log_hz[k]).powi(4) / v;
@@ -453,7 +480,7 @@ impl SpeedResponse {
             None => (Default::default(), Default::default(), Vec::new(), [0.0; 2]),
         };
         let mut below = Vec::with_capacity(grid.below_hz.len());
-        model.track_responses(&model.shapes[..OUT_FIRST_WHEEL], &grid.below_hz, v, |k, dofs| {
+        model.track_responses(&model.shapes[..model.first_wheel], &grid.below_hz, v, |k, dofs| {
             let x = inputs.matrix(SpatialPoint::Below(k));
             let omega = two_pi * grid.below_hz[k];
             let w4 = omega.powi(4) / v;
@@ -465,6 +492,7 @@ impl SpeedResponse {
             grid,
             log_grid,
             holding,
+            seat_travel,
             squared,
             organ_bins,
             below,
@@ -616,6 +644,14 @@ impl SpeedResponse {
     /// The variance of road-holding output `which` ([`N_HOLDING`]; N² or m²) over the log grid.
     pub(crate) fn holding_variance(&self, which: usize) -> f64 {
         self.grid.log_rule.integrate(|k| self.holding[k][which])
+    }
+
+    /// The variance of a suspension seat's travel (m²) over the log grid; 0 on a rigid seat.
+    pub(crate) fn seat_travel_variance(&self) -> f64 {
+        match self.seat_travel.is_empty() {
+            true => 0.0,
+            false => self.grid.log_rule.integrate(|k| self.seat_travel[k]),
+        }
     }
 
     /// The variance of the mean square of road-holding output `which` over a ride of
