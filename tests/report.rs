@@ -272,3 +272,36 @@ fn report_refuses_what_it_cannot_draw_naming_it() {
     let empty = tempfile::tempdir().unwrap();
     refused(&ridesweep(&["report", empty.path().to_str().unwrap()]), &["manifest.json"]);
 }
+
+/// A suspension seat's study on the spectral path draws the Seat section from its dataset: the
+/// SEAT line of a class is the mean of seat_factor per speed; a time dataset says why it has none.
+#[test]
+fn a_suspension_seat_study_draws_the_seat_section() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("seat");
+    let args = ["run", "scenarios/seat.toml", "--method", "spectral", "--quiet", "--out", out.to_str().unwrap()];
+    let o = ridesweep(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, sections) = build_sections(&out, &report_options(None)).unwrap();
+    figures_read_as_drawn(&sections);
+    let figure = |name: &str| sections.iter().flat_map(|s| &s.figures).find(|f| f.name == name).cloned();
+    assert!(figure("seat_travel").is_some() && figure("seat_trade_off").is_some());
+    let Plot::Xy(XyPlot { series, .. }) = figure("seat_factor").expect("the SEAT figure").plot else {
+        panic!("an x-y plot")
+    };
+    let (_, batches) = read_parquet(&out.join("scenarios/part-00000-of-00001.parquet")).unwrap();
+    let (class, speed, seat) = (
+        column_str(&batches, "roughness_class").unwrap(),
+        column_f64(&batches, "speed_kmh").unwrap(),
+        column_f64(&batches, "seat_factor").unwrap(),
+    );
+    let line = series.iter().find(|s| s.name == "class D").expect("a line for class D");
+    for &(v, drawn) in &line.points {
+        let of: Vec<f64> = (0..seat.len()).filter(|&i| class[i] == "D" && speed[i] == v).map(|i| seat[i]).collect();
+        let mean = of.iter().sum::<f64>() / of.len() as f64;
+        assert!((drawn - mean).abs() <= 1e-12 * mean && mean < 1.0, "{v} km/h: {drawn} vs {mean}");
+    }
+    assert_eq!(line.points.len(), 3);
+    let page = std::fs::read_to_string(reported().join("quick/report/index.html")).unwrap();
+    assert!(page.contains("no SEAT values (the time paths do not give them yet"), "the time dataset's Seat line");
+}

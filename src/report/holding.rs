@@ -25,7 +25,7 @@ fn worse_axle(data: &Data, name: &str, unit: &str) -> Result<Vec<f64>> {
 }
 
 /// One mean line per class of `values` against speed.
-fn per_class(rides: &Rides, values: &[f64]) -> Vec<Series> {
+pub(super) fn per_class(rides: &Rides, values: &[f64]) -> Vec<Series> {
     rides
         .classes()
         .iter()

@@ -12,6 +12,7 @@ mod html;
 mod model;
 mod organs;
 mod population;
+mod seat;
 mod sickness;
 mod wavelengths;
 
@@ -94,6 +95,7 @@ pub fn build_sections(dir: &Path, options: &ReportOptions) -> Result<(Manifest, 
         exposure::exposure(&data)?,
         organs::organs(&data, &rides, options)?,
         holding::road_holding(&data, &rides)?,
+        seat::seat(&data, &rides)?,
         factors::design_factors(&data)?,
         population::population(&data)?,
         wavelengths::wavelengths(&data, &rides)?,

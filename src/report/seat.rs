@@ -1,0 +1,115 @@
+//! The report's "Seat" section: ISO 10326-1's SEAT value against speed, how far the seat
+//! travels against its end stops, and, for a design, the daily exposure against the travel it
+//! costs.
+
+use super::data::{Data, Rides};
+use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series, XyPlot};
+use super::holding::per_class;
+use super::html::Section;
+use crate::error::Result;
+use crate::metrics::seat::SEAT_FACTOR;
+use crate::model::Params;
+use crate::output::columns as column;
+use crate::output::table::column_f64;
+
+pub(super) fn seat(data: &Data, rides: &Rides) -> Result<Section> {
+    let section = Section::new("seat", "Seat");
+    let has = data.scenarios.first().is_some_and(|b| b.column_by_name(SEAT_FACTOR).is_some());
+    let seat_factor = if has { column_f64(&data.scenarios, SEAT_FACTOR)? } else { Vec::new() };
+    if !seat_factor.iter().any(|v| v.is_finite()) {
+        return Ok(section.absent_line(
+            "no SEAT values (the time paths do not give them yet; datasets written before them lack the columns): \
+             the seat not drawn",
+        ));
+    }
+    let params: Option<Params> = toml::from_str::<toml::Table>(&data.manifest.params_toml)
+        .ok()
+        .and_then(|t| Params::from_table(t, "the manifest's parameters").ok());
+    let half_stroke_mm = params.as_ref().and_then(|p| p.seat.suspension()).map(|s| 500.0 * s.stroke);
+    let kind = params.as_ref().map_or("unknown", |p| p.seat.kind.name());
+    let mut section = section.text(&format!(
+        "What a seat engineer designs: the SEAT value of ISO 10326-1 (clause 10.2.2), the Wk-weighted r.m.s. \
+         vertical acceleration on the seat over the same on the floor at the seat mount (below 1 the seat \
+         isolates, above 1 it amplifies), and the seat's travel against its end stops. The base parameters' seat \
+         is {kind}; a rigid seat read on ISO's axes has SEAT = 1 (with the paper's axes the seat is the pelvis)."
+    ));
+    section = section.figure(Figure {
+        name: "seat_factor".into(),
+        title: "SEAT value against speed".into(),
+        caption: "scenarios: seat_factor (aw of seat z over aw of the floor at the seat mount, both Wk), mean per \
+                  roughness_class and speed_kmh."
+            .into(),
+        plot: Plot::Xy(XyPlot {
+            x: Axis::linear("speed (km/h)"),
+            y: Axis::linear("SEAT"),
+            series: per_class(rides, &seat_factor),
+            bands: Vec::new(),
+            markers: vec![Marker::level("no isolation", 1.0, 1)],
+        }),
+    });
+    let travel_mm: Vec<f64> = column_f64(&data.scenarios, "seat_travel_rms_m")?.iter().map(|v| 1e3 * v).collect();
+    let three_sd: Vec<f64> = travel_mm.iter().map(|v| 3.0 * v).collect();
+    let (bands, markers) = match half_stroke_mm {
+        Some(stop) => (
+            vec![Band {
+                label: "past an end stop".into(),
+                lo: stop,
+                hi: f64::INFINITY,
+                vertical: false,
+                warning: true,
+            }],
+            vec![Marker::level("end stop", stop, 1)],
+        ),
+        None => (Vec::new(), Vec::new()),
+    };
+    section = section.figure(Figure {
+        name: "seat_travel".into(),
+        title: "Seat travel: 3 × RMS against speed".into(),
+        caption: "scenarios: seat_travel_rms_m × 3 (seat frame minus mount, from the static position), mean per \
+                  roughness_class and speed_kmh; shaded: past the base parameters' end stop at \
+                  seat.suspension.stroke / 2. The end-stop probability is seat_end_stop_probability."
+            .into(),
+        plot: Plot::Xy(XyPlot {
+            x: Axis::linear("speed (km/h)"),
+            y: Axis::linear("3 × RMS seat travel (mm)"),
+            series: per_class(rides, &three_sd),
+            bands,
+            markers,
+        }),
+    });
+    if !data.manifest.factor_paths.is_empty() {
+        section = section.figure(trade_off(data, rides, &travel_mm)?);
+    }
+    Ok(section)
+}
+
+/// Daily exposure A(8) against RMS seat travel, every ride of a design a point per class:
+/// a softer seat isolates more and travels further.
+fn trade_off(data: &Data, rides: &Rides, travel_mm: &[f64]) -> Result<Figure> {
+    let a8 = column_f64(&data.scenarios, column::A8)?;
+    let series = rides
+        .classes()
+        .iter()
+        .enumerate()
+        .map(|(c, class)| Series {
+            name: format!("class {class}"),
+            colour: c,
+            mark: Mark::Points,
+            points: (0..a8.len()).filter(|&i| rides.class[i] == *class).map(|i| (travel_mm[i], a8[i])).collect(),
+        })
+        .collect();
+    Ok(Figure {
+        name: "seat_trade_off".into(),
+        title: "Seat: daily exposure against seat travel".into(),
+        caption: "scenarios: a8_m_s2 (A(8) over the [exposure] day) against seat_travel_rms_m, one point per ride \
+                  of the design, per roughness_class."
+            .into(),
+        plot: Plot::Xy(XyPlot {
+            x: Axis::linear("RMS seat travel (mm)"),
+            y: Axis::linear("A(8) (m/s²)"),
+            series,
+            bands: Vec::new(),
+            markers: Vec::new(),
+        }),
+    })
+}
