@@ -11,7 +11,7 @@ use common::{ridesweep, stderr, stdout};
 use ridesweep::analysis::fit::{fit, identifiability, Predictor};
 use ridesweep::analysis::targets::FitFile;
 use ridesweep::metrics::organs::OrganTable;
-use ridesweep::model::params::default_table;
+use ridesweep::model::params::{default_table, merge_overrides};
 
 /// The free parameters of the recovery test and the values the targets are made with: four
 /// coordinates of three subsystems (seat position, suspension, the driver's links), each moved
@@ -73,6 +73,32 @@ fn fit_recovers_a_known_parameter_set_from_the_targets_it_produces() {
     let id = &outcome.identifiability;
     assert!(id.not_pinned.is_empty(), "every coordinate is pinned: {:?}", id.not_pinned);
     assert_eq!(id.singular_values.len(), 4);
+}
+
+/// A suspension seat tuned to a measured SEAT value and seat travel: the fit recovers the
+/// seat's stiffness and damping from the values they produce (friction linearised per road).
+#[test]
+fn fit_tunes_a_suspension_seat_to_its_seat_value_and_travel() {
+    let free = "[fit]\nmethod = \"spectral\"\nstarts = 2\n[fit.free]\n\
+                \"seat.suspension.stiffness\" = [3000, 15000]\n\"seat.suspension.damping\" = [150, 1200]\n";
+    let ride = "class = \"C\"\nspeed_kmh = 70\nduration_s = 600";
+    let targets = [format!("metric = \"seat_factor\"\n{ride}"), format!("metric = \"seat_travel_rms_m\"\n{ride}")];
+    let targets: Vec<&str> = targets.iter().map(String::as_str).collect();
+    let truth = [10_500.0, 300.0];
+    let mut base = default_table();
+    let suspension: toml::Table = "[seat]\nkind = \"suspension\"\n".parse().unwrap();
+    merge_overrides(&mut base, &suspension, "", "test").unwrap();
+    let parse = |text: &str| FitFile::parse(text, "seat-targets.toml", Path::new("."), &base).expect("valid targets");
+    let placeholder = parse(&targets_file(free, &targets, &[1.0; 2]));
+    let measured = Predictor::new(&placeholder, base.clone(), OrganTable::default()).unwrap().predict(&truth).unwrap();
+    let file = parse(&targets_file(free, &targets, &measured));
+    let outcome = fit(&Predictor::new(&file, base.clone(), OrganTable::default()).unwrap(), &|_| {}).unwrap();
+    eprintln!("SEAT {:.4}, travel {:.2} mm; fitted {:?}, truth {truth:?}", measured[0], 1e3 * measured[1], outcome.after);
+    assert!(measured[0] < 1.0, "the seat isolates: SEAT {}", measured[0]);
+    assert!(outcome.objective_before > 10.0, "the start is far from the truth: {}", outcome.objective_before);
+    for (got, want) in outcome.after.iter().zip(truth) {
+        assert!((got - want).abs() < 0.01 * want, "fitted {got}, true {want}");
+    }
 }
 
 #[test]
