@@ -93,7 +93,12 @@ fn fit_tunes_a_suspension_seat_to_its_seat_value_and_travel() {
     let measured = Predictor::new(&placeholder, base.clone(), OrganTable::default()).unwrap().predict(&truth).unwrap();
     let file = parse(&targets_file(free, &targets, &measured));
     let outcome = fit(&Predictor::new(&file, base.clone(), OrganTable::default()).unwrap(), &|_| {}).unwrap();
-    eprintln!("SEAT {:.4}, travel {:.2} mm; fitted {:?}, truth {truth:?}", measured[0], 1e3 * measured[1], outcome.after);
+    eprintln!(
+        "SEAT {:.4}, travel {:.2} mm; fitted {:?}, truth {truth:?}",
+        measured[0],
+        1e3 * measured[1],
+        outcome.after
+    );
     assert!(measured[0] < 1.0, "the seat isolates: SEAT {}", measured[0]);
     assert!(outcome.objective_before > 10.0, "the start is far from the truth: {}", outcome.objective_before);
     for (got, want) in outcome.after.iter().zip(truth) {

@@ -285,7 +285,7 @@ fn a_suspension_seat_study_draws_the_seat_section() {
     let (_, sections) = build_sections(&out, &report_options(None)).unwrap();
     figures_read_as_drawn(&sections);
     let figure = |name: &str| sections.iter().flat_map(|s| &s.figures).find(|f| f.name == name).cloned();
-    assert!(figure("seat_travel").is_some() && figure("seat_trade_off").is_some());
+    assert!(["seat_transmissibility", "seat_travel", "seat_trade_off"].iter().all(|f| figure(f).is_some()));
     let Plot::Xy(XyPlot { series, .. }) = figure("seat_factor").expect("the SEAT figure").plot else {
         panic!("an x-y plot")
     };

@@ -102,6 +102,9 @@ pub(crate) enum SeatMount {
     SprungMass,
     /// On a prescribed rigid seat motion (the driver alone).
     Prescribed,
+    /// The seat, rigid or suspended, on a prescribed floor motion (a seat on its test
+    /// platform): a suspension seat's spring and damper stand on the floor.
+    Platform,
 }
 
 /// The body point above each wheel as (pitch lever, roll lever) (m): it moves as
@@ -138,19 +141,22 @@ pub(crate) fn links(params: &Params, mount: SeatMount) -> Vec<Link> {
     }
     // The cushion's lower end: the body's mount, the suspension seat's frame on it, or the
     // prescribed seat motion of the driver alone.
+    let floor = match mount {
+        SeatMount::SprungMass => seat_mount(params),
+        SeatMount::Prescribed | SeatMount::Platform => vec![(Coord::Seat, 1.0)],
+    };
     let cushion: Point = match (mount, params.seat.suspension()) {
-        (SeatMount::SprungMass, None) => seat_mount(params),
-        (SeatMount::SprungMass, Some(seat)) => {
+        (SeatMount::Prescribed, _) | (_, None) => floor,
+        (_, Some(seat)) => {
             out.push(Link {
                 name: SEAT_SUSPENSION_LINK.to_string(),
                 stiffness: seat.stiffness,
                 damping: seat.damping,
                 upper: vec![dof(SEAT_FRAME)],
-                lower: seat_mount(params),
+                lower: floor,
             });
             vec![dof(SEAT_FRAME)]
         }
-        (SeatMount::Prescribed, _) => vec![(Coord::Seat, 1.0)],
     };
     for HumanLink { name, upper, lower } in HUMAN_LINKS {
         let lower_point = match lower {
@@ -229,6 +235,13 @@ impl LinearModel {
     pub(crate) fn driver_on_rigid_seat(params: &Params) -> Self {
         let dofs: Vec<usize> = (FIRST_SEGMENT..N_DOF).collect();
         Self::assemble(params, SeatMount::Prescribed, &dofs, &[Coord::Seat])
+    }
+
+    /// The seat and the driver on a platform with prescribed vertical motion (ISO 10326-1's
+    /// test): the 11 segments and, on a suspension seat, its frame.
+    pub(crate) fn seat_on_platform(params: &Params) -> Self {
+        let dofs: Vec<usize> = (FIRST_SEGMENT..n_dof(params)).collect();
+        Self::assemble(params, SeatMount::Platform, &dofs, &[Coord::Seat])
     }
 
     /// Keep the links whose coordinates are all among `dofs` and `inputs`.

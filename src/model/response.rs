@@ -75,6 +75,18 @@ impl RigidSeat {
     }
 }
 
+/// The seat's transmissibility |seat / floor| at `freq_hz`, the seat on a platform with the
+/// driver on it: a suspension seat's frame per unit floor displacement (accelerations scale
+/// alike), 1 for a rigid seat. In the car it is the seat pan over the floor at the mount, since
+/// the frame and the driver hang from the mount alone.
+pub(crate) fn seat_transmissibility(params: &Params, freqs_hz: &[f64]) -> Vec<f64> {
+    let model = LinearModel::seat_on_platform(params);
+    match model.dof(super::assembly::SEAT_FRAME_NAME) {
+        Some(frame) => freqs_hz.iter().map(|&f| model.displacement_response(f)[(frame, 0)].norm()).collect(),
+        None => vec![1.0; freqs_hz.len()],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,5 +134,25 @@ mod tests {
         assert!((stht_f - 4.39).abs() < 0.02, "STHT peak frequency {stht_f}");
         assert!((am_peak - 90.0).abs() < 0.1, "apparent mass peak {am_peak}");
         assert!((am_f - 4.68).abs() < 0.02, "apparent mass peak frequency {am_f}");
+    }
+
+    /// A suspension seat under a rigid driver is one mass M = m_frame + m_driver on the seat's
+    /// spring k and damper c: |T| = |k + iωc| / |k − ω²M + iωc|.
+    #[test]
+    fn seat_transmissibility_is_the_one_mass_formula_under_a_rigid_driver() {
+        let mut p = Params::default();
+        p.seat.kind = crate::model::seat::SeatKind::Suspension;
+        p.human.stiffness.values_mut().for_each(|k| *k = 1e12);
+        let freqs = [0.5, 1.0, 1.5, 2.0, 4.0, 10.0];
+        let got = seat_transmissibility(&p, &freqs);
+        let s = &p.seat.suspension;
+        let mass = s.mass + p.human.total_mass();
+        for (f, t) in freqs.iter().zip(got) {
+            let w = 2.0 * std::f64::consts::PI * f;
+            let expected = C64::new(s.stiffness, w * s.damping).norm()
+                / C64::new(s.stiffness - w * w * mass, w * s.damping).norm();
+            assert!((t / expected - 1.0).abs() < 1e-5, "{f} Hz: {t} vs {expected}");
+        }
+        assert_eq!(seat_transmissibility(&Params::default(), &freqs), vec![1.0; freqs.len()]);
     }
 }

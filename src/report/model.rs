@@ -10,7 +10,7 @@ use crate::model::response::{RigidSeat, C64};
 use crate::model::{LinearModel, Params};
 
 /// Log-spaced frequencies from `lo` to `hi` Hz.
-fn frequencies(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+pub(super) fn frequencies(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..n).map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64)).collect()
 }
 

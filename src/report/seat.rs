@@ -6,8 +6,12 @@ use super::data::{Data, Rides};
 use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series, XyPlot};
 use super::holding::per_class;
 use super::html::Section;
+use super::model::frequencies;
 use crate::error::Result;
 use crate::metrics::seat::SEAT_FACTOR;
+use crate::model::params::SeatParams;
+use crate::model::response::seat_transmissibility;
+use crate::model::seat::SeatKind;
 use crate::model::Params;
 use crate::output::columns as column;
 use crate::output::table::column_f64;
@@ -33,6 +37,9 @@ pub(super) fn seat(data: &Data, rides: &Rides) -> Result<Section> {
          isolates, above 1 it amplifies), and the seat's travel against its end stops. The base parameters' seat \
          is {kind}; a rigid seat read on ISO's axes has SEAT = 1 (with the paper's axes the seat is the pelvis)."
     ));
+    if let Some(p) = &params {
+        section = section.figure(transmissibility_figure(p));
+    }
     section = section.figure(Figure {
         name: "seat_factor".into(),
         title: "SEAT value against speed".into(),
@@ -81,6 +88,42 @@ pub(super) fn seat(data: &Data, rides: &Rides) -> Result<Section> {
         section = section.figure(trade_off(data, rides, &travel_mm)?);
     }
     Ok(section)
+}
+
+/// |seat / floor| against frequency for the rigid seat and for the base parameters'
+/// `[seat.suspension]` (whichever kind the dataset rode): the seat on a platform with the
+/// driver on it, which in the car is the seat pan over the floor at the mount.
+fn transmissibility_figure(params: &Params) -> Figure {
+    let freqs = frequencies(0.3, 30.0, 241);
+    let series = SeatKind::ALL
+        .iter()
+        .enumerate()
+        .map(|(colour, &kind)| {
+            let seat = SeatParams { kind, ..params.seat.clone() };
+            let t = seat_transmissibility(&Params { seat, ..params.clone() }, &freqs);
+            Series {
+                name: format!("{} seat", kind.name()),
+                colour,
+                mark: Mark::Line,
+                points: freqs.iter().copied().zip(t).collect(),
+            }
+        })
+        .collect();
+    Figure {
+        name: "seat_transmissibility".into(),
+        title: "Seat transmissibility: seat over floor against frequency".into(),
+        caption: "The base parameters' model: |seat pan / floor at the mount| of the seat with the driver on it (the \
+                  frame per unit floor motion; 1 for the rigid seat), for the rigid seat and for [seat.suspension] \
+                  without its friction and end stops (the linear seat)."
+            .into(),
+        plot: Plot::Xy(XyPlot {
+            x: Axis::log("frequency (Hz)"),
+            y: Axis::log("|seat / floor|"),
+            series,
+            bands: Vec::new(),
+            markers: Vec::new(),
+        }),
+    }
 }
 
 /// Daily exposure A(8) against RMS seat travel, every ride of a design a point per class:

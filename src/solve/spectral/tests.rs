@@ -175,3 +175,41 @@ fn squared_gaussian_channel_has_variance_2_g2_sigma4() {
     let want_y = 2.0 * 0.36 * (0.25 * sigma2).powi(2);
     assert!((var_y / want_y - 1.0).abs() < 0.01, "{var_y} vs {want_y}");
 }
+
+/// The spectral path's seat pan over floor, PSD by PSD, is the transmissibility of the seat on a
+/// platform with the driver on it, solved directly on that separate 12-DOF model: in the car
+/// the frame and the driver hang from the mount alone. Its SEAT value is the weighted mean of
+/// that transmissibility over the floor's spectrum.
+#[test]
+fn suspension_seat_over_floor_is_the_platform_transmissibility() {
+    let mut params = Params::default();
+    params.seat.kind = crate::model::seat::SeatKind::Suspension;
+    let band = SpatialBand::default();
+    let inputs = WheelInputSpectrum::new(&params, 5, Contact::Footprint, band, DEFAULT_WAVINESS);
+    let model = TrackModel::new(&params, &inputs.layout, AxisReading::default());
+    let grid = Arc::new(SpeedGrid::new(band, 70.0 / 3.6));
+    let r = SpeedResponse::new(&model, &inputs, grid.clone(), &[]);
+    let seat = simulated_index(IsoAxis::SeatZ);
+    let transmissibility = crate::model::response::seat_transmissibility(&params, &grid.log_hz);
+    // The pole sums carry ~10⁻⁹ of their largest entry: where the seat isolates 40× and more
+    // (above 40 Hz, with the road's input falling as f⁻²) the ratio keeps fewer digits.
+    let (mut worst_low, mut worst): (f64, f64) = (0.0, 0.0);
+    for (k, t) in transmissibility.iter().enumerate() {
+        let psd = &r.log_grid[k].psd;
+        let err = ((psd[seat] / psd[CH_FLOOR_Z]).sqrt() / t - 1.0).abs();
+        worst = worst.max(err);
+        if grid.log_hz[k] <= 40.0 {
+            worst_low = worst_low.max(err);
+        }
+    }
+    eprintln!("seat over floor against the platform transmissibility: worst {worst_low:.2e} to 40 Hz, {worst:.2e} to {:.0} Hz", grid.log_hz.last().unwrap());
+    assert!(worst_low < 1e-7 && worst < 1e-5, "{worst_low} {worst}");
+    let weighted = |t: &dyn Fn(usize) -> f64| {
+        let w = grid.log_weight(Weighting::Wk);
+        grid.log_rule.integrate(|k| w[k] * r.log_grid[k].psd[CH_FLOOR_Z] * t(k))
+    };
+    let seat_factor = (weighted(&|k| transmissibility[k].powi(2)) / weighted(&|_| 1.0)).sqrt();
+    let spectral = (r.variance(seat, Some(Weighting::Wk)) / r.variance(CH_FLOOR_Z, Some(Weighting::Wk))).sqrt();
+    assert!((seat_factor / spectral - 1.0).abs() < 1e-7, "{seat_factor} vs {spectral}");
+    assert!(spectral < 0.8, "the seat isolates at 70 km/h: {spectral}");
+}
