@@ -103,8 +103,7 @@ pub(crate) fn expected_rides(plan: &Plan, scenarios: &[&Scenario]) -> Vec<RideMe
 type ResponseKey = (usize, u64, u64);
 
 fn response_key(plan: &Plan, s: &Scenario) -> ResponseKey {
-    let params = &plan.expansion.design_points[s.design_point].params;
-    let friction = params.seat.suspension().is_some_and(|seat| seat.friction > 0.0);
+    let friction = plan.expansion.design_points[s.design_point].params.seat.friction_suspension().is_some();
     (s.design_point, s.speed_kmh.to_bits(), if friction { class_scale(s).to_bits() } else { 0 })
 }
 
@@ -529,7 +528,7 @@ pub(crate) fn linearised_seat(
     grid: &SpeedGrid,
     scale: f64,
 ) -> TrackModel {
-    let Some(seat) = params.seat.suspension().filter(|s| s.friction > 0.0) else {
+    let Some(seat) = params.seat.friction_suspension() else {
         return TrackModel::new(params, layout, axes);
     };
     let with = |c_eq: f64| {
@@ -560,18 +559,16 @@ mod tests {
     use super::*;
 
     /// Every metric of a short spectral sweep with the parameter overrides `params_toml`.
-    fn spectral_metrics(params_toml: &str, name: &str) -> Vec<Vec<(String, f64)>> {
-        let dir = std::env::temp_dir().join(format!("ridesweep-seat-{name}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+    fn spectral_metrics(params_toml: &str) -> Vec<Vec<(String, f64)>> {
+        let dir = tempfile::tempdir().unwrap();
+        let dir = dir.path();
         std::fs::write(dir.join("params.toml"), params_toml).unwrap();
         let text = "params = \"params.toml\"\n[sweep]\nclasses = [\"B\", \"D\"]\nspeeds_kmh = [30, 90]\n\
                     durations_s = [60]\nseeds = [1]\n[solver]\ndt_s = 1e-7\ncontact = \"footprint\"\n";
-        let file = crate::scenario::Scenarios::parse(text, "seat test", &dir).unwrap();
+        let file = crate::scenario::Scenarios::parse(text, "seat test", dir).unwrap();
         let plan = Plan::new(file, None, None).unwrap();
         let scenarios: Vec<_> = plan.expansion.scenarios.iter().collect();
-        let rides = expected_rides(&plan, &scenarios);
-        std::fs::remove_dir_all(&dir).ok();
-        rides.iter().map(|r| r.named_values()).collect()
+        expected_rides(&plan, &scenarios).iter().map(|r| r.named_values()).collect()
     }
 
     /// A suspension seat made stiff and light, without friction, tends to the rigid seat:
@@ -582,13 +579,13 @@ mod tests {
     /// pole is 10⁵ times the body's (ω² = k/m ≈ 10¹¹ s⁻²).
     #[test]
     fn stiff_light_suspension_seat_tends_to_the_rigid_seat() {
-        let rigid = spectral_metrics("", "rigid");
+        let rigid = spectral_metrics("");
         let worst_against_rigid = |mass: f64, stiffness: f64| {
             let params = format!(
                 "[seat]\nkind = \"suspension\"\n[seat.suspension]\nmass = {mass:e}\nstiffness = {stiffness:e}\n\
                  damping = 0.0\nfriction = 0.0\n"
             );
-            let stiff = spectral_metrics(&params, &format!("stiff-{stiffness:e}"));
+            let stiff = spectral_metrics(&params);
             let mut worst = (0.0, String::new());
             for ((name, a), (other, b)) in rigid.iter().flatten().zip(stiff.iter().flatten()) {
                 assert_eq!(name, other);

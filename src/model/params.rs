@@ -194,6 +194,12 @@ impl SeatParams {
     pub(crate) fn suspension(&self) -> Option<&SuspensionSeat> {
         (self.kind == SeatKind::Suspension).then_some(&self.suspension)
     }
+
+    /// The suspension, when the seat has one with friction (whose linearisation depends on
+    /// the road's amplitude).
+    pub(crate) fn friction_suspension(&self) -> Option<&SuspensionSeat> {
+        self.suspension().filter(|s| s.friction > 0.0)
+    }
 }
 
 /// The tyre's contact with the road (the 3D footprint of paper Eqs (19)–(20); `[tyre]` of

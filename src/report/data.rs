@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use arrow_array::RecordBatch;
 
 use crate::analysis::analyze::{Analysis, MsiKind, RideSeries};
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::model::Params;
 use crate::output::columns as column;
 use crate::output::dataset::Manifest;
 use crate::output::table::{column_f64, column_str};
@@ -38,6 +39,15 @@ pub(super) struct Data {
     pub(super) dose: Vec<RecordBatch>,
     pub(super) sensitivity: Vec<RecordBatch>,
     pub(super) spectra: Vec<RecordBatch>,
+}
+
+impl Data {
+    /// The base parameters the dataset was run with (its manifest's).
+    pub(super) fn params(&self) -> Result<Params> {
+        let table: toml::Table =
+            self.manifest.params_toml.parse().map_err(|e| Error::input(format!("manifest.json: params_toml: {e}")))?;
+        Params::from_table(table, "the dataset's parameters")
+    }
 }
 
 /// The scenario columns every section uses.

@@ -9,7 +9,6 @@ use crate::analysis::holding::axle_columns;
 use crate::analysis::nonlinear::LinearModelEffect;
 use crate::error::Result;
 use crate::metrics::holding::{LINEAR_MODEL_LIMIT, TYRE_LOAD_RATIO_GUIDELINE};
-use crate::model::Params;
 use crate::output::columns as column;
 use crate::output::table::column_f64;
 use crate::scenario::{Method, SpeedKey};
@@ -168,9 +167,7 @@ fn travel_figure(data: &Data, rides: &Rides, spectral: bool) -> Result<Figure> {
         let peak = worse_axle(data, "suspension_travel_peak", "_m")?;
         (peak.iter().map(|v| 1e3 * v).collect(), "peak travel", "suspension_travel_peak_{front,rear}_m")
     };
-    let params: Option<Params> = toml::from_str::<toml::Table>(&data.manifest.params_toml)
-        .ok()
-        .and_then(|t| Params::from_table(t, "the manifest's parameters").ok());
+    let params = data.params().ok();
     let nearest_stop_mm = params.map(|p| {
         let v = &p.vehicle;
         1e3 * [v.jounce_travel.front, v.rebound_travel.front, v.jounce_travel.rear, v.rebound_travel.rear]

@@ -4,7 +4,7 @@
 use super::data::{distinct_speeds, Data, ReportOptions, Rides};
 use super::figure::{Axis, Figure, Mark, Plot, Series, XyPlot};
 use super::html::Section;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::modal::analyze as modal_analysis;
 use crate::model::response::{RigidSeat, C64};
 use crate::model::{LinearModel, Params};
@@ -21,9 +21,7 @@ fn join_hz(rates: &[f64]) -> String {
 }
 
 pub(super) fn model(data: &Data, rides: &Rides, options: &ReportOptions) -> Result<Section> {
-    let table: toml::Table =
-        data.manifest.params_toml.parse().map_err(|e| Error::input(format!("manifest.json: params_toml: {e}")))?;
-    let params = Params::from_table(table, "the dataset's parameters")?;
+    let params = data.params()?;
     let modal = modal_analysis(&LinearModel::full(&params));
     let damped_rows = modal
         .modes

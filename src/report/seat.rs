@@ -26,9 +26,7 @@ pub(super) fn seat(data: &Data, rides: &Rides) -> Result<Section> {
              the seat not drawn",
         ));
     }
-    let params: Option<Params> = toml::from_str::<toml::Table>(&data.manifest.params_toml)
-        .ok()
-        .and_then(|t| Params::from_table(t, "the manifest's parameters").ok());
+    let params = data.params().ok();
     let half_stroke_mm = params.as_ref().and_then(|p| p.seat.suspension()).map(|s| 500.0 * s.stroke);
     let kind = params.as_ref().map_or("unknown", |p| p.seat.kind.name());
     let mut section = section.text(&format!(

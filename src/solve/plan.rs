@@ -200,12 +200,12 @@ impl Plan {
     /// spectral path models it; the time paths follow).
     pub(crate) fn time_paths_accept(&self) -> Result<()> {
         match self.expansion.design_points.iter().position(|p| p.params.seat.suspension().is_some()) {
-            Some(p) if self.models.len() <= p => Err(Error::input(format!(
+            Some(p) => Err(Error::input(format!(
                 "{}: seat.kind = \"suspension\" (design point {p}) runs on the spectral path only in this \
                  version: use --method spectral, or seat.kind = \"rigid\" for the time paths",
                 self.file.origin
             ))),
-            _ => Ok(()),
+            None => Ok(()),
         }
     }
 

@@ -87,11 +87,15 @@ pub(super) fn pair_index(a: usize, b: usize) -> usize {
     a * (2 * N_WEIGHTED - a - 1) / 2 + (b - a - 1)
 }
 
-/// A suspension seat's travel row, frame minus mount z_r + g·α − h·β (`mount` = (g, h)), from
-/// the rows of sprung-mass bounce, pitch, roll and the frame (`body[0..4]`, consecutive as in
-/// [`out_dofs`]).
-pub(super) fn seat_travel_row((g, h): (f64, f64), body: &[TrackRow]) -> TrackRow {
-    std::array::from_fn(|t| body[3][t] - (body[0][t] + g * body[1][t] - h * body[2][t]))
+/// A suspension seat's travel row, the frame's minus the floor's at the mount (`floor`: the
+/// floor channel's terms, on accelerations only), from the output rows from `first` on (the
+/// floor's and the frame's rows among them).
+pub(super) fn seat_travel_row(floor: &[ChannelTerm], rows: &[TrackRow], first: usize) -> TrackRow {
+    let mut mount = [C64::new(0.0, 0.0); N_WHEEL];
+    for &(dof, accel, _) in floor {
+        mount.iter_mut().zip(&rows[dof - first]).for_each(|(m, g)| *m += g * accel);
+    }
+    std::array::from_fn(|t| rows[OUT_SEAT_FRAME - first][t] - mount[t])
 }
 
 /// Track responses of one channel: G_t, t < the layout's track count.

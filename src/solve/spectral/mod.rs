@@ -53,9 +53,6 @@ pub(crate) struct TrackModel {
     shapes: Vec<Vec<C64>>,
     /// The first wheel's output row.
     first_wheel: usize,
-    /// A suspension seat's mount levers (g, h): its travel is the frame minus
-    /// z_r + g·α − h·β. None on a rigid seat.
-    seat_mount: Option<(f64, f64)>,
     /// The linear channels' terms ([`channels()`]).
     channels: Vec<Vec<ChannelTerm>>,
     /// Which simulated axes are linear channels; the gains (g, h) of the squared ones
@@ -87,7 +84,6 @@ impl TrackModel {
         TrackModel {
             shapes: out.iter().map(|&dof| poles.shapes.iter().map(|s| s[dof]).collect()).collect(),
             first_wheel,
-            seat_mount: params.seat.suspension().map(|_| (params.seat.g, params.seat.h)),
             channels,
             linear_axes,
             squared_gains,
@@ -128,15 +124,23 @@ impl TrackModel {
         rows
     }
 
+    /// Whether the model has a suspension seat's frame (its row comes before the wheels').
+    fn has_seat_frame(&self) -> bool {
+        self.first_wheel > OUT_SEAT_FRAME
+    }
+
     /// The variance of a suspension seat's relative velocity, frame minus mount ((m/s)²), on
     /// the unit road at the grid's speed: ∫ω²·S_travel over the log grid (0 on a rigid seat).
     pub(crate) fn seat_rate_variance(&self, inputs: &WheelInputSpectrum, grid: &SpeedGrid) -> f64 {
-        let Some(mount) = self.seat_mount else { return 0.0 };
+        if !self.has_seat_frame() {
+            return 0.0;
+        }
+        let floor = &self.channels[CH_FLOOR_Z];
         let (v, nt) = (grid.speed_m_s, inputs.n_tracks());
         let mut rate_psd = vec![0.0; grid.log_hz.len()];
         self.track_responses(&self.shapes[OUT_SPRUNG_Z..OUT_SEAT_FRAME + 1], &grid.log_hz, v, |k, body| {
             let (omega, x) = (2.0 * std::f64::consts::PI * grid.log_hz[k], inputs.matrix(SpatialPoint::Grid(k)));
-            rate_psd[k] = omega * omega * quadratic_form(&seat_travel_row(mount, body), &x, nt) / v;
+            rate_psd[k] = omega * omega * quadratic_form(&seat_travel_row(floor, body, OUT_SPRUNG_Z), &x, nt) / v;
         });
         grid.log_rule.integrate(|k| rate_psd[k])
     }
@@ -438,8 +442,8 @@ impl SpeedResponse {
             let (lead_im, lead_re) = (omega * delay_s).sin_cos();
             let held = model.holding_rows(dofs, omega, C64::new(lead_re, lead_im));
             holding.push(held.map(|row| quadratic_form(&row, &x, nt) / v));
-            if let Some(mount) = model.seat_mount {
-                seat_travel.push(quadratic_form(&seat_travel_row(mount, &dofs[OUT_SPRUNG_Z..]), &x, nt) / v);
+            if model.has_seat_frame() {
+                seat_travel.push(quadratic_form(&seat_travel_row(&model.channels[CH_FLOOR_Z], dofs, 0), &x, nt) / v);
             }
             log_rates.push([OUT_PITCH, OUT_ROLL].map(|dof| omega * omega / v * quadratic_form(&dofs[dof], &x, nt)));
             // Accelerations: (ω²)² on the PSD, and 1/v from spatial to temporal.
