@@ -28,7 +28,7 @@ struct DoseTotals {
 }
 
 struct RideSums {
-    axis: array<DoseTotals, 11>,
+    axis: array<DoseTotals, 12>,
     segment_sum_sq: array<Pair, 11>,
     sickness_sum_sq: array<Pair, 6>,
     spine_peaks_6: Pair,
@@ -37,6 +37,9 @@ struct RideSums {
     travel_peak: array<f32, 4>,
     lift_off_steps: array<Pair, 4>,
     stop_steps: array<Pair, 4>,
+    seat_travel_sum_sq: Pair,
+    seat_travel_peak: f32,
+    seat_stop_steps: Pair,
     steps: u32,
     steps_taken: u32,
     slow_written: u32,
@@ -114,7 +117,7 @@ fn fold_chunk(id: u32) {
         }
         ride.checkpoints += 1u;
     }
-    for (var i = 0u; i < N_AXIS; i++) {
+    for (var i = 0u; i < N_AXIS_CHANNELS; i++) {
         ride.axis[i].sum_sq = pair_add(ride.axis[i].sum_sq, acc.axis[i].sum_sq);
         ride.axis[i].sum_q4 = pair_add(ride.axis[i].sum_q4, acc.axis[i].sum_q4);
         ride.axis[i].peak = max(ride.axis[i].peak, acc.axis[i].peak);
@@ -134,6 +137,9 @@ fn fold_chunk(id: u32) {
         ride.lift_off_steps[w] = pair_add(ride.lift_off_steps[w], acc.lift_off_steps[w]);
         ride.stop_steps[w] = pair_add(ride.stop_steps[w], acc.stop_steps[w]);
     }
+    ride.seat_travel_sum_sq = pair_add(ride.seat_travel_sum_sq, acc.seat_travel_sum_sq);
+    ride.seat_travel_peak = max(ride.seat_travel_peak, acc.seat_travel_peak);
+    ride.seat_stop_steps = pair_add(ride.seat_stop_steps, acc.seat_stop_steps);
     ride.steps += acc.steps;
     ride.steps_taken += acc.steps_taken;
     rides[id] = ride;

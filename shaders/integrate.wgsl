@@ -3,8 +3,11 @@
 // over the same structs (src/solve/layout.rs; tests/shader_layout.rs holds the layouts equal).
 // The host compiles it after shaders/common.wgsl, which declares what both passes share.
 
+// The model's DOFs: 18 on a rigid seat; the host compiles a suspension seat's pipeline with
+// 19, the seat frame the last (src/solve/gpu.rs: integrate_source).
 const N_DOF: u32 = 18u;
-const N_SLOW: u32 = 15u;
+const SEAT_FRAME_DOF: u32 = 18u;
+const N_SLOW: u32 = 16u;
 const SECTIONS: u32 = 4u;
 const SPINE_SECTIONS: u32 = 6u;
 const ROW_NNZ: u32 = 8u;
@@ -18,11 +21,16 @@ const SLOW_SPRUNG_Z: u32 = 11u;
 const SLOW_PITCH: u32 = 12u;
 const SLOW_ROLL: u32 = 13u;
 const SLOW_SEAT_X: u32 = 14u;
+const SLOW_SEAT_FRAME: u32 = 15u;
+// The slow channels a step filters: a rigid seat's have no frame (a constant trip count, which
+// the compiler unrolls).
+const SLOW_CHANNELS: u32 = select(SLOW_SEAT_FRAME, N_SLOW, N_DOF > SEAT_FRAME_DOF);
 const AXIS_SEAT_X: u32 = 0u;
 const AXIS_SEAT_Z: u32 = 2u;
 const AXIS_BACK_X: u32 = 5u;
 const AXIS_FEET_X: u32 = 8u;
 const AXIS_TERMS: u32 = 3u;
+const TANH_CLAMP: f32 = 20.0;
 
 struct StateVariable {
     e: f32,
@@ -52,13 +60,13 @@ struct SlowTerm {
 }
 
 struct ModelCoeffs {
-    gain: array<f32, 324>,
-    kc: array<KcEntry, 144>,
+    gain: array<f32, N_DOF * N_DOF>,
+    kc: array<KcEntry, N_DOF * ROW_NNZ>,
     tyre_k: array<f32, 4>,
     tyre_c: array<f32, 4>,
-    axis_terms: array<AxisTerm, 33>,
+    axis_terms: array<AxisTerm, 36>,
     sickness_terms: array<SlowTerm, 18>,
-    axis_term_count: array<u32, 11>,
+    axis_term_count: array<u32, 12>,
     pitch_load: f32,
     static_load: array<f32, 4>,
     corner_lever: array<f32, 4>,
@@ -71,6 +79,13 @@ struct ModelCoeffs {
     rebound_stop_progression: array<f32, 4>,
     damper_asymmetry: array<f32, 4>,
     unilateral_tyre: f32,
+    seat_mount_lever: f32,
+    seat_mount_track: f32,
+    seat_stop_travel: f32,
+    seat_stop_rate: f32,
+    seat_stop_progression: f32,
+    seat_friction: f32,
+    seat_friction_slope: f32,
 }
 
 struct ScenarioParams {
@@ -109,24 +124,24 @@ struct Cursor {
 }
 
 struct FilterBank {
-    axis: array<StateVariable, 44>,
+    axis: array<StateVariable, 48>,
     anti_alias: array<StateVariable, 2>,
     sickness: array<StateVariable, 4>,
     spine: array<StateVariable, 6>,
     running_alpha: f32,
     dt: f32,
     decimation: u32,
-    axis_sections: array<u32, 11>,
+    axis_sections: array<u32, 12>,
 }
 
 struct ScenarioState {
-    z: array<f32, 18>,
-    v: array<f32, 18>,
-    axis_filter: array<array<f32, 2>, 44>,
-    slow_filter: array<array<f32, 2>, 30>,
+    z: array<f32, N_DOF>,
+    v: array<f32, N_DOF>,
+    axis_filter: array<array<f32, 2>, 48>,
+    slow_filter: array<array<f32, 2>, 32>,
     sickness_filter: array<array<f32, 2>, 24>,
     spine_filter: array<array<f32, 2>, 6>,
-    running_ms: array<f32, 11>,
+    running_ms: array<f32, 12>,
     spine_peak: f32,
     step: u32,
 }
@@ -155,34 +170,41 @@ const KC_WORDS: u32 = 3u;
 const AXIS_TERM_WORDS: u32 = 4u;
 const SLOW_TERM_WORDS: u32 = 2u;
 const FILTERS_AXIS: u32 = 0u;
-const FILTERS_ANTI_ALIAS: u32 = 264u;
-const FILTERS_SICKNESS: u32 = 276u;
-const FILTERS_SPINE: u32 = 300u;
-const FILTERS_RUNNING_ALPHA: u32 = 336u;
-const FILTERS_DT: u32 = 337u;
-const FILTERS_DECIMATION: u32 = 338u;
-const FILTERS_AXIS_SECTIONS: u32 = 339u;
-const FILTERS_VEC4S: u32 = 88u;
+const FILTERS_ANTI_ALIAS: u32 = 288u;
+const FILTERS_SICKNESS: u32 = 300u;
+const FILTERS_SPINE: u32 = 324u;
+const FILTERS_RUNNING_ALPHA: u32 = 360u;
+const FILTERS_DT: u32 = 361u;
+const FILTERS_DECIMATION: u32 = 362u;
+const FILTERS_AXIS_SECTIONS: u32 = 363u;
+const FILTERS_VEC4S: u32 = 94u;
 const MODEL_GAIN: u32 = 0u;
 const MODEL_KC: u32 = 324u;
 const MODEL_TYRE_K: u32 = 756u;
 const MODEL_TYRE_C: u32 = 760u;
 const MODEL_AXIS_TERMS: u32 = 764u;
-const MODEL_SICKNESS_TERMS: u32 = 896u;
-const MODEL_AXIS_TERM_COUNT: u32 = 932u;
-const MODEL_PITCH_LOAD: u32 = 943u;
-const MODEL_STATIC_LOAD: u32 = 944u;
-const MODEL_CORNER_LEVER: u32 = 948u;
-const MODEL_CORNER_TRACK: u32 = 952u;
-const MODEL_JOUNCE_TRAVEL: u32 = 956u;
-const MODEL_REBOUND_TRAVEL: u32 = 960u;
-const MODEL_JOUNCE_STOP_RATE: u32 = 964u;
-const MODEL_JOUNCE_STOP_PROGRESSION: u32 = 968u;
-const MODEL_REBOUND_STOP_RATE: u32 = 972u;
-const MODEL_REBOUND_STOP_PROGRESSION: u32 = 976u;
-const MODEL_DAMPER_ASYMMETRY: u32 = 980u;
-const MODEL_UNILATERAL_TYRE: u32 = 984u;
-const MODEL_WORDS: u32 = 985u;
+const MODEL_SICKNESS_TERMS: u32 = 908u;
+const MODEL_AXIS_TERM_COUNT: u32 = 944u;
+const MODEL_PITCH_LOAD: u32 = 956u;
+const MODEL_STATIC_LOAD: u32 = 957u;
+const MODEL_CORNER_LEVER: u32 = 961u;
+const MODEL_CORNER_TRACK: u32 = 965u;
+const MODEL_JOUNCE_TRAVEL: u32 = 969u;
+const MODEL_REBOUND_TRAVEL: u32 = 973u;
+const MODEL_JOUNCE_STOP_RATE: u32 = 977u;
+const MODEL_JOUNCE_STOP_PROGRESSION: u32 = 981u;
+const MODEL_REBOUND_STOP_RATE: u32 = 985u;
+const MODEL_REBOUND_STOP_PROGRESSION: u32 = 989u;
+const MODEL_DAMPER_ASYMMETRY: u32 = 993u;
+const MODEL_UNILATERAL_TYRE: u32 = 997u;
+const MODEL_SEAT_MOUNT_LEVER: u32 = 998u;
+const MODEL_SEAT_MOUNT_TRACK: u32 = 999u;
+const MODEL_SEAT_STOP_TRAVEL: u32 = 1000u;
+const MODEL_SEAT_STOP_RATE: u32 = 1001u;
+const MODEL_SEAT_STOP_PROGRESSION: u32 = 1002u;
+const MODEL_SEAT_FRICTION: u32 = 1003u;
+const MODEL_SEAT_FRICTION_SLOPE: u32 = 1004u;
+const MODEL_WORDS: u32 = 1005u;
 // 64 KiB, the least uniform binding every adapter offers: 16 models. A batch of more design
 // points is compiled with `models` in read-only storage (src/solve/gpu.rs: integrate_source).
 const MODELS_VEC4S: u32 = 4096u;
@@ -326,6 +348,9 @@ struct Holding {
     travel: array<f32, 4>,
     stop_depth: array<f32, 4>,
     suspension_force: array<f32, 4>,
+    seat_travel: f32,
+    seat_stop_depth: f32,
+    seat_force: f32,
 }
 
 fn road_holding(m: u32, st: ptr<function, ScenarioState>, input: RoadInput) -> Holding {
@@ -362,7 +387,33 @@ fn road_holding(m: u32, st: ptr<function, ScenarioState>, input: RoadInput) -> H
         let stop_force = rate * depth * depth / (depth + progression);
         out.suspension_force[w] = -model_f32(m, MODEL_DAMPER_ASYMMETRY + w) * abs(travel_rate) + stop_force;
     }
+    if (N_DOF > SEAT_FRAME_DOF) {
+        seat_holding(m, st, &out);
+    }
     return out;
+}
+
+// A suspension seat's travel, end stops and friction, from the state the step starts from:
+// the stops' law is the bump stops', the friction F·tanh(ṡ/v0) opposes the travel's rate.
+fn seat_holding(m: u32, st: ptr<function, ScenarioState>, out: ptr<function, Holding>) {
+    // The frame is the last DOF (a runtime index: a rigid seat's arrays have no SEAT_FRAME_DOF).
+    let frame = N_DOF - 1u;
+    let lever = model_f32(m, MODEL_SEAT_MOUNT_LEVER);
+    let track = model_f32(m, MODEL_SEAT_MOUNT_TRACK);
+    let mount = track * (*st).z[ROLL_DOF] + (lever * (*st).z[PITCH_DOF] + (*st).z[SPRUNG_Z_DOF]);
+    let mount_rate = track * (*st).v[ROLL_DOF] + (lever * (*st).v[PITCH_DOF] + (*st).v[SPRUNG_Z_DOF]);
+    let travel = (*st).z[frame] - mount;
+    let travel_rate = (*st).v[frame] - mount_rate;
+    let stop_travel = model_f32(m, MODEL_SEAT_STOP_TRAVEL);
+    let rate = model_f32(m, MODEL_SEAT_STOP_RATE);
+    let jounce = max(-(travel + stop_travel), 0.0);
+    let rebound = max(travel - stop_travel, 0.0);
+    let depth = jounce + rebound;
+    let stop_force = select(-rate, rate, jounce > 0.0) * depth * depth / (depth + model_f32(m, MODEL_SEAT_STOP_PROGRESSION));
+    let slip = clamp(travel_rate * model_f32(m, MODEL_SEAT_FRICTION_SLOPE), -TANH_CLAMP, TANH_CLAMP);
+    (*out).seat_travel = travel;
+    (*out).seat_stop_depth = depth;
+    (*out).seat_force = stop_force - model_f32(m, MODEL_SEAT_FRICTION) * tanh(slip);
 }
 
 // One step's road holding added to the chunk's sums.
@@ -376,18 +427,22 @@ fn accumulate_holding(acc: ptr<function, ChunkAccum>, holding: Holding) {
         (*acc).lift_off_steps[w] = (*acc).lift_off_steps[w] + select(1.0, 0.0, holding.contact_force[w] > 0.0);
         (*acc).stop_steps[w] = (*acc).stop_steps[w] + select(0.0, 1.0, holding.stop_depth[w] > 0.0);
     }
+    let seat_travel = holding.seat_travel;
+    (*acc).seat_travel_sum_sq = seat_travel * seat_travel + (*acc).seat_travel_sum_sq;
+    (*acc).seat_travel_peak = max((*acc).seat_travel_peak, abs(seat_travel));
+    (*acc).seat_stop_steps = (*acc).seat_stop_steps + select(0.0, 1.0, holding.seat_stop_depth > 0.0);
 }
 
 struct Motion {
-    a: array<f32, 18>,
-    vel: array<f32, 18>,
+    a: array<f32, N_DOF>,
+    vel: array<f32, N_DOF>,
 }
 
 // One central-difference step with the damping on the left-hand side, in summed form:
 // a_n = (M + CΔt/2)⁻¹ (F_n − K z_n − C v_n), v_{n+1} = v_n + a_n Δt, z_{n+1} = z_n + v_{n+1} Δt;
 // the forces beyond the linear model's (`holding`) join F_n.
 fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, holding: Holding, dt: f32) -> Motion {
-    var residual: array<f32, 18>;
+    var residual: array<f32, N_DOF>;
     var bounce = 0.0;
     var pitch = 0.0;
     var roll = 0.0;
@@ -398,6 +453,13 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, hol
         bounce += suspension;
         pitch = model_f32(m, MODEL_CORNER_LEVER + w) * suspension + pitch;
         roll = model_f32(m, MODEL_CORNER_TRACK + w) * suspension + roll;
+    }
+    if (N_DOF > SEAT_FRAME_DOF) {
+        let seat = holding.seat_force;
+        residual[N_DOF - 1u] = seat;
+        bounce -= seat;
+        pitch = -model_f32(m, MODEL_SEAT_MOUNT_LEVER) * seat + pitch;
+        roll = -model_f32(m, MODEL_SEAT_MOUNT_TRACK) * seat + roll;
     }
     residual[SPRUNG_Z_DOF] = bounce;
     residual[PITCH_DOF] = model_f32(m, MODEL_PITCH_LOAD) * input.accel + pitch;
@@ -428,13 +490,13 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, hol
     return out;
 }
 
-// Every simulated axis from the step's motion, in SIMULATED_AXES order: each axis's terms
+// Every weighted channel from the step's motion (SIMULATED_AXES, then the floor): each channel's terms
 // (accelerations, displacements z at the step's start, squared mean rates) in the model's
 // AxisTerms (the padding after them skipped); the x axes add the vehicle's longitudinal
 // acceleration.
-fn iso_axes(m: u32, motion: Motion, z: array<f32, 18>, accel: f32) -> array<f32, 11> {
-    var out: array<f32, 11>;
-    for (var i = 0u; i < N_AXIS; i++) {
+fn iso_axes(m: u32, motion: Motion, z: array<f32, N_DOF>, accel: f32) -> array<f32, 12> {
+    var out: array<f32, 12>;
+    for (var i = 0u; i < N_AXIS_CHANNELS; i++) {
         var sum = 0.0;
         for (var t = 0u; t < AXIS_TERMS; t++) {
             if (t >= model_word(m, MODEL_AXIS_TERM_COUNT + i)) {
@@ -452,9 +514,9 @@ fn iso_axes(m: u32, motion: Motion, z: array<f32, 18>, accel: f32) -> array<f32,
     return out;
 }
 
-fn weight_axes(st: ptr<function, ScenarioState>, axes: array<f32, 11>) -> array<f32, 11> {
-    var out: array<f32, 11>;
-    for (var i = 0u; i < N_AXIS; i++) {
+fn weight_axes(st: ptr<function, ScenarioState>, axes: array<f32, 12>) -> array<f32, 12> {
+    var out: array<f32, 12>;
+    for (var i = 0u; i < N_AXIS_CHANNELS; i++) {
         var y = axes[i];
         for (var s = 0u; s < SECTIONS; s++) {
             if (s >= filter_word(FILTERS_AXIS_SECTIONS + i)) {
@@ -486,8 +548,9 @@ fn spinal_response(st: ptr<function, ScenarioState>, seat_z: f32) -> f32 {
     return select(cube * cube, 0.0, y > 0.0);
 }
 
-fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion, seat_x: f32) -> array<f32, 15> {
-    var inputs: array<f32, 15>;
+// The last channel, a suspension seat's frame, is left at 0 on a rigid seat.
+fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion, seat_x: f32) -> array<f32, 16> {
+    var inputs: array<f32, 16>;
     for (var j = 0u; j < N_SEG; j++) {
         inputs[j] = motion.a[FIRST_SEGMENT_DOF + j];
     }
@@ -495,8 +558,11 @@ fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion, seat_x: f32) 
     inputs[SLOW_PITCH] = motion.a[PITCH_DOF];
     inputs[SLOW_ROLL] = motion.a[ROLL_DOF];
     inputs[SLOW_SEAT_X] = seat_x;
-    var out: array<f32, 15>;
-    for (var c = 0u; c < N_SLOW; c++) {
+    if (N_DOF > SEAT_FRAME_DOF) {
+        inputs[SLOW_SEAT_FRAME] = motion.a[N_DOF - 1u];
+    }
+    var out: array<f32, 16>;
+    for (var c = 0u; c < SLOW_CHANNELS; c++) {
         var y = inputs[c];
         for (var s = 0u; s < 2u; s++) {
             let idx = c * 2u + s;
@@ -511,7 +577,7 @@ fn slow_channels(st: ptr<function, ScenarioState>, motion: Motion, seat_x: f32) 
 
 // Wf weighting at the slow rate of the sickness channels, each channel's input the model's
 // SlowTerms of the slow channels.
-fn weight_sickness(st: ptr<function, ScenarioState>, m: u32, slow: array<f32, 15>) -> array<f32, 6> {
+fn weight_sickness(st: ptr<function, ScenarioState>, m: u32, slow: array<f32, 16>) -> array<f32, 6> {
     var out: array<f32, 6>;
     for (var c = 0u; c < N_SICK; c++) {
         var y = 0.0;
@@ -557,7 +623,7 @@ fn integrate_scenario(id: u32) {
         if (measuring) {
             acc.spine_peaks_6 += spine_peak_6;
         }
-        for (var i = 0u; i < N_AXIS; i++) {
+        for (var i = 0u; i < N_AXIS_CHANNELS; i++) {
             st.running_ms[i] = running_ms_step(st.running_ms[i], filter_f32(FILTERS_RUNNING_ALPHA), weighted[i]);
             if (measuring) {
                 acc.axis[i] = dose_step(acc.axis[i], st.running_ms[i], weighted[i]);

@@ -21,7 +21,7 @@ use ridesweep::evaluate::spectral::{predicted_spread, SpectralEvaluator};
 use ridesweep::evaluate::Evaluator;
 use ridesweep::progress::Progress;
 use ridesweep::scenario::{ScenarioResult, Scenarios};
-use ridesweep::solve::plan::Plan;
+use ridesweep::solve::plan::{Models, Plan};
 
 /// Every metric of every group of `plan`, time path against the spectral expectation.
 /// |share × whole − band alone| / band alone of the band test.
@@ -157,8 +157,9 @@ band_cpm = [{lo}, {hi}]
     // The two integrate one integrand on different grids (135 points of the full band's grid
     // against 4000 of the narrow one): 3× the measured 2.9·10⁻⁵ (MSDV; the axes 2.5·10⁻⁶).
     assert!(worst < BAND_ALONE_TOLERANCE, "{worst}");
-    // The weighted axes (the squared ones included) and MSDV; not the organ band powers, which
-    // a one-band road leaves empty in the expectation but not in a finite Welch estimate.
+    // The weighted axes (the squared ones included, and the floor at the seat mount) and MSDV;
+    // not the organ band powers, which a one-band road leaves empty in the expectation but not
+    // in a finite Welch estimate.
     let diffs: Vec<_> = time_against_spectral(&narrow)
         .into_iter()
         .filter(|d| d.metric.starts_with("aw_") || d.metric.starts_with("msdv"))
@@ -170,7 +171,7 @@ band_cpm = [{lo}, {hi}]
         .filter(|d| !d.pass)
         .map(|d| format!("{} {:+.4} (bound {:.4})", d.metric, d.rel_diff, d.bound))
         .collect();
-    assert!(diffs.len() == 18 && failed.is_empty(), "{} compared; outside their bound: {failed:#?}", diffs.len());
+    assert!(diffs.len() == 19 && failed.is_empty(), "{} compared; outside their bound: {failed:#?}", diffs.len());
 }
 
 /// The predicted σ of one ride against the scatter of 40 seeds (5-minute rides of class C at
@@ -315,4 +316,50 @@ checkpoint_s = 60
     let failed: Vec<_> =
         diffs.iter().filter(|d| !d.pass).map(|d| format!("{} {}: {:+.4}", d.group, d.metric, d.rel_diff)).collect();
     assert!(failed.is_empty(), "outside their bound: {failed:#?}");
+}
+
+/// The shipped study's suspension seat (scenarios/seat_params.toml) on class C at 40 and
+/// 80 km/h, six 5-minute seeds, with `extra` appended to the sweep.
+fn seat_plan(extra: &str) -> Plan {
+    let text = format!(
+        "params = \"seat_params.toml\"\n[sweep]\nclasses = [\"C\"]\nspeeds_kmh = [40, 80]\ndurations_s = [300]\n\
+         seeds = [1, 2, 3, 4, 5, 6]\n{extra}[output]\ncheckpoint_s = 60\n"
+    );
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let plan = Plan::new(Scenarios::parse(&text, "suspension seat", &base).unwrap(), None, None).unwrap();
+    assert!(matches!(plan.models, Models::Seated(_)), "the 19-DOF solver");
+    plan
+}
+
+/// A linear suspension seat (no friction, end stops, tyre lift-off or bump stops): the 19-DOF
+/// time path converges to the spectral expectation on every metric, like the rigid seat's, with
+/// the seat pan on the frame and the floor at the mount among them.
+#[test]
+fn a_linear_suspension_seat_converges_to_the_spectral_expectation() {
+    let plan = seat_plan(
+        "[factors]\n\"seat.suspension.friction\" = [0.0]\n[solver]\nbump_stops = false\ntyre_contact = \"linear\"\n",
+    );
+    let diffs = time_against_spectral(&plan);
+    assert!(diffs.iter().any(|d| d.metric == "aw_floor_z_m_s2"), "the floor is compared");
+    assert_plan_converges("linear suspension seat", &plan, 2);
+}
+
+/// The seat's friction (30 N smoothed over 0.01 m/s) is statistically linearised on the
+/// spectral path; against the time path, which integrates it, the linearisation's accuracy on
+/// the comfort figures is 10 % (OVTV, MSDV, seat and floor aw; the worst, the seat pan's aw at
+/// 40 km/h, 8 % under: a friction seat sticks at small travel rates, which an equivalent
+/// damper does not). The organ band powers above a few hertz, which the friction's harmonics
+/// feed, are outside it (docs/methods.md, "Suspension seat").
+#[test]
+fn the_linearised_friction_holds_the_comfort_figures_to_ten_percent() {
+    let plan = seat_plan("");
+    let diffs = time_against_spectral(&plan);
+    eprintln!("friction seat:\n{}", spectral_table(&diffs, Some(&SPECTRAL_HEADLINE_METRICS)));
+    for metric in ["ovtv_m_s2", "msdv_m_s15", "aw_seat_z_m_s2", "aw_floor_z_m_s2"] {
+        let of: Vec<_> = diffs.iter().filter(|d| d.metric == metric).collect();
+        assert_eq!(of.len(), 2, "{metric} in both groups");
+        for d in of {
+            assert!(d.rel_diff.abs() <= 0.10, "{} {metric}: {:+.4}", d.group, d.rel_diff);
+        }
+    }
 }

@@ -17,9 +17,11 @@ use ridesweep::progress::Progress;
 use ridesweep::scenario::{ScenarioResult, Scenarios};
 use ridesweep::solve::accumulate::{RideStore, RideTotals};
 use ridesweep::solve::driver::{CpuIntegrator, Integrator};
-use ridesweep::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator, RoadBuffer, MAX_UNIFORM_MODELS};
+use ridesweep::solve::gpu::{
+    spectrum_tables, uniform_models, GpuContext, GpuIntegrator, RoadBuffer, MAX_UNIFORM_MODELS,
+};
 use ridesweep::solve::layout::*;
-use ridesweep::solve::plan::Plan;
+use ridesweep::solve::plan::{Models, Plan};
 
 const NEEDS_GPU: &str = "needs a Vulkan adapter (apt-get install mesa-vulkan-drivers gives lavapipe)";
 
@@ -143,7 +145,8 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
     }
     let params: Vec<ScenarioParams<f32>> = host.iter().map(|p| p.cast()).collect();
     let filters = sweep.filters.cast::<f32>();
-    let models: Vec<ModelCoeffs<f32>> = sweep.models.iter().map(|m| m.cast()).collect();
+    let Models::Rigid(rigid) = &sweep.models else { panic!("a rigid seat") };
+    let models: Vec<ModelCoeffs<f32>> = rigid.iter().map(|m| m.cast()).collect();
     let cap = sweep.slow_capacity();
     let info = sweep.accumulate_info(params.len());
     let store = RideStore::new(info, sweep.psd_bins, &sweep.welch);
@@ -416,6 +419,34 @@ fn gpu_matches_the_cpu_where_wheels_fly_and_stops_engage() {
         results.iter().filter_map(|r| r.metrics.holding.as_ref().and_then(f)).flatten().fold(0.0, f64::max)
     };
     assert!(worst(|h| h.lift_off_fraction) > 0.01 && worst(|h| h.bump_stop_fraction) > 0.01, "flight and stops");
+}
+
+/// A suspension seat (19 DOFs: the seated pipeline) on 16 designs of its damping and stroke,
+/// more than the seated model uniform holds, at speeds where the frame strikes its end stops:
+/// against the CPU reference with the models in storage, and cut into batches (the uniform) to
+/// the same bits.
+#[test]
+#[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
+fn gpu_matches_the_cpu_on_a_suspension_seat_in_its_stops() {
+    let params = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/seat_params.toml");
+    let sweep = plan(&format!(
+        "params = {params:?}\n[sweep]\nclasses = [\"D\"]\nspeeds_kmh = [90]\ndurations_s = [10]\nseeds = [1]\n\
+         design = \"lhs\"\nsamples = 16\ndesign_seed = 3\n[factors]\n\"seat.suspension.damping\" = [200, 900]\n\
+         \"seat.suspension.stroke\" = [0.04, 0.1]\n[solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 5\npsd_resolution_hz = 1\n"
+    ));
+    assert!(matches!(sweep.models, Models::Seated(_)));
+    assert!(sweep.expansion.design_points.len() > uniform_models::<N_DOF_SEATED>());
+    let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
+    let mut whole = gpu_evaluator();
+    let from_storage = whole.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    assert_eq!(whole.batches, 1);
+    assert_gpu_matches_cpu(&sweep, &from_storage);
+    let stopped = from_storage.iter().filter_map(|r| r.metrics.seat.and_then(|s| s.seat_end_stop_fraction));
+    assert!(stopped.fold(0.0, f64::max) > 0.01, "the frame strikes its end stops");
+    let mut cut = gpu_evaluator();
+    cut.max_batch = 8;
+    let from_uniform = cut.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
+    assert_eq!(from_uniform, from_storage, "the seated model uniform and storage give other bits");
 }
 
 /// The GPU path reads each ride back once, whatever its length (`bench` reports the bytes

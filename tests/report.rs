@@ -18,7 +18,7 @@ use ridesweep::report::figure::{Plot, XyPlot};
 /// The figures of quick.toml's report with a recorded ride: comfort 1, sickness 4, exposure 2,
 /// organs (peaks of 3 classes, 11 segment spectra, correlations, the ride's 2), road holding 3
 /// (no trade-off chart without factors), model 2.
-const QUICK_FIGURES: usize = 29;
+const QUICK_FIGURES: usize = 31;
 
 /// Scenario 32 of quick.toml: class C, 120 km/h, 120 s, seed 1 (the paper's Figure 8 case).
 const RIDE_ID: &str = "32";
@@ -303,5 +303,52 @@ fn a_suspension_seat_study_draws_the_seat_section() {
     }
     assert_eq!(line.points.len(), 3);
     let page = std::fs::read_to_string(reported().join("quick/report/index.html")).unwrap();
-    assert!(page.contains("no SEAT values (the time paths do not give them yet"), "the time dataset's Seat line");
+    assert!(
+        !page.contains("no SEAT values") && page.contains("a rigid seat: no seat travel"),
+        "the rigid seat's lines"
+    );
+}
+
+/// A suspension seat's recorded ride: its travel gives the run's travel RMS and peak, its seat
+/// pan the run's aw, and its floor column is the seat mount's motion.
+#[test]
+fn a_suspension_seats_ride_records_its_travel_frame_and_floor() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("seat.toml");
+    let params = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/seat_params.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "params = {:?}\n[sweep]\nclasses = [\"D\"]\nspeeds_kmh = [80]\ndurations_s = [30]\nseeds = [1]\n",
+            params.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let (data, ride) = (dir.path().join("data"), dir.path().join("ride.parquet"));
+    common::run_cpu(&scenario, &data);
+    let o = ridesweep(&["ride", scenario.to_str().unwrap(), "--id", "0", "--out", ride.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, ride) = read_parquet(&ride).unwrap();
+    let (_, sc) =
+        read_parquet(&std::fs::read_dir(data.join("scenarios")).unwrap().next().unwrap().unwrap().path()).unwrap();
+    let dataset = |name: &str| column_f64(&sc, name).unwrap()[0];
+    let travel = column_f64(&ride, "seat_travel_m").unwrap();
+    let rms = (travel.iter().map(|s| s * s).sum::<f64>() / travel.len() as f64).sqrt();
+    let peak = travel.iter().map(|s| s.abs()).fold(0.0, f64::max);
+    assert!((rms / dataset("seat_travel_rms_m") - 1.0).abs() < 1e-9, "travel RMS {rms}");
+    assert!((peak / dataset("seat_travel_peak_m") - 1.0).abs() < 1e-12, "travel peak {peak}");
+    assert!(dataset("seat_end_stop_fraction") > 0.0, "the seat reaches its stops at 80 km/h on class D");
+    let frame = column_f64(&ride, "a_seat_frame_m_s2").unwrap();
+    let seat_z = column_f64(&ride, "aw_seat_z_m_s2").unwrap();
+    let rms_of = |x: &[f64]| (x.iter().map(|a| a * a).sum::<f64>() / x.len() as f64).sqrt();
+    assert!((rms_of(&seat_z) / dataset("aw_seat_z_m_s2") - 1.0).abs() < 1e-12, "the seat pan's aw");
+    assert!(rms_of(&frame) > rms_of(&seat_z), "the frame unweighted above its Wk-weighted pan");
+    // The floor at the mount z_r + g·α − h·β, from the body's own columns.
+    let seat = ridesweep::model::Params::default().seat;
+    let (floor, body) = (column_f64(&ride, "a_floor_z_m_s2").unwrap(), column_f64(&ride, "a_sprung_z_m_s2").unwrap());
+    let (pitch, roll) = (column_f64(&ride, "a_pitch_rad_s2").unwrap(), column_f64(&ride, "a_roll_rad_s2").unwrap());
+    for i in (0..floor.len()).step_by(997) {
+        let mount = body[i] + seat.g * pitch[i] - seat.h * roll[i];
+        assert!((floor[i] - mount).abs() <= 1e-12 * mount.abs().max(1.0), "floor at step {i}: {} vs {mount}", floor[i]);
+    }
 }

@@ -7,8 +7,8 @@ use std::mem::{offset_of, size_of};
 use ridesweep::dsp::filter::StateVariable;
 use ridesweep::metrics::dose::DoseSums;
 use ridesweep::solve::gpu::{
-    integrate_source, ACCUMULATE_WGSL, FILTERS_UNIFORM_BYTES, INTEGRATE_WGSL, MAX_SEGMENT_SAMPLES, MAX_UNIFORM_MODELS,
-    MODELS_UNIFORM_BYTES,
+    integrate_source, model_coeffs_members, uniform_models, ACCUMULATE_WGSL, FILTERS_UNIFORM_BYTES, INTEGRATE_WGSL,
+    MAX_SEGMENT_SAMPLES, MODELS_UNIFORM_BYTES,
 };
 use ridesweep::solve::layout::*;
 
@@ -50,31 +50,8 @@ fn filter_bank() -> Layout {
     rust_struct!(FilterBank<f32>, [axis, anti_alias, sickness, spine, running_alpha, dt, decimation, axis_sections])
 }
 
-fn model_coeffs() -> Layout {
-    rust_struct!(
-        ModelCoeffs<f32>,
-        [
-            gain,
-            kc,
-            tyre_k,
-            tyre_c,
-            axis_terms,
-            sickness_terms,
-            axis_term_count,
-            pitch_load,
-            static_load,
-            corner_lever,
-            corner_track,
-            jounce_travel,
-            rebound_travel,
-            jounce_stop_rate,
-            jounce_stop_progression,
-            rebound_stop_rate,
-            rebound_stop_progression,
-            damper_asymmetry,
-            unilateral_tyre
-        ]
-    )
+fn model_coeffs<const D: usize>() -> Layout {
+    (model_coeffs_members::<D>(), size_of::<ModelCoeffs<f32, D>>() as u32)
 }
 
 fn chunk_accum() -> Layout {
@@ -91,6 +68,9 @@ fn chunk_accum() -> Layout {
             travel_peak,
             lift_off_steps,
             stop_steps,
+            seat_travel_sum_sq,
+            seat_travel_peak,
+            seat_stop_steps,
             steps,
             slow_samples,
             ckpt_hit,
@@ -125,6 +105,9 @@ fn accumulate_wgsl_structs_match_the_rust_layouts() {
                     travel_peak,
                     lift_off_steps,
                     stop_steps,
+                    seat_travel_sum_sq,
+                    seat_travel_peak,
+                    seat_stop_steps,
                     steps,
                     steps_taken,
                     slow_written,
@@ -157,15 +140,15 @@ fn accumulate_wgsl_structs_match_the_rust_layouts() {
     assert_layouts(ACCUMULATE_WGSL, "accumulate.wgsl", &cases);
 }
 
-#[test]
-fn wgsl_structs_match_the_rust_layouts() {
+/// The integrate pass of `D` DOFs against the layouts of `D` DOFs.
+fn assert_integrate_layouts<const D: usize>() {
     let cases = [
         ("StateVariable", rust_struct!(StateVariable<f32>, [e, g, b, c0, c1, d])),
         ("DoseSums", dose_sums()),
         ("KcEntry", rust_struct!(KcEntry<f32>, [col, k, c])),
         ("AxisTerm", rust_struct!(AxisTerm<f32>, [dof, accel, displacement, rate_squared])),
         ("SlowTerm", rust_struct!(SlowTerm<f32>, [channel, gain])),
-        ("ModelCoeffs", model_coeffs()),
+        ("ModelCoeffs", model_coeffs::<D>()),
         (
             "ScenarioParams",
             rust_struct!(
@@ -196,7 +179,7 @@ fn wgsl_structs_match_the_rust_layouts() {
         (
             "ScenarioState",
             rust_struct!(
-                ScenarioState<f32>,
+                ScenarioState<f32, D>,
                 [z, v, axis_filter, slow_filter, sickness_filter, spine_filter, running_ms, spine_peak, step]
             ),
         ),
@@ -206,7 +189,22 @@ fn wgsl_structs_match_the_rust_layouts() {
             rust_struct!(ChunkInfo, [steps, slow_capacity, n_scenarios, row_width, first_step, _pad0, _pad1, _pad2]),
         ),
     ];
-    assert_layouts(INTEGRATE_WGSL, "integrate.wgsl", &cases);
+    assert_layouts(&integrate_source::<D>(1), &format!("integrate.wgsl at {D} DOFs"), &cases);
+}
+
+#[test]
+fn wgsl_structs_match_the_rust_layouts() {
+    assert_integrate_layouts::<N_DOF>();
+    assert_integrate_layouts::<N_DOF_SEATED>();
+}
+
+#[test]
+fn the_rigid_seats_pass_is_the_shader_as_written() {
+    assert_eq!(integrate_source::<N_DOF>(1), INTEGRATE_WGSL);
+    let seated = integrate_source::<N_DOF_SEATED>(1);
+    let module = naga::front::wgsl::parse_str(&seated).expect("the seated pass parses");
+    assert_eq!(constant(&module, "N_DOF") as usize, N_DOF_SEATED);
+    assert_eq!(constant(&module, "SEAT_FRAME_DOF") as usize, N_DOF_SEATED - 1, "the frame is the last DOF");
 }
 
 /// A `const NAME: u32` of a shader.
@@ -221,7 +219,13 @@ fn constant(module: &naga::Module, name: &str) -> u32 {
 #[test]
 fn accumulate_constants_match_the_rust_ones() {
     let module = naga::front::wgsl::parse_str(ACCUMULATE_WGSL).expect("accumulate.wgsl parses");
-    for (name, value) in [("N_AXIS", N_AXIS), ("N_SICK", N_SICK), ("N_SEG", N_SEG), ("N_WHEEL", N_WHEEL)] {
+    for (name, value) in [
+        ("N_AXIS", N_AXIS),
+        ("N_AXIS_CHANNELS", N_AXIS_CHANNELS),
+        ("N_SICK", N_SICK),
+        ("N_SEG", N_SEG),
+        ("N_WHEEL", N_WHEEL),
+    ] {
         assert_eq!(constant(&module, name) as usize, value, "constant {name}");
     }
     let (half, workgroup) = (constant(&module, "MAX_HALF"), constant(&module, "WORKGROUP"));
@@ -237,6 +241,7 @@ fn shader_constants_match_the_rust_ones() {
         ("N_DOF", N_DOF),
         ("N_WHEEL", N_WHEEL),
         ("N_AXIS", N_AXIS),
+        ("N_AXIS_CHANNELS", N_AXIS_CHANNELS),
         ("N_SICK", N_SICK),
         ("N_SLOW", N_SLOW),
         ("N_SEG", N_SEG),
@@ -246,6 +251,8 @@ fn shader_constants_match_the_rust_ones() {
         ("SLOW_PITCH", SLOW_PITCH),
         ("SLOW_ROLL", SLOW_ROLL),
         ("SLOW_SEAT_X", SLOW_SEAT_X),
+        ("SLOW_SEAT_FRAME", SLOW_SEAT_FRAME),
+        ("SEAT_FRAME_DOF", SEAT_FRAME_DOF),
         ("AXIS_SEAT_X", AXIS_SEAT_X),
         ("AXIS_SEAT_Z", AXIS_SEAT_Z),
         ("SPINE_SECTIONS", SPINE_SECTIONS),
@@ -266,10 +273,15 @@ fn shader_constants_match_the_rust_ones() {
 /// uniform address space wants 16-byte array strides): its word offsets must be the structs'.
 #[test]
 fn uniform_word_offsets_are_the_struct_offsets() {
-    let module = naga::front::wgsl::parse_str(INTEGRATE_WGSL).expect("integrate.wgsl parses");
+    assert_uniform_word_offsets::<N_DOF>();
+    assert_uniform_word_offsets::<N_DOF_SEATED>();
+}
+
+fn assert_uniform_word_offsets<const D: usize>() {
+    let module = naga::front::wgsl::parse_str(&integrate_source::<D>(1)).expect("integrate.wgsl parses");
     let word = |name: &str| 4 * constant(&module, name);
     let (filters, filters_size) = filter_bank();
-    let (model, model_size) = model_coeffs();
+    let (model, model_size) = model_coeffs::<D>();
     for (members, prefix) in [(&filters, "FILTERS_"), (&model, "MODEL_")] {
         for (member, offset) in members {
             let name = format!("{prefix}{}", member.to_uppercase());
@@ -290,15 +302,20 @@ fn uniform_word_offsets_are_the_struct_offsets() {
     assert_eq!(4 * word("MODELS_VEC4S") as usize, MODELS_UNIFORM_BYTES, "the model uniform's size");
     let webgpu_least = wgpu::Limits::default().max_uniform_buffer_binding_size;
     assert!(MODELS_UNIFORM_BYTES as u64 <= webgpu_least, "within WebGPU's least uniform binding");
-    assert_eq!(MAX_UNIFORM_MODELS, MODELS_UNIFORM_BYTES / model_size as usize, "models per uniform");
+    assert_eq!(uniform_models::<D>(), MODELS_UNIFORM_BYTES / model_size as usize, "models per uniform");
 }
 
 /// A batch of more design points than the model uniform holds compiles the integrate pass with
 /// the same model words in read-only storage; the shader is otherwise the same and validates.
 #[test]
 fn many_models_are_read_from_storage() {
+    assert_many_models_are_read_from_storage::<N_DOF>();
+    assert_many_models_are_read_from_storage::<N_DOF_SEATED>();
+}
+
+fn assert_many_models_are_read_from_storage<const D: usize>() {
     let space = |models: usize| {
-        let source = integrate_source(models);
+        let source = integrate_source::<D>(models);
         let module = naga::front::wgsl::parse_str(&source).expect("parses");
         naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::empty())
             .validate(&module)
@@ -306,8 +323,9 @@ fn many_models_are_read_from_storage() {
         let (_, models) = module.global_variables.iter().find(|(_, v)| v.name.as_deref() == Some("models")).unwrap();
         models.space
     };
-    assert_eq!(space(MAX_UNIFORM_MODELS), naga::AddressSpace::Uniform);
-    assert_eq!(space(MAX_UNIFORM_MODELS + 1), naga::AddressSpace::Storage { access: naga::StorageAccess::LOAD });
+    let most = uniform_models::<D>();
+    assert_eq!(space(most), naga::AddressSpace::Uniform);
+    assert_eq!(space(most + 1), naga::AddressSpace::Storage { access: naga::StorageAccess::LOAD });
 }
 
 /// Bytes of function-local variables (`var`) per function of a shader, counted with naga's

@@ -525,7 +525,8 @@ fn seed_group(r: &ScenarioResult) -> SeedGroup {
 pub(crate) fn outside_the_linear_model(spectral: &ScenarioResult) -> bool {
     let h = spectral.metrics.holding.as_ref();
     let worst = |f: fn(&RoadHolding) -> Option<[f64; 2]>| h.and_then(f).map_or(0.0, |[a, b]| a.max(b));
-    worst(|h| h.lift_off_probability).max(worst(|h| h.bump_stop_probability)) > LINEAR_MODEL_LIMIT
+    let seat_stop = spectral.metrics.seat.and_then(|s| s.seat_end_stop_probability).unwrap_or(0.0);
+    worst(|h| h.lift_off_probability).max(worst(|h| h.bump_stop_probability)).max(seat_stop) > LINEAR_MODEL_LIMIT
 }
 
 /// Group the time results of `pairs` (time, spectral) by everything but the seed and compare
@@ -552,8 +553,7 @@ pub fn compare_spectral(pairs: &Pairs, spread: &BTreeMap<u32, Vec<(String, f64)>
                 Error::failed(format!("no predicted spread of {metric} for scenario {}", expected.scenario.id))
             })?;
             let xs: Vec<f64> = values.iter().map(|v| v[i].1).collect();
-            // A metric the time path does not give (the seat's, until it models the
-            // suspension seat) has nothing to compare.
+            // A metric the time path does not give has nothing to compare.
             if xs.iter().all(|x| !x.is_finite()) {
                 continue;
             }

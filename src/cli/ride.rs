@@ -11,7 +11,8 @@ use crate::error::{Error, Result};
 use crate::metrics::axes::AxisDefinition;
 use crate::metrics::ride::metric_name;
 use crate::metrics::ride::SIMULATED_AXES;
-use crate::model::{DOF_NAMES, WHEELS};
+use crate::model::assembly::dof_name;
+use crate::model::WHEELS;
 use crate::output::columns as column;
 use crate::output::table::{make_durable, write_table, Table, Values};
 use crate::solve::record::{record_ride, RideSeries};
@@ -21,9 +22,11 @@ use crate::solve::record::{record_ride, RideSeries};
                          ridesweep ride scenarios/quick.toml --id 32 --seconds 60 --out out/quick/ride-32.parquet\n  \
                          ridesweep report out/quick --ride out/quick/ride-32.parquet\n\n\
                          Columns: t_s, road_{fr,fl,rr,rl}_m, a_<dof> (m/s², rad/s² for pitch and roll) for every \
-                         DOF, aw_<axis>_m_s2 (the comfort-weighted ISO axes), tyre_force_<wheel>_n (each tyre's contact \
+                         DOF (a_seat_frame_m_s2 on a suspension seat), a_floor_z_m_s2 (the floor at the seat \
+                         mount), aw_<axis>_m_s2 (the comfort-weighted ISO axes), tyre_force_<wheel>_n (each tyre's contact \
                          force, static load included: negative where the linear tyre pulls on the road), \
                          suspension_travel_<wheel>_m (body corner minus wheel, from static, extension \
+                         positive), seat_travel_m (a suspension seat's frame minus mount, from static, extension \
                          positive). The ride is the CPU reference \
                          path's, step for step (the same road, cursors and arithmetic as `run`).")]
 pub(crate) struct RideArgs {
@@ -76,9 +79,14 @@ fn series_table(series: &RideSeries, axes: AxisDefinition) -> Table {
     for (w, wheel) in WHEELS.iter().enumerate() {
         t.push(format!("road_{wheel}_m"), values(&|i| series.road_m[i][w]));
     }
-    for (d, dof) in DOF_NAMES.iter().enumerate() {
-        let unit = if *dof == "pitch" || *dof == "roll" { "rad_s2" } else { "m_s2" };
+    for d in 0..series.acceleration.first().map_or(0, Vec::len) {
+        let dof = dof_name(d);
+        let unit = if dof == "pitch" || dof == "roll" { "rad_s2" } else { "m_s2" };
         t.push(format!("a_{dof}_{unit}"), values(&|i| series.acceleration[i][d]));
+    }
+    t.push("a_floor_z_m_s2", values(&|i| series.floor_z_m_s2[i]));
+    if !series.seat_travel_m.is_empty() {
+        t.push("seat_travel_m", values(&|i| series.seat_travel_m[i]));
     }
     for (a, axis) in SIMULATED_AXES.iter().enumerate() {
         t.push(metric_name::aw(*axis, axes), values(&|i| series.weighted[i][a]));

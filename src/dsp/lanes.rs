@@ -143,6 +143,10 @@ impl<T: Real, const N: usize> Arith for Lanes<T, N> {
         Lanes(out)
     }
     #[inline(always)]
+    fn tanh(self) -> Self {
+        self.map(T::tanh)
+    }
+    #[inline(always)]
     fn positive_or(self, if_positive: Self, otherwise: Self) -> Self {
         let mut out = otherwise.0;
         for l in 0..N {
@@ -176,6 +180,7 @@ mod tests {
             assert!(same(a.floor().lane(l), x.floor()));
             assert!(same(a.mul_add(b, a).lane(l), x.mul_add(y, x)));
             assert!(same(a.positive_or(a, b).lane(l), x.positive_or(x, y)));
+            assert!(same(a.tanh().lane(l), Arith::tanh(x)));
         }
     }
 

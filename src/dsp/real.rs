@@ -50,7 +50,13 @@ pub trait Arith:
     /// both; in f32 (the GPU's arithmetic) rounded twice, as the shader writes it (WGSL leaves
     /// a·b + c's fusion to the adapter; lavapipe does not fuse, and the twin keeps its bits).
     fn mul_add(self, a: Self, b: Self) -> Self;
+    /// tanh of the value clamped to ±[`TANH_CLAMP`], where tanh is 1 to the last bit of f64
+    /// (a shader's exp-based tanh overflows to NaN past about ±44 in f32).
+    fn tanh(self) -> Self;
 }
+
+/// Where [`Arith::tanh`] clamps its argument: tanh(20) = 1 − 8.5·10⁻¹⁸ rounds to 1 in f64 and f32.
+pub const TANH_CLAMP: f64 = 20.0;
 
 /// A scalar: one value, ordered, convertible back to f64 and to a sample index.
 pub trait Real: Arith + PartialOrd {
@@ -91,6 +97,11 @@ macro_rules! impl_real {
                 $mul_add(self, a, b)
             }
             #[inline(always)]
+            fn tanh(self) -> Self {
+                let limit = TANH_CLAMP as $t;
+                self.clamp(-limit, limit).tanh()
+            }
+            #[inline(always)]
             fn positive_or(self, if_positive: Self, otherwise: Self) -> Self {
                 if self > 0.0 {
                     if_positive
@@ -118,3 +129,19 @@ macro_rules! impl_real {
 
 impl_real!(f32, |x: f32, a: f32, b: f32| x * a + b);
 impl_real!(f64, f64::mul_add);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clamped_tanh_is_tanh_and_saturates_to_one() {
+        assert_eq!(Arith::tanh(0.5f64), 0.5f64.tanh());
+        assert_eq!(Arith::tanh(-3.0f32), (-3.0f32).tanh());
+        for x in [TANH_CLAMP, 1e3, f64::INFINITY] {
+            assert_eq!(Arith::tanh(x), 1.0);
+            assert_eq!(Arith::tanh(-x as f32), -1.0);
+        }
+        assert_eq!(TANH_CLAMP.tanh(), 1.0, "the clamp changes no f64 value");
+    }
+}

@@ -16,6 +16,7 @@ use crate::solve::driver::{drive, CpuIntegrator};
 use crate::solve::lanes::{LaneIntegrator, LaneRide};
 use crate::solve::layout::ModelCoeffs;
 use crate::solve::plan::Plan;
+use crate::with_models;
 
 /// The CPU paths: the f64 reference, or the GPU's f32 arithmetic in twice the lanes.
 pub(crate) enum CpuEvaluator {
@@ -45,7 +46,7 @@ impl Evaluator for CpuEvaluator {
 fn result(s: &Scenario, ride: RideTotals, plan: &Plan) -> ScenarioResult {
     ScenarioResult {
         scenario: s.clone(),
-        metrics: plan.finish().metrics(ride, &plan.organs, &plan.models[s.design_point]),
+        metrics: plan.finish().metrics(ride, &plan.organs, plan.models.static_load(s.design_point)),
         sensitivity: Vec::new(),
     }
 }
@@ -53,13 +54,17 @@ fn result(s: &Scenario, ride: RideTotals, plan: &Plan) -> ScenarioResult {
 /// Bundles of up to `lanes` scenarios (indices into `scenarios`) that can share lanes: the
 /// same number of steps and the same K/C pattern; one design point together (its lanes then
 /// share one copy of the coefficients), then neighbours on one road and speed.
-fn bundles(plan: &Plan, scenarios: &[&Scenario], lanes: usize) -> Vec<Vec<usize>> {
+fn bundles<const D: usize>(
+    plan: &Plan,
+    models: &[ModelCoeffs<f64, D>],
+    scenarios: &[&Scenario],
+    lanes: usize,
+) -> Vec<Vec<usize>> {
     let mut patterns: Vec<Vec<u32>> = Vec::new();
-    let pattern_of: Vec<usize> = plan
-        .models
+    let pattern_of: Vec<usize> = models
         .iter()
         .map(|m| {
-            let cols: Vec<u32> = m.kc.iter().map(|e| e.col).collect();
+            let cols: Vec<u32> = m.kc.as_flattened().iter().map(|e| e.col).collect();
             patterns.iter().position(|p| *p == cols).unwrap_or_else(|| {
                 patterns.push(cols);
                 patterns.len() - 1
@@ -108,12 +113,22 @@ fn run_lanes<T: Real, const N: usize>(
     scenarios: &[&Scenario],
     progress: &Progress,
 ) -> Result<Vec<ScenarioResult>> {
+    with_models!(&plan.models, |models| run_lanes_of::<T, N, _>(plan, models, scenarios, progress))
+}
+
+/// [`run_lanes`] on the plan's `models` of `D` DOFs.
+fn run_lanes_of<T: Real, const N: usize, const D: usize>(
+    plan: &Plan,
+    models: &[ModelCoeffs<f64, D>],
+    scenarios: &[&Scenario],
+    progress: &Progress,
+) -> Result<Vec<ScenarioResult>> {
     let capacity = plan.slow_capacity();
     let keys: Vec<usize> = scenarios.iter().map(|s| plan.road_of[s.id as usize]).collect();
     plan.roads.prepare(&keys);
     // The longest bundles first, and among equal ones the fastest (they read the most road, so
     // they make most of its blocks): each worker takes the next bundle when it is free.
-    let mut bundles = bundles(plan, scenarios, N);
+    let mut bundles = bundles(plan, models, scenarios, N);
     let cost = |b: &Vec<usize>| {
         let s = scenarios[b[0]];
         (plan.total_steps(s), b.iter().map(|&i| scenarios[i].speed_kmh).fold(0.0, f64::max))
@@ -129,7 +144,7 @@ fn run_lanes<T: Real, const N: usize>(
                     .map(|&i| {
                         let s = scenarios[i];
                         let (params, motion, initial) = plan.ride_setup(s);
-                        let (model, road) = (&plan.models[s.design_point], plan.road_of[s.id as usize]);
+                        let (model, road) = (&models[s.design_point], plan.road_of[s.id as usize]);
                         (LaneRide { model, params, road, initial }, motion)
                     })
                     .collect();
@@ -137,7 +152,7 @@ fn run_lanes<T: Real, const N: usize>(
                 let host: Vec<_> = rides.iter().map(|r| r.params).collect();
                 let store = RideStore::new(plan.accumulate_info(bundle.len()), plan.psd_bins, &plan.welch);
                 let mut integrator =
-                    LaneIntegrator::<T, N>::new(&plan.filters, &rides, &plan.roads, Some(scope), store)
+                    LaneIntegrator::<T, N, D>::new(&plan.filters, &rides, &plan.roads, Some(scope), store)
                         .ok_or_else(|| Error::failed("a lane bundle mixed timings or K/C patterns"))?;
                 let totals =
                     drive(&mut integrator, &host, &motions, plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
@@ -159,10 +174,20 @@ pub(crate) fn run_cpu_scalar<R: Real>(
     scenarios: &[&Scenario],
     progress: &Progress,
 ) -> Result<Vec<ScenarioResult>> {
+    with_models!(&plan.models, |models| run_cpu_scalar_of::<R, _>(plan, models, scenarios, progress))
+}
+
+/// [`run_cpu_scalar`] on the plan's `models` of `D` DOFs.
+fn run_cpu_scalar_of<R: Real, const D: usize>(
+    plan: &Plan,
+    models: &[ModelCoeffs<f64, D>],
+    scenarios: &[&Scenario],
+    progress: &Progress,
+) -> Result<Vec<ScenarioResult>> {
     let keys: Vec<usize> = scenarios.iter().map(|s| plan.road_of[s.id as usize]).collect();
     let roads = plan.roads.get(&keys);
     let filters = plan.filters.cast::<R>();
-    let models: Vec<ModelCoeffs<R>> = plan.models.iter().map(|m| m.cast()).collect();
+    let models: Vec<ModelCoeffs<R, D>> = models.iter().map(|m| m.cast()).collect();
     // Each distinct road once at the solver's precision.
     let mut distinct: Vec<(usize, Vec<[R; 4]>)> = Vec::new();
     for (key, road) in keys.iter().zip(&roads) {
@@ -174,7 +199,7 @@ pub(crate) fn run_cpu_scalar<R: Real>(
         .par_iter()
         .zip(keys.par_iter())
         .map(|(s, key)| {
-            let (scn, motion, state) = plan.ride_setup(s);
+            let (scn, motion, state) = plan.ride_setup::<D>(s);
             let capacity = plan.slow_capacity();
             let samples = &distinct.iter().find(|(k, _)| k == key).expect("converted above").1;
             let store = RideStore::new(plan.accumulate_info(1), plan.psd_bins, &plan.welch);
@@ -201,7 +226,7 @@ mod tests {
     fn assert_lanes_give_the_scalar_bits<T: Real, const N: usize>(text: &str, base: &Path, mixed: bool) {
         let plan = Plan::new(Scenarios::parse(text, "lanes", base).unwrap(), None, None).unwrap();
         let scenarios: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
-        let bundled = bundles(&plan, &scenarios, N);
+        let bundled = with_models!(&plan.models, |models| bundles(&plan, models, &scenarios, N));
         let sizes: Vec<usize> = bundled.iter().map(Vec::len).collect();
         assert!(sizes.contains(&N) && sizes.iter().any(|&n| n < N), "bundle sizes {sizes:?}");
         let one_design_point =
@@ -271,6 +296,30 @@ mod tests {
         assert!(worst(|h| h.bump_stop_fraction) > 0.01, "the stops engage");
         assert_lanes_give_the_scalar_bits::<f64, 4>(&text, Path::new("."), true);
         assert_lanes_give_the_scalar_bits::<f32, 8>(&text, Path::new("."), true);
+    }
+
+    /// A suspension seat (the shipped study's parameters) on three designs of its damping and
+    /// stroke, at speeds where its frame strikes its end stops.
+    fn seat_sweep() -> String {
+        "params = \"seat_params.toml\"\n[sweep]\nclasses = [\"D\", \"E\"]\nspeeds_kmh = [60, 90, 120]\n\
+         durations_s = [6, 9]\nseeds = [1, 2, 3]\ndesign = \"lhs\"\nsamples = 3\ndesign_seed = 7\n\
+         [factors]\n\"seat.suspension.damping\" = [200, 900]\n\"seat.suspension.stroke\" = [0.04, 0.1]\n\
+         [solver]\nsettle_s = 0.5\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n"
+            .to_string()
+    }
+
+    /// The 19-DOF solver in lanes, its seat in its end stops and its friction engaged.
+    #[test]
+    fn lanes_give_the_scalar_bits_on_a_suspension_seat_in_its_stops() {
+        let text = seat_sweep();
+        let plan = Plan::new(Scenarios::parse(&text, "seat", &scenario_dir()).unwrap(), None, None).unwrap();
+        assert!(matches!(plan.models, crate::solve::plan::Models::Seated(_)), "the seat's own DOF count");
+        let scenarios: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
+        let results = run_cpu_scalar::<f64>(&plan, &scenarios, &Progress::hidden()).unwrap();
+        let stopped = results.iter().filter_map(|r| r.metrics.seat.and_then(|s| s.seat_end_stop_fraction));
+        assert!(stopped.fold(0.0, f64::max) > 0.01, "the seat strikes its end stops");
+        assert_lanes_give_the_scalar_bits::<f64, 4>(&text, &scenario_dir(), true);
+        assert_lanes_give_the_scalar_bits::<f32, 8>(&text, &scenario_dir(), true);
     }
 
     fn scenario_dir() -> std::path::PathBuf {

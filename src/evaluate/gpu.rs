@@ -17,6 +17,7 @@ use crate::solve::driver::{drive, Integrator};
 use crate::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator, GpuTimings, RoadBuffer};
 use crate::solve::layout::*;
 use crate::solve::plan::Plan;
+use crate::with_models;
 
 /// The GPU time integration as a sweep evaluator.
 pub struct GpuEvaluator {
@@ -57,6 +58,19 @@ impl Evaluator for GpuEvaluator {
 
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
         self.accepts(plan)?;
+        with_models!(&plan.models, |models| self.evaluate_of(plan, models, scenarios, progress))
+    }
+}
+
+impl GpuEvaluator {
+    /// [`Evaluator::evaluate`] on the plan's `models` of `D` DOFs.
+    fn evaluate_of<const D: usize>(
+        &mut self,
+        plan: &Plan,
+        plan_models: &[ModelCoeffs<f64, D>],
+        scenarios: &[&Scenario],
+        progress: &Progress,
+    ) -> Result<Vec<ScenarioResult>> {
         let filters = plan.filters.cast::<f32>();
         let capacity = plan.slow_capacity();
         let limit = self.ctx.max_binding_bytes();
@@ -73,7 +87,7 @@ impl Evaluator for GpuEvaluator {
         let (params, motions): (Vec<_>, Vec<_>) = ordered.iter().map(|s| plan.ride_motion(s)).unzip();
         let bound = RoadRings::new(plan, &keys, &params, &motions, plan.chunk_steps);
         let ring_bytes = |key: usize| bound.len_of(key) * std::mem::size_of::<[f32; 4]>() as u64;
-        for range in batches(plan, &ordered, ring_bytes, limit, self.max_batch)? {
+        for range in batches::<D>(plan, &ordered, ring_bytes, limit, self.max_batch)? {
             self.batches += 1;
             let (batch, keys, motions) = (&ordered[range.clone()], &keys[range.clone()], &motions[range.clone()]);
             plan.roads.prepare(keys);
@@ -88,12 +102,12 @@ impl Evaluator for GpuEvaluator {
                         points.len() - 1
                     }
                 };
-                states.push(plan.ride_start(s, scn, motion).cast::<f32>());
+                states.push(plan.ride_start::<D>(s, scn, motion).cast::<f32>());
                 host.push(ScenarioParams { model: model as u32, ..*scn });
             }
             let rings = RoadRings::new(plan, keys, &host, motions, plan.chunk_steps);
             rings.place(&mut host);
-            let models: Vec<ModelCoeffs<f32>> = points.iter().map(|&p| plan.models[p].cast()).collect();
+            let models: Vec<ModelCoeffs<f32, D>> = points.iter().map(|&p| plan_models[p].cast()).collect();
             let device_params: Vec<ScenarioParams<f32>> = host.iter().map(|p| p.cast()).collect();
             let info = plan.accumulate_info(batch.len());
             let gpu = GpuIntegrator::new(
@@ -116,7 +130,7 @@ impl Evaluator for GpuEvaluator {
             let finished = Instant::now();
             results.extend(batch.iter().zip(totals).map(|(s, ride)| ScenarioResult {
                 scenario: (*s).clone(),
-                metrics: finish.metrics(ride, &plan.organs, &plan.models[s.design_point]),
+                metrics: finish.metrics(ride, &plan.organs, plan.models.static_load(s.design_point)),
                 sensitivity: Vec::new(),
             }));
             self.host_s += total - t.kernel_s - t.transfer_s + finished.elapsed().as_secs_f64();
@@ -157,7 +171,7 @@ impl Integrator<f32> for RingFed<'_, '_> {
 /// Split scenarios into runs (batches) of at most `max_batch` whose road rings (`road_bytes` of
 /// each distinct road) and per-scenario buffers (slow samples, states, rings, PSD sums,
 /// checkpoints) fit one binding each.
-fn batches(
+fn batches<const D: usize>(
     plan: &Plan,
     scenarios: &[&Scenario],
     road_bytes: impl Fn(usize) -> u64,
@@ -167,7 +181,7 @@ fn batches(
     let info = plan.accumulate_info(1);
     let per_scenario = [
         info.slow_capacity as usize * N_SEG * 4,
-        std::mem::size_of::<ScenarioState<f32>>(),
+        std::mem::size_of::<ScenarioState<f32, D>>(),
         info.ring_per_scenario() * 4,
         2 * info.bins_per_scenario() * 4,
         info.ckpts_per_scenario() * 8,

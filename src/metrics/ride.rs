@@ -93,8 +93,7 @@ pub struct RideMetrics {
     pub spinal: SpinalDose,
     /// Tyre loads and suspension travel (none for measured signals).
     pub holding: Option<RoadHolding>,
-    /// The seat's SEAT value and travel (none for measured signals, and on the time paths
-    /// until they model the seat's suspension).
+    /// The seat's SEAT value and travel (none for measured signals).
     pub seat: Option<SeatRide>,
     /// The segments' acceleration PSDs, kept when `[output] spectra = true`.
     #[serde(skip)]

@@ -16,18 +16,18 @@ pub const SEAT_FACTOR: &str = "seat_factor";
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SeatRide {
     /// Wk-weighted r.m.s. vertical acceleration of the floor at the seat mount (m/s²).
-    pub(crate) aw_floor_z_m_s2: f64,
+    pub aw_floor_z_m_s2: f64,
     /// SEAT: the seat's vertical Wk-weighted r.m.s. over the floor's (ISO 10326-1). On ISO's
     /// axes the seat is the seat pan (1 on a rigid seat); on the paper's, the pelvis.
-    pub(crate) seat_factor: f64,
+    pub seat_factor: f64,
     /// RMS seat travel, frame minus mount from static (m): 0 on a rigid seat.
-    pub(crate) seat_travel_rms_m: f64,
+    pub seat_travel_rms_m: f64,
     /// Largest |travel| (m): the time path.
-    pub(crate) seat_travel_peak_m: Option<f64>,
+    pub seat_travel_peak_m: Option<f64>,
     /// Fraction of the measured time past an end stop: the time path.
-    pub(crate) seat_end_stop_fraction: Option<f64>,
+    pub seat_end_stop_fraction: Option<f64>,
     /// Gaussian probability that the travel passes an end stop: the spectral path.
-    pub(crate) seat_end_stop_probability: Option<f64>,
+    pub seat_end_stop_probability: Option<f64>,
 }
 
 impl SeatRide {
@@ -70,6 +70,28 @@ impl SeatRide {
             seat_travel_peak_m: None,
             seat_end_stop_fraction: None,
             seat_end_stop_probability: Some(half_stroke_m.map_or(0.0, |s| 2.0 * normal_tail(s / travel_sd))),
+        }
+    }
+
+    /// From a time history's sums over `steps` measured steps: the Wk-weighted r.m.s. of the
+    /// seat and the floor (m/s²), Σ s² (m²) and the largest |s| (m) of the travel, and the
+    /// steps past an end stop.
+    pub(crate) fn from_time(
+        seat_wk_rms: f64,
+        floor_wk_rms: f64,
+        travel_sum_sq_m2: f64,
+        travel_peak_m: f64,
+        stop_steps: f64,
+        steps: u64,
+    ) -> Self {
+        let steps = steps.max(1) as f64;
+        SeatRide {
+            aw_floor_z_m_s2: floor_wk_rms,
+            seat_factor: seat_wk_rms / floor_wk_rms,
+            seat_travel_rms_m: (travel_sum_sq_m2 / steps).sqrt(),
+            seat_travel_peak_m: Some(travel_peak_m),
+            seat_end_stop_fraction: Some(stop_steps / steps),
+            seat_end_stop_probability: None,
         }
     }
 }

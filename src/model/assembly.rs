@@ -12,7 +12,9 @@ use super::params::{HumanLink, LinkEnd, Params, Segment, VehicleParams, HUMAN_LI
 /// Number of DOFs of the full driver–vehicle model on a rigid seat (the source's model).
 pub const N_DOF: usize = 18;
 /// The seat frame's DOF, after the driver's: present only on a suspension seat.
-pub(crate) const SEAT_FRAME: usize = N_DOF;
+pub const SEAT_FRAME: usize = N_DOF;
+/// DOFs of the model on a suspension seat: the rigid seat's and the frame.
+pub const N_DOF_SEATED: usize = SEAT_FRAME + 1;
 /// The seat frame's DOF name.
 pub(crate) const SEAT_FRAME_NAME: &str = "seat_frame";
 /// Number of wheels (road inputs).

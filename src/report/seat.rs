@@ -21,10 +21,9 @@ pub(super) fn seat(data: &Data, rides: &Rides) -> Result<Section> {
     let has = data.scenarios.first().is_some_and(|b| b.column_by_name(SEAT_FACTOR).is_some());
     let seat_factor = if has { column_f64(&data.scenarios, SEAT_FACTOR)? } else { Vec::new() };
     if !seat_factor.iter().any(|v| v.is_finite()) {
-        return Ok(section.absent_line(
-            "no SEAT values (the time paths do not give them yet; datasets written before them lack the columns): \
-             the seat not drawn",
-        ));
+        return Ok(
+            section.absent_line("no SEAT values (datasets written before them lack the columns): the seat not drawn")
+        );
     }
     let params = data.params().ok();
     let half_stroke_mm = params.as_ref().and_then(|p| p.seat.suspension()).map(|s| 500.0 * s.stroke);
@@ -53,6 +52,9 @@ pub(super) fn seat(data: &Data, rides: &Rides) -> Result<Section> {
         }),
     });
     let travel_mm: Vec<f64> = column_f64(&data.scenarios, "seat_travel_rms_m")?.iter().map(|v| 1e3 * v).collect();
+    if travel_mm.iter().all(|v| *v == 0.0) {
+        return Ok(section.absent_line("a rigid seat: no seat travel, nor its trade-off with A(8), to draw"));
+    }
     let three_sd: Vec<f64> = travel_mm.iter().map(|v| 3.0 * v).collect();
     let (bands, markers) = match half_stroke_mm {
         Some(stop) => (

@@ -77,7 +77,7 @@ pub(crate) fn fold_chunk<R: Real>(
         }
         ride.checkpoints += 1;
     }
-    for i in 0..N_AXIS {
+    for i in 0..N_AXIS_CHANNELS {
         let (t, c) = (&mut ride.axis[i], &acc.axis[i]);
         t.sum_sq = pair_add(t.sum_sq, c.sum_sq);
         t.sum_q4 = pair_add(t.sum_q4, c.sum_q4);
@@ -98,6 +98,9 @@ pub(crate) fn fold_chunk<R: Real>(
         ride.lift_off_steps[w] = pair_add(ride.lift_off_steps[w], acc.lift_off_steps[w]);
         ride.stop_steps[w] = pair_add(ride.stop_steps[w], acc.stop_steps[w]);
     }
+    ride.seat_travel_sum_sq = pair_add(ride.seat_travel_sum_sq, acc.seat_travel_sum_sq);
+    ride.seat_travel_peak = ride.seat_travel_peak.max(acc.seat_travel_peak);
+    ride.seat_stop_steps = pair_add(ride.seat_stop_steps, acc.seat_stop_steps);
     ride.steps += acc.steps;
     ride.steps_taken += acc.steps_taken;
 }
@@ -148,7 +151,7 @@ pub(crate) fn accumulate_spectra<R: Real>(
 #[derive(Debug, Clone, PartialEq)]
 pub struct RideTotals {
     /// Σ of each simulated axis's weighted dose sums.
-    pub axis: [DoseSums<f64>; N_AXIS],
+    pub axis: [DoseSums<f64>; N_AXIS_CHANNELS],
     /// Σ a² of each segment's unweighted acceleration (m²/s⁴).
     pub segment_sum_sq: [f64; N_SEG],
     /// Σ a_wf² of each sickness channel at the slow rate.
@@ -162,6 +165,11 @@ pub struct RideTotals {
     pub(crate) travel_peak: [f64; N_WHEEL],
     pub(crate) lift_off_steps: [f64; N_WHEEL],
     pub(crate) stop_steps: [f64; N_WHEEL],
+    /// The seat's Σ s² of its travel (m²), largest |s| (m) and measured steps past an end stop
+    /// (zeros on a rigid seat).
+    pub(crate) seat_travel_sum_sq: f64,
+    pub(crate) seat_travel_peak: f64,
+    pub(crate) seat_stop_steps: f64,
     /// Measured steps.
     pub steps: u64,
     /// Steps taken, settling included.
@@ -200,6 +208,9 @@ impl RideTotals {
             travel_peak: ride.travel_peak.map(|x| x.to_f64()),
             lift_off_steps: ride.lift_off_steps.map(|p| p.value()),
             stop_steps: ride.stop_steps.map(|p| p.value()),
+            seat_travel_sum_sq: ride.seat_travel_sum_sq.value(),
+            seat_travel_peak: ride.seat_travel_peak.to_f64(),
+            seat_stop_steps: ride.seat_stop_steps.value(),
             steps: ride.steps as u64,
             steps_taken: ride.steps_taken as u64,
             checkpoints: ckpts[..ride.checkpoints as usize * N_SICK]

@@ -18,14 +18,14 @@ use crate::metrics::dose::{dose_step, running_ms_step};
 /// 6 states (rw), 7 accums (rw), 8 slow_out (rw). (The shader reads 1 and 2, uniforms there,
 /// as words at these structs' offsets.)
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn integrate_main<R: Real>(
+pub(crate) fn integrate_main<R: Real, const D: usize>(
     chunk: &ChunkInfo,
     filters: &FilterBank<R>,
-    models: &[ModelCoeffs<R>],
+    models: &[ModelCoeffs<R, D>],
     scenarios: &[ScenarioParams<R>],
     cursors: &[Cursor<R>],
     road: &[[R; 4]],
-    states: &mut [ScenarioState<R>],
+    states: &mut [ScenarioState<R, D>],
     accums: &mut [ChunkAccum<R>],
     slow_out: &mut [R],
 ) {
@@ -74,13 +74,13 @@ impl<R: Real> WheelInputs<R> for RoadReader<'_, R> {
 /// coefficients are then 8 KiB instead of 34.
 #[allow(clippy::too_many_arguments)]
 #[multiversion::multiversion(targets("x86_64+avx+avx2+fma"))]
-pub(crate) fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T>(
+pub(crate) fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T, const D: usize>(
     chunk: &ChunkInfo,
     filters: &FilterBank<F>,
-    model: &ModelCoeffs<M>,
+    model: &ModelCoeffs<M, D>,
     timing: &ScenarioParams<T>,
     inputs: &impl WheelInputs<R>,
-    st: &mut ScenarioState<R>,
+    st: &mut ScenarioState<R, D>,
     acc: &mut ChunkAccum<R>,
     slow_out: &mut [R],
 ) {
@@ -104,7 +104,7 @@ pub(crate) fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T>(
         if measuring {
             acc.spine_peaks_6 += spine_peak_6;
         }
-        for i in 0..N_AXIS {
+        for i in 0..N_AXIS_CHANNELS {
             running_ms_step(&mut st.running_ms[i], filters.running_alpha.into(), weighted[i]);
             if measuring {
                 dose_step(&mut acc.axis[i], st.running_ms[i], weighted[i]);
@@ -192,15 +192,23 @@ pub(crate) struct Holding<R> {
     /// The suspension's force beyond its linear spring and damper, the stops' and the damper
     /// asymmetry's (N, pushing body corner and wheel apart positive).
     pub(crate) suspension_force: [R; N_WHEEL],
+    /// A suspension seat's travel from static, frame minus mount (m, extension positive; 0 on
+    /// a rigid seat).
+    pub(crate) seat_travel: R,
+    /// How far past an end stop the seat's travel is (m; 0 between them).
+    pub(crate) seat_stop_depth: R,
+    /// The seat's force beyond its linear spring and damper, its end stops' and its friction's
+    /// (N, pushing frame and mount apart positive).
+    pub(crate) seat_force: R,
 }
 
 /// The tyre and suspension forces of the state the step starts from. Branch-free: a tyre
 /// that keeps contact, a travel between the stops and a symmetric damper add exact zeros,
 /// so such a ride keeps the linear model's bits.
 #[inline(always)]
-pub(crate) fn road_holding<R: Arith, M: Coef<R>>(
-    model: &ModelCoeffs<M>,
-    st: &ScenarioState<R>,
+pub(crate) fn road_holding<R: Arith, M: Coef<R>, const D: usize>(
+    model: &ModelCoeffs<M, D>,
+    st: &ScenarioState<R, D>,
     q: &[R; N_WHEEL],
     qdot: &[R; N_WHEEL],
 ) -> Holding<R> {
@@ -211,7 +219,13 @@ pub(crate) fn road_holding<R: Arith, M: Coef<R>>(
         travel: [R::ZERO; N_WHEEL],
         stop_depth: [R::ZERO; N_WHEEL],
         suspension_force: [R::ZERO; N_WHEEL],
+        seat_travel: R::ZERO,
+        seat_stop_depth: R::ZERO,
+        seat_force: R::ZERO,
     };
+    if D > SEAT_FRAME_DOF {
+        seat_holding(model, st, &mut out);
+    }
     // Wheel by wheel, lane by lane within each (per wheel on whole lane values, LLVM
     // vectorised the wheels and transposed every lane bundle): a wheel's coefficients and the
     // body's motion are one value per lane.
@@ -223,7 +237,7 @@ pub(crate) fn road_holding<R: Arith, M: Coef<R>>(
     let unilateral: R = model.unilateral_tyre.into();
     let unilateral = one(&unilateral);
     let zero = <R::Scalar as Arith>::ZERO;
-    let Holding { tyre_force, contact_force, tyre_release, travel, stop_depth, suspension_force } = &mut out;
+    let Holding { tyre_force, contact_force, tyre_release, travel, stop_depth, suspension_force, .. } = &mut out;
     let (tyre_force, contact_force, tyre_release) =
         (R::flat_mut(tyre_force), R::flat_mut(contact_force), R::flat_mut(tyre_release));
     let (travel, stop_depth, suspension_force) =
@@ -267,6 +281,32 @@ pub(crate) fn road_holding<R: Arith, M: Coef<R>>(
     out
 }
 
+/// A suspension seat's travel, end stops and friction, from the state the step starts from:
+/// the stops' law is the bump stops', the friction F·tanh(ṡ/v0) opposes the travel's rate.
+#[inline(always)]
+fn seat_holding<R: Arith, M: Coef<R>, const D: usize>(
+    model: &ModelCoeffs<M, D>,
+    st: &ScenarioState<R, D>,
+    out: &mut Holding<R>,
+) {
+    let c = |x: M| -> R { x.into() };
+    let (lever, track) = (c(model.seat_mount_lever), c(model.seat_mount_track));
+    let mount = track.mul_add(st.z[ROLL_DOF], lever.mul_add(st.z[PITCH_DOF], st.z[SPRUNG_Z_DOF]));
+    let mount_rate = track.mul_add(st.v[ROLL_DOF], lever.mul_add(st.v[PITCH_DOF], st.v[SPRUNG_Z_DOF]));
+    let travel = st.z[SEAT_FRAME_DOF] - mount;
+    let travel_rate = st.v[SEAT_FRAME_DOF] - mount_rate;
+    let stop_travel = c(model.seat_stop_travel);
+    let (rate, progression) = (c(model.seat_stop_rate), c(model.seat_stop_progression));
+    let jounce = (-(travel + stop_travel)).max(R::ZERO);
+    let rebound = (travel - stop_travel).max(R::ZERO);
+    let depth = jounce + rebound;
+    let stop_force = jounce.positive_or(rate, -rate) * depth * depth / (depth + progression);
+    let friction = c(model.seat_friction) * (travel_rate * c(model.seat_friction_slope)).tanh();
+    out.seat_travel = travel;
+    out.seat_stop_depth = depth;
+    out.seat_force = stop_force - friction;
+}
+
 /// One lane value's scalars.
 #[inline(always)]
 fn one<R: Arith>(x: &R) -> &[R::Scalar] {
@@ -301,13 +341,35 @@ pub(crate) fn accumulate_holding<R: Arith>(acc: &mut ChunkAccum<R>, holding: &Ho
     for i in 0..depth.len() {
         stopped[i] += depth[i].positive_or(one, zero);
     }
+    let seat_travel = holding.seat_travel;
+    acc.seat_travel_sum_sq = seat_travel.mul_add(seat_travel, acc.seat_travel_sum_sq);
+    acc.seat_travel_peak = acc.seat_travel_peak.max(seat_travel.abs());
+    acc.seat_stop_steps += holding.seat_stop_depth.positive_or(R::ONE, R::ZERO);
 }
 
-/// Rows of K/C summed together (divides [`N_DOF`]).
+/// Rows of K/C summed together (divides [`N_DOF`]; a model of more DOFs sums its last rows
+/// in a shorter block).
 const KC_ROW_BLOCK: usize = 6;
 
-/// Rows of the gain matrix summed together (divides [`N_DOF`]).
+/// Rows of the gain matrix summed together (as [`KC_ROW_BLOCK`]).
 const GAIN_ROW_BLOCK: usize = 9;
+
+/// The rows of a `D`-row matrix in blocks of `B` from `first` to `end`: `step(first_row, rows)`
+/// for each full block, then the shorter last one where `B` does not divide `D` (its `rows`
+/// the constant D % B: a plain loop of constant trips, not an iterator, so that each block's
+/// row loop is unrolled once `D` is known).
+#[inline(always)]
+fn for_row_blocks<const B: usize, const D: usize>(mut step: impl FnMut(usize, usize)) {
+    let full = D - D % B;
+    let mut first = 0;
+    while first < full {
+        step(first, B);
+        first += B;
+    }
+    if D % B != 0 {
+        step(full, D % B);
+    }
+}
 
 /// One central-difference step with the damping on the left-hand side, in summed form:
 /// a_n = (M + CΔt/2)⁻¹ (F_n − K z_n − C v_n), v_{n+1} = v_n + a_n Δt, z_{n+1} = z_n + v_{n+1} Δt,
@@ -317,16 +379,16 @@ const GAIN_ROW_BLOCK: usize = 9;
 /// asymmetry) join F_n explicitly, from z_n and v_n.
 /// Returns the acceleration a_n and the central velocity (z_{n+1} − z_{n−1})/(2Δt).
 #[inline(always)]
-pub(crate) fn dynamics_step<R: Arith, M: Coef<R>>(
-    model: &ModelCoeffs<M>,
-    st: &mut ScenarioState<R>,
+pub(crate) fn dynamics_step<R: Arith, M: Coef<R>, const D: usize>(
+    model: &ModelCoeffs<M, D>,
+    st: &mut ScenarioState<R, D>,
     q: &[R; N_WHEEL],
     qdot: &[R; N_WHEEL],
     holding: &Holding<R>,
     accel: R,
     dt: R,
-) -> ([R; N_DOF], [R; N_DOF]) {
-    let mut residual = [R::ZERO; N_DOF];
+) -> ([R; D], [R; D]) {
+    let mut residual = [R::ZERO; D];
     let (mut bounce, mut pitch, mut roll) = (R::ZERO, R::ZERO, R::ZERO);
     for w in 0..N_WHEEL {
         let (tyre_k, tyre_c): (R, R) = (model.tyre_k[w].into(), model.tyre_c[w].into());
@@ -336,43 +398,50 @@ pub(crate) fn dynamics_step<R: Arith, M: Coef<R>>(
         pitch = model.corner_lever[w].into().mul_add(suspension, pitch);
         roll = model.corner_track[w].into().mul_add(suspension, roll);
     }
+    if D > SEAT_FRAME_DOF {
+        let seat = holding.seat_force;
+        residual[SEAT_FRAME_DOF] = seat;
+        bounce -= seat;
+        pitch = (-model.seat_mount_lever.into()).mul_add(seat, pitch);
+        roll = (-model.seat_mount_track.into()).mul_add(seat, roll);
+    }
     residual[SPRUNG_Z_DOF] = bounce;
     residual[PITCH_DOF] = model.pitch_load.into() * accel + pitch;
     residual[ROLL_DOF] = roll;
     // Rows in blocks, slot by slot: each row's sum in the same order as alone (a chain of
     // 2·ROW_NNZ multiply-adds), but a block's chains in flight together.
-    for block in (0..N_DOF).step_by(KC_ROW_BLOCK) {
+    for_row_blocks::<KC_ROW_BLOCK, D>(|block, rows| {
         let mut sums = [R::ZERO; KC_ROW_BLOCK];
-        sums.copy_from_slice(&residual[block..block + KC_ROW_BLOCK]);
+        sums[..rows].copy_from_slice(&residual[block..block + rows]);
         for slot in 0..ROW_NNZ {
-            for (b, sum) in sums.iter_mut().enumerate() {
-                let e = &model.kc[(block + b) * ROW_NNZ + slot];
+            for (b, sum) in sums[..rows].iter_mut().enumerate() {
+                let e = &model.kc[block + b][slot];
                 let col = e.col as usize;
-                if col < N_DOF {
+                if col < D {
                     let (k, c): (R, R) = (e.k.into(), e.c.into());
                     *sum = (-c).mul_add(st.v[col], (-k).mul_add(st.z[col], *sum));
                 }
             }
         }
-        residual[block..block + KC_ROW_BLOCK].copy_from_slice(&sums);
-    }
+        residual[block..block + rows].copy_from_slice(&sums[..rows]);
+    });
     // Rows in blocks, column by column: each row's sum in the same order as alone, but a
     // block's sums are in flight together instead of one add chain at a time.
-    let mut a = [R::ZERO; N_DOF];
-    for block in (0..N_DOF).step_by(GAIN_ROW_BLOCK) {
+    let mut a = [R::ZERO; D];
+    for_row_blocks::<GAIN_ROW_BLOCK, D>(|block, rows| {
         let mut sums = [R::ZERO; GAIN_ROW_BLOCK];
         for (j, r) in residual.iter().enumerate() {
-            for (b, sum) in sums.iter_mut().enumerate() {
-                let gain: R = model.gain[(block + b) * N_DOF + j].into();
+            for (b, sum) in sums[..rows].iter_mut().enumerate() {
+                let gain: R = model.gain[block + b][j].into();
                 *sum = gain.mul_add(*r, *sum);
             }
         }
-        a[block..block + GAIN_ROW_BLOCK].copy_from_slice(&sums);
-    }
+        a[block..block + rows].copy_from_slice(&sums[..rows]);
+    });
     // Lane by lane along the arrays (Δt is every lane's).
     let half = R::Scalar::from_f64(0.5);
     let dt = R::flat(std::slice::from_ref(&dt))[0];
-    let mut vel = [R::ZERO; N_DOF];
+    let mut vel = [R::ZERO; D];
     let (accel, vel_out) = (R::flat(&a), R::flat_mut(&mut vel));
     let (v, z) = (R::flat_mut(&mut st.v), R::flat_mut(&mut st.z));
     for i in 0..accel.len() {
@@ -384,19 +453,19 @@ pub(crate) fn dynamics_step<R: Arith, M: Coef<R>>(
     (a, vel)
 }
 
-/// Every simulated axis from the step's motion, in [`SIMULATED_AXES`] order: each axis's
-/// terms (accelerations `a`, displacements `z` at the step's start, squared mean rates
+/// Every weighted channel from the step's motion (the [`SIMULATED_AXES`], then the floor):
+/// each channel's terms (accelerations `a`, displacements `z` at the step's start, squared mean rates
 /// `vel`) in the model's [`AxisTerm`]s (the padding after them skipped); the x axes add the
 /// vehicle's longitudinal acceleration `accel`.
 #[inline(always)]
-pub(crate) fn iso_axes<R: Arith, M: Coef<R>>(
-    model: &ModelCoeffs<M>,
-    a: &[R; N_DOF],
-    vel: &[R; N_DOF],
-    z: &[R; N_DOF],
+pub(crate) fn iso_axes<R: Arith, M: Coef<R>, const D: usize>(
+    model: &ModelCoeffs<M, D>,
+    a: &[R; D],
+    vel: &[R; D],
+    z: &[R; D],
     accel: R,
-) -> [R; N_AXIS] {
-    let mut out = [R::ZERO; N_AXIS];
+) -> [R; N_AXIS_CHANNELS] {
+    let mut out = [R::ZERO; N_AXIS_CHANNELS];
     for (i, axis) in out.iter_mut().enumerate() {
         for term in &model.axis_terms[i * AXIS_TERMS..i * AXIS_TERMS + model.axis_term_count[i] as usize] {
             let d = term.dof as usize;
@@ -413,13 +482,13 @@ pub(crate) fn iso_axes<R: Arith, M: Coef<R>>(
 /// Comfort weighting of every simulated axis (its sections in cascade; the identity padding
 /// after them is skipped).
 #[inline(always)]
-pub(crate) fn weight_axes<R: Arith, F: Coef<R>>(
+pub(crate) fn weight_axes<R: Arith, F: Coef<R>, const D: usize>(
     filters: &FilterBank<F>,
-    st: &mut ScenarioState<R>,
-    axes: &[R; N_AXIS],
-) -> [R; N_AXIS] {
-    let mut out = [R::ZERO; N_AXIS];
-    for i in 0..N_AXIS {
+    st: &mut ScenarioState<R, D>,
+    axes: &[R; N_AXIS_CHANNELS],
+) -> [R; N_AXIS_CHANNELS] {
+    let mut out = [R::ZERO; N_AXIS_CHANNELS];
+    for i in 0..N_AXIS_CHANNELS {
         let range = i * SECTIONS..i * SECTIONS + filters.axis_sections[i] as usize;
         out[i] = cascade_step(&filters.axis[range.clone()], &mut st.axis_filter[range], axes[i]);
     }
@@ -430,9 +499,9 @@ pub(crate) fn weight_axes<R: Arith, F: Coef<R>>(
 /// the largest value of each positive half-cycle, returned as A⁶ at the step the response
 /// falls back to ≤ 0 (0 at every other step).
 #[inline(always)]
-pub(crate) fn spinal_response<R: Arith, F: Coef<R>>(
+pub(crate) fn spinal_response<R: Arith, F: Coef<R>, const D: usize>(
     filters: &FilterBank<F>,
-    st: &mut ScenarioState<R>,
+    st: &mut ScenarioState<R, D>,
     seat_z: R,
 ) -> R {
     let response = cascade_step(&filters.spine, &mut st.spine_filter, seat_z);
@@ -442,13 +511,14 @@ pub(crate) fn spinal_response<R: Arith, F: Coef<R>>(
     response.positive_or(R::ZERO, cube * cube)
 }
 
-/// Anti-alias low-pass of the slow channels, every step: segments, bounce, pitch, roll and
-/// the seat's fore-aft axis `seat_x`.
+/// Anti-alias low-pass of the slow channels, every step: segments, bounce, pitch, roll, the
+/// seat's fore-aft axis `seat_x` and, on a suspension seat, the seat frame (the last channel,
+/// left at 0 on a rigid seat).
 #[inline(always)]
-pub(crate) fn slow_channels<R: Arith, F: Coef<R>>(
+pub(crate) fn slow_channels<R: Arith, F: Coef<R>, const D: usize>(
     filters: &FilterBank<F>,
-    st: &mut ScenarioState<R>,
-    a: &[R; N_DOF],
+    st: &mut ScenarioState<R, D>,
+    a: &[R; D],
     seat_x: R,
 ) -> [R; N_SLOW] {
     let mut inputs = [R::ZERO; N_SLOW];
@@ -457,8 +527,12 @@ pub(crate) fn slow_channels<R: Arith, F: Coef<R>>(
     inputs[SLOW_PITCH] = a[PITCH_DOF];
     inputs[SLOW_ROLL] = a[ROLL_DOF];
     inputs[SLOW_SEAT_X] = seat_x;
+    let channels = if D > SEAT_FRAME_DOF { N_SLOW } else { SLOW_SEAT_FRAME };
+    if D > SEAT_FRAME_DOF {
+        inputs[SLOW_SEAT_FRAME] = a[SEAT_FRAME_DOF];
+    }
     let mut out = [R::ZERO; N_SLOW];
-    for c in 0..N_SLOW {
+    for c in 0..channels {
         out[c] = cascade_step(&filters.anti_alias, &mut st.slow_filter[c * 2..c * 2 + 2], inputs[c]);
     }
     out
@@ -468,10 +542,10 @@ pub(crate) fn slow_channels<R: Arith, F: Coef<R>>(
 /// back z, feet z, rx, ry, then seat fore-aft), each channel's input the model's
 /// [`SlowTerm`]s of the slow channels.
 #[inline(always)]
-pub(crate) fn weight_sickness<R: Arith, F: Coef<R>, M: Coef<R>>(
+pub(crate) fn weight_sickness<R: Arith, F: Coef<R>, M: Coef<R>, const D: usize>(
     filters: &FilterBank<F>,
-    st: &mut ScenarioState<R>,
-    model: &ModelCoeffs<M>,
+    st: &mut ScenarioState<R, D>,
+    model: &ModelCoeffs<M, D>,
     slow: &[R; N_SLOW],
 ) -> [R; N_SICK] {
     let mut inputs = [R::ZERO; N_SICK];

@@ -10,9 +10,11 @@ use crate::dsp::psd::Welch;
 use crate::dsp::real::Real;
 use crate::error::{Error, Result};
 use crate::metrics::comfort::IsoAxis;
+use crate::metrics::dose::DoseValues;
 use crate::metrics::holding::RoadHolding;
 use crate::metrics::organs::{organ_exposures, OrganTable};
 use crate::metrics::ride::{DosePoint, RideMetrics, SegmentSpectra};
+use crate::metrics::seat::SeatRide;
 use crate::metrics::sickness::{msdv_from_sum_sq, MsdvTotal};
 use crate::metrics::spine::{SpinalDose, WorkingLife};
 
@@ -74,14 +76,15 @@ pub(crate) fn drive<R: Real, I: Integrator<R>>(
     Ok(totals)
 }
 
-/// The CPU path: [`integrate_main`] and the accumulate pass over host memory.
-pub struct CpuIntegrator<'a, R: Real> {
+/// The CPU path: [`integrate_main`] and the accumulate pass over host memory, for models of
+/// `D` DOFs.
+pub struct CpuIntegrator<'a, R: Real, const D: usize = N_DOF> {
     pub(crate) filters: &'a FilterBank<R>,
-    pub(crate) models: &'a [ModelCoeffs<R>],
+    pub(crate) models: &'a [ModelCoeffs<R, D>],
     pub(crate) scenarios: Vec<ScenarioParams<R>>,
     pub(crate) road: &'a [[R; 4]],
     /// Each scenario's state after the last chunk.
-    pub states: Vec<ScenarioState<R>>,
+    pub states: Vec<ScenarioState<R, D>>,
     /// The last chunk's sums and slow samples (tests compare them with the GPU's).
     pub accums: Vec<ChunkAccum<R>>,
     /// The last chunk's slow samples of the segment channels, `[scenario][sample][segment]`.
@@ -89,15 +92,15 @@ pub struct CpuIntegrator<'a, R: Real> {
     pub(crate) store: RideStore<R>,
 }
 
-impl<'a, R: Real> CpuIntegrator<'a, R> {
+impl<'a, R: Real, const D: usize> CpuIntegrator<'a, R, D> {
     /// A CPU integrator of `scenarios` from `states` on `models`, `filters` and `road`, folding
     /// each chunk into `store`.
     pub fn new(
         filters: &'a FilterBank<R>,
-        models: &'a [ModelCoeffs<R>],
+        models: &'a [ModelCoeffs<R, D>],
         scenarios: Vec<ScenarioParams<R>>,
         road: &'a [[R; 4]],
-        states: Vec<ScenarioState<R>>,
+        states: Vec<ScenarioState<R, D>>,
         store: RideStore<R>,
     ) -> Self {
         let n = scenarios.len();
@@ -115,7 +118,7 @@ impl<'a, R: Real> CpuIntegrator<'a, R> {
     }
 }
 
-impl<R: Real> Integrator<R> for CpuIntegrator<'_, R> {
+impl<R: Real, const D: usize> Integrator<R> for CpuIntegrator<'_, R, D> {
     fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<R>]) -> Result<()> {
         integrate_main(
             chunk,
@@ -162,8 +165,8 @@ impl RideFinish<'_> {
         DosePoint::new(t_s, self.msdv_total.of(self.msdv_axis(sums)), msdv_from_sum_sq(sums[seat_z], self.slow_dt_s))
     }
 
-    /// The ride's metrics; `model` its design point's coefficients (the static tyre loads).
-    pub(crate) fn metrics(&self, totals: RideTotals, organs: &OrganTable, model: &ModelCoeffs<f64>) -> RideMetrics {
+    /// The ride's metrics; `static_load` its design point's static tyre loads (N).
+    pub(crate) fn metrics(&self, totals: RideTotals, organs: &OrganTable, static_load: &[f64; N_WHEEL]) -> RideMetrics {
         let measured_s = totals.steps as f64 * self.dt_s;
         let ckpt_s = self.ckpt_steps as f64 * self.dt_s;
         let mut dose: Vec<DosePoint> = totals
@@ -175,8 +178,17 @@ impl RideFinish<'_> {
         if dose.last().is_none_or(|d| (d.t_s - measured_s).abs() > 0.5 * self.dt_s) {
             dose.push(self.dose_point(measured_s, &totals.sickness_sum_sq));
         }
-        let axis =
+        let axis: Vec<(IsoAxis, DoseValues)> =
             SIMULATED_AXES.iter().zip(&totals.axis).map(|(a, s)| (*a, s.values(totals.steps, self.dt_s))).collect();
+        let seat_z = axis.iter().find(|(a, _)| *a == IsoAxis::SeatZ).map_or(f64::NAN, |(_, v)| v.rms);
+        let seat = SeatRide::from_time(
+            seat_z,
+            totals.axis[CHANNEL_FLOOR_Z].values(totals.steps, self.dt_s).rms,
+            totals.seat_travel_sum_sq,
+            totals.seat_travel_peak,
+            totals.seat_stop_steps,
+            totals.steps,
+        );
         let msdv_axis = self.msdv_axis(&totals.sickness_sum_sq);
         let segment_rms: Vec<f64> =
             totals.segment_sum_sq.iter().map(|s| (s / totals.steps.max(1) as f64).sqrt()).collect();
@@ -194,8 +206,9 @@ impl RideFinish<'_> {
                 &totals.lift_off_steps,
                 &totals.stop_steps,
                 totals.steps,
-                &model.static_load,
+                static_load,
             )),
+            seat: Some(seat),
             ..RideMetrics::from_parts(measured_s, axis, msdv_axis, self.msdv_total, segment_rms, exposures, dose)
         }
     }

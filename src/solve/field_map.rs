@@ -18,19 +18,21 @@ fn each_pair<A: Copy, B, const K: usize, const N: usize>(
     std::array::from_fn(|i| [0, 1].map(|j| f(arrays.map(|a| a[i][j]))))
 }
 
-impl<R: Copy> ModelCoeffs<R> {
+impl<R: Copy, const D: usize> ModelCoeffs<R, D> {
     /// One set of coefficients from N: each scalar field `f` of the N values, each index field
     /// (K and C columns, axis DOFs, slow channels, term counts) the first's, so the N must
     /// share one sparsity pattern.
-    pub(crate) fn zip_map<S, const N: usize>(sets: [&Self; N], f: impl Fn([R; N]) -> S) -> ModelCoeffs<S> {
+    pub(crate) fn zip_map<S, const N: usize>(sets: [&Self; N], f: impl Fn([R; N]) -> S) -> ModelCoeffs<S, D> {
         let f = &f;
         let first = sets[0];
         ModelCoeffs {
-            gain: each(sets.map(|m| &m.gain), f),
-            kc: std::array::from_fn(|i| KcEntry {
-                col: first.kc[i].col,
-                k: f(sets.map(|m| m.kc[i].k)),
-                c: f(sets.map(|m| m.kc[i].c)),
+            gain: std::array::from_fn(|i| each(sets.map(|m| &m.gain[i]), f)),
+            kc: std::array::from_fn(|i| {
+                std::array::from_fn(|j| KcEntry {
+                    col: first.kc[i][j].col,
+                    k: f(sets.map(|m| m.kc[i][j].k)),
+                    c: f(sets.map(|m| m.kc[i][j].c)),
+                })
             }),
             tyre_k: each(sets.map(|m| &m.tyre_k), f),
             tyre_c: each(sets.map(|m| &m.tyre_c), f),
@@ -57,14 +59,21 @@ impl<R: Copy> ModelCoeffs<R> {
             rebound_stop_progression: each(sets.map(|m| &m.rebound_stop_progression), f),
             damper_asymmetry: each(sets.map(|m| &m.damper_asymmetry), f),
             unilateral_tyre: f(sets.map(|m| m.unilateral_tyre)),
+            seat_mount_lever: f(sets.map(|m| m.seat_mount_lever)),
+            seat_mount_track: f(sets.map(|m| m.seat_mount_track)),
+            seat_stop_travel: f(sets.map(|m| m.seat_stop_travel)),
+            seat_stop_rate: f(sets.map(|m| m.seat_stop_rate)),
+            seat_stop_progression: f(sets.map(|m| m.seat_stop_progression)),
+            seat_friction: f(sets.map(|m| m.seat_friction)),
+            seat_friction_slope: f(sets.map(|m| m.seat_friction_slope)),
         }
     }
 }
 
-impl<R: Copy> ScenarioState<R> {
+impl<R: Copy, const D: usize> ScenarioState<R, D> {
     /// One state from N: each scalar field `f` of the N values, the step counter the first's
     /// (the N are at one step).
-    pub(crate) fn zip_map<S, const N: usize>(states: [&Self; N], f: impl Fn([R; N]) -> S) -> ScenarioState<S> {
+    pub(crate) fn zip_map<S, const N: usize>(states: [&Self; N], f: impl Fn([R; N]) -> S) -> ScenarioState<S, D> {
         let f = &f;
         ScenarioState {
             z: each(states.map(|s| &s.z), f),
@@ -101,6 +110,9 @@ impl<R: Copy> ChunkAccum<R> {
             travel_peak: each(sums.map(|a| &a.travel_peak), f),
             lift_off_steps: each(sums.map(|a| &a.lift_off_steps), f),
             stop_steps: each(sums.map(|a| &a.stop_steps), f),
+            seat_travel_sum_sq: f(sums.map(|a| a.seat_travel_sum_sq)),
+            seat_travel_peak: f(sums.map(|a| a.seat_travel_peak)),
+            seat_stop_steps: f(sums.map(|a| a.seat_stop_steps)),
             steps: sums[0].steps,
             slow_samples: sums[0].slow_samples,
             ckpt_hit: sums[0].ckpt_hit,
@@ -135,6 +147,10 @@ mod tests {
         assert_eq!(bytes_of(&ScenarioState::zip_map([&s], |[x]| x)), bytes_of(&s));
         let a: ChunkAccum<f32> = distinct(0.0);
         assert_eq!(bytes_of(&ChunkAccum::zip_map([&a], |[x]| x)), bytes_of(&a));
+        let m: ModelCoeffs<f32, N_DOF_SEATED> = distinct(0.0);
+        assert_eq!(bytes_of(&ModelCoeffs::zip_map([&m], |[x]| x)), bytes_of(&m));
+        let s: ScenarioState<f32, N_DOF_SEATED> = distinct(0.0);
+        assert_eq!(bytes_of(&ScenarioState::zip_map([&s], |[x]| x)), bytes_of(&s));
     }
 
     #[test]
@@ -151,7 +167,7 @@ mod tests {
         // Four rides of one pattern: the same index fields, every scalar its own per ride.
         let rides: [ModelCoeffs<f64>; 4] =
             std::array::from_fn(|l| ModelCoeffs::zip_map([&base], |[x]| x as f64 + 1e5 * l as f64));
-        let Some(LaneModel::PerLane(packed)) = pack_models::<f32, 4>(&rides.each_ref()) else {
+        let Some(LaneModel::PerLane(packed)) = pack_models::<f32, 4, N_DOF>(&rides.each_ref()) else {
             panic!("four distinct rides of one pattern pack lane by lane");
         };
         for (l, ride) in rides.iter().enumerate() {

@@ -33,49 +33,125 @@ pub(crate) const DEFAULT_WORKGROUP_SIZE: u32 = 64;
 /// Bytes of the integrate pass's model uniform (`MODELS_VEC4S` × 16 in the shader): 64 KiB,
 /// the least uniform binding every adapter offers.
 pub const MODELS_UNIFORM_BYTES: usize = 1 << 16;
-/// Most design points a batch may hold for its models to be read from the uniform; a batch of
-/// more reads them from storage ([`integrate_source`]).
-pub const MAX_UNIFORM_MODELS: usize = MODELS_UNIFORM_BYTES / std::mem::size_of::<ModelCoeffs<f32>>();
+/// Most design points of a rigid seat a batch may hold for its models to be read from the
+/// uniform; a batch of more reads them from storage ([`integrate_source`]).
+pub const MAX_UNIFORM_MODELS: usize = uniform_models::<N_DOF>();
+
+/// Most design points of `D` DOFs the model uniform holds.
+pub const fn uniform_models<const D: usize>() -> usize {
+    MODELS_UNIFORM_BYTES / std::mem::size_of::<ModelCoeffs<f32, D>>()
+}
 /// The integrate pass's model binding as written, a uniform, and as compiled for a batch of more
 /// design points than it holds: read-only storage of the same words, read the same way.
 const MODELS_AS_UNIFORM: &str = "var<uniform> models: array<vec4<u32>, MODELS_VEC4S>;";
 const MODELS_AS_STORAGE: &str = "var<storage, read> models: array<vec4<u32>>;";
 
-/// Whether a batch of `models` design points reads them from the model uniform.
-fn models_in_uniform(models: usize) -> bool {
-    models <= MAX_UNIFORM_MODELS
+/// Whether a batch of `models` design points of `D` DOFs reads them from the model uniform.
+fn models_in_uniform<const D: usize>(models: usize) -> bool {
+    models <= uniform_models::<D>()
 }
 
-/// The integrate pass for a batch of `models` design points.
-pub fn integrate_source(models: usize) -> std::borrow::Cow<'static, str> {
-    if models_in_uniform(models) {
-        INTEGRATE_WGSL.into()
-    } else {
-        INTEGRATE_WGSL.replace(MODELS_AS_UNIFORM, MODELS_AS_STORAGE).into()
+/// Each member of `ModelCoeffs<f32, D>` by name, with its byte offset, in declaration order
+/// (the shader's struct and its uniform word offsets are held to these).
+pub fn model_coeffs_members<const D: usize>() -> Vec<(String, u32)> {
+    macro_rules! members {
+        ($($field:ident),*) => {
+            vec![$((stringify!($field).to_string(), std::mem::offset_of!(ModelCoeffs<f32, D>, $field) as u32)),*]
+        };
     }
+    members!(
+        gain,
+        kc,
+        tyre_k,
+        tyre_c,
+        axis_terms,
+        sickness_terms,
+        axis_term_count,
+        pitch_load,
+        static_load,
+        corner_lever,
+        corner_track,
+        jounce_travel,
+        rebound_travel,
+        jounce_stop_rate,
+        jounce_stop_progression,
+        rebound_stop_rate,
+        rebound_stop_progression,
+        damper_asymmetry,
+        unilateral_tyre,
+        seat_mount_lever,
+        seat_mount_track,
+        seat_stop_travel,
+        seat_stop_rate,
+        seat_stop_progression,
+        seat_friction,
+        seat_friction_slope
+    )
+}
+
+/// The word offset of each member of `ModelCoeffs<f32, D>` by the name of its shader constant
+/// (`MODEL_GAIN` …), and the words of one model (`MODEL_WORDS`).
+fn model_word_offsets<const D: usize>() -> Vec<(String, usize)> {
+    let words = std::mem::size_of::<ModelCoeffs<f32, D>>() as u32;
+    model_coeffs_members::<D>()
+        .into_iter()
+        .chain([("words".to_string(), words)])
+        .map(|(name, bytes)| (format!("MODEL_{}", name.to_uppercase()), bytes as usize / 4))
+        .collect()
+}
+
+/// The integrate pass for a batch of `models` design points of `D` DOFs. The shader as written
+/// is the rigid seat's; for another DOF count its `N_DOF` and its model word offsets are
+/// rewritten from the layout (every `MODEL_*` constant must be one of the layout's).
+pub fn integrate_source<const D: usize>(models: usize) -> std::borrow::Cow<'static, str> {
+    let mut source: std::borrow::Cow<'static, str> = INTEGRATE_WGSL.into();
+    if D != N_DOF {
+        let offsets = model_word_offsets::<D>();
+        let rewrite = |line: &str| -> String {
+            let Some(name) = line.strip_prefix("const ").and_then(|l| l.split(':').next()) else {
+                return line.to_string();
+            };
+            let value = match name {
+                "N_DOF" => Some(D),
+                _ if name.starts_with("MODEL_") => {
+                    let found = offsets.iter().find(|(n, _)| n == name);
+                    Some(found.unwrap_or_else(|| panic!("shader constant {name} is no member of ModelCoeffs")).1)
+                }
+                _ => None,
+            };
+            value.map_or_else(|| line.to_string(), |v| format!("const {name}: u32 = {v}u;"))
+        };
+        source = source.lines().map(rewrite).collect::<Vec<_>>().join("\n").into();
+    }
+    if !models_in_uniform::<D>(models) {
+        source = source.replace(MODELS_AS_UNIFORM, MODELS_AS_STORAGE).into();
+    }
+    source
 }
 
 /// Bytes of the integrate pass's filter uniform (`FILTERS_VEC4S` × 16): the filter bank
 /// rounded up to whole 16-byte rows.
 pub const FILTERS_UNIFORM_BYTES: usize = std::mem::size_of::<FilterBank<f32>>().div_ceil(16) * 16;
-/// Steps per dispatch on a software adapter (a quarter of what lavapipe's loop cap allows).
-pub(crate) const SOFTWARE_DISPATCH_STEPS: u32 = 250;
+/// Steps per dispatch on a software adapter, with room under lavapipe's loop cap (the loops of
+/// twelve weighted channels are not all unrolled there).
+pub(crate) const SOFTWARE_DISPATCH_STEPS: u32 = 100;
 
 /// An adapter, its device and the compiled pipeline.
 pub struct GpuContext {
     pub(crate) device: wgpu::Device,
     pub(crate) queue: wgpu::Queue,
-    /// The integrate pass with its models in a uniform; with them in storage, compiled the first
-    /// time a batch has more than [`MAX_UNIFORM_MODELS`] design points.
+    /// The integrate pass of a rigid seat with its models in a uniform; the others (in storage,
+    /// for a batch of more than [`MAX_UNIFORM_MODELS`] design points, and a suspension seat's),
+    /// compiled the first time a batch needs them: `integrate_pass`.
     integrate: Pass,
-    integrate_storage_models: std::sync::OnceLock<Pass>,
+    integrate_variants: [std::sync::OnceLock<Pass>; 3],
     /// Invocations per workgroup the integrate pass was compiled with.
     workgroup_size: u32,
     accumulate: Pass,
     pub(crate) info: wgpu::AdapterInfo,
     pub(crate) limits: wgpu::Limits,
     /// Most steps one dispatch advances: software rasterisers cap the iterations of loops
-    /// they do not unroll (lavapipe: 65 535 per dispatch, about 66 per step of this shader).
+    /// they do not unroll (lavapipe: 65 535 per dispatch).
     pub(crate) max_dispatch_steps: u32,
 }
 
@@ -137,7 +213,7 @@ impl GpuContext {
         .map_err(|e| Error::failed(format!("GPU adapter {}: cannot open a device: {e}", info.name)))?;
         let (integrate, accumulate) = compiled(&device, &info, || {
             // Bindings in shader order: uniforms, then read-only storage, then read-write storage.
-            let integrate = compile_integrate(&device, 1, DEFAULT_WORKGROUP_SIZE);
+            let integrate = compile_integrate::<N_DOF>(&device, 1, DEFAULT_WORKGROUP_SIZE);
             (integrate, Pass::new(&device, "accumulate", ACCUMULATE_WGSL, [1, 4, 4], &[], None))
         })?;
         let max_dispatch_steps =
@@ -146,7 +222,7 @@ impl GpuContext {
             device,
             queue,
             integrate,
-            integrate_storage_models: std::sync::OnceLock::new(),
+            integrate_variants: Default::default(),
             workgroup_size: DEFAULT_WORKGROUP_SIZE,
             accumulate,
             info,
@@ -155,16 +231,22 @@ impl GpuContext {
         })
     }
 
-    /// The integrate pass for a batch of `models` design points.
-    fn integrate_pass(&self, models: usize) -> Result<&Pass> {
-        if models_in_uniform(models) {
-            return Ok(&self.integrate);
-        }
-        if let Some(pass) = self.integrate_storage_models.get() {
+    /// The integrate pass for a batch of `models` design points of `D` DOFs.
+    fn integrate_pass<const D: usize>(&self, models: usize) -> Result<&Pass> {
+        let in_uniform = models_in_uniform::<D>(models);
+        let variant = match (D == N_DOF, in_uniform) {
+            (true, true) => return Ok(&self.integrate),
+            (true, false) => 0,
+            (false, true) => 1,
+            (false, false) => 2,
+        };
+        let slot = &self.integrate_variants[variant];
+        if let Some(pass) = slot.get() {
             return Ok(pass);
         }
-        let pass = compiled(&self.device, &self.info, || compile_integrate(&self.device, models, self.workgroup_size))?;
-        Ok(self.integrate_storage_models.get_or_init(|| pass))
+        let size = self.workgroup_size;
+        let pass = compiled(&self.device, &self.info, || compile_integrate::<D>(&self.device, models, size))?;
+        Ok(slot.get_or_init(|| pass))
     }
 
     /// Invocations per workgroup of the integrate pass.
@@ -182,8 +264,8 @@ impl GpuContext {
                 self.info.name
             )));
         }
-        self.integrate = compiled(&self.device, &self.info, || compile_integrate(&self.device, 1, size))?;
-        self.integrate_storage_models = std::sync::OnceLock::new();
+        self.integrate = compiled(&self.device, &self.info, || compile_integrate::<N_DOF>(&self.device, 1, size))?;
+        self.integrate_variants = Default::default();
         self.workgroup_size = size;
         Ok(())
     }
@@ -215,12 +297,14 @@ fn compiled<T>(device: &wgpu::Device, adapter: &wgpu::AdapterInfo, build: impl F
     }
 }
 
-/// The integrate pass for a batch of `models` design points, `size` invocations per workgroup.
-fn compile_integrate(device: &wgpu::Device, models: usize, size: u32) -> Pass {
-    let uniforms = if models_in_uniform(models) { 3 } else { 2 };
+/// The integrate pass for a batch of `models` design points of `D` DOFs, `size` invocations
+/// per workgroup.
+fn compile_integrate<const D: usize>(device: &wgpu::Device, models: usize, size: u32) -> Pass {
+    let uniforms = if models_in_uniform::<D>(models) { 3 } else { 2 };
     let counts = [uniforms, 6 - uniforms, 3];
     let window = Some(std::mem::size_of::<ChunkInfo>() as u64);
-    Pass::new(device, "integrate", &integrate_source(models), counts, &[("WORKGROUP_SIZE", size as f64)], window)
+    let source = integrate_source::<D>(models);
+    Pass::new(device, "integrate", &source, counts, &[("WORKGROUP_SIZE", size as f64)], window)
 }
 
 /// One compute pipeline: its uniforms first, then its read-only, then its read-write storage.
@@ -489,13 +573,13 @@ impl<'a> GpuIntegrator<'a> {
     /// `info` sizes the rides' buffers (its row width is set here), `bins` are the PSD bins
     /// each channel keeps; `tables` are [`spectrum_tables`] of the plan's Welch estimator.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    pub fn new<const D: usize>(
         ctx: &'a GpuContext,
         filters: &FilterBank<f32>,
-        models: &[ModelCoeffs<f32>],
+        models: &[ModelCoeffs<f32, D>],
         scenarios: &[ScenarioParams<f32>],
         road: RoadBuffer<'_>,
-        states: &[ScenarioState<f32>],
+        states: &[ScenarioState<f32, D>],
         info: AccumulateInfo,
         bins: &[BinRange; N_SEG],
         tables: &[f32],
@@ -518,8 +602,8 @@ impl<'a> GpuIntegrator<'a> {
         let info_buf = uniform(ctx, "accumulate info", std::mem::size_of::<AccumulateInfo>() as u64);
         ctx.queue.write_buffer(&info_buf, 0, bytemuck::bytes_of(&info));
         let filters_buf = uniform_init(ctx, "filters", bytemuck::bytes_of(filters), FILTERS_UNIFORM_BYTES)?;
-        let integrate = ctx.integrate_pass(models.len())?;
-        let models_buf = if models_in_uniform(models.len()) {
+        let integrate = ctx.integrate_pass::<D>(models.len())?;
+        let models_buf = if models_in_uniform::<D>(models.len()) {
             uniform_init(ctx, "models", bytemuck::cast_slice(models), MODELS_UNIFORM_BYTES)?
         } else {
             storage(ctx, "models", Init::Bytes(bytemuck::cast_slice(models)), false)?
@@ -593,7 +677,7 @@ impl<'a> GpuIntegrator<'a> {
     }
 
     /// Copy the scenarios' states back (tests compare them with the CPU twin's).
-    pub fn read_states(&self) -> Result<Vec<ScenarioState<f32>>> {
+    pub fn read_states<const D: usize>(&self) -> Result<Vec<ScenarioState<f32, D>>> {
         let mut out = vec![ScenarioState::zeroed(); self.n];
         self.read(&self.state_buf, &mut out)?;
         Ok(out)

@@ -119,19 +119,21 @@ impl<T: Real, const N: usize> WheelInputs<Lanes<T, N>> for LaneRoads<'_, T, N> {
 
 /// A bundle's model: one set of scalars where every lane is the same design point (1/N of
 /// the bytes, broadcast), else each lane's own.
-pub(super) enum LaneModel<T, const N: usize> {
-    Shared(Box<ModelCoeffs<T>>),
-    PerLane(Box<ModelCoeffs<Lanes<T, N>>>),
+pub(super) enum LaneModel<T, const N: usize, const D: usize> {
+    Shared(Box<ModelCoeffs<T, D>>),
+    PerLane(Box<ModelCoeffs<Lanes<T, N>, D>>),
 }
 
 /// One bundle's coefficients, or `None` where the lanes' K and C patterns differ.
-pub(super) fn pack_models<T: Real, const N: usize>(models: &[&ModelCoeffs<f64>; N]) -> Option<LaneModel<T, N>> {
+pub(super) fn pack_models<T: Real, const N: usize, const D: usize>(
+    models: &[&ModelCoeffs<f64, D>; N],
+) -> Option<LaneModel<T, N, D>> {
     let first = models[0];
     if models.iter().all(|m| *m == first) {
         return Some(LaneModel::Shared(Box::new(first.cast())));
     }
-    let same_pattern = |m: &ModelCoeffs<f64>| {
-        m.kc.iter().zip(&first.kc).all(|(a, b)| a.col == b.col)
+    let same_pattern = |m: &ModelCoeffs<f64, D>| {
+        m.kc.as_flattened().iter().zip(first.kc.as_flattened()).all(|(a, b)| a.col == b.col)
             && m.axis_terms.iter().zip(&first.axis_terms).all(|(a, b)| a.dof == b.dof)
             && m.sickness_terms.iter().zip(&first.sickness_terms).all(|(a, b)| a.channel == b.channel)
             && m.axis_term_count == first.axis_term_count
@@ -144,7 +146,9 @@ pub(super) fn pack_models<T: Real, const N: usize>(models: &[&ModelCoeffs<f64>; 
 }
 
 /// N scenarios' states in lanes (their step counters must agree).
-fn pack_states<T: Real, const N: usize>(lanes: &[&ScenarioState<f64>; N]) -> ScenarioState<Lanes<T, N>> {
+fn pack_states<T: Real, const N: usize, const D: usize>(
+    lanes: &[&ScenarioState<f64, D>; N],
+) -> ScenarioState<Lanes<T, N>, D> {
     ScenarioState::zip_map(*lanes, |xs| Lanes(xs.map(T::from_f64)))
 }
 
@@ -153,12 +157,13 @@ fn lane_accum<T: Real, const N: usize>(acc: &ChunkAccum<Lanes<T, N>>, l: usize) 
     ChunkAccum::zip_map([acc], |[x]| x.lane(l))
 }
 
-/// Up to N scenarios with a common timing, advanced in lanes at precision T, each reading its
-/// road through a window that the host refills every chunk from the road's streamed blocks.
-pub(crate) struct LaneIntegrator<'a, 's, T: Real, const N: usize> {
+/// Up to N scenarios with a common timing and a model of `D` DOFs, advanced in lanes at
+/// precision T, each reading its road through a window that the host refills every chunk from
+/// the road's streamed blocks.
+pub(crate) struct LaneIntegrator<'a, 's, T: Real, const N: usize, const D: usize> {
     /// The same for every lane (one time step): read as scalars and broadcast.
     filters: FilterBank<T>,
-    model: LaneModel<T, N>,
+    model: LaneModel<T, N, D>,
     scenarios: [ScenarioParams<T>; N],
     roads: &'s RoadSet,
     keys: [usize; N],
@@ -167,7 +172,7 @@ pub(crate) struct LaneIntegrator<'a, 's, T: Real, const N: usize> {
     /// Where blocks ahead of the lanes are queued for generation, and the last one queued per lane.
     prefetch: Option<&'a rayon::Scope<'s>>,
     prefetched: [u64; N],
-    state: Box<ScenarioState<Lanes<T, N>>>,
+    state: Box<ScenarioState<Lanes<T, N>, D>>,
     acc: Box<ChunkAccum<Lanes<T, N>>>,
     slow_lanes: Vec<Lanes<T, N>>,
     n: usize,
@@ -177,21 +182,21 @@ pub(crate) struct LaneIntegrator<'a, 's, T: Real, const N: usize> {
 }
 
 /// One ride of a bundle.
-pub(crate) struct LaneRide<'m> {
-    pub(crate) model: &'m ModelCoeffs<f64>,
+pub(crate) struct LaneRide<'m, const D: usize> {
+    pub(crate) model: &'m ModelCoeffs<f64, D>,
     pub(crate) params: ScenarioParams<f64>,
     /// Its road: an index into the road set.
     pub(crate) road: usize,
-    pub(crate) initial: ScenarioState<f64>,
+    pub(crate) initial: ScenarioState<f64, D>,
 }
 
-impl<'a, 's, T: Real, const N: usize> LaneIntegrator<'a, 's, T, N> {
+impl<'a, 's, T: Real, const N: usize, const D: usize> LaneIntegrator<'a, 's, T, N, D> {
     /// `rides`: 1 to N scenarios on `roads`. `None` where their timings or K/C patterns
     /// differ (they cannot share lanes).
     /// With `prefetch`, the block after each lane's window is generated ahead on a free thread.
     pub(crate) fn new(
         filters: &FilterBank<f64>,
-        rides: &[LaneRide],
+        rides: &[LaneRide<D>],
         roads: &'s RoadSet,
         prefetch: Option<&'a rayon::Scope<'s>>,
         store: RideStore<T>,
@@ -226,7 +231,7 @@ impl<'a, 's, T: Real, const N: usize> LaneIntegrator<'a, 's, T, N> {
     }
 }
 
-impl<T: Real, const N: usize> Integrator<T> for LaneIntegrator<'_, '_, T, N> {
+impl<T: Real, const N: usize, const D: usize> Integrator<T> for LaneIntegrator<'_, '_, T, N, D> {
     fn advance(&mut self, chunk: &ChunkInfo, cursors: &[Cursor<T>]) -> Result<()> {
         // Each lane's stretch: from its rear axle at the chunk's start to its front axle's
         // look-ahead sample at the chunk's end.

@@ -10,8 +10,14 @@ use crate::metrics::dose::DoseSums;
 pub use crate::metrics::ride::{simulated_index, N_AXIS, N_SICK, SICKNESS_AXES, SIMULATED_AXES};
 pub use crate::metrics::spine::SPINE_SECTIONS;
 use crate::metrics::weighting::MAX_SECTIONS;
+pub use crate::model::assembly::{N_DOF_SEATED, SEAT_FRAME as SEAT_FRAME_DOF};
 pub use crate::model::{N_DOF, N_WHEEL};
 
+/// Weighted channels: the simulated ISO axes ([`SIMULATED_AXES`]), then the floor at the seat
+/// mount (vertical, Wk: the denominator of ISO 10326-1's SEAT).
+pub const N_AXIS_CHANNELS: usize = N_AXIS + 1;
+/// The floor's weighted channel.
+pub const CHANNEL_FLOOR_Z: usize = N_AXIS;
 /// Segments (DOFs 7..18) whose accelerations feed the organ PSDs.
 pub const N_SEG: usize = 11;
 /// The sprung mass's bounce DOF.
@@ -25,8 +31,8 @@ pub const FIRST_WHEEL_DOF: usize = crate::model::assembly::FIRST_WHEEL;
 /// The first of the driver's 11 segment DOFs.
 pub const FIRST_SEGMENT_DOF: usize = crate::model::assembly::FIRST_SEGMENT;
 /// Decimated ("slow") channels: the 11 segment accelerations, then sprung-mass bounce,
-/// pitch and roll accelerations, then the seat's fore-aft axis.
-pub const N_SLOW: usize = 15;
+/// pitch and roll accelerations, the seat's fore-aft axis and a suspension seat's frame.
+pub const N_SLOW: usize = 16;
 /// Slow channel of the sprung mass's bounce acceleration.
 pub const SLOW_SPRUNG_Z: usize = 11;
 /// Slow channel of the sprung mass's pitch acceleration.
@@ -35,6 +41,9 @@ pub const SLOW_PITCH: usize = 12;
 pub const SLOW_ROLL: usize = 13;
 /// Slow channel of the seat's fore-aft acceleration.
 pub const SLOW_SEAT_X: usize = 14;
+/// Slow channel of a suspension seat's frame acceleration (the last: a rigid seat's steps
+/// skip it).
+pub const SLOW_SEAT_FRAME: usize = 15;
 /// The seat x and z axes' places in [`SIMULATED_AXES`] (and in the shader's axis array), and
 /// those of the backrest's and the feet's x axes.
 pub const AXIS_SEAT_X: usize = 0;
@@ -96,26 +105,27 @@ pub struct SlowTerm<R> {
 /// Terms per axis and per sickness channel.
 pub const AXIS_TERMS: usize = crate::metrics::axes::MAX_AXIS_TERMS;
 
-/// The coefficients of one parameter set for one time step.
+/// The coefficients of one parameter set for one time step, for a model of `D` DOFs
+/// ([`N_DOF`] on a rigid seat, [`N_DOF_SEATED`] with a suspension seat's frame).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ModelCoeffs<R> {
-    /// (M + C·Δt/2)⁻¹, row-major (1/kg).
-    pub gain: [R; N_DOF * N_DOF],
-    /// Nonzeros of K (N/m) and C (N·s/m), `ROW_NNZ` per row, row-major.
-    pub kc: [KcEntry<R>; N_DOF * ROW_NNZ],
+pub struct ModelCoeffs<R, const D: usize = N_DOF> {
+    /// (M + C·Δt/2)⁻¹, row by row (1/kg).
+    pub gain: [[R; D]; D],
+    /// Nonzeros of K (N/m) and C (N·s/m), `ROW_NNZ` per row.
+    pub kc: [[KcEntry<R>; ROW_NNZ]; D],
     /// Tyre stiffness per wheel (N/m): the road force is k_t·q + c_t·q̇ on the wheel DOF.
     pub tyre_k: [R; N_WHEEL],
     /// Tyre damping per wheel (N·s/m).
     pub tyre_c: [R; N_WHEEL],
-    /// Each simulated axis's linear form in the motion, `AXIS_TERMS` per axis in
-    /// [`SIMULATED_AXES`] order (the x axes also add the longitudinal acceleration).
-    pub axis_terms: [AxisTerm<R>; N_AXIS * AXIS_TERMS],
+    /// Each weighted channel's linear form in the motion, `AXIS_TERMS` per channel in
+    /// [`N_AXIS_CHANNELS`] order (the x axes also add the longitudinal acceleration).
+    pub axis_terms: [AxisTerm<R>; N_AXIS_CHANNELS * AXIS_TERMS],
     /// Each sickness channel's input from the slow channels, `AXIS_TERMS` per channel in
     /// [`SICKNESS_AXES`] order.
     pub sickness_terms: [SlowTerm<R>; N_SICK * AXIS_TERMS],
     /// Terms each axis uses before its padding (the step skips those).
-    pub axis_term_count: [u32; N_AXIS],
+    pub axis_term_count: [u32; N_AXIS_CHANNELS],
     /// Pitch moment per unit longitudinal acceleration (kg·m): Σ m·height above the road of
     /// the sprung mass and the driver on it, so dv/dt < 0 (braking) pitches the nose down.
     pub pitch_load: R,
@@ -143,6 +153,21 @@ pub struct ModelCoeffs<R> {
     pub damper_asymmetry: [R; N_WHEEL],
     /// 1 where a tyre can only push (it leaves the road), 0 for the linear tyre.
     pub unilateral_tyre: R,
+    /// Pitch lever g of the seat mount z_r + g·α − h·β (m; the frame's DOF exists only when
+    /// `D` > [`SEAT_FRAME_DOF`], and the seat's terms are read only then).
+    pub seat_mount_lever: R,
+    /// Roll lever −h of the seat mount (m).
+    pub seat_mount_track: R,
+    /// Travel from static to either end stop of the seat, stroke/2 (m).
+    pub seat_stop_travel: R,
+    /// k of the seat's end-stop law k·δ²/(δ + δ0) (N/m; 0 where the stops are off).
+    pub seat_stop_rate: R,
+    /// δ0 of the seat's end stops (m).
+    pub seat_stop_progression: R,
+    /// Coulomb friction F of F·tanh(ṡ/v0) on the seat's travel rate (N).
+    pub seat_friction: R,
+    /// 1/v0 of the friction's smoothing (s/m).
+    pub seat_friction_slope: R,
 }
 
 /// What one scenario is: which model, which road, how long, how fast.
@@ -214,8 +239,8 @@ pub struct Cursor<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterBank<R> {
-    /// Comfort weighting of each simulated axis, `SECTIONS` sections each.
-    pub axis: [StateVariable<R>; N_AXIS * SECTIONS],
+    /// Comfort weighting of each weighted channel, `SECTIONS` sections each.
+    pub axis: [StateVariable<R>; N_AXIS_CHANNELS * SECTIONS],
     /// Anti-alias low-pass before decimation (4th-order Butterworth).
     pub anti_alias: [StateVariable<R>; 2],
     /// Wf at the decimated rate.
@@ -229,19 +254,19 @@ pub struct FilterBank<R> {
     /// Decimation factor to the slow rate.
     pub decimation: u32,
     /// Sections of each axis's weighting before its identity padding (the step skips those).
-    pub axis_sections: [u32; N_AXIS],
+    pub axis_sections: [u32; N_AXIS_CHANNELS],
 }
 
-/// Everything that evolves along one ride.
+/// Everything that evolves along one ride of a model of `D` DOFs.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ScenarioState<R> {
+pub struct ScenarioState<R, const D: usize = N_DOF> {
     /// Displacements from static equilibrium (m, rad).
-    pub z: [R; N_DOF],
+    pub z: [R; D],
     /// Backward-difference velocities (z_n − z_{n−1})/Δt (m/s, rad/s).
-    pub v: [R; N_DOF],
+    pub v: [R; D],
     /// State of each axis's weighting sections.
-    pub axis_filter: [[R; 2]; N_AXIS * SECTIONS],
+    pub axis_filter: [[R; 2]; N_AXIS_CHANNELS * SECTIONS],
     /// State of the anti-alias sections of each slow channel.
     pub slow_filter: [[R; 2]; N_SLOW * 2],
     /// State of each sickness channel's Wf sections.
@@ -249,7 +274,7 @@ pub struct ScenarioState<R> {
     /// State of the ISO 2631-5 spine sections.
     pub spine_filter: [[R; 2]; SPINE_SECTIONS],
     /// Running mean square of each weighted axis (m²/s⁴).
-    pub running_ms: [R; N_AXIS],
+    pub running_ms: [R; N_AXIS_CHANNELS],
     /// The largest spinal response of the positive half-cycle under way (0 between them, m/s²).
     pub spine_peak: R,
     /// Steps taken, settling included.
@@ -261,8 +286,8 @@ pub struct ScenarioState<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChunkAccum<R> {
-    /// Σ of each simulated axis's weighted dose sums in this chunk.
-    pub axis: [DoseSums<R>; N_AXIS],
+    /// Σ of each weighted channel's dose sums in this chunk.
+    pub axis: [DoseSums<R>; N_AXIS_CHANNELS],
     /// Σ a² of each segment's unweighted acceleration (m²/s⁴).
     pub segment_sum_sq: [R; N_SEG],
     /// Σ a_wf² of each sickness channel, at the slow rate.
@@ -282,6 +307,12 @@ pub struct ChunkAccum<R> {
     pub lift_off_steps: [R; N_WHEEL],
     /// Measured steps in which each suspension's travel is past a stop (as `lift_off_steps`).
     pub stop_steps: [R; N_WHEEL],
+    /// Σ s² of the suspension seat's travel from static (m²; 0 on a rigid seat).
+    pub seat_travel_sum_sq: R,
+    /// Largest |s| of the seat's travel (m).
+    pub seat_travel_peak: R,
+    /// Measured steps in which the seat's travel is past an end stop.
+    pub seat_stop_steps: R,
     /// Measured steps in this chunk.
     pub steps: u32,
     /// Slow samples written to the organ output in this chunk.
@@ -366,8 +397,8 @@ pub struct DoseTotals<R> {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RideSums<R> {
-    /// Ride totals of each simulated axis.
-    pub axis: [DoseTotals<R>; N_AXIS],
+    /// Ride totals of each weighted channel.
+    pub axis: [DoseTotals<R>; N_AXIS_CHANNELS],
     /// Σ a² of each segment's unweighted acceleration (m²/s⁴).
     pub segment_sum_sq: [Pair<R>; N_SEG],
     /// Σ a_wf² of each sickness channel at the slow rate.
@@ -384,6 +415,12 @@ pub struct RideSums<R> {
     pub lift_off_steps: [Pair<R>; N_WHEEL],
     /// Measured steps with each suspension past a stop.
     pub stop_steps: [Pair<R>; N_WHEEL],
+    /// Σ s² of the suspension seat's travel from static (m²).
+    pub seat_travel_sum_sq: Pair<R>,
+    /// Largest |s| of the seat's travel (m).
+    pub seat_travel_peak: R,
+    /// Measured steps with the seat past an end stop.
+    pub seat_stop_steps: Pair<R>,
     /// Measured steps.
     pub steps: u32,
     /// Steps taken, settling included (the host checks it against the ride's length).
@@ -511,19 +548,28 @@ zeroable_and_pod_f32!(
     KcEntry,
     AxisTerm,
     SlowTerm,
-    ModelCoeffs,
     ScenarioParams,
     Leg,
     Cursor,
     FilterBank,
-    ScenarioState,
     ChunkAccum,
     Pair,
     DoseTotals,
     RideSums
 );
 
-impl<R: Arith> ScenarioState<R> {
+macro_rules! zeroable_and_pod_f32_dof {
+    ($($t:ident),*) => {$(
+        // SAFETY: as `zeroable_and_pod_f32`, for every DOF count.
+        unsafe impl<R: Arith, const D: usize> Zeroable for $t<R, D> {}
+        // SAFETY: as `zeroable_and_pod_f32`, for every DOF count.
+        unsafe impl<const D: usize> Pod for $t<f32, D> {}
+    )*};
+}
+
+zeroable_and_pod_f32_dof!(ModelCoeffs, ScenarioState);
+
+impl<R: Arith, const D: usize> ScenarioState<R, D> {
     pub(crate) fn zeroed() -> Self {
         Zeroable::zeroed()
     }
@@ -559,9 +605,9 @@ impl ScenarioParams<f64> {
     }
 }
 
-impl ModelCoeffs<f64> {
+impl<const D: usize> ModelCoeffs<f64, D> {
     /// The same coefficients at the solver's precision (rounded once).
-    pub fn cast<R: Arith>(&self) -> ModelCoeffs<R> {
+    pub fn cast<R: Arith>(&self) -> ModelCoeffs<R, D> {
         ModelCoeffs::zip_map([self], |[x]| R::from_f64(x))
     }
 }
@@ -582,9 +628,9 @@ impl FilterBank<f64> {
     }
 }
 
-impl ScenarioState<f64> {
+impl<const D: usize> ScenarioState<f64, D> {
     /// The state at the solver's precision.
-    pub fn cast<R: Arith>(&self) -> ScenarioState<R> {
+    pub fn cast<R: Arith>(&self) -> ScenarioState<R, D> {
         ScenarioState::zip_map([self], |[x]| R::from_f64(x))
     }
 }

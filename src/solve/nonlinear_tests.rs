@@ -1,21 +1,23 @@
 //! The time path where the linear model stops, against an independent integration of the
-//! same 18 equations: an adaptive 8th-order Dormand–Prince (DOP853) at tight tolerance over
-//! M z̈ = F_road − K z − C ż + f(z, ż, q), with the tyre's contact, the stops and the dampers'
-//! asymmetry written here again from their definitions (not from the twin's stages). Both
-//! integrate the same wheel inputs q(t), given as functions of time.
+//! same 18 (or, on a suspension seat, 19) equations: an adaptive 8th-order Dormand–Prince
+//! (DOP853) at tight tolerance over M z̈ = F_road − K z − C ż + f(z, ż, q), with the tyre's
+//! contact, the stops, the dampers' asymmetry and the seat's end stops and friction written
+//! here again from their definitions (not from the twin's stages). Both integrate the same
+//! wheel inputs q(t), given as functions of time.
 
 use ode_solvers::dop_shared::OutputType;
-use ode_solvers::{Dop853, SVector, System};
+use ode_solvers::{DVector, Dop853, System};
 
 use super::cpu::{dynamics_step, road_holding};
 use super::layout::*;
 use super::prepare::model_coeffs;
 use crate::metrics::axes::AxisReading;
 use crate::model::assembly::body_corners;
+use crate::model::seat::SeatKind;
 use crate::model::statics::StaticEquilibrium;
 use crate::model::{LinearModel, Nonlinearity, Params, TyreContact, DOF_NAMES};
 
-type State = SVector<f64, { 2 * N_DOF }>;
+type State = DVector<f64>;
 
 /// The wheel inputs of a manoeuvre: elevation and rate of each wheel's road at time t.
 trait Inputs {
@@ -168,12 +170,14 @@ struct Reference<'a, I: ?Sized> {
 }
 
 impl<I: Inputs + ?Sized> Reference<'_, I> {
-    /// The wheels' contact forces (N) and the generalized forces beyond the linear model's.
-    fn forces(&self, t: f64, z: &[f64], v: &[f64]) -> ([f64; N_WHEEL], [f64; N_DOF]) {
+    /// The wheels' contact forces (N), the seat's travel (m, frame minus mount; 0 on a rigid
+    /// seat) and the generalized forces beyond the linear model's.
+    fn forces(&self, t: f64, z: &[f64], v: &[f64]) -> ([f64; N_WHEEL], f64, Vec<f64>) {
         let (q, qdot) = self.inputs.at(t);
         let vehicle = &self.params.vehicle;
         let mut contact = [0.0; N_WHEEL];
-        let mut extra = [0.0; N_DOF];
+        let mut extra = vec![0.0; z.len()];
+        let law = |k: f64, d0: f64, depth: f64| if depth > 0.0 { k * depth * depth / (depth + d0) } else { 0.0 };
         for (w, (lever, track)) in body_corners(vehicle).into_iter().enumerate() {
             let wheel = FIRST_WHEEL_DOF + w;
             let linear = self.static_load_n[w]
@@ -186,7 +190,6 @@ impl<I: Inputs + ?Sized> Reference<'_, I> {
             let travel = z[SPRUNG_Z_DOF] + lever * z[PITCH_DOF] + track * z[ROLL_DOF] - z[wheel];
             let rate = v[SPRUNG_Z_DOF] + lever * v[PITCH_DOF] + track * v[ROLL_DOF] - v[wheel];
             let stops = vehicle.stops(w);
-            let law = |k: f64, d0: f64, depth: f64| if depth > 0.0 { k * depth * depth / (depth + d0) } else { 0.0 };
             let push = law(stops.jounce.rate, stops.jounce.progression, -travel - stops.jounce_travel_m)
                 - law(stops.rebound.rate, stops.rebound.progression, travel - stops.rebound_travel_m);
             let (c, asymmetry) = vehicle.damper(w);
@@ -198,19 +201,34 @@ impl<I: Inputs + ?Sized> Reference<'_, I> {
             extra[ROLL_DOF] += track * f;
             extra[wheel] -= f;
         }
-        (contact, extra)
+        let Some(seat) = self.params.seat.suspension() else { return (contact, 0.0, extra) };
+        // The mount z_r + g·α − h·β; the frame the last DOF; the spring and damper are in K, C.
+        let (g, h) = (self.params.seat.g, self.params.seat.h);
+        let frame = z.len() - 1;
+        let travel = z[frame] - (z[SPRUNG_Z_DOF] + g * z[PITCH_DOF] - h * z[ROLL_DOF]);
+        let rate = v[frame] - (v[SPRUNG_Z_DOF] + g * v[PITCH_DOF] - h * v[ROLL_DOF]);
+        let half = 0.5 * seat.stroke;
+        let push = law(seat.stop_rate, seat.stop_progression, -travel - half)
+            - law(seat.stop_rate, seat.stop_progression, travel - half);
+        let f = push - seat.friction * (rate / seat.friction_velocity).tanh();
+        extra[frame] += f;
+        extra[SPRUNG_Z_DOF] -= f;
+        extra[PITCH_DOF] -= g * f;
+        extra[ROLL_DOF] += h * f;
+        (contact, travel, extra)
     }
 
-    fn acceleration(&self, t: f64, z: &[f64], v: &[f64]) -> [f64; N_DOF] {
+    fn acceleration(&self, t: f64, z: &[f64], v: &[f64]) -> Vec<f64> {
         let (q, qdot) = self.inputs.at(t);
-        let (_, extra) = self.forces(t, z, v);
-        let mut a = [0.0; N_DOF];
-        for i in 0..N_DOF {
+        let (_, _, extra) = self.forces(t, z, v);
+        let n = z.len();
+        let mut a = vec![0.0; n];
+        for i in 0..n {
             let mut f = extra[i];
             for w in 0..N_WHEEL {
                 f += self.model.input_stiffness[(i, w)] * q[w] + self.model.input_damping[(i, w)] * qdot[w];
             }
-            for j in 0..N_DOF {
+            for j in 0..n {
                 f -= self.model.stiffness[(i, j)] * z[j] + self.model.damping[(i, j)] * v[j];
             }
             a[i] = f / self.model.mass[i];
@@ -221,11 +239,12 @@ impl<I: Inputs + ?Sized> Reference<'_, I> {
 
 impl<I: Inputs + ?Sized> System<f64, State> for &Reference<'_, I> {
     fn system(&self, t: f64, y: &State, dy: &mut State) {
-        let (z, v) = (&y.as_slice()[..N_DOF], &y.as_slice()[N_DOF..]);
+        let n = y.len() / 2;
+        let (z, v) = (&y.as_slice()[..n], &y.as_slice()[n..]);
         let a = self.acceleration(t, z, v);
-        for i in 0..N_DOF {
+        for i in 0..n {
             dy[i] = v[i];
-            dy[N_DOF + i] = a[i];
+            dy[n + i] = a[i];
         }
     }
 }
@@ -233,8 +252,10 @@ impl<I: Inputs + ?Sized> System<f64, State> for &Reference<'_, I> {
 /// One integration's record at a fixed sampling step.
 struct Record {
     dt_s: f64,
-    acceleration: Vec<[f64; N_DOF]>,
+    acceleration: Vec<Vec<f64>>,
     contact_n: Vec<[f64; N_WHEEL]>,
+    /// The seat's travel (m, frame minus mount; 0 on a rigid seat).
+    seat_travel_m: Vec<f64>,
     /// Steps with a suspension past a stop (the central-difference records).
     stop_steps: usize,
 }
@@ -248,6 +269,13 @@ impl Record {
     }
     fn lowest_contact_n(&self, w: usize) -> f64 {
         self.contact_n.iter().map(|c| c[w]).fold(f64::INFINITY, f64::min)
+    }
+    fn seat_travel_peak_m(&self) -> f64 {
+        self.seat_travel_m.iter().map(|s| s.abs()).fold(0.0, f64::max)
+    }
+    /// Time with the seat's travel beyond ±`half_stroke_m` (s).
+    fn seat_stop_s(&self, half_stroke_m: f64) -> f64 {
+        self.seat_travel_m.iter().filter(|s| s.abs() > half_stroke_m).count() as f64 * self.dt_s
     }
 }
 
@@ -277,7 +305,7 @@ fn advance<I: Inputs + ?Sized>(r: &Reference<'_, I>, from: f64, to: f64, y: Stat
         OutputType::Sparse,
     );
     solver.integrate().expect("DOP853 integrates");
-    *solver.y_out().last().unwrap()
+    solver.y_out().last().unwrap().clone()
 }
 
 /// DOP853 from rest at static equilibrium to `end_s`, restarting at every break of the
@@ -294,8 +322,15 @@ fn reference<I: Inputs + ?Sized>(params: &Params, inputs: &I, unilateral: bool, 
     breaks.sort_by(f64::total_cmp);
     breaks.push(end_s);
     let samples = (end_s / sample_s).round() as usize;
-    let mut record = Record { dt_s: sample_s, acceleration: Vec::new(), contact_n: Vec::new(), stop_steps: 0 };
-    let mut y = State::zeros();
+    let mut record = Record {
+        dt_s: sample_s,
+        acceleration: Vec::new(),
+        contact_n: Vec::new(),
+        seat_travel_m: Vec::new(),
+        stop_steps: 0,
+    };
+    let n = r.model.n_dof();
+    let mut y = State::zeros(2 * n);
     let mut t0 = 0.0;
     let mut next = 0usize;
     for t1 in breaks {
@@ -306,9 +341,11 @@ fn reference<I: Inputs + ?Sized>(params: &Params, inputs: &I, unilateral: bool, 
             let t = next as f64 * sample_s;
             y = advance(&r, from, t, y);
             from = from.max(t);
-            let (z, v) = (&y.as_slice()[..N_DOF], &y.as_slice()[N_DOF..]);
+            let (z, v) = (&y.as_slice()[..n], &y.as_slice()[n..]);
             record.acceleration.push(r.acceleration(t, z, v));
-            record.contact_n.push(r.forces(t, z, v).0);
+            let (contact, seat_travel, _) = r.forces(t, z, v);
+            record.contact_n.push(contact);
+            record.seat_travel_m.push(seat_travel);
             next += 1;
         }
         y = advance(&r, from, t1, y);
@@ -317,24 +354,27 @@ fn reference<I: Inputs + ?Sized>(params: &Params, inputs: &I, unilateral: bool, 
     record
 }
 
-/// The twin's stages from rest at static equilibrium, step by step at `dt_s`.
-fn central_difference<I: Inputs + ?Sized>(
+/// The twin's stages from rest at static equilibrium, step by step at `dt_s`, on a model of
+/// `D` DOFs.
+fn central_difference<I: Inputs + ?Sized, const D: usize>(
     params: &Params,
     inputs: &I,
     nonlinear: Nonlinearity,
     end_s: f64,
     dt_s: f64,
 ) -> Record {
-    let coeffs = model_coeffs(params, nonlinear, AxisReading::default(), dt_s).unwrap();
-    let mut st = ScenarioState::<f64>::zeroed();
+    let coeffs = model_coeffs::<D>(params, nonlinear, AxisReading::default(), dt_s).unwrap();
+    let mut st = ScenarioState::<f64, D>::zeroed();
     let steps = (end_s / dt_s).round() as usize;
-    let mut record = Record { dt_s, acceleration: Vec::new(), contact_n: Vec::new(), stop_steps: 0 };
+    let mut record =
+        Record { dt_s, acceleration: Vec::new(), contact_n: Vec::new(), seat_travel_m: Vec::new(), stop_steps: 0 };
     for n in 0..steps {
         let (q, qdot) = inputs.at(n as f64 * dt_s);
         let holding = road_holding(&coeffs, &st, &q, &qdot);
         let (a, _) = dynamics_step(&coeffs, &mut st, &q, &qdot, &holding, 0.0, dt_s);
-        record.acceleration.push(a);
+        record.acceleration.push(a.to_vec());
         record.contact_n.push(holding.contact_force);
+        record.seat_travel_m.push(holding.seat_travel);
         record.stop_steps += holding.stop_depth.iter().any(|&d| d > 0.0) as usize;
     }
     record
@@ -400,8 +440,8 @@ fn flight_and_stops_follow_an_adaptive_high_order_integration() {
     for (name, inputs) in cases {
         let end = 1.2;
         let exact = reference(&params, inputs.as_ref(), true, end, 2e-4);
-        let cd = central_difference(&params, inputs.as_ref(), Nonlinearity::default(), end, dt);
-        let linear = central_difference(&params, inputs.as_ref(), linear_tyre, end, dt);
+        let cd = central_difference::<_, N_DOF>(&params, inputs.as_ref(), Nonlinearity::default(), end, dt);
+        let linear = central_difference::<_, N_DOF>(&params, inputs.as_ref(), linear_tyre, end, dt);
         let flights: Vec<String> = (0..N_WHEEL).map(|w| format!("{:.1}", 1e3 * exact.flight_s(w))).collect();
         let longest = (0..N_WHEEL).map(|w| exact.flight_s(w)).fold(0.0, f64::max);
         assert!(longest > 0.02, "{name}: a wheel flies ({} ms)", flights.join(", "));
@@ -444,7 +484,7 @@ fn landing_stays_second_order_in_the_contact_force() {
             .into_iter()
             .map(|dt| {
                 let (_, flight, force, _) = misfit(
-                    &central_difference(&params, inputs, Nonlinearity::default(), 1.2, dt),
+                    &central_difference::<_, N_DOF>(&params, inputs, Nonlinearity::default(), 1.2, dt),
                     &exact,
                     &static_load,
                 );
@@ -575,4 +615,56 @@ fn a_ride_with_flight_balances_its_energy_to_the_step_order() {
         assert!(order > 1.5, "order {order:.2} from Δt = {} s", pair[0].0);
     }
     assert!(runs[0].1 < 1e-2, "residual {:.2e} of the road's work at Δt = 1 ms", runs[0].1);
+}
+
+/// A suspension seat over a 90 mm cosine bump at 30 km/h, its stroke cut to 50 mm so that the
+/// frame strikes its end stops: the seat's travel peak within 2 %, its time past the stops
+/// within 2 ms, the pelvis's and the frame's peak accelerations within 2 % of the adaptive
+/// integration (Δt = 1 ms). The same seat without its friction in the solver misses the
+/// reference by far: the check tells.
+#[test]
+fn a_suspension_seat_in_its_stops_follows_an_adaptive_integration() {
+    let mut params = Params::default();
+    params.seat.kind = SeatKind::Suspension;
+    params.seat.suspension.stroke = 0.05;
+    let half_stroke = 0.5 * params.seat.suspension.stroke;
+    let bump = CosineBump {
+        height_m: 0.09,
+        length_m: 2.5,
+        start_m: 2.0,
+        speed_m_s: 30.0 / 3.6,
+        wheelbase_m: params.vehicle.wheelbase(),
+    };
+    let end = 2.5;
+    let exact = reference(&params, &bump, true, end, 2e-4);
+    let cd = central_difference::<_, N_DOF_SEATED>(&params, &bump, Nonlinearity::default(), end, 1e-3);
+    let mut frictionless = params.clone();
+    frictionless.seat.suspension.friction = 0.0;
+    let no_friction = central_difference::<_, N_DOF_SEATED>(&frictionless, &bump, Nonlinearity::default(), end, 1e-3);
+    let pelvis = DOF_NAMES.iter().position(|n| *n == "pelvis").unwrap();
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    let travel = rel(cd.seat_travel_peak_m(), exact.seat_travel_peak_m());
+    let stop_s = (cd.seat_stop_s(half_stroke) - exact.seat_stop_s(half_stroke)).abs();
+    let pelvis_peak = rel(cd.peak(pelvis), exact.peak(pelvis));
+    let frame_peak = rel(cd.peak(SEAT_FRAME_DOF), exact.peak(SEAT_FRAME_DOF));
+    eprintln!(
+        "seat travel peak {:.2} mm (reference {:.2}), {:.1} ms past the stops (reference {:.1}); pelvis peak \
+         {:.3} m/s² ({:.3} %), frame peak {:.3} m/s² ({:.3} %); without friction the travel peaks at {:.2} mm",
+        1e3 * cd.seat_travel_peak_m(),
+        1e3 * exact.seat_travel_peak_m(),
+        1e3 * cd.seat_stop_s(half_stroke),
+        1e3 * exact.seat_stop_s(half_stroke),
+        cd.peak(pelvis),
+        100.0 * pelvis_peak,
+        cd.peak(SEAT_FRAME_DOF),
+        100.0 * frame_peak,
+        1e3 * no_friction.seat_travel_peak_m()
+    );
+    assert!(exact.seat_stop_s(half_stroke) > 0.01, "the frame strikes its stops in the reference");
+    assert!(travel <= 0.02, "seat travel peak {:.2} % off", 100.0 * travel);
+    assert!(stop_s <= 0.002, "time past the seat's stops {:.1} ms off", 1e3 * stop_s);
+    assert!(pelvis_peak <= 0.02, "pelvis peak {:.2} % off", 100.0 * pelvis_peak);
+    assert!(frame_peak <= 0.02, "frame peak {:.2} % off", 100.0 * frame_peak);
+    let unfit = rel(no_friction.seat_travel_peak_m(), exact.seat_travel_peak_m());
+    assert!(unfit > 0.02, "the solver without the seat's friction is told apart ({:.2} %)", 100.0 * unfit);
 }

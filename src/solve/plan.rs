@@ -9,21 +9,64 @@ use nalgebra::DMatrix;
 
 use super::cpu::road_input;
 use super::driver::{chunk_steps, slow_capacity, RideFinish};
-use super::layout::{AccumulateInfo, BinRange, FilterBank, ModelCoeffs, ScenarioParams, ScenarioState, N_SEG};
+use super::layout::{
+    AccumulateInfo, BinRange, FilterBank, ModelCoeffs, ScenarioParams, ScenarioState, N_DOF, N_DOF_SEATED, N_SEG,
+    N_WHEEL,
+};
 use super::motion::Motion;
 use super::prepare::{filter_bank, initial_state, model_coeffs};
 use crate::dsp::decimate::Decimation;
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
+use crate::metrics::axes::AxisReading;
 use crate::metrics::organs::OrganTable;
 use crate::model::LinearModel;
 use crate::output::profile::load_profile;
 use crate::road::cache::{RideEvents, RoadNeed, RoadSet};
 use crate::road::Contact;
-use crate::scenario::{Expansion, Scenario, Scenarios};
+use crate::scenario::{DesignPoint, Expansion, Scenario, Scenarios};
 
 /// Extra road beyond the travelled distance (m): the look-ahead sample of the interpolation.
 const ROAD_MARGIN_M: f64 = 1.0;
+
+/// The solver coefficients of every design point, at the DOF count of the study's seat (the
+/// solvers are compiled for each count: [`with_models`](crate::with_models) picks one).
+#[derive(Debug, Clone)]
+pub enum Models {
+    /// The rigid seat's 18 DOFs.
+    Rigid(Vec<ModelCoeffs<f64, N_DOF>>),
+    /// A suspension seat's 19 (its frame the last).
+    Seated(Vec<ModelCoeffs<f64, N_DOF_SEATED>>),
+}
+
+/// `$body` with `$m` bound to the plan's models as a slice of `ModelCoeffs<f64, D>` for the
+/// study's DOF count `D`: one expression compiled for each count.
+#[macro_export]
+macro_rules! with_models {
+    ($models:expr, |$m:ident| $body:expr) => {
+        match $models {
+            $crate::solve::plan::Models::Rigid($m) => $body,
+            $crate::solve::plan::Models::Seated($m) => $body,
+        }
+    };
+}
+
+impl Models {
+    /// Design point `p`'s static tyre loads (N).
+    pub fn static_load(&self, p: usize) -> &[f64; N_WHEEL] {
+        with_models!(self, |m| &m[p].static_load)
+    }
+
+    /// Design points with coefficients.
+    pub fn design_points(&self) -> usize {
+        with_models!(self, |m| m.len())
+    }
+}
+
+/// The solver coefficients of every design point, for `D` DOFs.
+fn coeffs_of<const D: usize>(points: &[DesignPoint], axes: AxisReading, dt_s: f64) -> Result<Vec<ModelCoeffs<f64, D>>> {
+    points.iter().map(|p| model_coeffs(&p.params, p.nonlinearity, axes, dt_s)).collect()
+}
 
 /// Everything the evaluators need to turn scenarios into ride metrics, prepared once per sweep.
 pub struct Plan {
@@ -45,9 +88,9 @@ pub struct Plan {
     pub psd_bins: [BinRange; N_SEG],
     /// The filters, designed for `dt_s`.
     pub filters: FilterBank<f64>,
-    /// Solver coefficients per design point (none where a design point has a suspension
-    /// seat, which the time paths do not run yet: [`Plan::time_paths_accept`]).
-    pub models: Vec<ModelCoeffs<f64>>,
+    /// Solver coefficients per design point (none where the design points mix seat kinds,
+    /// which no one solver runs: [`Plan::time_paths_accept`]).
+    pub models: Models,
     /// K⁻¹Kq per design point: a ride's initial static equilibrium on its road.
     pub(crate) static_gains: Vec<DMatrix<f64>>,
     /// The roads the scenarios ride.
@@ -156,14 +199,12 @@ impl Plan {
         );
         let min_ride_s = welch.nperseg() as f64 / decimation.output_rate_hz;
         refuse_unfit_rides(&file, &expansion, min_ride_s, dt_s)?;
-        let rigid = expansion.design_points.iter().all(|p| p.params.seat.suspension().is_none());
-        let models = match rigid {
-            true => expansion
-                .design_points
-                .iter()
-                .map(|p| model_coeffs(&p.params, p.nonlinearity, solver.axis_reading(), dt_s))
-                .collect::<Result<Vec<_>>>()?,
-            false => Vec::new(),
+        let points = &expansion.design_points;
+        let axes = solver.axis_reading();
+        let models = match points.iter().filter(|p| p.params.seat.suspension().is_some()).count() {
+            0 => Models::Rigid(coeffs_of(points, axes, dt_s)?),
+            n if n == points.len() => Models::Seated(coeffs_of(points, axes, dt_s)?),
+            _ => Models::Rigid(Vec::new()),
         };
         let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
         let road = &file.file.road;
@@ -196,16 +237,16 @@ impl Plan {
         })
     }
 
-    /// Refuses a plan the time paths cannot run: a design point on a suspension seat (the
-    /// spectral path models it; the time paths follow).
+    /// Refuses a plan the time paths cannot run: design points of both seat kinds (each DOF
+    /// count is its own solver; the spectral path takes them together).
     pub(crate) fn time_paths_accept(&self) -> Result<()> {
-        match self.expansion.design_points.iter().position(|p| p.params.seat.suspension().is_some()) {
-            Some(p) => Err(Error::input(format!(
-                "{}: seat.kind = \"suspension\" (design point {p}) runs on the spectral path only in this \
-                 version: use --method spectral, or seat.kind = \"rigid\" for the time paths",
+        match self.models.design_points() == self.expansion.design_points.len() {
+            true => Ok(()),
+            false => Err(Error::input(format!(
+                "{}: the design points mix seat.kind = \"rigid\" and \"suspension\", which the time paths \
+                 run one at a time: use --method spectral, or one seat kind per study",
                 self.file.origin
             ))),
-            None => Ok(()),
         }
     }
 
@@ -225,7 +266,7 @@ impl Plan {
 
     /// The scenario's solver parameters on its whole road (placed at offset 0) and its
     /// initial state.
-    pub fn ride_setup(&self, s: &Scenario) -> (ScenarioParams<f64>, Motion, ScenarioState<f64>) {
+    pub fn ride_setup<const D: usize>(&self, s: &Scenario) -> (ScenarioParams<f64>, Motion, ScenarioState<f64, D>) {
         let (scn, motion) = self.ride_motion(s);
         let state = self.ride_start(s, &scn, &motion);
         (scn, motion, state)
@@ -233,7 +274,12 @@ impl Plan {
 
     /// The scenario's initial state: static equilibrium on its road under its parameters
     /// `scn` (from [`Plan::ride_motion`]) at the start of `motion`.
-    pub(crate) fn ride_start(&self, s: &Scenario, scn: &ScenarioParams<f64>, motion: &Motion) -> ScenarioState<f64> {
+    pub(crate) fn ride_start<const D: usize>(
+        &self,
+        s: &Scenario,
+        scn: &ScenarioParams<f64>,
+        motion: &Motion,
+    ) -> ScenarioState<f64, D> {
         let key = self.road_of[s.id as usize];
         let mut start = Vec::new();
         self.roads.wheel_samples(key, 0, scn.front_offset_index as usize + 2, &mut start);

@@ -6,37 +6,40 @@ use super::layout::*;
 use crate::dsp::decimate::Decimation;
 use crate::dsp::filter::StateVariable;
 use crate::error::{Error, Result};
-use crate::metrics::axes::{AxisReading, MotionTerm};
+use crate::metrics::axes::{floor_form, AxisReading, MotionTerm};
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::dose::running_ms_alpha;
 use crate::metrics::sickness::FORE_AFT_AXIS;
 use crate::metrics::spine::transfer_sections;
 use crate::metrics::weighting::Weighting;
-use crate::model::assembly::{body_corners, FIRST_WHEEL};
+use crate::model::assembly::{body_corners, n_dof, seat_mount, Coord, FIRST_WHEEL};
+use crate::model::seat::SuspensionSeat;
 use crate::model::statics::StaticEquilibrium;
 use crate::model::{LinearModel, Nonlinearity, Params, TyreContact};
 
 /// The solver coefficients of `params` with the forces `nonlinear`, reading the axes
 /// `axes`, for time step `dt_s` (checked by
-/// [`check_time_step`](crate::model::modal::check_time_step) when the scenarios are expanded).
-pub(crate) fn model_coeffs(
+/// [`check_time_step`](crate::model::modal::check_time_step) when the scenarios are expanded),
+/// for a model of `D` DOFs (the parameters' own count: [`n_dof`]).
+pub(crate) fn model_coeffs<const D: usize>(
     params: &Params,
     nonlinear: Nonlinearity,
     axes: AxisReading,
     dt_s: f64,
-) -> Result<ModelCoeffs<f64>> {
+) -> Result<ModelCoeffs<f64, D>> {
+    if n_dof(params) != D {
+        return Err(Error::failed(format!("a {D}-DOF solver for a model of {} DOFs", n_dof(params))));
+    }
     let model = LinearModel::full(params);
-    let lhs = DMatrix::from_fn(N_DOF, N_DOF, |i, j| {
-        (if i == j { model.mass[i] } else { 0.0 }) + 0.5 * dt_s * model.damping[(i, j)]
-    });
+    let lhs =
+        DMatrix::from_fn(D, D, |i, j| (if i == j { model.mass[i] } else { 0.0 }) + 0.5 * dt_s * model.damping[(i, j)]);
     let gain = lhs.try_inverse().ok_or_else(|| Error::failed("M + C·Δt/2 is singular"))?;
-    let padding = KcEntry { col: N_DOF as u32, k: 0.0, c: 0.0 };
-    let mut kc = [padding; N_DOF * ROW_NNZ];
-    for i in 0..N_DOF {
-        let nonzeros = (0..N_DOF)
+    let padding = KcEntry { col: D as u32, k: 0.0, c: 0.0 };
+    let mut kc = [[padding; ROW_NNZ]; D];
+    for (i, row) in kc.iter_mut().enumerate() {
+        let nonzeros = (0..D)
             .map(|j| KcEntry { col: j as u32, k: model.stiffness[(i, j)], c: model.damping[(i, j)] })
             .filter(|e| e.k != 0.0 || e.c != 0.0);
-        let row = &mut kc[i * ROW_NNZ..(i + 1) * ROW_NNZ];
         for (used, entry) in nonzeros.enumerate() {
             if used == ROW_NNZ {
                 return Err(Error::failed(format!("row {i} of K/C has more than {ROW_NNZ} nonzeros")));
@@ -45,15 +48,16 @@ pub(crate) fn model_coeffs(
         }
     }
     for w in 0..N_WHEEL {
-        for i in (0..N_DOF).filter(|&i| i != FIRST_WHEEL + w) {
+        for i in (0..D).filter(|&i| i != FIRST_WHEEL + w) {
             let (k, c) = (model.input_stiffness[(i, w)], model.input_damping[(i, w)]);
             if k != 0.0 || c != 0.0 {
                 return Err(Error::failed("the road acts on a DOF other than its wheel: unsupported model"));
             }
         }
     }
-    let forms: Vec<Vec<MotionTerm>> = SIMULATED_AXES.iter().map(|&a| axes.form(params, a)).collect();
-    let mut axis_terms = [AxisTerm::default(); N_AXIS * AXIS_TERMS];
+    let mut forms: Vec<Vec<MotionTerm>> = SIMULATED_AXES.iter().map(|&a| axes.form(params, a)).collect();
+    forms.push(floor_form(params));
+    let mut axis_terms = [AxisTerm::default(); N_AXIS_CHANNELS * AXIS_TERMS];
     for (slots, form) in axis_terms.chunks_exact_mut(AXIS_TERMS).zip(&forms) {
         for (slot, t) in slots.iter_mut().zip(form) {
             *slot = AxisTerm {
@@ -74,8 +78,10 @@ pub(crate) fn model_coeffs(
     let v = &params.vehicle;
     let stops = std::array::from_fn::<_, N_WHEEL, _>(|w| v.stops(w));
     let stops_on = if nonlinear.bump_stops { 1.0 } else { 0.0 };
+    let seat = params.seat.suspension();
+    let seat_value = |f: fn(&SuspensionSeat) -> f64| seat.map_or(0.0, f);
     Ok(ModelCoeffs {
-        gain: std::array::from_fn(|n| gain[(n / N_DOF, n % N_DOF)]),
+        gain: std::array::from_fn(|i| std::array::from_fn(|j| gain[(i, j)])),
         kc,
         tyre_k: std::array::from_fn(|w| model.input_stiffness[(FIRST_WHEEL + w, w)]),
         tyre_c: std::array::from_fn(|w| model.input_damping[(FIRST_WHEEL + w, w)]),
@@ -97,7 +103,19 @@ pub(crate) fn model_coeffs(
             damping * asymmetry
         }),
         unilateral_tyre: if nonlinear.tyre_contact == TyreContact::Unilateral { 1.0 } else { 0.0 },
+        seat_mount_lever: mount_lever(params, PITCH_DOF),
+        seat_mount_track: mount_lever(params, ROLL_DOF),
+        seat_stop_travel: seat_value(|s| 0.5 * s.stroke),
+        seat_stop_rate: stops_on * seat_value(|s| s.stop_rate),
+        seat_stop_progression: seat_value(|s| s.stop_progression),
+        seat_friction: seat_value(|s| s.friction),
+        seat_friction_slope: seat_value(|s| 1.0 / s.friction_velocity),
     })
+}
+
+/// The seat mount's gain on the body's DOF `dof` (the mount's one definition, [`seat_mount`]).
+fn mount_lever(params: &Params, dof: usize) -> f64 {
+    seat_mount(params).iter().filter(|(c, _)| *c == Coord::Dof(dof)).map(|(_, gain)| gain).sum()
 }
 
 /// A sickness channel's input as (slow channel, gain) terms: the fore-aft axis is a slow
@@ -115,6 +133,7 @@ fn sickness_input(forms: &[Vec<MotionTerm>], axis: IsoAxis) -> Result<Vec<(usize
                 PITCH_DOF => SLOW_PITCH,
                 ROLL_DOF => SLOW_ROLL,
                 d if (FIRST_SEGMENT_DOF..FIRST_SEGMENT_DOF + N_SEG).contains(&d) => d - FIRST_SEGMENT_DOF,
+                SEAT_FRAME_DOF => SLOW_SEAT_FRAME,
                 d => {
                     return Err(Error::failed(format!(
                         "sickness axis {axis} reads DOF {d}, which no slow channel carries"
@@ -129,12 +148,18 @@ fn sickness_input(forms: &[Vec<MotionTerm>], axis: IsoAxis) -> Result<Vec<(usize
         .collect()
 }
 
-/// The filter bank for time step `dt_s`: each simulated axis's comfort weighting at 1/Δt,
+/// The weighting of each weighted channel: the simulated axes', then the floor's (Wk, as
+/// ISO 10326-1 weights the vertical floor and seat for SEAT).
+fn channel_weightings() -> [Weighting; N_AXIS_CHANNELS] {
+    std::array::from_fn(|i| SIMULATED_AXES.get(i).map_or(Weighting::Wk, |axis| axis.weighting()))
+}
+
+/// The filter bank for time step `dt_s`: each weighted channel's comfort weighting at 1/Δt,
 /// the anti-alias filter and Wf at the decimated rate.
 pub(crate) fn filter_bank(dt_s: f64) -> FilterBank<f64> {
     let fs = 1.0 / dt_s;
     let decimation = Decimation::for_rate(fs);
-    let axis_weightings = SIMULATED_AXES.map(|axis| padded_sections(axis.weighting(), fs));
+    let axis_weightings = channel_weightings().map(|w| padded_sections(w, fs));
     FilterBank {
         axis: std::array::from_fn(|n| axis_weightings[n / SECTIONS][n % SECTIONS]),
         anti_alias: decimation.anti_alias,
@@ -143,7 +168,7 @@ pub(crate) fn filter_bank(dt_s: f64) -> FilterBank<f64> {
         running_alpha: running_ms_alpha(dt_s),
         dt: dt_s,
         decimation: decimation.factor,
-        axis_sections: SIMULATED_AXES.map(|axis| axis.weighting().analog_sections().len() as u32),
+        axis_sections: channel_weightings().map(|w| w.analog_sections().len() as u32),
     }
 }
 
@@ -168,11 +193,11 @@ pub(crate) fn pitch_load(params: &Params) -> f64 {
 /// Static equilibrium on the road under the wheels at the start: z = K⁻¹Kq q, and its rate
 /// ż = K⁻¹Kq q̇, so the ride starts without a step transient. `static_gain` is
 /// [`LinearModel::static_gain`] of the scenario's parameters.
-pub(crate) fn initial_state(
+pub(crate) fn initial_state<const D: usize>(
     static_gain: &DMatrix<f64>,
     q: &[f64; N_WHEEL],
     qdot: &[f64; N_WHEEL],
-) -> ScenarioState<f64> {
+) -> ScenarioState<f64, D> {
     let z = static_gain * DVector::from_row_slice(q);
     let v = static_gain * DVector::from_row_slice(qdot);
     ScenarioState { z: std::array::from_fn(|i| z[i]), v: std::array::from_fn(|i| v[i]), ..ScenarioState::zeroed() }

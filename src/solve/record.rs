@@ -4,9 +4,10 @@
 //! suspension travels of the measured part.
 
 use super::cpu::{dynamics_step, iso_axes, road_holding, road_input, weight_axes};
-use super::layout::{N_AXIS, N_DOF, N_WHEEL};
+use super::layout::{ModelCoeffs, CHANNEL_FLOOR_Z, N_AXIS_CHANNELS, N_WHEEL, SEAT_FRAME_DOF};
 use super::plan::Plan;
 use crate::scenario::Scenario;
+use crate::with_models;
 
 /// One ride's samples at the solver's time step, from the start of measurement.
 #[derive(Debug, Clone)]
@@ -15,10 +16,15 @@ pub struct RideSeries {
     pub dt_s: f64,
     /// Road elevation under each wheel [FR, FL, RR, RL] (m), per step.
     pub road_m: Vec<[f64; N_WHEEL]>,
-    /// Acceleration of every DOF (m/s², rad/s² for pitch and roll), per step.
-    pub acceleration: Vec<[f64; N_DOF]>,
+    /// Acceleration of every DOF of the model (m/s², rad/s² for pitch and roll), per step.
+    pub acceleration: Vec<Vec<f64>>,
+    /// Vertical acceleration of the floor at the seat mount (m/s²), per step.
+    pub floor_z_m_s2: Vec<f64>,
+    /// A suspension seat's travel from static, frame minus mount (m, extension positive), per
+    /// step; empty on a rigid seat.
+    pub seat_travel_m: Vec<f64>,
     /// The ISO axes after their comfort weightings, per step (SIMULATED_AXES order).
-    pub(crate) weighted: Vec<[f64; N_AXIS]>,
+    pub(crate) weighted: Vec<[f64; N_AXIS_CHANNELS]>,
     /// Each tyre's contact force, static load included (N; 0 where a unilateral tyre has
     /// left the road, negative where a linear one would pull on it), per step.
     pub tyre_force_n: Vec<[f64; N_WHEEL]>,
@@ -28,9 +34,13 @@ pub struct RideSeries {
 
 /// Record scenario `s` of `plan` for `seconds` of its measured ride (at most all of it).
 pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
+    with_models!(&plan.models, |models| record_ride_of(plan, &models[s.design_point], s, seconds))
+}
+
+/// [`record_ride`] on the ride's `model` of `D` DOFs.
+fn record_ride_of<const D: usize>(plan: &Plan, model: &ModelCoeffs<f64, D>, s: &Scenario, seconds: f64) -> RideSeries {
     let road = plan.roads.get(&[plan.road_of[s.id as usize]]).remove(0);
-    let (scn, motion, mut state) = plan.ride_setup(s);
-    let model = &plan.models[s.design_point];
+    let (scn, motion, mut state) = plan.ride_setup::<D>(s);
     let filters = &plan.filters;
     let recorded = ((seconds / plan.dt_s).round() as u32).min(scn.n_measure);
     let end = scn.n_settle + recorded;
@@ -38,6 +48,8 @@ pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
         dt_s: plan.dt_s,
         road_m: Vec::with_capacity(recorded as usize),
         acceleration: Vec::with_capacity(recorded as usize),
+        floor_z_m_s2: Vec::with_capacity(recorded as usize),
+        seat_travel_m: Vec::new(),
         weighted: Vec::with_capacity(recorded as usize),
         tyre_force_n: Vec::with_capacity(recorded as usize),
         suspension_travel_m: Vec::with_capacity(recorded as usize),
@@ -50,10 +62,15 @@ pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
             let holding = road_holding(model, &state, &q, &qdot);
             let z = state.z;
             let (a, vel) = dynamics_step(model, &mut state, &q, &qdot, &holding, accel, filters.dt);
-            let weighted = weight_axes(filters, &mut state, &iso_axes(model, &a, &vel, &z, accel));
+            let channels = iso_axes(model, &a, &vel, &z, accel);
+            let weighted = weight_axes(filters, &mut state, &channels);
             if state.step >= scn.n_settle {
                 series.road_m.push(q);
-                series.acceleration.push(a);
+                series.acceleration.push(a.to_vec());
+                series.floor_z_m_s2.push(channels[CHANNEL_FLOOR_Z]);
+                if D > SEAT_FRAME_DOF {
+                    series.seat_travel_m.push(holding.seat_travel);
+                }
                 series.weighted.push(weighted);
                 series.tyre_force_n.push(holding.contact_force);
                 series.suspension_travel_m.push(holding.travel);

@@ -26,8 +26,8 @@ fn step(
 fn one_dof_oscillator_follows_its_closed_form() {
     let (m, k, c, dt) = (2.0, 800.0, 6.0, 1e-3);
     let mut model: ModelCoeffs<f64> = bytemuck::Zeroable::zeroed();
-    model.gain[0] = 1.0 / (m + 0.5 * c * dt);
-    model.kc[0] = KcEntry { col: 0, k, c };
+    model.gain[0][0] = 1.0 / (m + 0.5 * c * dt);
+    model.kc[0][0] = KcEntry { col: 0, k, c };
     // Stops that never engage (their law divides by δ + δ0).
     model.jounce_travel = [1.0; N_WHEEL];
     model.rebound_travel = [1.0; N_WHEEL];
@@ -108,8 +108,8 @@ fn harmonic_road_response_matches_the_frequency_response() {
         let settle = (20.0 / dt) as u32;
         let periods = (10.0 * f).ceil();
         let measure = (periods / f / dt).round() as u32;
-        let mut sin_sum = [0.0; N_DOF + N_AXIS];
-        let mut cos_sum = [0.0; N_DOF + N_AXIS];
+        let mut sin_sum = [0.0; N_DOF + N_AXIS_CHANNELS];
+        let mut cos_sum = [0.0; N_DOF + N_AXIS_CHANNELS];
         for n in 0..settle + measure {
             // The cursor moves on every step so the lookup is exercised across chunks.
             let cursor = motion.cursor::<f64>(n - n % 1000, 1000);
