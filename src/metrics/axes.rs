@@ -18,7 +18,7 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use super::comfort::IsoAxis;
-use crate::model::assembly::{segment_dof, PITCH, ROLL, SEAT_FRAME, SPRUNG_Z};
+use crate::model::assembly::{seat_mount, segment_dof, Coord, PITCH, ROLL, SEAT_FRAME, SPRUNG_Z};
 use crate::model::params::Segment;
 use crate::model::statics::STANDARD_GRAVITY_M_S2;
 use crate::model::Params;
@@ -158,7 +158,11 @@ fn vertical_form(p: BodyPoint) -> Vec<MotionTerm> {
 /// The floor at the seat mount, vertical (the body under the seat, for either seat kind and
 /// either definition of the axes): the denominator of ISO 10326-1's SEAT value.
 pub(crate) fn floor_form(params: &Params) -> Vec<MotionTerm> {
-    vertical_form(BodyPoint { x_m: params.seat.g, y_m: params.seat.h, z_m: 0.0 })
+    let on_dof = |(coord, gain): (Coord, f64)| match coord {
+        Coord::Dof(dof) => MotionTerm::accel(dof, gain),
+        other => panic!("the seat mount is a point of the body, not {other:?}"),
+    };
+    seat_mount(params).into_iter().map(on_dof).collect()
 }
 
 fn paper_form(params: &Params, axis: IsoAxis) -> Vec<MotionTerm> {

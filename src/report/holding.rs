@@ -157,6 +157,14 @@ fn linear_model_table(section: Section, effect: &LinearModelEffect) -> Section {
     )
 }
 
+/// A travel figure's shading past a stop at `stop_mm` (labelled `band`) and the stop's level
+/// line (labelled `level`); none where the stop is unknown.
+pub(super) fn past_a_stop(stop_mm: Option<f64>, band: &str, level: &str) -> (Vec<Band>, Vec<Marker>) {
+    let Some(at) = stop_mm else { return (Vec::new(), Vec::new()) };
+    let shading = Band { label: band.into(), lo: at, hi: f64::INFINITY, vertical: false, warning: true };
+    (vec![shading], vec![Marker::level(level, at, 1)])
+}
+
 /// Suspension travel against the nearest stop of the base parameters: the time path's peak
 /// travel, or three standard deviations of the spectral path's (exceeded 0.27 % of the time).
 fn travel_figure(data: &Data, rides: &Rides, spectral: bool) -> Result<Figure> {
@@ -174,19 +182,7 @@ fn travel_figure(data: &Data, rides: &Rides, spectral: bool) -> Result<Figure> {
             .into_iter()
             .fold(f64::INFINITY, f64::min)
     });
-    let (bands, markers) = match nearest_stop_mm {
-        Some(stop) => (
-            vec![Band {
-                label: "past the nearest stop".into(),
-                lo: stop,
-                hi: f64::INFINITY,
-                vertical: false,
-                warning: true,
-            }],
-            vec![Marker::level("nearest stop", stop, 1)],
-        ),
-        None => (Vec::new(), Vec::new()),
-    };
+    let (bands, markers) = past_a_stop(nearest_stop_mm, "past the nearest stop", "nearest stop");
     Ok(Figure {
         name: "holding_travel".into(),
         title: format!("Suspension travel: {what} against speed"),

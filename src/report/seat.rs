@@ -3,8 +3,8 @@
 //! costs.
 
 use super::data::{Data, Rides};
-use super::figure::{Axis, Band, Figure, Mark, Marker, Plot, Series, XyPlot};
-use super::holding::per_class;
+use super::figure::{Axis, Figure, Mark, Marker, Plot, Series, XyPlot};
+use super::holding::{past_a_stop, per_class};
 use super::html::Section;
 use super::model::frequencies;
 use crate::error::Result;
@@ -56,19 +56,7 @@ pub(super) fn seat(data: &Data, rides: &Rides) -> Result<Section> {
         return Ok(section.absent_line("a rigid seat: no seat travel, nor its trade-off with A(8), to draw"));
     }
     let three_sd: Vec<f64> = travel_mm.iter().map(|v| 3.0 * v).collect();
-    let (bands, markers) = match half_stroke_mm {
-        Some(stop) => (
-            vec![Band {
-                label: "past an end stop".into(),
-                lo: stop,
-                hi: f64::INFINITY,
-                vertical: false,
-                warning: true,
-            }],
-            vec![Marker::level("end stop", stop, 1)],
-        ),
-        None => (Vec::new(), Vec::new()),
-    };
+    let (bands, markers) = past_a_stop(half_stroke_mm, "past an end stop", "end stop");
     section = section.figure(Figure {
         name: "seat_travel".into(),
         title: "Seat travel: 3 × RMS against speed".into(),

@@ -180,9 +180,8 @@ impl RideFinish<'_> {
         }
         let axis: Vec<(IsoAxis, DoseValues)> =
             SIMULATED_AXES.iter().zip(&totals.axis).map(|(a, s)| (*a, s.values(totals.steps, self.dt_s))).collect();
-        let seat_z = axis.iter().find(|(a, _)| *a == IsoAxis::SeatZ).map_or(f64::NAN, |(_, v)| v.rms);
         let seat = SeatRide::from_time(
-            seat_z,
+            axis[simulated_index(IsoAxis::SeatZ)].1.rms,
             totals.axis[CHANNEL_FLOOR_Z].values(totals.steps, self.dt_s).rms,
             totals.seat_travel_sum_sq,
             totals.seat_travel_peak,
