@@ -30,7 +30,19 @@ const AXIS_SEAT_Z: u32 = 2u;
 const AXIS_BACK_X: u32 = 5u;
 const AXIS_FEET_X: u32 = 8u;
 const AXIS_TERMS: u32 = 3u;
-const TANH_CLAMP: f32 = 20.0;
+// tanh as Arith::tanh computes it (src/dsp/real.rs): x·P(x²)/Q(x²) on x clamped to ±TANH_CLAMP.
+const TANH_CLAMP: f32 = 7.905311107635498;
+const TANH_P0: f32 = 4.89352455891786e-3;
+const TANH_P1: f32 = 6.37261928875436e-4;
+const TANH_P2: f32 = 1.48572235717979e-5;
+const TANH_P3: f32 = 5.12229709037114e-8;
+const TANH_P4: f32 = -8.60467152213735e-11;
+const TANH_P5: f32 = 2.00018790482477e-13;
+const TANH_P6: f32 = -2.76076847742355e-16;
+const TANH_Q0: f32 = 4.89352518554385e-3;
+const TANH_Q1: f32 = 2.268434632439e-3;
+const TANH_Q2: f32 = 1.18534705686654e-4;
+const TANH_Q3: f32 = 1.19825839466702e-6;
 
 struct StateVariable {
     e: f32,
@@ -410,10 +422,18 @@ fn seat_holding(m: u32, st: ptr<function, ScenarioState>, out: ptr<function, Hol
     let rebound = max(travel - stop_travel, 0.0);
     let depth = jounce + rebound;
     let stop_force = select(-rate, rate, jounce > 0.0) * depth * depth / (depth + model_f32(m, MODEL_SEAT_STOP_PROGRESSION));
-    let slip = clamp(travel_rate * model_f32(m, MODEL_SEAT_FRICTION_SLOPE), -TANH_CLAMP, TANH_CLAMP);
+    let slip = travel_rate * model_f32(m, MODEL_SEAT_FRICTION_SLOPE);
     (*out).seat_travel = travel;
     (*out).seat_stop_depth = depth;
-    (*out).seat_force = stop_force - model_f32(m, MODEL_SEAT_FRICTION) * tanh(slip);
+    (*out).seat_force = stop_force - model_f32(m, MODEL_SEAT_FRICTION) * rational_tanh(slip);
+}
+
+fn rational_tanh(v: f32) -> f32 {
+    let x = clamp(v, -TANH_CLAMP, TANH_CLAMP);
+    let x2 = x * x;
+    let p = ((((((TANH_P6 * x2 + TANH_P5) * x2 + TANH_P4) * x2 + TANH_P3) * x2 + TANH_P2) * x2 + TANH_P1) * x2 + TANH_P0);
+    let q = (((TANH_Q3 * x2 + TANH_Q2) * x2 + TANH_Q1) * x2 + TANH_Q0);
+    return x * p / q;
 }
 
 // One step's road holding added to the chunk's sums.
@@ -436,6 +456,7 @@ fn accumulate_holding(acc: ptr<function, ChunkAccum>, holding: Holding) {
 struct Motion {
     a: array<f32, N_DOF>,
     vel: array<f32, N_DOF>,
+    z: array<f32, N_DOF>,
 }
 
 // One central-difference step with the damping on the left-hand side, in summed form:
@@ -485,6 +506,7 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, hol
         let v_next = (*st).v[i] + out.a[i] * dt;
         out.vel[i] = 0.5 * ((*st).v[i] + v_next);
         (*st).v[i] = v_next;
+        out.z[i] = (*st).z[i];
         (*st).z[i] += v_next * dt;
     }
     return out;
@@ -494,7 +516,7 @@ fn dynamics_step(m: u32, st: ptr<function, ScenarioState>, input: RoadInput, hol
 // (accelerations, displacements z at the step's start, squared mean rates) in the model's
 // AxisTerms (the padding after them skipped); the x axes add the vehicle's longitudinal
 // acceleration.
-fn iso_axes(m: u32, motion: Motion, z: array<f32, N_DOF>, accel: f32) -> array<f32, 12> {
+fn iso_axes(m: u32, motion: Motion, accel: f32) -> array<f32, 12> {
     var out: array<f32, 12>;
     for (var i = 0u; i < N_AXIS_CHANNELS; i++) {
         var sum = 0.0;
@@ -504,7 +526,7 @@ fn iso_axes(m: u32, motion: Motion, z: array<f32, N_DOF>, accel: f32) -> array<f
             }
             let term = model_axis_term(m, i * AXIS_TERMS + t);
             let rate = motion.vel[term.dof];
-            sum += term.accel * motion.a[term.dof] + term.displacement * z[term.dof] + term.rate_squared * (rate * rate);
+            sum += term.accel * motion.a[term.dof] + term.displacement * motion.z[term.dof] + term.rate_squared * (rate * rate);
         }
         out[i] = sum;
     }
@@ -615,9 +637,8 @@ fn integrate_scenario(id: u32) {
         if (measuring) {
             accumulate_holding(&acc, holding);
         }
-        let z = st.z;
         let motion = dynamics_step(m, &st, input, holding, filter_f32(FILTERS_DT));
-        let axes = iso_axes(m, motion, z, input.accel);
+        let axes = iso_axes(m, motion, input.accel);
         let weighted = weight_axes(&st, axes);
         let spine_peak_6 = spinal_response(&st, axes[AXIS_SEAT_Z]);
         if (measuring) {

@@ -5,6 +5,7 @@
 use std::mem::{offset_of, size_of};
 
 use ridesweep::dsp::filter::StateVariable;
+use ridesweep::dsp::{TANH_CLAMP, TANH_DENOMINATOR, TANH_NUMERATOR};
 use ridesweep::metrics::dose::DoseSums;
 use ridesweep::solve::gpu::{
     integrate_source, model_coeffs_members, uniform_models, ACCUMULATE_WGSL, FILTERS_UNIFORM_BYTES, INTEGRATE_WGSL,
@@ -269,6 +270,25 @@ fn shader_constants_match_the_rust_ones() {
     }
 }
 
+/// The shader's tanh is the twin's: the same clamp and coefficients, in f32.
+#[test]
+fn shader_tanh_constants_match_the_rust_ones() {
+    let module = naga::front::wgsl::parse_str(INTEGRATE_WGSL).expect("integrate.wgsl parses");
+    let float = |name: &str| -> f32 {
+        let (_, c) = module.constants.iter().find(|(_, c)| c.name.as_deref() == Some(name)).expect(name);
+        match module.global_expressions[c.init] {
+            naga::Expression::Literal(naga::Literal::F32(v)) => v,
+            ref other => panic!("{name}: {other:?}"),
+        }
+    };
+    assert_eq!(float("TANH_CLAMP"), TANH_CLAMP as f32);
+    for (prefix, coefficients) in [("TANH_P", &TANH_NUMERATOR[..]), ("TANH_Q", &TANH_DENOMINATOR[..])] {
+        for (i, &c) in coefficients.iter().enumerate() {
+            assert_eq!(float(&format!("{prefix}{i}")), c as f32, "{prefix}{i}");
+        }
+    }
+}
+
 /// The integrate pass reads the filter bank and the models from uniforms as 32-bit words (the
 /// uniform address space wants 16-byte array strides): its word offsets must be the structs'.
 #[test]
@@ -362,8 +382,8 @@ fn private_footprint_per_invocation_is_what_the_roofline_says() {
     );
     let step = of(&integrate, "dynamics_step");
     assert!(
-        (228..=228 + counters).contains(&step),
-        "dynamics_step: residual and Motion, 3 × 18 f32, and the body's 3 sums of suspension forces: {step} B"
+        (300..=300 + counters).contains(&step),
+        "dynamics_step: residual and Motion (a, vel, z), 4 × 18 f32, and the body's 3 sums of suspension forces: {step} B"
     );
     let ride = size_of::<RideSums<f32>>() as u32;
     let fold = of(&accumulate, "fold_chunk");

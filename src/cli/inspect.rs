@@ -9,6 +9,7 @@ use serde::Serialize;
 use super::{print, print_json, ParamsFlag};
 use crate::error::{Error, Result};
 use crate::model::modal::{analyze as modal_analysis, max_circular_frequency, ModalAnalysis};
+use crate::model::response::{seat_resonance, SeatResonance};
 use crate::model::statics::StaticEquilibrium;
 use crate::model::{LinearModel, Params, WHEELS};
 use crate::output::table::{make_durable, write_table, Table, Values};
@@ -55,6 +56,8 @@ pub(crate) fn params(args: ParamsArgs) -> Result<i32> {
 pub(crate) struct ModalArgs {
     /// Print JSON: {"normal_modes": [{"natural_hz", "dominant_dof"}], "modes": [{"natural_hz", "damped_hz",
     /// "damping_ratio", "overdamped", "real_poles_hz", "dominant_dof"}],
+    /// "seat_resonance": {"frequency_hz", "transmissibility"} (a suspension seat on a platform with the
+    /// driver on it, ISO 10326-1's test; null for a rigid seat),
     /// "static_equilibrium": {"total_weight_n", "tyre_load_n", "suspension_compression_m", "tyre_compression_m",
     /// "seat_compression_m"},
     /// "linear_model": {"dof_names", "input_names", "mass", "stiffness", "damping", "input_stiffness",
@@ -87,6 +90,7 @@ pub(crate) fn modal(args: ModalArgs) -> Result<i32> {
         struct ModalJson<'a> {
             #[serde(flatten)]
             modal: &'a ModalAnalysis,
+            seat_resonance: Option<SeatResonance>,
             static_equilibrium: &'a StaticEquilibrium,
             linear_model: LinearModelJson<'a>,
         }
@@ -100,7 +104,8 @@ pub(crate) fn modal(args: ModalArgs) -> Result<i32> {
             input_stiffness: rows(&model.input_stiffness),
             input_damping: rows(&model.input_damping),
         };
-        print_json(&ModalJson { modal: &modal, static_equilibrium: &statics, linear_model })?;
+        let seat_resonance = seat_resonance(&params);
+        print_json(&ModalJson { modal: &modal, seat_resonance, static_equilibrium: &statics, linear_model })?;
         return Ok(0);
     }
     let damped: Vec<Vec<String>> = modal
@@ -129,6 +134,16 @@ pub(crate) fn modal(args: ModalArgs) -> Result<i32> {
         .collect();
     s += "\nUndamped normal modes (K φ = ω² M φ), on their own: damping couples them, so a damped mode need not match one:\n";
     s += &table(&["mode", "natural_hz", "dominant_dof"], &normal, 0);
+    match seat_resonance(&params) {
+        Some(r) => writeln!(
+            s,
+            "\nSeat on a platform with the driver on it (ISO 10326-1's test, the car's body replaced by the floor): \
+             resonance {:.3} Hz, transmissibility |seat/floor| {:.3} there",
+            r.frequency_hz, r.transmissibility
+        ),
+        None => writeln!(s, "\nSeat: rigid on the body (no seat mode; [seat] kind = \"suspension\" adds one)"),
+    }
+    .ok();
     writeln!(s, "\nstatic equilibrium (total weight {:.1} N)", statics.total_weight_n).ok();
     writeln!(s, "wheel  tyre_load_n  tyre_compression_mm  suspension_compression_mm").ok();
     for (w, wheel) in WHEELS.iter().enumerate() {

@@ -143,10 +143,6 @@ impl<T: Real, const N: usize> Arith for Lanes<T, N> {
         Lanes(out)
     }
     #[inline(always)]
-    fn tanh(self) -> Self {
-        self.map(T::tanh)
-    }
-    #[inline(always)]
     fn positive_or(self, if_positive: Self, otherwise: Self) -> Self {
         let mut out = otherwise.0;
         for l in 0..N {

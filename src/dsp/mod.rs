@@ -9,3 +9,6 @@ pub(crate) mod lanes;
 pub(crate) mod psd;
 pub(crate) mod quadrature;
 pub(crate) mod real;
+
+/// The time paths' tanh, which the shader mirrors (its layout test compares them).
+pub use real::{TANH_CLAMP, TANH_DENOMINATOR, TANH_NUMERATOR};

@@ -50,13 +50,48 @@ pub trait Arith:
     /// both; in f32 (the GPU's arithmetic) rounded twice, as the shader writes it (WGSL leaves
     /// a·b + c's fusion to the adapter; lavapipe does not fuse, and the twin keeps its bits).
     fn mul_add(self, a: Self, b: Self) -> Self;
-    /// tanh of the value clamped to ±[`TANH_CLAMP`], where tanh is 1 to the last bit of f64
-    /// (a shader's exp-based tanh overflows to NaN past about ±44 in f32).
-    fn tanh(self) -> Self;
+    /// tanh, as x·P(x²)/Q(x²) of [`TANH_NUMERATOR`] and [`TANH_DENOMINATOR`] on x clamped to
+    /// ±[`TANH_CLAMP`]: within 3·10⁻⁷ of tanh everywhere, odd, in the operations the shader
+    /// writes (so the twin keeps its bits) and in lane arithmetic (so it vectorises, where a
+    /// library tanh is a call per lane).
+    #[inline(always)]
+    fn tanh(self) -> Self {
+        let limit = Self::from_f64(TANH_CLAMP);
+        let x = -(-self.max(-limit)).max(-limit);
+        let x2 = x * x;
+        x * horner(x2, &TANH_NUMERATOR) / horner(x2, &TANH_DENOMINATOR)
+    }
 }
 
-/// Where [`Arith::tanh`] clamps its argument: tanh(20) = 1 − 8.5·10⁻¹⁸ rounds to 1 in f64 and f32.
-pub const TANH_CLAMP: f64 = 20.0;
+/// The polynomial of `coefficients` (lowest power first) at `x`, by Horner's rule.
+#[inline(always)]
+fn horner<R: Arith>(x: R, coefficients: &[f64]) -> R {
+    let last = coefficients.len() - 1;
+    let mut p = R::from_f64(coefficients[last]);
+    for i in (0..last).rev() {
+        p = p.mul_add(x, R::from_f64(coefficients[i]));
+    }
+    p
+}
+
+/// Where [`Arith::tanh`] clamps its argument: past it the approximation's tanh rounds to 1 in
+/// f32 (the constants of Eigen's `generic_fast_tanh_float`, a minimax fit).
+pub const TANH_CLAMP: f64 = 7.905_311_107_635_498;
+
+/// [`Arith::tanh`]'s numerator P(x²), lowest power first.
+pub const TANH_NUMERATOR: [f64; 7] = [
+    4.893_524_558_917_86e-3,
+    6.372_619_288_754_36e-4,
+    1.485_722_357_179_79e-5,
+    5.122_297_090_371_14e-8,
+    -8.604_671_522_137_35e-11,
+    2.000_187_904_824_77e-13,
+    -2.760_768_477_423_55e-16,
+];
+
+/// [`Arith::tanh`]'s denominator Q(x²), lowest power first.
+pub const TANH_DENOMINATOR: [f64; 4] =
+    [4.893_525_185_543_85e-3, 2.268_434_632_439_00e-3, 1.185_347_056_866_54e-4, 1.198_258_394_667_02e-6];
 
 /// A scalar: one value, ordered, convertible back to f64 and to a sample index.
 pub trait Real: Arith + PartialOrd {
@@ -97,11 +132,6 @@ macro_rules! impl_real {
                 $mul_add(self, a, b)
             }
             #[inline(always)]
-            fn tanh(self) -> Self {
-                let limit = TANH_CLAMP as $t;
-                self.clamp(-limit, limit).tanh()
-            }
-            #[inline(always)]
             fn positive_or(self, if_positive: Self, otherwise: Self) -> Self {
                 if self > 0.0 {
                     if_positive
@@ -135,13 +165,19 @@ mod tests {
     use super::*;
 
     #[test]
-    fn clamped_tanh_is_tanh_and_saturates_to_one() {
-        assert_eq!(Arith::tanh(0.5f64), 0.5f64.tanh());
-        assert_eq!(Arith::tanh(-3.0f32), (-3.0f32).tanh());
-        for x in [TANH_CLAMP, 1e3, f64::INFINITY] {
-            assert_eq!(Arith::tanh(x), 1.0);
-            assert_eq!(Arith::tanh(-x as f32), -1.0);
+    fn tanh_is_within_its_bound_of_the_librarys_and_saturates() {
+        let mut worst: (f64, f64) = (0.0, 0.0);
+        for i in -300_000..=300_000 {
+            let x = i as f64 * 1e-4;
+            worst.0 = worst.0.max((Arith::tanh(x) - x.tanh()).abs());
+            worst.1 = worst.1.max((Arith::tanh(x as f32) as f64 - x.tanh()).abs());
+            assert_eq!(Arith::tanh(-x), -Arith::tanh(x), "odd at {x}");
         }
-        assert_eq!(TANH_CLAMP.tanh(), 1.0, "the clamp changes no f64 value");
+        assert!(worst.0 < 3e-7 && worst.1 < 5e-7, "worst error (f64, f32) {worst:?}");
+        assert!((Arith::tanh(1e-9) / 1e-9 - 1.0).abs() < 2e-7, "slope 1 at 0");
+        for x in [TANH_CLAMP, 1e3, f64::INFINITY] {
+            assert_eq!(Arith::tanh(x), Arith::tanh(TANH_CLAMP));
+            assert!((Arith::tanh(-x as f32) + 1.0).abs() < 3e-7);
+        }
     }
 }

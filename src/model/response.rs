@@ -87,6 +87,46 @@ pub(crate) fn seat_transmissibility(params: &Params, freqs_hz: &[f64]) -> Vec<f6
     }
 }
 
+/// The frequencies (Hz) the seat's resonance is looked for between, and the scan's points
+/// (log-spaced) that bracket its peak before Brent's method refines it: a seat with a driver
+/// on it resonates within them.
+const RESONANCE_SCAN_HZ: (f64, f64, usize) = (0.1, 100.0, 600);
+
+/// A suspension seat's resonance on a platform with the driver on it: where its
+/// transmissibility |seat / floor| peaks, and the peak.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub(crate) struct SeatResonance {
+    pub(crate) frequency_hz: f64,
+    pub(crate) transmissibility: f64,
+}
+
+/// The seat's resonance ([`SeatResonance`]); `None` for a rigid seat (whose transmissibility
+/// is 1 at every frequency).
+pub(crate) fn seat_resonance(params: &Params) -> Option<SeatResonance> {
+    let model = LinearModel::seat_on_platform(params);
+    let frame = model.dof(super::assembly::SEAT_FRAME_NAME)?;
+    let transmissibility = |f: f64| model.displacement_response(f)[(frame, 0)].norm();
+    let (low, high, points) = RESONANCE_SCAN_HZ;
+    let at = |i: usize| low * (high / low).powf(i as f64 / (points - 1) as f64);
+    let peak = (0..points).max_by(|&a, &b| transmissibility(at(a)).total_cmp(&transmissibility(at(b))))?;
+    let (left, right) = (at(peak.saturating_sub(1)), at((peak + 1).min(points - 1)));
+    struct Negative<F>(F);
+    impl<F: Fn(f64) -> f64> argmin::core::CostFunction for Negative<F> {
+        type Param = f64;
+        type Output = f64;
+        fn cost(&self, f: &f64) -> Result<f64, argmin::core::Error> {
+            Ok(-(self.0)(*f))
+        }
+    }
+    let solver = argmin::solver::brent::BrentOpt::new(left, right).set_tolerance(f64::EPSILON.sqrt(), 1e-9);
+    let result = argmin::core::Executor::new(Negative(&transmissibility), solver)
+        .configure(|state| state.max_iters(200))
+        .run()
+        .ok()?;
+    let frequency_hz = *argmin::core::State::get_best_param(result.state())?;
+    Some(SeatResonance { frequency_hz, transmissibility: transmissibility(frequency_hz) })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -154,5 +194,27 @@ mod tests {
             assert!((t / expected - 1.0).abs() < 1e-5, "{f} Hz: {t} vs {expected}");
         }
         assert_eq!(seat_transmissibility(&Params::default(), &freqs), vec![1.0; freqs.len()]);
+    }
+
+    /// Under a rigid driver the seat is one mass on a spring and damper, whose transmissibility
+    /// peaks at r² = (√(1 + 8ζ²) − 1)/(4ζ²), r = ω/ω_n, ζ = c/(2√(kM)).
+    #[test]
+    fn seat_resonance_is_the_one_mass_peak_under_a_rigid_driver() {
+        let mut p = Params::default();
+        assert_eq!(seat_resonance(&p), None, "a rigid seat has none");
+        p.seat.kind = crate::model::seat::SeatKind::Suspension;
+        p.human.stiffness.values_mut().for_each(|k| *k = 1e12);
+        let s = &p.seat.suspension;
+        let mass = s.mass + p.human.total_mass();
+        let zeta = s.damping / (2.0 * (s.stiffness * mass).sqrt());
+        let ratio = (((1.0 + 8.0 * zeta * zeta).sqrt() - 1.0) / (4.0 * zeta * zeta)).sqrt();
+        let natural_hz = (s.stiffness / mass).sqrt() / (2.0 * std::f64::consts::PI);
+        let expected_hz = ratio * natural_hz;
+        let w = 2.0 * std::f64::consts::PI * expected_hz;
+        let expected =
+            C64::new(s.stiffness, w * s.damping).norm() / C64::new(s.stiffness - w * w * mass, w * s.damping).norm();
+        let got = seat_resonance(&p).expect("a suspension seat resonates");
+        assert!((got.frequency_hz / expected_hz - 1.0).abs() < 1e-6, "{got:?} against {expected_hz} Hz");
+        assert!((got.transmissibility / expected - 1.0).abs() < 1e-5, "{got:?} against {expected}");
     }
 }

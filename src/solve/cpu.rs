@@ -88,17 +88,17 @@ pub(crate) fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T, const D: u
         *acc = ChunkAccum::zeroed();
     }
     let end = timing.n_settle + timing.n_measure;
+    let (mut holding, mut motion) = (Holding::new(), Motion::new());
     let mut k = chunk.first_step;
     while k < chunk.first_step + chunk.steps && st.step < end {
         let (q, qdot, accel) = inputs.at(k);
         let measuring = st.step >= timing.n_settle;
-        let holding = road_holding(model, st, &q, &qdot);
+        road_holding(model, st, &q, &qdot, &mut holding);
         if measuring {
             accumulate_holding(acc, &holding);
         }
-        let z = st.z;
-        let (a, vel) = dynamics_step(model, st, &q, &qdot, &holding, accel, filters.dt.into());
-        let axes = iso_axes(model, &a, &vel, &z, accel);
+        dynamics_step(model, st, &q, &qdot, &holding, accel, filters.dt.into(), &mut motion);
+        let axes = iso_axes(model, &motion, accel);
         let weighted = weight_axes(filters, st, &axes);
         let spine_peak_6 = spinal_response(filters, st, axes[AXIS_SEAT_Z]);
         if measuring {
@@ -112,11 +112,11 @@ pub(crate) fn integrate_scenario<R: Arith, F: Coef<R>, M: Coef<R>, T, const D: u
         }
         if measuring {
             for j in 0..N_SEG {
-                acc.segment_sum_sq[j] += a[FIRST_SEGMENT_DOF + j] * a[FIRST_SEGMENT_DOF + j];
+                acc.segment_sum_sq[j] += motion.a[FIRST_SEGMENT_DOF + j] * motion.a[FIRST_SEGMENT_DOF + j];
             }
             acc.steps += 1;
         }
-        let slow = slow_channels(filters, st, &a, axes[AXIS_SEAT_X]);
+        let slow = slow_channels(filters, st, &motion.a, axes[AXIS_SEAT_X]);
         if (st.step + 1) % filters.decimation == 0 {
             let sick = weight_sickness(filters, st, model, &slow);
             if measuring {
@@ -202,29 +202,37 @@ pub(crate) struct Holding<R> {
     pub(crate) seat_force: R,
 }
 
-/// The tyre and suspension forces of the state the step starts from. Branch-free: a tyre
-/// that keeps contact, a travel between the stops and a symmetric damper add exact zeros,
-/// so such a ride keeps the linear model's bits.
+impl<R: Arith> Holding<R> {
+    pub(crate) fn new() -> Self {
+        let wheels = [R::ZERO; N_WHEEL];
+        Holding {
+            tyre_force: wheels,
+            contact_force: wheels,
+            tyre_release: wheels,
+            travel: wheels,
+            stop_depth: wheels,
+            suspension_force: wheels,
+            seat_travel: R::ZERO,
+            seat_stop_depth: R::ZERO,
+            seat_force: R::ZERO,
+        }
+    }
+}
+
+/// The tyre and suspension forces of the state the step starts from, written over `out`
+/// (every member a step has; a rigid seat's stay 0). Branch-free: a tyre that keeps contact,
+/// a travel between the stops and a symmetric damper add exact zeros, so such a ride keeps the
+/// linear model's bits.
 #[inline(always)]
 pub(crate) fn road_holding<R: Arith, M: Coef<R>, const D: usize>(
     model: &ModelCoeffs<M, D>,
     st: &ScenarioState<R, D>,
     q: &[R; N_WHEEL],
     qdot: &[R; N_WHEEL],
-) -> Holding<R> {
-    let mut out = Holding {
-        tyre_force: [R::ZERO; N_WHEEL],
-        contact_force: [R::ZERO; N_WHEEL],
-        tyre_release: [R::ZERO; N_WHEEL],
-        travel: [R::ZERO; N_WHEEL],
-        stop_depth: [R::ZERO; N_WHEEL],
-        suspension_force: [R::ZERO; N_WHEEL],
-        seat_travel: R::ZERO,
-        seat_stop_depth: R::ZERO,
-        seat_force: R::ZERO,
-    };
+    out: &mut Holding<R>,
+) {
     if D > SEAT_FRAME_DOF {
-        seat_holding(model, st, &mut out);
+        seat_holding(model, st, out);
     }
     // Wheel by wheel, lane by lane within each (per wheel on whole lane values, LLVM
     // vectorised the wheels and transposed every lane bundle): a wheel's coefficients and the
@@ -237,7 +245,7 @@ pub(crate) fn road_holding<R: Arith, M: Coef<R>, const D: usize>(
     let unilateral: R = model.unilateral_tyre.into();
     let unilateral = one(&unilateral);
     let zero = <R::Scalar as Arith>::ZERO;
-    let Holding { tyre_force, contact_force, tyre_release, travel, stop_depth, suspension_force, .. } = &mut out;
+    let Holding { tyre_force, contact_force, tyre_release, travel, stop_depth, suspension_force, .. } = out;
     let (tyre_force, contact_force, tyre_release) =
         (R::flat_mut(tyre_force), R::flat_mut(contact_force), R::flat_mut(tyre_release));
     let (travel, stop_depth, suspension_force) =
@@ -278,7 +286,6 @@ pub(crate) fn road_holding<R: Arith, M: Coef<R>, const D: usize>(
             suspension_force[i] = (-asymmetry[l]).mul_add(travel_rate.abs(), stop_force);
         }
     }
-    out
 }
 
 /// A suspension seat's travel, end stops and friction, from the state the step starts from:
@@ -354,20 +361,38 @@ const KC_ROW_BLOCK: usize = 6;
 /// Rows of the gain matrix summed together (as [`KC_ROW_BLOCK`]).
 const GAIN_ROW_BLOCK: usize = 9;
 
-/// The rows of a `D`-row matrix in blocks of `B` from `first` to `end`: `step(first_row, rows)`
-/// for each full block, then the shorter last one where `B` does not divide `D` (its `rows`
-/// the constant D % B: a plain loop of constant trips, not an iterator, so that each block's
-/// row loop is unrolled once `D` is known).
-#[inline(always)]
-fn for_row_blocks<const B: usize, const D: usize>(mut step: impl FnMut(usize, usize)) {
-    let full = D - D % B;
-    let mut first = 0;
-    while first < full {
-        step(first, B);
-        first += B;
-    }
-    if D % B != 0 {
-        step(full, D % B);
+/// `$body` for each block of `$block` rows of a `$d`-row matrix, `$first` its first row and
+/// `$rows` its row count: the full blocks, then the shorter last one where `$block` does not
+/// divide `$d` (its `$rows` the constant `$d % $block`). A macro rather than a function of a
+/// closure: a closure run from two places is left out of line, and its `rows` a run-time count.
+macro_rules! for_row_blocks {
+    ($block:expr, $d:expr, |$first:ident, $rows:ident| $body:block) => {{
+        let full = $d - $d % $block;
+        let mut start = 0;
+        while start < full {
+            let ($first, $rows) = (start, $block);
+            $body
+            start += $block;
+        }
+        if $d % $block != 0 {
+            let ($first, $rows) = (full, $d % $block);
+            $body
+        }
+    }};
+}
+
+/// One step's motion, as the shader's `Motion`: the accelerations a_n, the central velocities
+/// (z_{n+1} − z_{n−1})/(2Δt) and the displacements z_n the step started from. Written in place
+/// by [`dynamics_step`]: returned, its arrays were copied out by a library call every step.
+pub(crate) struct Motion<R, const D: usize> {
+    pub(crate) a: [R; D],
+    pub(crate) vel: [R; D],
+    pub(crate) z: [R; D],
+}
+
+impl<R: Arith, const D: usize> Motion<R, D> {
+    pub(crate) fn new() -> Self {
+        Motion { a: [R::ZERO; D], vel: [R::ZERO; D], z: [R::ZERO; D] }
     }
 }
 
@@ -377,8 +402,8 @@ fn for_row_blocks<const B: usize, const D: usize>(mut step: impl FnMut(usize, us
 /// increments are carried instead of re-differenced (f32 keeps its digits). The forces
 /// beyond the linear model's (`holding`: a tyre off the road, the stops, the dampers'
 /// asymmetry) join F_n explicitly, from z_n and v_n.
-/// Returns the acceleration a_n and the central velocity (z_{n+1} − z_{n−1})/(2Δt).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn dynamics_step<R: Arith, M: Coef<R>, const D: usize>(
     model: &ModelCoeffs<M, D>,
     st: &mut ScenarioState<R, D>,
@@ -387,7 +412,8 @@ pub(crate) fn dynamics_step<R: Arith, M: Coef<R>, const D: usize>(
     holding: &Holding<R>,
     accel: R,
     dt: R,
-) -> ([R; D], [R; D]) {
+    motion: &mut Motion<R, D>,
+) {
     let mut residual = [R::ZERO; D];
     let (mut bounce, mut pitch, mut roll) = (R::ZERO, R::ZERO, R::ZERO);
     for w in 0..N_WHEEL {
@@ -410,7 +436,7 @@ pub(crate) fn dynamics_step<R: Arith, M: Coef<R>, const D: usize>(
     residual[ROLL_DOF] = roll;
     // Rows in blocks, slot by slot: each row's sum in the same order as alone (a chain of
     // 2·ROW_NNZ multiply-adds), but a block's chains in flight together.
-    for_row_blocks::<KC_ROW_BLOCK, D>(|block, rows| {
+    for_row_blocks!(KC_ROW_BLOCK, D, |block, rows| {
         let mut sums = [R::ZERO; KC_ROW_BLOCK];
         sums[..rows].copy_from_slice(&residual[block..block + rows]);
         for slot in 0..ROW_NNZ {
@@ -427,8 +453,8 @@ pub(crate) fn dynamics_step<R: Arith, M: Coef<R>, const D: usize>(
     });
     // Rows in blocks, column by column: each row's sum in the same order as alone, but a
     // block's sums are in flight together instead of one add chain at a time.
-    let mut a = [R::ZERO; D];
-    for_row_blocks::<GAIN_ROW_BLOCK, D>(|block, rows| {
+    let a = &mut motion.a;
+    for_row_blocks!(GAIN_ROW_BLOCK, D, |block, rows| {
         let mut sums = [R::ZERO; GAIN_ROW_BLOCK];
         for (j, r) in residual.iter().enumerate() {
             for (b, sum) in sums[..rows].iter_mut().enumerate() {
@@ -441,30 +467,29 @@ pub(crate) fn dynamics_step<R: Arith, M: Coef<R>, const D: usize>(
     // Lane by lane along the arrays (Δt is every lane's).
     let half = R::Scalar::from_f64(0.5);
     let dt = R::flat(std::slice::from_ref(&dt))[0];
-    let mut vel = [R::ZERO; D];
-    let (accel, vel_out) = (R::flat(&a), R::flat_mut(&mut vel));
+    let Motion { a, vel, z: z_start } = motion;
+    let (accel, vel, z_start) = (R::flat(a), R::flat_mut(vel), R::flat_mut(z_start));
     let (v, z) = (R::flat_mut(&mut st.v), R::flat_mut(&mut st.z));
     for i in 0..accel.len() {
         let v_next = accel[i].mul_add(dt, v[i]);
-        vel_out[i] = half * (v[i] + v_next);
+        vel[i] = half * (v[i] + v_next);
         v[i] = v_next;
+        z_start[i] = z[i];
         z[i] = v_next.mul_add(dt, z[i]);
     }
-    (a, vel)
 }
 
 /// Every weighted channel from the step's motion (the [`SIMULATED_AXES`], then the floor):
-/// each channel's terms (accelerations `a`, displacements `z` at the step's start, squared mean rates
-/// `vel`) in the model's [`AxisTerm`]s (the padding after them skipped); the x axes add the
-/// vehicle's longitudinal acceleration `accel`.
+/// each channel's terms (accelerations, displacements at the step's start, squared mean rates)
+/// in the model's [`AxisTerm`]s (the padding after them skipped); the x axes add the vehicle's
+/// longitudinal acceleration `accel`.
 #[inline(always)]
 pub(crate) fn iso_axes<R: Arith, M: Coef<R>, const D: usize>(
     model: &ModelCoeffs<M, D>,
-    a: &[R; D],
-    vel: &[R; D],
-    z: &[R; D],
+    motion: &Motion<R, D>,
     accel: R,
 ) -> [R; N_AXIS_CHANNELS] {
+    let Motion { a, vel, z } = motion;
     let mut out = [R::ZERO; N_AXIS_CHANNELS];
     for (i, axis) in out.iter_mut().enumerate() {
         for term in &model.axis_terms[i * AXIS_TERMS..i * AXIS_TERMS + model.axis_term_count[i] as usize] {
@@ -521,19 +546,22 @@ pub(crate) fn slow_channels<R: Arith, F: Coef<R>, const D: usize>(
     a: &[R; D],
     seat_x: R,
 ) -> [R; N_SLOW] {
-    let mut inputs = [R::ZERO; N_SLOW];
+    let mut inputs = [R::ZERO; SLOW_SEAT_FRAME];
     inputs[..N_SEG].copy_from_slice(&a[FIRST_SEGMENT_DOF..FIRST_SEGMENT_DOF + N_SEG]);
     inputs[SLOW_SPRUNG_Z] = a[SPRUNG_Z_DOF];
     inputs[SLOW_PITCH] = a[PITCH_DOF];
     inputs[SLOW_ROLL] = a[ROLL_DOF];
     inputs[SLOW_SEAT_X] = seat_x;
-    let channels = if D > SEAT_FRAME_DOF { N_SLOW } else { SLOW_SEAT_FRAME };
-    if D > SEAT_FRAME_DOF {
-        inputs[SLOW_SEAT_FRAME] = a[SEAT_FRAME_DOF];
-    }
     let mut out = [R::ZERO; N_SLOW];
-    for c in 0..channels {
-        out[c] = cascade_step(&filters.anti_alias, &mut st.slow_filter[c * 2..c * 2 + 2], inputs[c]);
+    let anti_alias = &filters.anti_alias;
+    // The seat frame's channel apart: a loop of 16 trips was compiled to several times the
+    // instructions of the 15 before it.
+    for c in 0..SLOW_SEAT_FRAME {
+        out[c] = cascade_step(anti_alias, &mut st.slow_filter[c * 2..c * 2 + 2], inputs[c]);
+    }
+    if D > SEAT_FRAME_DOF {
+        let c = SLOW_SEAT_FRAME;
+        out[c] = cascade_step(anti_alias, &mut st.slow_filter[c * 2..c * 2 + 2], a[SEAT_FRAME_DOF]);
     }
     out
 }

@@ -8,7 +8,7 @@
 use ode_solvers::dop_shared::OutputType;
 use ode_solvers::{DVector, Dop853, System};
 
-use super::cpu::{dynamics_step, road_holding};
+use super::cpu::{dynamics_step, road_holding, Holding, Motion};
 use super::layout::*;
 use super::prepare::model_coeffs;
 use crate::metrics::axes::AxisReading;
@@ -365,14 +365,15 @@ fn central_difference<I: Inputs + ?Sized, const D: usize>(
 ) -> Record {
     let coeffs = model_coeffs::<D>(params, nonlinear, AxisReading::default(), dt_s).unwrap();
     let mut st = ScenarioState::<f64, D>::zeroed();
+    let (mut holding, mut motion) = (Holding::new(), Motion::new());
     let steps = (end_s / dt_s).round() as usize;
     let mut record =
         Record { dt_s, acceleration: Vec::new(), contact_n: Vec::new(), seat_travel_m: Vec::new(), stop_steps: 0 };
     for n in 0..steps {
         let (q, qdot) = inputs.at(n as f64 * dt_s);
-        let holding = road_holding(&coeffs, &st, &q, &qdot);
-        let (a, _) = dynamics_step(&coeffs, &mut st, &q, &qdot, &holding, 0.0, dt_s);
-        record.acceleration.push(a.to_vec());
+        road_holding(&coeffs, &st, &q, &qdot, &mut holding);
+        dynamics_step(&coeffs, &mut st, &q, &qdot, &holding, 0.0, dt_s, &mut motion);
+        record.acceleration.push(motion.a.to_vec());
         record.contact_n.push(holding.contact_force);
         record.seat_travel_m.push(holding.seat_travel);
         record.stop_steps += holding.stop_depth.iter().any(|&d| d > 0.0) as usize;
@@ -559,6 +560,7 @@ fn a_ride_with_flight_balances_its_energy_to_the_step_order() {
     let balance = |dt: f64| -> (f64, usize, usize) {
         let coeffs = model_coeffs(&params, Nonlinearity::default(), AxisReading::default(), dt).unwrap();
         let mut st = ScenarioState::<f64>::zeroed();
+        let (mut holding, mut motion) = (Holding::new(), Motion::new());
         let steps = (4.0 / dt).round() as usize;
         let (mut energy, mut work, mut dissipated, mut gross) = (Vec::new(), 0.0, 0.0, 0.0);
         let (mut last_net, mut flight, mut stopped) = (0.0, 0, 0);
@@ -566,8 +568,9 @@ fn a_ride_with_flight_balances_its_energy_to_the_step_order() {
             let before = work - dissipated;
             let (q, qdot) = h.at(n as f64 * dt);
             let z = st.z;
-            let holding = road_holding(&coeffs, &st, &q, &qdot);
-            let (_, vel) = dynamics_step(&coeffs, &mut st, &q, &qdot, &holding, 0.0, dt);
+            road_holding(&coeffs, &st, &q, &qdot, &mut holding);
+            dynamics_step(&coeffs, &mut st, &q, &qdot, &holding, 0.0, dt, &mut motion);
+            let vel = motion.vel;
             flight += holding.contact_force.iter().any(|&f| f <= 0.0) as usize;
             stopped += holding.stop_depth.iter().any(|&d| d > 0.0) as usize;
             let mut e = 0.0;

@@ -3,7 +3,7 @@
 //! inputs, every DOF's acceleration, the weighted ISO axes, the tyre forces and the
 //! suspension travels of the measured part.
 
-use super::cpu::{dynamics_step, iso_axes, road_holding, road_input, weight_axes};
+use super::cpu::{dynamics_step, iso_axes, road_holding, road_input, weight_axes, Holding, Motion};
 use super::layout::{ModelCoeffs, CHANNEL_FLOOR_Z, N_AXIS_CHANNELS, N_WHEEL, SEAT_FRAME_DOF};
 use super::plan::Plan;
 use crate::scenario::Scenario;
@@ -54,19 +54,19 @@ fn record_ride_of<const D: usize>(plan: &Plan, model: &ModelCoeffs<f64, D>, s: &
         tyre_force_n: Vec::with_capacity(recorded as usize),
         suspension_travel_m: Vec::with_capacity(recorded as usize),
     };
+    let (mut holding, mut response) = (Holding::new(), Motion::new());
     let mut start = 0;
     while start < end {
         let cursor = motion.cursor::<f64>(start, plan.chunk_steps);
         for k in 0..plan.chunk_steps.min(end - start) {
             let (q, qdot, accel) = road_input(&scn, &cursor, &road.samples, k);
-            let holding = road_holding(model, &state, &q, &qdot);
-            let z = state.z;
-            let (a, vel) = dynamics_step(model, &mut state, &q, &qdot, &holding, accel, filters.dt);
-            let channels = iso_axes(model, &a, &vel, &z, accel);
+            road_holding(model, &state, &q, &qdot, &mut holding);
+            dynamics_step(model, &mut state, &q, &qdot, &holding, accel, filters.dt, &mut response);
+            let channels = iso_axes(model, &response, accel);
             let weighted = weight_axes(filters, &mut state, &channels);
             if state.step >= scn.n_settle {
                 series.road_m.push(q);
-                series.acceleration.push(a.to_vec());
+                series.acceleration.push(response.a.to_vec());
                 series.floor_z_m_s2.push(channels[CHANNEL_FLOOR_Z]);
                 if D > SEAT_FRAME_DOF {
                     series.seat_travel_m.push(holding.seat_travel);

@@ -3,7 +3,7 @@
 
 use nalgebra::Complex;
 
-use super::cpu::{dynamics_step, road_holding, road_input};
+use super::cpu::{dynamics_step, road_holding, road_input, Holding, Motion};
 use super::layout::*;
 use super::prepare::{initial_state, model_coeffs};
 use crate::metrics::axes::AxisReading;
@@ -17,9 +17,11 @@ fn step(
     qdot: &[f64; N_WHEEL],
     accel: f64,
     dt: f64,
-) -> ([f64; N_DOF], [f64; N_DOF]) {
-    let holding = road_holding(model, st, q, qdot);
-    dynamics_step(model, st, q, qdot, &holding, accel, dt)
+) -> Motion<f64, N_DOF> {
+    let (mut holding, mut motion) = (Holding::new(), Motion::new());
+    road_holding(model, st, q, qdot, &mut holding);
+    dynamics_step(model, st, q, qdot, &holding, accel, dt, &mut motion);
+    motion
 }
 
 #[test]
@@ -114,9 +116,9 @@ fn harmonic_road_response_matches_the_frequency_response() {
             // The cursor moves on every step so the lookup is exercised across chunks.
             let cursor = motion.cursor::<f64>(n - n % 1000, 1000);
             let (qq, qd, accel) = road_input(&scn, &cursor, &road, n % 1000);
-            let z = st.z;
-            let (a, vel) = step(&coeffs[0], &mut st, &qq, &qd, accel, dt);
-            let axes = super::cpu::iso_axes(&coeffs[0], &a, &vel, &z, accel);
+            let response = step(&coeffs[0], &mut st, &qq, &qd, accel, dt);
+            let axes = super::cpu::iso_axes(&coeffs[0], &response, accel);
+            let a = response.a;
             if n >= settle {
                 let t = n as f64 * dt;
                 for (d, x) in a.iter().chain(&axes).enumerate() {
@@ -221,17 +223,14 @@ fn constant_braking_settles_at_the_closed_form_pitch_and_axle_loads() {
     let dt = 1e-3;
     let coeffs = model_coeffs(&params, Nonlinearity::LINEAR, AxisReading::default(), dt).unwrap();
     let mut st = ScenarioState::<f64>::zeroed();
-    let mut last = (vec![0.0; N_DOF], vec![0.0; N_DOF]);
+    let mut last = Motion::new();
     for _ in 0..20_000 {
-        let (a, vel) = step(&coeffs, &mut st, &[0.0; 4], &[0.0; 4], accel, dt);
-        last = (a.to_vec(), vel.to_vec());
+        last = step(&coeffs, &mut st, &[0.0; 4], &[0.0; 4], accel, dt);
     }
     assert!((st.z[PITCH_DOF] / pitch - 1.0).abs() < 1e-6, "solver pitch {} against {pitch}", st.z[PITCH_DOF]);
-    let a: [f64; N_DOF] = last.0.try_into().unwrap();
-    let vel: [f64; N_DOF] = last.1.try_into().unwrap();
     // Settled, a seat accelerometer reads the deceleration and gravity's part along the
     // pitched seat (ISO's axes with the tilt's gravity component).
-    let axes = super::cpu::iso_axes(&coeffs, &a, &vel, &st.z, accel);
+    let axes = super::cpu::iso_axes(&coeffs, &last, accel);
     let tilted = accel + crate::model::statics::STANDARD_GRAVITY_M_S2 * pitch;
     assert!((axes[0] / tilted - 1.0).abs() < 1e-6, "seat x {} once settled, a_x + g·α {tilted}", axes[0]);
 }
