@@ -319,7 +319,7 @@ fn a_suspension_seats_ride_records_its_travel_frame_and_floor() {
     std::fs::write(
         &scenario,
         format!(
-            "params = {:?}\n[sweep]\nclasses = [\"D\"]\nspeeds_kmh = [80]\ndurations_s = [30]\nseeds = [1]\n",
+            "params = {:?}\n[sweep]\nclasses = [\"D\"]\nspeeds_kmh = [80, 100]\ndurations_s = [30]\nseeds = [1]\n",
             params.to_str().unwrap()
         ),
     )
@@ -351,4 +351,12 @@ fn a_suspension_seats_ride_records_its_travel_frame_and_floor() {
         let mount = body[i] + seat.g * pitch[i] - seat.h * roll[i];
         assert!((floor[i] - mount).abs() <= 1e-12 * mount.abs().max(1.0), "floor at step {i}: {} vs {mount}", floor[i]);
     }
+    // On a time dataset the report's seat travel is the peak each ride reached, not 3 × RMS.
+    let (_, sections) = build_sections(&data, &report_options(None)).unwrap();
+    let travel = sections.iter().flat_map(|s| &s.figures).find(|f| f.name == "seat_travel").expect("seat travel");
+    let Plot::Xy(XyPlot { series, .. }) = &travel.plot else { panic!("an x-y plot") };
+    let (speeds, peaks) = (column_f64(&sc, "speed_kmh").unwrap(), column_f64(&sc, "seat_travel_peak_m").unwrap());
+    assert_eq!((speeds[0], peaks[0]), (80.0, peak), "ride 0 is the 80 km/h one");
+    let drawn: Vec<_> = speeds.iter().zip(&peaks).map(|(&v, &p)| (v, 1e3 * p)).collect();
+    assert_eq!(series[0].points, drawn, "{}", travel.title);
 }

@@ -15,6 +15,7 @@ use crate::model::seat::SeatKind;
 use crate::model::Params;
 use crate::output::columns as column;
 use crate::output::table::column_f64;
+use crate::scenario::Method;
 
 pub(super) fn seat(data: &Data, rides: &Rides) -> Result<Section> {
     let section = Section::new("seat", "Seat");
@@ -55,27 +56,41 @@ pub(super) fn seat(data: &Data, rides: &Rides) -> Result<Section> {
     if travel_mm.iter().all(|v| *v == 0.0) {
         return Ok(section.absent_line("a rigid seat: no seat travel, nor its trade-off with A(8), to draw"));
     }
-    let three_sd: Vec<f64> = travel_mm.iter().map(|v| 3.0 * v).collect();
-    let (bands, markers) = past_a_stop(half_stroke_mm, "past an end stop", "end stop");
-    section = section.figure(Figure {
-        name: "seat_travel".into(),
-        title: "Seat travel: 3 × RMS against speed".into(),
-        caption: "scenarios: seat_travel_rms_m × 3 (seat frame minus mount, from the static position), mean per \
-                  roughness_class and speed_kmh; shaded: past the base parameters' end stop at \
-                  seat.suspension.stroke / 2. The end-stop probability is seat_end_stop_probability."
-            .into(),
-        plot: Plot::Xy(XyPlot {
-            x: Axis::linear("speed (km/h)"),
-            y: Axis::linear("3 × RMS seat travel (mm)"),
-            series: per_class(rides, &three_sd),
-            bands,
-            markers,
-        }),
-    });
+    section = section.figure(travel_figure(data, rides, &travel_mm, half_stroke_mm)?);
     if !data.manifest.factor_paths.is_empty() {
         section = section.figure(trade_off(data, rides, &travel_mm)?);
     }
     Ok(section)
+}
+
+/// The seat's travel against its end stops, as the suspension's against its bump stops: the
+/// time path's peak travel, or three standard deviations of the spectral path's RMS `rms_mm`
+/// (exceeded 0.27 % of the time).
+fn travel_figure(data: &Data, rides: &Rides, rms_mm: &[f64], half_stroke_mm: Option<f64>) -> Result<Figure> {
+    let (values, what, column, stops) = if data.manifest.method == Method::Spectral {
+        let three_sd = rms_mm.iter().map(|v| 3.0 * v).collect::<Vec<_>>();
+        (three_sd, "3 × RMS seat travel", "seat_travel_rms_m × 3", "seat_end_stop_probability")
+    } else {
+        let peak = column_f64(&data.scenarios, "seat_travel_peak_m")?.iter().map(|v| 1e3 * v).collect();
+        (peak, "peak seat travel", "seat_travel_peak_m", "seat_end_stop_fraction")
+    };
+    let (bands, markers) = past_a_stop(half_stroke_mm, "past an end stop", "end stop");
+    Ok(Figure {
+        name: "seat_travel".into(),
+        title: format!("Seat: {what} against speed"),
+        caption: format!(
+            "scenarios: {column} (seat frame minus mount, from the static position), mean per roughness_class \
+             and speed_kmh; shaded: past the base parameters' end stop at seat.suspension.stroke / 2. The time \
+             in the end stops is {stops}."
+        ),
+        plot: Plot::Xy(XyPlot {
+            x: Axis::linear("speed (km/h)"),
+            y: Axis::linear(format!("{what} (mm)")),
+            series: per_class(rides, &values),
+            bands,
+            markers,
+        }),
+    })
 }
 
 /// |seat / floor| against frequency for the rigid seat and for the base parameters'
