@@ -108,7 +108,8 @@ pub(crate) fn seat_resonance(params: &Params) -> Option<SeatResonance> {
     let transmissibility = |f: f64| model.displacement_response(f)[(frame, 0)].norm();
     let (low, high, points) = RESONANCE_SCAN_HZ;
     let at = |i: usize| low * (high / low).powf(i as f64 / (points - 1) as f64);
-    let peak = (0..points).max_by(|&a, &b| transmissibility(at(a)).total_cmp(&transmissibility(at(b))))?;
+    let scan: Vec<f64> = (0..points).map(|i| transmissibility(at(i))).collect();
+    let peak = (0..points).max_by(|&a, &b| scan[a].total_cmp(&scan[b]))?;
     let (left, right) = (at(peak.saturating_sub(1)), at((peak + 1).min(points - 1)));
     struct Negative<F>(F);
     impl<F: Fn(f64) -> f64> argmin::core::CostFunction for Negative<F> {
