@@ -21,7 +21,7 @@ use ridesweep::evaluate::spectral::{predicted_spread, SpectralEvaluator};
 use ridesweep::evaluate::Evaluator;
 use ridesweep::progress::Progress;
 use ridesweep::scenario::{ScenarioResult, Scenarios};
-use ridesweep::solve::plan::{Models, Plan};
+use ridesweep::solve::plan::Plan;
 
 /// Every metric of every group of `plan`, time path against the spectral expectation.
 /// |share × whole − band alone| / band alone of the band test.
@@ -327,7 +327,7 @@ fn seat_plan(extra: &str) -> Plan {
     );
     let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     let plan = Plan::new(Scenarios::parse(&text, "suspension seat", &base).unwrap(), None, None).unwrap();
-    assert!(matches!(plan.models, Models::Seated(_)), "the 19-DOF solver");
+    assert!(plan.models.seated.all().is_some(), "the 19-DOF solver");
     plan
 }
 

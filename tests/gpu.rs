@@ -21,7 +21,7 @@ use ridesweep::solve::gpu::{
     spectrum_tables, uniform_models, GpuContext, GpuIntegrator, RoadBuffer, MAX_UNIFORM_MODELS,
 };
 use ridesweep::solve::layout::*;
-use ridesweep::solve::plan::{Models, Plan};
+use ridesweep::solve::plan::Plan;
 
 const NEEDS_GPU: &str = "needs a Vulkan adapter (apt-get install mesa-vulkan-drivers gives lavapipe)";
 
@@ -145,7 +145,7 @@ fn shader_state_accumulators_and_slow_samples_follow_the_cpu_twin_in_f32() {
     }
     let params: Vec<ScenarioParams<f32>> = host.iter().map(|p| p.cast()).collect();
     let filters = sweep.filters.cast::<f32>();
-    let Models::Rigid(rigid) = &sweep.models else { panic!("a rigid seat") };
+    let rigid = sweep.models.rigid.all().expect("a rigid seat");
     let models: Vec<ModelCoeffs<f32>> = rigid.iter().map(|m| m.cast()).collect();
     let cap = sweep.slow_capacity();
     let info = sweep.accumulate_info(params.len());
@@ -434,7 +434,7 @@ fn gpu_matches_the_cpu_on_a_suspension_seat_in_its_stops() {
          design = \"lhs\"\nsamples = 16\ndesign_seed = 3\n[factors]\n\"seat.suspension.damping\" = [200, 900]\n\
          \"seat.suspension.stroke\" = [0.04, 0.1]\n[solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 5\npsd_resolution_hz = 1\n"
     ));
-    assert!(matches!(sweep.models, Models::Seated(_)));
+    assert!(sweep.models.seated.all().is_some());
     assert!(sweep.expansion.design_points.len() > uniform_models::<N_DOF_SEATED>());
     let scenarios: Vec<_> = sweep.expansion.scenarios.iter().collect();
     let mut whole = gpu_evaluator();
@@ -447,6 +447,35 @@ fn gpu_matches_the_cpu_on_a_suspension_seat_in_its_stops() {
     cut.max_batch = 8;
     let from_uniform = cut.evaluate(&sweep, &scenarios, &Progress::hidden()).unwrap();
     assert_eq!(from_uniform, from_storage, "the seated model uniform and storage give other bits");
+}
+
+/// A study of both seat kinds on the GPU: each kind's rides in the shader of its DOF count, to
+/// the bits of the same rides in studies of one kind, and within the GPU's tolerances of the CPU.
+#[test]
+#[ignore = "needs a Vulkan adapter (mesa-vulkan-drivers gives lavapipe)"]
+fn gpu_runs_a_study_of_both_seat_kinds() {
+    let params = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/seat_params.toml");
+    let rides = "classes = [\"D\"]\nspeeds_kmh = [90]\ndurations_s = [10]\nseeds = [1, 2]\n";
+    let design =
+        "design = \"lhs\"\nsamples = 3\ndesign_seed = 3\n[factors]\n\"seat.suspension.damping\" = [200, 900]\n";
+    let rest = "[solver]\nsettle_s = 1\n[output]\ncheckpoint_s = 5\npsd_resolution_hz = 1\n";
+    let both =
+        plan(&format!("params = {params:?}\n[[sweep]]\nseat = \"rigid\"\n{rides}[[sweep]]\n{rides}{design}{rest}"));
+    let alone = [
+        plan(&format!("[sweep]\n{rides}{rest}")),
+        plan(&format!("params = {params:?}\n[sweep]\n{rides}{design}{rest}")),
+    ];
+    let run = |p: &Plan| {
+        let scenarios: Vec<_> = p.expansion.scenarios.iter().collect();
+        gpu_evaluator().evaluate(p, &scenarios, &Progress::hidden()).unwrap()
+    };
+    let mixed = run(&both);
+    assert_gpu_matches_cpu(&both, &mixed);
+    let separate: Vec<_> = alone.iter().flat_map(run).collect();
+    assert_eq!(mixed.len(), separate.len());
+    for (a, b) in mixed.iter().zip(&separate) {
+        assert!(a.metrics == b.metrics, "{}: the mixed study's ride differs from its kind's alone", a.scenario.key());
+    }
 }
 
 /// The GPU path reads each ride back once, whatever its length (`bench` reports the bytes

@@ -273,8 +273,10 @@ fn report_refuses_what_it_cannot_draw_naming_it() {
     refused(&ridesweep(&["report", empty.path().to_str().unwrap()]), &["manifest.json"]);
 }
 
-/// A suspension seat's study on the spectral path draws the Seat section from its dataset: the
-/// SEAT line of a class is the mean of seat_factor per speed; a time dataset says why it has none.
+/// The seat study (a suspension seat's designs beside the rigid seat) on the spectral path draws
+/// the Seat section from its dataset: the SEAT line of a class and seat is the mean of
+/// seat_factor per speed over that seat's rides, 1 for the rigid seat; the rigid seat's rows
+/// leave the seat factors empty; a time dataset says why it has none.
 #[test]
 fn a_suspension_seat_study_draws_the_seat_section() {
     let dir = tempfile::tempdir().unwrap();
@@ -290,18 +292,34 @@ fn a_suspension_seat_study_draws_the_seat_section() {
         panic!("an x-y plot")
     };
     let (_, batches) = read_parquet(&out.join("scenarios/part-00000-of-00001.parquet")).unwrap();
-    let (class, speed, seat) = (
+    let (class, speed, seat, kind, stiffness) = (
         column_str(&batches, "roughness_class").unwrap(),
         column_f64(&batches, "speed_kmh").unwrap(),
         column_f64(&batches, "seat_factor").unwrap(),
+        column_str(&batches, "seat_kind").unwrap(),
+        column_f64(&batches, "factor_seat_suspension_stiffness").unwrap(),
     );
-    let line = series.iter().find(|s| s.name == "class D").expect("a line for class D");
-    for &(v, drawn) in &line.points {
-        let of: Vec<f64> = (0..seat.len()).filter(|&i| class[i] == "D" && speed[i] == v).map(|i| seat[i]).collect();
-        let mean = of.iter().sum::<f64>() / of.len() as f64;
-        assert!((drawn - mean).abs() <= 1e-12 * mean && mean < 1.0, "{v} km/h: {drawn} vs {mean}");
+    let rigid: Vec<usize> = (0..kind.len()).filter(|&i| kind[i] == "rigid").collect();
+    assert_eq!(rigid.len(), 9, "one rigid ride per class and speed");
+    assert!(rigid.iter().all(|&i| stiffness[i].is_nan()), "the rigid seat's rows leave the seat factors empty");
+    assert!((0..kind.len()).filter(|i| !rigid.contains(i)).all(|i| stiffness[i].is_finite()));
+    for seat_kind in ["rigid", "suspension"] {
+        let name = format!("class D · {seat_kind} seat");
+        let line = series.iter().find(|s| s.name == name).unwrap_or_else(|| panic!("a line for {name}"));
+        assert_eq!(line.points.len(), 3);
+        for &(v, drawn) in &line.points {
+            let of: Vec<f64> = (0..seat.len())
+                .filter(|&i| class[i] == "D" && speed[i] == v && kind[i] == seat_kind)
+                .map(|i| seat[i])
+                .collect();
+            let mean = of.iter().sum::<f64>() / of.len() as f64;
+            assert!((drawn - mean).abs() <= 1e-12 * mean, "{name} at {v} km/h: {drawn} vs {mean}");
+            match seat_kind {
+                "rigid" => assert!((mean - 1.0).abs() < 1e-12, "{name}: SEAT {mean}, not 1 on ISO's axes"),
+                _ => assert!(mean < 1.0, "{name}: SEAT {mean}"),
+            }
+        }
     }
-    assert_eq!(line.points.len(), 3);
     let page = std::fs::read_to_string(reported().join("quick/report/index.html")).unwrap();
     assert!(
         !page.contains("no SEAT values") && page.contains("a rigid seat: no seat travel"),

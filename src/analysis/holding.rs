@@ -154,9 +154,10 @@ impl RoadHoldingAnalysis {
              of the time):"
         )
         .ok();
+        let width = self.critical_speeds.iter().map(|c| c.roughness_class.chars().count()).max().unwrap_or(0);
         for c in &self.critical_speeds {
             let speed = c.speed_kmh.map_or("-".to_string(), |v| format!("{v:.1} km/h"));
-            writeln!(s, "  class {} {:<5} {:>12}  ({})", c.roughness_class, c.axle, speed, c.note).ok();
+            writeln!(s, "  class {:<width$} {:<5} {:>12}  ({})", c.roughness_class, c.axle, speed, c.note).ok();
         }
         let outside: Vec<&HoldingGroup> = self.groups.iter().filter(|g| !g.linear_model_holds()).collect();
         if outside.is_empty() {

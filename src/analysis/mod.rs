@@ -8,6 +8,7 @@ pub mod fit;
 pub(crate) mod holding;
 pub(crate) mod nonlinear;
 pub(crate) mod population;
+pub(crate) mod series;
 pub(crate) mod sobol;
 pub(crate) mod stats;
 pub(crate) mod summary;

@@ -19,7 +19,7 @@ use crate::scenario::SpeedKey;
 pub(crate) const EFFECT_METRICS: [&str; 5] =
     ["vdv_seat_z_m_s175", "crest_factor_seat_z", "sd_mpa", "dz_m_s2", column::AW_SEAT_Z];
 
-/// The label [`super::analyze::RideSeries`] gives the linear model's rides.
+/// The label [`super::series::RideSeries`] gives the linear model's rides.
 pub(crate) const LINEAR_FORCES: &str = "linear tyres, no stops";
 
 /// One series and speed: the means over the rides both models drove.
@@ -50,7 +50,7 @@ pub(crate) struct LinearModelEffect {
 
 impl LinearModelEffect {
     /// From the scenarios table: `labels` each ride's series, `forces` its departure from the
-    /// default forces ([`super::analyze::RideSeries`]), `keys` what else makes two rides the same
+    /// default forces ([`super::series::RideSeries`]), `keys` what else makes two rides the same
     /// (speed, length, seed, factors). None where the dataset holds no pair.
     pub(crate) fn of(
         sc: &[RecordBatch],

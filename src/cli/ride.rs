@@ -49,7 +49,6 @@ pub(crate) fn ride(args: RideArgs) -> Result<i32> {
         ensure!(s.is_finite() && s > 0.0, "--seconds {s}: expected a positive duration");
     }
     let plan = args.sweep.load()?;
-    plan.time_paths_accept()?;
     let count = plan.expansion.scenarios.len();
     let scenario = plan.expansion.scenarios.get(args.id as usize).ok_or_else(|| {
         Error::input(format!("--id {}: {} has scenarios 0 to {}", args.id, args.sweep.scenario.display(), count - 1))

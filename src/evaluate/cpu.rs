@@ -9,14 +9,15 @@ use rayon::prelude::*;
 use super::{Backend, Evaluator, Method};
 use crate::dsp::real::Real;
 use crate::error::{Error, Result};
+use crate::per_seat_kind;
 use crate::progress::Progress;
 use crate::scenario::{Scenario, ScenarioResult};
 use crate::solve::accumulate::{RideStore, RideTotals};
 use crate::solve::driver::{drive, CpuIntegrator};
 use crate::solve::lanes::{LaneIntegrator, LaneRide};
-use crate::solve::layout::ModelCoeffs;
+use crate::solve::layout::ScenarioParams;
+use crate::solve::models::KindModels;
 use crate::solve::plan::Plan;
-use crate::with_models;
 
 /// The CPU paths: the f64 reference, or the GPU's f32 arithmetic in twice the lanes.
 pub(crate) enum CpuEvaluator {
@@ -56,15 +57,15 @@ fn result(s: &Scenario, ride: RideTotals, plan: &Plan) -> ScenarioResult {
 /// share one copy of the coefficients), then neighbours on one road and speed.
 fn bundles<const D: usize>(
     plan: &Plan,
-    models: &[ModelCoeffs<f64, D>],
+    models: &KindModels<D>,
     scenarios: &[&Scenario],
     lanes: usize,
 ) -> Vec<Vec<usize>> {
     let mut patterns: Vec<Vec<u32>> = Vec::new();
-    let pattern_of: Vec<usize> = models
+    let pattern_of: Vec<usize> = scenarios
         .iter()
-        .map(|m| {
-            let cols: Vec<u32> = m.kc.as_flattened().iter().map(|e| e.col).collect();
+        .map(|s| {
+            let cols: Vec<u32> = models.of(s.design_point).kc.as_flattened().iter().map(|e| e.col).collect();
             patterns.iter().position(|p| *p == cols).unwrap_or_else(|| {
                 patterns.push(cols);
                 patterns.len() - 1
@@ -73,7 +74,7 @@ fn bundles<const D: usize>(
         .collect();
     // What lanes must share (steps, K/C pattern), then what lets them share coefficients,
     // then what keeps neighbours on one road.
-    let lanes_key = |i: usize| (plan.total_steps(scenarios[i]), pattern_of[scenarios[i].design_point]);
+    let lanes_key = |i: usize| (plan.total_steps(scenarios[i]), pattern_of[i]);
     let mut order: Vec<usize> = (0..scenarios.len()).collect();
     order.sort_by(|&a, &b| {
         let road = |i: usize| plan.road_of[scenarios[i].id as usize];
@@ -113,13 +114,13 @@ fn run_lanes<T: Real, const N: usize>(
     scenarios: &[&Scenario],
     progress: &Progress,
 ) -> Result<Vec<ScenarioResult>> {
-    with_models!(&plan.models, |models| run_lanes_of::<T, N, _>(plan, models, scenarios, progress))
+    Ok(per_seat_kind!(plan, scenarios, |models, group| run_lanes_of::<T, N, _>(plan, models, &group, progress)))
 }
 
 /// [`run_lanes`] on the plan's `models` of `D` DOFs.
 fn run_lanes_of<T: Real, const N: usize, const D: usize>(
     plan: &Plan,
-    models: &[ModelCoeffs<f64, D>],
+    models: &KindModels<D>,
     scenarios: &[&Scenario],
     progress: &Progress,
 ) -> Result<Vec<ScenarioResult>> {
@@ -144,7 +145,7 @@ fn run_lanes_of<T: Real, const N: usize, const D: usize>(
                     .map(|&i| {
                         let s = scenarios[i];
                         let (params, motion, initial) = plan.ride_setup(s);
-                        let (model, road) = (&models[s.design_point], plan.road_of[s.id as usize]);
+                        let (model, road) = (models.of(s.design_point), plan.road_of[s.id as usize]);
                         (LaneRide { model, params, road, initial }, motion)
                     })
                     .collect();
@@ -174,20 +175,19 @@ pub(crate) fn run_cpu_scalar<R: Real>(
     scenarios: &[&Scenario],
     progress: &Progress,
 ) -> Result<Vec<ScenarioResult>> {
-    with_models!(&plan.models, |models| run_cpu_scalar_of::<R, _>(plan, models, scenarios, progress))
+    Ok(per_seat_kind!(plan, scenarios, |models, group| run_cpu_scalar_of::<R, _>(plan, models, &group, progress)))
 }
 
 /// [`run_cpu_scalar`] on the plan's `models` of `D` DOFs.
 fn run_cpu_scalar_of<R: Real, const D: usize>(
     plan: &Plan,
-    models: &[ModelCoeffs<f64, D>],
+    models: &KindModels<D>,
     scenarios: &[&Scenario],
     progress: &Progress,
 ) -> Result<Vec<ScenarioResult>> {
     let keys: Vec<usize> = scenarios.iter().map(|s| plan.road_of[s.id as usize]).collect();
     let roads = plan.roads.get(&keys);
     let filters = plan.filters.cast::<R>();
-    let models: Vec<ModelCoeffs<R, D>> = models.iter().map(|m| m.cast()).collect();
     // Each distinct road once at the solver's precision.
     let mut distinct: Vec<(usize, Vec<[R; 4]>)> = Vec::new();
     for (key, road) in keys.iter().zip(&roads) {
@@ -200,11 +200,13 @@ fn run_cpu_scalar_of<R: Real, const D: usize>(
         .zip(keys.par_iter())
         .map(|(s, key)| {
             let (scn, motion, state) = plan.ride_setup::<D>(s);
+            // The integrator holds the one ride's model.
+            let (model, scn) = (vec![models.of(s.design_point).cast::<R>()], ScenarioParams { model: 0, ..scn });
             let capacity = plan.slow_capacity();
             let samples = &distinct.iter().find(|(k, _)| k == key).expect("converted above").1;
             let store = RideStore::new(plan.accumulate_info(1), plan.psd_bins, &plan.welch);
             let mut integrator =
-                CpuIntegrator::new(&filters, &models, vec![scn.cast()], samples, vec![state.cast()], store);
+                CpuIntegrator::new(&filters, &model, vec![scn.cast()], samples, vec![state.cast()], store);
             let ride =
                 drive(&mut integrator, &[scn], &[motion], plan.chunk_steps, capacity, &mut |n| progress.advance(n))?;
             Ok(result(s, ride.into_iter().next().expect("one ride"), plan))
@@ -226,7 +228,10 @@ mod tests {
     fn assert_lanes_give_the_scalar_bits<T: Real, const N: usize>(text: &str, base: &Path, mixed: bool) {
         let plan = Plan::new(Scenarios::parse(text, "lanes", base).unwrap(), None, None).unwrap();
         let scenarios: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
-        let bundled = with_models!(&plan.models, |models| bundles(&plan, models, &scenarios, N));
+        let bundled = match plan.models.seated.all() {
+            Some(_) => bundles(&plan, &plan.models.seated, &scenarios, N),
+            None => bundles(&plan, &plan.models.rigid, &scenarios, N),
+        };
         let sizes: Vec<usize> = bundled.iter().map(Vec::len).collect();
         assert!(sizes.contains(&N) && sizes.iter().any(|&n| n < N), "bundle sizes {sizes:?}");
         let one_design_point =
@@ -313,13 +318,50 @@ mod tests {
     fn lanes_give_the_scalar_bits_on_a_suspension_seat_in_its_stops() {
         let text = seat_sweep();
         let plan = Plan::new(Scenarios::parse(&text, "seat", &scenario_dir()).unwrap(), None, None).unwrap();
-        assert!(matches!(plan.models, crate::solve::plan::Models::Seated(_)), "the seat's own DOF count");
+        assert!(plan.models.seated.all().is_some(), "the seat's own DOF count");
         let scenarios: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
         let results = run_cpu_scalar::<f64>(&plan, &scenarios, &Progress::hidden()).unwrap();
         let stopped = results.iter().filter_map(|r| r.metrics.seat.and_then(|s| s.seat_end_stop_fraction));
         assert!(stopped.fold(0.0, f64::max) > 0.01, "the seat strikes its end stops");
         assert_lanes_give_the_scalar_bits::<f64, 4>(&text, &scenario_dir(), true);
         assert_lanes_give_the_scalar_bits::<f32, 8>(&text, &scenario_dir(), true);
+    }
+
+    /// A study of both seat kinds runs each kind's rides in the solver of its DOF count: every
+    /// ride's metrics are those of the same ride in a study of its kind alone, to the bit, in
+    /// lanes and scalar, whatever order the rides come in.
+    #[test]
+    fn a_study_of_both_seat_kinds_gives_each_ride_its_own_kinds_results() {
+        let rides = "classes = [\"D\"]\nspeeds_kmh = [60, 90]\ndurations_s = [6]\nseeds = [1, 2]\n";
+        let design =
+            "design = \"lhs\"\nsamples = 3\ndesign_seed = 7\n[factors]\n\"seat.suspension.damping\" = [200, 900]\n";
+        let rest = "[solver]\nsettle_s = 0.5\n[output]\ncheckpoint_s = 3\npsd_resolution_hz = 0.5\n";
+        let params = "params = \"seat_params.toml\"\n";
+        let both = format!("{params}[[sweep]]\nseat = \"rigid\"\n{rides}[[sweep]]\n{rides}{design}{rest}");
+        let alone = [format!("[sweep]\n{rides}{rest}"), format!("{params}[sweep]\n{rides}{design}{rest}")];
+        let plan_of =
+            |text: &str| Plan::new(Scenarios::parse(text, "seats", &scenario_dir()).unwrap(), None, None).unwrap();
+        let plan = plan_of(&both);
+        assert!(plan.models.rigid.all().is_none() && plan.models.seated.all().is_none(), "both kinds");
+        let mut backwards: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
+        backwards.reverse();
+        let mut expected = Vec::new();
+        for text in &alone {
+            let plan = plan_of(text);
+            let scenarios: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
+            expected.extend(run_cpu(&plan, &scenarios, &Progress::hidden()).unwrap());
+        }
+        assert_eq!(expected.len(), backwards.len());
+        for mut results in [
+            run_cpu(&plan, &backwards, &Progress::hidden()).unwrap(),
+            run_cpu_scalar::<f64>(&plan, &backwards, &Progress::hidden()).unwrap(),
+        ] {
+            results.reverse();
+            for (a, b) in results.iter().zip(&expected) {
+                assert_eq!(a.scenario.ride_text(), b.scenario.ride_text());
+                assert_eq!(format!("{:?}", a.metrics), format!("{:?}", b.metrics), "{}", a.scenario.key());
+            }
+        }
     }
 
     fn scenario_dir() -> std::path::PathBuf {

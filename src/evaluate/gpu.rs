@@ -10,14 +10,15 @@ use std::time::Instant;
 use super::ring::RoadRings;
 use super::{Backend, Evaluator, Method};
 use crate::error::{Error, Result};
+use crate::per_seat_kind;
 use crate::progress::Progress;
 use crate::scenario::{Scenario, ScenarioResult};
 use crate::solve::accumulate::RideTotals;
 use crate::solve::driver::{drive, Integrator};
 use crate::solve::gpu::{spectrum_tables, GpuContext, GpuIntegrator, GpuTimings, RoadBuffer};
 use crate::solve::layout::*;
+use crate::solve::models::KindModels;
 use crate::solve::plan::Plan;
-use crate::with_models;
 
 /// The GPU time integration as a sweep evaluator.
 pub struct GpuEvaluator {
@@ -58,7 +59,7 @@ impl Evaluator for GpuEvaluator {
 
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>> {
         self.accepts(plan)?;
-        with_models!(&plan.models, |models| self.evaluate_of(plan, models, scenarios, progress))
+        Ok(per_seat_kind!(plan, scenarios, |models, group| self.evaluate_of(plan, models, &group, progress)))
     }
 }
 
@@ -67,7 +68,7 @@ impl GpuEvaluator {
     fn evaluate_of<const D: usize>(
         &mut self,
         plan: &Plan,
-        plan_models: &[ModelCoeffs<f64, D>],
+        plan_models: &KindModels<D>,
         scenarios: &[&Scenario],
         progress: &Progress,
     ) -> Result<Vec<ScenarioResult>> {
@@ -107,7 +108,7 @@ impl GpuEvaluator {
             }
             let rings = RoadRings::new(plan, keys, &host, motions, plan.chunk_steps);
             rings.place(&mut host);
-            let models: Vec<ModelCoeffs<f32, D>> = points.iter().map(|&p| plan_models[p].cast()).collect();
+            let models: Vec<ModelCoeffs<f32, D>> = points.iter().map(|&p| plan_models.of(p).cast()).collect();
             let device_params: Vec<ScenarioParams<f32>> = host.iter().map(|p| p.cast()).collect();
             let info = plan.accumulate_info(batch.len());
             let gpu = GpuIntegrator::new(

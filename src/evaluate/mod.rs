@@ -30,10 +30,10 @@ pub trait Evaluator {
     fn threads(&self) -> usize {
         rayon::current_num_threads()
     }
-    /// Refuses a plan this evaluator cannot run, before anything is written (by default the
-    /// time paths' refusals; the spectral path has its own).
-    fn accepts(&self, plan: &Plan) -> Result<()> {
-        plan.time_paths_accept()
+    /// Refuses a plan this evaluator cannot run, before anything is written (the time paths
+    /// run every plan; the spectral path has its refusals).
+    fn accepts(&self, _plan: &Plan) -> Result<()> {
+        Ok(())
     }
     /// Results in the order of `scenarios`.
     fn evaluate(&mut self, plan: &Plan, scenarios: &[&Scenario], progress: &Progress) -> Result<Vec<ScenarioResult>>;

@@ -28,6 +28,8 @@ pub const SOBOL_MATRIX: &str = "sobol_matrix";
 pub(crate) const SOBOL_FACTOR: &str = "sobol_factor";
 pub(crate) const TYRE_CONTACT: &str = "tyre_contact";
 pub(crate) const BUMP_STOPS: &str = "bump_stops";
+/// The seat the ride's driver sits on: "rigid" or "suspension".
+pub const SEAT_KIND: &str = "seat_kind";
 
 // The scenarios table: metrics read by name.
 /// MSDV of the seat's fore-aft axis (m/s^1.5).

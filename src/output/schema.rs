@@ -136,6 +136,10 @@ fn push_inputs(t: &mut Table, results: &[ScenarioResult], run: &RunColumns) {
     };
     t.push(column::TYRE_CONTACT, category(results, |r| forces(r).tyre_contact.name().to_string()));
     t.push(column::BUMP_STOPS, Values::Bool(results.iter().map(|r| forces(r).bump_stops).collect()));
+    t.push(
+        column::SEAT_KIND,
+        category(results, |r| run.design_points[r.scenario.design_point].params.seat.kind.name().to_string()),
+    );
     t.push("backend", category(results, |_| run.backend.name().to_string()));
     t.push("method", category(results, |_| run.method.name().to_string()));
 }

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 
 use arrow_array::RecordBatch;
 
-use crate::analysis::analyze::{Analysis, MsiKind, RideSeries};
+use crate::analysis::analyze::{Analysis, MsiKind};
+use crate::analysis::series::RideSeries;
 use crate::error::{Error, Result};
 use crate::model::Params;
 use crate::output::columns as column;

@@ -5,11 +5,12 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
-use super::doe::{full_factorial, quantiles, saltelli, unit_latin_hypercube, SobolRole};
+use super::doe::SobolRole;
 use super::factor::Factor;
-use super::file::{Design, Scenarios, MAX_SCENARIOS};
+use super::file::{Scenarios, MAX_SCENARIOS};
 use super::profile::SpeedProfile;
 use super::shard::Shard;
+use super::sweep_design::{sweep_design, with_sweep_seat};
 use crate::error::{Error, Result};
 use crate::model::modal::check_time_step;
 use crate::model::nonlinear::{with_seat_stops_engaged, with_stops_engaged};
@@ -136,7 +137,7 @@ impl Scenario {
     }
 
     /// The key's road, speed, length and seed: the ride whatever its design point and events.
-    fn ride_text(&self) -> String {
+    pub(crate) fn ride_text(&self) -> String {
         let ride = match self.ride {
             Ride::Duration(s) => format!("duration_s={s}"),
             Ride::Distance(m) => format!("distance_m={m}"),
@@ -203,9 +204,13 @@ impl Expansion {
         let mut scenarios = Vec::new();
         for (sweep_index, sweep) in file.sweeps.iter().enumerate() {
             let first_point = design_points.len();
-            for (values, sobol) in unit_design(&file.factors, sweep) {
+            let at_sweep = format!("{}: sweep {}", file.origin, sweep_index + 1);
+            let sweep_base = with_sweep_seat(&base, sweep, &at_sweep)?;
+            let rigid = Params::from_table(sweep_base.clone(), &at_sweep)?.seat.suspension().is_none();
+            let applies: Vec<bool> = keys.iter().map(|k| !(rigid && k.seat_only())).collect();
+            for (values, sobol) in sweep_design(&file.factors, &applies, sweep, &at_sweep)? {
                 let design =
-                    PointDesign { file, base: &base, keys: &keys, paths: &factor_paths, at_source: &at_source };
+                    PointDesign { file, base: &sweep_base, keys: &keys, paths: &factor_paths, at_source: &at_source };
                 let index = design_points.len();
                 design_points.push(design.point(index, values, sobol, sweep.nonlinearity(&file.file.solver))?);
                 sweep_of_point.push(sweep_index);
@@ -254,22 +259,6 @@ fn factor_keys(file: &Scenarios, base: &toml::Table, at_source: &str) -> Result<
         }
     }
     Ok(keys)
-}
-
-/// A sweep's design points as factor values, each with its place in a `sobol` design.
-fn unit_design(factors: &[Factor], sweep: &super::file::SweepSection) -> Vec<(Vec<f64>, Option<SobolRole>)> {
-    let (samples, seed) = (sweep.samples.unwrap_or(1), sweep.design_seed.unwrap_or(0));
-    match sweep.design {
-        Design::Full => full_factorial(factors).into_iter().map(|v| (v, None)).collect(),
-        Design::Lhs => unit_latin_hypercube(factors.len(), samples, seed)
-            .into_iter()
-            .map(|u| (quantiles(factors, &u), None))
-            .collect(),
-        Design::Sobol => saltelli(factors.len(), samples, seed, sweep.second_order.unwrap_or(false))
-            .into_iter()
-            .map(|(u, role)| (quantiles(factors, &u), Some(role)))
-            .collect(),
-    }
 }
 
 /// What turns a design point's factor values into its parameters, each refusal naming the point.
@@ -399,7 +388,7 @@ impl SweepDimensions {
 }
 
 /// Refuse two sweeps that both hold a ride with the same inputs (road, speed, length, seed,
-/// factor values, nonlinearity): the dataset would hold it twice and weight every statistic by it.
+/// factor values, nonlinearity, seat kind): the dataset would hold it twice and weight every statistic by it.
 fn refuse_repeated_rides(
     file: &Scenarios,
     scenarios: &[Scenario],
@@ -413,7 +402,7 @@ fn refuse_repeated_rides(
         let values: Vec<u64> = point.values.iter().map(|v| v.to_bits()).collect();
         let ride = s.ride_text();
         let events = s.events.as_ref().map_or(String::new(), |e| e.label.clone());
-        (ride, events, values, point.nonlinearity)
+        (ride, events, values, point.nonlinearity, point.params.seat.kind)
     };
     let mut first: HashMap<u64, usize> = HashMap::with_capacity(scenarios.len());
     for (k, s) in scenarios.iter().enumerate() {
@@ -442,10 +431,12 @@ fn refuse_repeated_rides(
 }
 
 fn describe(paths: &[String], values: &[f64]) -> String {
-    if paths.is_empty() {
-        return "base parameters".into();
+    let set: Vec<String> =
+        paths.iter().zip(values).filter(|(_, v)| !v.is_nan()).map(|(p, v)| format!("{p} = {v}")).collect();
+    match set.is_empty() {
+        true => "base parameters".into(),
+        false => set.join(", "),
     }
-    paths.iter().zip(values).map(|(p, v)| format!("{p} = {v}")).collect::<Vec<_>>().join(", ")
 }
 
 /// The parameter keys a factor sets: its path, or under `scale` every key its pattern matches
@@ -484,6 +475,12 @@ impl FactorKeys {
         Ok(FactorKeys { path: None, scaled })
     }
 
+    /// Whether the factor sets only a suspension seat's keys (which a rigid seat leaves unused).
+    fn seat_only(&self) -> bool {
+        let mut keys = self.path.iter().chain(self.scaled.iter().map(|(p, _)| p)).peekable();
+        keys.peek().is_some() && keys.all(|p| p.starts_with("seat.suspension."))
+    }
+
     /// Set the factor's keys in `table` for the factor value `value`.
     fn apply(&self, table: &mut toml::Table, value: f64, at: &str) -> Result<()> {
         if let Some(path) = &self.path {
@@ -506,7 +503,7 @@ fn design_params(
 ) -> Result<Params> {
     let mut table = base.clone();
     let at = format!("{origin}: factors");
-    for (k, value) in keys.iter().zip(values) {
+    for (k, value) in keys.iter().zip(values).filter(|(_, v)| !v.is_nan()) {
         k.apply(&mut table, *value, &at)?;
     }
     Params::from_table(table, &format!("{origin}: design point {}", describe(paths, values)))
@@ -664,7 +661,7 @@ mod tests {
 #[cfg(test)]
 mod design_tests {
     use super::*;
-    use crate::scenario::doe::SobolMatrix;
+    use crate::scenario::doe::{saltelli, SobolMatrix};
     use std::path::Path;
 
     fn expand(text: &str) -> Result<Expansion> {

@@ -38,6 +38,7 @@ use crate::metrics::axes::{AxisDefinition, AxisReading};
 use crate::metrics::sickness::MsdvTotal;
 use crate::metrics::spine::WorkingLife;
 use crate::metrics::weighting::Weighting;
+use crate::model::seat::SeatKind;
 use crate::model::{Nonlinearity, TyreContact};
 use crate::road::events::{RoadEventSpec, RoadEvents};
 use crate::road::spectrum::{validate_waviness, DEFAULT_WAVINESS};
@@ -112,6 +113,11 @@ pub(crate) struct SweepSection {
     pub(crate) tyre_contact: Option<TyreContact>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) bump_stops: Option<bool>,
+    /// This sweep's seat, instead of the parameters' `[seat] kind` (a rigid seat beside a
+    /// suspension seat); factors that set only `seat.suspension.*` keys do not apply to a
+    /// rigid one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) seat: Option<SeatKind>,
 }
 
 impl SweepSection {

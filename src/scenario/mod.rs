@@ -1,4 +1,5 @@
-//! Scenario files: parsing, speed profiles, expansion into scenarios (grid or design of experiments), shards,
+//! Scenario files: parsing, speed profiles, expansion into scenarios (grid or design of experiments, each
+//! sweep's own design), shards,
 //! the method and backend a sweep runs by, and the result an evaluator returns for each scenario.
 
 pub(crate) mod doe;
@@ -11,6 +12,7 @@ pub(crate) mod profile;
 pub(crate) mod result;
 pub(crate) mod shard;
 pub(crate) mod speed_key;
+pub(crate) mod sweep_design;
 
 pub(crate) use doe::unit_latin_hypercube;
 pub(crate) use expand::{DesignPoint, Expansion, Ride, Scenario};

@@ -10,6 +10,7 @@ pub(crate) mod field_map;
 pub mod gpu;
 pub(crate) mod lanes;
 pub mod layout;
+pub mod models;
 pub(crate) mod motion;
 pub mod plan;
 pub(crate) mod prepare;

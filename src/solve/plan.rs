@@ -9,64 +9,22 @@ use nalgebra::DMatrix;
 
 use super::cpu::road_input;
 use super::driver::{chunk_steps, slow_capacity, RideFinish};
-use super::layout::{
-    AccumulateInfo, BinRange, FilterBank, ModelCoeffs, ScenarioParams, ScenarioState, N_DOF, N_DOF_SEATED, N_SEG,
-    N_WHEEL,
-};
+use super::layout::{AccumulateInfo, BinRange, FilterBank, ScenarioParams, ScenarioState, N_SEG};
+use super::models::Models;
 use super::motion::Motion;
-use super::prepare::{filter_bank, initial_state, model_coeffs};
+use super::prepare::{filter_bank, initial_state};
 use crate::dsp::decimate::Decimation;
 use crate::dsp::psd::Welch;
 use crate::error::{Error, Result};
-use crate::metrics::axes::AxisReading;
 use crate::metrics::organs::OrganTable;
 use crate::model::LinearModel;
 use crate::output::profile::load_profile;
 use crate::road::cache::{RideEvents, RoadNeed, RoadSet};
 use crate::road::Contact;
-use crate::scenario::{DesignPoint, Expansion, Scenario, Scenarios};
+use crate::scenario::{Expansion, Scenario, Scenarios};
 
 /// Extra road beyond the travelled distance (m): the look-ahead sample of the interpolation.
 const ROAD_MARGIN_M: f64 = 1.0;
-
-/// The solver coefficients of every design point, at the DOF count of the study's seat (the
-/// solvers are compiled for each count: [`with_models`](crate::with_models) picks one).
-#[derive(Debug, Clone)]
-pub enum Models {
-    /// The rigid seat's 18 DOFs.
-    Rigid(Vec<ModelCoeffs<f64, N_DOF>>),
-    /// A suspension seat's 19 (its frame the last).
-    Seated(Vec<ModelCoeffs<f64, N_DOF_SEATED>>),
-}
-
-/// `$body` with `$m` bound to the plan's models as a slice of `ModelCoeffs<f64, D>` for the
-/// study's DOF count `D`: one expression compiled for each count.
-#[macro_export]
-macro_rules! with_models {
-    ($models:expr, |$m:ident| $body:expr) => {
-        match $models {
-            $crate::solve::plan::Models::Rigid($m) => $body,
-            $crate::solve::plan::Models::Seated($m) => $body,
-        }
-    };
-}
-
-impl Models {
-    /// Design point `p`'s static tyre loads (N).
-    pub fn static_load(&self, p: usize) -> &[f64; N_WHEEL] {
-        with_models!(self, |m| &m[p].static_load)
-    }
-
-    /// Design points with coefficients.
-    pub fn design_points(&self) -> usize {
-        with_models!(self, |m| m.len())
-    }
-}
-
-/// The solver coefficients of every design point, for `D` DOFs.
-fn coeffs_of<const D: usize>(points: &[DesignPoint], axes: AxisReading, dt_s: f64) -> Result<Vec<ModelCoeffs<f64, D>>> {
-    points.iter().map(|p| model_coeffs(&p.params, p.nonlinearity, axes, dt_s)).collect()
-}
 
 /// Everything the evaluators need to turn scenarios into ride metrics, prepared once per sweep.
 pub struct Plan {
@@ -88,8 +46,7 @@ pub struct Plan {
     pub psd_bins: [BinRange; N_SEG],
     /// The filters, designed for `dt_s`.
     pub filters: FilterBank<f64>,
-    /// Solver coefficients per design point (none where the design points mix seat kinds,
-    /// which no one solver runs: [`Plan::time_paths_accept`]).
+    /// Solver coefficients per design point, by seat kind.
     pub models: Models,
     /// K⁻¹Kq per design point: a ride's initial static equilibrium on its road.
     pub(crate) static_gains: Vec<DMatrix<f64>>,
@@ -201,11 +158,7 @@ impl Plan {
         refuse_unfit_rides(&file, &expansion, min_ride_s, dt_s)?;
         let points = &expansion.design_points;
         let axes = solver.axis_reading();
-        let models = match points.iter().filter(|p| p.params.seat.suspension().is_some()).count() {
-            0 => Models::Rigid(coeffs_of(points, axes, dt_s)?),
-            n if n == points.len() => Models::Seated(coeffs_of(points, axes, dt_s)?),
-            _ => Models::Rigid(Vec::new()),
-        };
+        let models = Models::of(points, axes, dt_s)?;
         let static_gains = expansion.design_points.iter().map(|p| LinearModel::full(&p.params).static_gain()).collect();
         let road = &file.file.road;
         let needs = road_needs(&file, &expansion, n_settle);
@@ -235,19 +188,6 @@ impl Plan {
             roads,
             road_of,
         })
-    }
-
-    /// Refuses a plan the time paths cannot run: design points of both seat kinds (each DOF
-    /// count is its own solver; the spectral path takes them together).
-    pub(crate) fn time_paths_accept(&self) -> Result<()> {
-        match self.models.design_points() == self.expansion.design_points.len() {
-            true => Ok(()),
-            false => Err(Error::input(format!(
-                "{}: the design points mix seat.kind = \"rigid\" and \"suspension\", which the time paths \
-                 run one at a time: use --method spectral, or one seat kind per study",
-                self.file.origin
-            ))),
-        }
     }
 
     pub(crate) fn contact(&self) -> Contact {

@@ -7,7 +7,6 @@ use super::cpu::{dynamics_step, iso_axes, road_holding, road_input, weight_axes,
 use super::layout::{ModelCoeffs, CHANNEL_FLOOR_Z, N_AXIS_CHANNELS, N_WHEEL, SEAT_FRAME_DOF};
 use super::plan::Plan;
 use crate::scenario::Scenario;
-use crate::with_models;
 
 /// One ride's samples at the solver's time step, from the start of measurement.
 #[derive(Debug, Clone)]
@@ -34,7 +33,11 @@ pub struct RideSeries {
 
 /// Record scenario `s` of `plan` for `seconds` of its measured ride (at most all of it).
 pub fn record_ride(plan: &Plan, s: &Scenario, seconds: f64) -> RideSeries {
-    with_models!(&plan.models, |models| record_ride_of(plan, &models[s.design_point], s, seconds))
+    let (models, p) = (&plan.models, s.design_point);
+    match models.seated.holds(p) {
+        true => record_ride_of(plan, models.seated.of(p), s, seconds),
+        false => record_ride_of(plan, models.rigid.of(p), s, seconds),
+    }
 }
 
 /// [`record_ride`] on the ride's `model` of `D` DOFs.
