@@ -38,6 +38,16 @@ impl Error {
         Self { kind, message: message.into(), cause: None }
     }
 
+    /// Whether the user's input is wrong (a file, key, value or flag), not the work.
+    pub fn is_input(&self) -> bool {
+        self.kind == ErrorKind::Input
+    }
+
+    /// Whether a stop request ended the work (finished parts kept).
+    pub fn is_interrupted(&self) -> bool {
+        self.kind == ErrorKind::Interrupted
+    }
+
     /// The user's input is wrong (exit 2).
     pub(crate) fn input(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Input, message)

@@ -6,7 +6,8 @@
 //! (the shader's CPU twin, the GPU host, the spectral solver, the prepared plan) →
 //! [`evaluate`] (the CPU, GPU and spectral evaluators behind one interface) → [`sweep`]
 //! (shards, resume, Slurm, bench) → [`analysis`] (statistics, analyze, validation, the
-//! targets file and the fit) → [`report`] (the HTML report and its figures) → [`cli`].
+//! targets file and the fit) → [`report`] (the HTML report and its figures) → [`api`] (the
+//! in-process interface the Python module calls) → [`cli`].
 //! `tests/layers.rs` holds every `use crate::…` to [`LAYERS`].
 
 #![warn(missing_docs)]
@@ -15,6 +16,7 @@
 #![allow(rustdoc::private_intra_doc_links)]
 
 pub mod analysis;
+pub mod api;
 pub mod cli;
 pub mod dsp;
 pub mod error;
@@ -32,5 +34,5 @@ pub mod sweep;
 /// The layer order, lowest first: a module may import from those before it, never after.
 pub const LAYERS: &[&str] = &[
     "error", "progress", "dsp", "model", "road", "metrics", "scenario", "output", "solve", "evaluate", "sweep",
-    "analysis", "report", "cli",
+    "analysis", "report", "api", "cli",
 ];

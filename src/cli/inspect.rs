@@ -7,9 +7,10 @@ use clap::Args;
 use serde::Serialize;
 
 use super::{print, print_json, ParamsFlag};
+use crate::api;
 use crate::error::{Error, Result};
-use crate::model::modal::{analyze as modal_analysis, max_circular_frequency, ModalAnalysis};
-use crate::model::response::{seat_resonance, SeatResonance};
+use crate::model::modal::{analyze as modal_analysis, max_circular_frequency};
+use crate::model::response::seat_resonance;
 use crate::model::statics::StaticEquilibrium;
 use crate::model::{LinearModel, Params, WHEELS};
 use crate::output::table::{make_durable, write_table, Table, Values};
@@ -76,36 +77,7 @@ pub(crate) fn modal(args: ModalArgs) -> Result<i32> {
     let modal = modal_analysis(&model);
     let statics = StaticEquilibrium::of(&params);
     if args.json {
-        #[derive(Serialize)]
-        struct LinearModelJson<'a> {
-            dof_names: &'a [&'static str],
-            input_names: &'a [String],
-            mass: Vec<f64>,
-            stiffness: Vec<Vec<f64>>,
-            damping: Vec<Vec<f64>>,
-            input_stiffness: Vec<Vec<f64>>,
-            input_damping: Vec<Vec<f64>>,
-        }
-        #[derive(Serialize)]
-        struct ModalJson<'a> {
-            #[serde(flatten)]
-            modal: &'a ModalAnalysis,
-            seat_resonance: Option<SeatResonance>,
-            static_equilibrium: &'a StaticEquilibrium,
-            linear_model: LinearModelJson<'a>,
-        }
-        let rows = |m: &nalgebra::DMatrix<f64>| m.row_iter().map(|r| r.iter().copied().collect()).collect();
-        let linear_model = LinearModelJson {
-            dof_names: &model.dof_names,
-            input_names: &model.input_names,
-            mass: model.mass.iter().copied().collect(),
-            stiffness: rows(&model.stiffness),
-            damping: rows(&model.damping),
-            input_stiffness: rows(&model.input_stiffness),
-            input_damping: rows(&model.input_damping),
-        };
-        let seat_resonance = seat_resonance(&params);
-        print_json(&ModalJson { modal: &modal, seat_resonance, static_equilibrium: &statics, linear_model })?;
+        print_json(&api::model_json(&params))?;
         return Ok(0);
     }
     let damped: Vec<Vec<String>> = modal

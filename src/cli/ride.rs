@@ -6,16 +6,9 @@ use clap::Args;
 
 use super::print;
 use super::run::SweepArgs;
-use crate::error::ensure;
-use crate::error::{Error, Result};
-use crate::metrics::axes::AxisDefinition;
-use crate::metrics::ride::metric_name;
-use crate::metrics::ride::SIMULATED_AXES;
-use crate::model::assembly::dof_name;
-use crate::model::WHEELS;
-use crate::output::columns as column;
-use crate::output::table::{make_durable, write_table, Table, Values};
-use crate::solve::record::{record_ride, RideSeries};
+use crate::api;
+use crate::error::Result;
+use crate::output::table::{make_durable, write_table};
 
 #[derive(Args, Debug)]
 #[command(after_help = "Example (the source paper's Figure 8: the stomach at 120 km/h on class C):\n  \
@@ -45,56 +38,21 @@ pub(crate) struct RideArgs {
 
 /// Entry point of `ridesweep ride`.
 pub(crate) fn ride(args: RideArgs) -> Result<i32> {
-    if let Some(s) = args.seconds {
-        ensure!(s.is_finite() && s > 0.0, "--seconds {s}: expected a positive duration");
-    }
     let plan = args.sweep.load()?;
-    let count = plan.expansion.scenarios.len();
-    let scenario = plan.expansion.scenarios.get(args.id as usize).ok_or_else(|| {
-        Error::input(format!("--id {}: {} has scenarios 0 to {}", args.id, args.sweep.scenario.display(), count - 1))
-    })?;
-    let series = record_ride(&plan, scenario, args.seconds.unwrap_or(f64::INFINITY));
+    let ride = api::ride(&plan, args.id, args.seconds, &api::RideArguments { id: "--id", seconds: "--seconds" })?;
     let metadata = vec![
         ("ridesweep.scenario_file".into(), args.sweep.scenario.display().to_string()),
-        ("ridesweep.scenario_key".into(), scenario.key()),
+        ("ridesweep.scenario_key".into(), ride.key.clone()),
     ];
-    write_table(&args.out, &series_table(&series, plan.file.file.solver.axes), &metadata)?;
+    write_table(&args.out, &ride.table, &metadata)?;
     make_durable(std::slice::from_ref(&args.out))?;
     print(&format!(
         "ride {} ({}): {} samples ({:.1} s) -> {}\n",
         args.id,
-        scenario.key(),
-        series.acceleration.len(),
-        series.acceleration.len() as f64 * series.dt_s,
+        ride.key,
+        ride.table.rows(),
+        ride.table.rows() as f64 * plan.dt_s,
         args.out.display()
     ))?;
     Ok(0)
-}
-
-fn series_table(series: &RideSeries, axes: AxisDefinition) -> Table {
-    let values = |f: &dyn Fn(usize) -> f64| Values::Float((0..series.acceleration.len()).map(|i| Some(f(i))).collect());
-    let mut t = Table::default();
-    t.push(column::T_S, values(&|i| i as f64 * series.dt_s));
-    for (w, wheel) in WHEELS.iter().enumerate() {
-        t.push(format!("road_{wheel}_m"), values(&|i| series.road_m[i][w]));
-    }
-    for d in 0..series.acceleration.first().map_or(0, Vec::len) {
-        let dof = dof_name(d);
-        let unit = if dof == "pitch" || dof == "roll" { "rad_s2" } else { "m_s2" };
-        t.push(format!("a_{dof}_{unit}"), values(&|i| series.acceleration[i][d]));
-    }
-    t.push("a_floor_z_m_s2", values(&|i| series.floor_z_m_s2[i]));
-    if !series.seat_travel_m.is_empty() {
-        t.push("seat_travel_m", values(&|i| series.seat_travel_m[i]));
-    }
-    for (a, axis) in SIMULATED_AXES.iter().enumerate() {
-        t.push(metric_name::aw(*axis, axes), values(&|i| series.weighted[i][a]));
-    }
-    for (w, wheel) in WHEELS.iter().enumerate() {
-        t.push(format!("tyre_force_{wheel}_n"), values(&|i| series.tyre_force_n[i][w]));
-    }
-    for (w, wheel) in WHEELS.iter().enumerate() {
-        t.push(format!("suspension_travel_{wheel}_m"), values(&|i| series.suspension_travel_m[i][w]));
-    }
-    t
 }

@@ -294,6 +294,17 @@ pub fn default_table() -> toml::Table {
     DEFAULT_PARAMS_TOML.parse().expect("the shipped data/params.toml parses")
 }
 
+/// The defaults with `overrides` (a parameter table and what messages call it) merged in,
+/// checked as a parameter file is.
+pub(crate) fn merged_table(overrides: Option<(&toml::Table, &str)>) -> Result<toml::Table> {
+    let mut base = default_table();
+    if let Some((table, origin)) = overrides {
+        merge_overrides(&mut base, table, "", origin)?;
+        Params::from_table(base.clone(), origin)?;
+    }
+    Ok(base)
+}
+
 /// Parse a TOML document, naming the file and the line on error.
 pub(crate) fn parse_toml(text: &str, origin: &str) -> Result<toml::Table> {
     text.parse::<toml::Table>().map_err(|e| Error::input(format!("{origin}: invalid TOML: {e}")))

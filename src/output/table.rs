@@ -100,7 +100,28 @@ impl Table {
         self.columns.push((name.into(), values));
     }
 
-    pub(crate) fn rows(&self) -> usize {
+    /// Row `i` as a JSON object by column name (null where a value is absent).
+    pub(crate) fn row_json(&self, i: usize) -> serde_json::Map<String, serde_json::Value> {
+        use serde_json::Value as J;
+        let number = |x: f64| serde_json::Number::from_f64(x).map_or(J::Null, J::Number);
+        self.columns
+            .iter()
+            .map(|(name, values)| {
+                let value = match values {
+                    Values::Int(v) => J::from(v[i]),
+                    Values::NullableInt(v) => v[i].map_or(J::Null, J::from),
+                    Values::Float(v) => v[i].map_or(J::Null, number),
+                    Values::Category(v) | Values::Text(v) => J::from(v[i].clone()),
+                    Values::NullableCategory(v) => v[i].clone().map_or(J::Null, J::from),
+                    Values::Bool(v) => J::from(v[i]),
+                };
+                (name.clone(), value)
+            })
+            .collect()
+    }
+
+    /// Rows of the table.
+    pub fn rows(&self) -> usize {
         self.columns.first().map_or(0, |(_, v)| v.len())
     }
 
@@ -119,7 +140,8 @@ impl Table {
         Arc::new(Schema::new(fields))
     }
 
-    pub(crate) fn to_batch(&self) -> Result<RecordBatch> {
+    /// The table as one Arrow record batch.
+    pub fn to_batch(&self) -> Result<RecordBatch> {
         let rows = self.rows();
         if let Some((name, _)) = self.columns.iter().find(|(_, v)| v.len() != rows) {
             return Err(Error::failed(format!("column {name} has a different length")));

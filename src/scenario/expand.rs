@@ -14,7 +14,7 @@ use super::sweep_design::{sweep_design, with_sweep_seat};
 use crate::error::{Error, Result};
 use crate::model::modal::check_time_step;
 use crate::model::nonlinear::{with_seat_stops_engaged, with_stops_engaged};
-use crate::model::params::{default_table, matching_leaves, merge_overrides, read_toml, set_path};
+use crate::model::params::{matching_leaves, merged_table, read_toml, set_path};
 use crate::model::plausibility;
 use crate::model::statics::StaticEquilibrium;
 use crate::model::{Nonlinearity, Params};
@@ -183,13 +183,19 @@ pub struct Expansion {
 impl Expansion {
     /// Expand `file`. `params_override` (the `--params` flag) replaces the file's `params`.
     pub(crate) fn new(file: &Scenarios, params_override: Option<&std::path::Path>) -> Result<Self> {
-        let mut base = default_table();
-        let params_path = params_override.map(|p| p.to_path_buf()).or_else(|| file.params_path.clone());
-        if let Some(path) = &params_path {
-            merge_overrides(&mut base, &read_toml(path)?, "", &path.display().to_string())?;
-            Params::from_table(base.clone(), &path.display().to_string())?;
-        }
-        let source = params_path.map(|p| format!("the parameters of {}", p.display()));
+        let path = params_override.map(|p| p.to_path_buf()).or_else(|| file.params_path.clone());
+        let overrides = match &path {
+            Some(p) => Some((read_toml(p)?, p.display().to_string())),
+            None => None,
+        };
+        Self::over(file, overrides.as_ref().map(|(t, origin)| (t, origin.as_str())))
+    }
+
+    /// Expand `file` over the defaults with `overrides` (a parameter table and what messages
+    /// call it), checked as a parameter file is.
+    pub(crate) fn over(file: &Scenarios, overrides: Option<(&toml::Table, &str)>) -> Result<Self> {
+        let base = merged_table(overrides)?;
+        let source = overrides.map(|(_, origin)| format!("the parameters of {origin}"));
         Self::from_base(file, base, source.as_deref())
     }
 
@@ -661,6 +667,7 @@ mod tests {
 #[cfg(test)]
 mod design_tests {
     use super::*;
+    use crate::model::params::default_table;
     use crate::scenario::doe::{saltelli, SobolMatrix};
     use std::path::Path;
 

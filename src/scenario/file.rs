@@ -357,6 +357,16 @@ pub struct Scenarios {
 }
 
 impl Scenarios {
+    /// What messages call the file: its path, or the origin given with its text.
+    pub fn origin(&self) -> &str {
+        &self.origin
+    }
+
+    /// The file's TOML text.
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+
     /// Reads and checks the scenario file at `path` (with the files it names, relative to it).
     pub fn load(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, "read", e))?;

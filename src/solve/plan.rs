@@ -26,6 +26,15 @@ use crate::scenario::{Expansion, Scenario, Scenarios};
 /// Extra road beyond the travelled distance (m): the look-ahead sample of the interpolation.
 const ROAD_MARGIN_M: f64 = 1.0;
 
+/// The organ table of `file`: `organs_override` (the `--organs` flag), the file's `organs`, or
+/// the default one.
+fn organ_table(file: &Scenarios, organs_override: Option<&Path>) -> Result<OrganTable> {
+    match organs_override.map(Path::to_path_buf).or_else(|| file.organs_path.clone()) {
+        Some(path) => OrganTable::load(&path),
+        None => Ok(OrganTable::default()),
+    }
+}
+
 /// Everything the evaluators need to turn scenarios into ride metrics, prepared once per sweep.
 pub struct Plan {
     pub(crate) file: Scenarios,
@@ -136,10 +145,15 @@ impl Plan {
     /// Prepare `file`; `params_override` and `organs_override` are the `--params`/`--organs` flags.
     pub fn new(file: Scenarios, params_override: Option<&Path>, organs_override: Option<&Path>) -> Result<Self> {
         let expansion = Expansion::new(&file, params_override)?;
-        let organs = match organs_override.map(Path::to_path_buf).or_else(|| file.organs_path.clone()) {
-            Some(path) => OrganTable::load(&path)?,
-            None => OrganTable::default(),
-        };
+        let organs = organ_table(&file, organs_override)?;
+        Self::from_expansion(file, expansion, organs)
+    }
+
+    /// Prepare `file` over the defaults with `overrides` (a parameter table and what messages
+    /// call it) in place of the file's `params`.
+    pub fn over(file: Scenarios, overrides: Option<(&toml::Table, &str)>) -> Result<Self> {
+        let expansion = Expansion::over(&file, overrides)?;
+        let organs = organ_table(&file, None)?;
         Self::from_expansion(file, expansion, organs)
     }
 
