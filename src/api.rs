@@ -9,7 +9,9 @@ use arrow_array::RecordBatch;
 use arrow_schema::SchemaRef;
 use serde::Serialize;
 
-use crate::analysis::analyze::{analyze as analyze_dataset, open_complete, write_analysis, MsiKind};
+use crate::analysis::analyze::{
+    analyze as analyze_dataset, open_complete, read_table_with_schema, write_analysis, MsiKind,
+};
 use crate::error::{ensure, Error, Result};
 use crate::evaluate::spectral::SpectralEvaluator;
 use crate::evaluate::Evaluator;
@@ -18,7 +20,7 @@ use crate::metrics::axes::AxisDefinition;
 use crate::metrics::comfort::IsoAxis;
 use crate::metrics::measured::evaluate as evaluate_signals;
 use crate::metrics::ride::{metric_name, SIMULATED_AXES};
-use crate::metrics::signals::{Signals, TIME_COLUMN};
+use crate::metrics::signals::{refuse_non_finite, Signals};
 use crate::metrics::weighting::Weighting;
 use crate::model::assembly::dof_name;
 use crate::model::modal::{analyze as modal_analysis, ModalAnalysis};
@@ -28,7 +30,7 @@ use crate::model::statics::StaticEquilibrium;
 use crate::model::WHEELS;
 use crate::model::{LinearModel, Params};
 use crate::output::columns as column;
-use crate::output::schema::{DatasetTable, RunColumns};
+use crate::output::schema::DatasetTable;
 use crate::output::table::read_parquet;
 use crate::output::table::{Table, Values};
 use crate::progress::Progress;
@@ -168,25 +170,14 @@ pub fn run(plan: &Plan, request: &RunRequest) -> Result<RunOutcome> {
     })
 }
 
-/// The dataset tables by name: scenarios, organs, dose, sensitivity, spectra.
-pub const TABLES: [&str; 5] = ["scenarios", "organs", "dose", "sensitivity", "spectra"];
-
 /// Table `name` of the complete dataset in `dir`: its schema and every part's batches in order.
 pub fn read_dataset_table(dir: &Path, name: &str) -> Result<(SchemaRef, Vec<RecordBatch>)> {
-    let table = DatasetTable::ALL
-        .into_iter()
-        .find(|t| t.name() == name)
-        .ok_or_else(|| Error::input(format!("table `{name}`: expected one of {}", TABLES.join(", "))))?;
+    let table = DatasetTable::ALL.into_iter().find(|t| t.name() == name).ok_or_else(|| {
+        let names: Vec<&str> = DatasetTable::ALL.iter().map(|t| t.name()).collect();
+        Error::input(format!("table `{name}`: expected one of {}", names.join(", ")))
+    })?;
     let (dataset, manifest) = open_complete(dir)?;
-    let count = manifest.shard_count;
-    let mut schema = None;
-    let mut batches = Vec::new();
-    for index in 0..count {
-        let (part_schema, part) = read_parquet(&dataset.part_path(table, Shard { index, count }))?;
-        schema.get_or_insert(part_schema);
-        batches.extend(part);
-    }
-    Ok((schema.expect("a dataset has at least one shard"), batches))
+    read_table_with_schema(&dataset, table, manifest.shard_count)
 }
 
 /// A Parquet file's schema and batches (an analysis table, a recorded ride).
@@ -215,29 +206,13 @@ pub fn merged_params(source: &ParamsSource) -> Result<toml::Table> {
 /// result is what `evaluate --json` prints. `origin` names the signals in messages.
 pub fn evaluate(
     origin: &str,
-    mut columns: Vec<(String, Vec<f64>)>,
+    columns: Vec<(String, Vec<f64>)>,
     fs_hz: Option<f64>,
     weighting: Option<&str>,
     axes: &[(String, String)],
 ) -> Result<serde_json::Value> {
-    for (name, values) in &columns {
-        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-            return Err(Error::input(format!("{origin}: column `{name}`, sample {i}: {} is not finite", values[i])));
-        }
-    }
-    if let Some((_, first)) = columns.first() {
-        if let Some((name, v)) = columns.iter().find(|(_, v)| v.len() != first.len()) {
-            return Err(Error::input(format!(
-                "{origin}: column `{name}` has {} samples, the first {}: expected columns of one length",
-                v.len(),
-                first.len()
-            )));
-        }
-    }
-    let time_s = columns.iter().position(|(n, _)| n == TIME_COLUMN).map(|i| columns.remove(i).1);
-    if columns.is_empty() {
-        return Err(Error::input(format!("{origin}: no signal to evaluate")));
-    }
+    refuse_non_finite(origin, &columns)?;
+    let signals = Signals::from_columns(origin.to_string(), columns)?;
     let weighting = weighting.map(str::parse::<Weighting>).transpose()?;
     let axes = axes
         .iter()
@@ -245,7 +220,6 @@ pub fn evaluate(
             Ok((axis.parse::<IsoAxis>().map_err(|e| e.context(format!("axis {axis}")))?, column.clone()))
         })
         .collect::<Result<Vec<_>>>()?;
-    let signals = Signals { origin: origin.to_string(), columns, time_s };
     let fs = signals.sampling_rate(fs_hz)?;
     let report = evaluate_signals(&signals, fs, weighting, &axes)?;
     Ok(serde_json::to_value(&report).expect("the report serialises"))
@@ -402,17 +376,7 @@ impl SpectralModel {
         evaluator.accepts(&plan)?;
         let rides: Vec<&Scenario> = plan.expansion.scenarios.iter().collect();
         let results = evaluator.evaluate(&plan, &rides, &Progress::hidden())?;
-        let columns = RunColumns {
-            dt_s: plan.dt_s,
-            contact: plan.contact().name(),
-            backend: Backend::Cpu,
-            method: Method::Spectral,
-            factor_paths: &plan.expansion.factor_paths,
-            design_points: &plan.expansion.design_points,
-            road_band: plan.file.road_band(),
-            measured: plan.roads.measured(),
-            axes: plan.file.file.solver.axes,
-        };
+        let columns = plan.run_columns(evaluator.backend(), evaluator.method());
         Ok(DatasetTable::Scenarios.of(&results, &columns).row_json(0))
     }
 }

@@ -230,12 +230,6 @@ impl SpectralModel {
     }
 }
 
-/// The dataset tables by name.
-#[pyfunction]
-fn tables() -> Vec<&'static str> {
-    api::TABLES.to_vec()
-}
-
 #[pymodule]
 fn _ridesweep(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", m.py().get_type::<InputError>())?;
@@ -252,7 +246,6 @@ fn _ridesweep(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(analyze, m)?,
         wrap_pyfunction!(params, m)?,
         wrap_pyfunction!(evaluate, m)?,
-        wrap_pyfunction!(tables, m)?,
         wrap_pyfunction!(model_json, m)?,
         wrap_pyfunction!(ride, m)?,
     ] {

@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use arrow_array::RecordBatch;
+use arrow_schema::SchemaRef;
 use serde::Serialize;
 
 use super::holding::{write_holding, RoadHoldingAnalysis};
@@ -234,12 +235,23 @@ pub(super) const HOLDING_RESPONSES: [&str; 4] = [
 
 /// Read one table of a dataset: all its parts, in shard order.
 pub(crate) fn read_table(dataset: &Dataset, table: DatasetTable, shards: u32) -> Result<Vec<RecordBatch>> {
+    Ok(read_table_with_schema(dataset, table, shards)?.1)
+}
+
+/// [`read_table`] with the table's schema (that of its first part: a table with no rows has one).
+pub(crate) fn read_table_with_schema(
+    dataset: &Dataset,
+    table: DatasetTable,
+    shards: u32,
+) -> Result<(SchemaRef, Vec<RecordBatch>)> {
+    let mut schema = None;
     let mut out = Vec::new();
     for index in 0..shards {
-        let (_, batches) = read_parquet(&dataset.part_path(table, Shard { index, count: shards }))?;
+        let (part_schema, batches) = read_parquet(&dataset.part_path(table, Shard { index, count: shards }))?;
+        schema.get_or_insert(part_schema);
         out.extend(batches);
     }
-    Ok(out)
+    Ok((schema.ok_or_else(|| Error::input("a dataset with no shard"))?, out))
 }
 
 /// Check completeness (naming missing shards) and gather the shard records into the manifest

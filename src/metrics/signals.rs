@@ -16,7 +16,39 @@ pub(crate) struct Signals {
     pub(crate) time_s: Option<Vec<f64>>,
 }
 
+/// Refuse a sample that is not a finite number, naming `origin`, the column and the sample.
+pub(crate) fn refuse_non_finite(origin: &str, columns: &[(String, Vec<f64>)]) -> Result<()> {
+    for (name, values) in columns {
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(Error::input(format!(
+                "{origin}: column `{name}`, sample {i}: {} is not a finite number",
+                values[i]
+            )));
+        }
+    }
+    Ok(())
+}
+
 impl Signals {
+    /// Signals from named columns of one length (a `t_s` column is the time base), at least
+    /// one besides it; `origin` names them in messages.
+    pub(crate) fn from_columns(origin: String, mut columns: Vec<(String, Vec<f64>)>) -> Result<Self> {
+        if let Some((_, first)) = columns.first() {
+            if let Some((name, v)) = columns.iter().find(|(_, v)| v.len() != first.len()) {
+                return Err(Error::input(format!(
+                    "{origin}: column `{name}` has {} samples, the first {}: expected columns of one length",
+                    v.len(),
+                    first.len()
+                )));
+            }
+        }
+        let time_s = columns.iter().position(|(n, _)| n == TIME_COLUMN).map(|i| columns.remove(i).1);
+        if columns.is_empty() {
+            return Err(Error::input(format!("{origin}: no numeric column to evaluate")));
+        }
+        Ok(Signals { origin, columns, time_s })
+    }
+
     pub(crate) fn samples(&self) -> usize {
         self.columns.first().map_or(0, |(_, v)| v.len())
     }

@@ -8,17 +8,11 @@ use arrow_array::Array;
 
 use super::table::read_parquet;
 use crate::error::{Error, Result};
-use crate::metrics::signals::{Signals, TIME_COLUMN};
+use crate::metrics::signals::{refuse_non_finite, Signals};
 
 /// Read `path`: Parquet when it ends in `.parquet`/`.pq`, CSV otherwise.
 pub(crate) fn read_signals(path: &Path) -> Result<Signals> {
-    let origin = path.display().to_string();
-    let mut columns = read_columns(path)?;
-    let time_s = columns.iter().position(|(n, _)| n == TIME_COLUMN).map(|i| columns.remove(i).1);
-    if columns.is_empty() {
-        return Err(Error::input(format!("{origin}: no numeric column to evaluate")));
-    }
-    Ok(Signals { origin, columns, time_s })
+    Signals::from_columns(path.display().to_string(), read_columns(path)?)
 }
 
 /// The numeric columns of `path` (Parquet when it ends in `.parquet`/`.pq`, CSV otherwise),
@@ -26,15 +20,7 @@ pub(crate) fn read_signals(path: &Path) -> Result<Signals> {
 pub(crate) fn read_columns(path: &Path) -> Result<Vec<(String, Vec<f64>)>> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let columns = if ext == "parquet" || ext == "pq" { read_parquet_columns(path)? } else { read_csv(path)? };
-    for (name, values) in &columns {
-        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-            return Err(Error::input(format!(
-                "{}: column `{name}`, sample {i}: {} is not a finite number",
-                path.display(),
-                values[i]
-            )));
-        }
-    }
+    refuse_non_finite(&path.display().to_string(), &columns)?;
     Ok(columns)
 }
 

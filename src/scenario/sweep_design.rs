@@ -40,7 +40,8 @@ pub(super) fn sweep_design(
         (true, _) => vec![(Vec::new(), None)],
         (false, Design::Sobol) => {
             return Err(Error::input(format!(
-                "{at_sweep}: a sobol design needs every factor, and its rigid seat leaves out the factors that set                  only seat.suspension.* keys (design their suspension seat in a sweep of its own)"
+                "{at_sweep}: a sobol design needs every factor, and its rigid seat leaves out the factors that set \
+                 only seat.suspension.* keys (design their suspension seat in a sweep of its own)"
             )))
         }
         (false, _) => unit_design(&active, sweep),

@@ -19,8 +19,10 @@ use crate::error::{Error, Result};
 use crate::metrics::organs::OrganTable;
 use crate::model::LinearModel;
 use crate::output::profile::load_profile;
+use crate::output::schema::RunColumns;
 use crate::road::cache::{RideEvents, RoadNeed, RoadSet};
 use crate::road::Contact;
+use crate::scenario::{Backend, Method};
 use crate::scenario::{Expansion, Scenario, Scenarios};
 
 /// Extra road beyond the travelled distance (m): the look-ahead sample of the interpolation.
@@ -202,6 +204,21 @@ impl Plan {
             roads,
             road_of,
         })
+    }
+
+    /// What the dataset's columns take from the run beside each ride's result.
+    pub(crate) fn run_columns(&self, backend: Backend, method: Method) -> RunColumns<'_> {
+        RunColumns {
+            dt_s: self.dt_s,
+            contact: self.contact().name(),
+            backend,
+            method,
+            factor_paths: &self.expansion.factor_paths,
+            design_points: &self.expansion.design_points,
+            road_band: self.file.road_band(),
+            measured: self.roads.measured(),
+            axes: self.file.file.solver.axes,
+        }
     }
 
     pub(crate) fn contact(&self) -> Contact {

@@ -139,17 +139,7 @@ pub(crate) fn run(plan: &Plan, evaluator: &mut dyn Evaluator, opts: &RunOptions)
         });
     }
     let scenarios = plan.expansion.shard(shard);
-    let columns = RunColumns {
-        dt_s: plan.dt_s,
-        contact: plan.contact().name(),
-        backend: evaluator.backend(),
-        method: evaluator.method(),
-        factor_paths: &plan.expansion.factor_paths,
-        design_points: &plan.expansion.design_points,
-        road_band: plan.file.road_band(),
-        measured: plan.roads.measured(),
-        axes: plan.file.file.solver.axes,
-    };
+    let columns = plan.run_columns(evaluator.backend(), evaluator.method());
     let metadata = part_metadata(&manifest, shard, evaluator);
     let work = ShardWork { plan, dataset: &dataset, shard, columns: &columns, metadata: &metadata };
     let parts = work.evaluate_parts(evaluator, &scenarios, opts)?;
